@@ -1,0 +1,61 @@
+"""Elementary functions that serve floats, numpy arrays and CasADi symbols alike.
+
+The physics modules take ``log``, ``sqrt``, ``exp`` ... from here, never from numpy or
+casadi directly, so that each equation of the report is written once and can be
+evaluated numerically, vectorised over many cases, or traced symbolically by the
+optimizer. CasADi is never imported unless a CasADi object is passed in.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["is_symbolic", "log", "sqrt", "exp", "atan", "fmax", "fmin", "where"]
+
+
+def is_symbolic(*values) -> bool:
+    """True if any of ``values`` is a CasADi SX, MX or DM object."""
+    return any(type(v).__module__.startswith("casadi") for v in values)
+
+
+def _casadi():
+    import casadi
+
+    return casadi
+
+
+def log(x):
+    """Natural logarithm."""
+    return _casadi().log(x) if is_symbolic(x) else np.log(x)
+
+
+def sqrt(x):
+    """Square root."""
+    return _casadi().sqrt(x) if is_symbolic(x) else np.sqrt(x)
+
+
+def exp(x):
+    """Exponential."""
+    return _casadi().exp(x) if is_symbolic(x) else np.exp(x)
+
+
+def atan(x):
+    """Arc tangent."""
+    return _casadi().atan(x) if is_symbolic(x) else np.arctan(x)
+
+
+def fmax(a, b):
+    """Element-wise maximum."""
+    return _casadi().fmax(a, b) if is_symbolic(a, b) else np.maximum(a, b)
+
+
+def fmin(a, b):
+    """Element-wise minimum."""
+    return _casadi().fmin(a, b) if is_symbolic(a, b) else np.minimum(a, b)
+
+
+def where(condition, a, b):
+    """``a`` where ``condition`` holds, else ``b`` (``if_else`` for CasADi)."""
+    if is_symbolic(condition, a, b):
+        return _casadi().if_else(condition, a, b)
+    return np.where(condition, a, b)

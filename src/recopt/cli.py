@@ -1,0 +1,171 @@
+"""Command-line interface: ``recopt design|optimize|simulate|batch|envelope``.
+
+Exit codes: 0 success (a feasible design, a converged optimum), 1 an answer that is
+"no" (an infeasible problem, a solver that did not converge; the diagnosis is
+printed), 2 bad input (the message names the key, the value and what is allowed).
+Output is composed completely before anything is printed or written, so an error
+leaves nothing partial behind. Heavy libraries are imported by the subcommands that
+need them, so ``recopt --help`` is quick.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+
+__all__ = ["main", "build_parser", "add_problem_arguments", "load_from_args", "emit"]
+
+# subcommand -> module that defines add_parser(subparsers) and run(args) -> int
+_SUBCOMMANDS = {
+    "design": "recopt.cli",
+    "optimize": "recopt.cli_optimize",
+    "simulate": "recopt.cli_simulate",
+    "batch": "recopt.cli_batch",
+    "envelope": "recopt.cli_batch",
+}
+
+EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT = 0, 1, 2
+
+UNITS_HELP = (
+    "units of the output: 'report' (lbf, ft, s, psf, ft^2, slug/ft^3; the default) or "
+    "'si' (N, m, s, Pa, m^2, kg/m^3)"
+)
+
+
+def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments every problem-based subcommand shares."""
+    parser.add_argument("problem", metavar="PROBLEM.toml",
+                        help="problem file (TOML): [deployment], [final], [limits], "
+                             "[parachute], [atmosphere], [design]; see README")
+    parser.add_argument("--set", dest="overrides", metavar="TABLE.KEY=VALUE", action="append",
+                        default=[],
+                        help="change one key of the problem file before it is read, e.g. "
+                             "--set design.alpha=0.8 or --set deployment.weight='2 t force'; "
+                             "repeatable; VALUE is read as TOML (bare words as strings)")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON object (report units unless --units si)")
+    parser.add_argument("--units", choices=("report", "si"), default="report", help=UNITS_HELP)
+
+
+def load_from_args(args):
+    """The Problem named by ``args`` (ProblemError on bad input)."""
+    from recopt.problem import load_problem
+
+    return load_problem(args.problem, args.overrides)
+
+
+def emit(text: str) -> None:
+    """Print complete output in one write."""
+    sys.stdout.write(text if text.endswith("\n") else text + "\n")
+    sys.stdout.flush()
+
+
+def add_parser(subparsers) -> None:
+    """The ``design`` subcommand."""
+    p = subparsers.add_parser(
+        "design",
+        help="the report's design procedure (Section IV): stage table, verdicts, ideal limits",
+        description=(
+            "Carry out the design procedure of AFFDL-TR-79-3007 Section IV on a problem file: "
+            "the number of operating stages (Eq. 20, or the Appendix iteration with payload "
+            "drag), the equal alpha (Eq. 19) or the designer's choices of [design], the stage "
+            "table (Eqs. 13, 51, 55; drag area [ft^2], dynamic pressures [psf], opening load "
+            "[lbf], times [s], altitude [ft]), every constraint with its margin, the parachute "
+            "stages (Eqs. 24-33) and the ideal N -> infinity limits. Exit code 0 if feasible, "
+            "1 if a constraint is violated, 2 on bad input."),
+    )
+    add_problem_arguments(p)
+    p.add_argument("--stages", metavar="N|all", default=None,
+                   help="operating stages N (a whole number) instead of [design] "
+                        "operating_stages, or 'all' for the report's table of N, alpha, t_F [s], "
+                        "z_F [ft], N_m, M over N with the N -> infinity row (Sec. IV.B)")
+    p.add_argument("--max-stages", type=int, default=None, metavar="N",
+                   help="with --stages all: the largest N in the table (default: "
+                        "max_operating_stages, or 10)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Run ``recopt design``."""
+    from recopt import output
+    from recopt.design import design, stage_count_table
+    from recopt.problem import ProblemError
+
+    problem = load_from_args(args)
+    if args.stages == "all":
+        rows = stage_count_table(problem, args.max_stages)
+        if args.json:
+            emit(json.dumps({"problem": problem.name, "units": args.units,
+                             "rows": output.stage_count_table_to_list(rows, args.units)},
+                            indent=2))
+        else:
+            emit(output.render_stage_count_table(problem, rows, args.units))
+        return EXIT_OK
+    stages = None
+    if args.stages is not None:
+        try:
+            stages = int(args.stages)
+            if stages < 1:
+                raise ValueError
+        except ValueError:
+            raise ProblemError("--stages", args.stages, "a whole number >= 1, or 'all'") from None
+    d = design(problem, stages=stages)
+    if args.json:
+        emit(json.dumps(d.to_dict(args.units), indent=2))
+    else:
+        emit(output.render_design(d, args.units))
+    return EXIT_OK if d.feasible else EXIT_INFEASIBLE
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full argument parser (subcommand modules imported, their heavy deps not)."""
+    from recopt import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="recopt",
+        description=(
+            "Design parachute recovery systems: the method of AFFDL-TR-79-3007 (Recovery "
+            "System Preliminary Design), optimal per-stage staging (CasADi + IPOPT), "
+            "trajectory simulation and batch runs. Units: lbf, ft, s, psf, ft^2, slug/ft^3 "
+            "(--units si for SI output). Exit codes: 0 ok, 1 infeasible or not converged, "
+            "2 bad input."),
+    )
+    parser.add_argument("--version", action="version", version=f"recopt {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    seen = set()
+    for name, module in _SUBCOMMANDS.items():
+        if module in seen:
+            continue
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name == module:  # subcommand not built yet
+                continue
+            raise
+        seen.add(module)
+        mod.add_parser(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``recopt`` console script."""
+    from recopt.problem import ProblemError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        return args.func(args)
+    except ProblemError as exc:
+        sys.stderr.write(f"recopt: error: {exc}\n")
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:  # pragma: no cover
+        return EXIT_OK
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,722 @@
+"""The design procedure of Section IV, on a :class:`~recopt.problem.Problem`.
+
+Order of the report's flow chart: feasibility of N against the staging constraints,
+then alpha, then time and altitude against their constraints, every constraint with
+its margin, the parachute stages, and the designer's relaxations (q0 backed off for a
+chosen alpha, a different last alpha, q0 from an existing final canopy, a DAR-limited
+last stage). All physics comes from :mod:`recopt.staging`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from recopt import staging
+from recopt.problem import Problem, ProblemError
+
+__all__ = [
+    "Constraint",
+    "Design",
+    "design",
+    "evaluate",
+    "minimum_operating_stages",
+    "stage_count_table",
+    "assign_parachute_stages",
+    "STAGE_COLUMNS",
+]
+
+_RTOL = 1e-9  # relative slack when judging a constraint met (floating-point only)
+
+#: stage-table column -> (kind of unit, header)
+STAGE_COLUMNS = {
+    "stage": ("dimensionless", "stage"),
+    "parachute": ("dimensionless", "chute"),
+    "alpha": ("dimensionless", "alpha"),
+    "drag_area": ("area", "CDS"),
+    "q_start": ("pressure", "q start"),
+    "q_terminal": ("pressure", "q term"),
+    "q_disreef": ("pressure", "q disreef"),
+    "load": ("force", "load"),
+    "dt": ("time", "dt"),
+    "t": ("time", "t"),
+    "dz": ("length", "dz"),
+    "z": ("length", "z"),
+}
+
+
+@dataclass
+class Constraint:
+    """One constraint of the problem, evaluated on a design."""
+
+    name: str  #: machine name, e.g. "design_limit_load"
+    description: str  #: what it is, for people
+    value: float  #: the design's value
+    limit: float  #: the allowed bound
+    sense: str  #: "<=" or ">="
+    kind: str  #: unit kind (see recopt.units)
+    stage: int | None = None  #: operating (or parachute) stage it belongs to
+
+    @property
+    def margin(self) -> float:
+        """How far inside the bound (positive) or outside it (negative), in its unit."""
+        return self.limit - self.value if self.sense == "<=" else self.value - self.limit
+
+    @property
+    def met(self) -> bool:
+        """True if the design meets the constraint."""
+        return self.margin >= -_RTOL * max(1.0, abs(self.limit))
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "value": self.value,
+            "limit": self.limit,
+            "sense": self.sense,
+            "margin": self.margin,
+            "met": self.met,
+            "stage": self.stage,
+        }
+
+
+@dataclass
+class Design:
+    """A preliminary design and its verdicts, in the report's units.
+
+    Attributes
+    ----------
+    problem : Problem
+        The problem it answers.
+    q0 : float
+        Deployment dynamic pressure used. [psf]
+    stages : staging.StageSequence
+        The stage table (floats).
+    parachute : list of int
+        Parachute stage (1-based) of each operating stage.
+    constraints : list of Constraint
+        Every constraint of the problem, with its margin.
+    notes : list of str
+        What the procedure did, step by step, with equation numbers.
+    diagnosis : list of str
+        For an infeasible design: what would have to change.
+    required_stages : float
+        Real N from Eq. (20) with alpha = 1 (Appendix iteration with payload drag).
+    minimum_stages : int
+        The fewest whole operating stages that can reach q_F.
+    """
+
+    problem: Problem
+    q0: float
+    stages: staging.StageSequence
+    parachute: list
+    constraints: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    diagnosis: list = field(default_factory=list)
+    required_stages: float = float("nan")
+    minimum_stages: int = 0
+    method: str = "equal alpha"
+
+    # -- derived quantities -------------------------------------------------
+    @property
+    def operating_stages(self) -> int:
+        """N."""
+        return self.stages.stages
+
+    @property
+    def parachute_stages(self) -> int:
+        """M."""
+        return max(self.parachute) if self.parachute else 0
+
+    @property
+    def stages_per_parachute(self) -> list:
+        """N_m of each parachute stage."""
+        return [self.parachute.count(m) for m in range(1, self.parachute_stages + 1)]
+
+    @property
+    def density(self) -> float:
+        """Design density rho. [slug/ft^3]"""
+        return self.problem.density
+
+    @property
+    def total_time(self) -> float:
+        """t_N. [s]"""
+        return float(self.stages.t[-1])
+
+    @property
+    def altitude_loss(self) -> float:
+        """z_N. [ft]"""
+        return float(self.stages.z[-1])
+
+    @property
+    def final_q(self) -> float:
+        """q_DRN. [psf]"""
+        return float(self.stages.q_disreef[-1])
+
+    @property
+    def final_altitude(self) -> float:
+        """ALT_0 - z_N. [ft]"""
+        return self.problem.deployment_altitude - self.altitude_loss
+
+    @property
+    def cutter_delays(self) -> list:
+        """Reefing cutter delay of each reefed stage, from its parachute's deployment [s].
+
+        None for the last operating stage of each parachute stage (no cutter).
+        """
+        out, start = [], 0.0
+        for n in range(self.operating_stages):
+            m = self.parachute[n]
+            last_of_chute = n == self.operating_stages - 1 or self.parachute[n + 1] != m
+            out.append(None if last_of_chute else float(self.stages.t[n]) - start)
+            if last_of_chute:
+                start = float(self.stages.t[n])
+        return out
+
+    @property
+    def cutter_time(self) -> float:
+        """Longest reefing cutter delay; t_DR(N-1) for one parachute stage. [s]"""
+        delays = [d for d in self.cutter_delays if d is not None]
+        return max(delays) if delays else 0.0
+
+    @property
+    def ideal_time(self) -> float:
+        """t_min, the N -> infinity limit (Sec. IV.B). [s]"""
+        return self._ideal(staging.ideal_time)
+
+    @property
+    def ideal_altitude_loss(self) -> float:
+        """z_min, the N -> infinity limit (Sec. IV.B). [ft]"""
+        return self._ideal(staging.ideal_altitude_loss)
+
+    def _ideal(self, fn):
+        p = self.problem
+        xs = max(p.shock_factors(self.operating_stages))
+        return float(fn(self.q0, p.final_q, p.weight, p.design_limit_load, xs, p.density,
+                        p.gravity, p.payload_drag_area))
+
+    @property
+    def feasible(self) -> bool:
+        """True if every constraint is met."""
+        return all(c.met for c in self.constraints)
+
+    @property
+    def violations(self) -> list:
+        """One sentence per violated constraint."""
+        return [_violation_text(c) for c in self.constraints if not c.met]
+
+    # -- tables -------------------------------------------------------------
+    def rows(self) -> list:
+        """The stage table as a list of dicts (report units)."""
+        s = self.stages
+        rows = []
+        for n in range(self.operating_stages):
+            rows.append({
+                "stage": n + 1,
+                "parachute": self.parachute[n],
+                "alpha": float(s.alpha[n]),
+                "drag_area": float(s.drag_area[n]),
+                "q_start": float(s.q_start[n]),
+                "q_terminal": float(s.q_terminal[n]),
+                "q_disreef": float(s.q_disreef[n]),
+                "load": float(s.load[n]),
+                "dt": float(s.dt[n]),
+                "t": float(s.t[n]),
+                "dz": float(s.dz[n]),
+                "z": float(s.z[n]),
+                "cutter_delay": self.cutter_delays[n],
+            })
+        return rows
+
+    @property
+    def table(self):
+        """The stage table as a pandas DataFrame (report units; see STAGE_COLUMNS)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.rows()).set_index("stage")
+
+    def to_dict(self, units: str = "report") -> dict:
+        """The JSON object of ``recopt design --json``."""
+        from recopt.output import design_to_dict
+
+        return design_to_dict(self, units)
+
+
+def _violation_text(c: Constraint) -> str:
+    from recopt.units import label
+
+    unit = label(c.kind)
+    unit = "" if unit == "-" else f" {unit}"
+    return (f"{c.description}: {c.value:.6g}{unit} {'>' if c.sense == '<=' else '<'} "
+            f"{c.limit:.6g}{unit} (by {abs(c.margin):.4g}{unit})")
+
+
+# ---------------------------------------------------------------------------
+# Staging feasibility (Sec. IV, first step)
+# ---------------------------------------------------------------------------
+
+
+def _uniform_xs(problem: Problem, stages: int | None = None):
+    if stages is not None:
+        xs = problem.shock_factors(stages)
+        return xs[0] if all(x == xs[0] for x in xs) else None
+    return problem.uniform_shock_factor
+
+
+def minimum_operating_stages(problem: Problem) -> tuple:
+    """Real and whole minimum N for the problem, with alpha = 1.
+
+    Returns
+    -------
+    (float, int, str)
+        N from Eq. (20) (NaN with payload drag, where the Appendix iterates), the fewest
+        whole stages whose alpha can be below 1, and a note.
+    """
+    p = problem
+    xs = p.uniform_shock_factor or max(p.shock_factor)
+    if p.payload_drag_area == 0.0:
+        n_real = float(staging.operating_stages(p.deployment_q, p.final_q, 1.0, p.weight, xs,
+                                                p.design_limit_load))
+        if n_real <= 0:  # W X_S >= DLL: a load-limited stage cannot decelerate
+            return n_real, 0, "W_T X_S >= DLL: no load-limited stage decelerates"
+        n_min = math.floor(n_real) + 1 if float(n_real).is_integer() else math.ceil(n_real)
+        note = (f"Eq. (20) with alpha = 1: N = ln(q_F/q0) / ln(W_T X_S/DLL) = {n_real:.2f}; "
+                f"at least {n_min} operating stages")
+        return n_real, n_min, note
+    n_min, products = staging.payload_operating_stages(
+        p.deployment_q, p.final_q, 1.0, p.weight, p.design_limit_load, xs, p.payload_drag_area)
+    ks = ", ".join(f"K1..K{i + 1} = {k:.4g}" for i, k in enumerate(products))
+    note = (f"Appendix iteration with alpha = 1 (payload drag {p.payload_drag_area:g} ft^2): "
+            f"{ks}; q_F/q0 = {p.final_q / p.deployment_q:.4g}; at least {n_min} operating stages")
+    return float("nan"), n_min, note
+
+
+# ---------------------------------------------------------------------------
+# Evaluation of a fully specified design
+# ---------------------------------------------------------------------------
+
+
+def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachute=None) -> list:
+    """Parachute stage (1-based) of each operating stage.
+
+    With ``stages_per_parachute`` given, stages are assigned in order; otherwise as many
+    consecutive stages as the DAR allows share a parachute (greedy, which gives the
+    fewest parachute stages for increasing drag areas; Eqs. 25-33).
+    """
+    n = len(drag_areas)
+    if stages_per_parachute is not None:
+        out = []
+        for m, count in enumerate(stages_per_parachute, start=1):
+            out += [m] * count
+        return out
+    if min_drag_area_ratio is None:
+        return [1] * n
+    out, m, first = [], 1, None
+    for area in drag_areas:
+        if first is None:
+            first = area
+        elif area <= 0 or first / area < min_drag_area_ratio * (1 - _RTOL) or area < first:
+            m += 1
+            first = area
+        out.append(m)
+    return out
+
+
+def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute=None,
+             notes=(), method="design") -> Design:
+    """Evaluate a fully specified design and check every constraint.
+
+    Parameters
+    ----------
+    problem : Problem
+    q0 : float
+        Deployment dynamic pressure. [psf]
+    alphas : sequence of float
+        alpha of each stage.
+    drag_areas : sequence, optional
+        Drag area of each stage [ft^2]; None entries take the load-limited maximum.
+    stages_per_parachute : sequence of int, optional
+        N_m of each parachute stage; default by the DAR (greedy).
+    """
+    p = problem
+    n = len(alphas)
+    seq = staging.stage_sequence(
+        float(q0), [float(a) for a in alphas], p.weight, p.design_limit_load,
+        p.shock_factors(n), p.density, p.gravity, p.payload_drag_area,
+        None if drag_areas is None else list(drag_areas),
+    )
+    for name in ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
+                 "load_limited_drag_area", "dt", "t", "dz", "z"):
+        setattr(seq, name, [float(v) for v in getattr(seq, name)])
+    if stages_per_parachute is not None and sum(stages_per_parachute) != n:
+        raise ProblemError("[design] stages_per_parachute", list(stages_per_parachute),
+                           f"must add up to the {n} operating stages", p.source)
+    chute = assign_parachute_stages(seq.drag_area, p.min_drag_area_ratio, stages_per_parachute)
+    d = Design(problem=p, q0=float(q0), stages=seq, parachute=chute, notes=list(notes),
+               method=method)
+    d.constraints = _constraints(d)
+    return d
+
+
+def _constraints(d: Design) -> list:
+    p, s = d.problem, d.stages
+    out = []
+    add = out.append
+    if p.max_operating_stages is not None:
+        add(Constraint("operating_stages", "operating stages N", d.operating_stages,
+                       p.max_operating_stages, "<=", "dimensionless"))
+    if p.max_parachute_stages is not None:
+        add(Constraint("parachute_stages", "parachute stages M", d.parachute_stages,
+                       p.max_parachute_stages, "<=", "dimensionless"))
+    for n in range(d.operating_stages):
+        add(Constraint("design_limit_load", f"opening load, stage {n + 1}", s.load[n],
+                       p.design_limit_load, "<=", "force", n + 1))
+        add(Constraint("alpha", f"alpha, stage {n + 1} (must be below 1)", s.alpha[n], 1.0, "<=",
+                       "dimensionless", n + 1))
+        add(Constraint("alpha_min", f"alpha, stage {n + 1} (must not be negative)", s.alpha[n],
+                       0.0, ">=", "dimensionless", n + 1))
+    for m in range(1, d.parachute_stages + 1):
+        idx = [i for i, c in enumerate(d.parachute) if c == m]
+        areas = [s.drag_area[i] for i in idx]
+        if len(areas) > 1:
+            for i, j in zip(idx[:-1], idx[1:]):
+                add(Constraint("increasing_drag_area",
+                               f"drag area grows within parachute stage {m} (stage {j + 1} "
+                               f"over stage {i + 1})", s.drag_area[j], s.drag_area[i], ">=",
+                               "area", j + 1))
+            if p.min_drag_area_ratio is not None:
+                add(Constraint("min_drag_area_ratio", f"drag area ratio DAR, parachute stage {m}",
+                               min(areas) / max(areas), p.min_drag_area_ratio, ">=",
+                               "dimensionless", m))
+    add(Constraint("final_q", "final dynamic pressure q_DRN", d.final_q, p.final_q, "<=",
+                   "pressure"))
+    if p.max_cutter_time is not None and d.operating_stages > 1:
+        add(Constraint("max_cutter_time", "reefing cutter time t_DR(N-1)", d.cutter_time,
+                       p.max_cutter_time, "<=", "time"))
+    if p.max_time is not None:
+        add(Constraint("max_time", "total time t_N", d.total_time, p.max_time, "<=", "time"))
+    if p.max_altitude_loss is not None:
+        add(Constraint("max_altitude_loss", "altitude loss z_N", d.altitude_loss,
+                       p.max_altitude_loss, "<=", "length"))
+    if p.final_altitude is not None:
+        add(Constraint("final_altitude", "final altitude ALT_0 - z_N", d.final_altitude,
+                       p.final_altitude, ">=", "length"))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# The procedure
+# ---------------------------------------------------------------------------
+
+
+def _bisect(fn, lo, hi, tol=1e-13, iters=200):
+    """Root of a monotone function on [lo, hi] by bisection (fn(lo), fn(hi) of opposite sign)."""
+    flo = fn(lo)
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        fm = fn(mid)
+        if (fm > 0) == (flo > 0):
+            lo, flo = mid, fm
+        else:
+            hi = mid
+        if hi - lo <= tol * max(1.0, abs(hi)):
+            break
+    return 0.5 * (lo + hi)
+
+
+def _final_q_load_limited(problem, q0, alphas):
+    """q_DRN of load-limited stages (Appendix product q0 K1...KN)."""
+    p = problem
+    q = q0
+    for a, xs in zip(alphas, p.shock_factors(len(alphas))):
+        q = q * staging.decay_factor(a, q, p.weight, p.design_limit_load, xs, p.payload_drag_area)
+    return q
+
+
+def _solve_equal_alpha(problem, q0, stages):
+    """Equal alpha that takes load-limited stages from q0 exactly to q_F."""
+    p = problem
+    xs = _uniform_xs(p, stages)
+    if p.payload_drag_area == 0.0 and xs is not None:
+        return float(staging.equal_alpha(q0, p.final_q, stages, p.weight, xs, p.design_limit_load))
+    target = math.log(p.final_q)
+    return _bisect(lambda a: math.log(_final_q_load_limited(p, q0, [a] * stages)) - target,
+                   0.0, 1.0 - 1e-15)
+
+
+def _alphas_from_options(problem, stages):
+    """The designer's alpha list, with None where it is still to be solved."""
+    opt = problem.design
+    a = opt.alpha
+    if a is None:
+        alphas = [None] * stages
+    elif isinstance(a, tuple):
+        expected = (stages - 1, stages) if opt.last_alpha is not None else (stages,)
+        if len(a) not in expected:
+            raise ProblemError("[design] alpha", list(a),
+                               f"give one alpha or one per stage ({stages} stages"
+                               + (", or one per reefed stage when last_alpha is set)"
+                                  if opt.last_alpha is not None else ")"), problem.source)
+        alphas = list(a) + ([None] if len(a) == stages - 1 else [])
+    else:
+        alphas = [a] * stages
+    if opt.last_alpha == "final":
+        alphas[-1] = "final"
+    elif opt.last_alpha is not None:
+        alphas[-1] = opt.last_alpha
+    return alphas
+
+
+def design(problem: Problem, stages: int | None = None) -> Design:
+    """Carry out the report's design procedure (Section IV) on ``problem``.
+
+    Parameters
+    ----------
+    problem : Problem
+    stages : int, optional
+        Operating stages N; overrides ``[design] operating_stages``. Default: the fewest
+        that reach q_F (Eq. 20, or the Appendix iteration with payload drag).
+
+    Returns
+    -------
+    Design
+        Feasible or not; never raises for an infeasible problem (that is an answer).
+    """
+    p = problem
+    opt = p.design
+    notes, diagnosis = [], []
+    n_real, n_min, note = minimum_operating_stages(p)
+    notes.append(note)
+    if n_min == 0:
+        raise ProblemError("[limits] design_limit_load", p.design_limit_load,
+                           f"W_T X_S = {p.weight * max(p.shock_factors(1)):g} lbf is not below DLL:"
+                           " no load-limited stage can decelerate; DLL must exceed W_T X_S",
+                           p.source)
+    n = stages or opt.operating_stages or n_min
+    if opt.operating_stages and not stages:
+        notes.append(f"N = {n} chosen by the designer ([design] operating_stages)")
+    if opt.stages_per_parachute is not None and sum(opt.stages_per_parachute) != n:
+        if stages is None and opt.operating_stages is None:
+            n = sum(opt.stages_per_parachute)
+    if isinstance(opt.drag_areas, tuple) and len(opt.drag_areas) != n:
+        if stages is None and opt.operating_stages is None:
+            n = len(opt.drag_areas)
+        else:
+            raise ProblemError("[design] drag_areas", list(opt.drag_areas),
+                               f"give one drag area per operating stage ({n})", p.source)
+    if p.max_operating_stages is not None and n_min > p.max_operating_stages:
+        diagnosis += _too_many_stages(p, n_real, n_min)
+    alphas = _alphas_from_options(p, n)
+    q0 = p.deployment_q
+    areas = None
+    method = "equal alpha" if opt.alpha is None else "designer's alpha"
+
+    if opt.drag_areas == "load":
+        if opt.deployment_q == "alpha":
+            numeric = [a for a in alphas if isinstance(a, float)]
+            if len(numeric) != n:
+                raise ProblemError("[design] last_alpha", opt.last_alpha,
+                                   'deployment_q = "alpha" needs a number for every alpha '
+                                   '(last_alpha cannot be "final")', p.source)
+            q0 = _q0_for_final(p, alphas)
+            notes.append(f"q0 backed off to {q0:.2f} psf so that alphas "
+                         f"{', '.join(f'{a:g}' for a in alphas)} reach q_F = {p.final_q:g} psf "
+                         "(Eq. 19 solved for q0)")
+        elif opt.deployment_q == "final_drag_area":
+            reefed = alphas[:-1]
+            if any(not isinstance(a, float) for a in reefed):
+                raise ProblemError("[design] alpha", opt.alpha,
+                                   'deployment_q = "final_drag_area" needs the alphas of the '
+                                   "reefed stages", p.source)
+            q0 = _q0_for_last_area(p, reefed, p.final_drag_area)
+            areas = [None] * (n - 1) + [p.final_drag_area]
+            notes.append(f"q0 backed off to {q0:.2f} psf so that the last stage is the existing "
+                         f"{p.final_drag_area:g} ft^2 canopy (Eq. 16 solved for q0)")
+        if all(a is None for a in alphas):
+            a = _solve_equal_alpha(p, q0, n)
+            alphas = [a] * n
+            notes.append(f"equal alpha = {a:.4f} from Eq. (19) with N = {n}")
+        if alphas[-1] in ("final", None):
+            seq = staging.stage_sequence(q0, [a if isinstance(a, float) else 0.5 for a in alphas],
+                                         p.weight, p.design_limit_load, p.shock_factors(n),
+                                         p.density, p.gravity, p.payload_drag_area, areas)
+            a_n = float(staging.alpha_for_final_q(seq.q_start[-1], seq.q_terminal[-1], p.final_q))
+            alphas[-1] = a_n
+            notes.append(f"last alpha_N = {a_n:.5f}, solved so that q_DRN = q_F "
+                         "(Eqs. 12 and 18 solved for the last alpha)")
+        if any(a is None for a in alphas):  # pragma: no cover - guarded by option checks
+            raise AssertionError(alphas)
+    else:
+        if opt.drag_areas == "dar":
+            areas = _dar_limited_areas(p, q0, n)
+            notes.append(
+                f"DAR-limited drag areas: stage 1 load-limited {areas[0]:.3f} ft^2, last stage "
+                f"{areas[0]:.3f}/{p.min_drag_area_ratio:g} = {areas[-1]:.3f} ft^2 (Sec. IV.C)")
+        else:
+            areas = list(opt.drag_areas)
+            notes.append("drag areas chosen by the designer ([design] drag_areas)")
+        alphas = _alphas_for_areas(p, q0, areas, alphas, notes)
+        method = "DAR-limited" if opt.drag_areas == "dar" else "designer's drag areas"
+    d = evaluate(p, q0, alphas, areas, opt.stages_per_parachute, notes, method)
+    d.required_stages, d.minimum_stages = n_real, n_min
+    d.diagnosis = diagnosis + _diagnose(d)
+    return d
+
+
+def _q0_for_final(p, alphas):
+    """q0 that load-limited stages with ``alphas`` take exactly to q_F."""
+    xs = _uniform_xs(p, len(alphas))
+    if p.payload_drag_area == 0.0 and xs is not None:
+        return float(staging.deployment_q_for_alphas(p.final_q, alphas, p.weight, xs,
+                                                     p.design_limit_load))
+    target = math.log(p.final_q)
+    return math.exp(_bisect(
+        lambda lq: math.log(_final_q_load_limited(p, math.exp(lq), alphas)) - target,
+        math.log(p.final_q), math.log(p.final_q) + 60.0))
+
+
+def _q0_for_last_area(p, reefed_alphas, area):
+    """q0 whose reefed stages open the last stage with load-limited area ``area``."""
+    n = len(reefed_alphas) + 1
+    xs_last = p.shock_factors(n)[-1]
+    q_open = p.design_limit_load / (xs_last * area + p.payload_drag_area)  # Eq. (16)/(Appendix)
+    if not reefed_alphas:
+        return q_open
+    target = math.log(q_open)
+    return math.exp(_bisect(
+        lambda lq: math.log(_final_q_load_limited(p, math.exp(lq), reefed_alphas)) - target,
+        math.log(q_open), math.log(q_open) + 60.0))
+
+
+def _dar_limited_areas(p, q0, n):
+    if p.min_drag_area_ratio is None:
+        raise ProblemError('[design] drag_areas', "dar",
+                           "needs [limits] min_drag_area_ratio", p.source)
+    first = float(staging.load_limited_drag_area(q0, p.design_limit_load, p.shock_factors(n)[0],
+                                                 p.payload_drag_area))
+    last = first / p.min_drag_area_ratio
+    if p.final_drag_area is not None:
+        last = min(last, p.final_drag_area)
+    if n == 1:
+        return [first]
+    return [first * (last / first) ** (k / (n - 1)) for k in range(n)]
+
+
+def _alphas_for_areas(p, q0, areas, alphas, notes):
+    """Alphas when drag areas are fixed: disreef at the next stage's load limit."""
+    n = len(areas)
+    xs = p.shock_factors(n)
+    out, q = [], q0
+    for k in range(n):
+        qt = float(staging.terminal_q(p.weight, areas[k], p.payload_drag_area))
+        given = alphas[k]
+        if isinstance(given, float):
+            a = given
+        elif k < n - 1:
+            q_next = p.design_limit_load / (xs[k + 1] * areas[k + 1] + p.payload_drag_area)
+            a = float(staging.alpha_from_q(q, qt, q_next))
+            notes.append(f"alpha_{k + 1} = {a:.4f}: disreef at q = {q_next:.2f} psf, where stage "
+                         f"{k + 2} opens at the design limit load")
+        else:
+            a = float(staging.alpha_for_final_q(q, qt, p.final_q))
+            notes.append(f"alpha_{k + 1} = {a:.4f}, solved so that q_DRN = q_F")
+        out.append(a)
+        q = float(staging.disreef_q(q, qt, a))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Diagnosis: what would have to change
+# ---------------------------------------------------------------------------
+
+
+def _too_many_stages(p, n_real, n_min):
+    nmax = p.max_operating_stages
+    xs = p.uniform_shock_factor or max(p.shock_factor)
+    lines = [f"staging: q_F = {p.final_q:g} psf needs at least {n_min} operating stages "
+             f"(N = {n_real:.2f}) but max_operating_stages = {nmax}"]
+    if p.payload_drag_area == 0.0:
+        beta = p.weight * xs / p.design_limit_load
+        q0_max = p.final_q / beta**nmax
+        need_beta = (p.final_q / p.deployment_q) ** (1.0 / nmax)
+        lines.append(
+            f"with {nmax} stages (alpha -> 1): q0 at most {q0_max:.1f} psf, or W_T at most "
+            f"{need_beta * p.design_limit_load / xs:.0f} lbf, or DLL at least "
+            f"{p.weight * xs / need_beta:.0f} lbf, or q_F at least "
+            f"{p.deployment_q * beta**nmax:.1f} psf")
+    return lines
+
+
+def _diagnose(d: Design) -> list:
+    out = []
+    p = d.problem
+    failed = {c.name for c in d.constraints if not c.met}
+    scalable = {"max_cutter_time": 0.5, "max_time": 0.5, "max_altitude_loss": 1.0}
+    # dt ~ sqrt(q0) and dz ~ q0 at fixed alphas with load-limited areas and no payload drag
+    if (p.payload_drag_area == 0.0 and p.design.drag_areas == "load"
+            and p.design.deployment_q != "final_drag_area"):
+        for c in d.constraints:
+            if c.name in scalable and not c.met:
+                q_max = d.q0 * (c.limit / c.value) ** (1.0 / scalable[c.name])
+                out.append(f"{c.description}: with the same alphas, q0 at most {q_max:.1f} psf "
+                           "meets it (time scales as sqrt(q0), altitude as q0)")
+    if "final_q" in failed:
+        out.append("the last stage does not reach q_F: raise its alpha (last_alpha = \"final\") "
+                   "or add a stage")
+    if "min_drag_area_ratio" in failed or "parachute_stages" in failed:
+        out.append("drag area ratio: add a parachute stage (stages_per_parachute), or limit the "
+                   "last drag area by the DAR (drag_areas = \"dar\")")
+    if failed & {"max_cutter_time", "max_time", "max_altitude_loss", "final_altitude"}:
+        out.append("for the best alphas and the largest q0 that meet every constraint run "
+                   "`recopt optimize` (e.g. --objective q0)")
+    return out
+
+
+# ---------------------------------------------------------------------------
+# The table over N (Sec. IV.B)
+# ---------------------------------------------------------------------------
+
+
+def stage_count_table(problem: Problem, max_stages: int | None = None) -> list:
+    """Equal-alpha designs for every N from the fewest possible up to ``max_stages``.
+
+    Each row: N, alpha, t_F, z_F, N_m (Eq. 30), M (Eq. 33a) and the design itself; the
+    last row is the ideal N -> infinity limit (Sec. IV.B), with alpha = 0.
+    """
+    p = problem
+    _, n_min, _ = minimum_operating_stages(p)
+    top = max_stages or p.max_operating_stages or 10
+    top = max(top, n_min)
+    xs = p.uniform_shock_factor or max(p.shock_factor)
+    rows = []
+    base = p.with_design(alpha=None, last_alpha=None, deployment_q="given", drag_areas="load",
+                         stages_per_parachute=None, operating_stages=None)
+    for n in range(n_min, top + 1):
+        d = design(base, stages=n)
+        a = d.stages.alpha[0]
+        row = {"N": n, "alpha": a, "t_F": d.total_time, "z_F": d.altitude_loss, "design": d}
+        if p.min_drag_area_ratio is not None and p.payload_drag_area == 0.0:
+            row["N_m"] = float(staging.max_stages_per_parachute(
+                p.min_drag_area_ratio, a, p.weight, xs, p.design_limit_load))
+            row["M"] = float(staging.min_parachute_stages_from_q(
+                p.deployment_q, p.final_q, p.min_drag_area_ratio, a, p.weight, xs,
+                p.design_limit_load))
+        else:
+            row["N_m"] = max(d.stages_per_parachute)
+            row["M"] = d.parachute_stages
+        rows.append(row)
+    ideal = {"N": math.inf, "alpha": 0.0,
+             "t_F": float(staging.ideal_time(p.deployment_q, p.final_q, p.weight,
+                                             p.design_limit_load, xs, p.density, p.gravity,
+                                             p.payload_drag_area)),
+             "z_F": float(staging.ideal_altitude_loss(p.deployment_q, p.final_q, p.weight,
+                                                      p.design_limit_load, xs, p.density,
+                                                      p.gravity, p.payload_drag_area)),
+             "N_m": math.inf, "M": float("nan"), "design": None}
+    if p.min_drag_area_ratio is not None and p.payload_drag_area == 0.0:
+        ideal["M"] = float(staging.min_parachute_stages_from_q(
+            p.deployment_q, p.final_q, p.min_drag_area_ratio, 0.0, p.weight, xs,
+            p.design_limit_load))
+    rows.append(ideal)
+    return rows

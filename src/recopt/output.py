@@ -1,0 +1,254 @@
+"""Printing and JSON: tables with units, constraint verdicts, the ideal limits.
+
+Kept apart from the model (RocketPy's prints/ and plots/): the design objects know
+nothing about formatting. ``units="si"`` converts at this boundary only.
+"""
+
+from __future__ import annotations
+
+import math
+
+from recopt.units import label, to_si
+
+__all__ = ["format_table", "design_to_dict", "render_design", "render_stage_count_table",
+           "stage_count_table_to_list"]
+
+# JSON stage keys -> unit kind
+_STAGE_KEYS = {
+    "alpha": "dimensionless",
+    "drag_area": "area",
+    "q_start": "pressure",
+    "q_terminal": "pressure",
+    "q_disreef": "pressure",
+    "load": "force",
+    "dt": "time",
+    "t": "time",
+    "dz": "length",
+    "z": "length",
+    "cutter_delay": "time",
+}
+
+
+def _conv(value, kind, units):
+    if value is None:
+        return None
+    return float(to_si(value, kind)) if units == "si" else float(value)
+
+
+def format_table(headers, rows, aligns=None) -> str:
+    """Plain-text table: ``headers`` (list of str), ``rows`` (list of lists of str)."""
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h)
+              for i, h in enumerate(headers)]
+    aligns = aligns or ["r"] * len(headers)
+
+    def line(cells):
+        return "  ".join(c.rjust(w) if a == "r" else c.ljust(w)
+                         for c, w, a in zip(cells, widths, aligns)).rstrip()
+
+    out = [line(headers), line(["-" * w for w in widths])]
+    out += [line(r) for r in rows]
+    return "\n".join(out)
+
+
+def _fmt(value, digits):
+    if value is None:
+        return "-"
+    if isinstance(value, float) and (math.isinf(value) or math.isnan(value)):
+        return "inf" if value == math.inf else "-"
+    return f"{value:,.{digits}f}"
+
+
+def design_to_dict(design, units: str = "report") -> dict:
+    """The JSON object of ``recopt design --json`` (report units unless ``units='si'``)."""
+    d = design
+    p = d.problem
+    stages = []
+    for row in d.rows():
+        item = {"stage": row["stage"], "parachute": row["parachute"]}
+        for key, kind in _STAGE_KEYS.items():
+            item[key] = _conv(row[key], kind, units)
+        stages.append(item)
+    return {
+        "problem": p.name,
+        "source": p.source,
+        "units": units,
+        "method": d.method,
+        "q0": _conv(d.q0, "pressure", units),
+        "weight": _conv(p.weight, "force", units),
+        "density": _conv(p.density, "density", units),
+        "gravity": _conv(p.gravity, "acceleration", units),
+        "feasible": d.feasible,
+        "violations": d.violations,
+        "diagnosis": d.diagnosis,
+        "operating_stages": d.operating_stages,
+        "parachute_stages": d.parachute_stages,
+        "stages_per_parachute": d.stages_per_parachute,
+        "minimum_operating_stages": d.minimum_stages,
+        "required_operating_stages": (None if math.isnan(d.required_stages)
+                                      else d.required_stages),
+        "total_time": _conv(d.total_time, "time", units),
+        "altitude_loss": _conv(d.altitude_loss, "length", units),
+        "final_q": _conv(d.final_q, "pressure", units),
+        "final_altitude": _conv(d.final_altitude, "length", units),
+        "cutter_time": _conv(d.cutter_time, "time", units),
+        "ideal": {
+            "time": _conv(d.ideal_time, "time", units),
+            "altitude_loss": _conv(d.ideal_altitude_loss, "length", units),
+        },
+        "constraints": [
+            {**c.to_dict(),
+             "value": _conv(c.value, c.kind, units),
+             "limit": _conv(c.limit, c.kind, units),
+             "margin": _conv(c.margin, c.kind, units),
+             "unit": label(c.kind, units)}
+            for c in d.constraints
+        ],
+        "notes": d.notes,
+        "stages": stages,
+    }
+
+
+_COLUMNS = [  # key, header, unit kind, digits
+    ("stage", "stage", None, 0),
+    ("parachute", "chute", None, 0),
+    ("alpha", "alpha", None, 4),
+    ("drag_area", "CDS", "area", 2),
+    ("q_start", "q start", "pressure", 1),
+    ("q_terminal", "q term", "pressure", 1),
+    ("q_disreef", "q disreef", "pressure", 1),
+    ("load", "load", "force", 0),
+    ("dt", "dt", "time", 2),
+    ("t", "t", "time", 2),
+    ("dz", "dz", "length", 0),
+    ("z", "z", "length", 0),
+]
+
+
+def render_stage_rows(rows, units="report") -> str:
+    """Stage table text from ``Design.rows()``-like dicts."""
+    si_digits = {"area": 3, "pressure": 0, "force": 0, "length": 1}
+    headers = []
+    for key, head, kind, _ in _COLUMNS:
+        headers.append(head if kind is None else f"{head} [{label(kind, units)}]")
+    body = []
+    for row in rows:
+        cells = []
+        for key, _, kind, digits in _COLUMNS:
+            v = row[key]
+            if kind is not None:
+                v = _conv(v, kind, units)
+                if units == "si":
+                    digits = si_digits.get(kind, digits)
+            cells.append(str(v) if digits == 0 and key in ("stage", "parachute")
+                         else _fmt(v, digits))
+        body.append(cells)
+    return format_table(headers, body)
+
+
+def render_design(design, units: str = "report") -> str:
+    """The text ``recopt design`` prints."""
+    d = design
+    p = d.problem
+    u = lambda kind: label(kind, units)  # noqa: E731
+    c = lambda v, kind: _conv(v, kind, units)  # noqa: E731
+    lines = [f"recopt design: {p.name}" + (f"  ({p.source})" if p.source else ""), ""]
+    lines.append(
+        f"q0 = {c(d.q0, 'pressure'):,.2f} {u('pressure')}   W_T = {c(p.weight, 'force'):,.0f} "
+        f"{u('force')}   DLL = {c(p.design_limit_load, 'force'):,.0f} {u('force')}   "
+        f"rho = {c(p.density, 'density'):.6g} {u('density')}   g = "
+        f"{c(p.gravity, 'acceleration'):.4g} {u('acceleration')}")
+    lines.append(
+        f"N = {d.operating_stages} operating stages, M = {d.parachute_stages} parachute "
+        f"stage(s) (N_m = {', '.join(map(str, d.stages_per_parachute))}); method: {d.method}")
+    lines.append("")
+    lines.append(render_stage_rows(d.rows(), units))
+    lines.append("")
+    delays = [(i + 1, x) for i, x in enumerate(d.cutter_delays) if x is not None]
+    if delays:
+        lines.append("reefing cutter delays: " + ", ".join(
+            f"stage {n}: {x:.2f} s" for n, x in delays))
+    lines.append(
+        f"total time t_N = {d.total_time:.2f} s   altitude loss z_N = "
+        f"{c(d.altitude_loss, 'length'):,.0f} {u('length')}   final q = "
+        f"{c(d.final_q, 'pressure'):,.2f} {u('pressure')}")
+    lines.append(
+        f"ideal (N -> infinity, Sec. IV.B): t_min = {d.ideal_time:.2f} s, z_min = "
+        f"{c(d.ideal_altitude_loss, 'length'):,.0f} {u('length')}")
+    lines.append("")
+    lines.append("constraints:")
+    rows = []
+    hidden = 0
+    for con in d.constraints:
+        if con.name in ("alpha", "alpha_min") and con.met:
+            hidden += 1
+            continue
+        unit = label(con.kind, units)
+        unit = "" if unit == "-" else f" {unit}"
+        digits = 4 if con.kind == "dimensionless" else 2
+        rows.append([
+            "ok" if con.met else "VIOLATED",
+            con.description,
+            f"{c(con.value, con.kind):,.{digits}f}{unit}",
+            con.sense,
+            f"{c(con.limit, con.kind):,.{digits}f}{unit}",
+            f"{c(con.margin, con.kind):+,.{digits}f}{unit}",
+        ])
+    lines.append(format_table(["", "constraint", "value", "", "limit", "margin"], rows,
+                              ["l", "l", "r", "l", "r", "r"]))
+    if hidden:
+        lines.append("ok  every alpha lies in [0, 1)")
+    lines.append("")
+    if d.feasible:
+        lines.append("FEASIBLE: the design meets every constraint.")
+    else:
+        lines.append(f"INFEASIBLE: {len(d.violations)} constraint(s) violated:")
+        lines += [f"  - {v}" for v in d.violations]
+        if d.diagnosis:
+            lines.append("what would have to change:")
+            lines += [f"  - {x}" for x in d.diagnosis]
+    if d.notes:
+        lines.append("")
+        lines.append("procedure:")
+        lines += [f"  - {x}" for x in d.notes]
+    return "\n".join(lines)
+
+
+def stage_count_table_to_list(rows, units="report") -> list:
+    """JSON rows of the table over N (the design objects dropped)."""
+    out = []
+    for r in rows:
+        out.append({
+            "N": None if math.isinf(r["N"]) else r["N"],
+            "alpha": r["alpha"],
+            "t_F": _conv(r["t_F"], "time", units),
+            "z_F": _conv(r["z_F"], "length", units),
+            "N_m": None if math.isinf(r["N_m"]) else r["N_m"],
+            "M": None if (isinstance(r["M"], float) and math.isnan(r["M"])) else r["M"],
+            "feasible": None if r["design"] is None else r["design"].feasible,
+        })
+    return out
+
+
+def render_stage_count_table(problem, rows, units="report") -> str:
+    """The report's table of N, alpha, t_F, z_F, N_m, M (Sec. IV.B)."""
+    u = lambda kind: label(kind, units)  # noqa: E731
+    body = []
+    for r in rows:
+        body.append([
+            "inf" if math.isinf(r["N"]) else str(r["N"]),
+            f"{r['alpha']:.4f}",
+            f"{_conv(r['t_F'], 'time', units):.2f}",
+            f"{_conv(r['z_F'], 'length', units):,.0f}",
+            "inf" if math.isinf(r["N_m"]) else f"< {r['N_m']:.2f}",
+            "-" if isinstance(r["M"], float) and math.isnan(r["M"]) else f"> {r['M']:.2f}",
+            "-" if r["design"] is None else ("yes" if r["design"].feasible else "no"),
+        ])
+    head = ["N", "alpha", f"t_F [{u('time')}]", f"z_F [{u('length')}]", "N_m (Eq. 30)",
+            "M (Eq. 33a)", "feasible"]
+    text = [f"recopt design --stages all: {problem.name}", "",
+            format_table(head, body), "",
+            "alpha: equal alpha that reaches q_F exactly (Eq. 19); t_F, z_F: Eqs. (59), (61);",
+            "N_m: most operating stages one parachute stage may hold, Eq. (30) with its '+ 1'",
+            "(the report's printed column omits it); M: fewest parachute stages, Eq. (33a);",
+            "inf: the ideal N -> infinity limit of Sec. IV.B (constant force DLL/X_S - W_T)."]
+    return "\n".join(text)

@@ -1,0 +1,477 @@
+"""Problem files: read, validate, convert units once.
+
+A problem file (TOML) holds the report's initial conditions, final conditions,
+operating constraints and assumptions, and optionally the designer's own choices in
+``[design]``. Every quantity is a bare number in the report's units or a string with
+units that pint reads. Anything wrong raises :class:`ProblemError`, which names the
+key, the value and what is allowed.
+
+Keys (report symbol in brackets)::
+
+    [deployment]  dynamic_pressure (q0), weight (W_T), altitude (ALT_0)
+    [final]       dynamic_pressure (q_F, upper bound), altitude (ALT_F, lower bound)
+    [limits]      design_limit_load (DLL), max_operating_stages (N), max_parachute_stages (M),
+                  min_drag_area_ratio (DAR_min_a), max_cutter_time (t_DR(N-1)),
+                  max_time (t_F), max_altitude_loss (z_N)
+    [parachute]   shock_factor (X_S; one number or one per stage), payload_drag_area
+                  ((C_D S)_M/S), final_drag_area (an existing full-open canopy)
+    [atmosphere]  density (a value or "mean"), gravity
+    [design]      see DESIGN_KEYS
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from recopt.units import UnitError, parse_quantity
+
+__all__ = [
+    "Problem",
+    "DesignOptions",
+    "ProblemError",
+    "load_problem",
+    "problem_from_dict",
+    "apply_overrides",
+    "parse_override",
+    "SCHEMA",
+    "DESIGN_KEYS",
+    "STANDARD_GRAVITY",
+]
+
+STANDARD_GRAVITY = 32.17405  #: ft/s^2 (9.80665 m/s^2)
+
+
+class ProblemError(ValueError):
+    """Bad input in a problem: names the key, the value and what is allowed."""
+
+    def __init__(self, key: str, value, allowed: str, source: str | None = None):
+        self.key, self.value, self.allowed, self.source = key, value, allowed, source
+        where = f"{source}: " if source else ""
+        super().__init__(f"{where}{key} = {value!r}: {allowed}")
+
+
+# table -> key -> (kind, required, description with units)
+SCHEMA = {
+    "deployment": {
+        "dynamic_pressure": ("pressure", True, "q0, deployment dynamic pressure [psf]"),
+        "weight": ("force", True, "W_T, total system weight [lbf]"),
+        "altitude": ("length", True, "ALT_0, deployment altitude [ft]"),
+    },
+    "final": {
+        "dynamic_pressure": ("pressure", True, "q_F, highest allowed final dynamic pressure [psf]"),
+        "altitude": ("length", False, "ALT_F, lowest allowed final altitude [ft]"),
+    },
+    "limits": {
+        "design_limit_load": ("force", True, "DLL, design limit load [lbf]"),
+        "max_operating_stages": ("count", False, "N, most operating stages allowed"),
+        "max_parachute_stages": ("count", False, "M, most parachute stages allowed"),
+        "min_drag_area_ratio": ("ratio", False, "DAR_min_a, smallest reefed/full drag area ratio"),
+        "max_cutter_time": ("time", False, "t_DR(N-1), longest reefing cutter delay [s]"),
+        "max_time": ("time", False, "t_F, longest total operating time [s]"),
+        "max_altitude_loss": ("length", False, "z_N, largest altitude loss [ft]"),
+    },
+    "parachute": {
+        "shock_factor": ("shock", False, "X_S, opening shock factor (one or one per stage)"),
+        "payload_drag_area": ("area", False, "(C_D S)_M/S, payload drag area [ft^2]"),
+        "final_drag_area": ("area", False, "full-open drag area of an existing canopy [ft^2]"),
+    },
+    "atmosphere": {
+        "density": ("density_or_mean", False, 'rho [slug/ft^3], or "mean" of ALT_0 and ALT_F'),
+        "gravity": ("acceleration", False, "g [ft/s^2], default 32.174"),
+    },
+    "design": {},  # filled below
+    "problem": {
+        "name": ("string", False, "a short name for tables and plots"),
+        "description": ("string", False, "free text"),
+    },
+}
+
+#: the designer's choices (the [design] table)
+DESIGN_KEYS = {
+    "operating_stages": (
+        "count",
+        False,
+        "N, the number of operating stages (default: the fewest that reach q_F)",
+    ),
+    "alpha": (
+        "alphas",
+        False,
+        "alpha of every stage: one number or one per stage (default: the equal alpha "
+        "that reaches q_F exactly, Eq. 19)",
+    ),
+    "last_alpha": (
+        "last_alpha",
+        False,
+        'alpha of the last stage: a number, or "final" to solve it so that q_DRN = q_F',
+    ),
+    "deployment_q": (
+        "choice:given,alpha,final_drag_area",
+        False,
+        'how q0 is fixed: "given" ([deployment]), "alpha" (backed off so the chosen alphas '
+        'reach q_F, Eq. 19), "final_drag_area" (backed off so the last stage is the '
+        "existing canopy, Eq. 16)",
+    ),
+    "drag_areas": (
+        "drag_areas",
+        False,
+        '"load" (load-limited, Eq. 13 / Appendix), "dar" (last stage at the DAR limit, '
+        "reefed stages disreef at the design limit load), or one area per stage [ft^2]",
+    ),
+    "stages_per_parachute": (
+        "counts",
+        False,
+        "N_m of each parachute stage (default: the fewest parachute stages the DAR allows)",
+    ),
+}
+SCHEMA["design"] = DESIGN_KEYS
+
+
+@dataclass(frozen=True)
+class DesignOptions:
+    """The designer's choices from ``[design]``; None means "the report's default"."""
+
+    operating_stages: int | None = None
+    alpha: float | tuple | None = None
+    last_alpha: float | str | None = None
+    deployment_q: str = "given"
+    drag_areas: str | tuple = "load"
+    stages_per_parachute: tuple | None = None
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A recovery-system design problem in the report's units.
+
+    Attributes carry the report's symbols; optional limits are None when absent.
+    """
+
+    deployment_q: float  #: q0 [psf]
+    weight: float  #: W_T [lbf]
+    deployment_altitude: float  #: ALT_0 [ft]
+    final_q: float  #: q_F, upper bound [psf]
+    design_limit_load: float  #: DLL [lbf]
+    density: float  #: rho [slug/ft^3]
+    gravity: float = STANDARD_GRAVITY  #: g [ft/s^2]
+    final_altitude: float | None = None  #: ALT_F, lower bound [ft]
+    max_operating_stages: int | None = None  #: N limit
+    max_parachute_stages: int | None = None  #: M limit
+    min_drag_area_ratio: float | None = None  #: DAR_min_a
+    max_cutter_time: float | None = None  #: t_DR(N-1) limit [s]
+    max_time: float | None = None  #: t_F limit [s]
+    max_altitude_loss: float | None = None  #: z_N limit [ft]
+    shock_factor: float | tuple = 1.0  #: X_S, one or per stage
+    payload_drag_area: float = 0.0  #: (C_D S)_M/S [ft^2]
+    final_drag_area: float | None = None  #: existing canopy [ft^2]
+    density_model: str = "value"  #: "value" or "mean"
+    design: DesignOptions = field(default_factory=DesignOptions)
+    name: str = ""
+    source: str | None = None  #: file it was read from
+    raw: dict = field(default_factory=dict, repr=False, compare=False)  #: the TOML data
+
+    def shock_factors(self, stages: int) -> list:
+        """X_S of each of ``stages`` stages."""
+        if isinstance(self.shock_factor, tuple):
+            if len(self.shock_factor) != stages:
+                raise ProblemError(
+                    "[parachute] shock_factor",
+                    list(self.shock_factor),
+                    f"one value per operating stage is needed: this design has {stages}",
+                    self.source,
+                )
+            return list(self.shock_factor)
+        return [self.shock_factor] * stages
+
+    @property
+    def uniform_shock_factor(self) -> float | None:
+        """X_S if it is the same for every stage, else None."""
+        xs = self.shock_factor
+        if isinstance(xs, tuple):
+            return xs[0] if all(x == xs[0] for x in xs) else None
+        return xs
+
+    def with_design(self, **changes) -> "Problem":
+        """A copy with some ``[design]`` options changed."""
+        return replace(self, design=replace(self.design, **changes))
+
+    def with_values(self, **changes) -> "Problem":
+        """A copy with some fields changed (report units)."""
+        return replace(self, **changes)
+
+
+# ---------------------------------------------------------------------------
+
+
+def _key(table, key):
+    return f"[{table}] {key}"
+
+
+def _positive(table, key, value, source, kind, unit):
+    if not (isinstance(value, float) and math.isfinite(value) and value > 0.0):
+        raise ProblemError(_key(table, key), value, f"must be a positive {kind} [{unit}]", source)
+    return value
+
+
+def _read_value(table, key, value, kind, source):
+    name = _key(table, key)
+    if kind in ("pressure", "force", "length", "area", "time", "acceleration"):
+        try:
+            return parse_quantity(value, kind)
+        except UnitError as exc:
+            raise ProblemError(name, value, f"{exc}", source) from None
+    if kind == "density_or_mean":
+        if value == "mean":
+            return "mean"
+        try:
+            return parse_quantity(value, "density")
+        except UnitError as exc:
+            raise ProblemError(name, value, f'{exc}; or "mean"', source) from None
+    if kind == "count":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ProblemError(name, value, "must be a whole number, 1 or more", source)
+        return value
+    if kind == "counts":
+        if not isinstance(value, list) or not value or any(
+            isinstance(v, bool) or not isinstance(v, int) or v < 1 for v in value
+        ):
+            raise ProblemError(name, value, "must be a list of whole numbers, 1 or more", source)
+        return tuple(value)
+    if kind == "ratio":
+        v = _number(name, value, source)
+        if not 0.0 < v <= 1.0:
+            raise ProblemError(name, value, "a drag area ratio must lie in (0, 1]", source)
+        return v
+    if kind == "shock":
+        values = value if isinstance(value, list) else [value]
+        out = []
+        for v in values:
+            x = _number(name, v, source)
+            if not (math.isfinite(x) and x >= 1.0):
+                raise ProblemError(
+                    name, value, "an opening shock factor is a number >= 1 (or a list of them)",
+                    source,
+                )
+            out.append(x)
+        if not out:
+            raise ProblemError(name, value, "give at least one shock factor", source)
+        return tuple(out) if isinstance(value, list) else out[0]
+    if kind == "alphas":
+        values = value if isinstance(value, list) else [value]
+        out = [_alpha(name, v, value, source) for v in values]
+        if not out:
+            raise ProblemError(name, value, "give at least one alpha", source)
+        return tuple(out) if isinstance(value, list) else out[0]
+    if kind == "last_alpha":
+        if value == "final":
+            return "final"
+        return _alpha(name, value, value, source, extra=' or "final"')
+    if kind.startswith("choice:"):
+        choices = kind.split(":", 1)[1].split(",")
+        if value not in choices:
+            raise ProblemError(name, value, f"must be one of {', '.join(map(repr, choices))}", source)
+        return value
+    if kind == "drag_areas":
+        if value in ("load", "dar"):
+            return value
+        if isinstance(value, list) and value:
+            out = []
+            for v in value:
+                try:
+                    a = parse_quantity(v, "area")
+                except UnitError as exc:
+                    raise ProblemError(name, value, f"{exc}", source) from None
+                out.append(_positive("design", "drag_areas", a, source, "drag area", "ft^2"))
+            return tuple(out)
+        raise ProblemError(name, value, '"load", "dar" or a list of drag areas [ft^2]', source)
+    if kind == "string":
+        if not isinstance(value, str):
+            raise ProblemError(name, value, "must be a string", source)
+        return value
+    raise AssertionError(kind)  # pragma: no cover
+
+
+def _number(name, value, source):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ProblemError(name, value, "must be a number", source)
+    return float(value)
+
+
+def _alpha(name, v, whole, source, extra=""):
+    x = _number(name, v, source) if not isinstance(v, str) else None
+    if x is None or not (0.0 <= x < 1.0):
+        raise ProblemError(name, whole, f"alpha must lie in [0, 1){extra}", source)
+    return x
+
+
+def problem_from_dict(data: dict, source: str | None = None) -> Problem:
+    """Validate a problem given as nested dicts (as read from TOML) and build it."""
+    if not isinstance(data, dict):
+        raise ProblemError("(file)", data, "a problem is a TOML document of tables", source)
+    values: dict = {}
+    for table, content in data.items():
+        if table not in SCHEMA:
+            raise ProblemError(
+                f"[{table}]", "(table)",
+                f"unknown table; allowed tables: {', '.join('[' + t + ']' for t in SCHEMA)}",
+                source,
+            )
+        if not isinstance(content, dict):
+            raise ProblemError(f"[{table}]", content, "must be a table of keys", source)
+        for key, value in content.items():
+            if key not in SCHEMA[table]:
+                allowed = ", ".join(SCHEMA[table])
+                raise ProblemError(
+                    _key(table, key), value, f"unknown key; allowed in [{table}]: {allowed}", source
+                )
+            kind = SCHEMA[table][key][0]
+            values[(table, key)] = _read_value(table, key, value, kind, source)
+    for table, keys in SCHEMA.items():
+        for key, (_, required, description) in keys.items():
+            if required and (table, key) not in values:
+                raise ProblemError(_key(table, key), "(missing)", f"required: {description}", source)
+
+    def get(table, key, default=None):
+        return values.get((table, key), default)
+
+    q0 = _positive("deployment", "dynamic_pressure", get("deployment", "dynamic_pressure"),
+                   source, "dynamic pressure", "psf")
+    weight = _positive("deployment", "weight", get("deployment", "weight"), source, "weight", "lbf")
+    dll = _positive("limits", "design_limit_load", get("limits", "design_limit_load"), source,
+                    "load", "lbf")
+    qf = _positive("final", "dynamic_pressure", get("final", "dynamic_pressure"), source,
+                   "dynamic pressure", "psf")
+    if qf >= q0:
+        raise ProblemError(
+            "[final] dynamic_pressure", qf,
+            f"q_F must be below the deployment q0 = {q0:g} psf (a recovery system decelerates)",
+            source,
+        )
+    alt0 = get("deployment", "altitude")
+    altf = get("final", "altitude")
+    if altf is not None and altf >= alt0:
+        raise ProblemError(
+            "[final] altitude", altf,
+            f"ALT_F must be below the deployment altitude ALT_0 = {alt0:g} ft", source,
+        )
+    for key, kind, unit in (("max_cutter_time", "time", "s"), ("max_time", "time", "s"),
+                            ("max_altitude_loss", "altitude loss", "ft")):
+        if get("limits", key) is not None:
+            _positive("limits", key, get("limits", key), source, kind, unit)
+    payload = get("parachute", "payload_drag_area", 0.0)
+    if not (math.isfinite(payload) and payload >= 0.0):
+        raise ProblemError("[parachute] payload_drag_area", payload,
+                           "must be zero or a positive area [ft^2]", source)
+    final_area = get("parachute", "final_drag_area")
+    if final_area is not None:
+        _positive("parachute", "final_drag_area", final_area, source, "drag area", "ft^2")
+    gravity = get("atmosphere", "gravity", STANDARD_GRAVITY)
+    _positive("atmosphere", "gravity", gravity, source, "acceleration", "ft/s^2")
+
+    density = get("atmosphere", "density", "mean")
+    model = "value"
+    if density == "mean":
+        from recopt.atmosphere import mean_density
+
+        model = "mean"
+        if altf is None:
+            raise ProblemError(
+                "[atmosphere] density", "mean",
+                '"mean" needs [final] altitude (ALT_F); give it, or give the density', source,
+            )
+        if alt0 > 282000.0 or altf < -16000.0:
+            raise ProblemError("[deployment] altitude", alt0,
+                               "the standard atmosphere covers -16,000 to 282,000 ft", source)
+        density = float(mean_density(alt0, altf))
+    else:
+        _positive("atmosphere", "density", density, source, "density", "slug/ft^3")
+
+    design = DesignOptions(
+        operating_stages=get("design", "operating_stages"),
+        alpha=get("design", "alpha"),
+        last_alpha=get("design", "last_alpha"),
+        deployment_q=get("design", "deployment_q", "given"),
+        drag_areas=get("design", "drag_areas", "load"),
+        stages_per_parachute=get("design", "stages_per_parachute"),
+    )
+    if design.deployment_q == "final_drag_area" and final_area is None:
+        raise ProblemError('[design] deployment_q', "final_drag_area",
+                           "needs [parachute] final_drag_area (the existing canopy)", source)
+    if design.deployment_q == "alpha" and design.alpha is None:
+        raise ProblemError('[design] deployment_q', "alpha",
+                           "needs [design] alpha (the alphas that fix q0)", source)
+    name = get("problem", "name") or (Path(source).stem if source else "problem")
+    return Problem(
+        deployment_q=q0,
+        weight=weight,
+        deployment_altitude=alt0,
+        final_q=qf,
+        design_limit_load=dll,
+        density=density,
+        gravity=gravity,
+        final_altitude=altf,
+        max_operating_stages=get("limits", "max_operating_stages"),
+        max_parachute_stages=get("limits", "max_parachute_stages"),
+        min_drag_area_ratio=get("limits", "min_drag_area_ratio"),
+        max_cutter_time=get("limits", "max_cutter_time"),
+        max_time=get("limits", "max_time"),
+        max_altitude_loss=get("limits", "max_altitude_loss"),
+        shock_factor=get("parachute", "shock_factor", 1.0),
+        payload_drag_area=payload,
+        final_drag_area=final_area,
+        density_model=model,
+        design=design,
+        name=name,
+        source=source,
+        raw=copy.deepcopy(data),
+    )
+
+
+def parse_override(text: str):
+    """Split ``"table.key=value"`` into ("table", "key", value); value read as TOML."""
+    if "=" not in text or "." not in text.split("=", 1)[0]:
+        raise ProblemError("--set", text, 'write TABLE.KEY=VALUE, e.g. design.alpha=0.8', None)
+    path, literal = text.split("=", 1)
+    table, key = path.strip().split(".", 1)
+    try:
+        value = tomllib.loads(f"v = {literal.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = literal.strip()  # a bare word such as final or mean
+    return table.strip(), key.strip(), value
+
+
+def apply_overrides(data: dict, overrides) -> dict:
+    """A copy of problem ``data`` with ``(table, key, value)`` overrides applied."""
+    out = copy.deepcopy(data)
+    for table, key, value in overrides:
+        out.setdefault(table, {})
+        if not isinstance(out[table], dict):
+            raise ProblemError(f"[{table}]", out[table], "must be a table of keys", None)
+        out[table][key] = value
+    return out
+
+
+def load_problem(path, overrides=()) -> Problem:
+    """Read a problem file (TOML) and validate it.
+
+    Parameters
+    ----------
+    path : str or Path
+        The problem file.
+    overrides : iterable of (table, key, value) or "table.key=value" strings
+        Changes applied to the file's data before validation (the CLI's ``--set``).
+    """
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ProblemError("(file)", source, f"cannot be read: {exc.strerror}", None) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError("(file)", source, f"is not valid TOML: {exc}", None) from None
+    parsed = [parse_override(o) if isinstance(o, str) else o for o in overrides]
+    return problem_from_dict(apply_overrides(data, parsed), source=source)
