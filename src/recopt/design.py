@@ -297,12 +297,16 @@ def minimum_operating_stages(problem: Problem) -> tuple:
 # ---------------------------------------------------------------------------
 
 
-def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachute=None) -> list:
+def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachute=None,
+                            max_parachute_stages=None) -> list:
     """Parachute stage (1-based) of each operating stage.
 
     With ``stages_per_parachute`` given, stages are assigned in order; otherwise as many
     consecutive stages as the DAR allows share a parachute (greedy, which gives the
-    fewest parachute stages for increasing drag areas; Eqs. 25-33).
+    fewest parachute stages for increasing drag areas; Eqs. 25-33). If that needs more
+    than ``max_parachute_stages``, the last allowed parachute stage takes all remaining
+    operating stages (and the DAR check then reports the violation, as the report's
+    single-parachute examples do).
     """
     n = len(drag_areas)
     if stages_per_parachute is not None:
@@ -320,6 +324,8 @@ def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachut
             m += 1
             first = area
         out.append(m)
+    if max_parachute_stages is not None and m > max_parachute_stages:
+        out = [min(c, max_parachute_stages) for c in out]
     return out
 
 
@@ -352,7 +358,8 @@ def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute
     if stages_per_parachute is not None and sum(stages_per_parachute) != n:
         raise ProblemError("[design] stages_per_parachute", list(stages_per_parachute),
                            f"must add up to the {n} operating stages", p.source)
-    chute = assign_parachute_stages(seq.drag_area, p.min_drag_area_ratio, stages_per_parachute)
+    chute = assign_parachute_stages(seq.drag_area, p.min_drag_area_ratio, stages_per_parachute,
+                                    p.max_parachute_stages)
     d = Design(problem=p, q0=float(q0), stages=seq, parachute=chute, notes=list(notes),
                method=method)
     d.constraints = _constraints(d)
