@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["is_symbolic", "log", "sqrt", "exp", "atan", "fmax", "fmin", "where"]
+__all__ = ["is_symbolic", "log", "log1p", "sqrt", "exp", "atan", "fmax", "fmin", "where"]
 
 
 def is_symbolic(*values) -> bool:
@@ -27,6 +27,11 @@ def _casadi():
 def log(x):
     """Natural logarithm."""
     return _casadi().log(x) if is_symbolic(x) else np.log(x)
+
+
+def log1p(x):
+    """ln(1 + x), accurate for small x."""
+    return _casadi().log1p(x) if is_symbolic(x) else np.log1p(x)
 
 
 def sqrt(x):

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from recopt._backend import atan, exp, log, sqrt
+from recopt._backend import atan, exp, log, log1p, sqrt
 
 __all__ = [
     "load_limited_drag_area",
@@ -365,7 +365,8 @@ def ideal_altitude_loss(q0, q_final, weight, design_limit_load, shock_factor, de
     a, b = _ideal_force_terms(weight, design_limit_load, shock_factor, payload_drag_area)
     if _is_zero(b):
         return weight * (q0 - q_final) / (density * gravity * a)
-    return weight / (density * gravity * b) * log((a + b * q0) / (a + b * q_final))
+    # ln[(a + b q0)/(a + b qF)] as log1p, exact also for tiny payload drag
+    return weight / (density * gravity * b) * log1p(b * (q0 - q_final) / (a + b * q_final))
 
 
 def ideal_time(q0, q_final, weight, design_limit_load, shock_factor, density, gravity,
@@ -385,7 +386,8 @@ def ideal_time(q0, q_final, weight, design_limit_load, shock_factor, density, gr
         return weight * (u0 - uf) / (gravity * a)
     c = b * density / 2.0
     k = sqrt(c / a)
-    return weight / (gravity * sqrt(a * c)) * (atan(u0 * k) - atan(uf * k))
+    # atan(x) - atan(y) = atan((x - y)/(1 + x y)) for x y > -1: no cancellation for small k
+    return weight / (gravity * sqrt(a * c)) * atan(k * (u0 - uf) / (1.0 + k * k * u0 * uf))
 
 
 def _is_zero(value) -> bool:

@@ -1,0 +1,786 @@
+"""Batch runs: many problems (a folder of files or a sweep around a base problem).
+
+A *case* is one problem. Each case runs :func:`recopt.design.design`, optionally
+:func:`recopt.optimize.optimize` and optionally :func:`recopt.simulate.simulate`, and
+gives one row of a table: its inputs, outputs, status and solver statistics. A case
+that fails (bad input, a solver error, an infeasible design) is a row with its reason;
+it never stops the batch.
+
+Execution: cases are grouped in chunks; chunks run on local worker processes
+(:class:`concurrent.futures.ProcessPoolExecutor`; one optimizer per long-lived worker,
+through the optimizer's module-level cache) or on a Dask distributed cluster
+(``scheduler=ADDRESS``). Every finished chunk is written at once to its own Parquet part
+file in ``OUT.parts/`` (atomically), next to a ``manifest.json`` that fingerprints the
+batch, so an interrupted batch resumes where it stopped (``resume=True`` skips the case
+ids already in part files), and memory stays bounded however many cases there are. At
+the end the parts are merged, in case-id order, into the CSV and/or Parquet table and
+the parts directory is removed.
+
+Sweep files (TOML)::
+
+    [base]
+    problem = "../rpv_class1.toml"   # a problem file (relative to the sweep file), and/or
+    drop = ["design"]                # tables or "table.key"s of the file to remove
+    [base.deployment]                # inline problem tables, merged over the file
+    weight = 4500.0
+
+    [sweep]
+    method = "grid"                  # "grid" (default), "random" or "lhs" (Latin hypercube)
+    samples = 1000                   # random / lhs: number of cases
+    seed = 1                         # random / lhs
+    "deployment.weight" = [4500, 6000]                       # grid: a list of values
+    "deployment.altitude" = { start = 5000, stop = 20000, num = 16 }   # grid: linspace
+    "deployment.dynamic_pressure" = { low = 100, high = 748 }  # random / lhs: bounds
+
+    [run]                            # optional defaults for the CLI's options
+    optimize = "q0"                  # objective; free = ["alpha"]; simulate = true
+
+Grid cases are the Cartesian product, the last key varying fastest; case ids count from 0.
+Values of whole-number keys (e.g. ``limits.max_operating_stages``) drawn by random / lhs
+are rounded to the nearest integer. Any malformed entry raises
+:class:`~recopt.problem.ProblemError` naming the key.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from recopt.problem import SCHEMA, ProblemError, apply_overrides, problem_from_dict
+
+__all__ = [
+    "Sweep",
+    "FolderCases",
+    "BatchOptions",
+    "BatchSummary",
+    "load_sweep",
+    "load_cases",
+    "run_case",
+    "run_chunk",
+    "run_batch",
+    "columns",
+    "DEFAULT_CHUNK_SIZE",
+    "TIMING_COLUMNS",
+]
+
+DEFAULT_CHUNK_SIZE = 500
+SWEEP_METHODS = ("grid", "random", "lhs")
+_RESERVED = ("method", "samples", "seed")
+_SPEC_KEYS = {"start", "stop", "num", "low", "high", "values", "log"}
+
+#: wall-clock columns: the only ones that differ between two runs of the same batch
+TIMING_COLUMNS = ("seconds", "opt_seconds", "sim_seconds")
+
+#: constraint names in the order of the ``*_violated`` columns (recopt.design)
+CONSTRAINT_ORDER = (
+    "operating_stages", "parachute_stages", "design_limit_load", "alpha", "alpha_min",
+    "increasing_drag_area", "min_drag_area_ratio", "final_q", "max_cutter_time", "max_time",
+    "max_altitude_loss", "final_altitude",
+)
+
+
+# ---------------------------------------------------------------------------
+# Case sources
+# ---------------------------------------------------------------------------
+
+
+def _sweep_error(key, value, allowed, source):
+    return ProblemError(f"[sweep] {key}" if not key.startswith("[") else key, value, allowed,
+                        source)
+
+
+def _flatten_parameters(table: dict, source: str) -> dict:
+    """``{"deployment": {"weight": [..]}}`` or ``{"deployment.weight": [..]}`` -> flat."""
+    out = {}
+    for name, value in table.items():
+        if name in _RESERVED:
+            continue
+        if "." in name:
+            out[name] = value
+        elif isinstance(value, dict) and not (set(value) & _SPEC_KEYS):
+            for key, spec in value.items():
+                out[f"{name}.{key}"] = spec
+        else:
+            raise _sweep_error(name, value, 'a sweep key is "table.key" (e.g. '
+                               '"deployment.weight") with a list of values, a '
+                               "{start, stop, num} linspace or {low, high} bounds", source)
+    return out
+
+
+def _check_key(name, value, source):
+    table, _, key = name.partition(".")
+    if table not in SCHEMA or table == "problem":
+        allowed = ", ".join(t for t in SCHEMA if t != "problem")
+        raise _sweep_error(name, value, f"unknown problem table {table!r}; allowed: {allowed}",
+                           source)
+    if key not in SCHEMA[table]:
+        raise _sweep_error(name, value, f"unknown key {key!r} of [{table}]; allowed: "
+                           f"{', '.join(SCHEMA[table])}", source)
+    return table, key
+
+
+def _number(name, spec, field_, source):
+    v = spec.get(field_) if isinstance(spec, dict) else None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise _sweep_error(name, spec, f"{field_!r} must be a finite number", source)
+    return float(v)
+
+
+def _grid_values(name, spec, source):
+    import numpy as np
+
+    if isinstance(spec, list):
+        if not spec:
+            raise _sweep_error(name, spec, "give at least one value", source)
+        return list(spec)
+    if isinstance(spec, dict) and "values" in spec and isinstance(spec["values"], list):
+        return _grid_values(name, spec["values"], source)
+    if isinstance(spec, dict) and {"start", "stop", "num"} <= set(spec):
+        start, stop = _number(name, spec, "start", source), _number(name, spec, "stop", source)
+        num = spec["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise _sweep_error(name, spec, "'num' must be a whole number >= 1", source)
+        if spec.get("log", False):
+            if start <= 0 or stop <= 0:
+                raise _sweep_error(name, spec, "a log spacing needs positive start and stop",
+                                   source)
+            return [float(v) for v in np.geomspace(start, stop, num)]
+        return [float(v) for v in np.linspace(start, stop, num)]
+    raise _sweep_error(name, spec, "a grid key takes a list of values or "
+                       "{ start = .., stop = .., num = .. } (optionally log = true)", source)
+
+
+def _bounds(name, spec, source):
+    if not (isinstance(spec, dict) and {"low", "high"} <= set(spec)):
+        raise _sweep_error(name, spec, "a random / lhs key takes { low = .., high = .. } "
+                           "(optionally log = true)", source)
+    low, high = _number(name, spec, "low", source), _number(name, spec, "high", source)
+    if not low < high:
+        raise _sweep_error(name, spec, "'low' must be below 'high'", source)
+    if spec.get("log", False) and low <= 0:
+        raise _sweep_error(name, spec, "a log scale needs positive bounds", source)
+    return low, high, bool(spec.get("log", False))
+
+
+def _python(value):
+    """numpy scalars -> Python scalars (TOML-like values for problem_from_dict)."""
+    if hasattr(value, "item"):
+        return value.item()
+    return value
+
+
+@dataclass
+class Sweep:
+    """Cases varying problem keys around a base problem (see the module docstring)."""
+
+    base: dict
+    keys: list  #: "table.key" of every varied parameter, in file order
+    method: str = "grid"
+    values: list = field(default_factory=list)  #: grid: one list per key
+    sample: object = None  #: random / lhs: array (cases, keys)
+    source: str | None = None
+    run: dict = field(default_factory=dict)  #: the [run] table
+    text_hash: str = ""
+
+    @property
+    def size(self) -> int:
+        """Number of cases."""
+        if self.method == "grid":
+            return math.prod(len(v) for v in self.values)
+        return int(self.sample.shape[0])
+
+    def overrides(self, case_id: int) -> list:
+        """``[(table, key, value)]`` of case ``case_id``."""
+        if self.method == "grid":
+            out, rest = [], case_id
+            idx = []
+            for vals in reversed(self.values):
+                rest, i = divmod(rest, len(vals))
+                idx.append(i)
+            idx.reverse()
+            for name, vals, i in zip(self.keys, self.values, idx):
+                table, _, key = name.partition(".")
+                out.append((table, key, _python(vals[i])))
+            return out
+        row = self.sample[case_id]
+        out = []
+        for name, v in zip(self.keys, row):
+            table, _, key = name.partition(".")
+            v = float(v)
+            if SCHEMA[table][key][0] in ("count",):
+                v = int(round(v))
+            out.append((table, key, v))
+        return out
+
+    def case_label(self, case_id: int) -> str:
+        """A readable label of a case: ``key=value`` pairs."""
+        return ", ".join(f"{t}.{k}={v!r}" if isinstance(v, str) else f"{t}.{k}={v:g}"
+                         if isinstance(v, (int, float)) and not isinstance(v, bool)
+                         else f"{t}.{k}={v}" for t, k, v in self.overrides(case_id))
+
+    def problem_data(self, case_id: int) -> dict:
+        """The problem dict (TOML-like) of case ``case_id``."""
+        return apply_overrides(self.base, self.overrides(case_id))
+
+    def input_types(self) -> dict:
+        """``"table.key"`` -> "int", "float", "bool" or "string" (the table's column types)."""
+        out = {}
+        for j, name in enumerate(self.keys):
+            if self.method != "grid":
+                table, _, key = name.partition(".")
+                out[name] = "int" if SCHEMA[table][key][0] == "count" else "float"
+                continue
+            vals = self.values[j]
+            if all(isinstance(v, bool) for v in vals):
+                out[name] = "bool"
+            elif all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
+                out[name] = "int"
+            elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+                out[name] = "float"
+            else:
+                out[name] = "string"
+        return out
+
+    def fingerprint(self) -> str:
+        """Hash identifying the cases (for resuming)."""
+        return hashlib.sha256(f"sweep:{self.text_hash}".encode()).hexdigest()
+
+
+@dataclass
+class FolderCases:
+    """One case per problem file (``*.toml``) in a folder, in sorted order."""
+
+    files: list
+    root: str
+
+    @property
+    def size(self) -> int:
+        """Number of cases."""
+        return len(self.files)
+
+    def case_label(self, case_id: int) -> str:
+        """The file's path relative to the folder."""
+        return os.path.relpath(self.files[case_id], self.root)
+
+    def problem_data(self, case_id: int):
+        """The problem dict of a file (ProblemError if unreadable)."""
+        path = self.files[case_id]
+        try:
+            return tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise ProblemError("(file)", path, f"cannot be read: {exc.strerror}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ProblemError("(file)", path, f"is not valid TOML: {exc}") from None
+
+    keys: list = field(default_factory=list)
+    run: dict = field(default_factory=dict)
+
+    def input_types(self) -> dict:
+        """No varied keys: the inputs are the files."""
+        return {}
+
+    def fingerprint(self) -> str:
+        """Hash of the file names and contents."""
+        h = hashlib.sha256(b"folder")
+        for f in self.files:
+            h.update(os.path.relpath(f, self.root).encode())
+            h.update(Path(f).read_bytes())
+        return h.hexdigest()
+
+
+def _merge(base: dict, extra: dict) -> dict:
+    out = copy.deepcopy(base)
+    for table, content in extra.items():
+        if isinstance(content, dict) and isinstance(out.get(table), dict):
+            out[table].update(copy.deepcopy(content))
+        else:
+            out[table] = copy.deepcopy(content)
+    return out
+
+
+def load_sweep(path) -> Sweep:
+    """Read and check a sweep file (TOML); ProblemError names any malformed key."""
+    import numpy as np
+
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ProblemError("(file)", source, f"cannot be read: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError("(file)", source, f"is not valid TOML: {exc}") from None
+    for table in data:
+        if table not in ("base", "sweep", "run"):
+            raise ProblemError(f"[{table}]", "(table)", "unknown table of a sweep file; "
+                               "allowed: [base], [sweep], [run]", source)
+    base_table = data.get("base")
+    if not isinstance(base_table, dict):
+        raise ProblemError("[base]", base_table if base_table is not None else "(missing)",
+                           'required: problem = "FILE.toml" and/or inline problem tables '
+                           "([base.deployment] ...)", source)
+    base: dict = {}
+    text_for_hash = text
+    if "problem" in base_table:
+        ref = base_table["problem"]
+        if not isinstance(ref, str):
+            raise ProblemError("[base] problem", ref, "a path to a problem file (TOML)", source)
+        ref_path = (path.parent / ref) if not os.path.isabs(ref) else Path(ref)
+        try:
+            ref_text = ref_path.read_text(encoding="utf-8")
+            base = tomllib.loads(ref_text)
+        except OSError as exc:
+            raise ProblemError("[base] problem", ref, f"cannot be read ({ref_path}): "
+                               f"{exc.strerror}", source) from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ProblemError("[base] problem", ref, f"is not valid TOML: {exc}",
+                               source) from None
+        text_for_hash += "\n#base\n" + ref_text
+    drop = base_table.get("drop", [])
+    if not isinstance(drop, list) or not all(isinstance(d, str) for d in drop):
+        raise ProblemError("[base] drop", drop, 'a list of tables or "table.key" strings',
+                           source)
+    for item in drop:
+        table, _, key = item.partition(".")
+        if key:
+            if not isinstance(base.get(table), dict) or key not in base[table]:
+                raise ProblemError("[base] drop", item, "not in the base problem", source)
+            del base[table][key]
+        else:
+            if table not in base:
+                raise ProblemError("[base] drop", item, "not in the base problem", source)
+            del base[table]
+    inline = {k: v for k, v in base_table.items() if k not in ("problem", "drop")}
+    for table, content in inline.items():
+        if not isinstance(content, dict):
+            raise ProblemError(f"[base] {table}", content, "inline problem data are tables "
+                               "([base.deployment] ...)", source)
+    base = _merge(base, inline)
+    if not base:
+        raise ProblemError("[base]", "(empty)", 'give problem = "FILE.toml" or inline problem '
+                           "tables", source)
+    # the base problem itself must be a valid problem, up to the swept keys
+    sweep = data.get("sweep")
+    if not isinstance(sweep, dict):
+        raise ProblemError("[sweep]", sweep if sweep is not None else "(missing)",
+                           'required: the keys to vary, e.g. "deployment.weight" = [4500, 6000]',
+                           source)
+    method = sweep.get("method", "grid")
+    if method not in SWEEP_METHODS:
+        raise ProblemError("[sweep] method", method,
+                           f"must be one of {', '.join(map(repr, SWEEP_METHODS))}", source)
+    params = _flatten_parameters(sweep, source)
+    if not params:
+        raise ProblemError("[sweep]", "(no keys)", 'give at least one key to vary, e.g. '
+                           '"deployment.weight" = [4500, 6000]', source)
+    for name, spec in params.items():
+        _check_key(name, spec, source)
+    run = data.get("run", {})
+    if not isinstance(run, dict):
+        raise ProblemError("[run]", run, "a table: optimize, free, simulate, stages", source)
+    for key in run:
+        if key not in ("optimize", "free", "simulate", "stages"):
+            raise ProblemError(f"[run] {key}", run[key], "unknown key; allowed: optimize, "
+                               "free, simulate, stages", source)
+    out = Sweep(base=base, keys=list(params), method=method, source=source, run=run,
+                text_hash=hashlib.sha256(text_for_hash.encode()).hexdigest())
+    if method == "grid":
+        for key in ("samples", "seed"):
+            if key in sweep:
+                raise ProblemError(f"[sweep] {key}", sweep[key],
+                                   'only for method = "random" or "lhs"', source)
+        out.values = [_grid_values(name, spec, source) for name, spec in params.items()]
+        for name, vals in zip(out.keys, out.values):
+            table, _, key = name.partition(".")
+            if SCHEMA[table][key][0] == "count":
+                vals[:] = [int(v) if isinstance(v, float) and v.is_integer() else v
+                           for v in vals]
+    else:
+        samples = sweep.get("samples")
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+            raise ProblemError("[sweep] samples", samples if samples is not None else
+                               "(missing)", f'method = "{method}" needs samples = a whole '
+                               "number >= 1", source)
+        seed = sweep.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ProblemError("[sweep] seed", seed, "a whole number >= 0", source)
+        bounds = [_bounds(name, spec, source) for name, spec in params.items()]
+        if method == "lhs":
+            from scipy.stats import qmc
+
+            unit = qmc.LatinHypercube(d=len(bounds), seed=seed).random(samples)
+        else:
+            unit = np.random.default_rng(seed).random((samples, len(bounds)))
+        cols = []
+        for j, (low, high, log) in enumerate(bounds):
+            u = unit[:, j]
+            cols.append(np.exp(np.log(low) + u * (np.log(high) - np.log(low))) if log
+                        else low + u * (high - low))
+        out.sample = np.column_stack(cols)
+    # a clear error now, rather than one row per case, if the base is not a problem
+    try:
+        problem_from_dict(out.problem_data(0), source=source)
+    except ProblemError as exc:
+        if exc.key not in {f"[{n.partition('.')[0]}] {n.partition('.')[2]}" for n in out.keys}:
+            raise ProblemError(exc.key, exc.value, f"{exc.allowed} (in the sweep's base "
+                               "problem)", source) from None
+    return out
+
+
+def load_cases(path):
+    """A :class:`Sweep` (a TOML file) or :class:`FolderCases` (a directory)."""
+    p = Path(path)
+    if p.is_dir():
+        files = sorted(str(f) for f in p.glob("*.toml"))
+        if not files:
+            raise ProblemError("DIR_OR_SWEEP", str(path), "the folder holds no *.toml problem "
+                               "files")
+        return FolderCases(files=files, root=str(p))
+    if not p.exists():
+        raise ProblemError("DIR_OR_SWEEP", str(path), "no such file or folder")
+    return load_sweep(p)
+
+
+# ---------------------------------------------------------------------------
+# One case
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BatchOptions:
+    """What each case runs besides the design procedure."""
+
+    optimize: str | None = None  #: objective, or None for design only
+    free: tuple | None = None  #: free variables of the optimizer (None: its default)
+    simulate: bool = False
+    stages: int | None = None  #: operating stages N (None: the problem's choice)
+
+    def fingerprint(self) -> str:
+        """Hash of the options (for resuming)."""
+        return json.dumps([self.optimize, list(self.free) if self.free else None,
+                           self.simulate, self.stages])
+
+
+_PROBLEM_COLUMNS = {  # column -> (Problem attribute, type)
+    "name": ("name", "string"),
+    "weight": ("weight", "float"),
+    "deployment_q": ("deployment_q", "float"),
+    "deployment_altitude": ("deployment_altitude", "float"),
+    "final_q": ("final_q", "float"),
+    "final_altitude": ("final_altitude", "float"),
+    "design_limit_load": ("design_limit_load", "float"),
+    "density": ("density", "float"),
+    "gravity": ("gravity", "float"),
+}
+
+_DESIGN_COLUMNS = {
+    "design_feasible": "bool", "design_method": "string", "design_N": "int",
+    "design_M": "int", "design_q0": "float", "design_alphas": "string",
+    "design_drag_areas": "string", "design_total_time": "float",
+    "design_altitude_loss": "float", "design_cutter_time": "float", "design_final_q": "float",
+    "design_max_load": "float", "design_ideal_time": "float",
+    "design_ideal_altitude_loss": "float", "design_violated": "string",
+}
+
+_OPT_COLUMNS = {
+    "opt_success": "bool", "opt_status": "string", "opt_certified": "bool",
+    "opt_value": "float", "opt_feasible": "bool", "opt_N": "int", "opt_q0": "float",
+    "opt_alphas": "string", "opt_drag_areas": "string", "opt_total_time": "float",
+    "opt_altitude_loss": "float", "opt_cutter_time": "float", "opt_final_q": "float",
+    "opt_violated": "string", "opt_iterations": "int", "opt_solver": "string",
+    "opt_seconds": "float",
+}
+
+_SIM_COLUMNS = {"sim_time": "float", "sim_altitude_loss": "float", "sim_q": "float",
+                "sim_seconds": "float"}
+
+
+def columns(cases, options: BatchOptions) -> dict:
+    """Column name -> type ("int", "float", "bool", "string") of the batch's table."""
+    out = {"case_id": "int", "case": "string"}
+    out.update(cases.input_types())
+    out.update({k: t for k, (_, t) in _PROBLEM_COLUMNS.items()})
+    out.update({"status": "string", "reason": "string"})
+    out.update(_DESIGN_COLUMNS)
+    if options.optimize:
+        out.update(_OPT_COLUMNS)
+    if options.simulate:
+        out.update(_SIM_COLUMNS)
+    out["seconds"] = "float"
+    return out
+
+
+def _floats(values) -> str:
+    return json.dumps([float(v) for v in values])
+
+
+def _violated(constraints) -> str:
+    names = {c.name for c in constraints if not c.met}
+    return ",".join(n for n in CONSTRAINT_ORDER if n in names)
+
+
+def _design_row(d, prefix="design_") -> dict:
+    s = d.stages
+    return {
+        f"{prefix}feasible": d.feasible,
+        f"{prefix}N": d.operating_stages,
+        f"{prefix}q0": d.q0,
+        f"{prefix}alphas": _floats(s.alpha),
+        f"{prefix}drag_areas": _floats(s.drag_area),
+        f"{prefix}total_time": d.total_time,
+        f"{prefix}altitude_loss": d.altitude_loss,
+        f"{prefix}cutter_time": d.cutter_time,
+        f"{prefix}final_q": d.final_q,
+        f"{prefix}violated": _violated(d.constraints),
+    }
+
+
+def _inputs(cases, case_id) -> dict:
+    row = {"case_id": case_id, "case": cases.case_label(case_id)}
+    if isinstance(cases, Sweep):
+        for table, key, value in cases.overrides(case_id):
+            row[f"{table}.{key}"] = value if not isinstance(value, (list, dict)) else \
+                json.dumps(value)
+    return row
+
+
+def _problem_row(p) -> dict:
+    return {col: getattr(p, attr) for col, (attr, _) in _PROBLEM_COLUMNS.items()}
+
+
+def run_case(cases, case_id: int, options: BatchOptions = BatchOptions()) -> dict:
+    """Run one case; never raises (a failure is a row with status and reason)."""
+    t0 = time.perf_counter()
+    row = _inputs(cases, case_id)
+    try:
+        problem = problem_from_dict(cases.problem_data(case_id),
+                                    source=cases.case_label(case_id))
+    except ProblemError as exc:
+        row.update(status="bad_input", reason=str(exc), seconds=time.perf_counter() - t0)
+        return row
+    row.update(_problem_row(problem))
+    try:
+        _run_steps(problem, options, row)
+    except ProblemError as exc:
+        row.update(status="bad_input", reason=str(exc))
+    except Exception as exc:  # noqa: BLE001 - a failed case is a row, never a stopped batch
+        row.update(status="error", reason=f"{type(exc).__name__}: {exc}")
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def _run_steps(problem, options, row):
+    from recopt.design import design
+
+    d = design(problem, stages=options.stages)
+    row.update(_design_row(d))
+    row.update(_design_extra(d))
+    status = "feasible" if d.feasible else "infeasible"
+    reason = "; ".join(d.violations)
+    final = d
+    if options.optimize:
+        from recopt.optimize import optimize
+
+        t = time.perf_counter()
+        kwargs = {"objective": options.optimize, "stages": options.stages}
+        if options.free:
+            kwargs["free"] = tuple(options.free)
+        res = optimize(problem, **kwargs)
+        row["opt_seconds"] = time.perf_counter() - t
+        row.update(_opt_row(res))
+        if res.success and res.design is not None:
+            final = res.design
+            status = "feasible" if res.design.feasible else "infeasible"
+            reason = "; ".join(res.design.violations)
+        else:
+            status = "not_converged"
+            reason = f"optimizer: {res.status}"
+    if options.simulate:
+        from recopt.simulate import simulate
+
+        t = time.perf_counter()
+        sim = simulate(final)
+        row["sim_seconds"] = time.perf_counter() - t
+        fin = sim.to_dict()["final"]
+        row.update(sim_time=fin.get("time"), sim_altitude_loss=fin.get("altitude_loss"),
+                   sim_q=fin.get("q"))
+    row.update(status=status, reason=reason)
+
+
+def _design_extra(d) -> dict:
+    return {"design_method": d.method, "design_M": d.parachute_stages,
+            "design_max_load": max(float(x) for x in d.stages.load),
+            "design_ideal_time": d.ideal_time,
+            "design_ideal_altitude_loss": d.ideal_altitude_loss}
+
+
+def _opt_row(res) -> dict:
+    row = {"opt_success": bool(res.success), "opt_status": str(res.status),
+           "opt_certified": bool(getattr(res, "certified", False)),
+           "opt_value": None if res.value is None else float(res.value)}
+    if res.design is not None:
+        row.update(_design_row(res.design, "opt_"))
+    try:
+        info = res.to_dict()
+    except Exception:  # noqa: BLE001 - statistics are optional
+        info = {}
+    stats = info.get("stats") or info.get("solver_stats") or info.get("statistics") or {}
+    if isinstance(stats, dict):
+        it = stats.get("iterations", stats.get("iter_count"))
+        row["opt_iterations"] = int(it) if isinstance(it, (int, float)) else None
+        solver = stats.get("solver", info.get("solver"))
+        row["opt_solver"] = None if solver is None else str(solver)
+    return row
+
+
+# ---------------------------------------------------------------------------
+# A chunk of cases, with the vectorized closed form where it fits
+# ---------------------------------------------------------------------------
+
+
+def _fast_path_fits(problem, options) -> bool:
+    """True if the equal-alpha design can be computed by the array closed form."""
+    from recopt.problem import DesignOptions
+
+    o = problem.design
+    return (not options.optimize and not options.simulate
+            and isinstance(problem.shock_factor, float) and problem.payload_drag_area == 0.0
+            and o == DesignOptions(operating_stages=o.operating_stages))
+
+
+def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize=True) -> list:
+    """Rows of the cases ``case_ids`` (a failed case is a row with its reason).
+
+    Design-only cases whose problem is the report's default procedure (equal alpha,
+    load-limited areas, q0 given, one shock factor, no payload drag) are evaluated
+    together by the array closed form (:func:`vector_designs`); the rest one by one.
+    """
+    rows, fast = [], []
+    for cid in case_ids:
+        if not vectorize or options.optimize or options.simulate:
+            rows.append(run_case(cases, cid, options))
+            continue
+        t0 = time.perf_counter()
+        row = _inputs(cases, cid)
+        try:
+            problem = problem_from_dict(cases.problem_data(cid), source=cases.case_label(cid))
+        except ProblemError as exc:
+            row.update(status="bad_input", reason=str(exc), seconds=time.perf_counter() - t0)
+            rows.append(row)
+            continue
+        if _fast_path_fits(problem, options):
+            row.update(_problem_row(problem))
+            row["seconds"] = time.perf_counter() - t0
+            rows.append(row)
+            fast.append((row, problem))
+        else:
+            rows.append(run_case(cases, cid, options))
+    if fast:
+        t0 = time.perf_counter()
+        fallback = _vector_fill([p for _, p in fast], [r for r, _ in fast], options)
+        share = (time.perf_counter() - t0) / len(fast)
+        for row, _ in fast:
+            row["seconds"] += share
+        for i in fallback:  # cases the array path cannot represent: one by one
+            row = fast[i][0]
+            rows[rows.index(row)] = run_case(cases, row["case_id"], options)
+    return rows
+
+
+def vector_designs(q0, weight, final_q, design_limit_load, shock_factor, density, gravity,
+                   stages=None):
+    """Equal-alpha designs of many cases at once (numpy arrays, one entry per case).
+
+    The report's default procedure (Sec. IV) with load-limited stages and no payload
+    drag: N from Eq. (20) with alpha = 1 (or ``stages``), the equal alpha from Eq. (19)
+    and the stage table from :func:`recopt.staging.stage_sequence` evaluated on arrays,
+    one pass per stage index over every case with that N.
+
+    Returns
+    -------
+    dict
+        ``"N"`` (int array) and, per N, ``"groups"``: list of (index array, StageSequence).
+    """
+    import numpy as np
+
+    from recopt import staging
+
+    q0 = np.asarray(q0, float)
+    weight, final_q = np.broadcast_to(weight, q0.shape), np.broadcast_to(final_q, q0.shape)
+    dll = np.broadcast_to(design_limit_load, q0.shape)
+    xs = np.broadcast_to(shock_factor, q0.shape)
+    rho, g = np.broadcast_to(density, q0.shape), np.broadcast_to(gravity, q0.shape)
+    with np.errstate(all="ignore"):
+        n_real = staging.operating_stages(q0, final_q, 1.0, weight, xs, dll)
+        n_min = np.where(n_real == np.floor(n_real), np.floor(n_real) + 1, np.ceil(n_real))
+        n_min = np.where(np.isfinite(n_min) & (n_real > 0), n_min, 0).astype(int)
+    n = n_min.copy() if stages is None else np.where(np.asarray(stages) > 0, stages, n_min)
+    groups = []
+    for count in np.unique(n):
+        if count <= 0:
+            continue
+        idx = np.nonzero(n == count)[0]
+        with np.errstate(all="ignore"):
+            alpha = staging.equal_alpha(q0[idx], final_q[idx], int(count), weight[idx], xs[idx],
+                                        dll[idx])
+            seq = staging.stage_sequence(q0[idx], [alpha] * int(count), weight[idx], dll[idx],
+                                         xs[idx], rho[idx], g[idx])
+        groups.append((idx, seq))
+    return {"N": n, "n_min": n_min, "n_real": n_real, "groups": groups}
+
+
+def _vector_fill(problems, rows, options) -> list:
+    """Fill the design columns of ``rows`` by :func:`vector_designs`; return fallbacks.
+
+    The stage tables come from the array closed form; each case's constraints are then
+    judged by recopt.design's own checks (one set of rules, no copy), so a row equals
+    the one :func:`run_case` gives up to floating-point rounding.
+    """
+    import numpy as np
+
+    from recopt.design import Design, _constraints, assign_parachute_stages
+    from recopt.staging import StageSequence
+
+    def arr(attr):
+        return np.array([getattr(p, attr) for p in problems], float)
+
+    q0, w, qf = arr("deployment_q"), arr("weight"), arr("final_q")
+    if options.stages:
+        stages = np.full(len(problems), options.stages)
+    else:
+        stages = np.array([p.design.operating_stages or 0 for p in problems])
+    res = vector_designs(q0, w, qf, arr("design_limit_load"), arr("shock_factor"),
+                         arr("density"), arr("gravity"), stages)
+    fallback = [int(i) for i in np.nonzero(res["n_min"] == 0)[0]]  # design() raises
+    names = ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
+             "load_limited_drag_area", "dt", "t", "dz", "z")
+    for idx, seq in res["groups"]:
+        table = {nm: np.array(getattr(seq, nm), float).T.tolist() for nm in names}
+        finite = np.all(np.isfinite(np.array(seq.t)), axis=0) & np.isfinite(np.array(seq.z)[-1])
+        finite &= np.array(seq.alpha)[0] < 1.0
+        for j, i in enumerate(idx.tolist()):
+            if not finite[j]:
+                fallback.append(i)
+                continue
+            p = problems[i]
+            s = StageSequence(**{nm: table[nm][j] for nm in names})
+            chute = assign_parachute_stages(s.drag_area, p.min_drag_area_ratio)
+            d = Design(problem=p, q0=float(q0[i]), stages=s, parachute=chute,
+                       method="equal alpha")
+            d.constraints = _constraints(d)
+            row = rows[i]
+            row.update(_design_row(d))
+            row.update(_design_extra(d))
+            row.update(status="feasible" if d.feasible else "infeasible",
+                       reason="; ".join(d.violations))
+    return sorted(fallback)

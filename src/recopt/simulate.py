@@ -1,0 +1,906 @@
+"""Point-mass trajectory simulation of a staged recovery system (the report's Sec. V).
+
+The closed form of :mod:`recopt.staging` assumes a vertical trajectory, step increases
+of drag area, constant density, a point mass and subsonic flight (Sec. V.A). This
+module flies any :class:`~recopt.design.Design` numerically and lifts those
+assumptions one at a time:
+
+* planar point mass with an initial dive angle theta_0 (Recommendation 1),
+* each reefed stage ends when its reefing-line cutter fires at the design's time
+  t_DRn after deployment (``trigger="time"``, what the hardware does), or at the
+  design's q_DRn (``trigger="q"``, the closed form's idealisation),
+* density constant (the report's) or from the 1976 U.S. Standard Atmosphere
+  (:mod:`recopt.atmosphere`) as the altitude changes (Recommendation 3),
+* finite canopy filling time t_f = n D / V with drag area growing along
+  (t / t_f)^j (Recommendation 2); the step model is the limit t_f -> 0,
+* Mach number along the trajectory from the standard atmosphere's speed of sound,
+  with a warning above a threshold (Recommendation 5).
+
+Equations of motion (planar, flat Earth, no lift, no wind), gamma the flight-path
+angle below the horizontal (90 deg = straight down)::
+
+    dx/dt     = V cos(gamma)
+    dh/dt     = -V sin(gamma)
+    dV/dt     = g sin(gamma) - g D / W_T,   D = q [(C_D S)(t) + (C_D S)_M/S],  q = rho V^2 / 2
+    dgamma/dt = g cos(gamma) / V
+
+With gamma = 90 deg, constant rho and a constant drag area these are the report's
+Eq. (35), whose solution is Eqs. (43)-(45); :func:`simulate` with the defaults
+therefore reproduces the closed form of every stage (tested to 1e-6).
+
+Each stage is integrated on its own (and its filling phase apart from the rest), so
+the cutter times are exact segment ends and the drag area is smooth inside every
+segment. Integrator: LSODA (scipy), which switches between Adams and BDF as the
+problem turns stiff, with rtol = 1e-10. Units are the report's throughout.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from recopt import atmosphere as _atm
+from recopt import staging
+from recopt.problem import ProblemError
+
+__all__ = [
+    "simulate",
+    "simulate_batch",
+    "SimulationResult",
+    "StageResult",
+    "BatchResult",
+    "MachWarning",
+    "check_design_problem",
+    "fill_time",
+    "fill_diameter",
+    "ATMOSPHERES",
+    "TRIGGERS",
+    "FILL_DIAMETERS",
+    "DEFAULT_DRAG_COEFFICIENT",
+    "DEFAULT_MACH_WARNING",
+]
+
+ATMOSPHERES = ("constant", "standard")  #: density models
+TRIGGERS = ("time", "q")  #: what ends a reefed stage
+FILL_DIAMETERS = ("stage", "nominal")  #: which diameter D enters t_f = n D / V
+
+#: C_D of the canopy, to turn a drag area into a diameter: the report's existing
+#: 100 ft^2 drogue is a 15.3 ft ribbon parachute (Sec. IV.A), C_D0 = 100 / (pi 15.3^2 / 4).
+DEFAULT_DRAG_COEFFICIENT = 100.0 / (math.pi * 15.3**2 / 4.0)
+
+#: Mach number above which a MachWarning is issued (the report's technique is
+#: "limited to the subsonic regime", Sec. V.A.5; compressibility matters from ~0.8).
+DEFAULT_MACH_WARNING = 0.8
+
+_RTOL = 1e-10
+_SAMPLES = 41  # output points per segment for the time histories
+_MAX_LAST_STAGE = 3600.0  # s, safety horizon of the last stage (no cutter)
+
+
+class MachWarning(UserWarning):
+    """The trajectory leaves the subsonic regime the report's technique assumes."""
+
+
+# ---------------------------------------------------------------------------
+# Filling-time model (Recommendation 2)
+# ---------------------------------------------------------------------------
+
+
+def fill_diameter(drag_area, drag_coefficient=DEFAULT_DRAG_COEFFICIENT):
+    """Diameter of a canopy of drag area ``drag_area`` [ft].
+
+    Parameters
+    ----------
+    drag_area : float or array
+        Drag area C_D S. [ft^2]
+    drag_coefficient : float
+        Assumed C_D based on the nominal area. [-]
+
+    Notes
+    -----
+    D = sqrt(4 C_D S / (pi C_D)): the nominal diameter of the canopy whose full-open
+    drag area is ``drag_area``; for a reefed stage the diameter of an equivalent
+    canopy with the stage's drag area (an assumption, documented in ``simulate``).
+    """
+    return np.sqrt(4.0 * np.asarray(drag_area, dtype=float) / (math.pi * drag_coefficient))
+
+
+def fill_time(fill_constant, diameter, speed):
+    """Canopy filling time t_f = n D / V [s].
+
+    Parameters
+    ----------
+    fill_constant : float
+        Fill constant n. [-]
+    diameter : float
+        Canopy (or reefed) diameter D. [ft]
+    speed : float
+        Speed at the start of the stage. [ft/s]
+
+    Notes
+    -----
+    The usual constant-fill-distance model (Knacke, Parachute Recovery Systems
+    Design Manual, NWC TP 6575, Sec. 5); the report's step model is n -> 0.
+    """
+    return fill_constant * diameter / speed
+
+
+# ---------------------------------------------------------------------------
+# Results
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class StageResult:
+    """One operating stage of a simulated trajectory (report units)."""
+
+    stage: int  #: operating stage number (1-based)
+    parachute: int  #: parachute stage it belongs to
+    drag_area: float  #: canopy drag area of the stage (C_D S)_Rn [ft^2]
+    end_trigger: str  #: "cutter" (time), "q" (disreef at q_DRn) or "final" (q_F reached)
+    t_start: float  #: opening time from deployment [s]
+    t_end: float  #: end time from deployment [s]
+    altitude_start: float  #: [ft]
+    altitude_end: float  #: [ft]
+    q_start: float  #: dynamic pressure at opening [psf]
+    q_end: float  #: dynamic pressure at the end [psf]
+    peak_load: float  #: largest drag force during the stage (canopy + payload) [lbf]
+    assumed_load: float  #: the closed form's X_S q_start (C_D S)_R + q_start (C_D S)_M/S [lbf]
+    peak_g: float  #: peak_load / W_T [g]
+    mach_max: float  #: largest Mach number during the stage [-]
+    fill_time: float  #: filling time of the stage, 0 for the step model [s]
+    speed_end: float  #: [ft/s]
+    flight_path_angle_end: float  #: below the horizontal [deg]
+    downrange_end: float  #: [ft]
+    altitude_loss: float  #: cumulative from deployment, ALT_0 - h [ft]
+
+    @property
+    def dt(self) -> float:
+        """Duration of the stage. [s]"""
+        return self.t_end - self.t_start
+
+    @property
+    def dz(self) -> float:
+        """Altitude lost during the stage. [ft]"""
+        return self.altitude_start - self.altitude_end
+
+
+@dataclass
+class SimulationResult:
+    """A simulated trajectory of a design.
+
+    Attributes
+    ----------
+    design : Design
+        The design flown.
+    settings : dict
+        dive_angle [deg], atmosphere, fill_constant, fill_exponent, fill_diameter,
+        drag_coefficient, trigger, final_q [psf], mach_warning.
+    stages : list of StageResult
+        Per-stage events.
+    time, downrange, altitude, speed, flight_path_angle, dynamic_pressure, drag_area,
+    drag_force, density, mach : numpy.ndarray
+        Time histories [s, ft, ft, ft/s, deg, psf, ft^2 (canopy + payload), lbf,
+        slug/ft^3, -]; stage boundaries appear twice (end of one, start of the next).
+    success : bool
+        False if the last stage never reached its final q within the safety horizon.
+    message : str
+    warnings : list of str
+        Mach-number and altitude warnings (also issued with :mod:`warnings`).
+    """
+
+    design: object
+    settings: dict
+    stages: list
+    time: np.ndarray
+    downrange: np.ndarray
+    altitude: np.ndarray
+    speed: np.ndarray
+    flight_path_angle: np.ndarray
+    dynamic_pressure: np.ndarray
+    drag_area: np.ndarray
+    drag_force: np.ndarray
+    density: np.ndarray
+    mach: np.ndarray
+    success: bool = True
+    message: str = ""
+    warnings: list = field(default_factory=list)
+
+    @property
+    def final_time(self) -> float:
+        """Time from deployment to the end of the last stage. [s]"""
+        return self.stages[-1].t_end
+
+    @property
+    def altitude_loss(self) -> float:
+        """ALT_0 minus the final altitude. [ft]"""
+        return self.stages[-1].altitude_loss
+
+    @property
+    def final_q(self) -> float:
+        """Dynamic pressure at the end. [psf]"""
+        return self.stages[-1].q_end
+
+    @property
+    def final_altitude(self) -> float:
+        """[ft]"""
+        return self.stages[-1].altitude_end
+
+    @property
+    def mach_max(self) -> float:
+        """Largest Mach number of the trajectory. [-]"""
+        return max(s.mach_max for s in self.stages)
+
+    @property
+    def peak_load(self) -> float:
+        """Largest drag force of the trajectory. [lbf]"""
+        return max(s.peak_load for s in self.stages)
+
+    def to_dict(self, units: str = "report") -> dict:
+        """JSON-ready dict: ``settings``, ``stages``, ``final``, ``warnings``.
+
+        ``stages`` has per stage ``end_time``, ``altitude``, ``q`` (at its end) and
+        ``peak_load`` (and more); ``final`` has ``time``, ``altitude_loss``, ``q``.
+        """
+        from recopt.units import to_si
+
+        def c(value, kind):
+            return float(to_si(value, kind)) if units == "si" else float(value)
+
+        p = self.design.problem
+        settings = dict(self.settings)
+        settings["final_q"] = c(settings["final_q"], "pressure")
+        stages = []
+        for s in self.stages:
+            stages.append({
+                "stage": s.stage,
+                "parachute": s.parachute,
+                "end_trigger": s.end_trigger,
+                "drag_area": c(s.drag_area, "area"),
+                "start_time": c(s.t_start, "time"),
+                "end_time": c(s.t_end, "time"),
+                "dt": c(s.dt, "time"),
+                "altitude": c(s.altitude_end, "length"),
+                "dz": c(s.dz, "length"),
+                "altitude_loss": c(s.altitude_loss, "length"),
+                "q_start": c(s.q_start, "pressure"),
+                "q": c(s.q_end, "pressure"),
+                "peak_load": c(s.peak_load, "force"),
+                "assumed_load": c(s.assumed_load, "force"),
+                "peak_g": s.peak_g,
+                "mach_max": s.mach_max,
+                "fill_time": c(s.fill_time, "time"),
+                "speed": c(s.speed_end, "velocity"),
+                "flight_path_angle": s.flight_path_angle_end,
+                "downrange": c(s.downrange_end, "length"),
+            })
+        return {
+            "problem": p.name,
+            "source": p.source,
+            "units": units,
+            "design_method": self.design.method,
+            "q0": c(self.design.q0, "pressure"),
+            "settings": settings,
+            "success": self.success,
+            "message": self.message,
+            "warnings": list(self.warnings),
+            "stages": stages,
+            "final": {
+                "time": c(self.final_time, "time"),
+                "altitude_loss": c(self.altitude_loss, "length"),
+                "q": c(self.final_q, "pressure"),
+                "altitude": c(self.final_altitude, "length"),
+                "downrange": c(self.stages[-1].downrange_end, "length"),
+                "mach_max": self.mach_max,
+                "peak_load": c(self.peak_load, "force"),
+            },
+            "closed_form": {
+                "time": c(self.design.total_time, "time"),
+                "altitude_loss": c(self.design.altitude_loss, "length"),
+                "q": c(self.design.final_q, "pressure"),
+            },
+        }
+
+
+# ---------------------------------------------------------------------------
+# Input checks
+# ---------------------------------------------------------------------------
+
+_PHYSICS_FIELDS = ("weight", "deployment_altitude", "design_limit_load", "density", "gravity",
+                   "shock_factor", "payload_drag_area")
+
+
+def check_design_problem(design, problem) -> None:
+    """Raise ProblemError if ``design`` was not made for ``problem``.
+
+    The fields that enter the physics (weight, deployment altitude, DLL, density,
+    gravity, shock factor, payload drag area) must be equal.
+    """
+    if problem is None or problem is design.problem:
+        return
+    for name in _PHYSICS_FIELDS:
+        mine, theirs = getattr(design.problem, name), getattr(problem, name)
+        if mine != theirs:
+            raise ProblemError(
+                f"design (problem field {name})", mine,
+                f"the design was made for a problem with {name} = {mine!r}, but this problem "
+                f"has {name} = {theirs!r}; design it for this problem (recopt.design.design "
+                f"or recopt.optimize.optimize) before simulating", problem.source)
+
+
+def _check_inputs(dive_angle, atmosphere, fill_constant, fill_exponent, trigger, fill_diam,
+                  drag_coefficient, mach_warning):
+    def number(name, value):
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ProblemError(name, value, "a number") from None
+        if not math.isfinite(v):
+            raise ProblemError(name, value, "a finite number")
+        return v
+
+    theta = number("dive_angle", dive_angle)
+    if not 0.0 < theta <= 90.0:
+        raise ProblemError("dive_angle", dive_angle,
+                           "the dive angle theta_0 below the horizontal must lie in (0, 90] deg "
+                           "(90 = vertical, the report's case)")
+    if atmosphere not in ATMOSPHERES:
+        raise ProblemError("atmosphere", atmosphere, f"one of {', '.join(ATMOSPHERES)}")
+    if trigger not in TRIGGERS:
+        raise ProblemError("trigger", trigger,
+                           "'time' (cutters fire at the design's t_DRn) or 'q' (disreef at q_DRn)")
+    if fill_diam not in FILL_DIAMETERS:
+        raise ProblemError("fill_diameter", fill_diam, f"one of {', '.join(FILL_DIAMETERS)}")
+    n = 0.0 if fill_constant is None else number("fill_constant", fill_constant)
+    if n < 0.0:
+        raise ProblemError("fill_constant", fill_constant,
+                           "the fill constant n (t_f = n D / V) must be >= 0 (0 or None: step "
+                           "increases of drag area, the report's model)")
+    j = number("fill_exponent", fill_exponent)
+    if j <= 0.0:
+        raise ProblemError("fill_exponent", fill_exponent,
+                           "the exponent j of (t/t_f)^j must be > 0 (1 = linear growth)")
+    cd = number("drag_coefficient", drag_coefficient)
+    if cd <= 0.0:
+        raise ProblemError("drag_coefficient", drag_coefficient, "a C_D > 0")
+    m = number("mach_warning", mach_warning)
+    if m <= 0.0:
+        raise ProblemError("mach_warning", mach_warning, "a Mach number > 0")
+    return theta, n, j, cd, m
+
+
+# ---------------------------------------------------------------------------
+# The simulation
+# ---------------------------------------------------------------------------
+
+
+def _density_function(atmosphere, rho_const):
+    """(scalar function, array function) of the density [slug/ft^3] at h [ft]."""
+    if atmosphere == "constant":
+        return (lambda h: rho_const), (lambda h: np.full(np.shape(h), rho_const))
+    density = _atm.density
+    return (lambda h: float(density(h))), (lambda h: np.asarray(density(h), dtype=float))
+
+
+def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
+             fill_exponent=1.0, trigger="time", *, problem=None, final_q=None,
+             fill_diameter="stage", drag_coefficient=DEFAULT_DRAG_COEFFICIENT,
+             mach_warning=DEFAULT_MACH_WARNING, history=True,
+             max_last_stage_time=_MAX_LAST_STAGE) -> SimulationResult:
+    """Fly a design as a planar point mass, stage by stage.
+
+    Parameters
+    ----------
+    design : Design
+        From :func:`recopt.design.design`, :func:`recopt.design.evaluate` or
+        ``recopt.optimize.optimize(...).design``.
+    dive_angle : float
+        Initial flight-path angle theta_0 below the horizontal, in (0, 90]. [deg]
+    atmosphere : {"constant", "standard"}
+        Constant density ``problem.density`` (the report's), or the 1976 standard
+        atmosphere at the current altitude. Deployment speed V_0 = sqrt(2 q_0 / rho_0)
+        with rho_0 the model's density at ALT_0.
+    fill_constant : float or None
+        Fill constant n of t_f = n D / V. None or 0: step increases (the report).
+    fill_exponent : float
+        j: during t_f the drag area grows as A_prev + (A_n - A_prev) (t/t_f)^j.
+    trigger : {"time", "q"}
+        A reefed stage ends when its cutter fires at the design's t_DRn after
+        deployment ("time"; for M > 1 still times from the first deployment), or when q
+        reaches the design's q_DRn ("q").
+    problem : Problem, optional
+        If given, must be the problem the design was made for (else ProblemError).
+    final_q : float, optional
+        Dynamic pressure that ends the last stage [psf]; default the design's q_DRN.
+    fill_diameter : {"stage", "nominal"}
+        D of stage n: "stage" the diameter of a canopy of the stage's own drag area,
+        sqrt(4 (C_D S)_Rn / (pi C_D)) (a reefed canopy taken as a smaller canopy);
+        "nominal" the full-open diameter of its parachute, from the largest drag area
+        of that parachute stage.
+    drag_coefficient : float
+        C_D used to turn drag areas into diameters; default 0.544, the report's 15.3 ft
+        ribbon drogue of 100 ft^2.
+    mach_warning : float
+        Issue a MachWarning when the Mach number exceeds this.
+    history : bool
+        Keep time histories (41 points per segment); False is faster.
+    max_last_stage_time : float
+        Safety horizon of the last stage [s]; not reaching final_q in it is a failure.
+
+    Returns
+    -------
+    SimulationResult
+
+    Notes
+    -----
+    Stage 1 opens at deployment (t = 0) from zero canopy drag; stage n opens at the
+    end of stage n - 1 and its drag area grows from stage n - 1's to its own (also
+    across a change of parachute stage, an idealised hand-over). The peak load of a
+    stage is the largest drag force the point mass feels (found on the dense output
+    and refined with a bounded scalar search); ``assumed_load`` is the closed form's
+    X_S q (C_D S) + q (C_D S)_M/S (Eq. 1 / Appendix) at the simulated opening q. A
+    point mass whose drag area only grows cannot reproduce an opening shock factor:
+    its step-model peak is q (C_D S + (C_D S)_M/S), X_S times less on the canopy part.
+    The peak load factor is peak_load / W_T. The Mach number uses the standard
+    atmosphere's speed of sound at the current altitude in either density model.
+    """
+    theta, n_fill, j_fill, cd, mach_limit = _check_inputs(
+        dive_angle, atmosphere, fill_constant, fill_exponent, trigger, fill_diameter,
+        drag_coefficient, mach_warning)
+    check_design_problem(design, problem)
+    from scipy.integrate import solve_ivp
+
+    p = design.problem
+    seq = design.stages
+    count = design.operating_stages
+    areas = [float(a) for a in seq.drag_area]
+    chute = list(design.parachute)
+    shocks = p.shock_factors(count)
+    W, g, P = float(p.weight), float(p.gravity), float(p.payload_drag_area)
+    mass_inv = g / W
+    alt0 = float(p.deployment_altitude)
+    rho_of, rho_arr = _density_function(atmosphere, float(p.density))
+    q_final = float(seq.q_disreef[-1]) if final_q is None else float(final_q)
+    if q_final <= 0:
+        raise ProblemError("final_q", final_q, "a dynamic pressure > 0 psf")
+
+    nominal = {}
+    for m, a in zip(chute, areas):
+        nominal[m] = max(nominal.get(m, 0.0), a)
+
+    rho0 = rho_of(alt0)
+    v0 = math.sqrt(2.0 * float(design.q0) / rho0)
+    gam0 = math.radians(theta)
+    y = np.array([0.0, alt0, v0, gam0])
+    t = 0.0
+    prev_area = 0.0
+    stages, pieces = [], []
+    success, message = True, "reached the final dynamic pressure"
+
+    def q_of(state):
+        return 0.5 * rho_of(state[1]) * state[2] ** 2
+
+    for n in range(count):
+        area = areas[n]
+        last = n == count - 1
+        q_s = q_of(y)
+        speed_s = float(y[2])
+        t_f = 0.0
+        if n_fill > 0.0:
+            diam = _fill_d(area if fill_diameter == "stage" else nominal[chute[n]], cd)
+            t_f = fill_time(n_fill, diam, speed_s)
+        # end of the stage
+        if last:
+            t_end, q_target, why = t + max_last_stage_time, q_final, "final"
+        elif trigger == "time":
+            t_end, q_target, why = float(seq.t[n]), None, "cutter"
+        else:
+            t_end, q_target, why = t + max_last_stage_time, float(seq.q_disreef[n]), "q"
+        direction = 0.0
+        if q_target is not None:
+            direction = -1.0 if (last or q_target < q_s) else 1.0
+            if q_target == q_s or (last and q_s <= q_target):
+                t_end = t  # already there: the stage ends as it opens
+        segs = []
+        if t_f > 0.0 and t + t_f < t_end:
+            segs = [(t, t + t_f, True), (t + t_f, t_end, False)]
+        elif t_f > 0.0:
+            segs = [(t, t_end, True)]
+        else:
+            segs = [(t, t_end, False)]
+        t_open, a_prev = t, prev_area
+        stage_pieces = []
+        hit = q_target is None or t_end == t
+        for (ta, tb, filling) in segs:
+            if tb <= ta:
+                continue
+            if filling:
+                def area_fn(tt, _a=a_prev, _b=area, _t0=t_open, _tf=t_f, _j=j_fill):
+                    s = (tt - _t0) / _tf
+                    s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)
+                    return _a + (_b - _a) * s ** _j
+            else:
+                def area_fn(tt, _b=area):
+                    return _b
+            rhs, jac = _equations(area_fn, P, g, mass_inv, rho_of)
+            events = None
+            if q_target is not None:
+                def ev(tt, yy, _q=q_target):
+                    return 0.5 * rho_of(yy[1]) * yy[2] ** 2 - _q
+                ev.terminal = True
+                ev.direction = direction
+                events = [ev]
+            sol = solve_ivp(rhs, (ta, tb), y, method="LSODA", rtol=_RTOL,
+                            atol=[1e-8, 1e-8, 1e-10, 1e-12], jac=jac, events=events,
+                            dense_output=True)
+            if sol.status < 0:
+                raise RuntimeError(f"integration of stage {n + 1} failed: {sol.message}")
+            if events is not None and sol.t_events[0].size:
+                tb = float(sol.t_events[0][0])
+                y_end = np.asarray(sol.y_events[0][0], dtype=float)
+                hit = True
+            else:
+                tb = float(sol.t[-1])
+                y_end = sol.y[:, -1].copy()
+            stage_pieces.append((ta, tb, sol.sol, area_fn))
+            y = y_end
+            if hit and q_target is not None:
+                break
+        if not hit:
+            success = False
+            message = (f"stage {n + 1} did not reach q = {q_target:.6g} psf within "
+                       f"{max_last_stage_time:g} s")
+        peak, mach_stage = _stage_peaks(stage_pieces, P, rho_arr, y, area)
+        q_e = q_of(y)
+        stages.append(StageResult(
+            stage=n + 1, parachute=chute[n], drag_area=area, end_trigger=why,
+            t_start=t_open, t_end=float(stage_pieces[-1][1]) if stage_pieces else t_open,
+            altitude_start=float(_alt_at_start(stages, alt0)), altitude_end=float(y[1]),
+            q_start=q_s, q_end=q_e, peak_load=peak,
+            assumed_load=float(staging.opening_load(q_s, area, shocks[n], P)),
+            peak_g=peak / W, mach_max=mach_stage, fill_time=t_f,
+            speed_end=float(y[2]), flight_path_angle_end=math.degrees(float(y[3])),
+            downrange_end=float(y[0]), altitude_loss=alt0 - float(y[1])))
+        pieces.append(stage_pieces)
+        t = stages[-1].t_end
+        prev_area = area
+        if not success:
+            break
+
+    histories = _histories(pieces, P, rho_arr, history)
+    settings = {
+        "dive_angle": theta, "atmosphere": atmosphere,
+        "fill_constant": n_fill if n_fill > 0 else None, "fill_exponent": j_fill,
+        "fill_diameter": fill_diameter, "drag_coefficient": cd, "trigger": trigger,
+        "final_q": q_final, "mach_warning": mach_limit,
+    }
+    result = SimulationResult(design=design, settings=settings, stages=stages,
+                              success=success, message=message, **histories)
+    _warn(result, mach_limit, p)
+    return result
+
+
+def _fill_d(area, cd):
+    return math.sqrt(4.0 * area / (math.pi * cd))
+
+
+def _alt_at_start(stages, alt0):
+    return stages[-1].altitude_end if stages else alt0
+
+
+def _equations(area_fn, payload, g, mass_inv, rho_of):
+    """Right-hand side and Jacobian of the planar point-mass equations."""
+    sin, cos = math.sin, math.cos
+
+    def rhs(t, y):
+        h, v, gam = y[1], y[2], y[3]
+        s, c = sin(gam), cos(gam)
+        drag = 0.5 * rho_of(h) * v * v * (area_fn(t) + payload)
+        return [v * c, -v * s, g * s - mass_inv * drag, g * c / v]
+
+    def jac(t, y):
+        h, v, gam = y[1], y[2], y[3]
+        s, c = sin(gam), cos(gam)
+        cds = area_fn(t) + payload
+        rho = rho_of(h)
+        dh = 1.0  # finite-difference step of the density [ft]
+        drho = (rho_of(h + dh) - rho_of(h - dh)) / (2.0 * dh)
+        return [
+            [0.0, 0.0, c, -v * s],
+            [0.0, 0.0, -s, -v * c],
+            [0.0, -mass_inv * 0.5 * drho * v * v * cds, -mass_inv * rho * v * cds, g * c],
+            [0.0, 0.0, -g * c / (v * v), -g * s / v],
+        ]
+
+    return rhs, jac
+
+
+def _stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
+    """Largest drag force and Mach number of one stage."""
+    best_f, best_m = 0.0, 0.0
+    for ta, tb, sol, area_fn in stage_pieces:
+        if sol is None or tb <= ta:
+            continue
+        ts = np.linspace(ta, tb, _SAMPLES)
+        ys = sol(ts)
+        q = 0.5 * rho_arr(ys[1]) * ys[2] ** 2
+        force = q * (np.array([area_fn(tt) for tt in ts]) + payload)
+        k = int(np.argmax(force))
+        f = float(force[k])
+        if 0 < k < len(ts) - 1:  # interior maximum (filling): refine on the dense output
+            from scipy.optimize import minimize_scalar
+
+            def neg(tt):
+                yy = sol(tt)
+                return -0.5 * float(rho_arr(yy[1])) * yy[2] ** 2 * (area_fn(tt) + payload)
+            r = minimize_scalar(neg, bounds=(ts[k - 1], ts[k + 1]), method="bounded",
+                                options={"xatol": 1e-9 * max(1.0, tb)})
+            f = max(f, -float(r.fun))
+        best_f = max(best_f, f)
+        sound = np.asarray(_atm.speed_of_sound(ys[1]), dtype=float)
+        best_m = max(best_m, float(np.max(ys[2] / sound)))
+    if not stage_pieces:
+        rho = float(rho_arr(y_end[1]))
+        best_f = 0.5 * rho * y_end[2] ** 2 * (area + payload)
+        best_m = float(y_end[2] / _atm.speed_of_sound(y_end[1]))
+    return best_f, best_m
+
+
+def _histories(pieces, payload, rho_arr, keep):
+    cols = {k: [] for k in ("time", "downrange", "altitude", "speed", "flight_path_angle",
+                            "dynamic_pressure", "drag_area", "drag_force", "density", "mach")}
+    for stage_pieces in pieces:
+        for ta, tb, sol, area_fn in stage_pieces:
+            if tb <= ta:
+                continue
+            ts = np.linspace(ta, tb, _SAMPLES if keep else 2)
+            ys = sol(ts)
+            rho = rho_arr(ys[1])
+            a = np.array([area_fn(tt) for tt in ts]) + payload
+            q = 0.5 * rho * ys[2] ** 2
+            cols["time"].append(ts)
+            cols["downrange"].append(ys[0])
+            cols["altitude"].append(ys[1])
+            cols["speed"].append(ys[2])
+            cols["flight_path_angle"].append(np.degrees(ys[3]))
+            cols["dynamic_pressure"].append(q)
+            cols["drag_area"].append(a)
+            cols["drag_force"].append(q * a)
+            cols["density"].append(rho)
+            cols["mach"].append(ys[2] / np.asarray(_atm.speed_of_sound(ys[1]), dtype=float))
+    return {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in cols.items()}
+
+
+def _warn(result, mach_limit, problem):
+    mach = result.mach_max
+    if mach > mach_limit:
+        worst = max(result.stages, key=lambda s: s.mach_max)
+        text = (f"Mach {mach:.3f} exceeds {mach_limit:g} (stage {worst.stage}): the report's "
+                f"technique assumes subsonic flight (Sec. V.A.5); compressibility is not modelled")
+        result.warnings.append(text)
+        warnings.warn(text, MachWarning, stacklevel=3)
+    h_end = result.final_altitude
+    if h_end < 0.0:
+        text = (f"the trajectory ends at {h_end:,.0f} ft, below sea level: the system does not "
+                f"reach q_F before the ground")
+        result.warnings.append(text)
+        warnings.warn(text, UserWarning, stacklevel=3)
+    elif problem.final_altitude is not None and h_end < problem.final_altitude:
+        text = (f"final altitude {h_end:,.0f} ft is below ALT_F = {problem.final_altitude:,.0f} ft")
+        result.warnings.append(text)
+    if not result.success:
+        result.warnings.append(result.message)
+
+
+# ---------------------------------------------------------------------------
+# Many vertical step-drag cases at once
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class BatchResult:
+    """Vectorised vertical step-drag simulations (report units; arrays over cases).
+
+    Attributes
+    ----------
+    t_end, q_end, altitude_loss : numpy.ndarray, shape (cases, stages)
+        End time from deployment [s], dynamic pressure at the end [psf] and cumulative
+        altitude loss [ft] of every stage.
+    final_time, final_altitude_loss, final_q : numpy.ndarray, shape (cases,)
+    reached : numpy.ndarray of bool
+        False where the last stage did not reach final_q within the horizon.
+    method : str
+        What was integrated and how.
+    """
+
+    t_end: np.ndarray
+    q_end: np.ndarray
+    altitude_loss: np.ndarray
+    final_time: np.ndarray
+    final_altitude_loss: np.ndarray
+    final_q: np.ndarray
+    reached: np.ndarray
+    method: str
+
+
+def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
+                   density=None, deployment_altitude=None, atmosphere="constant",
+                   payload_drag_area=0.0, substeps=200, horizon=600.0) -> BatchResult:
+    """Integrate many vertical, step-drag, cutter-timed descents at once (numpy).
+
+    Parameters
+    ----------
+    q0 : array, shape (cases,)
+        Deployment dynamic pressure. [psf]
+    drag_areas : array, shape (cases, stages)
+        Canopy drag area of each stage. [ft^2]
+    cutter_times : array, shape (cases, stages - 1)
+        Time from deployment at which each reefed stage's cutter fires. [s]
+    weight, gravity : float or array (cases,)
+        W_T [lbf], g [ft/s^2].
+    final_q : float or array (cases,)
+        Dynamic pressure that ends the last stage. [psf]
+    density : float or array, optional
+        Constant density [slug/ft^3] (``atmosphere="constant"``).
+    deployment_altitude : float or array, optional
+        ALT_0 [ft] (needed for ``atmosphere="standard"``).
+    atmosphere : {"constant", "standard"}
+    payload_drag_area : float or array
+        [ft^2]
+    substeps : int
+        Fixed steps per reefed stage (each stage of each case is cut into this many
+        equal steps, so every cutter time is a step end).
+    horizon : float
+        Longest last stage [s].
+
+    Returns
+    -------
+    BatchResult
+
+    Notes
+    -----
+    What this is: the classical explicit Runge-Kutta method of order 4 with a fixed
+    step, on the vertical equations dh/dt = -V, dV/dt = g - g q (C_D S + (C_D S)_M/S)
+    / W_T, applied to all cases in one numpy array. It is not the stiff integrator of
+    :func:`simulate`: at these steps (a stage of seconds over 200 steps, against the
+    time constant V_T / (2 g) of one to several seconds) the ODE is not stiff and RK4
+    is stable and accurate to about 1e-8 relative. The last stage runs with steps of
+    its own length-scale V_T / g / 20 until q falls below final_q; the crossing is
+    then located by a few secant iterations on the length of the last step (each a
+    full RK4 step from the bracketing state), so the end time is exact to the
+    scheme's order. Constant or standard density; no dive angle, no filling time (use
+    :func:`simulate` for those).
+    """
+    if atmosphere not in ATMOSPHERES:
+        raise ProblemError("atmosphere", atmosphere, f"one of {', '.join(ATMOSPHERES)}")
+    areas = np.atleast_2d(np.asarray(drag_areas, dtype=float))
+    cases, count = areas.shape
+    cut = np.asarray(cutter_times, dtype=float).reshape(cases, count - 1)
+    q0 = np.broadcast_to(np.asarray(q0, dtype=float), (cases,))
+    W = np.broadcast_to(np.asarray(weight, dtype=float), (cases,))
+    g = np.broadcast_to(np.asarray(gravity, dtype=float), (cases,))
+    qf = np.broadcast_to(np.asarray(final_q, dtype=float), (cases,))
+    P = np.broadcast_to(np.asarray(payload_drag_area, dtype=float), (cases,))
+    if atmosphere == "constant":
+        if density is None:
+            raise ProblemError("density", None, "a constant density is needed [slug/ft^3]")
+        rho_c = np.broadcast_to(np.asarray(density, dtype=float), (cases,))
+
+        def rho_of(h):
+            return rho_c
+        alt0 = np.zeros(cases) if deployment_altitude is None else np.broadcast_to(
+            np.asarray(deployment_altitude, dtype=float), (cases,))
+    else:
+        if deployment_altitude is None:
+            raise ProblemError("deployment_altitude", None,
+                               "ALT_0 [ft] is needed with the standard atmosphere")
+        alt0 = np.broadcast_to(np.asarray(deployment_altitude, dtype=float), (cases,))
+
+        def rho_of(h):
+            return np.asarray(_atm.density(h), dtype=float)
+
+    h = alt0.astype(float).copy()
+    v = np.sqrt(2.0 * q0 / rho_of(h))
+    k_drag = g / W
+
+    def f(hh, vv, cds):
+        return -vv, g - k_drag * 0.5 * rho_of(hh) * vv * vv * cds
+
+    def rk4(hh, vv, cds, dt):
+        a1, b1 = f(hh, vv, cds)
+        a2, b2 = f(hh + 0.5 * dt * a1, vv + 0.5 * dt * b1, cds)
+        a3, b3 = f(hh + 0.5 * dt * a2, vv + 0.5 * dt * b2, cds)
+        a4, b4 = f(hh + dt * a3, vv + dt * b3, cds)
+        return (hh + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4),
+                vv + dt / 6.0 * (b1 + 2 * b2 + 2 * b3 + b4))
+
+    t_end = np.zeros((cases, count))
+    q_end = np.zeros((cases, count))
+    z_end = np.zeros((cases, count))
+    t = np.zeros(cases)
+    for n in range(count - 1):
+        cds = areas[:, n] + P
+        dt = (cut[:, n] - t) / substeps
+        for _ in range(substeps):
+            h, v = rk4(h, v, cds, dt)
+        t = cut[:, n].copy()
+        t_end[:, n], q_end[:, n], z_end[:, n] = t, 0.5 * rho_of(h) * v * v, alt0 - h
+    # last stage: march until q <= q_F, then secant on the last step's length
+    cds = areas[:, -1] + P
+    v_t = np.sqrt(2.0 * W / (rho_of(h) * cds))
+    dt = v_t / g / 20.0
+    reached = 0.5 * rho_of(h) * v * v <= qf
+    step_t = np.zeros(cases)
+    hb, vb = h.copy(), v.copy()  # state at the start of the bracketing step
+    done = reached.copy()
+    elapsed = np.zeros(cases)
+    while not done.all():
+        active = ~done
+        hn, vn = rk4(h, v, cds, np.where(active, dt, 0.0))
+        crossed = active & (0.5 * rho_of(hn) * vn * vn <= qf)
+        hb = np.where(crossed, h, hb)
+        vb = np.where(crossed, v, vb)
+        step_t = np.where(crossed, elapsed, step_t)
+        keep = active & ~crossed
+        h = np.where(keep, hn, h)
+        v = np.where(keep, vn, v)
+        elapsed = np.where(keep, elapsed + dt, elapsed)
+        done = done | crossed
+        reached = reached | crossed
+        timeout = keep & (elapsed > horizon)
+        done = done | timeout
+    # secant on tau in [0, dt] with g(tau) = q(rk4(hb, vb, tau)) - q_F
+    lo, hi = np.zeros(cases), np.where(reached, dt, 0.0)
+    glo = 0.5 * rho_of(hb) * vb * vb - qf
+    hh, vv = rk4(hb, vb, cds, hi)
+    ghi = 0.5 * rho_of(hh) * vv * vv - qf
+    for _ in range(30):
+        denom = np.where(ghi - glo == 0.0, 1.0, ghi - glo)
+        tau = np.where(ghi - glo == 0.0, hi, hi - ghi * (hi - lo) / denom)
+        tau = np.clip(tau, 0.0, np.maximum(hi, lo) * 1.0 + 0.0)
+        hh, vv = rk4(hb, vb, cds, tau)
+        gt = 0.5 * rho_of(hh) * vv * vv - qf
+        lo, glo, hi, ghi = hi, ghi, tau, gt
+        if np.all(np.abs(gt) <= 1e-12 * qf):
+            break
+    already = 0.5 * rho_of(hb) * vb * vb <= qf
+    tau = np.where(already & (step_t == 0.0) & (hi == 0.0), 0.0, hi)
+    hf, vf = rk4(hb, vb, cds, tau)
+    t_fin = t + step_t + tau
+    t_end[:, -1] = t_fin
+    q_end[:, -1] = 0.5 * rho_of(hf) * vf * vf
+    z_end[:, -1] = alt0 - hf
+    return BatchResult(t_end=t_end, q_end=q_end, altitude_loss=z_end, final_time=t_fin,
+                       final_altitude_loss=alt0 - hf, final_q=q_end[:, -1], reached=reached,
+                       method=(f"vertical point mass, step drag, cutter times; fixed-step "
+                               f"explicit RK4 ({substeps} steps per reefed stage), secant on the "
+                               f"last step for q_F; atmosphere {atmosphere}"))
+
+
+def batch_inputs(designs):
+    """Arrays for :func:`simulate_batch` from a list of designs with the same N.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :func:`simulate_batch` (constant density, the designs'
+        q_DRN as final_q).
+    """
+    count = designs[0].operating_stages
+    if any(d.operating_stages != count for d in designs):
+        raise ProblemError("designs", [d.operating_stages for d in designs],
+                           "every design of a batch must have the same number of stages")
+    return {
+        "q0": np.array([d.q0 for d in designs]),
+        "drag_areas": np.array([d.stages.drag_area for d in designs], dtype=float),
+        "cutter_times": np.array([d.stages.t[:-1] for d in designs], dtype=float),
+        "weight": np.array([d.problem.weight for d in designs]),
+        "gravity": np.array([d.problem.gravity for d in designs]),
+        "final_q": np.array([d.stages.q_disreef[-1] for d in designs]),
+        "density": np.array([d.problem.density for d in designs]),
+        "deployment_altitude": np.array([d.problem.deployment_altitude for d in designs]),
+        "payload_drag_area": np.array([d.problem.payload_drag_area for d in designs]),
+    }
