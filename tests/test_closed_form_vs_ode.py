@@ -127,3 +127,24 @@ def test_ideal_limits_match_integration():
             z_num, rel=RTOL)
         assert staging.ideal_time(q0, qf, w, dll, xs, rho, g, payload) == pytest.approx(
             t_num, rel=RTOL)
+
+
+def test_ideal_time_when_the_canopy_alone_cannot_exceed_the_weight():
+    # DLL/X_S < W_T with payload drag: the log form of ideal_time, against integration
+    w, dll, xs, rho, g, q0, qf, payload = 400.0, 500.0, 1.5, 0.002276, 32.2, 1200.0, 250.0, 7.0
+    a = dll / xs - w
+    assert a < 0
+
+    def excess(q):
+        return a + q * payload * (xs - 1.0) / xs
+
+    uf = math.sqrt(2 * qf / rho)
+
+    def ev(_t, y):
+        return y[0] - uf
+
+    ev.terminal = True
+    sol = solve_ivp(lambda _t, y: [-(g / w) * excess(0.5 * rho * y[0] ** 2)], (0, 1e4),
+                    [math.sqrt(2 * q0 / rho)], events=ev, rtol=1e-13, atol=1e-12, method="DOP853")
+    assert staging.ideal_time(q0, qf, w, dll, xs, rho, g, payload) == pytest.approx(
+        sol.t_events[0][0], rel=RTOL)

@@ -363,7 +363,7 @@ def ideal_altitude_loss(q0, q_final, weight, design_limit_load, shock_factor, de
     is at most the load-limited drag.
     """
     a, b = _ideal_force_terms(weight, design_limit_load, shock_factor, payload_drag_area)
-    if _is_zero(b):
+    if _negligible(b, a, q0):
         return weight * (q0 - q_final) / (density * gravity * a)
     # ln[(a + b q0)/(a + b qF)] as log1p, exact also for tiny payload drag
     return weight / (density * gravity * b) * log1p(b * (q0 - q_final) / (a + b * q_final))
@@ -382,12 +382,39 @@ def ideal_time(q0, q_final, weight, design_limit_load, shock_factor, density, gr
     a, b = _ideal_force_terms(weight, design_limit_load, shock_factor, payload_drag_area)
     u0 = sqrt(2.0 * q0 / density)
     uf = sqrt(2.0 * q_final / density)
-    if _is_zero(b):
+    if _negligible(b, a, q0):
         return weight * (u0 - uf) / (gravity * a)
     c = b * density / 2.0
+    if not _is_positive(a):
+        # DLL/X_S <= W_T: the payload's drag alone decelerates, down to u*^2 = -a/c:
+        # t = W_T/(g c) * 1/(2 u*) ln[(u0 - u*)(uF + u*) / ((u0 + u*)(uF - u*))] (a < 0),
+        # W_T/(g c) (1/uF - 1/u0) for a = 0. Needs uF > u* (q_F above the payload's
+        # terminal q), else no design reaches q_F.
+        if _is_zero(a):
+            return weight / (gravity * c) * (1.0 / uf - 1.0 / u0)
+        us = sqrt(-a / c)
+        return weight / (gravity * c) / (2.0 * us) * log(
+            (u0 - us) * (uf + us) / ((u0 + us) * (uf - us)))
     k = sqrt(c / a)
     # atan(x) - atan(y) = atan((x - y)/(1 + x y)) for x y > -1: no cancellation for small k
     return weight / (gravity * sqrt(a * c)) * atan(k * (u0 - uf) / (1.0 + k * k * u0 * uf))
+
+
+def _negligible(b, a, q0) -> bool:
+    """True if the payload term b q0 is below 1e-14 of a (numbers only): the b = 0 form is
+    then exact to rounding, and the b > 0 forms would lose all digits."""
+    try:
+        return abs(float(b)) * abs(float(q0)) <= 1e-14 * abs(float(a)) or float(b) == 0.0
+    except (TypeError, ValueError):
+        return False
+
+
+def _is_positive(value) -> bool:
+    """True unless ``value`` is a number <= 0 (symbols are taken to be positive)."""
+    try:
+        return float(value) > 0.0
+    except (TypeError, ValueError):
+        return True
 
 
 def _is_zero(value) -> bool:
