@@ -184,7 +184,8 @@ class SimulationResult:
     time, downrange, altitude, speed, flight_path_angle, dynamic_pressure, drag_area,
     drag_force, density, mach : numpy.ndarray
         Time histories [s, ft, ft, ft/s, deg, psf, ft^2 (canopy + payload), lbf,
-        slug/ft^3, -]; stage boundaries appear twice (end of one, start of the next).
+        slug/ft^3, -], 41 points per smooth segment (plus the event point); stage
+        boundaries appear twice (end of one stage, start of the next).
     success : bool
         False if the last stage never reached its final q within the safety horizon.
     message : str
@@ -388,7 +389,7 @@ def _density_function(atmosphere, rho_const):
 def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
              fill_exponent=1.0, trigger="time", *, problem=None, final_q=None,
              fill_diameter="stage", drag_coefficient=DEFAULT_DRAG_COEFFICIENT,
-             mach_warning=DEFAULT_MACH_WARNING, history=True,
+             mach_warning=DEFAULT_MACH_WARNING,
              max_last_stage_time=_MAX_LAST_STAGE) -> SimulationResult:
     """Fly a design as a planar point mass, stage by stage.
 
@@ -425,8 +426,6 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
         ribbon drogue of 100 ft^2.
     mach_warning : float
         Issue a MachWarning when the Mach number exceeds this.
-    history : bool
-        Keep time histories (41 points per segment); False is faster.
     max_last_stage_time : float
         Safety horizon of the last stage [s]; not reaching final_q in it is a failure.
 
@@ -451,8 +450,6 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
         dive_angle, atmosphere, fill_constant, fill_exponent, trigger, fill_diameter,
         drag_coefficient, mach_warning)
     check_design_problem(design, problem)
-    from scipy.integrate import solve_ivp
-
     p = design.problem
     seq = design.stages
     count = design.operating_stages
@@ -526,27 +523,14 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
                 def area_fn(tt, _b=area):
                     return _b
             rhs, jac = _equations(area_fn, P, g, mass_inv, rho_of)
-            events = None
-            if q_target is not None:
-                def ev(tt, yy, _q=q_target):
-                    return 0.5 * rho_of(yy[1]) * yy[2] ** 2 - _q
-                ev.terminal = True
-                ev.direction = direction
-                events = [ev]
-            sol = solve_ivp(rhs, (ta, tb), y, method="LSODA", rtol=_RTOL,
-                            atol=[1e-8, 1e-8, 1e-10, 1e-12], jac=jac, events=events,
-                            dense_output=True)
-            if sol.status < 0:
-                raise RuntimeError(f"integration of stage {n + 1} failed: {sol.message}")
-            if events is not None and sol.t_events[0].size:
-                tb = float(sol.t_events[0][0])
-                y_end = np.asarray(sol.y_events[0][0], dtype=float)
-                hit = True
+            if q_target is None:
+                piece = _integrate(rhs, jac, y, ta, tb, area_fn)
             else:
-                tb = float(sol.t[-1])
-                y_end = sol.y[:, -1].copy()
-            stage_pieces.append((ta, tb, sol.sol, area_fn))
-            y = y_end
+                guess = 1.25 * max(float(seq.dt[n]), 1e-2)  # first chunk
+                piece, hit = _march(rhs, jac, y, ta, tb, area_fn, rho_arr, q_target,
+                                    direction, guess)
+            stage_pieces.append(piece)
+            y = piece.ys[-1].copy()
             if hit and q_target is not None:
                 break
         if not hit:
@@ -557,7 +541,7 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
         q_e = q_of(y)
         stages.append(StageResult(
             stage=n + 1, parachute=chute[n], drag_area=area, end_trigger=why,
-            t_start=t_open, t_end=float(stage_pieces[-1][1]) if stage_pieces else t_open,
+            t_start=t_open, t_end=float(stage_pieces[-1].ts[-1]) if stage_pieces else t_open,
             altitude_start=float(_alt_at_start(stages, alt0)), altitude_end=float(y[1]),
             q_start=q_s, q_end=q_e, peak_load=peak,
             assumed_load=float(staging.opening_load(q_s, area, shocks[n], P)),
@@ -570,7 +554,7 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
         if not success:
             break
 
-    histories = _histories(pieces, P, rho_arr, history)
+    histories = _histories(pieces, P, rho_arr)
     settings = {
         "dive_angle": theta, "atmosphere": atmosphere,
         "fill_constant": n_fill if n_fill > 0 else None, "fill_exponent": j_fill,
@@ -581,6 +565,87 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
                               success=success, message=message, **histories)
     _warn(result, mach_limit, p)
     return result
+
+
+@dataclass
+class _Piece:
+    """Samples of one smooth segment of a stage, and how to restart from them."""
+
+    ts: np.ndarray
+    ys: np.ndarray  # (samples, 4): x, h, V, gamma
+    area_fn: object
+    rhs: object
+    jac: object
+
+    def state_at(self, t):
+        """State at time t inside the segment, integrated from the sample before it."""
+        i = int(np.clip(np.searchsorted(self.ts, t) - 1, 0, len(self.ts) - 1))
+        if t == self.ts[i]:
+            return self.ys[i]
+        return _odeint(self.rhs, self.jac, self.ys[i], [self.ts[i], t])[-1]
+
+
+_ATOL = np.array([1e-8, 1e-8, 1e-10, 1e-12])  # ft, ft, ft/s, rad
+
+
+def _odeint(rhs, jac, y, ts):
+    from scipy.integrate import odeint
+
+    if ts[-1] == ts[0]:
+        return np.tile(np.asarray(y, dtype=float), (len(ts), 1))
+    ys, info = odeint(rhs, y, ts, Dfun=jac, tfirst=True, rtol=_RTOL, atol=_ATOL,
+                      full_output=True, mxstep=20000)
+    if info["message"] != "Integration successful.":
+        raise RuntimeError(f"LSODA failed between t = {ts[0]:.6g} s and {ts[-1]:.6g} s: "
+                           f"{info['message']}")
+    return ys
+
+
+def _integrate(rhs, jac, y, ta, tb, area_fn):
+    ts = np.linspace(ta, tb, _SAMPLES)
+    return _Piece(ts, _odeint(rhs, jac, y, ts), area_fn, rhs, jac)
+
+
+def _march(rhs, jac, y, ta, tb, area_fn, rho_arr, q_target, direction, chunk):
+    """Integrate from ta until q crosses q_target in ``direction`` (or tb).
+
+    The crossing is bracketed on the samples and located by Brent's method, each
+    trial integrated from the bracketing sample, to |dt| <= 1e-12 s.
+    """
+    from scipy.optimize import brentq
+
+    def ev(states):
+        states = np.atleast_2d(states)
+        return 0.5 * rho_arr(states[:, 1]) * states[:, 2] ** 2 - q_target
+
+    all_t, all_y = [np.array([ta])], [np.asarray(y, dtype=float)[None, :]]
+    t0, y0 = ta, np.asarray(y, dtype=float)
+    while t0 < tb:
+        t1 = min(tb, t0 + chunk)
+        ts = np.linspace(t0, t1, _SAMPLES)
+        ys = _odeint(rhs, jac, y0, ts)
+        e = -direction * ev(ys)  # > 0 before the crossing
+        idx = np.nonzero(e[1:] <= 0.0)[0]
+        if idx.size:
+            i = int(idx[0])
+            y_i = ys[i]
+
+            def f(tt, _t=ts[i], _y=y_i):
+                return -direction * ev(_odeint(rhs, jac, _y, [_t, tt])[-1])[0]
+            if e[i + 1] == 0.0 or f(ts[i + 1]) >= 0.0:
+                # on the sample itself (re-integration differs at the 1e-12 level)
+                t_hit = ts[i + 1]
+            else:
+                t_hit = brentq(f, ts[i], ts[i + 1], xtol=1e-12, rtol=4 * np.finfo(float).eps)
+            y_hit = ys[i + 1] if t_hit == ts[i + 1] else _odeint(rhs, jac, y_i, [ts[i], t_hit])[-1]
+            all_t += [ts[1:i + 1], np.array([t_hit])]
+            all_y += [ys[1:i + 1], y_hit[None, :]]
+            return _Piece(np.concatenate(all_t), np.vstack(all_y), area_fn, rhs, jac), True
+        all_t.append(ts[1:])
+        all_y.append(ys[1:])
+        t0, y0 = t1, ys[-1]
+        chunk *= 2.0
+    return _Piece(np.concatenate(all_t), np.vstack(all_y), area_fn, rhs, jac), False
 
 
 def _fill_d(area, cd):
@@ -621,56 +686,52 @@ def _equations(area_fn, payload, g, mass_inv, rho_of):
 def _stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
     """Largest drag force and Mach number of one stage."""
     best_f, best_m = 0.0, 0.0
-    for ta, tb, sol, area_fn in stage_pieces:
-        if sol is None or tb <= ta:
+    for pc in stage_pieces:
+        ts, ys = pc.ts, pc.ys
+        if len(ts) < 2:
             continue
-        ts = np.linspace(ta, tb, _SAMPLES)
-        ys = sol(ts)
-        q = 0.5 * rho_arr(ys[1]) * ys[2] ** 2
-        force = q * (np.array([area_fn(tt) for tt in ts]) + payload)
+        q = 0.5 * rho_arr(ys[:, 1]) * ys[:, 2] ** 2
+        force = q * (np.array([pc.area_fn(tt) for tt in ts]) + payload)
         k = int(np.argmax(force))
         f = float(force[k])
-        if 0 < k < len(ts) - 1:  # interior maximum (filling): refine on the dense output
+        if 0 < k < len(ts) - 1:  # interior maximum (filling): refine between the samples
             from scipy.optimize import minimize_scalar
 
-            def neg(tt):
-                yy = sol(tt)
-                return -0.5 * float(rho_arr(yy[1])) * yy[2] ** 2 * (area_fn(tt) + payload)
+            def neg(tt, _pc=pc):
+                yy = _pc.state_at(tt)
+                return -0.5 * float(rho_arr(yy[1])) * yy[2] ** 2 * (_pc.area_fn(tt) + payload)
             r = minimize_scalar(neg, bounds=(ts[k - 1], ts[k + 1]), method="bounded",
-                                options={"xatol": 1e-9 * max(1.0, tb)})
+                                options={"xatol": 1e-9 * max(1.0, ts[-1])})
             f = max(f, -float(r.fun))
         best_f = max(best_f, f)
-        sound = np.asarray(_atm.speed_of_sound(ys[1]), dtype=float)
-        best_m = max(best_m, float(np.max(ys[2] / sound)))
-    if not stage_pieces:
+        sound = np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float)
+        best_m = max(best_m, float(np.max(ys[:, 2] / sound)))
+    if not any(len(pc.ts) > 1 for pc in stage_pieces):
         rho = float(rho_arr(y_end[1]))
         best_f = 0.5 * rho * y_end[2] ** 2 * (area + payload)
         best_m = float(y_end[2] / _atm.speed_of_sound(y_end[1]))
     return best_f, best_m
 
 
-def _histories(pieces, payload, rho_arr, keep):
+def _histories(pieces, payload, rho_arr):
     cols = {k: [] for k in ("time", "downrange", "altitude", "speed", "flight_path_angle",
                             "dynamic_pressure", "drag_area", "drag_force", "density", "mach")}
     for stage_pieces in pieces:
-        for ta, tb, sol, area_fn in stage_pieces:
-            if tb <= ta:
-                continue
-            ts = np.linspace(ta, tb, _SAMPLES if keep else 2)
-            ys = sol(ts)
-            rho = rho_arr(ys[1])
-            a = np.array([area_fn(tt) for tt in ts]) + payload
-            q = 0.5 * rho * ys[2] ** 2
+        for pc in stage_pieces:
+            ts, ys = pc.ts, pc.ys
+            rho = rho_arr(ys[:, 1])
+            a = np.array([pc.area_fn(tt) for tt in ts]) + payload
+            q = 0.5 * rho * ys[:, 2] ** 2
             cols["time"].append(ts)
-            cols["downrange"].append(ys[0])
-            cols["altitude"].append(ys[1])
-            cols["speed"].append(ys[2])
-            cols["flight_path_angle"].append(np.degrees(ys[3]))
+            cols["downrange"].append(ys[:, 0])
+            cols["altitude"].append(ys[:, 1])
+            cols["speed"].append(ys[:, 2])
+            cols["flight_path_angle"].append(np.degrees(ys[:, 3]))
             cols["dynamic_pressure"].append(q)
             cols["drag_area"].append(a)
             cols["drag_force"].append(q * a)
             cols["density"].append(rho)
-            cols["mach"].append(ys[2] / np.asarray(_atm.speed_of_sound(ys[1]), dtype=float))
+            cols["mach"].append(ys[:, 2] / np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float))
     return {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in cols.items()}
 
 
@@ -682,6 +743,12 @@ def _warn(result, mach_limit, problem):
                 f"technique assumes subsonic flight (Sec. V.A.5); compressibility is not modelled")
         result.warnings.append(text)
         warnings.warn(text, MachWarning, stacklevel=3)
+    for s in result.stages:
+        if s.assumed_load > problem.design_limit_load * (1.0 + 1e-9):
+            result.warnings.append(
+                f"stage {s.stage} opens at q = {s.q_start:.1f} psf: the closed form's opening "
+                f"load X_S q CDS = {s.assumed_load:,.0f} lbf exceeds DLL = "
+                f"{problem.design_limit_load:,.0f} lbf")
     h_end = result.final_altitude
     if h_end < 0.0:
         text = (f"the trajectory ends at {h_end:,.0f} ft, below sea level: the system does not "
