@@ -1,0 +1,675 @@
+"""An independent global check of optimal staging: dynamic programming over ln q.
+
+IPOPT (:mod:`recopt.optimize`) finds a local optimum. This module finds the global one
+by a different method for the case the report's Sections II and III treat: every stage
+load-limited (Eq. 2), negligible payload drag, one air density. There a stage that opens
+at ``q_s`` has the drag area DLL/(X_S q_s), the terminal q_T = q_s W_T X_S/DLL, and if
+it disreefs at ``q_e`` (q_T < q_e <= q_s) its altitude loss and duration depend on
+``(q_s, q_e)`` only (Eqs. 4, 51, 55 via :mod:`recopt.staging`). Minimising z_N or t_N
+over N stages from q_0 to q_F is then a shortest path with exactly N edges over the
+nodes ln q_DR0 = ln q_0 > ln q_DR1 >= ... >= ln q_DRN = ln q_F, which dynamic
+programming solves globally on a grid of ln q. The grid optimum is a feasible design
+(an upper bound); a local polish of the continuous nodes from the grid path, and a
+second-order estimate of the grid's rounding error, give a bracket for the global
+optimum over load-limited designs.
+
+Supported (anything else returns ``success=False`` with the reason):
+
+* objectives ``"altitude"`` (z_N), ``"time"`` (t_N) and ``"weighted"``
+  (w_z z_N + w_t t_N; not together with a binding DAR, see below);
+* any N, per-stage shock factors;
+* q_DRN <= q_F: the path ends at q_F; ending lower never helps, because the last stage
+  could disreef earlier at lower cost (and the DAR only involves opening q's);
+* parachute stages with DAR_min_a: within a parachute stage the drag areas are
+  DLL/(X_S q_start), so DAR = q_start(last)/q_start(first) (uniform X_S) and the
+  constraint is linear in ln q. With the assignment fixed (``stages_per_parachute``)
+  or free with at most ``max_parachute_stages`` (every composition of N is tried), each
+  parachute stage is solved as a block from q_0 and scaled to its opening q: at fixed
+  ratios q_e/q_s, z scales as q_s and t as sqrt(q_s) (Eqs. 51, 55 with q_T = beta q_s);
+* time, altitude and cutter-time limits, and ALT_F, when they are not binding: the DP
+  solves the problem without them (a relaxation); if its optimum meets them, it is the
+  optimum of the constrained problem too; if not, ``success=False``.
+
+Not supported: payload drag (the stage costs then depend on q_s through the Appendix's
+K_n, breaking the scaling used for parachute blocks; the chain would still work, but the
+design would not be load-limited in the same sense: left for later), drag areas below
+the load limit or an existing ``final_drag_area``, the ``"cutter_time"`` and ``"q0"``
+objectives (their infimum/supremum needs alpha -> 1 and is not attained; see
+:func:`recopt.convex.max_deployment_q_bound` for the q0 bound).
+
+:func:`multistart` runs any local solver from several starts (the optimizer's check
+for the cases the DP does not cover) and :func:`alpha_starts` makes feasible starts.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from recopt import staging
+
+__all__ = [
+    "DPResult",
+    "dp_optimum",
+    "certify",
+    "MultistartResult",
+    "multistart",
+    "alpha_starts",
+    "OBJECTIVES",
+    "DEFAULT_GRID",
+]
+
+#: objectives the DP can minimise
+OBJECTIVES = ("altitude", "time", "weighted")
+#: grid points over ln q between q_F and q_0
+DEFAULT_GRID = 3000
+_ALPHA_MAX = 1.0 - 1e-12  # a grid edge with alpha at or above this is infeasible
+
+
+@dataclass
+class DPResult:
+    """Global optimum of the load-limited staging problem by dynamic programming.
+
+    Attributes
+    ----------
+    value : float
+        Objective of the best design found (polished DP path), re-evaluated by
+        :func:`recopt.design.evaluate`. [ft], [s], or weighted
+    alphas : list of float
+        alpha_n of that design. [-]
+    q_disreef : list of float
+        q_DRn of that design. [psf]
+    success : bool
+        True only if the problem is in the supported class and the design meets every
+        constraint of the problem.
+    message : str
+        What was solved, or why not.
+    resolution : float
+        Grid step in ln q (relative step in q). [-]
+    objective : str
+    stages : int
+        N.
+    grid_value : float
+        Optimum over the grid (a feasible design: an upper bound). [objective unit]
+    lower_bound, upper_bound : float
+        Bracket for the global optimum over load-limited designs: ``upper_bound`` =
+        ``value`` (a feasible design), ``lower_bound`` = ``grid_value`` minus the
+        rounding-error estimate ``error_estimate``.
+    error_estimate : float
+        Estimated cost of rounding the continuous optimum to the grid: sum |g_i| h +
+        (h/2)^2/2 sum |H_ij| of the objective over the interior ln q nodes at the
+        polished design (g = 0 at an interior optimum, so the error is O(h^2); g is
+        nonzero only where a DAR constraint is active, and the error is then O(h)).
+        A second-order Taylor estimate, not a proof.
+    grid_points : int
+    stages_per_parachute : list of int or None
+        The parachute assignment of the optimum (None: no DAR block imposed).
+    design : recopt.design.Design or None
+        The independent re-evaluation of the design.
+    """
+
+    value: float
+    alphas: list
+    q_disreef: list
+    success: bool
+    message: str
+    resolution: float
+    objective: str = "altitude"
+    stages: int = 0
+    grid_value: float = math.nan
+    lower_bound: float = math.nan
+    upper_bound: float = math.nan
+    error_estimate: float = math.nan
+    grid_points: int = 0
+    stages_per_parachute: list | None = None
+    design: object = field(default=None, repr=False)
+
+    @property
+    def gap(self) -> float:
+        """upper_bound - lower_bound, the width of the bracket. [objective unit]"""
+        return self.upper_bound - self.lower_bound
+
+
+def _fail(message, objective, stages, points=0, resolution=math.nan):
+    return DPResult(math.nan, [], [], False, message, resolution, objective, stages,
+                    grid_points=points)
+
+
+# ---------------------------------------------------------------------------
+# Grid and stage costs (the closed form of recopt.staging, vectorised)
+# ---------------------------------------------------------------------------
+
+
+def _stage_cost(problem, shock_factor, q_start, q_end, objective, weights):
+    """Cost of load-limited stages from q_start to q_end (arrays); inf where infeasible."""
+    p = problem
+    area = staging.load_limited_drag_area(q_start, p.design_limit_load, shock_factor)
+    q_t = staging.terminal_q(p.weight, area)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        alpha = staging.alpha_from_q(q_start, q_t, q_end)
+    ok = (q_end <= q_start) & (alpha < _ALPHA_MAX) & (alpha >= 0.0)
+    alpha = np.where(ok, alpha, 0.0)
+    cost = 0.0
+    if objective in ("altitude", "weighted"):
+        dz = staging.stage_altitude(q_t, alpha, p.density, p.gravity)
+        cost = cost + (weights[0] if objective == "weighted" else 1.0) * dz
+    if objective in ("time", "weighted"):
+        dt = staging.stage_time(q_start, q_t, alpha, p.density, p.gravity)
+        cost = cost + (weights[1] if objective == "weighted" else 1.0) * dt
+    return np.where(ok, cost, np.inf)
+
+
+def _edge_matrix(problem, shock_factor, q, objective, weights):
+    """Cost[s, k] of a stage opening at grid node s and disreefing at node s + k."""
+    points = len(q)
+    beta = problem.weight * shock_factor / problem.design_limit_load
+    step = math.log(q[0] / q[-1]) / (points - 1)
+    kmax = min(points, int(math.ceil(-math.log(beta) / step)) + 2)
+    s = np.arange(points)[:, None]
+    e = s + np.arange(kmax)[None, :]
+    inside = e < points
+    qs = np.broadcast_to(q[:, None], e.shape)
+    qe = q[np.minimum(e, points - 1)]
+    cost = _stage_cost(problem, shock_factor, qs, qe, objective, weights)
+    return np.where(inside, cost, np.inf)
+
+
+def _relax(values, column, width):
+    """One DP layer: best[t] = min_k values[t - k] + cost(t - k, k); returns best, argk.
+
+    ``column(k)`` gives the cost of a drop of k nodes from every departure node
+    0 .. G - 1 - k (an array of length G - k).
+    """
+    points = len(values)
+    best = np.full(points, np.inf)
+    arg = np.zeros(points, dtype=np.int64)
+    reach = np.isfinite(values)
+    for k in range(min(width, points)):
+        c = column(k)
+        if not np.isfinite(c).any():
+            continue
+        cand = values[: points - k] + c
+        tgt = best[k:]
+        better = cand < tgt
+        if better.any():
+            tgt[better] = cand[better]
+            arg[k:][better] = k
+    best[~np.isfinite(best)] = np.inf
+    del reach
+    return best, arg
+
+
+def _matrix_column(matrix):
+    points = matrix.shape[0]
+    return (lambda k: matrix[: points - k, k]), matrix.shape[1]
+
+
+def _compositions(total, max_parts):
+    for parts in range(1, min(total, max_parts) + 1):
+        for cuts in itertools.combinations(range(1, total), parts - 1):
+            bounds = (0,) + cuts + (total,)
+            yield [bounds[i + 1] - bounds[i] for i in range(parts)]
+
+
+def _backtrack(args, end):
+    """Nodes of the path (layer 0 .. L) that ends at ``end`` after len(args) layers."""
+    nodes = [end]
+    for arg in reversed(args):
+        nodes.append(nodes[-1] - int(arg[nodes[-1]]))
+    return nodes[::-1]
+
+
+# ---------------------------------------------------------------------------
+# The DP
+# ---------------------------------------------------------------------------
+
+
+def _chain(q, mats):
+    """Exactly N edges from node 0 to the last node; returns value, nodes."""
+    values = np.full(len(q), np.inf)
+    values[0] = 0.0
+    args = []
+    for m in mats:
+        col, width = _matrix_column(m)
+        values, arg = _relax(values, col, width)
+        args.append(arg)
+    return values[-1], _backtrack(args, len(q) - 1)
+
+
+def _blocks(q, mats, counts, max_drop, degree):
+    """Parachute stages of ``counts`` operating stages, each with the DAR block limit."""
+    points = len(q)
+    scale = (q / q[0]) ** degree
+    start, profiles = 0, []
+    cache = {}
+    for count in counts:
+        key = (count, tuple(id(m) for m in mats[start:start + count]))
+        if key not in cache:
+            values = np.full(points, np.inf)
+            values[0] = 0.0
+            args = []
+            for j, m in enumerate(mats[start:start + count]):
+                if j == count - 1:
+                    values = values.copy()
+                    values[max_drop + 1:] = np.inf  # last opening within DAR of the first
+                col, width = _matrix_column(m)
+                values, arg = _relax(values, col, width)
+                args.append(arg)
+            cache[key] = (values, args)
+        profiles.append(cache[key])
+        start += count
+    outer = np.full(points, np.inf)
+    outer[0] = 0.0
+    outer_args = []
+    for prof, _ in profiles:
+        outer, arg = _relax(outer, lambda d, prof=prof: scale[: points - d] * prof[d], points)
+        outer_args.append(arg)
+    if not np.isfinite(outer[-1]):
+        return np.inf, None
+    # backtrack: outer gives each parachute's opening node, the profile its inner path
+    opening = _backtrack(outer_args, points - 1)
+    nodes = [0]
+    for m, (prof, args) in enumerate(profiles):
+        drop = opening[m + 1] - opening[m]
+        inner = _backtrack(args, drop)
+        nodes += [opening[m] + i for i in inner[1:]]
+    return outer[-1], nodes
+
+
+def _objective_of(design, objective, weights):
+    if objective == "altitude":
+        return design.altitude_loss
+    if objective == "time":
+        return design.total_time
+    return weights[0] * design.altitude_loss + weights[1] * design.total_time
+
+
+def _nodes_cost(problem, xs, x, objective, weights):
+    q = np.exp(x)
+    return float(np.sum(_stage_cost(problem, xs, q[:-1], q[1:], objective, weights)))
+
+
+def _alphas_from_nodes(problem, xs, q):
+    q = np.asarray(q, dtype=float)
+    area = staging.load_limited_drag_area(q[:-1], problem.design_limit_load, xs)
+    q_t = staging.terminal_q(problem.weight, area)
+    return [float(a) for a in staging.alpha_from_q(q[:-1], q_t, q[1:])]
+
+
+def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step):
+    """Local continuous optimum of the interior ln q nodes from the grid path (SLSQP)."""
+    from scipy.optimize import minimize
+
+    n = len(x_grid) - 1
+    x0, xf = x_grid[0], x_grid[-1]
+    log_beta = np.log(problem.weight * xs / problem.design_limit_load)
+    ref = _nodes_cost(problem, xs, x_grid, objective, weights)
+
+    def full(y):
+        return np.concatenate(([x0], y, [xf]))
+
+    def fun(y):
+        v = _nodes_cost(problem, xs, full(y), objective, weights)
+        return v / ref if np.isfinite(v) else 1e6
+
+    cons = []
+    rows = []
+    for i in range(n):  # x_i - x_(i+1) >= 0 and x_(i+1) - x_i - ln beta_i >= margin
+        a = np.zeros(n + 1)
+        a[i], a[i + 1] = 1.0, -1.0
+        rows.append((a, 0.0))
+        rows.append((-a, -log_beta[i] - 1e-9))
+    if dar is not None:
+        for first, last in blocks:
+            if last > first:
+                a = np.zeros(n + 1)
+                a[last], a[first] = 1.0, -1.0
+                rows.append((a, -math.log(dar)))
+    for a, b in rows:
+        inner = a[1:n]
+        const = a[0] * x0 + a[n] * xf + b
+        if not inner.any():
+            continue
+        cons.append({"type": "ineq", "fun": lambda y, inner=inner, c=const: inner @ y + c,
+                     "jac": lambda y, inner=inner: inner})
+    y0 = np.asarray(x_grid[1:-1], dtype=float)
+    if n == 1:
+        return x_grid, ref, 0.0
+    res = minimize(fun, y0, method="SLSQP", constraints=cons,
+                   options={"ftol": 1e-15, "maxiter": 500})
+    y = res.x if res.success and fun(res.x) <= fun(y0) else y0
+    feasible = all(c["fun"](y) >= -1e-12 for c in cons)
+    if not feasible:
+        y = y0
+    # rounding-error estimate at y: first-order term (active constraints) + second order
+    g = np.zeros(n - 1)
+    hess = np.zeros((n - 1, n - 1))
+    d = 1e-4
+    f0 = fun(y)
+    for i in range(n - 1):
+        ei = np.zeros(n - 1)
+        ei[i] = d
+        g[i] = (fun(y + ei) - fun(y - ei)) / (2 * d)
+        for j in range(i, n - 1):
+            ej = np.zeros(n - 1)
+            ej[j] = d
+            hij = (fun(y + ei + ej) - fun(y + ei - ej) - fun(y - ei + ej) + fun(y - ei - ej)) / (
+                4 * d * d)
+            hess[i, j] = hess[j, i] = hij
+    if not (np.isfinite(g).all() and np.isfinite(hess).all()) or max(abs(g).max(),
+                                                                         abs(hess).max()) > 1e5:
+        err = math.nan
+    else:
+        # nearest-node rounding moves each interior node by at most h/2 (interior optimum);
+        # next to an active linear constraint a feasible node may be h away
+        err = ref * (np.abs(g).sum() * step + 0.5 * (step / 2) ** 2 * np.abs(hess).sum())
+    return full(y), f0 * ref, err
+
+
+def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
+               stages_per_parachute="auto", weights=None, polish=True,
+               check_limits=True) -> DPResult:
+    """Globally optimal alphas of N load-limited stages by dynamic programming.
+
+    Parameters
+    ----------
+    problem : recopt.problem.Problem
+        Must have no payload drag; see the module docstring for what is supported.
+    stages : int
+        Operating stages N.
+    objective : {"altitude", "time", "weighted"}
+        z_N [ft], t_N [s], or ``weights[0] z_N + weights[1] t_N``.
+    grid : int, optional
+        Grid points over ln q from q_F to q_0 (both are nodes).
+    stages_per_parachute : "auto", sequence of int, or None
+        Parachute assignment for the DAR. "auto": ``[design] stages_per_parachute`` when
+        it adds up to N, else every composition of N into at most ``max_parachute_stages``
+        parts when that limit and DAR_min_a are given, else no DAR block (any number
+        of parachute stages may be used, so the DAR never binds). None: no DAR block.
+    weights : (float, float), optional
+        (w_z [1/ft], w_t [1/s]) for ``objective="weighted"``.
+    polish : bool, optional
+        Refine the grid path by a local continuous solve (SLSQP on the closed form).
+    check_limits : bool, optional
+        True: ``success`` needs every constraint of the problem met, including the time,
+        cutter-time and altitude limits and ALT_F that the DP relaxes. False: only the
+        staging constraints (load, alpha, DAR, parachute stages, q_F) count, i.e. the
+        problem with those limits removed.
+
+    Returns
+    -------
+    DPResult
+
+    Notes
+    -----
+    Stage costs are Eqs. (2), (3), (4), (51) and (55) of the report, through
+    :mod:`recopt.staging`. The grid value is an upper bound (a feasible design, exactly
+    re-evaluated); the rounding error of the continuous optimum is O(h^2) at an
+    interior optimum, O(h) where a DAR constraint is active (``error_estimate``).
+    """
+    from recopt.design import evaluate
+
+    p = problem
+    n = int(stages)
+    if objective not in OBJECTIVES:
+        if objective in ("cutter_time", "q0"):
+            return _fail(f"objective {objective!r} is not supported by the DP check: its "
+                         "infimum needs alpha -> 1 and is not attained (use multistart)",
+                         objective, n)
+        raise ValueError(f"objective {objective!r}: choose one of {OBJECTIVES}")
+    if objective == "weighted" and (weights is None or len(weights) != 2):
+        raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
+    if n < 1:
+        raise ValueError(f"stages = {stages}: at least one operating stage")
+    if p.payload_drag_area != 0.0:
+        return _fail(f"payload drag {p.payload_drag_area:g} ft^2: the DP covers negligible "
+                     "payload drag only (Sections II-III); use multistart", objective, n)
+    if p.final_drag_area is not None:
+        return _fail(f"final_drag_area = {p.final_drag_area:g} ft^2 fixes the last drag area "
+                     "below the load limit: not supported by the DP", objective, n)
+    xs_list = p.shock_factors(n)
+    betas = [p.weight * x / p.design_limit_load for x in xs_list]
+    if max(betas) >= 1.0:
+        return _fail("W_T X_S >= DLL: a load-limited stage cannot decelerate", objective, n)
+    q0, qf = p.deployment_q, p.final_q
+    if qf >= q0:
+        return _fail(f"q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed", objective, n)
+    if math.prod(betas) >= qf / q0:
+        return _fail(f"infeasible: {n} load-limited stages reach at best q0 prod(W X_S/DLL) = "
+                     f"{q0 * math.prod(betas):.4g} psf (alpha -> 1, Eq. 20) > q_F = {qf:g} psf",
+                     objective, n)
+
+    dar = p.min_drag_area_ratio
+    if isinstance(stages_per_parachute, str):
+        if stages_per_parachute != "auto":
+            raise ValueError(f"stages_per_parachute = {stages_per_parachute!r}")
+        given = p.design.stages_per_parachute
+        if given is not None and sum(given) == n:
+            candidates = [list(given)]
+        elif dar is not None and p.max_parachute_stages is not None:
+            candidates = list(_compositions(n, p.max_parachute_stages))
+        else:
+            candidates = [None]
+    elif stages_per_parachute is None:
+        candidates = [None]
+    else:
+        candidates = [list(stages_per_parachute)]
+        if sum(candidates[0]) != n:
+            raise ValueError(f"stages_per_parachute {candidates[0]} does not add up to N = {n}")
+    if dar is None:
+        candidates = [c for c in candidates] or [None]
+    use_blocks = dar is not None and any(c is not None and max(c) > 1 for c in candidates)
+    if use_blocks and len(set(xs_list)) > 1:
+        return _fail("DAR blocks with per-stage shock factors: not supported by the DP",
+                     objective, n)
+    if use_blocks and objective == "weighted":
+        return _fail("weighted objective with a DAR block: z and t scale differently with "
+                     "q (q and sqrt q), so blocks cannot be scaled; not supported", objective, n)
+
+    points = int(grid)
+    x = np.linspace(math.log(q0), math.log(qf), points)
+    q = np.exp(x)
+    q[0], q[-1] = q0, qf
+    step = (math.log(q0) - math.log(qf)) / (points - 1)
+    mats_by_xs = {}
+    mats = []
+    for xs in xs_list:
+        if xs not in mats_by_xs:
+            mats_by_xs[xs] = _edge_matrix(p, xs, q, objective, weights)
+        mats.append(mats_by_xs[xs])
+
+    best = (np.inf, None, None)
+    degree = 1.0 if objective == "altitude" else 0.5
+    max_drop = int(math.floor(-math.log(dar) / step + 1e-9)) if dar is not None else points
+    for counts in candidates:
+        if counts is None or dar is None or max(counts) == 1:
+            value, nodes = _chain(q, mats)
+        else:
+            value, nodes = _blocks(q, mats, counts, max_drop, degree)
+        if value < best[0]:
+            best = (value, nodes, counts)
+    value, nodes, counts = best
+    if not np.isfinite(value):
+        return _fail("no grid path meets the DAR and staging limits: infeasible for this N and "
+                     "parachute assignment (or the grid is too coarse)", objective, n, points, step)
+
+    blocks = []
+    if counts is not None and dar is not None:
+        start = 0
+        for c in counts:
+            blocks.append((start, start + c - 1))
+            start += c
+    xs_arr = np.asarray(xs_list, dtype=float)
+    x_grid = np.log(q[np.asarray(nodes)])
+    grid_design = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q[np.asarray(nodes)]),
+                           stages_per_parachute=counts, method="DP (grid)")
+    grid_value = _objective_of(grid_design, objective, weights)
+    err = math.nan
+    chosen = grid_design
+    if polish:
+        x_pol, _, err = _polish(p, xs_arr, x_grid, blocks, dar, objective, weights, step)
+        q_pol = np.exp(x_pol)
+        q_pol[0], q_pol[-1] = q0, qf
+        d_pol = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q_pol), stages_per_parachute=counts,
+                         method="DP (polished)")
+        pol_value = _objective_of(d_pol, objective, weights)
+        if _staging_ok(d_pol) and pol_value <= grid_value:
+            chosen = d_pol
+    value = _objective_of(chosen, objective, weights)
+    lower = grid_value - err if np.isfinite(err) else math.nan
+    notes = [f"DP over {points} ln q nodes (h = {step:.3g}), N = {n}, objective {objective}"]
+    if counts is not None and dar is not None:
+        notes.append(f"parachute stages {counts} (DAR_min_a = {dar:g})")
+    if np.isfinite(lower) and value < lower:
+        notes.append(f"warning: polished value {value:.10g} below the grid bound {lower:.10g}; "
+                     "the rounding estimate is too small")
+        lower = value
+    success = chosen.feasible if check_limits else _staging_ok(chosen)
+    if not chosen.feasible:
+        notes.append(("" if check_limits else "(ignored) ")
+                     + "the DP optimum (limits relaxed) violates: " + "; ".join(chosen.violations))
+    if not _staging_ok(chosen):
+        success = False
+    return DPResult(
+        value=float(value), alphas=list(chosen.stages.alpha),
+        q_disreef=list(chosen.stages.q_disreef), success=bool(success),
+        message="; ".join(notes), resolution=step, objective=objective, stages=n,
+        grid_value=float(grid_value), lower_bound=float(lower), upper_bound=float(value),
+        error_estimate=float(err), grid_points=points,
+        stages_per_parachute=None if counts is None else list(counts), design=chosen)
+
+
+_STAGING = ("design_limit_load", "alpha", "alpha_min", "increasing_drag_area",
+            "min_drag_area_ratio", "final_q", "parachute_stages")
+
+
+def _staging_ok(design) -> bool:
+    return all(c.met for c in design.constraints if c.name in _STAGING)
+
+
+def certify(value, dp: DPResult, rtol=1e-6) -> tuple:
+    """Is a local optimum's ``value`` globally optimal according to ``dp``?
+
+    Returns
+    -------
+    (bool, str)
+        True when lower_bound - tol <= value <= upper_bound + tol, tol = rtol |upper|:
+        the local solver is at least as good as the best DP design and not better than
+        the DP's lower bound (which would mean one of the two is wrong).
+    """
+    if not dp.success or not np.isfinite(dp.lower_bound):
+        return False, f"no DP certificate: {dp.message}"
+    tol = rtol * abs(dp.upper_bound)
+    if value > dp.upper_bound + tol:
+        return False, (f"not optimal: DP found {dp.upper_bound:.8g} < {value:.8g} "
+                       f"({(value / dp.upper_bound - 1) * 100:.3g} % worse)")
+    if value < dp.lower_bound - tol:
+        return False, (f"inconsistent: {value:.8g} below the DP lower bound {dp.lower_bound:.8g}")
+    return True, (f"certified global: {value:.8g} in the DP bracket [{dp.lower_bound:.8g}, "
+                  f"{dp.upper_bound:.8g}]")
+
+
+# ---------------------------------------------------------------------------
+# Multi-start, for the cases the DP does not cover
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class MultistartResult:
+    """Results of a local solver run from several starts.
+
+    Attributes
+    ----------
+    best : object or None
+        The successful result with the lowest value (None if none succeeded).
+    results : list
+        Every result, in the order of the starts.
+    values : list of float
+        Value of each result (NaN for a failed one).
+    successes : int
+    agree : bool
+        True if at least two starts succeeded and every successful value lies within
+        ``rtol`` of the best (no start found a different, better basin).
+    spread : float
+        (worst - best) / |best| over the successful starts. [-]
+    """
+
+    best: object
+    results: list
+    values: list
+    successes: int
+    agree: bool
+    spread: float
+
+
+def multistart(solve, starts, value=lambda r: r.value, success=lambda r: r.success,
+               rtol=1e-6) -> MultistartResult:
+    """Run ``solve(start)`` for each start and compare the local optima.
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(start) -> result``; exceptions count as failures.
+    starts : iterable
+    value, success : callable, optional
+        How to read a result's objective and success flag.
+    rtol : float, optional
+        Relative agreement asked of the successful values.
+    """
+    results, values = [], []
+    for s in starts:
+        try:
+            r = solve(s)
+        except Exception as exc:  # noqa: BLE001 - a failed start is data, not an error
+            r = exc
+        results.append(r)
+        ok = not isinstance(r, Exception) and bool(success(r))
+        values.append(float(value(r)) if ok else math.nan)
+    good = [(v, r) for v, r in zip(values, results) if np.isfinite(v)]
+    if not good:
+        return MultistartResult(None, results, values, 0, False, math.nan)
+    vbest, rbest = min(good, key=lambda t: t[0])
+    worst = max(v for v, _ in good)
+    spread = (worst - vbest) / max(abs(vbest), 1e-300)
+    return MultistartResult(rbest, results, values, len(good), len(good) >= 2 and spread <= rtol,
+                            spread)
+
+
+def alpha_starts(problem, stages, count=8, seed=0) -> list:
+    """Random feasible alpha lists for load-limited stages from q_0 to exactly q_F.
+
+    The log-q decay ln(q_0/q_F) is split at random (Dirichlet) among the stages, each
+    share below the stage's largest possible decay; alphas follow from Eq. (4) with the
+    load-limited q_T (payload drag included, Appendix). Starts that cannot be made
+    feasible are skipped, so fewer than ``count`` may be returned.
+    """
+    p = problem
+    rng = np.random.default_rng(seed)
+    xs = p.shock_factors(stages)
+    total = math.log(p.deployment_q / p.final_q)
+    out = []
+    for _ in range(50 * count):
+        if len(out) >= count:
+            break
+        share = rng.dirichlet(np.ones(stages)) * total
+        q, alphas, ok = p.deployment_q, [], True
+        for n in range(stages):
+            q_end = q * math.exp(-share[n])
+            area = staging.load_limited_drag_area(q, p.design_limit_load, xs[n],
+                                                  p.payload_drag_area)
+            if area <= 0:
+                ok = False
+                break
+            qt = staging.terminal_q(p.weight, area, p.payload_drag_area)
+            a = float(staging.alpha_from_q(q, qt, q_end))
+            if not 0.0 <= a < 0.999:
+                ok = False
+                break
+            alphas.append(a)
+            q = q_end
+        if ok:
+            out.append(alphas)
+    return out
