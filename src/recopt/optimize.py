@@ -1,0 +1,1181 @@
+"""Optimal staging: per-stage alpha, drag areas and q0 as decision variables.
+
+The report's Recommendation 4 (Sec. V) asks which per-stage alpha values minimize the
+time or the altitude loss of a recovery system with a fixed number of operating
+stages. This module answers it with a nonlinear program: the closed form of
+:func:`recopt.staging.stage_sequence` (Sections II, III and the Appendix, payload drag
+included) written in CasADi SX, solved by IPOPT, with the report's equal-alpha design
+(Sec. IV, :func:`recopt.design.design`) as the initial guess and the baseline.
+
+One CasADi ``nlpsol`` is built per problem *structure* (number of stages, free
+variables, objective, which constraints exist, parachute assignment, existing final
+canopy) and cached at module level; the problem data (W_T, DLL, X_S of each stage,
+payload drag, rho, g, q_F, q0 and the limits) are its parameters ``p``, so a batch of
+problems with the same structure reuses one solver.
+
+Decision variables (all dimensionless, well scaled):
+
+* ``alpha_n`` of every stage, bounds [0, ALPHA_MAX];
+* with ``"drag_area"`` free: u_n = (C_D S)_Rn / A_ref of every stage that is not the
+  existing final canopy, bounded above only through the opening-load constraint
+  (Eq. 1) q_DR(n-1) (X_S (C_D S)_Rn + (C_D S)_M/S) <= DLL. Without it every such stage
+  takes the load-limited drag area (Eq. 2/7/10, Appendix) and its load equals DLL;
+* with ``"q0"`` free (always for the objective ``"q0"``): y = ln(q0 / q_ref).
+
+All physics comes from :mod:`recopt.staging`; the optimum is re-evaluated with
+:func:`recopt.design.evaluate` (floats, every constraint) before it can be reported as
+a success.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+from recopt import staging
+from recopt.design import Design, evaluate, minimum_operating_stages
+from recopt.design import design as _report_design
+from recopt.problem import Problem, ProblemError
+
+__all__ = [
+    "OBJECTIVES",
+    "FREE_VARIABLES",
+    "ALPHA_MAX",
+    "FEASIBILITY_RTOL",
+    "CERTIFY_RTOL",
+    "OptimizationResult",
+    "optimize",
+    "optimize_stages",
+    "baseline_design",
+    "ideal_row",
+    "clear_cache",
+    "solver_cache_size",
+]
+
+#: objective name -> description (units of ``OptimizationResult.value``)
+OBJECTIVES = {
+    "altitude": "altitude loss z_N [ft] (minimized)",
+    "time": "total time t_N [s] (minimized)",
+    "cutter_time": "longest reefing cutter delay, t_DR(N-1) for one parachute stage [s] "
+                   "(minimized)",
+    "q0": "deployment dynamic pressure q0 [psf] (maximized: the envelope question)",
+    "weighted": "w_t t_N / t_ref + w_z z_N / z_ref [-] (minimized; t_ref, z_ref: the "
+                "equal-alpha baseline's t_N and z_N)",
+}
+FREE_VARIABLES = ("alpha", "drag_area", "q0")
+ALPHA_MAX = 1.0 - 1e-4  #: upper bound of every alpha (alpha -> 1 takes infinite time)
+FEASIBILITY_RTOL = 1e-6  #: relative slack of the re-evaluation that decides success
+CERTIFY_RTOL = 1e-6  #: relative agreement required of an independent check
+_ACTIVE_TOL = 1e-6  #: scaled constraint value above which a constraint counts as active
+_UNIT = {"altitude": ("length", "ft"), "time": ("time", "s"), "cutter_time": ("time", "s"),
+         "q0": ("pressure", "psf"), "weighted": ("dimensionless", "-")}
+
+# Parameter vector layout (same for every structure; X_S of each stage appended).
+_P_NAMES = ("W", "DLL", "payload", "rho", "g", "qF", "q0", "canopy", "Tc", "Tmax", "Zmax",
+            "DAR", "t_ref", "z_ref", "q_ref", "a_ref", "w_t", "w_z")
+_P = {name: i for i, name in enumerate(_P_NAMES)}
+
+_CACHE: dict = {}
+
+
+def clear_cache() -> None:
+    """Drop every cached solver (the next solve of each structure rebuilds it)."""
+    _CACHE.clear()
+
+
+def solver_cache_size() -> int:
+    """Number of cached solvers (one per problem structure)."""
+    return len(_CACHE)
+
+
+# ---------------------------------------------------------------------------
+# Result
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class OptimizationResult:
+    """Outcome of :func:`optimize` (python-control style).
+
+    Attributes
+    ----------
+    success : bool
+        True only if IPOPT reported ``Solve_Succeeded`` AND the re-evaluated design meets
+        every constraint within ``FEASIBILITY_RTOL`` (relative).
+    status : str
+        ``"optimal"``, ``"infeasible"`` (an answer: see ``diagnosis``),
+        ``"not_converged"`` or ``"solver_error"``.
+    message : str
+        One sentence for people (IPOPT's return status included).
+    objective : str
+        One of :data:`OBJECTIVES`.
+    value : float
+        Objective of ``design``, in the units of :data:`OBJECTIVES` (q0 [psf] for
+        ``"q0"``), re-evaluated by the closed form.
+    x : dict
+        Optimal decision variables: ``alpha`` (list), ``drag_area`` (list [ft^2]),
+        ``q0`` [psf].
+    design : Design
+        :func:`recopt.design.evaluate` of ``x``: the stage table and every constraint.
+    baseline : Design
+        The report's equal-alpha design with the same structure (initial guess).
+    baseline_value : float
+        Objective of ``baseline`` (same units as ``value``).
+    gain : dict
+        Percent improvement over the baseline: ``altitude_loss`` and ``total_time``
+        (positive = smaller), ``q0`` (positive = larger).
+    active : list of dict
+        Active constraints of the NLP: name, description, stage, multiplier (IPOPT's
+        lam_g, scaled constraint) and ``cost``: d(objective)/d(limit) in objective units
+        per constraint unit (``cost_unit``).
+    multipliers : dict
+        ``{constraint key: lam_g}`` for every NLP constraint.
+    ideal_ratio : dict
+        ``total_time / ideal_time`` and ``altitude_loss / ideal_altitude_loss`` (Sec.
+        IV.B, N -> infinity lower bounds: each ratio is >= 1).
+    certified : bool or None
+        True when an independent check (dynamic programming, or multi-start where it
+        does not apply) agrees within ``check["rtol"]``; False when it found a better
+        point (the better point is then the one reported); None when no check applies.
+    check : dict
+        Method, value and tolerance of the check.
+    diagnosis : list of str
+        For an infeasible or failed solve: which constraints conflict and the nearest
+        feasible relaxations.
+    iterations : int
+        IPOPT iterations.
+    solve_time : float
+        Wall time of the IPOPT call [s].
+    build_time : float
+        Time spent building the solver (0 when it came from the cache) [s].
+    """
+
+    success: bool
+    status: str
+    message: str
+    objective: str
+    value: float
+    x: dict
+    design: Design
+    baseline: Design
+    baseline_value: float
+    gain: dict = field(default_factory=dict)
+    active: list = field(default_factory=list)
+    multipliers: dict = field(default_factory=dict)
+    ideal_ratio: dict = field(default_factory=dict)
+    certified: bool | None = None
+    check: dict = field(default_factory=dict)
+    diagnosis: list = field(default_factory=list)
+    iterations: int = 0
+    solve_time: float = 0.0
+    build_time: float = 0.0
+    solver: str = "ipopt"
+    free: tuple = ("alpha",)
+
+    @property
+    def stages(self) -> int:
+        """N."""
+        return self.design.operating_stages
+
+    def to_dict(self, units: str = "report") -> dict:
+        """The JSON object of ``recopt optimize --json``.
+
+        The keys of ``recopt design --json`` (:meth:`Design.to_dict`) plus
+        ``objective``, ``status``, ``success``, ``message``, ``value``, ``baseline``
+        ({total_time, altitude_loss, q0, value}), ``certified``, ``check``, ``gain``
+        (percent), ``active``, ``multipliers``, ``ideal_ratio``, ``free``, ``solver``
+        and ``solver_stats``; ``feasible``/``violations`` are those of the re-evaluated
+        optimum and ``diagnosis`` is the optimizer's.
+        """
+        from recopt.units import to_si
+
+        def conv(v, kind):
+            return None if v is None else (float(to_si(v, kind)) if units == "si" else v)
+
+        out = self.design.to_dict(units)
+        kind = _UNIT[self.objective][0]
+        b = self.baseline
+        out.update({
+            "objective": self.objective,
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
+            "value": conv(_finite(self.value), kind),
+            "baseline": {
+                "total_time": conv(_finite(b.total_time), "time"),
+                "altitude_loss": conv(_finite(b.altitude_loss), "length"),
+                "q0": conv(b.q0, "pressure"),
+                "value": conv(_finite(self.baseline_value), kind),
+                "feasible": b.feasible,
+            },
+            "certified": self.certified,
+            "check": self.check,
+            "gain": {k: _finite(v) for k, v in self.gain.items()},
+            "active": self.active,
+            "multipliers": self.multipliers,
+            "ideal_ratio": {k: _finite(v) for k, v in self.ideal_ratio.items()},
+            "free": list(self.free),
+            "solver": self.solver,
+            "solver_stats": {"iterations": self.iterations, "solve_time": self.solve_time,
+                             "build_time": self.build_time},
+            "diagnosis": list(self.diagnosis) + [x for x in out["diagnosis"]
+                                                 if x not in self.diagnosis],
+        })
+        return out
+
+
+def _finite(v):
+    return None if v is None or (isinstance(v, float) and not math.isfinite(v)) else v
+
+
+# ---------------------------------------------------------------------------
+# Structure and solver construction
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Structure:
+    n: int
+    objective: str
+    free_area: bool
+    free_q0: bool
+    canopy: bool  # last stage is the existing final canopy (final_drag_area)
+    chutes: tuple  # stages per parachute stage
+    cutter: bool  # max_cutter_time constraint present
+    tmax: bool
+    zmax: bool
+    dar: bool
+    solver: str
+    options: tuple  # extra solver options, sorted items
+
+    def load_limited(self, k: int) -> bool:
+        """True if stage k (0-based) takes the load-limited drag area."""
+        if self.canopy and k == self.n - 1:
+            return False
+        return not self.free_area
+
+    def chute_ranges(self):
+        start = 0
+        for count in self.chutes:
+            yield list(range(start, start + count))
+            start += count
+
+
+def _layout(s: _Structure):
+    """Indices of the decision variables in x."""
+    n = s.n
+    free_areas = [k for k in range(n) if s.free_area and not (s.canopy and k == n - 1)]
+    idx = {"alpha": list(range(n))}
+    pos = n
+    idx["area"] = {k: pos + i for i, k in enumerate(free_areas)}
+    pos += len(free_areas)
+    idx["q0"] = pos if s.free_q0 else None
+    pos += 1 if s.free_q0 else 0
+    idx["tau"] = pos if s.objective == "cutter_time" else None
+    pos += 1 if s.objective == "cutter_time" else 0
+    idx["size"] = pos
+    return idx
+
+
+def _expressions(s: _Structure, x, p, lib):
+    """Closed-form stage sequence of the structure (SX or floats) and its pieces."""
+    idx = _layout(s)
+    n = s.n
+    P = lambda name: p[_P[name]]  # noqa: E731
+    alphas = [x[i] for i in idx["alpha"]]
+    q0 = P("q_ref") * lib.exp(x[idx["q0"]]) if s.free_q0 else P("q0")
+    areas = []
+    for k in range(n):
+        if s.canopy and k == n - 1:
+            areas.append(P("canopy"))
+        elif k in idx["area"]:
+            areas.append(P("a_ref") * x[idx["area"][k]])
+        else:
+            areas.append(None)
+    xs = [p[len(_P_NAMES) + k] for k in range(n)]
+    seq = staging.stage_sequence(q0, alphas, P("W"), P("DLL"), xs, P("rho"), P("g"),
+                                 P("payload"), areas)
+    return idx, q0, seq
+
+
+def _cutter_delays(s: _Structure, seq):
+    """(chute, stage index, delay expression) of the last reefed stage of each chute."""
+    out = []
+    for m, ks in enumerate(s.chute_ranges(), start=1):
+        if len(ks) < 2:
+            continue
+        start = seq.t[ks[0] - 1] if ks[0] > 0 else 0.0
+        last_reefed = ks[-2]
+        out.append((m, last_reefed, seq.t[last_reefed] - start))
+    return out
+
+
+def _constraint_list(s: _Structure, x, p, lib):
+    """[(scaled expression <= 0, meta)] and the objective (scaled) of a structure.
+
+    meta: key, name (as in Design.constraints), description, stage, kind, and
+    ``dgdl``: d(scaled g)/d(limit) (None if the constraint has no limit), used to turn
+    a multiplier into a cost.
+    """
+    idx, q0, seq = _expressions(s, x, p, lib)
+    P = lambda name: p[_P[name]]  # noqa: E731
+    n = s.n
+    cons = []
+
+    def add(expr, key, name, desc, kind, stage=None, dgdl=None, limit_name=None):
+        cons.append((expr, {"key": key, "name": name, "description": desc, "kind": kind,
+                            "stage": stage, "dgdl": dgdl, "limit": limit_name}))
+
+    add((seq.q_disreef[-1] - P("qF")) / P("qF"), "final_q", "final_q",
+        "final dynamic pressure q_DRN", "pressure", None, -1.0 / P("qF"), "qF")
+    for k in range(n):
+        if s.load_limited(k):
+            continue  # load = DLL identically (Eq. 2/7/10) and q_T < q_start
+        add((seq.load[k] - P("DLL")) / P("DLL"), f"design_limit_load_{k + 1}",
+            "design_limit_load", f"opening load, stage {k + 1}", "force", k + 1,
+            -1.0 / P("DLL"), "DLL")
+        add((seq.q_terminal[k] - seq.q_start[k]) / seq.q_start[k], f"terminal_q_{k + 1}",
+            "terminal_q", f"terminal q below opening (and disreef) q, stage {k + 1}",
+            "pressure", k + 1)
+    for m, ks in enumerate(s.chute_ranges(), start=1):
+        for i, j in zip(ks[:-1], ks[1:]):
+            if s.load_limited(i) and s.load_limited(j):
+                continue  # decreasing q gives increasing load-limited areas
+            add((seq.drag_area[i] - seq.drag_area[j]) / P("a_ref"),
+                f"increasing_drag_area_{j + 1}", "increasing_drag_area",
+                f"drag area grows within parachute stage {m} (stage {j + 1} over stage "
+                f"{i + 1})", "area", j + 1)
+        if s.dar and len(ks) > 1:
+            add(P("DAR") - seq.drag_area[ks[0]] / seq.drag_area[ks[-1]],
+                f"min_drag_area_ratio_{m}", "min_drag_area_ratio",
+                f"drag area ratio DAR, parachute stage {m}", "dimensionless", m, 1.0, "DAR")
+    delays = _cutter_delays(s, seq)
+    if s.objective == "cutter_time":
+        tau = x[idx["tau"]]
+        for m, k, d in delays:
+            add(d / P("t_ref") - tau, f"cutter_epigraph_{m}", "cutter_time",
+                f"reefing cutter delay, stage {k + 1} (objective bound)", "time", k + 1)
+    elif s.cutter:
+        for m, k, d in delays:
+            add((d - P("Tc")) / P("Tc"), f"max_cutter_time_{m}", "max_cutter_time",
+                f"reefing cutter delay, stage {k + 1} (parachute stage {m})", "time", k + 1,
+                -1.0 / P("Tc"), "Tc")
+    if s.tmax and s.objective != "time":
+        add((seq.t[-1] - P("Tmax")) / P("Tmax"), "max_time", "max_time", "total time t_N",
+            "time", None, -1.0 / P("Tmax"), "Tmax")
+    if s.zmax and s.objective != "altitude":
+        add((seq.z[-1] - P("Zmax")) / P("Zmax"), "max_altitude", "max_altitude_loss",
+            "altitude loss z_N (the tighter of max_altitude_loss and ALT_0 - ALT_F)",
+            "length", None, -1.0 / P("Zmax"), "Zmax")
+    if s.objective == "altitude":
+        f = seq.z[-1] / P("z_ref")
+    elif s.objective == "time":
+        f = seq.t[-1] / P("t_ref")
+    elif s.objective == "cutter_time":
+        f = x[idx["tau"]]
+    elif s.objective == "q0":
+        f = -x[idx["q0"]]
+    else:
+        f = P("w_t") * seq.t[-1] / P("t_ref") + P("w_z") * seq.z[-1] / P("z_ref")
+    return cons, f, idx
+
+
+def _build(s: _Structure):
+    """CasADi nlpsol of a structure, its constraint metadata and variable layout."""
+    import casadi as ca
+
+    idx = _layout(s)
+    x = ca.SX.sym("x", idx["size"])
+    p = ca.SX.sym("p", len(_P_NAMES) + s.n)
+    xs = [x[i] for i in range(idx["size"])]
+    ps = [p[i] for i in range(p.shape[0])]
+    cons, f, idx = _constraint_list(s, xs, ps, ca)
+    g = ca.vertcat(*[c for c, _ in cons]) if cons else ca.SX(0, 1)
+    nlp = {"x": x, "p": p, "f": f, "g": g}
+    opts = dict(s.options)
+    if s.solver == "ipopt":
+        base = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+                "ipopt.tol": 1e-10, "ipopt.acceptable_iter": 0, "ipopt.max_iter": 200,
+                "ipopt.linear_solver": "mumps"}
+    elif s.solver == "fatrop":
+        base = {"print_time": False, "structure_detection": "auto", "fatrop.print_level": 0,
+                "fatrop.tol": 1e-10, "debug": False}
+    else:
+        base = {"print_time": False}
+    base.update(opts)
+    solver = ca.nlpsol("recopt_" + s.objective, s.solver, nlp, base)
+    return solver, [m for _, m in cons], idx
+
+
+def _get_solver(s: _Structure):
+    hit = _CACHE.get(s)
+    if hit is not None:
+        return hit, 0.0
+    t0 = _time.perf_counter()
+    built = _build(s)
+    _CACHE[s] = built
+    return built, _time.perf_counter() - t0
+
+
+# ---------------------------------------------------------------------------
+# Baseline: the report's equal-alpha design
+# ---------------------------------------------------------------------------
+
+
+def _equal_alpha_to(problem: Problem, q0: float, xs, q_target: float) -> float:
+    """Equal alpha of load-limited stages (X_S ``xs``, one per stage) from q0 to q_target.
+
+    Bisection on the closed form (Eq. 19; the Appendix product with payload drag);
+    ALPHA_MAX if even that does not reach q_target, 0 if q0 <= q_target.
+    """
+    p = problem
+    n = len(xs)
+
+    def final(a):
+        seq = staging.stage_sequence(q0, [a] * n, p.weight, p.design_limit_load, list(xs),
+                                     p.density, p.gravity, p.payload_drag_area)
+        return seq.q_disreef[-1]
+
+    if q0 <= q_target:
+        return 0.0
+    if final(ALPHA_MAX) > q_target:
+        return ALPHA_MAX
+    lo, hi = 0.0, ALPHA_MAX
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if final(mid) > q_target:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-15:
+            break
+    return 0.5 * (lo + hi)
+
+
+def _equal_alpha_problem(problem: Problem, spp):
+    return problem.with_design(alpha=None, last_alpha=None, deployment_q="given",
+                               drag_areas="load", stages_per_parachute=spp,
+                               operating_stages=None)
+
+
+def _baseline_at(problem: Problem, q0: float, n: int, canopy: bool, spp) -> Design:
+    """Equal-alpha design at a given q0 (with the existing final canopy if ``canopy``)."""
+    p = problem
+    if not canopy:
+        if q0 == p.deployment_q:
+            return _report_design(_equal_alpha_problem(p, spp), stages=n)
+        a = _equal_alpha_to(p, q0, p.shock_factors(n), p.final_q)
+        return evaluate(p, q0, [a] * n, None, spp,
+                        [f"equal alpha = {a:.4f} from Eq. (19) with N = {n} at q0 = {q0:.2f} "
+                         "psf"], method="equal alpha")
+    area = p.final_drag_area
+    xs = p.shock_factors(n)
+    q_open = p.design_limit_load / (xs[-1] * area + p.payload_drag_area)  # Eq. (16)/Appendix
+    a = _equal_alpha_to(p, q0, xs[:-1], q_open) if n > 1 else 0.0
+    reefed = [a] * (n - 1)
+    seq = staging.stage_sequence(q0, reefed + [0.5], p.weight, p.design_limit_load, xs,
+                                 p.density, p.gravity, p.payload_drag_area,
+                                 [None] * (n - 1) + [area])
+    a_n = float(staging.alpha_for_final_q(seq.q_start[-1], seq.q_terminal[-1], p.final_q))
+    a_n = min(max(a_n, 0.0), ALPHA_MAX)
+    notes = [f"equal alpha = {a:.4f} for the {n - 1} reefed stage(s), disreefing where the "
+             f"existing {area:g} ft^2 canopy opens at the design limit load (Eq. 16); "
+             f"alpha_N = {a_n:.5f} so that q_DRN = q_F (Eqs. 12, 18)"]
+    return evaluate(p, q0, reefed + [a_n], [None] * (n - 1) + [area], spp, notes,
+                    method="equal alpha, existing final canopy")
+
+
+def _largest_feasible_q0(fn, q_lo: float, q_hi: float, iters: int = 60):
+    """Largest q in [q_lo, q_hi] with fn(q).feasible, by bisection on ln q.
+
+    Assumes feasibility is monotone in q0 (every stage time grows like sqrt(q0) and
+    every altitude like q0 at fixed structure). Returns (q, design) or (None, design at
+    q_lo) if even q_lo is infeasible.
+    """
+    d_lo = fn(q_lo)
+    if not d_lo.feasible:
+        return None, d_lo
+    d_hi = fn(q_hi)
+    if d_hi.feasible:
+        return q_hi, d_hi
+    lo, hi = math.log(q_lo), math.log(q_hi)
+    best = d_lo
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        d = fn(math.exp(mid))
+        if d.feasible:
+            lo, best = mid, d
+        else:
+            hi = mid
+    return math.exp(lo), best
+
+
+def _report_canopy_baseline(problem: Problem, n: int, spp) -> Design:
+    """The report's Sec. IV.A procedure done exactly: the largest feasible reefed alpha.
+
+    One alpha for the reefed stages, q0 backed off so that the last stage is the
+    existing canopy at the design limit load (Eq. 16 solved for q0), alpha_N solved so
+    that q_DRN = q_F (Eqs. 12, 18); q0 grows with alpha, so the largest alpha (by
+    bisection) for which the design meets every constraint gives the baseline q0.
+    """
+    base = problem.with_design(last_alpha="final", deployment_q="final_drag_area",
+                               drag_areas="load", stages_per_parachute=spp,
+                               operating_stages=n)
+
+    def fn(a):
+        d = _report_design(base.with_design(alpha=a), stages=n)
+        return d
+
+    d_lo = fn(0.0)
+    if not d_lo.feasible or n == 1:
+        d_lo.notes.append("the report's procedure (Sec. IV.A) finds no feasible design")
+        return d_lo
+    d_hi = fn(ALPHA_MAX)
+    if d_hi.feasible:
+        return d_hi
+    lo, hi, best = 0.0, ALPHA_MAX, d_lo
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        d = fn(mid)
+        if d.feasible:
+            lo, best = mid, d
+        else:
+            hi = mid
+    best.notes.append(f"reefed alpha = {lo:.5f}: the largest for which the report's "
+                      "procedure meets every constraint (bisection; the report's hand "
+                      "iteration of Sec. IV.A, done exactly)")
+    return best
+
+
+def baseline_design(problem: Problem, stages: int, objective: str = "altitude",
+                    canopy: bool = False, stages_per_parachute=None,
+                    free_q0: bool = False) -> Design:
+    """The report's equal-alpha design that an optimum is compared with.
+
+    Parameters
+    ----------
+    problem : Problem
+    stages : int
+        Operating stages N.
+    objective : str
+        One of :data:`OBJECTIVES`.
+    canopy : bool
+        The last stage is the existing final canopy ``final_drag_area`` [ft^2]; the
+        reefed stages then share one alpha and disreef where it opens at the design
+        limit load (the report's Sec. IV.A procedure, Eq. 16), and alpha_N reaches q_F.
+    stages_per_parachute : sequence of int, optional
+    free_q0 : bool
+        q0 is a decision variable (always for ``objective="q0"``).
+
+    Returns
+    -------
+    Design
+        With q0 fixed: the equal-alpha design at the problem's q0 (Eq. 19; Sec. IV).
+        With q0 free: the same family at the largest q0 [psf] for which it meets every
+        constraint, found by bisection on ln q0 between q_F and 64 q0 (the report's
+        hand iteration of Sec. IV.A, done exactly).
+    """
+    p = problem
+    if not (free_q0 or objective == "q0"):
+        return _baseline_at(p, p.deployment_q, stages, canopy, stages_per_parachute)
+
+    if canopy:
+        return _report_canopy_baseline(p, stages, stages_per_parachute)
+
+    def fn(q):
+        return _baseline_at(p, q, stages, canopy, stages_per_parachute)
+
+    q_lo = p.final_q * (1.0 + 1e-9)
+    q, d = _largest_feasible_q0(fn, q_lo, 64.0 * p.deployment_q)
+    if q is None:
+        d.notes.append("no q0 makes the equal-alpha design feasible")
+    else:
+        d.notes.append(f"q0 = {q:.2f} psf: the largest q0 for which the equal-alpha design "
+                       "meets every constraint (bisection on ln q0)")
+    return d
+
+
+# ---------------------------------------------------------------------------
+# The solve
+# ---------------------------------------------------------------------------
+
+
+def _check_args(problem, objective, free, weights):
+    if objective not in OBJECTIVES:
+        raise ProblemError("--objective", objective, ", ".join(OBJECTIVES))
+    if isinstance(free, str):
+        free = tuple(x.strip() for x in free.split(",") if x.strip())
+    free = tuple(free)
+    bad = [f for f in free if f not in FREE_VARIABLES]
+    if bad:
+        raise ProblemError("--free", ",".join(free), "a comma list of " +
+                           ", ".join(FREE_VARIABLES))
+    if "alpha" not in free:
+        free = ("alpha",) + free
+    if objective == "q0" and "q0" not in free:
+        free = free + ("q0",)
+    if weights is None:
+        weights = (1.0, 1.0)
+    weights = tuple(float(w) for w in weights)
+    if len(weights) != 2 or any(w < 0 or not math.isfinite(w) for w in weights) \
+            or sum(weights) == 0:
+        raise ProblemError("--weights", weights, "two numbers WT,WZ >= 0, not both 0")
+    return free, weights
+
+
+def _default_stages(problem: Problem, objective: str) -> int:
+    if problem.design.operating_stages:
+        return problem.design.operating_stages
+    if objective == "q0" and problem.max_operating_stages:
+        return problem.max_operating_stages
+    _, n_min, _ = minimum_operating_stages(problem)
+    if n_min == 0:
+        raise ProblemError("[limits] design_limit_load", problem.design_limit_load,
+                           "W_T X_S is not below DLL: no load-limited stage can decelerate",
+                           problem.source)
+    return n_min
+
+
+def _assignment(problem: Problem, n: int, baseline_spp=None):
+    spp = problem.design.stages_per_parachute
+    if spp is not None and sum(spp) == n:
+        return tuple(spp)
+    if problem.max_parachute_stages == 1 or problem.min_drag_area_ratio is None:
+        return (n,)
+    return tuple(baseline_spp) if baseline_spp else (n,)
+
+
+def _objective_value(objective, d: Design, weights, t_ref, z_ref):
+    if objective == "altitude":
+        return d.altitude_loss
+    if objective == "time":
+        return d.total_time
+    if objective == "cutter_time":
+        return d.cutter_time
+    if objective == "q0":
+        return d.q0
+    return weights[0] * d.total_time / t_ref + weights[1] * d.altitude_loss / z_ref
+
+
+def baseline_refs(baseline: Design):
+    """(t_ref [s], z_ref [ft]) of the weighted objective: the baseline's t_N and z_N."""
+    t, z = baseline.total_time, baseline.altitude_loss
+    return (t if math.isfinite(t) and t > 0 else 1.0, z if math.isfinite(z) and z > 0 else 1.0)
+
+
+def _params(problem: Problem, s: _Structure, baseline: Design, weights):
+    p = problem
+    n = s.n
+    zlims = [v for v in (p.max_altitude_loss,
+                         None if p.final_altitude is None
+                         else p.deployment_altitude - p.final_altitude) if v is not None]
+    t_ref, z_ref = baseline_refs(baseline)
+    a_ref = max(float(a) for a in baseline.stages.drag_area)
+    vals = {"W": p.weight, "DLL": p.design_limit_load, "payload": p.payload_drag_area,
+            "rho": p.density, "g": p.gravity, "qF": p.final_q, "q0": p.deployment_q,
+            "canopy": p.final_drag_area if s.canopy else 1.0,
+            "Tc": p.max_cutter_time or 1.0, "Tmax": p.max_time or 1.0,
+            "Zmax": min(zlims) if zlims else 1.0, "DAR": p.min_drag_area_ratio or 0.0,
+            "t_ref": t_ref, "z_ref": z_ref, "q_ref": baseline.q0, "a_ref": a_ref,
+            "w_t": weights[0], "w_z": weights[1]}
+    return [float(vals[k]) for k in _P_NAMES] + [float(x) for x in p.shock_factors(n)], vals
+
+
+def _x0(s: _Structure, idx, d: Design, vals, start_alphas=None):
+    x0 = [0.0] * idx["size"]
+    alphas = start_alphas if start_alphas is not None else d.stages.alpha
+    for k, i in enumerate(idx["alpha"]):
+        x0[i] = min(max(float(alphas[k]), 0.0), ALPHA_MAX)
+    for k, i in idx["area"].items():
+        x0[i] = float(d.stages.drag_area[k]) / vals["a_ref"]
+    if idx["q0"] is not None:
+        x0[idx["q0"]] = math.log(d.q0 / vals["q_ref"])
+    if idx["tau"] is not None:
+        x0[idx["tau"]] = max(d.cutter_time / vals["t_ref"], 0.0)
+    return x0
+
+
+def _bounds(s: _Structure, idx, vals, problem):
+    lbx = [-math.inf] * idx["size"]
+    ubx = [math.inf] * idx["size"]
+    for i in idx["alpha"]:
+        lbx[i], ubx[i] = 0.0, ALPHA_MAX
+    for i in idx["area"].values():
+        lbx[i] = 1e-6
+    if idx["q0"] is not None:
+        lbx[idx["q0"]] = math.log(problem.final_q / vals["q_ref"])
+        ubx[idx["q0"]] = math.log(64.0 * problem.deployment_q / vals["q_ref"])
+    if idx["tau"] is not None:
+        lbx[idx["tau"]] = 0.0
+    return lbx, ubx
+
+
+def _decode(s: _Structure, idx, xopt, vals, problem):
+    n = s.n
+    alphas = [min(max(float(xopt[i]), 0.0), ALPHA_MAX) for i in idx["alpha"]]
+    q0 = vals["q_ref"] * math.exp(float(xopt[idx["q0"]])) if idx["q0"] is not None \
+        else problem.deployment_q
+    areas = []
+    for k in range(n):
+        if s.canopy and k == n - 1:
+            areas.append(problem.final_drag_area)
+        elif k in idx["area"]:
+            areas.append(vals["a_ref"] * float(xopt[idx["area"][k]]))
+        else:
+            areas.append(None)
+    return q0, alphas, areas
+
+
+def _feasible(d: Design, rtol=FEASIBILITY_RTOL) -> bool:
+    return all(c.margin >= -rtol * max(1.0, abs(c.limit)) for c in d.constraints)
+
+
+def _violations(d: Design, rtol=FEASIBILITY_RTOL) -> list:
+    return [c for c in d.constraints if c.margin < -rtol * max(1.0, abs(c.limit))]
+
+
+def _run(solver, x0, pvals, lbx, ubx, ng):
+    import casadi as ca
+
+    t0 = _time.perf_counter()
+    try:
+        sol = solver(x0=x0, p=pvals, lbx=lbx, ubx=ubx, lbg=[-ca.inf] * ng, ubg=[0.0] * ng)
+        err = None
+    except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN etc.)
+        sol, err = None, str(exc)
+    elapsed = _time.perf_counter() - t0
+    stats = solver.stats()
+    return sol, stats, elapsed, err
+
+
+def _solve_once(problem, s, baseline, weights, start_alphas=None):
+    """One IPOPT solve of structure ``s``; returns a dict of raw results."""
+    (solver, meta, idx), build_time = _get_solver(s)
+    pvals, vals = _params(problem, s, baseline, weights)
+    x0 = _x0(s, idx, baseline, vals, start_alphas)
+    lbx, ubx = _bounds(s, idx, vals, problem)
+    sol, stats, elapsed, err = _run(solver, x0, pvals, lbx, ubx, len(meta))
+    ret = stats.get("return_status", "unknown")
+    out = {"stats": stats, "return_status": ret if err is None else f"error: {err}",
+           "converged": err is None and ret == "Solve_Succeeded", "solve_time": elapsed,
+           "build_time": build_time, "iterations": int(stats.get("iter_count", 0) or 0),
+           "meta": meta, "idx": idx, "vals": vals}
+    if sol is None:
+        out.update(x=None, lam_g=None, g=None, f=math.nan)
+        return out
+    out.update(x=[float(v) for v in sol["x"].full().ravel()],
+               lam_g=[float(v) for v in sol["lam_g"].full().ravel()],
+               g=[float(v) for v in sol["g"].full().ravel()], f=float(sol["f"]))
+    return out
+
+
+def _evaluate_raw(problem, s, raw, spp, notes):
+    q0, alphas, areas = _decode(s, raw["idx"], raw["x"], raw["vals"], problem)
+    return evaluate(problem, q0, alphas, None if all(a is None for a in areas) else areas,
+                    list(spp), notes, method=f"optimal ({s.objective}, IPOPT)")
+
+
+def _multipliers(s, raw, objective, value):
+    """Active constraints and what each costs (envelope theorem on the scaled NLP)."""
+    active, mult = [], {}
+    if raw["lam_g"] is None:
+        return active, mult
+    f_scale = {"altitude": raw["vals"]["z_ref"], "time": raw["vals"]["t_ref"],
+               "cutter_time": raw["vals"]["t_ref"], "weighted": 1.0}
+    lim_units = {"qF": "psf", "DLL": "lbf", "Tc": "s", "Tmax": "s", "Zmax": "ft", "DAR": "-"}
+    unit = _UNIT[objective][1]
+    for m, lam, gval in zip(raw["meta"], raw["lam_g"], raw["g"]):
+        mult[m["key"]] = lam
+        if gval < -_ACTIVE_TOL and abs(lam) < 1e-9:
+            continue
+        cost = None
+        dgdl = m["dgdl"]
+        if dgdl is not None:
+            dgdl = float(dgdl) if not callable(dgdl) else None
+        if m["limit"] is not None:
+            # d(scaled g)/d(limit) evaluated numerically from the parameter values
+            lim = raw["vals"][m["limit"]]
+            dg = 1.0 if m["limit"] == "DAR" else -1.0 / lim
+            dfdl = lam * dg  # envelope theorem: d f*/d L = lam * dg/dL
+            if objective == "q0":
+                cost = -value * dfdl  # f = -ln(q0/q_ref)
+            else:
+                cost = f_scale[objective] * dfdl
+        active.append({"key": m["key"], "name": m["name"], "description": m["description"],
+                       "stage": m["stage"], "multiplier": lam,
+                       "cost": cost,
+                       "cost_unit": (f"{unit} per {lim_units[m['limit']]}"
+                                     if m["limit"] is not None else None)})
+    # alpha at its upper bound is an active bound, not a constraint of the problem
+    return active, mult
+
+
+def _gain(d: Design, b: Design):
+    def pct(new, old, larger_better=False):
+        if not (math.isfinite(new) and math.isfinite(old)) or old == 0:
+            return math.nan
+        return 100.0 * ((new - old) if larger_better else (old - new)) / abs(old)
+
+    return {"altitude_loss": pct(d.altitude_loss, b.altitude_loss),
+            "total_time": pct(d.total_time, b.total_time),
+            "q0": pct(d.q0, b.q0, larger_better=True)}
+
+
+def _ideal_ratio(d: Design):
+    return {"total_time": d.total_time / d.ideal_time if d.ideal_time > 0 else math.nan,
+            "altitude_loss": (d.altitude_loss / d.ideal_altitude_loss
+                              if d.ideal_altitude_loss > 0 else math.nan)}
+
+
+def _better(objective, a, b, rtol):
+    """True if value a is better than b by more than rtol (relative)."""
+    scale = max(abs(a), abs(b), 1e-12)
+    if objective == "q0":
+        return a > b + rtol * scale
+    return a < b - rtol * scale
+
+
+def _global_check(problem, s, result_value, objective, weights, baseline, spp, starts):
+    """Independent check: dynamic programming where it applies, else multi-start.
+
+    Returns (certified, check dict, better raw/design or None).
+    """
+    p = problem
+    dp_applies = (objective in ("altitude", "time", "weighted") and not s.free_area
+                  and not s.free_q0 and not s.canopy and p.payload_drag_area == 0.0)
+    dp_note = None
+    if dp_applies:
+        try:
+            from recopt.globalcheck import certify, dp_optimum
+        except ImportError:  # the check module is optional
+            dp_optimum = None
+            dp_note = "recopt.globalcheck is not available"
+        if dp_optimum is not None:
+            t_ref, z_ref = baseline_refs(baseline)
+            dp_weights = (weights[1] / z_ref, weights[0] / t_ref)  # (w_z [1/ft], w_t [1/s])
+            try:
+                dp = dp_optimum(p, s.n, objective, stages_per_parachute=list(s.chutes),
+                                weights=dp_weights if objective == "weighted" else None)
+            except (NotImplementedError, ValueError) as exc:
+                dp, dp_note = None, f"dynamic programming failed: {exc}"
+            if dp is not None and dp.success:
+                ok, text = certify(result_value, dp, rtol=CERTIFY_RTOL)
+                check = {"method": "dynamic programming over ln q (recopt.globalcheck)",
+                         "value": float(dp.value), "lower_bound": float(dp.lower_bound),
+                         "upper_bound": float(dp.upper_bound), "rtol": CERTIFY_RTOL,
+                         "message": text}
+                return ok, check, None
+            if dp is not None:
+                dp_note = f"dynamic programming does not apply: {dp.message}"
+    # multi-start from several initial alphas
+    best = None
+    values = []
+    for start in starts:
+        raw = _solve_once(p, s, baseline, weights, start)
+        if not raw["converged"]:
+            continue
+        d = _evaluate_raw(p, s, raw, spp, [])
+        if not _feasible(d):
+            continue
+        v = _objective_value(objective, d, weights, raw["vals"]["t_ref"], raw["vals"]["z_ref"])
+        values.append(v)
+        if best is None or _better(objective, v, best[0], 0.0):
+            best = (v, raw, d)
+    check = {"method": f"multi-start IPOPT from {len(starts)} initial alpha sets",
+             "converged_starts": len(values), "rtol": CERTIFY_RTOL,
+             "value": None if best is None else best[0]}
+    if dp_note:
+        check["note"] = dp_note
+    if best is None:
+        return None, check, None
+    if _better(objective, best[0], result_value, CERTIFY_RTOL):
+        return False, check, best
+    return True, check, None
+
+
+def _starts(n, seed=0, count=4):
+    import random
+
+    rng = random.Random(seed + n)
+    out = [[0.5] * n, [0.9] * n]
+    while len(out) < count:
+        out.append([rng.uniform(0.05, 0.98) for _ in range(n)])
+    return out
+
+
+def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), stages=None,
+             weights=None, solver=None, *, final_canopy=None, stages_per_parachute=None,
+             solver_options=None, check=True, diagnose=True) -> OptimizationResult:
+    """Optimal per-stage alphas (and optionally drag areas and q0) of a problem.
+
+    Parameters
+    ----------
+    problem : Problem
+    objective : {"altitude", "time", "cutter_time", "q0", "weighted"}
+        What to minimize: altitude loss z_N [ft], total time t_N [s], the longest
+        reefing cutter delay [s] (t_DR(N-1) for one parachute stage), or the weighted
+        sum w_t t_N / t_ref + w_z z_N / z_ref [-] (t_ref, z_ref: the equal-alpha
+        baseline's t_N and z_N, so the baseline scores w_t + w_z); or what to maximize:
+        the deployment q0 [psf] that still meets every constraint.
+    free : sequence of str or str
+        Decision variables beyond alpha (always free): ``"drag_area"`` (each stage's
+        drag area, at most the load-limited one through the opening-load constraint;
+        the existing final canopy stays fixed) and ``"q0"`` (free for objective "q0").
+    stages : int, optional
+        Operating stages N; default ``[design] operating_stages``, else (objective q0)
+        ``max_operating_stages``, else the fewest that reach q_F (Eq. 20).
+    weights : (float, float), optional
+        (w_t, w_z) of the weighted objective; default (1, 1).
+    solver : {"ipopt", "fatrop"}, optional
+        NLP solver (default IPOPT with MUMPS).
+    final_canopy : bool, optional
+        Fix the last stage's drag area to ``final_drag_area`` [ft^2] (its opening load is
+        then a constraint); default: True when the problem has ``final_drag_area``.
+    stages_per_parachute : sequence of int, optional
+        Assignment of operating stages to parachute stages; default ``[design]
+        stages_per_parachute`` when it adds up to N, else one parachute stage if
+        ``max_parachute_stages = 1`` or no DAR is given, else the equal-alpha design's
+        fewest-parachute assignment (Eqs. 25-33).
+    solver_options : dict, optional
+        Extra CasADi/IPOPT options (e.g. ``{"ipopt.max_iter": 1}``); part of the cache key.
+    check : bool
+        Run the global check (dynamic programming or multi-start) and set ``certified``.
+    diagnose : bool
+        On failure, look for the nearest feasible relaxations (more solves).
+
+    Returns
+    -------
+    OptimizationResult
+        Never raises for an infeasible problem (that is an answer, see ``diagnosis``).
+
+    Notes
+    -----
+    Constraints, each scaled to O(1): opening load <= DLL of every stage whose drag
+    area is not load-limited (Eq. 1, Appendix), q_Tn < q_DR(n-1) there (so that
+    q_Tn < q_DRn), q_DRN <= q_F, increasing drag area and DAR_min_a within each
+    parachute stage (Eqs. 22-33), cutter delay <= max_cutter_time for the last reefed
+    stage of each parachute stage (``Design.cutter_delays``), t_N <= max_time and
+    z_N <= min(max_altitude_loss, ALT_0 - ALT_F). A limit on the objective itself is
+    left out of the NLP (it cannot change a feasible minimum) and checked afterwards:
+    a violation then means "the smallest value reachable is above the limit".
+    The multiplier of a constraint gives its cost by the envelope theorem,
+    d(objective*)/d(limit) = lam * d g/d(limit), in objective units per limit unit.
+    """
+    free, weights = _check_args(problem, objective, free, weights)
+    p = problem
+    n = int(stages) if stages is not None else _default_stages(p, objective)
+    if n < 1:
+        raise ProblemError("--stages", stages, "a whole number >= 1, or 'auto'")
+    if objective == "cutter_time" and n < 2:
+        raise ProblemError("--stages", n, "at least 2 for objective cutter_time (N = 1 has "
+                           "no reefed stage)")
+    canopy = (p.final_drag_area is not None) if final_canopy is None else bool(final_canopy)
+    if canopy and p.final_drag_area is None:
+        raise ProblemError("[parachute] final_drag_area", None,
+                           "a drag area [ft^2] is needed for final_canopy=True", p.source)
+    free_q0 = "q0" in free
+    # baseline assignment first (it may fix the parachute assignment)
+    spp0 = stages_per_parachute
+    if spp0 is None:
+        spp_file = p.design.stages_per_parachute
+        spp0 = spp_file if spp_file is not None and sum(spp_file) == n else None
+    if spp0 is not None and sum(spp0) != n:
+        raise ProblemError("stages_per_parachute", list(spp0),
+                           f"must add up to the {n} operating stages", p.source)
+    baseline = baseline_design(p, n, objective, canopy, spp0, free_q0)
+    spp = tuple(spp0) if spp0 is not None else _assignment(p, n, baseline.stages_per_parachute)
+    if spp0 is None and tuple(baseline.stages_per_parachute) != spp:
+        baseline = baseline_design(p, n, objective, canopy, spp, free_q0)
+    s = _Structure(
+        n=n, objective=objective, free_area="drag_area" in free, free_q0=free_q0,
+        canopy=canopy, chutes=spp,
+        cutter=p.max_cutter_time is not None and n > 1,
+        tmax=p.max_time is not None,
+        zmax=p.max_altitude_loss is not None or p.final_altitude is not None,
+        dar=p.min_drag_area_ratio is not None,
+        solver=solver or "ipopt",
+        options=tuple(sorted((solver_options or {}).items())),
+    )
+    raw = _solve_once(p, s, baseline, weights)
+    return _finish(p, s, raw, baseline, weights, spp, free, check, diagnose)
+
+
+def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
+    objective = s.objective
+    t_ref, z_ref = raw["vals"]["t_ref"], raw["vals"]["z_ref"]
+    base_value = _objective_value(objective, baseline, weights, t_ref, z_ref)
+    notes = [f"IPOPT ({s.solver}) from the equal-alpha design: {raw['return_status']}, "
+             f"{raw['iterations']} iterations, {raw['solve_time'] * 1e3:.2f} ms"]
+    if raw["x"] is None:
+        d = baseline
+        value = math.nan
+    else:
+        d = _evaluate_raw(p, s, raw, spp, notes)
+        value = _objective_value(objective, d, weights, t_ref, z_ref)
+    converged = raw["converged"]
+    feasible = raw["x"] is not None and _feasible(d)
+    certified, chk = None, {}
+    if converged and feasible and check:
+        certified, chk, better = _global_check(p, s, value, objective, weights, baseline,
+                                               spp, _starts(s.n))
+        if better is not None:
+            value, raw, d = better[0], better[1], better[2]
+            d.notes.append("multi-start found a better local optimum than the start from "
+                           "the equal-alpha design; it is the one reported")
+    active, mult = _multipliers(s, raw, objective, value) if raw["x"] is not None else ([], {})
+    diagnosis = []
+    if converged and feasible:
+        status, success = "optimal", True
+        message = f"optimal {OBJECTIVES[objective]}: {value:.6g}"
+    else:
+        success = False
+        ret = raw["return_status"]
+        if ret in ("Infeasible_Problem_Detected", "Local_Infeasibility") or \
+                (converged and not feasible):
+            status = "infeasible"
+        elif ret.startswith("error"):
+            status = "solver_error"
+        else:
+            status = "not_converged" if not feasible or not converged else "infeasible"
+        if not converged and raw["x"] is not None and feasible and \
+                ret not in ("Infeasible_Problem_Detected",):
+            status = "not_converged"
+        viol = _violations(d) if raw["x"] is not None else []
+        message = (f"{status.replace('_', ' ')}: IPOPT returned {ret}"
+                   + (f"; {len(viol)} constraint(s) violated at the returned point"
+                      if viol else ""))
+        diagnosis = _diagnosis(p, s, d, viol, objective, free, weights, spp, diagnose)
+    return OptimizationResult(
+        success=success, status=status, message=message, objective=objective, value=value,
+        x={"alpha": [float(a) for a in d.stages.alpha],
+           "drag_area": [float(a) for a in d.stages.drag_area], "q0": d.q0},
+        design=d, baseline=baseline, baseline_value=base_value, gain=_gain(d, baseline),
+        active=active, multipliers=mult, ideal_ratio=_ideal_ratio(d), certified=certified,
+        check=chk, diagnosis=diagnosis, iterations=raw["iterations"],
+        solve_time=raw["solve_time"], build_time=raw["build_time"], solver=s.solver,
+        free=tuple(free))
+
+
+# ---------------------------------------------------------------------------
+# Diagnosis of an infeasible problem: which constraints conflict, nearest relaxations
+# ---------------------------------------------------------------------------
+
+_OWN_LIMITS = {"altitude": ("max_altitude_loss", "final_altitude"), "time": ("max_time",),
+               "cutter_time": ("max_cutter_time",)}
+
+
+def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
+    out = []
+    n = s.n
+    _, n_min, _ = minimum_operating_stages(p)
+    if n < n_min:
+        out.append(f"N = {n} operating stages cannot reach q_F = {p.final_q:g} psf from q0 = "
+                   f"{p.deployment_q:g} psf: at least {n_min} are needed (Eq. 20 / Appendix, "
+                   "alpha = 1)")
+    own = _OWN_LIMITS.get(objective, ())
+    for c in viol:
+        if c.name in own:
+            out.append(f"the smallest {c.description} reachable with N = {n} is "
+                       f"{c.value:.6g} (limit {c.limit:g}): no design meets it")
+        else:
+            out.append(f"conflicting at the closest point found: {c.description} = "
+                       f"{c.value:.6g} {c.sense} {c.limit:g} violated by {abs(c.margin):.4g}")
+    if not deep:
+        return out
+    kw = dict(stages=n, weights=weights, solver=s.solver, final_canopy=s.canopy,
+              check=False, diagnose=False)
+    # nearest relaxation 1: the largest q0 meeting every constraint
+    if objective != "q0":
+        r = optimize(p, "q0", tuple(free) + ("q0",), stages_per_parachute=spp, **kw)
+        if r.success:
+            out.append(f"largest q0 that meets every constraint with N = {n}: "
+                       f"{r.value:.2f} psf (given q0 = {p.deployment_q:g} psf; `--objective "
+                       "q0`)")
+        else:
+            out.append(f"no q0 meets every constraint with N = {n} ({r.status})")
+    # nearest relaxation 2: the smallest N (the N limits relaxed)
+    top = max(10, n)
+    relaxed = p.with_values(max_operating_stages=None, max_parachute_stages=None)
+    found = None
+    for n2 in range(max(n_min, 1), top + 1):
+        if n2 == n:
+            continue
+        try:
+            r = optimize(relaxed, objective, free, stages=n2, weights=weights, solver=s.solver,
+                         final_canopy=s.canopy, check=False, diagnose=False)
+        except ProblemError:
+            continue
+        if r.success:
+            found = (n2, r)
+            break
+    if found:
+        n2, r = found
+        lim = ("" if p.max_operating_stages is None or n2 <= p.max_operating_stages
+               else f" (max_operating_stages = {p.max_operating_stages} must be relaxed)")
+        out.append(f"smallest N that meets every constraint: N = {n2}{lim}, objective "
+                   f"{r.value:.6g}, M = {r.design.parachute_stages}")
+    else:
+        out.append(f"no N from {max(n_min, 1)} to {top} meets every constraint at q0 = "
+                   f"{p.deployment_q:g} psf")
+    # nearest relaxation 3: the smallest altitude loss (time) reachable
+    if objective not in ("altitude",):
+        r = optimize(p, "altitude", free, stages_per_parachute=spp, **kw)
+        if r.x is not None and r.status in ("optimal", "infeasible") and \
+                math.isfinite(r.value):
+            out.append(f"smallest altitude loss reachable with N = {n}: {r.value:,.0f} ft "
+                       f"({'meets every constraint' if r.success else 'status ' + r.status})")
+    return out
+
+
+# ---------------------------------------------------------------------------
+# The table over N
+# ---------------------------------------------------------------------------
+
+
+def ideal_row(problem: Problem, q0: float | None = None) -> dict:
+    """The ideal N -> infinity limits (Sec. IV.B) at q0 [psf] (default the problem's).
+
+    Returns
+    -------
+    dict
+        ``total_time`` [s] and ``altitude_loss`` [ft] from
+        :func:`recopt.staging.ideal_time` and :func:`recopt.staging.ideal_altitude_loss`.
+    """
+    p = problem
+    q0 = p.deployment_q if q0 is None else q0
+    xs = p.uniform_shock_factor or max(p.shock_factor)
+    args = (q0, p.final_q, p.weight, p.design_limit_load, xs, p.density, p.gravity,
+            p.payload_drag_area)
+    return {"total_time": float(staging.ideal_time(*args)),
+            "altitude_loss": float(staging.ideal_altitude_loss(*args))}
+
+
+def optimize_stages(problem: Problem, objective: str = "altitude", free=("alpha",),
+                    max_stages: int | None = None, **kwargs) -> list:
+    """Optimal designs for every N from the fewest possible up to ``max_stages``.
+
+    Parameters
+    ----------
+    problem : Problem
+    objective, free
+        As in :func:`optimize`.
+    max_stages : int, optional
+        Largest N; default ``max_operating_stages``, else 10.
+    **kwargs
+        Passed to :func:`optimize` (weights, solver, final_canopy, check, ...).
+
+    Returns
+    -------
+    list of OptimizationResult
+        One per N (``stages_per_parachute`` of the file is used where it adds up to N);
+        the ideal N -> infinity row is :func:`ideal_row`.
+    """
+    _, n_min, _ = minimum_operating_stages(problem)
+    if objective == "q0":
+        n_min = 1 if objective != "cutter_time" else 2
+    n_min = max(n_min, 2 if objective == "cutter_time" else 1)
+    top = max_stages or problem.max_operating_stages or 10
+    kwargs.setdefault("diagnose", False)
+    return [optimize(problem, objective, free, stages=n, **kwargs)
+            for n in range(n_min, max(top, n_min) + 1)]
