@@ -1,0 +1,314 @@
+"""``recopt simulate``: fly a design as a point mass and compare it with the closed form.
+
+Imports nothing heavy at module level (scipy, matplotlib and casadi inside ``run``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+__all__ = ["add_parser", "run", "load_design_json"]
+
+_DESIGNS = ("baseline", "optimal")
+
+
+def add_parser(subparsers) -> None:
+    """Register ``simulate``."""
+    from recopt.cli import add_problem_arguments
+
+    p = subparsers.add_parser(
+        "simulate",
+        help="point-mass trajectory simulation of a design (dive angle, standard atmosphere, "
+             "filling time, Mach number)",
+        description=(
+            "Fly a design of the problem as a planar point mass (AFFDL-TR-79-3007 Sec. V): "
+            "gravity and drag along the velocity, reefed stages ended by their cutters at the "
+            "design's times t_DRn (or at q_DRn with --trigger q), the last stage until the "
+            "design's final q. Prints per-stage end time [s], altitude [ft], q [psf], peak "
+            "load [lbf] beside the closed form's. Exit 0 if the final q is reached, 1 if not, "
+            "2 on bad input."),
+    )
+    add_problem_arguments(p)
+    p.add_argument("--design", default="baseline", metavar="baseline|optimal|FILE.json",
+                   help="'baseline': the design `recopt design` prints (default); 'optimal': "
+                        "the one `recopt optimize` returns (with --objective/--free); or a "
+                        "JSON file written by `recopt design --json` for this problem")
+    p.add_argument("--objective", default=None,
+                   help="with --design optimal: the objective of recopt optimize (altitude, "
+                        "time, cutter_time, q0, weighted)")
+    p.add_argument("--free", default=None, metavar="VARS",
+                   help="with --design optimal: comma-separated free variables of recopt "
+                        "optimize (alpha, drag_area, q0)")
+    p.add_argument("--dive-angle", type=float, default=90.0, metavar="DEG",
+                   help="initial flight-path angle theta_0 below the horizontal, in (0, 90] "
+                        "[deg]; 90 = vertical, the report's case (default)")
+    p.add_argument("--compare-dive-angles", default=None, metavar="DEG,DEG,...",
+                   help="simulate at each of these dive angles and print them side by side, "
+                        "e.g. 90,25")
+    p.add_argument("--atmosphere", choices=("constant", "standard"), default="constant",
+                   help="density: 'constant' (the problem's rho, the report's) or 'standard' "
+                        "(1976 U.S. Standard Atmosphere at the current altitude)")
+    p.add_argument("--compare-atmospheres", action="store_true",
+                   help="simulate with constant and with standard density and print both with "
+                        "their differences")
+    p.add_argument("--fill-constant", type=float, default=None, metavar="N",
+                   help="fill constant n of the filling time t_f = n D / V (D from the stage's "
+                        "drag area and C_D = 0.544); default: step increases (the report's)")
+    p.add_argument("--fill-exponent", type=float, default=1.0, metavar="J",
+                   help="drag area grows along (t/t_f)^J during filling (default 1)")
+    p.add_argument("--trigger", choices=("time", "q"), default="time",
+                   help="what ends a reefed stage: its cutter at the design's time ('time', "
+                        "default) or the design's disreef q ('q')")
+    p.add_argument("--mach-warning", type=float, default=0.8, metavar="M",
+                   help="warn when the Mach number exceeds M (default 0.8)")
+    p.add_argument("--plot", default=None, metavar="FILE.png",
+                   help="write q, altitude and drag force against time with the stage ends "
+                        "marked (written atomically; nothing on error)")
+    p.set_defaults(func=run)
+
+
+# ---------------------------------------------------------------------------
+
+
+def load_design_json(path, problem):
+    """Rebuild a design from ``recopt design --json`` output, for ``problem``.
+
+    The JSON's weight, density and gravity must be the problem's (ProblemError
+    otherwise); its q0, alphas, drag areas and parachute stages are re-evaluated by
+    :func:`recopt.design.evaluate`.
+    """
+    from recopt.design import evaluate
+    from recopt.problem import ProblemError
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+    except OSError as exc:
+        raise ProblemError("--design", path, f"a readable JSON file ({exc.strerror})") from None
+    except json.JSONDecodeError as exc:
+        raise ProblemError("--design", path, f"JSON from `recopt design --json` ({exc})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("stages"), list) or "q0" not in data:
+        raise ProblemError("--design", path, "JSON from `recopt design --json` (with q0 and "
+                                             "stages)")
+    units = data.get("units", "report")
+    from recopt.units import to_si
+
+    def back(value, kind):
+        return float(value) / float(to_si(1.0, kind)) if units == "si" else float(value)
+
+    for key, kind, mine in (("weight", "force", problem.weight),
+                            ("density", "density", problem.density),
+                            ("gravity", "acceleration", problem.gravity)):
+        if key in data and not math.isclose(back(data[key], kind), mine, rel_tol=1e-9):
+            raise ProblemError(
+                "--design", path,
+                f"the design was made for problem {data.get('problem')!r} with {key} = "
+                f"{back(data[key], kind):.6g}; this problem ({problem.name!r}) has {key} = "
+                f"{mine:.6g}: design it for this problem first")
+    stages = data["stages"]
+    try:
+        alphas = [float(s["alpha"]) for s in stages]
+        areas = [back(s["drag_area"], "area") for s in stages]
+        chutes = [int(s["parachute"]) for s in stages]
+    except (KeyError, TypeError, ValueError):
+        raise ProblemError("--design", path, "stages with alpha, drag_area and parachute") \
+            from None
+    spp = [chutes.count(m) for m in range(1, max(chutes) + 1)]
+    return evaluate(problem, back(data["q0"], "pressure"), alphas, areas, spp,
+                    notes=[f"read from {path}"], method=data.get("method", "design"))
+
+
+def _design(args, problem):
+    from recopt.problem import ProblemError
+
+    if args.design == "baseline":
+        if args.objective or args.free:
+            raise ProblemError("--objective/--free", args.objective or args.free,
+                               "only with --design optimal")
+        from recopt.design import design
+
+        return design(problem), None
+    if args.design == "optimal":
+        try:
+            from recopt.optimize import optimize
+        except ModuleNotFoundError as exc:
+            if exc.name == "recopt.optimize":
+                raise ProblemError("--design", "optimal",
+                                   "recopt.optimize is not installed in this build; use "
+                                   "--design baseline") from None
+            raise
+        kwargs = {}
+        if args.objective:
+            kwargs["objective"] = args.objective
+        if args.free:
+            kwargs["free"] = tuple(v.strip() for v in args.free.split(",") if v.strip())
+        res = optimize(problem, **kwargs)
+        if not res.success:
+            return None, res
+        return res.design, res
+    if args.design.endswith(".json") or os.path.exists(args.design):
+        return load_design_json(args.design, problem), None
+    raise ProblemError("--design", args.design, "baseline, optimal or a design JSON file")
+
+
+def _angles(text):
+    from recopt.problem import ProblemError
+
+    try:
+        out = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ProblemError("--compare-dive-angles", text,
+                           "comma-separated angles in (0, 90] deg, e.g. 90,25") from None
+    if not out:
+        raise ProblemError("--compare-dive-angles", text, "at least one angle, e.g. 90,25")
+    return out
+
+
+def _plot_path(path):
+    from recopt.problem import ProblemError
+
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise ProblemError("--plot", path, f"a file in an existing directory ({directory} "
+                                           f"does not exist)")
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in (".png", ".pdf", ".svg"):
+        raise ProblemError("--plot", path, "a .png, .pdf or .svg file name")
+    return path
+
+
+def run(args) -> int:
+    """Run ``recopt simulate``."""
+    import warnings
+
+    from recopt.cli import EXIT_INFEASIBLE, EXIT_OK, emit, load_from_args
+    from recopt.problem import ProblemError
+    from recopt.simulate import MachWarning, simulate
+
+    problem = load_from_args(args)
+    if args.plot:
+        _plot_path(args.plot)
+    angles = _angles(args.compare_dive_angles) if args.compare_dive_angles else [args.dive_angle]
+    atmospheres = ["constant", "standard"] if args.compare_atmospheres else [args.atmosphere]
+    if args.compare_dive_angles and args.compare_atmospheres:
+        raise ProblemError("--compare-dive-angles/--compare-atmospheres", "both",
+                           "one comparison at a time")
+    design, opt = _design(args, problem)
+    if design is None:
+        text = (f"recopt simulate: recopt optimize did not succeed ({opt.status}): "
+                f"{opt.message}; nothing simulated")
+        if args.json:
+            emit(json.dumps({"problem": problem.name, "success": False,
+                             "message": text}, indent=2))
+        else:
+            emit(text)
+        return EXIT_INFEASIBLE
+    results = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MachWarning)
+        warnings.simplefilter("ignore", UserWarning)
+        for atm in atmospheres:
+            for theta in angles:
+                results.append(simulate(
+                    design, dive_angle=theta, atmosphere=atm, fill_constant=args.fill_constant,
+                    fill_exponent=args.fill_exponent, trigger=args.trigger,
+                    mach_warning=args.mach_warning))
+    if args.json:
+        if len(results) == 1:
+            text = json.dumps(results[0].to_dict(args.units), indent=2)
+        else:
+            text = json.dumps({"problem": problem.name, "units": args.units,
+                               "cases": [r.to_dict(args.units) for r in results]}, indent=2)
+    else:
+        text = render(results, args.units, args.design)
+    if args.plot:
+        from recopt.plots import plot_trajectories
+
+        plot_trajectories(results, args.plot, args.units)
+    emit(text)
+    return EXIT_OK if all(r.success for r in results) else EXIT_INFEASIBLE
+
+
+# ---------------------------------------------------------------------------
+# Text output
+# ---------------------------------------------------------------------------
+
+
+def _settings_line(r) -> str:
+    s = r.settings
+    fill = ("step drag areas" if not s["fill_constant"] else
+            f"filling t_f = n D/V, n = {s['fill_constant']:g}, j = {s['fill_exponent']:g}, "
+            f"D from {s['fill_diameter']} drag area, C_D = {s['drag_coefficient']:.3f}")
+    trig = ("cutters at the design's t_DRn" if s["trigger"] == "time"
+            else "disreef at the design's q_DRn")
+    return (f"theta0 = {s['dive_angle']:g} deg, {s['atmosphere']} density, {fill}, {trig}")
+
+
+def render(results, units="report", which="baseline") -> str:
+    """Text report of one or several simulations of one design."""
+    from recopt.output import format_table
+    from recopt.units import label, to_si
+
+    def c(v, kind):
+        return float(to_si(v, kind)) if units == "si" else float(v)
+
+    L = {k: label(k, units) for k in ("time", "length", "pressure", "force")}
+    first = results[0]
+    d, p = first.design, first.design.problem
+    out = [f"recopt simulate: {p.name}  ({p.source})",
+           f"design: {which} ({d.method}), N = {d.operating_stages}, "
+           f"q0 = {c(d.q0, 'pressure'):.2f} {L['pressure']}, W_T = {c(p.weight, 'force'):,.0f} "
+           f"{L['force']}", ""]
+    for r in results:
+        out.append(_settings_line(r))
+        headers = ["stage", "ends by", f"t end [{L['time']}]", f"closed t [{L['time']}]",
+                   f"altitude [{L['length']}]", f"z [{L['length']}]",
+                   f"closed z [{L['length']}]", f"q end [{L['pressure']}]",
+                   f"closed q [{L['pressure']}]", f"peak load [{L['force']}]",
+                   f"X_S q CDS [{L['force']}]", "peak g", "Mach max"]
+        rows = []
+        s = d.stages
+        for st in r.stages:
+            n = st.stage - 1
+            rows.append([str(st.stage), st.end_trigger, f"{c(st.t_end, 'time'):.3f}",
+                         f"{c(s.t[n], 'time'):.3f}", f"{c(st.altitude_end, 'length'):,.0f}",
+                         f"{c(st.altitude_loss, 'length'):,.1f}", f"{c(s.z[n], 'length'):,.1f}",
+                         f"{c(st.q_end, 'pressure'):.2f}", f"{c(s.q_disreef[n], 'pressure'):.2f}",
+                         f"{c(st.peak_load, 'force'):,.0f}", f"{c(st.assumed_load, 'force'):,.0f}",
+                         f"{st.peak_g:.2f}", f"{st.mach_max:.3f}"])
+        out.append(format_table(headers, rows))
+        out.append(f"final: t = {c(r.final_time, 'time'):.3f} {L['time']}, altitude loss = "
+                   f"{c(r.altitude_loss, 'length'):,.1f} {L['length']}, q = "
+                   f"{c(r.final_q, 'pressure'):.2f} {L['pressure']}, altitude = "
+                   f"{c(r.final_altitude, 'length'):,.0f} {L['length']}, downrange = "
+                   f"{c(r.stages[-1].downrange_end, 'length'):,.0f} {L['length']}  "
+                   f"(closed form: t_N = {c(d.total_time, 'time'):.3f} {L['time']}, z_N = "
+                   f"{c(d.altitude_loss, 'length'):,.1f} {L['length']})")
+        if not r.success:
+            out.append(f"FAILED: {r.message}")
+        for w in r.warnings:
+            out.append(f"warning: {w}")
+        out.append("")
+    if len(results) > 1:
+        ref = results[0]
+        headers = ["case", f"t final [{L['time']}]", f"altitude loss [{L['length']}]",
+                   f"vs first [{L['length']}]", "vs first [%]", "Mach max",
+                   f"peak load [{L['force']}]", "max |q - q_first| / q_first at stage ends"]
+        rows = []
+        for r in results:
+            dq = max(abs(a.q_end - b.q_end) / b.q_end for a, b in zip(r.stages, ref.stages))
+            rows.append([
+                f"theta0 {r.settings['dive_angle']:g}, {r.settings['atmosphere']}",
+                f"{c(r.final_time, 'time'):.3f}", f"{c(r.altitude_loss, 'length'):,.1f}",
+                f"{c(r.altitude_loss - ref.altitude_loss, 'length'):+,.1f}",
+                f"{100 * (r.altitude_loss / ref.altitude_loss - 1):+.2f}",
+                f"{r.mach_max:.3f}", f"{c(r.peak_load, 'force'):,.0f}", f"{100 * dq:.1f} %"])
+        out.append("comparison (first case = reference):")
+        out.append(format_table(headers, rows, ["l"] + ["r"] * 7))
+        out.append("")
+    out.append("peak load: the point mass's largest drag force (canopy + payload); the closed "
+               "form assumes X_S q CDS (+ q (CDS)_M/S) at each opening; a point mass cannot "
+               "produce the opening-shock overshoot X_S.")
+    return "\n".join(out)
