@@ -19,7 +19,8 @@ the parts directory is removed.
 Sweep files (TOML)::
 
     [base]
-    problem = "../rpv_class1.toml"   # a problem file (relative to the sweep file), and/or
+    file = "../rpv_class1.toml"      # a problem file (relative to the sweep file; or
+                                     # problem = "..."), and/or
     drop = ["design"]                # tables or "table.key"s of the file to remove
     [base.deployment]                # inline problem tables, merged over the file
     weight = 4500.0
@@ -327,23 +328,25 @@ def load_sweep(path) -> Sweep:
     base_table = data.get("base")
     if not isinstance(base_table, dict):
         raise ProblemError("[base]", base_table if base_table is not None else "(missing)",
-                           'required: problem = "FILE.toml" and/or inline problem tables '
+                           'required: file = "FILE.toml" and/or inline problem tables '
                            "([base.deployment] ...)", source)
     base: dict = {}
     text_for_hash = text
-    if "problem" in base_table:
-        ref = base_table["problem"]
+    ref_key = "file" if "file" in base_table else "problem"
+    if ref_key == "file" or isinstance(base_table.get("problem"), str):
+        ref = base_table[ref_key]
         if not isinstance(ref, str):
-            raise ProblemError("[base] problem", ref, "a path to a problem file (TOML)", source)
+            raise ProblemError(f"[base] {ref_key}", ref, "a path to a problem file (TOML)",
+                               source)
         ref_path = (path.parent / ref) if not os.path.isabs(ref) else Path(ref)
         try:
             ref_text = ref_path.read_text(encoding="utf-8")
             base = tomllib.loads(ref_text)
         except OSError as exc:
-            raise ProblemError("[base] problem", ref, f"cannot be read ({ref_path}): "
+            raise ProblemError(f"[base] {ref_key}", ref, f"cannot be read ({ref_path}): "
                                f"{exc.strerror}", source) from None
         except tomllib.TOMLDecodeError as exc:
-            raise ProblemError("[base] problem", ref, f"is not valid TOML: {exc}",
+            raise ProblemError(f"[base] {ref_key}", ref, f"is not valid TOML: {exc}",
                                source) from None
         text_for_hash += "\n#base\n" + ref_text
     drop = base_table.get("drop", [])
@@ -360,14 +363,15 @@ def load_sweep(path) -> Sweep:
             if table not in base:
                 raise ProblemError("[base] drop", item, "not in the base problem", source)
             del base[table]
-    inline = {k: v for k, v in base_table.items() if k not in ("problem", "drop")}
+    inline = {k: v for k, v in base_table.items()
+              if k not in ("file", "drop") and not (k == "problem" and isinstance(v, str))}
     for table, content in inline.items():
         if not isinstance(content, dict):
             raise ProblemError(f"[base] {table}", content, "inline problem data are tables "
                                "([base.deployment] ...)", source)
     base = _merge(base, inline)
     if not base:
-        raise ProblemError("[base]", "(empty)", 'give problem = "FILE.toml" or inline problem '
+        raise ProblemError("[base]", "(empty)", 'give file = "FILE.toml" or inline problem '
                            "tables", source)
     # the base problem itself must be a valid problem, up to the swept keys
     sweep = data.get("sweep")
@@ -464,11 +468,12 @@ class BatchOptions:
     free: tuple | None = None  #: free variables of the optimizer (None: its default)
     simulate: bool = False
     stages: int | None = None  #: operating stages N (None: the problem's choice)
+    certify: bool = False  #: run the optimizer's global check and diagnosis (slower)
 
     def fingerprint(self) -> str:
         """Hash of the options (for resuming)."""
         return json.dumps([self.optimize, list(self.free) if self.free else None,
-                           self.simulate, self.stages])
+                           self.simulate, self.stages, self.certify])
 
 
 _PROBLEM_COLUMNS = {  # column -> (Problem attribute, type)
@@ -592,7 +597,8 @@ def _run_steps(problem, options, row):
         from recopt.optimize import optimize
 
         t = time.perf_counter()
-        kwargs = {"objective": options.optimize, "stages": options.stages}
+        kwargs = {"objective": options.optimize, "stages": options.stages,
+                  "check": options.certify, "diagnose": options.certify}
         if options.free:
             kwargs["free"] = tuple(options.free)
         res = optimize(problem, **kwargs)
@@ -600,11 +606,13 @@ def _run_steps(problem, options, row):
         row.update(_opt_row(res))
         if res.success and res.design is not None:
             final = res.design
-            status = "feasible" if res.design.feasible else "infeasible"
-            reason = "; ".join(res.design.violations)
+            status, reason = "feasible", ""
+        elif res.status == "infeasible":
+            status = "infeasible"
+            reason = "; ".join(["optimizer: " + res.message] + list(res.diagnosis))
         else:
-            status = "not_converged"
-            reason = f"optimizer: {res.status}"
+            status = "not_converged" if res.status == "not_converged" else "error"
+            reason = f"optimizer ({res.status}): {res.message}"
     if options.simulate:
         from recopt.simulate import simulate
 
@@ -626,20 +634,12 @@ def _design_extra(d) -> dict:
 
 def _opt_row(res) -> dict:
     row = {"opt_success": bool(res.success), "opt_status": str(res.status),
-           "opt_certified": bool(getattr(res, "certified", False)),
-           "opt_value": None if res.value is None else float(res.value)}
+           "opt_certified": getattr(res, "certified", None),
+           "opt_value": None if res.value is None else float(res.value),
+           "opt_iterations": getattr(res, "iterations", None),
+           "opt_solver": getattr(res, "solver", None)}
     if res.design is not None:
         row.update(_design_row(res.design, "opt_"))
-    try:
-        info = res.to_dict()
-    except Exception:  # noqa: BLE001 - statistics are optional
-        info = {}
-    stats = info.get("stats") or info.get("solver_stats") or info.get("statistics") or {}
-    if isinstance(stats, dict):
-        it = stats.get("iterations", stats.get("iter_count"))
-        row["opt_iterations"] = int(it) if isinstance(it, (int, float)) else None
-        solver = stats.get("solver", info.get("solver"))
-        row["opt_solver"] = None if solver is None else str(solver)
     return row
 
 
@@ -774,7 +774,8 @@ def _vector_fill(problems, rows, options) -> list:
                 continue
             p = problems[i]
             s = StageSequence(**{nm: table[nm][j] for nm in names})
-            chute = assign_parachute_stages(s.drag_area, p.min_drag_area_ratio)
+            chute = assign_parachute_stages(s.drag_area, p.min_drag_area_ratio, None,
+                                            p.max_parachute_stages)  # as design.evaluate
             d = Design(problem=p, q0=float(q0[i]), stages=s, parachute=chute,
                        method="equal alpha")
             d.constraints = _constraints(d)
@@ -784,3 +785,304 @@ def _vector_fill(problems, rows, options) -> list:
             row.update(status="feasible" if d.feasible else "infeasible",
                        reason="; ".join(d.violations))
     return sorted(fallback)
+
+
+# ---------------------------------------------------------------------------
+# The batch: chunks on local processes or a Dask cluster, streamed to part files
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class BatchSummary:
+    """What a batch did."""
+
+    total: int  #: cases in the batch
+    skipped: int  #: cases already finished before (resume)
+    ran: int  #: cases run now
+    failed: int  #: rows with status bad_input / error / not_converged (this run)
+    infeasible: int  #: rows with status infeasible (this run)
+    seconds: float  #: wall time of this run [s]
+    outputs: list  #: files written
+    workers: int | str  #: worker processes, or the Dask scheduler's address
+
+    @property
+    def rate(self) -> float:
+        """Cases per second of this run [1/s]."""
+        return self.ran / self.seconds if self.seconds > 0 else float("nan")
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict."""
+        return {"total": self.total, "skipped": self.skipped, "ran": self.ran,
+                "failed": self.failed, "infeasible": self.infeasible,
+                "seconds": self.seconds, "rate": self.rate, "outputs": self.outputs,
+                "workers": self.workers}
+
+
+_FAILED = ("bad_input", "error", "not_converged")
+_WORKER_STATE: dict = {}
+
+
+def _worker_init(cases, options):
+    _WORKER_STATE["cases"], _WORKER_STATE["options"] = cases, options
+
+
+def _worker_chunk(case_ids):
+    return run_chunk(_WORKER_STATE["cases"], case_ids, _WORKER_STATE["options"])
+
+
+def _dask_chunk(cases, options, case_ids):
+    return run_chunk(cases, case_ids, options)
+
+
+def _arrow_schema(cols: dict):
+    import pyarrow as pa
+
+    kinds = {"int": pa.int64(), "float": pa.float64(), "bool": pa.bool_(), "string": pa.string()}
+    return pa.schema([(name, kinds[kind]) for name, kind in cols.items()])
+
+
+def _to_table(rows, cols, schema):
+    import pyarrow as pa
+
+    data = {}
+    for name, kind in cols.items():
+        values = [r.get(name) for r in rows]
+        if kind == "float":
+            values = [None if v is None else float(v) for v in values]
+        elif kind == "int":
+            values = [None if v is None else int(v) for v in values]
+        elif kind == "string":
+            values = [None if v is None else str(v) for v in values]
+        elif kind == "bool":
+            values = [None if v is None else bool(v) for v in values]
+        data[name] = values
+    return pa.Table.from_pydict(data, schema=schema)
+
+
+def _atomic_write_parquet(table, path):
+    import pyarrow.parquet as pq
+
+    tmp = f"{path}.tmp{os.getpid()}"
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+
+
+def _chunks(ids, size):
+    """Contiguous runs of ``ids`` (sorted), cut into pieces of at most ``size``."""
+    out, run = [], []
+    for i in ids:
+        if run and (i != run[-1] + 1 or len(run) >= size):
+            out.append(run)
+            run = []
+        run.append(i)
+    if run:
+        out.append(run)
+    return out
+
+
+def _done_ids(parts_dir):
+    import pyarrow.parquet as pq
+
+    done, seq = set(), 0
+    for f in sorted(Path(parts_dir).glob("part-*.parquet")):
+        seq = max(seq, int(f.stem.split("-")[1]) + 1)
+        done.update(pq.read_table(f, columns=["case_id"]).column("case_id").to_pylist())
+    return done, seq
+
+
+def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = BatchOptions(),
+              workers=None, chunk_size=DEFAULT_CHUNK_SIZE, scheduler=None, resume=False,
+              progress=True) -> BatchSummary:
+    """Run a batch and write its table (CSV ``out`` and/or Parquet ``parquet``).
+
+    Parameters
+    ----------
+    path_or_cases : str, Path, Sweep or FolderCases
+        A sweep file, a folder of problem files, or a loaded case source.
+    out, parquet : str, optional
+        Output table files; at least one (default: ``<name>_results.csv``).
+    options : BatchOptions
+        optimize / free / simulate / stages.
+    workers : int, optional
+        Local worker processes (default: the number of cores); 0 runs in this process.
+    chunk_size : int
+        Cases per chunk (one part file each).
+    scheduler : str, optional
+        Address of a Dask distributed scheduler (e.g. ``tcp://host:8786``): run there.
+    resume : bool
+        Continue an interrupted batch with the same outputs: skip the finished case ids.
+    progress : bool
+        Show a tqdm progress bar on stderr.
+    """
+    cases = load_cases(path_or_cases) if isinstance(path_or_cases, (str, Path)) \
+        else path_or_cases
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+        raise ProblemError("--chunk-size", chunk_size, "a whole number >= 1")
+    if workers is not None and (not isinstance(workers, int) or workers < 0):
+        raise ProblemError("--workers", workers, "a whole number >= 0 (0: in this process)")
+    if out is None and parquet is None:
+        stem = Path(getattr(cases, "source", None) or getattr(cases, "root", "batch")).stem
+        out = f"{stem}_results.csv"
+    main_out = out or parquet
+    parts_dir = Path(f"{main_out}.parts")
+    cols = columns(cases, options)
+    schema = _arrow_schema(cols)
+    fingerprint = hashlib.sha256(
+        (cases.fingerprint() + options.fingerprint() + json.dumps(list(cols))).encode()
+    ).hexdigest()
+    manifest = {"fingerprint": fingerprint, "cases": cases.size, "columns": cols,
+                "source": getattr(cases, "source", None) or getattr(cases, "root", None),
+                "options": dict(zip(("optimize", "free", "simulate", "stages", "certify"),
+                                    json.loads(options.fingerprint())))}
+    manifest_path = parts_dir / "manifest.json"
+    if parts_dir.exists():
+        if not resume:
+            raise ProblemError("--out", str(main_out),
+                               f"{parts_dir} holds an unfinished batch: pass --resume to "
+                               "continue it, or delete that directory to start again")
+        try:
+            old = json.loads(manifest_path.read_text())
+        except (OSError, ValueError):
+            old = {}
+        if old.get("fingerprint") != fingerprint:
+            raise ProblemError("--resume", str(parts_dir),
+                               "the unfinished batch there was started with other cases or "
+                               "options; delete that directory to start again")
+        done, seq = _done_ids(parts_dir)
+    else:
+        parts_dir.mkdir(parents=True)
+        tmp = manifest_path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(manifest, indent=2))
+        os.replace(tmp, manifest_path)
+        done, seq = set(), 0
+    todo = [i for i in range(cases.size) if i not in done]
+    chunks = _chunks(todo, chunk_size)
+    if workers is None:
+        workers = os.cpu_count() or 1
+    counts = {"failed": 0, "infeasible": 0, "ran": 0}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=cases.size, initial=len(done), unit="case", file=sys.stderr,
+                   dynamic_ncols=True, mininterval=0.5, desc="batch")
+    t0 = time.perf_counter()
+
+    def finished(rows):
+        nonlocal seq
+        table = _to_table(rows, cols, schema)
+        _atomic_write_parquet(table, parts_dir / f"part-{seq:06d}.parquet")
+        seq += 1
+        counts["ran"] += len(rows)
+        counts["failed"] += sum(r.get("status") in _FAILED for r in rows)
+        counts["infeasible"] += sum(r.get("status") == "infeasible" for r in rows)
+        if bar is not None:
+            bar.update(len(rows))
+            bar.set_postfix(failed=counts["failed"], infeasible=counts["infeasible"],
+                            refresh=False)
+
+    try:
+        if scheduler:
+            _run_dask(scheduler, cases, options, chunks, finished)
+            where = scheduler
+        elif workers == 0 or len(chunks) <= 1 and workers <= 1:
+            for chunk in chunks:
+                finished(run_chunk(cases, chunk, options))
+            where = 0
+        else:
+            _run_local(workers, cases, options, chunks, finished)
+            where = workers
+    finally:
+        if bar is not None:
+            bar.close()
+    seconds = time.perf_counter() - t0
+    outputs = _merge_parts(parts_dir, out, parquet, schema)
+    import shutil
+
+    shutil.rmtree(parts_dir)
+    return BatchSummary(total=cases.size, skipped=len(done), ran=counts["ran"],
+                        failed=counts["failed"], infeasible=counts["infeasible"],
+                        seconds=seconds, outputs=outputs, workers=where)
+
+
+def _run_local(workers, cases, options, chunks, finished):
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    ctx = mp.get_context("forkserver" if sys.platform != "win32" else "spawn")
+    pending = set()
+    queue = iter(chunks)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                             initargs=(cases, options)) as pool:
+        for chunk in queue:  # at most 4 chunks per worker in flight: bounded memory
+            pending.add(pool.submit(_worker_chunk, chunk))
+            if len(pending) >= 4 * workers:
+                break
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                finished(fut.result())
+                nxt = next(queue, None)
+                if nxt is not None:
+                    pending.add(pool.submit(_worker_chunk, nxt))
+
+
+def _run_dask(address, cases, options, chunks, finished):
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError as exc:  # pragma: no cover - dask is an optional dependency
+        raise ProblemError("--scheduler", address, "needs dask[distributed]: "
+                           "pip install 'dask[distributed]'") from exc
+    with Client(address, set_as_default=False) as client:
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+        shared = client.scatter([cases, options], broadcast=True)
+        queue = iter(chunks)
+        futures = []
+        for chunk in queue:
+            futures.append(client.submit(_dask_chunk, shared[0], shared[1], chunk, pure=False))
+            if len(futures) >= 4 * n_workers:
+                break
+        ac = as_completed(futures)
+        for fut in ac:
+            finished(fut.result())
+            fut.release()
+            nxt = next(queue, None)
+            if nxt is not None:
+                ac.add(client.submit(_dask_chunk, shared[0], shared[1], nxt, pure=False))
+
+
+def _merge_parts(parts_dir, out, parquet, schema) -> list:
+    """Merge the part files, in case-id order, into the outputs (streamed, atomic)."""
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    parts = []
+    for f in Path(parts_dir).glob("part-*.parquet"):
+        meta = pq.read_table(f, columns=["case_id"]).column("case_id")
+        parts.append((min(meta.to_pylist()) if len(meta) else -1, f))
+    parts.sort()
+    written = []
+    targets = []
+    if out:
+        targets.append(("csv", out))
+    if parquet:
+        targets.append(("parquet", parquet))
+    writers = []
+    try:
+        for kind, path in targets:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            tmp = f"{path}.tmp{os.getpid()}"
+            w = (pacsv.CSVWriter(tmp, schema) if kind == "csv"
+                 else pq.ParquetWriter(tmp, schema))
+            writers.append((w, tmp, path))
+        for _, f in parts:
+            table = pq.read_table(f, schema=schema)
+            for w, _, _ in writers:
+                w.write_table(table)
+    finally:
+        for w, _, _ in writers:
+            w.close()
+    for _, tmp, path in writers:
+        os.replace(tmp, path)
+        written.append(str(path))
+    return written

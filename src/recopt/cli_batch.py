@@ -1,0 +1,202 @@
+"""``recopt batch`` and ``recopt envelope`` (heavy libraries imported inside the runs)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from recopt.cli import EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, emit, load_from_args
+
+__all__ = ["add_parser", "run_batch", "run_envelope"]
+
+_OBJECTIVES = ("altitude", "time", "cutter_time", "q0", "weighted")
+_FREE = ("alpha", "drag_area", "q0")
+
+
+def add_parser(subparsers) -> None:
+    """Register ``batch`` and ``envelope``."""
+    p = subparsers.add_parser(
+        "batch",
+        help="run many problems: a folder of problem files or a sweep file (grid, random, "
+             "Latin hypercube) on local cores or a Dask cluster",
+        description=(
+            "Run every case of a folder of problem files (*.toml) or of a sweep file (TOML: "
+            "[base] problem, [sweep] keys to vary over a grid or a random / Latin-hypercube "
+            "sample; see recopt.batch) through the design procedure, optionally the "
+            "optimizer and the simulator, and write one table (CSV and/or Parquet): the "
+            "case's inputs, outputs in report units (psf, lbf, ft, s, ft^2, slug/ft^3), "
+            "status (feasible, infeasible, not_converged, bad_input, error), reason and "
+            "solver statistics. A failed case is a row; it never stops the batch. Finished "
+            "chunks are streamed to OUT.parts/ so an interrupted batch continues with "
+            "--resume. Prints the throughput. Exit 0 when the batch completed, 2 on bad "
+            "input."),
+    )
+    p.add_argument("cases", metavar="DIR_OR_SWEEP",
+                   help="a folder of problem files, or a sweep file (TOML)")
+    p.add_argument("--optimize", metavar="OBJECTIVE", choices=_OBJECTIVES, default=None,
+                   help="also run recopt optimize with this objective: "
+                        + ", ".join(_OBJECTIVES))
+    p.add_argument("--free", nargs="+", metavar="VAR", choices=_FREE, default=None,
+                   help="free variables of the optimizer: alpha, drag_area, q0 "
+                        "(default: the optimizer's, alpha)")
+    p.add_argument("--certify", action="store_true",
+                   help="with --optimize: run the optimizer's independent global check and "
+                        "its diagnosis of failures (slower; opt_certified column)")
+    p.add_argument("--simulate", action="store_true",
+                   help="also fly each case's final design with recopt simulate (vertical, "
+                        "constant density)")
+    p.add_argument("--stages", type=int, default=None, metavar="N",
+                   help="operating stages N of every case (default: each problem's)")
+    p.add_argument("--out", metavar="FILE.csv", default=None,
+                   help="CSV table to write (default: <name>_results.csv unless --parquet)")
+    p.add_argument("--parquet", metavar="FILE.parquet", default=None,
+                   help="Parquet table to write")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local worker processes (default: the number of cores; 0: run in "
+                        "this process)")
+    p.add_argument("--chunk-size", type=int, default=None, metavar="K",
+                   help="cases per chunk, one part file each (default 500)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run on a Dask distributed scheduler, e.g. tcp://10.0.0.5:8786 "
+                        "(needs dask[distributed])")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted batch (same cases, options and outputs): "
+                        "finished case ids are skipped")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run_batch)
+
+    e = subparsers.add_parser(
+        "envelope",
+        help="largest deployment q0 meeting every constraint, over altitude (and weight): "
+             "equal-alpha and optimal designs, plotted",
+        description=(
+            "The deployment envelope of Sec. IV.A: at each deployment altitude (and weight, "
+            "or any problem key) the largest q0 [psf] whose design meets every constraint, "
+            "for the report's equal-alpha procedure (bisection on q0, best N up to "
+            "max_operating_stages) and for the optimal per-stage alphas (recopt optimize "
+            "--objective q0). The design density at each altitude is the standard-"
+            "atmosphere mean of ALT_0 and ALT_F (--density standard, the report's rule; "
+            "used even when the file fixes a density) or the file's (--density problem). "
+            "Exit 0 if every point has a feasible equal-alpha design, 1 otherwise."),
+    )
+    add_problem_arguments(e)
+    e.add_argument("--over", action="append", metavar="NAME=LO:HI:N", required=True,
+                   help="a grid: altitude=LO:HI:N [ft], weight=LO:HI:N [lbf], or "
+                        "TABLE.KEY=LO:HI:N (report units); the first is the plot's x axis, "
+                        "a second one gives one curve per value; repeatable (at most 2)")
+    e.add_argument("--plot", metavar="FILE.png", default=None, help="write the envelope plot")
+    e.add_argument("--csv", metavar="FILE", default=None, help="write the envelope table (CSV)")
+    e.add_argument("--density", choices=("standard", "problem"), default="standard",
+                   help="design density at each point (default standard; see above)")
+    e.add_argument("--no-optimal", action="store_true",
+                   help="only the equal-alpha envelope (no optimizer)")
+    e.add_argument("--free", nargs="+", metavar="VAR", choices=("alpha", "drag_area"),
+                   default=["alpha"],
+                   help="free variables of the optimal design besides q0 (default alpha)")
+    e.add_argument("--max-stages", type=int, default=None, metavar="N",
+                   help="largest N tried (default max_operating_stages, else 10)")
+    e.set_defaults(func=run_envelope)
+
+
+def run_batch(args) -> int:
+    """Run ``recopt batch``."""
+    from recopt.batch import DEFAULT_CHUNK_SIZE, BatchOptions, load_cases
+    from recopt.batch import run_batch as _run
+    from recopt.problem import ProblemError
+
+    cases = load_cases(args.cases)
+    run = getattr(cases, "run", {}) or {}
+    optimize = args.optimize or run.get("optimize")
+    if optimize is not None and optimize not in _OBJECTIVES:
+        raise ProblemError("[run] optimize", optimize, f"one of {', '.join(_OBJECTIVES)}")
+    free = args.free or run.get("free")
+    if free is not None:
+        free = [free] if isinstance(free, str) else list(free)
+        bad = [f for f in free if f not in _FREE]
+        if bad:
+            raise ProblemError("[run] free", free, f"each one of {', '.join(_FREE)}")
+    stages = args.stages if args.stages is not None else run.get("stages")
+    if stages is not None and (isinstance(stages, bool) or not isinstance(stages, int)
+                               or stages < 1):
+        raise ProblemError("--stages", stages, "a whole number >= 1")
+    options = BatchOptions(optimize=optimize, free=tuple(free) if free else None,
+                           simulate=bool(args.simulate or run.get("simulate", False)),
+                           stages=stages, certify=args.certify)
+    summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
+                   workers=args.workers, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
+                   scheduler=args.scheduler, resume=args.resume,
+                   progress=not args.no_progress)
+    if args.json:
+        emit(json.dumps(summary.to_dict(), indent=2))
+    else:
+        where = (f"Dask scheduler {summary.workers}" if isinstance(summary.workers, str)
+                 else "this process" if summary.workers == 0
+                 else f"{summary.workers} worker process{'es' if summary.workers > 1 else ''}")
+        lines = [f"{summary.ran} cases in {summary.seconds:.2f} s: {summary.rate:,.0f} cases/s "
+                 f"on {where}"]
+        if summary.skipped:
+            lines.append(f"resumed: {summary.skipped} cases already finished were skipped")
+        lines.append(f"{summary.ran - summary.failed - summary.infeasible} feasible, "
+                     f"{summary.infeasible} infeasible, {summary.failed} failed "
+                     "(see the status and reason columns)")
+        lines.append("table: " + ", ".join(summary.outputs))
+        emit("\n".join(lines))
+    return EXIT_OK
+
+
+def run_envelope(args) -> int:
+    """Run ``recopt envelope``."""
+    from recopt import output
+    from recopt.envelope import envelope, parse_over, plot_envelope
+    from recopt.problem import ProblemError
+
+    problem = load_from_args(args)
+    if args.units != "report":
+        raise ProblemError("--units", args.units, "recopt envelope writes report units only")
+    over = [parse_over(o) for o in args.over]
+    if len(over) > 2:
+        raise ProblemError("--over", args.over, "at most two grids (x axis and curves)")
+    if len({k for k, _ in over}) != len(over):
+        raise ProblemError("--over", args.over, "each key at most once")
+    res = envelope(problem, over, optimal=not args.no_optimal, density=args.density,
+                   max_stages=args.max_stages, free=tuple(args.free))
+    written = []
+    if args.csv:
+        import os
+
+        tmp = f"{args.csv}.tmp{os.getpid()}"
+        res.table.to_csv(tmp, index=False)
+        os.replace(tmp, args.csv)
+        written.append(args.csv)
+    if args.plot:
+        written.append(plot_envelope(res, args.plot))
+    if args.json:
+        emit(json.dumps({**res.to_dict(), "written": written}, indent=2))
+    else:
+        headers = [k + (" [ft]" if k.endswith("altitude") else " [lbf]" if k.endswith("weight")
+                        else "") for k in res.keys]
+        headers += ["rho [slug/ft^3]", "equal-alpha q0 [psf]", "N", "binding"]
+        if res.optimal:
+            headers += ["optimal q0 [psf]", "N", "status"]
+        rows = []
+        for r in res.rows:
+            cells = [f"{r[k]:,.6g}" for k in res.keys]
+            cells += ["-" if r["density"] is None else f"{r['density']:.6f}",
+                      _q(r["equal_alpha_q0"]), str(r["equal_alpha_N"] or "-"),
+                      r["equal_alpha_binding"] or "-"]
+            if res.optimal:
+                cells += [_q(r["optimal_q0"]), str(r["optimal_N"] or "-"), r["optimal_status"]]
+            rows.append(cells)
+        text = [f"Deployment envelope: {res.problem}", *(f"  {n}" for n in res.notes), "",
+                output.format_table(headers, rows)]
+        if written:
+            text += ["", "written: " + ", ".join(written)]
+        emit("\n".join(text))
+    ok = all(r["equal_alpha_q0"] == r["equal_alpha_q0"] for r in res.rows)
+    sys.stdout.flush()
+    return EXIT_OK if ok else EXIT_INFEASIBLE
+
+
+def _q(v):
+    return "-" if v is None or v != v else f"{v:.2f}"

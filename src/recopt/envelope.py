@@ -1,0 +1,335 @@
+"""Deployment envelopes: the largest q0 that meets every constraint, over altitude (weight).
+
+The report's Sec. IV.A ends with the Class I RPV's envelope: the deployment dynamic
+pressure capability q0 against the deployment altitude ("to maximize the q0 capability
+at the 10,000 foot initiation altitude"), and a sketch of how it moves when the design
+accounts for the densities of higher altitudes. This module computes such envelopes
+for two designs of the same problem:
+
+* **equal alpha** -- the report's procedure (Sec. IV, :func:`recopt.design.design`) with
+  the designer's ``[design]`` choices reset to the default (equal alpha from Eq. 19,
+  load-limited drag areas, q0 given): for every N from 1 to ``max_operating_stages``
+  (10 if absent) the largest feasible q0 is found by a scan and a bisection on q0, and
+  the envelope is the best over N;
+* **optimal** -- :func:`recopt.optimize.optimize` with objective ``"q0"`` (per-stage
+  alphas free, optionally drag areas), the best over the same N.
+
+Density: with ``density="standard"`` (default) each deployment altitude uses the
+report's design density rule, the mean of the 1976 standard-atmosphere densities at
+ALT_0 and ALT_F (:func:`recopt.atmosphere.mean_density`; the density at ALT_0 alone when
+the problem has no ALT_F), also when the problem file gives a fixed density;
+``density="problem"`` keeps the file's density model (a fixed value stays fixed, so
+only the final-altitude constraint changes with altitude).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+from recopt.problem import ProblemError, apply_overrides, problem_from_dict
+
+__all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over", "OVER_KEYS",
+           "DENSITY_MODELS", "plot_envelope"]
+
+#: short names of --over -> problem key
+OVER_KEYS = {"altitude": ("deployment", "altitude"), "weight": ("deployment", "weight")}
+DENSITY_MODELS = ("standard", "problem")
+_UNITS = {"deployment.altitude": "ft", "deployment.weight": "lbf"}
+
+
+def parse_over(text: str):
+    """``"altitude=LO:HI:N"`` (or ``table.key=LO:HI:N``) -> ("deployment.altitude", values)."""
+    import numpy as np
+
+    if "=" not in text:
+        raise ProblemError("--over", text, "write NAME=LO:HI:N, e.g. altitude=5000:30000:11")
+    name, spec = (s.strip() for s in text.split("=", 1))
+    if name in OVER_KEYS:
+        key = ".".join(OVER_KEYS[name])
+    elif "." in name:
+        key = name
+    else:
+        raise ProblemError("--over", name, "altitude, weight, or a problem key TABLE.KEY "
+                           "(e.g. limits.design_limit_load)")
+    parts = spec.split(":")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+        if n < 1 or not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ValueError
+    except ValueError:
+        raise ProblemError("--over", text, "LO:HI:N with numbers LO, HI and a whole "
+                           "number N >= 1, e.g. altitude=5000:30000:11") from None
+    return key, [float(v) for v in np.linspace(lo, hi, n)]
+
+
+def _design_defaults(problem):
+    return problem.with_design(operating_stages=None, alpha=None, last_alpha=None,
+                               deployment_q="given", drag_areas="load",
+                               stages_per_parachute=None)
+
+
+def _feasible_at(problem, q0, n):
+    """(feasible, design or None, reason) of the equal-alpha design with N = n at q0."""
+    from recopt.design import design
+
+    p = problem.with_values(deployment_q=float(q0))
+    try:
+        d = design(p, stages=n)
+    except (ProblemError, ValueError, ZeroDivisionError, OverflowError) as exc:
+        return False, None, str(exc)
+    return d.feasible, d, ""
+
+
+def largest_q0_equal_alpha(problem, max_stages=None, samples=24, rtol=1e-7) -> dict:
+    """Largest q0 [psf] whose equal-alpha design meets every constraint.
+
+    For each N (1 .. ``max_stages``, default ``max_operating_stages`` or 10) q0 is
+    scanned on ``samples`` log-spaced points from just above q_F to the q0 at which the
+    equal alpha of Eq. (19) reaches 1 (q_F / r^N with r = W_T X_S / DLL, Eq. 20; the
+    Appendix iteration with payload drag), then the edge after the last feasible sample
+    is bisected to ``rtol``. Returns a dict: q0, N, design (at q0), binding (the
+    constraints violated just above q0), or q0 = NaN and a reason.
+    """
+    import numpy as np
+
+    base = _design_defaults(problem)
+    top = max_stages or problem.max_operating_stages or 10
+    best = {"q0": float("nan"), "N": None, "design": None, "binding": "",
+            "reason": "no equal-alpha design meets every constraint"}
+    lo = problem.final_q * (1.0 + 1e-9)
+    for n in range(1, top + 1):
+        hi = _alpha_one_q0(base, n)
+        if not hi > lo:
+            continue
+        qs = np.geomspace(lo, hi * (1.0 - 1e-9), samples)
+        ok = [_feasible_at(base, q, n)[0] for q in qs]
+        if not any(ok):
+            continue
+        last = max(i for i, v in enumerate(ok) if v)
+        a = float(qs[last])
+        b = float(qs[last + 1]) if last + 1 < len(qs) else None
+        if b is None:
+            q_best = a  # feasible up to alpha -> 1: the N limit binds
+            binding = f"N = {n}: alpha -> 1 (Eq. 19)"
+        else:
+            while b - a > rtol * b:
+                mid = 0.5 * (a + b)
+                if _feasible_at(base, mid, n)[0]:
+                    a = mid
+                else:
+                    b = mid
+            q_best = a
+            _, d_hi, why = _feasible_at(base, b, n)
+            binding = (",".join(sorted({c.name for c in d_hi.constraints if not c.met}))
+                       if d_hi is not None else why)
+        if not (q_best <= best["q0"]):  # NaN-safe: the first, then larger
+            best = {"q0": q_best, "N": n, "design": _feasible_at(base, q_best, n)[1],
+                    "binding": binding, "reason": ""}
+    return best
+
+
+def _alpha_one_q0(problem, n):
+    """q0 at which n load-limited stages with alpha = 1 just reach q_F [psf]."""
+    from recopt.design import _final_q_load_limited
+
+    p = problem
+    # q_DRN(q0) with alpha = 1 is increasing in q0; solve q_DRN = q_F by bisection in log q0
+    lo, hi = math.log(p.final_q), math.log(p.final_q) + 60.0
+    try:
+        f_hi = _final_q_load_limited(p, math.exp(hi), [1.0] * n)
+    except (ValueError, ZeroDivisionError, OverflowError):
+        return float("nan")
+    if f_hi <= p.final_q:
+        return math.exp(hi)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if _final_q_load_limited(p, math.exp(mid), [1.0] * n) > p.final_q:
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo < 1e-13:
+            break
+    return math.exp(lo)
+
+
+def _largest_q0_optimal(problem, max_stages, free):
+    from recopt.optimize import optimize
+
+    top = max_stages or problem.max_operating_stages or 10
+    best = {"q0": float("nan"), "N": None, "status": "infeasible", "design": None}
+    statuses = []
+    for n in range(1, top + 1):
+        try:
+            res = optimize(problem, objective="q0", free=free, stages=n, final_canopy=False,
+                           check=False, diagnose=False)
+        except ProblemError as exc:
+            statuses.append(f"N={n}: {exc.allowed}")
+            continue
+        statuses.append(f"N={n}: {res.status}")
+        if res.success and not (res.value <= best["q0"]):
+            best = {"q0": float(res.value), "N": n, "status": res.status, "design": res.design}
+    if best["N"] is None:
+        best["status"] = "; ".join(statuses)
+    return best
+
+
+@dataclass
+class EnvelopeResult:
+    """An envelope: one row per grid point.
+
+    Attributes
+    ----------
+    rows : list of dict
+        Grid values (``deployment.altitude`` [ft], ``deployment.weight`` [lbf] ...),
+        ``density`` [slug/ft^3], ``equal_alpha_q0`` [psf] with its N and the binding
+        constraints, ``optimal_q0`` [psf] with its N and status (None if not run).
+    keys : list of str
+        The varied problem keys, in --over order (the first is the plot's x axis).
+    density : str
+        "standard" or "problem" (see the module docstring).
+    notes : list of str
+    """
+
+    problem: str
+    keys: list
+    rows: list = field(default_factory=list)
+    density: str = "standard"
+    notes: list = field(default_factory=list)
+    optimal: bool = True
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (report units: psf, ft, lbf, slug/ft^3)."""
+        return {"problem": self.problem, "keys": self.keys, "density": self.density,
+                "notes": self.notes, "units": {"q0": "psf", "altitude": "ft", "weight": "lbf",
+                                               "density": "slug/ft^3"},
+                "rows": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                          for k, v in r.items()} for r in self.rows]}
+
+    @property
+    def table(self):
+        """The rows as a pandas DataFrame."""
+        import pandas as pd
+
+        return pd.DataFrame(self.rows)
+
+
+def envelope(problem, over, optimal=True, density="standard", max_stages=None,
+             free=("alpha",)) -> EnvelopeResult:
+    """Largest feasible deployment q0 over a grid of problem values.
+
+    Parameters
+    ----------
+    problem : Problem
+        The base problem (its ``raw`` TOML data is re-read at every grid point, so every
+        value is validated as a problem file would be).
+    over : list of (str, list)
+        ("table.key", values) pairs, e.g. ``[("deployment.altitude", [5000, 10000])]``.
+    optimal : bool
+        Also compute the optimal design's envelope (:func:`recopt.optimize.optimize`,
+        objective "q0").
+    density : {"standard", "problem"}
+        Design density at each point (see the module docstring).
+    max_stages : int, optional
+        Largest N tried (default ``max_operating_stages`` or 10).
+    free : tuple
+        Free variables of the optimal design besides q0 (default alphas only).
+    """
+    import itertools
+
+    from recopt.atmosphere import density as std_density
+
+    if density not in DENSITY_MODELS:
+        raise ProblemError("--density", density, f"one of {', '.join(DENSITY_MODELS)}")
+    keys = [k for k, _ in over]
+    result = EnvelopeResult(problem=problem.name, keys=keys, density=density, optimal=optimal)
+    if density == "standard":
+        result.notes.append(
+            "design density at each point: mean of the 1976 standard-atmosphere densities at "
+            "ALT_0 and ALT_F (the report's rule, Sec. IV)"
+            + (f"; the file's fixed density {problem.density:.6g} slug/ft^3 is not used"
+               if problem.density_model == "value" else ""))
+    else:
+        result.notes.append(f"design density: the problem file's ({problem.density_model})")
+    result.notes.append("equal alpha: the report's procedure (Sec. IV) with [design] reset to "
+                        "the default, best N; optimal: recopt optimize --objective q0, best N"
+                        + ("; an existing final canopy is not imposed on either"
+                           if problem.final_drag_area is not None else ""))
+    for values in itertools.product(*[v for _, v in over]):
+        overrides = [(k.split(".", 1)[0], k.split(".", 1)[1], v) for k, v in zip(keys, values)]
+        data = apply_overrides(problem.raw, overrides)
+        row = dict(zip(keys, values))
+        if density == "standard":
+            alt0 = data.get("deployment", {}).get("altitude")
+            has_final = "altitude" in data.get("final", {})
+            if has_final:
+                data = apply_overrides(data, [("atmosphere", "density", "mean")])
+            elif isinstance(alt0, (int, float)):
+                data = apply_overrides(data, [("atmosphere", "density",
+                                               float(std_density(float(alt0))))])
+        try:
+            p = problem_from_dict(data, source=problem.source)
+        except ProblemError as exc:
+            row.update(density=None, equal_alpha_q0=float("nan"), equal_alpha_N=None,
+                       equal_alpha_binding=str(exc))
+            if optimal:
+                row.update(optimal_q0=float("nan"), optimal_N=None, optimal_status=str(exc))
+            result.rows.append(row)
+            continue
+        row["density"] = p.density
+        eq = largest_q0_equal_alpha(p, max_stages)
+        row.update(equal_alpha_q0=eq["q0"], equal_alpha_N=eq["N"],
+                   equal_alpha_binding=eq["binding"] or eq["reason"])
+        if optimal:
+            opt = _largest_q0_optimal(p, max_stages, free)
+            row.update(optimal_q0=opt["q0"], optimal_N=opt["N"], optimal_status=opt["status"])
+        result.rows.append(row)
+    return result
+
+
+def _label(key):
+    unit = _UNITS.get(key)
+    names = {"deployment.altitude": "deployment altitude ALT_0",
+             "deployment.weight": "weight W_T"}
+    return f"{names.get(key, key)}" + (f" [{unit}]" if unit else "")
+
+
+def plot_envelope(result: EnvelopeResult, path) -> str:
+    """Plot q0 against the first key (one curve per value of the second), atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x_key = result.keys[0]
+    group_key = result.keys[1] if len(result.keys) > 1 else None
+    groups = {}
+    for r in result.rows:
+        groups.setdefault(r.get(group_key) if group_key else None, []).append(r)
+    fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=120)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (g, rows) in enumerate(groups.items()):
+        color = colors[i % len(colors)]
+        rows = sorted(rows, key=lambda r: r[x_key])
+        suffix = "" if g is None else f", {_label(group_key).split(' [')[0]} = {g:g}" + (
+            f" {_UNITS[group_key]}" if group_key in _UNITS else "")
+        xs = [r[x_key] for r in rows]
+        ax.plot(xs, [r["equal_alpha_q0"] for r in rows], "--o", color=color, ms=3,
+                label=f"equal alpha (report's procedure){suffix}")
+        if result.optimal:
+            ax.plot(xs, [r["optimal_q0"] for r in rows], "-s", color=color, ms=3,
+                    label=f"optimal alphas (recopt optimize){suffix}")
+    ax.set_ylabel("largest deployment dynamic pressure q0 [psf]")
+    ax.set_xlabel(_label(x_key))
+    ax.set_title(f"Deployment envelope: {result.problem}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    tmp = f"{path}.tmp{os.getpid()}.png"
+    fig.savefig(tmp, format="png")
+    plt.close(fig)
+    os.replace(tmp, path)
+    return str(path)
