@@ -641,35 +641,47 @@ def multistart(solve, starts, value=lambda r: r.value, success=lambda r: r.succe
 def alpha_starts(problem, stages, count=8, seed=0) -> list:
     """Random feasible alpha lists for load-limited stages from q_0 to exactly q_F.
 
-    The log-q decay ln(q_0/q_F) is split at random (Dirichlet) among the stages, each
-    share below the stage's largest possible decay; alphas follow from Eq. (4) with the
-    load-limited q_T (payload drag included, Appendix). Starts that cannot be made
-    feasible are skipped, so fewer than ``count`` may be returned.
+    The log-q decay ln(q_0/q_F) is split among the stages: a random (Dirichlet) split,
+    pulled toward the split proportional to each stage's largest decay ln(DLL/(W_T X_S))
+    until every share is below 0.99 of that largest decay; alphas follow from Eq. (4)
+    with the load-limited q_T (payload drag included, Appendix). Starts that cannot be
+    made feasible (e.g. N too small) are skipped, so fewer than ``count`` may be returned.
     """
     p = problem
     rng = np.random.default_rng(seed)
     xs = p.shock_factors(stages)
     total = math.log(p.deployment_q / p.final_q)
+    cap = np.array([-math.log(p.weight * x / p.design_limit_load) if p.weight * x
+                    < p.design_limit_load else 0.0 for x in xs])
     out = []
-    for _ in range(50 * count):
+    if cap.sum() * 0.99 <= total:
+        return out
+    proportional = total * cap / cap.sum()
+    for _ in range(20 * count):
         if len(out) >= count:
             break
         share = rng.dirichlet(np.ones(stages)) * total
-        q, alphas, ok = p.deployment_q, [], True
-        for n in range(stages):
-            q_end = q * math.exp(-share[n])
-            area = staging.load_limited_drag_area(q, p.design_limit_load, xs[n],
-                                                  p.payload_drag_area)
-            if area <= 0:
-                ok = False
+        for mix in (1.0, 0.7, 0.5, 0.3, 0.1, 0.0):
+            trial = mix * share + (1.0 - mix) * proportional
+            if (trial < 0.99 * cap).all():
                 break
-            qt = staging.terminal_q(p.weight, area, p.payload_drag_area)
-            a = float(staging.alpha_from_q(q, qt, q_end))
-            if not 0.0 <= a < 0.999:
-                ok = False
-                break
-            alphas.append(a)
-            q = q_end
-        if ok:
+        alphas = _alphas_for_shares(p, xs, trial)
+        if alphas is not None:
             out.append(alphas)
     return out
+
+
+def _alphas_for_shares(p, xs, shares):
+    q, alphas = p.deployment_q, []
+    for n, share in enumerate(shares):
+        q_end = p.final_q if n == len(shares) - 1 else q * math.exp(-share)
+        area = staging.load_limited_drag_area(q, p.design_limit_load, xs[n], p.payload_drag_area)
+        if area <= 0:
+            return None
+        qt = staging.terminal_q(p.weight, area, p.payload_drag_area)
+        a = float(staging.alpha_from_q(q, qt, q_end))
+        if not 0.0 <= a < 0.9999:
+            return None
+        alphas.append(a)
+        q = q_end
+    return alphas

@@ -1,0 +1,262 @@
+"""The global check: dynamic programming over ln q (recopt.globalcheck).
+
+Reference values come from the closed form (recopt.staging: Eqs. 4, 19, 51, 55, 59, 61,
+the ideal N -> infinity limit of Sec. IV.B), from an independent local solver (scipy
+SLSQP on the closed form, from several starts) and from IPOPT (recopt.optimize).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from recopt import staging
+from recopt.globalcheck import alpha_starts, certify, dp_optimum, multistart
+from recopt.problem import load_problem
+
+from conftest import problem_path
+
+# the low-g physics of Sec. IV.B without its ALT_F (every design of that example loses
+# more than ALT_0 - ALT_F = 17,000 ft: the report notes ALT_0 may have to rise)
+LOW_G = load_problem(problem_path("low_g.toml")).with_values(final_altitude=None)
+GRID = 1500  # nodes over ln(748/67) = 2.41: h = 1.6e-3
+
+
+def _args(p):
+    return (p.weight, p.shock_factor, p.design_limit_load, p.density, p.gravity)
+
+
+def _equal_alpha_value(p, n, objective):
+    w, xs, dll, rho, g = _args(p)
+    a = staging.equal_alpha(p.deployment_q, p.final_q, n, w, xs, dll)  # Eq. (19)
+    if objective == "altitude":
+        return staging.equal_alpha_altitude_loss(n, p.deployment_q, a, w, xs, dll, rho, g)
+    return staging.equal_alpha_total_time(n, p.deployment_q, a, w, xs, dll, rho, g)
+
+
+def _ideal(p, objective):
+    fn = staging.ideal_altitude_loss if objective == "altitude" else staging.ideal_time
+    return fn(p.deployment_q, p.final_q, p.weight, p.design_limit_load, p.shock_factor,
+              p.density, p.gravity)
+
+
+@pytest.fixture(scope="module")
+def low_g_dp():
+    """DP optimum of low-g for N = 4..10, both objectives, no DAR block."""
+    return {(n, obj): dp_optimum(LOW_G, n, obj, grid=GRID, stages_per_parachute=None)
+            for n in range(4, 11) for obj in ("altitude", "time")}
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+def test_one_stage_is_the_closed_form(objective):
+    # N = 1: the only design is alpha_1 solved so that q_DR1 = q_F (staging.alpha_for_final_q,
+    # Sec. IV.A); the DP's single edge goes from node q_0 to node q_F exactly.
+    p = LOW_G.with_values(final_q=500.0)  # reachable in one stage: q0 W X_S/DLL = 400.7 psf
+    area = staging.load_limited_drag_area(p.deployment_q, p.design_limit_load, p.shock_factor)
+    qt = staging.terminal_q(p.weight, area)
+    a = staging.alpha_for_final_q(p.deployment_q, qt, p.final_q)
+    expected = (staging.stage_altitude(qt, a, p.density, p.gravity) if objective == "altitude"
+                else staging.stage_time(p.deployment_q, qt, a, p.density, p.gravity))
+    r = dp_optimum(p, 1, objective, grid=200)
+    assert r.success, r.message
+    assert r.alphas[0] == pytest.approx(a, rel=1e-12)
+    assert r.value == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+def test_dp_beats_equal_alpha_and_respects_the_ideal_limit(low_g_dp, objective):
+    # Eq. (61) / (59) with the exact equal alpha of Eq. (19) is one feasible design, so the
+    # global optimum cannot be worse; the N -> infinity limit of Sec. IV.B is a lower bound
+    # for every finite N; and one more stage never hurts (a stage with alpha = 0 costs 0).
+    ideal = _ideal(LOW_G, objective)
+    previous = math.inf
+    for n in range(4, 11):
+        r = low_g_dp[(n, objective)]
+        assert r.success, r.message
+        equal = _equal_alpha_value(LOW_G, n, objective)
+        assert r.value < equal, f"N = {n}: DP {r.value:.6g} not below equal alpha {equal:.6g}"
+        assert r.value < previous, f"N = {n}: DP {r.value:.6g} not below N - 1: {previous:.6g}"
+        assert r.lower_bound > ideal, f"N = {n}: lower bound {r.lower_bound} below the ideal"
+        assert r.lower_bound <= r.value <= r.grid_value
+        previous = r.value
+    # the gain over equal alpha at N = 4 (alpha = .9757): several percent for altitude
+    r4 = low_g_dp[(4, objective)]
+    assert r4.value / _equal_alpha_value(LOW_G, 4, objective) < (0.97 if objective == "altitude"
+                                                                 else 0.995)
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+def test_the_design_is_re_evaluated_and_feasible(low_g_dp, objective):
+    r = low_g_dp[(6, objective)]
+    d = r.design
+    assert d.feasible, d.violations
+    assert d.final_q == pytest.approx(LOW_G.final_q, rel=1e-12)  # ends at q_F
+    assert max(d.stages.load) == pytest.approx(LOW_G.design_limit_load, rel=1e-12)
+    assert r.alphas == list(d.stages.alpha)
+
+
+def test_grid_refinement_converges():
+    # the hardest case (N = 4, alpha near .99): the grid optimum approaches the polished
+    # continuous optimum as h^2 (interior optimum); the polished value does not depend on
+    # the grid (same basin), and the rounding estimate covers the observed grid error
+    values, gaps = [], []
+    for points in (250, 500, 1000):
+        r = dp_optimum(LOW_G, 4, "altitude", grid=points, stages_per_parachute=None)
+        assert r.success
+        values.append(r.value)
+        gaps.append(r.grid_value - r.value)
+        assert r.grid_value - r.value <= r.error_estimate, (points, r.grid_value, r.value,
+                                                           r.error_estimate)
+    assert gaps[0] > 2.5 * gaps[1] > 0 and gaps[1] > 2.5 * gaps[2] > 0, gaps
+    assert max(values) - min(values) <= 1e-7 * values[0], values
+
+
+def test_dar_block_agrees_with_an_independent_local_solver():
+    # A binding DAR (0.45 instead of 0.22): parachute stages [3, 3] cannot each take their
+    # unconstrained decay. Reference: scipy SLSQP over the alphas on the closed form
+    # (recopt.design.evaluate) from several random feasible starts; the best converged
+    # value is a local optimum, which the global DP must match or beat.
+    from scipy.optimize import minimize
+
+    from recopt.design import evaluate
+
+    p = LOW_G.with_values(min_drag_area_ratio=0.45)
+    spp = [3, 3]
+    free = dp_optimum(p, 6, "time", grid=GRID, stages_per_parachute=None)
+    r = dp_optimum(p, 6, "time", grid=GRID, stages_per_parachute=spp)
+    assert r.success, r.message
+    assert r.value > free.value * (1 + 1e-4)  # the DAR binds
+    ratios = [r.q_disreef[1] / p.deployment_q, r.q_disreef[4] / r.q_disreef[2]]
+    assert min(ratios) == pytest.approx(0.45, rel=1e-6)  # active, within each chute
+
+    def t_n(a):
+        return evaluate(p, p.deployment_q, list(a), stages_per_parachute=spp).total_time
+
+    def margins(a):
+        d = evaluate(p, p.deployment_q, list(a), stages_per_parachute=spp)
+        return np.array([c.margin / max(1.0, abs(c.limit)) for c in d.constraints
+                         if c.name in ("min_drag_area_ratio", "final_q")])
+
+    best = math.inf
+    for start in alpha_starts(p, 6, count=4, seed=3):
+        res = minimize(t_n, start, method="SLSQP", bounds=[(0.0, 0.9999)] * 6,
+                       constraints=[{"type": "ineq", "fun": margins}],
+                       options={"ftol": 1e-12, "maxiter": 300})
+        if res.success and (margins(res.x) >= -1e-9).all():
+            best = min(best, res.fun)
+    assert math.isfinite(best)
+    assert r.value <= best * (1 + 1e-9)
+    assert r.value == pytest.approx(best, rel=1e-7)
+
+
+def test_block_equals_chain_when_the_dar_does_not_bind(low_g_dp):
+    # low-g at N = 6 with [3, 3] (the report's choice): DAR .22 is not binding, so the
+    # block DP must find the chain's optimum
+    r = dp_optimum(LOW_G, 6, "altitude", grid=GRID, stages_per_parachute=[3, 3])
+    assert r.success
+    assert r.value == pytest.approx(low_g_dp[(6, "altitude")].value, rel=1e-9)
+
+
+@pytest.mark.parametrize("name, stages, objective, expected", [
+    ("crew_escape.toml", 2, "altitude", "payload drag"),
+    ("rpv_class1.toml", 3, "altitude", "final_drag_area"),
+    ("low_g.toml", 6, "cutter_time", "not supported"),
+    ("low_g.toml", 6, "q0", "not supported"),
+])
+def test_unsupported_cases_are_never_success(name, stages, objective, expected):
+    r = dp_optimum(load_problem(problem_path(name)), stages, objective, grid=200)
+    assert not r.success
+    assert expected in r.message
+
+
+def test_infeasible_and_binding_limits_are_not_success():
+    # Eq. (20) with alpha = 1: low-g needs N >= 3.86, so 3 stages cannot reach q_F
+    r = dp_optimum(LOW_G, 3, "altitude", grid=200)
+    assert not r.success and "infeasible" in r.message
+    # with ALT_F = 3000 ft of the file the relaxed optimum loses 23,797 ft > 17,000 ft
+    full = load_problem(problem_path("low_g.toml"))
+    r = dp_optimum(full, 6, "altitude", grid=GRID)
+    assert not r.success and "final altitude" in r.message
+    assert dp_optimum(full, 6, "altitude", grid=GRID, check_limits=False).success
+
+
+def test_certify():
+    r = dp_optimum(LOW_G, 5, "time", grid=GRID, stages_per_parachute=None)
+    ok, text = certify(r.value, r)
+    assert ok, text
+    assert not certify(r.value * 1.01, r)[0]  # 1 % worse than a known feasible design
+    assert not certify(r.lower_bound * 0.99, r)[0]  # below the global lower bound
+    failed = dp_optimum(LOW_G, 3, "time", grid=200)
+    assert not certify(1.0, failed)[0]
+
+
+def test_multistart_and_starts():
+    starts = alpha_starts(LOW_G, 5, count=6, seed=1)
+    assert len(starts) == 6
+    for alphas in starts:  # each start reaches q_F exactly with load-limited stages
+        s = staging.stage_sequence(LOW_G.deployment_q, alphas, LOW_G.weight,
+                                   LOW_G.design_limit_load, LOW_G.shock_factor, LOW_G.density,
+                                   LOW_G.gravity)
+        assert s.q_disreef[-1] == pytest.approx(LOW_G.final_q, rel=1e-10)
+
+    class R:
+        def __init__(self, v, ok=True):
+            self.value, self.success = v, ok
+
+    res = multistart(lambda v: R(v) if v >= 0 else R(v, False), [3.0, 1.0, -5.0, 1.0 + 1e-9])
+    assert res.best.value == 1.0 and res.successes == 3 and not res.agree
+    res = multistart(lambda v: 1 / 0 if v is None else R(v), [None, 2.0, 2.0])
+    assert res.successes == 2 and res.agree and res.best.value == 2.0
+
+
+@settings(max_examples=8, deadline=None)
+@given(weight=st.floats(1000.0, 8000.0), ratio=st.floats(0.02, 0.3),
+       stages=st.integers(2, 6), objective=st.sampled_from(["altitude", "time"]))
+def test_random_problems_between_ideal_and_equal_alpha(weight, ratio, stages, objective):
+    # invariant: ideal (N -> infinity) < DP optimum <= equal alpha, whenever N stages can
+    # reach q_F (Eq. 20 with alpha = 1)
+    p = LOW_G.with_values(weight=weight, final_q=LOW_G.deployment_q * ratio,
+                          min_drag_area_ratio=None)
+    beta = weight * p.shock_factor / p.design_limit_load
+    if beta**stages >= ratio * 0.999:
+        return
+    r = dp_optimum(p, stages, objective, grid=400)
+    assert r.success, r.message
+    assert _ideal(p, objective) < r.lower_bound
+    assert r.value <= _equal_alpha_value(p, stages, objective) * (1 + 1e-12)
+
+
+def _optimize():
+    try:
+        from recopt.optimize import optimize
+    except ImportError:  # pragma: no cover - the optimizer is a separate module
+        pytest.skip("recopt.optimize is not available")
+    return optimize
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+def test_ipopt_agrees_with_the_dp_on_low_g(low_g_dp, objective):
+    # Issue 3, "Done when": the global check agrees with IPOPT on the low-g problem for each
+    # N from 4 to 10 for both objectives. IPOPT uses the parachute assignment of its own
+    # design (the file's [3, 3] at N = 6, else the equal-alpha design's); the DP is run
+    # with the same assignment and the DAR (.22 does not bind here: the values equal the
+    # chain's). Tolerance: IPOPT must lie in the DP bracket [lower, upper] widened by the
+    # optimizer's CERTIFY_RTOL = 1e-6 (IPOPT's converged tolerance is far smaller; the
+    # bracket width itself is set by the grid step h = 1.6e-3: O(h^2) ~ 1e-5 relative), and
+    # never be worse than the raw grid design (a feasible point of the same problem).
+    optimize = _optimize()
+    for n in range(4, 11):
+        res = optimize(LOW_G, objective, stages=n, check=False)
+        assert res.success, (n, res.status if hasattr(res, "status") else res)
+        spp = res.design.stages_per_parachute
+        dp = dp_optimum(LOW_G, n, objective, grid=GRID, stages_per_parachute=spp)
+        assert dp.success, dp.message
+        tol = 1e-6 * dp.value
+        assert dp.lower_bound - tol <= res.value <= dp.upper_bound + tol, (
+            f"N = {n}: IPOPT {res.value:.10g} outside the DP bracket "
+            f"[{dp.lower_bound:.10g}, {dp.upper_bound:.10g}]")
+        assert res.value <= dp.grid_value * (1 + 1e-9)
+        assert dp.value == pytest.approx(low_g_dp[(n, objective)].value, rel=1e-7)
+        assert np.allclose(res.design.stages.alpha, dp.alphas, atol=1e-4), (n, dp.alphas)
