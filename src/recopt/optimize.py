@@ -65,6 +65,7 @@ OBJECTIVES = {
 }
 FREE_VARIABLES = ("alpha", "drag_area", "q0")
 ALPHA_MAX = 1.0 - 1e-4  #: upper bound of every alpha (alpha -> 1 takes infinite time)
+_W_MAX = -math.log1p(-ALPHA_MAX)  #: bound of w = -ln(1 - alpha)
 FEASIBILITY_RTOL = 1e-6  #: relative slack of the re-evaluation that decides success
 CERTIFY_RTOL = 1e-6  #: relative agreement required of an independent check
 _ACTIVE_TOL = 1e-6  #: scaled constraint value above which a constraint counts as active
@@ -283,7 +284,9 @@ def _expressions(s: _Structure, x, p, lib):
     idx = _layout(s)
     n = s.n
     P = lambda name: p[_P[name]]  # noqa: E731
-    alphas = [x[i] for i in idx["alpha"]]
+    # decision variable w_n = -ln(1 - alpha_n) (the stage's "decay exponent": Eq. 55 is
+    # linear in it), so alpha_n = 1 - exp(-w_n) stays inside [0, 1) for any w_n >= 0
+    alphas = [1.0 - lib.exp(-x[i]) for i in idx["alpha"]]
     q0 = P("q_ref") * lib.exp(x[idx["q0"]]) if s.free_q0 else P("q0")
     areas = []
     for k in range(n):
@@ -396,7 +399,8 @@ def _build(s: _Structure):
     opts = dict(s.options)
     if s.solver == "ipopt":
         base = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-                "ipopt.tol": 1e-10, "ipopt.acceptable_iter": 0, "ipopt.max_iter": 200,
+                "ipopt.tol": 1e-8, "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_iter": 0,
+                "ipopt.max_iter": 200,
                 "ipopt.linear_solver": "mumps"}
     elif s.solver == "fatrop":
         base = {"print_time": False, "structure_detection": "auto", "fatrop.print_level": 0,
@@ -686,7 +690,7 @@ def _x0(s: _Structure, idx, d: Design, vals, start_alphas=None):
     x0 = [0.0] * idx["size"]
     alphas = start_alphas if start_alphas is not None else d.stages.alpha
     for k, i in enumerate(idx["alpha"]):
-        x0[i] = min(max(float(alphas[k]), 0.0), ALPHA_MAX)
+        x0[i] = -math.log1p(-min(max(float(alphas[k]), 0.0), ALPHA_MAX))
     for k, i in idx["area"].items():
         x0[i] = float(d.stages.drag_area[k]) / vals["a_ref"]
     if idx["q0"] is not None:
@@ -700,7 +704,7 @@ def _bounds(s: _Structure, idx, vals, problem):
     lbx = [-math.inf] * idx["size"]
     ubx = [math.inf] * idx["size"]
     for i in idx["alpha"]:
-        lbx[i], ubx[i] = 0.0, ALPHA_MAX
+        lbx[i], ubx[i] = 0.0, _W_MAX
     for i in idx["area"].values():
         lbx[i] = 1e-6
     if idx["q0"] is not None:
@@ -713,7 +717,7 @@ def _bounds(s: _Structure, idx, vals, problem):
 
 def _decode(s: _Structure, idx, xopt, vals, problem):
     n = s.n
-    alphas = [min(max(float(xopt[i]), 0.0), ALPHA_MAX) for i in idx["alpha"]]
+    alphas = [min(max(-math.expm1(-float(xopt[i])), 0.0), ALPHA_MAX) for i in idx["alpha"]]
     q0 = vals["q_ref"] * math.exp(float(xopt[idx["q0"]])) if idx["q0"] is not None \
         else problem.deployment_q
     areas = []
@@ -787,7 +791,7 @@ def _multipliers(s, raw, objective, value):
     unit = _UNIT[objective][1]
     for m, lam, gval in zip(raw["meta"], raw["lam_g"], raw["g"]):
         mult[m["key"]] = lam
-        if gval < -_ACTIVE_TOL and abs(lam) < 1e-9:
+        if gval < -_ACTIVE_TOL:  # scaled constraint strictly inside its bound
             continue
         cost = None
         dgdl = m["dgdl"]
@@ -1024,6 +1028,8 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
             d.notes.append("multi-start found a better local optimum than the start from "
                            "the equal-alpha design; it is the one reported")
     active, mult = _multipliers(s, raw, objective, value) if raw["x"] is not None else ([], {})
+    if not (converged and feasible):
+        active = []  # multipliers of a failed solve mean nothing (kept in ``multipliers``)
     diagnosis = []
     if converged and feasible:
         status, success = "optimal", True
@@ -1045,6 +1051,7 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
         message = (f"{status.replace('_', ' ')}: IPOPT returned {ret}"
                    + (f"; {len(viol)} constraint(s) violated at the returned point"
                       if viol else ""))
+        d._converged = converged
         diagnosis = _diagnosis(p, s, d, viol, objective, free, weights, spp, diagnose)
     return OptimizationResult(
         success=success, status=status, message=message, objective=objective, value=value,
@@ -1073,18 +1080,62 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
         out.append(f"N = {n} operating stages cannot reach q_F = {p.final_q:g} psf from q0 = "
                    f"{p.deployment_q:g} psf: at least {n_min} are needed (Eq. 20 / Appendix, "
                    "alpha = 1)")
+    if s.canopy:
+        q_t = p.weight / (p.final_drag_area + p.payload_drag_area)  # Eq. (3)
+        if q_t >= p.final_q:
+            out.append(f"the existing {p.final_drag_area:g} ft^2 final canopy has terminal q "
+                       f"W_T / (C_D S)_N = {q_t:.1f} psf (Eq. 3), not below q_F = "
+                       f"{p.final_q:g} psf: it can never reach q_F (a larger last canopy is "
+                       "needed: --final-canopy no)")
     own = _OWN_LIMITS.get(objective, ())
+    converged = s_converged = bool(getattr(d, "_converged", False))
+    own_only = viol and all(c.name in own for c in viol)
     for c in viol:
-        if c.name in own:
-            out.append(f"the smallest {c.description} reachable with N = {n} is "
-                       f"{c.value:.6g} (limit {c.limit:g}): no design meets it")
+        if c.name in own and converged and own_only:
+            out.append(f"the smallest {c.description} reachable with N = {n} (every other "
+                       f"constraint met) is {c.value:.6g} (limit {c.limit:g}): no design "
+                       "meets it")
         else:
-            out.append(f"conflicting at the closest point found: {c.description} = "
-                       f"{c.value:.6g} {c.sense} {c.limit:g} violated by {abs(c.margin):.4g}")
+            out.append(f"not met at the point where the solver stopped: {c.description} = "
+                       f"{c.value:.6g} ({c.sense} {c.limit:g})")
+    del s_converged
     if not deep:
         return out
     kw = dict(stages=n, weights=weights, solver=s.solver, final_canopy=s.canopy,
               check=False, diagnose=False)
+    # which limits conflict: drop each one alone and solve again
+    drops = [("max_cutter_time", "the cutter-time limit", {"max_cutter_time": None}),
+             ("max_time", "the total-time limit", {"max_time": None}),
+             ("altitude", "the altitude limits (max_altitude_loss, ALT_F)",
+              {"max_altitude_loss": None, "final_altitude": None}),
+             ("min_drag_area_ratio", "the DAR limit", {"min_drag_area_ratio": None}),
+             ("max_operating_stages", "the limit on N", {})]
+    freed = []
+    for key, text, change in drops:
+        if key == "altitude":
+            present = p.max_altitude_loss is not None or p.final_altitude is not None
+        elif key == "max_operating_stages":
+            present = False
+        else:
+            present = getattr(p, key) is not None
+        if not present or (objective in _OWN_LIMITS and key in
+                           ("altitude" if objective == "altitude" else "",
+                            "max_time" if objective == "time" else "",
+                            "max_cutter_time" if objective == "cutter_time" else "")):
+            continue
+        try:
+            r = optimize(p.with_values(**change), objective, free, stages=n, weights=weights,
+                         solver=s.solver, final_canopy=s.canopy, check=False, diagnose=False,
+                         stages_per_parachute=spp if key != "min_drag_area_ratio" else None)
+        except ProblemError:
+            continue
+        if r.success:
+            freed.append(text)
+            out.append(f"without {text} alone the problem is feasible with N = {n} "
+                       f"(objective {r.value:.6g}): it conflicts with the other constraints")
+    if not freed and viol:
+        out.append("no single limit removed makes the problem feasible with N = "
+                   f"{n}: several conflict at once")
     # nearest relaxation 1: the largest q0 meeting every constraint
     if objective != "q0":
         r = optimize(p, "q0", tuple(free) + ("q0",), stages_per_parachute=spp, **kw)
@@ -1094,6 +1145,13 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
                        "q0`)")
         else:
             out.append(f"no q0 meets every constraint with N = {n} ({r.status})")
+    if s.canopy:
+        r = optimize(p, objective, free, stages=n, weights=weights, solver=s.solver,
+                     final_canopy=False, check=False, diagnose=False)
+        if r.success:
+            out.append(f"without the existing final canopy (last stage load-limited): "
+                       f"{OBJECTIVES[objective].split(' (')[0]} = {r.value:.6g} meets every "
+                       f"constraint (last drag area {r.design.stages.drag_area[-1]:.1f} ft^2)")
     # nearest relaxation 2: the smallest N (the N limits relaxed)
     top = max(10, n)
     relaxed = p.with_values(max_operating_stages=None, max_parachute_stages=None)

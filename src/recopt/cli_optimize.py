@@ -1,0 +1,294 @@
+"""``recopt optimize``: optimal per-stage alphas (drag areas, q0) beside the report's design.
+
+Imports nothing heavy at module level (CasADi is loaded by :mod:`recopt.optimize` when
+a problem is solved), so ``recopt --help`` stays quick.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from recopt.cli import EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, emit, load_from_args
+
+__all__ = ["add_parser", "run", "render_result", "render_stages_table"]
+
+_OBJECTIVE_CHOICES = ("altitude", "time", "cutter_time", "q0", "weighted")
+
+
+def add_parser(subparsers) -> None:
+    """Register the ``optimize`` subcommand."""
+    p = subparsers.add_parser(
+        "optimize",
+        help="optimal per-stage alphas (and drag areas, q0) by CasADi + IPOPT, beside the "
+             "report's equal-alpha design",
+        description=(
+            "Answer the report's Recommendation 4 (Sec. V): the per-stage alpha values (and "
+            "optionally drag areas [ft^2] and the deployment q0 [psf]) that minimize the "
+            "altitude loss z_N [ft], the total time t_N [s], the reefing cutter time [s] or a "
+            "weighted sum, or maximize q0, subject to every constraint of the problem file "
+            "(opening load <= DLL, q_F, DAR within each parachute stage, cutter time, total "
+            "time, altitude, existing final canopy). The closed form of Sections II-III and "
+            "the Appendix is the model; the equal-alpha design is the initial guess and the "
+            "baseline; the optimum is re-evaluated constraint by constraint and checked "
+            "globally (dynamic programming, else multi-start). Exit code 0: converged "
+            "feasible optimum; 1: infeasible or not converged (with a diagnosis); 2: bad "
+            "input."),
+    )
+    add_problem_arguments(p)
+    p.add_argument("--objective", default="altitude", choices=_OBJECTIVE_CHOICES,
+                   help="altitude: minimize z_N [ft]; time: minimize t_N [s]; cutter_time: "
+                        "minimize the longest reefing cutter delay [s]; q0: maximize the "
+                        "deployment q0 [psf] meeting every constraint (the envelope question "
+                        "of Sec. IV.A); weighted: minimize WT t_N/t_ref + WZ z_N/z_ref with "
+                        "t_ref, z_ref the equal-alpha baseline's (default altitude)")
+    p.add_argument("--free", default="alpha", metavar="alpha,drag_area,q0",
+                   help="decision variables: alpha (always), drag_area (each stage's drag "
+                        "area, at most the load-limited one; the existing final canopy stays "
+                        "fixed), q0 (always for --objective q0); default alpha")
+    p.add_argument("--stages", default=None, metavar="N|auto",
+                   help="operating stages N, or 'auto': every N from the fewest that reach "
+                        "q_F up to max_operating_stages (or 10), with the ideal N -> infinity "
+                        "row (default: [design] operating_stages, else max_operating_stages "
+                        "for q0, else the fewest)")
+    p.add_argument("--max-stages", type=int, default=None, metavar="N",
+                   help="with --stages auto: the largest N (default max_operating_stages, "
+                        "else 10)")
+    p.add_argument("--weights", default=None, metavar="WT,WZ",
+                   help="weights of --objective weighted (default 1,1)")
+    p.add_argument("--final-canopy", choices=("auto", "yes", "no"), default="auto",
+                   help="last stage = the existing final canopy final_drag_area [ft^2]: "
+                        "auto (if the problem has one), yes, no (load-limited last stage)")
+    p.add_argument("--solver", choices=("ipopt", "fatrop"), default="ipopt",
+                   help="NLP solver (default IPOPT with MUMPS)")
+    p.add_argument("--no-check", action="store_true",
+                   help="skip the global check (certified is then null)")
+    p.set_defaults(func=run)
+
+
+def _parse_weights(text):
+    from recopt.problem import ProblemError
+
+    if text is None:
+        return None
+    try:
+        parts = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise ProblemError("--weights", text, "two numbers WT,WZ, e.g. 1,1") from None
+    if len(parts) != 2:
+        raise ProblemError("--weights", text, "two numbers WT,WZ, e.g. 1,1")
+    return tuple(parts)
+
+
+def _parse_stages(text):
+    from recopt.problem import ProblemError
+
+    if text is None or text == "auto":
+        return text
+    try:
+        n = int(text)
+        if n < 1:
+            raise ValueError
+    except ValueError:
+        raise ProblemError("--stages", text, "a whole number >= 1, or 'auto'") from None
+    return n
+
+
+def run(args) -> int:
+    """Run ``recopt optimize``; returns the exit code."""
+    from recopt.optimize import ideal_row, optimize, optimize_stages
+
+    problem = load_from_args(args)
+    stages = _parse_stages(args.stages)
+    weights = _parse_weights(args.weights)
+    canopy = {"auto": None, "yes": True, "no": False}[args.final_canopy]
+    kw = dict(weights=weights, solver=args.solver, final_canopy=canopy,
+              check=not args.no_check)
+    if stages == "auto":
+        results = optimize_stages(problem, args.objective, args.free, args.max_stages, **kw)
+        ideal = ideal_row(problem)
+        ok = any(r.success for r in results)
+        if args.json:
+            from recopt.units import to_si
+
+            conv = (lambda v, k: float(to_si(v, k))) if args.units == "si" else \
+                (lambda v, k: v)
+            emit(json.dumps({
+                "problem": problem.name, "source": problem.source, "units": args.units,
+                "objective": args.objective,
+                "status": "optimal" if ok else "infeasible",
+                "rows": [r.to_dict(args.units) for r in results],
+                "ideal": {"total_time": conv(ideal["total_time"], "time"),
+                          "altitude_loss": conv(ideal["altitude_loss"], "length")},
+            }, indent=2))
+        else:
+            emit(render_stages_table(problem, results, ideal, args.objective, args.units))
+        return EXIT_OK if ok else EXIT_INFEASIBLE
+    result = optimize(problem, args.objective, args.free, stages=stages, diagnose=True, **kw)
+    alternative = None
+    if args.objective == "q0" and problem.final_drag_area is not None and canopy is None:
+        # the envelope question with and without the existing canopy (Sec. IV.A: "if
+        # possible"): the second answer is what keeping the canopy costs in q0
+        alt_kw = dict(kw, final_canopy=False, check=False)
+        alternative = optimize(problem, "q0", args.free, stages=result.stages,
+                               diagnose=False, **alt_kw)
+    if args.json:
+        out = result.to_dict(args.units)
+        if alternative is not None:
+            out["without_final_canopy"] = {
+                "status": alternative.status, "q0": alternative.value if alternative.success
+                else None, "drag_area": alternative.x["drag_area"],
+                "alpha": alternative.x["alpha"]}
+        emit(json.dumps(out, indent=2))
+    else:
+        text = render_result(result, args.units)
+        if alternative is not None:
+            a = alternative
+            text += "\n\nwithout the existing final canopy (last stage load-limited): " + (
+                f"q0 = {a.value:.2f} psf, last drag area {a.x['drag_area'][-1]:.2f} ft^2, "
+                f"alphas {', '.join(f'{x:.4f}' for x in a.x['alpha'])}"
+                if a.success else f"{a.status}: {a.message}")
+        emit(text)
+    return EXIT_OK if result.success else EXIT_INFEASIBLE
+
+
+# ---------------------------------------------------------------------------
+# Text output
+# ---------------------------------------------------------------------------
+
+
+def _pct(v):
+    return "-" if v is None or not math.isfinite(v) else f"{v:+.2f} %"
+
+
+def _summary(d, units):
+    from recopt.output import _conv
+    from recopt.units import label
+
+    delays = [(i + 1, x) for i, x in enumerate(d.cutter_delays) if x is not None]
+    out = []
+    if delays:
+        out.append("reefing cutter delays: " + ", ".join(f"stage {n}: {x:.2f} s"
+                                                        for n, x in delays))
+    out.append(f"total time t_N = {d.total_time:.2f} s   altitude loss z_N = "
+               f"{_conv(d.altitude_loss, 'length', units):,.0f} {label('length', units)}   "
+               f"final q = {_conv(d.final_q, 'pressure', units):,.2f} "
+               f"{label('pressure', units)}   feasible: {'yes' if d.feasible else 'no'}")
+    return out
+
+
+def render_result(r, units: str = "report") -> str:
+    """The text ``recopt optimize`` prints for one N."""
+    from recopt.optimize import OBJECTIVES
+    from recopt.output import _conv, format_table, render_stage_rows
+    from recopt.units import label
+
+    d, b, p = r.design, r.baseline, r.design.problem
+    qu = label("pressure", units)
+    lines = [f"recopt optimize: {p.name}" + (f"  ({p.source})" if p.source else ""), ""]
+    lines.append(f"objective: {OBJECTIVES[r.objective]}")
+    lines.append(f"free: {', '.join(r.free)}   N = {d.operating_stages} operating stages, "
+                 f"M = {d.parachute_stages} parachute stage(s) (N_m = "
+                 f"{', '.join(map(str, d.stages_per_parachute))})   solver: {r.solver} "
+                 f"({r.iterations} iterations, {r.solve_time * 1e3:.2f} ms)")
+    lines.append(f"status: {r.status.upper()}: {r.message}")
+    lines.append("")
+    lines.append(f"optimal design: q0 = {_conv(d.q0, 'pressure', units):,.2f} {qu}")
+    lines.append(render_stage_rows(d.rows(), units))
+    lines += _summary(d, units)
+    lines.append("")
+    lines.append(f"baseline ({b.method}): q0 = {_conv(b.q0, 'pressure', units):,.2f} {qu}")
+    lines.append(render_stage_rows(b.rows(), units))
+    lines += _summary(b, units)
+    lines.append("")
+    g = r.gain
+    lines.append(f"gain over the baseline: altitude loss {_pct(g.get('altitude_loss'))}, "
+                 f"total time {_pct(g.get('total_time'))}, q0 {_pct(g.get('q0'))} "
+                 "(positive = better)")
+    ir = r.ideal_ratio
+    lines.append(f"ratio to the ideal N -> infinity limit (Sec. IV.B, at this q0): "
+                 f"t_N / t_min = {ir.get('total_time', math.nan):.4f}, z_N / z_min = "
+                 f"{ir.get('altitude_loss', math.nan):.4f}")
+    if r.active:
+        lines.append("")
+        lines.append("active constraints (cost = d objective / d limit, envelope theorem, "
+                     "report units):")
+        rows = []
+        for a in r.active:
+            cost = "-" if a["cost"] is None else f"{a['cost']:+.6g} {a['cost_unit']}"
+            rows.append([a["description"], f"{a['multiplier']:.6g}", cost])
+        lines.append(format_table(["constraint", "multiplier", "cost"], rows,
+                                  ["l", "r", "l"]))
+    lines.append("")
+    if r.certified is None:
+        cert = "not checked" if not r.check else f"no check applies ({r.check.get('method')})"
+    else:
+        cert = ("yes" if r.certified else "NO") + f" ({r.check.get('method')}"
+        if "message" in r.check:
+            cert += f": {r.check['message']}"
+        elif r.check.get("value") is not None:
+            cert += f": best {r.check['value']:.8g}, rtol {r.check['rtol']:g}"
+        cert += ")"
+    lines.append(f"certified global optimum: {cert}")
+    if not r.success:
+        viol = d.violations
+        if viol:
+            lines.append(f"violated at the returned point ({len(viol)}):")
+            lines += [f"  - {v}" for v in viol]
+        if r.diagnosis:
+            lines.append("diagnosis and nearest feasible relaxations:")
+            lines += [f"  - {x}" for x in r.diagnosis]
+    if d.notes or b.notes:
+        lines.append("")
+        lines.append("notes:")
+        lines += [f"  - {x}" for x in d.notes]
+        lines += [f"  - baseline: {x}" for x in b.notes]
+    return "\n".join(lines)
+
+
+def render_stages_table(problem, results, ideal, objective, units="report") -> str:
+    """The table over N of ``--stages auto`` (the report's low-g table, optimal)."""
+    from recopt.optimize import OBJECTIVES
+    from recopt.output import _conv, format_table
+    from recopt.units import label
+
+    lu, pu = label("length", units), label("pressure", units)
+    head = ["N", "M", "q0 [" + pu + "]", "t_F [s]", "z_F [" + lu + "]", "base t_F [s]",
+            "base z_F [" + lu + "]", "gain t", "gain z", "t/t_min", "z/z_min", "status",
+            "certified"]
+    body = []
+    for r in results:
+        d, b = r.design, r.baseline
+        body.append([
+            str(d.operating_stages), str(d.parachute_stages),
+            f"{_conv(d.q0, 'pressure', units):,.1f}", f"{d.total_time:.2f}",
+            f"{_conv(d.altitude_loss, 'length', units):,.0f}", f"{b.total_time:.2f}",
+            f"{_conv(b.altitude_loss, 'length', units):,.0f}",
+            _pct(r.gain.get("total_time")), _pct(r.gain.get("altitude_loss")),
+            f"{r.ideal_ratio['total_time']:.3f}", f"{r.ideal_ratio['altitude_loss']:.3f}",
+            r.status, {True: "yes", False: "NO", None: "-"}[r.certified]])
+    body.append(["inf", "-", f"{_conv(problem.deployment_q, 'pressure', units):,.1f}",
+                 f"{ideal['total_time']:.2f}",
+                 f"{_conv(ideal['altitude_loss'], 'length', units):,.0f}", "-", "-", "-", "-",
+                 "1.000", "1.000", "ideal", "-"])
+    lines = [f"recopt optimize --stages auto: {problem.name}"
+             + (f"  ({problem.source})" if problem.source else ""), "",
+             f"objective: {OBJECTIVES[objective]}", "",
+             format_table(head, body), "",
+             "t_F, z_F: the optimal design for each N; base: the report's equal-alpha design "
+             "(Eq. 19) with the same N and parachute assignment; gain: percent improvement "
+             "(positive = smaller);",
+             "t/t_min, z/z_min: ratio to the ideal N -> infinity limit at the design's q0 "
+             "(Sec. IV.B); status 'infeasible': the optimum still violates a limit (below);",
+             "inf: the ideal limit (constant force DLL/X_S - W_T)."]
+    bad = [r for r in results if not r.success]
+    if bad:
+        lines.append("")
+        lines.append("why not feasible:")
+        for r in bad:
+            v = r.design.violations
+            lines.append(f"  N = {r.stages}: " + ("; ".join(v) if v else r.message))
+    alphas = [f"  N = {r.stages}: " + ", ".join(f"{a:.4f}" for a in r.x["alpha"])
+              for r in results]
+    lines += ["", "optimal alphas:"] + alphas
+    return "\n".join(lines)
