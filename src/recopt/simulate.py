@@ -498,8 +498,10 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
             t_end, q_target, why = t + max_last_stage_time, float(seq.q_disreef[n]), "q"
         direction = 0.0
         if q_target is not None:
-            direction = -1.0 if (last or q_target < q_s) else 1.0
-            if q_target == q_s or (last and q_s <= q_target):
+            # the sense of the crossing is the design's own (q falls in a decelerating stage)
+            falls = float(seq.q_disreef[n]) <= float(seq.q_start[n])
+            direction = -1.0 if falls else 1.0
+            if (q_s <= q_target) if falls else (q_s >= q_target):
                 t_end = t  # already there: the stage ends as it opens
         segs = []
         if t_f > 0.0 and t + t_f < t_end:
@@ -739,7 +741,8 @@ def _warn(result, mach_limit, problem):
     mach = result.mach_max
     if mach > mach_limit:
         worst = max(result.stages, key=lambda s: s.mach_max)
-        text = (f"Mach {mach:.3f} exceeds {mach_limit:g} (stage {worst.stage}): the report's "
+        sup = " (supersonic)" if mach > 1.0 else ""
+        text = (f"Mach {mach:.3f}{sup} exceeds {mach_limit:g} (stage {worst.stage}): the report's "
                 f"technique assumes subsonic flight (Sec. V.A.5); compressibility is not modelled")
         result.warnings.append(text)
         warnings.warn(text, MachWarning, stacklevel=3)
@@ -835,7 +838,7 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
     :func:`simulate`: at these steps (a stage of seconds over 200 steps, against the
     time constant V_T / (2 g) of one to several seconds) the ODE is not stiff and RK4
     is stable and accurate to about 1e-8 relative. The last stage runs with steps of
-    its own length-scale V_T / g / 20 until q falls below final_q; the crossing is
+    its own time scale V_T / g / 50 until q falls below final_q; the crossing is
     then located by a few secant iterations on the length of the last step (each a
     full RK4 step from the bracketing state), so the end time is exact to the
     scheme's order. Constant or standard density; no dive angle, no filling time (use
@@ -898,7 +901,7 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
     # last stage: march until q <= q_F, then secant on the last step's length
     cds = areas[:, -1] + P
     v_t = np.sqrt(2.0 * W / (rho_of(h) * cds))
-    dt = v_t / g / 20.0
+    dt = v_t / g / 50.0
     reached = 0.5 * rho_of(h) * v * v <= qf
     step_t = np.zeros(cases)
     hb, vb = h.copy(), v.copy()  # state at the start of the bracketing step
