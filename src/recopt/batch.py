@@ -515,7 +515,7 @@ def columns(cases, options: BatchOptions) -> dict:
     out = {"case_id": "int", "case": "string"}
     out.update(cases.input_types())
     out.update({k: t for k, (_, t) in _PROBLEM_COLUMNS.items()})
-    out.update({"status": "string", "reason": "string"})
+    out.update({"status": "string", "reason": "string", "warnings": "string"})
     out.update(_DESIGN_COLUMNS)
     if options.optimize:
         out.update(_OPT_COLUMNS)
@@ -574,8 +574,16 @@ def run_case(cases, case_id: int, options: BatchOptions = BatchOptions()) -> dic
         row.update(status="bad_input", reason=str(exc), seconds=time.perf_counter() - t0)
         return row
     row.update(_problem_row(problem))
+    import warnings
+
     try:
-        _run_steps(problem, options, row)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            _run_steps(problem, options, row)
+        if caught:
+            row["warnings"] = "; ".join(dict.fromkeys(str(w.message) for w in caught
+                                                      if not issubclass(w.category,
+                                                                        RuntimeWarning)))
     except ProblemError as exc:
         row.update(status="bad_input", reason=str(exc))
     except Exception as exc:  # noqa: BLE001 - a failed case is a row, never a stopped batch
@@ -1033,7 +1041,7 @@ def _run_dask(address, cases, options, chunks, finished):
     except ImportError as exc:  # pragma: no cover - dask is an optional dependency
         raise ProblemError("--scheduler", address, "needs dask[distributed]: "
                            "pip install 'dask[distributed]'") from exc
-    with Client(address, set_as_default=False) as client:
+    with Client(address) as client:
         n_workers = max(1, len(client.scheduler_info().get("workers", {})))
         shared = client.scatter([cases, options], broadcast=True)
         queue = iter(chunks)

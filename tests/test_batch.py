@@ -1,0 +1,351 @@
+"""Batch runs: sweep files, folders, local processes vs Dask, resume, bad input.
+
+Reference values here are not printed numbers of the report: a batch row must equal
+what the single-case functions give (``recopt.design.design`` on the same problem),
+and two executions of the same batch (in-process, worker processes, Dask, killed and
+resumed) must give the same table. Wall-clock columns (``TIMING_COLUMNS``) are the
+only ones allowed to differ between runs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from recopt.batch import (
+    TIMING_COLUMNS,
+    BatchOptions,
+    load_sweep,
+    run_batch,
+    run_case,
+    run_chunk,
+    vector_designs,
+)
+from recopt.design import design
+from recopt.problem import ProblemError, load_problem, problem_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ROOT / "problems"
+RPV = PROBLEMS / "rpv_class1.toml"
+SWEEP_10K = PROBLEMS / "sweeps" / "rpv_envelope_10k.toml"
+RECOPT = [sys.executable, "-m", "recopt"]
+
+
+def _write(tmp_path, text, name="sweep.toml"):
+    path = tmp_path / name
+    path.write_text(text.replace("RPV", str(RPV)), encoding="utf-8")
+    return path
+
+
+SMALL = """
+[base]
+file = "RPV"
+drop = ["design"]
+[sweep]
+"deployment.weight" = [4500.0, 5000.0, 6000.0]
+"deployment.dynamic_pressure" = { start = 200.0, stop = 700.0, num = 4 }
+"""
+
+
+def _table(path):
+    df = pd.read_csv(path) if str(path).endswith(".csv") else pd.read_parquet(path)
+    return df.drop(columns=[c for c in TIMING_COLUMNS if c in df])
+
+
+# ---------------------------------------------------------------------------
+# Sweep files
+# ---------------------------------------------------------------------------
+
+
+def test_grid_is_the_cartesian_product_last_key_fastest(tmp_path):
+    sweep = load_sweep(_write(tmp_path, SMALL))
+    assert sweep.size == 12
+    # np.linspace(200, 700, 4) = 200, 366.67, 533.33, 700
+    assert sweep.overrides(0) == [("deployment", "weight", 4500.0),
+                                  ("deployment", "dynamic_pressure", 200.0)]
+    assert sweep.overrides(5)[0][2] == 5000.0
+    assert sweep.overrides(5)[1][2] == pytest.approx(366.6666666666667, rel=1e-15)
+    assert sweep.overrides(11) == [("deployment", "weight", 6000.0),
+                                   ("deployment", "dynamic_pressure", 700.0)]
+
+
+def test_latin_hypercube_sample_is_stratified_and_seeded(tmp_path):
+    text = """
+[base]
+file = "RPV"
+[sweep]
+method = "lhs"
+samples = 40
+seed = 7
+"deployment.weight" = { low = 4000.0, high = 6000.0 }
+"limits.design_limit_load" = { low = 14000.0, high = 20000.0 }
+"""
+    a = load_sweep(_write(tmp_path, text))
+    b = load_sweep(_write(tmp_path, text, "again.toml"))
+    assert a.size == 40
+    np.testing.assert_array_equal(a.sample, b.sample)  # same seed, same sample
+    for j, (low, high) in enumerate([(4000.0, 6000.0), (14000.0, 20000.0)]):
+        u = (a.sample[:, j] - low) / (high - low)
+        # Latin hypercube: exactly one point in each of the 40 equal strata per dimension
+        assert sorted(np.floor(u * 40).astype(int)) == list(range(40))
+
+
+@pytest.mark.parametrize(
+    "sweep_table, key",
+    [
+        ('"deployment.wieght" = [1.0, 2.0]', "[sweep] deployment.wieght"),
+        ('"deploy.weight" = [1.0, 2.0]', "[sweep] deploy.weight"),
+        ('"deployment.weight" = { start = 1.0, stop = 2.0 }', "[sweep] deployment.weight"),
+        ('"deployment.weight" = []', "[sweep] deployment.weight"),
+        ('"deployment.weight" = { start = 1.0, stop = 2.0, num = 0 }',
+         "[sweep] deployment.weight"),
+        ('method = "sobol"\n"deployment.weight" = [1.0]', "[sweep] method"),
+        ('method = "lhs"\n"deployment.weight" = { low = 1.0, high = 2.0 }', "[sweep] samples"),
+        ('method = "random"\nsamples = 5\n"deployment.weight" = { low = 3.0, high = 2.0 }',
+         "[sweep] deployment.weight"),
+        ('method = "random"\nsamples = 5\n"deployment.weight" = [1.0, 2.0]',
+         "[sweep] deployment.weight"),
+        ("seed = 3\n\"deployment.weight\" = [1.0]", "[sweep] seed"),
+        ("weight = [1.0]", "[sweep] weight"),
+    ],
+)
+def test_malformed_sweep_names_the_key(tmp_path, sweep_table, key):
+    path = _write(tmp_path, f'[base]\nfile = "RPV"\n[sweep]\n{sweep_table}\n')
+    with pytest.raises(ProblemError) as info:
+        load_sweep(path)
+    assert info.value.key == key, f"expected the error to name {key!r}, got {info.value}"
+
+
+@pytest.mark.parametrize(
+    "text, key",
+    [
+        ('[sweep]\n"deployment.weight" = [1.0]\n', "[base]"),
+        ('[base]\nfile = "nowhere.toml"\n[sweep]\n"deployment.weight" = [1.0]\n',
+         "[base] file"),
+        ('[base]\nfile = "RPV"\n', "[sweep]"),
+        ('[base]\nfile = "RPV"\n[sweeps]\nx = 1\n', "[sweeps]"),
+        ('[base]\nfile = "RPV"\ndrop = ["nosuch"]\n[sweep]\n"deployment.weight" = [1.0]\n',
+         "[base] drop"),
+        ('[base]\nfile = "RPV"\n[sweep]\n"deployment.weight" = [1.0]\n[run]\noptimise = 1\n',
+         "[run] optimise"),
+        # the base problem itself is broken (a key that is not swept)
+        ('[base]\nfile = "RPV"\n[base.limits]\ndesign_limit_load = -5.0\n[sweep]\n'
+         '"deployment.weight" = [1.0]\n', "[limits] design_limit_load"),
+    ],
+)
+def test_malformed_sweep_file_tables(tmp_path, text, key):
+    with pytest.raises(ProblemError) as info:
+        load_sweep(_write(tmp_path, text))
+    assert info.value.key == key, f"expected the error to name {key!r}, got {info.value}"
+
+
+def test_malformed_sweep_from_the_cli_exits_2_naming_the_key(tmp_path):
+    path = _write(tmp_path, '[base]\nfile = "RPV"\n[sweep]\n"deployment.wieght" = [1.0]\n')
+    proc = subprocess.run(RECOPT + ["batch", str(path), "--out", str(tmp_path / "x.csv")],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "deployment.wieght" in proc.stderr and "unknown key" in proc.stderr
+
+
+# ---------------------------------------------------------------------------
+# Rows
+# ---------------------------------------------------------------------------
+
+
+def test_row_equals_the_single_case_design(tmp_path):
+    sweep = load_sweep(_write(tmp_path, SMALL))
+    for cid in (0, 7, 11):
+        row = run_case(sweep, cid)
+        d = design(problem_from_dict(sweep.problem_data(cid)))
+        assert row["status"] == ("feasible" if d.feasible else "infeasible")
+        assert row["design_N"] == d.operating_stages
+        assert row["design_altitude_loss"] == d.altitude_loss
+        assert row["design_total_time"] == d.total_time
+        assert row["design_cutter_time"] == d.cutter_time
+        assert json.loads(row["design_alphas"]) == [float(a) for a in d.stages.alpha]
+        assert row["reason"] == "; ".join(d.violations)
+
+
+def test_a_bad_case_is_a_row_and_never_stops_the_batch(tmp_path):
+    text = """
+[base]
+file = "RPV"
+[sweep]
+"deployment.weight" = [4500.0, -1.0, 20000.0, 5000.0]
+"""
+    out = tmp_path / "bad.csv"
+    summary = run_batch(_write(tmp_path, text), out=str(out), workers=0, progress=False)
+    df = pd.read_csv(out, keep_default_na=False)
+    assert list(df.case_id) == [0, 1, 2, 3]
+    assert df.status[1] == "bad_input" and "[deployment] weight" in df.reason[1]
+    # W_T X_S = 20000 * 1.5 >= DLL = 16800: design() refuses, with the reason (Eq. 20)
+    assert df.status[2] == "bad_input" and "DLL must exceed W_T X_S" in df.reason[2]
+    assert df.status[0] in ("feasible", "infeasible") and df.status[3] in ("feasible",
+                                                                             "infeasible")
+    assert summary.failed == 2 and summary.ran == 4
+
+
+def test_folder_batch_rows_equal_each_files_design(tmp_path):
+    out = tmp_path / "folder.parquet"
+    run_batch(str(PROBLEMS), parquet=str(out), workers=0, progress=False)
+    df = pd.read_parquet(out)
+    files = sorted(PROBLEMS.glob("*.toml"))
+    assert list(df.case) == [f.name for f in files]
+    for f, (_, row) in zip(files, df.iterrows()):
+        d = design(load_problem(f))
+        assert row.design_altitude_loss == d.altitude_loss, f.name
+        assert row.design_feasible == d.feasible, f.name
+
+
+def test_vectorized_fast_path_equals_the_per_case_procedure():
+    # Every 97th case of the shipped 10k sweep: the array closed form (vector_designs)
+    # against design() case by case. Same equations; numpy's and libm's log/pow may
+    # differ in the last ulp, amplified by at most a few operations: rtol 1e-12.
+    sweep = load_sweep(SWEEP_10K)
+    ids = list(range(0, sweep.size, 97))
+    fast, slow = run_chunk(sweep, ids), run_chunk(sweep, ids, vectorize=False)
+    for a, b in zip(fast, slow):
+        for key in b:
+            if key in TIMING_COLUMNS:
+                continue
+            if isinstance(b[key], float):
+                assert a[key] == pytest.approx(b[key], rel=1e-12, abs=1e-12), (key, b["case"])
+            elif key in ("design_alphas", "design_drag_areas"):
+                np.testing.assert_allclose(json.loads(a[key]), json.loads(b[key]), rtol=1e-12)
+            elif key != "reason":
+                assert a[key] == b[key], (key, b["case"])
+    assert {r["status"] for r in fast} == {"feasible", "infeasible"}
+
+
+def test_vector_designs_match_the_report_equal_alpha_forms():
+    # Eq. (19) and Eqs. (59), (61): the equal-alpha closed forms (staging.py) as
+    # an independent evaluation of the array stage sequence.
+    from recopt import staging
+
+    q0 = np.array([300.0, 500.0, 748.0])
+    res = vector_designs(q0, 4500.0, 50.0, 16800.0, 1.5, 0.001967, 32.2, stages=np.full(3, 3))
+    (idx, seq), = res["groups"]
+    alpha = seq.alpha[0]
+    t = staging.equal_alpha_total_time(3, q0, alpha, 4500.0, 1.5, 16800.0, 0.001967, 32.2)
+    z = staging.equal_alpha_altitude_loss(3, q0, alpha, 4500.0, 1.5, 16800.0, 0.001967, 32.2)
+    np.testing.assert_allclose(seq.t[-1], t, rtol=1e-12)
+    np.testing.assert_allclose(seq.z[-1], z, rtol=1e-12)
+    np.testing.assert_allclose(seq.q_disreef[-1], 50.0, rtol=1e-12)
+
+
+# ---------------------------------------------------------------------------
+# Execution: processes, Dask, resume
+# ---------------------------------------------------------------------------
+
+
+def test_local_processes_equal_in_process_and_csv_equals_parquet(tmp_path):
+    path = _write(tmp_path, SMALL)
+    run_batch(path, out=str(tmp_path / "a.csv"), workers=0, chunk_size=5, progress=False)
+    s = run_batch(path, out=str(tmp_path / "b.csv"), parquet=str(tmp_path / "b.parquet"),
+                  workers=2, chunk_size=2, progress=False)
+    assert s.workers == 2 and s.ran == 12
+    a, b = _table(tmp_path / "a.csv"), _table(tmp_path / "b.csv")
+    pd.testing.assert_frame_equal(a, b)
+    c = _table(tmp_path / "b.parquet")
+    assert list(c.columns) == list(a.columns) and len(c) == 12
+    np.testing.assert_array_equal(c.design_altitude_loss.to_numpy(),
+                                  pd.read_parquet(tmp_path / "b.parquet")
+                                  .design_altitude_loss.to_numpy())
+    assert not (tmp_path / "b.csv.parts").exists()  # parts merged and removed
+
+
+def test_dask_cluster_gives_the_same_table_as_the_local_run(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    path = _write(tmp_path, SMALL)
+    run_batch(path, out=str(tmp_path / "local.csv"), workers=2, chunk_size=3, progress=False)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        s = run_batch(path, out=str(tmp_path / "dask.csv"), scheduler=cluster.scheduler_address,
+                      chunk_size=3, progress=False)
+    assert s.workers == cluster.scheduler_address and s.ran == 12
+    pd.testing.assert_frame_equal(_table(tmp_path / "local.csv"), _table(tmp_path / "dask.csv"))
+
+
+def test_optimize_and_simulate_columns(tmp_path):
+    text = """
+[base]
+file = "RPV"
+drop = ["design.alpha", "design.last_alpha", "design.deployment_q",
+        "parachute.final_drag_area"]
+[sweep]
+"deployment.dynamic_pressure" = [250.0, 300.0]
+"""  # [design] operating_stages = 3 kept: equal alpha and optimum both with N = 3
+    out = tmp_path / "opt.csv"
+    run_batch(_write(tmp_path, text), out=str(out),
+              options=BatchOptions(optimize="altitude", simulate=True), workers=0,
+              progress=False)
+    df = pd.read_csv(out)
+    assert {"opt_status", "opt_iterations", "opt_solver", "sim_time"} <= set(df.columns)
+    for _, r in df.iterrows():
+        assert r.design_feasible and r.design_N == 3
+        assert r.opt_success and r.opt_feasible and r.opt_N == 3, r.reason
+        assert r.status == "feasible"
+        # the optimum is never worse than the feasible equal-alpha design it starts from
+        assert r.opt_altitude_loss <= r.design_altitude_loss * (1 + 1e-9)
+        assert r.sim_time > 0 and np.isfinite(r.sim_altitude_loss)
+
+
+def test_killed_batch_resumes_without_redoing_or_losing_cases(tmp_path):
+    # A grid whose cases take the per-case path (the designer's [design] choices of the
+    # file are kept), run by one worker in small chunks so that it is still running when
+    # it is killed (SIGKILL: no cleanup at all).
+    text = """
+[base]
+file = "RPV"
+[sweep]
+"deployment.weight" = { start = 4000.0, stop = 5000.0, num = 60 }
+"limits.design_limit_load" = { start = 15000.0, stop = 18000.0, num = 100 }
+"""
+    path = _write(tmp_path, text)
+    out = tmp_path / "resume.csv"
+    parts = tmp_path / "resume.csv.parts"
+    cmd = RECOPT + ["batch", str(path), "--out", str(out), "--workers", "1",
+                    "--chunk-size", "40", "--no-progress", "--json"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    deadline = time.time() + 30
+    while time.time() < deadline and len(list(parts.glob("part-*.parquet"))) < 3:
+        if proc.poll() is not None:
+            break
+        time.sleep(0.02)
+    assert proc.poll() is None, "the batch finished before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not out.exists()
+    done_before = pd.concat([pd.read_parquet(f) for f in parts.glob("part-*.parquet")])
+    assert 0 < len(done_before) < 6000
+
+    again = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
+    assert again.returncode != 0 and "--resume" in again.stderr  # never silently restarts
+    resumed = subprocess.run(cmd + ["--resume"], cwd=tmp_path, capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    summary = json.loads(resumed.stdout)
+    assert summary["skipped"] == len(done_before)  # none redone
+    assert summary["ran"] == 6000 - len(done_before)
+
+    df = pd.read_csv(out)
+    assert list(df.case_id) == list(range(6000))  # none lost, none twice, in order
+    before = done_before.set_index("case_id").sort_index()
+    after = df.set_index("case_id").loc[before.index]
+    np.testing.assert_array_equal(after.design_altitude_loss.to_numpy(),
+                                  before.design_altitude_loss.to_numpy())
+    sweep = load_sweep(path)
+    for cid in (0, 2999, 5999):  # rows of the resumed run equal a fresh evaluation
+        row = run_case(sweep, cid)
+        assert df.design_altitude_loss[cid] == row["design_altitude_loss"]
+        assert df.status[cid] == row["status"]
+    assert not parts.exists()
