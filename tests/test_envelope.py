@@ -1,0 +1,129 @@
+"""Deployment envelopes (Sec. IV.A): the largest feasible q0 over altitude (and weight).
+
+Reference values: none of the report's envelope figure survives as numbers in the text,
+so each envelope point is checked against independent methods: a plain scan of q0 with
+``recopt.design.design`` (the bisection's answer must lie between the last feasible and
+the first infeasible scanned q0), the definition (feasible at q0, infeasible just above),
+and the optimizer's guarantee that optimal alphas never do worse than equal alphas.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from recopt.atmosphere import mean_density
+from recopt.design import design
+from recopt.envelope import envelope, largest_q0_equal_alpha, parse_over
+from recopt.problem import ProblemError, load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+RPV = ROOT / "problems" / "rpv_class1.toml"
+
+
+@pytest.fixture(scope="module")
+def rpv():
+    return load_problem(RPV)
+
+
+@pytest.fixture(scope="module")
+def rpv_envelope(rpv):
+    return envelope(rpv, [("deployment.altitude", [5000.0, 10000.0, 20000.0])])
+
+
+def _defaults(p):
+    return p.with_design(operating_stages=None, alpha=None, last_alpha=None,
+                         deployment_q="given", drag_areas="load", stages_per_parachute=None)
+
+
+def test_parse_over():
+    assert parse_over("altitude=5000:15000:3") == ("deployment.altitude",
+                                                   [5000.0, 10000.0, 15000.0])
+    assert parse_over("weight=4500:6000:2")[0] == "deployment.weight"
+    assert parse_over("limits.design_limit_load=1:2:2")[0] == "limits.design_limit_load"
+    for bad in ("altitude", "altitude=1:2", "altitude=a:2:3", "height=1:2:3",
+                "altitude=1:2:0"):
+        with pytest.raises(ProblemError) as info:
+            parse_over(bad)
+        assert info.value.key == "--over"
+
+
+def test_equal_alpha_edge_is_feasible_below_and_infeasible_above(rpv):
+    p = _defaults(rpv)
+    best = largest_q0_equal_alpha(p)
+    q0, n = best["q0"], best["N"]
+    assert best["design"].feasible
+    assert design(p.with_values(deployment_q=q0), stages=n).feasible
+    # just above the edge no N up to max_operating_stages = 3 is feasible
+    for k in range(1, 4):
+        if q0 * (1 + 1e-5) >= 50.0 / (4500 * 1.5 / 16800.0) ** k:
+            continue  # k stages cannot reach q_F at all (alpha >= 1, Eq. 20)
+        assert not design(p.with_values(deployment_q=q0 * (1 + 1e-5)), stages=k).feasible
+
+
+def test_equal_alpha_edge_agrees_with_an_independent_scan(rpv):
+    # Independent method: scan q0 on a fine grid with design() at every N, take the
+    # largest feasible q0. The bisection's q0 must lie within one grid step above it.
+    p = _defaults(rpv)
+    best = largest_q0_equal_alpha(p)["q0"]
+    grid = np.arange(51.0, 748.0, 0.5)
+    feasible = [q for q in grid
+                if any(design(p.with_values(deployment_q=float(q)), stages=n).feasible
+                       for n in range(1, 4)
+                       if q < 50.0 / (4500 * 1.5 / 16800.0) ** n)]  # alpha < 1 (Eq. 20)
+    assert feasible, "the scan found no feasible q0"
+    assert max(feasible) <= best < max(feasible) + 0.5
+
+
+def test_envelope_density_is_the_standard_mean_at_each_altitude(rpv_envelope):
+    for row in rpv_envelope.rows:
+        # the report's design density rule (Sec. IV): (rho(ALT_0) + rho(ALT_F)) / 2
+        assert row["density"] == pytest.approx(
+            float(mean_density(row["deployment.altitude"], 3000.0)), rel=1e-12)
+    assert any("fixed density" in n for n in rpv_envelope.notes)
+
+
+def test_optimal_envelope_is_never_below_the_equal_alpha_one(rpv_envelope):
+    for row in rpv_envelope.rows:
+        assert row["optimal_status"] == "optimal"
+        assert row["optimal_q0"] >= row["equal_alpha_q0"] * (1 - 1e-6), row
+
+
+def test_problem_density_keeps_the_files_value(rpv):
+    res = envelope(rpv, [("deployment.altitude", [10000.0, 15000.0])], optimal=False,
+                   density="problem")
+    # the file's density, the report's (0.001756 + 0.002177) / 2 (Sec. IV.A)
+    assert [r["density"] for r in res.rows] == [0.001967, 0.001967]
+    # with a fixed density only the final-altitude constraint depends on ALT_0: a
+    # higher deployment never lowers the largest q0
+    assert res.rows[1]["equal_alpha_q0"] >= res.rows[0]["equal_alpha_q0"] * (1 - 1e-9)
+
+
+def test_cli_envelope_writes_table_plot_and_json(tmp_path):
+    png, csv = tmp_path / "env.png", tmp_path / "env.csv"
+    proc = subprocess.run(
+        [sys.executable, "-m", "recopt", "envelope", str(RPV), "--over",
+         "altitude=8000:12000:2", "--over", "weight=4500:5000:2", "--plot", str(png),
+         "--csv", str(csv), "--json", "--no-optimal"],
+        capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert len(data["rows"]) == 4 and data["keys"] == ["deployment.altitude",
+                                                       "deployment.weight"]
+    import matplotlib.image
+
+    image = matplotlib.image.imread(png)
+    assert image.shape[0] > 300 and image.shape[1] > 400
+    assert csv.read_text().splitlines()[0].startswith("deployment.altitude,deployment.weight")
+    assert not list(tmp_path.glob("*.tmp*"))  # atomic writes leave no temporary file
+
+
+def test_cli_envelope_bad_over_exits_2(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "recopt", "envelope", str(RPV), "--over",
+                           "altitude=1:2"], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2 and "--over" in proc.stderr
