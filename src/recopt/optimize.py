@@ -1034,6 +1034,11 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
     if converged and feasible:
         status, success = "optimal", True
         message = f"optimal {OBJECTIVES[objective]}: {value:.6g}"
+        at_bound = [k + 1 for k, a in enumerate(d.stages.alpha) if a >= ALPHA_MAX * (1 - 1e-6)]
+        if at_bound:
+            d.notes.append(f"alpha at its bound {ALPHA_MAX} in stage(s) {at_bound}: the "
+                           "optimum is limited by alpha < 1 (the stage takes as long as the "
+                           "bound allows), not by a constraint of the problem")
     else:
         success = False
         ret = raw["return_status"]

@@ -1,0 +1,336 @@
+"""Tests of recopt.optimize (issue 3): optimal per-stage alphas, drag areas and q0.
+
+Reference values come from independent methods, never from the optimizer itself:
+
+* the report's equal-alpha design (Sec. IV, Eq. 19; ``recopt.design.design``) is a
+  feasible point of the same problem, so a converged optimum can only be as good or
+  better (the baseline);
+* ``recopt.design.evaluate`` re-evaluates every returned design by the closed form
+  (floats, every constraint), independently of the CasADi expressions;
+* ``recopt.globalcheck.dp_optimum`` (dynamic programming over ln q, a different
+  algorithm) brackets the global optimum of load-limited designs without payload drag;
+* finite differences of re-solved problems check the multipliers' costs.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from recopt.design import design, evaluate
+from recopt.optimize import (
+    FEASIBILITY_RTOL,
+    OBJECTIVES,
+    optimize,
+    optimize_stages,
+    solver_cache_size,
+)
+from recopt.problem import Problem, ProblemError, load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
+
+
+def _load(name):
+    return load_problem(ROOT / "problems" / f"{name}.toml")
+
+
+def _objective(objective, d, r):
+    """Objective of design ``d`` computed from its stage table (not from the NLP)."""
+    if objective == "altitude":
+        return d.altitude_loss
+    if objective == "time":
+        return d.total_time
+    if objective == "cutter_time":
+        return d.cutter_time
+    if objective == "q0":
+        return d.q0
+    b = r.baseline
+    return d.total_time / b.total_time + d.altitude_loss / b.altitude_loss  # weights (1, 1)
+
+
+def _assert_reevaluated(problem, r):
+    """Independent re-evaluation of the returned design by the closed form."""
+    d = r.design
+    areas = list(d.stages.drag_area)
+    again = evaluate(problem, d.q0, list(d.stages.alpha), areas, d.stages_per_parachute)
+    for c in again.constraints:
+        assert c.margin >= -FEASIBILITY_RTOL * max(1.0, abs(c.limit)), (c.name, c.value, c.limit)
+    assert _objective(r.objective, again, r) == pytest.approx(r.value, rel=1e-12)
+    assert all(0.0 <= a < 1.0 for a in again.stages.alpha)
+
+
+#: IPOPT stops at tol = 1e-8 on the O(1)-scaled NLP: an optimum lying on a bound (e.g.
+#: every alpha at ALPHA_MAX for an unconstrained q0) is reached to ~1e-8 relative from
+#: inside; the comparisons with baselines allow ten times that.
+OPT_RTOL = 1e-7
+
+
+def _no_better_than_baseline(r, rtol=OPT_RTOL):
+    if r.objective == "q0":
+        return r.value >= r.baseline_value * (1.0 - rtol)
+    return r.value <= r.baseline_value * (1.0 + rtol)
+
+
+# ---------------------------------------------------------------------------
+# optimal <= equal-alpha baseline, and re-evaluation, on every bundled problem
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("objective", list(OBJECTIVES))
+def test_bundled_problems_optimum_beats_baseline(path, objective):
+    problem = load_problem(path)
+    r = optimize(problem, objective, check=False, diagnose=False)
+    if r.baseline.feasible:
+        # the baseline is a feasible point of the same NLP: a solver that fails here is
+        # a bug, not an infeasible problem
+        assert r.success, r.message
+    if r.success:
+        assert r.status == "optimal"
+        if r.baseline.feasible:
+            assert _no_better_than_baseline(r), (r.value, r.baseline_value)
+        _assert_reevaluated(problem, r)
+        assert r.design.feasible
+        # the report's own design of the file (Sec. IV; e.g. the DAR-limited crew-escape
+        # drogue of IV.C), when feasible and a point of the same NLP, is no better either
+        rep = design(problem)
+        same = (rep.operating_stages == r.stages and
+                all(c.name != "design_limit_load" or c.margin < 1e-9 * c.limit
+                    for c in rep.constraints) and
+                (objective == "q0" or rep.q0 == problem.deployment_q) and
+                list(rep.stages.drag_area) == list(rep.stages.load_limited_drag_area))
+        if rep.feasible and same and objective != "weighted":
+            ref = _objective(objective, rep, r)
+            assert (r.value >= ref * (1 - OPT_RTOL) if objective == "q0"
+                    else r.value <= ref * (1 + OPT_RTOL)), (r.value, ref)
+    else:
+        assert r.status in ("infeasible", "not_converged", "solver_error")
+
+
+def test_low_g_altitude_limits_relaxed_every_objective_succeeds():
+    # Sec. IV.B: the low-g system has no time/altitude limit but ALT_F (which the report
+    # notes may have to be relaxed); without it the equal-alpha design is feasible
+    problem = _load("low_g").with_values(final_altitude=None)
+    for objective in OBJECTIVES:
+        r = optimize(problem, objective, check=False, diagnose=False)
+        assert r.success, (objective, r.message)
+        assert _no_better_than_baseline(r)
+        _assert_reevaluated(problem, r)
+
+
+def test_free_drag_areas_never_worse_than_load_limited():
+    # freeing the drag areas enlarges the feasible set (the load-limited areas remain
+    # feasible), so the optimum can only improve
+    problem = _load("low_g").with_values(final_altitude=None)
+    a = optimize(problem, "altitude", check=False)
+    b = optimize(problem, "altitude", free=("alpha", "drag_area"), check=False)
+    assert a.success and b.success
+    assert b.value <= a.value * (1 + 1e-7)
+    _assert_reevaluated(problem, b)
+    for row in b.design.rows():
+        assert row["load"] <= problem.design_limit_load * (1 + FEASIBILITY_RTOL)
+
+
+# ---------------------------------------------------------------------------
+# hypothesis: random problems
+# ---------------------------------------------------------------------------
+
+
+@st.composite
+def _problems(draw):
+    weight = draw(st.floats(500.0, 8000.0))
+    xs = draw(st.floats(1.05, 2.0))
+    # W X_S / DLL = beta in (0.2, 0.8): a load-limited stage decelerates
+    beta = draw(st.floats(0.2, 0.8))
+    dll = weight * xs / beta
+    q_final = draw(st.floats(20.0, 150.0))
+    q0 = q_final * draw(st.floats(2.0, 40.0))
+    payload = draw(st.sampled_from([0.0, 0.0, 0.5, 3.0]))
+    # keep the payload's own load well below DLL at q0 (else no stage can open)
+    payload = min(payload, 0.2 * dll / q0)
+    density = draw(st.floats(0.0008, 0.0024))
+    extra = draw(st.integers(0, 2))
+    p = Problem(deployment_q=q0, weight=weight, deployment_altitude=1e6, final_q=q_final,
+                design_limit_load=dll, density=density, gravity=32.2, shock_factor=xs,
+                payload_drag_area=payload, name="hypothesis")
+    return p, extra
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_problems(), st.sampled_from(["altitude", "time", "q0"]))
+def test_random_problems_optimum_beats_baseline(case, objective):
+    problem, extra = case
+    from recopt.design import minimum_operating_stages
+
+    _, n_min, _ = minimum_operating_stages(problem)
+    n = n_min + extra
+    r = optimize(problem, objective, stages=n, check=False, diagnose=False)
+    if r.baseline.feasible:
+        assert r.success, r.message
+    if r.success:
+        assert _no_better_than_baseline(r), (r.value, r.baseline_value)
+        _assert_reevaluated(problem, r)
+
+
+# ---------------------------------------------------------------------------
+# the global check: DP agrees with IPOPT on the low-g problem, N = 4 .. 10
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+def test_dp_agrees_with_ipopt_on_low_g(objective):
+    # independent reference: dynamic programming over ln q (recopt.globalcheck), whose
+    # bracket [lower_bound, upper_bound] contains the global optimum of load-limited
+    # designs; IPOPT must land inside it to 1e-6 relative. ALT_F is dropped: the DP is
+    # a relaxation of the altitude limits and low_g misses ALT_F for every N (Sec. IV.B).
+    from recopt.globalcheck import dp_optimum
+
+    problem = _load("low_g").with_values(final_altitude=None)
+    for n in range(4, 11):
+        r = optimize(problem, objective, stages=n, check=False)
+        assert r.success, (n, r.message)
+        dp = dp_optimum(problem, n, objective,
+                        stages_per_parachute=r.design.stages_per_parachute)
+        assert dp.success, dp.message
+        tol = 1e-6 * abs(dp.upper_bound)
+        assert dp.lower_bound - tol <= r.value <= dp.upper_bound + tol, (n, r.value, dp)
+
+
+def test_certified_flag_uses_the_dp():
+    problem = _load("low_g").with_values(final_altitude=None)
+    r = optimize(problem, "altitude", stages=6)
+    assert r.certified is True
+    assert "dynamic programming" in r.check["method"]
+
+
+def test_multistart_certifies_where_dp_does_not_apply():
+    # q0 objective with the existing canopy: the DP does not cover it, multi-start does
+    r = optimize(_load("rpv_class1"), "q0")
+    assert r.success
+    assert r.certified is True
+    assert "multi-start" in r.check["method"]
+
+
+# ---------------------------------------------------------------------------
+# The RPV envelope question (Sec. IV.A)
+# ---------------------------------------------------------------------------
+
+
+def test_rpv_largest_q0_meets_every_constraint():
+    problem = _load("rpv_class1")
+    r = optimize(problem, "q0")
+    assert r.success, r.message
+    d = r.design
+    _assert_reevaluated(problem, r)
+    # Sec. IV.A: N <= 3, the 100 ft^2 canopy is the last stage, q_F <= 50 psf
+    assert d.operating_stages == 3
+    assert d.stages.drag_area[-1] == problem.final_drag_area
+    # the report's hand-iterated design (q0 = 384.98 psf) misses z_N <= 7000 ft by 365 ft
+    # (printed), so the largest feasible q0 lies below it, and the altitude limit binds
+    assert r.value < 384.98
+    assert d.altitude_loss == pytest.approx(7000.0, rel=1e-6)
+    # the baseline is the report's procedure with the alpha bisected to feasibility,
+    # a feasible point: the optimum is at least as large
+    assert r.baseline.feasible and r.value >= r.baseline.q0
+
+
+def test_multiplier_cost_matches_finite_difference():
+    # envelope theorem: d q0*/d z_max = cost of the altitude constraint; check it by
+    # re-solving with the limit moved by 5 ft either way (central difference: its
+    # truncation error is O(h^2) relative to the 7000 ft scale, ~1e-6; rel=1e-3 covers
+    # it and IPOPT's 1e-8 relative accuracy on q0 divided by 2h)
+    problem = _load("rpv_class1")
+    r = optimize(problem, "q0", check=False)
+    alt = [a for a in r.active if a["name"] == "max_altitude_loss"]
+    assert alt, r.active
+    h = 5.0
+    # both limits are 7000 ft here (max_altitude_loss, and ALT_0 - ALT_F = 10000 - 3000):
+    # move both
+    up = optimize(problem.with_values(max_altitude_loss=7000.0 + h, final_altitude=3000.0 - h),
+                  "q0", check=False)
+    dn = optimize(problem.with_values(max_altitude_loss=7000.0 - h, final_altitude=3000.0 + h),
+                  "q0", check=False)
+    fd = (up.value - dn.value) / (2 * h)
+    assert alt[0]["cost"] == pytest.approx(fd, rel=1e-3)
+
+
+def test_rpv_altitude_objective_is_infeasible_with_diagnosis():
+    # at q0 = 748 psf no 3-stage design meets the 12 s cutter time (Sec. IV.A)
+    r = optimize(_load("rpv_class1"), "altitude")
+    assert not r.success
+    assert r.status == "infeasible"
+    assert any("largest q0" in x for x in r.diagnosis)
+
+
+def test_both_classes_canopy_cannot_reach_final_q():
+    # Sec. IV.A: 6000 lb / 100 ft^2 = 60 psf > q_F = 50 psf
+    r = optimize(_load("rpv_both_classes"), "q0")
+    assert not r.success
+    assert any("can never reach q_F" in x for x in r.diagnosis)
+
+
+# ---------------------------------------------------------------------------
+# failures are never success
+# ---------------------------------------------------------------------------
+
+
+def test_max_iter_one_is_not_success():
+    problem = _load("low_g").with_values(final_altitude=None)
+    r = optimize(problem, "altitude", solver_options={"ipopt.max_iter": 1}, check=False,
+                 diagnose=False)
+    assert r.success is False
+    assert r.status == "not_converged"
+    assert r.certified is None
+
+
+def test_impossible_time_limit_is_infeasible():
+    # t_N >= the ideal N -> infinity time (Sec. IV.B, a true lower bound), so a limit
+    # below it cannot be met by any design
+    problem = _load("low_g").with_values(final_altitude=None)
+    t_min = optimize(problem, "time", check=False).design.ideal_time
+    r = optimize(problem.with_values(max_time=0.5 * t_min), "altitude", check=False)
+    assert r.success is False
+    assert r.status == "infeasible"
+    assert r.diagnosis
+
+
+def test_bad_input_raises_problem_error():
+    problem = _load("low_g")
+    with pytest.raises(ProblemError):
+        optimize(problem, "speed")
+    with pytest.raises(ProblemError):
+        optimize(problem, "altitude", free=("alpha", "mass"))
+    with pytest.raises(ProblemError):
+        optimize(problem, "weighted", weights=(-1.0, 1.0))
+
+
+# ---------------------------------------------------------------------------
+# solver cache, table over N
+# ---------------------------------------------------------------------------
+
+
+def test_solver_is_reused_across_problems_of_one_structure():
+    problem = _load("low_g").with_values(final_altitude=None)
+    optimize(problem, "time", stages=7, check=False)
+    size = solver_cache_size()
+    r = optimize(problem.with_values(weight=5500.0, deployment_q=700.0), "time", stages=7,
+                 check=False)
+    assert solver_cache_size() == size
+    assert r.build_time == 0.0 and r.success
+
+
+def test_optimize_stages_improves_with_n():
+    # more stages can imitate fewer (an alpha -> 0 stage costs nothing), so the optimum
+    # over N is non-increasing, and stays above the ideal N -> infinity bound
+    problem = _load("low_g").with_values(final_altitude=None)
+    rows = optimize_stages(problem, "altitude", check=False)
+    assert [r.stages for r in rows] == list(range(4, 11))
+    values = [r.value for r in rows]
+    assert all(b <= a * (1 + 1e-9) for a, b in zip(values, values[1:]))
+    assert all(r.ideal_ratio["altitude_loss"] >= 1.0 for r in rows)
+    assert all(math.isfinite(r.gain["altitude_loss"]) for r in rows)
