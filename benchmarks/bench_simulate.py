@@ -1,0 +1,147 @@
+"""Benchmark of recopt.simulate (not a test): run `python benchmarks/bench_simulate.py`.
+
+Measures, in one run on this machine:
+* one six-stage vertical descent to q_F (the low-g design of Sec. IV.B, N = 6, M = 2) with
+  `simulate` (LSODA, rtol 1e-10), target <= 5 ms per simulation, and the same design with the
+  standard atmosphere, a 25 deg dive and a finite filling time;
+* `simulate_batch` (vectorised fixed-step RK4) throughput over 1,000 and 10,000 designs;
+* the accuracy of each against the closed form, so speed is not bought with error.
+Writes benchmarks/results/simulate.md.
+"""
+
+from __future__ import annotations
+
+import datetime
+import platform
+import statistics
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "src"))
+
+from recopt.design import design, evaluate  # noqa: E402
+from recopt.problem import load_problem  # noqa: E402
+from recopt.simulate import MachWarning, batch_inputs, simulate, simulate_batch  # noqa: E402
+
+
+def machine() -> str:
+    nproc = subprocess.run(["nproc"], capture_output=True, text=True).stdout.strip()
+    model = ""
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+        model = next((line.split(":", 1)[1].strip() for line in out.splitlines()
+                      if line.startswith("Model name")), "")
+    except OSError:
+        pass
+    import scipy
+
+    return (f"nproc = {nproc}; CPU: {model or platform.processor()}; Python "
+            f"{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
+
+
+def per_call(fn, repeat=7, number=30):
+    """Median over ``repeat`` rounds of the mean time of ``number`` calls [s]."""
+    fn()
+    rounds = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        rounds.append((time.perf_counter() - t0) / number)
+    return statistics.median(rounds), min(rounds)
+
+
+def closed_form_error(d, r):
+    s = d.stages
+    return max(max(abs(a.q_end / s.q_disreef[n] - 1), abs(a.dt / s.dt[n] - 1),
+                   abs(a.dz / s.dz[n] - 1), abs(a.altitude_loss / s.z[n] - 1))
+               for n, a in enumerate(r.stages))
+
+
+def main() -> None:
+    warnings.simplefilter("ignore", MachWarning)
+    warnings.simplefilter("ignore", UserWarning)
+    p = load_problem(ROOT / "problems" / "low_g.toml")
+    d = design(p)
+    assert d.operating_stages == 6
+    lines = ["# Benchmark: trajectory simulation (recopt.simulate)", "",
+             f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC} with "
+             f"`python benchmarks/bench_simulate.py`.", "", f"Machine: {machine()}.", "",
+             "## One simulation (`simulate`, LSODA via scipy.integrate.odeint, rtol 1e-10)", "",
+             "Six-stage vertical descent to q_F: problems/low_g.toml (Sec. IV.B, N = 6, M = 2), "
+             "cutters at the design's times. Median of 7 rounds of 30 calls (best round in "
+             "brackets). Target: <= 5 ms per simulation (vertical, constant density, step drag).",
+             "", "| case | ms per simulation | max rel. difference from the closed form |",
+             "|---|---|---|"]
+    cases = [
+        ("vertical, constant density, step drag (the target case)", {}),
+        ("vertical, q trigger", {"trigger": "q"}),
+        ("vertical, standard atmosphere", {"atmosphere": "standard"}),
+        ("25 deg dive, constant density", {"dive_angle": 25.0}),
+        ("vertical, filling n = 8, j = 2", {"fill_constant": 8.0, "fill_exponent": 2.0}),
+    ]
+    target_ms = None
+    for label, kw in cases:
+        med, best = per_call(lambda kw=kw: simulate(d, **kw))
+        r = simulate(d, **kw)
+        err = closed_form_error(d, r)
+        comparable = not kw or kw.get("trigger") == "q"
+        lines.append(f"| {label} | {med * 1e3:.2f} ({best * 1e3:.2f}) | "
+                     f"{err:.1e}{'' if comparable else ' (not comparable: physics differs)'} |")
+        if not kw:
+            target_ms = med * 1e3
+    lines += ["", f"Target case: {target_ms:.2f} ms per simulation "
+              f"({'meets' if target_ms <= 5.0 else 'misses'} the 5 ms target on this machine).",
+              ""]
+
+    lines += ["## Many at once (`simulate_batch`: numpy, fixed-step explicit RK4, 200 steps per "
+              "reefed stage, secant on the last step for q_F)", "",
+              "Random six-stage designs of the low-g problem (q0 in [0.5, 1] x 748 psf, alphas "
+              "in [0.2, 0.9], load-limited drag areas), vertical, step drag, cutter times.", "",
+              "| cases | atmosphere | total [s] | us per case | speed-up over `simulate` | "
+              "max rel. difference from the closed form (t, q, z of every stage) |",
+              "|---|---|---|---|---|---|"]
+    rng = np.random.default_rng(1)
+    pool = [evaluate(p, 748.0 * rng.uniform(0.5, 1.0), list(rng.uniform(0.2, 0.9, 6)))
+            for _ in range(1000)]
+    t_cf = np.array([x.stages.t for x in pool])
+    q_cf = np.array([x.stages.q_disreef for x in pool])
+    z_cf = np.array([x.stages.z for x in pool])
+    for cases_n in (1000, 10000):
+        reps = cases_n // len(pool)
+        kw = batch_inputs(pool)
+        kw = {k: (np.concatenate([v] * reps) if isinstance(v, np.ndarray) else v)
+              for k, v in kw.items()}
+        for atm in ("constant", "standard"):
+            t0 = time.perf_counter()
+            r = simulate_batch(**kw, atmosphere=atm)
+            el = time.perf_counter() - t0
+            if atm == "constant":
+                tt, qq, zz = (np.concatenate([a] * reps) for a in (t_cf, q_cf, z_cf))
+                err = max(np.max(abs(r.t_end / tt - 1)), np.max(abs(r.q_end / qq - 1)),
+                          np.max(abs(r.altitude_loss / zz - 1)))
+                err_s = f"{err:.1e}"
+            else:
+                one = [simulate(x, atmosphere="standard") for x in pool[:20]]
+                err = max(abs(r.altitude_loss[i, -1] / one[i].altitude_loss - 1)
+                          for i in range(20))
+                err_s = f"{err:.1e} (final z vs `simulate`, 20 cases)"
+            lines.append(f"| {cases_n:,} | {atm} | {el:.3f} | {el / cases_n * 1e6:.1f} | "
+                         f"{target_ms / 1e3 / (el / cases_n):.0f}x | {err_s} |")
+    lines += ["", "Ratios are within this one run. `simulate_batch` is a fixed-step explicit "
+              "method on the vertical equations only (no dive angle, no filling time); "
+              "`simulate` is the general, adaptive, stiff-capable path.", ""]
+    out = ROOT / "benchmarks" / "results" / "simulate.md"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
