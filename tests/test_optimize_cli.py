@@ -1,0 +1,90 @@
+"""Tests of ``recopt optimize`` (issue 3): exit codes, JSON keys, readable answers."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from recopt.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def _problem(name):
+    return str(ROOT / "problems" / f"{name}.toml")
+
+
+def test_json_has_the_design_keys_plus_optimizer_keys(capsys):
+    code, design_out, _ = _run(capsys, "design", _problem("crew_escape"), "--json")
+    design_keys = set(json.loads(design_out))
+    code, out, _ = _run(capsys, "optimize", _problem("crew_escape"), "--objective", "q0",
+                        "--json")
+    data = json.loads(out)
+    assert code == 0
+    assert design_keys <= set(data)
+    for key in ("objective", "status", "baseline", "certified", "gain", "active",
+                "multipliers", "ideal_ratio"):
+        assert key in data
+    assert {"total_time", "altitude_loss", "q0"} <= set(data["baseline"])
+    assert data["objective"] == "q0" and data["status"] == "optimal"
+    assert data["feasible"] is True
+
+
+def test_si_units_convert_the_stage_table(capsys):
+    _, rep, _ = _run(capsys, "optimize", _problem("crew_escape"), "--json", "--no-check")
+    _, si, _ = _run(capsys, "optimize", _problem("crew_escape"), "--json", "--units", "si",
+                    "--no-check")
+    rep, si = json.loads(rep), json.loads(si)
+    # 1 ft = 0.3048 m exactly (pint)
+    assert si["altitude_loss"] == pytest.approx(rep["altitude_loss"] * 0.3048, rel=1e-12)
+    assert si["baseline"]["altitude_loss"] == pytest.approx(
+        rep["baseline"]["altitude_loss"] * 0.3048, rel=1e-12)
+
+
+def test_rpv_envelope_question_answers_with_exit_0(capsys):
+    # Sec. IV.A: the largest q0 meeting cutter time 12 s, z_N <= 7000 ft, q_F, DLL, DAR,
+    # N <= 3 with the existing 100 ft^2 canopy; and the answer without it
+    code, out, _ = _run(capsys, "optimize", _problem("rpv_class1"), "--objective", "q0")
+    assert code == 0
+    assert "status: OPTIMAL" in out
+    assert "without the existing final canopy" in out
+    assert "certified global optimum: yes" in out
+    assert "altitude loss z_N" in out  # the binding constraint, with its cost
+
+
+def test_infeasible_problem_exit_1_with_diagnosis(capsys):
+    # Sec. IV.A: both RPV classes need N = 4.33 > 3 stages
+    code, out, _ = _run(capsys, "optimize", _problem("rpv_both_classes"), "--no-check")
+    assert code == 1
+    assert "diagnosis and nearest feasible relaxations" in out
+    assert "INFEASIBLE" in out
+
+
+def test_low_g_stages_auto_table(capsys):
+    # Sec. IV.B: the table over N with the baseline and the N -> infinity row
+    code, out, _ = _run(capsys, "optimize", _problem("low_g"), "--stages", "auto",
+                        "--set", "final.altitude=0")
+    assert code == 0
+    lines = out.splitlines()
+    rows = [ln.split()[0] for ln in lines if ln.strip() and ln.split()[0].isdigit()]
+    assert rows[:7] == [str(n) for n in range(4, 11)]
+    assert any(ln.startswith("inf") for ln in lines)
+    assert "optimal alphas" in out
+
+
+def test_bad_input_exit_2(capsys):
+    code, _, err = _run(capsys, "optimize", _problem("low_g"), "--stages", "zero")
+    assert code == 2 and "--stages" in err
+    code, _, err = _run(capsys, "optimize", _problem("low_g"), "--free", "alpha,mass")
+    assert code == 2 and "--free" in err
+    code, _, err = _run(capsys, "optimize", _problem("low_g"), "--objective", "weighted",
+                        "--weights", "1")
+    assert code == 2 and "--weights" in err
