@@ -1,0 +1,474 @@
+"""The convex parts of optimal staging, solved with cvxpy (imported lazily).
+
+Load-limited stages (Eq. 2), negligible payload drag, one density: stage n opens at
+q_DR(n-1) with drag area DLL/(X_Sn q_DR(n-1)) and q_Tn = beta_n q_DR(n-1), beta_n =
+W_T X_Sn/DLL. Then:
+
+* **Staging feasibility is a linear program** in x_n = ln q_DRn: alpha_n in [0, 1] is
+  ln beta_n <= x_n - x_(n-1) <= 0; q_DRN <= q_F is x_N <= ln q_F; within a parachute
+  stage the drag areas grow iff X_S(n+1) q_DRn <= X_Sn q_DR(n-1) and the DAR of stages
+  a..b is (C_D S)_Ra/(C_D S)_Rb = X_Sb q_DR(b-1)/(X_Sa q_DR(a-1)) >= DAR_min_a, i.e.
+  x_(b-1) - x_(a-1) >= ln DAR_min_a + ln(X_Sa/X_Sb). An existing final canopy of drag area
+  A_F adds x_(N-1) <= ln(DLL/(X_SN A_F)) (its opening load), x_N >= ln(W_T/A_F) and
+  x_(a-1) <= ln(DLL/(X_Sa A_F DAR)) (its DAR). :func:`staging_feasibility`,
+  :func:`max_deployment_q_bound` (largest q_0, the LP with x_0 free) and
+  :func:`min_stages` solve these LPs.
+* **The altitude loss is convex in q** (not in ln q): Delta z_n = beta_n/(rho g)
+  [q_s ln(q_s/(q_e - beta_n q_s)) + q_s ln(1 - beta_n)] (Eq. 55 with Eq. 4) is a relative
+  entropy of affine functions of (q_s, q_e) plus a linear term, hence jointly convex.
+  :func:`convex_optimum` with ``objective="altitude"`` solves min z_N (exponential cone).
+* **The time is convex in u = sqrt(2 q / rho)** (not in q or ln q): with u_T = c u_s,
+  c = sqrt(beta_n), Eq. (51) is Delta t = [c ln((1-c)/(1+c)) u_s + (rel_entr(u_e + c u_s,
+  u_e - c u_s) + rel_entr(u_e - c u_s, u_e + c u_s))/2] / (2 g), again relative entropies
+  of affine functions. :func:`convex_optimum` with ``objective="time"``.
+
+The staging constraints are linear in q and in u as well (ratios of q's), so both
+problems are convex with them; an altitude limit is convex in q, a time limit in u, but
+not the other way round, so a problem with both (or a cutter-time limit with the
+altitude objective) is not convex in these variables, nor is the weighted objective.
+Payload drag (q_T/q_s then depends on q_s, Appendix) and an existing final canopy in
+the objective break convexity too; those return ``status="unsupported"``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+from recopt import staging
+
+__all__ = [
+    "ConvexResult",
+    "staging_feasibility",
+    "max_deployment_q_bound",
+    "min_stages",
+    "convex_optimum",
+    "SOLVER",
+]
+
+SOLVER = "CLARABEL"  #: cvxpy solver (LP and exponential cone)
+
+
+@dataclass
+class ConvexResult:
+    """Result of one convex program.
+
+    Attributes
+    ----------
+    status : str
+        cvxpy's status ("optimal", "infeasible", ...) or "unsupported".
+    success : bool
+        True only for an optimal (or, for feasibility, strictly feasible) solution.
+    value : float
+        Objective: the slack [-] (feasibility), q_0 [psf] (bound), z_N [ft] or t_N [s].
+    stages : int
+    q_disreef : list of float
+        q_DR0 = q_0, q_DR1, ..., q_DRN of the solution. [psf]
+    alphas : list of float
+        alpha_n from Eq. (4) with the load-limited q_Tn. [-]
+    stages_per_parachute : list of int or None
+    message : str
+    design : recopt.design.Design or None
+        Re-evaluation by the closed form (:func:`recopt.design.evaluate`), when a design.
+    """
+
+    status: str
+    success: bool
+    value: float = math.nan
+    stages: int = 0
+    q_disreef: list = field(default_factory=list)
+    alphas: list = field(default_factory=list)
+    stages_per_parachute: list | None = None
+    message: str = ""
+    design: object = field(default=None, repr=False)
+
+
+def _cp():
+    import cvxpy
+
+    return cvxpy
+
+
+def _unsupported(problem, stages, objective=None):
+    if problem.payload_drag_area != 0.0:
+        return ("payload drag: q_T/q_DR(n-1) = W X_S/(DLL + q (C_D S)_M/S (X_S - 1)) depends "
+                "on q, so the staging constraints are not linear (or convex) in ln q")
+    if any(problem.weight * x >= problem.design_limit_load for x in problem.shock_factors(stages)):
+        return "W_T X_S >= DLL: a load-limited stage cannot decelerate"
+    if objective is not None and problem.final_drag_area is not None:
+        return ("an existing final canopy makes the last stage's cost ln(q_s - q_T) - ln(q_e - "
+                "q_T) with fixed q_T, not convex in q_s")
+    return None
+
+
+def _blocks(stages, stages_per_parachute):
+    if stages_per_parachute is None:
+        return []
+    if sum(stages_per_parachute) != stages:
+        raise ValueError(f"stages_per_parachute {list(stages_per_parachute)} does not add up "
+                         f"to N = {stages}")
+    out, start = [], 0
+    for count in stages_per_parachute:
+        out.append((start, start + count - 1))  # 0-based stage indices
+        start += count
+    return out
+
+
+def _canopy(problem, final_canopy):
+    if final_canopy is None:
+        return problem.final_drag_area
+    return problem.final_drag_area if final_canopy else None
+
+
+def _log_constraints(cp, problem, x, stages, blocks, canopy, slack, alpha_max):
+    """Linear staging constraints in x = ln q_DR (x[0] = ln q_0)."""
+    p = problem
+    xs = p.shock_factors(stages)
+    dll, w = p.design_limit_load, p.weight
+    cons = [x[stages] <= math.log(p.final_q)]
+    for n in range(stages):
+        cons.append(x[n + 1] <= x[n])
+        last_canopy = canopy is not None and n == stages - 1
+        if last_canopy:
+            q_t = w / canopy
+            cons.append(x[n] <= math.log(dll / (xs[n] * canopy)))  # opening load, Eq. (1)
+            cons.append(x[n + 1] >= math.log(q_t) + slack)  # q_DRN above its q_T
+        else:
+            beta = w * xs[n] / dll
+            floor = math.log(beta + (1.0 - alpha_max) * (1.0 - beta))
+            cons.append(x[n + 1] - x[n] >= floor + slack)
+    for first, last in blocks:
+        for n in range(first, last):  # stage n + 1 has the larger drag area
+            if canopy is not None and n + 1 == stages - 1:
+                cons.append(x[n] >= math.log(dll / (xs[n] * canopy)))
+            else:
+                cons.append(x[n + 1] - x[n] <= math.log(xs[n] / xs[n + 1]))
+        if last > first and p.min_drag_area_ratio is not None:
+            dar = p.min_drag_area_ratio
+            if canopy is not None and last == stages - 1:
+                cons.append(x[first] <= math.log(dll / (xs[first] * canopy * dar)))
+            else:
+                cons.append(x[last] - x[first] >= math.log(dar) + math.log(xs[first] / xs[last]))
+    return cons
+
+
+def _alphas(problem, q, canopy):
+    n = len(q) - 1
+    xs = problem.shock_factors(n)
+    out = []
+    for k in range(n):
+        if canopy is not None and k == n - 1:
+            qt = staging.terminal_q(problem.weight, canopy)
+        else:
+            area = staging.load_limited_drag_area(q[k], problem.design_limit_load, xs[k])
+            qt = staging.terminal_q(problem.weight, area)
+        out.append(float(staging.alpha_from_q(q[k], qt, q[k + 1])))
+    return out
+
+
+def _solve(cp, prob):
+    try:
+        prob.solve(solver=SOLVER)
+    except cp.error.SolverError as exc:
+        return f"solver error: {exc}"
+    return prob.status
+
+
+def staging_feasibility(problem, stages, stages_per_parachute=None, final_canopy=None,
+                        q0=None) -> ConvexResult:
+    """Can ``stages`` load-limited stages take q_0 to q_F within the staging limits? (LP)
+
+    Maximises the smallest margin s of ln q_DRn - ln q_DR(n-1) >= ln beta_n + s (how far
+    every alpha stays below 1, in ln q) over the linear staging constraints. Strictly
+    feasible (alpha < 1 possible everywhere) iff s > 0.
+
+    Parameters
+    ----------
+    problem : recopt.problem.Problem
+    stages : int
+        N.
+    stages_per_parachute : sequence of int, optional
+        Parachute assignment, for the DAR and increasing-area constraints; None: no
+        parachute constraint (unlimited parachute stages).
+    final_canopy : bool, optional
+        Last stage is the existing ``final_drag_area`` canopy (default: when given).
+    q0 : float, optional
+        Deployment q [psf]; default the problem's.
+
+    Returns
+    -------
+    ConvexResult
+        ``value`` = s, the max-margin design in ``q_disreef`` / ``alphas``.
+
+    Notes
+    -----
+    Eqs. (2)-(5) (alpha in [0, 1]), (22)-(24) (DAR), (20): without parachute constraints
+    the LP is feasible iff N > ln(q_F/q_0)/ln(W_T X_S/DLL).
+    """
+    cp = _cp()
+    why = _unsupported(problem, stages)
+    if why:
+        return ConvexResult("unsupported", False, stages=stages, message=why)
+    canopy = _canopy(problem, final_canopy)
+    blocks = _blocks(stages, stages_per_parachute)
+    x = cp.Variable(stages + 1)
+    s = cp.Variable()
+    q_start = problem.deployment_q if q0 is None else q0
+    cons = [x[0] == math.log(q_start), s <= 10.0]
+    cons += _log_constraints(cp, problem, x, stages, blocks, canopy, s, 1.0)
+    prob = cp.Problem(cp.Maximize(s), cons)
+    status = _solve(cp, prob)
+    if status != "optimal":
+        return ConvexResult(status, False, stages=stages, stages_per_parachute=_list(
+            stages_per_parachute), message=f"LP {status}")
+    q = [math.exp(v) for v in x.value]
+    q[0] = q_start
+    slack = float(s.value)
+    ok = slack > 1e-9
+    msg = (f"max margin {slack:.6g} in ln q: " + ("strictly feasible" if ok else
+                                                  "infeasible (alpha would have to reach 1)"))
+    return ConvexResult(status, ok, slack, stages, q, _alphas(problem, q, canopy),
+                        _list(stages_per_parachute), msg)
+
+
+def _list(v):
+    return None if v is None else list(v)
+
+
+def _assignments(problem, stages, stages_per_parachute):
+    """Candidate parachute assignments: given, file's, or all compositions up to M."""
+    if stages_per_parachute is not None:
+        return [list(stages_per_parachute)]
+    given = problem.design.stages_per_parachute
+    if given is not None and sum(given) == stages:
+        return [list(given)]
+    if problem.min_drag_area_ratio is None:
+        return [None]
+    m_max = problem.max_parachute_stages
+    if m_max is None:
+        return [None]  # unlimited parachute stages: the DAR never binds
+    out = []
+    for parts in range(1, min(stages, m_max) + 1):
+        for cuts in itertools.combinations(range(1, stages), parts - 1):
+            b = (0,) + cuts + (stages,)
+            out.append([b[i + 1] - b[i] for i in range(parts)])
+    return out
+
+
+def max_deployment_q_bound(problem, stages=None, stages_per_parachute=None,
+                           final_canopy=None) -> ConvexResult:
+    """Upper bound on the deployment q_0 from the staging constraints alone (LP).
+
+    Maximises x_0 = ln q_0 over the linear staging constraints with alpha <= 1 (the
+    closure: the bound is a supremum, reached only as alpha -> 1). Time, cutter-time
+    and altitude limits are left out, so this bounds the largest q_0 of the full problem
+    from above. With ``stages`` None, the best N up to ``max_operating_stages`` (or 10).
+
+    Returns
+    -------
+    ConvexResult
+        ``value`` = the bound [psf]; ``q_disreef`` the limiting staging.
+
+    Notes
+    -----
+    Without parachute constraints the bound is q_F / prod beta_n, Eq. (19) solved for
+    q_0 with every alpha = 1 (:func:`recopt.staging.deployment_q_for_alphas`).
+    """
+    cp = _cp()
+    if stages is None:
+        top = problem.max_operating_stages or 10
+        best = None
+        for n in range(1, top + 1):
+            r = max_deployment_q_bound(problem, n, None, final_canopy)
+            if r.success and (best is None or r.value > best.value):
+                best = r
+        return best if best is not None else ConvexResult(
+            "infeasible", False, message=f"no N up to {top} is feasible")
+    why = _unsupported(problem, stages)
+    if why:
+        return ConvexResult("unsupported", False, stages=stages, message=why)
+    canopy = _canopy(problem, final_canopy)
+    best = None
+    for spp in _assignments(problem, stages, stages_per_parachute):
+        x = cp.Variable(stages + 1)
+        cons = _log_constraints(cp, problem, x, stages, _blocks(stages, spp), canopy, 0.0, 1.0)
+        prob = cp.Problem(cp.Maximize(x[0]), cons)
+        status = _solve(cp, prob)
+        if status != "optimal":
+            continue
+        q = [math.exp(v) for v in x.value]
+        if best is None or q[0] > best.value:
+            best = ConvexResult(status, True, q[0], stages, q, _alphas(problem, q, canopy),
+                                _list(spp), f"LP: q_0 <= {q[0]:.6g} psf with N = {stages}"
+                                + (f", parachute stages {spp}" if spp else ""))
+    if best is None:
+        return ConvexResult("infeasible", False, stages=stages,
+                            message=f"no staging with N = {stages} meets the constraints")
+    return best
+
+
+def min_stages(problem, max_stages=60, final_canopy=None) -> ConvexResult:
+    """Smallest N whose staging LP is strictly feasible (alpha < 1 for every stage).
+
+    Tries N = 1, 2, ... with the parachute assignments the problem allows (its
+    ``stages_per_parachute`` when it adds up to N; every composition into at most
+    ``max_parachute_stages`` parts when that limit and a DAR are given; otherwise none,
+    since unlimited parachute stages make the DAR irrelevant).
+
+    Notes
+    -----
+    Without parachute constraints this is floor(N_real) + 1 with N_real from Eq. (20)
+    with alpha = 1; with at most M parachute stages the N -> infinity limit is Eq. (33a)
+    with alpha = 1: M >= ln(q_F/q_0)/(ln DAR + ln beta).
+    """
+    why = _unsupported(problem, 1)
+    if why:
+        return ConvexResult("unsupported", False, message=why)
+    for n in range(1, max_stages + 1):
+        for spp in _assignments(problem, n, None):
+            r = staging_feasibility(problem, n, spp, final_canopy)
+            if r.success:
+                r.message = f"N = {n} is the smallest feasible ({r.message})"
+                return r
+    bound = max_deployment_q_bound(problem, 1, None, final_canopy) if problem.max_parachute_stages \
+        == 1 else None
+    extra = ""
+    if bound is not None and bound.success and bound.value < problem.deployment_q:
+        extra = (f"; with one parachute stage even the staging bound is q_0 <= {bound.value:.6g} "
+                 f"psf < {problem.deployment_q:g} psf")
+    return ConvexResult("infeasible", False,
+                        message=f"no N up to {max_stages} meets the staging constraints" + extra)
+
+
+def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=None,
+                   include_limits=True) -> ConvexResult:
+    """Global minimum of z_N (convex in q) or t_N (convex in u = sqrt(2q/rho)).
+
+    Parameters
+    ----------
+    problem : recopt.problem.Problem
+        Load-limited stages, no payload drag, no existing final canopy.
+    stages : int
+    objective : {"altitude", "time"}
+    stages_per_parachute : sequence of int, optional
+        Fixed parachute assignment for the DAR; None: the problem's when it adds up to
+        N, else the best over the allowed compositions (as :func:`min_stages`).
+    include_limits : bool
+        Add the limit that is convex in the same variables (z_N <= min(max_altitude_loss,
+        ALT_0 - ALT_F) for altitude, t_N <= max_time for time). The others are checked on
+        the re-evaluated design: ``success`` is False if it violates one.
+
+    Returns
+    -------
+    ConvexResult
+        ``value`` = z_N [ft] or t_N [s] re-evaluated by the closed form.
+
+    Notes
+    -----
+    Eq. (55) (altitude) and Eq. (51) (time) with alpha from Eq. (4) and load-limited
+    q_T = beta q_DR(n-1) (Eq. 2, 3); the module docstring gives the convex forms.
+    """
+    from recopt.design import evaluate
+
+    cp = _cp()
+    if objective not in ("altitude", "time"):
+        return ConvexResult("unsupported", False, stages=stages,
+                            message=f"objective {objective!r} is not convex in q or sqrt(q)")
+    why = _unsupported(problem, stages, objective)
+    if why:
+        return ConvexResult("unsupported", False, stages=stages, message=why)
+    p = problem
+    xs = p.shock_factors(stages)
+    best = None
+    for spp in _assignments(p, stages, stages_per_parachute):
+        r = _convex_solve(cp, p, stages, objective, spp, xs, include_limits)
+        if r.success and (best is None or r.value < best.value):
+            best = r
+        elif best is None and not r.success:
+            last = r
+    if best is None:
+        return last
+    d = evaluate(p, p.deployment_q, best.alphas, stages_per_parachute=best.stages_per_parachute,
+                 method=f"convex ({objective})")
+    best.design = d
+    best.value = d.altitude_loss if objective == "altitude" else d.total_time
+    staging_ok = all(c.met for c in d.constraints if c.name in (
+        "design_limit_load", "alpha", "alpha_min", "increasing_drag_area", "min_drag_area_ratio",
+        "final_q", "parachute_stages"))
+    best.success = bool(staging_ok and d.feasible)
+    if not d.feasible:
+        best.message += "; violates: " + "; ".join(d.violations)
+    return best
+
+
+def _convex_solve(cp, p, stages, objective, spp, xs, include_limits):
+    from numpy import array as np_array
+    from numpy import log as np_log
+
+    n = stages
+    beta = [p.weight * x / p.design_limit_load for x in xs]
+    blocks = _blocks(n, spp)
+    bvec = np_array(beta)
+    if objective == "altitude":
+        v = cp.Variable(n + 1)  # q_DRn / q_0
+        scale = p.deployment_q / (p.density * p.gravity)
+        a, e = v[:-1], v[1:]
+        total = cp.sum(cp.multiply(bvec, cp.rel_entr(a, e - cp.multiply(bvec, a)))
+                       + cp.multiply(bvec * np_log(1.0 - bvec), a))  # z_N / scale
+        ratio = [v[k + 1] >= beta[k] * v[k] for k in range(n)]
+        end = v[n] <= p.final_q / p.deployment_q
+
+        def dar_con(first, last):  # X_b q_(b-1) >= DAR X_a q_(a-1)
+            return xs[last] * v[last] >= p.min_drag_area_ratio * xs[first] * v[first]
+
+        def grow(k):
+            return xs[k + 1] * v[k + 1] <= xs[k] * v[k]
+        limit = None
+        if include_limits:
+            lims = [x for x in (p.max_altitude_loss, None if p.final_altitude is None else
+                                p.deployment_altitude - p.final_altitude) if x is not None]
+            limit = min(lims) if lims else None
+    else:
+        v = cp.Variable(n + 1)  # u_n / u_0, u = sqrt(2 q / rho)
+        u0 = math.sqrt(2.0 * p.deployment_q / p.density)
+        scale = u0 / (2.0 * p.gravity)
+        c = bvec**0.5
+        a, e = v[:-1], v[1:]
+        hi, lo = e + cp.multiply(c, a), e - cp.multiply(c, a)
+        total = cp.sum(cp.multiply(c * np_log((1.0 - c) / (1.0 + c)), a)
+                       + 0.5 * (cp.rel_entr(hi, lo) + cp.rel_entr(lo, hi)))  # t_N / scale
+        ratio = [v[k + 1] >= math.sqrt(beta[k]) * v[k] for k in range(n)]
+        end = v[n] <= math.sqrt(p.final_q / p.deployment_q)
+
+        def dar_con(first, last):
+            return math.sqrt(xs[last]) * v[last] >= math.sqrt(
+                p.min_drag_area_ratio * xs[first]) * v[first]
+
+        def grow(k):
+            return math.sqrt(xs[k + 1]) * v[k + 1] <= math.sqrt(xs[k]) * v[k]
+        limit = p.max_time if include_limits else None
+    cons = [v[0] == 1.0, end] + ratio + [v[k + 1] <= v[k] for k in range(n)]
+    for first, last in blocks:
+        cons += [grow(k) for k in range(first, last)]
+        if last > first and p.min_drag_area_ratio is not None:
+            cons.append(dar_con(first, last))
+    if limit is not None:
+        cons.append(total <= limit / scale)
+    prob = cp.Problem(cp.Minimize(total), cons)
+    status = _solve(cp, prob)
+    if status not in ("optimal",):
+        return ConvexResult(status, False, stages=n, stages_per_parachute=_list(spp),
+                            message=f"exponential-cone program {status}")
+    vals = [max(float(t), 0.0) for t in v.value]
+    if objective == "altitude":
+        q = [p.deployment_q * t for t in vals]
+    else:
+        q = [p.deployment_q * t * t for t in vals]
+    q[0] = p.deployment_q
+    q[-1] = min(q[-1], p.final_q)  # the optimum ends at q_F; remove solver round-off above it
+    alphas = [min(max(a, 0.0), 1.0) for a in _alphas(p, q, None)]
+    value = float(prob.value) * scale
+    return ConvexResult(status, True, value, n, q, alphas, _list(spp),
+                        f"{objective} is convex in {'q' if objective == 'altitude' else 'sqrt q'}"
+                        f"; {SOLVER} optimum {value:.10g}")
