@@ -202,9 +202,13 @@ def render_result(r, units: str = "report") -> str:
     lines += _summary(b, units)
     lines.append("")
     g = r.gain
-    lines.append(f"gain over the baseline: altitude loss {_pct(g.get('altitude_loss'))}, "
-                 f"total time {_pct(g.get('total_time'))}, q0 {_pct(g.get('q0'))} "
-                 "(positive = better)")
+    if r.success:
+        lines.append(f"gain over the baseline: altitude loss {_pct(g.get('altitude_loss'))}, "
+                     f"total time {_pct(g.get('total_time'))}, q0 {_pct(g.get('q0'))} "
+                     "(positive = better)")
+    else:
+        lines.append("gain over the baseline: - (no feasible optimum; the table above is "
+                     "where the solver stopped)")
     ir = r.ideal_ratio
     lines.append(f"ratio to the ideal N -> infinity limit (Sec. IV.B, at this q0): "
                  f"t_N / t_min = {ir.get('total_time', math.nan):.4f}, z_N / z_min = "
@@ -259,14 +263,19 @@ def render_stages_table(problem, results, ideal, objective, units="report") -> s
     body = []
     for r in results:
         d, b = r.design, r.baseline
+        shown = r.success or r.limit_only  # else the numbers are where the solver stopped
+        status = "above limit" if r.limit_only else r.status
         body.append([
             str(d.operating_stages), str(d.parachute_stages),
-            f"{_conv(d.q0, 'pressure', units):,.1f}", f"{d.total_time:.2f}",
-            f"{_conv(d.altitude_loss, 'length', units):,.0f}", f"{b.total_time:.2f}",
-            f"{_conv(b.altitude_loss, 'length', units):,.0f}",
-            _pct(r.gain.get("total_time")), _pct(r.gain.get("altitude_loss")),
-            f"{r.ideal_ratio['total_time']:.3f}", f"{r.ideal_ratio['altitude_loss']:.3f}",
-            r.status, {True: "yes", False: "NO", None: "-"}[r.certified]])
+            f"{_conv(d.q0, 'pressure', units):,.1f}" if shown else "-",
+            f"{d.total_time:.2f}" if shown else "-",
+            f"{_conv(d.altitude_loss, 'length', units):,.0f}" if shown else "-",
+            f"{b.total_time:.2f}", f"{_conv(b.altitude_loss, 'length', units):,.0f}",
+            _pct(r.gain.get("total_time")) if shown else "-",
+            _pct(r.gain.get("altitude_loss")) if shown else "-",
+            f"{r.ideal_ratio['total_time']:.3f}" if shown else "-",
+            f"{r.ideal_ratio['altitude_loss']:.3f}" if shown else "-",
+            status, {True: "yes", False: "NO", None: "-"}[r.certified]])
     body.append(["inf", "-", f"{_conv(problem.deployment_q, 'pressure', units):,.1f}",
                  f"{ideal['total_time']:.2f}",
                  f"{_conv(ideal['altitude_loss'], 'length', units):,.0f}", "-", "-", "-", "-",
@@ -279,7 +288,8 @@ def render_stages_table(problem, results, ideal, objective, units="report") -> s
              "(Eq. 19) with the same N and parachute assignment; gain: percent improvement "
              "(positive = smaller);",
              "t/t_min, z/z_min: ratio to the ideal N -> infinity limit at the design's q0 "
-             "(Sec. IV.B); status 'infeasible': the optimum still violates a limit (below);",
+             "(Sec. IV.B); 'above limit': the best reachable value misses the limit on the "
+             "objective itself; '-': no feasible point (see below);",
              "inf: the ideal limit (constant force DLL/X_S - W_T)."]
     bad = [r for r in results if not r.success]
     if bad:
@@ -289,6 +299,6 @@ def render_stages_table(problem, results, ideal, objective, units="report") -> s
             v = r.design.violations
             lines.append(f"  N = {r.stages}: " + ("; ".join(v) if v else r.message))
     alphas = [f"  N = {r.stages}: " + ", ".join(f"{a:.4f}" for a in r.x["alpha"])
-              for r in results]
+              for r in results if r.success or r.limit_only]
     lines += ["", "optimal alphas:"] + alphas
     return "\n".join(lines)

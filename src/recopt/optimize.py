@@ -173,6 +173,11 @@ class OptimizationResult:
     build_time: float = 0.0
     solver: str = "ipopt"
     free: tuple = ("alpha",)
+    limit_only: bool = False
+
+    # ``limit_only``: converged, and the only violated constraints are limits on the
+    # objective itself (e.g. z_N <= max_altitude_loss for objective "altitude"): then
+    # ``value`` is the best reachable and it is above the limit (status "infeasible").
 
     @property
     def stages(self) -> int:
@@ -217,6 +222,7 @@ class OptimizationResult:
             "multipliers": self.multipliers,
             "ideal_ratio": {k: _finite(v) for k, v in self.ideal_ratio.items()},
             "free": list(self.free),
+            "limit_only": self.limit_only,
             "solver": self.solver,
             "solver_stats": {"iterations": self.iterations, "solve_time": self.solve_time,
                              "build_time": self.build_time},
@@ -580,6 +586,14 @@ def baseline_design(problem: Problem, stages: int, objective: str = "altitude",
         constraint, found by bisection on ln q0 between q_F and 64 q0 (the report's
         hand iteration of Sec. IV.A, done exactly).
     """
+    import numpy as np
+
+    with np.errstate(invalid="ignore", divide="ignore"):  # an impossible baseline is NaN
+        return _baseline_design(problem, stages, objective, canopy, stages_per_parachute,
+                                free_q0)
+
+
+def _baseline_design(problem, stages, objective, canopy, stages_per_parachute, free_q0):
     p = problem
     if not (free_q0 or objective == "q0"):
         return _baseline_at(p, p.deployment_q, stages, canopy, stages_per_parachute)
@@ -1019,10 +1033,16 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
         value = _objective_value(objective, d, weights, t_ref, z_ref)
     converged = raw["converged"]
     feasible = raw["x"] is not None and _feasible(d)
+    own = _OWN_LIMITS.get(objective, ())
+    viol0 = _violations(d) if raw["x"] is not None else []
+    limit_only = bool(converged and viol0 and all(c.name in own for c in viol0))
     certified, chk = None, {}
-    if converged and feasible and check:
-        certified, chk, better = _global_check(p, s, value, objective, weights, baseline,
-                                               spp, _starts(s.n))
+    if converged and (feasible or limit_only) and check:
+        # with limit_only the check runs on the problem without the objective's own
+        # limits: it certifies "the smallest value reachable"
+        p_check = p.with_values(**{k: None for k in own}) if limit_only else p
+        certified, chk, better = _global_check(p_check, s, value, objective, weights,
+                                               baseline, spp, _starts(s.n))
         if better is not None:
             value, raw, d = better[0], better[1], better[2]
             d.notes.append("multi-start found a better local optimum than the start from "
@@ -1066,7 +1086,7 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
         active=active, multipliers=mult, ideal_ratio=_ideal_ratio(d), certified=certified,
         check=chk, diagnosis=diagnosis, iterations=raw["iterations"],
         solve_time=raw["solve_time"], build_time=raw["build_time"], solver=s.solver,
-        free=tuple(free))
+        free=tuple(free), limit_only=limit_only)
 
 
 # ---------------------------------------------------------------------------
@@ -1092,18 +1112,18 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
                        f"W_T / (C_D S)_N = {q_t:.1f} psf (Eq. 3), not below q_F = "
                        f"{p.final_q:g} psf: it can never reach q_F (a larger last canopy is "
                        "needed: --final-canopy no)")
+    if p.max_operating_stages is not None and n_min > p.max_operating_stages:
+        from recopt.design import _too_many_stages
+
+        n_real, _, _ = minimum_operating_stages(p)
+        out += _too_many_stages(p, n_real, n_min)
     own = _OWN_LIMITS.get(objective, ())
-    converged = s_converged = bool(getattr(d, "_converged", False))
-    own_only = viol and all(c.name in own for c in viol)
-    for c in viol:
-        if c.name in own and converged and own_only:
+    converged = bool(getattr(d, "_converged", False))
+    if converged and viol and all(c.name in own for c in viol):
+        for c in viol:
             out.append(f"the smallest {c.description} reachable with N = {n} (every other "
                        f"constraint met) is {c.value:.6g} (limit {c.limit:g}): no design "
                        "meets it")
-        else:
-            out.append(f"not met at the point where the solver stopped: {c.description} = "
-                       f"{c.value:.6g} ({c.sense} {c.limit:g})")
-    del s_converged
     if not deep:
         return out
     kw = dict(stages=n, weights=weights, solver=s.solver, final_canopy=s.canopy,
