@@ -331,12 +331,11 @@ def min_stages(problem, max_stages=60, final_canopy=None) -> ConvexResult:
             if r.success:
                 r.message = f"N = {n} is the smallest feasible ({r.message})"
                 return r
-    bound = max_deployment_q_bound(problem, 1, None, final_canopy) if problem.max_parachute_stages \
-        == 1 else None
+    bound = max_deployment_q_bound(problem, None, None, final_canopy)
     extra = ""
-    if bound is not None and bound.success and bound.value < problem.deployment_q:
-        extra = (f"; with one parachute stage even the staging bound is q_0 <= {bound.value:.6g} "
-                 f"psf < {problem.deployment_q:g} psf")
+    if bound.success and bound.value < problem.deployment_q:
+        extra = (f"; the staging bound is q_0 <= {bound.value:.6g} psf (N = {bound.stages}) < "
+                 f"{problem.deployment_q:g} psf")
     return ConvexResult("infeasible", False,
                         message=f"no N up to {max_stages} meets the staging constraints" + extra)
 
