@@ -170,7 +170,7 @@ def test_rpv_class1_at_25_deg_standard_atmosphere_loses_less_altitude():
     for a, b in zip(dive.stages[:-1], vertical.stages[:-1]):
         assert a.q_end < b.q_end
     assert dive.stages[-1].downrange_end > 1000.0
-    assert abs(vertical.stages[-1].downrange_end) < 1e-9  # cos(pi/2) = 6e-17 in floating point
+    assert vertical.stages[-1].downrange_end == 0.0
 
 
 def test_low_g_standard_atmosphere_mach_warning_and_density_error():
@@ -386,3 +386,24 @@ def test_cli_optimal_design():
                                                           rel=RTOL)
     bad = _cli(str(problem_path("rpv_class1.toml")), "--design", "optimal", "--objective", "fun")
     assert bad.returncode == 2 and "objective" in bad.stderr
+
+
+def test_drag_area_continuous_when_cutter_fires_mid_fill():
+    d = _baseline("rpv_class1.toml")
+    r = simulate(d, fill_constant=600.0)  # t_f longer than the stages: cutters fire mid-fill
+    assert r.stages[0].fill_time > r.stages[0].dt
+    jumps = np.nonzero(np.diff(r.time) == 0.0)[0]  # stage boundaries appear twice
+    assert len(jumps) == d.operating_stages - 1
+    np.testing.assert_allclose(r.drag_area[jumps], r.drag_area[jumps + 1], rtol=1e-12)
+    assert r.drag_area[0] == pytest.approx(0.0)  # stage 1 grows from no canopy
+
+
+@pytest.mark.parametrize("kw", [{"dive_angle": 25.0}, {"atmosphere": "standard"},
+                                {"fill_constant": 5.0}])
+def test_q_trigger_ends_stages_at_design_q(kw):
+    # the event location must hit q_DRn whatever the trajectory (Brent, |dt| <= 1e-12 s)
+    d = _baseline("low_g.toml")
+    r = simulate(d, trigger="q", **kw)
+    assert r.success
+    for s, q in zip(r.stages, d.stages.q_disreef):
+        assert s.q_end == pytest.approx(q, rel=1e-9)

@@ -524,7 +524,7 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
             else:
                 def area_fn(tt, _b=area):
                     return _b
-            rhs, jac = _equations(area_fn, P, g, mass_inv, rho_of)
+            rhs, jac = _equations(area_fn, P, g, mass_inv, rho_of, theta == 90.0)
             if q_target is None:
                 piece = _integrate(rhs, jac, y, ta, tb, area_fn)
             else:
@@ -552,7 +552,8 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
             downrange_end=float(y[0]), altitude_loss=alt0 - float(y[1])))
         pieces.append(stage_pieces)
         t = stages[-1].t_end
-        prev_area = area
+        # the next stage grows from the drag area reached (a cutter may fire mid-fill)
+        prev_area = stage_pieces[-1].area_fn(t) if stage_pieces else area
         if not success:
             break
 
@@ -658,9 +659,19 @@ def _alt_at_start(stages, alt0):
     return stages[-1].altitude_end if stages else alt0
 
 
-def _equations(area_fn, payload, g, mass_inv, rho_of):
-    """Right-hand side and Jacobian of the planar point-mass equations."""
+def _equations(area_fn, payload, g, mass_inv, rho_of, vertical=False):
+    """Right-hand side and Jacobian of the planar point-mass equations.
+
+    With ``vertical`` sin(gamma) = 1 and cos(gamma) = 0 exactly (cos(pi/2) is 6e-17 in
+    floating point), so a vertical flight stays vertical with no downrange drift.
+    """
     sin, cos = math.sin, math.cos
+    if vertical:
+        def sin(_):
+            return 1.0
+
+        def cos(_):
+            return 0.0
 
     def rhs(t, y):
         h, v, gam = y[1], y[2], y[3]
