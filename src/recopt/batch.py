@@ -228,8 +228,15 @@ class Sweep:
                          else f"{t}.{k}={v}" for t, k, v in self.overrides(case_id))
 
     def problem_data(self, case_id: int) -> dict:
-        """The problem dict (TOML-like) of case ``case_id``."""
-        return apply_overrides(self.base, self.overrides(case_id))
+        """The problem dict (TOML-like) of case ``case_id`` (a new dict of new tables)."""
+        # tables copied one level deep: the values are TOML scalars or lists, which
+        # problem_from_dict reads without changing (it deep-copies into Problem.raw)
+        data = {t: dict(v) if isinstance(v, dict) else v for t, v in self.base.items()}
+        for table, key, value in self.overrides(case_id):
+            if not isinstance(data.setdefault(table, {}), dict):
+                return apply_overrides(self.base, self.overrides(case_id))  # its error
+            data[table][key] = value
+        return data
 
     def input_types(self) -> dict:
         """``"table.key"`` -> "int", "float", "bool" or "string" (the table's column types)."""
@@ -469,6 +476,7 @@ class BatchOptions:
     simulate: bool = False
     stages: int | None = None  #: operating stages N (None: the problem's choice)
     certify: bool = False  #: run the optimizer's global check and diagnosis (slower)
+    vectorize: bool = True  #: array closed form for design-only default-procedure cases
 
     def fingerprint(self) -> str:
         """Hash of the options (for resuming)."""
@@ -674,14 +682,22 @@ def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize
     together by the array closed form (:func:`vector_designs`); the rest one by one.
     """
     rows, fast = [], []
+    if not vectorize or options.optimize or options.simulate:
+        return [run_case(cases, cid, options) for cid in case_ids]
+    datas = {}
     for cid in case_ids:
-        if not vectorize or options.optimize or options.simulate:
-            rows.append(run_case(cases, cid, options))
-            continue
+        try:
+            datas[cid] = cases.problem_data(cid)
+        except ProblemError:
+            pass  # run_case below gives the row
+    densities = _mean_densities(datas)
+    for cid in case_ids:
         t0 = time.perf_counter()
         row = _inputs(cases, cid)
         try:
-            problem = problem_from_dict(cases.problem_data(cid), source=cases.case_label(cid))
+            if cid not in datas:
+                raise ProblemError("(file)", cases.case_label(cid), "cannot be read")
+            problem = _problem(datas[cid], densities.get(cid), cases.case_label(cid))
         except ProblemError as exc:
             row.update(status="bad_input", reason=str(exc), seconds=time.perf_counter() - t0)
             rows.append(row)
@@ -703,6 +719,48 @@ def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize
             row = fast[i][0]
             rows[rows.index(row)] = run_case(cases, row["case_id"], options)
     return rows
+
+
+def _mean_densities(datas: dict) -> dict:
+    """case id -> standard mean density of ALT_0 and ALT_F, for many cases at once.
+
+    Only for cases whose ``[atmosphere] density`` is "mean" (or absent, the default)
+    and whose altitudes are plain numbers [ft] inside the standard atmosphere; the
+    others are left to problem_from_dict (which computes or rejects them itself).
+    Uses :func:`recopt.atmosphere.mean_density` on arrays.
+    """
+    import numpy as np
+
+    from recopt.atmosphere import mean_density
+
+    ids, alt0, altf = [], [], []
+    for cid, data in datas.items():
+        try:
+            if data.get("atmosphere", {}).get("density", "mean") != "mean":
+                continue
+            a0, af = data["deployment"]["altitude"], data["final"]["altitude"]
+        except (KeyError, AttributeError, TypeError):
+            continue
+        if (isinstance(a0, bool) or isinstance(af, bool) or not isinstance(a0, (int, float))
+                or not isinstance(af, (int, float)) or not (-16000.0 <= af < a0 <= 282000.0)):
+            continue
+        ids.append(cid)
+        alt0.append(float(a0))
+        altf.append(float(af))
+    if not ids:
+        return {}
+    rho = mean_density(np.array(alt0), np.array(altf))
+    return dict(zip(ids, rho.tolist()))
+
+
+def _problem(data, density, source):
+    """problem_from_dict, with a precomputed standard mean density when given."""
+    if density is None:
+        return problem_from_dict(data, source=source)
+    fast = {t: dict(v) if isinstance(v, dict) else v for t, v in data.items()}
+    fast.setdefault("atmosphere", {})["density"] = density
+    p = problem_from_dict(fast, source=source)
+    return p.with_values(density_model="mean", raw=data)
 
 
 def vector_designs(q0, weight, final_q, design_limit_load, shock_factor, density, gravity,
@@ -835,11 +893,12 @@ def _worker_init(cases, options):
 
 
 def _worker_chunk(case_ids):
-    return run_chunk(_WORKER_STATE["cases"], case_ids, _WORKER_STATE["options"])
+    options = _WORKER_STATE["options"]
+    return run_chunk(_WORKER_STATE["cases"], case_ids, options, options.vectorize)
 
 
 def _dask_chunk(cases, options, case_ids):
-    return run_chunk(cases, case_ids, options)
+    return run_chunk(cases, case_ids, options, options.vectorize)
 
 
 def _arrow_schema(cols: dict):
@@ -995,7 +1054,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
             where = scheduler
         elif workers == 0 or len(chunks) <= 1 and workers <= 1:
             for chunk in chunks:
-                finished(run_chunk(cases, chunk, options))
+                finished(run_chunk(cases, chunk, options, options.vectorize))
             where = 0
         else:
             _run_local(workers, cases, options, chunks, finished)

@@ -1,0 +1,207 @@
+"""Batch benchmarks: vectorized closed form, batch throughput vs workers, memory.
+
+Run: ``.venv/bin/python benchmarks/bench_batch.py [--quick]``; writes
+``benchmarks/results/batch.md``. Every figure is measured in this one run on this
+machine (printed with it); nothing here is a pass/fail test.
+
+1. Vectorized closed form: :func:`recopt.staging.stage_sequence` on numpy arrays (one
+   array entry per case, 3 equal-alpha stages), and :func:`recopt.batch.vector_designs`
+   (N from Eq. 20, alpha from Eq. 19, then the stage table): stage evaluations per
+   second = cases x stages / wall time (best of 5).
+2. Batch throughput (cases/s, pool start-up included) of ``run_batch`` on the shipped
+   10,000-case sweep (design only) with 1 and 2 worker processes, with and without the
+   array fast path, and of a batch of optimized designs (objective altitude, alphas).
+3. Peak memory of a 100,000-case design batch run as a subprocess (``recopt batch``,
+   2 workers): the peak of the summed RSS of the process tree, sampled with psutil
+   every 50 ms, and ru_maxrss of the parent and of its largest worker.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+SWEEP_10K = ROOT / "problems" / "sweeps" / "rpv_envelope_10k.toml"
+
+
+def machine() -> str:
+    """One line: cores, CPU model, memory, Python."""
+    model = platform.processor() or "?"
+    try:
+        for line in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines():
+            if line.startswith("Model name"):
+                model = line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    return (f"nproc {os.cpu_count()}, {model}, {mem:.1f} GiB, Python "
+            f"{platform.python_version()}")
+
+
+def bench_vectorized(cases: int) -> list:
+    import numpy as np
+
+    from recopt import staging
+    from recopt.batch import vector_designs
+
+    rng = np.random.default_rng(0)
+    q0 = rng.uniform(200.0, 748.0, cases)
+    w = rng.uniform(4000.0, 4800.0, cases)
+    xs, dll, qf, rho, g = 1.5, 16800.0, 50.0, 0.001967, 32.2
+    alpha = staging.equal_alpha(q0, qf, 3, w, xs, dll)
+    rows = []
+
+    def best(fn, repeat=5):
+        times = []
+        for _ in range(repeat):
+            t = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t)
+        return min(times)
+
+    t = best(lambda: staging.stage_sequence(q0, [alpha] * 3, w, dll, xs, rho, g))
+    rows.append(("staging.stage_sequence, arrays, 3 stages", cases, cases * 3 / t, t))
+    t = best(lambda: vector_designs(q0, w, qf, dll, xs, rho, g, stages=np.full(cases, 3)))
+    rows.append(("batch.vector_designs (Eq. 19 alpha + stages), N = 3", cases, cases * 3 / t, t))
+    t = best(lambda: vector_designs(q0, w, qf, dll, xs, rho, g))
+    n = vector_designs(q0, w, qf, dll, xs, rho, g)["N"]
+    rows.append(("batch.vector_designs, N from Eq. 20 (mixed N)", cases, float(n.sum()) / t, t))
+    # scalar reference: the same closed form on Python floats, one case at a time
+    k = min(cases, 20000)
+    qs, ws, als = q0[:k].tolist(), w[:k].tolist(), alpha[:k].tolist()
+    t = best(lambda: [staging.stage_sequence(a, [b] * 3, c, dll, xs, rho, g)
+                      for a, b, c in zip(qs, als, ws)], repeat=2)
+    rows.append(("staging.stage_sequence, one float case at a time", k, k * 3 / t, t))
+    return rows
+
+
+def bench_throughput(quick: bool) -> list:
+    from recopt.batch import BatchOptions, load_sweep, run_batch
+
+    rows = []
+    sweep = load_sweep(SWEEP_10K)
+    with tempfile.TemporaryDirectory() as tmp:
+        for vectorize in (True, False):
+            for workers in (1, 2):
+                out = os.path.join(tmp, f"t{workers}{vectorize}.parquet")
+                s = run_batch(sweep, parquet=out, workers=workers, chunk_size=500,
+                              options=BatchOptions(vectorize=vectorize), progress=False)
+                rows.append((f"design only, {'array fast path' if vectorize else 'per case'}",
+                             workers, s.ran, s.seconds, s.rate))
+        # optimized designs: objective altitude, alphas free, N = 3 (the file's)
+        text = (f'[base]\nfile = "{ROOT / "problems" / "rpv_class1.toml"}"\n'
+                'drop = ["design.alpha", "design.last_alpha", "design.deployment_q", '
+                '"parachute.final_drag_area"]\n[sweep]\n'
+                '"deployment.weight" = { start = 4300.0, stop = 4700.0, num = 20 }\n'
+                f'"deployment.dynamic_pressure" = {{ start = 200.0, stop = 300.0, num = '
+                f'{10 if quick else 30} }}\n')
+        path = Path(tmp) / "opt.toml"
+        path.write_text(text)
+        for workers in (1, 2):
+            out = os.path.join(tmp, f"o{workers}.parquet")
+            s = run_batch(str(path), parquet=out, workers=workers, chunk_size=50,
+                          options=BatchOptions(optimize="altitude"), progress=False)
+            import pandas as pd
+
+            df = pd.read_parquet(out)
+            ok = int(df.opt_success.sum())
+            rows.append((f"optimize altitude, N = 3 ({ok}/{len(df)} converged)", workers,
+                         s.ran, s.seconds, s.rate))
+    return rows
+
+
+_MEMORY_SCRIPT = r"""
+import resource, sys
+from recopt.batch import run_batch
+s = run_batch(sys.argv[1], parquet=sys.argv[2], workers=2, chunk_size=1000, progress=False)
+me = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+print(s.ran, s.seconds, me, kids)
+"""
+
+
+def bench_memory(cases: int) -> dict:
+    import psutil
+
+    side = round(cases ** (1 / 3))
+    n_w, n_a = 40, 50
+    n_q = cases // (n_w * n_a)
+    text = SWEEP_10K.read_text().replace("../rpv_class1.toml",
+                                         str(ROOT / "problems" / "rpv_class1.toml"))
+    text = text.replace("num = 16 }", f"num = {n_w} }}").replace(
+        "num = 25 }   # ft", f"num = {n_a} }}   # ft").replace(
+        "num = 25 }  # psf", f"num = {n_q} }}  # psf")
+    del side
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "big.toml"
+        path.write_text(text)
+        out = Path(tmp) / "big.parquet"
+        proc = subprocess.Popen([sys.executable, "-c", _MEMORY_SCRIPT, str(path), str(out)],
+                                stdout=subprocess.PIPE, text=True)
+        peak = 0
+        ps = psutil.Process(proc.pid)
+        while proc.poll() is None:
+            try:
+                tree = [ps] + ps.children(recursive=True)
+                peak = max(peak, sum(p.memory_info().rss for p in tree if p.is_running()))
+            except psutil.Error:
+                pass
+            time.sleep(0.05)
+        ran, seconds, me, kids = proc.stdout.read().split()
+        import pyarrow.parquet as pq
+
+        rows = pq.ParquetFile(out).metadata.num_rows
+        size = out.stat().st_size
+    return {"cases": int(ran), "rows": rows, "seconds": float(seconds),
+            "tree_peak_mib": peak / 2**20, "parent_maxrss_mib": int(me) / 1024,
+            "worker_maxrss_mib": int(kids) / 1024, "parquet_mib": size / 2**20}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
+    args = ap.parse_args(argv)
+    import numpy
+
+    lines = ["# Batch benchmarks (benchmarks/bench_batch.py)", "",
+             f"Machine: {machine()}, numpy {numpy.__version__}.", ""]
+    vec = bench_vectorized(100_000 if args.quick else 1_000_000)
+    lines += ["## Vectorized closed form (target >= 1,000,000 stage evaluations/s)", "",
+              "| evaluation | cases | stage evaluations/s | wall [s] |", "|---|---:|---:|---:|"]
+    lines += [f"| {name} | {n:,} | {rate:,.0f} | {t:.4f} |" for name, n, rate, t in vec]
+    thr = bench_throughput(args.quick)
+    lines += ["", "## Batch throughput against worker processes", "",
+              "10,000-case sweep `problems/sweeps/rpv_envelope_10k.toml` (design only) and a "
+              "sweep of optimized designs; wall time includes starting the worker pool and "
+              "merging the table.", "",
+              "| batch | workers | cases | wall [s] | cases/s |", "|---|---:|---:|---:|---:|"]
+    lines += [f"| {name} | {w} | {n:,} | {t:.2f} | {r:,.0f} |" for name, w, n, t, r in thr]
+    mem = bench_memory(20_000 if args.quick else 100_000)
+    lines += ["", "## Memory of a large batch (target: 100,000 cases under 1 GiB)", "",
+              f"{mem['cases']:,} design cases (table rows written: {mem['rows']:,}), 2 workers, "
+              f"chunks of 1,000, in {mem['seconds']:.1f} s.", "",
+              f"- peak summed RSS of the process tree (psutil, 50 ms samples): "
+              f"**{mem['tree_peak_mib']:.0f} MiB**",
+              f"- ru_maxrss: parent {mem['parent_maxrss_mib']:.0f} MiB, largest worker "
+              f"{mem['worker_maxrss_mib']:.0f} MiB",
+              f"- Parquet table: {mem['parquet_mib']:.1f} MiB", ""]
+    text = "\n".join(lines)
+    out = HERE / "results" / "batch.md"
+    out.parent.mkdir(exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, out)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
