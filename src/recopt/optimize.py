@@ -324,26 +324,26 @@ def _constraint_list(s: _Structure, x, p, lib):
     """[(scaled expression <= 0, meta)] and the objective (scaled) of a structure.
 
     meta: key, name (as in Design.constraints), description, stage, kind, and
-    ``dgdl``: d(scaled g)/d(limit) (None if the constraint has no limit), used to turn
-    a multiplier into a cost.
+    ``limit``: the parameter that is the constraint's bound (None if it has none), used
+    to turn a multiplier into a cost.
     """
     idx, q0, seq = _expressions(s, x, p, lib)
     P = lambda name: p[_P[name]]  # noqa: E731
     n = s.n
     cons = []
 
-    def add(expr, key, name, desc, kind, stage=None, dgdl=None, limit_name=None):
+    def add(expr, key, name, desc, kind, stage=None, limit_name=None):
         cons.append((expr, {"key": key, "name": name, "description": desc, "kind": kind,
-                            "stage": stage, "dgdl": dgdl, "limit": limit_name}))
+                            "stage": stage, "limit": limit_name}))
 
     add((seq.q_disreef[-1] - P("qF")) / P("qF"), "final_q", "final_q",
-        "final dynamic pressure q_DRN", "pressure", None, -1.0 / P("qF"), "qF")
+        "final dynamic pressure q_DRN", "pressure", None, limit_name="qF")
     for k in range(n):
         if s.load_limited(k):
             continue  # load = DLL identically (Eq. 2/7/10) and q_T < q_start
         add((seq.load[k] - P("DLL")) / P("DLL"), f"design_limit_load_{k + 1}",
             "design_limit_load", f"opening load, stage {k + 1}", "force", k + 1,
-            -1.0 / P("DLL"), "DLL")
+            limit_name="DLL")
         add((seq.q_terminal[k] - seq.q_start[k]) / seq.q_start[k], f"terminal_q_{k + 1}",
             "terminal_q", f"terminal q below opening (and disreef) q, stage {k + 1}",
             "pressure", k + 1)
@@ -358,7 +358,8 @@ def _constraint_list(s: _Structure, x, p, lib):
         if s.dar and len(ks) > 1:
             add(P("DAR") - seq.drag_area[ks[0]] / seq.drag_area[ks[-1]],
                 f"min_drag_area_ratio_{m}", "min_drag_area_ratio",
-                f"drag area ratio DAR, parachute stage {m}", "dimensionless", m, 1.0, "DAR")
+                f"drag area ratio DAR, parachute stage {m}", "dimensionless", m,
+                limit_name="DAR")
     delays = _cutter_delays(s, seq)
     if s.objective == "cutter_time":
         tau = x[idx["tau"]]
@@ -369,14 +370,14 @@ def _constraint_list(s: _Structure, x, p, lib):
         for m, k, d in delays:
             add((d - P("Tc")) / P("Tc"), f"max_cutter_time_{m}", "max_cutter_time",
                 f"reefing cutter delay, stage {k + 1} (parachute stage {m})", "time", k + 1,
-                -1.0 / P("Tc"), "Tc")
+                limit_name="Tc")
     if s.tmax and s.objective != "time":
         add((seq.t[-1] - P("Tmax")) / P("Tmax"), "max_time", "max_time", "total time t_N",
-            "time", None, -1.0 / P("Tmax"), "Tmax")
+            "time", None, limit_name="Tmax")
     if s.zmax and s.objective != "altitude":
         add((seq.z[-1] - P("Zmax")) / P("Zmax"), "max_altitude", "max_altitude_loss",
             "altitude loss z_N (the tighter of max_altitude_loss and ALT_0 - ALT_F)",
-            "length", None, -1.0 / P("Zmax"), "Zmax")
+            "length", None, limit_name="Zmax")
     if s.objective == "altitude":
         f = seq.z[-1] / P("z_ref")
     elif s.objective == "time":
@@ -808,11 +809,8 @@ def _multipliers(s, raw, objective, value):
         if gval < -_ACTIVE_TOL:  # scaled constraint strictly inside its bound
             continue
         cost = None
-        dgdl = m["dgdl"]
-        if dgdl is not None:
-            dgdl = float(dgdl) if not callable(dgdl) else None
         if m["limit"] is not None:
-            # d(scaled g)/d(limit) evaluated numerically from the parameter values
+            # d(scaled g)/d(limit): g = (c - L)/L near the bound, or DAR - ratio
             lim = raw["vals"][m["limit"]]
             dg = 1.0 if m["limit"] == "DAR" else -1.0 / lim
             dfdl = lam * dg  # envelope theorem: d f*/d L = lam * dg/dL
