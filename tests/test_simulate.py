@@ -392,8 +392,8 @@ def test_drag_area_continuous_when_cutter_fires_mid_fill():
     d = _baseline("rpv_class1.toml")
     r = simulate(d, fill_constant=600.0)  # t_f longer than the stages: cutters fire mid-fill
     assert r.stages[0].fill_time > r.stages[0].dt
-    jumps = np.nonzero(np.diff(r.time) == 0.0)[0]  # stage boundaries appear twice
-    assert len(jumps) == d.operating_stages - 1
+    jumps = np.nonzero(np.diff(r.time) == 0.0)[0]  # segment boundaries appear twice
+    assert {s.t_end for s in r.stages[:-1]} <= set(r.time[jumps])
     np.testing.assert_allclose(r.drag_area[jumps], r.drag_area[jumps + 1], rtol=1e-12)
     assert r.drag_area[0] == pytest.approx(0.0)  # stage 1 grows from no canopy
 
