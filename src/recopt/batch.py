@@ -1076,7 +1076,14 @@ def _run_local(workers, cases, options, chunks, finished):
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    ctx = mp.get_context("forkserver" if sys.platform != "win32" else "spawn")
+    # forkserver: workers fork from a clean server process that imported recopt once
+    # (no fork of this process's threads); like spawn, a script that calls run_batch
+    # needs the `if __name__ == "__main__":` guard
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(["recopt.batch", "recopt.design", "numpy"])
+    else:  # pragma: no cover - Windows, macOS without forkserver
+        ctx = mp.get_context("spawn")
     pending = set()
     queue = iter(chunks)
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,

@@ -1,0 +1,98 @@
+"""Run every benchmark (benchmarks/bench_*.py) and write benchmarks/RESULTS.md.
+
+Usage: ``.venv/bin/python benchmarks/run_all.py [--quick] [--only NAME ...]``
+
+Each ``bench_*.py`` is run in its own process (``--quick`` is passed on when given) and
+writes its own ``benchmarks/results/*.md``; this script then writes ``RESULTS.md``:
+the machine (nproc, CPU model, memory, load average, Python, numpy, CasADi, SciPy
+versions), each benchmark's exit status and wall time, and every results file in
+full. Figures are measured in one run on one machine; none is a pass/fail test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+
+
+def _version(module):
+    try:
+        return __import__(module).__version__
+    except Exception:  # noqa: BLE001 - a missing library is reported, not fatal
+        return "not installed"
+
+
+def machine_lines() -> list:
+    """The machine, as Markdown list items."""
+    model = platform.processor() or "?"
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+        for line in out.splitlines():
+            if line.startswith("Model name"):
+                model = line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    return [
+        f"- nproc: {os.cpu_count()}",
+        f"- CPU: {model}",
+        f"- memory: {mem:.1f} GiB",
+        f"- load average at start (1, 5, 15 min): {load}",
+        f"- OS: {platform.platform()}",
+        f"- Python {platform.python_version()}, numpy {_version('numpy')}, casadi "
+        f"{_version('casadi')}, scipy {_version('scipy')}, pandas {_version('pandas')}, "
+        f"pyarrow {_version('pyarrow')}, dask {_version('dask')}",
+    ]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="pass --quick to every benchmark")
+    ap.add_argument("--only", nargs="+", metavar="NAME", default=None,
+                    help="run only these (e.g. batch optimize); RESULTS.md still lists "
+                         "every results file present")
+    args = ap.parse_args(argv)
+    scripts = sorted(HERE.glob("bench_*.py"))
+    if args.only:
+        scripts = [s for s in scripts if s.stem.removeprefix("bench_") in args.only]
+    header = machine_lines()
+    runs = []
+    for script in scripts:
+        cmd = [sys.executable, str(script)] + (["--quick"] if args.quick else [])
+        print(f"== {script.name}", flush=True)
+        t = time.perf_counter()
+        proc = subprocess.run(cmd, cwd=HERE.parent)
+        runs.append((script.name, proc.returncode, time.perf_counter() - t))
+    lines = ["# recopt benchmarks", "",
+             f"Written by `benchmarks/run_all.py{' --quick' if args.quick else ''}` on "
+             f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC. Every "
+             "figure was measured in this run on this machine; ratios are taken within one "
+             "run. Other processes may share the machine: see the load average.", "",
+             "## Machine", "", *header, "", "## Benchmarks run", "",
+             "| script | exit | wall [s] |", "|---|---:|---:|"]
+    lines += [f"| {name} | {rc} | {sec:.1f} |" for name, rc, sec in runs]
+    for res in sorted(RESULTS.glob("*.md")):
+        text = res.read_text().strip()
+        # demote the file's headings one level under its own section
+        text = "\n".join("#" + ln if ln.startswith("#") else ln for ln in text.splitlines())
+        lines += ["", f"## {res.stem} (benchmarks/results/{res.name})", "", text]
+    out = HERE / "RESULTS.md"
+    tmp = out.with_suffix(".tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    os.replace(tmp, out)
+    print(f"wrote {out}")
+    return 0 if all(rc == 0 for _, rc, _ in runs) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
