@@ -86,8 +86,9 @@ def trajectory_figure(results, units: str = "report", title: str | None = None):
     axes[2].axhline(conv(dll, "force"), color="0.4", ls="--", lw=0.9)
     axes[2].annotate(f"DLL = {float(conv(dll, 'force')):,.0f} {label('force', units)} "
                      f"(closed form assumes X_S q CDS reaches it)",
-                     xy=(0.99, conv(dll, "force")), xycoords=("axes fraction", "data"),
-                     ha="right", va="bottom", fontsize=8, color="0.3")
+                     xy=(0.5, conv(dll, "force")), xycoords=("axes fraction", "data"),
+                     xytext=(0, -3), textcoords="offset points",
+                     ha="center", va="top", fontsize=8, color="0.3")
     if problem.final_altitude is not None:
         axes[1].axhline(conv(problem.final_altitude, "length"), color="0.4", ls="--", lw=0.9)
         axes[1].annotate(f"ALT_F = {float(conv(problem.final_altitude, 'length')):,.0f} "
@@ -102,7 +103,10 @@ def trajectory_figure(results, units: str = "report", title: str | None = None):
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[1].legend(loc="upper right", fontsize=8)
-    axes[2].legend(loc="upper right", fontsize=8, bbox_to_anchor=(1.0, 0.93))
+    axes[2].legend(loc="lower left", fontsize=8)
+    top = max(float(conv(dll, "force")),
+              max(float(conv(st.assumed_load, "force")) for r in results for st in r.stages))
+    axes[2].set_ylim(0.0, 1.08 * top)
     d = first.design
     fig.suptitle(title or (f"{problem.name}: {d.operating_stages} stages, "
                            f"q0 = {float(conv(d.q0, 'pressure')):.4g} {label('pressure', units)}, "
