@@ -386,6 +386,11 @@ def test_cli_optimal_design():
                                                           rel=RTOL)
     bad = _cli(str(problem_path("rpv_class1.toml")), "--design", "optimal", "--objective", "fun")
     assert bad.returncode == 2 and "objective" in bad.stderr
+    # a failed optimisation is never simulated as if it had succeeded: exit 1, the diagnosis
+    # (100 ft is below the ideal N -> infinity altitude loss z_min = 3,552 ft, Sec. IV.B)
+    failed = _cli(str(problem_path("rpv_class1.toml")), "--design", "optimal", "--objective",
+                  "altitude", "--set", "limits.max_altitude_loss=100")
+    assert failed.returncode == 1 and "nothing simulated" in failed.stdout
 
 
 def test_drag_area_continuous_when_cutter_fires_mid_fill():
