@@ -22,6 +22,16 @@ Decision variables (all dimensionless, well scaled):
   takes the load-limited drag area (Eq. 2/7/10, Appendix) and its load equals DLL;
 * with ``"q0"`` free (always for the objective ``"q0"``): y = ln(q0 / q_ref).
 
+The existing final canopy (``final_drag_area``, "if possible" in Sec. IV.A) is by
+default the last stage whenever the problem has one; its drag area is then fixed, its
+opening load q_DR(N-1) (X_S (C_D S)_N + (C_D S)_M/S) <= DLL becomes a constraint, and
+the reefed stages stay load-limited (or free with ``"drag_area"``). For the envelope
+question (objective ``"q0"``) the free variables that make sense are alpha and q0:
+freeing the reefed drag areas cannot raise q0 (a drag area below the load limit only
+slows the decay) and the RPV answer is the same to the printed digits;
+``final_canopy=False`` answers the question without the canopy (the last stage then
+takes the load-limited area too), and ``recopt optimize --objective q0`` prints both.
+
 All physics comes from :mod:`recopt.staging`; the optimum is re-evaluated with
 :func:`recopt.design.evaluate` (floats, every constraint) before it can be reported as
 a success.
@@ -29,6 +39,7 @@ a success.
 
 from __future__ import annotations
 
+import copy
 import math
 import time as _time
 from dataclasses import dataclass, field
@@ -78,11 +89,13 @@ _P_NAMES = ("W", "DLL", "payload", "rho", "g", "qF", "q0", "canopy", "Tc", "Tmax
 _P = {name: i for i, name in enumerate(_P_NAMES)}
 
 _CACHE: dict = {}
+_BASELINES: dict = {}  # (problem, N, canopy, assignment, q0 free) -> Design
 
 
 def clear_cache() -> None:
-    """Drop every cached solver (the next solve of each structure rebuilds it)."""
+    """Drop every cached solver and baseline (the next solve rebuilds them)."""
     _CACHE.clear()
+    _BASELINES.clear()
 
 
 def solver_cache_size() -> int:
@@ -450,6 +463,10 @@ def _equal_alpha_to(problem: Problem, q0: float, xs, q_target: float) -> float:
 
     if q0 <= q_target:
         return 0.0
+    if p.payload_drag_area == 0.0 and all(x == xs[0] for x in xs):
+        # Eq. (19) solved for alpha, exact without payload drag
+        a = float(staging.equal_alpha(q0, q_target, n, p.weight, xs[0], p.design_limit_load))
+        return min(max(a, 0.0), ALPHA_MAX)
     if final(ALPHA_MAX) > q_target:
         return ALPHA_MAX
     lo, hi = 0.0, ALPHA_MAX
@@ -459,7 +476,7 @@ def _equal_alpha_to(problem: Problem, q0: float, xs, q_target: float) -> float:
             lo = mid
         else:
             hi = mid
-        if hi - lo < 1e-15:
+        if hi - lo < 1e-13:
             break
     return 0.5 * (lo + hi)
 
@@ -583,15 +600,31 @@ def baseline_design(problem: Problem, stages: int, objective: str = "altitude",
     -------
     Design
         With q0 fixed: the equal-alpha design at the problem's q0 (Eq. 19; Sec. IV).
-        With q0 free: the same family at the largest q0 [psf] for which it meets every
-        constraint, found by bisection on ln q0 between q_F and 64 q0 (the report's
-        hand iteration of Sec. IV.A, done exactly).
+        With q0 free and no canopy: the same family at the largest q0 [psf] for which it
+        meets every constraint, found by bisection on ln q0 between q_F and 64 q0. With
+        q0 free and the canopy: the report's Sec. IV.A procedure (one reefed alpha, q0
+        from Eq. 16, alpha_N from Eqs. 12/18) at the largest reefed alpha that meets
+        every constraint (bisection): the report's hand iteration, done exactly.
     """
     import numpy as np
 
+    free_q0 = bool(free_q0 or objective == "q0")
+    key = (problem, stages, canopy, None if stages_per_parachute is None
+           else tuple(stages_per_parachute), free_q0)
+    try:
+        hit = _BASELINES.get(key)
+    except TypeError:  # an unhashable problem: no cache
+        key, hit = None, None
+    if hit is not None:
+        return copy.deepcopy(hit)
     with np.errstate(invalid="ignore", divide="ignore"):  # an impossible baseline is NaN
-        return _baseline_design(problem, stages, objective, canopy, stages_per_parachute,
-                                free_q0)
+        d = _baseline_design(problem, stages, objective, canopy, stages_per_parachute,
+                             free_q0)
+    if key is not None:
+        if len(_BASELINES) > 512:
+            _BASELINES.clear()
+        _BASELINES[key] = copy.deepcopy(d)
+    return d
 
 
 def _baseline_design(problem, stages, objective, canopy, stages_per_parachute, free_q0):
