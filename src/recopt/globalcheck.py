@@ -186,7 +186,6 @@ def _relax(values, column, width):
     points = len(values)
     best = np.full(points, np.inf)
     arg = np.zeros(points, dtype=np.int64)
-    reach = np.isfinite(values)
     for k in range(min(width, points)):
         c = column(k)
         if not np.isfinite(c).any():
@@ -197,8 +196,6 @@ def _relax(values, column, width):
         if better.any():
             tgt[better] = cand[better]
             arg[k:][better] = k
-    best[~np.isfinite(best)] = np.inf
-    del reach
     return best, arg
 
 
@@ -459,8 +456,6 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         candidates = [list(stages_per_parachute)]
         if sum(candidates[0]) != n:
             raise ValueError(f"stages_per_parachute {candidates[0]} does not add up to N = {n}")
-    if dar is None:
-        candidates = [c for c in candidates] or [None]
     use_blocks = dar is not None and any(c is not None and max(c) > 1 for c in candidates)
     if use_blocks and len(set(xs_list)) > 1:
         return _fail("DAR blocks with per-stage shock factors: not supported by the DP",
