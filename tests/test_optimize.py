@@ -177,6 +177,33 @@ def test_random_problems_optimum_beats_baseline(case, objective):
         _assert_reevaluated(problem, r)
 
 
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_problems(), st.sampled_from(["altitude", "time", "q0", "cutter_time"]),
+       st.floats(0.7, 1.5), st.floats(0.7, 1.5), st.sampled_from([None, 0.2, 0.5]))
+def test_random_problems_with_limits(case, objective, f_time, f_alt, dar):
+    # limits drawn around the equal-alpha design's own t_N and z_N (Eqs. 59, 61), so
+    # that some problems are feasible and some are not; a DAR limit with one parachute
+    # stage per two operating stages at most
+    from recopt.design import design as report_design
+    from recopt.design import minimum_operating_stages
+
+    problem, extra = case
+    _, n_min, _ = minimum_operating_stages(problem)
+    n = max(n_min + extra, 2)
+    base = report_design(problem, stages=n)
+    problem = problem.with_values(max_time=f_time * base.total_time,
+                                  max_altitude_loss=f_alt * base.altitude_loss,
+                                  min_drag_area_ratio=dar)
+    r = optimize(problem, objective, stages=n, check=False, diagnose=False)
+    if r.baseline.feasible:
+        assert r.success, r.message
+        assert _no_better_than_baseline(r), (r.value, r.baseline_value)
+    if r.success:
+        _assert_reevaluated(problem, r)
+    else:
+        assert r.status in ("infeasible", "not_converged", "solver_error")
+
+
 # ---------------------------------------------------------------------------
 # the global check: DP agrees with IPOPT on the low-g problem, N = 4 .. 10
 # ---------------------------------------------------------------------------

@@ -59,8 +59,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--final-canopy", choices=("auto", "yes", "no"), default="auto",
                    help="last stage = the existing final canopy final_drag_area [ft^2]: "
                         "auto (if the problem has one), yes, no (load-limited last stage)")
-    p.add_argument("--solver", choices=("ipopt", "fatrop"), default="ipopt",
-                   help="NLP solver (default IPOPT with MUMPS)")
+    p.add_argument("--solver", choices=("ipopt",), default="ipopt",
+                   help="NLP solver: IPOPT with MUMPS (FATROP needs an optimal-control "
+                        "structure that this NLP does not have)")
     p.add_argument("--no-check", action="store_true",
                    help="skip the global check (certified is then null)")
     p.set_defaults(func=run)

@@ -422,9 +422,6 @@ def _build(s: _Structure):
                 "ipopt.tol": 1e-8, "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_iter": 0,
                 "ipopt.max_iter": 200,
                 "ipopt.linear_solver": "mumps"}
-    elif s.solver == "fatrop":
-        base = {"print_time": False, "structure_detection": "auto", "fatrop.print_level": 0,
-                "fatrop.tol": 1e-10, "debug": False}
     else:
         base = {"print_time": False}
     base.update(opts)
@@ -976,8 +973,12 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
         ``max_operating_stages``, else the fewest that reach q_F (Eq. 20).
     weights : (float, float), optional
         (w_t, w_z) of the weighted objective; default (1, 1).
-    solver : {"ipopt", "fatrop"}, optional
-        NLP solver (default IPOPT with MUMPS).
+    solver : {"ipopt"}, optional
+        NLP solver: IPOPT with MUMPS (the default and only choice). FATROP was tried: it
+        needs an optimal-control structure (stage-wise states with equality dynamics),
+        which this single-shooting NLP (and its DAR constraint coupling the first and
+        last stage of a parachute stage) does not have; its structure detection rejects
+        it.
     final_canopy : bool, optional
         Fix the last stage's drag area to ``final_drag_area`` [ft^2] (its opening load is
         then a constraint); default: True when the problem has ``final_drag_area``.
@@ -1012,6 +1013,9 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     d(objective*)/d(limit) = lam * d g/d(limit), in objective units per limit unit.
     """
     free, weights = _check_args(problem, objective, free, weights)
+    if solver not in (None, "ipopt"):
+        raise ProblemError("solver", solver, "ipopt (FATROP needs an optimal-control "
+                           "structure this NLP does not have)")
     p = problem
     n = int(stages) if stages is not None else _default_stages(p, objective)
     if n < 1:
