@@ -13,7 +13,8 @@ machine (printed with it); nothing here is a pass/fail test.
    array fast path, and of a batch of optimized designs (objective altitude, alphas).
 3. Peak memory of a 100,000-case design batch run as a subprocess (``recopt batch``,
    2 workers): the peak of the summed RSS of the process tree, sampled with psutil
-   every 50 ms, and ru_maxrss of the parent and of its largest worker.
+   every 50 ms, the parent's ru_maxrss and the largest single child process (the
+   forkserver workers are grandchildren, which RUSAGE_CHILDREN does not see).
 """
 
 from __future__ import annotations
@@ -131,38 +132,38 @@ print(s.ran, s.seconds, me, kids)
 def bench_memory(cases: int) -> dict:
     import psutil
 
-    side = round(cases ** (1 / 3))
     n_w, n_a = 40, 50
     n_q = cases // (n_w * n_a)
-    text = SWEEP_10K.read_text().replace("../rpv_class1.toml",
-                                         str(ROOT / "problems" / "rpv_class1.toml"))
-    text = text.replace("num = 16 }", f"num = {n_w} }}").replace(
-        "num = 25 }   # ft", f"num = {n_a} }}   # ft").replace(
-        "num = 25 }  # psf", f"num = {n_q} }}  # psf")
-    del side
+    text = (f'[base]\nfile = "{ROOT / "problems" / "rpv_class1.toml"}"\n'
+            'drop = ["design", "parachute.final_drag_area"]\n'
+            '[base.atmosphere]\ndensity = "mean"\n[sweep]\n'
+            f'"deployment.weight" = {{ start = 4500.0, stop = 6000.0, num = {n_w} }}\n'
+            f'"deployment.altitude" = {{ start = 5000.0, stop = 25000.0, num = {n_a} }}\n'
+            f'"deployment.dynamic_pressure" = {{ start = 100.0, stop = 748.0, num = {n_q} }}\n')
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "big.toml"
         path.write_text(text)
         out = Path(tmp) / "big.parquet"
         proc = subprocess.Popen([sys.executable, "-c", _MEMORY_SCRIPT, str(path), str(out)],
                                 stdout=subprocess.PIPE, text=True)
-        peak = 0
+        peak = single = 0
         ps = psutil.Process(proc.pid)
         while proc.poll() is None:
             try:
                 tree = [ps] + ps.children(recursive=True)
-                peak = max(peak, sum(p.memory_info().rss for p in tree if p.is_running()))
+                rss = [p.memory_info().rss for p in tree if p.is_running()]
+                peak, single = max(peak, sum(rss)), max([single] + rss[1:])
             except psutil.Error:
                 pass
             time.sleep(0.05)
-        ran, seconds, me, kids = proc.stdout.read().split()
+        ran, seconds, me, _ = proc.stdout.read().split()
         import pyarrow.parquet as pq
 
         rows = pq.ParquetFile(out).metadata.num_rows
         size = out.stat().st_size
     return {"cases": int(ran), "rows": rows, "seconds": float(seconds),
             "tree_peak_mib": peak / 2**20, "parent_maxrss_mib": int(me) / 1024,
-            "worker_maxrss_mib": int(kids) / 1024, "parquet_mib": size / 2**20}
+            "worker_peak_mib": single / 2**20, "parquet_mib": size / 2**20}
 
 
 def main(argv=None) -> int:
@@ -190,8 +191,8 @@ def main(argv=None) -> int:
               f"chunks of 1,000, in {mem['seconds']:.1f} s.", "",
               f"- peak summed RSS of the process tree (psutil, 50 ms samples): "
               f"**{mem['tree_peak_mib']:.0f} MiB**",
-              f"- ru_maxrss: parent {mem['parent_maxrss_mib']:.0f} MiB, largest worker "
-              f"{mem['worker_maxrss_mib']:.0f} MiB",
+              f"- parent ru_maxrss {mem['parent_maxrss_mib']:.0f} MiB; largest single "
+              f"child process (psutil) {mem['worker_peak_mib']:.0f} MiB",
               f"- Parquet table: {mem['parquet_mib']:.1f} MiB", ""]
     text = "\n".join(lines)
     out = HERE / "results" / "batch.md"

@@ -12,6 +12,7 @@ Writes benchmarks/results/simulate.md.
 from __future__ import annotations
 
 import datetime
+import os
 import platform
 import statistics
 import subprocess
@@ -41,7 +42,9 @@ def machine() -> str:
         pass
     import scipy
 
-    return (f"nproc = {nproc}; CPU: {model or platform.processor()}; Python "
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    return (f"nproc = {nproc}; CPU: {model or platform.processor()}; load average {load} at "
+            f"the start (other jobs share the machine: medians and best rounds both shown); Python "
             f"{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
 
 
@@ -86,7 +89,7 @@ def main() -> None:
         ("25 deg dive, constant density", {"dive_angle": 25.0}),
         ("vertical, filling n = 8, j = 2", {"fill_constant": 8.0, "fill_exponent": 2.0}),
     ]
-    target_ms = None
+    target_ms, per_ms = None, {}
     for label, kw in cases:
         med, best = per_call(lambda kw=kw: simulate(d, **kw))
         r = simulate(d, **kw)
@@ -96,6 +99,8 @@ def main() -> None:
                      f"{err:.1e}{'' if comparable else ' (not comparable: physics differs)'} |")
         if not kw:
             target_ms = med * 1e3
+        if set(kw) <= {"atmosphere"}:
+            per_ms[kw.get("atmosphere", "constant")] = med * 1e3
     lines += ["", f"Target case: {target_ms:.2f} ms per simulation "
               f"({'meets' if target_ms <= 5.0 else 'misses'} the 5 ms target on this machine).",
               ""]
@@ -104,7 +109,8 @@ def main() -> None:
               "reefed stage, secant on the last step for q_F)", "",
               "Random six-stage designs of the low-g problem (q0 in [0.5, 1] x 748 psf, alphas "
               "in [0.2, 0.9], load-limited drag areas), vertical, step drag, cutter times.", "",
-              "| cases | atmosphere | total [s] | us per case | speed-up over `simulate` | "
+              "| cases | atmosphere | total [s] | us per case | speed-up over `simulate` (same "
+              "atmosphere, vertical, step) | "
               "max rel. difference from the closed form (t, q, z of every stage) |",
               "|---|---|---|---|---|---|"]
     rng = np.random.default_rng(1)
@@ -133,7 +139,7 @@ def main() -> None:
                           for i in range(20))
                 err_s = f"{err:.1e} (final z vs `simulate`, 20 cases)"
             lines.append(f"| {cases_n:,} | {atm} | {el:.3f} | {el / cases_n * 1e6:.1f} | "
-                         f"{target_ms / 1e3 / (el / cases_n):.0f}x | {err_s} |")
+                         f"{per_ms[atm] / 1e3 / (el / cases_n):.0f}x | {err_s} |")
     lines += ["", "Ratios are within this one run. `simulate_batch` is a fixed-step explicit "
               "method on the vertical equations only (no dive angle, no filling time); "
               "`simulate` is the general, adaptive, stiff-capable path.", ""]
