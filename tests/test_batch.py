@@ -218,9 +218,11 @@ def test_vectorized_fast_path_equals_the_per_case_procedure():
             if key in TIMING_COLUMNS:
                 continue
             if isinstance(b[key], float):
-                assert a[key] == pytest.approx(b[key], rel=1e-12, abs=1e-12), (key, b["case"])
+                assert a[key] == pytest.approx(b[key], rel=1e-12, abs=1e-12, nan_ok=True), \
+                    (key, b["case"])
             elif key in ("design_alphas", "design_drag_areas"):
-                np.testing.assert_allclose(json.loads(a[key]), json.loads(b[key]), rtol=1e-12)
+                np.testing.assert_allclose(json.loads(a[key]), json.loads(b[key]), rtol=1e-12,
+                                           equal_nan=True)
             elif key != "reason":
                 assert a[key] == b[key], (key, b["case"])
     assert {r["status"] for r in fast} == {"feasible", "infeasible"}

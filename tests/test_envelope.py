@@ -127,3 +127,38 @@ def test_cli_envelope_bad_over_exits_2(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "recopt", "envelope", str(RPV), "--over",
                            "altitude=1:2"], capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2 and "--over" in proc.stderr
+
+
+def test_batch_plot_reads_the_envelope_off_the_sweep_table(tmp_path):
+    from recopt.envelope import envelope_from_table
+
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f"""
+[base]
+file = "{RPV}"
+drop = ["design", "parachute.final_drag_area"]
+[base.atmosphere]
+density = "mean"
+[base.design]
+operating_stages = 3
+[sweep]
+"deployment.weight" = [4500.0, 6000.0]
+"deployment.altitude" = [10000.0, 20000.0]
+"deployment.dynamic_pressure" = {{ start = 100.0, stop = 500.0, num = 9 }}
+""")
+    out, png = tmp_path / "s.csv", tmp_path / "s.png"
+    proc = subprocess.run([sys.executable, "-m", "recopt", "batch", str(sweep), "--out",
+                           str(out), "--plot", str(png), "--workers", "0", "--no-progress"],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "cases/s" in proc.stdout and png.exists()
+    res = envelope_from_table(out)
+    assert len(res.rows) == 4
+    for row in res.rows:
+        # the grid's largest feasible q0 (step 50 psf) lies within one step below the
+        # exact equal-alpha edge with N = 3 found by bisection at the same point
+        p = load_problem(RPV, [("atmosphere", "density", "mean"),
+                               ("deployment", "altitude", row["deployment.altitude"]),
+                               ("deployment", "weight", row["deployment.weight"])])
+        exact = largest_q0_equal_alpha(p, stages=3)["q0"]
+        assert exact - 50.0 < row["equal_alpha_q0"] <= exact, (row, exact)

@@ -571,13 +571,18 @@ def _problem_row(p) -> dict:
     return {col: getattr(p, attr) for col, (attr, _) in _PROBLEM_COLUMNS.items()}
 
 
-def run_case(cases, case_id: int, options: BatchOptions = BatchOptions()) -> dict:
-    """Run one case; never raises (a failure is a row with status and reason)."""
+def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
+             problem=None) -> dict:
+    """Run one case; never raises (a failure is a row with status and reason).
+
+    ``problem``: the case's Problem if already built (else built from the case's data).
+    """
     t0 = time.perf_counter()
     row = _inputs(cases, case_id)
     try:
-        problem = problem_from_dict(cases.problem_data(case_id),
-                                    source=cases.case_label(case_id))
+        if problem is None:
+            problem = problem_from_dict(cases.problem_data(case_id),
+                                        source=cases.case_label(case_id))
     except ProblemError as exc:
         row.update(status="bad_input", reason=str(exc), seconds=time.perf_counter() - t0)
         return row
@@ -588,10 +593,12 @@ def run_case(cases, case_id: int, options: BatchOptions = BatchOptions()) -> dic
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             _run_steps(problem, options, row)
-        if caught:
-            row["warnings"] = "; ".join(dict.fromkeys(str(w.message) for w in caught
-                                                      if not issubclass(w.category,
-                                                                        RuntimeWarning)))
+        # numpy's RuntimeWarnings (NaN of an impossible stage) are not news: the
+        # constraints already say it; the others (e.g. the simulator's) go in a column
+        texts = list(dict.fromkeys(str(w.message) for w in caught
+                                   if not issubclass(w.category, RuntimeWarning)))
+        if texts:
+            row["warnings"] = "; ".join(texts)
     except ProblemError as exc:
         row.update(status="bad_input", reason=str(exc))
     except Exception as exc:  # noqa: BLE001 - a failed case is a row, never a stopped batch
@@ -716,8 +723,8 @@ def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize
         for row, _ in fast:
             row["seconds"] += share
         for i in fallback:  # cases the array path cannot represent: one by one
-            row = fast[i][0]
-            rows[rows.index(row)] = run_case(cases, row["case_id"], options)
+            row, problem = fast[i]
+            rows[rows.index(row)] = run_case(cases, row["case_id"], options, problem)
     return rows
 
 
@@ -832,12 +839,9 @@ def _vector_fill(problems, rows, options) -> list:
              "load_limited_drag_area", "dt", "t", "dz", "z")
     for idx, seq in res["groups"]:
         table = {nm: np.array(getattr(seq, nm), float).T.tolist() for nm in names}
-        finite = np.all(np.isfinite(np.array(seq.t)), axis=0) & np.isfinite(np.array(seq.z)[-1])
-        finite &= np.array(seq.alpha)[0] < 1.0
+        # alpha >= 1 (N below Eq. 20's) gives NaN stage values here exactly as in
+        # design(); the constraints then fail the same way (NaN never meets a bound)
         for j, i in enumerate(idx.tolist()):
-            if not finite[j]:
-                fallback.append(i)
-                continue
             p = problems[i]
             s = StageSequence(**{nm: table[nm][j] for nm in names})
             chute = assign_parachute_stages(s.drag_area, p.min_drag_area_ratio, None,

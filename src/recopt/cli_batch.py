@@ -62,6 +62,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted batch (same cases, options and outputs): "
                         "finished case ids are skipped")
+    p.add_argument("--plot", metavar="FILE.png", default=None,
+                   help="for a sweep varying deployment.altitude and "
+                        "deployment.dynamic_pressure (and optionally deployment.weight): plot "
+                        "the largest feasible q0 of the grid against altitude, one curve per "
+                        "weight (the envelope read off the table)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run_batch)
@@ -123,10 +128,20 @@ def run_batch(args) -> int:
     options = BatchOptions(optimize=optimize, free=tuple(free) if free else None,
                            simulate=bool(args.simulate or run.get("simulate", False)),
                            stages=stages, certify=args.certify)
+    if args.plot:
+        keys = set(getattr(cases, "keys", []))
+        if not {"deployment.altitude", "deployment.dynamic_pressure"} <= keys:
+            raise ProblemError("--plot", args.plot, "needs a sweep that varies "
+                               "deployment.altitude and deployment.dynamic_pressure")
     summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
                    workers=args.workers, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
                    scheduler=args.scheduler, resume=args.resume,
                    progress=not args.no_progress)
+    if args.plot:
+        from recopt.envelope import envelope_from_table, plot_envelope
+
+        summary.outputs.append(plot_envelope(envelope_from_table(summary.outputs[0]),
+                                             args.plot))
     if args.json:
         emit(json.dumps(summary.to_dict(), indent=2))
     else:
@@ -140,7 +155,7 @@ def run_batch(args) -> int:
         lines.append(f"{summary.ran - summary.failed - summary.infeasible} feasible, "
                      f"{summary.infeasible} infeasible, {summary.failed} failed "
                      "(see the status and reason columns)")
-        lines.append("table: " + ", ".join(summary.outputs))
+        lines.append("written: " + ", ".join(summary.outputs))
         emit("\n".join(lines))
     return EXIT_OK
 

@@ -27,11 +27,12 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from recopt.problem import ProblemError, apply_overrides, problem_from_dict
 
 __all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over", "OVER_KEYS",
-           "DENSITY_MODELS", "plot_envelope"]
+           "DENSITY_MODELS", "plot_envelope", "envelope_from_table"]
 
 #: short names of --over -> problem key
 OVER_KEYS = {"altitude": ("deployment", "altitude"), "weight": ("deployment", "weight")}
@@ -84,10 +85,12 @@ def _feasible_at(problem, q0, n):
     return d.feasible, d, ""
 
 
-def largest_q0_equal_alpha(problem, max_stages=None, samples=24, rtol=1e-7) -> dict:
+def largest_q0_equal_alpha(problem, max_stages=None, samples=24, rtol=1e-7,
+                           stages=None) -> dict:
     """Largest q0 [psf] whose equal-alpha design meets every constraint.
 
-    For each N (1 .. ``max_stages``, default ``max_operating_stages`` or 10) q0 is
+    For each N (1 .. ``max_stages``, default ``max_operating_stages`` or 10; only
+    ``stages`` if given) q0 is
     scanned on ``samples`` log-spaced points from just above q_F to the q0 at which the
     equal alpha of Eq. (19) reaches 1 (q_F / r^N with r = W_T X_S / DLL, Eq. 20; the
     Appendix iteration with payload drag), then the edge after the last feasible sample
@@ -101,7 +104,7 @@ def largest_q0_equal_alpha(problem, max_stages=None, samples=24, rtol=1e-7) -> d
     best = {"q0": float("nan"), "N": None, "design": None, "binding": "",
             "reason": "no equal-alpha design meets every constraint"}
     lo = problem.final_q * (1.0 + 1e-9)
-    for n in range(1, top + 1):
+    for n in ([stages] if stages else range(1, top + 1)):
         hi = _alpha_one_q0(base, n)
         if not hi > lo:
             continue
@@ -200,6 +203,8 @@ class EnvelopeResult:
     density: str = "standard"
     notes: list = field(default_factory=list)
     optimal: bool = True
+    title: str = ""  #: plot title (default: "Deployment envelope: <problem>")
+    equal_label: str = "equal alpha (report's procedure)"  #: legend of the first curve
 
     def to_dict(self) -> dict:
         """JSON-ready dict (report units: psf, ft, lbf, slug/ft^3)."""
@@ -297,8 +302,11 @@ def _label(key):
     return f"{names.get(key, key)}" + (f" [{unit}]" if unit else "")
 
 
-def plot_envelope(result: EnvelopeResult, path) -> str:
-    """Plot q0 against the first key (one curve per value of the second), atomically."""
+def plot_envelope(result: EnvelopeResult, path, max_curves=6) -> str:
+    """Plot q0 against the first key (one curve per value of the second), atomically.
+
+    With more than ``max_curves`` values of the second key, evenly spaced ones are drawn.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -309,7 +317,12 @@ def plot_envelope(result: EnvelopeResult, path) -> str:
     groups = {}
     for r in result.rows:
         groups.setdefault(r.get(group_key) if group_key else None, []).append(r)
-    fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=120)
+    if len(groups) > max_curves:  # a readable plot: evenly spaced values of the second key
+        keys = sorted(groups)
+        pick = sorted({keys[round(i * (len(keys) - 1) / (max_curves - 1))]
+                       for i in range(max_curves)})
+        groups = {k: groups[k] for k in pick}
+    fig, ax = plt.subplots(figsize=(8.0, 5.5), dpi=120)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, (g, rows) in enumerate(groups.items()):
         color = colors[i % len(colors)]
@@ -318,18 +331,58 @@ def plot_envelope(result: EnvelopeResult, path) -> str:
             f" {_UNITS[group_key]}" if group_key in _UNITS else "")
         xs = [r[x_key] for r in rows]
         ax.plot(xs, [r["equal_alpha_q0"] for r in rows], "--o", color=color, ms=3,
-                label=f"equal alpha (report's procedure){suffix}")
+                label=f"{result.equal_label}{suffix}")
         if result.optimal:
             ax.plot(xs, [r["optimal_q0"] for r in rows], "-s", color=color, ms=3,
                     label=f"optimal alphas (recopt optimize){suffix}")
     ax.set_ylabel("largest deployment dynamic pressure q0 [psf]")
     ax.set_xlabel(_label(x_key))
-    ax.set_title(f"Deployment envelope: {result.problem}")
+    ax.set_title(result.title or f"Deployment envelope: {result.problem}", fontsize=10)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     tmp = f"{path}.tmp{os.getpid()}.png"
     fig.savefig(tmp, format="png")
     plt.close(fig)
     os.replace(tmp, path)
     return str(path)
+
+
+def envelope_from_table(path, x_key="deployment.altitude", q_key="deployment.dynamic_pressure",
+                        group_key="deployment.weight") -> EnvelopeResult:
+    """The envelope read off a batch table: the largest feasible q0 of the sweep grid.
+
+    For every value of ``x_key`` (and of ``group_key`` when the sweep varies it), the
+    largest swept ``q_key`` [psf] whose case is feasible (status "feasible"); NaN where
+    none is. Its resolution is the grid's: use :func:`envelope` for the exact edge.
+    """
+    import pyarrow.parquet as pq
+
+    cols = [c for c in (x_key, q_key, group_key, "status") if c]
+    if str(path).endswith(".parquet"):
+        names = pq.ParquetFile(path).schema_arrow.names
+        df = pq.read_table(path, columns=[c for c in cols if c in names]).to_pandas()
+    else:
+        import pandas as pd
+
+        head = pd.read_csv(path, nrows=0).columns
+        df = pd.read_csv(path, usecols=[c for c in cols if c in head])
+    missing = [c for c in (x_key, q_key) if c not in df]
+    if missing:
+        raise ProblemError("--plot", str(path), f"the sweep must vary {' and '.join(missing)} "
+                           "to plot an envelope from its table")
+    groups = [group_key] if group_key in df else []
+    feasible = df[df.status == "feasible"]
+    best = feasible.groupby([x_key] + groups)[q_key].max()
+    qs = sorted(df[q_key].unique())
+    step = (qs[-1] - qs[0]) / (len(qs) - 1) if len(qs) > 1 else float("nan")
+    res = EnvelopeResult(problem=str(path), keys=[x_key] + groups, optimal=False,
+                         title=f"Largest feasible q0 on the sweep grid ({Path(path).name}, "
+                               f"q0 step {step:.3g} psf)",
+                         equal_label="equal alpha")
+    for key, _ in df.groupby([x_key] + groups):
+        key = key if isinstance(key, tuple) else (key,)
+        row = dict(zip([x_key] + groups, (float(k) for k in key)))
+        row["equal_alpha_q0"] = float(best.get(key if groups else key[0], float("nan")))
+        res.rows.append(row)
+    return res
