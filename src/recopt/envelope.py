@@ -295,6 +295,10 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
     return result
 
 
+def _num(v):
+    return f"{v:,.0f}" if abs(v) >= 100 else f"{v:g}"
+
+
 def _label(key):
     unit = _UNITS.get(key)
     names = {"deployment.altitude": "deployment altitude ALT_0",
@@ -327,7 +331,7 @@ def plot_envelope(result: EnvelopeResult, path, max_curves=6) -> str:
     for i, (g, rows) in enumerate(groups.items()):
         color = colors[i % len(colors)]
         rows = sorted(rows, key=lambda r: r[x_key])
-        suffix = "" if g is None else f", {_label(group_key).split(' [')[0]} = {g:g}" + (
+        suffix = "" if g is None else f", {_label(group_key).split(' [')[0]} = {_num(g)}" + (
             f" {_UNITS[group_key]}" if group_key in _UNITS else "")
         xs = [r[x_key] for r in rows]
         ax.plot(xs, [r["equal_alpha_q0"] for r in rows], "--o", color=color, ms=3,
