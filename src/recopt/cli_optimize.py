@@ -203,7 +203,7 @@ def render_result(r, units: str = "report") -> str:
     lines += _summary(b, units)
     lines.append("")
     g = r.gain
-    if r.success:
+    if r.success or r.limit_only:
         lines.append(f"gain over the baseline: altitude loss {_pct(g.get('altitude_loss'))}, "
                      f"total time {_pct(g.get('total_time'))}, q0 {_pct(g.get('q0'))} "
                      "(positive = better)")

@@ -1111,6 +1111,10 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
         message = (f"{status.replace('_', ' ')}: IPOPT returned {ret}"
                    + (f"; {len(viol)} constraint(s) violated at the returned point"
                       if viol else ""))
+        if limit_only:
+            message = (f"infeasible: the best {OBJECTIVES[objective].split(' (')[0]} "
+                       f"reachable with N = {s.n} is {value:.6g}, which misses its own limit "
+                       f"({', '.join(c.description for c in viol)}); IPOPT returned {ret}")
         d._converged = converged
         diagnosis = _diagnosis(p, s, d, viol, objective, free, weights, spp, diagnose)
     return OptimizationResult(
@@ -1154,11 +1158,13 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
         out += _too_many_stages(p, n_real, n_min)
     own = _OWN_LIMITS.get(objective, ())
     converged = bool(getattr(d, "_converged", False))
-    if converged and viol and all(c.name in own for c in viol):
+    limit_only = bool(converged and viol and all(c.name in own for c in viol))
+    if limit_only:
         for c in viol:
-            out.append(f"the smallest {c.description} reachable with N = {n} (every other "
+            best = "largest" if c.sense == ">=" else "smallest"
+            out.append(f"the {best} {c.description} reachable with N = {n} (every other "
                        f"constraint met) is {c.value:.6g} (limit {c.limit:g}): no design "
-                       "meets it")
+                       "with this N meets it")
     if not deep:
         return out
     kw = dict(stages=n, weights=weights, solver=s.solver, final_canopy=s.canopy,
@@ -1171,6 +1177,8 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
              ("min_drag_area_ratio", "the DAR limit", {"min_drag_area_ratio": None}),
              ("max_operating_stages", "the limit on N", {})]
     freed = []
+    if limit_only:
+        drops = []  # nothing else conflicts: the objective's own limit is out of reach
     for key, text, change in drops:
         if key == "altitude":
             present = p.max_altitude_loss is not None or p.final_altitude is not None
@@ -1193,7 +1201,7 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
             freed.append(text)
             out.append(f"without {text} alone the problem is feasible with N = {n} "
                        f"(objective {r.value:.6g}): it conflicts with the other constraints")
-    if not freed and viol:
+    if not freed and viol and not limit_only:
         out.append("no single limit removed makes the problem feasible with N = "
                    f"{n}: several conflict at once")
     # nearest relaxation 1: the largest q0 meeting every constraint
