@@ -48,16 +48,17 @@ def machine() -> str:
             f"{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
 
 
-def per_call(fn, repeat=7, number=30):
-    """Median over ``repeat`` rounds of the mean time of ``number`` calls [s]."""
+def per_call(fn, repeat=15, number=20):
+    """Wall and CPU time per call [s]: (median wall, best wall, median CPU) over rounds."""
     fn()
-    rounds = []
+    wall, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(number):
             fn()
-        rounds.append((time.perf_counter() - t0) / number)
-    return statistics.median(rounds), min(rounds)
+        wall.append((time.perf_counter() - t0) / number)
+        cpu.append((time.process_time() - c0) / number)
+    return statistics.median(wall), min(wall), statistics.median(cpu)
 
 
 def closed_form_error(d, r):
@@ -78,10 +79,11 @@ def main() -> None:
              f"`python benchmarks/bench_simulate.py`.", "", f"Machine: {machine()}.", "",
              "## One simulation (`simulate`, LSODA via scipy.integrate.odeint, rtol 1e-10)", "",
              "Six-stage vertical descent to q_F: problems/low_g.toml (Sec. IV.B, N = 6, M = 2), "
-             "cutters at the design's times. Median of 7 rounds of 30 calls (best round in "
-             "brackets). Target: <= 5 ms per simulation (vertical, constant density, step drag).",
-             "", "| case | ms per simulation | max rel. difference from the closed form |",
-             "|---|---|---|"]
+             "cutters at the design's times. Median of 15 rounds of 20 calls (best round in "
+             "brackets) and the process's CPU time, which other jobs on the machine do not "
+             "inflate. Target: <= 5 ms per simulation (vertical, constant density, step drag).",
+             "", "| case | wall ms per simulation, median (best) | CPU ms per simulation (median) | "
+             "max rel. difference from the closed form |", "|---|---|---|---|"]
     cases = [
         ("vertical, constant density, step drag (the target case)", {}),
         ("vertical, q trigger", {"trigger": "q"}),
@@ -91,19 +93,20 @@ def main() -> None:
     ]
     target_ms, per_ms = None, {}
     for label, kw in cases:
-        med, best = per_call(lambda kw=kw: simulate(d, **kw))
+        med, best, cpu = per_call(lambda kw=kw: simulate(d, **kw))
         r = simulate(d, **kw)
         err = closed_form_error(d, r)
         comparable = not kw or kw.get("trigger") == "q"
-        lines.append(f"| {label} | {med * 1e3:.2f} ({best * 1e3:.2f}) | "
+        lines.append(f"| {label} | {med * 1e3:.2f} ({best * 1e3:.2f}) | {cpu * 1e3:.2f} | "
                      f"{err:.1e}{'' if comparable else ' (not comparable: physics differs)'} |")
         if not kw:
-            target_ms = med * 1e3
+            target_ms, target_best, target_cpu = med * 1e3, best * 1e3, cpu * 1e3
         if set(kw) <= {"atmosphere"}:
             per_ms[kw.get("atmosphere", "constant")] = med * 1e3
-    lines += ["", f"Target case: {target_ms:.2f} ms per simulation "
-              f"({'meets' if target_ms <= 5.0 else 'misses'} the 5 ms target on this machine).",
-              ""]
+    lines += ["", f"Target case: {target_ms:.2f} ms wall (median), {target_best:.2f} ms (best), "
+              f"{target_cpu:.2f} ms CPU per simulation: "
+              f"{'meets' if target_ms <= 5.0 else 'misses'} the 5 ms target by the wall-clock "
+              f"median, {'meets' if target_cpu <= 5.0 else 'misses'} it by CPU time.", ""]
 
     lines += ["## Many at once (`simulate_batch`: numpy, fixed-step explicit RK4, 200 steps per "
               "reefed stage, secant on the last step for q_F)", "",

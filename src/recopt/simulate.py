@@ -667,11 +667,21 @@ def _equations(area_fn, payload, g, mass_inv, rho_of, vertical=False):
     """
     sin, cos = math.sin, math.cos
     if vertical:
-        def sin(_):
-            return 1.0
+        def rhs(t, y):
+            v = y[2]
+            return [0.0, -v, g - mass_inv * 0.5 * rho_of(y[1]) * v * v * (area_fn(t) + payload),
+                    0.0]
 
-        def cos(_):
-            return 0.0
+        def jac(t, y):
+            h, v = y[1], y[2]
+            cds = area_fn(t) + payload
+            drho = (rho_of(h + 1.0) - rho_of(h - 1.0)) / 2.0
+            return [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0],
+                    [0.0, -mass_inv * 0.5 * drho * v * v * cds, -mass_inv * rho_of(h) * v * cds,
+                     0.0],
+                    [0.0, 0.0, 0.0, 0.0]]
+
+        return rhs, jac
 
     def rhs(t, y):
         h, v, gam = y[1], y[2], y[3]
