@@ -162,7 +162,7 @@ def test_block_equals_chain_when_the_dar_does_not_bind(low_g_dp):
 @pytest.mark.parametrize("name, stages, objective, expected", [
     ("crew_escape.toml", 2, "altitude", "payload drag"),
     ("rpv_class1.toml", 3, "altitude", "final_drag_area"),
-    ("low_g.toml", 6, "cutter_time", "not supported"),
+    ("low_g.toml", 6, "cutter_time", "not supported"),  # the file's [3, 3]: a max of delays
     ("low_g.toml", 6, "q0", "not supported"),
 ])
 def test_unsupported_cases_are_never_success(name, stages, objective, expected):
@@ -260,3 +260,28 @@ def test_ipopt_agrees_with_the_dp_on_low_g(low_g_dp, objective):
         assert res.value <= dp.grid_value * (1 + 1e-9)
         assert dp.value == pytest.approx(low_g_dp[(n, objective)].value, rel=1e-7)
         assert np.allclose(res.design.stages.alpha, dp.alphas, atol=1e-4), (n, dp.alphas)
+
+
+def test_cutter_time_agrees_with_ipopt():
+    # Minimum reefing cutter time t_DR(N-1) of one parachute stage (no DAR): N - 1 stages to
+    # q_cap = q_F / (1 + alpha_max (beta - 1)), then alpha_N = alpha_max. Reference: IPOPT
+    # (recopt.optimize, same alpha bound 1 - 1e-4); tolerance: the DP bracket widened by
+    # the optimizer's CERTIFY_RTOL = 1e-6, as in test_ipopt_agrees_with_the_dp_on_low_g.
+    optimize = _optimize()
+    p = LOW_G.with_values(min_drag_area_ratio=None).with_design(stages_per_parachute=None)
+    time_only = dp_optimum(p, 6, "time", grid=GRID)
+    for n in (4, 7):
+        dp = dp_optimum(p, n, "cutter_time", grid=GRID)
+        assert dp.success, dp.message
+        assert dp.alphas[-1] == pytest.approx(1 - 1e-4, rel=1e-12)
+        assert dp.value == pytest.approx(dp.design.cutter_time, rel=1e-12)
+        res = optimize(p, "cutter_time", stages=n, check=False)
+        assert res.success
+        tol = 1e-6 * dp.value
+        assert dp.lower_bound - tol <= res.value <= dp.upper_bound + tol
+    # one parachute stage with the DAR .22 of the file: q_DR5 >= .22 q_0 = 164.6 psf, but
+    # the last stage reaches q_F = 67 psf only from q_DR5 <= 125.1 psf (alpha_N <= .9999)
+    r = dp_optimum(LOW_G, 6, "cutter_time", grid=200, stages_per_parachute=[6])
+    assert not r.success and "infeasible" in r.message
+    # the cutter time of N = 6 is below its t_N-optimal design's total time
+    assert dp_optimum(p, 6, "cutter_time", grid=GRID).value < time_only.value

@@ -16,7 +16,9 @@ optimum over load-limited designs.
 Supported (anything else returns ``success=False`` with the reason):
 
 * objectives ``"altitude"`` (z_N), ``"time"`` (t_N) and ``"weighted"``
-  (w_z z_N + w_t t_N; not together with a binding DAR, see below);
+  (w_z z_N + w_t t_N; not together with a binding DAR, see below); ``"cutter_time"``
+  (t_DR(N-1)) for one parachute stage, with alpha <= ``alpha_max`` (the infimum has
+  alpha_N -> 1, so a bound is needed; default the optimizer's 1 - 1e-4);
 * any N, per-stage shock factors;
 * q_DRN <= q_F: the path ends at q_F; ending lower never helps, because the last stage
   could disreef earlier at lower cost (and the DAR only involves opening q's);
@@ -33,9 +35,10 @@ Supported (anything else returns ``success=False`` with the reason):
 Not supported: payload drag (the stage costs then depend on q_s through the Appendix's
 K_n, breaking the scaling used for parachute blocks; the chain would still work, but the
 design would not be load-limited in the same sense: left for later), drag areas below
-the load limit or an existing ``final_drag_area``, the ``"cutter_time"`` and ``"q0"``
-objectives (their infimum/supremum needs alpha -> 1 and is not attained; see
-:func:`recopt.convex.max_deployment_q_bound` for the q0 bound).
+the load limit or an existing ``final_drag_area``, ``"cutter_time"`` with several
+parachute stages (a max over their delays, not a sum), binding time/altitude/cutter
+limits, and the ``"q0"`` objective (see :func:`recopt.convex.max_deployment_q_bound`
+for the staging bound on q0).
 
 :func:`multistart` runs any local solver from several starts (the optimizer's check
 for the cases the DP does not cover) and :func:`alpha_starts` makes feasible starts.
@@ -143,14 +146,15 @@ def _fail(message, objective, stages, points=0, resolution=math.nan):
 # ---------------------------------------------------------------------------
 
 
-def _stage_cost(problem, shock_factor, q_start, q_end, objective, weights):
+def _stage_cost(problem, shock_factor, q_start, q_end, objective, weights,
+                alpha_max=_ALPHA_MAX):
     """Cost of load-limited stages from q_start to q_end (arrays); inf where infeasible."""
     p = problem
     area = staging.load_limited_drag_area(q_start, p.design_limit_load, shock_factor)
     q_t = staging.terminal_q(p.weight, area)
     with np.errstate(divide="ignore", invalid="ignore"):
         alpha = staging.alpha_from_q(q_start, q_t, q_end)
-    ok = (q_end <= q_start) & (alpha < _ALPHA_MAX) & (alpha >= 0.0)
+    ok = (q_end <= q_start) & (alpha < min(alpha_max, _ALPHA_MAX) + 1e-15) & (alpha >= 0.0)
     alpha = np.where(ok, alpha, 0.0)
     cost = 0.0
     if objective in ("altitude", "weighted"):
@@ -162,7 +166,7 @@ def _stage_cost(problem, shock_factor, q_start, q_end, objective, weights):
     return np.where(ok, cost, np.inf)
 
 
-def _edge_matrix(problem, shock_factor, q, objective, weights):
+def _edge_matrix(problem, shock_factor, q, objective, weights, alpha_max=_ALPHA_MAX):
     """Cost[s, k] of a stage opening at grid node s and disreefing at node s + k."""
     points = len(q)
     beta = problem.weight * shock_factor / problem.design_limit_load
@@ -173,7 +177,7 @@ def _edge_matrix(problem, shock_factor, q, objective, weights):
     inside = e < points
     qs = np.broadcast_to(q[:, None], e.shape)
     qe = q[np.minimum(e, points - 1)]
-    cost = _stage_cost(problem, shock_factor, qs, qe, objective, weights)
+    cost = _stage_cost(problem, shock_factor, qs, qe, objective, weights, alpha_max)
     return np.where(inside, cost, np.inf)
 
 
@@ -296,13 +300,14 @@ def _alphas_from_nodes(problem, xs, q):
     return [float(a) for a in staging.alpha_from_q(q[:-1], q_t, q[1:])]
 
 
-def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step):
+def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step, alpha_max=_ALPHA_MAX):
     """Local continuous optimum of the interior ln q nodes from the grid path (SLSQP)."""
     from scipy.optimize import minimize
 
     n = len(x_grid) - 1
     x0, xf = x_grid[0], x_grid[-1]
-    log_beta = np.log(problem.weight * xs / problem.design_limit_load)
+    beta = problem.weight * xs / problem.design_limit_load
+    log_beta = np.log(beta + (1.0 - min(alpha_max, _ALPHA_MAX)) * (1.0 - beta))
     ref = _nodes_cost(problem, xs, x_grid, objective, weights)
 
     def full(y):
@@ -318,7 +323,7 @@ def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step):
         a = np.zeros(n + 1)
         a[i], a[i + 1] = 1.0, -1.0
         rows.append((a, 0.0))
-        rows.append((-a, -log_beta[i] - 1e-9))
+        rows.append((-a, -log_beta[i] - 1e-12))
     if dar is not None:
         for first, last in blocks:
             if last > first:
@@ -368,7 +373,7 @@ def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step):
 
 def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
                stages_per_parachute="auto", weights=None, polish=True,
-               check_limits=True) -> DPResult:
+               check_limits=True, alpha_max=None) -> DPResult:
     """Globally optimal alphas of N load-limited stages by dynamic programming.
 
     Parameters
@@ -377,8 +382,12 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         Must have no payload drag; see the module docstring for what is supported.
     stages : int
         Operating stages N.
-    objective : {"altitude", "time", "weighted"}
-        z_N [ft], t_N [s], or ``weights[0] z_N + weights[1] t_N``.
+    objective : {"altitude", "time", "weighted", "cutter_time"}
+        z_N [ft], t_N [s], ``weights[0] z_N + weights[1] t_N``, or the reefing cutter
+        time t_DR(N-1) [s] of one parachute stage (N >= 2): the time to reach
+        q_cap = q_F / (1 + alpha_max (W X_S/DLL - 1)), the highest q_DR(N-1) from which
+        the last stage still reaches q_F (a cheaper target is never worse), by N - 1
+        stages, plus a last stage with alpha_N solved for q_F.
     grid : int, optional
         Grid points over ln q from q_F to q_0 (both are nodes).
     stages_per_parachute : "auto", sequence of int, or None
@@ -395,6 +404,10 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         cutter-time and altitude limits and ALT_F that the DP relaxes. False: only the
         staging constraints (load, alpha, DAR, parachute stages, q_F) count, i.e. the
         problem with those limits removed.
+    alpha_max : float, optional
+        Upper bound of every alpha (default: none below 1). The objective
+        ``"cutter_time"`` needs it (default there 1 - 1e-4, the bound of
+        :data:`recopt.optimize.ALPHA_MAX`): its infimum has alpha_N -> 1.
 
     Returns
     -------
@@ -411,12 +424,17 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
 
     p = problem
     n = int(stages)
+    if objective == "cutter_time":
+        return _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits,
+                            1.0 - 1e-4 if alpha_max is None else alpha_max)
+    alpha_max = _ALPHA_MAX if alpha_max is None else alpha_max
     if objective not in OBJECTIVES:
-        if objective in ("cutter_time", "q0"):
-            return _fail(f"objective {objective!r} is not supported by the DP check: its "
-                         "infimum needs alpha -> 1 and is not attained (use multistart)",
+        if objective == "q0":
+            return _fail(f"objective {objective!r} is not supported by the DP check: without "
+                         "limits its supremum needs alpha -> 1; use recopt.convex."
+                         "max_deployment_q_bound for the staging bound, or multistart",
                          objective, n)
-        raise ValueError(f"objective {objective!r}: choose one of {OBJECTIVES}")
+        raise ValueError(f"objective {objective!r}: choose one of {OBJECTIVES + ('cutter_time',)}")
     if objective == "weighted" and (weights is None or len(weights) != 2):
         raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
     if n < 1:
@@ -473,7 +491,7 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
     mats = []
     for xs in xs_list:
         if xs not in mats_by_xs:
-            mats_by_xs[xs] = _edge_matrix(p, xs, q, objective, weights)
+            mats_by_xs[xs] = _edge_matrix(p, xs, q, objective, weights, alpha_max)
         mats.append(mats_by_xs[xs])
 
     best = (np.inf, None, None)
@@ -505,7 +523,8 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
     err = math.nan
     chosen = grid_design
     if polish:
-        x_pol, _, err = _polish(p, xs_arr, x_grid, blocks, dar, objective, weights, step)
+        x_pol, _, err = _polish(p, xs_arr, x_grid, blocks, dar, objective, weights, step,
+                                alpha_max)
         q_pol = np.exp(x_pol)
         q_pol[0], q_pol[-1] = q0, qf
         d_pol = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q_pol), stages_per_parachute=counts,
@@ -535,6 +554,65 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         grid_value=float(grid_value), lower_bound=float(lower), upper_bound=float(value),
         error_estimate=float(err), grid_points=points,
         stages_per_parachute=None if counts is None else list(counts), design=chosen)
+
+
+def _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits, alpha_max):
+    """Minimum t_DR(N-1) of one parachute stage (see dp_optimum)."""
+    from recopt.design import evaluate
+
+    if n < 2:
+        return _fail("cutter_time needs N >= 2 (one stage has no reefing cutter)",
+                     "cutter_time", n)
+    counts = stages_per_parachute
+    if isinstance(counts, str):
+        given = p.design.stages_per_parachute
+        counts = list(given) if given is not None and sum(given) == n else [n]
+    if counts is not None and len(counts) > 1:
+        return _fail("cutter_time with several parachute stages is a max over their delays, "
+                     "not a sum: not supported by the DP", "cutter_time", n)
+    if p.payload_drag_area != 0.0 or p.final_drag_area is not None:
+        return _fail("cutter_time: payload drag or an existing final canopy are not supported "
+                     "by the DP (payload drag, final_drag_area)", "cutter_time", n)
+    xs = p.shock_factors(n)
+    q_cap = p.final_q / float(staging.decay_ratio(alpha_max, p.weight, xs[-1],
+                                                  p.design_limit_load))
+    if q_cap >= p.deployment_q:
+        return _fail(f"cutter_time: the last stage alone reaches q_F from q_0 (q_cap = "
+                     f"{q_cap:.4g} psf >= q_0): every reefed stage can have alpha = 0",
+                     "cutter_time", n)
+    dar = p.min_drag_area_ratio
+    if dar is not None and counts is not None and q_cap < dar * p.deployment_q * xs[0] / xs[-1]:
+        return _fail(f"infeasible: one parachute stage needs q_DR(N-1) >= DAR q_0 = "
+                     f"{dar * p.deployment_q:.4g} psf but the last stage reaches q_F only from "
+                     f"q_DR(N-1) <= {q_cap:.4g} psf (alpha_N <= {alpha_max})", "cutter_time", n)
+    sub = p.with_values(final_q=q_cap, shock_factor=tuple(xs[:-1]) if isinstance(
+        p.shock_factor, tuple) else p.shock_factor, min_drag_area_ratio=None)
+    r = dp_optimum(sub, n - 1, "time", grid=grid, stages_per_parachute=None, polish=polish,
+                   check_limits=False, alpha_max=alpha_max)
+    if not r.success:
+        r.objective, r.stages = "cutter_time", n
+        r.message = "cutter_time: " + r.message
+        return r
+    area = staging.load_limited_drag_area(r.q_disreef[-1], p.design_limit_load, xs[-1])
+    qt = staging.terminal_q(p.weight, area)
+    alphas = list(r.alphas) + [float(staging.alpha_for_final_q(r.q_disreef[-1], qt, p.final_q))]
+    d = evaluate(p, p.deployment_q, alphas, stages_per_parachute=counts,
+                 method="DP (cutter time)")
+    value = d.cutter_time
+    notes = [r.message.replace("objective time", "objective cutter_time (N - 1 stages to "
+                               f"q_cap = {q_cap:.6g} psf)")]
+    success = (d.feasible if check_limits else _staging_ok(d)) and _staging_ok(d)
+    if not d.feasible:
+        notes.append(("" if check_limits else "(ignored) ") + "violates: "
+                     + "; ".join(d.violations))
+    shift = value - r.value  # 0 up to round-off: t_DR(N-1) is the sub-problem's t
+    return DPResult(
+        value=float(value), alphas=list(d.stages.alpha), q_disreef=list(d.stages.q_disreef),
+        success=bool(success), message="; ".join(notes), resolution=r.resolution,
+        objective="cutter_time", stages=n, grid_value=float(r.grid_value + shift),
+        lower_bound=float(r.lower_bound + shift), upper_bound=float(value),
+        error_estimate=r.error_estimate, grid_points=r.grid_points,
+        stages_per_parachute=None if counts is None else list(counts), design=d)
 
 
 _STAGING = ("design_limit_load", "alpha", "alpha_min", "increasing_drag_area",
