@@ -662,7 +662,9 @@ def _alt_at_start(stages, alt0):
 def _equations(area_fn, payload, g, mass_inv, rho_of, vertical=False):
     """Right-hand side and Jacobian of the planar point-mass equations.
 
-    With ``vertical`` sin(gamma) = 1 and cos(gamma) = 0 exactly (cos(pi/2) is 6e-17 in
+    The Jacobian is analytic except d rho / dh, a central difference over +-1 ft of
+    the density model (0 for constant density). With ``vertical`` sin(gamma) = 1 and
+    cos(gamma) = 0 exactly (cos(pi/2) is 6e-17 in
     floating point), so a vertical flight stays vertical with no downrange drift.
     """
     sin, cos = math.sin, math.cos
