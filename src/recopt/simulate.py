@@ -30,8 +30,14 @@ therefore reproduces the closed form of every stage (tested to 1e-6).
 
 Each stage is integrated on its own (and its filling phase apart from the rest), so
 the cutter times are exact segment ends and the drag area is smooth inside every
-segment. Integrator: LSODA (scipy), which switches between Adams and BDF as the
-problem turns stiff, with rtol = 1e-10. Units are the report's throughout.
+segment. Integrator: LSODA (ODEPACK through ``scipy.integrate.odeint``), which
+switches between Adams and BDF as the problem turns stiff, with the analytic Jacobian,
+rtol = 1e-10. A q event (the last stage's q_F, or q_DRn with ``trigger="q"``) is
+bracketed on the output samples and located by Brent's method, every trial integrated
+from the bracketing sample, to 1e-12 s. Units are the report's throughout.
+
+:func:`simulate_batch` integrates many vertical step-drag cases at once (numpy,
+fixed-step RK4) for sweeps.
 """
 
 from __future__ import annotations
