@@ -351,3 +351,39 @@ file = "RPV"
         assert df.design_altitude_loss[cid] == row["design_altitude_loss"]
         assert df.status[cid] == row["status"]
     assert not parts.exists()
+
+
+# ---------------------------------------------------------------------------
+# Property: the array fast path gives design()'s verdicts on any default-procedure case
+# ---------------------------------------------------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from recopt.batch import Sweep  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(q0=st.floats(60.0, 2000.0), weight=st.floats(500.0, 9000.0),
+       dll=st.floats(5000.0, 40000.0), xs=st.floats(1.0, 2.0),
+       alt=st.floats(4000.0, 40000.0), n=st.sampled_from([None, 2, 3, 5]))
+def test_fast_path_verdicts_equal_design_for_any_case(q0, weight, dll, xs, alt, n):
+    base = {
+        "deployment": {"dynamic_pressure": q0, "weight": weight, "altitude": alt},
+        "final": {"dynamic_pressure": 50.0, "altitude": 3000.0},
+        "limits": {"design_limit_load": dll, "max_operating_stages": 4,
+                   "max_parachute_stages": 1, "min_drag_area_ratio": 0.22,
+                   "max_cutter_time": 12.0, "max_altitude_loss": 9000.0},
+        "parachute": {"shock_factor": xs},
+    }
+    if n is not None:
+        base["design"] = {"operating_stages": n}
+    sweep = Sweep(base=base, keys=["deployment.weight"], values=[[weight]])
+    fast, = run_chunk(sweep, [0])
+    slow = run_case(sweep, 0)
+    assert fast["status"] == slow["status"], (fast.get("reason"), slow.get("reason"))
+    if slow["status"] in ("feasible", "infeasible"):
+        assert fast["design_violated"] == slow["design_violated"]
+        assert fast["design_N"] == slow["design_N"] and fast["design_M"] == slow["design_M"]
+        assert fast["design_altitude_loss"] == pytest.approx(slow["design_altitude_loss"],
+                                                             rel=1e-12, nan_ok=True)

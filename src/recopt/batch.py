@@ -798,6 +798,7 @@ def vector_designs(q0, weight, final_q, design_limit_load, shock_factor, density
         n_min = np.where(n_real == np.floor(n_real), np.floor(n_real) + 1, np.ceil(n_real))
         n_min = np.where(np.isfinite(n_min) & (n_real > 0), n_min, 0).astype(int)
     n = n_min.copy() if stages is None else np.where(np.asarray(stages) > 0, stages, n_min)
+    n = np.where(n_min > 0, n, 0)  # W_T X_S >= DLL: no load-limited stage decelerates
     groups = []
     for count in np.unique(n):
         if count <= 0:
@@ -843,17 +844,20 @@ def _vector_fill(problems, rows, options) -> list:
         # design(); the constraints then fail the same way (NaN never meets a bound)
         for j, i in enumerate(idx.tolist()):
             p = problems[i]
-            s = StageSequence(**{nm: table[nm][j] for nm in names})
-            chute = assign_parachute_stages(s.drag_area, p.min_drag_area_ratio, None,
-                                            p.max_parachute_stages)  # as design.evaluate
-            d = Design(problem=p, q0=float(q0[i]), stages=s, parachute=chute,
-                       method="equal alpha")
-            d.constraints = _constraints(d)
-            row = rows[i]
-            row.update(_design_row(d))
-            row.update(_design_extra(d))
-            row.update(status="feasible" if d.feasible else "infeasible",
-                       reason="; ".join(d.violations))
+            try:
+                s = StageSequence(**{nm: table[nm][j] for nm in names})
+                chute = assign_parachute_stages(s.drag_area, p.min_drag_area_ratio, None,
+                                                p.max_parachute_stages)  # as design.evaluate
+                d = Design(problem=p, q0=float(q0[i]), stages=s, parachute=chute,
+                           method="equal alpha")
+                d.constraints = _constraints(d)
+                update = {**_design_row(d), **_design_extra(d),
+                          "status": "feasible" if d.feasible else "infeasible",
+                          "reason": "; ".join(d.violations)}
+            except Exception:  # noqa: BLE001 - run_case gives this case its row
+                fallback.append(i)
+                continue
+            rows[i].update(update)
     return sorted(fallback)
 
 
