@@ -285,3 +285,29 @@ def test_cutter_time_agrees_with_ipopt():
     assert not r.success and "infeasible" in r.message
     # the cutter time of N = 6 is below its t_N-optimal design's total time
     assert dp_optimum(p, 6, "cutter_time", grid=GRID).value < time_only.value
+
+
+def test_weighted_objective_between_the_pure_optima(low_g_dp):
+    # w_z z_N + w_t t_N: its optimum scores no worse than the z-optimal and the t-optimal
+    # designs (both feasible); the DAR .22 of [3, 3] does not bind, so the DP (which solves
+    # the weighted case without the DAR and then checks it) applies. Reference: IPOPT's
+    # weighted objective w_t t/t_ref + w_z z/z_ref (t_ref, z_ref of its baseline).
+    optimize = _optimize()
+    from recopt.optimize import baseline_refs
+
+    res = optimize(LOW_G, "weighted", stages=6, weights=(1.0, 1.0), check=False)
+    assert res.success
+    t_ref, z_ref = baseline_refs(res.baseline)
+    w = (1.0 / z_ref, 1.0 / t_ref)
+    dp = dp_optimum(LOW_G, 6, "weighted", grid=GRID, weights=w,
+                    stages_per_parachute=res.design.stages_per_parachute)
+    assert dp.success, dp.message
+    for obj in ("altitude", "time"):
+        d = low_g_dp[(6, obj)].design
+        assert dp.value <= w[0] * d.altitude_loss + w[1] * d.total_time
+    tol = 1e-6 * dp.value
+    assert dp.lower_bound - tol <= res.value <= dp.upper_bound + tol
+    # with a binding DAR (.45) the relaxation violates it: not success, never a false answer
+    tight = dp_optimum(LOW_G.with_values(min_drag_area_ratio=0.45), 6, "weighted", grid=GRID,
+                       weights=w, stages_per_parachute=[3, 3])
+    assert not tight.success and "DAR binds" in tight.message

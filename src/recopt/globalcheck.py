@@ -478,9 +478,9 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
     if use_blocks and len(set(xs_list)) > 1:
         return _fail("DAR blocks with per-stage shock factors: not supported by the DP",
                      objective, n)
-    if use_blocks and objective == "weighted":
-        return _fail("weighted objective with a DAR block: z and t scale differently with "
-                     "q (q and sqrt q), so blocks cannot be scaled; not supported", objective, n)
+    # weighted: z and t scale differently with q (q and sqrt q), so parachute blocks cannot
+    # be scaled; solve without the DAR (a relaxation) and accept only if the DAR is met
+    relax_dar = use_blocks and objective == "weighted"
 
     points = int(grid)
     x = np.linspace(math.log(q0), math.log(qf), points)
@@ -497,7 +497,13 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
     best = (np.inf, None, None)
     degree = 1.0 if objective == "altitude" else 0.5
     max_drop = int(math.floor(-math.log(dar) / step + 1e-9)) if dar is not None else points
-    for counts in candidates:
+    if relax_dar:
+        value, nodes = _chain(q, mats)
+        q_nodes = q[np.asarray(nodes)]
+        alphas = _alphas_from_nodes(p, np.asarray(xs_list, dtype=float), q_nodes)
+        ok = [c for c in candidates if _staging_ok(evaluate(p, q0, alphas, stages_per_parachute=c))]
+        best = (value, nodes, ok[0] if ok else candidates[0])
+    for counts in ([] if relax_dar else candidates):
         if counts is None or dar is None or max(counts) == 1:
             value, nodes = _chain(q, mats)
         else:
@@ -510,7 +516,7 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
                      "parachute assignment (or the grid is too coarse)", objective, n, points, step)
 
     blocks = []
-    if counts is not None and dar is not None:
+    if counts is not None and dar is not None and not relax_dar:
         start = 0
         for c in counts:
             blocks.append((start, start + c - 1))
@@ -547,6 +553,9 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
                      + "the DP optimum (limits relaxed) violates: " + "; ".join(chosen.violations))
     if not _staging_ok(chosen):
         success = False
+        if relax_dar:
+            notes.append("the DAR binds: a weighted objective with a binding DAR is not "
+                         "supported by the DP")
     return DPResult(
         value=float(value), alphas=list(chosen.stages.alpha),
         q_disreef=list(chosen.stages.q_disreef), success=bool(success),
