@@ -172,3 +172,21 @@ def test_not_convex_in_ln_q_nor_time_in_q():
     assert ez[0] < -1e-2 * ez[1], ez
     et = _hessian(lambda a, b: _stage(beta, a, b, "t"), [qs, qe], [1e-3 * qs, 1e-3 * qe])
     assert et[0] < -1e-3 * et[1], et
+
+
+@settings(max_examples=6, deadline=None)
+@given(weight=st.floats(1500.0, 8000.0), ratio=st.floats(0.03, 0.3), stages=st.integers(2, 6),
+       objective=st.sampled_from(["altitude", "time"]))
+def test_convex_equals_dp_on_random_problems(weight, ratio, stages, objective):
+    # two independent global methods on random load-limited problems (no DAR): equal to
+    # the solvers' accuracy; the DP on 800 nodes brackets the convex optimum
+    p = LOW_G.with_values(weight=weight, final_q=LOW_G.deployment_q * ratio,
+                          min_drag_area_ratio=None)
+    beta = weight * p.shock_factor / p.design_limit_load
+    if beta**stages >= ratio * 0.98:
+        return
+    c = convex.convex_optimum(p, stages, objective)
+    dp = dp_optimum(p, stages, objective, grid=800)
+    assert c.success and dp.success, (c.message, dp.message)
+    assert c.value == pytest.approx(dp.value, rel=1e-6)
+    assert dp.lower_bound * (1 - 1e-6) <= c.value <= dp.grid_value * (1 + 1e-9)
