@@ -2,7 +2,7 @@
 solve and scipy SLSQP with finite-difference gradients, on the same closed form and the
 same constraints, measured in one run.
 
-Run:  .venv/bin/python benchmarks/bench_optimize.py [--repeat 30]
+Run:  .venv/bin/python benchmarks/bench_optimize.py [--repeat 30] [--quick]
 Writes benchmarks/results/optimize.md and prints the table. Not a test: no pass/fail.
 
 Cases (all feasible, so every method answers the same question):
@@ -191,7 +191,9 @@ def machine():
     import casadi
     import scipy
 
-    return (f"nproc = {os.cpu_count()}, CPU: {cpu}, Python {platform.python_version()}, "
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    return (f"nproc = {os.cpu_count()}, CPU: {cpu}, load average (1, 5, 15 min) {load} (other "
+            f"processes share the cores), Python {platform.python_version()}, "
             f"CasADi {casadi.__version__}, SciPy {scipy.__version__}, NumPy {np.__version__}")
 
 
@@ -199,7 +201,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=30, help="solves per case for recopt")
     ap.add_argument("--repeat-slow", type=int, default=7, help="solves per case, Opti/SLSQP")
+    ap.add_argument("--quick", action="store_true",
+                    help="5 solves per case for recopt, 2 for Opti/SLSQP (run_all.py --quick)")
     args = ap.parse_args(argv)
+    if args.quick:
+        args.repeat, args.repeat_slow = 5, 2
 
     from recopt import optimize as opt
 
@@ -231,7 +237,7 @@ def main(argv=None):
                        "note": "" if fr.success else fr.status,
                        "agree": abs(fr.value - value) / abs(value) if fr.success else math.nan}
             except Exception as exc:  # noqa: BLE001 - report, do not stop the run
-                fat["note"] = f"error: {str(exc).splitlines()[-1][:80]}"
+                fat["note"] = f"error: {str(exc).splitlines()[-1][:200]}"
             t_opti, (v_opti, ok_opti) = timed(
                 lambda: solve_opti(problem, n, objective, spp, canopy, a0, scale, opt.ALPHA_MAX),
                 args.repeat_slow)
