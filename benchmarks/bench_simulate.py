@@ -69,6 +69,13 @@ def closed_form_error(d, r):
 
 
 def main() -> None:
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="fewer rounds and no 10,000-case batch (for run_all.py --quick)")
+    args = parser.parse_args()
+    repeat, sizes = (5, (1000,)) if args.quick else (15, (1000, 10000))
     warnings.simplefilter("ignore", MachWarning)
     warnings.simplefilter("ignore", UserWarning)
     p = load_problem(ROOT / "problems" / "low_g.toml")
@@ -79,7 +86,7 @@ def main() -> None:
              f"`python benchmarks/bench_simulate.py`.", "", f"Machine: {machine()}.", "",
              "## One simulation (`simulate`, LSODA via scipy.integrate.odeint, rtol 1e-10)", "",
              "Six-stage vertical descent to q_F: problems/low_g.toml (Sec. IV.B, N = 6, M = 2), "
-             "cutters at the design's times. Median of 15 rounds of 20 calls (best round in "
+             f"cutters at the design's times. Median of {repeat} rounds of 20 calls (best round in "
              "brackets) and the process's CPU time, which other jobs on the machine do not "
              "inflate. Target: <= 5 ms per simulation (vertical, constant density, step drag).",
              "", "| case | wall ms per simulation, median (best) | CPU ms per simulation (median) | "
@@ -93,7 +100,7 @@ def main() -> None:
     ]
     target_ms, per_ms = None, {}
     for label, kw in cases:
-        med, best, cpu = per_call(lambda kw=kw: simulate(d, **kw))
+        med, best, cpu = per_call(lambda kw=kw: simulate(d, **kw), repeat=repeat)
         r = simulate(d, **kw)
         err = closed_form_error(d, r)
         comparable = not kw or kw.get("trigger") == "q"
@@ -122,7 +129,7 @@ def main() -> None:
     t_cf = np.array([x.stages.t for x in pool])
     q_cf = np.array([x.stages.q_disreef for x in pool])
     z_cf = np.array([x.stages.z for x in pool])
-    for cases_n in (1000, 10000):
+    for cases_n in sizes:
         reps = cases_n // len(pool)
         kw = batch_inputs(pool)
         kw = {k: (np.concatenate([v] * reps) if isinstance(v, np.ndarray) else v)

@@ -60,6 +60,7 @@ __all__ = [
     "BatchResult",
     "MachWarning",
     "check_design_problem",
+    "batch_inputs",
     "fill_time",
     "fill_diameter",
     "ATMOSPHERES",
