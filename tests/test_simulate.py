@@ -434,3 +434,28 @@ def test_analytic_jacobian_matches_finite_differences(vertical, gamma):
         e[j] = steps[j]
         numeric[:, j] = (np.array(rhs(t, y + e)) - np.array(rhs(t, y - e))) / (2 * steps[j])
     np.testing.assert_allclose(analytic, numeric, rtol=1e-5, atol=1e-9)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    stages=st.integers(1, 5),
+    alpha=st.lists(st.floats(0.05, 0.95), min_size=5, max_size=5),
+    q0=st.floats(100.0, 1500.0),
+    weight=st.floats(200.0, 8000.0),
+    ratio=st.floats(1.3, 6.0),
+    rho=st.floats(0.0010, 0.0024),
+)
+def test_shallower_dive_never_loses_more_altitude(stages, alpha, q0, weight, ratio, rho):
+    # Report, Sec. V.A.1: the vertical trajectory is the worst case for time and altitude;
+    # property: with the design's cutter times, altitude loss to the final q does not grow as
+    # theta_0 decreases from 90 deg
+    p = problem_from_dict({
+        "deployment": {"dynamic_pressure": q0, "weight": weight, "altitude": 10000.0},
+        "final": {"dynamic_pressure": 1.0},
+        "limits": {"design_limit_load": ratio * weight * 1.5},
+        "parachute": {"shock_factor": 1.5},
+        "atmosphere": {"density": rho, "gravity": 32.2},
+    })
+    d = evaluate(p, q0, alpha[:stages])
+    losses = [simulate(d, dive_angle=a).altitude_loss for a in (90.0, 60.0, 25.0, 5.0)]
+    assert all(b <= a * (1 + 1e-9) for a, b in zip(losses, losses[1:])), losses
