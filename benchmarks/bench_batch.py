@@ -101,14 +101,14 @@ def bench_throughput(quick: bool) -> list:
         text = (f'[base]\nfile = "{ROOT / "problems" / "rpv_class1.toml"}"\n'
                 'drop = ["design.alpha", "design.last_alpha", "design.deployment_q", '
                 '"parachute.final_drag_area"]\n[sweep]\n'
-                '"deployment.weight" = { start = 4300.0, stop = 4700.0, num = 20 }\n'
+                '"deployment.weight" = { start = 4300.0, stop = 4700.0, num = 40 }\n'
                 f'"deployment.dynamic_pressure" = {{ start = 200.0, stop = 300.0, num = '
-                f'{10 if quick else 30} }}\n')
+                f'{10 if quick else 75} }}\n')
         path = Path(tmp) / "opt.toml"
         path.write_text(text)
         for workers in (1, 2):
             out = os.path.join(tmp, f"o{workers}.parquet")
-            s = run_batch(str(path), parquet=out, workers=workers, chunk_size=50,
+            s = run_batch(str(path), parquet=out, workers=workers, chunk_size=100,
                           options=BatchOptions(optimize="altitude"), progress=False)
             import pandas as pd
 
@@ -192,7 +192,9 @@ def main(argv=None) -> int:
               f"- peak summed RSS of the process tree (psutil, 50 ms samples): "
               f"**{mem['tree_peak_mib']:.0f} MiB**",
               f"- parent ru_maxrss {mem['parent_maxrss_mib']:.0f} MiB; largest single "
-              f"child process (psutil) {mem['worker_peak_mib']:.0f} MiB",
+              f"child process (psutil) {mem['worker_peak_mib']:.0f} MiB; conservative "
+              f"bound parent + 3 x largest child (2 workers and the forkserver): "
+              f"**{mem['parent_maxrss_mib'] + 3 * mem['worker_peak_mib']:.0f} MiB**",
               f"- Parquet table: {mem['parquet_mib']:.1f} MiB", ""]
     text = "\n".join(lines)
     out = HERE / "results" / "batch.md"

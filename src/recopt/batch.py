@@ -36,6 +36,30 @@ Sweep files (TOML)::
     [run]                            # optional defaults for the CLI's options
     optimize = "q0"                  # objective; free = ["alpha"]; simulate = true
 
+Table columns (report units; one row per case, in case-id order; CSV and Parquet alike)::
+
+    case_id, case          0-based id; "key=value, ..." (sweep) or the file's path (folder)
+    <table.key> ...        each swept key as given (sweeps only)
+    name, weight [lbf], deployment_q [psf], deployment_altitude [ft], final_q [psf],
+    final_altitude [ft], design_limit_load [lbf], density [slug/ft^3], gravity [ft/s^2]
+                           the problem as read (units converted)
+    status                 feasible | infeasible | not_converged | bad_input | error
+    reason                 the violated constraints with values, the optimizer's
+                           diagnosis, or the error message; "" if feasible
+    warnings               warnings raised by the case (e.g. the simulator's)
+    design_*               recopt.design.design: feasible, method, N, M, q0 [psf], alphas
+                           and drag_areas [ft^2] (JSON lists, one per stage), total_time
+                           [s], altitude_loss [ft], cutter_time [s], final_q [psf],
+                           max_load [lbf], ideal_time [s], ideal_altitude_loss [ft],
+                           violated (constraint names, CONSTRAINT_ORDER)
+    opt_*                  with an objective: success, status, certified, value, feasible,
+                           N, q0, alphas, drag_areas, total_time, altitude_loss,
+                           cutter_time, final_q, violated, iterations, solver, seconds
+    sim_*                  with simulate: time [s], altitude_loss [ft], q [psf] at the end
+                           of the simulated descent, seconds
+    seconds                wall time of the case [s] (with opt_/sim_seconds the only
+                           columns that differ between two runs of the same batch)
+
 Grid cases are the Cartesian product, the last key varying fastest; case ids count from 0.
 Values of whole-number keys (e.g. ``limits.max_operating_stages``) drawn by random / lhs
 are rounded to the nearest integer. Any malformed entry raises
@@ -1089,7 +1113,9 @@ def _run_local(workers, cases, options, chunks, finished):
     # needs the `if __name__ == "__main__":` guard
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["recopt.batch", "recopt.design", "numpy"])
+        ctx.set_forkserver_preload(["recopt.batch", "recopt.design", "numpy"]
+                                   + (["recopt.optimize"] if options.optimize else [])
+                                   + (["recopt.simulate"] if options.simulate else []))
     else:  # pragma: no cover - Windows, macOS without forkserver
         ctx = mp.get_context("spawn")
     pending = set()
