@@ -190,3 +190,52 @@ def test_convex_equals_dp_on_random_problems(weight, ratio, stages, objective):
     assert c.success and dp.success, (c.message, dp.message)
     assert c.value == pytest.approx(dp.value, rel=1e-6)
     assert dp.lower_bound * (1 - 1e-6) <= c.value <= dp.grid_value * (1 + 1e-9)
+
+
+def test_largest_q0_under_the_altitude_limit():
+    # low-g with its ALT_F (z_N <= 20000 - 3000 = 17,000 ft, Sec. IV.B): at q_0 = 748 psf no
+    # design meets it; the largest q_0 that does is a convex program in q (maximise q_0,
+    # z_N convex). Independent check: the DP's minimum z_N at that q_0 is the limit itself.
+    full = load_problem(problem_path("low_g.toml"))
+    r = convex.convex_optimum(full, 6, "q0")
+    assert r.success, r.message
+    assert r.stages_per_parachute == [3, 3] and r.value < full.deployment_q
+    assert r.design.altitude_loss == pytest.approx(17000.0, rel=1e-6)
+    dp = dp_optimum(full.with_values(deployment_q=r.value), 6, "altitude", grid=1500,
+                    stages_per_parachute=[3, 3], check_limits=False)
+    assert dp.value == pytest.approx(17000.0, rel=1e-6)
+    # a time limit as well (40 s): each kind of limit is a relaxation in its own variables;
+    # here the altitude one binds and its design meets the time limit
+    both = convex.convex_optimum(full.with_values(max_time=40.0), 6, "q0")
+    assert both.success and both.value == pytest.approx(r.value, rel=1e-9)
+    assert both.design.total_time <= 40.0 and "relaxations" in both.message
+
+
+def test_cutter_time_is_convex_in_sqrt_q():
+    # one parachute stage, no DAR: the cutter delay is the time of the first N - 1 stages
+    # (convex in u); reference: the DP (recopt.globalcheck) with the same alpha bound
+    # 1 - 1e-4; both re-evaluated, agreement to the solvers' accuracy
+    p = LOW_G.with_values(min_drag_area_ratio=None).with_design(stages_per_parachute=None)
+    for n in (4, 7):
+        c = convex.convex_optimum(p, n, "cutter_time")
+        dp = dp_optimum(p, n, "cutter_time", grid=1500)
+        assert c.success and dp.success
+        assert c.value == pytest.approx(dp.value, rel=1e-6)
+        assert c.alphas[-1] == pytest.approx(convex.DEFAULT_ALPHA_MAX, rel=1e-6)
+
+
+def test_q0_agrees_with_ipopt():
+    try:
+        from recopt.optimize import optimize
+    except ImportError:  # pragma: no cover
+        pytest.skip("recopt.optimize is not available")
+    full = load_problem(problem_path("low_g.toml"))
+    for n, limits in ((4, {}), (8, {"final_altitude": None, "max_time": 40.0,
+                                    "max_cutter_time": 25.0})):
+        p = full.with_values(**limits)
+        res = optimize(p, "q0", stages=n, check=False, diagnose=False)
+        assert res.success
+        c = convex.convex_optimum(p, n, "q0", stages_per_parachute=res.design.stages_per_parachute)
+        assert c.success, c.message
+        # IPOPT is local; the convex optimum is global: they agree to IPOPT's tolerance
+        assert c.value == pytest.approx(res.value, rel=1e-6)

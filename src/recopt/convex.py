@@ -22,10 +22,15 @@ W_T X_Sn/DLL. Then:
   u_e - c u_s) + rel_entr(u_e - c u_s, u_e + c u_s))/2] / (2 g), again relative entropies
   of affine functions. :func:`convex_optimum` with ``objective="time"``.
 
-The staging constraints are linear in q and in u as well (ratios of q's), so both
-problems are convex with them; an altitude limit is convex in q, a time limit in u, but
-not the other way round, so a problem with both (or a cutter-time limit with the
-altitude objective) is not convex in these variables, nor is the weighted objective.
+The staging constraints are linear in q and in u as well (ratios of q's). An altitude
+limit (max_altitude_loss, ALT_F) is convex in q; a total-time limit and every cutter
+delay (a sum of stage times) are convex in u; the longest cutter delay (a max of
+convex functions) is convex in u. So :func:`convex_optimum` also minimises the cutter
+time and maximises q_0 (the envelope question of Sec. IV.A) subject to the limits of
+one kind. With limits of both kinds, each kind alone is a relaxation: the smaller q_0
+is an upper bound, and the answer when its design meets the other limits. Not convex in
+these variables: altitude with a time or cutter limit, time with an altitude limit, the
+weighted objective (z is convex in q, t in sqrt q, neither in the other's variable).
 Payload drag (q_T/q_s then depends on q_s, Appendix) and an existing final canopy in
 the objective break convexity too; those return ``status="unsupported"``.
 """
@@ -44,6 +49,8 @@ __all__ = [
     "max_deployment_q_bound",
     "min_stages",
     "convex_optimum",
+    "CONVEX_OBJECTIVES",
+    "DEFAULT_ALPHA_MAX",
     "SOLVER",
 ]
 
@@ -82,6 +89,7 @@ class ConvexResult:
     stages_per_parachute: list | None = None
     message: str = ""
     design: object = field(default=None, repr=False)
+    space: str = ""  #: "q" or "u" (sqrt q): the variables in which the program is convex
 
 
 def _cp():
@@ -340,134 +348,193 @@ def min_stages(problem, max_stages=60, final_canopy=None) -> ConvexResult:
                         message=f"no N up to {max_stages} meets the staging constraints" + extra)
 
 
+#: objectives of :func:`convex_optimum`
+CONVEX_OBJECTIVES = ("altitude", "time", "cutter_time", "q0")
+#: alpha bound used where the optimum would otherwise need alpha -> 1 (as recopt.optimize)
+DEFAULT_ALPHA_MAX = 1.0 - 1e-4
+
+
+def _limits(p):
+    z = [x for x in (p.max_altitude_loss, None if p.final_altitude is None else
+                     p.deployment_altitude - p.final_altitude) if x is not None]
+    return (min(z) if z else None), p.max_time, p.max_cutter_time
+
+
 def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=None,
-                   include_limits=True) -> ConvexResult:
-    """Global minimum of z_N (convex in q) or t_N (convex in u = sqrt(2q/rho)).
+                   include_limits=True, alpha_max=None) -> ConvexResult:
+    """Global optimum of a load-limited staging problem that is convex.
 
     Parameters
     ----------
     problem : recopt.problem.Problem
         Load-limited stages, no payload drag, no existing final canopy.
     stages : int
-    objective : {"altitude", "time"}
+    objective : {"altitude", "time", "cutter_time", "q0"}
+        Minimise z_N (convex in q), t_N or the longest reefing cutter delay (convex in
+        u = sqrt(2 q / rho); a max of convex delays), or maximise q_0 (linear) subject to
+        the limits that are convex in one of those variables (see Notes).
     stages_per_parachute : sequence of int, optional
-        Fixed parachute assignment for the DAR; None: the problem's when it adds up to
-        N, else the best over the allowed compositions (as :func:`min_stages`).
+        Fixed parachute assignment for the DAR and the cutter delays; None: the
+        problem's when it adds up to N, else the best over the allowed compositions
+        (as :func:`min_stages`).
     include_limits : bool
-        Add the limit that is convex in the same variables (z_N <= min(max_altitude_loss,
-        ALT_0 - ALT_F) for altitude, t_N <= max_time for time). The others are checked on
-        the re-evaluated design: ``success`` is False if it violates one.
+        Add the limits that are convex in the objective's variables: z_N <=
+        min(max_altitude_loss, ALT_0 - ALT_F) in q; t_N <= max_time and every cutter
+        delay <= max_cutter_time in u. The others are checked on the re-evaluated
+        design: ``success`` is False if it violates one.
+    alpha_max : float, optional
+        Upper bound of every alpha; default none (< 1) for altitude and time, 1 - 1e-4
+        (:data:`recopt.optimize.ALPHA_MAX`) for cutter_time and q0, whose optimum
+        otherwise needs alpha -> 1.
 
     Returns
     -------
     ConvexResult
-        ``value`` = z_N [ft] or t_N [s] re-evaluated by the closed form.
+        ``value`` = z_N [ft], t_N [s], the cutter time [s] or q_0 [psf], re-evaluated by
+        the closed form.
 
     Notes
     -----
     Eq. (55) (altitude) and Eq. (51) (time) with alpha from Eq. (4) and load-limited
-    q_T = beta q_DR(n-1) (Eq. 2, 3); the module docstring gives the convex forms.
+    q_T = beta q_DR(n-1) (Eqs. 2, 3); the module docstring gives the convex forms. For
+    q0 the space is q when only altitude limits exist, u when only time and cutter
+    limits exist; with both kinds each is solved with its own limits (a relaxation) and
+    the smaller q_0 is the answer only if its design meets every limit.
     """
     from recopt.design import evaluate
 
     cp = _cp()
-    if objective not in ("altitude", "time"):
+    if objective not in CONVEX_OBJECTIVES:
         return ConvexResult("unsupported", False, stages=stages,
-                            message=f"objective {objective!r} is not convex in q or sqrt(q)")
+                            message=f"objective {objective!r} is not convex in q or sqrt(q) "
+                                    "(time is convex in sqrt q, altitude in q)")
     why = _unsupported(problem, stages, objective)
     if why:
         return ConvexResult("unsupported", False, stages=stages, message=why)
     p = problem
-    xs = p.shock_factors(stages)
-    best = None
-    for spp in _assignments(p, stages, stages_per_parachute):
-        r = _convex_solve(cp, p, stages, objective, spp, xs, include_limits)
-        if r.success and (best is None or r.value < best.value):
-            best = r
-        elif best is None and not r.success:
+    if alpha_max is None and objective in ("cutter_time", "q0"):
+        alpha_max = DEFAULT_ALPHA_MAX
+    z_lim, t_lim, c_lim = _limits(p) if include_limits else (None, None, None)
+    if objective == "q0":
+        spaces = []
+        if z_lim is not None:
+            spaces.append("q")
+        if t_lim is not None or c_lim is not None:
+            spaces.append("u")
+        spaces = spaces or ["q"]
+    else:
+        spaces = ["q" if objective == "altitude" else "u"]
+    assignments = _assignments(p, stages, stages_per_parachute)
+    if (objective == "cutter_time" or c_lim is not None) and assignments == [None] \
+            and p.min_drag_area_ratio is not None:
+        assignments = [[stages]]  # cutter delays need an assignment: one parachute stage
+    maximize = objective == "q0"
+    per_space, last = [], None
+    for space in spaces:
+        best_here = None
+        for spp in assignments:
+            r = _convex_solve(cp, p, stages, objective, spp, space, alpha_max,
+                              z_lim if space == "q" else None,
+                              (t_lim, c_lim) if space == "u" else (None, None))
             last = r
-    if best is None:
-        return last
-    d = evaluate(p, p.deployment_q, best.alphas, stages_per_parachute=best.stages_per_parachute,
+            if r.success and (best_here is None or (r.value > best_here.value if maximize
+                                                    else r.value < best_here.value)):
+                best_here = r
+        if best_here is None:  # one relaxation infeasible: the problem is
+            return last
+        per_space.append(best_here)
+    # q0 with altitude and time limits: each space is a relaxation; the smaller q0 bounds
+    best = min(per_space, key=lambda r: r.value) if maximize else per_space[0]
+    if len(per_space) > 1:
+        best.message += (f"; relaxations: q0 <= {per_space[0].value:.8g} psf (altitude limits, "
+                         f"in q), <= {per_space[1].value:.8g} psf (time limits, in sqrt q)")
+    q0 = best.q_disreef[0]
+    pe = p.with_values(deployment_q=q0) if objective == "q0" else p
+    d = evaluate(pe, q0, best.alphas, stages_per_parachute=best.stages_per_parachute,
                  method=f"convex ({objective})")
     best.design = d
-    best.value = d.altitude_loss if objective == "altitude" else d.total_time
+    best.value = {"altitude": d.altitude_loss, "time": d.total_time,
+                  "cutter_time": d.cutter_time, "q0": d.q0}[objective]
     staging_ok = all(c.met for c in d.constraints if c.name in (
         "design_limit_load", "alpha", "alpha_min", "increasing_drag_area", "min_drag_area_ratio",
         "final_q", "parachute_stages"))
-    best.success = bool(staging_ok and d.feasible)
+    best.success = bool(staging_ok and (d.feasible or not include_limits))
     if not d.feasible:
         best.message += "; violates: " + "; ".join(d.violations)
     return best
 
 
-def _convex_solve(cp, p, stages, objective, spp, xs, include_limits):
-    from numpy import array as np_array
-    from numpy import log as np_log
+def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims):
+    import numpy as np
 
-    n = stages
-    beta = [p.weight * x / p.design_limit_load for x in xs]
+    xs = p.shock_factors(n)
+    beta = np.array([p.weight * x / p.design_limit_load for x in xs])
+    floor = beta if alpha_max is None else beta + (1.0 - alpha_max) * (1.0 - beta)
     blocks = _blocks(n, spp)
-    bvec = np_array(beta)
-    if objective == "altitude":
-        v = cp.Variable(n + 1)  # q_DRn / q_0
-        scale = p.deployment_q / (p.density * p.gravity)
-        a, e = v[:-1], v[1:]
-        total = cp.sum(cp.multiply(bvec, cp.rel_entr(a, e - cp.multiply(bvec, a)))
-                       + cp.multiply(bvec * np_log(1.0 - bvec), a))  # z_N / scale
-        ratio = [v[k + 1] >= beta[k] * v[k] for k in range(n)]
-        end = v[n] <= p.final_q / p.deployment_q
-
-        def dar_con(first, last):  # X_b q_(b-1) >= DAR X_a q_(a-1)
-            return xs[last] * v[last] >= p.min_drag_area_ratio * xs[first] * v[first]
-
-        def grow(k):
-            return xs[k + 1] * v[k + 1] <= xs[k] * v[k]
-        limit = None
-        if include_limits:
-            lims = [x for x in (p.max_altitude_loss, None if p.final_altitude is None else
-                                p.deployment_altitude - p.final_altitude) if x is not None]
-            limit = min(lims) if lims else None
+    q_ref = p.deployment_q
+    v = cp.Variable(n + 1)  # q_DRn / q_ref (space q) or u_n / u_ref (space u)
+    a, e = v[:-1], v[1:]
+    if space == "q":
+        scale = q_ref / (p.density * p.gravity)  # z = scale * sum(costs)
+        costs = (cp.multiply(beta, cp.rel_entr(a, e - cp.multiply(beta, a)))
+                 + cp.multiply(beta * np.log(1.0 - beta), a))
+        power = 1.0
     else:
-        v = cp.Variable(n + 1)  # u_n / u_0, u = sqrt(2 q / rho)
-        u0 = math.sqrt(2.0 * p.deployment_q / p.density)
-        scale = u0 / (2.0 * p.gravity)
-        c = bvec**0.5
-        a, e = v[:-1], v[1:]
+        scale = math.sqrt(2.0 * q_ref / p.density) / (2.0 * p.gravity)  # t = scale * sum
+        c = np.sqrt(beta)
         hi, lo = e + cp.multiply(c, a), e - cp.multiply(c, a)
-        total = cp.sum(cp.multiply(c * np_log((1.0 - c) / (1.0 + c)), a)
-                       + 0.5 * (cp.rel_entr(hi, lo) + cp.rel_entr(lo, hi)))  # t_N / scale
-        ratio = [v[k + 1] >= math.sqrt(beta[k]) * v[k] for k in range(n)]
-        end = v[n] <= math.sqrt(p.final_q / p.deployment_q)
-
-        def dar_con(first, last):
-            return math.sqrt(xs[last]) * v[last] >= math.sqrt(
-                p.min_drag_area_ratio * xs[first]) * v[first]
-
-        def grow(k):
-            return math.sqrt(xs[k + 1]) * v[k + 1] <= math.sqrt(xs[k]) * v[k]
-        limit = p.max_time if include_limits else None
-    cons = [v[0] == 1.0, end] + ratio + [v[k + 1] <= v[k] for k in range(n)]
+        costs = (cp.multiply(c * np.log((1.0 - c) / (1.0 + c)), a)
+                 + 0.5 * (cp.rel_entr(hi, lo) + cp.rel_entr(lo, hi)))
+        power = 0.5
+    cons = [v[n] <= (p.final_q / q_ref) ** power, e <= a,
+            e >= cp.multiply(floor ** power, a)]
+    xs_p = np.array(xs) ** power
+    delays = []
     for first, last in blocks:
-        cons += [grow(k) for k in range(first, last)]
+        cons += [xs_p[k + 1] * v[k + 1] <= xs_p[k] * v[k] for k in range(first, last)]
         if last > first and p.min_drag_area_ratio is not None:
-            cons.append(dar_con(first, last))
-    if limit is not None:
-        cons.append(total <= limit / scale)
-    prob = cp.Problem(cp.Minimize(total), cons)
-    status = _solve(cp, prob)
-    if status not in ("optimal",):
-        return ConvexResult(status, False, stages=n, stages_per_parachute=_list(spp),
-                            message=f"exponential-cone program {status}")
-    vals = [max(float(t), 0.0) for t in v.value]
-    if objective == "altitude":
-        q = [p.deployment_q * t for t in vals]
+            cons.append(xs_p[last] * v[last] >= p.min_drag_area_ratio ** power * xs_p[first]
+                        * v[first])
+        if last > first:
+            delays.append(cp.sum(costs[first:last]))  # stages first .. last - 1 (reefed)
+    if spp is None and n > 1:
+        delays.append(cp.sum(costs[: n - 1]))
+    if z_lim is not None:
+        cons.append(cp.sum(costs) <= z_lim / scale)
+    t_lim, c_lim = t_lims
+    if t_lim is not None:
+        cons.append(cp.sum(costs) <= t_lim / scale)
+    if c_lim is not None:
+        cons += [dl <= c_lim / scale for dl in delays]
+    if objective == "q0":
+        cons.append(v[0] <= 64.0 ** power)  # the optimizer's q0 range (64 q_file)
+        prob = cp.Problem(cp.Maximize(v[0]), cons)
     else:
-        q = [p.deployment_q * t * t for t in vals]
-    q[0] = p.deployment_q
-    q[-1] = min(q[-1], p.final_q)  # the optimum ends at q_F; remove solver round-off above it
-    alphas = [min(max(a, 0.0), 1.0) for a in _alphas(p, q, None)]
-    value = float(prob.value) * scale
-    return ConvexResult(status, True, value, n, q, alphas, _list(spp),
-                        f"{objective} is convex in {'q' if objective == 'altitude' else 'sqrt q'}"
-                        f"; {SOLVER} optimum {value:.10g}")
+        cons.append(v[0] == 1.0)
+        if objective == "cutter_time":
+            if not delays:
+                return ConvexResult("unsupported", False, stages=n, message="no reefed stage")
+            tau = cp.Variable()
+            cons += [dl <= tau for dl in delays]
+            prob = cp.Problem(cp.Minimize(tau), cons)
+        else:
+            prob = cp.Problem(cp.Minimize(cp.sum(costs)), cons)
+    status = _solve(cp, prob)
+    if status != "optimal":
+        return ConvexResult(status, False, stages=n, stages_per_parachute=_list(spp),
+                            message=f"exponential-cone program ({space}) {status}")
+    vals = [max(float(t), 0.0) for t in v.value]
+    q = [q_ref * t ** (1.0 / power) for t in vals]
+    if objective != "q0":
+        q[0] = q_ref
+    q[-1] = min(q[-1], p.final_q)  # ends at q_F: remove solver round-off above it
+    pe = p.with_values(deployment_q=q[0])
+    # alphas from the nodes (Eq. 4); not clipped to alpha_max (a solver bound, not a
+    # constraint of the problem): round-off may put the last one a hair above it
+    alphas = [min(max(x, 0.0), 1.0 - 1e-15) for x in _alphas(pe, q, None)]
+    value = q[0] if objective == "q0" else float(prob.value) * scale
+    r = ConvexResult(status, True, value, n, q, alphas, _list(spp),
+                     f"{objective}: convex in {'q' if space == 'q' else 'sqrt q'}; {SOLVER} "
+                     f"optimum {value:.10g}")
+    r.space = space
+    return r
