@@ -58,6 +58,12 @@ def add_parser(subparsers) -> None:
                         "drag area and C_D = 0.544); default: step increases (the report's)")
     p.add_argument("--fill-exponent", type=float, default=1.0, metavar="J",
                    help="drag area grows along (t/t_f)^J during filling (default 1)")
+    p.add_argument("--fill-diameter", choices=("stage", "nominal"), default="stage",
+                   help="D of t_f = n D / V: 'stage' (diameter of a canopy of the stage's own "
+                        "drag area, default) or 'nominal' (full-open diameter of its parachute)")
+    p.add_argument("--drag-coefficient", type=float, default=None, metavar="CD",
+                   help="C_D that turns drag areas into diameters (default 0.544: the report's "
+                        "100 ft^2, 15.3 ft ribbon drogue)")
     p.add_argument("--trigger", choices=("time", "q"), default="time",
                    help="what ends a reefed stage: its cutter at the design's time ('time', "
                         "default) or the design's disreef q ('q')")
@@ -205,6 +211,7 @@ def run(args) -> int:
         else:
             emit(text)
         return EXIT_INFEASIBLE
+    extra = {} if args.drag_coefficient is None else {"drag_coefficient": args.drag_coefficient}
     results = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MachWarning)
@@ -214,7 +221,8 @@ def run(args) -> int:
                 results.append(simulate(
                     design, dive_angle=theta, atmosphere=atm, fill_constant=args.fill_constant,
                     fill_exponent=args.fill_exponent, trigger=args.trigger,
-                    mach_warning=args.mach_warning))
+                    mach_warning=args.mach_warning, fill_diameter=args.fill_diameter,
+                    **extra))
     if args.json:
         if len(results) == 1:
             text = json.dumps(results[0].to_dict(args.units), indent=2)
