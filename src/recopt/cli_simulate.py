@@ -1,5 +1,10 @@
 """``recopt simulate``: fly a design as a point mass and compare it with the closed form.
 
+Examples (the issue's two claims)::
+
+    recopt simulate problems/rpv_class1.toml --compare-dive-angles 90,25 --atmosphere standard
+    recopt simulate problems/low_g.toml --compare-atmospheres --plot lowg.png
+
 Imports nothing heavy at module level (scipy, matplotlib and casadi inside ``run``).
 """
 
@@ -29,6 +34,13 @@ def add_parser(subparsers) -> None:
             "design's final q. Prints per-stage end time [s], altitude [ft], q [psf], peak "
             "load [lbf] beside the closed form's. Exit 0 if the final q is reached, 1 if not, "
             "2 on bad input."),
+        epilog=(
+            "examples: the report's Sec. IV.A claim that a 25 deg dive loses less altitude "
+            "than the vertical case: `recopt simulate problems/rpv_class1.toml "
+            "--compare-dive-angles 90,25 --atmosphere standard`; how far the constant-density "
+            "assumption is off for the low-g example, with its Mach warning (Sec. V.A.3, "
+            "V.A.5): `recopt simulate problems/low_g.toml --compare-atmospheres --plot "
+            "lowg.png`; filling time (Recommendation 2): `--fill-constant 8 --fill-exponent 2`."),
     )
     add_problem_arguments(p)
     p.add_argument("--design", default="baseline", metavar="baseline|optimal|FILE.json",

@@ -445,8 +445,9 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
     Stage 1 opens at deployment (t = 0) from zero canopy drag; stage n opens at the
     end of stage n - 1 and its drag area grows from stage n - 1's to its own (also
     across a change of parachute stage, an idealised hand-over). The peak load of a
-    stage is the largest drag force the point mass feels (found on the dense output
-    and refined with a bounded scalar search); ``assumed_load`` is the closed form's
+    stage is the largest drag force the point mass feels (found on the 41 output
+    samples of each segment and, for an interior maximum, refined by a bounded scalar
+    search integrating from the nearest sample); ``assumed_load`` is the closed form's
     X_S q (C_D S) + q (C_D S)_M/S (Eq. 1 / Appendix) at the simulated opening q. A
     point mass whose drag area only grows cannot reproduce an opening shock factor:
     its step-model peak is q (C_D S + (C_D S)_M/S), X_S times less on the canopy part.
