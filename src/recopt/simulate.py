@@ -34,7 +34,10 @@ segment. Integrator: LSODA (ODEPACK through ``scipy.integrate.odeint``), which
 switches between Adams and BDF as the problem turns stiff, with the analytic Jacobian,
 rtol = 1e-10. A q event (the last stage's q_F, or q_DRn with ``trigger="q"``) is
 bracketed on the output samples and located by Brent's method, every trial integrated
-from the bracketing sample, to 1e-12 s. Units are the report's throughout.
+from the bracketing sample, to 1e-12 s. Units are the report's throughout. (On the
+report's four examples, with or without dive angle, standard atmosphere or filling,
+LSODA stays in its non-stiff Adams mode: no Jacobian evaluation was counted. The
+stiff switch and the Jacobian are there for drag areas large against the mass.)
 
 :func:`simulate_batch` integrates many vertical step-drag cases at once (numpy,
 fixed-step RK4) for sweeps.
