@@ -459,3 +459,13 @@ def test_shallower_dive_never_loses_more_altitude(stages, alpha, q0, weight, rat
     d = evaluate(p, q0, alpha[:stages])
     losses = [simulate(d, dive_angle=a).altitude_loss for a in (90.0, 60.0, 25.0, 5.0)]
     assert all(b <= a * (1 + 1e-9) for a, b in zip(losses, losses[1:])), losses
+
+
+def test_scalar_standard_density_is_recopt_atmosphere():
+    # the right-hand side's density (recopt.atmosphere traced into a CasADi Function) is the
+    # same implementation as the float path
+    from recopt.simulate import _standard_density_scalar
+
+    rho = _standard_density_scalar()
+    for h in (-4000.0, 0.0, 3000.0, 10000.0, 20000.0, 36089.0, 36100.0, 70000.0, 150000.0):
+        assert rho(h) == pytest.approx(float(atmosphere.density(h)), rel=1e-14)

@@ -388,12 +388,36 @@ def _check_inputs(dive_angle, atmosphere, fill_constant, fill_exponent, trigger,
 # ---------------------------------------------------------------------------
 
 
+_SCALAR_DENSITY = []  # cache: recopt.atmosphere.density traced once into a CasADi Function
+
+
+def _standard_density_scalar():
+    """recopt.atmosphere.density as a float -> float function, for the right-hand side.
+
+    The same implementation, traced once with a CasADi SX symbol into a
+    ``casadi.Function`` (agrees with the float path to ~1e-15 relative, tested): a call
+    costs ~20 us against ~100 us for the numpy path on a scalar. Without CasADi, the
+    numpy path.
+    """
+    if not _SCALAR_DENSITY:
+        try:
+            import casadi
+        except ImportError:  # pragma: no cover - casadi is a dependency
+            density = _atm.density
+            _SCALAR_DENSITY.append(lambda h: float(density(h)))
+        else:
+            h = casadi.SX.sym("h")
+            fn = casadi.Function("standard_density", [h], [_atm.density(h)])
+            _SCALAR_DENSITY.append(lambda x: float(fn(x)))
+    return _SCALAR_DENSITY[0]
+
+
 def _density_function(atmosphere, rho_const):
     """(scalar function, array function) of the density [slug/ft^3] at h [ft]."""
     if atmosphere == "constant":
         return (lambda h: rho_const), (lambda h: np.full(np.shape(h), rho_const))
     density = _atm.density
-    return (lambda h: float(density(h))), (lambda h: np.asarray(density(h), dtype=float))
+    return _standard_density_scalar(), (lambda h: np.asarray(density(h), dtype=float))
 
 
 def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
