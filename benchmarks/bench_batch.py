@@ -84,6 +84,14 @@ def bench_vectorized(cases: int) -> list:
     return rows
 
 
+def _median_ms(path) -> float:
+    """Median wall time of one case inside its worker [ms] (the table's seconds column)."""
+    import pyarrow.parquet as pq
+
+    col = pq.read_table(path, columns=["seconds"]).column("seconds").to_numpy()
+    return float(sorted(col)[len(col) // 2] * 1e3)
+
+
 def bench_throughput(quick: bool) -> list:
     from recopt.batch import BatchOptions, load_sweep, run_batch
 
@@ -93,10 +101,11 @@ def bench_throughput(quick: bool) -> list:
         for vectorize in (True, False):
             for workers in (1, 2):
                 out = os.path.join(tmp, f"t{workers}{vectorize}.parquet")
+                load = os.getloadavg()[0]
                 s = run_batch(sweep, parquet=out, workers=workers, chunk_size=500,
                               options=BatchOptions(vectorize=vectorize), progress=False)
                 rows.append((f"design only, {'array fast path' if vectorize else 'per case'}",
-                             workers, s.ran, s.seconds, s.rate))
+                             workers, s.ran, s.seconds, s.rate, _median_ms(out), load))
         # optimized designs: objective altitude, alphas free, N = 3 (the file's)
         text = (f'[base]\nfile = "{ROOT / "problems" / "rpv_class1.toml"}"\n'
                 'drop = ["design.alpha", "design.last_alpha", "design.deployment_q", '
@@ -108,6 +117,7 @@ def bench_throughput(quick: bool) -> list:
         path.write_text(text)
         for workers in (1, 2):
             out = os.path.join(tmp, f"o{workers}.parquet")
+            load = os.getloadavg()[0]
             s = run_batch(str(path), parquet=out, workers=workers, chunk_size=100,
                           options=BatchOptions(optimize="altitude"), progress=False)
             import pandas as pd
@@ -115,7 +125,7 @@ def bench_throughput(quick: bool) -> list:
             df = pd.read_parquet(out)
             ok = int(df.opt_success.sum())
             rows.append((f"optimize altitude, N = 3 ({ok}/{len(df)} converged)", workers,
-                         s.ran, s.seconds, s.rate))
+                         s.ran, s.seconds, s.rate, _median_ms(out), load))
     return rows
 
 
@@ -182,9 +192,14 @@ def main(argv=None) -> int:
     lines += ["", "## Batch throughput against worker processes", "",
               "10,000-case sweep `problems/sweeps/rpv_envelope_10k.toml` (design only) and a "
               "sweep of optimized designs; wall time includes starting the worker pool and "
-              "merging the table.", "",
-              "| batch | workers | cases | wall [s] | cases/s |", "|---|---:|---:|---:|---:|"]
-    lines += [f"| {name} | {w} | {n:,} | {t:.2f} | {r:,.0f} |" for name, w, n, t, r in thr]
+              "merging the table. *case ms*: median wall time of one case inside its worker "
+              "(the table's `seconds` column; for the fast path, its share of the chunk); "
+              "*load*: 1-minute load average when the run started (2 cores: above 2, other "
+              "jobs compete for them).", "",
+              "| batch | workers | cases | wall [s] | cases/s | case ms | load |",
+              "|---|---:|---:|---:|---:|---:|---:|"]
+    lines += [f"| {name} | {w} | {n:,} | {t:.2f} | {r:,.0f} | {ms:.3f} | {ld:.1f} |"
+              for name, w, n, t, r, ms, ld in thr]
     mem = bench_memory(20_000 if args.quick else 100_000)
     lines += ["", "## Memory of a large batch (target: 100,000 cases under 1 GiB)", "",
               f"{mem['cases']:,} design cases (table rows written: {mem['rows']:,}), 2 workers, "

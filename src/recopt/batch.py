@@ -1120,8 +1120,9 @@ def _run_local(workers, cases, options, chunks, finished):
         ctx = mp.get_context("spawn")
     pending = set()
     queue = iter(chunks)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
-                             initargs=(cases, options)) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                               initargs=(cases, options))
+    try:
         for chunk in queue:  # at most 4 chunks per worker in flight: bounded memory
             pending.add(pool.submit(_worker_chunk, chunk))
             if len(pending) >= 4 * workers:
@@ -1133,6 +1134,12 @@ def _run_local(workers, cases, options, chunks, finished):
                 nxt = next(queue, None)
                 if nxt is not None:
                     pending.add(pool.submit(_worker_chunk, nxt))
+    except BaseException:  # Ctrl-C or a broken pool: stop now, finished parts are kept
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.terminate()
+        raise
+    pool.shutdown(wait=True)
 
 
 def _run_dask(address, cases, options, chunks, finished):

@@ -133,10 +133,15 @@ def run_batch(args) -> int:
         if not {"deployment.altitude", "deployment.dynamic_pressure"} <= keys:
             raise ProblemError("--plot", args.plot, "needs a sweep that varies "
                                "deployment.altitude and deployment.dynamic_pressure")
-    summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
-                   workers=args.workers, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
-                   scheduler=args.scheduler, resume=args.resume,
-                   progress=not args.no_progress)
+    try:
+        summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
+                       workers=args.workers, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
+                       scheduler=args.scheduler, resume=args.resume,
+                       progress=not args.no_progress)
+    except KeyboardInterrupt:
+        sys.stderr.write("recopt batch: interrupted; the finished chunks are kept: run the "
+                         "same command with --resume to continue\n")
+        return 130
     if args.plot:
         from recopt.envelope import envelope_from_table, plot_envelope
 
