@@ -16,6 +16,10 @@ ids already in part files), and memory stays bounded however many cases there ar
 the end the parts are merged, in case-id order, into the CSV and/or Parquet table and
 the parts directory is removed.
 
+A script that calls :func:`run_batch` with worker processes needs the usual
+``if __name__ == "__main__":`` guard: workers start from a forkserver (as with spawn)
+and import the main module.
+
 Sweep files (TOML)::
 
     [base]
@@ -1084,7 +1088,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
         if scheduler:
             _run_dask(scheduler, cases, options, chunks, finished)
             where = scheduler
-        elif workers == 0 or len(chunks) <= 1 and workers <= 1:
+        elif workers == 0 or len(chunks) <= 1:  # one chunk: a pool would not help
             for chunk in chunks:
                 finished(run_chunk(cases, chunk, options, options.vectorize))
             where = 0
