@@ -103,8 +103,12 @@ def test_stage_sequence_invariants(q0, alphas, payload):
                                           ARGS["density"], ARGS["gravity"], payload)
     t_ideal = staging.ideal_time(q0, s.q_disreef[-1], ARGS["weight"], ARGS["design_limit_load"],
                                  ARGS["shock_factor"], ARGS["density"], ARGS["gravity"], payload)
-    assert s.z[-1] >= z_ideal * (1 - 1e-9)
-    assert s.t[-1] >= t_ideal * (1 - 1e-9)
+    # slack: q0 - q_F loses digits by cancellation when the alphas are tiny, an absolute
+    # error of about 1e-16 q0 in q, i.e. 1e-16 q0/(rho g) in z and 1e-16 sqrt(q0/rho)/g in t
+    z_slack = 1e-12 * q0 / (ARGS["density"] * ARGS["gravity"])
+    t_slack = 1e-12 * (q0 / ARGS["density"]) ** 0.5 / ARGS["gravity"]
+    assert s.z[-1] >= z_ideal * (1 - 1e-9) - z_slack
+    assert s.t[-1] >= t_ideal * (1 - 1e-9) - t_slack
 
 
 def test_ideal_limit_with_payload_tends_to_the_report_formula():
