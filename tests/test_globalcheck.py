@@ -160,8 +160,8 @@ def test_block_equals_chain_when_the_dar_does_not_bind(low_g_dp):
 
 
 @pytest.mark.parametrize("name, stages, objective, expected", [
-    ("crew_escape.toml", 2, "altitude", "payload drag"),
-    ("rpv_class1.toml", 3, "altitude", "final_drag_area"),
+    ("crew_escape.toml", 2, "cutter_time", "payload drag"),
+    ("rpv_class1.toml", 3, "cutter_time", "final_drag_area"),
     ("low_g.toml", 6, "cutter_time", "not supported"),  # the file's [3, 3]: a max of delays
     ("low_g.toml", 6, "q0", "not supported"),
 ])
@@ -311,3 +311,49 @@ def test_weighted_objective_between_the_pure_optima(low_g_dp):
     tight = dp_optimum(LOW_G.with_values(min_drag_area_ratio=0.45), 6, "weighted", grid=GRID,
                        weights=w, stages_per_parachute=[3, 3])
     assert not tight.success and "DAR binds" in tight.message
+
+
+@pytest.mark.parametrize("name, values, stages", [
+    ("crew_escape.toml", {}, 2),  # payload drag 7 ft^2; DAR .3 binds (Sec. IV.C)
+    ("crew_escape.toml", {"max_operating_stages": 3}, 3),
+    ("rpv_class1.toml", {"deployment_q": 360.0}, 3),  # canopy 100 ft^2, inside the envelope
+])
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+def test_payload_and_canopy_chain_agrees_with_ipopt(name, values, stages, objective):
+    # Without the Sec. II-III scaling: every edge straight from the closed form, the DAR of
+    # the one parachute stage and the canopy's opening load as node bounds. Reference:
+    # IPOPT; tolerance as in test_ipopt_agrees_with_the_dp_on_low_g.
+    optimize = _optimize()
+    p = load_problem(problem_path(name)).with_values(**values)
+    res = optimize(p, objective, stages=stages, check=False)
+    assert res.success
+    dp = dp_optimum(p, stages, objective, grid=GRID,
+                    stages_per_parachute=res.design.stages_per_parachute)
+    assert dp.success, dp.message
+    assert dp.design.feasible
+    tol = 1e-6 * dp.value
+    assert dp.lower_bound - tol <= res.value <= dp.upper_bound + tol
+    if name == "crew_escape.toml" and stages == 2 and objective == "altitude":
+        # Sec. IV.C: 786 ft with the DAR-limited areas; the optimum is no worse
+        assert dp.value <= 786.0
+
+
+def test_rpv_envelope_is_certified():
+    # Sec. IV.A: the Class I RPV misses its 7000 ft limit at q_0 = 384.98 psf with the
+    # report's alphas (7369 ft, ERRATA.md); with the best alphas the DP's smallest altitude
+    # loss there is still above 7000 ft, so q_0 must come down. At the optimizer's largest
+    # q_0 the DP reaches 7000 ft, and 0.2 % higher (about 14 ft more, far outside the DP
+    # bracket of about 1.5 ft) its lower bound is above 7000 ft: the envelope is certified.
+    optimize = _optimize()
+    p = load_problem(problem_path("rpv_class1.toml"))
+    at_report = dp_optimum(p.with_values(deployment_q=384.98), 3, "altitude", grid=GRID,
+                           check_limits=False)
+    assert 7000.0 < at_report.lower_bound and at_report.value < 7369.0
+    res = optimize(p, "q0", stages=3, check=False)
+    assert res.success
+    q0 = res.value
+    at = dp_optimum(p.with_values(deployment_q=q0), 3, "altitude", grid=GRID)
+    assert at.success and at.value <= 7000.0 * (1 + 1e-6)
+    above = dp_optimum(p.with_values(deployment_q=q0 * 1.002), 3, "altitude", grid=GRID,
+                       check_limits=False)
+    assert above.lower_bound > 7000.0

@@ -13,7 +13,8 @@ programming solves globally on a grid of ln q. The grid optimum is a feasible de
 second-order estimate of the grid's rounding error, give a bracket for the global
 optimum over load-limited designs.
 
-Supported (anything else returns ``success=False`` with the reason):
+Supported (anything else returns ``success=False`` with the reason); first the case of
+Sections II-III (no payload drag, every stage load-limited):
 
 * objectives ``"altitude"`` (z_N), ``"time"`` (t_N) and ``"weighted"``
   (w_z z_N + w_t t_N; not together with a binding DAR, see below); ``"cutter_time"``
@@ -32,13 +33,19 @@ Supported (anything else returns ``success=False`` with the reason):
   solves the problem without them (a relaxation); if its optimum meets them, it is the
   optimum of the constrained problem too; if not, ``success=False``.
 
-Not supported: payload drag (the stage costs then depend on q_s through the Appendix's
-K_n, breaking the scaling used for parachute blocks; the chain would still work, but the
-design would not be load-limited in the same sense: left for later), drag areas below
-the load limit or an existing ``final_drag_area``, ``"cutter_time"`` with several
-parachute stages (a max over their delays, not a sum), binding time/altitude/cutter
-limits, and the ``"q0"`` objective (see :func:`recopt.convex.max_deployment_q_bound`
-for the staging bound on q0).
+Payload drag (Appendix) and an existing ``final_drag_area`` canopy (its drag area fixed,
+its opening load a constraint) break that scaling; they are solved by a plain chain
+whose edge costs come straight from the closed form. There the DAR of a parachute stage
+is exact where one of its ends is fixed (the first parachute stage opens at q_0; the
+last one may end with the canopy), which covers one parachute stage (the RPV and crew
+escape examples); other parachute stages' DAR is left out and checked on the result
+(``success=False`` if it binds).
+
+Not supported: drag areas below the load limit, ``"cutter_time"`` with several
+parachute stages (a max over their delays, not a sum) or with payload drag or a
+canopy, binding time/altitude/cutter limits, and the ``"q0"`` objective (see
+:func:`recopt.convex.convex_optimum` for it and
+:func:`recopt.convex.max_deployment_q_bound` for the staging bound on q0).
 
 :func:`multistart` runs any local solver from several starts (the optimizer's check
 for the cases the DP does not cover) and :func:`alpha_starts` makes feasible starts.
@@ -147,37 +154,54 @@ def _fail(message, objective, stages, points=0, resolution=math.nan):
 
 
 def _stage_cost(problem, shock_factor, q_start, q_end, objective, weights,
-                alpha_max=_ALPHA_MAX):
-    """Cost of load-limited stages from q_start to q_end (arrays); inf where infeasible."""
+                alpha_max=_ALPHA_MAX, area=None):
+    """Cost of stages from q_start to q_end (arrays); inf where infeasible.
+
+    The drag area is the load-limited one (Eq. 2 / Appendix, with the problem's payload
+    drag), or ``area`` where given (an existing canopy; NaN entries: load-limited).
+    """
     p = problem
-    area = staging.load_limited_drag_area(q_start, p.design_limit_load, shock_factor)
-    q_t = staging.terminal_q(p.weight, area)
+    limit = staging.load_limited_drag_area(q_start, p.design_limit_load, shock_factor,
+                                           p.payload_drag_area)
+    if area is not None:
+        limit = np.where(np.isnan(area), limit, area)
     with np.errstate(divide="ignore", invalid="ignore"):
+        q_t = staging.terminal_q(p.weight, limit, p.payload_drag_area)
         alpha = staging.alpha_from_q(q_start, q_t, q_end)
-    ok = (q_end <= q_start) & (alpha < min(alpha_max, _ALPHA_MAX) + 1e-15) & (alpha >= 0.0)
+    ok = ((q_end <= q_start) & (alpha < min(alpha_max, _ALPHA_MAX) + 1e-15) & (alpha >= 0.0)
+          & (limit > 0.0) & (q_t < q_start))
     alpha = np.where(ok, alpha, 0.0)
+    q_t = np.where(ok, q_t, 1.0)
+    qs = np.where(ok, q_start, 2.0)
     cost = 0.0
     if objective in ("altitude", "weighted"):
         dz = staging.stage_altitude(q_t, alpha, p.density, p.gravity)
         cost = cost + (weights[0] if objective == "weighted" else 1.0) * dz
     if objective in ("time", "weighted"):
-        dt = staging.stage_time(q_start, q_t, alpha, p.density, p.gravity)
+        dt = staging.stage_time(qs, q_t, alpha, p.density, p.gravity)
         cost = cost + (weights[1] if objective == "weighted" else 1.0) * dt
     return np.where(ok, cost, np.inf)
 
 
-def _edge_matrix(problem, shock_factor, q, objective, weights, alpha_max=_ALPHA_MAX):
+def _edge_matrix(problem, shock_factor, q, objective, weights, alpha_max=_ALPHA_MAX,
+                 area=None):
     """Cost[s, k] of a stage opening at grid node s and disreefing at node s + k."""
+    p = problem
     points = len(q)
-    beta = problem.weight * shock_factor / problem.design_limit_load
     step = math.log(q[0] / q[-1]) / (points - 1)
-    kmax = min(points, int(math.ceil(-math.log(beta) / step)) + 2)
+    if area is None:  # smallest q_T/q_s of a load-limited stage: at the largest q (Appendix)
+        ratio = float(staging.load_ratio(q[0], p.weight, p.design_limit_load, shock_factor,
+                                         p.payload_drag_area))
+        kmax = points if ratio <= 0 else min(points, int(math.ceil(-math.log(ratio) / step)) + 2)
+    else:
+        kmax = points
     s = np.arange(points)[:, None]
     e = s + np.arange(kmax)[None, :]
     inside = e < points
     qs = np.broadcast_to(q[:, None], e.shape)
     qe = q[np.minimum(e, points - 1)]
-    cost = _stage_cost(problem, shock_factor, qs, qe, objective, weights, alpha_max)
+    fixed = None if area is None else np.full(e.shape, float(area))
+    cost = _stage_cost(p, shock_factor, qs, qe, objective, weights, alpha_max, fixed)
     return np.where(inside, cost, np.inf)
 
 
@@ -379,7 +403,8 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
     Parameters
     ----------
     problem : recopt.problem.Problem
-        Must have no payload drag; see the module docstring for what is supported.
+        See the module docstring for what is supported (payload drag and an existing
+        final canopy go through the plain chain).
     stages : int
         Operating stages N.
     objective : {"altitude", "time", "weighted", "cutter_time"}
@@ -439,12 +464,9 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
     if n < 1:
         raise ValueError(f"stages = {stages}: at least one operating stage")
-    if p.payload_drag_area != 0.0:
-        return _fail(f"payload drag {p.payload_drag_area:g} ft^2: the DP covers negligible "
-                     "payload drag only (Sections II-III); use multistart", objective, n)
-    if p.final_drag_area is not None:
-        return _fail(f"final_drag_area = {p.final_drag_area:g} ft^2 fixes the last drag area "
-                     "below the load limit: not supported by the DP", objective, n)
+    if p.payload_drag_area != 0.0 or p.final_drag_area is not None:
+        return _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish,
+                           check_limits, alpha_max)
     xs_list = p.shock_factors(n)
     betas = [p.weight * x / p.design_limit_load for x in xs_list]
     if max(betas) >= 1.0:
@@ -622,6 +644,222 @@ def _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits, alpha_m
         lower_bound=float(r.lower_bound + shift), upper_bound=float(value),
         error_estimate=r.error_estimate, grid_points=r.grid_points,
         stages_per_parachute=None if counts is None else list(counts), design=d)
+
+
+# ---------------------------------------------------------------------------
+# Payload drag and an existing final canopy: a plain chain with node bounds
+# ---------------------------------------------------------------------------
+
+
+def _resolve_counts(p, n, stages_per_parachute):
+    if isinstance(stages_per_parachute, str):
+        given = p.design.stages_per_parachute
+        if given is not None and sum(given) == n:
+            return list(given)
+        if p.min_drag_area_ratio is not None and p.max_parachute_stages == 1:
+            return [n]
+        return None
+    if stages_per_parachute is None:
+        return None
+    counts = list(stages_per_parachute)
+    if sum(counts) != n:
+        raise ValueError(f"stages_per_parachute {counts} does not add up to N = {n}")
+    return counts
+
+
+def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, check_limits,
+                alpha_max):
+    """DP without the scaling of Sections II-III: payload drag and/or a final canopy.
+
+    Every edge cost comes straight from the closed form on the grid (no homogeneity is
+    used). A parachute stage's DAR couples its first and last opening q; when one of them
+    is fixed (q_0 for the first parachute stage, the canopy's drag area for the last) it is
+    a bound on one node, imposed exactly; the DAR of any other parachute stage (and the
+    area growth with unequal shock factors) is left out and checked on the result, which
+    then fails if it binds. The canopy's opening load (Eq. 1) bounds its opening node.
+    """
+    from recopt.design import evaluate
+
+    if objective == "weighted" and (weights is None or len(weights) != 2):
+        raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
+    alpha_max = _ALPHA_MAX if alpha_max is None else alpha_max
+    canopy = p.final_drag_area
+    pay, dll = p.payload_drag_area, p.design_limit_load
+    xs_list = p.shock_factors(n)
+    q0, qf = p.deployment_q, p.final_q
+    counts = _resolve_counts(p, n, stages_per_parachute)
+    if qf >= q0:
+        return _fail(f"q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed", objective, n)
+    if dll / q0 <= pay:
+        return _fail(f"DLL/q_0 = {dll / q0:.4g} ft^2 <= payload drag {pay:g} ft^2: the payload "
+                     "alone exceeds the load limit at q_0", objective, n)
+    points = int(grid)
+    x = np.linspace(math.log(q0), math.log(qf), points)
+    q = np.exp(x)
+    q[0], q[-1] = q0, qf
+    step = (math.log(q0) - math.log(qf)) / (points - 1)
+    areas = [canopy if (canopy is not None and k == n - 1) else None for k in range(n)]
+    lo = np.zeros(n + 1)
+    hi = np.full(n + 1, np.inf)
+    notes = [f"DP over {points} ln q nodes (h = {step:.3g}), N = {n}, objective {objective}"
+             + (f", payload drag {pay:g} ft^2" if pay else "")
+             + (f", final canopy {canopy:g} ft^2" if canopy is not None else "")]
+    if canopy is not None:
+        hi[n - 1] = dll / (xs_list[n - 1] * canopy + pay)  # its opening load <= DLL
+    blocks = []
+    if counts is not None:
+        start = 0
+        for c in counts:
+            blocks.append((start, start + c - 1))
+            start += c
+    dar = p.min_drag_area_ratio
+    relaxed = []
+    for m, (first, last) in enumerate(blocks):
+        if canopy is not None and last == n - 1 and last > first:  # area growth into canopy
+            lo[n - 2] = max(lo[n - 2], dll / (xs_list[n - 2] * canopy + pay))
+        if dar is None or last == first:
+            continue
+        if first == 0 and canopy is not None and last == n - 1:
+            a0 = float(staging.load_limited_drag_area(q0, dll, xs_list[0], pay))
+            if a0 / canopy < dar:
+                return _fail(f"infeasible: DAR {a0 / canopy:.4g} = (C_D S)_R1 {a0:.4g} ft^2 at "
+                             f"q_0 over the canopy {canopy:g} ft^2 < DAR_min_a {dar:g}: q_0 is "
+                             "too high for this canopy in one parachute stage", objective, n)
+        elif first == 0:  # (C_D S)_R(last) <= (C_D S)_R1 / DAR: a lower bound on its q
+            a0 = float(staging.load_limited_drag_area(q0, dll, xs_list[0], pay))
+            lo[last] = max(lo[last], dll / (xs_list[last] * a0 / dar + pay))
+        elif canopy is not None and last == n - 1:  # (C_D S)_R(first) >= DAR A_F
+            hi[first] = min(hi[first], dll / (xs_list[first] * dar * canopy + pay))
+        else:
+            relaxed.append(m + 1)
+    mats_cache, mats = {}, []
+    for k in range(n):
+        key = (xs_list[k], areas[k])
+        if key not in mats_cache:
+            mats_cache[key] = _edge_matrix(p, xs_list[k], q, objective, weights, alpha_max,
+                                           areas[k])
+        mats.append(mats_cache[key])
+    values = np.full(points, np.inf)
+    values[0] = 0.0
+    args = []
+    for k, m in enumerate(mats):
+        col, width = _matrix_column(m)
+        values, arg = _relax(values, col, width)
+        layer = k + 1
+        values[(q < lo[layer] * (1 - 1e-12)) | (q > hi[layer] * (1 + 1e-12))] = np.inf
+        args.append(arg)
+    if lo[0] > q0 or hi[0] < q0 or not np.isfinite(values[-1]):
+        return _fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
+                     "for this N and parachute assignment (or the grid is too coarse)",
+                     objective, n, points, step)
+    nodes = _backtrack(args, points - 1)
+    q_grid = q[np.asarray(nodes)]
+    drag = None if canopy is None else [None] * (n - 1) + [canopy]
+
+    def design_of(qn):
+        alphas = _general_alphas(p, xs_list, qn, areas)
+        return evaluate(p, q0, alphas, drag, counts, method="DP")
+
+    grid_design = design_of(q_grid)
+    grid_value = _objective_of(grid_design, objective, weights)
+    chosen, err = grid_design, math.nan
+    if polish and n > 1:
+        y, err = _polish_general(p, xs_list, np.log(q_grid), areas, lo, hi, objective, weights,
+                                 step, alpha_max)
+        qp = np.exp(y)
+        qp[0], qp[-1] = q0, qf
+        d_pol = design_of(qp)
+        if _staging_ok(d_pol) and _objective_of(d_pol, objective, weights) <= grid_value:
+            chosen = d_pol
+    elif n == 1:
+        err = 0.0
+    value = _objective_of(chosen, objective, weights)
+    lower = grid_value - err if np.isfinite(err) else math.nan
+    if np.isfinite(lower) and value < lower:
+        notes.append("warning: polished value below the grid bound; estimate too small")
+        lower = value
+    if counts is not None:
+        notes.append(f"parachute stages {counts}")
+    if relaxed:
+        notes.append(f"DAR of parachute stage(s) {relaxed} relaxed and checked afterwards")
+    success = (chosen.feasible if check_limits else True) and _staging_ok(chosen)
+    if not chosen.feasible:
+        notes.append(("" if check_limits else "(ignored) ") + "the DP optimum violates: "
+                     + "; ".join(chosen.violations))
+    if not _staging_ok(chosen) and relaxed:
+        notes.append("a relaxed DAR binds: not supported by the DP")
+    return DPResult(
+        value=float(value), alphas=list(chosen.stages.alpha),
+        q_disreef=list(chosen.stages.q_disreef), success=bool(success),
+        message="; ".join(notes), resolution=step, objective=objective, stages=n,
+        grid_value=float(grid_value), lower_bound=float(lower), upper_bound=float(value),
+        error_estimate=float(err), grid_points=points,
+        stages_per_parachute=None if counts is None else list(counts), design=chosen)
+
+
+def _general_alphas(p, xs_list, qn, areas):
+    out = []
+    for k in range(len(xs_list)):
+        a = areas[k] if areas[k] is not None else staging.load_limited_drag_area(
+            qn[k], p.design_limit_load, xs_list[k], p.payload_drag_area)
+        qt = staging.terminal_q(p.weight, a, p.payload_drag_area)
+        out.append(float(staging.alpha_from_q(qn[k], qt, qn[k + 1])))
+    return out
+
+
+def _polish_general(p, xs_list, x_grid, areas, lo, hi, objective, weights, step, alpha_max):
+    """SLSQP on the interior ln q nodes with the closed form (payload, canopy)."""
+    from scipy.optimize import minimize
+
+    n = len(x_grid) - 1
+    x0, xf = x_grid[0], x_grid[-1]
+    xs_arr = np.asarray(xs_list, dtype=float)
+    area_arr = np.array([np.nan if a is None else a for a in areas])
+
+    def full(y):
+        return np.concatenate(([x0], y, [xf]))
+
+    def raw(y):
+        qn = np.exp(full(y))
+        return float(np.sum(_stage_cost(p, xs_arr, qn[:-1], qn[1:], objective, weights,
+                                        alpha_max, area_arr)))
+
+    ref = raw(x_grid[1:-1])
+
+    def fun(y):
+        v = raw(y)
+        return v / ref if np.isfinite(v) else 1e6
+
+    def alphas(y):
+        return np.array(_general_alphas(p, xs_list, np.exp(full(y)), areas))
+
+    amax = min(alpha_max, _ALPHA_MAX) - 1e-9
+    cons = [{"type": "ineq", "fun": lambda y: amax - alphas(y)},
+            {"type": "ineq", "fun": lambda y: alphas(y)}]
+    box = [(math.log(lo[i]) if lo[i] > 0 else None, math.log(hi[i]) if np.isfinite(hi[i])
+            else None) for i in range(1, n)]
+    y0 = np.asarray(x_grid[1:-1], dtype=float)
+    with np.errstate(all="ignore"):
+        res = minimize(fun, y0, method="SLSQP", bounds=box, constraints=cons,
+                       options={"ftol": 1e-15, "maxiter": 500})
+    y = res.x if res.success and fun(res.x) <= fun(y0) and all(
+        (c["fun"](res.x) >= -1e-12).all() for c in cons) else y0
+    d = 1e-4
+    g = np.zeros(n - 1)
+    hess = np.zeros((n - 1, n - 1))
+    for i in range(n - 1):
+        ei = np.zeros(n - 1)
+        ei[i] = d
+        g[i] = (fun(y + ei) - fun(y - ei)) / (2 * d)
+        for j in range(i, n - 1):
+            ej = np.zeros(n - 1)
+            ej[j] = d
+            hess[i, j] = hess[j, i] = (fun(y + ei + ej) - fun(y + ei - ej) - fun(y - ei + ej)
+                                       + fun(y - ei - ej)) / (4 * d * d)
+    if not (np.isfinite(g).all() and np.isfinite(hess).all()) or max(
+            abs(g).max(), abs(hess).max()) > 1e5:
+        return full(y), math.nan
+    return full(y), ref * (np.abs(g).sum() * step + 0.5 * (step / 2) ** 2 * np.abs(hess).sum())
 
 
 _STAGING = ("design_limit_load", "alpha", "alpha_min", "increasing_drag_area",
