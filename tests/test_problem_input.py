@@ -144,3 +144,13 @@ def test_invalid_toml_is_a_clear_error(tmp_path):
     with pytest.raises(ProblemError, match="not valid TOML"):
         load_problem(bad)
     assert main(["design", str(bad)]) == 2
+
+
+@pytest.mark.parametrize("dll", [4500 * 1.5, 4000.0])
+def test_weight_times_shock_factor_not_below_dll_is_a_clear_error(dll):
+    # W_T X_S >= DLL: a load-limited stage would not decelerate (Eq. 6: K >= 1)
+    from recopt import design
+
+    p = problem_from_dict(with_("limits", "design_limit_load", dll))
+    with pytest.raises(ProblemError, match="DLL must exceed W_T X_S"):
+        design(p)

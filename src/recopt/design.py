@@ -276,10 +276,10 @@ def minimum_operating_stages(problem: Problem) -> tuple:
     p = problem
     xs = p.uniform_shock_factor or max(p.shock_factor)
     if p.payload_drag_area == 0.0:
+        if p.weight * xs >= p.design_limit_load:  # a load-limited stage cannot decelerate
+            return float("inf"), 0, "W_T X_S >= DLL: no load-limited stage decelerates"
         n_real = float(staging.operating_stages(p.deployment_q, p.final_q, 1.0, p.weight, xs,
                                                 p.design_limit_load))
-        if n_real <= 0:  # W X_S >= DLL: a load-limited stage cannot decelerate
-            return n_real, 0, "W_T X_S >= DLL: no load-limited stage decelerates"
         n_min = math.floor(n_real) + 1 if float(n_real).is_integer() else math.ceil(n_real)
         note = (f"Eq. (20) with alpha = 1: N = ln(q_F/q0) / ln(W_T X_S/DLL) = {n_real:.2f}; "
                 f"at least {n_min} operating stages")
