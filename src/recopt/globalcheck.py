@@ -733,7 +733,7 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
         else:
             relaxed.append(m + 1)
     mats_cache, mats = {}, []
-    for k in range(n):
+    for k in range(n - 1):
         key = (xs_list[k], areas[k])
         if key not in mats_cache:
             mats_cache[key] = _edge_matrix(p, xs_list[k], q, objective, weights, alpha_max,
@@ -748,6 +748,17 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
         layer = k + 1
         values[(q < lo[layer] * (1 - 1e-12)) | (q > hi[layer] * (1 + 1e-12))] = np.inf
         args.append(arg)
+    # the last stage ends at q_F: only edges into the last node (a vector, not a matrix)
+    last_area = None if areas[-1] is None else np.full(points, float(areas[-1]))
+    into = _stage_cost(p, xs_list[-1], q, np.full(points, qf), objective, weights, alpha_max,
+                       last_area)
+    total = values + into
+    best = int(np.argmin(total))
+    arg = np.zeros(points, dtype=np.int64)
+    arg[-1] = points - 1 - best
+    values = np.full(points, np.inf)
+    values[-1] = total[best]
+    args.append(arg)
     if lo[0] > q0 or hi[0] < q0 or not np.isfinite(values[-1]):
         return _fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
                      "for this N and parachute assignment (or the grid is too coarse)",
