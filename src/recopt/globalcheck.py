@@ -732,19 +732,22 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
             hi[first] = min(hi[first], dll / (xs_list[first] * dar * canopy + pay))
         else:
             relaxed.append(m + 1)
-    mats_cache, mats = {}, []
-    for k in range(n - 1):
-        key = (xs_list[k], areas[k])
-        if key not in mats_cache:
-            mats_cache[key] = _edge_matrix(p, xs_list[k], q, objective, weights, alpha_max,
-                                           areas[k])
-        mats.append(mats_cache[key])
+    mats_cache, args = {}, []
     values = np.full(points, np.inf)
     values[0] = 0.0
-    args = []
-    for k, m in enumerate(mats):
-        col, width = _matrix_column(m)
-        values, arg = _relax(values, col, width)
+    for k in range(n - 1):
+        if k == 0:  # the first stage opens at q_0 only: a vector, not a matrix
+            first_area = None if areas[0] is None else np.full(points, float(areas[0]))
+            values = _stage_cost(p, xs_list[0], np.full(points, q0), q, objective, weights,
+                                 alpha_max, first_area)
+            arg = np.arange(points, dtype=np.int64)
+        else:
+            key = (xs_list[k], areas[k])
+            if key not in mats_cache:
+                mats_cache[key] = _edge_matrix(p, xs_list[k], q, objective, weights, alpha_max,
+                                               areas[k])
+            col, width = _matrix_column(mats_cache[key])
+            values, arg = _relax(values, col, width)
         layer = k + 1
         values[(q < lo[layer] * (1 - 1e-12)) | (q > hi[layer] * (1 + 1e-12))] = np.inf
         args.append(arg)
