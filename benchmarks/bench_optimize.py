@@ -223,9 +223,7 @@ def main(argv=None):
             solve = [r.solve_time for r in [ours() for _ in range(args.repeat)]]
             value = results.value
             spp = list(first.design.stages_per_parachute)
-            canopy = problem.final_drag_area
-            if canopy is None and problem.design.drag_areas == "dar":
-                canopy = None
+            canopy = problem.final_drag_area  # the optimizer's default final_canopy
             a0 = [float(a) for a in first.baseline.stages.alpha]
             scale = float(first.baseline_value) if math.isfinite(first.baseline_value) else 1.0
             fat = {"median": math.nan, "p90": math.nan, "note": ""}
