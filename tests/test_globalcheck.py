@@ -357,3 +357,25 @@ def test_rpv_envelope_is_certified():
     above = dp_optimum(p.with_values(deployment_q=q0 * 1.002), 3, "altitude", grid=GRID,
                        check_limits=False)
     assert above.lower_bound > 7000.0
+
+
+def test_envelope_bracket_contains_the_optimizers_q0():
+    # Issue 3, item 5: the largest q_0 that meets every constraint. The DP brackets it by
+    # bisection (feasible: the DP design meets everything; infeasible: the DP lower bound
+    # is above the limit); IPOPT's answer (objective "q0") must lie inside. The bracket is
+    # as narrow as the DP's resolution: 1000 nodes give ~2e-3 (RPV) and ~1e-4 (low-g).
+    from recopt.globalcheck import dp_max_deployment_q
+
+    optimize = _optimize()
+    for name, stages, width in (("rpv_class1.toml", 3, 3e-3), ("low_g.toml", 6, 3e-4)):
+        p = load_problem(problem_path(name))
+        env = dp_max_deployment_q(p, stages, grid=1000)
+        assert env.success, env.message
+        assert env.design.feasible and env.design.q0 == env.feasible_q0
+        assert env.infeasible_q0 / env.feasible_q0 - 1 < width
+        res = optimize(p, "q0", stages=stages, check=False)
+        assert res.success
+        assert env.contains(res.value, rtol=1e-6), (res.value, env.message)
+    # Sec. IV.A: the report's q_0 = 384.98 psf is outside the RPV envelope
+    assert dp_max_deployment_q(load_problem(problem_path("rpv_class1.toml")), 3,
+                               grid=1000).infeasible_q0 < 384.98

@@ -43,10 +43,12 @@ escape examples); other parachute stages' DAR is left out and checked on the res
 
 Not supported: drag areas below the load limit, ``"cutter_time"`` with several
 parachute stages (a max over their delays, not a sum) or with payload drag or a
-canopy, binding time/altitude/cutter limits, and the ``"q0"`` objective (see
-:func:`recopt.convex.convex_optimum` for it and
-:func:`recopt.convex.max_deployment_q_bound` for the staging bound on q0).
+canopy, binding time/altitude/cutter limits, and the ``"q0"`` objective in
+:func:`dp_optimum` (see :func:`dp_max_deployment_q`, :func:`recopt.convex.convex_optimum`
+and :func:`recopt.convex.max_deployment_q_bound`).
 
+:func:`dp_max_deployment_q` brackets the largest q_0 that meets every limit (the
+envelope question of Sec. IV.A) by bisection over DP solves.
 :func:`multistart` runs any local solver from several starts (the optimizer's check
 for the cases the DP does not cover) and :func:`alpha_starts` makes feasible starts.
 """
@@ -68,6 +70,8 @@ __all__ = [
     "MultistartResult",
     "multistart",
     "alpha_starts",
+    "EnvelopeResult",
+    "dp_max_deployment_q",
     "OBJECTIVES",
     "DEFAULT_GRID",
 ]
@@ -874,6 +878,149 @@ def _polish_general(p, xs_list, x_grid, areas, lo, hi, objective, weights, step,
             abs(g).max(), abs(hess).max()) > 1e5:
         return full(y), math.nan
     return full(y), ref * (np.abs(g).sum() * step + 0.5 * (step / 2) ** 2 * np.abs(hess).sum())
+
+
+# ---------------------------------------------------------------------------
+# The envelope: the largest q_0 that meets every limit, bracketed by the DP
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class EnvelopeResult:
+    """Bracket for the largest deployment q_0 that meets every constraint.
+
+    Attributes
+    ----------
+    success : bool
+        True when a feasible q_0 was found and the bracket closed to ``rtol`` or to the
+        DP's resolution (every step of the bisection was decided).
+    feasible_q0 : float
+        Largest q_0 with a design meeting every constraint (the DP's design). [psf]
+    infeasible_q0 : float
+        Smallest q_0 tried above it at which no design can meet the limits: the DP's lower
+        bound of z_N (or t_N) exceeds the limit, or the staging is impossible. [psf]
+    design : recopt.design.Design or None
+        The feasible design at ``feasible_q0``.
+    message : str
+    evaluations : int
+        DP solves used.
+    """
+
+    success: bool
+    feasible_q0: float
+    infeasible_q0: float
+    design: object = field(default=None, repr=False)
+    message: str = ""
+    evaluations: int = 0
+
+    def contains(self, q0, rtol=1e-6) -> bool:
+        """True if ``q0`` lies in [feasible_q0, infeasible_q0] widened by ``rtol``."""
+        return self.feasible_q0 * (1 - rtol) <= q0 <= self.infeasible_q0 * (1 + rtol)
+
+
+def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000, rtol=1e-6,
+                        q_max=None) -> EnvelopeResult:
+    """Bracket the largest q_0 that meets every constraint, by bisection over DP solves.
+
+    At each trial q_0 the DP minimises the altitude loss (or the time, when only a time
+    limit is given) with the limits relaxed. The trial is *feasible* if that design meets
+    every constraint, *infeasible* if the staging is impossible or the DP's lower bound
+    exceeds the limit (for altitude and time limits both when both are given), and
+    undecided otherwise (the bisection then stops). Starts at the file's q_0 and walks up
+    (x2) or down (x0.8) to a feasible / not feasible pair, then bisects; this assumes the
+    feasible q_0 form an interval (a higher q_0 is harder for the limits and the staging;
+    a much lower one may break the area growth into an existing canopy). The bracket cannot close below the DP's resolution (``lower_bound`` to
+    ``upper_bound``, about 1e-4 of the value on 1000 nodes).
+
+    Parameters
+    ----------
+    problem : recopt.problem.Problem
+        Needs a time or an altitude limit (else the supremum needs alpha -> 1).
+    stages : int
+    stages_per_parachute, grid
+        As in :func:`dp_optimum`.
+    rtol : float
+        Relative width at which to stop.
+    q_max : float, optional
+        Upper end of the search [psf]; default 64 q_0 of the file.
+    """
+    p = problem
+    z_lim = [v for v in (p.max_altitude_loss, None if p.final_altitude is None else
+                         p.deployment_altitude - p.final_altitude) if v is not None]
+    z_lim = min(z_lim) if z_lim else None
+    t_lim = p.max_time
+    if z_lim is None and t_lim is None:
+        return EnvelopeResult(False, math.nan, math.nan, message=(
+            "no altitude or time limit: the largest q_0 is the staging supremum (alpha -> 1);"
+            " see recopt.convex.max_deployment_q_bound"))
+    count = 0
+
+    def trial(q0):
+        nonlocal count
+        pq = p.with_values(deployment_q=q0)
+        objs = (["altitude"] if z_lim is not None else []) + (["time"] if t_lim is not None
+                                                              else [])
+        verdict, design = "unknown", None
+        for obj in objs:
+            count += 1
+            r = dp_optimum(pq, stages, obj, grid=grid, stages_per_parachute=stages_per_parachute)
+            if r.success:
+                return "feasible", r.design
+            if not math.isfinite(r.value):  # staging impossible (or unsupported)
+                return ("infeasible" if "infeasible" in r.message or "no grid path"
+                        in r.message else "unsupported:" + r.message), None
+            limit = z_lim if obj == "altitude" else t_lim
+            if math.isfinite(r.lower_bound) and r.lower_bound > limit:
+                return "infeasible", None
+        return verdict, design
+
+    top = q_max or 64.0 * p.deployment_q
+    q = min(p.deployment_q, top)
+    v, d = trial(q)
+    if v.startswith("unsupported"):
+        return EnvelopeResult(False, math.nan, math.nan, message=v, evaluations=count)
+    if v == "feasible":  # walk up to the first q_0 that is not feasible
+        lo, d_lo, hi = q, d, None
+        while hi is None:
+            q = min(2.0 * lo, top)
+            v, d = trial(q)
+            if v == "feasible":
+                lo, d_lo = q, d
+                if q >= top:
+                    return EnvelopeResult(False, lo, math.inf, d_lo,
+                                          f"feasible up to q_max = {top:g} psf", count)
+            else:
+                hi = q
+    else:  # walk down to the first feasible q_0 (the feasible set is taken as an interval)
+        hi, lo = q, None
+        while lo is None:
+            q = 0.8 * hi
+            if q <= p.final_q:
+                return EnvelopeResult(False, math.nan, hi, message=(
+                    f"no q_0 between q_F and {hi / 0.8:.6g} psf meets the limits with "
+                    f"N = {stages}"), evaluations=count)
+            v, d = trial(q)
+            if v == "feasible":
+                lo, d_lo = q, d
+            else:
+                hi = q
+    note = ""
+    while hi / lo - 1.0 > rtol:
+        mid = math.sqrt(lo * hi)
+        v, d = trial(mid)
+        if v == "feasible":
+            lo, d_lo = mid, d
+        elif v == "infeasible":
+            hi = mid
+        else:
+            note = (f"; undecided at q_0 = {mid:.8g} psf: the DP bracket straddles the limit "
+                    "(its resolution)")
+            break
+    closed = hi / lo - 1.0 <= rtol
+    return EnvelopeResult(
+        True, lo, hi, d_lo,
+        f"largest q_0 in [{lo:.8g}, {hi:.8g}] psf with N = {stages} (bisection on DP solves, "
+        f"{grid} nodes{'' if closed else ', stopped at the DP resolution'})" + note, count)
 
 
 _STAGING = ("design_limit_load", "alpha", "alpha_min", "increasing_drag_area",
