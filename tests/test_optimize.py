@@ -209,8 +209,9 @@ def test_random_problems_with_limits(case, objective, f_time, f_alt, dar):
 # ---------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize("solver", ["ipopt", "fatrop"])
 @pytest.mark.parametrize("objective", ["altitude", "time"])
-def test_dp_agrees_with_ipopt_on_low_g(objective):
+def test_dp_agrees_with_ipopt_on_low_g(objective, solver):
     # independent reference: dynamic programming over ln q (recopt.globalcheck), whose
     # bracket [lower_bound, upper_bound] contains the global optimum of load-limited
     # designs; IPOPT must land inside it to 1e-6 relative. ALT_F is dropped: the DP is
@@ -219,8 +220,8 @@ def test_dp_agrees_with_ipopt_on_low_g(objective):
 
     problem = _load("low_g").with_values(final_altitude=None)
     for n in range(4, 11):
-        r = optimize(problem, objective, stages=n, check=False)
-        assert r.success, (n, r.message)
+        r = optimize(problem, objective, stages=n, check=False, solver=solver)
+        assert r.success and r.solver == solver, (n, r.message)
         dp = dp_optimum(problem, n, objective,
                         stages_per_parachute=r.design.stages_per_parachute)
         assert dp.success, dp.message
@@ -306,13 +307,39 @@ def test_both_classes_canopy_cannot_reach_final_q():
 # ---------------------------------------------------------------------------
 
 
-def test_max_iter_one_is_not_success():
+@pytest.mark.parametrize("solver", ["ipopt", "fatrop"])
+def test_max_iter_one_is_not_success(solver):
+    # FATROP's failure falls back to IPOPT, so both are limited to one iteration here
     problem = _load("low_g").with_values(final_altitude=None)
-    r = optimize(problem, "altitude", solver_options={"ipopt.max_iter": 1}, check=False,
-                 diagnose=False)
+    r = optimize(problem, "altitude", solver=solver, check=False, diagnose=False,
+                 solver_options={"ipopt.max_iter": 1, "fatrop.max_iter": 1})
     assert r.success is False
     assert r.status == "not_converged"
     assert r.certified is None
+
+
+def test_fatrop_failure_is_resolved_by_ipopt():
+    problem = _load("low_g").with_values(final_altitude=None)
+    r = optimize(problem, "altitude", solver="fatrop", check=False, diagnose=False,
+                 solver_options={"fatrop.max_iter": 1})
+    assert r.success and r.solver == "ipopt"
+    assert any("re-solved by IPOPT" in x for x in r.design.notes)
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time", "q0", "weighted"])
+def test_fatrop_and_ipopt_agree_on_low_g(objective):
+    # two formulations (multiple vs single shooting) and two solvers: same optimum to
+    # the solvers' tolerance (tol 1e-8 and FATROP's 3e-8 inequality back-off)
+    base = _load("low_g").with_values(final_altitude=None)
+    for n in (4, 6, 9):
+        # a time limit 0.5 % above the least time makes it active for the other objectives
+        t_min = optimize(base, "time", stages=n, solver="ipopt", check=False).value
+        problem = base.with_values(max_time=1.005 * t_min)
+        a = optimize(problem, objective, stages=n, solver="ipopt", check=False)
+        b = optimize(problem, objective, stages=n, solver="fatrop", check=False)
+        assert a.success and b.success and b.solver == "fatrop"
+        assert b.value == pytest.approx(a.value, rel=1e-6)
+        _assert_reevaluated(problem, b)
 
 
 def test_impossible_time_limit_is_infeasible():

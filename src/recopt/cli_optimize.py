@@ -59,9 +59,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("--final-canopy", choices=("auto", "yes", "no"), default="auto",
                    help="last stage = the existing final canopy final_drag_area [ft^2]: "
                         "auto (if the problem has one), yes, no (load-limited last stage)")
-    p.add_argument("--solver", choices=("ipopt",), default="ipopt",
-                   help="NLP solver: IPOPT with MUMPS (FATROP needs an optimal-control "
-                        "structure that this NLP does not have)")
+    p.add_argument("--solver", choices=("auto", "ipopt", "fatrop"), default="auto",
+                   help="NLP solver: fatrop (multiple shooting; load-limited stages without "
+                        "an existing canopy; anything else, or a FATROP failure, falls back "
+                        "to IPOPT), ipopt (IPOPT with MUMPS, every structure), or auto "
+                        "(the default: FATROP where it applies, else IPOPT)")
     p.add_argument("--no-check", action="store_true",
                    help="skip the global check (certified is then null)")
     p.set_defaults(func=run)
@@ -103,7 +105,8 @@ def run(args) -> int:
     stages = _parse_stages(args.stages)
     weights = _parse_weights(args.weights)
     canopy = {"auto": None, "yes": True, "no": False}[args.final_canopy]
-    kw = dict(weights=weights, solver=args.solver, final_canopy=canopy,
+    kw = dict(weights=weights, solver=None if args.solver == "auto" else args.solver,
+              final_canopy=canopy,
               check=not args.no_check)
     if stages == "auto":
         results = optimize_stages(problem, args.objective, args.free, args.max_stages, **kw)

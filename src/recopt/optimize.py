@@ -42,7 +42,7 @@ from __future__ import annotations
 import copy
 import math
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from recopt import staging
 from recopt.design import Design, evaluate, minimum_operating_stages
@@ -416,7 +416,7 @@ def _build(s: _Structure):
     cons, f, idx = _constraint_list(s, xs, ps, ca)
     g = ca.vertcat(*[c for c, _ in cons]) if cons else ca.SX(0, 1)
     nlp = {"x": x, "p": p, "f": f, "g": g}
-    opts = dict(s.options)
+    opts = {k: v for k, v in s.options if not k.startswith("fatrop.")}
     if s.solver == "ipopt":
         base = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
                 "ipopt.tol": 1e-8, "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_iter": 0,
@@ -434,9 +434,161 @@ def _get_solver(s: _Structure):
     if hit is not None:
         return hit, 0.0
     t0 = _time.perf_counter()
-    built = _build(s)
+    built = _build_fatrop(s) if s.solver == "fatrop" else _build(s)
     _CACHE[s] = built
     return built, _time.perf_counter() - t0
+
+
+
+# ---------------------------------------------------------------------------
+# FATROP: the same problem as an optimal-control problem (multiple shooting)
+# ---------------------------------------------------------------------------
+
+_FATROP_BACKOFF = 3e-8  #: inequality back-off of the FATROP path (scaled constraints)
+_OCP_STATES = 5  # ln(q/q_ref), t/t_ref, z/z_ref, t at chute opening/t_ref, ln(q at chute opening)
+
+
+def _fatrop_supported(s: _Structure) -> bool:
+    """FATROP path: load-limited stages, alpha (and q0) free, no epigraph variable."""
+    return not s.free_area and not s.canopy and s.objective != "cutter_time"
+
+
+def _build_fatrop(s: _Structure):
+    """FATROP nlpsol of a structure, stage-wise (x_0, u_0, x_1, ..., x_N).
+
+    States x_k = [ln(q_k/q_ref), t_k/t_ref, z_k/z_ref, t at the opening of the current
+    parachute stage/t_ref, ln(q at that opening/q_ref)], control u_k = w_k =
+    -ln(1 - alpha_k); the dynamics are one stage of :func:`recopt.staging.
+    stage_sequence` (Eqs. 2-5, 51, 55, Appendix). Every constraint of the single-shooting
+    NLP becomes stage-local: the cutter delay of the last reefed stage of a parachute
+    stage is t_k + dt_k - (its chute's opening time), the DAR of a load-limited parachute
+    stage compares the drag areas at the chute's opening q and the last stage's q.
+    """
+    import casadi as ca
+
+    n = s.n
+    p = ca.SX.sym("p", len(_P_NAMES) + n)
+    P = lambda name: p[_P[name]]  # noqa: E731
+    xs = [ca.SX.sym(f"x{k}", _OCP_STATES) for k in range(n + 1)]
+    us = [ca.SX.sym(f"u{k}", 1) for k in range(n)]
+    chutes = list(s.chute_ranges())
+    first_of = {ks[0]: ks for ks in chutes}
+    last_of = {ks[-1]: ks for ks in chutes}
+    reefed_last = {ks[-2]: m for m, ks in enumerate(chutes, start=1) if len(ks) > 1}
+    g, eq, meta = [], [], []
+
+    def add(expr, m, equality=False):
+        g.append(expr)
+        eq.extend([equality] * expr.shape[0])
+        meta.extend([m] * expr.shape[0] if m is None else [m])
+
+    for k in range(n):
+        lq, t, z, tc, lqc = (xs[k][i] for i in range(_OCP_STATES))
+        q = P("q_ref") * ca.exp(lq)
+        alpha = 1.0 - ca.exp(-us[k][0])
+        xs_k = p[len(_P_NAMES) + k]
+        seq = staging.stage_sequence(q, [alpha], P("W"), P("DLL"), [xs_k], P("rho"), P("g"),
+                                     P("payload"))
+        t_end = t + seq.dt[0] / P("t_ref")
+        lq_end = ca.log(seq.q_disreef[0] / P("q_ref"))
+        new_chute = (k + 1) in first_of
+        nxt = ca.vertcat(lq_end, t_end, z + seq.dz[0] / P("z_ref"),
+                         t_end if new_chute else tc, lq_end if new_chute else lqc)
+        add(xs[k + 1] - nxt, None, equality=True)
+        if k == 0:
+            init = [t, z, tc, lqc - lq] + ([] if s.free_q0 else
+                                           [lq - ca.log(P("q0") / P("q_ref"))])
+            add(ca.vertcat(*init), None, equality=True)
+        if k in reefed_last and s.cutter:
+            m = reefed_last[k]
+            add(((t_end - tc) * P("t_ref") - P("Tc")) / P("Tc"),
+                {"key": f"max_cutter_time_{m}", "name": "max_cutter_time",
+                 "description": f"reefing cutter delay, stage {k + 1} (parachute stage {m})",
+                 "kind": "time", "stage": k + 1, "limit": "Tc"})
+        if k in last_of and len(last_of[k]) > 1 and s.dar:
+            m = chutes.index(last_of[k]) + 1
+            q_first = P("q_ref") * ca.exp(lqc)
+            a_first = staging.load_limited_drag_area(q_first, P("DLL"),
+                                                     p[len(_P_NAMES) + last_of[k][0]],
+                                                     P("payload"))
+            add(P("DAR") - a_first / seq.drag_area[0],
+                {"key": f"min_drag_area_ratio_{m}", "name": "min_drag_area_ratio",
+                 "description": f"drag area ratio DAR, parachute stage {m}",
+                 "kind": "dimensionless", "stage": m, "limit": "DAR"})
+    lq, t, z = xs[n][0], xs[n][1], xs[n][2]
+    add((P("q_ref") * ca.exp(lq) - P("qF")) / P("qF"),
+        {"key": "final_q", "name": "final_q", "description": "final dynamic pressure q_DRN",
+         "kind": "pressure", "stage": None, "limit": "qF"})
+    if s.tmax and s.objective != "time":
+        add((t * P("t_ref") - P("Tmax")) / P("Tmax"),
+            {"key": "max_time", "name": "max_time", "description": "total time t_N",
+             "kind": "time", "stage": None, "limit": "Tmax"})
+    if s.zmax and s.objective != "altitude":
+        add((z * P("z_ref") - P("Zmax")) / P("Zmax"),
+            {"key": "max_altitude", "name": "max_altitude_loss",
+             "description": "altitude loss z_N (the tighter of max_altitude_loss and "
+                            "ALT_0 - ALT_F)", "kind": "length", "stage": None,
+             "limit": "Zmax"})
+    if s.objective == "altitude":
+        f = z
+    elif s.objective == "time":
+        f = t
+    elif s.objective == "q0":
+        f = -xs[0][0]
+    else:
+        f = P("w_t") * t + P("w_z") * z
+    x = []
+    for k in range(n):
+        x += [xs[k], us[k]]
+    x.append(xs[n])
+    nlp = {"x": ca.vertcat(*x), "p": p, "f": f, "g": ca.vertcat(*g)}
+    opts = {"print_time": False, "structure_detection": "auto", "equality": eq,
+            "fatrop.print_level": 0, "fatrop.tol": 1e-8, "debug": False,
+            "fatrop.max_iter": 200, "show_eval_warnings": False}
+    opts.update({k: v for k, v in s.options if not k.startswith("ipopt.")})
+    solver = ca.nlpsol("recopt_fatrop_" + s.objective, "fatrop", nlp, opts)
+    stride = _OCP_STATES + 1
+    idx = {"alpha": [k * stride + _OCP_STATES for k in range(n)], "area": {},
+           "q0": 0 if s.free_q0 else None, "tau": None, "size": n * stride + _OCP_STATES,
+           "ocp": True, "eq": eq, "stride": stride}
+    return solver, meta, idx
+
+
+def _x0_ocp(s, idx, d: Design, vals, start_alphas=None):
+    """Stage-wise initial guess: the baseline's (or a start's) states and controls."""
+    p = d.problem
+    alphas = [min(max(float(a), 0.0), ALPHA_MAX)
+              for a in (start_alphas if start_alphas is not None else d.stages.alpha)]
+    seq = staging.stage_sequence(d.q0, alphas, p.weight, p.design_limit_load,
+                                 p.shock_factors(s.n), p.density, p.gravity,
+                                 p.payload_drag_area)
+    x0, stride = [0.0] * idx["size"], idx["stride"]
+    q_ref, t_ref, z_ref = vals["q_ref"], vals["t_ref"], vals["z_ref"]
+    qs = [float(q) for q in seq.q_start] + [float(seq.q_disreef[-1])]
+    ts = [0.0] + [float(t) for t in seq.t]
+    zs = [0.0] + [float(z) for z in seq.z]
+    starts = {ks[0] for ks in s.chute_ranges()}
+    tc, qc = 0.0, qs[0]
+    for k in range(s.n + 1):
+        if k in starts:
+            tc, qc = ts[k], qs[k]
+        base = k * stride
+        x0[base:base + _OCP_STATES] = [math.log(qs[k] / q_ref), ts[k] / t_ref, zs[k] / z_ref,
+                                       tc / t_ref, math.log(qc / q_ref)]
+        if k < s.n:
+            x0[base + _OCP_STATES] = -math.log1p(-alphas[k])
+    return x0
+
+
+def _bounds_ocp(s, idx, vals, problem):
+    lbx = [-math.inf] * idx["size"]
+    ubx = [math.inf] * idx["size"]
+    for i in idx["alpha"]:
+        lbx[i], ubx[i] = 0.0, _W_MAX
+    if s.free_q0:
+        lbx[0] = math.log(problem.final_q / vals["q_ref"])
+        ubx[0] = math.log(64.0 * problem.deployment_q / vals["q_ref"])
+    return lbx, ubx
 
 
 # ---------------------------------------------------------------------------
@@ -784,12 +936,14 @@ def _violations(d: Design, rtol=FEASIBILITY_RTOL) -> list:
     return [c for c in d.constraints if c.margin < -rtol * max(1.0, abs(c.limit))]
 
 
-def _run(solver, x0, pvals, lbx, ubx, ng):
+def _run(solver, x0, pvals, lbx, ubx, ng, lbg=None, ubg=None):
     import casadi as ca
 
     t0 = _time.perf_counter()
     try:
-        sol = solver(x0=x0, p=pvals, lbx=lbx, ubx=ubx, lbg=[-ca.inf] * ng, ubg=[0.0] * ng)
+        sol = solver(x0=x0, p=pvals, lbx=lbx, ubx=ubx,
+                     lbg=[-ca.inf] * ng if lbg is None else lbg,
+                     ubg=[0.0] * ng if ubg is None else ubg)
         err = None
     except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN etc.)
         sol, err = None, str(exc)
@@ -802,10 +956,23 @@ def _solve_once(problem, s, baseline, weights, start_alphas=None):
     """One IPOPT solve of structure ``s``; returns a dict of raw results."""
     (solver, meta, idx), build_time = _get_solver(s)
     pvals, vals = _params(problem, s, baseline, weights)
-    x0 = _x0(s, idx, baseline, vals, start_alphas)
-    lbx, ubx = _bounds(s, idx, vals, problem)
-    sol, stats, elapsed, err = _run(solver, x0, pvals, lbx, ubx, len(meta))
+    if idx.get("ocp"):
+        x0 = _x0_ocp(s, idx, baseline, vals, start_alphas)
+        lbx, ubx = _bounds_ocp(s, idx, vals, problem)
+        lbg = [0.0 if e else -math.inf for e in idx["eq"]]
+        # FATROP meets the stage dynamics to ~1e-8 only; its inequality bounds are backed
+        # off by _FATROP_BACKOFF (scaled, i.e. relative) so that the re-evaluation by the
+        # closed form in floats lands inside them
+        ubg = [0.0 if e else -_FATROP_BACKOFF for e in idx["eq"]]
+    else:
+        x0 = _x0(s, idx, baseline, vals, start_alphas)
+        lbx, ubx = _bounds(s, idx, vals, problem)
+        lbg = ubg = None
+    sol, stats, elapsed, err = _run(solver, x0, pvals, lbx, ubx, len(meta), lbg, ubg)
     ret = stats.get("return_status", "unknown")
+    if s.solver == "fatrop":  # FATROP reports success and a numeric status
+        ok = err is None and bool(stats.get("success"))
+        ret = "Solve_Succeeded" if ok else f"fatrop status {ret}"
     out = {"stats": stats, "return_status": ret if err is None else f"error: {err}",
            "converged": err is None and ret == "Solve_Succeeded", "solve_time": elapsed,
            "build_time": build_time, "iterations": int(stats.get("iter_count", 0) or 0),
@@ -822,7 +989,7 @@ def _solve_once(problem, s, baseline, weights, start_alphas=None):
 def _evaluate_raw(problem, s, raw, spp, notes):
     q0, alphas, areas = _decode(s, raw["idx"], raw["x"], raw["vals"], problem)
     return evaluate(problem, q0, alphas, None if all(a is None for a in areas) else areas,
-                    list(spp), notes, method=f"optimal ({s.objective}, IPOPT)")
+                    list(spp), notes, method=f"optimal ({s.objective}, {s.solver.upper()})")
 
 
 def _multipliers(s, raw, objective, value):
@@ -835,6 +1002,8 @@ def _multipliers(s, raw, objective, value):
     lim_units = {"qF": "psf", "DLL": "lbf", "Tc": "s", "Tmax": "s", "Zmax": "ft", "DAR": "-"}
     unit = _UNIT[objective][1]
     for m, lam, gval in zip(raw["meta"], raw["lam_g"], raw["g"]):
+        if m is None:  # dynamics / initial condition of the FATROP formulation
+            continue
         mult[m["key"]] = lam
         if gval < -_ACTIVE_TOL:  # scaled constraint strictly inside its bound
             continue
@@ -928,7 +1097,7 @@ def _global_check(problem, s, result_value, objective, weights, baseline, spp, s
         values.append(v)
         if best is None or _better(objective, v, best[0], 0.0):
             best = (v, raw, d)
-    check = {"method": f"multi-start IPOPT from {len(starts)} initial alpha sets",
+    check = {"method": f"multi-start {s.solver.upper()} from {len(starts)} initial alpha sets",
              "converged_starts": len(values), "rtol": CERTIFY_RTOL,
              "value": None if best is None else best[0]}
     if dp_note:
@@ -973,12 +1142,15 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
         ``max_operating_stages``, else the fewest that reach q_F (Eq. 20).
     weights : (float, float), optional
         (w_t, w_z) of the weighted objective; default (1, 1).
-    solver : {"ipopt"}, optional
-        NLP solver: IPOPT with MUMPS (the default and only choice). FATROP was tried: it
-        needs an optimal-control structure (stage-wise states with equality dynamics),
-        which this single-shooting NLP (and its DAR constraint coupling the first and
-        last stage of a parachute stage) does not have; its structure detection rejects
-        it.
+    solver : {"auto", "ipopt", "fatrop"}, optional
+        NLP solver. "ipopt": IPOPT with MUMPS on the single-shooting NLP, every
+        structure. "fatrop": FATROP on the same problem written stage-wise (multiple
+        shooting, :func:`_build_fatrop`; about 5x faster) for load-limited stages
+        without an existing canopy (objectives altitude, time, q0, weighted); other
+        structures, and any FATROP solve that does not converge, are solved by IPOPT
+        (noted in ``design.notes``), so the choice never costs reliability. "auto" /
+        None (default): FATROP where it applies, else IPOPT; ``result.solver`` names the
+        solver whose answer is reported.
     final_canopy : bool, optional
         Fix the last stage's drag area to ``final_drag_area`` [ft^2] (its opening load is
         then a constraint); default: True when the problem has ``final_drag_area``.
@@ -1013,9 +1185,8 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     d(objective*)/d(limit) = lam * d g/d(limit), in objective units per limit unit.
     """
     free, weights = _check_args(problem, objective, free, weights)
-    if solver not in (None, "ipopt"):
-        raise ProblemError("solver", solver, "ipopt (FATROP needs an optimal-control "
-                           "structure this NLP does not have)")
+    if solver not in (None, "auto", "ipopt", "fatrop"):
+        raise ProblemError("solver", solver, "auto, ipopt or fatrop")
     p = problem
     n = int(stages) if stages is not None else _default_stages(p, objective)
     if n < 1:
@@ -1047,10 +1218,24 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
         tmax=p.max_time is not None,
         zmax=p.max_altitude_loss is not None or p.final_altitude is not None,
         dar=p.min_drag_area_ratio is not None,
-        solver=solver or "ipopt",
+        solver="ipopt" if solver == "ipopt" else "fatrop",
         options=tuple(sorted((solver_options or {}).items())),
     )
+    note = None
+    if s.solver == "fatrop" and not _fatrop_supported(s):
+        s = replace(s, solver="ipopt")
+        if solver == "fatrop":
+            note = ("FATROP covers load-limited stages without an existing canopy and not "
+                    "the cutter_time objective: IPOPT used")
     raw = _solve_once(p, s, baseline, weights)
+    if s.solver == "fatrop" and not raw["converged"]:
+        # reliability first: a FATROP failure is re-solved by IPOPT before any verdict
+        s_ip = replace(s, solver="ipopt")
+        raw_ip = _solve_once(p, s_ip, baseline, weights)
+        note = f"FATROP returned {raw['return_status']}: re-solved by IPOPT"
+        raw_ip["solve_time"] += raw["solve_time"]
+        s, raw = s_ip, raw_ip
+    raw["note"] = note
     return _finish(p, s, raw, baseline, weights, spp, free, check, diagnose)
 
 
@@ -1058,8 +1243,10 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
     objective = s.objective
     t_ref, z_ref = raw["vals"]["t_ref"], raw["vals"]["z_ref"]
     base_value = _objective_value(objective, baseline, weights, t_ref, z_ref)
-    notes = [f"IPOPT ({s.solver}) from the equal-alpha design: {raw['return_status']}, "
+    notes = [f"{s.solver.upper()} from the equal-alpha design: {raw['return_status']}, "
              f"{raw['iterations']} iterations, {raw['solve_time'] * 1e3:.2f} ms"]
+    if raw.get("note"):
+        notes.append(raw["note"])
     if raw["x"] is None:
         d = baseline
         value = math.nan
@@ -1167,7 +1354,7 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
                        "with this N meets it")
     if not deep:
         return out
-    kw = dict(stages=n, weights=weights, solver=s.solver, final_canopy=s.canopy,
+    kw = dict(stages=n, weights=weights, solver=None, final_canopy=s.canopy,
               check=False, diagnose=False)
     # which limits conflict: drop each one alone and solve again
     drops = [("max_cutter_time", "the cutter-time limit", {"max_cutter_time": None}),
@@ -1193,7 +1380,7 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
             continue
         try:
             r = optimize(p.with_values(**change), objective, free, stages=n, weights=weights,
-                         solver=s.solver, final_canopy=s.canopy, check=False, diagnose=False,
+                         solver=None, final_canopy=s.canopy, check=False, diagnose=False,
                          stages_per_parachute=spp if key != "min_drag_area_ratio" else None)
         except ProblemError:
             continue
@@ -1214,7 +1401,7 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
         else:
             out.append(f"no q0 meets every constraint with N = {n} ({r.status})")
     if s.canopy:
-        r = optimize(p, objective, free, stages=n, weights=weights, solver=s.solver,
+        r = optimize(p, objective, free, stages=n, weights=weights, solver=None,
                      final_canopy=False, check=False, diagnose=False)
         if r.success:
             out.append(f"without the existing final canopy (last stage load-limited): "
@@ -1228,7 +1415,7 @@ def _diagnosis(p, s, d, viol, objective, free, weights, spp, deep):
         if n2 == n:
             continue
         try:
-            r = optimize(relaxed, objective, free, stages=n2, weights=weights, solver=s.solver,
+            r = optimize(relaxed, objective, free, stages=n2, weights=weights, solver=None,
                          final_canopy=s.canopy, check=False, diagnose=False)
         except ProblemError:
             continue
