@@ -231,8 +231,10 @@ def main(argv=None):
                 ours("fatrop")
                 fsolve = [ours("fatrop").solve_time for _ in range(args.repeat)]
                 fr = ours("fatrop")
+                used = getattr(fr, "solver", "fatrop")
                 fat = {"median": statistics.median(fsolve), "p90": p90(fsolve),
-                       "note": "" if fr.success else fr.status,
+                       "note": (("" if fr.success else fr.status)
+                                + ("" if used == "fatrop" else f"{used} fallback")),
                        "agree": abs(fr.value - value) / abs(value) if fr.success else math.nan}
             except Exception as exc:  # noqa: BLE001 - report, do not stop the run
                 fat["note"] = f"error: {str(exc).splitlines()[-1][:200]}"
@@ -271,6 +273,10 @@ def _ms(x):
     return "n/a" if not math.isfinite(x) else f"{x * 1e3:.3f}"
 
 
+def _ratio(a, b):
+    return "n/a" if not (math.isfinite(a) and math.isfinite(b)) else f"{a / b:.1f}"
+
+
 def _rel(x):
     return "fail" if not math.isfinite(x) else f"{x:.1e}"
 
@@ -295,8 +301,8 @@ def report(rows, args):
              "",
              "| case | objective | iters | solve med / p90 [ms] | call med [ms] | fatrop med [ms] "
              "| Opti med / p90 [ms] | SLSQP med / p90 [ms] | SLSQP / solve | SLSQP / call "
-             "| Opti / solve | agree Opti | agree SLSQP |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| SLSQP / fatrop | Opti / solve | agree fatrop | agree Opti | agree SLSQP |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     errors = set()
     for r in rows:
         fat = r["fatrop"]
@@ -311,8 +317,9 @@ def report(rows, args):
             f"{_ms(r['solve_p90'])} | {_ms(r['call_med'])} | {fat_txt} | {_ms(r['opti_med'])} / "
             f"{_ms(r['opti_p90'])} | {_ms(r['slsqp_med'])} / {_ms(r['slsqp_p90'])} | "
             f"{r['slsqp_med'] / r['solve_med']:.1f} | {r['slsqp_med'] / r['call_med']:.1f} | "
-            f"{r['opti_med'] / r['solve_med']:.1f} | {_rel(r['opti_agree'])} | "
-            f"{_rel(r['slsqp_agree'])} |")
+            f"{_ratio(r['slsqp_med'], fat['median'])} | "
+            f"{r['opti_med'] / r['solve_med']:.1f} | {_rel(fat.get('agree', math.nan))} | "
+            f"{_rel(r['opti_agree'])} | {_rel(r['slsqp_agree'])} |")
     lines += ["", "## Global checks (one run each)", "",
               "DP: `recopt.globalcheck.dp_optimum` (3000 ln q nodes, with its SLSQP polish); "
               "convex: `recopt.convex.convex_optimum` (cvxpy + Clarabel, exponential cone; the "
@@ -334,15 +341,26 @@ def report(rows, args):
         ratio_c = statistics.median([r["slsqp_med"] / r["call_med"] for r in small])
         ratio_min = min(r["slsqp_med"] / r["solve_med"] for r in small)
         ratio_o = statistics.median([r["opti_med"] / r["solve_med"] for r in small])
+        fats = [r for r in small if math.isfinite(r["fatrop"]["median"])
+                and "fallback" not in r["fatrop"]["note"]]
+        fat_lines = []
+        if fats:
+            fat_med = statistics.median([r["fatrop"]["median"] for r in fats])
+            fat_worst = max(r["fatrop"]["median"] for r in fats)
+            fat_ratio = [r["slsqp_med"] / r["fatrop"]["median"] for r in fats]
+            fat_lines = [f"* fatrop (same cached structure): median solve {fat_med * 1e3:.3f} ms, "
+                         f"slowest case {fat_worst * 1e3:.3f} ms; SLSQP / fatrop median "
+                         f"{statistics.median(fat_ratio):.1f}x, smallest {min(fat_ratio):.1f}x; "
+                         f"{len(fats)} of {len(small)} cases (the others: the optimizer fell "
+                         "back to IPOPT, see the column)."]
         lines += ["", "## Summary", "",
                   f"* median over cases of the median reused-solver solve: {solve_all * 1e3:.3f} "
                   f"ms; slowest case {worst * 1e3:.3f} ms (target: <= 2 ms for N <= 10).",
                   f"* SLSQP / reused solve: median {ratio_s:.1f}x, smallest {ratio_min:.1f}x "
                   f"(target >= 10x); SLSQP / whole optimize() call: median {ratio_c:.1f}x.",
                   f"* fresh Opti per solve / reused solve: median {ratio_o:.1f}x.",
-                  "* fatrop: " + ("; ".join(sorted(errors)) + " (the optimizer's fatrop "
-                                  "configuration did not build)" if errors else
-                                  "see the column.")]
+                  ] + fat_lines + (["* fatrop errors: " + "; ".join(sorted(errors))]
+                                   if errors else [])
     return "\n".join(lines) + "\n"
 
 
