@@ -4,8 +4,15 @@ The report's Recommendation 4 (Sec. V) asks which per-stage alpha values minimiz
 time or the altitude loss of a recovery system with a fixed number of operating
 stages. This module answers it with a nonlinear program: the closed form of
 :func:`recopt.staging.stage_sequence` (Sections II, III and the Appendix, payload drag
-included) written in CasADi SX, solved by IPOPT, with the report's equal-alpha design
+included) written in CasADi SX, solved by FATROP (the problem written stage-wise,
+multiple shooting) where it applies and IPOPT (single shooting, every structure; also
+the fallback of any FATROP failure) elsewhere, with the report's equal-alpha design
 (Sec. IV, :func:`recopt.design.design`) as the initial guess and the baseline.
+
+Measured on this project's 2-core Intel Xeon machine (load ~1.5), median solve of the
+cached solver over low_g N = 4..10, rpv_class1 q0 and crew_escape: IPOPT 1.27 ms
+(p90 1.53 ms), FATROP path 0.38 ms (p90 0.58 ms); benchmarks/bench_optimize.py has
+the benchmark of record.
 
 One CasADi ``nlpsol`` is built per problem *structure* (number of stages, free
 variables, objective, which constraints exist, parachute assignment, existing final
@@ -1183,6 +1190,10 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     a violation then means "the smallest value reachable is above the limit".
     The multiplier of a constraint gives its cost by the envelope theorem,
     d(objective*)/d(limit) = lam * d g/d(limit), in objective units per limit unit.
+
+    Of the ``[design]`` table only ``operating_stages`` and ``stages_per_parachute``
+    are used: alpha, last_alpha, deployment_q and drag_areas are the designer's hand
+    choices for ``recopt design``, which the optimizer replaces.
     """
     free, weights = _check_args(problem, objective, free, weights)
     if solver not in (None, "auto", "ipopt", "fatrop"):
