@@ -68,9 +68,16 @@ def _assert_reevaluated(problem, r):
 #: every alpha at ALPHA_MAX for an unconstrained q0) is reached to ~1e-8 relative from
 #: inside; the comparisons with baselines allow ten times that.
 OPT_RTOL = 1e-7
+#: the FATROP path backs every inequality off by 3e-8 (scaled, recopt.optimize.
+#: _FATROP_BACKOFF) so that the single-shooting re-evaluation meets it, and approaches
+#: each of up to ~12 alpha bounds from inside to ~1e-8: its optimum may lie up to a few
+#: 1e-7 (relative) inside the exact one; comparisons allow 1e-6
+FATROP_RTOL = 1e-6
 
 
-def _no_better_than_baseline(r, rtol=OPT_RTOL):
+def _no_better_than_baseline(r, rtol=None):
+    if rtol is None:
+        rtol = FATROP_RTOL if r.solver == "fatrop" else OPT_RTOL
     if r.objective == "q0":
         return r.value >= r.baseline_value * (1.0 - rtol)
     return r.value <= r.baseline_value * (1.0 + rtol)
@@ -106,8 +113,9 @@ def test_bundled_problems_optimum_beats_baseline(path, objective):
                 list(rep.stages.drag_area) == list(rep.stages.load_limited_drag_area))
         if rep.feasible and same and objective != "weighted":
             ref = _objective(objective, rep, r)
-            assert (r.value >= ref * (1 - OPT_RTOL) if objective == "q0"
-                    else r.value <= ref * (1 + OPT_RTOL)), (r.value, ref)
+            tol = FATROP_RTOL if r.solver == "fatrop" else OPT_RTOL
+            assert (r.value >= ref * (1 - tol) if objective == "q0"
+                    else r.value <= ref * (1 + tol)), (r.value, ref)
     else:
         assert r.status in ("infeasible", "not_converged", "solver_error")
 
