@@ -261,36 +261,43 @@ def render_stages_table(problem, results, ideal, objective, units="report") -> s
     from recopt.units import label
 
     lu, pu = label("length", units), label("pressure", units)
-    head = ["N", "M", "q0 [" + pu + "]", "t_F [s]", "z_F [" + lu + "]", "base t_F [s]",
-            "base z_F [" + lu + "]", "gain t", "gain z", "t/t_min", "z/z_min", "status",
-            "certified"]
+    envelope = objective == "q0"
+    head = ["N", "M", "q0 [" + pu + "]", "t_F [s]", "z_F [" + lu + "]"]
+    head += (["base q0 [" + pu + "]", "gain q0"] if envelope else
+             ["base t_F [s]", "base z_F [" + lu + "]", "gain t", "gain z"])
+    head += ["t/t_min", "z/z_min", "status", "certified"]
     body = []
     for r in results:
         d, b = r.design, r.baseline
         shown = r.success or r.limit_only  # else the numbers are where the solver stopped
         status = "above limit" if r.limit_only else r.status
-        body.append([
-            str(d.operating_stages), str(d.parachute_stages),
-            f"{_conv(d.q0, 'pressure', units):,.1f}" if shown else "-",
-            f"{d.total_time:.2f}" if shown else "-",
-            f"{_conv(d.altitude_loss, 'length', units):,.0f}" if shown else "-",
-            f"{b.total_time:.2f}", f"{_conv(b.altitude_loss, 'length', units):,.0f}",
-            _pct(r.gain.get("total_time")) if shown else "-",
-            _pct(r.gain.get("altitude_loss")) if shown else "-",
-            f"{r.ideal_ratio['total_time']:.3f}" if shown else "-",
-            f"{r.ideal_ratio['altitude_loss']:.3f}" if shown else "-",
-            status, {True: "yes", False: "NO", None: "-"}[r.certified]])
-    body.append(["inf", "-", f"{_conv(problem.deployment_q, 'pressure', units):,.1f}",
-                 f"{ideal['total_time']:.2f}",
-                 f"{_conv(ideal['altitude_loss'], 'length', units):,.0f}", "-", "-", "-", "-",
-                 "1.000", "1.000", "ideal", "-"])
+        row = [str(d.operating_stages), str(d.parachute_stages),
+               f"{_conv(d.q0, 'pressure', units):,.1f}" if shown else "-",
+               f"{d.total_time:.2f}" if shown else "-",
+               f"{_conv(d.altitude_loss, 'length', units):,.0f}" if shown else "-"]
+        if envelope:
+            row += [f"{_conv(b.q0, 'pressure', units):,.1f}" if b.feasible else "-",
+                    _pct(r.gain.get("q0")) if shown and b.feasible else "-"]
+        else:
+            row += [f"{b.total_time:.2f}", f"{_conv(b.altitude_loss, 'length', units):,.0f}",
+                    _pct(r.gain.get("total_time")) if shown else "-",
+                    _pct(r.gain.get("altitude_loss")) if shown else "-"]
+        row += [f"{r.ideal_ratio['total_time']:.3f}" if shown else "-",
+                f"{r.ideal_ratio['altitude_loss']:.3f}" if shown else "-",
+                status, {True: "yes", False: "NO", None: "-"}[r.certified]]
+        body.append(row)
+    if not envelope:  # the ideal limit at the given q0 (Sec. IV.B)
+        body.append(["inf", "-", f"{_conv(problem.deployment_q, 'pressure', units):,.1f}",
+                     f"{ideal['total_time']:.2f}",
+                     f"{_conv(ideal['altitude_loss'], 'length', units):,.0f}", "-", "-", "-",
+                     "-", "1.000", "1.000", "ideal", "-"])
     lines = [f"recopt optimize --stages auto: {problem.name}"
              + (f"  ({problem.source})" if problem.source else ""), "",
              f"objective: {OBJECTIVES[objective]}", "",
              format_table(head, body), "",
              "t_F, z_F: the optimal design for each N; base: the report's equal-alpha design "
-             "(Eq. 19) with the same N and parachute assignment; gain: percent improvement "
-             "(positive = smaller);",
+             "(Eq. 19; for q0 at its largest feasible q0) with the same N and parachute "
+             "assignment; gain: percent improvement (positive = better);",
              "t/t_min, z/z_min: ratio to the ideal N -> infinity limit at the design's q0 "
              "(Sec. IV.B); 'above limit': the best reachable value misses the limit on the "
              "objective itself; '-': no feasible point (see below);",

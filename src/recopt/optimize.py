@@ -1497,7 +1497,7 @@ def optimize_stages(problem: Problem, objective: str = "altitude", free=("alpha"
     """
     _, n_min, _ = minimum_operating_stages(problem)
     if objective == "q0":
-        n_min = 1 if objective != "cutter_time" else 2
+        n_min = 1  # q0 is the unknown: the fewest stages at the given q0 do not apply
     n_min = max(n_min, 2 if objective == "cutter_time" else 1)
     top = max_stages or problem.max_operating_stages or 10
     kwargs.setdefault("diagnose", False)
