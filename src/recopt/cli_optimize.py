@@ -209,7 +209,10 @@ def render_result(r, units: str = "report") -> str:
     if r.success or r.limit_only:
         lines.append(f"gain over the baseline: altitude loss {_pct(g.get('altitude_loss'))}, "
                      f"total time {_pct(g.get('total_time'))}, q0 {_pct(g.get('q0'))} "
-                     "(positive = better)")
+                     "(positive = better)"
+                     + ("" if b.feasible else "; the baseline itself is infeasible ("
+                        + "; ".join(c.description for c in b.constraints if not c.met)
+                        + ")"))
     else:
         lines.append("gain over the baseline: - (no feasible optimum; the table above is "
                      "where the solver stopped)")
