@@ -396,3 +396,16 @@ def test_optimize_stages_improves_with_n():
     assert all(b <= a * (1 + 1e-9) for a, b in zip(values, values[1:]))
     assert all(r.ideal_ratio["altitude_loss"] >= 1.0 for r in rows)
     assert all(math.isfinite(r.gain["altitude_loss"]) for r in rows)
+
+
+def test_crew_escape_optimum_is_the_reports_dar_limited_drogue():
+    # Sec. IV.C designs the drogue by hand: stage 1 load-limited at q0, (C_D S)_R1 = 2.00
+    # ft^2, the full-open drogue at the DAR limit 2.00 / 0.3 = 6.67 ft^2 (printed to two
+    # decimals: tolerance 0.005 ft^2). Minimizing z_N finds exactly that design: the DAR
+    # is the active constraint.
+    r = optimize(_load("crew_escape"), "altitude")
+    assert r.success
+    areas = r.design.stages.drag_area
+    assert areas[0] == pytest.approx(2.00, abs=0.005)
+    assert areas[1] == pytest.approx(6.67, abs=0.005)
+    assert any(a["name"] == "min_drag_area_ratio" for a in r.active)
