@@ -36,9 +36,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--optimize", metavar="OBJECTIVE", choices=_OBJECTIVES, default=None,
                    help="also run recopt optimize with this objective: "
                         + ", ".join(_OBJECTIVES))
-    p.add_argument("--free", nargs="+", metavar="VAR", choices=_FREE, default=None,
-                   help="free variables of the optimizer: alpha, drag_area, q0 "
-                        "(default: the optimizer's, alpha)")
+    p.add_argument("--free", nargs="+", metavar="VAR", default=None,
+                   help="free variables of the optimizer: alpha, drag_area, q0, comma- or "
+                        "space-separated as in recopt optimize (default: the optimizer's, alpha)")
     p.add_argument("--certify", action="store_true",
                    help="with --optimize: run the optimizer's independent global check and "
                         "its diagnosis of failures (slower; opt_certified column)")
@@ -96,9 +96,9 @@ def add_parser(subparsers) -> None:
                    help="design density at each point (default standard; see above)")
     e.add_argument("--no-optimal", action="store_true",
                    help="only the equal-alpha envelope (no optimizer)")
-    e.add_argument("--free", nargs="+", metavar="VAR", choices=("alpha", "drag_area"),
-                   default=["alpha"],
-                   help="free variables of the optimal design besides q0 (default alpha)")
+    e.add_argument("--free", nargs="+", metavar="VAR", default=["alpha"],
+                   help="free variables of the optimal design besides q0: alpha, drag_area, "
+                        "comma- or space-separated (default alpha)")
     e.add_argument("--max-stages", type=int, default=None, metavar="N",
                    help="largest N tried (default max_operating_stages, else 10)")
     e.set_defaults(func=run_envelope)
@@ -118,6 +118,7 @@ def run_batch(args) -> int:
     free = args.free or run.get("free")
     if free is not None:
         free = [free] if isinstance(free, str) else list(free)
+        free = [f.strip() for item in free for f in str(item).split(",") if f.strip()]
         bad = [f for f in free if f not in _FREE]
         if bad:
             raise ProblemError("[run] free", free, f"each one of {', '.join(_FREE)}")
@@ -179,8 +180,12 @@ def run_envelope(args) -> int:
         raise ProblemError("--over", args.over, "at most two grids (x axis and curves)")
     if len({k for k, _ in over}) != len(over):
         raise ProblemError("--over", args.over, "each key at most once")
+    free = tuple(f.strip() for item in args.free for f in item.split(",") if f.strip())
+    bad = [f for f in free if f not in ("alpha", "drag_area")]
+    if bad:
+        raise ProblemError("--free", ",".join(free), "each one of alpha, drag_area")
     res = envelope(problem, over, optimal=not args.no_optimal, density=args.density,
-                   max_stages=args.max_stages, free=tuple(args.free))
+                   max_stages=args.max_stages, free=free)
     written = []
     if args.csv:
         import os
