@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -31,20 +30,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 SWEEP_10K = ROOT / "problems" / "sweeps" / "rpv_envelope_10k.toml"
+sys.path.insert(0, str(HERE))
 
-
-def machine() -> str:
-    """One line: cores, CPU model, memory, Python."""
-    model = platform.processor() or "?"
-    try:
-        for line in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines():
-            if line.startswith("Model name"):
-                model = line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
-    return (f"nproc {os.cpu_count()}, {model}, {mem:.1f} GiB, Python "
-            f"{platform.python_version()}")
+from _machine import machine_lines  # noqa: E402
 
 
 def bench_vectorized(cases: int) -> list:
@@ -180,10 +168,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
     args = ap.parse_args(argv)
-    import numpy
-
-    lines = ["# Batch benchmarks (benchmarks/bench_batch.py)", "",
-             f"Machine: {machine()}, numpy {numpy.__version__}.", ""]
+    lines = ["# Batch benchmarks (benchmarks/bench_batch.py)", "", "Machine:", "",
+             *machine_lines(), ""]
     vec = bench_vectorized(100_000 if args.quick else 1_000_000)
     lines += ["## Vectorized closed form (target >= 1,000,000 stage evaluations/s)", "",
               "| evaluation | cases | stage evaluations/s | wall [s] |", "|---|---:|---:|---:|"]

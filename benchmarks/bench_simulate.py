@@ -12,10 +12,7 @@ Writes benchmarks/results/simulate.md.
 from __future__ import annotations
 
 import datetime
-import os
-import platform
 import statistics
-import subprocess
 import sys
 import time
 import warnings
@@ -25,27 +22,13 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _machine import machine_lines  # noqa: E402
 
 from recopt.design import design, evaluate  # noqa: E402
 from recopt.problem import load_problem  # noqa: E402
 from recopt.simulate import MachWarning, batch_inputs, simulate, simulate_batch  # noqa: E402
-
-
-def machine() -> str:
-    nproc = subprocess.run(["nproc"], capture_output=True, text=True).stdout.strip()
-    model = ""
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-        model = next((line.split(":", 1)[1].strip() for line in out.splitlines()
-                      if line.startswith("Model name")), "")
-    except OSError:
-        pass
-    import scipy
-
-    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    return (f"nproc = {nproc}; CPU: {model or platform.processor()}; load average {load} at "
-            f"the start (other jobs share the machine: medians and best rounds both shown); Python "
-            f"{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
 
 
 def per_call(fn, repeat=15, number=20):
@@ -83,7 +66,8 @@ def main() -> None:
     assert d.operating_stages == 6
     lines = ["# Benchmark: trajectory simulation (recopt.simulate)", "",
              f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC} with "
-             f"`python benchmarks/bench_simulate.py`.", "", f"Machine: {machine()}.", "",
+             f"`python benchmarks/bench_simulate.py`.", "", "Machine (other jobs may share it: "
+             "medians and best rounds both shown):", "", *machine_lines(), "",
              "## One simulation (`simulate`, LSODA via scipy.integrate.odeint, rtol 1e-10)", "",
              "Six-stage vertical descent to q_F: problems/low_g.toml (Sec. IV.B, N = 6, M = 2), "
              f"cutters at the design's times. Median of {repeat} rounds of 20 calls (best round in "

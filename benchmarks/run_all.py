@@ -4,9 +4,9 @@ Usage: ``.venv/bin/python benchmarks/run_all.py [--quick] [--only NAME ...]``
 
 Each ``bench_*.py`` is run in its own process (``--quick`` is passed on when given) and
 writes its own ``benchmarks/results/*.md``; this script then writes ``RESULTS.md``:
-the machine (nproc, CPU model, memory, load average, Python, numpy, CasADi, SciPy
-versions), each benchmark's exit status and wall time, and every results file in
-full. Figures are measured in one run on one machine; none is a pass/fail test.
+the machine (``benchmarks/_machine.py``: nproc, CPU model, memory, load average, Python
+and library versions), each benchmark's exit status and wall time, and every results
+file in full. Figures are measured in one run on one machine; none is a pass/fail test.
 """
 
 from __future__ import annotations
@@ -14,45 +14,17 @@ from __future__ import annotations
 import argparse
 import datetime
 import os
-import platform
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from _machine import machine_lines  # noqa: E402
+
 RESULTS = HERE / "results"
-
-
-def _version(module):
-    try:
-        return __import__(module).__version__
-    except Exception:  # noqa: BLE001 - a missing library is reported, not fatal
-        return "not installed"
-
-
-def machine_lines() -> list:
-    """The machine, as Markdown list items."""
-    model = platform.processor() or "?"
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-        for line in out.splitlines():
-            if line.startswith("Model name"):
-                model = line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
-    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    return [
-        f"- nproc: {os.cpu_count()}",
-        f"- CPU: {model}",
-        f"- memory: {mem:.1f} GiB",
-        f"- load average at start (1, 5, 15 min): {load}",
-        f"- OS: {platform.platform()}",
-        f"- Python {platform.python_version()}, numpy {_version('numpy')}, casadi "
-        f"{_version('casadi')}, scipy {_version('scipy')}, pandas {_version('pandas')}, "
-        f"pyarrow {_version('pyarrow')}, dask {_version('dask')}",
-    ]
 
 
 def main(argv=None) -> int:
