@@ -379,8 +379,10 @@ def _constraints(d: Design) -> list:
     for n in range(d.operating_stages):
         add(Constraint("design_limit_load", f"opening load, stage {n + 1}", s.load[n],
                        p.design_limit_load, "<=", "force", n + 1))
-        add(Constraint("alpha", f"alpha, stage {n + 1} (must be below 1)", s.alpha[n], 1.0, "<=",
-                       "dimensionless", n + 1))
+        # alpha = 1 would take infinite time (Eqs. 51, 55): below 1 - 1e-6 (beyond the 1e-9
+        # slack of Constraint.met)
+        add(Constraint("alpha", f"alpha, stage {n + 1} (must be below 1)", s.alpha[n],
+                       1.0 - 1e-6, "<=", "dimensionless", n + 1))
         add(Constraint("alpha_min", f"alpha, stage {n + 1} (must not be negative)", s.alpha[n],
                        0.0, ">=", "dimensionless", n + 1))
     for m in range(1, d.parachute_stages + 1):
