@@ -123,6 +123,39 @@ def test_cli_envelope_writes_table_plot_and_json(tmp_path):
     assert not list(tmp_path.glob("*.tmp*"))  # atomic writes leave no temporary file
 
 
+def test_write_atomic_replaces_whole_or_leaves_the_old_file(tmp_path):
+    # recopt.cli.write_atomic, used for --csv, --plot and the batch part files
+    from recopt.cli import write_atomic
+
+    target = tmp_path / "t.csv"
+    seen = []
+
+    def writer(tmp):
+        seen.append(tmp)
+        Path(tmp).write_text("new\n")
+
+    assert write_atomic(target, writer) == str(target)
+    assert target.read_text() == "new\n" and seen[0].endswith(".csv")  # keeps the extension
+
+    def fails(tmp):
+        Path(tmp).write_text("half")
+        raise OSError("disk full")
+
+    with pytest.raises(OSError, match="disk full"):
+        write_atomic(target, fails)
+    assert target.read_text() == "new\n"  # the old file stays whole
+    assert [p.name for p in tmp_path.iterdir()] == ["t.csv"]  # the temporary is removed
+
+
+def test_comma_list_reads_commas_and_separate_words():
+    # the --free lists of recopt simulate, batch and envelope
+    from recopt.cli import comma_list
+
+    assert comma_list(None) == ()
+    assert comma_list("alpha, drag_area,") == ("alpha", "drag_area")
+    assert comma_list(["alpha,q0", " drag_area "]) == ("alpha", "q0", "drag_area")
+
+
 def test_cli_envelope_bad_over_exits_2(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "recopt", "envelope", str(RPV), "--over",
                            "altitude=1:2"], capture_output=True, text=True, cwd=tmp_path)

@@ -965,9 +965,9 @@ def _to_table(rows, cols, schema):
 def _atomic_write_parquet(table, path):
     import pyarrow.parquet as pq
 
-    tmp = f"{path}.tmp{os.getpid()}"
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
+    from recopt.cli import write_atomic
+
+    write_atomic(path, lambda tmp: pq.write_table(table, tmp))
 
 
 def _chunks(ids, size):
@@ -1054,9 +1054,10 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
         done, seq = _done_ids(parts_dir)
     else:
         parts_dir.mkdir(parents=True)
-        tmp = manifest_path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(manifest, indent=2))
-        os.replace(tmp, manifest_path)
+        from recopt.cli import write_atomic
+
+        write_atomic(manifest_path,
+                     lambda tmp: Path(tmp).write_text(json.dumps(manifest, indent=2)))
         done, seq = set(), 0
     todo = [i for i in range(cases.size) if i not in done]
     chunks = _chunks(todo, chunk_size)

@@ -15,7 +15,8 @@ import importlib
 import json
 import sys
 
-__all__ = ["main", "build_parser", "add_problem_arguments", "load_from_args", "emit"]
+__all__ = ["main", "build_parser", "add_problem_arguments", "load_from_args", "emit",
+           "comma_list", "write_atomic"]
 
 # subcommand -> module that defines add_parser(subparsers) and run(args) -> int
 _SUBCOMMANDS = {
@@ -60,6 +61,40 @@ def emit(text: str) -> None:
     """Print complete output in one write."""
     sys.stdout.write(text if text.endswith("\n") else text + "\n")
     sys.stdout.flush()
+
+
+def comma_list(values) -> tuple:
+    """The words of a comma-separated option such as ``--free alpha,drag_area``.
+
+    ``values`` is one string or a sequence of them (``nargs="+"``, a TOML list): each is
+    split at commas and stripped; empty pieces are dropped. ``None`` gives ``()``.
+    """
+    if values is None:
+        return ()
+    if isinstance(values, str):
+        values = [values]
+    return tuple(v.strip() for item in values for v in str(item).split(",") if v.strip())
+
+
+def write_atomic(path, writer) -> str:
+    """Write the file ``path`` all at once: ``writer(tmp)`` writes a temporary file beside it,
+    which then replaces ``path`` (``os.replace``), so a reader or an error never sees half a
+    file. The temporary file keeps the extension of ``path`` (for writers that read the
+    format from it) and is removed if ``writer`` raises. Returns ``str(path)``.
+    """
+    import os
+
+    path = os.fspath(path)
+    directory, name = os.path.split(os.path.abspath(path))
+    tmp = os.path.join(directory, f".{name}.tmp{os.getpid()}{os.path.splitext(name)[1]}")
+    try:
+        writer(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return str(path)
 
 
 def add_parser(subparsers) -> None:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 import sys
 
-from recopt.cli import EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, emit, load_from_args
+from recopt.cli import (EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, comma_list, emit,
+                        load_from_args, write_atomic)
 
 __all__ = ["add_parser", "run_batch", "run_envelope"]
 
@@ -117,8 +118,7 @@ def run_batch(args) -> int:
         raise ProblemError("[run] optimize", optimize, f"one of {', '.join(_OBJECTIVES)}")
     free = args.free or run.get("free")
     if free is not None:
-        free = [free] if isinstance(free, str) else list(free)
-        free = [f.strip() for item in free for f in str(item).split(",") if f.strip()]
+        free = list(comma_list(free))
         bad = [f for f in free if f not in _FREE]
         if bad:
             raise ProblemError("[run] free", free, f"each one of {', '.join(_FREE)}")
@@ -180,7 +180,7 @@ def run_envelope(args) -> int:
         raise ProblemError("--over", args.over, "at most two grids (x axis and curves)")
     if len({k for k, _ in over}) != len(over):
         raise ProblemError("--over", args.over, "each key at most once")
-    free = tuple(f.strip() for item in args.free for f in item.split(",") if f.strip())
+    free = comma_list(args.free)
     bad = [f for f in free if f not in ("alpha", "drag_area")]
     if bad:
         raise ProblemError("--free", ",".join(free), "each one of alpha, drag_area")
@@ -188,11 +188,7 @@ def run_envelope(args) -> int:
                    max_stages=args.max_stages, free=free)
     written = []
     if args.csv:
-        import os
-
-        tmp = f"{args.csv}.tmp{os.getpid()}"
-        res.table.to_csv(tmp, index=False)
-        os.replace(tmp, args.csv)
+        write_atomic(args.csv, lambda tmp: res.table.to_csv(tmp, index=False))
         written.append(args.csv)
     if args.plot:
         written.append(plot_envelope(res, args.plot))

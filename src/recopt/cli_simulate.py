@@ -161,7 +161,9 @@ def _design(args, problem):
         if args.objective:
             kwargs["objective"] = args.objective
         if args.free:
-            kwargs["free"] = tuple(v.strip() for v in args.free.split(",") if v.strip())
+            from recopt.cli import comma_list
+
+            kwargs["free"] = comma_list(args.free)
         res = optimize(problem, **kwargs)
         if not res.success:
             return None, res

@@ -25,7 +25,6 @@ only the final-altitude constraint changes with altitude).
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -345,11 +344,12 @@ def plot_envelope(result: EnvelopeResult, path, max_curves=6) -> str:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
-    tmp = f"{path}.tmp{os.getpid()}.png"
-    fig.savefig(tmp, format="png")
-    plt.close(fig)
-    os.replace(tmp, path)
-    return str(path)
+    from recopt.cli import write_atomic
+
+    try:
+        return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png"))
+    finally:
+        plt.close(fig)
 
 
 def envelope_from_table(path, x_key="deployment.altitude", q_key="deployment.dynamic_pressure",

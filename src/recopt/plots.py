@@ -8,7 +8,6 @@ the target directory, which is renamed over the target only when complete.
 from __future__ import annotations
 
 import os
-import tempfile
 
 __all__ = ["trajectory_figure", "save_figure", "plot_trajectories"]
 
@@ -116,19 +115,11 @@ def trajectory_figure(results, units: str = "report", title: str | None = None):
 
 
 def save_figure(fig, path) -> None:
-    """Write ``fig`` to ``path`` atomically (temporary file, then rename)."""
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    suffix = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(prefix=".recopt-plot-", suffix=suffix, dir=directory)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110, format=suffix.lstrip("."))
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write ``fig`` to ``path`` atomically (:func:`recopt.cli.write_atomic`)."""
+    from recopt.cli import write_atomic
+
+    fmt = (os.path.splitext(os.fspath(path))[1] or ".png").lstrip(".")
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt))
 
 
 def plot_trajectories(results, path, units: str = "report", title: str | None = None) -> None:
