@@ -76,27 +76,35 @@ def test_q_trigger_reproduces_closed_form(name):
     assert [s.end_trigger for s in r.stages][:-1] == ["q"] * (d.operating_stages - 1)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    stages=st.integers(1, 6),
-    alpha=st.lists(st.floats(0.05, 0.95), min_size=6, max_size=6),
-    q0=st.floats(100.0, 1500.0),
-    weight=st.floats(200.0, 8000.0),
-    ratio=st.floats(1.3, 6.0),  # DLL / (W_T X_S): every load-limited stage decelerates
-    xs=st.floats(1.0, 2.0),
-    rho=st.floats(0.0010, 0.0024),
-    payload=st.floats(0.0, 10.0),
-)
-def test_reproduces_closed_form_for_generated_designs(stages, alpha, q0, weight, ratio, xs, rho,
-                                                      payload):
-    dll = ratio * weight * xs + q0 * payload * xs  # room for the payload drag at q0
-    p = problem_from_dict({
+def _generated_problem(q0, weight, dll, xs, rho, payload=0.0):
+    """A problem of the property tests: ALT_0 = 10,000 ft, q_F = 1 psf, g = 32.2 ft/s^2."""
+    return problem_from_dict({
         "deployment": {"dynamic_pressure": q0, "weight": weight, "altitude": 10000.0},
         "final": {"dynamic_pressure": 1.0},
         "limits": {"design_limit_load": dll},
         "parachute": {"shock_factor": xs, "payload_drag_area": payload},
         "atmosphere": {"density": rho, "gravity": 32.2},
     })
+
+
+#: draws shared by the property tests; ratio = DLL / (W_T X_S) > 1: every load-limited
+#: stage decelerates
+_DRAWS = {"q0": st.floats(100.0, 1500.0), "weight": st.floats(200.0, 8000.0),
+          "ratio": st.floats(1.3, 6.0), "rho": st.floats(0.0010, 0.0024)}
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    stages=st.integers(1, 6),
+    alpha=st.lists(st.floats(0.05, 0.95), min_size=6, max_size=6),
+    xs=st.floats(1.0, 2.0),
+    payload=st.floats(0.0, 10.0),
+    **_DRAWS,
+)
+def test_reproduces_closed_form_for_generated_designs(stages, alpha, q0, weight, ratio, xs, rho,
+                                                      payload):
+    dll = ratio * weight * xs + q0 * payload * xs  # room for the payload drag at q0
+    p = _generated_problem(q0, weight, dll, xs, rho, payload)
     d = evaluate(p, q0, alpha[:stages])
     _check_closed_form(d, simulate(d))
 
@@ -440,22 +448,13 @@ def test_analytic_jacobian_matches_finite_differences(vertical, gamma):
 @given(
     stages=st.integers(1, 5),
     alpha=st.lists(st.floats(0.05, 0.95), min_size=5, max_size=5),
-    q0=st.floats(100.0, 1500.0),
-    weight=st.floats(200.0, 8000.0),
-    ratio=st.floats(1.3, 6.0),
-    rho=st.floats(0.0010, 0.0024),
+    **_DRAWS,
 )
 def test_shallower_dive_never_loses_more_altitude(stages, alpha, q0, weight, ratio, rho):
     # Report, Sec. V.A.1: the vertical trajectory is the worst case for time and altitude;
     # property: with the design's cutter times, altitude loss to the final q does not grow as
     # theta_0 decreases from 90 deg
-    p = problem_from_dict({
-        "deployment": {"dynamic_pressure": q0, "weight": weight, "altitude": 10000.0},
-        "final": {"dynamic_pressure": 1.0},
-        "limits": {"design_limit_load": ratio * weight * 1.5},
-        "parachute": {"shock_factor": 1.5},
-        "atmosphere": {"density": rho, "gravity": 32.2},
-    })
+    p = _generated_problem(q0, weight, ratio * weight * 1.5, 1.5, rho)
     d = evaluate(p, q0, alpha[:stages])
     losses = [simulate(d, dive_angle=a).altitude_loss for a in (90.0, 60.0, 25.0, 5.0)]
     assert all(b <= a * (1 + 1e-9) for a, b in zip(losses, losses[1:])), losses

@@ -687,11 +687,20 @@ def _march(rhs, jac, y, ta, tb, area_fn, rho_arr, q_target, direction, chunk):
 
 
 def _fill_d(area, cd):
-    return math.sqrt(4.0 * area / (math.pi * cd))
+    # fill_diameter as a float (inside ``simulate`` its argument of that name hides it)
+    return float(fill_diameter(area, cd))
 
 
 def _alt_at_start(stages, alt0):
     return stages[-1].altitude_end if stages else alt0
+
+
+_DH = 1.0  # finite-difference step of d rho / dh [ft]
+
+
+def _drho_dh(rho_of, h):
+    """d rho / dh [slug/ft^4] by a central difference over +-_DH (0 for constant density)."""
+    return (rho_of(h + _DH) - rho_of(h - _DH)) / (2.0 * _DH)
 
 
 def _equations(area_fn, payload, g, mass_inv, rho_of, vertical=False):
@@ -712,7 +721,7 @@ def _equations(area_fn, payload, g, mass_inv, rho_of, vertical=False):
         def jac(t, y):
             h, v = y[1], y[2]
             cds = area_fn(t) + payload
-            drho = (rho_of(h + 1.0) - rho_of(h - 1.0)) / 2.0
+            drho = _drho_dh(rho_of, h)
             return [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0],
                     [0.0, -mass_inv * 0.5 * drho * v * v * cds, -mass_inv * rho_of(h) * v * cds,
                      0.0],
@@ -731,8 +740,7 @@ def _equations(area_fn, payload, g, mass_inv, rho_of, vertical=False):
         s, c = sin(gam), cos(gam)
         cds = area_fn(t) + payload
         rho = rho_of(h)
-        dh = 1.0  # finite-difference step of the density [ft]
-        drho = (rho_of(h + dh) - rho_of(h - dh)) / (2.0 * dh)
+        drho = _drho_dh(rho_of, h)
         return [
             [0.0, 0.0, c, -v * s],
             [0.0, 0.0, -s, -v * c],
@@ -743,15 +751,25 @@ def _equations(area_fn, payload, g, mass_inv, rho_of, vertical=False):
     return rhs, jac
 
 
+def _samples(pc, payload, rho_arr):
+    """Density, q, drag area (canopy + payload) and Mach number at the samples of a piece."""
+    ys = pc.ys
+    rho = rho_arr(ys[:, 1])
+    q = 0.5 * rho * ys[:, 2] ** 2
+    cds = np.array([pc.area_fn(tt) for tt in pc.ts]) + payload
+    mach = ys[:, 2] / np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float)
+    return rho, q, cds, mach
+
+
 def _stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
     """Largest drag force and Mach number of one stage."""
     best_f, best_m = 0.0, 0.0
     for pc in stage_pieces:
-        ts, ys = pc.ts, pc.ys
+        ts = pc.ts
         if len(ts) < 2:
             continue
-        q = 0.5 * rho_arr(ys[:, 1]) * ys[:, 2] ** 2
-        force = q * (np.array([pc.area_fn(tt) for tt in ts]) + payload)
+        _, q, cds, mach = _samples(pc, payload, rho_arr)
+        force = q * cds
         k = int(np.argmax(force))
         f = float(force[k])
         if 0 < k < len(ts) - 1:  # interior maximum (filling): refine between the samples
@@ -764,8 +782,7 @@ def _stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
                                 options={"xatol": 1e-9 * max(1.0, ts[-1])})
             f = max(f, -float(r.fun))
         best_f = max(best_f, f)
-        sound = np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float)
-        best_m = max(best_m, float(np.max(ys[:, 2] / sound)))
+        best_m = max(best_m, float(np.max(mach)))
     if not any(len(pc.ts) > 1 for pc in stage_pieces):
         rho = float(rho_arr(y_end[1]))
         best_f = 0.5 * rho * y_end[2] ** 2 * (area + payload)
@@ -779,9 +796,7 @@ def _histories(pieces, payload, rho_arr):
     for stage_pieces in pieces:
         for pc in stage_pieces:
             ts, ys = pc.ts, pc.ys
-            rho = rho_arr(ys[:, 1])
-            a = np.array([pc.area_fn(tt) for tt in ts]) + payload
-            q = 0.5 * rho * ys[:, 2] ** 2
+            rho, q, a, mach = _samples(pc, payload, rho_arr)
             cols["time"].append(ts)
             cols["downrange"].append(ys[:, 0])
             cols["altitude"].append(ys[:, 1])
@@ -791,7 +806,7 @@ def _histories(pieces, payload, rho_arr):
             cols["drag_area"].append(a)
             cols["drag_force"].append(q * a)
             cols["density"].append(rho)
-            cols["mach"].append(ys[:, 2] / np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float))
+            cols["mach"].append(mach)
     return {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in cols.items()}
 
 
@@ -934,6 +949,9 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
     v = np.sqrt(2.0 * q0 / rho_of(h))
     k_drag = g / W
 
+    def q_of(hh, vv):
+        return 0.5 * rho_of(hh) * vv * vv
+
     def f(hh, vv, cds):
         return -vv, g - k_drag * 0.5 * rho_of(hh) * vv * vv * cds
 
@@ -955,12 +973,12 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
         for _ in range(substeps):
             h, v = rk4(h, v, cds, dt)
         t = cut[:, n].copy()
-        t_end[:, n], q_end[:, n], z_end[:, n] = t, 0.5 * rho_of(h) * v * v, alt0 - h
+        t_end[:, n], q_end[:, n], z_end[:, n] = t, q_of(h, v), alt0 - h
     # last stage: march until q <= q_F, then secant on the last step's length
     cds = areas[:, -1] + P
     v_t = np.sqrt(2.0 * W / (rho_of(h) * cds))
     dt = v_t / g / 50.0
-    reached = 0.5 * rho_of(h) * v * v <= qf
+    reached = q_of(h, v) <= qf
     step_t = np.zeros(cases)
     hb, vb = h.copy(), v.copy()  # state at the start of the bracketing step
     done = reached.copy()
@@ -968,7 +986,7 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
     while not done.all():
         active = ~done
         hn, vn = rk4(h, v, cds, np.where(active, dt, 0.0))
-        crossed = active & (0.5 * rho_of(hn) * vn * vn <= qf)
+        crossed = active & (q_of(hn, vn) <= qf)
         hb = np.where(crossed, h, hb)
         vb = np.where(crossed, v, vb)
         step_t = np.where(crossed, elapsed, step_t)
@@ -982,24 +1000,24 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
         done = done | timeout
     # secant on tau in [0, dt] with g(tau) = q(rk4(hb, vb, tau)) - q_F
     lo, hi = np.zeros(cases), np.where(reached, dt, 0.0)
-    glo = 0.5 * rho_of(hb) * vb * vb - qf
+    glo = q_of(hb, vb) - qf
     hh, vv = rk4(hb, vb, cds, hi)
-    ghi = 0.5 * rho_of(hh) * vv * vv - qf
+    ghi = q_of(hh, vv) - qf
     for _ in range(30):
         denom = np.where(ghi - glo == 0.0, 1.0, ghi - glo)
         tau = np.where(ghi - glo == 0.0, hi, hi - ghi * (hi - lo) / denom)
         tau = np.clip(tau, 0.0, np.maximum(hi, lo) * 1.0 + 0.0)
         hh, vv = rk4(hb, vb, cds, tau)
-        gt = 0.5 * rho_of(hh) * vv * vv - qf
+        gt = q_of(hh, vv) - qf
         lo, glo, hi, ghi = hi, ghi, tau, gt
         if np.all(np.abs(gt) <= 1e-12 * qf):
             break
-    already = 0.5 * rho_of(hb) * vb * vb <= qf
+    already = q_of(hb, vb) <= qf
     tau = np.where(already & (step_t == 0.0) & (hi == 0.0), 0.0, hi)
     hf, vf = rk4(hb, vb, cds, tau)
     t_fin = t + step_t + tau
     t_end[:, -1] = t_fin
-    q_end[:, -1] = 0.5 * rho_of(hf) * vf * vf
+    q_end[:, -1] = q_of(hf, vf)
     z_end[:, -1] = alt0 - hf
     return BatchResult(t_end=t_end, q_end=q_end, altitude_loss=z_end, final_time=t_fin,
                        final_altitude_loss=alt0 - hf, final_q=q_end[:, -1], reached=reached,
