@@ -309,12 +309,7 @@ class FolderCases:
     def problem_data(self, case_id: int):
         """The problem dict of a file (ProblemError if unreadable)."""
         path = self.files[case_id]
-        try:
-            return tomllib.loads(Path(path).read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise ProblemError("(file)", path, f"cannot be read: {exc.strerror}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ProblemError("(file)", path, f"is not valid TOML: {exc}") from None
+        return _read_toml(path, "(file)", path)[1]
 
     keys: list = field(default_factory=list)
     run: dict = field(default_factory=dict)
@@ -342,20 +337,26 @@ def _merge(base: dict, extra: dict) -> dict:
     return out
 
 
+def _read_toml(path, key, value, source=None, where=""):
+    """(text, data) of a TOML file; ProblemError(key, value, ...) if unreadable or not TOML."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ProblemError(key, value, f"cannot be read{where}: {exc.strerror}", source) \
+            from None
+    try:
+        return text, tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError(key, value, f"is not valid TOML: {exc}", source) from None
+
+
 def load_sweep(path) -> Sweep:
     """Read and check a sweep file (TOML); ProblemError names any malformed key."""
     import numpy as np
 
     path = Path(path)
     source = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ProblemError("(file)", source, f"cannot be read: {exc.strerror}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemError("(file)", source, f"is not valid TOML: {exc}") from None
+    text, data = _read_toml(path, "(file)", source)
     for table in data:
         if table not in ("base", "sweep", "run"):
             raise ProblemError(f"[{table}]", "(table)", "unknown table of a sweep file; "
@@ -374,15 +375,8 @@ def load_sweep(path) -> Sweep:
             raise ProblemError(f"[base] {ref_key}", ref, "a path to a problem file (TOML)",
                                source)
         ref_path = (path.parent / ref) if not os.path.isabs(ref) else Path(ref)
-        try:
-            ref_text = ref_path.read_text(encoding="utf-8")
-            base = tomllib.loads(ref_text)
-        except OSError as exc:
-            raise ProblemError(f"[base] {ref_key}", ref, f"cannot be read ({ref_path}): "
-                               f"{exc.strerror}", source) from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ProblemError(f"[base] {ref_key}", ref, f"is not valid TOML: {exc}",
-                               source) from None
+        ref_text, base = _read_toml(ref_path, f"[base] {ref_key}", ref, source,
+                                    f" ({ref_path})")
         text_for_hash += "\n#base\n" + ref_text
     drop = base_table.get("drop", [])
     if not isinstance(drop, list) or not all(isinstance(d, str) for d in drop):
