@@ -23,8 +23,11 @@ from hypothesis import strategies as st
 
 from recopt.design import design, evaluate
 from recopt.optimize import (
+    CERTIFY_RTOL,
+    ENVELOPE_RTOL,
     FEASIBILITY_RTOL,
     OBJECTIVES,
+    check_value,
     optimize,
     optimize_stages,
     solver_cache_size,
@@ -237,19 +240,69 @@ def test_dp_agrees_with_local_optimum_on_low_g(objective, solver):
         assert dp.lower_bound - tol <= r.value <= dp.upper_bound + tol, (n, r.value, dp)
 
 
-def test_certified_flag_uses_the_dp():
+def test_certified_by_convex_on_low_g_q0_and_cutter_time():
+    # Where the problem is convex (load-limited stages, no payload drag or canopy) the
+    # check is recopt.convex's exponential-cone program, a genuine global optimum.
+    # q0 with the file's ALT_F: z_N <= 20,000 - 3,000 = 17,000 ft (Sec. IV.B) binds at
+    # q0 = 586.76 psf for N = 6 (the convex program and the DP of
+    # tests/test_convex.py::test_largest_q0_under_the_altitude_limit).
+    r = optimize(_load("low_g"), "q0", stages=6, diagnose=False)
+    assert r.success and r.certified is True and r.certified_by == "convex"
+    assert r.check["name"] == "convex" and r.check["agreement"] <= CERTIFY_RTOL
+    assert r.value == pytest.approx(586.76, abs=0.005)  # printed to 2 decimals
+    assert r.design.altitude_loss == pytest.approx(17000.0, rel=1e-6)
+    out = r.to_dict()
+    assert out["certified"] is True and out["certified_by"] == "convex"
+    # cutter time (the longest delay of the two parachute stages [3, 3]): convex in sqrt q
+    c = optimize(_load("low_g").with_values(final_altitude=None), "cutter_time", stages=6,
+                 diagnose=False)
+    assert c.success and c.certified is True and c.certified_by == "convex"
+    assert c.check["value"] == pytest.approx(c.value, rel=CERTIFY_RTOL)
+
+
+def test_certified_by_dp_with_payload_drag():
+    # crew escape (Sec. IV.C): payload drag 7 ft^2 breaks convexity; the DP (plain chain
+    # with the DAR of the one parachute stage as a node bound) brackets the optimum
+    r = optimize(_load("crew_escape"), "altitude", diagnose=False)
+    assert r.success and r.certified is True and r.certified_by == "dp"
+    assert r.check["lower_bound"] * (1 - CERTIFY_RTOL) <= r.value
+    assert r.value <= r.check["upper_bound"] * (1 + CERTIFY_RTOL)
+
+
+def test_rpv_envelope_certified_by_the_dp_bracket():
+    # q0 with the existing canopy (Sec. IV.A): the DP meets every constraint at
+    # q0/(1 + ENVELOPE_RTOL) and proves none can at q0 (1 + ENVELOPE_RTOL)
+    r = optimize(_load("rpv_class1"), "q0", diagnose=False)
+    assert r.success and r.certified is True and r.certified_by == "dp"
+    assert r.check["upper_bound"] <= r.value * (1 + ENVELOPE_RTOL) * (1 + 1e-9)
+    assert r.check["lower_bound"] <= r.value
+
+
+def test_a_wrong_value_is_not_certified():
+    # the same checks judge values 0.1 % off the optimum: better than a global optimum is
+    # "inconsistent", worse is "not optimal"; never certified
+    for name, objective, values in (("low_g", "q0", {}), ("crew_escape", "altitude", {}),
+                                    ("rpv_class1", "q0", {})):
+        r = optimize(_load(name).with_values(**values), objective, diagnose=False)
+        assert r.certified is True, (name, r.check)
+        assert check_value(r)[0] is True
+        for factor in (0.999, 1.001):
+            ok, chk = check_value(r, r.value * factor)
+            assert ok is False, (name, factor, chk)
+            assert chk["certified_by"] is None
+            assert "not optimal" in chk["message"] or "inconsistent" in chk["message"]
+
+
+def test_multistart_agreement_is_not_a_certificate():
+    # free drag areas: no global method applies (the DP and the convex programs assume
+    # load-limited areas), so the check is multi-start: evidence, reported as such
     problem = _load("low_g").with_values(final_altitude=None)
-    r = optimize(problem, "altitude", stages=6)
-    assert r.certified is True
-    assert "dynamic programming" in r.check["method"]
-
-
-def test_multistart_certifies_where_dp_does_not_apply():
-    # q0 objective with the existing canopy: the DP does not cover it, multi-start does
-    r = optimize(_load("rpv_class1"), "q0")
+    r = optimize(problem, "altitude", free=("alpha", "drag_area"), stages=6, diagnose=False)
     assert r.success
-    assert r.certified is True
-    assert "multi-start" in r.check["method"]
+    assert r.certified is None and r.certified_by is None
+    assert r.check["name"] == "multistart"
+    assert r.check["message"].startswith("multi-start agreement")
+    assert r.check["converged_starts"] >= 2
 
 
 # ---------------------------------------------------------------------------

@@ -31,7 +31,8 @@ def add_parser(subparsers) -> None:
             "time, altitude, existing final canopy). The closed form of Sections II-III and "
             "the Appendix is the model; the equal-alpha design is the initial guess and the "
             "baseline; the optimum is re-evaluated constraint by constraint and checked "
-            "globally (dynamic programming, else multi-start). Exit code 0: converged "
+            "globally (a convex program or dynamic programming where they apply, else "
+            "multi-start: evidence, not a certificate). Exit code 0: converged "
             "feasible optimum; 1: infeasible or not converged (with a diagnosis); 2: bad "
             "input."),
     )
@@ -232,7 +233,12 @@ def render_result(r, units: str = "report") -> str:
                                   ["l", "r", "l"]))
     lines.append("")
     if r.certified is None:
-        cert = "not checked" if not r.check else f"no check applies ({r.check.get('method')})"
+        if not r.check:
+            cert = "not checked"
+        elif r.check.get("name") == "multistart":
+            cert = f"not certified ({r.check.get('message')}; {r.check.get('method')})"
+        else:
+            cert = f"no check applies ({r.check.get('method')})"
     else:
         cert = ("yes" if r.certified else "NO") + f" ({r.check.get('method')}"
         if "message" in r.check:
@@ -255,6 +261,15 @@ def render_result(r, units: str = "report") -> str:
         lines += [f"  - {x}" for x in d.notes]
         lines += [f"  - baseline: {x}" for x in b.notes]
     return "\n".join(lines)
+
+
+def _certified_cell(r) -> str:
+    if r.certified:
+        return f"yes ({r.certified_by})"
+    if r.certified is False:
+        return "NO"
+    return "ms" if r.check.get("name") == "multistart" and r.check.get("value") is not None \
+        else "-"
 
 
 def render_stages_table(problem, results, ideal, objective, units="report") -> str:
@@ -287,7 +302,7 @@ def render_stages_table(problem, results, ideal, objective, units="report") -> s
                     _pct(r.gain.get("altitude_loss")) if shown else "-"]
         row += [f"{r.ideal_ratio['total_time']:.3f}" if shown else "-",
                 f"{r.ideal_ratio['altitude_loss']:.3f}" if shown else "-",
-                status, {True: "yes", False: "NO", None: "-"}[r.certified]]
+                status, _certified_cell(r)]
         body.append(row)
     if not envelope:  # the ideal limit at the given q0 (Sec. IV.B)
         body.append(["inf", "-", f"{_conv(problem.deployment_q, 'pressure', units):,.1f}",
@@ -304,7 +319,10 @@ def render_stages_table(problem, results, ideal, objective, units="report") -> s
              "t/t_min, z/z_min: ratio to the ideal N -> infinity limit at the design's q0 "
              "(Sec. IV.B); 'above limit': the best reachable value misses the limit on the "
              "objective itself; '-': no feasible point (see below);",
-             "inf: the ideal limit (constant force DLL/X_S - W_T)."]
+             "inf: the ideal limit (constant force DLL/X_S - W_T);",
+             "certified: yes (convex | dp) = an independent global method agrees; NO = a "
+             "check found a better point or disagrees; ms = multi-start agreement only "
+             "(evidence, not a certificate); '-' = not checked."]
     bad = [r for r in results if not r.success]
     if bad:
         lines.append("")

@@ -919,7 +919,7 @@ class EnvelopeResult:
 
 
 def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000, rtol=1e-6,
-                        q_max=None) -> EnvelopeResult:
+                        q_max=None, q_start=None, step=None) -> EnvelopeResult:
     """Bracket the largest q_0 that meets every constraint, by bisection over DP solves.
 
     At each trial q_0 the DP minimises the altitude loss (or the time, when only a time
@@ -943,6 +943,18 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
         Relative width at which to stop.
     q_max : float, optional
         Upper end of the search [psf]; default 64 q_0 of the file.
+    q_start : float, optional
+        First trial q_0 [psf]; default the file's q_0.
+    step : float, optional
+        Relative first step of the walk: up by the factor (1 + step), down by
+        1/(1 + step), each later step squaring the factor (up to x2 up, x0.8 down), so a
+        good ``q_start`` (e.g. a local optimizer's answer) is bracketed by two DP solves
+        per limit kind. Default: the x2 / x0.8 walk.
+
+    Only decided trials move the ends: ``feasible_q0`` always has a DP design meeting
+    every constraint and ``infeasible_q0`` is always a q_0 where the DP's lower bound
+    exceeds a limit (or the staging is impossible); an undecided trial (the DP bracket
+    straddles the limit) during the walk is passed over, during the bisection it stops it.
     """
     p = problem
     z_lim = [v for v in (p.max_altitude_loss, None if p.final_altitude is None else
@@ -975,35 +987,46 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
         return verdict, design
 
     top = q_max or 64.0 * p.deployment_q
-    q = min(p.deployment_q, top)
+    q = min(p.deployment_q if q_start is None else q_start, top)
+    up, down = (2.0, 0.8) if step is None else (1.0 + step, 1.0 / (1.0 + step))
     v, d = trial(q)
     if v.startswith("unsupported"):
         return EnvelopeResult(False, math.nan, math.nan, message=v, evaluations=count)
-    if v == "feasible":  # walk up to the first q_0 that is not feasible
+    if v == "feasible":  # walk up to the first q_0 that is proven infeasible
         lo, d_lo, hi = q, d, None
         while hi is None:
-            q = min(2.0 * lo, top)
+            if lo >= top:
+                return EnvelopeResult(False, lo, math.inf, d_lo,
+                                      f"feasible up to q_max = {top:g} psf", count)
+            q = min(up * q, top)  # from the last trial (feasible or undecided)
+            up = min(up * up, 2.0) if step is not None else up
             v, d = trial(q)
             if v == "feasible":
                 lo, d_lo = q, d
-                if q >= top:
-                    return EnvelopeResult(False, lo, math.inf, d_lo,
-                                          f"feasible up to q_max = {top:g} psf", count)
-            else:
+            elif v == "infeasible":
                 hi = q
+            elif q >= top:
+                return EnvelopeResult(False, lo, math.inf, d_lo, (
+                    f"feasible at {lo:.8g} psf, undecided up to q_max = {top:g} psf"), count)
     else:  # walk down to the first feasible q_0 (the feasible set is taken as an interval)
-        hi, lo = q, None
+        hi = q if v == "infeasible" else None
+        lo = None
         while lo is None:
-            q = 0.8 * hi
+            q_prev, q = q, down * q
+            down = max(down * down, 0.8) if step is not None else down
             if q <= p.final_q:
-                return EnvelopeResult(False, math.nan, hi, message=(
-                    f"no q_0 between q_F and {hi / 0.8:.6g} psf meets the limits with "
+                return EnvelopeResult(False, math.nan, math.inf if hi is None else hi, message=(
+                    f"no q_0 between q_F and {q_prev:.6g} psf meets the limits with "
                     f"N = {stages}"), evaluations=count)
             v, d = trial(q)
             if v == "feasible":
                 lo, d_lo = q, d
-            else:
+            elif v == "infeasible":
                 hi = q
+        if hi is None:
+            return EnvelopeResult(False, lo, math.inf, d_lo, (
+                f"feasible at {lo:.8g} psf; every trial above it was undecided (the DP "
+                "bracket straddles the limit): no proven infeasible q_0"), count)
     note = ""
     while hi / lo - 1.0 > rtol:
         mid = math.sqrt(lo * hi)

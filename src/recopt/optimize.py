@@ -62,9 +62,11 @@ __all__ = [
     "ALPHA_MAX",
     "FEASIBILITY_RTOL",
     "CERTIFY_RTOL",
+    "ENVELOPE_RTOL",
     "OptimizationResult",
     "optimize",
     "optimize_stages",
+    "check_value",
     "baseline_design",
     "ideal_row",
     "clear_cache",
@@ -85,7 +87,18 @@ FREE_VARIABLES = ("alpha", "drag_area", "q0")
 ALPHA_MAX = 1.0 - 1e-4  #: upper bound of every alpha (alpha -> 1 takes infinite time)
 _W_MAX = -math.log1p(-ALPHA_MAX)  #: bound of w = -ln(1 - alpha)
 FEASIBILITY_RTOL = 1e-6  #: relative slack of the re-evaluation that decides success
-CERTIFY_RTOL = 1e-6  #: relative agreement required of an independent check
+#: relative agreement required of an independent check (convex program, DP bracket,
+#: multi-start). The NLP stops at tol 1e-8 on O(1)-scaled constraints and the FATROP path
+#: backs its inequalities off by 3e-8 (its optimum may lie a few 1e-7 inside the exact
+#: one); Clarabel's tolerances are 1e-8: 1e-6 is above all of these, and measured
+#: agreement is 1e-11 .. 7e-8 (benchmarks/results/optimize.md)
+CERTIFY_RTOL = 1e-6
+#: relative half width of the DP envelope bracket that certifies a largest q0 (objective
+#: "q0" where the convex program does not apply: payload drag, existing canopy): the DP
+#: meets every constraint at q0/(1 + w) and proves none can at q0 (1 + w). The DP on
+#: 2000 ln q nodes resolves about 4e-4 of the RPV envelope (measured), so w = 5e-4
+_ENVELOPE_GRID = 2000
+ENVELOPE_RTOL = 5e-4
 _ACTIVE_TOL = 1e-6  #: scaled constraint value above which a constraint counts as active
 _UNIT = {"altitude": ("length", "ft"), "time": ("time", "s"), "cutter_time": ("time", "s"),
          "q0": ("pressure", "psf"), "weighted": ("dimensionless", "-")}
@@ -156,11 +169,23 @@ class OptimizationResult:
         ``total_time / ideal_time`` and ``altitude_loss / ideal_altitude_loss`` (Sec.
         IV.B, N -> infinity lower bounds: each ratio is >= 1).
     certified : bool or None
-        True when an independent check (dynamic programming, or multi-start where it
-        does not apply) agrees within ``check["rtol"]``; False when it found a better
-        point (the better point is then the one reported); None when no check applies.
+        True when an independent global method agrees within ``check["rtol"]``: a
+        convex program (``certified_by = "convex"``: a global optimum of a convex
+        problem, to Clarabel's tolerance) or dynamic programming over ln q
+        (``certified_by = "dp"``: the value lies in the DP's bracket, whose lower end
+        is a second-order estimate of the grid's rounding error, not a proof; for q0
+        the largest q0 is bracketed within ``ENVELOPE_RTOL`` above the value). False
+        when a check found a better point or disagrees (a better local optimum found
+        from the check's point is then the one reported). None when no global method
+        applies: then multi-start runs, and its agreement (``check["message"]``
+        "multi-start agreement") is evidence, not a certificate; or when not checked.
     check : dict
-        Method, value and tolerance of the check.
+        ``name`` ("convex", "dp" or "multistart"), ``method``, ``value`` (the check's
+        optimum), ``rtol``, ``agreement`` (relative difference), ``message``,
+        ``certified_by``, ``notes`` (why cheaper methods did not apply), ``elapsed`` [s];
+        DP: ``lower_bound``, ``upper_bound``.
+    certified_by : str or None
+        ``"convex"`` or ``"dp"`` when ``certified`` is True, else None.
     diagnosis : list of str
         For an infeasible or failed solve: which constraints conflict and the nearest
         feasible relaxations.
@@ -187,6 +212,8 @@ class OptimizationResult:
     ideal_ratio: dict = field(default_factory=dict)
     certified: bool | None = None
     check: dict = field(default_factory=dict)
+    certified_by: str | None = None
+    _context: tuple | None = field(default=None, repr=False, compare=False)
     diagnosis: list = field(default_factory=list)
     iterations: int = 0
     solve_time: float = 0.0
@@ -209,7 +236,7 @@ class OptimizationResult:
 
         The keys of ``recopt design --json`` (:meth:`Design.to_dict`) plus
         ``objective``, ``status``, ``success``, ``message``, ``value``, ``baseline``
-        ({total_time, altitude_loss, q0, value}), ``certified``, ``check``, ``gain``
+        ({total_time, altitude_loss, q0, value}), ``certified``, ``certified_by``, ``check``, ``gain``
         (percent), ``active``, ``multipliers``, ``ideal_ratio``, ``free``, ``solver``
         and ``solver_stats``; ``feasible``/``violations`` are those of the re-evaluated
         optimum and ``diagnosis`` is the optimizer's.
@@ -236,6 +263,7 @@ class OptimizationResult:
                 "feasible": b.feasible,
             },
             "certified": self.certified,
+            "certified_by": self.certified_by,
             "check": self.check,
             "gain": {k: _finite(v) for k, v in self.gain.items()},
             "active": self.active,
@@ -1058,41 +1086,197 @@ def _better(objective, a, b, rtol):
     return a < b - rtol * scale
 
 
-def _global_check(problem, s, result_value, objective, weights, baseline, spp, starts):
-    """Independent check: dynamic programming where it applies, else multi-start.
+def _relative_gap(value, ref):
+    return abs(value - ref) / max(abs(ref), 1e-300)
 
-    Returns (certified, check dict, better raw/design or None).
+
+def _verdict(objective, value, ref, rtol):
+    """Compare ``value`` with a global method's optimum ``ref``: (agrees, text)."""
+    if _better(objective, ref, value, rtol):
+        return False, f"not optimal: {ref:.10g} is better than {value:.10g}"
+    if _better(objective, value, ref, rtol):
+        return False, (f"inconsistent: {value:.10g} is better than the global optimum "
+                       f"{ref:.10g} (the two solve different problems)")
+    return True, (f"agree: {value:.10g} vs {ref:.10g}, relative difference "
+                  f"{_relative_gap(value, ref):.1e} <= {rtol:g}")
+
+
+def _check_problem(problem, s):
+    """The problem the independent methods see: without a canopy the optimizer ignores."""
+    if not s.canopy and problem.final_drag_area is not None:
+        return problem.with_values(final_drag_area=None)
+    return problem
+
+
+def _convex_check(p, s, value, objective):
+    """Certificate by a convex program (recopt.convex): a genuine global optimum."""
+    from recopt import convex
+
+    c = convex.convex_optimum(p, s.n, objective, stages_per_parachute=list(s.chutes),
+                              alpha_max=ALPHA_MAX)
+    if not c.success:
+        return None, f"convex program: not applicable ({c.status}: {c.message})", None
+    ok, text = _verdict(objective, value, c.value, CERTIFY_RTOL)
+    check = {"name": "convex", "method": "convex program (recopt.convex.convex_optimum, "
+             f"{convex.SOLVER}, convex in {'q' if c.space == 'q' else 'sqrt q'})",
+             "value": float(c.value), "rtol": CERTIFY_RTOL,
+             "agreement": _relative_gap(value, c.value),
+             "message": ("certified global: " if ok else "") + text}
+    return ok, check, c.alphas
+
+
+def _dp_check(p, s, value, objective, weights, baseline):
+    """Certificate by dynamic programming over ln q (recopt.globalcheck.dp_optimum)."""
+    from recopt.globalcheck import certify, dp_optimum
+
+    t_ref, z_ref = baseline_refs(baseline)
+    dp_weights = (weights[1] / z_ref, weights[0] / t_ref)  # (w_z [1/ft], w_t [1/s])
+    try:
+        dp = dp_optimum(p, s.n, objective, stages_per_parachute=list(s.chutes),
+                        weights=dp_weights if objective == "weighted" else None,
+                        alpha_max=ALPHA_MAX)
+    except (NotImplementedError, ValueError) as exc:
+        return None, f"dynamic programming failed: {exc}", None
+    if not dp.success:
+        return None, f"dynamic programming does not apply: {dp.message}", None
+    if not math.isfinite(dp.lower_bound):
+        return None, ("dynamic programming: no lower bound (the rounding-error estimate "
+                      f"failed): {dp.message}"), None
+    ok, text = certify(value, dp, rtol=CERTIFY_RTOL)
+    check = {"name": "dp", "method": "dynamic programming over ln q (recopt.globalcheck)",
+             "value": float(dp.value), "lower_bound": float(dp.lower_bound),
+             "upper_bound": float(dp.upper_bound), "rtol": CERTIFY_RTOL,
+             "agreement": _relative_gap(value, dp.value), "message": text}
+    return ok, check, dp.alphas
+
+
+def _envelope_check(p, s, value):
+    """Certificate of the largest q0 by the DP envelope bracket (dp_max_deployment_q)."""
+    from recopt.globalcheck import dp_max_deployment_q
+
+    w = ENVELOPE_RTOL
+    step = (1.0 + w) ** 2 - 1.0
+    env = dp_max_deployment_q(p, s.n, stages_per_parachute=list(s.chutes),
+                              grid=_ENVELOPE_GRID, rtol=step * (1.0 + 1e-9),
+                              q_max=64.0 * p.deployment_q, q_start=value / (1.0 + w),
+                              step=step)
+    if not env.success:
+        return None, f"DP envelope bracket: not decided ({env.message})"
+    lo, hi = env.feasible_q0, env.infeasible_q0
+    check = {"name": "dp", "method": "DP envelope bracket (recopt.globalcheck."
+             f"dp_max_deployment_q, {_ENVELOPE_GRID} ln q nodes per trial)",
+             "value": float(lo), "lower_bound": float(lo), "upper_bound": float(hi),
+             "rtol": w, "agreement": hi / value - 1.0, "evaluations": env.evaluations}
+    if lo > value * (1.0 + CERTIFY_RTOL):
+        check["message"] = (f"not optimal: the DP meets every constraint at q0 = {lo:.8g} "
+                            f"psf > {value:.8g} psf")
+        return False, check
+    if hi < value * (1.0 - CERTIFY_RTOL):
+        check["message"] = (f"inconsistent: the DP proves q0 = {hi:.8g} psf infeasible, below "
+                            f"the re-evaluated feasible {value:.8g} psf")
+        return False, check
+    if hi > value * (1.0 + w) * (1.0 + 1e-9):
+        return None, (f"DP envelope bracket [{lo:.8g}, {hi:.8g}] psf too wide to certify "
+                      f"{value:.8g} psf to {w:g}")
+    check["message"] = (
+        f"certified to {w:g}: q0 = {value:.8g} psf meets every constraint (re-evaluated) and "
+        f"the DP proves that no design does at {hi:.8g} psf (its lower bound of the limited "
+        f"quantity is above the limit; feasible at {lo:.8g} psf): the largest q0 lies in "
+        f"[{value:.8g}, {hi:.8g}) psf, taking the feasible q0 as an interval")
+    return True, check
+
+
+def _global_check(problem, s, result_value, objective, weights, baseline, spp, starts):
+    """Independent check: a convex program, dynamic programming or multi-start.
+
+    The first method that applies decides (cheapest first): the convex program of
+    :func:`recopt.convex.convex_optimum` (load-limited stages without payload drag or
+    canopy; altitude, time, cutter_time, q0 with the limits of one kind), dynamic
+    programming (:func:`recopt.globalcheck.dp_optimum`: altitude, time, weighted,
+    cutter_time with load-limited stages, payload drag and an existing canopy included;
+    for q0 the bracket of :func:`recopt.globalcheck.dp_max_deployment_q`), else
+    multi-start from ``starts``, which is evidence, not a certificate.
+
+    Returns
+    -------
+    (certified, check, better)
+        ``certified``: True when a global method agrees (``check["name"]`` "convex" or
+        "dp"), False when a method found a better point or disagrees, None when only
+        multi-start applied and found nothing better ("multi-start agreement") or no
+        check could run. ``better``: (value, raw, design) of a better local optimum to
+        report instead, or None.
     """
-    p = problem
-    dp_applies = (objective in ("altitude", "time", "weighted") and not s.free_area
-                  and not s.free_q0 and not s.canopy and p.payload_drag_area == 0.0)
-    dp_note = None
-    if dp_applies:
-        try:
-            from recopt.globalcheck import certify, dp_optimum
-        except ImportError:  # the check module is optional
-            dp_optimum = None
-            dp_note = "recopt.globalcheck is not available"
-        if dp_optimum is not None:
-            t_ref, z_ref = baseline_refs(baseline)
-            dp_weights = (weights[1] / z_ref, weights[0] / t_ref)  # (w_z [1/ft], w_t [1/s])
-            try:
-                dp = dp_optimum(p, s.n, objective, stages_per_parachute=list(s.chutes),
-                                weights=dp_weights if objective == "weighted" else None)
-            except (NotImplementedError, ValueError) as exc:
-                dp, dp_note = None, f"dynamic programming failed: {exc}"
-            if dp is not None and dp.success:
-                ok, text = certify(result_value, dp, rtol=CERTIFY_RTOL)
-                check = {"method": "dynamic programming over ln q (recopt.globalcheck)",
-                         "value": float(dp.value), "lower_bound": float(dp.lower_bound),
-                         "upper_bound": float(dp.upper_bound), "rtol": CERTIFY_RTOL,
-                         "message": text}
-                return ok, check, None
-            if dp is not None:
-                dp_note = f"dynamic programming does not apply: {dp.message}"
-    # multi-start from several initial alphas
-    best = None
-    values = []
+    t0 = _time.perf_counter()
+    p = _check_problem(problem, s)
+    notes = []
+    verdict = None
+    fixed_q0 = not s.free_q0 or objective == "q0"
+    if not s.free_area and fixed_q0 and objective in ("altitude", "time", "cutter_time",
+                                                      "q0") and not s.canopy \
+            and p.payload_drag_area == 0.0:
+        ok, chk, alphas = _convex_check(p, s, result_value, objective)
+        if ok is None:
+            notes.append(chk)
+        else:
+            verdict = (ok, chk, alphas)
+    if verdict is None and not s.free_area and not s.free_q0 and objective in (
+            "altitude", "time", "weighted", "cutter_time"):
+        ok, chk, alphas = _dp_check(p, s, result_value, objective, weights, baseline)
+        if ok is None:
+            notes.append(chk)
+        else:
+            verdict = (ok, chk, alphas)
+    if verdict is None and objective == "q0" and not s.free_area:
+        ok, chk = _envelope_check(p, s, result_value)
+        if ok is None:
+            notes.append(chk)
+        else:
+            verdict = (ok, chk, None)
+    if verdict is not None:
+        ok, chk, alphas = verdict
+        chk["certified_by"] = chk["name"] if ok else None
+        if notes:
+            chk["notes"] = notes
+        better = None
+        if not ok and alphas is not None:
+            # a global method found a better point: re-solve from its alphas, and report
+            # that local optimum if it is better (it then carries the NLP's multipliers)
+            better = _best_of_starts(problem, s, baseline, weights, spp, objective,
+                                     [list(alphas)])[0]
+            if better is not None and not _better(objective, better[0], result_value,
+                                                  CERTIFY_RTOL):
+                better = None
+        chk["elapsed"] = _time.perf_counter() - t0
+        return ok, chk, better
+    best, count = _best_of_starts(problem, s, baseline, weights, spp, objective, starts)
+    check = {"name": "multistart",
+             "method": f"multi-start {s.solver.upper()} from {len(starts)} initial alpha sets",
+             "converged_starts": count, "rtol": CERTIFY_RTOL,
+             "value": None if best is None else best[0], "certified_by": None}
+    if notes:
+        check["note"] = notes[-1]
+        check["notes"] = notes
+    certified, better = None, None
+    if best is None:
+        check["message"] = "multi-start: no start converged to a feasible point"
+    elif _better(objective, best[0], result_value, CERTIFY_RTOL):
+        certified, better = False, best
+        check["agreement"] = _relative_gap(result_value, best[0])
+        check["message"] = (f"not optimal: a start reached {best[0]:.10g}, better than "
+                            f"{result_value:.10g}")
+    else:
+        check["agreement"] = _relative_gap(result_value, best[0])
+        check["message"] = (f"multi-start agreement: {count} of {len(starts)} starts converged,"
+                            f" none better than {result_value:.10g} by more than "
+                            f"{CERTIFY_RTOL:g} (evidence of a global optimum, not a "
+                            "certificate)")
+    check["elapsed"] = _time.perf_counter() - t0
+    return certified, check, better
+
+
+def _best_of_starts(p, s, baseline, weights, spp, objective, starts):
+    """Best converged, feasible local optimum from ``starts``: ((value, raw, design), count)."""
+    best, count = None, 0
     for start in starts:
         raw = _solve_once(p, s, baseline, weights, start)
         if not raw["converged"]:
@@ -1100,20 +1284,36 @@ def _global_check(problem, s, result_value, objective, weights, baseline, spp, s
         d = _evaluate_raw(p, s, raw, spp, [])
         if not _feasible(d):
             continue
+        count += 1
         v = _objective_value(objective, d, weights, raw["vals"]["t_ref"], raw["vals"]["z_ref"])
-        values.append(v)
         if best is None or _better(objective, v, best[0], 0.0):
             best = (v, raw, d)
-    check = {"method": f"multi-start {s.solver.upper()} from {len(starts)} initial alpha sets",
-             "converged_starts": len(values), "rtol": CERTIFY_RTOL,
-             "value": None if best is None else best[0]}
-    if dp_note:
-        check["note"] = dp_note
-    if best is None:
-        return None, check, None
-    if _better(objective, best[0], result_value, CERTIFY_RTOL):
-        return False, check, best
-    return True, check, None
+    return best, count
+
+
+def check_value(result: OptimizationResult, value: float | None = None):
+    """Run the global check of a checked ``result`` again, for ``value``.
+
+    Parameters
+    ----------
+    result : OptimizationResult
+        From :func:`optimize` with ``check=True`` and a converged solve.
+    value : float, optional
+        The objective value to judge (units of :data:`OBJECTIVES`); default
+        ``result.value``. E.g. a deliberately wrong value must not be certified.
+
+    Returns
+    -------
+    (certified, check)
+        As ``result.certified`` and ``result.check`` would be for ``value``.
+    """
+    if result._context is None:
+        raise ValueError("the result was not checked (check=False or not converged)")
+    p, s, weights, baseline, spp = result._context
+    v = result.value if value is None else float(value)
+    certified, chk, _ = _global_check(p, s, v, result.objective, weights, baseline, spp,
+                                      _starts(s.n))
+    return certified, chk
 
 
 def _starts(n, seed=0, count=4):
@@ -1269,17 +1469,21 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
     own = _OWN_LIMITS.get(objective, ())
     viol0 = _violations(d) if raw["x"] is not None else []
     limit_only = bool(converged and viol0 and all(c.name in own for c in viol0))
-    certified, chk = None, {}
+    certified, chk, context = None, {}, None
     if converged and (feasible or limit_only) and check:
         # with limit_only the check runs on the problem without the objective's own
         # limits: it certifies "the smallest value reachable"
         p_check = p.with_values(**{k: None for k in own}) if limit_only else p
+        context = (p_check, s, weights, baseline, spp)
         certified, chk, better = _global_check(p_check, s, value, objective, weights,
                                                baseline, spp, _starts(s.n))
         if better is not None:
-            value, raw, d = better[0], better[1], better[2]
-            d.notes.append("multi-start found a better local optimum than the start from "
-                           "the equal-alpha design; it is the one reported")
+            value, raw = better[0], better[1]
+            d = _evaluate_raw(p, s, raw, spp, notes)  # every constraint of the problem
+            value = _objective_value(objective, d, weights, t_ref, z_ref)
+            d.notes.append(f"the global check ({chk.get('name')}) found a better local "
+                           "optimum than the start from the equal-alpha design; it is the "
+                           "one reported")
     active, mult = _multipliers(s, raw, objective, value) if raw["x"] is not None else ([], {})
     if not (converged and feasible):
         active = []  # multipliers of a failed solve mean nothing (kept in ``multipliers``)
@@ -1321,9 +1525,9 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
            "drag_area": [float(a) for a in d.stages.drag_area], "q0": d.q0},
         design=d, baseline=baseline, baseline_value=base_value, gain=_gain(d, baseline),
         active=active, multipliers=mult, ideal_ratio=_ideal_ratio(d), certified=certified,
-        check=chk, diagnosis=diagnosis, iterations=raw["iterations"],
+        certified_by=chk.get("certified_by"), check=chk, diagnosis=diagnosis, iterations=raw["iterations"],
         solve_time=raw["solve_time"], build_time=raw["build_time"], solver=s.solver,
-        free=tuple(free), limit_only=limit_only)
+        free=tuple(free), limit_only=limit_only, _context=context)
 
 
 # ---------------------------------------------------------------------------
