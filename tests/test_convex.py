@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from recopt import convex, staging
@@ -177,6 +177,7 @@ def test_not_convex_in_ln_q_nor_time_in_q():
 @settings(max_examples=6, deadline=None)
 @given(weight=st.floats(1500.0, 8000.0), ratio=st.floats(0.03, 0.3), stages=st.integers(2, 6),
        objective=st.sampled_from(["altitude", "time"]))
+@example(weight=2435.0, ratio=0.14350863247064555, stages=2, objective="altitude")
 def test_convex_equals_dp_on_random_problems(weight, ratio, stages, objective):
     # two independent global methods on random load-limited problems (no DAR): equal to
     # the solvers' accuracy; the DP on 800 nodes brackets the convex optimum
@@ -189,7 +190,11 @@ def test_convex_equals_dp_on_random_problems(weight, ratio, stages, objective):
     dp = dp_optimum(p, stages, objective, grid=800)
     assert c.success and dp.success, (c.message, dp.message)
     assert c.value == pytest.approx(dp.value, rel=1e-6)
-    assert dp.lower_bound * (1 - 1e-6) <= c.value <= dp.grid_value * (1 + 1e-9)
+    # upper end: the grid design is feasible, so the global optimum is below it; the
+    # convex value may lie above the true optimum by Clarabel's relative gap tolerance
+    # (1e-8, its default), and a grid node can land within 1e-9 of the optimum (found by
+    # hypothesis: weight 2435, ratio .1435, N = 2: convex 1.4e-9 above the grid design)
+    assert dp.lower_bound * (1 - 1e-6) <= c.value <= dp.grid_value * (1 + 1e-8)
 
 
 def test_largest_q0_under_the_altitude_limit():

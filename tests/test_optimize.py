@@ -18,7 +18,7 @@ import math
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from recopt.design import design, evaluate
@@ -71,10 +71,11 @@ def _assert_reevaluated(problem, r):
 #: every alpha at ALPHA_MAX for an unconstrained q0) is reached to ~1e-8 relative from
 #: inside; the comparisons with baselines allow ten times that.
 OPT_RTOL = 1e-7
-#: the FATROP path backs every inequality off by 3e-8 (scaled, recopt.optimize.
-#: _FATROP_BACKOFF) so that the single-shooting re-evaluation meets it, and approaches
-#: each of up to ~12 alpha bounds from inside to ~1e-8: its optimum may lie up to a few
-#: 1e-7 (relative) inside the exact one; comparisons allow 1e-6
+#: the FATROP path backs every limit (time, altitude, cutter, DAR; not q_F, whose last
+#: alpha is re-solved exactly) off by 3e-8 (scaled, recopt.optimize._FATROP_BACKOFF) so
+#: that the single-shooting re-evaluation meets it, and approaches each of up to ~12
+#: alpha bounds from inside to ~1e-8: its optimum may lie up to a few 1e-7 (relative)
+#: inside the exact one; comparisons allow 1e-6
 FATROP_RTOL = 1e-6
 
 
@@ -174,6 +175,14 @@ def _problems(draw):
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(_problems(), st.sampled_from(["altitude", "time", "q0"]))
+# found by hypothesis (once in ~1000 examples): one stage ending 0.2 % above its terminal q,
+# where z_N is 82x as sensitive (relative) as q_DRN; FATROP's 3e-8 back-off of q_DRN <= q_F
+# then cost 1.5e-6 of z_N, worse than the equal-alpha baseline (fixed in recopt.optimize.
+# _snap_final_q: no back-off on q_F, alpha_N re-solved to end at q_F exactly)
+@example((Problem(deployment_q=40.0, weight=500.0, deployment_altitude=1e6, final_q=20.0,
+                  design_limit_load=1125.0, density=0.001953125, gravity=32.2,
+                  shock_factor=1.125, payload_drag_area=0.5, name="hypothesis"), 0),
+         "altitude")
 def test_random_problems_optimum_beats_baseline(case, objective):
     problem, extra = case
     from recopt.design import minimum_operating_stages

@@ -998,7 +998,10 @@ def _solve_once(problem, s, baseline, weights, start_alphas=None):
         # FATROP meets the stage dynamics to ~1e-8 only; its inequality bounds are backed
         # off by _FATROP_BACKOFF (scaled, i.e. relative) so that the re-evaluation by the
         # closed form in floats lands inside them
-        ubg = [0.0 if e else -_FATROP_BACKOFF for e in idx["eq"]]
+        # (not q_DRN <= q_F: the last alpha is re-solved to end at q_F exactly, see
+        # _snap_final_q, and its multiplier can be large: a back-off there costs a lot)
+        ubg = [0.0 if e or (m is not None and m["key"] == "final_q") else -_FATROP_BACKOFF
+               for e, m in zip(idx["eq"], meta)]
     else:
         x0 = _x0(s, idx, baseline, vals, start_alphas)
         lbx, ubx = _bounds(s, idx, vals, problem)
@@ -1021,8 +1024,37 @@ def _solve_once(problem, s, baseline, weights, start_alphas=None):
     return out
 
 
+def _snap_final_q(problem, s, q0, alphas, areas):
+    """alpha_N with q_DRN = q_F exactly when the FATROP answer ends within 1e-6 of q_F.
+
+    FATROP meets the stage dynamics to ~1e-8 only, so its last alpha ends ~1e-8 above or
+    below q_F in the closed form. Ending below costs objective lambda_F x (the shortfall)
+    (envelope theorem), and lambda_F grows like q_F/(q_F - q_TN) when the last stage ends
+    near its terminal q (measured 82 for a random problem: 2.5e-6 relative for a 3e-8
+    shortfall); ending above violates q_F. Eqs. (12)/(18) solved for the last alpha
+    (``staging.alpha_for_final_q``) end exactly at q_F; a smaller alpha_N only shortens
+    the last stage (less time and altitude), and no cutter delay or DAR involves it.
+    """
+    p = problem
+    seq = staging.stage_sequence(q0, alphas, p.weight, p.design_limit_load,
+                                 p.shock_factors(s.n), p.density, p.gravity,
+                                 p.payload_drag_area, areas)
+    q_end = float(seq.q_disreef[-1])
+    if abs(q_end / p.final_q - 1.0) > 1e-6 or q_end == p.final_q:
+        return alphas, False
+    a_n = float(staging.alpha_for_final_q(seq.q_start[-1], seq.q_terminal[-1], p.final_q))
+    if not 0.0 <= a_n < 1.0:
+        return alphas, False
+    return list(alphas[:-1]) + [a_n], True
+
+
 def _evaluate_raw(problem, s, raw, spp, notes):
     q0, alphas, areas = _decode(s, raw["idx"], raw["x"], raw["vals"], problem)
+    if raw["idx"].get("ocp"):
+        alphas, snapped = _snap_final_q(problem, s, q0, alphas, areas)
+        if snapped:
+            notes = list(notes) + ["alpha_N re-solved so that q_DRN = q_F exactly (Eqs. 12, "
+                                   "18; FATROP meets the stage dynamics to ~1e-8)"]
     return evaluate(problem, q0, alphas, None if all(a is None for a in areas) else areas,
                     list(spp), notes, method=f"optimal ({s.objective}, {s.solver.upper()})")
 
