@@ -412,6 +412,35 @@ def test_fatrop_and_ipopt_agree_on_low_g(objective):
         _assert_reevaluated(problem, b)
 
 
+@pytest.mark.parametrize("name, values, stages, objective", [
+    ("rpv_class1", {}, 3, "q0"),  # the existing 100 ft^2 canopy last (Sec. IV.A envelope)
+    ("rpv_class1", {"deployment_q": 360.0}, 3, "altitude"),
+    ("rpv_class1", {"deployment_q": 360.0}, 3, "cutter_time"),
+    ("low_g", {"final_altitude": None}, 6, "cutter_time"),  # two parachute stages [3, 3]
+    ("crew_escape", {}, 2, "cutter_time"),  # payload drag, DAR, time and altitude limits
+])
+def test_fatrop_covers_the_canopy_and_cutter_time(name, values, stages, objective):
+    # the existing canopy (its drag area a parameter of the last stage) and the cutter-time
+    # epigraph (a state carried through the stages) in the multiple-shooting formulation:
+    # the same optimum as IPOPT's single shooting to FATROP_RTOL, the same active
+    # constraints, and the same costs (dual solutions to the solvers' tolerance 1e-8 with
+    # the 3e-8 back-off: observed agreement 1e-7; 1e-5 allowed)
+    problem = _load(name).with_values(**values)
+    a = optimize(problem, objective, stages=stages, solver="ipopt", check=False)
+    b = optimize(problem, objective, stages=stages, solver="fatrop", check=False)
+    assert a.success and b.success and b.solver == "fatrop", (a.message, b.message)
+    assert b.value == pytest.approx(a.value, rel=FATROP_RTOL)
+    _assert_reevaluated(problem, b)
+    cost_a = {x["key"]: x["cost"] for x in a.active}
+    cost_b = {x["key"]: x["cost"] for x in b.active}
+    assert set(cost_a) == set(cost_b)
+    for key, cost in cost_a.items():
+        if cost is not None:
+            assert cost_b[key] == pytest.approx(cost, rel=1e-5), key
+    # the default path is FATROP here now
+    assert optimize(problem, objective, stages=stages, check=False).solver == "fatrop"
+
+
 def test_impossible_time_limit_is_infeasible():
     # t_N >= the ideal N -> infinity time (Sec. IV.B, a true lower bound), so a limit
     # below it cannot be met by any design

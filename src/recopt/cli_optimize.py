@@ -61,8 +61,8 @@ def add_parser(subparsers) -> None:
                    help="last stage = the existing final canopy final_drag_area [ft^2]: "
                         "auto (if the problem has one), yes, no (load-limited last stage)")
     p.add_argument("--solver", choices=("auto", "ipopt", "fatrop"), default="auto",
-                   help="NLP solver: fatrop (multiple shooting; load-limited stages without "
-                        "an existing canopy; anything else, or a FATROP failure, falls back "
+                   help="NLP solver: fatrop (multiple shooting; every structure but "
+                        "--free drag_area, which, like a FATROP failure, falls back "
                         "to IPOPT), ipopt (IPOPT with MUMPS, every structure), or auto "
                         "(the default: FATROP where it applies, else IPOPT)")
     p.add_argument("--no-check", action="store_true",

@@ -5,8 +5,8 @@ time or the altitude loss of a recovery system with a fixed number of operating
 stages. This module answers it with a nonlinear program: the closed form of
 :func:`recopt.staging.stage_sequence` (Sections II, III and the Appendix, payload drag
 included) written in CasADi SX, solved by FATROP (the problem written stage-wise,
-multiple shooting) where it applies and IPOPT (single shooting, every structure; also
-the fallback of any FATROP failure) elsewhere, with the report's equal-alpha design
+multiple shooting; every structure but free drag areas) where it applies and IPOPT
+(single shooting, every structure; also the fallback of any FATROP failure) elsewhere, with the report's equal-alpha design
 (Sec. IV, :func:`recopt.design.design`) as the initial guess and the baseline.
 
 Measured on this project's 2-core Intel Xeon machine (load ~1.5), median solve of the
@@ -483,32 +483,49 @@ _FATROP_BACKOFF = 3e-8  #: inequality back-off of the FATROP path (scaled constr
 _OCP_STATES = 5  # ln(q/q_ref), t/t_ref, z/z_ref, t at chute opening/t_ref, ln(q at chute opening)
 
 
+def _ocp_states(s: _Structure) -> int:
+    """States per stage: the five above, plus tau (the cutter-time epigraph) for cutter_time."""
+    return _OCP_STATES + (1 if s.objective == "cutter_time" else 0)
+
+
 def _fatrop_supported(s: _Structure) -> bool:
-    """FATROP path: load-limited stages, alpha (and q0) free, no epigraph variable."""
-    return not s.free_area and not s.canopy and s.objective != "cutter_time"
+    """FATROP path: alpha (and q0) free; load-limited stages or the existing canopy last.
+
+    Free drag areas are left to IPOPT (a control per stage and constraints coupling
+    neighbouring stages' areas: possible, not done).
+    """
+    return not s.free_area
 
 
 def _build_fatrop(s: _Structure):
     """FATROP nlpsol of a structure, stage-wise (x_0, u_0, x_1, ..., x_N).
 
     States x_k = [ln(q_k/q_ref), t_k/t_ref, z_k/z_ref, t at the opening of the current
-    parachute stage/t_ref, ln(q at that opening/q_ref)], control u_k = w_k =
-    -ln(1 - alpha_k); the dynamics are one stage of :func:`recopt.staging.
-    stage_sequence` (Eqs. 2-5, 51, 55, Appendix). Every constraint of the single-shooting
-    NLP becomes stage-local: the cutter delay of the last reefed stage of a parachute
-    stage is t_k + dt_k - (its chute's opening time), the DAR of a load-limited parachute
-    stage compares the drag areas at the chute's opening q and the last stage's q.
+    parachute stage/t_ref, ln(q at that opening/q_ref)] (and, for the cutter_time
+    objective, tau: the epigraph variable of the longest cutter delay, carried
+    unchanged from stage to stage), control u_k = w_k = -ln(1 - alpha_k); the dynamics
+    are one stage of :func:`recopt.staging.stage_sequence` (Eqs. 2-5, 51, 55, Appendix),
+    with the existing canopy's drag area (a parameter) as the last stage's where the
+    structure has one. Every constraint of the single-shooting NLP becomes stage-local:
+    the cutter delay of the last reefed stage of a parachute stage is t_k + dt_k - (its
+    chute's opening time), the DAR of a parachute stage compares the load-limited drag
+    area at the chute's opening q with the last stage's (load-limited at its q, or the
+    canopy), the canopy's opening load and terminal q are constraints of its stage, and
+    the area growth into the canopy is a constraint of the stage before it.
     """
     import casadi as ca
 
     n = s.n
+    ns = _ocp_states(s)
+    cutter_obj = s.objective == "cutter_time"
     p = ca.SX.sym("p", len(_P_NAMES) + n)
     P = lambda name: p[_P[name]]  # noqa: E731
-    xs = [ca.SX.sym(f"x{k}", _OCP_STATES) for k in range(n + 1)]
+    xs = [ca.SX.sym(f"x{k}", ns) for k in range(n + 1)]
     us = [ca.SX.sym(f"u{k}", 1) for k in range(n)]
     chutes = list(s.chute_ranges())
     first_of = {ks[0]: ks for ks in chutes}
     last_of = {ks[-1]: ks for ks in chutes}
+    chute_of = {k: m for m, ks in enumerate(chutes, start=1) for k in ks}
     reefed_last = {ks[-2]: m for m, ks in enumerate(chutes, start=1) if len(ks) > 1}
     g, eq, meta = [], [], []
 
@@ -517,29 +534,55 @@ def _build_fatrop(s: _Structure):
         eq.extend([equality] * expr.shape[0])
         meta.extend([m] * expr.shape[0] if m is None else [m])
 
+    def info(key, name, description, kind, stage, limit=None):
+        return {"key": key, "name": name, "description": description, "kind": kind,
+                "stage": stage, "limit": limit}
+
     for k in range(n):
         lq, t, z, tc, lqc = (xs[k][i] for i in range(_OCP_STATES))
         q = P("q_ref") * ca.exp(lq)
         alpha = 1.0 - ca.exp(-us[k][0])
         xs_k = p[len(_P_NAMES) + k]
+        canopy_k = s.canopy and k == n - 1
         seq = staging.stage_sequence(q, [alpha], P("W"), P("DLL"), [xs_k], P("rho"), P("g"),
-                                     P("payload"))
+                                     P("payload"), [P("canopy")] if canopy_k else None)
         t_end = t + seq.dt[0] / P("t_ref")
         lq_end = ca.log(seq.q_disreef[0] / P("q_ref"))
         new_chute = (k + 1) in first_of
-        nxt = ca.vertcat(lq_end, t_end, z + seq.dz[0] / P("z_ref"),
-                         t_end if new_chute else tc, lq_end if new_chute else lqc)
-        add(xs[k + 1] - nxt, None, equality=True)
+        nxt = [lq_end, t_end, z + seq.dz[0] / P("z_ref"),
+               t_end if new_chute else tc, lq_end if new_chute else lqc]
+        if cutter_obj:
+            nxt.append(xs[k][_OCP_STATES])  # tau is the same at every stage
+        add(xs[k + 1] - ca.vertcat(*nxt), None, equality=True)
         if k == 0:
             init = [t, z, tc, lqc - lq] + ([] if s.free_q0 else
                                            [lq - ca.log(P("q0") / P("q_ref"))])
             add(ca.vertcat(*init), None, equality=True)
-        if k in reefed_last and s.cutter:
+        if canopy_k:  # the existing canopy: its opening load (Eq. 1) and q_T below q
+            add((seq.load[0] - P("DLL")) / P("DLL"),
+                info(f"design_limit_load_{k + 1}", "design_limit_load",
+                     f"opening load, stage {k + 1}", "force", k + 1, "DLL"))
+            add((seq.q_terminal[0] - seq.q_start[0]) / seq.q_start[0],
+                info(f"terminal_q_{k + 1}", "terminal_q",
+                     f"terminal q below opening (and disreef) q, stage {k + 1}", "pressure",
+                     k + 1))
+        if s.canopy and k == n - 2 and chute_of[k] == chute_of[n - 1]:
+            add((seq.drag_area[0] - P("canopy")) / P("a_ref"),
+                info(f"increasing_drag_area_{n}", "increasing_drag_area",
+                     f"drag area grows within parachute stage {chute_of[k]} (stage {n} over "
+                     f"stage {n - 1})", "area", n))
+        if k in reefed_last and (s.cutter or cutter_obj):
             m = reefed_last[k]
-            add(((t_end - tc) * P("t_ref") - P("Tc")) / P("Tc"),
-                {"key": f"max_cutter_time_{m}", "name": "max_cutter_time",
-                 "description": f"reefing cutter delay, stage {k + 1} (parachute stage {m})",
-                 "kind": "time", "stage": k + 1, "limit": "Tc"})
+            if cutter_obj:
+                add((t_end - tc) - xs[k][_OCP_STATES],
+                    info(f"cutter_epigraph_{m}", "cutter_time",
+                         f"reefing cutter delay, stage {k + 1} (objective bound)", "time",
+                         k + 1))
+            else:
+                add(((t_end - tc) * P("t_ref") - P("Tc")) / P("Tc"),
+                    info(f"max_cutter_time_{m}", "max_cutter_time",
+                         f"reefing cutter delay, stage {k + 1} (parachute stage {m})", "time",
+                         k + 1, "Tc"))
         if k in last_of and len(last_of[k]) > 1 and s.dar:
             m = chutes.index(last_of[k]) + 1
             q_first = P("q_ref") * ca.exp(lqc)
@@ -547,29 +590,26 @@ def _build_fatrop(s: _Structure):
                                                      p[len(_P_NAMES) + last_of[k][0]],
                                                      P("payload"))
             add(P("DAR") - a_first / seq.drag_area[0],
-                {"key": f"min_drag_area_ratio_{m}", "name": "min_drag_area_ratio",
-                 "description": f"drag area ratio DAR, parachute stage {m}",
-                 "kind": "dimensionless", "stage": m, "limit": "DAR"})
+                info(f"min_drag_area_ratio_{m}", "min_drag_area_ratio",
+                     f"drag area ratio DAR, parachute stage {m}", "dimensionless", m, "DAR"))
     lq, t, z = xs[n][0], xs[n][1], xs[n][2]
     add((P("q_ref") * ca.exp(lq) - P("qF")) / P("qF"),
-        {"key": "final_q", "name": "final_q", "description": "final dynamic pressure q_DRN",
-         "kind": "pressure", "stage": None, "limit": "qF"})
+        info("final_q", "final_q", "final dynamic pressure q_DRN", "pressure", None, "qF"))
     if s.tmax and s.objective != "time":
         add((t * P("t_ref") - P("Tmax")) / P("Tmax"),
-            {"key": "max_time", "name": "max_time", "description": "total time t_N",
-             "kind": "time", "stage": None, "limit": "Tmax"})
+            info("max_time", "max_time", "total time t_N", "time", None, "Tmax"))
     if s.zmax and s.objective != "altitude":
         add((z * P("z_ref") - P("Zmax")) / P("Zmax"),
-            {"key": "max_altitude", "name": "max_altitude_loss",
-             "description": "altitude loss z_N (the tighter of max_altitude_loss and "
-                            "ALT_0 - ALT_F)", "kind": "length", "stage": None,
-             "limit": "Zmax"})
+            info("max_altitude", "max_altitude_loss", "altitude loss z_N (the tighter of "
+                 "max_altitude_loss and ALT_0 - ALT_F)", "length", None, "Zmax"))
     if s.objective == "altitude":
         f = z
     elif s.objective == "time":
         f = t
     elif s.objective == "q0":
         f = -xs[0][0]
+    elif cutter_obj:
+        f = xs[0][_OCP_STATES]
     else:
         f = P("w_t") * t + P("w_z") * z
     x = []
@@ -582,10 +622,11 @@ def _build_fatrop(s: _Structure):
             "fatrop.max_iter": 200, "show_eval_warnings": False}
     opts.update({k: v for k, v in s.options if not k.startswith("ipopt.")})
     solver = ca.nlpsol("recopt_fatrop_" + s.objective, "fatrop", nlp, opts)
-    stride = _OCP_STATES + 1
-    idx = {"alpha": [k * stride + _OCP_STATES for k in range(n)], "area": {},
-           "q0": 0 if s.free_q0 else None, "tau": None, "size": n * stride + _OCP_STATES,
-           "ocp": True, "eq": eq, "stride": stride}
+    stride = ns + 1
+    idx = {"alpha": [k * stride + ns for k in range(n)], "area": {},
+           "q0": 0 if s.free_q0 else None, "tau": None, "size": n * stride + ns,
+           "ocp": True, "eq": eq, "stride": stride, "states": ns,
+           "tau_ocp": [k * stride + _OCP_STATES for k in range(n + 1)] if cutter_obj else []}
     return solver, meta, idx
 
 
@@ -594,10 +635,11 @@ def _x0_ocp(s, idx, d: Design, vals, start_alphas=None):
     p = d.problem
     alphas = [min(max(float(a), 0.0), ALPHA_MAX)
               for a in (start_alphas if start_alphas is not None else d.stages.alpha)]
+    areas = [None] * (s.n - 1) + [p.final_drag_area] if s.canopy else None
     seq = staging.stage_sequence(d.q0, alphas, p.weight, p.design_limit_load,
                                  p.shock_factors(s.n), p.density, p.gravity,
-                                 p.payload_drag_area)
-    x0, stride = [0.0] * idx["size"], idx["stride"]
+                                 p.payload_drag_area, areas)
+    x0, stride, ns = [0.0] * idx["size"], idx["stride"], idx["states"]
     q_ref, t_ref, z_ref = vals["q_ref"], vals["t_ref"], vals["z_ref"]
     qs = [float(q) for q in seq.q_start] + [float(seq.q_disreef[-1])]
     ts = [0.0] + [float(t) for t in seq.t]
@@ -611,7 +653,12 @@ def _x0_ocp(s, idx, d: Design, vals, start_alphas=None):
         x0[base:base + _OCP_STATES] = [math.log(qs[k] / q_ref), ts[k] / t_ref, zs[k] / z_ref,
                                        tc / t_ref, math.log(qc / q_ref)]
         if k < s.n:
-            x0[base + _OCP_STATES] = -math.log1p(-alphas[k])
+            x0[base + ns] = -math.log1p(-alphas[k])
+    if idx["tau_ocp"]:  # the longest cutter delay of the start
+        tau = max((seq.t[ks[-2]] - (seq.t[ks[0] - 1] if ks[0] > 0 else 0.0)
+                   for ks in s.chute_ranges() if len(ks) > 1), default=0.0)
+        for i in idx["tau_ocp"]:
+            x0[i] = max(float(tau), 0.0) / t_ref
     return x0
 
 
@@ -620,6 +667,8 @@ def _bounds_ocp(s, idx, vals, problem):
     ubx = [math.inf] * idx["size"]
     for i in idx["alpha"]:
         lbx[i], ubx[i] = 0.0, _W_MAX
+    for i in idx["tau_ocp"]:
+        lbx[i] = 0.0
     if s.free_q0:
         lbx[0] = math.log(problem.final_q / vals["q_ref"])
         ubx[0] = math.log(64.0 * problem.deployment_q / vals["q_ref"])
@@ -998,10 +1047,10 @@ def _solve_once(problem, s, baseline, weights, start_alphas=None):
         # FATROP meets the stage dynamics to ~1e-8 only; its inequality bounds are backed
         # off by _FATROP_BACKOFF (scaled, i.e. relative) so that the re-evaluation by the
         # closed form in floats lands inside them
-        # (not q_DRN <= q_F: the last alpha is re-solved to end at q_F exactly, see
-        # _snap_final_q, and its multiplier can be large: a back-off there costs a lot)
-        ubg = [0.0 if e or (m is not None and m["key"] == "final_q") else -_FATROP_BACKOFF
-               for e, m in zip(idx["eq"], meta)]
+        # (q_DRN <= q_F too: _snap_final_q then re-solves the last alpha to end at q_F
+        # exactly; not the cutter-time epigraph rows: no limit, tau is re-evaluated)
+        ubg = [0.0 if e or (m is not None and m["key"].startswith("cutter_epigraph"))
+               else -_FATROP_BACKOFF for e, m in zip(idx["eq"], meta)]
     else:
         x0 = _x0(s, idx, baseline, vals, start_alphas)
         lbx, ubx = _bounds(s, idx, vals, problem)
@@ -1025,25 +1074,28 @@ def _solve_once(problem, s, baseline, weights, start_alphas=None):
 
 
 def _snap_final_q(problem, s, q0, alphas, areas):
-    """alpha_N with q_DRN = q_F exactly when the FATROP answer ends within 1e-6 of q_F.
+    """alpha_N with q_DRN = q_F exactly when the FATROP answer ends just below q_F.
 
-    FATROP meets the stage dynamics to ~1e-8 only, so its last alpha ends ~1e-8 above or
-    below q_F in the closed form. Ending below costs objective lambda_F x (the shortfall)
-    (envelope theorem), and lambda_F grows like q_F/(q_F - q_TN) when the last stage ends
-    near its terminal q (measured 82 for a random problem: 2.5e-6 relative for a 3e-8
-    shortfall); ending above violates q_F. Eqs. (12)/(18) solved for the last alpha
-    (``staging.alpha_for_final_q``) end exactly at q_F; a smaller alpha_N only shortens
-    the last stage (less time and altitude), and no cutter delay or DAR involves it.
+    FATROP meets the stage dynamics to ~1e-8 only, so q_DRN <= q_F is backed off by
+    3e-8 like every inequality, and its answer ends ~3e-8 below q_F in the closed form.
+    Ending below costs objective lambda_F x (the shortfall) (envelope theorem), and
+    lambda_F grows like q_F/(q_F - q_TN) when the last stage ends near its terminal q
+    (measured 82 for a random problem: 1.5e-6 of z_N, worse than the equal-alpha
+    design). Eqs. (12)/(18) solved for the last alpha (``staging.alpha_for_final_q``)
+    end exactly at q_F with a *smaller* alpha_N, which only shortens the last stage
+    (less time and altitude); no opening load, cutter delay or DAR involves it. An answer
+    ending above q_F is left alone: a larger alpha_N would lengthen the last stage, by
+    as much as 1e-6 of t_N when it ends near its terminal q, against a time limit.
     """
     p = problem
     seq = staging.stage_sequence(q0, alphas, p.weight, p.design_limit_load,
                                  p.shock_factors(s.n), p.density, p.gravity,
                                  p.payload_drag_area, areas)
     q_end = float(seq.q_disreef[-1])
-    if abs(q_end / p.final_q - 1.0) > 1e-6 or q_end == p.final_q:
+    if not 0.0 < 1.0 - q_end / p.final_q <= 1e-6:
         return alphas, False
     a_n = float(staging.alpha_for_final_q(seq.q_start[-1], seq.q_terminal[-1], p.final_q))
-    if not 0.0 <= a_n < 1.0:
+    if not 0.0 <= a_n <= alphas[-1]:
         return alphas, False
     return list(alphas[:-1]) + [a_n], True
 
@@ -1384,9 +1436,10 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     solver : {"auto", "ipopt", "fatrop"}, optional
         NLP solver. "ipopt": IPOPT with MUMPS on the single-shooting NLP, every
         structure. "fatrop": FATROP on the same problem written stage-wise (multiple
-        shooting, :func:`_build_fatrop`; about 5x faster) for load-limited stages
-        without an existing canopy (objectives altitude, time, q0, weighted); other
-        structures, and any FATROP solve that does not converge, are solved by IPOPT
+        shooting, :func:`_build_fatrop`; about 4x faster) for every structure with
+        alpha (and q0) free: load-limited stages, the existing canopy last, every
+        objective; free drag areas, and any FATROP solve that does not converge, are
+        solved by IPOPT
         (noted in ``design.notes``), so the choice never costs reliability. "auto" /
         None (default): FATROP where it applies, else IPOPT; ``result.solver`` names the
         solver whose answer is reported.
@@ -1468,8 +1521,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     if s.solver == "fatrop" and not _fatrop_supported(s):
         s = replace(s, solver="ipopt")
         if solver == "fatrop":
-            note = ("FATROP covers load-limited stages without an existing canopy and not "
-                    "the cutter_time objective: IPOPT used")
+            note = "FATROP does not cover free drag areas: IPOPT used"
     raw = _solve_once(p, s, baseline, weights)
     if s.solver == "fatrop" and not raw["converged"]:
         # reliability first: a FATROP failure is re-solved by IPOPT before any verdict
