@@ -200,6 +200,15 @@ def test_random_problems_optimum_beats_baseline(case, objective):
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(_problems(), st.sampled_from(["altitude", "time", "q0", "cutter_time"]),
        st.floats(0.7, 1.5), st.floats(0.7, 1.5), st.sampled_from([None, 0.2, 0.5]))
+# found by hypothesis: the last stage ends near its terminal q, so t_N is very sensitive
+# to q_DRN; lengthening it to end exactly at q_F broke the time limit by 1.6e-6 (an
+# intermediate version of recopt.optimize._snap_final_q: it may only shorten the stage)
+@example((Problem(deployment_q=280.2280268679948, weight=6475.817351530862,
+                  deployment_altitude=1e6, final_q=20.0, design_limit_load=25180.91625309767,
+                  density=0.0011269725735374653, gravity=32.2,
+                  shock_factor=1.9442268740906492, payload_drag_area=3.0,
+                  name="hypothesis"), 1), "cutter_time", 1.4598732357116802,
+         1.437526275311448, None)
 def test_random_problems_with_limits(case, objective, f_time, f_alt, dar):
     # limits drawn around the equal-alpha design's own t_N and z_N (Eqs. 59, 61), so
     # that some problems are feasible and some are not; a DAR limit with one parachute
