@@ -181,13 +181,18 @@ def test_not_convex_in_ln_q_nor_time_in_q():
 def test_convex_equals_dp_on_random_problems(weight, ratio, stages, objective):
     # two independent global methods on random load-limited problems (no DAR): equal to
     # the solvers' accuracy; the DP on 800 nodes brackets the convex optimum
+    # (skipped where the N stages' ln q slack N ln(1/beta) - ln(q_0/q_F) (Eq. 20 with
+    # alpha = 1) is below 2%, or below the N node steps the DP's grid may round away:
+    # tests/test_globalcheck.py::test_random_problems_between_ideal_and_equal_alpha)
+    grid = 800
     p = LOW_G.with_values(weight=weight, final_q=LOW_G.deployment_q * ratio,
                           min_drag_area_ratio=None)
     beta = weight * p.shock_factor / p.design_limit_load
-    if beta**stages >= ratio * 0.98:
+    slack = stages * math.log(1.0 / beta) - math.log(1.0 / ratio)
+    if beta**stages >= ratio * 0.98 or slack <= stages * math.log(1.0 / ratio) / (grid - 1):
         return
     c = convex.convex_optimum(p, stages, objective)
-    dp = dp_optimum(p, stages, objective, grid=800)
+    dp = dp_optimum(p, stages, objective, grid=grid)
     assert c.success and dp.success, (c.message, dp.message)
     assert c.value == pytest.approx(dp.value, rel=1e-6)
     # upper end: the grid design is feasible, so the global optimum is below it; the

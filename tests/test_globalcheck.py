@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from recopt import staging
@@ -214,15 +214,23 @@ def test_multistart_and_starts():
 @settings(max_examples=8, deadline=None)
 @given(weight=st.floats(1000.0, 8000.0), ratio=st.floats(0.02, 0.3),
        stages=st.integers(2, 6), objective=st.sampled_from(["altitude", "time"]))
+# found by hypothesis: 4 stages reach q_F with a ln q slack of 0.0051 (Eq. 20 with
+# alpha = 1), less than the 4 node steps (h = 0.0054 on 400 nodes) the grid may round away
+@example(weight=6514.0, ratio=0.1150009707177871, stages=4, objective="altitude")
 def test_random_problems_between_ideal_and_equal_alpha(weight, ratio, stages, objective):
     # invariant: ideal (N -> infinity) < DP optimum <= equal alpha, whenever N stages can
-    # reach q_F (Eq. 20 with alpha = 1)
+    # reach q_F (Eq. 20 with alpha = 1) on the DP's grid: each stage's drop in ln q must
+    # be a whole number of node steps h below ln(1/beta), so up to N h of the slack
+    # N ln(1/beta) - ln(q_0/q_F) can be lost to rounding (the DP then says "the grid is
+    # too coarse", which is not a wrong answer)
+    grid = 400
     p = LOW_G.with_values(weight=weight, final_q=LOW_G.deployment_q * ratio,
                           min_drag_area_ratio=None)
     beta = weight * p.shock_factor / p.design_limit_load
-    if beta**stages >= ratio * 0.999:
+    h = math.log(1.0 / ratio) / (grid - 1)
+    if stages * math.log(1.0 / beta) - math.log(1.0 / ratio) <= stages * h:
         return
-    r = dp_optimum(p, stages, objective, grid=400)
+    r = dp_optimum(p, stages, objective, grid=grid)
     assert r.success, r.message
     assert _ideal(p, objective) < r.lower_bound
     assert r.value <= _equal_alpha_value(p, stages, objective) * (1 + 1e-12)
