@@ -959,7 +959,7 @@ def _to_table(rows, cols, schema):
 def _atomic_write_parquet(table, path):
     import pyarrow.parquet as pq
 
-    from recopt.cli import write_atomic
+    from recopt._io import write_atomic
 
     write_atomic(path, lambda tmp: pq.write_table(table, tmp))
 
@@ -1048,7 +1048,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
         done, seq = _done_ids(parts_dir)
     else:
         parts_dir.mkdir(parents=True)
-        from recopt.cli import write_atomic
+        from recopt._io import write_atomic
 
         write_atomic(manifest_path,
                      lambda tmp: Path(tmp).write_text(json.dumps(manifest, indent=2)))

@@ -15,6 +15,8 @@ import importlib
 import json
 import sys
 
+from recopt._io import write_atomic  # noqa: F401 - re-exported for the subcommands
+
 __all__ = ["main", "build_parser", "add_problem_arguments", "load_from_args", "emit",
            "comma_list", "write_atomic"]
 
@@ -74,27 +76,6 @@ def comma_list(values) -> tuple:
     if isinstance(values, str):
         values = [values]
     return tuple(v.strip() for item in values for v in str(item).split(",") if v.strip())
-
-
-def write_atomic(path, writer) -> str:
-    """Write the file ``path`` all at once: ``writer(tmp)`` writes a temporary file beside it,
-    which then replaces ``path`` (``os.replace``), so a reader or an error never sees half a
-    file. The temporary file keeps the extension of ``path`` (for writers that read the
-    format from it) and is removed if ``writer`` raises. Returns ``str(path)``.
-    """
-    import os
-
-    path = os.fspath(path)
-    directory, name = os.path.split(os.path.abspath(path))
-    tmp = os.path.join(directory, f".{name}.tmp{os.getpid()}{os.path.splitext(name)[1]}")
-    try:
-        writer(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return str(path)
 
 
 def add_parser(subparsers) -> None:

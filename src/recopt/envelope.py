@@ -344,7 +344,7 @@ def plot_envelope(result: EnvelopeResult, path, max_curves=6) -> str:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
-    from recopt.cli import write_atomic
+    from recopt._io import write_atomic
 
     try:
         return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png"))

@@ -115,8 +115,8 @@ def trajectory_figure(results, units: str = "report", title: str | None = None):
 
 
 def save_figure(fig, path) -> None:
-    """Write ``fig`` to ``path`` atomically (:func:`recopt.cli.write_atomic`)."""
-    from recopt.cli import write_atomic
+    """Write ``fig`` to ``path`` atomically (:func:`recopt._io.write_atomic`)."""
+    from recopt._io import write_atomic
 
     fmt = (os.path.splitext(os.fspath(path))[1] or ".png").lstrip(".")
     write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt))
