@@ -271,10 +271,10 @@ def _settings_line(r) -> str:
 def render(results, units="report", which="baseline") -> str:
     """Text report of one or several simulations of one design."""
     from recopt.output import format_table
-    from recopt.units import label, to_si
+    from recopt.units import convert, label
 
     def c(v, kind):
-        return float(to_si(v, kind)) if units == "si" else float(v)
+        return float(convert(v, kind, units))
 
     L = {k: label(k, units) for k in ("time", "length", "pressure", "force")}
     first = results[0]

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from recopt.units import label, to_si
+from recopt.units import convert, label
 
 __all__ = ["format_table", "design_to_dict", "render_design", "render_stage_count_table",
            "stage_count_table_to_list"]
@@ -30,9 +30,7 @@ _STAGE_KEYS = {
 
 
 def _conv(value, kind, units):
-    if value is None:
-        return None
-    return float(to_si(value, kind)) if units == "si" else float(value)
+    return None if value is None else float(convert(value, kind, units))
 
 
 def format_table(headers, rows, aligns=None) -> str:

@@ -45,13 +45,13 @@ def trajectory_figure(results, units: str = "report", title: str | None = None):
     matplotlib.use("Agg", force=True)
     from matplotlib.figure import Figure
 
-    from recopt.units import label, to_si
+    from recopt.units import convert, label
 
     if not isinstance(results, (list, tuple)):
         results = [results]
 
     def conv(values, kind):
-        return to_si(values, kind) if units == "si" else values
+        return convert(values, kind, units)
 
     fig = Figure(figsize=(9.0, 9.5), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)

@@ -256,10 +256,10 @@ class SimulationResult:
         ``stages`` has per stage ``end_time``, ``altitude``, ``q`` (at its end) and
         ``peak_load`` (and more); ``final`` has ``time``, ``altitude_loss``, ``q``.
         """
-        from recopt.units import to_si
+        from recopt.units import convert
 
         def c(value, kind):
-            return float(to_si(value, kind)) if units == "si" else float(value)
+            return float(convert(value, kind, units))
 
         p = self.design.problem
         settings = dict(self.settings)

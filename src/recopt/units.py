@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-__all__ = ["REPORT_UNITS", "SI_UNITS", "registry", "parse_quantity", "to_si", "UnitError"]
+__all__ = ["REPORT_UNITS", "SI_UNITS", "registry", "parse_quantity", "to_si", "convert", "label",
+           "UnitError"]
 
 #: kind of quantity -> the report's unit (pint spelling) and the label printed
 REPORT_UNITS = {
@@ -100,6 +101,19 @@ def parse_quantity(value, kind: str) -> float:
 def to_si(value, kind: str):
     """Convert a value (float or array) from the report's unit of ``kind`` to SI."""
     return value * _TO_SI[kind]
+
+
+def convert(value, kind: str, system: str = "report"):
+    """``value`` (report units) in ``system``: unchanged for 'report', :func:`to_si` for 'si'.
+
+    None stays None; floats come back as floats, arrays as arrays.
+    """
+    if value is None:
+        return None
+    if system == "si":
+        out = to_si(value, kind)
+        return float(out) if isinstance(value, (int, float)) else out
+    return float(value) if isinstance(value, (int, float)) else value
 
 
 def label(kind: str, system: str = "report") -> str:
