@@ -1,6 +1,8 @@
-"""Benchmark: the reused IPOPT solver of recopt.optimize against a fresh casadi.Opti per
-solve and scipy SLSQP with finite-difference gradients, on the same closed form and the
-same constraints, measured in one run.
+"""Benchmark: recopt.optimize's default path (solver=None: FATROP where it applies, else
+IPOPT), its reused IPOPT and FATROP solvers, a fresh casadi.Opti per solve and scipy
+SLSQP with finite-difference gradients, on the same closed form and the same
+constraints, measured in one run; the summary says per case which of the issue's
+targets (median solve <= 2 ms for N <= 10, >= 10x SLSQP) the default path meets.
 
 Run:  .venv/bin/python benchmarks/bench_optimize.py [--repeat 30] [--quick]
 Writes benchmarks/results/optimize.md and prints the table. Not a test: no pass/fail.
@@ -21,18 +23,19 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-import platform
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(HERE))
+
+from _machine import LIBRARIES, machine_lines  # noqa: E402
 
 from recopt import staging  # noqa: E402
 from recopt.problem import load_problem  # noqa: E402
@@ -179,22 +182,11 @@ def p90(xs):
     return float(np.percentile(xs, 90))
 
 
-def machine():
-    cpu = platform.processor() or "unknown"
-    try:
-        lscpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-        for line in lscpu.splitlines():
-            if line.startswith("Model name"):
-                cpu = line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    import casadi
-    import scipy
-
-    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    return (f"nproc = {os.cpu_count()}, CPU: {cpu}, load average (1, 5, 15 min) {load} (other "
-            f"processes share the cores), Python {platform.python_version()}, "
-            f"CasADi {casadi.__version__}, SciPy {scipy.__version__}, NumPy {np.__version__}")
+#: the libraries of this benchmark (shared list plus the convex check's)
+BENCH_LIBRARIES = LIBRARIES + (("cvxpy", "cvxpy"), ("clarabel", "Clarabel"))
+#: the issue's speed targets: median solve <= 2 ms for N <= 10, >= 10x faster than SLSQP
+TARGET_SOLVE = 2e-3
+TARGET_RATIO = 10.0
 
 
 def main(argv=None):
@@ -209,11 +201,12 @@ def main(argv=None):
 
     from recopt import optimize as opt
 
+    machine = machine_lines(BENCH_LIBRARIES)  # at the start: the load average of the run
     rows = []
     for label, problem, n in cases():
         for objective in ("altitude", "time"):
-            def ours(solver="ipopt"):
-                return opt.optimize(problem, objective, stages=n, check=False, diagnose=False,
+            def ours(solver="ipopt", check=False):
+                return opt.optimize(problem, objective, stages=n, check=check, diagnose=False,
                                     solver=solver)
             first = ours()  # builds (or fetches) the cached solver
             if not first.success:
@@ -238,6 +231,19 @@ def main(argv=None):
                        "agree": abs(fr.value - value) / abs(value) if fr.success else math.nan}
             except Exception as exc:  # noqa: BLE001 - report, do not stop the run
                 fat["note"] = f"error: {str(exc).splitlines()[-1][:200]}"
+            # the default path (solver=None: what `recopt optimize` and batch runs use)
+            ours(None)
+            d_wall, d_res = timed(lambda: ours(None), args.repeat)
+            d_solve = [ours(None).solve_time for _ in range(args.repeat)]
+            default = {"median": statistics.median(d_solve), "p90": p90(d_solve),
+                       "call": statistics.median(d_wall), "solver": d_res.solver,
+                       "agree": (abs(d_res.value - value) / abs(value) if d_res.success
+                                 else math.nan)}
+            t0 = time.perf_counter()
+            checked = ours(None, check=True)
+            default["check_time"] = time.perf_counter() - t0 - checked.solve_time
+            default["check"] = (checked.check.get("name") or "-", checked.certified,
+                                checked.check.get("elapsed", math.nan))
             t_opti, (v_opti, ok_opti) = timed(
                 lambda: solve_opti(problem, n, objective, spp, canopy, a0, scale, opt.ALPHA_MAX),
                 args.repeat_slow)
@@ -249,7 +255,7 @@ def main(argv=None):
                 "iter": first.iterations,
                 "solve_med": statistics.median(solve), "solve_p90": p90(solve),
                 "call_med": statistics.median(wall), "call_p90": p90(wall),
-                "fatrop": fat,
+                "fatrop": fat, "default": default,
                 "opti_med": statistics.median(t_opti), "opti_p90": p90(t_opti),
                 "opti_agree": abs(v_opti - value) / abs(value) if ok_opti else math.nan,
                 "slsqp_med": statistics.median(t_sl), "slsqp_p90": p90(t_sl),
@@ -259,9 +265,10 @@ def main(argv=None):
             row["checks"] = global_checks(problem, n, objective, spp, value)
             rows.append(row)
             print(f"{label:24s} {objective:8s} solve {row['solve_med'] * 1e3:7.3f} ms  "
+                  f"default ({default['solver']}) {default['median'] * 1e3:7.3f} ms  "
                   f"SLSQP {row['slsqp_med'] * 1e3:8.2f} ms  Opti {row['opti_med'] * 1e3:8.2f} ms",
                   flush=True)
-    text = report(rows, args)
+    text = report(rows, args, machine)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(text)
     print()
@@ -281,12 +288,18 @@ def _rel(x):
     return "fail" if not math.isfinite(x) else f"{x:.1e}"
 
 
-def report(rows, args):
+def _yes(ok):
+    return "yes" if ok else "**no**"
+
+
+def report(rows, args, machine):
     lines = ["# Optimizer speed (benchmarks/bench_optimize.py)", "",
-             f"Machine: {machine()}.",
+             "Machine:", "", *machine, "",
              f"Measured in one run on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{args.repeat} solves per case for recopt, {args.repeat_slow} for Opti and SLSQP.",
              "",
+             "* **default**: `optimize(..., solver=None)`, the path `recopt optimize` and batch "
+             "runs take (FATROP where it applies, else IPOPT; the solver used in brackets).",
              "* **solve**: the reused IPOPT `nlpsol` call of `recopt.optimize` (one cached solver "
              "per problem structure, data as parameters; `OptimizationResult.solve_time`).",
              "* **call**: the whole `optimize(..., check=False, diagnose=False)` call (baseline "
@@ -296,16 +309,17 @@ def report(rows, args):
              "form via `recopt.staging` on MX, same constraints, same start).",
              "* **SLSQP**: `scipy.optimize.minimize(method=\"SLSQP\")`, 2-point finite-"
              "difference gradients, numpy closed form, same constraints and start.",
-             "* **agree**: |value - recopt value| / recopt value (\"fail\": no converged feasible "
-             "answer).",
+             "* **agree**: |value - recopt IPOPT value| / recopt IPOPT value (\"fail\": no "
+             "converged feasible answer).",
              "",
-             "| case | objective | iters | solve med / p90 [ms] | call med [ms] | fatrop med [ms] "
+             "| case | objective | iters | default med [ms] | SLSQP / default "
+             "| solve med / p90 [ms] | call med [ms] | fatrop med [ms] "
              "| Opti med / p90 [ms] | SLSQP med / p90 [ms] | SLSQP / solve | SLSQP / call "
              "| SLSQP / fatrop | Opti / solve | agree fatrop | agree Opti | agree SLSQP |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     errors = set()
     for r in rows:
-        fat = r["fatrop"]
+        fat, dft = r["fatrop"], r["default"]
         if math.isfinite(fat["median"]):
             fat_txt = _ms(fat["median"]) + (f" ({fat['note']})" if fat["note"] else "")
         else:
@@ -313,26 +327,51 @@ def report(rows, args):
             if fat["note"].startswith("error"):
                 errors.add(fat["note"])
         lines.append(
-            f"| {r['case']} | {r['objective']} | {r['iter']} | {_ms(r['solve_med'])} / "
+            f"| {r['case']} | {r['objective']} | {r['iter']} | {_ms(dft['median'])} "
+            f"({dft['solver']}) | {_ratio(r['slsqp_med'], dft['median'])} | "
+            f"{_ms(r['solve_med'])} / "
             f"{_ms(r['solve_p90'])} | {_ms(r['call_med'])} | {fat_txt} | {_ms(r['opti_med'])} / "
             f"{_ms(r['opti_p90'])} | {_ms(r['slsqp_med'])} / {_ms(r['slsqp_p90'])} | "
             f"{r['slsqp_med'] / r['solve_med']:.1f} | {r['slsqp_med'] / r['call_med']:.1f} | "
             f"{_ratio(r['slsqp_med'], fat['median'])} | "
             f"{r['opti_med'] / r['solve_med']:.1f} | {_rel(fat.get('agree', math.nan))} | "
             f"{_rel(r['opti_agree'])} | {_rel(r['slsqp_agree'])} |")
+    lines += ["", "## The default path against the targets", "",
+              f"Targets of the issue: median solve <= {TARGET_SOLVE * 1e3:g} ms for N <= 10, "
+              f"and >= {TARGET_RATIO:g}x faster than SLSQP on the same problem (same run). "
+              "Judged per case on the default path's solve (the solver call); the whole "
+              "`optimize()` call, which adds the baseline design and the closed-form "
+              "re-evaluation, is shown beside it.", "",
+              "| case | objective | solver | solve med / p90 [ms] | call med [ms] "
+              "| SLSQP med [ms] | SLSQP / solve | SLSQP / call | solve <= 2 ms | >= 10x SLSQP "
+              "| agree |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        d = r["default"]
+        lines.append(
+            f"| {r['case']} | {r['objective']} | {d['solver']} | {_ms(d['median'])} / "
+            f"{_ms(d['p90'])} | {_ms(d['call'])} | {_ms(r['slsqp_med'])} | "
+            f"{_ratio(r['slsqp_med'], d['median'])} | {_ratio(r['slsqp_med'], d['call'])} | "
+            f"{_yes(d['median'] <= TARGET_SOLVE)} | "
+            f"{_yes(r['slsqp_med'] / d['median'] >= TARGET_RATIO)} | {_rel(d['agree'])} |")
     lines += ["", "## Global checks (one run each)", "",
               "DP: `recopt.globalcheck.dp_optimum` (3000 ln q nodes, with its SLSQP polish); "
               "convex: `recopt.convex.convex_optimum` (cvxpy + Clarabel, exponential cone; the "
-              "first call includes cvxpy's import). Both only for load-limited stages without "
-              "payload drag or an existing canopy.", "",
+              "first call includes cvxpy's import; load-limited stages without payload drag "
+              "or canopy). **optimize check**: what `optimize(..., check=True)` (the CLI "
+              "default) ran on the default path: the certifying method (convex, dp; "
+              "multistart is evidence, not a certificate), certified, its time (the first "
+              "convex check includes cvxpy's import).", "",
               "| case | objective | DP [ms] | DP agree | DP bracket / value | convex [ms] "
-              "| convex agree |", "|---|---|---|---|---|---|---|"]
+              "| convex agree | optimize check | certified | check [ms] |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         c = r["checks"]
+        name, cert, elapsed = r["default"]["check"]
         dp_a = _rel(c["dp_agree"]) if math.isfinite(c["dp_agree"]) else c["dp_note"][:40]
         cv_a = _rel(c["cvx_agree"]) if math.isfinite(c["cvx_agree"]) else c["cvx_note"]
         lines.append(f"| {r['case']} | {r['objective']} | {c['dp_time'] * 1e3:.0f} | {dp_a} | "
-                     f"{_rel(c['dp_gap'])} | {c['cvx_time'] * 1e3:.0f} | {cv_a} |")
+                     f"{_rel(c['dp_gap'])} | {c['cvx_time'] * 1e3:.0f} | {cv_a} | {name} | "
+                     f"{cert} | {elapsed * 1e3:.0f} |")
     if rows:
         small = [r for r in rows]
         solve_all = statistics.median([r["solve_med"] for r in small])
@@ -353,11 +392,42 @@ def report(rows, args):
                          f"{statistics.median(fat_ratio):.1f}x, smallest {min(fat_ratio):.1f}x; "
                          f"{len(fats)} of {len(small)} cases (the others: the optimizer fell "
                          "back to IPOPT, see the column)."]
+        dft = [r["default"] for r in small]
+        d_ratio = [r["slsqp_med"] / r["default"]["median"] for r in small]
+        fast = [f"{r['case']} {r['objective']}" for r in small
+                if r["default"]["median"] <= TARGET_SOLVE]
+        ten = [f"{r['case']} {r['objective']}" for r in small
+               if r["slsqp_med"] / r["default"]["median"] >= TARGET_RATIO]
+        missed_ten = [f"{r['case']} {r['objective']} "
+                      f"({r['slsqp_med'] / r['default']['median']:.1f}x; SLSQP "
+                      f"{r['slsqp_med'] * 1e3:.2f} ms)"
+                      for r in small if r["slsqp_med"] / r["default"]["median"] < TARGET_RATIO]
+        missed_fast = [f"{r['case']} {r['objective']} ({r['default']['median'] * 1e3:.3f} ms)"
+                       for r in small if r["default"]["median"] > TARGET_SOLVE]
+        solvers = sorted({d["solver"] for d in dft})
         lines += ["", "## Summary", "",
-                  f"* median over cases of the median reused-solver solve: {solve_all * 1e3:.3f} "
-                  f"ms; slowest case {worst * 1e3:.3f} ms (target: <= 2 ms for N <= 10).",
-                  f"* SLSQP / reused solve: median {ratio_s:.1f}x, smallest {ratio_min:.1f}x "
-                  f"(target >= 10x); SLSQP / whole optimize() call: median {ratio_c:.1f}x.",
+                  f"* **default path** (solver=None; used {', '.join(solvers)}): median solve "
+                  f"{statistics.median([d['median'] for d in dft]) * 1e3:.3f} ms, slowest case "
+                  f"{max(d['median'] for d in dft) * 1e3:.3f} ms; SLSQP / default median "
+                  f"{statistics.median(d_ratio):.1f}x, smallest {min(d_ratio):.1f}x.",
+                  f"* target solve <= {TARGET_SOLVE * 1e3:g} ms (N <= 10): met by the default path "
+                  f"in {len(fast)} of {len(small)} cases"
+                  + (f"; missed: {', '.join(missed_fast)}." if missed_fast else " (all)."),
+                  f"* target >= {TARGET_RATIO:g}x SLSQP: met by the default path in {len(ten)} of "
+                  f"{len(small)} cases"
+                  + (f"; missed: {', '.join(missed_ten)}." if missed_ten else " (all)."),
+                  f"* the whole default `optimize()` call (baseline design and closed-form "
+                  f"re-evaluation included): median "
+                  f"{statistics.median([d['call'] for d in dft]) * 1e3:.3f} ms, <= "
+                  f"{TARGET_SOLVE * 1e3:g} ms in "
+                  f"{sum(d['call'] <= TARGET_SOLVE for d in dft)} of {len(small)} cases, >= "
+                  f"{TARGET_RATIO:g}x SLSQP in "
+                  f"{sum(r['slsqp_med'] / r['default']['call'] >= TARGET_RATIO for r in small)}"
+                  f" of {len(small)}.",
+                  f"* IPOPT (`solver=\"ipopt\"`): median over cases of the median reused-solver "
+                  f"solve {solve_all * 1e3:.3f} ms; slowest case {worst * 1e3:.3f} ms.",
+                  f"* SLSQP / reused IPOPT solve: median {ratio_s:.1f}x, smallest {ratio_min:.1f}x"
+                  f"; SLSQP / whole optimize() call (IPOPT): median {ratio_c:.1f}x.",
                   f"* fresh Opti per solve / reused solve: median {ratio_o:.1f}x.",
                   ] + fat_lines + (["* fatrop errors: " + "; ".join(sorted(errors))]
                                    if errors else [])
