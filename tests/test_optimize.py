@@ -27,6 +27,8 @@ from recopt.optimize import (
     ENVELOPE_RTOL,
     FEASIBILITY_RTOL,
     OBJECTIVES,
+    _objective_value,
+    baseline_refs,
     check_value,
     optimize,
     optimize_stages,
@@ -43,17 +45,8 @@ def _load(name):
 
 
 def _objective(objective, d, r):
-    """Objective of design ``d`` computed from its stage table (not from the NLP)."""
-    if objective == "altitude":
-        return d.altitude_loss
-    if objective == "time":
-        return d.total_time
-    if objective == "cutter_time":
-        return d.cutter_time
-    if objective == "q0":
-        return d.q0
-    b = r.baseline
-    return d.total_time / b.total_time + d.altitude_loss / b.altitude_loss  # weights (1, 1)
+    """Objective of design ``d`` from its stage table (not from the NLP); weights (1, 1)."""
+    return _objective_value(objective, d, (1.0, 1.0), *baseline_refs(r.baseline))
 
 
 def _assert_reevaluated(problem, r):

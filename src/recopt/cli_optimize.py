@@ -198,14 +198,11 @@ def render_result(r, units: str = "report") -> str:
                  f"({r.iterations} iterations, {r.solve_time * 1e3:.2f} ms)")
     lines.append(f"status: {r.status.upper()}: {r.message}")
     lines.append("")
-    lines.append(f"optimal design: q0 = {_conv(d.q0, 'pressure', units):,.2f} {qu}")
-    lines.append(render_stage_rows(d.rows(), units))
-    lines += _summary(d, units)
-    lines.append("")
-    lines.append(f"baseline ({b.method}): q0 = {_conv(b.q0, 'pressure', units):,.2f} {qu}")
-    lines.append(render_stage_rows(b.rows(), units))
-    lines += _summary(b, units)
-    lines.append("")
+    for title, x in (("optimal design", d), (f"baseline ({b.method})", b)):
+        lines.append(f"{title}: q0 = {_conv(x.q0, 'pressure', units):,.2f} {qu}")
+        lines.append(render_stage_rows(x.rows(), units))
+        lines += _summary(x, units)
+        lines.append("")
     g = r.gain
     if r.success or r.limit_only:
         lines.append(f"gain over the baseline: altitude loss {_pct(g.get('altitude_loss'))}, "

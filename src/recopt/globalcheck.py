@@ -236,6 +236,14 @@ def _matrix_column(matrix):
     return (lambda k: matrix[: points - k, k]), matrix.shape[1]
 
 
+def _grid(q0, qf, grid):
+    """(points, q nodes [psf] equally spaced in ln q from q_0 down to q_F exactly, step h)."""
+    points = int(grid)
+    q = np.exp(np.linspace(math.log(q0), math.log(qf), points))
+    q[0], q[-1] = q0, qf
+    return points, q, (math.log(q0) - math.log(qf)) / (points - 1)
+
+
 def _compositions(total, max_parts):
     for parts in range(1, min(total, max_parts) + 1):
         for cuts in itertools.combinations(range(1, total), parts - 1):
@@ -374,29 +382,34 @@ def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step, alpha_ma
     feasible = all(c["fun"](y) >= -1e-12 for c in cons)
     if not feasible:
         y = y0
-    # rounding-error estimate at y: first-order term (active constraints) + second order
-    g = np.zeros(n - 1)
-    hess = np.zeros((n - 1, n - 1))
-    d = 1e-4
-    f0 = fun(y)
-    for i in range(n - 1):
-        ei = np.zeros(n - 1)
+    return full(y), fun(y) * ref, _rounding_error(fun, y, ref, step)
+
+
+def _rounding_error(fun, y, ref, step, d=1e-4):
+    """Estimated cost of rounding the continuous optimum ``y`` to the grid of step ``step``.
+
+    ``fun`` is the objective over the interior ln q nodes divided by ``ref``. First-order
+    term (nonzero next to an active constraint, where a feasible node may be h away)
+    plus the second-order term (nearest-node rounding moves each interior node by at
+    most h/2): ref (sum |g_i| h + (h/2)^2/2 sum |H_ij|), central differences of step d.
+    NaN when the differences are not finite or exceed 1e5 (a kink: no estimate).
+    """
+    m = len(y)
+    g = np.zeros(m)
+    hess = np.zeros((m, m))
+    for i in range(m):
+        ei = np.zeros(m)
         ei[i] = d
         g[i] = (fun(y + ei) - fun(y - ei)) / (2 * d)
-        for j in range(i, n - 1):
-            ej = np.zeros(n - 1)
+        for j in range(i, m):
+            ej = np.zeros(m)
             ej[j] = d
-            hij = (fun(y + ei + ej) - fun(y + ei - ej) - fun(y - ei + ej) + fun(y - ei - ej)) / (
-                4 * d * d)
-            hess[i, j] = hess[j, i] = hij
-    if not (np.isfinite(g).all() and np.isfinite(hess).all()) or max(abs(g).max(),
-                                                                         abs(hess).max()) > 1e5:
-        err = math.nan
-    else:
-        # nearest-node rounding moves each interior node by at most h/2 (interior optimum);
-        # next to an active linear constraint a feasible node may be h away
-        err = ref * (np.abs(g).sum() * step + 0.5 * (step / 2) ** 2 * np.abs(hess).sum())
-    return full(y), f0 * ref, err
+            hess[i, j] = hess[j, i] = (fun(y + ei + ej) - fun(y + ei - ej) - fun(y - ei + ej)
+                                       + fun(y - ei - ej)) / (4 * d * d)
+    if not (np.isfinite(g).all() and np.isfinite(hess).all()) or max(
+            abs(g).max(), abs(hess).max()) > 1e5:
+        return math.nan
+    return ref * (np.abs(g).sum() * step + 0.5 * (step / 2) ** 2 * np.abs(hess).sum())
 
 
 def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
@@ -508,11 +521,7 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
     # be scaled; solve without the DAR (a relaxation) and accept only if the DAR is met
     relax_dar = use_blocks and objective == "weighted"
 
-    points = int(grid)
-    x = np.linspace(math.log(q0), math.log(qf), points)
-    q = np.exp(x)
-    q[0], q[-1] = q0, qf
-    step = (math.log(q0) - math.log(qf)) / (points - 1)
+    points, q, step = _grid(q0, qf, grid)
     mats_by_xs = {}
     mats = []
     for xs in xs_list:
@@ -565,14 +574,10 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         if _staging_ok(d_pol) and pol_value <= grid_value:
             chosen = d_pol
     value = _objective_of(chosen, objective, weights)
-    lower = grid_value - err if np.isfinite(err) else math.nan
     notes = [f"DP over {points} ln q nodes (h = {step:.3g}), N = {n}, objective {objective}"]
     if counts is not None and dar is not None:
         notes.append(f"parachute stages {counts} (DAR_min_a = {dar:g})")
-    if np.isfinite(lower) and value < lower:
-        notes.append(f"warning: polished value {value:.10g} below the grid bound {lower:.10g}; "
-                     "the rounding estimate is too small")
-        lower = value
+    lower = _lower_bound(value, grid_value, err, notes)
     success = chosen.feasible if check_limits else _staging_ok(chosen)
     if not chosen.feasible:
         notes.append(("" if check_limits else "(ignored) ")
@@ -582,6 +587,22 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         if relax_dar:
             notes.append("the DAR binds: a weighted objective with a binding DAR is not "
                          "supported by the DP")
+    return _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value,
+                      err, points, counts)
+
+
+def _lower_bound(value, grid_value, err, notes):
+    """grid_value - err (the bracket's lower end), never above the polished ``value``."""
+    lower = grid_value - err if np.isfinite(err) else math.nan
+    if np.isfinite(lower) and value < lower:
+        notes.append(f"warning: polished value {value:.10g} below the grid bound {lower:.10g}; "
+                     "the rounding estimate is too small")
+        lower = value
+    return lower
+
+
+def _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value, err,
+               points, counts):
     return DPResult(
         value=float(value), alphas=list(chosen.stages.alpha),
         q_disreef=list(chosen.stages.q_disreef), success=bool(success),
@@ -697,11 +718,7 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
     if dll / q0 <= pay:
         return _fail(f"DLL/q_0 = {dll / q0:.4g} ft^2 <= payload drag {pay:g} ft^2: the payload "
                      "alone exceeds the load limit at q_0", objective, n)
-    points = int(grid)
-    x = np.linspace(math.log(q0), math.log(qf), points)
-    q = np.exp(x)
-    q[0], q[-1] = q0, qf
-    step = (math.log(q0) - math.log(qf)) / (points - 1)
+    points, q, step = _grid(q0, qf, grid)
     areas = [canopy if (canopy is not None and k == n - 1) else None for k in range(n)]
     lo = np.zeros(n + 1)
     hi = np.full(n + 1, np.inf)
@@ -792,10 +809,7 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
     elif n == 1:
         err = 0.0
     value = _objective_of(chosen, objective, weights)
-    lower = grid_value - err if np.isfinite(err) else math.nan
-    if np.isfinite(lower) and value < lower:
-        notes.append("warning: polished value below the grid bound; estimate too small")
-        lower = value
+    lower = _lower_bound(value, grid_value, err, notes)
     if counts is not None:
         notes.append(f"parachute stages {counts}")
     if relaxed:
@@ -806,13 +820,8 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
                      + "; ".join(chosen.violations))
     if not _staging_ok(chosen) and relaxed:
         notes.append("a relaxed DAR binds: not supported by the DP")
-    return DPResult(
-        value=float(value), alphas=list(chosen.stages.alpha),
-        q_disreef=list(chosen.stages.q_disreef), success=bool(success),
-        message="; ".join(notes), resolution=step, objective=objective, stages=n,
-        grid_value=float(grid_value), lower_bound=float(lower), upper_bound=float(value),
-        error_estimate=float(err), grid_points=points,
-        stages_per_parachute=None if counts is None else list(counts), design=chosen)
+    return _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value,
+                      err, points, counts)
 
 
 def _general_alphas(p, xs_list, qn, areas):
@@ -862,22 +871,7 @@ def _polish_general(p, xs_list, x_grid, areas, lo, hi, objective, weights, step,
                        options={"ftol": 1e-15, "maxiter": 500})
     y = res.x if res.success and fun(res.x) <= fun(y0) and all(
         (c["fun"](res.x) >= -1e-12).all() for c in cons) else y0
-    d = 1e-4
-    g = np.zeros(n - 1)
-    hess = np.zeros((n - 1, n - 1))
-    for i in range(n - 1):
-        ei = np.zeros(n - 1)
-        ei[i] = d
-        g[i] = (fun(y + ei) - fun(y - ei)) / (2 * d)
-        for j in range(i, n - 1):
-            ej = np.zeros(n - 1)
-            ej[j] = d
-            hess[i, j] = hess[j, i] = (fun(y + ei + ej) - fun(y + ei - ej) - fun(y - ei + ej)
-                                       + fun(y - ei - ej)) / (4 * d * d)
-    if not (np.isfinite(g).all() and np.isfinite(hess).all()) or max(
-            abs(g).max(), abs(hess).max()) > 1e5:
-        return full(y), math.nan
-    return full(y), ref * (np.abs(g).sum() * step + 0.5 * (step / 2) ** 2 * np.abs(hess).sum())
+    return full(y), _rounding_error(fun, y, ref, step)
 
 
 # ---------------------------------------------------------------------------
@@ -929,7 +923,8 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
     undecided otherwise (the bisection then stops). Starts at the file's q_0 and walks up
     (x2) or down (x0.8) to a feasible / not feasible pair, then bisects; this assumes the
     feasible q_0 form an interval (a higher q_0 is harder for the limits and the staging;
-    a much lower one may break the area growth into an existing canopy). The bracket cannot close below the DP's resolution (``lower_bound`` to
+    a much lower one may break the area growth into an existing canopy). The bracket
+    cannot close below the DP's resolution (``lower_bound`` to
     ``upper_bound``, about 1e-4 of the value on 1000 nodes).
 
     Parameters

@@ -6,13 +6,15 @@ stages. This module answers it with a nonlinear program: the closed form of
 :func:`recopt.staging.stage_sequence` (Sections II, III and the Appendix, payload drag
 included) written in CasADi SX, solved by FATROP (the problem written stage-wise,
 multiple shooting; every structure but free drag areas) where it applies and IPOPT
-(single shooting, every structure; also the fallback of any FATROP failure) elsewhere, with the report's equal-alpha design
-(Sec. IV, :func:`recopt.design.design`) as the initial guess and the baseline.
+(single shooting, every structure; also the fallback of any FATROP failure) elsewhere,
+with the report's equal-alpha design (Sec. IV, :func:`recopt.design.design`) as the
+initial guess and the baseline.
 
-Measured on this project's 2-core Intel Xeon machine (load ~1.5), median solve of the
-cached solver over low_g N = 4..10, rpv_class1 q0 and crew_escape: IPOPT 1.27 ms
-(p90 1.53 ms), FATROP path 0.38 ms (p90 0.58 ms); benchmarks/bench_optimize.py has
-the benchmark of record.
+Measured on this project's 2-core Intel Xeon machine (load ~1.2-1.5), median solve of
+the cached solver over low_g N = 4..10, rpv_class1 (canopy, q0 = 360 psf) and
+crew_escape: IPOPT 1.36 ms, the default (FATROP) path 0.36 ms (slowest case 0.49 ms);
+benchmarks/bench_optimize.py and benchmarks/results/optimize.md have the benchmark of
+record.
 
 One CasADi ``nlpsol`` is built per problem *structure* (number of stages, free
 variables, objective, which constraints exist, parachute assignment, existing final
@@ -236,10 +238,10 @@ class OptimizationResult:
 
         The keys of ``recopt design --json`` (:meth:`Design.to_dict`) plus
         ``objective``, ``status``, ``success``, ``message``, ``value``, ``baseline``
-        ({total_time, altitude_loss, q0, value}), ``certified``, ``certified_by``, ``check``, ``gain``
-        (percent), ``active``, ``multipliers``, ``ideal_ratio``, ``free``, ``solver``
-        and ``solver_stats``; ``feasible``/``violations`` are those of the re-evaluated
-        optimum and ``diagnosis`` is the optimizer's.
+        ({total_time, altitude_loss, q0, value}), ``certified``, ``certified_by``,
+        ``check``, ``gain`` (percent), ``active``, ``multipliers``, ``ideal_ratio``,
+        ``free``, ``solver`` and ``solver_stats``; ``feasible``/``violations`` are those
+        of the re-evaluated optimum and ``diagnosis`` is the optimizer's.
         """
         from recopt.units import to_si
 
@@ -662,19 +664,6 @@ def _x0_ocp(s, idx, d: Design, vals, start_alphas=None):
     return x0
 
 
-def _bounds_ocp(s, idx, vals, problem):
-    lbx = [-math.inf] * idx["size"]
-    ubx = [math.inf] * idx["size"]
-    for i in idx["alpha"]:
-        lbx[i], ubx[i] = 0.0, _W_MAX
-    for i in idx["tau_ocp"]:
-        lbx[i] = 0.0
-    if s.free_q0:
-        lbx[0] = math.log(problem.final_q / vals["q_ref"])
-        ubx[0] = math.log(64.0 * problem.deployment_q / vals["q_ref"])
-    return lbx, ubx
-
-
 # ---------------------------------------------------------------------------
 # Baseline: the report's equal-alpha design
 # ---------------------------------------------------------------------------
@@ -982,12 +971,15 @@ def _x0(s: _Structure, idx, d: Design, vals, start_alphas=None):
 
 
 def _bounds(s: _Structure, idx, vals, problem):
+    """Variable bounds of either formulation (single shooting, or FATROP's stage-wise x)."""
     lbx = [-math.inf] * idx["size"]
     ubx = [math.inf] * idx["size"]
     for i in idx["alpha"]:
         lbx[i], ubx[i] = 0.0, _W_MAX
     for i in idx["area"].values():
         lbx[i] = 1e-6
+    for i in idx.get("tau_ocp", ()):
+        lbx[i] = 0.0
     if idx["q0"] is not None:
         lbx[idx["q0"]] = math.log(problem.final_q / vals["q_ref"])
         ubx[idx["q0"]] = math.log(64.0 * problem.deployment_q / vals["q_ref"])
@@ -1042,7 +1034,7 @@ def _solve_once(problem, s, baseline, weights, start_alphas=None):
     pvals, vals = _params(problem, s, baseline, weights)
     if idx.get("ocp"):
         x0 = _x0_ocp(s, idx, baseline, vals, start_alphas)
-        lbx, ubx = _bounds_ocp(s, idx, vals, problem)
+        lbx, ubx = _bounds(s, idx, vals, problem)
         lbg = [0.0 if e else -math.inf for e in idx["eq"]]
         # FATROP meets the stage dynamics to ~1e-8 only; its inequality bounds are backed
         # off by _FATROP_BACKOFF (scaled, i.e. relative) so that the re-evaluation by the
@@ -1609,7 +1601,8 @@ def _finish(p, s, raw, baseline, weights, spp, free, check, diagnose):
            "drag_area": [float(a) for a in d.stages.drag_area], "q0": d.q0},
         design=d, baseline=baseline, baseline_value=base_value, gain=_gain(d, baseline),
         active=active, multipliers=mult, ideal_ratio=_ideal_ratio(d), certified=certified,
-        certified_by=chk.get("certified_by"), check=chk, diagnosis=diagnosis, iterations=raw["iterations"],
+        certified_by=chk.get("certified_by"), check=chk, diagnosis=diagnosis,
+        iterations=raw["iterations"],
         solve_time=raw["solve_time"], build_time=raw["build_time"], solver=s.solver,
         free=tuple(free), limit_only=limit_only, _context=context)
 
