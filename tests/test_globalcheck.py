@@ -387,3 +387,22 @@ def test_envelope_bracket_contains_the_optimizers_q0():
     # Sec. IV.A: the report's q_0 = 384.98 psf is outside the RPV envelope
     assert dp_max_deployment_q(load_problem(problem_path("rpv_class1.toml")), 3,
                                grid=1000).infeasible_q0 < 384.98
+
+
+def test_envelope_bracket_from_a_good_start_takes_two_dp_solves():
+    # recopt.optimize's envelope certificate: started just below IPOPT's largest q_0 with a
+    # step of about 1e-3, the walk brackets it with one feasible and one proven-infeasible
+    # DP solve (one limit kind, the altitude, Sec. IV.A); a budget stops the search
+    from recopt.globalcheck import dp_max_deployment_q
+
+    optimize = _optimize()
+    p = load_problem(problem_path("rpv_class1.toml"))
+    res = optimize(p, "q0", stages=3, check=False)
+    w = 5e-4
+    step = (1 + w) ** 2 - 1
+    env = dp_max_deployment_q(p, 3, grid=2000, q_start=res.value / (1 + w), step=step,
+                              rtol=step * (1 + 1e-9))
+    assert env.success and env.evaluations == 2, env.message
+    assert env.contains(res.value) and env.infeasible_q0 <= res.value * (1 + w) * (1 + 1e-9)
+    stopped = dp_max_deployment_q(p, 3, grid=200, max_evaluations=1)
+    assert not stopped.success and "max_evaluations" in stopped.message

@@ -913,7 +913,8 @@ class EnvelopeResult:
 
 
 def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000, rtol=1e-6,
-                        q_max=None, q_start=None, step=None) -> EnvelopeResult:
+                        q_max=None, q_start=None, step=None,
+                        max_evaluations=None) -> EnvelopeResult:
     """Bracket the largest q_0 that meets every constraint, by bisection over DP solves.
 
     At each trial q_0 the DP minimises the altitude loss (or the time, when only a time
@@ -945,6 +946,8 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
         1/(1 + step), each later step squaring the factor (up to x2 up, x0.8 down), so a
         good ``q_start`` (e.g. a local optimizer's answer) is bracketed by two DP solves
         per limit kind. Default: the x2 / x0.8 walk.
+    max_evaluations : int, optional
+        Stop (``success=False``) before the DP solve that would exceed this many.
 
     Only decided trials move the ends: ``feasible_q0`` always has a DP design meeting
     every constraint and ``infeasible_q0`` is always a q_0 where the DP's lower bound
@@ -964,6 +967,8 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
 
     def trial(q0):
         nonlocal count
+        if max_evaluations is not None and count >= max_evaluations:
+            raise _OutOfBudget
         pq = p.with_values(deployment_q=q0)
         objs = (["altitude"] if z_lim is not None else []) + (["time"] if t_lim is not None
                                                               else [])
@@ -981,64 +986,75 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
                 return "infeasible", None
         return verdict, design
 
-    top = q_max or 64.0 * p.deployment_q
-    q = min(p.deployment_q if q_start is None else q_start, top)
-    up, down = (2.0, 0.8) if step is None else (1.0 + step, 1.0 / (1.0 + step))
-    v, d = trial(q)
-    if v.startswith("unsupported"):
-        return EnvelopeResult(False, math.nan, math.nan, message=v, evaluations=count)
-    if v == "feasible":  # walk up to the first q_0 that is proven infeasible
-        lo, d_lo, hi = q, d, None
-        while hi is None:
-            if lo >= top:
-                return EnvelopeResult(False, lo, math.inf, d_lo,
-                                      f"feasible up to q_max = {top:g} psf", count)
-            q = min(up * q, top)  # from the last trial (feasible or undecided)
-            up = min(up * up, 2.0) if step is not None else up
-            v, d = trial(q)
-            if v == "feasible":
-                lo, d_lo = q, d
-            elif v == "infeasible":
-                hi = q
-            elif q >= top:
+    def search():
+        top = q_max or 64.0 * p.deployment_q
+        q = min(p.deployment_q if q_start is None else q_start, top)
+        up, down = (2.0, 0.8) if step is None else (1.0 + step, 1.0 / (1.0 + step))
+        v, d = trial(q)
+        if v.startswith("unsupported"):
+            return EnvelopeResult(False, math.nan, math.nan, message=v, evaluations=count)
+        if v == "feasible":  # walk up to the first q_0 that is proven infeasible
+            lo, d_lo, hi = q, d, None
+            while hi is None:
+                if lo >= top:
+                    return EnvelopeResult(False, lo, math.inf, d_lo,
+                                          f"feasible up to q_max = {top:g} psf", count)
+                q = min(up * q, top)  # from the last trial (feasible or undecided)
+                up = min(up * up, 2.0) if step is not None else up
+                v, d = trial(q)
+                if v == "feasible":
+                    lo, d_lo = q, d
+                elif v == "infeasible":
+                    hi = q
+                elif q >= top:
+                    return EnvelopeResult(False, lo, math.inf, d_lo, (
+                        f"feasible at {lo:.8g} psf, undecided up to q_max = {top:g} psf"), count)
+        else:  # walk down to the first feasible q_0 (the feasible set is taken as an interval)
+            hi = q if v == "infeasible" else None
+            lo = None
+            while lo is None:
+                q_prev, q = q, down * q
+                down = max(down * down, 0.8) if step is not None else down
+                if q <= p.final_q:
+                    return EnvelopeResult(False, math.nan, math.inf if hi is None else hi, message=(
+                        f"no q_0 between q_F and {q_prev:.6g} psf meets the limits with "
+                        f"N = {stages}"), evaluations=count)
+                v, d = trial(q)
+                if v == "feasible":
+                    lo, d_lo = q, d
+                elif v == "infeasible":
+                    hi = q
+            if hi is None:
                 return EnvelopeResult(False, lo, math.inf, d_lo, (
-                    f"feasible at {lo:.8g} psf, undecided up to q_max = {top:g} psf"), count)
-    else:  # walk down to the first feasible q_0 (the feasible set is taken as an interval)
-        hi = q if v == "infeasible" else None
-        lo = None
-        while lo is None:
-            q_prev, q = q, down * q
-            down = max(down * down, 0.8) if step is not None else down
-            if q <= p.final_q:
-                return EnvelopeResult(False, math.nan, math.inf if hi is None else hi, message=(
-                    f"no q_0 between q_F and {q_prev:.6g} psf meets the limits with "
-                    f"N = {stages}"), evaluations=count)
-            v, d = trial(q)
+                    f"feasible at {lo:.8g} psf; every trial above it was undecided (the DP "
+                    "bracket straddles the limit): no proven infeasible q_0"), count)
+        note = ""
+        while hi / lo - 1.0 > rtol:
+            mid = math.sqrt(lo * hi)
+            v, d = trial(mid)
             if v == "feasible":
-                lo, d_lo = q, d
+                lo, d_lo = mid, d
             elif v == "infeasible":
-                hi = q
-        if hi is None:
-            return EnvelopeResult(False, lo, math.inf, d_lo, (
-                f"feasible at {lo:.8g} psf; every trial above it was undecided (the DP "
-                "bracket straddles the limit): no proven infeasible q_0"), count)
-    note = ""
-    while hi / lo - 1.0 > rtol:
-        mid = math.sqrt(lo * hi)
-        v, d = trial(mid)
-        if v == "feasible":
-            lo, d_lo = mid, d
-        elif v == "infeasible":
-            hi = mid
-        else:
-            note = (f"; undecided at q_0 = {mid:.8g} psf: the DP bracket straddles the limit "
-                    "(its resolution)")
-            break
-    closed = hi / lo - 1.0 <= rtol
-    return EnvelopeResult(
-        True, lo, hi, d_lo,
-        f"largest q_0 in [{lo:.8g}, {hi:.8g}] psf with N = {stages} (bisection on DP solves, "
-        f"{grid} nodes{'' if closed else ', stopped at the DP resolution'})" + note, count)
+                hi = mid
+            else:
+                note = (f"; undecided at q_0 = {mid:.8g} psf: the DP bracket straddles the limit "
+                        "(its resolution)")
+                break
+        closed = hi / lo - 1.0 <= rtol
+        return EnvelopeResult(
+            True, lo, hi, d_lo,
+            f"largest q_0 in [{lo:.8g}, {hi:.8g}] psf with N = {stages} (bisection on DP solves, "
+            f"{grid} nodes{'' if closed else ', stopped at the DP resolution'})" + note, count)
+
+    try:
+        return search()
+    except _OutOfBudget:
+        return EnvelopeResult(False, math.nan, math.nan, message=(
+            f"stopped after {count} DP solves (max_evaluations)"), evaluations=count)
+
+
+class _OutOfBudget(Exception):
+    """dp_max_deployment_q used its max_evaluations."""
 
 
 _STAGING = ("design_limit_load", "alpha", "alpha_min", "increasing_drag_area",

@@ -100,6 +100,9 @@ CERTIFY_RTOL = 1e-6
 #: meets every constraint at q0/(1 + w) and proves none can at q0 (1 + w). The DP on
 #: 2000 ln q nodes resolves about 4e-4 of the RPV envelope (measured), so w = 5e-4
 _ENVELOPE_GRID = 2000
+#: DP solves the envelope check may use: 2 per limit kind bracket a right answer; a wrong
+#: one walks (doubling steps) and bisects, 6-8 solves for 1 % off (measured)
+_ENVELOPE_EVALUATIONS = 12
 ENVELOPE_RTOL = 5e-4
 _ACTIVE_TOL = 1e-6  #: scaled constraint value above which a constraint counts as active
 _UNIT = {"altitude": ("length", "ft"), "time": ("time", "s"), "cutter_time": ("time", "s"),
@@ -1235,7 +1238,7 @@ def _envelope_check(p, s, value):
     env = dp_max_deployment_q(p, s.n, stages_per_parachute=list(s.chutes),
                               grid=_ENVELOPE_GRID, rtol=step * (1.0 + 1e-9),
                               q_max=64.0 * p.deployment_q, q_start=value / (1.0 + w),
-                              step=step)
+                              step=step, max_evaluations=_ENVELOPE_EVALUATIONS)
     if not env.success:
         return None, f"DP envelope bracket: not decided ({env.message})"
     lo, hi = env.feasible_q0, env.infeasible_q0
@@ -1340,12 +1343,17 @@ def _global_check(problem, s, result_value, objective, weights, baseline, spp, s
         check["agreement"] = _relative_gap(result_value, best[0])
         check["message"] = (f"not optimal: a start reached {best[0]:.10g}, better than "
                             f"{result_value:.10g}")
+    elif _better(objective, result_value, best[0], CERTIFY_RTOL):
+        check["agreement"] = _relative_gap(result_value, best[0])
+        check["message"] = (f"multi-start: {count} of {len(starts)} starts converged, none to "
+                            f"{result_value:.10g}: the best reached {best[0]:.10g} (other "
+                            "local optima; no agreement, no certificate)")
     else:
         check["agreement"] = _relative_gap(result_value, best[0])
         check["message"] = (f"multi-start agreement: {count} of {len(starts)} starts converged,"
                             f" none better than {result_value:.10g} by more than "
-                            f"{CERTIFY_RTOL:g} (evidence of a global optimum, not a "
-                            "certificate)")
+                            f"{CERTIFY_RTOL:g} and the best within it (evidence of a global "
+                            "optimum, not a certificate)")
     check["elapsed"] = _time.perf_counter() - t0
     return certified, check, better
 
