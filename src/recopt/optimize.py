@@ -100,9 +100,10 @@ CERTIFY_RTOL = 1e-6
 #: meets every constraint at q0/(1 + w) and proves none can at q0 (1 + w). The DP on
 #: 2000 ln q nodes resolves about 4e-4 of the RPV envelope (measured), so w = 5e-4
 _ENVELOPE_GRID = 2000
-#: DP solves the envelope check may use: 2 per limit kind bracket a right answer; a wrong
-#: one walks (doubling steps) and bisects, 6-8 solves for 1 % off (measured)
-_ENVELOPE_EVALUATIONS = 12
+#: DP solves the envelope check may use: 2 per limit kind bracket a right answer (1 kind:
+#: 2, both kinds: up to 4); beyond that the check gives way to multi-start (a value 0.1 %
+#: off is decided in 2-4 solves, 1 % off would take 8; each solve ~0.1 s on 2000 nodes)
+_ENVELOPE_EVALUATIONS = 6
 ENVELOPE_RTOL = 5e-4
 _ACTIVE_TOL = 1e-6  #: scaled constraint value above which a constraint counts as active
 _UNIT = {"altitude": ("length", "ft"), "time": ("time", "s"), "cutter_time": ("time", "s"),
