@@ -304,6 +304,29 @@ def test_a_wrong_value_is_not_certified():
             assert "not optimal" in chk["message"] or "inconsistent" in chk["message"]
 
 
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_problems(), st.sampled_from(["altitude", "time", "q0", "cutter_time"]))
+def test_random_load_limited_problems_are_certified(case, objective):
+    # load-limited stages without payload drag: the problem is convex in q (altitude) or
+    # sqrt q (time, cutter time, q0 without altitude limits), and w = -ln(1 - alpha) is a
+    # smooth bijection of those variables, so a converged local optimum of the NLP is the
+    # global one: the convex program (recopt.convex) must agree; never a "NO"
+    problem, extra = case
+    problem = problem.with_values(payload_drag_area=0.0)
+    from recopt.design import minimum_operating_stages
+
+    _, n_min, _ = minimum_operating_stages(problem)
+    n = max(n_min + extra, 2 if objective == "cutter_time" else 1)
+    r = optimize(problem, objective, stages=n, diagnose=False)
+    if not r.success:
+        return
+    assert r.certified is not False, r.check
+    if r.certified is None:  # the convex answer left the alpha box by its tolerance
+        assert any("exceed ALPHA_MAX" in x for x in r.check.get("notes", [])), r.check
+    else:
+        assert r.certified_by in ("convex", "dp")
+
+
 def test_multistart_agreement_is_not_a_certificate():
     # free drag areas: no global method applies (the DP and the convex programs assume
     # load-limited areas), so the check is multi-start: evidence, reported as such

@@ -52,9 +52,16 @@ __all__ = [
     "CONVEX_OBJECTIVES",
     "DEFAULT_ALPHA_MAX",
     "SOLVER",
+    "SOLVER_OPTIONS",
 ]
 
 SOLVER = "CLARABEL"  #: cvxpy solver (LP and exponential cone)
+#: Clarabel's feasibility and gap tolerances (its defaults are 1e-8). At an active alpha
+#: bound (the cutter time has alpha_N at alpha_max) the default left the bound by 0.4 % of
+#: 1 - alpha_max, and a cutter time ten stages long came out 1.2e-6 below the true
+#: optimum (recopt.optimize certifies at 1e-6); 1e-10 keeps it inside to 3e-5 of it, at
+#: the same cost (13 ms, measured)
+SOLVER_OPTIONS = {"tol_feas": 1e-10, "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10}
 
 
 @dataclass
@@ -176,8 +183,14 @@ def _alphas(problem, q, canopy):
 
 
 def _solve(cp, prob):
+    import warnings
+
     try:
-        prob.solve(solver=SOLVER)
+        with warnings.catch_warnings():
+            # "Solution may be inaccurate": the status says so ("optimal_inaccurate"),
+            # which every caller treats as no answer
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=SOLVER, **SOLVER_OPTIONS)
     except cp.error.SolverError as exc:
         return f"solver error: {exc}"
     return prob.status

@@ -1158,9 +1158,9 @@ def _ideal_ratio(d: Design):
                               if d.ideal_altitude_loss > 0 else math.nan)}
 
 
-def _better(objective, a, b, rtol):
-    """True if value a is better than b by more than rtol (relative)."""
-    scale = max(abs(a), abs(b), 1e-12)
+def _better(objective, a, b, rtol, floor=1e-12):
+    """True if value a is better than b by more than rtol (relative to |a|, |b|, floor)."""
+    scale = max(abs(a), abs(b), floor)
     if objective == "q0":
         return a > b + rtol * scale
     return a < b - rtol * scale
@@ -1170,11 +1170,22 @@ def _relative_gap(value, ref):
     return abs(value - ref) / max(abs(ref), 1e-300)
 
 
-def _verdict(objective, value, ref, rtol):
+def _objective_scale(objective, baseline):
+    """The NLP's unit of the objective: differences below rtol times it are not resolved.
+
+    The NLP minimizes z_N/z_ref, t_N/t_ref or tau = (cutter delay)/t_ref (z_ref, t_ref:
+    the baseline's) and stops at 1e-8 of them, so a cutter time near 0 (the last stage
+    alone reaches q_F) is only known to about 1e-8 t_ref, not to 1e-8 of itself.
+    """
+    t_ref, z_ref = baseline_refs(baseline)
+    return {"altitude": z_ref, "time": t_ref, "cutter_time": t_ref}.get(objective, 1e-12)
+
+
+def _verdict(objective, value, ref, rtol, floor=1e-12):
     """Compare ``value`` with a global method's optimum ``ref``: (agrees, text)."""
-    if _better(objective, ref, value, rtol):
+    if _better(objective, ref, value, rtol, floor):
         return False, f"not optimal: {ref:.10g} is better than {value:.10g}"
-    if _better(objective, value, ref, rtol):
+    if _better(objective, value, ref, rtol, floor):
         return False, (f"inconsistent: {value:.10g} is better than the global optimum "
                        f"{ref:.10g} (the two solve different problems)")
     return True, (f"agree: {value:.10g} vs {ref:.10g}, relative difference "
@@ -1188,7 +1199,7 @@ def _check_problem(problem, s):
     return problem
 
 
-def _convex_check(p, s, value, objective):
+def _convex_check(p, s, value, objective, floor=1e-12):
     """Certificate by a convex program (recopt.convex): a genuine global optimum."""
     from recopt import convex
 
@@ -1196,7 +1207,24 @@ def _convex_check(p, s, value, objective):
                               alpha_max=ALPHA_MAX)
     if not c.success:
         return None, f"convex program: not applicable ({c.status}: {c.message})", None
-    ok, text = _verdict(objective, value, c.value, CERTIFY_RTOL)
+    # at an active alpha bound (e.g. q0 without limits) Clarabel's answer may leave the
+    # NLP's box alpha <= ALPHA_MAX by its tolerance: the excess decay of the stages
+    # (Eqs. 13-19, load-limited, no payload: the only case the convex program covers)
+    # then shifts its value: by the excess itself for q0 (it scales with the decay), by
+    # up to ~10x the excess for a cutter time whose stages end near their terminal q
+    # (measured with Clarabel's default tolerances: excess 1.5e-7, value 1.2e-6 low).
+    # With recopt.convex.SOLVER_OPTIONS the excess is ~1e-9; above 1e-8 (CERTIFY_RTOL
+    # over a hundredfold amplification) the convex program gives way to the next method
+    xs = p.shock_factors(s.n)
+    excess = sum(abs(math.log(staging.decay_ratio(a, p.weight, x, p.design_limit_load)
+                              / staging.decay_ratio(ALPHA_MAX, p.weight, x,
+                                                    p.design_limit_load)))
+                 for a, x in zip(c.alphas, xs) if a > ALPHA_MAX)
+    if excess > 0.01 * CERTIFY_RTOL:
+        return None, (f"convex program: its alphas exceed ALPHA_MAX = {ALPHA_MAX} (solver "
+                      f"tolerance at an active bound), changing ln q by {excess:.1e} > "
+                      f"{0.01 * CERTIFY_RTOL:g}: no comparison at rtol {CERTIFY_RTOL:g}"), None
+    ok, text = _verdict(objective, value, c.value, CERTIFY_RTOL, floor)
     check = {"name": "convex", "method": "convex program (recopt.convex.convex_optimum, "
              f"{convex.SOLVER}, convex in {'q' if c.space == 'q' else 'sqrt q'})",
              "value": float(c.value), "rtol": CERTIFY_RTOL,
@@ -1288,13 +1316,14 @@ def _global_check(problem, s, result_value, objective, weights, baseline, spp, s
     """
     t0 = _time.perf_counter()
     p = _check_problem(problem, s)
+    floor = _objective_scale(objective, baseline)
     notes = []
     verdict = None
     fixed_q0 = not s.free_q0 or objective == "q0"
     if not s.free_area and fixed_q0 and objective in ("altitude", "time", "cutter_time",
                                                       "q0") and not s.canopy \
             and p.payload_drag_area == 0.0:
-        ok, chk, alphas = _convex_check(p, s, result_value, objective)
+        ok, chk, alphas = _convex_check(p, s, result_value, objective, floor)
         if ok is None:
             notes.append(chk)
         else:
@@ -1324,7 +1353,7 @@ def _global_check(problem, s, result_value, objective, weights, baseline, spp, s
             better = _best_of_starts(problem, s, baseline, weights, spp, objective,
                                      [list(alphas)])[0]
             if better is not None and not _better(objective, better[0], result_value,
-                                                  CERTIFY_RTOL):
+                                                  CERTIFY_RTOL, floor):
                 better = None
         chk["elapsed"] = _time.perf_counter() - t0
         return ok, chk, better
@@ -1339,12 +1368,12 @@ def _global_check(problem, s, result_value, objective, weights, baseline, spp, s
     certified, better = None, None
     if best is None:
         check["message"] = "multi-start: no start converged to a feasible point"
-    elif _better(objective, best[0], result_value, CERTIFY_RTOL):
+    elif _better(objective, best[0], result_value, CERTIFY_RTOL, floor):
         certified, better = False, best
         check["agreement"] = _relative_gap(result_value, best[0])
         check["message"] = (f"not optimal: a start reached {best[0]:.10g}, better than "
                             f"{result_value:.10g}")
-    elif _better(objective, result_value, best[0], CERTIFY_RTOL):
+    elif _better(objective, result_value, best[0], CERTIFY_RTOL, floor):
         check["agreement"] = _relative_gap(result_value, best[0])
         check["message"] = (f"multi-start: {count} of {len(starts)} starts converged, none to "
                             f"{result_value:.10g}: the best reached {best[0]:.10g} (other "
