@@ -321,10 +321,18 @@ def test_random_load_limited_problems_are_certified(case, objective):
     if not r.success:
         return
     assert r.certified is not False, r.check
-    if r.certified is None:  # the convex answer left the alpha box by its tolerance
-        assert any("exceed ALPHA_MAX" in x for x in r.check.get("notes", [])), r.check
-    else:
+    if r.certified:
         assert r.certified_by in ("convex", "dp")
+        return
+    # no certificate only where the global methods say they cannot judge at 1e-6: the
+    # convex answer left the alpha box, Clarabel was inaccurate, or the DP had no bound;
+    # this happens where every alpha is close to 1 (N stages barely reach q_F: slack of
+    # Eq. 20 with alpha = 1 under 0.05 in ln q) or alpha sits at its bound (q0, cutter)
+    reasons = ("exceed ALPHA_MAX", "inaccurate", "no lower bound")
+    assert all(any(k in x for k in reasons) for x in r.check["notes"]), r.check
+    beta = problem.weight * problem.shock_factor / problem.design_limit_load
+    slack = n * math.log(1.0 / beta) - math.log(problem.deployment_q / problem.final_q)
+    assert objective in ("q0", "cutter_time") or slack < 0.05, (slack, r.check)
 
 
 def test_multistart_agreement_is_not_a_certificate():

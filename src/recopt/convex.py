@@ -60,7 +60,8 @@ SOLVER = "CLARABEL"  #: cvxpy solver (LP and exponential cone)
 #: bound (the cutter time has alpha_N at alpha_max) the default left the bound by 0.4 % of
 #: 1 - alpha_max, and a cutter time ten stages long came out 1.2e-6 below the true
 #: optimum (recopt.optimize certifies at 1e-6); 1e-10 keeps it inside to 3e-5 of it, at
-#: the same cost (13 ms, measured)
+#: the same cost (13 ms, measured). Where they cannot be reached ("optimal_inaccurate")
+#: the program is solved again with Clarabel's defaults.
 SOLVER_OPTIONS = {"tol_feas": 1e-10, "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10}
 
 
@@ -191,6 +192,8 @@ def _solve(cp, prob):
             # which every caller treats as no answer
             warnings.simplefilter("ignore", UserWarning)
             prob.solve(solver=SOLVER, **SOLVER_OPTIONS)
+            if prob.status == "optimal_inaccurate":  # 1e-10 out of reach: Clarabel's own
+                prob.solve(solver=SOLVER)  # default tolerances (1e-8)
     except cp.error.SolverError as exc:
         return f"solver error: {exc}"
     return prob.status
