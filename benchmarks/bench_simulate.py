@@ -73,8 +73,8 @@ def main() -> None:
              f"cutters at the design's times. Median of {repeat} rounds of 20 calls (best round in "
              "brackets) and the process's CPU time, which other jobs on the machine do not "
              "inflate. Target: <= 5 ms per simulation (vertical, constant density, step drag).",
-             "", "| case | wall ms per simulation, median (best) | CPU ms per simulation (median) | "
-             "max rel. difference from the closed form |", "|---|---|---|---|"]
+             "", "| case | wall ms per simulation, median (best) | CPU ms per simulation "
+             "(median) | max rel. difference from the closed form |", "|---|---|---|---|"]
     cases = [
         ("vertical, constant density, step drag (the target case)", {}),
         ("vertical, q trigger", {"trigger": "q"}),

@@ -13,11 +13,10 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from conftest import problem_path
 from recopt import convex, staging
 from recopt.globalcheck import dp_optimum
 from recopt.problem import load_problem
-
-from conftest import problem_path
 
 LOW_G = load_problem(problem_path("low_g.toml")).with_values(final_altitude=None)
 RPV = load_problem(problem_path("rpv_class1.toml"))
@@ -178,6 +177,8 @@ def test_not_convex_in_ln_q_nor_time_in_q():
 @given(weight=st.floats(1500.0, 8000.0), ratio=st.floats(0.03, 0.3), stages=st.integers(2, 6),
        objective=st.sampled_from(["altitude", "time"]))
 @example(weight=2435.0, ratio=0.14350863247064555, stages=2, objective="altitude")
+# Clarabel ran out of iterations here at 1e-10 and at its defaults (convex.FALLBACK_OPTIONS)
+@example(weight=2201.089528583735, ratio=0.13577752589865916, stages=3, objective="time")
 def test_convex_equals_dp_on_random_problems(weight, ratio, stages, objective):
     # two independent global methods on random load-limited problems (no DAR): equal to
     # the solvers' accuracy; the DP on 800 nodes brackets the convex optimum

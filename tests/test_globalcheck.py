@@ -12,11 +12,10 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from conftest import problem_path
 from recopt import staging
 from recopt.globalcheck import alpha_starts, certify, dp_optimum, multistart
 from recopt.problem import load_problem
-
-from conftest import problem_path
 
 # the low-g physics of Sec. IV.B without its ALT_F (every design of that example loses
 # more than ALT_0 - ALT_F = 17,000 ft: the report notes ALT_0 may have to rise)

@@ -5,8 +5,15 @@ from __future__ import annotations
 import json
 import sys
 
-from recopt.cli import (EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, comma_list, emit,
-                        load_from_args, write_atomic)
+from recopt.cli import (
+    EXIT_INFEASIBLE,
+    EXIT_OK,
+    add_problem_arguments,
+    comma_list,
+    emit,
+    load_from_args,
+    write_atomic,
+)
 
 __all__ = ["add_parser", "run_batch", "run_envelope"]
 

@@ -61,8 +61,15 @@ SOLVER = "CLARABEL"  #: cvxpy solver (LP and exponential cone)
 #: 1 - alpha_max, and a cutter time ten stages long came out 1.2e-6 below the true
 #: optimum (recopt.optimize certifies at 1e-6); 1e-10 keeps it inside to 3e-5 of it, at
 #: the same cost (13 ms, measured). Where they cannot be reached ("optimal_inaccurate")
-#: the program is solved again with Clarabel's defaults.
+#: the program is solved again with the looser settings of FALLBACK_OPTIONS, in order.
 SOLVER_OPTIONS = {"tol_feas": 1e-10, "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10}
+#: 1e-9, then Clarabel's defaults (1e-8) with more iterations than its 200: a random
+#: three-stage time problem (tests/test_convex.py @example) ran out of iterations at 1e-10
+#: and at the defaults, and converged at 1e-9 and at the defaults with max_iter 500.
+FALLBACK_OPTIONS = (
+    {"tol_feas": 1e-9, "tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9},
+    {"max_iter": 1000},
+)
 
 
 @dataclass
@@ -192,8 +199,10 @@ def _solve(cp, prob):
             # which every caller treats as no answer
             warnings.simplefilter("ignore", UserWarning)
             prob.solve(solver=SOLVER, **SOLVER_OPTIONS)
-            if prob.status == "optimal_inaccurate":  # 1e-10 out of reach: Clarabel's own
-                prob.solve(solver=SOLVER)  # default tolerances (1e-8)
+            for options in FALLBACK_OPTIONS:  # 1e-10 out of reach: looser settings
+                if prob.status != "optimal_inaccurate":
+                    break
+                prob.solve(solver=SOLVER, **options)
     except cp.error.SolverError as exc:
         return f"solver error: {exc}"
     return prob.status

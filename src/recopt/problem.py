@@ -271,7 +271,8 @@ def _read_value(table, key, value, kind, source):
     if kind.startswith("choice:"):
         choices = kind.split(":", 1)[1].split(",")
         if value not in choices:
-            raise ProblemError(name, value, f"must be one of {', '.join(map(repr, choices))}", source)
+            allowed = ", ".join(map(repr, choices))
+            raise ProblemError(name, value, f"must be one of {allowed}", source)
         return value
     if kind == "drag_areas":
         if value in ("load", "dar"):
@@ -331,7 +332,8 @@ def problem_from_dict(data: dict, source: str | None = None) -> Problem:
     for table, keys in SCHEMA.items():
         for key, (_, required, description) in keys.items():
             if required and (table, key) not in values:
-                raise ProblemError(_key(table, key), "(missing)", f"required: {description}", source)
+                raise ProblemError(_key(table, key), "(missing)", f"required: {description}",
+                                   source)
 
     def get(table, key, default=None):
         return values.get((table, key), default)

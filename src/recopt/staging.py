@@ -266,7 +266,8 @@ def max_stages_per_parachute(min_drag_area_ratio, alpha, weight, shock_factor, d
     return abs(log(min_drag_area_ratio)) / abs(log(r)) + 1.0
 
 
-def min_parachute_stages(stages, min_drag_area_ratio, alpha, weight, shock_factor, design_limit_load):
+def min_parachute_stages(stages, min_drag_area_ratio, alpha, weight, shock_factor,
+                         design_limit_load):
     """Smallest M (a real number) for ``stages`` operating stages. Eq. (33)."""
     r = decay_ratio(alpha, weight, shock_factor, design_limit_load)
     return stages / (log(min_drag_area_ratio) / log(r) + 1.0)
