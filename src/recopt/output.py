@@ -56,6 +56,11 @@ def _fmt(value, digits):
     return f"{value:,.{digits}f}"
 
 
+def _unsigned_zero(value, digits):
+    """``value``, with a rounding-level negative (-0.00) shown as zero."""
+    return 0.0 if abs(value) < 0.5 * 10.0 ** (-digits) else value
+
+
 def design_to_dict(design, units: str = "report") -> dict:
     """The JSON object of ``recopt design --json`` (report units unless ``units='si'``)."""
     d = design
@@ -189,7 +194,7 @@ def render_design(design, units: str = "report") -> str:
             f"{c(con.value, con.kind):,.{digits}f}{unit}",
             con.sense,
             f"{c(con.limit, con.kind):,.{digits}f}{unit}",
-            f"{c(con.margin, con.kind):+,.{digits}f}{unit}",
+            f"{_unsigned_zero(c(con.margin, con.kind), digits):+,.{digits}f}{unit}",
         ])
     lines.append(format_table(["", "constraint", "value", "", "limit", "margin"], rows,
                               ["l", "l", "r", "l", "r", "r"]))
