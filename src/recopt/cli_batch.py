@@ -14,11 +14,12 @@ from recopt.cli import (
     load_from_args,
     write_atomic,
 )
+from recopt.optimize import FREE_VARIABLES as _FREE  # imports no casadi
+from recopt.optimize import OBJECTIVES
 
 __all__ = ["add_parser", "run_batch", "run_envelope"]
 
-_OBJECTIVES = ("altitude", "time", "cutter_time", "q0", "weighted")
-_FREE = ("alpha", "drag_area", "q0")
+_OBJECTIVES = tuple(OBJECTIVES)
 
 
 def add_parser(subparsers) -> None:

@@ -10,10 +10,11 @@ import json
 import math
 
 from recopt.cli import EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, emit, load_from_args
+from recopt.optimize import OBJECTIVES  # imports no casadi
 
 __all__ = ["add_parser", "run", "render_result", "render_stages_table"]
 
-_OBJECTIVE_CHOICES = ("altitude", "time", "cutter_time", "q0", "weighted")
+_OBJECTIVE_CHOICES = tuple(OBJECTIVES)
 
 
 def add_parser(subparsers) -> None:
