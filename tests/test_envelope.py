@@ -195,3 +195,19 @@ operating_stages = 3
                                ("deployment", "weight", row["deployment.weight"])])
         exact = largest_q0_equal_alpha(p, stages=3)["q0"]
         assert exact - 50.0 < row["equal_alpha_q0"] <= exact, (row, exact)
+
+
+def test_envelope_in_si_units_is_the_report_envelope_converted():
+    # 1 psf = 47.880259 Pa, 1 ft = 0.3048 m (exact), 1 slug/ft^3 = 515.3788 kg/m^3
+    from recopt import load_problem
+    from recopt.envelope import envelope
+
+    p = load_problem(Path(__file__).resolve().parent.parent / "problems" / "rpv_class1.toml")
+    rep = envelope(p, [("deployment.altitude", [10000.0])], optimal=False)
+    si = rep.in_units("si")
+    assert si.units == "si" and rep.units == "report"
+    r, s = rep.rows[0], si.rows[0]
+    assert s["deployment.altitude"] == pytest.approx(3048.0, rel=1e-12)
+    assert s["equal_alpha_q0"] == pytest.approx(r["equal_alpha_q0"] * 47.880259, rel=1e-7)
+    assert s["density"] == pytest.approx(r["density"] * 515.378818, rel=1e-7)
+    assert si.to_dict()["units"]["q0"] == "Pa"

@@ -181,8 +181,6 @@ def run_envelope(args) -> int:
     from recopt.problem import ProblemError
 
     problem = load_from_args(args)
-    if args.units != "report":
-        raise ProblemError("--units", args.units, "recopt envelope writes report units only")
     over = [parse_over(o) for o in args.over]
     if len(over) > 2:
         raise ProblemError("--over", args.over, "at most two grids (x axis and curves)")
@@ -193,7 +191,7 @@ def run_envelope(args) -> int:
     if bad:
         raise ProblemError("--free", ",".join(free), "each one of alpha, drag_area")
     res = envelope(problem, over, optimal=not args.no_optimal, density=args.density,
-                   max_stages=args.max_stages, free=free)
+                   max_stages=args.max_stages, free=free).in_units(args.units)
     written = []
     if args.csv:
         write_atomic(args.csv, lambda tmp: res.table.to_csv(tmp, index=False))
@@ -203,11 +201,16 @@ def run_envelope(args) -> int:
     if args.json:
         emit(json.dumps({**res.to_dict(), "written": written}, indent=2))
     else:
-        headers = [k + (" [ft]" if k.endswith("altitude") else " [lbf]" if k.endswith("weight")
-                        else "") for k in res.keys]
-        headers += ["rho [slug/ft^3]", "equal-alpha q0 [psf]", "N", "binding"]
+        from recopt.envelope import _unit
+        from recopt.units import label
+
+        headers = [k + (f" [{_unit(k, res.units)}]" if _unit(k, res.units) else "")
+                   for k in res.keys]
+        q_unit = label("pressure", res.units)
+        headers += [f"rho [{label('density', res.units)}]", f"equal-alpha q0 [{q_unit}]", "N",
+                    "binding"]
         if res.optimal:
-            headers += ["optimal q0 [psf]", "N", "status"]
+            headers += [f"optimal q0 [{q_unit}]", "N", "status"]
         rows = []
         for r in res.rows:
             cells = [f"{r[k]:,.6g}" for k in res.keys]

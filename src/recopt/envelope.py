@@ -37,6 +37,10 @@ __all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over",
 OVER_KEYS = {"altitude": ("deployment", "altitude"), "weight": ("deployment", "weight")}
 DENSITY_MODELS = ("standard", "problem")
 _UNITS = {"deployment.altitude": "ft", "deployment.weight": "lbf"}
+#: unit kind of the grid keys that ``EnvelopeResult.in_units`` converts
+_KEY_KINDS = {"deployment.altitude": "length", "deployment.weight": "force",
+              "final.altitude": "length", "deployment.dynamic_pressure": "pressure",
+              "final.dynamic_pressure": "pressure", "limits.design_limit_load": "force"}
 
 
 def parse_over(text: str):
@@ -204,12 +208,33 @@ class EnvelopeResult:
     optimal: bool = True
     title: str = ""  #: plot title (default: "Deployment envelope: <problem>")
     equal_label: str = "equal alpha (report's procedure)"  #: legend of the first curve
+    units: str = "report"  #: "report" (psf, ft, lbf, slug/ft^3) or "si" (Pa, m, N, kg/m^3)
+
+    def in_units(self, system: str) -> "EnvelopeResult":
+        """A copy with every quantity in ``system`` ("report" or "si")."""
+        from dataclasses import replace
+
+        from recopt.units import convert
+
+        if system == self.units:
+            return self
+        if self.units != "report":
+            raise ValueError("an envelope converts from report units only")
+        kinds = {"density": "density", "equal_alpha_q0": "pressure", "optimal_q0": "pressure",
+                 **_KEY_KINDS}
+        rows = [{k: (convert(v, kinds[k], system) if k in kinds and isinstance(v, float)
+                     else v) for k, v in r.items()} for r in self.rows]
+        return replace(self, rows=rows, units=system)
 
     def to_dict(self) -> dict:
-        """JSON-ready dict (report units: psf, ft, lbf, slug/ft^3)."""
+        """JSON-ready dict (in ``self.units``: report psf, ft, lbf, slug/ft^3 or SI)."""
+        from recopt.units import label
+
         return {"problem": self.problem, "keys": self.keys, "density": self.density,
-                "notes": self.notes, "units": {"q0": "psf", "altitude": "ft", "weight": "lbf",
-                                               "density": "slug/ft^3"},
+                "notes": self.notes, "units": {"q0": label("pressure", self.units),
+                                               "altitude": label("length", self.units),
+                                               "weight": label("force", self.units),
+                                               "density": label("density", self.units)},
                 "rows": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                           for k, v in r.items()} for r in self.rows]}
 
@@ -298,8 +323,14 @@ def _num(v):
     return f"{v:,.0f}" if abs(v) >= 100 else f"{v:g}"
 
 
-def _label(key):
-    unit = _UNITS.get(key)
+def _unit(key, system="report"):
+    from recopt.units import label
+
+    return label(_KEY_KINDS[key], system) if key in _KEY_KINDS else _UNITS.get(key)
+
+
+def _label(key, system="report"):
+    unit = _unit(key, system)
     names = {"deployment.altitude": "deployment altitude ALT_0",
              "deployment.weight": "weight W_T"}
     return f"{names.get(key, key)}" + (f" [{unit}]" if unit else "")
@@ -330,16 +361,19 @@ def plot_envelope(result: EnvelopeResult, path, max_curves=6) -> str:
     for i, (g, rows) in enumerate(groups.items()):
         color = colors[i % len(colors)]
         rows = sorted(rows, key=lambda r: r[x_key])
+        unit = _unit(group_key, result.units) if group_key else None
         suffix = "" if g is None else f", {_label(group_key).split(' [')[0]} = {_num(g)}" + (
-            f" {_UNITS[group_key]}" if group_key in _UNITS else "")
+            f" {unit}" if unit else "")
         xs = [r[x_key] for r in rows]
         ax.plot(xs, [r["equal_alpha_q0"] for r in rows], "--o", color=color, ms=3,
                 label=f"{result.equal_label}{suffix}")
         if result.optimal:
             ax.plot(xs, [r["optimal_q0"] for r in rows], "-s", color=color, ms=3,
                     label=f"optimal alphas (recopt optimize){suffix}")
-    ax.set_ylabel("largest deployment dynamic pressure q0 [psf]")
-    ax.set_xlabel(_label(x_key))
+    from recopt.units import label
+
+    ax.set_ylabel(f"largest deployment dynamic pressure q0 [{label('pressure', result.units)}]")
+    ax.set_xlabel(_label(x_key, result.units))
     ax.set_title(result.title or f"Deployment envelope: {result.problem}", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
