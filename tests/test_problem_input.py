@@ -154,3 +154,13 @@ def test_weight_times_shock_factor_not_below_dll_is_a_clear_error(dll):
     p = problem_from_dict(with_("limits", "design_limit_load", dll))
     with pytest.raises(ProblemError, match="DLL must exceed W_T X_S"):
         design(p)
+
+
+def test_too_heavy_with_per_stage_shock_factors_names_the_load_rule():
+    # the W_T X_S >= DLL check uses the largest X_S given, whatever the number of stages
+    from recopt import design
+
+    data = with_("parachute", "shock_factor", [1.5, 1.4, 1.3])
+    data["deployment"]["weight"] = 12000.0
+    with pytest.raises(ProblemError, match="W_T X_S = 18000 lbf is not below DLL"):
+        design(problem_from_dict(data))

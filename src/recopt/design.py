@@ -274,7 +274,7 @@ def minimum_operating_stages(problem: Problem) -> tuple:
         whole stages whose alpha can be below 1, and a note.
     """
     p = problem
-    xs = p.uniform_shock_factor or max(p.shock_factor)
+    xs = p.max_shock_factor
     if p.payload_drag_area == 0.0:
         if p.weight * xs >= p.design_limit_load:  # a load-limited stage cannot decelerate
             return float("inf"), 0, "W_T X_S >= DLL: no load-limited stage decelerates"
@@ -499,7 +499,7 @@ def design(problem: Problem, stages: int | None = None) -> Design:
     notes.append(note)
     if n_min == 0:
         raise ProblemError("[limits] design_limit_load", p.design_limit_load,
-                           f"W_T X_S = {p.weight * max(p.shock_factors(1)):g} lbf is not below DLL:"
+                           f"W_T X_S = {p.weight * p.max_shock_factor:g} lbf is not below DLL:"
                            " no load-limited stage can decelerate; DLL must exceed W_T X_S",
                            p.source)
     n = stages or opt.operating_stages or n_min
@@ -642,7 +642,7 @@ def _alphas_for_areas(p, q0, areas, alphas, notes):
 
 def _too_many_stages(p, n_real, n_min):
     nmax = p.max_operating_stages
-    xs = p.uniform_shock_factor or max(p.shock_factor)
+    xs = p.max_shock_factor
     lines = [f"staging: q_F = {p.final_q:g} psf needs at least {n_min} operating stages "
              f"(N = {n_real:.2f}) but max_operating_stages = {nmax}"]
     if p.payload_drag_area == 0.0:
@@ -697,7 +697,7 @@ def stage_count_table(problem: Problem, max_stages: int | None = None) -> list:
     _, n_min, _ = minimum_operating_stages(p)
     top = max_stages or p.max_operating_stages or 10
     top = max(top, n_min)
-    xs = p.uniform_shock_factor or max(p.shock_factor)
+    xs = p.max_shock_factor
     rows = []
     base = p.with_design(alpha=None, last_alpha=None, deployment_q="given", drag_areas="load",
                          stages_per_parachute=None, operating_stages=None)

@@ -1787,7 +1787,7 @@ def ideal_row(problem: Problem, q0: float | None = None) -> dict:
     """
     p = problem
     q0 = p.deployment_q if q0 is None else q0
-    xs = p.uniform_shock_factor or max(p.shock_factor)
+    xs = p.max_shock_factor
     args = (q0, p.final_q, p.weight, p.design_limit_load, xs, p.density, p.gravity,
             p.payload_drag_area)
     return {"total_time": float(staging.ideal_time(*args)),

@@ -193,6 +193,12 @@ class Problem:
             return xs[0] if all(x == xs[0] for x in xs) else None
         return xs
 
+    @property
+    def max_shock_factor(self) -> float:
+        """The largest X_S given (the one X_S when it is the same for every stage)."""
+        xs = self.shock_factor
+        return max(xs) if isinstance(xs, tuple) else xs
+
     def with_design(self, **changes) -> "Problem":
         """A copy with some ``[design]`` options changed."""
         return replace(self, design=replace(self.design, **changes))
