@@ -39,8 +39,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _machine import machine_lines  # noqa: E402
 
-from recopt.dispersions import read_dispersions  # noqa: E402
 from recopt.montecarlo import draw, nominal_from_design, run_montecarlo  # noqa: E402
+from recopt.montecarlo.dispersions import read_dispersions  # noqa: E402
 from recopt.problem import load_problem  # noqa: E402
 from recopt.procedure import design  # noqa: E402
 
@@ -51,7 +51,7 @@ _MEMORY_SCRIPT = """
 import resource, sys, tomllib
 sys.path.insert(0, {src!r})
 from recopt.procedure import design
-from recopt.dispersions import read_dispersions
+from recopt.montecarlo.dispersions import read_dispersions
 from recopt.montecarlo import run_montecarlo
 from recopt.problem import load_problem
 d = design(load_problem({problem!r}))

@@ -16,9 +16,9 @@ from conftest import problem_path
 from recopt import design, load_problem
 from recopt.cli import main
 from recopt.core import staging
-from recopt.dispersions import read_dispersions
 from recopt.errors import ProblemError
 from recopt.montecarlo import draw, nominal_design, nominal_from_design, run_montecarlo
+from recopt.montecarlo.dispersions import read_dispersions
 from recopt.montecarlo.stats import Accumulator, wilson_interval
 from recopt.simulator import simulate, simulate_batch
 

@@ -7,8 +7,8 @@ import pytest
 from conftest import problem_path
 from recopt import load_problem
 from recopt.cli import main
-from recopt.dispersions import read_dispersions
 from recopt.montecarlo import run_montecarlo
+from recopt.montecarlo.dispersions import read_dispersions
 from recopt.montecarlo.robust import robust_optimize
 
 RPV = problem_path("rpv_class1.toml")

@@ -95,7 +95,7 @@ SCHEMA = {
     },
     "design": {},  # filled below
     "inflation": {key: ("inflation", False, text) for key, (_, text) in INFLATION_KEYS.items()},
-    "dispersions": {},  # validated by recopt.dispersions.read_dispersions
+    "dispersions": {},  # validated by recopt.montecarlo.dispersions.read_dispersions
     "problem": {
         "name": ("string", False,
                  f"a short name for tables and plots (shown to {LABEL_MAX_CHARS} characters)"),
@@ -413,7 +413,7 @@ def problem_from_dict(data: dict, source: str | None = None) -> Problem:
         if not isinstance(content, dict):
             raise ProblemError(f"[{table}]", content, "must be a table of keys", source)
         if table == "dispersions":
-            from recopt.dispersions import read_dispersions
+            from recopt.montecarlo.dispersions import read_dispersions
 
             values[("dispersions", None)] = read_dispersions(content, source)
             continue

@@ -84,8 +84,8 @@ def load_dispersions_file(path):
     """The ``[dispersions]`` table of a TOML file, validated."""
     import tomllib
 
-    from recopt.dispersions import read_dispersions
     from recopt.errors import ProblemError
+    from recopt.montecarlo.dispersions import read_dispersions
 
     try:
         with open(path, "rb") as fh:

@@ -1,7 +1,7 @@
 """Monte Carlo robustness of a staged design, and designs robust by construction.
 
 The hardware of a design (its drag areas and cutter delays) is flown many times with
-the dispersions of ``[dispersions]`` (:mod:`recopt.dispersions`): each sample's opening
+the dispersions of ``[dispersions]`` (:mod:`recopt.montecarlo.dispersions`): each sample's opening
 loads, final q, altitude loss and time are recorded, summarized (percentiles, the
 probability of exceeding DLL with its Wilson interval) and streamed to a table.
 """

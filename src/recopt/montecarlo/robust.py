@@ -175,7 +175,7 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
         ``success`` needs a converged fixed point, a successful optimization and a check
         whose exceedance of every limit is at most 1 - P within its Wilson interval.
     """
-    from recopt.dispersions import Dispersions
+    from recopt.montecarlo.dispersions import Dispersions
     from recopt.optimizer import optimize
     from recopt.procedure import evaluate
 

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from recopt.dispersions import FAILURE_KEYS, Dispersions
 from recopt.errors import ProblemError
 from recopt.montecarlo import flight as _flight
+from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import Accumulator, wilson_interval
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from recopt.dispersions import DISPERSION_KEYS, FAILURE_KEYS
 from recopt.errors import ProblemError
+from recopt.montecarlo.dispersions import DISPERSION_KEYS, FAILURE_KEYS
 
 __all__ = ["draw", "INPUT_KEYS", "check_dispersions", "absolute_widths"]
 
@@ -107,7 +107,7 @@ def draw(nominal, dispersions, seed: int, chunk: int, count: int, forced=None) -
     Parameters
     ----------
     nominal : recopt.montecarlo.flight.Nominal
-    dispersions : recopt.dispersions.Dispersions or None
+    dispersions : recopt.montecarlo.dispersions.Dispersions or None
     seed : int
         The run's seed.
     chunk : int
