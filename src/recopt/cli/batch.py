@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 
@@ -14,6 +13,17 @@ from recopt.cli.main import (
     emit,
     load_from_args,
     write_atomic,
+)
+from recopt.cli.options import (
+    add_atmosphere,
+    add_chunk_size,
+    add_dive_angle,
+    add_max_stages,
+    add_model,
+    add_no_progress,
+    add_progress,
+    add_scheduler,
+    add_workers,
 )
 from recopt.optimizer import FREE_VARIABLES as _FREE  # imports no casadi
 from recopt.optimizer import OBJECTIVES
@@ -66,14 +76,9 @@ def add_parser(subparsers) -> None:
                         "its folder must exist")
     p.add_argument("--parquet", metavar="FILE.parquet", default=None,
                    help="Parquet table to write")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="local worker processes (default: the number of cores; 0: run in "
-                        "this process)")
-    p.add_argument("--chunk-size", type=int, default=None, metavar="K",
-                   help="cases per chunk, one part file each (default 500)")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="run on a Dask distributed scheduler, e.g. tcp://10.0.0.5:8786 "
-                        "(needs dask[distributed])")
+    add_workers(p)
+    add_chunk_size(p, "cases", "500; one part file each")
+    add_scheduler(p)
     p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
                    help="with --scheduler: longest wait for the scheduler to answer "
                         "(default 10 s); one that does not is bad input (exit 2)")
@@ -85,7 +90,7 @@ def add_parser(subparsers) -> None:
                         "deployment.dynamic_pressure (and optionally deployment.weight): plot "
                         "the largest feasible q0 of the grid against altitude, one curve per "
                         "weight (the envelope read off the table)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_no_progress(p)
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run_batch)
 
@@ -117,22 +122,15 @@ def add_parser(subparsers) -> None:
     e.add_argument("--free", nargs="+", metavar="VAR", default=["alpha"],
                    help="free variables of the optimal design besides q0: alpha, drag_area, "
                         "comma- or space-separated (default alpha)")
-    e.add_argument("--max-stages", type=int, default=None, metavar="N",
-                   help="largest N tried (default max_operating_stages, else 10)")
-    e.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar on stderr (default: when stderr is a terminal)")
-    e.add_argument("--model", choices=("closed-form", "trajectory"), default="closed-form",
-                   help="trajectory: add the largest q0 on the simulated flight (recopt "
-                        "optimize --model trajectory --objective q0, the optimal N) to the "
-                        "closed-form curves (default closed-form)")
-    e.add_argument("--dive-angle", type=float, default=90.0, metavar="DEG",
-                   help="--model trajectory: initial flight-path angle below the horizontal "
-                        "[deg], in (0, 90] (default 90)")
-    e.add_argument("--atmosphere", choices=("standard", "constant"), default="standard",
-                   help="--model trajectory: density along the flight (default standard; "
-                        "constant: each point's design density)")
+    add_max_stages(e, what="the largest N tried")
+    add_progress(e)
+    add_model(e, help="trajectory: add the largest q0 on the simulated flight (recopt "
+                      "optimize --model trajectory --objective q0, the optimal N) to the "
+                      "closed-form curves (default closed-form)")
+    add_dive_angle(e, only="--model trajectory")
+    add_atmosphere(e, default="standard", only="--model trajectory")
     e.add_argument("--hardware", choices=("optimized", "fixed"), default="optimized",
-                   help="--model trajectory: re-optimize drag areas and cutter times at each "
+                   help="with --model trajectory: re-optimize drag areas and cutter times at each "
                         "point (default), or fly one set across the grid ([design] "
                         "drag_areas and cutter_times, else the file's own trajectory "
                         "optimum): the largest q0 that hardware survives at each point")

@@ -17,6 +17,7 @@ import json
 import os
 import sys
 
+from recopt.cli.options import add_max_stages, add_overrides, add_units
 from recopt.errors import EXIT_BAD_INPUT, EXIT_INTERNAL, RecoptError
 from recopt.labels import shorten
 from recopt.output.files import write_atomic  # noqa: F401 - re-exported for the subcommands
@@ -41,25 +42,16 @@ class Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {shorten(message, 300)} "
                                   f"(see {self.prog} --help)\n")
 
-UNITS_HELP = (
-    "units of the output: 'report' (lbf, ft, s, psf, ft^2, slug/ft^3; the default) or "
-    "'si' (N, m, s, Pa, m^2, kg/m^3)"
-)
-
 
 def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments every problem-based subcommand shares."""
     parser.add_argument("problem", metavar="PROBLEM.toml",
                         help="problem file (TOML): [deployment], [final], [limits], "
                              "[parachute], [atmosphere], [design]; see README")
-    parser.add_argument("--set", dest="overrides", metavar="TABLE.KEY=VALUE", action="append",
-                        default=[],
-                        help="change one key of the problem file before it is read, e.g. "
-                             "--set design.alpha=0.8 or --set deployment.weight='2 tf'; "
-                             "repeatable; VALUE is read as TOML (bare words as strings)")
+    add_overrides(parser)
     parser.add_argument("--json", action="store_true",
                         help="print one JSON object (report units unless --units si)")
-    parser.add_argument("--units", choices=("report", "si"), default="report", help=UNITS_HELP)
+    add_units(parser)
 
 
 def load_from_args(args):
@@ -117,9 +109,7 @@ def add_parser(subparsers) -> None:
                         "[lbf] from the [inflation] model (or its defaults) against the "
                         "deployment speed [ft/s], the design's cutter delays kept, DLL and the "
                         "design's deployment speed marked (.png, .pdf or .svg)")
-    p.add_argument("--max-stages", type=int, default=None, metavar="N",
-                   help="with --stages all: the largest N in the table (default: "
-                        "max_operating_stages, or 10)")
+    add_max_stages(p, only="--stages all", what="the largest N in the table")
     p.set_defaults(func=run)
 
 

@@ -15,6 +15,18 @@ __all__ = ["add_parser", "run", "render", "load_dispersions_file"]
 def add_parser(subparsers) -> None:
     """Register ``montecarlo``."""
     from recopt.cli.main import add_problem_arguments
+    from recopt.cli.options import (
+        add_atmosphere,
+        add_chunk_size,
+        add_dispersions,
+        add_dive_angle,
+        add_model,
+        add_no_progress,
+        add_optimal_design,
+        add_scheduler,
+        add_seed,
+        add_workers,
+    )
 
     p = subparsers.add_parser(
         "montecarlo",
@@ -40,43 +52,27 @@ def add_parser(subparsers) -> None:
                         "'optimal': the optimizer's design (with --objective/--free; the "
                         "trajectory optimum with --model trajectory); "
                         "'hardware': the file's [design] drag_areas and cutter_times")
-    p.add_argument("--objective", default=None,
-                   help="with --design optimal: the objective of recopt optimize")
-    p.add_argument("--free", default=None, metavar="VARS",
-                   help="with --design optimal: free variables of recopt optimize")
-    p.add_argument("--model", choices=("closed-form", "trajectory"), default="closed-form",
-                   help="'closed-form': vertical, constant density, step drag, exact per stage "
-                        "(Eqs. 43-45; default); 'trajectory': the vectorized point-mass "
-                        "simulator (dive angle, standard atmosphere)")
+    add_optimal_design(p)
+    add_model(p, help="'closed-form': vertical, constant density, step drag, exact per stage "
+                      "(Eqs. 43-45; default); 'trajectory': the vectorized point-mass "
+                      "simulator (dive angle, standard atmosphere)")
     p.add_argument("--samples", type=int, default=10_000, metavar="N",
                    help="number of dispersed flights (default 10,000)")
-    p.add_argument("--seed", type=int, default=0, metavar="S",
-                   help="seed of the random streams (default 0); printed, so a run can be "
-                        "repeated exactly")
-    p.add_argument("--dive-angle", type=float, default=90.0, metavar="DEG",
-                   help="initial flight-path angle below the horizontal, in (0, 90] [deg] "
-                        "(--model trajectory; default 90)")
-    p.add_argument("--atmosphere", choices=("constant", "standard"), default="constant",
-                   help="density: the problem's constant rho, or the 1976 standard "
-                        "atmosphere (--model trajectory)")
-    p.add_argument("--dispersions", default=None, metavar="FILE.toml",
-                   help="a TOML file whose [dispersions] table replaces the problem's")
+    add_seed(p)
+    add_dive_angle(p, only="--model trajectory")
+    add_atmosphere(p, only="--model trajectory")
+    add_dispersions(p)
     p.add_argument("--out", default=None, metavar="FILE.parquet|FILE.csv",
                    help="the sample table: every input and output of every sample, streamed "
                         "chunk by chunk (written atomically)")
     p.add_argument("--plot", default=None, metavar="FILE.png",
                    help="load histograms per stage with DLL marked, and the q(t) / altitude(t) "
                         "band (5-95 %%) with the nominal flight (closed-form model)")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="local worker processes (default: the number of cores; 0: in this "
-                        "process)")
-    p.add_argument("--chunk-size", type=int, default=None, metavar="N",
-                   help="samples per chunk (default 100,000 closed form, 2,000 trajectory); "
-                        "with the seed it fixes the table")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run the chunks on a Dask distributed scheduler, e.g. "
-                        "tcp://host:8786")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_workers(p)
+    add_chunk_size(p, "samples", "100,000 closed form, 2,000 trajectory; with the seed it "
+                                 "fixes the table")
+    add_scheduler(p)
+    add_no_progress(p)
     p.set_defaults(func=run)
 
 
@@ -272,6 +268,8 @@ def render(problem, r) -> str:
 
 def add_robust_arguments(p) -> None:
     """``--robust P`` and its Monte Carlo options, for ``recopt optimize``."""
+    from recopt.cli.options import add_dispersions, add_seed
+
     p.add_argument("--robust", type=float, default=None, metavar="P",
                    help="the best design whose opening loads stay below DLL (and altitude "
                         "and time within their limits) with probability >= P under the "
@@ -280,14 +278,10 @@ def add_robust_arguments(p) -> None:
                         "problems/dispersions/generic.toml; limits backed off "
                         "by margins from the Monte Carlo, iterated to a fixed point "
                         "(closed-form model)")
-    p.add_argument("--dispersions", default=None, metavar="FILE.toml",
-                   help="with --robust: a TOML file whose [dispersions] table replaces the "
-                        "problem's")
+    add_dispersions(p, only="--robust")
     p.add_argument("--robust-samples", type=int, default=20_000, metavar="N",
                    help="with --robust: Monte Carlo samples per iteration (default 20,000)")
-    p.add_argument("--seed", type=int, default=0, metavar="S",
-                   help="with --robust: seed of the Monte Carlo (default 0; the check uses a "
-                        "fresh one)")
+    add_seed(p, only="--robust", note="; the check uses a fresh one")
 
 
 def run_robust(args, problem, optimize_kwargs) -> int:

@@ -6,11 +6,11 @@ a problem is solved), so ``recopt --help`` stays quick.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 
 from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, emit, load_from_args
+from recopt.cli.options import add_max_stages, add_progress
 from recopt.optimizer import DEFAULT_TIME_LIMIT, OBJECTIVE_KINDS, OBJECTIVES  # no casadi
 from recopt.output import defaults_to_dict, render_defaults
 from recopt.units import Message, Quantity, convert, text
@@ -56,9 +56,7 @@ def add_parser(subparsers) -> None:
                         "q_F up to max_operating_stages (or 10), with the ideal N -> infinity "
                         "row (default: [design] operating_stages, else max_operating_stages "
                         "for q0, else the fewest)")
-    p.add_argument("--max-stages", type=int, default=None, metavar="N",
-                   help="with --stages auto: the largest N (default max_operating_stages, "
-                        "else 10)")
+    add_max_stages(p, only="--stages auto")
     p.add_argument("--weights", default=None, metavar="WT,WZ",
                    help="weights of --objective weighted (default 1,1)")
     p.add_argument("--final-canopy", choices=("auto", "yes", "no"), default="auto",
@@ -80,9 +78,7 @@ def add_parser(subparsers) -> None:
                         "convex coordinates where the problem is convex), full (every "
                         "method that applies, the convex program and the DP as "
                         "independent checks), none (certified is then null)")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="with --stages auto: progress bar over N on stderr (default: when "
-                        "stderr is a terminal)")
+    add_progress(p, what="progress bar over N", only="--stages auto")
     p.add_argument("--no-check", action="store_true",
                    help="the same as --check none")
     from recopt.cli.trajopt import add_arguments

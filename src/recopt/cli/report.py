@@ -6,13 +6,13 @@ optimizer) load when a report is built.
 
 from __future__ import annotations
 
-import argparse
 import os
 import shlex
 import sys
 from pathlib import Path
 
-from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, UNITS_HELP, emit
+from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, emit
+from recopt.cli.options import add_dispersions, add_overrides, add_progress, add_seed, add_units
 from recopt.optimizer import OBJECTIVES  # imports no casadi
 
 __all__ = ["add_parser", "run"]
@@ -55,16 +55,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("--montecarlo", metavar="N", type=int, default=None,
                    help="Monte Carlo samples of the design's hardware (closed-form model) for "
                         "the percentile table and the chances of exceeding each limit")
-    p.add_argument("--dispersions", metavar="FILE.toml", default=None,
-                   help="with --montecarlo: a TOML file whose [dispersions] table replaces "
-                        "the problem's (a generic one: problems/dispersions/generic.toml)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the random parts")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="a bar of the report's steps on stderr (default: when stderr is a "
-                        "terminal)")
-    p.add_argument("--units", choices=("report", "si"), default="report", help=UNITS_HELP)
-    p.add_argument("--set", dest="overrides", metavar="TABLE.KEY=VALUE", action="append",
-                   default=[], help="change one key of the problem file (as recopt design)")
+    add_dispersions(p, only="--montecarlo")
+    add_seed(p, default=None)
+    add_progress(p, what="a bar of the report's steps")
+    add_units(p)
+    add_overrides(p, help="change one key of the problem file (as recopt design)")
     p.set_defaults(func=run)
 
 

@@ -22,6 +22,7 @@ _DESIGNS = ("baseline", "optimal")
 def add_parser(subparsers) -> None:
     """Register ``simulate``."""
     from recopt.cli.main import add_problem_arguments
+    from recopt.cli.options import add_atmosphere, add_dive_angle, add_fill, add_optimal_design
 
     p = subparsers.add_parser(
         "simulate",
@@ -47,29 +48,16 @@ def add_parser(subparsers) -> None:
                    help="'baseline': the design `recopt design` prints (default); 'optimal': "
                         "the one `recopt optimize` returns (with --objective/--free); or a "
                         "JSON file written by `recopt design --json` for this problem")
-    p.add_argument("--objective", default=None,
-                   help="with --design optimal: the objective of recopt optimize (altitude, "
-                        "time, cutter_time, q0, weighted)")
-    p.add_argument("--free", default=None, metavar="VARS",
-                   help="with --design optimal: comma-separated free variables of recopt "
-                        "optimize (alpha, drag_area, q0)")
-    p.add_argument("--dive-angle", type=float, default=90.0, metavar="DEG",
-                   help="initial flight-path angle theta_0 below the horizontal, in (0, 90] "
-                        "[deg]; 90 = vertical, the report's case (default)")
+    add_optimal_design(p)
+    add_dive_angle(p)
     p.add_argument("--compare-dive-angles", default=None, metavar="DEG,DEG,...",
                    help="simulate at each of these dive angles and print them side by side, "
                         "e.g. 90,25")
-    p.add_argument("--atmosphere", choices=("constant", "standard"), default="constant",
-                   help="density: 'constant' (the problem's rho, the report's) or 'standard' "
-                        "(1976 U.S. Standard Atmosphere at the current altitude)")
+    add_atmosphere(p)
     p.add_argument("--compare-atmospheres", action="store_true",
                    help="simulate with constant and with standard density and print both with "
                         "their differences")
-    p.add_argument("--fill-constant", type=float, default=None, metavar="N",
-                   help="fill constant n of the filling time t_f = n D / V (D from the stage's "
-                        "drag area and C_D = 0.544); default: step increases (the report's)")
-    p.add_argument("--fill-exponent", type=float, default=1.0, metavar="J",
-                   help="drag area grows along (t/t_f)^J during filling (default 1)")
+    add_fill(p)
     p.add_argument("--fill-diameter", choices=("stage", "nominal"), default="stage",
                    help="D of t_f = n D / V: 'stage' (diameter of a canopy of the stage's own "
                         "drag area, default) or 'nominal' (full-open diameter of its parachute)")

@@ -9,28 +9,22 @@ from __future__ import annotations
 import json
 
 from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, emit
+from recopt.cli.options import add_atmosphere, add_dive_angle, add_fill, add_model
 
 __all__ = ["add_arguments", "run_trajectory", "render_trajectory"]
 
 
 def add_arguments(p) -> None:
     """The trajectory model's options of ``recopt optimize``."""
-    p.add_argument("--model", choices=("closed-form", "trajectory"), default="closed-form",
-                   help="closed-form: the report's vertical, constant-density, step-drag "
-                        "model (the default); trajectory: the simulated planar flight "
-                        "(dive angle, atmosphere), hardware (drag areas, cutter delays, q0) "
-                        "as the decisions, every design re-flown by the LSODA simulator")
-    p.add_argument("--dive-angle", type=float, default=90.0, metavar="DEG",
-                   help="--model trajectory: initial flight-path angle below the horizontal "
-                        "[deg], in (0, 90] (default 90, vertical)")
-    p.add_argument("--atmosphere", choices=("constant", "standard"), default="constant",
-                   help="--model trajectory: density along the flight: the problem's "
-                        "constant density (default) or the 1976 standard atmosphere")
-    p.add_argument("--fill-constant", type=float, default=None, metavar="N",
-                   help="--model trajectory: fill constant n of t_f = n D / V (only the step "
-                        "model is optimized: given, it is refused with the reason)")
-    p.add_argument("--fill-exponent", type=float, default=1.0, metavar="J",
-                   help="--model trajectory: exponent j of (t/t_f)^j (default 1)")
+    add_model(p, help="closed-form: the report's vertical, constant-density, step-drag "
+                      "model (the default); trajectory: the simulated planar flight "
+                      "(dive angle, atmosphere), hardware (drag areas, cutter delays, q0) "
+                      "as the decisions, every design re-flown by the LSODA simulator")
+    only = "--model trajectory"
+    add_dive_angle(p, only=only)
+    add_atmosphere(p, only=only)
+    add_fill(p, only=only, note="; only the step model is optimized: given, it is refused "
+                                "with the reason")
 
 
 def run_trajectory(args, problem) -> int:
