@@ -189,15 +189,15 @@ def test_trajectory_envelope_beside_closed_form(tmp_path):
 def test_a_refused_reflight_is_never_a_success(monkeypatch, capsys):
     # the verification is the simulator's: when it refuses to fly the hardware, the answer
     # is infeasible with the reason, and the output stays finite
-    import recopt.trajopt as trajopt
     from recopt.cli.trajopt import render_trajectory
+    from recopt.trajopt import verification
     from recopt.errors import ProblemError
 
     def refuse(design, problem, settings):
         raise ProblemError("design", "hardware", "cannot be flown: a test refusal")
 
     p = load_problem(problem_path("crew_escape.toml"))
-    monkeypatch.setattr(trajopt, "_simulate", refuse)
+    monkeypatch.setattr(verification, "fly", refuse)
     r = optimize_trajectory(p, "time", check=False)
     assert not r.success and r.status == "infeasible"
     assert "refused" in r.message and "a test refusal" in r.message

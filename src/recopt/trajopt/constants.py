@@ -1,0 +1,31 @@
+"""Objectives, tolerances and solver limits of the trajectory optimizer."""
+
+__all__ = [
+    "OBJECTIVES",
+    "FREE_VARIABLES",
+    "REFLIGHT_RTOL",
+    "FEASIBILITY_RTOL",
+    "INTERVALS",
+    "SUBSTEPS",
+    "MAX_ITER",
+    "MAX_WALL_TIME",
+    "MIN_DURATION",
+    "MIN_AREA",
+]
+
+#: objective name -> description (units of ``TrajectoryResult.value``)
+OBJECTIVES = {
+    "q0": "deployment dynamic pressure q0 [psf] (maximized)",
+    "altitude": "altitude loss to q_F [ft] (minimized)",
+    "time": "time from deployment to q_F [s] (minimized)",
+    "cutter_time": "longest reefing cutter delay [s] (minimized)",
+}
+FREE_VARIABLES = ("drag_area", "cutter_time", "q0")
+REFLIGHT_RTOL = 1e-6  #: largest relative difference between optimizer and re-flight
+FEASIBILITY_RTOL = 1e-6  #: largest relative constraint violation of the re-flight
+INTERVALS = 8  #: shooting intervals per reefed stage (twice as many in the longer last stage)
+SUBSTEPS = 6  #: RK4 steps per shooting interval
+MAX_ITER = 200  #: IPOPT iteration limit
+MAX_WALL_TIME = 30.0  #: IPOPT wall-time limit [s]
+MIN_DURATION = 1e-3  #: shortest stage [s]
+MIN_AREA = 1e-3  #: smallest drag area [ft^2]

@@ -1,0 +1,251 @@
+"""The multiple-shooting NLP of one problem structure, and the solver cache.
+
+Each operating stage is a phase of free duration (time scaled to [0, 1] per phase), cut
+into ``INTERVALS`` shooting intervals (twice as many in the last stage, the longest),
+each integrated by ``SUBSTEPS`` classical RK4 steps of :func:`recopt.core.dynamics.rates`;
+the last stage ends where q reaches q_F. States: altitude loss z, speed V and (off the
+vertical) the flight-path angle gamma, scaled. One solver is built per
+:class:`Structure` and cached; the problem data are its parameters.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass
+
+from recopt.core import dynamics
+from recopt.trajopt.constants import (
+    INTERVALS,
+    MAX_ITER,
+    MAX_WALL_TIME,
+    MIN_AREA,
+    MIN_DURATION,
+    SUBSTEPS,
+)
+
+__all__ = ["Structure", "param_index", "build", "solver_for", "clear_cache"]
+
+_CACHE: dict = {}
+
+
+def clear_cache() -> None:
+    """Forget every cached solver."""
+    _CACHE.clear()
+
+
+@dataclass(frozen=True)
+class Structure:
+    n: int
+    objective: str
+    vertical: bool
+    atmosphere: str
+    free_area: tuple  # per stage: is its drag area a decision variable
+    free_time: bool  # reefed stage durations free
+    free_q0: bool
+    chutes: tuple  # stages per parachute stage
+    cutter: bool
+    tmax: bool
+    zmax: bool
+    dar: bool
+    intervals: int = INTERVALS
+    substeps: int = SUBSTEPS
+
+    @property
+    def states(self) -> int:
+        return 2 if self.vertical else 3
+
+    def phase_intervals(self, n: int) -> int:
+        return 2 * self.intervals if n == self.n - 1 else self.intervals
+
+    def chute_ranges(self):
+        out, a = [], 0
+        for k in self.chutes:
+            out.append((a, a + k))
+            a += k
+        return out
+
+
+_P_NAMES = ("W", "g", "P", "DLL", "rho", "alt0", "theta", "qF", "Tc", "Tmax", "Zmax", "DAR",
+            "q0", "z_ref", "v_ref", "t_ref", "a_ref", "q_ref")
+
+
+def param_index(n):
+    idx = {name: i for i, name in enumerate(_P_NAMES)}
+    base = len(_P_NAMES)
+    idx["XS"] = list(range(base, base + n))
+    idx["A"] = list(range(base + n, base + 2 * n))  # fixed drag areas
+    idx["T"] = list(range(base + 2 * n, base + 3 * n))  # fixed stage durations
+    return idx, base + 3 * n
+
+
+def build(s: Structure):
+    """The NLP of one structure: (solver, layout); data enter through the parameters."""
+    import casadi as ca
+
+    idx, n_p = param_index(s.n)
+    p_s = ca.SX.sym("p", n_p)
+    p = p_s
+
+    def par(name):
+        return p[idx[name]]
+
+    W, g, P, DLL = par("W"), par("g"), par("P"), par("DLL")
+    alt0, z_ref, v_ref, t_ref = par("alt0"), par("z_ref"), par("v_ref"), par("t_ref")
+    a_ref, q_ref = par("a_ref"), par("q_ref")
+
+    def rho_at(h):
+        return dynamics.density(h, s.atmosphere, par("rho"))
+
+    # one RK4 shooting interval of the scaled state, an SX Function called from the MX
+    # graph of the NLP: its derivatives are generated once, not per interval, which makes
+    # the standard atmosphere's solver about 10x quicker to build
+    xs = ca.SX.sym("x", s.states)
+    area_s = ca.SX.sym("area")
+    dt_s = ca.SX.sym("dt")
+
+    def f(x):
+        h = alt0 - x[0] * z_ref
+        v = x[1] * v_ref
+        gam = par("theta") if s.vertical else x[2]
+        rate = dynamics.rates(h, v, gam, area_s + P, rho_at(h), W, g, vertical=s.vertical)
+        out = [-rate[1] / z_ref, rate[2] / v_ref]
+        if not s.vertical:
+            out.append(rate[3])
+        return ca.vertcat(*out)
+
+    x = xs
+    h_step = dt_s / s.substeps
+    for _ in range(s.substeps):
+        k1 = f(x)
+        k2 = f(x + 0.5 * h_step * k1)
+        k3 = f(x + 0.5 * h_step * k2)
+        k4 = f(x + h_step * k3)
+        x = x + h_step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    step = ca.Function("step", [xs, area_s, dt_s, p_s], [x])
+    p = ca.MX.sym("p", n_p)
+    W, g, P, DLL = par("W"), par("g"), par("P"), par("DLL")
+    alt0, z_ref, v_ref, t_ref = par("alt0"), par("z_ref"), par("v_ref"), par("t_ref")
+    a_ref, q_ref = par("a_ref"), par("q_ref")
+
+    def q_of(state):
+        h = alt0 - state[0] * z_ref
+        return dynamics.dynamic_pressure(rho_at(h), state[1] * v_ref)
+
+    w, lbw, ubw, names = [], [], [], []
+    gs, lbg, ubg, gnames = [], [], [], []
+
+    def var(name, size, lo, hi):
+        v = ca.MX.sym(name, size)
+        w.append(v)
+        lbw.extend([lo] * size)
+        ubw.extend([hi] * size)
+        names.append((name, size))
+        return v
+
+    def con(expr, lo, hi, name):
+        gs.append(expr)
+        size = expr.numel()
+        lbg.extend([lo] * size)
+        ubg.extend([hi] * size)
+        gnames.extend([name] * size)
+
+    inf = ca.inf
+    if s.free_q0:
+        y = var("q0", 1, 1e-3, inf)
+        q0 = y * q_ref
+    else:
+        q0 = par("q0")
+    h0 = alt0
+    v0 = dynamics.sqrt(2.0 * q0 / rho_at(h0)) / v_ref
+    x_prev = [0.0 * v0, v0] + ([] if s.vertical else [par("theta")])
+    x_prev = ca.vertcat(*x_prev)
+    areas, durations, starts, ends = [], [], [], []
+    for n in range(s.n):
+        last = n == s.n - 1
+        if s.free_area[n]:
+            a = var(f"A{n}", 1, MIN_AREA, inf) * a_ref
+        else:
+            a = par("A")[n]
+        if last or s.free_time:
+            dur = var(f"T{n}", 1, MIN_DURATION, inf) * t_ref
+        else:
+            dur = par("T")[n]
+        areas.append(a)
+        durations.append(dur)
+        starts.append(x_prev)
+        for k in range(s.phase_intervals(n)):
+            lo = [-inf, 1e-6] + ([] if s.vertical else [-inf])
+            xk = var(f"X{n}_{k}", s.states, -inf, inf)
+            for i, bound in enumerate(lo):
+                lbw[len(lbw) - s.states + i] = bound
+            con(xk - step(x_prev, a, dur / s.phase_intervals(n), p), 0.0, 0.0,
+                f"shoot{n}_{k}")
+            x_prev = xk
+        ends.append(x_prev)
+        # opening load, step drag: X_S q (C_D S) + q (C_D S)_M/S at the opening instant
+        q_open = q_of(starts[n])
+        con(q_open * (par("XS")[n] * a + P) / DLL - 1.0, -inf, 0.0, f"load{n + 1}")
+    con(q_of(ends[-1]) / par("qF") - 1.0, 0.0, 0.0, "final_q")
+    if s.free_q0:  # deployment above q_F (else q0 = q_F "arrives" at once, in no time)
+        con(q0 / par("qF") - 1.0, 1e-6, inf, "q0_above_qF")
+
+    t_end = []
+    acc = 0.0
+    for d in durations:
+        acc = acc + d
+        t_end.append(acc)
+    delays = []
+    for (a_, b_) in s.chute_ranges():
+        t_chute = 0.0 if a_ == 0 else t_end[a_ - 1]
+        if b_ - a_ > 1:
+            delays.append(t_end[b_ - 2] - t_chute)
+    total_time = t_end[-1]
+    loss = ends[-1][0] * z_ref
+    for (a_, b_) in s.chute_ranges():
+        for k in range(a_, b_ - 1):
+            con((areas[k + 1] - areas[k]) / a_ref, 0.0, inf, f"grow{k + 1}")
+        if s.dar and b_ - a_ > 1:
+            con((areas[a_] - par("DAR") * areas[b_ - 1]) / a_ref, 0.0, inf, f"dar{a_ + 1}")
+    if s.cutter and s.objective != "cutter_time":
+        for i, d in enumerate(delays):
+            con(d / par("Tc") - 1.0, -inf, 0.0, f"cutter{i + 1}")
+    if s.tmax and s.objective != "time":
+        con(total_time / par("Tmax") - 1.0, -inf, 0.0, "time")
+    if s.zmax and s.objective != "altitude":
+        con(loss / par("Zmax") - 1.0, -inf, 0.0, "altitude")
+
+    if s.objective == "q0":
+        obj = -q0 / q_ref
+    elif s.objective == "altitude":
+        obj = loss / z_ref
+    elif s.objective == "time":
+        obj = total_time / t_ref
+    else:  # cutter_time: epigraph of the longest delay
+        e = var("cutter_epigraph", 1, 0.0, inf) * t_ref
+        for i, d in enumerate(delays):
+            con((d - e) / t_ref, -inf, 0.0, f"cutter_epi{i + 1}")
+        obj = e / t_ref
+
+    nlp = {"x": ca.vertcat(*w), "p": p, "f": obj, "g": ca.vertcat(*gs)}
+    opts = {"print_time": False,
+            "ipopt": {"print_level": 0, "sb": "yes", "max_iter": MAX_ITER,
+                      "max_wall_time": MAX_WALL_TIME, "tol": 1e-10,
+                      "constr_viol_tol": 1e-10,
+                      "acceptable_iter": 0}}
+    solver = ca.nlpsol("trajopt", "ipopt", nlp, opts)
+    report = ca.Function("report", [ca.vertcat(*w), p],
+                         [q0, ca.vertcat(*areas), ca.vertcat(*durations),
+                          ca.horzcat(*starts), ca.horzcat(*ends)])
+    shoot = ca.Function("shoot", [ca.vertcat(*w), p], [ca.vertcat(*gs)])
+    layout = {"names": names, "lbw": lbw, "ubw": ubw, "lbg": lbg, "ubg": ubg,
+              "gnames": gnames, "idx": idx, "n_p": n_p}
+    return solver, report, shoot, step, layout
+
+
+def solver_for(s: Structure):
+    if s not in _CACHE:
+        t0 = _time.perf_counter()
+        built = build(s)
+        _CACHE[s] = (built, _time.perf_counter() - t0)
+        return built, _CACHE[s][1]
+    return _CACHE[s][0], 0.0

@@ -1,0 +1,333 @@
+"""``optimize_trajectory``: the closed-form start, the solve, the verdict, the multi-start."""
+
+from __future__ import annotations
+
+import math
+import time as _time
+import warnings
+
+from recopt.core import dynamics
+from recopt.problem import Problem, ProblemError
+from recopt.trajopt import verification
+from recopt.trajopt.constants import FREE_VARIABLES, MIN_DURATION, OBJECTIVES, REFLIGHT_RTOL
+from recopt.trajopt.formulation import Structure, solver_for
+from recopt.trajopt.result import TrajectoryResult
+
+__all__ = ["optimize_trajectory"]
+
+
+def _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant):
+    if objective not in OBJECTIVES:
+        raise ProblemError("--objective", objective, f"one of {', '.join(OBJECTIVES)}")
+    if isinstance(free, str):
+        free = tuple(x.strip() for x in free.split(",") if x.strip())
+    free = tuple(free) if free is not None else ("drag_area", "cutter_time")
+    for v in free:
+        if v not in FREE_VARIABLES:
+            raise ProblemError("--free", ",".join(free),
+                               f"a comma-separated list of {', '.join(FREE_VARIABLES)}")
+    if objective == "q0" and "q0" not in free:
+        free = free + ("q0",)
+    try:
+        theta = float(dive_angle)
+    except (TypeError, ValueError):
+        raise ProblemError("--dive-angle", dive_angle, "a number of degrees") from None
+    if not (math.isfinite(theta) and 0.0 < theta <= 90.0):
+        raise ProblemError("--dive-angle", dive_angle,
+                           "the dive angle below the horizontal in (0, 90] deg (90 = vertical)")
+    if atmosphere not in dynamics.ATMOSPHERES:
+        raise ProblemError("--atmosphere", atmosphere, f"one of {', '.join(dynamics.ATMOSPHERES)}")
+    if fill_constant not in (None, 0, 0.0):
+        raise ProblemError("--fill-constant", fill_constant,
+                           "the trajectory optimizer models step increases of drag area "
+                           "only (the opening load X_S q (C_D S)); omit --fill-constant, "
+                           "or fly the optimum with `recopt simulate --fill-constant`")
+    return free, theta
+
+
+def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stages=None, *,
+                        dive_angle=90.0, atmosphere="constant", fill_constant=None,
+                        fill_exponent=1.0, final_canopy=None, stages_per_parachute=None,
+                        check=True, start=None) -> TrajectoryResult:
+    """Optimal reefing hardware (drag areas, cutter delays, q0) on the simulated trajectory.
+
+    Parameters
+    ----------
+    problem : Problem
+    objective : {"q0", "altitude", "time", "cutter_time"}
+        Maximize the deployment q0 [psf], or minimize the altitude loss to q_F [ft], the
+        time to q_F [s] or the longest reefing cutter delay [s].
+    free : sequence of str or str, optional
+        Decision variables among ``"drag_area"`` (each stage's drag area; an existing
+        final canopy stays fixed), ``"cutter_time"`` (each reefed stage's cutter delay)
+        and ``"q0"`` (always for objective q0). Default drag_area and cutter_time.
+        Hardware that is not free is the problem's ``[design] drag_areas`` /
+        ``cutter_times`` when given, else the closed-form optimum's.
+    stages : int, optional
+        Operating stages N (default as :func:`recopt.optimizer.optimize`).
+    dive_angle : float
+        Initial flight-path angle below the horizontal, (0, 90]. [deg]
+    atmosphere : {"constant", "standard"}
+        Density model along the flight (``problem.density``, or the 1976 standard
+        atmosphere).
+    fill_constant, fill_exponent : float, optional
+        Filling model; only the step model (None) is optimized.
+    final_canopy : bool, optional
+        Keep the existing ``final_drag_area`` as the last stage (default: when given).
+    stages_per_parachute : sequence of int, optional
+        Assignment of operating stages to parachute stages (default the closed-form
+        optimum's).
+    check : bool
+        Multi-start from other hardware (evidence, reported in ``check``).
+    start : dict, optional
+        Initial hardware {"q0", "drag_areas", "cutter_times"} instead of the
+        closed-form optimum (used by the multi-start).
+
+    Returns
+    -------
+    TrajectoryResult
+    """
+    from recopt.optimizer import optimize as closed_form_optimize
+
+    if problem.computed_shock_factor:
+        raise ProblemError("[parachute] shock_factor", "computed",
+                           "the trajectory optimizer sizes on a given X_S only so far; give "
+                           "X_S, or use the closed-form optimizer (recopt optimize without "
+                           "--model trajectory), which sizes on the computed loads")
+    free, theta = _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant)
+    p = problem
+    cf_free = ("alpha", "drag_area") + (("q0",) if "q0" in free else ())
+    cf_objective = objective
+    cf = closed_form_optimize(p, cf_objective, free=cf_free, stages=stages,
+                              final_canopy=final_canopy,
+                              stages_per_parachute=stages_per_parachute, check=False,
+                              diagnose=False)
+    d0 = cf.design
+    n = d0.operating_stages
+    spp = tuple(_counts(d0.parachute))
+    canopy = (p.final_drag_area is not None) if final_canopy is None else bool(final_canopy)
+    hardware = _given_hardware(p, n)
+    guess = start or {"q0": float(d0.q0), "drag_areas": [float(a) for a in d0.stages.drag_area],
+                      "cutter_times": [float(t) for t in d0.stages.t[:-1]]}
+    fixed_areas = hardware["drag_areas"] or guess["drag_areas"]
+    fixed_times = hardware["cutter_times"] or guess["cutter_times"]
+    free_area = tuple(("drag_area" in free) and not (canopy and k == n - 1) for k in range(n))
+    if canopy:
+        fixed_areas = list(fixed_areas[:-1]) + [float(p.final_drag_area)]
+    if start is None:
+        guess = dict(guess)
+        guess["drag_areas"] = [a if free_area[k] else fixed_areas[k]
+                               for k, a in enumerate(guess["drag_areas"])]
+        if "cutter_time" not in free:
+            guess["cutter_times"] = list(fixed_times)
+    zlimits = [] if p.altitude_limit is None else [p.altitude_limit]
+    s = Structure(
+        n=n, objective=objective, vertical=theta == 90.0, atmosphere=atmosphere,
+        free_area=free_area, free_time="cutter_time" in free, free_q0="q0" in free,
+        chutes=spp, cutter=p.max_cutter_time is not None and n > 1,
+        tmax=p.max_time is not None, zmax=bool(zlimits),
+        dar=p.min_drag_area_ratio is not None)
+    settings = {"dive_angle": theta, "atmosphere": atmosphere, "fill": None}
+    result = _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings)
+    result.initial = dict(result.initial, closed_form_status=cf.status)
+    if result.status == "infeasible" and start is None:
+        diagnosed = closed_form_optimize(p, cf_objective, free=cf_free, stages=n,
+                                         final_canopy=final_canopy,
+                                         stages_per_parachute=spp, check=False, diagnose=True)
+        result.diagnosis = [f"closed form: {x}" for x in diagnosed.diagnosis]
+    if check and start is None:
+        _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp, result)
+    return result
+
+
+def _counts(parachute):
+    out = []
+    for m in parachute:
+        if out and m == len(out):
+            out[-1] += 1
+        else:
+            out.append(1)
+    return out
+
+
+def _given_hardware(p, n):
+    areas = getattr(p.design, "drag_areas", None)
+    times = getattr(p.design, "cutter_times", None)
+    areas = list(areas) if isinstance(areas, (list, tuple)) and len(areas) == n else None
+    times = list(times) if times is not None and len(times) == n - 1 else None
+    return {"drag_areas": areas, "cutter_times": times}
+
+
+def _fly_guess(p, s, guess, settings):
+    """Durations of the guess flown by the simulator (the last stage until q_F)."""
+    d = verification.hardware_design(p, guess["q0"], guess["drag_areas"],
+                                     guess["cutter_times"], s.chutes)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            sim = verification.fly(d, p, settings)
+        except (ProblemError, RuntimeError):  # a guess that cannot be flown keeps its times
+            sim = None
+    times = list(guess["cutter_times"])
+    if sim is not None and sim.success:
+        return sim, times + [sim.final_time]
+    return sim, times + [times[-1] * 1.5 if times else 10.0]
+
+
+def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings):
+    import numpy as np
+
+    (solver, report, shoot, step, layout), build_time = solver_for(s)
+    idx, n_p = layout["idx"], layout["n_p"]
+    sim0, t_guess = _fly_guess(p, s, guess, settings)
+    durations = [t_guess[0]] + [b - a for a, b in zip(t_guess[:-1], t_guess[1:])]
+    durations = [max(d, 10 * MIN_DURATION) for d in durations]
+    q0 = float(guess["q0"]) if s.free_q0 else float(p.deployment_q)
+    rho0 = float(dynamics.density(p.deployment_altitude, s.atmosphere, p.density))
+    v0 = math.sqrt(2.0 * q0 / rho0)
+    z_ref = max(float(sim0.altitude_loss) if sim0 is not None and sim0.success else 1000.0,
+                100.0)
+    t_ref = max(sum(durations) / s.n, 0.1)
+    a_ref = max(max(guess["drag_areas"]), 1.0)
+    pv = np.zeros(n_p)
+    values = {"W": p.weight, "g": p.gravity, "P": p.payload_drag_area,
+              "DLL": p.design_limit_load, "rho": p.density, "alt0": p.deployment_altitude,
+              "theta": math.radians(settings["dive_angle"]), "qF": p.final_q,
+              "Tc": p.max_cutter_time or 1.0, "Tmax": p.max_time or 1.0,
+              "Zmax": min(zlimits) if zlimits else 1.0, "DAR": p.min_drag_area_ratio or 0.0,
+              "q0": float(p.deployment_q), "z_ref": z_ref, "v_ref": v0, "t_ref": t_ref,
+              "a_ref": a_ref, "q_ref": q0}
+    for k, v in values.items():
+        pv[idx[k]] = float(v)
+    pv[idx["XS"]] = p.shock_factors(s.n)
+    pv[idx["A"]] = fixed_areas
+    fixed_dur = [fixed_times[0]] + [b - a for a, b in zip(fixed_times[:-1], fixed_times[1:])]
+    pv[idx["T"][:s.n - 1]] = fixed_dur[:s.n - 1] if s.n > 1 else []
+    # initial guess: the guess hardware flown through the shooting intervals
+    w0 = []
+    x = [0.0, 1.0] + ([] if s.vertical else [math.radians(settings["dive_angle"])])
+    x = np.array(x, dtype=float)
+    for name, size in layout["names"]:
+        if name == "q0":
+            w0.append(1.0)
+        elif name.startswith("A"):
+            w0.append(guess["drag_areas"][int(name[1:])] / a_ref)
+        elif name.startswith("T"):
+            w0.append(durations[int(name[1:])] / t_ref)
+        elif name.startswith("X"):
+            n_, k_ = (int(v) for v in name[1:].split("_"))
+            a = guess["drag_areas"][n_] if s.free_area[n_] else fixed_areas[n_]
+            dur = durations[n_] if (n_ == s.n - 1 or s.free_time) else fixed_dur[n_]
+            x = np.array(step(x, a, dur / s.phase_intervals(n_), pv)).ravel()
+            w0.extend(x.tolist())
+        elif name == "cutter_epigraph":
+            w0.append(max(guess["cutter_times"]) / t_ref if guess["cutter_times"] else 1.0)
+    t0 = _time.perf_counter()
+    sol = solver(x0=w0, p=pv, lbx=layout["lbw"], ubx=layout["ubw"], lbg=layout["lbg"],
+                 ubg=layout["ubg"])
+    solve_time = _time.perf_counter() - t0
+    stats = solver.stats()
+    return_status = stats.get("return_status", "")
+    converged = bool(stats.get("success"))
+    wopt = np.array(sol["x"]).ravel()
+    q0_opt, areas, durs, starts, ends = (np.array(v) for v in report(wopt, pv))
+    q0_opt = float(q0_opt.ravel()[0])
+    areas = areas.ravel().tolist()
+    durs = durs.ravel().tolist()
+    stage_rows, t_acc = [], 0.0
+    parachute = [m + 1 for m, k in enumerate(s.chutes) for _ in range(k)]
+    shocks = p.shock_factors(s.n)
+
+    def q_at(col):
+        h = p.deployment_altitude - col[0] * z_ref
+        rho = float(dynamics.density(h, s.atmosphere, p.density))
+        return float(dynamics.dynamic_pressure(rho, col[1] * v0))
+
+    for k in range(s.n):
+        qs, qe = q_at(starts[:, k]), q_at(ends[:, k])
+        a = areas[k]
+        q_t = p.weight / (a + p.payload_drag_area)
+        t_acc += durs[k]
+        stage_rows.append({
+            "drag_area": a, "alpha": (qs - qe) / (qs - q_t) if qs != q_t else None,
+            "q_start": qs, "q_end": qe, "load": qs * (shocks[k] * a + p.payload_drag_area),
+            "dt": durs[k], "t": t_acc, "dz": float(ends[0, k] - starts[0, k]) * z_ref,
+            "z": float(ends[0, k]) * z_ref})
+    cutter_times = [r["t"] for r in stage_rows[:-1]]
+    result = TrajectoryResult(
+        success=False, status="optimal" if converged else "not_converged",
+        message=f"IPOPT: {return_status}", objective=s.objective, value=math.nan,
+        q0=q0_opt, drag_areas=areas, cutter_times=cutter_times, stages=stage_rows,
+        parachute=parachute, settings=settings, problem=p,
+        iterations=int(stats.get("iter_count", 0)), solve_time=solve_time,
+        build_time=build_time,
+        initial={"q0": float(guess["q0"]), "drag_areas": list(guess["drag_areas"]),
+                 "cutter_times": list(guess["cutter_times"]),
+                 "altitude_loss": sim0.altitude_loss if sim0 is not None else None,
+                 "total_time": sim0.final_time if sim0 is not None else None})
+    verification.verify(p, s, result, zlimits)
+    if converged and result.feasible and result.verification["agreement"] <= REFLIGHT_RTOL:
+        result.success = True
+        result.message = (f"IPOPT: {return_status}; re-flown by the LSODA simulator: every "
+                          f"constraint met, trajectory agrees to "
+                          f"{result.verification['agreement']:.1e}")
+    elif converged and not result.feasible:
+        result.status = "infeasible"
+        worst = max(result.constraints, key=lambda c: -c["margin"])
+        result.message = (f"IPOPT: {return_status}, but the re-flight violates {worst['name']} "
+                          f"({worst['value']:.6g} against {worst['limit']:.6g})")
+        if result.simulation is None:
+            result.message = (f"IPOPT: {return_status}, but the LSODA re-flight was refused: "
+                              f"{result.verification['refused']}")
+        elif not result.simulation.success:
+            result.message += f"; re-flight: {result.simulation.message}"
+    elif converged:
+        result.status = "not_converged"
+        result.message = (f"IPOPT: {return_status}, but the re-flight differs from the "
+                          f"optimizer's trajectory by {result.verification['agreement']:.1e} "
+                          f"(> {REFLIGHT_RTOL:g})")
+    elif "Infeasible" in return_status:
+        result.status = "infeasible"
+        result.message = (f"IPOPT: {return_status}: no hardware meets every constraint on "
+                          f"this trajectory")
+    return result
+
+
+
+def _better(objective, a, b, rtol=1e-6):
+    if objective == "q0":
+        return a > b * (1 + rtol)
+    return a < b * (1 - rtol)
+
+
+def _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp, result):
+    """Re-solve from other hardware; a better feasible point found makes certified False."""
+    t0 = _time.perf_counter()
+    values = []
+    best = None
+    factors = ((0.8, 0.8), (1.2, 0.9), (0.9, 1.2))
+    for fa, ft in factors:
+        start = {"q0": result.q0 * (0.9 if "q0" in free else 1.0),
+                 "drag_areas": [a * fa for a in result.drag_areas],
+                 "cutter_times": [t * ft for t in result.cutter_times]}
+        r = optimize_trajectory(p, objective, free, stages, dive_angle=theta,
+                                atmosphere=atmosphere, final_canopy=final_canopy,
+                                stages_per_parachute=spp, check=False, start=start)
+        if r.success:
+            values.append(r.value)
+            if best is None or _better(objective, r.value, best.value):
+                best = r
+    better = best is not None and result.success and _better(objective, best.value, result.value)
+    agree = [abs(v - result.value) / max(abs(result.value), 1e-12) for v in values]
+    result.certified = False if better else None
+    result.check = {
+        "name": "multistart", "starts": len(factors), "converged": len(values),
+        "value": best.value if best is not None else None,
+        "agreement": max(agree) if agree else None,
+        "message": ("a start from other hardware found a better feasible point"
+                    if better else
+                    ("multi-start agreement" if values and max(agree) <= 1e-6
+                     else "other local optima (none better)" if values
+                     else "no start converged")),
+        "elapsed": _time.perf_counter() - t0,
+    }

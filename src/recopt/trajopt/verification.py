@@ -1,0 +1,112 @@
+"""The LSODA re-flight of a trajectory optimum and the re-check of every constraint.
+
+Every returned design is flown again by :func:`recopt.simulator.simulate` (LSODA,
+rtol 1e-10, exact cutter events) and every constraint is re-checked on that flight.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import replace
+
+from recopt.problem import ProblemError
+
+__all__ = ["hardware_design", "fly", "verify"]
+
+
+def hardware_design(p, q0, areas, cutter_times, chutes):
+    """The design these drag areas and cutter times make (``[design] cutter_times``)."""
+    from recopt.procedure import design
+
+    options = replace(p.design, operating_stages=len(areas), alpha=None, last_alpha=None,
+                      deployment_q="given", drag_areas=tuple(float(a) for a in areas),
+                      cutter_times=tuple(float(t) for t in cutter_times),
+                      stages_per_parachute=tuple(chutes))
+    import numpy as np
+
+    # only the hardware is flown; its closed-form table may leave the closed form's domain
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        return design(replace(p, deployment_q=float(q0), design=options))
+
+
+def fly(design, p, settings):
+    from recopt.simulator import simulate
+
+    return simulate(design, dive_angle=settings["dive_angle"], atmosphere=settings["atmosphere"],
+                    final_q=p.final_q)
+
+
+def verify(p, s, result, zlimits):
+    """Fly the result with the LSODA simulator and re-check every constraint on it."""
+    try:
+        d = hardware_design(p, result.q0, result.drag_areas, result.cutter_times, s.chutes)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sim = fly(d, p, result.settings)
+    except ProblemError as exc:  # the simulator refuses a stage table it cannot fly
+        result.constraints = [{"name": "re-flight", "value": math.inf, "limit": 0.0,
+                               "kind": "dimensionless", "margin": -math.inf,
+                               "reason": str(exc)}]
+        result.verification = {"max_violation": math.inf, "altitude_loss": None,
+                               "total_time": None, "agreement": math.inf,
+                               "refused": str(exc)}
+        result.value = {"q0": result.q0, "altitude": result.altitude_loss,
+                        "time": result.total_time, "cutter_time": max(result.cutter_times,
+                                                                      default=0.0)}[s.objective]
+        return
+    result.simulation = sim
+    shocks = p.shock_factors(s.n)
+    agreement = 0.0
+    for row, st in zip(result.stages, sim.stages):
+        for a, b in ((row["q_start"], st.q_start), (row["q_end"], st.q_end),
+                     (row["t"], st.t_end), (row["z"], st.altitude_loss)):
+            agreement = max(agreement, abs(a - b) / max(abs(b), 1e-12))
+    cons = []
+
+    def add(name, value, limit, kind, upper=True):
+        margin = (limit - value) / abs(limit) if upper else (value - limit) / abs(limit)
+        cons.append({"name": name, "value": float(value), "limit": float(limit), "kind": kind,
+                     "margin": float(margin)})
+
+    for k, st in enumerate(sim.stages):
+        load = st.q_start * (shocks[k] * st.drag_area + p.payload_drag_area)
+        add(f"opening load, stage {k + 1}", load, p.design_limit_load, "force")
+    if sim.success:
+        add("final q", sim.final_q, p.final_q, "pressure")
+    delays = []
+    a_ = 0
+    for k in s.chutes:
+        t_chute = 0.0 if a_ == 0 else result.cutter_times[a_ - 1]
+        if k > 1:
+            delays.append(result.cutter_times[a_ + k - 2] - t_chute)
+        a_ += k
+    if p.max_cutter_time is not None:
+        for i, dl in enumerate(delays):
+            add(f"cutter delay, parachute {i + 1}", dl, p.max_cutter_time, "time")
+    if p.max_time is not None:
+        add("total time", sim.final_time, p.max_time, "time")
+    if p.max_altitude_loss is not None:
+        add("altitude loss", sim.altitude_loss, p.max_altitude_loss, "length")
+    if p.final_altitude is not None:
+        add("final altitude", sim.final_altitude, p.final_altitude, "length", upper=False)
+    a_ = 0
+    for m, k in enumerate(s.chutes):
+        block = result.drag_areas[a_:a_ + k]
+        for i in range(k - 1):
+            add(f"growing drag area, stages {a_ + i + 1}-{a_ + i + 2}", block[i], block[i + 1],
+                "area")
+        if p.min_drag_area_ratio is not None and k > 1:
+            add(f"DAR, parachute stage {m + 1}", block[0] / block[-1],
+                p.min_drag_area_ratio, "dimensionless", upper=False)
+        a_ += k
+    violation = max([0.0] + [-c["margin"] for c in cons])
+    if not sim.success:
+        violation = math.inf
+    result.constraints = cons
+    result.verification = {"max_violation": violation, "altitude_loss": sim.altitude_loss,
+                           "total_time": sim.final_time, "agreement": agreement}
+    result.value = {"q0": result.q0, "altitude": result.altitude_loss,
+                    "time": result.total_time,
+                    "cutter_time": max(delays) if delays else 0.0}[s.objective]
