@@ -19,6 +19,7 @@ from recopt.core import staging
 from recopt.errors import ProblemError
 from recopt.montecarlo import draw, nominal_design, nominal_from_design, run_montecarlo
 from recopt.montecarlo.dispersions import read_dispersions
+from recopt.montecarlo.flight import histories
 from recopt.montecarlo.stats import Accumulator, wilson_interval
 from recopt.simulator import simulate, simulate_batch
 
@@ -324,3 +325,66 @@ def test_trajectory_optimum_flown_by_the_batch_simulator():
     assert r.nominal_flight["loads"] == pytest.approx([16800.0] * 3, rel=1e-6)
     for k in (1, 2):
         assert abs(r.stages[k]["p_exceed"] - 0.5) <= 4 * math.sqrt(0.25 / n)
+
+
+def test_band_collapses_on_the_nominal_flight_with_zero_dispersions(affdl):
+    # every flight is the nominal one, so at every time point all values are equal and
+    # the 5, 50 and 95 % band is the nominal flight exactly (the trajectory model at a
+    # dive with the standard atmosphere: the batch simulator's recorded states)
+    r = run_montecarlo(affdl, read_dispersions(ZERO), samples=120, seed=3, model="trajectory",
+                       dive_angle=25.0, atmosphere="standard", chunk_size=60, workers=0,
+                       keep_plot_data=True)
+    band = r.band
+    assert band["samples"] == 120 and band["time"].size == 201
+    for key in ("q", "altitude_loss"):
+        assert np.isfinite(band[key]).all()
+        for row in band[key]:
+            np.testing.assert_array_equal(row, band[f"{key}_nominal"])
+        assert band["resolution"][key] == 0.0
+    # the nominal flight holds its end values after its end
+    after = band["time"] > r.nominal_flight["total_time"]
+    assert after.any() and (band["altitude_loss_nominal"][after]
+                            == r.nominal_flight["altitude_loss"]).all()
+
+
+@pytest.mark.parametrize("model", ["closed-form", "trajectory"])
+def test_streamed_band_against_every_history_kept(affdl, model):
+    # the band is streamed (fixed histograms per time point, merged chunk by chunk); the
+    # same flights' histories all kept, sorted per time point, give the two order
+    # statistics numpy's linear interpolation uses: the streamed percentile has an exact
+    # rank, so it lies between them within the resolution the band reports (a bin width)
+    disp = read_dispersions({"cutter_time": 0.05, "drag_area": 0.03, "dynamic_pressure": 0.05})
+    samples, chunk = 300, 100
+    r = run_montecarlo(affdl, disp, samples=samples, seed=5, model=model, chunk_size=chunk,
+                       workers=0, keep_plot_data=True)
+    band, nominal = r.band, r.nominal
+    kept = {"q": [], "altitude_loss": []}
+    for c in range(samples // chunk):
+        h = histories(nominal, draw(nominal, disp, 5, c, chunk), band["time"])
+        for key in kept:
+            kept[key].append(h[key])
+    for key, parts in kept.items():
+        values = np.sort(np.concatenate(parts), axis=0)
+        width = band["resolution"][key] * (1 + 1e-9)
+        assert 0.0 < width
+        for row, q in zip(band[key], (5.0, 50.0, 95.0)):
+            h = q / 100.0 * (samples - 1)
+            below, above = values[math.floor(h)], values[math.floor(h) + 1]
+            assert (row >= below - width).all() and (row <= above + width).all(), (key, q)
+        assert (band[key][0] <= band[key][1]).all() and (band[key][1] <= band[key][2]).all()
+
+
+def test_trajectory_histories_against_the_closed_form(affdl):
+    # vertical, constant density: the RK4 batch simulator's recorded q(t) and altitude
+    # loss(t) against the closed form inside each stage (Eqs. 43, 45); the recorder is
+    # linear between integration steps, a few 1e-4 relative just after a disreef where
+    # q falls fastest
+    disp = read_dispersions({"cutter_time": 0.05, "drag_area": 0.03})
+    closed = nominal_from_design(affdl)
+    traj = nominal_from_design(affdl, model="trajectory")
+    s = draw(closed, disp, 1, 0, 50)
+    times = np.linspace(0.0, 1.2 * affdl.total_time, 201)
+    a, b = histories(closed, s, times), histories(traj, s, times)
+    for key in ("q", "altitude_loss"):
+        assert np.isfinite(b[key]).all()
+        np.testing.assert_allclose(b[key], a[key], rtol=1e-3, atol=1e-6)

@@ -67,7 +67,7 @@ def add_parser(subparsers) -> None:
                         "chunk by chunk (written atomically)")
     p.add_argument("--plot", default=None, metavar="FILE.png",
                    help="load histograms per stage with DLL marked, and the q(t) / altitude(t) "
-                        "band (5-95 %%) with the nominal flight (closed-form model)")
+                        "band (5-95 %%) over every flight with the nominal flight")
     add_workers(p)
     add_chunk_size(p, "samples", "100,000 closed form, 2,000 trajectory; with the seed it "
                                  "fixes the table")

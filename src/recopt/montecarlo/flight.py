@@ -132,6 +132,9 @@ class FlightArrays:
     altitude_loss: np.ndarray  #: [ft], NaN where never reached
     final_q: np.ndarray  #: q at the end [psf]; the terminal q where never reached
     reached: np.ndarray  #: bool
+    #: q(t) [psf] and altitude loss(t) [ft] at the times asked for, (samples, times)
+    q_history: np.ndarray | None = None
+    altitude_history: np.ndarray | None = None
 
 
 def _density(nominal: Nominal, altitude, factor):
@@ -142,15 +145,22 @@ def _density(nominal: Nominal, altitude, factor):
     return nominal.density * factor
 
 
-def fly(nominal: Nominal, sample: dict) -> FlightArrays:
-    """Fly every sample of ``sample`` (arrays from :mod:`recopt.montecarlo.sampling`)."""
+def fly(nominal: Nominal, sample: dict, times=None) -> FlightArrays:
+    """Fly every sample of ``sample`` (arrays from :mod:`recopt.montecarlo.sampling`).
+
+    With ``times`` (increasing, from deployment [s]) the flights' q(t) and altitude
+    loss(t) there are recorded too (:func:`histories`).
+    """
     areas, ends, opened = effective_hardware(sample["drag_area"], sample["cutter_time"],
                                              sample["stage_skipped"],
                                              sample["cutter_never_fires"])
     if nominal.model == "trajectory":
-        out = _fly_trajectory(nominal, sample, areas, ends)
+        out = _fly_trajectory(nominal, sample, areas, ends, times)
     else:
         out = _fly_closed_form(nominal, sample, areas, ends)
+        if times is not None:
+            out.q_history, out.altitude_history = _closed_form_histories(
+                nominal, sample, areas, out, times)
     payload = nominal.payload_drag_area
     out.load = np.where(opened, out.q_open * (sample["shock_factor"] * areas + payload), 0.0)
     return out
@@ -190,7 +200,7 @@ def _fly_closed_form(nominal, sample, areas, ends):
                         reached=reaches)
 
 
-def _fly_trajectory(nominal, sample, areas, ends):
+def _fly_trajectory(nominal, sample, areas, ends, times=None):
     from recopt.simulator import simulate_batch
 
     standard = nominal.atmosphere == "standard"
@@ -200,7 +210,8 @@ def _fly_trajectory(nominal, sample, areas, ends):
                        deployment_altitude=sample["altitude"], atmosphere=nominal.atmosphere,
                        payload_drag_area=nominal.payload_drag_area,
                        dive_angle=sample["dive_angle"],
-                       density_scale=sample["density"] if standard else 1.0)
+                       density_scale=sample["density"] if standard else 1.0,
+                       record_times=times)
     q_open = np.concatenate([np.asarray(sample["dynamic_pressure"], dtype=float)[:, None],
                              r.q_end[:, :-1]], axis=1)
     reached = np.asarray(r.reached, dtype=bool)
@@ -212,33 +223,52 @@ def _fly_trajectory(nominal, sample, areas, ends):
                         total_time=np.where(reached, r.final_time, np.nan),
                         altitude_loss=np.where(reached, r.final_altitude_loss, np.nan),
                         final_q=np.where(reached, r.final_q, qt),
-                        reached=reached)
+                        reached=reached, q_history=r.q_history,
+                        altitude_history=r.altitude_history)
 
 
-def histories(nominal: Nominal, sample: dict, times) -> dict | None:
+def histories(nominal: Nominal, sample: dict, times) -> dict:
     """q(t) [psf] and altitude loss(t) [ft] of every sample at ``times`` [s].
 
-    Closed-form model only (None otherwise): inside each stage Eqs. (43) and (45)
-    from its opening; after a flight's end its final values (NaN for a flight that
-    never reaches the end q, after the horizon of its last stage).
+    Closed-form model: inside each stage Eqs. (43) and (45) from its opening.
+    Trajectory model: the batch simulator's states, linear between its steps. After a
+    flight's end its final values; NaN for a flight that never reaches the end q,
+    after its last stage's horizon.
     """
-    if nominal.model != "closed-form":
-        return None
-    flown = fly(nominal, sample)
-    areas, _, _ = effective_hardware(sample["drag_area"], sample["cutter_time"],
-                                     sample["stage_skipped"], sample["cutter_never_fires"])
+    flown = fly(nominal, sample, times)
+    return {"q": flown.q_history, "altitude_loss": flown.altitude_history}
+
+
+_HISTORY_ROWS = 10_000  # samples per block of the closed-form histories (bounded memory)
+
+
+def _closed_form_histories(nominal, sample, areas, flown, times):
+    grid = np.asarray(times, dtype=float)
     count = areas.shape[0]
-    w = np.broadcast_to(np.asarray(sample["weight"], dtype=float), (count,))[:, None]
+    q_hist = np.empty((count, grid.size))
+    z_hist = np.empty_like(q_hist)
+    w = np.broadcast_to(np.asarray(sample["weight"], dtype=float), (count,))
     rho = np.broadcast_to(np.asarray(_density(nominal, sample["altitude"], sample["density"]),
-                                     dtype=float), (count,))[:, None]
+                                     dtype=float), (count,))
+    q0 = np.broadcast_to(np.asarray(sample["dynamic_pressure"], dtype=float), (count,))
+    for start in range(0, count, _HISTORY_ROWS):
+        rows = slice(start, start + _HISTORY_ROWS)
+        q_hist[rows], z_hist[rows] = _closed_form_block(
+            nominal, areas[rows], w[rows, None], rho[rows, None], q0[rows, None],
+            flown.stage_end[rows], flown.total_time[rows], flown.final_q[rows],
+            flown.altitude_loss[rows], grid[None, :])
+    return q_hist, z_hist
+
+
+def _closed_form_block(nominal, areas, w, rho, q, stage_end, total_time, final_q,
+                       altitude_loss, grid):
     g, payload = nominal.gravity, nominal.payload_drag_area
-    grid = np.asarray(times, dtype=float)[None, :]
+    count = areas.shape[0]
     q_hist = np.full((count, grid.shape[1]), np.nan)
     z_hist = np.full_like(q_hist, np.nan)
-    q = np.asarray(sample["dynamic_pressure"], dtype=float)[:, None]
     start = np.zeros((count, 1))
     z = np.zeros((count, 1))
-    ends = np.where(np.isnan(flown.stage_end), np.inf, flown.stage_end)
+    ends = np.where(np.isnan(stage_end), np.inf, stage_end)
     for k in range(areas.shape[1]):
         qt = staging.terminal_q(w, areas[:, k:k + 1], payload)
         end = ends[:, k:k + 1]
@@ -253,7 +283,7 @@ def histories(nominal: Nominal, sample: dict, times) -> dict | None:
             z = z + staging.stage_altitude_after(q, qt, dt, rho, g)
             q = staging.stage_q_after(q, qt, dt, rho, g)
             start = end
-    after = grid > np.where(np.isnan(flown.total_time), np.inf, flown.total_time)[:, None]
-    q_hist = np.where(after, flown.final_q[:, None], q_hist)
-    z_hist = np.where(after, flown.altitude_loss[:, None], z_hist)
-    return {"q": q_hist, "altitude_loss": z_hist}
+    after = grid > np.where(np.isnan(total_time), np.inf, total_time)[:, None]
+    q_hist = np.where(after, final_q[:, None], q_hist)
+    z_hist = np.where(after, altitude_loss[:, None], z_hist)
+    return q_hist, z_hist

@@ -16,7 +16,7 @@ from recopt.errors import ProblemError
 from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions
 from recopt.montecarlo.sampling import check_dispersions, draw
-from recopt.montecarlo.stats import Accumulator, wilson_interval
+from recopt.montecarlo.stats import Accumulator, Band, wilson_interval
 
 __all__ = ["run_montecarlo", "MonteCarloResult", "nominal_design", "DESIGNS",
            "DEFAULT_SAMPLES", "chunk_size_for", "LOAD_RTOL"]
@@ -27,7 +27,10 @@ DEFAULT_SAMPLES = 10_000
 LOAD_RTOL = 1e-9
 _CHUNK = {"closed-form": 100_000, "trajectory": 2_000}
 _HIST_KEEP = 200_000  # loads per stage kept for the histogram plot
-_BAND_SAMPLES = 2_000  # closed-form flights drawn for the q(t) / altitude(t) band
+_BAND_POINTS = 201  # time points of the q(t) / altitude(t) band
+_BAND_PILOT = 256  # flights of the pilot that fixes the band's time span and ranges
+_BAND_KEYS = ("q", "altitude_loss")
+_PILOT_CHUNK = 2**31 - 1  # the pilot's random streams: a chunk index no run reaches
 
 
 def chunk_size_for(model: str) -> int:
@@ -118,6 +121,7 @@ class MonteCarloResult:
     notes: list = field(default_factory=list)
     histograms: list = field(default_factory=list, repr=False)  #: loads kept per stage
     band: dict | None = field(default=None, repr=False)
+    percentiles: dict = field(default_factory=dict)  #: how the percentiles were computed
 
     def to_dict(self) -> dict:
         """The JSON object of ``recopt montecarlo --json``."""
@@ -137,7 +141,7 @@ class MonteCarloResult:
             "not_reached": self.not_reached, "failed_samples": self.failed_samples,
             "failures": self.failures, "nominal": self.nominal_flight,
             "seconds": self.seconds, "workers": self.workers, "outputs": self.outputs,
-            "notes": self.notes,
+            "notes": self.notes, "percentiles": self.percentiles,
         }
 
 
@@ -163,13 +167,17 @@ def _dispersions_used(nominal, dispersions):
 
 
 def _chunk_task(shared, chunk):
-    """Draw and fly one chunk; return what the statistics need (and the table's columns)."""
-    nominal, dispersions, seed, chunk_size, samples, forced, table = shared
+    """Draw and fly one chunk; return what the statistics need (and the table's columns).
+
+    With a band (its grid and ranges in ``shared``) the chunk's q(t) and altitude loss(t)
+    go into histograms here, so only fixed-size counts leave the worker.
+    """
+    nominal, dispersions, seed, chunk_size, samples, forced, table, band = shared
     start = chunk * chunk_size
     count = min(chunk_size, samples - start)
     sample = draw(nominal, dispersions, seed, chunk, count, forced)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        out = _flight.fly(nominal, sample)
+        out = _flight.fly(nominal, sample, None if band is None else band["time"])
     failed = np.zeros(count, dtype=bool)
     if forced is None:
         for key in FAILURE_KEYS:
@@ -177,6 +185,12 @@ def _chunk_task(shared, chunk):
     compact = {"load": out.load, "total_time": out.total_time,
                "altitude_loss": out.altitude_loss, "final_q": out.final_q,
                "reached": out.reached, "altitude": sample["altitude"], "failed": failed}
+    if band is not None:
+        compact["band"] = {}
+        for key, values in (("q", out.q_history), ("altitude_loss", out.altitude_history)):
+            acc = Band(band[key][0], band[key][1])
+            acc.add(values[~failed])
+            compact["band"][key] = acc
     return chunk, compact, _columns(nominal, sample, out, start) if table else None
 
 
@@ -254,10 +268,18 @@ class _Summary:
         self.not_reached = 0
         self.keep = [[] for _ in range(n)] if keep_histograms else None
         self.kept = 0
+        self.band = None  #: key -> Band, merged over the chunks
 
     def add(self, compact, mask=None):
         """Add one chunk's flights (``compact`` of :func:`_chunk_task`; rows ``mask``)."""
         nom = self.nominal
+        band = compact.pop("band", None)
+        if band is not None:
+            if self.band is None:
+                self.band = band
+            else:
+                for key, acc in band.items():
+                    self.band[key].merge(acc)
         if mask is not None:
             compact = {k: v[mask] for k, v in compact.items()}
         load = compact["load"]
@@ -404,8 +426,9 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
     chunk_size = chunk_size or chunk_size_for(model)
     t0 = time.perf_counter()
     notes = []
+    spec = _band_spec(nominal, dispersions, seed) if keep_plot_data else None
     summary, drawn, where = _run(nominal, dispersions, seed, samples, chunk_size, out, workers,
-                                 scheduler, progress, None, keep_plot_data)
+                                 scheduler, progress, None, keep_plot_data, spec)
     outputs = [str(out)] if out else []
     nominal_flight = _nominal_flight(nominal)
     failures = []
@@ -417,17 +440,20 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
             label = (f"stage {k + 1} skipped (cutter {k + 1} fires at once)"
                      if kind == "stage_skipped" else f"cutter {k + 1} never fires")
             case, _, _ = _run(nominal, dispersions, seed, samples, chunk_size, None, workers,
-                              scheduler, progress, (kind, k), False)
+                              scheduler, progress, (kind, k), False, None)
             failures.append(case.brief(label))
     if summary.count == 0:
         notes.append("every sample had a drawn failure: no statistics of the dispersed "
                      "hardware")
-    band = _band(nominal, dispersions, seed, chunk_size) if keep_plot_data else None
+    band = _band(nominal, spec, summary.band) if spec is not None else None
     histograms = ([np.concatenate(k) if k else np.empty(0) for k in summary.keep]
                   if summary.keep is not None else [])
-    if any(not acc.exact for acc in summary.loads):
-        notes.append(f"percentiles from a {summary.loads[0].bins:,}-bin histogram (more than "
-                     f"{summary.loads[0].exact_limit:,} samples)")
+    percentiles = _percentile_method(summary)
+    if percentiles["method"] == "histogram":
+        worst = ", ".join(f"{r:.3g}" for r in percentiles["resolution"]["load"])
+        notes.append(f"percentiles from a {percentiles['bins']:,}-bin histogram per quantity "
+                     f"(more than {percentiles['exact_limit']:,} samples), each within one "
+                     f"bin: loads to {worst} lbf")
     return MonteCarloResult(
         nominal=nominal, design_note=design_note, samples=samples, seed=seed,
         chunk_size=chunk_size, dispersions=dispersions,
@@ -441,11 +467,23 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
                     "p_exceed_ci": list(wilson_interval(summary.any_exceed, summary.count))},
         not_reached=summary.not_reached, failed_samples=drawn.count, failures=failures,
         nominal_flight=nominal_flight, seconds=time.perf_counter() - t0, workers=where,
-        outputs=outputs, notes=notes, histograms=histograms, band=band)
+        outputs=outputs, notes=notes, histograms=histograms, band=band,
+        percentiles=percentiles)
+
+
+def _percentile_method(summary):
+    """Exact, or a histogram per quantity with each one's resolution (its bin width)."""
+    accs = list(summary.loads) + list(summary.quantities.values())
+    exact = all(acc.exact for acc in accs)
+    first = summary.loads[0]
+    return {"method": "exact" if exact else "histogram", "exact_limit": first.exact_limit,
+            "bins": first.bins,
+            "resolution": {"load": [acc.resolution for acc in summary.loads],
+                           **{k: acc.resolution for k, acc in summary.quantities.items()}}}
 
 
 def _run(nominal, dispersions, seed, samples, chunk_size, out, workers, scheduler, progress,
-         forced, keep):
+         forced, keep, band):
     from recopt.batch import run_chunks
 
     chunks = list(range(math.ceil(samples / chunk_size)))
@@ -478,7 +516,7 @@ def _run(nominal, dispersions, seed, samples, chunk_size, out, workers, schedule
             if bar is not None:
                 bar.update(len(failed))
 
-    shared = (nominal, dispersions, seed, chunk_size, samples, forced, writer is not None)
+    shared = (nominal, dispersions, seed, chunk_size, samples, forced, writer is not None, band)
     ok = False
     try:
         run_chunks(_chunk_task, shared, chunks, finished, workers=workers, scheduler=scheduler,
@@ -510,29 +548,55 @@ def _nominal_flight(nominal):
             "final_q": val(f.final_q[0]), "reached": bool(f.reached[0])}
 
 
-def _band(nominal, dispersions, seed, chunk_size):
-    """q(t) and altitude loss(t) percentiles (5, 50, 95 %) over flights, with the nominal.
+def _band_spec(nominal, dispersions, seed):
+    """The band's time grid and each time point's histogram range, from a pilot run.
 
-    Up to the time by which 99 % of the flights have ended (each flight holds its end
-    values after it ends).
+    The pilot (its own random streams) flies a few hundred dispersed flights: the grid
+    runs to 5 % past the 99th percentile of their ends (a flight whose last stage's
+    terminal q is just below q_F takes very long to reach it), and each point's range is
+    the pilot's
+    widened by half its span on each side (values beyond still count, in the under- and
+    overflow bins).
     """
-    count = min(_BAND_SAMPLES, chunk_size)
-    sample = draw(nominal, dispersions, seed, 0, count)
+    pilot = draw(nominal, dispersions, seed, _PILOT_CHUNK, _BAND_PILOT)
     nominal_sample = draw(nominal, None, 0, 0, 1)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"), \
             warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns after every end
-        flown = _flight.fly(nominal, sample)
-        end = np.nanpercentile(np.where(flown.reached, flown.total_time, np.nan), 99.0)
-        if not math.isfinite(end):
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN points after every end
+        ends = np.concatenate([_flight.fly(nominal, pilot).total_time,
+                               _flight.fly(nominal, nominal_sample).total_time])
+        ends = ends[np.isfinite(ends)]
+        if ends.size == 0:
             return None
-        times = np.linspace(0.0, end, 201)
-        histories = _flight.histories(nominal, sample, times)
-        nominal_h = _flight.histories(nominal, nominal_sample, times)
-        if histories is None:
-            return None
-        band = {"time": times, "samples": count, "model": nominal.model}
-        for key, values in histories.items():
-            band[key] = np.nanpercentile(values, [5.0, 50.0, 95.0], axis=0)
-            band[f"{key}_nominal"] = nominal_h[key][0]
-    return band
+        times = np.linspace(0.0, 1.05 * float(np.percentile(ends, 99.0)), _BAND_POINTS)
+        flown = _flight.fly(nominal, pilot, times)
+        nominal_flown = _flight.fly(nominal, nominal_sample, times)
+        spec = {"time": times}
+        for key, values, nominal_values in (
+                ("q", flown.q_history, nominal_flown.q_history),
+                ("altitude_loss", flown.altitude_history, nominal_flown.altitude_history)):
+            values = np.concatenate([values, nominal_values])
+            lo, hi = np.nanmin(values, axis=0), np.nanmax(values, axis=0)
+            lo, hi = np.where(np.isfinite(lo), lo, 0.0), np.where(np.isfinite(hi), hi, 0.0)
+            span = np.maximum(hi - lo, 1e-9 * np.maximum(np.abs(hi), 1.0))
+            spec[key] = (lo - 0.5 * span, hi + 0.5 * span)
+            spec[f"{key}_nominal"] = nominal_values[0]
+    return spec
+
+
+def _band(nominal, spec, bands):
+    """q(t) and altitude loss(t) percentiles (5, 50, 95 %) over every flight, with the
+    nominal flight, and the resolution of each (the widest bin a percentile came from)."""
+    if spec is None or bands is None:
+        return None
+    out = {"time": spec["time"], "samples": bands["q"].flights, "model": nominal.model,
+           "bins": bands["q"].bins, "resolution": {}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for key in _BAND_KEYS:
+            values, resolution = bands[key].percentiles((5.0, 50.0, 95.0))
+            out[key] = values
+            out[f"{key}_nominal"] = spec[f"{key}_nominal"]
+            out["resolution"][key] = float(np.nanmax(resolution)) \
+                if np.isfinite(resolution).any() else None
+    return out

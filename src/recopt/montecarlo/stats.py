@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["PERCENTILES", "Accumulator", "wilson_interval", "Z95"]
+__all__ = ["PERCENTILES", "Accumulator", "Band", "wilson_interval", "Z95"]
 
 #: the percentiles reported [%]; 99.865 % is the one-sided 3-sigma level
 PERCENTILES = (50.0, 90.0, 99.0, 99.865)
@@ -93,6 +93,17 @@ class Accumulator:
         """True while every value is kept (exact percentiles)."""
         return self.edges is None
 
+    @property
+    def resolution(self) -> float:
+        """Largest error of a percentile inside the histogram's range: one bin width.
+
+        0 while exact. The rank is exact (counts are integers); only the value's place
+        inside its bin is interpolated, so a percentile is within one bin width of the
+        order statistic of its rank (values outside the range are counted; a percentile
+        among them is the exact minimum or maximum).
+        """
+        return 0.0 if self.exact else float(self.edges[1] - self.edges[0])
+
     def percentile(self, q: float) -> float:
         """The ``q`` % percentile (numpy's linear interpolation when exact)."""
         if self.count == 0:
@@ -121,3 +132,83 @@ class Accumulator:
             values = [self.percentile(q) for q in PERCENTILES]
         out.update({key: float(v) for key, v in zip(_KEYS, values)})
         return out
+
+
+class Band:
+    """Percentiles of a quantity at every point of a fixed time grid, in bounded memory.
+
+    Each time point has a histogram of ``bins`` equal bins over a range fixed in
+    advance (``lower``, ``upper``: from a pilot run), an underflow and an overflow bin,
+    and the exact minimum and maximum, so memory does not grow with the number of
+    flights added. A percentile has an exact rank and is interpolated inside its bin:
+    it is within that bin's width of the order statistic of its rank (the underflow bin
+    spans [minimum, lower], the overflow bin [upper, maximum]). Where every value is
+    equal the percentile is that value exactly. NaN (a flight not integrated there) is
+    missing.
+    """
+
+    def __init__(self, lower, upper, bins: int = 2048):
+        self.lower = np.asarray(lower, dtype=float)
+        self.upper = np.asarray(upper, dtype=float)
+        self.bins = bins
+        points = self.lower.size
+        self.counts = np.zeros((points, bins + 2), dtype=np.int64)
+        self.minimum = np.full(points, np.inf)
+        self.maximum = np.full(points, -np.inf)
+        self.flights = 0
+
+    @property
+    def width(self):
+        """Bin width of each time point (the resolution inside the range)."""
+        return (self.upper - self.lower) / self.bins
+
+    def add(self, values) -> None:
+        """Add flights: ``values`` of shape (flights, time points)."""
+        values = np.asarray(values, dtype=float)
+        if values.shape[0] == 0:
+            return
+        self.flights += values.shape[0]
+        with np.errstate(invalid="ignore"):
+            self.minimum = np.fmin(self.minimum, np.nanmin(values, axis=0, initial=np.inf))
+            self.maximum = np.fmax(self.maximum, np.nanmax(values, axis=0, initial=-np.inf))
+            scaled = (values - self.lower) / np.where(self.width > 0.0, self.width, 1.0)
+        good = np.isfinite(scaled)
+        index = np.clip(np.floor(np.where(good, scaled, 0.0)), -1, self.bins).astype(np.int64) + 1
+        flat = (np.arange(values.shape[1]) * (self.bins + 2))[None, :] + index
+        self.counts += np.bincount(flat[good], minlength=self.counts.size).reshape(
+            self.counts.shape)
+
+    def merge(self, other: "Band") -> None:
+        """Add another band's flights (same grid and ranges)."""
+        self.counts += other.counts
+        self.minimum = np.fmin(self.minimum, other.minimum)
+        self.maximum = np.fmax(self.maximum, other.maximum)
+        self.flights += other.flights
+
+    def percentiles(self, qs):
+        """(percentiles, resolution): arrays (len(qs), time points); NaN without values.
+
+        ``resolution`` is the width of the bin each percentile was read from (0 where
+        every value is equal).
+        """
+        n = self.counts.sum(axis=1)
+        cum = np.cumsum(self.counts, axis=1)
+        edges = np.concatenate([np.fmin(self.minimum, self.lower)[:, None],
+                                self.lower[:, None] + self.width[:, None]
+                                * np.arange(self.bins + 1)[None, :],
+                                np.fmax(self.maximum, self.upper)[:, None]], axis=1)
+        out = np.full((len(qs), n.size), np.nan)
+        res = np.full_like(out, np.nan)
+        rows = np.arange(n.size)
+        for i, q in enumerate(qs):
+            rank = q / 100.0 * (n - 1)  # numpy's linear interpolation, on the counts
+            b = np.minimum((cum <= rank[:, None]).sum(axis=1), self.bins + 1)
+            before = np.where(b > 0, cum[rows, np.maximum(b - 1, 0)], 0)
+            frac = (rank - before + 0.5) / np.maximum(self.counts[rows, b], 1)
+            lo, hi = edges[rows, b], edges[rows, b + 1]
+            value = lo + np.clip(frac, 0.0, 1.0) * (hi - lo)
+            value = np.clip(value, self.minimum, self.maximum)
+            equal = self.minimum == self.maximum
+            out[i] = np.where(n > 0, np.where(equal, self.minimum, value), np.nan)
+            res[i] = np.where(n > 0, np.where(equal, 0.0, hi - lo), np.nan)
+        return out, res

@@ -290,8 +290,9 @@ def montecarlo_figure(result, title: str | None = None):
     """Figure of a Monte Carlo run (report units).
 
     Top row: a histogram of each stage's opening load with DLL and the nominal load
-    marked. Bottom row (closed-form model): the 5-95 % band and the median of q(t) and
-    of the altitude loss over the flights, with the nominal flight.
+    marked. Bottom row (either model): the 5-95 % band and the median of q(t) and of
+    the altitude loss over every flight, with the nominal flight flown by the same
+    model.
     """
     import matplotlib
 
@@ -326,9 +327,10 @@ def montecarlo_figure(result, title: str | None = None):
             ax.legend(fontsize=7.5)
     if band is not None:
         t = band["time"]
+        bottom = grid[1, :].subgridspec(1, 2)
         for col, (key, ylabel) in enumerate((("q", "dynamic pressure q [psf]"),
                                               ("altitude_loss", "altitude loss [ft]"))):
-            ax = fig.add_subplot(grid[1, col * max(n, 2) // 2:(col + 1) * max(n, 2) // 2])
+            ax = fig.add_subplot(bottom[0, col])
             lo, mid, hi = band[key]
             ax.fill_between(t, lo, hi, color="C0", alpha=0.3, label="5-95 % of flights")
             ax.plot(t, mid, color="C0", lw=1.2, label="median")

@@ -950,15 +950,61 @@ class BatchResult:
     final_q: np.ndarray
     reached: np.ndarray
     method: str
+    #: q(t) [psf] and altitude loss(t) [ft] at ``record_times``, shape (cases, times);
+    #: None unless asked for
+    q_history: np.ndarray | None = None
+    altitude_history: np.ndarray | None = None
 
 
 _ALL = slice(None)  # every case of a batch
 
 
+class _Recorder:
+    """q and altitude loss of every case at fixed times, filled step by step.
+
+    Between two integration steps the values are interpolated linearly (the steps are a
+    small fraction of a stage); after a flight's end it holds its final values; where a
+    flight was not integrated (never reaching final_q, stopped early) the values are NaN.
+    """
+
+    def __init__(self, times, cases):
+        self.times = np.asarray(times, dtype=float)
+        if self.times.ndim != 1 or np.any(np.diff(self.times) < 0.0):
+            raise ProblemError("record_times", times, "a one-dimensional increasing array [s]")
+        self.q = np.full((cases, self.times.size), np.nan)
+        self.z = np.full_like(self.q, np.nan)
+
+    def start(self, q, z):
+        at_zero = self.times <= 0.0
+        self.q[:, at_zero] = np.asarray(q)[:, None]
+        self.z[:, at_zero] = np.asarray(z)[:, None]
+
+    def step(self, idx, t0, t1, q0, q1, z0, z1):
+        """Fill the times in (t0, t1] of the cases ``idx`` (index array or _ALL)."""
+        rows = np.arange(self.q.shape[0])[idx]
+        j = np.searchsorted(self.times, t0, side="right")
+        last = np.searchsorted(self.times, t1, side="right")
+        span = np.where(t1 > t0, t1 - t0, 1.0)
+        while True:
+            take = np.nonzero(j < last)[0]
+            if take.size == 0:
+                return
+            jj = j[take]
+            frac = (self.times[jj] - t0[take]) / span[take]
+            self.q[rows[take], jj] = q0[take] + frac * (q1[take] - q0[take])
+            self.z[rows[take], jj] = z0[take] + frac * (z1[take] - z0[take])
+            j[take] += 1
+
+    def finish(self, t_final, q_final, z_final, reached):
+        after = (self.times[None, :] > t_final[:, None]) & reached[:, None]
+        self.q = np.where(after, q_final[:, None], self.q)
+        self.z = np.where(after, z_final[:, None], self.z)
+
+
 def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
                    density=None, deployment_altitude=None, atmosphere="constant",
                    payload_drag_area=0.0, substeps=200, horizon=600.0, dive_angle=90.0,
-                   density_scale=1.0) -> BatchResult:
+                   density_scale=1.0, record_times=None) -> BatchResult:
     """Integrate many vertical, step-drag, cutter-timed descents at once (numpy).
 
     Parameters
@@ -990,6 +1036,11 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
         (vertical, the default) integrates the vertical equations only.
     density_scale : float or array (cases,)
         Factor on the model's density (a dispersed atmosphere) [-].
+    record_times : array, optional
+        Increasing times from deployment [s] at which q and the altitude loss of every
+        case are recorded (``BatchResult.q_history``, ``altitude_history``): linear
+        between integration steps, held at the final values after a case's end, NaN
+        where a case was not integrated.
 
     Returns
     -------
@@ -1071,11 +1122,20 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
     q_end = np.zeros((cases, count))
     z_end = np.zeros((cases, count))
     t = np.zeros(cases)
+    rec = None if record_times is None else _Recorder(record_times, cases)
+    if rec is not None:
+        q_rec, z_rec = q_of(y), alt0 - y[0]
+        rec.start(q_rec, z_rec)
     for n in range(count - 1):
         cds = areas[:, n] + P
         dt = (cut[:, n] - t) / substeps
-        for _ in range(substeps):
+        for i in range(substeps):
             y = rk4(y, cds, dt)
+            if rec is not None:
+                t_new = cut[:, n] if i == substeps - 1 else t + (i + 1) * dt
+                q_new, z_new = q_of(y), alt0 - y[0]
+                rec.step(_ALL, t + i * dt, t_new, q_rec, q_new, z_rec, z_new)
+                q_rec, z_rec = q_new, z_new
         t = cut[:, n].copy()
         t_end[:, n], q_end[:, n], z_end[:, n] = t, q_of(y), alt0 - y[0]
     # last stage: march until q <= q_F, then secant on the last step's length
@@ -1095,7 +1155,12 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
         # on the way down; such flights end here (not reached) instead of at the horizon
         never = (q_of(ya, idx) > qf[idx]) & (q_terminal[idx] * np.sin(ya[2]) >= qf[idx])
         yn = rk4(ya, cds[idx], dt[idx], idx)
-        crossed = ~never & (q_of(yn, idx) <= qf[idx])
+        q_next = q_of(yn, idx)
+        if rec is not None:
+            t_now = t[idx] + elapsed
+            rec.step(idx, t_now, t_now + dt[idx], q_of(ya, idx), q_next,
+                     alt0[idx] - ya[0], alt0[idx] - yn[0])
+        crossed = ~never & (q_next <= qf[idx])
         hit = idx[crossed]
         for full, part in zip(yb, ya):
             full[hit] = part[crossed]
@@ -1124,12 +1189,16 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
     q_end[:, -1] = q_of(yf)
     z_end[:, -1] = alt0 - yf[0]
     plane = "vertical" if vertical else "planar (dive angle)"
+    if rec is not None:
+        rec.finish(t_fin, q_end[:, -1], z_end[:, -1], reached)
     return BatchResult(t_end=t_end, q_end=q_end, altitude_loss=z_end, final_time=t_fin,
                        final_altitude_loss=alt0 - yf[0], final_q=q_end[:, -1],
                        reached=reached,
                        method=(f"{plane} point mass, step drag, cutter times; fixed-step "
                                f"explicit RK4 ({substeps} steps per reefed stage), secant on the "
-                               f"last step for q_F; atmosphere {atmosphere}"))
+                               f"last step for q_F; atmosphere {atmosphere}"),
+                       q_history=None if rec is None else rec.q,
+                       altitude_history=None if rec is None else rec.z)
 
 
 def batch_inputs(designs):
