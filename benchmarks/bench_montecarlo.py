@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import json
+import math
 import os
 import statistics
 import subprocess
@@ -48,7 +50,7 @@ PROBLEM = ROOT / "problems" / "rpv_class1_affdl.toml"
 DISPERSIONS = ROOT / "problems" / "dispersions" / "generic.toml"
 
 _MEMORY_SCRIPT = """
-import resource, sys, tomllib
+import json, resource, sys, time, tomllib
 sys.path.insert(0, {src!r})
 from recopt.procedure import design
 from recopt.montecarlo.dispersions import read_dispersions
@@ -56,8 +58,12 @@ from recopt.montecarlo import run_montecarlo
 from recopt.problem import load_problem
 d = design(load_problem({problem!r}))
 disp = read_dispersions(tomllib.load(open({disp!r}, "rb"))["dispersions"])
-run_montecarlo(d, disp, samples={samples}, seed=1, workers=0, out={out!r})
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+t0 = time.perf_counter()
+r = run_montecarlo(d, disp, samples={samples}, seed=1, workers=0, out={out!r})
+seconds = time.perf_counter() - t0
+print(json.dumps({{"rss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+                  "seconds": seconds, "stages": r.stages, "notes": r.notes,
+                  "resolution": r.percentiles["resolution"]["load"]}}))
 """
 
 
@@ -104,17 +110,135 @@ def peer_trajectory(d, disp, count):
 
 
 def memory(samples, out):
+    """Peak RSS [MiB], wall time [s] and the run's percentiles of one streamed run."""
     code = _MEMORY_SCRIPT.format(src=str(ROOT / "src"), problem=str(PROBLEM),
                                  disp=str(DISPERSIONS), samples=samples, out=out)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
-    return int(proc.stdout.strip().splitlines()[-1]) / 1024.0  # MiB (ru_maxrss in KiB)
+    r = json.loads(proc.stdout.strip().splitlines()[-1])
+    r["rss_mib"] = r["rss_kib"] / 1024.0  # ru_maxrss is in KiB on Linux
+    r["file_bytes"] = os.path.getsize(out)
+    return r
+
+
+def exact_percentiles(path, column, percentiles, estimates, width):
+    """Exact percentiles of ``column`` of the sample table, in bounded memory.
+
+    A second pass over the Parquet file, batch by batch: the values below a bracket
+    around each streamed estimate are counted and the few inside it kept, so the order
+    statistics numpy's linear interpolation needs are found exactly (the bracket is
+    widened until it holds them). Rows with a drawn failure are left out, as the run's
+    statistics leave them out.
+    """
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    f = pq.ParquetFile(path)
+    failure_cols = [c for c in f.schema_arrow.names
+                    if c.startswith(("stage_skipped_", "cutter_never_fires_"))]
+    out = []
+    for q, est in zip(percentiles, estimates):
+        half = 4.0 * max(width, 1e-9 * max(abs(est), 1.0))
+        for _ in range(12):
+            lo, hi = est - half, est + half
+            n = below = 0
+            inside = []
+            for batch in f.iter_batches(batch_size=1_000_000,
+                                        columns=[column] + failure_cols):
+                v = batch.column(0).to_numpy(zero_copy_only=False)
+                keep = np.ones(v.size, dtype=bool)
+                for i in range(1, batch.num_columns):
+                    keep &= ~batch.column(i).to_numpy(zero_copy_only=False)
+                v = v[keep & np.isfinite(v)]
+                n += v.size
+                below += int(np.count_nonzero(v < lo))
+                inside.append(v[(v >= lo) & (v <= hi)])
+            inside = np.sort(np.concatenate(inside))
+            h = q / 100.0 * (n - 1)
+            i = int(math.floor(h))
+            j = min(i + 1, n - 1)
+            if below <= i and j < below + inside.size:
+                a, b = inside[i - below], inside[j - below]
+                out.append(float(a + (h - i) * (b - a)))
+                break
+            half *= 8.0
+        else:
+            out.append(math.nan)
+    return out
+
+
+_KEYS = ("p50", "p90", "p99", "p99865")
+
+
+def memory_section(counts, folder) -> list:
+    """The "Memory" section: peak RSS of streamed runs, and the percentiles checked exactly."""
+    from recopt.montecarlo.stats import PERCENTILES
+
+    rows, checks = [], []
+    for n in counts:
+        path = os.path.join(folder, f"m{n}.parquet")
+        r = memory(n, path)
+        rows.append(f"| {n:,} | {r['rss_mib']:,.0f} | {r['seconds']:,.1f} | "
+                    f"{r['file_bytes'] / 2**30:,.2f} |")
+        for k, st in enumerate(r["stages"]):
+            width = r["resolution"][k]
+            est = [st["load"][key] for key in _KEYS]
+            t0 = time.perf_counter()
+            exact = exact_percentiles(path, f"load_{k + 1}", PERCENTILES, est, width)
+            worst = max(abs(a - b) for a, b in zip(est, exact))
+            checks.append(f"| {n:,} | {k + 1} | {width:.3g} | "
+                          + " | ".join(f"{a:,.2f} / {b:,.2f}" for a, b in zip(est, exact))
+                          + f" | {worst:.3g} | {time.perf_counter() - t0:,.0f} |")
+        os.remove(path)  # a 1e8 table is some 20 GiB
+    return ["", "## Memory (closed form, streamed to Parquet)", "",
+            "Each run in a fresh process, in that process (`workers=0`), the sample table "
+            "streamed to Parquet row group by row group (100,000 samples a chunk). LOADED "
+            "MACHINE unless the load average above says otherwise (the seconds are not "
+            "quiet-machine figures; the RSS is).", "",
+            "| samples | peak RSS [MiB] | wall [s] | table [GiB] |", "|---:|---:|---:|---:|",
+            *rows, "",
+            "Per-chunk memory is fixed; the percentiles keep every value up to 2,000,000 "
+            "samples and beyond that a 65,536-bin histogram per quantity over the range of "
+            "the first 2,000,000 values widened by half its span on each side (the exact "
+            "minimum and maximum kept, values outside counted), so the peak does not grow "
+            "with the sample count. A histogram percentile has an exact rank and is within "
+            "one bin width of the true value.", "",
+            "Streamed percentile against the exact one, from a second pass over the table "
+            "in bounded memory (the values below a bracket around the estimate counted, "
+            "the few inside it kept and sorted; numpy's linear interpolation):", "",
+            "| samples | stage | bin width [lbf] | p50 streamed / exact [lbf] | p90 | p99 | "
+            "p99.865 | largest error [lbf] | check [s] |",
+            "|---:|---:|---:|---:|---:|---:|---:|---:|---:|", *checks]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer rounds, no memory run")
+    ap.add_argument("--memory-samples", type=lambda v: int(float(v)), nargs="+",
+                    default=[1_000_000, 10_000_000], metavar="N",
+                    help="sample counts of the memory runs (default 1e6 1e7; 1e8 writes a "
+                         "table of some 20 GiB for a while)")
+    ap.add_argument("--memory-only", action="store_true",
+                    help="run only the memory runs and replace the Memory section of "
+                         "benchmarks/results/montecarlo.md")
     args = ap.parse_args(argv)
+    out = ROOT / "benchmarks" / "results" / "montecarlo.md"
+    if args.memory_only:
+        tmp = tempfile.mkdtemp(prefix="bench_mc_")
+        text = out.read_text() if out.exists() else "# Monte Carlo (recopt.montecarlo)\n"
+        head = [ln for ln in text.split("\n## Memory")[0].rstrip("\n").split("\n")
+                if not ln.startswith("Memory section written by")]
+        while len(head) > 1 and head[1] == "" and len(head) > 2 and head[2] == "":
+            head.pop(1)
+        lines = head + memory_section(args.memory_samples, tmp)
+        lines[1:1] = ["", f"Memory section written by `benchmarks/bench_montecarlo.py "
+                          f"--memory-only` on "
+                          f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} "
+                          "UTC; load average then: "
+                          + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + "."]
+        out.write_text("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return 0
     rounds = 1 if args.quick else 3
     header = machine_lines()
     d = design(load_problem(PROBLEM))
@@ -172,15 +296,7 @@ def main(argv=None) -> int:
               "50 flights):", "", "| run | wall [s] |", "|---|---:|"]
     lines += [f"| {name} | {sec:.3f} |" for name, sec in batch50.items()]
     if not args.quick:
-        m1 = memory(1_000_000, os.path.join(tmp, "m1.parquet"))
-        m10 = memory(10_000_000, os.path.join(tmp, "m10.parquet"))
-        lines += ["", "## Memory (closed form, streamed to Parquet)", "",
-                  "| samples | peak RSS [MiB] |", "|---:|---:|",
-                  f"| 1,000,000 | {m1:,.0f} |", f"| 10,000,000 | {m10:,.0f} |", "",
-                  "Per-chunk memory is fixed (100,000 samples); the percentiles keep every "
-                  "value up to 2,000,000 samples and a 65,536-bin histogram beyond, so the "
-                  "peak does not grow with the sample count past that."]
-    out = ROOT / "benchmarks" / "results" / "montecarlo.md"
+        lines += memory_section(args.memory_samples, tmp)
     out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
