@@ -10,7 +10,7 @@ from conftest import problem_path
 from recopt import ProblemError, RecoptError
 from recopt.cli import main
 from recopt.errors import UnitError
-from recopt.labels import LABEL_MAX_CHARS, VALUE_MAX_CHARS, shorten
+from recopt.util.labels import LABEL_MAX_CHARS, VALUE_MAX_CHARS, shorten
 
 RPV = str(problem_path("rpv_class1.toml"))
 

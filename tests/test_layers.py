@@ -2,7 +2,8 @@
 
 Rules (README, Layout):
 
-* ``recopt.core`` (the physics) imports nothing of recopt outside ``core``;
+* ``recopt.core`` (the physics) imports nothing of recopt outside ``core``, and
+  ``recopt.util`` (helpers of every layer) nothing outside ``util``;
 * the models (everything but ``recopt.output``, ``recopt.cli`` and the runners
   ``recopt.batch`` and ``recopt.montecarlo``) import neither output nor the CLI, and nothing
   outside ``recopt.output`` imports matplotlib: printing, plotting and the command line sit
@@ -90,6 +91,9 @@ def _violations(path: Path):
         if _within(module, "recopt.core") and not (_within(full, "recopt.core")
                                                    or _within(target, "recopt.core")):
             yield f"{where}: core imports {full}"
+        if _within(module, "recopt.util") and not (_within(full, "recopt.util")
+                                                   or _within(target, "recopt.util")):
+            yield f"{where}: util imports {full}"
         if not any(_within(module, t) for t in TOP + ORCHESTRATION):
             for t in TOP:
                 if _within(target, t) or _within(full, t):

@@ -17,7 +17,7 @@ Hierarchy::
 
 from __future__ import annotations
 
-from recopt.labels import VALUE_MAX_CHARS, shorten
+from recopt.util.labels import VALUE_MAX_CHARS, shorten
 
 __all__ = ["RecoptError", "ProblemError", "UnitError", "SolverError", "quote", "EXIT_BAD_INPUT",
            "EXIT_INTERNAL"]
@@ -45,7 +45,7 @@ class ProblemError(RecoptError):
         The parameter: a problem-file key (``"[deployment] weight"``), a command-line
         option (``"--stages"``) or a function argument.
     value : object
-        The value given; quoted (shortened to :data:`~recopt.labels.VALUE_MAX_CHARS`
+        The value given; quoted (shortened to :data:`~recopt.util.labels.VALUE_MAX_CHARS`
         characters) in the message.
     allowed : str
         What is allowed instead.
@@ -60,7 +60,10 @@ class ProblemError(RecoptError):
 
 
 def quote(value) -> str:
-    """``repr(value)`` for a message: one line, at most :data:`~recopt.labels.VALUE_MAX_CHARS`."""
+    """``repr(value)`` for a message, on one line.
+
+    At most :data:`~recopt.util.labels.VALUE_MAX_CHARS` characters.
+    """
     try:
         text = repr(value)
     except (ValueError, RecursionError):  # an integer past Python's digit limit, deep nesting

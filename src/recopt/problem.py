@@ -29,8 +29,8 @@ from pathlib import Path
 
 from recopt.errors import ProblemError, UnitError
 from recopt.inflation import INFLATION_KEYS, InflationModel, inflation_from_table
-from recopt.labels import LABEL_MAX_CHARS, shorten
 from recopt.units import parse_quantity
+from recopt.util.labels import LABEL_MAX_CHARS, shorten
 
 __all__ = [
     "Problem",

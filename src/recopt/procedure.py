@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from recopt.core import staging
-from recopt.finite import is_finite, number, say
 from recopt.problem import Problem, ProblemError
 from recopt.units import Message, Quantity
+from recopt.util.finite import is_finite, number, say
 
 __all__ = [
     "Constraint",

@@ -510,7 +510,7 @@ def columns(cases, options: BatchOptions) -> dict:
 
 
 def _floats(values) -> str:
-    from recopt.finite import is_finite
+    from recopt.util.finite import is_finite
 
     return json.dumps([float(v) if is_finite(v) else None for v in values])
 
@@ -522,7 +522,7 @@ def _violated(constraints) -> str:
 
 def _finite_or_none(value):
     """A number for the table, None where the design has none (no NaN in a row)."""
-    from recopt.finite import is_finite
+    from recopt.util.finite import is_finite
 
     return value if is_finite(value) else None
 

@@ -294,7 +294,7 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
     import itertools
 
     from recopt.core.atmosphere import density as std_density
-    from recopt.progress import progress as bar
+    from recopt.util.progress import progress as bar
 
     if density not in DENSITY_MODELS:
         raise ProblemError("--density", density, f"one of {', '.join(DENSITY_MODELS)}")

@@ -19,8 +19,8 @@ import sys
 
 from recopt.cli.options import add_max_stages, add_overrides, add_units
 from recopt.errors import EXIT_BAD_INPUT, EXIT_INTERNAL, RecoptError
-from recopt.labels import shorten
 from recopt.output.files import write_atomic  # noqa: F401 - re-exported for the subcommands
+from recopt.util.labels import shorten
 
 __all__ = ["main", "build_parser", "add_problem_arguments", "load_from_args", "emit",
            "comma_list", "write_atomic"]

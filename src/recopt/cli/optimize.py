@@ -208,9 +208,9 @@ def _pct(v):
 
 
 def _summary(d, units):
-    from recopt.finite import say
     from recopt.output import convert_optional as conv
     from recopt.units import label
+    from recopt.util.finite import say
 
     delays = [(i + 1, x) for i, x in enumerate(d.cutter_delays) if x is not None]
     out = []

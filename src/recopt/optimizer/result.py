@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from recopt.finite import is_finite
 from recopt.optimizer.constants import FEASIBILITY_RTOL, OBJECTIVE_KINDS, OBJECTIVES
 from recopt.procedure import Design
+from recopt.util.finite import is_finite
 
 __all__ = ["OptimizationResult", "objective_name", "finite", "objective_value",
            "baseline_refs", "meets_constraints", "violated", "percent_gain", "ideal_ratios"]

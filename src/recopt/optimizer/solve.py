@@ -411,7 +411,7 @@ def optimize_stages(problem: Problem, objective: str = "altitude", free=("alpha"
     n_min = max(n_min, 2 if objective == "cutter_time" else 1)
     top = max_stages or problem.max_operating_stages or 10
     kwargs.setdefault("diagnose", False)
-    from recopt.progress import progress as bar
+    from recopt.util.progress import progress as bar
 
     counts = range(n_min, max(top, n_min) + 1)
     return [optimize(problem, objective, free, stages=n, **kwargs)

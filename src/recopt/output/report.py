@@ -311,8 +311,8 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
     """
     from recopt.problem import load_problem, parse_override, parse_toml
     from recopt.procedure import design as run_design
-    from recopt.progress import steps
     from recopt.units import label, text
+    from recopt.util.progress import steps
 
     path = Path(path)
     raw = path.read_bytes()

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 
-from recopt.finite import is_finite, number
 from recopt.units import convert, label, text
+from recopt.util.finite import is_finite, number
 
 __all__ = ["convert_optional", "format_table", "design_to_dict", "render_design",
            "render_stage_rows", "render_stage_count_table", "stage_count_table_to_list",

@@ -332,7 +332,7 @@ def flight_obstacle(design) -> str | None:
     area that is not above 0, or a design without stages has no cutter times or areas
     to fly: such a design is infeasible, and its verdict says why.
     """
-    from recopt.finite import is_finite, number
+    from recopt.util.finite import is_finite, number
 
     s = design.stages
     if not design.operating_stages:

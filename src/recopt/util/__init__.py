@@ -1,0 +1,6 @@
+"""Helpers every layer may use, knowing nothing of parachutes and importing nothing of recopt.
+
+:mod:`.finite`: numbers in verdicts and messages are finite or refused; :mod:`.labels`:
+labels from the user shown on one line and shortened; :mod:`.progress`: progress bars on
+stderr for long runs (tqdm, loaded when a bar is drawn). Import them from their modules.
+"""
