@@ -272,3 +272,28 @@ def test_the_diagnosis_of_a_badly_scaled_problem_returns():
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_a_fatrop_path_solve_of_badly_scaled_data_returns():
+    """The main solve on the FATROP path: with N = 10 and this 5.8e12 ft^2 canopy FATROP
+    reaches an infinite iterate and never returns (it takes no time limit). Its initial
+    guess is 6e7 off a scaled bound, so the pre-check gives it to IPOPT (max_wall_time).
+    A subprocess with a timeout turns a regression into a failure, not a hung suite."""
+    cmd = [sys.executable, "-m", "recopt", "optimize", str(problem_path("rpv_class1_affdl.toml")),
+           "--no-check", "--solver", "fatrop", "--stages", "10", "--json",
+           "--set", "parachute.final_drag_area=5810201720568"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1, proc.stderr
+    out = strict_json(proc.stdout)
+    assert out["status"] in ("infeasible", "not_converged") and out["solver"] == "ipopt"
+    assert any("FATROP skipped: badly scaled data" in n for n in out["notes"]), out["notes"]
+
+
+def test_fatrop_is_given_well_scaled_data():
+    """The pre-check passes the shipped problems to FATROP: their scaled rows start O(1)."""
+    from recopt.optimizer import optimize
+
+    for name in ("low_g.toml", "crew_escape.toml", "rpv_class1_affdl.toml"):
+        r = optimize(load_problem(problem_path(name)), "altitude", check=False, diagnose=False)
+        assert not any("FATROP skipped" in str(n) for n in r.design.notes), \
+            (name, r.design.notes)

@@ -37,6 +37,7 @@ _LIMIT_KINDS = {"qF": "pressure", "DLL": "force", "Tc": "time", "Tmax": "time",
 def clear_cache() -> None:
     """Drop every cached solver and baseline (the next solve rebuilds them)."""
     _CACHE.clear()
+    fatrop.clear_checks()
     clear_baselines()
 
 
@@ -64,7 +65,8 @@ class SolveOutcome:
     ----------
     return_status : str
         IPOPT's return status ("Solve_Succeeded" also for a successful FATROP solve),
-        or "error: ..." when CasADi raised.
+        "error: ..." when CasADi raised, "skipped: ..." when FATROP was not given data
+        this badly scaled (:data:`recopt.optimizer.fatrop.SCALE_LIMIT`).
     converged : bool
     solve_time, build_time : float
         Wall time of the solver call, of building the solver (0 if cached). [s]
@@ -133,6 +135,14 @@ def solve_once(problem, s: Structure, baseline: Design, weights,
     data = nlp_data(problem, s, baseline, weights)
     x0, lbx, ubx, lbg, ubg = _guess_and_bounds(problem, s, lay, infos, baseline, data.values,
                                                start_alphas)
+    if s.solver == "fatrop":
+        worst = fatrop.initial_violation(solver, x0, data.vector, lbg, ubg)
+        if not worst <= fatrop.SCALE_LIMIT:
+            return SolveOutcome(return_status=f"skipped: badly scaled data (a scaled "
+                                f"constraint {worst:.3g} off its bound at the initial guess, "
+                                f"more than {fatrop.SCALE_LIMIT:g})", converged=False,
+                                solve_time=0.0, build_time=build_time, iterations=0,
+                                constraints=infos, layout=lay, values=data.values)
     sol, stats, elapsed, err = _run(solver, x0, data.vector, lbx, ubx, lbg, ubg)
     ret = stats.get("return_status", "unknown")
     if s.solver == "fatrop":  # FATROP reports success and a numeric status

@@ -31,7 +31,8 @@ from recopt.optimizer.formulation import (
 )
 from recopt.procedure import Design
 
-__all__ = ["BACKOFF", "OPTIONS", "build", "supports", "initial_guess", "snap_final_q"]
+__all__ = ["BACKOFF", "OPTIONS", "SCALE_LIMIT", "build", "supports", "initial_guess",
+           "initial_violation", "clear_checks", "snap_final_q"]
 
 BACKOFF = 3e-8  #: inequality back-off of the FATROP path (scaled constraints)
 OCP_STATES = 5  # ln(q/q_ref), t/t_ref, z/z_ref, t at chute opening/t_ref, ln(q at opening)
@@ -39,6 +40,13 @@ OCP_STATES = 5  # ln(q/q_ref), t/t_ref, z/z_ref, t at chute opening/t_ref, ln(q 
 OPTIONS = {"print_time": False, "structure_detection": "auto", "fatrop.print_level": 0,
            "fatrop.tol": 1e-8, "debug": False, "fatrop.max_iter": 200,
            "show_eval_warnings": False}
+#: largest scaled constraint violation at the initial guess that FATROP is given. FATROP
+#: takes no time limit, and its inertia correction (``ip_search_dir.hxx``) retries with a
+#: growing regularization until the factorization succeeds, with no cap: once its iterate
+#: reaches inf, that loop never ends. The rows are scaled to O(1) at the equal-alpha
+#: design, so a violation beyond this at the start means data far outside that scaling
+#: (a canopy of 5.8e12 ft^2 starts 6e7 off); those go to IPOPT, which max_wall_time bounds
+SCALE_LIMIT = 1e3
 
 
 def supports(s: Structure) -> bool:
@@ -229,6 +237,41 @@ def build(s: Structure):
     options.update({k: v for k, v in s.options if not k.startswith("ipopt.")})
     solver = ca.nlpsol("recopt_fatrop_" + s.objective, "fatrop", nlp, options)
     return solver, ocp.rows.info, ocp.layout()
+
+
+_CHECKS: dict = {}  # id(solver) -> (solver, its NLP function's buffer, trigger, f, g)
+
+
+def clear_checks() -> None:
+    """Drop the cached evaluators of :func:`initial_violation` (with the solver cache)."""
+    _CHECKS.clear()
+
+
+def initial_violation(solver, x0, data, lbg, ubg) -> float:
+    """Largest violation of the scaled constraint rows at ``x0`` (inf if any is not finite).
+
+    One evaluation of the solver's NLP function (through a CasADi buffer: microseconds),
+    the pre-check of :data:`SCALE_LIMIT`.
+    """
+    import numpy as np
+
+    hit = _CHECKS.get(id(solver))
+    if hit is None:
+        oracle = solver.oracle()
+        buf, trigger = oracle.buffer()
+        f, g = np.zeros(1), np.zeros(oracle.size1_out(1))
+        buf.set_res(0, memoryview(f))
+        buf.set_res(1, memoryview(g))
+        hit = _CHECKS[id(solver)] = (solver, buf, trigger, f, g)
+    _, buf, trigger, _, g = hit
+    x = np.asarray(x0, dtype=float)
+    p = np.asarray(data, dtype=float)
+    buf.set_arg(0, memoryview(x))
+    buf.set_arg(1, memoryview(p))
+    trigger()
+    # a row that is not finite makes its difference inf or NaN, and so the maximum
+    worst = float(np.max(np.maximum(g - np.asarray(ubg), np.asarray(lbg) - g), initial=0.0))
+    return worst if math.isfinite(worst) else math.inf
 
 
 def initial_guess(s: Structure, lay: Layout, d: Design, values: dict, start_alphas=None):

@@ -228,7 +228,9 @@ def _solve(p, s, baseline, weights, solver):
         # reliability first: a FATROP failure is re-solved by IPOPT before any verdict
         s_ip = replace(s, solver="ipopt")
         retry = solve_once(p, s_ip, baseline, weights)
-        note = f"FATROP returned {outcome.return_status}: re-solved by IPOPT"
+        note = (f"FATROP {outcome.return_status}: solved by IPOPT"
+                if outcome.return_status.startswith("skipped")
+                else f"FATROP returned {outcome.return_status}: re-solved by IPOPT")
         retry.solve_time += outcome.solve_time
         s, outcome = s_ip, retry
     outcome.note = note
