@@ -1,28 +1,32 @@
-"""Shared fixtures: the bundled problem files."""
+"""Shared test configuration: hypothesis profiles and session fixtures.
+
+Problems are loaded the one way ``tests/helpers.py`` provides (``problem("rpv_class1")``,
+``problem_path("sweeps/rpv_lhs_small.toml")``); test modules import those, never this file.
+
+Two hypothesis profiles: ``full`` (the full run, every property test at its own example count)
+and ``quick``, loaded by ``-m "not slow"`` (the everyday loop), in which
+:func:`helpers.examples` caps the counts. CI (``CI`` set) derandomizes both, so a CI failure
+reproduces.
+"""
 
 import os
-from pathlib import Path
 
 import pytest
 from hypothesis import settings
 
-# CI runs the property tests with a fixed seed sequence (reproducible); locally they explore
-settings.register_profile("ci", derandomize=True)
-if os.environ.get("CI"):
-    settings.load_profile("ci")
+from helpers import QUICK_PROFILE
 
-ROOT = Path(__file__).resolve().parent.parent
-PROBLEMS = ROOT / "problems"
+settings.register_profile("full", derandomize=bool(os.environ.get("CI")))
+settings.register_profile(QUICK_PROFILE, parent=settings.get_profile("full"))
+settings.load_profile("full")
 
 
-@pytest.fixture
-def problems_dir():
-    return PROBLEMS
-
-
-def problem_path(name: str) -> Path:
-    """Path of a bundled problem file."""
-    return PROBLEMS / name
+def pytest_configure(config):
+    # before the test modules are imported (their @settings read the profile): the quick loop
+    # excludes the slow tests, so it also takes the quick profile unless one is named
+    markexpr = config.getoption("markexpr", "") or ""
+    if "not slow" in markexpr and not config.getoption("hypothesis_profile", None):
+        settings.load_profile(QUICK_PROFILE)
 
 
 @pytest.fixture(scope="session")

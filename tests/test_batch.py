@@ -15,12 +15,12 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from helpers import PROBLEMS, bundled_problems, problem, problem_path
 from recopt.batch import (
     TIMING_COLUMNS,
     BatchOptions,
@@ -30,13 +30,11 @@ from recopt.batch import (
     run_chunk,
     vector_designs,
 )
-from recopt.problem import ProblemError, load_problem, problem_from_dict
+from recopt.problem import ProblemError, problem_from_dict
 from recopt.procedure import design
 
-ROOT = Path(__file__).resolve().parents[1]
-PROBLEMS = ROOT / "problems"
-RPV = PROBLEMS / "rpv_class1.toml"
-SWEEP_10K = PROBLEMS / "sweeps" / "rpv_envelope_10k.toml"
+RPV = problem_path("rpv_class1")
+SWEEP_10K = problem_path("sweeps/rpv_envelope_10k.toml")
 RECOPT = [sys.executable, "-m", "recopt"]
 
 
@@ -199,10 +197,10 @@ def test_folder_batch_rows_equal_each_files_design(tmp_path):
     out = tmp_path / "folder.parquet"
     run_batch(str(PROBLEMS), parquet=str(out), workers=0, progress=False)
     df = pd.read_parquet(out)
-    files = sorted(PROBLEMS.glob("*.toml"))
+    files = bundled_problems()
     assert list(df.case) == [f.name for f in files]
     for f, (_, row) in zip(files, df.iterrows()):
-        d = design(load_problem(f))
+        d = design(problem(f.name))
         assert row.design_altitude_loss == d.altitude_loss, f.name
         assert row.design_feasible == d.feasible, f.name
 

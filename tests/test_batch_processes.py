@@ -13,11 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT
+from helpers import problem_path
 from recopt.cli import main
 
-SWEEP = ROOT / "problems" / "sweeps" / "rpv_lhs_small.toml"
-SWEEP_10K = ROOT / "problems" / "sweeps" / "rpv_envelope_10k.toml"
+SWEEP = problem_path("sweeps/rpv_lhs_small.toml")
+SWEEP_10K = problem_path("sweeps/rpv_envelope_10k.toml")
 
 
 def _one_line_exit_2(capsys, argv, *words):

@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
-from conftest import PROBLEMS, problem_path
-from recopt import design, load_problem
+from helpers import bundled_problems, problem, problem_path
+from recopt import design
 from recopt.cli import main
 from recopt.units import to_si
 
@@ -22,7 +22,7 @@ def run(*args):
 
 
 def test_design_prints_the_table_with_units():
-    r = run("design", str(problem_path("rpv_class1.toml")))
+    r = run("design", str(problem_path("rpv_class1")))
     assert r.returncode == 1  # the report's design misses the altitude limit: an answer
     out = r.stdout
     for header in ("CDS [ft^2]", "q start [psf]", "load [lbf]", "dt [s]", "z [ft]"):
@@ -33,22 +33,22 @@ def test_design_prints_the_table_with_units():
 
 
 def test_design_json_has_the_public_keys():
-    r = run("design", str(problem_path("crew_escape.toml")), "--json")
+    r = run("design", str(problem_path("crew_escape")), "--json")
     assert r.returncode == 0, r.stderr
     data = json.loads(r.stdout)
     assert JSON_KEYS <= set(data)
     assert set(data["ideal"]) >= {"time", "altitude_loss"}
     assert all(STAGE_KEYS <= set(s) for s in data["stages"])
     assert data["feasible"] is True and data["violations"] == []
-    d = design(load_problem(problem_path("crew_escape.toml")))
+    d = design(problem("crew_escape"))
     assert data["altitude_loss"] == pytest.approx(d.altitude_loss, rel=1e-12)
     assert data["stages"][1]["drag_area"] == pytest.approx(2 / 0.3, rel=1e-12)
 
 
 @pytest.mark.slow
 def test_units_si():
-    rep = json.loads(run("design", str(problem_path("crew_escape.toml")), "--json").stdout)
-    si = json.loads(run("design", str(problem_path("crew_escape.toml")), "--json", "--units",
+    rep = json.loads(run("design", str(problem_path("crew_escape")), "--json").stdout)
+    si = json.loads(run("design", str(problem_path("crew_escape")), "--json", "--units",
                         "si").stdout)
     assert si["units"] == "si"
     # 1 psf = 47.880259 Pa, 1 ft = 0.3048 m (exact), 1 ft^2 = 0.09290304 m^2
@@ -57,23 +57,23 @@ def test_units_si():
     assert si["stages"][0]["drag_area"] == pytest.approx(rep["stages"][0]["drag_area"]
                                                          * 0.09290304, rel=1e-12)
     assert si["density"] == pytest.approx(to_si(rep["density"], "density"), rel=1e-12)
-    text = run("design", str(problem_path("crew_escape.toml")), "--units", "si").stdout
+    text = run("design", str(problem_path("crew_escape")), "--units", "si").stdout
     assert "CDS [m^2]" in text and "load [N]" in text
 
 
 def test_stages_all_prints_the_low_g_table():
-    r = run("design", str(problem_path("low_g.toml")), "--stages", "all")
+    r = run("design", str(problem_path("low_g")), "--stages", "all")
     assert r.returncode == 0
     lines = r.stdout.splitlines()
     assert any(line.split()[:1] == ["inf"] for line in lines)
     assert "N_m (Eq. 30)" in r.stdout and "M (Eq. 33a)" in r.stdout
-    data = json.loads(run("design", str(problem_path("low_g.toml")), "--stages", "all",
+    data = json.loads(run("design", str(problem_path("low_g")), "--stages", "all",
                           "--json").stdout)
     assert [row["N"] for row in data["rows"]] == [4, 5, 6, 7, 8, 9, 10, None]
 
 
 def test_stages_override():
-    d = json.loads(run("design", str(problem_path("low_g.toml")), "--stages", "5",
+    d = json.loads(run("design", str(problem_path("low_g")), "--stages", "5",
                        "--set", "design.stages_per_parachute=[3, 2]", "--json").stdout)
     assert len(d["stages"]) == 5
 
@@ -87,9 +87,9 @@ def test_help_explains_options_with_units():
         assert word in r.stdout
 
 
-@pytest.mark.parametrize("path", sorted(PROBLEMS.glob("*.toml")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", bundled_problems(), ids=lambda p: p.name)
 def test_every_bundled_problem_designs(path, capsys):
-    p = load_problem(path)
+    p = problem(path.name)
     d = design(p)
     assert d.operating_stages >= 1
     assert d.final_q <= p.final_q * (1 + 1e-9) or not d.feasible
@@ -99,7 +99,7 @@ def test_every_bundled_problem_designs(path, capsys):
 
 
 def test_python_api_dataframe():
-    d = design(load_problem(problem_path("rpv_class1.toml")))
+    d = design(problem("rpv_class1"))
     df = d.table
     assert list(df.index) == [1, 2, 3]
     assert {"alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load", "dt", "t", "dz",

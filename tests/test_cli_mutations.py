@@ -28,11 +28,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import PROBLEMS
+from helpers import bundled_problems, problem_path
 from recopt.cli import main
 from recopt.problem import SCHEMA
 
-BASES = {p.name: p.read_bytes() for p in sorted(PROBLEMS.glob("*.toml"))}
+BASES = {p.name: p.read_bytes() for p in bundled_problems()}
 SCALE = int(os.environ.get("RECOPT_MUTATIONS", "0"))
 HANG_SECONDS = 120  # a hang guard, not a speed target: answers need well under a second
 #: what an exit-2 line must name: a problem-file key or table, the file, or an option
@@ -262,7 +262,7 @@ SCHEMA_KEYS = sorted((t, k) for t, keys in SCHEMA.items() for k in keys)
        value=VALUES)
 def test_design_with_a_set_override(where, value):
     override = f"{where[0]}.{where[1]}={_toml_value(value)}"
-    check("design --set", *run_cli(["design", str(PROBLEMS / "rpv_class1.toml"),
+    check("design --set", *run_cli(["design", str(problem_path("rpv_class1")),
                                     "--set", override]))
 
 

@@ -13,8 +13,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from conftest import problem_path
-from recopt import design, evaluate, load_problem
+from helpers import problem
+from recopt import design, evaluate
 from recopt.core import staging
 
 RTOL = 1e-8
@@ -55,7 +55,7 @@ def assert_matches(d):
 @pytest.mark.parametrize("name", ["rpv_class1.toml", "rpv_both_classes.toml", "low_g.toml",
                                   "crew_escape.toml"])
 def test_bundled_designs_match_integration(name):
-    assert_matches(design(load_problem(problem_path(name))))
+    assert_matches(design(problem(name)))
 
 
 @settings(max_examples=25, deadline=None)

@@ -14,13 +14,12 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from conftest import problem_path
+from helpers import problem
 from recopt.core import staging
 from recopt.globalcheck import convex, dp_optimum
-from recopt.problem import load_problem
 
-LOW_G = load_problem(problem_path("low_g.toml")).with_values(final_altitude=None)
-RPV = load_problem(problem_path("rpv_class1.toml"))
+LOW_G = problem("low_g").with_values(final_altitude=None)
+RPV = problem("rpv_class1")
 BETA_LOW_G = LOW_G.weight * LOW_G.shock_factor / LOW_G.design_limit_load  # 0.5357
 
 
@@ -105,7 +104,7 @@ def test_convex_optimum_equals_the_dp(objective, stages):
 
 def test_the_limit_in_the_same_variables_is_a_constraint():
     # the file's ALT_F = 3000 ft allows 17,000 ft, below the 23,797 ft minimum at N = 6
-    full = load_problem(problem_path("low_g.toml"))
+    full = problem("low_g")
     r = convex.convex_optimum(full, 6, "altitude")
     assert not r.success and r.status == "infeasible"
     # a time limit just above the minimum t_N = 41.342 s (DP, N = 6) is met with equality
@@ -115,7 +114,7 @@ def test_the_limit_in_the_same_variables_is_a_constraint():
 
 
 @pytest.mark.parametrize("problem, objective, text", [
-    (load_problem(problem_path("crew_escape.toml")), "altitude", "payload drag"),
+    (problem("crew_escape"), "altitude", "payload drag"),
     (RPV, "altitude", "final canopy"),
     (LOW_G, "weighted", "not convex"),
 ])
@@ -208,7 +207,7 @@ def test_largest_q0_under_the_altitude_limit():
     # low-g with its ALT_F (z_N <= 20000 - 3000 = 17,000 ft, Sec. IV.B): at q_0 = 748 psf no
     # design meets it; the largest q_0 that does is a convex program in q (maximise q_0,
     # z_N convex). Independent check: the DP's minimum z_N at that q_0 is the limit itself.
-    full = load_problem(problem_path("low_g.toml"))
+    full = problem("low_g")
     r = convex.convex_optimum(full, 6, "q0")
     assert r.success, r.message
     assert r.stages_per_parachute == [3, 3] and r.value < full.deployment_q
@@ -241,7 +240,7 @@ def test_q0_agrees_with_ipopt():
         from recopt.optimizer import optimize
     except ImportError:  # pragma: no cover
         pytest.skip("recopt.optimizer is not available")
-    full = load_problem(problem_path("low_g.toml"))
+    full = problem("low_g")
     for n, limits in ((4, {}), (8, {"final_altitude": None, "max_time": 40.0,
                                     "max_cutter_time": 25.0})):
         p = full.with_values(**limits)

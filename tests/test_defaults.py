@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from conftest import problem_path
+from helpers import problem, problem_path
 from recopt import load_problem
 from recopt.cli import main
 from recopt.problem import STANDARD_GRAVITY
@@ -35,7 +35,7 @@ def test_the_problem_knows_its_defaults(bare):
     assert p.shock_factor == 1.0 and p.gravity == STANDARD_GRAVITY
     assert p.with_values(shock_factor=1.5).defaults == {"payload_drag_area", "gravity",
                                                         "density"}
-    given = load_problem(problem_path("rpv_class1.toml"))
+    given = problem("rpv_class1")
     assert given.defaults == {"payload_drag_area"}
 
 
@@ -62,7 +62,7 @@ def test_defaults_in_the_header_json_and_a_warning(bare, capsys, command):
 
 
 def test_no_warning_when_the_shock_factor_is_given(capsys):
-    assert main(["design", str(problem_path("rpv_class1.toml"))]) in (0, 1)  # infeasible: Sec. IV.A
+    assert main(["design", str(problem_path("rpv_class1"))]) in (0, 1)  # infeasible: Sec. IV.A
     out, err = capsys.readouterr()
     assert err == ""
     assert "defaults (not in the file): (C_D S)_M/S = 0 ft^2 (no payload drag)" in out

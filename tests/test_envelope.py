@@ -17,18 +17,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from helpers import problem, problem_path
 from recopt.batch.envelope import envelope, largest_q0_equal_alpha, parse_over
 from recopt.core.atmosphere import mean_density
-from recopt.problem import ProblemError, load_problem
+from recopt.problem import ProblemError
 from recopt.procedure import design
 
-ROOT = Path(__file__).resolve().parents[1]
-RPV = ROOT / "problems" / "rpv_class1.toml"
+RPV = problem_path("rpv_class1")
 
 
 @pytest.fixture(scope="module")
 def rpv():
-    return load_problem(RPV)
+    return problem("rpv_class1")
 
 
 @pytest.fixture(scope="module")
@@ -192,19 +192,18 @@ operating_stages = 3
     for row in res.rows:
         # the grid's largest feasible q0 (step 50 psf) lies within one step below the
         # exact equal-alpha edge with N = 3 found by bisection at the same point
-        p = load_problem(RPV, [("atmosphere", "density", "mean"),
-                               ("deployment", "altitude", row["deployment.altitude"]),
-                               ("deployment", "weight", row["deployment.weight"])])
+        p = problem("rpv_class1", [("atmosphere", "density", "mean"),
+                                   ("deployment", "altitude", row["deployment.altitude"]),
+                                   ("deployment", "weight", row["deployment.weight"])])
         exact = largest_q0_equal_alpha(p, stages=3)["q0"]
         assert exact - 50.0 < row["equal_alpha_q0"] <= exact, (row, exact)
 
 
 def test_envelope_in_si_units_is_the_report_envelope_converted():
     # 1 psf = 47.880259 Pa, 1 ft = 0.3048 m (exact), 1 slug/ft^3 = 515.3788 kg/m^3
-    from recopt import load_problem
     from recopt.batch.envelope import envelope
 
-    p = load_problem(Path(__file__).resolve().parent.parent / "problems" / "rpv_class1.toml")
+    p = problem("rpv_class1")
     rep = envelope(p, [("deployment.altitude", [10000.0])], optimal=False)
     si = rep.in_units("si")
     assert si.units == "si" and rep.units == "report"

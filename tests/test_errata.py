@@ -6,9 +6,8 @@ import math
 
 import pytest
 
-from conftest import problem_path
+from helpers import problem
 from recopt.core import staging
-from recopt.problem import load_problem
 from recopt.procedure import design
 
 # Sec. IV.A RPV: W_T = 4,500 lbf, X_S = 1.5, DLL = 16,800 lbf, q0 = 748 psf (problem file)
@@ -17,7 +16,7 @@ W, XS, DLL, Q0 = 4500.0, 1.5, 16800.0, 748.0
 
 @pytest.fixture(scope="module")
 def rpv():
-    return design(load_problem(problem_path("rpv_class1.toml")))
+    return design(problem("rpv_class1"))
 
 
 def test_eq4_denominator_is_the_stage_own_terminal_q(rpv):

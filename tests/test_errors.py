@@ -6,13 +6,13 @@ import re
 import pytest
 
 import recopt.problem
-from conftest import problem_path
+from helpers import problem_path
 from recopt import ProblemError, RecoptError
 from recopt.cli import main
 from recopt.errors import UnitError
 from recopt.util.labels import LABEL_MAX_CHARS, VALUE_MAX_CHARS, shorten
 
-RPV = str(problem_path("rpv_class1.toml"))
+RPV = str(problem_path("rpv_class1"))
 
 
 def test_every_error_is_a_recopt_error_and_a_value_error():
@@ -134,7 +134,7 @@ def test_non_finite_and_unreadable_values_are_one_line_naming_the_key(capsys, ov
 
 def _named(tmp_path, size):
     huge = tmp_path / "huge.toml"
-    text = problem_path("rpv_class1.toml").read_text()
+    text = problem_path("rpv_class1").read_text()
     assert "\nname = " in text
     huge.write_text(re.sub(r"\nname = .*\n", f'\nname = "{"N" * size}"\n', text))
     return str(huge)

@@ -12,14 +12,13 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from conftest import problem_path
+from helpers import problem
 from recopt.core import staging
 from recopt.globalcheck import alpha_starts, certify, dp_optimum, multistart
-from recopt.problem import load_problem
 
 # the low-g physics of Sec. IV.B without its ALT_F (every design of that example loses
 # more than ALT_0 - ALT_F = 17,000 ft: the report notes ALT_0 may have to rise)
-LOW_G = load_problem(problem_path("low_g.toml")).with_values(final_altitude=None)
+LOW_G = problem("low_g").with_values(final_altitude=None)
 GRID = 1500  # nodes over ln(748/67) = 2.41: h = 1.6e-3
 
 
@@ -166,7 +165,7 @@ def test_block_equals_chain_when_the_dar_does_not_bind(low_g_dp):
     ("low_g.toml", 6, "q0", "not supported"),
 ])
 def test_unsupported_cases_are_never_success(name, stages, objective, expected):
-    r = dp_optimum(load_problem(problem_path(name)), stages, objective, grid=200)
+    r = dp_optimum(problem(name), stages, objective, grid=200)
     assert not r.success
     assert expected in r.message
 
@@ -176,7 +175,7 @@ def test_infeasible_and_binding_limits_are_not_success():
     r = dp_optimum(LOW_G, 3, "altitude", grid=200)
     assert not r.success and "infeasible" in r.message
     # with ALT_F = 3000 ft of the file the relaxed optimum loses 23,797 ft > 17,000 ft
-    full = load_problem(problem_path("low_g.toml"))
+    full = problem("low_g")
     r = dp_optimum(full, 6, "altitude", grid=GRID)
     assert not r.success and "final altitude" in r.message
     assert dp_optimum(full, 6, "altitude", grid=GRID, check_limits=False).success
@@ -332,7 +331,7 @@ def test_payload_and_canopy_chain_agrees_with_ipopt(name, values, stages, object
     # the one parachute stage and the canopy's opening load as node bounds. Reference:
     # IPOPT; tolerance as in test_ipopt_agrees_with_the_dp_on_low_g.
     optimize = _optimize()
-    p = load_problem(problem_path(name)).with_values(**values)
+    p = problem(name).with_values(**values)
     res = optimize(p, objective, stages=stages, check=False)
     assert res.success
     dp = dp_optimum(p, stages, objective, grid=GRID,
@@ -353,7 +352,7 @@ def test_rpv_envelope_is_certified():
     # q_0 the DP reaches 7000 ft, and 0.2 % higher (about 14 ft more, far outside the DP
     # bracket of about 1.5 ft) its lower bound is above 7000 ft: the envelope is certified.
     optimize = _optimize()
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     at_report = dp_optimum(p.with_values(deployment_q=384.98), 3, "altitude", grid=GRID,
                            check_limits=False)
     assert 7000.0 < at_report.lower_bound and at_report.value < 7369.0
@@ -377,7 +376,7 @@ def test_envelope_bracket_contains_the_optimizers_q0():
 
     optimize = _optimize()
     for name, stages, width in (("rpv_class1.toml", 3, 3e-3), ("low_g.toml", 6, 3e-4)):
-        p = load_problem(problem_path(name))
+        p = problem(name)
         env = dp_max_deployment_q(p, stages, grid=1000)
         assert env.success, env.message
         assert env.design.feasible and env.design.q0 == env.feasible_q0
@@ -386,7 +385,7 @@ def test_envelope_bracket_contains_the_optimizers_q0():
         assert res.success
         assert env.contains(res.value, rtol=1e-6), (res.value, env.message)
     # Sec. IV.A: the report's q_0 = 384.98 psf is outside the RPV envelope
-    assert dp_max_deployment_q(load_problem(problem_path("rpv_class1.toml")), 3,
+    assert dp_max_deployment_q(problem("rpv_class1"), 3,
                                grid=1000).infeasible_q0 < 384.98
 
 
@@ -397,7 +396,7 @@ def test_envelope_bracket_from_a_good_start_takes_two_dp_solves():
     from recopt.globalcheck import dp_max_deployment_q
 
     optimize = _optimize()
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     res = optimize(p, "q0", stages=3, check=False)
     w = 5e-4
     step = (1 + w) ** 2 - 1

@@ -15,14 +15,14 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from conftest import problem_path
-from recopt import design, load_problem
+from helpers import problem, problem_path
+from recopt import design
 from recopt.cli import main
 from recopt.core import staging
 from recopt.problem import ProblemError, problem_from_dict
 from recopt.simulator import simulate
 
-AFFDL = problem_path("rpv_class1_affdl.toml")
+AFFDL = problem_path("rpv_class1_affdl")
 RHO, G = 0.001967, 32.2
 
 
@@ -97,7 +97,7 @@ def test_inversion_limits_and_backends():
 
 def test_affdl_final_design_flown_by_the_closed_form():
     # Report, Sec. IV.A end: q0 = 430 psf, 26.9 ft^2 for 5.6 s, 59.1 ft^2 for 6.4 s
-    d = design(load_problem(AFFDL))
+    d = design(problem("rpv_class1_affdl"))
     assert d.method == "hardware"
     assert d.stages.t[:2] == pytest.approx([5.6, 12.0], rel=1e-12)
     assert d.stages.dt[:2] == pytest.approx([5.6, 6.4], rel=1e-12)
@@ -118,7 +118,7 @@ def test_affdl_final_design_flown_by_the_closed_form():
 def test_hardware_design_equals_the_simulated_flight():
     # LSODA at rtol 1e-10 flies the cutters at 5.6 and 12.0 s and the last stage to q_F;
     # the closed form must agree stage by stage (the simulator's tested accuracy, ~2e-10)
-    d = design(load_problem(AFFDL))
+    d = design(problem("rpv_class1_affdl"))
     r = simulate(d, ground=None)  # the closed form flies on below the ground
     for n, st_ in enumerate(r.stages):
         assert st_.t_end == pytest.approx(d.stages.t[n], rel=1e-8)
@@ -130,9 +130,9 @@ def test_hardware_design_equals_the_simulated_flight():
 @given(st.floats(150.0, 700.0), st.floats(0.15, 0.6), st.floats(0.4, 0.8),
        st.floats(1.0, 8.0), st.floats(1.0, 8.0))
 def test_random_hardware_equals_the_simulated_flight(q0, r1, r2, t1, t2):
-    p = load_problem(AFFDL, [("deployment", "dynamic_pressure", q0),
-                             ("design", "drag_areas", [100.0 * r1 * r2, 100.0 * r2, 100.0]),
-                             ("design", "cutter_times", [t1, t1 + t2])])
+    p = problem("rpv_class1_affdl", [("deployment", "dynamic_pressure", q0),
+                                     ("design", "drag_areas", [100.0 * r1 * r2, 100.0 * r2, 100.0]),
+                                     ("design", "cutter_times", [t1, t1 + t2])])
     d = design(p)
     r = simulate(d, ground=None)  # the closed form flies on below the ground
     assert r.success
@@ -188,7 +188,7 @@ def test_cutter_times_with_units_and_the_cli(tmp_path, capsys):
 
 def test_last_stage_that_never_reaches_final_q_is_diagnosed():
     # W_T / q_F = 90 ft^2: an 80 ft^2 last stage settles at q_T = 56.25 psf > q_F
-    p = load_problem(AFFDL, ["design.drag_areas=[26.9, 59.1, 80.0]"])
+    p = problem("rpv_class1_affdl", ["design.drag_areas=[26.9, 59.1, 80.0]"])
     d = design(p)
     assert not d.feasible
     assert any("never reaches q_F" in line and "90.00 ft^2" in line for line in d.diagnosis)
@@ -197,9 +197,9 @@ def test_last_stage_that_never_reaches_final_q_is_diagnosed():
 def test_optimize_starts_from_the_hardware_design():
     from recopt.optimizer import optimize
 
-    p = load_problem(AFFDL)
+    p = problem("rpv_class1_affdl")
     r = optimize(p, "q0", check=False)
-    ref = optimize(load_problem(problem_path("rpv_class1.toml")), "q0", check=False)
+    ref = optimize(problem("rpv_class1"), "q0", check=False)
     assert r.baseline.method == "hardware" and r.baseline.q0 == 430.0
     assert r.success and ref.success
     # the same problem (only [design] differs): the same optimum, to the solver's 1e-6

@@ -10,10 +10,10 @@ import shlex
 
 import pytest
 
-from conftest import ROOT, problem_path
+from helpers import ROOT, problem_path
 from recopt.cli import build_parser, main
 
-RPV = str(problem_path("rpv_class1.toml"))
+RPV = str(problem_path("rpv_class1"))
 
 
 def _subparsers():

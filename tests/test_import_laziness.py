@@ -48,9 +48,9 @@ def _modules_after(code):
 def test_default_certificate_imports_no_cvxpy():
     # where the problem is convex the default check is the duality gap (recopt.kkt), so a
     # certified optimum needs neither cvxpy nor scipy.optimize
-    code = ("from conftest import problem_path; from recopt.problem import load_problem; "
+    code = ("from helpers import problem; "
             "from recopt.optimizer import optimize; "
-            "r = optimize(load_problem(problem_path('low_g.toml')).with_values("
+            "r = optimize(problem('low_g').with_values("
             "final_altitude=None), 'altitude', stages=6, diagnose=False); "
             "assert r.certified_by == 'kkt', r.check")
     loaded = _modules_after("import sys; sys.path.insert(0, 'tests'); " + code)

@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import problem_path
-from recopt import ProblemError, load_problem, problem_from_dict
+from helpers import problem, problem_path
+from recopt import ProblemError, problem_from_dict
 from recopt.inflation import (
     MAX_ITERATIONS,
     PARAMETER_DEFAULTS,
@@ -53,15 +53,11 @@ def test_pflanz_closed_form_limits():
     assert _x1_no_gravity(1e4, 1.0) == pytest.approx(1.0, abs=2e-4)
 
 
-def _problem(name, *sets):
-    return load_problem(problem_path(name), list(sets))
-
-
 def test_step_limit_gives_step_load_and_x1_one():
     # n -> 0: the load tends to q (C_k S + (C_D S)_M/S) and X1 -> 1 (crew escape has payload drag)
     for n, tol in ((1e-7, 1e-5), (0.0, 1e-15)):
-        p = _problem("crew_escape.toml", f"inflation.fill_constant={n}",
-                     "inflation.overinflation=1.3")
+        p = problem("crew_escape", [f"inflation.fill_constant={n}",
+                                    "inflation.overinflation=1.3"])
         d = design(p)
         for s in d.inflation.stages:
             step = s.q_open * (1.3 * s.drag_area + p.payload_drag_area)
@@ -89,7 +85,7 @@ def test_drag_area_branches():
                           'inflation.fill_constant={reefed = 10, disreef = 4}']),
 ])
 def test_computed_design_reflown_meets_dll(name, sets):
-    p = _problem(name, 'parachute.shock_factor="computed"', *sets)
+    p = problem(name, ['parachute.shock_factor="computed"', *sets])
     d = design(p)
     loads = d.inflation
     assert loads.converged and loads.iterations <= MAX_ITERATIONS
@@ -108,8 +104,8 @@ def test_computed_design_reflown_meets_dll(name, sets):
 
 
 def test_given_shock_factor_reports_loads_without_changing_design():
-    plain = design(_problem("low_g.toml"))
-    with_model = design(_problem("low_g.toml", "inflation.fill_constant=8"))
+    plain = design(problem("low_g"))
+    with_model = design(problem("low_g", ["inflation.fill_constant=8"]))
     assert with_model.stages.drag_area == plain.stages.drag_area
     assert plain.inflation is None and len(with_model.inflation.stages) == 6
     assert with_model.inflation.stages[0].role == "reefed"
@@ -119,7 +115,7 @@ def test_given_shock_factor_reports_loads_without_changing_design():
 @pytest.mark.slow
 def test_json_stage_keys_and_load_model():
     out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("rpv_class1.toml")), "--json", "--set",
+                          str(problem_path("rpv_class1")), "--json", "--set",
                           'parachute.shock_factor="computed"'], capture_output=True, text=True)
     data = json.loads(out.stdout)
     for st in data["stages"]:
@@ -129,7 +125,7 @@ def test_json_stage_keys_and_load_model():
         assert st["fill_time"] > 0 and 0 < st["x1"] <= 1.01
     assert data["inflation"]["converged"] is True
     plain = subprocess.run([sys.executable, "-m", "recopt", "design",
-                            str(problem_path("rpv_class1.toml")), "--json"],
+                            str(problem_path("rpv_class1")), "--json"],
                            capture_output=True, text=True)
     assert json.loads(plain.stdout)["stages"][0]["load_model"] == "given shock factor X_S = 1.5"
 
@@ -137,7 +133,7 @@ def test_json_stage_keys_and_load_model():
 @pytest.mark.slow
 def test_every_default_printed():
     out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("low_g.toml")), "--set",
+                          str(problem_path("low_g")), "--set",
                           'parachute.shock_factor="computed"'], capture_output=True, text=True)
     for key, (value, _, source) in PARAMETER_DEFAULTS.items():
         assert f"{key} = {value:g}" in out.stdout and source in out.stdout, key
@@ -187,14 +183,14 @@ def test_both_diameter_sources_rejected():
 
 
 def test_per_stage_count_checked():
-    p = _problem("rpv_class1.toml", "inflation.fill_constant=[8, 4]")
+    p = problem("rpv_class1", ["inflation.fill_constant=[8, 4]"])
     with pytest.raises(ProblemError, match="one value per operating stage"):
         design(p)
 
 
 def test_cli_bad_inflation_is_one_line_exit_2():
     out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("rpv_class1.toml")), "--set",
+                          str(problem_path("rpv_class1")), "--set",
                           "inflation.overinflation=0.5"], capture_output=True, text=True)
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr.count("\n") == 1 and "[inflation] overinflation" in out.stderr
@@ -202,9 +198,9 @@ def test_cli_bad_inflation_is_one_line_exit_2():
 
 def test_snatch_load_model_and_limit():
     # F_s = dV sqrt(k m_c m / (m_c + m)) for the given relative speed
-    p = _problem("rpv_class1.toml", "inflation.canopy_weight=40.0",
-                 "inflation.line_stiffness=20000.0", "inflation.snatch_velocity=60.0",
-                 "limits.max_snatch_load=4000.0")
+    p = problem("rpv_class1", ["inflation.canopy_weight=40.0",
+                               "inflation.line_stiffness=20000.0", "inflation.snatch_velocity=60.0",
+                               "limits.max_snatch_load=4000.0"])
     d = design(p)
     m_c, m = 40.0 / 32.2, 4500.0 / 32.2
     expected = 60.0 * math.sqrt(20000.0 * m_c * m / (m_c + m))  # 9,736 lbf
@@ -212,15 +208,15 @@ def test_snatch_load_model_and_limit():
     snatch = [c for c in d.constraints if c.name == "max_snatch_load"]
     assert len(snatch) == 1 and not snatch[0].met
     # from the deployment model: pack and pilot chute fall behind the vehicle
-    q = _problem("rpv_class1.toml", "inflation.canopy_weight=40.0",
-                 "inflation.line_stiffness=20000.0", "inflation.pilot_drag_area=5.0",
-                 "inflation.deployment_time=0.3")
+    q = problem("rpv_class1", ["inflation.canopy_weight=40.0",
+                               "inflation.line_stiffness=20000.0", "inflation.pilot_drag_area=5.0",
+                               "inflation.deployment_time=0.3"])
     s = design(q).inflation.snatch
     assert 0.0 < s["relative_speed"] < 300.0 and math.isfinite(s["load"])
 
 
 def test_deployment_time_delays_line_stretch_and_cutters():
-    p = _problem("rpv_class1.toml", "inflation.deployment_time=0.5")
+    p = problem("rpv_class1", ["inflation.deployment_time=0.5"])
     d = design(p)
     r = simulate(d, inflation=True)
     assert r.stages[0].t_start == pytest.approx(0.5)
@@ -233,7 +229,7 @@ def test_deployment_time_delays_line_stretch_and_cutters():
 def test_simulate_load_check_flags_overload():
     # X_S = 1.0 given, the inflation with C_k = 1.4 then exceeds DLL: simulate says no (exit 1)
     out = subprocess.run([sys.executable, "-m", "recopt", "simulate",
-                          str(problem_path("low_g.toml")), "--json", "--set",
+                          str(problem_path("low_g")), "--json", "--set",
                           "parachute.shock_factor=1.0", "--set", "inflation.overinflation=1.4",
                           "--set", "inflation.overinflation_time=0.2"],
                          capture_output=True, text=True)
@@ -243,7 +239,7 @@ def test_simulate_load_check_flags_overload():
 
 
 def test_opening_loads_of_a_design_directly():
-    d = design(_problem("rpv_class1.toml"))
+    d = design(problem("rpv_class1"))
     loads = opening_loads(d)  # the defaults, without an [inflation] table
     assert len(loads.stages) == 3 and loads.snatch is None
     assert all(0.5 < s.x1 < 1.01 for s in loads.stages)
@@ -252,7 +248,7 @@ def test_opening_loads_of_a_design_directly():
 def test_closed_form_optimizer_sizes_on_computed_loads():
     from recopt.optimizer import optimize
 
-    p = _problem("low_g.toml", 'parachute.shock_factor="computed"', "inflation.fill_constant=8")
+    p = problem("low_g", ['parachute.shock_factor="computed"', "inflation.fill_constant=8"])
     res = optimize(p, objective="altitude")
     assert res.success, res.message
     loads = res.design.inflation
@@ -264,7 +260,7 @@ def test_closed_form_optimizer_sizes_on_computed_loads():
         assert s.load == pytest.approx(p.design_limit_load, rel=1e-8)
         assert s.shock_factor == pytest.approx(x, rel=1e-9)
     # sized on loads near X_S = 1 instead of the given 1.5: a shorter descent
-    given = optimize(_problem("low_g.toml"), objective="altitude")
+    given = optimize(problem("low_g"), objective="altitude")
     assert res.design.altitude_loss < given.design.altitude_loss
 
 
@@ -272,18 +268,18 @@ def test_trajectory_optimizer_refuses_computed_loads():
     from recopt.trajopt import optimize_trajectory
 
     with pytest.raises(ProblemError, match="given X_S only"):
-        optimize_trajectory(_problem("crew_escape.toml", 'parachute.shock_factor="computed"'))
+        optimize_trajectory(problem("crew_escape", ['parachute.shock_factor="computed"']))
 
 
 def test_plot_loads_writes_a_png(tmp_path):
     out = tmp_path / "loads.png"
     r = subprocess.run([sys.executable, "-m", "recopt", "design",
-                        str(problem_path("crew_escape.toml")), "--plot-loads", str(out)],
+                        str(problem_path("crew_escape")), "--plot-loads", str(out)],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     bad = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("crew_escape.toml")), "--plot-loads",
+                          str(problem_path("crew_escape")), "--plot-loads",
                           str(tmp_path / "loads.txt")], capture_output=True, text=True)
     assert bad.returncode == 2 and "--plot-loads" in bad.stderr and bad.stdout == ""
 
@@ -293,7 +289,7 @@ def test_opening_force_chart_meets_the_design_point():
     # simulator gives that design (the chart is flights of the same hardware)
     from recopt.inflation import opening_force_chart
 
-    d = design(_problem("crew_escape.toml"))
+    d = design(problem("crew_escape"))
     v0 = math.sqrt(2.0 * d.q0 / d.problem.density)
     chart = opening_force_chart(d, speeds=[0.5 * v0, v0])
     with pytest.warns(UserWarning):  # Mach 0.93 at deployment
@@ -309,7 +305,7 @@ def test_fixed_point_settles_when_a_stage_could_change_parachute():
     # the plain iteration cycles; damping with the assignment kept settles it
     from recopt.optimizer import optimize
 
-    p = _problem("low_g.toml", 'parachute.shock_factor="computed"')
+    p = problem("low_g", ['parachute.shock_factor="computed"'])
     res = optimize(p, objective="altitude", stages=8, check=False)
     assert res.success, res.message
     assert res.design.inflation.converged
@@ -321,7 +317,7 @@ def test_deployment_time_the_closed_form_cannot_represent_is_an_error():
     # crew escape: 7 ft^2 of payload drag takes q from 1,200 to ~700 psf in 0.3 s, so the
     # opening load is below q0 (C_D S)_M/S and Eq. (1) at q0 has no positive X_S for it
     out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("crew_escape.toml")), "--set",
+                          str(problem_path("crew_escape")), "--set",
                           'parachute.shock_factor="computed"', "--set",
                           "inflation.deployment_time=0.3"], capture_output=True, text=True)
     assert out.returncode == 2 and out.stdout == "", out.stderr

@@ -15,14 +15,14 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from conftest import problem_path
+from helpers import problem
 from recopt import kkt
 from recopt.core import staging
 from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, check_value, optimize
-from recopt.problem import Problem, load_problem
+from recopt.problem import Problem
 from recopt.procedure import evaluate
 
-LOW_G = load_problem(problem_path("low_g.toml")).with_values(final_altitude=None)
+LOW_G = problem("low_g").with_values(final_altitude=None)
 
 
 def _certificate(problem, result, value=None):

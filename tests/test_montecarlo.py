@@ -12,8 +12,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import problem_path
-from recopt import design, load_problem
+from helpers import problem, problem_path
+from recopt import design
 from recopt.cli import main
 from recopt.core import staging
 from recopt.errors import ProblemError
@@ -23,22 +23,22 @@ from recopt.montecarlo.flight import histories
 from recopt.montecarlo.stats import Accumulator, wilson_interval
 from recopt.simulator import simulate, simulate_batch
 
-AFFDL = problem_path("rpv_class1_affdl.toml")
-GENERIC = problem_path("dispersions/generic.toml")
+AFFDL = problem_path("rpv_class1_affdl")
+GENERIC = problem_path("dispersions/generic")
 ZERO = {"cutter_time": 0.0, "drag_area": 0.0, "shock_factor": 0.0, "dynamic_pressure": 0.0,
         "weight": 0.0, "altitude": 0.0, "density": 0.0}
 
 
 @pytest.fixture(scope="module")
 def affdl():
-    return design(load_problem(AFFDL))
+    return design(problem("rpv_class1_affdl"))
 
 
 @pytest.fixture(scope="module")
 def rpv_optimum():
     # the RPV q0 optimum: every opening load at DLL (stages 1, 2 load-limited, the canopy's
     # opening load active)
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     d, _ = nominal_design(p, "optimal", "q0")
     return d
 
@@ -132,8 +132,8 @@ def test_failure_cases_against_the_closed_form_without_the_stage(affdl):
     assert len(cases) == 4
     # stage 2 skipped: the 100 ft^2 canopy opens where stage 2 would have, at 5.6 s;
     # the closed form of the hardware [26.9, 100] with its cutter at 5.6 s
-    p = load_problem(AFFDL, ["design.drag_areas=[26.9, 100.0]", "design.cutter_times=[5.6]",
-                             "limits.max_operating_stages=2"])
+    p = problem("rpv_class1_affdl", ["design.drag_areas=[26.9, 100.0]",
+                                     "design.cutter_times=[5.6]", "limits.max_operating_stages=2"])
     two = design(p)
     skipped = cases["stage 2 skipped (cutter 2 fires at once)"]
     assert skipped["max_load"][2] == pytest.approx(two.stages.load[1], rel=1e-10)
@@ -316,7 +316,7 @@ def test_trajectory_optimum_flown_by_the_batch_simulator():
     # the trajectory optimizer's hardware (25 deg, standard atmosphere) flown again by the
     # RK4 batch simulator: every load at DLL to the two integrators' ~1e-7, and half the
     # flights above DLL at the active stages under a cutter-time dispersion
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     d, note = nominal_design(p, "optimal", "q0", None, "trajectory", 25.0, "standard")
     assert "trajectory optimum" in note and d.method == "hardware"
     n = 2000

@@ -15,12 +15,12 @@ Reference values come from independent methods, never from the optimizer itself:
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+from helpers import bundled_problems, problem
 from recopt.optimizer import (
     CERTIFY_RTOL,
     ENVELOPE_RTOL,
@@ -33,15 +33,8 @@ from recopt.optimizer import (
     solver_cache_size,
 )
 from recopt.optimizer.result import objective_value
-from recopt.problem import Problem, ProblemError, load_problem
+from recopt.problem import Problem, ProblemError
 from recopt.procedure import design, evaluate
-
-ROOT = Path(__file__).resolve().parents[1]
-PROBLEMS = sorted((ROOT / "problems").glob("*.toml"))
-
-
-def _load(name):
-    return load_problem(ROOT / "problems" / f"{name}.toml")
 
 
 def _objective(objective, d, r):
@@ -49,11 +42,11 @@ def _objective(objective, d, r):
     return objective_value(objective, d, (1.0, 1.0), *baseline_refs(r.baseline))
 
 
-def _assert_reevaluated(problem, r):
+def _assert_reevaluated(p, r):
     """Independent re-evaluation of the returned design by the closed form."""
     d = r.design
     areas = list(d.stages.drag_area)
-    again = evaluate(problem, d.q0, list(d.stages.alpha), areas, d.stages_per_parachute)
+    again = evaluate(p, d.q0, list(d.stages.alpha), areas, d.stages_per_parachute)
     for c in again.constraints:
         assert c.margin >= -FEASIBILITY_RTOL * max(1.0, abs(c.limit)), (c.name, c.value, c.limit)
     assert _objective(r.objective, again, r) == pytest.approx(r.value, rel=1e-12)
@@ -85,11 +78,11 @@ def _no_better_than_baseline(r, rtol=None):
 # ---------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", bundled_problems(), ids=lambda p: p.stem)
 @pytest.mark.parametrize("objective", list(OBJECTIVES))
 def test_bundled_problems_optimum_beats_baseline(path, objective):
-    problem = load_problem(path)
-    r = optimize(problem, objective, check=False, diagnose=False)
+    p = problem(path.name)
+    r = optimize(p, objective, check=False, diagnose=False)
     if r.baseline.feasible:
         # the baseline is a feasible point of the same NLP: a solver that fails here is
         # a bug, not an infeasible problem
@@ -98,15 +91,15 @@ def test_bundled_problems_optimum_beats_baseline(path, objective):
         assert r.status == "optimal"
         if r.baseline.feasible:
             assert _no_better_than_baseline(r), (r.value, r.baseline_value)
-        _assert_reevaluated(problem, r)
+        _assert_reevaluated(p, r)
         assert r.design.feasible
         # the report's own design of the file (Sec. IV; e.g. the DAR-limited crew-escape
         # drogue of IV.C), when feasible and a point of the same NLP, is no better either
-        rep = design(problem)
+        rep = design(p)
         same = (rep.operating_stages == r.stages and
                 all(c.name != "design_limit_load" or c.margin < 1e-9 * c.limit
                     for c in rep.constraints) and
-                (objective == "q0" or rep.q0 == problem.deployment_q) and
+                (objective == "q0" or rep.q0 == p.deployment_q) and
                 list(rep.stages.drag_area) == list(rep.stages.load_limited_drag_area))
         if rep.feasible and same and objective != "weighted":
             ref = _objective(objective, rep, r)
@@ -120,25 +113,25 @@ def test_bundled_problems_optimum_beats_baseline(path, objective):
 def test_low_g_altitude_limits_relaxed_every_objective_succeeds():
     # Sec. IV.B: the low-g system has no time/altitude limit but ALT_F (which the report
     # notes may have to be relaxed); without it the equal-alpha design is feasible
-    problem = _load("low_g").with_values(final_altitude=None)
+    p = problem("low_g").with_values(final_altitude=None)
     for objective in OBJECTIVES:
-        r = optimize(problem, objective, check=False, diagnose=False)
+        r = optimize(p, objective, check=False, diagnose=False)
         assert r.success, (objective, r.message)
         assert _no_better_than_baseline(r)
-        _assert_reevaluated(problem, r)
+        _assert_reevaluated(p, r)
 
 
 def test_free_drag_areas_never_worse_than_load_limited():
     # freeing the drag areas enlarges the feasible set (the load-limited areas remain
     # feasible), so the optimum can only improve
-    problem = _load("low_g").with_values(final_altitude=None)
-    a = optimize(problem, "altitude", check=False)
-    b = optimize(problem, "altitude", free=("alpha", "drag_area"), check=False)
+    p = problem("low_g").with_values(final_altitude=None)
+    a = optimize(p, "altitude", check=False)
+    b = optimize(p, "altitude", free=("alpha", "drag_area"), check=False)
     assert a.success and b.success
     assert b.value <= a.value * (1 + 1e-7)
-    _assert_reevaluated(problem, b)
+    _assert_reevaluated(p, b)
     for row in b.design.rows():
-        assert row["load"] <= problem.design_limit_load * (1 + FEASIBILITY_RTOL)
+        assert row["load"] <= p.design_limit_load * (1 + FEASIBILITY_RTOL)
 
 
 # ---------------------------------------------------------------------------
@@ -177,17 +170,17 @@ def _problems(draw):
                   shock_factor=1.125, payload_drag_area=0.5, name="hypothesis"), 0),
          "altitude")
 def test_random_problems_optimum_beats_baseline(case, objective):
-    problem, extra = case
+    p, extra = case
     from recopt.procedure import minimum_operating_stages
 
-    _, n_min, _ = minimum_operating_stages(problem)
+    _, n_min, _ = minimum_operating_stages(p)
     n = n_min + extra
-    r = optimize(problem, objective, stages=n, check=False, diagnose=False)
+    r = optimize(p, objective, stages=n, check=False, diagnose=False)
     if r.baseline.feasible:
         assert r.success, r.message
     if r.success:
         assert _no_better_than_baseline(r), (r.value, r.baseline_value)
-        _assert_reevaluated(problem, r)
+        _assert_reevaluated(p, r)
 
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -209,19 +202,19 @@ def test_random_problems_with_limits(case, objective, f_time, f_alt, dar):
     from recopt.procedure import design as report_design
     from recopt.procedure import minimum_operating_stages
 
-    problem, extra = case
-    _, n_min, _ = minimum_operating_stages(problem)
+    p, extra = case
+    _, n_min, _ = minimum_operating_stages(p)
     n = max(n_min + extra, 2)
-    base = report_design(problem, stages=n)
-    problem = problem.with_values(max_time=f_time * base.total_time,
+    base = report_design(p, stages=n)
+    p = p.with_values(max_time=f_time * base.total_time,
                                   max_altitude_loss=f_alt * base.altitude_loss,
                                   min_drag_area_ratio=dar)
-    r = optimize(problem, objective, stages=n, check=False, diagnose=False)
+    r = optimize(p, objective, stages=n, check=False, diagnose=False)
     if r.baseline.feasible:
         assert r.success, r.message
         assert _no_better_than_baseline(r), (r.value, r.baseline_value)
     if r.success:
-        _assert_reevaluated(problem, r)
+        _assert_reevaluated(p, r)
     else:
         assert r.status in ("infeasible", "not_converged", "solver_error")
 
@@ -241,11 +234,11 @@ def test_dp_agrees_with_local_optimum_on_low_g(objective, solver):
     # a relaxation of the altitude limits and low_g misses ALT_F for every N (Sec. IV.B).
     from recopt.globalcheck import dp_optimum
 
-    problem = _load("low_g").with_values(final_altitude=None)
+    p = problem("low_g").with_values(final_altitude=None)
     for n in range(4, 11):
-        r = optimize(problem, objective, stages=n, check=False, solver=solver)
+        r = optimize(p, objective, stages=n, check=False, solver=solver)
         assert r.success and r.solver == solver, (n, r.message)
-        dp = dp_optimum(problem, n, objective,
+        dp = dp_optimum(p, n, objective,
                         stages_per_parachute=r.design.stages_per_parachute)
         assert dp.success, dp.message
         tol = 1e-6 * abs(dp.upper_bound)
@@ -260,7 +253,7 @@ def test_certified_by_the_duality_gap_on_low_g_q0_and_cutter_time():
     # q0 with the file's ALT_F: z_N <= 20,000 - 3,000 = 17,000 ft (Sec. IV.B) binds at
     # q0 = 586.76 psf for N = 6 (the convex program and the DP of
     # tests/test_convex.py::test_largest_q0_under_the_altitude_limit).
-    r = optimize(_load("low_g"), "q0", stages=6, diagnose=False, check="full")
+    r = optimize(problem("low_g"), "q0", stages=6, diagnose=False, check="full")
     assert r.success and r.certified is True and r.certified_by == "kkt"
     assert r.check["name"] == "kkt" and r.check["agreement"] <= CERTIFY_RTOL
     independent = {x["name"]: x for x in r.check["independent"]}
@@ -271,7 +264,7 @@ def test_certified_by_the_duality_gap_on_low_g_q0_and_cutter_time():
     out = r.to_dict()
     assert out["certified"] is True and out["certified_by"] == "kkt"
     # cutter time (the longest delay of the two parachute stages [3, 3]): convex in sqrt q
-    c = optimize(_load("low_g").with_values(final_altitude=None), "cutter_time", stages=6,
+    c = optimize(problem("low_g").with_values(final_altitude=None), "cutter_time", stages=6,
                  diagnose=False, check="full")
     assert c.success and c.certified is True and c.certified_by == "kkt"
     independent = {x["name"]: x for x in c.check["independent"]}
@@ -281,7 +274,7 @@ def test_certified_by_the_duality_gap_on_low_g_q0_and_cutter_time():
 def test_certified_by_dp_with_payload_drag():
     # crew escape (Sec. IV.C): payload drag 7 ft^2 breaks convexity; the DP (plain chain
     # with the DAR of the one parachute stage as a node bound) brackets the optimum
-    r = optimize(_load("crew_escape"), "altitude", diagnose=False)
+    r = optimize(problem("crew_escape"), "altitude", diagnose=False)
     assert r.success and r.certified is True and r.certified_by == "dp"
     assert r.check["lower_bound"] * (1 - CERTIFY_RTOL) <= r.value
     assert r.value <= r.check["upper_bound"] * (1 + CERTIFY_RTOL)
@@ -290,7 +283,7 @@ def test_certified_by_dp_with_payload_drag():
 def test_rpv_envelope_certified_by_the_dp_bracket():
     # q0 with the existing canopy (Sec. IV.A): the DP meets every constraint at
     # q0/(1 + ENVELOPE_RTOL) and proves none can at q0 (1 + ENVELOPE_RTOL)
-    r = optimize(_load("rpv_class1"), "q0", diagnose=False)
+    r = optimize(problem("rpv_class1"), "q0", diagnose=False)
     assert r.success and r.certified is True and r.certified_by == "dp"
     assert r.check["upper_bound"] <= r.value * (1 + ENVELOPE_RTOL) * (1 + 1e-9)
     assert r.check["lower_bound"] <= r.value
@@ -301,7 +294,7 @@ def test_a_wrong_value_is_not_certified():
     # "inconsistent", worse is "not optimal"; never certified
     for name, objective, values in (("low_g", "q0", {}), ("crew_escape", "altitude", {}),
                                     ("rpv_class1", "q0", {})):
-        r = optimize(_load(name).with_values(**values), objective, diagnose=False)
+        r = optimize(problem(name).with_values(**values), objective, diagnose=False)
         assert r.certified is True, (name, r.check)
         assert check_value(r)[0] is True
         for factor in (0.999, 1.001):
@@ -318,13 +311,13 @@ def test_random_load_limited_problems_are_certified(case, objective):
     # sqrt q (time, cutter time, q0 without altitude limits), and w = -ln(1 - alpha) is a
     # smooth bijection of those variables, so a converged local optimum of the NLP is the
     # global one: the convex program (recopt.globalcheck.convex) must agree; never a "NO"
-    problem, extra = case
-    problem = problem.with_values(payload_drag_area=0.0)
+    p, extra = case
+    p = p.with_values(payload_drag_area=0.0)
     from recopt.procedure import minimum_operating_stages
 
-    _, n_min, _ = minimum_operating_stages(problem)
+    _, n_min, _ = minimum_operating_stages(p)
     n = max(n_min + extra, 2 if objective == "cutter_time" else 1)
-    r = optimize(problem, objective, stages=n, diagnose=False)
+    r = optimize(p, objective, stages=n, diagnose=False)
     if not r.success:
         return
     assert r.certified is not False, r.check
@@ -337,16 +330,16 @@ def test_random_load_limited_problems_are_certified(case, objective):
     # Eq. 20 with alpha = 1 under 0.05 in ln q) or alpha sits at its bound (q0, cutter)
     reasons = ("exceed ALPHA_MAX", "inaccurate", "no lower bound")
     assert all(any(k in x for k in reasons) for x in r.check["notes"]), r.check
-    beta = problem.weight * problem.shock_factor / problem.design_limit_load
-    slack = n * math.log(1.0 / beta) - math.log(problem.deployment_q / problem.final_q)
+    beta = p.weight * p.shock_factor / p.design_limit_load
+    slack = n * math.log(1.0 / beta) - math.log(p.deployment_q / p.final_q)
     assert objective in ("q0", "cutter_time") or slack < 0.05, (slack, r.check)
 
 
 def test_multistart_agreement_is_not_a_certificate():
     # free drag areas: no global method applies (the DP and the convex programs assume
     # load-limited areas), so the check is multi-start: evidence, reported as such
-    problem = _load("low_g").with_values(final_altitude=None)
-    r = optimize(problem, "altitude", free=("alpha", "drag_area"), stages=6, diagnose=False)
+    p = problem("low_g").with_values(final_altitude=None)
+    r = optimize(p, "altitude", free=("alpha", "drag_area"), stages=6, diagnose=False)
     assert r.success
     assert r.certified is None and r.certified_by is None
     assert r.check["name"] == "multistart"
@@ -360,14 +353,14 @@ def test_multistart_agreement_is_not_a_certificate():
 
 
 def test_rpv_largest_q0_meets_every_constraint():
-    problem = _load("rpv_class1")
-    r = optimize(problem, "q0")
+    p = problem("rpv_class1")
+    r = optimize(p, "q0")
     assert r.success, r.message
     d = r.design
-    _assert_reevaluated(problem, r)
+    _assert_reevaluated(p, r)
     # Sec. IV.A: N <= 3, the 100 ft^2 canopy is the last stage, q_F <= 50 psf
     assert d.operating_stages == 3
-    assert d.stages.drag_area[-1] == problem.final_drag_area
+    assert d.stages.drag_area[-1] == p.final_drag_area
     # the report's hand-iterated design (q0 = 384.98 psf) misses z_N <= 7000 ft by 365 ft
     # (printed), so the largest feasible q0 lies below it, and the altitude limit binds
     assert r.value < 384.98
@@ -382,16 +375,16 @@ def test_multiplier_cost_matches_finite_difference():
     # re-solving with the limit moved by 5 ft either way (central difference: its
     # truncation error is O(h^2) relative to the 7000 ft scale, ~1e-6; rel=1e-3 covers
     # it and IPOPT's 1e-8 relative accuracy on q0 divided by 2h)
-    problem = _load("rpv_class1")
-    r = optimize(problem, "q0", check=False)
+    p = problem("rpv_class1")
+    r = optimize(p, "q0", check=False)
     alt = [a for a in r.active if a["name"] == "max_altitude_loss"]
     assert alt, r.active
     h = 5.0
     # both limits are 7000 ft here (max_altitude_loss, and ALT_0 - ALT_F = 10000 - 3000):
     # move both
-    up = optimize(problem.with_values(max_altitude_loss=7000.0 + h, final_altitude=3000.0 - h),
+    up = optimize(p.with_values(max_altitude_loss=7000.0 + h, final_altitude=3000.0 - h),
                   "q0", check=False)
-    dn = optimize(problem.with_values(max_altitude_loss=7000.0 - h, final_altitude=3000.0 + h),
+    dn = optimize(p.with_values(max_altitude_loss=7000.0 - h, final_altitude=3000.0 + h),
                   "q0", check=False)
     fd = (up.value - dn.value) / (2 * h)
     assert alt[0]["cost"] == pytest.approx(fd, rel=1e-3)
@@ -399,7 +392,7 @@ def test_multiplier_cost_matches_finite_difference():
 
 def test_rpv_altitude_objective_is_infeasible_with_diagnosis():
     # at q0 = 748 psf no 3-stage design meets the 12 s cutter time (Sec. IV.A)
-    r = optimize(_load("rpv_class1"), "altitude")
+    r = optimize(problem("rpv_class1"), "altitude")
     assert not r.success
     assert r.status == "infeasible"
     assert any("largest q0" in x for x in r.diagnosis)
@@ -407,7 +400,7 @@ def test_rpv_altitude_objective_is_infeasible_with_diagnosis():
 
 def test_both_classes_canopy_cannot_reach_final_q():
     # Sec. IV.A: 6000 lb / 100 ft^2 = 60 psf > q_F = 50 psf
-    r = optimize(_load("rpv_both_classes"), "q0")
+    r = optimize(problem("rpv_both_classes"), "q0")
     assert not r.success
     assert any("can never reach q_F" in x for x in r.diagnosis)
 
@@ -420,8 +413,8 @@ def test_both_classes_canopy_cannot_reach_final_q():
 @pytest.mark.parametrize("solver", ["ipopt", "fatrop"])
 def test_max_iter_one_is_not_success(solver):
     # FATROP's failure falls back to IPOPT, so both are limited to one iteration here
-    problem = _load("low_g").with_values(final_altitude=None)
-    r = optimize(problem, "altitude", solver=solver, check=False, diagnose=False,
+    p = problem("low_g").with_values(final_altitude=None)
+    r = optimize(p, "altitude", solver=solver, check=False, diagnose=False,
                  solver_options={"ipopt.max_iter": 1, "fatrop.max_iter": 1})
     assert r.success is False
     assert r.status == "not_converged"
@@ -429,8 +422,8 @@ def test_max_iter_one_is_not_success(solver):
 
 
 def test_fatrop_failure_is_resolved_by_ipopt():
-    problem = _load("low_g").with_values(final_altitude=None)
-    r = optimize(problem, "altitude", solver="fatrop", check=False, diagnose=False,
+    p = problem("low_g").with_values(final_altitude=None)
+    r = optimize(p, "altitude", solver="fatrop", check=False, diagnose=False,
                  solver_options={"fatrop.max_iter": 1})
     assert r.success and r.solver == "ipopt"
     assert any("re-solved by IPOPT" in x for x in r.design.notes)
@@ -440,16 +433,16 @@ def test_fatrop_failure_is_resolved_by_ipopt():
 def test_fatrop_and_ipopt_agree_on_low_g(objective):
     # two formulations (multiple vs single shooting) and two solvers: same optimum to
     # the solvers' tolerance (tol 1e-8 and FATROP's 3e-8 inequality back-off)
-    base = _load("low_g").with_values(final_altitude=None)
+    base = problem("low_g").with_values(final_altitude=None)
     for n in (4, 6, 9):
         # a time limit 0.5 % above the least time makes it active for the other objectives
         t_min = optimize(base, "time", stages=n, solver="ipopt", check=False).value
-        problem = base.with_values(max_time=1.005 * t_min)
-        a = optimize(problem, objective, stages=n, solver="ipopt", check=False)
-        b = optimize(problem, objective, stages=n, solver="fatrop", check=False)
+        p = base.with_values(max_time=1.005 * t_min)
+        a = optimize(p, objective, stages=n, solver="ipopt", check=False)
+        b = optimize(p, objective, stages=n, solver="fatrop", check=False)
         assert a.success and b.success and b.solver == "fatrop"
         assert b.value == pytest.approx(a.value, rel=1e-6)
-        _assert_reevaluated(problem, b)
+        _assert_reevaluated(p, b)
 
 
 @pytest.mark.parametrize("name, values, stages, objective", [
@@ -465,12 +458,12 @@ def test_fatrop_covers_the_canopy_and_cutter_time(name, values, stages, objectiv
     # the same optimum as IPOPT's single shooting to FATROP_RTOL, the same active
     # constraints, and the same costs (dual solutions to the solvers' tolerance 1e-8 with
     # the 3e-8 back-off: observed agreement 1e-7; 1e-5 allowed)
-    problem = _load(name).with_values(**values)
-    a = optimize(problem, objective, stages=stages, solver="ipopt", check=False)
-    b = optimize(problem, objective, stages=stages, solver="fatrop", check=False)
+    p = problem(name).with_values(**values)
+    a = optimize(p, objective, stages=stages, solver="ipopt", check=False)
+    b = optimize(p, objective, stages=stages, solver="fatrop", check=False)
     assert a.success and b.success and b.solver == "fatrop", (a.message, b.message)
     assert b.value == pytest.approx(a.value, rel=FATROP_RTOL)
-    _assert_reevaluated(problem, b)
+    _assert_reevaluated(p, b)
     cost_a = {x["key"]: x["cost"] for x in a.active}
     cost_b = {x["key"]: x["cost"] for x in b.active}
     assert set(cost_a) == set(cost_b)
@@ -478,28 +471,28 @@ def test_fatrop_covers_the_canopy_and_cutter_time(name, values, stages, objectiv
         if cost is not None:
             assert cost_b[key] == pytest.approx(cost, rel=1e-5), key
     # the default path is FATROP here now
-    assert optimize(problem, objective, stages=stages, check=False).solver == "fatrop"
+    assert optimize(p, objective, stages=stages, check=False).solver == "fatrop"
 
 
 def test_impossible_time_limit_is_infeasible():
     # t_N >= the ideal N -> infinity time (Sec. IV.B, a true lower bound), so a limit
     # below it cannot be met by any design
-    problem = _load("low_g").with_values(final_altitude=None)
-    t_min = optimize(problem, "time", check=False).design.ideal_time
-    r = optimize(problem.with_values(max_time=0.5 * t_min), "altitude", check=False)
+    p = problem("low_g").with_values(final_altitude=None)
+    t_min = optimize(p, "time", check=False).design.ideal_time
+    r = optimize(p.with_values(max_time=0.5 * t_min), "altitude", check=False)
     assert r.success is False
     assert r.status == "infeasible"
     assert r.diagnosis
 
 
 def test_bad_input_raises_problem_error():
-    problem = _load("low_g")
+    p = problem("low_g")
     with pytest.raises(ProblemError):
-        optimize(problem, "speed")
+        optimize(p, "speed")
     with pytest.raises(ProblemError):
-        optimize(problem, "altitude", free=("alpha", "mass"))
+        optimize(p, "altitude", free=("alpha", "mass"))
     with pytest.raises(ProblemError):
-        optimize(problem, "weighted", weights=(-1.0, 1.0))
+        optimize(p, "weighted", weights=(-1.0, 1.0))
 
 
 # ---------------------------------------------------------------------------
@@ -508,10 +501,10 @@ def test_bad_input_raises_problem_error():
 
 
 def test_solver_is_reused_across_problems_of_one_structure():
-    problem = _load("low_g").with_values(final_altitude=None)
-    optimize(problem, "time", stages=7, check=False)
+    p = problem("low_g").with_values(final_altitude=None)
+    optimize(p, "time", stages=7, check=False)
     size = solver_cache_size()
-    r = optimize(problem.with_values(weight=5500.0, deployment_q=700.0), "time", stages=7,
+    r = optimize(p.with_values(weight=5500.0, deployment_q=700.0), "time", stages=7,
                  check=False)
     assert solver_cache_size() == size
     assert r.build_time == 0.0 and r.success
@@ -520,8 +513,8 @@ def test_solver_is_reused_across_problems_of_one_structure():
 def test_optimize_stages_improves_with_n():
     # more stages can imitate fewer (an alpha -> 0 stage costs nothing), so the optimum
     # over N is non-increasing, and stays above the ideal N -> infinity bound
-    problem = _load("low_g").with_values(final_altitude=None)
-    rows = optimize_stages(problem, "altitude", check=False)
+    p = problem("low_g").with_values(final_altitude=None)
+    rows = optimize_stages(p, "altitude", check=False)
     assert [r.stages for r in rows] == list(range(4, 11))
     values = [r.value for r in rows]
     assert all(b <= a * (1 + 1e-9) for a, b in zip(values, values[1:]))
@@ -534,7 +527,7 @@ def test_crew_escape_optimum_is_the_reports_dar_limited_drogue():
     # ft^2, the full-open drogue at the DAR limit 2.00 / 0.3 = 6.67 ft^2 (printed to two
     # decimals: tolerance 0.005 ft^2). Minimizing z_N finds exactly that design: the DAR
     # is the active constraint.
-    r = optimize(_load("crew_escape"), "altitude")
+    r = optimize(problem("crew_escape"), "altitude")
     assert r.success
     areas = r.design.stages.drag_area
     assert areas[0] == pytest.approx(2.00, abs=0.005)

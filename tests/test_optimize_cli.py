@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 
+from helpers import problem_path
 from recopt.cli import main
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _run(capsys, *argv):
@@ -18,14 +16,10 @@ def _run(capsys, *argv):
     return code, out.out, out.err
 
 
-def _problem(name):
-    return str(ROOT / "problems" / f"{name}.toml")
-
-
 def test_json_has_the_design_keys_plus_optimizer_keys(capsys):
-    code, design_out, _ = _run(capsys, "design", _problem("crew_escape"), "--json")
+    code, design_out, _ = _run(capsys, "design", str(problem_path("crew_escape")), "--json")
     design_keys = set(json.loads(design_out))
-    code, out, _ = _run(capsys, "optimize", _problem("crew_escape"), "--objective", "q0",
+    code, out, _ = _run(capsys, "optimize", str(problem_path("crew_escape")), "--objective", "q0",
                         "--json")
     data = json.loads(out)
     assert code == 0
@@ -39,8 +33,8 @@ def test_json_has_the_design_keys_plus_optimizer_keys(capsys):
 
 
 def test_si_units_convert_the_stage_table(capsys):
-    _, rep, _ = _run(capsys, "optimize", _problem("crew_escape"), "--json", "--no-check")
-    _, si, _ = _run(capsys, "optimize", _problem("crew_escape"), "--json", "--units", "si",
+    _, rep, _ = _run(capsys, "optimize", str(problem_path("crew_escape")), "--json", "--no-check")
+    _, si, _ = _run(capsys, "optimize", str(problem_path("crew_escape")), "--json", "--units", "si",
                     "--no-check")
     rep, si = json.loads(rep), json.loads(si)
     # 1 ft = 0.3048 m exactly (pint)
@@ -52,7 +46,7 @@ def test_si_units_convert_the_stage_table(capsys):
 def test_rpv_envelope_question_answers_with_exit_0(capsys):
     # Sec. IV.A: the largest q0 meeting cutter time 12 s, z_N <= 7000 ft, q_F, DLL, DAR,
     # N <= 3 with the existing 100 ft^2 canopy; and the answer without it
-    code, out, _ = _run(capsys, "optimize", _problem("rpv_class1"), "--objective", "q0")
+    code, out, _ = _run(capsys, "optimize", str(problem_path("rpv_class1")), "--objective", "q0")
     assert code == 0
     assert "status: OPTIMAL" in out
     assert "without the existing final canopy" in out
@@ -62,7 +56,7 @@ def test_rpv_envelope_question_answers_with_exit_0(capsys):
 
 def test_infeasible_problem_exit_1_with_diagnosis(capsys):
     # Sec. IV.A: both RPV classes need N = 4.33 > 3 stages
-    code, out, _ = _run(capsys, "optimize", _problem("rpv_both_classes"), "--no-check")
+    code, out, _ = _run(capsys, "optimize", str(problem_path("rpv_both_classes")), "--no-check")
     assert code == 1
     assert "diagnosis and nearest feasible relaxations" in out
     assert "INFEASIBLE" in out
@@ -70,7 +64,7 @@ def test_infeasible_problem_exit_1_with_diagnosis(capsys):
 
 def test_low_g_stages_auto_table(capsys):
     # Sec. IV.B: the table over N with the baseline and the N -> infinity row
-    code, out, _ = _run(capsys, "optimize", _problem("low_g"), "--stages", "auto",
+    code, out, _ = _run(capsys, "optimize", str(problem_path("low_g")), "--stages", "auto",
                         "--set", "final.altitude=-10000")
     assert code == 0
     lines = out.splitlines()
@@ -81,11 +75,11 @@ def test_low_g_stages_auto_table(capsys):
 
 
 def test_bad_input_exit_2(capsys):
-    code, _, err = _run(capsys, "optimize", _problem("low_g"), "--stages", "zero")
+    code, _, err = _run(capsys, "optimize", str(problem_path("low_g")), "--stages", "zero")
     assert code == 2 and "--stages" in err
-    code, _, err = _run(capsys, "optimize", _problem("low_g"), "--free", "alpha,mass")
+    code, _, err = _run(capsys, "optimize", str(problem_path("low_g")), "--free", "alpha,mass")
     assert code == 2 and "--free" in err
-    code, _, err = _run(capsys, "optimize", _problem("low_g"), "--objective", "weighted",
+    code, _, err = _run(capsys, "optimize", str(problem_path("low_g")), "--objective", "weighted",
                         "--weights", "1")
     assert code == 2 and "--weights" in err
 
@@ -94,8 +88,8 @@ def test_check_modes(capsys):
     # --check auto (default): the duality gap certifies the convex low-g problem; --check
     # full adds the convex program and the DP as independent checks; --check none and
     # --no-check run none
-    args = ("optimize", _problem("low_g"), "--objective", "time", "--stages", "6", "--json",
-            "--set", "final.altitude=-10000")
+    args = ("optimize", str(problem_path("low_g")), "--objective", "time", "--stages", "6",
+            "--json", "--set", "final.altitude=-10000")
     data = {}
     for mode in ("auto", "full", "none"):
         code, out, _ = _run(capsys, *args, "--check", mode)

@@ -6,10 +6,9 @@ import warnings
 
 import pytest
 
-from conftest import problem_path
+from helpers import problem
 from recopt.batch.envelope import EnvelopeResult
 from recopt.output.plots import binding_label, envelope_figure, figure_svg, trajectory_figure
-from recopt.problem import load_problem
 from recopt.procedure import design
 from recopt.simulator import simulate
 
@@ -18,7 +17,7 @@ UNIT = re.compile(r"\[[^\]]+\]")
 
 @pytest.fixture(scope="module")
 def low_g_flights():
-    d = design(load_problem(problem_path("low_g.toml")))
+    d = design(problem("low_g"))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return [simulate(d, dive_angle=a) for a in (90.0, 25.0)]  # cutters at the same times

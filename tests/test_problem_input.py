@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from conftest import problem_path
+from helpers import problem_path
 from recopt import ProblemError, load_problem, problem_from_dict
 from recopt.cli import main
 
@@ -120,7 +120,7 @@ def run_cli(*args):
 
 def test_cli_bad_input_exits_2_and_prints_nothing(tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text(problem_path("rpv_class1.toml").read_text().replace(
+    bad.write_text(problem_path("rpv_class1").read_text().replace(
         "weight = 4500.0", "weight = -4500.0"))
     r = run_cli("design", str(bad), "--json")
     assert r.returncode == 2
@@ -130,11 +130,11 @@ def test_cli_bad_input_exits_2_and_prints_nothing(tmp_path):
 
 
 def test_cli_bad_override_and_missing_file():
-    r = run_cli("design", str(problem_path("rpv_class1.toml")), "--set", "design.alpha=1.2")
+    r = run_cli("design", str(problem_path("rpv_class1")), "--set", "design.alpha=1.2")
     assert r.returncode == 2 and "[design] alpha" in r.stderr and r.stdout == ""
     r = run_cli("design", "no/such/file.toml")
     assert r.returncode == 2 and "cannot be read" in r.stderr
-    r = run_cli("design", str(problem_path("rpv_class1.toml")), "--stages", "zero")
+    r = run_cli("design", str(problem_path("rpv_class1")), "--stages", "zero")
     assert r.returncode == 2 and "--stages" in r.stderr
 
 

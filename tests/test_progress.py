@@ -2,10 +2,10 @@
 
 import json
 
-from conftest import problem_path
+from helpers import problem_path
 from recopt.cli import main
 
-ENVELOPE = ["envelope", str(problem_path("rpv_class1.toml")), "--over",
+ENVELOPE = ["envelope", str(problem_path("rpv_class1")), "--over",
             "altitude=9000:11000:2", "--no-optimal", "--json"]
 
 
@@ -24,7 +24,7 @@ def test_bar_when_asked(capsys):
 
 
 def test_stages_auto_bar_when_asked(capsys):
-    main(["optimize", str(problem_path("low_g.toml")), "--stages", "auto", "--max-stages", "5",
+    main(["optimize", str(problem_path("low_g")), "--stages", "auto", "--max-stages", "5",
           "--check", "none", "--json", "--progress"])
     cap = capsys.readouterr()
     assert "optimize N" in cap.err

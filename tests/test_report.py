@@ -5,7 +5,7 @@ import re
 
 import pytest
 
-from conftest import problem_path
+from helpers import problem, problem_path
 from recopt.cli import main
 from recopt.output.report import build_report
 
@@ -16,7 +16,7 @@ STAGE_NUMBERS = ["29.09", "53.94", "100.00", "6.87", "11.91", "7,369"]
 
 @pytest.fixture(scope="module")
 def rpv_report():
-    return build_report(problem_path("rpv_class1.toml"), ["limits.max_time=60"],
+    return build_report(problem_path("rpv_class1"), ["limits.max_time=60"],
                         objective="q0", envelope_over=[("deployment.altitude",
                                                         [8000.0, 12000.0])],
                         command="recopt report rpv_class1.toml --optimize q0")
@@ -46,7 +46,7 @@ def test_report_holds_every_section(rpv_report):
     assert verdicts["altitude loss z_N"] == "VIOLATED"
     assert verdicts["total time t_N"] == "ok"  # the --set limit is checked
     assert html.count("<svg") == 2 + (ctx["opening_forces"] is not None)  # flight, envelope
-    raw = problem_path("rpv_class1.toml").read_bytes()
+    raw = problem_path("rpv_class1").read_bytes()
     assert hashlib.sha256(raw).hexdigest() in html
     assert "recopt report rpv_class1.toml --optimize q0" in html
 
@@ -63,7 +63,7 @@ def test_report_is_self_contained(rpv_report):
 @pytest.mark.slow
 def test_cli_report_exit_code_and_si(tmp_path, capsys):
     out = tmp_path / "r.html"
-    code = main(["report", str(problem_path("rpv_class1.toml")), "-o", str(out), "--units",
+    code = main(["report", str(problem_path("rpv_class1")), "-o", str(out), "--units",
                  "si", "--envelope", "none", "--simulate", "dive_angle=60"])
     assert code == 1 and "INFEASIBLE" in capsys.readouterr().out  # as recopt design
     text = _text(out.read_text())
@@ -82,7 +82,7 @@ def test_cli_report_exit_code_and_si(tmp_path, capsys):
 ])
 def test_cli_report_bad_input(argv, key, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code = main(["report", str(problem_path("rpv_class1.toml")), *argv])
+    code = main(["report", str(problem_path("rpv_class1")), *argv])
     cap = capsys.readouterr()
     assert code == 2 and cap.out == "" and key in cap.err
     assert list(tmp_path.iterdir()) == []
@@ -92,14 +92,13 @@ def test_cli_report_bad_input(argv, key, tmp_path, capsys, monkeypatch):
 def test_report_montecarlo_percentiles_are_the_runs():
     from recopt.cli.montecarlo import load_dispersions_file
     from recopt.montecarlo import run_montecarlo
-    from recopt.problem import load_problem
     from recopt.procedure import design
 
-    disp = load_dispersions_file(str(problem_path("dispersions/generic.toml")))
-    rep = build_report(problem_path("rpv_class1.toml"), envelope_over=None, montecarlo=400,
+    disp = load_dispersions_file(str(problem_path("dispersions/generic")))
+    rep = build_report(problem_path("rpv_class1"), envelope_over=None, montecarlo=400,
                        seed=5, dispersions=disp)
     mc = rep.context["montecarlo"]
-    again = run_montecarlo(design(load_problem(problem_path("rpv_class1.toml"))), disp,
+    again = run_montecarlo(design(problem("rpv_class1")), disp,
                            samples=400, seed=5, workers=0).to_dict()
     row = {r["what"]: r["values"] for r in mc["rows"]}["altitude loss z_N [ft]"]
     assert row[mc["columns"].index("P50")] == f"{again['altitude_loss']['p50']:,.0f}"
@@ -110,7 +109,7 @@ def test_report_montecarlo_percentiles_are_the_runs():
 @pytest.mark.slow
 def test_report_draws_the_opening_force_chart_with_an_inflation_table(tmp_path, capsys):
     out = tmp_path / "r.html"
-    code = main(["report", str(problem_path("low_g.toml")), "-o", str(out), "--envelope",
+    code = main(["report", str(problem_path("low_g")), "-o", str(out), "--envelope",
                  "none", "--set", "inflation.fill_constant=8"])
     html = out.read_text()
     assert code in (0, 1) and 'id="opening-forces"' in html

@@ -6,7 +6,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import problem_path
+from helpers import problem_path
 from recopt.output.report import build_report, chromium_command
 
 # Report, Sec. IV.A final preliminary design (README "The report's examples"): drag areas
@@ -19,7 +19,7 @@ def test_report_renders_in_chromium(chromium, tmp_path):
     from PIL import Image
 
     page = tmp_path / "report.html"
-    page.write_text(build_report(problem_path("rpv_class1.toml"), envelope_over=None).html,
+    page.write_text(build_report(problem_path("rpv_class1"), envelope_over=None).html,
                     encoding="utf-8")
     profile, shot = tmp_path / "profile", tmp_path / "shot.png"
     url = page.resolve().as_uri()

@@ -11,8 +11,8 @@ import math
 
 import pytest
 
-from conftest import problem_path
-from recopt import design, load_problem
+from helpers import problem
+from recopt import design
 from recopt.core import staging
 from recopt.procedure import stage_count_table
 
@@ -44,7 +44,7 @@ def test_rpv_both_classes_needs_433_stages():
 
 def test_rpv_both_classes_is_infeasible_and_said_so():
     # Report, Sec. IV.A: N = 4.33 > 3: "physically impossible"
-    d = design(load_problem(problem_path("rpv_both_classes.toml")))
+    d = design(problem("rpv_both_classes"))
     assert not d.feasible
     assert d.minimum_stages == 5
     assert any(v.startswith("operating stages N") for v in d.violations)
@@ -68,7 +68,7 @@ def test_rpv_class1_first_cutter_time_5774():
     eq59 = staging.equal_alpha_total_time(2, Q0, 0.99, W1, XS, DLL, RHO_RPV, G)
     assert eq59 == pytest.approx(seq.t[1], rel=1e-12)
     # the design procedure itself (exact alpha) reports the cutter-time violation
-    d = design(load_problem(problem_path("rpv_class1.toml")).with_design(
+    d = design(problem("rpv_class1").with_design(
         alpha=None, last_alpha=None, deployment_q="given"))
     assert d.stages.alpha[0] == pytest.approx(0.99322, abs=5e-6)
     assert d.cutter_time > 57.74
@@ -92,7 +92,7 @@ def test_rpv_class1_first_cutter_time_5774():
     ],
 )
 def test_rpv_trial_steps(alpha, alpha_n, q0_printed, t_printed, t_tol):
-    p = load_problem(problem_path("rpv_class1.toml"), [
+    p = problem("rpv_class1", [
         "design.deployment_q=alpha", f"design.alpha={alpha}", f"design.last_alpha={alpha_n}"])
     d = design(p)
     check("q0", d.q0, q0_printed, half_unit(2))
@@ -102,7 +102,7 @@ def test_rpv_trial_steps(alpha, alpha_n, q0_printed, t_printed, t_tol):
 
 
 def test_rpv_trial_077_altitude_and_drag_areas():
-    p = load_problem(problem_path("rpv_class1.toml"), [
+    p = problem("rpv_class1", [
         "design.deployment_q=alpha", "design.alpha=0.77", "design.last_alpha=0.95"])
     d = design(p)
     # Report, Sec. IV.A: z_3 = z_DR2 + dz_3 = 5714 + 2201 = 7915 ft ("exceeds ... by 915 feet")
@@ -121,7 +121,7 @@ def test_rpv_trial_077_altitude_and_drag_areas():
 
 
 def test_rpv_class1_final_design_table():
-    d = design(load_problem(problem_path("rpv_class1.toml")))
+    d = design(problem("rpv_class1"))
     # Report, Sec. IV.A: q0 = 384.98 psf (Eq. 16 with (CDS)_N = 100 ft^2); summary "385 psf"
     check("q0", d.q0, 384.98, half_unit(2))
     # Report, Sec. IV.A: alpha_N = .925; ERRATA.md: exact .92537
@@ -134,7 +134,7 @@ def test_rpv_class1_final_design_table():
         "max_altitude_loss", "final_altitude"]
 
     # The printed table itself, with the printed alpha_N = .925
-    p = load_problem(problem_path("rpv_class1.toml"), ["design.last_alpha=0.925"])
+    p = problem("rpv_class1", ["design.last_alpha=0.925"])
     t = design(p).stages
     # Report, Sec. IV.A final table: (CDS)_Rn, dt_n, t_n, dz_n, z_n
     for n, printed in enumerate([29.09, 53.94, 100.00]):
@@ -160,7 +160,7 @@ def test_rpv_class1_final_design_table():
 def test_rpv_comparison_table_preliminary_row():
     # Report, Sec. IV.A comparison table, PRELIMINARY DESIGN row: q0 385, (CDS)_R1 29.1,
     # alpha_1 .77, dt_1 6.9, (CDS)_R2 53.9, alpha_2 .77, dt_2 5.0, alpha_N .93, z_N 7365
-    d = design(load_problem(problem_path("rpv_class1.toml"), ["design.last_alpha=0.925"]))
+    d = design(problem("rpv_class1", ["design.last_alpha=0.925"]))
     s = d.stages
     check("q0", d.q0, 385, half_unit(0))
     check("(CDS)_R1", s.drag_area[0], 29.1, half_unit(1))
@@ -168,7 +168,7 @@ def test_rpv_comparison_table_preliminary_row():
     check("(CDS)_R2", s.drag_area[1], 53.9, half_unit(1))
     check("dt_2", s.dt[1], 5.0, half_unit(1))
     # alpha_N = .93 is .925 rounded half-up: the exact .92537 rounds to .93 as well
-    check("alpha_N (exact)", design(load_problem(problem_path("rpv_class1.toml"))).stages.alpha[2],
+    check("alpha_N (exact)", design(problem("rpv_class1")).stages.alpha[2],
           0.93, half_unit(2))
 
 
@@ -256,7 +256,7 @@ def test_low_g_ideal_limit():
 
 def test_low_g_table_from_the_procedure():
     # recopt design --stages all: the same rows with exact alphas, and the ideal row last
-    rows = stage_count_table(load_problem(problem_path("low_g.toml")))
+    rows = stage_count_table(problem("low_g"))
     assert [r["N"] for r in rows[:-1]] == list(range(4, 11))
     assert math.isinf(rows[-1]["N"])
     for r in rows[:-1]:
@@ -273,7 +273,7 @@ def test_low_g_n6_stage_table():
     # Report, Sec. IV.B stage table for N = 6 (Eqs. 13, 51, 55), computed with alpha = .71
     # (ERRATA.md). The dz column was evaluated from the drag areas rounded to two decimals
     # (e.g. 14.97 for 14.973, 0.02 %), so dz and z are compared within 0.03 %.
-    d = design(load_problem(problem_path("low_g.toml"), ["design.alpha=0.71"]))
+    d = design(problem("low_g", ["design.alpha=0.71"]))
     s = d.stages
     table = [
         (14.97, 10.77, 10.77, 8948, 8948),
@@ -325,7 +325,7 @@ def test_crew_escape_drag_areas_and_dynamic_pressures():
     k1 = staging.decay_factor(1.0, Q0_CE, W_CE, DLL_CE, XS, CDS_M)
     check("(CDS)_R2 alpha=1", staging.load_limited_drag_area(Q0_CE * k1, DLL_CE, XS, CDS_M), 175,
           half_unit(0))
-    d = design(load_problem(problem_path("crew_escape.toml")))
+    d = design(problem("crew_escape"))
     s = d.stages
     # Report, Sec. IV.C: DAR-limited (CDS)_RN = 2/.3 = 6.67 ft^2 (ERRATA.md: 6.667)
     check("(CDS)_RN", s.drag_area[1], 2.0 / 0.3, 1e-9)
@@ -363,7 +363,7 @@ def test_crew_escape_k_values():
 
 
 def test_crew_escape_time_and_altitude():
-    d = design(load_problem(problem_path("crew_escape.toml")))
+    d = design(problem("crew_escape"))
     s = d.stages
     # Report, Sec. IV.C: dt_1 = 3.0687 ln[1.1309] = .38 s
     check("dt_1", s.dt[0], 0.38, half_unit(2))

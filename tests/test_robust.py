@@ -4,20 +4,19 @@ import json
 
 import pytest
 
-from conftest import problem_path
-from recopt import load_problem
+from helpers import problem, problem_path
 from recopt.cli import main
 from recopt.montecarlo import run_montecarlo
 from recopt.montecarlo.dispersions import read_dispersions
 from recopt.montecarlo.robust import robust_optimize
 
-RPV = problem_path("rpv_class1.toml")
+RPV = problem_path("rpv_class1")
 DISPERSIONS = {"cutter_time": 0.05, "drag_area": 0.03, "shock_factor": 0.05, "weight": 0.01}
 
 
 @pytest.fixture(scope="module")
 def robust():
-    p = load_problem(RPV)
+    p = problem("rpv_class1")
     return p, robust_optimize(p, 0.99865, read_dispersions(DISPERSIONS), "q0", samples=20000,
                               seed=0, check="none")
 

@@ -22,9 +22,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from conftest import problem_path
+from helpers import problem, problem_path
 from recopt.core import atmosphere
-from recopt.problem import ProblemError, load_problem, problem_from_dict
+from recopt.problem import ProblemError, problem_from_dict
 from recopt.procedure import design, evaluate
 from recopt.simulator import MachWarning, batch_inputs, simulate, simulate_batch
 
@@ -41,7 +41,7 @@ def _quiet():
 
 
 def _baseline(name):
-    return design(load_problem(problem_path(name)))
+    return design(problem(name))
 
 
 def _check_closed_form(d, r, rtol=RTOL):
@@ -242,7 +242,7 @@ def test_step_model_loads_and_fill_model_peak():
 
 
 def test_batch_matches_closed_form():
-    p = load_problem(problem_path("low_g.toml"))
+    p = problem("low_g")
     rng = np.random.default_rng(7)
     designs = [design(p)] + [evaluate(p, 748.0 * rng.uniform(0.5, 1.0),
                                       list(rng.uniform(0.2, 0.9, 6))) for _ in range(40)]
@@ -314,10 +314,10 @@ def test_bad_input(kwargs, key):
 
 def test_design_from_another_problem():
     d = _baseline("rpv_class1.toml")
-    other = load_problem(problem_path("low_g.toml"))
+    other = problem("low_g")
     with pytest.raises(ProblemError, match="weight"):
         simulate(d, problem=other)
-    simulate(d, problem=load_problem(problem_path("rpv_class1.toml")))  # same physics: fine
+    simulate(d, problem=problem("rpv_class1"))  # same physics: fine
 
 
 def _cli(*args):
@@ -328,7 +328,7 @@ def _cli(*args):
 def test_cli_bad_input_writes_nothing(tmp_path):
     plot = tmp_path / "x.png"
     for bad in (["--fill-constant", "-1"], ["--dive-angle", "0"], ["--dive-angle", "120"]):
-        r = _cli(str(problem_path("rpv_class1.toml")), *bad, "--plot", str(plot))
+        r = _cli(str(problem_path("rpv_class1")), *bad, "--plot", str(plot))
         assert r.returncode == 2, r.stderr
         assert "recopt: error:" in r.stderr and r.stdout == ""
     assert list(tmp_path.iterdir()) == []
@@ -337,13 +337,13 @@ def test_cli_bad_input_writes_nothing(tmp_path):
 @pytest.mark.slow
 def test_cli_design_json_from_other_problem(tmp_path):
     out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("low_g.toml")), "--json"], capture_output=True,
+                          str(problem_path("low_g")), "--json"], capture_output=True,
                          text=True)
     path = tmp_path / "lowg.json"
     path.write_text(out.stdout)
-    r = _cli(str(problem_path("rpv_class1.toml")), "--design", str(path), "--json")
+    r = _cli(str(problem_path("rpv_class1")), "--design", str(path), "--json")
     assert r.returncode == 2 and "weight" in r.stderr and r.stdout == ""
-    ok = _cli(str(problem_path("low_g.toml")), "--design", str(path), "--json", "--ground",
+    ok = _cli(str(problem_path("low_g")), "--design", str(path), "--json", "--ground",
               "none")
     assert ok.returncode == 0, ok.stderr
     assert json.loads(ok.stdout)["final"]["q"] == pytest.approx(67.0, rel=RTOL)
@@ -352,7 +352,7 @@ def test_cli_design_json_from_other_problem(tmp_path):
 @pytest.mark.slow
 def test_cli_compare_and_plot(tmp_path):
     plot = tmp_path / "rpv.png"
-    r = _cli(str(problem_path("rpv_class1.toml")), "--compare-dive-angles", "90,25",
+    r = _cli(str(problem_path("rpv_class1")), "--compare-dive-angles", "90,25",
              "--atmosphere", "standard", "--json", "--plot", str(plot))
     # exit 1: flown vertically in the standard atmosphere with the closed form's cutter
     # times, stage 2 opens at q = 224 psf, not the designed 208, and X_S q CDS there
@@ -384,7 +384,7 @@ def test_plot_failure_leaves_nothing(tmp_path, monkeypatch):
 def test_optimal_design_simulated():
     from recopt.optimizer import optimize
 
-    p = load_problem(problem_path("crew_escape.toml"))
+    p = problem("crew_escape")
     res = optimize(p, objective="altitude")
     assert res.success, res.message
     _check_closed_form(res.design, simulate(res.design, problem=p))
@@ -393,7 +393,7 @@ def test_optimal_design_simulated():
 @pytest.mark.slow
 def test_cli_optimal_design():
     # recopt optimize problems/rpv_class1.toml --objective q0 (the report's envelope question)
-    r = _cli(str(problem_path("rpv_class1.toml")), "--design", "optimal", "--objective", "q0",
+    r = _cli(str(problem_path("rpv_class1")), "--design", "optimal", "--objective", "q0",
              "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
@@ -401,11 +401,11 @@ def test_cli_optimal_design():
     assert out["final"]["q"] == pytest.approx(out["closed_form"]["q"], rel=RTOL)
     assert out["final"]["altitude_loss"] == pytest.approx(out["closed_form"]["altitude_loss"],
                                                           rel=RTOL)
-    bad = _cli(str(problem_path("rpv_class1.toml")), "--design", "optimal", "--objective", "fun")
+    bad = _cli(str(problem_path("rpv_class1")), "--design", "optimal", "--objective", "fun")
     assert bad.returncode == 2 and "objective" in bad.stderr
     # a failed optimisation is never simulated as if it had succeeded: exit 1, the diagnosis
     # (100 ft is below the ideal N -> infinity altitude loss z_min = 3,552 ft, Sec. IV.B)
-    failed = _cli(str(problem_path("rpv_class1.toml")), "--design", "optimal", "--objective",
+    failed = _cli(str(problem_path("rpv_class1")), "--design", "optimal", "--objective",
                   "altitude", "--set", "limits.max_altitude_loss=100")
     assert failed.returncode == 1 and "nothing simulated" in failed.stdout
 

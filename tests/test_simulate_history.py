@@ -7,9 +7,8 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import problem_path
+from helpers import problem, problem_path
 from recopt.cli import main
-from recopt.problem import load_problem
 from recopt.procedure import design
 from recopt.simulator import HISTORY_COLUMNS, simulate
 
@@ -17,7 +16,7 @@ from recopt.simulator import HISTORY_COLUMNS, simulate
 @pytest.fixture(scope="module")
 def low_g():
     # the report's low-g design (N = 6) loses 24,815 ft from ALT_0 = 20,000 ft
-    return design(load_problem(problem_path("low_g.toml")))
+    return design(problem("low_g"))
 
 
 def _quiet(*args, **kwargs):
@@ -71,7 +70,7 @@ def test_history_columns_in_both_systems(low_g):
 
 def test_cli_json_history_and_csv(tmp_path, capsys):
     path = tmp_path / "flight.csv"
-    code = main(["simulate", str(problem_path("low_g.toml")), "--json", "--units", "si",
+    code = main(["simulate", str(problem_path("low_g")), "--json", "--units", "si",
                  "--csv", str(path)])
     out = json.loads(capsys.readouterr().out)
     assert code == 1  # q_F not reached before the ground
@@ -89,7 +88,7 @@ def test_cli_json_history_and_csv(tmp_path, capsys):
 
 
 def test_cli_ground_none_flies_on(tmp_path, capsys):
-    code = main(["simulate", str(problem_path("low_g.toml")), "--json", "--ground", "none"])
+    code = main(["simulate", str(problem_path("low_g")), "--json", "--ground", "none"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and out["final"]["altitude"] < 0
 
@@ -97,6 +96,6 @@ def test_cli_ground_none_flies_on(tmp_path, capsys):
 @pytest.mark.parametrize("bad", [["--ground", "high"], ["--ground", "3 s"],
                                  ["--csv", "flight.txt"]])
 def test_cli_bad_ground_or_csv(bad, capsys):
-    code = main(["simulate", str(problem_path("rpv_class1.toml")), *bad])
+    code = main(["simulate", str(problem_path("rpv_class1")), *bad])
     cap = capsys.readouterr()
     assert code == 2 and cap.out == "" and bad[0] in cap.err

@@ -8,9 +8,9 @@ import warnings
 
 import pytest
 
-from conftest import problem_path
+from helpers import problem, problem_path
 from recopt.optimizer import optimize
-from recopt.problem import load_problem, problem_from_dict
+from recopt.problem import problem_from_dict
 from recopt.procedure import design
 from recopt.simulator import simulate
 from recopt.trajopt import FEASIBILITY_RTOL, REFLIGHT_RTOL, optimize_trajectory
@@ -54,7 +54,7 @@ def _within_limits(problem, r, sim):
     ("low_g.toml", "altitude", 6),
 ])
 def test_vertical_constant_step_equals_closed_form(name, objective, stages):
-    p = load_problem(problem_path(name))
+    p = problem(name)
     free = ("alpha", "drag_area") + (("q0",) if objective == "q0" else ())
     cf = optimize(p, objective, free=free, stages=stages, check=False, diagnose=False)
     r = optimize_trajectory(p, objective, stages=stages, check=False)
@@ -71,7 +71,7 @@ def test_vertical_constant_step_equals_closed_form(name, objective, stages):
 
 
 def test_rpv_optimum_reflies_within_limits_and_multistart_agrees():
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     r = optimize_trajectory(p, "q0", dive_angle=25.0)
     assert r.success, r.message
     sim = _reflown_independently(p, r, dive_angle=25.0)
@@ -86,7 +86,7 @@ def test_rpv_optimum_reflies_within_limits_and_multistart_agrees():
 def test_dive_raises_the_rpv_envelope():
     # Report, Sec. IV.A end: at 25 deg "the q decay is more rapid and we can begin with a
     # higher q0" within the same 12 s cutter limit, and a lower altitude loss
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     vertical = optimize_trajectory(p, "q0", check=False)
     dive = optimize_trajectory(p, "q0", dive_angle=25.0, check=False)
     assert vertical.success and dive.success
@@ -98,14 +98,14 @@ def test_dive_raises_the_rpv_envelope():
 def test_dive_standard_atmosphere_beside_affdl_design():
     # Report, Sec. IV.A end, AFFDL final design: q0 = 430 psf at 25 deg (a loose reference:
     # the report gives neither the program's load nor its density model)
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     vertical = optimize_trajectory(p, "q0", atmosphere="standard", check=False)
     dive = optimize_trajectory(p, "q0", dive_angle=25.0, atmosphere="standard")
     assert vertical.success and dive.success, (vertical.message, dive.message)
     assert dive.q0 > vertical.q0
     _within_limits(p, dive, _reflown_independently(p, dive, dive_angle=25.0,
                                                     atmosphere="standard"))
-    affdl = load_problem(problem_path("rpv_class1_affdl.toml"))
+    affdl = problem("rpv_class1_affdl")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         flown = simulate(design(affdl), dive_angle=25.0, atmosphere="standard",
@@ -118,7 +118,7 @@ def test_dive_standard_atmosphere_beside_affdl_design():
 
 def test_fixed_hardware_finds_the_largest_q0_it_survives():
     # --free q0: the drag areas and cutter times of the closed-form optimum held fixed
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     cf = optimize(p, "q0", free=("alpha", "drag_area", "q0"), check=False, diagnose=False)
     r = optimize_trajectory(p, "q0", free="q0", check=False)
     assert r.success
@@ -133,7 +133,7 @@ def _cli(*args):
 
 @pytest.mark.slow
 def test_cli_json_keys():
-    out = _cli(str(problem_path("crew_escape.toml")), "--model", "trajectory", "--objective",
+    out = _cli(str(problem_path("crew_escape")), "--model", "trajectory", "--objective",
                "time", "--json", "--no-check")
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
@@ -158,7 +158,7 @@ def test_cli_bad_input(args, key, capsys):
     # in process (the exit code and streams of `recopt optimize`, without a Python start-up)
     from recopt.cli.main import main
 
-    code = main(["optimize", str(problem_path("rpv_class1.toml")), "--model", "trajectory",
+    code = main(["optimize", str(problem_path("rpv_class1")), "--model", "trajectory",
                  *args])
     out = capsys.readouterr()
     assert code == 2 and out.out == ""
@@ -172,7 +172,7 @@ def test_trajectory_envelope_beside_closed_form(tmp_path):
     # hardware of the file's own altitude, so there it equals the re-optimized value
     from recopt.batch.envelope import envelope, plot_envelope
 
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     over = [("deployment.altitude", [10000.0, 15000.0])]
     opt = envelope(p, over, model="trajectory", dive_angle=25.0)
     fixed = envelope(p, [("deployment.altitude", [10000.0])], model="trajectory",
@@ -190,13 +190,13 @@ def test_a_refused_reflight_is_never_a_success(monkeypatch, capsys):
     # the verification is the simulator's: when it refuses to fly the hardware, the answer
     # is infeasible with the reason, and the output stays finite
     from recopt.cli.trajopt import render_trajectory
-    from recopt.trajopt import verification
     from recopt.errors import ProblemError
+    from recopt.trajopt import verification
 
     def refuse(design, problem, settings):
         raise ProblemError("design", "hardware", "cannot be flown: a test refusal")
 
-    p = load_problem(problem_path("crew_escape.toml"))
+    p = problem("crew_escape")
     monkeypatch.setattr(verification, "fly", refuse)
     r = optimize_trajectory(p, "time", check=False)
     assert not r.success and r.status == "infeasible"

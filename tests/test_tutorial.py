@@ -5,7 +5,7 @@ import shutil
 
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 from recopt.cli import main
 
 TUTORIAL = ROOT / "docs" / "tutorial.md"

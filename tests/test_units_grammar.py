@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from conftest import problem_path
+from helpers import problem_path
 from recopt.errors import UnitError
 from recopt.units import MAX_QUANTITY_CHARS, parse_quantity, parse_quantity_string
 
@@ -92,7 +92,7 @@ def test_any_string_is_a_number_or_a_unit_error(text):
 def test_the_cli_answers_exponent_towers_at_once(value):
     # the timeout only guards against a hang; the answer needs milliseconds
     r = subprocess.run([sys.executable, "-m", "recopt", "design",
-                        str(problem_path("rpv_class1.toml")), "--set",
+                        str(problem_path("rpv_class1")), "--set",
                         f"deployment.weight='{value}'"], capture_output=True, text=True,
                        timeout=60)
     assert r.returncode == 2 and r.stdout == ""

@@ -10,7 +10,7 @@ import re
 
 import pytest
 
-from conftest import problem_path
+from helpers import problem, problem_path
 from recopt.cli import main
 from recopt.units import Message, Quantity, text
 
@@ -69,10 +69,9 @@ def test_message_survives_pickling():
 
 def test_si_violation_matches_the_report_unit_one():
     """The SI violation is the report-unit one converted, not another computation."""
-    from recopt.problem import load_problem
     from recopt.procedure import design
 
-    d = design(load_problem(problem_path("rpv_class1.toml")))
+    d = design(problem("rpv_class1"))
     report = [v for v in d.violations if v.startswith("altitude loss")][0]
     assert report == "altitude loss z_N: 7368.93 ft > 7000 ft (by 368.9 ft)"
     assert report.render("si") == "altitude loss z_N: 2246.05 m > 2133.6 m (by 112.5 m)"

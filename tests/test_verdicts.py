@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from conftest import problem_path
+from helpers import problem, problem_path
 from recopt import design, load_problem
 from recopt.core import staging
 from recopt.output import render_design
@@ -43,8 +43,7 @@ def assert_no_non_finite(text):
 
 
 def crew(**sets):
-    return load_problem(problem_path("crew_escape.toml"),
-                        [f"{k}={v}" for k, v in sets.items()])
+    return problem("crew_escape", [f"{k}={v}" for k, v in sets.items()])
 
 
 def test_payload_drag_above_dll_at_q0_is_infeasible_with_the_reason():
@@ -72,7 +71,7 @@ def test_a_zero_drag_area_is_not_a_stage():
 def test_payload_stall_is_an_answer_without_non_finite_numbers(dll):
     # the issue's examples: a ValueError traceback "stalled at 28.57 psf" (DLL = 500),
     # and NaN times in the verdicts (DLL = 2500)
-    args = ["design", str(problem_path("crew_escape.toml")),
+    args = ["design", str(problem_path("crew_escape")),
             "--set", f"limits.design_limit_load={dll}"]
     if dll == 500:
         args += ["--set", "final.dynamic_pressure=20", "--set", "final.altitude=0"]
@@ -100,7 +99,7 @@ def test_stall_without_a_chosen_n_gives_a_design_without_stages():
 def test_needing_1e8_stages_is_answered_at_once(tmp_path):
     # low_g.toml without [design] and ALT_F, DLL barely above W_T X_S = 9000 lbf: Eq. (20)
     # gives N = ln(67/748) / ln(9000/9000.0001) = 2.17e8 (the issue's hang)
-    text = problem_path("low_g.toml").read_text().split("[design]")[0]
+    text = problem_path("low_g").read_text().split("[design]")[0]
     text = text.replace("altitude = 3000.0", "")
     path = tmp_path / "low_g_no_design.toml"
     path.write_text(text)
@@ -124,10 +123,9 @@ def test_needing_1e8_stages_is_answered_at_once(tmp_path):
 
 def test_fewer_stages_than_needed_say_why_times_are_unbounded():
     # the issue's RPV variant: three stages where seven are needed (equal alpha 1.74)
-    p = load_problem(problem_path("rpv_class1.toml"),
-                     ["deployment.dynamic_pressure=1202.0689655172414",
-                      "deployment.weight=7000.0", "deployment.altitude=24222.22222222222",
-                      "design.operating_stages=3"])
+    p = problem("rpv_class1", ["deployment.dynamic_pressure=1202.0689655172414",
+                               "deployment.weight=7000.0", "deployment.altitude=24222.22222222222",
+                               "design.operating_stages=3"])
     p = p.with_design(alpha=None, last_alpha=None, deployment_q="given", drag_areas="load",
                       stages_per_parachute=None)
     d = design(p)
@@ -154,26 +152,26 @@ def test_closed_form_stage_count_equals_the_appendix_iteration():
 
 
 def test_last_alpha_without_alpha_solves_the_reefed_alpha():
-    p = load_problem(problem_path("low_g.toml"), ["design.last_alpha=0.95"])
+    p = problem("low_g", ["design.last_alpha=0.95"])
     d = design(p)
     alphas = d.stages.alpha
     assert alphas[-1] == 0.95
     assert all(a == alphas[0] for a in alphas[:-1]) and 0 < alphas[0] < 1
     assert d.final_q == pytest.approx(p.final_q, rel=1e-9)
-    r = run("design", str(problem_path("low_g.toml")), "--set", "design.last_alpha=0.95")
+    r = run("design", str(problem_path("low_g")), "--set", "design.last_alpha=0.95")
     assert r.returncode in (0, 1) and "Traceback" not in r.stderr
 
 
 def test_stages_on_the_command_line_replace_the_per_parachute_assignment():
     # low_g.toml has stages_per_parachute = [3, 3]; --stages 4 assigns by the DAR, as
     # optimize does
-    r = run("design", str(problem_path("low_g.toml")), "--stages", "4")
+    r = run("design", str(problem_path("low_g")), "--stages", "4")
     assert r.returncode in (0, 1), r.stderr
     assert "N = 4 operating stages" in r.stdout and "replaced" in r.stdout
-    d = design(load_problem(problem_path("low_g.toml")), stages=4)
+    d = design(problem("low_g"), stages=4)
     assert sum(d.stages_per_parachute) == 4
     # a file that contradicts itself is still bad input
-    p = load_problem(problem_path("low_g.toml"), ["design.operating_stages=4"])
+    p = problem("low_g", ["design.operating_stages=4"])
     with pytest.raises(ProblemError, match="stages_per_parachute"):
         design(p)
 
@@ -223,7 +221,7 @@ def test_envelope_sweep_with_simulate_has_no_error_rows():
     # once outside the suite); one case in 25 covers the alpha >= 1 corner
     from recopt.batch import BatchOptions, load_sweep, run_case
 
-    sweep = load_sweep(problem_path("sweeps/rpv_envelope_10k.toml"))
+    sweep = load_sweep(problem_path("sweeps/rpv_envelope_10k"))
     rows = [run_case(sweep, cid, BatchOptions(simulate=True)) for cid in range(0, 10000, 397)]
     statuses = [r["status"] for r in rows]
     assert "error" not in statuses, [r["reason"] for r in rows if r["status"] == "error"]
@@ -248,7 +246,7 @@ def test_a_solve_stopped_by_its_time_limit_is_not_converged_and_says_so():
     from recopt.optimizer import DEFAULT_TIME_LIMIT, optimize
 
     assert DEFAULT_TIME_LIMIT > 0
-    p = load_problem(problem_path("low_g.toml"))
+    p = problem("low_g")
     r = optimize(p, "altitude", solver="ipopt", time_limit=1e-6)
     assert r.status == "not_converged" and not r.success
     assert "Maximum_WallTime_Exceeded" in str(r.message)
@@ -257,7 +255,7 @@ def test_a_solve_stopped_by_its_time_limit_is_not_converged_and_says_so():
     assert optimize(p, "altitude", solver="ipopt").status != "not_converged"
     with pytest.raises(ProblemError, match="time-limit"):
         optimize(p, "altitude", time_limit=0)
-    cli = run("optimize", str(problem_path("low_g.toml")), "--solver", "ipopt",
+    cli = run("optimize", str(problem_path("low_g")), "--solver", "ipopt",
               "--time-limit", "1e-6")
     assert cli.returncode == 1 and "not converged" in cli.stdout.lower()
 
@@ -267,7 +265,7 @@ def test_the_diagnosis_of_a_badly_scaled_problem_returns():
     limit) for this canopy of 5.8e12 ft^2, found by the CLI mutation test; the diagnosis
     runs on IPOPT, whose max_wall_time bounds it. A subprocess with a timeout turns a
     regression into a failure instead of a hung suite."""
-    cmd = [sys.executable, "-m", "recopt", "optimize", str(problem_path("rpv_class1_affdl.toml")),
+    cmd = [sys.executable, "-m", "recopt", "optimize", str(problem_path("rpv_class1_affdl")),
            "--no-check", "--set", "parachute.final_drag_area=5810201720568"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1, proc.stderr
