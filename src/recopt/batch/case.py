@@ -1,0 +1,252 @@
+"""One case of a batch: a problem through design, optionally optimize and simulate,
+to one row of the table (its inputs, outputs, status and reason).
+
+A case that fails (bad input, a solver error, an infeasible design) is a row with its
+reason; it never stops the batch. The table's columns: docs/batch.md.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+
+from recopt.batch.sweep import Sweep
+from recopt.errors import SolverError
+from recopt.problem import ProblemError, problem_from_dict
+
+__all__ = ["BatchOptions", "run_case", "columns", "TIMING_COLUMNS", "CONSTRAINT_ORDER"]
+
+#: wall-clock columns: the only ones that differ between two runs of the same batch
+TIMING_COLUMNS = ("seconds", "opt_seconds", "sim_seconds")
+
+#: constraint names in the order of the ``*_violated`` columns (recopt.procedure)
+CONSTRAINT_ORDER = (
+    "operating_stages", "parachute_stages", "design_limit_load", "alpha", "alpha_min",
+    "drag_area", "increasing_drag_area", "min_drag_area_ratio", "final_q", "max_cutter_time",
+    "max_time", "max_altitude_loss", "final_altitude",
+)
+
+
+
+@dataclass(frozen=True)
+class BatchOptions:
+    """What each case runs besides the design procedure."""
+
+    optimize: str | None = None  #: objective, or None for design only
+    free: tuple | None = None  #: free variables of the optimizer (None: its default)
+    simulate: bool = False
+    stages: int | None = None  #: operating stages N (None: the problem's choice)
+    certify: bool = False  #: run the optimizer's global check and diagnosis (slower)
+    vectorize: bool = True  #: array closed form for design-only default-procedure cases
+    #: wall-time limit of each case's optimize [s] (None: its default)
+    time_limit: float | None = None
+
+    def fingerprint(self) -> str:
+        """Hash of the options (for resuming)."""
+        return json.dumps([self.optimize, list(self.free) if self.free else None,
+                           self.simulate, self.stages, self.certify])
+
+
+_PROBLEM_COLUMNS = {  # column -> (Problem attribute, type)
+    "name": ("name", "string"),
+    "weight": ("weight", "float"),
+    "deployment_q": ("deployment_q", "float"),
+    "deployment_altitude": ("deployment_altitude", "float"),
+    "final_q": ("final_q", "float"),
+    "final_altitude": ("final_altitude", "float"),
+    "design_limit_load": ("design_limit_load", "float"),
+    "density": ("density", "float"),
+    "gravity": ("gravity", "float"),
+}
+
+_DESIGN_COLUMNS = {
+    "design_feasible": "bool", "design_method": "string", "design_N": "int",
+    "design_M": "int", "design_q0": "float", "design_alphas": "string",
+    "design_drag_areas": "string", "design_total_time": "float",
+    "design_altitude_loss": "float", "design_cutter_time": "float", "design_final_q": "float",
+    "design_max_load": "float", "design_ideal_time": "float",
+    "design_ideal_altitude_loss": "float", "design_violated": "string",
+}
+
+_OPT_COLUMNS = {
+    "opt_success": "bool", "opt_status": "string", "opt_certified": "bool",
+    "opt_value": "float", "opt_feasible": "bool", "opt_N": "int", "opt_q0": "float",
+    "opt_alphas": "string", "opt_drag_areas": "string", "opt_total_time": "float",
+    "opt_altitude_loss": "float", "opt_cutter_time": "float", "opt_final_q": "float",
+    "opt_violated": "string", "opt_iterations": "int", "opt_solver": "string",
+    "opt_seconds": "float",
+}
+
+_SIM_COLUMNS = {"sim_time": "float", "sim_altitude_loss": "float", "sim_q": "float",
+                "sim_seconds": "float"}
+
+
+def columns(cases, options: BatchOptions) -> dict:
+    """Column name -> type ("int", "float", "bool", "string") of the batch's table."""
+    out = {"case_id": "int", "case": "string"}
+    out.update(cases.input_types())
+    out.update({k: t for k, (_, t) in _PROBLEM_COLUMNS.items()})
+    out.update({"status": "string", "reason": "string", "warnings": "string"})
+    out.update(_DESIGN_COLUMNS)
+    if options.optimize:
+        out.update(_OPT_COLUMNS)
+    if options.simulate:
+        out.update(_SIM_COLUMNS)
+    out["seconds"] = "float"
+    return out
+
+
+def _floats(values) -> str:
+    from recopt.util.finite import is_finite
+
+    return json.dumps([float(v) if is_finite(v) else None for v in values])
+
+
+def _violated(constraints) -> str:
+    names = {c.name for c in constraints if not c.met}
+    return ",".join(n for n in CONSTRAINT_ORDER if n in names)
+
+
+def _finite_or_none(value):
+    """A number for the table, None where the design has none (no NaN in a row)."""
+    from recopt.util.finite import is_finite
+
+    return value if is_finite(value) else None
+
+
+def _design_row(d, prefix="design_") -> dict:
+    s = d.stages
+    row = {
+        f"{prefix}feasible": d.feasible,
+        f"{prefix}N": d.operating_stages,
+        f"{prefix}q0": d.q0,
+        f"{prefix}alphas": _floats(s.alpha),
+        f"{prefix}drag_areas": _floats(s.drag_area),
+        f"{prefix}total_time": d.total_time,
+        f"{prefix}altitude_loss": d.altitude_loss,
+        f"{prefix}cutter_time": d.cutter_time,
+        f"{prefix}final_q": d.final_q,
+        f"{prefix}violated": _violated(d.constraints),
+    }
+    for key in ("total_time", "altitude_loss", "cutter_time", "final_q"):
+        row[prefix + key] = _finite_or_none(row[prefix + key])
+    return row
+
+
+def _inputs(cases, case_id) -> dict:
+    row = {"case_id": case_id, "case": cases.case_label(case_id)}
+    if isinstance(cases, Sweep):
+        for table, key, value in cases.overrides(case_id):
+            row[f"{table}.{key}"] = value if not isinstance(value, (list, dict)) else \
+                json.dumps(value)
+    return row
+
+
+def _problem_row(p) -> dict:
+    return {col: getattr(p, attr) for col, (attr, _) in _PROBLEM_COLUMNS.items()}
+
+
+def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
+             problem=None) -> dict:
+    """Run one case; never raises (a failure is a row with status and reason).
+
+    ``problem``: the case's Problem if already built (else built from the case's data).
+    """
+    t0 = time.perf_counter()
+    row = _inputs(cases, case_id)
+    try:
+        if problem is None:
+            problem = problem_from_dict(cases.problem_data(case_id),
+                                        source=cases.case_label(case_id))
+    except ProblemError as exc:
+        row.update(status="bad_input", reason=str(exc), seconds=time.perf_counter() - t0)
+        return row
+    row.update(_problem_row(problem))
+    import warnings
+
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            _run_steps(problem, options, row)
+        # numpy's RuntimeWarnings (NaN of an impossible stage) are not news: the
+        # constraints already say it; the others (e.g. the simulator's) go in a column
+        texts = list(dict.fromkeys(str(w.message) for w in caught
+                                   if not issubclass(w.category, RuntimeWarning)))
+        if texts:
+            row["warnings"] = "; ".join(texts)
+    except ProblemError as exc:
+        row.update(status="bad_input", reason=str(exc))
+    except SolverError as exc:
+        row.update(status="not_converged", reason=str(exc))
+    except Exception as exc:  # noqa: BLE001 - a failed case is a row, never a stopped batch
+        row.update(status="error", reason=f"{type(exc).__name__}: {exc}")
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def _run_steps(problem, options, row):
+    from recopt.procedure import design
+
+    d = design(problem, stages=options.stages)
+    row.update(_design_row(d))
+    row.update(_design_extra(d))
+    status = "feasible" if d.feasible else "infeasible"
+    reason = "; ".join(d.violations)
+    final = d
+    if options.optimize:
+        from recopt.optimizer import optimize
+
+        t = time.perf_counter()
+        kwargs = {"objective": options.optimize, "stages": options.stages,
+                  "check": options.certify, "diagnose": options.certify}
+        if options.free:
+            kwargs["free"] = tuple(options.free)
+        if options.time_limit is not None:
+            kwargs["time_limit"] = options.time_limit
+        res = optimize(problem, **kwargs)
+        row["opt_seconds"] = time.perf_counter() - t
+        row.update(_opt_row(res))
+        if res.success and res.design is not None:
+            final = res.design
+            status, reason = "feasible", ""
+        elif res.status == "infeasible":
+            status = "infeasible"
+            reason = "; ".join(["optimizer: " + res.message] + list(res.diagnosis))
+        else:
+            status = "not_converged" if res.status == "not_converged" else "error"
+            reason = f"optimizer ({res.status}): {res.message}"
+    if options.simulate:
+        from recopt.simulator import flight_obstacle, simulate
+
+        obstacle = flight_obstacle(final)
+        if obstacle:  # an infeasible design: its verdict is the row's, nothing to fly
+            row.update(status=status, reason="; ".join(
+                x for x in (reason, f"not simulated: {obstacle}") if x))
+            return
+        t = time.perf_counter()
+        sim = simulate(final)
+        row["sim_seconds"] = time.perf_counter() - t
+        fin = sim.to_dict()["final"]
+        row.update(sim_time=fin.get("time"), sim_altitude_loss=fin.get("altitude_loss"),
+                   sim_q=fin.get("q"))
+    row.update(status=status, reason=reason)
+
+
+def _design_extra(d) -> dict:
+    return {"design_method": d.method, "design_M": d.parachute_stages,
+            "design_max_load": _finite_or_none(max((float(x) for x in d.stages.load),
+                                                   default=None)),
+            "design_ideal_time": _finite_or_none(d.ideal_time),
+            "design_ideal_altitude_loss": _finite_or_none(d.ideal_altitude_loss)}
+
+
+def _opt_row(res) -> dict:
+    row = {"opt_success": bool(res.success), "opt_status": str(res.status),
+           "opt_certified": getattr(res, "certified", None),
+           "opt_value": None if res.value is None else float(res.value),
+           "opt_iterations": getattr(res, "iterations", None),
+           "opt_solver": getattr(res, "solver", None)}
+    if res.design is not None:
+        row.update(_design_row(res.design, "opt_"))
+    return row

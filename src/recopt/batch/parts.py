@@ -1,0 +1,119 @@
+"""The batch table on disk: part files of finished chunks, resuming, the merged table."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from recopt.problem import ProblemError
+
+
+def _arrow_schema(cols: dict):
+    import pyarrow as pa
+
+    kinds = {"int": pa.int64(), "float": pa.float64(), "bool": pa.bool_(), "string": pa.string()}
+    return pa.schema([(name, kinds[kind]) for name, kind in cols.items()])
+
+
+def _to_table(rows, cols, schema):
+    import pyarrow as pa
+
+    data = {}
+    for name, kind in cols.items():
+        values = [r.get(name) for r in rows]
+        if kind == "float":
+            values = [None if v is None else float(v) for v in values]
+        elif kind == "int":
+            values = [None if v is None else int(v) for v in values]
+        elif kind == "string":
+            values = [None if v is None else str(v) for v in values]
+        elif kind == "bool":
+            values = [None if v is None else bool(v) for v in values]
+        data[name] = values
+    return pa.Table.from_pydict(data, schema=schema)
+
+
+def _atomic_write_parquet(table, path):
+    import pyarrow.parquet as pq
+
+    from recopt.output.files import write_atomic
+
+    write_atomic(path, lambda tmp: pq.write_table(table, tmp))
+
+
+def _chunks(ids, size):
+    """Contiguous runs of ``ids`` (sorted), cut into pieces of at most ``size``."""
+    out, run = [], []
+    for i in ids:
+        if run and (i != run[-1] + 1 or len(run) >= size):
+            out.append(run)
+            run = []
+        run.append(i)
+    if run:
+        out.append(run)
+    return out
+
+
+def _done_ids(parts_dir):
+    import pyarrow.parquet as pq
+
+    done, seq = set(), 0
+    for f in sorted(Path(parts_dir).glob("part-*.parquet")):
+        seq = max(seq, int(f.stem.split("-")[1]) + 1)
+        done.update(pq.read_table(f, columns=["case_id"]).column("case_id").to_pylist())
+    return done, seq
+
+
+def _check_folder(key, path):
+    """ProblemError naming the folder of output ``path`` unless it exists and takes files."""
+    import tempfile
+
+    folder = Path(path).parent
+    shown = str(folder) if str(folder) else "."
+    if not folder.is_dir():
+        raise ProblemError(key, str(path), f"the folder {shown!r} does not exist (create it "
+                           "first)" if not folder.exists() else f"{shown!r} is not a folder")
+    try:  # try it: permissions, read-only file systems and quotas all show here
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".recopt-probe-")
+    except OSError as exc:
+        raise ProblemError(key, str(path), f"the folder {shown!r} cannot be written "
+                           f"({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+
+def _merge_parts(parts_dir, out, parquet, schema) -> list:
+    """Merge the part files, in case-id order, into the outputs (streamed, atomic)."""
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    parts = []
+    for f in Path(parts_dir).glob("part-*.parquet"):
+        meta = pq.read_table(f, columns=["case_id"]).column("case_id")
+        parts.append((min(meta.to_pylist()) if len(meta) else -1, f))
+    parts.sort()
+    written = []
+    targets = []
+    if out:
+        targets.append(("csv", out))
+    if parquet:
+        targets.append(("parquet", parquet))
+    writers = []
+    try:
+        for kind, path in targets:
+            tmp = f"{path}.tmp{os.getpid()}"
+            w = (pacsv.CSVWriter(tmp, schema) if kind == "csv"
+                 else pq.ParquetWriter(tmp, schema))
+            writers.append((w, tmp, path))
+        for _, f in parts:
+            table = pq.read_table(f, schema=schema)
+            for w, _, _ in writers:
+                w.write_table(table)
+    finally:
+        for w, _, _ in writers:
+            w.close()
+    for _, tmp, path in writers:
+        os.replace(tmp, path)
+        written.append(str(path))
+    return written

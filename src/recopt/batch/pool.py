@@ -1,0 +1,147 @@
+"""Chunks of work on local worker processes or a Dask distributed cluster."""
+
+from __future__ import annotations
+
+import os
+
+from recopt.problem import ProblemError
+
+__all__ = ["run_chunks", "connect_scheduler", "DEFAULT_CONNECT_TIMEOUT"]
+
+DEFAULT_CONNECT_TIMEOUT = 10.0  #: longest wait for a Dask scheduler to answer [s]
+_WORKER_STATE: dict = {}
+
+
+def _pool_init(task, shared, main_pid):
+    from recopt.batch.procwatch import exit_when_gone
+
+    exit_when_gone(main_pid)  # no worker computes on for a main process that is gone
+    _WORKER_STATE["task"], _WORKER_STATE["shared"] = task, shared
+
+
+def _pool_call(chunk):
+    return _WORKER_STATE["task"](_WORKER_STATE["shared"], chunk)
+
+
+def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, preload=(),
+               connect_timeout=DEFAULT_CONNECT_TIMEOUT):
+    """Run ``task(shared, chunk)`` for every chunk on local processes or a Dask cluster.
+
+    Parameters
+    ----------
+    task : callable
+        A module-level function (it is pickled by reference).
+    shared : object
+        Sent once to every worker (picklable).
+    chunks : iterable
+        The chunks, in order.
+    finished : callable
+        Called in this process with each chunk's result as it completes (completion
+        order, not chunk order).
+    workers : int, optional
+        Local worker processes (default: the number of cores); 0 runs in this process.
+    scheduler : str or dask.distributed.Client, optional
+        Address of a Dask distributed scheduler, or a client connected to one (closed at
+        the end): run there instead.
+    preload : sequence of str
+        Modules the local workers' fork server imports once.
+    connect_timeout : float
+        Longest wait for the scheduler at an address to answer [s] (ProblemError).
+
+    Notes
+    -----
+    At most 4 chunks per worker are in flight, so memory stays bounded. Local workers
+    fork from a clean fork-server process (no fork of this process's threads); like
+    spawn, a script that calls this needs the ``if __name__ == "__main__":`` guard.
+    On Ctrl-C or a broken pool the workers are stopped at once; each worker also ends
+    by itself when this process ends (even by SIGKILL).
+    """
+    if scheduler is not None:
+        client = (connect_scheduler(scheduler, connect_timeout) if isinstance(scheduler, str)
+                  else scheduler)
+        _chunks_dask(client, task, shared, chunks, finished)
+        return
+    chunks = list(chunks)
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if workers == 0 or len(chunks) <= 1:  # one chunk: a pool would not help
+        for chunk in chunks:
+            finished(task(shared, chunk))
+        return
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(list(preload) + ["numpy"])
+    else:  # pragma: no cover - Windows, macOS without forkserver
+        ctx = mp.get_context("spawn")
+    pending = set()
+    queue = iter(chunks)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_pool_init,
+                               initargs=(task, shared, os.getpid()))
+    try:
+        for chunk in queue:  # at most 4 chunks per worker in flight: bounded memory
+            pending.add(pool.submit(_pool_call, chunk))
+            if len(pending) >= 4 * workers:
+                break
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                finished(fut.result())
+                nxt = next(queue, None)
+                if nxt is not None:
+                    pending.add(pool.submit(_pool_call, nxt))
+    except BaseException:  # Ctrl-C or a broken pool: stop now, finished parts are kept
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.terminate()
+        raise
+    pool.shutdown(wait=True)
+
+
+def connect_scheduler(address: str, timeout: float = DEFAULT_CONNECT_TIMEOUT):
+    """A Dask ``Client`` connected to the scheduler at ``address`` within ``timeout`` [s].
+
+    Raises :class:`ProblemError` (key ``--scheduler``) when no scheduler answers in time
+    or something other than a Dask scheduler answers, and (key ``--connect-timeout``)
+    for a timeout that is not a number of seconds in (0, 3600].
+    """
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) \
+            or not 0 < timeout <= 3600:
+        raise ProblemError("--connect-timeout", timeout, "seconds, more than 0 and at most "
+                           "3600")
+    try:
+        from dask.distributed import Client
+    except ImportError as exc:  # pragma: no cover - dask is an optional dependency
+        raise ProblemError("--scheduler", address, "needs dask[distributed]: "
+                           "pip install 'dask[distributed]'") from exc
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        raise ProblemError("--scheduler", address, f"no Dask scheduler answered within "
+                           f"{timeout:g} s (--connect-timeout): {exc}") from None
+    except Exception as exc:  # something answered, but not as a Dask scheduler
+        raise ProblemError("--scheduler", address, f"is not a Dask scheduler "
+                           f"({type(exc).__name__}: {exc})") from None
+
+
+def _chunks_dask(client, task, shared, chunks, finished):
+    from dask.distributed import as_completed
+
+    with client:
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+        [remote] = client.scatter([shared], broadcast=True)
+        queue = iter(chunks)
+        futures = []
+        for chunk in queue:
+            futures.append(client.submit(task, remote, chunk, pure=False))
+            if len(futures) >= 4 * n_workers:
+                break
+        ac = as_completed(futures)
+        for fut in ac:
+            finished(fut.result())
+            fut.release()
+            nxt = next(queue, None)
+            if nxt is not None:
+                ac.add(client.submit(task, remote, nxt, pure=False))

@@ -1,0 +1,394 @@
+"""Case sources of a batch: sweep files (grid, random, Latin hypercube) and folders.
+
+The sweep file format: docs/batch.md.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from recopt.problem import SCHEMA, ProblemError, apply_overrides, parse_toml, problem_from_dict
+
+__all__ = ["Sweep", "FolderCases", "load_sweep", "load_cases", "SWEEP_METHODS"]
+
+SWEEP_METHODS = ("grid", "random", "lhs")
+_RESERVED = ("method", "samples", "seed")
+_SPEC_KEYS = {"start", "stop", "num", "low", "high", "values", "log"}
+
+
+def _sweep_error(key, value, allowed, source):
+    return ProblemError(f"[sweep] {key}" if not key.startswith("[") else key, value, allowed,
+                        source)
+
+
+def _flatten_parameters(table: dict, source: str) -> dict:
+    """``{"deployment": {"weight": [..]}}`` or ``{"deployment.weight": [..]}`` -> flat."""
+    out = {}
+    for name, value in table.items():
+        if name in _RESERVED:
+            continue
+        if "." in name:
+            out[name] = value
+        elif isinstance(value, dict) and not (set(value) & _SPEC_KEYS):
+            for key, spec in value.items():
+                out[f"{name}.{key}"] = spec
+        else:
+            raise _sweep_error(name, value, 'a sweep key is "table.key" (e.g. '
+                               '"deployment.weight") with a list of values, a '
+                               "{start, stop, num} linspace or {low, high} bounds", source)
+    return out
+
+
+def _check_key(name, value, source):
+    table, _, key = name.partition(".")
+    if table not in SCHEMA or table == "problem":
+        allowed = ", ".join(t for t in SCHEMA if t != "problem")
+        raise _sweep_error(name, value, f"unknown problem table {table!r}; allowed: {allowed}",
+                           source)
+    if key not in SCHEMA[table]:
+        raise _sweep_error(name, value, f"unknown key {key!r} of [{table}]; allowed: "
+                           f"{', '.join(SCHEMA[table])}", source)
+    return table, key
+
+
+def _number(name, spec, field_, source):
+    """A bound of a sweep key: a number in the report's unit, or a string with units
+    ("3 km") read in the unit kind of the key (converted to the report's unit)."""
+    from recopt.units import REPORT_UNITS, UnitError, parse_quantity
+
+    v = spec.get(field_) if isinstance(spec, dict) else None
+    table, _, key = name.partition(".")
+    kind = SCHEMA.get(table, {}).get(key, ("",))[0]
+    if isinstance(v, str) and kind in REPORT_UNITS:
+        try:
+            v = parse_quantity(v, kind)
+        except UnitError as exc:
+            raise _sweep_error(name, spec, f"{field_!r}: {exc}", source) from None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise _sweep_error(name, spec, f"{field_!r} must be a finite number or a quantity with "
+                           "units", source)
+    return float(v)
+
+
+def _grid_values(name, spec, source):
+    import numpy as np
+
+    if isinstance(spec, list):
+        if not spec:
+            raise _sweep_error(name, spec, "give at least one value", source)
+        return list(spec)
+    if isinstance(spec, dict) and "values" in spec and isinstance(spec["values"], list):
+        return _grid_values(name, spec["values"], source)
+    if isinstance(spec, dict) and {"start", "stop", "num"} <= set(spec):
+        start, stop = _number(name, spec, "start", source), _number(name, spec, "stop", source)
+        num = spec["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise _sweep_error(name, spec, "'num' must be a whole number >= 1", source)
+        if spec.get("log", False):
+            if start <= 0 or stop <= 0:
+                raise _sweep_error(name, spec, "a log spacing needs positive start and stop",
+                                   source)
+            return [float(v) for v in np.geomspace(start, stop, num)]
+        return [float(v) for v in np.linspace(start, stop, num)]
+    raise _sweep_error(name, spec, "a grid key takes a list of values or "
+                       "{ start = .., stop = .., num = .. } (optionally log = true)", source)
+
+
+def _bounds(name, spec, source):
+    if not (isinstance(spec, dict) and {"low", "high"} <= set(spec)):
+        raise _sweep_error(name, spec, "a random / lhs key takes { low = .., high = .. } "
+                           "(optionally log = true)", source)
+    low, high = _number(name, spec, "low", source), _number(name, spec, "high", source)
+    if not low < high:
+        raise _sweep_error(name, spec, "'low' must be below 'high'", source)
+    if spec.get("log", False) and low <= 0:
+        raise _sweep_error(name, spec, "a log scale needs positive bounds", source)
+    return low, high, bool(spec.get("log", False))
+
+
+def _python(value):
+    """numpy scalars -> Python scalars (TOML-like values for problem_from_dict)."""
+    if hasattr(value, "item"):
+        return value.item()
+    return value
+
+
+@dataclass
+class Sweep:
+    """Cases varying problem keys around a base problem (see the module docstring)."""
+
+    base: dict
+    keys: list  #: "table.key" of every varied parameter, in file order
+    method: str = "grid"
+    values: list = field(default_factory=list)  #: grid: one list per key
+    sample: object = None  #: random / lhs: array (cases, keys)
+    source: str | None = None
+    run: dict = field(default_factory=dict)  #: the [run] table
+    text_hash: str = ""
+
+    @property
+    def size(self) -> int:
+        """Number of cases."""
+        if self.method == "grid":
+            return math.prod(len(v) for v in self.values)
+        return int(self.sample.shape[0])
+
+    def overrides(self, case_id: int) -> list:
+        """``[(table, key, value)]`` of case ``case_id``."""
+        if self.method == "grid":
+            out, rest = [], case_id
+            idx = []
+            for vals in reversed(self.values):
+                rest, i = divmod(rest, len(vals))
+                idx.append(i)
+            idx.reverse()
+            for name, vals, i in zip(self.keys, self.values, idx):
+                table, _, key = name.partition(".")
+                out.append((table, key, _python(vals[i])))
+            return out
+        row = self.sample[case_id]
+        out = []
+        for name, v in zip(self.keys, row):
+            table, _, key = name.partition(".")
+            v = float(v)
+            if SCHEMA[table][key][0] in ("count",):
+                v = int(round(v))
+            out.append((table, key, v))
+        return out
+
+    def case_label(self, case_id: int) -> str:
+        """A readable label of a case: ``key=value`` pairs."""
+        return ", ".join(f"{t}.{k}={v!r}" if isinstance(v, str) else f"{t}.{k}={v:g}"
+                         if isinstance(v, (int, float)) and not isinstance(v, bool)
+                         else f"{t}.{k}={v}" for t, k, v in self.overrides(case_id))
+
+    def problem_data(self, case_id: int) -> dict:
+        """The problem dict (TOML-like) of case ``case_id`` (a new dict of new tables)."""
+        # tables copied one level deep: the values are TOML scalars or lists, which
+        # problem_from_dict reads without changing (it deep-copies into Problem.raw)
+        data = {t: dict(v) if isinstance(v, dict) else v for t, v in self.base.items()}
+        for table, key, value in self.overrides(case_id):
+            if not isinstance(data.setdefault(table, {}), dict):
+                return apply_overrides(self.base, self.overrides(case_id))  # its error
+            data[table][key] = value
+        return data
+
+    def input_types(self) -> dict:
+        """``"table.key"`` -> "int", "float", "bool" or "string" (the table's column types)."""
+        out = {}
+        for j, name in enumerate(self.keys):
+            if self.method != "grid":
+                table, _, key = name.partition(".")
+                out[name] = "int" if SCHEMA[table][key][0] == "count" else "float"
+                continue
+            vals = self.values[j]
+            if all(isinstance(v, bool) for v in vals):
+                out[name] = "bool"
+            elif all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
+                out[name] = "int"
+            elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+                out[name] = "float"
+            else:
+                out[name] = "string"
+        return out
+
+    def fingerprint(self) -> str:
+        """Hash identifying the cases (for resuming)."""
+        return hashlib.sha256(f"sweep:{self.text_hash}".encode()).hexdigest()
+
+
+@dataclass
+class FolderCases:
+    """One case per problem file (``*.toml``) in a folder, in sorted order."""
+
+    files: list
+    root: str
+
+    @property
+    def size(self) -> int:
+        """Number of cases."""
+        return len(self.files)
+
+    def case_label(self, case_id: int) -> str:
+        """The file's path relative to the folder."""
+        return os.path.relpath(self.files[case_id], self.root)
+
+    def problem_data(self, case_id: int):
+        """The problem dict of a file (ProblemError if unreadable)."""
+        path = self.files[case_id]
+        return _read_toml(path, "(file)", path)[1]
+
+    keys: list = field(default_factory=list)
+    run: dict = field(default_factory=dict)
+
+    def input_types(self) -> dict:
+        """No varied keys: the inputs are the files."""
+        return {}
+
+    def fingerprint(self) -> str:
+        """Hash of the file names and contents."""
+        h = hashlib.sha256(b"folder")
+        for f in self.files:
+            h.update(os.path.relpath(f, self.root).encode())
+            h.update(Path(f).read_bytes())
+        return h.hexdigest()
+
+
+def _merge(base: dict, extra: dict) -> dict:
+    out = copy.deepcopy(base)
+    for table, content in extra.items():
+        if isinstance(content, dict) and isinstance(out.get(table), dict):
+            out[table].update(copy.deepcopy(content))
+        else:
+            out[table] = copy.deepcopy(content)
+    return out
+
+
+def _read_toml(path, key, value, source=None, where=""):
+    """(text, data) of a TOML file; ProblemError(key, value, ...) if unreadable or not TOML."""
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise ProblemError(key, value, f"cannot be read{where}: {exc.strerror}", source) \
+            from None
+    data = parse_toml(raw, str(path), key, value, source)
+    return raw.decode("utf-8"), data
+
+
+def load_sweep(path) -> Sweep:
+    """Read and check a sweep file (TOML); ProblemError names any malformed key."""
+    import numpy as np
+
+    path = Path(path)
+    source = str(path)
+    text, data = _read_toml(path, "(file)", source)
+    for table in data:
+        if table not in ("base", "sweep", "run"):
+            raise ProblemError(f"[{table}]", "(table)", "unknown table of a sweep file; "
+                               "allowed: [base], [sweep], [run]", source)
+    base_table = data.get("base")
+    if not isinstance(base_table, dict):
+        raise ProblemError("[base]", base_table if base_table is not None else "(missing)",
+                           'required: file = "FILE.toml" and/or inline problem tables '
+                           "([base.deployment] ...)", source)
+    base: dict = {}
+    text_for_hash = text
+    ref_key = "file" if "file" in base_table else "problem"
+    if ref_key == "file" or isinstance(base_table.get("problem"), str):
+        ref = base_table[ref_key]
+        if not isinstance(ref, str):
+            raise ProblemError(f"[base] {ref_key}", ref, "a path to a problem file (TOML)",
+                               source)
+        ref_path = (path.parent / ref) if not os.path.isabs(ref) else Path(ref)
+        ref_text, base = _read_toml(ref_path, f"[base] {ref_key}", ref, source,
+                                    f" ({ref_path})")
+        text_for_hash += "\n#base\n" + ref_text
+    drop = base_table.get("drop", [])
+    if not isinstance(drop, list) or not all(isinstance(d, str) for d in drop):
+        raise ProblemError("[base] drop", drop, 'a list of tables or "table.key" strings',
+                           source)
+    for item in drop:
+        table, _, key = item.partition(".")
+        if key:
+            if not isinstance(base.get(table), dict) or key not in base[table]:
+                raise ProblemError("[base] drop", item, "not in the base problem", source)
+            del base[table][key]
+        else:
+            if table not in base:
+                raise ProblemError("[base] drop", item, "not in the base problem", source)
+            del base[table]
+    inline = {k: v for k, v in base_table.items()
+              if k not in ("file", "drop") and not (k == "problem" and isinstance(v, str))}
+    for table, content in inline.items():
+        if not isinstance(content, dict):
+            raise ProblemError(f"[base] {table}", content, "inline problem data are tables "
+                               "([base.deployment] ...)", source)
+    base = _merge(base, inline)
+    if not base:
+        raise ProblemError("[base]", "(empty)", 'give file = "FILE.toml" or inline problem '
+                           "tables", source)
+    # the base problem itself must be a valid problem, up to the swept keys
+    sweep = data.get("sweep")
+    if not isinstance(sweep, dict):
+        raise ProblemError("[sweep]", sweep if sweep is not None else "(missing)",
+                           'required: the keys to vary, e.g. "deployment.weight" = [4500, 6000]',
+                           source)
+    method = sweep.get("method", "grid")
+    if method not in SWEEP_METHODS:
+        raise ProblemError("[sweep] method", method,
+                           f"must be one of {', '.join(map(repr, SWEEP_METHODS))}", source)
+    params = _flatten_parameters(sweep, source)
+    if not params:
+        raise ProblemError("[sweep]", "(no keys)", 'give at least one key to vary, e.g. '
+                           '"deployment.weight" = [4500, 6000]', source)
+    for name, spec in params.items():
+        _check_key(name, spec, source)
+    run = data.get("run", {})
+    if not isinstance(run, dict):
+        raise ProblemError("[run]", run, "a table: optimize, free, simulate, stages", source)
+    for key in run:
+        if key not in ("optimize", "free", "simulate", "stages"):
+            raise ProblemError(f"[run] {key}", run[key], "unknown key; allowed: optimize, "
+                               "free, simulate, stages", source)
+    out = Sweep(base=base, keys=list(params), method=method, source=source, run=run,
+                text_hash=hashlib.sha256(text_for_hash.encode()).hexdigest())
+    if method == "grid":
+        for key in ("samples", "seed"):
+            if key in sweep:
+                raise ProblemError(f"[sweep] {key}", sweep[key],
+                                   'only for method = "random" or "lhs"', source)
+        out.values = [_grid_values(name, spec, source) for name, spec in params.items()]
+        for name, vals in zip(out.keys, out.values):
+            table, _, key = name.partition(".")
+            if SCHEMA[table][key][0] == "count":
+                vals[:] = [int(v) if isinstance(v, float) and v.is_integer() else v
+                           for v in vals]
+    else:
+        samples = sweep.get("samples")
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+            raise ProblemError("[sweep] samples", samples if samples is not None else
+                               "(missing)", f'method = "{method}" needs samples = a whole '
+                               "number >= 1", source)
+        seed = sweep.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ProblemError("[sweep] seed", seed, "a whole number >= 0", source)
+        bounds = [_bounds(name, spec, source) for name, spec in params.items()]
+        if method == "lhs":
+            from scipy.stats import qmc
+
+            unit = qmc.LatinHypercube(d=len(bounds), seed=seed).random(samples)
+        else:
+            unit = np.random.default_rng(seed).random((samples, len(bounds)))
+        cols = []
+        for j, (low, high, log) in enumerate(bounds):
+            u = unit[:, j]
+            cols.append(np.exp(np.log(low) + u * (np.log(high) - np.log(low))) if log
+                        else low + u * (high - low))
+        out.sample = np.column_stack(cols)
+    # a clear error now, rather than one row per case, if the base is not a problem
+    try:
+        problem_from_dict(out.problem_data(0), source=source)
+    except ProblemError as exc:
+        if exc.key not in {f"[{n.partition('.')[0]}] {n.partition('.')[2]}" for n in out.keys}:
+            raise ProblemError(exc.key, exc.value, f"{exc.allowed} (in the sweep's base "
+                               "problem)", source) from None
+    return out
+
+
+def load_cases(path):
+    """A :class:`Sweep` (a TOML file) or :class:`FolderCases` (a directory)."""
+    p = Path(path)
+    if p.is_dir():
+        files = sorted(str(f) for f in p.glob("*.toml"))
+        if not files:
+            raise ProblemError("DIR_OR_SWEEP", str(path), "the folder holds no *.toml problem "
+                               "files")
+        return FolderCases(files=files, root=str(p))
+    if not p.exists():
+        raise ProblemError("DIR_OR_SWEEP", str(path), "no such file or folder")
+    return load_sweep(p)

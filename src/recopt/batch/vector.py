@@ -1,0 +1,218 @@
+"""A chunk of cases, with the vectorized closed form where it fits."""
+
+from __future__ import annotations
+
+import time
+
+from recopt.batch.case import (
+    BatchOptions,
+    _design_extra,
+    _design_row,
+    _inputs,
+    _problem_row,
+    run_case,
+)
+from recopt.problem import ProblemError, problem_from_dict
+
+__all__ = ["run_chunk", "vector_designs"]
+
+
+def _fast_path_fits(problem, options) -> bool:
+    """True if the equal-alpha design can be computed by the array closed form."""
+    from recopt.problem import DesignOptions
+
+    o = problem.design
+    return (not options.optimize and not options.simulate
+            and isinstance(problem.shock_factor, float) and problem.payload_drag_area == 0.0
+            and o == DesignOptions(operating_stages=o.operating_stages))
+
+
+def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize=True) -> list:
+    """Rows of the cases ``case_ids`` (a failed case is a row with its reason).
+
+    Design-only cases whose problem is the report's default procedure (equal alpha,
+    load-limited areas, q0 given, one shock factor, no payload drag) are evaluated
+    together by the array closed form (:func:`vector_designs`); the rest one by one.
+    """
+    rows, fast = [], []
+    if not vectorize or options.optimize or options.simulate:
+        return [run_case(cases, cid, options) for cid in case_ids]
+    datas = {}
+    for cid in case_ids:
+        try:
+            datas[cid] = cases.problem_data(cid)
+        except ProblemError:
+            pass  # run_case below gives the row
+    densities = _mean_densities(datas)
+    for cid in case_ids:
+        t0 = time.perf_counter()
+        row = _inputs(cases, cid)
+        try:
+            if cid not in datas:
+                raise ProblemError("(file)", cases.case_label(cid), "cannot be read")
+            problem = _problem(datas[cid], densities.get(cid), cases.case_label(cid))
+        except ProblemError as exc:
+            row.update(status="bad_input", reason=str(exc), seconds=time.perf_counter() - t0)
+            rows.append(row)
+            continue
+        if _fast_path_fits(problem, options):
+            row.update(_problem_row(problem))
+            row["seconds"] = time.perf_counter() - t0
+            rows.append(row)
+            fast.append((row, problem))
+        else:
+            rows.append(run_case(cases, cid, options))
+    if fast:
+        t0 = time.perf_counter()
+        fallback = _vector_fill([p for _, p in fast], [r for r, _ in fast], options)
+        share = (time.perf_counter() - t0) / len(fast)
+        for row, _ in fast:
+            row["seconds"] += share
+        for i in fallback:  # cases the array path cannot represent: one by one
+            row, problem = fast[i]
+            rows[rows.index(row)] = run_case(cases, row["case_id"], options, problem)
+    return rows
+
+
+def _mean_densities(datas: dict) -> dict:
+    """case id -> standard mean density of ALT_0 and ALT_F, for many cases at once.
+
+    Only for cases whose ``[atmosphere] density`` is "mean" (or absent, the default)
+    and whose altitudes are plain numbers [ft] inside the standard atmosphere; the
+    others are left to problem_from_dict (which computes or rejects them itself).
+    Uses :func:`recopt.core.atmosphere.mean_density` on arrays.
+    """
+    import numpy as np
+
+    from recopt.core.atmosphere import mean_density
+
+    ids, alt0, altf = [], [], []
+    for cid, data in datas.items():
+        try:
+            if data.get("atmosphere", {}).get("density", "mean") != "mean":
+                continue
+            a0, af = data["deployment"]["altitude"], data["final"]["altitude"]
+        except (KeyError, AttributeError, TypeError):
+            continue
+        if (isinstance(a0, bool) or isinstance(af, bool) or not isinstance(a0, (int, float))
+                or not isinstance(af, (int, float)) or not (-16000.0 <= af < a0 <= 282000.0)):
+            continue
+        ids.append(cid)
+        alt0.append(float(a0))
+        altf.append(float(af))
+    if not ids:
+        return {}
+    rho = mean_density(np.array(alt0), np.array(altf))
+    return dict(zip(ids, rho.tolist()))
+
+
+def _problem(data, density, source):
+    """problem_from_dict, with a precomputed standard mean density when given."""
+    if density is None:
+        return problem_from_dict(data, source=source)
+    fast = {t: dict(v) if isinstance(v, dict) else v for t, v in data.items()}
+    fast.setdefault("atmosphere", {})["density"] = density
+    p = problem_from_dict(fast, source=source)
+    return p.with_values(density_model="mean", raw=data)
+
+
+def vector_designs(q0, weight, final_q, design_limit_load, shock_factor, density, gravity,
+                   stages=None):
+    """Equal-alpha designs of many cases at once (numpy arrays, one entry per case).
+
+    The report's default procedure (Sec. IV) with load-limited stages and no payload
+    drag: N from Eq. (20) with alpha = 1 (or ``stages``), the equal alpha from Eq. (19)
+    and the stage table from :func:`recopt.core.staging.stage_sequence` evaluated on arrays,
+    one pass per stage index over every case with that N.
+
+    Returns
+    -------
+    dict
+        ``"N"`` (int array) and, per N, ``"groups"``: list of (index array, StageSequence).
+    """
+    import numpy as np
+
+    from recopt.core import staging
+    from recopt.procedure import MAX_OPERATING_STAGES
+
+    q0 = np.asarray(q0, float)
+    weight, final_q = np.broadcast_to(weight, q0.shape), np.broadcast_to(final_q, q0.shape)
+    dll = np.broadcast_to(design_limit_load, q0.shape)
+    xs = np.broadcast_to(shock_factor, q0.shape)
+    rho, g = np.broadcast_to(density, q0.shape), np.broadcast_to(gravity, q0.shape)
+    with np.errstate(all="ignore"):
+        # Eq. (20) with alpha = 1 in the arithmetic of procedure.minimum_operating_stages
+        # (staging.load_limited_stage_count): at a whole N the two must round alike
+        n_real = np.log(q0 / final_q) / np.log(dll / (weight * xs))
+        n_min = np.where(n_real == np.floor(n_real), np.floor(n_real) + 1, np.ceil(n_real))
+        # beyond the cap the count only routes the case to design() (no int64 overflow)
+        n_min = np.where(np.isfinite(n_min) & (n_real > 0),
+                         np.minimum(n_min, MAX_OPERATING_STAGES + 1), 0).astype(int)
+    n = n_min.copy() if stages is None else np.where(np.asarray(stages) > 0, stages, n_min)
+    n = np.where(n_min > 0, n, 0)  # W_T X_S >= DLL: no load-limited stage decelerates
+    groups = []
+    for count in np.unique(n):
+        if count <= 0 or count > MAX_OPERATING_STAGES:  # design() answers these one by one
+            continue
+        idx = np.nonzero(n == count)[0]
+        with np.errstate(all="ignore"):
+            alpha = staging.equal_alpha(q0[idx], final_q[idx], int(count), weight[idx], xs[idx],
+                                        dll[idx])
+            seq = staging.stage_sequence(q0[idx], [alpha] * int(count), weight[idx], dll[idx],
+                                         xs[idx], rho[idx], g[idx])
+        groups.append((idx, seq))
+    return {"N": n, "n_min": n_min, "n_real": n_real, "groups": groups}
+
+
+def _vector_fill(problems, rows, options) -> list:
+    """Fill the design columns of ``rows`` by :func:`vector_designs`; return fallbacks.
+
+    The stage tables come from the array closed form; each case's constraints are then
+    judged by recopt.procedure's own checks (one set of rules, no copy), so a row equals
+    the one :func:`run_case` gives up to floating-point rounding.
+    """
+    import numpy as np
+
+    from recopt.core.staging import StageSequence
+    from recopt.procedure import (
+        MAX_OPERATING_STAGES,
+        Design,
+        assign_parachute_stages,
+        design_constraints,
+    )
+
+    def arr(attr):
+        return np.array([getattr(p, attr) for p in problems], float)
+
+    q0, w, qf = arr("deployment_q"), arr("weight"), arr("final_q")
+    if options.stages:
+        stages = np.full(len(problems), options.stages)
+    else:
+        stages = np.array([p.design.operating_stages or 0 for p in problems])
+    res = vector_designs(q0, w, qf, arr("design_limit_load"), arr("shock_factor"),
+                         arr("density"), arr("gravity"), stages)
+    fallback = [int(i) for i in np.nonzero((res["n_min"] == 0)
+                                           | (res["N"] > MAX_OPERATING_STAGES))[0]]
+    names = ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
+             "load_limited_drag_area", "dt", "t", "dz", "z")
+    for idx, seq in res["groups"]:
+        table = {nm: np.array(getattr(seq, nm), float).T.tolist() for nm in names}
+        # alpha >= 1 (N below Eq. 20's) gives NaN stage values here exactly as in
+        # design(); the constraints then fail the same way (NaN never meets a bound)
+        for j, i in enumerate(idx.tolist()):
+            p = problems[i]
+            try:
+                s = StageSequence(**{nm: table[nm][j] for nm in names})
+                chute = assign_parachute_stages(s.drag_area, p.min_drag_area_ratio, None,
+                                                p.max_parachute_stages)  # as design.evaluate
+                d = Design(problem=p, q0=float(q0[i]), stages=s, parachute=chute,
+                           method="equal alpha")
+                d.constraints = design_constraints(d)
+                update = {**_design_row(d), **_design_extra(d),
+                          "status": "feasible" if d.feasible else "infeasible",
+                          "reason": "; ".join(d.violations)}
+            except Exception:  # noqa: BLE001 - run_case gives this case its row
+                fallback.append(i)
+                continue
+            rows[i].update(update)
+    return sorted(fallback)
