@@ -37,6 +37,7 @@ __all__ = [
 MAX_OPERATING_STAGES = 200
 
 _RTOL = 1e-9  # relative slack when judging a constraint met (floating-point only)
+CONSTRAINT_RTOL = _RTOL  #: the same slack, for evaluations of the constraints on arrays
 
 #: stage-table column -> (kind of unit, header)
 STAGE_COLUMNS = {

@@ -33,6 +33,23 @@ def _to_table(rows, cols, schema):
     return pa.Table.from_pydict(data, schema=schema)
 
 
+def table_from_columns(data, cols, schema):
+    """A pyarrow table of ``data`` (column -> list of values, None for empty), with the
+    types of ``cols``; values of another Python type are cast as :func:`_to_table` does."""
+    import pyarrow as pa
+
+    arrays = []
+    for name, kind in cols.items():
+        values = data[name]
+        try:
+            arrays.append(pa.array(values, type=schema.field(name).type))
+        except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError):
+            cast = {"float": float, "int": int, "string": str, "bool": bool}[kind]
+            arrays.append(pa.array([None if v is None else cast(v) for v in values],
+                                   type=schema.field(name).type))
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
 def _atomic_write_parquet(table, path):
     import pyarrow.parquet as pq
 

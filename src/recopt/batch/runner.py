@@ -23,11 +23,10 @@ from recopt.batch.parts import (
     _chunks,
     _done_ids,
     _merge_parts,
-    _to_table,
 )
 from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
 from recopt.batch.sweep import load_cases
-from recopt.batch.vector import run_chunk
+from recopt.batch.vector import chunk_table
 from recopt.problem import ProblemError
 
 __all__ = ["BatchSummary", "run_batch", "DEFAULT_CHUNK_SIZE"]
@@ -155,16 +154,16 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
                    dynamic_ncols=True, mininterval=0.5, desc="batch")
     t0 = time.perf_counter()
 
-    def finished(rows):
+    def finished(table):
         nonlocal seq
-        table = _to_table(rows, cols, schema)
         _atomic_write_parquet(table, parts_dir / f"part-{seq:06d}.parquet")
         seq += 1
-        counts["ran"] += len(rows)
-        counts["failed"] += sum(r.get("status") in _FAILED for r in rows)
-        counts["infeasible"] += sum(r.get("status") == "infeasible" for r in rows)
+        status = table.column("status").to_pylist()
+        counts["ran"] += len(status)
+        counts["failed"] += sum(s in _FAILED for s in status)
+        counts["infeasible"] += status.count("infeasible")
         if bar is not None:
-            bar.update(len(rows))
+            bar.update(len(status))
             bar.set_postfix(failed=counts["failed"], infeasible=counts["infeasible"],
                             refresh=False)
 
@@ -175,7 +174,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
             where = scheduler
         elif workers == 0 or len(chunks) <= 1:  # one chunk: a pool would not help
             for chunk in chunks:
-                finished(run_chunk(cases, chunk, options, options.vectorize))
+                finished(chunk_table(cases, chunk, options))
             where = 0
         else:
             _run_local(workers, cases, options, chunks, finished)
@@ -201,7 +200,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
 
 def _batch_task(shared, case_ids):
     cases, options = shared
-    return run_chunk(cases, case_ids, options, options.vectorize)
+    return chunk_table(cases, case_ids, options)
 
 
 def _run_local(workers, cases, options, chunks, finished):

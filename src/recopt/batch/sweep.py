@@ -111,6 +111,15 @@ def _bounds(name, spec, source):
     return low, high, bool(spec.get("log", False))
 
 
+def _label_piece(table, key, value) -> str:
+    """``table.key=value`` of a case label (numbers as %g, strings quoted)."""
+    if isinstance(value, str):
+        return f"{table}.{key}={value!r}"
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{table}.{key}={value:g}"
+    return f"{table}.{key}={value}"
+
+
 def _python(value):
     """numpy scalars -> Python scalars (TOML-like values for problem_from_dict)."""
     if hasattr(value, "item"):
@@ -163,9 +172,7 @@ class Sweep:
 
     def case_label(self, case_id: int) -> str:
         """A readable label of a case: ``key=value`` pairs."""
-        return ", ".join(f"{t}.{k}={v!r}" if isinstance(v, str) else f"{t}.{k}={v:g}"
-                         if isinstance(v, (int, float)) and not isinstance(v, bool)
-                         else f"{t}.{k}={v}" for t, k, v in self.overrides(case_id))
+        return ", ".join(_label_piece(t, k, v) for t, k, v in self.overrides(case_id))
 
     def problem_data(self, case_id: int) -> dict:
         """The problem dict (TOML-like) of case ``case_id`` (a new dict of new tables)."""

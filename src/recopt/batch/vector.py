@@ -10,11 +10,14 @@ from recopt.batch.case import (
     _design_row,
     _inputs,
     _problem_row,
+    columns,
     run_case,
 )
+from recopt.batch.columns import sweep_columns
+from recopt.batch.parts import _arrow_schema, _to_table, table_from_columns
 from recopt.problem import ProblemError, problem_from_dict
 
-__all__ = ["run_chunk", "vector_designs"]
+__all__ = ["run_chunk", "chunk_table", "vector_designs"]
 
 
 def _fast_path_fits(problem, options) -> bool:
@@ -24,6 +27,7 @@ def _fast_path_fits(problem, options) -> bool:
     o = problem.design
     return (not options.optimize and not options.simulate
             and isinstance(problem.shock_factor, float) and problem.payload_drag_area == 0.0
+            and problem.inflation is None and not problem.computed_shock_factor
             and o == DesignOptions(operating_stages=o.operating_stages))
 
 
@@ -32,11 +36,22 @@ def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize
 
     Design-only cases whose problem is the report's default procedure (equal alpha,
     load-limited areas, q0 given, one shock factor, no payload drag) are evaluated
-    together by the array closed form (:func:`vector_designs`); the rest one by one.
+    together by the array closed form (:func:`vector_designs`): a sweep as columns
+    (:func:`recopt.batch.columns.sweep_columns`), a folder's problems one by one into
+    arrays; the rest one by one.
     """
-    rows, fast = [], []
     if not vectorize or options.optimize or options.simulate:
         return [run_case(cases, cid, options) for cid in case_ids]
+    names = list(columns(cases, options))
+    cols = sweep_columns(cases, case_ids, options, names)
+    if cols is not None:
+        return [dict(zip(names, values)) for values in zip(*(cols[n] for n in names))]
+    return _problem_rows(cases, case_ids, options)
+
+
+def _problem_rows(cases, case_ids, options) -> list:
+    """run_chunk's rows through one Problem per case, the stage tables from the arrays."""
+    rows, fast = [], []
     datas = {}
     for cid in case_ids:
         try:
@@ -72,6 +87,17 @@ def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize
             row, problem = fast[i]
             rows[rows.index(row)] = run_case(cases, row["case_id"], options, problem)
     return rows
+
+
+def chunk_table(cases, case_ids, options: BatchOptions = BatchOptions()):
+    """The table (pyarrow) of the cases ``case_ids``: :func:`run_chunk`'s rows, built as
+    columns where the sweep allows (no row dicts then)."""
+    cols = columns(cases, options)
+    schema = _arrow_schema(cols)
+    data = sweep_columns(cases, case_ids, options, list(cols))
+    if data is not None:
+        return table_from_columns(data, cols, schema)
+    return _to_table(run_chunk(cases, case_ids, options, options.vectorize), cols, schema)
 
 
 def _mean_densities(datas: dict) -> dict:

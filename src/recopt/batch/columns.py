@@ -1,0 +1,504 @@
+"""Sweeps as columns: a chunk of design-only cases evaluated as arrays, end to end.
+
+The sweep's base problem is validated once (a template :class:`~recopt.problem.Problem`);
+each swept key is a column whose values are read and checked by the problem file's rules
+(once per distinct grid value, or on arrays for a random / Latin-hypercube sample), and
+the cross-checks between keys (q_F below q0, ALT_F below ALT_0, the standard atmosphere's
+range for a mean density) are array comparisons. The equal-alpha design of every case
+comes from the array closed form (:func:`recopt.batch.vector.vector_designs`); its
+parachute stages, constraints, verdicts and table columns are built on arrays too, with
+the rules and wording of :mod:`recopt.procedure` (the tests hold the two paths to equal
+rows). A case the arrays cannot represent (a value the file's rules refuse, a problem
+that design() refuses or answers without stages) is run alone by
+:func:`recopt.batch.case.run_case`, so its row and its one-line message are the
+per-case path's.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from recopt.batch.case import CONSTRAINT_ORDER, run_case
+from recopt.batch.sweep import Sweep, _label_piece, _python
+from recopt.errors import UnitError
+from recopt.finite import number
+from recopt.problem import MAX_COUNT, SCHEMA, DesignOptions, ProblemError, problem_from_dict
+from recopt.procedure import CONSTRAINT_RTOL, MAX_OPERATING_STAGES
+from recopt.units import label, parse_quantity
+
+__all__ = ["COLUMN_KEYS", "sweep_columns"]
+
+#: swept key -> (Problem field, rule of its value) of the keys a column can carry
+COLUMN_KEYS = {
+    "deployment.dynamic_pressure": ("deployment_q", "positive"),
+    "deployment.weight": ("weight", "positive"),
+    "deployment.altitude": ("deployment_altitude", "finite"),
+    "final.dynamic_pressure": ("final_q", "positive"),
+    "final.altitude": ("final_altitude", "finite"),
+    "limits.design_limit_load": ("design_limit_load", "positive"),
+    "limits.max_cutter_time": ("max_cutter_time", "positive"),
+    "limits.max_time": ("max_time", "positive"),
+    "limits.max_altitude_loss": ("max_altitude_loss", "positive"),
+    "limits.min_drag_area_ratio": ("min_drag_area_ratio", "ratio"),
+    "limits.max_operating_stages": ("max_operating_stages", "count"),
+    "limits.max_parachute_stages": ("max_parachute_stages", "count"),
+    "design.operating_stages": ("operating_stages", "count"),
+    "parachute.shock_factor": ("shock_factor", "shock"),
+    "atmosphere.gravity": ("gravity", "positive"),
+    "atmosphere.density": ("density", "positive"),
+}
+
+_LIMIT_FIELDS = ("max_operating_stages", "max_parachute_stages", "min_drag_area_ratio",
+                 "max_cutter_time", "max_time", "max_altitude_loss", "final_altitude")
+_SIGN = {"<=": ">", ">=": "<", ">": "<="}
+_BIT = {name: 1 << i for i, name in enumerate(CONSTRAINT_ORDER)}
+
+
+# ---------------------------------------------------------------------------
+# Reading the columns
+# ---------------------------------------------------------------------------
+
+
+def _unit_kind(name):
+    table, _, key = name.partition(".")
+    kind = SCHEMA[table][key][0]
+    return "density" if kind == "density_or_mean" else kind
+
+
+def _read_one(name, value):
+    """A swept value as problem_from_dict reads it (report units), or None if it refuses it
+    (the case then runs alone and gets that error)."""
+    rule = COLUMN_KEYS[name][1]
+    if isinstance(value, bool):
+        return None
+    if rule == "count":
+        return value if isinstance(value, int) and 1 <= value <= MAX_COUNT else None
+    if rule in ("ratio", "shock"):
+        if not isinstance(value, (int, float)):
+            return None
+        try:
+            v = float(value)
+        except OverflowError:
+            return None
+        ok = math.isfinite(v) and (0.0 < v <= 1.0 if rule == "ratio" else v >= 1.0)
+        return v if ok else None
+    try:
+        v = parse_quantity(value, _unit_kind(name))
+    except UnitError:
+        return None
+    return v if rule == "finite" or v > 0.0 else None
+
+
+def _read_array(name, values):
+    """(values, valid) of a sampled column (floats; whole-number keys already rounded)."""
+    rule = COLUMN_KEYS[name][1]
+    v = np.asarray(values, dtype=float)
+    if rule == "count":
+        return v, (v >= 1) & (v <= MAX_COUNT)
+    ok = np.isfinite(v)
+    if rule == "ratio":
+        ok &= (v > 0.0) & (v <= 1.0)
+    elif rule == "shock":
+        ok &= v >= 1.0
+    elif rule == "positive":
+        ok &= v > 0.0
+    return v, ok
+
+
+def _template(sweep, case_ids):
+    """The Problem of the first case of ``case_ids`` that reads, if it fits the arrays."""
+    for cid in case_ids:
+        try:
+            p = problem_from_dict(sweep.problem_data(cid), source=sweep.case_label(cid))
+        except ProblemError:
+            continue
+        fits = (isinstance(p.shock_factor, float) and p.payload_drag_area == 0.0
+                and p.inflation is None and not p.computed_shock_factor
+                and p.design == DesignOptions(operating_stages=p.design.operating_stages))
+        return p if fits else None
+    return None
+
+
+def _inputs(sweep, ids):
+    """Case labels and input columns of ``ids`` (as run_case writes them), and the read
+    value and validity of each swept key per case."""
+    n = len(ids)
+    types = sweep.input_types()
+    pieces, inputs, read = [], {}, {}
+    if sweep.method == "grid":
+        codes = np.unravel_index(ids, [len(v) for v in sweep.values])
+        for name, vals, code in zip(sweep.keys, sweep.values, codes):
+            table, _, key = name.partition(".")
+            vals = [_python(v) for v in vals]
+            shown = [_label_piece(table, key, v) for v in vals]
+            pieces.append([shown[c] for c in code.tolist()])
+            shown_value = [json.dumps(v) if isinstance(v, (list, dict)) else v for v in vals]
+            inputs[name] = [shown_value[c] for c in code.tolist()]
+            got = [_read_one(name, v) for v in vals]
+            good = np.array([g is not None for g in got])
+            value = np.array([np.nan if g is None else float(g) for g in got])
+            read[name] = (value[code], good[code])
+    else:
+        for j, name in enumerate(sweep.keys):
+            table, _, key = name.partition(".")
+            col = sweep.sample[ids, j]
+            if types[name] == "int":
+                col = np.rint(col)
+                values = [int(v) for v in col.tolist()]
+            else:
+                values = col.tolist()
+            pieces.append([_label_piece(table, key, v) for v in values])
+            inputs[name] = values
+            read[name] = _read_array(name, col)
+    labels = [", ".join(parts) for parts in zip(*pieces)] if pieces else [""] * n
+    return labels, inputs, read
+
+
+# ---------------------------------------------------------------------------
+# The chunk
+# ---------------------------------------------------------------------------
+
+
+def sweep_columns(sweep, case_ids, options, names):
+    """The table columns ``names`` of the cases ``case_ids`` of a design-only sweep.
+
+    Returns
+    -------
+    dict or None
+        Column name -> list of values, one per case in ``case_ids`` order (a row's
+        values as :func:`recopt.batch.case.run_case` gives them); None if the sweep does
+        not fit the arrays (then every case runs alone).
+    """
+    if (not isinstance(sweep, Sweep) or options.optimize or options.simulate
+            or not options.vectorize or any(k not in COLUMN_KEYS for k in sweep.keys)):
+        return None
+    if options.stages is not None and options.stages > MAX_OPERATING_STAGES:
+        return None
+    t0 = time.perf_counter()
+    ids = np.asarray(case_ids, dtype=np.int64)
+    template = _template(sweep, case_ids)
+    if template is None:
+        return None
+    n = len(ids)
+    labels, inputs, read = _inputs(sweep, ids)
+    fields, ok = _fields(template, read, n)
+    cols = {name: [None] * n for name in names}
+    cols["case_id"] = ids.tolist()
+    cols["case"] = labels
+    for name, values in inputs.items():
+        cols[name] = values
+    alone = _design_all(template, fields, ok, options, cols)
+    seconds = (time.perf_counter() - t0) / n
+    cols["seconds"] = [seconds] * n
+    for i in alone:
+        row = run_case(sweep, int(ids[i]), options)
+        for name in names:
+            cols[name][i] = row.get(name)
+    return cols
+
+
+def _fields(template, read, n):
+    """Problem field -> array over the cases, and which cases the arrays can carry."""
+    ok = np.ones(n, dtype=bool)
+    fields = {}
+    for name, (value, good) in read.items():
+        fields[COLUMN_KEYS[name][0]] = value
+        ok &= good
+    for field in ("deployment_q", "weight", "deployment_altitude", "final_q",
+                  "design_limit_load", "shock_factor", "gravity", *_LIMIT_FIELDS):
+        if field not in fields:
+            v = getattr(template, field)
+            fields[field] = None if v is None else np.full(n, float(v))
+    if "operating_stages" not in fields:
+        v = template.design.operating_stages
+        fields["operating_stages"] = None if v is None else np.full(n, float(v))
+    with np.errstate(invalid="ignore"):
+        ok &= fields["final_q"] < fields["deployment_q"]
+        altf, alt0 = fields["final_altitude"], fields["deployment_altitude"]
+        if altf is not None:
+            ok &= altf < alt0
+        if "density" in fields:
+            pass  # a number per case: density_model "value"
+        elif template.density_model == "mean":
+            from recopt.core.atmosphere import mean_density
+
+            ok &= (alt0 <= 282000.0) & (altf >= -16000.0)
+            fields["density"] = np.where(ok, mean_density(np.where(ok, alt0, 0.0),
+                                                          np.where(ok, altf, 0.0)), np.nan)
+        else:
+            fields["density"] = np.full(n, template.density)
+    stages = fields["operating_stages"]
+    if stages is not None:
+        ok &= stages <= MAX_OPERATING_STAGES  # design() refuses more, one case at a time
+    return fields, ok
+
+
+def _design_all(template, f, ok, options, cols) -> list:
+    """Fill ``cols`` for the cases the arrays carry; return the positions left to run alone."""
+    from recopt.batch.vector import vector_designs
+
+    idx = np.nonzero(ok)[0]
+    if options.stages:
+        stages = np.full(len(idx), options.stages)
+    elif f["operating_stages"] is not None:
+        stages = f["operating_stages"][idx].astype(int)
+    else:
+        stages = np.zeros(len(idx), dtype=int)
+    sub = {k: (None if v is None else v[idx]) for k, v in f.items()}
+    res = vector_designs(sub["deployment_q"], sub["weight"], sub["final_q"],
+                         sub["design_limit_load"], sub["shock_factor"], sub["density"],
+                         sub["gravity"], stages)
+    alone = set(np.nonzero(~ok)[0].tolist())
+    alone.update(idx[(res["n_min"] == 0) | (res["N"] > MAX_OPERATING_STAGES)].tolist())
+    problem_cols = {"weight": "weight", "deployment_q": "deployment_q",
+                    "deployment_altitude": "deployment_altitude", "final_q": "final_q",
+                    "final_altitude": "final_altitude", "design_limit_load": "design_limit_load",
+                    "density": "density", "gravity": "gravity"}
+    for group, seq in res["groups"]:
+        pos = idx[group]
+        g = {k: (None if v is None else v[group]) for k, v in sub.items()}
+        out = _design_group(seq, g)
+        out["name"] = _names(template, [cols["case"][i] for i in pos.tolist()])
+        for col, field in problem_cols.items():
+            v = g[field]
+            out[col] = [None] * len(pos) if v is None else v.tolist()
+        for col, values in out.items():
+            target = cols[col]
+            for i, v in zip(pos.tolist(), values):
+                target[i] = v
+    return sorted(alone)
+
+
+def _names(template, labels):
+    """The name column: the file's [problem] name, else what problem_from_dict makes of
+    the case's label (its source)."""
+    if template.raw.get("problem", {}).get("name"):
+        return [template.name] * len(labels)
+    from recopt.labels import shorten
+
+    return [shorten(Path(lb).stem if lb else "problem") for lb in labels]
+
+
+# ---------------------------------------------------------------------------
+# One stage count: parachute stages, constraints, verdicts, columns
+# ---------------------------------------------------------------------------
+
+
+def _py_max(values):
+    """max() of a list of arrays, element by element, as Python's max compares (a NaN
+    first stays; a NaN later is passed over)."""
+    out = values[0]
+    for v in values[1:]:
+        out = np.where(v > out, v, out)
+    return out
+
+
+def _parachutes(area, dar, most):
+    """Parachute stage of each stage, (cases, N): recopt.procedure.assign_parachute_stages
+    on arrays (greedy by the DAR; the last allowed stage takes the rest)."""
+    k, count = area[0].shape[0], len(area)
+    chute = np.ones((k, count), dtype=int)
+    if dar is None:
+        return chute
+    m, first = np.ones(k, dtype=int), area[0]
+    with np.errstate(all="ignore"):
+        for n in range(1, count):
+            a = area[n]
+            new = (a <= 0) | (first / a < dar * (1 - CONSTRAINT_RTOL)) | (a < first)
+            m = m + new
+            first = np.where(new, a, first)
+            chute[:, n] = m
+    if most is not None:
+        chute = np.minimum(chute, most.astype(int)[:, None])
+    return chute
+
+
+def _quantity(x, spec, kind):
+    unit = label(kind)
+    text = format(float(x), spec)
+    return text if unit == "-" else f"{text} {unit}"
+
+
+def _undefined(s, i) -> str | None:
+    """Why case i's stage table stops being numbers (recopt.procedure's wording)."""
+    for n in range(len(s["alpha"])):
+        a = float(s["alpha"][n][i])
+        if math.isfinite(a) and a >= 1.0:
+            qt = float(s["q_terminal"][n][i])
+            towards = f" (it only approaches q_T = {number(qt, ',.1f', 'psf')})" \
+                if math.isfinite(qt) and a == 1.0 else ""
+            return (f"stage {n + 1} has alpha = {number(a, '.4g')} >= 1 and never reaches "
+                    f"its disreef q{towards}")
+        qd, area = float(s["q_disreef"][n][i]), float(s["drag_area"][n][i])
+        if not (math.isfinite(qd) and qd > 0.0):
+            return (f"stage {n + 1} never reaches a positive disreef q (its drag area "
+                    f"{number(area, '.4g', 'ft^2')} cannot carry the load)"
+                    if math.isfinite(area) else f"stage {n + 1} has no finite drag area")
+    return None
+
+
+def _constraints(s, chute_row, g, count, parachute_count):
+    """(name, description, value, limit, sense, kind) of recopt.procedure's constraints
+    for one parachute layout, in its order; values and limits are arrays over the cases."""
+    out = []
+    if g["max_operating_stages"] is not None:
+        out.append(("operating_stages", "operating stages N", np.full_like(s["q0"], count),
+                    g["max_operating_stages"], "<=", "dimensionless"))
+    if g["max_parachute_stages"] is not None:
+        out.append(("parachute_stages", "parachute stages M",
+                    np.full_like(s["q0"], parachute_count), g["max_parachute_stages"], "<=",
+                    "dimensionless"))
+    for n in range(count):
+        out += [
+            ("design_limit_load", f"opening load, stage {n + 1}", s["load"][n],
+             g["design_limit_load"], "<=", "force"),
+            ("alpha", f"alpha, stage {n + 1} (must be below 1)", s["alpha"][n],
+             np.full_like(s["q0"], 1.0 - 1e-6), "<=", "dimensionless"),
+            ("alpha_min", f"alpha, stage {n + 1} (must not be negative)", s["alpha"][n],
+             np.zeros_like(s["q0"]), ">=", "dimensionless"),
+            ("drag_area", f"drag area, stage {n + 1} (must be above 0)", s["drag_area"][n],
+             np.zeros_like(s["q0"]), ">", "area"),
+        ]
+    for m in range(1, parachute_count + 1):
+        members = [i for i, c in enumerate(chute_row) if c == m]
+        if len(members) > 1:
+            for i, j in zip(members[:-1], members[1:]):
+                out.append(("increasing_drag_area", f"drag area grows within parachute stage "
+                            f"{m} (stage {j + 1} over stage {i + 1})", s["drag_area"][j],
+                            s["drag_area"][i], ">=", "area"))
+            if g["min_drag_area_ratio"] is not None:
+                areas = [s["drag_area"][i] for i in members]
+                lo = areas[0]
+                for a in areas[1:]:
+                    lo = np.where(a < lo, a, lo)
+                with np.errstate(all="ignore"):
+                    ratio = lo / _py_max(areas)
+                out.append(("min_drag_area_ratio", f"drag area ratio DAR, parachute stage {m}",
+                            ratio, g["min_drag_area_ratio"], ">=", "dimensionless"))
+    out.append(("final_q", "final dynamic pressure q_DRN", s["final_q"], g["final_q"], "<=",
+                "pressure"))
+    if g["max_cutter_time"] is not None and count > 1:
+        out.append(("max_cutter_time", "reefing cutter time t_DR(N-1)", s["cutter_time"],
+                    g["max_cutter_time"], "<=", "time"))
+    if g["max_time"] is not None:
+        out.append(("max_time", "total time t_N", s["total_time"], g["max_time"], "<=", "time"))
+    if g["max_altitude_loss"] is not None:
+        out.append(("max_altitude_loss", "altitude loss z_N", s["altitude_loss"],
+                    g["max_altitude_loss"], "<=", "length"))
+    if g["final_altitude"] is not None:
+        out.append(("final_altitude", "final altitude ALT_0 - z_N",
+                    g["deployment_altitude"] - s["altitude_loss"], g["final_altitude"], ">=",
+                    "length"))
+    return out
+
+
+def _cutter_time(s, chute_row, count):
+    """Longest reefing cutter delay from its parachute's deployment (Design.cutter_time)."""
+    delays, start = [], np.zeros_like(s["q0"])
+    for n in range(count):
+        last_of_chute = n == count - 1 or chute_row[n + 1] != chute_row[n]
+        if last_of_chute:
+            start = s["t"][n]
+        else:
+            delays.append(s["t"][n] - start)
+    return _py_max(delays) if delays else np.zeros_like(s["q0"])
+
+
+def _json_floats(matrix):
+    """One JSON list per case of the (stages, cases) values (recopt's _floats)."""
+    shown = [[repr(v) if math.isfinite(v) else "null" for v in row]
+             for row in np.asarray(matrix, dtype=float).T.tolist()]
+    return ["[" + ", ".join(row) + "]" for row in shown]
+
+
+def _finite_list(values):
+    return [v if math.isfinite(v) else None for v in np.asarray(values, dtype=float).tolist()]
+
+
+def _design_group(seq, g) -> dict:
+    """The design columns of cases with one stage count (equal alpha, load-limited)."""
+    from recopt.core import staging
+
+    count = len(seq.alpha)
+    k = g["deployment_q"].shape[0]
+    s = {name: [np.broadcast_to(np.asarray(v, dtype=float), (k,)) for v in getattr(seq, name)]
+         for name in ("alpha", "drag_area", "q_terminal", "q_disreef", "load", "t", "z")}
+    s["q0"] = g["deployment_q"]
+    s["total_time"], s["altitude_loss"] = s["t"][-1], s["z"][-1]
+    s["final_q"] = s["q_disreef"][-1]
+    chute = _parachutes(s["drag_area"], g["min_drag_area_ratio"], g["max_parachute_stages"])
+    layouts, which = np.unique(chute, axis=0, return_inverse=True)
+    which = which.reshape(-1)
+    met_all = np.ones(k, dtype=bool)
+    bits = np.zeros(k, dtype=np.int64)
+    texts = [[] for _ in range(k)]
+    cutter = np.zeros(k)
+    parachutes = np.zeros(k, dtype=int)
+    for j, row in enumerate(layouts.tolist()):
+        rows = np.nonzero(which == j)[0]
+        sub = {name: ([v[rows] for v in val] if isinstance(val, list) else val[rows])
+               for name, val in s.items()}
+        sub["cutter_time"] = _cutter_time(sub, row, count)
+        cutter[rows] = sub["cutter_time"]
+        parachutes[rows] = max(row)
+        gs = {name: (None if v is None else v[rows]) for name, v in g.items()}
+        undefined = {}
+        for name, desc, value, limit, sense, kind in _constraints(sub, row, gs, count,
+                                                                  max(row)):
+            finite = np.isfinite(value)
+            with np.errstate(invalid="ignore"):
+                margin = limit - value if sense == "<=" else value - limit
+                if sense == ">":
+                    met = finite & (margin > 0.0)
+                else:
+                    met = finite & (margin >= -CONSTRAINT_RTOL * np.maximum(1.0, np.abs(limit)))
+            bad = np.nonzero(~met)[0]
+            if not bad.size:
+                continue
+            met_all[rows[bad]] = False
+            bits[rows[bad]] |= _BIT[name]
+            for b, v, lim, mar in zip(bad.tolist(), value[bad].tolist(), limit[bad].tolist(),
+                                      margin[bad].tolist()):
+                i = int(rows[b])
+                if math.isfinite(v):
+                    texts[i].append(f"{desc}: {_quantity(v, '.6g', kind)} {_SIGN[sense]} "
+                                    f"{_quantity(lim, '.6g', kind)} (by "
+                                    f"{_quantity(abs(mar), '.4g', kind)})")
+                    continue
+                if b not in undefined:
+                    undefined[b] = _undefined(sub, b)
+                why = undefined[b]
+                texts[i].append(f"{desc}: unbounded: {why}" if why
+                                else f"{desc}: not a finite number (overflow)")
+    violated = {int(b): ",".join(n for n in CONSTRAINT_ORDER if int(b) & _BIT[n])
+                for b in np.unique(bits).tolist()}
+    xs = g["shock_factor"]
+    with np.errstate(all="ignore"):
+        args = [v.tolist() for v in (g["deployment_q"], g["final_q"], g["weight"],
+                                     g["design_limit_load"], xs, g["density"], g["gravity"])]
+        ideal_t = [staging.ideal_time(*a) for a in zip(*args)]
+        ideal_z = [staging.ideal_altitude_loss(*a) for a in zip(*args)]
+    return {
+        "status": ["feasible" if m else "infeasible" for m in met_all.tolist()],
+        "reason": ["; ".join(t) for t in texts],
+        "design_feasible": met_all.tolist(),
+        "design_method": ["equal alpha"] * k,
+        "design_N": [count] * k,
+        "design_M": parachutes.tolist(),
+        "design_q0": g["deployment_q"].tolist(),
+        "design_alphas": _json_floats(s["alpha"]),
+        "design_drag_areas": _json_floats(s["drag_area"]),
+        "design_total_time": _finite_list(s["total_time"]),
+        "design_altitude_loss": _finite_list(s["altitude_loss"]),
+        "design_cutter_time": _finite_list(cutter),
+        "design_final_q": _finite_list(s["final_q"]),
+        "design_max_load": _finite_list(_py_max(s["load"])),
+        "design_ideal_time": _finite_list(ideal_t),
+        "design_ideal_altitude_loss": _finite_list(ideal_z),
+        "design_violated": [violated[b] for b in bits.tolist()],
+    }
