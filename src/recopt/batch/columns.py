@@ -26,10 +26,10 @@ import numpy as np
 from recopt.batch.case import CONSTRAINT_ORDER, run_case
 from recopt.batch.sweep import Sweep, _label_piece, _python
 from recopt.errors import UnitError
-from recopt.finite import number
 from recopt.problem import MAX_COUNT, SCHEMA, DesignOptions, ProblemError, problem_from_dict
 from recopt.procedure import CONSTRAINT_RTOL, MAX_OPERATING_STAGES
 from recopt.units import label, parse_quantity
+from recopt.util.finite import number
 
 __all__ = ["COLUMN_KEYS", "sweep_columns"]
 
@@ -279,7 +279,7 @@ def _names(template, labels):
     the case's label (its source)."""
     if template.raw.get("problem", {}).get("name"):
         return [template.name] * len(labels)
-    from recopt.labels import shorten
+    from recopt.util.labels import shorten
 
     return [shorten(Path(lb).stem if lb else "problem") for lb in labels]
 
