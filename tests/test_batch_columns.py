@@ -178,3 +178,20 @@ def test_error_rows_are_the_cases_own_one_line_messages():
     assert all("\n" not in r["reason"] and r["reason"] for r in bad)
     assert any("[deployment] weight" in r["reason"] for r in bad)
     assert any("DLL must exceed W_T X_S" in r["reason"] for r in bad)
+
+
+def test_ideal_time_and_altitude_loss_on_arrays_equal_the_floats():
+    # Sec. IV.B's t_min and z_min without payload drag: one array call over many cases
+    # gives each case's float evaluation exactly (sqrt and the four operations are
+    # correctly rounded in numpy and in math alike)
+    from recopt.core import staging
+
+    rng = np.random.default_rng(5)
+    q0, w = rng.uniform(100.0, 1500.0, 50), rng.uniform(500.0, 9000.0, 50)
+    xs, rho = rng.uniform(1.0, 2.0, 50), rng.uniform(5e-4, 2.4e-3, 50)
+    args = (q0, 50.0, w, 40000.0, xs, rho, 32.2)
+    for fn in (staging.ideal_time, staging.ideal_altitude_loss):
+        many = fn(*args)
+        one = [fn(*(float(a) if np.ndim(a) == 0 else float(a[i]) for a in args))
+               for i in range(50)]
+        assert many.tolist() == one, fn.__name__

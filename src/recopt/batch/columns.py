@@ -267,7 +267,11 @@ def _design_all(template, f, ok, options, cols) -> list:
         for col, field in problem_cols.items():
             v = g[field]
             out[col] = [None] * len(pos) if v is None else v.tolist()
+        whole = len(pos) == len(ok)  # every case of the chunk, in order
         for col, values in out.items():
+            if whole:
+                cols[col] = values
+                continue
             target = cols[col]
             for i, v in zip(pos.tolist(), values):
                 target[i] = v
@@ -316,12 +320,6 @@ def _parachutes(area, dar, most):
     if most is not None:
         chute = np.minimum(chute, most.astype(int)[:, None])
     return chute
-
-
-def _quantity(x, spec, kind):
-    unit = label(kind)
-    text = format(float(x), spec)
-    return text if unit == "-" else f"{text} {unit}"
 
 
 def _undefined(s, i) -> str | None:
@@ -411,9 +409,12 @@ def _cutter_time(s, chute_row, count):
 
 def _json_floats(matrix):
     """One JSON list per case of the (stages, cases) values (recopt's _floats)."""
-    shown = [[repr(v) if math.isfinite(v) else "null" for v in row]
-             for row in np.asarray(matrix, dtype=float).T.tolist()]
-    return ["[" + ", ".join(row) + "]" for row in shown]
+    values = np.asarray(matrix, dtype=float)
+    if (values == values[0]).all():  # the equal alphas: one number shown N times
+        return ["[" + ", ".join([repr(v) if math.isfinite(v) else "null"] * len(values)) + "]"
+                for v in values[0].tolist()]
+    return ["[" + ", ".join([repr(v) if math.isfinite(v) else "null" for v in row]) + "]"
+            for row in values.T.tolist()]
 
 
 def _finite_list(values):
@@ -462,13 +463,13 @@ def _design_group(seq, g) -> dict:
                 continue
             met_all[rows[bad]] = False
             bits[rows[bad]] |= _BIT[name]
-            for b, v, lim, mar in zip(bad.tolist(), value[bad].tolist(), limit[bad].tolist(),
-                                      margin[bad].tolist()):
-                i = int(rows[b])
+            unit = "" if label(kind) == "-" else " " + label(kind)
+            sign = _SIGN[sense]
+            for b, i, v, lim, mar in zip(bad.tolist(), rows[bad].tolist(), value[bad].tolist(),
+                                         limit[bad].tolist(), margin[bad].tolist()):
                 if math.isfinite(v):
-                    texts[i].append(f"{desc}: {_quantity(v, '.6g', kind)} {_SIGN[sense]} "
-                                    f"{_quantity(lim, '.6g', kind)} (by "
-                                    f"{_quantity(abs(mar), '.4g', kind)})")
+                    texts[i].append(f"{desc}: {v:.6g}{unit} {sign} {lim:.6g}{unit} (by "
+                                    f"{abs(mar):.4g}{unit})")
                     continue
                 if b not in undefined:
                     undefined[b] = _undefined(sub, b)
@@ -477,12 +478,10 @@ def _design_group(seq, g) -> dict:
                                 else f"{desc}: not a finite number (overflow)")
     violated = {int(b): ",".join(n for n in CONSTRAINT_ORDER if int(b) & _BIT[n])
                 for b in np.unique(bits).tolist()}
-    xs = g["shock_factor"]
     with np.errstate(all="ignore"):
-        args = [v.tolist() for v in (g["deployment_q"], g["final_q"], g["weight"],
-                                     g["design_limit_load"], xs, g["density"], g["gravity"])]
-        ideal_t = [staging.ideal_time(*a) for a in zip(*args)]
-        ideal_z = [staging.ideal_altitude_loss(*a) for a in zip(*args)]
+        args = (g["deployment_q"], g["final_q"], g["weight"], g["design_limit_load"],
+                g["shock_factor"], g["density"], g["gravity"])
+        ideal_t, ideal_z = staging.ideal_time(*args), staging.ideal_altitude_loss(*args)
     return {
         "status": ["feasible" if m else "infeasible" for m in met_all.tolist()],
         "reason": ["; ".join(t) for t in texts],

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from recopt.core.backend import atan, exp, log, log1p, sqrt
+from recopt.core.backend import atan, exp, is_symbolic, log, log1p, sqrt
 
 __all__ = [
     "ALPHA_MAX",
@@ -494,7 +494,8 @@ def _negligible(b, a, q0) -> bool:
     try:
         return abs(float(b)) * abs(float(q0)) <= 1e-14 * abs(float(a)) or float(b) == 0.0
     except (TypeError, ValueError):
-        return False
+        # arrays of many cases: the b = 0 form when no case has payload drag
+        return not is_symbolic(b) and hasattr(b, "any") and not b.any()
 
 
 def _is_positive(value) -> bool:
