@@ -695,6 +695,8 @@ class _Piece:
     area_fn: object
     rhs: object
     jac: object
+    #: (density, q, drag area, Mach) at the samples, computed once (:func:`_samples`)
+    samples: tuple | None = None
 
     def state_at(self, t):
         """State at time t inside the segment, integrated from the sample before it."""
@@ -831,13 +833,19 @@ def _equations(area_fn, payload, g, weight, rho_of, vertical=False):
 
 
 def _samples(pc, payload, rho_arr):
-    """Density, q, drag area (canopy + payload) and Mach number at the samples of a piece."""
-    ys = pc.ys
-    rho = rho_arr(ys[:, 1])
-    q = dynamics.dynamic_pressure(rho, ys[:, 2])
-    cds = np.array([pc.area_fn(tt) for tt in pc.ts]) + payload
-    mach = ys[:, 2] / np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float)
-    return rho, q, cds, mach
+    """Density, q, drag area (canopy + payload) and Mach number at the samples of a piece.
+
+    Computed once per piece: the stage's peaks and the histories read the same samples,
+    and the standard atmosphere's speed of sound is the costly part.
+    """
+    if pc.samples is None:
+        ys = pc.ys
+        rho = rho_arr(ys[:, 1])
+        q = dynamics.dynamic_pressure(rho, ys[:, 2])
+        cds = np.array([pc.area_fn(tt) for tt in pc.ts]) + payload
+        mach = ys[:, 2] / np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float)
+        pc.samples = (rho, q, cds, mach)
+    return pc.samples
 
 
 def _stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
