@@ -7,6 +7,9 @@ from pathlib import Path
 
 from recopt.problem import ProblemError
 
+#: layout of the part files (named by their first case id); in the batch's fingerprint
+PARTS_FORMAT = "parts: named by first case id\n"
+
 
 def _arrow_schema(cols: dict):
     import pyarrow as pa
@@ -71,14 +74,19 @@ def _chunks(ids, size):
     return out
 
 
+def part_path(parts_dir, first_case_id: int) -> Path:
+    """The part file of the chunk that starts at ``first_case_id`` (chunks are disjoint
+    runs of case ids, so the name is unique and sorts in case-id order)."""
+    return Path(parts_dir) / f"part-{first_case_id:012d}.parquet"
+
+
 def _done_ids(parts_dir):
     import pyarrow.parquet as pq
 
-    done, seq = set(), 0
+    done = set()
     for f in sorted(Path(parts_dir).glob("part-*.parquet")):
-        seq = max(seq, int(f.stem.split("-")[1]) + 1)
         done.update(pq.read_table(f, columns=["case_id"]).column("case_id").to_pylist())
-    return done, seq
+    return done
 
 
 def _check_folder(key, path):
@@ -105,11 +113,7 @@ def _merge_parts(parts_dir, out, parquet, schema) -> list:
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
-    parts = []
-    for f in Path(parts_dir).glob("part-*.parquet"):
-        meta = pq.read_table(f, columns=["case_id"]).column("case_id")
-        parts.append((min(meta.to_pylist()) if len(meta) else -1, f))
-    parts.sort()
+    parts = sorted(Path(parts_dir).glob("part-*.parquet"))  # case-id order (part_path)
     written = []
     targets = []
     if out:
@@ -123,7 +127,7 @@ def _merge_parts(parts_dir, out, parquet, schema) -> list:
             w = (pacsv.CSVWriter(tmp, schema) if kind == "csv"
                  else pq.ParquetWriter(tmp, schema))
             writers.append((w, tmp, path))
-        for _, f in parts:
+        for f in parts:
             table = pq.read_table(f, schema=schema)
             for w, _, _ in writers:
                 w.write_table(table)

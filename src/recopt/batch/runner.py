@@ -17,12 +17,14 @@ from pathlib import Path
 
 from recopt.batch.case import BatchOptions, columns
 from recopt.batch.parts import (
+    PARTS_FORMAT,
     _arrow_schema,
     _atomic_write_parquet,
     _check_folder,
     _chunks,
     _done_ids,
     _merge_parts,
+    part_path,
 )
 from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
 from recopt.batch.sweep import load_cases
@@ -110,8 +112,9 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     parts_dir = Path(f"{main_out}.parts")
     cols = columns(cases, options)
     schema = _arrow_schema(cols)
-    fingerprint = hashlib.sha256(
-        (cases.fingerprint() + options.fingerprint() + json.dumps(list(cols))).encode()
+    fingerprint = hashlib.sha256(  # PARTS_FORMAT: parts of another layout never resume
+        (PARTS_FORMAT + cases.fingerprint() + options.fingerprint()
+         + json.dumps(list(cols))).encode()
     ).hexdigest()
     manifest = {"fingerprint": fingerprint, "cases": cases.size, "columns": cols,
                 "source": getattr(cases, "source", None) or getattr(cases, "root", None),
@@ -131,7 +134,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
             raise ProblemError("--resume", str(parts_dir),
                                "the unfinished batch there was started with other cases or "
                                "options; delete that directory to start again")
-        done, seq = _done_ids(parts_dir)
+        done = _done_ids(parts_dir)
     # connect before anything is written: a scheduler that does not answer leaves nothing
     client = connect_scheduler(scheduler, connect_timeout) if scheduler else None
     if not parts_dir.exists():
@@ -140,7 +143,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
 
         write_atomic(manifest_path,
                      lambda tmp: Path(tmp).write_text(json.dumps(manifest, indent=2)))
-        done, seq = set(), 0
+        done = set()
     todo = [i for i in range(cases.size) if i not in done]
     chunks = _chunks(todo, chunk_size)
     if workers is None:
@@ -154,33 +157,29 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
                    dynamic_ncols=True, mininterval=0.5, desc="batch")
     t0 = time.perf_counter()
 
-    def finished(table):
-        nonlocal seq
-        _atomic_write_parquet(table, parts_dir / f"part-{seq:06d}.parquet")
-        seq += 1
-        status = table.column("status").to_pylist()
-        counts["ran"] += len(status)
-        counts["failed"] += sum(s in _FAILED for s in status)
-        counts["infeasible"] += status.count("infeasible")
+    def finished(result):
+        if not isinstance(result, dict):  # a table from a Dask worker: written here
+            result = _write_part(parts_dir, result)
+        for key in counts:
+            counts[key] += result[key]
         if bar is not None:
-            bar.update(len(status))
+            bar.update(result["ran"])
             bar.set_postfix(failed=counts["failed"], infeasible=counts["infeasible"],
                             refresh=False)
 
-    started = seq
     try:
         if client is not None:
             _run_dask(client, cases, options, chunks, finished)
             where = scheduler
         elif workers == 0 or len(chunks) <= 1:  # one chunk: a pool would not help
             for chunk in chunks:
-                finished(chunk_table(cases, chunk, options))
+                finished(_batch_task((cases, options, parts_dir), chunk))
             where = 0
         else:
-            _run_local(workers, cases, options, chunks, finished)
+            _run_local(workers, cases, options, chunks, finished, parts_dir)
             where = workers
     except BaseException:
-        if seq == 0 and started == 0:  # nothing finished: nothing to resume, leave nothing
+        if not done and not counts["ran"]:  # nothing finished: nothing to resume, leave nothing
             import shutil
 
             shutil.rmtree(parts_dir, ignore_errors=True)
@@ -199,17 +198,28 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
 
 
 def _batch_task(shared, case_ids):
-    cases, options = shared
-    return chunk_table(cases, case_ids, options)
+    """One chunk's table, written to its part file by the worker (the counts return),
+    or returned when the parts live elsewhere (a Dask cluster: ``parts_dir`` None)."""
+    cases, options, parts_dir = shared
+    table = chunk_table(cases, case_ids, options)
+    return table if parts_dir is None else _write_part(parts_dir, table)
 
 
-def _run_local(workers, cases, options, chunks, finished):
+def _write_part(parts_dir, table) -> dict:
+    """Write a finished chunk's part file; its counts of cases, failures, infeasibles."""
+    status = table.column("status").to_pylist()
+    _atomic_write_parquet(table, part_path(parts_dir, table.column("case_id")[0].as_py()))
+    return {"ran": len(status), "failed": sum(s in _FAILED for s in status),
+            "infeasible": status.count("infeasible")}
+
+
+def _run_local(workers, cases, options, chunks, finished, parts_dir):
     preload = (["recopt.batch", "recopt.procedure", "numpy"]
                + (["recopt.optimizer"] if options.optimize else [])
                + (["recopt.simulator"] if options.simulate else []))
-    run_chunks(_batch_task, (cases, options), chunks, finished, workers=workers,
+    run_chunks(_batch_task, (cases, options, parts_dir), chunks, finished, workers=workers,
                preload=preload)
 
 
 def _run_dask(client, cases, options, chunks, finished):
-    run_chunks(_batch_task, (cases, options), chunks, finished, scheduler=client)
+    run_chunks(_batch_task, (cases, options, None), chunks, finished, scheduler=client)
