@@ -15,13 +15,11 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from conftest import problem_path
+from helpers import examples, problem_path
 from recopt.batch import TIMING_COLUMNS, BatchOptions, Sweep, load_sweep, run_case, run_chunk
 from recopt.batch.case import columns
 from recopt.batch.columns import COLUMN_KEYS, sweep_columns
 from recopt.batch.vector import _problem_rows
-
-SWEEPS = problem_path("sweeps")
 
 
 def _assert_rows_equal(fast, reference):
@@ -62,7 +60,7 @@ def _column_rows(sweep, ids, options=BatchOptions()):
 
 @pytest.mark.parametrize("name", ["rpv_envelope_10k.toml"])
 def test_bundled_sweep_columns_equal_the_rows_built_case_by_case(name):
-    sweep = load_sweep(SWEEPS / name)
+    sweep = load_sweep(problem_path(f"sweeps/{name}"))
     ids = list(range(0, sweep.size, 7))
     fast = _column_rows(sweep, ids)
     _assert_rows_equal(fast, _problem_rows(sweep, ids, BatchOptions()))
@@ -72,9 +70,9 @@ def test_bundled_sweep_columns_equal_the_rows_built_case_by_case(name):
 
 def test_sweeps_that_do_not_fit_the_columns_run_case_by_case():
     # designer's alphas (the Latin-hypercube sweep keeps [design]), and any optimizer run
-    lhs = load_sweep(SWEEPS / "rpv_lhs_small.toml")
+    lhs = load_sweep(problem_path("sweeps/rpv_lhs_small.toml"))
     assert sweep_columns(lhs, [0, 1], BatchOptions(), list(columns(lhs, BatchOptions()))) is None
-    grid = load_sweep(SWEEPS / "rpv_envelope_10k.toml")
+    grid = load_sweep(problem_path("sweeps/rpv_envelope_10k.toml"))
     opts = BatchOptions(optimize="altitude")
     assert sweep_columns(grid, [0, 1], opts, list(columns(grid, opts))) is None
 
@@ -113,7 +111,7 @@ VALUES = {
 }
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=examples(20), deadline=None)
 @given(q0=st.floats(60.0, 2000.0), weight=st.floats(500.0, 9000.0),
        dll=st.floats(5000.0, 40000.0), xs=st.floats(1.0, 2.0), alt=st.floats(4000.0, 40000.0),
        dar=st.sampled_from([0.1, 0.22, 0.5]), chutes=st.integers(1, 3),
@@ -133,7 +131,7 @@ def test_random_grid_sweeps_equal_the_per_case_rows(q0, weight, dll, xs, alt, da
     _assert_rows_close(fast, [run_case(sweep, i) for i in ids])
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=examples(15), deadline=None)
 @given(seed=st.integers(0, 2**16), method=st.sampled_from(["random", "lhs"]),
        keys=st.lists(st.sampled_from(sorted(k for k in COLUMN_KEYS if k != "atmosphere.density")),
                      min_size=1, max_size=4, unique=True))
