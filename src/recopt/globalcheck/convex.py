@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 from dataclasses import dataclass, field
 
 from recopt.core import staging
@@ -21,6 +22,7 @@ __all__ = [
     "DEFAULT_ALPHA_MAX",
     "SOLVER",
     "SOLVER_OPTIONS",
+    "DEFAULT_TIME_LIMIT",
 ]
 
 SOLVER = "CLARABEL"  #: cvxpy solver (LP and exponential cone)
@@ -38,6 +40,13 @@ FALLBACK_OPTIONS = (
     {"tol_feas": 1e-9, "tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9},
     {"max_iter": 1000},
 )
+#: default wall-time limit [s] of one convex_optimum call (Clarabel's ``time_limit``, what
+#: is left of it for each program of its parachute assignments) and of each program of
+#: the other functions; the iteration limit is Clarabel's 200 (1000 in the last fallback).
+#: A program stopped by either is no answer: convex_optimum then says so
+#: (status "time_limit")
+DEFAULT_TIME_LIMIT = 30.0
+_STOPPED = ("user_limit", "time_limit")  # cvxpy's status of Clarabel's MaxTime/MaxIterations
 
 
 @dataclass
@@ -158,19 +167,25 @@ def _alphas(problem, q, canopy):
     return out
 
 
-def _solve(cp, prob):
+def _solve(cp, prob, deadline=None):
+    """cvxpy's status of ``prob`` solved by Clarabel until ``deadline`` (time.perf_counter;
+    default :data:`DEFAULT_TIME_LIMIT` from now), "time_limit" when it has passed."""
     import warnings
 
+    if deadline is None:
+        deadline = time.perf_counter() + DEFAULT_TIME_LIMIT
     try:
         with warnings.catch_warnings():
             # "Solution may be inaccurate": the status says so ("optimal_inaccurate"),
             # which every caller treats as no answer
             warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=SOLVER, **SOLVER_OPTIONS)
-            for options in FALLBACK_OPTIONS:  # 1e-10 out of reach: looser settings
+            for options in (SOLVER_OPTIONS,) + FALLBACK_OPTIONS:  # 1e-10 out of reach: looser
+                left = deadline - time.perf_counter()
+                if left <= 0.0:
+                    return "time_limit"
+                prob.solve(solver=SOLVER, time_limit=left, **options)
                 if prob.status != "optimal_inaccurate":
                     break
-                prob.solve(solver=SOLVER, **options)
     except cp.error.SolverError as exc:
         return f"solver error: {exc}"
     return prob.status
@@ -352,7 +367,8 @@ def _limits(p):
 
 
 def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=None,
-                   include_limits=True, alpha_max=None) -> ConvexResult:
+                   include_limits=True, alpha_max=None,
+                   time_limit=DEFAULT_TIME_LIMIT) -> ConvexResult:
     """Global optimum of a load-limited staging problem that is convex.
 
     Parameters
@@ -377,6 +393,10 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
         Upper bound of every alpha; default none (< 1) for altitude and time, 1 - 1e-4
         (:data:`recopt.core.staging.ALPHA_MAX`) for cutter_time and q0, whose optimum
         otherwise needs alpha -> 1.
+    time_limit : float, optional
+        Wall-time limit of the call [s] (default :data:`DEFAULT_TIME_LIMIT`), shared by the
+        programs of every parachute assignment and space: a program stopped by it (or by
+        Clarabel's iteration limit) leaves the optimum undecided, status "time_limit".
 
     Returns
     -------
@@ -394,6 +414,9 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
     """
     from recopt.procedure import evaluate
 
+    if not (isinstance(time_limit, (int, float)) and time_limit > 0):
+        raise ValueError(f"time_limit = {time_limit!r}: seconds > 0")
+    deadline = time.perf_counter() + time_limit
     cp = _cp()
     if objective not in CONVEX_OBJECTIVES:
         return ConvexResult("unsupported", False, stages=stages,
@@ -426,7 +449,11 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
         for spp in assignments:
             r = _convex_solve(cp, p, stages, objective, spp, space, alpha_max,
                               z_lim if space == "q" else None,
-                              (t_lim, c_lim) if space == "u" else (None, None))
+                              (t_lim, c_lim) if space == "u" else (None, None), deadline)
+            if r.status in _STOPPED:  # an assignment left undecided: no global optimum
+                return ConvexResult("time_limit", False, stages=stages, message=(
+                    f"stopped at its time limit of {time_limit:g} s (time_limit) or "
+                    f"Clarabel's iteration limit: {r.message}"))
             last = r
             if r.success and (best_here is None or (r.value > best_here.value if maximize
                                                     else r.value < best_here.value)):
@@ -455,7 +482,7 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
     return best
 
 
-def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims):
+def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims, deadline=None):
     import numpy as np
 
     xs = p.shock_factors(n)
@@ -510,7 +537,7 @@ def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims):
             prob = cp.Problem(cp.Minimize(tau), cons)
         else:
             prob = cp.Problem(cp.Minimize(cp.sum(costs)), cons)
-    status = _solve(cp, prob)
+    status = _solve(cp, prob, deadline)
     if status != "optimal":
         return ConvexResult(status, False, stages=n, stages_per_parachute=_list(spp),
                             message=f"exponential-cone program ({space}) {status}")

@@ -5,8 +5,10 @@ Theory and scope: docs/theory.md, "The dynamic-programming global check".
 
 from __future__ import annotations
 
+import contextvars
 import itertools
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +26,7 @@ __all__ = [
     "dp_max_deployment_q",
     "OBJECTIVES",
     "DEFAULT_GRID",
+    "DEFAULT_TIME_LIMIT",
 ]
 
 #: objectives the DP can minimise
@@ -34,6 +37,38 @@ _ALPHA_MAX = 1.0 - 1e-12  # a grid edge with alpha at or above this is infeasibl
 #: the payload / canopy chain solves a grid of grid/_REFINE nodes, then again with nodes
 #: _REFINE times denser near that path: the resolution of ``grid`` nodes where it matters
 _REFINE = 10
+#: default wall-time limit of one dp_optimum or dp_max_deployment_q call [s]: the loops
+#: over stages, parachute assignments and trial q_0 stop there (the result says so)
+DEFAULT_TIME_LIMIT = 30.0
+#: the deadline (time.perf_counter) of the innermost DP call running: nested calls (the
+#: cutter time's, the envelope's trials) keep the earliest
+_DEADLINE = contextvars.ContextVar("recopt_dp_deadline", default=math.inf)
+
+
+class _TimeUp(Exception):
+    """The DP call's time limit has passed."""
+
+
+def _check_time():
+    if time.perf_counter() > _DEADLINE.get():
+        raise _TimeUp
+
+
+def _time_left() -> float:
+    return _DEADLINE.get() - time.perf_counter()
+
+
+def _bounded(call, time_limit, stopped):
+    """``call()`` with the deadline of ``time_limit`` [s]; ``stopped(text)`` when it passes."""
+    if not (isinstance(time_limit, (int, float)) and time_limit > 0):
+        raise ValueError(f"time_limit = {time_limit!r}: seconds > 0")
+    token = _DEADLINE.set(min(_DEADLINE.get(), time.perf_counter() + time_limit))
+    try:
+        return call()
+    except _TimeUp:
+        return stopped(f"stopped at its time limit of {time_limit:g} s (time_limit)")
+    finally:
+        _DEADLINE.reset(token)
 
 
 @dataclass
@@ -76,6 +111,8 @@ class DPResult:
         The parachute assignment of the optimum (None: no DAR block imposed).
     design : recopt.procedure.Design or None
         The independent re-evaluation of the design.
+    timed_out : bool
+        The call stopped at its ``time_limit`` (``success`` False, no bound).
     """
 
     value: float
@@ -93,6 +130,7 @@ class DPResult:
     grid_points: int = 0
     stages_per_parachute: list | None = None
     design: object = field(default=None, repr=False)
+    timed_out: bool = False
 
     @property
     def gap(self) -> float:
@@ -249,6 +287,7 @@ def _chain(q, mats):
     values[0] = 0.0
     args = []
     for m in mats:
+        _check_time()
         col, width = _matrix_column(m)
         values, arg = _relax(values, col, width)
         args.append(arg)
@@ -268,6 +307,7 @@ def _blocks(q, mats, counts, max_drop, degree):
             values[0] = 0.0
             args = []
             for j, m in enumerate(mats[start:start + count]):
+                _check_time()
                 if j == count - 1:
                     values = values.copy()
                     values[max_drop + 1:] = np.inf  # last opening within DAR of the first
@@ -330,6 +370,7 @@ def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step, alpha_ma
         return np.concatenate(([x0], y, [xf]))
 
     def fun(y):
+        _check_time()
         v = _nodes_cost(problem, xs, full(y), objective, weights)
         return v / ref if np.isfinite(v) else 1e6
 
@@ -394,7 +435,8 @@ def _rounding_error(fun, y, ref, step, d=1e-4):
 
 def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
                stages_per_parachute="auto", weights=None, polish=True,
-               check_limits=True, alpha_max=None, refine=None) -> DPResult:
+               check_limits=True, alpha_max=None, refine=None,
+               time_limit=DEFAULT_TIME_LIMIT) -> DPResult:
     """Globally optimal alphas of N load-limited stages by dynamic programming.
 
     Parameters
@@ -434,6 +476,10 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         Payload drag or an existing canopy (the plain chain): solve a grid of
         ``grid / refine`` nodes, then again with nodes ``refine`` times denser within two
         steps of its path (default 10; 1: one uniform grid of ``grid`` nodes).
+    time_limit : float, optional
+        Wall-time limit of the call [s] (default :data:`DEFAULT_TIME_LIMIT`), checked in
+        every loop over stages and parachute assignments and in the polish: past it the
+        result has ``success`` False, ``timed_out`` True and says so in ``message``.
 
     Returns
     -------
@@ -446,6 +492,18 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
     re-evaluated); the rounding error of the continuous optimum is O(h^2) at an
     interior optimum, O(h) where a DAR constraint is active (``error_estimate``).
     """
+    def stopped(text):
+        r = _fail(text, objective, int(stages))
+        r.timed_out = True
+        return r
+
+    return _bounded(lambda: _dp_optimum(problem, stages, objective, grid, stages_per_parachute,
+                                        weights, polish, check_limits, alpha_max, refine),
+                    time_limit, stopped)
+
+
+def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights, polish,
+                check_limits, alpha_max, refine) -> DPResult:
     from recopt.procedure import evaluate
 
     p = problem
@@ -509,6 +567,7 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
     mats_by_xs = {}
     mats = []
     for xs in xs_list:
+        _check_time()
         if xs not in mats_by_xs:
             mats_by_xs[xs] = _edge_matrix(p, xs, q, objective, weights, alpha_max)
         mats.append(mats_by_xs[xs])
@@ -523,6 +582,7 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         ok = [c for c in candidates if _staging_ok(evaluate(p, q0, alphas, stages_per_parachute=c))]
         best = (value, nodes, ok[0] if ok else candidates[0])
     for counts in ([] if relax_dar else candidates):
+        _check_time()
         if counts is None or dar is None or max(counts) == 1:
             value, nodes = _chain(q, mats)
         else:
@@ -797,6 +857,7 @@ def _general_pass(p, xs_list, q, areas, lo, hi, objective, weights, alpha_max, u
     values = np.full(points, np.inf)
     values[0] = 0.0
     for k in range(n - 1):
+        _check_time()
         if k == 0:  # the first stage opens at q_0 only: a vector, not a matrix
             first_area = None if areas[0] is None else np.full(points, float(areas[0]))
             values = _stage_cost(p, xs_list[0], np.full(points, q0), q, objective, weights,
@@ -878,6 +939,7 @@ def _polish_general(p, xs_list, x_grid, areas, lo, hi, objective, weights, step,
     ref = raw(x_grid[1:-1])
 
     def fun(y):
+        _check_time()
         v = raw(y)
         return v / ref if np.isfinite(v) else 1e6
 
@@ -918,7 +980,8 @@ def _ipopt_nodes(p, xs_list, areas, x0, xf, y0, lo, hi, objective, weights, ref,
                                                      "g": ca.vertcat(*alphas)},
                        {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
                         "ipopt.tol": 1e-12, "ipopt.bound_relax_factor": 0.0,
-                        "ipopt.max_iter": 200, "ipopt.max_wall_time": 5.0})
+                        "ipopt.max_iter": 200,
+                        "ipopt.max_wall_time": max(min(5.0, _time_left()), 1e-3)})
     try:
         sol = solver(x0=y0, lbx=lbx, ubx=ubx, lbg=[0.0] * n, ubg=[amax] * n)
     except RuntimeError:  # an evaluation error (NaN) at a trial point
@@ -952,6 +1015,8 @@ class EnvelopeResult:
     message : str
     evaluations : int
         DP solves used.
+    timed_out : bool
+        The call stopped at its ``time_limit`` (``success`` False).
     """
 
     success: bool
@@ -960,6 +1025,7 @@ class EnvelopeResult:
     design: object = field(default=None, repr=False)
     message: str = ""
     evaluations: int = 0
+    timed_out: bool = False
 
     def contains(self, q0, rtol=1e-6) -> bool:
         """True if ``q0`` lies in [feasible_q0, infeasible_q0] widened by ``rtol``."""
@@ -968,7 +1034,7 @@ class EnvelopeResult:
 
 def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000, rtol=1e-6,
                         q_max=None, q_start=None, step=None,
-                        max_evaluations=None) -> EnvelopeResult:
+                        max_evaluations=None, time_limit=DEFAULT_TIME_LIMIT) -> EnvelopeResult:
     """Bracket the largest q_0 that meets every constraint, by bisection over DP solves.
 
     At each trial q_0 the DP minimises the altitude loss (or the time, when only a time
@@ -1002,12 +1068,25 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
         per limit kind. Default: the x2 / x0.8 walk.
     max_evaluations : int, optional
         Stop (``success=False``) before the DP solve that would exceed this many.
+    time_limit : float, optional
+        Wall-time limit of the whole search [s] (default :data:`DEFAULT_TIME_LIMIT`; every
+        trial's DP shares it): past it ``success`` is False and ``timed_out`` True.
 
     Only decided trials move the ends: ``feasible_q0`` always has a DP design meeting
     every constraint and ``infeasible_q0`` is always a q_0 where the DP's lower bound
     exceeds a limit (or the staging is impossible); an undecided trial (the DP bracket
     straddles the limit) during the walk is passed over, during the bisection it stops it.
     """
+    def stopped(text):
+        return EnvelopeResult(False, math.nan, math.nan, message=text, timed_out=True)
+
+    return _bounded(lambda: _dp_max_deployment_q(problem, stages, stages_per_parachute, grid,
+                                                 rtol, q_max, q_start, step, max_evaluations),
+                    time_limit, stopped)
+
+
+def _dp_max_deployment_q(problem, stages, stages_per_parachute, grid, rtol, q_max, q_start,
+                         step, max_evaluations) -> EnvelopeResult:
     p = problem
     z_lim = p.altitude_limit
     t_lim = p.max_time
@@ -1026,8 +1105,11 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
                                                               else [])
         verdict, design = "unknown", None
         for obj in objs:
+            _check_time()
             count += 1
             r = dp_optimum(pq, stages, obj, grid=grid, stages_per_parachute=stages_per_parachute)
+            if r.timed_out:
+                raise _TimeUp
             if r.success:
                 return "feasible", r.design
             if not math.isfinite(r.value):  # staging impossible (or unsupported)

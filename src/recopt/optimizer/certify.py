@@ -58,6 +58,9 @@ class CheckContext:
         The optimum (its point is what the duality gap judges).
     full : bool
         Run every method that applies.
+    deadline : float
+        ``time.perf_counter()`` at which the optimize call's time limit passes: each
+        method gets what is left of it, and multi-start begins no start after it.
     """
 
     problem: Problem
@@ -66,6 +69,12 @@ class CheckContext:
     baseline: Design
     design: Design | None
     full: bool = False
+    deadline: float = math.inf
+
+    def time_left(self) -> float:
+        """Seconds left of the call's time limit (at least 1 ms: a method then stops at
+        its first check and says so)."""
+        return max(self.deadline - time.perf_counter(), 1e-3)
 
     @property
     def objective(self) -> str:
@@ -122,12 +131,15 @@ def check_problem(problem, s):
     return problem
 
 
-def convex_check(p, s, value, objective, floor=1e-12):
+def convex_check(p, s, value, objective, floor=1e-12, time_limit=None):
     """Certificate by a convex program (recopt.globalcheck.convex): a genuine global optimum."""
     from recopt.globalcheck import convex
 
     c = convex.convex_optimum(p, s.n, objective, stages_per_parachute=list(s.chutes),
-                              alpha_max=ALPHA_MAX)
+                              alpha_max=ALPHA_MAX,
+                              time_limit=time_limit or convex.DEFAULT_TIME_LIMIT)
+    if c.status == "time_limit":
+        return None, f"convex program: {c.message}", None
     if not c.success:
         return None, f"convex program: not applicable ({c.status}: {c.message})", None
     # at an active alpha bound (e.g. q0 without limits) Clarabel's answer may leave the
@@ -157,18 +169,21 @@ def convex_check(p, s, value, objective, floor=1e-12):
     return ok, check, c.alphas
 
 
-def dp_check(p, s, value, objective, weights, baseline):
+def dp_check(p, s, value, objective, weights, baseline, time_limit=None):
     """Certificate by dynamic programming over ln q (recopt.globalcheck.dp_optimum)."""
     from recopt.globalcheck import certify, dp_optimum
+    from recopt.globalcheck.dp import DEFAULT_TIME_LIMIT as DP_TIME_LIMIT
 
     t_ref, z_ref = baseline_refs(baseline)
     dp_weights = (weights[1] / z_ref, weights[0] / t_ref)  # (w_z [1/ft], w_t [1/s])
     try:
         dp = dp_optimum(p, s.n, objective, stages_per_parachute=list(s.chutes),
                         weights=dp_weights if objective == "weighted" else None,
-                        alpha_max=ALPHA_MAX)
+                        alpha_max=ALPHA_MAX, time_limit=time_limit or DP_TIME_LIMIT)
     except (NotImplementedError, ValueError) as exc:
         return None, f"dynamic programming failed: {exc}", None
+    if dp.timed_out:
+        return None, f"dynamic programming: {dp.message}", None
     if not dp.success:
         return None, f"dynamic programming does not apply: {dp.message}", None
     if not math.isfinite(dp.lower_bound):
@@ -182,16 +197,18 @@ def dp_check(p, s, value, objective, weights, baseline):
     return ok, check, dp.alphas
 
 
-def envelope_check(p, s, value):
+def envelope_check(p, s, value, time_limit=None):
     """Certificate of the largest q0 by the DP envelope bracket (dp_max_deployment_q)."""
     from recopt.globalcheck import dp_max_deployment_q
+    from recopt.globalcheck.dp import DEFAULT_TIME_LIMIT as DP_TIME_LIMIT
 
     w = ENVELOPE_RTOL
     step = (1.0 + w) ** 2 - 1.0
     env = dp_max_deployment_q(p, s.n, stages_per_parachute=list(s.chutes),
                               grid=ENVELOPE_GRID, rtol=step * (1.0 + 1e-9),
                               q_max=64.0 * p.deployment_q, q_start=value / (1.0 + w),
-                              step=step, max_evaluations=ENVELOPE_EVALUATIONS)
+                              step=step, max_evaluations=ENVELOPE_EVALUATIONS,
+                              time_limit=time_limit or DP_TIME_LIMIT)
     if not env.success:
         return None, f"DP envelope bracket: not decided ({env.message})"
     lo, hi = env.feasible_q0, env.infeasible_q0
@@ -251,11 +268,12 @@ def _applicable(ctx: CheckContext, p: Problem, value: float, floor: float):
     if ctx.design is not None and convex_ok:
         out.append(lambda: kkt_check(p, s, ctx.design, value, objective, floor) + (None,))
     if convex_ok:
-        out.append(lambda: convex_check(p, s, value, objective, floor))
+        out.append(lambda: convex_check(p, s, value, objective, floor, ctx.time_left()))
     if dp_ok:
-        out.append(lambda: dp_check(p, s, value, objective, ctx.weights, ctx.baseline))
+        out.append(lambda: dp_check(p, s, value, objective, ctx.weights, ctx.baseline,
+                                    ctx.time_left()))
     if objective == "q0" and not s.free_area and (ctx.full or not convex_ok):
-        out.append(lambda: envelope_check(p, s, value) + (None,))
+        out.append(lambda: envelope_check(p, s, value, ctx.time_left()) + (None,))
     return out
 
 
@@ -314,7 +332,7 @@ def global_check(ctx: CheckContext, value: float):
     if not ok and alphas is not None:
         # a global method found a better point: re-solve from its alphas, and report
         # that local optimum if it is better (it then carries the NLP's multipliers)
-        better = _best_of_starts(ctx, [list(alphas)])[0]
+        better = _best_of_starts(ctx, [list(alphas)], ctx.deadline)[0]
         if better is not None and not is_better(ctx.objective, better[0], value,
                                                 CERTIFY_RTOL, floor):
             better = None
@@ -325,18 +343,22 @@ def global_check(ctx: CheckContext, value: float):
 def _multistart_check(ctx: CheckContext, value, floor, notes, t0):
     """Multi-start: evidence of a global optimum, never a certificate."""
     starts = multistart_alphas(ctx.structure.n)
-    best, count = _best_of_starts(ctx, starts)
+    best, count, tried = _best_of_starts(ctx, starts, ctx.deadline)
     check = {"name": "multistart",
              "method": f"multi-start {ctx.structure.solver.upper()} from {len(starts)} "
                        "initial alpha sets",
              "converged_starts": count, "rtol": CERTIFY_RTOL,
              "value": None if best is None else best[0], "certified_by": None}
+    if tried < len(starts):
+        notes = notes + [f"multi-start stopped at the call's time limit: {tried} of "
+                         f"{len(starts)} starts run"]
+        check["timed_out"] = True
     if notes:
         check["note"] = notes[-1]
         check["notes"] = notes
     certified, better = None, None
     kind = OBJECTIVE_KINDS[ctx.objective]
-    fields = dict(count=count, starts=len(starts), value=Quantity(value, kind))
+    fields = dict(count=count, starts=tried, value=Quantity(value, kind))
     if best is None:
         check["message"] = "multi-start: no start converged to a feasible point"
     elif is_better(ctx.objective, best[0], value, CERTIFY_RTOL, floor):
@@ -360,10 +382,18 @@ def _multistart_check(ctx: CheckContext, value, floor, notes, t0):
     return certified, check, better
 
 
-def _best_of_starts(ctx: CheckContext, starts):
-    """Best converged, feasible local optimum from ``starts``: ((value, outcome, design), count)."""
-    best, count = None, 0
+def _best_of_starts(ctx: CheckContext, starts, deadline=math.inf):
+    """Best converged, feasible local optimum from ``starts``.
+
+    Returns ((value, outcome, design) or None, converged count, starts run): no start
+    begins after ``deadline`` (time.perf_counter), each solve is bounded by its solver's
+    iteration and time limits.
+    """
+    best, count, tried = None, 0, 0
     for start in starts:
+        if time.perf_counter() > deadline:
+            break
+        tried += 1
         out = solve_once(ctx.problem, ctx.structure, ctx.baseline, ctx.weights, start)
         if not out.converged:
             continue
@@ -375,7 +405,7 @@ def _best_of_starts(ctx: CheckContext, starts):
                             out.values["z_ref"])
         if best is None or is_better(ctx.objective, v, best[0], 0.0):
             best = (v, out, d)
-    return best, count
+    return best, count, tried
 
 
 def check_value(result: OptimizationResult, value: float | None = None):

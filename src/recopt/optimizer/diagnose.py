@@ -8,7 +8,9 @@ the design without the existing canopy, the smallest N, the smallest altitude lo
 
 from __future__ import annotations
 
+import contextvars
 import math
+import time
 
 from recopt.optimizer.constants import OBJECTIVE_KINDS, OWN_LIMITS
 from recopt.optimizer.formulation import Structure, altitude_limit
@@ -33,9 +35,27 @@ _DROPS = (("max_cutter_time", "the cutter-time limit", {"max_cutter_time": None}
 _OWN_DROP = {"altitude": "altitude", "time": "max_time", "cutter_time": "max_cutter_time"}
 
 
+#: time.perf_counter() at which the time limit of the optimize call being diagnosed passes
+_DEADLINE = contextvars.ContextVar("recopt_diagnosis_deadline", default=math.inf)
+
+
+class _TimeUp(Exception):
+    """The diagnosed call's time limit has passed."""
+
+
 def _optimize(*args, **kwargs):
+    """One relaxed solve, with what is left of the diagnosed call's time limit.
+
+    The limit is rounded down to a power of two (at most the time left): it is part of
+    the solver's cache key, so the rounding keeps the number of solvers built small.
+    """
     from recopt.optimizer.solve import optimize
 
+    left = _DEADLINE.get() - time.perf_counter()
+    if left <= 0.0:
+        raise _TimeUp
+    if math.isfinite(left):
+        kwargs["time_limit"] = 2.0 ** math.floor(math.log2(left))
     return optimize(*args, **kwargs)
 
 
@@ -95,24 +115,40 @@ def _beyond_ideal(p):
     return None
 
 
-def diagnosis(p: Problem, s: Structure, viol, free, weights, deep, converged) -> list:
+def diagnosis(p: Problem, s: Structure, viol, free, weights, deep, converged,
+              deadline=math.inf) -> list:
     """Sentences (Messages) on why the optimum of structure ``s`` failed, and what would fix it.
 
     ``viol``: the constraints the returned design violates; ``converged``: the solver
-    converged (then a violation of the objective's own limit alone is "out of reach").
+    converged (then a violation of the objective's own limit alone is "out of reach");
+    ``deadline``: time.perf_counter() at which the call's time limit passes (each relaxed
+    solve gets what is left of it, and none starts after it).
     """
+    token = _DEADLINE.set(deadline)
+    found = []
+    try:
+        _diagnose(found, p, s, viol, free, weights, deep, converged)
+    except _TimeUp:
+        found.append("diagnosis stopped at the time limit of the optimize call "
+                     "(--time-limit): the relaxations above are those found before it")
+    finally:
+        _DEADLINE.reset(token)
+    return found
+
+
+def _diagnose(out, p, s, viol, free, weights, deep, converged):
+    """Append the diagnosis's sentences to ``out`` (as they are found)."""
     n_min = minimum_operating_stages(p)[1]
-    out = _cheap(p, s, n_min)
+    out += _cheap(p, s, n_min)
     own = OWN_LIMITS.get(s.objective, ())
     limit_only = bool(converged and viol and all(c.name in own for c in viol))
     if limit_only:
         out += [_out_of_reach(c, s.n) for c in viol]
     if not deep:
-        return out
+        return
     if not limit_only:  # else nothing else conflicts: the objective's own limit is out of reach
-        out += _conflicts(p, s, free, weights, bool(viol))
-    out += _relaxations(p, s, free, weights, n_min)
-    return out
+        _conflicts(out, p, s, free, weights, bool(viol))
+    _relaxations(out, p, s, free, weights, n_min)
 
 
 def _cheap(p, s, n_min):
@@ -154,9 +190,9 @@ def _present(p, key):
     return getattr(p, key) is not None
 
 
-def _conflicts(p, s, free, weights, violated_any):
-    """Which limits conflict: each dropped alone, solved again."""
-    out, freed = [], []
+def _conflicts(out, p, s, free, weights, violated_any):
+    """Which limits conflict: each dropped alone, solved again (sentences appended to ``out``)."""
+    freed = []
     kind = OBJECTIVE_KINDS[s.objective]
     for key, text, change in _DROPS:
         if not _present(p, key) or _OWN_DROP.get(s.objective) == key:
@@ -177,12 +213,11 @@ def _conflicts(p, s, free, weights, violated_any):
     if not freed and violated_any:
         out.append("no single limit removed makes the problem feasible with N = "
                    f"{s.n}: several conflict at once")
-    return out
 
 
-def _relaxations(p, s, free, weights, n_min):
-    """The nearest feasible relaxations: largest q0, no canopy, smallest N, least altitude."""
-    out = []
+def _relaxations(out, p, s, free, weights, n_min):
+    """The nearest feasible relaxations (appended to ``out``): largest q0, no canopy,
+    smallest N, least altitude."""
     kw = dict(stages=s.n, weights=weights, solver=DIAGNOSIS_SOLVER, final_canopy=s.canopy,
               check=False, diagnose=False)
     kind = OBJECTIVE_KINDS[s.objective]
@@ -213,7 +248,6 @@ def _relaxations(p, s, free, weights, n_min):
                                "({verdict})", n=s.n, z=Quantity(r.value, "length"),
                                verdict="meets every constraint" if r.success
                                else "status " + r.status))
-    return out
 
 
 def _fewest_stages(p, s, free, weights, n_min):

@@ -112,7 +112,10 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     time_limit : float
         Wall-time limit of the call [s] (default :data:`DEFAULT_TIME_LIMIT`): IPOPT's
         ``max_wall_time`` (a solve stopped there is ``not_converged`` and says so), and
-        once it has passed the global check and the diagnosis are skipped (noted).
+        once it has passed the global check and the diagnosis are skipped (noted). The
+        global check's methods get what is left of it (the DP and the convex program
+        their ``time_limit``, multi-start begins no start after it), and so do the
+        diagnosis's solves; a method or diagnosis stopped by it says so.
 
     Returns
     -------
@@ -167,7 +170,8 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
         outcome.note = "; ".join(x for x in (outcome.note, (
             f"the time limit of {time_limit:g} s has passed: global check and diagnosis "
             "skipped")) if x)
-    return _finish(_Run(problem, s, baseline, weights, tuple(free), check, diagnose), outcome)
+    return _finish(_Run(problem, s, baseline, weights, tuple(free), check, diagnose,
+                        started + time_limit), outcome)
 
 
 def _stage_count(p, objective, stages):
@@ -248,6 +252,7 @@ class _Run:
     free: tuple
     check: str | None
     diagnose: bool
+    deadline: float = math.inf  #: time.perf_counter() at which the call's time limit passes
 
     @property
     def objective(self):
@@ -282,7 +287,7 @@ def _certify(run: _Run, outcome, d, value, notes, limit_only):
     own = OWN_LIMITS.get(run.objective, ())
     p_check = run.problem.with_values(**{k: None for k in own}) if limit_only else run.problem
     ctx = CheckContext(p_check, run.structure, run.weights, run.baseline, d,
-                       run.check == "full")
+                       run.check == "full", run.deadline)
     certified, chk, better = global_check(ctx, value)
     if better is not None:
         outcome = better[1]
@@ -352,7 +357,7 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
         viol = violated(d) if solved else []
         message = _failure_message(run, status, outcome, viol, value, limit_only)
         found = diagnosis(run.problem, run.structure, viol, run.free, run.weights,
-                          run.diagnose, converged)
+                          run.diagnose, converged, run.deadline)
     return OptimizationResult(
         success=success, status=status, message=message, objective=run.objective,
         value=value, x={"alpha": [float(a) for a in d.stages.alpha],

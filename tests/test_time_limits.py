@@ -1,0 +1,59 @@
+"""Every solver path has a time limit of its own, and says so when it stops there.
+
+The DP (``recopt.globalcheck.dp``) checks its deadline in its loops, the convex program
+passes what is left to Clarabel's ``time_limit``, multi-start begins no start after the
+optimize call's deadline, and the diagnosis gives each relaxed solve what is left of the
+call's limit. A limit already passed must stop each of them at its first check.
+"""
+
+import time
+
+from conftest import problem_path
+from recopt import load_problem
+from recopt.globalcheck import dp_max_deployment_q, dp_optimum
+from recopt.globalcheck.convex import convex_optimum
+from recopt.optimizer import optimize
+from recopt.optimizer.certify import check_value
+from recopt.optimizer.diagnose import diagnosis
+from recopt.optimizer.formulation import Structure
+
+
+def test_the_dp_stops_at_its_time_limit_and_says_so():
+    p = load_problem(problem_path("low_g.toml"))
+    r = dp_optimum(p, 6, "altitude", time_limit=1e-6)
+    assert r.timed_out and not r.success and "time limit" in r.message
+    env = dp_max_deployment_q(load_problem(problem_path("rpv_class1.toml")), 3, grid=200,
+                              time_limit=1e-6)
+    assert env.timed_out and not env.success and "time limit" in env.message
+
+
+def test_the_convex_program_stops_at_its_time_limit_and_says_so():
+    p = load_problem(problem_path("rpv_class1.toml")).with_values(final_drag_area=None)
+    r = convex_optimum(p, 4, "time", time_limit=1e-6)
+    assert r.status == "time_limit" and not r.success and "time limit" in r.message
+
+
+def test_multistart_begins_no_start_after_the_deadline():
+    # free drag areas: neither the duality gap, the convex program nor the DP applies
+    p = load_problem(problem_path("low_g.toml")).with_values(max_altitude_loss=None,
+                                                             final_altitude=None)
+    r = optimize(p, "altitude", free=("alpha", "drag_area"), stages=6)
+    assert r.success and r.check["name"] == "multistart", r.check
+    r._context.deadline = time.perf_counter()  # the call's limit has just passed
+    certified, chk = check_value(r)
+    assert certified is None and chk["timed_out"] and chk["converged_starts"] == 0
+    assert "0 of 4 starts run" in chk["note"]
+
+
+def test_the_diagnosis_stops_at_the_calls_time_limit():
+    # the RPV of Sec. IV.A: 3 stages, the 100 ft^2 drogue last, infeasible at q0 = 748 psf
+    p = load_problem(problem_path("rpv_class1.toml"))
+    s = Structure(n=3, objective="altitude", free_area=False, free_q0=False, canopy=True,
+                  chutes=(3,), cutter=True, tmax=False, zmax=True, dar=True, solver="fatrop",
+                  options=())
+    t0 = time.perf_counter()
+    found = diagnosis(p, s, [], ("alpha",), (1.0, 1.0), True, True, deadline=t0)
+    assert time.perf_counter() - t0 < 5.0
+    assert "diagnosis stopped at the time limit" in str(found[-1])
+    deep = diagnosis(p, s, [], ("alpha",), (1.0, 1.0), True, True)
+    assert len(deep) > len(found) and "stopped" not in str(deep[-1])
