@@ -8,8 +8,7 @@ call's limit. A limit already passed must stop each of them at its first check.
 
 import time
 
-from conftest import problem_path
-from recopt import load_problem
+from helpers import problem
 from recopt.globalcheck import dp_max_deployment_q, dp_optimum
 from recopt.globalcheck.convex import convex_optimum
 from recopt.optimizer import optimize
@@ -19,23 +18,23 @@ from recopt.optimizer.formulation import Structure
 
 
 def test_the_dp_stops_at_its_time_limit_and_says_so():
-    p = load_problem(problem_path("low_g.toml"))
+    p = problem("low_g")
     r = dp_optimum(p, 6, "altitude", time_limit=1e-6)
     assert r.timed_out and not r.success and "time limit" in r.message
-    env = dp_max_deployment_q(load_problem(problem_path("rpv_class1.toml")), 3, grid=200,
+    env = dp_max_deployment_q(problem("rpv_class1"), 3, grid=200,
                               time_limit=1e-6)
     assert env.timed_out and not env.success and "time limit" in env.message
 
 
 def test_the_convex_program_stops_at_its_time_limit_and_says_so():
-    p = load_problem(problem_path("rpv_class1.toml")).with_values(final_drag_area=None)
+    p = problem("rpv_class1").with_values(final_drag_area=None)
     r = convex_optimum(p, 4, "time", time_limit=1e-6)
     assert r.status == "time_limit" and not r.success and "time limit" in r.message
 
 
 def test_multistart_begins_no_start_after_the_deadline():
     # free drag areas: neither the duality gap, the convex program nor the DP applies
-    p = load_problem(problem_path("low_g.toml")).with_values(max_altitude_loss=None,
+    p = problem("low_g").with_values(max_altitude_loss=None,
                                                              final_altitude=None)
     r = optimize(p, "altitude", free=("alpha", "drag_area"), stages=6)
     assert r.success and r.check["name"] == "multistart", r.check
@@ -47,7 +46,7 @@ def test_multistart_begins_no_start_after_the_deadline():
 
 def test_the_diagnosis_stops_at_the_calls_time_limit():
     # the RPV of Sec. IV.A: 3 stages, the 100 ft^2 drogue last, infeasible at q0 = 748 psf
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     s = Structure(n=3, objective="altitude", free_area=False, free_q0=False, canopy=True,
                   chutes=(3,), cutter=True, tmax=False, zmax=True, dar=True, solver="fatrop",
                   options=())

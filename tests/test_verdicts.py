@@ -291,7 +291,7 @@ def test_fatrop_is_given_well_scaled_data():
     """The pre-check passes the shipped problems to FATROP: their scaled rows start O(1)."""
     from recopt.optimizer import optimize
 
-    for name in ("low_g.toml", "crew_escape.toml", "rpv_class1_affdl.toml"):
-        r = optimize(load_problem(problem_path(name)), "altitude", check=False, diagnose=False)
+    for name in ("low_g", "crew_escape", "rpv_class1_affdl"):
+        r = optimize(problem(name), "altitude", check=False, diagnose=False)
         assert not any("FATROP skipped" in str(n) for n in r.design.notes), \
             (name, r.design.notes)
