@@ -205,3 +205,29 @@ def test_a_refused_reflight_is_never_a_success(monkeypatch, capsys):
     assert d["verification"]["max_violation"] is None and not d["feasible"]
     json.dumps(d, allow_nan=False)
     assert "a test refusal" in render_trajectory(r)
+
+
+def test_fixed_hardware_that_cannot_meet_the_limits_is_infeasible():
+    # the hardware tuned at 10,000 ft flown from 15,000 ft (README, envelopes on the
+    # trajectory): its 92 ft^2 canopy's terminal q (48.9 psf) lies just under q_F = 50 psf,
+    # so the last stage creeps to q_F and no q0 keeps the altitude loss within 7,000 ft
+    from recopt.trajopt import MAX_ITER
+
+    p = load_problem(problem_path("rpv_class1.toml"))
+    tuned = optimize_trajectory(p, "q0", dive_angle=25.0, atmosphere="standard",
+                                final_canopy=False, check=False)
+    assert tuned.success
+    data = copy.deepcopy(p.raw)
+    data["deployment"]["altitude"] = 15000.0
+    data["design"] = {"drag_areas": list(tuned.drag_areas),
+                      "cutter_times": list(tuned.cutter_times)}
+    r = optimize_trajectory(problem_from_dict(data), "q0", "q0", dive_angle=25.0,
+                            atmosphere="standard", final_canopy=False, check=False)
+    assert r.status == "infeasible" and not r.success, r.message
+    assert r.iterations < MAX_ITER  # the minimum-violation solve answers, no limit reached
+    assert "this hardware" in r.message
+    assert any(x.startswith("altitude loss") for x in r.diagnosis), r.diagnosis
+    # the verdict is the re-flight's too: that point flown by LSODA breaks the limit
+    assert r.verification["max_violation"] > FEASIBILITY_RTOL
+    assert r.drag_areas == pytest.approx(tuned.drag_areas, rel=1e-12)
+    json.dumps(r.to_dict(), allow_nan=False)

@@ -38,6 +38,7 @@ LSODA re-flight and the re-check of every constraint) and :mod:`~recopt.trajopt.
 from recopt.trajopt.constants import (
     FEASIBILITY_RTOL,
     FREE_VARIABLES,
+    MAX_ITER,
     OBJECTIVES,
     REFLIGHT_RTOL,
 )
@@ -50,6 +51,7 @@ __all__ = [
     "FREE_VARIABLES",
     "REFLIGHT_RTOL",
     "FEASIBILITY_RTOL",
+    "MAX_ITER",
     "TrajectoryResult",
     "optimize_trajectory",
     "clear_cache",

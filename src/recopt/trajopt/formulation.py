@@ -49,6 +49,7 @@ class Structure:
     dar: bool
     intervals: int = INTERVALS
     substeps: int = SUBSTEPS
+    elastic: bool = False  # the minimum-violation problem (phase 1) instead of the objective
 
     @property
     def states(self) -> int:
@@ -96,9 +97,9 @@ def build(s: Structure):
     def rho_at(h):
         return dynamics.density(h, s.atmosphere, par("rho"))
 
-    # one RK4 shooting interval of the scaled state, an SX Function called from the MX
-    # graph of the NLP: its derivatives are generated once, not per interval, which makes
-    # the standard atmosphere's solver about 10x quicker to build
+    # one RK4 shooting interval of the scaled state, an SX Function mapped over the
+    # intervals of each phase in the MX graph of the NLP: its derivatives are generated
+    # once, and one mapped call per phase keeps the graph (and its Hessian) small
     xs = ca.SX.sym("x", s.states)
     area_s = ca.SX.sym("area")
     dt_s = ca.SX.sym("dt")
@@ -142,7 +143,16 @@ def build(s: Structure):
         names.append((name, size))
         return v
 
-    def con(expr, lo, hi, name):
+    slacks, slack_names = [], []
+
+    def con(expr, lo, hi, name, soft=False):
+        # soft: a limit of the problem; in the elastic problem it gets a slack >= 0
+        if soft and s.elastic:
+            size = expr.numel()
+            slack = var(f"slack_{name}", size, 0.0, inf)
+            slacks.append(slack)
+            slack_names.extend([name] * size)
+            expr = expr - slack if hi == 0.0 else expr + slack
         gs.append(expr)
         size = expr.numel()
         lbg.extend([lo] * size)
@@ -173,18 +183,24 @@ def build(s: Structure):
         areas.append(a)
         durations.append(dur)
         starts.append(x_prev)
-        for k in range(s.phase_intervals(n)):
+        K = s.phase_intervals(n)
+        firsts, nodes = [], []
+        for k in range(K):
             lo = [-inf, 1e-6] + ([] if s.vertical else [-inf])
             xk = var(f"X{n}_{k}", s.states, -inf, inf)
             for i, bound in enumerate(lo):
                 lbw[len(lbw) - s.states + i] = bound
-            con(xk - step(x_prev, a, dur / s.phase_intervals(n), p), 0.0, 0.0,
-                f"shoot{n}_{k}")
+            firsts.append(x_prev)
+            nodes.append(xk)
             x_prev = xk
+        mapped = step.map(K)
+        out = mapped(ca.horzcat(*firsts), ca.repmat(a, 1, K), ca.repmat(dur / K, 1, K),
+                     ca.repmat(p, 1, K))
+        con(ca.vec(ca.horzcat(*nodes) - out), 0.0, 0.0, f"shoot{n}")
         ends.append(x_prev)
         # opening load, step drag: X_S q (C_D S) + q (C_D S)_M/S at the opening instant
         q_open = q_of(starts[n])
-        con(q_open * (par("XS")[n] * a + P) / DLL - 1.0, -inf, 0.0, f"load{n + 1}")
+        con(q_open * (par("XS")[n] * a + P) / DLL - 1.0, -inf, 0.0, f"load{n + 1}", True)
     con(q_of(ends[-1]) / par("qF") - 1.0, 0.0, 0.0, "final_q")
     if s.free_q0:  # deployment above q_F (else q0 = q_F "arrives" at once, in no time)
         con(q0 / par("qF") - 1.0, 1e-6, inf, "q0_above_qF")
@@ -203,18 +219,22 @@ def build(s: Structure):
     loss = ends[-1][0] * z_ref
     for (a_, b_) in s.chute_ranges():
         for k in range(a_, b_ - 1):
-            con((areas[k + 1] - areas[k]) / a_ref, 0.0, inf, f"grow{k + 1}")
+            con((areas[k + 1] - areas[k]) / a_ref, 0.0, inf, f"grow{k + 1}", True)
         if s.dar and b_ - a_ > 1:
-            con((areas[a_] - par("DAR") * areas[b_ - 1]) / a_ref, 0.0, inf, f"dar{a_ + 1}")
-    if s.cutter and s.objective != "cutter_time":
+            con((areas[a_] - par("DAR") * areas[b_ - 1]) / a_ref, 0.0, inf, f"dar{a_ + 1}",
+                True)
+    # the elastic problem measures every limit, also the one the objective would relax
+    if s.cutter and (s.objective != "cutter_time" or s.elastic):
         for i, d in enumerate(delays):
-            con(d / par("Tc") - 1.0, -inf, 0.0, f"cutter{i + 1}")
-    if s.tmax and s.objective != "time":
-        con(total_time / par("Tmax") - 1.0, -inf, 0.0, "time")
-    if s.zmax and s.objective != "altitude":
-        con(loss / par("Zmax") - 1.0, -inf, 0.0, "altitude")
+            con(d / par("Tc") - 1.0, -inf, 0.0, f"cutter{i + 1}", True)
+    if s.tmax and (s.objective != "time" or s.elastic):
+        con(total_time / par("Tmax") - 1.0, -inf, 0.0, "time", True)
+    if s.zmax and (s.objective != "altitude" or s.elastic):
+        con(loss / par("Zmax") - 1.0, -inf, 0.0, "altitude", True)
 
-    if s.objective == "q0":
+    if s.elastic:  # phase 1: the smallest sum of relative violations of the limits
+        obj = ca.sum1(ca.vertcat(*slacks)) if slacks else 0.0 * q0
+    elif s.objective == "q0":
         obj = -q0 / q_ref
     elif s.objective == "altitude":
         obj = loss / z_ref
@@ -235,10 +255,12 @@ def build(s: Structure):
     solver = ca.nlpsol("trajopt", "ipopt", nlp, opts)
     report = ca.Function("report", [ca.vertcat(*w), p],
                          [q0, ca.vertcat(*areas), ca.vertcat(*durations),
-                          ca.horzcat(*starts), ca.horzcat(*ends)])
+                          ca.horzcat(*starts), ca.horzcat(*ends),
+                          ca.vertcat(*slacks) if slacks else ca.MX(0, 1)])
     shoot = ca.Function("shoot", [ca.vertcat(*w), p], [ca.vertcat(*gs)])
     layout = {"names": names, "lbw": lbw, "ubw": ubw, "lbg": lbg, "ubg": ubg,
-              "gnames": gnames, "idx": idx, "n_p": n_p}
+              "gnames": gnames, "idx": idx, "n_p": n_p,
+              "slacks": slack_names}
     return solver, report, shoot, step, layout
 
 

@@ -21,7 +21,8 @@ class TrajectoryResult:
         constraint within ``FEASIBILITY_RTOL``.
     status : str
         ``"optimal"``, ``"infeasible"`` (converged, but the re-flight violates a
-        constraint, or IPOPT found the constraints inconsistent), ``"not_converged"``.
+        constraint; IPOPT found the constraints inconsistent; or the minimum-violation
+        solve leaves a violation that its re-flight confirms), ``"not_converged"``.
     message : str
     objective : str
     value : float
@@ -48,8 +49,9 @@ class TrajectoryResult:
         every constraint holds), altitude_loss [ft], total_time [s] of the re-flight,
         agreement (largest relative difference optimizer / re-flight).
     initial : dict
-        The closed-form optimum used as the initial guess, flown: q0, drag_areas,
-        cutter_times, altitude_loss, total_time.
+        The initial guess: q0, drag_areas, cutter_times, and its altitude_loss [ft] and
+        total_time [s] (the closed-form optimum's own, or given hardware's flown by the
+        simulator).
     check : dict
         Multi-start evidence: starts, best value, agreement, message.
     certified : bool or None
@@ -58,9 +60,11 @@ class TrajectoryResult:
     simulation : SimulationResult
         The re-flight.
     diagnosis : list of str
-        For an infeasible answer: what would have to change, from the closed-form
-        optimizer's diagnosis of the same problem (the vertical, constant-density model:
-        a guide, not the trajectory's own bound).
+        For an infeasible answer: what would have to change. From the minimum-violation
+        solve on the trajectory (each limit still exceeded at its optimum, and by how
+        much), and, with free hardware, the closed-form optimizer's diagnosis of the same
+        problem (the vertical, constant-density model: a guide, not the trajectory's own
+        bound).
     iterations : int
     solve_time, build_time : float
         [s]

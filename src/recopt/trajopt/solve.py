@@ -5,11 +5,18 @@ from __future__ import annotations
 import math
 import time as _time
 import warnings
+from dataclasses import replace
 
 from recopt.core import dynamics
 from recopt.problem import Problem, ProblemError
 from recopt.trajopt import verification
-from recopt.trajopt.constants import FREE_VARIABLES, MIN_DURATION, OBJECTIVES, REFLIGHT_RTOL
+from recopt.trajopt.constants import (
+    FEASIBILITY_RTOL,
+    FREE_VARIABLES,
+    MIN_DURATION,
+    OBJECTIVES,
+    REFLIGHT_RTOL,
+)
 from recopt.trajopt.formulation import Structure, solver_for
 from recopt.trajopt.result import TrajectoryResult
 
@@ -128,9 +135,15 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
         tmax=p.max_time is not None, zmax=bool(zlimits),
         dar=p.min_drag_area_ratio is not None)
     settings = {"dive_angle": theta, "atmosphere": atmosphere, "fill": None}
-    result = _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings)
+    known = None
+    if start is None and hardware["drag_areas"] is None and hardware["cutter_times"] is None:
+        # the closed-form optimum's own durations and altitude loss start the shooting
+        known = {"durations": [float(x) for x in d0.stages.dt],
+                 "altitude_loss": float(d0.stages.z[-1])}
+    result = _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known)
     result.initial = dict(result.initial, closed_form_status=cf.status)
-    if result.status == "infeasible" and start is None:
+    fixed = not any(free_area) and "cutter_time" not in free
+    if result.status == "infeasible" and start is None and not fixed:
         diagnosed = closed_form_optimize(p, cf_objective, free=cf_free, stages=n,
                                          final_canopy=final_canopy,
                                          stages_per_parachute=spp, check=False, diagnose=True)
@@ -174,39 +187,43 @@ def _fly_guess(p, s, guess, settings):
     return sim, times + [times[-1] * 1.5 if times else 10.0]
 
 
-def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings):
-    import numpy as np
-
-    (solver, report, shoot, step, layout), build_time = solver_for(s)
-    idx, n_p = layout["idx"], layout["n_p"]
-    sim0, t_guess = _fly_guess(p, s, guess, settings)
-    durations = [t_guess[0]] + [b - a for a, b in zip(t_guess[:-1], t_guess[1:])]
-    durations = [max(d, 10 * MIN_DURATION) for d in durations]
+def _references(p, s, guess, durations, altitude_loss, settings):
+    """The NLP's parameters by name: problem data and the scales of the variables."""
     q0 = float(guess["q0"]) if s.free_q0 else float(p.deployment_q)
     rho0 = float(dynamics.density(p.deployment_altitude, s.atmosphere, p.density))
     v0 = math.sqrt(2.0 * q0 / rho0)
-    z_ref = max(float(sim0.altitude_loss) if sim0 is not None and sim0.success else 1000.0,
-                100.0)
+    z_ref = max(float(altitude_loss) if altitude_loss else 1000.0, 100.0)
     t_ref = max(sum(durations) / s.n, 0.1)
     a_ref = max(max(guess["drag_areas"]), 1.0)
-    pv = np.zeros(n_p)
-    values = {"W": p.weight, "g": p.gravity, "P": p.payload_drag_area,
-              "DLL": p.design_limit_load, "rho": p.density, "alt0": p.deployment_altitude,
-              "theta": math.radians(settings["dive_angle"]), "qF": p.final_q,
-              "Tc": p.max_cutter_time or 1.0, "Tmax": p.max_time or 1.0,
-              "Zmax": min(zlimits) if zlimits else 1.0, "DAR": p.min_drag_area_ratio or 0.0,
-              "q0": float(p.deployment_q), "z_ref": z_ref, "v_ref": v0, "t_ref": t_ref,
-              "a_ref": a_ref, "q_ref": q0}
+    return {"W": p.weight, "g": p.gravity, "P": p.payload_drag_area,
+            "DLL": p.design_limit_load, "rho": p.density, "alt0": p.deployment_altitude,
+            "theta": math.radians(settings["dive_angle"]), "qF": p.final_q,
+            "Tc": p.max_cutter_time or 1.0, "Tmax": p.max_time or 1.0,
+            "DAR": p.min_drag_area_ratio or 0.0, "q0": float(p.deployment_q),
+            "z_ref": z_ref, "v_ref": v0, "t_ref": t_ref, "a_ref": a_ref, "q_ref": q0}
+
+
+def _parameters(layout, s, values, zlimits, xs, fixed_areas, fixed_dur):
+    import numpy as np
+
+    idx = layout["idx"]
+    pv = np.zeros(layout["n_p"])
     for k, v in values.items():
         pv[idx[k]] = float(v)
-    pv[idx["XS"]] = p.shock_factors(s.n)
+    pv[idx["Zmax"]] = min(zlimits) if zlimits else 1.0
+    pv[idx["XS"]] = xs
     pv[idx["A"]] = fixed_areas
-    fixed_dur = [fixed_times[0]] + [b - a for a, b in zip(fixed_times[:-1], fixed_times[1:])]
     pv[idx["T"][:s.n - 1]] = fixed_dur[:s.n - 1] if s.n > 1 else []
-    # initial guess: the guess hardware flown through the shooting intervals
+    return pv
+
+
+def _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur, settings):
+    """The guess hardware flown through the shooting intervals (w0 of the NLP)."""
+    import numpy as np
+
     w0 = []
-    x = [0.0, 1.0] + ([] if s.vertical else [math.radians(settings["dive_angle"])])
-    x = np.array(x, dtype=float)
+    x = np.array([0.0, 1.0] + ([] if s.vertical else [math.radians(settings["dive_angle"])]))
+    a_ref, t_ref = values["a_ref"], values["t_ref"]
     for name, size in layout["names"]:
         if name == "q0":
             w0.append(1.0)
@@ -215,57 +232,109 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings):
         elif name.startswith("T"):
             w0.append(durations[int(name[1:])] / t_ref)
         elif name.startswith("X"):
-            n_, k_ = (int(v) for v in name[1:].split("_"))
+            n_, _ = (int(v) for v in name[1:].split("_"))
             a = guess["drag_areas"][n_] if s.free_area[n_] else fixed_areas[n_]
             dur = durations[n_] if (n_ == s.n - 1 or s.free_time) else fixed_dur[n_]
             x = np.array(step(x, a, dur / s.phase_intervals(n_), pv)).ravel()
             w0.extend(x.tolist())
         elif name == "cutter_epigraph":
             w0.append(max(guess["cutter_times"]) / t_ref if guess["cutter_times"] else 1.0)
+        else:  # the slacks of the elastic problem
+            w0.extend([0.0] * size)
+    return w0
+
+
+def _by_name(layout, w):
+    out, i = {}, 0
+    for name, size in layout["names"]:
+        out[name] = list(w[i:i + size])
+        i += size
+    return out
+
+
+def _run(solver, layout, w0, pv):
+    import numpy as np
+
     t0 = _time.perf_counter()
     sol = solver(x0=w0, p=pv, lbx=layout["lbw"], ubx=layout["ubw"], lbg=layout["lbg"],
                  ubg=layout["ubg"])
-    solve_time = _time.perf_counter() - t0
+    elapsed = _time.perf_counter() - t0
     stats = solver.stats()
-    return_status = stats.get("return_status", "")
-    converged = bool(stats.get("success"))
-    wopt = np.array(sol["x"]).ravel()
-    q0_opt, areas, durs, starts, ends = (np.array(v) for v in report(wopt, pv))
-    q0_opt = float(q0_opt.ravel()[0])
-    areas = areas.ravel().tolist()
-    durs = durs.ravel().tolist()
-    stage_rows, t_acc = [], 0.0
-    parachute = [m + 1 for m, k in enumerate(s.chutes) for _ in range(k)]
-    shocks = p.shock_factors(s.n)
+    return np.array(sol["x"]).ravel(), stats, elapsed
 
-    def q_at(col):
-        h = p.deployment_altitude - col[0] * z_ref
-        rho = float(dynamics.density(h, s.atmosphere, p.density))
-        return float(dynamics.dynamic_pressure(rho, col[1] * v0))
 
-    for k in range(s.n):
-        qs, qe = q_at(starts[:, k]), q_at(ends[:, k])
-        a = areas[k]
-        q_t = p.weight / (a + p.payload_drag_area)
-        t_acc += durs[k]
-        stage_rows.append({
-            "drag_area": a, "alpha": (qs - qe) / (qs - q_t) if qs != q_t else None,
-            "q_start": qs, "q_end": qe, "load": qs * (shocks[k] * a + p.payload_drag_area),
-            "dt": durs[k], "t": t_acc, "dz": float(ends[0, k] - starts[0, k]) * z_ref,
-            "z": float(ends[0, k]) * z_ref})
-    cutter_times = [r["t"] for r in stage_rows[:-1]]
-    result = TrajectoryResult(
-        success=False, status="optimal" if converged else "not_converged",
-        message=f"IPOPT: {return_status}", objective=s.objective, value=math.nan,
-        q0=q0_opt, drag_areas=areas, cutter_times=cutter_times, stages=stage_rows,
-        parachute=parachute, settings=settings, problem=p,
-        iterations=int(stats.get("iter_count", 0)), solve_time=solve_time,
-        build_time=build_time,
-        initial={"q0": float(guess["q0"]), "drag_areas": list(guess["drag_areas"]),
-                 "cutter_times": list(guess["cutter_times"]),
-                 "altitude_loss": sim0.altitude_loss if sim0 is not None else None,
-                 "total_time": sim0.final_time if sim0 is not None else None})
+def _phase1(p, s, w_named, pv):
+    """The minimum-violation (elastic) problem from the named point ``w_named``.
+
+    Returns (w, stats, elapsed, layout, report, violations) with ``violations`` the
+    relative violation of each limit at its optimum (name -> value, the positive ones).
+    """
+    import numpy as np
+
+    es = replace(s, elastic=True)
+    (solver, report, _, _, layout), _ = solver_for(es)
+    w0 = []
+    for name, size in layout["names"]:
+        w0.extend(w_named.get(name, [0.0] * size))
+    w, stats, elapsed = _run(solver, layout, w0, pv)
+    slack = np.array(report(w, pv)[5]).ravel()
+    violations = {}
+    for name, v in zip(layout["slacks"], slack):
+        if v > 0.0:
+            violations[name] = max(violations.get(name, 0.0), float(v))
+    return w, stats, elapsed, layout, report, violations
+
+
+def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None):
+    (solver, report, shoot, step, layout), build_time = solver_for(s)
+    if known is not None:  # the closed-form optimum: its own stage durations and loss
+        durations, altitude_loss, sim0 = known["durations"], known["altitude_loss"], None
+        initial_flight = {"altitude_loss": altitude_loss, "total_time": sum(durations)}
+    else:
+        sim0, t_guess = _fly_guess(p, s, guess, settings)
+        durations = [t_guess[0]] + [b - a for a, b in zip(t_guess[:-1], t_guess[1:])]
+        altitude_loss = sim0.altitude_loss if sim0 is not None and sim0.success else None
+        initial_flight = {"altitude_loss": sim0.altitude_loss if sim0 is not None else None,
+                          "total_time": sim0.final_time if sim0 is not None else None}
+    durations = [max(d, 10 * MIN_DURATION) for d in durations]
+    values = _references(p, s, guess, durations, altitude_loss, settings)
+    fixed_dur = [fixed_times[0]] + [b - a for a, b in zip(fixed_times[:-1], fixed_times[1:])]
+    pv = _parameters(layout, s, values, zlimits, p.shock_factors(s.n), fixed_areas, fixed_dur)
+    w0 = _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur,
+                  settings)
+    fixed_hardware = not any(s.free_area) and not s.free_time
+    phase1 = None
+    if fixed_hardware:
+        # hardware held fixed leaves q0 (and the last stage) free: first ask whether any
+        # q0 meets the limits, so that hardware which cannot is an answer, not a long
+        # search that ends at the iteration limit
+        phase1 = _phase1(p, s, _by_name(layout, w0), pv)
+        w1, stats1, _, layout1, _, violations = phase1
+        if bool(stats1.get("success")) and max(violations.values(), default=0.0) \
+                <= FEASIBILITY_RTOL:
+            named = _by_name(layout1, w1)
+            w0 = [v for name, size in layout["names"] for v in named[name]]
+            phase1 = None
+    if phase1 is None:
+        wopt, stats, solve_time = _run(solver, layout, w0, pv)
+        return_status = stats.get("return_status", "")
+        converged = bool(stats.get("success"))
+        if not converged and "Infeasible" not in return_status:
+            phase1 = _phase1(p, s, _by_name(layout, wopt), pv)
+            if max(phase1[5].values(), default=0.0) <= FEASIBILITY_RTOL:
+                phase1 = None  # the limits can be met: the solve itself did not finish
+    if phase1 is not None:
+        wopt, stats, solve_time, lay, rep, violations = phase1
+        return_status = stats.get("return_status", "")
+        converged = False
+        report = rep
+    result = _result(p, s, report, wopt, pv, values, stats, solve_time, build_time, settings,
+                     guess, initial_flight, converged, return_status)
     verification.verify(p, s, result, zlimits)
+    if phase1 is not None:
+        _minimum_violation_verdict(result, violations, bool(stats.get("success")),
+                                   fixed_hardware)
+        return result
     if converged and result.feasible and result.verification["agreement"] <= REFLIGHT_RTOL:
         result.success = True
         result.message = (f"IPOPT: {return_status}; re-flown by the LSODA simulator: every "
@@ -292,6 +361,93 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings):
                           f"this trajectory")
     return result
 
+
+def _result(p, s, report, wopt, pv, values, stats, solve_time, build_time, settings, guess,
+            initial_flight, converged, return_status):
+    """The TrajectoryResult of the NLP point ``wopt`` (the optimizer's own trajectory)."""
+    import numpy as np
+
+    out = report(wopt, pv)
+    q0_opt, areas, durs, starts, ends = (np.array(v) for v in out[:5])
+    q0_opt = float(q0_opt.ravel()[0])
+    areas = areas.ravel().tolist()
+    durs = durs.ravel().tolist()
+    z_ref, v0 = values["z_ref"], values["v_ref"]
+    stage_rows, t_acc = [], 0.0
+    parachute = [m + 1 for m, k in enumerate(s.chutes) for _ in range(k)]
+    shocks = p.shock_factors(s.n)
+
+    def q_at(col):
+        h = p.deployment_altitude - col[0] * z_ref
+        rho = float(dynamics.density(h, s.atmosphere, p.density))
+        return float(dynamics.dynamic_pressure(rho, col[1] * v0))
+
+    for k in range(s.n):
+        qs, qe = q_at(starts[:, k]), q_at(ends[:, k])
+        a = areas[k]
+        q_t = p.weight / (a + p.payload_drag_area)
+        t_acc += durs[k]
+        stage_rows.append({
+            "drag_area": a, "alpha": (qs - qe) / (qs - q_t) if qs != q_t else None,
+            "q_start": qs, "q_end": qe, "load": qs * (shocks[k] * a + p.payload_drag_area),
+            "dt": durs[k], "t": t_acc, "dz": float(ends[0, k] - starts[0, k]) * z_ref,
+            "z": float(ends[0, k]) * z_ref})
+    return TrajectoryResult(
+        success=False, status="optimal" if converged else "not_converged",
+        message=f"IPOPT: {return_status}", objective=s.objective, value=math.nan,
+        q0=q0_opt, drag_areas=areas, cutter_times=[r["t"] for r in stage_rows[:-1]],
+        stages=stage_rows, parachute=parachute, settings=settings, problem=p,
+        iterations=int(stats.get("iter_count", 0)), solve_time=solve_time,
+        build_time=build_time,
+        initial={"q0": float(guess["q0"]), "drag_areas": list(guess["drag_areas"]),
+                 "cutter_times": list(guess["cutter_times"]), **initial_flight})
+
+
+#: names of the elastic problem's limits -> how the verdict names them
+_LIMIT_NAMES = {"load": "opening load of stage {i} (DLL)", "cutter": "cutter delay {i} "
+                "(max_cutter_time)", "time": "total time (max_time)",
+                "altitude": "altitude loss (max_altitude_loss / ALT_F)",
+                "grow": "growing drag area, stages {i}-{j}", "dar": "DAR of the parachute "
+                "from stage {i} (min_drag_area_ratio)"}
+
+
+def _limit_text(name):
+    import re
+
+    m = re.fullmatch(r"([a-z_]+?)(\d*)", name)
+    kind, i = m.group(1), m.group(2)
+    i = int(i) if i else 0
+    return _LIMIT_NAMES.get(kind, name).format(i=i, j=i + 1)
+
+
+def _minimum_violation_verdict(result, violations, solved, fixed_hardware):
+    """Status, message and diagnosis of an answer from the minimum-violation problem."""
+    worst = max(violations.values(), default=0.0)
+    reflown = result.verification.get("max_violation", math.inf)
+    if solved and worst > FEASIBILITY_RTOL and reflown > FEASIBILITY_RTOL:
+        result.status = "infeasible"
+        what = ("no q0 makes this hardware (drag areas and cutter times held fixed)"
+                if fixed_hardware else "no q0 and hardware within the free variables")
+        result.message = (
+            f"infeasible: {what} meet every limit on this trajectory (the smallest "
+            "violation found, a local minimum of their sum, is "
+            f"{100 * worst:.3g} %; its point re-flown by the LSODA simulator violates the "
+            f"limits by {100 * min(reflown, 1e9):.3g} %)")
+    else:
+        result.status = "not_converged"
+        result.message = (f"IPOPT stopped ({result.message}) and the minimum-violation "
+                          f"solve did not settle whether the limits can be met")
+    shown = []
+    for name, v in sorted(violations.items(), key=lambda kv: -kv[1]):
+        if v > FEASIBILITY_RTOL:
+            shown.append(f"{_limit_text(name)}: exceeded by {100 * v:.4g} % at the smallest "
+                         f"violation; that limit would have to move by at least this much, or "
+                         f"the hardware change")
+    for c in result.constraints:
+        if c["margin"] < -FEASIBILITY_RTOL and math.isfinite(c["value"]):
+            shown.append(f"re-flight at that point: {c['name']} {c['value']:.6g} against "
+                         f"{c['limit']:.6g}")
+    result.diagnosis = shown + list(result.diagnosis)
 
 
 def _better(objective, a, b, rtol=1e-6):
