@@ -264,13 +264,6 @@ def test_closed_form_optimizer_sizes_on_computed_loads():
     assert res.design.altitude_loss < given.design.altitude_loss
 
 
-def test_trajectory_optimizer_refuses_computed_loads():
-    from recopt.trajopt import optimize_trajectory
-
-    with pytest.raises(ProblemError, match="given X_S only"):
-        optimize_trajectory(problem("crew_escape", ['parachute.shock_factor="computed"']))
-
-
 def test_plot_loads_writes_a_png(tmp_path):
     out = tmp_path / "loads.png"
     r = subprocess.run([sys.executable, "-m", "recopt", "design",

@@ -151,7 +151,8 @@ def test_cli_json_keys():
 @pytest.mark.parametrize("args,key", [
     (["--objective", "weighted"], "--objective"),
     (["--dive-angle", "0"], "--dive-angle"),
-    (["--fill-constant", "8"], "--fill-constant"),
+    (["--fill-constant", "-1"], "--fill-constant"),
+    (["--fill-constant", "8", "--fill-exponent", "0"], "--fill-exponent"),
     (["--free", "alpha,wings"], "--free"),
 ])
 def test_cli_bad_input(args, key, capsys):
@@ -213,7 +214,7 @@ def test_fixed_hardware_that_cannot_meet_the_limits_is_infeasible():
     # so the last stage creeps to q_F and no q0 keeps the altitude loss within 7,000 ft
     from recopt.trajopt import MAX_ITER
 
-    p = load_problem(problem_path("rpv_class1.toml"))
+    p = problem("rpv_class1")
     tuned = optimize_trajectory(p, "q0", dive_angle=25.0, atmosphere="standard",
                                 final_canopy=False, check=False)
     assert tuned.success

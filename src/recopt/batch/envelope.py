@@ -256,7 +256,7 @@ class EnvelopeResult:
 
 def envelope(problem, over, optimal=True, density="standard", max_stages=None,
              free=("alpha",), progress=False, *, model="closed-form", dive_angle=90.0,
-             atmosphere="standard", hardware="optimized") -> EnvelopeResult:
+             atmosphere="standard", hardware="optimized", workers=None) -> EnvelopeResult:
     """Largest feasible deployment q0 over a grid of problem values.
 
     Parameters
@@ -290,6 +290,9 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         fly one set of hardware (the problem's ``[design] drag_areas`` / ``cutter_times``
         when given, else the trajectory optimum of ``problem`` itself) across the grid:
         the largest q0 that this hardware survives at each point.
+    workers : int, optional
+        Trajectory model: worker processes for its points (default up to 2, one per core,
+        from 4 points; 1: in this process).
     """
     import itertools
 
@@ -319,7 +322,9 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         raise ProblemError("--hardware", hardware, "optimized or fixed")
     fixed = None
     if model == "trajectory":
-        fixed = _trajectory_hardware(problem, hardware, dive_angle, atmosphere)
+        from recopt.trajopt.envelope import fixed_hardware
+
+        fixed = fixed_hardware(problem, hardware, dive_angle, atmosphere)
         result.trajectory = {"dive_angle": float(dive_angle), "atmosphere": atmosphere,
                              "hardware": hardware, **(fixed or {})}
         result.notes.append(
@@ -330,6 +335,7 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
                + ", ".join(f"{a:.2f}" for a in fixed["drag_areas"]) + " ft^2, cutters "
                + ", ".join(f"{t:.2f}" for t in fixed["cutter_times"]) + " s"))
     points = math.prod(len(v) for _, v in over)
+    pending = []  # (row, problem, N) of the trajectory points
     for values in bar(itertools.product(*[v for _, v in over]), total=points,
                       desc="envelope", unit="point", enabled=progress):
         overrides = [(k.split(".", 1)[0], k.split(".", 1)[1], v) for k, v in zip(keys, values)]
@@ -365,49 +371,16 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
                        optimal_binding=opt["binding"])
         if model == "trajectory":
             n = len(fixed["drag_areas"]) if fixed else row.get("optimal_N") or eq["N"]
-            row.update(_largest_q0_trajectory(p, n, dive_angle, atmosphere, fixed))
+            pending.append((row, p, n))
         result.rows.append(row)
+    if pending:  # the trajectory points are independent: over worker processes
+        from recopt.trajopt.envelope import largest_q0_points
+
+        found = largest_q0_points([(p_, n_) for _, p_, n_ in pending], dive_angle, atmosphere,
+                                  fixed, workers)
+        for (row, _, _), values in zip(pending, found):
+            row.update(values)
     return result
-
-
-def _trajectory_hardware(problem, hardware, dive_angle, atmosphere):
-    """The one set of hardware of ``hardware="fixed"`` (None for "optimized")."""
-    if hardware == "optimized":
-        return None
-    if problem.design.hardware:
-        return {"drag_areas": list(problem.design.drag_areas),
-                "cutter_times": list(problem.design.cutter_times)}
-    from recopt.trajopt import optimize_trajectory
-
-    r = optimize_trajectory(problem, "q0", dive_angle=dive_angle, atmosphere=atmosphere,
-                            final_canopy=False, check=False)
-    if not r.success:
-        raise ProblemError("--hardware", "fixed",
-                           f"hardware from the trajectory optimum of the file's own problem, "
-                           f"which failed ({r.message}); give [design] drag_areas and "
-                           f"cutter_times", problem.source)
-    return {"drag_areas": list(r.drag_areas), "cutter_times": list(r.cutter_times)}
-
-
-def _largest_q0_trajectory(p, n, dive_angle, atmosphere, fixed):
-    from recopt.trajopt import optimize_trajectory
-
-    if n is None:
-        return {"trajectory_q0": float("nan"), "trajectory_status": "no N with a design"}
-    free = None
-    if fixed is not None:
-        data = apply_overrides(p.raw, [])
-        data["design"] = {"drag_areas": fixed["drag_areas"],
-                          "cutter_times": fixed["cutter_times"]}
-        p = problem_from_dict(data, source=p.source)
-        free = "q0"
-    try:
-        r = optimize_trajectory(p, "q0", free, n, dive_angle=dive_angle, atmosphere=atmosphere,
-                                final_canopy=False, check=False)
-    except ProblemError as exc:
-        return {"trajectory_q0": float("nan"), "trajectory_status": str(exc)}
-    return {"trajectory_q0": r.q0 if r.success else float("nan"),
-            "trajectory_status": r.status}
 
 
 def _num(v):

@@ -23,8 +23,9 @@ def add_arguments(p) -> None:
     only = "--model trajectory"
     add_dive_angle(p, only=only)
     add_atmosphere(p, only=only)
-    add_fill(p, only=only, note="; only the step model is optimized: given, it is refused "
-                                "with the reason")
+    add_fill(p, only=only, note="; every stage's drag area grows over its fill, the load is "
+                                "X_S times the peak of q (C_D S)(t) (default: the file's "
+                                "[inflation], else step drag)")
 
 
 def run_trajectory(args, problem) -> int:
@@ -46,6 +47,16 @@ def run_trajectory(args, problem) -> int:
     return EXIT_OK if result.success else EXIT_INFEASIBLE
 
 
+def _fill_text(fill):
+    if fill is None:
+        return "step drag"
+    if fill["model"] == "fill_constant":
+        return (f"fill t_f = n D / V with n = {fill['fill_constant']:g}, (t/t_f)^"
+                f"{fill['fill_exponent']:g}")
+    n = ", ".join(f"{x:g}" for x in fill["fill_constant"])
+    return f"[inflation] fill, n = {n} per stage"
+
+
 def _fmt(v, digits=2):
     return "-" if v is None else f"{v:,.{digits}f}"
 
@@ -59,7 +70,8 @@ def render_trajectory(result, units: str = "report") -> str:
                                                        "length"))
     lines = [
         f"{d['problem']}: trajectory optimum, objective {result.objective}, dive angle "
-        f"{d['dive_angle']:g} deg, {d['atmosphere']} atmosphere, step drag",
+        f"{d['dive_angle']:g} deg, {d['atmosphere']} atmosphere, {_fill_text(d['fill'])}",
+        f"load model: {d['load_model']}",
         f"status: {d['status']} ({d['message']})",
         f"q0 = {_fmt(d['q0'])} {lp}, total time {_fmt(d['total_time'])} {lt}, altitude loss "
         f"{_fmt(d['altitude_loss'], 0)} {ll}",

@@ -94,6 +94,8 @@ class StageResult:
     flight_path_angle_end: float  #: below the horizontal [deg]
     downrange_end: float  #: [ft]
     altitude_loss: float  #: cumulative from deployment, ALT_0 - h [ft]
+    #: largest drag force of the canopy alone, q (C_D S)(t), during the stage [lbf]
+    peak_canopy_load: float = math.nan
 
     @property
     def dt(self) -> float:
@@ -653,7 +655,7 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
             message = Message("stage {n} did not reach q = {q:.6g} within {horizon:g} s",
                               n=n + 1, q=Quantity(q_target, "pressure"),
                               horizon=max_last_stage_time)
-        peak, mach_stage = _stage_peaks(stage_pieces, P, rho_arr, y, area)
+        peak, mach_stage, peak_canopy = _stage_peaks(stage_pieces, P, rho_arr, y, area)
         q_e = q_of(y)
         stages.append(StageResult(
             stage=n + 1, parachute=chute[n], drag_area=area, end_trigger=why,
@@ -663,7 +665,8 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
             assumed_load=float(staging.opening_load(q_s, area, shocks[n], P)),
             peak_g=peak / W, mach_max=mach_stage, fill_time=t_f,
             speed_end=float(y[2]), flight_path_angle_end=math.degrees(float(y[3])),
-            downrange_end=float(y[0]), altitude_loss=alt0 - float(y[1])))
+            downrange_end=float(y[0]), altitude_loss=alt0 - float(y[1]),
+            peak_canopy_load=peak_canopy))
         pieces.append(stage_pieces)
         t = stages[-1].t_end
         # the next stage grows from the drag area reached (a cutter may fire mid-fill)
@@ -849,33 +852,38 @@ def _samples(pc, payload, rho_arr):
 
 
 def _stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
-    """Largest drag force and Mach number of one stage."""
-    best_f, best_m = 0.0, 0.0
+    """Largest drag force (canopy + payload), Mach number and canopy drag force of a stage."""
+    best_f, best_m, best_c = 0.0, 0.0, 0.0
     for pc in stage_pieces:
         ts = pc.ts
         if len(ts) < 2:
             continue
         _, q, cds, mach = _samples(pc, payload, rho_arr)
-        force = q * cds
-        k = int(np.argmax(force))
-        f = float(force[k])
-        if 0 < k < len(ts) - 1:  # interior maximum (filling): refine between the samples
-            from scipy.optimize import minimize_scalar
+        for extra, which in ((payload, "all"), (0.0, "canopy")):
+            force = q * (cds - payload + extra)
+            k = int(np.argmax(force))
+            f = float(force[k])
+            if 0 < k < len(ts) - 1:  # interior maximum (filling): refine between the samples
+                from scipy.optimize import minimize_scalar
 
-            def neg(tt, _pc=pc):
-                yy = _pc.state_at(tt)
-                return -float(dynamics.dynamic_pressure(rho_arr(yy[1]), yy[2])) * (
-                    _pc.area_fn(tt) + payload)
-            r = minimize_scalar(neg, bounds=(ts[k - 1], ts[k + 1]), method="bounded",
-                                options={"xatol": 1e-9 * max(1.0, ts[-1])})
-            f = max(f, -float(r.fun))
-        best_f = max(best_f, f)
+                def neg(tt, _pc=pc, _extra=extra):
+                    yy = _pc.state_at(tt)
+                    return -float(dynamics.dynamic_pressure(rho_arr(yy[1]), yy[2])) * (
+                        _pc.area_fn(tt) + _extra)
+                r = minimize_scalar(neg, bounds=(ts[k - 1], ts[k + 1]), method="bounded",
+                                    options={"xatol": 1e-9 * max(1.0, ts[-1])})
+                f = max(f, -float(r.fun))
+            if which == "all":
+                best_f = max(best_f, f)
+            else:
+                best_c = max(best_c, f)
         best_m = max(best_m, float(np.max(mach)))
     if not any(len(pc.ts) > 1 for pc in stage_pieces):
         rho = float(rho_arr(y_end[1]))
-        best_f = float(dynamics.dynamic_pressure(rho, y_end[2])) * (area + payload)
+        q_end = float(dynamics.dynamic_pressure(rho, y_end[2]))
+        best_f, best_c = q_end * (area + payload), q_end * area
         best_m = float(y_end[2] / _atm.speed_of_sound(y_end[1]))
-    return best_f, best_m
+    return best_f, best_m, best_c
 
 
 def _histories(pieces, payload, rho_arr):

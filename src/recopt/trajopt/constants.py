@@ -6,8 +6,10 @@ __all__ = [
     "REFLIGHT_RTOL",
     "FEASIBILITY_RTOL",
     "INTERVALS",
+    "FILL_INTERVALS",
     "SUBSTEPS",
     "MAX_ITER",
+    "BACKOFF_ROUNDS",
     "MAX_WALL_TIME",
     "MIN_DURATION",
     "MIN_AREA",
@@ -23,9 +25,11 @@ OBJECTIVES = {
 FREE_VARIABLES = ("drag_area", "cutter_time", "q0")
 REFLIGHT_RTOL = 1e-6  #: largest relative difference between optimizer and re-flight
 FEASIBILITY_RTOL = 1e-6  #: largest relative constraint violation of the re-flight
+FILL_INTERVALS = 8  #: shooting intervals of each stage's fill (with a fill model)
 INTERVALS = 8  #: shooting intervals per reefed stage (twice as many in the longer last stage)
 SUBSTEPS = 6  #: RK4 steps per shooting interval
 MAX_ITER = 200  #: IPOPT iteration limit
+BACKOFF_ROUNDS = 4  #: re-solves that lower a fill's sampled load limit to its true peak
 MAX_WALL_TIME = 30.0  #: IPOPT wall-time limit [s]
 MIN_DURATION = 1e-3  #: shortest stage [s]
 MIN_AREA = 1e-3  #: smallest drag area [ft^2]

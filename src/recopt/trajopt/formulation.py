@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from recopt.core import dynamics
 from recopt.trajopt.constants import (
+    FILL_INTERVALS,
     INTERVALS,
     MAX_ITER,
     MAX_WALL_TIME,
@@ -23,7 +24,8 @@ from recopt.trajopt.constants import (
     SUBSTEPS,
 )
 
-__all__ = ["Structure", "param_index", "build", "solver_for", "clear_cache"]
+__all__ = ["Structure", "param_index", "build", "solver_for", "clear_cache", "fill_time_of",
+           "previous_area"]
 
 _CACHE: dict = {}
 
@@ -50,6 +52,10 @@ class Structure:
     intervals: int = INTERVALS
     substeps: int = SUBSTEPS
     elastic: bool = False  # the minimum-violation problem (phase 1) instead of the objective
+    #: per stage (fill exponent j, inflates from zero drag area, diameter source "own" |
+    #: "chute" | "given"); empty: the step model
+    fill: tuple = ()
+    fill_intervals: int = FILL_INTERVALS
 
     @property
     def states(self) -> int:
@@ -67,7 +73,7 @@ class Structure:
 
 
 _P_NAMES = ("W", "g", "P", "DLL", "rho", "alt0", "theta", "qF", "Tc", "Tmax", "Zmax", "DAR",
-            "q0", "z_ref", "v_ref", "t_ref", "a_ref", "q_ref")
+            "q0", "z_ref", "v_ref", "t_ref", "a_ref", "q_ref", "CD", "LC")
 
 
 def param_index(n):
@@ -76,7 +82,34 @@ def param_index(n):
     idx["XS"] = list(range(base, base + n))
     idx["A"] = list(range(base + n, base + 2 * n))  # fixed drag areas
     idx["T"] = list(range(base + 2 * n, base + 3 * n))  # fixed stage durations
-    return idx, base + 3 * n
+    # the fill of each stage: n of t_f = n D / V, C_k, a given D0, the stage's DLL (the
+    # limit its sampled fill is held to, DLL unless backed off)
+    for k, name in enumerate(("NF", "CK", "D0", "DLLS")):
+        idx[name] = list(range(base + (3 + k) * n, base + (4 + k) * n))
+    return idx, base + 7 * n
+
+
+def fill_time_of(s, n, speed, areas, par):
+    """t_f = n D / V of stage ``n`` [s], for floats or CasADi symbols alike.
+
+    D is the diameter of a canopy of the stage's own drag area ("own", the simulator's
+    ``fill_diameter="stage"``), of its parachute's full-open drag area, the last stage of
+    the parachute ("chute", the ``[inflation]`` model), or the given D0 ("given").
+    """
+    source = s.fill[n][2]
+    if source == "given":
+        diameter = par("D0")[n]
+    else:
+        last = n
+        if source == "chute":
+            last = next(b - 1 for a, b in s.chute_ranges() if a <= n < b)
+        diameter = dynamics.fill_diameter(areas[last], par("CD"))
+    return dynamics.fill_time(par("NF")[n], diameter, speed)
+
+
+def previous_area(s, n, areas):
+    """Drag area a stage inflates from: 0, or the previous stage's. [ft^2]"""
+    return 0.0 * areas[n] if (n == 0 or s.fill[n][1]) else areas[n - 1]
 
 
 def build(s: Structure):
@@ -104,15 +137,18 @@ def build(s: Structure):
     area_s = ca.SX.sym("area")
     dt_s = ca.SX.sym("dt")
 
-    def f(x):
+    def f_area(x, area):
         h = alt0 - x[0] * z_ref
         v = x[1] * v_ref
         gam = par("theta") if s.vertical else x[2]
-        rate = dynamics.rates(h, v, gam, area_s + P, rho_at(h), W, g, vertical=s.vertical)
+        rate = dynamics.rates(h, v, gam, area + P, rho_at(h), W, g, vertical=s.vertical)
         out = [-rate[1] / z_ref, rate[2] / v_ref]
         if not s.vertical:
             out.append(rate[3])
         return ca.vertcat(*out)
+
+    def f(x):
+        return f_area(x, area_s)
 
     x = xs
     h_step = dt_s / s.substeps
@@ -123,6 +159,8 @@ def build(s: Structure):
         k4 = f(x + h_step * k3)
         x = x + h_step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     step = ca.Function("step", [xs, area_s, dt_s, p_s], [x])
+    fill_steps = {j: _fill_step(ca, s, j, f_area, p_s, par) for j in
+                  sorted({fs[0] for fs in s.fill})}
     p = ca.MX.sym("p", n_p)
     W, g, P, DLL = par("W"), par("g"), par("P"), par("DLL")
     alt0, z_ref, v_ref, t_ref = par("alt0"), par("z_ref"), par("v_ref"), par("t_ref")
@@ -169,7 +207,7 @@ def build(s: Structure):
     v0 = dynamics.sqrt(2.0 * q0 / rho_at(h0)) / v_ref
     x_prev = [0.0 * v0, v0] + ([] if s.vertical else [par("theta")])
     x_prev = ca.vertcat(*x_prev)
-    areas, durations, starts, ends = [], [], [], []
+    areas, durations, starts, ends, fill_times, stage_loads = [], [], [], [], [], []
     for n in range(s.n):
         last = n == s.n - 1
         if s.free_area[n]:
@@ -182,7 +220,37 @@ def build(s: Structure):
             dur = par("T")[n]
         areas.append(a)
         durations.append(dur)
+    # the fill's diameter may be that of the parachute's last stage: every area first
+    for n in range(s.n):
+        a, dur = areas[n], durations[n]
         starts.append(x_prev)
+        q_open = q_of(x_prev)
+        steady = dur
+        if s.fill:
+            j = s.fill[n][0]
+            t_f = fill_time_of(s, n, x_prev[1] * v_ref, areas, par)
+            fill_times.append(t_f)
+            F = s.fill_intervals
+            firsts, nodes = [], []
+            for k in range(F):
+                xk = var(f"F{n}_{k}", s.states, -inf, inf)
+                lbw[len(lbw) - s.states + 1] = 1e-6
+                firsts.append(x_prev)
+                nodes.append(xk)
+                x_prev = xk
+            grid = [k / F for k in range(F + 1)]
+            out, loads = fill_steps[j].map(F)(
+                ca.horzcat(*firsts), ca.DM(grid[:-1]).T, ca.DM(grid[1:]).T,
+                ca.repmat(previous_area(s, n, areas), 1, F),
+                ca.repmat(par("CK")[n] * a, 1, F), ca.repmat(t_f, 1, F),
+                ca.repmat(par("XS")[n], 1, F), ca.repmat(q_open, 1, F), ca.repmat(p, 1, F))
+            con(ca.vec(ca.horzcat(*nodes) - out), 0.0, 0.0, f"fill{n}")
+            # the fill's load at every RK4 node, against the stage's (backed-off) DLL
+            con(ca.vec(loads) / par("DLLS")[n] - 1.0, -inf, 0.0, f"load{n + 1}", True)
+            stage_loads.append(ca.mmax(loads))
+            # a reefed stage lasts at least its fill (its cutter fires on a full canopy)
+            steady = dur - t_f
+            con(steady / t_ref, 0.0, inf, f"filled{n + 1}")
         K = s.phase_intervals(n)
         firsts, nodes = [], []
         for k in range(K):
@@ -194,13 +262,15 @@ def build(s: Structure):
             nodes.append(xk)
             x_prev = xk
         mapped = step.map(K)
-        out = mapped(ca.horzcat(*firsts), ca.repmat(a, 1, K), ca.repmat(dur / K, 1, K),
+        out = mapped(ca.horzcat(*firsts), ca.repmat(a, 1, K), ca.repmat(steady / K, 1, K),
                      ca.repmat(p, 1, K))
         con(ca.vec(ca.horzcat(*nodes) - out), 0.0, 0.0, f"shoot{n}")
         ends.append(x_prev)
-        # opening load, step drag: X_S q (C_D S) + q (C_D S)_M/S at the opening instant
-        q_open = q_of(starts[n])
-        con(q_open * (par("XS")[n] * a + P) / DLL - 1.0, -inf, 0.0, f"load{n + 1}", True)
+        if not s.fill:
+            # opening load, step drag: X_S q (C_D S) + q (C_D S)_M/S at the opening instant
+            load = q_open * (par("XS")[n] * a + P)
+            con(load / DLL - 1.0, -inf, 0.0, f"load{n + 1}", True)
+            stage_loads.append(load)
     con(q_of(ends[-1]) / par("qF") - 1.0, 0.0, 0.0, "final_q")
     if s.free_q0:  # deployment above q_F (else q0 = q_F "arrives" at once, in no time)
         con(q0 / par("qF") - 1.0, 1e-6, inf, "q0_above_qF")
@@ -256,11 +326,13 @@ def build(s: Structure):
     report = ca.Function("report", [ca.vertcat(*w), p],
                          [q0, ca.vertcat(*areas), ca.vertcat(*durations),
                           ca.horzcat(*starts), ca.horzcat(*ends),
-                          ca.vertcat(*slacks) if slacks else ca.MX(0, 1)])
+                          ca.vertcat(*slacks) if slacks else ca.MX(0, 1),
+                          ca.vertcat(*stage_loads),
+                          ca.vertcat(*fill_times) if fill_times else ca.MX.zeros(s.n)])
     shoot = ca.Function("shoot", [ca.vertcat(*w), p], [ca.vertcat(*gs)])
     layout = {"names": names, "lbw": lbw, "ubw": ubw, "lbg": lbg, "ubg": ubg,
               "gnames": gnames, "idx": idx, "n_p": n_p,
-              "slacks": slack_names}
+              "slacks": slack_names, "fill_steps": fill_steps}
     return solver, report, shoot, step, layout
 
 
@@ -271,3 +343,49 @@ def solver_for(s: Structure):
         _CACHE[s] = (built, _time.perf_counter() - t0)
         return built, _CACHE[s][1]
     return _CACHE[s][0], 0.0
+
+
+def _fill_step(ca, s, exponent, f_area, p_s, par):
+    """One shooting interval of a filling stage, and its load at every RK4 node.
+
+    The fill runs in sigma in [0, 1] with t = t_f sigma^r, r = max(1, 1/j), so that the
+    drag area S_prev + (S_full - S_prev) (t / t_f)^j (:func:`recopt.core.dynamics.
+    filling_drag_area`) is a smooth power sigma^(r j) of the integration variable.
+    Inputs (x, sigma_0, sigma_1, S_prev, S_full, t_f, X_S, q_open, p); outputs the state
+    at sigma_1 and the loads X_S q S(t) + q (C_D S)_M/S at the substeps' nodes, the
+    payload's q the current one with computed loads (parameter LC = 1), else the opening
+    q as in Eq. (1).
+    """
+    r = max(1.0, 1.0 / exponent)
+    x = ca.SX.sym("x", s.states)
+    s0, s1, a_prev, a_full, t_f, xs_n, q_open = (ca.SX.sym(k) for k in (
+        "s0", "s1", "a_prev", "a_full", "t_f", "xs", "q_open"))
+
+    def area(sig):
+        # (t / t_f)^j = sigma^(r j) with r j >= 1: smooth (and its derivatives finite) at
+        # the start of the fill, where t^j with j < 1 is not
+        return dynamics.filling_drag_area(sig ** (r * exponent), 1.0, 1.0, a_prev, a_full)
+
+    def rhs(y, sig):
+        return f_area(y, area(sig)) * (t_f * r * sig ** (r - 1.0) if r != 1.0 else t_f)
+
+    def load(y, sig):
+        h = par("alt0") - y[0] * par("z_ref")
+        q = dynamics.dynamic_pressure(dynamics.density(h, s.atmosphere, par("rho")),
+                                      y[1] * par("v_ref"))
+        c = par("LC")
+        return xs_n * q * area(sig) + par("P") * (c * q + (1.0 - c) * q_open)
+
+    h_step = (s1 - s0) / s.substeps
+    y, sig, loads = x, s0, []
+    for _ in range(s.substeps):
+        loads.append(load(y, sig))
+        k1 = rhs(y, sig)
+        k2 = rhs(y + 0.5 * h_step * k1, sig + 0.5 * h_step)
+        k3 = rhs(y + 0.5 * h_step * k2, sig + 0.5 * h_step)
+        k4 = rhs(y + h_step * k3, sig + h_step)
+        y = y + h_step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        sig = sig + h_step
+    loads.append(load(y, sig))
+    return ca.Function("fill_step", [x, s0, s1, a_prev, a_full, t_f, xs_n, q_open, p_s],
+                       [y, ca.vertcat(*loads)])

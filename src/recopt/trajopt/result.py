@@ -118,7 +118,8 @@ class TrajectoryResult:
             return float(convert(value, kind, units))
 
         kinds = {"drag_area": "area", "q_start": "pressure", "q_end": "pressure",
-                 "load": "force", "dt": "time", "t": "time", "dz": "length", "z": "length"}
+                 "load": "force", "dt": "time", "t": "time", "dz": "length", "z": "length",
+                 "fill_time": "time"}
         stages = [{k: (c(v, kinds[k]) if k in kinds else v) for k, v in s.items()}
                   for s in self.stages]
         objective_kind = {"q0": "pressure", "altitude": "length", "time": "time",
@@ -140,6 +141,7 @@ class TrajectoryResult:
             "dive_angle": self.settings["dive_angle"],
             "atmosphere": self.settings["atmosphere"],
             "fill": self.settings["fill"],
+            "load_model": self.settings.get("load_model"),
             "drag_areas": [c(a, "area") for a in self.drag_areas],
             "cutter_times": [c(t, "time") for t in self.cutter_times],
             "parachute": list(self.parachute),

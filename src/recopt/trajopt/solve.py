@@ -11,6 +11,7 @@ from recopt.core import dynamics
 from recopt.problem import Problem, ProblemError
 from recopt.trajopt import verification
 from recopt.trajopt.constants import (
+    BACKOFF_ROUNDS,
     FEASIBILITY_RTOL,
     FREE_VARIABLES,
     MIN_DURATION,
@@ -23,7 +24,8 @@ from recopt.trajopt.result import TrajectoryResult
 __all__ = ["optimize_trajectory"]
 
 
-def _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant):
+def _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant,
+                fill_exponent):
     if objective not in OBJECTIVES:
         raise ProblemError("--objective", objective, f"one of {', '.join(OBJECTIVES)}")
     if isinstance(free, str):
@@ -44,11 +46,21 @@ def _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant)
                            "the dive angle below the horizontal in (0, 90] deg (90 = vertical)")
     if atmosphere not in dynamics.ATMOSPHERES:
         raise ProblemError("--atmosphere", atmosphere, f"one of {', '.join(dynamics.ATMOSPHERES)}")
-    if fill_constant not in (None, 0, 0.0):
-        raise ProblemError("--fill-constant", fill_constant,
-                           "the trajectory optimizer models step increases of drag area "
-                           "only (the opening load X_S q (C_D S)); omit --fill-constant, "
-                           "or fly the optimum with `recopt simulate --fill-constant`")
+    if fill_constant is not None:
+        try:
+            n_fill = float(fill_constant)
+        except (TypeError, ValueError):
+            n_fill = math.nan
+        if not (math.isfinite(n_fill) and n_fill >= 0.0):
+            raise ProblemError("--fill-constant", fill_constant,
+                               "the fill constant n of t_f = n D / V, >= 0 (0: a step)")
+    try:
+        j_fill = float(fill_exponent)
+    except (TypeError, ValueError):
+        j_fill = math.nan
+    if not (math.isfinite(j_fill) and 0.0 < j_fill <= 10.0):
+        raise ProblemError("--fill-exponent", fill_exponent,
+                           "the exponent j of (t/t_f)^j, in (0, 10]")
     return free, theta
 
 
@@ -78,7 +90,14 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
         Density model along the flight (``problem.density``, or the 1976 standard
         atmosphere).
     fill_constant, fill_exponent : float, optional
-        Filling model; only the step model (None) is optimized.
+        Fill of every stage, the simulator's ``fill_constant``/``fill_exponent`` model:
+        (C_D S)(t) = S_prev + (S_n - S_prev) (t / t_f)^j over t_f = n D / V, D of a canopy
+        of the stage's own drag area. None (or 0): the problem's ``[inflation]`` when it
+        has one (per-stage n, j, C_k, D0 of the parachute, the first stage of each
+        parachute from zero), else step drag. With a fill, each stage's load is X_S times
+        the peak of q(t) (C_D S)(t) during its fill plus q (C_D S)_M/S at the opening,
+        and with ``shock_factor = "computed"`` the peak of q(t) ((C_D S)(t) + (C_D S)_M/S)
+        of the ``[inflation]`` fill itself.
     final_canopy : bool, optional
         Keep the existing ``final_drag_area`` as the last stage (default: when given).
     stages_per_parachute : sequence of int, optional
@@ -96,13 +115,12 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
     """
     from recopt.optimizer import optimize as closed_form_optimize
 
-    if problem.computed_shock_factor:
-        raise ProblemError("[parachute] shock_factor", "computed",
-                           "the trajectory optimizer sizes on a given X_S only so far; give "
-                           "X_S, or use the closed-form optimizer (recopt optimize without "
-                           "--model trajectory), which sizes on the computed loads")
-    free, theta = _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant)
+    free, theta = _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant,
+                              fill_exponent)
     p = problem
+    if p.computed_shock_factor:  # the closed-form start sized on the first guess of X_S
+        p = p.with_values(shock_factor=p.inflation_guess(), computed_shock_factor=False,
+                          inflation=None)
     cf_free = ("alpha", "drag_area") + (("q0",) if "q0" in free else ())
     cf_objective = objective
     cf = closed_form_optimize(p, cf_objective, free=cf_free, stages=stages,
@@ -116,6 +134,8 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
     hardware = _given_hardware(p, n)
     guess = start or {"q0": float(d0.q0), "drag_areas": [float(a) for a in d0.stages.drag_area],
                       "cutter_times": [float(t) for t in d0.stages.t[:-1]]}
+    p = problem
+    fill = _fill_model(p, d0, fill_constant, fill_exponent)
     fixed_areas = hardware["drag_areas"] or guess["drag_areas"]
     fixed_times = hardware["cutter_times"] or guess["cutter_times"]
     free_area = tuple(("drag_area" in free) and not (canopy and k == n - 1) for k in range(n))
@@ -133,8 +153,10 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
         free_area=free_area, free_time="cutter_time" in free, free_q0="q0" in free,
         chutes=spp, cutter=p.max_cutter_time is not None and n > 1,
         tmax=p.max_time is not None, zmax=bool(zlimits),
-        dar=p.min_drag_area_ratio is not None)
-    settings = {"dive_angle": theta, "atmosphere": atmosphere, "fill": None}
+        dar=p.min_drag_area_ratio is not None, fill=fill["structure"] if fill else ())
+    settings = {"dive_angle": theta, "atmosphere": atmosphere,
+                "fill": fill["settings"] if fill else None,
+                "fill_parameters": fill, "load_model": _load_model(p, fill)}
     known = None
     if start is None and hardware["drag_areas"] is None and hardware["cutter_times"] is None:
         # the closed-form optimum's own durations and altitude loss start the shooting
@@ -151,6 +173,71 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
     if check and start is None:
         _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp, result)
     return result
+
+
+def _fill_model(p, d0, fill_constant, fill_exponent):
+    """The fill of each stage: --fill-constant, else ``[inflation]`` (None: step drag)."""
+    from recopt.core.dynamics import DEFAULT_DRAG_COEFFICIENT
+
+    chute = list(d0.parachute)
+    n = len(chute)
+    if fill_constant is not None and float(fill_constant) > 0.0:
+        j = float(fill_exponent)
+        return {"structure": tuple((j, k == 0, "own") for k in range(n)),
+                "NF": [float(fill_constant)] * n, "CK": [1.0] * n, "D0": [0.0] * n,
+                "CD": DEFAULT_DRAG_COEFFICIENT, "simulate": {"fill_constant": float(
+                    fill_constant), "fill_exponent": j},
+                "settings": {"model": "fill_constant", "fill_constant": float(fill_constant),
+                             "fill_exponent": j}}
+    if not (p.computed_shock_factor or p.inflation is not None):
+        return None
+    from recopt.inflation import InflationModel, stage_roles
+
+    model = p.inflation or InflationModel()
+    values = {k: model.stage_values(k, chute) for k in
+              ("fill_constant", "fill_exponent", "overinflation", "overinflation_time")}
+    source = "[inflation]"
+    for k in range(n):
+        if values["fill_constant"][k] <= 0.0:
+            raise ProblemError(f"{source} fill_constant", values["fill_constant"][k],
+                               "> 0 for the trajectory optimizer's fill of every stage (a "
+                               "step has no fill to fly; give a shock factor instead)",
+                               p.source)
+        if values["overinflation"][k] > 1.0 and values["overinflation_time"][k] > 0.0:
+            raise ProblemError(f"{source} overinflation_time", values["overinflation_time"][k],
+                               "0 for the trajectory optimizer (its fill peaks at C_k S and "
+                               "drops to S at t_f; the ramp-down is flown by recopt simulate "
+                               "only)", p.source)
+    if model.deployment_time > 0.0:
+        raise ProblemError(f"{source} deployment_time", model.deployment_time,
+                           "0 for the trajectory optimizer (stage 1 inflates at deployment); "
+                           "fly a deployment time with recopt simulate", p.source)
+    roles = stage_roles(chute)
+    given = model.nominal_diameter is not None
+    d0s = model.diameters(chute, [1.0] * n) if given else [0.0] * n
+    return {"structure": tuple((float(values["fill_exponent"][k]), roles[k] == "reefed",
+                                "given" if given else "chute") for k in range(n)),
+            "NF": list(values["fill_constant"]), "CK": list(values["overinflation"]),
+            "D0": list(d0s), "CD": float(model.drag_coefficient),
+            "simulate": {"inflation": model},
+            "settings": {"model": "inflation",
+                         "fill_constant": list(values["fill_constant"]),
+                         "fill_exponent": list(values["fill_exponent"]),
+                         "overinflation": list(values["overinflation"]),
+                         "nominal_diameter": list(d0s) if given else None,
+                         "drag_coefficient": None if given else float(model.drag_coefficient)}}
+
+
+def _load_model(p, fill):
+    if p.computed_shock_factor:
+        return ("computed from the inflation flown on the trajectory: the peak of "
+                "q(t) ((C_D S)(t) + (C_D S)_M/S) during each fill (shock_factor = \"computed\")")
+    xs = p.shock_factor
+    shown = ", ".join(f"{x:g}" for x in xs) if isinstance(xs, tuple) else f"{xs:g}"
+    if fill:
+        return (f"X_S = {shown} times the peak of q(t) (C_D S)(t) during each fill, plus "
+                f"q (C_D S)_M/S at the opening")
+    return f"X_S = {shown}: X_S q (C_D S) + q (C_D S)_M/S at the opening instant (step drag)"
 
 
 def _counts(parachute):
@@ -203,11 +290,21 @@ def _references(p, s, guess, durations, altitude_loss, settings):
             "z_ref": z_ref, "v_ref": v0, "t_ref": t_ref, "a_ref": a_ref, "q_ref": q0}
 
 
-def _parameters(layout, s, values, zlimits, xs, fixed_areas, fixed_dur):
+def _parameters(layout, s, values, zlimits, xs, fixed_areas, fixed_dur, fill=None,
+                computed=False):
     import numpy as np
 
     idx = layout["idx"]
     pv = np.zeros(layout["n_p"])
+    pv[idx["DLLS"]] = values["DLL"]
+    pv[idx["CK"]] = 1.0
+    pv[idx["CD"]] = 1.0
+    if fill:
+        pv[idx["NF"]] = fill["NF"]
+        pv[idx["CK"]] = fill["CK"]
+        pv[idx["D0"]] = fill["D0"]
+        pv[idx["CD"]] = fill["CD"]
+    pv[idx["LC"]] = 1.0 if computed else 0.0
     for k, v in values.items():
         pv[idx[k]] = float(v)
     pv[idx["Zmax"]] = min(zlimits) if zlimits else 1.0
@@ -221,27 +318,67 @@ def _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_d
     """The guess hardware flown through the shooting intervals (w0 of the NLP)."""
     import numpy as np
 
-    w0 = []
+    from recopt.trajopt.formulation import fill_time_of
+
+    idx = layout["idx"]
+
+    def par(name):
+        return pv[idx[name]]
+
     x = np.array([0.0, 1.0] + ([] if s.vertical else [math.radians(settings["dive_angle"])]))
     a_ref, t_ref = values["a_ref"], values["t_ref"]
+    areas = [guess["drag_areas"][k] if s.free_area[k] else fixed_areas[k] for k in range(s.n)]
+    durs = [durations[k] if (k == s.n - 1 or s.free_time) else fixed_dur[k]
+            for k in range(s.n)]
+    fills = [0.0] * s.n
+    if s.fill:  # every stage's fill from its guess opening speed, flown stage by stage
+        y = x.copy()
+        for k in range(s.n):
+            speed = y[1] * values["v_ref"]
+            fills[k] = float(fill_time_of(s, k, speed, areas, par))
+            durs[k] = max(durs[k], 1.05 * fills[k] + MIN_DURATION)
+            y = _fly_stage(layout, s, step, pv, y, k, areas, fills[k], durs[k])[-1]
+    w = {"q0": [1.0], "cutter_epigraph": [max(guess["cutter_times"]) / t_ref
+                                          if guess["cutter_times"] else 1.0]}
+    for k in range(s.n):
+        w[f"A{k}"] = [areas[k] / a_ref]
+        w[f"T{k}"] = [durs[k] / t_ref]
+        states = _fly_stage(layout, s, step, pv, x, k, areas, fills[k], durs[k])
+        x = states[-1]
+        labels = ([f"F{k}_{i}" for i in range(s.fill_intervals)] if s.fill else []) + \
+            [f"X{k}_{i}" for i in range(s.phase_intervals(k))]
+        for label, state in zip(labels, states):
+            w[label] = list(state)
+    w0 = []
     for name, size in layout["names"]:
-        if name == "q0":
-            w0.append(1.0)
-        elif name.startswith("A"):
-            w0.append(guess["drag_areas"][int(name[1:])] / a_ref)
-        elif name.startswith("T"):
-            w0.append(durations[int(name[1:])] / t_ref)
-        elif name.startswith("X"):
-            n_, _ = (int(v) for v in name[1:].split("_"))
-            a = guess["drag_areas"][n_] if s.free_area[n_] else fixed_areas[n_]
-            dur = durations[n_] if (n_ == s.n - 1 or s.free_time) else fixed_dur[n_]
-            x = np.array(step(x, a, dur / s.phase_intervals(n_), pv)).ravel()
-            w0.extend(x.tolist())
-        elif name == "cutter_epigraph":
-            w0.append(max(guess["cutter_times"]) / t_ref if guess["cutter_times"] else 1.0)
-        else:  # the slacks of the elastic problem
-            w0.extend([0.0] * size)
+        w0.extend(w.get(name, [0.0] * size))  # the elastic problem's slacks start at 0
     return w0
+
+
+def _fly_stage(layout, s, step, pv, x, k, areas, t_f, duration):
+    """The node states of stage ``k`` flown from ``x`` with the NLP's own intervals."""
+    import numpy as np
+
+    from recopt.trajopt.formulation import previous_area
+
+    out = []
+    steady = duration
+    if s.fill:
+        idx = layout["idx"]
+        fs = layout["fill_steps"][s.fill[k][0]]
+        F = s.fill_intervals
+        q_open = 0.0
+        for i in range(F):
+            x, _ = fs(x, i / F, (i + 1) / F, previous_area(s, k, areas),
+                      pv[idx["CK"][k]] * areas[k], t_f, pv[idx["XS"][k]], q_open, pv)
+            x = np.array(x).ravel()
+            out.append(x)
+        steady = duration - t_f
+    K = s.phase_intervals(k)
+    for _ in range(K):
+        x = np.array(step(x, areas[k], steady / K, pv)).ravel()
+        out.append(x)
+    return out
 
 
 def _by_name(layout, w):
@@ -299,7 +436,10 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
     durations = [max(d, 10 * MIN_DURATION) for d in durations]
     values = _references(p, s, guess, durations, altitude_loss, settings)
     fixed_dur = [fixed_times[0]] + [b - a for a, b in zip(fixed_times[:-1], fixed_times[1:])]
-    pv = _parameters(layout, s, values, zlimits, p.shock_factors(s.n), fixed_areas, fixed_dur)
+    fill = settings.get("fill_parameters")
+    xs = [1.0] * s.n if p.computed_shock_factor else p.shock_factors(s.n)
+    pv = _parameters(layout, s, values, zlimits, xs, fixed_areas, fixed_dur, fill,
+                     p.computed_shock_factor)
     w0 = _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur,
                   settings)
     fixed_hardware = not any(s.free_area) and not s.free_time
@@ -319,6 +459,26 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
         wopt, stats, solve_time = _run(solver, layout, w0, pv)
         return_status = stats.get("return_status", "")
         converged = bool(stats.get("success"))
+        for _ in range(BACKOFF_ROUNDS if s.fill else 0):
+            # the fill's load is held at the RK4 nodes; its peak between them, measured on
+            # the re-flight, may lie above DLL: each such stage's limit is lowered by that
+            # excess and the solve repeated from its optimum
+            if not converged:
+                break
+            trial = _result(p, s, report, wopt, pv, values, stats, solve_time, build_time,
+                            settings, guess, initial_flight, converged, return_status)
+            verification.verify(p, s, trial, zlimits)
+            excess = trial.verification.get("load_excess") or []
+            if not excess or max(excess) <= 0.5 * FEASIBILITY_RTOL:
+                break
+            idx = layout["idx"]["DLLS"]
+            for k, e in enumerate(excess):
+                if e > 0.0:
+                    pv[idx[k]] = pv[idx[k]] / (1.0 + e) * (1.0 - 0.1 * FEASIBILITY_RTOL)
+            wopt, stats, more = _run(solver, layout, list(wopt), pv)
+            solve_time += more
+            return_status = stats.get("return_status", "")
+            converged = bool(stats.get("success"))
         if not converged and "Infeasible" not in return_status:
             phase1 = _phase1(p, s, _by_name(layout, wopt), pv)
             if max(phase1[5].values(), default=0.0) <= FEASIBILITY_RTOL:
@@ -369,13 +529,14 @@ def _result(p, s, report, wopt, pv, values, stats, solve_time, build_time, setti
 
     out = report(wopt, pv)
     q0_opt, areas, durs, starts, ends = (np.array(v) for v in out[:5])
+    loads = np.array(out[6]).ravel()
+    fills = np.array(out[7]).ravel()
     q0_opt = float(q0_opt.ravel()[0])
     areas = areas.ravel().tolist()
     durs = durs.ravel().tolist()
     z_ref, v0 = values["z_ref"], values["v_ref"]
     stage_rows, t_acc = [], 0.0
     parachute = [m + 1 for m, k in enumerate(s.chutes) for _ in range(k)]
-    shocks = p.shock_factors(s.n)
 
     def q_at(col):
         h = p.deployment_altitude - col[0] * z_ref
@@ -389,9 +550,11 @@ def _result(p, s, report, wopt, pv, values, stats, solve_time, build_time, setti
         t_acc += durs[k]
         stage_rows.append({
             "drag_area": a, "alpha": (qs - qe) / (qs - q_t) if qs != q_t else None,
-            "q_start": qs, "q_end": qe, "load": qs * (shocks[k] * a + p.payload_drag_area),
+            "q_start": qs, "q_end": qe, "load": float(loads[k]),
             "dt": durs[k], "t": t_acc, "dz": float(ends[0, k] - starts[0, k]) * z_ref,
-            "z": float(ends[0, k]) * z_ref})
+            "z": float(ends[0, k]) * z_ref,
+            **({"fill_time": float(fills[k]), "load_model": settings["load_model"]}
+               if s.fill else {})})
     return TrajectoryResult(
         success=False, status="optimal" if converged else "not_converged",
         message=f"IPOPT: {return_status}", objective=s.objective, value=math.nan,

@@ -12,7 +12,7 @@ from dataclasses import replace
 
 from recopt.problem import ProblemError
 
-__all__ = ["hardware_design", "fly", "verify"]
+__all__ = ["hardware_design", "fly", "stage_load", "verify"]
 
 
 def hardware_design(p, q0, areas, cutter_times, chutes):
@@ -28,14 +28,33 @@ def hardware_design(p, q0, areas, cutter_times, chutes):
     # only the hardware is flown; its closed-form table may leave the closed form's domain
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
-        return design(replace(p, deployment_q=float(q0), design=options))
+        # the hardware is given: no computed-load iteration sizes it (the fill flown says)
+        base = replace(p, deployment_q=float(q0), design=options,
+                       computed_shock_factor=False)
+        return design(base)
 
 
 def fly(design, p, settings):
+    """The re-flight: ``recopt simulate`` with the optimizer's dive, atmosphere and fill."""
     from recopt.simulator import simulate
 
+    fill = (settings.get("fill_parameters") or {}).get("simulate", {})
     return simulate(design, dive_angle=settings["dive_angle"], atmosphere=settings["atmosphere"],
-                    final_q=p.final_q)
+                    final_q=p.final_q, **fill)
+
+
+def stage_load(p, s, k, stage, shock_factor):
+    """The load of re-flown stage ``k`` checked against DLL, in the optimizer's model. [lbf]
+
+    Step drag: X_S q (C_D S) + q (C_D S)_M/S at the opening q (Eq. 1). A fill with given
+    X_S: X_S times the peak of q (C_D S)(t), plus the payload's at the opening q. Computed
+    loads: the peak of q ((C_D S)(t) + (C_D S)_M/S), the simulator's own peak load.
+    """
+    if not s.fill:
+        return stage.q_start * (shock_factor * stage.drag_area + p.payload_drag_area)
+    if p.computed_shock_factor:
+        return stage.peak_load
+    return shock_factor * stage.peak_canopy_load + stage.q_start * p.payload_drag_area
 
 
 def verify(p, s, result, zlimits):
@@ -57,7 +76,7 @@ def verify(p, s, result, zlimits):
                                                                       default=0.0)}[s.objective]
         return
     result.simulation = sim
-    shocks = p.shock_factors(s.n)
+    shocks = [1.0] * s.n if p.computed_shock_factor else p.shock_factors(s.n)
     agreement = 0.0
     for row, st in zip(result.stages, sim.stages):
         for a, b in ((row["q_start"], st.q_start), (row["q_end"], st.q_end),
@@ -70,8 +89,10 @@ def verify(p, s, result, zlimits):
         cons.append({"name": name, "value": float(value), "limit": float(limit), "kind": kind,
                      "margin": float(margin)})
 
+    excess = []
     for k, st in enumerate(sim.stages):
-        load = st.q_start * (shocks[k] * st.drag_area + p.payload_drag_area)
+        load = stage_load(p, s, k, st, shocks[k])
+        excess.append(load / p.design_limit_load - 1.0)
         add(f"opening load, stage {k + 1}", load, p.design_limit_load, "force")
     if sim.success:
         add("final q", sim.final_q, p.final_q, "pressure")
@@ -106,7 +127,8 @@ def verify(p, s, result, zlimits):
         violation = math.inf
     result.constraints = cons
     result.verification = {"max_violation": violation, "altitude_loss": sim.altitude_loss,
-                           "total_time": sim.final_time, "agreement": agreement}
+                           "total_time": sim.final_time, "agreement": agreement,
+                           "load_excess": excess}
     result.value = {"q0": result.q0, "altitude": result.altitude_loss,
                     "time": result.total_time,
                     "cutter_time": max(delays) if delays else 0.0}[s.objective]
