@@ -8,9 +8,13 @@ machine (printed with it); nothing here is a pass/fail test.
    array entry per case, 3 equal-alpha stages), and :func:`recopt.batch.vector_designs`
    (N from Eq. 20, alpha from Eq. 19, then the stage table): stage evaluations per
    second = cases x stages / wall time (best of 5).
-2. Batch throughput (cases/s, pool start-up included) of ``run_batch`` on the shipped
-   10,000-case sweep (design only) with 1 and 2 worker processes, with and without the
-   array fast path, and of a batch of optimized designs (objective altitude, alphas).
+2. Design-only throughput (cases/s of the whole ``run_batch`` call: pool start-up, the
+   sweep as columns, part files and the merged table) on a 100,000-case sweep with 1
+   and 2 local worker processes and on a Dask ``LocalCluster`` of 2 single-threaded
+   worker processes (started before the timed call, as a cluster is), in interleaved
+   rounds (local 1, local 2, Dask; ratios taken within each round); the shipped
+   10,000-case sweep case by case (``vectorize=False``) for reference; and a batch of
+   optimized designs (objective altitude, alphas).
 3. Peak memory of a 100,000-case design batch run as a subprocess (``recopt batch``,
    2 workers): the peak of the summed RSS of the process tree, sampled with psutil
    every 50 ms, the parent's ru_maxrss and the largest single child process (the
@@ -80,20 +84,69 @@ def _median_ms(path) -> float:
     return float(sorted(col)[len(col) // 2] * 1e3)
 
 
+def _design_sweep(path, cases):
+    """A design-only grid sweep of ``cases`` cases around the RPV (weight x altitude x q0)."""
+    n_w, n_a = 40, 50
+    n_q = max(1, cases // (n_w * n_a))
+    path.write_text(
+        f'[base]\nfile = "{ROOT / "problems" / "rpv_class1.toml"}"\n'
+        'drop = ["design", "parachute.final_drag_area"]\n'
+        '[base.atmosphere]\ndensity = "mean"\n[sweep]\n'
+        f'"deployment.weight" = {{ start = 4500.0, stop = 6000.0, num = {n_w} }}\n'
+        f'"deployment.altitude" = {{ start = 5000.0, stop = 25000.0, num = {n_a} }}\n'
+        f'"deployment.dynamic_pressure" = {{ start = 100.0, stop = 748.0, num = {n_q} }}\n')
+    return path
+
+
+def bench_scaling(quick: bool) -> dict:
+    """Interleaved rounds of the design-only sweep: 1 and 2 local workers, Dask."""
+    import statistics
+
+    from dask.distributed import LocalCluster
+
+    from recopt.batch import load_sweep, run_batch
+
+    cases, rounds = (20_000, 1) if quick else (100_000, 3)
+    runs = {"local, 1 worker": [], "local, 2 workers": [], "Dask LocalCluster, 2 workers": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep = load_sweep(_design_sweep(Path(tmp) / "design.toml", cases))
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        try:
+            for r in range(rounds):
+                for name, kwargs in (("local, 1 worker", {"workers": 1}),
+                                     ("local, 2 workers", {"workers": 2}),
+                                     ("Dask LocalCluster, 2 workers",
+                                      {"scheduler": cluster.scheduler_address})):
+                    out = os.path.join(tmp, f"s{r}{len(runs[name])}.parquet")
+                    load = os.getloadavg()[0]
+                    s = run_batch(sweep, parquet=out, progress=False, **kwargs)
+                    runs[name].append((s.ran, s.seconds, load))
+                    os.remove(out)
+        finally:
+            cluster.close()
+    one, two, dask = (runs[k] for k in runs)
+    return {
+        "cases": sweep.size, "rounds": rounds, "runs": runs,
+        "median_rate": {k: statistics.median(n / t for n, t, _ in v) for k, v in runs.items()},
+        "speedup_2_over_1": [a[1] / b[1] for a, b in zip(one, two)],
+        "dask_over_local": [c[1] / b[1] for b, c in zip(two, dask)],
+    }
+
+
 def bench_throughput(quick: bool) -> list:
     from recopt.batch import BatchOptions, load_sweep, run_batch
 
     rows = []
     sweep = load_sweep(SWEEP_10K)
     with tempfile.TemporaryDirectory() as tmp:
-        for vectorize in (True, False):
-            for workers in (1, 2):
-                out = os.path.join(tmp, f"t{workers}{vectorize}.parquet")
-                load = os.getloadavg()[0]
-                s = run_batch(sweep, parquet=out, workers=workers, chunk_size=500,
-                              options=BatchOptions(vectorize=vectorize), progress=False)
-                rows.append((f"design only, {'array fast path' if vectorize else 'per case'}",
-                             workers, s.ran, s.seconds, s.rate, _median_ms(out), load))
+        for workers in (1, 2):
+            out = os.path.join(tmp, f"t{workers}.parquet")
+            load = os.getloadavg()[0]
+            s = run_batch(sweep, parquet=out, workers=workers, chunk_size=500,
+                          options=BatchOptions(vectorize=False), progress=False)
+            rows.append(("design only, case by case (vectorize=False)", workers, s.ran,
+                         s.seconds, s.rate, _median_ms(out), load))
         # optimized designs: objective altitude, alphas free, N = 3 (the file's)
         text = (f'[base]\nfile = "{ROOT / "problems" / "rpv_class1.toml"}"\n'
                 'drop = ["design.alpha", "design.last_alpha", "design.deployment_q", '
@@ -174,12 +227,34 @@ def main(argv=None) -> int:
     lines += ["## Vectorized closed form (target >= 1,000,000 stage evaluations/s)", "",
               "| evaluation | cases | stage evaluations/s | wall [s] |", "|---|---:|---:|---:|"]
     lines += [f"| {name} | {n:,} | {rate:,.0f} | {t:.4f} |" for name, n, rate, t in vec]
+    sc = bench_scaling(args.quick)
+    lines += ["", "## Design-only throughput: workers and Dask (targets: >= 50,000 cases/s on 2 "
+              "cores; 2 workers >= 1.8x one; Dask within 1.2x of local processes)", "",
+              f"A {sc['cases']:,}-case grid sweep (RPV, weight x altitude x q0, mean density), "
+              "design only, the sweep as columns (`recopt.batch.columns`); the whole "
+              "`run_batch` call (pool start-up, part files, the merged Parquet table), "
+              f"default chunks of 500; {sc['rounds']} interleaved round(s) of local 1 "
+              "worker, local 2 workers, Dask (the LocalCluster is started before the "
+              "timed calls); *load*: 1-minute load average at the start of each run.", "",
+              "| run | round | cases | wall [s] | cases/s | load |",
+              "|---|---:|---:|---:|---:|---:|"]
+    for name, runs in sc["runs"].items():
+        lines += [f"| {name} | {r + 1} | {n:,} | {t:.2f} | {n / t:,.0f} | {ld:.1f} |"
+                  for r, (n, t, ld) in enumerate(runs)]
+    fmt = ", ".join
+    lines += ["", "Medians: " + fmt(f"{k} {v:,.0f} cases/s" for k, v in sc["median_rate"].items())
+              + ".",
+              "2 workers over 1 (wall-time ratio, per round): "
+              + fmt(f"{x:.2f}x" for x in sc["speedup_2_over_1"])
+              + "; Dask over local 2 workers (wall-time ratio, per round): "
+              + fmt(f"{x:.2f}x" for x in sc["dask_over_local"]) + "."]
     thr = bench_throughput(args.quick)
-    lines += ["", "## Batch throughput against worker processes", "",
-              "10,000-case sweep `problems/sweeps/rpv_envelope_10k.toml` (design only) and a "
+    lines += ["", "## Case by case, and optimized designs", "",
+              "10,000-case sweep `problems/sweeps/rpv_envelope_10k.toml` (design only, one "
+              "Problem and one design() per case) and a "
               "sweep of optimized designs; wall time includes starting the worker pool and "
               "merging the table. *case ms*: median wall time of one case inside its worker "
-              "(the table's `seconds` column; for the fast path, its share of the chunk); "
+              "(the table's `seconds` column); "
               "*load*: 1-minute load average when the run started (2 cores: above 2, other "
               "jobs compete for them).", "",
               "| batch | workers | cases | wall [s] | cases/s | case ms | load |",
