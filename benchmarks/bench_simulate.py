@@ -5,7 +5,10 @@ Measures, in one run on this machine:
   `simulate` (LSODA, rtol 1e-10), target <= 5 ms per simulation, and the same design with the
   standard atmosphere, a 25 deg dive and a finite filling time;
 * `simulate_batch` (vectorised fixed-step RK4) throughput over 1,000 and 10,000 designs;
-* the accuracy of each against the closed form, so speed is not bought with error.
+* the accuracy of each against the closed form, so speed is not bought with error;
+* the CPU time of the whole `recopt simulate FILE` process against `recopt design FILE` (target
+  <= 1.5x, issue 10), interleaved, with the import of numpy alone and of numpy with
+  scipy.integrate beside them (the floor LSODA's import sets).
 Writes benchmarks/results/simulate.md.
 """
 
@@ -49,6 +52,58 @@ def closed_form_error(d, r):
     return max(max(abs(a.q_end / s.q_disreef[n] - 1), abs(a.dt / s.dt[n] - 1),
                    abs(a.dz / s.dz[n] - 1), abs(a.altitude_loss / s.z[n] - 1))
                for n, a in enumerate(r.stages))
+
+
+def cli_cpu(commands: dict, rounds: int) -> dict:
+    """CPU seconds (user + system) of each whole command, one list per command; the
+    commands run in turn, round after round, so machine drift hits them alike."""
+    import resource
+    import subprocess
+
+    out = {name: [] for name in commands}
+    for _ in range(rounds):
+        for name, cmd in commands.items():
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           cwd=ROOT, check=False)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            out[name].append(after.ru_utime - before.ru_utime + after.ru_stime
+                             - before.ru_stime)
+    return out
+
+
+def cli_section(rounds: int) -> list:
+    """`recopt simulate` against `recopt design` on the same files, whole processes."""
+    py = sys.executable
+    files = ("low_g", "rpv_class1")
+    commands = {"python -c 'import numpy'": [py, "-c", "import numpy"],
+                "python -c 'import numpy, scipy.integrate'":
+                    [py, "-c", "import numpy, scipy.integrate"]}
+    for f in files:
+        path = str(ROOT / "problems" / f"{f}.toml")
+        commands[f"recopt design problems/{f}.toml"] = [py, "-m", "recopt", "design", path]
+        commands[f"recopt simulate problems/{f}.toml"] = [py, "-m", "recopt", "simulate", path]
+    cpu = cli_cpu(commands, rounds)
+    med = {k: statistics.median(v) for k, v in cpu.items()}
+    lines = ["## The command: `recopt simulate` against `recopt design` (target: within 1.5x "
+             "the CPU time)", "",
+             f"Whole processes (`python -m recopt ...`), CPU time (user + system) from "
+             f"getrusage, {rounds} interleaved rounds, medians; ratios per round.", "",
+             "| command | CPU s (median) |", "|---|---:|"]
+    lines += [f"| `{k}` | {v:.3f} |" for k, v in med.items()]
+    lines.append("")
+    for f in files:
+        d, s = cpu[f"recopt design problems/{f}.toml"], cpu[f"recopt simulate problems/{f}.toml"]
+        ratios = sorted(b / a for a, b in zip(d, s))
+        lines.append(f"- {f}: simulate / design median {statistics.median(ratios):.2f}x "
+                     f"(range {ratios[0]:.2f}-{ratios[-1]:.2f}x)")
+    floor = med["python -c 'import numpy, scipy.integrate'"] - med["python -c 'import numpy'"]
+    design = med["recopt design problems/low_g.toml"]
+    lines += [f"- importing scipy.integrate (LSODA's only public door: the package imports "
+              f"scipy.special, scipy.optimize and scipy.sparse.linalg with it) costs {floor:.3f} "
+              f"s of CPU by itself, {floor / design:.2f}x the whole `recopt design` command: "
+              f"with it a simulate can be no faster than {1 + floor / design:.2f}x design", ""]
+    return lines
 
 
 def main() -> None:
@@ -137,6 +192,7 @@ def main() -> None:
     lines += ["", "Ratios are within this one run. `simulate_batch` is a fixed-step explicit "
               "method on the vertical equations only (no dive angle, no filling time); "
               "`simulate` is the general, adaptive, stiff-capable path.", ""]
+    lines += cli_section(rounds=3 if args.quick else 9)
     out = ROOT / "benchmarks" / "results" / "simulate.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines))
