@@ -125,8 +125,19 @@ def bench_scaling(quick: bool) -> dict:
                     os.remove(out)
         finally:
             cluster.close()
+        # CPU time of the column path itself, in this process: what the load of other
+        # jobs inflates least (the ceiling of 2 cores is 2 / this, before any overhead)
+        from recopt.batch import BatchOptions
+        from recopt.batch.vector import chunk_table
+
+        ids = list(range(min(sweep.size, 20_000)))
+        c0 = time.process_time()
+        for k in range(0, len(ids), 500):
+            chunk_table(sweep, ids[k:k + 500], BatchOptions())
+        cpu_per_case = (time.process_time() - c0) / len(ids)
     one, two, dask = (runs[k] for k in runs)
     return {
+        "cpu_per_case": cpu_per_case,
         "cases": sweep.size, "rounds": rounds, "runs": runs,
         "median_rate": {k: statistics.median(n / t for n, t, _ in v) for k, v in runs.items()},
         "speedup_2_over_1": [a[1] / b[1] for a, b in zip(one, two)],
@@ -247,7 +258,11 @@ def main(argv=None) -> int:
               "2 workers over 1 (wall-time ratio, per round): "
               + fmt(f"{x:.2f}x" for x in sc["speedup_2_over_1"])
               + "; Dask over local 2 workers (wall-time ratio, per round): "
-              + fmt(f"{x:.2f}x" for x in sc["dask_over_local"]) + "."]
+              + fmt(f"{x:.2f}x" for x in sc["dask_over_local"]) + ".",
+              f"CPU time of the column path in one process (chunks of 500, table built): "
+              f"{sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
+              f"{2 / sc['cpu_per_case']:,.0f} cases/s on 2 cores before pool, part files and "
+              "merge."]
     thr = bench_throughput(args.quick)
     lines += ["", "## Case by case, and optimized designs", "",
               "10,000-case sweep `problems/sweeps/rpv_envelope_10k.toml` (design only, one "
