@@ -214,7 +214,8 @@ def _write_part(parts_dir, table) -> dict:
 
 
 def _run_local(workers, cases, options, chunks, finished, parts_dir):
-    preload = (["recopt.batch", "recopt.procedure", "numpy"]
+    preload = (["recopt.batch", "recopt.batch.columns", "recopt.procedure", "numpy",
+                "pyarrow.parquet"]
                + (["recopt.optimizer"] if options.optimize else [])
                + (["recopt.simulator"] if options.simulate else []))
     run_chunks(_batch_task, (cases, options, parts_dir), chunks, finished, workers=workers,
