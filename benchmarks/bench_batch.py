@@ -127,13 +127,13 @@ def bench_scaling(quick: bool) -> dict:
             cluster.close()
         # CPU time of the column path itself, in this process: what the load of other
         # jobs inflates least (the ceiling of 2 cores is 2 / this, before any overhead)
-        from recopt.batch import BatchOptions
+        from recopt.batch import COLUMN_CHUNK_SIZE, BatchOptions
         from recopt.batch.vector import chunk_table
 
         ids = list(range(min(sweep.size, 20_000)))
         c0 = time.process_time()
-        for k in range(0, len(ids), 500):
-            chunk_table(sweep, ids[k:k + 500], BatchOptions())
+        for k in range(0, len(ids), COLUMN_CHUNK_SIZE):
+            chunk_table(sweep, ids[k:k + COLUMN_CHUNK_SIZE], BatchOptions())
         cpu_per_case = (time.process_time() - c0) / len(ids)
     one, two, dask = (runs[k] for k in runs)
     return {
@@ -244,7 +244,8 @@ def main(argv=None) -> int:
               f"A {sc['cases']:,}-case grid sweep (RPV, weight x altitude x q0, mean density), "
               "design only, the sweep as columns (`recopt.batch.columns`); the whole "
               "`run_batch` call (pool start-up, part files, the merged Parquet table), "
-              f"default chunks of 500; {sc['rounds']} interleaved round(s) of local 1 "
+              f"default chunks (5,000 cases for a sweep run as columns); {sc['rounds']} "
+              "interleaved round(s) of local 1 "
               "worker, local 2 workers, Dask (the LocalCluster is started before the "
               "timed calls); *load*: 1-minute load average at the start of each run.", "",
               "| run | round | cases | wall [s] | cases/s | load |",
@@ -259,7 +260,7 @@ def main(argv=None) -> int:
               + fmt(f"{x:.2f}x" for x in sc["speedup_2_over_1"])
               + "; Dask over local 2 workers (wall-time ratio, per round): "
               + fmt(f"{x:.2f}x" for x in sc["dask_over_local"]) + ".",
-              f"CPU time of the column path in one process (chunks of 500, table built): "
+              f"CPU time of the column path in one process (chunks of 5,000, table built): "
               f"{sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
               f"{2 / sc['cpu_per_case']:,.0f} cases/s on 2 cores before pool, part files and "
               "merge."]

@@ -6,7 +6,7 @@ The sweep file format and the table's columns: docs/batch.md.
 
 from recopt.batch.case import CONSTRAINT_ORDER, TIMING_COLUMNS, BatchOptions, columns, run_case
 from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
-from recopt.batch.runner import DEFAULT_CHUNK_SIZE, BatchSummary, run_batch
+from recopt.batch.runner import COLUMN_CHUNK_SIZE, DEFAULT_CHUNK_SIZE, BatchSummary, run_batch
 from recopt.batch.sweep import FolderCases, Sweep, load_cases, load_sweep
 from recopt.batch.vector import run_chunk, vector_designs
 
@@ -25,6 +25,7 @@ __all__ = [
     "run_batch",
     "columns",
     "DEFAULT_CHUNK_SIZE",
+    "COLUMN_CHUNK_SIZE",
     "TIMING_COLUMNS",
     "CONSTRAINT_ORDER",
     "vector_designs",

@@ -31,7 +31,7 @@ from recopt.procedure import CONSTRAINT_RTOL, MAX_OPERATING_STAGES
 from recopt.units import label, parse_quantity
 from recopt.util.finite import number
 
-__all__ = ["COLUMN_KEYS", "sweep_columns"]
+__all__ = ["COLUMN_KEYS", "fits_columns", "sweep_columns"]
 
 #: swept key -> (Problem field, rule of its value) of the keys a column can carry
 COLUMN_KEYS = {
@@ -164,6 +164,19 @@ def _inputs(sweep, ids):
 # ---------------------------------------------------------------------------
 
 
+def _column_options(sweep, options) -> bool:
+    return (isinstance(sweep, Sweep) and not options.optimize and not options.simulate
+            and options.vectorize and all(k in COLUMN_KEYS for k in sweep.keys)
+            and (options.stages is None or options.stages <= MAX_OPERATING_STAGES))
+
+
+def fits_columns(cases, options) -> bool:
+    """True if the batch runs as columns (:func:`sweep_columns`), judged on its first
+    cases."""
+    return (_column_options(cases, options)
+            and _template(cases, range(min(cases.size, 100))) is not None)
+
+
 def sweep_columns(sweep, case_ids, options, names):
     """The table columns ``names`` of the cases ``case_ids`` of a design-only sweep.
 
@@ -174,10 +187,7 @@ def sweep_columns(sweep, case_ids, options, names):
         values as :func:`recopt.batch.case.run_case` gives them); None if the sweep does
         not fit the arrays (then every case runs alone).
     """
-    if (not isinstance(sweep, Sweep) or options.optimize or options.simulate
-            or not options.vectorize or any(k not in COLUMN_KEYS for k in sweep.keys)):
-        return None
-    if options.stages is not None and options.stages > MAX_OPERATING_STAGES:
+    if not _column_options(sweep, options):
         return None
     t0 = time.perf_counter()
     ids = np.asarray(case_ids, dtype=np.int64)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from recopt.batch.case import BatchOptions, columns
+from recopt.batch.columns import fits_columns
 from recopt.batch.parts import (
     PARTS_FORMAT,
     _arrow_schema,
@@ -31,9 +32,10 @@ from recopt.batch.sweep import load_cases
 from recopt.batch.vector import chunk_table
 from recopt.problem import ProblemError
 
-__all__ = ["BatchSummary", "run_batch", "DEFAULT_CHUNK_SIZE"]
+__all__ = ["BatchSummary", "run_batch", "DEFAULT_CHUNK_SIZE", "COLUMN_CHUNK_SIZE"]
 
 DEFAULT_CHUNK_SIZE = 500
+COLUMN_CHUNK_SIZE = 5000  #: default chunk of a design-only sweep run as columns
 
 
 @dataclass
@@ -66,7 +68,7 @@ _FAILED = ("bad_input", "error", "not_converged")
 
 
 def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = BatchOptions(),
-              workers=None, chunk_size=DEFAULT_CHUNK_SIZE, scheduler=None, resume=False,
+              workers=None, chunk_size=None, scheduler=None, resume=False,
               progress=True, connect_timeout=DEFAULT_CONNECT_TIMEOUT) -> BatchSummary:
     """Run a batch and write its table (CSV ``out`` and/or Parquet ``parquet``).
 
@@ -80,8 +82,9 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
         optimize / free / simulate / stages.
     workers : int, optional
         Local worker processes (default: the number of cores); 0 runs in this process.
-    chunk_size : int
-        Cases per chunk (one part file each).
+    chunk_size : int, optional
+        Cases per chunk (one part file each); default :data:`DEFAULT_CHUNK_SIZE`, or
+        :data:`COLUMN_CHUNK_SIZE` for a sweep that runs as columns.
     scheduler : str, optional
         Address of a Dask distributed scheduler (e.g. ``tcp://host:8786``): run there.
     connect_timeout : float
@@ -98,6 +101,8 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     """
     cases = load_cases(path_or_cases) if isinstance(path_or_cases, (str, Path)) \
         else path_or_cases
+    if chunk_size is None:  # the column path's cost per chunk is worth spreading wider
+        chunk_size = COLUMN_CHUNK_SIZE if fits_columns(cases, options) else DEFAULT_CHUNK_SIZE
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise ProblemError("--chunk-size", chunk_size, "a whole number >= 1")
     if workers is not None and (not isinstance(workers, int) or workers < 0):

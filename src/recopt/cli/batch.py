@@ -77,7 +77,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--parquet", metavar="FILE.parquet", default=None,
                    help="Parquet table to write")
     add_workers(p)
-    add_chunk_size(p, "cases", "500; one part file each")
+    add_chunk_size(p, "cases", "500, or 5,000 for a design-only sweep run as columns; one "
+                              "part file each")
     add_scheduler(p)
     p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
                    help="with --scheduler: longest wait for the scheduler to answer "
@@ -139,7 +140,7 @@ def add_parser(subparsers) -> None:
 
 def run_batch(args) -> int:
     """Run ``recopt batch``."""
-    from recopt.batch import DEFAULT_CHUNK_SIZE, BatchOptions, load_cases
+    from recopt.batch import BatchOptions, load_cases
     from recopt.batch import run_batch as _run
     from recopt.problem import ProblemError
 
@@ -169,7 +170,7 @@ def run_batch(args) -> int:
                                "deployment.altitude and deployment.dynamic_pressure")
     try:
         summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
-                       workers=args.workers, chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
+                       workers=args.workers, chunk_size=args.chunk_size,
                        scheduler=args.scheduler, resume=args.resume,
                        progress=not args.no_progress, connect_timeout=args.connect_timeout)
     except KeyboardInterrupt:
