@@ -46,7 +46,7 @@ def _modules_after(code):
 
 
 def test_default_certificate_imports_no_cvxpy():
-    # where the problem is convex the default check is the duality gap (recopt.kkt), so a
+    # where the problem is convex the default check is the duality gap (recopt.optimizer.kkt), so a
     # certified optimum needs neither cvxpy nor scipy.optimize
     code = ("from helpers import problem; "
             "from recopt.optimizer import optimize; "

@@ -1,4 +1,4 @@
-"""The duality-gap certificate (recopt.kkt) against the independent global methods.
+"""The duality-gap certificate (recopt.optimizer.kkt) against the independent global methods.
 
 Where the problem is convex (load-limited stages, no payload drag, no existing canopy) the
 default check of ``optimize`` is the duality gap of the NLP's own point in the convex
@@ -16,9 +16,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from helpers import problem
-from recopt import kkt
 from recopt.core import staging
-from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, check_value, optimize
+from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, check_value, kkt, optimize
 from recopt.problem import Problem
 from recopt.procedure import evaluate
 

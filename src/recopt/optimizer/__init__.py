@@ -10,7 +10,8 @@ concern each:
 * :mod:`~recopt.optimizer.ipopt`, :mod:`~recopt.optimizer.fatrop`: the two solver paths;
 * :mod:`~recopt.optimizer.baseline`: the report's equal-alpha design (start and yardstick);
 * :mod:`~recopt.optimizer.engine`: one solve of a cached solver and its outcome;
-* :mod:`~recopt.optimizer.certify`: the duality-gap certificate and the global checks;
+* :mod:`~recopt.optimizer.kkt`: the duality-gap certificate in the convex coordinates;
+* :mod:`~recopt.optimizer.certify`: the global checks (the certificate first);
 * :mod:`~recopt.optimizer.diagnose`: what an infeasible problem would need;
 * :mod:`~recopt.optimizer.result`: :class:`OptimizationResult`;
 * :mod:`~recopt.optimizer.solve`: :func:`optimize`, :func:`optimize_stages`.

@@ -1,7 +1,7 @@
 """Is an optimum global? The certificate and the independent checks.
 
 The first method that applies and decides is used (cheapest first): the duality gap of
-the NLP's own point in the convex coordinates (:func:`recopt.kkt.kkt_certificate`:
+the NLP's own point in the convex coordinates (:func:`recopt.optimizer.kkt.kkt_certificate`:
 load-limited stages without payload drag or canopy; altitude, time, cutter_time, q0; no
 second solver), the convex program of :func:`recopt.globalcheck.convex.convex_optimum` (the same
 cases), dynamic programming (:func:`recopt.globalcheck.dp_optimum`: altitude, time,
@@ -238,8 +238,8 @@ def envelope_check(p, s, value, time_limit=None):
 
 
 def kkt_check(p, s, design, value, objective, floor):
-    """Certificate by the duality gap in the convex coordinates (recopt.kkt)."""
-    from recopt import kkt
+    """Certificate by the duality gap in the convex coordinates (recopt.optimizer.kkt)."""
+    from recopt.optimizer import kkt
 
     q0_range = (p.final_q, 64.0 * p.deployment_q)
     c = kkt.kkt_certificate(p, design, objective, s.chutes, ALPHA_MAX, value=value,
@@ -248,7 +248,7 @@ def kkt_check(p, s, design, value, objective, floor):
         return None, f"duality gap: {c.message}"
     space = {"q": "q", "u": "sqrt q"}.get(c.space, "q and sqrt q")
     check = {"name": "kkt", "method": "duality gap of the NLP's point in the convex "
-             f"coordinates (recopt.kkt, convex in {space})",
+             f"coordinates (recopt.optimizer.kkt, convex in {space})",
              "value": float(c.value), "bound": float(c.bound), "gap": float(c.gap),
              "rtol": CERTIFY_RTOL, "agreement": max(float(c.gap), 0.0),
              "multipliers": c.multipliers, "stationarity": c.stationarity,
@@ -258,7 +258,7 @@ def kkt_check(p, s, design, value, objective, floor):
 
 def _applicable(ctx: CheckContext, p: Problem, value: float, floor: float):
     """Thunks of the global methods that apply, cheapest first: each -> (ok, check, alphas)."""
-    from recopt.kkt import convex_form_applies
+    from recopt.optimizer.kkt import convex_form_applies
 
     s, objective = ctx.structure, ctx.objective
     convex_ok = convex_form_applies(p, objective, s.free_area, s.free_q0, s.canopy) is None
