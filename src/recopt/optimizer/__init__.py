@@ -11,6 +11,9 @@ concern each:
 * :mod:`~recopt.optimizer.baseline`: the report's equal-alpha design (start and yardstick);
 * :mod:`~recopt.optimizer.engine`: one solve of a cached solver and its outcome;
 * :mod:`~recopt.optimizer.kkt`: the duality-gap certificate in the convex coordinates;
+* :mod:`~recopt.optimizer.interior`: many problems at once (:func:`optimize_many`), a
+  vectorized interior point in those coordinates (:mod:`~recopt.optimizer.graph`: the
+  CasADi graph run on numpy arrays);
 * :mod:`~recopt.optimizer.certify`: the global checks (the certificate first);
 * :mod:`~recopt.optimizer.diagnose`: what an infeasible problem would need;
 * :mod:`~recopt.optimizer.result`: :class:`OptimizationResult`;
@@ -45,6 +48,8 @@ __all__ = [
     "OptimizationResult",
     "optimize",
     "optimize_stages",
+    "optimize_many",
+    "optimize_columns",
     "check_value",
     "baseline_design",
     "baseline_refs",
@@ -57,6 +62,7 @@ __all__ = [
 _LAZY = {
     "OptimizationResult": "result", "baseline_refs": "result",
     "optimize": "solve", "optimize_stages": "solve", "ideal_row": "solve",
+    "optimize_many": "interior", "optimize_columns": "interior",
     "check_value": "certify", "baseline_design": "baseline",
     "clear_cache": "engine", "solver_cache_size": "engine",
 }

@@ -34,7 +34,7 @@ import numpy as np
 from recopt.core import staging
 
 __all__ = ["ConvexForm", "Certificate", "kkt_certificate", "convex_form_applies",
-           "clear_cache"]
+           "clear_cache", "functions", "data_rows", "box", "weak_duality_bound"]
 
 #: problem data passed to the cached CasADi Function, in this order (then X_S per stage)
 _DATA = ("q_ref", "rho", "g", "W", "DLL", "qF", "DAR", "z_lim", "t_lim", "c_lim",
@@ -176,9 +176,18 @@ def _limits(p):
     return p.altitude_limit, p.max_time, p.max_cutter_time
 
 
+@dataclass(frozen=True)
+class _Functions:
+    """The CasADi Functions of one form and its constraint names (rows of g)."""
+
+    first: object  #: (y, data) -> (f, grad f, g, jac g)
+    hess: object  #: (y, lam, data) -> Hessian of the Lagrangian
+    every: object  #: (y, lam, data) -> (f, grad f, g, jac g, Hessian): one call per step
+    names: list
+
+
 def _build(form: ConvexForm):
-    """CasADi Functions (y, data) -> (f, grad f, g, jac g) and (y, lam, data) -> the Hessian
-    of the Lagrangian, and the constraint names."""
+    """The form's CasADi Functions (:class:`_Functions`) and its constraint names."""
     import casadi as ca
 
     n = form.stages
@@ -237,13 +246,16 @@ def _build(form: ConvexForm):
         f = -y[0]
     gv = ca.vertcat(*g)
     lam = ca.SX.sym("lam", gv.shape[0])
-    first = ca.Function("recopt_kkt", [y, d], [f, ca.gradient(f, y), gv, ca.jacobian(gv, y)])
-    hess = ca.Function("recopt_kkt_hess", [y, lam, d],
-                       [ca.hessian(f + ca.dot(lam, gv), y)[0]])
-    return first, hess, names
+    parts = [ca.densify(e) for e in (f, ca.gradient(f, y), gv, ca.jacobian(gv, y))]
+    hessian = ca.densify(ca.hessian(f + ca.dot(lam, gv), y)[0])
+    first = ca.Function("recopt_kkt", [y, d], parts)
+    hess = ca.Function("recopt_kkt_hess", [y, lam, d], [hessian])
+    every = ca.Function("recopt_kkt_all", [y, lam, d], parts + [hessian])
+    return _Functions(first, hess, every, names)
 
 
-def _function(form):
+def functions(form: ConvexForm) -> _Functions:
+    """The cached CasADi Functions of ``form`` (built on first use)."""
     hit = _CACHE.get(form)
     if hit is None:
         hit = _CACHE[form] = _build(form)
@@ -260,21 +272,43 @@ def _point(form, design, q_ref, t_scale):
     return np.array(y)
 
 
-def _box(form, y, q_ref, qf, alpha_max, beta, q0_range):
-    """Bounds holding every feasible y' (and, for tau, every one as good as y)."""
+def box(form, y, q_ref, qf, alpha_max, beta, q0_range=None):
+    """Bounds holding every feasible y' (and, for tau, every one as good as y).
+
+    Works on one problem (``y`` of shape (ny,), ``beta`` (N,)) or many at once (leading
+    axis of ``y``, ``beta``, ``q_ref`` and ``q0_range``'s entries: one per problem).
+    """
     p = form.power
+    y = np.asarray(y, dtype=float)
+    ones = np.ones(y.shape[:-1] + (1,))
     if form.free_q0:
-        v0_lo, v0_hi = ((q / q_ref) ** p for q in q0_range)
+        v0_lo, v0_hi = ((np.asarray(q, dtype=float)[..., None] / np.asarray(q_ref)[..., None])
+                        ** p * ones for q in q0_range)
     else:
-        v0_lo = v0_hi = 1.0
+        v0_lo = v0_hi = ones
     floors = (beta + (1.0 - alpha_max) * (1.0 - beta)) ** p
-    lo = list(v0_lo * np.cumprod(floors))
-    hi = [v0_hi] * form.stages
+    lo = v0_lo * np.cumprod(floors, axis=-1)
+    hi = v0_hi * np.ones(lo.shape)
     if form.free_q0:
-        lo, hi = [v0_lo] + lo, [v0_hi] + hi
+        lo, hi = np.concatenate([v0_lo, lo], -1), np.concatenate([v0_hi, hi], -1)
     if form.epigraph:
-        lo, hi = lo + [0.0], hi + [2.0 * max(float(y[-1]), 1e-12)]
-    return np.array(lo), np.array(hi)
+        lo = np.concatenate([lo, 0.0 * ones], -1)
+        hi = np.concatenate([hi, 2.0 * np.maximum(y[..., -1:], 1e-12)], -1)
+    return lo, hi
+
+
+def weak_duality_bound(f, grad, gval, jac, lam, y, box):
+    """(lower bound of min f over the box, stationarity) of multipliers ``lam`` >= 0 at y.
+
+    f + lam . g(y) + min over the box of (grad f + jac^T lam) . (y' - y) (module
+    docstring). One problem (``jac`` of shape (m, ny)) or many (a leading axis on every
+    argument).
+    """
+    r = grad + np.einsum("...mj,...m->...j", jac, lam)
+    lo, hi = box
+    linear = np.minimum(r * (lo - y), r * (hi - y)).sum(-1)
+    stat = np.abs(r).max(-1) if r.shape[-1] else np.zeros(r.shape[:-1])
+    return f + (lam * gval).sum(-1) + linear, stat
 
 
 def _multipliers(grad, gval, jac):
@@ -292,17 +326,19 @@ def _multipliers(grad, gval, jac):
     return lam
 
 
-def _bound_at(form, data, y, box):
-    """(lower bound of min f, stationarity, lam, (grad, g, jac)) at y."""
-    first, _, _ = _function(form)
+def _bound_at(form, data, y, box, lam=None):
+    """(lower bound of min f, stationarity, lam, (grad, g, jac)) at y.
+
+    ``lam``: multipliers to use (e.g. an interior-point solver's own); fitted at y when
+    None.
+    """
+    first = functions(form).first
     f, grad, gval, jac = (np.asarray(o.full(), dtype=float) for o in first.call([y, data]))
     f, grad, gval = float(f[0, 0]), grad.ravel(), gval.ravel()
-    lam = _multipliers(grad, gval, jac)
-    r = grad + jac.T @ lam
-    lo, hi = box
-    linear = np.minimum(r * (lo - y), r * (hi - y)).sum()
-    bound = f + float(lam @ gval) + float(linear)
-    return bound, float(np.abs(r).max()) if r.size else 0.0, lam, (grad, gval, jac)
+    if lam is None:
+        lam = _multipliers(grad, gval, jac)
+    bound, stat = weak_duality_bound(f, grad, gval, jac, lam, y, box)
+    return float(bound), float(stat), lam, (grad, gval, jac)
 
 
 def _newton(y, lam, parts, hess):
@@ -319,18 +355,23 @@ def _newton(y, lam, parts, hess):
     return y + step[:ny]
 
 
-def _bound(form, data, y, box, target, passes=3):
+def _bound(form, data, y, box, target, passes=3, lam_given=None):
     """Best proven lower bound of min f from y and up to ``passes`` Newton polishes.
 
     The bound holds at any point of the functions' domain, feasible or not: polishing
     the NLP's point (accurate in its own coordinates to the solver's tolerance) only
     tightens it. Stops once the bound is within ``target`` (f value, gap) of f.
+    ``lam_given`` (multipliers of the program's rows, >= 0) is tried first, at y.
     """
-    _, hess_fun, names = _function(form)
+    fun = functions(form)
+    hess_fun, names = fun.hess, fun.names
     best, stat, lam_best = -math.inf, math.nan, np.zeros(len(names))
     f_value, tol = target
-    for _ in range(passes + 1):
-        bound, s, lam, parts = _bound_at(form, data, y, box)
+    for i in range(passes + 1):
+        given = lam_given if i == 0 else None
+        bound, s, lam, parts = _bound_at(form, data, y, box, given)
+        if given is not None and not (f_value - bound <= tol):
+            bound, s, lam, parts = _bound_at(form, data, y, box)
         if not math.isfinite(bound):
             break
         if bound > best:
@@ -345,6 +386,18 @@ def _bound(form, data, y, box, target, passes=3):
     return best, stat, lam_named
 
 
+def data_rows(columns, shock_factors):
+    """Data of the forms' CasADi Functions, one row per problem.
+
+    ``columns``: :data:`_DATA` name -> value or array (one entry per problem);
+    ``shock_factors``: X_S of each stage, shape (N,) or (K, N). Returns (K, len + N).
+    """
+    xs = np.atleast_2d(np.asarray(shock_factors, dtype=float))
+    k = max([xs.shape[0]] + [np.size(columns[name]) for name in _DATA])
+    cols = [np.broadcast_to(np.asarray(columns[name], dtype=float), (k,)) for name in _DATA]
+    return np.column_stack(cols + [np.broadcast_to(xs, (k, xs.shape[1]))])
+
+
 def _data(problem, form, q_ref, f_ref, alpha_max):
     z_lim, t_lim, c_lim = _limits(problem)
     vals = {"q_ref": q_ref, "rho": problem.density, "g": problem.gravity,
@@ -352,12 +405,12 @@ def _data(problem, form, q_ref, f_ref, alpha_max):
             "DAR": problem.min_drag_area_ratio or 1.0, "z_lim": z_lim or 1.0,
             "t_lim": t_lim or 1.0, "c_lim": c_lim or 1.0, "f_ref": f_ref,
             "alpha_max": alpha_max}
-    return np.array([float(vals[k]) for k in _DATA] +
-                    [float(x) for x in problem.shock_factors(form.stages)])
+    return data_rows(vals, problem.shock_factors(form.stages))[0]
 
 
 def kkt_certificate(problem, design, objective, stages_per_parachute, alpha_max,
-                    value=None, rtol=1e-6, floor=1e-12, q0_range=None) -> Certificate:
+                    value=None, rtol=1e-6, floor=1e-12, q0_range=None,
+                    multipliers=None) -> Certificate:
     """Certify a design as the global optimum of its convex staging program.
 
     Parameters
@@ -381,6 +434,10 @@ def kkt_certificate(problem, design, objective, stages_per_parachute, alpha_max,
         Smallest scale of the relative gap (the objective's unit in the NLP).
     q0_range : (float, float), optional
         Bounds of q0 [psf] for objective q0 (the NLP's); default (q_F, 64 q0).
+    multipliers : dict, optional
+        :class:`ConvexForm` -> multipliers of its rows for the unscaled objective (in
+        objective units per unit of each scaled row; e.g. those of
+        :mod:`recopt.optimizer.interior`), tried before fitting multipliers at the point.
 
     Returns
     -------
@@ -403,13 +460,15 @@ def kkt_certificate(problem, design, objective, stages_per_parachute, alpha_max,
         for form in _forms(problem, objective, chutes):
             t_scale = f_ref
             y = _point(form, design, q_ref, t_scale)
-            box = _box(form, y, q_ref, problem.final_q, alpha_max, beta, q0_range)
+            bounds_box = box(form, y, q_ref, problem.final_q, alpha_max, beta, q0_range)
             data = _data(problem, form, q_ref, f_ref, alpha_max)
             if objective == "q0":
                 target = (-((value / q_ref) ** form.power), 0.1 * rtol * form.power)
             else:
                 target = (value / f_ref, 0.1 * rtol * max(abs(value), floor) / f_ref)
-            lb, s, lm = _bound(form, data, y, box, target)
+            given = (multipliers or {}).get(form)
+            lb, s, lm = _bound(form, data, y, bounds_box, target,
+                               lam_given=None if given is None else np.asarray(given) / f_ref)
             if objective == "q0":  # lb bounds -v0: q0 <= q_ref (-lb) ** (1 / power)
                 lb = q_ref * max(-lb, 0.0) ** (1.0 / form.power)
             else:
