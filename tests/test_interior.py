@@ -13,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from conftest import problem_path
+from helpers import examples, problem
 from recopt.optimizer import (
     ALPHA_MAX,
     CERTIFY_RTOL,
@@ -24,10 +24,10 @@ from recopt.optimizer import (
     optimize_many,
 )
 from recopt.optimizer.result import meets_constraints
-from recopt.problem import Problem, load_problem
+from recopt.problem import Problem
 from recopt.procedure import evaluate
 
-LOW_G = load_problem(problem_path("low_g.toml")).with_values(final_altitude=None)
+LOW_G = problem("low_g").with_values(final_altitude=None)
 # IPOPT stops at tol 1e-8 on the O(1)-scaled NLP and the interior point at 1e-10 on its
 # own scaled program: their optima agree within CERTIFY_RTOL, the tolerance every
 # independent check of the optimizer is held to (recopt.optimizer.constants)
@@ -71,8 +71,8 @@ def test_agrees_with_the_convex_program_and_the_dp(objective):
 def test_bundled_problems_match_optimize():
     # every bundled file, both objectives: the interior point where it applies,
     # optimize() (FATROP/IPOPT) for the rest, and the same verdicts as optimize()
-    names = ["low_g.toml", "rpv_class1.toml", "crew_escape.toml", "rpv_class1_affdl.toml"]
-    problems = [load_problem(problem_path(n)) for n in names]
+    names = ["low_g", "rpv_class1", "crew_escape", "rpv_class1_affdl"]
+    problems = [problem(n) for n in names]
     for objective in ("altitude", "time"):
         many = optimize_many(problems, objective)
         for i, p in enumerate(problems):
@@ -85,7 +85,7 @@ def test_bundled_problems_match_optimize():
 def test_the_low_g_altitude_limit_is_an_answer():
     # low_g.toml's ALT_F cannot be met at q0 = 748 psf (README): the smallest altitude
     # loss reachable, certified, misses it: "infeasible", never a feasible design
-    p = load_problem(problem_path("low_g.toml"))
+    p = problem("low_g")
     r = optimize_many([p], "altitude")
     assert r.status[0] == "infeasible" and not r.success[0]
     assert r.certified[0] == 1.0
@@ -164,25 +164,25 @@ def _problems(draw):
     return p, chutes
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(12), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(_problems(), min_size=1, max_size=4), st.sampled_from(["altitude", "time"]))
 def test_random_problems_never_feasible_unless_met(cases, objective):
     # whatever the interior point returns: a success meets every constraint when its
     # alphas are re-evaluated by recopt.procedure.evaluate, with the value reported; a
     # certified success is not beaten by IPOPT from the equal-alpha start
-    for problem, chutes in cases:
-        r = optimize_many([problem], objective, stages=sum(chutes), stages_per_parachute=chutes)
+    for p, chutes in cases:
+        r = optimize_many([p], objective, stages=sum(chutes), stages_per_parachute=chutes)
         assume(r.solver[0] == "interior")
         if not r.success[0]:
             assert np.isnan(r.value[0]) or r.status[0] == "infeasible"
             continue
         n = sum(chutes)
-        d = evaluate(problem, problem.deployment_q, list(r.alpha[0, :n]), None, list(chutes), [])
+        d = evaluate(p, p.deployment_q, list(r.alpha[0, :n]), None, list(chutes), [])
         assert meets_constraints(d), d.violations
         value = d.altitude_loss if objective == "altitude" else d.total_time
         assert value == pytest.approx(r.value[0], rel=1e-12)
         if r.certified[0] == 1.0:
-            ref = optimize(problem, objective, stages=n, stages_per_parachute=list(chutes),
+            ref = optimize(p, objective, stages=n, stages_per_parachute=list(chutes),
                            solver="ipopt", check=False, diagnose=False)
             if ref.success:
                 assert r.value[0] <= ref.value * (1 + AGREE), (r.value[0], ref.value)

@@ -42,11 +42,13 @@ _DATA = ("q_ref", "rho", "g", "W", "DLL", "qF", "DAR", "z_lim", "t_lim", "c_lim"
 #: scaled constraint value above which a constraint enters the multiplier fit
 _ACTIVE = 1e-6
 _CACHE: dict = {}
+_BUFFERS: dict = {}
 
 
 def clear_cache() -> None:
     """Drop every cached certificate Function."""
     _CACHE.clear()
+    _BUFFERS.clear()
 
 
 @dataclass(frozen=True)
@@ -262,6 +264,17 @@ def functions(form: ConvexForm) -> _Functions:
     return hit
 
 
+def _buffer(form: ConvexForm, part: str):
+    """One of the form's Functions for one point, through CasADi's buffer interface."""
+    from recopt.optimizer.graph import BufferFunction
+
+    key = (form, part)
+    hit = _BUFFERS.get(key)
+    if hit is None:
+        hit = _BUFFERS[key] = BufferFunction(getattr(functions(form), part))
+    return hit
+
+
 def _point(form, design, q_ref, t_scale):
     """The design's q_DR0 .. q_DRN (and its cutter time) as the program's y."""
     p = form.power
@@ -332,9 +345,8 @@ def _bound_at(form, data, y, box, lam=None):
     ``lam``: multipliers to use (e.g. an interior-point solver's own); fitted at y when
     None.
     """
-    first = functions(form).first
-    f, grad, gval, jac = (np.asarray(o.full(), dtype=float) for o in first.call([y, data]))
-    f, grad, gval = float(f[0, 0]), grad.ravel(), gval.ravel()
+    f, grad, gval, jac = (o[0] for o in _buffer(form, "first")(y[None], data[None]))
+    f, grad, gval = float(f[0, 0]), grad[:, 0], gval[:, 0]
     if lam is None:
         lam = _multipliers(grad, gval, jac)
     bound, stat = weak_duality_bound(f, grad, gval, jac, lam, y, box)
@@ -363,8 +375,7 @@ def _bound(form, data, y, box, target, passes=3, lam_given=None):
     tightens it. Stops once the bound is within ``target`` (f value, gap) of f.
     ``lam_given`` (multipliers of the program's rows, >= 0) is tried first, at y.
     """
-    fun = functions(form)
-    hess_fun, names = fun.hess, fun.names
+    hess_fun, names = _buffer(form, "hess"), functions(form).names
     best, stat, lam_best = -math.inf, math.nan, np.zeros(len(names))
     f_value, tol = target
     for i in range(passes + 1):
@@ -378,7 +389,7 @@ def _bound(form, data, y, box, target, passes=3, lam_given=None):
             best, stat, lam_best = bound, s, lam
         if f_value - best <= tol or not (lam > 0.0).any():
             break
-        hess = np.asarray(hess_fun.call([y, lam, data])[0].full(), dtype=float)
+        hess = hess_fun(y[None], lam[None], data[None])[0][0]
         if not (np.isfinite(hess).all() and all(np.isfinite(a).all() for a in parts)):
             break
         y = _newton(y, lam, parts, hess)
@@ -405,7 +416,8 @@ def _data(problem, form, q_ref, f_ref, alpha_max):
             "DAR": problem.min_drag_area_ratio or 1.0, "z_lim": z_lim or 1.0,
             "t_lim": t_lim or 1.0, "c_lim": c_lim or 1.0, "f_ref": f_ref,
             "alpha_max": alpha_max}
-    return data_rows(vals, problem.shock_factors(form.stages))[0]
+    return np.array([float(vals[k]) for k in _DATA] +
+                    [float(x) for x in problem.shock_factors(form.stages)])
 
 
 def kkt_certificate(problem, design, objective, stages_per_parachute, alpha_max,
