@@ -61,10 +61,47 @@ def test_robust_cli_json_and_bad_input(tmp_path, capsys):
     assert code == 0 and out["robust"]["status"] == "robust"
     assert set(out["robust"]["price"]) == {"q0", "altitude_loss", "total_time"}
     assert out["design"]["q0"] < out["nominal"]["q0"]
-    for argv in (["--robust", "1.5", "--dispersions", str(disp)],  # not a probability
-                 ["--robust", "0.99"],  # no dispersions
-                 ["--robust", "0.99", "--dispersions", str(disp), "--model", "trajectory"]):
+    for argv, key in ((["--robust", "1.5", "--dispersions", str(disp)], "--robust"),
+                      (["--robust", "0.99"], "--robust"),  # no dispersions
+                      # the closed form is vertical
+                      (["--robust", "0.99", "--dispersions", str(disp), "--dive-angle", "25"],
+                       "--robust"),
+                      # the trajectory optimizer sizes the step model only
+                      (["--robust", "0.99", "--dispersions", str(disp), "--model",
+                        "trajectory", "--fill-constant", "8"], "--fill-constant")):
         code = main(["optimize", str(RPV), "--objective", "q0", *argv])
         captured = capsys.readouterr()
         assert code == 2 and captured.out == "" and captured.err.count("\n") == 1, argv
-        assert "--robust" in captured.err
+        assert key in captured.err
+
+
+@pytest.mark.slow
+def test_robust_trajectory_design_holds_in_a_fresh_trajectory_monte_carlo(tmp_path, capsys):
+    # the trajectory optimizer (25 deg dive, standard atmosphere) with its load limit
+    # backed off to a fixed point of the trajectory Monte Carlo, on a small sample count
+    p = load_problem(RPV)
+    disp = read_dispersions({"cutter_time": 0.05, "shock_factor": 0.03})
+    P, n = 0.95, 500
+    r = robust_optimize(p, P, disp, "q0", None, samples=n, seed=2, model="trajectory",
+                        dive_angle=25.0, atmosphere="standard", workers=0)
+    assert r.success and r.status == "robust", r.message
+    assert len(r.iterations) <= 8
+    last = r.iterations[-1]["quantiles"]
+    assert all(abs(q - 1.0) <= 1e-3 or (q < 1.0 and r.factors[k] == 1.0)
+               for k, q in last.items()), last
+    # the robust hardware opens at the backed-off DLL on its own LSODA re-flight (the
+    # trajectory optimizer's constraints hold to its FEASIBILITY_RTOL, 1e-6)
+    dll = r.limits()["design_limit_load"]
+    assert dll < p.design_limit_load
+    assert max(st["load"] for st in r.result.stages) == pytest.approx(dll, rel=1e-5)
+    # the price of robustness: q0 given up against the nominal trajectory optimum
+    price = r.price()
+    assert price["q0"]["robust"] < price["q0"]["nominal"]
+    assert price["q0"]["nominal"] == pytest.approx(r.nominal.q0)
+    assert all(price[k]["robust"] is not None for k in ("altitude_loss", "total_time"))
+    # the check used a fresh seed; a third seed of the same model agrees: the loads
+    # exceed DLL in at most 1 - P of the flights, within the Wilson interval
+    assert r.check["seed"] != r.seed and r.check["met"]
+    mc = run_montecarlo(r.design, disp, samples=n, seed=77, model="trajectory",
+                        dive_angle=25.0, atmosphere="standard", workers=0, end_q=p.final_q)
+    assert mc.any_exceed["p_exceed_ci"][0] <= 1 - P, mc.any_exceed

@@ -276,11 +276,13 @@ def add_robust_arguments(p) -> None:
                         "dispersions ([dispersions] or --dispersions), for instance 0.99865 "
                         "(one-sided 3 sigma) with --dispersions "
                         "problems/dispersions/generic.toml; limits backed off "
-                        "by margins from the Monte Carlo, iterated to a fixed point "
-                        "(closed-form model)")
+                        "by margins from the Monte Carlo, iterated to a fixed point; "
+                        "with --model trajectory the trajectory optimizer and the "
+                        "trajectory Monte Carlo at --dive-angle and --atmosphere")
     add_dispersions(p, only="--robust")
-    p.add_argument("--robust-samples", type=int, default=20_000, metavar="N",
-                   help="with --robust: Monte Carlo samples per iteration (default 20,000)")
+    p.add_argument("--robust-samples", type=int, default=None, metavar="N",
+                   help="with --robust: Monte Carlo samples per iteration and of the check "
+                        "(default 20,000 closed form, 4,000 trajectory)")
     add_seed(p, only="--robust", note="; the check uses a fresh one")
 
 
@@ -296,8 +298,19 @@ def run_robust(args, problem, optimize_kwargs) -> int:
         raise ProblemError("--units", args.units, "--robust prints report units only")
     stages = None if args.stages is None else int(args.stages)
     dispersions = load_dispersions_file(args.dispersions) if args.dispersions else None
-    r = robust_optimize(problem, args.robust, dispersions, args.objective, args.free, stages,
-                        samples=args.robust_samples, seed=args.seed, **optimize_kwargs)
+    model = getattr(args, "model", "closed-form")
+    free = args.free
+    if model == "trajectory":
+        if getattr(args, "fill_constant", None) is not None:
+            raise ProblemError("--fill-constant", args.fill_constant,
+                               "--robust optimizes the step model only (no fill constant)")
+        free = None if args.free == "alpha" else args.free
+        optimize_kwargs = {}
+    r = robust_optimize(problem, args.robust, dispersions, args.objective, free, stages,
+                        samples=args.robust_samples, seed=args.seed, model=model,
+                        dive_angle=getattr(args, "dive_angle", 90.0),
+                        atmosphere=getattr(args, "atmosphere", "constant"),
+                        **optimize_kwargs)
     if args.json:
         out = {"problem": problem.name, "source": problem.source, "units": "report",
                "objective": args.objective, "robust": r.to_dict(),
@@ -313,10 +326,26 @@ def render_robust(problem, r) -> str:
     """Text of ``recopt optimize --robust P``."""
     from recopt.output import format_table, render_stage_rows
 
+    trajectory = r.model == "trajectory"
+    flights = (f"trajectory flights (dive angle {r.settings['dive_angle']:g} deg, "
+               f"{r.settings['atmosphere']} atmosphere, batch RK4)" if trajectory
+               else "closed-form flights")
     lines = [f"recopt optimize --robust {r.probability:g}: {problem.name}  ({problem.source})",
              "", f"status: {r.status.upper().replace('_', ' ')}: {r.message}",
-             f"Monte Carlo: {r.samples:,} closed-form flights per iteration, seed {r.seed}"]
-    if r.design is not None:
+             f"Monte Carlo: {r.samples:,} {flights} per iteration, seed {r.seed}"]
+    if r.design is not None and trajectory:
+        lines += ["", f"robust hardware (the trajectory optimum of the backed-off limits): "
+                      f"q0 = {r.result.q0:.2f} psf; drag areas "
+                      + ", ".join(f"{a:.2f}" for a in r.result.drag_areas) + " ft^2; cutters at "
+                      + (", ".join(f"{t:.3f}" for t in r.result.cutter_times) or "-")
+                      + " s from deployment",
+                  format_table(["stage", "q open [psf]", "load [lbf]", "t end [s]",
+                                "z end [ft]"],
+                               [[str(k + 1), _n(st["q_start"], 1), _n(st["load"], 0),
+                                 _n(st["t"], 2), _n(st["z"], 0)]
+                                for k, st in enumerate(r.result.stages)],
+                               ["r"] * 5)]
+    elif r.design is not None:
         lines += ["", f"robust design: q0 = {r.design.q0:.2f} psf (constraints against the "
                       "true limits)", render_stage_rows(r.design.rows())]
         limits = r.limits()
@@ -345,7 +374,9 @@ def render_robust(problem, r) -> str:
         rows = [[key.replace("_", " "), _n(v["nominal"], 2), _n(v["robust"], 2),
                  "-" if v["change_percent"] is None else f"{v['change_percent']:+.2f} %"]
                 for key, v in price.items()]
-        lines += ["", "price of robustness (nominal optimum vs robust optimum; psf, ft, s):",
+        what = "; each optimum's LSODA re-flight" if trajectory else ""
+        lines += ["", f"price of robustness (nominal optimum vs robust optimum; psf, ft, "
+                      f"s{what}):",
                   format_table(["quantity", "nominal", "robust", "change"], rows,
                                ["l", "r", "r", "r"])]
     if r.check:

@@ -124,10 +124,9 @@ def run(args) -> int:
 
     problem = load_from_args(args)
     if args.robust is not None and args.model == "trajectory":
-        from recopt.problem import ProblemError
+        from recopt.cli.montecarlo import run_robust
 
-        raise ProblemError("--robust", args.robust, "robust design uses the closed-form model "
-                           "(without --model trajectory)")
+        return run_robust(args, problem, {})
     if args.model == "trajectory":
         from recopt.cli.trajopt import run_trajectory
 

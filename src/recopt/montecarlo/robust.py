@@ -13,6 +13,11 @@ ratio of a flight), the altitude (max_altitude_loss and ALT_F) and the total tim
 that all limits hold together with probability >= P. Samples with a drawn failure
 (stage skipped, cutter never fires) are not part of P: a robust design against failures
 is another question.
+
+Two models, each optimized and flown by its own tools: the closed form
+(:func:`recopt.optimizer.optimize`, flights by Eqs. 43-45), or the trajectory
+(:func:`recopt.trajopt.optimize_trajectory` at a dive angle and atmosphere, flights by
+the batch simulator).
 """
 
 from __future__ import annotations
@@ -27,12 +32,15 @@ from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import Z95, wilson_interval
 
-__all__ = ["robust_optimize", "RobustResult", "DEFAULT_ROBUST_SAMPLES", "MAX_ITERATIONS"]
+__all__ = ["robust_optimize", "RobustResult", "DEFAULT_ROBUST_SAMPLES", "DEFAULT_SAMPLES",
+           "MAX_ITERATIONS"]
 
 DEFAULT_ROBUST_SAMPLES = 20_000
+#: default samples per iteration by model (a trajectory sample costs ~1000x a closed-form one)
+DEFAULT_SAMPLES = {"closed-form": DEFAULT_ROBUST_SAMPLES, "trajectory": 4_000}
 MAX_ITERATIONS = 8
 _RTOL = 1e-3  #: the fixed point: every backed-off quantile within 0.1 % of its limit
-_CHUNK = 100_000
+_FRESH = 1_000_003  #: the check's seed is the iterations' plus this (other streams)
 
 
 @dataclass
@@ -51,14 +59,22 @@ class RobustResult:
     check: dict = field(default_factory=dict)  #: fresh-seed Monte Carlo of the design
     samples: int = 0
     seed: int = 0
+    model: str = "closed-form"
+    settings: dict = field(default_factory=dict)  #: dive_angle [deg], atmosphere
+    backed_off: object = None  #: the Problem with the backed-off limits of ``result``
 
     def price(self) -> dict:
-        """The robust optimum against the nominal one: q0, altitude loss, total time."""
+        """The robust optimum against the nominal one: q0, altitude loss, total time.
+
+        Closed form: the designs' own q0, altitude loss and time; trajectory: each
+        optimum's LSODA re-flight (the hardware's flight does not depend on the limits).
+        """
+        nominal, robust = _measures(self.model, self.nominal), _measures(self.model, self.result)
+        if self.design is None:
+            robust = {}
         out = {}
-        for key, attr in (("q0", "q0"), ("altitude_loss", "altitude_loss"),
-                          ("total_time", "total_time")):
-            nom = getattr(self.nominal.design, attr)
-            rob = getattr(self.design, attr) if self.design is not None else None
+        for key in ("q0", "altitude_loss", "total_time"):
+            nom, rob = nominal.get(key), robust.get(key)
             out[key] = {"nominal": nom, "robust": rob,
                         "change_percent": 100.0 * (rob - nom) / nom
                         if nom and rob is not None else None}
@@ -68,17 +84,30 @@ class RobustResult:
         """The ``robust`` object of ``recopt optimize --robust P --json``."""
         return {"probability": self.probability, "success": self.success,
                 "status": self.status, "message": self.message, "samples": self.samples,
-                "seed": self.seed, "factors": self.factors, "limits": self.limits(),
+                "seed": self.seed, "model": self.model, **self.settings,
+                "factors": self.factors, "limits": self.limits(),
                 "iterations": self.iterations, "check": self.check, "price": self.price()}
 
     def limits(self) -> dict:
         """The backed-off limits the robust optimum was found with."""
-        p = self.result.design.problem if self.result is not None else None
+        p = self.backed_off
         if p is None:
             return {}
         return {"design_limit_load": p.design_limit_load,
                 "max_altitude_loss": p.max_altitude_loss, "final_altitude": p.final_altitude,
                 "max_time": p.max_time}
+
+
+def _measures(model, result):
+    """q0 [psf], altitude loss [ft] and total time [s] of an optimization result."""
+    if result is None:
+        return {}
+    if model == "trajectory":
+        v = result.verification
+        return {"q0": float(result.q0), "altitude_loss": v.get("altitude_loss"),
+                "total_time": v.get("total_time")}
+    d = result.design
+    return {"q0": d.q0, "altitude_loss": d.altitude_loss, "total_time": d.total_time}
 
 
 def _kinds(problem):
@@ -105,31 +134,45 @@ def _backed_off(problem, factors):
     return problem.with_values(**changes)
 
 
-def _ratios(problem, nominal, dispersions, samples, seed):
-    """Per flight, each limit kind's quantity over its true limit (inf: never reaches q_F)."""
-    out = {k: [] for k in _kinds(problem)}
-    chunks = math.ceil(samples / _CHUNK)
-    for c in range(chunks):
-        count = min(_CHUNK, samples - c * _CHUNK)
-        s = draw(nominal, dispersions, seed, c, count)
-        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            f = _flight.fly(nominal, s)
-        keep = ~(s["stage_skipped"].any(axis=1) | s["cutter_never_fires"].any(axis=1))
-        lost = np.where(f.reached, f.altitude_loss, np.inf)[keep]
-        out["load"].append(f.load.max(axis=1)[keep] / problem.design_limit_load)
-        if "altitude" in out:
-            parts = []
-            if problem.max_altitude_loss is not None:
-                parts.append(lost / problem.max_altitude_loss)
-            if problem.final_altitude is not None:
-                parts.append(lost / (s["altitude"][keep] - problem.final_altitude))
-            out["altitude"].append(np.maximum.reduce(parts))
-        if "time" in out:
-            out["time"].append(np.where(f.reached, f.total_time, np.inf)[keep]
-                               / problem.max_time)
-    ratios = {k: np.concatenate(v) for k, v in out.items()}
-    reached = ratios["load"].size
-    return ratios, reached
+def _ratio_task(shared, chunk):
+    """One chunk's limit ratios (module level: it runs in a worker)."""
+    problem, nominal, dispersions, samples, seed, chunk_size = shared
+    count = min(chunk_size, samples - chunk * chunk_size)
+    s = draw(nominal, dispersions, seed, chunk, count)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        f = _flight.fly(nominal, s)
+    keep = ~(s["stage_skipped"].any(axis=1) | s["cutter_never_fires"].any(axis=1))
+    lost = np.where(f.reached, f.altitude_loss, np.inf)[keep]
+    out = {"load": f.load.max(axis=1)[keep] / problem.design_limit_load}
+    if "altitude" in _kinds(problem):
+        parts = []
+        if problem.max_altitude_loss is not None:
+            parts.append(lost / problem.max_altitude_loss)
+        if problem.final_altitude is not None:
+            parts.append(lost / (s["altitude"][keep] - problem.final_altitude))
+        out["altitude"] = np.maximum.reduce(parts)
+    if "time" in _kinds(problem):
+        out["time"] = np.where(f.reached, f.total_time, np.inf)[keep] / problem.max_time
+    return chunk, out
+
+
+def _ratios(problem, nominal, dispersions, samples, seed, workers=0):
+    """Per flight, each limit kind's quantity over its true limit (inf: never reaches q_F).
+
+    Chunks of the model's size (:func:`recopt.montecarlo.run.chunk_size_for`) on
+    ``workers`` local processes (0: this one), taken in chunk order.
+    """
+    from recopt.batch import run_chunks
+    from recopt.montecarlo.run import chunk_size_for
+
+    chunk_size = chunk_size_for(nominal.model)
+    parts = {}
+    shared = (problem, nominal, dispersions, samples, seed, chunk_size)
+    run_chunks(_ratio_task, shared, range(math.ceil(samples / chunk_size)),
+               lambda r: parts.__setitem__(r[0], r[1]), workers=workers,
+               preload=["recopt.montecarlo.robust"])
+    ratios = {k: np.concatenate([parts[c][k] for c in sorted(parts)]) for k in _kinds(problem)}
+    return ratios, ratios["load"].size
 
 
 def _upper_quantile(values, level):
@@ -146,8 +189,9 @@ def _upper_quantile(values, level):
 
 
 def robust_optimize(problem, probability, dispersions=None, objective="altitude",
-                    free=("alpha",), stages=None, *, samples=DEFAULT_ROBUST_SAMPLES, seed=0,
-                    max_iterations=MAX_ITERATIONS, **optimize_kwargs) -> RobustResult:
+                    free=("alpha",), stages=None, *, samples=None, seed=0,
+                    max_iterations=MAX_ITERATIONS, model="closed-form", dive_angle=90.0,
+                    atmosphere="constant", workers=None, **optimize_kwargs) -> RobustResult:
     """The best design whose limits hold with probability >= ``probability``.
 
     Parameters
@@ -158,16 +202,28 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
     dispersions : Dispersions, optional
         Default the problem's ``[dispersions]``.
     objective, free, stages
-        As :func:`recopt.optimizer.optimize`.
-    samples : int
-        Monte Carlo samples per iteration (closed-form model).
+        As :func:`recopt.optimizer.optimize` (closed form) or
+        :func:`recopt.trajopt.optimize_trajectory` (trajectory; ``free`` None is its
+        default, drag areas and cutter delays).
+    samples : int, optional
+        Monte Carlo samples per iteration and of the check (default 20,000 closed form,
+        4,000 trajectory).
     seed : int
-        Seed of the iterations' Monte Carlo; the check uses a fresh one (``seed + 1``
-        in another stream family).
+        Seed of the iterations' Monte Carlo; the check uses a fresh one (``seed +
+        1,000,003``, other streams).
     max_iterations : int
         Bound on the fixed-point iterations.
+    model : {"closed-form", "trajectory"}
+        What is optimized and flown.
+    dive_angle : float
+        theta_0 [deg] (trajectory).
+    atmosphere : {"constant", "standard"}
+        Density model (trajectory).
+    workers : int, optional
+        Local processes of the trajectory Monte Carlo (default the cores; the closed
+        form runs in this process).
     **optimize_kwargs
-        Passed to :func:`recopt.optimizer.optimize`.
+        Passed to :func:`recopt.optimizer.optimize` (closed form only).
 
     Returns
     -------
@@ -176,47 +232,64 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
         whose exceedance of every limit is at most 1 - P within its Wilson interval.
     """
     from recopt.montecarlo.dispersions import Dispersions
-    from recopt.optimizer import optimize
-    from recopt.procedure import evaluate
+    from recopt.montecarlo.flight import MODELS
 
+    if model not in MODELS:
+        raise ProblemError("--model", model, f"one of {', '.join(MODELS)}")
+    if samples is None:
+        samples = DEFAULT_SAMPLES[model]
     if isinstance(probability, bool) or not isinstance(probability, (int, float)) or \
             not 0.0 < probability < 1.0:
         raise ProblemError("--robust", probability, "a probability P in (0, 1), e.g. 0.99865")
-    for name, value, low in (("--robust-samples", samples, 100), ("--seed", seed, 0)):
+    for name, value, low in (("--robust-samples", samples, 100), ("--seed", seed, 0),
+                             ("max_iterations", max_iterations, 1)):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ProblemError(name, value, f"a whole number >= {low}")
+    if model == "closed-form" and (float(dive_angle) != 90.0 or atmosphere != "constant"):
+        raise ProblemError("--robust", probability,
+                           "the closed form is vertical with constant density: --dive-angle "
+                           "and --atmosphere standard need --model trajectory")
+    if model == "trajectory" and optimize_kwargs:
+        raise ProblemError("--robust", probability, "the trajectory optimizer takes no "
+                           f"{', '.join(sorted(optimize_kwargs))}")
     dispersions = dispersions or problem.dispersions or Dispersions()
     if not dispersions.items or all(d.is_zero for d in dispersions.items.values()):
         raise ProblemError("--robust", probability,
                            "needs dispersions ([dispersions] in the problem file, or "
                            "--dispersions FILE): without them the nominal optimum is robust")
+    solver = _Solver(problem, model, objective, free, dive_angle, atmosphere, optimize_kwargs)
     kinds = _kinds(problem)
     level = 1.0 - (1.0 - probability) / len(kinds)
-    nominal_res = optimize(problem, objective, free, stages=stages, **optimize_kwargs)
-    if not nominal_res.success:
-        return RobustResult(False, "infeasible", "the nominal problem has no optimum: "
-                            f"{nominal_res.message}", probability, None, None, nominal_res,
-                            {k: 1.0 for k in kinds}, samples=samples, seed=seed)
+    flights = 0 if model == "closed-form" else workers
+
+    def answer(ok, status, message, res, design, factors, iterations=(), check=None,
+               backed_off=None):
+        return RobustResult(ok, status, message, probability, res, design, nominal_res,
+                            dict(factors), list(iterations), check or {}, samples, seed,
+                            model, solver.settings, backed_off)
+
+    nominal_res = solver.solve(problem, stages)
     factors = {k: 1.0 for k in kinds}
-    iterations, res, robust_design = [], nominal_res, nominal_res.design
+    if not nominal_res.success:
+        return answer(False, "infeasible", "the nominal problem has no optimum: "
+                      f"{nominal_res.message}", None, None, factors)
+    iterations, res, backed = [], nominal_res, problem
     converged = False
-    n_stages = nominal_res.stages
+    n_stages = solver.stages(nominal_res)
     for it in range(max_iterations):
         if it:
-            res = optimize(_backed_off(problem, factors), objective, free, stages=n_stages,
-                           **optimize_kwargs)
+            backed = _backed_off(problem, factors)
+            res = solver.solve(backed, n_stages)
             if not res.success:
-                return RobustResult(False, "infeasible",
-                                    f"no design meets the backed-off limits (iteration {it}, "
-                                    f"factors {factors}): {res.message}", probability, res,
-                                    None, nominal_res, dict(factors), iterations,
-                                    samples=samples, seed=seed)
-        d = res.design
-        robust_design = evaluate(problem, d.q0, d.stages.alpha, d.stages.drag_area,
-                                 d.stages_per_parachute, method="robust optimum")
-        nominal = _flight.nominal_from_design(robust_design, end_q=problem.final_q)
+                return answer(False, "infeasible",
+                              f"no design meets the backed-off limits (iteration {it}, "
+                              f"factors {factors}): {res.message}", res, None, factors,
+                              iterations, backed_off=backed)
+        robust_design = solver.design(res)
+        nominal = _flight.nominal_from_design(robust_design, model, solver.dive_angle,
+                                              atmosphere, end_q=problem.final_q)
         check_dispersions(nominal, dispersions)
-        ratios, used = _ratios(problem, nominal, dispersions, samples, seed)
+        ratios, used = _ratios(problem, nominal, dispersions, samples, seed, flights)
         quantiles = {k: _upper_quantile(v, level) for k, v in ratios.items()}
         iterations.append({"factors": dict(factors), "quantiles": quantiles,
                            "q0": robust_design.q0, "value": res.value})
@@ -226,14 +299,14 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
             break
         for k, q in quantiles.items():
             if not math.isfinite(q):
-                return RobustResult(False, "not_robust",
-                                    f"more than 1 - P of the flights never reach q_F: no "
-                                    f"back-off of the {k} limit helps", probability, res,
-                                    robust_design, nominal_res, dict(factors), iterations,
-                                    samples=samples, seed=seed)
+                return answer(False, "not_robust",
+                              f"more than 1 - P of the flights never reach q_F: no back-off "
+                              f"of the {k} limit helps", res, robust_design, factors,
+                              iterations, backed_off=backed)
             # a limit with margin to spare is not backed off below the nominal
             factors[k] = max(1.0, factors[k] * q)
-    check = _check(problem, robust_design, dispersions, samples, seed, probability)
+    check = _check(problem, robust_design, dispersions, samples, seed, probability, nominal,
+                   flights)
     ok = converged and check["met"]
     status = "robust" if ok else ("not_converged" if not converged else "not_robust")
     message = (f"robust optimum: every limit holds with probability >= {probability:g} "
@@ -241,24 +314,62 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
                f"{status.replace('_', ' ')}: " + (
                    f"the back-off did not settle in {max_iterations} iterations"
                    if not converged else "the fresh-seed Monte Carlo exceeds 1 - P"))
-    return RobustResult(ok, status, message, probability, res, robust_design, nominal_res,
-                        dict(factors), iterations, check, samples, seed)
+    return answer(ok, status, message, res, robust_design, factors, iterations, check,
+                  backed)
 
 
-def _check(problem, design, dispersions, samples, seed, probability):
+class _Solver:
+    """The optimizer of one model, and the design of its result on the true problem."""
+
+    def __init__(self, problem, model, objective, free, dive_angle, atmosphere, kwargs):
+        self.problem, self.model, self.objective, self.free = problem, model, objective, free
+        self.dive_angle = float(dive_angle)
+        self.atmosphere, self.kwargs = atmosphere, kwargs
+        self.settings = ({} if model == "closed-form" else
+                         {"dive_angle": self.dive_angle, "atmosphere": atmosphere})
+
+    def solve(self, problem, stages):
+        if self.model == "trajectory":
+            from recopt.trajopt import optimize_trajectory
+
+            return optimize_trajectory(problem, self.objective, self.free, stages,
+                                       dive_angle=self.dive_angle, atmosphere=self.atmosphere,
+                                       check=False)
+        from recopt.optimizer import optimize
+
+        return optimize(problem, self.objective, self.free, stages=stages, **self.kwargs)
+
+    def stages(self, result):
+        return len(result.drag_areas) if self.model == "trajectory" else result.stages
+
+    def design(self, result):
+        """The optimum's hardware evaluated against the true limits."""
+        if self.model == "trajectory":
+            from recopt.montecarlo.run import trajectory_hardware
+
+            return trajectory_hardware(self.problem, result)
+        from recopt.procedure import evaluate
+
+        d = result.design
+        return evaluate(self.problem, d.q0, d.stages.alpha, d.stages.drag_area,
+                        d.stages_per_parachute, method="robust optimum")
+
+
+def _check(problem, design, dispersions, samples, seed, probability, nominal, workers):
     """The robust design flown with a fresh seed: exceedance of the limits, jointly."""
     from recopt.montecarlo.run import run_montecarlo
 
-    r = run_montecarlo(design, dispersions, samples=samples, seed=seed + 1_000_003,
-                       workers=0, end_q=problem.final_q)
-    nominal = _flight.nominal_from_design(design, end_q=problem.final_q)
-    ratios, used = _ratios(problem, nominal, dispersions, samples, seed + 1_000_003)
+    fresh = seed + _FRESH
+    r = run_montecarlo(design, dispersions, samples=samples, seed=fresh, workers=workers,
+                       model=nominal.model, dive_angle=nominal.dive_angle,
+                       atmosphere=nominal.atmosphere, end_q=problem.final_q)
+    ratios, used = _ratios(problem, nominal, dispersions, samples, fresh, workers)
     bad = np.zeros(used, dtype=bool)
     for v in ratios.values():
         bad |= v > 1.0 + 1e-9
     k = int(bad.sum())
     ci = wilson_interval(k, used)
-    return {"samples": used, "seed": seed + 1_000_003, "p_exceed": k / used,
+    return {"samples": used, "seed": fresh, "p_exceed": k / used,
             "p_exceed_ci": list(ci), "target": 1.0 - probability,
             "met": ci[0] <= 1.0 - probability,
             "stages": r.stages, "limits": r.limits}

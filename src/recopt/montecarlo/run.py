@@ -18,8 +18,8 @@ from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import Accumulator, Band, wilson_interval
 
-__all__ = ["run_montecarlo", "MonteCarloResult", "nominal_design", "DESIGNS",
-           "DEFAULT_SAMPLES", "chunk_size_for", "LOAD_RTOL"]
+__all__ = ["run_montecarlo", "MonteCarloResult", "nominal_design", "trajectory_hardware",
+           "DESIGNS", "DEFAULT_SAMPLES", "chunk_size_for", "LOAD_RTOL"]
 
 DESIGNS = ("baseline", "optimal", "hardware")
 DEFAULT_SAMPLES = 10_000
@@ -77,14 +77,9 @@ def nominal_design(problem, which="baseline", objective=None, free=None, model="
             raise ProblemError("--design", "optimal",
                                f"the trajectory optimizer did not succeed ({res.status}): "
                                f"{res.message}", problem.source)
-        hardware = problem.with_values(deployment_q=float(res.q0)).with_design(
-            drag_areas=tuple(float(a) for a in res.drag_areas),
-            cutter_times=tuple(float(t) for t in res.cutter_times), alpha=None,
-            last_alpha=None, deployment_q="given", operating_stages=None,
-            stages_per_parachute=tuple(res.parachute.count(m)
-                                       for m in range(1, max(res.parachute) + 1)))
-        return design(hardware), (f"the trajectory optimum ({res.objective}, dive angle "
-                                  f"{dive_angle:g} deg, {atmosphere} density)")
+        return trajectory_hardware(problem, res), (
+            f"the trajectory optimum ({res.objective}, dive angle {dive_angle:g} deg, "
+            f"{atmosphere} density)")
     from recopt.optimizer import optimize
 
     res = optimize(problem, check=False, diagnose=False, **kwargs)
@@ -93,6 +88,22 @@ def nominal_design(problem, which="baseline", objective=None, free=None, model="
                            f"recopt optimize did not succeed ({res.status}): {res.message}",
                            problem.source)
     return res.design, f"the closed-form optimum ({res.objective})"
+
+
+def trajectory_hardware(problem, result):
+    """The hardware of a trajectory optimum as a Design of ``problem`` (its limits).
+
+    Its drag areas, cutter delays and q0 are flown as given ([design] hardware).
+    """
+    from recopt.procedure import design
+
+    hardware = problem.with_values(deployment_q=float(result.q0)).with_design(
+        drag_areas=tuple(float(a) for a in result.drag_areas),
+        cutter_times=tuple(float(t) for t in result.cutter_times), alpha=None,
+        last_alpha=None, deployment_q="given", operating_stages=None,
+        stages_per_parachute=tuple(result.parachute.count(m)
+                                   for m in range(1, max(result.parachute) + 1)))
+    return design(hardware)
 
 
 @dataclass
