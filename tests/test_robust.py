@@ -8,7 +8,7 @@ from helpers import problem, problem_path
 from recopt.cli import main
 from recopt.montecarlo import run_montecarlo
 from recopt.montecarlo.dispersions import read_dispersions
-from recopt.montecarlo.robust import robust_optimize
+from recopt.montecarlo.robust import MAX_ITERATIONS, robust_optimize
 
 RPV = problem_path("rpv_class1")
 DISPERSIONS = {"cutter_time": 0.05, "drag_area": 0.03, "shock_factor": 0.05, "weight": 0.01}
@@ -48,7 +48,7 @@ def test_price_of_robustness_and_the_true_limits(robust):
     # the fixed point: the last iteration's quantiles are at their limits (0.1 %)
     last = r.iterations[-1]["quantiles"]
     assert all(abs(q - 1.0) <= 1e-3 for q in last.values()), last
-    assert len(r.iterations) <= 8
+    assert len(r.iterations) <= MAX_ITERATIONS
 
 
 def test_robust_cli_json_and_bad_input(tmp_path, capsys):
@@ -85,7 +85,7 @@ def test_robust_trajectory_design_holds_in_a_fresh_trajectory_monte_carlo(tmp_pa
     r = robust_optimize(p, P, disp, "q0", None, samples=n, seed=2, model="trajectory",
                         dive_angle=25.0, atmosphere="standard", workers=0)
     assert r.success and r.status == "robust", r.message
-    assert len(r.iterations) <= 8
+    assert len(r.iterations) <= MAX_ITERATIONS
     last = r.iterations[-1]["quantiles"]
     assert all(abs(q - 1.0) <= 1e-3 or (q < 1.0 and r.factors[k] == 1.0)
                for k, q in last.items()), last

@@ -38,8 +38,10 @@ __all__ = ["robust_optimize", "RobustResult", "DEFAULT_ROBUST_SAMPLES", "DEFAULT
 DEFAULT_ROBUST_SAMPLES = 20_000
 #: default samples per iteration by model (a trajectory sample costs ~1000x a closed-form one)
 DEFAULT_SAMPLES = {"closed-form": DEFAULT_ROBUST_SAMPLES, "trajectory": 4_000}
-MAX_ITERATIONS = 8
+MAX_ITERATIONS = 12
 _RTOL = 1e-3  #: the fixed point: every backed-off quantile within 0.1 % of its limit
+#: or, where a quantile is steep or jumps across its limit, the factor bracketed to 1 %
+_BRACKET_RTOL = 1e-2
 _FRESH = 1_000_003  #: the check's seed is the iterations' plus this (other streams)
 
 
@@ -273,7 +275,8 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
     if not nominal_res.success:
         return answer(False, "infeasible", "the nominal problem has no optimum: "
                       f"{nominal_res.message}", None, None, factors)
-    iterations, res, backed = [], nominal_res, problem
+    iterations, res, backed, jumps = [], nominal_res, problem, []
+    brackets = {k: [None, None] for k in kinds}  # per kind: largest lax, smallest safe factor
     converged = False
     n_stages = solver.stages(nominal_res)
     for it in range(max_iterations):
@@ -293,9 +296,12 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
         quantiles = {k: _upper_quantile(v, level) for k, v in ratios.items()}
         iterations.append({"factors": dict(factors), "quantiles": quantiles,
                            "q0": robust_design.q0, "value": res.value})
+        _update_brackets(factors, quantiles, brackets)
         if all(abs(q - 1.0) <= _RTOL or (q < 1.0 and factors[k] == 1.0)
-               for k, q in quantiles.items()):
+               or _at_a_jump(factors[k], q, brackets[k]) for k, q in quantiles.items()):
             converged = all(math.isfinite(q) for q in quantiles.values())
+            jumps = [k for k, q in quantiles.items() if abs(q - 1.0) > _RTOL
+                     and _at_a_jump(factors[k], q, brackets[k])]
             break
         for k, q in quantiles.items():
             if not math.isfinite(q):
@@ -303,19 +309,69 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
                               f"more than 1 - P of the flights never reach q_F: no back-off "
                               f"of the {k} limit helps", res, robust_design, factors,
                               iterations, backed_off=backed)
-            # a limit with margin to spare is not backed off below the nominal
-            factors[k] = max(1.0, factors[k] * q)
+        factors = _next_factors(factors, quantiles, brackets)
     check = _check(problem, robust_design, dispersions, samples, seed, probability, nominal,
                    flights)
     ok = converged and check["met"]
     status = "robust" if ok else ("not_converged" if not converged else "not_robust")
+    jumped = (f"; the {' and '.join(jumps)} back-off is bracketed to "
+              f"{100 * _BRACKET_RTOL:g} % and its safe end kept (the quantile is steep or "
+              f"jumps across the limit there, e.g. where a few flights barely reach q_F)"
+              if jumps else "")
     message = (f"robust optimum: every limit holds with probability >= {probability:g} "
-               f"(fresh-seed Monte Carlo of {check['samples']:,} flights)" if ok else
+               f"(fresh-seed Monte Carlo of {check['samples']:,} flights){jumped}" if ok else
                f"{status.replace('_', ' ')}: " + (
                    f"the back-off did not settle in {max_iterations} iterations"
                    if not converged else "the fresh-seed Monte Carlo exceeds 1 - P"))
     return answer(ok, status, message, res, robust_design, factors, iterations, check,
                   backed)
+
+
+def _update_brackets(factors, quantiles, brackets):
+    """Record each kind's factor as too lax (quantile above 1) or safe (at or below 1).
+
+    A larger factor tightens the limit, so the quantile falls as the factor grows: the
+    bracket is the largest lax factor and the smallest safe one (a stale end, no longer
+    below the other, gives way to the newest).
+    """
+    for k, q in quantiles.items():
+        f = factors[k]
+        lax, safe = brackets[k]
+        if q > 1.0:
+            lax = f if lax is None or f > lax else lax
+        else:
+            safe = f if safe is None or f < safe else safe
+        if lax is not None and safe is not None and lax >= safe:
+            lax, safe = (f, None) if q > 1.0 else (None, f)
+        brackets[k] = [lax, safe]
+
+
+def _at_a_jump(f, q, bracket):
+    """True at the safe end of a bracket narrower than _BRACKET_RTOL: the quantile is
+    steep or jumps across 1 there (a few flights that barely reach q_F), so no factor
+    may give 1 within _RTOL."""
+    lax, safe = bracket
+    return q <= 1.0 and lax is not None and f == safe and safe / lax - 1.0 <= _BRACKET_RTOL
+
+
+def _next_factors(factors, quantiles, brackets):
+    """The next back-off factors: the ratio update f q, safeguarded by the bracket.
+
+    Where the ratio update leaves a kind's bracket (it overshoots where the quantile is
+    steep or jumps), the bracket is halved instead (geometric mean of its ends); once it
+    is narrower than _BRACKET_RTOL the factor goes to its safe end.
+    """
+    out = {}
+    for k, q in quantiles.items():
+        step = max(1.0, factors[k] * q)  # a limit with margin to spare is not backed off
+        lax, safe = brackets[k]
+        if lax is not None and safe is not None:
+            if safe / lax - 1.0 <= _BRACKET_RTOL:
+                step = safe
+            elif not lax < step < safe:
+                step = math.sqrt(lax * safe)
+        out[k] = step
+    return out
 
 
 class _Solver:
