@@ -79,7 +79,7 @@ def test_robust_cli_json_and_bad_input(tmp_path, capsys):
 def test_robust_trajectory_design_holds_in_a_fresh_trajectory_monte_carlo(tmp_path, capsys):
     # the trajectory optimizer (25 deg dive, standard atmosphere) with its load limit
     # backed off to a fixed point of the trajectory Monte Carlo, on a small sample count
-    p = load_problem(RPV)
+    p = problem("rpv_class1")
     disp = read_dispersions({"cutter_time": 0.05, "shock_factor": 0.03})
     P, n = 0.95, 500
     r = robust_optimize(p, P, disp, "q0", None, samples=n, seed=2, model="trajectory",

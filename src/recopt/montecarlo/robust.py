@@ -331,45 +331,56 @@ def _update_brackets(factors, quantiles, brackets):
     """Record each kind's factor as too lax (quantile above 1) or safe (at or below 1).
 
     A larger factor tightens the limit, so the quantile falls as the factor grows: the
-    bracket is the largest lax factor and the smallest safe one (a stale end, no longer
-    below the other, gives way to the newest).
+    bracket is the largest lax factor and the smallest safe one. The kinds interact (a
+    tighter altitude budget lowers the loads too), so an end found while another kind's
+    factor differed by more than _RTOL is dropped, as is one no longer on its side of the
+    newest.
     """
     for k, q in quantiles.items():
         f = factors[k]
-        lax, safe = brackets[k]
+        others = {j: v for j, v in factors.items() if j != k}
+
+        def fresh(end):
+            return end is not None and all(abs(end[1][j] / v - 1.0) <= _RTOL
+                                           for j, v in others.items())
+
+        lax, safe = (end if fresh(end) else None for end in brackets[k])
         if q > 1.0:
-            lax = f if lax is None or f > lax else lax
+            lax = (f, others) if lax is None or f > lax[0] else lax
+            safe = safe if safe is None or safe[0] > f else None
         else:
-            safe = f if safe is None or f < safe else safe
-        if lax is not None and safe is not None and lax >= safe:
-            lax, safe = (f, None) if q > 1.0 else (None, f)
+            safe = (f, others) if safe is None or f < safe[0] else safe
+            lax = lax if lax is None or lax[0] < f else None
         brackets[k] = [lax, safe]
+
+
+def _ends(bracket):
+    """The bracket's (lax, safe) factors, None where unknown."""
+    return tuple(None if end is None else end[0] for end in bracket)
 
 
 def _at_a_jump(f, q, bracket):
     """True at the safe end of a bracket narrower than _BRACKET_RTOL: the quantile is
     steep or jumps across 1 there (a few flights that barely reach q_F), so no factor
     may give 1 within _RTOL."""
-    lax, safe = bracket
-    return q <= 1.0 and lax is not None and f == safe and safe / lax - 1.0 <= _BRACKET_RTOL
+    lax, safe = _ends(bracket)
+    return (q <= 1.0 and lax is not None and f == safe and safe / lax - 1.0 <= _BRACKET_RTOL
+            and f * q <= lax)  # the ratio step would leave the bracket: not a smooth root
 
 
 def _next_factors(factors, quantiles, brackets):
     """The next back-off factors: the ratio update f q, safeguarded by the bracket.
 
     Where the ratio update leaves a kind's bracket (it overshoots where the quantile is
-    steep or jumps), the bracket is halved instead (geometric mean of its ends); once it
-    is narrower than _BRACKET_RTOL the factor goes to its safe end.
+    steep or jumps), the bracket is halved instead (geometric mean of its ends), or, once
+    it is narrower than _BRACKET_RTOL, the factor goes to its safe end.
     """
     out = {}
     for k, q in quantiles.items():
         step = max(1.0, factors[k] * q)  # a limit with margin to spare is not backed off
-        lax, safe = brackets[k]
-        if lax is not None and safe is not None:
-            if safe / lax - 1.0 <= _BRACKET_RTOL:
-                step = safe
-            elif not lax < step < safe:
-                step = math.sqrt(lax * safe)
+        lax, safe = _ends(brackets[k])
+        if lax is not None and safe is not None and not lax < step < safe:
+            step = safe if safe / lax - 1.0 <= _BRACKET_RTOL else math.sqrt(lax * safe)
         out[k] = step
     return out
 
