@@ -38,7 +38,7 @@ __all__ = ["robust_optimize", "RobustResult", "DEFAULT_ROBUST_SAMPLES", "DEFAULT
 DEFAULT_ROBUST_SAMPLES = 20_000
 #: default samples per iteration by model (a trajectory sample costs ~1000x a closed-form one)
 DEFAULT_SAMPLES = {"closed-form": DEFAULT_ROBUST_SAMPLES, "trajectory": 4_000}
-MAX_ITERATIONS = 12
+MAX_ITERATIONS = 16
 _RTOL = 1e-3  #: the fixed point: every backed-off quantile within 0.1 % of its limit
 #: or, where a quantile is steep or jumps across its limit, the factor bracketed to 1 %
 _BRACKET_RTOL = 1e-2
@@ -298,10 +298,10 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
                            "q0": robust_design.q0, "value": res.value})
         _update_brackets(factors, quantiles, brackets)
         if all(abs(q - 1.0) <= _RTOL or (q < 1.0 and factors[k] == 1.0)
-               or _at_a_jump(factors[k], q, brackets[k]) for k, q in quantiles.items()):
+               or _at_a_jump(factors, k, q, brackets[k]) for k, q in quantiles.items()):
             converged = all(math.isfinite(q) for q in quantiles.values())
             jumps = [k for k, q in quantiles.items() if abs(q - 1.0) > _RTOL
-                     and _at_a_jump(factors[k], q, brackets[k])]
+                     and _at_a_jump(factors, k, q, brackets[k])]
             break
         for k, q in quantiles.items():
             if not math.isfinite(q):
@@ -331,56 +331,62 @@ def _update_brackets(factors, quantiles, brackets):
     """Record each kind's factor as too lax (quantile above 1) or safe (at or below 1).
 
     A larger factor tightens the limit, so the quantile falls as the factor grows: the
-    bracket is the largest lax factor and the smallest safe one. The kinds interact (a
-    tighter altitude budget lowers the loads too), so an end found while another kind's
-    factor differed by more than _RTOL is dropped, as is one no longer on its side of the
-    newest.
+    bracket is the largest lax factor and the smallest safe one, each kept with the other
+    kinds' factors it was found at (the kinds interact: a tighter altitude budget lowers
+    the loads too). An end no longer on its side of the newest gives way to it.
     """
     for k, q in quantiles.items():
         f = factors[k]
-        others = {j: v for j, v in factors.items() if j != k}
-
-        def fresh(end):
-            return end is not None and all(abs(end[1][j] / v - 1.0) <= _RTOL
-                                           for j, v in others.items())
-
-        lax, safe = (end if fresh(end) else None for end in brackets[k])
+        found = (f, {j: v for j, v in factors.items() if j != k})
+        lax, safe = brackets[k]
         if q > 1.0:
-            lax = (f, others) if lax is None or f > lax[0] else lax
+            lax = found if lax is None or f > lax[0] else lax
             safe = safe if safe is None or safe[0] > f else None
         else:
-            safe = (f, others) if safe is None or f < safe[0] else safe
+            safe = found if safe is None or f < safe[0] else safe
             lax = lax if lax is None or lax[0] < f else None
         brackets[k] = [lax, safe]
 
 
-def _ends(bracket):
-    """The bracket's (lax, safe) factors, None where unknown."""
-    return tuple(None if end is None else end[0] for end in bracket)
+def _narrow(bracket, factors, k):
+    """The bracket's ends are within _BRACKET_RTOL and both were found at the other kinds'
+    present factors (to _RTOL)."""
+    lax, safe = bracket
+    if lax is None or safe is None or safe[0] / lax[0] - 1.0 > _BRACKET_RTOL:
+        return False
+    return all(abs(end[1][j] / factors[j] - 1.0) <= _RTOL
+               for end in bracket for j in end[1])
 
 
-def _at_a_jump(f, q, bracket):
-    """True at the safe end of a bracket narrower than _BRACKET_RTOL: the quantile is
-    steep or jumps across 1 there (a few flights that barely reach q_F), so no factor
-    may give 1 within _RTOL."""
-    lax, safe = _ends(bracket)
-    return (q <= 1.0 and lax is not None and f == safe and safe / lax - 1.0 <= _BRACKET_RTOL
-            and f * q <= lax)  # the ratio step would leave the bracket: not a smooth root
+def _at_a_jump(factors, k, q, bracket):
+    """True at the safe end of a narrow bracket (:func:`_narrow`) where the ratio step
+    would leave it: the quantile jumps across 1 there (a few flights that barely reach
+    q_F), so no factor gives 1 within _RTOL."""
+    lax, safe = bracket
+    f = factors[k]
+    return q <= 1.0 and _narrow(bracket, factors, k) and f == safe[0] and f * q <= lax[0]
 
 
 def _next_factors(factors, quantiles, brackets):
     """The next back-off factors: the ratio update f q, safeguarded by the bracket.
 
     Where the ratio update leaves a kind's bracket (it overshoots where the quantile is
-    steep or jumps), the bracket is halved instead (geometric mean of its ends), or, once
-    it is narrower than _BRACKET_RTOL, the factor goes to its safe end.
+    steep or jumps) the bracket is halved instead (geometric mean of its ends), or, once
+    it is narrow (:func:`_narrow`), the factor goes to its safe end. A narrow bracket
+    found at other factors of the other kinds does not hold the ratio step back: its end
+    on the far side of the step is dropped.
     """
     out = {}
     for k, q in quantiles.items():
         step = max(1.0, factors[k] * q)  # a limit with margin to spare is not backed off
-        lax, safe = _ends(brackets[k])
-        if lax is not None and safe is not None and not lax < step < safe:
-            step = safe if safe / lax - 1.0 <= _BRACKET_RTOL else math.sqrt(lax * safe)
+        lax, safe = brackets[k]
+        if lax is not None and safe is not None and not lax[0] < step < safe[0]:
+            if _narrow(brackets[k], factors, k):
+                step = safe[0]
+            elif safe[0] / lax[0] - 1.0 <= _BRACKET_RTOL:
+                brackets[k] = [None, safe] if step <= lax[0] else [lax, None]
+            else:
+                step = math.sqrt(lax[0] * safe[0])
         out[k] = step
     return out
 
