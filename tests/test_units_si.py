@@ -75,3 +75,41 @@ def test_si_violation_matches_the_report_unit_one():
     report = [v for v in d.violations if v.startswith("altitude loss")][0]
     assert report == "altitude loss z_N: 7368.93 ft > 7000 ft (by 368.9 ft)"
     assert report.render("si") == "altitude loss z_N: 2246.05 m > 2133.6 m (by 112.5 m)"
+
+
+def test_batch_si_table_headers_texts_and_json(tmp_path, capsys):
+    """``recopt batch --units si``: numbers in SI, each header with its unit, the texts
+    (reasons, simulator warnings) rendered in SI, the JSON summary says so."""
+    import csv
+
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(f'[base]\nfile = "{problem_path("rpv_class1.toml").as_posix()}"\n'
+                     'drop = ["design"]\n[sweep]\n'
+                     '"deployment.dynamic_pressure" = {start = 100, stop = 800, num = 3}\n')
+    out = tmp_path / "si.csv"
+    assert main(["batch", str(sweep), "--simulate", "--optimize", "altitude", "--units", "si",
+                 "--out", str(out), "--workers", "0", "--no-progress", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["units"] == "si"
+    raw = out.read_text()
+    leaks = [line for line in raw.splitlines() if REPORT_UNIT.search(line)]
+    assert not leaks, leaks[:3]
+    rows = list(csv.DictReader(raw.splitlines()))
+    assert "design_q0 [Pa]" in rows[0] and "deployment.dynamic_pressure [Pa]" in rows[0]
+    # 1 psf = 47.880259 Pa exactly (units._TO_SI): the swept q0 = 100 psf
+    assert float(rows[0]["deployment.dynamic_pressure [Pa]"]) == pytest.approx(4788.0259, 1e-9)
+    assert any(r["reason"] for r in rows)  # the infeasible rows say why, in SI
+
+
+def test_envelope_error_rows_render_in_si():
+    from recopt.batch.envelope import EnvelopeResult, _error_text
+    from recopt.errors import ProblemError
+
+    allowed = Message("DLL must exceed W_T X_S = {w:.0f}", w=Quantity(6750.0, "force"))
+    why = _error_text(ProblemError("[limits] design_limit_load", 6000.0, allowed))
+    assert "lbf" in str(why) and REPORT_UNIT.search(text(why, "si")) is None
+    r = EnvelopeResult(problem="p", keys=["deployment.altitude"], density="standard",
+                       rows=[{"deployment.altitude": 4000.0, "equal_alpha_binding": why,
+                              "equal_alpha_q0": float("nan")}])
+    row = r.in_units("si").rows[0]
+    # 6750 lbf x 4.4482216152605 N/lbf (exact, units._TO_SI) = 30025.496 N
+    assert "30025 N" in row["equal_alpha_binding"], row

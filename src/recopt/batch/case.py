@@ -41,11 +41,14 @@ class BatchOptions:
     vectorize: bool = True  #: array closed form for design-only default-procedure cases
     #: wall-time limit of each case's optimize [s] (None: its default)
     time_limit: float | None = None
+    #: units of the table and its texts: "report" (psf, lbf, ft ...) or "si"
+    units: str = "report"
 
     def fingerprint(self) -> str:
         """Hash of the options (for resuming)."""
         return json.dumps([self.optimize, list(self.free) if self.free else None,
-                           self.simulate, self.stages, self.certify])
+                           self.simulate, self.stages, self.certify]
+                          + ([self.units] if self.units != "report" else []))
 
 
 _PROBLEM_COLUMNS = {  # column -> (Problem attribute, type)
@@ -80,6 +83,42 @@ _OPT_COLUMNS = {
 
 _SIM_COLUMNS = {"sim_time": "float", "sim_altitude_loss": "float", "sim_q": "float",
                 "sim_seconds": "float"}
+
+
+#: column -> unit kind (recopt.units) of its numbers; the swept inputs have their keys'
+COLUMN_KINDS = {
+    "weight": "force", "deployment_q": "pressure", "deployment_altitude": "length",
+    "final_q": "pressure", "final_altitude": "length", "design_limit_load": "force",
+    "density": "density", "gravity": "acceleration", "seconds": "time",
+    "opt_seconds": "time", "sim_seconds": "time",
+    "sim_time": "time", "sim_altitude_loss": "length", "sim_q": "pressure",
+}
+for _prefix in ("design_", "opt_"):
+    COLUMN_KINDS.update({_prefix + "q0": "pressure", _prefix + "drag_areas": "area",
+                         _prefix + "total_time": "time", _prefix + "altitude_loss": "length",
+                         _prefix + "cutter_time": "time", _prefix + "final_q": "pressure"})
+COLUMN_KINDS.update({"design_max_load": "force", "design_ideal_time": "time",
+                     "design_ideal_altitude_loss": "length"})
+
+
+def column_kind(name, optimize=None):
+    """Unit kind of a column's numbers, or None (text, counts, flags, alphas)."""
+    if name == "opt_value" and optimize:
+        from recopt.optimizer.constants import OBJECTIVE_KINDS
+
+        return OBJECTIVE_KINDS[optimize]
+    if name in COLUMN_KINDS:
+        return COLUMN_KINDS[name]
+    if "." in name:
+        from recopt.batch.columns import _unit_kind
+
+        try:
+            kind = _unit_kind(name)
+        except KeyError:
+            return None
+        return kind if kind in ("pressure", "force", "length", "area", "density", "time",
+                                "acceleration") else None
+    return None
 
 
 def columns(cases, options: BatchOptions) -> dict:
@@ -171,8 +210,11 @@ def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
             _run_steps(problem, options, row)
         # numpy's RuntimeWarnings (NaN of an impossible stage) are not news: the
         # constraints already say it; the others (e.g. the simulator's) go in a column
-        texts = list(dict.fromkeys(str(w.message) for w in caught
-                                   if not issubclass(w.category, RuntimeWarning)))
+        from recopt.units import text
+
+        texts = list(dict.fromkeys(
+            text(w.message.args[0], options.units) if w.message.args else str(w.message)
+            for w in caught if not issubclass(w.category, RuntimeWarning)))
         if texts:
             row["warnings"] = "; ".join(texts)
     except ProblemError as exc:
@@ -188,11 +230,14 @@ def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
 def _run_steps(problem, options, row):
     from recopt.procedure import design
 
+    from recopt.units import text
+
+    units = options.units
     d = design(problem, stages=options.stages)
     row.update(_design_row(d))
     row.update(_design_extra(d))
     status = "feasible" if d.feasible else "infeasible"
-    reason = "; ".join(d.violations)
+    reason = "; ".join(text(v, units) for v in d.violations)
     final = d
     if options.optimize:
         from recopt.optimizer import optimize
@@ -212,17 +257,18 @@ def _run_steps(problem, options, row):
             status, reason = "feasible", ""
         elif res.status == "infeasible":
             status = "infeasible"
-            reason = "; ".join(["optimizer: " + res.message] + list(res.diagnosis))
+            reason = "; ".join(["optimizer: " + text(res.message, units)]
+                               + [text(x, units) for x in res.diagnosis])
         else:
             status = "not_converged" if res.status == "not_converged" else "error"
-            reason = f"optimizer ({res.status}): {res.message}"
+            reason = f"optimizer ({res.status}): {text(res.message, units)}"
     if options.simulate:
         from recopt.simulator import flight_obstacle, simulate
 
         obstacle = flight_obstacle(final)
         if obstacle:  # an infeasible design: its verdict is the row's, nothing to fly
             row.update(status=status, reason="; ".join(
-                x for x in (reason, f"not simulated: {obstacle}") if x))
+                x for x in (reason, "not simulated: " + text(obstacle, units)) if x))
             return
         t = time.perf_counter()
         sim = simulate(final)

@@ -77,6 +77,18 @@ def _design_defaults(problem):
                                stages_per_parachute=None)
 
 
+def _error_text(exc):
+    """The one line of ``exc``, as a Message when what it allows has quantities (so that
+    ``EnvelopeResult.in_units`` renders it in SI)."""
+    from recopt.units import Message
+
+    line, allowed = str(exc), getattr(exc, "allowed", None)
+    if isinstance(allowed, Message) and line.endswith(str(allowed)):
+        return Message("{head}{allowed}", head=line[:len(line) - len(allowed)],
+                       allowed=allowed)
+    return line
+
+
 def _feasible_at(problem, q0, n):
     """(feasible, design or None, reason) of the equal-alpha design with N = n at q0."""
     from recopt.procedure import design
@@ -85,7 +97,7 @@ def _feasible_at(problem, q0, n):
     try:
         d = design(p, stages=n)
     except (ProblemError, ValueError, ZeroDivisionError, OverflowError) as exc:
-        return False, None, str(exc)
+        return False, None, _error_text(exc)
     return d.feasible, d, ""
 
 
@@ -175,14 +187,15 @@ def _largest_q0_optimal(problem, max_stages, free):
             res = optimize(problem, objective="q0", free=free, stages=n, final_canopy=False,
                            check=False, diagnose=False)
         except ProblemError as exc:
-            statuses.append(f"N={n}: {exc.allowed}")
+            statuses.append(Message("N={n}: {allowed}", n=n, allowed=exc.allowed))
             continue
         statuses.append(f"N={n}: {res.status}")
         if res.success and not (res.value <= best["q0"]):
             best = {"q0": float(res.value), "N": n, "status": res.status, "design": res.design,
                     "binding": ",".join(sorted({a["name"] for a in res.active}))}
-    if best["N"] is None:
-        best["status"] = "; ".join(statuses)
+    if best["N"] is None:  # one Message, so that in_units renders each part
+        best["status"] = Message("; ".join(f"{{s{i}}}" for i in range(len(statuses))),
+                                 **{f"s{i}": x for i, x in enumerate(statuses)})
     return best
 
 
@@ -230,7 +243,8 @@ class EnvelopeResult:
         kinds = {"density": "density", "equal_alpha_q0": "pressure", "optimal_q0": "pressure",
                  "trajectory_q0": "pressure", **_KEY_KINDS}
         rows = [{k: (convert(v, kinds[k], system) if k in kinds and isinstance(v, float)
-                     else v) for k, v in r.items()} for r in self.rows]
+                     else text(v, system) if isinstance(v, str) else v)
+                 for k, v in r.items()} for r in self.rows]
         return replace(self, rows=rows, units=system,
                        notes=[text(x, system) for x in self.notes])
 
@@ -327,13 +341,17 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         fixed = fixed_hardware(problem, hardware, dive_angle, atmosphere)
         result.trajectory = {"dive_angle": float(dive_angle), "atmosphere": atmosphere,
                              "hardware": hardware, **(fixed or {})}
-        result.notes.append(
-            f"trajectory: recopt optimize --model trajectory --objective q0 at "
-            f"{float(dive_angle):g} deg, {atmosphere} atmosphere, with the optimal N; "
-            + ("drag areas and cutter times re-optimized at every point" if fixed is None else
-               "one set of hardware at every point: drag areas "
-               + ", ".join(f"{a:.2f}" for a in fixed["drag_areas"]) + " ft^2, cutters "
-               + ", ".join(f"{t:.2f}" for t in fixed["cutter_times"]) + " s"))
+        result.notes.append(Message(
+            "{head}{hardware}",
+            head=f"trajectory: recopt optimize --model trajectory --objective q0 at "
+                 f"{float(dive_angle):g} deg, {atmosphere} atmosphere, with the optimal N; ",
+            hardware=("drag areas and cutter times re-optimized at every point" if fixed is None
+                      else Message("one set of hardware at every point: drag areas {areas}, cutters "
+                       "{cutters} s", areas=Message(
+                           ", ".join(f"{{a{i}:.2f}}" for i in range(len(fixed["drag_areas"]))),
+                           **{f"a{i}": Quantity(a, "area")
+                              for i, a in enumerate(fixed["drag_areas"])}),
+                       cutters=", ".join(f"{t:.2f}" for t in fixed["cutter_times"])))))
     points = math.prod(len(v) for _, v in over)
     pending = []  # (row, problem, N) of the trajectory points
     for values in bar(itertools.product(*[v for _, v in over]), total=points,
@@ -352,13 +370,14 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         try:
             p = problem_from_dict(data, source=problem.source)
         except ProblemError as exc:
+            why = _error_text(exc)
             row.update(density=None, equal_alpha_q0=float("nan"), equal_alpha_N=None,
-                       equal_alpha_binding=str(exc))
+                       equal_alpha_binding=why)
             if optimal:
-                row.update(optimal_q0=float("nan"), optimal_N=None, optimal_status=str(exc),
+                row.update(optimal_q0=float("nan"), optimal_N=None, optimal_status=why,
                            optimal_binding="")
             if model == "trajectory":
-                row.update(trajectory_q0=float("nan"), trajectory_status=str(exc))
+                row.update(trajectory_q0=float("nan"), trajectory_status=why)
             result.rows.append(row)
             continue
         row["density"] = p.density

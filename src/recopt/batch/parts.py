@@ -108,10 +108,42 @@ def _check_folder(key, path):
 
 
 
-def _merge_parts(parts_dir, out, parquet, schema) -> list:
-    """Merge the part files, in case-id order, into the outputs (streamed, atomic)."""
+def si_table(table, optimize=None):
+    """``table`` (report units) in SI: every column with a unit converted
+    (:func:`recopt.batch.case.column_kind`; the drag-area lists too) and named with its
+    unit, ``"design_q0 [Pa]"``; the other columns as they are."""
+    import json
+
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    from recopt.batch.case import column_kind
+    from recopt.units import label, to_si
+
+    arrays, names = [], []
+    for name, column in zip(table.column_names, table.columns):
+        kind = column_kind(name, optimize)
+        if kind is not None and pa.types.is_floating(column.type):
+            column = pc.multiply(column, to_si(1.0, kind))
+        elif kind is not None and pa.types.is_string(column.type):  # JSON lists of numbers
+            column = pa.array([None if v is None else json.dumps(
+                [None if x is None else to_si(x, kind) for x in json.loads(v)])
+                for v in column.to_pylist()], type=pa.string())
+        arrays.append(column)
+        names.append(name if kind is None else f"{name} [{label(kind, 'si')}]")
+    return pa.Table.from_arrays(arrays, names=names)
+
+
+def _merge_parts(parts_dir, out, parquet, schema, units="report", optimize=None) -> list:
+    """Merge the part files, in case-id order, into the outputs (streamed, atomic), in
+    ``units`` ("report" as the parts are, or "si": :func:`si_table`)."""
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
+
+    def convert(table):
+        return si_table(table, optimize) if units == "si" else table
+
+    out_schema = convert(schema.empty_table()).schema
 
     parts = sorted(Path(parts_dir).glob("part-*.parquet"))  # case-id order (part_path)
     written = []
@@ -124,11 +156,11 @@ def _merge_parts(parts_dir, out, parquet, schema) -> list:
     try:
         for kind, path in targets:
             tmp = f"{path}.tmp{os.getpid()}"
-            w = (pacsv.CSVWriter(tmp, schema) if kind == "csv"
-                 else pq.ParquetWriter(tmp, schema))
+            w = (pacsv.CSVWriter(tmp, out_schema) if kind == "csv"
+                 else pq.ParquetWriter(tmp, out_schema))
             writers.append((w, tmp, path))
         for f in parts:
-            table = pq.read_table(f, schema=schema)
+            table = convert(pq.read_table(f, schema=schema))
             for w, _, _ in writers:
                 w.write_table(table)
     finally:

@@ -50,6 +50,7 @@ class BatchSummary:
     seconds: float  #: wall time of this run [s]
     outputs: list  #: files written
     workers: int | str  #: worker processes, or the Dask scheduler's address
+    units: str = "report"  #: units of the table written ("report" or "si")
 
     @property
     def rate(self) -> float:
@@ -61,7 +62,7 @@ class BatchSummary:
         return {"total": self.total, "skipped": self.skipped, "ran": self.ran,
                 "failed": self.failed, "infeasible": self.infeasible,
                 "seconds": self.seconds, "rate": self.rate, "outputs": self.outputs,
-                "workers": self.workers}
+                "workers": self.workers, "units": self.units}
 
 
 _FAILED = ("bad_input", "error", "not_converged")
@@ -193,13 +194,13 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
         if bar is not None:
             bar.close()
     seconds = time.perf_counter() - t0
-    outputs = _merge_parts(parts_dir, out, parquet, schema)
+    outputs = _merge_parts(parts_dir, out, parquet, schema, options.units, options.optimize)
     import shutil
 
     shutil.rmtree(parts_dir)
     return BatchSummary(total=cases.size, skipped=len(done), ran=counts["ran"],
                         failed=counts["failed"], infeasible=counts["infeasible"],
-                        seconds=seconds, outputs=outputs, workers=where)
+                        seconds=seconds, outputs=outputs, workers=where, units=options.units)
 
 
 def _batch_task(shared, case_ids):

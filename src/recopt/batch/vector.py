@@ -94,10 +94,14 @@ def chunk_table(cases, case_ids, options: BatchOptions = BatchOptions()):
     columns where the sweep allows (no row dicts then)."""
     cols = columns(cases, options)
     schema = _arrow_schema(cols)
-    data = sweep_columns(cases, case_ids, options, list(cols))
+    # the array paths write their texts in report units: SI texts come from each case's
+    # Messages
+    report = options.units == "report"
+    data = sweep_columns(cases, case_ids, options, list(cols)) if report else None
     if data is not None:
         return table_from_columns(data, cols, schema)
-    return _to_table(run_chunk(cases, case_ids, options, options.vectorize), cols, schema)
+    return _to_table(run_chunk(cases, case_ids, options, options.vectorize and report), cols,
+                     schema)
 
 
 def _mean_densities(datas: dict) -> dict:

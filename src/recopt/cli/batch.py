@@ -23,6 +23,7 @@ from recopt.cli.options import (
     add_no_progress,
     add_progress,
     add_scheduler,
+    add_units,
     add_workers,
 )
 from recopt.optimizer import FREE_VARIABLES as _FREE  # imports no casadi
@@ -93,6 +94,7 @@ def add_parser(subparsers) -> None:
                         "weight (the envelope read off the table)")
     add_no_progress(p)
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_units(p)
     p.set_defaults(func=run_batch)
 
     e = subparsers.add_parser(
@@ -162,7 +164,10 @@ def run_batch(args) -> int:
     options = BatchOptions(optimize=optimize, free=tuple(free) if free else None,
                            simulate=bool(args.simulate or run.get("simulate", False)),
                            stages=stages, certify=args.certify,
-                           time_limit=args.time_limit)
+                           time_limit=args.time_limit, units=args.units)
+    if args.plot and args.units != "report":
+        raise ProblemError("--plot", args.plot, "needs --units report (the plot is read "
+                           "off the table in report units)")
     if args.plot:
         keys = set(getattr(cases, "keys", []))
         if not {"deployment.altitude", "deployment.dynamic_pressure"} <= keys:

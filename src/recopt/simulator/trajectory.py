@@ -334,6 +334,7 @@ def flight_obstacle(design) -> str | None:
     area that is not above 0, or a design without stages has no cutter times or areas
     to fly: such a design is infeasible, and its verdict says why.
     """
+    from recopt.units import Message, Quantity
     from recopt.util.finite import is_finite, number
 
     s = design.stages
@@ -345,8 +346,10 @@ def flight_obstacle(design) -> str | None:
             return (f"stage {n + 1} has alpha = {number(a, '.4g') if is_finite(a) else 'none'}"
                     ", outside [0, 1): it never reaches its disreef q, so it has no cutter time")
         if not (is_finite(area) and area > 0.0):
-            shown = number(area, ".4g", "ft^2") if is_finite(area) else "none"
-            return f"stage {n + 1} has drag area {shown}: a canopy needs one above 0"
+            if not is_finite(area):
+                return f"stage {n + 1} has drag area none: a canopy needs one above 0"
+            return Message("stage {n} has drag area {area:.4g}: a canopy needs one above 0",
+                           n=n + 1, area=Quantity(area, "area"))
         if not is_finite(t):
             return f"stage {n + 1} has no finite disreef time"
     if not (is_finite(s.q_disreef[-1]) and s.q_disreef[-1] > 0.0):
@@ -927,7 +930,7 @@ def _warn(result, mach_limit, problem):
                 load=Quantity(load, "force"), dll=Quantity(problem.design_limit_load, "force")))
     h_end = result.final_altitude
     if result.stages[-1].end_trigger == "ground":
-        warnings.warn(str(result.message), UserWarning, stacklevel=3)
+        warnings.warn(result.message, UserWarning, stacklevel=3)
     elif problem.final_altitude is not None and h_end < problem.final_altitude:
         text = Message("final altitude {h:,.0f} is below ALT_F = {alt_f:,.0f}",
                        h=Quantity(h_end, "length"),
