@@ -236,10 +236,8 @@ def test_cutter_time_is_convex_in_sqrt_q():
 
 
 def test_q0_agrees_with_ipopt():
-    try:
-        from recopt.optimizer import optimize
-    except ImportError:  # pragma: no cover
-        pytest.skip("recopt.optimizer is not available")
+    from recopt.optimizer import optimize
+
     full = problem("low_g")
     for n, limits in ((4, {}), (8, {"final_altitude": None, "max_time": 40.0,
                                     "max_cutter_time": 25.0})):

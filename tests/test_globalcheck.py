@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from helpers import problem
 from recopt.core import staging
 from recopt.globalcheck import alpha_starts, certify, dp_optimum, multistart
+from recopt.optimizer import optimize
 
 # the low-g physics of Sec. IV.B without its ALT_F (every design of that example loses
 # more than ALT_0 - ALT_F = 17,000 ft: the report notes ALT_0 may have to rise)
@@ -234,14 +235,6 @@ def test_random_problems_between_ideal_and_equal_alpha(weight, ratio, stages, ob
     assert r.value <= _equal_alpha_value(p, stages, objective) * (1 + 1e-12)
 
 
-def _optimize():
-    try:
-        from recopt.optimizer import optimize
-    except ImportError:  # pragma: no cover - the optimizer is a separate module
-        pytest.skip("recopt.optimizer is not available")
-    return optimize
-
-
 @pytest.mark.parametrize("objective", ["altitude", "time"])
 @pytest.mark.slow
 def test_ipopt_agrees_with_the_dp_on_low_g(low_g_dp, objective):
@@ -253,7 +246,6 @@ def test_ipopt_agrees_with_the_dp_on_low_g(low_g_dp, objective):
     # optimizer's CERTIFY_RTOL = 1e-6 (IPOPT's converged tolerance is far smaller; the
     # bracket width itself is set by the grid step h = 1.6e-3: O(h^2) ~ 1e-5 relative), and
     # never be worse than the raw grid design (a feasible point of the same problem).
-    optimize = _optimize()
     for n in range(4, 11):
         res = optimize(LOW_G, objective, stages=n, check=False)
         assert res.success, (n, res.status if hasattr(res, "status") else res)
@@ -274,7 +266,6 @@ def test_cutter_time_agrees_with_ipopt():
     # q_cap = q_F / (1 + alpha_max (beta - 1)), then alpha_N = alpha_max. Reference: IPOPT
     # (recopt.optimizer, same alpha bound 1 - 1e-4); tolerance: the DP bracket widened by
     # the optimizer's CERTIFY_RTOL = 1e-6, as in test_ipopt_agrees_with_the_dp_on_low_g.
-    optimize = _optimize()
     p = LOW_G.with_values(min_drag_area_ratio=None).with_design(stages_per_parachute=None)
     time_only = dp_optimum(p, 6, "time", grid=GRID)
     for n in (4, 7):
@@ -299,7 +290,6 @@ def test_weighted_objective_between_the_pure_optima(low_g_dp):
     # designs (both feasible); the DAR .22 of [3, 3] does not bind, so the DP (which solves
     # the weighted case without the DAR and then checks it) applies. Reference: IPOPT's
     # weighted objective w_t t/t_ref + w_z z/z_ref (t_ref, z_ref of its baseline).
-    optimize = _optimize()
     from recopt.optimizer import baseline_refs
 
     res = optimize(LOW_G, "weighted", stages=6, weights=(1.0, 1.0), check=False)
@@ -330,7 +320,6 @@ def test_payload_and_canopy_chain_agrees_with_ipopt(name, values, stages, object
     # Without the Sec. II-III scaling: every edge straight from the closed form, the DAR of
     # the one parachute stage and the canopy's opening load as node bounds. Reference:
     # IPOPT; tolerance as in test_ipopt_agrees_with_the_dp_on_low_g.
-    optimize = _optimize()
     p = problem(name).with_values(**values)
     res = optimize(p, objective, stages=stages, check=False)
     assert res.success
@@ -351,7 +340,6 @@ def test_rpv_envelope_is_certified():
     # loss there is still above 7000 ft, so q_0 must come down. At the optimizer's largest
     # q_0 the DP reaches 7000 ft, and 0.2 % higher (about 14 ft more, far outside the DP
     # bracket of about 1.5 ft) its lower bound is above 7000 ft: the envelope is certified.
-    optimize = _optimize()
     p = problem("rpv_class1")
     at_report = dp_optimum(p.with_values(deployment_q=384.98), 3, "altitude", grid=GRID,
                            check_limits=False)
@@ -374,7 +362,6 @@ def test_envelope_bracket_contains_the_optimizers_q0():
     # as narrow as the DP's resolution: 1000 nodes give ~2e-3 (RPV) and ~1e-4 (low-g).
     from recopt.globalcheck import dp_max_deployment_q
 
-    optimize = _optimize()
     for name, stages, width in (("rpv_class1.toml", 3, 3e-3), ("low_g.toml", 6, 3e-4)):
         p = problem(name)
         env = dp_max_deployment_q(p, stages, grid=1000)
@@ -395,7 +382,6 @@ def test_envelope_bracket_from_a_good_start_takes_two_dp_solves():
     # DP solve (one limit kind, the altitude, Sec. IV.A); a budget stops the search
     from recopt.globalcheck import dp_max_deployment_q
 
-    optimize = _optimize()
     p = problem("rpv_class1")
     res = optimize(p, "q0", stages=3, check=False)
     w = 5e-4

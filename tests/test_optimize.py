@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from helpers import bundled_problems, problem
@@ -318,8 +318,7 @@ def test_random_load_limited_problems_are_certified(case, objective):
     _, n_min, _ = minimum_operating_stages(p)
     n = max(n_min + extra, 2 if objective == "cutter_time" else 1)
     r = optimize(p, objective, stages=n, diagnose=False)
-    if not r.success:
-        return
+    assume(r.success)
     assert r.certified is not False, r.check
     if r.certified:
         assert r.certified_by in ("kkt", "convex", "dp")
