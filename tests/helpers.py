@@ -9,6 +9,12 @@ and module constants need problems when the module is imported; expensive shared
 
 from __future__ import annotations
 
+import contextlib
+import io
+import signal
+import sys
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 from hypothesis import settings
@@ -57,3 +63,60 @@ def examples(full: int) -> int:
     if settings.get_current_profile_name() == QUICK_PROFILE:
         return min(full, QUICK_EXAMPLES)
     return full
+
+
+#: a hang guard for :func:`cli`, not a speed target: the commands tests run answer in seconds
+CLI_HANG_SECONDS = 300
+
+
+@dataclass
+class CliRun:
+    """What one ``recopt`` command gave: the fields of ``subprocess.CompletedProcess``."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+class CliHang(BaseException):
+    """Raised by the alarm of :func:`cli` (``main`` turns any Exception into exit 3)."""
+
+
+def _hang(signum, frame):
+    raise CliHang(f"recopt gave no answer within {CLI_HANG_SECONDS} s")
+
+
+def _print_warning(message, category, filename, lineno, file=None, line=None):
+    sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def cli(*argv) -> CliRun:
+    """``recopt ARGV`` run in this process, its output captured as the console script's.
+
+    ``recopt.cli.main`` is the console script's whole body, so the exit code, stdout and stderr
+    are the process's; an interpreter start and the imports are saved on every call. Python
+    warnings are printed to the captured stderr under the interpreter's default filters (not
+    recorded by pytest), as a user would see them. The console script itself runs as a process
+    in ``test_cli_mutations``.
+    """
+    from recopt.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    previous = signal.signal(signal.SIGALRM, _hang)
+    signal.alarm(CLI_HANG_SECONDS)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+                warnings.catch_warnings():
+            warnings.resetwarnings()
+            for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning,
+                             ResourceWarning):
+                warnings.simplefilter("ignore", category)
+            warnings.showwarning = _print_warning
+            try:
+                code = main([str(a) for a in argv])
+            except SystemExit as exc:  # argparse's usage errors and --help
+                code = 0 if exc.code is None else exc.code
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    return CliRun(code, out.getvalue(), err.getvalue())

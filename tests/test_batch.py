@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from helpers import PROBLEMS, bundled_problems, problem, problem_path
+from helpers import PROBLEMS, bundled_problems, cli, problem, problem_path
 from recopt.batch import (
     TIMING_COLUMNS,
     BatchOptions,
@@ -147,11 +147,11 @@ def test_malformed_sweep_file_tables(tmp_path, text, key):
     assert info.value.key == key, f"expected the error to name {key!r}, got {info.value}"
 
 
-def test_malformed_sweep_from_the_cli_exits_2_naming_the_key(tmp_path):
+def test_malformed_sweep_from_the_cli_exits_2_naming_the_key(tmp_path, monkeypatch):
     path = _write(tmp_path, '[base]\nfile = "RPV"\n[sweep]\n"deployment.wieght" = [1.0]\n')
-    proc = subprocess.run(RECOPT + ["batch", str(path), "--out", str(tmp_path / "x.csv")],
-                          capture_output=True, text=True, cwd=tmp_path)
-    assert proc.returncode == 2
+    monkeypatch.chdir(tmp_path)
+    proc = cli("batch", path, "--out", tmp_path / "x.csv")
+    assert proc.returncode == 2 and proc.stdout == ""
     assert "deployment.wieght" in proc.stderr and "unknown key" in proc.stderr
 
 

@@ -1,12 +1,10 @@
 """recopt design: table, JSON keys, --stages all, --units si, help, every bundled problem."""
 
 import json
-import subprocess
-import sys
 
 import pytest
 
-from helpers import bundled_problems, problem, problem_path
+from helpers import bundled_problems, cli, problem, problem_path
 from recopt import design
 from recopt.cli import main
 from recopt.units import to_si
@@ -17,12 +15,8 @@ STAGE_KEYS = {"alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load"
               "z"}
 
 
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "recopt", *args], capture_output=True, text=True)
-
-
 def test_design_prints_the_table_with_units():
-    r = run("design", str(problem_path("rpv_class1")))
+    r = cli("design", str(problem_path("rpv_class1")))
     assert r.returncode == 1  # the report's design misses the altitude limit: an answer
     out = r.stdout
     for header in ("CDS [ft^2]", "q start [psf]", "load [lbf]", "dt [s]", "z [ft]"):
@@ -33,7 +27,7 @@ def test_design_prints_the_table_with_units():
 
 
 def test_design_json_has_the_public_keys():
-    r = run("design", str(problem_path("crew_escape")), "--json")
+    r = cli("design", str(problem_path("crew_escape")), "--json")
     assert r.returncode == 0, r.stderr
     data = json.loads(r.stdout)
     assert JSON_KEYS <= set(data)
@@ -47,8 +41,8 @@ def test_design_json_has_the_public_keys():
 
 @pytest.mark.slow
 def test_units_si():
-    rep = json.loads(run("design", str(problem_path("crew_escape")), "--json").stdout)
-    si = json.loads(run("design", str(problem_path("crew_escape")), "--json", "--units",
+    rep = json.loads(cli("design", str(problem_path("crew_escape")), "--json").stdout)
+    si = json.loads(cli("design", str(problem_path("crew_escape")), "--json", "--units",
                         "si").stdout)
     assert si["units"] == "si"
     # 1 psf = 47.880259 Pa, 1 ft = 0.3048 m (exact), 1 ft^2 = 0.09290304 m^2
@@ -57,31 +51,30 @@ def test_units_si():
     assert si["stages"][0]["drag_area"] == pytest.approx(rep["stages"][0]["drag_area"]
                                                          * 0.09290304, rel=1e-12)
     assert si["density"] == pytest.approx(to_si(rep["density"], "density"), rel=1e-12)
-    text = run("design", str(problem_path("crew_escape")), "--units", "si").stdout
+    text = cli("design", str(problem_path("crew_escape")), "--units", "si").stdout
     assert "CDS [m^2]" in text and "load [N]" in text
 
 
 def test_stages_all_prints_the_low_g_table():
-    r = run("design", str(problem_path("low_g")), "--stages", "all")
+    r = cli("design", str(problem_path("low_g")), "--stages", "all")
     assert r.returncode == 0
     lines = r.stdout.splitlines()
     assert any(line.split()[:1] == ["inf"] for line in lines)
     assert "N_m (Eq. 30)" in r.stdout and "M (Eq. 33a)" in r.stdout
-    data = json.loads(run("design", str(problem_path("low_g")), "--stages", "all",
-                          "--json").stdout)
+    data = json.loads(cli("design", str(problem_path("low_g")), "--stages", "all", "--json").stdout)
     assert [row["N"] for row in data["rows"]] == [4, 5, 6, 7, 8, 9, 10, None]
 
 
 def test_stages_override():
-    d = json.loads(run("design", str(problem_path("low_g")), "--stages", "5",
-                       "--set", "design.stages_per_parachute=[3, 2]", "--json").stdout)
+    d = json.loads(cli("design", str(problem_path("low_g")), "--stages", "5", "--set",
+                       "design.stages_per_parachute=[3, 2]", "--json").stdout)
     assert len(d["stages"]) == 5
 
 
 def test_help_explains_options_with_units():
-    r = run("--help")
+    r = cli("--help")
     assert r.returncode == 0 and "design" in r.stdout
-    r = run("design", "--help")
+    r = cli("design", "--help")
     assert r.returncode == 0
     for word in ("--stages", "--json", "--units", "--set", "psf", "[ft]"):
         assert word in r.stdout

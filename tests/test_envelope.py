@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import problem, problem_path
+from helpers import cli, problem, problem_path
 from recopt.batch.envelope import envelope, largest_q0_equal_alpha, parse_over
 from recopt.core.atmosphere import mean_density
 from recopt.problem import ProblemError
@@ -157,10 +157,11 @@ def test_comma_list_reads_commas_and_separate_words():
     assert comma_list(["alpha,q0", " drag_area "]) == ("alpha", "q0", "drag_area")
 
 
-def test_cli_envelope_bad_over_exits_2(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "recopt", "envelope", str(RPV), "--over",
-                           "altitude=1:2"], capture_output=True, text=True, cwd=tmp_path)
-    assert proc.returncode == 2 and "--over" in proc.stderr
+def test_cli_envelope_bad_over_exits_2(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    run = cli("envelope", RPV, "--over", "altitude=1:2")
+    assert run.returncode == 2 and "--over" in run.stderr and run.stdout == ""
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.slow

@@ -2,13 +2,11 @@
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from helpers import problem, problem_path
+from helpers import cli, problem, problem_path
 from recopt import ProblemError, problem_from_dict
 from recopt.inflation import (
     MAX_ITERATIONS,
@@ -114,9 +112,8 @@ def test_given_shock_factor_reports_loads_without_changing_design():
 
 @pytest.mark.slow
 def test_json_stage_keys_and_load_model():
-    out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("rpv_class1")), "--json", "--set",
-                          'parachute.shock_factor="computed"'], capture_output=True, text=True)
+    out = cli("design", str(problem_path("rpv_class1")), "--json", "--set",
+              'parachute.shock_factor="computed"')
     data = json.loads(out.stdout)
     for st in data["stages"]:
         for key in ("fill_time", "x1", "ballistic_parameter", "mass_ratio", "load_model"):
@@ -124,17 +121,13 @@ def test_json_stage_keys_and_load_model():
         assert st["load_model"].startswith("computed")
         assert st["fill_time"] > 0 and 0 < st["x1"] <= 1.01
     assert data["inflation"]["converged"] is True
-    plain = subprocess.run([sys.executable, "-m", "recopt", "design",
-                            str(problem_path("rpv_class1")), "--json"],
-                           capture_output=True, text=True)
+    plain = cli("design", str(problem_path("rpv_class1")), "--json")
     assert json.loads(plain.stdout)["stages"][0]["load_model"] == "given shock factor X_S = 1.5"
 
 
 @pytest.mark.slow
 def test_every_default_printed():
-    out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("low_g")), "--set",
-                          'parachute.shock_factor="computed"'], capture_output=True, text=True)
+    out = cli("design", str(problem_path("low_g")), "--set", 'parachute.shock_factor="computed"')
     for key, (value, _, source) in PARAMETER_DEFAULTS.items():
         assert f"{key} = {value:g}" in out.stdout and source in out.stdout, key
     assert "deployment_time = 0 s" in out.stdout
@@ -189,9 +182,7 @@ def test_per_stage_count_checked():
 
 
 def test_cli_bad_inflation_is_one_line_exit_2():
-    out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("rpv_class1")), "--set",
-                          "inflation.overinflation=0.5"], capture_output=True, text=True)
+    out = cli("design", str(problem_path("rpv_class1")), "--set", "inflation.overinflation=0.5")
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr.count("\n") == 1 and "[inflation] overinflation" in out.stderr
 
@@ -228,11 +219,9 @@ def test_deployment_time_delays_line_stretch_and_cutters():
 @pytest.mark.slow
 def test_simulate_load_check_flags_overload():
     # X_S = 1.0 given, the inflation with C_k = 1.4 then exceeds DLL: simulate says no (exit 1)
-    out = subprocess.run([sys.executable, "-m", "recopt", "simulate",
-                          str(problem_path("low_g")), "--json", "--set",
-                          "parachute.shock_factor=1.0", "--set", "inflation.overinflation=1.4",
-                          "--set", "inflation.overinflation_time=0.2"],
-                         capture_output=True, text=True)
+    out = cli("simulate", str(problem_path("low_g")), "--json", "--set",
+              "parachute.shock_factor=1.0", "--set", "inflation.overinflation=1.4", "--set",
+              "inflation.overinflation_time=0.2")
     assert out.returncode == 1, out.stderr
     check = json.loads(out.stdout)["load_check"]
     assert check["met"] is False and check["basis"].startswith("simulated peak")
@@ -266,14 +255,11 @@ def test_closed_form_optimizer_sizes_on_computed_loads():
 
 def test_plot_loads_writes_a_png(tmp_path):
     out = tmp_path / "loads.png"
-    r = subprocess.run([sys.executable, "-m", "recopt", "design",
-                        str(problem_path("crew_escape")), "--plot-loads", str(out)],
-                       capture_output=True, text=True)
+    r = cli("design", str(problem_path("crew_escape")), "--plot-loads", str(out))
     assert r.returncode == 0, r.stderr
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    bad = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("crew_escape")), "--plot-loads",
-                          str(tmp_path / "loads.txt")], capture_output=True, text=True)
+    bad = cli("design", str(problem_path("crew_escape")), "--plot-loads",
+              str(tmp_path / "loads.txt"))
     assert bad.returncode == 2 and "--plot-loads" in bad.stderr and bad.stdout == ""
 
 
@@ -309,9 +295,7 @@ def test_fixed_point_settles_when_a_stage_could_change_parachute():
 def test_deployment_time_the_closed_form_cannot_represent_is_an_error():
     # crew escape: 7 ft^2 of payload drag takes q from 1,200 to ~700 psf in 0.3 s, so the
     # opening load is below q0 (C_D S)_M/S and Eq. (1) at q0 has no positive X_S for it
-    out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("crew_escape")), "--set",
-                          'parachute.shock_factor="computed"', "--set",
-                          "inflation.deployment_time=0.3"], capture_output=True, text=True)
+    out = cli("design", str(problem_path("crew_escape")), "--set",
+              'parachute.shock_factor="computed"', "--set", "inflation.deployment_time=0.3")
     assert out.returncode == 2 and out.stdout == "", out.stderr
     assert "[inflation] deployment_time" in out.stderr and out.stderr.count("\n") == 1

@@ -1,11 +1,9 @@
 """Bad input gets a clear error naming the key, the value and what is allowed (exit 2)."""
 
-import subprocess
-import sys
 
 import pytest
 
-from helpers import problem_path
+from helpers import cli, problem_path
 from recopt import ProblemError, load_problem, problem_from_dict
 from recopt.cli import main
 
@@ -113,16 +111,11 @@ def test_per_stage_shock_factor_needs_one_per_stage():
         p.shock_factors(3)
 
 
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "recopt", *args], capture_output=True,
-                          text=True)
-
-
 def test_cli_bad_input_exits_2_and_prints_nothing(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(problem_path("rpv_class1").read_text().replace(
         "weight = 4500.0", "weight = -4500.0"))
-    r = run_cli("design", str(bad), "--json")
+    r = cli("design", str(bad), "--json")
     assert r.returncode == 2
     assert r.stdout == ""
     assert "[deployment] weight" in r.stderr and "-4500" in r.stderr
@@ -130,11 +123,11 @@ def test_cli_bad_input_exits_2_and_prints_nothing(tmp_path):
 
 
 def test_cli_bad_override_and_missing_file():
-    r = run_cli("design", str(problem_path("rpv_class1")), "--set", "design.alpha=1.2")
+    r = cli("design", str(problem_path("rpv_class1")), "--set", "design.alpha=1.2")
     assert r.returncode == 2 and "[design] alpha" in r.stderr and r.stdout == ""
-    r = run_cli("design", "no/such/file.toml")
+    r = cli("design", "no/such/file.toml")
     assert r.returncode == 2 and "cannot be read" in r.stderr
-    r = run_cli("design", str(problem_path("rpv_class1")), "--stages", "zero")
+    r = cli("design", str(problem_path("rpv_class1")), "--stages", "zero")
     assert r.returncode == 2 and "--stages" in r.stderr
 
 

@@ -12,8 +12,6 @@ Reference values and their sources:
 
 import json
 import math
-import subprocess
-import sys
 import warnings
 
 import numpy as np
@@ -22,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from helpers import problem, problem_path
+from helpers import cli, problem, problem_path
 from recopt.core import atmosphere
 from recopt.problem import ProblemError, problem_from_dict
 from recopt.procedure import design, evaluate
@@ -321,8 +319,7 @@ def test_design_from_another_problem():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "recopt", "simulate", *args],
-                          capture_output=True, text=True)
+    return cli("simulate", *args)
 
 
 def test_cli_bad_input_writes_nothing(tmp_path):
@@ -336,9 +333,7 @@ def test_cli_bad_input_writes_nothing(tmp_path):
 
 @pytest.mark.slow
 def test_cli_design_json_from_other_problem(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "recopt", "design",
-                          str(problem_path("low_g")), "--json"], capture_output=True,
-                         text=True)
+    out = cli("design", problem_path("low_g"), "--json")
     path = tmp_path / "lowg.json"
     path.write_text(out.stdout)
     r = _cli(str(problem_path("rpv_class1")), "--design", str(path), "--json")

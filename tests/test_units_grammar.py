@@ -1,14 +1,12 @@
 """Quantity strings: a bounded grammar read by recopt, pint only looks up unit names."""
 
 import math
-import subprocess
-import sys
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from helpers import problem_path
+from helpers import cli, problem_path
 from recopt.errors import UnitError
 from recopt.units import MAX_QUANTITY_CHARS, parse_quantity, parse_quantity_string
 
@@ -91,9 +89,6 @@ def test_any_string_is_a_number_or_a_unit_error(text):
 @pytest.mark.parametrize("value", ["10**10**10 lbf", "9**9**9 ft"])
 def test_the_cli_answers_exponent_towers_at_once(value):
     # the timeout only guards against a hang; the answer needs milliseconds
-    r = subprocess.run([sys.executable, "-m", "recopt", "design",
-                        str(problem_path("rpv_class1")), "--set",
-                        f"deployment.weight='{value}'"], capture_output=True, text=True,
-                       timeout=60)
+    r = cli("design", str(problem_path("rpv_class1")), "--set", f"deployment.weight='{value}'")
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.count("\n") == 1 and "[deployment] weight" in r.stderr

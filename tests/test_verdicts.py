@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from helpers import problem, problem_path
+from helpers import cli, problem, problem_path
 from recopt import design, load_problem
 from recopt.core import staging
 from recopt.output import render_design
@@ -22,10 +22,6 @@ from recopt.problem import ProblemError
 from recopt.procedure import MAX_OPERATING_STAGES
 
 NON_FINITE = ("nan", "inf ", "inf)", "infinity")
-
-
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "recopt", *args], capture_output=True, text=True)
 
 
 def strict_json(text):
@@ -75,14 +71,14 @@ def test_payload_stall_is_an_answer_without_non_finite_numbers(dll):
             "--set", f"limits.design_limit_load={dll}"]
     if dll == 500:
         args += ["--set", "final.dynamic_pressure=20", "--set", "final.altitude=0"]
-    r = run(*args)
+    r = cli(*args)
     assert r.returncode == 1, r.stderr
     assert "Traceback" not in r.stderr and "INFEASIBLE" in r.stdout
     assert_no_non_finite(r.stdout)
     if dll == 500:
         # q* = (W_T X_S - DLL) / ((C_D S)_M/S (X_S - 1)) = (600 - 500) / 3.5
         assert "stall at q = 28.57 psf" in r.stdout
-    js = run(*args, "--json")
+    js = cli(*args, "--json")
     data = strict_json(js.stdout)
     assert data["feasible"] is False and data["total_time"] is None
 
@@ -111,11 +107,11 @@ def test_needing_1e8_stages_is_answered_at_once(tmp_path):
     expected = math.log(67 / 748) / math.log(9000 / 9000.0001)
     assert d.required_stages == pytest.approx(expected, rel=1e-6)
     assert any("needs N = 2.2e+08 operating stages" in x for x in d.diagnosis)
-    r = run("design", str(path), "--set", "limits.design_limit_load=9000.0001")
+    r = cli("design", str(path), "--set", "limits.design_limit_load=9000.0001")
     assert r.returncode == 1 and "needs N = 2.2e+08" in r.stdout
     assert_no_non_finite(r.stdout)
-    table = run("design", str(path), "--set", "limits.design_limit_load=9000.0001",
-                "--stages", "all")
+    table = cli("design", str(path), "--set", "limits.design_limit_load=9000.0001", "--stages",
+                "all")
     assert table.returncode == 0 and "no finite N in the table" in table.stdout
     with pytest.raises(ProblemError, match="at most 200"):
         design(p, stages=MAX_OPERATING_STAGES + 1)
@@ -158,14 +154,14 @@ def test_last_alpha_without_alpha_solves_the_reefed_alpha():
     assert alphas[-1] == 0.95
     assert all(a == alphas[0] for a in alphas[:-1]) and 0 < alphas[0] < 1
     assert d.final_q == pytest.approx(p.final_q, rel=1e-9)
-    r = run("design", str(problem_path("low_g")), "--set", "design.last_alpha=0.95")
+    r = cli("design", str(problem_path("low_g")), "--set", "design.last_alpha=0.95")
     assert r.returncode in (0, 1) and "Traceback" not in r.stderr
 
 
 def test_stages_on_the_command_line_replace_the_per_parachute_assignment():
     # low_g.toml has stages_per_parachute = [3, 3]; --stages 4 assigns by the DAR, as
     # optimize does
-    r = run("design", str(problem_path("low_g")), "--stages", "4")
+    r = cli("design", str(problem_path("low_g")), "--stages", "4")
     assert r.returncode in (0, 1), r.stderr
     assert "N = 4 operating stages" in r.stdout and "replaced" in r.stdout
     d = design(problem("low_g"), stages=4)
@@ -205,11 +201,11 @@ def test_simulating_an_infeasible_design_is_an_answer(tmp_path):
     # the RPV variant: equal alpha 1.74, which has no cutter times to fly
     path = tmp_path / "rpv_seven_needed.toml"
     path.write_text(RPV_SEVEN_NEEDED)
-    r = run("simulate", str(path))
+    r = cli("simulate", str(path))
     assert r.returncode == 1, r.stderr
     assert "Traceback" not in r.stderr and "cannot be flown" in r.stdout
     assert "INFEASIBLE" in r.stdout
-    data = strict_json(run("simulate", str(path), "--json").stdout)
+    data = strict_json(cli("simulate", str(path), "--json").stdout)
     assert data["feasible"] is False and data["violations"]
     from recopt.simulator import simulate
     with pytest.raises(ProblemError, match="cannot be flown"):
@@ -234,12 +230,12 @@ def test_optimize_of_the_seven_stage_rpv_answers_without_non_finite_numbers(tmp_
     path = tmp_path / "rpv_seven_needed.toml"
     path.write_text(RPV_SEVEN_NEEDED)
     t0 = time.perf_counter()
-    r = run("optimize", str(path), "--objective", "altitude")
+    r = cli("optimize", str(path), "--objective", "altitude")
     assert time.perf_counter() - t0 < 30
     assert r.returncode == 1, r.stderr
     assert "Traceback" not in r.stderr and "internal error" not in r.stderr
     assert_no_non_finite(r.stdout)
-    strict_json(run("optimize", str(path), "--objective", "altitude", "--json").stdout)
+    strict_json(cli("optimize", str(path), "--objective", "altitude", "--json").stdout)
 
 
 def test_a_solve_stopped_by_its_time_limit_is_not_converged_and_says_so():
@@ -255,9 +251,8 @@ def test_a_solve_stopped_by_its_time_limit_is_not_converged_and_says_so():
     assert optimize(p, "altitude", solver="ipopt").status != "not_converged"
     with pytest.raises(ProblemError, match="time-limit"):
         optimize(p, "altitude", time_limit=0)
-    cli = run("optimize", str(problem_path("low_g")), "--solver", "ipopt",
-              "--time-limit", "1e-6")
-    assert cli.returncode == 1 and "not converged" in cli.stdout.lower()
+    run = cli("optimize", str(problem_path("low_g")), "--solver", "ipopt", "--time-limit", "1e-6")
+    assert run.returncode == 1 and "not converged" in run.stdout.lower()
 
 
 def test_the_diagnosis_of_a_badly_scaled_problem_returns():
