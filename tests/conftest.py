@@ -10,11 +10,17 @@ reproduces.
 """
 
 import os
+import sys
 
 import pytest
 from hypothesis import settings
 
 from helpers import QUICK_PROFILE
+
+# compile each test module (pytest's assertion rewrite) and each recopt module once, into
+# __pycache__, even where PYTHONDONTWRITEBYTECODE is set: recompiling them on every run is most
+# of an xdist worker's start-up
+sys.dont_write_bytecode = False
 
 settings.register_profile("full", derandomize=bool(os.environ.get("CI")))
 settings.register_profile(QUICK_PROFILE, parent=settings.get_profile("full"))

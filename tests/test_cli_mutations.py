@@ -28,7 +28,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from helpers import bundled_problems, problem_path
+from helpers import bundled_problems, examples, problem_path
 from recopt.cli import main
 from recopt.problem import SCHEMA
 
@@ -177,7 +177,7 @@ def check(name, code, out, err):
 
 
 def _examples(n):
-    return max(n, SCALE)
+    return max(examples(n), SCALE)
 
 
 SETTINGS = dict(deadline=None,  # derandomized in CI by the conftest profile

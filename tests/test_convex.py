@@ -14,7 +14,7 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from helpers import problem
+from helpers import examples, problem
 from recopt.core import staging
 from recopt.globalcheck import convex, dp_optimum
 
@@ -174,7 +174,7 @@ def test_not_convex_in_ln_q_nor_time_in_q():
     assert et[0] < -1e-3 * et[1], et
 
 
-@settings(max_examples=6, deadline=None)
+@settings(max_examples=examples(6), deadline=None)
 @given(weight=st.floats(1500.0, 8000.0), ratio=st.floats(0.03, 0.3), stages=st.integers(2, 6),
        objective=st.sampled_from(["altitude", "time"]))
 @example(weight=2435.0, ratio=0.14350863247064555, stages=2, objective="altitude")

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from helpers import problem
+from helpers import examples, problem
 from recopt.core import staging
 from recopt.globalcheck import alpha_starts, certify, dp_optimum, multistart
 from recopt.optimizer import optimize
@@ -41,11 +41,19 @@ def _ideal(p, objective):
               p.density, p.gravity)
 
 
+class _DPOptima(dict):
+    """DP optima of low-g (no DAR block) by (N, objective), each solved when first asked for."""
+
+    def __missing__(self, key):
+        n, objective = key
+        self[key] = dp_optimum(LOW_G, n, objective, grid=GRID, stages_per_parachute=None)
+        return self[key]
+
+
 @pytest.fixture(scope="module")
 def low_g_dp():
     """DP optimum of low-g for N = 4..10, both objectives, no DAR block."""
-    return {(n, obj): dp_optimum(LOW_G, n, obj, grid=GRID, stages_per_parachute=None)
-            for n in range(4, 11) for obj in ("altitude", "time")}
+    return _DPOptima()
 
 
 @pytest.mark.parametrize("objective", ["altitude", "time"])
@@ -211,7 +219,7 @@ def test_multistart_and_starts():
     assert res.successes == 2 and res.agree and res.best.value == 2.0
 
 
-@settings(max_examples=8, deadline=None)
+@settings(max_examples=examples(8), deadline=None)
 @given(weight=st.floats(1000.0, 8000.0), ratio=st.floats(0.02, 0.3),
        stages=st.integers(2, 6), objective=st.sampled_from(["altitude", "time"]))
 # found by hypothesis: 4 stages reach q_F with a ln q slack of 0.0051 (Eq. 20 with
@@ -285,6 +293,7 @@ def test_cutter_time_agrees_with_ipopt():
     assert dp_optimum(p, 6, "cutter_time", grid=GRID).value < time_only.value
 
 
+@pytest.mark.slow
 def test_weighted_objective_between_the_pure_optima(low_g_dp):
     # w_z z_N + w_t t_N: its optimum scores no worse than the z-optimal and the t-optimal
     # designs (both feasible); the DAR .22 of [3, 3] does not bind, so the DP (which solves

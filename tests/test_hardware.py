@@ -15,7 +15,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from helpers import problem, problem_path
+from helpers import examples, problem, problem_path
 from recopt import design
 from recopt.cli import main
 from recopt.core import staging
@@ -35,7 +35,7 @@ def q_of_time_eq43(q_start, q_terminal, elapsed):
 stage = st.tuples(st.floats(20.0, 2000.0), st.floats(0.05, 0.98), st.floats(0.01, 20.0))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(stage, st.booleans())
 def test_inversion_is_the_inverse_of_the_time_equations(case, accelerating):
     q_start, ratio, elapsed = case
@@ -126,7 +126,7 @@ def test_hardware_design_equals_the_simulated_flight():
         assert st_.altitude_loss == pytest.approx(d.stages.z[n], rel=1e-8)
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=examples(15), deadline=None)
 @given(st.floats(150.0, 700.0), st.floats(0.15, 0.6), st.floats(0.4, 0.8),
        st.floats(1.0, 8.0), st.floats(1.0, 8.0))
 def test_random_hardware_equals_the_simulated_flight(q0, r1, r2, t1, t2):

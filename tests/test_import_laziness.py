@@ -3,6 +3,8 @@
 import subprocess
 import sys
 
+import pytest
+
 HEAVY = ["casadi", "scipy.integrate", "cvxpy", "matplotlib", "dask", "pandas", "pint"]
 
 
@@ -45,6 +47,7 @@ def _modules_after(code):
     return out.stdout.strip().splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_default_certificate_imports_no_cvxpy():
     # where the problem is convex the default check is the duality gap (recopt.optimizer.kkt), so a
     # certified optimum needs neither cvxpy nor scipy.optimize

@@ -253,6 +253,7 @@ def test_closed_form_optimizer_sizes_on_computed_loads():
     assert res.design.altitude_loss < given.design.altitude_loss
 
 
+@pytest.mark.slow
 def test_plot_loads_writes_a_png(tmp_path):
     out = tmp_path / "loads.png"
     r = cli("design", str(problem_path("crew_escape")), "--plot-loads", str(out))

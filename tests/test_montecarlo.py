@@ -236,6 +236,7 @@ def test_batch_simulator_with_a_dive_angle_against_lsoda(affdl):
     assert b.final_time[0] == pytest.approx(r.final_time, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_trajectory_model_runs_with_dispersed_dive_angle_and_density(affdl):
     disp = read_dispersions({"dive_angle": "3 deg", "density": 0.03, "cutter_time": 0.05})
     r = run_montecarlo(affdl, disp, samples=100, seed=1, model="trajectory", dive_angle=25.0,
@@ -327,6 +328,7 @@ def test_trajectory_optimum_flown_by_the_batch_simulator():
         assert abs(r.stages[k]["p_exceed"] - 0.5) <= 4 * math.sqrt(0.25 / n)
 
 
+@pytest.mark.slow
 def test_band_collapses_on_the_nominal_flight_with_zero_dispersions(affdl):
     # every flight is the nominal one, so at every time point all values are equal and
     # the 5, 50 and 95 % band is the nominal flight exactly (the trajectory model at a
@@ -347,7 +349,8 @@ def test_band_collapses_on_the_nominal_flight_with_zero_dispersions(affdl):
                             == r.nominal_flight["altitude_loss"]).all()
 
 
-@pytest.mark.parametrize("model", ["closed-form", "trajectory"])
+@pytest.mark.parametrize("model", ["closed-form",
+                                   pytest.param("trajectory", marks=pytest.mark.slow)])
 def test_streamed_band_against_every_history_kept(affdl, model):
     # the band is streamed (fixed histograms per time point, merged chunk by chunk); the
     # same flights' histories all kept, sorted per time point, give the two order

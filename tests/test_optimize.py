@@ -20,7 +20,7 @@ import pytest
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
-from helpers import bundled_problems, problem
+from helpers import bundled_problems, examples, problem
 from recopt.optimizer import (
     CERTIFY_RTOL,
     ENVELOPE_RTOL,
@@ -159,7 +159,8 @@ def _problems(draw):
     return p, extra
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(25), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(_problems(), st.sampled_from(["altitude", "time", "q0"]))
 # found by hypothesis (once in ~1000 examples): one stage ending 0.2 % above its terminal q,
 # where z_N is 82x as sensitive (relative) as q_DRN; FATROP's 3e-8 back-off of q_DRN <= q_F
@@ -183,7 +184,8 @@ def test_random_problems_optimum_beats_baseline(case, objective):
         _assert_reevaluated(p, r)
 
 
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(20), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(_problems(), st.sampled_from(["altitude", "time", "q0", "cutter_time"]),
        st.floats(0.7, 1.5), st.floats(0.7, 1.5), st.sampled_from([None, 0.2, 0.5]))
 # found by hypothesis: the last stage ends near its terminal q, so t_N is very sensitive
@@ -304,7 +306,8 @@ def test_a_wrong_value_is_not_certified():
             assert "not optimal" in chk["message"] or "inconsistent" in chk["message"]
 
 
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(10), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(_problems(), st.sampled_from(["altitude", "time", "q0", "cutter_time"]))
 def test_random_load_limited_problems_are_certified(case, objective):
     # load-limited stages without payload drag: the problem is convex in q (altitude) or

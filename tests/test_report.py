@@ -78,7 +78,8 @@ def test_cli_report_exit_code_and_si(tmp_path, capsys):
     (["--simulate", "dive_angle=steep"], "--simulate"),
     (["--montecarlo", "0"], "--montecarlo"),
     (["--envelope", "height=1:2:3"], "--over"),
-    (["-o", "report.txt"], "-o"),
+    # -o is checked after the report is built
+    pytest.param(["-o", "report.txt"], "-o", marks=pytest.mark.slow),
 ])
 def test_cli_report_bad_input(argv, key, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)

@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from helpers import cli, problem, problem_path
+from helpers import cli, examples, problem, problem_path
 from recopt.core import atmosphere
 from recopt.problem import ProblemError, problem_from_dict
 from recopt.procedure import design, evaluate
@@ -91,7 +91,7 @@ _DRAWS = {"q0": st.floats(100.0, 1500.0), "weight": st.floats(200.0, 8000.0),
           "ratio": st.floats(1.3, 6.0), "rho": st.floats(0.0010, 0.0024)}
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(25), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     stages=st.integers(1, 6),
     alpha=st.lists(st.floats(0.05, 0.95), min_size=6, max_size=6),
@@ -451,7 +451,7 @@ def test_analytic_jacobian_matches_finite_differences(vertical, gamma):
     np.testing.assert_allclose(analytic, numeric, rtol=1e-5, atol=1e-9)
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(15), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     stages=st.integers(1, 5),
     alpha=st.lists(st.floats(0.05, 0.95), min_size=5, max_size=5),

@@ -8,6 +8,7 @@
 """
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,7 @@ TESTS = Path(__file__).resolve().parent
 MODULES = sorted(p for p in TESTS.glob("*.py") if p.name != "conftest.py")
 
 
+@functools.cache
 def _tree(path):
     return ast.parse(path.read_text(encoding="utf-8"), str(path))
 

@@ -18,6 +18,7 @@ import time
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from helpers import examples
 from recopt import design
 from recopt.errors import RecoptError
 from recopt.problem import problem_from_dict
@@ -205,14 +206,14 @@ def check_one(data, optimize_too=False):
     return outcome, d
 
 
-@settings(max_examples=EXAMPLES, deadline=None,
+@settings(max_examples=examples(EXAMPLES), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(problems())
 def test_any_problem_gets_an_answer_and_feasible_means_feasible(data):
     check_one(data)
 
 
-@settings(max_examples=max(EXAMPLES // 6, 5), deadline=None,
+@settings(max_examples=examples(max(EXAMPLES // 6, 5)), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(problems())
 def test_optimize_answers_and_its_optimum_is_feasible(data):

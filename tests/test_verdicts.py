@@ -255,6 +255,7 @@ def test_a_solve_stopped_by_its_time_limit_is_not_converged_and_says_so():
     assert run.returncode == 1 and "not converged" in run.stdout.lower()
 
 
+@pytest.mark.slow
 def test_the_diagnosis_of_a_badly_scaled_problem_returns():
     """A relaxed solve of the diagnosis once stalled inside FATROP (which takes no time
     limit) for this canopy of 5.8e12 ft^2, found by the CLI mutation test; the diagnosis
@@ -267,6 +268,7 @@ def test_the_diagnosis_of_a_badly_scaled_problem_returns():
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_fatrop_path_solve_of_badly_scaled_data_returns():
     """The main solve on the FATROP path: with N = 10 and this 5.8e12 ft^2 canopy FATROP
     reaches an infinite iterate and never returns (it takes no time limit). Its initial
