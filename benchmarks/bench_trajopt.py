@@ -13,7 +13,12 @@ existing 100 ft^2 canopy, objective q0, 25 deg dive, 1976 standard atmosphere):
   1e-10) and finite-difference gradients, from the same initial guess: the way a user
   would do it by hand;
 * a 10-altitude envelope (`envelope(..., model="trajectory", dive_angle=25)`, 5,000 to
-  23,000 ft, closed-form curves included), target <= 5 s.
+  23,000 ft, closed-form curves included), target <= 5 s, its trajectory points in this
+  process and over 2 worker processes;
+* the same optimization with the fill model (`fill_constant=8`) and with computed loads
+  (`shock_factor = "computed"`, the `[inflation]` defaults), and the infeasible verdict of
+  fixed hardware (the hardware tuned at 10,000 ft flown from 15,000 ft);
+* whether FATROP takes the NLP (CasADi's structure detection on the same transcription).
 
 Writes benchmarks/results/trajopt.md.
 """
@@ -39,7 +44,7 @@ from _machine import machine_lines  # noqa: E402
 from recopt.batch.envelope import envelope  # noqa: E402
 from recopt.core import dynamics  # noqa: E402
 from recopt.optimizer import optimize  # noqa: E402
-from recopt.problem import load_problem  # noqa: E402
+from recopt.problem import load_problem, problem_from_dict  # noqa: E402
 from recopt.trajopt import optimize_trajectory  # noqa: E402
 
 DIVE, ATM = 25.0, "standard"
@@ -118,6 +123,46 @@ def slsqp_by_hand(p, start):
     return res, res.x[0] * scale[0], elapsed, len(flights)
 
 
+def fatrop_takes_it() -> str:
+    """Build the RPV's NLP with FATROP's structure detection; its verdict in one line."""
+    import casadi as ca
+
+    from recopt.trajopt import formulation
+
+    captured = {}
+    original = ca.nlpsol
+
+    def capture(name, plugin, nlp, opts):
+        import inspect
+
+        if name != "trajopt":
+            return original(name, plugin, nlp, opts)
+        frame = inspect.currentframe().f_back.f_locals
+        captured["nlp"] = nlp
+        captured["equality"] = [lo == hi for lo, hi in zip(frame["lbg"], frame["ubg"])]
+        return original(name, plugin, nlp, opts)
+
+    formulation.clear_cache()
+    ca.nlpsol = capture
+    try:
+        p = load_problem(ROOT / "problems" / "rpv_class1.toml")
+        optimize_trajectory(p, "q0", dive_angle=DIVE, atmosphere=ATM, check=False)
+    finally:
+        ca.nlpsol = original
+    try:
+        ca.nlpsol("fatrop_probe", "fatrop", captured["nlp"],
+                  {"structure_detection": "auto", "equality": captured["equality"],
+                   "print_time": False, "fatrop": {"print_level": 0, "max_iter": 200}})
+    except RuntimeError as exc:
+        last = [x for x in str(exc).splitlines() if "Fatrop" in x or "Assertion" in x]
+        return ("refused by CasADi's FATROP interface (structure detection 'auto'): "
+                + (last[-1].strip()[:160] if last else str(exc)[:160])
+                + ". The hardware (q0, drag areas, stage durations) enters every interval "
+                "and the cutter, time and growth constraints couple stages: FATROP needs them "
+                "carried as states, stage-wise, so IPOPT stays.")
+    return "accepted by CasADi's FATROP interface (not yet timed)"
+
+
 def main() -> None:
     import argparse
 
@@ -149,10 +194,36 @@ def main() -> None:
 
     altitudes = [float(a) for a in np.linspace(5000.0, 23000.0, 10)]
     envelope(p, [("deployment.altitude", altitudes[:1])], model="trajectory", dive_angle=DIVE)
-    t0 = time.perf_counter()
-    env = envelope(p, [("deployment.altitude", altitudes)], model="trajectory", dive_angle=DIVE)
-    t_env = time.perf_counter() - t0
-    ok = sum(r["trajectory_status"] == "optimal" for r in env.rows)
+    t_env, ok = {}, {}
+    for workers in (1, 2):
+        t0 = time.perf_counter()
+        env = envelope(p, [("deployment.altitude", altitudes)], model="trajectory",
+                       dive_angle=DIVE, workers=workers)
+        t_env[workers] = time.perf_counter() - t0
+        ok[workers] = sum(r["trajectory_status"] == "optimal" for r in env.rows)
+
+    fill_first = optimize_trajectory(p, "q0", dive_angle=DIVE, atmosphere=ATM,
+                                     fill_constant=8.0, check=False)
+    t_fill, _ = timed(lambda: optimize_trajectory(p, "q0", dive_angle=DIVE, atmosphere=ATM,
+                                                  fill_constant=8.0, check=False), repeat)
+    data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in p.raw.items()}
+    data["parachute"]["shock_factor"] = "computed"
+    pc = problem_from_dict(data)
+    comp_first = optimize_trajectory(pc, "q0", dive_angle=DIVE, atmosphere=ATM, check=False)
+    t_comp, _ = timed(lambda: optimize_trajectory(pc, "q0", dive_angle=DIVE, atmosphere=ATM,
+                                                  check=False), repeat)
+    tuned = optimize_trajectory(p, "q0", dive_angle=DIVE, atmosphere=ATM, final_canopy=False,
+                                check=False)
+    data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in p.raw.items()}
+    data["deployment"]["altitude"] = 15000.0
+    data["design"] = {"drag_areas": tuned.drag_areas, "cutter_times": tuned.cutter_times}
+    pf = problem_from_dict(data)
+    infeasible = optimize_trajectory(pf, "q0", "q0", dive_angle=DIVE, atmosphere=ATM,
+                                     final_canopy=False, check=False)
+    t_inf, _ = timed(lambda: optimize_trajectory(pf, "q0", "q0", dive_angle=DIVE,
+                                                 atmosphere=ATM, final_canopy=False,
+                                                 check=False), repeat)
+    fatrop = fatrop_takes_it()
 
     lines = [
         "# Benchmark: trajectory optimizer (recopt.trajopt)", "",
@@ -175,8 +246,18 @@ def main() -> None:
         f"{t_slsqp * 1e3:.0f} ms (one run) | | q0 = {q_slsqp:.3f} psf, {res.message}, "
         f"{res.nit} iterations, {flights} flights |",
         f"| 10-altitude envelope ({altitudes[0]:,.0f}-{altitudes[-1]:,.0f} ft, closed-form "
-        f"curves included; target <= 5 s) | {t_env:.2f} s (one run) | | {ok} of 10 points "
-        f"optimal |", "",
+        f"curves included; target <= 5 s), trajectory points in this process | "
+        f"{t_env[1]:.2f} s (one run) | | {ok[1]} of 10 points optimal |",
+        f"| the same, trajectory points over 2 worker processes | {t_env[2]:.2f} s (one run) | "
+        f"| {ok[2]} of 10 points optimal |",
+        f"| `optimize_trajectory` with the fill model, `fill_constant=8` (solver built) | "
+        f"{t_fill * 1e3:.1f} ms | | q0 = {fill_first.q0:.3f} psf, {fill_first.status} |",
+        f"| `optimize_trajectory` with computed loads (`[inflation]` defaults, solver built) | "
+        f"{t_comp * 1e3:.1f} ms | | q0 = {comp_first.q0:.3f} psf, {comp_first.status} |",
+        f"| fixed hardware that cannot meet the limits (tuned at 10,000 ft, flown from "
+        f"15,000 ft) | {t_inf * 1e3:.1f} ms | | {infeasible.status}, {infeasible.iterations} "
+        f"iterations |", "",
+        f"FATROP: {fatrop}", "",
         f"SLSQP / whole trajectory call: {t_slsqp / whole:.0f}x (within this run). The "
         f"trajectory call / the closed-form optimizer: {whole / cf:.0f}x.", ""]
     out = ROOT / "benchmarks" / "results" / "trajopt.md"

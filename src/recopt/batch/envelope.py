@@ -305,8 +305,7 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         when given, else the trajectory optimum of ``problem`` itself) across the grid:
         the largest q0 that this hardware survives at each point.
     workers : int, optional
-        Trajectory model: worker processes for its points (default up to 2, one per core,
-        from 4 points; 1: in this process).
+        Trajectory model: worker processes for its points (default 1: in this process).
     """
     import itertools
 

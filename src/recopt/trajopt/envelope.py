@@ -10,21 +10,19 @@ cache (a worker builds the NLP once and reuses it for its points).
 
 from __future__ import annotations
 
-import os
-
 from recopt.problem import ProblemError, problem_from_dict
 
 __all__ = ["fixed_hardware", "largest_q0", "largest_q0_points", "default_workers"]
 
-#: fewest trajectory points for which worker processes pay for their start and solver build
-MIN_POINTS_FOR_WORKERS = 4
-
-
 def default_workers(points: int) -> int:
-    """Worker processes for ``points`` envelope points: up to 2, one per core."""
-    if points < MIN_POINTS_FOR_WORKERS:
-        return 1
-    return max(1, min(2, os.cpu_count() or 1, points))
+    """Worker processes for ``points`` envelope points by default: 1, this process.
+
+    Two workers (``workers=2``) split the points, but each builds its own solver and on
+    a machine whose cores are already busy they were slower than one process
+    (benchmarks/results/trajopt.md), so they are asked for, not assumed.
+    """
+    del points
+    return 1
 
 
 def fixed_hardware(problem, hardware, dive_angle, atmosphere):
@@ -84,7 +82,8 @@ def largest_q0_points(points, dive_angle, atmosphere, fixed, workers=None) -> li
     fixed : dict or None
         Hardware held fixed (``drag_areas`` [ft^2], ``cutter_times`` [s]).
     workers : int, optional
-        Worker processes (default :func:`default_workers`); 1 runs in this process.
+        Worker processes (default :func:`default_workers`); 1 runs in this process, more
+        share the points among forked workers (each with its own solver cache).
     """
     args = [(p, n, dive_angle, atmosphere, fixed) for p, n in points]
     workers = default_workers(len(args)) if workers is None else int(workers)

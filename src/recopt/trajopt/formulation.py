@@ -387,5 +387,7 @@ def _fill_step(ca, s, exponent, f_area, p_s, par):
         y = y + h_step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         sig = sig + h_step
     loads.append(load(y, sig))
+    # the loads' densities are the right-hand side's at the same nodes: shared, once
+    y, loads = ca.cse([y, ca.vertcat(*loads)])
     return ca.Function("fill_step", [x, s0, s1, a_prev, a_full, t_f, xs_n, q_open, p_s],
-                       [y, ca.vertcat(*loads)])
+                       [y, loads])

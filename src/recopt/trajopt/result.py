@@ -41,7 +41,8 @@ class TrajectoryResult:
     parachute : list of int
         Parachute stage of each operating stage.
     settings : dict
-        dive_angle [deg], atmosphere, fill.
+        dive_angle [deg], atmosphere, fill (None for step drag, else the fill model's
+        parameters), fill_parameters (as the solver takes them), load_model (text).
     constraints : list of dict
         name, value, limit, margin (relative, >= 0 when met) measured on the re-flight.
     verification : dict

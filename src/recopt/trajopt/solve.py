@@ -314,8 +314,12 @@ def _parameters(layout, s, values, zlimits, xs, fixed_areas, fixed_dur, fill=Non
     return pv
 
 
-def _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur, settings):
-    """The guess hardware flown through the shooting intervals (w0 of the NLP)."""
+def _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur, settings,
+             q0_scale=1.0):
+    """The guess hardware flown through the shooting intervals (w0 of the NLP).
+
+    ``q0_scale`` is the guess's q0 over the NLP's reference q0 (1: the guess's own).
+    """
     import numpy as np
 
     from recopt.trajopt.formulation import fill_time_of
@@ -325,7 +329,8 @@ def _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_d
     def par(name):
         return pv[idx[name]]
 
-    x = np.array([0.0, 1.0] + ([] if s.vertical else [math.radians(settings["dive_angle"])]))
+    x = np.array([0.0, math.sqrt(q0_scale)]
+                 + ([] if s.vertical else [math.radians(settings["dive_angle"])]))
     a_ref, t_ref = values["a_ref"], values["t_ref"]
     areas = [guess["drag_areas"][k] if s.free_area[k] else fixed_areas[k] for k in range(s.n)]
     durs = [durations[k] if (k == s.n - 1 or s.free_time) else fixed_dur[k]
@@ -338,7 +343,7 @@ def _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_d
             fills[k] = float(fill_time_of(s, k, speed, areas, par))
             durs[k] = max(durs[k], 1.05 * fills[k] + MIN_DURATION)
             y = _fly_stage(layout, s, step, pv, y, k, areas, fills[k], durs[k])[-1]
-    w = {"q0": [1.0], "cutter_epigraph": [max(guess["cutter_times"]) / t_ref
+    w = {"q0": [q0_scale], "cutter_epigraph": [max(guess["cutter_times"]) / t_ref
                                           if guess["cutter_times"] else 1.0]}
     for k in range(s.n):
         w[f"A{k}"] = [areas[k] / a_ref]
@@ -379,6 +384,30 @@ def _fly_stage(layout, s, step, pv, x, k, areas, t_f, duration):
         x = np.array(step(x, areas[k], steady / K, pv)).ravel()
         out.append(x)
     return out
+
+
+def _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur, settings, layout,
+                step):
+    """w0 of a fill from the step model's optimum (its hardware and durations), or None.
+
+    The step model is the fill's n -> 0 limit and its solve is a few times cheaper: its
+    optimum starts the fill much closer than the closed form's.
+    """
+    ss = replace(s, fill=())
+    (solver0, report0, _, step0, layout0), _ = solver_for(ss)
+    w00 = _initial(layout0, ss, step0, pv, values, guess, durations, fixed_areas, fixed_dur,
+                   settings)
+    w_step, stats, _ = _run(solver0, layout0, w00, pv)
+    if not stats.get("success"):
+        return None
+    named = _by_name(layout0, w_step)
+    areas = [named[f"A{k}"][0] * values["a_ref"] if f"A{k}" in named else guess["drag_areas"][k]
+             for k in range(s.n)]
+    durs = [named[f"T{k}"][0] * values["t_ref"] if f"T{k}" in named else durations[k]
+            for k in range(s.n)]
+    start = dict(guess, drag_areas=areas)
+    return _initial(layout, s, step, pv, values, start, durs, fixed_areas, fixed_dur, settings,
+                    named["q0"][0] if "q0" in named else 1.0)
 
 
 def _by_name(layout, w):
@@ -443,6 +472,9 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
     w0 = _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur,
                   settings)
     fixed_hardware = not any(s.free_area) and not s.free_time
+    if s.fill and not fixed_hardware:
+        w0 = _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur, settings,
+                         layout, step) or w0
     phase1 = None
     if fixed_hardware:
         # hardware held fixed leaves q0 (and the last stage) free: first ask whether any
