@@ -12,10 +12,13 @@ median of the rounds):
   user of the API would loop over), on 2,000 samples against the vectorized path on the
   same 2,000 samples;
 * the trajectory model: 10,000 samples at a 25 deg dive with the standard atmosphere
-  (target: <= 10 s on 2 cores), and the per-sample LSODA simulator (``recopt.simulator.simulate``)
-  on 50 of them as its peer;
-* memory: the peak resident set of a 10,000,000-sample closed-form run streamed to disk
-  against a 1,000,000-sample one (bounded memory: the same order), skipped with --quick.
+  (target: <= 10 s on 2 cores), also with the streamed q(t) / altitude(t) band of --plot,
+  and the per-sample LSODA simulator (``recopt.simulator.simulate``) on 50 of them as its
+  peer;
+* memory: the peak resident set of closed-form runs streamed to Parquet (default 1e6 and
+  1e7 samples; ``--memory-samples 1e6 1e7 1e8`` for the 100-million run, a 21 GiB table for a
+  while), each stage's histogram percentiles checked against exact ones from a second pass
+  over the table; skipped with --quick, alone with --memory-only.
 
 Writes benchmarks/results/montecarlo.md.
 """
@@ -265,6 +268,9 @@ def main(argv=None) -> int:
         "1e4, 2 workers": lambda: run_montecarlo(d, disp, samples=10_000, seed=1,
                                                  model="trajectory", dive_angle=25.0,
                                                  atmosphere="standard", workers=2),
+        "1e4, 2 workers, with the q(t) band (--plot)": lambda: run_montecarlo(
+            d, disp, samples=10_000, seed=1, model="trajectory", dive_angle=25.0,
+            atmosphere="standard", workers=2, keep_plot_data=True),
     }, rounds)
     batch50 = interleaved({
         "batch RK4, 50": lambda: run_montecarlo(d, disp, samples=50, seed=1,
