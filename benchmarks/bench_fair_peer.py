@@ -10,7 +10,10 @@ optimizer's equal-alpha baseline) plus the feasibility check of its answer. The
 finite-difference SLSQP of ``bench_optimize`` is the second peer line.
 
 recopt lines: ``optimize(check=False)`` and the default ``optimize()`` (certificate
-included), both warm (the cached solver and baseline).
+included), both warm (the cached solver and baseline); where the batch interior point
+applies (load-limited stages, no payload drag, no canopy: the low-g cases) also
+``optimize_columns`` for the one problem (its whole call: solve, re-check, certificate) and
+per design of a batch of ``BATCH`` copies of the case in one call.
 
 Every repetition runs each method once, in turn, so a drift in the machine's speed
 touches all of them alike; ratios are of medians in this one run.
@@ -43,6 +46,8 @@ RESULTS = ROOT / "benchmarks" / "results" / "fair_peer.md"
 #: the issue's targets for the whole default call
 TARGET_RATIO = 5.0
 TARGET_MEDIAN = 0.5e-3
+#: problems per call of the batch line (copies of the case, each solved on its own)
+BATCH = 1000
 
 
 def exact_peer(problem, n, objective, spp, canopy, scale):
@@ -106,16 +111,34 @@ def run_case(label, problem, n, objective, repeat, opt):
     a0 = [float(a) for a in first.baseline.stages.alpha]
     scale = float(first.baseline_value) if math.isfinite(first.baseline_value) else 1.0
     fun = exact_peer(problem, n, objective, spp, canopy, scale)
+    from recopt.optimizer import optimize_columns
+
+    data = dict(final_q=problem.final_q, weight=problem.weight,
+                design_limit_load=problem.design_limit_load,
+                shock_factor=problem.shock_factors(n), density=problem.density,
+                gravity=problem.gravity, min_drag_area_ratio=problem.min_drag_area_ratio)
+    single = optimize_columns(objective, spp, q0=problem.deployment_q, **data) \
+        if canopy is None and problem.payload_drag_area == 0.0 else None
+    batch = single is not None and single.status[0] == "optimal"
     methods = {
         "default": lambda: ours(True),
         "no_check": lambda: ours(False),
         "exact": lambda: solve_exact(fun, n, a0, opt.ALPHA_MAX),
         "fd": lambda: solve_slsqp(problem, n, objective, spp, canopy, a0, scale, opt.ALPHA_MAX),
     }
+    if batch:
+        q0s = np.full(BATCH, problem.deployment_q)
+        methods["interior"] = lambda: optimize_columns(objective, spp,
+                                                       q0=problem.deployment_q, **data)
+        methods["batch"] = lambda: optimize_columns(objective, spp, q0=q0s, **data)
     for fn in methods.values():  # warm: cached solver, baseline, first-call imports
         fn()
     times, out = interleaved(methods, repeat)
     med = {k: statistics.median(v) for k, v in times.items()}
+    if batch:
+        med["batch"] /= BATCH  # per design
+        ok = out["batch"]
+        assert ((ok.status == "optimal") & (ok.certified == 1.0)).all(), "batch answer"
     value = out["default"].value
     peer = {"exact": out["exact"][0] * scale, "fd": out["fd"][0]}  # fd: physical units
     agree = {k: (abs(peer[k] - value) / abs(value) if out[k][1] else math.nan)
@@ -142,8 +165,9 @@ def report(rows, repeat, machine):
              "**FD SLSQP** (2-point finite differences).", "",
              "| case | objective | default [ms] | no check [ms] | exact SLSQP [ms] "
              "| FD SLSQP [ms] | exact / default | exact / no check | FD / default "
-             "| certified | agree exact | agree FD |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| certified | agree exact | agree FD | interior, one problem [ms] "
+             "| exact / interior | interior, per design of a batch [ms] | exact / batch |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         m = r["med"]
         lines.append(
@@ -151,7 +175,10 @@ def report(rows, repeat, machine):
             f"{m['no_check'] * 1e3:.3f} | {m['exact'] * 1e3:.3f} | {m['fd'] * 1e3:.3f} | "
             f"{m['exact'] / m['default']:.2f} | {m['exact'] / m['no_check']:.2f} | "
             f"{m['fd'] / m['default']:.2f} | {r['certified']} ({r['by'] or '-'}) | "
-            f"{r['agree']['exact']:.1e} | {r['agree']['fd']:.1e} |")
+            f"{r['agree']['exact']:.1e} | {r['agree']['fd']:.1e} | "
+            + (f"{m['interior'] * 1e3:.3f} | {m['exact'] / m['interior']:.2f} | "
+               f"{m['batch'] * 1e3:.4f} | {m['exact'] / m['batch']:.0f} |"
+               if "batch" in m else "- | - | - | - |"))
     if rows:
         ratio = [r["med"]["exact"] / r["med"]["default"] for r in rows]
         met = [r for r in rows if r["med"]["exact"] / r["med"]["default"] >= TARGET_RATIO]
@@ -163,6 +190,14 @@ def report(rows, repeat, machine):
                   f"{len(rows)} cases.",
                   f"* default call <= {TARGET_MEDIAN * 1e3:g} ms for N <= 6: {len(fast)} of "
                   f"{len(small)} cases."]
+        inner = [r for r in rows if "batch" in r["med"]]
+        if inner:
+            per = [r["med"]["exact"] / r["med"]["batch"] for r in inner]
+            one = [r["med"]["exact"] / r["med"]["interior"] for r in inner]
+            lines += [f"* batch interior point (`optimize_columns`, {BATCH} problems per call), "
+                      f"exact SLSQP per call / batch per design: {min(per):.0f}x to "
+                      f"{max(per):.0f}x over {len(inner)} cases; for one problem "
+                      f"(`optimize_columns` whole call) {min(one):.2f}x to {max(one):.2f}x."]
     return "\n".join(lines) + "\n"
 
 

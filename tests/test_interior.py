@@ -171,8 +171,9 @@ def test_random_problems_never_feasible_unless_met(cases, objective):
     # alphas are re-evaluated by recopt.procedure.evaluate, with the value reported; a
     # certified success is not beaten by IPOPT from the equal-alpha start
     for p, chutes in cases:
-        r = optimize_many([p], objective, stages=sum(chutes), stages_per_parachute=chutes)
-        assume(r.solver[0] == "interior")
+        r = optimize_many([p], objective, stages=sum(chutes), stages_per_parachute=chutes,
+                          fallback=False)
+        assume(r.status[0] != "unsupported" and r.solver[0] == "interior")
         if not r.success[0]:
             assert np.isnan(r.value[0]) or r.status[0] == "infeasible"
             continue
@@ -186,3 +187,22 @@ def test_random_problems_never_feasible_unless_met(cases, objective):
                            solver="ipopt", check=False, diagnose=False)
             if ref.success:
                 assert r.value[0] <= ref.value * (1 + AGREE), (r.value[0], ref.value)
+
+
+def test_no_strictly_feasible_start_falls_back_to_optimize():
+    # low-g physics, N = 5 in one parachute, minimum time with a 40 s cutter limit: the
+    # equal-alpha start breaks the limit (the interior point needs a strictly feasible
+    # start), the optimum meets it; optimize_many then answers through optimize()
+    physics = dict(final_q=67.0, weight=6000.0, design_limit_load=16800.0, shock_factor=1.5,
+                   density=0.001722, gravity=32.2)
+    p = Problem(deployment_q=748.0, deployment_altitude=1e6, name="cutter", max_cutter_time=40.0,
+                **physics)
+    alone = optimize_columns("time", (5,), q0=748.0, max_cutter_time=40.0, **physics)
+    assert alone.status[0] == "not_converged" and not alone.success[0]
+    many = optimize_many([p], "time", stages=5, stages_per_parachute=(5,))
+    ref = optimize(p, "time", stages=5, stages_per_parachute=[5], diagnose=False)
+    assert ref.success and many.success[0] and many.solver[0] == ref.solver
+    assert many.value[0] == ref.value
+    assert many.cutter_time[0] <= 40.0 * (1 + 1e-6)
+    unsolved = optimize_many([p], "time", stages=5, stages_per_parachute=(5,), fallback=False)
+    assert unsolved.status[0] == "not_converged" and not unsolved.success[0]

@@ -147,6 +147,16 @@ def test_certificate_never_contradicts_the_convex_program(case, objective):
         cv = convex_optimum(problem, n, objective, stages_per_parachute=r.design.
                             stages_per_parachute, alpha_max=ALPHA_MAX)
         assume(cv.success)
+        # Clarabel may leave alpha <= ALPHA_MAX by its tolerance at an active bound; its
+        # value is then not the bounded program's optimum (recopt.optimizer.certify's
+        # convex_check refuses to compare it, by this measure of the excess decay)
+        xs = problem.shock_factors(n)
+        excess = sum(abs(math.log(staging.decay_ratio(a, problem.weight, x,
+                                                      problem.design_limit_load)
+                                  / staging.decay_ratio(ALPHA_MAX, problem.weight, x,
+                                                        problem.design_limit_load)))
+                     for a, x in zip(cv.alphas, xs) if a > ALPHA_MAX)
+        assume(excess <= 0.01 * CERTIFY_RTOL)
         scale = max(abs(cv.value), 1e-12)
         if objective == "q0":  # the bound is an upper bound of the largest q0
             assert c.bound >= cv.value * (1 - CERTIFY_RTOL), (c, cv.value)

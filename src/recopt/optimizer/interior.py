@@ -49,6 +49,10 @@ TOLERANCE = 1e-10
 #: objectives the batch optimizer solves (minimized in their convex coordinates)
 MANY_OBJECTIVES = ("altitude", "time")
 _MAX_HALVINGS = 40
+#: mu of the method: the barrier parameter t aims at mu m / eta each step (Boyd and
+#: Vandenberghe suggest 10-20; 30 takes 8 iterations instead of 10-11 on these programs,
+#: with the same answers)
+_BARRIER_FACTOR = 30.0
 #: the start ends at this fraction of q_F (strictly feasible)
 _START_MARGIN = 1.0 - 1e-3
 
@@ -178,8 +182,8 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
 
     The primal-dual interior-point method of Boyd and Vandenberghe (Convex Optimization,
     Sec. 11.7): from a strictly feasible start, Newton steps on the modified KKT
-    conditions grad f + J^T lam = 0, -lam g = 1/t with t = 10 m / eta (eta = -g . lam, the
-    surrogate duality gap), a backtracking line search that keeps lam >= 0, g < 0 and the
+    conditions grad f + J^T lam = 0, -lam g = 1/t with t = mu m / eta (eta = -g . lam, the
+    surrogate duality gap; mu = 30), a backtracking line search that keeps lam >= 0, g < 0 and the
     closed form finite and decreases the residual norm. Every problem's system is solved
     in one stacked ``np.linalg.solve``.
 
@@ -215,7 +219,7 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
         eye = np.eye(ev.ny)
         for _ in range(max_iter + 1):
             eta = -(g * lam).sum(1)
-            t = 10.0 * m / np.maximum(eta, 1e-300)
+            t = _BARRIER_FACTOR * m / np.maximum(eta, 1e-300)
             dual, cent = _residual(grad, g, jac, lam, t)
             converged |= alive & (eta <= tol) & (np.abs(dual).max(1) <= tol)
             work = alive & ~converged
@@ -588,14 +592,15 @@ def _structure_key(problem, n, chutes):
 
 
 def optimize_many(problems, objective="altitude", stages=None, stages_per_parachute=None,
-                  check=True, max_iter=MAX_ITER) -> ManyResult:
+                  check=True, max_iter=MAX_ITER, fallback=True) -> ManyResult:
     """Optimal alphas of many problems: the batch interior point where it applies.
 
     Problems with load-limited stages, no payload drag, no existing canopy and limits
     convex in the objective's coordinates are grouped by structure (N, parachute
     assignment, which limits exist) and each group is solved at once
-    (:func:`optimize_columns`); every other problem is solved by
-    :func:`recopt.optimizer.optimize` (``solver`` then names its solver).
+    (:func:`optimize_columns`); every other problem, and with ``fallback`` every one the
+    interior point leaves ``not_converged``, is solved by :func:`recopt.optimizer.optimize`
+    (FATROP / IPOPT; ``solver`` then names its solver).
 
     Parameters
     ----------
@@ -610,6 +615,10 @@ def optimize_many(problems, objective="altitude", stages=None, stages_per_parach
         Certify every answer (the duality gap; ``optimize``'s default check for the rest).
     max_iter : int
         Iteration bound of the interior point.
+    fallback : bool
+        Solve the problems the interior point does not converge on (no strictly feasible
+        equal-alpha start, or infeasible) by ``optimize()`` instead of reporting them
+        ``not_converged``.
 
     Returns
     -------
@@ -646,6 +655,8 @@ def optimize_many(problems, objective="altitude", stages=None, stages_per_parach
         part = optimize_columns(objective, chutes, check=check, max_iter=max_iter,
                                 **_columns_of([problems[i] for i in idx], n))
         _scatter(out, idx, part, n)
+        if fallback:
+            rest += [i for i, status in zip(idx, part.status) if status == "not_converged"]
     for i in rest:
         _scatter_one(out, i, problems[i], objective, counts[i], stages_per_parachute, check)
     out.elapsed = time.perf_counter() - t0
