@@ -254,6 +254,14 @@ class Problem:
         """A copy with some ``[design]`` options changed."""
         return replace(self, design=replace(self.design, **changes))
 
+    def with_report_procedure(self, **changes) -> "Problem":
+        """A copy whose ``[design]`` is reset to the report's defaults, ``changes`` on top.
+
+        The report's procedure (Sec. IV): the fewest stages (Eq. 20), one alpha from
+        Eq. (19), load-limited drag areas, the parachute stages the DAR allows, q0 as given.
+        """
+        return replace(self, design=replace(DesignOptions(), **changes))
+
     def with_values(self, **changes) -> "Problem":
         """A copy with some fields changed (report units); a changed field is no default."""
         changes.setdefault("defaults", self.defaults - set(changes))

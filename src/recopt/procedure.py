@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from recopt.core import staging
+from recopt.core.bisection import bisect
 from recopt.problem import Problem, ProblemError
 from recopt.units import Message, Quantity
 from recopt.util.finite import is_finite, number, say
@@ -29,6 +30,9 @@ __all__ = [
     "assign_parachute_stages",
     "STAGE_COLUMNS",
     "MAX_OPERATING_STAGES",
+    "STAGING_CONSTRAINTS",
+    "LIMIT_CONSTRAINTS",
+    "CONSTRAINT_NAMES",
 ]
 
 #: Most operating stages recopt builds a design for. A problem that needs more (Eq. 20
@@ -38,6 +42,17 @@ MAX_OPERATING_STAGES = 200
 
 _RTOL = 1e-9  # relative slack when judging a constraint met (floating-point only)
 CONSTRAINT_RTOL = _RTOL  #: the same slack, for evaluations of the constraints on arrays
+
+#: the staging constraints: the load, alpha and drag-area rules, the DAR and parachute stages
+#: that make a stage sequence a staging (Secs. II-III), without the mission's limits
+STAGING_CONSTRAINTS = ("design_limit_load", "alpha", "alpha_min", "increasing_drag_area",
+                       "min_drag_area_ratio", "final_q", "parachute_stages")
+#: the mission's limits on time and altitude
+LIMIT_CONSTRAINTS = ("max_cutter_time", "max_time", "max_altitude_loss", "final_altitude")
+#: every constraint name of :attr:`Design.constraints`, in the order they are checked
+CONSTRAINT_NAMES = ("operating_stages", "parachute_stages", "design_limit_load", "alpha",
+                    "alpha_min", "drag_area", "increasing_drag_area", "min_drag_area_ratio",
+                    "final_q", *LIMIT_CONSTRAINTS)
 
 #: stage-table column -> (kind of unit, header)
 STAGE_COLUMNS = {
@@ -223,6 +238,11 @@ class Design:
     def feasible(self) -> bool:
         """True if every constraint is met."""
         return all(c.met for c in self.constraints)
+
+    @property
+    def staging_met(self) -> bool:
+        """True if every staging constraint (:data:`STAGING_CONSTRAINTS`) is met."""
+        return all(c.met for c in self.constraints if c.name in STAGING_CONSTRAINTS)
 
     @property
     def violations(self) -> list:
@@ -522,19 +542,10 @@ def _undefined_stage(s) -> str | None:
 # ---------------------------------------------------------------------------
 
 
-def _bisect(fn, lo, hi, tol=1e-13, iters=200):
-    """Root of a monotone function on [lo, hi] by bisection (fn(lo), fn(hi) of opposite sign)."""
-    flo = fn(lo)
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        fm = fn(mid)
-        if (fm > 0) == (flo > 0):
-            lo, flo = mid, fm
-        else:
-            hi = mid
-        if hi - lo <= tol * max(1.0, abs(hi)):
-            break
-    return 0.5 * (lo + hi)
+def _root(fn, lo, hi, tol=1e-13):
+    """Root of a monotone function on [lo, hi] (fn(lo), fn(hi) of opposite sign)."""
+    lo_positive = fn(lo) > 0
+    return bisect(lambda x: (fn(x) > 0) == lo_positive, lo, hi, xtol=tol, rtol=tol).middle
 
 
 def final_q_load_limited(problem, q0, alphas, shock_factors=None):
@@ -558,7 +569,7 @@ def _solve_equal_alpha(problem, q0, stages):
     if p.payload_drag_area == 0.0 and xs is not None:
         return float(staging.equal_alpha(q0, p.final_q, stages, p.weight, xs, p.design_limit_load))
     target = math.log(p.final_q)
-    return _bisect(lambda a: math.log(final_q_load_limited(p, q0, [a] * stages)) - target,
+    return _root(lambda a: math.log(final_q_load_limited(p, q0, [a] * stages)) - target,
                    0.0, 1.0 - 1e-15)
 
 
@@ -567,7 +578,7 @@ def _solve_reefed_alpha(problem, q0, stages, last_alpha):
     ends exactly at q_F (alpha -> 1, or 0, where q_F is out of reach either way: the
     constraints then say so)."""
     target = math.log(problem.final_q)
-    return _bisect(lambda a: math.log(final_q_load_limited(
+    return _root(lambda a: math.log(final_q_load_limited(
         problem, q0, [a] * (stages - 1) + [last_alpha])) - target, 0.0, 1.0 - 1e-15)
 
 
@@ -744,7 +755,7 @@ def _q0_for_final(p, alphas):
         return float(staging.deployment_q_for_alphas(p.final_q, alphas, p.weight, xs,
                                                      p.design_limit_load))
     target = math.log(p.final_q)
-    return math.exp(_bisect(
+    return math.exp(_root(
         lambda lq: math.log(final_q_load_limited(p, math.exp(lq), alphas)) - target,
         math.log(p.final_q), math.log(p.final_q) + 60.0))
 
@@ -757,7 +768,7 @@ def _q0_for_last_area(p, reefed_alphas, area):
     if not reefed_alphas:
         return q_open
     target = math.log(q_open)
-    return math.exp(_bisect(
+    return math.exp(_root(
         lambda lq: math.log(final_q_load_limited(p, math.exp(lq), reefed_alphas,
                                                   p.shock_factors(n)[:-1])) - target,
         math.log(q_open), math.log(q_open) + 60.0))
@@ -904,7 +915,7 @@ def _diagnose(d: Design) -> list:
     if "min_drag_area_ratio" in failed or "parachute_stages" in failed:
         out.append("drag area ratio: add a parachute stage (stages_per_parachute), or limit the "
                    "last drag area by the DAR (drag_areas = \"dar\")")
-    if failed & {"max_cutter_time", "max_time", "max_altitude_loss", "final_altitude"}:
+    if failed & set(LIMIT_CONSTRAINTS):
         out.append("for the best alphas and the largest q0 that meet every constraint run "
                    "`recopt optimize` (e.g. --objective q0)")
     return out
@@ -929,8 +940,7 @@ def stage_count_table(problem: Problem, max_stages: int | None = None) -> list:
     top = min(max(top, n_min), MAX_OPERATING_STAGES)
     xs = p.max_shock_factor
     rows = []
-    base = p.with_design(alpha=None, last_alpha=None, deployment_q="given", drag_areas="load",
-                         stages_per_parachute=None, operating_stages=None)
+    base = p.with_report_procedure()
     for n in range(max(n_min, 1), top + 1) if n_min else ():
         d = design(base, stages=n)
         a = d.stages.alpha[0]

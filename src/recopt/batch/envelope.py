@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from recopt.core.bisection import bisect
 from recopt.problem import ProblemError, apply_overrides, problem_from_dict
 from recopt.units import Message, Quantity
 
@@ -71,12 +72,6 @@ def parse_over(text: str):
     return key, [float(v) for v in np.linspace(lo, hi, n)]
 
 
-def _design_defaults(problem):
-    return problem.with_design(operating_stages=None, alpha=None, last_alpha=None,
-                               deployment_q="given", drag_areas="load",
-                               stages_per_parachute=None)
-
-
 def _error_text(exc):
     """The one line of ``exc``, as a Message when what it allows has quantities (so that
     ``EnvelopeResult.in_units`` renders it in SI)."""
@@ -115,7 +110,7 @@ def largest_q0_equal_alpha(problem, max_stages=None, samples=24, rtol=1e-7,
     """
     import numpy as np
 
-    base = _design_defaults(problem)
+    base = problem.with_report_procedure()
     top = max_stages or problem.max_operating_stages or 10
     best = {"q0": float("nan"), "N": None, "design": None, "binding": "",
             "reason": "no equal-alpha design meets every constraint"}
@@ -135,13 +130,8 @@ def largest_q0_equal_alpha(problem, max_stages=None, samples=24, rtol=1e-7,
             q_best = a  # feasible up to alpha -> 1: the N limit binds
             binding = f"N = {n}: alpha -> 1 (Eq. 19)"
         else:
-            while b - a > rtol * b:
-                mid = 0.5 * (a + b)
-                if _feasible_at(base, mid, n)[0]:
-                    a = mid
-                else:
-                    b = mid
-            q_best = a
+            edge = bisect(lambda q: _feasible_at(base, q, n)[0], a, b, rtol=rtol)
+            q_best, b = edge.lo, edge.hi
             _, d_hi, why = _feasible_at(base, b, n)
             binding = (",".join(sorted({c.name for c in d_hi.constraints if not c.met}))
                        if d_hi is not None else why)
@@ -164,15 +154,8 @@ def _alpha_one_q0(problem, n):
         return float("nan")
     if f_hi <= p.final_q:
         return math.exp(hi)
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if final_q_load_limited(p, math.exp(mid), [1.0] * n) > p.final_q:
-            hi = mid
-        else:
-            lo = mid
-        if hi - lo < 1e-13:
-            break
-    return math.exp(lo)
+    return math.exp(bisect(lambda lq: final_q_load_limited(p, math.exp(lq), [1.0] * n)
+                           <= p.final_q, lo, hi, xtol=1e-13).lo)
 
 
 def _largest_q0_optimal(problem, max_stages, free):

@@ -473,10 +473,7 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
     best.design = d
     best.value = {"altitude": d.altitude_loss, "time": d.total_time,
                   "cutter_time": d.cutter_time, "q0": d.q0}[objective]
-    staging_ok = all(c.met for c in d.constraints if c.name in (
-        "design_limit_load", "alpha", "alpha_min", "increasing_drag_area", "min_drag_area_ratio",
-        "final_q", "parachute_stages"))
-    best.success = bool(staging_ok and (d.feasible or not include_limits))
+    best.success = bool(d.staging_met and (d.feasible or not include_limits))
     if not d.feasible:
         best.message += "; violates: " + "; ".join(d.violations)
     return best

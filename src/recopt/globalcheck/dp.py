@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from recopt.core import staging
+from recopt.core.bisection import bisect
 
 __all__ = [
     "DPResult",
@@ -579,7 +580,8 @@ def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights,
         value, nodes = _chain(q, mats)
         q_nodes = q[np.asarray(nodes)]
         alphas = _alphas_from_nodes(p, np.asarray(xs_list, dtype=float), q_nodes)
-        ok = [c for c in candidates if _staging_ok(evaluate(p, q0, alphas, stages_per_parachute=c))]
+        ok = [c for c in candidates
+              if evaluate(p, q0, alphas, stages_per_parachute=c).staging_met]
         best = (value, nodes, ok[0] if ok else candidates[0])
     for counts in ([] if relax_dar else candidates):
         _check_time()
@@ -615,18 +617,18 @@ def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights,
         d_pol = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q_pol), stages_per_parachute=counts,
                          method="DP (polished)")
         pol_value = _objective_of(d_pol, objective, weights)
-        if _staging_ok(d_pol) and pol_value <= grid_value:
+        if d_pol.staging_met and pol_value <= grid_value:
             chosen = d_pol
     value = _objective_of(chosen, objective, weights)
     notes = [f"DP over {points} ln q nodes (h = {step:.3g}), N = {n}, objective {objective}"]
     if counts is not None and dar is not None:
         notes.append(f"parachute stages {counts} (DAR_min_a = {dar:g})")
     lower = _lower_bound(value, grid_value, err, notes)
-    success = chosen.feasible if check_limits else _staging_ok(chosen)
+    success = chosen.feasible if check_limits else chosen.staging_met
     if not chosen.feasible:
         notes.append(("" if check_limits else "(ignored) ")
                      + "the DP optimum (limits relaxed) violates: " + "; ".join(chosen.violations))
-    if not _staging_ok(chosen):
+    if not chosen.staging_met:
         success = False
         if relax_dar:
             notes.append("the DAR binds: a weighted objective with a binding DAR is not "
@@ -701,7 +703,7 @@ def _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits, alpha_m
     value = d.cutter_time
     notes = [r.message.replace("objective time", "objective cutter_time (N - 1 stages to "
                                f"q_cap = {q_cap:.6g} psf)")]
-    success = (d.feasible if check_limits else _staging_ok(d)) and _staging_ok(d)
+    success = (d.feasible if check_limits else d.staging_met) and d.staging_met
     if not d.feasible:
         notes.append(("" if check_limits else "(ignored) ") + "violates: "
                      + "; ".join(d.violations))
@@ -828,7 +830,7 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
         qp = np.exp(y)
         qp[0], qp[-1] = q0, qf
         d_pol = design_of(qp)
-        if _staging_ok(d_pol) and _objective_of(d_pol, objective, weights) <= grid_value:
+        if d_pol.staging_met and _objective_of(d_pol, objective, weights) <= grid_value:
             chosen = d_pol
     elif n == 1:
         err = 0.0
@@ -838,11 +840,11 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
         notes.append(f"parachute stages {counts}")
     if relaxed:
         notes.append(f"DAR of parachute stage(s) {relaxed} relaxed and checked afterwards")
-    success = (chosen.feasible if check_limits else True) and _staging_ok(chosen)
+    success = (chosen.feasible if check_limits else True) and chosen.staging_met
     if not chosen.feasible:
         notes.append(("" if check_limits else "(ignored) ") + "the DP optimum violates: "
                      + "; ".join(chosen.violations))
-    if not _staging_ok(chosen) and relaxed:
+    if not chosen.staging_met and relaxed:
         notes.append("a relaxed DAR binds: not supported by the DP")
     return _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value,
                       err, points, counts)
@@ -923,7 +925,6 @@ def _polish_general(p, xs_list, x_grid, areas, lo, hi, objective, weights, step,
     of :mod:`recopt.core.staging`, alpha of every stage in [0, alpha_max], the node
     bounds ``lo`` / ``hi``; the grid path is kept unless the polished nodes are better.
     """
-    n = len(x_grid) - 1
     x0, xf = x_grid[0], x_grid[-1]
     xs_arr = np.asarray(xs_list, dtype=float)
     area_arr = np.array([np.nan if a is None else a for a in areas])
@@ -1162,19 +1163,19 @@ def _dp_max_deployment_q(problem, stages, stages_per_parachute, grid, rtol, q_ma
                 return EnvelopeResult(False, lo, math.inf, d_lo, (
                     f"feasible at {lo:.8g} psf; every trial above it was undecided (the DP "
                     "bracket straddles the limit): no proven infeasible q_0"), count)
-        note = ""
-        while hi / lo - 1.0 > rtol:
-            mid = math.sqrt(lo * hi)
-            v, d = trial(mid)
+        at_lo = [d_lo]  # the last feasible trial is the design at the bracket's lo
+
+        def feasible(q):
+            v, d = trial(q)
             if v == "feasible":
-                lo, d_lo = mid, d
-            elif v == "infeasible":
-                hi = mid
-            else:
-                note = (f"; undecided at q_0 = {mid:.8g} psf: the DP bracket straddles the limit "
-                        "(its resolution)")
-                break
-        closed = hi / lo - 1.0 <= rtol
+                at_lo[0] = d
+            return {"feasible": True, "infeasible": False}.get(v)
+
+        edge = bisect(feasible, lo, hi, rtol=rtol, geometric=True)
+        lo, hi, d_lo, closed = edge.lo, edge.hi, at_lo[0], edge.closed
+        note = ("" if edge.undecided is None else
+                f"; undecided at q_0 = {edge.undecided:.8g} psf: the DP bracket straddles the "
+                "limit (its resolution)")
         return EnvelopeResult(
             True, lo, hi, d_lo,
             f"largest q_0 in [{lo:.8g}, {hi:.8g}] psf with N = {stages} (bisection on DP solves, "
@@ -1189,14 +1190,6 @@ def _dp_max_deployment_q(problem, stages, stages_per_parachute, grid, rtol, q_ma
 
 class _OutOfBudget(Exception):
     """dp_max_deployment_q used its max_evaluations."""
-
-
-_STAGING = ("design_limit_load", "alpha", "alpha_min", "increasing_drag_area",
-            "min_drag_area_ratio", "final_q", "parachute_stages")
-
-
-def _staging_ok(design) -> bool:
-    return all(c.met for c in design.constraints if c.name in _STAGING)
 
 
 def certify(value, dp: DPResult, rtol=1e-6, kind="dimensionless") -> tuple:

@@ -12,6 +12,7 @@ import math
 from dataclasses import replace
 
 from recopt.core import staging
+from recopt.core.bisection import bisect
 from recopt.optimizer.constants import ALPHA_MAX
 from recopt.problem import Problem
 from recopt.procedure import Design, evaluate
@@ -50,22 +51,7 @@ def _equal_alpha_to(problem: Problem, q0: float, xs, q_target: float) -> float:
         return min(max(a, 0.0), ALPHA_MAX)
     if final(ALPHA_MAX) > q_target:
         return ALPHA_MAX
-    lo, hi = 0.0, ALPHA_MAX
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if final(mid) > q_target:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < 1e-13:
-            break
-    return 0.5 * (lo + hi)
-
-
-def _equal_alpha_problem(problem: Problem, spp):
-    return problem.with_design(alpha=None, last_alpha=None, deployment_q="given",
-                               drag_areas="load", stages_per_parachute=spp,
-                               operating_stages=None)
+    return bisect(lambda a: final(a) > q_target, 0.0, ALPHA_MAX, xtol=1e-13).middle
 
 
 def _baseline_at(problem: Problem, q0: float, n: int, canopy: bool, spp) -> Design:
@@ -73,7 +59,7 @@ def _baseline_at(problem: Problem, q0: float, n: int, canopy: bool, spp) -> Desi
     p = problem
     if not canopy:
         if q0 == p.deployment_q:
-            return _report_design(_equal_alpha_problem(p, spp), stages=n)
+            return _report_design(p.with_report_procedure(stages_per_parachute=spp), stages=n)
         a = _equal_alpha_to(p, q0, p.shock_factors(n), p.final_q)
         return evaluate(p, q0, [a] * n, None, spp,
                         [Message("equal alpha = {a:.4f} from Eq. (19) with N = {n} at q0 = "
@@ -126,16 +112,25 @@ def _largest_feasible_q0(fn, q_lo: float, q_hi: float, iters: int = 60):
     d_hi = fn(q_hi)
     if d_hi.feasible:
         return q_hi, d_hi
-    lo, hi = math.log(q_lo), math.log(q_hi)
-    best = d_lo
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        d = fn(math.exp(mid))
+    log_q, best = _last_feasible(lambda x: fn(math.exp(x)), math.log(q_lo), math.log(q_hi),
+                                 d_lo, iters)
+    return math.exp(log_q), best
+
+
+def _last_feasible(fn, lo, hi, d_lo, iterations):
+    """(x, fn(x)) of the largest x in [lo, hi] whose design is feasible, by bisection.
+
+    ``d_lo`` is the feasible fn(lo); fn(hi) is not feasible.
+    """
+    best = [d_lo]  # the last feasible trial is the design at the bracket's lo
+
+    def feasible(x):
+        d = fn(x)
         if d.feasible:
-            lo, best = mid, d
-        else:
-            hi = mid
-    return math.exp(lo), best
+            best[0] = d
+        return d.feasible
+
+    return bisect(feasible, lo, hi, iterations=iterations).lo, best[0]
 
 
 def _report_canopy_baseline(problem: Problem, n: int, spp) -> Design:
@@ -161,14 +156,7 @@ def _report_canopy_baseline(problem: Problem, n: int, spp) -> Design:
     d_hi = fn(ALPHA_MAX)
     if d_hi.feasible:
         return d_hi
-    lo, hi, best = 0.0, ALPHA_MAX, d_lo
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        d = fn(mid)
-        if d.feasible:
-            lo, best = mid, d
-        else:
-            hi = mid
+    lo, best = _last_feasible(fn, 0.0, ALPHA_MAX, d_lo, 60)
     best.notes.append(f"reefed alpha = {lo:.5f}: the largest for which the report's "
                       "procedure meets every constraint (bisection; the report's hand "
                       "iteration of Sec. IV.A, done exactly)")

@@ -8,6 +8,7 @@ the design without the existing canopy, the smallest N, the smallest altitude lo
 
 from __future__ import annotations
 
+import bisect
 import contextvars
 import math
 import time
@@ -82,13 +83,8 @@ def _smallest_n(problem, objective, free, weights, canopy, lo, hi, known_infeasi
 
     if not ok(hi):
         return None
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if ok(mid):
-            hi = mid
-        else:
-            lo = mid + 1
-    return hi, results[hi]
+    fewest = lo + bisect.bisect_left(range(lo, hi), True, key=ok)
+    return fewest, results[fewest]
 
 
 def _beyond_ideal(p):

@@ -309,14 +309,15 @@ def _failure_status(outcome, converged, feasible):
 
 
 def _failure_message(run, status, outcome, viol, value, limit_only):
-    ret = outcome.return_status
+    # the solver of the outcome: FATROP's own answer, or IPOPT's after a fallback
+    ret = f"{run.structure.solver.upper()} returned {outcome.return_status}"
     if limit_only:
         return Message("infeasible: the best {objective} reachable with N = {n} is "
-                       "{value:.6g~}, which misses its own limit ({limits}); IPOPT returned "
-                       "{ret}", objective=objective_name(run.objective), n=run.structure.n,
+                       "{value:.6g~}, which misses its own limit ({limits}); {ret}",
+                       objective=objective_name(run.objective), n=run.structure.n,
                        value=Quantity(value, OBJECTIVE_KINDS[run.objective]),
                        limits=", ".join(c.description for c in viol), ret=ret)
-    return (f"{status.replace('_', ' ')}: IPOPT returned {ret}"
+    return (f"{status.replace('_', ' ')}: {ret}"
             + (f"; {len(viol)} constraint(s) violated at the returned point" if viol else ""))
 
 

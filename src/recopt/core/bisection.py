@@ -1,0 +1,102 @@
+"""The one bisection of the package: where a monotone test changes sides on an interval.
+
+Roots of monotone functions (an alpha or a q0 that reaches q_F exactly) and boundaries of
+feasibility (the largest q0 whose design meets every constraint) are both the point where
+a test that holds at one end of an interval stops holding. Every such search in recopt
+calls :func:`bisect`; whole-number searches (the fewest stages) use the standard library's
+``bisect.bisect_left`` over a ``range``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["Bracket", "bisect", "MAX_ITERATIONS"]
+
+#: bisection steps at the most: far more than the 64 halvings that reach adjacent floats
+#: from any interval of finite floats
+MAX_ITERATIONS = 200
+
+
+@dataclass(frozen=True)
+class Bracket:
+    """The interval left by :func:`bisect`.
+
+    Attributes
+    ----------
+    lo, hi : float
+        The ends: the test holds at ``lo`` (or ``lo`` is the start's end), not at ``hi``.
+    geometric : bool
+        Whether the interval was halved at the geometric mean (positive ends).
+    closed : bool
+        Whether the stopping tolerance was met.
+    undecided : float or None
+        The trial point where the test gave no answer (None) and the search stopped.
+    steps : int
+        Trials made.
+    """
+
+    lo: float
+    hi: float
+    geometric: bool = False
+    closed: bool = True
+    undecided: float | None = None
+    steps: int = 0
+
+    @property
+    def middle(self) -> float:
+        """The midpoint of the bracket (arithmetic, or geometric for ``geometric=True``)."""
+        return _middle(self.lo, self.hi, self.geometric)
+
+
+def _middle(lo: float, hi: float, geometric: bool) -> float:
+    return math.sqrt(lo * hi) if geometric else 0.5 * (lo + hi)
+
+
+def bisect(test, lo: float, hi: float, *, xtol: float = 0.0, rtol: float = 0.0,
+           geometric: bool = False, iterations: int = MAX_ITERATIONS) -> Bracket:
+    """Narrow ``[lo, hi]`` around the point where a monotone ``test`` changes.
+
+    Parameters
+    ----------
+    test : callable
+        ``test(x)`` is True where ``x`` lies on ``lo``'s side, False on ``hi``'s side, and
+        None where it cannot tell (the search then stops there). Called only inside the
+        interval; the caller knows (or assumes) the verdicts at the ends.
+    lo, hi : float
+        The ends of the interval.
+    xtol, rtol : float
+        Stop when ``hi - lo <= max(xtol, rtol * |hi|)``; with ``geometric`` (positive
+        ends), when ``hi / lo - 1 <= rtol``. Zero for both runs ``iterations`` steps, or
+        until the ends are adjacent floats.
+    geometric : bool
+        Halve at the geometric mean ``sqrt(lo hi)`` instead of the arithmetic one.
+    iterations : int
+        Trials at the most.
+
+    Returns
+    -------
+    Bracket
+        The last ``lo`` and ``hi``, whether the tolerance was met, the undecided point.
+    """
+
+    def narrow_enough(a, b):
+        if geometric:
+            return b / a - 1.0 <= rtol
+        return b - a <= max(xtol, rtol * abs(b))
+
+    steps = 0
+    while steps < iterations and not narrow_enough(lo, hi):
+        mid = _middle(lo, hi, geometric)
+        if not lo < mid < hi:  # adjacent floats: no trial can narrow the bracket further
+            break
+        steps += 1
+        side = test(mid)
+        if side is None:
+            return Bracket(lo, hi, geometric, False, mid, steps)
+        if side:
+            lo = mid
+        else:
+            hi = mid
+    return Bracket(lo, hi, geometric, narrow_enough(lo, hi), None, steps)
