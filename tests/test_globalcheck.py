@@ -401,3 +401,12 @@ def test_envelope_bracket_from_a_good_start_takes_two_dp_solves():
     assert env.contains(res.value) and env.infeasible_q0 <= res.value * (1 + w) * (1 + 1e-9)
     stopped = dp_max_deployment_q(p, 3, grid=200, max_evaluations=1)
     assert not stopped.success and "max_evaluations" in stopped.message
+
+
+def test_the_old_name_of_the_bracket_warns_and_still_works():
+    # recopt.globalcheck.EnvelopeResult was renamed DeploymentQBracket (recopt.envelope's
+    # result is the other EnvelopeResult); the old name stays as a deprecated alias
+    import recopt.globalcheck as gc
+
+    with pytest.warns(DeprecationWarning, match="DeploymentQBracket"):
+        assert gc.EnvelopeResult is gc.DeploymentQBracket
