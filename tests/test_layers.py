@@ -122,12 +122,7 @@ def _private_owner(dotted: str):
 
 # Known breaks of the order, each with what would fix it; the test fails when one is gone
 # (remove it here) or a new one appears.
-KNOWN = {
-    # Design.to_dict(units) calls output.design_to_dict, which needs the defaults and
-    # inflation records of output/; the fix is a records module below the models that
-    # OptimizationResult.to_dict can use too
-    "recopt.procedure": {"a model imports recopt.output.design_to_dict"},
-}
+KNOWN: dict = {}
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(SRC)))

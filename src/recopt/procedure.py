@@ -281,7 +281,7 @@ class Design:
 
     def to_dict(self, units: str = "report") -> dict:
         """The JSON object of ``recopt design --json``."""
-        from recopt.output import design_to_dict
+        from recopt.records import design_to_dict
 
         return design_to_dict(self, units)
 

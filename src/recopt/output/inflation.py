@@ -1,15 +1,16 @@
 """Text and JSON of the opening loads from the inflation (no physics).
 
 :func:`render_inflation` gives the lines ``recopt design`` prints below its stage
-table; :func:`inflation_to_dict` the ``inflation`` object of ``--json`` and the
-per-stage keys ``fill_time``, ``x1``, ``ballistic_parameter``, ``mass_ratio`` and
-``load_model``.
+table; the ``inflation`` object of ``--json`` and the per-stage keys ``fill_time``, ``x1``,
+``ballistic_parameter``, ``mass_ratio`` and ``load_model`` are built by
+:mod:`recopt.records` (:func:`inflation_to_dict`, :func:`stage_fields`, re-exported here).
 """
 
 from __future__ import annotations
 
 import math
 
+from recopt.records import inflation_to_dict, stage_fields
 from recopt.units import convert, label, text
 
 __all__ = ["render_inflation", "inflation_to_dict", "stage_fields", "load_model_line"]
@@ -20,57 +21,6 @@ def load_model_line(design) -> str:
     from recopt.inflation import load_model_text
 
     return f"opening loads: {load_model_text(design.problem)}"
-
-
-def stage_fields(design, units="report") -> list:
-    """Per-stage JSON keys of the inflation, one dict per operating stage."""
-    from recopt.inflation import load_model_text
-
-    model = load_model_text(design.problem)
-    loads = design.inflation
-    if loads is None:
-        return [{"load_model": model} for _ in range(design.operating_stages)]
-    out = []
-    for s in loads.stages:
-        a = s.ballistic_parameter
-        out.append({
-            "load_model": model,
-            "fill_time": float(convert(s.fill_time, "time", units)),
-            "x1": s.x1,
-            "x1_pflanz": s.x1_pflanz,
-            "ballistic_parameter": None if math.isinf(a) else a,
-            "mass_ratio": s.mass_ratio,
-            "inflation_load": float(convert(s.load, "force", units)),
-            "shock_factor": s.shock_factor,
-        })
-    return out
-
-
-def inflation_to_dict(design, units="report") -> dict | None:
-    """The ``inflation`` object of ``recopt design --json`` (None without a model)."""
-    loads = design.inflation
-    if loads is None:
-        return None
-    m = loads.model
-    snatch = None
-    if loads.snatch is not None:
-        snatch = {"load": float(convert(loads.snatch["load"], "force", units)),
-                  "relative_speed": float(convert(loads.snatch["relative_speed"], "velocity",
-                                                  units)),
-                  "model": loads.snatch["model"],
-                  "limit": (None if design.problem.max_snatch_load is None else
-                            float(convert(design.problem.max_snatch_load, "force", units)))}
-    return {
-        "load_model": design.problem.computed_shock_factor and "computed" or "given",
-        "parameters": [text(x, units) for x in m.describe()],
-        "defaults": list(m.defaults),
-        "deployment_time": float(convert(m.deployment_time, "time", units)),
-        "iterations": loads.iterations,
-        "converged": loads.converged,
-        "change": loads.change if math.isfinite(loads.change) else None,
-        "stages": [s.to_dict(units) for s in loads.stages],
-        "snatch": snatch,
-    }
 
 
 def render_inflation(design, units="report") -> list:

@@ -1,14 +1,17 @@
-"""Printing and JSON: tables with units, constraint verdicts, the ideal limits.
+"""Printing: tables with units, constraint verdicts, the ideal limits.
 
 Kept apart from the model (RocketPy's prints/ and plots/): the design objects know
-nothing about formatting. ``units="si"`` converts at this boundary only.
+nothing about formatting. ``units="si"`` converts at this boundary only. The JSON records
+are built by :mod:`recopt.records` (re-exported here: design_to_dict, defaults_to_dict,
+convert_optional).
 """
 
 from __future__ import annotations
 
 import math
 
-from recopt.units import convert, label, text
+from recopt.records import convert_optional, defaults_to_dict, design_to_dict
+from recopt.units import label, text
 from recopt.util.finite import is_finite, number
 
 __all__ = ["convert_optional", "format_table", "design_to_dict", "render_design",
@@ -16,56 +19,9 @@ __all__ = ["convert_optional", "format_table", "design_to_dict", "render_design"
            "defaults_to_dict", "render_defaults", "default_warnings", "stage_table_cells",
            "constraint_rows"]
 
-# JSON stage keys -> unit kind
-_STAGE_KEYS = {
-    "alpha": "dimensionless",
-    "drag_area": "area",
-    "q_start": "pressure",
-    "q_terminal": "pressure",
-    "q_disreef": "pressure",
-    "load": "force",
-    "dt": "time",
-    "t": "time",
-    "dz": "length",
-    "z": "length",
-    "cutter_delay": "time",
-}
-
-
-def convert_optional(value, kind, units):
-    """``value`` in ``units``; None for no value and for a non-finite one (JSON has none)."""
-    return float(convert(value, kind, units)) if is_finite(value) else None
-
-
 def _say(value, spec, unit="", otherwise="unbounded"):
     """A finite ``value`` formatted, else the word ``otherwise``."""
     return number(value, spec, unit) if is_finite(value) else otherwise
-
-
-# Problem field -> (unit kind, why the default is what it is)
-_DEFAULT_NOTES = {
-    "shock_factor": ("dimensionless", "no opening shock: not conservative"),
-    "payload_drag_area": ("area", "no payload drag"),
-    "gravity": ("acceleration", "standard gravity"),
-    "density": ("density", "standard-atmosphere mean of ALT_0 and ALT_F, Sec. IV"),
-}
-
-
-def defaults_to_dict(problem, units: str = "report") -> dict:
-    """The quantities ``problem`` took from their defaults: field -> key, value, unit, note.
-
-    The JSON object ``"defaults"`` of ``recopt design|optimize|simulate --json``.
-    """
-    from recopt.problem import DEFAULTED
-
-    out = {}
-    for name, (key, symbol) in DEFAULTED.items():
-        if name in problem.defaults:
-            kind, note = _DEFAULT_NOTES[name]
-            out[name] = {"key": key, "symbol": symbol,
-                         "value": convert_optional(getattr(problem, name), kind, units),
-                         "unit": label(kind, units), "note": note}
-    return out
 
 
 def render_defaults(problem, units: str = "report") -> list:
@@ -109,62 +65,6 @@ def _fmt(value, digits):
 def _unsigned_zero(value, digits):
     """``value``, with a rounding-level negative (-0.00) shown as zero."""
     return 0.0 if abs(value) < 0.5 * 10.0 ** (-digits) else value
-
-
-def design_to_dict(design, units: str = "report") -> dict:
-    """The JSON object of ``recopt design --json`` (report units unless ``units='si'``)."""
-    d = design
-    p = d.problem
-    from recopt.output.inflation import inflation_to_dict, stage_fields
-
-    stages = []
-    for row, extra in zip(d.rows(), stage_fields(d, units)):
-        item = {"stage": row["stage"], "parachute": row["parachute"]}
-        for key, kind in _STAGE_KEYS.items():
-            item[key] = convert_optional(row[key], kind, units)
-        item.update(extra)
-        stages.append(item)
-    return {
-        "problem": p.name,
-        "source": p.source,
-        "units": units,
-        "method": d.method,
-        "q0": convert_optional(d.q0, "pressure", units),
-        "weight": convert_optional(p.weight, "force", units),
-        "density": convert_optional(p.density, "density", units),
-        "gravity": convert_optional(p.gravity, "acceleration", units),
-        "defaults": defaults_to_dict(p, units),
-        "feasible": d.feasible,
-        "violations": [text(v, units) for v in d.violations],
-        "diagnosis": [text(x, units) for x in d.diagnosis],
-        "operating_stages": d.operating_stages,
-        "parachute_stages": d.parachute_stages,
-        "stages_per_parachute": d.stages_per_parachute,
-        "minimum_operating_stages": d.minimum_stages,
-        "required_operating_stages": (d.required_stages if is_finite(d.required_stages)
-                                      else None),
-        "total_time": convert_optional(d.total_time, "time", units),
-        "altitude_loss": convert_optional(d.altitude_loss, "length", units),
-        "final_q": convert_optional(d.final_q, "pressure", units),
-        "final_altitude": convert_optional(d.final_altitude, "length", units),
-        "cutter_time": convert_optional(d.cutter_time, "time", units),
-        "ideal": {
-            "time": convert_optional(d.ideal_time, "time", units),
-            "altitude_loss": convert_optional(d.ideal_altitude_loss, "length", units),
-        },
-        "constraints": [
-            {**c.to_dict(),
-             "unbounded": c.unbounded,
-             "value": convert_optional(c.value, c.kind, units),
-             "limit": convert_optional(c.limit, c.kind, units),
-             "margin": convert_optional(c.margin, c.kind, units),
-             "unit": label(c.kind, units)}
-            for c in d.constraints
-        ],
-        "notes": [text(x, units) for x in d.notes],
-        "stages": stages,
-        "inflation": inflation_to_dict(d, units),
-    }
 
 
 _COLUMNS = [  # key, header, unit kind, digits
