@@ -633,16 +633,37 @@ def design(problem: Problem, stages: int | None = None) -> Design:
         plain = design(problem.with_values(inflation=None), stages)
         return inflation.attach(plain, inflation.opening_loads(plain, problem.inflation), problem)
     p = problem
-    opt = p.design
-    notes, diagnosis = [], []
     n_real, n_min, note = minimum_operating_stages(p)
-    notes.append(note)
+    notes = [note]
     if n_min == 0 and not is_finite(staging.stall_q(p.weight, p.design_limit_load,
                                                     p.max_shock_factor, p.payload_drag_area)):
         raise ProblemError("[limits] design_limit_load", p.design_limit_load,
                            f"W_T X_S = {p.weight * p.max_shock_factor:g} lbf is not below DLL:"
                            " no load-limited stage can decelerate; DLL must exceed W_T X_S",
                            p.source)
+    n, spp = _chosen_stages(p, stages, notes)
+    lines = _unreachable(p, n_real, n_min)
+    if n is None:
+        if lines:
+            return _no_stage_design(p, n_real, n_min, notes, lines)
+        n = n_min
+    diagnosis = lines + _stage_count_diagnosis(p, n, n_real, n_min)
+    alphas = _alphas_from_options(p, n)
+    if p.design.drag_areas == "load":
+        q0, alphas, areas = _load_limited(p, n, alphas, notes)
+        method = "equal alpha" if p.design.alpha is None else "designer's alpha"
+    else:
+        q0 = p.deployment_q
+        alphas, areas, method = _given_areas(p, q0, n, alphas, notes)
+    d = evaluate(p, q0, alphas, areas, spp, notes, method)
+    d.required_stages, d.minimum_stages = n_real, n_min
+    d.diagnosis = diagnosis + _diagnose(d)
+    return d
+
+
+def _chosen_stages(p, stages, notes):
+    """(N or None, stages_per_parachute) from ``--stages`` and ``[design]``, checked."""
+    opt = p.design
     for key, value in (("--stages", stages), ("[design] operating_stages",
                                               opt.operating_stages)):
         if value is not None and value > MAX_OPERATING_STAGES:
@@ -663,89 +684,97 @@ def design(problem: Problem, stages: int | None = None) -> Design:
                            f"give one drag area per operating stage ({n})", p.source)
     if n is None and isinstance(opt.drag_areas, tuple):
         n = len(opt.drag_areas)
-    lines = _unreachable(p, n_real, n_min)
-    if n is None:
-        if lines:
-            return _no_stage_design(p, n_real, n_min, notes, lines)
-        n = n_min
-    diagnosis += lines
+    return n, spp
+
+
+def _stage_count_diagnosis(p, n, n_real, n_min) -> list:
+    """What the stage count N lacks: more than max_operating_stages needed, or too few."""
     if p.max_operating_stages is not None and 0 < n_min <= MAX_OPERATING_STAGES \
             and n_min > p.max_operating_stages:
-        diagnosis += too_many_stages(p, n_real, n_min)
-    elif 0 < n_min <= MAX_OPERATING_STAGES and n < n_min:
-        diagnosis.append(f"N = {n} operating stages cannot reach q_F = "
-                         f"{number(p.final_q, 'g', 'psf')}: at least {n_min} are needed "
-                         "(Eq. 20 with alpha = 1)")
-    alphas = _alphas_from_options(p, n)
-    q0 = p.deployment_q
-    areas = None
-    method = "equal alpha" if opt.alpha is None else "designer's alpha"
+        return too_many_stages(p, n_real, n_min)
+    if 0 < n_min <= MAX_OPERATING_STAGES and n < n_min:
+        return [f"N = {n} operating stages cannot reach q_F = "
+                f"{number(p.final_q, 'g', 'psf')}: at least {n_min} are needed "
+                "(Eq. 20 with alpha = 1)"]
+    return []
 
-    if opt.drag_areas == "load":
-        if opt.deployment_q == "alpha":
-            numeric = [a for a in alphas if isinstance(a, float)]
-            if len(numeric) != n:
-                raise ProblemError("[design] last_alpha", opt.last_alpha,
-                                   'deployment_q = "alpha" needs a number for every alpha '
-                                   '(last_alpha cannot be "final")', p.source)
-            q0 = _q0_for_final(p, alphas)
-            notes.append(Message("q0 backed off to {q0:.2f} so that alphas {alphas} reach "
-                                 "q_F = {q_f:g} (Eq. 19 solved for q0)",
-                                 q0=Quantity(q0, "pressure"),
-                                 alphas=", ".join(f"{a:g}" for a in alphas),
-                                 q_f=Quantity(p.final_q, "pressure")))
-        elif opt.deployment_q == "final_drag_area":
-            reefed = alphas[:-1]
-            if any(not isinstance(a, float) for a in reefed):
-                raise ProblemError("[design] alpha", opt.alpha,
-                                   'deployment_q = "final_drag_area" needs the alphas of the '
-                                   "reefed stages", p.source)
-            q0 = _q0_for_last_area(p, reefed, p.final_drag_area)
-            areas = [None] * (n - 1) + [p.final_drag_area]
-            notes.append(Message("q0 backed off to {q0:.2f} so that the last stage is the "
-                                 "existing {area:g} canopy (Eq. 16 solved for q0)",
-                                 q0=Quantity(q0, "pressure"),
-                                 area=Quantity(p.final_drag_area, "area")))
-        if n > 1 and alphas[-1] == "final" and all(a is None for a in alphas[:-1]):
-            alphas = [None] * n  # the equal alpha ends at q_F exactly: the last is "final"
-        if all(a is None for a in alphas):
-            a = _solve_equal_alpha(p, q0, n)
-            alphas = [a] * n
-            notes.append(f"equal alpha = {a:.4f} from Eq. (19) with N = {n}")
-        elif n > 1 and all(a is None for a in alphas[:-1]) and isinstance(alphas[-1], float):
-            a = _solve_reefed_alpha(p, q0, n, alphas[-1])
-            alphas = [a] * (n - 1) + [alphas[-1]]
-            notes.append(f"equal alpha = {a:.4f} of the {n - 1} reefed stages, solved so that "
-                         f"with the last alpha_N = {alphas[-1]:g} q_DRN = q_F (Eq. 19)")
-        if alphas[-1] in ("final", None):
-            seq = staging.stage_sequence(q0, [a if isinstance(a, float) else 0.5 for a in alphas],
-                                         p.weight, p.design_limit_load, p.shock_factors(n),
-                                         p.density, p.gravity, p.payload_drag_area, areas)
-            a_n = float(staging.alpha_for_final_q(seq.q_start[-1], seq.q_terminal[-1], p.final_q))
-            alphas[-1] = a_n
-            notes.append(f"last alpha_N = {a_n:.5f}, solved so that q_DRN = q_F "
-                         "(Eqs. 12 and 18 solved for the last alpha)")
+
+def _load_limited(p, n, alphas, notes):
+    """(q0, alphas, areas) of load-limited stages: q0 as [design] deployment_q asks, the
+    alphas still to be solved (None, "final") solved so that the stages reach q_F."""
+    q0, areas = _deployment_q(p, n, alphas, notes)
+    if n > 1 and alphas[-1] == "final" and all(a is None for a in alphas[:-1]):
+        alphas = [None] * n  # the equal alpha ends at q_F exactly: the last is "final"
+    if all(a is None for a in alphas):
+        a = _solve_equal_alpha(p, q0, n)
+        alphas = [a] * n
+        notes.append(f"equal alpha = {a:.4f} from Eq. (19) with N = {n}")
+    elif n > 1 and all(a is None for a in alphas[:-1]) and isinstance(alphas[-1], float):
+        a = _solve_reefed_alpha(p, q0, n, alphas[-1])
+        alphas = [a] * (n - 1) + [alphas[-1]]
+        notes.append(f"equal alpha = {a:.4f} of the {n - 1} reefed stages, solved so that "
+                     f"with the last alpha_N = {alphas[-1]:g} q_DRN = q_F (Eq. 19)")
+    if alphas[-1] in ("final", None):
+        seq = staging.stage_sequence(q0, [a if isinstance(a, float) else 0.5 for a in alphas],
+                                     p.weight, p.design_limit_load, p.shock_factors(n),
+                                     p.density, p.gravity, p.payload_drag_area, areas)
+        a_n = float(staging.alpha_for_final_q(seq.q_start[-1], seq.q_terminal[-1], p.final_q))
+        alphas[-1] = a_n
+        notes.append(f"last alpha_N = {a_n:.5f}, solved so that q_DRN = q_F "
+                     "(Eqs. 12 and 18 solved for the last alpha)")
+    return q0, alphas, areas
+
+
+def _deployment_q(p, n, alphas, notes):
+    """(q0, areas): the q0 of [design] deployment_q, and the existing canopy's area last
+    when q0 is backed off to it (None: every area load-limited)."""
+    opt = p.design
+    q0, areas = p.deployment_q, None
+    if opt.deployment_q == "alpha":
+        numeric = [a for a in alphas if isinstance(a, float)]
+        if len(numeric) != n:
+            raise ProblemError("[design] last_alpha", opt.last_alpha,
+                               'deployment_q = "alpha" needs a number for every alpha '
+                               '(last_alpha cannot be "final")', p.source)
+        q0 = _q0_for_final(p, alphas)
+        notes.append(Message("q0 backed off to {q0:.2f} so that alphas {alphas} reach "
+                             "q_F = {q_f:g} (Eq. 19 solved for q0)",
+                             q0=Quantity(q0, "pressure"),
+                             alphas=", ".join(f"{a:g}" for a in alphas),
+                             q_f=Quantity(p.final_q, "pressure")))
+    elif opt.deployment_q == "final_drag_area":
+        reefed = alphas[:-1]
+        if any(not isinstance(a, float) for a in reefed):
+            raise ProblemError("[design] alpha", opt.alpha,
+                               'deployment_q = "final_drag_area" needs the alphas of the '
+                               "reefed stages", p.source)
+        q0 = _q0_for_last_area(p, reefed, p.final_drag_area)
+        areas = [None] * (n - 1) + [p.final_drag_area]
+        notes.append(Message("q0 backed off to {q0:.2f} so that the last stage is the "
+                             "existing {area:g} canopy (Eq. 16 solved for q0)",
+                             q0=Quantity(q0, "pressure"),
+                             area=Quantity(p.final_drag_area, "area")))
+    return q0, areas
+
+
+def _given_areas(p, q0, n, alphas, notes):
+    """(alphas, areas, method) of drag areas fixed by [design] drag_areas ("dar" or a list),
+    flown by their cutter times when the design is given by its hardware."""
+    opt = p.design
+    if opt.drag_areas == "dar":
+        areas = _dar_limited_areas(p, q0, n)
+        notes.append(Message(
+            "DAR-limited drag areas: stage 1 load-limited {first:.3f}, last stage "
+            "{first:.3f~}/{dar:g} = {last:.3f} (Sec. IV.C)",
+            first=Quantity(areas[0], "area"), dar=p.min_drag_area_ratio,
+            last=Quantity(areas[-1], "area")))
     else:
-        if opt.drag_areas == "dar":
-            areas = _dar_limited_areas(p, q0, n)
-            notes.append(Message(
-                "DAR-limited drag areas: stage 1 load-limited {first:.3f}, last stage "
-                "{first:.3f~}/{dar:g} = {last:.3f} (Sec. IV.C)",
-                first=Quantity(areas[0], "area"), dar=p.min_drag_area_ratio,
-                last=Quantity(areas[-1], "area")))
-        else:
-            areas = list(opt.drag_areas)
-            notes.append("drag areas chosen by the designer ([design] drag_areas)")
-        if opt.hardware:
-            alphas = _alphas_for_cutter_times(p, q0, areas, opt.cutter_times, notes)
-            method = "hardware"
-        else:
-            alphas = _alphas_for_areas(p, q0, areas, alphas, notes)
-            method = "DAR-limited" if opt.drag_areas == "dar" else "designer's drag areas"
-    d = evaluate(p, q0, alphas, areas, spp, notes, method)
-    d.required_stages, d.minimum_stages = n_real, n_min
-    d.diagnosis = diagnosis + _diagnose(d)
-    return d
+        areas = list(opt.drag_areas)
+        notes.append("drag areas chosen by the designer ([design] drag_areas)")
+    if opt.hardware:
+        return _alphas_for_cutter_times(p, q0, areas, opt.cutter_times, notes), areas, "hardware"
+    method = "DAR-limited" if opt.drag_areas == "dar" else "designer's drag areas"
+    return _alphas_for_areas(p, q0, areas, alphas, notes), areas, method
 
 
 def _q0_for_final(p, alphas):
@@ -877,20 +906,46 @@ def too_many_stages(p, n_real, n_min):
     return lines
 
 
-def _diagnose(d: Design) -> list:
+def _scaled_q0(d: Design) -> list:
+    """The q0 that would meet each violated time or altitude limit with the same alphas.
+
+    dt ~ sqrt(q0) and dz ~ q0 at fixed alphas with load-limited areas and no payload drag.
+    """
+    p = d.problem
+    if not (p.payload_drag_area == 0.0 and p.design.drag_areas == "load"
+            and p.design.deployment_q != "final_drag_area"):
+        return []
+    scalable = {"max_cutter_time": 0.5, "max_time": 0.5, "max_altitude_loss": 1.0}
     out = []
+    for c in d.constraints:
+        if c.name in scalable and not c.met and is_finite(c.value) and c.value > 0:
+            q_max = d.q0 * (c.limit / c.value) ** (1.0 / scalable[c.name])
+            out.append(Message("{description}: with the same alphas, q0 at most {q0:.1f} "
+                               "meets it (time scales as sqrt(q0), altitude as q0)",
+                               description=c.description, q0=Quantity(q_max, "pressure")))
+    return out
+
+
+def _payload_stall(d: Design) -> list:
+    """The highest q a canopy can open at, where the payload's drag alone reaches DLL."""
+    p = d.problem
+    q_max = p.design_limit_load / p.payload_drag_area
+    first = next(c.stage for c in d.constraints if c.name == "drag_area" and not c.met)
+    q_open = d.stages.q_start[first - 1]
+    if is_finite(q_open) and q_open >= q_max:
+        return [Message(
+            "the payload's drag alone exceeds the DLL at stage {n}'s opening: q (C_D S)_M/S"
+            " = {load:,.0f} > {dll:,.0f}; no canopy can open above q = DLL / (C_D S)_M/S = "
+            "{q_max:,.1f} (lower q0, or raise DLL)", n=first,
+            load=Quantity(q_open * p.payload_drag_area, "force"),
+            dll=Quantity(p.design_limit_load, "force"), q_max=Quantity(q_max, "pressure"))]
+    return []
+
+
+def _diagnose(d: Design) -> list:
+    out = _scaled_q0(d)
     p = d.problem
     failed = {c.name for c in d.constraints if not c.met}
-    scalable = {"max_cutter_time": 0.5, "max_time": 0.5, "max_altitude_loss": 1.0}
-    # dt ~ sqrt(q0) and dz ~ q0 at fixed alphas with load-limited areas and no payload drag
-    if (p.payload_drag_area == 0.0 and p.design.drag_areas == "load"
-            and p.design.deployment_q != "final_drag_area"):
-        for c in d.constraints:
-            if c.name in scalable and not c.met and is_finite(c.value) and c.value > 0:
-                q_max = d.q0 * (c.limit / c.value) ** (1.0 / scalable[c.name])
-                out.append(Message("{description}: with the same alphas, q0 at most {q0:.1f} "
-                                   "meets it (time scales as sqrt(q0), altitude as q0)",
-                                   description=c.description, q0=Quantity(q_max, "pressure")))
     qt_last = d.stages.q_terminal[-1]
     if is_finite(qt_last) and d.stages.q_start[-1] > p.final_q and qt_last >= p.final_q:
         need = p.weight / p.final_q - p.payload_drag_area
@@ -899,16 +954,7 @@ def _diagnose(d: Design) -> list:
                            "W_T/q_F - (C_D S)_M/S = {need:.2f}", q_t=Quantity(qt_last, "pressure"),
                            q_f=Quantity(p.final_q, "pressure"), need=Quantity(need, "area")))
     if "drag_area" in failed and p.payload_drag_area > 0.0:
-        q_max = p.design_limit_load / p.payload_drag_area
-        first = next(c.stage for c in d.constraints if c.name == "drag_area" and not c.met)
-        q_open = d.stages.q_start[first - 1]
-        if is_finite(q_open) and q_open >= q_max:
-            out.append(Message(
-                "the payload's drag alone exceeds the DLL at stage {n}'s opening: q (C_D S)_M/S"
-                " = {load:,.0f} > {dll:,.0f}; no canopy can open above q = DLL / (C_D S)_M/S = "
-                "{q_max:,.1f} (lower q0, or raise DLL)", n=first,
-                load=Quantity(q_open * p.payload_drag_area, "force"),
-                dll=Quantity(p.design_limit_load, "force"), q_max=Quantity(q_max, "pressure")))
+        out += _payload_stall(d)
     if "final_q" in failed:
         out.append("the last stage does not reach q_F: raise its alpha (last_alpha = \"final\") "
                    "or add a stage")
