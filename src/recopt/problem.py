@@ -282,98 +282,138 @@ def _positive(table, key, value, source, kind, unit):
 
 
 def _read_value(table, key, value, kind, source):
+    """The value of ``[table] key`` read as ``kind`` (a key of the SCHEMA), or ProblemError."""
     name = _key(table, key)
-    if kind in ("pressure", "force", "length", "area", "time", "acceleration"):
+    if kind in _QUANTITY_KINDS:
         try:
             return parse_quantity(value, kind)
         except UnitError as exc:
             raise ProblemError(name, value, f"{exc}", source) from None
-    if kind == "density_or_mean":
-        if value == "mean":
-            return "mean"
-        try:
-            return parse_quantity(value, "density")
-        except UnitError as exc:
-            raise ProblemError(name, value, f'{exc}; or "mean"', source) from None
-    if kind == "count":
-        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_COUNT:
-            raise ProblemError(name, value, f"must be a whole number from 1 to {MAX_COUNT:,}",
-                               source)
-        return value
-    if kind == "counts":
-        if not isinstance(value, list) or not 0 < len(value) <= MAX_COUNT or any(
-            isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= MAX_COUNT
-            for v in value
-        ):
-            raise ProblemError(name, value, f"must be a list of whole numbers from 1 to "
-                               f"{MAX_COUNT:,}", source)
-        return tuple(value)
-    if kind == "ratio":
-        v = _number(name, value, source)
-        if not 0.0 < v <= 1.0:
-            raise ProblemError(name, value, "a drag area ratio must lie in (0, 1]", source)
-        return v
-    if kind == "inflation":
-        return value  # the whole table is validated by recopt.inflation
-    if kind == "shock":
-        if value == "computed":
-            return "computed"
-        if isinstance(value, str):
-            raise ProblemError(name, value, 'an opening shock factor is a number >= 1 (or a list '
-                               'of them), or "computed" (from the [inflation])', source)
-        values = value if isinstance(value, list) else [value]
-        out = []
-        for v in values:
-            x = _number(name, v, source)
-            if not (math.isfinite(x) and x >= 1.0):
-                raise ProblemError(
-                    name, value, 'an opening shock factor is a number >= 1 (or a list of them), '
-                    'or "computed"',
-                    source,
-                )
-            out.append(x)
-        if not out:
-            raise ProblemError(name, value, "give at least one shock factor", source)
-        return tuple(out) if isinstance(value, list) else out[0]
-    if kind == "alphas":
-        values = value if isinstance(value, list) else [value]
-        out = [_alpha(name, v, value, source) for v in values]
-        if not out:
-            raise ProblemError(name, value, "give at least one alpha", source)
-        return tuple(out) if isinstance(value, list) else out[0]
-    if kind == "last_alpha":
-        if value == "final":
-            return "final"
-        return _alpha(name, value, value, source, extra=' or "final"')
     if kind.startswith("choice:"):
         choices = kind.split(":", 1)[1].split(",")
         if value not in choices:
             allowed = ", ".join(map(repr, choices))
             raise ProblemError(name, value, f"must be one of {allowed}", source)
         return value
-    if kind == "drag_areas":
-        if value in ("load", "dar"):
-            return value
-        if isinstance(value, list) and value:
-            return tuple(_positive("design", "drag_areas", a, source, "drag area", "ft^2")
-                         for a in _quantities(name, value, "area", source))
-        raise ProblemError(name, value, '"load", "dar" or a list of drag areas [ft^2]', source)
-    if kind == "cutter_times":
-        if not isinstance(value, list) or not value:
-            raise ProblemError(name, value, "a list of times from deployment [s], one per "
-                               "reefed stage", source)
-        out = []
-        for t in _quantities(name, value, "time", source):
-            if not (math.isfinite(t) and t > 0.0) or (out and t <= out[-1]):
-                raise ProblemError(name, value, "cutter times are positive times from "
-                                   "deployment [s] that increase from stage to stage", source)
-            out.append(t)
-        return tuple(out)
-    if kind == "string":
-        if not isinstance(value, str):
-            raise ProblemError(name, value, "must be a string", source)
+    return _READERS[kind](name, value, source)
+
+
+_QUANTITY_KINDS = ("pressure", "force", "length", "area", "time", "acceleration")
+
+
+def _read_density(name, value, source):
+    if value == "mean":
+        return "mean"
+    try:
+        return parse_quantity(value, "density")
+    except UnitError as exc:
+        raise ProblemError(name, value, f'{exc}; or "mean"', source) from None
+
+
+def _is_count(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, int) and 1 <= value <= MAX_COUNT
+
+
+def _read_count(name, value, source):
+    if not _is_count(value):
+        raise ProblemError(name, value, f"must be a whole number from 1 to {MAX_COUNT:,}",
+                           source)
+    return value
+
+
+def _read_counts(name, value, source):
+    if not isinstance(value, list) or not 0 < len(value) <= MAX_COUNT or not all(
+            map(_is_count, value)):
+        raise ProblemError(name, value, f"must be a list of whole numbers from 1 to "
+                           f"{MAX_COUNT:,}", source)
+    return tuple(value)
+
+
+def _read_ratio(name, value, source):
+    v = _number(name, value, source)
+    if not 0.0 < v <= 1.0:
+        raise ProblemError(name, value, "a drag area ratio must lie in (0, 1]", source)
+    return v
+
+
+def _read_shock(name, value, source):
+    if value == "computed":
+        return "computed"
+    if isinstance(value, str):
+        raise ProblemError(name, value, 'an opening shock factor is a number >= 1 (or a list '
+                           'of them), or "computed" (from the [inflation])', source)
+    values = value if isinstance(value, list) else [value]
+    out = []
+    for v in values:
+        x = _number(name, v, source)
+        if not (math.isfinite(x) and x >= 1.0):
+            raise ProblemError(
+                name, value, 'an opening shock factor is a number >= 1 (or a list of them), '
+                'or "computed"',
+                source,
+            )
+        out.append(x)
+    if not out:
+        raise ProblemError(name, value, "give at least one shock factor", source)
+    return tuple(out) if isinstance(value, list) else out[0]
+
+
+def _read_alphas(name, value, source):
+    values = value if isinstance(value, list) else [value]
+    out = [_alpha(name, v, value, source) for v in values]
+    if not out:
+        raise ProblemError(name, value, "give at least one alpha", source)
+    return tuple(out) if isinstance(value, list) else out[0]
+
+
+def _read_last_alpha(name, value, source):
+    if value == "final":
+        return "final"
+    return _alpha(name, value, value, source, extra=' or "final"')
+
+
+def _read_drag_areas(name, value, source):
+    if value in ("load", "dar"):
         return value
-    raise AssertionError(kind)  # pragma: no cover
+    if isinstance(value, list) and value:
+        return tuple(_positive("design", "drag_areas", a, source, "drag area", "ft^2")
+                     for a in _quantities(name, value, "area", source))
+    raise ProblemError(name, value, '"load", "dar" or a list of drag areas [ft^2]', source)
+
+
+def _read_cutter_times(name, value, source):
+    if not isinstance(value, list) or not value:
+        raise ProblemError(name, value, "a list of times from deployment [s], one per "
+                           "reefed stage", source)
+    out = []
+    for t in _quantities(name, value, "time", source):
+        if not (math.isfinite(t) and t > 0.0) or (out and t <= out[-1]):
+            raise ProblemError(name, value, "cutter times are positive times from "
+                               "deployment [s] that increase from stage to stage", source)
+        out.append(t)
+    return tuple(out)
+
+
+def _read_string(name, value, source):
+    if not isinstance(value, str):
+        raise ProblemError(name, value, "must be a string", source)
+    return value
+
+
+#: SCHEMA kind -> reader(name, value, source) (quantities and "choice:..." apart)
+_READERS = {
+    "density_or_mean": _read_density,
+    "count": _read_count,
+    "counts": _read_counts,
+    "ratio": _read_ratio,
+    "inflation": lambda name, value, source: value,  # validated by recopt.inflation
+    "shock": _read_shock,
+    "alphas": _read_alphas,
+    "last_alpha": _read_last_alpha,
+    "drag_areas": _read_drag_areas,
+    "cutter_times": _read_cutter_times,
+    "string": _read_string,
+}
 
 
 def _quantities(name, values, kind, source):
@@ -408,64 +448,12 @@ def _alpha(name, v, whole, source, extra=""):
 
 def problem_from_dict(data: dict, source: str | None = None) -> Problem:
     """Validate a problem given as nested dicts (as read from TOML) and build it."""
-    if not isinstance(data, dict):
-        raise ProblemError("(file)", data, "a problem is a TOML document of tables", source)
-    values: dict = {}
-    for table, content in data.items():
-        if table not in SCHEMA:
-            raise ProblemError(
-                f"[{table}]", "(table)",
-                f"unknown table; allowed tables: {', '.join('[' + t + ']' for t in SCHEMA)}",
-                source,
-            )
-        if not isinstance(content, dict):
-            raise ProblemError(f"[{table}]", content, "must be a table of keys", source)
-        if table == "dispersions":
-            from recopt.montecarlo.dispersions import read_dispersions
-
-            values[("dispersions", None)] = read_dispersions(content, source)
-            continue
-        for key, value in content.items():
-            if key not in SCHEMA[table]:
-                allowed = ", ".join(SCHEMA[table])
-                raise ProblemError(
-                    _key(table, key), value, f"unknown key; allowed in [{table}]: {allowed}", source
-                )
-            kind = SCHEMA[table][key][0]
-            values[(table, key)] = _read_value(table, key, value, kind, source)
-    for table, keys in SCHEMA.items():
-        for key, (_, required, description) in keys.items():
-            if required and (table, key) not in values:
-                raise ProblemError(_key(table, key), "(missing)", f"required: {description}",
-                                   source)
+    values = _read_tables(data, source)
 
     def get(table, key, default=None):
         return values.get((table, key), default)
 
-    q0 = _positive("deployment", "dynamic_pressure", get("deployment", "dynamic_pressure"),
-                   source, "dynamic pressure", "psf")
-    weight = _positive("deployment", "weight", get("deployment", "weight"), source, "weight", "lbf")
-    dll = _positive("limits", "design_limit_load", get("limits", "design_limit_load"), source,
-                    "load", "lbf")
-    qf = _positive("final", "dynamic_pressure", get("final", "dynamic_pressure"), source,
-                   "dynamic pressure", "psf")
-    if qf >= q0:
-        raise ProblemError(
-            "[final] dynamic_pressure", qf,
-            f"q_F must be below the deployment q0 = {q0:g} psf (a recovery system decelerates)",
-            source,
-        )
-    alt0 = get("deployment", "altitude")
-    altf = get("final", "altitude")
-    if altf is not None and altf >= alt0:
-        raise ProblemError(
-            "[final] altitude", altf,
-            f"ALT_F must be below the deployment altitude ALT_0 = {alt0:g} ft", source,
-        )
-    for key, kind, unit in (("max_cutter_time", "time", "s"), ("max_time", "time", "s"),
-                            ("max_altitude_loss", "altitude loss", "ft")):
-        if get("limits", key) is not None:
-            _positive("limits", key, get("limits", key), source, kind, unit)
+    q0, weight, dll, qf, alt0, altf = _flight(get, source)
     payload = get("parachute", "payload_drag_area", 0.0)
     if not (math.isfinite(payload) and payload >= 0.0):
         raise ProblemError("[parachute] payload_drag_area", payload,
@@ -475,42 +463,8 @@ def problem_from_dict(data: dict, source: str | None = None) -> Problem:
         _positive("parachute", "final_drag_area", final_area, source, "drag area", "ft^2")
     gravity = get("atmosphere", "gravity", STANDARD_GRAVITY)
     _positive("atmosphere", "gravity", gravity, source, "acceleration", "ft/s^2")
-
-    density = get("atmosphere", "density", "mean")
-    model = "value"
-    if density == "mean":
-        from recopt.core.atmosphere import mean_density
-
-        model = "mean"
-        if altf is None:
-            raise ProblemError(
-                "[atmosphere] density", "mean",
-                '"mean" needs [final] altitude (ALT_F); give it, or give the density', source,
-            )
-        if alt0 > 282000.0 or altf < -16000.0:
-            raise ProblemError("[deployment] altitude", alt0,
-                               "the standard atmosphere covers -16,000 to 282,000 ft", source)
-        density = float(mean_density(alt0, altf))
-    else:
-        _positive("atmosphere", "density", density, source, "density", "slug/ft^3")
-
-    design = DesignOptions(
-        operating_stages=get("design", "operating_stages"),
-        alpha=get("design", "alpha"),
-        last_alpha=get("design", "last_alpha"),
-        deployment_q=get("design", "deployment_q", "given"),
-        drag_areas=get("design", "drag_areas", "load"),
-        stages_per_parachute=get("design", "stages_per_parachute"),
-        cutter_times=get("design", "cutter_times"),
-    )
-    if design.cutter_times is not None:
-        _check_hardware(design, source)
-    if design.deployment_q == "final_drag_area" and final_area is None:
-        raise ProblemError('[design] deployment_q', "final_drag_area",
-                           "needs [parachute] final_drag_area (the existing canopy)", source)
-    if design.deployment_q == "alpha" and design.alpha is None:
-        raise ProblemError('[design] deployment_q', "alpha",
-                           "needs [design] alpha (the alphas that fix q0)", source)
+    density, model = _density(get("atmosphere", "density", "mean"), alt0, altf, source)
+    design = _design_options(get, final_area, source)
     inflation = None
     if "inflation" in data or get("parachute", "shock_factor") == "computed":
         inflation = inflation_from_table(data.get("inflation"), source)
@@ -558,6 +512,111 @@ def problem_from_dict(data: dict, source: str | None = None) -> Problem:
         source=source,
         raw=copy.deepcopy(data),
     )
+
+
+def _read_tables(data, source) -> dict:
+    """(table, key) -> value read by the SCHEMA; unknown tables and keys, missing ones refused."""
+    if not isinstance(data, dict):
+        raise ProblemError("(file)", data, "a problem is a TOML document of tables", source)
+    values: dict = {}
+    for table, content in data.items():
+        if table not in SCHEMA:
+            raise ProblemError(
+                f"[{table}]", "(table)",
+                f"unknown table; allowed tables: {', '.join('[' + t + ']' for t in SCHEMA)}",
+                source,
+            )
+        if not isinstance(content, dict):
+            raise ProblemError(f"[{table}]", content, "must be a table of keys", source)
+        if table == "dispersions":
+            from recopt.montecarlo.dispersions import read_dispersions
+
+            values[("dispersions", None)] = read_dispersions(content, source)
+            continue
+        for key, value in content.items():
+            if key not in SCHEMA[table]:
+                allowed = ", ".join(SCHEMA[table])
+                raise ProblemError(
+                    _key(table, key), value, f"unknown key; allowed in [{table}]: {allowed}", source
+                )
+            kind = SCHEMA[table][key][0]
+            values[(table, key)] = _read_value(table, key, value, kind, source)
+    for table, keys in SCHEMA.items():
+        for key, (_, required, description) in keys.items():
+            if required and (table, key) not in values:
+                raise ProblemError(_key(table, key), "(missing)", f"required: {description}",
+                                   source)
+    return values
+
+
+def _flight(get, source):
+    """(q0, W_T, DLL, q_F, ALT_0, ALT_F) checked, and the time and altitude limits positive."""
+    q0 = _positive("deployment", "dynamic_pressure", get("deployment", "dynamic_pressure"),
+                   source, "dynamic pressure", "psf")
+    weight = _positive("deployment", "weight", get("deployment", "weight"), source, "weight", "lbf")
+    dll = _positive("limits", "design_limit_load", get("limits", "design_limit_load"), source,
+                    "load", "lbf")
+    qf = _positive("final", "dynamic_pressure", get("final", "dynamic_pressure"), source,
+                   "dynamic pressure", "psf")
+    if qf >= q0:
+        raise ProblemError(
+            "[final] dynamic_pressure", qf,
+            f"q_F must be below the deployment q0 = {q0:g} psf (a recovery system decelerates)",
+            source,
+        )
+    alt0 = get("deployment", "altitude")
+    altf = get("final", "altitude")
+    if altf is not None and altf >= alt0:
+        raise ProblemError(
+            "[final] altitude", altf,
+            f"ALT_F must be below the deployment altitude ALT_0 = {alt0:g} ft", source,
+        )
+    for key, kind, unit in (("max_cutter_time", "time", "s"), ("max_time", "time", "s"),
+                            ("max_altitude_loss", "altitude loss", "ft")):
+        if get("limits", key) is not None:
+            _positive("limits", key, get("limits", key), source, kind, unit)
+    return q0, weight, dll, qf, alt0, altf
+
+
+def _density(density, alt0, altf, source):
+    """(rho [slug/ft^3], "value" or "mean"): the file's density, or the standard-atmosphere
+    mean of ALT_0 and ALT_F."""
+    if density != "mean":
+        _positive("atmosphere", "density", density, source, "density", "slug/ft^3")
+        return density, "value"
+    from recopt.core.atmosphere import mean_density
+
+    if altf is None:
+        raise ProblemError(
+            "[atmosphere] density", "mean",
+            '"mean" needs [final] altitude (ALT_F); give it, or give the density', source,
+        )
+    if alt0 > 282000.0 or altf < -16000.0:
+        raise ProblemError("[deployment] altitude", alt0,
+                           "the standard atmosphere covers -16,000 to 282,000 ft", source)
+    return float(mean_density(alt0, altf)), "mean"
+
+
+def _design_options(get, final_area, source) -> DesignOptions:
+    """The [design] choices, checked against each other and the existing canopy."""
+    design = DesignOptions(
+        operating_stages=get("design", "operating_stages"),
+        alpha=get("design", "alpha"),
+        last_alpha=get("design", "last_alpha"),
+        deployment_q=get("design", "deployment_q", "given"),
+        drag_areas=get("design", "drag_areas", "load"),
+        stages_per_parachute=get("design", "stages_per_parachute"),
+        cutter_times=get("design", "cutter_times"),
+    )
+    if design.cutter_times is not None:
+        _check_hardware(design, source)
+    if design.deployment_q == "final_drag_area" and final_area is None:
+        raise ProblemError('[design] deployment_q', "final_drag_area",
+                           "needs [parachute] final_drag_area (the existing canopy)", source)
+    if design.deployment_q == "alpha" and design.alpha is None:
+        raise ProblemError('[design] deployment_q', "alpha",
+                           "needs [design] alpha (the alphas that fix q0)", source)
+    return design
 
 
 def _check_hardware(design: DesignOptions, source) -> None:
