@@ -434,7 +434,7 @@ def test_fatrop_failure_is_resolved_by_ipopt():
 def test_a_failure_names_the_solver_that_answered():
     # low g: the fewest-altitude design misses ALT_F (its own limit); FATROP converges there,
     # so the answer is FATROP's and its message must not name IPOPT
-    r = optimize(_load("low_g"), "altitude", solver="fatrop", check=False, diagnose=False)
+    r = optimize(problem("low_g"), "altitude", solver="fatrop", check=False, diagnose=False)
     message = r.message if isinstance(r.message, str) else r.message.render("report")
     assert not r.success and r.solver == "fatrop", (r.solver, message)
     assert "FATROP returned" in message and "IPOPT" not in message, message
