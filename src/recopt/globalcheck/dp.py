@@ -24,6 +24,7 @@ from recopt.globalcheck.grid import (
     _compositions,
     _grid,
     _matrix_column,
+    _parachute_blocks,
     _relax,
     _rounding_error,
 )
@@ -309,12 +310,7 @@ def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights,
         return _fail("no grid path meets the DAR and staging limits: infeasible for this N and "
                      "parachute assignment (or the grid is too coarse)", objective, n, points, step)
 
-    blocks = []
-    if counts is not None and dar is not None and not relax_dar:
-        start = 0
-        for c in counts:
-            blocks.append((start, start + c - 1))
-            start += c
+    blocks = _parachute_blocks(counts) if dar is not None and not relax_dar else []
     xs_arr = np.asarray(xs_list, dtype=float)
     x_grid = np.log(q[np.asarray(nodes)])
     grid_design = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q[np.asarray(nodes)]),

@@ -20,6 +20,7 @@ from recopt.globalcheck.grid import (
     _backtrack,
     _grid,
     _matrix_column,
+    _parachute_blocks,
     _refined_grid,
     _relax,
     _rounding_error,
@@ -75,39 +76,12 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
     refine = _REFINE if refine is None else int(refine)
     points, q, step = _grid(q0, qf, max(int(math.ceil(grid / refine)), 3))
     areas = [canopy if (canopy is not None and k == n - 1) else None for k in range(n)]
-    lo = np.zeros(n + 1)
-    hi = np.full(n + 1, np.inf)
     notes = [f"DP over {points} ln q nodes (h = {step:.3g}), N = {n}, objective {objective}"
              + (f", payload drag {pay:g} ft^2" if pay else "")
              + (f", final canopy {canopy:g} ft^2" if canopy is not None else "")]
-    if canopy is not None:
-        hi[n - 1] = dll / (xs_list[n - 1] * canopy + pay)  # its opening load <= DLL
-    blocks = []
-    if counts is not None:
-        start = 0
-        for c in counts:
-            blocks.append((start, start + c - 1))
-            start += c
-    dar = p.min_drag_area_ratio
-    relaxed = []
-    for m, (first, last) in enumerate(blocks):
-        if canopy is not None and last == n - 1 and last > first:  # area growth into canopy
-            lo[n - 2] = max(lo[n - 2], dll / (xs_list[n - 2] * canopy + pay))
-        if dar is None or last == first:
-            continue
-        if first == 0 and canopy is not None and last == n - 1:
-            a0 = float(staging.load_limited_drag_area(q0, dll, xs_list[0], pay))
-            if a0 / canopy < dar:
-                return _fail(f"infeasible: DAR {a0 / canopy:.4g} = (C_D S)_R1 {a0:.4g} ft^2 at "
-                             f"q_0 over the canopy {canopy:g} ft^2 < DAR_min_a {dar:g}: q_0 is "
-                             "too high for this canopy in one parachute stage", objective, n)
-        elif first == 0:  # (C_D S)_R(last) <= (C_D S)_R1 / DAR: a lower bound on its q
-            a0 = float(staging.load_limited_drag_area(q0, dll, xs_list[0], pay))
-            lo[last] = max(lo[last], dll / (xs_list[last] * a0 / dar + pay))
-        elif canopy is not None and last == n - 1:  # (C_D S)_R(first) >= DAR A_F
-            hi[first] = min(hi[first], dll / (xs_list[first] * dar * canopy + pay))
-        else:
-            relaxed.append(m + 1)
+    lo, hi, relaxed, why = _node_bounds(p, n, counts)
+    if why:
+        return _fail(why, objective, n)
     nodes = _general_pass(p, xs_list, q, areas, lo, hi, objective, weights, alpha_max, True)
     if nodes is not None and refine > 1:
         q, step = _refined_grid(q, nodes, refine)
@@ -156,6 +130,42 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
         notes.append("a relaxed DAR binds: not supported by the DP")
     return _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value,
                       err, points, counts)
+
+
+def _node_bounds(p, n, counts):
+    """(lo, hi, relaxed, why): bounds on the q of each node, from the canopy's opening load
+    (Eq. 1) and the DAR of a parachute stage with one end fixed (q_0, or the canopy's
+    area); the parachute stages whose DAR is left to the check on the result; why: the
+    infeasibility found on the way (None if none)."""
+    canopy, dar = p.final_drag_area, p.min_drag_area_ratio
+    pay, dll = p.payload_drag_area, p.design_limit_load
+    xs_list, q0 = p.shock_factors(n), p.deployment_q
+    lo = np.zeros(n + 1)
+    hi = np.full(n + 1, np.inf)
+    if canopy is not None:
+        hi[n - 1] = dll / (xs_list[n - 1] * canopy + pay)  # its opening load <= DLL
+    blocks = _parachute_blocks(counts)
+    relaxed = []
+    for m, (first, last) in enumerate(blocks):
+        if canopy is not None and last == n - 1 and last > first:  # area growth into canopy
+            lo[n - 2] = max(lo[n - 2], dll / (xs_list[n - 2] * canopy + pay))
+        if dar is None or last == first:
+            continue
+        if first == 0 and canopy is not None and last == n - 1:
+            a0 = float(staging.load_limited_drag_area(q0, dll, xs_list[0], pay))
+            if a0 / canopy < dar:
+                return lo, hi, relaxed, (
+                    f"infeasible: DAR {a0 / canopy:.4g} = (C_D S)_R1 {a0:.4g} ft^2 at q_0 over "
+                    f"the canopy {canopy:g} ft^2 < DAR_min_a {dar:g}: q_0 is too high for this "
+                    "canopy in one parachute stage")
+        elif first == 0:  # (C_D S)_R(last) <= (C_D S)_R1 / DAR: a lower bound on its q
+            a0 = float(staging.load_limited_drag_area(q0, dll, xs_list[0], pay))
+            lo[last] = max(lo[last], dll / (xs_list[last] * a0 / dar + pay))
+        elif canopy is not None and last == n - 1:  # (C_D S)_R(first) >= DAR A_F
+            hi[first] = min(hi[first], dll / (xs_list[first] * dar * canopy + pay))
+        else:
+            relaxed.append(m + 1)
+    return lo, hi, relaxed, None
 
 
 def _general_pass(p, xs_list, q, areas, lo, hi, objective, weights, alpha_max, uniform):

@@ -108,3 +108,12 @@ def _rounding_error(fun, y, ref, step, d=1e-4):
             abs(g).max(), abs(hess).max()) > 1e5:
         return math.nan
     return ref * (np.abs(g).sum() * step + 0.5 * (step / 2) ** 2 * np.abs(hess).sum())
+
+
+def _parachute_blocks(counts) -> list:
+    """(first, last) operating-stage index of each parachute stage of ``counts`` stages."""
+    blocks, start = [], 0
+    for c in counts or ():
+        blocks.append((start, start + c - 1))
+        start += c
+    return blocks
