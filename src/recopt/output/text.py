@@ -137,7 +137,14 @@ def constraint_rows(design, units="report") -> list:
 
 def render_design(design, units: str = "report") -> str:
     """The text ``recopt design`` prints."""
-    d = design
+    lines = (_design_header(design, units) + [""] + _design_stages(design, units) + [""]
+             + _design_summary(design, units) + [""] + _design_constraints(design, units)
+             + [""] + _design_verdict(design, units))
+    return "\n".join(lines)
+
+
+def _design_header(d, units) -> list:
+    """The problem, the deployment conditions, the defaults used, N and M."""
     p = d.problem
     u = lambda kind: label(kind, units)  # noqa: E731
     c = lambda v, kind: convert_optional(v, kind, units)  # noqa: E731
@@ -155,21 +162,30 @@ def render_design(design, units: str = "report") -> str:
             f"stage(s) (N_m = {', '.join(map(str, d.stages_per_parachute))}); method: {d.method}")
     else:
         lines.append("N: no design (see the verdict)")
-    lines.append("")
-    if d.operating_stages:
-        lines.append(render_stage_rows(d.rows(), units))
-        undefined = sorted({c.unbounded for c in d.constraints if c.unbounded})
-        if any(not is_finite(v) for row in d.rows() for k, v in row.items()
-               if k != "cutter_delay"):
-            lines.append("-: no number" + (f" ({undefined[0][len('unbounded: '):]})"
-                                           if undefined else ""))
-        from recopt.output.inflation import render_inflation
+    return lines
 
-        lines += render_inflation(d, units)
-    else:
-        lines.append("no stage table: no design of at most the allowed number of stages "
-                     "exists (see the verdict)")
-    lines.append("")
+
+def _design_stages(d, units) -> list:
+    """The stage table with its legend and the inflation's lines."""
+    if not d.operating_stages:
+        return ["no stage table: no design of at most the allowed number of stages "
+                "exists (see the verdict)"]
+    from recopt.output.inflation import render_inflation
+
+    lines = [render_stage_rows(d.rows(), units)]
+    undefined = sorted({c.unbounded for c in d.constraints if c.unbounded})
+    if any(not is_finite(v) for row in d.rows() for k, v in row.items()
+           if k != "cutter_delay"):
+        lines.append("-: no number" + (f" ({undefined[0][len('unbounded: '):]})"
+                                       if undefined else ""))
+    return lines + render_inflation(d, units)
+
+
+def _design_summary(d, units) -> list:
+    """The cutter delays, the totals and the ideal N -> infinity limits."""
+    u = lambda kind: label(kind, units)  # noqa: E731
+    c = lambda v, kind: convert_optional(v, kind, units)  # noqa: E731
+    lines = []
     delays = [(i + 1, x) for i, x in enumerate(d.cutter_delays) if x is not None]
     if delays:
         lines.append("reefing cutter delays: " + ", ".join(
@@ -185,30 +201,36 @@ def render_design(design, units: str = "report") -> str:
         f"z_min = {_say(z_min, ',.0f', u('length'), 'none')}"
         + ("" if is_finite(t_min) and is_finite(z_min) else
            " (q_F is out of reach of load-limited stages)"))
-    lines.append("")
-    lines.append("constraints:")
+    return lines
+
+
+def _design_constraints(d, units) -> list:
+    """The constraint table (the met alpha and drag-area rules in one line)."""
     cells = constraint_rows(d, units)
     hidden = len(d.constraints) - len(cells)
     rows = [[r[k] for k in ("verdict", "description", "value", "sense", "limit", "margin")]
             for r in cells]
-    lines.append(format_table(["", "constraint", "value", "", "limit", "margin"], rows,
-                              ["l", "l", "r", "l", "r", "r"]))
+    lines = ["constraints:", format_table(["", "constraint", "value", "", "limit", "margin"],
+                                          rows, ["l", "l", "r", "l", "r", "r"])]
     if hidden:
         lines.append("ok  every alpha lies in [0, 1), every drag area is above 0")
-    lines.append("")
+    return lines
+
+
+def _design_verdict(d, units) -> list:
+    """The verdict, what would have to change, and the steps of the procedure."""
     if d.feasible:
-        lines.append("FEASIBLE: the design meets every constraint.")
+        lines = ["FEASIBLE: the design meets every constraint."]
     else:
-        lines.append(f"INFEASIBLE: {len(d.violations)} constraint(s) violated:")
+        lines = [f"INFEASIBLE: {len(d.violations)} constraint(s) violated:"]
         lines += [f"  - {text(v, units)}" for v in d.violations]
         if d.diagnosis:
             lines.append("what would have to change:")
             lines += [f"  - {text(x, units)}" for x in d.diagnosis]
     if d.notes:
-        lines.append("")
-        lines.append("procedure:")
+        lines += ["", "procedure:"]
         lines += [f"  - {text(x, units)}" for x in d.notes]
-    return "\n".join(lines)
+    return lines
 
 
 def stage_count_table_to_list(rows, units="report") -> list:
