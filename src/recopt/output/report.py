@@ -275,6 +275,61 @@ def _version():
     return __version__
 
 
+def _design_context(d, problem, path, file_data, parsed, units) -> dict:
+    """The template's fields of the design: inputs, verdict, stage table, ideal limits."""
+    from recopt.units import label, text
+
+    return {
+        "title": f"Recovery system design review: {problem.name}",
+        "problem": problem.name, "description": file_data.get("problem", {})
+        .get("description", ""), "source": str(path), "units": units,
+        "unit_names": {k: label(k, units) for k in ("pressure", "force", "length", "area",
+                                                      "time", "density", "velocity")},
+        "feasible": d.feasible,
+        "violations": [text(v, units) for v in d.violations],
+        "diagnosis": [text(x, units) for x in d.diagnosis],
+        "procedure": [text(x, units) for x in d.notes],
+        "summary": {
+            "N": d.operating_stages, "M": d.parachute_stages,
+            "q0": _quantity(d.q0, "pressure", units),
+            "total_time": _quantity(d.total_time, "time", units),
+            "altitude_loss": _quantity(d.altitude_loss, "length", units, 0),
+            "final_q": _quantity(d.final_q, "pressure", units),
+            "method": d.method},
+        "inputs": _inputs(problem, file_data, parsed, units),
+        "constraints": _constraints(d, units),
+        "stages": _stage_table(d, units),
+        "cutter_delays": [{"stage": i + 1, "t": f"{x:.2f}"}
+                          for i, x in enumerate(d.cutter_delays) if x is not None],
+        "ideal": {"time": _quantity(d.ideal_time, "time", units),
+                  "altitude_loss": _quantity(d.ideal_altitude_loss, "length", units, 0),
+                  "time_ratio": f"{d.total_time / d.ideal_time:.3f}"
+                  if d.ideal_time and math.isfinite(d.ideal_time) else "-",
+                  "altitude_ratio": f"{d.altitude_loss / d.ideal_altitude_loss:.3f}"
+                  if d.ideal_altitude_loss and math.isfinite(d.ideal_altitude_loss) else "-"},
+    }
+
+
+def _optimum_context(r, objective, units) -> dict:
+    """The template's fields of the optimum beside the equal-alpha design."""
+    from recopt.optimizer import OBJECTIVES
+    from recopt.units import text
+
+    return {
+        "objective": text(OBJECTIVES[objective], units),
+        "status": r.status, "success": r.success, "message": text(r.message, units),
+        "certified": {True: "yes", False: "NO", None: "not certified"}[r.certified]
+        + (f" ({r.certified_by})" if r.certified_by else ""),
+        "comparison": _comparison(r.baseline, r.design, units),
+        "stages": _stage_table(r.design, units),
+        "gain": {k: "-" if v is None or not math.isfinite(v) else f"{v:+.2f} %"
+                 for k, v in r.gain.items()},
+        "active": [{"description": a["description"],
+                    "cost": "-" if a["cost"] is None else
+                    f"{a['cost']:+.6g} {a['cost_unit']}"} for a in r.active_in(units)],
+    }
+
+
 def build_report(path, overrides=(), units="report", objective=None, simulate=None,
                  envelope_over="default", montecarlo=None, seed=None, command=None,
                  dispersions=None, progress=False) -> Report:
@@ -311,7 +366,6 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
     """
     from recopt.problem import load_problem, parse_override, parse_toml
     from recopt.procedure import design as run_design
-    from recopt.units import label, text
     from recopt.util.progress import steps
 
     path = Path(path)
@@ -326,56 +380,16 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
     d = run_design(problem)
     bar.update()
     notes = []
-    ctx = {
-        "title": f"Recovery system design review: {problem.name}",
-        "problem": problem.name, "description": file_data.get("problem", {})
-        .get("description", ""), "source": str(path), "units": units,
-        "unit_names": {k: label(k, units) for k in ("pressure", "force", "length", "area",
-                                                      "time", "density", "velocity")},
-        "feasible": d.feasible,
-        "violations": [text(v, units) for v in d.violations],
-        "diagnosis": [text(x, units) for x in d.diagnosis],
-        "procedure": [text(x, units) for x in d.notes],
-        "summary": {
-            "N": d.operating_stages, "M": d.parachute_stages,
-            "q0": _quantity(d.q0, "pressure", units),
-            "total_time": _quantity(d.total_time, "time", units),
-            "altitude_loss": _quantity(d.altitude_loss, "length", units, 0),
-            "final_q": _quantity(d.final_q, "pressure", units),
-            "method": d.method},
-        "inputs": _inputs(problem, file_data, parsed, units),
-        "constraints": _constraints(d, units),
-        "stages": _stage_table(d, units),
-        "cutter_delays": [{"stage": i + 1, "t": f"{x:.2f}"}
-                          for i, x in enumerate(d.cutter_delays) if x is not None],
-        "ideal": {"time": _quantity(d.ideal_time, "time", units),
-                  "altitude_loss": _quantity(d.ideal_altitude_loss, "length", units, 0),
-                  "time_ratio": f"{d.total_time / d.ideal_time:.3f}"
-                  if d.ideal_time and math.isfinite(d.ideal_time) else "-",
-                  "altitude_ratio": f"{d.altitude_loss / d.ideal_altitude_loss:.3f}"
-                  if d.ideal_altitude_loss and math.isfinite(d.ideal_altitude_loss) else "-"},
-    }
+    ctx = _design_context(d, problem, path, file_data, parsed, units)
     flown = d
     ctx["optimum"] = None
     if objective is not None:
-        from recopt.optimizer import OBJECTIVES, optimize
+        from recopt.optimizer import optimize
 
         bar.set_description_str("report: optimize")
         r = optimize(problem, objective)
         bar.update()
-        ctx["optimum"] = {
-            "objective": text(OBJECTIVES[objective], units),
-            "status": r.status, "success": r.success, "message": text(r.message, units),
-            "certified": {True: "yes", False: "NO", None: "not certified"}[r.certified]
-            + (f" ({r.certified_by})" if r.certified_by else ""),
-            "comparison": _comparison(r.baseline, r.design, units),
-            "stages": _stage_table(r.design, units),
-            "gain": {k: "-" if v is None or not math.isfinite(v) else f"{v:+.2f} %"
-                     for k, v in r.gain.items()},
-            "active": [{"description": a["description"],
-                        "cost": "-" if a["cost"] is None else
-                        f"{a['cost']:+.6g} {a['cost_unit']}"} for a in r.active_in(units)],
-        }
+        ctx["optimum"] = _optimum_context(r, objective, units)
         if r.success:
             flown = r.design
     bar.set_description_str("report: flight")
