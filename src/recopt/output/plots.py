@@ -178,6 +178,44 @@ def binding_label(names: str) -> str:
     return " + ".join(found) if found else "staging (q_F, DLL)"
 
 
+def _envelope_curves(result, group_key, max_curves) -> dict:
+    """Value of the second key -> its rows; at most ``max_curves``, evenly spaced."""
+    groups = {}
+    for r in result.rows:
+        groups.setdefault(r.get(group_key) if group_key else None, []).append(r)
+    if len(groups) > max_curves:  # a readable plot: evenly spaced values of the second key
+        keys = sorted(groups)
+        pick = sorted({keys[round(i * (len(keys) - 1) / (max_curves - 1))]
+                       for i in range(max_curves)})
+        groups = {k: groups[k] for k in pick}
+    return groups
+
+
+def _binding_markers(groups) -> dict:
+    """Binding-constraint label -> marker, in the order the labels first appear."""
+    bindings = []
+    for rows in groups.values():
+        for r in rows:
+            for key in ("equal_alpha_binding", "optimal_binding"):
+                b = binding_label(r.get(key) or "")
+                if r.get(key) is not None and b not in bindings and b != "-":
+                    bindings.append(b)
+    return {b: _MARKERS[i % len(_MARKERS)] for i, b in enumerate(bindings)}
+
+
+def _envelope_methods(result) -> list:
+    """(column prefix, line style, legend text) of each envelope curve."""
+    methods = [("equal_alpha", "--", result.equal_label)]
+    if result.optimal:
+        methods.append(("optimal", "-", "optimal alphas (recopt optimize)"))
+    if getattr(result, "trajectory", None):
+        t = result.trajectory
+        what = "hardware re-optimized" if t["hardware"] == "optimized" else "fixed hardware"
+        methods.append(("trajectory", "-.", f"trajectory optimum ({t['dive_angle']:g} deg, "
+                                             f"{t['atmosphere']} atmosphere, {what})"))
+    return methods
+
+
 def envelope_figure(result, max_curves: int = 6):
     """Figure of the largest q0 against the first key of an envelope.
 
@@ -197,33 +235,11 @@ def envelope_figure(result, max_curves: int = 6):
 
     x_key = result.keys[0]
     group_key = result.keys[1] if len(result.keys) > 1 else None
-    groups = {}
-    for r in result.rows:
-        groups.setdefault(r.get(group_key) if group_key else None, []).append(r)
-    if len(groups) > max_curves:  # a readable plot: evenly spaced values of the second key
-        keys = sorted(groups)
-        pick = sorted({keys[round(i * (len(keys) - 1) / (max_curves - 1))]
-                       for i in range(max_curves)})
-        groups = {k: groups[k] for k in pick}
-    bindings = []
-    for rows in groups.values():
-        for r in rows:
-            for key in ("equal_alpha_binding", "optimal_binding"):
-                b = binding_label(r.get(key) or "")
-                if r.get(key) is not None and b not in bindings and b != "-":
-                    bindings.append(b)
-    marker = {b: _MARKERS[i % len(_MARKERS)] for i, b in enumerate(bindings)}
-
+    groups = _envelope_curves(result, group_key, max_curves)
+    marker = _binding_markers(groups)
     fig = Figure(figsize=(8.0, 6.0), layout="constrained")
     ax = fig.subplots()
-    methods = [("equal_alpha", "--", result.equal_label)]
-    if result.optimal:
-        methods.append(("optimal", "-", "optimal alphas (recopt optimize)"))
-    if getattr(result, "trajectory", None):
-        t = result.trajectory
-        what = "hardware re-optimized" if t["hardware"] == "optimized" else "fixed hardware"
-        methods.append(("trajectory", "-.", f"trajectory optimum ({t['dive_angle']:g} deg, "
-                                             f"{t['atmosphere']} atmosphere, {what})"))
+    methods = _envelope_methods(result)
     group_handles = []
     for i, (g, rows) in enumerate(groups.items()):
         color = _COLORS[i % len(_COLORS)]
