@@ -42,6 +42,40 @@ def _stage_ends(results):
     return sorted(((t, f"{n}: {w}") for (n, w, _), t in ends.items()), key=lambda x: x[0])
 
 
+def _mark_stage_ends(fig, top_axis, results) -> None:
+    """A dotted line at each stage's end on every panel, labelled above ``top_axis``."""
+    t_span = max(r.stages[-1].t_end for r in results) or 1.0
+    row, last_t = 0, -math.inf
+    for t_end, text in _stage_ends(results):
+        for ax in fig.axes:
+            ax.axvline(t_end, color="0.45", ls=":", lw=0.9)
+        # two rows of labels above the top panel, so neighbouring ends do not collide
+        row = 1 - row if t_end - last_t < 0.09 * t_span else 0
+        last_t = t_end
+        top_axis.annotate(text, xy=(t_end, 1.0), xycoords=("data", "axes fraction"),
+                          xytext=(0, 3 + 10 * row), textcoords="offset points", fontsize=7.5,
+                          color="0.25", ha="center", va="bottom", annotation_clip=False)
+
+
+def _limit_lines(axes, first, units) -> float:
+    """Dashed lines of q_F, DLL and ALT_F on the q, force and altitude panels; returns DLL
+    in ``units``."""
+    from recopt.units import convert, label
+
+    problem = first.design.problem
+    q_final = float(convert(first.settings["final_q"], "pressure", units))
+    axes[0].axhline(q_final, color="0.4", ls="--", lw=0.9,
+                    label=f"final q = {_num(q_final)} {label('pressure', units)}")
+    dll = float(convert(problem.design_limit_load, "force", units))
+    axes[2].axhline(dll, color="0.4", ls="-.", lw=0.9,
+                    label=f"DLL = {dll:,.0f} {label('force', units)}")
+    if problem.final_altitude is not None:
+        alt_f = float(convert(problem.final_altitude, "length", units))
+        axes[1].axhline(alt_f, color="0.6", ls="--", lw=0.9,
+                        label=f"ALT_F = {alt_f:,.0f} {label('length', units)}")
+    return dll
+
+
 def trajectory_figure(results, units: str = "report", title: str | None = None,
                       speed: bool = False):
     """Figure of dynamic pressure, altitude and drag force against time.
@@ -98,28 +132,8 @@ def trajectory_figure(results, units: str = "report", title: str | None = None,
     if speed_ax is not None:
         speed_ax.set_ylabel(f"speed V [{label('velocity', units)}]")
         speed_ax.grid(True, alpha=0.3)
-    ends = _stage_ends(results)
-    t_span = max(r.stages[-1].t_end for r in results) or 1.0
-    row, last_t = 0, -math.inf
-    for t_end, text in ends:
-        for ax in fig.axes:
-            ax.axvline(t_end, color="0.45", ls=":", lw=0.9)
-        # two rows of labels above the top panel, so neighbouring ends do not collide
-        row = 1 - row if t_end - last_t < 0.09 * t_span else 0
-        last_t = t_end
-        axes[0].annotate(text, xy=(t_end, 1.0), xycoords=("data", "axes fraction"),
-                         xytext=(0, 3 + 10 * row), textcoords="offset points", fontsize=7.5,
-                         color="0.25", ha="center", va="bottom", annotation_clip=False)
-    q_final = float(conv(first.settings["final_q"], "pressure"))
-    axes[0].axhline(q_final, color="0.4", ls="--", lw=0.9,
-                    label=f"final q = {_num(q_final)} {label('pressure', units)}")
-    dll = float(conv(problem.design_limit_load, "force"))
-    axes[2].axhline(dll, color="0.4", ls="-.", lw=0.9,
-                    label=f"DLL = {dll:,.0f} {label('force', units)}")
-    if problem.final_altitude is not None:
-        alt_f = float(conv(problem.final_altitude, "length"))
-        axes[1].axhline(alt_f, color="0.6", ls="--", lw=0.9,
-                        label=f"ALT_F = {alt_f:,.0f} {label('length', units)}")
+    _mark_stage_ends(fig, axes[0], results)
+    dll = _limit_lines(axes, first, units)
     axes[0].set_ylabel(f"dynamic pressure q [{label('pressure', units)}]")
     axes[1].set_ylabel(f"altitude [{label('length', units)}]")
     axes[2].set_ylabel(f"drag force [{label('force', units)}]")
