@@ -236,10 +236,11 @@ class EnvelopeResult:
         from recopt.units import label
 
         return {"problem": self.problem, "keys": self.keys, "density": self.density,
-                "notes": self.notes, "trajectory": self.trajectory, "units": {"q0": label("pressure", self.units),
-                                               "altitude": label("length", self.units),
-                                               "weight": label("force", self.units),
-                                               "density": label("density", self.units)},
+                "notes": self.notes, "trajectory": self.trajectory,
+                "units": {"q0": label("pressure", self.units),
+                          "altitude": label("length", self.units),
+                          "weight": label("force", self.units),
+                          "density": label("density", self.units)},
                 "rows": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                           for k, v in r.items()} for r in self.rows]}
 

@@ -160,7 +160,8 @@ def convex_check(p, s, value, objective, floor=1e-12, time_limit=None):
                       f"tolerance at an active bound), changing ln q by {excess:.1e} > "
                       f"{0.01 * CERTIFY_RTOL:g}: no comparison at rtol {CERTIFY_RTOL:g}"), None
     ok, text = compare(objective, value, c.value, CERTIFY_RTOL, floor)
-    check = {"name": "convex", "method": "convex program (recopt.globalcheck.convex.convex_optimum, "
+    check = {"name": "convex",
+             "method": "convex program (recopt.globalcheck.convex.convex_optimum, "
              f"{convex.SOLVER}, convex in {'q' if c.space == 'q' else 'sqrt q'})",
              "value": float(c.value), "rtol": CERTIFY_RTOL,
              "agreement": relative_gap(value, c.value),

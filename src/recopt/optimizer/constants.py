@@ -12,8 +12,8 @@ from recopt.core.staging import ALPHA_MAX
 from recopt.units import Message, Quantity
 
 __all__ = ["OBJECTIVES", "OBJECTIVE_KINDS", "FREE_VARIABLES", "ALPHA_MAX", "W_MAX",
-           "FEASIBILITY_RTOL", "PAYLOAD_LOAD_MARGIN", "CERTIFY_RTOL", "ENVELOPE_RTOL", "ENVELOPE_GRID",
-           "ENVELOPE_EVALUATIONS", "CHECK_MODES", "ACTIVE_TOL", "OWN_LIMITS",
+           "FEASIBILITY_RTOL", "PAYLOAD_LOAD_MARGIN", "CERTIFY_RTOL", "ENVELOPE_RTOL",
+           "ENVELOPE_GRID", "ENVELOPE_EVALUATIONS", "CHECK_MODES", "ACTIVE_TOL", "OWN_LIMITS",
            "DEFAULT_TIME_LIMIT"]
 
 #: objective name -> description (units of ``OptimizationResult.value``)
