@@ -429,35 +429,22 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
     if alpha_max is None and objective in ("cutter_time", "q0"):
         alpha_max = DEFAULT_ALPHA_MAX
     z_lim, t_lim, c_lim = _limits(p) if include_limits else (None, None, None)
-    if objective == "q0":
-        spaces = []
-        if z_lim is not None:
-            spaces.append("q")
-        if t_lim is not None or c_lim is not None:
-            spaces.append("u")
-        spaces = spaces or ["q"]
-    else:
-        spaces = ["q" if objective == "altitude" else "u"]
+    spaces = _spaces(objective, z_lim, t_lim, c_lim)
     assignments = _assignments(p, stages, stages_per_parachute)
     if (objective == "cutter_time" or c_lim is not None) and assignments == [None] \
             and p.min_drag_area_ratio is not None:
         assignments = [[stages]]  # cutter delays need an assignment: one parachute stage
     maximize = objective == "q0"
-    per_space, last = [], None
+    per_space = []
     for space in spaces:
-        best_here = None
-        for spp in assignments:
-            r = _convex_solve(cp, p, stages, objective, spp, space, alpha_max,
-                              z_lim if space == "q" else None,
-                              (t_lim, c_lim) if space == "u" else (None, None), deadline)
-            if r.status in _STOPPED:  # an assignment left undecided: no global optimum
-                return ConvexResult("time_limit", False, stages=stages, message=(
-                    f"stopped at its time limit of {time_limit:g} s (time_limit) or "
-                    f"Clarabel's iteration limit: {r.message}"))
-            last = r
-            if r.success and (best_here is None or (r.value > best_here.value if maximize
-                                                    else r.value < best_here.value)):
-                best_here = r
+        best_here, last = _best_assignment(cp, p, stages, objective, assignments, space,
+                                           alpha_max, z_lim if space == "q" else None,
+                                           (t_lim, c_lim) if space == "u" else (None, None),
+                                           deadline)
+        if last is not None and last.status in _STOPPED:  # undecided: no global optimum
+            return ConvexResult("time_limit", False, stages=stages, message=(
+                f"stopped at its time limit of {time_limit:g} s (time_limit) or "
+                f"Clarabel's iteration limit: {last.message}"))
         if best_here is None:  # one relaxation infeasible: the problem is
             return last
         per_space.append(best_here)
@@ -477,6 +464,35 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
     if not d.feasible:
         best.message += "; violates: " + "; ".join(d.violations)
     return best
+
+
+def _spaces(objective, z_lim, t_lim, c_lim) -> list:
+    """The variables the objective is convex in: "q" (altitude), "u" = sqrt(2 q / rho)
+    (time, cutter time); for q0 one relaxation per kind of limit given."""
+    if objective != "q0":
+        return ["q" if objective == "altitude" else "u"]
+    spaces = []
+    if z_lim is not None:
+        spaces.append("q")
+    if t_lim is not None or c_lim is not None:
+        spaces.append("u")
+    return spaces or ["q"]
+
+
+def _best_assignment(cp, p, n, objective, assignments, space, alpha_max, z_lim, t_lims,
+                     deadline):
+    """(best successful result or None, the last result) over the parachute assignments;
+    the search stops at a result stopped by the time or iteration limit (then the last)."""
+    best, last = None, None
+    for spp in assignments:
+        last = _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims,
+                             deadline)
+        if last.status in _STOPPED:
+            return None, last
+        if last.success and (best is None or (last.value > best.value if objective == "q0"
+                                              else last.value < best.value)):
+            best = last
+    return best, last
 
 
 def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims, deadline=None):
