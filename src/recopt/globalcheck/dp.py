@@ -219,57 +219,26 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
 
 def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights, polish,
                 check_limits, alpha_max, refine) -> DPResult:
-    from recopt.procedure import evaluate
-
     p = problem
     n = int(stages)
     if objective == "cutter_time":
         return _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits,
                             staging.ALPHA_MAX if alpha_max is None else alpha_max)
     alpha_max = _ALPHA_MAX if alpha_max is None else alpha_max
-    if objective not in OBJECTIVES:
-        if objective == "q0":
-            return _fail(f"objective {objective!r} is not supported by the DP check: without "
-                         "limits its supremum needs alpha -> 1; use recopt.globalcheck.convex."
-                         "max_deployment_q_bound for the staging bound, or multistart",
-                         objective, n)
-        raise ValueError(f"objective {objective!r}: choose one of {OBJECTIVES + ('cutter_time',)}")
-    if objective == "weighted" and (weights is None or len(weights) != 2):
-        raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
-    if n < 1:
-        raise ValueError(f"stages = {stages}: at least one operating stage")
+    if objective == "q0":
+        return _fail(f"objective {objective!r} is not supported by the DP check: without "
+                     "limits its supremum needs alpha -> 1; use recopt.globalcheck.convex."
+                     "max_deployment_q_bound for the staging bound, or multistart",
+                     objective, n)
+    _check_arguments(objective, weights, stages)
     if p.payload_drag_area != 0.0 or p.final_drag_area is not None:
         return _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish,
                            check_limits, alpha_max, refine)
-    xs_list = p.shock_factors(n)
-    betas = [p.weight * x / p.design_limit_load for x in xs_list]
-    if max(betas) >= 1.0:
-        return _fail("W_T X_S >= DLL: a load-limited stage cannot decelerate", objective, n)
-    q0, qf = p.deployment_q, p.final_q
-    if qf >= q0:
-        return _fail(f"q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed", objective, n)
-    if math.prod(betas) >= qf / q0:
-        return _fail(f"infeasible: {n} load-limited stages reach at best q0 prod(W X_S/DLL) = "
-                     f"{q0 * math.prod(betas):.4g} psf (alpha -> 1, Eq. 20) > q_F = {qf:g} psf",
-                     objective, n)
-
-    dar = p.min_drag_area_ratio
-    if isinstance(stages_per_parachute, str):
-        if stages_per_parachute != "auto":
-            raise ValueError(f"stages_per_parachute = {stages_per_parachute!r}")
-        given = p.design.stages_per_parachute
-        if given is not None and sum(given) == n:
-            candidates = [list(given)]
-        elif dar is not None and p.max_parachute_stages is not None:
-            candidates = list(_compositions(n, p.max_parachute_stages))
-        else:
-            candidates = [None]
-    elif stages_per_parachute is None:
-        candidates = [None]
-    else:
-        candidates = [list(stages_per_parachute)]
-        if sum(candidates[0]) != n:
-            raise ValueError(f"stages_per_parachute {candidates[0]} does not add up to N = {n}")
+    why = _out_of_reach(p, n)
+    if why:
+        return _fail(why, objective, n)
+    candidates = _candidates(p, n, stages_per_parachute)
+    dar, xs_list = p.min_drag_area_ratio, p.shock_factors(n)
     use_blocks = dar is not None and any(c is not None and max(c) > 1 for c in candidates)
     if use_blocks and len(set(xs_list)) > 1:
         return _fail("DAR blocks with per-stage shock factors: not supported by the DP",
@@ -277,57 +246,15 @@ def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights,
     # weighted: z and t scale differently with q (q and sqrt q), so parachute blocks cannot
     # be scaled; solve without the DAR (a relaxation) and accept only if the DAR is met
     relax_dar = use_blocks and objective == "weighted"
-
-    points, q, step = _grid(q0, qf, grid)
-    mats_by_xs = {}
-    mats = []
-    for xs in xs_list:
-        _check_time()
-        if xs not in mats_by_xs:
-            mats_by_xs[xs] = _edge_matrix(p, xs, q, objective, weights, alpha_max)
-        mats.append(mats_by_xs[xs])
-
-    best = (np.inf, None, None)
-    degree = 1.0 if objective == "altitude" else 0.5
-    max_drop = int(math.floor(-math.log(dar) / step + 1e-9)) if dar is not None else points
-    if relax_dar:
-        value, nodes = _chain(q, mats)
-        q_nodes = q[np.asarray(nodes)]
-        alphas = _alphas_from_nodes(p, np.asarray(xs_list, dtype=float), q_nodes)
-        ok = [c for c in candidates
-              if evaluate(p, q0, alphas, stages_per_parachute=c).staging_met]
-        best = (value, nodes, ok[0] if ok else candidates[0])
-    for counts in ([] if relax_dar else candidates):
-        _check_time()
-        if counts is None or dar is None or max(counts) == 1:
-            value, nodes = _chain(q, mats)
-        else:
-            value, nodes = _blocks(q, mats, counts, max_drop, degree)
-        if value < best[0]:
-            best = (value, nodes, counts)
-    value, nodes, counts = best
+    points, q, step = _grid(p.deployment_q, p.final_q, grid)
+    value, nodes, counts = _grid_optimum(p, n, q, step, points, candidates, objective,
+                                         weights, alpha_max, relax_dar)
     if not np.isfinite(value):
         return _fail("no grid path meets the DAR and staging limits: infeasible for this N and "
                      "parachute assignment (or the grid is too coarse)", objective, n, points, step)
-
-    blocks = _parachute_blocks(counts) if dar is not None and not relax_dar else []
-    xs_arr = np.asarray(xs_list, dtype=float)
-    x_grid = np.log(q[np.asarray(nodes)])
-    grid_design = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q[np.asarray(nodes)]),
-                           stages_per_parachute=counts, method="DP (grid)")
+    grid_design, chosen, err = _grid_and_polished(p, n, q, step, nodes, counts, objective,
+                                                  weights, alpha_max, polish, relax_dar)
     grid_value = _objective_of(grid_design, objective, weights)
-    err = math.nan
-    chosen = grid_design
-    if polish:
-        x_pol, _, err = _polish(p, xs_arr, x_grid, blocks, dar, objective, weights, step,
-                                alpha_max)
-        q_pol = np.exp(x_pol)
-        q_pol[0], q_pol[-1] = q0, qf
-        d_pol = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q_pol), stages_per_parachute=counts,
-                         method="DP (polished)")
-        pol_value = _objective_of(d_pol, objective, weights)
-        if d_pol.staging_met and pol_value <= grid_value:
-            chosen = d_pol
     value = _objective_of(chosen, objective, weights)
     notes = [f"DP over {points} ln q nodes (h = {step:.3g}), N = {n}, objective {objective}"]
     if counts is not None and dar is not None:
@@ -344,6 +271,107 @@ def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights,
                          "supported by the DP")
     return _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value,
                       err, points, counts)
+
+
+def _check_arguments(objective, weights, stages) -> None:
+    """ValueError for an objective the DP does not know, weights missing, or N < 1."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective {objective!r}: choose one of {OBJECTIVES + ('cutter_time',)}")
+    if objective == "weighted" and (weights is None or len(weights) != 2):
+        raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
+    if int(stages) < 1:
+        raise ValueError(f"stages = {stages}: at least one operating stage")
+
+
+def _out_of_reach(p, n) -> str | None:
+    """Why N load-limited stages cannot take q0 to q_F (None when they can)."""
+    betas = [p.weight * x / p.design_limit_load for x in p.shock_factors(n)]
+    if max(betas) >= 1.0:
+        return "W_T X_S >= DLL: a load-limited stage cannot decelerate"
+    q0, qf = p.deployment_q, p.final_q
+    if qf >= q0:
+        return f"q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed"
+    if math.prod(betas) >= qf / q0:
+        return (f"infeasible: {n} load-limited stages reach at best q0 prod(W X_S/DLL) = "
+                f"{q0 * math.prod(betas):.4g} psf (alpha -> 1, Eq. 20) > q_F = {qf:g} psf")
+    return None
+
+
+def _candidates(p, n, stages_per_parachute) -> list:
+    """The parachute assignments to try (None: no DAR block); see :func:`dp_optimum`."""
+    if stages_per_parachute is None:
+        return [None]
+    if not isinstance(stages_per_parachute, str):
+        counts = list(stages_per_parachute)
+        if sum(counts) != n:
+            raise ValueError(f"stages_per_parachute {counts} does not add up to N = {n}")
+        return [counts]
+    if stages_per_parachute != "auto":
+        raise ValueError(f"stages_per_parachute = {stages_per_parachute!r}")
+    given = p.design.stages_per_parachute
+    if given is not None and sum(given) == n:
+        return [list(given)]
+    if p.min_drag_area_ratio is not None and p.max_parachute_stages is not None:
+        return list(_compositions(n, p.max_parachute_stages))
+    return [None]
+
+
+def _grid_optimum(p, n, q, step, points, candidates, objective, weights, alpha_max, relax_dar):
+    """(value, nodes, parachute assignment) of the best grid path over the candidates."""
+    from recopt.procedure import evaluate
+
+    dar, xs_list = p.min_drag_area_ratio, p.shock_factors(n)
+    mats_by_xs = {}
+    mats = []
+    for xs in xs_list:
+        _check_time()
+        if xs not in mats_by_xs:
+            mats_by_xs[xs] = _edge_matrix(p, xs, q, objective, weights, alpha_max)
+        mats.append(mats_by_xs[xs])
+    if relax_dar:
+        value, nodes = _chain(q, mats)
+        q_nodes = q[np.asarray(nodes)]
+        alphas = _alphas_from_nodes(p, np.asarray(xs_list, dtype=float), q_nodes)
+        ok = [c for c in candidates
+              if evaluate(p, p.deployment_q, alphas, stages_per_parachute=c).staging_met]
+        return value, nodes, ok[0] if ok else candidates[0]
+    best = (np.inf, None, None)
+    degree = 1.0 if objective == "altitude" else 0.5
+    max_drop = int(math.floor(-math.log(dar) / step + 1e-9)) if dar is not None else points
+    for counts in candidates:
+        _check_time()
+        if counts is None or dar is None or max(counts) == 1:
+            value, nodes = _chain(q, mats)
+        else:
+            value, nodes = _blocks(q, mats, counts, max_drop, degree)
+        if value < best[0]:
+            best = (value, nodes, counts)
+    return best
+
+
+def _grid_and_polished(p, n, q, step, nodes, counts, objective, weights, alpha_max, polish,
+                       relax_dar):
+    """(grid design, chosen design, rounding-error estimate): the grid path re-evaluated,
+    and its polish where that meets the staging constraints and is no worse."""
+    from recopt.procedure import evaluate
+
+    dar, q0, qf = p.min_drag_area_ratio, p.deployment_q, p.final_q
+    blocks = _parachute_blocks(counts) if dar is not None and not relax_dar else []
+    xs_arr = np.asarray(p.shock_factors(n), dtype=float)
+    x_grid = np.log(q[np.asarray(nodes)])
+    grid_design = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q[np.asarray(nodes)]),
+                           stages_per_parachute=counts, method="DP (grid)")
+    if not polish:
+        return grid_design, grid_design, math.nan
+    grid_value = _objective_of(grid_design, objective, weights)
+    x_pol, _, err = _polish(p, xs_arr, x_grid, blocks, dar, objective, weights, step, alpha_max)
+    q_pol = np.exp(x_pol)
+    q_pol[0], q_pol[-1] = q0, qf
+    d_pol = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q_pol), stages_per_parachute=counts,
+                     method="DP (polished)")
+    pol_value = _objective_of(d_pol, objective, weights)
+    chosen = d_pol if d_pol.staging_met and pol_value <= grid_value else grid_design
+    return grid_design, chosen, err
 
 
 def _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits, alpha_max):
