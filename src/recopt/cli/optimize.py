@@ -317,6 +317,29 @@ def _certified_cell(r) -> str:
         else "-"
 
 
+def _stages_row(r, envelope, units) -> list:
+    """One row of the ``--stages auto`` table: the optimum at N beside its baseline."""
+    from recopt.output import convert_optional as conv
+
+    d, b = r.design, r.baseline
+    shown = r.success or r.limit_only  # else the numbers are where the solver stopped
+    status = "above limit" if r.limit_only else r.status
+    row = [str(d.operating_stages), str(d.parachute_stages),
+           f"{conv(d.q0, 'pressure', units):,.1f}" if shown else "-",
+           f"{d.total_time:.2f}" if shown else "-",
+           f"{conv(d.altitude_loss, 'length', units):,.0f}" if shown else "-"]
+    if envelope:
+        row += [f"{conv(b.q0, 'pressure', units):,.1f}" if b.feasible else "-",
+                _pct(r.gain.get("q0")) if shown and b.feasible else "-"]
+    else:
+        row += [f"{b.total_time:.2f}", f"{conv(b.altitude_loss, 'length', units):,.0f}",
+                _pct(r.gain.get("total_time")) if shown else "-",
+                _pct(r.gain.get("altitude_loss")) if shown else "-"]
+    return row + [f"{r.ideal_ratio['total_time']:.3f}" if shown else "-",
+                  f"{r.ideal_ratio['altitude_loss']:.3f}" if shown else "-",
+                  status, _certified_cell(r)]
+
+
 def render_stages_table(problem, results, ideal, objective, units="report") -> str:
     """The table over N of ``--stages auto`` (the report's low-g table, optimal)."""
     from recopt.optimizer import OBJECTIVES
@@ -330,26 +353,7 @@ def render_stages_table(problem, results, ideal, objective, units="report") -> s
     head += (["base q0 [" + pu + "]", "gain q0"] if envelope else
              ["base t_F [s]", "base z_F [" + lu + "]", "gain t", "gain z"])
     head += ["t/t_min", "z/z_min", "status", "certified"]
-    body = []
-    for r in results:
-        d, b = r.design, r.baseline
-        shown = r.success or r.limit_only  # else the numbers are where the solver stopped
-        status = "above limit" if r.limit_only else r.status
-        row = [str(d.operating_stages), str(d.parachute_stages),
-               f"{conv(d.q0, 'pressure', units):,.1f}" if shown else "-",
-               f"{d.total_time:.2f}" if shown else "-",
-               f"{conv(d.altitude_loss, 'length', units):,.0f}" if shown else "-"]
-        if envelope:
-            row += [f"{conv(b.q0, 'pressure', units):,.1f}" if b.feasible else "-",
-                    _pct(r.gain.get("q0")) if shown and b.feasible else "-"]
-        else:
-            row += [f"{b.total_time:.2f}", f"{conv(b.altitude_loss, 'length', units):,.0f}",
-                    _pct(r.gain.get("total_time")) if shown else "-",
-                    _pct(r.gain.get("altitude_loss")) if shown else "-"]
-        row += [f"{r.ideal_ratio['total_time']:.3f}" if shown else "-",
-                f"{r.ideal_ratio['altitude_loss']:.3f}" if shown else "-",
-                status, _certified_cell(r)]
-        body.append(row)
+    body = [_stages_row(r, envelope, units) for r in results]
     if not envelope:  # the ideal limit at the given q0 (Sec. IV.B)
         body.append(["inf", "-", f"{conv(problem.deployment_q, 'pressure', units):,.1f}",
                      f"{ideal['total_time']:.2f}",
