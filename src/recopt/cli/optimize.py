@@ -275,23 +275,7 @@ def render_result(r, units: str = "report") -> str:
         lines.append(format_table(["constraint", "multiplier", "cost"], rows,
                                   ["l", "r", "l"]))
     lines.append("")
-    if r.certified is None:
-        if not r.check:
-            cert = "not checked"
-        elif r.check.get("name") == "multistart":
-            cert = (f"not certified ({text(r.check.get('message'), units)}; "
-                    f"{r.check.get('method')})")
-        else:
-            cert = f"no check applies ({r.check.get('method')})"
-    else:
-        cert = ("yes" if r.certified else "NO") + f" ({r.check.get('method')}"
-        if "message" in r.check:
-            cert += f": {text(r.check['message'], units)}"
-        elif r.check.get("value") is not None:
-            best = Message("{v:.8g}", v=Quantity(r.check["value"], OBJECTIVE_KINDS[r.objective]))
-            cert += f": best {best.render(units)}, rtol {r.check['rtol']:g}"
-        cert += ")"
-    lines.append(f"certified global optimum: {cert}")
+    lines.append(f"certified global optimum: {_certificate(r, units)}")
     if not r.success:
         viol = d.violations
         if viol:
@@ -306,6 +290,24 @@ def render_result(r, units: str = "report") -> str:
         lines += [f"  - {text(x, units)}" for x in d.notes]
         lines += [f"  - baseline: {text(x, units)}" for x in b.notes]
     return "\n".join(lines)
+
+
+def _certificate(r, units) -> str:
+    """The verdict of the global check, with its method and what it found."""
+    if r.certified is None:
+        if not r.check:
+            return "not checked"
+        if r.check.get("name") == "multistart":
+            return (f"not certified ({text(r.check.get('message'), units)}; "
+                    f"{r.check.get('method')})")
+        return f"no check applies ({r.check.get('method')})"
+    cert = ("yes" if r.certified else "NO") + f" ({r.check.get('method')}"
+    if "message" in r.check:
+        cert += f": {text(r.check['message'], units)}"
+    elif r.check.get("value") is not None:
+        best = Message("{v:.8g}", v=Quantity(r.check["value"], OBJECTIVE_KINDS[r.objective]))
+        cert += f": best {best.render(units)}, rtol {r.check['rtol']:g}"
+    return cert + ")"
 
 
 def _certified_cell(r) -> str:
