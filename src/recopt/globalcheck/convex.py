@@ -495,7 +495,30 @@ def _best_assignment(cp, p, n, objective, assignments, space, alpha_max, z_lim, 
     return best, last
 
 
+def _stage_costs(cp, p, beta, v, space):
+    """(costs, scale, power): each stage's convex cost in the variables ``v`` (q / q_ref for
+    space "q", u / u_ref for "u"), the factor that makes their sum z_N [ft] or t_N [s], and
+    the power of q the variables stand for."""
+    import numpy as np
+
+    a, e = v[:-1], v[1:]
+    q_ref = p.deployment_q
+    if space == "q":
+        scale = q_ref / (p.density * p.gravity)  # z = scale * sum(costs)
+        costs = (cp.multiply(beta, cp.rel_entr(a, e - cp.multiply(beta, a)))
+                 + cp.multiply(beta * np.log(1.0 - beta), a))
+        return costs, scale, 1.0
+    scale = math.sqrt(2.0 * q_ref / p.density) / (2.0 * p.gravity)  # t = scale * sum
+    c = np.sqrt(beta)
+    hi, lo = e + cp.multiply(c, a), e - cp.multiply(c, a)
+    costs = (cp.multiply(c * np.log((1.0 - c) / (1.0 + c)), a)
+             + 0.5 * (cp.rel_entr(hi, lo) + cp.rel_entr(lo, hi)))
+    return costs, scale, 0.5
+
+
 def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims, deadline=None):
+    # a solver's assembly: one exponential-cone program, each constraint beside the
+    # variables it bounds, reads best in one place
     import numpy as np
 
     xs = p.shock_factors(n)
@@ -505,18 +528,7 @@ def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims, dea
     q_ref = p.deployment_q
     v = cp.Variable(n + 1)  # q_DRn / q_ref (space q) or u_n / u_ref (space u)
     a, e = v[:-1], v[1:]
-    if space == "q":
-        scale = q_ref / (p.density * p.gravity)  # z = scale * sum(costs)
-        costs = (cp.multiply(beta, cp.rel_entr(a, e - cp.multiply(beta, a)))
-                 + cp.multiply(beta * np.log(1.0 - beta), a))
-        power = 1.0
-    else:
-        scale = math.sqrt(2.0 * q_ref / p.density) / (2.0 * p.gravity)  # t = scale * sum
-        c = np.sqrt(beta)
-        hi, lo = e + cp.multiply(c, a), e - cp.multiply(c, a)
-        costs = (cp.multiply(c * np.log((1.0 - c) / (1.0 + c)), a)
-                 + 0.5 * (cp.rel_entr(hi, lo) + cp.rel_entr(lo, hi)))
-        power = 0.5
+    costs, scale, power = _stage_costs(cp, p, beta, v, space)
     cons = [v[n] <= (p.final_q / q_ref) ** power, e <= a,
             e >= cp.multiply(floor ** power, a)]
     xs_p = np.array(xs) ** power
