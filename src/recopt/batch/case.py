@@ -229,7 +229,6 @@ def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
 
 def _run_steps(problem, options, row):
     from recopt.procedure import design
-
     from recopt.units import text
 
     units = options.units

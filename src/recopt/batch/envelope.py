@@ -329,8 +329,8 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
             head=f"trajectory: recopt optimize --model trajectory --objective q0 at "
                  f"{float(dive_angle):g} deg, {atmosphere} atmosphere, with the optimal N; ",
             hardware=("drag areas and cutter times re-optimized at every point" if fixed is None
-                      else Message("one set of hardware at every point: drag areas {areas}, cutters "
-                       "{cutters} s", areas=Message(
+                      else Message("one set of hardware at every point: drag areas {areas}, "
+                                   "cutters {cutters} s", areas=Message(
                            ", ".join(f"{{a{i}:.2f}}" for i in range(len(fixed["drag_areas"]))),
                            **{f"a{i}": Quantity(a, "area")
                               for i, a in enumerate(fixed["drag_areas"])}),
