@@ -97,5 +97,6 @@ def test_python_api_dataframe():
     assert list(df.index) == [1, 2, 3]
     assert {"alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load", "dt", "t", "dz",
             "z"} <= set(df.columns)
+    # the last stage is the file's existing canopy, final_drag_area = 100 ft^2 (Sec. IV.A)
     assert df.loc[3, "drag_area"] == pytest.approx(100.0, rel=1e-12)
     assert d.to_dict()["q0"] == pytest.approx(d.q0)

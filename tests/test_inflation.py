@@ -68,10 +68,12 @@ def test_drag_area_branches():
     args = dict(fill_time=0.4, previous=5.0, steady=20.0, exponent=2.0, overinflation=1.2,
                 overinflation_time=0.2)
     assert drag_area(0.0, **args) == 5.0
-    assert drag_area(0.2, **args) == pytest.approx(5.0 + (24.0 - 5.0) * 0.25)
-    assert drag_area(0.4, **args) == pytest.approx(24.0)
-    assert drag_area(0.5, **args) == pytest.approx(22.0)
-    assert drag_area(0.6, **args) == pytest.approx(20.0)
+    # by hand: the peak 1.2 x 20 = 24 ft^2 at t_f = 0.4 s, reached as (t/t_f)^2 = 0.25 at
+    # 0.2 s; back to 20 ft^2 over 0.2 s, so 22 ft^2 at 0.5 s; a few roundings: rel 1e-12
+    assert drag_area(0.2, **args) == pytest.approx(5.0 + (24.0 - 5.0) * 0.25, rel=1e-12)
+    assert drag_area(0.4, **args) == pytest.approx(24.0, rel=1e-12)
+    assert drag_area(0.5, **args) == pytest.approx(22.0, rel=1e-12)
+    assert drag_area(0.6, **args) == pytest.approx(20.0, rel=1e-12)
     assert drag_area(5.0, **args) == 20.0
 
 
@@ -210,7 +212,7 @@ def test_deployment_time_delays_line_stretch_and_cutters():
     p = problem("rpv_class1", ["inflation.deployment_time=0.5"])
     d = design(p)
     r = simulate(d, inflation=True)
-    assert r.stages[0].t_start == pytest.approx(0.5)
+    assert r.stages[0].t_start == pytest.approx(0.5)  # the deployment_time set above
     assert r.stages[0].t_end == pytest.approx(0.5 + d.stages.t[0], rel=1e-12)
     # the deploying system has only payload drag (none here): it speeds up before opening
     assert d.inflation.stages[0].q_open > d.q0

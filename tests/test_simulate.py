@@ -277,7 +277,7 @@ def test_to_dict_keys_and_si_units():
     assert set(rep["final"]) >= {"time", "altitude_loss", "q"}
     for s in rep["stages"]:
         assert set(s) >= {"end_time", "altitude", "q", "peak_load"}
-    assert rep["final"]["q"] == pytest.approx(50.0, rel=RTOL)
+    assert rep["final"]["q"] == pytest.approx(50.0, rel=RTOL)  # the file's q_F, 50 psf
     assert si["final"]["q"] == pytest.approx(50.0 * 47.88025898, rel=1e-9)
     assert si["final"]["altitude_loss"] == pytest.approx(rep["final"]["altitude_loss"] * 0.3048)
     assert si["stages"][0]["peak_load"] == pytest.approx(rep["stages"][0]["peak_load"] * 4.4482216,
@@ -341,7 +341,7 @@ def test_cli_design_json_from_other_problem(tmp_path):
     ok = _cli(str(problem_path("low_g")), "--design", str(path), "--json", "--ground",
               "none")
     assert ok.returncode == 0, ok.stderr
-    assert json.loads(ok.stdout)["final"]["q"] == pytest.approx(67.0, rel=RTOL)
+    assert json.loads(ok.stdout)["final"]["q"] == pytest.approx(67.0, rel=RTOL)  # low_g's q_F
 
 
 @pytest.mark.slow
