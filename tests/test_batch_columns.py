@@ -58,6 +58,7 @@ def _column_rows(sweep, ids, options=BatchOptions()):
     return [dict(zip(names, values)) for values in zip(*(cols[n] for n in names))]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["rpv_envelope_10k.toml"])
 def test_bundled_sweep_columns_equal_the_rows_built_case_by_case(name):
     sweep = load_sweep(problem_path(f"sweeps/{name}"))
@@ -68,6 +69,7 @@ def test_bundled_sweep_columns_equal_the_rows_built_case_by_case(name):
     _assert_rows_close(fast[::10], [run_case(sweep, i) for i in ids[::10]])
 
 
+@pytest.mark.slow
 def test_sweeps_that_do_not_fit_the_columns_run_case_by_case():
     # designer's alphas (the Latin-hypercube sweep keeps [design]), and any optimizer run
     lhs = load_sweep(problem_path("sweeps/rpv_lhs_small.toml"))
@@ -131,6 +133,7 @@ def test_random_grid_sweeps_equal_the_per_case_rows(q0, weight, dll, xs, alt, da
     _assert_rows_close(fast, [run_case(sweep, i) for i in ids])
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(15), deadline=None)
 @given(seed=st.integers(0, 2**16), method=st.sampled_from(["random", "lhs"]),
        keys=st.lists(st.sampled_from(sorted(k for k in COLUMN_KEYS if k != "atmosphere.density")),

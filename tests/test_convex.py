@@ -69,6 +69,7 @@ def test_rpv_envelope_bound_from_the_final_canopy():
     assert convex.staging_feasibility(RPV, 3, [3], q0=384.98).success
 
 
+@pytest.mark.slow
 def test_min_stages_and_eq_33a():
     # without a parachute limit: floor(N_real) + 1 = 4 (Eq. 20)
     assert convex.min_stages(LOW_G).stages == 4

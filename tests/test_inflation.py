@@ -281,6 +281,7 @@ def test_opening_force_chart_meets_the_design_point():
         assert s["force"][0] < s["force"][1]
 
 
+@pytest.mark.slow
 def test_fixed_point_settles_when_a_stage_could_change_parachute():
     # low g, N = 8: the optimizer's fewest-parachute assignment flips between [5, 3] and
     # [6, 2] with X_S (a stage inflating from zero drag area or from the previous one), and

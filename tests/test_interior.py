@@ -164,6 +164,7 @@ def _problems(draw):
     return p, chutes
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(12), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(_problems(), min_size=1, max_size=4), st.sampled_from(["altitude", "time"]))
 def test_random_problems_never_feasible_unless_met(cases, objective):

@@ -361,6 +361,7 @@ def test_cli_compare_and_plot(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["rpv.png"]  # no temporary left
 
 
+@pytest.mark.slow
 def test_plot_failure_leaves_nothing(tmp_path, monkeypatch):
     from matplotlib.figure import Figure
 

@@ -70,6 +70,7 @@ def test_vertical_constant_step_equals_closed_form(name, objective, stages):
         assert r.verification["agreement"] <= REFLIGHT_RTOL
 
 
+@pytest.mark.slow
 def test_rpv_optimum_reflies_within_limits_and_multistart_agrees():
     p = problem("rpv_class1")
     r = optimize_trajectory(p, "q0", dive_angle=25.0)
@@ -208,6 +209,7 @@ def test_a_refused_reflight_is_never_a_success(monkeypatch, capsys):
     assert "a test refusal" in render_trajectory(r)
 
 
+@pytest.mark.slow
 def test_fixed_hardware_that_cannot_meet_the_limits_is_infeasible():
     # the hardware tuned at 10,000 ft flown from 15,000 ft (README, envelopes on the
     # trajectory): its 92 ft^2 canopy's terminal q (48.9 psf) lies just under q_F = 50 psf,

@@ -8,6 +8,7 @@ from helpers import problem
 from recopt.trajopt import FEASIBILITY_RTOL, REFLIGHT_RTOL, optimize_trajectory
 
 
+@pytest.mark.slow
 def test_a_vanishing_fill_is_the_step_model():
     # n -> 0: the fill lasts t_f = n D / V -> 0 and its peak load tends to the step load
     # X_S q (C_D S) + q (C_D S)_M/S; at n = 1e-4 the fill's deceleration changes q by
@@ -20,6 +21,7 @@ def test_a_vanishing_fill_is_the_step_model():
     assert fill.drag_areas == pytest.approx(step.drag_areas, rel=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("exponent", [1.0, 0.5])
 def test_fill_optimum_reflies_within_limits(exponent):
     # the re-flight is recopt simulate --fill-constant 8 --fill-exponent j: its exact peak
@@ -42,6 +44,7 @@ def test_fill_optimum_reflies_within_limits(exponent):
     json.dumps(r.to_dict(), allow_nan=False)
 
 
+@pytest.mark.slow
 def test_computed_loads_on_the_trajectory():
     # shock_factor = "computed": each stage's load is the peak of q ((C_D S)(t) + P) of the
     # [inflation] fill flown (defaults: n = 14, j = 1, C_k = 1); the re-flight with the same
