@@ -91,11 +91,18 @@ def _beyond_ideal(p):
     """A sentence when a time or altitude limit lies below the ideal N -> infinity value.
 
     The ideal limit (Sec. IV.B: the load at DLL throughout) is the least time and altitude
-    loss of any design from q0 to q_F, so no number of stages can meet such a limit.
+    loss of any design from q0 to q_F, so no number of stages can meet such a limit. With
+    one X_S per stage it is taken at the smallest: a stage with a smaller X_S may carry
+    more drag, so only that ideal bounds every design.
     """
-    from recopt.optimizer.solve import ideal_row
+    from recopt.core import staging
 
-    ideal = ideal_row(p)
+    xs = p.shock_factor
+    args = (p.deployment_q, p.final_q, p.weight, p.design_limit_load,
+            min(xs) if isinstance(xs, tuple) else xs, p.density, p.gravity,
+            p.payload_drag_area)
+    ideal = {"total_time": float(staging.ideal_time(*args)),
+             "altitude_loss": float(staging.ideal_altitude_loss(*args))}
     z_lim = altitude_limit(p)
     if z_lim is not None and ideal["altitude_loss"] > z_lim:
         return Message("no N meets the altitude limits: even the ideal N -> infinity limit "
