@@ -831,6 +831,8 @@ def _alphas_for_areas(p, q0, areas, alphas, notes):
             q_next = p.design_limit_load / (xs[k + 1] * areas[k + 1] + p.payload_drag_area)
             with np.errstate(all="ignore"):  # q_T = q: no alpha disreefs there (NaN)
                 a = float(staging.alpha_from_q(np.float64(q), qt, q_next))
+            if -1e-12 < a < 0.0:  # q_next = q (equal areas): rounding, not a negative alpha
+                a = 0.0
             notes.append(Message("alpha_{k} = {a}: disreef at q = {q:.2f}, where stage "
                                  "{next} opens at the design limit load", k=k + 1,
                                  a=say(a, ".4f", otherwise="none"),
