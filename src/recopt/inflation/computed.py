@@ -1,0 +1,241 @@
+"""``shock_factor = "computed"``: a design sized on its own computed opening loads.
+
+:func:`computed_design` iterates design -> loads -> effective X_S per stage -> design
+to a fixed point (the drag area changes the fill, the fill changes the load);
+:func:`computed_optimum` does the same around an optimizer's solve.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from recopt.errors import ProblemError
+from recopt.inflation.loads import opening_loads
+from recopt.inflation.model import InflationModel
+
+MAX_ITERATIONS = 40  #: bound of the computed-load fixed point
+TOLERANCE = 1e-10  #: relative change of every effective X_S that ends the fixed point
+
+
+def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
+                tolerance=TOLERANCE):
+    """Size a design on its computed opening loads.
+
+    Parameters
+    ----------
+    problem : Problem
+        With ``computed_shock_factor``; its ``shock_factor`` is the first guess.
+    solve : callable
+        ``solve(problem_with_given_xs) -> Design`` (the design procedure, or an
+        optimizer's design).
+    stages : int, optional
+        Not used by the iteration itself; documented for callers that fix N.
+    max_iterations : int
+    tolerance : float
+        Relative change of every effective X_S that ends the iteration.
+
+    Returns
+    -------
+    (Design, InflationLoads)
+        The last design (its problem carries the effective X_S per stage) and its loads,
+        with ``iterations``, ``converged`` and ``change`` set.
+
+    Notes
+    -----
+    Each step designs with the current X_S per stage, computes the loads of that
+    design and takes X_S,n = (F_n - q_n (C_D S)_M/S) / (q_n S_n). When the number
+    of stages changes, the next step starts from the largest X_S for every stage.
+    """
+    model = problem.inflation or InflationModel()
+
+    def evaluate(trial):
+        d = solve(trial)
+        return d, opening_loads(d, model)
+
+    (d, loads), it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)
+    loads.iterations, loads.converged, loads.change = it, converged, change
+    return d, loads
+
+
+def _iterate(problem, evaluate, max_iterations, tolerance, memory=3):
+    """The computed-load fixed point X_S = G(X_S), with Anderson acceleration.
+
+    ``evaluate(trial_problem)`` returns (object, InflationLoads), or None when it failed.
+    Anderson's method (type II, the last ``memory`` differences) extrapolates from the
+    previous residuals G(x) - x; a non-finite, non-positive or overlong step falls back
+    to the plain iteration. Once the residual grows, the iteration is the damped
+    x + beta (G(x) - x) instead, beta halved at every growth down to 1/8, and the
+    assignment of stages to parachutes is kept as it is then (unless the problem fixes
+    it for this N): an optimizer's stage boundaries move with X_S, and a stage that changes
+    parachute jumps between inflating from zero and from the previous drag area. A
+    change of N restarts from the largest X_S.
+
+    Returns
+    -------
+    (last evaluate() result, iterations, converged, last relative change)
+    """
+    xs = problem.inflation_guess()
+    history = []  # (x, G(x)) of the current stage count
+    out, change, damping = None, math.inf, 1.0
+    for it in range(1, max_iterations + 1):
+        trial = problem.with_values(shock_factor=xs, computed_shock_factor=False, inflation=None)
+        out = evaluate(trial)
+        if out is None:
+            return None, it, False, change
+        new = np.array([s.shock_factor for s in out[1].stages])
+        if not np.all(np.isfinite(new) & (new > 0.0)):
+            first = out[1].stages[0]
+            raise ProblemError(
+                "[inflation] deployment_time", out[1].model.deployment_time,
+                f"stage 1 opens at q = {first.q_open:.4g} psf after the deployment time, and "
+                f"its load {first.load:.6g} lbf is below the payload drag q0 (C_D S)_M/S of "
+                f"Eq. (1) at the deployment q0 = {first.q_start:.6g} psf: no shock factor "
+                f"sizes it; shorten deployment_time, or give the conditions at line stretch "
+                f"as [deployment]", problem.source)
+        x = np.asarray(trial.shock_factors(len(new)), dtype=float) \
+            if _length(xs) in (1, len(new)) else None
+        if x is None:
+            history, change, xs = [], math.inf, float(new.max())
+            continue
+        previous, change = change, float(np.max(np.abs(new - x) / x))
+        if change <= tolerance:
+            return out, it, True, change
+        if change > previous:  # the residual grew: restart Anderson, damp the plain step
+            history, damping = [], max(0.5 * damping, 0.125)
+            fixed = problem.design.stages_per_parachute
+            if fixed is None or sum(fixed) != len(new):
+                # a stage moving to the other parachute changes its inflation (from zero
+                # drag area or not): the map jumps, so the assignment is kept from here on
+                chutes = _design_of(out[0]).stages_per_parachute
+                problem = problem.with_design(stages_per_parachute=tuple(chutes))
+        history = (history + [(x, new)])[-(memory + 1):]
+        step = x + damping * (new - x)
+        if len(history) > 1 and damping == 1.0:
+            f = [g - xx for xx, g in history]
+            d_f = np.column_stack([f[k + 1] - f[k] for k in range(len(f) - 1)])
+            d_g = np.column_stack([history[k + 1][1] - history[k][1]
+                                   for k in range(len(f) - 1)])
+            gamma = np.linalg.lstsq(d_f, f[-1], rcond=None)[0]
+            guess = new - d_g @ gamma
+            if np.all(np.isfinite(guess)) and np.all(guess > 0.0) and \
+                    np.max(np.abs(guess - new) / new) <= 10.0 * change:
+                step = guess
+        xs = tuple(float(v) for v in step) if len(step) > 1 else float(step[0])
+    return out, max_iterations, False, change
+
+
+def _design_of(result):
+    """The Design of a procedure's or an optimizer's result."""
+    return getattr(result, "design", None) or result
+
+
+def _length(xs):
+    return len(xs) if isinstance(xs, tuple) else 1
+
+
+def computed_design(problem, stages=None, solve=None):
+    """The Section IV procedure with opening loads from the inflation.
+
+    Parameters
+    ----------
+    problem : Problem
+        ``[parachute] shock_factor = "computed"``.
+    stages : int, optional
+        N, as for :func:`recopt.procedure.design`.
+    solve : callable, optional
+        The procedure with given X_S; default :func:`recopt.procedure.design`.
+
+    Returns
+    -------
+    Design
+        With ``inflation`` (the loads and the fixed point's convergence), the computed
+        X_S per stage in its problem, and a constraint that the iteration converged.
+    """
+    from recopt.procedure import design as procedure
+
+    solve = solve or (lambda p: procedure(p, stages=stages))
+    d, loads = fixed_point(problem, solve)
+    return attach(d, loads, problem)
+
+
+def attach(d, loads, problem):
+    """Give design ``d`` its loads, the computed-load notes and the convergence check."""
+    from recopt.procedure import Constraint
+
+    d.problem = d.problem.with_values(computed_shock_factor=problem.computed_shock_factor,
+                                      inflation=problem.inflation)
+    d.inflation = loads
+    if problem.computed_shock_factor:
+        xs = ", ".join(f"{s.shock_factor:.4f}" for s in loads.stages)
+        d.notes.append(
+            f"opening loads computed from the inflation: effective X_S per stage {xs} after "
+            f"{loads.iterations} fixed-point iteration(s) (largest last change "
+            f"{loads.change:.1e}; {'converged' if loads.converged else 'NOT converged'})")
+        if not loads.converged:
+            d.constraints.append(Constraint(
+                "computed_loads_converged",
+                f"computed-load iteration converged (relative change of X_S after "
+                f"{loads.iterations} iterations)",
+                loads.change if math.isfinite(loads.change) else 1.0, TOLERANCE, "<=",
+                "dimensionless"))
+            d.diagnosis.append(
+                f"the computed-load iteration did not settle in {loads.iterations} iterations "
+                f"(last relative change of X_S {loads.change:.2e}): the design is sized on "
+                f"loads that are not yet its own")
+    if loads.snatch is not None and problem.max_snatch_load is not None:
+        d.constraints.append(Constraint("max_snatch_load", "snatch load at line stretch",
+                                        loads.snatch["load"], problem.max_snatch_load, "<=",
+                                        "force"))
+    return d
+
+
+def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLERANCE):
+    """An optimizer's result sized on its own computed opening loads.
+
+    Parameters
+    ----------
+    problem : Problem
+        With ``computed_shock_factor``.
+    run : callable
+        ``run(problem_with_given_xs, final) -> result`` with ``success`` and ``design``
+        (``final`` True for the last solve, which runs the optimizer's own checks).
+    max_iterations : int
+    tolerance : float
+        As for :func:`fixed_point`.
+
+    Returns
+    -------
+    result
+        The last solve, its design carrying the loads (``design.inflation``) and the
+        iteration's convergence; a failed solve ends the iteration and is returned as
+        it is, with a note.
+    """
+    model = problem.inflation or InflationModel()
+    last = {}
+
+    def evaluate(trial):
+        res = run(trial, False)
+        if not res.success or res.design is None:
+            return None
+        last["trial"] = trial
+        return res, opening_loads(res.design, model)
+
+    out, it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)
+    trial = last.get("trial", problem.with_values(shock_factor=problem.inflation_guess(),
+                                                  computed_shock_factor=False, inflation=None))
+    res = run(trial, True)
+    if res.design is None or not res.success:
+        res.message = (f"{res.message} (computed opening loads: the optimizer failed at "
+                       f"iteration {it} of the computed-load iteration)")
+        return res
+    loads = opening_loads(res.design, model)
+    loads.iterations, loads.converged, loads.change = it, converged, change
+    attach(res.design, loads, problem)
+    if not converged:
+        res.success = False
+        res.status = "not_converged"
+        res.message = (f"{res.message}; the computed-load iteration did not settle in {it} "
+                       f"iterations (last relative change of X_S {change:.2e})")
+    return res

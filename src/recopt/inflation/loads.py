@@ -1,0 +1,214 @@
+"""The opening load of every stage of a design from its inflation, and the snatch load."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from recopt.core import dynamics
+from recopt.inflation.fill import _deployment_phase, fill_opening
+from recopt.inflation.model import InflationModel, stage_roles
+from recopt.inflation.pflanz import pflanz_x1
+
+
+@dataclass
+class StageLoad:
+    """The opening load of one stage from its inflation (report units).
+
+    ``load`` is the peak of q ((C_D S)(t) + (C_D S)_M/S) during the inflation;
+    ``x1`` its canopy part over C_k q_open S_n; ``shock_factor`` the X_S that gives
+    the same load in the closed form's Eq. (1), X_S q_start S_n + q_start (C_D S)_M/S,
+    at the closed form's q_start.
+    """
+
+    stage: int  #: operating stage (1-based)
+    parachute: int  #: parachute stage
+    role: str  #: "reefed" (from line stretch) or "disreef" (after a cutter)
+    fill_constant: float  #: n [-]
+    fill_exponent: float  #: j [-]
+    overinflation: float  #: C_k [-]
+    overinflation_time: float  #: t_k [s]
+    nominal_diameter: float  #: D0 [ft]
+    previous_drag_area: float  #: S_prev [ft^2]
+    drag_area: float  #: S_n [ft^2]
+    q_start: float  #: the closed form's q at the stage's start [psf]
+    q_open: float  #: q at line stretch or disreef [psf]
+    speed_open: float  #: V there [ft/s]
+    fill_time: float  #: t_f = n D0 / V [s]
+    ballistic_parameter: float  #: A = 2 m / (rho S_n V t_f) [-] (inf for a step)
+    mass_ratio: float  #: R_m = rho S_n^1.5 / m [-]
+    x1: float  #: integrated X1 [-]
+    x1_pflanz: float  #: Pflanz's closed-form X1(A / C_k, j) [-]
+    load: float  #: peak drag force of the inflation [lbf]
+    load_pflanz: float  #: X1_Pflanz C_k q_open S_n + q_open (C_D S)_M/S [lbf]
+    time_of_peak: float  #: from the start of the inflation [s]
+    shock_factor: float  #: effective X_S [-]
+
+    def to_dict(self, units="report") -> dict:
+        """JSON-ready dict (``units`` "report" or "si")."""
+        from recopt.units import convert
+
+        def c(v, kind):
+            return None if v is None else float(convert(v, kind, units))
+
+        a = self.ballistic_parameter
+        return {
+            "stage": self.stage, "parachute": self.parachute, "role": self.role,
+            "fill_constant": self.fill_constant, "fill_exponent": self.fill_exponent,
+            "overinflation": self.overinflation,
+            "overinflation_time": c(self.overinflation_time, "time"),
+            "nominal_diameter": c(self.nominal_diameter, "length"),
+            "previous_drag_area": c(self.previous_drag_area, "area"),
+            "q_open": c(self.q_open, "pressure"),
+            "fill_time": c(self.fill_time, "time"),
+            "ballistic_parameter": None if math.isinf(a) else a,
+            "mass_ratio": self.mass_ratio, "x1": self.x1, "x1_pflanz": self.x1_pflanz,
+            "load": c(self.load, "force"), "load_pflanz": c(self.load_pflanz, "force"),
+            "time_of_peak": c(self.time_of_peak, "time"),
+            "shock_factor": self.shock_factor,
+        }
+
+
+@dataclass
+class InflationLoads:
+    """The opening loads of every stage of a design, and the snatch load.
+
+    Attributes
+    ----------
+    stages : list of StageLoad
+    snatch : dict or None
+        ``load`` [lbf], ``relative_speed`` [ft/s], ``model`` (text); None when the
+        snatch inputs are not given.
+    model : InflationModel
+    iterations : int
+        Fixed-point iterations (0 when the loads were only evaluated).
+    converged : bool
+    change : float
+        Largest relative change of an effective X_S in the last iteration.
+    """
+
+    stages: list
+    snatch: dict | None
+    model: InflationModel
+    iterations: int = 0
+    converged: bool = True
+    change: float = 0.0
+
+    @property
+    def peak_load(self) -> float:
+        """Largest opening load. [lbf]"""
+        return max(s.load for s in self.stages)
+
+
+def snatch_load(model: InflationModel, speed, altitude, *, weight, gravity, density,
+                payload_drag_area=0.0):
+    """Snatch load at line stretch (elastic suspension lines) [lbf], or None.
+
+    Parameters
+    ----------
+    model : InflationModel
+        canopy_weight, line_stiffness and snatch_velocity (or pilot_drag_area with
+        deployment_time) are needed.
+    speed, altitude : float
+        V [ft/s] and h [ft] at deployment.
+    weight, gravity, density, payload_drag_area : float
+        W_T [lbf], g [ft/s^2], rho [slug/ft^3], (C_D S)_M/S [ft^2].
+
+    Returns
+    -------
+    dict or None
+        ``load`` [lbf], ``relative_speed`` [ft/s], ``model``.
+
+    Notes
+    -----
+    At line stretch the deploying canopy (mass m_c) moves at dV relative to the
+    vehicle (mass m); the suspension lines, a linear spring of stiffness k, stop the
+    relative motion. Energy conservation of that two-mass spring gives the peak line
+    force F_s = dV sqrt(k mu), mu = m_c m / (m_c + m) (Knacke NWC TP 6575, Sec. 5,
+    snatch force of an elastic riser). dV is ``snatch_velocity`` if given, else the
+    difference after ``deployment_time`` between the vehicle (payload drag only) and
+    the canopy pack pulled by its pilot chute, both flown with the simulator's
+    dynamics from the deployment speed.
+    """
+    if not model.snatch_inputs:
+        return None
+    m_c = model.canopy_weight / gravity
+    m = weight / gravity
+    mu = m_c * m / (m_c + m)
+    if model.snatch_velocity is not None:
+        dv = model.snatch_velocity
+        how = "given snatch_velocity"
+    else:
+        v_vehicle, _ = _deployment_phase(speed, altitude, model.deployment_time, weight=weight,
+                                         gravity=gravity, density=density,
+                                         drag_area_=payload_drag_area)
+        v_pack, _ = _deployment_phase(speed, altitude, model.deployment_time,
+                                      weight=model.canopy_weight, gravity=gravity,
+                                      density=density, drag_area_=model.pilot_drag_area)
+        dv = max(v_vehicle - v_pack, 0.0)
+        how = ("the vehicle (payload drag) minus the canopy pack (pulled by its pilot chute) "
+               "at line stretch")
+    return {"load": dv * math.sqrt(model.line_stiffness * mu), "relative_speed": dv,
+            "model": f"F_s = dV sqrt(k m_c m / (m_c + m)), dV from {how}"}
+
+
+def opening_loads(design, model: InflationModel | None = None) -> InflationLoads:
+    """The opening load of every stage of ``design`` from its inflation.
+
+    Parameters
+    ----------
+    design : Design
+        A design in the report's units (vertical flight at the design density).
+    model : InflationModel, optional
+        Default the design problem's ``inflation`` (or the defaults).
+
+    Notes
+    -----
+    Stage n inflates from the closed form's state at its start (q_start, the altitude
+    ALT_0 - z_(n-1)), stage 1 after ``deployment_time`` flown with payload drag only.
+    D0 is the nominal diameter of the stage's parachute; t_f = n D0 / V at the
+    inflation's start.
+    """
+    p = design.problem
+    model = model or p.inflation or InflationModel()
+    seq = design.stages
+    chute = list(design.parachute)
+    count = design.operating_stages
+    areas = [float(a) for a in seq.drag_area]
+    n_fill = model.stage_values("fill_constant", chute)
+    j_fill = model.stage_values("fill_exponent", chute)
+    c_k = model.stage_values("overinflation", chute)
+    t_k = model.stage_values("overinflation_time", chute)
+    d0 = model.diameters(chute, areas)
+    roles = stage_roles(chute)
+    W, g, rho, P = float(p.weight), float(p.gravity), float(p.density), float(p.payload_drag_area)
+    mass = W / g
+    out = []
+    for n in range(count):
+        q_s = float(seq.q_start[n])
+        speed = math.sqrt(2.0 * q_s / rho)
+        altitude = float(p.deployment_altitude) - (float(seq.z[n - 1]) if n else 0.0)
+        if n == 0:
+            speed, altitude = _deployment_phase(speed, altitude, model.deployment_time, weight=W,
+                                                gravity=g, density=rho, drag_area_=P)
+        previous = 0.0 if roles[n] == "reefed" else areas[n - 1]
+        s_n = areas[n]
+        t_f = float(dynamics.fill_time(n_fill[n], d0[n], speed))
+        load, canopy, t_peak = fill_opening(
+            speed, altitude, previous, s_n, t_f, j_fill[n], weight=W, gravity=g, density=rho,
+            payload_drag_area=P, overinflation=c_k[n], overinflation_time=t_k[n])
+        q_open = 0.5 * rho * speed * speed
+        a = 2.0 * mass / (rho * s_n * speed * t_f) if t_f > 0.0 else math.inf
+        x1_p = 1.0 if math.isinf(a) else pflanz_x1(a / c_k[n], j_fill[n])
+        out.append(StageLoad(
+            stage=n + 1, parachute=chute[n], role=roles[n], fill_constant=n_fill[n],
+            fill_exponent=j_fill[n], overinflation=c_k[n], overinflation_time=t_k[n],
+            nominal_diameter=d0[n], previous_drag_area=previous, drag_area=s_n, q_start=q_s,
+            q_open=q_open, speed_open=speed, fill_time=t_f, ballistic_parameter=a,
+            mass_ratio=rho * s_n**1.5 / mass, x1=canopy / (c_k[n] * q_open * s_n),
+            x1_pflanz=x1_p, load=load, load_pflanz=q_open * (x1_p * c_k[n] * s_n + P),
+            time_of_peak=t_peak, shock_factor=(load - q_s * P) / (q_s * s_n)))
+    v0 = math.sqrt(2.0 * float(design.q0) / rho)
+    snatch = snatch_load(model, v0, float(p.deployment_altitude), weight=W, gravity=g,
+                         density=rho, payload_drag_area=P)
+    return InflationLoads(stages=out, snatch=snatch, model=model)
