@@ -2,9 +2,12 @@
 
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as hst
 
 from helpers import cli, problem, problem_path
 from recopt import ProblemError, problem_from_dict
@@ -93,14 +96,57 @@ def test_computed_design_reflown_meets_dll(name, sets):
     for s in loads.stages:  # every stage is load-limited: sized to the load it computes
         assert s.load == pytest.approx(dll, rel=1e-8)
     # flown by the simulator with the same inflation model, disreefing at the design's q
-    # (on below sea level like the closed form: the computed RPV design loses 11,423 ft)
-    with pytest.warns(UserWarning):  # Mach > 0.8 in all three
-        r = simulate(d, trigger="q", inflation=True, ground=None)
-    assert r.success
+    # and, as the hardware does, at the design's cutter times from line stretch (on below
+    # sea level like the closed form: the computed RPV design loses 11,737 ft)
+    assert _assert_reflight_within_dll(d, "q").loads_within_limit
+    _assert_reflight_within_dll(d, "time")
+
+
+def _assert_reflight_within_dll(d, trigger="time"):
+    # issue 12, "What must hold": every simulated peak load <= DLL within 1e-6
+    dll = d.problem.design_limit_load
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # Mach > 0.8 in the report's examples
+        r = simulate(d, trigger=trigger, inflation=True, ground=None)
+    assert r.success, r.message
+    assert len(r.stages) == d.operating_stages
     for st in r.stages:
         assert st.peak_load <= dll * (1.0 + 1e-6), (
-            f"stage {st.stage}: simulated peak {st.peak_load:.6f} lbf > DLL {dll} lbf")
-    assert r.loads_within_limit
+            f"{trigger}: stage {st.stage}: simulated peak {st.peak_load:.6f} lbf > DLL {dll} "
+            f"lbf by {st.peak_load / dll - 1:.2e}")
+    return r
+
+
+@pytest.mark.parametrize("name", ["rpv_class1.toml", "low_g.toml"])
+def test_cutter_times_from_the_fill_open_each_stage_at_its_design_q(name):
+    # the closed form's cutter times (step openings at deployment) fire before q has fallen
+    # to the disreef q the loads were computed at; the design's own times come from its fills
+    p = problem(name, ['parachute.shock_factor="computed"', "inflation.deployment_time=0.2"])
+    d = design(p)
+    r = _assert_reflight_within_dll(d, "time")
+    for st, s in zip(r.stages, d.inflation.stages):
+        assert st.q_start == pytest.approx(s.q_open, rel=1e-7), f"stage {st.stage}"
+        # each stage lasts longer than its step-opened closed form: less drag while it fills
+        assert s.duration > 0.0
+    # t counts from line stretch (the cutters' clock), the simulator's stages with it
+    assert r.stages[0].t_start == pytest.approx(0.2)
+    for n in range(d.operating_stages - 1):
+        assert r.stages[n].t_end == pytest.approx(0.2 + d.stages.t[n], rel=1e-12)
+
+
+@pytest.mark.slow
+@settings(max_examples=8, deadline=None, derandomize=True)
+@given(name=hst.sampled_from(["rpv_class1.toml", "low_g.toml"]),
+       n=hst.floats(2.0, 20.0), j=hst.sampled_from([0.5, 1.0, 2.0]), c_k=hst.floats(1.0, 1.3),
+       t_k=hst.one_of(hst.just(0.0), hst.floats(0.01, 0.3)),
+       t_d=hst.one_of(hst.just(0.0), hst.floats(0.01, 0.3)))
+def test_computed_designs_reflown_at_their_cutter_times_meet_dll(name, n, j, c_k, t_k, t_d):
+    p = problem(name, ['parachute.shock_factor="computed"', f"inflation.fill_constant={n}",
+                       f"inflation.fill_exponent={j}", f"inflation.overinflation={c_k}",
+                       f"inflation.overinflation_time={t_k}", f"inflation.deployment_time={t_d}"])
+    d = design(p)
+    assume(d.inflation.converged and d.operating_stages > 0)
+    _assert_reflight_within_dll(d, "time")
 
 
 def test_given_shock_factor_reports_loads_without_changing_design():
@@ -149,14 +195,16 @@ BASE = {
     ("inflation", "fill_constant", -1.0, ">= 0"),
     ("inflation", "fill_exponent", 0.0, "> 0"),
     ("inflation", "overinflation", 0.9, ">= 1"),
-    ("inflation", "overinflation_time", -0.1, ">= 0"),
+    ("inflation", "overinflation_time", -0.1, "0 or at least 1e-06 s"),
+    ("inflation", "overinflation_time", 2e-16, "0 or at least 1e-06 s"),
     ("inflation", "fill_constant", {"reefed": 8.0}, "reefed and disreef"),
     ("inflation", "fill_constant", [], "at least one"),
     ("inflation", "fill_exponent", "two", "number"),
     ("inflation", "fill_constant", 10**400, ">= 0"),
     ("inflation", "canopy_weight", float("nan"), "finite"),
     ("inflation", "nominal_diameter", -3.0, "positive"),
-    ("inflation", "deployment_time", -1.0, "zero or positive"),
+    ("inflation", "deployment_time", -1.0, "0 or at least 1e-06 s"),
+    ("inflation", "deployment_time", 1e-167, "0 or at least 1e-06 s"),
     ("inflation", "deployment_time", "3 ft", "time"),
     ("inflation", "line_stiffness", 0.0, "positive"),
     ("inflation", "colour", 1.0, "unknown key"),

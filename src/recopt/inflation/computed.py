@@ -167,6 +167,7 @@ def attach(d, loads, problem):
     d.problem = d.problem.with_values(computed_shock_factor=problem.computed_shock_factor,
                                       inflation=problem.inflation)
     d.inflation = loads
+    retime(d, loads)
     if problem.computed_shock_factor:
         xs = ", ".join(f"{s.shock_factor:.4f}" for s in loads.stages)
         d.notes.append(
@@ -189,6 +190,42 @@ def attach(d, loads, problem):
                                         loads.snatch["load"], problem.max_snatch_load, "<=",
                                         "force"))
     return d
+
+
+def retime(d, loads):
+    """Stage durations, cutter times and altitudes of ``d`` from its inflation.
+
+    The closed form opens every canopy at once, at deployment; with the inflation a
+    stage fills first (less drag for t_f, so it needs longer to reach its disreef q),
+    and its cutter clock starts at line stretch, ``deployment_time`` after deployment.
+    Each stage's ``dt`` becomes the time from its line stretch or disreef until q
+    reaches the closed form's disreef q (q_F for the last stage), the fill flown and the
+    steady drag area after it in closed form, so that hardware firing at these cutter
+    times opens every stage at the q its load was computed for. ``t`` counts from line
+    stretch (the cutters' clock); ``z`` from deployment. The constraints on time and
+    altitude are evaluated again on this timeline.
+    """
+    from recopt.procedure import design_constraints
+
+    if not loads.stages:
+        return
+    seq = d.stages
+    seq.dt = [s.duration for s in loads.stages]
+    seq.dz = [s.altitude_loss for s in loads.stages]
+    seq.dz[0] += loads.deployment_altitude_loss
+    seq.t = [float(v) for v in np.cumsum(seq.dt)]
+    seq.z = [float(v) for v in np.cumsum(seq.dz)]
+    before = {c.name: c.met for c in d.constraints}
+    standard = design_constraints(d)
+    names = {c.name for c in standard}
+    d.constraints = standard + [c for c in d.constraints if c.name not in names]
+    lengthened = [c for c in standard if not c.met and before.get(c.name, False)]
+    for c in lengthened:
+        d.diagnosis.append(f"{c.description}: the fills lengthen the stages past the limit "
+                           f"(the closed form's step openings met it)")
+    d.notes.append("stage durations and cutter times from the inflation: each stage flies "
+                   "its fill, then its steady drag area to its disreef q; times from line "
+                   "stretch (cutter clock), altitudes from deployment")
 
 
 def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLERANCE):
@@ -233,6 +270,16 @@ def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLE
     loads = opening_loads(res.design, model)
     loads.iterations, loads.converged, loads.change = it, converged, change
     attach(res.design, loads, problem)
+    if res.objective in ("altitude", "time", "cutter_time"):
+        # the optimizer ranked designs on the closed form's timeline; the value shown is
+        # the design's own, on the timeline of its fills
+        res.value = {"altitude": res.design.altitude_loss, "time": res.design.total_time,
+                     "cutter_time": res.design.cutter_time}[res.objective]
+    if not res.design.feasible:
+        res.success = False
+        res.status = "infeasible"
+        res.message = (f"{res.message}; with the fills flown the design no longer meets: "
+                       + "; ".join(str(v) for v in res.design.violations))
     if not converged:
         res.success = False
         res.status = "not_converged"

@@ -14,6 +14,7 @@ The fill is integrated with the simulator's point-mass equations
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -112,10 +113,75 @@ def _dynamics(weight, gravity, density, payload):
     return build
 
 
-def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
-                 density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
-                 include_gravity=True):
-    """Integrate one inflation and return its peak drag force.
+@dataclass
+class FillFlight:
+    """One inflation integrated: its peak force and where it ends.
+
+    Attributes
+    ----------
+    load, canopy, time_of_peak : float
+        Peak of q (S(t) + P) [lbf], peak of q S(t) [lbf], its time from the start of
+        the inflation [s].
+    end : numpy.ndarray
+        State (x [ft], h [ft], V [ft/s], gamma [rad]) at the end of the inflation
+        (t_f, or t_f + t_k with a ramp-down).
+    duration : float
+        t_f (+ t_k). [s]
+    end_drag_area : float
+        Canopy drag area at the end (S_n). [ft^2]
+    """
+
+    load: float
+    canopy: float
+    time_of_peak: float
+    end: np.ndarray
+    duration: float
+    end_drag_area: float
+    density: float
+    pieces: list = field(default_factory=list, repr=False)
+
+    def crossing(self, q_target, falls):
+        """Where q first reaches ``q_target`` during the inflation, or None.
+
+        Parameters
+        ----------
+        q_target : float
+            Dynamic pressure [psf].
+        falls : bool
+            True: reached when q <= q_target (a decelerating stage); False: q >= q_target.
+
+        Returns
+        -------
+        (time [s], state, drag area [ft^2]) or None
+        """
+        from scipy.optimize import brentq
+
+        sign = 1.0 if falls else -1.0
+        for piece, sigma, ys, area_fn in self.pieces:
+            gap = sign * (0.5 * self.density * ys[:, 2] ** 2 - q_target)
+            hit = np.flatnonzero(gap <= 0.0)
+            if not hit.size:
+                continue
+            i = int(hit[0])
+            if i == 0:
+                t = float(piece.time(sigma[0]))
+                return t, ys[0], float(area_fn(t))
+
+            def state(s, _i=i):
+                return ys[_i - 1] if s == sigma[_i - 1] else \
+                    piece.integrate(ys[_i - 1], [sigma[_i - 1], s])[-1]
+
+            s_hit = brentq(lambda s: sign * (0.5 * self.density * state(s)[2] ** 2 - q_target),
+                           sigma[i - 1], sigma[i], xtol=1e-14, rtol=1e-14, maxiter=100)
+            t = float(piece.time(s_hit))
+            return t, state(s_hit), float(area_fn(t))
+        return None
+
+
+def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
+             density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
+             include_gravity=True) -> FillFlight:
+    """Integrate one inflation: its peak drag force and its end state.
 
     Parameters
     ----------
@@ -139,8 +205,7 @@ def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weig
 
     Returns
     -------
-    (load, canopy_peak, time_of_peak) : tuple of float
-        Peak of q (S(t) + P) [lbf], peak of q S(t) [lbf], its time [s].
+    FillFlight
     """
     q0 = 0.5 * density * speed * speed
     P = payload_drag_area
@@ -148,8 +213,8 @@ def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weig
                    overinflation_time)
     best = (q0 * (a0 + P), q0 * a0, 0.0)
     build = _dynamics(weight, gravity, density, P)
-    y0 = np.array([0.0, altitude, speed, 0.5 * math.pi])
-    y = y0
+    y = np.array([0.0, altitude, speed, 0.5 * math.pi])
+    samples, end_time, end_area = [], 0.0, a0
     for ta, tb, area_fn in inflation_pieces(0.0, fill_time, previous, steady, exponent,
                                             overinflation, overinflation_time):
         rhs, jac = build(area_fn, include_gravity)
@@ -170,7 +235,31 @@ def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weig
         if cand[0] > best[0]:
             best = cand
         y = ys[-1]
-    return best
+        samples.append((piece, sigma, ys, area_fn))
+        end_time, end_area = float(tb), float(areas[-1])
+    if not samples:  # a step: S_n at once
+        end_area = steady
+    return FillFlight(*best, end=y, duration=end_time, end_drag_area=end_area,
+                      density=density, pieces=samples)
+
+
+def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
+                 density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
+                 include_gravity=True):
+    """Integrate one inflation and return its peak drag force.
+
+    The parameters are those of :func:`fly_fill`.
+
+    Returns
+    -------
+    (load, canopy_peak, time_of_peak) : tuple of float
+        Peak of q (S(t) + P) [lbf], peak of q S(t) [lbf], its time [s].
+    """
+    f = fly_fill(speed, altitude, previous, steady, fill_time, exponent, weight=weight,
+                 gravity=gravity, density=density, payload_drag_area=payload_drag_area,
+                 overinflation=overinflation, overinflation_time=overinflation_time,
+                 include_gravity=include_gravity)
+    return f.load, f.canopy, f.time_of_peak
 
 
 def _integrate(rhs, jac, y, ts):

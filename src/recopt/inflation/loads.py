@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from recopt.core import dynamics
-from recopt.inflation.fill import _deployment_phase, fill_opening
+import numpy as np
+
+from recopt.core import dynamics, staging
+from recopt.inflation.fill import _deployment_phase, fly_fill
 from recopt.inflation.model import InflationModel, stage_roles
 from recopt.inflation.pflanz import pflanz_x1
 
@@ -43,6 +45,11 @@ class StageLoad:
     load_pflanz: float  #: X1_Pflanz C_k q_open S_n + q_open (C_D S)_M/S [lbf]
     time_of_peak: float  #: from the start of the inflation [s]
     shock_factor: float  #: effective X_S [-]
+    #: from line stretch or disreef to the cutter (or to q_F, the last stage), the fill
+    #: flown, then the steady drag area in closed form (Eqs. 43-55) [s]
+    duration: float = math.nan
+    altitude_loss: float = math.nan  #: altitude lost over ``duration`` [ft]
+    end_drag_area: float = math.nan  #: canopy drag area when the stage ends [ft^2]
 
     def to_dict(self, units="report") -> dict:
         """JSON-ready dict (``units`` "report" or "si")."""
@@ -93,6 +100,8 @@ class InflationLoads:
     iterations: int = 0
     converged: bool = True
     change: float = 0.0
+    #: altitude lost from deployment to line stretch (``deployment_time``) [ft]
+    deployment_altitude_loss: float = 0.0
 
     @property
     def peak_load(self) -> float:
@@ -184,31 +193,68 @@ def opening_loads(design, model: InflationModel | None = None) -> InflationLoads
     W, g, rho, P = float(p.weight), float(p.gravity), float(p.density), float(p.payload_drag_area)
     mass = W / g
     out = []
+    alt0 = float(p.deployment_altitude)
+    speed, altitude = _deployment_phase(math.sqrt(2.0 * float(seq.q_start[0]) / rho), alt0,
+                                        model.deployment_time, weight=W, gravity=g,
+                                        density=rho, drag_area_=P) if count else (0.0, alt0)
+    deployment_loss = alt0 - altitude
     for n in range(count):
         q_s = float(seq.q_start[n])
-        speed = math.sqrt(2.0 * q_s / rho)
-        altitude = float(p.deployment_altitude) - (float(seq.z[n - 1]) if n else 0.0)
-        if n == 0:
-            speed, altitude = _deployment_phase(speed, altitude, model.deployment_time, weight=W,
-                                                gravity=g, density=rho, drag_area_=P)
-        previous = 0.0 if roles[n] == "reefed" else areas[n - 1]
+        if n:  # the previous stage ended where the closed form disreefs it
+            speed = math.sqrt(2.0 * q_s / rho)
+        previous = 0.0 if roles[n] == "reefed" else out[-1].end_drag_area
         s_n = areas[n]
         t_f = float(dynamics.fill_time(n_fill[n], d0[n], speed))
-        load, canopy, t_peak = fill_opening(
-            speed, altitude, previous, s_n, t_f, j_fill[n], weight=W, gravity=g, density=rho,
-            payload_drag_area=P, overinflation=c_k[n], overinflation_time=t_k[n])
+        fill = fly_fill(speed, altitude, previous, s_n, t_f, j_fill[n], weight=W, gravity=g,
+                        density=rho, payload_drag_area=P, overinflation=c_k[n],
+                        overinflation_time=t_k[n])
+        duration, loss, end_area = _stage_end(fill, speed, altitude, float(seq.q_disreef[n]),
+                                              q_s, s_n,
+                                              weight=W, gravity=g, density=rho,
+                                              payload_drag_area=P)
+        altitude -= loss
         q_open = 0.5 * rho * speed * speed
         a = 2.0 * mass / (rho * s_n * speed * t_f) if t_f > 0.0 else math.inf
         x1_p = 1.0 if math.isinf(a) else pflanz_x1(a / c_k[n], j_fill[n])
+        load = fill.load
         out.append(StageLoad(
             stage=n + 1, parachute=chute[n], role=roles[n], fill_constant=n_fill[n],
             fill_exponent=j_fill[n], overinflation=c_k[n], overinflation_time=t_k[n],
             nominal_diameter=d0[n], previous_drag_area=previous, drag_area=s_n, q_start=q_s,
             q_open=q_open, speed_open=speed, fill_time=t_f, ballistic_parameter=a,
-            mass_ratio=rho * s_n**1.5 / mass, x1=canopy / (c_k[n] * q_open * s_n),
+            mass_ratio=rho * s_n**1.5 / mass, x1=fill.canopy / (c_k[n] * q_open * s_n),
             x1_pflanz=x1_p, load=load, load_pflanz=q_open * (x1_p * c_k[n] * s_n + P),
-            time_of_peak=t_peak, shock_factor=(load - q_s * P) / (q_s * s_n)))
+            time_of_peak=fill.time_of_peak, shock_factor=(load - q_s * P) / (q_s * s_n),
+            duration=duration, altitude_loss=loss, end_drag_area=end_area))
     v0 = math.sqrt(2.0 * float(design.q0) / rho)
-    snatch = snatch_load(model, v0, float(p.deployment_altitude), weight=W, gravity=g,
-                         density=rho, payload_drag_area=P)
-    return InflationLoads(stages=out, snatch=snatch, model=model)
+    snatch = snatch_load(model, v0, alt0, weight=W, gravity=g, density=rho,
+                         payload_drag_area=P)
+    return InflationLoads(stages=out, snatch=snatch, model=model,
+                          deployment_altitude_loss=deployment_loss)
+
+
+def _stage_end(fill, speed, altitude, q_end, q_start, steady, *, weight, gravity, density,
+               payload_drag_area):
+    """Duration [s], altitude loss [ft] and final drag area [ft^2] of a stage.
+
+    The stage ends where q reaches the closed form's ``q_end`` (its disreef q, or q_F),
+    in the sense the closed form crosses it (falling for a decelerating stage): during
+    the inflation if it gets there first, else after it on the steady drag area, where
+    Eqs. (43)-(55) give time and altitude in closed form. NaN when the steady drag area
+    never gets there (the design's own stage then never disreefs either).
+    """
+    falls = q_end <= q_start
+    q_now = 0.5 * density * speed * speed
+    if (q_now <= q_end) if falls else (q_now >= q_end):  # there as it opens
+        return 0.0, 0.0, float(fill.pieces[0][3](0.0)) if fill.pieces else steady
+    hit = fill.crossing(q_end, falls)
+    if hit is not None:
+        t, state, area = hit
+        return t, altitude - float(state[1]), area
+    q_a = 0.5 * density * float(fill.end[2]) ** 2
+    q_t = float(staging.terminal_q(weight, steady, payload_drag_area))
+    with np.errstate(all="ignore"):
+        alpha = float(staging.alpha_from_q(np.float64(q_a), q_t, q_end))
+        dt = float(staging.stage_time(np.float64(q_a), q_t, alpha, density, gravity))
+        dz = float(staging.stage_altitude(np.float64(q_t), alpha, density, gravity))
+    return fill.duration + dt, altitude - float(fill.end[1]) + dz, steady

@@ -14,6 +14,11 @@ from recopt.core import dynamics
 from recopt.errors import ProblemError
 from recopt.units import Message, Quantity
 
+#: shortest nonzero deployment_time and overinflation_time [s]: a microsecond is far
+#: below any canopy's motion, and a piece of flight shorter than a few ulps of the clock
+#: cannot be integrated
+SHORTEST_TIME = 1e-6
+
 #: per-stage parameters: key -> (default, bound text, source of the default)
 PARAMETER_DEFAULTS = {
     "fill_constant": (
@@ -28,7 +33,7 @@ PARAMETER_DEFAULTS = {
         1.0, ">= 1",
         "no over-inflation (C_k = 1): Pflanz's assumption; CPAS fits C_k per stage from tests"),
     "overinflation_time": (
-        0.0, ">= 0 [s]",
+        0.0, "0 or at least 1e-06 s",
         "no ramp-down (t_k = 0); used only with C_k > 1"),
 }
 
@@ -282,16 +287,17 @@ def _quantity(name, value, kind, source):
             x = parse_quantity(value, kind)
         except UnitError as exc:
             raise ProblemError(name, value, f"{exc}", source) from None
-    low_ok = kind == "time"
-    if not (math.isfinite(x) and (x >= 0.0 if low_ok else x > 0.0)):
-        sign = "zero or positive" if low_ok else "positive"
-        raise ProblemError(name, value, f"must be {sign} [{_UNIT_OF[kind]}]", source)
+    if kind == "time":
+        if not (math.isfinite(x) and (x == 0.0 or x >= SHORTEST_TIME)):
+            raise ProblemError(name, value, f"must be 0 or at least {SHORTEST_TIME:g} s", source)
+    elif not (math.isfinite(x) and x > 0.0):
+        raise ProblemError(name, value, f"must be positive [{_UNIT_OF[kind]}]", source)
     return x
 
 
 def _check_parameter(name, key, x, whole, source):
     ok = {"fill_constant": x >= 0.0, "fill_exponent": x > 0.0, "overinflation": x >= 1.0,
-          "overinflation_time": x >= 0.0}[key]
+          "overinflation_time": x == 0.0 or x >= SHORTEST_TIME}[key]
     if not (math.isfinite(x) and ok):
         raise ProblemError(name, whole, f"must be {PARAMETER_DEFAULTS[key][1]}", source)
     return x
