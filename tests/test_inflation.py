@@ -304,6 +304,23 @@ def test_closed_form_optimizer_sizes_on_computed_loads():
 
 
 @pytest.mark.slow
+def test_optimizer_limits_hold_on_the_timeline_of_the_fills():
+    # RPV, max q0 with computed loads: the altitude-loss limit (7,000 ft, rpv_class1.toml) is
+    # active, and the fills make every stage longer and lower than its step opening; the
+    # optimum judged on the fills' timeline meets it when flown with the same model
+    from recopt.optimizer import optimize
+
+    p = problem("rpv_class1", ['parachute.shock_factor="computed"'])
+    res = optimize(p, objective="q0", check=False)
+    assert res.success, res.message
+    d = res.design
+    assert d.feasible, d.violations
+    assert d.altitude_loss == pytest.approx(p.max_altitude_loss, rel=1e-6)
+    r = _assert_reflight_within_dll(d, "time")
+    assert r.stages[-1].altitude_loss <= p.max_altitude_loss * (1.0 + 1e-6)
+
+
+@pytest.mark.slow
 def test_plot_loads_writes_a_png(tmp_path):
     out = tmp_path / "loads.png"
     r = cli("design", str(problem_path("crew_escape")), "--plot-loads", str(out))

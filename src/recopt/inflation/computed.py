@@ -228,6 +228,40 @@ def retime(d, loads):
                    "stretch (cutter clock), altitudes from deployment")
 
 
+def _timeline_shift(d, loads) -> dict:
+    """How much later [s] and lower [ft] the fills take design ``d`` than its closed form."""
+    t = np.cumsum([s.duration for s in loads.stages])
+    z = loads.deployment_altitude_loss + np.cumsum([s.altitude_loss for s in loads.stages])
+    delays, start = [], 0.0
+    for n in range(d.operating_stages):
+        if n == d.operating_stages - 1 or d.parachute[n + 1] != d.parachute[n]:
+            start = float(t[n])
+        else:
+            delays.append(float(t[n]) - start)
+    return {"time": float(t[-1]) - d.total_time, "altitude": float(z[-1]) - d.altitude_loss,
+            "cutter": (max(delays) if delays else 0.0) - d.cutter_time}
+
+
+def _shifted_limits(problem, trial, shift):
+    """``trial`` with the time and altitude limits moved by the fills' delay ``shift``.
+
+    The optimizer judges its constraints on the closed form's timeline; flown with the
+    fills the same design takes ``shift`` longer and lower, so its limits there are the
+    problem's less that shift (a fixed point with the loads: the shift is the last
+    design's).
+    """
+    if not shift:
+        return trial
+    p, changes = problem, {}
+    for key, what, sign in (("max_time", "time", -1.0), ("max_cutter_time", "cutter", -1.0),
+                            ("max_altitude_loss", "altitude", -1.0),
+                            ("final_altitude", "altitude", 1.0)):
+        limit = getattr(p, key)
+        if limit is not None and math.isfinite(shift[what]):
+            changes[key] = limit + sign * shift[what]
+    return trial.with_values(**changes) if changes else trial
+
+
 def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLERANCE):
     """An optimizer's result sized on its own computed opening loads.
 
@@ -251,18 +285,27 @@ def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLE
     """
     model = problem.inflation or InflationModel()
     last = {}
+    shift = {}  # the fills' delay of the last design: its limits' offsets for the next solve
 
     def evaluate(trial):
+        trial = _shifted_limits(problem, trial, shift)
         res = run(trial, False)
         if not res.success or res.design is None:
             return None
         last["trial"] = trial
-        return res, opening_loads(res.design, model)
+        loads = opening_loads(res.design, model)
+        shift.update(_timeline_shift(res.design, loads))
+        return res, loads
 
     out, it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)
     trial = last.get("trial", problem.with_values(shock_factor=problem.inflation_guess(),
                                                   computed_shock_factor=False, inflation=None))
     res = run(trial, True)
+    if res.design is not None:
+        # judged on the problem's own limits, on the timeline of the fills (attach)
+        res.design.problem = res.design.problem.with_values(
+            **{k: getattr(problem, k) for k in ("max_time", "max_cutter_time",
+                                               "max_altitude_loss", "final_altitude")})
     if res.design is None or not res.success:
         res.message = (f"{res.message} (computed opening loads: the optimizer failed at "
                        f"iteration {it} of the computed-load iteration)")
