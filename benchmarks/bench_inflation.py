@@ -114,8 +114,12 @@ def main() -> None:
         f"Ratio computed / given, median of the per-round ratios: {ratio:.0f}x wall, "
         f"{statistics.median(cpu_ratios):.0f}x CPU. Target <= 10x: "
         f"{'met' if ratio <= 10.0 else 'missed'}. The given-X_S procedure is closed-form "
-        "arithmetic (well under a millisecond), so the ratio is set by the LSODA integrations "
-        f"of the fills: {dc.inflation.iterations} iterations x 6 stages.", "",
+        "arithmetic (well under a millisecond), so the ratio is set by the fixed point: "
+        f"{dc.inflation.iterations} iterations, each one procedure call and one evaluation of "
+        f"the six fills ({loads_ms / statistics.median(w_given) / 1e3:.0f} times the "
+        f"procedure's wall time by the figures above). Even with free fills the fixed point "
+        f"would be {dc.inflation.iterations}x the given-X_S procedure, so the 10x target "
+        "needs both a compiled fill integrator and fewer iterations.", "",
         "## Accuracy bought", "",
         f"Integrated X1 against Pflanz's closed form X1(A, j), no gravity, constant density, "
         f"A = 0.01..100 (21 values per j), j = 1/2, 1, 2: largest relative difference "

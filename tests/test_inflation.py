@@ -135,6 +135,21 @@ def test_cutter_times_from_the_fill_open_each_stage_at_its_design_q(name):
 
 
 @pytest.mark.slow
+def test_stage_reaching_its_disreef_q_while_filling_ends_there():
+    # crew escape with n = 40: stage 1's fill outlasts the stage (0.42 s against 0.34 s), so
+    # its cutter fires mid-fill and stage 2 inflates from the drag area reached, as the
+    # simulator flies it
+    p = problem("crew_escape", ['parachute.shock_factor="computed"', "inflation.fill_constant=40"])
+    d = design(p)
+    first, second = d.inflation.stages
+    assert d.inflation.converged
+    assert first.duration < first.fill_time
+    assert 0.0 < second.previous_drag_area == first.end_drag_area < first.drag_area
+    assert d.stages.dt[0] == first.duration
+    _assert_reflight_within_dll(d, "time")
+
+
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None, derandomize=True)
 @given(name=hst.sampled_from(["rpv_class1.toml", "low_g.toml"]),
        n=hst.floats(2.0, 20.0), j=hst.sampled_from([0.5, 1.0, 2.0]), c_k=hst.floats(1.0, 1.3),
