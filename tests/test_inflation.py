@@ -134,6 +134,16 @@ def test_cutter_times_from_the_fill_open_each_stage_at_its_design_q(name):
         assert r.stages[n].t_end == pytest.approx(0.2 + d.stages.t[n], rel=1e-12)
 
 
+def test_hardware_design_keeps_its_cutter_times():
+    # drag areas and cutter times given ([design] cutter_times, from deployment): the
+    # hardware is what it is, the inflation model only computes its loads
+    p = problem("crew_escape", ["design.drag_areas=[5.0, 12.0]", "design.cutter_times=[0.3]",
+                                "inflation.fill_constant=14"])
+    d = design(p)
+    assert d.method == "hardware" and len(d.inflation.stages) == 2
+    assert d.stages.t[0] == pytest.approx(0.3, rel=1e-12)
+
+
 @pytest.mark.slow
 def test_stage_reaching_its_disreef_q_while_filling_ends_there():
     # crew escape with n = 40: stage 1's fill outlasts the stage (0.42 s against 0.34 s), so

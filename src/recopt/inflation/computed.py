@@ -203,11 +203,12 @@ def retime(d, loads):
     steady drag area after it in closed form, so that hardware firing at these cutter
     times opens every stage at the q its load was computed for. ``t`` counts from line
     stretch (the cutters' clock); ``z`` from deployment. The constraints on time and
-    altitude are evaluated again on this timeline.
+    altitude are evaluated again on this timeline. A design given by its hardware
+    (``[design] cutter_times``) keeps its cutter times: they are the hardware.
     """
     from recopt.procedure import design_constraints
 
-    if not loads.stages:
+    if not loads.stages or d.method == "hardware":
         return
     seq = d.stages
     seq.dt = [s.duration for s in loads.stages]
