@@ -116,8 +116,8 @@ def main() -> None:
         f"{'met' if ratio <= 10.0 else 'missed'}. The given-X_S procedure is closed-form "
         "arithmetic (well under a millisecond), so the ratio is set by the fixed point: "
         f"{dc.inflation.iterations} iterations, each one procedure call and one evaluation of "
-        f"the six fills ({loads_ms / statistics.median(w_given) / 1e3:.0f} times the "
-        f"procedure's wall time by the figures above). Even with free fills the fixed point "
+        f"the six fills ({statistics.median(c_loads) / statistics.median(c_given):.0f} times "
+        f"the procedure's CPU time by the figures above). Even with free fills the fixed point "
         f"would be {dc.inflation.iterations}x the given-X_S procedure, so the 10x target "
         "needs both a compiled fill integrator and fewer iterations.", "",
         "## Accuracy bought", "",
