@@ -14,18 +14,15 @@ from dataclasses import dataclass
 from recopt.batch.sweep import Sweep
 from recopt.errors import SolverError
 from recopt.problem import ProblemError, problem_from_dict
+from recopt.procedure import CONSTRAINT_NAMES
 
 __all__ = ["BatchOptions", "run_case", "columns", "TIMING_COLUMNS", "CONSTRAINT_ORDER"]
 
 #: wall-clock columns: the only ones that differ between two runs of the same batch
 TIMING_COLUMNS = ("seconds", "opt_seconds", "sim_seconds")
 
-#: constraint names in the order of the ``*_violated`` columns (recopt.procedure)
-CONSTRAINT_ORDER = (
-    "operating_stages", "parachute_stages", "design_limit_load", "alpha", "alpha_min",
-    "drag_area", "increasing_drag_area", "min_drag_area_ratio", "final_q", "max_cutter_time",
-    "max_time", "max_altitude_loss", "final_altitude",
-)
+#: constraint names in the order of the ``*_violated`` columns
+CONSTRAINT_ORDER = CONSTRAINT_NAMES
 
 
 
