@@ -45,6 +45,17 @@ def test_fill_optimum_reflies_within_limits(exponent):
 
 
 @pytest.mark.slow
+def test_multistart_flies_the_same_fill():
+    # the multi-start's other starts solve the same fill model: their values are the fill
+    # optimum's (a start on step drag would report a different optimum)
+    p = problem("crew_escape")
+    r = optimize_trajectory(p, "time", fill_constant=8.0)
+    assert r.success, r.message
+    assert r.check["converged"] >= 1 and r.certified is None, r.check
+    assert r.check["message"] == "multi-start agreement", r.check
+
+
+@pytest.mark.slow
 def test_computed_loads_on_the_trajectory():
     # shock_factor = "computed": each stage's load is the peak of q ((C_D S)(t) + P) of the
     # [inflation] fill flown (defaults: n = 14, j = 1, C_k = 1); the re-flight with the same

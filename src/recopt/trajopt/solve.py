@@ -171,7 +171,8 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
                                          stages_per_parachute=spp, check=False, diagnose=True)
         result.diagnosis = [f"closed form: {x}" for x in diagnosed.diagnosis]
     if check and start is None:
-        _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp, result)
+        _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp, result,
+                    fill_constant, fill_exponent)
     return result
 
 
@@ -651,8 +652,10 @@ def _better(objective, a, b, rtol=1e-6):
     return a < b * (1 - rtol)
 
 
-def _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp, result):
-    """Re-solve from other hardware; a better feasible point found makes certified False."""
+def _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp, result,
+                fill_constant=None, fill_exponent=1.0):
+    """Re-solve from other hardware (same model and fill); a better feasible point found
+    makes certified False."""
     t0 = _time.perf_counter()
     values = []
     best = None
@@ -662,7 +665,8 @@ def _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp
                  "drag_areas": [a * fa for a in result.drag_areas],
                  "cutter_times": [t * ft for t in result.cutter_times]}
         r = optimize_trajectory(p, objective, free, stages, dive_angle=theta,
-                                atmosphere=atmosphere, final_canopy=final_canopy,
+                                atmosphere=atmosphere, fill_constant=fill_constant,
+                                fill_exponent=fill_exponent, final_canopy=final_canopy,
                                 stages_per_parachute=spp, check=False, start=start)
         if r.success:
             values.append(r.value)
