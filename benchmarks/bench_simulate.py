@@ -125,7 +125,9 @@ def main() -> None:
              "medians and best rounds both shown):", "", *machine_lines(), "",
              "## One simulation (`simulate`, LSODA via scipy.integrate.odeint, rtol 1e-10)", "",
              "Six-stage vertical descent to q_F: problems/low_g.toml (Sec. IV.B, N = 6, M = 2), "
-             f"cutters at the design's times. Median of {repeat} rounds of 20 calls (best round in "
+             "cutters at the design's times, flown on below the ground (`ground=None`: its "
+             "altitude loss from 20,000 ft exceeds 20,000 ft, and the closed form has no ground)."
+             f" Median of {repeat} rounds of 20 calls (best round in "
              "brackets) and the process's CPU time, which other jobs on the machine do not "
              "inflate. Target: <= 5 ms per simulation (vertical, constant density, step drag).",
              "", "| case | wall ms per simulation, median (best) | CPU ms per simulation "
@@ -139,8 +141,9 @@ def main() -> None:
     ]
     target_ms, per_ms = None, {}
     for label, kw in cases:
-        med, best, cpu = per_call(lambda kw=kw: simulate(d, **kw), repeat=repeat)
-        r = simulate(d, **kw)
+        # ground=None: the closed form flies on below sea level, so the comparison does too
+        med, best, cpu = per_call(lambda kw=kw: simulate(d, ground=None, **kw), repeat=repeat)
+        r = simulate(d, ground=None, **kw)
         err = closed_form_error(d, r)
         comparable = not kw or kw.get("trigger") == "q"
         lines.append(f"| {label} | {med * 1e3:.2f} ({best * 1e3:.2f}) | {cpu * 1e3:.2f} | "
