@@ -97,7 +97,7 @@ def test_numpy_arrays_match_floats():
 
 
 def test_casadi_sx_matches_floats():
-    casadi = pytest.importorskip("casadi")
+    import casadi
     h = casadi.SX.sym("h")
     f = casadi.Function("atm", [h], [atm.density(h), atm.temperature(h), atm.pressure(h),
                                      atm.speed_of_sound(h)])

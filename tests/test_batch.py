@@ -266,7 +266,7 @@ def test_local_processes_equal_in_process_and_csv_equals_parquet(tmp_path):
 
 @pytest.mark.slow
 def test_dask_cluster_gives_the_same_table_as_the_local_run(tmp_path):
-    distributed = pytest.importorskip("dask.distributed")
+    import dask.distributed as distributed
     path = _write(tmp_path, SMALL)
     run_batch(path, out=str(tmp_path / "local.csv"), workers=2, chunk_size=3, progress=False)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,

@@ -84,7 +84,7 @@ def test_inversion_limits_and_backends():
     arr = staging.stage_q_after(qs, qt, dt, RHO, G)
     floats = [staging.stage_q_after(a, b, c, RHO, G) for a, b, c in zip(qs, qt, dt)]
     np.testing.assert_allclose(arr, floats, rtol=1e-15)
-    casadi = pytest.importorskip("casadi")
+    import casadi
     x = casadi.SX.sym("x", 3)
     fn = casadi.Function("f", [x], [staging.stage_q_after(x[0], x[1], x[2], RHO, G),
                                     staging.stage_alpha_after(x[0], x[1], x[2], RHO, G)])

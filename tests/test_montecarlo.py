@@ -166,7 +166,7 @@ def test_same_seed_same_table_locally_and_on_processes(affdl, tmp_path):
 
 @pytest.mark.slow
 def test_same_seed_same_table_on_a_dask_local_cluster(affdl, tmp_path):
-    distributed = pytest.importorskip("dask.distributed")
+    import dask.distributed as distributed
     disp = read_dispersions({"cutter_time": 0.05, "shock_factor": 0.05})
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
     ra = run_montecarlo(affdl, disp, samples=1200, seed=4, chunk_size=300, workers=0, out=str(a))

@@ -61,7 +61,7 @@ def test_payload_recursion_reduces_to_sections_ii_iii():
 
 
 def test_float_array_and_casadi_give_the_same_numbers():
-    ca = pytest.importorskip("casadi")
+    import casadi as ca
     alphas = [0.7, 0.8, 0.9]
     ref = _seq(500.0, alphas, payload=2.0)
     # numpy: many q0 at once

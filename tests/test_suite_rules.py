@@ -2,7 +2,9 @@
 
 * problems are loaded the one way ``tests/helpers.py`` provides, and no test module imports
   ``conftest`` (pytest loads it; its fixtures are parameters);
-* a skip always says why: ``pytest.skip`` with a message, ``skipif`` with ``reason=``;
+* a skip always says why: ``pytest.skip`` with a message, ``skipif`` with ``reason=``; no
+  ``pytest.importorskip``: every library the tests use is a declared dependency (the package's
+  or the ``test`` extra's), so a missing one fails instead of skipping its checks;
 * a property test discards an example with ``hypothesis.assume``, never an early ``return``
   in an ``if`` (which would count it as passed).
 """
@@ -53,6 +55,8 @@ def _silent_skips(path, tree):
     for call in _calls(tree, "pytest.mark.skipif") + _calls(tree, "pytest.mark.skip"):
         if not any(k.arg == "reason" for k in call.keywords):
             yield f"{path.name}:{call.lineno} a skip marker without reason="
+    for call in _calls(tree, "pytest.importorskip"):
+        yield f"{path.name}:{call.lineno} pytest.importorskip of a declared dependency"
 
 
 def _is_given(function):
