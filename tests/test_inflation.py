@@ -218,7 +218,10 @@ BASE = {
 
 @pytest.mark.parametrize("table, key, value, words", [
     ("inflation", "fill_constant", -1.0, ">= 0"),
-    ("inflation", "fill_exponent", 0.0, "> 0"),
+    ("inflation", "fill_exponent", 0.0, "in [0.1, 10]"),
+    # a tiny j overflowed the fill's time transform (found by the CLI mutation test)
+    ("inflation", "fill_exponent", 4.1163135939169757e-212, "in [0.1, 10]"),
+    ("inflation", "fill_exponent", 11.0, "in [0.1, 10]"),
     ("inflation", "overinflation", 0.9, ">= 1"),
     ("inflation", "overinflation_time", -0.1, "0 or at least 1e-06 s"),
     ("inflation", "overinflation_time", 2e-16, "0 or at least 1e-06 s"),

@@ -40,9 +40,15 @@ __all__ = [
     "filling_drag_area",
     "fill_diameter",
     "fill_time",
+    "FILL_EXPONENT_RANGE",
 ]
 
 ATMOSPHERES = ("constant", "standard")  #: density models
+
+#: the exponents j of (t/t_f)^j accepted everywhere: Knacke's tabulated canopies lie in
+#: 1/2..6; far below 0.1 the growth is a step in all but name, and sigma^(j-1) of the
+#: fill's time transform leaves the floats
+FILL_EXPONENT_RANGE = (0.1, 10.0)
 
 #: C_D of the canopy, to turn a drag area into a diameter: the report's existing
 #: 100 ft^2 drogue is a 15.3 ft ribbon parachute (Sec. IV.A), C_D0 = 100 / (pi 15.3^2 / 4).

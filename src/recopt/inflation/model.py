@@ -26,7 +26,7 @@ PARAMETER_DEFAULTS = {
         "Knacke, Parachute Recovery Systems Design Manual (NWC TP 6575), Sec. 5: fill "
         "constant of flat ribbon canopies, the report's drogue type (Sec. IV.A)"),
     "fill_exponent": (
-        1.0, "> 0",
+        1.0, f"in [{dynamics.FILL_EXPONENT_RANGE[0]:g}, {dynamics.FILL_EXPONENT_RANGE[1]:g}]",
         "linear growth of drag area with time, Pflanz's j = 1 (Knacke Sec. 5) for slotted "
         "canopies"),
     "overinflation": (
@@ -296,7 +296,8 @@ def _quantity(name, value, kind, source):
 
 
 def _check_parameter(name, key, x, whole, source):
-    ok = {"fill_constant": x >= 0.0, "fill_exponent": x > 0.0, "overinflation": x >= 1.0,
+    low, high = dynamics.FILL_EXPONENT_RANGE
+    ok = {"fill_constant": x >= 0.0, "fill_exponent": low <= x <= high, "overinflation": x >= 1.0,
           "overinflation_time": x == 0.0 or x >= SHORTEST_TIME}[key]
     if not (math.isfinite(x) and ok):
         raise ProblemError(name, whole, f"must be {PARAMETER_DEFAULTS[key][1]}", source)

@@ -19,7 +19,8 @@ import numpy as np
 
 from recopt.core import atmosphere as _atm
 from recopt.core import dynamics, staging
-from recopt.core.dynamics import ATMOSPHERES, DEFAULT_DRAG_COEFFICIENT, fill_diameter, fill_time
+from recopt.core.dynamics import (ATMOSPHERES, DEFAULT_DRAG_COEFFICIENT, FILL_EXPONENT_RANGE,
+                                  fill_diameter, fill_time)
 from recopt.errors import SolverError
 from recopt.problem import ProblemError
 from recopt.units import Message, Quantity
@@ -404,9 +405,11 @@ def _check_inputs(dive_angle, atmosphere, fill_constant, fill_exponent, trigger,
                            "the fill constant n (t_f = n D / V) must be >= 0 (0 or None: step "
                            "increases of drag area, the report's model)")
     j = number("fill_exponent", fill_exponent)
-    if j <= 0.0:
+    low, high = FILL_EXPONENT_RANGE
+    if not low <= j <= high:
         raise ProblemError("fill_exponent", fill_exponent,
-                           "the exponent j of (t/t_f)^j must be > 0 (1 = linear growth)")
+                           f"the exponent j of (t/t_f)^j must be in [{low:g}, {high:g}] "
+                           "(1 = linear growth)")
     cd = number("drag_coefficient", drag_coefficient)
     if cd <= 0.0:
         raise ProblemError("drag_coefficient", drag_coefficient, "a C_D > 0")

@@ -58,9 +58,10 @@ def _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant,
         j_fill = float(fill_exponent)
     except (TypeError, ValueError):
         j_fill = math.nan
-    if not (math.isfinite(j_fill) and 0.0 < j_fill <= 10.0):
+    low, high = dynamics.FILL_EXPONENT_RANGE
+    if not (math.isfinite(j_fill) and low <= j_fill <= high):
         raise ProblemError("--fill-exponent", fill_exponent,
-                           "the exponent j of (t/t_f)^j, in (0, 10]")
+                           f"the exponent j of (t/t_f)^j, in [{low:g}, {high:g}]")
     return free, theta
 
 
