@@ -18,7 +18,7 @@ from helpers import cli, problem, problem_path
 from recopt import design, load_problem
 from recopt.core import staging
 from recopt.output import render_design
-from recopt.problem import ProblemError
+from recopt.problem import ProblemError, problem_from_dict
 from recopt.procedure import MAX_OPERATING_STAGES
 
 NON_FINITE = ("nan", "inf ", "inf)", "infinity")
@@ -90,6 +90,36 @@ def test_stall_without_a_chosen_n_gives_a_design_without_stages():
     assert d.operating_stages == 0 and not d.feasible
     assert_no_non_finite(render_design(d))
     strict_json(json.dumps(d.to_dict()))
+
+
+# W_T X_S = DLL (1 lbf x 2 = 2 lbf): only the payload's drag lets load-limited stages
+# decelerate, as 1/q_n = 1/q_0 + n (C_D S)_M/S (X_S - 1) / (W_T X_S) (staging.stall_q)
+TINY_PAYLOAD = {"deployment": {"dynamic_pressure": 1.0, "weight": 1.0, "altitude": 10000.0},
+                "final": {"dynamic_pressure": 0.99924, "altitude": 0.0},
+                "limits": {"design_limit_load": 2.0},
+                "parachute": {"shock_factor": 2.0},
+                "atmosphere": {"density": 0.002, "gravity": 32.2}}
+
+
+def test_a_payload_drag_below_float_resolution_is_no_payload_drag():
+    # 5e-324 ft^2 (found by the verdict property test): the step 2.5e-324 underflows, the
+    # stages make no progress, and design() had called a design without stages feasible
+    data = {**TINY_PAYLOAD, "parachute": {"shock_factor": 2.0, "payload_drag_area": 5e-324}}
+    assert staging.stall_q(1.0, 2.0, 2.0, 5e-324) == math.inf
+    with pytest.raises(ProblemError, match="DLL must exceed W_T X_S"):
+        design(problem_from_dict(data))
+
+
+def test_a_tiny_payload_drag_needs_astronomically_many_stages_and_says_so_readably():
+    # N = (1/q_F - 1/q_0) W_T X_S / ((C_D S)_M/S (X_S - 1)) = 7.61e-4 x 2 / 1e-300
+    data = {**TINY_PAYLOAD, "parachute": {"shock_factor": 2.0, "payload_drag_area": 1e-300}}
+    d = design(problem_from_dict(data))
+    assert not d.feasible and d.operating_stages == 0
+    assert d.required_stages == pytest.approx((1 / 0.99924 - 1) * 2 / 1e-300, rel=1e-12)
+    text = render_design(d)
+    assert_no_non_finite(text)
+    # a mantissa and an exponent, not hundreds of digits
+    assert max(map(len, text.splitlines())) < 200 and "1.5212e+297" in text
 
 
 def test_needing_1e8_stages_is_answered_at_once(tmp_path):

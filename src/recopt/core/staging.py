@@ -662,9 +662,14 @@ def stall_q(weight, design_limit_load, shock_factor, payload_drag_area=0.0):
     """
     excess = weight * shock_factor - design_limit_load
     c = payload_drag_area * (shock_factor - 1.0)
-    if excess <= 0.0 and not (excess == 0.0 and c == 0.0):
+    if excess < 0.0:
         return 0.0
-    return excess / c if c > 0.0 else math.inf
+    # at W_T X_S = DLL the stages approach q = 0 as 1/q_n = 1/q_0 + n s, s = c / (W_T X_S);
+    # an s that underflows (a payload drag of a few 1e-324 ft^2) makes no progress, which is
+    # how load_limited_stage_count counts it
+    if c / (weight * shock_factor) == 0.0:
+        return math.inf
+    return 0.0 if excess == 0.0 else excess / c
 
 
 def payload_operating_stages(q0, q_final, alpha, weight, design_limit_load, shock_factor,

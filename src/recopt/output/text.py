@@ -59,7 +59,7 @@ def format_table(headers, rows, aligns=None) -> str:
 def _fmt(value, digits):
     if not is_finite(value):
         return "-"
-    return f"{value:,.{digits}f}"
+    return number(value, f",.{digits}f")
 
 
 def _unsigned_zero(value, digits):
@@ -125,10 +125,10 @@ def constraint_rows(design, units="report") -> list:
         rows.append({
             "verdict": "ok" if con.met else "VIOLATED",
             "description": con.description,
-            "value": f"{value:,.{digits}f}{unit}" if value is not None else "unbounded",
+            "value": number(value, f",.{digits}f") + unit if value is not None else "unbounded",
             "sense": con.sense,
-            "limit": f"{convert_optional(con.limit, con.kind, units):,.{digits}f}{unit}",
-            "margin": f"{_unsigned_zero(margin, digits):+,.{digits}f}{unit}"
+            "limit": number(convert_optional(con.limit, con.kind, units), f",.{digits}f") + unit,
+            "margin": number(_unsigned_zero(margin, digits), f"+,.{digits}f") + unit
                       if margin is not None else "-",
             "met": con.met,
         })

@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["NonFiniteValue", "number", "say", "is_finite"]
+__all__ = ["NonFiniteValue", "number", "say", "is_finite", "LARGEST_FIXED"]
+
+#: magnitude from which a fixed-point spec (",.2f") is written in scientific notation
+LARGEST_FIXED = 1e15
 
 
 class NonFiniteValue(ValueError):
@@ -28,6 +31,8 @@ def is_finite(value) -> bool:
 def number(value, spec: str = ".6g", unit: str = "") -> str:
     """``value`` formatted by ``spec`` (a format spec) with `` unit`` appended.
 
+    A fixed-point spec gives scientific notation from :data:`LARGEST_FIXED` on.
+
     Raises
     ------
     NonFiniteValue
@@ -35,7 +40,11 @@ def number(value, spec: str = ".6g", unit: str = "") -> str:
     """
     if not is_finite(value):
         raise NonFiniteValue(f"non-finite value {value!r} in a message")
-    text = format(float(value), spec)
+    value = float(value)
+    if spec.endswith("f") and abs(value) >= LARGEST_FIXED:
+        # hundreds of digits say less than a mantissa and an exponent
+        spec = spec.split(".")[0].replace(",", "") + ".4e"
+    text = format(value, spec)
     return f"{text} {unit}" if unit and unit != "-" else text
 
 
