@@ -113,3 +113,32 @@ def test_envelope_error_rows_render_in_si():
     row = r.in_units("si").rows[0]
     # 6750 lbf x 4.4482216152605 N/lbf (exact, units._TO_SI) = 30025.496 N
     assert "30025 N" in row["equal_alpha_binding"], row
+
+
+def _si_leaks(message):
+    rendered = text(message, "si")
+    assert rendered == str(message) or isinstance(message, Message)
+    return REPORT_UNIT.findall(rendered)
+
+
+def test_global_check_messages_render_in_si():
+    # the DP's and the convex program's sentences reach `optimize --check full` notes and
+    # failures; each is a Message (quantities with units), joined as Messages
+    from recopt.globalcheck import dp_max_deployment_q, dp_optimum
+    from recopt.globalcheck.convex import convex_optimum, min_stages
+
+    crew = problem("crew_escape")  # payload drag: the DP's note names its area
+    dp = dp_optimum(crew, crew.design.operating_stages, "time")
+    assert "ft^2" in dp.message and not _si_leaks(dp.message)
+    rpv = problem("rpv_class1").with_values(final_drag_area=None)
+    env = dp_max_deployment_q(rpv, 3)
+    assert "psf" in env.message and not _si_leaks(env.message)
+    cut = dp_optimum(rpv, 3, "cutter_time")
+    assert "psf" in cut.message and not _si_leaks(cut.message)
+    # too few stages for q_F: the convex program says why, with the staging bound in psf
+    few = rpv.with_values(max_operating_stages=None).with_design(operating_stages=None)
+    few = few.with_values(design_limit_load=few.weight * few.max_shock_factor * 1.01)
+    r = min_stages(few, max_stages=3)
+    assert not r.success and not _si_leaks(r.message)
+    lp = convex_optimum(rpv, 3, "q0")
+    assert "psf" in lp.message and not _si_leaks(lp.message)

@@ -297,6 +297,14 @@ class Message(str):
         """The sentence in ``system`` ('report' or 'si')."""
         return _render(self.template, self.fields, system)
 
+    @classmethod
+    def join(cls, separator: str, parts) -> "Message":
+        """``separator.join(parts)`` that keeps each part's quantities renderable."""
+        parts = list(parts)
+        template = separator.replace("{", "{{").replace("}", "}}").join(
+            f"{{p{i}}}" for i in range(len(parts)))
+        return cls(template, **{f"p{i}": part for i, part in enumerate(parts)})
+
 
 def _message(template, fields):
     return Message(template, **fields)

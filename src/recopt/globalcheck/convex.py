@@ -11,6 +11,8 @@ import time
 from dataclasses import dataclass, field
 
 from recopt.core import staging
+from recopt.optimizer.constants import OBJECTIVE_KINDS
+from recopt.units import Message, Quantity
 
 __all__ = [
     "ConvexResult",
@@ -316,8 +318,10 @@ def max_deployment_q_bound(problem, stages=None, stages_per_parachute=None,
         q = [math.exp(v) for v in x.value]
         if best is None or q[0] > best.value:
             best = ConvexResult(status, True, q[0], stages, q, _alphas(problem, q, canopy),
-                                _list(spp), f"LP: q_0 <= {q[0]:.6g} psf with N = {stages}"
-                                + (f", parachute stages {spp}" if spp else ""))
+                                _list(spp), Message("LP: q_0 <= {q:.6g} with N = {n}{chutes}",
+                                                    q=Quantity(q[0], "pressure"), n=stages,
+                                                    chutes=f", parachute stages {spp}"
+                                                    if spp else ""))
     if best is None:
         return ConvexResult("infeasible", False, stages=stages,
                             message=f"no staging with N = {stages} meets the constraints")
@@ -345,15 +349,17 @@ def min_stages(problem, max_stages=60, final_canopy=None) -> ConvexResult:
         for spp in _assignments(problem, n, None):
             r = staging_feasibility(problem, n, spp, final_canopy)
             if r.success:
-                r.message = f"N = {n} is the smallest feasible ({r.message})"
+                r.message = Message("N = {n} is the smallest feasible ({m})", n=n, m=r.message)
                 return r
     bound = max_deployment_q_bound(problem, None, None, final_canopy)
     extra = ""
     if bound.success and bound.value < problem.deployment_q:
-        extra = (f"; the staging bound is q_0 <= {bound.value:.6g} psf (N = {bound.stages}) < "
-                 f"{problem.deployment_q:g} psf")
+        extra = Message("; the staging bound is q_0 <= {q:.6g} (N = {n}) < {q0:g}",
+                        q=Quantity(bound.value, "pressure"), n=bound.stages,
+                        q0=Quantity(problem.deployment_q, "pressure"))
     return ConvexResult("infeasible", False,
-                        message=f"no N up to {max_stages} meets the staging constraints" + extra)
+                        message=Message("no N up to {n} meets the staging constraints{extra}",
+                                        n=max_stages, extra=extra))
 
 
 #: objectives of :func:`convex_optimum`
@@ -442,17 +448,19 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
                                            (t_lim, c_lim) if space == "u" else (None, None),
                                            deadline)
         if last is not None and last.status in _STOPPED:  # undecided: no global optimum
-            return ConvexResult("time_limit", False, stages=stages, message=(
-                f"stopped at its time limit of {time_limit:g} s (time_limit) or "
-                f"Clarabel's iteration limit: {last.message}"))
+            return ConvexResult("time_limit", False, stages=stages, message=Message(
+                "stopped at its time limit of {limit:g} (time_limit) or Clarabel's iteration "
+                "limit: {m}", limit=Quantity(time_limit, "time"), m=last.message))
         if best_here is None:  # one relaxation infeasible: the problem is
             return last
         per_space.append(best_here)
     # q0 with altitude and time limits: each space is a relaxation; the smaller q0 bounds
     best = min(per_space, key=lambda r: r.value) if maximize else per_space[0]
     if len(per_space) > 1:
-        best.message += (f"; relaxations: q0 <= {per_space[0].value:.8g} psf (altitude limits, "
-                         f"in q), <= {per_space[1].value:.8g} psf (time limits, in sqrt q)")
+        best.message = Message("{m}; relaxations: q0 <= {qz:.8g} (altitude limits, in q), "
+                               "<= {qt:.8g} (time limits, in sqrt q)", m=best.message,
+                               qz=Quantity(per_space[0].value, "pressure"),
+                               qt=Quantity(per_space[1].value, "pressure"))
     q0 = best.q_disreef[0]
     pe = p.with_values(deployment_q=q0) if objective == "q0" else p
     d = evaluate(pe, q0, best.alphas, stages_per_parachute=best.stages_per_parachute,
@@ -462,7 +470,8 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
                   "cutter_time": d.cutter_time, "q0": d.q0}[objective]
     best.success = bool(d.staging_met and (d.feasible or not include_limits))
     if not d.feasible:
-        best.message += "; violates: " + "; ".join(d.violations)
+        best.message = Message("{m}; violates: {v}", m=best.message,
+                               v=Message.join("; ", d.violations))
     return best
 
 
@@ -577,7 +586,8 @@ def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims, dea
     alphas = [min(max(x, 0.0), 1.0 - 1e-15) for x in _alphas(pe, q, None)]
     value = q[0] if objective == "q0" else float(prob.value) * scale
     r = ConvexResult(status, True, value, n, q, alphas, _list(spp),
-                     f"{objective}: convex in {'q' if space == 'q' else 'sqrt q'}; {SOLVER} "
-                     f"optimum {value:.10g}")
+                     Message("{obj}: convex in {space}; {solver} optimum {value:.10g}",
+                             obj=objective, space="q" if space == "q" else "sqrt q",
+                             solver=SOLVER, value=Quantity(value, OBJECTIVE_KINDS[objective])))
     r.space = space
     return r

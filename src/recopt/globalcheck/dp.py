@@ -28,6 +28,7 @@ from recopt.globalcheck.grid import (
     _relax,
     _rounding_error,
 )
+from recopt.units import Message, Quantity
 
 __all__ = ["dp_optimum", "OBJECTIVES", "DEFAULT_GRID", "DEFAULT_TIME_LIMIT"]
 #: objectives the DP can minimise
@@ -290,10 +291,13 @@ def _out_of_reach(p, n) -> str | None:
         return "W_T X_S >= DLL: a load-limited stage cannot decelerate"
     q0, qf = p.deployment_q, p.final_q
     if qf >= q0:
-        return f"q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed"
+        return Message("q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed",
+                       qf=Quantity(qf, "pressure"), q0=Quantity(q0, "pressure"))
     if math.prod(betas) >= qf / q0:
-        return (f"infeasible: {n} load-limited stages reach at best q0 prod(W X_S/DLL) = "
-                f"{q0 * math.prod(betas):.4g} psf (alpha -> 1, Eq. 20) > q_F = {qf:g} psf")
+        return Message("infeasible: {n} load-limited stages reach at best q0 prod(W X_S/DLL) "
+                       "= {q:.4g} (alpha -> 1, Eq. 20) > q_F = {qf:g}", n=n,
+                       q=Quantity(q0 * math.prod(betas), "pressure"),
+                       qf=Quantity(qf, "pressure"))
     return None
 
 
@@ -395,21 +399,23 @@ def _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits, alpha_m
     q_cap = p.final_q / float(staging.decay_ratio(alpha_max, p.weight, xs[-1],
                                                   p.design_limit_load))
     if q_cap >= p.deployment_q:
-        return _fail(f"cutter_time: the last stage alone reaches q_F from q_0 (q_cap = "
-                     f"{q_cap:.4g} psf >= q_0): every reefed stage can have alpha = 0",
-                     "cutter_time", n)
+        return _fail(Message("cutter_time: the last stage alone reaches q_F from q_0 (q_cap = "
+                             "{q:.4g} >= q_0): every reefed stage can have alpha = 0",
+                             q=Quantity(q_cap, "pressure")), "cutter_time", n)
     dar = p.min_drag_area_ratio
     if dar is not None and counts is not None and q_cap < dar * p.deployment_q * xs[0] / xs[-1]:
-        return _fail(f"infeasible: one parachute stage needs q_DR(N-1) >= DAR q_0 = "
-                     f"{dar * p.deployment_q:.4g} psf but the last stage reaches q_F only from "
-                     f"q_DR(N-1) <= {q_cap:.4g} psf (alpha_N <= {alpha_max})", "cutter_time", n)
+        return _fail(Message("infeasible: one parachute stage needs q_DR(N-1) >= DAR q_0 = "
+                             "{q_dar:.4g} but the last stage reaches q_F only from q_DR(N-1) "
+                             "<= {q_cap:.4g} (alpha_N <= {a})",
+                             q_dar=Quantity(dar * p.deployment_q, "pressure"),
+                             q_cap=Quantity(q_cap, "pressure"), a=alpha_max), "cutter_time", n)
     sub = p.with_values(final_q=q_cap, shock_factor=tuple(xs[:-1]) if isinstance(
         p.shock_factor, tuple) else p.shock_factor, min_drag_area_ratio=None)
     r = dp_optimum(sub, n - 1, "time", grid=grid, stages_per_parachute=None, polish=polish,
                    check_limits=False, alpha_max=alpha_max)
     if not r.success:
         r.objective, r.stages = "cutter_time", n
-        r.message = "cutter_time: " + r.message
+        r.message = Message("cutter_time: {m}", m=r.message)
         return r
     area = staging.load_limited_drag_area(r.q_disreef[-1], p.design_limit_load, xs[-1])
     qt = staging.terminal_q(p.weight, area)
@@ -417,8 +423,8 @@ def _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits, alpha_m
     d = evaluate(p, p.deployment_q, alphas, stages_per_parachute=counts,
                  method="DP (cutter time)")
     value = d.cutter_time
-    notes = [r.message.replace("objective time", "objective cutter_time (N - 1 stages to "
-                               f"q_cap = {q_cap:.6g} psf)")]
+    notes = [Message("objective cutter_time: the first N - 1 stages to q_cap = {q:.6g} by "
+                     "the time DP ({m})", q=Quantity(q_cap, "pressure"), m=r.message)]
     success = (d.feasible if check_limits else d.staging_met) and d.staging_met
     if not d.feasible:
         notes.append(("" if check_limits else "(ignored) ") + "violates: "

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from recopt.core.bisection import bisect
 from recopt.globalcheck.deadline import DEFAULT_TIME_LIMIT, _bounded, _check_time, _TimeUp
 from recopt.globalcheck.dp import dp_optimum
+from recopt.units import Message, Quantity
 
 __all__ = ["DeploymentQBracket", "dp_max_deployment_q"]
 
@@ -148,7 +149,8 @@ def _dp_max_deployment_q(problem, stages, stages_per_parachute, grid, rtol, q_ma
             while hi is None:
                 if lo >= top:
                     return DeploymentQBracket(False, lo, math.inf, d_lo,
-                                          f"feasible up to q_max = {top:g} psf", count)
+                                          Message("feasible up to q_max = {q:g}",
+                                                  q=Quantity(top, "pressure")), count)
                 q = min(up * q, top)  # from the last trial (feasible or undecided)
                 up = min(up * up, 2.0) if step is not None else up
                 v, d = trial(q)
@@ -157,8 +159,9 @@ def _dp_max_deployment_q(problem, stages, stages_per_parachute, grid, rtol, q_ma
                 elif v == "infeasible":
                     hi = q
                 elif q >= top:
-                    return DeploymentQBracket(False, lo, math.inf, d_lo, (
-                        f"feasible at {lo:.8g} psf, undecided up to q_max = {top:g} psf"), count)
+                    return DeploymentQBracket(False, lo, math.inf, d_lo, Message(
+                        "feasible at {lo:.8g}, undecided up to q_max = {top:g}",
+                        lo=Quantity(lo, "pressure"), top=Quantity(top, "pressure")), count)
         else:  # walk down to the first feasible q_0 (the feasible set is taken as an interval)
             hi = q if v == "infeasible" else None
             lo = None
@@ -167,18 +170,19 @@ def _dp_max_deployment_q(problem, stages, stages_per_parachute, grid, rtol, q_ma
                 down = max(down * down, 0.8) if step is not None else down
                 if q <= p.final_q:
                     return DeploymentQBracket(
-                        False, math.nan, math.inf if hi is None else hi, message=(
-                            f"no q_0 between q_F and {q_prev:.6g} psf meets the limits with "
-                            f"N = {stages}"), evaluations=count)
+                        False, math.nan, math.inf if hi is None else hi, message=Message(
+                            "no q_0 between q_F and {q:.6g} meets the limits with N = {n}",
+                            q=Quantity(q_prev, "pressure"), n=stages), evaluations=count)
                 v, d = trial(q)
                 if v == "feasible":
                     lo, d_lo = q, d
                 elif v == "infeasible":
                     hi = q
             if hi is None:
-                return DeploymentQBracket(False, lo, math.inf, d_lo, (
-                    f"feasible at {lo:.8g} psf; every trial above it was undecided (the DP "
-                    "bracket straddles the limit): no proven infeasible q_0"), count)
+                return DeploymentQBracket(False, lo, math.inf, d_lo, Message(
+                    "feasible at {lo:.8g}; every trial above it was undecided (the DP bracket "
+                    "straddles the limit): no proven infeasible q_0",
+                    lo=Quantity(lo, "pressure")), count)
         at_lo = [d_lo]  # the last feasible trial is the design at the bracket's lo
 
         def feasible(q):
@@ -190,12 +194,14 @@ def _dp_max_deployment_q(problem, stages, stages_per_parachute, grid, rtol, q_ma
         edge = bisect(feasible, lo, hi, rtol=rtol, geometric=True)
         lo, hi, d_lo, closed = edge.lo, edge.hi, at_lo[0], edge.closed
         note = ("" if edge.undecided is None else
-                f"; undecided at q_0 = {edge.undecided:.8g} psf: the DP bracket straddles the "
-                "limit (its resolution)")
+                Message("; undecided at q_0 = {q:.8g}: the DP bracket straddles the limit (its "
+                        "resolution)", q=Quantity(edge.undecided, "pressure")))
         return DeploymentQBracket(
             True, lo, hi, d_lo,
-            f"largest q_0 in [{lo:.8g}, {hi:.8g}] psf with N = {stages} (bisection on DP solves, "
-            f"{grid} nodes{'' if closed else ', stopped at the DP resolution'})" + note, count)
+            Message("largest q_0 in [{lo:.8g}, {hi:.8g}] with N = {n} (bisection on DP solves, "
+                    "{grid} nodes{stop}){note}", lo=Quantity(lo, "pressure"),
+                    hi=Quantity(hi, "pressure"), n=stages, grid=grid,
+                    stop="" if closed else ", stopped at the DP resolution", note=note), count)
 
     try:
         return search()

@@ -25,6 +25,7 @@ from recopt.globalcheck.grid import (
     _relax,
     _rounding_error,
 )
+from recopt.units import Message, Quantity
 
 #: the payload / canopy chain solves a grid of grid/_REFINE nodes, then again with nodes
 #: _REFINE times denser near that path: the resolution of ``grid`` nodes where it matters
@@ -69,16 +70,22 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
     q0, qf = p.deployment_q, p.final_q
     counts = _resolve_counts(p, n, stages_per_parachute)
     if qf >= q0:
-        return _fail(f"q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed", objective, n)
+        return _fail(Message("q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed",
+                             qf=Quantity(qf, "pressure"), q0=Quantity(q0, "pressure")),
+                     objective, n)
     if dll / q0 <= pay:
-        return _fail(f"DLL/q_0 = {dll / q0:.4g} ft^2 <= payload drag {pay:g} ft^2: the payload "
-                     "alone exceeds the load limit at q_0", objective, n)
+        return _fail(Message("DLL/q_0 = {a:.4g} <= payload drag {pay:g}: the payload alone "
+                             "exceeds the load limit at q_0", a=Quantity(dll / q0, "area"),
+                             pay=Quantity(pay, "area")), objective, n)
     refine = _REFINE if refine is None else int(refine)
     points, q, step = _grid(q0, qf, max(int(math.ceil(grid / refine)), 3))
     areas = [canopy if (canopy is not None and k == n - 1) else None for k in range(n)]
-    notes = [f"DP over {points} ln q nodes (h = {step:.3g}), N = {n}, objective {objective}"
-             + (f", payload drag {pay:g} ft^2" if pay else "")
-             + (f", final canopy {canopy:g} ft^2" if canopy is not None else "")]
+    extras = Message("{pay}{canopy}",
+                     pay=Message(", payload drag {a:g}", a=Quantity(pay, "area")) if pay else "",
+                     canopy=Message(", final canopy {a:g}", a=Quantity(canopy, "area"))
+                     if canopy is not None else "")
+    notes = [Message("DP over {points} ln q nodes (h = {h:.3g}), N = {n}, objective {obj}{x}",
+                     points=points, h=step, n=n, obj=objective, x=extras)]
     lo, hi, relaxed, why = _node_bounds(p, n, counts)
     if why:
         return _fail(why, objective, n)
@@ -89,9 +96,10 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
                               False)
         points = len(q)
         coarse = int(math.ceil(grid / refine))
-        notes[0] = (f"DP over {points} ln q nodes (a {coarse}-node grid, refined {refine}x "
-                    f"within 2 steps of its path: h = {step:.3g} there), N = {n}, objective "
-                    f"{objective}" + notes[0].split(f"objective {objective}", 1)[1])
+        notes[0] = Message("DP over {points} ln q nodes (a {coarse}-node grid, refined "
+                           "{refine}x within 2 steps of its path: h = {h:.3g} there), N = {n}, "
+                           "objective {obj}{x}", points=points, coarse=coarse, refine=refine,
+                           h=step, n=n, obj=objective, x=extras)
     if nodes is None:
         return _fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
                      "for this N and parachute assignment (or the grid is too coarse)",
@@ -154,10 +162,11 @@ def _node_bounds(p, n, counts):
         if first == 0 and canopy is not None and last == n - 1:
             a0 = float(staging.load_limited_drag_area(q0, dll, xs_list[0], pay))
             if a0 / canopy < dar:
-                return lo, hi, relaxed, (
-                    f"infeasible: DAR {a0 / canopy:.4g} = (C_D S)_R1 {a0:.4g} ft^2 at q_0 over "
-                    f"the canopy {canopy:g} ft^2 < DAR_min_a {dar:g}: q_0 is too high for this "
-                    "canopy in one parachute stage")
+                return lo, hi, relaxed, Message(
+                    "infeasible: DAR {ratio:.4g} = (C_D S)_R1 {a0:.4g} at q_0 over the canopy "
+                    "{canopy:g} < DAR_min_a {dar:g}: q_0 is too high for this canopy in one "
+                    "parachute stage", ratio=a0 / canopy, a0=Quantity(a0, "area"),
+                    canopy=Quantity(canopy, "area"), dar=dar)
         elif first == 0:  # (C_D S)_R(last) <= (C_D S)_R1 / DAR: a lower bound on its q
             a0 = float(staging.load_limited_drag_area(q0, dll, xs_list[0], pay))
             lo[last] = max(lo[last], dll / (xs_list[last] * a0 / dar + pay))

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from recopt.units import Message, Quantity
+
 __all__ = ["DPResult", "certify"]
 
 
@@ -97,7 +99,7 @@ def _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_va
     return DPResult(
         value=float(value), alphas=list(chosen.stages.alpha),
         q_disreef=list(chosen.stages.q_disreef), success=bool(success),
-        message="; ".join(notes), resolution=step, objective=objective, stages=n,
+        message=Message.join("; ", notes), resolution=step, objective=objective, stages=n,
         grid_value=float(grid_value), lower_bound=float(lower), upper_bound=float(value),
         error_estimate=float(err), grid_points=points,
         stages_per_parachute=None if counts is None else list(counts), design=chosen)
@@ -123,10 +125,8 @@ def certify(value, dp: DPResult, rtol=1e-6, kind="dimensionless") -> tuple:
         the local solver is at least as good as the best DP design and not better than
         the DP's lower bound (which would mean one of the two is wrong).
     """
-    from recopt.units import Message, Quantity
-
     if not dp.success or not np.isfinite(dp.lower_bound):
-        return False, f"no DP certificate: {dp.message}"
+        return False, Message("no DP certificate: {m}", m=dp.message)
     tol = rtol * abs(dp.upper_bound)
     q = dict(value=Quantity(value, kind), lo=Quantity(dp.lower_bound, kind),
              hi=Quantity(dp.upper_bound, kind))

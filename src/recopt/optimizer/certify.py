@@ -139,9 +139,10 @@ def convex_check(p, s, value, objective, floor=1e-12, time_limit=None):
                               alpha_max=ALPHA_MAX,
                               time_limit=time_limit or convex.DEFAULT_TIME_LIMIT)
     if c.status == "time_limit":
-        return None, f"convex program: {c.message}", None
+        return None, Message("convex program: {m}", m=c.message), None
     if not c.success:
-        return None, f"convex program: not applicable ({c.status}: {c.message})", None
+        return None, Message("convex program: not applicable ({status}: {m})", status=c.status,
+                             m=c.message), None
     # at an active alpha bound (e.g. q0 without limits) Clarabel's answer may leave the
     # NLP's box alpha <= ALPHA_MAX by its tolerance: the excess decay of the stages
     # (Eqs. 13-19, load-limited, no payload: the only case the convex program covers)
@@ -184,12 +185,12 @@ def dp_check(p, s, value, objective, weights, baseline, time_limit=None):
     except (NotImplementedError, ValueError) as exc:
         return None, f"dynamic programming failed: {exc}", None
     if dp.timed_out:
-        return None, f"dynamic programming: {dp.message}", None
+        return None, Message("dynamic programming: {m}", m=dp.message), None
     if not dp.success:
-        return None, f"dynamic programming does not apply: {dp.message}", None
+        return None, Message("dynamic programming does not apply: {m}", m=dp.message), None
     if not math.isfinite(dp.lower_bound):
-        return None, ("dynamic programming: no lower bound (the rounding-error estimate "
-                      f"failed): {dp.message}"), None
+        return None, Message("dynamic programming: no lower bound (the rounding-error "
+                             "estimate failed): {m}", m=dp.message), None
     ok, text = certify(value, dp, rtol=CERTIFY_RTOL, kind=OBJECTIVE_KINDS[objective])
     check = {"name": "dp", "method": "dynamic programming over ln q (recopt.globalcheck)",
              "value": float(dp.value), "lower_bound": float(dp.lower_bound),
@@ -211,7 +212,7 @@ def envelope_check(p, s, value, time_limit=None):
                               step=step, max_evaluations=ENVELOPE_EVALUATIONS,
                               time_limit=time_limit or DP_TIME_LIMIT)
     if not env.success:
-        return None, f"DP envelope bracket: not decided ({env.message})"
+        return None, Message("DP envelope bracket: not decided ({m})", m=env.message)
     lo, hi = env.feasible_q0, env.infeasible_q0
     check = {"name": "dp", "method": "DP envelope bracket (recopt.globalcheck."
              f"dp_max_deployment_q, {ENVELOPE_GRID} ln q nodes per trial)",
@@ -246,7 +247,7 @@ def kkt_check(p, s, design, value, objective, floor):
     c = kkt.kkt_certificate(p, design, objective, s.chutes, ALPHA_MAX, value=value,
                             rtol=CERTIFY_RTOL, floor=floor, q0_range=q0_range)
     if c.certified is None:
-        return None, f"duality gap: {c.message}"
+        return None, Message("duality gap: {m}", m=c.message)
     space = {"q": "q", "u": "sqrt q"}.get(c.space, "q and sqrt q")
     check = {"name": "kkt", "method": "duality gap of the NLP's point in the convex "
              f"coordinates (recopt.optimizer.kkt, convex in {space})",

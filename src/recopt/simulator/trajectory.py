@@ -19,8 +19,13 @@ import numpy as np
 
 from recopt.core import atmosphere as _atm
 from recopt.core import dynamics, staging
-from recopt.core.dynamics import (ATMOSPHERES, DEFAULT_DRAG_COEFFICIENT, FILL_EXPONENT_RANGE,
-                                  fill_diameter, fill_time)
+from recopt.core.dynamics import (
+    ATMOSPHERES,
+    DEFAULT_DRAG_COEFFICIENT,
+    FILL_EXPONENT_RANGE,
+    fill_diameter,
+    fill_time,
+)
 from recopt.errors import SolverError
 from recopt.problem import ProblemError
 from recopt.units import Message, Quantity
