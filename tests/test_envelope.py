@@ -200,6 +200,41 @@ operating_stages = 3
         assert exact - 50.0 < row["equal_alpha_q0"] <= exact, (row, exact)
 
 
+@pytest.mark.slow
+def test_batch_plot_in_si_reads_the_si_table_back(tmp_path):
+    # the same sweep written with --units si (SI numbers, each header with its unit) gives
+    # the report table's envelope, and the plot is drawn in SI
+    from recopt.batch.envelope import envelope_from_table
+
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f"""
+[base]
+file = "{RPV}"
+drop = ["design", "parachute.final_drag_area"]
+[base.design]
+operating_stages = 3
+[sweep]
+"deployment.altitude" = [10000.0, 20000.0]
+"deployment.dynamic_pressure" = {{ start = 100.0, stop = 500.0, num = 5 }}
+""")
+    tables = {}
+    for units in ("report", "si"):
+        out, png = tmp_path / f"{units}.csv", tmp_path / f"{units}.png"
+        r = cli("batch", str(sweep), "--units", units, "--out", str(out), "--plot", str(png),
+                "--workers", "0", "--no-progress")
+        assert r.returncode == 0, r.stderr
+        assert png.exists()
+        tables[units] = envelope_from_table(out, units=units)
+    report, si = tables["report"], tables["si"]
+    assert "Pa)" in si.title and "psf)" in report.title
+    assert len(si.rows) == len(report.rows) == 2
+    for a, b in zip(report.rows, si.rows):
+        assert a.keys() == b.keys()
+        # read back through 1 ft = 0.3048 m and 1 psf = 47.880259 Pa (exact factors)
+        for key in a:
+            assert b[key] == pytest.approx(a[key], rel=1e-12)
+
+
 def test_envelope_in_si_units_is_the_report_envelope_converted():
     # 1 psf = 47.880259 Pa, 1 ft = 0.3048 m (exact), 1 slug/ft^3 = 515.3788 kg/m^3
     from recopt.batch.envelope import envelope

@@ -422,16 +422,28 @@ def plot_envelope(result: EnvelopeResult, path, max_curves=6) -> str:
 
 
 def envelope_from_table(path, x_key="deployment.altitude", q_key="deployment.dynamic_pressure",
-                        group_key="deployment.weight") -> EnvelopeResult:
+                        group_key="deployment.weight", units="report") -> EnvelopeResult:
     """The envelope read off a batch table: the largest feasible q0 of the sweep grid.
 
     For every value of ``x_key`` (and of ``group_key`` when the sweep varies it), the
     largest swept ``q_key`` [psf] whose case is feasible (status "feasible"); NaN where
     none is. Its resolution is the grid's: use :func:`envelope` for the exact edge.
+    A table written with ``units="si"`` (``recopt batch --units si``: SI numbers, each
+    header naming its unit) is read back into report units.
     """
     import pyarrow.parquet as pq
 
-    cols = [c for c in (x_key, q_key, group_key, "status") if c]
+    from recopt.batch.case import column_kind
+    from recopt.units import label, to_si
+
+    header = {}  # the table's header of each key, and the factor back to report units
+    for key in filter(None, (x_key, q_key, group_key)):
+        kind = column_kind(key)
+        if units == "si" and kind is not None:
+            header[key] = (f"{key} [{label(kind, 'si')}]", to_si(1.0, kind))
+        else:
+            header[key] = (key, 1.0)
+    cols = [name for name, _ in header.values()] + ["status"]
     if str(path).endswith(".parquet"):
         names = pq.ParquetFile(path).schema_arrow.names
         df = pq.read_table(path, columns=[c for c in cols if c in names]).to_pandas()
@@ -440,6 +452,10 @@ def envelope_from_table(path, x_key="deployment.altitude", q_key="deployment.dyn
 
         head = pd.read_csv(path, nrows=0).columns
         df = pd.read_csv(path, usecols=[c for c in cols if c in head])
+    for key, (name, factor) in header.items():
+        if name in df:
+            df = df.rename(columns={name: key})
+            df[key] = df[key] / factor
     missing = [c for c in (x_key, q_key) if c not in df]
     if missing:
         raise ProblemError("--plot", str(path), f"the sweep must vary {' and '.join(missing)} "
@@ -449,9 +465,10 @@ def envelope_from_table(path, x_key="deployment.altitude", q_key="deployment.dyn
     best = feasible.groupby([x_key] + groups)[q_key].max()
     qs = sorted(df[q_key].unique())
     step = (qs[-1] - qs[0]) / (len(qs) - 1) if len(qs) > 1 else float("nan")
+    step_shown = step * to_si(1.0, "pressure") if units == "si" else step
     res = EnvelopeResult(problem=str(path), keys=[x_key] + groups, optimal=False,
                          title=f"Largest feasible q0 on the sweep grid ({Path(path).name}, "
-                               f"q0 step {step:.3g} psf)",
+                               f"q0 step {step_shown:.3g} {label('pressure', units)})",
                          equal_label="equal alpha")
     for key, _ in df.groupby([x_key] + groups):
         key = key if isinstance(key, tuple) else (key,)

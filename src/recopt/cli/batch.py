@@ -165,9 +165,6 @@ def run_batch(args) -> int:
                            simulate=bool(args.simulate or run.get("simulate", False)),
                            stages=stages, certify=args.certify,
                            time_limit=args.time_limit, units=args.units)
-    if args.plot and args.units != "report":
-        raise ProblemError("--plot", args.plot, "needs --units report (the plot is read "
-                           "off the table in report units)")
     if args.plot:
         keys = set(getattr(cases, "keys", []))
         if not {"deployment.altitude", "deployment.dynamic_pressure"} <= keys:
@@ -185,8 +182,8 @@ def run_batch(args) -> int:
     if args.plot:
         from recopt.batch.envelope import envelope_from_table, plot_envelope
 
-        summary.outputs.append(plot_envelope(envelope_from_table(summary.outputs[0]),
-                                             args.plot))
+        table = envelope_from_table(summary.outputs[0], units=args.units)
+        summary.outputs.append(plot_envelope(table.in_units(args.units), args.plot))
     if args.json:
         emit(json.dumps(summary.to_dict(), indent=2))
     else:
