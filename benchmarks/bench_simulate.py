@@ -186,7 +186,8 @@ def main() -> None:
                           np.max(abs(r.altitude_loss / zz - 1)))
                 err_s = f"{err:.1e}"
             else:
-                one = [simulate(x, atmosphere="standard") for x in pool[:20]]
+                # simulate_batch has no ground: the comparison flies on below it too
+                one = [simulate(x, atmosphere="standard", ground=None) for x in pool[:20]]
                 err = max(abs(r.altitude_loss[i, -1] / one[i].altitude_loss - 1)
                           for i in range(20))
                 err_s = f"{err:.1e} (final z vs `simulate`, 20 cases)"
