@@ -142,3 +142,92 @@ def test_global_check_messages_render_in_si():
     assert not r.success and not _si_leaks(r.message)
     lp = convex_optimum(rpv, 3, "q0")
     assert "psf" in lp.message and not _si_leaks(lp.message)
+
+
+# a failure kind as well, so the failure-case lines and JSON are covered too
+MC_DISPERSIONS = ('[dispersions]\ncutter_time = 0.05\nshock_factor = 0.03\nweight = "20 lbf"\n'
+                  'dynamic_pressure = "10 psf"\nstage_skipped = 0.01\n')
+MC_CASES = [
+    ["montecarlo", "rpv_class1.toml", "--samples", "2000", "--no-progress"],
+    ["optimize", "rpv_class1.toml", "--objective", "q0", "--robust", "0.99",
+     "--robust-samples", "2000", "--check", "none"],
+    pytest.param(["montecarlo", "rpv_class1.toml", "--samples", "400", "--model", "trajectory",
+                  "--no-progress"], marks=pytest.mark.slow),
+]
+
+
+def _si_run(argv, tmp_path, capsys, units="si", fmt="text"):
+    disp = tmp_path / "d.toml"
+    disp.write_text(MC_DISPERSIONS)
+    args = [argv[0], str(problem_path(argv[1])), *argv[2:], "--dispersions", str(disp),
+            "--units", units]
+    if fmt == "json":
+        args.append("--json")
+    assert main(args) == 0
+    return args, capsys.readouterr().out
+
+
+@pytest.mark.parametrize("fmt", ["text", "json"])
+@pytest.mark.parametrize("argv", MC_CASES, ids=lambda a: " ".join(a[:1] + a[3:5]))
+def test_monte_carlo_and_robust_si_output_has_no_report_unit(argv, fmt, tmp_path, capsys):
+    args, out = _si_run(argv, tmp_path, capsys, fmt=fmt)
+    if fmt == "json":
+        assert json.loads(out)["units"] == "si"
+    leaks = [line for line in out.splitlines() if REPORT_UNIT.search(line)]
+    assert not leaks, f"report units in `recopt {' '.join(args)}`:\n" + "\n".join(leaks[:5])
+
+
+def test_monte_carlo_si_json_is_the_report_json_converted(tmp_path, capsys):
+    # the same seed draws the same samples: each SI number is the report one times the
+    # exact factor (1 lbf = 4.4482216152605 N, 1 psf = 47.880258980 Pa, 1 ft = 0.3048 m)
+    argv = MC_CASES[0]
+    report = json.loads(_si_run(argv, tmp_path, capsys, "report", "json")[1])
+    si = json.loads(_si_run(argv, tmp_path, capsys, "si", "json")[1])
+    lbf, psf, ft = 4.4482216152605, 47.880258980, 0.3048
+    assert si["design_limit_load"] == pytest.approx(report["design_limit_load"] * lbf, 1e-12)
+    for a, b in zip(si["stages"], report["stages"]):
+        assert a["load"]["p99"] == pytest.approx(b["load"]["p99"] * lbf, 1e-12)
+        assert a["p_exceed"] == b["p_exceed"]
+    assert si["altitude_loss"]["p50"] == pytest.approx(report["altitude_loss"]["p50"] * ft, 1e-12)
+    assert si["final_q"]["mean"] == pytest.approx(report["final_q"]["mean"] * psf, 1e-9)
+    assert si["total_time"] == report["total_time"]
+    assert si["design"]["q0"] == pytest.approx(report["design"]["q0"] * psf, 1e-9)
+    assert si["dispersions"]["weight"]["sigma_abs"] == pytest.approx(20 * lbf, 1e-12)
+    assert si["failures"][0]["p99_load"][0] == pytest.approx(
+        report["failures"][0]["p99_load"][0] * lbf, 1e-12)
+
+
+def test_robust_si_json_is_the_report_json_converted(tmp_path, capsys):
+    argv = MC_CASES[1]
+    report = json.loads(_si_run(argv, tmp_path, capsys, "report", "json")[1])
+    si = json.loads(_si_run(argv, tmp_path, capsys, "si", "json")[1])
+    lbf, psf = 4.4482216152605, 47.880258980
+    assert si["robust"]["limits"]["design_limit_load"] == pytest.approx(
+        report["robust"]["limits"]["design_limit_load"] * lbf, 1e-12)
+    assert si["robust"]["price"]["q0"]["robust"] == pytest.approx(
+        report["robust"]["price"]["q0"]["robust"] * psf, 1e-9)
+    # the objective is q0: each iteration's value is a pressure
+    assert si["robust"]["iterations"][-1]["value"] == pytest.approx(
+        report["robust"]["iterations"][-1]["value"] * psf, 1e-9)
+    assert si["robust"]["status"] == report["robust"]["status"] == "robust"
+
+
+def test_monte_carlo_plot_in_si(tmp_path):
+    from recopt.montecarlo import run_montecarlo
+    from recopt.montecarlo.dispersions import read_dispersions
+    from recopt.output.plots import montecarlo_figure
+    from recopt.procedure import design
+
+    d = design(problem("rpv_class1"))
+    r = run_montecarlo(d, read_dispersions({"weight": 0.01}), samples=500, seed=0,
+                       progress=False, keep_plot_data=True)
+    fig = montecarlo_figure(r, units="si")
+    labels = [ax.get_xlabel() for ax in fig.axes] + [ax.get_ylabel() for ax in fig.axes]
+    legends = [s for ax in fig.axes for s in ax.get_legend_handles_labels()[1]]
+    assert "opening load [N]" in labels and "dynamic pressure q [Pa]" in labels
+    assert "altitude loss [m]" in labels
+    dll = d.problem.design_limit_load * 4.4482216152605
+    assert f"DLL {dll:,.0f} N" in legends
+    assert fig.axes[0].lines[0].get_xdata()[0] == pytest.approx(dll, 1e-12)
+    assert not [s for s in labels + legends + [fig._suptitle.get_text()]
+                if REPORT_UNIT.search(s)]

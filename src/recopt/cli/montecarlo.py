@@ -110,12 +110,9 @@ def _check_plot(path):
 def run(args) -> int:
     """Run ``recopt montecarlo``."""
     from recopt.cli.main import EXIT_OK, comma_list, emit, load_from_args
-    from recopt.errors import ProblemError
     from recopt.montecarlo import nominal_design, run_montecarlo
 
     problem = load_from_args(args)
-    if args.units != "report":
-        raise ProblemError("--units", args.units, "recopt montecarlo prints report units only")
     if args.plot:
         _check_plot(args.plot)
     dispersions = load_dispersions_file(args.dispersions) if args.dispersions else None
@@ -131,14 +128,14 @@ def run(args) -> int:
     if args.plot:
         from recopt.output.plots import plot_montecarlo
 
-        plot_montecarlo(result, args.plot)
+        plot_montecarlo(result, args.plot, units=args.units)
         result.outputs.append(str(args.plot))
     if args.json:
-        out = result.to_dict()
-        out.update({"problem": problem.name, "source": problem.source, "units": "report"})
+        out = montecarlo_dict(result, args.units)
+        out.update({"problem": problem.name, "source": problem.source, "units": args.units})
         emit(json.dumps(_finite(out), indent=2))
     else:
-        emit(render(problem, result))
+        emit(render(problem, result, args.units))
     return EXIT_OK
 
 
@@ -151,6 +148,96 @@ def _finite(value):
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+# ---------------------------------------------------------------------------
+# Units of the output
+# ---------------------------------------------------------------------------
+
+#: unit kind of each end-of-flight quantity and limit (report units in the result)
+_KINDS = {"altitude_loss": "length", "final_q": "pressure", "total_time": "time",
+          "max_altitude_loss": "length", "final_altitude": "length", "max_time": "time",
+          "design_limit_load": "force", "load": "force", "q0": "pressure"}
+
+
+def _each(value, kind, units):
+    """``value`` (a number, None, a list or a dict of them) converted to ``units``."""
+    from recopt.units import convert
+
+    if isinstance(value, dict):
+        return {k: _each(v, kind, units) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_each(v, kind, units) for v in value]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return value
+    return convert(value, kind, units)
+
+
+def _limits(limits, units):
+    return {name: {**lim, "limit": _each(lim["limit"], _KINDS[name], units)}
+            for name, lim in limits.items()}
+
+
+def _dispersions_in(used, units):
+    """The dispersions as drawn, their absolute widths (and absolute inputs) in ``units``."""
+    from recopt.montecarlo.dispersions import DISPERSION_KEYS
+
+    out = {}
+    for name, d in used.items():
+        if not isinstance(d, dict) or name not in DISPERSION_KEYS:
+            out[name] = d
+            continue
+        kind = DISPERSION_KEYS[name][0]
+        d = dict(d)
+        for key in ("sigma", "half_width"):
+            if key in d and not d["relative"]:
+                d[key] = _each(d[key], kind, units)
+        # a density width is drawn as a fraction of the nominal density
+        for key in ("sigma_abs", "half_width_abs"):
+            if key in d and name != "density":
+                d[key] = _each(d[key], kind, units)
+        out[name] = d
+    return out
+
+
+def _failure(f, units):
+    return {**f, "max_load": _each(f["max_load"], "force", units),
+            "p99_load": _each(f["p99_load"], "force", units),
+            "altitude_loss": _each(f["altitude_loss"], "length", units),
+            "total_time": f["total_time"], "limits": _limits(f["limits"], units)}
+
+
+def montecarlo_dict(result, units="report") -> dict:
+    """The JSON object of ``recopt montecarlo --json`` in ``units`` ('report' or 'si')."""
+    from recopt.units import text
+
+    d = result.to_dict()
+    if units == "report":
+        return d
+    n = d["nominal"]
+    res = d["percentiles"].get("resolution")
+    d.update({
+        "design": {**d["design"], "q0": _each(d["design"]["q0"], "pressure", units),
+                   "drag_areas": _each(d["design"]["drag_areas"], "area", units)},
+        "dispersions": _dispersions_in(d["dispersions"], units),
+        "design_limit_load": _each(d["design_limit_load"], "force", units),
+        "stages": [{**st, "load": _each(st["load"], "force", units),
+                    "nominal_load": _each(st["nominal_load"], "force", units)}
+                   for st in d["stages"]],
+        "altitude_loss": _each(d["altitude_loss"], "length", units),
+        "final_q": _each(d["final_q"], "pressure", units),
+        "limits": _limits(d["limits"], units),
+        "failures": [_failure(f, units) for f in d["failures"]],
+        "nominal": {**n, "loads": _each(n["loads"], "force", units),
+                    "q_open": _each(n["q_open"], "pressure", units),
+                    "altitude_loss": _each(n["altitude_loss"], "length", units),
+                    "final_q": _each(n["final_q"], "pressure", units)},
+        "notes": [text(note, units) for note in d["notes"]],
+    })
+    if res is not None:
+        d["percentiles"] = {**d["percentiles"], "resolution": {
+            k: _each(v, _KINDS[k], units) for k, v in res.items()}}
+    return d
 
 
 # ---------------------------------------------------------------------------
@@ -191,29 +278,32 @@ def _dispersion_lines(used):
     return lines or ["  none: every sample is the nominal flight"]
 
 
-def render(problem, r) -> str:
-    """The text report of a run."""
+def render(problem, r, units="report") -> str:
+    """The text report of a run, in ``units`` ('report' or 'si')."""
     from recopt.output import format_table
+    from recopt.units import convert, label, text
 
-    d = r.to_dict()
+    d = montecarlo_dict(r, units)
     nom = r.nominal
     model = ("closed form (vertical, constant density, step drag; Eqs. 43-45 per stage)"
              if nom.model == "closed-form" else
              f"trajectory (point mass, dive angle {nom.dive_angle:g} deg, {nom.atmosphere} "
              "density, step drag, vectorized RK4)")
+    force, length, pressure = (label(k, units) for k in ("force", "length", "pressure"))
     lines = [f"recopt montecarlo: {problem.name}  ({problem.source})", "",
-             f"design: {r.design_note}", f"model: {model}",
-             f"hardware: q0 = {nom.q0:.2f} psf; drag areas "
-             + ", ".join(f"{a:.2f}" for a in nom.drag_areas) + " ft^2; cutters at "
+             f"design: {text(r.design_note, units)}", f"model: {model}",
+             f"hardware: q0 = {d['design']['q0']:.2f} {pressure}; drag areas "
+             + ", ".join(f"{a:.2f}" for a in d["design"]["drag_areas"])
+             + f" {label('area', units)}; cutters at "
              + (", ".join(f"{t:.3f}" for t in nom.cutter_times) or "-")
              + " s from deployment; X_S " + ", ".join(f"{x:g}" for x in nom.shock_factors),
              f"samples: {r.samples:,}   seed: {r.seed}   chunk size: {r.chunk_size:,}   "
              f"({r.seconds:.2f} s, workers: {r.workers})", "dispersions:"]
     lines += _dispersion_lines(d["dispersions"])
-    lines += ["", f"opening loads [lbf], DLL = {nom.design_limit_load:,.0f} lbf "
+    lines += ["", f"opening loads [{force}], DLL = {d['design_limit_load']:,.0f} {force} "
                   "(X_S q_open (C_D S)_n + payload):"]
     rows = []
-    for st in r.stages:
+    for st in d["stages"]:
         p, ci = _p(st["p_exceed"], st["p_exceed_ci"])
         ld = st["load"]
         rows.append([str(st["stage"]), _n(st["nominal_load"], 0), _n(ld["mean"], 0),
@@ -226,35 +316,35 @@ def render(problem, r) -> str:
                               ["r"] * 7 + ["r", "l"]))
     lines += ["", "end of the flight (the end q reached in the last stage):"]
     rows = []
-    for key, label, digits in (("altitude_loss", "altitude loss [ft]", 0),
-                               ("total_time", "total time [s]", 2),
-                               ("final_q", "final q [psf]", 2)):
+    for key, name, digits in (("altitude_loss", f"altitude loss [{length}]", 0),
+                              ("total_time", "total time [s]", 2),
+                              ("final_q", f"final q [{pressure}]", 2)):
         s = d[key]
-        rows.append([label, _n(r.nominal_flight[key], digits), _n(s["mean"], digits),
-                     _n(s["p50"], digits), _n(s["p90"], digits), _n(s["p99"], digits),
-                     _n(s["p99865"], digits)])
+        rows.append([name, _n(convert(r.nominal_flight[key], _KINDS[key], units), digits),
+                     _n(s["mean"], digits), _n(s["p50"], digits), _n(s["p90"], digits),
+                     _n(s["p99"], digits), _n(s["p99865"], digits)])
     lines.append(format_table(["quantity", "nominal", "mean", "p50", "p90", "p99", "p99.865"],
                               rows, ["l"] + ["r"] * 6))
-    if r.limits:
+    if d["limits"]:
         lines += ["", "limits:"]
         names = {"final_q": "final q <= q_F", "max_altitude_loss": "altitude loss <= z_N max",
                  "final_altitude": "final altitude >= ALT_F", "max_time": "total time <= t_F"}
-        for name, lim in r.limits.items():
+        for name, lim in d["limits"].items():
             p, ci = _p(lim["p_exceed"], lim["p_exceed_ci"])
             lines.append(f"  {names.get(name, name)} ({lim['limit']:,.6g}): violated in {p} "
                          f"of samples, 95 % CI {ci}")
     if r.not_reached:
         lines.append(f"  {r.not_reached:,} sample(s) never reach the end q: the last open stage's "
                      "terminal q is above it (counted as violating every limit of the end state)")
-    if r.failures:
+    if d["failures"]:
         lines += ["", "failure cases (apart from the dispersed samples):"]
-        for f in r.failures:
+        for f in d["failures"]:
             p, ci = _p(f["p_exceed"], f["p_exceed_ci"])
             loads = ", ".join(_n(v, 0) for v in f["p99_load"])
             lines.append(f"  {f['case']}: {f['samples']:,} samples, P(any load > DLL) = {p} "
-                         f"{ci}; p99 loads {loads} lbf; {f['not_reached']:,} never reach the "
-                         "end q")
-    for note in r.notes:
+                         f"{ci}; p99 loads {loads} {force}; {f['not_reached']:,} never reach "
+                         "the end q")
+    for note in d["notes"]:
         lines.append(f"note: {note}")
     if r.outputs:
         lines.append("written: " + ", ".join(r.outputs))
@@ -294,8 +384,6 @@ def run_robust(args, problem, optimize_kwargs) -> int:
 
     if args.stages == "auto":
         raise ProblemError("--stages", "auto", "one N with --robust (a whole number)")
-    if args.units != "report":
-        raise ProblemError("--units", args.units, "--robust prints report units only")
     stages = None if args.stages is None else int(args.stages)
     dispersions = load_dispersions_file(args.dispersions) if args.dispersions else None
     model = getattr(args, "model", "closed-form")
@@ -311,59 +399,106 @@ def run_robust(args, problem, optimize_kwargs) -> int:
                         dive_angle=getattr(args, "dive_angle", 90.0),
                         atmosphere=getattr(args, "atmosphere", "constant"),
                         **optimize_kwargs)
+    units = args.units
     if args.json:
-        out = {"problem": problem.name, "source": problem.source, "units": "report",
-               "objective": args.objective, "robust": r.to_dict(),
-               "nominal": r.nominal.to_dict("report") if r.nominal is not None else None,
-               "design": r.design.to_dict("report") if r.design is not None else None}
+        out = {"problem": problem.name, "source": problem.source, "units": units,
+               "objective": args.objective, "robust": robust_dict(r, units),
+               "nominal": r.nominal.to_dict(units) if r.nominal is not None else None,
+               "design": r.design.to_dict(units) if r.design is not None else None}
         emit(json.dumps(_finite(out), indent=2, default=str))
     else:
-        emit(render_robust(problem, r))
+        emit(render_robust(problem, r, units))
     return EXIT_OK if r.success else EXIT_INFEASIBLE
 
 
-def render_robust(problem, r) -> str:
-    """Text of ``recopt optimize --robust P``."""
+def robust_dict(r, units="report") -> dict:
+    """The ``robust`` object of ``recopt optimize --robust P --json`` in ``units``."""
+    from recopt.optimizer import OBJECTIVE_KINDS
+    from recopt.units import text
+
+    d = r.to_dict()
+    if units == "report":
+        return d
+    value_kind = OBJECTIVE_KINDS.get(r.result.objective if r.result is not None else None,
+                                     "dimensionless")
+    check = d["check"]
+    if check:
+        check = {**check, "stages": [{**st, "load": _each(st["load"], "force", units),
+                                      "nominal_load": _each(st["nominal_load"], "force",
+                                                            units)}
+                                     for st in check["stages"]],
+                 "limits": _limits(check["limits"], units)}
+    d.update({
+        "message": text(d["message"], units),
+        "limits": {k: _each(v, _KINDS[k], units) for k, v in d["limits"].items()},
+        "iterations": [{**it, "q0": _each(it["q0"], "pressure", units),
+                        "value": _each(it["value"], value_kind, units)}
+                       for it in d["iterations"]],
+        "check": check,
+        "price": {k: {**v, "nominal": _each(v["nominal"], _KINDS[k], units),
+                      "robust": _each(v["robust"], _KINDS[k], units)}
+                  for k, v in d["price"].items()},
+    })
+    return d
+
+
+def render_robust(problem, r, units="report") -> str:
+    """Text of ``recopt optimize --robust P``, in ``units`` ('report' or 'si')."""
     from recopt.output import format_table, render_stage_rows
+    from recopt.units import convert, label, text
 
     trajectory = r.model == "trajectory"
     flights = (f"trajectory flights (dive angle {r.settings['dive_angle']:g} deg, "
                f"{r.settings['atmosphere']} atmosphere, batch RK4)" if trajectory
                else "closed-form flights")
     lines = [f"recopt optimize --robust {r.probability:g}: {problem.name}  ({problem.source})",
-             "", f"status: {r.status.upper().replace('_', ' ')}: {r.message}",
+             "", f"status: {r.status.upper().replace('_', ' ')}: {text(r.message, units)}",
              f"Monte Carlo: {r.samples:,} {flights} per iteration, seed {r.seed}"]
+    pressure, force, length = (label(k, units) for k in ("pressure", "force", "length"))
     if r.design is not None and trajectory:
+        def cv(value, kind):
+            return None if value is None else convert(float(value), kind, units)
+
         lines += ["", f"robust hardware (the trajectory optimum of the backed-off limits): "
-                      f"q0 = {r.result.q0:.2f} psf; drag areas "
-                      + ", ".join(f"{a:.2f}" for a in r.result.drag_areas) + " ft^2; cutters at "
+                      f"q0 = {cv(r.result.q0, 'pressure'):.2f} {pressure}; drag areas "
+                      + ", ".join(f"{cv(a, 'area'):.2f}" for a in r.result.drag_areas)
+                      + f" {label('area', units)}; cutters at "
                       + (", ".join(f"{t:.3f}" for t in r.result.cutter_times) or "-")
                       + " s from deployment",
-                  format_table(["stage", "q open [psf]", "load [lbf]", "t end [s]",
-                                "z end [ft]"],
-                               [[str(k + 1), _n(st["q_start"], 1), _n(st["load"], 0),
-                                 _n(st["t"], 2), _n(st["z"], 0)]
+                  format_table(["stage", f"q open [{pressure}]", f"load [{force}]", "t end [s]",
+                                f"z end [{length}]"],
+                               [[str(k + 1), _n(cv(st["q_start"], "pressure"), 1),
+                                 _n(cv(st["load"], "force"), 0), _n(st["t"], 2),
+                                 _n(cv(st["z"], "length"), 0)]
                                 for k, st in enumerate(r.result.stages)],
                                ["r"] * 5)]
     elif r.design is not None:
-        lines += ["", f"robust design: q0 = {r.design.q0:.2f} psf (constraints against the "
-                      "true limits)", render_stage_rows(r.design.rows())]
+        lines += ["", f"robust design: q0 = {convert(r.design.q0, 'pressure', units):.2f} "
+                      f"{pressure} (constraints against the true limits)",
+                  render_stage_rows(r.design.rows(), units)]
         limits = r.limits()
-        names = {"design_limit_load": ("DLL", "lbf", problem.design_limit_load),
-                 "max_altitude_loss": ("max altitude loss", "ft", problem.max_altitude_loss),
-                 "final_altitude": ("ALT_F", "ft", problem.final_altitude),
-                 "max_time": ("max time", "s", problem.max_time)}
+        names = {"design_limit_load": ("DLL", problem.design_limit_load),
+                 "max_altitude_loss": ("max altitude loss", problem.max_altitude_loss),
+                 "final_altitude": ("ALT_F", problem.final_altitude),
+                 "max_time": ("max time", problem.max_time)}
         rows = []
-        for key, (label, unit, true) in names.items():
+        for key, (name, true) in names.items():
             if true is not None and limits.get(key) is not None:
-                rows.append([label, f"{true:,.6g} {unit}", f"{limits[key]:,.6g} {unit}"])
+                kind = _KINDS[key]
+                unit = label(kind, units)
+                rows.append([name, f"{convert(true, kind, units):,.6g} {unit}",
+                             f"{convert(limits[key], kind, units):,.6g} {unit}"])
         lines += ["", "limits backed off (the optimizer's):",
                   format_table(["limit", "true", "backed off"], rows, ["l", "r", "r"])]
+    from recopt.optimizer import OBJECTIVE_KINDS
+
+    value_kind = OBJECTIVE_KINDS.get(r.result.objective if r.result is not None else None,
+                                     "dimensionless")
     rows = []
     for i, it in enumerate(r.iterations):
         rows.append([str(i), ", ".join(f"{k} {v:.4f}" for k, v in it["factors"].items()),
                      ", ".join(f"{k} {v:.4f}" for k, v in it["quantiles"].items()),
-                     f"{it['value']:.6g}"])
+                     f"{convert(it['value'], value_kind, units):.6g}"])
     if rows:
         lines += ["", "fixed-point iterations (quantile: an upper 97.5 % bound of each limit "
                       "ratio's P-quantile, Bonferroni over the limit kinds):",
@@ -371,12 +506,13 @@ def render_robust(problem, r) -> str:
                                rows, ["r", "l", "l", "r"])]
     if r.design is not None:
         price = r.price()
-        rows = [[key.replace("_", " "), _n(v["nominal"], 2), _n(v["robust"], 2),
+        rows = [[key.replace("_", " "), _n(convert(v["nominal"], _KINDS[key], units), 2),
+                 _n(convert(v["robust"], _KINDS[key], units), 2),
                  "-" if v["change_percent"] is None else f"{v['change_percent']:+.2f} %"]
                 for key, v in price.items()]
         what = "; each optimum's LSODA re-flight" if trajectory else ""
-        lines += ["", f"price of robustness (nominal optimum vs robust optimum; psf, ft, "
-                      f"s{what}):",
+        lines += ["", f"price of robustness (nominal optimum vs robust optimum; {pressure}, "
+                      f"{length}, s{what}):",
                   format_table(["quantity", "nominal", "robust", "change"], rows,
                                ["l", "r", "r", "r"])]
     if r.check:

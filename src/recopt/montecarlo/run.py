@@ -17,6 +17,7 @@ from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import Accumulator, Band, wilson_interval
+from recopt.units import Message, Quantity
 
 __all__ = ["run_montecarlo", "MonteCarloResult", "nominal_design", "trajectory_hardware",
            "DESIGNS", "DEFAULT_SAMPLES", "chunk_size_for", "LOAD_RTOL"]
@@ -461,10 +462,14 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
                   if summary.keep is not None else [])
     percentiles = _percentile_method(summary)
     if percentiles["method"] == "histogram":
-        worst = ", ".join(f"{r:.3g}" for r in percentiles["resolution"]["load"])
-        notes.append(f"percentiles from a {percentiles['bins']:,}-bin histogram per quantity "
-                     f"(more than {percentiles['exact_limit']:,} samples), each within one "
-                     f"bin: loads to {worst} lbf")
+        resolution = percentiles["resolution"]["load"]
+        worst = Message.join(", ", [Message("{r:.3g~}", r=Quantity(r, "force"))
+                                    for r in resolution])
+        notes.append(Message("percentiles from a {bins:,}-bin histogram per quantity (more "
+                             "than {exact:,} samples), each within one bin: loads to {worst} "
+                             "{unit:unit}", bins=percentiles["bins"],
+                             exact=percentiles["exact_limit"], worst=worst,
+                             unit=Quantity(0.0, "force")))
     return MonteCarloResult(
         nominal=nominal, design_note=design_note, samples=samples, seed=seed,
         chunk_size=chunk_size, dispersions=dispersions,

@@ -316,8 +316,8 @@ def plot_trajectories(results, path, units: str = "report", title: str | None = 
     save_figure(trajectory_figure(results, units, title), path)
 
 
-def montecarlo_figure(result, title: str | None = None):
-    """Figure of a Monte Carlo run (report units).
+def montecarlo_figure(result, title: str | None = None, units: str = "report"):
+    """Figure of a Monte Carlo run, in ``units`` ('report' or 'si').
 
     Top row: a histogram of each stage's opening load with DLL and the nominal load
     marked. Bottom row (either model): the 5-95 % band and the median of q(t) and of
@@ -330,27 +330,30 @@ def montecarlo_figure(result, title: str | None = None):
     import numpy as np
     from matplotlib.figure import Figure
 
+    from recopt.units import convert, label
+
     n = result.nominal.stages
     band = result.band
     rows = 2 if band is not None else 1
     fig = Figure(figsize=(max(9.0, 3.2 * n), 4.0 * rows + 0.6), layout="constrained")
     grid = fig.add_gridspec(rows, max(n, 2))
-    dll = result.nominal.design_limit_load
+    force = label("force", units)
+    dll = convert(result.nominal.design_limit_load, "force", units)
     for k in range(n):
         ax = fig.add_subplot(grid[0, k])
         loads = result.histograms[k] if k < len(result.histograms) else np.empty(0)
-        loads = loads[loads > 0.0]
+        loads = convert(loads[loads > 0.0], "force", units)
         if loads.size:
             ax.hist(loads, bins=60, color="C0", alpha=0.8)
-        ax.axvline(dll, color="C3", lw=1.5, label=f"DLL {dll:,.0f} lbf")
-        nominal = result.nominal_flight["loads"][k]
+        ax.axvline(dll, color="C3", lw=1.5, label=f"DLL {dll:,.0f} {force}")
+        nominal = convert(result.nominal_flight["loads"][k], "force", units)
         if nominal is not None:
             ax.axvline(nominal, color="0.2", ls="--", lw=1.0, label="nominal")
         st = result.stages[k]
         p = st["p_exceed"]
         ax.set_title(f"stage {k + 1}: P(load > DLL) = {p:.4g}" if p is not None
                      else f"stage {k + 1}", fontsize=9)
-        ax.set_xlabel("opening load [lbf]")
+        ax.set_xlabel(f"opening load [{force}]")
         ax.grid(True, alpha=0.3)
         if k == 0:
             ax.set_ylabel(f"samples (of the first {loads.size:,})")
@@ -358,25 +361,28 @@ def montecarlo_figure(result, title: str | None = None):
     if band is not None:
         t = band["time"]
         bottom = grid[1, :].subgridspec(1, 2)
-        for col, (key, ylabel) in enumerate((("q", "dynamic pressure q [psf]"),
-                                              ("altitude_loss", "altitude loss [ft]"))):
+        for col, (key, kind, ylabel) in enumerate((
+                ("q", "pressure", f"dynamic pressure q [{label('pressure', units)}]"),
+                ("altitude_loss", "length", f"altitude loss [{label('length', units)}]"))):
             ax = fig.add_subplot(bottom[0, col])
-            lo, mid, hi = band[key]
+            lo, mid, hi = (convert(np.asarray(b), kind, units) for b in band[key])
             ax.fill_between(t, lo, hi, color="C0", alpha=0.3, label="5-95 % of flights")
             ax.plot(t, mid, color="C0", lw=1.2, label="median")
-            ax.plot(t, band[f"{key}_nominal"], color="0.1", ls="--", lw=1.2, label="nominal")
+            ax.plot(t, convert(np.asarray(band[f"{key}_nominal"]), kind, units), color="0.1", ls="--", lw=1.2, label="nominal")
             if key == "q":
-                ax.axhline(result.nominal.final_q_limit, color="C3", lw=1.0, label="q_F")
+                ax.axhline(convert(result.nominal.final_q_limit, "pressure", units), color="C3", lw=1.0, label="q_F")
             ax.set_xlabel(f"time from deployment [s] ({band['samples']:,} flights)")
             ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=7.5)
     nom = result.nominal
     fig.suptitle(title or (f"Monte Carlo: {result.samples:,} samples, seed {result.seed}, "
-                           f"{nom.model} model, q0 = {nom.q0:.4g} psf"), fontsize=11)
+                           f"{nom.model} model, q0 = "
+                           f"{convert(nom.q0, 'pressure', units):.4g} "
+                           f"{label('pressure', units)}"), fontsize=11)
     return fig
 
 
-def plot_montecarlo(result, path, title: str | None = None) -> None:
+def plot_montecarlo(result, path, title: str | None = None, units: str = "report") -> None:
     """Draw :func:`montecarlo_figure` and write it atomically to ``path``."""
-    save_figure(montecarlo_figure(result, title), path)
+    save_figure(montecarlo_figure(result, title, units), path)
