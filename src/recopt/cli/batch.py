@@ -142,29 +142,12 @@ def add_parser(subparsers) -> None:
 
 def run_batch(args) -> int:
     """Run ``recopt batch``."""
-    from recopt.batch import BatchOptions, load_cases
+    from recopt.batch import load_cases
     from recopt.batch import run_batch as _run
     from recopt.problem import ProblemError
 
     cases = load_cases(args.cases)
-    run = getattr(cases, "run", {}) or {}
-    optimize = args.optimize or run.get("optimize")
-    if optimize is not None and optimize not in _OBJECTIVES:
-        raise ProblemError("[run] optimize", optimize, f"one of {', '.join(_OBJECTIVES)}")
-    free = args.free or run.get("free")
-    if free is not None:
-        free = list(comma_list(free))
-        bad = [f for f in free if f not in _FREE]
-        if bad:
-            raise ProblemError("[run] free", free, f"each one of {', '.join(_FREE)}")
-    stages = args.stages if args.stages is not None else run.get("stages")
-    if stages is not None and (isinstance(stages, bool) or not isinstance(stages, int)
-                               or stages < 1):
-        raise ProblemError("--stages", stages, "a whole number >= 1")
-    options = BatchOptions(optimize=optimize, free=tuple(free) if free else None,
-                           simulate=bool(args.simulate or run.get("simulate", False)),
-                           stages=stages, certify=args.certify,
-                           time_limit=args.time_limit, units=args.units)
+    options = _batch_options(args, getattr(cases, "run", {}) or {})
     if args.plot:
         keys = set(getattr(cases, "keys", []))
         if not {"deployment.altitude", "deployment.dynamic_pressure"} <= keys:
@@ -187,19 +170,48 @@ def run_batch(args) -> int:
     if args.json:
         emit(json.dumps(summary.to_dict(), indent=2))
     else:
-        where = (f"Dask scheduler {summary.workers}" if isinstance(summary.workers, str)
-                 else "this process" if summary.workers == 0
-                 else f"{summary.workers} worker process{'es' if summary.workers > 1 else ''}")
-        lines = [f"{summary.ran} cases in {summary.seconds:.2f} s: {summary.rate:,.0f} cases/s "
-                 f"on {where}"]
-        if summary.skipped:
-            lines.append(f"resumed: {summary.skipped} cases already finished were skipped")
-        lines.append(f"{summary.ran - summary.failed - summary.infeasible} feasible, "
-                     f"{summary.infeasible} infeasible, {summary.failed} failed "
-                     "(see the status and reason columns)")
-        lines.append("written: " + ", ".join(summary.outputs))
-        emit("\n".join(lines))
+        emit(_batch_summary_text(summary))
     return EXIT_OK
+
+
+def _batch_options(args, run: dict):
+    """The batch's options from the command line, else the sweep file's ``[run]`` table."""
+    from recopt.batch import BatchOptions
+    from recopt.problem import ProblemError
+
+    optimize = args.optimize or run.get("optimize")
+    if optimize is not None and optimize not in _OBJECTIVES:
+        raise ProblemError("[run] optimize", optimize, f"one of {', '.join(_OBJECTIVES)}")
+    free = args.free or run.get("free")
+    if free is not None:
+        free = list(comma_list(free))
+        bad = [f for f in free if f not in _FREE]
+        if bad:
+            raise ProblemError("[run] free", free, f"each one of {', '.join(_FREE)}")
+    stages = args.stages if args.stages is not None else run.get("stages")
+    if stages is not None and (isinstance(stages, bool) or not isinstance(stages, int)
+                               or stages < 1):
+        raise ProblemError("--stages", stages, "a whole number >= 1")
+    return BatchOptions(optimize=optimize, free=tuple(free) if free else None,
+                        simulate=bool(args.simulate or run.get("simulate", False)),
+                        stages=stages, certify=args.certify,
+                        time_limit=args.time_limit, units=args.units)
+
+
+def _batch_summary_text(summary) -> str:
+    """The human-readable summary of a finished batch: throughput, verdict counts, files."""
+    where = (f"Dask scheduler {summary.workers}" if isinstance(summary.workers, str)
+             else "this process" if summary.workers == 0
+             else f"{summary.workers} worker process{'es' if summary.workers > 1 else ''}")
+    lines = [f"{summary.ran} cases in {summary.seconds:.2f} s: {summary.rate:,.0f} cases/s "
+             f"on {where}"]
+    if summary.skipped:
+        lines.append(f"resumed: {summary.skipped} cases already finished were skipped")
+    lines.append(f"{summary.ran - summary.failed - summary.infeasible} feasible, "
+                 f"{summary.infeasible} infeasible, {summary.failed} failed "
+                 "(see the status and reason columns)")
+    lines.append("written: " + ", ".join(summary.outputs))
+    return "\n".join(lines)
 
 
 def run_envelope(args) -> int:
