@@ -216,20 +216,10 @@ def _batch_summary_text(summary) -> str:
 
 def run_envelope(args) -> int:
     """Run ``recopt envelope``."""
-    from recopt import output
-    from recopt.batch.envelope import envelope, parse_over, plot_envelope
-    from recopt.problem import ProblemError
+    from recopt.batch.envelope import envelope, plot_envelope
 
     problem = load_from_args(args)
-    over = [parse_over(o) for o in args.over]
-    if len(over) > 2:
-        raise ProblemError("--over", args.over, "at most two grids (x axis and curves)")
-    if len({k for k, _ in over}) != len(over):
-        raise ProblemError("--over", args.over, "each key at most once")
-    free = comma_list(args.free)
-    bad = [f for f in free if f not in ("alpha", "drag_area")]
-    if bad:
-        raise ProblemError("--free", ",".join(free), "each one of alpha, drag_area")
+    over, free = _envelope_grids(args)
     res = envelope(problem, over, optimal=not args.no_optimal, density=args.density,
                    max_stages=args.max_stages, free=free, model=args.model,
                    dive_angle=args.dive_angle, atmosphere=args.atmosphere,
@@ -243,37 +233,63 @@ def run_envelope(args) -> int:
     if args.json:
         emit(json.dumps({**res.to_dict(), "written": written}, indent=2))
     else:
-        from recopt.batch.envelope import axis_unit
-        from recopt.units import label
-
-        headers = [k + (f" [{axis_unit(k, res.units)}]" if axis_unit(k, res.units) else "")
-                   for k in res.keys]
-        q_unit = label("pressure", res.units)
-        headers += [f"rho [{label('density', res.units)}]", f"equal-alpha q0 [{q_unit}]", "N",
-                    "binding"]
-        if res.optimal:
-            headers += [f"optimal q0 [{q_unit}]", "N", "status"]
-        if res.trajectory:
-            headers += [f"trajectory q0 [{q_unit}]", "status"]
-        rows = []
-        for r in res.rows:
-            cells = [f"{r[k]:,.6g}" for k in res.keys]
-            cells += ["-" if r["density"] is None else f"{r['density']:.6f}",
-                      _q(r["equal_alpha_q0"]), str(r["equal_alpha_N"] or "-"),
-                      r["equal_alpha_binding"] or "-"]
-            if res.optimal:
-                cells += [_q(r["optimal_q0"]), str(r["optimal_N"] or "-"), r["optimal_status"]]
-            if res.trajectory:
-                cells += [_q(r["trajectory_q0"]), r["trajectory_status"]]
-            rows.append(cells)
-        text = [f"Deployment envelope: {res.problem}", *(f"  {n}" for n in res.notes), "",
-                output.format_table(headers, rows)]
-        if written:
-            text += ["", "written: " + ", ".join(written)]
-        emit("\n".join(text))
+        emit(_envelope_text(res, written))
     ok = all(r["equal_alpha_q0"] == r["equal_alpha_q0"] for r in res.rows)
     sys.stdout.flush()
     return EXIT_OK if ok else EXIT_INFEASIBLE
+
+
+def _envelope_grids(args):
+    """The checked ``--over`` grids and ``--free`` variables of ``recopt envelope``."""
+    from recopt.batch.envelope import parse_over
+    from recopt.problem import ProblemError
+
+    over = [parse_over(o) for o in args.over]
+    if len(over) > 2:
+        raise ProblemError("--over", args.over, "at most two grids (x axis and curves)")
+    if len({k for k, _ in over}) != len(over):
+        raise ProblemError("--over", args.over, "each key at most once")
+    free = comma_list(args.free)
+    bad = [f for f in free if f not in ("alpha", "drag_area")]
+    if bad:
+        raise ProblemError("--free", ",".join(free), "each one of alpha, drag_area")
+    return over, free
+
+
+def _envelope_text(res, written: list) -> str:
+    """The envelope as a table in ``res.units``, its notes and the files written."""
+    from recopt import output
+    from recopt.batch.envelope import axis_unit
+    from recopt.units import label
+
+    headers = [k + (f" [{axis_unit(k, res.units)}]" if axis_unit(k, res.units) else "")
+               for k in res.keys]
+    q_unit = label("pressure", res.units)
+    headers += [f"rho [{label('density', res.units)}]", f"equal-alpha q0 [{q_unit}]", "N",
+                "binding"]
+    if res.optimal:
+        headers += [f"optimal q0 [{q_unit}]", "N", "status"]
+    if res.trajectory:
+        headers += [f"trajectory q0 [{q_unit}]", "status"]
+    rows = [_envelope_row(res, r) for r in res.rows]
+    text = [f"Deployment envelope: {res.problem}", *(f"  {n}" for n in res.notes), "",
+            output.format_table(headers, rows)]
+    if written:
+        text += ["", "written: " + ", ".join(written)]
+    return "\n".join(text)
+
+
+def _envelope_row(res, r: dict) -> list:
+    """One envelope point's cells, in the columns of :func:`_envelope_text`."""
+    cells = [f"{r[k]:,.6g}" for k in res.keys]
+    cells += ["-" if r["density"] is None else f"{r['density']:.6f}",
+              _q(r["equal_alpha_q0"]), str(r["equal_alpha_N"] or "-"),
+              r["equal_alpha_binding"] or "-"]
+    if res.optimal:
+        cells += [_q(r["optimal_q0"]), str(r["optimal_N"] or "-"), r["optimal_status"]]
+    if res.trajectory:
+        cells += [_q(r["trajectory_q0"]), r["trajectory_status"]]
+    return cells
 
 
 def _q(v):
