@@ -120,7 +120,7 @@ def _parse_stages(text):
 
 def run(args) -> int:
     """Run ``recopt optimize``; returns the exit code."""
-    from recopt.optimizer import ideal_row, optimize, optimize_stages
+    from recopt.optimizer import optimize
 
     problem = load_from_args(args)
     if args.robust is not None and args.model == "trajectory":
@@ -142,27 +142,7 @@ def run(args) -> int:
 
         return run_robust(args, problem, kw)
     if stages == "auto":
-        results = optimize_stages(problem, args.objective, args.free, args.max_stages,
-                                  progress=args.progress, **kw)
-        ideal = ideal_row(problem)
-        ok = any(r.success for r in results)
-        if args.json:
-            from recopt.units import to_si
-
-            conv = (lambda v, k: float(to_si(v, k))) if args.units == "si" else \
-                (lambda v, k: v)
-            emit(json.dumps({
-                "problem": problem.name, "source": problem.source, "units": args.units,
-                "defaults": defaults_to_dict(problem, args.units),
-                "objective": args.objective,
-                "status": "optimal" if ok else "infeasible",
-                "rows": [r.to_dict(args.units) for r in results],
-                "ideal": {"total_time": conv(ideal["total_time"], "time"),
-                          "altitude_loss": conv(ideal["altitude_loss"], "length")},
-            }, indent=2))
-        else:
-            emit(render_stages_table(problem, results, ideal, args.objective, args.units))
-        return EXIT_OK if ok else EXIT_INFEASIBLE
+        return _run_stages_auto(args, problem, kw)
     result = optimize(problem, args.objective, args.free, stages=stages, diagnose=True, **kw)
     alternative = None
     if args.objective == "q0" and problem.final_drag_area is not None and canopy is None:
@@ -175,26 +155,60 @@ def run(args) -> int:
         out = result.to_dict(args.units)
         out["defaults"] = defaults_to_dict(problem, args.units)
         if alternative is not None:
-            out["without_final_canopy"] = {
-                "status": alternative.status,
-                "q0": convert(alternative.value, "pressure", args.units)
-                if alternative.success else None,
-                "drag_area": [convert(x, "area", args.units)
-                              for x in alternative.x["drag_area"]],
-                "alpha": alternative.x["alpha"]}
+            out["without_final_canopy"] = _without_canopy_dict(alternative, args.units)
         emit(json.dumps(out, indent=2))
     else:
         out = render_result(result, args.units)
         if alternative is not None:
-            a = alternative
-            out += "\n\nwithout the existing final canopy (last stage load-limited): " + (
-                Message("q0 = {q0:.2f}, last drag area {area:.2f}, alphas {alphas}",
-                        q0=Quantity(a.value, "pressure"),
-                        area=Quantity(a.x["drag_area"][-1], "area"),
-                        alphas=", ".join(f"{x:.4f}" for x in a.x["alpha"])).render(args.units)
-                if a.success else f"{a.status}: {text(a.message, args.units)}")
+            out += "\n\nwithout the existing final canopy (last stage load-limited): " + \
+                _without_canopy_text(alternative, args.units)
         emit(out)
     return EXIT_OK if result.success else EXIT_INFEASIBLE
+
+
+def _run_stages_auto(args, problem, kw: dict) -> int:
+    """``--stages auto``: the optimum at every N up to ``--max-stages``, as one table."""
+    from recopt.optimizer import ideal_row, optimize_stages
+
+    results = optimize_stages(problem, args.objective, args.free, args.max_stages,
+                              progress=args.progress, **kw)
+    ideal = ideal_row(problem)
+    ok = any(r.success for r in results)
+    if args.json:
+        from recopt.units import to_si
+
+        conv = (lambda v, k: float(to_si(v, k))) if args.units == "si" else \
+            (lambda v, k: v)
+        emit(json.dumps({
+            "problem": problem.name, "source": problem.source, "units": args.units,
+            "defaults": defaults_to_dict(problem, args.units),
+            "objective": args.objective,
+            "status": "optimal" if ok else "infeasible",
+            "rows": [r.to_dict(args.units) for r in results],
+            "ideal": {"total_time": conv(ideal["total_time"], "time"),
+                      "altitude_loss": conv(ideal["altitude_loss"], "length")},
+        }, indent=2))
+    else:
+        emit(render_stages_table(problem, results, ideal, args.objective, args.units))
+    return EXIT_OK if ok else EXIT_INFEASIBLE
+
+
+def _without_canopy_dict(a, units: str) -> dict:
+    """The ``without_final_canopy`` JSON entry: the largest q0 without the existing canopy."""
+    return {"status": a.status,
+            "q0": convert(a.value, "pressure", units) if a.success else None,
+            "drag_area": [convert(x, "area", units) for x in a.x["drag_area"]],
+            "alpha": a.x["alpha"]}
+
+
+def _without_canopy_text(a, units: str) -> str:
+    """The largest q0 without the existing canopy, or why there is none, as one line."""
+    if not a.success:
+        return f"{a.status}: {text(a.message, units)}"
+    return Message("q0 = {q0:.2f}, last drag area {area:.2f}, alphas {alphas}",
+                   q0=Quantity(a.value, "pressure"),
+                   area=Quantity(a.x["drag_area"][-1], "area"),
+                   alphas=", ".join(f"{x:.4f}" for x in a.x["alpha"])).render(units)
 
 
 # ---------------------------------------------------------------------------
