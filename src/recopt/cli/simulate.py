@@ -251,11 +251,8 @@ def write_history_csv(results, path, units="report") -> str:
 
 def run(args) -> int:
     """Run ``recopt simulate``."""
-    import warnings
-
     from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, emit, load_from_args
     from recopt.problem import ProblemError
-    from recopt.simulator import MachWarning, simulate
 
     problem = load_from_args(args)
     if args.plot:
@@ -269,57 +266,13 @@ def run(args) -> int:
         raise ProblemError("--compare-dive-angles/--compare-atmospheres", "both",
                            "one comparison at a time")
     design, opt = _design(args, problem)
-    if design is None:
-        text = (f"recopt simulate: recopt optimize did not succeed ({opt.status}): "
-                f"{opt.message}; nothing simulated")
-        if args.json:
-            emit(json.dumps({"problem": problem.name, "success": False,
-                             "message": text}, indent=2))
-        else:
-            emit(text)
+    refusal = _refusal(args, problem, design, opt)
+    if refusal is not None:
+        emit(refusal)
         return EXIT_INFEASIBLE
-    from recopt.simulator import flight_obstacle
-
-    obstacle = flight_obstacle(design)
-    if obstacle:  # an infeasible design: its verdict, nothing flown
-        from recopt.units import text as _text
-
-        verdict = [_text(v, args.units) for v in design.violations]
-        text = (f"recopt simulate: {problem.name}: the design cannot be flown: {obstacle}; "
-                "nothing simulated.\nINFEASIBLE: " + "; ".join(verdict))
-        if args.json:
-            emit(json.dumps({"problem": problem.name, "success": False, "feasible": False,
-                             "violations": verdict, "message": text}, indent=2))
-        else:
-            emit(text)
-        return EXIT_INFEASIBLE
-    extra = {} if args.drag_coefficient is None else {"drag_coefficient": args.drag_coefficient}
-    if problem.inflation is not None:
-        if args.fill_constant is not None:
-            raise ProblemError("--fill-constant", args.fill_constant,
-                               "this problem has an [inflation] table, which the simulator "
-                               "flies; change the fill there (--set inflation.fill_constant=N)")
-        extra["inflation"] = True
-    results = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", MachWarning)
-        warnings.simplefilter("ignore", UserWarning)
-        for atm in atmospheres:
-            for theta in angles:
-                results.append(simulate(
-                    design, dive_angle=theta, atmosphere=atm, fill_constant=args.fill_constant,
-                    fill_exponent=args.fill_exponent, trigger=args.trigger,
-                    mach_warning=args.mach_warning, fill_diameter=args.fill_diameter,
-                    ground=ground, **extra))
+    results = _fly(args, design, atmospheres, angles, ground, _simulator_extras(args, problem))
     if args.json:
-        from recopt.output import defaults_to_dict
-
-        defaults = {"defaults": defaults_to_dict(problem, args.units)}
-        if len(results) == 1:
-            text = json.dumps({**results[0].to_dict(args.units), **defaults}, indent=2)
-        else:
-            text = json.dumps({"problem": problem.name, "units": args.units, **defaults,
-                               "cases": [r.to_dict(args.units) for r in results]}, indent=2)
+        text = _results_json(results, problem, args.units)
     else:
         text = render(results, args.units, args.design)
     if args.plot:
@@ -331,6 +284,76 @@ def run(args) -> int:
     emit(text)
     ok = all(r.success and r.loads_within_limit for r in results)
     return EXIT_OK if ok else EXIT_INFEASIBLE
+
+
+def _refusal(args, problem, design, opt) -> str | None:
+    """What to print instead of a flight when there is no design or it cannot be flown."""
+    if design is None:
+        text = (f"recopt simulate: recopt optimize did not succeed ({opt.status}): "
+                f"{opt.message}; nothing simulated")
+        if args.json:
+            return json.dumps({"problem": problem.name, "success": False,
+                               "message": text}, indent=2)
+        return text
+    from recopt.simulator import flight_obstacle
+
+    obstacle = flight_obstacle(design)
+    if not obstacle:
+        return None
+    from recopt.units import text as _text
+
+    verdict = [_text(v, args.units) for v in design.violations]
+    text = (f"recopt simulate: {problem.name}: the design cannot be flown: {obstacle}; "
+            "nothing simulated.\nINFEASIBLE: " + "; ".join(verdict))
+    if args.json:
+        return json.dumps({"problem": problem.name, "success": False, "feasible": False,
+                           "violations": verdict, "message": text}, indent=2)
+    return text
+
+
+def _simulator_extras(args, problem) -> dict:
+    """The simulator's keyword arguments that apply only to some problems or flags."""
+    from recopt.problem import ProblemError
+
+    extra = {} if args.drag_coefficient is None else {"drag_coefficient": args.drag_coefficient}
+    if problem.inflation is not None:
+        if args.fill_constant is not None:
+            raise ProblemError("--fill-constant", args.fill_constant,
+                               "this problem has an [inflation] table, which the simulator "
+                               "flies; change the fill there (--set inflation.fill_constant=N)")
+        extra["inflation"] = True
+    return extra
+
+
+def _fly(args, design, atmospheres, angles, ground, extra: dict) -> list:
+    """One flight of ``design`` per atmosphere and dive angle, in that order."""
+    import warnings
+
+    from recopt.simulator import MachWarning, simulate
+
+    results = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MachWarning)
+        warnings.simplefilter("ignore", UserWarning)
+        for atm in atmospheres:
+            for theta in angles:
+                results.append(simulate(
+                    design, dive_angle=theta, atmosphere=atm, fill_constant=args.fill_constant,
+                    fill_exponent=args.fill_exponent, trigger=args.trigger,
+                    mach_warning=args.mach_warning, fill_diameter=args.fill_diameter,
+                    ground=ground, **extra))
+    return results
+
+
+def _results_json(results, problem, units: str) -> str:
+    """The flights as JSON: one result's dictionary, or several as ``cases``."""
+    from recopt.output import defaults_to_dict
+
+    defaults = {"defaults": defaults_to_dict(problem, units)}
+    if len(results) == 1:
+        return json.dumps({**results[0].to_dict(units), **defaults}, indent=2)
+    return json.dumps({"problem": problem.name, "units": units, **defaults,
+                       "cases": [r.to_dict(units) for r in results]}, indent=2)
 
 
 # ---------------------------------------------------------------------------
