@@ -242,7 +242,7 @@ def render_result(r, units: str = "report") -> str:
     """The text ``recopt optimize`` prints for one N."""
     from recopt.optimizer import OBJECTIVES
     from recopt.output import convert_optional as conv
-    from recopt.output import format_table, render_stage_rows
+    from recopt.output import render_stage_rows
     from recopt.units import label
 
     d, b, p = r.design, r.baseline, r.design.problem
@@ -264,46 +264,62 @@ def render_result(r, units: str = "report") -> str:
         lines.append(render_stage_rows(x.rows(), units))
         lines += _summary(x, units)
         lines.append("")
-    g = r.gain
-    if r.success or r.limit_only:
-        lines.append(f"gain over the baseline: altitude loss {_pct(g.get('altitude_loss'))}, "
-                     f"total time {_pct(g.get('total_time'))}, q0 {_pct(g.get('q0'))} "
-                     "(positive = better)"
-                     + ("" if b.feasible else "; the baseline itself is infeasible ("
-                        + "; ".join(c.description for c in b.constraints if not c.met)
-                        + ")"))
-    else:
-        lines.append("gain over the baseline: - (no feasible optimum; the table above is "
-                     "where the solver stopped)")
+    lines.append(_gain_line(r))
     ir = r.ideal_ratio
     lines.append(f"ratio to the ideal N -> infinity limit (Sec. IV.B, at this q0): "
                  f"t_N / t_min = {ir.get('total_time', math.nan):.4f}, z_N / z_min = "
                  f"{ir.get('altitude_loss', math.nan):.4f}")
     if r.active:
-        lines.append("")
-        lines.append("active constraints (cost = d objective / d limit, envelope theorem):")
-        rows = []
-        for a in r.active_in(units):
-            cost = "-" if a["cost"] is None else f"{a['cost']:+.6g} {a['cost_unit']}"
-            rows.append([a["description"], f"{a['multiplier']:.6g}", cost])
-        lines.append(format_table(["constraint", "multiplier", "cost"], rows,
-                                  ["l", "r", "l"]))
+        lines += ["", _active_table(r, units)]
     lines.append("")
     lines.append(f"certified global optimum: {_certificate(r, units)}")
     if not r.success:
-        viol = d.violations
-        if viol:
-            lines.append(f"violated at the returned point ({len(viol)}):")
-            lines += [f"  - {text(v, units)}" for v in viol]
-        if r.diagnosis:
-            lines.append("diagnosis and nearest feasible relaxations:")
-            lines += [f"  - {text(x, units)}" for x in r.diagnosis]
+        lines += _failure_lines(r, units)
     if d.notes or b.notes:
         lines.append("")
         lines.append("notes:")
         lines += [f"  - {text(x, units)}" for x in d.notes]
         lines += [f"  - baseline: {text(x, units)}" for x in b.notes]
     return "\n".join(lines)
+
+
+def _gain_line(r) -> str:
+    """The optimum's gain over the baseline, or why there is none."""
+    if not (r.success or r.limit_only):
+        return ("gain over the baseline: - (no feasible optimum; the table above is "
+                "where the solver stopped)")
+    g, b = r.gain, r.baseline
+    return (f"gain over the baseline: altitude loss {_pct(g.get('altitude_loss'))}, "
+            f"total time {_pct(g.get('total_time'))}, q0 {_pct(g.get('q0'))} "
+            "(positive = better)"
+            + ("" if b.feasible else "; the baseline itself is infeasible ("
+               + "; ".join(c.description for c in b.constraints if not c.met)
+               + ")"))
+
+
+def _active_table(r, units) -> str:
+    """The active constraints with their multipliers and what relaxing each is worth."""
+    from recopt.output import format_table
+
+    rows = []
+    for a in r.active_in(units):
+        cost = "-" if a["cost"] is None else f"{a['cost']:+.6g} {a['cost_unit']}"
+        rows.append([a["description"], f"{a['multiplier']:.6g}", cost])
+    return ("active constraints (cost = d objective / d limit, envelope theorem):\n"
+            + format_table(["constraint", "multiplier", "cost"], rows, ["l", "r", "l"]))
+
+
+def _failure_lines(r, units) -> list:
+    """For an optimum not found: the violations at the returned point and the diagnosis."""
+    lines = []
+    viol = r.design.violations
+    if viol:
+        lines.append(f"violated at the returned point ({len(viol)}):")
+        lines += [f"  - {text(v, units)}" for v in viol]
+    if r.diagnosis:
+        lines.append("diagnosis and nearest feasible relaxations:")
+        lines += [f"  - {text(x, units)}" for x in r.diagnosis]
+    return lines
 
 
 def _certificate(r, units) -> str:
