@@ -231,3 +231,17 @@ def test_monte_carlo_plot_in_si(tmp_path):
     assert fig.axes[0].lines[0].get_xdata()[0] == pytest.approx(dll, 1e-12)
     assert not [s for s in labels + legends + [fig._suptitle.get_text()]
                 if REPORT_UNIT.search(s)]
+
+
+@pytest.mark.parametrize("fmt", ["text", "json"])
+def test_infeasible_robust_si_output_has_no_report_unit(fmt, capsys):
+    # rpv_class1 with the generic dispersions: the nominal altitude optimum does not exist;
+    # the answer (exit 1) and the nominal optimizer's diagnosis are rendered in SI
+    args = ["optimize", str(problem_path("rpv_class1.toml")), "--robust", "0.99",
+            "--robust-samples", "2000", "--dispersions",
+            str(problem_path("dispersions/generic.toml")), "--units", "si"]
+    assert main(args + (["--json"] if fmt == "json" else [])) == 1
+    out = capsys.readouterr().out
+    assert "no optimum" in out
+    leaks = [line for line in out.splitlines() if REPORT_UNIT.search(line)]
+    assert not leaks, "\n".join(leaks[:5])

@@ -31,6 +31,7 @@ from recopt.errors import ProblemError
 from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import Z95, wilson_interval
+from recopt.units import Message
 
 __all__ = ["robust_optimize", "RobustResult", "DEFAULT_ROBUST_SAMPLES", "DEFAULT_SAMPLES",
            "MAX_ITERATIONS"]
@@ -273,8 +274,9 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
     nominal_res = solver.solve(problem, stages)
     factors = {k: 1.0 for k in kinds}
     if not nominal_res.success:
-        return answer(False, "infeasible", "the nominal problem has no optimum: "
-                      f"{nominal_res.message}", None, None, factors)
+        return answer(False, "infeasible",
+                      Message("the nominal problem has no optimum: {why}",
+                              why=nominal_res.message), None, None, factors)
     iterations, res, backed, jumps = [], nominal_res, problem, []
     brackets = {k: [None, None] for k in kinds}  # per kind: largest lax, smallest safe factor
     converged = False
@@ -285,8 +287,9 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
             res = solver.solve(backed, n_stages)
             if not res.success:
                 return answer(False, "infeasible",
-                              f"no design meets the backed-off limits (iteration {it}, "
-                              f"factors {factors}): {res.message}", res, None, factors,
+                              Message("no design meets the backed-off limits (iteration {it}, "
+                                      "factors {factors}): {why}", it=it, factors=dict(factors),
+                                      why=res.message), res, None, factors,
                               iterations, backed_off=backed)
         robust_design = solver.design(res)
         nominal = _flight.nominal_from_design(robust_design, model, solver.dive_angle,
