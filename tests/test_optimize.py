@@ -544,3 +544,21 @@ def test_crew_escape_optimum_is_the_reports_dar_limited_drogue():
     assert areas[0] == pytest.approx(2.00, abs=0.005)
     assert areas[1] == pytest.approx(6.67, abs=0.005)
     assert any(a["name"] == "min_drag_area_ratio" for a in r.active)
+
+
+def test_a_fatrop_point_the_check_finds_not_optimal_is_resolved_by_ipopt():
+    # found by test_random_load_limited_problems_are_certified: FATROP stopped at alpha_3 =
+    # 0.99989994 below its bound 0.9999, 2.5e-6 worse than the global optimum, and the
+    # duality gap (1.7e-6 > 1e-6) rightly refused it; the answer is IPOPT's, certified
+    from recopt.problem import problem_from_dict
+
+    p = problem_from_dict({
+        "deployment": {"dynamic_pressure": 47.34375, "weight": 500.0, "altitude": 1.0e6},
+        "final": {"dynamic_pressure": 20.0},
+        "limits": {"design_limit_load": 1333.3333333333333},
+        "parachute": {"shock_factor": 2.0},
+        "atmosphere": {"density": 0.001953125, "gravity": 32.2}})
+    r = optimize(p, "cutter_time", stages=3, diagnose=False)
+    assert r.success and r.certified is True
+    assert "the global check found FATROP's point not optimal: re-solved by IPOPT" in \
+        r.design.notes

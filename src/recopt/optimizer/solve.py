@@ -170,8 +170,19 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
         outcome.note = "; ".join(x for x in (outcome.note, (
             f"the time limit of {time_limit:g} s has passed: global check and diagnosis "
             "skipped")) if x)
-    return _finish(_Run(problem, s, baseline, weights, tuple(free), check, diagnose,
-                        started + time_limit), outcome)
+    run = _Run(problem, s, baseline, weights, tuple(free), check, diagnose,
+               started + time_limit)
+    result = _finish(run, outcome)
+    if result.certified is False and s.solver == "fatrop":
+        # FATROP stops at its own tolerance: a point the global check finds not optimal is
+        # re-solved by IPOPT before any verdict, as a FATROP failure is
+        s_ip = replace(s, solver="ipopt")
+        retry = solve_once(problem, s_ip, baseline, weights)
+        retry.solve_time += outcome.solve_time
+        retry.note = "; ".join(x for x in (outcome.note, (
+            "the global check found FATROP's point not optimal: re-solved by IPOPT")) if x)
+        result = _finish(replace(run, structure=s_ip), retry)
+    return result
 
 
 def _stage_count(p, objective, stages):

@@ -368,9 +368,11 @@ def montecarlo_figure(result, title: str | None = None, units: str = "report"):
             lo, mid, hi = (convert(np.asarray(b), kind, units) for b in band[key])
             ax.fill_between(t, lo, hi, color="C0", alpha=0.3, label="5-95 % of flights")
             ax.plot(t, mid, color="C0", lw=1.2, label="median")
-            ax.plot(t, convert(np.asarray(band[f"{key}_nominal"]), kind, units), color="0.1", ls="--", lw=1.2, label="nominal")
+            nominal = convert(np.asarray(band[f"{key}_nominal"]), kind, units)
+            ax.plot(t, nominal, color="0.1", ls="--", lw=1.2, label="nominal")
             if key == "q":
-                ax.axhline(convert(result.nominal.final_q_limit, "pressure", units), color="C3", lw=1.0, label="q_F")
+                q_final = convert(result.nominal.final_q_limit, "pressure", units)
+                ax.axhline(q_final, color="C3", lw=1.0, label="q_F")
             ax.set_xlabel(f"time from deployment [s] ({band['samples']:,} flights)")
             ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
