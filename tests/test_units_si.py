@@ -245,3 +245,17 @@ def test_infeasible_robust_si_output_has_no_report_unit(fmt, capsys):
     assert "no optimum" in out
     leaks = [line for line in out.splitlines() if REPORT_UNIT.search(line)]
     assert not leaks, "\n".join(leaks[:5])
+
+
+def test_montecarlo_dispersion_lines_name_their_units(capsys):
+    # a width given as a quantity ("10 psf" = 478.8 Pa) and the absolute widths of fractions
+    # carry the unit of the system shown
+    args = ["montecarlo", str(problem_path("rpv_class1_affdl")), "--design", "hardware",
+            "--samples", "200", "--no-progress", "--dispersions",
+            str(problem_path("dispersions/generic"))]
+    main([*args, "--units", "si"])
+    si = capsys.readouterr().out
+    assert "1-sigma 478.8 Pa = 478.8 Pa" in si and " = 200.2 N" in si
+    main(args)
+    report = capsys.readouterr().out
+    assert "1-sigma 10 psf = 10 psf" in report and " = 45 lbf" in report

@@ -257,7 +257,10 @@ def _p(p, ci):
     return f"{p:.4%}", f"[{ci[0]:.4%}, {ci[1]:.4%}]"
 
 
-def _dispersion_lines(used):
+def _dispersion_lines(used, units="report"):
+    from recopt.montecarlo.dispersions import DISPERSION_KEYS
+    from recopt.units import label
+
     lines = []
     for name, d in used.items():
         if not isinstance(d, dict):
@@ -271,8 +274,12 @@ def _dispersion_lines(used):
             absolute = d["half_width_abs"]
         width = width if isinstance(width, list) else [width]
         absolute = absolute if isinstance(absolute, list) else [absolute]
-        rel = ", ".join(f"{w:.4g}" for w in width) + (" (fraction)" if d["relative"] else "")
-        ab = ", ".join(f"{a:.4g}" for a in absolute)
+        kind = DISPERSION_KEYS[name][0] if name in DISPERSION_KEYS else "dimensionless"
+        unit = {"dimensionless": "", "angle": " deg"}.get(kind)
+        unit = f" {label(kind, units)}" if unit is None else unit
+        rel = ", ".join(f"{w:.4g}" for w in width) + (" (fraction)" if d["relative"] else unit)
+        # the density's absolute width is a factor on the model's density (its note says so)
+        ab = ", ".join(f"{a:.4g}" for a in absolute) + ("" if "note" in d else unit)
         lines.append(f"  {name}: {what} {rel} = {ab}" + (f"  ({d['note']})" if "note" in d
                                                           else ""))
     return lines or ["  none: every sample is the nominal flight"]
@@ -299,7 +306,7 @@ def render(problem, r, units="report") -> str:
              + " s from deployment; X_S " + ", ".join(f"{x:g}" for x in nom.shock_factors),
              f"samples: {r.samples:,}   seed: {r.seed}   chunk size: {r.chunk_size:,}   "
              f"({r.seconds:.2f} s, workers: {r.workers})", "dispersions:"]
-    lines += _dispersion_lines(d["dispersions"])
+    lines += _dispersion_lines(d["dispersions"], units)
     lines += ["", f"opening loads [{force}], DLL = {d['design_limit_load']:,.0f} {force} "
                   "(X_S q_open (C_D S)_n + payload):"]
     rows = []
