@@ -314,6 +314,21 @@ def test_a_fatrop_path_solve_of_badly_scaled_data_returns():
     assert any("FATROP skipped: badly scaled data" in n for n in out["notes"]), out["notes"]
 
 
+@pytest.mark.slow
+def test_a_fatrop_path_solve_of_an_absurd_density_returns():
+    """An air density of 1e308 slug/ft^3 (the CLI mutation test's file) starts within
+    SCALE_LIMIT of the scaled bounds, and FATROP then never returned; a datum outside
+    DATA_RANGE gives the solve to IPOPT. A subprocess with a timeout, as above."""
+    cmd = [sys.executable, "-m", "recopt", "optimize", str(problem_path("crew_escape")),
+           "--no-check", "--json", "--set", "atmosphere.density=1e308",
+           "--set", "design.operating_stages=2", "--set", "design.drag_areas=dar"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode in (0, 1), proc.stderr
+    out = strict_json(proc.stdout)
+    assert out["solver"] == "ipopt"
+    assert any("a datum outside" in n for n in out["notes"]), out["notes"]
+
+
 def test_fatrop_is_given_well_scaled_data():
     """The pre-check passes the shipped problems to FATROP: their scaled rows start O(1)."""
     from recopt.optimizer import optimize

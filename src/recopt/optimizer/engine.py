@@ -136,13 +136,17 @@ def solve_once(problem, s: Structure, baseline: Design, weights,
     x0, lbx, ubx, lbg, ubg = _guess_and_bounds(problem, s, lay, infos, baseline, data.values,
                                                start_alphas)
     if s.solver == "fatrop":
+        low, high = fatrop.DATA_RANGE
         worst = fatrop.initial_violation(solver, x0, data.vector, lbg, ubg)
-        if not worst <= fatrop.SCALE_LIMIT:
-            return SolveOutcome(return_status=f"skipped: badly scaled data (a scaled "
-                                f"constraint {worst:.3g} off its bound at the initial guess, "
-                                f"more than {fatrop.SCALE_LIMIT:g})", converged=False,
-                                solve_time=0.0, build_time=build_time, iterations=0,
-                                constraints=infos, layout=lay, values=data.values)
+        why = (f"a datum outside {low:g}..{high:g} in magnitude"
+               if not fatrop.data_in_range(data.vector) else
+               f"a scaled constraint {worst:.3g} off its bound at the initial guess, more "
+               f"than {fatrop.SCALE_LIMIT:g}" if not worst <= fatrop.SCALE_LIMIT else None)
+        if why:
+            return SolveOutcome(return_status=f"skipped: badly scaled data ({why})",
+                                converged=False, solve_time=0.0, build_time=build_time,
+                                iterations=0, constraints=infos, layout=lay,
+                                values=data.values)
     sol, stats, elapsed, err = _run(solver, x0, data.vector, lbx, ubx, lbg, ubg)
     ret = stats.get("return_status", "unknown")
     if s.solver == "fatrop":  # FATROP reports success and a numeric status

@@ -31,8 +31,8 @@ from recopt.optimizer.formulation import (
 )
 from recopt.procedure import Design
 
-__all__ = ["BACKOFF", "OPTIONS", "SCALE_LIMIT", "build", "supports", "initial_guess",
-           "initial_violation", "clear_checks", "snap_final_q"]
+__all__ = ["BACKOFF", "OPTIONS", "SCALE_LIMIT", "DATA_RANGE", "data_in_range", "build",
+           "supports", "initial_guess", "initial_violation", "clear_checks", "snap_final_q"]
 
 BACKOFF = 3e-8  #: inequality back-off of the FATROP path (scaled constraints)
 OCP_STATES = 5  # ln(q/q_ref), t/t_ref, z/z_ref, t at chute opening/t_ref, ln(q at opening)
@@ -47,6 +47,10 @@ OPTIONS = {"print_time": False, "structure_detection": "auto", "fatrop.print_lev
 #: design, so a violation beyond this at the start means data far outside that scaling
 #: (a canopy of 5.8e12 ft^2 starts 6e7 off); those go to IPOPT, which max_wall_time bounds
 SCALE_LIMIT = 1e3
+#: magnitudes of the NLP's data FATROP is given (zeros aside): an air density of 1e308
+#: slug/ft^3 starts within SCALE_LIMIT and still leaves the floats within a few
+#: iterations; the bundled problems' data lie within 1.7e-3..6.4e4
+DATA_RANGE = (1e-9, 1e9)
 
 
 def supports(s: Structure) -> bool:
@@ -245,6 +249,15 @@ _CHECKS: dict = {}  # id(solver) -> (solver, its NLP function's buffer, trigger,
 def clear_checks() -> None:
     """Drop the cached evaluators of :func:`initial_violation` (with the solver cache)."""
     _CHECKS.clear()
+
+
+def data_in_range(data) -> bool:
+    """True if every nonzero datum of the NLP lies within :data:`DATA_RANGE` in magnitude."""
+    import numpy as np
+
+    size = np.abs(np.asarray(data, dtype=float))
+    size = size[size > 0.0]
+    return not size.size or bool(DATA_RANGE[0] <= size.min() and size.max() <= DATA_RANGE[1])
 
 
 def initial_violation(solver, x0, data, lbg, ubg) -> float:
