@@ -136,12 +136,15 @@ def solve_once(problem, s: Structure, baseline: Design, weights,
     x0, lbx, ubx, lbg, ubg = _guess_and_bounds(problem, s, lay, infos, baseline, data.values,
                                                start_alphas)
     if s.solver == "fatrop":
-        low, high = fatrop.DATA_RANGE
-        worst = fatrop.initial_violation(solver, x0, data.vector, lbg, ubg)
-        why = (f"a datum outside {low:g}..{high:g} in magnitude"
-               if not fatrop.data_in_range(data.vector) else
-               f"a scaled constraint {worst:.3g} off its bound at the initial guess, more "
-               f"than {fatrop.SCALE_LIMIT:g}" if not worst <= fatrop.SCALE_LIMIT else None)
+        why = None
+        if not fatrop.data_in_range(data.vector):
+            low, high = fatrop.DATA_RANGE
+            why = f"a datum outside {low:g}..{high:g} in magnitude"
+        else:
+            worst = fatrop.initial_violation(solver, x0, data.vector, lbg, ubg)
+            if not worst <= fatrop.SCALE_LIMIT:
+                why = (f"a scaled constraint {worst:.3g} off its bound at the initial guess, "
+                       f"more than {fatrop.SCALE_LIMIT:g}")
         if why:
             return SolveOutcome(return_status=f"skipped: badly scaled data ({why})",
                                 converged=False, solve_time=0.0, build_time=build_time,
