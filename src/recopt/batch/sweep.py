@@ -17,7 +17,13 @@ from recopt.problem import SCHEMA, ProblemError, apply_overrides, parse_toml, pr
 __all__ = ["Sweep", "FolderCases", "load_sweep", "load_cases", "SWEEP_METHODS"]
 
 SWEEP_METHODS = ("grid", "random", "lhs")
-_RESERVED = ("method", "samples", "seed")
+#: table of a sweep file -> its own keys ([base] and [sweep] also hold problem tables and
+#: swept "table.key" entries; docs/batch.md)
+SWEEP_SCHEMA = {
+    "base": ("file", "problem", "drop"),
+    "sweep": ("method", "samples", "seed"),
+    "run": ("optimize", "free", "simulate", "stages"),
+}
 _SPEC_KEYS = {"start", "stop", "num", "low", "high", "values", "log"}
 
 
@@ -30,7 +36,7 @@ def _flatten_parameters(table: dict, source: str) -> dict:
     """``{"deployment": {"weight": [..]}}`` or ``{"deployment.weight": [..]}`` -> flat."""
     out = {}
     for name, value in table.items():
-        if name in _RESERVED:
+        if name in SWEEP_SCHEMA["sweep"]:
             continue
         if "." in name:
             out[name] = value
@@ -54,6 +60,11 @@ def _check_key(name, value, source):
         raise _sweep_error(name, value, f"unknown key {key!r} of [{table}]; allowed: "
                            f"{', '.join(SCHEMA[table])}", source)
     return table, key
+
+
+def _whole(value, minimum: int) -> bool:
+    """True if ``value`` is an int (not a bool) of at least ``minimum``."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= minimum
 
 
 def _number(name, spec, field_, source):
@@ -87,7 +98,7 @@ def _grid_values(name, spec, source):
     if isinstance(spec, dict) and {"start", "stop", "num"} <= set(spec):
         start, stop = _number(name, spec, "start", source), _number(name, spec, "stop", source)
         num = spec["num"]
-        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+        if not _whole(num, 1):
             raise _sweep_error(name, spec, "'num' must be a whole number >= 1", source)
         if spec.get("log", False):
             if start <= 0 or stop <= 0:
@@ -267,60 +278,68 @@ def _read_toml(path, key, value, source=None, where=""):
     return raw.decode("utf-8"), data
 
 
-def load_sweep(path) -> Sweep:
-    """Read and check a sweep file (TOML); ProblemError names any malformed key."""
-    import numpy as np
-
-    path = Path(path)
-    source = str(path)
-    text, data = _read_toml(path, "(file)", source)
+def _check_tables(data: dict, source: str) -> None:
     for table in data:
-        if table not in ("base", "sweep", "run"):
+        if table not in SWEEP_SCHEMA:
             raise ProblemError(f"[{table}]", "(table)", "unknown table of a sweep file; "
-                               "allowed: [base], [sweep], [run]", source)
-    base_table = data.get("base")
-    if not isinstance(base_table, dict):
-        raise ProblemError("[base]", base_table if base_table is not None else "(missing)",
-                           'required: file = "FILE.toml" and/or inline problem tables '
-                           "([base.deployment] ...)", source)
-    base: dict = {}
-    text_for_hash = text
+                               f"allowed: {', '.join(f'[{t}]' for t in SWEEP_SCHEMA)}", source)
+
+
+def _base_reference(base_table: dict, path: Path, source: str):
+    """(problem dict, its text) of the problem file [base] names, or ({}, "") if none."""
     ref_key = "file" if "file" in base_table else "problem"
-    if ref_key == "file" or isinstance(base_table.get("problem"), str):
-        ref = base_table[ref_key]
-        if not isinstance(ref, str):
-            raise ProblemError(f"[base] {ref_key}", ref, "a path to a problem file (TOML)",
-                               source)
-        ref_path = (path.parent / ref) if not os.path.isabs(ref) else Path(ref)
-        ref_text, base = _read_toml(ref_path, f"[base] {ref_key}", ref, source,
-                                    f" ({ref_path})")
-        text_for_hash += "\n#base\n" + ref_text
-    drop = base_table.get("drop", [])
+    if not (ref_key == "file" or isinstance(base_table.get("problem"), str)):
+        return {}, ""
+    ref = base_table[ref_key]
+    if not isinstance(ref, str):
+        raise ProblemError(f"[base] {ref_key}", ref, "a path to a problem file (TOML)", source)
+    ref_path = (path.parent / ref) if not os.path.isabs(ref) else Path(ref)
+    ref_text, base = _read_toml(ref_path, f"[base] {ref_key}", ref, source, f" ({ref_path})")
+    return base, "\n#base\n" + ref_text
+
+
+def _drop(base: dict, drop, source: str) -> None:
+    """Remove the tables and "table.key" entries of ``[base] drop`` from ``base``."""
     if not isinstance(drop, list) or not all(isinstance(d, str) for d in drop):
         raise ProblemError("[base] drop", drop, 'a list of tables or "table.key" strings',
                            source)
     for item in drop:
         table, _, key = item.partition(".")
-        if key:
-            if not isinstance(base.get(table), dict) or key not in base[table]:
-                raise ProblemError("[base] drop", item, "not in the base problem", source)
-            del base[table][key]
-        else:
-            if table not in base:
-                raise ProblemError("[base] drop", item, "not in the base problem", source)
-            del base[table]
+        holder, name = (base.get(table), key) if key else (base, table)
+        if not isinstance(holder, dict) or name not in holder:
+            raise ProblemError("[base] drop", item, "not in the base problem", source)
+        del holder[name]
+
+
+def _inline_tables(base_table: dict, source: str) -> dict:
+    """The problem tables written inside [base] ([base.deployment] ...)."""
+    # a string `problem` names the problem file; a table `problem` is the [problem] table
     inline = {k: v for k, v in base_table.items()
-              if k not in ("file", "drop") and not (k == "problem" and isinstance(v, str))}
+              if k not in SWEEP_SCHEMA["base"] or (k == "problem" and not isinstance(v, str))}
     for table, content in inline.items():
         if not isinstance(content, dict):
             raise ProblemError(f"[base] {table}", content, "inline problem data are tables "
                                "([base.deployment] ...)", source)
-    base = _merge(base, inline)
+    return inline
+
+
+def _read_base(base_table, path: Path, source: str):
+    """(base problem dict, the referenced file's text for the hash) of the [base] table."""
+    if not isinstance(base_table, dict):
+        raise ProblemError("[base]", base_table if base_table is not None else "(missing)",
+                           'required: file = "FILE.toml" and/or inline problem tables '
+                           "([base.deployment] ...)", source)
+    base, ref_text = _base_reference(base_table, path, source)
+    _drop(base, base_table.get("drop", []), source)
+    base = _merge(base, _inline_tables(base_table, source))
     if not base:
         raise ProblemError("[base]", "(empty)", 'give file = "FILE.toml" or inline problem '
                            "tables", source)
-    # the base problem itself must be a valid problem, up to the swept keys
-    sweep = data.get("sweep")
+    return base, ref_text
+
+
+def _read_sweep_table(sweep, source: str):
+    """(method, {"table.key": spec}) of the [sweep] table, every key checked."""
     if not isinstance(sweep, dict):
         raise ProblemError("[sweep]", sweep if sweep is not None else "(missing)",
                            'required: the keys to vary, e.g. "deployment.weight" = [4500, 6000]',
@@ -335,55 +354,90 @@ def load_sweep(path) -> Sweep:
                            '"deployment.weight" = [4500, 6000]', source)
     for name, spec in params.items():
         _check_key(name, spec, source)
-    run = data.get("run", {})
-    if not isinstance(run, dict):
-        raise ProblemError("[run]", run, "a table: optimize, free, simulate, stages", source)
-    for key in run:
-        if key not in ("optimize", "free", "simulate", "stages"):
-            raise ProblemError(f"[run] {key}", run[key], "unknown key; allowed: optimize, "
-                               "free, simulate, stages", source)
-    out = Sweep(base=base, keys=list(params), method=method, source=source, run=run,
-                text_hash=hashlib.sha256(text_for_hash.encode()).hexdigest())
-    if method == "grid":
-        for key in ("samples", "seed"):
-            if key in sweep:
-                raise ProblemError(f"[sweep] {key}", sweep[key],
-                                   'only for method = "random" or "lhs"', source)
-        out.values = [_grid_values(name, spec, source) for name, spec in params.items()]
-        for name, vals in zip(out.keys, out.values):
-            table, _, key = name.partition(".")
-            if SCHEMA[table][key][0] == "count":
-                vals[:] = [int(v) if isinstance(v, float) and v.is_integer() else v
-                           for v in vals]
-    else:
-        samples = sweep.get("samples")
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise ProblemError("[sweep] samples", samples if samples is not None else
-                               "(missing)", f'method = "{method}" needs samples = a whole '
-                               "number >= 1", source)
-        seed = sweep.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ProblemError("[sweep] seed", seed, "a whole number >= 0", source)
-        bounds = [_bounds(name, spec, source) for name, spec in params.items()]
-        if method == "lhs":
-            from scipy.stats import qmc
+    return method, params
 
-            unit = qmc.LatinHypercube(d=len(bounds), seed=seed).random(samples)
-        else:
-            unit = np.random.default_rng(seed).random((samples, len(bounds)))
-        cols = []
-        for j, (low, high, log) in enumerate(bounds):
-            u = unit[:, j]
-            cols.append(np.exp(np.log(low) + u * (np.log(high) - np.log(low))) if log
-                        else low + u * (high - low))
-        out.sample = np.column_stack(cols)
-    # a clear error now, rather than one row per case, if the base is not a problem
+
+def _read_run(run, source: str) -> dict:
+    allowed = ", ".join(SWEEP_SCHEMA["run"])
+    if not isinstance(run, dict):
+        raise ProblemError("[run]", run, f"a table: {allowed}", source)
+    for key in run:
+        if key not in SWEEP_SCHEMA["run"]:
+            raise ProblemError(f"[run] {key}", run[key], f"unknown key; allowed: {allowed}",
+                               source)
+    return run
+
+
+def _grid(sweep: dict, params: dict, source: str) -> list:
+    """One list of values per swept key (counts given as whole floats read as ints)."""
+    for key in ("samples", "seed"):
+        if key in sweep:
+            raise ProblemError(f"[sweep] {key}", sweep[key],
+                               'only for method = "random" or "lhs"', source)
+    values = []
+    for name, spec in params.items():
+        vals = _grid_values(name, spec, source)
+        table, _, key = name.partition(".")
+        if SCHEMA[table][key][0] == "count":
+            vals = [int(v) if isinstance(v, float) and v.is_integer() else v for v in vals]
+        values.append(vals)
+    return values
+
+
+def _sample(sweep: dict, method: str, params: dict, source: str):
+    """Array (samples, keys) of a random or Latin hypercube sweep within each key's bounds."""
+    import numpy as np
+
+    samples = sweep.get("samples")
+    if not _whole(samples, 1):
+        raise ProblemError("[sweep] samples", samples if samples is not None else
+                           "(missing)", f'method = "{method}" needs samples = a whole '
+                           "number >= 1", source)
+    seed = sweep.get("seed", 0)
+    if not _whole(seed, 0):
+        raise ProblemError("[sweep] seed", seed, "a whole number >= 0", source)
+    bounds = [_bounds(name, spec, source) for name, spec in params.items()]
+    if method == "lhs":
+        from scipy.stats import qmc
+
+        unit = qmc.LatinHypercube(d=len(bounds), seed=seed).random(samples)
+    else:
+        unit = np.random.default_rng(seed).random((samples, len(bounds)))
+    cols = []
+    for j, (low, high, log) in enumerate(bounds):
+        u = unit[:, j]
+        cols.append(np.exp(np.log(low) + u * (np.log(high) - np.log(low))) if log
+                    else low + u * (high - low))
+    return np.column_stack(cols)
+
+
+def _check_base_problem(sweep: Sweep, source: str) -> None:
+    """A clear error now, rather than one row per case, if the base is not a problem."""
     try:
-        problem_from_dict(out.problem_data(0), source=source)
+        problem_from_dict(sweep.problem_data(0), source=source)
     except ProblemError as exc:
-        if exc.key not in {f"[{n.partition('.')[0]}] {n.partition('.')[2]}" for n in out.keys}:
+        swept = {f"[{n.partition('.')[0]}] {n.partition('.')[2]}" for n in sweep.keys}
+        if exc.key not in swept:
             raise ProblemError(exc.key, exc.value, f"{exc.allowed} (in the sweep's base "
                                "problem)", source) from None
+
+
+def load_sweep(path) -> Sweep:
+    """Read and check a sweep file (TOML); ProblemError names any malformed key."""
+    path = Path(path)
+    source = str(path)
+    text, data = _read_toml(path, "(file)", source)
+    _check_tables(data, source)
+    base, ref_text = _read_base(data.get("base"), path, source)
+    method, params = _read_sweep_table(data.get("sweep"), source)
+    run = _read_run(data.get("run", {}), source)
+    out = Sweep(base=base, keys=list(params), method=method, source=source, run=run,
+                text_hash=hashlib.sha256((text + ref_text).encode()).hexdigest())
+    if method == "grid":
+        out.values = _grid(data["sweep"], params, source)
+    else:
+        out.sample = _sample(data["sweep"], method, params, source)
+    _check_base_problem(out, source)
     return out
 
 
