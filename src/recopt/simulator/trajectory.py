@@ -542,150 +542,25 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
         raise ProblemError("design", design.method, f"cannot be flown: {obstacle}",
                            design.problem.source)
     p = design.problem
-    seq = design.stages
-    count = design.operating_stages
-    areas = [float(a) for a in seq.drag_area]
-    chute = list(design.parachute)
-    shocks = p.shock_factors(count)
-    W, g, P = float(p.weight), float(p.gravity), float(p.payload_drag_area)
-    alt0 = float(p.deployment_altitude)
     rho_of, rho_arr = _density_function(atmosphere, float(p.density))
-    q_final = float(seq.q_disreef[-1]) if final_q is None else float(final_q)
+    q_final = float(design.stages.q_disreef[-1]) if final_q is None else float(final_q)
     if q_final <= 0:
         raise ProblemError("final_q", final_q, "a dynamic pressure > 0 psf")
-
     model = None
     if inflation is not None and inflation is not False:
-        from recopt import inflation as _inflation
+        from recopt.inflation import InflationModel
 
-        model = (p.inflation or _inflation.InflationModel()) if inflation is True else inflation
-        stage_fill = list(zip(model.stage_values("fill_constant", chute),
-                              model.stage_values("fill_exponent", chute),
-                              model.stage_values("overinflation", chute),
-                              model.stage_values("overinflation_time", chute),
-                              model.diameters(chute, areas), _inflation.stage_roles(chute)))
-    nominal = {}
-    for m, a in zip(chute, areas):
-        nominal[m] = max(nominal.get(m, 0.0), a)
-
-    rho0 = rho_of(alt0)
-    v0 = math.sqrt(2.0 * float(design.q0) / rho0)
-    gam0 = math.radians(theta)
-    y = np.array([0.0, alt0, v0, gam0])
-    t = 0.0
-    prev_area = 0.0
-    stages, pieces = [], []
-    success, message = True, "reached the final dynamic pressure"
-
-    def q_of(state):
-        return float(dynamics.dynamic_pressure(rho_of(state[1]), state[2]))
-
-    clock = 0.0  # line stretch after deployment: the cutters' clock starts there
-    deploy_pieces = []
-    if model is not None and model.deployment_time > 0.0:
-        clock = model.deployment_time
-
-        def no_canopy(tt):
-            return 0.0
-        rhs, jac = _equations(no_canopy, P, g, W, rho_of, theta == 90.0)
-        deploy_pieces = [_integrate(rhs, jac, y, 0.0, clock, no_canopy)]
-        y = deploy_pieces[0].ys[-1].copy()
-        t = clock
-
-    for n in range(count):
-        area = areas[n]
-        last = n == count - 1
-        q_s = q_of(y)
-        speed_s = float(y[2])
-        t_f = 0.0
-        if model is not None:
-            n_n, j_n, ck_n, tk_n, d0_n, role = stage_fill[n]
-            t_f = fill_time(n_n, d0_n, speed_s)
-            if role == "reefed":
-                prev_area = 0.0
-        elif n_fill > 0.0:
-            diam = _fill_d(area if fill_diameter == "stage" else nominal[chute[n]], cd)
-            t_f = fill_time(n_fill, diam, speed_s)
-        # end of the stage
-        if last:
-            t_end, q_target, why = t + max_last_stage_time, q_final, "final"
-        elif trigger == "time":
-            t_end, q_target, why = clock + float(seq.t[n]), None, "cutter"
-        else:
-            t_end, q_target, why = t + max_last_stage_time, float(seq.q_disreef[n]), "q"
-        direction = 0.0
-        if q_target is not None:
-            # the sense of the crossing is the design's own (q falls in a decelerating stage)
-            falls = float(seq.q_disreef[n]) <= float(seq.q_start[n])
-            direction = -1.0 if falls else 1.0
-            if (q_s <= q_target) if falls else (q_s >= q_target):
-                t_end = t  # already there: the stage ends as it opens
-        t_open, a_prev = t, prev_area
-        if model is not None:
-            from recopt.inflation import inflation_pieces
-
-            segs = inflation_pieces(t, t_f, a_prev, area, j_n, ck_n, tk_n)
-        elif t_f > 0.0:
-            def fill_fn(tt, _a=a_prev, _b=area, _t0=t_open, _tf=t_f, _j=j_fill):
-                return float(dynamics.filling_drag_area(tt - _t0, _tf, _j, _a, _b))
-            segs = [(t, t + t_f, fill_fn)]
-        else:
-            segs = []
-        segs = [(ta, min(tb, t_end), fn) for ta, tb, fn in segs if ta < t_end]
-
-        def steady(tt, _b=area):
-            return _b
-        segs.append((segs[-1][1] if segs else t, t_end, steady))
-        stage_pieces = list(deploy_pieces) if n == 0 else []
-        hit = q_target is None or t_end == t
-        for (ta, tb, area_fn) in segs:
-            if tb <= ta:
-                continue
-            rhs, jac = _equations(area_fn, P, g, W, rho_of, theta == 90.0)
-            if q_target is None:
-                piece = _integrate(rhs, jac, y, ta, tb, area_fn)
-            else:
-                guess = 1.25 * max(float(seq.dt[n]), 1e-2)  # first chunk
-                piece, hit = _march(rhs, jac, y, ta, tb, area_fn, rho_arr, q_target,
-                                    direction, guess)
-            piece, grounded = (piece, False) if ground is None else \
-                _stop_at_ground(piece, float(ground))
-            stage_pieces.append(piece)
-            y = piece.ys[-1].copy()
-            if grounded or (hit and q_target is not None):
-                break
-        if grounded:
-            why, success = "ground", False
-            message = Message("the system reaches the ground (altitude {h:,.0f}) in stage {n} "
-                              "at t = {t:.3f} s, before {goal}: the flight stops there",
-                              h=Quantity(float(ground), "length"), n=n + 1,
-                              t=float(stage_pieces[-1].ts[-1]),
-                              goal="q_F" if last else "its cutter fires")
-        elif not hit:
-            success = False
-            message = Message("stage {n} did not reach q = {q:.6g} within {horizon:g} s",
-                              n=n + 1, q=Quantity(q_target, "pressure"),
-                              horizon=max_last_stage_time)
-        peak, mach_stage, peak_canopy = _stage_peaks(stage_pieces, P, rho_arr, y, area)
-        q_e = q_of(y)
-        stages.append(StageResult(
-            stage=n + 1, parachute=chute[n], drag_area=area, end_trigger=why,
-            t_start=t_open, t_end=float(stage_pieces[-1].ts[-1]) if stage_pieces else t_open,
-            altitude_start=float(_alt_at_start(stages, alt0)), altitude_end=float(y[1]),
-            q_start=q_s, q_end=q_e, peak_load=peak,
-            assumed_load=float(staging.opening_load(q_s, area, shocks[n], P)),
-            peak_g=peak / W, mach_max=mach_stage, fill_time=t_f,
-            speed_end=float(y[2]), flight_path_angle_end=math.degrees(float(y[3])),
-            downrange_end=float(y[0]), altitude_loss=alt0 - float(y[1]),
-            peak_canopy_load=peak_canopy))
-        pieces.append(stage_pieces)
-        t = stages[-1].t_end
-        # the next stage grows from the drag area reached (a cutter may fire mid-fill)
-        prev_area = stage_pieces[-1].area_fn(t) if stage_pieces else area
-        if not success:
-            break
-
-    histories = _histories(pieces, P, rho_arr)
+        model = (p.inflation or InflationModel()) if inflation is True else inflation
+    flight = _Flight(weight=float(p.weight), gravity=float(p.gravity),
+                     payload=float(p.payload_drag_area), rho_of=rho_of, rho_arr=rho_arr,
+                     vertical=theta == 90.0, ground=None if ground is None else float(ground),
+                     trigger=trigger, q_final=q_final, horizon=max_last_stage_time)
+    fills = _stage_fills(design, model, n_fill, j_fill, fill_diameter, cd)
+    alt0 = float(p.deployment_altitude)
+    y = np.array([0.0, alt0, math.sqrt(2.0 * float(design.q0) / rho_of(alt0)),
+                  math.radians(theta)])
+    stages, pieces, success, message = _fly_stages(
+        flight, design, fills, y, 0.0 if model is None else model.deployment_time)
     settings = {
         "dive_angle": theta, "atmosphere": atmosphere,
         "fill_constant": n_fill if n_fill > 0 else None, "fill_exponent": j_fill,
@@ -695,9 +570,230 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
         "deployment_time": 0.0 if model is None else model.deployment_time,
     }
     result = SimulationResult(design=design, settings=settings, stages=stages,
-                              success=success, message=message, **histories)
+                              success=success, message=message,
+                              **_histories(pieces, flight.payload, rho_arr))
     _warn(result, mach_limit, p)
     return result
+
+
+@dataclass(frozen=True)
+class _Flight:
+    """What every stage of one flight shares: the point mass, the air, the ground, the ends."""
+
+    weight: float  #: W_T [lbf]
+    gravity: float  #: g [ft/s^2]
+    payload: float  #: (C_D S)_M/S [ft^2]
+    rho_of: object  #: density [slug/ft^3] at h [ft], scalar
+    rho_arr: object  #: the same on arrays
+    vertical: bool  #: a vertical dive (theta_0 = 90 deg) keeps gamma fixed
+    ground: float | None  #: altitude that stops the flight [ft]; None: none
+    trigger: str  #: what ends a reefed stage, one of TRIGGERS
+    q_final: float  #: dynamic pressure that ends the last stage [psf]
+    horizon: float  #: safety horizon of a stage ended by q [s]
+
+    def equations(self, area_fn):
+        """(rhs, jac) of the point mass under the drag area ``area_fn(t)``."""
+        return _equations(area_fn, self.payload, self.gravity, self.weight, self.rho_of,
+                          self.vertical)
+
+    def q(self, state) -> float:
+        """Dynamic pressure [psf] of a state (x, h, V, gamma)."""
+        return float(dynamics.dynamic_pressure(self.rho_of(state[1]), state[2]))
+
+
+@dataclass(frozen=True)
+class _Fill:
+    """How one stage's canopy fills: in t_f = n D / V, its drag area grows to the stage's."""
+
+    constant: float  #: n (0: a step increase)
+    exponent: float  #: j of A_prev + (A_n - A_prev) (t / t_f)^j
+    diameter: float  #: D [ft]
+    #: the inflation model's stage: C_k, t_k [s], and whether it is a parachute's first
+    #: (which opens from zero drag area)
+    modelled: bool = False
+    overinflation: float = 1.0
+    overinflation_time: float = 0.0
+    first_of_parachute: bool = False
+
+    def time(self, speed: float) -> float:
+        """t_f [s] at the opening speed [ft/s]."""
+        if not self.modelled and self.constant <= 0.0:
+            return 0.0
+        return fill_time(self.constant, self.diameter, speed)
+
+    def segments(self, start, t_f, previous, area) -> list:
+        """(t_begin, t_end, area_fn) of the filling from drag area ``previous`` to ``area``."""
+        if self.modelled:
+            from recopt.inflation import inflation_pieces
+
+            return inflation_pieces(start, t_f, previous, area, self.exponent,
+                                    self.overinflation, self.overinflation_time)
+        if t_f <= 0.0:
+            return []
+
+        def fill_fn(tt, _a=previous, _b=area, _t0=start, _tf=t_f, _j=self.exponent):
+            return float(dynamics.filling_drag_area(tt - _t0, _tf, _j, _a, _b))
+        return [(start, start + t_f, fill_fn)]
+
+
+def _stage_fills(design, model, n_fill, j_fill, fill_diameter, cd) -> list:
+    """One :class:`_Fill` per operating stage: the inflation model's, or n and j given."""
+    chute = list(design.parachute)
+    areas = [float(a) for a in design.stages.drag_area]
+    if model is not None:
+        from recopt.inflation import stage_roles
+
+        return [_Fill(n, j, d0, modelled=True, overinflation=ck, overinflation_time=tk,
+                      first_of_parachute=role == "reefed")
+                for n, j, ck, tk, d0, role in zip(
+                    model.stage_values("fill_constant", chute),
+                    model.stage_values("fill_exponent", chute),
+                    model.stage_values("overinflation", chute),
+                    model.stage_values("overinflation_time", chute),
+                    model.diameters(chute, areas), stage_roles(chute))]
+    if n_fill <= 0.0:
+        return [_Fill(n_fill, j_fill, 0.0) for _ in areas]
+    nominal = {}
+    for m, a in zip(chute, areas):
+        nominal[m] = max(nominal.get(m, 0.0), a)
+    return [_Fill(n_fill, j_fill, _fill_d(a if fill_diameter == "stage" else nominal[m], cd))
+            for m, a in zip(chute, areas)]
+
+
+@dataclass(frozen=True)
+class _StageEnd:
+    """What ends a stage: its cutter at a time, or q reaching a target (or the horizon)."""
+
+    time: float  #: latest end [s]
+    q_target: float | None  #: q that ends it [psf]; None: the cutter
+    trigger: str  #: "final", "cutter" or "q" (StageResult.end_trigger)
+    direction: float  #: sense of the q crossing (-1 falling, +1 rising, 0 none)
+
+
+def _stage_end(flight, seq, n, last, t, clock, q_start) -> _StageEnd:
+    """How stage ``n`` (0-based), opening at ``t`` [s] with q ``q_start``, ends."""
+    if last:
+        t_end, q_target, why = t + flight.horizon, flight.q_final, "final"
+    elif flight.trigger == "time":
+        return _StageEnd(clock + float(seq.t[n]), None, "cutter", 0.0)
+    else:
+        t_end, q_target, why = t + flight.horizon, float(seq.q_disreef[n]), "q"
+    # the sense of the crossing is the design's own (q falls in a decelerating stage)
+    falls = float(seq.q_disreef[n]) <= float(seq.q_start[n])
+    if (q_start <= q_target) if falls else (q_start >= q_target):
+        t_end = t  # already there: the stage ends as it opens
+    return _StageEnd(t_end, q_target, why, -1.0 if falls else 1.0)
+
+
+def _deploy(flight, y, deployment_time):
+    """(pieces, state) of the flight from deployment to line stretch (payload drag only)."""
+    if deployment_time <= 0.0:
+        return [], y
+
+    def no_canopy(tt):
+        return 0.0
+    rhs, jac = flight.equations(no_canopy)
+    piece = _integrate(rhs, jac, y, 0.0, deployment_time, no_canopy)
+    return [piece], piece.ys[-1].copy()
+
+
+def _fly_segments(flight, segments, y, end, hit, chunk, pieces):
+    """Integrate a stage's segments from state ``y``, appending to ``pieces``.
+
+    Returns (state, q target reached, ground reached).
+    """
+    grounded = False
+    for ta, tb, area_fn in segments:
+        if tb <= ta:
+            continue
+        rhs, jac = flight.equations(area_fn)
+        if end.q_target is None:
+            piece = _integrate(rhs, jac, y, ta, tb, area_fn)
+        else:
+            piece, hit = _march(rhs, jac, y, ta, tb, area_fn, flight.rho_arr, end.q_target,
+                                end.direction, chunk)
+        if flight.ground is not None:
+            piece, grounded = _stop_at_ground(piece, flight.ground)
+        pieces.append(piece)
+        y = piece.ys[-1].copy()
+        if grounded or (hit and end.q_target is not None):
+            break
+    return y, hit, grounded
+
+
+def _fly_stages(flight, design, fills, y, deployment_time):
+    """Fly the operating stages in turn from deployment state ``y``.
+
+    Returns (StageResults, pieces of each stage, success, message); the flight stops
+    at the first stage that fails.
+    """
+    seq = design.stages
+    p = design.problem
+    areas = [float(a) for a in seq.drag_area]
+    chute = list(design.parachute)
+    shocks = p.shock_factors(design.operating_stages)
+    alt0 = float(p.deployment_altitude)
+    stages, pieces = [], []
+    message = "reached the final dynamic pressure"
+    # line stretch after deployment: the cutters' clock starts there
+    deploy_pieces, y = _deploy(flight, y, deployment_time)
+    t = clock = deployment_time if deploy_pieces else 0.0
+    prev_area = 0.0
+    for n, (area, fill) in enumerate(zip(areas, fills)):
+        last = n == len(areas) - 1
+        q_s = flight.q(y)
+        t_f = fill.time(float(y[2]))
+        end = _stage_end(flight, seq, n, last, t, clock, q_s)
+        t_open = t
+        segs = [(ta, min(tb, end.time), fn) for ta, tb, fn in fill.segments(
+                    t, t_f, 0.0 if fill.first_of_parachute else prev_area, area)
+                if ta < end.time]
+        segs.append((segs[-1][1] if segs else t, end.time, _constant(area)))
+        stage_pieces = list(deploy_pieces) if n == 0 else []
+        y, hit, grounded = _fly_segments(flight, segs, y, end,
+                                         end.q_target is None or end.time == t,
+                                         1.25 * max(float(seq.dt[n]), 1e-2), stage_pieces)
+        failure = _stage_failure(flight, n, last, grounded, hit, end, stage_pieces)
+        peak, mach_stage, peak_canopy = _stage_peaks(stage_pieces, flight.payload,
+                                                     flight.rho_arr, y, area)
+        stages.append(StageResult(
+            stage=n + 1, parachute=chute[n], drag_area=area,
+            end_trigger="ground" if grounded else end.trigger,
+            t_start=t_open, t_end=float(stage_pieces[-1].ts[-1]) if stage_pieces else t_open,
+            altitude_start=float(_alt_at_start(stages, alt0)), altitude_end=float(y[1]),
+            q_start=q_s, q_end=flight.q(y), peak_load=peak,
+            assumed_load=float(staging.opening_load(q_s, area, shocks[n], flight.payload)),
+            peak_g=peak / flight.weight, mach_max=mach_stage, fill_time=t_f,
+            speed_end=float(y[2]), flight_path_angle_end=math.degrees(float(y[3])),
+            downrange_end=float(y[0]), altitude_loss=alt0 - float(y[1]),
+            peak_canopy_load=peak_canopy))
+        pieces.append(stage_pieces)
+        t = stages[-1].t_end
+        # the next stage grows from the drag area reached (a cutter may fire mid-fill)
+        prev_area = stage_pieces[-1].area_fn(t) if stage_pieces else area
+        if failure is not None:
+            return stages, pieces, False, failure
+    return stages, pieces, True, message
+
+
+def _constant(area):
+    """The drag area function of a steady stage."""
+    def steady(tt):
+        return area
+    return steady
+
+
+def _stage_failure(flight, n, last, grounded, hit, end, pieces):
+    """The message of a stage that reached the ground or missed its q, else None."""
+    if grounded:
+        return Message("the system reaches the ground (altitude {h:,.0f}) in stage {n} "
+                       "at t = {t:.3f} s, before {goal}: the flight stops there",
+                       h=Quantity(flight.ground, "length"), n=n + 1, t=float(pieces[-1].ts[-1]),
+                       goal="q_F" if last else "its cutter fires")
+    if not hit:
+        return Message("stage {n} did not reach q = {q:.6g} within {horizon:g} s",
+                       n=n + 1, q=Quantity(end.q_target, "pressure"), horizon=flight.horizon)
+    return None
 
 
 @dataclass
