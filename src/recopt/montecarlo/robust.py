@@ -191,145 +191,6 @@ def _upper_quantile(values, level):
     return float(np.partition(values, rank)[rank])
 
 
-def robust_optimize(problem, probability, dispersions=None, objective="altitude",
-                    free=("alpha",), stages=None, *, samples=None, seed=0,
-                    max_iterations=MAX_ITERATIONS, model="closed-form", dive_angle=90.0,
-                    atmosphere="constant", workers=None, **optimize_kwargs) -> RobustResult:
-    """The best design whose limits hold with probability >= ``probability``.
-
-    Parameters
-    ----------
-    problem : Problem
-    probability : float
-        P in (0, 1), e.g. 0.99865 (3 sigma one-sided).
-    dispersions : Dispersions, optional
-        Default the problem's ``[dispersions]``.
-    objective, free, stages
-        As :func:`recopt.optimizer.optimize` (closed form) or
-        :func:`recopt.trajopt.optimize_trajectory` (trajectory; ``free`` None is its
-        default, drag areas and cutter delays).
-    samples : int, optional
-        Monte Carlo samples per iteration and of the check (default 20,000 closed form,
-        4,000 trajectory).
-    seed : int
-        Seed of the iterations' Monte Carlo; the check uses a fresh one (``seed +
-        1,000,003``, other streams).
-    max_iterations : int
-        Bound on the fixed-point iterations.
-    model : {"closed-form", "trajectory"}
-        What is optimized and flown.
-    dive_angle : float
-        theta_0 [deg] (trajectory).
-    atmosphere : {"constant", "standard"}
-        Density model (trajectory).
-    workers : int, optional
-        Local processes of the trajectory Monte Carlo (default the cores; the closed
-        form runs in this process).
-    **optimize_kwargs
-        Passed to :func:`recopt.optimizer.optimize` (closed form only).
-
-    Returns
-    -------
-    RobustResult
-        ``success`` needs a converged fixed point, a successful optimization and a check
-        whose exceedance of every limit is at most 1 - P within its Wilson interval.
-    """
-    from recopt.montecarlo.dispersions import Dispersions
-    from recopt.montecarlo.flight import MODELS
-
-    if model not in MODELS:
-        raise ProblemError("--model", model, f"one of {', '.join(MODELS)}")
-    if samples is None:
-        samples = DEFAULT_SAMPLES[model]
-    if isinstance(probability, bool) or not isinstance(probability, (int, float)) or \
-            not 0.0 < probability < 1.0:
-        raise ProblemError("--robust", probability, "a probability P in (0, 1), e.g. 0.99865")
-    for name, value, low in (("--robust-samples", samples, 100), ("--seed", seed, 0),
-                             ("max_iterations", max_iterations, 1)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise ProblemError(name, value, f"a whole number >= {low}")
-    if model == "closed-form" and (float(dive_angle) != 90.0 or atmosphere != "constant"):
-        raise ProblemError("--robust", probability,
-                           "the closed form is vertical with constant density: --dive-angle "
-                           "and --atmosphere standard need --model trajectory")
-    if model == "trajectory" and optimize_kwargs:
-        raise ProblemError("--robust", probability, "the trajectory optimizer takes no "
-                           f"{', '.join(sorted(optimize_kwargs))}")
-    dispersions = dispersions or problem.dispersions or Dispersions()
-    if not dispersions.items or all(d.is_zero for d in dispersions.items.values()):
-        raise ProblemError("--robust", probability,
-                           "needs dispersions ([dispersions] in the problem file, or "
-                           "--dispersions FILE): without them the nominal optimum is robust")
-    solver = _Solver(problem, model, objective, free, dive_angle, atmosphere, optimize_kwargs)
-    kinds = _kinds(problem)
-    level = 1.0 - (1.0 - probability) / len(kinds)
-    flights = 0 if model == "closed-form" else workers
-
-    def answer(ok, status, message, res, design, factors, iterations=(), check=None,
-               backed_off=None):
-        return RobustResult(ok, status, message, probability, res, design, nominal_res,
-                            dict(factors), list(iterations), check or {}, samples, seed,
-                            model, solver.settings, backed_off)
-
-    nominal_res = solver.solve(problem, stages)
-    factors = {k: 1.0 for k in kinds}
-    if not nominal_res.success:
-        return answer(False, "infeasible",
-                      Message("the nominal problem has no optimum: {why}",
-                              why=nominal_res.message), None, None, factors)
-    iterations, res, backed, jumps = [], nominal_res, problem, []
-    brackets = {k: [None, None] for k in kinds}  # per kind: largest lax, smallest safe factor
-    converged = False
-    n_stages = solver.stages(nominal_res)
-    for it in range(max_iterations):
-        if it:
-            backed = _backed_off(problem, factors)
-            res = solver.solve(backed, n_stages)
-            if not res.success:
-                return answer(False, "infeasible",
-                              Message("no design meets the backed-off limits (iteration {it}, "
-                                      "factors {factors}): {why}", it=it, factors=dict(factors),
-                                      why=res.message), res, None, factors,
-                              iterations, backed_off=backed)
-        robust_design = solver.design(res)
-        nominal = _flight.nominal_from_design(robust_design, model, solver.dive_angle,
-                                              atmosphere, end_q=problem.final_q)
-        check_dispersions(nominal, dispersions)
-        ratios, used = _ratios(problem, nominal, dispersions, samples, seed, flights)
-        quantiles = {k: _upper_quantile(v, level) for k, v in ratios.items()}
-        iterations.append({"factors": dict(factors), "quantiles": quantiles,
-                           "q0": robust_design.q0, "value": res.value})
-        _update_brackets(factors, quantiles, brackets)
-        if all(abs(q - 1.0) <= _RTOL or (q < 1.0 and factors[k] == 1.0)
-               or _at_a_jump(factors, k, q, brackets[k]) for k, q in quantiles.items()):
-            converged = all(math.isfinite(q) for q in quantiles.values())
-            jumps = [k for k, q in quantiles.items() if abs(q - 1.0) > _RTOL
-                     and _at_a_jump(factors, k, q, brackets[k])]
-            break
-        for k, q in quantiles.items():
-            if not math.isfinite(q):
-                return answer(False, "not_robust",
-                              f"more than 1 - P of the flights never reach q_F: no back-off "
-                              f"of the {k} limit helps", res, robust_design, factors,
-                              iterations, backed_off=backed)
-        factors = _next_factors(factors, quantiles, brackets)
-    check = _check(problem, robust_design, dispersions, samples, seed, probability, nominal,
-                   flights)
-    ok = converged and check["met"]
-    status = "robust" if ok else ("not_converged" if not converged else "not_robust")
-    jumped = (f"; the {' and '.join(jumps)} back-off is bracketed to "
-              f"{100 * _BRACKET_RTOL:g} % and its safe end kept (the quantile is steep or "
-              f"jumps across the limit there, e.g. where a few flights barely reach q_F)"
-              if jumps else "")
-    message = (f"robust optimum: every limit holds with probability >= {probability:g} "
-               f"(fresh-seed Monte Carlo of {check['samples']:,} flights){jumped}" if ok else
-               f"{status.replace('_', ' ')}: " + (
-                   f"the back-off did not settle in {max_iterations} iterations"
-                   if not converged else "the fresh-seed Monte Carlo exceeds 1 - P"))
-    return answer(ok, status, message, res, robust_design, factors, iterations, check,
-                  backed)
-
-
 def _update_brackets(factors, quantiles, brackets):
     """Record each kind's factor as too lax (quantile above 1) or safe (at or below 1).
 
@@ -429,6 +290,218 @@ class _Solver:
         d = result.design
         return evaluate(self.problem, d.q0, d.stages.alpha, d.stages.drag_area,
                         d.stages_per_parachute, method="robust optimum")
+
+
+def robust_optimize(problem, probability, dispersions=None, objective="altitude",
+                    free=("alpha",), stages=None, *, samples=None, seed=0,
+                    max_iterations=MAX_ITERATIONS, model="closed-form", dive_angle=90.0,
+                    atmosphere="constant", workers=None, **optimize_kwargs) -> RobustResult:
+    """The best design whose limits hold with probability >= ``probability``.
+
+    Parameters
+    ----------
+    problem : Problem
+    probability : float
+        P in (0, 1), e.g. 0.99865 (3 sigma one-sided).
+    dispersions : Dispersions, optional
+        Default the problem's ``[dispersions]``.
+    objective, free, stages
+        As :func:`recopt.optimizer.optimize` (closed form) or
+        :func:`recopt.trajopt.optimize_trajectory` (trajectory; ``free`` None is its
+        default, drag areas and cutter delays).
+    samples : int, optional
+        Monte Carlo samples per iteration and of the check (default 20,000 closed form,
+        4,000 trajectory).
+    seed : int
+        Seed of the iterations' Monte Carlo; the check uses a fresh one (``seed +
+        1,000,003``, other streams).
+    max_iterations : int
+        Bound on the fixed-point iterations.
+    model : {"closed-form", "trajectory"}
+        What is optimized and flown.
+    dive_angle : float
+        theta_0 [deg] (trajectory).
+    atmosphere : {"constant", "standard"}
+        Density model (trajectory).
+    workers : int, optional
+        Local processes of the trajectory Monte Carlo (default the cores; the closed
+        form runs in this process).
+    **optimize_kwargs
+        Passed to :func:`recopt.optimizer.optimize` (closed form only).
+
+    Returns
+    -------
+    RobustResult
+        ``success`` needs a converged fixed point, a successful optimization and a check
+        whose exceedance of every limit is at most 1 - P within its Wilson interval.
+    """
+    samples = _check_arguments(probability, samples, seed, max_iterations, model, dive_angle,
+                               atmosphere, optimize_kwargs)
+    dispersions = _dispersions_of(problem, dispersions, probability)
+    solver = _Solver(problem, model, objective, free, dive_angle, atmosphere, optimize_kwargs)
+    search = _Search(problem, solver, dispersions, samples, seed,
+                     level=1.0 - (1.0 - probability) / len(_kinds(problem)),
+                     workers=0 if model == "closed-form" else workers)
+    nominal_res = solver.solve(problem, stages)
+
+    def answer(ok, status, message, fixed, check=None):
+        return RobustResult(ok, status, message, probability, fixed.result, fixed.design,
+                            nominal_res, dict(fixed.factors), list(fixed.iterations),
+                            check or {}, samples, seed, model, solver.settings,
+                            fixed.backed_off)
+
+    if not nominal_res.success:
+        return answer(False, "infeasible",
+                      Message("the nominal problem has no optimum: {why}",
+                              why=nominal_res.message),
+                      _FixedPoint({k: 1.0 for k in _kinds(problem)}, backed_off=None))
+    fixed = search.iterate(nominal_res, max_iterations)
+    if fixed.stop is not None:
+        return answer(False, *fixed.stop, fixed)
+    check = _check(problem, fixed.design, dispersions, samples, seed, probability,
+                   fixed.nominal, search.workers)
+    ok = fixed.converged and check["met"]
+    status = "robust" if ok else ("not_converged" if not fixed.converged else "not_robust")
+    return answer(ok, status, _verdict(ok, status, probability, check, fixed, max_iterations),
+                  fixed, check)
+
+
+def _check_arguments(probability, samples, seed, max_iterations, model, dive_angle,
+                     atmosphere, optimize_kwargs) -> int:
+    """ProblemError for an argument of :func:`robust_optimize` out of range; the samples."""
+    from recopt.montecarlo.flight import MODELS
+
+    if model not in MODELS:
+        raise ProblemError("--model", model, f"one of {', '.join(MODELS)}")
+    if samples is None:
+        samples = DEFAULT_SAMPLES[model]
+    if isinstance(probability, bool) or not isinstance(probability, (int, float)) or \
+            not 0.0 < probability < 1.0:
+        raise ProblemError("--robust", probability, "a probability P in (0, 1), e.g. 0.99865")
+    for name, value, low in (("--robust-samples", samples, 100), ("--seed", seed, 0),
+                             ("max_iterations", max_iterations, 1)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ProblemError(name, value, f"a whole number >= {low}")
+    if model == "closed-form" and (float(dive_angle) != 90.0 or atmosphere != "constant"):
+        raise ProblemError("--robust", probability,
+                           "the closed form is vertical with constant density: --dive-angle "
+                           "and --atmosphere standard need --model trajectory")
+    if model == "trajectory" and optimize_kwargs:
+        raise ProblemError("--robust", probability, "the trajectory optimizer takes no "
+                           f"{', '.join(sorted(optimize_kwargs))}")
+    return samples
+
+
+def _dispersions_of(problem, dispersions, probability):
+    """The dispersions given, else the problem's; ProblemError if none is dispersed."""
+    from recopt.montecarlo.dispersions import Dispersions
+
+    dispersions = dispersions or problem.dispersions or Dispersions()
+    if not dispersions.items or all(d.is_zero for d in dispersions.items.values()):
+        raise ProblemError("--robust", probability,
+                           "needs dispersions ([dispersions] in the problem file, or "
+                           "--dispersions FILE): without them the nominal optimum is robust")
+    return dispersions
+
+
+@dataclass
+class _FixedPoint:
+    """Where the back-off iteration stands (or stopped)."""
+
+    factors: dict  #: limit kind -> back-off factor
+    iterations: list = field(default_factory=list)  #: one record per iteration
+    result: object = None  #: OptimizationResult of the backed-off problem
+    backed_off: object = None  #: that Problem
+    design: object = None  #: its hardware on the true problem
+    nominal: object = None  #: the design's nominal flight model
+    converged: bool = False
+    jumps: list = field(default_factory=list)  #: kinds settled at a bracketed jump
+    stop: tuple | None = None  #: (status, message) of an iteration that ends the search
+
+
+@dataclass
+class _Search:
+    """The back-off fixed point of one robust optimization."""
+
+    problem: object
+    solver: _Solver
+    dispersions: object
+    samples: int
+    seed: int
+    level: float  #: each limit kind's quantile level (Bonferroni)
+    workers: object  #: local processes of the flights (0: this one)
+
+    def iterate(self, nominal_res, max_iterations) -> _FixedPoint:
+        """Back off the limits until every quantile settles (or a stop, or the bound)."""
+        kinds = _kinds(self.problem)
+        fixed = _FixedPoint({k: 1.0 for k in kinds}, result=nominal_res,
+                            backed_off=self.problem)
+        brackets = {k: [None, None] for k in kinds}  # per kind: largest lax, smallest safe
+        n_stages = self.solver.stages(nominal_res)
+        for it in range(max_iterations):
+            if it and not self._solve_backed_off(fixed, it, n_stages):
+                return fixed
+            quantiles = self._quantiles(fixed)
+            _update_brackets(fixed.factors, quantiles, brackets)
+            if all(_settled(fixed.factors, k, q, brackets[k]) for k, q in quantiles.items()):
+                fixed.converged = all(math.isfinite(q) for q in quantiles.values())
+                fixed.jumps = [k for k, q in quantiles.items() if abs(q - 1.0) > _RTOL
+                               and _at_a_jump(fixed.factors, k, q, brackets[k])]
+                return fixed
+            for k, q in quantiles.items():
+                if not math.isfinite(q):
+                    fixed.stop = ("not_robust", "more than 1 - P of the flights never reach "
+                                  f"q_F: no back-off of the {k} limit helps")
+                    return fixed
+            fixed.factors = _next_factors(fixed.factors, quantiles, brackets)
+        return fixed
+
+    def _solve_backed_off(self, fixed, it, n_stages) -> bool:
+        """Optimize with the limits backed off by the present factors; False if none."""
+        fixed.backed_off = _backed_off(self.problem, fixed.factors)
+        fixed.result = self.solver.solve(fixed.backed_off, n_stages)
+        if fixed.result.success:
+            return True
+        fixed.design = None
+        fixed.stop = ("infeasible", Message(
+            "no design meets the backed-off limits (iteration {it}, factors {factors}): "
+            "{why}", it=it, factors=dict(fixed.factors), why=fixed.result.message))
+        return False
+
+    def _quantiles(self, fixed) -> dict:
+        """Fly the optimum's hardware: each kind's upper quantile of its limit ratio."""
+        fixed.design = self.solver.design(fixed.result)
+        fixed.nominal = _flight.nominal_from_design(
+            fixed.design, self.solver.model, self.solver.dive_angle, self.solver.atmosphere,
+            end_q=self.problem.final_q)
+        check_dispersions(fixed.nominal, self.dispersions)
+        ratios, _ = _ratios(self.problem, fixed.nominal, self.dispersions, self.samples,
+                            self.seed, self.workers)
+        quantiles = {k: _upper_quantile(v, self.level) for k, v in ratios.items()}
+        fixed.iterations.append({"factors": dict(fixed.factors), "quantiles": quantiles,
+                                 "q0": fixed.design.q0, "value": fixed.result.value})
+        return quantiles
+
+
+def _settled(factors, k, q, bracket) -> bool:
+    """Kind ``k``'s quantile ratio ``q`` is at its limit, safely below an unused one, or
+    at a bracketed jump."""
+    return (abs(q - 1.0) <= _RTOL or (q < 1.0 and factors[k] == 1.0)
+            or _at_a_jump(factors, k, q, bracket))
+
+
+def _verdict(ok, status, probability, check, fixed, max_iterations) -> str:
+    """The message of a finished search."""
+    if not ok:
+        return f"{status.replace('_', ' ')}: " + (
+            f"the back-off did not settle in {max_iterations} iterations"
+            if not fixed.converged else "the fresh-seed Monte Carlo exceeds 1 - P")
+    jumped = (f"; the {' and '.join(fixed.jumps)} back-off is bracketed to "
+              f"{100 * _BRACKET_RTOL:g} % and its safe end kept (the quantile is steep or "
+              f"jumps across the limit there, e.g. where a few flights barely reach q_F)"
+              if fixed.jumps else "")
+    return (f"robust optimum: every limit holds with probability >= {probability:g} "
+            f"(fresh-seed Monte Carlo of {check['samples']:,} flights){jumped}")
 
 
 def _check(problem, design, dispersions, samples, seed, probability, nominal, workers):
