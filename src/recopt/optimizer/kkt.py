@@ -34,7 +34,8 @@ import numpy as np
 from recopt.core import staging
 
 __all__ = ["ConvexForm", "Certificate", "kkt_certificate", "convex_form_applies",
-           "clear_cache", "functions", "data_rows", "box", "weak_duality_bound"]
+           "clear_cache", "functions", "data_names", "verdict", "data_rows", "problem_data", "box",
+           "weak_duality_bound"]
 
 #: problem data passed to the cached CasADi Function, in this order (then X_S per stage)
 _DATA = ("q_ref", "rho", "g", "W", "DLL", "qF", "DAR", "z_lim", "t_lim", "c_lim",
@@ -409,7 +410,30 @@ def data_rows(columns, shock_factors):
     return np.column_stack(cols + [np.broadcast_to(xs, (k, xs.shape[1]))])
 
 
-def _data(problem, form, q_ref, f_ref, alpha_max):
+def data_names() -> tuple:
+    """Names of the problem data the forms' Functions take, in order (then X_S per stage)."""
+    return _DATA
+
+
+def problem_data(problem, form, q_ref, f_ref, alpha_max):
+    """The data row of ``problem`` for the Functions of ``form``.
+
+    Parameters
+    ----------
+    problem : Problem
+    form : ConvexForm
+    q_ref : float
+        Reference dynamic pressure of the coordinates (the design's q_0). [psf]
+    f_ref : float
+        Scale of the objective (the program minimizes f / f_ref), in its units.
+    alpha_max : float
+        Upper bound of every alpha. [-]
+
+    Returns
+    -------
+    ndarray
+        :func:`data_names` entries, then X_S of each stage.
+    """
     z_lim, t_lim, c_lim = _limits(problem)
     vals = {"q_ref": q_ref, "rho": problem.density, "g": problem.gravity,
             "W": problem.weight, "DLL": problem.design_limit_load, "qF": problem.final_q,
@@ -473,7 +497,7 @@ def kkt_certificate(problem, design, objective, stages_per_parachute, alpha_max,
             t_scale = f_ref
             y = _point(form, design, q_ref, t_scale)
             bounds_box = box(form, y, q_ref, problem.final_q, alpha_max, beta, q0_range)
-            data = _data(problem, form, q_ref, f_ref, alpha_max)
+            data = problem_data(problem, form, q_ref, f_ref, alpha_max)
             if objective == "q0":
                 target = (-((value / q_ref) ** form.power), 0.1 * rtol * form.power)
             else:
@@ -489,11 +513,34 @@ def kkt_certificate(problem, design, objective, stages_per_parachute, alpha_max,
             spaces.append(form.space)
             stat, lam = max(stat, s), {**lam, **lm}
     bound = min(bounds) if objective == "q0" else max(bounds)
-    return _verdict(objective, value, own, bound, rtol, floor, "+".join(spaces), stat, lam)
+    return verdict(objective, value, own, bound, rtol, floor, "+".join(spaces), stat, lam)
 
 
-def _verdict(objective, value, own, bound, rtol, floor, space, stat, lam):
-    """Judge ``value`` against the proven bound and the point's own (feasible) value."""
+def verdict(objective, value, own, bound, rtol, floor, space, stat, lam):
+    """Judge ``value`` against the proven bound and the point's own (feasible) value.
+
+    Parameters
+    ----------
+    objective : str
+    value : float
+        The value judged (objective units).
+    own : float
+        The value of the feasible point the bound was taken at.
+    bound : float
+        Proven lower bound of the minimum (upper bound of the largest q0).
+    rtol, floor : float
+        Relative gap that certifies, and the smallest scale of the gap.
+    space : str
+        The coordinates ("q", "u" or "q+u").
+    stat : float
+        Stationarity of the multipliers.
+    lam : dict
+        Row name -> multiplier.
+
+    Returns
+    -------
+    Certificate
+    """
     scale = max(abs(value), floor)
     sign = -1.0 if objective == "q0" else 1.0
     gap = sign * (value - bound) / scale

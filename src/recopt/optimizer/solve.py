@@ -20,7 +20,9 @@ from recopt.core import staging
 from recopt.optimizer.baseline import baseline_design, hardware_baseline
 from recopt.optimizer.certify import CheckContext, global_check
 from recopt.optimizer.constants import (
+    ACTIVE_TOL,
     ALPHA_MAX,
+    CERTIFY_RTOL,
     CHECK_MODES,
     DEFAULT_TIME_LIMIT,
     OBJECTIVE_KINDS,
@@ -42,6 +44,7 @@ from recopt.optimizer.formulation import (
 )
 from recopt.optimizer.result import (
     OptimizationResult,
+    baseline_refs,
     ideal_ratios,
     meets_constraints,
     objective_name,
@@ -50,10 +53,13 @@ from recopt.optimizer.result import (
     violated,
 )
 from recopt.problem import Problem, ProblemError
-from recopt.procedure import Design, minimum_operating_stages
+from recopt.procedure import Design, evaluate, minimum_operating_stages
 from recopt.units import Message, Quantity
 
 __all__ = ["optimize", "optimize_stages", "ideal_row"]
+
+#: unit kind of each limit of the compiled program's rows (its costs' denominators)
+_ROW_LIMIT_KINDS = {"qF": "pressure", "DAR": "dimensionless"}
 
 
 def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), stages=None,
@@ -164,6 +170,10 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     options.setdefault("ipopt.max_wall_time", float(time_limit))
     s, baseline = _setup(problem, objective, free, stages, solver, final_canopy,
                          stages_per_parachute, options)
+    if check != "full" and solver in (None, "auto") and not solver_options:
+        fast = _compiled_result(problem, s, baseline, weights, tuple(free), check)
+        if fast is not None:
+            return fast
     outcome, s = _solve(problem, s, baseline, weights, solver)
     if _time.perf_counter() - started > time_limit and (check or diagnose):
         check, diagnose = None, False
@@ -333,13 +343,17 @@ def _failure_message(run, status, outcome, viol, value, limit_only):
 
 
 def _success_message(run, d, value):
+    return _success_message_of(run.objective, d, value)
+
+
+def _success_message_of(objective, d, value):
     at_bound = [k + 1 for k, a in enumerate(d.stages.alpha) if a >= ALPHA_MAX * (1 - 1e-6)]
     if at_bound:
         d.notes.append(f"alpha at its bound {ALPHA_MAX} in stage(s) {at_bound}: the "
                        "optimum is limited by alpha < 1 (the stage takes as long as the "
                        "bound allows), not by a constraint of the problem")
-    return Message("optimal {objective}: {value:.6g~}", objective=OBJECTIVES[run.objective],
-                   value=Quantity(value, OBJECTIVE_KINDS[run.objective]))
+    return Message("optimal {objective}: {value:.6g~}", objective=OBJECTIVES[objective],
+                   value=Quantity(value, OBJECTIVE_KINDS[objective]))
 
 
 def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
@@ -382,6 +396,79 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
         iterations=outcome.iterations, solve_time=outcome.solve_time,
         build_time=outcome.build_time, solver=run.structure.solver, free=run.free,
         limit_only=limit_only, _context=ctx)
+
+
+def _compiled_result(p, s, baseline, weights, free, check):
+    """The call's result by the compiled interior point (:mod:`recopt.optimizer.compiled`),
+    or None: then the general path answers.
+
+    Only an answer that the general path would also give is returned: a converged
+    solve whose re-evaluated design meets every constraint and, when checked, whose
+    value the duality gap with the interior point's multipliers certifies
+    (:func:`recopt.optimizer.kkt.verdict`). Everything else (no strictly feasible start,
+    no convergence, a violated limit, a gap not certified) goes to the general path.
+    """
+    from recopt.optimizer import compiled, kkt
+
+    form = compiled.linear_form(p, s)
+    if form is None:
+        return None
+    t_ref, z_ref = baseline_refs(baseline)
+    f_ref = z_ref if s.objective == "altitude" else t_ref
+    data = kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
+    t0 = _time.perf_counter()
+    sol = compiled.solve(form, data)
+    if not sol.converged:
+        return None
+    alphas = compiled.design_alphas(p, form, sol.y)
+    solve_time = _time.perf_counter() - t0 - sol.build_time
+    start = "the hardware design's structure" if baseline.method == "hardware" else \
+        "the equal-alpha design"
+    notes = [f"compiled interior point (recopt.optimizer.compiled) from {start}'s equal "
+             f"alpha: converged, {sol.iterations} iterations, {solve_time * 1e3:.2f} ms"]
+    d = evaluate(p, p.deployment_q, alphas, None, list(s.chutes), notes,
+                 method=f"optimal ({s.objective}, compiled interior point)")
+    if not meets_constraints(d):
+        return None
+    value = objective_value(s.objective, d, weights, t_ref, z_ref)
+    y = compiled.design_point(form, d)
+    lower, stationarity, g = compiled.bound(form, data, y, sol.lam)
+    certified, chk = None, {}
+    if check:
+        floor = f_ref
+        cert = kkt.verdict(s.objective, value, value, lower * f_ref, CERTIFY_RTOL, floor,
+                           form.space, stationarity, {})
+        if cert.certified is not True:
+            return None
+        certified = True
+        chk = {"name": "kkt", "method": "duality gap of the compiled interior point's "
+               "multipliers at the re-evaluated design, in the convex coordinates "
+               f"(recopt.optimizer.compiled, convex in {'q' if form.space == 'q' else 'sqrt q'})",
+               "value": float(value), "bound": float(cert.bound), "gap": float(cert.gap),
+               "rtol": CERTIFY_RTOL, "agreement": max(float(cert.gap), 0.0),
+               "stationarity": stationarity, "message": cert.message, "certified_by": "kkt",
+               "elapsed": 0.0}
+    rows, mult = compiled.active_rows(p, form, sol, g, f_ref, ACTIVE_TOL)
+    if chk:
+        chk["multipliers"] = {k: v for k, v in mult.items() if v > 0.0}
+    kind = OBJECTIVE_KINDS[s.objective]
+    active = [{**{k: v for k, v in a.items() if k != "limit"},
+               "cost_kind": (kind, _ROW_LIMIT_KINDS[a["limit"]]) if a["limit"] else None,
+               "cost_unit": (Message("{f:unit} per {g:unit}", f=Quantity(0, kind),
+                                     g=Quantity(0, _ROW_LIMIT_KINDS[a["limit"]]))
+                             if a["limit"] else None)} for a in rows]
+    ctx = CheckContext(p, s, weights, baseline, d, False)
+    return OptimizationResult(
+        success=True, status="optimal", message=_success_message_of(s.objective, d, value),
+        objective=s.objective, value=value,
+        x={"alpha": list(d.stages.alpha), "drag_area": list(d.stages.drag_area), "q0": d.q0},
+        design=d, baseline=baseline,
+        baseline_value=objective_value(s.objective, baseline, weights, t_ref, z_ref),
+        gain=percent_gain(d, baseline), active=active, multipliers=mult,
+        ideal_ratio=ideal_ratios(d), certified=certified,
+        certified_by="kkt" if certified else None, check=chk, diagnosis=[],
+        iterations=sol.iterations, solve_time=solve_time, build_time=sol.build_time,
+        solver="interior", free=free, limit_only=False, _context=ctx)
 
 
 def ideal_row(problem: Problem, q0: float | None = None) -> dict:

@@ -1,0 +1,425 @@
+"""One convex staging program solved by a compiled interior point of bounded length.
+
+Where the staging problem is convex in known coordinates (load-limited stages, no payload
+drag, no existing canopy; :mod:`recopt.optimizer.kkt`, docs/certificate.md) and every
+constraint of its program is linear there (altitude with no time or cutter limit, time
+with no altitude or cutter limit: :func:`linear_form`), one problem is solved here by the
+primal-dual interior point of :mod:`recopt.optimizer.interior` written as CasADi SX
+Functions, so that a whole solve is a few Function calls instead of a numpy iteration:
+
+* ``start``: the strictly feasible start (the equal alpha that ends just below q_F, as
+  :func:`recopt.optimizer.interior.optimize_columns` starts) and its multipliers;
+* ``chunk``: :data:`CHUNK` iterations unrolled, each a Newton step on the perturbed KKT
+  conditions (grad f + J^T lam = 0, -lam g = 1/t, t = mu m / eta) with the step cut to
+  0.99 of the largest that keeps lam >= 0 and, the constraints being linear, g < 0
+  exactly; a converged point is kept as it is (``if_else``). It returns the residuals
+  (eta = -g . lam and the largest |grad f + J^T lam|) at its last point.
+* ``bound``: the weak-duality bound of :func:`recopt.optimizer.kkt.weak_duality_bound` at
+  any point, for any multipliers (clipped to lam >= 0), over the box of
+  :func:`recopt.optimizer.kkt.box`: a proven lower bound of the program's minimum.
+
+At most :data:`MAX_CHUNKS` chunks run, so a solve is bounded by construction (a fixed
+number of SX instructions), whatever the data. The answer proves nothing by itself:
+:func:`recopt.optimizer.solve.optimize` re-evaluates the design from its alphas
+(:func:`recopt.procedure.evaluate`), judges every constraint there, and bounds the
+re-evaluated design's value with the interior point's multipliers; anything short of a
+converged, feasible, certified design goes to the general path (FATROP / IPOPT and the
+global check).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from recopt.optimizer import kkt
+from recopt.optimizer.constants import ALPHA_MAX
+
+__all__ = ["CHUNK", "MAX_CHUNKS", "MAX_STAGES", "TOLERANCE", "CompiledSolution", "linear_form",
+           "solve", "bound", "clear_cache"]
+
+#: interior-point iterations per ``chunk`` call (the programs converge in 8-12)
+CHUNK = 4
+#: most ``chunk`` calls of one solve: at most CHUNK * MAX_CHUNKS iterations
+MAX_CHUNKS = 8
+#: largest N compiled: the Newton system is solved symbolically (QR), N^3 instructions
+MAX_STAGES = 12
+#: stopping tolerance on eta and on the stationarity residual (scaled objective), as the
+#: batch interior point's
+TOLERANCE = 1e-10
+#: barrier factor mu of t = mu m / eta (as recopt.optimizer.interior)
+_BARRIER_FACTOR = 30.0
+#: the start ends at this fraction of q_F (strictly feasible)
+_START_MARGIN = 1.0 - 1e-3
+#: fraction of the largest step to the boundary of lam >= 0 and g <= 0
+_TO_BOUNDARY = 0.99
+_CACHE: dict = {}
+
+
+def clear_cache() -> None:
+    """Drop the compiled programs (built again on next use)."""
+    _CACHE.clear()
+
+
+def linear_form(problem, structure):
+    """The :class:`~recopt.optimizer.kkt.ConvexForm` this module solves, or None.
+
+    Parameters
+    ----------
+    problem : Problem
+    structure : Structure
+        The optimize call's structure (objective, N, parachute assignment, free variables).
+
+    Returns
+    -------
+    ConvexForm or None
+        A form whose rows are all linear in its coordinates: objective altitude or time,
+        alpha the only free variable, load-limited stages, no payload drag, no canopy,
+        N <= :data:`MAX_STAGES`, no limit of the other kind and no cutter limit (the
+        objective's own limit is judged on the re-evaluated design).
+    """
+    from recopt.optimizer.interior import supported_form
+
+    s = structure
+    if s.objective not in ("altitude", "time") or s.free_area or s.free_q0 or s.canopy \
+            or s.n > MAX_STAGES or problem.final_drag_area is not None:
+        return None
+    other = problem.max_time if s.objective == "altitude" else problem.altitude_limit
+    form = supported_form(s.objective, s.chutes, dar=problem.min_drag_area_ratio is not None,
+                          altitude_limit=other is not None and s.objective == "time",
+                          time_limit=other is not None and s.objective == "altitude",
+                          cutter_limit=problem.max_cutter_time is not None,
+                          payload_drag_area=problem.payload_drag_area, canopy=s.canopy)
+    if form is None or form.cutter_limit:
+        return None
+    return form
+
+
+@dataclass(frozen=True)
+class _Program:
+    """The three compiled Functions of one form, through CasADi's buffer interface."""
+
+    start: object
+    chunk: object
+    bound: object
+    names: list
+    build_time: float
+
+
+def _build(form) -> _Program:
+    import casadi as ca
+
+    from recopt.optimizer.graph import BufferFunction
+
+    t0 = time.perf_counter()
+    funs = kkt.functions(form)
+    n, p = form.stages, form.power
+    ny, m = funs.first.size1_in(0), len(funs.names)
+    d = ca.SX.sym("d", funs.first.size1_in(1))
+    names = kkt.data_names()
+    q_ref, qf, w, dll = (d[names.index(k)] for k in ("q_ref", "qF", "W", "DLL"))
+    alpha_max = d[names.index("alpha_max")]
+    beta = [w * d[len(names) + k] / dll for k in range(n)]
+
+    # start: the equal alpha (Eq. 19) that ends at _START_MARGIN q_F, inside (0, 1)
+    mean_beta = sum(beta) / n
+    a_eq = ((_START_MARGIN * qf / q_ref) ** (1.0 / n) - 1.0) / (mean_beta - 1.0)
+    a_eq = ca.fmin(ca.fmax(a_eq, 1e-3), 1.0 - 1e-3)
+    v, y0 = ca.SX(1.0), []
+    for k in range(n):
+        v = v * (1.0 + a_eq * (beta[k] - 1.0)) ** p
+        y0.append(v)
+    y0 = ca.vertcat(*y0)
+    g0 = funs.first(y0, d)[2]
+    lam0 = 1e-2 / ca.fmax(-g0, 1e-300)
+    start = ca.Function("recopt_compiled_start", [d], [y0, lam0, ca.mmax(g0)])
+
+    # one iteration of the primal-dual interior point. The rows are linear in y, so the
+    # Lagrangian's Hessian is the objective's, and the objective is the sum of the stages'
+    # costs, each a function of its opening and disreef q alone: a tridiagonal Hessian
+    y, lam = ca.SX.sym("y", ny), ca.SX.sym("lam", m)
+    f = _objective(form, y, d)
+    grad = ca.gradient(f, y)
+    hess = ca.hessian(f, y)[0]
+    g, jac = funs.first(y, d)[2:]
+    jac = ca.sparsify(jac)
+    eta = -ca.dot(g, lam)
+    t = _BARRIER_FACTOR * m / ca.fmax(eta, 1e-300)
+    dual = grad + ca.mtimes(jac.T, lam)
+    cent = -lam * g - 1.0 / t
+    inv_g = 1.0 / g
+    hmat = hess - ca.mtimes(jac.T, ca.mtimes(ca.diag(lam * inv_g), jac))
+    hmat = hmat + 1e-14 * (1.0 + ca.mmax(ca.fabs(ca.diag(hmat)))) * ca.SX.eye(ny)
+    dy = _ldl_solve(hmat, -dual - ca.mtimes(jac.T, cent * inv_g))
+    jdy = ca.mtimes(jac, dy)
+    dlam = (cent - lam * jdy) * inv_g
+    to_lam = ca.mmin(ca.if_else(dlam < 0.0, -lam / dlam, 1.0))
+    to_g = ca.mmin(ca.if_else(jdy > 0.0, -g / jdy, 1.0))
+    step = _TO_BOUNDARY * ca.fmin(1.0, ca.fmin(to_lam, to_g))
+    done = ca.logic_and(eta <= TOLERANCE, ca.mmax(ca.fabs(dual)) <= TOLERANCE)
+    one = ca.Function("recopt_compiled_iteration", [y, lam, d],
+                      [ca.if_else(done, y, y + step * dy),
+                       ca.if_else(done, lam, lam + step * dlam), 1.0 - done])
+    yk, lk, count = y, lam, ca.SX(0.0)
+    for _ in range(CHUNK):
+        yk, lk, c = one(yk, lk, d)
+        count = count + c
+    at_end = ca.Function("recopt_compiled_residual", [y, lam, d],
+                         [ca.fmax(eta, ca.mmax(ca.fabs(dual))), ca.mmax(g)])
+    residual, g_max = at_end(yk, lk, d)
+    chunk = ca.Function("recopt_compiled_chunk", [y, lam, d],
+                        [yk, lk, count, residual, g_max])
+
+    # the weak-duality bound at any y, for any lam (clipped to >= 0), over the box
+    fb, gradb, gb, jacb = funs.first(y, d)
+    lam_ok = ca.fmax(lam, 0.0)
+    lo, floor_prod = [], ca.SX(1.0)
+    for k in range(n):
+        floor_prod = floor_prod * (beta[k] + (1.0 - alpha_max) * (1.0 - beta[k])) ** p
+        lo.append(floor_prod)
+    lo = ca.vertcat(*lo)
+    r = gradb + ca.mtimes(jacb.T, lam_ok)
+    linear = ca.sum1(ca.fmin(r * (lo - y), r * (1.0 - y)))
+    lower = fb + ca.dot(lam_ok, gb) + linear
+    bound_fun = ca.Function("recopt_compiled_bound", [y, lam, d],
+                            [lower, ca.mmax(ca.fabs(r)), gb])
+    return _Program(BufferFunction(start), BufferFunction(chunk), BufferFunction(bound_fun),
+                    list(funs.names), time.perf_counter() - t0)
+
+
+def _ldl_solve(matrix, rhs):
+    """x with matrix x = rhs, by an LDL^T factorization written out entry by entry.
+
+    The matrix (symmetric positive definite: the objective's Hessian plus J^T diag(-lam/g) J
+    with -lam/g > 0) is nearly tridiagonal; the factor's entries are built only where the
+    sparsity pattern (with its fill-in) has them, so the instructions grow with the
+    pattern, not with N^3. A pivot <= 0 gives a non-finite step, which ends the solve as
+    not converged.
+    """
+    import casadi as ca
+
+    n = matrix.size1()
+    pattern = matrix.sparsity()
+    entry = {(i, j): matrix[i, j] for i in range(n) for j in range(i + 1)
+             if pattern.has_nz(i, j) or pattern.has_nz(j, i)}
+    low, pivot = {}, []
+    for j in range(n):
+        acc = entry.get((j, j), ca.SX(0.0))
+        for k in range(j):
+            if (j, k) in low:
+                acc = acc - low[j, k] * low[j, k] * pivot[k]
+        pivot.append(acc)
+        for i in range(j + 1, n):
+            acc, nonzero = entry.get((i, j)), (i, j) in entry
+            acc = ca.SX(0.0) if acc is None else acc
+            for k in range(j):
+                if (i, k) in low and (j, k) in low:
+                    acc, nonzero = acc - low[i, k] * low[j, k] * pivot[k], True
+            if nonzero:
+                low[i, j] = acc / pivot[j]
+    x = [rhs[i] for i in range(n)]
+    for i in range(n):
+        for k in range(i):
+            if (i, k) in low:
+                x[i] = x[i] - low[i, k] * x[k]
+    x = [x[i] / pivot[i] for i in range(n)]
+    for i in reversed(range(n)):
+        for k in range(i + 1, n):
+            if (k, i) in low:
+                x[i] = x[i] - low[k, i] * x[k]
+    return ca.vertcat(*x)
+
+
+def _objective(form, y, d):
+    """The program's objective f / f_ref as the sum of its stages' costs.
+
+    Stage k opens at q_(k-1) and disreefs at q_k (q_0 = q_ref, q_k = q_ref v_k^(1/p)): its
+    load-limited drag area, terminal q and alpha follow (Eqs. 2, 3, 4), its altitude loss
+    or duration is that of :mod:`recopt.core.staging` (Eqs. 55, 51): the sum is
+    ``stage_sequence``'s z_N or t_N, written so that each term depends on two adjacent
+    variables.
+    """
+    from recopt.core import staging
+
+    names = kkt.data_names()
+    datum = {name: d[i] for i, name in enumerate(names)}
+    q = [datum["q_ref"]] + [datum["q_ref"] * y[k] ** (1.0 / form.power)
+                            for k in range(form.stages)]
+    total = 0.0
+    for k in range(form.stages):
+        xs = d[len(names) + k]
+        qt = staging.terminal_q(datum["W"], staging.load_limited_drag_area(q[k], datum["DLL"],
+                                                                           xs))
+        alpha = staging.alpha_from_q(q[k], qt, q[k + 1])
+        if form.objective == "altitude":
+            total = total + staging.stage_altitude(qt, alpha, datum["rho"], datum["g"])
+        else:
+            total = total + staging.stage_time(q[k], qt, alpha, datum["rho"], datum["g"])
+    return total / datum["f_ref"]
+
+
+def program(form) -> _Program:
+    """The compiled Functions of ``form`` (built and cached on first use)."""
+    hit = _CACHE.get(form)
+    if hit is None:
+        hit = _CACHE[form] = _build(form)
+    return hit
+
+
+@dataclass
+class CompiledSolution:
+    """The compiled interior point's answer for one problem.
+
+    Attributes
+    ----------
+    y : ndarray
+        The program's variables v_1 .. v_N (q_DRn / q_0, or its square root for time).
+    lam : ndarray
+        Multipliers of the program's rows (scaled objective f / f_ref).
+    names : list of str
+        The rows' names (:func:`recopt.optimizer.kkt.functions`).
+    g : float
+        Largest row value at y (< 0: strictly feasible in the program).
+    converged : bool
+        eta and the stationarity residual both <= :data:`TOLERANCE`.
+    iterations : int
+    residual : float
+        max(eta, |grad f + J^T lam|) at y.
+    build_time : float
+        Time spent compiling the form's Functions in this call [s] (0 when cached).
+    """
+
+    y: np.ndarray
+    lam: np.ndarray
+    names: list
+    g: float
+    converged: bool
+    iterations: int
+    residual: float
+    build_time: float
+
+
+def solve(form, data) -> CompiledSolution:
+    """Solve the program of ``form`` for one problem's data row (at most
+    CHUNK * MAX_CHUNKS iterations).
+
+    Parameters
+    ----------
+    form : ConvexForm
+        From :func:`linear_form`.
+    data : ndarray
+        The problem's data row (:func:`recopt.optimizer.kkt.problem_data`), q_ref = q_0.
+
+    Returns
+    -------
+    CompiledSolution
+        ``converged`` False when the start is not strictly feasible, when a value is not
+        finite, or after the last chunk.
+    """
+    cached = form in _CACHE
+    prog = program(form)
+    d = data[None]
+    with np.errstate(all="ignore"):
+        y, lam, g_start = (o[0, :, 0] for o in prog.start(d))
+        iterations, residual, g_max = 0, math.inf, float(g_start[0])
+        converged = False
+        if g_max < 0.0 and np.isfinite(lam).all():
+            for _ in range(MAX_CHUNKS):
+                y, lam, count, residual, g_max = (o[0, :, 0] for o in
+                                                      prog.chunk(y[None], lam[None], d))
+                iterations += int(count[0])
+                residual, g_max = float(residual[0]), float(g_max[0])
+                if not (np.isfinite(y).all() and np.isfinite(lam).all()
+                        and math.isfinite(residual)):
+                    break
+                if residual <= TOLERANCE:
+                    converged = g_max < 0.0
+                    break
+    return CompiledSolution(y=y, lam=lam, names=prog.names, g=g_max, converged=converged,
+                            iterations=iterations, residual=residual,
+                            build_time=0.0 if cached else prog.build_time)
+
+
+def bound(form, data, y, lam):
+    """(proven lower bound of the scaled minimum, stationarity, rows g) at y with lam.
+
+    Valid for any y in the functions' domain and any lam (clipped to >= 0): weak duality
+    over the box of every feasible point (module docstring).
+    """
+    lower, stat, g = program(form).bound(np.asarray(y, dtype=float)[None],
+                                         np.asarray(lam, dtype=float)[None], data[None])
+    return float(lower[0, 0, 0]), float(stat[0, 0, 0]), g[0, :, 0]
+
+
+def design_alphas(problem, form, y) -> list:
+    """The alphas of the program's point y (q_DR1 .. q_DRN): Eq. (4) of each stage.
+
+    Where the final-q row is active the last alpha is re-solved to end at q_F exactly
+    (Eqs. 12, 18), as :func:`recopt.optimizer.interior.optimize_columns` does.
+    """
+    from recopt.core import staging
+
+    p, n = problem, form.stages
+    q = [p.deployment_q] + [p.deployment_q * max(float(v), 0.0) ** (1.0 / form.power)
+                            for v in y]
+    xs = p.shock_factors(n)
+    out = []
+    for k in range(n):
+        qt = staging.terminal_q(p.weight, staging.load_limited_drag_area(
+            q[k], p.design_limit_load, xs[k]))
+        end = p.final_q if k == n - 1 and q[n] >= p.final_q * (1.0 - 1e-7) else q[k + 1]
+        out.append(min(max(staging.alpha_from_q(q[k], qt, end), 0.0), ALPHA_MAX))
+    return out
+
+
+def design_point(form, design) -> np.ndarray:
+    """The program's y of a (re-evaluated) design: (q_DRn / q_0) ** power."""
+    q0 = design.q0
+    return np.array([(float(q) / q0) ** form.power for q in design.stages.q_disreef])
+
+
+_ROWS = {"final_q": ("final_q", "final dynamic pressure q_DRN", "qF"),
+         "alpha_min": ("alpha_min", "alpha, stage {k} (must not be negative)", None),
+         "alpha_max": ("alpha", "alpha, stage {k} (at most ALPHA_MAX)", None),
+         "increasing_drag_area": ("increasing_drag_area", "drag area grows into stage {k}",
+                                  None),
+         "min_drag_area_ratio": ("min_drag_area_ratio",
+                                 "drag area ratio DAR, parachute stage {k}", "DAR")}
+
+
+def active_rows(problem, form, sol: CompiledSolution, g, f_ref, tol):
+    """(active rows, {row: lam}) of a solution, with what each limit costs.
+
+    A row is active where lam > 0 and its value is above -``tol``. The cost of a row with
+    a limit (q_F, the DAR) is d(objective*)/d(limit) = f_ref lam dg/d(limit) (envelope
+    theorem), in objective units per limit unit; ``multiplier`` is the row's lam (the
+    program's scaled objective f / f_ref, its rows as :mod:`recopt.optimizer.kkt` writes
+    them).
+    """
+    p, pw, n = problem, form.power, form.stages
+    xs = p.shock_factors(n)
+    blocks = form.blocks()
+    mult, active = {}, []
+    for name, lam, value in zip(sol.names, sol.lam, g):
+        lam = float(lam)
+        mult[name] = lam
+        if not (lam > 0.0 and value > -tol):
+            continue
+        head, _, tail = name.rpartition("_")
+        base, index = (head, int(tail)) if tail.isdigit() else (name, None)
+        cname, description, limit = _ROWS.get(base, (base, base, None))
+        cost = None
+        if limit == "qF":
+            cost = f_ref * lam * -pw * (p.final_q / p.deployment_q) ** pw / p.final_q
+        elif limit == "DAR":
+            first = blocks[index - 1][0]
+            v_first = 1.0 if first == 0 else float(sol.y[first - 1])
+            cost = (f_ref * lam * pw * p.min_drag_area_ratio ** (pw - 1.0)
+                    * xs[first] ** pw * v_first)
+        active.append({"key": name, "name": cname,
+                       "description": description.format(k=index), "stage": index,
+                       "multiplier": lam, "cost": cost, "limit": limit})
+    return active, mult

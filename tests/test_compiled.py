@@ -1,0 +1,150 @@
+"""The compiled interior point of ``optimize()``'s default path (recopt.optimizer.compiled).
+
+Where it applies (load-limited stages, no payload drag, no canopy, every row of the convex
+program linear) the default call answers through it: it must give IPOPT's optimum to the
+solver tolerance, certify it only by a valid duality gap, and hand every call it cannot
+finish (no convergence, a wrong point, a gap that does not certify) to the general path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from helpers import examples, problem
+from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, compiled, kkt, optimize
+from recopt.optimizer.certify import check_value
+from recopt.optimizer.result import meets_constraints
+from recopt.problem import Problem
+
+LOW_G = problem("low_g").with_values(final_altitude=None)
+# IPOPT stops at tol 1e-8 on the O(1)-scaled NLP, the compiled interior point at 1e-10 on
+# its scaled program: their optima agree within CERTIFY_RTOL (recopt.optimizer.constants)
+AGREE = CERTIFY_RTOL
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+@pytest.mark.parametrize("n", [4, 7, 10])
+def test_low_g_default_call_is_compiled_and_agrees_with_ipopt(objective, n):
+    r = optimize(LOW_G, objective, stages=n, diagnose=False)
+    ref = optimize(LOW_G, objective, stages=n, solver="ipopt", check=False, diagnose=False)
+    assert r.solver == "interior" and r.success and r.status == "optimal"
+    assert r.certified is True and r.certified_by == "kkt"
+    assert 0.0 <= r.check["gap"] <= CERTIFY_RTOL
+    assert r.value == pytest.approx(ref.value, rel=AGREE), (r.value, ref.value)
+    assert np.allclose(r.design.stages.alpha, ref.design.stages.alpha, rtol=0, atol=1e-5)
+    # the cost of q_F by the envelope theorem is IPOPT's (multipliers at tolerance 1e-8)
+    cost = {a["key"]: a["cost"] for a in r.active}
+    ref_cost = {a["key"]: a["cost"] for a in ref.active}
+    assert cost["final_q"] == pytest.approx(ref_cost["final_q"], rel=1e-5)
+    # the certificate of the general path agrees on the same design
+    ok, chk = check_value(r)
+    assert ok is True and chk["name"] == "kkt"
+
+
+def test_no_check_call_is_compiled_and_not_certified():
+    r = optimize(LOW_G, "altitude", stages=6, check=False, diagnose=False)
+    assert r.solver == "interior" and r.success and r.certified is None and r.check == {}
+
+
+def test_non_convergence_falls_back(monkeypatch):
+    # one chunk of iterations cannot converge: the general path (FATROP) answers
+    monkeypatch.setattr(compiled, "MAX_CHUNKS", 1)
+    sol = compiled.solve(*_form_and_data(LOW_G, "altitude", 8))
+    assert not sol.converged and sol.iterations <= compiled.CHUNK
+    r = optimize(LOW_G, "altitude", stages=8, diagnose=False)
+    assert r.solver == "fatrop" and r.success and r.certified is True
+
+
+def test_a_wrong_point_is_never_certified(monkeypatch):
+    # a "converged" answer that is not the optimum (every q_DRn 2 % off the optimal one,
+    # the final one kept): the duality gap with its multipliers refuses it, and the
+    # general path gives the right optimum
+    real = compiled.solve
+    ref = optimize(LOW_G, "altitude", stages=6, solver="ipopt", check=False, diagnose=False)
+
+    def wrong(form, data):
+        sol = real(form, data)
+        sol.y = sol.y.copy()
+        sol.y[:-1] *= 1.02
+        return sol
+
+    monkeypatch.setattr(compiled, "solve", wrong)
+    r = optimize(LOW_G, "altitude", stages=6, diagnose=False)
+    assert r.solver == "fatrop" and r.certified is True
+    assert r.value == pytest.approx(ref.value, rel=AGREE)
+
+
+def test_the_bound_is_below_every_feasible_value():
+    # weak duality: at any point, with any lam >= 0, the bound is below the optimum, and a
+    # suboptimal feasible design's value is not certified by it
+    form, data = _form_and_data(LOW_G, "time", 6)
+    sol = compiled.solve(form, data)
+    assert sol.converged
+    f_ref = data[kkt.data_names().index("f_ref")]
+    optimum = optimize(LOW_G, "time", stages=6, solver="ipopt", check=False,
+                       diagnose=False).value
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        y = sol.y * rng.uniform(0.97, 1.0, sol.y.shape)
+        lam = sol.lam * rng.uniform(0.0, 2.0, sol.lam.shape)
+        lower = compiled.bound(form, data, y, lam)[0] * f_ref
+        assert lower <= optimum * (1 + 1e-12), (lower, optimum)
+    cert = kkt.verdict("time", optimum * 1.001, optimum * 1.001,
+                       compiled.bound(form, data, sol.y, sol.lam)[0] * f_ref, CERTIFY_RTOL,
+                       f_ref, "u", 0.0, {})
+    assert cert.certified is not True
+
+
+def test_outside_the_linear_forms_the_general_path_answers():
+    # payload drag (crew escape), an existing canopy (RPV), a limit of the other kind
+    crew = optimize(problem("crew_escape"), "altitude", diagnose=False)
+    assert crew.solver != "interior"
+    timed = optimize(LOW_G.with_values(max_time=60.0), "altitude", stages=6, diagnose=False)
+    assert timed.solver != "interior" and timed.success
+
+
+@st.composite
+def _problems(draw):
+    weight = draw(st.floats(500.0, 8000.0))
+    xs = draw(st.floats(1.05, 2.0))
+    beta = draw(st.floats(0.2, 0.8))
+    q_final = draw(st.floats(20.0, 150.0))
+    q0 = q_final * draw(st.floats(1.5, 40.0))
+    dar = draw(st.sampled_from([None, 0.2, 0.4]))
+    p = Problem(deployment_q=q0, weight=weight, deployment_altitude=1e6, final_q=q_final,
+                design_limit_load=weight * xs / beta, density=draw(st.floats(0.0008, 0.0024)),
+                gravity=32.2, shock_factor=xs, min_drag_area_ratio=dar, name="hypothesis")
+    n = draw(st.integers(1, 7))
+    split = draw(st.integers(0, n - 1))
+    return p, (n,) if split == 0 else (split, n - split)
+
+
+@settings(max_examples=examples(15), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(_problems(), st.sampled_from(["altitude", "time"]))
+def test_random_load_limited_problems_agree_with_ipopt(case, objective):
+    p, chutes = case
+    n = sum(chutes)
+    ref = optimize(p, objective, stages=n, stages_per_parachute=list(chutes), solver="ipopt",
+                   check=False, diagnose=False)
+    assume(ref.success)
+    r = optimize(p, objective, stages=n, stages_per_parachute=list(chutes), diagnose=False)
+    assert r.success and meets_constraints(r.design)
+    assert r.value == pytest.approx(ref.value, rel=AGREE), (r.solver, r.value, ref.value)
+    if r.solver == "interior":
+        assert r.certified is True and r.check["gap"] <= CERTIFY_RTOL
+
+
+def _form_and_data(p, objective, n):
+    """The compiled program of the default call's structure, and its data row."""
+    from recopt.optimizer.interior import supported_form
+
+    base = optimize(p, objective, stages=n, check=False, diagnose=False).baseline
+    form = supported_form(objective, base.stages_per_parachute,
+                          dar=p.min_drag_area_ratio is not None, altitude_limit=False,
+                          time_limit=False, cutter_limit=False)
+    f_ref = base.altitude_loss if objective == "altitude" else base.total_time
+    return form, kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
