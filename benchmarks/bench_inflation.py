@@ -95,8 +95,9 @@ def main() -> None:
         "Machine:", "", *machine_lines(), "",
         "## Computed loads of a six-stage design", "",
         "problems/low_g.toml (N = 6, M = 2), the [inflation] defaults (n = 14, j = 1, C_k = 1, "
-        "D0 from C_D0 = 0.544): `opening_loads(design)`, every stage's fill integrated by "
-        f"LSODA with the simulator's equations. Median of {repeat} rounds of 5 calls.", "",
+        "D0 from C_D0 = 0.544): `opening_loads(design)`, every stage's fill solved by "
+        "collocation of the simulator's equations, all stages in one batch. "
+        f"Median of {repeat} rounds of 5 calls.", "",
         "| what | wall ms, median (best) | CPU ms, median | target |", "|---|---|---|---|",
         f"| computed loads, 6 stages | {loads_ms:.2f} ({min(w_loads) * 1e3:.2f}) | "
         f"{statistics.median(c_loads) * 1e3:.2f} | <= 20 ms: "

@@ -23,9 +23,8 @@ from recopt.procedure import design
 from recopt.simulator import simulate
 
 # Documented accuracy of the integrated X1 against Pflanz's closed form under his own
-# assumptions (README, "Opening loads from the inflation"): LSODA at rtol 1e-10 and the
-# peak located to 1e-10 of the fill give 2.4e-9 at worst over this grid; 1e-6 is the bound
-# the README states.
+# assumptions (README, "Opening loads from the inflation"): the collocation of the fill
+# gives 1e-11 at worst over this grid; 1e-6 is the bound the README states.
 PFLANZ_RTOL = 1e-6
 
 

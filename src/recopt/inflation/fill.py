@@ -7,8 +7,9 @@ fill distance n, shape exponent j, over-inflation C_k, ramp-down t_k)::
                = C_k S_n + (1 - C_k) S_n (t - t_f) / t_k       t_f < t <= t_f + t_k
                = S_n                                           later
 
-The fill is integrated with the simulator's point-mass equations
-(:func:`recopt.simulator.point_mass_equations`, over :mod:`recopt.core.dynamics`).
+The fill is flown with the simulator's vertical equations of :mod:`recopt.core.dynamics`,
+solved as the linear system of :mod:`recopt.inflation.collocation`, every stage of a
+design in one batch.
 """
 
 from __future__ import annotations
@@ -19,11 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from recopt.core import dynamics
-from recopt.errors import SolverError
-
-_SAMPLES = 129  # output points of the fill segment (the peak is refined between them)
-_RAMP_SAMPLES = 65
-_RTOL, _ATOL = 1e-10, np.array([1e-8, 1e-8, 1e-10, 1e-12])
+from recopt.inflation.collocation import Pieces
 
 
 def fill_branch(t, fill_time, previous, steady, exponent, overinflation=1.0):
@@ -102,20 +99,9 @@ def inflation_pieces(start, fill_time, previous, steady, exponent, overinflation
 _NO_GRAVITY = 1e-12
 
 
-def _dynamics(weight, gravity, density, payload):
-    """The simulator's vertical point-mass equations for one constant density."""
-    from recopt.simulator import point_mass_equations
-
-    def build(area_fn, with_gravity=True):
-        scale = 1.0 if with_gravity else _NO_GRAVITY
-        return point_mass_equations(area_fn, payload, gravity * scale, weight * scale,
-                                    lambda h: density, vertical=True)
-    return build
-
-
 @dataclass
 class FillFlight:
-    """One inflation integrated: its peak force and where it ends.
+    """One inflation flown: its peak force and where it ends.
 
     Attributes
     ----------
@@ -128,7 +114,13 @@ class FillFlight:
     duration : float
         t_f (+ t_k). [s]
     end_drag_area : float
-        Canopy drag area at the end (S_n). [ft^2]
+        Canopy drag area at the end of the last piece. [ft^2]
+    density : float
+        rho. [slug/ft^3]
+    start_area : float
+        Canopy drag area as the inflation starts. [ft^2]
+    pieces : list
+        (solved batch, row, start time [s], start altitude [ft]) of each smooth piece.
     """
 
     load: float
@@ -138,6 +130,7 @@ class FillFlight:
     duration: float
     end_drag_area: float
     density: float
+    start_area: float = 0.0
     pieces: list = field(default_factory=list, repr=False)
 
     def crossing(self, q_target, falls):
@@ -154,50 +147,44 @@ class FillFlight:
         -------
         (time [s], state, drag area [ft^2]) or None
         """
-        from scipy.optimize import brentq
-
-        sign = 1.0 if falls else -1.0
-        for piece, sigma, ys, area_fn in self.pieces:
-            gap = sign * (0.5 * self.density * ys[:, 2] ** 2 - q_target)
-            hit = np.flatnonzero(gap <= 0.0)
-            if not hit.size:
+        for batch, row, start, altitude in self.pieces:
+            sigma = batch.crossing(row, q_target, falls)
+            if sigma is None:
                 continue
-            i = int(hit[0])
-            if i == 0:
-                t = float(piece.time(sigma[0]))
-                return t, ys[0], float(area_fn(t))
-
-            def state(s, _i=i):
-                return ys[_i - 1] if s == sigma[_i - 1] else \
-                    piece.integrate(ys[_i - 1], [sigma[_i - 1], s])[-1]
-
-            s_hit = brentq(lambda s: sign * (0.5 * self.density * state(s)[2] ** 2 - q_target),
-                           sigma[i - 1], sigma[i], xtol=1e-14, rtol=1e-14, maxiter=100)
-            t = float(piece.time(s_hit))
-            return t, state(s_hit), float(area_fn(t))
+            speed, height = batch.state_of(row, sigma)
+            t = start + float(batch.duration[row]) * sigma ** float(batch.power[row])
+            state = np.array([0.0, altitude + height, speed, 0.5 * math.pi])
+            return t, state, batch.area_of(row, sigma)
         return None
 
 
-def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
-             density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
-             include_gravity=True) -> FillFlight:
-    """Integrate one inflation: its peak drag force and its end state.
+def _batch(duration, start_area, end_area, exponent, speed, *, weight, gravity, density,
+           payload_drag_area):
+    return Pieces(duration, start_area, end_area, exponent, speed, np.zeros(len(duration)),
+                  weight=weight, gravity=gravity, density=density,
+                  payload_drag_area=payload_drag_area)
+
+
+def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
+              density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
+              include_gravity=True) -> list:
+    """Fly several inflations at once: their peak drag forces and end states.
 
     Parameters
     ----------
-    speed, altitude : float
+    speed, altitude : float or array (K,)
         V [ft/s] and h [ft] at line stretch or disreef (vertical flight).
-    previous, steady : float
+    previous, steady : float or array (K,)
         S_prev, S_n [ft^2].
-    fill_time : float
+    fill_time : float or array (K,)
         t_f [s] (0: a step).
-    exponent : float
+    exponent : float or array (K,)
         j [-].
     weight, gravity, density : float
         W_T [lbf], g [ft/s^2], rho [slug/ft^3] (constant).
     payload_drag_area : float
         (C_D S)_M/S [ft^2].
-    overinflation, overinflation_time : float
+    overinflation, overinflation_time : float or array (K,)
         C_k [-], t_k [s].
     include_gravity : bool
         False for Pflanz's assumptions: g (and W_T with it, so that the mass W_T / g
@@ -205,48 +192,82 @@ def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, 
 
     Returns
     -------
+    list of FillFlight
+    """
+    count = max(np.size(v) for v in (speed, altitude, previous, steady, fill_time, exponent,
+                                     overinflation, overinflation_time))
+
+    def vec(v):
+        return np.broadcast_to(np.asarray(v, dtype=float), (count,)).copy()
+
+    speed, altitude, previous, steady = vec(speed), vec(altitude), vec(previous), vec(steady)
+    fill_time, exponent = vec(fill_time), vec(exponent)
+    c_k, t_k = vec(overinflation), vec(overinflation_time)
+    scale = 1.0 if include_gravity else _NO_GRAVITY
+    flight = dict(weight=weight * scale, gravity=gravity * scale, density=density,
+                  payload_drag_area=payload_drag_area)
+    P = payload_drag_area
+    start_area = np.where(fill_time > 0.0, previous, c_k * steady)
+    q0 = 0.5 * density * speed * speed
+    best = [q0 * (start_area + P), q0 * start_area, np.zeros(count)]
+    end_speed, end_height = speed.copy(), np.zeros(count)
+    end_area, duration = start_area.copy(), np.zeros(count)
+    pieces = [[] for _ in range(count)]
+
+    def fly(rows, batch, start):
+        load, canopy, when = batch.peaks()
+        better = load > best[0][rows]
+        for k, col in ((0, load), (1, canopy), (2, when + start)):
+            best[k][rows] = np.where(better, col, best[k][rows])
+        for i, row in enumerate(rows):
+            pieces[row].append((batch, i, float(start[i]), float(altitude[row]
+                                                                 + end_height[row])))
+        end_speed[rows] = batch.u[:, -1] / batch.v[:, -1]
+        end_height[rows] += batch.h[:, -1]
+        end_area[rows] = batch.area_of_end()
+        duration[rows] += batch.duration
+
+    filling = np.flatnonzero(fill_time > 0.0)
+    if filling.size:
+        fly(filling, _batch(fill_time[filling], previous[filling],
+                            (c_k * steady)[filling], exponent[filling], speed[filling],
+                            **flight), np.zeros(filling.size))
+    ramping = np.flatnonzero((c_k > 1.0) & (t_k > 0.0))
+    if ramping.size:
+        fly(ramping, _batch(t_k[ramping], (c_k * steady)[ramping], steady[ramping],
+                            np.ones(ramping.size), end_speed[ramping], **flight),
+            duration[ramping])
+    no_piece = (fill_time <= 0.0) & ~((c_k > 1.0) & (t_k > 0.0))
+    end_area = np.where(no_piece, steady, end_area)
+    return [FillFlight(float(best[0][k]), float(best[1][k]), float(best[2][k]),
+                       end=np.array([0.0, altitude[k] + end_height[k], end_speed[k],
+                                     0.5 * math.pi]),
+                       duration=float(duration[k]), end_drag_area=float(end_area[k]),
+                       density=density, start_area=float(start_area[k]), pieces=pieces[k])
+            for k in range(count)]
+
+
+def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
+             density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
+             include_gravity=True) -> FillFlight:
+    """Fly one inflation: its peak drag force and its end state.
+
+    The parameters are those of :func:`fly_fills`, one value each.
+
+    Returns
+    -------
     FillFlight
     """
-    q0 = 0.5 * density * speed * speed
-    P = payload_drag_area
-    a0 = drag_area(0.0, fill_time, previous, steady, exponent, overinflation,
-                   overinflation_time)
-    best = (q0 * (a0 + P), q0 * a0, 0.0)
-    build = _dynamics(weight, gravity, density, P)
-    y = np.array([0.0, altitude, speed, 0.5 * math.pi])
-    samples, end_time, end_area = [], 0.0, a0
-    for ta, tb, area_fn in inflation_pieces(0.0, fill_time, previous, steady, exponent,
-                                            overinflation, overinflation_time):
-        rhs, jac = build(area_fn, include_gravity)
-        filling = ta == 0.0
-        # the fill in sigma = (t/t_f)^min(j, 1), where the drag area is smooth
-        power = 1.0 / exponent if filling and exponent < 1.0 else 1.0
-        piece = _Mapped(rhs, jac, ta, tb - ta, power)
-        sigma = np.linspace(0.0, 1.0, _SAMPLES if filling else _RAMP_SAMPLES)
-        ys = piece.integrate(y, sigma)
-        ts = piece.time(sigma)
-        areas = area_fn(ts)
-        q = 0.5 * density * ys[:, 2] ** 2
-        force = q * (areas + P)
-        i = int(np.argmax(force))
-        cand = (float(force[i]), float(q[i] * areas[i]), float(ts[i]))
-        if 0 < i < len(sigma) - 1:
-            cand = _refine(piece, sigma, ys, force, i, area_fn, density, P, cand)
-        if cand[0] > best[0]:
-            best = cand
-        y = ys[-1]
-        samples.append((piece, sigma, ys, area_fn))
-        end_time, end_area = float(tb), float(areas[-1])
-    if not samples:  # a step: S_n at once
-        end_area = steady
-    return FillFlight(*best, end=y, duration=end_time, end_drag_area=end_area,
-                      density=density, pieces=samples)
+    return fly_fills(speed, altitude, previous, steady, fill_time, exponent, weight=weight,
+                     gravity=gravity, density=density, payload_drag_area=payload_drag_area,
+                     overinflation=overinflation, overinflation_time=overinflation_time,
+                     include_gravity=include_gravity)[0]
 
 
 def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
                  density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
                  include_gravity=True):
-    """Integrate one inflation and return its peak drag force.
+    """Fly one inflation and return its peak drag force.
 
     The parameters are those of :func:`fly_fill`.
 
@@ -262,72 +283,10 @@ def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weig
     return f.load, f.canopy, f.time_of_peak
 
 
-def _integrate(rhs, jac, y, ts):
-    from scipy.integrate import odeint
-
-    ys, info = odeint(rhs, y, ts, Dfun=jac, tfirst=True, rtol=_RTOL, atol=_ATOL,
-                      full_output=True, mxstep=20000)
-    if info["message"] != "Integration successful.":
-        raise SolverError(f"LSODA failed during the inflation: {info['message']}")
-    return ys
-
-
-def _refine(piece, sigma, ys, force, i, area_fn, density, payload, cand):
-    """Peak between the samples around sample i (Brent's bounded search, integrated to)."""
-    from scipy.optimize import minimize_scalar
-
-    def state(s):
-        k = i - 1 if s < sigma[i] else i
-        return ys[k] if s == sigma[k] else piece.integrate(ys[k], [sigma[k], s])[-1]
-
-    def neg(s):
-        return -0.5 * density * state(s)[2] ** 2 * (area_fn(float(piece.time(s))) + payload)
-
-    r = minimize_scalar(neg, bounds=(sigma[i - 1], sigma[i + 1]), method="bounded",
-                        options={"xatol": 1e-10, "maxiter": 60})
-    if -r.fun <= cand[0]:
-        return cand
-    t_star = float(piece.time(r.x))
-    q = 0.5 * density * state(float(r.x))[2] ** 2
-    area = area_fn(t_star)
-    return q * (area + payload), q * area, t_star
-
-
-class _Mapped:
-    """The equations in sigma in [0, 1], t = start + duration sigma^power."""
-
-    def __init__(self, rhs, jac, start, duration, power):
-        self.rhs, self.jac = rhs, jac
-        self.start, self.duration, self.power = start, duration, power
-
-    def time(self, sigma):
-        return self.start + self.duration * np.asarray(sigma, dtype=float) ** self.power
-
-    def _scale(self, sigma):
-        p = self.power
-        return self.duration if p == 1.0 else self.duration * p * sigma ** (p - 1.0)
-
-    def integrate(self, y, sigma):
-        start, duration, p = self.start, self.duration, self.power
-        rhs, jac, scale = self.rhs, self.jac, self._scale
-
-        def rhs_s(s, state):
-            c = scale(s)
-            return [c * v for v in rhs(start + duration * s**p, state)]
-
-        def jac_s(s, state):
-            c = scale(s)
-            return [[c * v for v in row] for row in jac(start + duration * s**p, state)]
-
-        return _integrate(rhs_s, jac_s, y, sigma)
-
-
 def _deployment_phase(speed, altitude, duration, *, weight, gravity, density, drag_area_):
     """Speed and altitude after ``duration`` s with a constant drag area (vertical)."""
     if duration <= 0.0:
         return speed, altitude
-    build = _dynamics(weight, gravity, density, drag_area_)
-    rhs, jac = build(lambda t: 0.0)
-    y = _integrate(rhs, jac, np.array([0.0, altitude, speed, 0.5 * math.pi]),
-                   [0.0, duration])[-1]
-    return float(y[2]), float(y[1])
+    batch = _batch([duration], [drag_area_], [drag_area_], [1.0], [speed], weight=weight,
+                   gravity=gravity, density=density, payload_drag_area=0.0)
+    return float(batch.u[0, -1] / batch.v[0, -1]), altitude + float(batch.h[0, -1])

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from recopt.core import dynamics, staging
-from recopt.inflation.fill import _deployment_phase, fly_fill
+from recopt.inflation.fill import _deployment_phase, fly_fill, fly_fills
 from recopt.inflation.model import InflationModel, stage_roles
 from recopt.inflation.pflanz import pflanz_x1
 
@@ -192,40 +192,46 @@ def opening_loads(design, model: InflationModel | None = None) -> InflationLoads
     roles = stage_roles(chute)
     W, g, rho, P = float(p.weight), float(p.gravity), float(p.density), float(p.payload_drag_area)
     mass = W / g
-    out = []
     alt0 = float(p.deployment_altitude)
     speed, altitude = _deployment_phase(math.sqrt(2.0 * float(seq.q_start[0]) / rho), alt0,
                                         model.deployment_time, weight=W, gravity=g,
                                         density=rho, drag_area_=P) if count else (0.0, alt0)
     deployment_loss = alt0 - altitude
+    # the previous stage ended where the closed form disreefs it
+    speeds = [speed] + [math.sqrt(2.0 * float(q) / rho) for q in seq.q_start[1:count]]
+    previous = [0.0 if roles[n] == "reefed" else areas[n - 1] for n in range(count)]
+    t_f = [float(dynamics.fill_time(n_fill[n], d0[n], speeds[n])) for n in range(count)]
+    flight = dict(weight=W, gravity=g, density=rho, payload_drag_area=P)
+    fills = fly_fills(speeds, 0.0, previous, areas, t_f, j_fill, overinflation=c_k,
+                      overinflation_time=t_k, **flight) if count else []
+    out = []
     for n in range(count):
         q_s = float(seq.q_start[n])
-        if n:  # the previous stage ended where the closed form disreefs it
-            speed = math.sqrt(2.0 * q_s / rho)
-        previous = 0.0 if roles[n] == "reefed" else out[-1].end_drag_area
-        s_n = areas[n]
-        t_f = float(dynamics.fill_time(n_fill[n], d0[n], speed))
-        fill = fly_fill(speed, altitude, previous, s_n, t_f, j_fill[n], weight=W, gravity=g,
-                        density=rho, payload_drag_area=P, overinflation=c_k[n],
-                        overinflation_time=t_k[n])
-        duration, loss, end_area = _stage_end(fill, speed, altitude, float(seq.q_disreef[n]),
+        speed = speeds[n]
+        if roles[n] != "reefed" and out[-1].end_drag_area != previous[n]:
+            # the previous stage disreefed mid-fill: this one grows from the area reached
+            previous[n] = out[-1].end_drag_area
+            fills[n] = fly_fill(speed, 0.0, previous[n], areas[n], t_f[n], j_fill[n],
+                                overinflation=c_k[n], overinflation_time=t_k[n], **flight)
+        fill, s_n = fills[n], areas[n]
+        duration, loss, end_area = _stage_end(fill, speed, 0.0, float(seq.q_disreef[n]),
                                               q_s, s_n,
                                               weight=W, gravity=g, density=rho,
                                               payload_drag_area=P)
-        altitude -= loss
         q_open = 0.5 * rho * speed * speed
-        a = 2.0 * mass / (rho * s_n * speed * t_f) if t_f > 0.0 else math.inf
+        a = 2.0 * mass / (rho * s_n * speed * t_f[n]) if t_f[n] > 0.0 else math.inf
         x1_p = 1.0 if math.isinf(a) else pflanz_x1(a / c_k[n], j_fill[n])
         load = fill.load
         out.append(StageLoad(
             stage=n + 1, parachute=chute[n], role=roles[n], fill_constant=n_fill[n],
             fill_exponent=j_fill[n], overinflation=c_k[n], overinflation_time=t_k[n],
-            nominal_diameter=d0[n], previous_drag_area=previous, drag_area=s_n, q_start=q_s,
-            q_open=q_open, speed_open=speed, fill_time=t_f, ballistic_parameter=a,
-            mass_ratio=rho * s_n**1.5 / mass, x1=fill.canopy / (c_k[n] * q_open * s_n),
-            x1_pflanz=x1_p, load=load, load_pflanz=q_open * (x1_p * c_k[n] * s_n + P),
-            time_of_peak=fill.time_of_peak, shock_factor=(load - q_s * P) / (q_s * s_n),
-            duration=duration, altitude_loss=loss, end_drag_area=end_area))
+            nominal_diameter=d0[n], previous_drag_area=previous[n], drag_area=s_n,
+            q_start=q_s, q_open=q_open, speed_open=speed, fill_time=t_f[n],
+            ballistic_parameter=a, mass_ratio=rho * s_n**1.5 / mass,
+            x1=fill.canopy / (c_k[n] * q_open * s_n), x1_pflanz=x1_p, load=load,
+            load_pflanz=q_open * (x1_p * c_k[n] * s_n + P), time_of_peak=fill.time_of_peak,
+            shock_factor=(load - q_s * P) / (q_s * s_n), duration=duration,
+            altitude_loss=loss, end_drag_area=end_area))
     v0 = math.sqrt(2.0 * float(design.q0) / rho)
     snatch = snatch_load(model, v0, alt0, weight=W, gravity=g, density=rho,
                          payload_drag_area=P)
@@ -246,7 +252,7 @@ def _stage_end(fill, speed, altitude, q_end, q_start, steady, *, weight, gravity
     falls = q_end <= q_start
     q_now = 0.5 * density * speed * speed
     if (q_now <= q_end) if falls else (q_now >= q_end):  # there as it opens
-        return 0.0, 0.0, float(fill.pieces[0][3](0.0)) if fill.pieces else steady
+        return 0.0, 0.0, fill.start_area if fill.pieces else steady
     hit = fill.crossing(q_end, falls)
     if hit is not None:
         t, state, area = hit
