@@ -24,8 +24,8 @@ from recopt.trajopt.constants import (
     SUBSTEPS,
 )
 
-__all__ = ["Structure", "param_index", "build", "solver_for", "clear_cache", "fill_time_of",
-           "previous_area"]
+__all__ = ["Structure", "Layout", "param_index", "build", "solver_for", "clear_cache",
+           "fill_time_of", "previous_area"]
 
 _CACHE: dict = {}
 
@@ -112,169 +112,199 @@ def previous_area(s, n, areas):
     return 0.0 * areas[n] if (n == 0 or s.fill[n][1]) else areas[n - 1]
 
 
-def build(s: Structure):
-    """The NLP of one structure: (solver, layout); data enter through the parameters."""
-    import casadi as ca
+@dataclass
+class Layout:
+    """Where everything sits in the NLP of one structure, for the solve and its report."""
 
-    idx, n_p = param_index(s.n)
-    p_s = ca.SX.sym("p", n_p)
-    p = p_s
+    names: list  #: (name, size) of each decision variable, in order
+    lbw: list  #: lower bounds of the decision variables
+    ubw: list  #: upper bounds
+    lbg: list  #: lower bounds of the constraints
+    ubg: list  #: upper bounds
+    gnames: list  #: name of each constraint row
+    idx: dict  #: parameter name -> index (or indexes) in the parameter vector
+    n_p: int  #: parameters
+    slacks: list  #: limit name of each slack of the elastic problem
+    fill_steps: dict  #: fill exponent j -> the filling interval's Function
 
+
+class _NLP:
+    """The decision variables with their bounds and the constraints with theirs, built
+    together (CasADi's direct_multiple_shooting example): no index arithmetic needed."""
+
+    def __init__(self, ca, structure: Structure):
+        self.ca, self.s = ca, structure
+        self.w, self.lbw, self.ubw, self.names = [], [], [], []
+        self.g, self.lbg, self.ubg, self.gnames = [], [], [], []
+        self.slacks, self.slack_names = [], []
+
+    def var(self, name, size, lo, hi):
+        """A decision variable of ``size`` entries within [lo, hi]."""
+        v = self.ca.MX.sym(name, size)
+        self.w.append(v)
+        self.lbw.extend([lo] * size if not isinstance(lo, list) else lo)
+        self.ubw.extend([hi] * size)
+        self.names.append((name, size))
+        return v
+
+    def state(self, name):
+        """A shooting node's scaled state: free, but for a positive speed."""
+        inf = self.ca.inf
+        return self.var(name, self.s.states, [-inf, 1e-6] + [-inf] * (self.s.states - 2), inf)
+
+    def con(self, expr, lo, hi, name, soft=False):
+        """Constraint lo <= expr <= hi; ``soft``: a limit of the problem, which the elastic
+        problem relaxes by a slack >= 0 (whose sum it minimizes)."""
+        if soft and self.s.elastic:
+            size = expr.numel()
+            slack = self.var(f"slack_{name}", size, 0.0, self.ca.inf)
+            self.slacks.append(slack)
+            self.slack_names.extend([name] * size)
+            expr = expr - slack if hi == 0.0 else expr + slack
+        self.g.append(expr)
+        size = expr.numel()
+        self.lbg.extend([lo] * size)
+        self.ubg.extend([hi] * size)
+        self.gnames.extend([name] * size)
+
+
+def _parameters(p, idx):
+    """``par(name)``: the named entries of the parameter vector ``p`` (SX or MX)."""
     def par(name):
         return p[idx[name]]
+    return par
 
-    W, g, P, DLL = par("W"), par("g"), par("P"), par("DLL")
-    alt0, z_ref, v_ref, t_ref = par("alt0"), par("z_ref"), par("v_ref"), par("t_ref")
-    a_ref, q_ref = par("a_ref"), par("q_ref")
 
-    def rho_at(h):
-        return dynamics.density(h, s.atmosphere, par("rho"))
-
-    # one RK4 shooting interval of the scaled state, an SX Function mapped over the
-    # intervals of each phase in the MX graph of the NLP: its derivatives are generated
-    # once, and one mapped call per phase keeps the graph (and its Hessian) small
-    xs = ca.SX.sym("x", s.states)
-    area_s = ca.SX.sym("area")
-    dt_s = ca.SX.sym("dt")
+def _step_functions(ca, s: Structure, idx, p_s):
+    """(step, fill steps): one RK4 shooting interval of the scaled state, and of a filling
+    stage per fill exponent, as SX Functions of (state, ..., parameters)."""
+    par = _parameters(p_s, idx)
+    alt0, z_ref, v_ref = par("alt0"), par("z_ref"), par("v_ref")
 
     def f_area(x, area):
         h = alt0 - x[0] * z_ref
         v = x[1] * v_ref
         gam = par("theta") if s.vertical else x[2]
-        rate = dynamics.rates(h, v, gam, area + P, rho_at(h), W, g, vertical=s.vertical)
+        rate = dynamics.rates(h, v, gam, area + par("P"),
+                              dynamics.density(h, s.atmosphere, par("rho")), par("W"),
+                              par("g"), vertical=s.vertical)
         out = [-rate[1] / z_ref, rate[2] / v_ref]
         if not s.vertical:
             out.append(rate[3])
         return ca.vertcat(*out)
 
-    def f(x):
-        return f_area(x, area_s)
-
+    xs = ca.SX.sym("x", s.states)
+    area_s = ca.SX.sym("area")
+    dt_s = ca.SX.sym("dt")
     x = xs
     h_step = dt_s / s.substeps
     for _ in range(s.substeps):
-        k1 = f(x)
-        k2 = f(x + 0.5 * h_step * k1)
-        k3 = f(x + 0.5 * h_step * k2)
-        k4 = f(x + h_step * k3)
+        k1 = f_area(x, area_s)
+        k2 = f_area(x + 0.5 * h_step * k1, area_s)
+        k3 = f_area(x + 0.5 * h_step * k2, area_s)
+        k4 = f_area(x + h_step * k3, area_s)
         x = x + h_step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     step = ca.Function("step", [xs, area_s, dt_s, p_s], [x])
     fill_steps = {j: _fill_step(ca, s, j, f_area, p_s, par) for j in
                   sorted({fs[0] for fs in s.fill})}
-    p = ca.MX.sym("p", n_p)
-    W, g, P, DLL = par("W"), par("g"), par("P"), par("DLL")
-    alt0, z_ref, v_ref, t_ref = par("alt0"), par("z_ref"), par("v_ref"), par("t_ref")
-    a_ref, q_ref = par("a_ref"), par("q_ref")
+    return step, fill_steps
 
-    def q_of(state):
-        h = alt0 - state[0] * z_ref
-        return dynamics.dynamic_pressure(rho_at(h), state[1] * v_ref)
 
-    w, lbw, ubw, names = [], [], [], []
-    gs, lbg, ubg, gnames = [], [], [], []
-
-    def var(name, size, lo, hi):
-        v = ca.MX.sym(name, size)
-        w.append(v)
-        lbw.extend([lo] * size)
-        ubw.extend([hi] * size)
-        names.append((name, size))
-        return v
-
-    slacks, slack_names = [], []
-
-    def con(expr, lo, hi, name, soft=False):
-        # soft: a limit of the problem; in the elastic problem it gets a slack >= 0
-        if soft and s.elastic:
-            size = expr.numel()
-            slack = var(f"slack_{name}", size, 0.0, inf)
-            slacks.append(slack)
-            slack_names.extend([name] * size)
-            expr = expr - slack if hi == 0.0 else expr + slack
-        gs.append(expr)
-        size = expr.numel()
-        lbg.extend([lo] * size)
-        ubg.extend([hi] * size)
-        gnames.extend([name] * size)
-
-    inf = ca.inf
-    if s.free_q0:
-        y = var("q0", 1, 1e-3, inf)
-        q0 = y * q_ref
-    else:
-        q0 = par("q0")
-    h0 = alt0
-    v0 = dynamics.sqrt(2.0 * q0 / rho_at(h0)) / v_ref
-    x_prev = [0.0 * v0, v0] + ([] if s.vertical else [par("theta")])
-    x_prev = ca.vertcat(*x_prev)
-    areas, durations, starts, ends, fill_times, stage_loads = [], [], [], [], [], []
+def _stage_hardware(nlp, s: Structure, par):
+    """(drag areas [ft^2], durations [s]) of the stages: variables or parameters."""
+    inf = nlp.ca.inf
+    areas, durations = [], []
     for n in range(s.n):
-        last = n == s.n - 1
         if s.free_area[n]:
-            a = var(f"A{n}", 1, MIN_AREA, inf) * a_ref
+            areas.append(nlp.var(f"A{n}", 1, MIN_AREA, inf) * par("a_ref"))
         else:
-            a = par("A")[n]
-        if last or s.free_time:
-            dur = var(f"T{n}", 1, MIN_DURATION, inf) * t_ref
+            areas.append(par("A")[n])
+        if n == s.n - 1 or s.free_time:
+            durations.append(nlp.var(f"T{n}", 1, MIN_DURATION, inf) * par("t_ref"))
         else:
-            dur = par("T")[n]
-        areas.append(a)
-        durations.append(dur)
-    # the fill's diameter may be that of the parachute's last stage: every area first
+            durations.append(par("T")[n])
+    return areas, durations
+
+
+@dataclass
+class _Phases:
+    """The stages' shooting: states at each start and end, fill times, stage loads."""
+
+    starts: list
+    ends: list
+    fill_times: list
+    loads: list
+
+
+def _fill_phase(nlp, s, n, x_prev, q_open, areas, duration, fill_step, par, p):
+    """Shoot stage ``n``'s fill; (state at its end, steady duration, t_f, largest load)."""
+    ca, inf = nlp.ca, nlp.ca.inf
+    t_f = fill_time_of(s, n, x_prev[1] * par("v_ref"), areas, par)
+    F = s.fill_intervals
+    firsts, nodes = [], []
+    for k in range(F):
+        xk = nlp.state(f"F{n}_{k}")
+        firsts.append(x_prev)
+        nodes.append(xk)
+        x_prev = xk
+    grid = [k / F for k in range(F + 1)]
+    out, loads = fill_step.map(F)(
+        ca.horzcat(*firsts), ca.DM(grid[:-1]).T, ca.DM(grid[1:]).T,
+        ca.repmat(previous_area(s, n, areas), 1, F),
+        ca.repmat(par("CK")[n] * areas[n], 1, F), ca.repmat(t_f, 1, F),
+        ca.repmat(par("XS")[n], 1, F), ca.repmat(q_open, 1, F), ca.repmat(p, 1, F))
+    nlp.con(ca.vec(ca.horzcat(*nodes) - out), 0.0, 0.0, f"fill{n}")
+    # the fill's load at every RK4 node, against the stage's (backed-off) DLL
+    nlp.con(ca.vec(loads) / par("DLLS")[n] - 1.0, -inf, 0.0, f"load{n + 1}", True)
+    largest = ca.mmax(loads)
+    # a reefed stage lasts at least its fill (its cutter fires on a full canopy)
+    steady = duration - t_f
+    nlp.con(steady / par("t_ref"), 0.0, inf, f"filled{n + 1}")
+    return x_prev, steady, t_f, largest
+
+
+def _shoot(nlp, s, n, x_prev, area, steady, step, p):
+    """Shoot stage ``n``'s steady part (drag area ``area`` for ``steady`` s); its end."""
+    ca = nlp.ca
+    K = s.phase_intervals(n)
+    firsts, nodes = [], []
+    for k in range(K):
+        xk = nlp.state(f"X{n}_{k}")
+        firsts.append(x_prev)
+        nodes.append(xk)
+        x_prev = xk
+    out = step.map(K)(ca.horzcat(*firsts), ca.repmat(area, 1, K),
+                      ca.repmat(steady / K, 1, K), ca.repmat(p, 1, K))
+    nlp.con(ca.vec(ca.horzcat(*nodes) - out), 0.0, 0.0, f"shoot{n}")
+    return x_prev
+
+
+def _phases(nlp, s, par, p, x_prev, q_of, areas, durations, step, fill_steps) -> _Phases:
+    """Every stage from deployment state ``x_prev``: its fill (if modelled), its steady
+    part and its opening-load limit."""
+    out = _Phases([], [], [], [])
     for n in range(s.n):
-        a, dur = areas[n], durations[n]
-        starts.append(x_prev)
+        out.starts.append(x_prev)
         q_open = q_of(x_prev)
-        steady = dur
+        steady = durations[n]
         if s.fill:
-            j = s.fill[n][0]
-            t_f = fill_time_of(s, n, x_prev[1] * v_ref, areas, par)
-            fill_times.append(t_f)
-            F = s.fill_intervals
-            firsts, nodes = [], []
-            for k in range(F):
-                xk = var(f"F{n}_{k}", s.states, -inf, inf)
-                lbw[len(lbw) - s.states + 1] = 1e-6
-                firsts.append(x_prev)
-                nodes.append(xk)
-                x_prev = xk
-            grid = [k / F for k in range(F + 1)]
-            out, loads = fill_steps[j].map(F)(
-                ca.horzcat(*firsts), ca.DM(grid[:-1]).T, ca.DM(grid[1:]).T,
-                ca.repmat(previous_area(s, n, areas), 1, F),
-                ca.repmat(par("CK")[n] * a, 1, F), ca.repmat(t_f, 1, F),
-                ca.repmat(par("XS")[n], 1, F), ca.repmat(q_open, 1, F), ca.repmat(p, 1, F))
-            con(ca.vec(ca.horzcat(*nodes) - out), 0.0, 0.0, f"fill{n}")
-            # the fill's load at every RK4 node, against the stage's (backed-off) DLL
-            con(ca.vec(loads) / par("DLLS")[n] - 1.0, -inf, 0.0, f"load{n + 1}", True)
-            stage_loads.append(ca.mmax(loads))
-            # a reefed stage lasts at least its fill (its cutter fires on a full canopy)
-            steady = dur - t_f
-            con(steady / t_ref, 0.0, inf, f"filled{n + 1}")
-        K = s.phase_intervals(n)
-        firsts, nodes = [], []
-        for k in range(K):
-            lo = [-inf, 1e-6] + ([] if s.vertical else [-inf])
-            xk = var(f"X{n}_{k}", s.states, -inf, inf)
-            for i, bound in enumerate(lo):
-                lbw[len(lbw) - s.states + i] = bound
-            firsts.append(x_prev)
-            nodes.append(xk)
-            x_prev = xk
-        mapped = step.map(K)
-        out = mapped(ca.horzcat(*firsts), ca.repmat(a, 1, K), ca.repmat(steady / K, 1, K),
-                     ca.repmat(p, 1, K))
-        con(ca.vec(ca.horzcat(*nodes) - out), 0.0, 0.0, f"shoot{n}")
-        ends.append(x_prev)
+            x_prev, steady, t_f, load = _fill_phase(nlp, s, n, x_prev, q_open, areas,
+                                                    durations[n], fill_steps[s.fill[n][0]],
+                                                    par, p)
+            out.fill_times.append(t_f)
+            out.loads.append(load)
+        x_prev = _shoot(nlp, s, n, x_prev, areas[n], steady, step, p)
+        out.ends.append(x_prev)
         if not s.fill:
             # opening load, step drag: X_S q (C_D S) + q (C_D S)_M/S at the opening instant
-            load = q_open * (par("XS")[n] * a + P)
-            con(load / DLL - 1.0, -inf, 0.0, f"load{n + 1}", True)
-            stage_loads.append(load)
-    con(q_of(ends[-1]) / par("qF") - 1.0, 0.0, 0.0, "final_q")
-    if s.free_q0:  # deployment above q_F (else q0 = q_F "arrives" at once, in no time)
-        con(q0 / par("qF") - 1.0, 1e-6, inf, "q0_above_qF")
+            load = q_open * (par("XS")[n] * areas[n] + par("P"))
+            nlp.con(load / par("DLL") - 1.0, -nlp.ca.inf, 0.0, f"load{n + 1}", True)
+            out.loads.append(load)
+    return out
 
+
+def _cutter_delays(s, durations):
+    """(reefing cutter delays of every parachute, total time) [s]."""
     t_end = []
     acc = 0.0
     for d in durations:
@@ -285,54 +315,105 @@ def build(s: Structure):
         t_chute = 0.0 if a_ == 0 else t_end[a_ - 1]
         if b_ - a_ > 1:
             delays.append(t_end[b_ - 2] - t_chute)
-    total_time = t_end[-1]
-    loss = ends[-1][0] * z_ref
+    return delays, t_end[-1]
+
+
+def _limits(nlp, s, par, areas, delays, total_time, loss):
+    """The problem's limits: growing drag areas, DAR, cutter delay, time, altitude loss.
+
+    The elastic problem measures every limit, also the one the objective would relax.
+    """
+    inf = nlp.ca.inf
     for (a_, b_) in s.chute_ranges():
         for k in range(a_, b_ - 1):
-            con((areas[k + 1] - areas[k]) / a_ref, 0.0, inf, f"grow{k + 1}", True)
+            nlp.con((areas[k + 1] - areas[k]) / par("a_ref"), 0.0, inf, f"grow{k + 1}", True)
         if s.dar and b_ - a_ > 1:
-            con((areas[a_] - par("DAR") * areas[b_ - 1]) / a_ref, 0.0, inf, f"dar{a_ + 1}",
-                True)
-    # the elastic problem measures every limit, also the one the objective would relax
+            nlp.con((areas[a_] - par("DAR") * areas[b_ - 1]) / par("a_ref"), 0.0, inf,
+                    f"dar{a_ + 1}", True)
     if s.cutter and (s.objective != "cutter_time" or s.elastic):
         for i, d in enumerate(delays):
-            con(d / par("Tc") - 1.0, -inf, 0.0, f"cutter{i + 1}", True)
+            nlp.con(d / par("Tc") - 1.0, -inf, 0.0, f"cutter{i + 1}", True)
     if s.tmax and (s.objective != "time" or s.elastic):
-        con(total_time / par("Tmax") - 1.0, -inf, 0.0, "time", True)
+        nlp.con(total_time / par("Tmax") - 1.0, -inf, 0.0, "time", True)
     if s.zmax and (s.objective != "altitude" or s.elastic):
-        con(loss / par("Zmax") - 1.0, -inf, 0.0, "altitude", True)
+        nlp.con(loss / par("Zmax") - 1.0, -inf, 0.0, "altitude", True)
 
-    if s.elastic:  # phase 1: the smallest sum of relative violations of the limits
-        obj = ca.sum1(ca.vertcat(*slacks)) if slacks else 0.0 * q0
-    elif s.objective == "q0":
-        obj = -q0 / q_ref
-    elif s.objective == "altitude":
-        obj = loss / z_ref
-    elif s.objective == "time":
-        obj = total_time / t_ref
-    else:  # cutter_time: epigraph of the longest delay
-        e = var("cutter_epigraph", 1, 0.0, inf) * t_ref
-        for i, d in enumerate(delays):
-            con((d - e) / t_ref, -inf, 0.0, f"cutter_epi{i + 1}")
-        obj = e / t_ref
 
-    nlp = {"x": ca.vertcat(*w), "p": p, "f": obj, "g": ca.vertcat(*gs)}
+def _objective(nlp, s, par, q0, loss, total_time, delays):
+    """The scaled objective (phase 1: the smallest sum of relative limit violations)."""
+    ca = nlp.ca
+    if s.elastic:
+        return ca.sum1(ca.vertcat(*nlp.slacks)) if nlp.slacks else 0.0 * q0
+    if s.objective == "q0":
+        return -q0 / par("q_ref")
+    if s.objective == "altitude":
+        return loss / par("z_ref")
+    if s.objective == "time":
+        return total_time / par("t_ref")
+    # cutter_time: epigraph of the longest delay
+    e = nlp.var("cutter_epigraph", 1, 0.0, ca.inf) * par("t_ref")
+    for i, d in enumerate(delays):
+        nlp.con((d - e) / par("t_ref"), -ca.inf, 0.0, f"cutter_epi{i + 1}")
+    return e / par("t_ref")
+
+
+def build(s: Structure):
+    """The NLP of one structure: (solver, report, shoot, step, Layout); data enter through
+    the parameters.
+
+    The shooting intervals are SX Functions mapped over the intervals of each phase in
+    the MX graph of the NLP: their derivatives are generated once, and one mapped call per
+    phase keeps the graph (and its Hessian) small.
+    """
+    import casadi as ca
+
+    idx, n_p = param_index(s.n)
+    step, fill_steps = _step_functions(ca, s, idx, ca.SX.sym("p", n_p))
+    p = ca.MX.sym("p", n_p)
+    par = _parameters(p, idx)
+    alt0, z_ref, v_ref = par("alt0"), par("z_ref"), par("v_ref")
+
+    def rho_at(h):
+        return dynamics.density(h, s.atmosphere, par("rho"))
+
+    def q_of(state):
+        h = alt0 - state[0] * z_ref
+        return dynamics.dynamic_pressure(rho_at(h), state[1] * v_ref)
+
+    nlp = _NLP(ca, s)
+    q0 = nlp.var("q0", 1, 1e-3, ca.inf) * par("q_ref") if s.free_q0 else par("q0")
+    v0 = dynamics.sqrt(2.0 * q0 / rho_at(alt0)) / v_ref
+    x0 = ca.vertcat(*[0.0 * v0, v0] + ([] if s.vertical else [par("theta")]))
+    # the fill's diameter may be that of the parachute's last stage: every area first
+    areas, durations = _stage_hardware(nlp, s, par)
+    phases = _phases(nlp, s, par, p, x0, q_of, areas, durations, step, fill_steps)
+    nlp.con(q_of(phases.ends[-1]) / par("qF") - 1.0, 0.0, 0.0, "final_q")
+    if s.free_q0:  # deployment above q_F (else q0 = q_F "arrives" at once, in no time)
+        nlp.con(q0 / par("qF") - 1.0, 1e-6, ca.inf, "q0_above_qF")
+    delays, total_time = _cutter_delays(s, durations)
+    loss = phases.ends[-1][0] * z_ref
+    _limits(nlp, s, par, areas, delays, total_time, loss)
+    obj = _objective(nlp, s, par, q0, loss, total_time, delays)
+
+    w = ca.vertcat(*nlp.w)
+    nlp_def = {"x": w, "p": p, "f": obj, "g": ca.vertcat(*nlp.g)}
     opts = {"print_time": False,
             "ipopt": {"print_level": 0, "sb": "yes", "max_iter": MAX_ITER,
                       "max_wall_time": MAX_WALL_TIME, "tol": 1e-10,
                       "constr_viol_tol": 1e-10,
                       "acceptable_iter": 0}}
-    solver = ca.nlpsol("trajopt", "ipopt", nlp, opts)
-    report = ca.Function("report", [ca.vertcat(*w), p],
+    solver = ca.nlpsol("trajopt", "ipopt", nlp_def, opts)
+    report = ca.Function("report", [w, p],
                          [q0, ca.vertcat(*areas), ca.vertcat(*durations),
-                          ca.horzcat(*starts), ca.horzcat(*ends),
-                          ca.vertcat(*slacks) if slacks else ca.MX(0, 1),
-                          ca.vertcat(*stage_loads),
-                          ca.vertcat(*fill_times) if fill_times else ca.MX.zeros(s.n)])
-    shoot = ca.Function("shoot", [ca.vertcat(*w), p], [ca.vertcat(*gs)])
-    layout = {"names": names, "lbw": lbw, "ubw": ubw, "lbg": lbg, "ubg": ubg,
-              "gnames": gnames, "idx": idx, "n_p": n_p,
-              "slacks": slack_names, "fill_steps": fill_steps}
+                          ca.horzcat(*phases.starts), ca.horzcat(*phases.ends),
+                          ca.vertcat(*nlp.slacks) if nlp.slacks else ca.MX(0, 1),
+                          ca.vertcat(*phases.loads),
+                          ca.vertcat(*phases.fill_times) if phases.fill_times
+                          else ca.MX.zeros(s.n)])
+    shoot = ca.Function("shoot", [w, p], [ca.vertcat(*nlp.g)])
+    layout = Layout(names=nlp.names, lbw=nlp.lbw, ubw=nlp.ubw, lbg=nlp.lbg, ubg=nlp.ubg,
+                    gnames=nlp.gnames, idx=idx, n_p=n_p, slacks=nlp.slack_names,
+                    fill_steps=fill_steps)
     return solver, report, shoot, step, layout
 
 

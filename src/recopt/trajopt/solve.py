@@ -296,8 +296,8 @@ def _parameters(layout, s, values, zlimits, xs, fixed_areas, fixed_dur, fill=Non
                 computed=False):
     import numpy as np
 
-    idx = layout["idx"]
-    pv = np.zeros(layout["n_p"])
+    idx = layout.idx
+    pv = np.zeros(layout.n_p)
     pv[idx["DLLS"]] = values["DLL"]
     pv[idx["CK"]] = 1.0
     pv[idx["CD"]] = 1.0
@@ -326,7 +326,7 @@ def _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_d
 
     from recopt.trajopt.formulation import fill_time_of
 
-    idx = layout["idx"]
+    idx = layout.idx
 
     def par(name):
         return pv[idx[name]]
@@ -357,7 +357,7 @@ def _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_d
         for label, state in zip(labels, states):
             w[label] = list(state)
     w0 = []
-    for name, size in layout["names"]:
+    for name, size in layout.names:
         w0.extend(w.get(name, [0.0] * size))  # the elastic problem's slacks start at 0
     return w0
 
@@ -371,8 +371,8 @@ def _fly_stage(layout, s, step, pv, x, k, areas, t_f, duration):
     out = []
     steady = duration
     if s.fill:
-        idx = layout["idx"]
-        fs = layout["fill_steps"][s.fill[k][0]]
+        idx = layout.idx
+        fs = layout.fill_steps[s.fill[k][0]]
         F = s.fill_intervals
         q_open = 0.0
         for i in range(F):
@@ -414,7 +414,7 @@ def _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur, sett
 
 def _by_name(layout, w):
     out, i = {}, 0
-    for name, size in layout["names"]:
+    for name, size in layout.names:
         out[name] = list(w[i:i + size])
         i += size
     return out
@@ -424,8 +424,8 @@ def _run(solver, layout, w0, pv):
     import numpy as np
 
     t0 = _time.perf_counter()
-    sol = solver(x0=w0, p=pv, lbx=layout["lbw"], ubx=layout["ubw"], lbg=layout["lbg"],
-                 ubg=layout["ubg"])
+    sol = solver(x0=w0, p=pv, lbx=layout.lbw, ubx=layout.ubw, lbg=layout.lbg,
+                 ubg=layout.ubg)
     elapsed = _time.perf_counter() - t0
     stats = solver.stats()
     return np.array(sol["x"]).ravel(), stats, elapsed
@@ -442,12 +442,12 @@ def _phase1(p, s, w_named, pv):
     es = replace(s, elastic=True)
     (solver, report, _, _, layout), _ = solver_for(es)
     w0 = []
-    for name, size in layout["names"]:
+    for name, size in layout.names:
         w0.extend(w_named.get(name, [0.0] * size))
     w, stats, elapsed = _run(solver, layout, w0, pv)
     slack = np.array(report(w, pv)[5]).ravel()
     violations = {}
-    for name, v in zip(layout["slacks"], slack):
+    for name, v in zip(layout.slacks, slack):
         if v > 0.0:
             violations[name] = max(violations.get(name, 0.0), float(v))
     return w, stats, elapsed, layout, report, violations
@@ -487,7 +487,7 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
         if bool(stats1.get("success")) and max(violations.values(), default=0.0) \
                 <= FEASIBILITY_RTOL:
             named = _by_name(layout1, w1)
-            w0 = [v for name, size in layout["names"] for v in named[name]]
+            w0 = [v for name, size in layout.names for v in named[name]]
             phase1 = None
     if phase1 is None:
         wopt, stats, solve_time = _run(solver, layout, w0, pv)
@@ -505,7 +505,7 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
             excess = trial.verification.get("load_excess") or []
             if not excess or max(excess) <= 0.5 * FEASIBILITY_RTOL:
                 break
-            idx = layout["idx"]["DLLS"]
+            idx = layout.idx["DLLS"]
             for k, e in enumerate(excess):
                 if e > 0.0:
                     pv[idx[k]] = pv[idx[k]] / (1.0 + e) * (1.0 - 0.1 * FEASIBILITY_RTOL)
