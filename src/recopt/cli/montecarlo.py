@@ -451,8 +451,7 @@ def robust_dict(r, units="report") -> dict:
 
 def render_robust(problem, r, units="report") -> str:
     """Text of ``recopt optimize --robust P``, in ``units`` ('report' or 'si')."""
-    from recopt.output import format_table, render_stage_rows
-    from recopt.units import convert, label, text
+    from recopt.units import text
 
     trajectory = r.model == "trajectory"
     flights = (f"trajectory flights (dive angle {r.settings['dive_angle']:g} deg, "
@@ -461,74 +460,110 @@ def render_robust(problem, r, units="report") -> str:
     lines = [f"recopt optimize --robust {r.probability:g}: {problem.name}  ({problem.source})",
              "", f"status: {r.status.upper().replace('_', ' ')}: {text(r.message, units)}",
              f"Monte Carlo: {r.samples:,} {flights} per iteration, seed {r.seed}"]
-    pressure, force, length = (label(k, units) for k in ("pressure", "force", "length"))
     if r.design is not None and trajectory:
-        def cv(value, kind):
-            return None if value is None else convert(float(value), kind, units)
-
-        lines += ["", f"robust hardware (the trajectory optimum of the backed-off limits): "
-                      f"q0 = {cv(r.result.q0, 'pressure'):.2f} {pressure}; drag areas "
-                      + ", ".join(f"{cv(a, 'area'):.2f}" for a in r.result.drag_areas)
-                      + f" {label('area', units)}; cutters at "
-                      + (", ".join(f"{t:.3f}" for t in r.result.cutter_times) or "-")
-                      + " s from deployment",
-                  format_table(["stage", f"q open [{pressure}]", f"load [{force}]", "t end [s]",
-                                f"z end [{length}]"],
-                               [[str(k + 1), _n(cv(st["q_start"], "pressure"), 1),
-                                 _n(cv(st["load"], "force"), 0), _n(st["t"], 2),
-                                 _n(cv(st["z"], "length"), 0)]
-                                for k, st in enumerate(r.result.stages)],
-                               ["r"] * 5)]
+        lines += _robust_hardware_lines(r.result, units)
     elif r.design is not None:
-        lines += ["", f"robust design: q0 = {convert(r.design.q0, 'pressure', units):.2f} "
-                      f"{pressure} (constraints against the true limits)",
-                  render_stage_rows(r.design.rows(), units)]
-        limits = r.limits()
-        names = {"design_limit_load": ("DLL", problem.design_limit_load),
-                 "max_altitude_loss": ("max altitude loss", problem.max_altitude_loss),
-                 "final_altitude": ("ALT_F", problem.final_altitude),
-                 "max_time": ("max time", problem.max_time)}
-        rows = []
-        for key, (name, true) in names.items():
-            if true is not None and limits.get(key) is not None:
-                kind = _KINDS[key]
-                unit = label(kind, units)
-                rows.append([name, f"{convert(true, kind, units):,.6g} {unit}",
-                             f"{convert(limits[key], kind, units):,.6g} {unit}"])
-        lines += ["", "limits backed off (the optimizer's):",
-                  format_table(["limit", "true", "backed off"], rows, ["l", "r", "r"])]
+        lines += _robust_design_lines(problem, r, units)
+    lines += _iteration_lines(r, units)
+    if r.design is not None:
+        lines += _price_lines(r, units)
+    if r.check:
+        lines += _check_lines(r.check)
+    return "\n".join(lines)
+
+
+def _robust_hardware_lines(result, units) -> list:
+    """The trajectory optimum of the backed-off limits: its hardware and its stages."""
+    from recopt.output import format_table
+    from recopt.units import convert, label
+
+    pressure, force, length = (label(k, units) for k in ("pressure", "force", "length"))
+
+    def cv(value, kind):
+        return None if value is None else convert(float(value), kind, units)
+
+    return ["", f"robust hardware (the trajectory optimum of the backed-off limits): "
+                f"q0 = {cv(result.q0, 'pressure'):.2f} {pressure}; drag areas "
+                + ", ".join(f"{cv(a, 'area'):.2f}" for a in result.drag_areas)
+                + f" {label('area', units)}; cutters at "
+                + (", ".join(f"{t:.3f}" for t in result.cutter_times) or "-")
+                + " s from deployment",
+            format_table(["stage", f"q open [{pressure}]", f"load [{force}]", "t end [s]",
+                          f"z end [{length}]"],
+                         [[str(k + 1), _n(cv(st["q_start"], "pressure"), 1),
+                           _n(cv(st["load"], "force"), 0), _n(st["t"], 2),
+                           _n(cv(st["z"], "length"), 0)]
+                          for k, st in enumerate(result.stages)],
+                         ["r"] * 5)]
+
+
+def _robust_design_lines(problem, r, units) -> list:
+    """The closed-form robust design against the true limits, and the limits backed off."""
+    from recopt.output import format_table, render_stage_rows
+    from recopt.units import convert, label
+
+    limits = r.limits()
+    names = {"design_limit_load": ("DLL", problem.design_limit_load),
+             "max_altitude_loss": ("max altitude loss", problem.max_altitude_loss),
+             "final_altitude": ("ALT_F", problem.final_altitude),
+             "max_time": ("max time", problem.max_time)}
+    rows = []
+    for key, (name, true) in names.items():
+        if true is not None and limits.get(key) is not None:
+            kind = _KINDS[key]
+            unit = label(kind, units)
+            rows.append([name, f"{convert(true, kind, units):,.6g} {unit}",
+                         f"{convert(limits[key], kind, units):,.6g} {unit}"])
+    return ["", f"robust design: q0 = {convert(r.design.q0, 'pressure', units):.2f} "
+                f"{label('pressure', units)} (constraints against the true limits)",
+            render_stage_rows(r.design.rows(), units),
+            "", "limits backed off (the optimizer's):",
+            format_table(["limit", "true", "backed off"], rows, ["l", "r", "r"])]
+
+
+def _iteration_lines(r, units) -> list:
+    """The fixed-point iterations' table (nothing if none ran)."""
     from recopt.optimizer import OBJECTIVE_KINDS
+    from recopt.output import format_table
+    from recopt.units import convert
 
     value_kind = OBJECTIVE_KINDS.get(r.result.objective if r.result is not None else None,
                                      "dimensionless")
-    rows = []
-    for i, it in enumerate(r.iterations):
-        rows.append([str(i), ", ".join(f"{k} {v:.4f}" for k, v in it["factors"].items()),
-                     ", ".join(f"{k} {v:.4f}" for k, v in it["quantiles"].items()),
-                     f"{convert(it['value'], value_kind, units):.6g}"])
-    if rows:
-        lines += ["", "fixed-point iterations (quantile: an upper 97.5 % bound of each limit "
-                      "ratio's P-quantile, Bonferroni over the limit kinds):",
-                  format_table(["it", "back-off factors", "quantile / limit", "objective"],
-                               rows, ["r", "l", "l", "r"])]
-    if r.design is not None:
-        price = r.price()
-        rows = [[key.replace("_", " "), _n(convert(v["nominal"], _KINDS[key], units), 2),
-                 _n(convert(v["robust"], _KINDS[key], units), 2),
-                 "-" if v["change_percent"] is None else f"{v['change_percent']:+.2f} %"]
-                for key, v in price.items()]
-        what = "; each optimum's LSODA re-flight" if trajectory else ""
-        lines += ["", f"price of robustness (nominal optimum vs robust optimum; {pressure}, "
-                      f"{length}, s{what}):",
-                  format_table(["quantity", "nominal", "robust", "change"], rows,
-                               ["l", "r", "r", "r"])]
-    if r.check:
-        c = r.check
-        p, ci = _p(c["p_exceed"], c["p_exceed_ci"])
-        lines += ["", f"check (fresh seed {c['seed']}, {c['samples']:,} flights): some limit "
-                      f"exceeded in {p} of flights, 95 % CI {ci}; target <= "
-                      f"{c['target']:.4%}: {'met' if c['met'] else 'NOT met'}"]
-        for st in c["stages"]:
-            p, ci = _p(st["p_exceed"], st["p_exceed_ci"])
-            lines.append(f"  stage {st['stage']}: P(load > DLL) = {p} {ci}")
-    return "\n".join(lines)
+    rows = [[str(i), ", ".join(f"{k} {v:.4f}" for k, v in it["factors"].items()),
+             ", ".join(f"{k} {v:.4f}" for k, v in it["quantiles"].items()),
+             f"{convert(it['value'], value_kind, units):.6g}"]
+            for i, it in enumerate(r.iterations)]
+    if not rows:
+        return []
+    return ["", "fixed-point iterations (quantile: an upper 97.5 % bound of each limit "
+                "ratio's P-quantile, Bonferroni over the limit kinds):",
+            format_table(["it", "back-off factors", "quantile / limit", "objective"],
+                         rows, ["r", "l", "l", "r"])]
+
+
+def _price_lines(r, units) -> list:
+    """The price of robustness: the nominal optimum against the robust one."""
+    from recopt.output import format_table
+    from recopt.units import convert, label
+
+    rows = [[key.replace("_", " "), _n(convert(v["nominal"], _KINDS[key], units), 2),
+             _n(convert(v["robust"], _KINDS[key], units), 2),
+             "-" if v["change_percent"] is None else f"{v['change_percent']:+.2f} %"]
+            for key, v in r.price().items()]
+    what = "; each optimum's LSODA re-flight" if r.model == "trajectory" else ""
+    return ["", f"price of robustness (nominal optimum vs robust optimum; "
+                f"{label('pressure', units)}, {label('length', units)}, s{what}):",
+            format_table(["quantity", "nominal", "robust", "change"], rows,
+                         ["l", "r", "r", "r"])]
+
+
+def _check_lines(c) -> list:
+    """The fresh-seed check: the joint exceedance and each stage's."""
+    p, ci = _p(c["p_exceed"], c["p_exceed_ci"])
+    lines = ["", f"check (fresh seed {c['seed']}, {c['samples']:,} flights): some limit "
+                 f"exceeded in {p} of flights, 95 % CI {ci}; target <= "
+                 f"{c['target']:.4%}: {'met' if c['met'] else 'NOT met'}"]
+    for st in c["stages"]:
+        p, ci = _p(st["p_exceed"], st["p_exceed_ci"])
+        lines.append(f"  stage {st['stage']}: P(load > DLL) = {p} {ci}")
+    return lines
