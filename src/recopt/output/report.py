@@ -12,6 +12,7 @@ same offline, in a browser or printed.
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import hashlib
 import math
@@ -373,55 +374,70 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
     parsed = [parse_override(o) if isinstance(o, str) else o for o in overrides]
     problem = load_problem(path, parsed)
     file_data = parse_toml(raw, str(path))
-    plan = ["design", "optimize" if objective else None, "flight", "opening forces",
-            "envelope" if envelope_over else None, "Monte Carlo" if montecarlo else None]
-    bar = steps(sum(1 for x in plan if x), "report", enabled=progress)
-    bar.set_description_str("report: design")
-    d = run_design(problem)
-    bar.update()
+    # design, flight and opening forces, and the optional steps asked for
+    planned = 3 + sum(1 for x in (objective, envelope_over, montecarlo) if x)
+    bar = steps(planned, "report", enabled=progress)
     notes = []
+    with _step(bar, "design"):
+        d = run_design(problem)
     ctx = _design_context(d, problem, path, file_data, parsed, units)
-    flown = d
-    ctx["optimum"] = None
+    ctx["optimum"], flown = None, d
     if objective is not None:
-        from recopt.optimizer import optimize
+        with _step(bar, "optimize"):
+            ctx["optimum"], flown = _optimum(problem, objective, d, units)
+    with _step(bar, "flight"):
+        ctx["flight"] = _flight(flown, dict(simulate or {}), units)
+    with _step(bar, "opening forces"):
+        ctx["flight"]["which"] = "optimal" if flown is not d else "baseline"
+        ctx["opening_forces"] = _opening_forces_or_note(d, units, notes)
+        over = _default_envelope(problem) if envelope_over == "default" else envelope_over
+    with _step(bar, "envelope", counted=bool(envelope_over)):
+        ctx["envelope"] = _envelope(problem, over, units) if over else None
+    with _step(bar, "Monte Carlo", counted=bool(montecarlo)):
+        ctx["montecarlo"] = (None if montecarlo is None else
+                             _montecarlo(flown, montecarlo, dispersions,
+                                         0 if seed is None else seed, units))
+        ctx["notes"] = notes
+        ctx["reproduce"] = _reproduce(raw, path, command, seed, overrides)
+    bar.close()
+    return Report(context=ctx, html=render_html(ctx), feasible=d.feasible, notes=notes)
 
-        bar.set_description_str("report: optimize")
-        r = optimize(problem, objective)
+
+@contextlib.contextmanager
+def _step(bar, name, counted=True):
+    """A step of the report's progress bar: named while it runs, counted when done (if it
+    is one of the planned steps)."""
+    bar.set_description_str(f"report: {name}")
+    yield
+    if counted:
         bar.update()
-        ctx["optimum"] = _optimum_context(r, objective, units)
-        if r.success:
-            flown = r.design
-    bar.set_description_str("report: flight")
-    ctx["flight"] = _flight(flown, dict(simulate or {}), units)
-    bar.update()
-    bar.set_description_str("report: opening forces")
-    ctx["flight"]["which"] = "optimal" if flown is not d else "baseline"
+
+
+def _optimum(problem, objective, d, units):
+    """(the optimum's template fields, the design to fly: the optimum if found, else d)."""
+    from recopt.optimizer import optimize
+
+    r = optimize(problem, objective)
+    return _optimum_context(r, objective, units), r.design if r.success else d
+
+
+def _opening_forces_or_note(d, units, notes):
+    """The opening-force chart's fields, or None with a note if the inflation model
+    refuses the design."""
     try:
-        ctx["opening_forces"] = _opening_forces(d, units)
-    except (ValueError, ArithmeticError) as exc:  # the inflation model refused this design
-        ctx["opening_forces"] = None
+        return _opening_forces(d, units)
+    except (ValueError, ArithmeticError) as exc:
         notes.append(f"opening-force chart not drawn: {exc}")
-    over = _default_envelope(problem) if envelope_over == "default" else envelope_over
-    bar.update()
-    bar.set_description_str("report: envelope")
-    ctx["envelope"] = _envelope(problem, over, units) if over else None
-    if envelope_over:
-        bar.update()
-    bar.set_description_str("report: Monte Carlo")
-    ctx["montecarlo"] = (None if montecarlo is None else
-                         _montecarlo(flown, montecarlo, dispersions,
-                                     0 if seed is None else seed, units))
-    ctx["notes"] = notes
-    ctx["reproduce"] = {
+        return None
+
+
+def _reproduce(raw, path, command, seed, overrides) -> dict:
+    """The reproducibility block: version, the file's hash, command, seed, date."""
+    return {
         "version": _version(), "sha256": hashlib.sha256(raw).hexdigest(),
         "command": command or f"recopt report {path}", "seed": "-" if seed is None else seed,
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC"),
         "overrides": list(overrides)}
-    if montecarlo:
-        bar.update()
-    bar.close()
-    return Report(context=ctx, html=render_html(ctx), feasible=d.feasible, notes=notes)
 
 
 def render_html(context: dict) -> str:
