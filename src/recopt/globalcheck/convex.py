@@ -418,31 +418,52 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
     limits exist; with both kinds each is solved with its own limits (a relaxation) and
     the smaller q_0 is the answer only if its design meets every limit.
     """
-    from recopt.procedure import evaluate
-
     if not (isinstance(time_limit, (int, float)) and time_limit > 0):
         raise ValueError(f"time_limit = {time_limit!r}: seconds > 0")
     deadline = time.perf_counter() + time_limit
     cp = _cp()
+    refused = _refusal(problem, stages, objective)
+    if refused is not None:
+        return refused
+    if alpha_max is None and objective in ("cutter_time", "q0"):
+        alpha_max = DEFAULT_ALPHA_MAX
+    limits = _limits(problem) if include_limits else (None, None, None)
+    per_space = _optimum_per_space(cp, problem, stages, objective, stages_per_parachute,
+                                   alpha_max, limits, deadline, time_limit)
+    if isinstance(per_space, ConvexResult):  # undecided, or a relaxation infeasible
+        return per_space
+    # q0 with altitude and time limits: each space is a relaxation; the smaller q0 bounds
+    best = min(per_space, key=lambda r: r.value) if objective == "q0" else per_space[0]
+    if len(per_space) > 1:
+        best.message = Message("{m}; relaxations: q0 <= {qz:.8g} (altitude limits, in q), "
+                               "<= {qt:.8g} (time limits, in sqrt q)", m=best.message,
+                               qz=Quantity(per_space[0].value, "pressure"),
+                               qt=Quantity(per_space[1].value, "pressure"))
+    return _reevaluated(best, problem, objective, include_limits)
+
+
+def _refusal(problem, stages, objective) -> ConvexResult | None:
+    """The "unsupported" result of an objective or problem that is not convex, else None."""
     if objective not in CONVEX_OBJECTIVES:
         return ConvexResult("unsupported", False, stages=stages,
                             message=f"objective {objective!r} is not convex in q or sqrt(q) "
                                     "(time is convex in sqrt q, altitude in q)")
     why = _unsupported(problem, stages, objective)
-    if why:
-        return ConvexResult("unsupported", False, stages=stages, message=why)
-    p = problem
-    if alpha_max is None and objective in ("cutter_time", "q0"):
-        alpha_max = DEFAULT_ALPHA_MAX
-    z_lim, t_lim, c_lim = _limits(p) if include_limits else (None, None, None)
-    spaces = _spaces(objective, z_lim, t_lim, c_lim)
+    return ConvexResult("unsupported", False, stages=stages, message=why) if why else None
+
+
+def _optimum_per_space(cp, p, stages, objective, stages_per_parachute, alpha_max, limits,
+                       deadline, time_limit):
+    """The best result over the parachute assignments in each space of the objective
+    (:func:`_spaces`), or the ConvexResult that ends the search: stopped by a limit, or
+    infeasible in one space (a relaxation, so the problem is)."""
+    z_lim, t_lim, c_lim = limits
     assignments = _assignments(p, stages, stages_per_parachute)
     if (objective == "cutter_time" or c_lim is not None) and assignments == [None] \
             and p.min_drag_area_ratio is not None:
         assignments = [[stages]]  # cutter delays need an assignment: one parachute stage
-    maximize = objective == "q0"
     per_space = []
-    for space in spaces:
+    for space in _spaces(objective, z_lim, t_lim, c_lim):
         best_here, last = _best_assignment(cp, p, stages, objective, assignments, space,
                                            alpha_max, z_lim if space == "q" else None,
                                            (t_lim, c_lim) if space == "u" else (None, None),
@@ -451,16 +472,17 @@ def convex_optimum(problem, stages, objective="altitude", stages_per_parachute=N
             return ConvexResult("time_limit", False, stages=stages, message=Message(
                 "stopped at its time limit of {limit:g} (time_limit) or Clarabel's iteration "
                 "limit: {m}", limit=Quantity(time_limit, "time"), m=last.message))
-        if best_here is None:  # one relaxation infeasible: the problem is
+        if best_here is None:
             return last
         per_space.append(best_here)
-    # q0 with altitude and time limits: each space is a relaxation; the smaller q0 bounds
-    best = min(per_space, key=lambda r: r.value) if maximize else per_space[0]
-    if len(per_space) > 1:
-        best.message = Message("{m}; relaxations: q0 <= {qz:.8g} (altitude limits, in q), "
-                               "<= {qt:.8g} (time limits, in sqrt q)", m=best.message,
-                               qz=Quantity(per_space[0].value, "pressure"),
-                               qt=Quantity(per_space[1].value, "pressure"))
+    return per_space
+
+
+def _reevaluated(best, p, objective, include_limits) -> ConvexResult:
+    """``best`` with its design re-evaluated by the closed form: the value, and success
+    only if it meets the staging constraints (and the limits, if included)."""
+    from recopt.procedure import evaluate
+
     q0 = best.q_disreef[0]
     pe = p.with_values(deployment_q=q0) if objective == "q0" else p
     d = evaluate(pe, q0, best.alphas, stages_per_parachute=best.stages_per_parachute,
