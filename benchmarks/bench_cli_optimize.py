@@ -14,6 +14,7 @@ Writes benchmarks/results/cli_optimize.md. Not a test: no pass/fail.
 from __future__ import annotations
 
 import argparse
+import compileall
 import os
 import statistics
 import sys
@@ -53,6 +54,9 @@ def main(argv=None):
     args = ap.parse_args(argv)
     repeat = 3 if args.quick else args.repeat
     machine = machine_lines(LIBRARIES)
+    # the package's bytecode, as an installed wheel has it: with PYTHONDONTWRITEBYTECODE set
+    # an editable install would compile every imported module of recopt in every process
+    compileall.compile_dir(str(ROOT / "src" / "recopt"), quiet=1)
     py = sys.executable
     rows = []
     for name in FILES:
@@ -77,7 +81,8 @@ def main(argv=None):
               if loaded else ""), "",
              f"Measured on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}: {repeat} "
              "pairs per file, each command a whole process, the two in turn; CPU = user + sys "
-             "of the child. `optimize` is `recopt optimize FILE --objective altitude` (the "
+             "of the child; the package's bytecode compiled first, as an installed wheel has it. "
+             "`optimize` is `recopt optimize FILE --objective altitude` (the "
              "default check; an infeasible problem is diagnosed, as the command does).", "",
              "| file | optimize CPU [s] | design CPU [s] | optimize / design (median of pairs) "
              "| exit codes (optimize, design) |", "|---|---|---|---|---|"]

@@ -2,13 +2,13 @@
 
 Measures, in one run on this machine:
 * one six-stage vertical descent to q_F (the low-g design of Sec. IV.B, N = 6, M = 2) with
-  `simulate` (LSODA, rtol 1e-10), target <= 5 ms per simulation, and the same design with the
+  `simulate` (cvodes, rtol 1e-10), target <= 5 ms per simulation, and the same design with the
   standard atmosphere, a 25 deg dive and a finite filling time;
 * `simulate_batch` (vectorised fixed-step RK4) throughput over 1,000 and 10,000 designs;
 * the accuracy of each against the closed form, so speed is not bought with error;
 * the CPU time of the whole `recopt simulate FILE` process against `recopt design FILE` (target
-  <= 1.5x, issue 10), interleaved, with the import of numpy alone and of numpy with
-  scipy.integrate beside them (the floor LSODA's import sets).
+  <= 1.5x), interleaved, with the import of numpy alone and of numpy with casadi beside them
+  (the simulator's integrator's share of the start-up).
 Writes benchmarks/results/simulate.md.
 """
 
@@ -74,11 +74,15 @@ def cli_cpu(commands: dict, rounds: int) -> dict:
 
 def cli_section(rounds: int) -> list:
     """`recopt simulate` against `recopt design` on the same files, whole processes."""
+    import compileall
+
+    # the package's bytecode, as an installed wheel has it: with PYTHONDONTWRITEBYTECODE set
+    # an editable install would compile every imported module of recopt in every process
+    compileall.compile_dir(str(ROOT / "src" / "recopt"), quiet=1)
     py = sys.executable
     files = ("low_g", "rpv_class1")
     commands = {"python -c 'import numpy'": [py, "-c", "import numpy"],
-                "python -c 'import numpy, scipy.integrate'":
-                    [py, "-c", "import numpy, scipy.integrate"]}
+                "python -c 'import numpy, casadi'": [py, "-c", "import numpy, casadi"]}
     for f in files:
         path = str(ROOT / "problems" / f"{f}.toml")
         commands[f"recopt design problems/{f}.toml"] = [py, "-m", "recopt", "design", path]
@@ -88,7 +92,9 @@ def cli_section(rounds: int) -> list:
     lines = ["## The command: `recopt simulate` against `recopt design` (target: within 1.5x "
              "the CPU time)", "",
              f"Whole processes (`python -m recopt ...`), CPU time (user + system) from "
-             f"getrusage, {rounds} interleaved rounds, medians; ratios per round.", "",
+             f"getrusage, {rounds} interleaved rounds, medians; ratios per round (the design "
+             "and the simulate of a file in the same round); the package's bytecode compiled "
+             "first, as an installed wheel has it.", "",
              "| command | CPU s (median) |", "|---|---:|"]
     lines += [f"| `{k}` | {v:.3f} |" for k, v in med.items()]
     lines.append("")
@@ -97,12 +103,11 @@ def cli_section(rounds: int) -> list:
         ratios = sorted(b / a for a, b in zip(d, s))
         lines.append(f"- {f}: simulate / design median {statistics.median(ratios):.2f}x "
                      f"(range {ratios[0]:.2f}-{ratios[-1]:.2f}x)")
-    floor = med["python -c 'import numpy, scipy.integrate'"] - med["python -c 'import numpy'"]
+    floor = med["python -c 'import numpy, casadi'"] - med["python -c 'import numpy'"]
     design = med["recopt design problems/low_g.toml"]
-    lines += [f"- importing scipy.integrate (LSODA's only public door: the package imports "
-              f"scipy.special, scipy.optimize and scipy.sparse.linalg with it) costs {floor:.3f} "
-              f"s of CPU by itself, {floor / design:.2f}x the whole `recopt design` command: "
-              f"with it a simulate can be no faster than {1 + floor / design:.2f}x design", ""]
+    lines += [f"- importing casadi (the simulator's integrator, cvodes) costs {floor:.3f} s of "
+              f"CPU by itself, {floor / design:.2f}x the whole `recopt design` command; "
+              "`recopt simulate` imports no SciPy", ""]
     return lines
 
 
@@ -123,7 +128,8 @@ def main() -> None:
              f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC} with "
              f"`python benchmarks/bench_simulate.py`.", "", "Machine (other jobs may share it: "
              "medians and best rounds both shown):", "", *machine_lines(), "",
-             "## One simulation (`simulate`, LSODA via scipy.integrate.odeint, rtol 1e-10)", "",
+             "## One simulation (`simulate`, CasADi's cvodes, Adams-Moulton with Newton "
+             "iterations on the exact Jacobian, rtol 1e-10)", "",
              "Six-stage vertical descent to q_F: problems/low_g.toml (Sec. IV.B, N = 6, M = 2), "
              "cutters at the design's times, flown on below the ground (`ground=None`: its "
              "altitude loss from 20,000 ft exceeds 20,000 ft, and the closed form has no ground)."

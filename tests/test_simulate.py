@@ -429,7 +429,7 @@ def test_q_trigger_ends_stages_at_design_q(kw):
 
 @pytest.mark.parametrize("vertical,gamma", [(False, math.radians(25.0)), (True, math.pi / 2)])
 def test_analytic_jacobian_matches_finite_differences(vertical, gamma):
-    # LSODA uses the analytic Jacobian of recopt.core.dynamics when it switches to BDF; check it
+    # the inflation's LSODA uses the analytic Jacobian of recopt.core.dynamics in BDF; check it
     # against a central difference of the right-hand side (standard atmosphere)
     from recopt.core import dynamics
 
@@ -476,3 +476,36 @@ def test_scalar_standard_density_is_recopt_atmosphere():
     rho = _standard_density_scalar()
     for h in (-4000.0, 0.0, 3000.0, 10000.0, 20000.0, 36089.0, 36100.0, 70000.0, 150000.0):
         assert rho(h) == pytest.approx(float(atmosphere.density(h)), rel=1e-14)
+
+
+def test_simulate_command_imports_no_scipy():
+    # the simulator integrates with CasADi's cvodes and finds its events itself: importing
+    # scipy.integrate (which brings scipy.special and scipy.optimize) cost the command twice
+    # the whole `recopt design`
+    import subprocess
+    import sys
+
+    args = ["simulate", str(problem_path("low_g")), "--fill-constant", "8"]
+    code = ("import sys, io, contextlib; from recopt.cli.main import main; "
+            "out = io.StringIO()\n"
+            "with contextlib.redirect_stdout(out):\n"
+            f"    code = main({args!r})\n"
+            "print(code, 'stage  ends by' in out.getvalue(), "
+            "sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    exit_code, flown, scipy_modules = out.stdout.split(None, 2)
+    # low_g's equal-alpha design reaches the ground with a filling time: an answer, exit 1
+    assert exit_code in ("0", "1") and flown == "True", out.stdout + out.stderr
+    assert scipy_modules.strip() == "[]", scipy_modules
+
+
+def test_root_finds_a_crossing_within_its_bracket():
+    # Newton's method kept in the bracket: cos falls through 0 at pi/2 (exact); a start far from
+    # the root and a flat end (where Newton steps leave the bracket) still converge
+    from recopt.simulator.flow import root
+
+    for a, b in ((0.0, 3.0), (0.1, 1.6), (-1.4, 2.0)):
+        t = root(lambda x: (math.cos(x), -math.sin(x)), a, b, 1e-12)
+        assert t == pytest.approx(math.pi / 2, abs=1e-12), (a, b, t)
+    t = root(lambda x: (1.0 - x**9, -9.0 * x**8), 0.0, 10.0, 1e-12)
+    assert t == pytest.approx(1.0, abs=1e-12)

@@ -550,7 +550,7 @@ def _price_lines(r, units) -> list:
              _n(convert(v["robust"], _KINDS[key], units), 2),
              "-" if v["change_percent"] is None else f"{v['change_percent']:+.2f} %"]
             for key, v in r.price().items()]
-    what = "; each optimum's LSODA re-flight" if r.model == "trajectory" else ""
+    what = "; each optimum's re-flight" if r.model == "trajectory" else ""
     return ["", f"price of robustness (nominal optimum vs robust optimum; "
                 f"{label('pressure', units)}, {label('length', units)}, s{what}):",
             format_table(["quantity", "nominal", "robust", "change"], rows,

@@ -425,7 +425,9 @@ def render(results, units="report", which="baseline") -> str:
                    f"{c(d.altitude_loss, 'length'):,.1f} {L['length']})")
         dll = p.design_limit_load
         loads = r.stage_loads()
-        worst = max(range(len(loads)), key=lambda k: loads[k] / dll)
+        # the first of the stages tied within the check's slack: equal loads of a
+        # load-limited design differ only by the integrator's round-off
+        worst = next(k for k, x in enumerate(loads) if x >= max(loads) * (1.0 - 1e-9))
         verdict = "ok" if r.loads_within_limit else "EXCEEDED"
         out.append(f"load check ({r.load_basis}) against DLL = {c(dll, 'force'):,.0f} "
                    f"{L['force']}: {verdict}; largest {c(loads[worst], 'force'):,.0f} "

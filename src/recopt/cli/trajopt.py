@@ -19,7 +19,7 @@ def add_arguments(p) -> None:
     add_model(p, help="closed-form: the report's vertical, constant-density, step-drag "
                       "model (the default); trajectory: the simulated planar flight "
                       "(dive angle, atmosphere), hardware (drag areas, cutter delays, q0) "
-                      "as the decisions, every design re-flown by the LSODA simulator")
+                      "as the decisions, every design re-flown by the simulator")
     only = "--model trajectory"
     add_dive_angle(p, only=only)
     add_atmosphere(p, only=only)
@@ -86,7 +86,7 @@ def render_trajectory(result, units: str = "report") -> str:
             f"{k + 1:>5} {m:>5} {s['drag_area']:>10.2f} {_fmt(s['alpha'], 4):>7} "
             f"{s['q_start']:>9.2f} {s['q_end']:>9.2f} {s['load']:>9,.0f} {s['dt']:>7.2f} "
             f"{s['t']:>7.2f} {s['dz']:>8,.0f} {s['z']:>8,.0f}")
-    lines += ["", "constraints on the LSODA re-flight (value, limit, margin):"]
+    lines += ["", "constraints on the re-flight (value, limit, margin):"]
     for c in d["constraints"]:
         if c["value"] is None or c["margin"] is None:
             lines.append(f"  {c['name']:<38} {c.get('reason', 'no value')}")

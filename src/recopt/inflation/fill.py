@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from recopt.core import dynamics
+from recopt.core.backend import fmax, fmin, is_symbolic
 from recopt.inflation.collocation import Pieces
 
 
@@ -34,9 +35,12 @@ def fill_branch(t, fill_time, previous, steady, exponent, overinflation=1.0):
 
 
 def _unit_interval(x):
-    # clip to [0, 1]: numpy for sample arrays, plain comparisons for the integrator's floats
+    # clip to [0, 1]: numpy for sample arrays, CasADi for the simulator's traced drag area,
+    # plain comparisons for the integrator's floats
     if isinstance(x, np.ndarray):
         return np.clip(x, 0.0, 1.0)
+    if is_symbolic(x):
+        return fmin(fmax(x, 0.0), 1.0)
     return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
 
 

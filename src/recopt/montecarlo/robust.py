@@ -70,7 +70,7 @@ class RobustResult:
         """The robust optimum against the nominal one: q0, altitude loss, total time.
 
         Closed form: the designs' own q0, altitude loss and time; trajectory: each
-        optimum's LSODA re-flight (the hardware's flight does not depend on the limits).
+        optimum's re-flight (the hardware's flight does not depend on the limits).
         """
         nominal, robust = _measures(self.model, self.nominal), _measures(self.model, self.result)
         if self.design is None:

@@ -11,6 +11,7 @@ Theory and scope: docs/theory.md, "The trajectory simulator".
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -26,8 +27,9 @@ from recopt.core.dynamics import (
     fill_diameter,
     fill_time,
 )
-from recopt.errors import SolverError
 from recopt.problem import ProblemError
+from recopt.simulator.flow import SAMPLES as _SAMPLES
+from recopt.simulator.flow import filling_area, flow, root, steady_area
 from recopt.units import Message, Quantity
 
 __all__ = [
@@ -59,8 +61,6 @@ FILL_DIAMETERS = ("stage", "nominal")  #: which diameter D enters t_f = n D / V
 #: "limited to the subsonic regime", Sec. V.A.5; compressibility matters from ~0.8).
 DEFAULT_MACH_WARNING = 0.8
 
-_RTOL = 1e-10
-_SAMPLES = 41  # output points per segment for the time histories
 _MAX_LAST_STAGE = 3600.0  # s, safety horizon of the last stage (no cutter)
 #: altitude of the ground [ft]: the flight stops there. Sea level, the datum of the
 #: problem's altitudes and of the standard atmosphere
@@ -525,8 +525,8 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
     end of stage n - 1 and its drag area grows from stage n - 1's to its own (also
     across a change of parachute stage, an idealised hand-over). The peak load of a
     stage is the largest drag force the point mass feels (found on the 41 output
-    samples of each segment and, for an interior maximum, refined by a bounded scalar
-    search integrating from the nearest sample); ``assumed_load`` is the closed form's
+    samples of each segment and, for an interior maximum, refined where its rate falls
+    through 0, integrating from the nearest sample); ``assumed_load`` is the closed form's
     X_S q (C_D S) + q (C_D S)_M/S (Eq. 1 / Appendix) at the simulated opening q. A
     point mass whose drag area only grows cannot reproduce an opening shock factor:
     its step-model peak is q (C_D S + (C_D S)_M/S), X_S times less on the canopy part.
@@ -552,7 +552,8 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
 
         model = (p.inflation or InflationModel()) if inflation is True else inflation
     flight = _Flight(weight=float(p.weight), gravity=float(p.gravity),
-                     payload=float(p.payload_drag_area), rho_of=rho_of, rho_arr=rho_arr,
+                     payload=float(p.payload_drag_area), atmosphere=atmosphere,
+                     density=float(p.density), rho_of=rho_of, rho_arr=rho_arr,
                      vertical=theta == 90.0, ground=None if ground is None else float(ground),
                      trigger=trigger, q_final=q_final, horizon=max_last_stage_time)
     fills = _stage_fills(design, model, n_fill, j_fill, fill_diameter, cd)
@@ -583,6 +584,8 @@ class _Flight:
     weight: float  #: W_T [lbf]
     gravity: float  #: g [ft/s^2]
     payload: float  #: (C_D S)_M/S [ft^2]
+    atmosphere: str  #: density model, one of ATMOSPHERES
+    density: float  #: rho of the constant model [slug/ft^3]
     rho_of: object  #: density [slug/ft^3] at h [ft], scalar
     rho_arr: object  #: the same on arrays
     vertical: bool  #: a vertical dive (theta_0 = 90 deg) keeps gamma fixed
@@ -591,10 +594,10 @@ class _Flight:
     q_final: float  #: dynamic pressure that ends the last stage [psf]
     horizon: float  #: safety horizon of a stage ended by q [s]
 
-    def equations(self, area_fn):
-        """(rhs, jac) of the point mass under the drag area ``area_fn(t)``."""
-        return _equations(area_fn, self.payload, self.gravity, self.weight, self.rho_of,
-                          self.vertical)
+    def flow(self, area_fn):
+        """The integrator of the point mass under the drag area ``area_fn(t)``."""
+        return flow(area_fn, self.payload, self.gravity, self.weight, self.atmosphere,
+                    self.density, self.vertical)
 
     def q(self, state) -> float:
         """Dynamic pressure [psf] of a state (x, h, V, gamma)."""
@@ -630,10 +633,8 @@ class _Fill:
                                     self.overinflation, self.overinflation_time)
         if t_f <= 0.0:
             return []
-
-        def fill_fn(tt, _a=previous, _b=area, _t0=start, _tf=t_f, _j=self.exponent):
-            return float(dynamics.filling_drag_area(tt - _t0, _tf, _j, _a, _b))
-        return [(start, start + t_f, fill_fn)]
+        return [(start, start + t_f,
+                 functools.partial(filling_area, start, t_f, self.exponent, previous, area))]
 
 
 def _stage_fills(design, model, n_fill, j_fill, fill_diameter, cd) -> list:
@@ -689,11 +690,8 @@ def _deploy(flight, y, deployment_time):
     """(pieces, state) of the flight from deployment to line stretch (payload drag only)."""
     if deployment_time <= 0.0:
         return [], y
-
-    def no_canopy(tt):
-        return 0.0
-    rhs, jac = flight.equations(no_canopy)
-    piece = _integrate(rhs, jac, y, 0.0, deployment_time, no_canopy)
+    no_canopy = _constant(0.0)
+    piece = _integrate(flight.flow(no_canopy), y, 0.0, deployment_time, no_canopy)
     return [piece], piece.ys[-1].copy()
 
 
@@ -706,11 +704,11 @@ def _fly_segments(flight, segments, y, end, hit, chunk, pieces):
     for ta, tb, area_fn in segments:
         if tb <= ta:
             continue
-        rhs, jac = flight.equations(area_fn)
+        fl = flight.flow(area_fn)
         if end.q_target is None:
-            piece = _integrate(rhs, jac, y, ta, tb, area_fn)
+            piece = _integrate(fl, y, ta, tb, area_fn)
         else:
-            piece, hit = _march(rhs, jac, y, ta, tb, area_fn, flight.rho_arr, end.q_target,
+            piece, hit = _march(fl, y, ta, tb, area_fn, flight.rho_arr, end.q_target,
                                 end.direction, chunk)
         if flight.ground is not None:
             piece, grounded = _stop_at_ground(piece, flight.ground)
@@ -778,9 +776,7 @@ def _fly_stages(flight, design, fills, y, deployment_time):
 
 def _constant(area):
     """The drag area function of a steady stage."""
-    def steady(tt):
-        return area
-    return steady
+    return functools.partial(steady_area, area)
 
 
 def _stage_failure(flight, n, last, grounded, hit, end, pieces):
@@ -803,8 +799,7 @@ class _Piece:
     ts: np.ndarray
     ys: np.ndarray  # (samples, 4): x, h, V, gamma
     area_fn: object
-    rhs: object
-    jac: object
+    flow: object  # recopt.simulator.flow.BoundFlow of the segment
     #: (density, q, drag area, Mach) at the samples, computed once (:func:`_samples`)
     samples: tuple | None = None
 
@@ -813,38 +808,24 @@ class _Piece:
         i = int(np.clip(np.searchsorted(self.ts, t) - 1, 0, len(self.ts) - 1))
         if t == self.ts[i]:
             return self.ys[i]
-        return _odeint(self.rhs, self.jac, self.ys[i], [self.ts[i], t])[-1]
+        return self.flow.end(self.ys[i], self.ts[i], t)
 
 
-_ATOL = np.array([1e-8, 1e-8, 1e-10, 1e-12])  # ft, ft, ft/s, rad
+_EVENT_TOL = 1e-12  # s, how closely the time of an event (q, ground) is found
 
 
-def _odeint(rhs, jac, y, ts):
-    from scipy.integrate import odeint
-
-    if ts[-1] == ts[0]:
-        return np.tile(np.asarray(y, dtype=float), (len(ts), 1))
-    ys, info = odeint(rhs, y, ts, Dfun=jac, tfirst=True, rtol=_RTOL, atol=_ATOL,
-                      full_output=True, mxstep=20000)
-    if info["message"] != "Integration successful.":
-        raise SolverError(f"LSODA failed between t = {ts[0]:.6g} s and {ts[-1]:.6g} s: "
-                           f"{info['message']}")
-    return ys
-
-
-def _integrate(rhs, jac, y, ta, tb, area_fn):
+def _integrate(fl, y, ta, tb, area_fn):
     ts = np.linspace(ta, tb, _SAMPLES)
-    return _Piece(ts, _odeint(rhs, jac, y, ts), area_fn, rhs, jac)
+    return _Piece(ts, fl.samples(y, ta, tb), area_fn, fl)
 
 
-def _march(rhs, jac, y, ta, tb, area_fn, rho_arr, q_target, direction, chunk):
+def _march(fl, y, ta, tb, area_fn, rho_arr, q_target, direction, chunk):
     """Integrate from ta until q crosses q_target in ``direction`` (or tb).
 
-    The crossing is bracketed on the samples and located by Brent's method, each
-    trial integrated from the bracketing sample, to |dt| <= 1e-12 s.
+    The crossing is bracketed on the samples and located by Newton's method on q's
+    rate (:func:`recopt.simulator.flow.root`), each trial integrated from the
+    bracketing sample, to |dt| <= 1e-12 s.
     """
-    from scipy.optimize import brentq
-
     def ev(states):
         states = np.atleast_2d(states)
         return dynamics.dynamic_pressure(rho_arr(states[:, 1]), states[:, 2]) - q_target
@@ -854,7 +835,7 @@ def _march(rhs, jac, y, ta, tb, area_fn, rho_arr, q_target, direction, chunk):
     while t0 < tb:
         t1 = min(tb, t0 + chunk)
         ts = np.linspace(t0, t1, _SAMPLES)
-        ys = _odeint(rhs, jac, y0, ts)
+        ys = fl.samples(y0, t0, t1)
         e = -direction * ev(ys)  # > 0 before the crossing
         idx = np.nonzero(e[1:] <= 0.0)[0]
         if idx.size:
@@ -862,47 +843,49 @@ def _march(rhs, jac, y, ta, tb, area_fn, rho_arr, q_target, direction, chunk):
             y_i = ys[i]
 
             def f(tt, _t=ts[i], _y=y_i):
-                return -direction * ev(_odeint(rhs, jac, _y, [_t, tt])[-1])[0]
-            if e[i + 1] == 0.0 or f(ts[i + 1]) >= 0.0:
+                q, rate = fl.pressure(tt, fl.end(_y, _t, tt))
+                return -direction * (q - q_target), -direction * rate
+            if e[i + 1] == 0.0 or f(ts[i + 1])[0] >= 0.0:
                 # on the sample itself (re-integration differs at the 1e-12 level)
                 t_hit = ts[i + 1]
             else:
-                t_hit = brentq(f, ts[i], ts[i + 1], xtol=1e-12, rtol=4 * np.finfo(float).eps)
-            y_hit = ys[i + 1] if t_hit == ts[i + 1] else _odeint(rhs, jac, y_i, [ts[i], t_hit])[-1]
+                t_hit = root(f, ts[i], ts[i + 1], _EVENT_TOL)
+            y_hit = ys[i + 1] if t_hit == ts[i + 1] else fl.end(y_i, ts[i], t_hit)
             all_t += [ts[1:i + 1], np.array([t_hit])]
             all_y += [ys[1:i + 1], y_hit[None, :]]
-            return _Piece(np.concatenate(all_t), np.vstack(all_y), area_fn, rhs, jac), True
+            return _Piece(np.concatenate(all_t), np.vstack(all_y), area_fn, fl), True
         all_t.append(ts[1:])
         all_y.append(ys[1:])
         t0, y0 = t1, ys[-1]
         chunk *= 2.0
-    return _Piece(np.concatenate(all_t), np.vstack(all_y), area_fn, rhs, jac), False
+    return _Piece(np.concatenate(all_t), np.vstack(all_y), area_fn, fl), False
 
 
 def _stop_at_ground(piece, ground):
     """``piece`` cut where the altitude first reaches ``ground`` [ft], and whether it did.
 
-    The crossing is bracketed on the samples and located by Brent's method, each trial
-    integrated from the sample before it, to 1e-12 s (as the q events of :func:`_march`).
+    The crossing is bracketed on the samples and located by Newton's method on dh/dt,
+    each trial integrated from the sample before it, to 1e-12 s (as the q events of
+    :func:`_march`).
     """
     below = np.nonzero(piece.ys[:, 1] <= ground)[0]
     if not below.size:
         return piece, False
     k = int(below[0])
+    fl = piece.flow
     if k == 0:
-        return _Piece(piece.ts[:1], piece.ys[:1], piece.area_fn, piece.rhs, piece.jac), True
-    from scipy.optimize import brentq
-
+        return _Piece(piece.ts[:1], piece.ys[:1], piece.area_fn, fl), True
     t0, y0 = piece.ts[k - 1], piece.ys[k - 1]
 
     def height(tt):
-        return _odeint(piece.rhs, piece.jac, y0, [t0, tt])[-1][1] - ground
-    t_hit = piece.ts[k] if height(piece.ts[k]) >= 0.0 else brentq(
-        height, t0, piece.ts[k], xtol=1e-12, rtol=4 * np.finfo(float).eps)
-    y_hit = _odeint(piece.rhs, piece.jac, y0, [t0, t_hit])[-1]
+        yy = fl.end(y0, t0, tt)
+        return yy[1] - ground, fl.rates(tt, yy)[1]
+    t_hit = piece.ts[k] if height(piece.ts[k])[0] >= 0.0 else root(
+        height, t0, piece.ts[k], _EVENT_TOL)
+    y_hit = fl.end(y0, t0, t_hit)
     y_hit[1] = ground  # it is there to the event's 1e-12 s (a 1e-9 ft rounding otherwise)
     return _Piece(np.append(piece.ts[:k], t_hit), np.vstack([piece.ys[:k], y_hit]),
-                  piece.area_fn, piece.rhs, piece.jac), True
+                  piece.area_fn, fl), True
 
 
 def _fill_d(area, cd):
@@ -923,7 +906,7 @@ def _drho_dh(rho_of, h):
 
 
 def _equations(area_fn, payload, g, weight, rho_of, vertical=False):
-    """Right-hand side and Jacobian of :func:`recopt.core.dynamics.rates` for LSODA.
+    """Right-hand side and Jacobian of :func:`recopt.core.dynamics.rates` for scipy's LSODA.
 
     The Jacobian is analytic except d rho / dh, a central difference over +-1 ft of
     the density model (0 for constant density).
@@ -971,15 +954,7 @@ def _stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
             k = int(np.argmax(force))
             f = float(force[k])
             if 0 < k < len(ts) - 1:  # interior maximum (filling): refine between the samples
-                from scipy.optimize import minimize_scalar
-
-                def neg(tt, _pc=pc, _extra=extra):
-                    yy = _pc.state_at(tt)
-                    return -float(dynamics.dynamic_pressure(rho_arr(yy[1]), yy[2])) * (
-                        _pc.area_fn(tt) + _extra)
-                r = minimize_scalar(neg, bounds=(ts[k - 1], ts[k + 1]), method="bounded",
-                                    options={"xatol": 1e-9 * max(1.0, ts[-1])})
-                f = max(f, -float(r.fun))
+                f = max(f, _refined_peak(pc, k, extra))
             if which == "all":
                 best_f = max(best_f, f)
             else:
@@ -991,6 +966,28 @@ def _stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
         best_f, best_c = q_end * (area + payload), q_end * area
         best_m = float(y_end[2] / _atm.speed_of_sound(y_end[1]))
     return best_f, best_m, best_c
+
+
+def _refined_peak(pc, k, extra):
+    """Largest q ((C_D S)(t) + extra) [lbf] next to sample k, an interior maximum of a piece.
+
+    Where dF/dt falls through 0 between sample k and a neighbour, by Newton's method on
+    d2F/dt2, each trial integrated from the sample before it; 0 if dF/dt does not turn
+    there (the largest sample then stands).
+    """
+    fl, ts, ys = pc.flow, pc.ts, pc.ys
+
+    def slope_at(i):
+        return fl.force(ts[i], ys[i], extra)[1]
+    i = k if slope_at(k) > 0.0 else k - 1
+    if not slope_at(i) > 0.0 >= slope_at(i + 1):
+        return 0.0
+
+    def slope(tt):
+        _, rate, curvature = fl.force(tt, fl.end(ys[i], ts[i], tt), extra)
+        return rate, curvature
+    t_peak = root(slope, ts[i], ts[i + 1], 1e-9 * max(1.0, ts[-1]))
+    return fl.force(t_peak, fl.end(ys[i], ts[i], t_peak), extra)[0]
 
 
 def _histories(pieces, payload, rho_arr):

@@ -21,7 +21,7 @@ total time, altitude loss to q_F, ALT_F, DAR and growing drag areas within each
 parachute stage, and an existing final canopy fixed. One IPOPT solver is built per
 problem structure and cached; the problem data are its parameters.
 
-Every returned design is flown again by :func:`recopt.simulator.simulate` (LSODA,
+Every returned design is flown again by :func:`recopt.simulator.simulate` (cvodes,
 rtol 1e-10, exact cutter events) and every constraint is re-checked on that flight:
 success needs IPOPT's convergence, a re-flight that agrees with the optimizer's
 trajectory to ``REFLIGHT_RTOL`` and no constraint violated by more than
@@ -31,7 +31,7 @@ The package: :mod:`~recopt.trajopt.constants` (objectives, tolerances, solver li
 :mod:`~recopt.trajopt.formulation` (the multiple-shooting NLP of one problem structure and
 its solver cache), :mod:`~recopt.trajopt.solve` (:func:`optimize_trajectory`: the
 closed-form start, the solve, the multi-start), :mod:`~recopt.trajopt.verification` (the
-LSODA re-flight and the re-check of every constraint) and :mod:`~recopt.trajopt.result`
+re-flight and the re-check of every constraint) and :mod:`~recopt.trajopt.result`
 (:class:`TrajectoryResult`).
 """
 

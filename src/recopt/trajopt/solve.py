@@ -531,7 +531,7 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
         return result
     if converged and result.feasible and result.verification["agreement"] <= REFLIGHT_RTOL:
         result.success = True
-        result.message = (f"IPOPT: {return_status}; re-flown by the LSODA simulator: every "
+        result.message = (f"IPOPT: {return_status}; re-flown by the simulator: every "
                           f"constraint met, trajectory agrees to "
                           f"{result.verification['agreement']:.1e}")
     elif converged and not result.feasible:
@@ -540,7 +540,7 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
         result.message = (f"IPOPT: {return_status}, but the re-flight violates {worst['name']} "
                           f"({worst['value']:.6g} against {worst['limit']:.6g})")
         if result.simulation is None:
-            result.message = (f"IPOPT: {return_status}, but the LSODA re-flight was refused: "
+            result.message = (f"IPOPT: {return_status}, but the re-flight was refused: "
                               f"{result.verification['refused']}")
         elif not result.simulation.success:
             result.message += f"; re-flight: {result.simulation.message}"
@@ -628,7 +628,7 @@ def _minimum_violation_verdict(result, violations, solved, fixed_hardware):
         result.message = (
             f"infeasible: {what} meet every limit on this trajectory (the smallest "
             "violation found, a local minimum of their sum, is "
-            f"{100 * worst:.3g} %; its point re-flown by the LSODA simulator violates the "
+            f"{100 * worst:.3g} %; its point re-flown by the simulator violates the "
             f"limits by {100 * min(reflown, 1e9):.3g} %)")
     else:
         result.status = "not_converged"

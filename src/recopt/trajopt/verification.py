@@ -1,6 +1,6 @@
-"""The LSODA re-flight of a trajectory optimum and the re-check of every constraint.
+"""The re-flight of a trajectory optimum and the re-check of every constraint.
 
-Every returned design is flown again by :func:`recopt.simulator.simulate` (LSODA,
+Every returned design is flown again by :func:`recopt.simulator.simulate` (cvodes,
 rtol 1e-10, exact cutter events) and every constraint is re-checked on that flight.
 """
 
@@ -58,7 +58,7 @@ def stage_load(p, s, k, stage, shock_factor):
 
 
 def verify(p, s, result, zlimits):
-    """Fly the result with the LSODA simulator and re-check every constraint on it."""
+    """Fly the result with the simulator and re-check every constraint on it."""
     try:
         d = hardware_design(p, result.q0, result.drag_areas, result.cutter_times, s.chutes)
         with warnings.catch_warnings():
