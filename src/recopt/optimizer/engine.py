@@ -11,9 +11,9 @@ import math
 import time
 from dataclasses import dataclass
 
-from recopt.optimizer import fatrop, ipopt
+from recopt.optimizer import fatrop, ipopt, watchdog
 from recopt.optimizer.baseline import clear_baselines
-from recopt.optimizer.constants import ACTIVE_TOL, OBJECTIVE_KINDS
+from recopt.optimizer.constants import ACTIVE_TOL, DEFAULT_TIME_LIMIT, OBJECTIVE_KINDS
 from recopt.optimizer.formulation import (
     Layout,
     Structure,
@@ -25,10 +25,13 @@ from recopt.optimizer.formulation import (
 from recopt.procedure import Design, evaluate
 from recopt.units import Message, Quantity
 
-__all__ = ["SolveOutcome", "clear_cache", "solver_cache_size", "get_solver", "solve_once",
-           "evaluate_outcome", "active_constraints"]
+__all__ = ["FATROP_SHARE", "SolveOutcome", "clear_cache", "solver_cache_size", "get_solver",
+           "own_limit", "solve_once", "evaluate_outcome", "active_constraints"]
 
 _CACHE: dict = {}
+#: most of the time left that a FATROP solve is given: one ended at its time-out leaves
+#: the rest to IPOPT's re-solve
+FATROP_SHARE = 0.5
 #: limit data entry -> unit kind of the limit (for a multiplier's cost unit)
 _LIMIT_KINDS = {"qF": "pressure", "DLL": "force", "Tc": "time", "Tmax": "time",
                 "Zmax": "length", "DAR": "dimensionless"}
@@ -37,6 +40,7 @@ _LIMIT_KINDS = {"qF": "pressure", "DLL": "force", "Tc": "time", "Tmax": "time",
 def clear_cache() -> None:
     """Drop every cached solver and baseline (the next solve rebuilds them)."""
     _CACHE.clear()
+    watchdog.stop()
     fatrop.clear_checks()
     clear_baselines()
 
@@ -65,8 +69,10 @@ class SolveOutcome:
     ----------
     return_status : str
         IPOPT's return status ("Solve_Succeeded" also for a successful FATROP solve),
-        "error: ..." when CasADi raised, "skipped: ..." when FATROP was not given data
-        this badly scaled (:data:`recopt.optimizer.fatrop.SCALE_LIMIT`).
+        "error: ..." when CasADi raised, "time limit: ..." when the worker gave no answer
+        in time (:mod:`recopt.optimizer.watchdog`), "skipped: ..." when FATROP was not
+        given the data (badly scaled, :data:`recopt.optimizer.fatrop.SCALE_LIMIT`, or no
+        worker to bound it).
     converged : bool
     solve_time, build_time : float
         Wall time of the solver call, of building the solver (0 if cached). [s]
@@ -99,15 +105,40 @@ class SolveOutcome:
     note: str | None = None
 
 
-def _run(solver, x0, data, lbx, ubx, lbg, ubg):
-    """(solution or None, stats, wall time [s], error text or None) of one call."""
+def own_limit(s: Structure) -> float:
+    """The wall-time limit of a structure's solves [s]: its IPOPT ``max_wall_time``."""
+    return float(dict(s.options).get("ipopt.max_wall_time", DEFAULT_TIME_LIMIT))
+
+
+def _timeout(s: Structure, deadline) -> float | None:
+    """How long the worker waits for a solve of ``s`` [s]; None: in this process.
+
+    FATROP has no limit of its own: FATROP_SHARE of what is left (of its structure's
+    limit without a deadline). IPOPT stops itself at ``max_wall_time``; only a solve that
+    would outlast the deadline that way runs in the worker, until the deadline.
+    """
+    left = math.inf if deadline is None else deadline - time.perf_counter()
+    if s.solver == "fatrop":
+        return FATROP_SHARE * min(own_limit(s), left)
+    return left if left < own_limit(s) else None
+
+
+def _run(solver, args: dict, timeout):
+    """(solution arrays or None, stats, wall time [s], error text or None, timed out).
+
+    ``timeout`` None: the call in this process; else in the worker of
+    :mod:`recopt.optimizer.watchdog`, ended after ``timeout`` [s].
+    """
+    if timeout is not None:
+        call = watchdog.solve(solver, args, timeout)
+        return call.solution, call.stats, call.elapsed, call.error, call.timed_out
     t0 = time.perf_counter()
     try:
-        sol = solver(x0=x0, p=data, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        err = None
+        sol = solver(**args)
+        sol, err = {k: sol[k].full().ravel() for k in ("x", "lam_g", "g", "f")}, None
     except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN etc.)
         sol, err = None, str(exc)
-    return sol, solver.stats(), time.perf_counter() - t0, err
+    return sol, solver.stats(), time.perf_counter() - t0, err, False
 
 
 def _guess_and_bounds(problem, s, lay, infos, baseline, values, start_alphas):
@@ -128,43 +159,62 @@ def _guess_and_bounds(problem, s, lay, infos, baseline, values, start_alphas):
     return x0, lbx, ubx, lbg, ubg
 
 
-def solve_once(problem, s: Structure, baseline: Design, weights,
-               start_alphas=None) -> SolveOutcome:
-    """One solve of structure ``s`` from the baseline (or from ``start_alphas``)."""
+def _skip_reason(solver, data, x0, lbg, ubg) -> str | None:
+    """Why FATROP is not given these data (IPOPT is), or None."""
+    if not watchdog.AVAILABLE:
+        return "no worker process to bound it on this platform (os.fork)"
+    if not fatrop.data_in_range(data.vector):
+        low, high = fatrop.DATA_RANGE
+        return f"badly scaled data (a datum outside {low:g}..{high:g} in magnitude)"
+    worst = fatrop.initial_violation(solver, x0, data.vector, lbg, ubg)
+    if not worst <= fatrop.SCALE_LIMIT:
+        return (f"badly scaled data (a scaled constraint {worst:.3g} off its bound at the "
+                f"initial guess, more than {fatrop.SCALE_LIMIT:g})")
+    return None
+
+
+def solve_once(problem, s: Structure, baseline: Design, weights, start_alphas=None,
+               deadline: float | None = None) -> SolveOutcome:
+    """One solve of structure ``s`` from the baseline (or from ``start_alphas``).
+
+    ``deadline`` (time.perf_counter()) is when the solve must have ended, None for the
+    structure's own limit (:func:`own_limit`): FATROP, which has no limit of its own,
+    runs in a worker process ended after FATROP_SHARE of the time left
+    (:mod:`recopt.optimizer.watchdog`); IPOPT stops itself at ``max_wall_time``, and in
+    the worker at a deadline before that.
+    """
     (solver, infos, lay), build_time = get_solver(s)
     data = nlp_data(problem, s, baseline, weights)
     x0, lbx, ubx, lbg, ubg = _guess_and_bounds(problem, s, lay, infos, baseline, data.values,
                                                start_alphas)
     if s.solver == "fatrop":
-        why = None
-        if not fatrop.data_in_range(data.vector):
-            low, high = fatrop.DATA_RANGE
-            why = f"a datum outside {low:g}..{high:g} in magnitude"
-        else:
-            worst = fatrop.initial_violation(solver, x0, data.vector, lbg, ubg)
-            if not worst <= fatrop.SCALE_LIMIT:
-                why = (f"a scaled constraint {worst:.3g} off its bound at the initial guess, "
-                       f"more than {fatrop.SCALE_LIMIT:g}")
+        why = _skip_reason(solver, data, x0, lbg, ubg)
         if why:
-            return SolveOutcome(return_status=f"skipped: badly scaled data ({why})",
+            return SolveOutcome(return_status=f"skipped: {why}",
                                 converged=False, solve_time=0.0, build_time=build_time,
                                 iterations=0, constraints=infos, layout=lay,
                                 values=data.values)
-    sol, stats, elapsed, err = _run(solver, x0, data.vector, lbx, ubx, lbg, ubg)
+    timeout = _timeout(s, deadline)
+    sol, stats, elapsed, err, timed_out = _run(
+        solver, {"x0": x0, "p": data.vector, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg},
+        timeout)
     ret = stats.get("return_status", "unknown")
-    if s.solver == "fatrop":  # FATROP reports success and a numeric status
+    if timed_out:
+        ret = f"time limit: no answer within {timeout:.3g} s, its worker process was ended"
+    elif s.solver == "fatrop":  # FATROP reports success and a numeric status
         ok = err is None and bool(stats.get("success"))
         ret = "Solve_Succeeded" if ok else f"fatrop status {ret}"
-    out = SolveOutcome(return_status=ret if err is None else f"error: {err}",
-                       converged=err is None and ret == "Solve_Succeeded",
+    failed = err is not None and not timed_out
+    out = SolveOutcome(return_status=f"error: {err}" if failed else ret,
+                       converged=not failed and ret == "Solve_Succeeded",
                        solve_time=elapsed, build_time=build_time,
                        iterations=int(stats.get("iter_count", 0) or 0), constraints=infos,
                        layout=lay, values=data.values)
     if sol is not None:
-        out.x = [float(v) for v in sol["x"].full().ravel()]
-        out.lam_g = [float(v) for v in sol["lam_g"].full().ravel()]
-        out.g = [float(v) for v in sol["g"].full().ravel()]
-        out.f = float(sol["f"])
+        out.x = [float(v) for v in sol["x"]]
+        out.lam_g = [float(v) for v in sol["lam_g"]]
+        out.g = [float(v) for v in sol["g"]]
+        out.f = float(sol["f"][0])
     return out
 
 

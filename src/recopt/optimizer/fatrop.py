@@ -40,16 +40,16 @@ OCP_STATES = 5  # ln(q/q_ref), t/t_ref, z/z_ref, t at chute opening/t_ref, ln(q 
 OPTIONS = {"print_time": False, "structure_detection": "auto", "fatrop.print_level": 0,
            "fatrop.tol": 1e-8, "debug": False, "fatrop.max_iter": 200,
            "show_eval_warnings": False}
-#: largest scaled constraint violation at the initial guess that FATROP is given. FATROP
-#: takes no time limit, and its inertia correction (``ip_search_dir.hxx``) retries with a
-#: growing regularization until the factorization succeeds, with no cap: once its iterate
-#: reaches inf, that loop never ends. The rows are scaled to O(1) at the equal-alpha
-#: design, so a violation beyond this at the start means data far outside that scaling
-#: (a canopy of 5.8e12 ft^2 starts 6e7 off); those go to IPOPT, which max_wall_time bounds
+#: largest scaled constraint violation at the initial guess that FATROP is given. The
+#: rows are scaled to O(1) at the equal-alpha design, so a violation beyond this at the
+#: start means data far outside that scaling (a canopy of 5.8e12 ft^2 starts 6e7 off),
+#: on which FATROP's inertia correction is likely to loop until its time-out
+#: (docs/theory.md); those go to IPOPT at once. A time saver, not the bound: that is
+#: recopt.optimizer.watchdog
 SCALE_LIMIT = 1e3
-#: magnitudes of the NLP's data FATROP is given (zeros aside): an air density of 1e308
-#: slug/ft^3 starts within SCALE_LIMIT and still leaves the floats within a few
-#: iterations; the bundled problems' data lie within 1.7e-3..6.4e4
+#: magnitudes of the NLP's data FATROP is given (zeros aside), for the same reason: an
+#: air density of 1e308 slug/ft^3 starts within SCALE_LIMIT, but its Hessian of the
+#: Lagrangian is NaN there; the bundled problems' data lie within 1.7e-3..6.4e4
 DATA_RANGE = (1e-9, 1e9)
 
 

@@ -174,7 +174,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
         fast = _compiled_result(problem, s, baseline, weights, tuple(free), check)
         if fast is not None:
             return fast
-    outcome, s = _solve(problem, s, baseline, weights, solver)
+    outcome, s = _solve(problem, s, baseline, weights, solver, started + time_limit)
     if _time.perf_counter() - started > time_limit and (check or diagnose):
         check, diagnose = None, False
         outcome.note = "; ".join(x for x in (outcome.note, (
@@ -187,7 +187,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
         # FATROP stops at its own tolerance: a point the global check finds not optimal is
         # re-solved by IPOPT before any verdict, as a FATROP failure is
         s_ip = replace(s, solver="ipopt")
-        retry = solve_once(problem, s_ip, baseline, weights)
+        retry = solve_once(problem, s_ip, baseline, weights, deadline=run.deadline)
         retry.solve_time += outcome.solve_time
         retry.note = "; ".join(x for x in (outcome.note, (
             "the global check found FATROP's point not optimal: re-solved by IPOPT")) if x)
@@ -241,8 +241,9 @@ def _setup(p, objective, free, stages, solver, final_canopy, stages_per_parachut
     return s, baseline
 
 
-def _solve(p, s, baseline, weights, solver):
-    """(SolveOutcome, the structure solved): FATROP where it applies, else / then IPOPT."""
+def _solve(p, s, baseline, weights, solver, deadline):
+    """(SolveOutcome, the structure solved): FATROP where it applies, else / then IPOPT
+    (a re-solve by IPOPT gets what is left until ``deadline``, time.perf_counter())."""
     note = None
     if s.solver == "fatrop" and not supports(s):
         s = replace(s, solver="ipopt")
@@ -252,7 +253,7 @@ def _solve(p, s, baseline, weights, solver):
     if s.solver == "fatrop" and not outcome.converged:
         # reliability first: a FATROP failure is re-solved by IPOPT before any verdict
         s_ip = replace(s, solver="ipopt")
-        retry = solve_once(p, s_ip, baseline, weights)
+        retry = solve_once(p, s_ip, baseline, weights, deadline=deadline)
         note = (f"FATROP {outcome.return_status}: solved by IPOPT"
                 if outcome.return_status.startswith("skipped")
                 else f"FATROP returned {outcome.return_status}: re-solved by IPOPT")

@@ -1,0 +1,237 @@
+"""Solver calls in a worker process that can be ended: the time bound FATROP lacks.
+
+FATROP (1.1.8, the CasADi wheel's) takes no time limit, ignores CasADi's
+``iteration_callback``, and its inertia correction can loop forever (docs/theory.md,
+"FATROP's unbounded loop"); nothing in the calling process can stop a call once it
+loops. So such a call runs in a worker process forked from the caller, which inherits
+the solvers already built, and is fed over a pipe; the caller waits at most the time it
+allows and kills the worker when that has passed (the next call forks a fresh one).
+
+The worker holds the solvers that existed when it was forked (:func:`solve` forks a new
+one for a solver built since: a fork costs less than building a solver again). It ends
+with the process that forked it: it leaves its loop when the pipe closes, and a watcher
+thread (:func:`recopt.batch.procwatch.exit_when_gone`) ends it at once when that process
+has ended, even inside a solver call (CasADi releases the GIL while it solves). Calls
+from several threads take turns (one worker, one lock).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["AVAILABLE", "Call", "solve", "stop", "worker_pid"]
+
+#: the worker is a fork of this process: without os.fork there is no bound to offer
+AVAILABLE = hasattr(os, "fork")
+#: the entries of a solver's stats() the caller reads
+_STATS = ("return_status", "success", "iter_count")
+#: a call's inputs and outputs, in the order they are packed (one float64 buffer each way:
+#: pickling the arrays one by one costs more than the pipe)
+_INPUTS = ("x0", "p", "lbx", "ubx", "lbg", "ubg")
+_OUTPUTS = ("x", "lam_g", "g", "f")
+
+_LOCK = threading.Lock()
+_SOLVERS: list = []  # every solver handed to solve(), by key: a fork inherits the list
+_KEYS: dict = {}  # id(solver) -> key (_SOLVERS holds a reference, so no id is reused)
+_SPLITS: list = []  # by key: where each output ends in the packed answer
+_WORKER: list = []  # the worker, when one runs: [_Worker]
+
+
+@dataclass
+class Call:
+    """What one watched solver call returned.
+
+    Attributes
+    ----------
+    solution : dict or None
+        ``x``, ``lam_g``, ``g``, ``f`` as 1-D float arrays (None on error or time-out).
+    stats : dict
+        The solver's ``return_status``, ``success`` and ``iter_count``.
+    elapsed : float
+        Wall time of the call as the caller saw it. [s]
+    error : str or None
+        What CasADi raised, or why the worker gave no answer.
+    timed_out : bool
+        No answer within the time allowed: the worker was ended.
+    """
+
+    solution: dict | None
+    stats: dict
+    elapsed: float
+    error: str | None = None
+    timed_out: bool = False
+
+
+class _Worker:
+    """A forked process that solves what it is sent; its pid and the caller's pipe end."""
+
+    def __init__(self):
+        from multiprocessing import Pipe
+
+        ours, theirs = Pipe()
+        self.known = len(_SOLVERS)
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:  # the worker: never returns
+            ours.close()
+            _serve(theirs, parent)
+        theirs.close()
+        self.pid, self.conn = pid, ours
+
+    def end(self):
+        """Kill the worker and collect it (it may be inside a call that never returns)."""
+        try:
+            os.kill(self.pid, signal.SIGKILL)
+            os.waitpid(self.pid, 0)
+        except (ProcessLookupError, ChildProcessError):  # already ended and collected
+            pass
+        self.conn.close()
+
+
+class _Slot:
+    """One solver's call through a CasADi buffer: its inputs and outputs as float arrays
+    (no conversion of lists or DMs per call)."""
+
+    def __init__(self, solver):
+        self.buffer, self.trigger = solver.buffer()
+        self.inputs = _bind(_INPUTS, solver.name_in(), solver.size1_in, self.buffer.set_arg)
+        self.outputs = _bind(_OUTPUTS, solver.name_out(), solver.size1_out,
+                             self.buffer.set_res)
+
+    def __call__(self, request):
+        """(packed outputs or None, stats, error text or None) of one packed request."""
+        self.inputs[:] = request
+        try:
+            self.trigger()
+            solution, error = self.outputs.tobytes(), None
+        except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN etc.)
+            solution, error = None, str(exc)
+        stats = self.buffer.stats()
+        return solution, {k: stats.get(k) for k in _STATS}, error
+
+
+def _bind(order, names, size_of, setter):
+    """One float array of the entries ``order`` in turn, each a buffer argument or result."""
+    sizes = [size_of(name) for name in order]
+    packed = np.zeros(sum(sizes))
+    for name, start, size in zip(order, np.cumsum([0] + sizes), sizes):
+        setter(names.index(name), memoryview(packed[start:start + size]))
+    return packed
+
+
+def _serve(conn, parent: int):
+    """The worker's loop: a packed request in, (outputs, stats, error) out, until EOF."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides on Ctrl-C
+        from recopt.batch.procwatch import exit_when_gone
+
+        exit_when_gone(parent)
+        slots = {}
+        while True:
+            try:
+                request = np.frombuffer(conn.recv_bytes(), dtype=float)
+            except (EOFError, OSError):
+                break
+            key = int(request[0])
+            if key not in slots:
+                slots[key] = _Slot(_SOLVERS[key])
+            conn.send(slots[key](request[1:]))
+    finally:
+        os._exit(0)  # no cleanup of the caller's state (buffers, atexit) from a fork
+
+
+def _key(solver) -> int:
+    key = _KEYS.get(id(solver))
+    if key is None:
+        key = _KEYS[id(solver)] = len(_SOLVERS)
+        _SOLVERS.append(solver)
+        sizes = [solver.size1_out(n) for n in _OUTPUTS]
+        _SPLITS.append(np.cumsum(sizes)[:-1])
+    return key
+
+
+def _end_worker():
+    if _WORKER:
+        _WORKER.pop().end()
+
+
+def solve(solver, args: dict, timeout: float) -> Call:
+    """``solver(**args)`` in the worker, waiting at most ``timeout`` [s] for its answer.
+
+    Parameters
+    ----------
+    solver : casadi.Function
+        A CasADi nlpsol of this process.
+    args : dict
+        Its inputs (``x0``, ``p``, ``lbx``, ``ubx``, ``lbg``, ``ubg``).
+    timeout : float
+        Longest wait for the answer [s]; when it passes the worker is killed and the
+        call is ``timed_out``.
+    """
+    t0 = time.perf_counter()
+    with _LOCK:
+        key = _key(solver)
+        if _WORKER and key >= _WORKER[0].known:
+            _end_worker()  # forked before this solver was built
+        if not timeout > 0.0:
+            return Call(None, {}, 0.0, "no time left", timed_out=True)
+        if not _WORKER:
+            try:
+                _WORKER.append(_Worker())
+            except OSError as exc:  # no process to be had (a limit on processes or memory)
+                return Call(None, {}, time.perf_counter() - t0, f"no worker process ({exc})")
+        conn = _WORKER[0].conn
+        try:
+            conn.send_bytes(np.concatenate(
+                [[float(key)]] + [np.asarray(args[k], dtype=float).ravel() for k in _INPUTS]
+            ).tobytes())
+            answered = conn.poll(timeout)
+            reply = conn.recv() if answered else None
+        except (EOFError, OSError) as exc:  # the worker died (a crash inside the solver)
+            _end_worker()
+            return Call(None, {}, time.perf_counter() - t0, f"the solver's worker ended ({exc!r})")
+        except BaseException:  # Ctrl-C, an alarm: the answer in flight would be the next's
+            _end_worker()
+            raise
+        if reply is None:
+            _end_worker()
+            return Call(None, {}, time.perf_counter() - t0,
+                        f"no answer within {timeout:.3g} s: the solver's worker was ended",
+                        timed_out=True)
+    packed, stats, error = reply
+    solution = None if packed is None else dict(zip(_OUTPUTS, np.split(
+        np.frombuffer(packed, dtype=float), _SPLITS[key])))
+    return Call(solution, stats, time.perf_counter() - t0, error)
+
+
+def _forget_worker():
+    """In a child forked by anyone: the parent's worker is not this process's to use."""
+    global _LOCK
+    _LOCK = threading.Lock()  # another thread of the parent may have held it
+    for worker in _WORKER:
+        worker.conn.close()  # this process's copy of the pipe only
+    _WORKER.clear()
+
+
+if AVAILABLE:
+    os.register_at_fork(after_in_child=_forget_worker)
+
+
+def stop() -> None:
+    """End the worker and forget every solver (with the solver cache)."""
+    with _LOCK:
+        _end_worker()
+        _SOLVERS.clear()
+        _KEYS.clear()
+        _SPLITS.clear()
+
+
+def worker_pid() -> int | None:
+    """Process id of the running worker, None when none runs."""
+    return _WORKER[0].pid if _WORKER else None
