@@ -301,6 +301,57 @@ drop = ["design.alpha", "design.last_alpha", "design.deployment_q",
         assert r.sim_time > 0 and np.isfinite(r.sim_altitude_loss)
 
 
+def _equal_rows(fast, slow, rtol):
+    # every column but the timings and the solvers' own iteration counts
+    for a, b in zip(fast, slow):
+        assert a.keys() == b.keys(), b["case"]
+        for key in b:
+            if key in TIMING_COLUMNS or key == "opt_iterations":
+                continue
+            if isinstance(b[key], float):
+                assert a[key] == pytest.approx(b[key], rel=rtol, abs=1e-12, nan_ok=True), \
+                    (key, b["case"])
+            elif key.endswith(("_alphas", "_drag_areas")):
+                np.testing.assert_allclose(json.loads(a[key]), json.loads(b[key]), rtol=rtol,
+                                           equal_nan=True)
+            else:
+                assert a[key] == b[key], (key, b["case"])
+
+
+@pytest.mark.parametrize("certify", [False, True])
+def test_optimize_sweep_through_the_batch_interior_point_equals_case_by_case(
+        tmp_path, monkeypatch, certify):
+    # RPV without its cutter limit (altitude is then convex in q: the batch forms cover it);
+    # q0 up to 600 psf makes some cases infeasible with N = 3, which go to optimize() alone.
+    # Both paths re-evaluate the optimal alphas with procedure.evaluate; the solvers stop
+    # at their own tolerances (1e-8 relative in the objective), so numbers agree to 1e-6
+    import recopt.optimizer
+
+    text = """
+[base]
+file = "RPV"
+drop = ["design.alpha", "design.last_alpha", "design.deployment_q",
+        "parachute.final_drag_area", "limits.max_cutter_time"]
+[sweep]
+"deployment.weight" = [4200.0, 4800.0]
+"deployment.dynamic_pressure" = { start = 200.0, stop = 600.0, num = 6 }
+"""
+    sweep = load_sweep(_write(tmp_path, text))
+    options = BatchOptions(optimize="altitude", simulate=True, certify=certify)
+    ids = list(range(sweep.size))
+    slow = [run_case(sweep, i, options) for i in ids]
+    calls = []
+    original = recopt.optimizer.optimize
+    monkeypatch.setattr(recopt.optimizer, "optimize",
+                        lambda *a, **k: calls.append(1) or original(*a, **k))
+    fast = run_chunk(sweep, ids, options)
+    _equal_rows(fast, slow, 1e-6)
+    statuses = [r["status"] for r in slow]
+    assert {"feasible", "infeasible"} <= set(statuses), statuses
+    # every feasible case was answered by the batch; optimize() ran for the others only
+    assert len(calls) == statuses.count("infeasible") + statuses.count("not_converged")
+
+
 @pytest.mark.slow
 def test_killed_batch_resumes_without_redoing_or_losing_cases(tmp_path):
     # A grid whose cases take the per-case path (the designer's [design] choices of the

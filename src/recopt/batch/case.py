@@ -16,7 +16,8 @@ from recopt.errors import SolverError
 from recopt.problem import ProblemError, problem_from_dict
 from recopt.procedure import CONSTRAINT_NAMES
 
-__all__ = ["BatchOptions", "run_case", "columns", "TIMING_COLUMNS", "CONSTRAINT_ORDER"]
+__all__ = ["BatchOptions", "BatchOptimum", "run_case", "columns", "TIMING_COLUMNS",
+           "CONSTRAINT_ORDER"]
 
 #: wall-clock columns: the only ones that differ between two runs of the same batch
 TIMING_COLUMNS = ("seconds", "opt_seconds", "sim_seconds")
@@ -46,6 +47,18 @@ class BatchOptions:
         return json.dumps([self.optimize, list(self.free) if self.free else None,
                            self.simulate, self.stages, self.certify]
                           + ([self.units] if self.units != "report" else []))
+
+
+@dataclass(frozen=True)
+class BatchOptimum:
+    """A case's optimum found with others (:mod:`recopt.batch.optimized`), for its row."""
+
+    design: object  #: the optimal Design, re-evaluated by recopt.procedure.evaluate
+    value: float  #: the objective's value of ``design`` (z_N [ft] or t_N [s])
+    certified: bool | None  #: the duality gap's verdict (None: not checked)
+    iterations: int  #: of the batch solve
+    solver: str  #: the batch solver's name
+    seconds: float  #: this case's share of the batch solve [s]
 
 
 _PROBLEM_COLUMNS = {  # column -> (Problem attribute, type)
@@ -184,10 +197,11 @@ def _problem_row(p) -> dict:
 
 
 def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
-             problem=None) -> dict:
+             problem=None, optimum: BatchOptimum | None = None) -> dict:
     """Run one case; never raises (a failure is a row with status and reason).
 
     ``problem``: the case's Problem if already built (else built from the case's data).
+    ``optimum``: the case's optimum found with other cases, in place of its optimize().
     """
     t0 = time.perf_counter()
     row = _inputs(cases, case_id)
@@ -204,7 +218,7 @@ def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            _run_steps(problem, options, row)
+            _run_steps(problem, options, row, optimum)
         # numpy's RuntimeWarnings (NaN of an impossible stage) are not news: the
         # constraints already say it; the others (e.g. the simulator's) go in a column
         from recopt.units import text
@@ -220,11 +234,11 @@ def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
         row.update(status="not_converged", reason=str(exc))
     except Exception as exc:  # noqa: BLE001 - a failed case is a row, never a stopped batch
         row.update(status="error", reason=f"{type(exc).__name__}: {exc}")
-    row["seconds"] = time.perf_counter() - t0
+    row["seconds"] = time.perf_counter() - t0 + (optimum.seconds if optimum else 0.0)
     return row
 
 
-def _run_steps(problem, options, row):
+def _run_steps(problem, options, row, optimum=None):
     from recopt.procedure import design
     from recopt.units import text
 
@@ -235,7 +249,10 @@ def _run_steps(problem, options, row):
     status = "feasible" if d.feasible else "infeasible"
     reason = "; ".join(text(v, units) for v in d.violations)
     final = d
-    if options.optimize:
+    if options.optimize and optimum is not None:
+        row.update(_optimum_row(optimum))
+        final, status, reason = optimum.design, "feasible", ""
+    elif options.optimize:
         from recopt.optimizer import optimize
 
         t = time.perf_counter()
@@ -281,6 +298,14 @@ def _design_extra(d) -> dict:
                                                    default=None)),
             "design_ideal_time": _finite_or_none(d.ideal_time),
             "design_ideal_altitude_loss": _finite_or_none(d.ideal_altitude_loss)}
+
+
+def _optimum_row(optimum: BatchOptimum) -> dict:
+    # the columns _opt_row writes for an optimal OptimizationResult
+    return {"opt_success": True, "opt_status": "optimal", "opt_certified": optimum.certified,
+            "opt_value": float(optimum.value), "opt_iterations": int(optimum.iterations),
+            "opt_solver": optimum.solver, "opt_seconds": optimum.seconds,
+            **_design_row(optimum.design, "opt_")}
 
 
 def _opt_row(res) -> dict:

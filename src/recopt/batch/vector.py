@@ -38,8 +38,14 @@ def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize
     load-limited areas, q0 given, one shock factor, no payload drag) are evaluated
     together by the array closed form (:func:`vector_designs`): a sweep as columns
     (:func:`recopt.batch.columns.sweep_columns`), a folder's problems one by one into
-    arrays; the rest one by one.
+    arrays; the rest one by one. ``--optimize`` cases with alpha free go through the batch
+    interior point where it applies (:func:`recopt.batch.optimized.optimized_rows`).
     """
+    if options.optimize and vectorize:
+        from recopt.batch.optimized import fits_batch_optimizer, optimized_rows
+
+        if fits_batch_optimizer(options):
+            return optimized_rows(cases, case_ids, options)
     if not vectorize or options.optimize or options.simulate:
         return [run_case(cases, cid, options) for cid in case_ids]
     names = list(columns(cases, options))

@@ -592,7 +592,7 @@ def _structure_key(problem, n, chutes):
 
 
 def optimize_many(problems, objective="altitude", stages=None, stages_per_parachute=None,
-                  check=True, max_iter=MAX_ITER, fallback=True) -> ManyResult:
+                  check=True, max_iter=MAX_ITER, fallback=True, others=True) -> ManyResult:
     """Optimal alphas of many problems: the batch interior point where it applies.
 
     Problems with load-limited stages, no payload drag, no existing canopy and limits
@@ -619,6 +619,9 @@ def optimize_many(problems, objective="altitude", stages=None, stages_per_parach
         Solve the problems the interior point does not converge on (no strictly feasible
         equal-alpha start, or infeasible) by ``optimize()`` instead of reporting them
         ``not_converged``.
+    others : bool
+        Solve the problems outside the batch forms by ``optimize()``; False leaves them
+        "unsupported" (for a caller that solves them its own way).
 
     Returns
     -------
@@ -635,7 +638,7 @@ def optimize_many(problems, objective="altitude", stages=None, stages_per_parach
     counts = [int(stages) if stages is not None else default_stages(p, objective)
               for p in problems]
     groups: dict = {}
-    rest = []
+    rest, unsupported = [], []
     for i, (p, n) in enumerate(zip(problems, counts)):
         chutes = _assignment(p, n, objective, stages_per_parachute) \
             if _structure_key(p, n, (n,)) is not None else None
@@ -645,11 +648,15 @@ def optimize_many(problems, objective="altitude", stages=None, stages_per_parach
             time_limit=key[4] and objective != "time",
             altitude_limit=key[5] and objective != "altitude")
         if form is None:
-            rest.append(i)
+            if others:
+                rest.append(i)
+            else:
+                unsupported.append(i)
         else:
             groups.setdefault(key, []).append(i)
     out = ManyResult.empty(objective, len(problems), max(counts, default=0))
     out.stages[:] = counts
+    out.status[unsupported] = "unsupported"
     for key, idx in groups.items():
         n, chutes = key[0], key[1]
         part = optimize_columns(objective, chutes, check=check, max_iter=max_iter,
