@@ -53,7 +53,7 @@ def test_non_convergence_falls_back(monkeypatch):
     # one chunk of iterations cannot converge: the general path (FATROP) answers
     monkeypatch.setattr(compiled, "MAX_CHUNKS", 1)
     sol = compiled.solve(*_form_and_data(LOW_G, "altitude", 8))
-    assert not sol.converged and sol.iterations <= compiled.CHUNK
+    assert not sol.converged and sol.iterations <= compiled.FIRST
     r = optimize(LOW_G, "altitude", stages=8, diagnose=False)
     assert r.solver == "fatrop" and r.success and r.certified is True
 

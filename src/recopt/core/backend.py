@@ -14,9 +14,18 @@ __all__ = ["is_symbolic", "log", "log1p", "sqrt", "exp", "sin", "cos", "atan", "
            "where"]
 
 
+#: types that are never CasADi objects (checked first: the closed form runs on floats
+#: on every optimizer call)
+_NUMERIC = frozenset({float, int, bool, np.float64, np.ndarray})
+
+
 def is_symbolic(*values) -> bool:
     """True if any of ``values`` is a CasADi SX, MX or DM object."""
-    return any(type(v).__module__.startswith("casadi") for v in values)
+    for v in values:
+        kind = type(v)
+        if kind not in _NUMERIC and kind.__module__.startswith("casadi"):
+            return True
+    return False
 
 
 def _casadi():
@@ -27,21 +36,29 @@ def _casadi():
 
 def log(x):
     """Natural logarithm."""
+    if type(x) in _NUMERIC:
+        return np.log(x)
     return _casadi().log(x) if is_symbolic(x) else np.log(x)
 
 
 def log1p(x):
     """ln(1 + x), accurate for small x."""
+    if type(x) in _NUMERIC:
+        return np.log1p(x)
     return _casadi().log1p(x) if is_symbolic(x) else np.log1p(x)
 
 
 def sqrt(x):
     """Square root."""
+    if type(x) in _NUMERIC:
+        return np.sqrt(x)
     return _casadi().sqrt(x) if is_symbolic(x) else np.sqrt(x)
 
 
 def exp(x):
     """Exponential."""
+    if type(x) in _NUMERIC:
+        return np.exp(x)
     return _casadi().exp(x) if is_symbolic(x) else np.exp(x)
 
 

@@ -8,8 +8,9 @@ primal-dual interior point of :mod:`recopt.optimizer.interior` written as CasADi
 Functions, so that a whole solve is a few Function calls instead of a numpy iteration:
 
 * ``start``: the strictly feasible start (the equal alpha that ends just below q_F, as
-  :func:`recopt.optimizer.interior.optimize_columns` starts) and its multipliers;
-* ``chunk``: :data:`CHUNK` iterations unrolled, each a Newton step on the perturbed KKT
+  :func:`recopt.optimizer.interior.optimize_columns` starts), its multipliers and the
+  first :data:`FIRST` iterations;
+* ``chunk``: :data:`CHUNK` more iterations unrolled, each a Newton step on the perturbed KKT
   conditions (grad f + J^T lam = 0, -lam g = 1/t, t = mu m / eta) with the step cut to
   0.99 of the largest that keeps lam >= 0 and, the constraints being linear, g < 0
   exactly; a converged point is kept as it is (``if_else``). It returns the residuals
@@ -18,7 +19,7 @@ Functions, so that a whole solve is a few Function calls instead of a numpy iter
   any point, for any multipliers (clipped to lam >= 0), over the box of
   :func:`recopt.optimizer.kkt.box`: a proven lower bound of the program's minimum.
 
-At most :data:`MAX_CHUNKS` chunks run, so a solve is bounded by construction (a fixed
+At most :data:`MAX_CHUNKS` calls run, so a solve is bounded by construction (a fixed
 number of SX instructions), whatever the data. The answer proves nothing by itself:
 :func:`recopt.optimizer.solve.optimize` re-evaluates the design from its alphas
 (:func:`recopt.procedure.evaluate`), judges every constraint there, and bounds the
@@ -38,18 +39,21 @@ import numpy as np
 from recopt.optimizer import kkt
 from recopt.optimizer.constants import ALPHA_MAX
 
-__all__ = ["CHUNK", "MAX_CHUNKS", "MAX_STAGES", "TOLERANCE", "CompiledSolution", "linear_form",
-           "solve", "bound", "clear_cache"]
+__all__ = ["CHUNK", "FIRST", "MAX_CHUNKS", "MAX_STAGES", "TOLERANCE", "CompiledSolution",
+           "linear_form", "solve", "bound", "design_alphas", "design_point", "active_rows",
+           "clear_cache"]
 
 #: interior-point iterations per ``chunk`` call (the programs converge in 8-12)
-CHUNK = 4
-#: most ``chunk`` calls of one solve: at most CHUNK * MAX_CHUNKS iterations
-MAX_CHUNKS = 8
+CHUNK = 2
+#: iterations of the first call (the start's): the programs converge in 6-11
+FIRST = 8
+#: most calls of one solve: at most FIRST + CHUNK * (MAX_CHUNKS - 1) iterations
+MAX_CHUNKS = 11
 #: largest N compiled: the Newton system is solved symbolically (QR), N^3 instructions
 MAX_STAGES = 12
-#: stopping tolerance on eta and on the stationarity residual (scaled objective), as the
-#: batch interior point's
-TOLERANCE = 1e-10
+#: stopping tolerance on eta and on the stationarity residual (scaled objective): the
+#: duality gap it leaves at the re-evaluated design is below 1e-8, far below CERTIFY_RTOL
+TOLERANCE = 1e-9
 #: barrier factor mu of t = mu m / eta (as recopt.optimizer.interior)
 _BARRIER_FACTOR = 30.0
 #: the start ends at this fraction of q_F (strictly feasible)
@@ -109,10 +113,31 @@ class _Program:
     build_time: float
 
 
+class _Caller:
+    """A Function called through CasADi's buffer interface on buffers allocated once.
+
+    Each call copies its arguments into the input buffers and returns the output buffers
+    themselves (valid until the next call), as flat arrays of nonzeros.
+    """
+
+    def __init__(self, function):
+        self.buffer, self.trigger = function.buffer()
+        self.inputs = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self.outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        for i, a in enumerate(self.inputs):
+            self.buffer.set_arg(i, memoryview(a))
+        for i, a in enumerate(self.outputs):
+            self.buffer.set_res(i, memoryview(a))
+
+    def __call__(self, *args):
+        for a, into in zip(args, self.inputs):
+            into[:] = a
+        self.trigger()
+        return self.outputs
+
+
 def _build(form) -> _Program:
     import casadi as ca
-
-    from recopt.optimizer.graph import BufferFunction
 
     t0 = time.perf_counter()
     funs = kkt.functions(form)
@@ -135,43 +160,60 @@ def _build(form) -> _Program:
     y0 = ca.vertcat(*y0)
     g0 = funs.first(y0, d)[2]
     lam0 = 1e-2 / ca.fmax(-g0, 1e-300)
-    start = ca.Function("recopt_compiled_start", [d], [y0, lam0, ca.mmax(g0)])
 
-    # one iteration of the primal-dual interior point. The rows are linear in y, so the
-    # Lagrangian's Hessian is the objective's, and the objective is the sum of the stages'
-    # costs, each a function of its opening and disreef q alone: a tridiagonal Hessian
-    y, lam = ca.SX.sym("y", ny), ca.SX.sym("lam", m)
+    # the rows are linear in y: g = J y + c, J and c from the data alone, computed once
+    # per call and shared by its iterations
+    y = ca.SX.sym("y", ny)
+    rows = funs.first(y, d)[2]
+    jac = ca.sparsify(ca.jacobian(rows, y))
+    if ca.depends_on(jac, y):
+        raise ValueError(f"the rows of {form} are not linear in its coordinates")
+    offset = ca.substitute(rows, y, ca.DM.zeros(ny))
+    linear = ca.Function("recopt_compiled_rows", [d], [jac, offset])
+
+    # one iteration of the primal-dual interior point. The Lagrangian's Hessian is the
+    # objective's, and the objective is the sum of the stages' costs, each a function of
+    # its opening and disreef q alone: a tridiagonal Hessian
+    lam = ca.SX.sym("lam", m)
+    jac_in, offset_in = ca.SX.sym("J", jac.sparsity()), ca.SX.sym("c", m)
     f = _objective(form, y, d)
     grad = ca.gradient(f, y)
     hess = ca.hessian(f, y)[0]
-    g, jac = funs.first(y, d)[2:]
-    jac = ca.sparsify(jac)
+    g = ca.mtimes(jac_in, y) + offset_in
     eta = -ca.dot(g, lam)
-    t = _BARRIER_FACTOR * m / ca.fmax(eta, 1e-300)
-    dual = grad + ca.mtimes(jac.T, lam)
-    cent = -lam * g - 1.0 / t
+    dual = grad + ca.mtimes(jac_in.T, lam)
     inv_g = 1.0 / g
-    hmat = hess - ca.mtimes(jac.T, ca.mtimes(ca.diag(lam * inv_g), jac))
+    hmat = hess - ca.mtimes(jac_in.T, ca.mtimes(ca.diag(lam * inv_g), jac_in))
     hmat = hmat + 1e-14 * (1.0 + ca.mmax(ca.fabs(ca.diag(hmat)))) * ca.SX.eye(ny)
-    dy = _ldl_solve(hmat, -dual - ca.mtimes(jac.T, cent * inv_g))
-    jdy = ca.mtimes(jac, dy)
+    t = _BARRIER_FACTOR * m / ca.fmax(eta, 1e-300)
+    cent = -lam * g - 1.0 / t
+    dy = _ldl_apply(_ldl(hmat), -dual - ca.mtimes(jac_in.T, cent * inv_g))
+    jdy = ca.mtimes(jac_in, dy)
     dlam = (cent - lam * jdy) * inv_g
-    to_lam = ca.mmin(ca.if_else(dlam < 0.0, -lam / dlam, 1.0))
-    to_g = ca.mmin(ca.if_else(jdy > 0.0, -g / jdy, 1.0))
-    step = _TO_BOUNDARY * ca.fmin(1.0, ca.fmin(to_lam, to_g))
+    # the largest step in [0, 1] keeping lam >= 0 and g <= 0 (lam > 0, g < 0 here)
+    push = ca.fmax(1.0, ca.fmax(ca.mmax(-dlam / lam), ca.mmax(-jdy * inv_g)))
     done = ca.logic_and(eta <= TOLERANCE, ca.mmax(ca.fabs(dual)) <= TOLERANCE)
-    one = ca.Function("recopt_compiled_iteration", [y, lam, d],
-                      [ca.if_else(done, y, y + step * dy),
-                       ca.if_else(done, lam, lam + step * dlam), 1.0 - done])
-    yk, lk, count = y, lam, ca.SX(0.0)
-    for _ in range(CHUNK):
-        yk, lk, c = one(yk, lk, d)
-        count = count + c
-    at_end = ca.Function("recopt_compiled_residual", [y, lam, d],
+    step = _TO_BOUNDARY * (1.0 - done) / push
+    args = [y, lam, jac_in, offset_in, d]
+    one = ca.Function("recopt_compiled_iteration", args,
+                      [y + step * dy, lam + step * dlam, 1.0 - done])
+    at_end = ca.Function("recopt_compiled_residual", args,
                          [ca.fmax(eta, ca.mmax(ca.fabs(dual))), ca.mmax(g)])
-    residual, g_max = at_end(yk, lk, d)
-    chunk = ca.Function("recopt_compiled_chunk", [y, lam, d],
-                        [yk, lk, count, residual, g_max])
+
+    def iterations(yk, lk, steps):
+        jk, ck = linear(d)
+        count = ca.SX(0.0)
+        for _ in range(steps):
+            yk, lk, c = one(yk, lk, jk, ck, d)
+            count = count + c
+        residual, g_max = at_end(yk, lk, jk, ck, d)
+        return [yk, lk, count, residual, g_max]
+
+    # the first chunk starts from the start (its largest row, g0, must be < 0)
+    start = ca.Function("recopt_compiled_start", [d], iterations(y0, lam0, FIRST)
+                        + [ca.mmax(g0)], {"cse": True})
+    chunk = ca.Function("recopt_compiled_chunk", [y, lam, d], iterations(y, lam, CHUNK),
+                        {"cse": True})
 
     # the weak-duality bound at any y, for any lam (clipped to >= 0), over the box
     fb, gradb, gb, jacb = funs.first(y, d)
@@ -186,12 +228,13 @@ def _build(form) -> _Program:
     lower = fb + ca.dot(lam_ok, gb) + linear
     bound_fun = ca.Function("recopt_compiled_bound", [y, lam, d],
                             [lower, ca.mmax(ca.fabs(r)), gb])
-    return _Program(BufferFunction(start), BufferFunction(chunk), BufferFunction(bound_fun),
+    _Program.last = (start, chunk)
+    return _Program(_Caller(start), _Caller(chunk), _Caller(bound_fun),
                     list(funs.names), time.perf_counter() - t0)
 
 
-def _ldl_solve(matrix, rhs):
-    """x with matrix x = rhs, by an LDL^T factorization written out entry by entry.
+def _ldl(matrix):
+    """An LDL^T factorization of ``matrix``, written out entry by entry: (L, D, n).
 
     The matrix (symmetric positive definite: the objective's Hessian plus J^T diag(-lam/g) J
     with -lam/g > 0) is nearly tridiagonal; the factor's entries are built only where the
@@ -220,6 +263,14 @@ def _ldl_solve(matrix, rhs):
                     acc, nonzero = acc - low[i, k] * low[j, k] * pivot[k], True
             if nonzero:
                 low[i, j] = acc / pivot[j]
+    return low, pivot, n
+
+
+def _ldl_apply(factor, rhs):
+    """x with L D L^T x = rhs (the factor of :func:`_ldl`)."""
+    import casadi as ca
+
+    low, pivot, n = factor
     x = [rhs[i] for i in range(n)]
     for i in range(n):
         for k in range(i):
@@ -304,7 +355,7 @@ class CompiledSolution:
 
 def solve(form, data) -> CompiledSolution:
     """Solve the program of ``form`` for one problem's data row (at most
-    CHUNK * MAX_CHUNKS iterations).
+    FIRST + CHUNK * (MAX_CHUNKS - 1) iterations).
 
     Parameters
     ----------
@@ -321,25 +372,24 @@ def solve(form, data) -> CompiledSolution:
     """
     cached = form in _CACHE
     prog = program(form)
-    d = data[None]
     with np.errstate(all="ignore"):
-        y, lam, g_start = (o[0, :, 0] for o in prog.start(d))
-        iterations, residual, g_max = 0, math.inf, float(g_start[0])
-        converged = False
-        if g_max < 0.0 and np.isfinite(lam).all():
-            for _ in range(MAX_CHUNKS):
-                y, lam, count, residual, g_max = (o[0, :, 0] for o in
-                                                      prog.chunk(y[None], lam[None], d))
-                iterations += int(count[0])
-                residual, g_max = float(residual[0]), float(g_max[0])
-                if not (np.isfinite(y).all() and np.isfinite(lam).all()
-                        and math.isfinite(residual)):
-                    break
-                if residual <= TOLERANCE:
-                    converged = g_max < 0.0
-                    break
-    return CompiledSolution(y=y, lam=lam, names=prog.names, g=g_max, converged=converged,
-                            iterations=iterations, residual=residual,
+        y, lam, count, residual, g_max, g_start = prog.start(data)
+        feasible_start = g_start[0] < 0.0
+        iterations, converged = 0, False
+        for calls in range(1, MAX_CHUNKS + 1):
+            iterations += int(count[0])
+            res, g_last = float(residual[0]), float(g_max[0])
+            if not (feasible_start and np.isfinite(y).all() and np.isfinite(lam).all()
+                    and math.isfinite(res)):
+                break
+            if res <= TOLERANCE:
+                converged = g_last < 0.0
+                break
+            if calls < MAX_CHUNKS:
+                y, lam, count, residual, g_max = prog.chunk(y, lam, data)
+        y, lam = y.copy(), lam.copy()
+    return CompiledSolution(y=y, lam=lam, names=prog.names, g=g_last, converged=converged,
+                            iterations=iterations, residual=res,
                             build_time=0.0 if cached else prog.build_time)
 
 
@@ -349,9 +399,8 @@ def bound(form, data, y, lam):
     Valid for any y in the functions' domain and any lam (clipped to >= 0): weak duality
     over the box of every feasible point (module docstring).
     """
-    lower, stat, g = program(form).bound(np.asarray(y, dtype=float)[None],
-                                         np.asarray(lam, dtype=float)[None], data[None])
-    return float(lower[0, 0, 0]), float(stat[0, 0, 0]), g[0, :, 0]
+    lower, stat, g = program(form).bound(y, lam, data)
+    return float(lower[0]), float(stat[0]), g.copy()
 
 
 def design_alphas(problem, form, y) -> list:

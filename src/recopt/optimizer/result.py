@@ -248,8 +248,8 @@ def percent_gain(d: Design, b: Design):
 
 def ideal_ratios(d: Design):
     """t_N and z_N over the ideal N -> infinity limits (Sec. IV.B; each >= 1)."""
-    return {"total_time": d.total_time / d.ideal_time if d.ideal_time > 0 else math.nan,
-            "altitude_loss": (d.altitude_loss / d.ideal_altitude_loss
-                              if d.ideal_altitude_loss > 0 else math.nan)}
+    t_min, z_min = d.ideal_time, d.ideal_altitude_loss
+    return {"total_time": d.total_time / t_min if t_min > 0 else math.nan,
+            "altitude_loss": d.altitude_loss / z_min if z_min > 0 else math.nan}
 
 

@@ -22,6 +22,8 @@ class NonFiniteValue(ValueError):
 
 def is_finite(value) -> bool:
     """True if ``value`` is a finite real number (None and non-numbers are not)."""
+    if type(value) is float:
+        return math.isfinite(value)
     try:
         return math.isfinite(float(value))
     except (TypeError, ValueError):
