@@ -23,9 +23,9 @@ from recopt.globalcheck.grid import (
     _backtrack,
     _compositions,
     _grid,
-    _matrix_column,
     _parachute_blocks,
     _relax,
+    _relax_matrix,
     _rounding_error,
 )
 from recopt.units import Message, Quantity
@@ -44,8 +44,7 @@ def _chain(q, mats):
     args = []
     for m in mats:
         _check_time()
-        col, width = _matrix_column(m)
-        values, arg = _relax(values, col, width)
+        values, arg = _relax_matrix(values, m)
         args.append(arg)
     return values[-1], _backtrack(args, len(q) - 1)
 
@@ -67,8 +66,7 @@ def _blocks(q, mats, counts, max_drop, degree):
                 if j == count - 1:
                     values = values.copy()
                     values[max_drop + 1:] = np.inf  # last opening within DAR of the first
-                col, width = _matrix_column(m)
-                values, arg = _relax(values, col, width)
+                values, arg = _relax_matrix(values, m)
                 args.append(arg)
             cache[key] = (values, args)
         profiles.append(cache[key])

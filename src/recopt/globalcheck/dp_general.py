@@ -1,8 +1,8 @@
 """The dynamic-programming check with payload drag or an existing final canopy.
 
 The drag area of a stage then depends on the q it opens at, so each stage is an edge of a
-plain chain with node bounds; the chain is solved on a coarse grid, then again on a grid
-refined near that path, and the nodes are polished by IPOPT.
+plain chain with node bounds; the chain is solved on a coarse grid over the whole range,
+then on bands of denser nodes near that path, twice.
 """
 
 from __future__ import annotations
@@ -13,22 +13,21 @@ import numpy as np
 
 from recopt.core import staging
 from recopt.globalcheck.costs import _edge_matrix, _stage_cost
-from recopt.globalcheck.deadline import _check_time, _time_left
+from recopt.globalcheck.deadline import _check_time
 from recopt.globalcheck.dp_result import _dp_result, _fail, _lower_bound, _objective_of
 from recopt.globalcheck.grid import (
     _ALPHA_MAX,
     _backtrack,
     _grid,
-    _matrix_column,
     _parachute_blocks,
-    _refined_grid,
-    _relax,
-    _rounding_error,
+    _relax_matrix,
+    _rounding_error_many,
 )
 from recopt.units import Message, Quantity
 
 #: the payload / canopy chain solves a grid of grid/_REFINE nodes, then again with nodes
-#: _REFINE times denser near that path: the resolution of ``grid`` nodes where it matters
+#: _REFINE times denser near that path (the resolution of ``grid`` nodes where it matters),
+#: then (the polish) _REFINE times denser again
 _REFINE = 10
 
 
@@ -58,74 +57,43 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
     a bound on one node, imposed exactly; the DAR of any other parachute stage (and the
     area growth with unequal shock factors) is left out and checked on the result, which
     then fails if it binds. The canopy's opening load (Eq. 1) bounds its opening node.
-    """
-    from recopt.procedure import evaluate
 
+    The chain is solved on a coarse grid of ``grid / refine`` nodes over the whole range
+    (the global search), then again on a band of nodes ``refine`` times denser within two
+    coarse steps of its path in each layer, and (``polish``) once more ``refine`` times
+    denser within two steps of that path: the grid optimum then lies within about
+    (h/2)^2 of the continuous one, h the finest step, without a local solver.
+    """
     if objective == "weighted" and (weights is None or len(weights) != 2):
         raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
     alpha_max = _ALPHA_MAX if alpha_max is None else alpha_max
-    canopy = p.final_drag_area
-    pay, dll = p.payload_drag_area, p.design_limit_load
-    xs_list = p.shock_factors(n)
-    q0, qf = p.deployment_q, p.final_q
     counts = _resolve_counts(p, n, stages_per_parachute)
-    if qf >= q0:
-        return _fail(Message("q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed",
-                             qf=Quantity(qf, "pressure"), q0=Quantity(q0, "pressure")),
-                     objective, n)
-    if dll / q0 <= pay:
-        return _fail(Message("DLL/q_0 = {a:.4g} <= payload drag {pay:g}: the payload alone "
-                             "exceeds the load limit at q_0", a=Quantity(dll / q0, "area"),
-                             pay=Quantity(pay, "area")), objective, n)
+    why = _general_out_of_reach(p)
+    if why:
+        return _fail(why, objective, n)
     refine = _REFINE if refine is None else int(refine)
-    points, q, step = _grid(q0, qf, max(int(math.ceil(grid / refine)), 3))
-    areas = [canopy if (canopy is not None and k == n - 1) else None for k in range(n)]
-    extras = Message("{pay}{canopy}",
-                     pay=Message(", payload drag {a:g}", a=Quantity(pay, "area")) if pay else "",
-                     canopy=Message(", final canopy {a:g}", a=Quantity(canopy, "area"))
-                     if canopy is not None else "")
-    notes = [Message("DP over {points} ln q nodes (h = {h:.3g}), N = {n}, objective {obj}{x}",
-                     points=points, h=step, n=n, obj=objective, x=extras)]
+    coarse = max(int(math.ceil(grid / refine)), 3)
+    points, q, step = _grid(p.deployment_q, p.final_q, coarse)
+    chain = _Chain(p, n, objective, weights, alpha_max)
     lo, hi, relaxed, why = _node_bounds(p, n, counts)
     if why:
         return _fail(why, objective, n)
-    nodes = _general_pass(p, xs_list, q, areas, lo, hi, objective, weights, alpha_max, True)
-    if nodes is not None and refine > 1:
-        q, step = _refined_grid(q, nodes, refine)
-        nodes = _general_pass(p, xs_list, q, areas, lo, hi, objective, weights, alpha_max,
-                              False)
-        points = len(q)
-        coarse = int(math.ceil(grid / refine))
-        notes[0] = Message("DP over {points} ln q nodes (a {coarse}-node grid, refined "
-                           "{refine}x within 2 steps of its path: h = {h:.3g} there), N = {n}, "
-                           "objective {obj}{x}", points=points, coarse=coarse, refine=refine,
-                           h=step, n=n, obj=objective, x=extras)
+    nodes = _general_pass(p, chain.xs, q, chain.areas, lo, hi, objective, weights, alpha_max,
+                          True)
     if nodes is None:
         return _fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
                      "for this N and parachute assignment (or the grid is too coarse)",
                      objective, n, points, step)
-    q_grid = q[np.asarray(nodes)]
-    drag = None if canopy is None else [None] * (n - 1) + [canopy]
-
-    def design_of(qn):
-        alphas = _general_alphas(p, xs_list, qn, areas)
-        return evaluate(p, q0, alphas, drag, counts, method="DP")
-
-    grid_design = design_of(q_grid)
-    grid_value = _objective_of(grid_design, objective, weights)
-    chosen, err = grid_design, math.nan
-    if polish and n > 1:
-        y, err = _polish_general(p, xs_list, np.log(q_grid), areas, lo, hi, objective, weights,
-                                 step, alpha_max)
-        qp = np.exp(y)
-        qp[0], qp[-1] = q0, qf
-        d_pol = design_of(qp)
-        if d_pol.staging_met and _objective_of(d_pol, objective, weights) <= grid_value:
-            chosen = d_pol
-    elif n == 1:
-        err = 0.0
+    path, levels = q[np.asarray(nodes)], []
+    for factor in ([refine] if refine > 1 else []) + ([_REFINE] if polish and n > 1 else []):
+        path, step = _band_pass(chain, path, step, factor, lo, hi)
+        levels.append(factor)
+        points += (4 * factor + 1) * (n - 1)
+    chosen = chain.design(path, counts)
     value = _objective_of(chosen, objective, weights)
-    lower = _lower_bound(value, grid_value, err, notes)
+    err = chain.rounding_error(path, value, step) if n > 1 else 0.0
+    notes = [_grid_note(p, n, objective, coarse, levels, step)]
+    lower = _lower_bound(value, value, err, notes)
     if counts is not None:
         notes.append(f"parachute stages {counts}")
     if relaxed:
@@ -136,8 +104,114 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
                      + "; ".join(chosen.violations))
     if not chosen.staging_met and relaxed:
         notes.append("a relaxed DAR binds: not supported by the DP")
-    return _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value,
+    return _dp_result(chosen, value, lower, success, notes, step, objective, n, value,
                       err, points, counts)
+
+
+def _general_out_of_reach(p):
+    """Why no design of the problem can start (a sentence), or None."""
+    q0, qf = p.deployment_q, p.final_q
+    if qf >= q0:
+        return Message("q_F = {qf:g} >= q_0 = {q0:g}: no deceleration needed",
+                       qf=Quantity(qf, "pressure"), q0=Quantity(q0, "pressure"))
+    if p.design_limit_load / q0 <= p.payload_drag_area:
+        return Message("DLL/q_0 = {a:.4g} <= payload drag {pay:g}: the payload alone "
+                       "exceeds the load limit at q_0",
+                       a=Quantity(p.design_limit_load / q0, "area"),
+                       pay=Quantity(p.payload_drag_area, "area"))
+    return None
+
+
+def _grid_note(p, n, objective, coarse, levels, step):
+    """The sentence saying what the DP solved."""
+    pay, canopy = p.payload_drag_area, p.final_drag_area
+    extras = Message("{pay}{canopy}",
+                     pay=Message(", payload drag {a:g}", a=Quantity(pay, "area")) if pay else "",
+                     canopy=Message(", final canopy {a:g}", a=Quantity(canopy, "area"))
+                     if canopy is not None else "")
+    if not levels:
+        return Message("DP over {points} ln q nodes (h = {h:.3g}), N = {n}, objective "
+                       "{obj}{x}", points=coarse, h=step, n=n, obj=objective, x=extras)
+    return Message("DP over a {coarse}-node ln q grid, refined {levels} within 2 steps of its "
+                   "path (h = {h:.3g} there), N = {n}, objective {obj}{x}", coarse=coarse,
+                   levels=" then ".join(f"{f}x" for f in levels), h=step, n=n, obj=objective,
+                   x=extras)
+
+
+class _Chain:
+    """The stages of one general DP: costs, alphas and the design of a path of q nodes."""
+
+    def __init__(self, p, n, objective, weights, alpha_max):
+        self.p, self.n, self.objective, self.weights = p, n, objective, weights
+        self.alpha_max = alpha_max
+        self.xs = p.shock_factors(n)
+        canopy = p.final_drag_area
+        self.areas = [canopy if (canopy is not None and k == n - 1) else None
+                      for k in range(n)]
+
+    def cost(self, k, q_start, q_end):
+        """Cost of stage k (0-based) between arrays of opening and disreef q (inf where
+        infeasible)."""
+        area = None if self.areas[k] is None else np.full(np.shape(q_end), self.areas[k])
+        return _stage_cost(self.p, self.xs[k], q_start, q_end, self.objective, self.weights,
+                           self.alpha_max, area)
+
+    def total(self, paths):
+        """Cost of each row of ``paths`` (q_0 .. q_N per row)."""
+        paths = np.atleast_2d(paths)
+        return sum(self.cost(k, paths[:, k], paths[:, k + 1]) for k in range(self.n))
+
+    def design(self, path, counts):
+        """The path's design, re-evaluated by :func:`recopt.procedure.evaluate`."""
+        from recopt.procedure import evaluate
+
+        drag = None if self.p.final_drag_area is None else self.areas
+        return evaluate(self.p, self.p.deployment_q, _general_alphas(self.p, self.xs, path,
+                                                                     self.areas),
+                        drag, counts, method="DP")
+
+    def rounding_error(self, path, value, step):
+        """:func:`recopt.globalcheck.grid._rounding_error` of the interior ln q nodes."""
+        x = np.log(path)
+
+        def many(y):
+            full = np.tile(x, (len(y), 1))
+            full[:, 1:-1] = y
+            v = self.total(np.exp(full)) / value
+            return np.where(np.isfinite(v), v, 1e6)
+
+        return _rounding_error_many(many, x[1:-1], value, step)
+
+
+def _band_pass(chain, path, step, factor, lo, hi, width=2):
+    """The cheapest chain through bands of nodes ``factor`` times denser than ``step``
+    within ``width`` steps of ``path`` in each layer (the layer's node of ``path`` among
+    them, so the result is never worse). Returns (the new path of q, the new step)."""
+    fine = step / factor
+    offsets = fine * np.arange(-width * factor, width * factor + 1)
+    top, bottom = math.log(path[0]), math.log(path[-1])
+    layers = [path[:1]]
+    for k in range(1, chain.n):
+        x = np.clip(math.log(path[k]) + offsets, bottom, top)
+        band = np.concatenate([np.exp(x), [path[k]]])
+        # a node bound inside the band is a node: an optimum on it is then exact
+        edges = [b for b in (lo[k], hi[k]) if band.min() < b < band.max()]
+        band = np.unique(np.concatenate([band, edges]))
+        keep = (band >= lo[k] * (1 - 1e-12)) & (band <= hi[k] * (1 + 1e-12))
+        layers.append(band[keep])
+    layers.append(path[-1:])
+    values, args = np.zeros(1), []
+    for k in range(chain.n):
+        qs, qe = np.meshgrid(layers[k], layers[k + 1], indexing="ij")
+        total = values[:, None] + chain.cost(k, qs, qe)
+        arg = np.argmin(total, axis=0)
+        values = total[arg, np.arange(total.shape[1])]
+        args.append(arg)
+    picks = [0]
+    for arg in reversed(args):
+        picks.append(int(arg[picks[-1]]))
+    picks = picks[::-1]
+    return np.array([layers[k][i] for k, i in enumerate(picks)]), fine
 
 
 def _node_bounds(p, n, counts):
@@ -197,8 +271,7 @@ def _general_pass(p, xs_list, q, areas, lo, hi, objective, weights, alpha_max, u
             if key not in mats_cache:
                 mats_cache[key] = _edge_matrix(p, xs_list[k], q, objective, weights, alpha_max,
                                                areas[k], uniform)
-            col, width = _matrix_column(mats_cache[key])
-            values, arg = _relax(values, col, width)
+            values, arg = _relax_matrix(values, mats_cache[key])
         layer = k + 1
         values[(q < lo[layer] * (1 - 1e-12)) | (q > hi[layer] * (1 + 1e-12))] = np.inf
         args.append(arg)
@@ -226,77 +299,3 @@ def _general_alphas(p, xs_list, qn, areas):
         qt = staging.terminal_q(p.weight, a, p.payload_drag_area)
         out.append(float(staging.alpha_from_q(qn[k], qt, qn[k + 1])))
     return out
-
-
-def _polish_general(p, xs_list, x_grid, areas, lo, hi, objective, weights, step, alpha_max):
-    """Local optimum of the interior ln q nodes with the closed form (payload, canopy).
-
-    IPOPT through CasADi (loaded already by the optimizer this checks) on the stage costs
-    of :mod:`recopt.core.staging`, alpha of every stage in [0, alpha_max], the node
-    bounds ``lo`` / ``hi``; the grid path is kept unless the polished nodes are better.
-    """
-    x0, xf = x_grid[0], x_grid[-1]
-    xs_arr = np.asarray(xs_list, dtype=float)
-    area_arr = np.array([np.nan if a is None else a for a in areas])
-
-    def full(y):
-        return np.concatenate(([x0], y, [xf]))
-
-    def raw(y):
-        qn = np.exp(full(y))
-        return float(np.sum(_stage_cost(p, xs_arr, qn[:-1], qn[1:], objective, weights,
-                                        alpha_max, area_arr)))
-
-    ref = raw(x_grid[1:-1])
-
-    def fun(y):
-        _check_time()
-        v = raw(y)
-        return v / ref if np.isfinite(v) else 1e6
-
-    amax = min(alpha_max, _ALPHA_MAX) - 1e-9
-    y0 = np.asarray(x_grid[1:-1], dtype=float)
-    y = _ipopt_nodes(p, xs_list, areas, x0, xf, y0, lo, hi, objective, weights, ref, amax)
-    if y is None or not fun(y) <= fun(y0) or not all(
-            -1e-12 <= a <= amax + 1e-12 for a in _general_alphas(p, xs_list, np.exp(full(y)),
-                                                                 areas)):
-        y = y0
-    return full(y), _rounding_error(fun, y, ref, step)
-
-
-def _ipopt_nodes(p, xs_list, areas, x0, xf, y0, lo, hi, objective, weights, ref, amax):
-    """Interior ln q nodes minimizing the stage costs / ``ref`` from ``y0``, or None."""
-    import casadi as ca
-
-    n = len(xs_list)
-    y = ca.SX.sym("y", n - 1)
-    q = [math.exp(x0)] + [ca.exp(y[i]) for i in range(n - 1)] + [math.exp(xf)]
-    cost, alphas = 0.0, []
-    pay = p.payload_drag_area
-    for k in range(n):
-        area = areas[k] if areas[k] is not None else staging.load_limited_drag_area(
-            q[k], p.design_limit_load, xs_list[k], pay)
-        qt = staging.terminal_q(p.weight, area, pay)
-        alpha = staging.alpha_from_q(q[k], qt, q[k + 1])
-        alphas.append(alpha)
-        if objective in ("altitude", "weighted"):
-            cost = cost + (weights[0] if objective == "weighted" else 1.0) * \
-                staging.stage_altitude(qt, alpha, p.density, p.gravity)
-        if objective in ("time", "weighted"):
-            cost = cost + (weights[1] if objective == "weighted" else 1.0) * \
-                staging.stage_time(q[k], qt, alpha, p.density, p.gravity)
-    lbx = [math.log(lo[i]) if lo[i] > 0 else -math.inf for i in range(1, n)]
-    ubx = [math.log(hi[i]) if np.isfinite(hi[i]) else math.inf for i in range(1, n)]
-    solver = ca.nlpsol("recopt_dp_polish", "ipopt", {"x": y, "f": cost / ref,
-                                                     "g": ca.vertcat(*alphas)},
-                       {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-                        "ipopt.tol": 1e-12, "ipopt.bound_relax_factor": 0.0,
-                        "ipopt.max_iter": 200,
-                        "ipopt.max_wall_time": max(min(5.0, _time_left()), 1e-3)})
-    try:
-        sol = solver(x0=y0, lbx=lbx, ubx=ubx, lbg=[0.0] * n, ubg=[amax] * n)
-    except RuntimeError:  # an evaluation error (NaN) at a trial point
-        return None
-    if not solver.stats().get("success"):
-        return None
-    return np.asarray(sol["x"].full(), dtype=float).ravel()

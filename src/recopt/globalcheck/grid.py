@@ -66,44 +66,66 @@ def _matrix_column(matrix):
     return (lambda k: matrix[: points - k, k]), matrix.shape[1]
 
 
-def _refined_grid(q, nodes, refine, width=2):
-    """The grid plus nodes ``refine`` times denser within ``width`` steps of the path.
+#: largest points x width of a layer relaxed in one vectorized step (above it the layer is
+#: relaxed drop by drop, which needs no (points, width) temporaries)
+_VECTOR_ENTRIES = 400_000
 
-    Returns (nodes [psf], descending, q_0 and q_F kept exactly; the fine step in ln q).
+
+def _relax_matrix(values, matrix):
+    """:func:`_relax` of the costs ``matrix[s, k]`` (departure s, drop k) in one step.
+
+    Same result as the drop-by-drop loop: for each target the smallest drop of the least
+    cost (argmin takes the first), inf and drop 0 where nothing reaches it.
     """
-    x = np.log(q)
-    step = (x[0] - x[-1]) / (len(q) - 1)
-    fine = step / refine
-    extra = [x[i] + fine * np.arange(-width * refine, width * refine + 1) for i in nodes[1:-1]]
-    allx = np.concatenate([x] + extra)
-    allx = allx[(allx <= x[0]) & (allx >= x[-1])]
-    allx = np.unique(np.round(allx / (1e-9 * fine)) * (1e-9 * fine))[::-1]
-    out = np.exp(allx)
-    out[0], out[-1] = q[0], q[-1]
-    return out, fine
+    points = len(values)
+    width = min(matrix.shape[1], points)
+    if points * width > _VECTOR_ENTRIES:
+        col, _ = _matrix_column(matrix)
+        return _relax(values, col, width)
+    start = np.arange(points)[:, None] - np.arange(width)[None, :]
+    inside = start >= 0
+    safe = np.where(inside, start, 0)
+    cand = np.where(inside, values[safe] + matrix[safe, np.arange(width)[None, :]], np.inf)
+    arg = np.argmin(cand, axis=1)
+    best = cand[np.arange(points), arg]
+    return best, np.where(np.isfinite(best), arg, 0).astype(np.int64)
 
 
 def _rounding_error(fun, y, ref, step, d=1e-4):
     """Estimated cost of rounding the continuous optimum ``y`` to the grid of step ``step``.
 
-    ``fun`` is the objective over the interior ln q nodes divided by ``ref``. First-order
-    term (nonzero next to an active constraint, where a feasible node may be h away)
-    plus the second-order term (nearest-node rounding moves each interior node by at
-    most h/2): ref (sum |g_i| h + (h/2)^2/2 sum |H_ij|), central differences of step d.
-    NaN when the differences are not finite or exceed 1e5 (a kink: no estimate).
+    ``fun`` is the objective over the interior ln q nodes divided by ``ref``: see
+    :func:`_rounding_error_many`, which takes it for many points at once.
     """
+    return _rounding_error_many(lambda ys: np.array([fun(v) for v in ys]), y, ref, step, d)
+
+
+def _rounding_error_many(fun_many, y, ref, step, d=1e-4):
+    """Estimated cost of rounding the continuous optimum ``y`` to the grid of step ``step``.
+
+    ``fun_many`` maps points (K, m) of the interior ln q nodes to the objective divided by
+    ``ref`` (K,). First-order term (nonzero next to an active constraint, where a
+    feasible node may be h away) plus the second-order term (nearest-node rounding moves
+    each interior node by at most h/2): ref (sum |g_i| h + (h/2)^2/2 sum |H_ij|), central
+    differences of step d, all evaluated in one call. NaN when the differences are not
+    finite or exceed 1e5 (a kink: no estimate).
+    """
+    y = np.asarray(y, dtype=float)
     m = len(y)
-    g = np.zeros(m)
+    eye = d * np.eye(m)
+    pairs = [(i, j) for i in range(m) for j in range(i, m)]
+    points = [y + eye[i] for i in range(m)] + [y - eye[i] for i in range(m)]
+    for i, j in pairs:
+        points += [y + eye[i] + eye[j], y + eye[i] - eye[j], y - eye[i] + eye[j],
+                   y - eye[i] - eye[j]]
+    values = fun_many(np.array(points).reshape(-1, m)) if points else np.zeros(0)
+    g = (values[:m] - values[m:2 * m]) / (2 * d)
     hess = np.zeros((m, m))
-    for i in range(m):
-        ei = np.zeros(m)
-        ei[i] = d
-        g[i] = (fun(y + ei) - fun(y - ei)) / (2 * d)
-        for j in range(i, m):
-            ej = np.zeros(m)
-            ej[j] = d
-            hess[i, j] = hess[j, i] = (fun(y + ei + ej) - fun(y + ei - ej) - fun(y - ei + ej)
-                                       + fun(y - ei - ej)) / (4 * d * d)
+    for k, (i, j) in enumerate(pairs):
+        pp, pm, mp, mm = values[2 * m + 4 * k: 2 * m + 4 * k + 4]
+        hess[i, j] = hess[j, i] = (pp - pm - mp + mm) / (4 * d * d)
+    if m == 0:
+        return 0.0
     if not (np.isfinite(g).all() and np.isfinite(hess).all()) or max(
             abs(g).max(), abs(hess).max()) > 1e5:
         return math.nan
