@@ -428,7 +428,7 @@ def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachut
 
 
 def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute=None,
-             notes=(), method="design") -> Design:
+             notes=(), method="design", *, checked=True) -> Design:
     """Evaluate a fully specified design and check every constraint.
 
     Parameters
@@ -442,6 +442,9 @@ def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute
         Drag area of each stage [ft^2]; None entries take the load-limited maximum.
     stages_per_parachute : sequence of int, optional
         N_m of each parachute stage; default by the DAR (greedy).
+    checked : bool
+        False: the stages only, without the constraints (for an iteration that evaluates
+        designs only to size the next one).
     """
     p = problem
     n = len(alphas)
@@ -461,7 +464,8 @@ def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute
                                     p.max_parachute_stages)
     d = Design(problem=p, q0=float(q0), stages=seq, parachute=chute, notes=list(notes),
                method=method)
-    d.constraints = design_constraints(d)
+    if checked:
+        d.constraints = design_constraints(d)
     return d
 
 
@@ -605,7 +609,7 @@ def _alphas_from_options(problem, stages):
     return alphas
 
 
-def design(problem: Problem, stages: int | None = None) -> Design:
+def design(problem: Problem, stages: int | None = None, *, checked: bool = True) -> Design:
     """Carry out the report's design procedure (Section IV) on ``problem``.
 
     Parameters
@@ -616,6 +620,9 @@ def design(problem: Problem, stages: int | None = None) -> Design:
         operating_stages``, and the file's ``stages_per_parachute`` when that does not
         add up to it (the stages are then assigned by the DAR, as the optimizer does).
         Default: the fewest that reach q_F (Eq. 20, or its payload-drag form).
+    checked : bool
+        False: the stages only, without constraints or diagnosis (the computed-load
+        iteration designs many times and checks the last design only).
 
     Returns
     -------
@@ -655,9 +662,10 @@ def design(problem: Problem, stages: int | None = None) -> Design:
     else:
         q0 = p.deployment_q
         alphas, areas, method = _given_areas(p, q0, n, alphas, notes)
-    d = evaluate(p, q0, alphas, areas, spp, notes, method)
+    d = evaluate(p, q0, alphas, areas, spp, notes, method, checked=checked)
     d.required_stages, d.minimum_stages = n_real, n_min
-    d.diagnosis = diagnosis + _diagnose(d)
+    if checked:
+        d.diagnosis = diagnosis + _diagnose(d)
     return d
 
 

@@ -54,6 +54,10 @@ def _basis():
     return nodes, c, weights, fine, b
 
 
+#: V = 0 and V = 1 [ft/s], broadcast against a drag area (dV/dt there gives g and g - kappa)
+_REST_AND_ONE = np.array([0.0, 1.0])
+
+
 def _barycentric_matrix(points, nodes, weights):
     diff = points[:, None] - nodes[None, :]
     exact = diff == 0.0
@@ -116,7 +120,8 @@ class Pieces:
         self.payload, self.density = float(payload_drag_area), float(density)
         self.weight, self.gravity = float(weight), float(gravity)
         p = self.power[:, None]
-        rate = p * nodes ** (p - 1.0)  # d(t/T)/d sigma at the nodes
+        # d(t/T)/d sigma at the nodes
+        rate = p * nodes ** (p - 1.0) if np.any(self.power != 1.0) else np.ones((1, len(nodes)))
         g_term, kappa = self._coefficients(self._area(nodes[None, :]))
         t_scale = self.duration[:, None] * rate
         c_u = c * (t_scale * g_term)[:, None, :]  # u = 1 + C (T r g v)
@@ -128,17 +133,19 @@ class Pieces:
         self.v = w0[:, None] + (c_v @ self.u[..., None])[..., 0]
         self.h = np.asarray(altitude, dtype=float)[:, None] - (
             t_scale * self.u / self.v) @ c.T
+        self._speed = None
 
     def _coefficients(self, area):
         """g and kappa of dV/dt = g - kappa V^2, from the simulator's equations."""
-        args = (area + self.payload, self.density, self.weight, self.gravity)
-        at_rest = dynamics.rates(0.0, 0.0 * area, 0.5 * math.pi, *args, vertical=True)[2]
-        at_one = dynamics.rates(0.0, 1.0 + 0.0 * area, 0.5 * math.pi, *args, vertical=True)[2]
-        return at_rest, at_rest - at_one
+        speeds = _REST_AND_ONE.reshape((2,) + (1,) * np.ndim(area))
+        rate = dynamics.rates(0.0, speeds, 0.5 * math.pi, area + self.payload,
+                              self.density, self.weight, self.gravity, vertical=True)[2]
+        return rate[0], rate[0] - rate[1]
 
     def _area(self, sigma):
         """Canopy drag area at ``sigma`` (K, n) [ft^2]."""
-        grow = sigma ** (self.power * self.exponent)[:, None]
+        shape = self.power * self.exponent
+        grow = sigma if np.all(shape == 1.0) else sigma ** shape[:, None]
         a = self.start_area[:, None]
         return a + (self.end_area[:, None] - a) * grow
 
@@ -158,8 +165,11 @@ class Pieces:
         return float(u / v), float(interpolate(self.h[row], sigma))
 
     def _fine_speed(self):
-        _, _, _, _, b = _basis()
-        return (self.u @ b.T) / (self.v @ b.T)
+        """V [ft/s] of every piece on the fine grid (K, FINE), computed once."""
+        if self._speed is None:
+            _, _, _, _, b = _basis()
+            self._speed = (self.u @ b.T) / (self.v @ b.T)
+        return self._speed
 
     def peaks(self):
         """Largest q (S + P) of each piece: (load, canopy q S, time) arrays (K,).
@@ -213,8 +223,8 @@ class Pieces:
 
         ``falls``: reached when q <= q_target (else q >= q_target).
         """
-        _, _, _, fine, b = _basis()
-        speed = (b @ self.u[row]) / (b @ self.v[row])
+        _, _, _, fine, _ = _basis()
+        speed = self._fine_speed()[row]
         sign = 1.0 if falls else -1.0
         hit = np.flatnonzero(sign * (0.5 * self.density * speed**2 - q_target) <= 0.0)
         if not hit.size:

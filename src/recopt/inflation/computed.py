@@ -8,11 +8,12 @@ to a fixed point (the drag area changes the fill, the fill changes the load);
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from recopt.errors import ProblemError
-from recopt.inflation.loads import opening_loads
+from recopt.inflation.loads import effective_shock_factors, opening_loads, shock_factor_slopes
 from recopt.inflation.model import InflationModel
 
 MAX_ITERATIONS = 40  #: bound of the computed-load fixed point
@@ -20,7 +21,7 @@ TOLERANCE = 1e-10  #: relative change of every effective X_S that ends the fixed
 
 
 def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
-                tolerance=TOLERANCE):
+                tolerance=TOLERANCE, final=None):
     """Size a design on its computed opening loads.
 
     Parameters
@@ -29,12 +30,15 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
         With ``computed_shock_factor``; its ``shock_factor`` is the first guess.
     solve : callable
         ``solve(problem_with_given_xs) -> Design`` (the design procedure, or an
-        optimizer's design).
+        optimizer's design), called at every iteration.
     stages : int, optional
         Not used by the iteration itself; documented for callers that fix N.
     max_iterations : int
     tolerance : float
         Relative change of every effective X_S that ends the iteration.
+    final : callable, optional
+        Like ``solve``, for the design returned (default ``solve``): the iteration may
+        use a lighter form of the same design (the procedure without its checks).
 
     Returns
     -------
@@ -52,21 +56,47 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
 
     def evaluate(trial):
         d = solve(trial)
-        return d, opening_loads(d, model)
+        xs, loads, q_open = effective_shock_factors(d, model)
+        return _Step(d, xs, loads, q_open, np.asarray(d.stages.q_start, dtype=float))
 
-    (d, loads), it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)
+    _, trial, it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)
+    d = (final or solve)(trial)
+    loads = opening_loads(d, model)
     loads.iterations, loads.converged, loads.change = it, converged, change
     return d, loads
+
+
+@dataclass
+class _Step:
+    """One evaluation of the computed-load map: a design and its effective X_S."""
+
+    result: object  #: the design, or the optimizer's result
+    shock_factors: np.ndarray  #: effective X_S per stage [-]
+    loads: np.ndarray  #: computed opening loads [lbf]
+    q_open: np.ndarray  #: q at line stretch or disreef [psf]
+    q_start: np.ndarray  #: the closed form's q at each stage's start [psf]
+
+    @classmethod
+    def of(cls, result, loads):
+        """From an InflationLoads."""
+        return cls(result, np.array([s.shock_factor for s in loads.stages]),
+                   np.array([s.load for s in loads.stages]),
+                   np.array([s.q_open for s in loads.stages]),
+                   np.array([s.q_start for s in loads.stages]))
 
 
 def _iterate(problem, evaluate, max_iterations, tolerance, memory=3):
     """The computed-load fixed point X_S = G(X_S), with Anderson acceleration.
 
-    ``evaluate(trial_problem)`` returns (object, InflationLoads), or None when it failed.
+    ``evaluate(trial_problem)`` returns a :class:`_Step`, or None when it failed.
     Anderson's method (type II, the last ``memory`` differences) extrapolates from the
-    previous residuals G(x) - x; a non-finite, non-positive or overlong step falls back
-    to the plain iteration. Once the residual grows, the iteration is the damped
-    x + beta (G(x) - x) instead, beta halved at every growth down to 1/8, and the
+    previous residuals of the preconditioned map H(x) = x + (G(x) - x) / (1 - G'_nn),
+    G'_nn the slope of each stage's effective X_S in its own X_S at the first design
+    of a stage count (:func:`~recopt.inflation.loads.shock_factor_slopes`): Newton's
+    step for the diagonal of the Jacobian, so that Anderson has only the coupling
+    between stages left to learn. A non-finite, non-positive or overlong step falls
+    back to the plain iteration of H. Once the residual grows, the iteration is the damped
+    x + beta (H(x) - x) instead, beta halved at every growth down to 1/8, and the
     assignment of stages to parachutes is kept as it is then (unless the problem fixes
     it for this N): an optimizer's stage boundaries move with X_S, and a stage that changes
     parachute jumps between inflating from zero and from the previous drag area. A
@@ -74,41 +104,47 @@ def _iterate(problem, evaluate, max_iterations, tolerance, memory=3):
 
     Returns
     -------
-    (last evaluate() result, iterations, converged, last relative change)
+    (last evaluate() result, its trial problem, iterations, converged, last relative change)
     """
     xs = problem.inflation_guess()
-    history = []  # (x, G(x)) of the current stage count
-    out, change, damping = None, math.inf, 1.0
+    history = []  # (x, H(x)) of the current stage count
+    out, change, damping, precondition = None, math.inf, 1.0, None
     for it in range(1, max_iterations + 1):
         trial = problem.with_values(shock_factor=xs, computed_shock_factor=False, inflation=None)
         out = evaluate(trial)
         if out is None:
-            return None, it, False, change
-        new = np.array([s.shock_factor for s in out[1].stages])
+            return None, trial, it, False, change
+        new = out.shock_factors
         if not np.all(np.isfinite(new) & (new > 0.0)):
-            first = out[1].stages[0]
+            model = problem.inflation or InflationModel()
             raise ProblemError(
-                "[inflation] deployment_time", out[1].model.deployment_time,
-                f"stage 1 opens at q = {first.q_open:.4g} psf after the deployment time, and "
-                f"its load {first.load:.6g} lbf is below the payload drag q0 (C_D S)_M/S of "
-                f"Eq. (1) at the deployment q0 = {first.q_start:.6g} psf: no shock factor "
+                "[inflation] deployment_time", model.deployment_time,
+                f"stage 1 opens at q = {out.q_open[0]:.4g} psf after the deployment time, and "
+                f"its load {out.loads[0]:.6g} lbf is below the payload drag q0 (C_D S)_M/S of "
+                f"Eq. (1) at the deployment q0 = {out.q_start[0]:.6g} psf: no shock factor "
                 f"sizes it; shorten deployment_time, or give the conditions at line stretch "
                 f"as [deployment]", problem.source)
         x = np.asarray(trial.shock_factors(len(new)), dtype=float) \
             if _length(xs) in (1, len(new)) else None
         if x is None:
-            history, change, xs = [], math.inf, float(new.max())
+            history, change, xs, precondition = [], math.inf, float(new.max()), None
             continue
         previous, change = change, float(np.max(np.abs(new - x) / x))
         if change <= tolerance:
-            return out, it, True, change
+            return out, trial, it, True, change
+        if precondition is None:
+            slope = shock_factor_slopes(_design_of(out.result), new,
+                                        problem.inflation or InflationModel())
+            precondition = np.where(np.isfinite(slope) & (slope < 0.9), 1.0 / (1.0 - slope),
+                                    1.0)
+        new = x + precondition * (new - x)
         if change > previous:  # the residual grew: restart Anderson, damp the plain step
             history, damping = [], max(0.5 * damping, 0.125)
             fixed = problem.design.stages_per_parachute
             if fixed is None or sum(fixed) != len(new):
                 # a stage moving to the other parachute changes its inflation (from zero
                 # drag area or not): the map jumps, so the assignment is kept from here on
-                chutes = _design_of(out[0]).stages_per_parachute
+                chutes = _design_of(out.result).stages_per_parachute
                 problem = problem.with_design(stages_per_parachute=tuple(chutes))
         history = (history + [(x, new)])[-(memory + 1):]
         step = x + damping * (new - x)
@@ -123,7 +159,7 @@ def _iterate(problem, evaluate, max_iterations, tolerance, memory=3):
                     np.max(np.abs(guess - new) / new) <= 10.0 * change:
                 step = guess
         xs = tuple(float(v) for v in step) if len(step) > 1 else float(step[0])
-    return out, max_iterations, False, change
+    return out, trial, max_iterations, False, change
 
 
 def _design_of(result):
@@ -155,8 +191,11 @@ def computed_design(problem, stages=None, solve=None):
     """
     from recopt.procedure import design as procedure
 
-    solve = solve or (lambda p: procedure(p, stages=stages))
-    d, loads = fixed_point(problem, solve)
+    if solve is None:
+        d, loads = fixed_point(problem, lambda p: procedure(p, stages=stages, checked=False),
+                               final=lambda p: procedure(p, stages=stages))
+    else:
+        d, loads = fixed_point(problem, solve)
     return attach(d, loads, problem)
 
 
@@ -296,9 +335,9 @@ def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLE
         last["trial"] = trial
         loads = opening_loads(res.design, model)
         shift.update(_timeline_shift(res.design, loads))
-        return res, loads
+        return _Step.of(res, loads)
 
-    out, it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)
+    _, _, it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)
     trial = last.get("trial", problem.with_values(shock_factor=problem.inflation_guess(),
                                                   computed_shock_factor=False, inflation=None))
     res = run(trial, True)

@@ -198,57 +198,64 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     -------
     list of FillFlight
     """
-    count = max(np.size(v) for v in (speed, altitude, previous, steady, fill_time, exponent,
-                                     overinflation, overinflation_time))
+    count = max(np.size(v) for v in (speed, previous, steady, fill_time, exponent))
 
     def vec(v):
-        return np.broadcast_to(np.asarray(v, dtype=float), (count,)).copy()
+        v = np.asarray(v, dtype=float)
+        return v if v.shape == (count,) else np.full(count, v)
 
-    speed, altitude, previous, steady = vec(speed), vec(altitude), vec(previous), vec(steady)
+    speed, previous, steady = vec(speed), vec(previous), vec(steady)
     fill_time, exponent = vec(fill_time), vec(exponent)
     c_k, t_k = vec(overinflation), vec(overinflation_time)
+    altitude = vec(altitude)
     scale = 1.0 if include_gravity else _NO_GRAVITY
     flight = dict(weight=weight * scale, gravity=gravity * scale, density=density,
                   payload_drag_area=payload_drag_area)
     P = payload_drag_area
-    start_area = np.where(fill_time > 0.0, previous, c_k * steady)
+    peak_area = c_k * steady
+    start_area = np.where(fill_time > 0.0, previous, peak_area)
     q0 = 0.5 * density * speed * speed
-    best = [q0 * (start_area + P), q0 * start_area, np.zeros(count)]
+    load, canopy, when = q0 * (start_area + P), q0 * start_area, np.zeros(count)
     end_speed, end_height = speed.copy(), np.zeros(count)
     end_area, duration = start_area.copy(), np.zeros(count)
     pieces = [[] for _ in range(count)]
 
     def fly(rows, batch, start):
-        load, canopy, when = batch.peaks()
-        better = load > best[0][rows]
-        for k, col in ((0, load), (1, canopy), (2, when + start)):
-            best[k][rows] = np.where(better, col, best[k][rows])
-        for i, row in enumerate(rows):
+        piece_load, piece_canopy, piece_when = batch.peaks()
+        better = piece_load > load[rows]
+        load[rows] = np.where(better, piece_load, load[rows])
+        canopy[rows] = np.where(better, piece_canopy, canopy[rows])
+        when[rows] = np.where(better, piece_when + start, when[rows])
+        for i, row in enumerate(rows.tolist()):
             pieces[row].append((batch, i, float(start[i]), float(altitude[row]
                                                                  + end_height[row])))
         end_speed[rows] = batch.u[:, -1] / batch.v[:, -1]
         end_height[rows] += batch.h[:, -1]
-        end_area[rows] = batch.area_of_end()
+        end_area[rows] = batch.end_area
         duration[rows] += batch.duration
 
-    filling = np.flatnonzero(fill_time > 0.0)
-    if filling.size:
-        fly(filling, _batch(fill_time[filling], previous[filling],
-                            (c_k * steady)[filling], exponent[filling], speed[filling],
-                            **flight), np.zeros(filling.size))
-    ramping = np.flatnonzero((c_k > 1.0) & (t_k > 0.0))
-    if ramping.size:
-        fly(ramping, _batch(t_k[ramping], (c_k * steady)[ramping], steady[ramping],
-                            np.ones(ramping.size), end_speed[ramping], **flight),
-            duration[ramping])
-    no_piece = (fill_time <= 0.0) & ~((c_k > 1.0) & (t_k > 0.0))
-    end_area = np.where(no_piece, steady, end_area)
-    return [FillFlight(float(best[0][k]), float(best[1][k]), float(best[2][k]),
-                       end=np.array([0.0, altitude[k] + end_height[k], end_speed[k],
-                                     0.5 * math.pi]),
-                       duration=float(duration[k]), end_drag_area=float(end_area[k]),
-                       density=density, start_area=float(start_area[k]), pieces=pieces[k])
-            for k in range(count)]
+    filling = fill_time > 0.0
+    if filling.all():
+        fly(np.arange(count), _batch(fill_time, previous, peak_area, exponent, speed,
+                                     **flight), np.zeros(count))
+    elif filling.any():
+        rows = np.flatnonzero(filling)
+        fly(rows, _batch(fill_time[rows], previous[rows], peak_area[rows], exponent[rows],
+                         speed[rows], **flight), np.zeros(rows.size))
+    ramping = (c_k > 1.0) & (t_k > 0.0)
+    if ramping.any():
+        rows = np.flatnonzero(ramping)
+        fly(rows, _batch(t_k[rows], peak_area[rows], steady[rows], np.ones(rows.size),
+                         end_speed[rows], **flight), duration[rows])
+    end_area = np.where(~filling & ~ramping, steady, end_area)
+    end_height += altitude
+    half_pi = 0.5 * math.pi
+    return [FillFlight(l_k, c_k_, w_k, end=np.array([0.0, h_k, v_k, half_pi]), duration=d_k,
+                       end_drag_area=a_k, density=density, start_area=s_k, pieces=p_k)
+            for l_k, c_k_, w_k, h_k, v_k, d_k, a_k, s_k, p_k in zip(
+                load.tolist(), canopy.tolist(), when.tolist(), end_height.tolist(),
+                end_speed.tolist(), duration.tolist(), end_area.tolist(), start_area.tolist(),
+                pieces)]
 
 
 def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,

@@ -161,6 +161,129 @@ def snatch_load(model: InflationModel, speed, altitude, *, weight, gravity, dens
             "model": f"F_s = dV sqrt(k m_c m / (m_c + m)), dV from {how}"}
 
 
+@dataclass
+class _Fills:
+    """Every stage's inflation of a design flown, with the inputs of each."""
+
+    chute: list
+    roles: list
+    n_fill: list
+    j_fill: list
+    c_k: list
+    t_k: list
+    d0: list
+    areas: list
+    speeds: list
+    previous: list
+    t_f: list
+    fills: list
+    ends: list  #: (duration [s], altitude loss [ft], end drag area [ft^2]) per stage
+    deployment_loss: float
+
+
+def _fly_stages(design, model, timeline=True, area_scale=1.0) -> _Fills:
+    """Fly every stage's inflation of ``design`` (see :func:`opening_loads`).
+
+    ``timeline`` False: each stage's end is found only where a disreef follows (the
+    drag area it inflates from), not its duration and altitude loss. ``area_scale``
+    scales the drag area each stage fills to, and only that (for a derivative).
+    """
+    p = design.problem
+    seq = design.stages
+    chute = list(design.parachute)
+    count = design.operating_stages
+    areas = [float(a) for a in seq.drag_area]
+    roles = stage_roles(chute)
+    W, g, rho, P = float(p.weight), float(p.gravity), float(p.density), float(p.payload_drag_area)
+    alt0 = float(p.deployment_altitude)
+    speed, altitude = _deployment_phase(math.sqrt(2.0 * float(seq.q_start[0]) / rho), alt0,
+                                        model.deployment_time, weight=W, gravity=g,
+                                        density=rho, drag_area_=P) if count else (0.0, alt0)
+    # the previous stage ended where the closed form disreefs it
+    speeds = [speed] + [math.sqrt(2.0 * float(q) / rho) for q in seq.q_start[1:count]]
+    previous = [0.0 if roles[n] == "reefed" else areas[n - 1] for n in range(count)]
+    n_fill = model.stage_values("fill_constant", chute)
+    j_fill = model.stage_values("fill_exponent", chute)
+    c_k = model.stage_values("overinflation", chute)
+    t_k = model.stage_values("overinflation_time", chute)
+    d0 = model.diameters(chute, areas)
+    t_f = [float(dynamics.fill_time(n_fill[n], d0[n], speeds[n])) for n in range(count)]
+    flight = dict(weight=W, gravity=g, density=rho, payload_drag_area=P)
+    fills = fly_fills(speeds, 0.0, previous, np.asarray(areas) * area_scale, t_f, j_fill,
+                      overinflation=c_k, overinflation_time=t_k, **flight) if count else []
+    ends = []
+    for n in range(count):
+        if roles[n] != "reefed" and ends[-1][2] != previous[n]:
+            # the previous stage disreefed mid-fill: this one grows from the area reached
+            previous[n] = ends[-1][2]
+            fills[n] = fly_fill(speeds[n], 0.0, previous[n], areas[n], t_f[n], j_fill[n],
+                                overinflation=c_k[n], overinflation_time=t_k[n], **flight)
+        q_end, q_s = float(seq.q_disreef[n]), float(seq.q_start[n])
+        if timeline:
+            ends.append(_stage_end(fills[n], speeds[n], 0.0, q_end, q_s, areas[n], **flight))
+        elif n + 1 < count and roles[n + 1] != "reefed":
+            ends.append((math.nan, math.nan, _end_area(fills[n], speeds[n], q_end, q_s,
+                                                       areas[n], rho)))
+        else:
+            ends.append((math.nan, math.nan, areas[n]))
+    return _Fills(chute, roles, n_fill, j_fill, c_k, t_k, d0, areas, speeds, previous, t_f,
+                  fills, ends, alt0 - altitude)
+
+
+def effective_shock_factors(design, model: InflationModel | None = None):
+    """The effective X_S of every stage of ``design`` from its inflation [-].
+
+    The loads of :func:`opening_loads` without the rest of its report: for an iteration
+    that sizes the next design on them.
+
+    Returns
+    -------
+    (numpy.ndarray, loads, q_open) : the X_S per stage, the peak loads [lbf] and q at
+    line stretch or disreef [psf]
+    """
+    p = design.problem
+    model = model or p.inflation or InflationModel()
+    f = _fly_stages(design, model, timeline=False)
+    P, rho = float(p.payload_drag_area), float(p.density)
+    q_s = np.asarray(design.stages.q_start, dtype=float)
+    loads = np.array([fill.load for fill in f.fills])
+    xs = (loads - q_s * P) / (q_s * np.asarray(f.areas))
+    return xs, loads, 0.5 * rho * np.asarray(f.speeds) ** 2
+
+
+def shock_factor_slopes(design, shock_factors, model: InflationModel | None = None):
+    """d X_eff,n / d X_S,n of every stage of ``design``, the other stages held [-].
+
+    A load-limited stage's drag area is S_n = (DLL / q_n - (C_D S)_M/S) / X_S,n at its
+    opening q_n, so its X_S changes its effective X_S through S_n (a smaller canopy fills
+    sooner); a stage whose area is fixed does not feel its own X_S (slope 0). The
+    derivative is taken at fixed q_n and fixed S_prev and D0, by a forward difference of
+    the stage's own fill: the diagonal of the computed-load map's Jacobian, which the
+    fixed point uses to precondition its steps.
+
+    Parameters
+    ----------
+    design : Design
+    shock_factors : array
+        The effective X_S of ``design`` (:func:`effective_shock_factors`). [-]
+    model : InflationModel, optional
+    """
+    p = design.problem
+    model = model or p.inflation or InflationModel()
+    step = 1e-6
+    seq = design.stages
+    f = _fly_stages(design, model, timeline=False, area_scale=1.0 + step)
+    P = float(p.payload_drag_area)
+    q_s = np.asarray(seq.q_start, dtype=float)
+    loads = np.array([fill.load for fill in f.fills])
+    scaled = (loads - q_s * P) / (q_s * np.asarray(f.areas) * (1.0 + step))
+    x = np.asarray(design.problem.shock_factors(len(loads)), dtype=float)
+    limited = np.isclose(np.asarray(seq.drag_area, dtype=float),
+                         np.asarray(seq.load_limited_drag_area, dtype=float), rtol=1e-12,
+                         atol=0.0)
+    return np.where(limited, -(scaled - np.asarray(shock_factors)) / (step * x), 0.0)
+
+
 def opening_loads(design, model: InflationModel | None = None) -> InflationLoads:
     """The opening load of every stage of ``design`` from its inflation.
 
@@ -181,62 +304,53 @@ def opening_loads(design, model: InflationModel | None = None) -> InflationLoads
     p = design.problem
     model = model or p.inflation or InflationModel()
     seq = design.stages
-    chute = list(design.parachute)
-    count = design.operating_stages
-    areas = [float(a) for a in seq.drag_area]
-    n_fill = model.stage_values("fill_constant", chute)
-    j_fill = model.stage_values("fill_exponent", chute)
-    c_k = model.stage_values("overinflation", chute)
-    t_k = model.stage_values("overinflation_time", chute)
-    d0 = model.diameters(chute, areas)
-    roles = stage_roles(chute)
     W, g, rho, P = float(p.weight), float(p.gravity), float(p.density), float(p.payload_drag_area)
     mass = W / g
-    alt0 = float(p.deployment_altitude)
-    speed, altitude = _deployment_phase(math.sqrt(2.0 * float(seq.q_start[0]) / rho), alt0,
-                                        model.deployment_time, weight=W, gravity=g,
-                                        density=rho, drag_area_=P) if count else (0.0, alt0)
-    deployment_loss = alt0 - altitude
-    # the previous stage ended where the closed form disreefs it
-    speeds = [speed] + [math.sqrt(2.0 * float(q) / rho) for q in seq.q_start[1:count]]
-    previous = [0.0 if roles[n] == "reefed" else areas[n - 1] for n in range(count)]
-    t_f = [float(dynamics.fill_time(n_fill[n], d0[n], speeds[n])) for n in range(count)]
-    flight = dict(weight=W, gravity=g, density=rho, payload_drag_area=P)
-    fills = fly_fills(speeds, 0.0, previous, areas, t_f, j_fill, overinflation=c_k,
-                      overinflation_time=t_k, **flight) if count else []
+    f = _fly_stages(design, model)
     out = []
-    for n in range(count):
-        q_s = float(seq.q_start[n])
-        speed = speeds[n]
-        if roles[n] != "reefed" and out[-1].end_drag_area != previous[n]:
-            # the previous stage disreefed mid-fill: this one grows from the area reached
-            previous[n] = out[-1].end_drag_area
-            fills[n] = fly_fill(speed, 0.0, previous[n], areas[n], t_f[n], j_fill[n],
-                                overinflation=c_k[n], overinflation_time=t_k[n], **flight)
-        fill, s_n = fills[n], areas[n]
-        duration, loss, end_area = _stage_end(fill, speed, 0.0, float(seq.q_disreef[n]),
-                                              q_s, s_n,
-                                              weight=W, gravity=g, density=rho,
-                                              payload_drag_area=P)
+    for n, (fill, (duration, loss, end_area)) in enumerate(zip(f.fills, f.ends)):
+        q_s, speed, s_n, t_f, c_k = float(seq.q_start[n]), f.speeds[n], f.areas[n], \
+            f.t_f[n], f.c_k[n]
         q_open = 0.5 * rho * speed * speed
-        a = 2.0 * mass / (rho * s_n * speed * t_f[n]) if t_f[n] > 0.0 else math.inf
-        x1_p = 1.0 if math.isinf(a) else pflanz_x1(a / c_k[n], j_fill[n])
+        a = 2.0 * mass / (rho * s_n * speed * t_f) if t_f > 0.0 else math.inf
+        x1_p = 1.0 if math.isinf(a) else pflanz_x1(a / c_k, f.j_fill[n])
         load = fill.load
         out.append(StageLoad(
-            stage=n + 1, parachute=chute[n], role=roles[n], fill_constant=n_fill[n],
-            fill_exponent=j_fill[n], overinflation=c_k[n], overinflation_time=t_k[n],
-            nominal_diameter=d0[n], previous_drag_area=previous[n], drag_area=s_n,
-            q_start=q_s, q_open=q_open, speed_open=speed, fill_time=t_f[n],
+            stage=n + 1, parachute=f.chute[n], role=f.roles[n], fill_constant=f.n_fill[n],
+            fill_exponent=f.j_fill[n], overinflation=c_k, overinflation_time=f.t_k[n],
+            nominal_diameter=f.d0[n], previous_drag_area=f.previous[n], drag_area=s_n,
+            q_start=q_s, q_open=q_open, speed_open=speed, fill_time=t_f,
             ballistic_parameter=a, mass_ratio=rho * s_n**1.5 / mass,
-            x1=fill.canopy / (c_k[n] * q_open * s_n), x1_pflanz=x1_p, load=load,
-            load_pflanz=q_open * (x1_p * c_k[n] * s_n + P), time_of_peak=fill.time_of_peak,
+            x1=fill.canopy / (c_k * q_open * s_n), x1_pflanz=x1_p, load=load,
+            load_pflanz=q_open * (x1_p * c_k * s_n + P), time_of_peak=fill.time_of_peak,
             shock_factor=(load - q_s * P) / (q_s * s_n), duration=duration,
             altitude_loss=loss, end_drag_area=end_area))
+    alt0 = float(p.deployment_altitude)
     v0 = math.sqrt(2.0 * float(design.q0) / rho)
     snatch = snatch_load(model, v0, alt0, weight=W, gravity=g, density=rho,
                          payload_drag_area=P)
     return InflationLoads(stages=out, snatch=snatch, model=model,
-                          deployment_altitude_loss=deployment_loss)
+                          deployment_altitude_loss=f.deployment_loss)
+
+
+def _end_in_fill(fill, speed, q_end, q_start, steady, density):
+    """Where a stage reaches ``q_end`` within its inflation: (time [s], state, drag area
+    [ft^2]), or None when it gets there only after the inflation.
+
+    In the sense the closed form crosses it (falling for a decelerating stage); at once
+    when q is already past it as the stage opens.
+    """
+    falls = q_end <= q_start
+    q_now = 0.5 * density * speed * speed
+    if (q_now <= q_end) if falls else (q_now >= q_end):
+        return 0.0, None, fill.start_area if fill.pieces else steady
+    return fill.crossing(q_end, falls)
+
+
+def _end_area(fill, speed, q_end, q_start, steady, density):
+    """Canopy drag area [ft^2] where a stage ends (see :func:`_stage_end`)."""
+    hit = _end_in_fill(fill, speed, q_end, q_start, steady, density)
+    return steady if hit is None else hit[2]
 
 
 def _stage_end(fill, speed, altitude, q_end, q_start, steady, *, weight, gravity, density,
@@ -249,14 +363,10 @@ def _stage_end(fill, speed, altitude, q_end, q_start, steady, *, weight, gravity
     Eqs. (43)-(55) give time and altitude in closed form. NaN when the steady drag area
     never gets there (the design's own stage then never disreefs either).
     """
-    falls = q_end <= q_start
-    q_now = 0.5 * density * speed * speed
-    if (q_now <= q_end) if falls else (q_now >= q_end):  # there as it opens
-        return 0.0, 0.0, fill.start_area if fill.pieces else steady
-    hit = fill.crossing(q_end, falls)
+    hit = _end_in_fill(fill, speed, q_end, q_start, steady, density)
     if hit is not None:
         t, state, area = hit
-        return t, altitude - float(state[1]), area
+        return t, 0.0 if state is None else altitude - float(state[1]), area
     q_a = 0.5 * density * float(fill.end[2]) ** 2
     q_t = float(staging.terminal_q(weight, steady, payload_drag_area))
     with np.errstate(all="ignore"):
