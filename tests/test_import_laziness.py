@@ -64,3 +64,12 @@ def test_optimizer_constants_import_no_formulation():
     # the CLI's --objective and --free choices come from the constants alone
     loaded = _modules_after("from recopt.optimizer import OBJECTIVES, FREE_VARIABLES")
     assert loaded == "[]", loaded
+
+
+def test_a_batch_module_imports_no_other_batch_module():
+    # the optimizer's watchdog uses recopt.batch.procwatch on every FATROP call; the package's
+    # names resolve on first use (PEP 562), so that import loads no sweep, pool or table code
+    code = ("import sys, recopt.batch.procwatch; "
+            "print(sorted(m for m in sys.modules if m.startswith('recopt.batch')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "['recopt.batch', 'recopt.batch.procwatch']", out.stdout

@@ -4,11 +4,19 @@ processes or a Dask cluster; deployment envelopes live in :mod:`recopt.batch.env
 The sweep file format and the table's columns: docs/batch.md.
 """
 
-from recopt.batch.case import CONSTRAINT_ORDER, TIMING_COLUMNS, BatchOptions, columns, run_case
-from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
-from recopt.batch.runner import COLUMN_CHUNK_SIZE, DEFAULT_CHUNK_SIZE, BatchSummary, run_batch
-from recopt.batch.sweep import FolderCases, Sweep, load_cases, load_sweep
-from recopt.batch.vector import run_chunk, vector_designs
+from importlib import import_module
+
+#: public name -> the module that defines it (imported on first use, PEP 562: a module
+#: of the package, such as procwatch for the optimizer's watchdog, loads nothing else)
+_HOME = {
+    "CONSTRAINT_ORDER": "case", "TIMING_COLUMNS": "case", "BatchOptions": "case",
+    "columns": "case", "run_case": "case",
+    "DEFAULT_CONNECT_TIMEOUT": "pool", "connect_scheduler": "pool", "run_chunks": "pool",
+    "COLUMN_CHUNK_SIZE": "runner", "DEFAULT_CHUNK_SIZE": "runner", "BatchSummary": "runner",
+    "run_batch": "runner",
+    "FolderCases": "sweep", "Sweep": "sweep", "load_cases": "sweep", "load_sweep": "sweep",
+    "run_chunk": "vector", "vector_designs": "vector",
+}
 
 __all__ = [
     "Sweep",
@@ -30,3 +38,15 @@ __all__ = [
     "CONSTRAINT_ORDER",
     "vector_designs",
 ]
+
+
+def __getattr__(name):
+    if name not in _HOME:
+        raise AttributeError(f"module 'recopt.batch' has no attribute {name!r}")
+    value = getattr(import_module(f"recopt.batch.{_HOME[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_HOME))

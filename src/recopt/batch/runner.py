@@ -220,7 +220,7 @@ def _write_part(parts_dir, table) -> dict:
 
 
 def _run_local(workers, cases, options, chunks, finished, parts_dir):
-    preload = (["recopt.batch", "recopt.batch.columns", "recopt.procedure", "numpy",
+    preload = (["recopt.batch.vector", "recopt.batch.columns", "recopt.procedure", "numpy",
                 "pyarrow.parquet"]
                + (["recopt.optimizer"] if options.optimize else [])
                + (["recopt.simulator"] if options.simulate else []))
