@@ -196,3 +196,19 @@ def test_ideal_time_and_altitude_loss_on_arrays_equal_the_floats():
         one = [fn(*(float(a) if np.ndim(a) == 0 else float(a[i]) for a in args))
                for i in range(50)]
         assert many.tolist() == one, fn.__name__
+
+
+@settings(max_examples=200, deadline=None)
+@given(value=st.floats(-1e12, 1e12), limit=st.floats(-1e12, 1e12),
+       sense=st.sampled_from(["<=", ">=", ">"]),
+       kind=st.sampled_from(["force", "dimensionless", "area", "pressure", "time", "length"]),
+       description=st.sampled_from(["opening load, stage 2", "drag area {ratio}, stage 1"]))
+def test_the_columns_violation_template_is_the_procedures_sentence(value, limit, sense, kind,
+                                                                   description):
+    # the column path fills recopt.procedure's sentence row by row from one template per
+    # constraint; the per-design path builds it as a Message: the same text
+    from recopt.procedure import violation_format, violation_message
+
+    margin = limit - value if sense == "<=" else value - limit
+    filled = violation_format(description, sense, kind).format(value, limit, abs(margin))
+    assert filled == violation_message(description, value, limit, sense, kind, margin)

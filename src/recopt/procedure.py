@@ -17,12 +17,19 @@ import numpy as np
 from recopt.core import staging
 from recopt.core.bisection import bisect
 from recopt.problem import Problem, ProblemError
-from recopt.units import Message, Quantity
+from recopt.units import Message, Quantity, with_unit
 from recopt.util.finite import is_finite, number, say
 
 __all__ = [
     "Constraint",
     "Design",
+    "VIOLATED_SIGN",
+    "VIOLATION",
+    "violation_message",
+    "violation_format",
+    "unbounded_verdict",
+    "unbounded_sentence",
+    "undefined_stage",
     "design",
     "evaluate",
     "minimum_operating_stages",
@@ -288,11 +295,64 @@ class Design:
 
 def _violation_text(c: Constraint) -> Message | str:
     if not is_finite(c.value):
-        return f"{c.description}: {c.unbounded or 'cannot be evaluated (not a finite number)'}"
-    return Message("{description}: {value:.6g} {sign} {limit:.6g} (by {by:.4g})",
-                   description=c.description, sign={"<=": ">", ">=": "<", ">": "<="}[c.sense],
-                   value=Quantity(c.value, c.kind), limit=Quantity(c.limit, c.kind),
-                   by=Quantity(abs(c.margin), c.kind))
+        return unbounded_sentence(c.description, c.unbounded)
+    return violation_message(c.description, c.value, c.limit, c.sense, c.kind, c.margin)
+
+
+#: the sign a violated constraint's value stands in to its limit, by the constraint's sense
+VIOLATED_SIGN = {"<=": ">", ">=": "<", ">": "<="}
+#: the sentence of a violated constraint whose value is a number
+VIOLATION = "{description}: {value:.6g} {sign} {limit:.6g} (by {by:.4g})"
+
+
+def violation_message(description, value, limit, sense, kind, margin) -> Message:
+    """:data:`VIOLATION` of a constraint (report units, renderable in SI).
+
+    Parameters
+    ----------
+    description : str
+        :attr:`Constraint.description`.
+    value, limit, margin : float
+        The design's value, the bound and the margin (negative), in the report's unit of
+        ``kind``.
+    sense : {"<=", ">=", ">"}
+    kind : str
+        Unit kind (see :mod:`recopt.units`).
+    """
+    return Message(VIOLATION, description=description, sign=VIOLATED_SIGN[sense],
+                   value=Quantity(value, kind), limit=Quantity(limit, kind),
+                   by=Quantity(abs(margin), kind))
+
+
+def violation_format(description, sense, kind) -> str:
+    """:data:`VIOLATION` of one constraint in report units as a ``str.format`` template of
+    its value, limit and the margin's size (fields 0, 1, 2), to fill row by row on arrays:
+    ``violation_format(d, s, k).format(v, l, abs(m)) == violation_message(d, v, l, s, k, m)``.
+    """
+    return VIOLATION.format(description=description.replace("{", "{{").replace("}", "}}"),
+                            sign=VIOLATED_SIGN[sense], value=_Slot(0, kind),
+                            limit=_Slot(1, kind), by=_Slot(2, kind))
+
+
+class _Slot:
+    """A quantity's place in :func:`violation_format`: its field, then its unit."""
+
+    def __init__(self, index, kind):
+        self.index, self.kind = index, kind
+
+    def __format__(self, spec):
+        return with_unit(f"{{{self.index}:{spec}}}", self.kind)
+
+
+def unbounded_verdict(reason) -> str:
+    """:attr:`Constraint.unbounded` of a value that is not a finite number: ``reason``
+    (:func:`undefined_stage`), or an overflow."""
+    return f"unbounded: {reason}" if reason else "not a finite number (overflow)"
+
+
+def unbounded_sentence(description, unbounded) -> str:
+    """The sentence of a violated constraint whose value is not a finite number."""
+    return f"{description}: {unbounded or 'cannot be evaluated (not a finite number)'}"
 
 
 # ---------------------------------------------------------------------------
@@ -517,27 +577,33 @@ def design_constraints(d: Design) -> list:
     if p.final_altitude is not None:
         add(Constraint("final_altitude", "final altitude ALT_0 - z_N", d.final_altitude,
                        p.final_altitude, ">=", "length"))
-    reason = _undefined_stage(s)
+    reason = undefined_stage(s.alpha, s.q_terminal, s.q_disreef, s.drag_area)
     for c in out:
         if not is_finite(c.value):
-            c.unbounded = f"unbounded: {reason}" if reason else "not a finite number (overflow)"
+            c.unbounded = unbounded_verdict(reason)
     return out
 
 
-def _undefined_stage(s) -> str | None:
-    """Why the stage table stops being numbers: the first stage that never disreefs."""
-    for n in range(s.stages):
-        a = s.alpha[n]
+def undefined_stage(alpha, q_terminal, q_disreef, drag_area) -> str | None:
+    """Why a stage table stops being numbers: the first stage that never disreefs.
+
+    Parameters
+    ----------
+    alpha, q_terminal, q_disreef, drag_area : sequence of float
+        The stage table's columns, one entry per stage [-, psf, psf, ft^2].
+    """
+    for n in range(len(alpha)):
+        a = alpha[n]
         if is_finite(a) and a >= 1.0:
-            qt = s.q_terminal[n]
+            qt = q_terminal[n]
             towards = f" (it only approaches q_T = {number(qt, ',.1f', 'psf')})" \
                 if is_finite(qt) and a == 1.0 else ""
             return (f"stage {n + 1} has alpha = {number(a, '.4g')} >= 1 and never reaches "
                     f"its disreef q{towards}")
-        if not (is_finite(s.q_disreef[n]) and s.q_disreef[n] > 0.0):
+        if not (is_finite(q_disreef[n]) and q_disreef[n] > 0.0):
             return (f"stage {n + 1} never reaches a positive disreef q (its drag area "
-                    f"{number(s.drag_area[n], '.4g', 'ft^2')} cannot carry the load)"
-                    if is_finite(s.drag_area[n]) else f"stage {n + 1} has no finite drag area")
+                    f"{number(drag_area[n], '.4g', 'ft^2')} cannot carry the load)"
+                    if is_finite(drag_area[n]) else f"stage {n + 1} has no finite drag area")
     return None
 
 

@@ -254,6 +254,13 @@ class Quantity(NamedTuple):
     kind: str
 
 
+def with_unit(number: str, kind: str, system: str = "report") -> str:
+    """A formatted number and the unit label of ``kind`` ("16800 lbf"; a dimensionless
+    number bare)."""
+    unit = label(kind, system)
+    return number if unit == "-" else f"{number} {unit}"
+
+
 class _Shown:
     """A Quantity bound to a unit system, for ``str.format``.
 
@@ -272,8 +279,7 @@ class _Shown:
         spec = spec.rstrip("~") or ".6g"
         number = format(convert(float(self.quantity.value), self.quantity.kind, self.system),
                         spec)
-        unit = label(self.quantity.kind, self.system)
-        return number if bare or unit == "-" else f"{number} {unit}"
+        return number if bare else with_unit(number, self.quantity.kind, self.system)
 
 
 class Message(str):

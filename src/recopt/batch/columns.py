@@ -27,9 +27,15 @@ from recopt.batch.case import CONSTRAINT_ORDER, run_case
 from recopt.batch.sweep import Sweep, _label_piece, _python
 from recopt.errors import UnitError
 from recopt.problem import MAX_COUNT, SCHEMA, DesignOptions, ProblemError, problem_from_dict
-from recopt.procedure import CONSTRAINT_RTOL, MAX_OPERATING_STAGES
-from recopt.units import label, parse_quantity
-from recopt.util.finite import number
+from recopt.procedure import (
+    CONSTRAINT_RTOL,
+    MAX_OPERATING_STAGES,
+    unbounded_sentence,
+    unbounded_verdict,
+    undefined_stage,
+    violation_format,
+)
+from recopt.units import parse_quantity
 
 __all__ = ["COLUMN_KEYS", "fits_columns", "sweep_columns"]
 
@@ -55,7 +61,6 @@ COLUMN_KEYS = {
 
 _LIMIT_FIELDS = ("max_operating_stages", "max_parachute_stages", "min_drag_area_ratio",
                  "max_cutter_time", "max_time", "max_altitude_loss", "final_altitude")
-_SIGN = {"<=": ">", ">=": "<", ">": "<="}
 _BIT = {name: 1 << i for i, name in enumerate(CONSTRAINT_ORDER)}
 
 
@@ -333,21 +338,9 @@ def _parachutes(area, dar, most):
 
 
 def _undefined(s, i) -> str | None:
-    """Why case i's stage table stops being numbers (recopt.procedure's wording)."""
-    for n in range(len(s["alpha"])):
-        a = float(s["alpha"][n][i])
-        if math.isfinite(a) and a >= 1.0:
-            qt = float(s["q_terminal"][n][i])
-            towards = f" (it only approaches q_T = {number(qt, ',.1f', 'psf')})" \
-                if math.isfinite(qt) and a == 1.0 else ""
-            return (f"stage {n + 1} has alpha = {number(a, '.4g')} >= 1 and never reaches "
-                    f"its disreef q{towards}")
-        qd, area = float(s["q_disreef"][n][i]), float(s["drag_area"][n][i])
-        if not (math.isfinite(qd) and qd > 0.0):
-            return (f"stage {n + 1} never reaches a positive disreef q (its drag area "
-                    f"{number(area, '.4g', 'ft^2')} cannot carry the load)"
-                    if math.isfinite(area) else f"stage {n + 1} has no finite drag area")
-    return None
+    """Why case i's stage table stops being numbers (:func:`recopt.procedure.undefined_stage`)."""
+    return undefined_stage(*([float(v[i]) for v in s[name]]
+                             for name in ("alpha", "q_terminal", "q_disreef", "drag_area")))
 
 
 def _constraints(s, chute_row, g, count, parachute_count):
@@ -473,19 +466,15 @@ def _design_group(seq, g) -> dict:
                 continue
             met_all[rows[bad]] = False
             bits[rows[bad]] |= _BIT[name]
-            unit = "" if label(kind) == "-" else " " + label(kind)
-            sign = _SIGN[sense]
+            sentence = violation_format(desc, sense, kind)
             for b, i, v, lim, mar in zip(bad.tolist(), rows[bad].tolist(), value[bad].tolist(),
                                          limit[bad].tolist(), margin[bad].tolist()):
                 if math.isfinite(v):
-                    texts[i].append(f"{desc}: {v:.6g}{unit} {sign} {lim:.6g}{unit} (by "
-                                    f"{abs(mar):.4g}{unit})")
+                    texts[i].append(sentence.format(v, lim, abs(mar)))
                     continue
                 if b not in undefined:
                     undefined[b] = _undefined(sub, b)
-                why = undefined[b]
-                texts[i].append(f"{desc}: unbounded: {why}" if why
-                                else f"{desc}: not a finite number (overflow)")
+                texts[i].append(unbounded_sentence(desc, unbounded_verdict(undefined[b])))
     violated = {int(b): ",".join(n for n in CONSTRAINT_ORDER if int(b) & _BIT[n])
                 for b in np.unique(bits).tolist()}
     with np.errstate(all="ignore"):
