@@ -36,7 +36,7 @@ ROOT = HERE.parent
 SWEEP_10K = ROOT / "problems" / "sweeps" / "rpv_envelope_10k.toml"
 sys.path.insert(0, str(HERE))
 
-from _machine import machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 
 
 def bench_vectorized(cases: int) -> list:
@@ -232,8 +232,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
     args = ap.parse_args(argv)
-    lines = ["# Batch benchmarks (benchmarks/bench_batch.py)", "", "Machine:", "",
-             *machine_lines(), ""]
+    results = Results(__file__, "Batch benchmarks")
+    lines = []
     vec = bench_vectorized(100_000 if args.quick else 1_000_000)
     lines += ["## Vectorized closed form (target >= 1,000,000 stage evaluations/s)", "",
               "| evaluation | cases | stage evaluations/s | wall [s] |", "|---|---:|---:|---:|"]
@@ -288,13 +288,7 @@ def main(argv=None) -> int:
               f"bound parent + 3 x largest child (2 workers and the forkserver): "
               f"**{mem['parent_maxrss_mib'] + 3 * mem['worker_peak_mib']:.0f} MiB**",
               f"- Parquet table: {mem['parquet_mib']:.1f} MiB", ""]
-    text = "\n".join(lines)
-    out = HERE / "results" / "batch.md"
-    out.parent.mkdir(exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, out)
-    print(text)
+    results.write(lines)
     return 0
 
 

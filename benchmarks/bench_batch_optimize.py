@@ -21,7 +21,6 @@ Writes benchmarks/results/batch_optimize.md. Not a test: no pass/fail.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -34,9 +33,8 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(HERE))
 
-from _machine import LIBRARIES, machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 
-RESULTS = ROOT / "benchmarks" / "results" / "batch_optimize.md"
 TARGET = 20000.0  #: optimized designs per second on 2 cores (the issue's)
 PHYSICS = dict(final_q=67.0, weight=6000.0, design_limit_load=16800.0, shock_factor=1.5,
                density=0.001722, gravity=32.2)
@@ -86,7 +84,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="2,000 cases, 30 per case")
     args = ap.parse_args(argv)
     cases, subset = (2000, 30) if args.quick else (args.cases, args.per_case)
-    machine = machine_lines(LIBRARIES)
+    results = Results(__file__, "Optimized designs per second")
     rows = []
     with ProcessPoolExecutor(2) as pool:
         list(pool.map(solve, [("altitude", 3, draws(3, 16, 0))] * 2))  # start the workers
@@ -105,12 +103,7 @@ def main(argv=None):
                              "loop_good": loop_good})
                 print(f"{objective:8s} N={n}: 1 process {cases / one[0]:9.0f}/s, 2 processes "
                       f"{cases / two:9.0f}/s, optimize() {1.0 / loop:7.0f}/s", flush=True)
-    loaded = os.getloadavg()[0] > 1.0
-    lines = ["# Optimized designs per second (benchmarks/bench_batch_optimize.py)", "",
-             "Machine:", "", *machine, "",
-             ("**Loaded machine**: other processes shared the cores (load average above); "
-              "the figures are of one run, not a quiet machine's." if loaded else ""), "",
-             f"Measured on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}: {cases} "
+    lines = [f"Measured on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}: {cases} "
              "load-limited cases per N and objective (low-g physics, q0 drawn so that N "
              "stages reach q_F, one parachute stage). **batch**: "
              "`recopt.optimizer.optimize_columns`, every case of one N in one call, each "
@@ -133,11 +126,8 @@ def main(argv=None):
               f"{sum(t >= TARGET for t in two)} of {len(two)} cases.",
               f"* 2 processes / 1 process: {min(r['two'] / r['one'] for r in rows):.2f} to "
               f"{max(r['two'] / r['one'] for r in rows):.2f}."]
-    text = "\n".join(lines) + "\n"
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(text)
     print()
-    print(text)
+    results.write(lines)
     return 0
 
 

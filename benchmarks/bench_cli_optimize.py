@@ -25,9 +25,8 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
-from _machine import LIBRARIES, machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 
-RESULTS = ROOT / "benchmarks" / "results" / "cli_optimize.md"
 TARGET = 1.5
 FILES = ("low_g.toml", "rpv_class1.toml", "crew_escape.toml")
 
@@ -53,7 +52,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="3 pairs per file")
     args = ap.parse_args(argv)
     repeat = 3 if args.quick else args.repeat
-    machine = machine_lines(LIBRARIES)
+    results = Results(__file__, "`recopt optimize` against `recopt design`: CPU time of the "
+                  "whole command")
     # the package's bytecode, as an installed wheel has it: with PYTHONDONTWRITEBYTECODE set
     # an editable install would compile every imported module of recopt in every process
     compileall.compile_dir(str(ROOT / "src" / "recopt"), quiet=1)
@@ -74,12 +74,7 @@ def main(argv=None):
                      statistics.median(b for _, b in pairs), ratio, code_a, code_b))
         print(f"{name:20s} optimize {rows[-1][1]:.3f} s  design {rows[-1][2]:.3f} s  "
               f"ratio {ratio:.2f}", flush=True)
-    loaded = os.getloadavg()[0] > 1.0
-    lines = ["# `recopt optimize` against `recopt design`: CPU time of the whole command "
-             "(benchmarks/bench_cli_optimize.py)", "", "Machine:", "", *machine, "",
-             ("**Loaded machine**: other processes shared the cores (load average above)."
-              if loaded else ""), "",
-             f"Measured on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}: {repeat} "
+    lines = [f"Measured on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}: {repeat} "
              "pairs per file, each command a whole process, the two in turn; CPU = user + sys "
              "of the child; the package's bytecode compiled first, as an installed wheel has it. "
              "`optimize` is `recopt optimize FILE --objective altitude` (the "
@@ -90,11 +85,8 @@ def main(argv=None):
         lines.append(f"| {name} | {a:.3f} | {b:.3f} | {ratio:.2f} | {code_a}, {code_b} |")
     met = sum(r[3] <= TARGET for r in rows)
     lines += ["", f"Within {TARGET}x of `recopt design`: {met} of {len(rows)} files."]
-    text = "\n".join(lines) + "\n"
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(text)
     print()
-    print(text)
+    results.write(lines)
     return 0
 
 

@@ -15,7 +15,6 @@ Writes benchmarks/results/dp.md. Not a test: no pass/fail.
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import sys
 import time
@@ -26,12 +25,11 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(HERE))
 
-from _machine import LIBRARIES, machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 
 from recopt.globalcheck import dp_optimum  # noqa: E402
 from recopt.problem import load_problem  # noqa: E402
 
-RESULTS = ROOT / "benchmarks" / "results" / "dp.md"
 ALPHA_MAX = 1.0 - 1e-4
 
 
@@ -55,12 +53,8 @@ def main(argv=None):
         args.repeat = 2
     import scipy.optimize  # noqa: F401  (the polish's import, not a DP cost)
 
-    machine = machine_lines(LIBRARIES)
-    loaded = os.getloadavg()[0] > 1.0
-    lines = ["# Dynamic-programming check (benchmarks/bench_dp.py)", "", "Machine:", "",
-             *machine, "", ("**Loaded machine**: other processes shared the cores; ratios "
-                            "are of one interleaved run." if loaded else ""), "",
-             f"Median of {args.repeat} interleaved solves per case (objective altitude and "
+    results = Results(__file__, "Dynamic-programming check")
+    lines = [f"Median of {args.repeat} interleaved solves per case (objective altitude and "
              "time, alpha <= 1 - 1e-4).", "",
              "| case | objective | uniform 3000 [ms] | refined [ms] | uniform / refined "
              "| value uniform | value refined | bracket refined |",
@@ -87,8 +81,7 @@ def main(argv=None):
                           + (f"{u.value:.10g} | " if u else "- | ")
                           + f"{r.value:.10g} | [{r.lower_bound:.10g}, {r.upper_bound:.10g}] |")
             print(lines[-1], flush=True)
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text("\n".join(lines) + "\n")
+    results.write(lines)
     return 0
 
 

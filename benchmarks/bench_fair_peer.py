@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import statistics
 import sys
 import time
@@ -39,10 +38,9 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(HERE))
 
-from _machine import LIBRARIES, machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 from bench_optimize import cases, closed_form, constraints, objective_of, solve_slsqp  # noqa: E402
 
-RESULTS = ROOT / "benchmarks" / "results" / "fair_peer.md"
 #: the issue's targets for the whole default call
 TARGET_RATIO = 5.0
 TARGET_MEDIAN = 0.5e-3
@@ -151,13 +149,8 @@ def run_case(label, problem, n, objective, repeat, opt):
     return row
 
 
-def report(rows, repeat, machine):
-    loaded = os.getloadavg()[0] > 1.0
-    lines = ["# The whole optimize() call against a fair peer (benchmarks/bench_fair_peer.py)",
-             "", "Machine:", "", *machine, "",
-             ("**Loaded machine**: other processes shared the cores (load average above); the "
-              "ratios are of one interleaved run." if loaded else ""), "",
-             f"Measured in one run on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
+def report(rows, repeat) -> list:
+    lines = [f"Measured in one run on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{repeat} interleaved repetitions per case (each method once per repetition), "
              "medians. Whole calls: **default** `optimize()` (certificate included), "
              "**no check** `optimize(check=False)`, **exact SLSQP** (gradients and Jacobian "
@@ -198,7 +191,7 @@ def report(rows, repeat, machine):
                       f"exact SLSQP per call / batch per design: {min(per):.0f}x to "
                       f"{max(per):.0f}x over {len(inner)} cases; for one problem "
                       f"(`optimize_columns` whole call) {min(one):.2f}x to {max(one):.2f}x."]
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 def main(argv=None):
@@ -210,18 +203,15 @@ def main(argv=None):
 
     from recopt import optimizer as opt
 
-    machine = machine_lines(LIBRARIES)
+    results = Results(__file__, "The whole optimize() call against a fair peer")
     rows = []
     for label, problem, n in cases():
         for objective in ("altitude", "time"):
             row = run_case(label, problem, n, objective, repeat, opt)
             if row is not None:
                 rows.append(row)
-    text = report(rows, repeat, machine)
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(text)
     print()
-    print(text)
+    results.write(report(rows, repeat))
     return 0
 
 

@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from _machine import machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 
 import recopt  # noqa: E402
 from recopt.inflation import fill_opening, opening_loads, pflanz_x1  # noqa: E402
@@ -70,6 +70,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer rounds (run_all.py --quick)")
     args = parser.parse_args()
     repeat = 5 if args.quick else 15
+    results = Results(__file__, "Opening loads from the inflation (recopt.inflation)")
     path = ROOT / "problems" / "low_g.toml"
     given = recopt.load_problem(path)
     computed = recopt.load_problem(path, ['parachute.shock_factor="computed"'])
@@ -87,12 +88,8 @@ def main() -> None:
     err = pflanz_error()
 
     lines = [
-        "# Benchmark: opening loads from the inflation (recopt.inflation)", "",
-        f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC} with "
-        "`python benchmarks/bench_inflation.py`. **Loaded machine** unless the machine lines "
-        "below show a load near 0: up to 8 engineers shared these 2 cores when the figures "
-        "were first taken; the CPU-time columns are less affected than wall time.", "",
-        "Machine:", "", *machine_lines(), "",
+        f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC}; the CPU-time "
+        "columns are less affected than wall time by other jobs on the machine.", "",
         "## Computed loads of a six-stage design", "",
         "problems/low_g.toml (N = 6, M = 2), the [inflation] defaults (n = 14, j = 1, C_k = 1, "
         "D0 from C_D0 = 0.544): `opening_loads(design)`, every stage's fill solved by "
@@ -126,10 +123,7 @@ def main() -> None:
         f"A = 0.01..100 (21 values per j), j = 1/2, 1, 2: largest relative difference "
         f"{err:.1e} (the README documents 1e-6).", "",
     ]
-    out = ROOT / "benchmarks" / "results" / "inflation.md"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    print("\n".join(lines))
+    results.write(lines)
 
 
 if __name__ == "__main__":

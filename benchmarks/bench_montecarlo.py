@@ -42,7 +42,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from _machine import machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 
 from recopt.montecarlo import draw, nominal_from_design, run_montecarlo  # noqa: E402
 from recopt.montecarlo.dispersions import read_dispersions  # noqa: E402
@@ -225,7 +225,8 @@ def main(argv=None) -> int:
                     help="run only the memory runs and replace the Memory section of "
                          "benchmarks/results/montecarlo.md")
     args = ap.parse_args(argv)
-    out = ROOT / "benchmarks" / "results" / "montecarlo.md"
+    results = Results(__file__, "Monte Carlo (recopt.montecarlo)")
+    out = results.path
     if args.memory_only:
         tmp = tempfile.mkdtemp(prefix="bench_mc_")
         text = out.read_text() if out.exists() else "# Monte Carlo (recopt.montecarlo)\n"
@@ -243,7 +244,6 @@ def main(argv=None) -> int:
         print("\n".join(lines))
         return 0
     rounds = 1 if args.quick else 3
-    header = machine_lines()
     d = design(load_problem(PROBLEM))
     disp = read_dispersions(tomllib.loads(DISPERSIONS.read_text())["dispersions"])
     tmp = tempfile.mkdtemp(prefix="bench_mc_")
@@ -278,12 +278,9 @@ def main(argv=None) -> int:
                                                 atmosphere="standard", workers=0),
         "LSODA per sample, 50": lambda: peer_trajectory(d, disp, 50),
     }, rounds)
-    lines = ["# Monte Carlo (recopt.montecarlo)", "",
-             f"Written by `benchmarks/bench_montecarlo.py{' --quick' if args.quick else ''}` "
+    lines = [f"Written by `benchmarks/bench_montecarlo.py{' --quick' if args.quick else ''}` "
              f"on {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC; median "
-             f"of {rounds} interleaved round(s), whole `run_montecarlo` calls. LOADED MACHINE "
-             "unless the load average below says otherwise: the figures are not quiet-machine "
-             "figures.", "", "## Machine", "", *header, "",
+             f"of {rounds} interleaved round(s), whole `run_montecarlo` calls.", "",
              "## Closed-form model, RPV AFFDL hardware, generic dispersions", "",
              "| run | wall [s] | samples/s |", "|---|---:|---:|"]
     for name, sec in big.items():
@@ -303,8 +300,7 @@ def main(argv=None) -> int:
     lines += [f"| {name} | {sec:.3f} |" for name, sec in batch50.items()]
     if not args.quick:
         lines += memory_section(args.memory_samples, tmp)
-    out.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    results.write(lines)
     return 0
 
 

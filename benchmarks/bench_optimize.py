@@ -35,12 +35,10 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(HERE))
 
-from _machine import LIBRARIES, machine_lines  # noqa: E402
+from _machine import LIBRARIES, Results  # noqa: E402
 
 from recopt.core import staging  # noqa: E402
 from recopt.problem import load_problem  # noqa: E402
-
-RESULTS = ROOT / "benchmarks" / "results" / "optimize.md"
 
 
 def cases():
@@ -200,7 +198,7 @@ def main(argv=None):
 
     from recopt import optimizer as opt
 
-    machine = machine_lines(BENCH_LIBRARIES)  # at the start: the load average of the run
+    results = Results(__file__, "Optimizer speed", libraries=BENCH_LIBRARIES)
     rows = []
     for label, problem, n in cases():
         for objective in ("altitude", "time"):
@@ -267,11 +265,8 @@ def main(argv=None):
                   f"default ({default['solver']}) {default['median'] * 1e3:7.3f} ms  "
                   f"SLSQP {row['slsqp_med'] * 1e3:8.2f} ms  Opti {row['opti_med'] * 1e3:8.2f} ms",
                   flush=True)
-    text = report(rows, args, machine)
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(text)
     print()
-    print(text)
+    results.write(report(rows, args))
     return 0
 
 
@@ -291,10 +286,8 @@ def _yes(ok):
     return "yes" if ok else "**no**"
 
 
-def report(rows, args, machine):
-    lines = ["# Optimizer speed (benchmarks/bench_optimize.py)", "",
-             "Machine:", "", *machine, "",
-             f"Measured in one run on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
+def report(rows, args) -> list:
+    lines = [f"Measured in one run on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{args.repeat} solves per case for recopt, {args.repeat_slow} for Opti and SLSQP.",
              "",
              "* **default**: `optimize(..., solver=None)`, the path `recopt optimize` and batch "
@@ -431,7 +424,7 @@ def report(rows, args, machine):
                   f"* fresh Opti per solve / reused solve: median {ratio_o:.1f}x.",
                   ] + fat_lines + (["* fatrop errors: " + "; ".join(sorted(errors))]
                                    if errors else [])
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 if __name__ == "__main__":

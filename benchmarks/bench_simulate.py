@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from _machine import machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 
 from recopt.problem import load_problem  # noqa: E402
 from recopt.procedure import design, evaluate  # noqa: E402
@@ -119,15 +119,14 @@ def main() -> None:
                         help="fewer rounds and no 10,000-case batch (for run_all.py --quick)")
     args = parser.parse_args()
     repeat, sizes = (5, (1000,)) if args.quick else (15, (1000, 10000))
+    results = Results(__file__, "Trajectory simulation (recopt.simulator)")
     warnings.simplefilter("ignore", MachWarning)
     warnings.simplefilter("ignore", UserWarning)
     p = load_problem(ROOT / "problems" / "low_g.toml")
     d = design(p)
     assert d.operating_stages == 6
-    lines = ["# Benchmark: trajectory simulation (recopt.simulator)", "",
-             f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC} with "
-             f"`python benchmarks/bench_simulate.py`.", "", "Machine (other jobs may share it: "
-             "medians and best rounds both shown):", "", *machine_lines(), "",
+    lines = [f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC}; other "
+             "jobs may share the machine: medians and best rounds both shown.", "",
              "## One simulation (`simulate`, CasADi's cvodes, Adams-Moulton with Newton "
              "iterations on the exact Jacobian, rtol 1e-10)", "",
              "Six-stage vertical descent to q_F: problems/low_g.toml (Sec. IV.B, N = 6, M = 2), "
@@ -203,10 +202,7 @@ def main() -> None:
               "method on the vertical equations only (no dive angle, no filling time); "
               "`simulate` is the general, adaptive, stiff-capable path.", ""]
     lines += cli_section(rounds=3 if args.quick else 9)
-    out = ROOT / "benchmarks" / "results" / "simulate.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines))
-    print("\n".join(lines))
+    results.write(lines)
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from _machine import machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 
 from recopt.batch.envelope import envelope  # noqa: E402
 from recopt.core import dynamics  # noqa: E402
@@ -170,6 +170,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer rounds")
     args = parser.parse_args()
     repeat = 3 if args.quick else 9
+    results = Results(__file__, "Trajectory optimizer (recopt.trajopt)")
     warnings.simplefilter("ignore")
     p = load_problem(ROOT / "problems" / "rpv_class1.toml")
 
@@ -226,11 +227,7 @@ def main() -> None:
     fatrop = fatrop_takes_it()
 
     lines = [
-        "# Benchmark: trajectory optimizer (recopt.trajopt)", "",
-        f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC} with "
-        "`python benchmarks/bench_trajopt.py`. **Loaded machine**: other engineers' jobs "
-        "shared the 2 cores during this run, so the figures are not quiet-machine figures.",
-        "", "Machine:", "", *machine_lines(), "",
+        f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC}.", "",
         "Problem: problems/rpv_class1.toml, objective q0, 3 stages with the existing 100 ft^2 "
         f"canopy, dive angle {DIVE:g} deg, {ATM} atmosphere, step drag.", "",
         "| what | median | best | result |", "|---|---|---|---|",
@@ -260,10 +257,7 @@ def main() -> None:
         f"FATROP: {fatrop}", "",
         f"SLSQP / whole trajectory call: {t_slsqp / whole:.0f}x (within this run). The "
         f"trajectory call / the closed-form optimizer: {whole / cf:.0f}x.", ""]
-    out = ROOT / "benchmarks" / "results" / "trajopt.md"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text("\n".join(lines))
-    print("\n".join(lines))
+    results.write(lines)
 
 
 if __name__ == "__main__":

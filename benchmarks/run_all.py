@@ -22,9 +22,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from _machine import machine_lines  # noqa: E402
-
-RESULTS = HERE / "results"
+from _machine import RESULTS, machine_lines  # noqa: E402
 
 
 def main(argv=None) -> int:
