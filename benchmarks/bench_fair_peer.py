@@ -15,8 +15,9 @@ applies (load-limited stages, no payload drag, no canopy: the low-g cases) also
 ``optimize_columns`` for the one problem (its whole call: solve, re-check, certificate) and
 per design of a batch of ``BATCH`` copies of the case in one call.
 
-Every repetition runs each method once, in turn, so a drift in the machine's speed
-touches all of them alike; ratios are of medians in this one run.
+Every repetition runs each method once, in a freshly shuffled (seeded) order, so a drift
+in the machine's speed touches all of them alike and no method always runs right after
+the same one; ratios are of medians in this one run.
 
 Run:  .venv/bin/python benchmarks/bench_fair_peer.py [--repeat 30] [--quick]
 Writes benchmarks/results/fair_peer.md. Not a test: no pass/fail.
@@ -84,14 +85,25 @@ def solve_exact(fun, n, a0, alpha_max):
     return float(at(res.x)[0][0, 0]), ok
 
 
-def interleaved(methods, repeat):
-    """Times of each method, run in turn ``repeat`` times: {name: [seconds]}, last outputs."""
+def interleaved(methods, repeat, seed=0):
+    """Times of each method, run in turn ``repeat`` times: {name: [seconds]}, last outputs.
+
+    Each repetition runs every method once, in an order shuffled anew (seeded), so that
+    no method always runs right after the same one: the batch call's thousand-problem
+    arrays leave the caches cold for whatever runs next, and a fixed order put that cost
+    on one method in every repetition.
+    """
+    import random
+
     times = {name: [] for name in methods}
     out = {}
+    order = list(methods)
+    rng = random.Random(seed)
     for _ in range(repeat):
-        for name, fn in methods.items():
+        rng.shuffle(order)
+        for name in order:
             t0 = time.perf_counter()
-            out[name] = fn()
+            out[name] = methods[name]()
             times[name].append(time.perf_counter() - t0)
     return times, out
 

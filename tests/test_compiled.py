@@ -18,6 +18,7 @@ from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, compiled, kkt, optimize
 from recopt.optimizer.certify import check_value
 from recopt.optimizer.result import meets_constraints
 from recopt.problem import Problem
+from recopt.procedure import evaluate
 
 LOW_G = problem("low_g").with_values(final_altitude=None)
 # IPOPT stops at tol 1e-8 on the O(1)-scaled NLP, the compiled interior point at 1e-10 on
@@ -59,16 +60,20 @@ def test_non_convergence_falls_back(monkeypatch):
 
 
 def test_a_wrong_point_is_never_certified(monkeypatch):
-    # a "converged" answer that is not the optimum (every q_DRn 2 % off the optimal one,
-    # the final one kept): the duality gap with its multipliers refuses it, and the
-    # general path gives the right optimum
+    # a "converged" answer that is not the optimum (the reefed stages' alphas 2 % higher,
+    # the last one kept: a feasible design that ends below q_F): the duality gap with its
+    # multipliers refuses it, and the general path gives the right optimum
     real = compiled.solve
     ref = optimize(LOW_G, "altitude", stages=6, solver="ipopt", check=False, diagnose=False)
+    wrong_alphas = [a * 1.02 for a in ref.design.stages.alpha[:-1]] + \
+        [ref.design.stages.alpha[-1]]
+    wrong_design = evaluate(LOW_G, LOW_G.deployment_q, wrong_alphas, None,
+                            ref.design.stages_per_parachute)
+    assert meets_constraints(wrong_design)  # the point is feasible: the gap must refuse it
 
     def wrong(form, data):
         sol = real(form, data)
-        sol.y = sol.y.copy()
-        sol.y[:-1] *= 1.02
+        sol.alphas = wrong_alphas
         return sol
 
     monkeypatch.setattr(compiled, "solve", wrong)

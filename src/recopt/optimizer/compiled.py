@@ -40,7 +40,7 @@ from recopt.optimizer import kkt
 from recopt.optimizer.constants import ALPHA_MAX
 
 __all__ = ["CHUNK", "FIRST", "MAX_CHUNKS", "MAX_STAGES", "TOLERANCE", "CompiledSolution",
-           "linear_form", "solve", "bound", "design_alphas", "design_point", "active_rows",
+           "linear_form", "solve", "bound", "design_point", "active_rows",
            "clear_cache"]
 
 #: interior-point iterations per ``chunk`` call (the programs converge in 8-12)
@@ -61,11 +61,13 @@ _START_MARGIN = 1.0 - 1e-3
 #: fraction of the largest step to the boundary of lam >= 0 and g <= 0
 _TO_BOUNDARY = 0.99
 _CACHE: dict = {}
+_FORMS: dict = {}
 
 
 def clear_cache() -> None:
     """Drop the compiled programs (built again on next use)."""
     _CACHE.clear()
+    _FORMS.clear()
 
 
 def linear_form(problem, structure):
@@ -85,9 +87,18 @@ def linear_form(problem, structure):
         N <= :data:`MAX_STAGES`, no limit of the other kind and no cutter limit (the
         objective's own limit is judged on the re-evaluated design).
     """
+    s = structure
+    key = (s, problem.min_drag_area_ratio is not None, problem.max_time is not None,
+           problem.altitude_limit is not None, problem.max_cutter_time is not None,
+           problem.payload_drag_area == 0.0, problem.final_drag_area is None)
+    if key not in _FORMS:
+        _FORMS[key] = _linear_form(problem, s)
+    return _FORMS[key]
+
+
+def _linear_form(problem, s):
     from recopt.optimizer.interior import supported_form
 
-    s = structure
     if s.objective not in ("altitude", "time") or s.free_area or s.free_q0 or s.canopy \
             or s.n > MAX_STAGES or problem.final_drag_area is not None:
         return None
@@ -207,7 +218,10 @@ def _build(form) -> _Program:
             yk, lk, c = one(yk, lk, jk, ck, d)
             count = count + c
         residual, g_max = at_end(yk, lk, jk, ck, d)
-        return [yk, lk, count, residual, g_max]
+        return [yk, lk, count, residual, g_max, alphas(yk, d)]
+
+    y_any = ca.SX.sym("y", ny)
+    alphas = ca.Function("recopt_compiled_alphas", [y_any, d], [_alphas(form, y_any, d)])
 
     # the first chunk starts from the start (its largest row, g0, must be < 0)
     start = ca.Function("recopt_compiled_start", [d], iterations(y0, lam0, FIRST)
@@ -284,6 +298,30 @@ def _ldl_apply(factor, rhs):
     return ca.vertcat(*x)
 
 
+def _alphas(form, y, d):
+    """The alphas of the program's point y (q_DR1 .. q_DRN): Eq. (4) of each stage, in [0,
+    ALPHA_MAX]; where the final-q row is active the last alpha is re-solved to end at q_F
+    exactly (Eqs. 12, 18), as :func:`recopt.optimizer.interior.optimize_columns` does."""
+    import casadi as ca
+
+    from recopt.core import staging
+
+    names = kkt.data_names()
+    datum = {name: d[i] for i, name in enumerate(names)}
+    n = form.stages
+    q = [datum["q_ref"]] + [datum["q_ref"] * ca.fmax(y[k], 0.0) ** (1.0 / form.power)
+                            for k in range(n)]
+    out = []
+    for k in range(n):
+        qt = staging.terminal_q(datum["W"], staging.load_limited_drag_area(
+            q[k], datum["DLL"], d[len(names) + k]))
+        end = q[k + 1]
+        if k == n - 1:
+            end = ca.if_else(q[n] >= datum["qF"] * (1.0 - 1e-7), datum["qF"], q[n])
+        out.append(ca.fmin(ca.fmax(staging.alpha_from_q(q[k], qt, end), 0.0), ALPHA_MAX))
+    return ca.vertcat(*out)
+
+
 def _objective(form, y, d):
     """The program's objective f / f_ref as the sum of its stages' costs.
 
@@ -330,6 +368,9 @@ class CompiledSolution:
         The program's variables v_1 .. v_N (q_DRn / q_0, or its square root for time).
     lam : ndarray
         Multipliers of the program's rows (scaled objective f / f_ref).
+    alphas : list of float
+        The design's alphas at y (Eq. 4; the last one re-solved to end at q_F where the
+        final-q row is active).
     names : list of str
         The rows' names (:func:`recopt.optimizer.kkt.functions`).
     g : float
@@ -345,6 +386,7 @@ class CompiledSolution:
 
     y: np.ndarray
     lam: np.ndarray
+    alphas: list
     names: list
     g: float
     converged: bool
@@ -373,7 +415,7 @@ def solve(form, data) -> CompiledSolution:
     cached = form in _CACHE
     prog = program(form)
     with np.errstate(all="ignore"):
-        y, lam, count, residual, g_max, g_start = prog.start(data)
+        y, lam, count, residual, g_max, alphas, g_start = prog.start(data)
         feasible_start = g_start[0] < 0.0
         iterations, converged = 0, False
         for calls in range(1, MAX_CHUNKS + 1):
@@ -386,9 +428,10 @@ def solve(form, data) -> CompiledSolution:
                 converged = g_last < 0.0
                 break
             if calls < MAX_CHUNKS:
-                y, lam, count, residual, g_max = prog.chunk(y, lam, data)
-        y, lam = y.copy(), lam.copy()
-    return CompiledSolution(y=y, lam=lam, names=prog.names, g=g_last, converged=converged,
+                y, lam, count, residual, g_max, alphas = prog.chunk(y, lam, data)
+        y, lam, alphas = y.copy(), lam.copy(), alphas.tolist()
+    return CompiledSolution(y=y, lam=lam, alphas=alphas, names=prog.names, g=g_last,
+                            converged=converged,
                             iterations=iterations, residual=res,
                             build_time=0.0 if cached else prog.build_time)
 
@@ -401,27 +444,6 @@ def bound(form, data, y, lam):
     """
     lower, stat, g = program(form).bound(y, lam, data)
     return float(lower[0]), float(stat[0]), g.copy()
-
-
-def design_alphas(problem, form, y) -> list:
-    """The alphas of the program's point y (q_DR1 .. q_DRN): Eq. (4) of each stage.
-
-    Where the final-q row is active the last alpha is re-solved to end at q_F exactly
-    (Eqs. 12, 18), as :func:`recopt.optimizer.interior.optimize_columns` does.
-    """
-    from recopt.core import staging
-
-    p, n = problem, form.stages
-    q = [p.deployment_q] + [p.deployment_q * max(float(v), 0.0) ** (1.0 / form.power)
-                            for v in y]
-    xs = p.shock_factors(n)
-    out = []
-    for k in range(n):
-        qt = staging.terminal_q(p.weight, staging.load_limited_drag_area(
-            q[k], p.design_limit_load, xs[k]))
-        end = p.final_q if k == n - 1 and q[n] >= p.final_q * (1.0 - 1e-7) else q[k + 1]
-        out.append(min(max(staging.alpha_from_q(q[k], qt, end), 0.0), ALPHA_MAX))
-    return out
 
 
 def design_point(form, design) -> np.ndarray:

@@ -421,7 +421,7 @@ def _compiled_result(p, s, baseline, weights, free, check):
     sol = compiled.solve(form, data)
     if not sol.converged:
         return None
-    alphas = compiled.design_alphas(p, form, sol.y)
+    alphas = sol.alphas
     solve_time = _time.perf_counter() - t0 - sol.build_time
     start = "the hardware design's structure" if baseline.method == "hardware" else \
         "the equal-alpha design"
