@@ -27,8 +27,9 @@ from recopt.units import Message, Quantity
 
 #: the payload / canopy chain solves a grid of grid/_REFINE nodes, then again with nodes
 #: _REFINE times denser near that path (the resolution of ``grid`` nodes where it matters),
-#: then (the polish) _REFINE times denser again
-_REFINE = 10
+#: then (the polish) _POLISH times denser again
+_REFINE = 20
+_POLISH = 10
 
 
 def _resolve_counts(p, n, stages_per_parachute):
@@ -60,8 +61,8 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
 
     The chain is solved on a coarse grid of ``grid / refine`` nodes over the whole range
     (the global search), then again on a band of nodes ``refine`` times denser within two
-    coarse steps of its path in each layer, and (``polish``) once more ``refine`` times
-    denser within two steps of that path: the grid optimum then lies within about
+    coarse steps of its path in each layer, and (``polish``) once more 10 times denser
+    within two steps of that path: the grid optimum then lies within about
     (h/2)^2 of the continuous one, h the finest step, without a local solver.
     """
     if objective == "weighted" and (weights is None or len(weights) != 2):
@@ -85,7 +86,7 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
                      "for this N and parachute assignment (or the grid is too coarse)",
                      objective, n, points, step)
     path, levels = q[np.asarray(nodes)], []
-    for factor in ([refine] if refine > 1 else []) + ([_REFINE] if polish and n > 1 else []):
+    for factor in ([refine] if refine > 1 else []) + ([_POLISH] if polish and n > 1 else []):
         path, step = _band_pass(chain, path, step, factor, lo, hi)
         levels.append(factor)
         points += (4 * factor + 1) * (n - 1)
