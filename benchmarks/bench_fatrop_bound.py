@@ -8,8 +8,9 @@ the package). Each way runs in its own process, rounds alternate between them (A
 ...) so a drift in the machine's speed touches both alike; the figures are medians over
 every call of every round, the ratio is of those medians.
 
-Cases: those of ``bench_optimize`` that FATROP solves (the default path), objective
-altitude, with the global check (the default call) and without it (``check=False``).
+Cases: those of ``bench_optimize`` whose default call FATROP solves (the others take the
+compiled interior point, no FATROP), objectives altitude and time, with the global check
+(the default call) and without it (``check=False``).
 
 Run:  .venv/bin/python benchmarks/bench_fatrop_bound.py [--rounds 6] [--calls 100] [--quick]
 Writes benchmarks/results/fatrop_bound.md. Not a test: no pass/fail.
@@ -33,13 +34,11 @@ sys.path.insert(0, str(HERE))
 from _machine import LIBRARIES, machine_lines  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results" / "fatrop_bound.md"
-#: bench_optimize cases measured (their names)
-CASES = ("low_g N=6", "rpv_class1 N=3 q0=360", "crew_escape N=2")
 MODES = ("bounded", "in-process")
 
 
 def _measure(mode: str, calls: int) -> dict:
-    """{case/check: [seconds per call]} of ``calls`` warm calls of each case, in this process."""
+    """{case|objective|check: [seconds per call]} of ``calls`` warm calls, in this process."""
     from bench_optimize import cases
 
     from recopt.optimizer import engine, optimize
@@ -52,17 +51,17 @@ def _measure(mode: str, calls: int) -> dict:
         engine._timeout = unbounded
     out = {}
     for name, problem, n in cases():
-        if name not in CASES:
-            continue
-        for check in (True, False):
-            r = optimize(problem, "altitude", stages=n, check=check)  # builds, warms
-            assert r.solver == "fatrop", (name, r.solver)
-            times = []
-            for _ in range(calls):
-                t = time.perf_counter()
-                optimize(problem, "altitude", stages=n, check=check)
-                times.append(time.perf_counter() - t)
-            out[f"{name}|{check}"] = times
+        for objective in ("altitude", "time"):
+            for check in (True, False):
+                r = optimize(problem, objective, stages=n, check=check)  # builds, warms
+                if r.solver != "fatrop":
+                    continue
+                times = []
+                for _ in range(calls):
+                    t = time.perf_counter()
+                    optimize(problem, objective, stages=n, check=check)
+                    times.append(time.perf_counter() - t)
+                out[f"{name}|{objective}|{check}"] = times
     return out
 
 
@@ -70,13 +69,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=6)
     ap.add_argument("--calls", type=int, default=100)
-    ap.add_argument("--quick", action="store_true", help="2 rounds of 20 calls")
+    ap.add_argument("--quick", action="store_true", help="2 rounds of 10 calls")
     ap.add_argument("--mode", choices=MODES, help=argparse.SUPPRESS)  # one round, as JSON
     args = ap.parse_args(argv)
     if args.mode:
         print(json.dumps(_measure(args.mode, args.calls)))
         return 0
-    rounds, calls = (2, 20) if args.quick else (args.rounds, args.calls)
+    rounds, calls = (2, 10) if args.quick else (args.rounds, args.calls)
     times = {mode: {} for mode in MODES}
     for _ in range(rounds):
         for mode in MODES:
@@ -90,14 +89,14 @@ def main(argv=None) -> int:
              "process, rounds alternating; medians of every call. **bounded**: FATROP in "
              "its worker process (the package); **in-process**: FATROP in the calling "
              "process (unbounded, for comparison only).", "",
-             "| case | call | bounded [ms] | in-process [ms] | bounded - in-process [ms] "
-             "| ratio |", "|---|---|---:|---:|---:|---:|"]
+             "| case | objective | call | bounded [ms] | in-process [ms] | bounded - "
+             "in-process [ms] | ratio |", "|---|---|---|---:|---:|---:|---:|"]
     for key in times["bounded"]:
-        name, check = key.split("|")
+        name, objective, check = key.split("|")
         a = statistics.median(times["bounded"][key])
         b = statistics.median(times["in-process"][key])
         call = "default (checked)" if check == "True" else "check=False"
-        lines.append(f"| {name} | {call} | {a * 1e3:.3f} | {b * 1e3:.3f} | "
+        lines.append(f"| {name} | {objective} | {call} | {a * 1e3:.3f} | {b * 1e3:.3f} | "
                      f"{(a - b) * 1e3:+.3f} | {a / b:.2f} |")
     lines += ["", "## Machine", "", *machine_lines(LIBRARIES), ""]
     RESULTS.parent.mkdir(exist_ok=True)

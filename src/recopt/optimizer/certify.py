@@ -396,7 +396,8 @@ def _best_of_starts(ctx: CheckContext, starts, deadline=math.inf):
         if time.perf_counter() > deadline:
             break
         tried += 1
-        out = solve_once(ctx.problem, ctx.structure, ctx.baseline, ctx.weights, start)
+        out = solve_once(ctx.problem, ctx.structure, ctx.baseline, ctx.weights, start,
+                         deadline=deadline)
         if not out.converged:
             continue
         d = evaluate_outcome(ctx.problem, ctx.structure, out, ctx.chutes, [])
