@@ -57,6 +57,15 @@ def bundled_problems() -> list[Path]:
     return sorted(PROBLEMS.glob("*.toml"))
 
 
+def running(pid: int) -> bool:
+    """True while process ``pid`` runs (Linux /proc; a zombie has ended: only its exit
+    status is left for its parent to collect)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def examples(full: int) -> int:
     """Example count of a property test: ``full`` in the full run, at most
     :data:`QUICK_EXAMPLES` in the quick loop (the full run, which CI runs, checks them all)."""

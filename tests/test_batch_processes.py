@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from helpers import problem_path
+from helpers import problem_path, running
 from recopt.cli import main
 
 SWEEP = problem_path("sweeps/rpv_lhs_small.toml")
@@ -103,13 +103,6 @@ def _descendants(pid):
     return found
 
 
-def _running(pid):
-    try:  # a zombie has ended; only its exit status is left for a parent to collect
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process tree in /proc")
 def test_workers_end_when_the_main_batch_process_is_killed(tmp_path):
@@ -128,9 +121,9 @@ def test_workers_end_when_the_main_batch_process_is_killed(tmp_path):
         os.kill(proc.pid, signal.SIGKILL)  # only the main process
         proc.wait()
     deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and any(_running(k) for k in kids):
+    while time.monotonic() < deadline and any(running(k) for k in kids):
         time.sleep(0.05)
-    left = [k for k in kids if _running(k)]
+    left = [k for k in kids if running(k)]
     for k in left:  # do not leave them to the rest of the suite
         os.kill(k, signal.SIGKILL)
     assert left == [], f"processes {left} outlived the killed batch"

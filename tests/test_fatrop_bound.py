@@ -17,11 +17,10 @@ import subprocess
 import sys
 import textwrap
 import time
-from pathlib import Path
 
 import pytest
 
-from helpers import problem, problem_path
+from helpers import problem, problem_path, running
 from recopt.optimizer import engine, optimize, watchdog
 
 # the bypass of the data pre-check, and a call of the problem it hangs, as a script
@@ -122,13 +121,6 @@ def test_the_ipopt_resolve_gets_only_what_is_left_of_the_limit():
     assert float(given.group(1)) <= limit * (1 - engine.FATROP_SHARE), out["message"]
 
 
-def _running(pid):
-    try:  # a zombie has ended; only its exit status is left for a parent to collect
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads process states in /proc")
 def test_the_worker_ends_when_its_parent_is_killed_inside_a_hung_call():
@@ -140,14 +132,14 @@ def test_the_worker_ends_when_its_parent_is_killed_inside_a_hung_call():
                             stderr=subprocess.DEVNULL, text=True)
     try:
         worker = int(proc.stdout.readline())  # 2 s into the hung FATROP call
-        assert _running(worker) and proc.poll() is None
+        assert running(worker) and proc.poll() is None
     finally:
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
     deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and _running(worker):
+    while time.monotonic() < deadline and running(worker):
         time.sleep(0.05)
-    alive = _running(worker)
+    alive = running(worker)
     if alive:  # do not leave it to the rest of the suite
         os.kill(worker, signal.SIGKILL)
     assert not alive, f"the FATROP worker {worker} outlived its killed parent"
