@@ -11,14 +11,16 @@ machine (printed with it); nothing here is a pass/fail test.
 2. Design-only throughput (cases/s of the whole ``run_batch`` call: pool start-up, the
    sweep as columns, part files and the merged table) on a 100,000-case sweep with 1
    and 2 local worker processes and on a Dask ``LocalCluster`` of 2 single-threaded
-   worker processes (started before the timed call, as a cluster is), in interleaved
-   rounds (local 1, local 2, Dask; ratios taken within each round); the shipped
+   worker processes (started before the timed call, as a cluster is, in a process of
+   its own), each call a fresh process, in interleaved rounds (local 1, local 2, Dask;
+   ratios taken within each round); the shipped
    10,000-case sweep case by case (``vectorize=False``) for reference; and a batch of
    optimized designs (objective altitude, alphas).
 3. Peak memory of a 100,000-case design batch run as a subprocess (``recopt batch``,
    2 workers): the peak of the summed RSS of the process tree, sampled with psutil
    every 50 ms, the parent's ru_maxrss and the largest single child process (the
-   forkserver workers are grandchildren, which RUSAGE_CHILDREN does not see).
+   workers, forks of the batch process or of its fork server, may be grandchildren,
+   which RUSAGE_CHILDREN does not see).
 """
 
 from __future__ import annotations
@@ -98,33 +100,62 @@ def _design_sweep(path, cases):
     return path
 
 
+_RUN_SCRIPT = r"""
+import os, sys
+from recopt.batch import run_batch
+where = sys.argv[3]
+kwargs = {"scheduler": where} if where.startswith("tcp://") else {"workers": int(where)}
+load = os.getloadavg()[0]
+s = run_batch(sys.argv[1], parquet=sys.argv[2], progress=False, **kwargs)
+print(s.ran, s.seconds, load)
+"""
+
+_CLUSTER_SCRIPT = r"""
+import sys
+from dask.distributed import LocalCluster
+if __name__ == "__main__":
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    print(cluster.scheduler_address, flush=True)
+    sys.stdin.read()  # until the benchmark closes the pipe
+    cluster.close()
+"""
+
+
 def bench_scaling(quick: bool) -> dict:
-    """Interleaved rounds of the design-only sweep: 1 and 2 local workers, Dask."""
+    """Interleaved rounds of the design-only sweep: 1 and 2 local workers, Dask.
+
+    Each timed call runs in a fresh process of its own (as ``recopt batch`` does), so the
+    local runs never share a process with the Dask cluster's threads; the cluster runs
+    in a process of its own, started before the rounds.
+    """
     import statistics
 
-    from dask.distributed import LocalCluster
-
-    from recopt.batch import load_sweep, run_batch
+    from recopt.batch import load_sweep
 
     cases, rounds = (20_000, 1) if quick else (100_000, 3)
     runs = {"local, 1 worker": [], "local, 2 workers": [], "Dask LocalCluster, 2 workers": []}
     with tempfile.TemporaryDirectory() as tmp:
-        sweep = load_sweep(_design_sweep(Path(tmp) / "design.toml", cases))
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        path = _design_sweep(Path(tmp) / "design.toml", cases)
+        sweep = load_sweep(path)
+        cluster = subprocess.Popen([sys.executable, "-c", _CLUSTER_SCRIPT],
+                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                   stderr=subprocess.DEVNULL, text=True, cwd=tmp)
         try:
+            address = cluster.stdout.readline().strip()
             for r in range(rounds):
-                for name, kwargs in (("local, 1 worker", {"workers": 1}),
-                                     ("local, 2 workers", {"workers": 2}),
-                                     ("Dask LocalCluster, 2 workers",
-                                      {"scheduler": cluster.scheduler_address})):
+                for name, where in (("local, 1 worker", "1"), ("local, 2 workers", "2"),
+                                    ("Dask LocalCluster, 2 workers", address)):
                     out = os.path.join(tmp, f"s{r}{len(runs[name])}.parquet")
-                    load = os.getloadavg()[0]
-                    s = run_batch(sweep, parquet=out, progress=False, **kwargs)
-                    runs[name].append((s.ran, s.seconds, load))
+                    done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out,
+                                           where], capture_output=True, text=True, check=True,
+                                          cwd=tmp)
+                    ran, seconds, load = done.stdout.split()
+                    runs[name].append((int(ran), float(seconds), float(load)))
                     os.remove(out)
         finally:
-            cluster.close()
+            cluster.stdin.close()
+            cluster.wait(timeout=60)
         # CPU time of the column path itself, in this process: what the load of other
         # jobs inflates least (the ceiling of 2 cores is 2 / this, before any overhead)
         from recopt.batch import COLUMN_CHUNK_SIZE, BatchOptions
@@ -167,17 +198,31 @@ def bench_throughput(quick: bool) -> list:
                 f'{10 if quick else 75} }}\n')
         path = Path(tmp) / "opt.toml"
         path.write_text(text)
-        for workers in (1, 2):
-            out = os.path.join(tmp, f"o{workers}.parquet")
-            load = os.getloadavg()[0]
-            s = run_batch(str(path), parquet=out, workers=workers, chunk_size=100,
-                          options=BatchOptions(optimize="altitude"), progress=False)
-            import pandas as pd
+        # the same grid without the cutter limit: altitude is then convex in q and the
+        # batch interior point answers the cases (recopt.batch.optimized); case by case
+        # (vectorize=False) every case goes through optimize()
+        convex = Path(tmp) / "opt_convex.toml"
+        convex.write_text(text.replace('"parachute.final_drag_area"]',
+                                       '"parachute.final_drag_area", "limits.max_cutter_time"]'))
+        import pandas as pd
 
-            df = pd.read_parquet(out)
-            ok = int(df.opt_success.sum())
-            rows.append((f"optimize altitude, N = 3 ({ok}/{len(df)} converged)", workers,
-                         s.ran, s.seconds, s.rate, _median_ms(out), load))
+        for label, sweep_path, vectorize in (
+                ("optimize altitude, N = 3", path, True),
+                ("optimize altitude, N = 3, no cutter limit, batch interior point",
+                 convex, True),
+                ("optimize altitude, N = 3, no cutter limit, case by case (vectorize=False)",
+                 convex, False)):
+            for workers in (1, 2):
+                out = os.path.join(tmp, f"o{workers}{vectorize}.parquet")
+                load = os.getloadavg()[0]
+                s = run_batch(str(sweep_path), parquet=out, workers=workers, chunk_size=100,
+                              options=BatchOptions(optimize="altitude", vectorize=vectorize),
+                              progress=False)
+                df = pd.read_parquet(out)
+                ok = int(df.opt_success.sum())
+                rows.append((f"{label} ({ok}/{len(df)} converged)", workers, s.ran,
+                             s.seconds, s.rate, _median_ms(out), load))
+                os.remove(out)
     return rows
 
 
@@ -285,7 +330,7 @@ def main(argv=None) -> int:
               f"**{mem['tree_peak_mib']:.0f} MiB**",
               f"- parent ru_maxrss {mem['parent_maxrss_mib']:.0f} MiB; largest single "
               f"child process (psutil) {mem['worker_peak_mib']:.0f} MiB; conservative "
-              f"bound parent + 3 x largest child (2 workers and the forkserver): "
+              f"bound parent + 3 x largest child (2 workers and a fork server, if any): "
               f"**{mem['parent_maxrss_mib'] + 3 * mem['worker_peak_mib']:.0f} MiB**",
               f"- Parquet table: {mem['parquet_mib']:.1f} MiB", ""]
     results.write(lines)

@@ -116,7 +116,7 @@ def test_workers_end_when_the_main_batch_process_is_killed(tmp_path):
             assert proc.poll() is None, "the batch ended before it could be killed"
             time.sleep(0.05)
         kids = _descendants(proc.pid)
-        assert len(kids) >= 3, kids  # the fork server and two workers at least
+        assert len(kids) >= 2, kids  # two workers at least (and a fork server, if any)
     finally:
         os.kill(proc.pid, signal.SIGKILL)  # only the main process
         proc.wait()
@@ -127,3 +127,16 @@ def test_workers_end_when_the_main_batch_process_is_killed(tmp_path):
     for k in left:  # do not leave them to the rest of the suite
         os.kill(k, signal.SIGKILL)
     assert left == [], f"processes {left} outlived the killed batch"
+
+
+def test_workers_fork_from_a_process_without_threads_else_from_a_fork_server():
+    # a fork copies the calling thread only: with another thread running the workers come
+    # from the fork server (a clean process), alone the batch process forks them itself
+    code = ("import threading; from recopt.batch.pool import _context; "
+            "alone = _context(()).get_start_method(); stop = threading.Event(); "
+            "t = threading.Thread(target=stop.wait); t.start(); "
+            "shared = _context(()).get_start_method(); stop.set(); t.join(); "
+            "print(alone, shared)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.split() == ["fork", "forkserver"], out.stdout + out.stderr

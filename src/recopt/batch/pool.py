@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from importlib import import_module
 
 from recopt.problem import ProblemError
 
@@ -51,8 +52,9 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
     Notes
     -----
     At most 4 chunks per worker are in flight, so memory stays bounded. Local workers
-    fork from a clean fork-server process (no fork of this process's threads); like
-    spawn, a script that calls this needs the ``if __name__ == "__main__":`` guard.
+    are forks of this process when it runs no other thread, else forks of a clean
+    fork-server process (no fork of this process's threads); like spawn, a script that
+    calls this needs the ``if __name__ == "__main__":`` guard in the second case.
     On Ctrl-C or a broken pool the workers are stopped at once; each worker also ends
     by itself when this process ends (even by SIGKILL).
     """
@@ -68,14 +70,9 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
         for chunk in chunks:
             finished(task(shared, chunk))
         return
-    import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    if "forkserver" in mp.get_all_start_methods():
-        ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(list(preload) + ["numpy"])
-    else:  # pragma: no cover - Windows, macOS without forkserver
-        ctx = mp.get_context("spawn")
+    ctx = _context(preload)
     pending = set()
     queue = iter(chunks)
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_pool_init,
@@ -98,6 +95,30 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
             proc.terminate()
         raise
     pool.shutdown(wait=True)
+
+
+def _context(preload):
+    """The start method of the workers: a fork of this process when it runs no other
+    thread, else a fork server.
+
+    A fork copies only the calling thread, so with another thread running it could
+    inherit a lock that thread holds; alone, this process forks safely, and its workers
+    start with everything it has imported (the fork server imports ``preload`` anew,
+    ~0.3 s of CPU before the first chunk, a serial cost that two workers cannot share).
+    """
+    import multiprocessing as mp
+    import threading
+
+    methods = mp.get_all_start_methods()
+    if "fork" in methods and threading.active_count() == 1:
+        for name in preload:  # what a fork-server worker would have imported
+            import_module(name)
+        return mp.get_context("fork")
+    if "forkserver" in methods:
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(list(preload) + ["numpy"])
+        return ctx
+    return mp.get_context("spawn")  # pragma: no cover - Windows
 
 
 def connect_scheduler(address: str, timeout: float = DEFAULT_CONNECT_TIMEOUT):

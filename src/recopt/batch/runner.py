@@ -159,7 +159,12 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=cases.size, initial=len(done), unit="case", file=sys.stderr,
+        class _Bar(tqdm):
+            # no monitor thread: with no other thread running, the workers are forks of
+            # this process (recopt.batch.pool), which start without importing anything
+            monitor_interval = 0
+
+        bar = _Bar(total=cases.size, initial=len(done), unit="case", file=sys.stderr,
                    dynamic_ncols=True, mininterval=0.5, desc="batch")
     t0 = time.perf_counter()
 
