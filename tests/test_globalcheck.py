@@ -343,6 +343,32 @@ def test_payload_and_canopy_chain_agrees_with_ipopt(name, values, stages, object
         assert dp.value <= 786.0
 
 
+@settings(max_examples=examples(12), deadline=None)
+@given(st.sampled_from(["crew_escape", "rpv_class1"]), st.floats(0.85, 1.0),
+       st.floats(0.6, 1.3), st.sampled_from(["altitude", "time"]))
+def test_payload_and_canopy_dp_is_never_beaten_by_ipopt(name, q_scale, size, objective):
+    # the banded DP (a global search on the coarse grid, then two bands of denser nodes
+    # near its path) on random payload-drag (crew escape, 2 stages) and canopy (RPV at
+    # 300-380 psf, 3 stages) problems: its re-evaluated design is feasible, no worse than
+    # IPOPT's local optimum beyond the certificate's 1e-6, and its bracket holds its value
+    base = problem(name)
+    if name == "crew_escape":
+        p, n = base.with_values(deployment_q=1200.0 * q_scale,
+                                payload_drag_area=7.0 * size), 2
+    else:
+        p, n = base.with_values(deployment_q=380.0 * q_scale,
+                                final_drag_area=100.0 * size, max_altitude_loss=None,
+                                max_cutter_time=None, final_altitude=None), 3
+    res = optimize(p, objective, stages=n, check=False, diagnose=False)
+    assume(res.success)
+    dp = dp_optimum(p, n, objective, stages_per_parachute=res.design.stages_per_parachute,
+                    alpha_max=staging.ALPHA_MAX)
+    assert dp.success, dp.message
+    assert dp.design.feasible
+    assert dp.value <= res.value * (1 + 1e-6), (dp.value, res.value)
+    assert dp.lower_bound <= dp.value <= dp.upper_bound
+
+
 def test_rpv_envelope_is_certified():
     # Sec. IV.A: the Class I RPV misses its 7000 ft limit at q_0 = 384.98 psf with the
     # report's alphas (7369 ft, ERRATA.md); with the best alphas the DP's smallest altitude
