@@ -12,6 +12,7 @@ and checked (:mod:`recopt.optimizer.certify`).
 
 from __future__ import annotations
 
+import functools
 import math
 import time as _time
 from dataclasses import dataclass, replace
@@ -455,9 +456,8 @@ def _compiled_result(p, s, baseline, weights, free, check):
     kind = OBJECTIVE_KINDS[s.objective]
     active = [{**{k: v for k, v in a.items() if k != "limit"},
                "cost_kind": (kind, _ROW_LIMIT_KINDS[a["limit"]]) if a["limit"] else None,
-               "cost_unit": (Message("{f:unit} per {g:unit}", f=Quantity(0, kind),
-                                     g=Quantity(0, _ROW_LIMIT_KINDS[a["limit"]]))
-                             if a["limit"] else None)} for a in rows]
+               "cost_unit": _cost_unit(kind, _ROW_LIMIT_KINDS[a["limit"]])
+               if a["limit"] else None} for a in rows]
     ctx = CheckContext(p, s, weights, baseline, d, False)
     return OptimizationResult(
         success=True, status="optimal", message=_success_message_of(s.objective, d, value),
@@ -470,6 +470,12 @@ def _compiled_result(p, s, baseline, weights, free, check):
         certified_by="kkt" if certified else None, check=chk, diagnosis=[],
         iterations=sol.iterations, solve_time=solve_time, build_time=sol.build_time,
         solver="interior", free=free, limit_only=False, _context=ctx)
+
+
+@functools.lru_cache(maxsize=None)
+def _cost_unit(kind, limit_kind):
+    """"{objective unit} per {limit unit}" (a Message: renders in either unit system)."""
+    return Message("{f:unit} per {g:unit}", f=Quantity(0, kind), g=Quantity(0, limit_kind))
 
 
 def ideal_row(problem: Problem, q0: float | None = None) -> dict:
