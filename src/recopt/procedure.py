@@ -612,10 +612,89 @@ def undefined_stage(alpha, q_terminal, q_disreef, drag_area) -> str | None:
 # ---------------------------------------------------------------------------
 
 
+#: |fn| beyond which the sign of a root's function is taken as settled: rounding moves
+#: the logarithms _root is given by about 1e-15
+_SETTLED = 1e-12
+
+
 def _root(fn, lo, hi, tol=1e-13):
-    """Root of a monotone function on [lo, hi] (fn(lo), fn(hi) of opposite sign)."""
-    lo_positive = fn(lo) > 0
-    return bisect(lambda x: (fn(x) > 0) == lo_positive, lo, hi, xtol=tol, rtol=tol).middle
+    """Root of a monotone function on [lo, hi] (fn(lo), fn(hi) of opposite sign).
+
+    The bisection's answer, found with fewer evaluations of ``fn``: a few steps of the
+    Illinois method first bracket the root between points where ``fn`` is evaluated and
+    clearly nonzero, and the bisection then decides every trial outside that bracket by
+    monotonicity, without evaluating ``fn`` there. The trials, and so the result, are
+    those of the plain bisection.
+    """
+    f_lo = fn(lo)
+    lo_positive = f_lo > 0
+    known_lo, known_hi = _settled_bracket(fn, lo, hi, f_lo)
+
+    def lo_side(x):
+        if x <= known_lo:
+            return True
+        if x >= known_hi:
+            return False
+        return (fn(x) > 0) == lo_positive
+
+    return bisect(lo_side, lo, hi, xtol=tol, rtol=tol).middle
+
+
+def _settled_bracket(fn, lo, hi, f_lo, steps=12):
+    """(a, b): fn has lo's sign at and below a, hi's at and above b (lo, hi at worst).
+
+    Illinois steps from [lo, hi] to a point where |fn| <= _SETTLED, then one trial each
+    side of it, a few times that far by the secant's slope; a point counts only where
+    |fn| > _SETTLED, so that its sign is not rounding's. Where ``fn`` fails or is not
+    finite (the bisection itself may never try that point) the bracket stays as it is.
+    """
+
+    def value(x):
+        try:
+            fx = fn(x)
+        except (ArithmeticError, ValueError):
+            return None
+        return fx if math.isfinite(fx) else None
+
+    f_hi = value(hi)
+    if f_hi is None or not math.isfinite(f_lo) or (f_lo > 0) == (f_hi > 0):
+        return lo, hi
+    known = [lo, hi]
+    a, fa, b, fb, last = lo, f_lo, hi, f_hi, 0
+    slope = (f_hi - f_lo) / (hi - lo)
+
+    def classify(x, fx):
+        if abs(fx) > _SETTLED:
+            side = 0 if (fx > 0) == (f_lo > 0) else 1
+            known[side] = max(known[0], x) if side == 0 else min(known[1], x)
+
+    for _ in range(steps):
+        c = (a * fb - b * fa) / (fb - fa)
+        if not a < c < b:
+            return known[0], known[1]
+        fc = value(c)
+        if fc is None:
+            return known[0], known[1]
+        classify(c, fc)
+        if abs(fc) <= _SETTLED:
+            width = 8.0 * _SETTLED / abs(slope)
+            for x in (c - width, c + width):
+                fx = value(x) if known[0] < x < known[1] else None
+                if fx is not None:
+                    classify(x, fx)
+            break
+        slope = (fc - fa) / (c - a) if (fc > 0) == (f_lo > 0) else (fb - fc) / (b - c)
+        if (fc > 0) == (f_lo > 0):
+            a, fa = c, fc
+            if last == 1:
+                fb *= 0.5
+            last = 1
+        else:
+            b, fb = c, fc
+            if last == -1:
+                fa *= 0.5
+            last = -1
+    return known[0], known[1]
 
 
 def final_q_load_limited(problem, q0, alphas, shock_factors=None):
