@@ -33,6 +33,8 @@ from _machine import Results  # noqa: E402
 
 import recopt  # noqa: E402
 from recopt.inflation import fill_opening, opening_loads, pflanz_x1  # noqa: E402
+from recopt.inflation.loads import effective_shock_factors  # noqa: E402
+from recopt.procedure import design  # noqa: E402
 
 
 def rounds(fns, repeat, number):
@@ -77,19 +79,32 @@ def main() -> None:
     d = recopt.design(given)
     assert d.operating_stages == 6
     dc = recopt.design(computed)
+    iterations = dc.inflation.iterations
+    # one iteration's two parts, at the converged X_S: the procedure without its checks
+    # and the effective X_S of its design from the six fills
+    trial = given.with_values(shock_factor=tuple(s.shock_factor for s in dc.inflation.stages))
+    light = design(trial, checked=False)
 
     (w_loads,), (c_loads,) = rounds([lambda: opening_loads(d)], repeat, 5)
-    (w_given, w_comp), (c_given, c_comp) = rounds(
-        [lambda: recopt.design(given), lambda: recopt.design(computed)], repeat, 3)
+    (w_given, w_comp, w_step, w_fills), (c_given, c_comp, c_step, c_fills) = rounds(
+        [lambda: recopt.design(given), lambda: recopt.design(computed),
+         lambda: design(trial, checked=False), lambda: effective_shock_factors(light)],
+        repeat, 3)
     ratios = [b / a for a, b in zip(w_given, w_comp)]
     cpu_ratios = [b / a for a, b in zip(c_given, c_comp)]
     loads_ms = statistics.median(w_loads) * 1e3
     ratio = statistics.median(ratios)
+    cpu_given = statistics.median(c_given)
+    step_units = statistics.median(c_step) / cpu_given
+    fill_units = statistics.median(c_fills) / cpu_given
+    rest_units = statistics.median(cpu_ratios) - iterations * (step_units + fill_units)
     err = pflanz_error()
 
     lines = [
-        f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC}; the CPU-time "
-        "columns are less affected than wall time by other jobs on the machine.", "",
+        f"Run {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M UTC}. **Loaded "
+        "machine** unless the machine lines show a load near 0 (other jobs share the cores); "
+        "the ratios are taken within one run, round by round, and the CPU-time columns are "
+        "less affected than wall time.", "",
         "## Computed loads of a six-stage design", "",
         "problems/low_g.toml (N = 6, M = 2), the [inflation] defaults (n = 14, j = 1, C_k = 1, "
         "D0 from C_D0 = 0.544): `opening_loads(design)`, every stage's fill solved by "
@@ -100,24 +115,31 @@ def main() -> None:
         f"{statistics.median(c_loads) * 1e3:.2f} | <= 20 ms: "
         f"{'met' if loads_ms <= 20.0 else 'missed'} |", "",
         "## The design procedure: computed loads against the given X_S", "",
-        "The whole `recopt.design(problem)` call, given X_S = 1.5 against "
-        "`shock_factor = \"computed\"` (the fixed point design -> loads -> X_S per stage -> "
-        f"design, {dc.inflation.iterations} iterations here to a relative change of X_S below "
-        f"1e-10), interleaved round by round, {repeat} rounds of 3 calls each.", "",
-        "| procedure | wall ms, median (best) | CPU ms, median |", "|---|---|---|",
-        f"| given X_S | {statistics.median(w_given) * 1e3:.2f} ({min(w_given) * 1e3:.2f}) | "
-        f"{statistics.median(c_given) * 1e3:.2f} |",
-        f"| computed loads | {statistics.median(w_comp) * 1e3:.2f} ({min(w_comp) * 1e3:.2f}) | "
-        f"{statistics.median(c_comp) * 1e3:.2f} |", "",
-        f"Ratio computed / given, median of the per-round ratios: {ratio:.0f}x wall, "
-        f"{statistics.median(cpu_ratios):.0f}x CPU. Target <= 10x: "
-        f"{'met' if ratio <= 10.0 else 'missed'}. The given-X_S procedure is closed-form "
-        "arithmetic (well under a millisecond), so the ratio is set by the fixed point: "
-        f"{dc.inflation.iterations} iterations, each one procedure call and one evaluation of "
-        f"the six fills ({statistics.median(c_loads) / statistics.median(c_given):.0f} times "
-        f"the procedure's CPU time by the figures above). Even with free fills the fixed point "
-        f"would be {dc.inflation.iterations}x the given-X_S procedure, so the 10x target "
-        "needs both a compiled fill integrator and fewer iterations.", "",
+        "The whole `recopt.design(problem)` call on the same problem file, given X_S = 1.5 "
+        "against `shock_factor = \"computed\"` (the fixed point design -> loads -> X_S per "
+        f"stage -> design, {iterations} iterations here to a relative change of X_S below "
+        f"1e-10), interleaved round by round with the two parts of one iteration, {repeat} "
+        "rounds of 3 calls each.", "",
+        "| call | wall ms, median (best) | CPU ms, median | CPU, in given-X_S procedures |",
+        "|---|---|---|---|",
+        f"| given X_S: `design(problem)` | {statistics.median(w_given) * 1e3:.3f} "
+        f"({min(w_given) * 1e3:.3f}) | {cpu_given * 1e3:.3f} | 1 |",
+        f"| computed loads: `design(problem)` | {statistics.median(w_comp) * 1e3:.2f} "
+        f"({min(w_comp) * 1e3:.2f}) | {statistics.median(c_comp) * 1e3:.2f} | "
+        f"{statistics.median(cpu_ratios):.1f} |",
+        f"| one iteration's procedure (`design(trial, checked=False)`, X_S per stage) | "
+        f"{statistics.median(w_step) * 1e3:.3f} | {statistics.median(c_step) * 1e3:.3f} | "
+        f"{step_units:.2f} |",
+        f"| one iteration's fills (`effective_shock_factors`) | "
+        f"{statistics.median(w_fills) * 1e3:.3f} | {statistics.median(c_fills) * 1e3:.3f} | "
+        f"{fill_units:.2f} |", "",
+        f"**Ratio computed / given, median of the per-round ratios: {ratio:.1f}x wall, "
+        f"{statistics.median(cpu_ratios):.1f}x CPU. Target <= 10x: "
+        f"{'met' if ratio <= 10.0 else 'missed'}.** Where it goes (CPU): {iterations} "
+        f"iterations of {step_units:.2f} (procedure) + {fill_units:.2f} (fills) given-X_S "
+        f"procedures each, and {rest_units:.1f} for the rest: each step's trial problem and "
+        "Anderson's least squares, the first design's slope of each stage's X_S, and once at "
+        "the end the checked design with its full report of loads and timeline.", "",
         "## Accuracy bought", "",
         f"Integrated X1 against Pflanz's closed form X1(A, j), no gravity, constant density, "
         f"A = 0.01..100 (21 values per j), j = 1/2, 1, 2: largest relative difference "

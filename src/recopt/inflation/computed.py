@@ -56,12 +56,13 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
 
     def evaluate(trial):
         d = solve(trial)
-        xs, loads, q_open = effective_shock_factors(d, model)
-        return _Step(d, xs, loads, q_open, np.asarray(d.stages.q_start, dtype=float))
+        xs, loads, q_open, flown = effective_shock_factors(d, model)
+        return _Step(d, xs, loads, q_open, np.asarray(d.stages.q_start, dtype=float), flown)
 
-    _, trial, it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)
+    last, trial, it, converged, change = _iterate(problem, evaluate, max_iterations,
+                                                  tolerance)
     d = (final or solve)(trial)
-    loads = opening_loads(d, model)
+    loads = opening_loads(d, model, flown=None if last is None else last.flown)
     loads.iterations, loads.converged, loads.change = it, converged, change
     return d, loads
 
@@ -75,6 +76,7 @@ class _Step:
     loads: np.ndarray  #: computed opening loads [lbf]
     q_open: np.ndarray  #: q at line stretch or disreef [psf]
     q_start: np.ndarray  #: the closed form's q at each stage's start [psf]
+    flown: object = None  #: the inflations flown, when the loads were only evaluated
 
     @classmethod
     def of(cls, result, loads):

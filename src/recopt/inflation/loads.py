@@ -179,6 +179,16 @@ class _Fills:
     fills: list
     ends: list  #: (duration [s], altitude loss [ft], end drag area [ft^2]) per stage
     deployment_loss: float
+    q_start: list  #: the closed form's q at each stage's start [psf]
+    model: InflationModel
+    timeline: bool
+
+    def flies(self, design, model) -> bool:
+        """Whether these are the inflations of ``design`` under ``model``."""
+        seq = design.stages
+        return (model is self.model and self.chute == list(design.parachute)
+                and self.areas == [float(a) for a in seq.drag_area]
+                and self.q_start == [float(q) for q in seq.q_start])
 
 
 def _fly_stages(design, model, timeline=True, area_scale=1.0) -> _Fills:
@@ -227,7 +237,8 @@ def _fly_stages(design, model, timeline=True, area_scale=1.0) -> _Fills:
         else:
             ends.append((math.nan, math.nan, areas[n]))
     return _Fills(chute, roles, n_fill, j_fill, c_k, t_k, d0, areas, speeds, previous, t_f,
-                  fills, ends, alt0 - altitude)
+                  fills, ends, alt0 - altitude, [float(q) for q in seq.q_start[:count]],
+                  model, timeline and area_scale == 1.0)
 
 
 def effective_shock_factors(design, model: InflationModel | None = None):
@@ -238,8 +249,9 @@ def effective_shock_factors(design, model: InflationModel | None = None):
 
     Returns
     -------
-    (numpy.ndarray, loads, q_open) : the X_S per stage, the peak loads [lbf] and q at
-    line stretch or disreef [psf]
+    (numpy.ndarray, loads, q_open, flown) : the X_S per stage, the peak loads [lbf], q at
+    line stretch or disreef [psf], and the inflations flown (``opening_loads(...,
+    flown=)`` reports them without flying them again)
     """
     p = design.problem
     model = model or p.inflation or InflationModel()
@@ -248,7 +260,7 @@ def effective_shock_factors(design, model: InflationModel | None = None):
     q_s = np.asarray(design.stages.q_start, dtype=float)
     loads = np.array([fill.load for fill in f.fills])
     xs = (loads - q_s * P) / (q_s * np.asarray(f.areas))
-    return xs, loads, 0.5 * rho * np.asarray(f.speeds) ** 2
+    return xs, loads, 0.5 * rho * np.asarray(f.speeds) ** 2, f
 
 
 def shock_factor_slopes(design, shock_factors, model: InflationModel | None = None):
@@ -284,7 +296,7 @@ def shock_factor_slopes(design, shock_factors, model: InflationModel | None = No
     return np.where(limited, -(scaled - np.asarray(shock_factors)) / (step * x), 0.0)
 
 
-def opening_loads(design, model: InflationModel | None = None) -> InflationLoads:
+def opening_loads(design, model: InflationModel | None = None, flown=None) -> InflationLoads:
     """The opening load of every stage of ``design`` from its inflation.
 
     Parameters
@@ -293,6 +305,9 @@ def opening_loads(design, model: InflationModel | None = None) -> InflationLoads
         A design in the report's units (vertical flight at the design density).
     model : InflationModel, optional
         Default the design problem's ``inflation`` (or the defaults).
+    flown : optional
+        The inflations :func:`effective_shock_factors` flew, reused where they are this
+        design's (the same stages and model).
 
     Notes
     -----
@@ -306,7 +321,15 @@ def opening_loads(design, model: InflationModel | None = None) -> InflationLoads
     seq = design.stages
     W, g, rho, P = float(p.weight), float(p.gravity), float(p.density), float(p.payload_drag_area)
     mass = W / g
-    f = _fly_stages(design, model)
+    if flown is not None and flown.flies(design, model):
+        f = flown
+        if not f.timeline:
+            f.ends = [_stage_end(fill, f.speeds[n], 0.0, float(seq.q_disreef[n]),
+                                 f.q_start[n], f.areas[n], weight=W, gravity=g, density=rho,
+                                 payload_drag_area=P) for n, fill in enumerate(f.fills)]
+            f.timeline = True
+    else:
+        f = _fly_stages(design, model)
     out = []
     for n, (fill, (duration, loss, end_area)) in enumerate(zip(f.fills, f.ends)):
         q_s, speed, s_n, t_f, c_k = float(seq.q_start[n]), f.speeds[n], f.areas[n], \
