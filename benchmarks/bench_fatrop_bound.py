@@ -31,9 +31,8 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(HERE))
 
-from _machine import LIBRARIES, machine_lines  # noqa: E402
+from _machine import Results  # noqa: E402
 
-RESULTS = ROOT / "benchmarks" / "results" / "fatrop_bound.md"
 MODES = ("bounded", "in-process")
 
 
@@ -76,6 +75,7 @@ def main(argv=None) -> int:
         print(json.dumps(_measure(args.mode, args.calls)))
         return 0
     rounds, calls = (2, 10) if args.quick else (args.rounds, args.calls)
+    results = Results(__file__, "FATROP's time bound: its cost on the warm optimize() call")
     times = {mode: {} for mode in MODES}
     for _ in range(rounds):
         for mode in MODES:
@@ -83,9 +83,7 @@ def main(argv=None) -> int:
                                    str(calls)], capture_output=True, text=True, check=True)
             for key, values in json.loads(proc.stdout).items():
                 times[mode].setdefault(key, []).extend(values)
-    lines = ["# FATROP's time bound: its cost on the warm optimize() call "
-             "(benchmarks/bench_fatrop_bound.py)", "",
-             f"{rounds} rounds x {calls} warm calls per case and way, each way in its own "
+    lines = [f"{rounds} rounds x {calls} warm calls per case and way, each way in its own "
              "process, rounds alternating; medians of every call. **bounded**: FATROP in "
              "its worker process (the package); **in-process**: FATROP in the calling "
              "process (unbounded, for comparison only).", "",
@@ -98,10 +96,7 @@ def main(argv=None) -> int:
         call = "default (checked)" if check == "True" else "check=False"
         lines.append(f"| {name} | {objective} | {call} | {a * 1e3:.3f} | {b * 1e3:.3f} | "
                      f"{(a - b) * 1e3:+.3f} | {a / b:.2f} |")
-    lines += ["", "## Machine", "", *machine_lines(LIBRARIES), ""]
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    results.write(lines)
     return 0
 
 
