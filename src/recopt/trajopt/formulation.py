@@ -152,6 +152,17 @@ class _NLP:
         inf = self.ca.inf
         return self.var(name, self.s.states, [-inf, 1e-6] + [-inf] * (self.s.states - 2), inf)
 
+    def nodes(self, prefix, count, start):
+        """``count`` shooting nodes after the state ``start``: (the state each interval
+        starts from, the nodes, the last node)."""
+        firsts, nodes, x = [], [], start
+        for k in range(count):
+            xk = self.state(f"{prefix}_{k}")
+            firsts.append(x)
+            nodes.append(xk)
+            x = xk
+        return firsts, nodes, x
+
     def con(self, expr, lo, hi, name, soft=False):
         """Constraint lo <= expr <= hi; ``soft``: a limit of the problem, which the elastic
         problem relaxes by a slack >= 0 (whose sum it minimizes)."""
@@ -241,12 +252,7 @@ def _fill_phase(nlp, s, n, x_prev, q_open, areas, duration, fill_step, par, p):
     ca, inf = nlp.ca, nlp.ca.inf
     t_f = fill_time_of(s, n, x_prev[1] * par("v_ref"), areas, par)
     F = s.fill_intervals
-    firsts, nodes = [], []
-    for k in range(F):
-        xk = nlp.state(f"F{n}_{k}")
-        firsts.append(x_prev)
-        nodes.append(xk)
-        x_prev = xk
+    firsts, nodes, x_prev = nlp.nodes(f"F{n}", F, x_prev)
     grid = [k / F for k in range(F + 1)]
     out, loads = fill_step.map(F)(
         ca.horzcat(*firsts), ca.DM(grid[:-1]).T, ca.DM(grid[1:]).T,
@@ -267,12 +273,7 @@ def _shoot(nlp, s, n, x_prev, area, steady, step, p):
     """Shoot stage ``n``'s steady part (drag area ``area`` for ``steady`` s); its end."""
     ca = nlp.ca
     K = s.phase_intervals(n)
-    firsts, nodes = [], []
-    for k in range(K):
-        xk = nlp.state(f"X{n}_{k}")
-        firsts.append(x_prev)
-        nodes.append(xk)
-        x_prev = xk
+    firsts, nodes, x_prev = nlp.nodes(f"X{n}", K, x_prev)
     out = step.map(K)(ca.horzcat(*firsts), ca.repmat(area, 1, K),
                       ca.repmat(steady / K, 1, K), ca.repmat(p, 1, K))
     nlp.con(ca.vec(ca.horzcat(*nodes) - out), 0.0, 0.0, f"shoot{n}")
