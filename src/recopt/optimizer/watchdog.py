@@ -41,6 +41,7 @@ _SOLVERS: list = []  # every solver handed to solve(), by key: a fork inherits t
 _KEYS: dict = {}  # id(solver) -> key (_SOLVERS holds a reference, so no id is reused)
 _SPLITS: list = []  # by key: where each output ends in the packed answer
 _WORKER: list = []  # the worker, when one runs: [_Worker]
+_ENDED: list = []  # pids of killed workers not collected yet
 
 
 @dataclass
@@ -85,13 +86,26 @@ class _Worker:
         self.pid, self.conn = pid, ours
 
     def end(self):
-        """Kill the worker and collect it (it may be inside a call that never returns)."""
+        """Kill the worker (it may be inside a call that never returns); it is collected
+        by :func:`_collect`, so that the caller does not wait for the kernel to tear it
+        down."""
         try:
             os.kill(self.pid, signal.SIGKILL)
-            os.waitpid(self.pid, 0)
-        except (ProcessLookupError, ChildProcessError):  # already ended and collected
+            _ENDED.append(self.pid)
+        except ProcessLookupError:  # already ended and collected
             pass
         self.conn.close()
+
+
+def _collect(wait: bool):
+    """Collect the ended workers (their exit status), waiting for them if ``wait``."""
+    for pid in list(_ENDED):
+        try:
+            done, _ = os.waitpid(pid, 0 if wait else os.WNOHANG)
+        except ChildProcessError:  # collected by someone else
+            done = pid
+        if done:
+            _ENDED.remove(pid)
 
 
 class _Slot:
@@ -182,6 +196,7 @@ def solve(solver, args: dict, timeout: float) -> Call:
         if not timeout > 0.0:
             return Call(None, {}, 0.0, "no time left", timed_out=True)
         if not _WORKER:
+            _collect(wait=False)
             try:
                 _WORKER.append(_Worker())
             except OSError as exc:  # no process to be had (a limit on processes or memory)
@@ -217,6 +232,7 @@ def _forget_worker():
     for worker in _WORKER:
         worker.conn.close()  # this process's copy of the pipe only
     _WORKER.clear()
+    _ENDED.clear()  # not this process's children
 
 
 if AVAILABLE:
@@ -227,6 +243,7 @@ def stop() -> None:
     """End the worker and forget every solver (with the solver cache)."""
     with _LOCK:
         _end_worker()
+        _collect(wait=True)
         _SOLVERS.clear()
         _KEYS.clear()
         _SPLITS.clear()
