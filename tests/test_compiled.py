@@ -153,3 +153,13 @@ def _form_and_data(p, objective, n):
                           time_limit=False, cutter_limit=False)
     f_ref = base.altitude_loss if objective == "altitude" else base.total_time
     return form, kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
+
+
+def test_the_compiled_programs_are_a_bounded_cache(monkeypatch):
+    # a sweep over many structures keeps at most CACHE_SIZE programs, the newest ones
+    monkeypatch.setattr(compiled, "CACHE_SIZE", 2)
+    compiled.clear_cache()
+    for n in (4, 5, 6):
+        r = optimize(LOW_G, "altitude", stages=n, diagnose=False)
+        assert r.solver == "interior" and r.certified is True
+    assert [form.stages for form in compiled.cached_forms()] == [5, 6]

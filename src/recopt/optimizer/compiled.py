@@ -39,9 +39,9 @@ import numpy as np
 from recopt.optimizer import kkt
 from recopt.optimizer.constants import ALPHA_MAX
 
-__all__ = ["CHUNK", "FIRST", "MAX_CHUNKS", "MAX_STAGES", "TOLERANCE", "CompiledSolution",
-           "linear_form", "solve", "bound", "design_point", "active_rows",
-           "clear_cache"]
+__all__ = ["CHUNK", "FIRST", "MAX_CHUNKS", "MAX_STAGES", "CACHE_SIZE", "TOLERANCE",
+           "CompiledSolution", "linear_form", "solve", "bound", "design_point", "active_rows",
+           "cached_forms", "clear_cache"]
 
 #: interior-point iterations per ``chunk`` call (the programs converge in 8-12)
 CHUNK = 2
@@ -49,8 +49,11 @@ CHUNK = 2
 FIRST = 8
 #: most calls of one solve: at most FIRST + CHUNK * (MAX_CHUNKS - 1) iterations
 MAX_CHUNKS = 11
-#: largest N compiled: the Newton system is solved symbolically (QR), N^3 instructions
+#: largest N compiled (the Newton system is written out entry by entry)
 MAX_STAGES = 12
+#: compiled programs kept (least recently used dropped first): a sweep over many
+#: structures does not grow the memory without bound
+CACHE_SIZE = 64
 #: stopping tolerance on eta and on the stationarity residual (scaled objective): the
 #: duality gap it leaves at the re-evaluated design is below 1e-8, far below CERTIFY_RTOL
 TOLERANCE = 1e-9
@@ -61,13 +64,18 @@ _START_MARGIN = 1.0 - 1e-3
 #: fraction of the largest step to the boundary of lam >= 0 and g <= 0
 _TO_BOUNDARY = 0.99
 _CACHE: dict = {}
-_FORMS: dict = {}
+_FORMS: dict = {}  #: structure -> its form (None: not a linear form); a few bytes each
 
 
 def clear_cache() -> None:
     """Drop the compiled programs (built again on next use)."""
     _CACHE.clear()
     _FORMS.clear()
+
+
+def cached_forms() -> tuple:
+    """The forms whose compiled programs are kept, least recently used first."""
+    return tuple(_CACHE)
 
 
 def linear_form(problem, structure):
@@ -352,9 +360,12 @@ def _objective(form, y, d):
 
 def program(form) -> _Program:
     """The compiled Functions of ``form`` (built and cached on first use)."""
-    hit = _CACHE.get(form)
+    hit = _CACHE.pop(form, None)
     if hit is None:
-        hit = _CACHE[form] = _build(form)
+        hit = _build(form)
+        while len(_CACHE) >= CACHE_SIZE:  # the least recently used goes first
+            _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[form] = hit
     return hit
 
 
