@@ -302,20 +302,20 @@ drop = ["design.alpha", "design.last_alpha", "design.deployment_q",
 
 
 def _equal_rows(fast, slow, rtol):
-    # every column but the timings and the solvers' own iteration counts
+    # every column but the timings and the solvers' own iteration counts (a key a row
+    # leaves out is an empty cell of the table)
     for a, b in zip(fast, slow):
-        assert a.keys() == b.keys(), b["case"]
-        for key in b:
+        for key in a.keys() | b.keys():
+            x, y = a.get(key), b.get(key)
             if key in TIMING_COLUMNS or key == "opt_iterations":
                 continue
-            if isinstance(b[key], float):
-                assert a[key] == pytest.approx(b[key], rel=rtol, abs=1e-12, nan_ok=True), \
-                    (key, b["case"])
+            if isinstance(y, float):
+                assert x == pytest.approx(y, rel=rtol, abs=1e-12, nan_ok=True), (key, b["case"])
             elif key.endswith(("_alphas", "_drag_areas")):
-                np.testing.assert_allclose(json.loads(a[key]), json.loads(b[key]), rtol=rtol,
+                np.testing.assert_allclose(json.loads(x), json.loads(y), rtol=rtol,
                                            equal_nan=True)
             else:
-                assert a[key] == b[key], (key, b["case"])
+                assert x == y, (key, b["case"])
 
 
 @pytest.mark.parametrize("certify", [False, True])
@@ -349,7 +349,19 @@ drop = ["design.alpha", "design.last_alpha", "design.deployment_q",
     statuses = [r["status"] for r in slow]
     assert {"feasible", "infeasible"} <= set(statuses), statuses
     # every feasible case was answered by the batch; optimize() ran for the others only
-    assert len(calls) == statuses.count("infeasible") + statuses.count("not_converged")
+    failed = statuses.count("infeasible") + statuses.count("not_converged")
+    assert len(calls) == failed
+    # the sweep as columns (no simulation): no Problem per case, the same rows
+    from recopt.batch.case import columns as table_columns
+    from recopt.batch.optimized import optimized_columns
+
+    plain = BatchOptions(optimize="altitude", certify=certify)
+    names = list(table_columns(sweep, plain))
+    calls.clear()
+    cols = optimized_columns(sweep, ids, plain, names)
+    assert len(calls) == failed
+    _equal_rows([dict(zip(names, v)) for v in zip(*(cols[n] for n in names))],
+                [run_case(sweep, i, plain) for i in ids], 1e-6)
 
 
 @pytest.mark.slow

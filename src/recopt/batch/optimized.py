@@ -9,17 +9,19 @@ writes the case's row around it as it does around ``optimize()``'s (design, stat
 warnings, simulation). A case the interior point leaves without a feasible optimum (or,
 with ``--certify``, without a certificate), and every other case, runs through
 ``run_case`` and ``optimize()`` alone, so a row is the same whichever path made it, up to
-the solvers' tolerance in the optimal alphas.
+the solvers' tolerance in the optimal alphas. A sweep that fits the arrays of
+:mod:`recopt.batch.columns` runs as columns instead (:func:`optimized_columns`).
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 from recopt.batch.case import BatchOptimum, BatchOptions, run_case
 from recopt.problem import ProblemError, problem_from_dict
 
-__all__ = ["fits_batch_optimizer", "optimized_rows"]
+__all__ = ["fits_batch_optimizer", "optimized_rows", "optimized_columns"]
 
 
 def fits_batch_optimizer(options: BatchOptions) -> bool:
@@ -84,3 +86,133 @@ def _solve_together(batch, options) -> dict:
                                    solver=str(many.solver[k]),
                                    seconds=share + time.perf_counter() - t)
     return optima
+
+
+# ---------------------------------------------------------------------------
+# A sweep as columns: no Problem per case
+# ---------------------------------------------------------------------------
+
+#: the opt_ columns run_case writes, from the design columns of the same stage table
+_OPT_FROM_DESIGN = ("feasible", "N", "q0", "alphas", "drag_areas", "total_time",
+                    "altitude_loss", "cutter_time", "final_q", "violated")
+
+
+def optimized_columns(sweep, case_ids, options: BatchOptions, names):
+    """The table columns ``names`` of an ``--optimize`` chunk of a sweep, as columns.
+
+    The sweep's design columns come from the array closed form
+    (:func:`recopt.batch.columns.sweep_columns`' path), the optima from one
+    :func:`recopt.optimizer.optimize_columns` call per stage count, and their stage
+    tables, constraints and verdicts from the same arrays as the design's; a case the
+    arrays or the interior point do not answer (not optimal, not feasible, with
+    ``--certify`` not certified) runs alone through ``run_case``.
+
+    Returns
+    -------
+    dict or None
+        Column name -> list of values in ``case_ids`` order; None if the sweep or the
+        options do not fit (then :func:`optimized_rows` answers).
+    """
+    import numpy as np
+
+    from recopt.batch import columns as cl
+
+    design_only = replace(options, optimize=None)
+    if not (fits_batch_optimizer(options) and not options.simulate
+            and options.units == "report" and cl._column_options(sweep, design_only)):
+        return None
+    t0 = time.perf_counter()
+    ids = np.asarray(case_ids, dtype=np.int64)
+    template = cl._template(sweep, case_ids)
+    if template is None:
+        return None
+    n = len(ids)
+    labels, inputs, read = cl._inputs(sweep, ids)
+    fields, ok = cl._fields(template, read, n)
+    cols = {name: [None] * n for name in names}
+    cols["case_id"], cols["case"] = ids.tolist(), labels
+    cols.update(inputs)
+    alone = set(cl._design_all(template, fields, ok, design_only, cols))
+    carried = np.array([i not in alone for i in range(n)], dtype=bool)
+    answered = _optima_columns(fields, carried, options, cols)
+    seconds = (time.perf_counter() - t0) / n
+    cols["seconds"] = [seconds] * n
+    cols["opt_seconds"] = [seconds if a else None for a in answered.tolist()]
+    for i in np.nonzero(~answered)[0].tolist():
+        row = run_case(sweep, int(ids[i]), options)
+        for name in names:
+            cols[name][i] = row.get(name)
+    return cols
+
+
+def _optima_columns(f, carried, options, cols):
+    """Fill the opt_ columns (and status, reason) of the cases the batch answers; which."""
+    import numpy as np
+
+    from recopt.batch.columns import _design_group
+    from recopt.batch.vector import vector_designs
+    from recopt.core import staging
+    from recopt.optimizer import optimize_columns
+
+    k = len(carried)
+    answered = np.zeros(k, dtype=bool)
+    one_chute = np.ones(k, dtype=bool)
+    if f["min_drag_area_ratio"] is not None:  # one parachute stage, as _one_parachute
+        most = f["max_parachute_stages"]
+        one_chute = np.zeros(k, dtype=bool) if most is None else most == 1
+    idx = np.nonzero(carried & one_chute)[0]
+    if not idx.size:
+        return answered
+    sub = {key: (None if v is None else v[idx]) for key, v in f.items()}
+    stages = (np.full(len(idx), options.stages) if options.stages
+              else np.zeros(len(idx), dtype=int) if sub["operating_stages"] is None
+              else sub["operating_stages"].astype(int))
+    counts = vector_designs(sub["deployment_q"], sub["weight"], sub["final_q"],
+                            sub["design_limit_load"], sub["shock_factor"], sub["density"],
+                            sub["gravity"], stages)["N"]
+    limits = [z for z in (sub["max_altitude_loss"], None if sub["final_altitude"] is None
+                          else sub["deployment_altitude"] - sub["final_altitude"])
+              if z is not None]
+    altitude_limit = np.fmin(*limits) if len(limits) == 2 else (limits or [None])[0]
+    for count in np.unique(counts).tolist():
+        if count < 1:
+            continue
+        rows = np.nonzero(counts == count)[0]
+        g = {key: (None if v is None else v[rows]) for key, v in sub.items()}
+        many = optimize_columns(
+            options.optimize, (count,), q0=g["deployment_q"], final_q=g["final_q"],
+            weight=g["weight"], design_limit_load=g["design_limit_load"],
+            shock_factor=np.repeat(g["shock_factor"][:, None], count, axis=1),
+            density=g["density"], gravity=g["gravity"],
+            min_drag_area_ratio=g["min_drag_area_ratio"], max_cutter_time=g["max_cutter_time"],
+            max_time=g["max_time"],
+            altitude_limit=None if altitude_limit is None else altitude_limit[rows],
+            check=options.certify)
+        good = (many.status == "optimal") & many.success
+        if options.certify:
+            good &= many.certified == 1.0
+        if not good.any():
+            continue
+        pick = np.nonzero(good)[0]
+        gp = {key: (None if v is None else v[pick]) for key, v in g.items()}
+        alphas = np.nan_to_num(many.alpha[pick], nan=0.0)
+        with np.errstate(all="ignore"):
+            seq = staging.stage_sequence(gp["deployment_q"], [alphas[:, j] for j in range(count)],
+                                         gp["weight"], gp["design_limit_load"],
+                                         gp["shock_factor"], gp["density"], gp["gravity"])
+        out = _design_group(seq, gp)
+        value = out["design_altitude_loss" if options.optimize == "altitude"
+                    else "design_total_time"]
+        for j, pos in enumerate(idx[rows[pick]].tolist()):
+            if not out["design_feasible"][j] or value[j] is None:
+                continue  # run_case answers it (the batch's optimum fails a constraint)
+            answered[pos] = True
+            for key in _OPT_FROM_DESIGN:
+                cols[f"opt_{key}"][pos] = out[f"design_{key}"][j]
+            cols["opt_success"][pos], cols["opt_status"][pos] = True, "optimal"
+            cols["opt_certified"][pos] = True if options.certify else None
+            cols["opt_value"][pos] = float(value[j])
+            cols["opt_iterations"][pos] = int(many.iterations[pick[j]])
+            cols["opt_solver"][pos] = str(many.solver[pick[j]])
+            cols["status"][pos], cols["reason"][pos] = "feasible", ""
+    return answered

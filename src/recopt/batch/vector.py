@@ -104,6 +104,10 @@ def chunk_table(cases, case_ids, options: BatchOptions = BatchOptions()):
     # Messages
     report = options.units == "report"
     data = sweep_columns(cases, case_ids, options, list(cols)) if report else None
+    if data is None and options.optimize and report:
+        from recopt.batch.optimized import optimized_columns
+
+        data = optimized_columns(cases, case_ids, options, list(cols))
     if data is not None:
         return table_from_columns(data, cols, schema)
     return _to_table(run_chunk(cases, case_ids, options, options.vectorize and report), cols,
