@@ -17,6 +17,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from dataclasses import replace
 
 import pytest
 
@@ -83,6 +84,23 @@ def test_a_timed_out_worker_is_replaced_and_clear_cache_ends_it(monkeypatch):
     for pid in (first, second):
         with pytest.raises(ChildProcessError):  # ended and collected
             os.waitpid(pid, os.WNOHANG)
+
+
+def test_a_solve_after_the_deadline_is_not_started(monkeypatch):
+    """A re-solve whose deadline has passed (a global check that used up the limit) is
+    ``not converged`` at once, for either solver, and no worker is asked."""
+    p = problem("crew_escape")
+    seen = []
+    get = engine.get_solver
+    monkeypatch.setattr(engine, "get_solver", lambda s: seen.append(s) or get(s))
+    r = optimize(p, "altitude", stages=2, check=False)
+    before = watchdog.worker_pid()
+    for solver in ("fatrop", "ipopt"):
+        s = replace(seen[0], solver=solver)
+        out = engine.solve_once(p, s, r.baseline, (1.0, 1.0), deadline=time.perf_counter())
+        assert not out.converged and out.x is None
+        assert out.return_status == "time limit: it had passed before the solve"
+    assert watchdog.worker_pid() == before
 
 
 @pytest.mark.slow

@@ -195,6 +195,10 @@ def solve_once(problem, s: Structure, baseline: Design, weights, start_alphas=No
                                 iterations=0, constraints=infos, layout=lay,
                                 values=data.values)
     timeout = _timeout(s, deadline)
+    if timeout is not None and not timeout > 0.0:
+        return SolveOutcome(return_status="time limit: it had passed before the solve",
+                            converged=False, solve_time=0.0, build_time=build_time,
+                            iterations=0, constraints=infos, layout=lay, values=data.values)
     sol, stats, elapsed, err, timed_out = _run(
         solver, {"x0": x0, "p": data.vector, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg},
         timeout)
