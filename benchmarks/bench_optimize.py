@@ -209,9 +209,9 @@ def main(argv=None):
             if not first.success:
                 print(f"skip {label} {objective}: {first.status}: {first.message}")
                 continue
-            wall, results = timed(ours, args.repeat)
+            wall, last = timed(ours, args.repeat)
             solve = [r.solve_time for r in [ours() for _ in range(args.repeat)]]
-            value = results.value
+            value = last.value
             spp = list(first.design.stages_per_parachute)
             canopy = problem.final_drag_area  # the optimizer's default final_canopy
             a0 = [float(a) for a in first.baseline.stages.alpha]
@@ -291,7 +291,9 @@ def report(rows, args) -> list:
              f"{args.repeat} solves per case for recopt, {args.repeat_slow} for Opti and SLSQP.",
              "",
              "* **default**: `optimize(..., solver=None)`, the path `recopt optimize` and batch "
-             "runs take (FATROP where it applies, else IPOPT; the solver used in brackets).",
+             "runs take (the compiled interior point, `recopt.optimizer.compiled`, where the "
+             "convex program has linear rows only; else FATROP where it applies, else IPOPT; "
+             "the solver used in brackets).",
              "* **solve**: the reused IPOPT `nlpsol` call of `recopt.optimizer` (one cached solver "
              "per problem structure, data as parameters; `OptimizationResult.solve_time`).",
              "* **call**: the whole `optimize(..., check=False, diagnose=False)` call (baseline "
