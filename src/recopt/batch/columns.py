@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -424,6 +425,53 @@ def _finite_list(values):
     return [v if math.isfinite(v) else None for v in np.asarray(values, dtype=float).tolist()]
 
 
+def _met(value, limit, sense):
+    """(met, margin) of a constraint on arrays, as :attr:`recopt.procedure.Constraint.met`
+    judges one value: never met where the value is not finite."""
+    finite = np.isfinite(value)
+    with np.errstate(invalid="ignore"):
+        margin = limit - value if sense == "<=" else value - limit
+        if sense == ">":
+            return finite & (margin > 0.0), margin
+        return finite & (margin >= -CONSTRAINT_RTOL * np.maximum(1.0, np.abs(limit))), margin
+
+
+@dataclass
+class _Verdicts:
+    """Every case's verdict, built constraint by constraint."""
+
+    met: np.ndarray  #: every constraint met
+    bits: np.ndarray  #: the violated constraints, one bit each (_BIT)
+    texts: list  #: per case, the sentence of each violated constraint
+
+    def judge(self, sub, rows, constraints) -> None:
+        """Add the verdicts of ``constraints`` (:func:`_constraints`) on the cases ``rows``,
+        whose columns are ``sub``; sentences are built for the violated ones only."""
+        undefined = {}
+        for name, desc, value, limit, sense, kind in constraints:
+            met, margin = _met(value, limit, sense)
+            bad = np.nonzero(~met)[0]
+            if not bad.size:
+                continue
+            self.met[rows[bad]] = False
+            self.bits[rows[bad]] |= _BIT[name]
+            sentence = violation_format(desc, sense, kind)
+            for b, i, v, lim, mar in zip(bad.tolist(), rows[bad].tolist(), value[bad].tolist(),
+                                         limit[bad].tolist(), margin[bad].tolist()):
+                if math.isfinite(v):
+                    self.texts[i].append(sentence.format(v, lim, abs(mar)))
+                    continue
+                if b not in undefined:
+                    undefined[b] = _undefined(sub, b)
+                self.texts[i].append(unbounded_sentence(desc, unbounded_verdict(undefined[b])))
+
+    def violated(self) -> list:
+        """Per case, the names of the violated constraints, comma-separated in order."""
+        names = {int(b): ",".join(n for n in CONSTRAINT_ORDER if int(b) & _BIT[n])
+                 for b in np.unique(self.bits).tolist()}
+        return [names[b] for b in self.bits.tolist()]
+
+
 def _design_group(seq, g) -> dict:
     """The design columns of cases with one stage count (equal alpha, load-limited)."""
     from recopt.core import staging
@@ -438,9 +486,8 @@ def _design_group(seq, g) -> dict:
     chute = _parachutes(s["drag_area"], g["min_drag_area_ratio"], g["max_parachute_stages"])
     layouts, which = np.unique(chute, axis=0, return_inverse=True)
     which = which.reshape(-1)
-    met_all = np.ones(k, dtype=bool)
-    bits = np.zeros(k, dtype=np.int64)
-    texts = [[] for _ in range(k)]
+    verdicts = _Verdicts(np.ones(k, dtype=bool), np.zeros(k, dtype=np.int64),
+                         [[] for _ in range(k)])
     cutter = np.zeros(k)
     parachutes = np.zeros(k, dtype=int)
     for j, row in enumerate(layouts.tolist()):
@@ -451,40 +498,15 @@ def _design_group(seq, g) -> dict:
         cutter[rows] = sub["cutter_time"]
         parachutes[rows] = max(row)
         gs = {name: (None if v is None else v[rows]) for name, v in g.items()}
-        undefined = {}
-        for name, desc, value, limit, sense, kind in _constraints(sub, row, gs, count,
-                                                                  max(row)):
-            finite = np.isfinite(value)
-            with np.errstate(invalid="ignore"):
-                margin = limit - value if sense == "<=" else value - limit
-                if sense == ">":
-                    met = finite & (margin > 0.0)
-                else:
-                    met = finite & (margin >= -CONSTRAINT_RTOL * np.maximum(1.0, np.abs(limit)))
-            bad = np.nonzero(~met)[0]
-            if not bad.size:
-                continue
-            met_all[rows[bad]] = False
-            bits[rows[bad]] |= _BIT[name]
-            sentence = violation_format(desc, sense, kind)
-            for b, i, v, lim, mar in zip(bad.tolist(), rows[bad].tolist(), value[bad].tolist(),
-                                         limit[bad].tolist(), margin[bad].tolist()):
-                if math.isfinite(v):
-                    texts[i].append(sentence.format(v, lim, abs(mar)))
-                    continue
-                if b not in undefined:
-                    undefined[b] = _undefined(sub, b)
-                texts[i].append(unbounded_sentence(desc, unbounded_verdict(undefined[b])))
-    violated = {int(b): ",".join(n for n in CONSTRAINT_ORDER if int(b) & _BIT[n])
-                for b in np.unique(bits).tolist()}
+        verdicts.judge(sub, rows, _constraints(sub, row, gs, count, max(row)))
     with np.errstate(all="ignore"):
         args = (g["deployment_q"], g["final_q"], g["weight"], g["design_limit_load"],
                 g["shock_factor"], g["density"], g["gravity"])
         ideal_t, ideal_z = staging.ideal_time(*args), staging.ideal_altitude_loss(*args)
     return {
-        "status": ["feasible" if m else "infeasible" for m in met_all.tolist()],
-        "reason": ["; ".join(t) for t in texts],
-        "design_feasible": met_all.tolist(),
+        "status": ["feasible" if m else "infeasible" for m in verdicts.met.tolist()],
+        "reason": ["; ".join(t) for t in verdicts.texts],
+        "design_feasible": verdicts.met.tolist(),
         "design_method": ["equal alpha"] * k,
         "design_N": [count] * k,
         "design_M": parachutes.tolist(),
@@ -498,5 +520,5 @@ def _design_group(seq, g) -> dict:
         "design_max_load": _finite_list(_py_max(s["load"])),
         "design_ideal_time": _finite_list(ideal_t),
         "design_ideal_altitude_loss": _finite_list(ideal_z),
-        "design_violated": [violated[b] for b in bits.tolist()],
+        "design_violated": verdicts.violated(),
     }
