@@ -455,22 +455,12 @@ def _phase1(p, s, w_named, pv):
 
 def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None):
     (solver, report, shoot, step, layout), build_time = solver_for(s)
-    if known is not None:  # the closed-form optimum: its own stage durations and loss
-        durations, altitude_loss, sim0 = known["durations"], known["altitude_loss"], None
-        initial_flight = {"altitude_loss": altitude_loss, "total_time": sum(durations)}
-    else:
-        sim0, t_guess = _fly_guess(p, s, guess, settings)
-        durations = [t_guess[0]] + [b - a for a, b in zip(t_guess[:-1], t_guess[1:])]
-        altitude_loss = sim0.altitude_loss if sim0 is not None and sim0.success else None
-        initial_flight = {"altitude_loss": sim0.altitude_loss if sim0 is not None else None,
-                          "total_time": sim0.final_time if sim0 is not None else None}
-    durations = [max(d, 10 * MIN_DURATION) for d in durations]
+    durations, altitude_loss, initial_flight = _initial_flight(p, s, guess, settings, known)
     values = _references(p, s, guess, durations, altitude_loss, settings)
     fixed_dur = [fixed_times[0]] + [b - a for a, b in zip(fixed_times[:-1], fixed_times[1:])]
-    fill = settings.get("fill_parameters")
     xs = [1.0] * s.n if p.computed_shock_factor else p.shock_factors(s.n)
-    pv = _parameters(layout, s, values, zlimits, xs, fixed_areas, fixed_dur, fill,
-                     p.computed_shock_factor)
+    pv = _parameters(layout, s, values, zlimits, xs, fixed_areas, fixed_dur,
+                     settings.get("fill_parameters"), p.computed_shock_factor)
     w0 = _initial(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur,
                   settings)
     fixed_hardware = not any(s.free_area) and not s.free_time
@@ -490,45 +480,76 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
             w0 = [v for name, size in layout.names for v in named[name]]
             phase1 = None
     if phase1 is None:
-        wopt, stats, solve_time = _run(solver, layout, w0, pv)
+        def result_of(wopt, stats, solve_time, converged, return_status):
+            return _result(p, s, report, wopt, pv, values, stats, solve_time, build_time,
+                           settings, guess, initial_flight, converged, return_status)
+
+        wopt, stats, solve_time = _solve_backed_off(p, s, solver, layout, w0, pv, zlimits,
+                                                    result_of)
         return_status = stats.get("return_status", "")
         converged = bool(stats.get("success"))
-        for _ in range(BACKOFF_ROUNDS if s.fill else 0):
-            # the fill's load is held at the RK4 nodes; its peak between them, measured on
-            # the re-flight, may lie above DLL: each such stage's limit is lowered by that
-            # excess and the solve repeated from its optimum
-            if not converged:
-                break
-            trial = _result(p, s, report, wopt, pv, values, stats, solve_time, build_time,
-                            settings, guess, initial_flight, converged, return_status)
-            verification.verify(p, s, trial, zlimits)
-            excess = trial.verification.get("load_excess") or []
-            if not excess or max(excess) <= 0.5 * FEASIBILITY_RTOL:
-                break
-            idx = layout.idx["DLLS"]
-            for k, e in enumerate(excess):
-                if e > 0.0:
-                    pv[idx[k]] = pv[idx[k]] / (1.0 + e) * (1.0 - 0.1 * FEASIBILITY_RTOL)
-            wopt, stats, more = _run(solver, layout, list(wopt), pv)
-            solve_time += more
-            return_status = stats.get("return_status", "")
-            converged = bool(stats.get("success"))
         if not converged and "Infeasible" not in return_status:
             phase1 = _phase1(p, s, _by_name(layout, wopt), pv)
             if max(phase1[5].values(), default=0.0) <= FEASIBILITY_RTOL:
                 phase1 = None  # the limits can be met: the solve itself did not finish
     if phase1 is not None:
-        wopt, stats, solve_time, lay, rep, violations = phase1
+        wopt, stats, solve_time, lay, report, violations = phase1
         return_status = stats.get("return_status", "")
         converged = False
-        report = rep
     result = _result(p, s, report, wopt, pv, values, stats, solve_time, build_time, settings,
                      guess, initial_flight, converged, return_status)
     verification.verify(p, s, result, zlimits)
     if phase1 is not None:
         _minimum_violation_verdict(result, violations, bool(stats.get("success")),
                                    fixed_hardware)
-        return result
+    else:
+        _verdict(result, converged, return_status)
+    return result
+
+
+def _initial_flight(p, s, guess, settings, known):
+    """(stage durations [s], altitude loss [ft] or None, the initial flight's altitude loss
+    and total time) of the start: the closed-form optimum ``known``, or the guess flown."""
+    if known is not None:  # the closed-form optimum: its own stage durations and loss
+        durations, altitude_loss = known["durations"], known["altitude_loss"]
+        initial_flight = {"altitude_loss": altitude_loss, "total_time": sum(durations)}
+    else:
+        sim0, t_guess = _fly_guess(p, s, guess, settings)
+        durations = [t_guess[0]] + [b - a for a, b in zip(t_guess[:-1], t_guess[1:])]
+        altitude_loss = sim0.altitude_loss if sim0 is not None and sim0.success else None
+        initial_flight = {"altitude_loss": sim0.altitude_loss if sim0 is not None else None,
+                          "total_time": sim0.final_time if sim0 is not None else None}
+    return [max(d, 10 * MIN_DURATION) for d in durations], altitude_loss, initial_flight
+
+
+def _solve_backed_off(p, s, solver, layout, w0, pv, zlimits, result_of):
+    """Solve; with the fill model, repeat with each stage's DLL lowered by the excess of
+    the re-flight's peak load over it. Returns (point, stats, solve time [s]).
+
+    The fill's load is held at the RK4 nodes; its peak between them, measured on the
+    re-flight, may lie above DLL: each such stage's limit is lowered by that excess and
+    the solve repeated from its optimum (at most BACKOFF_ROUNDS times).
+    """
+    wopt, stats, solve_time = _run(solver, layout, w0, pv)
+    for _ in range(BACKOFF_ROUNDS if s.fill else 0):
+        if not stats.get("success"):
+            break
+        trial = result_of(wopt, stats, solve_time, True, stats.get("return_status", ""))
+        verification.verify(p, s, trial, zlimits)
+        excess = trial.verification.get("load_excess") or []
+        if not excess or max(excess) <= 0.5 * FEASIBILITY_RTOL:
+            break
+        idx = layout.idx["DLLS"]
+        for k, e in enumerate(excess):
+            if e > 0.0:
+                pv[idx[k]] = pv[idx[k]] / (1.0 + e) * (1.0 - 0.1 * FEASIBILITY_RTOL)
+        wopt, stats, more = _run(solver, layout, list(wopt), pv)
+        solve_time += more
+    return wopt, stats, solve_time
+
+
+def _verdict(result, converged, return_status):
+    """Success, status and message of a solve checked by its re-flight."""
     if converged and result.feasible and result.verification["agreement"] <= REFLIGHT_RTOL:
         result.success = True
         result.message = (f"IPOPT: {return_status}; re-flown by the simulator: every "
@@ -553,7 +574,6 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
         result.status = "infeasible"
         result.message = (f"IPOPT: {return_status}: no hardware meets every constraint on "
                           f"this trajectory")
-    return result
 
 
 def _result(p, s, report, wopt, pv, values, stats, solve_time, build_time, settings, guess,
