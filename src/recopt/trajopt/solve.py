@@ -114,47 +114,22 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
     -------
     TrajectoryResult
     """
-    from recopt.optimizer import optimize as closed_form_optimize
-
     free, theta = _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant,
                               fill_exponent)
-    p = problem
-    if p.computed_shock_factor:  # the closed-form start sized on the first guess of X_S
-        p = p.with_values(shock_factor=p.inflation_guess(), computed_shock_factor=False,
-                          inflation=None)
     cf_free = ("alpha", "drag_area") + (("q0",) if "q0" in free else ())
-    cf_objective = objective
-    cf = closed_form_optimize(p, cf_objective, free=cf_free, stages=stages,
-                              final_canopy=final_canopy,
-                              stages_per_parachute=stages_per_parachute, check=False,
-                              diagnose=False)
+    cf, hardware = _closed_form_start(problem, objective, cf_free, stages, final_canopy,
+                                      stages_per_parachute)
     d0 = cf.design
     n = d0.operating_stages
     spp = tuple(_counts(d0.parachute))
-    canopy = (p.final_drag_area is not None) if final_canopy is None else bool(final_canopy)
-    hardware = _given_hardware(p, n)
-    guess = start or {"q0": float(d0.q0), "drag_areas": [float(a) for a in d0.stages.drag_area],
-                      "cutter_times": [float(t) for t in d0.stages.t[:-1]]}
     p = problem
-    fill = _fill_model(p, d0, fill_constant, fill_exponent)
-    fixed_areas = hardware["drag_areas"] or guess["drag_areas"]
-    fixed_times = hardware["cutter_times"] or guess["cutter_times"]
+    canopy = (p.final_drag_area is not None) if final_canopy is None else bool(final_canopy)
     free_area = tuple(("drag_area" in free) and not (canopy and k == n - 1) for k in range(n))
-    if canopy:
-        fixed_areas = list(fixed_areas[:-1]) + [float(p.final_drag_area)]
-    if start is None:
-        guess = dict(guess)
-        guess["drag_areas"] = [a if free_area[k] else fixed_areas[k]
-                               for k, a in enumerate(guess["drag_areas"])]
-        if "cutter_time" not in free:
-            guess["cutter_times"] = list(fixed_times)
+    guess, fixed_areas, fixed_times = _hardware(p, d0, hardware, free, free_area, canopy,
+                                                start)
+    fill = _fill_model(p, d0, fill_constant, fill_exponent)
     zlimits = [] if p.altitude_limit is None else [p.altitude_limit]
-    s = Structure(
-        n=n, objective=objective, vertical=theta == 90.0, atmosphere=atmosphere,
-        free_area=free_area, free_time="cutter_time" in free, free_q0="q0" in free,
-        chutes=spp, cutter=p.max_cutter_time is not None and n > 1,
-        tmax=p.max_time is not None, zmax=bool(zlimits),
-        dar=p.min_drag_area_ratio is not None, fill=fill["structure"] if fill else ())
+    s = _structure(p, objective, theta, atmosphere, free, free_area, spp, fill, zlimits)
     settings = {"dive_angle": theta, "atmosphere": atmosphere,
                 "fill": fill["settings"] if fill else None,
                 "fill_parameters": fill, "load_model": _load_model(p, fill)}
@@ -167,7 +142,9 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
     result.initial = dict(result.initial, closed_form_status=cf.status)
     fixed = not any(free_area) and "cutter_time" not in free
     if result.status == "infeasible" and start is None and not fixed:
-        diagnosed = closed_form_optimize(p, cf_objective, free=cf_free, stages=n,
+        from recopt.optimizer import optimize as closed_form_optimize
+
+        diagnosed = closed_form_optimize(p, objective, free=cf_free, stages=n,
                                          final_canopy=final_canopy,
                                          stages_per_parachute=spp, check=False, diagnose=True)
         result.diagnosis = [f"closed form: {x}" for x in diagnosed.diagnosis]
@@ -175,6 +152,57 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
         _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp, result,
                     fill_constant, fill_exponent)
     return result
+
+
+def _structure(p, objective, theta, atmosphere, free, free_area, spp, fill, zlimits):
+    """The NLP structure of the problem ``p`` with these choices (one solver each)."""
+    n = len(free_area)
+    return Structure(
+        n=n, objective=objective, vertical=theta == 90.0, atmosphere=atmosphere,
+        free_area=free_area, free_time="cutter_time" in free, free_q0="q0" in free,
+        chutes=spp, cutter=p.max_cutter_time is not None and n > 1,
+        tmax=p.max_time is not None, zmax=bool(zlimits),
+        dar=p.min_drag_area_ratio is not None, fill=fill["structure"] if fill else ())
+
+
+def _closed_form_start(problem, objective, cf_free, stages, final_canopy,
+                       stages_per_parachute):
+    """(the closed-form optimum that starts the shooting, the problem's given hardware).
+
+    With ``shock_factor = "computed"`` the closed form is sized on the first guess of X_S.
+    """
+    from recopt.optimizer import optimize as closed_form_optimize
+
+    p = problem
+    if p.computed_shock_factor:
+        p = p.with_values(shock_factor=p.inflation_guess(), computed_shock_factor=False,
+                          inflation=None)
+    cf = closed_form_optimize(p, objective, free=cf_free, stages=stages,
+                              final_canopy=final_canopy,
+                              stages_per_parachute=stages_per_parachute, check=False,
+                              diagnose=False)
+    return cf, _given_hardware(p, cf.design.operating_stages)
+
+
+def _hardware(p, d0, hardware, free, free_area, canopy, start):
+    """(the start's hardware, the fixed drag areas [ft^2], the fixed cutter times [s]).
+
+    Hardware that is not free is the problem's given hardware, else the start's (the
+    closed-form optimum ``d0``, or ``start``); an existing canopy is the last stage.
+    """
+    guess = start or {"q0": float(d0.q0), "drag_areas": [float(a) for a in d0.stages.drag_area],
+                      "cutter_times": [float(t) for t in d0.stages.t[:-1]]}
+    fixed_areas = hardware["drag_areas"] or guess["drag_areas"]
+    fixed_times = hardware["cutter_times"] or guess["cutter_times"]
+    if canopy:
+        fixed_areas = list(fixed_areas[:-1]) + [float(p.final_drag_area)]
+    if start is None:
+        guess = dict(guess)
+        guess["drag_areas"] = [a if free_area[k] else fixed_areas[k]
+                               for k, a in enumerate(guess["drag_areas"])]
+        if "cutter_time" not in free:
+            guess["cutter_times"] = list(fixed_times)
+    return guess, fixed_areas, fixed_times
 
 
 def _fill_model(p, d0, fill_constant, fill_exponent):
