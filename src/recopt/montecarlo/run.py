@@ -406,6 +406,51 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
     -------
     MonteCarloResult
     """
+    theta = _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, out)
+    if dispersions is None:
+        dispersions = design.problem.dispersions or Dispersions()
+    nominal = _flight.nominal_from_design(design, model, theta, atmosphere, end_q)
+    check_dispersions(nominal, dispersions)
+    chunk_size = chunk_size or chunk_size_for(model)
+    t0 = time.perf_counter()
+    notes = []
+    spec = _band_spec(nominal, dispersions, seed) if keep_plot_data else None
+    summary, drawn, where = _run(nominal, dispersions, seed, samples, chunk_size, out, workers,
+                                 scheduler, progress, None, keep_plot_data, spec)
+    outputs = [str(out)] if out else []
+    nominal_flight = _nominal_flight(nominal)
+    failures = ([drawn.brief("drawn failures (stage_skipped / cutter_never_fires "
+                             "probabilities)")] if drawn.count else [])
+    failures += _failure_cases(nominal, dispersions, seed, samples, chunk_size, workers,
+                               scheduler, progress)
+    if summary.count == 0:
+        notes.append("every sample had a drawn failure: no statistics of the dispersed "
+                     "hardware")
+    band = _band(nominal, spec, summary.band) if spec is not None else None
+    histograms = ([np.concatenate(k) if k else np.empty(0) for k in summary.keep]
+                  if summary.keep is not None else [])
+    percentiles = _percentile_method(summary)
+    if percentiles["method"] == "histogram":
+        notes.append(_histogram_note(percentiles))
+    return MonteCarloResult(
+        nominal=nominal, design_note=design_note, samples=samples, seed=seed,
+        chunk_size=chunk_size, dispersions=dispersions,
+        stages=summary.stages(nominal_flight["loads"]),
+        altitude_loss=summary.quantities["altitude_loss"].summary(),
+        final_q=summary.quantities["final_q"].summary(),
+        total_time=summary.quantities["total_time"].summary(),
+        limits=summary.limits(),
+        any_exceed={"exceed": summary.any_exceed,
+                    "p_exceed": summary.any_exceed / summary.count if summary.count else None,
+                    "p_exceed_ci": list(wilson_interval(summary.any_exceed, summary.count))},
+        not_reached=summary.not_reached, failed_samples=drawn.count, failures=failures,
+        nominal_flight=nominal_flight, seconds=time.perf_counter() - t0, workers=where,
+        outputs=outputs, notes=notes, histograms=histograms, band=band,
+        percentiles=percentiles)
+
+
+def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, out) -> float:
+    """ProblemError for an argument of :func:`run_montecarlo` out of range; theta_0 [deg]."""
     from recopt.simulator import ATMOSPHERES
 
     if model not in _flight.MODELS:
@@ -431,22 +476,14 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
             raise ProblemError(name, value, f"a whole number >= {low}")
     if out is not None and not str(out).lower().endswith((".parquet", ".csv")):
         raise ProblemError("--out", out, "a .parquet or .csv file name")
-    if dispersions is None:
-        dispersions = design.problem.dispersions or Dispersions()
-    nominal = _flight.nominal_from_design(design, model, theta, atmosphere, end_q)
-    check_dispersions(nominal, dispersions)
-    chunk_size = chunk_size or chunk_size_for(model)
-    t0 = time.perf_counter()
-    notes = []
-    spec = _band_spec(nominal, dispersions, seed) if keep_plot_data else None
-    summary, drawn, where = _run(nominal, dispersions, seed, samples, chunk_size, out, workers,
-                                 scheduler, progress, None, keep_plot_data, spec)
-    outputs = [str(out)] if out else []
-    nominal_flight = _nominal_flight(nominal)
+    return theta
+
+
+def _failure_cases(nominal, dispersions, seed, samples, chunk_size, workers, scheduler,
+                   progress) -> list:
+    """The brief of each enumerated failure (a stage skipped, a cutter that never fires)
+    forced on every sample, one run each."""
     failures = []
-    if drawn.count:
-        failures.append(drawn.brief("drawn failures (stage_skipped / cutter_never_fires "
-                                    "probabilities)"))
     for kind in dispersions.enumerated:
         for k in range(nominal.stages - 1):
             label = (f"stage {k + 1} skipped (cutter {k + 1} fires at once)"
@@ -454,37 +491,17 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
             case, _, _ = _run(nominal, dispersions, seed, samples, chunk_size, None, workers,
                               scheduler, progress, (kind, k), False, None)
             failures.append(case.brief(label))
-    if summary.count == 0:
-        notes.append("every sample had a drawn failure: no statistics of the dispersed "
-                     "hardware")
-    band = _band(nominal, spec, summary.band) if spec is not None else None
-    histograms = ([np.concatenate(k) if k else np.empty(0) for k in summary.keep]
-                  if summary.keep is not None else [])
-    percentiles = _percentile_method(summary)
-    if percentiles["method"] == "histogram":
-        resolution = percentiles["resolution"]["load"]
-        worst = Message.join(", ", [Message("{r:.3g~}", r=Quantity(r, "force"))
-                                    for r in resolution])
-        notes.append(Message("percentiles from a {bins:,}-bin histogram per quantity (more "
-                             "than {exact:,} samples), each within one bin: loads to {worst} "
-                             "{unit:unit}", bins=percentiles["bins"],
-                             exact=percentiles["exact_limit"], worst=worst,
-                             unit=Quantity(0.0, "force")))
-    return MonteCarloResult(
-        nominal=nominal, design_note=design_note, samples=samples, seed=seed,
-        chunk_size=chunk_size, dispersions=dispersions,
-        stages=summary.stages(nominal_flight["loads"]),
-        altitude_loss=summary.quantities["altitude_loss"].summary(),
-        final_q=summary.quantities["final_q"].summary(),
-        total_time=summary.quantities["total_time"].summary(),
-        limits=summary.limits(),
-        any_exceed={"exceed": summary.any_exceed,
-                    "p_exceed": summary.any_exceed / summary.count if summary.count else None,
-                    "p_exceed_ci": list(wilson_interval(summary.any_exceed, summary.count))},
-        not_reached=summary.not_reached, failed_samples=drawn.count, failures=failures,
-        nominal_flight=nominal_flight, seconds=time.perf_counter() - t0, workers=where,
-        outputs=outputs, notes=notes, histograms=histograms, band=band,
-        percentiles=percentiles)
+    return failures
+
+
+def _histogram_note(percentiles) -> Message:
+    """The note of percentiles read off histograms: their bins and the loads' resolution."""
+    worst = Message.join(", ", [Message("{r:.3g~}", r=Quantity(r, "force"))
+                                for r in percentiles["resolution"]["load"]])
+    return Message("percentiles from a {bins:,}-bin histogram per quantity (more than "
+                   "{exact:,} samples), each within one bin: loads to {worst} {unit:unit}",
+                   bins=percentiles["bins"], exact=percentiles["exact_limit"], worst=worst,
+                   unit=Quantity(0.0, "force"))
 
 
 def _percentile_method(summary):
