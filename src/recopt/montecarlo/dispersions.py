@@ -166,34 +166,13 @@ def _width(key, value, kind):
 
 def _entry(key, value, per_stage):
     """One dispersion from its TOML value."""
-    kind = DISPERSION_KEYS[key][0]
-    distribution, truncate = "normal", DEFAULT_TRUNCATION
-    if isinstance(value, dict):
-        unknown = set(value) - {"sigma", "half_width", "distribution", "truncate"}
-        if unknown:
-            raise _Error(key, value, f"unknown entries {sorted(unknown)}; allowed: sigma, "
-                                     "half_width, distribution, truncate")
-        distribution = value.get("distribution", "normal")
-        if distribution not in DISTRIBUTIONS:
-            raise _Error(key, value, "distribution must be 'normal' (truncated, with sigma) "
-                                     "or 'uniform' (with half_width)")
-        need = "sigma" if distribution == "normal" else "half_width"
-        other = "half_width" if distribution == "normal" else "sigma"
-        if need not in value or other in value:
-            raise _Error(key, value, f"a {distribution} dispersion is given by {need}")
-        if "truncate" in value:
-            truncate = value["truncate"]
-            if distribution != "normal" or isinstance(truncate, bool) or \
-                    not isinstance(truncate, (int, float)) or not 0.0 < truncate <= 10.0:
-                raise _Error(key, value, "truncate is a number of sigma in (0, 10], for a "
-                                         "normal dispersion")
-        value = value[need]
+    distribution, truncate, value = _distribution(key, value)
     values = value if isinstance(value, list) else [value]
     if isinstance(value, list) and (per_stage is None or not value):
         raise _Error(key, value, "one value" if per_stage is None
                      else "one value, or a non-empty list with one per "
                           + ("cutter" if per_stage == "cutters" else "stage"))
-    parsed = [_width(key, v, kind) for v in values]
+    parsed = [_width(key, v, DISPERSION_KEYS[key][0]) for v in values]
     if len({r for _, r in parsed}) > 1:
         raise _Error(key, value, "all fractions or all quantities with units, not both")
     relative = parsed[0][1]
@@ -203,6 +182,32 @@ def _entry(key, value, per_stage):
                                  f"{' sigma' if distribution == 'normal' else ''}) must stay "
                                  "below 1, so that no sample turns zero or negative")
     return Dispersion(key, tuple(w for w, _ in parsed), relative, distribution, float(truncate))
+
+
+def _distribution(key, value):
+    """(distribution, truncation [sigma], width value) of an entry: a table
+    ``{sigma | half_width, distribution, truncate}``, or the width alone (normal)."""
+    if not isinstance(value, dict):
+        return "normal", DEFAULT_TRUNCATION, value
+    unknown = set(value) - {"sigma", "half_width", "distribution", "truncate"}
+    if unknown:
+        raise _Error(key, value, f"unknown entries {sorted(unknown)}; allowed: sigma, "
+                                 "half_width, distribution, truncate")
+    distribution = value.get("distribution", "normal")
+    if distribution not in DISTRIBUTIONS:
+        raise _Error(key, value, "distribution must be 'normal' (truncated, with sigma) "
+                                 "or 'uniform' (with half_width)")
+    need = "sigma" if distribution == "normal" else "half_width"
+    other = "half_width" if distribution == "normal" else "sigma"
+    if need not in value or other in value:
+        raise _Error(key, value, f"a {distribution} dispersion is given by {need}")
+    truncate = value.get("truncate", DEFAULT_TRUNCATION)
+    if "truncate" in value and (distribution != "normal" or isinstance(truncate, bool)
+                                or not isinstance(truncate, (int, float))
+                                or not 0.0 < truncate <= 10.0):
+        raise _Error(key, value, "truncate is a number of sigma in (0, 10], for a "
+                                 "normal dispersion")
+    return distribution, truncate, value[need]
 
 
 def read_dispersions(table, source=None) -> Dispersions:
