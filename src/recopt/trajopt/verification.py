@@ -65,23 +65,50 @@ def verify(p, s, result, zlimits):
             warnings.simplefilter("ignore")
             sim = fly(d, p, result.settings)
     except ProblemError as exc:  # the simulator refuses a stage table it cannot fly
-        result.constraints = [{"name": "re-flight", "value": math.inf, "limit": 0.0,
-                               "kind": "dimensionless", "margin": -math.inf,
-                               "reason": str(exc)}]
-        result.verification = {"max_violation": math.inf, "altitude_loss": None,
-                               "total_time": None, "agreement": math.inf,
-                               "refused": str(exc)}
-        result.value = {"q0": result.q0, "altitude": result.altitude_loss,
-                        "time": result.total_time, "cutter_time": max(result.cutter_times,
-                                                                      default=0.0)}[s.objective]
+        _refused(result, s, exc)
         return
     result.simulation = sim
-    shocks = [1.0] * s.n if p.computed_shock_factor else p.shock_factors(s.n)
+    cons, excess, delays = _reflown_constraints(p, s, result, sim)
+    violation = max([0.0] + [-c["margin"] for c in cons])
+    if not sim.success:
+        violation = math.inf
+    result.constraints = cons
+    result.verification = {"max_violation": violation, "altitude_loss": sim.altitude_loss,
+                           "total_time": sim.final_time, "agreement": _agreement(result, sim),
+                           "load_excess": excess}
+    result.value = {"q0": result.q0, "altitude": result.altitude_loss,
+                    "time": result.total_time,
+                    "cutter_time": max(delays) if delays else 0.0}[s.objective]
+
+
+def _refused(result, s, exc):
+    """The verdict of a result the simulator refuses to fly: one violated "re-flight"."""
+    result.constraints = [{"name": "re-flight", "value": math.inf, "limit": 0.0,
+                           "kind": "dimensionless", "margin": -math.inf,
+                           "reason": str(exc)}]
+    result.verification = {"max_violation": math.inf, "altitude_loss": None,
+                           "total_time": None, "agreement": math.inf,
+                           "refused": str(exc)}
+    result.value = {"q0": result.q0, "altitude": result.altitude_loss,
+                    "time": result.total_time, "cutter_time": max(result.cutter_times,
+                                                                  default=0.0)}[s.objective]
+
+
+def _agreement(result, sim) -> float:
+    """Largest relative difference of q, t and z at the stages' ends, optimizer against
+    re-flight."""
     agreement = 0.0
     for row, st in zip(result.stages, sim.stages):
         for a, b in ((row["q_start"], st.q_start), (row["q_end"], st.q_end),
                      (row["t"], st.t_end), (row["z"], st.altitude_loss)):
             agreement = max(agreement, abs(a - b) / max(abs(b), 1e-12))
+    return agreement
+
+
+def _reflown_constraints(p, s, result, sim):
+    """(every constraint on the re-flight with its relative margin, each stage's load over
+    DLL less 1, the cutter delays [s])."""
+    shocks = [1.0] * s.n if p.computed_shock_factor else p.shock_factors(s.n)
     cons = []
 
     def add(name, value, limit, kind, upper=True):
@@ -96,13 +123,7 @@ def verify(p, s, result, zlimits):
         add(f"opening load, stage {k + 1}", load, p.design_limit_load, "force")
     if sim.success:
         add("final q", sim.final_q, p.final_q, "pressure")
-    delays = []
-    a_ = 0
-    for k in s.chutes:
-        t_chute = 0.0 if a_ == 0 else result.cutter_times[a_ - 1]
-        if k > 1:
-            delays.append(result.cutter_times[a_ + k - 2] - t_chute)
-        a_ += k
+    delays = _delays(s, result.cutter_times)
     if p.max_cutter_time is not None:
         for i, dl in enumerate(delays):
             add(f"cutter delay, parachute {i + 1}", dl, p.max_cutter_time, "time")
@@ -122,13 +143,16 @@ def verify(p, s, result, zlimits):
             add(f"DAR, parachute stage {m + 1}", block[0] / block[-1],
                 p.min_drag_area_ratio, "dimensionless", upper=False)
         a_ += k
-    violation = max([0.0] + [-c["margin"] for c in cons])
-    if not sim.success:
-        violation = math.inf
-    result.constraints = cons
-    result.verification = {"max_violation": violation, "altitude_loss": sim.altitude_loss,
-                           "total_time": sim.final_time, "agreement": agreement,
-                           "load_excess": excess}
-    result.value = {"q0": result.q0, "altitude": result.altitude_loss,
-                    "time": result.total_time,
-                    "cutter_time": max(delays) if delays else 0.0}[s.objective]
+    return cons, excess, delays
+
+
+def _delays(s, cutter_times) -> list:
+    """Each parachute's reefing cutter delay from its own deployment [s]."""
+    delays = []
+    a_ = 0
+    for k in s.chutes:
+        t_chute = 0.0 if a_ == 0 else cutter_times[a_ - 1]
+        if k > 1:
+            delays.append(cutter_times[a_ + k - 2] - t_chute)
+        a_ += k
+    return delays
