@@ -24,10 +24,9 @@ from recopt.trajopt.result import TrajectoryResult
 __all__ = ["optimize_trajectory"]
 
 
-def _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant,
-                fill_exponent):
-    if objective not in OBJECTIVES:
-        raise ProblemError("--objective", objective, f"one of {', '.join(OBJECTIVES)}")
+def _free_variables(objective, free) -> tuple:
+    """The decision variables named by ``free`` (a sequence or "a,b"; None: drag areas and
+    cutter delays), q0 always among them for objective q0."""
     if isinstance(free, str):
         free = tuple(x.strip() for x in free.split(",") if x.strip())
     free = tuple(free) if free is not None else ("drag_area", "cutter_time")
@@ -37,6 +36,14 @@ def _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant,
                                f"a comma-separated list of {', '.join(FREE_VARIABLES)}")
     if objective == "q0" and "q0" not in free:
         free = free + ("q0",)
+    return free
+
+
+def _check_args(problem, objective, free, dive_angle, atmosphere, fill_constant,
+                fill_exponent):
+    if objective not in OBJECTIVES:
+        raise ProblemError("--objective", objective, f"one of {', '.join(OBJECTIVES)}")
+    free = _free_variables(objective, free)
     try:
         theta = float(dive_angle)
     except (TypeError, ValueError):
