@@ -58,6 +58,11 @@ def _basis():
 _REST_AND_ONE = np.array([0.0, 1.0])
 
 
+@functools.lru_cache(maxsize=None)
+def _identity():
+    return np.eye(NODES)
+
+
 def _barycentric_matrix(points, nodes, weights):
     diff = points[:, None] - nodes[None, :]
     exact = diff == 0.0
@@ -124,13 +129,12 @@ class Pieces:
         rate = p * nodes ** (p - 1.0) if np.any(self.power != 1.0) else np.ones((1, len(nodes)))
         g_term, kappa = self._coefficients(self._area(nodes[None, :]))
         t_scale = self.duration[:, None] * rate
-        c_u = c * (t_scale * g_term)[:, None, :]  # u = 1 + C (T r g v)
-        c_v = c * (t_scale * kappa)[:, None, :]  # v = w0 + C (T r kappa u)
+        gain_u, gain_v = t_scale * g_term, t_scale * kappa  # u = 1 + C (a v), v = w0 + C (b u)
         w0 = 1.0 / np.asarray(speed, dtype=float)
-        system = np.eye(len(nodes)) - c_u @ c_v
-        rhs = 1.0 + w0[:, None] * c_u.sum(axis=2)
+        system = _identity() - (c * gain_u[:, None, :]) @ (c * gain_v[:, None, :])
+        rhs = 1.0 + w0[:, None] * (gain_u @ c.T)
         self.u = np.linalg.solve(system, rhs[..., None])[..., 0]
-        self.v = w0[:, None] + (c_v @ self.u[..., None])[..., 0]
+        self.v = w0[:, None] + (gain_v * self.u) @ c.T
         self.h = np.asarray(altitude, dtype=float)[:, None] - (
             t_scale * self.u / self.v) @ c.T
         self._speed = None
