@@ -19,6 +19,7 @@ from recopt.inflation import (
     opening_loads,
     pflanz_x1,
 )
+from recopt.inflation.loads import effective_shock_factors
 from recopt.procedure import design
 from recopt.simulator import simulate
 
@@ -395,3 +396,36 @@ def test_deployment_time_the_closed_form_cannot_represent_is_an_error():
               'parachute.shock_factor="computed"', "--set", "inflation.deployment_time=0.3")
     assert out.returncode == 2 and out.stdout == "", out.stderr
     assert "[inflation] deployment_time" in out.stderr and out.stderr.count("\n") == 1
+
+
+def test_effective_shock_factors_are_the_reported_ones():
+    # the fixed point iterates on effective_shock_factors and reports opening_loads: the
+    # same fills, so the same numbers to the last bit
+    # effective X_S below 1, as the fixed point tries them (a file asks for X_S >= 1)
+    d = design(problem("low_g").with_values(shock_factor=(1.0, 0.98, 0.97, 0.96, 0.85, 0.76)))
+    xs, loads, q_open, flown = effective_shock_factors(d)
+    report = opening_loads(d)
+    assert list(xs) == [s.shock_factor for s in report.stages]
+    assert list(loads) == [s.load for s in report.stages]
+    again = opening_loads(d, flown=flown)
+    assert [s.to_dict() for s in again.stages] == [s.to_dict() for s in report.stages]
+
+
+def test_alpha_root_with_shock_factor_per_stage_is_the_plain_bisection():
+    # the procedure's alpha root skips trials it can decide by monotonicity; its answer
+    # must be the plain bisection's bit for bit (the computed-load iteration's case: X_S
+    # per stage has no closed-form alpha)
+    from recopt.core.bisection import bisect
+    from recopt.procedure import final_q_load_limited
+
+    for xs in ((1.0, 0.98, 0.97, 0.96, 0.85, 0.76), (1.5, 1.4, 1.3, 1.2, 1.1, 1.0)):
+        p = problem("low_g").with_values(shock_factor=xs)
+        target = math.log(p.final_q)
+
+        def fn(a):
+            return math.log(final_q_load_limited(p, p.deployment_q, [a] * 6)) - target
+
+        lo_positive = fn(0.0) > 0
+        plain = bisect(lambda a: (fn(a) > 0) == lo_positive, 0.0, 1.0 - 1e-15, xtol=1e-13,
+                       rtol=1e-13).middle
+        assert design(p).stages.alpha[0] == plain

@@ -159,10 +159,6 @@ class Pieces:
         a = float(self.start_area[row])
         return a + (float(self.end_area[row]) - a) * grow
 
-    def area_of_end(self):
-        """Canopy drag area at the end of every piece [ft^2]."""
-        return self.end_area.copy()
-
     def state_of(self, row, sigma):
         """(speed [ft/s], altitude change [ft]) of piece ``row`` at ``sigma``."""
         u, v = interpolate(self.u[row], sigma), interpolate(self.v[row], sigma)
