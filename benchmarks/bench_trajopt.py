@@ -137,9 +137,9 @@ def fatrop_takes_it() -> str:
 
         if name != "trajopt":
             return original(name, plugin, nlp, opts)
-        frame = inspect.currentframe().f_back.f_locals
+        built = inspect.currentframe().f_back.f_locals["nlp"]  # formulation.build's _NLP
         captured["nlp"] = nlp
-        captured["equality"] = [lo == hi for lo, hi in zip(frame["lbg"], frame["ubg"])]
+        captured["equality"] = [lo == hi for lo, hi in zip(built.lbg, built.ubg)]
         return original(name, plugin, nlp, opts)
 
     formulation.clear_cache()
