@@ -186,7 +186,7 @@ class _Fills:
     def flies(self, design, model) -> bool:
         """Whether these are the inflations of ``design`` under ``model``."""
         seq = design.stages
-        return (model is self.model and self.chute == list(design.parachute)
+        return (model == self.model and self.chute == list(design.parachute)
                 and self.areas == [float(a) for a in seq.drag_area]
                 and self.q_start == [float(q) for q in seq.q_start])
 
