@@ -436,3 +436,27 @@ def test_the_old_name_of_the_bracket_warns_and_still_works():
 
     with pytest.warns(DeprecationWarning, match="DeploymentQBracket"):
         assert gc.EnvelopeResult is gc.DeploymentQBracket
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.sampled_from([0.0, -1.5, 2.0, 1e-300, 7.25, 3.0e5]), min_size=1,
+                max_size=40))
+def test_distinct_sorted_equals_numpy_unique(values):
+    # the banded DP pass takes its layers' nodes from _distinct_sorted instead of np.unique
+    from recopt.globalcheck.grid import _distinct_sorted
+
+    x = np.array(values)
+    assert np.array_equal(_distinct_sorted(x), np.unique(x))
+
+
+def test_the_dp_with_payload_drag_imports_no_masked_arrays():
+    # the default certificate of crew_escape is the DP: its banded pass needs no numpy.ma
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.path.insert(0, 'tests'); from helpers import problem; "
+            "from recopt.globalcheck import dp_optimum; "
+            "r = dp_optimum(problem('crew_escape'), 2, 'altitude'); "
+            "print(r.success, 'numpy.ma' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "False"], out.stdout + out.stderr

@@ -18,6 +18,7 @@ from recopt.globalcheck.dp_result import _dp_result, _fail, _lower_bound, _objec
 from recopt.globalcheck.grid import (
     _ALPHA_MAX,
     _backtrack,
+    _distinct_sorted,
     _grid,
     _parachute_blocks,
     _relax_matrix,
@@ -197,7 +198,7 @@ def _band_pass(chain, path, step, factor, lo, hi, width=2):
         band = np.concatenate([np.exp(x), [path[k]]])
         # a node bound inside the band is a node: an optimum on it is then exact
         edges = [b for b in (lo[k], hi[k]) if band.min() < b < band.max()]
-        band = np.unique(np.concatenate([band, edges]))
+        band = _distinct_sorted(np.concatenate([band, edges]))
         keep = (band >= lo[k] * (1 - 1e-12)) & (band <= hi[k] * (1 + 1e-12))
         layers.append(band[keep])
     layers.append(path[-1:])

@@ -24,6 +24,15 @@ def _grid(q0, qf, grid):
     return points, q, (math.log(q0) - math.log(qf)) / (points - 1)
 
 
+def _distinct_sorted(values):
+    """The distinct values of a 1-D float array, ascending (as ``np.unique``, whose check
+    for masked arrays imports ``numpy.ma`` on its first call)."""
+    x = np.sort(np.asarray(values, dtype=float))
+    keep = np.ones(x.shape, dtype=bool)
+    keep[1:] = x[1:] != x[:-1]
+    return x[keep]
+
+
 def _compositions(total, max_parts):
     for parts in range(1, min(total, max_parts) + 1):
         for cuts in itertools.combinations(range(1, total), parts - 1):
