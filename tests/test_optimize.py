@@ -400,6 +400,51 @@ def test_rpv_altitude_objective_is_infeasible_with_diagnosis():
     assert any("largest q0" in x for x in r.diagnosis)
 
 
+def structure_of(p, objective):
+    """The Structure the diagnosis sees for ``p`` solved for ``objective`` at N = 3."""
+    from recopt.optimizer.formulation import Structure
+
+    return Structure(n=3, objective=objective, free_area=False, free_q0=objective == "q0",
+                     canopy=p.final_drag_area is not None, chutes=(3,), cutter=True,
+                     tmax=False, zmax=True, dar=True, solver="ipopt", options=())
+
+
+def test_a_limit_beyond_the_ideal_fails_every_relaxation_that_keeps_it():
+    # rpv_class1 at q0 = 748 psf: even the ideal N -> infinity limit (Sec. IV.B) loses
+    # 7,402 ft > 7,000 ft, so the diagnosis solves no drop that keeps the altitude limits
+    # and no design without the existing canopy; each of those solves, made here, fails
+    from recopt.optimizer.diagnose import _DROPS, _unreachable
+
+    p = problem("rpv_class1")
+    s = structure_of(p, "altitude")
+    assert _unreachable(p, s, ("alpha",)) == {"altitude"}
+    assert _unreachable(p, structure_of(p, "q0"), ("alpha", "q0")) == set()  # q0 free
+    kept = [change for key, _, change in _DROPS if key != "altitude"]
+    for change, canopy in [(c, True) for c in kept] + [({}, False)]:
+        r = optimize(p.with_values(**change), "altitude", stages=3, solver="ipopt",
+                     final_canopy=canopy, check=False, diagnose=False)
+        assert not r.success, (change, canopy, r.status)
+    assert _unreachable(p.with_values(max_altitude_loss=7402.0 * 1.1, final_altitude=None), s,
+                        ("alpha",)) == set()
+
+
+def test_a_limit_within_the_feasibility_slack_of_the_ideal_is_not_unreachable():
+    # a design is judged feasible within FEASIBILITY_RTOL of a limit, so only a limit the
+    # ideal misses by more than that proves every solve that keeps it fails
+    from recopt.core import staging
+    from recopt.optimizer.diagnose import _unreachable
+
+    p = problem("low_g").with_values(final_altitude=None)
+    z = staging.ideal_altitude_loss(p.deployment_q, p.final_q, p.weight,
+                                    p.design_limit_load, p.shock_factor, p.density,
+                                    p.gravity, p.payload_drag_area)
+    s = structure_of(p, "altitude")
+    near, beyond = (p.with_values(max_altitude_loss=z * (1 - f * FEASIBILITY_RTOL))
+                    for f in (0.5, 2.0))
+    assert _unreachable(near, s, ("alpha",)) == set()
+    assert _unreachable(beyond, s, ("alpha",)) == {"altitude"}
+
+
 def test_both_classes_canopy_cannot_reach_final_q():
     # Sec. IV.A: 6000 lb / 100 ft^2 = 60 psf > q_F = 50 psf
     r = optimize(problem("rpv_both_classes"), "q0")

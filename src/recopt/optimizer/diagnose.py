@@ -13,7 +13,7 @@ import contextvars
 import math
 import time
 
-from recopt.optimizer.constants import OBJECTIVE_KINDS, OWN_LIMITS
+from recopt.optimizer.constants import FEASIBILITY_RTOL, OBJECTIVE_KINDS, OWN_LIMITS
 from recopt.optimizer.formulation import Structure, altitude_limit
 from recopt.optimizer.result import objective_name
 from recopt.problem import Problem, ProblemError
@@ -87,13 +87,12 @@ def _smallest_n(problem, objective, free, weights, canopy, lo, hi, known_infeasi
     return fewest, results[fewest]
 
 
-def _beyond_ideal(p):
-    """A sentence when a time or altitude limit lies below the ideal N -> infinity value.
+def _ideal(p):
+    """The ideal N -> infinity total time [s] and altitude loss [ft] from q0 to q_F.
 
     The ideal limit (Sec. IV.B: the load at DLL throughout) is the least time and altitude
-    loss of any design from q0 to q_F, so no number of stages can meet such a limit. With
-    one X_S per stage it is taken at the smallest: a stage with a smaller X_S may carry
-    more drag, so only that ideal bounds every design.
+    loss of any design from q0 to q_F. With one X_S per stage it is taken at the smallest:
+    a stage with a smaller X_S may carry more drag, so only that ideal bounds every design.
     """
     from recopt.core import staging
 
@@ -101,8 +100,14 @@ def _beyond_ideal(p):
     args = (p.deployment_q, p.final_q, p.weight, p.design_limit_load,
             min(xs) if isinstance(xs, tuple) else xs, p.density, p.gravity,
             p.payload_drag_area)
-    ideal = {"total_time": float(staging.ideal_time(*args)),
-             "altitude_loss": float(staging.ideal_altitude_loss(*args))}
+    return {"total_time": float(staging.ideal_time(*args)),
+            "altitude_loss": float(staging.ideal_altitude_loss(*args))}
+
+
+def _beyond_ideal(p):
+    """A sentence when a time or altitude limit lies below the ideal N -> infinity value
+    (:func:`_ideal`): then no number of stages can meet it."""
+    ideal = _ideal(p)
     z_lim = altitude_limit(p)
     if z_lim is not None and ideal["altitude_loss"] > z_lim:
         return Message("no N meets the altitude limits: even the ideal N -> infinity limit "
@@ -116,6 +121,29 @@ def _beyond_ideal(p):
                        t=Quantity(ideal["total_time"], "time"), lim=Quantity(p.max_time, "time"),
                        q0=Quantity(p.deployment_q, "pressure"))
     return None
+
+
+def _unreachable(p, s, free) -> set:
+    """The :data:`_DROPS` keys of the limits that no design from the given q0 to q_F meets
+    (none where q0 is free: a smaller q0 needs less).
+
+    A limit counts when the ideal N -> infinity value (:func:`_ideal`) misses it by more
+    than the slack with which a solve's design is judged feasible (FEASIBILITY_RTOL of the
+    largest such limit), so no solve that keeps it in place can succeed.
+    """
+    if s.free_q0 or s.objective == "q0" or "q0" in free:
+        return set()
+    ideal = _ideal(p)
+    out = set()
+    z_lim = altitude_limit(p)
+    if z_lim is not None:
+        limits = [abs(v) for v in (p.max_altitude_loss, p.final_altitude) if v is not None]
+        if ideal["altitude_loss"] > z_lim + FEASIBILITY_RTOL * max([1.0, abs(z_lim)] + limits):
+            out.add("altitude")
+    if p.max_time is not None and \
+            ideal["total_time"] > p.max_time + FEASIBILITY_RTOL * max(1.0, abs(p.max_time)):
+        out.add("max_time")
+    return out
 
 
 def diagnosis(p: Problem, s: Structure, viol, free, weights, deep, converged,
@@ -197,8 +225,11 @@ def _conflicts(out, p, s, free, weights, violated_any):
     """Which limits conflict: each dropped alone, solved again (sentences appended to ``out``)."""
     freed = []
     kind = OBJECTIVE_KINDS[s.objective]
+    unreachable = _unreachable(p, s, free)
     for key, text, change in _DROPS:
         if not _present(p, key) or _OWN_DROP.get(s.objective) == key:
+            continue
+        if unreachable - {key}:  # a limit it keeps is beyond every design: no solve succeeds
             continue
         try:
             r = _optimize(p.with_values(**change), s.objective, free, stages=s.n,
@@ -233,7 +264,7 @@ def _relaxations(out, p, s, free, weights, n_min):
                                q0=Quantity(p.deployment_q, "pressure")))
         else:
             out.append(f"no q0 meets every constraint with N = {s.n} ({r.status})")
-    if s.canopy:
+    if s.canopy and not _unreachable(p, s, free):  # else no design meets every limit, canopy or not
         r = _optimize(p, s.objective, free, stages=s.n, weights=weights, solver=DIAGNOSIS_SOLVER,
                       final_canopy=False, check=False, diagnose=False)
         if r.success:
