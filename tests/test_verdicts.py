@@ -337,3 +337,22 @@ def test_fatrop_is_given_well_scaled_data():
         r = optimize(problem(name), "altitude", check=False, diagnose=False)
         assert not any("FATROP skipped" in str(n) for n in r.design.notes), \
             (name, r.design.notes)
+
+
+def test_a_last_stage_that_cannot_change_q_is_infeasible_not_a_division_by_zero():
+    """DLL equal to W_T X_S in floats with payload drag: the one stage's terminal q is its
+    opening q, so Eq. (4) solved for the last alpha divides by zero (found by the random
+    problems of issue 8's counts). No alpha ends the stage at q_F: infeasible, saying so."""
+    data = {"deployment": {"dynamic_pressure": 1.0, "weight": 5.011872336272722,
+                           "altitude": 21404.0},
+            "final": {"dynamic_pressure": 0.9991500883439195},
+            "limits": {"design_limit_load": 5.011872336272723},
+            "parachute": {"shock_factor": 1.0000000000000002,
+                          "payload_drag_area": 3.508310635390905},
+            "atmosphere": {"density": 0.000366156957237938, "gravity": 32.2},
+            "design": {"operating_stages": 1, "last_alpha": "final"}}
+    d = design(problem_from_dict(data, source="test"))
+    assert not d.feasible
+    text = " ".join(str(v) for v in d.violations)
+    assert "final dynamic pressure q_DRN" in text and "alpha, stage 1 (must be below 1)" in text, \
+        text

@@ -871,7 +871,10 @@ def _load_limited(p, n, alphas, notes):
         seq = staging.stage_sequence(q0, [a if isinstance(a, float) else 0.5 for a in alphas],
                                      p.weight, p.design_limit_load, p.shock_factors(n),
                                      p.density, p.gravity, p.payload_drag_area, areas)
-        a_n = float(staging.alpha_for_final_q(seq.q_start[-1], seq.q_terminal[-1], p.final_q))
+        q_s, q_t = float(seq.q_start[-1]), float(seq.q_terminal[-1])
+        # a last stage whose terminal q is its opening q cannot change q: no alpha ends it
+        # at q_F, and alpha 1 (it never disreefs, q_DRN = q_T) is the verdict's infeasible
+        a_n = 1.0 if q_s == q_t else float(staging.alpha_for_final_q(q_s, q_t, p.final_q))
         alphas[-1] = a_n
         notes.append(f"last alpha_N = {a_n:.5f}, solved so that q_DRN = q_F "
                      "(Eqs. 12 and 18 solved for the last alpha)")
