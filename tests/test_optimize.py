@@ -309,6 +309,14 @@ def test_a_wrong_value_is_not_certified():
 @settings(max_examples=examples(10), deadline=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(_problems(), st.sampled_from(["altitude", "time", "q0", "cutter_time"]))
+# five stages barely reach q_F (slack of Eq. 20 0.002 in ln q): the duality gap of the
+# solver's multipliers is 6.3e-4 while IPOPT and FATROP agree on the value to 5e-7
+@example((problem("low_g").with_values(
+    deployment_q=5293.258982607214, weight=3597.728964024283, deployment_altitude=1e6,
+    final_q=143.31190984084168, design_limit_load=10161.0255697108, density=0.0008,
+    final_altitude=None, max_operating_stages=None, max_parachute_stages=None,
+    min_drag_area_ratio=None, max_cutter_time=None, max_time=None, max_altitude_loss=None,
+    shock_factor=1.371608722697544), 0), "altitude")
 def test_random_load_limited_problems_are_certified(case, objective):
     # load-limited stages without payload drag: the problem is convex in q (altitude) or
     # sqrt q (time, cutter time, q0 without altitude limits), and w = -ln(1 - alpha) is a
@@ -327,10 +335,12 @@ def test_random_load_limited_problems_are_certified(case, objective):
         assert r.certified_by in ("kkt", "convex", "dp")
         return
     # no certificate only where the global methods say they cannot judge at 1e-6: the
-    # convex answer left the alpha box, Clarabel was inaccurate, or the DP had no bound;
-    # this happens where every alpha is close to 1 (N stages barely reach q_F: slack of
-    # Eq. 20 with alpha = 1 under 0.05 in ln q) or alpha sits at its bound (q0, cutter)
-    reasons = ("exceed ALPHA_MAX", "inaccurate", "no lower bound")
+    # convex answer left the alpha box, Clarabel was inaccurate, the DP had no bound, or
+    # the duality gap from the solver's multipliers stayed above 1e-6 (they are
+    # ill-conditioned there); this happens where every alpha is close to 1 (N stages
+    # barely reach q_F: slack of Eq. 20 with alpha = 1 under 0.05 in ln q) or alpha sits
+    # at its bound (q0, cutter)
+    reasons = ("exceed ALPHA_MAX", "inaccurate", "no lower bound", "duality gap: not certified")
     assert all(any(k in x for k in reasons) for x in r.check["notes"]), r.check
     beta = p.weight * p.shock_factor / p.design_limit_load
     slack = n * math.log(1.0 / beta) - math.log(p.deployment_q / p.final_q)
