@@ -30,6 +30,7 @@ global check).
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -43,12 +44,12 @@ __all__ = ["CHUNK", "FIRST", "MAX_CHUNKS", "MAX_STAGES", "CACHE_SIZE", "TOLERANC
            "CompiledSolution", "linear_form", "solve", "bound", "design_point", "active_rows",
            "cached_forms", "clear_cache"]
 
-#: interior-point iterations per ``chunk`` call (the programs converge in 8-12)
-CHUNK = 2
-#: iterations of the first call (the start's): the programs converge in 6-11
-FIRST = 8
+#: interior-point iterations per ``chunk`` call: one, as few programs need more than FIRST
+CHUNK = 1
+#: iterations of the first call (the start's): the programs converge in 6-9, most in 6-7
+FIRST = 7
 #: most calls of one solve: at most FIRST + CHUNK * (MAX_CHUNKS - 1) iterations
-MAX_CHUNKS = 11
+MAX_CHUNKS = 21
 #: largest N compiled (the Newton system is written out entry by entry)
 MAX_STAGES = 12
 #: compiled programs kept (least recently used dropped first): a sweep over many
@@ -178,7 +179,10 @@ def _build(form) -> _Program:
         y0.append(v)
     y0 = ca.vertcat(*y0)
     g0 = funs.first(y0, d)[2]
-    lam0 = 1e-2 / ca.fmax(-g0, 1e-300)
+    # multipliers with -lam g = 1e-3 on every row: eta starts at 1e-3 m, and the 30-fold
+    # barrier steps reach the tolerance in fewer iterations than from 1e-2 m (6-9, not
+    # 7-10), with the same problems converging
+    lam0 = 1e-3 / ca.fmax(-g0, 1e-300)
 
     # the rows are linear in y: g = J y + c, J and c from the data alone, computed once
     # per call and shared by its iterations
@@ -425,22 +429,23 @@ def solve(form, data) -> CompiledSolution:
     """
     cached = form in _CACHE
     prog = program(form)
-    with np.errstate(all="ignore"):
-        y, lam, count, residual, g_max, alphas, g_start = prog.start(data)
-        feasible_start = g_start[0] < 0.0
-        iterations, converged = 0, False
-        for calls in range(1, MAX_CHUNKS + 1):
-            iterations += int(count[0])
-            res, g_last = float(residual[0]), float(g_max[0])
-            if not (feasible_start and np.isfinite(y).all() and np.isfinite(lam).all()
-                    and math.isfinite(res)):
-                break
-            if res <= TOLERANCE:
-                converged = g_last < 0.0
-                break
-            if calls < MAX_CHUNKS:
-                y, lam, count, residual, g_max, alphas = prog.chunk(y, lam, data)
-        y, lam, alphas = y.copy(), lam.copy(), alphas.tolist()
+    y, lam, count, residual, g_max, alphas, g_start = prog.start(data)
+    feasible_start = g_start[0] < 0.0
+    iterations, converged = 0, False
+    for calls in range(1, MAX_CHUNKS + 1):
+        iterations += int(count[0])
+        res, g_last = float(residual[0]), float(g_max[0])
+        # the sum is finite only where every entry is (one that overflows only sends
+        # the solve to the general path)
+        if not (feasible_start and math.isfinite(res)
+                and math.isfinite(sum(y.tolist()) + sum(lam.tolist()))):
+            break
+        if res <= TOLERANCE:
+            converged = g_last < 0.0
+            break
+        if calls < MAX_CHUNKS:
+            y, lam, count, residual, g_max, alphas = prog.chunk(y, lam, data)
+    y, lam, alphas = y.copy(), lam.copy(), alphas.tolist()
     return CompiledSolution(y=y, lam=lam, alphas=alphas, names=prog.names, g=g_last,
                             converged=converged,
                             iterations=iterations, residual=res,
@@ -481,27 +486,34 @@ def active_rows(problem, form, sol: CompiledSolution, g, f_ref, tol):
     program's scaled objective f / f_ref, its rows as :mod:`recopt.optimizer.kkt` writes
     them).
     """
-    p, pw, n = problem, form.power, form.stages
-    xs = p.shock_factors(n)
-    blocks = form.blocks()
-    mult, active = {}, []
-    for name, lam, value in zip(sol.names, sol.lam, g):
-        lam = float(lam)
-        mult[name] = lam
+    p, pw = problem, form.power
+    lams = sol.lam.tolist()
+    mult = dict(zip(sol.names, lams))
+    active = []
+    for (name, cname, description, index, limit), lam, value in zip(
+            _row_labels(tuple(sol.names)), lams, g.tolist()):
         if not (lam > 0.0 and value > -tol):
             continue
-        head, _, tail = name.rpartition("_")
-        base, index = (head, int(tail)) if tail.isdigit() else (name, None)
-        cname, description, limit = _ROWS.get(base, (base, base, None))
         cost = None
         if limit == "qF":
             cost = f_ref * lam * -pw * (p.final_q / p.deployment_q) ** pw / p.final_q
         elif limit == "DAR":
-            first = blocks[index - 1][0]
+            first = form.blocks()[index - 1][0]
             v_first = 1.0 if first == 0 else float(sol.y[first - 1])
             cost = (f_ref * lam * pw * p.min_drag_area_ratio ** (pw - 1.0)
-                    * xs[first] ** pw * v_first)
-        active.append({"key": name, "name": cname,
-                       "description": description.format(k=index), "stage": index,
-                       "multiplier": lam, "cost": cost, "limit": limit})
+                    * p.shock_factors(form.stages)[first] ** pw * v_first)
+        active.append({"key": name, "name": cname, "description": description,
+                       "stage": index, "multiplier": lam, "cost": cost, "limit": limit})
     return active, mult
+
+
+@functools.lru_cache(maxsize=CACHE_SIZE)
+def _row_labels(names):
+    """(key, constraint name, description, stage, limit) of each row name ("alpha_max_3")."""
+    out = []
+    for name in names:
+        head, _, tail = name.rpartition("_")
+        base, index = (head, int(tail)) if tail.isdigit() else (name, None)
+        cname, description, limit = _ROWS.get(base, (base, base, None))
+        out.append((name, cname, description.format(k=index), index, limit))
+    return tuple(out)

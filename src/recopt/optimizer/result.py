@@ -221,7 +221,7 @@ def baseline_refs(baseline: Design):
 
 def meets_constraints(d: Design, rtol=FEASIBILITY_RTOL) -> bool:
     """Every constraint of ``d`` met within ``rtol`` (relative to its limit, floored at 1)."""
-    return not violated(d, rtol)
+    return all(_met_within(c, rtol) for c in d.constraints)
 
 
 def violated(d: Design, rtol=FEASIBILITY_RTOL) -> list:
@@ -229,9 +229,16 @@ def violated(d: Design, rtol=FEASIBILITY_RTOL) -> list:
 
     A strict bound (a drag area above 0) and a value without a number get no slack.
     """
-    return [c for c in d.constraints
-            if not (c.met if c.sense == ">" or not is_finite(c.value)
-                    else c.margin >= -rtol * max(1.0, abs(c.limit)))]
+    return [c for c in d.constraints if not _met_within(c, rtol)]
+
+
+def _met_within(c, rtol) -> bool:
+    value, sense = c.value, c.sense
+    if sense == ">" or not (math.isfinite(value) if type(value) is float
+                            else is_finite(value)):
+        return c.met
+    margin = c.limit - value if sense == "<=" else value - c.limit
+    return margin >= -rtol * max(1.0, abs(c.limit))
 
 
 def percent_gain(d: Design, b: Design):
