@@ -163,3 +163,37 @@ def test_the_compiled_programs_are_a_bounded_cache(monkeypatch):
         r = optimize(LOW_G, "altitude", stages=n, diagnose=False)
         assert r.solver == "interior" and r.certified is True
     assert [form.stages for form in compiled.cached_forms()] == [5, 6]
+
+
+def test_a_non_finite_data_row_is_not_converged():
+    # a NaN in any datum the program reads (the shock factors follow the names) makes y,
+    # lam or the residual non-finite: no answer
+    form, data = _form_and_data(LOW_G, "altitude", 5)
+    names = kkt.data_names()
+    used = [names.index(k) for k in ("q_ref", "qF", "W", "DLL", "rho", "g", "f_ref")]
+    for i in used + list(range(len(names), len(data))):
+        bad = data.copy()
+        bad[i] = np.nan
+        assert not compiled.solve(form, bad).converged, i
+
+
+def test_low_g_converges_within_the_start_call_or_two_more_iterations():
+    # the start's multipliers (-lam g = 1e-3 on every row) reach the tolerance in at most
+    # FIRST + 2 iterations on low g N = 4..10 (measured 6-9)
+    for objective in ("altitude", "time"):
+        for n in range(4, 11):
+            sol = compiled.solve(*_form_and_data(LOW_G, objective, n))
+            assert sol.converged and sol.iterations <= compiled.FIRST + 2, (objective, n)
+
+
+def test_meets_constraints_is_no_violated_constraint():
+    from recopt.optimizer.result import violated
+
+    ok = evaluate(LOW_G, LOW_G.deployment_q, [0.9] * 5)
+    never = evaluate(LOW_G, LOW_G.deployment_q, [0.5, 1.0, 0.5])  # stage 2 never disreefs
+    over = evaluate(LOW_G, LOW_G.deployment_q, [0.1, 0.1])  # ends above q_F
+    for d in (ok, never, over):
+        assert meets_constraints(d) is (not violated(d)), d.constraints
+    assert meets_constraints(ok) and not meets_constraints(never) \
+        and not meets_constraints(over)
+    assert any(c.name == "final_q" for c in violated(over))
