@@ -66,6 +66,38 @@ def running(pid: int) -> bool:
         return False
 
 
+def load_limited_problem(draw, q0_ratio=(1.5, 40.0), min_drag_area_ratios=(None,),
+                         cutter_times=(None,)) -> Problem:
+    """A random load-limited problem without payload drag (the convex class), for hypothesis.
+
+    ``draw`` is a composite strategy's draw. W_T X_S / DLL lies in [0.2, 0.8], q_F in
+    20..150 psf, q0 / q_F in ``q0_ratio``, the density in 0.0008..0.0024 slug/ft^3; the DAR
+    limit and the cutter-time limit are drawn from the given choices.
+    """
+    from hypothesis import strategies as st
+
+    weight = draw(st.floats(500.0, 8000.0))
+    xs = draw(st.floats(1.05, 2.0))
+    beta = draw(st.floats(0.2, 0.8))
+    q_final = draw(st.floats(20.0, 150.0))
+    q0 = q_final * draw(st.floats(*q0_ratio))
+    dar = draw(st.sampled_from(min_drag_area_ratios))
+    cutter = draw(st.sampled_from(cutter_times))
+    return Problem(deployment_q=q0, weight=weight, deployment_altitude=1e6, final_q=q_final,
+                   design_limit_load=weight * xs / beta,
+                   density=draw(st.floats(0.0008, 0.0024)), gravity=32.2, shock_factor=xs,
+                   min_drag_area_ratio=dar, max_cutter_time=cutter, name="hypothesis")
+
+
+def parachute_split(draw, most: int) -> tuple[int, ...]:
+    """Operating stages per parachute for hypothesis: N in 1..``most``, on one or two parachutes."""
+    from hypothesis import strategies as st
+
+    n = draw(st.integers(1, most))
+    split = draw(st.integers(0, n - 1))
+    return (n,) if split == 0 else (split, n - split)
+
+
 def examples(full: int) -> int:
     """Example count of a property test: ``full`` in the full run, at most
     :data:`QUICK_EXAMPLES` in the quick loop (the full run, which CI runs, checks them all)."""

@@ -13,11 +13,10 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from helpers import examples, problem
+from helpers import examples, load_limited_problem, parachute_split, problem
 from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, compiled, kkt, optimize
 from recopt.optimizer.certify import check_value
 from recopt.optimizer.result import meets_constraints
-from recopt.problem import Problem
 from recopt.procedure import evaluate
 
 LOW_G = problem("low_g").with_values(final_altitude=None)
@@ -113,18 +112,8 @@ def test_outside_the_linear_forms_the_general_path_answers():
 
 @st.composite
 def _problems(draw):
-    weight = draw(st.floats(500.0, 8000.0))
-    xs = draw(st.floats(1.05, 2.0))
-    beta = draw(st.floats(0.2, 0.8))
-    q_final = draw(st.floats(20.0, 150.0))
-    q0 = q_final * draw(st.floats(1.5, 40.0))
-    dar = draw(st.sampled_from([None, 0.2, 0.4]))
-    p = Problem(deployment_q=q0, weight=weight, deployment_altitude=1e6, final_q=q_final,
-                design_limit_load=weight * xs / beta, density=draw(st.floats(0.0008, 0.0024)),
-                gravity=32.2, shock_factor=xs, min_drag_area_ratio=dar, name="hypothesis")
-    n = draw(st.integers(1, 7))
-    split = draw(st.integers(0, n - 1))
-    return p, (n,) if split == 0 else (split, n - split)
+    p = load_limited_problem(draw, min_drag_area_ratios=(None, 0.2, 0.4))
+    return p, parachute_split(draw, 7)
 
 
 @settings(max_examples=examples(15), deadline=None,

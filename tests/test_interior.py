@@ -13,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from helpers import examples, problem
+from helpers import examples, load_limited_problem, parachute_split, problem
 from recopt.optimizer import (
     ALPHA_MAX,
     CERTIFY_RTOL,
@@ -147,21 +147,9 @@ def test_array_graph_matches_casadi():
 
 @st.composite
 def _problems(draw):
-    weight = draw(st.floats(500.0, 8000.0))
-    xs = draw(st.floats(1.05, 2.0))
-    beta = draw(st.floats(0.2, 0.8))
-    q_final = draw(st.floats(20.0, 150.0))
-    q0 = q_final * draw(st.floats(1.5, 40.0))
-    dar = draw(st.sampled_from([None, 0.2, 0.4]))
-    cutter = draw(st.sampled_from([None, 2.0, 6.0]))
-    p = Problem(deployment_q=q0, weight=weight, deployment_altitude=1e6, final_q=q_final,
-                design_limit_load=weight * xs / beta, density=draw(st.floats(0.0008, 0.0024)),
-                gravity=32.2, shock_factor=xs, min_drag_area_ratio=dar,
-                max_cutter_time=cutter, name="hypothesis")
-    n = draw(st.integers(1, 6))
-    split = draw(st.integers(0, n - 1))
-    chutes = (n,) if split == 0 else (split, n - split)
-    return p, chutes
+    p = load_limited_problem(draw, min_drag_area_ratios=(None, 0.2, 0.4),
+                             cutter_times=(None, 2.0, 6.0))
+    return p, parachute_split(draw, 6)
 
 
 @pytest.mark.slow

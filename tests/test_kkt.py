@@ -15,10 +15,9 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from helpers import problem
+from helpers import load_limited_problem, problem
 from recopt.core import staging
 from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, check_value, kkt, optimize
-from recopt.problem import Problem
 from recopt.procedure import evaluate
 
 LOW_G = problem("low_g").with_values(final_altitude=None)
@@ -116,15 +115,7 @@ def test_a_wrong_value_is_refused(objective):
 
 @st.composite
 def _convex_problems(draw):
-    weight = draw(st.floats(500.0, 8000.0))
-    xs = draw(st.floats(1.05, 2.0))
-    beta = draw(st.floats(0.2, 0.8))
-    q_final = draw(st.floats(20.0, 150.0))
-    q0 = q_final * draw(st.floats(2.0, 40.0))
-    p = Problem(deployment_q=q0, weight=weight, deployment_altitude=1e6, final_q=q_final,
-                design_limit_load=weight * xs / beta, density=draw(st.floats(0.0008, 0.0024)),
-                gravity=32.2, shock_factor=xs, name="hypothesis")
-    return p, draw(st.integers(0, 2))
+    return load_limited_problem(draw, q0_ratio=(2.0, 40.0)), draw(st.integers(0, 2))
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
