@@ -186,7 +186,7 @@ def stage_altitude(q_terminal, alpha, density, gravity):
     Eq. (53)-(55) and the Appendix's Delta z_n: u_T^2/(2g) ln[(u_s^2 - u_T^2) /
     (u_DR^2 - u_T^2)] = q_Tn / (rho g) ln(1 / (1 - alpha_n)).
     """
-    return q_terminal / (density * gravity) * -log(1.0 - alpha)
+    return q_terminal / density / gravity * -log(1.0 - alpha)
 
 
 def velocity(time, initial_velocity, terminal_velocity, gravity):
@@ -421,7 +421,7 @@ def equal_alpha_altitude_loss(stages, q0, alpha, weight, shock_factor, design_li
     r = decay_ratio(alpha, weight, shock_factor, design_limit_load)
     beta = weight * shock_factor / design_limit_load
     total = sum(r ** (n - 1) for n in range(1, stages + 1))
-    return total * q0 / (density * gravity) * beta * -log(1.0 - alpha)
+    return total * q0 / density / gravity * beta * -log(1.0 - alpha)
 
 
 # ---------------------------------------------------------------------------
@@ -452,9 +452,9 @@ def ideal_altitude_loss(q0, q_final, weight, design_limit_load, shock_factor, de
     """
     a, b = _ideal_force_terms(weight, design_limit_load, shock_factor, payload_drag_area)
     if _negligible(b, a, q0):
-        return weight * (q0 - q_final) / (density * gravity * a)
+        return weight * (q0 - q_final) / density / gravity / a
     # ln[(a + b q0)/(a + b qF)] as log1p, exact also for tiny payload drag
-    return weight / (density * gravity * b) * log1p(b * (q0 - q_final) / (a + b * q_final))
+    return weight / density / gravity / b * log1p(b * (q0 - q_final) / (a + b * q_final))
 
 
 def ideal_time(q0, q_final, weight, design_limit_load, shock_factor, density, gravity,
