@@ -278,3 +278,17 @@ def test_the_console_script_prints_no_traceback(tmp_path, raw):
     r = subprocess.run([sys.executable, "-m", "recopt", "design", str(path)],
                        capture_output=True, text=True, timeout=HANG_SECONDS)
     check("design (subprocess)", r.returncode, r.stdout, r.stderr)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("override", ["deployment.weight=5e-324", "atmosphere.density=1e300",
+                                      "atmosphere.gravity=5e-324"])
+def test_extreme_values_print_no_numpy_warning(override):
+    # numpy's overflow and invalid-value warnings of intermediate numbers would be lines on
+    # stderr beside the one-line error (the in-process runs route warnings elsewhere)
+    r = subprocess.run([sys.executable, "-m", "recopt", "design",
+                        str(problem_path("rpv_class1")), "--set", override,
+                        "--set", 'parachute.shock_factor="computed"'],
+                       capture_output=True, text=True, timeout=HANG_SECONDS)
+    assert "Warning" not in r.stderr, r.stderr
+    check("design (subprocess)", r.returncode, r.stdout, r.stderr)

@@ -13,6 +13,7 @@ need them, so ``recopt --help`` is quick.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -180,6 +181,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _quiet_floating_point(debug: bool):
+    """numpy's overflow and invalid-value warnings, silenced unless ``debug``.
+
+    They come from intermediate numbers of extreme but valid input; every number the CLI
+    prints is checked finite and an unreachable one is said in words, so to a user they
+    are noise on stderr beside the answer.
+    """
+    if debug:
+        return contextlib.nullcontext()
+    import numpy as np
+
+    return np.errstate(all="ignore")
+
+
 def main(argv=None) -> int:
     """Entry point of the ``recopt`` console script; returns the exit code.
 
@@ -194,7 +209,8 @@ def main(argv=None) -> int:
         if not getattr(args, "func", None):
             parser.print_help()
             return EXIT_BAD_INPUT
-        code = args.func(args)
+        with _quiet_floating_point(debug):
+            code = args.func(args)
         problem = getattr(args, "loaded_problem", None)
         if problem is not None and args.command in WARN_DEFAULTS:
             from recopt.output import default_warnings
