@@ -13,10 +13,13 @@ import sys
 import time
 
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
-from helpers import cli, problem, problem_path
+from helpers import cli, examples, problem, problem_path
 from recopt import design, load_problem
 from recopt.core import staging
+from recopt.errors import RecoptError
 from recopt.output import render_design
 from recopt.problem import ProblemError, problem_from_dict
 from recopt.procedure import MAX_OPERATING_STAGES
@@ -316,11 +319,12 @@ def test_a_fatrop_path_solve_of_badly_scaled_data_returns():
 
 @pytest.mark.slow
 def test_a_fatrop_path_solve_of_an_absurd_density_returns():
-    """An air density of 1e308 slug/ft^3 (the CLI mutation test's file) starts within
-    SCALE_LIMIT of the scaled bounds, and FATROP then never returned; a datum outside
-    DATA_RANGE gives the solve to IPOPT. A subprocess with a timeout, as above."""
+    """An air density of 1e308 slug/ft^3 (the CLI mutation test's file) started within
+    SCALE_LIMIT of the scaled bounds, and FATROP then never returned (the file is refused
+    now: densities end at MAGNITUDE_RANGE); a datum outside DATA_RANGE gives the solve to
+    IPOPT. A subprocess with a timeout, as above."""
     cmd = [sys.executable, "-m", "recopt", "optimize", str(problem_path("crew_escape")),
-           "--no-check", "--json", "--set", "atmosphere.density=1e308",
+           "--no-check", "--json", "--set", "atmosphere.density=1e50",
            "--set", "design.operating_stages=2", "--set", "design.drag_areas=dar"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode in (0, 1), proc.stderr
@@ -356,3 +360,44 @@ def test_a_last_stage_that_cannot_change_q_is_infeasible_not_a_division_by_zero(
     text = " ".join(str(v) for v in d.violations)
     assert "final dynamic pressure q_DRN" in text and "alpha, stage 1 (must be below 1)" in text, \
         text
+
+
+MAGNITUDE_KEYS = ("atmosphere.gravity", "atmosphere.density", "deployment.weight",
+                  "deployment.dynamic_pressure", "final.dynamic_pressure",
+                  "limits.design_limit_load", "deployment.altitude")
+
+
+@settings(max_examples=examples(300), deadline=None)
+@given(st.sampled_from(["rpv_class1", "low_g", "crew_escape", "rpv_both_classes"]),
+       st.dictionaries(st.sampled_from(MAGNITUDE_KEYS),
+                       st.tuples(st.floats(0.5, 1.0), st.integers(-320, 308)),
+                       min_size=1, max_size=3))
+@example("rpv_class1", {"atmosphere.gravity": (1.0, 200), "limits.design_limit_load": (1.0, 308)})
+@example("crew_escape", {"limits.design_limit_load": (1.0, -323)})
+def test_inputs_of_any_magnitude_are_refused_or_answered(name, scaled):
+    """Products of extreme inputs overflowed to a math error or underflowed to a division
+    by zero (gravity 1e200 with DLL 1.7e308, a DLL of 1e-323 with payload drag): an input
+    is refused naming its key, or the design is answered, and a feasible one re-checks."""
+    overrides = [f"{key}={mantissa * 10.0 ** exponent!r}"
+                 for key, (mantissa, exponent) in scaled.items()]
+    try:
+        p = problem(name, overrides)
+    except ProblemError as exc:
+        assert "] " in str(exc), str(exc)  # names its key
+        return
+    try:
+        d = design(p)
+    except RecoptError as exc:  # input the procedure refuses (e.g. DLL below W_T X_S)
+        assert "] " in str(exc), str(exc)
+        return
+    if d.feasible:
+        assert all(math.isfinite(a) and a > 0.0 for a in d.stages.drag_area)
+        assert all(0.0 <= a < 1.0 for a in d.stages.alpha)
+
+
+def test_a_magnitude_beyond_the_range_is_refused_naming_the_key():
+    r = cli("design", problem_path("rpv_class1"), "--set", "atmosphere.gravity=1e200",
+            "--set", "limits.design_limit_load=1.7e308")
+    assert r.returncode == 2 and r.stdout == ""
+    assert "[limits] design_limit_load = 1.7e+308: its magnitude must not exceed 1e+100" \
+        in r.stderr, r.stderr

@@ -275,9 +275,28 @@ def _key(table, key):
     return f"[{table}] {key}"
 
 
+#: the magnitudes a positive dimensional input may have, in the report's units (lbf, ft,
+#: s, psf, slug/ft^3): products and quotients of a few of them stay within the range of a
+#: float, so no computation overflows to a math error or underflows to a division by
+#: zero; other quantities (altitudes, the payload's drag area) keep only the upper bound,
+#: as a tiny one is handled as the zero it rounds to
+MAGNITUDE_RANGE = (1e-100, 1e100)
+
+
+def _below_magnitude_limit(name, value, source):
+    if isinstance(value, float) and abs(value) > MAGNITUDE_RANGE[1]:
+        raise ProblemError(name, value, f"its magnitude must not exceed {MAGNITUDE_RANGE[1]:g} "
+                           "(lbf, ft, s, psf, slug/ft^3)", source)
+    return value
+
+
 def _positive(table, key, value, source, kind, unit):
+    low, high = MAGNITUDE_RANGE
     if not (isinstance(value, float) and math.isfinite(value) and value > 0.0):
         raise ProblemError(_key(table, key), value, f"must be a positive {kind} [{unit}]", source)
+    if not low <= value <= high:
+        raise ProblemError(_key(table, key), value,
+                           f"must be a positive {kind} from {low:g} to {high:g} [{unit}]", source)
     return value
 
 
@@ -286,9 +305,10 @@ def _read_value(table, key, value, kind, source):
     name = _key(table, key)
     if kind in _QUANTITY_KINDS:
         try:
-            return parse_quantity(value, kind)
+            quantity = parse_quantity(value, kind)
         except UnitError as exc:
             raise ProblemError(name, value, f"{exc}", source) from None
+        return _below_magnitude_limit(name, quantity, source)
     if kind.startswith("choice:"):
         choices = kind.split(":", 1)[1].split(",")
         if value not in choices:
