@@ -319,6 +319,7 @@ def _equal_rows(fast, slow, rtol):
 
 
 @pytest.mark.parametrize("certify", [False, True])
+@pytest.mark.slow
 def test_optimize_sweep_through_the_batch_interior_point_equals_case_by_case(
         tmp_path, monkeypatch, certify):
     # RPV without its cutter limit (altitude is then convex in q: the batch forms cover it);

@@ -119,6 +119,7 @@ VALUES = {
        dar=st.sampled_from([0.1, 0.22, 0.5]), chutes=st.integers(1, 3),
        keys=st.lists(st.sampled_from(sorted(VALUES)), min_size=1, max_size=3, unique=True),
        data=st.data())
+@pytest.mark.slow
 def test_random_grid_sweeps_equal_the_per_case_rows(q0, weight, dll, xs, alt, dar, chutes,
                                                     keys, data):
     values = [data.draw(st.lists(st.sampled_from(VALUES[k]), min_size=1, max_size=3,
@@ -164,6 +165,7 @@ def test_random_samples_equal_the_per_case_rows(tmp_path_factory, seed, method, 
     _assert_rows_close(fast, [run_case(sweep, i) for i in ids])
 
 
+@pytest.mark.slow
 def test_error_rows_are_the_cases_own_one_line_messages():
     base = _base(400.0, 4500.0, 16800.0, 1.5, 10000.0, 0.22, 1)
     sweep = Sweep(base=base, keys=["deployment.weight", "final.altitude"],

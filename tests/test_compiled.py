@@ -119,6 +119,7 @@ def _problems(draw):
 @settings(max_examples=examples(15), deadline=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(_problems(), st.sampled_from(["altitude", "time"]))
+@pytest.mark.slow
 def test_random_load_limited_problems_agree_with_ipopt(case, objective):
     p, chutes = case
     n = sum(chutes)
@@ -166,6 +167,7 @@ def test_a_non_finite_data_row_is_not_converged():
         assert not compiled.solve(form, bad).converged, i
 
 
+@pytest.mark.slow
 def test_low_g_converges_within_the_start_call_or_two_more_iterations():
     # the start's multipliers (-lam g = 1e-3 on every row) reach the tolerance in at most
     # FIRST + 2 iterations on low g N = 4..10 (measured 6-9)

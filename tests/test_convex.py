@@ -23,6 +23,7 @@ RPV = problem("rpv_class1")
 BETA_LOW_G = LOW_G.weight * LOW_G.shock_factor / LOW_G.design_limit_load  # 0.5357
 
 
+@pytest.mark.slow
 def test_feasibility_is_eq_20():
     # Eq. (20) with alpha = 1: N_real = ln(67/748)/ln(.5357) = 3.86, so N = 3 is impossible
     # and N = 4 possible (the report's low-g table starts at N = 4, Sec. IV.B)

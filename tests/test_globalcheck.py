@@ -346,6 +346,7 @@ def test_payload_and_canopy_chain_agrees_with_ipopt(name, values, stages, object
 @settings(max_examples=examples(12), deadline=None)
 @given(st.sampled_from(["crew_escape", "rpv_class1"]), st.floats(0.85, 1.0),
        st.floats(0.6, 1.3), st.sampled_from(["altitude", "time"]))
+@pytest.mark.slow
 def test_payload_and_canopy_dp_is_never_beaten_by_ipopt(name, q_scale, size, objective):
     # the banded DP (a global search on the coarse grid, then two bands of denser nodes
     # near its path) on random payload-drag (crew escape, 2 stages) and canopy (RPV at

@@ -68,6 +68,7 @@ def test_agrees_with_the_convex_program_and_the_dp(objective):
         assert dp.lower_bound - tol <= r.value[0] <= dp.upper_bound + tol, (n, r.value[0], dp)
 
 
+@pytest.mark.slow
 def test_bundled_problems_match_optimize():
     # every bundled file, both objectives: the interior point where it applies,
     # optimize() (FATROP/IPOPT) for the rest, and the same verdicts as optimize()

@@ -197,6 +197,7 @@ def test_random_problems_optimum_beats_baseline(case, objective):
                   shock_factor=1.9442268740906492, payload_drag_area=3.0,
                   name="hypothesis"), 1), "cutter_time", 1.4598732357116802,
          1.437526275311448, None)
+@pytest.mark.slow
 def test_random_problems_with_limits(case, objective, f_time, f_alt, dar):
     # limits drawn around the equal-alpha design's own t_N and z_N (Eqs. 59, 61), so
     # that some problems are feasible and some are not; a DAR limit with one parachute
@@ -317,6 +318,7 @@ def test_a_wrong_value_is_not_certified():
     final_altitude=None, max_operating_stages=None, max_parachute_stages=None,
     min_drag_area_ratio=None, max_cutter_time=None, max_time=None, max_altitude_loss=None,
     shock_factor=1.371608722697544), 0), "altitude")
+@pytest.mark.slow
 def test_random_load_limited_problems_are_certified(case, objective):
     # load-limited stages without payload drag: the problem is convex in q (altitude) or
     # sqrt q (time, cutter time, q0 without altitude limits), and w = -ln(1 - alpha) is a

@@ -62,6 +62,7 @@ def _envelope():
                           rows=rows)
 
 
+@pytest.mark.slow
 def test_envelope_figure_marks_the_binding_constraint():
     fig = envelope_figure(_envelope())
     ax = fig.axes[0]
@@ -82,6 +83,7 @@ def test_binding_label_leaves_out_the_staging_constraints():
     assert binding_label("final_q") == "staging (q_F, DLL)"
 
 
+@pytest.mark.slow
 def test_svg_is_self_contained():
     svg = figure_svg(envelope_figure(_envelope()))
     assert svg.startswith("<svg") and "<text" not in svg  # glyphs as paths: no font needed

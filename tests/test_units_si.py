@@ -121,6 +121,7 @@ def _si_leaks(message):
     return REPORT_UNIT.findall(rendered)
 
 
+@pytest.mark.slow
 def test_global_check_messages_render_in_si():
     # the DP's and the convex program's sentences reach `optimize --check full` notes and
     # failures; each is a Message (quantities with units), joined as Messages
@@ -212,6 +213,7 @@ def test_robust_si_json_is_the_report_json_converted(tmp_path, capsys):
     assert si["robust"]["status"] == report["robust"]["status"] == "robust"
 
 
+@pytest.mark.slow
 def test_monte_carlo_plot_in_si(tmp_path):
     from recopt.montecarlo import run_montecarlo
     from recopt.montecarlo.dispersions import read_dispersions
