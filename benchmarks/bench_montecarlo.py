@@ -13,7 +13,7 @@ median of the rounds):
   same 2,000 samples;
 * the trajectory model: 10,000 samples at a 25 deg dive with the standard atmosphere
   (target: <= 10 s on 2 cores), also with the streamed q(t) / altitude(t) band of --plot,
-  and the per-sample LSODA simulator (``recopt.simulator.simulate``) on 50 of them as its
+  and the per-sample simulator (``recopt.simulator.simulate``, CasADi cvodes) on 50 of them as its
   peer;
 * memory: the peak resident set of closed-form runs streamed to Parquet (default 1e6 and
   1e7 samples; ``--memory-samples 1e6 1e7 1e8`` for the 100-million run, a 21 GiB table for a
@@ -101,7 +101,7 @@ def peer_closed_form(d, disp, count):
 
 
 def peer_trajectory(d, disp, count):
-    """The same trajectories one at a time through the LSODA simulator."""
+    """The same trajectories one at a time through the simulator (cvodes)."""
     import warnings
 
     from recopt.simulator import simulate
@@ -276,7 +276,7 @@ def main(argv=None) -> int:
         "batch RK4, 50": lambda: run_montecarlo(d, disp, samples=50, seed=1,
                                                 model="trajectory", dive_angle=25.0,
                                                 atmosphere="standard", workers=0),
-        "LSODA per sample, 50": lambda: peer_trajectory(d, disp, 50),
+        "simulator per sample, 50": lambda: peer_trajectory(d, disp, 50),
     }, rounds)
     lines = [f"Written by `benchmarks/bench_montecarlo.py{' --quick' if args.quick else ''}` "
              f"on {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC; median "
@@ -295,7 +295,7 @@ def main(argv=None) -> int:
               "| run | wall [s] | samples/s |", "|---|---:|---:|"]
     lines += [f"| {name} | {sec:.2f} | {1e4 / sec:,.0f} |" for name, sec in traj.items()]
     lines += ["", "Target: 10,000 samples <= 10 s on 2 cores.", "",
-              "Peer: the LSODA simulator one trajectory at a time (the nominal hardware, "
+              "Peer: the simulator (cvodes) one trajectory at a time (the nominal hardware, "
               "50 flights):", "", "| run | wall [s] |", "|---|---:|"]
     lines += [f"| {name} | {sec:.3f} |" for name, sec in batch50.items()]
     if not args.quick:
