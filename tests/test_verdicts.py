@@ -396,8 +396,11 @@ def test_inputs_of_any_magnitude_are_refused_or_answered(name, scaled):
 
 
 def test_a_magnitude_beyond_the_range_is_refused_naming_the_key():
-    r = cli("design", problem_path("rpv_class1"), "--set", "atmosphere.gravity=1e200",
-            "--set", "limits.design_limit_load=1.7e308")
+    r = cli("design", problem_path("rpv_class1"), "--set", "limits.design_limit_load=1.7e308")
     assert r.returncode == 2 and r.stdout == ""
     assert "[limits] design_limit_load = 1.7e+308: its magnitude must not exceed 1e+100" \
         in r.stderr, r.stderr
+    r = cli("design", problem_path("rpv_class1"), "--set", "atmosphere.density=1e-200")
+    assert r.returncode == 2 and r.stdout == ""
+    assert "[atmosphere] density = 1e-200: must be a positive density from 1e-100 to 1e+100 " \
+        "[slug/ft^3]" in r.stderr, r.stderr
