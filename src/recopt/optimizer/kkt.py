@@ -197,64 +197,111 @@ def _build(form: ConvexForm):
     ny = n + (1 if form.free_q0 else 0) + (1 if form.epigraph else 0)
     y = ca.SX.sym("y", ny)
     d = ca.SX.sym("d", len(_DATA) + n)
-    D = {name: d[i] for i, name in enumerate(_DATA)}  # noqa: N806
-    xs = [d[len(_DATA) + k] for k in range(n)]
-    v = ([y[0]] if form.free_q0 else [ca.SX(1.0)]) + \
-        [y[k + (1 if form.free_q0 else 0)] for k in range(n)]
-    q = [D["q_ref"] * vk ** (1.0 / form.power) for vk in v]
-    alphas = []
-    for k in range(n):
-        area = staging.load_limited_drag_area(q[k], D["DLL"], xs[k])
-        alphas.append(staging.alpha_from_q(q[k], staging.terminal_q(D["W"], area), q[k + 1]))
-    seq = staging.stage_sequence(q[0], alphas, D["W"], D["DLL"], xs, D["rho"], D["g"])
-    g, names = [], []
-
-    def add(expr, name):
-        g.append(expr)
-        names.append(name)
-
-    p = form.power
-    add(v[n] - (D["qF"] / D["q_ref"]) ** p, "final_q")
-    for k in range(n):
-        beta = D["W"] * xs[k] / D["DLL"]
-        floor = beta + (1.0 - D["alpha_max"]) * (1.0 - beta)
-        add(v[k + 1] - v[k], f"alpha_min_{k + 1}")
-        add(floor ** p * v[k] - v[k + 1], f"alpha_max_{k + 1}")
-    delays = []
-    for m, (first, last) in enumerate(form.blocks(), start=1):
-        for k in range(first, last):
-            add(xs[k + 1] ** p * v[k + 1] - xs[k] ** p * v[k], f"increasing_drag_area_{k + 2}")
-        if last > first and form.dar:
-            add(D["DAR"] ** p * xs[first] ** p * v[first] - xs[last] ** p * v[last],
-                f"min_drag_area_ratio_{m}")
-        if last > first:
-            start = seq.t[first - 1] if first > 0 else 0.0
-            delays.append((m, seq.t[last - 1] - start))
-    if form.altitude_limit:
-        add(seq.z[-1] / D["z_lim"] - 1.0, "max_altitude")
-    if form.time_limit:
-        add(seq.t[-1] / D["t_lim"] - 1.0, "max_time")
-    if form.cutter_limit:
-        for m, delay in delays:
-            add(delay / D["c_lim"] - 1.0, f"max_cutter_time_{m}")
-    if form.objective == "altitude":
-        f = seq.z[-1] / D["f_ref"]
-    elif form.objective == "time":
-        f = seq.t[-1] / D["f_ref"]
-    elif form.epigraph:
-        for m, delay in delays:
-            add(delay / D["f_ref"] - y[ny - 1], f"cutter_epigraph_{m}")
-        f = y[ny - 1]
-    else:
-        f = -y[0]
-    gv = ca.vertcat(*g)
+    sym = _Symbols(form, y, d)
+    rows = _Rows()
+    delays = _staging_rows(form, sym, rows)
+    _limit_rows(form, sym, delays, rows)
+    f = _objective(form, sym, delays, rows)
+    gv = ca.vertcat(*rows.exprs)
     lam = ca.SX.sym("lam", gv.shape[0])
     parts = [ca.densify(e) for e in (f, ca.gradient(f, y), gv, ca.jacobian(gv, y))]
     hessian = ca.densify(ca.hessian(f + ca.dot(lam, gv), y)[0])
     first = ca.Function("recopt_kkt", [y, d], parts)
     hess = ca.Function("recopt_kkt_hess", [y, lam, d], [hessian])
     every = ca.Function("recopt_kkt_all", [y, lam, d], parts + [hessian])
-    return _Functions(first, hess, every, names)
+    return _Functions(first, hess, every, rows.names)
+
+
+class _Symbols:
+    """The symbols of one form's program: data, coordinates v_0..v_N, q and the closed form.
+
+    ``datum`` maps each :data:`_DATA` name to its symbol, ``xs`` holds X_S of each stage,
+    ``v`` the coordinates (v_0 = 1 unless q0 is free), ``seq`` the stage sequence of
+    :func:`recopt.core.staging.stage_sequence` with alpha_n from Eq. (4).
+    """
+
+    def __init__(self, form, y, d):
+        import casadi as ca
+
+        n = form.stages
+        self.y = y
+        self.datum = {name: d[i] for i, name in enumerate(_DATA)}
+        self.xs = [d[len(_DATA) + k] for k in range(n)]
+        shift = 1 if form.free_q0 else 0
+        self.v = ([y[0]] if form.free_q0 else [ca.SX(1.0)]) + [y[k + shift] for k in range(n)]
+        dat = self.datum
+        q = [dat["q_ref"] * vk ** (1.0 / form.power) for vk in self.v]
+        alphas = []
+        for k in range(n):
+            area = staging.load_limited_drag_area(q[k], dat["DLL"], self.xs[k])
+            alphas.append(staging.alpha_from_q(q[k], staging.terminal_q(dat["W"], area),
+                                               q[k + 1]))
+        self.seq = staging.stage_sequence(q[0], alphas, dat["W"], dat["DLL"], self.xs,
+                                          dat["rho"], dat["g"])
+
+
+@dataclass
+class _Rows:
+    """The program's rows g <= 0 and their names, in order."""
+
+    exprs: list = field(default_factory=list)
+    names: list = field(default_factory=list)
+
+    def add(self, expr, name):
+        self.exprs.append(expr)
+        self.names.append(name)
+
+
+def _staging_rows(form, sym, rows):
+    """q_F, the alpha bounds, growing areas and the DAR (all linear in v); returns the
+    (parachute stage, cutter delay) of every parachute stage with reefed stages."""
+    p, dat, v, xs = form.power, sym.datum, sym.v, sym.xs
+    n = form.stages
+    rows.add(v[n] - (dat["qF"] / dat["q_ref"]) ** p, "final_q")
+    for k in range(n):
+        beta = dat["W"] * xs[k] / dat["DLL"]
+        floor = beta + (1.0 - dat["alpha_max"]) * (1.0 - beta)
+        rows.add(v[k + 1] - v[k], f"alpha_min_{k + 1}")
+        rows.add(floor ** p * v[k] - v[k + 1], f"alpha_max_{k + 1}")
+    delays = []
+    for m, (first, last) in enumerate(form.blocks(), start=1):
+        for k in range(first, last):
+            rows.add(xs[k + 1] ** p * v[k + 1] - xs[k] ** p * v[k],
+                     f"increasing_drag_area_{k + 2}")
+        if last > first and form.dar:
+            rows.add(dat["DAR"] ** p * xs[first] ** p * v[first] - xs[last] ** p * v[last],
+                     f"min_drag_area_ratio_{m}")
+        if last > first:
+            start = sym.seq.t[first - 1] if first > 0 else 0.0
+            delays.append((m, sym.seq.t[last - 1] - start))
+    return delays
+
+
+def _limit_rows(form, sym, delays, rows):
+    """The limits convex in the form's coordinates (altitude, time, cutter delays)."""
+    dat, seq = sym.datum, sym.seq
+    if form.altitude_limit:
+        rows.add(seq.z[-1] / dat["z_lim"] - 1.0, "max_altitude")
+    if form.time_limit:
+        rows.add(seq.t[-1] / dat["t_lim"] - 1.0, "max_time")
+    if form.cutter_limit:
+        for m, delay in delays:
+            rows.add(delay / dat["c_lim"] - 1.0, f"max_cutter_time_{m}")
+
+
+def _objective(form, sym, delays, rows):
+    """The scaled objective (the cutter time's epigraph rows added to ``rows``)."""
+    dat, seq, y = sym.datum, sym.seq, sym.y
+    if form.objective == "altitude":
+        return seq.z[-1] / dat["f_ref"]
+    if form.objective == "time":
+        return seq.t[-1] / dat["f_ref"]
+    if form.epigraph:
+        tau = y[y.shape[0] - 1]
+        for m, delay in delays:
+            rows.add(delay / dat["f_ref"] - tau, f"cutter_epigraph_{m}")
+        return tau
+    return -y[0]
 
 
 def functions(form: ConvexForm) -> _Functions:

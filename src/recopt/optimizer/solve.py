@@ -158,14 +158,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
                             diagnose=diagnose if final else False, time_limit=time_limit)
         return computed_optimum(problem, run)
     free, weights = check_arguments(objective, free, weights)
-    if check not in CHECK_MODES:
-        raise ProblemError("--check", check, "auto, full or none")
-    check = {True: "auto", False: None, "none": None}.get(check, check)
-    if solver not in (None, "auto", "ipopt", "fatrop"):
-        raise ProblemError("solver", solver, "auto, ipopt or fatrop")
-    if not (isinstance(time_limit, (int, float)) and time_limit > 0
-            and math.isfinite(time_limit)):
-        raise ProblemError("--time-limit", time_limit, "a number of seconds > 0")
+    check = _check_mode(check, solver, time_limit)
     started = _time.perf_counter()
     options = dict(solver_options or {})
     options.setdefault("ipopt.max_wall_time", float(time_limit))
@@ -178,22 +171,45 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     outcome, s = _solve(problem, s, baseline, weights, solver, started + time_limit)
     if _time.perf_counter() - started > time_limit and (check or diagnose):
         check, diagnose = None, False
-        outcome.note = "; ".join(x for x in (outcome.note, (
-            f"the time limit of {time_limit:g} s has passed: global check and diagnosis "
-            "skipped")) if x)
+        outcome.note = _joined(outcome.note, f"the time limit of {time_limit:g} s has passed: "
+                               "global check and diagnosis skipped")
     run = _Run(problem, s, baseline, weights, tuple(free), check, diagnose,
                started + time_limit)
     result = _finish(run, outcome)
     if result.certified is False and s.solver == "fatrop":
-        # FATROP stops at its own tolerance: a point the global check finds not optimal is
-        # re-solved by IPOPT before any verdict, as a FATROP failure is
-        s_ip = replace(s, solver="ipopt")
-        retry = solve_once(problem, s_ip, baseline, weights, deadline=run.deadline)
-        retry.solve_time += outcome.solve_time
-        retry.note = "; ".join(x for x in (outcome.note, (
-            "the global check found FATROP's point not optimal: re-solved by IPOPT")) if x)
-        result = _finish(replace(run, structure=s_ip), retry)
+        result = _fatrop_rejected(run, outcome)
     return result
+
+
+def _check_mode(check, solver, time_limit):
+    """The call's check mode ("auto", "full" or None) after its arguments are checked."""
+    if check not in CHECK_MODES:
+        raise ProblemError("--check", check, "auto, full or none")
+    if solver not in (None, "auto", "ipopt", "fatrop"):
+        raise ProblemError("solver", solver, "auto, ipopt or fatrop")
+    if not (isinstance(time_limit, (int, float)) and time_limit > 0
+            and math.isfinite(time_limit)):
+        raise ProblemError("--time-limit", time_limit, "a number of seconds > 0")
+    return {True: "auto", False: None, "none": None}.get(check, check)
+
+
+def _joined(*notes):
+    """The notes that are given, joined by "; " (None when there is none)."""
+    return "; ".join(x for x in notes if x) or None
+
+
+def _fatrop_rejected(run, outcome):
+    """The result of IPOPT's re-solve of a FATROP point the global check found not optimal.
+
+    FATROP stops at its own tolerance: such a point is re-solved by IPOPT before any
+    verdict, as a FATROP failure is.
+    """
+    s_ip = replace(run.structure, solver="ipopt")
+    retry = solve_once(run.problem, s_ip, run.baseline, run.weights, deadline=run.deadline)
+    retry.solve_time += outcome.solve_time
+    retry.note = _joined(outcome.note, "the global check found FATROP's point not optimal: "
+                         "re-solved by IPOPT")
+    return _finish(replace(run, structure=s_ip), retry)
 
 
 def _stage_count(p, objective, stages):
