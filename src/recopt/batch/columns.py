@@ -21,6 +21,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -31,6 +32,7 @@ from recopt.problem import MAX_COUNT, SCHEMA, DesignOptions, ProblemError, probl
 from recopt.procedure import (
     CONSTRAINT_RTOL,
     MAX_OPERATING_STAGES,
+    constraint_rows,
     unbounded_sentence,
     unbounded_verdict,
     undefined_stage,
@@ -344,59 +346,47 @@ def _undefined(s, i) -> str | None:
                              for name in ("alpha", "q_terminal", "q_disreef", "drag_area")))
 
 
+def _area_ratio(areas):
+    """DAR of one parachute stage on arrays, as Python's min() over max() compares."""
+    lo = areas[0]
+    for a in areas[1:]:
+        lo = np.where(a < lo, a, lo)
+    with np.errstate(all="ignore"):
+        return lo / _py_max(areas)
+
+
+@dataclass
+class _Layout:
+    """The cases of one parachute layout, as :func:`recopt.procedure.constraint_rows` reads
+    a design: the per-stage columns and the totals, arrays over the cases."""
+
+    stages: SimpleNamespace  #: load, alpha, drag_area: one array per stage
+    parachute: list  #: parachute stage of each operating stage
+    operating_stages: int
+    parachute_stages: int
+    final_q: np.ndarray
+    cutter_time: np.ndarray
+    total_time: np.ndarray
+    altitude_loss: np.ndarray
+    final_altitude: np.ndarray
+
+
 def _constraints(s, chute_row, g, count, parachute_count):
     """(name, description, value, limit, sense, kind) of recopt.procedure's constraints
     for one parachute layout, in its order; values and limits are arrays over the cases."""
-    out = []
-    if g["max_operating_stages"] is not None:
-        out.append(("operating_stages", "operating stages N", np.full_like(s["q0"], count),
-                    g["max_operating_stages"], "<=", "dimensionless"))
-    if g["max_parachute_stages"] is not None:
-        out.append(("parachute_stages", "parachute stages M",
-                    np.full_like(s["q0"], parachute_count), g["max_parachute_stages"], "<=",
-                    "dimensionless"))
-    for n in range(count):
-        out += [
-            ("design_limit_load", f"opening load, stage {n + 1}", s["load"][n],
-             g["design_limit_load"], "<=", "force"),
-            ("alpha", f"alpha, stage {n + 1} (must be below 1)", s["alpha"][n],
-             np.full_like(s["q0"], 1.0 - 1e-6), "<=", "dimensionless"),
-            ("alpha_min", f"alpha, stage {n + 1} (must not be negative)", s["alpha"][n],
-             np.zeros_like(s["q0"]), ">=", "dimensionless"),
-            ("drag_area", f"drag area, stage {n + 1} (must be above 0)", s["drag_area"][n],
-             np.zeros_like(s["q0"]), ">", "area"),
-        ]
-    for m in range(1, parachute_count + 1):
-        members = [i for i, c in enumerate(chute_row) if c == m]
-        if len(members) > 1:
-            for i, j in zip(members[:-1], members[1:]):
-                out.append(("increasing_drag_area", f"drag area grows within parachute stage "
-                            f"{m} (stage {j + 1} over stage {i + 1})", s["drag_area"][j],
-                            s["drag_area"][i], ">=", "area"))
-            if g["min_drag_area_ratio"] is not None:
-                areas = [s["drag_area"][i] for i in members]
-                lo = areas[0]
-                for a in areas[1:]:
-                    lo = np.where(a < lo, a, lo)
-                with np.errstate(all="ignore"):
-                    ratio = lo / _py_max(areas)
-                out.append(("min_drag_area_ratio", f"drag area ratio DAR, parachute stage {m}",
-                            ratio, g["min_drag_area_ratio"], ">=", "dimensionless"))
-    out.append(("final_q", "final dynamic pressure q_DRN", s["final_q"], g["final_q"], "<=",
-                "pressure"))
-    if g["max_cutter_time"] is not None and count > 1:
-        out.append(("max_cutter_time", "reefing cutter time t_DR(N-1)", s["cutter_time"],
-                    g["max_cutter_time"], "<=", "time"))
-    if g["max_time"] is not None:
-        out.append(("max_time", "total time t_N", s["total_time"], g["max_time"], "<=", "time"))
-    if g["max_altitude_loss"] is not None:
-        out.append(("max_altitude_loss", "altitude loss z_N", s["altitude_loss"],
-                    g["max_altitude_loss"], "<=", "length"))
-    if g["final_altitude"] is not None:
-        out.append(("final_altitude", "final altitude ALT_0 - z_N",
-                    g["deployment_altitude"] - s["altitude_loss"], g["final_altitude"], ">=",
-                    "length"))
-    return out
+    layout = _Layout(SimpleNamespace(load=s["load"], alpha=s["alpha"], drag_area=s["drag_area"]),
+                     list(chute_row), count, parachute_count, s["final_q"], s["cutter_time"],
+                     s["total_time"], s["altitude_loss"],
+                     g["deployment_altitude"] - s["altitude_loss"])
+    shape = s["q0"].shape
+    return [(name, desc, _column(value, shape), _column(limit, shape), sense, kind)
+            for name, desc, value, limit, sense, kind, _ in
+            constraint_rows(layout, SimpleNamespace(**g), _area_ratio)]
+
+
+def _column(v, shape):
+    """A value of every case: an array over them as it is, a number repeated."""
+    return np.broadcast_to(np.asarray(v, dtype=float), shape)
 
 
 def _cutter_time(s, chute_row, count):

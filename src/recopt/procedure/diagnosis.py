@@ -1,0 +1,100 @@
+"""What would have to change: the sentences of an infeasible design's diagnosis."""
+
+from __future__ import annotations
+
+from recopt.procedure.result import Design
+from recopt.procedure.stage_count import MAX_OPERATING_STAGES
+from recopt.procedure.verdicts import LIMIT_CONSTRAINTS
+from recopt.units import Message, Quantity
+from recopt.util.finite import is_finite, number
+
+
+def too_many_stages(p, n_real, n_min):
+    """What would have to change when ``p`` needs more operating stages than it allows."""
+    nmax = p.max_operating_stages
+    xs = p.max_shock_factor
+    lines = [Message("staging: q_F = {q_f:g} needs at least {n_min} operating stages "
+                     "(N = {n_real:.2f}) but max_operating_stages = {nmax}",
+                     q_f=Quantity(p.final_q, "pressure"), n_min=n_min, n_real=n_real,
+                     nmax=nmax)]
+    if p.payload_drag_area == 0.0:
+        beta = p.weight * xs / p.design_limit_load
+        q0_max = p.final_q / beta**nmax
+        need_beta = (p.final_q / p.deployment_q) ** (1.0 / nmax)
+        lines.append(Message(
+            "with {nmax} stages (alpha -> 1): q0 at most {q0:.1f}, or W_T at most {w:.0f}, or "
+            "DLL at least {dll:.0f}, or q_F at least {q_f:.1f}", nmax=nmax,
+            q0=Quantity(q0_max, "pressure"),
+            w=Quantity(need_beta * p.design_limit_load / xs, "force"),
+            dll=Quantity(p.weight * xs / need_beta, "force"),
+            q_f=Quantity(p.deployment_q * beta**nmax, "pressure")))
+    return lines
+
+def stage_count_diagnosis(p, n, n_real, n_min) -> list:
+    """What the stage count N lacks: more than max_operating_stages needed, or too few."""
+    if p.max_operating_stages is not None and 0 < n_min <= MAX_OPERATING_STAGES \
+            and n_min > p.max_operating_stages:
+        return too_many_stages(p, n_real, n_min)
+    if 0 < n_min <= MAX_OPERATING_STAGES and n < n_min:
+        return [f"N = {n} operating stages cannot reach q_F = "
+                f"{number(p.final_q, 'g', 'psf')}: at least {n_min} are needed "
+                "(Eq. 20 with alpha = 1)"]
+    return []
+
+def _scaled_q0(d: Design) -> list:
+    """The q0 that would meet each violated time or altitude limit with the same alphas.
+
+    dt ~ sqrt(q0) and dz ~ q0 at fixed alphas with load-limited areas and no payload drag.
+    """
+    p = d.problem
+    if not (p.payload_drag_area == 0.0 and p.design.drag_areas == "load"
+            and p.design.deployment_q != "final_drag_area"):
+        return []
+    scalable = {"max_cutter_time": 0.5, "max_time": 0.5, "max_altitude_loss": 1.0}
+    out = []
+    for c in d.constraints:
+        if c.name in scalable and not c.met and is_finite(c.value) and c.value > 0:
+            q_max = d.q0 * (c.limit / c.value) ** (1.0 / scalable[c.name])
+            out.append(Message("{description}: with the same alphas, q0 at most {q0:.1f} "
+                               "meets it (time scales as sqrt(q0), altitude as q0)",
+                               description=c.description, q0=Quantity(q_max, "pressure")))
+    return out
+
+def _payload_stall(d: Design) -> list:
+    """The highest q a canopy can open at, where the payload's drag alone reaches DLL."""
+    p = d.problem
+    q_max = p.design_limit_load / p.payload_drag_area
+    first = next(c.stage for c in d.constraints if c.name == "drag_area" and not c.met)
+    q_open = d.stages.q_start[first - 1]
+    if is_finite(q_open) and q_open >= q_max:
+        return [Message(
+            "the payload's drag alone exceeds the DLL at stage {n}'s opening: q (C_D S)_M/S"
+            " = {load:,.0f} > {dll:,.0f}; no canopy can open above q = DLL / (C_D S)_M/S = "
+            "{q_max:,.1f} (lower q0, or raise DLL)", n=first,
+            load=Quantity(q_open * p.payload_drag_area, "force"),
+            dll=Quantity(p.design_limit_load, "force"), q_max=Quantity(q_max, "pressure"))]
+    return []
+
+def diagnose(d: Design) -> list:
+    out = _scaled_q0(d)
+    p = d.problem
+    failed = {c.name for c in d.constraints if not c.met}
+    qt_last = d.stages.q_terminal[-1]
+    if is_finite(qt_last) and d.stages.q_start[-1] > p.final_q and qt_last >= p.final_q:
+        need = p.weight / p.final_q - p.payload_drag_area
+        out.append(Message("the last stage's terminal q_T = {q_t:.2f} is not below q_F = "
+                           "{q_f:g}, so it never reaches q_F: its drag area must exceed "
+                           "W_T/q_F - (C_D S)_M/S = {need:.2f}", q_t=Quantity(qt_last, "pressure"),
+                           q_f=Quantity(p.final_q, "pressure"), need=Quantity(need, "area")))
+    if "drag_area" in failed and p.payload_drag_area > 0.0:
+        out += _payload_stall(d)
+    if "final_q" in failed:
+        out.append("the last stage does not reach q_F: raise its alpha (last_alpha = \"final\") "
+                   "or add a stage")
+    if "min_drag_area_ratio" in failed or "parachute_stages" in failed:
+        out.append("drag area ratio: add a parachute stage (stages_per_parachute), or limit the "
+                   "last drag area by the DAR (drag_areas = \"dar\")")
+    if failed & set(LIMIT_CONSTRAINTS):
+        out.append("for the best alphas and the largest q0 that meet every constraint run "
+                   "`recopt optimize` (e.g. --objective q0)")
+    return out

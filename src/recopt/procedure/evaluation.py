@@ -1,0 +1,85 @@
+"""Evaluation of a fully specified design: its stage table, parachute stages and
+constraints (:func:`evaluate`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from recopt.core import staging
+from recopt.problem import Problem, ProblemError
+from recopt.procedure.result import Design
+from recopt.procedure.verdicts import CONSTRAINT_RTOL, design_constraints
+
+
+def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachute=None,
+                            max_parachute_stages=None) -> list:
+    """Parachute stage (1-based) of each operating stage.
+
+    With ``stages_per_parachute`` given, stages are assigned in order; otherwise as many
+    consecutive stages as the DAR allows share a parachute (greedy, which gives the
+    fewest parachute stages for increasing drag areas; Eqs. 25-33). If that needs more
+    than ``max_parachute_stages``, the last allowed parachute stage takes all remaining
+    operating stages (and the DAR check then reports the violation, as the report's
+    single-parachute examples do).
+    """
+    n = len(drag_areas)
+    if stages_per_parachute is not None:
+        out = []
+        for m, count in enumerate(stages_per_parachute, start=1):
+            out += [m] * count
+        return out
+    if min_drag_area_ratio is None:
+        return [1] * n
+    out, m, first = [], 1, None
+    for area in drag_areas:
+        if first is None:
+            first = area
+        elif (area <= 0 or first / area < min_drag_area_ratio * (1 - CONSTRAINT_RTOL)
+              or area < first):
+            m += 1
+            first = area
+        out.append(m)
+    if max_parachute_stages is not None and m > max_parachute_stages:
+        out = [min(c, max_parachute_stages) for c in out]
+    return out
+
+def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute=None,
+             notes=(), method="design", *, checked=True) -> Design:
+    """Evaluate a fully specified design and check every constraint.
+
+    Parameters
+    ----------
+    problem : Problem
+    q0 : float
+        Deployment dynamic pressure. [psf]
+    alphas : sequence of float
+        alpha of each stage.
+    drag_areas : sequence, optional
+        Drag area of each stage [ft^2]; None entries take the load-limited maximum.
+    stages_per_parachute : sequence of int, optional
+        N_m of each parachute stage; default by the DAR (greedy).
+    checked : bool
+        False: the stages only, without the constraints (for an iteration that evaluates
+        designs only to size the next one).
+    """
+    p = problem
+    n = len(alphas)
+    with np.errstate(all="ignore"):  # a stage that never disreefs: NaN, judged below
+        seq = staging.stage_sequence(
+            np.float64(q0), [float(a) for a in alphas], p.weight, p.design_limit_load,
+            p.shock_factors(n), p.density, p.gravity, p.payload_drag_area,
+            None if drag_areas is None else list(drag_areas),
+        )
+    for name in ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
+                 "load_limited_drag_area", "dt", "t", "dz", "z"):
+        setattr(seq, name, [float(v) for v in getattr(seq, name)])
+    if stages_per_parachute is not None and sum(stages_per_parachute) != n:
+        raise ProblemError("[design] stages_per_parachute", list(stages_per_parachute),
+                           f"must add up to the {n} operating stages", p.source)
+    chute = assign_parachute_stages(seq.drag_area, p.min_drag_area_ratio, stages_per_parachute,
+                                    p.max_parachute_stages)
+    d = Design(problem=p, q0=float(q0), stages=seq, parachute=chute, notes=list(notes),
+               method=method)
+    if checked:
+        d.constraints = design_constraints(d)
+    return d

@@ -1,0 +1,78 @@
+"""The report's design procedure (Section IV) in the order of its flow chart:
+:func:`design`."""
+
+from __future__ import annotations
+
+from recopt.core import staging
+from recopt.problem import Problem, ProblemError
+from recopt.procedure.choices import (
+    alphas_from_options,
+    chosen_stages,
+    given_areas,
+    load_limited_stages,
+)
+from recopt.procedure.diagnosis import diagnose, stage_count_diagnosis
+from recopt.procedure.evaluation import evaluate
+from recopt.procedure.result import Design
+from recopt.procedure.stage_count import minimum_operating_stages, no_stage_design, unreachable
+from recopt.util.finite import is_finite
+
+
+def design(problem: Problem, stages: int | None = None, *, checked: bool = True) -> Design:
+    """Carry out the report's design procedure (Section IV) on ``problem``.
+
+    Parameters
+    ----------
+    problem : Problem
+    stages : int, optional
+        Operating stages N (at most :data:`MAX_OPERATING_STAGES`); overrides ``[design]
+        operating_stages``, and the file's ``stages_per_parachute`` when that does not
+        add up to it (the stages are then assigned by the DAR, as the optimizer does).
+        Default: the fewest that reach q_F (Eq. 20, or its payload-drag form).
+    checked : bool
+        False: the stages only, without constraints or diagnosis (the computed-load
+        iteration designs many times and checks the last design only).
+
+    Returns
+    -------
+    Design
+        Feasible or not; never raises for an infeasible problem (that is an answer).
+        A problem that needs more than :data:`MAX_OPERATING_STAGES` stages, or that no
+        number of stages can take to q_F, gives a design without stages whose verdict
+        says so.
+    """
+    if problem.computed_shock_factor or problem.inflation is not None:
+        from recopt import inflation
+
+        if problem.computed_shock_factor:
+            return inflation.computed_design(problem, stages)
+        plain = design(problem.with_values(inflation=None), stages)
+        return inflation.attach(plain, inflation.opening_loads(plain, problem.inflation), problem)
+    p = problem
+    n_real, n_min, note = minimum_operating_stages(p)
+    notes = [note]
+    if n_min == 0 and not is_finite(staging.stall_q(p.weight, p.design_limit_load,
+                                                    p.max_shock_factor, p.payload_drag_area)):
+        raise ProblemError("[limits] design_limit_load", p.design_limit_load,
+                           f"W_T X_S = {p.weight * p.max_shock_factor:g} lbf is not below DLL:"
+                           " no load-limited stage can decelerate; DLL must exceed W_T X_S",
+                           p.source)
+    n, spp = chosen_stages(p, stages, notes)
+    lines = unreachable(p, n_real, n_min)
+    if n is None:
+        if lines:
+            return no_stage_design(p, n_real, n_min, notes, lines)
+        n = n_min
+    diagnosis = lines + stage_count_diagnosis(p, n, n_real, n_min)
+    alphas = alphas_from_options(p, n)
+    if p.design.drag_areas == "load":
+        q0, alphas, areas = load_limited_stages(p, n, alphas, notes)
+        method = "equal alpha" if p.design.alpha is None else "designer's alpha"
+    else:
+        q0 = p.deployment_q
+        alphas, areas, method = given_areas(p, q0, n, alphas, notes)
+    d = evaluate(p, q0, alphas, areas, spp, notes, method, checked=checked)
+    d.required_stages, d.minimum_stages = n_real, n_min
+    if checked:
+        d.diagnosis = diagnosis + diagnose(d)
+    return d

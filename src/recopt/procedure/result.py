@@ -1,0 +1,199 @@
+"""A design of the procedure (:class:`Design`): the problem it answers, its stage table,
+its parachute stages and every constraint's verdict."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from recopt.core import staging
+from recopt.problem import Problem
+from recopt.procedure.verdicts import STAGING_CONSTRAINTS, violation_text
+
+#: stage-table column -> (kind of unit, header)
+STAGE_COLUMNS = {
+    "stage": ("dimensionless", "stage"),
+    "parachute": ("dimensionless", "chute"),
+    "alpha": ("dimensionless", "alpha"),
+    "drag_area": ("area", "CDS"),
+    "q_start": ("pressure", "q start"),
+    "q_terminal": ("pressure", "q term"),
+    "q_disreef": ("pressure", "q disreef"),
+    "load": ("force", "load"),
+    "dt": ("time", "dt"),
+    "t": ("time", "t"),
+    "dz": ("length", "dz"),
+    "z": ("length", "z"),
+}
+
+@dataclass
+class Design:
+    """A preliminary design and its verdicts, in the report's units.
+
+    Attributes
+    ----------
+    problem : Problem
+        The problem it answers.
+    q0 : float
+        Deployment dynamic pressure used. [psf]
+    stages : staging.StageSequence
+        The stage table (floats).
+    parachute : list of int
+        Parachute stage (1-based) of each operating stage.
+    constraints : list of Constraint
+        Every constraint of the problem, with its margin.
+    notes : list of str
+        What the procedure did, step by step, with equation numbers.
+    diagnosis : list of str
+        For an infeasible design: what would have to change.
+    required_stages : float
+        Real N from Eq. (20) with alpha = 1 (Appendix iteration with payload drag).
+    minimum_stages : int
+        The fewest whole operating stages that can reach q_F.
+    """
+
+    problem: Problem
+    q0: float
+    stages: staging.StageSequence
+    parachute: list
+    constraints: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    diagnosis: list = field(default_factory=list)
+    required_stages: float = float("nan")
+    minimum_stages: int = 0
+    method: str = "equal alpha"
+    #: opening loads from the inflation (recopt.inflation.InflationLoads), when modelled
+    inflation: object = None
+
+    # -- derived quantities -------------------------------------------------
+    @property
+    def operating_stages(self) -> int:
+        """N."""
+        return self.stages.stages
+
+    @property
+    def parachute_stages(self) -> int:
+        """M."""
+        return max(self.parachute) if self.parachute else 0
+
+    @property
+    def stages_per_parachute(self) -> list:
+        """N_m of each parachute stage."""
+        return [self.parachute.count(m) for m in range(1, self.parachute_stages + 1)]
+
+    @property
+    def density(self) -> float:
+        """Design density rho. [slug/ft^3]"""
+        return self.problem.density
+
+    @property
+    def total_time(self) -> float:
+        """t_N (NaN for a design without stages). [s]"""
+        return float(self.stages.t[-1]) if self.stages.t else math.nan
+
+    @property
+    def altitude_loss(self) -> float:
+        """z_N (NaN for a design without stages). [ft]"""
+        return float(self.stages.z[-1]) if self.stages.z else math.nan
+
+    @property
+    def final_q(self) -> float:
+        """q_DRN (NaN for a design without stages). [psf]"""
+        return float(self.stages.q_disreef[-1]) if self.stages.q_disreef else math.nan
+
+    @property
+    def final_altitude(self) -> float:
+        """ALT_0 - z_N. [ft]"""
+        return self.problem.deployment_altitude - self.altitude_loss
+
+    @property
+    def cutter_delays(self) -> list:
+        """Reefing cutter delay of each reefed stage, from its parachute's deployment [s].
+
+        None for the last operating stage of each parachute stage (no cutter).
+        """
+        out, start = [], 0.0
+        for n in range(self.operating_stages):
+            m = self.parachute[n]
+            last_of_chute = n == self.operating_stages - 1 or self.parachute[n + 1] != m
+            out.append(None if last_of_chute else float(self.stages.t[n]) - start)
+            if last_of_chute:
+                start = float(self.stages.t[n])
+        return out
+
+    @property
+    def cutter_time(self) -> float:
+        """Longest reefing cutter delay; t_DR(N-1) for one parachute stage. [s]"""
+        delays = [d for d in self.cutter_delays if d is not None]
+        return max(delays) if delays else 0.0
+
+    @property
+    def ideal_time(self) -> float:
+        """t_min, the N -> infinity limit (Sec. IV.B). [s]"""
+        return self._ideal(staging.ideal_time)
+
+    @property
+    def ideal_altitude_loss(self) -> float:
+        """z_min, the N -> infinity limit (Sec. IV.B). [ft]"""
+        return self._ideal(staging.ideal_altitude_loss)
+
+    def _ideal(self, fn):
+        p = self.problem
+        xs = max(p.shock_factors(self.operating_stages)) if self.operating_stages \
+            else p.max_shock_factor
+        with np.errstate(all="ignore"):  # out of reach: NaN, which the output words
+                return float(fn(self.q0, p.final_q, p.weight, p.design_limit_load, xs, p.density,
+                            p.gravity, p.payload_drag_area))
+
+    @property
+    def feasible(self) -> bool:
+        """True if every constraint is met."""
+        return all(c.met for c in self.constraints)
+
+    @property
+    def staging_met(self) -> bool:
+        """True if every staging constraint (:data:`STAGING_CONSTRAINTS`) is met."""
+        return all(c.met for c in self.constraints if c.name in STAGING_CONSTRAINTS)
+
+    @property
+    def violations(self) -> list:
+        """One sentence per violated constraint."""
+        return [violation_text(c) for c in self.constraints if not c.met]
+
+    # -- tables -------------------------------------------------------------
+    def rows(self) -> list:
+        """The stage table as a list of dicts (report units)."""
+        s = self.stages
+        rows = []
+        for n in range(self.operating_stages):
+            rows.append({
+                "stage": n + 1,
+                "parachute": self.parachute[n],
+                "alpha": float(s.alpha[n]),
+                "drag_area": float(s.drag_area[n]),
+                "q_start": float(s.q_start[n]),
+                "q_terminal": float(s.q_terminal[n]),
+                "q_disreef": float(s.q_disreef[n]),
+                "load": float(s.load[n]),
+                "dt": float(s.dt[n]),
+                "t": float(s.t[n]),
+                "dz": float(s.dz[n]),
+                "z": float(s.z[n]),
+                "cutter_delay": self.cutter_delays[n],
+            })
+        return rows
+
+    @property
+    def table(self):
+        """The stage table as a pandas DataFrame (report units; see STAGE_COLUMNS)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.rows()).set_index("stage")
+
+    def to_dict(self, units: str = "report") -> dict:
+        """The JSON object of ``recopt design --json``."""
+        from recopt.records import design_to_dict
+
+        return design_to_dict(self, units)

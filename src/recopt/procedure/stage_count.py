@@ -1,0 +1,103 @@
+"""How many operating stages a problem needs (Sec. IV, first step: Eq. 20, or the
+Appendix's recursion with payload drag), and the answer when no allowed count reaches q_F."""
+
+from __future__ import annotations
+
+import math
+
+from recopt.core import staging
+from recopt.problem import Problem
+from recopt.procedure.result import Design
+from recopt.procedure.verdicts import Constraint
+from recopt.units import Message, Quantity
+from recopt.util.finite import is_finite, number
+
+#: Most operating stages recopt builds a design for. A problem that needs more (Eq. 20
+#: asks for 1e8 stages when DLL is barely above W_T X_S) is answered "needs N = ..."
+#: without building its stage table; every loop over N stops here.
+MAX_OPERATING_STAGES = 200
+
+def uniform_shock_factor(problem: Problem, stages: int | None = None):
+    if stages is not None:
+        xs = problem.shock_factors(stages)
+        return xs[0] if all(x == xs[0] for x in xs) else None
+    return problem.uniform_shock_factor
+
+def minimum_operating_stages(problem: Problem) -> tuple:
+    """Real and whole minimum N for the problem, with alpha = 1.
+
+    Returns
+    -------
+    (float, int, str)
+        N from Eq. (20) (with payload drag the closed form of the Appendix's
+        recursion, :func:`recopt.core.staging.load_limited_stage_count`; inf when no number
+        of stages reaches q_F), the fewest whole stages whose alpha can be below 1 (0
+        when none), and a note. The whole N may exceed :data:`MAX_OPERATING_STAGES`.
+    """
+    p = problem
+    xs = p.max_shock_factor
+    if not is_finite(staging.stall_q(p.weight, p.design_limit_load, xs, p.payload_drag_area)):
+        return math.inf, 0, "W_T X_S >= DLL: no load-limited stage decelerates"
+    n_real = float(staging.load_limited_stage_count(p.deployment_q, p.final_q, p.weight,
+                                                    p.design_limit_load, xs,
+                                                    p.payload_drag_area))
+    if not is_finite(n_real):
+        q_stall = staging.stall_q(p.weight, p.design_limit_load, xs, p.payload_drag_area)
+        return math.inf, 0, (
+            f"with payload drag {number(p.payload_drag_area, 'g', 'ft^2')}, load-limited "
+            f"stages (alpha -> 1) approach q = {number(q_stall, ',.4g', 'psf')} and never "
+            f"reach q_F = {number(p.final_q, 'g', 'psf')} (their opening load grows with the "
+            "payload's drag faster than they decelerate)")
+    n_min = math.floor(n_real) + 1 if n_real.is_integer() else math.ceil(n_real)
+    if p.payload_drag_area == 0.0:
+        note = (f"Eq. (20) with alpha = 1: N = ln(q_F/q0) / ln(W_T X_S/DLL) = "
+                f"{count_text(n_real)}; at least {count_text(n_min)} operating stages")
+    else:
+        note = Message("Appendix recursion with alpha = 1 (payload drag {area:g}) in closed "
+                       "form: N = {n_real}; q_F/q0 = {ratio:.4g}; at least {n_min} operating "
+                       "stages", area=Quantity(p.payload_drag_area, "area"),
+                       n_real=count_text(n_real), ratio=p.final_q / p.deployment_q,
+                       n_min=count_text(n_min))
+    return n_real, n_min, note
+
+def count_text(n) -> str:
+    """A stage count as people read it: 6.53, 7, or 1.2e8 beyond the cap."""
+    if n > MAX_OPERATING_STAGES:
+        return number(n, ".2g")
+    return str(n) if isinstance(n, int) else number(n, ".2f")
+
+def unreachable(p: Problem, n_real: float, n_min: int) -> list:
+    """Why no design of at most MAX_OPERATING_STAGES stages can reach q_F (or [])."""
+    if n_min == 0 and p.payload_drag_area > 0.0:
+        xs = p.max_shock_factor
+        q_stall = staging.stall_q(p.weight, p.design_limit_load, xs, p.payload_drag_area)
+        dll_min = p.weight * xs - p.final_q * p.payload_drag_area * (xs - 1.0)
+        return [Message("no number of load-limited stages reaches q_F = {q_f:g}: with the "
+                        "payload's drag they stall at q = {q_stall:,.4g} ((W_T X_S - DLL) / "
+                        "((C_D S)_M/S (X_S - 1))); q_F above that, or DLL above {dll:,.0f}, is "
+                        "needed", q_f=Quantity(p.final_q, "pressure"),
+                        q_stall=Quantity(q_stall, "pressure"),
+                        dll=Quantity(dll_min, "force"))]
+    if n_min > MAX_OPERATING_STAGES:
+        return [f"needs N = {count_text(n_min)} operating stages (Eq. 20 with alpha = 1), "
+                f"beyond recopt's {MAX_OPERATING_STAGES}: DLL is too close to W_T X_S for the "
+                "ratio q_F/q0; raise DLL or q_F, or lower q0"]
+    return []
+
+def no_stage_design(p: Problem, n_real: float, n_min: int, notes, lines) -> Design:
+    """The answer for a problem no design of at most MAX_OPERATING_STAGES stages meets."""
+    if n_min == 0:
+        xs = p.max_shock_factor
+        q_stall = staging.stall_q(p.weight, p.design_limit_load, xs, p.payload_drag_area)
+        con = Constraint("final_q", "lowest q load-limited stages reach (alpha -> 1)",
+                         q_stall, p.final_q, "<=", "pressure")
+    else:
+        con = Constraint("operating_stages", "operating stages N needed (Eq. 20, alpha -> 1)",
+                         float(n_min), float(MAX_OPERATING_STAGES if p.max_operating_stages
+                                             is None else min(p.max_operating_stages,
+                                                              MAX_OPERATING_STAGES)),
+                         "<=", "dimensionless")
+    d = Design(problem=p, q0=p.deployment_q, stages=staging.StageSequence(), parachute=[],
+               constraints=[con], notes=list(notes), diagnosis=list(lines),
+               required_stages=n_real, minimum_stages=n_min, method="none")
+    return d

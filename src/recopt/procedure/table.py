@@ -1,0 +1,57 @@
+"""Equal-alpha designs over the number of stages, and the ideal N -> infinity limit
+(Sec. IV.B): :func:`stage_count_table`."""
+
+from __future__ import annotations
+
+import math
+
+from recopt.core import staging
+from recopt.problem import Problem
+from recopt.procedure.flow import design
+from recopt.procedure.stage_count import MAX_OPERATING_STAGES, minimum_operating_stages, unreachable
+
+
+def stage_count_table(problem: Problem, max_stages: int | None = None) -> list:
+    """Equal-alpha designs for every N from the fewest possible up to ``max_stages``.
+
+    Each row: N, alpha, t_F, z_F, N_m (Eq. 30), M (Eq. 33a) and the design itself; the
+    last row is the ideal N -> infinity limit (Sec. IV.B), with alpha = 0.
+    """
+    p = problem
+    n_real, n_min, _ = minimum_operating_stages(p)
+    if n_min == 0 and p.payload_drag_area == 0.0:
+        design(p)  # the bad-input error of W_T X_S >= DLL
+    top = max_stages or p.max_operating_stages or 10
+    top = min(max(top, n_min), MAX_OPERATING_STAGES)
+    xs = p.max_shock_factor
+    rows = []
+    base = p.with_report_procedure()
+    for n in range(max(n_min, 1), top + 1) if n_min else ():
+        d = design(base, stages=n)
+        a = d.stages.alpha[0]
+        row = {"N": n, "alpha": a, "t_F": d.total_time, "z_F": d.altitude_loss, "design": d}
+        if p.min_drag_area_ratio is not None and p.payload_drag_area == 0.0:
+            row["N_m"] = float(staging.max_stages_per_parachute(
+                p.min_drag_area_ratio, a, p.weight, xs, p.design_limit_load))
+            row["M"] = float(staging.min_parachute_stages_from_q(
+                p.deployment_q, p.final_q, p.min_drag_area_ratio, a, p.weight, xs,
+                p.design_limit_load))
+        else:
+            row["N_m"] = max(d.stages_per_parachute)
+            row["M"] = d.parachute_stages
+        rows.append(row)
+    ideal = {"N": math.inf, "alpha": 0.0,
+             "t_F": float(staging.ideal_time(p.deployment_q, p.final_q, p.weight,
+                                             p.design_limit_load, xs, p.density, p.gravity,
+                                             p.payload_drag_area)),
+             "z_F": float(staging.ideal_altitude_loss(p.deployment_q, p.final_q, p.weight,
+                                                      p.design_limit_load, xs, p.density,
+                                                      p.gravity, p.payload_drag_area)),
+             "N_m": math.inf, "M": float("nan"), "design": None,
+             "unreachable": unreachable(p, n_real, n_min)}
+    if p.min_drag_area_ratio is not None and p.payload_drag_area == 0.0:
+        ideal["M"] = float(staging.min_parachute_stages_from_q(
+            p.deployment_q, p.final_q, p.min_drag_area_ratio, 0.0, p.weight, xs,
+            p.design_limit_load))
+    rows.append(ideal)
+    return rows

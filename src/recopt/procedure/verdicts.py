@@ -1,0 +1,231 @@
+"""The constraints of Sec. IV, written once: their table, their verdicts, their sentences.
+
+:func:`constraint_rows` lists every constraint of a design in the order it is checked;
+:func:`design_constraints` makes them :class:`Constraint` objects for one design, and
+:mod:`recopt.batch.columns` judges the same rows on arrays over many cases.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from recopt.units import Message, Quantity, with_unit
+from recopt.util.finite import is_finite, number
+
+#: relative slack when judging a constraint met (floating-point only); the same for
+#: evaluations of the constraints on arrays
+CONSTRAINT_RTOL = 1e-9
+
+#: the staging constraints: the load, alpha and drag-area rules, the DAR and parachute stages
+#: that make a stage sequence a staging (Secs. II-III), without the mission's limits
+STAGING_CONSTRAINTS = ("design_limit_load", "alpha", "alpha_min", "increasing_drag_area",
+                       "min_drag_area_ratio", "final_q", "parachute_stages")
+#: the mission's limits on time and altitude
+LIMIT_CONSTRAINTS = ("max_cutter_time", "max_time", "max_altitude_loss", "final_altitude")
+#: every constraint name of :attr:`Design.constraints`, in the order they are checked
+CONSTRAINT_NAMES = ("operating_stages", "parachute_stages", "design_limit_load", "alpha",
+                    "alpha_min", "drag_area", "increasing_drag_area", "min_drag_area_ratio",
+                    "final_q", *LIMIT_CONSTRAINTS)
+
+@dataclass
+class Constraint:
+    """One constraint of the problem, evaluated on a design."""
+
+    name: str  #: machine name, e.g. "design_limit_load"
+    description: str  #: what it is, for people
+    value: float  #: the design's value
+    limit: float  #: the allowed bound
+    sense: str  #: "<=", ">=", or ">" (strictly above, e.g. a drag area above 0)
+    kind: str  #: unit kind (see recopt.units)
+    stage: int | None = None  #: operating (or parachute) stage it belongs to
+    #: why the value is not a finite number (e.g. a stage that never disreefs); the
+    #: constraint is then violated and this sentence is its verdict
+    unbounded: str | None = None
+
+    @property
+    def margin(self) -> float:
+        """How far inside the bound (positive) or outside it (negative), in its unit."""
+        return self.limit - self.value if self.sense == "<=" else self.value - self.limit
+
+    @property
+    def met(self) -> bool:
+        """True if the design meets the constraint (never for a non-finite value)."""
+        if not is_finite(self.value):
+            return False
+        if self.sense == ">":
+            return self.margin > 0.0
+        return self.margin >= -CONSTRAINT_RTOL * max(1.0, abs(self.limit))
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "value": self.value if is_finite(self.value) else None,
+            "limit": self.limit,
+            "sense": self.sense,
+            "margin": self.margin if is_finite(self.margin) else None,
+            "met": self.met,
+            "stage": self.stage,
+            "unbounded": self.unbounded,
+        }
+
+def drag_area_ratio(areas):
+    """DAR of one parachute stage: its smallest drag area over its largest."""
+    return min(areas) / max(areas)
+
+
+def constraint_rows(d, limits, area_ratio=drag_area_ratio) -> list:
+    """(name, description, value, limit, sense, kind, stage) of every constraint (Sec. IV),
+    in the order they are checked (:data:`CONSTRAINT_NAMES`).
+
+    Parameters
+    ----------
+    d : Design or alike
+        The design's values: ``operating_stages``, ``parachute_stages``, ``parachute`` (the
+        parachute stage of each operating stage), ``stages.load``, ``stages.alpha`` and
+        ``stages.drag_area`` (one entry per stage), ``final_q``, ``cutter_time``,
+        ``total_time``, ``altitude_loss`` and ``final_altitude``: the floats of a
+        :class:`~recopt.procedure.Design`, or arrays over many cases.
+    limits : Problem or alike
+        ``max_operating_stages``, ``max_parachute_stages``, ``design_limit_load``,
+        ``min_drag_area_ratio``, ``final_q``, ``max_cutter_time``, ``max_time``,
+        ``max_altitude_loss`` and ``final_altitude`` (None where there is no such limit).
+    area_ratio : callable
+        The DAR of a list of drag areas (:func:`drag_area_ratio` on floats).
+    """
+    s, count = d.stages, d.operating_stages
+    out = []
+    add = out.append
+    if limits.max_operating_stages is not None:
+        add(("operating_stages", "operating stages N", count, limits.max_operating_stages,
+             "<=", "dimensionless", None))
+    if limits.max_parachute_stages is not None:
+        add(("parachute_stages", "parachute stages M", d.parachute_stages,
+             limits.max_parachute_stages, "<=", "dimensionless", None))
+    for n in range(count):
+        add(("design_limit_load", f"opening load, stage {n + 1}", s.load[n],
+             limits.design_limit_load, "<=", "force", n + 1))
+        # alpha = 1 would take infinite time (Eqs. 51, 55): below 1 - 1e-6 (beyond the 1e-9
+        # slack of Constraint.met)
+        add(("alpha", f"alpha, stage {n + 1} (must be below 1)", s.alpha[n], 1.0 - 1e-6, "<=",
+             "dimensionless", n + 1))
+        add(("alpha_min", f"alpha, stage {n + 1} (must not be negative)", s.alpha[n], 0.0,
+             ">=", "dimensionless", n + 1))
+        add(("drag_area", f"drag area, stage {n + 1} (must be above 0)", s.drag_area[n], 0.0,
+             ">", "area", n + 1))
+    for m in range(1, d.parachute_stages + 1):
+        idx = [i for i, c in enumerate(d.parachute) if c == m]
+        if len(idx) > 1:
+            for i, j in zip(idx[:-1], idx[1:]):
+                add(("increasing_drag_area", f"drag area grows within parachute stage {m} "
+                     f"(stage {j + 1} over stage {i + 1})", s.drag_area[j], s.drag_area[i],
+                     ">=", "area", j + 1))
+            if limits.min_drag_area_ratio is not None:
+                add(("min_drag_area_ratio", f"drag area ratio DAR, parachute stage {m}",
+                     area_ratio([s.drag_area[i] for i in idx]), limits.min_drag_area_ratio,
+                     ">=", "dimensionless", m))
+    add(("final_q", "final dynamic pressure q_DRN", d.final_q, limits.final_q, "<=", "pressure",
+         None))
+    if limits.max_cutter_time is not None and count > 1:
+        add(("max_cutter_time", "reefing cutter time t_DR(N-1)", d.cutter_time,
+             limits.max_cutter_time, "<=", "time", None))
+    if limits.max_time is not None:
+        add(("max_time", "total time t_N", d.total_time, limits.max_time, "<=", "time", None))
+    if limits.max_altitude_loss is not None:
+        add(("max_altitude_loss", "altitude loss z_N", d.altitude_loss, limits.max_altitude_loss,
+             "<=", "length", None))
+    if limits.final_altitude is not None:
+        add(("final_altitude", "final altitude ALT_0 - z_N", d.final_altitude,
+             limits.final_altitude, ">=", "length", None))
+    return out
+
+
+def design_constraints(d) -> list:
+    """Every constraint of the design ``d`` (Sec. IV) with its value, limit and margin."""
+    out = [Constraint(*row) for row in constraint_rows(d, d.problem)]
+    s = d.stages
+    reason = undefined_stage(s.alpha, s.q_terminal, s.q_disreef, s.drag_area)
+    for c in out:
+        if not is_finite(c.value):
+            c.unbounded = unbounded_verdict(reason)
+    return out
+
+
+def undefined_stage(alpha, q_terminal, q_disreef, drag_area) -> str | None:
+    """Why a stage table stops being numbers: the first stage that never disreefs.
+
+    Parameters
+    ----------
+    alpha, q_terminal, q_disreef, drag_area : sequence of float
+        The stage table's columns, one entry per stage [-, psf, psf, ft^2].
+    """
+    for n in range(len(alpha)):
+        a = alpha[n]
+        if is_finite(a) and a >= 1.0:
+            qt = q_terminal[n]
+            towards = f" (it only approaches q_T = {number(qt, ',.1f', 'psf')})" \
+                if is_finite(qt) and a == 1.0 else ""
+            return (f"stage {n + 1} has alpha = {number(a, '.4g')} >= 1 and never reaches "
+                    f"its disreef q{towards}")
+        if not (is_finite(q_disreef[n]) and q_disreef[n] > 0.0):
+            return (f"stage {n + 1} never reaches a positive disreef q (its drag area "
+                    f"{number(drag_area[n], '.4g', 'ft^2')} cannot carry the load)"
+                    if is_finite(drag_area[n]) else f"stage {n + 1} has no finite drag area")
+    return None
+
+def violation_text(c: Constraint) -> Message | str:
+    if not is_finite(c.value):
+        return unbounded_sentence(c.description, c.unbounded)
+    return violation_message(c.description, c.value, c.limit, c.sense, c.kind, c.margin)
+
+#: the sign a violated constraint's value stands in to its limit, by the constraint's sense
+VIOLATED_SIGN = {"<=": ">", ">=": "<", ">": "<="}
+#: the sentence of a violated constraint whose value is a number
+VIOLATION = "{description}: {value:.6g} {sign} {limit:.6g} (by {by:.4g})"
+
+
+def violation_message(description, value, limit, sense, kind, margin) -> Message:
+    """:data:`VIOLATION` of a constraint (report units, renderable in SI).
+
+    Parameters
+    ----------
+    description : str
+        :attr:`Constraint.description`.
+    value, limit, margin : float
+        The design's value, the bound and the margin (negative), in the report's unit of
+        ``kind``.
+    sense : {"<=", ">=", ">"}
+    kind : str
+        Unit kind (see :mod:`recopt.units`).
+    """
+    return Message(VIOLATION, description=description, sign=VIOLATED_SIGN[sense],
+                   value=Quantity(value, kind), limit=Quantity(limit, kind),
+                   by=Quantity(abs(margin), kind))
+
+def violation_format(description, sense, kind) -> str:
+    """:data:`VIOLATION` of one constraint in report units as a ``str.format`` template of
+    its value, limit and the margin's size (fields 0, 1, 2), to fill row by row on arrays:
+    ``violation_format(d, s, k).format(v, l, abs(m)) == violation_message(d, v, l, s, k, m)``.
+    """
+    return VIOLATION.format(description=description.replace("{", "{{").replace("}", "}}"),
+                            sign=VIOLATED_SIGN[sense], value=_Slot(0, kind),
+                            limit=_Slot(1, kind), by=_Slot(2, kind))
+
+class _Slot:
+    """A quantity's place in :func:`violation_format`: its field, then its unit."""
+
+    def __init__(self, index, kind):
+        self.index, self.kind = index, kind
+
+    def __format__(self, spec):
+        return with_unit(f"{{{self.index}:{spec}}}", self.kind)
+
+def unbounded_verdict(reason) -> str:
+    """:attr:`Constraint.unbounded` of a value that is not a finite number: ``reason``
+    (:func:`undefined_stage`), or an overflow."""
+    return f"unbounded: {reason}" if reason else "not a finite number (overflow)"
+
+def unbounded_sentence(description, unbounded) -> str:
+    """The sentence of a violated constraint whose value is not a finite number."""
+    return f"{description}: {unbounded or 'cannot be evaluated (not a finite number)'}"
