@@ -135,36 +135,45 @@ def _template(sweep, case_ids):
 def _inputs(sweep, ids):
     """Case labels and input columns of ``ids`` (as run_case writes them), and the read
     value and validity of each swept key per case."""
-    n = len(ids)
-    types = sweep.input_types()
     pieces, inputs, read = [], {}, {}
-    if sweep.method == "grid":
-        codes = np.unravel_index(ids, [len(v) for v in sweep.values])
-        for name, vals, code in zip(sweep.keys, sweep.values, codes):
-            table, _, key = name.partition(".")
-            vals = [_python(v) for v in vals]
-            shown = [_label_piece(table, key, v) for v in vals]
-            pieces.append([shown[c] for c in code.tolist()])
-            shown_value = [json.dumps(v) if isinstance(v, (list, dict)) else v for v in vals]
-            inputs[name] = [shown_value[c] for c in code.tolist()]
-            got = [_read_one(name, v) for v in vals]
-            good = np.array([g is not None for g in got])
-            value = np.array([np.nan if g is None else float(g) for g in got])
-            read[name] = (value[code], good[code])
-    else:
-        for j, name in enumerate(sweep.keys):
-            table, _, key = name.partition(".")
-            col = sweep.sample[ids, j]
-            if types[name] == "int":
-                col = np.rint(col)
-                values = [int(v) for v in col.tolist()]
-            else:
-                values = col.tolist()
-            pieces.append([_label_piece(table, key, v) for v in values])
-            inputs[name] = values
-            read[name] = _read_array(name, col)
-    labels = [", ".join(parts) for parts in zip(*pieces)] if pieces else [""] * n
+    columns = _grid_inputs(sweep, ids) if sweep.method == "grid" else _sample_inputs(sweep, ids)
+    for name, shown, values, got in columns:
+        pieces.append(shown)
+        inputs[name] = values
+        read[name] = got
+    labels = [", ".join(parts) for parts in zip(*pieces)] if pieces else [""] * len(ids)
     return labels, inputs, read
+
+
+def _grid_inputs(sweep, ids):
+    """(key, label pieces, input column, (value, valid)) of each key of a grid sweep: every
+    distinct grid value is read once."""
+    codes = np.unravel_index(ids, [len(v) for v in sweep.values])
+    for name, vals, code in zip(sweep.keys, sweep.values, codes):
+        table, _, key = name.partition(".")
+        vals = [_python(v) for v in vals]
+        shown = [_label_piece(table, key, v) for v in vals]
+        shown_value = [json.dumps(v) if isinstance(v, (list, dict)) else v for v in vals]
+        got = [_read_one(name, v) for v in vals]
+        good = np.array([g is not None for g in got])
+        value = np.array([np.nan if g is None else float(g) for g in got])
+        code_list = code.tolist()
+        yield (name, [shown[c] for c in code_list], [shown_value[c] for c in code_list],
+               (value[code], good[code]))
+
+
+def _sample_inputs(sweep, ids):
+    """As :func:`_grid_inputs`, for a random or Latin-hypercube sample (read on arrays)."""
+    types = sweep.input_types()
+    for j, name in enumerate(sweep.keys):
+        table, _, key = name.partition(".")
+        col = sweep.sample[ids, j]
+        if types[name] == "int":
+            col = np.rint(col)
+            values = [int(v) for v in col.tolist()]
+        else:
+            values = col.tolist()
+        yield name, [_label_piece(table, key, v) for v in values], values, _read_array(name, col)
 
 
 # ---------------------------------------------------------------------------

@@ -293,86 +293,28 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
     """
     import itertools
 
-    from recopt.core.atmosphere import density as std_density
     from recopt.util.progress import progress as bar
 
     if density not in DENSITY_MODELS:
         raise ProblemError("--density", density, f"one of {', '.join(DENSITY_MODELS)}")
     keys = [k for k, _ in over]
     result = EnvelopeResult(problem=problem.name, keys=keys, density=density, optimal=optimal)
-    if density == "standard":
-        result.notes.append(Message(
-            "design density at each point: mean of the 1976 standard-atmosphere densities at "
-            "ALT_0 and ALT_F (the report's rule, Sec. IV){fixed}",
-            fixed=Message("; the file's fixed density {rho:.6g} is not used",
-                          rho=Quantity(problem.density, "density"))
-            if problem.density_model == "value" else ""))
-    else:
-        result.notes.append(f"design density: the problem file's ({problem.density_model})")
-    result.notes.append("equal alpha: the report's procedure (Sec. IV) with [design] reset to "
-                        "the default, best N; optimal: recopt optimize --objective q0, best N"
-                        + ("; an existing final canopy is not imposed on either"
-                           if problem.final_drag_area is not None else ""))
+    result.notes += _method_notes(problem, density)
     if model not in ("closed-form", "trajectory"):
         raise ProblemError("--model", model, "closed-form or trajectory")
     if hardware not in ("optimized", "fixed"):
         raise ProblemError("--hardware", hardware, "optimized or fixed")
     fixed = None
     if model == "trajectory":
-        from recopt.trajopt.envelope import fixed_hardware
-
-        fixed = fixed_hardware(problem, hardware, dive_angle, atmosphere)
-        result.trajectory = {"dive_angle": float(dive_angle), "atmosphere": atmosphere,
-                             "hardware": hardware, **(fixed or {})}
-        result.notes.append(Message(
-            "{head}{hardware}",
-            head=f"trajectory: recopt optimize --model trajectory --objective q0 at "
-                 f"{float(dive_angle):g} deg, {atmosphere} atmosphere, with the optimal N; ",
-            hardware=("drag areas and cutter times re-optimized at every point" if fixed is None
-                      else Message("one set of hardware at every point: drag areas {areas}, "
-                                   "cutters {cutters} s", areas=Message(
-                           ", ".join(f"{{a{i}:.2f}}" for i in range(len(fixed["drag_areas"]))),
-                           **{f"a{i}": Quantity(a, "area")
-                              for i, a in enumerate(fixed["drag_areas"])}),
-                       cutters=", ".join(f"{t:.2f}" for t in fixed["cutter_times"])))))
+        fixed = _trajectory_setup(result, problem, hardware, dive_angle, atmosphere)
+    point = _Point(problem, keys, density, optimal, max_stages, free, model == "trajectory")
     points = math.prod(len(v) for _, v in over)
     pending = []  # (row, problem, N) of the trajectory points
     for values in bar(itertools.product(*[v for _, v in over]), total=points,
                       desc="envelope", unit="point", enabled=progress):
-        overrides = [(k.split(".", 1)[0], k.split(".", 1)[1], v) for k, v in zip(keys, values)]
-        data = apply_overrides(problem.raw, overrides)
-        row = dict(zip(keys, values))
-        if density == "standard":
-            alt0 = data.get("deployment", {}).get("altitude")
-            has_final = "altitude" in data.get("final", {})
-            if has_final:
-                data = apply_overrides(data, [("atmosphere", "density", "mean")])
-            elif isinstance(alt0, (int, float)):
-                data = apply_overrides(data, [("atmosphere", "density",
-                                               float(std_density(float(alt0))))])
-        try:
-            p = problem_from_dict(data, source=problem.source)
-        except ProblemError as exc:
-            why = _error_text(exc)
-            row.update(density=None, equal_alpha_q0=float("nan"), equal_alpha_N=None,
-                       equal_alpha_binding=why)
-            if optimal:
-                row.update(optimal_q0=float("nan"), optimal_N=None, optimal_status=why,
-                           optimal_binding="")
-            if model == "trajectory":
-                row.update(trajectory_q0=float("nan"), trajectory_status=why)
-            result.rows.append(row)
-            continue
-        row["density"] = p.density
-        eq = largest_q0_equal_alpha(p, max_stages)
-        row.update(equal_alpha_q0=eq["q0"], equal_alpha_N=eq["N"],
-                   equal_alpha_binding=eq["binding"] or eq["reason"])
-        if optimal:
-            opt = _largest_q0_optimal(p, max_stages, free)
-            row.update(optimal_q0=opt["q0"], optimal_N=opt["N"], optimal_status=opt["status"],
-                       optimal_binding=opt["binding"])
-        if model == "trajectory":
-            n = len(fixed["drag_areas"]) if fixed else row.get("optimal_N") or eq["N"]
+        row, p = point.row(values)
+        if p is not None and point.trajectory:
+            n = len(fixed["drag_areas"]) if fixed else row.get("optimal_N") or row["equal_alpha_N"]
             pending.append((row, p, n))
         result.rows.append(row)
     if pending:  # the trajectory points are independent: over worker processes
@@ -383,6 +325,103 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         for (row, _, _), values in zip(pending, found):
             row.update(values)
     return result
+
+
+def _method_notes(problem, density) -> list:
+    """The notes saying which density and which designs an envelope uses."""
+    if density == "standard":
+        first = Message(
+            "design density at each point: mean of the 1976 standard-atmosphere densities at "
+            "ALT_0 and ALT_F (the report's rule, Sec. IV){fixed}",
+            fixed=Message("; the file's fixed density {rho:.6g} is not used",
+                          rho=Quantity(problem.density, "density"))
+            if problem.density_model == "value" else "")
+    else:
+        first = f"design density: the problem file's ({problem.density_model})"
+    return [first, "equal alpha: the report's procedure (Sec. IV) with [design] reset to "
+                   "the default, best N; optimal: recopt optimize --objective q0, best N"
+                   + ("; an existing final canopy is not imposed on either"
+                      if problem.final_drag_area is not None else "")]
+
+
+def _trajectory_setup(result, problem, hardware, dive_angle, atmosphere):
+    """The fixed hardware of the trajectory model (None: re-optimized at every point);
+    records the model's settings and its note in ``result``."""
+    from recopt.trajopt.envelope import fixed_hardware
+
+    fixed = fixed_hardware(problem, hardware, dive_angle, atmosphere)
+    result.trajectory = {"dive_angle": float(dive_angle), "atmosphere": atmosphere,
+                         "hardware": hardware, **(fixed or {})}
+    if fixed is None:
+        hardware_note = "drag areas and cutter times re-optimized at every point"
+    else:
+        areas = Message(", ".join(f"{{a{i}:.2f}}" for i in range(len(fixed["drag_areas"]))),
+                        **{f"a{i}": Quantity(a, "area")
+                           for i, a in enumerate(fixed["drag_areas"])})
+        hardware_note = Message("one set of hardware at every point: drag areas {areas}, "
+                                "cutters {cutters} s", areas=areas,
+                                cutters=", ".join(f"{t:.2f}" for t in fixed["cutter_times"]))
+    result.notes.append(Message(
+        "{head}{hardware}",
+        head=f"trajectory: recopt optimize --model trajectory --objective q0 at "
+             f"{float(dive_angle):g} deg, {atmosphere} atmosphere, with the optimal N; ",
+        hardware=hardware_note))
+    return fixed
+
+
+@dataclass
+class _Point:
+    """How an envelope answers one grid point (the closed-form columns of its row)."""
+
+    problem: object  #: the base Problem
+    keys: list  #: the varied "table.key" names
+    density: str  #: "standard" or "problem"
+    optimal: bool  #: also the optimal design's largest q0
+    max_stages: int | None
+    free: tuple
+    trajectory: bool  #: the trajectory model's columns follow (filled by the caller)
+
+    def data(self, values) -> dict:
+        """The point's problem data: the base with the grid values and the density rule."""
+        from recopt.core.atmosphere import density as std_density
+
+        overrides = [(k.split(".", 1)[0], k.split(".", 1)[1], v)
+                     for k, v in zip(self.keys, values)]
+        data = apply_overrides(self.problem.raw, overrides)
+        if self.density != "standard":
+            return data
+        alt0 = data.get("deployment", {}).get("altitude")
+        if "altitude" in data.get("final", {}):
+            return apply_overrides(data, [("atmosphere", "density", "mean")])
+        if isinstance(alt0, (int, float)):
+            return apply_overrides(data, [("atmosphere", "density",
+                                           float(std_density(float(alt0))))])
+        return data
+
+    def row(self, values):
+        """(row, Problem) of the point; the Problem is None where its data is refused."""
+        row = dict(zip(self.keys, values))
+        try:
+            p = problem_from_dict(self.data(values), source=self.problem.source)
+        except ProblemError as exc:
+            why = _error_text(exc)
+            row.update(density=None, equal_alpha_q0=float("nan"), equal_alpha_N=None,
+                       equal_alpha_binding=why)
+            if self.optimal:
+                row.update(optimal_q0=float("nan"), optimal_N=None, optimal_status=why,
+                           optimal_binding="")
+            if self.trajectory:
+                row.update(trajectory_q0=float("nan"), trajectory_status=why)
+            return row, None
+        row["density"] = p.density
+        eq = largest_q0_equal_alpha(p, self.max_stages)
+        row.update(equal_alpha_q0=eq["q0"], equal_alpha_N=eq["N"],
+                   equal_alpha_binding=eq["binding"] or eq["reason"])
+        if self.optimal:
+            opt = _largest_q0_optimal(p, self.max_stages, self.free)
+            row.update(optimal_q0=opt["q0"], optimal_N=opt["N"], optimal_status=opt["status"],
+                       optimal_binding=opt["binding"])
+        return row, p
 
 
 def _num(v):
@@ -431,31 +470,9 @@ def envelope_from_table(path, x_key="deployment.altitude", q_key="deployment.dyn
     A table written with ``units="si"`` (``recopt batch --units si``: SI numbers, each
     header naming its unit) is read back into report units.
     """
-    import pyarrow.parquet as pq
-
-    from recopt.batch.case import column_kind
     from recopt.units import label, to_si
 
-    header = {}  # the table's header of each key, and the factor back to report units
-    for key in filter(None, (x_key, q_key, group_key)):
-        kind = column_kind(key)
-        if units == "si" and kind is not None:
-            header[key] = (f"{key} [{label(kind, 'si')}]", to_si(1.0, kind))
-        else:
-            header[key] = (key, 1.0)
-    cols = [name for name, _ in header.values()] + ["status"]
-    if str(path).endswith(".parquet"):
-        names = pq.ParquetFile(path).schema_arrow.names
-        df = pq.read_table(path, columns=[c for c in cols if c in names]).to_pandas()
-    else:
-        import pandas as pd
-
-        head = pd.read_csv(path, nrows=0).columns
-        df = pd.read_csv(path, usecols=[c for c in cols if c in head])
-    for key, (name, factor) in header.items():
-        if name in df:
-            df = df.rename(columns={name: key})
-            df[key] = df[key] / factor
+    df = _read_keys(path, (x_key, q_key, group_key), units)
     missing = [c for c in (x_key, q_key) if c not in df]
     if missing:
         raise ProblemError("--plot", str(path), f"the sweep must vary {' and '.join(missing)} "
@@ -476,3 +493,35 @@ def envelope_from_table(path, x_key="deployment.altitude", q_key="deployment.dyn
         row["equal_alpha_q0"] = float(best.get(key if groups else key[0], float("nan")))
         res.rows.append(row)
     return res
+
+
+def _read_keys(path, keys, units):
+    """The columns ``keys`` (those the table has) and status of a batch table (CSV or
+    Parquet) as a DataFrame, in report units; a table in SI ("units" "si") names each
+    column with its unit."""
+    import pyarrow.parquet as pq
+
+    from recopt.batch.case import column_kind
+    from recopt.units import label, to_si
+
+    header = {}  # the table's header of each key, and the factor back to report units
+    for key in filter(None, keys):
+        kind = column_kind(key)
+        if units == "si" and kind is not None:
+            header[key] = (f"{key} [{label(kind, 'si')}]", to_si(1.0, kind))
+        else:
+            header[key] = (key, 1.0)
+    cols = [name for name, _ in header.values()] + ["status"]
+    if str(path).endswith(".parquet"):
+        names = pq.ParquetFile(path).schema_arrow.names
+        df = pq.read_table(path, columns=[c for c in cols if c in names]).to_pandas()
+    else:
+        import pandas as pd
+
+        head = pd.read_csv(path, nrows=0).columns
+        df = pd.read_csv(path, usecols=[c for c in cols if c in head])
+    for key, (name, factor) in header.items():
+        if name in df:
+            df = df.rename(columns={name: key})
+            df[key] = df[key] / factor
+    return df

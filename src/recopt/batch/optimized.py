@@ -149,18 +149,11 @@ def _optima_columns(f, carried, options, cols):
     """Fill the opt_ columns (and status, reason) of the cases the batch answers; which."""
     import numpy as np
 
-    from recopt.batch.columns import _design_group
     from recopt.batch.vector import vector_designs
-    from recopt.core import staging
-    from recopt.optimizer import optimize_columns
 
     k = len(carried)
     answered = np.zeros(k, dtype=bool)
-    one_chute = np.ones(k, dtype=bool)
-    if f["min_drag_area_ratio"] is not None:  # one parachute stage, as _one_parachute
-        most = f["max_parachute_stages"]
-        one_chute = np.zeros(k, dtype=bool) if most is None else most == 1
-    idx = np.nonzero(carried & one_chute)[0]
+    idx = np.nonzero(carried & _one_parachute_columns(f, k))[0]
     if not idx.size:
         return answered
     sub = {key: (None if v is None else v[idx]) for key, v in f.items()}
@@ -170,49 +163,85 @@ def _optima_columns(f, carried, options, cols):
     counts = vector_designs(sub["deployment_q"], sub["weight"], sub["final_q"],
                             sub["design_limit_load"], sub["shock_factor"], sub["density"],
                             sub["gravity"], stages)["N"]
-    limits = [z for z in (sub["max_altitude_loss"], None if sub["final_altitude"] is None
-                          else sub["deployment_altitude"] - sub["final_altitude"])
-              if z is not None]
-    altitude_limit = np.fmin(*limits) if len(limits) == 2 else (limits or [None])[0]
+    altitude_limit = _altitude_limit(sub)
     for count in np.unique(counts).tolist():
         if count < 1:
             continue
         rows = np.nonzero(counts == count)[0]
         g = {key: (None if v is None else v[rows]) for key, v in sub.items()}
-        many = optimize_columns(
-            options.optimize, (count,), q0=g["deployment_q"], final_q=g["final_q"],
-            weight=g["weight"], design_limit_load=g["design_limit_load"],
-            shock_factor=np.repeat(g["shock_factor"][:, None], count, axis=1),
-            density=g["density"], gravity=g["gravity"],
-            min_drag_area_ratio=g["min_drag_area_ratio"], max_cutter_time=g["max_cutter_time"],
-            max_time=g["max_time"],
-            altitude_limit=None if altitude_limit is None else altitude_limit[rows],
-            check=options.certify)
-        good = (many.status == "optimal") & many.success
-        if options.certify:
-            good &= many.certified == 1.0
-        if not good.any():
-            continue
-        pick = np.nonzero(good)[0]
-        gp = {key: (None if v is None else v[pick]) for key, v in g.items()}
-        alphas = np.nan_to_num(many.alpha[pick], nan=0.0)
-        with np.errstate(all="ignore"):
-            seq = staging.stage_sequence(gp["deployment_q"], [alphas[:, j] for j in range(count)],
-                                         gp["weight"], gp["design_limit_load"],
-                                         gp["shock_factor"], gp["density"], gp["gravity"])
-        out = _design_group(seq, gp)
-        value = out["design_altitude_loss" if options.optimize == "altitude"
-                    else "design_total_time"]
-        for j, pos in enumerate(idx[rows[pick]].tolist()):
-            if not out["design_feasible"][j] or value[j] is None:
-                continue  # run_case answers it (the batch's optimum fails a constraint)
-            answered[pos] = True
-            for key in _OPT_FROM_DESIGN:
-                cols[f"opt_{key}"][pos] = out[f"design_{key}"][j]
-            cols["opt_success"][pos], cols["opt_status"][pos] = True, "optimal"
-            cols["opt_certified"][pos] = True if options.certify else None
-            cols["opt_value"][pos] = float(value[j])
-            cols["opt_iterations"][pos] = int(many.iterations[pick[j]])
-            cols["opt_solver"][pos] = str(many.solver[pick[j]])
-            cols["status"][pos], cols["reason"][pos] = "feasible", ""
+        limit = None if altitude_limit is None else altitude_limit[rows]
+        found = _optima_of_count(count, g, limit, options)
+        if found is not None:
+            pick, many, out = found
+            _fill_optima(cols, answered, idx[rows[pick]].tolist(), pick, many, out, options)
     return answered
+
+
+def _one_parachute_columns(f, k):
+    """Which cases have one parachute stage, as :func:`_one_parachute` judges."""
+    import numpy as np
+
+    if f["min_drag_area_ratio"] is None:
+        return np.ones(k, dtype=bool)
+    most = f["max_parachute_stages"]
+    return np.zeros(k, dtype=bool) if most is None else most == 1
+
+
+def _altitude_limit(g):
+    """The tighter of the altitude-loss limit and ALT_0 - ALT_F per case, or None."""
+    import numpy as np
+
+    limits = [z for z in (g["max_altitude_loss"], None if g["final_altitude"] is None
+                          else g["deployment_altitude"] - g["final_altitude"])
+              if z is not None]
+    return np.fmin(*limits) if len(limits) == 2 else (limits or [None])[0]
+
+
+def _optima_of_count(count, g, altitude_limit, options):
+    """(pick, result, design columns) of the cases with ``count`` stages that the batch
+    interior point solves (``pick``: their positions in ``g``), or None if none."""
+    import numpy as np
+
+    from recopt.batch.columns import _design_group
+    from recopt.core import staging
+    from recopt.optimizer import optimize_columns
+
+    many = optimize_columns(
+        options.optimize, (count,), q0=g["deployment_q"], final_q=g["final_q"],
+        weight=g["weight"], design_limit_load=g["design_limit_load"],
+        shock_factor=np.repeat(g["shock_factor"][:, None], count, axis=1),
+        density=g["density"], gravity=g["gravity"],
+        min_drag_area_ratio=g["min_drag_area_ratio"], max_cutter_time=g["max_cutter_time"],
+        max_time=g["max_time"], altitude_limit=altitude_limit, check=options.certify)
+    good = (many.status == "optimal") & many.success
+    if options.certify:
+        good &= many.certified == 1.0
+    if not good.any():
+        return None
+    pick = np.nonzero(good)[0]
+    gp = {key: (None if v is None else v[pick]) for key, v in g.items()}
+    alphas = np.nan_to_num(many.alpha[pick], nan=0.0)
+    with np.errstate(all="ignore"):
+        seq = staging.stage_sequence(gp["deployment_q"], [alphas[:, j] for j in range(count)],
+                                     gp["weight"], gp["design_limit_load"],
+                                     gp["shock_factor"], gp["density"], gp["gravity"])
+    return pick, many, _design_group(seq, gp)
+
+
+def _fill_optima(cols, answered, positions, pick, many, out, options):
+    """Write the optima ``out`` (design columns of the solved cases ``pick``) into the
+    opt_ columns at ``positions``; an optimum that fails a constraint is left to run_case."""
+    value = out["design_altitude_loss" if options.optimize == "altitude"
+                else "design_total_time"]
+    for j, pos in enumerate(positions):
+        if not out["design_feasible"][j] or value[j] is None:
+            continue  # run_case answers it (the batch's optimum fails a constraint)
+        answered[pos] = True
+        for key in _OPT_FROM_DESIGN:
+            cols[f"opt_{key}"][pos] = out[f"design_{key}"][j]
+        cols["opt_success"][pos], cols["opt_status"][pos] = True, "optimal"
+        cols["opt_certified"][pos] = True if options.certify else None
+        cols["opt_value"][pos] = float(value[j])
+        cols["opt_iterations"][pos] = int(many.iterations[pick[j]])
+        cols["opt_solver"][pos] = str(many.solver[pick[j]])
+        cols["status"][pos], cols["reason"][pos] = "feasible", ""
