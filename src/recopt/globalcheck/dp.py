@@ -17,7 +17,14 @@ from recopt.core import staging
 from recopt.globalcheck.costs import _edge_matrix, _nodes_cost
 from recopt.globalcheck.deadline import DEFAULT_TIME_LIMIT, _bounded, _check_time
 from recopt.globalcheck.dp_general import _dp_general
-from recopt.globalcheck.dp_result import DPResult, _dp_result, _fail, _lower_bound, _objective_of
+from recopt.globalcheck.dp_result import (
+    DPResult,
+    _dp_result,
+    _fail,
+    _lower_bound,
+    _objective_of,
+    _verdict,
+)
 from recopt.globalcheck.grid import (
     _ALPHA_MAX,
     _backtrack,
@@ -233,6 +240,13 @@ def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights,
     if p.payload_drag_area != 0.0 or p.final_drag_area is not None:
         return _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish,
                            check_limits, alpha_max, refine)
+    return _dp_load_limited(p, n, objective, grid, stages_per_parachute, weights, polish,
+                            check_limits, alpha_max)
+
+
+def _dp_load_limited(p, n, objective, grid, stages_per_parachute, weights, polish,
+                     check_limits, alpha_max) -> DPResult:
+    """The DP of load-limited stages without payload drag (the scaled chain of Secs. II-III)."""
     why = _out_of_reach(p, n)
     if why:
         return _fail(why, objective, n)
@@ -259,15 +273,9 @@ def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights,
     if counts is not None and dar is not None:
         notes.append(f"parachute stages {counts} (DAR_min_a = {dar:g})")
     lower = _lower_bound(value, grid_value, err, notes)
-    success = chosen.feasible if check_limits else chosen.staging_met
-    if not chosen.feasible:
-        notes.append(("" if check_limits else "(ignored) ")
-                     + "the DP optimum (limits relaxed) violates: " + "; ".join(chosen.violations))
-    if not chosen.staging_met:
-        success = False
-        if relax_dar:
-            notes.append("the DAR binds: a weighted objective with a binding DAR is not "
-                         "supported by the DP")
+    success = _verdict(chosen, check_limits, notes, "the DP optimum (limits relaxed) violates: ",
+                       "the DAR binds: a weighted objective with a binding DAR is not "
+                       "supported by the DP" if relax_dar else None)
     return _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value,
                       err, points, counts)
 

@@ -105,109 +105,157 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
 def _dp_max_deployment_q(problem, stages, stages_per_parachute, grid, rtol, q_max, q_start,
                          step, max_evaluations) -> DeploymentQBracket:
     p = problem
-    z_lim = p.altitude_limit
-    t_lim = p.max_time
-    if z_lim is None and t_lim is None:
+    if p.altitude_limit is None and p.max_time is None:
         return DeploymentQBracket(False, math.nan, math.nan, message=(
             "no altitude or time limit: the largest q_0 is the staging supremum (alpha -> 1);"
             " see recopt.globalcheck.convex.max_deployment_q_bound"))
-    count = 0
-
-    def trial(q0):
-        nonlocal count
-        if max_evaluations is not None and count >= max_evaluations:
-            raise _OutOfBudget
-        pq = p.with_values(deployment_q=q0)
-        objs = (["altitude"] if z_lim is not None else []) + (["time"] if t_lim is not None
-                                                              else [])
-        verdict, design = "unknown", None
-        for obj in objs:
-            _check_time()
-            count += 1
-            r = dp_optimum(pq, stages, obj, grid=grid, stages_per_parachute=stages_per_parachute)
-            if r.timed_out:
-                raise _TimeUp
-            if r.success:
-                return "feasible", r.design
-            if not math.isfinite(r.value):  # staging impossible (or unsupported)
-                return ("infeasible" if "infeasible" in r.message or "no grid path"
-                        in r.message else "unsupported:" + r.message), None
-            limit = z_lim if obj == "altitude" else t_lim
-            if math.isfinite(r.lower_bound) and r.lower_bound > limit:
-                return "infeasible", None
-        return verdict, design
-
-    def search():
-        top = q_max or 64.0 * p.deployment_q
-        q = min(p.deployment_q if q_start is None else q_start, top)
-        up, down = (2.0, 0.8) if step is None else (1.0 + step, 1.0 / (1.0 + step))
-        v, d = trial(q)
-        if v.startswith("unsupported"):
-            return DeploymentQBracket(False, math.nan, math.nan, message=v, evaluations=count)
-        if v == "feasible":  # walk up to the first q_0 that is proven infeasible
-            lo, d_lo, hi = q, d, None
-            while hi is None:
-                if lo >= top:
-                    return DeploymentQBracket(False, lo, math.inf, d_lo,
-                                          Message("feasible up to q_max = {q:g}",
-                                                  q=Quantity(top, "pressure")), count)
-                q = min(up * q, top)  # from the last trial (feasible or undecided)
-                up = min(up * up, 2.0) if step is not None else up
-                v, d = trial(q)
-                if v == "feasible":
-                    lo, d_lo = q, d
-                elif v == "infeasible":
-                    hi = q
-                elif q >= top:
-                    return DeploymentQBracket(False, lo, math.inf, d_lo, Message(
-                        "feasible at {lo:.8g}, undecided up to q_max = {top:g}",
-                        lo=Quantity(lo, "pressure"), top=Quantity(top, "pressure")), count)
-        else:  # walk down to the first feasible q_0 (the feasible set is taken as an interval)
-            hi = q if v == "infeasible" else None
-            lo = None
-            while lo is None:
-                q_prev, q = q, down * q
-                down = max(down * down, 0.8) if step is not None else down
-                if q <= p.final_q:
-                    return DeploymentQBracket(
-                        False, math.nan, math.inf if hi is None else hi, message=Message(
-                            "no q_0 between q_F and {q:.6g} meets the limits with N = {n}",
-                            q=Quantity(q_prev, "pressure"), n=stages), evaluations=count)
-                v, d = trial(q)
-                if v == "feasible":
-                    lo, d_lo = q, d
-                elif v == "infeasible":
-                    hi = q
-            if hi is None:
-                return DeploymentQBracket(False, lo, math.inf, d_lo, Message(
-                    "feasible at {lo:.8g}; every trial above it was undecided (the DP bracket "
-                    "straddles the limit): no proven infeasible q_0",
-                    lo=Quantity(lo, "pressure")), count)
-        at_lo = [d_lo]  # the last feasible trial is the design at the bracket's lo
-
-        def feasible(q):
-            v, d = trial(q)
-            if v == "feasible":
-                at_lo[0] = d
-            return {"feasible": True, "infeasible": False}.get(v)
-
-        edge = bisect(feasible, lo, hi, rtol=rtol, geometric=True)
-        lo, hi, d_lo, closed = edge.lo, edge.hi, at_lo[0], edge.closed
-        note = ("" if edge.undecided is None else
-                Message("; undecided at q_0 = {q:.8g}: the DP bracket straddles the limit (its "
-                        "resolution)", q=Quantity(edge.undecided, "pressure")))
-        return DeploymentQBracket(
-            True, lo, hi, d_lo,
-            Message("largest q_0 in [{lo:.8g}, {hi:.8g}] with N = {n} (bisection on DP solves, "
-                    "{grid} nodes{stop}){note}", lo=Quantity(lo, "pressure"),
-                    hi=Quantity(hi, "pressure"), n=stages, grid=grid,
-                    stop="" if closed else ", stopped at the DP resolution", note=note), count)
-
+    trials = _Trials(p, stages, stages_per_parachute, grid, max_evaluations)
     try:
-        return search()
+        return _search(trials, rtol, q_max, q_start, step)
     except _OutOfBudget:
         return DeploymentQBracket(False, math.nan, math.nan, message=(
-            f"stopped after {count} DP solves (max_evaluations)"), evaluations=count)
+            f"stopped after {trials.count} DP solves (max_evaluations)"),
+            evaluations=trials.count)
+
+
+@dataclass
+class _Trials:
+    """The DP solves of one search: the verdict at each trial q_0, counted."""
+
+    problem: object
+    stages: int
+    stages_per_parachute: object
+    grid: int
+    max_evaluations: int | None
+    count: int = 0  #: DP solves so far
+    #: the design of the last feasible trial of the bisection (the design at its lo)
+    at_lo: object = None
+
+    def __call__(self, q0):
+        """(verdict, design) at ``q0``: "feasible" (with the DP's design), "infeasible",
+        "unknown" (the DP's bracket straddles a limit) or "unsupported:" and why."""
+        if self.max_evaluations is not None and self.count >= self.max_evaluations:
+            raise _OutOfBudget
+        p = self.problem
+        pq = p.with_values(deployment_q=q0)
+        limits = [(obj, limit) for obj, limit in (("altitude", p.altitude_limit),
+                                                  ("time", p.max_time)) if limit is not None]
+        for obj, limit in limits:
+            _check_time()
+            self.count += 1
+            r = dp_optimum(pq, self.stages, obj, grid=self.grid,
+                           stages_per_parachute=self.stages_per_parachute)
+            verdict = _verdict(r, limit)
+            if verdict is not None:
+                return verdict, r.design if verdict == "feasible" else None
+        return "unknown", None
+
+    def feasible(self, q0):
+        """True, False or None (undecided) at ``q0``, for the bisection."""
+        v, d = self(q0)
+        if v == "feasible":
+            self.at_lo = d
+        return {"feasible": True, "infeasible": False}.get(v)
+
+
+def _verdict(r, limit):
+    """A DP solve's verdict on its trial q_0, or None where its bracket straddles ``limit``."""
+    if r.timed_out:
+        raise _TimeUp
+    if r.success:
+        return "feasible"
+    if not math.isfinite(r.value):  # staging impossible (or unsupported)
+        return ("infeasible" if "infeasible" in r.message or "no grid path" in r.message
+                else "unsupported:" + r.message)
+    if math.isfinite(r.lower_bound) and r.lower_bound > limit:
+        return "infeasible"
+    return None
+
+
+def _search(trials, rtol, q_max, q_start, step) -> DeploymentQBracket:
+    """Walk from the first trial to a feasible / infeasible pair, then bisect between them."""
+    p = trials.problem
+    top = q_max or 64.0 * p.deployment_q
+    q = min(p.deployment_q if q_start is None else q_start, top)
+    v, d = trials(q)
+    if v.startswith("unsupported"):
+        return DeploymentQBracket(False, math.nan, math.nan, message=v, evaluations=trials.count)
+    if v == "feasible":
+        found = _walk_up(trials, q, d, 2.0 if step is None else 1.0 + step, step is not None,
+                         top)
+    else:
+        found = _walk_down(trials, q, v, 0.8 if step is None else 1.0 / (1.0 + step),
+                           step is not None)
+    if isinstance(found, DeploymentQBracket):
+        return found
+    return _bisected(trials, *found, rtol)
+
+
+def _walk_up(trials, q, d, up, growing, top):
+    """(lo, its design, hi): up from a feasible ``q`` to the first q_0 proven infeasible
+    (the factor ``up`` squared at each step while ``growing``, up to 2), or the answer
+    that none is below ``top``."""
+    lo, d_lo = q, d
+    while True:
+        if lo >= top:
+            return DeploymentQBracket(False, lo, math.inf, d_lo,
+                                      Message("feasible up to q_max = {q:g}",
+                                              q=Quantity(top, "pressure")), trials.count)
+        q = min(up * q, top)  # from the last trial (feasible or undecided)
+        up = min(up * up, 2.0) if growing else up
+        v, d = trials(q)
+        if v == "feasible":
+            lo, d_lo = q, d
+        elif v == "infeasible":
+            return lo, d_lo, q
+        elif q >= top:
+            return DeploymentQBracket(False, lo, math.inf, d_lo, Message(
+                "feasible at {lo:.8g}, undecided up to q_max = {top:g}",
+                lo=Quantity(lo, "pressure"), top=Quantity(top, "pressure")), trials.count)
+
+
+def _walk_down(trials, q, v, down, growing):
+    """(lo, its design, hi): down from a trial that is not feasible (verdict ``v``) to the
+    first feasible q_0 (the feasible set is taken as an interval), or the answer that
+    there is none above q_F, or no proven infeasible q_0 above it."""
+    p = trials.problem
+    hi = q if v == "infeasible" else None
+    while True:
+        q_prev, q = q, down * q
+        down = max(down * down, 0.8) if growing else down
+        if q <= p.final_q:
+            return DeploymentQBracket(
+                False, math.nan, math.inf if hi is None else hi, message=Message(
+                    "no q_0 between q_F and {q:.6g} meets the limits with N = {n}",
+                    q=Quantity(q_prev, "pressure"), n=trials.stages), evaluations=trials.count)
+        v, d = trials(q)
+        if v == "feasible":
+            break
+        if v == "infeasible":
+            hi = q
+    if hi is None:
+        return DeploymentQBracket(False, q, math.inf, d, Message(
+            "feasible at {lo:.8g}; every trial above it was undecided (the DP bracket "
+            "straddles the limit): no proven infeasible q_0",
+            lo=Quantity(q, "pressure")), trials.count)
+    return q, d, hi
+
+
+def _bisected(trials, lo, d_lo, hi, rtol) -> DeploymentQBracket:
+    """The bracket bisected from [lo, hi] (feasible, infeasible) to ``rtol`` or to the
+    DP's resolution."""
+    trials.at_lo = d_lo  # the last feasible trial is the design at the bracket's lo
+    edge = bisect(trials.feasible, lo, hi, rtol=rtol, geometric=True)
+    note = ("" if edge.undecided is None else
+            Message("; undecided at q_0 = {q:.8g}: the DP bracket straddles the limit (its "
+                    "resolution)", q=Quantity(edge.undecided, "pressure")))
+    return DeploymentQBracket(
+        True, edge.lo, edge.hi, trials.at_lo,
+        Message("largest q_0 in [{lo:.8g}, {hi:.8g}] with N = {n} (bisection on DP solves, "
+                "{grid} nodes{stop}){note}", lo=Quantity(edge.lo, "pressure"),
+                hi=Quantity(edge.hi, "pressure"), n=trials.stages, grid=trials.grid,
+                stop="" if edge.closed else ", stopped at the DP resolution", note=note),
+        trials.count)
 
 
 class _OutOfBudget(Exception):

@@ -14,7 +14,13 @@ import numpy as np
 from recopt.core import staging
 from recopt.globalcheck.costs import _edge_matrix, _stage_cost
 from recopt.globalcheck.deadline import _check_time
-from recopt.globalcheck.dp_result import _dp_result, _fail, _lower_bound, _objective_of
+from recopt.globalcheck.dp_result import (
+    _dp_result,
+    _fail,
+    _lower_bound,
+    _objective_of,
+    _verdict,
+)
 from recopt.globalcheck.grid import (
     _ALPHA_MAX,
     _backtrack,
@@ -86,28 +92,40 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
         return _fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
                      "for this N and parachute assignment (or the grid is too coarse)",
                      objective, n, points, step)
-    path, levels = q[np.asarray(nodes)], []
-    for factor in ([refine] if refine > 1 else []) + ([_POLISH] if polish and n > 1 else []):
-        path, step = _band_pass(chain, path, step, factor, lo, hi)
-        levels.append(factor)
-        points += (4 * factor + 1) * (n - 1)
+    levels = _refinements(refine, polish, n)
+    path, step, points = _refined(chain, q[np.asarray(nodes)], step, points, levels, lo, hi)
     chosen = chain.design(path, counts)
     value = _objective_of(chosen, objective, weights)
     err = chain.rounding_error(path, value, step) if n > 1 else 0.0
     notes = [_grid_note(p, n, objective, coarse, levels, step)]
     lower = _lower_bound(value, value, err, notes)
-    if counts is not None:
-        notes.append(f"parachute stages {counts}")
-    if relaxed:
-        notes.append(f"DAR of parachute stage(s) {relaxed} relaxed and checked afterwards")
-    success = (chosen.feasible if check_limits else True) and chosen.staging_met
-    if not chosen.feasible:
-        notes.append(("" if check_limits else "(ignored) ") + "the DP optimum violates: "
-                     + "; ".join(chosen.violations))
-    if not chosen.staging_met and relaxed:
-        notes.append("a relaxed DAR binds: not supported by the DP")
+    notes += _assignment_notes(counts, relaxed)
+    success = _verdict(chosen, check_limits, notes, "the DP optimum violates: ",
+                       "a relaxed DAR binds: not supported by the DP" if relaxed else None)
     return _dp_result(chosen, value, lower, success, notes, step, objective, n, value,
                       err, points, counts)
+
+
+def _refinements(refine, polish, n) -> list:
+    """The factors of the band passes after the coarse one: ``refine`` (if above 1), then the
+    polish's (with ``polish``, for more than one stage)."""
+    return ([refine] if refine > 1 else []) + ([_POLISH] if polish and n > 1 else [])
+
+
+def _refined(chain, path, step, points, factors, lo, hi):
+    """(path, step, nodes counted) after one :func:`_band_pass` per factor, in turn."""
+    for factor in factors:
+        path, step = _band_pass(chain, path, step, factor, lo, hi)
+        points += (4 * factor + 1) * (chain.n - 1)
+    return path, step, points
+
+
+def _assignment_notes(counts, relaxed) -> list:
+    """The notes of the parachute assignment solved and the DARs relaxed."""
+    notes = [] if counts is None else [f"parachute stages {counts}"]
+    if relaxed:
+        notes.append(f"DAR of parachute stage(s) {relaxed} relaxed and checked afterwards")
+    return notes
 
 
 def _general_out_of_reach(p):

@@ -105,6 +105,19 @@ def _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_va
         stages_per_parachute=None if counts is None else list(counts), design=chosen)
 
 
+def _verdict(chosen, check_limits, notes, violates, relaxed=None) -> bool:
+    """Whether a DP's design succeeds: it meets every constraint, or (``check_limits``
+    False) the staging constraints. ``notes`` gain what it violates (after ``violates``,
+    marked "(ignored)" where the limits are not checked) and, when a staging constraint the
+    DP relaxed is violated, the sentence ``relaxed``."""
+    if not chosen.feasible:
+        notes.append(("" if check_limits else "(ignored) ") + violates
+                     + "; ".join(chosen.violations))
+    if not chosen.staging_met and relaxed:
+        notes.append(relaxed)
+    return chosen.feasible if check_limits else chosen.staging_met
+
+
 def _objective_of(design, objective, weights):
     if objective == "altitude":
         return design.altitude_loss

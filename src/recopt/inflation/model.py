@@ -212,56 +212,63 @@ def inflation_from_table(table, source=None) -> InflationModel:
     ProblemError
         Naming the key, the value and what is allowed.
     """
-    from recopt.units import UnitError, parse_quantity
+    table = _known_keys({} if table is None else table, source)
+    values = {key: _read_key(key, table[key], source) for key in INFLATION_KEYS if key in table}
+    if "nominal_diameter" in values and "drag_coefficient" in values:
+        raise ProblemError("[inflation] drag_coefficient", table["drag_coefficient"],
+                           "give nominal_diameter or drag_coefficient, not both (D0 comes from "
+                           "one of them)", source)
+    defaulted = (*PARAMETER_DEFAULTS, "deployment_time",
+                 *(() if "nominal_diameter" in values else ("drag_coefficient",)))
+    defaults = tuple(key for key in INFLATION_KEYS if key in defaulted and key not in table)
+    return InflationModel(**values, defaults=defaults, source=source)
 
-    table = {} if table is None else table
+
+def _known_keys(table, source) -> dict:
+    """``table`` if it is a table of [inflation] keys only (a ProblemError naming the first
+    other key otherwise)."""
     if not isinstance(table, dict):
         raise ProblemError("[inflation]", table, "must be a table of keys", source)
-    values, defaults = {}, []
     for key, value in table.items():
         if key not in INFLATION_KEYS:
             raise ProblemError(f"[inflation] {key}", value,
                                f"unknown key; allowed in [inflation]: {', '.join(INFLATION_KEYS)}",
                                source)
-    for key, (kind, _) in INFLATION_KEYS.items():
-        name = f"[inflation] {key}"
-        if key not in table:
-            if key in PARAMETER_DEFAULTS or key in ("drag_coefficient", "deployment_time"):
-                defaults.append(key)
-            continue
-        value = table[key]
-        if kind == "stage_values":
-            values[key] = _stage_values(name, key, value, source)
-        elif kind == "diameters":
-            items = value if isinstance(value, list) else [value]
-            if not items:
-                raise ProblemError(name, value, "give at least one diameter [ft]", source)
-            out = []
-            for v in items:
-                try:
-                    d = parse_quantity(v, "length")
-                except UnitError as exc:
-                    raise ProblemError(name, value, f"{exc}", source) from None
-                if not (math.isfinite(d) and d > 0.0):
-                    raise ProblemError(name, value, "a diameter must be positive [ft]", source)
-                out.append(d)
-            values[key] = tuple(out) if isinstance(value, list) else out[0]
-        elif kind == "positive":
-            x = _number(name, value, source)
-            if not (math.isfinite(x) and x > 0.0):
-                raise ProblemError(name, value, "must be a positive number", source)
-            values[key] = x
-        else:
-            unit_kind = {"time": "time", "force": "force", "area": "area",
-                         "velocity": "velocity", "stiffness": "stiffness"}[kind]
-            values[key] = _quantity(name, value, unit_kind, source)
-    if "nominal_diameter" in values and "drag_coefficient" in values:
-        raise ProblemError("[inflation] drag_coefficient", table["drag_coefficient"],
-                           "give nominal_diameter or drag_coefficient, not both (D0 comes from "
-                           "one of them)", source)
-    if "nominal_diameter" in values and "drag_coefficient" in defaults:
-        defaults.remove("drag_coefficient")
-    return InflationModel(**values, defaults=tuple(defaults), source=source)
+    return table
+
+
+def _read_key(key, value, source):
+    """The value of one ``[inflation]`` key, read and checked by its kind (INFLATION_KEYS)."""
+    name, kind = f"[inflation] {key}", INFLATION_KEYS[key][0]
+    if kind == "stage_values":
+        return _stage_values(name, key, value, source)
+    if kind == "diameters":
+        return _diameters(name, value, source)
+    if kind == "positive":
+        x = _number(name, value, source)
+        if not (math.isfinite(x) and x > 0.0):
+            raise ProblemError(name, value, "must be a positive number", source)
+        return x
+    return _quantity(name, value, kind, source)
+
+
+def _diameters(name, value, source):
+    """D0 of each parachute stage [ft]: one length, or a list of them (kept a tuple)."""
+    from recopt.units import UnitError, parse_quantity
+
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        raise ProblemError(name, value, "give at least one diameter [ft]", source)
+    out = []
+    for v in items:
+        try:
+            d = parse_quantity(v, "length")
+        except UnitError as exc:
+            raise ProblemError(name, value, f"{exc}", source) from None
+        if not (math.isfinite(d) and d > 0.0):
+            raise ProblemError(name, value, "a diameter must be positive [ft]", source)
+        out.append(d)
+    return tuple(out) if isinstance(value, list) else out[0]
 
 
 def _number(name, value, source):
