@@ -429,3 +429,70 @@ def test_alpha_root_with_shock_factor_per_stage_is_the_plain_bisection():
         plain = bisect(lambda a: (fn(a) > 0) == lo_positive, 0.0, 1.0 - 1e-15, xtol=1e-13,
                        rtol=1e-13).middle
         assert design(p).stages.alpha[0] == plain
+
+
+@pytest.mark.parametrize("n", [45, 55, 80])
+def test_low_g_long_fills_settle_on_their_own_loads(n):
+    # low g with long fills (n = 45..80): the fixed point exists and is isolated (a
+    # Newton solve with a finite-difference Jacobian finds it, its J - I nonsingular);
+    # the iteration reaches it within its bound, every stage sized to DLL. A stage whose
+    # load hardly depends on its own size (slope near 1) must not send a trial X_S out of
+    # range, where the procedure refuses it as if it were the file's
+    p = problem("low_g", ['parachute.shock_factor="computed"', f"inflation.fill_constant={n}"])
+    d = design(p)
+    assert d.inflation.converged and d.inflation.iterations <= MAX_ITERATIONS, (
+        d.inflation.iterations, d.inflation.change)
+    for s in d.inflation.stages:
+        assert s.load == pytest.approx(p.design_limit_load, rel=1e-8), (s.stage, s.load)
+
+
+def test_low_g_stage_cut_mid_fill_is_an_answer_with_its_reason():
+    # low g, n = 62: stage 4 (the second parachute's reefed stage) fills for 4.3 s and
+    # is cut 0.4 s before it is full, so stage 5 opens near stage 4's load whatever its
+    # own size: the fixed points found there have a singular Jacobian (not isolated) and
+    # the iteration does not settle. Exit 1 with that sentence, within the bound
+    out = cli("design", str(problem_path("low_g")), "--set", 'parachute.shock_factor="computed"',
+              "--set", "inflation.fill_constant=62")
+    assert out.returncode == 1, out.stderr
+    assert f"did not settle in {MAX_ITERATIONS} iterations" in out.stdout
+    assert "stage 4 is cut" in out.stdout and "before its canopy has filled" in out.stdout
+    assert "a smaller fill_constant" in out.stdout
+
+
+def test_weighted_optimum_is_ranked_and_valued_on_the_fills_timeline():
+    # low g, --objective weighted with computed loads: t_ref and z_ref are the baseline's
+    # t_N and z_N flown with its fills (as the design's own t_N and z_N are), the solves
+    # get the weights scaled by (closed-form reference / fills' reference) so that the
+    # optimizer weighs time against altitude as they fly, and the value reported is the
+    # design's on that timeline (definitions: optimizer.result.objective_value; the
+    # arithmetic is the same up to its order, so 1e-12)
+    from recopt.inflation import computed_optimum
+    from recopt.optimizer import optimize
+    from recopt.optimizer.result import baseline_refs
+
+    p = problem("low_g", ['parachute.shock_factor="computed"'])
+    weights = (1.0, 3.0)
+    given = []
+
+    def run(trial, final, w):
+        given.append(w)
+        return optimize(trial, "weighted", weights=w, check=False, diagnose=False)
+
+    res = computed_optimum(p, run, weights=weights)
+    assert res.success, res.message
+    base = opening_loads(res.baseline, p.inflation)
+    t_ref = sum(s.duration for s in base.stages)
+    z_ref = base.deployment_altitude_loss + sum(s.altitude_loss for s in base.stages)
+    d = res.design
+    assert res.value == pytest.approx(
+        weights[0] * d.total_time / t_ref + weights[1] * d.altitude_loss / z_ref, rel=1e-12)
+    assert res.baseline_value == sum(weights)
+    t_closed, z_closed = baseline_refs(res.baseline)
+    assert given[0] == weights  # no fills flown yet
+    assert given[-1] == pytest.approx((weights[0] * t_closed / t_ref,
+                                       weights[1] * z_closed / z_ref), rel=1e-12)
+    # the fills lengthen the baseline, so the references grow
+    assert t_ref > t_closed and z_ref > z_closed
+    # and through optimize(): the same answer
+    again = optimize(p, objective="weighted", weights=weights, check=False, diagnose=False)
+    assert again.value == pytest.approx(res.value, rel=1e-12)

@@ -8,12 +8,12 @@ to a fixed point (the drag area changes the fill, the fill changes the load);
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from recopt.errors import ProblemError
-from recopt.inflation.loads import effective_shock_factors, opening_loads, shock_factor_slopes
+from recopt.inflation.loads import opening_loads, shock_factor_slopes, shock_factors_and_slopes
 from recopt.inflation.model import InflationModel
 
 MAX_ITERATIONS = 40  #: bound of the computed-load fixed point
@@ -38,7 +38,9 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
         Relative change of every effective X_S that ends the iteration.
     final : callable, optional
         Like ``solve``, for the design returned (default ``solve``): the iteration may
-        use a lighter form of the same design (the procedure without its checks).
+        use a lighter form of the same design (the procedure without its checks). Once
+        the iteration is about to settle, it evaluates its trials with ``final``, so that
+        the design that settles it is the one returned.
 
     Returns
     -------
@@ -53,15 +55,17 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
     of stages changes, the next step starts from the largest X_S for every stage.
     """
     model = problem.inflation or InflationModel()
+    final = final or solve
 
-    def evaluate(trial):
-        d = solve(trial)
-        xs, loads, q_open, flown = effective_shock_factors(d, model)
-        return _Step(d, xs, loads, q_open, np.asarray(d.stages.q_start, dtype=float), flown)
+    def evaluate(trial, slopes=False, settling=False):
+        d = (final if settling else solve)(trial)
+        xs, loads, q_open, flown, slope = shock_factors_and_slopes(d, model, slopes)
+        return _Step(d, xs, loads, q_open, np.asarray(d.stages.q_start, dtype=float), flown,
+                     slope, settling)
 
     last, trial, it, converged, change = _iterate(problem, evaluate, max_iterations,
                                                   tolerance)
-    d = (final or solve)(trial)
+    d = last.result if last is not None and last.final else final(trial)
     loads = opening_loads(d, model, flown=None if last is None else last.flown)
     loads.iterations, loads.converged, loads.change = it, converged, change
     return d, loads
@@ -77,91 +81,138 @@ class _Step:
     q_open: np.ndarray  #: q at line stretch or disreef [psf]
     q_start: np.ndarray  #: the closed form's q at each stage's start [psf]
     flown: object = None  #: the inflations flown, when the loads were only evaluated
+    slopes: np.ndarray | None = None  #: d X_eff,n / d X_S,n (when asked for)
+    final: bool = False  #: evaluated with the design returned (``final`` of fixed_point)
 
     @classmethod
-    def of(cls, result, loads):
+    def of(cls, result, loads, slopes=None):
         """From an InflationLoads."""
         return cls(result, np.array([s.shock_factor for s in loads.stages]),
                    np.array([s.load for s in loads.stages]),
                    np.array([s.q_open for s in loads.stages]),
-                   np.array([s.q_start for s in loads.stages]))
+                   np.array([s.q_start for s in loads.stages]), slopes=slopes)
 
 
-def _iterate(problem, evaluate, max_iterations, tolerance, memory=3):
-    """The computed-load fixed point X_S = G(X_S), with Anderson acceleration.
+#: largest factor by which one step may change an X_S: a step beyond it (a stage whose
+#: load hardly depends on its own size, where Newton's diagonal step is nearly unbounded)
+#: is cut back to it, so that no trial leaves the range the loads were measured on
+STEP_FACTOR = 2.0
+#: relative change below which the next trial is expected to settle the iteration
+SETTLING = 1e-6
 
-    ``evaluate(trial_problem)`` returns a :class:`_Step`, or None when it failed.
-    Anderson's method (type II, the last ``memory`` differences) extrapolates from the
-    previous residuals of the preconditioned map H(x) = x + (G(x) - x) / (1 - G'_nn),
-    G'_nn the slope of each stage's effective X_S in its own X_S at the first design
-    of a stage count (:func:`~recopt.inflation.loads.shock_factor_slopes`): Newton's
-    step for the diagonal of the Jacobian, so that Anderson has only the coupling
-    between stages left to learn. A non-finite, non-positive or overlong step falls
-    back to the plain iteration of H. Once the residual grows, the iteration is the damped
-    x + beta (H(x) - x) instead, beta halved at every growth down to 1/8, and the
-    assignment of stages to parachutes is kept as it is then (unless the problem fixes
-    it for this N): an optimizer's stage boundaries move with X_S, and a stage that changes
-    parachute jumps between inflating from zero and from the previous drag area. A
-    change of N restarts from the largest X_S.
+
+@dataclass
+class _Iteration:
+    """The state of the computed-load fixed point between two evaluations.
+
+    The map iterated is the preconditioned H(x) = x + (G(x) - x) / (1 - G'_nn), G the
+    effective X_S of the design sized with x, G'_nn the slope of each stage's effective
+    X_S in its own X_S at the first design of a stage count: Newton's step for the
+    diagonal of the Jacobian, so that Anderson's extrapolation (type II, the last
+    ``memory`` differences) has only the coupling between stages left to learn.
+    """
+
+    problem: object  #: the problem iterated (its assignment of stages kept once fixed)
+    xs: object  #: the next trial X_S: one value, or one per stage
+    memory: int = 3
+    change: float = math.inf  #: largest relative change of an X_S at the last evaluation
+    precondition: np.ndarray | None = None
+    history: list = field(default_factory=list)  #: (x, H(x)) of the current stage count
+
+    def trial(self):
+        """The problem with the trial X_S given."""
+        return self.problem.with_values(shock_factor=self.xs, computed_shock_factor=False,
+                                        inflation=None)
+
+    def restart(self, shock_factors):
+        """A new stage count: start again from the largest X_S of the last evaluation."""
+        self.history, self.change, self.precondition = [], math.inf, None
+        self.xs = float(shock_factors.max())
+
+    def advance(self, x, out: _Step, previous_change):
+        """The next trial X_S after evaluation ``out`` of the trial ``x``."""
+        if self.precondition is None:
+            slope = out.slopes if out.slopes is not None else np.zeros(len(x))
+            self.precondition = np.where(np.isfinite(slope) & (slope < 0.9),
+                                         1.0 / (1.0 - slope), 1.0)
+        new = x + self.precondition * (out.shock_factors - x)
+        if self.change > previous_change:
+            self._keep_assignment(out, len(x))
+        self.history = (self.history + [(x, new)])[-(self.memory + 1):]
+        step = self._extrapolated(new) if len(self.history) > 1 else new
+        step = np.clip(step, x / STEP_FACTOR, x * STEP_FACTOR)
+        self.xs = tuple(float(v) for v in step) if len(step) > 1 else float(step[0])
+
+    def _extrapolated(self, new):
+        """Anderson's extrapolation from the history, or H(x) = ``new`` when it is not to
+        be trusted (not finite, or not positive)."""
+        f = [g - xx for xx, g in self.history]
+        d_f = np.column_stack([f[k + 1] - f[k] for k in range(len(f) - 1)])
+        d_g = np.column_stack([self.history[k + 1][1] - self.history[k][1]
+                               for k in range(len(f) - 1)])
+        gamma = np.linalg.lstsq(d_f, f[-1], rcond=None)[0]
+        guess = new - d_g @ gamma
+        return guess if np.all(np.isfinite(guess)) and np.all(guess > 0.0) else new
+
+    def _keep_assignment(self, out, count):
+        """Keep the assignment of stages to parachutes from here on (unless the problem
+        fixes it for this N): an optimizer's stage boundaries move with X_S, and a stage
+        that changes parachute jumps between inflating from zero drag area and from the
+        previous one, so the map jumps."""
+        fixed = self.problem.design.stages_per_parachute
+        if fixed is None or sum(fixed) != count:
+            chutes = _design_of(out.result).stages_per_parachute
+            self.problem = self.problem.with_design(stages_per_parachute=tuple(chutes))
+
+
+def _iterate(problem, evaluate, max_iterations, tolerance):
+    """The computed-load fixed point X_S = G(X_S) (see :class:`_Iteration`).
+
+    ``evaluate(trial_problem, slopes, settling)`` returns a :class:`_Step` (with the
+    slopes of each stage's effective X_S in its own X_S when ``slopes``; ``settling``
+    when the trial is expected to end the iteration), or None when it failed. A step
+    is cut to a change of X_S by :data:`STEP_FACTOR` at most; once the residual grows
+    the step is the damped x + beta (H(x) - x), beta halved at every growth down to
+    1/8, and the parachute assignment is kept. A change of N restarts from the largest
+    X_S.
 
     Returns
     -------
     (last evaluate() result, its trial problem, iterations, converged, last relative change)
     """
-    xs = problem.inflation_guess()
-    history = []  # (x, H(x)) of the current stage count
-    out, change, damping, precondition = None, math.inf, 1.0, None
+    state = _Iteration(problem, problem.inflation_guess())
+    out, trial = None, None
     for it in range(1, max_iterations + 1):
-        trial = problem.with_values(shock_factor=xs, computed_shock_factor=False, inflation=None)
-        out = evaluate(trial)
+        trial = state.trial()
+        out = evaluate(trial, state.precondition is None, state.change <= SETTLING)
         if out is None:
-            return None, trial, it, False, change
-        new = out.shock_factors
-        if not np.all(np.isfinite(new) & (new > 0.0)):
-            model = problem.inflation or InflationModel()
-            raise ProblemError(
-                "[inflation] deployment_time", model.deployment_time,
-                f"stage 1 opens at q = {out.q_open[0]:.4g} psf after the deployment time, and "
-                f"its load {out.loads[0]:.6g} lbf is below the payload drag q0 (C_D S)_M/S of "
-                f"Eq. (1) at the deployment q0 = {out.q_start[0]:.6g} psf: no shock factor "
-                f"sizes it; shorten deployment_time, or give the conditions at line stretch "
-                f"as [deployment]", problem.source)
-        x = np.asarray(trial.shock_factors(len(new)), dtype=float) \
-            if _length(xs) in (1, len(new)) else None
-        if x is None:
-            history, change, xs, precondition = [], math.inf, float(new.max()), None
+            return None, trial, it, False, state.change
+        _require_sizable(problem, out)
+        if _length(state.xs) not in (1, len(out.shock_factors)):
+            state.restart(out.shock_factors)
             continue
-        previous, change = change, float(np.max(np.abs(new - x) / x))
-        if change <= tolerance:
-            return out, trial, it, True, change
-        if precondition is None:
-            slope = shock_factor_slopes(_design_of(out.result), new,
-                                        problem.inflation or InflationModel())
-            precondition = np.where(np.isfinite(slope) & (slope < 0.9), 1.0 / (1.0 - slope),
-                                    1.0)
-        new = x + precondition * (new - x)
-        if change > previous:  # the residual grew: restart Anderson, damp the plain step
-            history, damping = [], max(0.5 * damping, 0.125)
-            fixed = problem.design.stages_per_parachute
-            if fixed is None or sum(fixed) != len(new):
-                # a stage moving to the other parachute changes its inflation (from zero
-                # drag area or not): the map jumps, so the assignment is kept from here on
-                chutes = _design_of(out.result).stages_per_parachute
-                problem = problem.with_design(stages_per_parachute=tuple(chutes))
-        history = (history + [(x, new)])[-(memory + 1):]
-        step = x + damping * (new - x)
-        if len(history) > 1 and damping == 1.0:
-            f = [g - xx for xx, g in history]
-            d_f = np.column_stack([f[k + 1] - f[k] for k in range(len(f) - 1)])
-            d_g = np.column_stack([history[k + 1][1] - history[k][1]
-                                   for k in range(len(f) - 1)])
-            gamma = np.linalg.lstsq(d_f, f[-1], rcond=None)[0]
-            guess = new - d_g @ gamma
-            if np.all(np.isfinite(guess)) and np.all(guess > 0.0) and \
-                    np.max(np.abs(guess - new) / new) <= 10.0 * change:
-                step = guess
-        xs = tuple(float(v) for v in step) if len(step) > 1 else float(step[0])
-    return out, trial, max_iterations, False, change
+        x = np.asarray(trial.shock_factors(len(out.shock_factors)), dtype=float)
+        previous, state.change = state.change, float(np.max(np.abs(out.shock_factors - x) / x))
+        if state.change <= tolerance:
+            return out, trial, it, True, state.change
+        state.advance(x, out, previous)
+    return out, trial, max_iterations, False, state.change
+
+
+def _require_sizable(problem, out):
+    """Raise when the first stage's load is below the payload drag's at deployment (no
+    positive X_S sizes it: the closed form's Eq. (1) cannot represent it)."""
+    new = out.shock_factors
+    if np.all(np.isfinite(new) & (new > 0.0)):
+        return
+    model = problem.inflation or InflationModel()
+    raise ProblemError(
+        "[inflation] deployment_time", model.deployment_time,
+        f"stage 1 opens at q = {out.q_open[0]:.4g} psf after the deployment time, and "
+        f"its load {out.loads[0]:.6g} lbf is below the payload drag q0 (C_D S)_M/S of "
+        f"Eq. (1) at the deployment q0 = {out.q_start[0]:.6g} psf: no shock factor "
+        f"sizes it; shorten deployment_time, or give the conditions at line stretch "
+        f"as [deployment]", problem.source)
 
 
 def _design_of(result):
@@ -225,12 +276,32 @@ def attach(d, loads, problem):
             d.diagnosis.append(
                 f"the computed-load iteration did not settle in {loads.iterations} iterations "
                 f"(last relative change of X_S {loads.change:.2e}): the design is sized on "
-                f"loads that are not yet its own")
+                f"loads that are not yet its own" + _unsettled_reason(loads))
     if loads.snatch is not None and problem.max_snatch_load is not None:
         d.constraints.append(Constraint("max_snatch_load", "snatch load at line stretch",
                                         loads.snatch["load"], problem.max_snatch_load, "<=",
                                         "force"))
     return d
+
+
+def _unsettled_reason(loads) -> str:
+    """Why the computed loads cannot fix a design, when a stage is cut mid-fill.
+
+    A stage whose cutter fires before its canopy has filled hands the next stage a
+    part-filled canopy at its peak force: the next stage opens at that load whatever
+    its own drag area, so its load hardly depends on its size and the fixed point is
+    not isolated (its Jacobian is singular). Empty when no stage is cut mid-fill.
+    """
+    for now, after in zip(loads.stages[:-1], loads.stages[1:]):
+        if after.role == "disreef" and math.isfinite(now.duration) and \
+                now.duration < now.fill_time:
+            return (f"; stage {now.stage} is cut {now.fill_time - now.duration:.3g} s before "
+                    f"its canopy has filled (t_f = {now.fill_time:.3g} s), so stage "
+                    f"{after.stage} opens near the load stage {now.stage} reached whatever "
+                    f"its own drag area and the loads do not fix its size: a fill shorter "
+                    f"than stage {now.stage} (a smaller fill_constant or nominal_diameter) "
+                    f"would")
+    return ""
 
 
 def retime(d, loads):
@@ -304,7 +375,48 @@ def _shifted_limits(problem, trial, shift):
     return trial.with_values(**changes) if changes else trial
 
 
-def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLERANCE):
+class _FillsWeighting:
+    """The weighted objective w_t t_N / t_ref + w_z z_N / z_ref on the timeline of the fills.
+
+    The optimizer ranks designs on the closed form's timeline, with t_ref and z_ref its
+    baseline's closed-form t_N and z_N. Flown with the fills every design takes longer
+    and falls further (by the shift the limits are moved by, a fixed point with the
+    loads), and the baseline too. Solving with the weights scaled by (closed-form
+    reference / reference on the fills' timeline) makes the optimizer's objective the
+    weighted objective of the fills' timeline, less a constant of the last shift: so
+    the optimizer ranks designs as they fly.
+    """
+
+    def __init__(self, weights):
+        self.weights = tuple(float(w) for w in weights)
+        self.scale = (1.0, 1.0)
+        self.references = None  #: (t_ref [s], z_ref [ft]) on the fills' timeline
+
+    def for_solve(self):
+        """The weights to give the optimizer."""
+        return tuple(w * k for w, k in zip(self.weights, self.scale))
+
+    def update(self, baseline, model):
+        """References of the baseline ``baseline`` (a closed-form Design) flown with its
+        inflations, and the scale of the weights from them."""
+        from recopt.optimizer.result import baseline_refs
+
+        shift = _timeline_shift(baseline, opening_loads(baseline, model))
+        closed = baseline_refs(baseline)
+        flown = [v if math.isfinite(v) and v > 0.0 else c for v, c in zip(
+            (baseline.total_time + shift["time"], baseline.altitude_loss + shift["altitude"]),
+            closed)]
+        self.references = tuple(flown)
+        self.scale = (closed[0] / flown[0], closed[1] / flown[1])
+
+    def value(self, design):
+        """The weighted objective of ``design`` on the timeline of its fills [-]."""
+        (w_t, w_z), (t_ref, z_ref) = self.weights, self.references
+        return w_t * design.total_time / t_ref + w_z * design.altitude_loss / z_ref
+
+
+def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLERANCE,
+                     weights=None):
     """An optimizer's result sized on its own computed opening loads.
 
     Parameters
@@ -312,11 +424,16 @@ def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLE
     problem : Problem
         With ``computed_shock_factor``.
     run : callable
-        ``run(problem_with_given_xs, final) -> result`` with ``success`` and ``design``
-        (``final`` True for the last solve, which runs the optimizer's own checks).
+        ``run(problem_with_given_xs, final, weights) -> result`` with ``success`` and
+        ``design`` (``final`` True for the last solve, which runs the optimizer's own
+        checks; ``weights`` those of the weighted objective, None for another).
     max_iterations : int
     tolerance : float
         As for :func:`fixed_point`.
+    weights : (float, float), optional
+        (w_t, w_z) of the weighted objective (None for another objective): its t_ref and
+        z_ref are then the baseline's t_N and z_N on the timeline of its fills, and the
+        optimizer ranks designs on that timeline (:class:`_FillsWeighting`).
 
     Returns
     -------
@@ -328,21 +445,31 @@ def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLE
     model = problem.inflation or InflationModel()
     last = {}
     shift = {}  # the fills' delay of the last design: its limits' offsets for the next solve
+    weighting = None if weights is None else _FillsWeighting(weights)
 
-    def evaluate(trial):
+    def solve(trial, final):
+        return run(trial, final, None if weighting is None else weighting.for_solve())
+
+    def evaluate(trial, slopes=False, settling=False):
+        # the optimizer's last solve (its checks) runs once, after the iteration
         trial = _shifted_limits(problem, trial, shift)
-        res = run(trial, False)
+        res = solve(trial, False)
         if not res.success or res.design is None:
             return None
         last["trial"] = trial
         loads = opening_loads(res.design, model)
         shift.update(_timeline_shift(res.design, loads))
-        return _Step.of(res, loads)
+        if weighting is not None and res.baseline is not None:
+            weighting.update(res.baseline, model)
+        step = _Step.of(res, loads)
+        if slopes:
+            step.slopes = shock_factor_slopes(res.design, step.shock_factors, model)
+        return step
 
     _, _, it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)
     trial = last.get("trial", problem.with_values(shock_factor=problem.inflation_guess(),
                                                   computed_shock_factor=False, inflation=None))
-    res = run(trial, True)
+    res = solve(trial, True)
     if res.design is not None:
         # judged on the problem's own limits, on the timeline of the fills (attach)
         res.design.problem = res.design.problem.with_values(
@@ -355,11 +482,7 @@ def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLE
     loads = opening_loads(res.design, model)
     loads.iterations, loads.converged, loads.change = it, converged, change
     attach(res.design, loads, problem)
-    if res.objective in ("altitude", "time", "cutter_time"):
-        # the optimizer ranked designs on the closed form's timeline; the value shown is
-        # the design's own, on the timeline of its fills
-        res.value = {"altitude": res.design.altitude_loss, "time": res.design.total_time,
-                     "cutter_time": res.design.cutter_time}[res.objective]
+    _value_on_fills(res, weighting)
     if not res.design.feasible:
         res.success = False
         res.status = "infeasible"
@@ -371,3 +494,33 @@ def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLE
         res.message = (f"{res.message}; the computed-load iteration did not settle in {it} "
                        f"iterations (last relative change of X_S {change:.2e})")
     return res
+
+
+def _value_on_fills(res, weighting):
+    """The objective value of ``res`` on the timeline of its design's fills.
+
+    The optimizer ranked designs on the closed form's timeline, moved by the fills'
+    delays of the last design (the limits) and with the references of the baseline's
+    fills (the weights): delays that change with the design are not seen by the
+    ranking, so the value is the design's own, not a certified optimum of the fills'
+    timeline. The weighted value takes the references of the baseline's fills, on
+    which the baseline scores w_t + w_z.
+    """
+    from recopt.optimizer.constants import OBJECTIVE_KINDS, OBJECTIVES
+    from recopt.units import Message, Quantity
+
+    d = res.design
+    if res.objective in ("altitude", "time", "cutter_time"):
+        res.value = {"altitude": d.altitude_loss, "time": d.total_time,
+                     "cutter_time": d.cutter_time}[res.objective]
+    elif res.objective == "weighted" and weighting is not None \
+            and weighting.references is not None:
+        res.value = weighting.value(d)
+        res.baseline_value = sum(weighting.weights)
+    else:
+        return
+    if res.success:
+        res.message = Message("optimal {objective}: {value:.6g~} on the timeline of the "
+                              "fills (designs ranked with this design's fill delays held)",
+                              objective=OBJECTIVES[res.objective],
+                              value=Quantity(res.value, OBJECTIVE_KINDS[res.objective]))

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from recopt.core import dynamics, staging
-from recopt.inflation.fill import _deployment_phase, fly_fill, fly_fills
+from recopt.inflation.fill import _deployment_phase, fly_fills
 from recopt.inflation.model import InflationModel, stage_roles
 from recopt.inflation.pflanz import pflanz_x1
 
@@ -182,6 +182,8 @@ class _Fills:
     q_start: list  #: the closed form's q at each stage's start [psf]
     model: InflationModel
     timeline: bool
+    #: each stage flown again with its drag area scaled (``slope_step``), else empty
+    scaled: list = field(default_factory=list)
 
     def flies(self, design, model) -> bool:
         """Whether these are the inflations of ``design`` under ``model``."""
@@ -191,12 +193,13 @@ class _Fills:
                 and self.q_start == [float(q) for q in seq.q_start])
 
 
-def _fly_stages(design, model, timeline=True, area_scale=1.0) -> _Fills:
+def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
     """Fly every stage's inflation of ``design`` (see :func:`opening_loads`).
 
     ``timeline`` False: each stage's end is found only where a disreef follows (the
-    drag area it inflates from), not its duration and altitude loss. ``area_scale``
-    scales the drag area each stage fills to, and only that (for a derivative).
+    drag area it inflates from), not its duration and altitude loss. ``slope_step``:
+    every stage is flown a second time, in the same batch, with the drag area it fills
+    to (and only that) scaled by 1 + slope_step (``_Fills.scaled``, for a derivative).
     """
     p = design.problem
     seq = design.stages
@@ -219,15 +222,23 @@ def _fly_stages(design, model, timeline=True, area_scale=1.0) -> _Fills:
     d0 = model.diameters(chute, areas)
     t_f = [float(dynamics.fill_time(n_fill[n], d0[n], speeds[n])) for n in range(count)]
     flight = dict(weight=W, gravity=g, density=rho, payload_drag_area=P)
-    fills = fly_fills(speeds, 0.0, previous, np.asarray(areas) * area_scale, t_f, j_fill,
-                      overinflation=c_k, overinflation_time=t_k, **flight) if count else []
+    copies = 1 if slope_step is None else 2
+    scale = 1.0 if slope_step is None else 1.0 + slope_step
+    steady = np.concatenate([areas, np.asarray(areas) * scale]) if copies == 2 else areas
+    fills = fly_fills(speeds * copies, 0.0, previous * copies, steady, t_f * copies,
+                      j_fill * copies, overinflation=c_k * copies,
+                      overinflation_time=t_k * copies, **flight) if count else []
+    fills, scaled = fills[:count], fills[count:]
     ends = []
     for n in range(count):
         if roles[n] != "reefed" and ends[-1][2] != previous[n]:
             # the previous stage disreefed mid-fill: this one grows from the area reached
             previous[n] = ends[-1][2]
-            fills[n] = fly_fill(speeds[n], 0.0, previous[n], areas[n], t_f[n], j_fill[n],
-                                overinflation=c_k[n], overinflation_time=t_k[n], **flight)
+            again = fly_fills([speeds[n]] * copies, 0.0, [previous[n]] * copies,
+                              [areas[n], areas[n] * scale][:copies], [t_f[n]] * copies,
+                              [j_fill[n]] * copies, overinflation=[c_k[n]] * copies,
+                              overinflation_time=[t_k[n]] * copies, **flight)
+            fills[n], scaled[n:n + copies - 1] = again[0], again[1:]
         q_end, q_s = float(seq.q_disreef[n]), float(seq.q_start[n])
         if timeline:
             ends.append(_stage_end(fills[n], speeds[n], 0.0, q_end, q_s, areas[n], **flight))
@@ -238,7 +249,11 @@ def _fly_stages(design, model, timeline=True, area_scale=1.0) -> _Fills:
             ends.append((math.nan, math.nan, areas[n]))
     return _Fills(chute, roles, n_fill, j_fill, c_k, t_k, d0, areas, speeds, previous, t_f,
                   fills, ends, alt0 - altitude, [float(q) for q in seq.q_start[:count]],
-                  model, timeline and area_scale == 1.0)
+                  model, timeline, scaled)
+
+
+#: relative change of a stage's drag area for the slope of its effective X_S
+SLOPE_STEP = 1e-6
 
 
 def effective_shock_factors(design, model: InflationModel | None = None):
@@ -253,14 +268,26 @@ def effective_shock_factors(design, model: InflationModel | None = None):
     line stretch or disreef [psf], and the inflations flown (``opening_loads(...,
     flown=)`` reports them without flying them again)
     """
+    return shock_factors_and_slopes(design, model, slopes=False)[:4]
+
+
+def shock_factors_and_slopes(design, model: InflationModel | None = None, slopes=True):
+    """:func:`effective_shock_factors` and, from fills flown in the same batch, the
+    slopes of :func:`shock_factor_slopes` (None when ``slopes`` is False).
+
+    Returns
+    -------
+    (numpy.ndarray, loads, q_open, flown, slopes)
+    """
     p = design.problem
     model = model or p.inflation or InflationModel()
-    f = _fly_stages(design, model, timeline=False)
+    f = _fly_stages(design, model, timeline=False, slope_step=SLOPE_STEP if slopes else None)
     P, rho = float(p.payload_drag_area), float(p.density)
     q_s = np.asarray(design.stages.q_start, dtype=float)
     loads = np.array([fill.load for fill in f.fills])
     xs = (loads - q_s * P) / (q_s * np.asarray(f.areas))
-    return xs, loads, 0.5 * rho * np.asarray(f.speeds) ** 2, f
+    return (xs, loads, 0.5 * rho * np.asarray(f.speeds) ** 2, f,
+            _slopes(design, f, xs) if slopes else None)
 
 
 def shock_factor_slopes(design, shock_factors, model: InflationModel | None = None):
@@ -280,20 +307,23 @@ def shock_factor_slopes(design, shock_factors, model: InflationModel | None = No
         The effective X_S of ``design`` (:func:`effective_shock_factors`). [-]
     model : InflationModel, optional
     """
-    p = design.problem
-    model = model or p.inflation or InflationModel()
-    step = 1e-6
-    seq = design.stages
-    f = _fly_stages(design, model, timeline=False, area_scale=1.0 + step)
+    model = model or design.problem.inflation or InflationModel()
+    f = _fly_stages(design, model, timeline=False, slope_step=SLOPE_STEP)
+    return _slopes(design, f, np.asarray(shock_factors, dtype=float))
+
+
+def _slopes(design, flown, shock_factors):
+    """The slopes of :func:`shock_factor_slopes` from the scaled fills of ``flown``."""
+    p, seq = design.problem, design.stages
     P = float(p.payload_drag_area)
     q_s = np.asarray(seq.q_start, dtype=float)
-    loads = np.array([fill.load for fill in f.fills])
-    scaled = (loads - q_s * P) / (q_s * np.asarray(f.areas) * (1.0 + step))
-    x = np.asarray(design.problem.shock_factors(len(loads)), dtype=float)
+    loads = np.array([fill.load for fill in flown.scaled])
+    scaled = (loads - q_s * P) / (q_s * np.asarray(flown.areas) * (1.0 + SLOPE_STEP))
+    x = np.asarray(p.shock_factors(len(loads)), dtype=float)
     limited = np.isclose(np.asarray(seq.drag_area, dtype=float),
                          np.asarray(seq.load_limited_drag_area, dtype=float), rtol=1e-12,
                          atol=0.0)
-    return np.where(limited, -(scaled - np.asarray(shock_factors)) / (step * x), 0.0)
+    return np.where(limited, -(scaled - shock_factors) / (SLOPE_STEP * x), 0.0)
 
 
 def opening_loads(design, model: InflationModel | None = None, flown=None) -> InflationLoads:

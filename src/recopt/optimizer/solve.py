@@ -151,12 +151,13 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     if problem.computed_shock_factor:
         from recopt.inflation import computed_optimum
 
-        def run(trial, final):
+        def run(trial, final, weights=weights):
             return optimize(trial, objective, free, stages, weights, solver,
                             final_canopy=final_canopy, stages_per_parachute=stages_per_parachute,
                             solver_options=solver_options, check=check if final else False,
                             diagnose=diagnose if final else False, time_limit=time_limit)
-        return computed_optimum(problem, run)
+        return computed_optimum(problem, run, weights=check_arguments(
+            objective, free, weights)[1] if objective == "weighted" else None)
     free, weights = check_arguments(objective, free, weights)
     check = _check_mode(check, solver, time_limit)
     started = _time.perf_counter()
