@@ -188,3 +188,32 @@ def test_meets_constraints_is_no_violated_constraint():
     assert meets_constraints(ok) and not meets_constraints(never) \
         and not meets_constraints(over)
     assert any(c.name == "final_q" for c in violated(over))
+
+
+def _answer(r):
+    return (r.solver, r.status, r.value, list(r.design.stages.alpha), r.certified,
+            [str(m) for m in r.diagnosis])
+
+
+def test_a_start_missing_the_own_limit_is_solved_before_the_program_is_built():
+    # low g as bundled: the equal-alpha design (z_N 24,815 ft) and the optimum (23,797
+    # ft) both miss ALT_0 - ALT_F = 17,000 ft: FATROP's point answers and the compiled
+    # program is never built; the answer is the one given with the program built first
+    p = problem("low_g")
+    form = _form_and_data(LOW_G, "altitude", 6)[0]
+    compiled.clear_cache()
+    r = optimize(p, "altitude")
+    assert r.solver == "fatrop" and r.status == "infeasible" and r.limit_only
+    assert not compiled.is_built(form)
+    compiled.program(form)
+    assert _answer(optimize(p, "altitude")) == _answer(r)
+
+
+def test_a_start_missing_the_own_limit_with_a_feasible_optimum_is_compiled():
+    # a limit of 24,300 ft lies between the optimum (23,797 ft) and the equal-alpha
+    # design (24,815 ft): the solve runs first, meets it, and the compiled program answers
+    p = LOW_G.with_values(max_altitude_loss=24300.0)
+    compiled.clear_cache()
+    r = optimize(p, "altitude", diagnose=False)
+    assert r.solver == "interior" and r.success and r.certified is True
+    assert _answer(optimize(p, "altitude", diagnose=False)) == _answer(r)

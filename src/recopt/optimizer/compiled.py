@@ -42,7 +42,7 @@ from recopt.optimizer.constants import ALPHA_MAX
 
 __all__ = ["CHUNK", "FIRST", "MAX_CHUNKS", "MAX_STAGES", "CACHE_SIZE", "TOLERANCE",
            "CompiledSolution", "linear_form", "solve", "bound", "design_point", "active_rows",
-           "cached_forms", "clear_cache"]
+           "cached_forms", "clear_cache", "is_built"]
 
 #: interior-point iterations per ``chunk`` call: one, as few programs need more than FIRST
 CHUNK = 1
@@ -72,6 +72,11 @@ def clear_cache() -> None:
     """Drop the compiled programs (built again on next use)."""
     _CACHE.clear()
     _FORMS.clear()
+
+
+def is_built(form) -> bool:
+    """Whether the compiled program of ``form`` is built (and kept)."""
+    return form in _CACHE
 
 
 def cached_forms() -> tuple:

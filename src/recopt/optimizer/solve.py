@@ -165,11 +165,13 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     options.setdefault("ipopt.max_wall_time", float(time_limit))
     s, baseline = _setup(problem, objective, free, stages, solver, final_canopy,
                          stages_per_parachute, options)
+    solved = None
     if check != "full" and solver in (None, "auto") and not solver_options:
-        fast = _compiled_result(problem, s, baseline, weights, tuple(free), check)
+        fast, solved = _compiled_or_solved(problem, s, baseline, weights, tuple(free), check,
+                                           started + time_limit)
         if fast is not None:
             return fast
-    outcome, s = _solve(problem, s, baseline, weights, solver, started + time_limit)
+    outcome, s = solved or _solve(problem, s, baseline, weights, solver, started + time_limit)
     if _time.perf_counter() - started > time_limit and (check or diagnose):
         check, diagnose = None, False
         outcome.note = _joined(outcome.note, f"the time limit of {time_limit:g} s has passed: "
@@ -211,6 +213,48 @@ def _fatrop_rejected(run, outcome):
     retry.note = _joined(outcome.note, "the global check found FATROP's point not optimal: "
                          "re-solved by IPOPT")
     return _finish(replace(run, structure=s_ip), retry)
+
+
+#: relative margin by which a converged solve's design must miss the objective's own
+#: limit for the compiled program to be left unbuilt (its optimum misses it too)
+_OWN_LIMIT_MARGIN = 1e-6
+
+
+def _solver_first(p, s, baseline) -> bool:
+    """Whether the NLP solver runs before the compiled interior point is built.
+
+    Building the compiled program costs as much as many solves; where the equal-alpha
+    design already misses a limit on the objective itself, the optimum may miss it too,
+    and then the general path (the solver's point, its check and the diagnosis) answers
+    whatever the compiled program finds. A program already built is tried first.
+    """
+    from recopt.optimizer import compiled
+
+    form = compiled.linear_form(p, s)
+    if form is None or compiled.is_built(form):
+        return False
+    own = OWN_LIMITS.get(s.objective, ())
+    return any(c.name in own for c in violated(baseline))
+
+
+def _compiled_or_solved(p, s, baseline, weights, free, check, deadline):
+    """(the compiled interior point's result or None, the solve run before it or None)."""
+    solved = _solve(p, s, baseline, weights, None, deadline) \
+        if _solver_first(p, s, baseline) else None
+    if solved is not None and _misses_own_limit(p, *solved):
+        return None, solved
+    return _compiled_result(p, s, baseline, weights, free, check), solved
+
+
+def _misses_own_limit(p, outcome, s) -> bool:
+    """A converged solve whose design misses only the objective's own limits, each by
+    more than :data:`_OWN_LIMIT_MARGIN`: the convex program's optimum misses them too."""
+    if not outcome.converged or outcome.x is None:
+        return False
+    d = evaluate_outcome(p, s, outcome, s.chutes, [])
+    viol = violated(d, _OWN_LIMIT_MARGIN)
+    own = OWN_LIMITS.get(s.objective, ())
+    return bool(viol) and all(c.name in own for c in viol)
 
 
 def _stage_count(p, objective, stages):
