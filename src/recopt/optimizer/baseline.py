@@ -8,8 +8,8 @@ canopy, assignment, q0 free); a cached one is handed out with its own notes list
 
 from __future__ import annotations
 
+import copy
 import math
-from dataclasses import replace
 
 from recopt.core import staging
 from recopt.core.bisection import bisect
@@ -19,14 +19,20 @@ from recopt.procedure import Design, evaluate
 from recopt.procedure import design as _report_design
 from recopt.units import Message, Quantity
 
-__all__ = ["baseline_design", "hardware_baseline", "clear_baselines"]
+__all__ = ["baseline_design", "hardware_baseline", "clear_baselines", "fresh", "SETUPS"]
 
 _BASELINES: dict = {}  # (problem, N, canopy, assignment, q0 free) -> Design
+
+
+#: (Structure, baseline) of the optimize calls made so far, by their arguments (kept by
+#: :func:`recopt.optimizer.solve.optimize`, dropped with the baselines)
+SETUPS: dict = {}
 
 
 def clear_baselines() -> None:
     """Drop every cached baseline."""
     _BASELINES.clear()
+    SETUPS.clear()
 
 
 def _equal_alpha_to(problem: Problem, q0: float, xs, q_target: float) -> float:
@@ -203,7 +209,7 @@ def baseline_design(problem: Problem, stages: int, objective: str = "altitude",
     except TypeError:  # an unhashable problem: no cache
         key, hit = None, None
     if hit is not None:
-        return _fresh(hit)
+        return fresh(hit)
     with np.errstate(invalid="ignore", divide="ignore"):  # an impossible baseline is NaN
         d = _baseline_design(problem, stages, objective, canopy, stages_per_parachute,
                              free_q0)
@@ -211,17 +217,19 @@ def baseline_design(problem: Problem, stages: int, objective: str = "altitude",
         if len(_BASELINES) > 512:
             _BASELINES.clear()
         _BASELINES[key] = d
-        return _fresh(d)
+        return fresh(d)
     return d
 
 
-def _fresh(d: Design) -> Design:
+def fresh(d: Design) -> Design:
     """A cached design with its own notes and diagnosis (the lists a caller may extend).
 
     The stage table, the constraints and the problem are shared: nothing changes them
     after :func:`recopt.procedure.evaluate` has built them.
     """
-    return replace(d, notes=list(d.notes), diagnosis=list(d.diagnosis))
+    fresh = copy.copy(d)
+    fresh.notes, fresh.diagnosis = list(d.notes), list(d.diagnosis)
+    return fresh
 
 
 def _baseline_design(problem, stages, objective, canopy, stages_per_parachute, free_q0):

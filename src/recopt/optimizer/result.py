@@ -221,7 +221,18 @@ def baseline_refs(baseline: Design):
 
 def meets_constraints(d: Design, rtol=FEASIBILITY_RTOL) -> bool:
     """Every constraint of ``d`` met within ``rtol`` (relative to its limit, floored at 1)."""
-    return all(_met_within(c, rtol) for c in d.constraints)
+    for c in d.constraints:  # _met_within, written out: it runs on every warm call
+        value, sense = c.value, c.sense
+        if sense == ">" or not (math.isfinite(value) if type(value) is float
+                                else is_finite(value)):
+            if not c.met:
+                return False
+            continue
+        limit = c.limit
+        margin = limit - value if sense == "<=" else value - limit
+        if not margin >= -rtol * max(1.0, abs(limit)):
+            return False
+    return True
 
 
 def violated(d: Design, rtol=FEASIBILITY_RTOL) -> list:

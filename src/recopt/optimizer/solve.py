@@ -18,7 +18,7 @@ import time as _time
 from dataclasses import dataclass, replace
 
 from recopt.core import staging
-from recopt.optimizer.baseline import baseline_design, hardware_baseline
+from recopt.optimizer.baseline import SETUPS, baseline_design, fresh, hardware_baseline
 from recopt.optimizer.certify import CheckContext, global_check
 from recopt.optimizer.constants import (
     ACTIVE_TOL,
@@ -269,7 +269,30 @@ def _stage_count(p, objective, stages):
 
 def _setup(p, objective, free, stages, solver, final_canopy, stages_per_parachute,
            solver_options):
-    """(Structure, baseline Design) of a call: N, canopy, parachute assignment, solver."""
+    """(Structure, baseline Design) of a call: N, canopy, parachute assignment, solver.
+
+    The same problem optimized again reads them from :data:`SETUPS` (a copy of the
+    baseline with its own notes) instead of deciding N, the canopy and the parachute
+    assignment again.
+    """
+    try:
+        key = (p, objective, free, stages, solver, final_canopy,
+               None if stages_per_parachute is None else tuple(stages_per_parachute),
+               tuple(sorted(solver_options.items())))
+        hit = SETUPS.get(key)
+    except TypeError:  # an unhashable argument: no cache
+        return _new_setup(p, objective, free, stages, solver, final_canopy,
+                          stages_per_parachute, solver_options)
+    if hit is None:
+        if len(SETUPS) >= 512:
+            SETUPS.clear()
+        hit = SETUPS[key] = _new_setup(p, objective, free, stages, solver, final_canopy,
+                                        stages_per_parachute, solver_options)
+    return hit[0], fresh(hit[1])
+
+
+def _new_setup(p, objective, free, stages, solver, final_canopy, stages_per_parachute,
+               solver_options):
     n = _stage_count(p, objective, stages)
     canopy = (p.final_drag_area is not None) if final_canopy is None else bool(final_canopy)
     if canopy and p.final_drag_area is None:
@@ -471,55 +494,36 @@ def _compiled_result(p, s, baseline, weights, free, check):
     (:func:`recopt.optimizer.kkt.verdict`). Everything else (no strictly feasible start,
     no convergence, a violated limit, a gap not certified) goes to the general path.
     """
-    from recopt.optimizer import compiled, kkt
+    from recopt.optimizer import compiled
 
     form = compiled.linear_form(p, s)
     if form is None:
         return None
     t_ref, z_ref = baseline_refs(baseline)
     f_ref = z_ref if s.objective == "altitude" else t_ref
-    data = kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
+    data = _data_row(p, form, f_ref)
     t0 = _time.perf_counter()
     sol = compiled.solve(form, data)
     if not sol.converged:
         return None
-    alphas = sol.alphas
     solve_time = _time.perf_counter() - t0 - sol.build_time
     start = "the hardware design's structure" if baseline.method == "hardware" else \
         "the equal-alpha design"
     notes = [f"compiled interior point (recopt.optimizer.compiled) from {start}'s equal "
              f"alpha: converged, {sol.iterations} iterations, {solve_time * 1e3:.2f} ms"]
-    d = evaluate(p, p.deployment_q, alphas, None, list(s.chutes), notes,
+    d = evaluate(p, p.deployment_q, sol.alphas, None, list(s.chutes), notes,
                  method=f"optimal ({s.objective}, compiled interior point)")
     if not meets_constraints(d):
         return None
     value = objective_value(s.objective, d, weights, t_ref, z_ref)
-    y = compiled.design_point(form, d)
-    lower, stationarity, g = compiled.bound(form, data, y, sol.lam)
-    certified, chk = None, {}
-    if check:
-        floor = f_ref
-        cert = kkt.verdict(s.objective, value, value, lower * f_ref, CERTIFY_RTOL, floor,
-                           form.space, stationarity, {})
-        if cert.certified is not True:
-            return None
-        certified = True
-        chk = {"name": "kkt", "method": "duality gap of the compiled interior point's "
-               "multipliers at the re-evaluated design, in the convex coordinates "
-               f"(recopt.optimizer.compiled, convex in {'q' if form.space == 'q' else 'sqrt q'})",
-               "value": float(value), "bound": float(cert.bound), "gap": float(cert.gap),
-               "rtol": CERTIFY_RTOL, "agreement": max(float(cert.gap), 0.0),
-               "stationarity": stationarity, "message": cert.message, "certified_by": "kkt",
-               "elapsed": 0.0}
-    rows, mult = compiled.active_rows(p, form, sol, g, f_ref, ACTIVE_TOL)
+    lower, stationarity, g = compiled.bound(form, data, compiled.design_point(form, d), sol.lam)
+    chk = _compiled_check(s.objective, form, value, lower * f_ref, f_ref, stationarity) \
+        if check else {}
+    if chk is None:
+        return None
+    active, mult = _compiled_active(p, s.objective, form, sol, g, f_ref)
     if chk:
         chk["multipliers"] = {k: v for k, v in mult.items() if v > 0.0}
-    kind = OBJECTIVE_KINDS[s.objective]
-    active = [{**{k: v for k, v in a.items() if k != "limit"},
-               "cost_kind": (kind, _ROW_LIMIT_KINDS[a["limit"]]) if a["limit"] else None,
-               "cost_unit": _cost_unit(kind, _ROW_LIMIT_KINDS[a["limit"]])
-               if a["limit"] else None} for a in rows]
-    ctx = CheckContext(p, s, weights, baseline, d, False)
     return OptimizationResult(
         success=True, status="optimal", message=_success_message_of(s.objective, d, value),
         objective=s.objective, value=value,
@@ -527,10 +531,68 @@ def _compiled_result(p, s, baseline, weights, free, check):
         design=d, baseline=baseline,
         baseline_value=objective_value(s.objective, baseline, weights, t_ref, z_ref),
         gain=percent_gain(d, baseline), active=active, multipliers=mult,
-        ideal_ratio=ideal_ratios(d), certified=certified,
-        certified_by="kkt" if certified else None, check=chk, diagnosis=[],
+        ideal_ratio=ideal_ratios(d), certified=True if chk else None,
+        certified_by="kkt" if chk else None, check=chk, diagnosis=[],
         iterations=sol.iterations, solve_time=solve_time, build_time=sol.build_time,
-        solver="interior", free=free, limit_only=False, _context=ctx)
+        solver="interior", free=free, limit_only=False,
+        _context=CheckContext(p, s, weights, baseline, d, False))
+
+
+#: data rows of the compiled programs, by (problem, form, objective scale): the same
+#: problem solved again reads its row instead of assembling it (a few entries each)
+_DATA_ROWS: dict = {}
+
+
+def _data_row(p, form, f_ref):
+    """:func:`recopt.optimizer.kkt.problem_data` of ``p`` at its q0 (kept; read-only)."""
+    from recopt.optimizer import kkt
+
+    try:
+        key = (p, form, f_ref)
+        row = _DATA_ROWS.get(key)
+    except TypeError:  # an unhashable problem: no cache
+        return kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
+    if row is None:
+        if len(_DATA_ROWS) >= 512:
+            _DATA_ROWS.clear()
+        row = _DATA_ROWS[key] = kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
+        row.flags.writeable = False
+    return row
+
+
+def _compiled_check(objective, form, value, bound, f_ref, stationarity):
+    """The check of a compiled answer (its duality gap certifies it), or None when the
+    gap does not certify (then the general path answers)."""
+    from recopt.optimizer import kkt
+
+    cert = kkt.verdict(objective, value, value, bound, CERTIFY_RTOL, f_ref, form.space,
+                       stationarity, {})
+    if cert.certified is not True:
+        return None
+    return {"name": "kkt", "method": "duality gap of the compiled interior point's "
+            "multipliers at the re-evaluated design, in the convex coordinates "
+            f"(recopt.optimizer.compiled, convex in {'q' if form.space == 'q' else 'sqrt q'})",
+            "value": float(value), "bound": float(cert.bound), "gap": float(cert.gap),
+            "rtol": CERTIFY_RTOL, "agreement": max(float(cert.gap), 0.0),
+            "stationarity": stationarity, "message": cert.message, "certified_by": "kkt",
+            "elapsed": 0.0}
+
+
+def _compiled_active(p, objective, form, sol, g, f_ref):
+    """(active constraints with their costs and units, {row: multiplier}) of a compiled
+    answer."""
+    from recopt.optimizer import compiled
+
+    rows, mult = compiled.active_rows(p, form, sol, g, f_ref, ACTIVE_TOL)
+    kind = OBJECTIVE_KINDS[objective]
+    active = []
+    for a in rows:
+        entry = {k: v for k, v in a.items() if k != "limit"}
+        limit = _ROW_LIMIT_KINDS[a["limit"]] if a["limit"] else None
+        entry["cost_kind"] = (kind, limit) if limit else None
+        entry["cost_unit"] = _cost_unit(kind, limit) if limit else None
+        active.append(entry)
+    return active, mult
 
 
 @functools.lru_cache(maxsize=None)

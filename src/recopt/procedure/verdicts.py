@@ -144,11 +144,14 @@ def constraint_rows(d, limits, area_ratio=drag_area_ratio) -> list:
 def design_constraints(d) -> list:
     """Every constraint of the design ``d`` (Sec. IV) with its value, limit and margin."""
     out = [Constraint(*row) for row in constraint_rows(d, d.problem)]
-    s = d.stages
-    reason = undefined_stage(s.alpha, s.q_terminal, s.q_disreef, s.drag_area)
+    unbounded = None  # the sentence, found once the first value is not a finite number
     for c in out:
         if not is_finite(c.value):
-            c.unbounded = unbounded_verdict(reason)
+            if unbounded is None:
+                s = d.stages
+                unbounded = unbounded_verdict(undefined_stage(s.alpha, s.q_terminal,
+                                                              s.q_disreef, s.drag_area))
+            c.unbounded = unbounded
     return out
 
 
