@@ -30,6 +30,7 @@ from recopt.batch import (
     run_chunk,
     vector_designs,
 )
+from recopt.batch.parts import read_part
 from recopt.problem import ProblemError, problem_from_dict
 from recopt.procedure import design
 
@@ -385,7 +386,7 @@ file = "RPV"
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             start_new_session=True)
     deadline = time.time() + 30
-    while time.time() < deadline and len(list(parts.glob("part-*.parquet"))) < 3:
+    while time.time() < deadline and len(list(parts.glob("part-*.arrow"))) < 3:
         if proc.poll() is not None:
             break
         time.sleep(0.02)
@@ -393,7 +394,7 @@ file = "RPV"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not out.exists()
-    done_before = pd.concat([pd.read_parquet(f) for f in parts.glob("part-*.parquet")])
+    done_before = pd.concat([read_part(f).to_pandas() for f in parts.glob("part-*.arrow")])
     assert 0 < len(done_before) < 6000
 
     again = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)

@@ -7,85 +7,163 @@ from pathlib import Path
 
 from recopt.problem import ProblemError
 
-#: layout of the part files (named by their first case id); in the batch's fingerprint
-PARTS_FORMAT = "parts: named by first case id\n"
+#: layout of the part files (Arrow IPC files named by their first case id); in the
+#: batch's fingerprint, so parts of another layout never resume
+PARTS_FORMAT = "parts: Arrow IPC files named by first case id\n"
+
+#: column kind -> (numpy type of its values, the cast of one value, the value of an empty)
+_CASTS = {"float": ("float64", float, 0.0), "int": ("int64", int, 0),
+          "bool": ("bool", bool, False)}
+
+
+def _arrow_type(kind):
+    import pyarrow as pa
+
+    return {"int": pa.int64(), "float": pa.float64(), "bool": pa.bool_(),
+            "string": pa.string()}[kind]
 
 
 def _arrow_schema(cols: dict):
     import pyarrow as pa
 
-    kinds = {"int": pa.int64(), "float": pa.float64(), "bool": pa.bool_(), "string": pa.string()}
-    return pa.schema([(name, kinds[kind]) for name, kind in cols.items()])
+    return pa.schema([(name, _arrow_type(kind)) for name, kind in cols.items()])
 
 
-def _to_table(rows, cols, schema):
+def arrow_array(values, kind):
+    """An Arrow array of the Python ``values`` (None: empty) as a column of ``kind``
+    ("float", "int", "bool", "string"), each value cast by float(), int(), bool() or str().
+
+    Built from numpy buffers: ``pyarrow.array`` imports pandas, when installed, to test
+    for its types, a fixed cost of some 0.3 s of CPU in every worker process.
+    """
+    import numpy as np
     import pyarrow as pa
 
-    data = {}
-    for name, kind in cols.items():
-        values = [r.get(name) for r in rows]
-        if kind == "float":
-            values = [None if v is None else float(v) for v in values]
-        elif kind == "int":
-            values = [None if v is None else int(v) for v in values]
-        elif kind == "string":
-            values = [None if v is None else str(v) for v in values]
-        elif kind == "bool":
-            values = [None if v is None else bool(v) for v in values]
-        data[name] = values
-    return pa.Table.from_pydict(data, schema=schema)
+    n = len(values)
+    valid = np.fromiter(map(_given, values), dtype=bool, count=n)
+    nulls = n - int(np.count_nonzero(valid))
+    bitmap = pa.py_buffer(np.packbits(valid, bitorder="little")) if nulls else None
+    if kind == "string":
+        buffers = [bitmap, *_text_buffers(values)]
+    else:
+        raw = _numbers(values, kind, nulls)
+        buffers = [bitmap, pa.py_buffer(np.packbits(raw, bitorder="little") if kind == "bool"
+                                        else raw)]
+    return pa.Array.from_buffers(_arrow_type(kind), n, buffers, null_count=nulls)
 
 
-def table_from_columns(data, cols, schema):
+def _given(value) -> bool:
+    return value is not None
+
+
+def _numbers(values, kind, nulls):
+    """The numpy array of ``values`` cast to ``kind`` (an empty value: 0 or False)."""
+    import numpy as np
+
+    dtype, cast, empty = _CASTS[kind]
+    if kind == "float" or not nulls:  # numpy casts as float() / int() / bool() do
+        try:  # (a None among floats: NaN, under the validity bitmap)
+            return np.array(values, dtype=dtype)
+        except (TypeError, ValueError, OverflowError):
+            pass
+    return np.fromiter((empty if v is None else cast(v) for v in values), dtype=dtype,
+                       count=len(values))
+
+
+def _text_buffers(values):
+    """The offsets and UTF-8 data buffers of a string column."""
+    import numpy as np
+    import pyarrow as pa
+
+    texts = ["" if v is None else v if type(v) is str else str(v) for v in values]
+    joined = "".join(texts)
+    data = joined.encode()
+    sizes = map(len, texts) if len(data) == len(joined) else (len(t.encode()) for t in texts)
+    offsets = np.zeros(len(texts) + 1, dtype=np.int64)
+    np.cumsum(np.fromiter(sizes, dtype=np.int64, count=len(texts)), out=offsets[1:])
+    if offsets[-1] > np.iinfo(np.int32).max:
+        raise OverflowError("a chunk's texts exceed 2 GiB: run smaller chunks (--chunk-size)")
+    return pa.py_buffer(offsets.astype(np.int32)), pa.py_buffer(data)
+
+
+def table_from_columns(data, cols, schema=None):
     """A pyarrow table of ``data`` (column -> list of values, None for empty), with the
-    types of ``cols``; values of another Python type are cast as :func:`_to_table` does."""
+    types of ``cols`` (:func:`arrow_array`)."""
     import pyarrow as pa
 
-    arrays = []
-    for name, kind in cols.items():
-        values = data[name]
-        try:
-            arrays.append(pa.array(values, type=schema.field(name).type))
-        except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError):
-            cast = {"float": float, "int": int, "string": str, "bool": bool}[kind]
-            arrays.append(pa.array([None if v is None else cast(v) for v in values],
-                                   type=schema.field(name).type))
-    return pa.Table.from_arrays(arrays, schema=schema)
+    return pa.Table.from_arrays([arrow_array(data[name], kind) for name, kind in cols.items()],
+                                schema=schema or _arrow_schema(cols))
 
 
-def _atomic_write_parquet(table, path):
-    import pyarrow.parquet as pq
+def _to_table(rows, cols, schema=None):
+    """The table of row dicts (a missing column is empty)."""
+    return table_from_columns({name: [r.get(name) for r in rows] for name in cols}, cols,
+                              schema)
+
+
+def write_part(parts_dir, table, csv_rows=None) -> None:
+    """Write a finished chunk's table to its part file, atomically (an Arrow IPC file:
+    written and read back without encoding, so the merge encodes the table once), and
+    first, when given, its rows of the merged CSV (:func:`csv_rows`) beside it."""
+    import pyarrow as pa
 
     from recopt.output.files import write_atomic
 
-    write_atomic(path, lambda tmp: pq.write_table(table, tmp))
+    def write(tmp):
+        with pa.OSFile(tmp, "wb") as sink, pa.ipc.new_file(sink, table.schema) as writer:
+            writer.write_table(table)
+
+    path = part_path(parts_dir, table.column("case_id")[0].as_py())
+    if csv_rows is not None:
+        write_atomic(path.with_suffix(".csv"), lambda tmp: Path(tmp).write_bytes(csv_rows))
+    write_atomic(path, write)
 
 
-def _chunks(ids, size):
-    """Contiguous runs of ``ids`` (sorted), cut into pieces of at most ``size``."""
-    out, run = [], []
-    for i in ids:
-        if run and (i != run[-1] + 1 or len(run) >= size):
-            out.append(run)
-            run = []
-        run.append(i)
-    if run:
-        out.append(run)
+def csv_rows(table, units="report", optimize=None) -> bytes:
+    """The rows of ``table`` (report units) as the merged CSV in ``units`` holds them,
+    without the header: the workers encode them, the merge only concatenates."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    sink = pa.BufferOutputStream()
+    pacsv.write_csv(output_table(table, units, optimize), sink,
+                    pacsv.WriteOptions(include_header=False))
+    return sink.getvalue().to_pybytes()
+
+
+def read_part(path):
+    """The table of a part file (memory-mapped)."""
+    import pyarrow as pa
+
+    with pa.ipc.open_file(pa.memory_map(str(path))) as reader:
+        return reader.read_all()
+
+
+def _part_files(parts_dir) -> list:
+    """The part files, in case-id order (:func:`part_path`)."""
+    return sorted(Path(parts_dir).glob("part-*.arrow"))
+
+
+def _chunks(total, done, size) -> list:
+    """The case ids ``0 .. total - 1`` not in ``done``, as ranges of contiguous ids of at
+    most ``size`` each."""
+    out, start = [], 0
+    for stop in sorted(done) + [total]:
+        out += [range(a, min(a + size, stop)) for a in range(start, stop, size)]
+        start = stop + 1
     return out
 
 
 def part_path(parts_dir, first_case_id: int) -> Path:
     """The part file of the chunk that starts at ``first_case_id`` (chunks are disjoint
     runs of case ids, so the name is unique and sorts in case-id order)."""
-    return Path(parts_dir) / f"part-{first_case_id:012d}.parquet"
+    return Path(parts_dir) / f"part-{first_case_id:012d}.arrow"
 
 
 def _done_ids(parts_dir):
-    import pyarrow.parquet as pq
-
     done = set()
-    for f in sorted(Path(parts_dir).glob("part-*.parquet")):
-        done.update(pq.read_table(f, columns=["case_id"]).column("case_id").to_pylist())
+    for f in _part_files(parts_dir):
+        done.update(read_part(f).column("case_id").to_pylist())
     return done
 
 
@@ -126,47 +204,64 @@ def si_table(table, optimize=None):
         if kind is not None and pa.types.is_floating(column.type):
             column = pc.multiply(column, to_si(1.0, kind))
         elif kind is not None and pa.types.is_string(column.type):  # JSON lists of numbers
-            column = pa.array([None if v is None else json.dumps(
+            column = arrow_array([None if v is None else json.dumps(
                 [None if x is None else to_si(x, kind) for x in json.loads(v)])
-                for v in column.to_pylist()], type=pa.string())
+                for v in column.to_pylist()], "string")
         arrays.append(column)
         names.append(name if kind is None else f"{name} [{label(kind, 'si')}]")
     return pa.Table.from_arrays(arrays, names=names)
 
 
+def output_table(table, units="report", optimize=None):
+    """``table`` (report units) in ``units``: as it is, or "si" (:func:`si_table`)."""
+    return si_table(table, optimize) if units == "si" else table
+
+
 def _merge_parts(parts_dir, out, parquet, schema, units="report", optimize=None) -> list:
-    """Merge the part files, in case-id order, into the outputs (streamed, atomic), in
-    ``units`` ("report" as the parts are, or "si": :func:`si_table`)."""
+    """Merge the part files, in case-id order, into the outputs (CSV ``out``, Parquet
+    ``parquet``) in ``units``; each is written beside its path and moved there once both
+    are complete."""
+    import pyarrow as pa
+
+    out_schema = output_table(pa.Table.from_batches([], schema=schema), units,
+                              optimize).schema
+    parts = _part_files(parts_dir)
+    targets = [(merge, path, f"{path}.tmp{os.getpid()}")
+               for merge, path in ((_merge_csv, out), (_merge_parquet, parquet)) if path]
+    try:
+        for merge, _, tmp in targets:
+            merge(tmp, parts, out_schema, units, optimize)
+    except BaseException:
+        for _, _, tmp in targets:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        raise
+    for _, path, tmp in targets:
+        os.replace(tmp, path)
+    return [str(path) for _, path, _ in targets]
+
+
+def _merge_csv(tmp, parts, out_schema, units, optimize):
+    """The header, then each part's CSV rows (the worker's, else encoded here)."""
+    import shutil
+
     import pyarrow.csv as pacsv
+
+    pacsv.CSVWriter(tmp, out_schema).close()
+    with open(tmp, "ab") as sink:
+        for part in parts:
+            rows = part.with_suffix(".csv")
+            if rows.exists():
+                with open(rows, "rb") as source:
+                    shutil.copyfileobj(source, sink)
+            else:  # a part of a run that wrote no CSV, resumed with one
+                sink.write(csv_rows(read_part(part), units, optimize))
+
+
+def _merge_parquet(tmp, parts, out_schema, units, optimize):
+    """One row group per part."""
     import pyarrow.parquet as pq
 
-    def convert(table):
-        return si_table(table, optimize) if units == "si" else table
-
-    out_schema = convert(schema.empty_table()).schema
-
-    parts = sorted(Path(parts_dir).glob("part-*.parquet"))  # case-id order (part_path)
-    written = []
-    targets = []
-    if out:
-        targets.append(("csv", out))
-    if parquet:
-        targets.append(("parquet", parquet))
-    writers = []
-    try:
-        for kind, path in targets:
-            tmp = f"{path}.tmp{os.getpid()}"
-            w = (pacsv.CSVWriter(tmp, out_schema) if kind == "csv"
-                 else pq.ParquetWriter(tmp, out_schema))
-            writers.append((w, tmp, path))
-        for f in parts:
-            table = convert(pq.read_table(f, schema=schema))
-            for w, _, _ in writers:
-                w.write_table(table)
-    finally:
-        for w, _, _ in writers:
-            w.close()
-    for _, tmp, path in writers:
-        os.replace(tmp, path)
-        written.append(str(path))
-    return written
+    with pq.ParquetWriter(tmp, out_schema) as writer:
+        for part in parts:
+            writer.write_table(output_table(read_part(part), units, optimize))

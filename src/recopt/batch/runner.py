@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -20,12 +21,12 @@ from recopt.batch.columns import fits_columns
 from recopt.batch.parts import (
     PARTS_FORMAT,
     _arrow_schema,
-    _atomic_write_parquet,
     _check_folder,
     _chunks,
     _done_ids,
     _merge_parts,
-    part_path,
+    csv_rows,
+    write_part,
 )
 from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
 from recopt.batch.sweep import load_cases
@@ -102,136 +103,194 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     """
     cases = load_cases(path_or_cases) if isinstance(path_or_cases, (str, Path)) \
         else path_or_cases
-    if chunk_size is None:  # the column path's cost per chunk is worth spreading wider
-        chunk_size = COLUMN_CHUNK_SIZE if fits_columns(cases, options) else DEFAULT_CHUNK_SIZE
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
-        raise ProblemError("--chunk-size", chunk_size, "a whole number >= 1")
+    chunk_size = _chunk_size(cases, options, chunk_size)
     if workers is not None and (not isinstance(workers, int) or workers < 0):
         raise ProblemError("--workers", workers, "a whole number >= 0 (0: in this process)")
+    out, parquet = _outputs(cases, out, parquet)
+    store = _Store.open(cases, options, out or parquet, resume)
+    # connect before anything is written: a scheduler that does not answer leaves nothing
+    client = connect_scheduler(scheduler, connect_timeout) if scheduler else None
+    store.start()
+    chunks = _chunks(cases.size, store.done, chunk_size)
+    tally = _Tally(store.parts_dir, _progress_bar(cases.size, len(store.done)) if progress
+                   else None)
+    t0 = time.perf_counter()
+    try:
+        where = _run((cases, options, store.parts_dir, out is not None), chunks, tally,
+                     workers, client)
+    except BaseException:
+        if not store.done and not tally.ran:  # nothing finished: nothing to resume
+            shutil.rmtree(store.parts_dir, ignore_errors=True)
+        raise
+    finally:
+        tally.close()
+    outputs = _merge_parts(store.parts_dir, out, parquet, store.schema, options.units,
+                           options.optimize)
+    shutil.rmtree(store.parts_dir)
+    return BatchSummary(total=cases.size, skipped=len(store.done), ran=tally.ran,
+                        failed=tally.failed, infeasible=tally.infeasible,
+                        seconds=time.perf_counter() - t0, outputs=outputs,
+                        workers=scheduler if client is not None else where,
+                        units=options.units)
+
+
+def _outputs(cases, out, parquet):
+    """(out, parquet): the default CSV ``<name>_results.csv`` if neither is given; each
+    one's folder checked."""
     if out is None and parquet is None:
         stem = Path(getattr(cases, "source", None) or getattr(cases, "root", "batch")).stem
         out = f"{stem}_results.csv"
     for key, path in (("--out", out), ("--parquet", parquet)):
         if path is not None:
             _check_folder(key, path)
-    main_out = out or parquet
-    parts_dir = Path(f"{main_out}.parts")
-    cols = columns(cases, options)
-    schema = _arrow_schema(cols)
-    fingerprint = hashlib.sha256(  # PARTS_FORMAT: parts of another layout never resume
-        (PARTS_FORMAT + cases.fingerprint() + options.fingerprint()
-         + json.dumps(list(cols))).encode()
-    ).hexdigest()
-    manifest = {"fingerprint": fingerprint, "cases": cases.size, "columns": cols,
-                "source": getattr(cases, "source", None) or getattr(cases, "root", None),
-                "options": dict(zip(("optimize", "free", "simulate", "stages", "certify"),
-                                    json.loads(options.fingerprint())))}
-    manifest_path = parts_dir / "manifest.json"
-    if parts_dir.exists():
-        if not resume:
-            raise ProblemError("--out", str(main_out),
-                               f"{parts_dir} holds an unfinished batch: pass --resume to "
-                               "continue it, or delete that directory to start again")
-        try:
-            old = json.loads(manifest_path.read_text())
-        except (OSError, ValueError):
-            old = {}
-        if old.get("fingerprint") != fingerprint:
-            raise ProblemError("--resume", str(parts_dir),
-                               "the unfinished batch there was started with other cases or "
-                               "options; delete that directory to start again")
-        done = _done_ids(parts_dir)
-    # connect before anything is written: a scheduler that does not answer leaves nothing
-    client = connect_scheduler(scheduler, connect_timeout) if scheduler else None
-    if not parts_dir.exists():
-        parts_dir.mkdir()
-        from recopt.output.files import write_atomic
+    return out, parquet
 
-        write_atomic(manifest_path,
-                     lambda tmp: Path(tmp).write_text(json.dumps(manifest, indent=2)))
-        done = set()
-    todo = [i for i in range(cases.size) if i not in done]
-    chunks = _chunks(todo, chunk_size)
+
+def _run(shared, chunks, tally, workers, client):
+    """Run the chunks (:func:`_batch_task` with ``shared``) on the Dask ``client``, else
+    on ``workers`` local processes (None: one per core); the number of local workers
+    used (0: in this process)."""
+    if client is not None:  # the parts are written here, from the tables returned
+        run_chunks(_batch_task, (*shared[:2], None, shared[3]), chunks, tally.finished,
+                   scheduler=client)
+        return None
     if workers is None:
         workers = os.cpu_count() or 1
-    counts = {"failed": 0, "infeasible": 0, "ran": 0}
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    if workers == 0 or len(chunks) <= 1:  # one chunk: a pool would not help
+        for chunk in chunks:
+            tally.finished(_batch_task(shared, chunk))
+        return 0
+    run_chunks(_batch_task, shared, chunks, tally.finished, workers=workers,
+               preload=_preload(shared[1], shared[3]))
+    return workers
 
-        class _Bar(tqdm):
-            # no monitor thread: with no other thread running, the workers are forks of
-            # this process (recopt.batch.pool), which start without importing anything
-            monitor_interval = 0
 
-        bar = _Bar(total=cases.size, initial=len(done), unit="case", file=sys.stderr,
-                   dynamic_ncols=True, mininterval=0.5, desc="batch")
-    t0 = time.perf_counter()
+def _chunk_size(cases, options, chunk_size) -> int:
+    """The chunk size asked for, or the default of the batch's path (checked)."""
+    if chunk_size is None:  # the column path's cost per chunk is worth spreading wider
+        chunk_size = COLUMN_CHUNK_SIZE if fits_columns(cases, options) else DEFAULT_CHUNK_SIZE
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+        raise ProblemError("--chunk-size", chunk_size, "a whole number >= 1")
+    return chunk_size
 
-    def finished(result):
-        if not isinstance(result, dict):  # a table from a Dask worker: written here
-            result = _write_part(parts_dir, result)
-        for key in counts:
-            counts[key] += result[key]
-        if bar is not None:
-            bar.update(result["ran"])
-            bar.set_postfix(failed=counts["failed"], infeasible=counts["infeasible"],
-                            refresh=False)
 
-    try:
-        if client is not None:
-            _run_dask(client, cases, options, chunks, finished)
-            where = scheduler
-        elif workers == 0 or len(chunks) <= 1:  # one chunk: a pool would not help
-            for chunk in chunks:
-                finished(_batch_task((cases, options, parts_dir), chunk))
-            where = 0
-        else:
-            _run_local(workers, cases, options, chunks, finished, parts_dir)
-            where = workers
-    except BaseException:
-        if not done and not counts["ran"]:  # nothing finished: nothing to resume, leave nothing
-            import shutil
+@dataclass
+class _Store:
+    """The parts directory of a batch (``OUT.parts``): its manifest and finished parts."""
 
-            shutil.rmtree(parts_dir, ignore_errors=True)
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-    seconds = time.perf_counter() - t0
-    outputs = _merge_parts(parts_dir, out, parquet, schema, options.units, options.optimize)
-    import shutil
+    parts_dir: Path
+    manifest: dict  #: fingerprint, cases, columns, source, options
+    schema: object  #: the table's pyarrow schema
+    done: set  #: case ids already in part files (resume)
+    main_out: str  #: the path of the main output (--out, else --parquet)
 
-    shutil.rmtree(parts_dir)
-    return BatchSummary(total=cases.size, skipped=len(done), ran=counts["ran"],
-                        failed=counts["failed"], infeasible=counts["infeasible"],
-                        seconds=seconds, outputs=outputs, workers=where, units=options.units)
+    @classmethod
+    def open(cls, cases, options, main_out, resume) -> "_Store":
+        """The store of the outputs ``main_out``; ProblemError if an unfinished batch is
+        there and ``resume`` is off, or it was started with other cases or options."""
+        cols = columns(cases, options)
+        fingerprint = hashlib.sha256(  # PARTS_FORMAT: parts of another layout never resume
+            (PARTS_FORMAT + cases.fingerprint() + options.fingerprint()
+             + json.dumps(list(cols))).encode()
+        ).hexdigest()
+        manifest = {"fingerprint": fingerprint, "cases": cases.size, "columns": cols,
+                    "source": getattr(cases, "source", None) or getattr(cases, "root", None),
+                    "options": dict(zip(("optimize", "free", "simulate", "stages", "certify"),
+                                        json.loads(options.fingerprint())))}
+        store = cls(Path(f"{main_out}.parts"), manifest, _arrow_schema(cols), set(),
+                    str(main_out))
+        if store.parts_dir.exists():
+            store.done = store._resumed(resume)
+        return store
+
+    def _resumed(self, resume) -> set:
+        if not resume:
+            raise ProblemError("--out", self.main_out,
+                               f"{self.parts_dir} holds an unfinished batch: pass --resume to "
+                               "continue it, or delete that directory to start again")
+        try:
+            old = json.loads((self.parts_dir / "manifest.json").read_text())
+        except (OSError, ValueError):
+            old = {}
+        if old.get("fingerprint") != self.manifest["fingerprint"]:
+            raise ProblemError("--resume", str(self.parts_dir),
+                               "the unfinished batch there was started with other cases or "
+                               "options; delete that directory to start again")
+        return _done_ids(self.parts_dir)
+
+    def start(self) -> None:
+        """Create the parts directory and its manifest (unless resuming)."""
+        if self.parts_dir.exists():
+            return
+        from recopt.output.files import write_atomic
+
+        self.parts_dir.mkdir()
+        write_atomic(self.parts_dir / "manifest.json",
+                     lambda tmp: Path(tmp).write_text(json.dumps(self.manifest, indent=2)))
+
+
+def _progress_bar(total, initial):
+    from tqdm import tqdm
+
+    class _Bar(tqdm):
+        # no monitor thread: with no other thread running, the workers are forks of
+        # this process (recopt.batch.pool), which start without importing anything
+        monitor_interval = 0
+
+    return _Bar(total=total, initial=initial, unit="case", file=sys.stderr,
+                dynamic_ncols=True, mininterval=0.5, desc="batch")
+
+
+@dataclass
+class _Tally:
+    """The counts of the chunks finished in this run (and the progress bar)."""
+
+    parts_dir: Path
+    bar: object = None
+    ran: int = 0
+    failed: int = 0
+    infeasible: int = 0
+
+    def finished(self, result) -> None:
+        """Count a finished chunk (a table from a Dask worker is written here first)."""
+        if not isinstance(result, dict):
+            result = _write_part(self.parts_dir, *result)
+        self.ran += result["ran"]
+        self.failed += result["failed"]
+        self.infeasible += result["infeasible"]
+        if self.bar is not None:
+            self.bar.update(result["ran"])
+            self.bar.set_postfix(failed=self.failed, infeasible=self.infeasible,
+                                 refresh=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _batch_task(shared, case_ids):
-    """One chunk's table, written to its part file by the worker (the counts return),
-    or returned when the parts live elsewhere (a Dask cluster: ``parts_dir`` None)."""
-    cases, options, parts_dir = shared
+    """One chunk's table (and its CSV rows when the batch writes a CSV), written to its
+    part file by the worker (the counts return), or returned when the parts live
+    elsewhere (a Dask cluster: ``parts_dir`` None)."""
+    cases, options, parts_dir, csv = shared
     table = chunk_table(cases, case_ids, options)
-    return table if parts_dir is None else _write_part(parts_dir, table)
+    rows = csv_rows(table, options.units, options.optimize) if csv else None
+    return (table, rows) if parts_dir is None else _write_part(parts_dir, table, rows)
 
 
-def _write_part(parts_dir, table) -> dict:
+def _write_part(parts_dir, table, rows=None) -> dict:
     """Write a finished chunk's part file; its counts of cases, failures, infeasibles."""
     status = table.column("status").to_pylist()
-    _atomic_write_parquet(table, part_path(parts_dir, table.column("case_id")[0].as_py()))
+    write_part(parts_dir, table, rows)
     return {"ran": len(status), "failed": sum(s in _FAILED for s in status),
             "infeasible": status.count("infeasible")}
 
 
-def _run_local(workers, cases, options, chunks, finished, parts_dir):
-    preload = (["recopt.batch.vector", "recopt.batch.columns", "recopt.procedure", "numpy",
-                "pyarrow.parquet"]
-               + (["recopt.optimizer"] if options.optimize else [])
-               + (["recopt.simulator"] if options.simulate else []))
-    run_chunks(_batch_task, (cases, options, parts_dir), chunks, finished, workers=workers,
-               preload=preload)
-
-
-def _run_dask(client, cases, options, chunks, finished):
-    run_chunks(_batch_task, (cases, options, None), chunks, finished, scheduler=client)
+def _preload(options, csv) -> list:
+    """The modules a worker needs (imported once, before the workers start)."""
+    return (["recopt.batch.vector", "recopt.batch.columns", "recopt.procedure", "numpy",
+             "pyarrow", "recopt.output.files", "recopt.core.atmosphere", "recopt.util.labels"]
+            + (["pyarrow.csv"] if csv else [])
+            + (["pyarrow.compute"] if csv and options.units == "si" else [])
+            + (["recopt.optimizer"] if options.optimize else [])
+            + (["recopt.simulator"] if options.simulate else []))

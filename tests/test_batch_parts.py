@@ -1,0 +1,109 @@
+"""The batch table on disk (recopt.batch.parts): Arrow columns built from numpy buffers,
+part files, and the merge into CSV and Parquet.
+
+References: ``pyarrow.array`` with the table's casts (float(), int(), bool(), str()) for
+the columns, which must be equal value for value and null for null; pyarrow's own CSV
+writer over the whole table for the merged CSV, which must be equal byte for byte.
+"""
+
+import math
+import subprocess
+import sys
+
+import pyarrow as pa
+import pyarrow.csv as pacsv
+import pytest
+
+from helpers import problem_path
+from recopt.batch import BatchOptions, load_sweep
+from recopt.batch.case import columns
+from recopt.batch.parts import (
+    _arrow_schema,
+    _merge_parts,
+    arrow_array,
+    csv_rows,
+    read_part,
+    write_part,
+)
+from recopt.batch.vector import chunk_table
+
+_CASTS = {"float": (float, pa.float64()), "int": (int, pa.int64()), "bool": (bool, pa.bool_()),
+          "string": (str, pa.string())}
+_VALUES = {
+    "float": [1.5, None, math.nan, -0.0, 3, True, "2.25", 1e308, math.inf],
+    "int": [1, None, 2.0, True, "7", -(2**63), 2**63 - 1],
+    "bool": [True, None, 0, 1.5, "", "no", False],
+    "string": ["a", None, "", "tëxt ∑", 12, 1.5, None, "x" * 1000],
+}
+
+
+def _key(value):
+    """A value as the table holds it: NaN equal to NaN, -0.0 apart from 0.0."""
+    if isinstance(value, float):
+        return ("nan",) if math.isnan(value) else (value, math.copysign(1.0, value))
+    return value
+
+
+@pytest.mark.parametrize("kind", list(_VALUES))
+@pytest.mark.parametrize("nulls", [True, False])
+def test_arrow_array_equals_pyarrow_array_with_the_casts(kind, nulls):
+    values = [v for v in _VALUES[kind] if nulls or v is not None]
+    cast, arrow_type = _CASTS[kind]
+    got = arrow_array(values, kind)
+    got.validate(full=True)
+    expected = pa.array([None if v is None else cast(v) for v in values], arrow_type)
+    assert got.type == expected.type and got.null_count == expected.null_count
+    assert [_key(v) for v in got.to_pylist()] == [_key(v) for v in expected.to_pylist()]
+    assert arrow_array([], kind).equals(pa.array([], arrow_type))
+
+
+def test_arrow_array_refuses_what_the_cast_refuses():
+    with pytest.raises(ValueError):
+        arrow_array([1, "one"], "int")
+    with pytest.raises(OverflowError):
+        arrow_array([2**64], "int")
+
+
+def test_a_design_chunk_imports_no_pandas():
+    # pyarrow.array imports pandas (some 0.3 s of CPU) in every worker; the batch's
+    # columns and part files do without it
+    code = ("import sys\nfrom recopt.batch import BatchOptions, load_sweep\n"
+            "from recopt.batch.parts import write_part, csv_rows\n"
+            "from recopt.batch.vector import chunk_table\nimport tempfile\n"
+            f"s = load_sweep({str(problem_path('sweeps/rpv_lhs_small.toml'))!r})\n"
+            "t = chunk_table(s, range(min(s.size, 50)), BatchOptions())\n"
+            "write_part(tempfile.mkdtemp(), t, csv_rows(t))\n"
+            "print('pandas' in sys.modules)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    assert done.stdout.strip() == "False", done.stderr
+
+
+@pytest.mark.parametrize("units", ["report", "si"])
+def test_merge_concatenates_worker_csv_rows_as_the_csv_writer_writes(tmp_path, units):
+    sweep = load_sweep(problem_path("sweeps/rpv_lhs_small.toml"))
+    options = BatchOptions(units=units)
+    cols = columns(sweep, options)
+    schema = _arrow_schema(cols)
+    n = min(sweep.size, 60)
+    tables = [chunk_table(sweep, range(a, min(a + 25, n)), BatchOptions()) for a in
+              range(0, n, 25)]
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    for k, table in enumerate(tables):  # one part without its CSV rows: encoded at the merge
+        write_part(parts, table, csv_rows(table, units) if k != 1 else None)
+    out, parquet = tmp_path / "t.csv", tmp_path / "t.parquet"
+    assert _merge_parts(parts, str(out), str(parquet), schema, units) == [str(out),
+                                                                          str(parquet)]
+    whole = pa.concat_tables(tables)
+    if units == "si":
+        from recopt.batch.parts import si_table
+
+        whole = si_table(whole)
+    reference = tmp_path / "reference.csv"
+    pacsv.write_csv(whole, reference)
+    assert out.read_bytes() == reference.read_bytes()
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(parquet).equals(whole)
+    assert read_part(sorted(parts.glob("part-*.arrow"))[0]).equals(tables[0])
