@@ -13,7 +13,9 @@ machine (printed with it); nothing here is a pass/fail test.
    and 2 local worker processes and on a Dask ``LocalCluster`` of 2 single-threaded
    worker processes (started before the timed call, as a cluster is, in a process of
    its own), each call a fresh process, in interleaved rounds (local 1, local 2, Dask;
-   ratios taken within each round); the shipped
+   ratios taken within each round), with the CPU time of the calling process and of
+   the workers beside each wall time (a ratio of CPU times is what the load of other
+   jobs disturbs least); the shipped
    10,000-case sweep case by case (``vectorize=False``) for reference; and a batch of
    optimized designs (objective altitude, alphas).
 3. Peak memory of a 100,000-case design batch run as a subprocess (``recopt batch``,
@@ -101,13 +103,16 @@ def _design_sweep(path, cases):
 
 
 _RUN_SCRIPT = r"""
-import os, sys
+import os, resource, sys, time
 from recopt.batch import run_batch
 where = sys.argv[3]
 kwargs = {"scheduler": where} if where.startswith("tcp://") else {"workers": int(where)}
 load = os.getloadavg()[0]
+t, c = time.perf_counter(), time.process_time()
 s = run_batch(sys.argv[1], parquet=sys.argv[2], progress=False, **kwargs)
-print(s.ran, s.seconds, load)
+wall, cpu = time.perf_counter() - t, time.process_time() - c
+kids = resource.getrusage(resource.RUSAGE_CHILDREN)  # the local workers, joined by now
+print(s.ran, wall, load, os.getloadavg()[0], cpu, kids.ru_utime + kids.ru_stime)
 """
 
 _CLUSTER_SCRIPT = r"""
@@ -122,18 +127,36 @@ if __name__ == "__main__":
 """
 
 
+def _tree_cpu(pid) -> float:
+    """CPU time [s] of process ``pid`` and its descendants so far (psutil)."""
+    import psutil
+
+    total = 0.0
+    try:
+        root = psutil.Process(pid)
+        for proc in [root] + root.children(recursive=True):
+            t = proc.cpu_times()
+            total += t.user + t.system
+    except psutil.Error:
+        pass
+    return total
+
+
 def bench_scaling(quick: bool) -> dict:
     """Interleaved rounds of the design-only sweep: 1 and 2 local workers, Dask.
 
     Each timed call runs in a fresh process of its own (as ``recopt batch`` does), so the
     local runs never share a process with the Dask cluster's threads; the cluster runs
-    in a process of its own, started before the rounds.
+    in a process of its own, started before the rounds. Each run records the wall time
+    of the whole ``run_batch`` call, the CPU time of the calling process during it (the
+    serial part: set-up, pool start, merge) and of its workers (local: the joined child
+    processes; Dask: the cluster's process tree, by psutil, before and after the call).
     """
     import statistics
 
     from recopt.batch import load_sweep
 
-    cases, rounds = (20_000, 1) if quick else (100_000, 3)
+    cases, rounds = (20_000, 1) if quick else (100_000, 5)
     runs = {"local, 1 worker": [], "local, 2 workers": [], "Dask LocalCluster, 2 workers": []}
     with tempfile.TemporaryDirectory() as tmp:
         path = _design_sweep(Path(tmp) / "design.toml", cases)
@@ -147,11 +170,16 @@ def bench_scaling(quick: bool) -> dict:
                 for name, where in (("local, 1 worker", "1"), ("local, 2 workers", "2"),
                                     ("Dask LocalCluster, 2 workers", address)):
                     out = os.path.join(tmp, f"s{r}{len(runs[name])}.parquet")
+                    before = _tree_cpu(cluster.pid)
                     done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out,
                                            where], capture_output=True, text=True, check=True,
                                           cwd=tmp)
-                    ran, seconds, load = done.stdout.split()
-                    runs[name].append((int(ran), float(seconds), float(load)))
+                    ran, wall, load, load_end, cpu, kids = done.stdout.split()
+                    workers_cpu = (float(kids) if not where.startswith("tcp://")
+                                   else _tree_cpu(cluster.pid) - before)
+                    runs[name].append({"cases": int(ran), "wall": float(wall),
+                                       "load": float(load), "load_end": float(load_end),
+                                       "parent_cpu": float(cpu), "workers_cpu": workers_cpu})
                     os.remove(out)
         finally:
             cluster.stdin.close()
@@ -162,17 +190,29 @@ def bench_scaling(quick: bool) -> dict:
         from recopt.batch.vector import chunk_table
 
         ids = list(range(min(sweep.size, 20_000)))
+        chunk_table(sweep, ids[:COLUMN_CHUNK_SIZE], BatchOptions())  # imports, caches
         c0 = time.process_time()
         for k in range(0, len(ids), COLUMN_CHUNK_SIZE):
             chunk_table(sweep, ids[k:k + COLUMN_CHUNK_SIZE], BatchOptions())
         cpu_per_case = (time.process_time() - c0) / len(ids)
     one, two, dask = (runs[k] for k in runs)
+
+    def med(values):
+        return statistics.median(values)
+
+    # the CPU model: 1 worker takes parent + workers, 2 take parent + workers / 2 (each
+    # figure the median over the rounds): the scaling the work allows, whatever the load
+    model = ((med([x["parent_cpu"] for x in one]) + med([x["workers_cpu"] for x in one]))
+             / (med([x["parent_cpu"] for x in two]) + med([x["workers_cpu"] for x in two]) / 2))
     return {
         "cpu_per_case": cpu_per_case,
         "cases": sweep.size, "rounds": rounds, "runs": runs,
-        "median_rate": {k: statistics.median(n / t for n, t, _ in v) for k, v in runs.items()},
-        "speedup_2_over_1": [a[1] / b[1] for a, b in zip(one, two)],
-        "dask_over_local": [c[1] / b[1] for b, c in zip(two, dask)],
+        "median_rate": {k: med([x["cases"] / x["wall"] for x in v]) for k, v in runs.items()},
+        "speedup_2_over_1": [a["wall"] / b["wall"] for a, b in zip(one, two)],
+        "dask_over_local": [c["wall"] / b["wall"] for b, c in zip(two, dask)],
+        "cpu_model_2_over_1": model,
+        "median_cpu": {k: (med([x["parent_cpu"] for x in v]), med([x["workers_cpu"] for x in v]))
+                       for k, v in runs.items()},
     }
 
 
@@ -287,26 +327,38 @@ def main(argv=None) -> int:
     lines += ["", "## Design-only throughput: workers and Dask (targets: >= 50,000 cases/s on 2 "
               "cores; 2 workers >= 1.8x one; Dask within 1.2x of local processes)", "",
               f"A {sc['cases']:,}-case grid sweep (RPV, weight x altitude x q0, mean density), "
-              "design only, the sweep as columns (`recopt.batch.columns`); the whole "
-              "`run_batch` call (pool start-up, part files, the merged Parquet table), "
-              f"default chunks (5,000 cases for a sweep run as columns); {sc['rounds']} "
-              "interleaved round(s) of local 1 "
+              "design only, the sweep as columns (`recopt.batch.columns`), Parquet output; "
+              "*wall*: the whole `run_batch` call (set-up, pool start-up, the chunks, part "
+              "files, the merged Parquet table), timed inside a fresh process per call "
+              "(`import recopt.batch` before the timer); default chunks (5,000 cases for a "
+              f"sweep run as columns); {sc['rounds']} interleaved round(s) of local 1 "
               "worker, local 2 workers, Dask (the LocalCluster is started before the "
-              "timed calls); *load*: 1-minute load average at the start of each run.", "",
-              "| run | round | cases | wall [s] | cases/s | load |",
-              "|---|---:|---:|---:|---:|---:|"]
+              "timed calls, so its workers import recopt and pyarrow in round 1 only); "
+              "*parent CPU*: CPU time of the calling process during the call (its serial "
+              "part); *workers CPU*: of the worker processes (local: the joined children; "
+              "Dask: the cluster's process tree by psutil, scheduler included); *load*: "
+              "1-minute load average at the start and the end of the run.", "",
+              "| run | round | cases | wall [s] | cases/s | parent CPU [s] | workers CPU [s] "
+              "| load |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for name, runs in sc["runs"].items():
-        lines += [f"| {name} | {r + 1} | {n:,} | {t:.2f} | {n / t:,.0f} | {ld:.1f} |"
-                  for r, (n, t, ld) in enumerate(runs)]
+        lines += [f"| {name} | {r + 1} | {x['cases']:,} | {x['wall']:.2f} | "
+                  f"{x['cases'] / x['wall']:,.0f} | {x['parent_cpu']:.3f} | "
+                  f"{x['workers_cpu']:.3f} | {x['load']:.1f}-{x['load_end']:.1f} |"
+                  for r, x in enumerate(runs)]
     fmt = ", ".join
     lines += ["", "Medians: " + fmt(f"{k} {v:,.0f} cases/s" for k, v in sc["median_rate"].items())
-              + ".",
+              + "; CPU (parent, workers): "
+              + fmt(f"{k} {p:.3f} s, {w:.3f} s" for k, (p, w) in sc["median_cpu"].items()) + ".",
               "2 workers over 1 (wall-time ratio, per round): "
               + fmt(f"{x:.2f}x" for x in sc["speedup_2_over_1"])
-              + "; Dask over local 2 workers (wall-time ratio, per round): "
+              + f"; from the CPU times (1 worker: parent + workers; 2 workers: parent + "
+              f"workers / 2; medians): {sc['cpu_model_2_over_1']:.2f}x. "
+              "Dask over local 2 workers (wall-time ratio, per round; round 1 with the "
+              "cluster's first imports): "
               + fmt(f"{x:.2f}x" for x in sc["dask_over_local"]) + ".",
-              f"CPU time of the column path in one process (chunks of 5,000, table built): "
-              f"{sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
+              f"CPU time of the column path in one process (chunks of 5,000, table built, "
+              f"after a first chunk): {sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
               f"{2 / sc['cpu_per_case']:,.0f} cases/s on 2 cores before pool, part files and "
               "merge."]
     thr = bench_throughput(args.quick)
