@@ -33,6 +33,7 @@ from _machine import Results  # noqa: E402
 
 import recopt  # noqa: E402
 from recopt.inflation import fill_opening, opening_loads, pflanz_x1  # noqa: E402
+from recopt.inflation.computed import _WarmDesigns  # noqa: E402
 from recopt.inflation.loads import effective_shock_factors  # noqa: E402
 from recopt.procedure import design  # noqa: E402
 
@@ -80,15 +81,18 @@ def main() -> None:
     assert d.operating_stages == 6
     dc = recopt.design(computed)
     iterations = dc.inflation.iterations
-    # one iteration's two parts, at the converged X_S: the procedure without its checks
-    # and the effective X_S of its design from the six fills
+    # one iteration's two parts, at the converged X_S: the trial's design (the procedure's
+    # stages without its checks, Eq. (19)'s alpha warm-started from the last trial's) and
+    # the effective X_S of that design from the six fills
     trial = given.with_values(shock_factor=tuple(s.shock_factor for s in dc.inflation.stages))
     light = design(trial, checked=False)
+    warm = _WarmDesigns(None)
+    warm(trial)
 
     (w_loads,), (c_loads,) = rounds([lambda: opening_loads(d)], repeat, 5)
     (w_given, w_comp, w_step, w_fills), (c_given, c_comp, c_step, c_fills) = rounds(
         [lambda: recopt.design(given), lambda: recopt.design(computed),
-         lambda: design(trial, checked=False), lambda: effective_shock_factors(light)],
+         lambda: warm(trial), lambda: effective_shock_factors(light)],
         repeat, 3)
     ratios = [b / a for a, b in zip(w_given, w_comp)]
     cpu_ratios = [b / a for a, b in zip(c_given, c_comp)]
@@ -127,7 +131,7 @@ def main() -> None:
         f"| computed loads: `design(problem)` | {statistics.median(w_comp) * 1e3:.2f} "
         f"({min(w_comp) * 1e3:.2f}) | {statistics.median(c_comp) * 1e3:.2f} | "
         f"{statistics.median(cpu_ratios):.1f} |",
-        f"| one iteration's procedure (`design(trial, checked=False)`, X_S per stage) | "
+        f"| one iteration's design (the procedure's stages, alpha root warm-started) | "
         f"{statistics.median(w_step) * 1e3:.3f} | {statistics.median(c_step) * 1e3:.3f} | "
         f"{step_units:.2f} |",
         f"| one iteration's fills (`effective_shock_factors`) | "
@@ -136,10 +140,11 @@ def main() -> None:
         f"**Ratio computed / given, median of the per-round ratios: {ratio:.1f}x wall, "
         f"{statistics.median(cpu_ratios):.1f}x CPU. Target <= 10x: "
         f"{'met' if ratio <= 10.0 else 'missed'}.** Where it goes (CPU): {iterations} "
-        f"iterations of {step_units:.2f} (procedure) + {fill_units:.2f} (fills) given-X_S "
+        f"iterations of {step_units:.2f} (design) + {fill_units:.2f} (fills) given-X_S "
         f"procedures each, and {rest_units:.1f} for the rest: each step's trial problem and "
-        "Anderson's least squares, the first design's slope of each stage's X_S, and once at "
-        "the end the checked design with its full report of loads and timeline.", "",
+        "Anderson's least squares, the first design's procedure (its alpha root from [0, 1)) "
+        "with its slopes of each stage's X_S flown in the same batch, the checked procedure "
+        "that designs the settling trial, and the report of loads and timeline.", "",
         "## Accuracy bought", "",
         f"Integrated X1 against Pflanz's closed form X1(A, j), no gravity, constant density, "
         f"A = 0.01..100 (21 values per j), j = 1/2, 1, 2: largest relative difference "

@@ -496,3 +496,30 @@ def test_weighted_optimum_is_ranked_and_valued_on_the_fills_timeline():
     # and through optimize(): the same answer
     again = optimize(p, objective="weighted", weights=weights, check=False, diagnose=False)
     assert again.value == pytest.approx(res.value, rel=1e-12)
+
+
+def test_warm_started_designs_are_the_procedures():
+    # the fixed point designs its trials with Eq. (19)'s alpha root warm-started from the
+    # last trial (Newton's method) instead of the procedure's bisection from [0, 1): the
+    # same equation, so the same design to the bisection's tolerance (1e-13 in alpha)
+    from recopt.inflation.computed import _WarmDesigns
+
+    p = problem("low_g")
+    warm = _WarmDesigns(None)
+    trials = [(1.0,) * 6, (0.995, 0.978, 0.967, 0.97, 0.865, 0.802),
+              (0.99544, 0.97762, 0.96677, 0.96787, 0.85079, 0.75908)]
+    for xs in trials:
+        trial = p.with_values(shock_factor=xs)
+        got, want = warm(trial), design(trial, checked=False)
+        assert warm.alpha is not None  # the warm start applies to this problem
+        for name in ("alpha", "drag_area", "q_start", "q_disreef"):
+            assert getattr(got.stages, name) == pytest.approx(getattr(want.stages, name),
+                                                              rel=1e-12), name
+        assert got.parachute == want.parachute
+    # a designer's alpha: no root to warm-start, the procedure's design itself
+    fixed = p.with_design(alpha=0.7)
+    warm = _WarmDesigns(None)
+    for xs in trials:
+        trial = fixed.with_values(shock_factor=xs)
+        assert warm(trial).stages.alpha == design(trial, checked=False).stages.alpha
+        assert warm.alpha is None

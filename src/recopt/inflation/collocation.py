@@ -84,6 +84,15 @@ def interpolate(values, sigma):
     return (terms * values).sum(axis=-1) / terms.sum(axis=-1)
 
 
+def _powers(exponents):
+    """:func:`power_for` of every exponent (array)."""
+    j = np.asarray(exponents, dtype=float)
+    integer = j == np.round(j)
+    if integer.all():
+        return np.ones_like(j)
+    return np.where(integer, 1.0, np.maximum(2.0, np.ceil(5.0 / (j + 1.0))))
+
+
 def power_for(exponent):
     """The integer p of t = T sigma^p that makes a tau^j growth smooth in sigma."""
     j = float(exponent)
@@ -121,7 +130,7 @@ class Pieces:
         self.start_area = np.asarray(start_area, dtype=float)
         self.end_area = np.asarray(end_area, dtype=float)
         self.exponent = np.asarray(exponent, dtype=float)
-        self.power = np.array([power_for(e) for e in self.exponent], dtype=float)
+        self.power = _powers(self.exponent)
         self.payload, self.density = float(payload_drag_area), float(density)
         self.weight, self.gravity = float(weight), float(gravity)
         p = self.power[:, None]
@@ -131,13 +140,28 @@ class Pieces:
         t_scale = self.duration[:, None] * rate
         gain_u, gain_v = t_scale * g_term, t_scale * kappa  # u = 1 + C (a v), v = w0 + C (b u)
         w0 = 1.0 / np.asarray(speed, dtype=float)
-        system = _identity() - (c * gain_u[:, None, :]) @ (c * gain_v[:, None, :])
         rhs = 1.0 + w0[:, None] * (gain_u @ c.T)
+        system = _identity() - (c * gain_u[:, None, :]) @ (c * gain_v[:, None, :])
         self.u = np.linalg.solve(system, rhs[..., None])[..., 0]
         self.v = w0[:, None] + (gain_v * self.u) @ c.T
-        self.h = np.asarray(altitude, dtype=float)[:, None] - (
-            t_scale * self.u / self.v) @ c.T
-        self._speed = None
+        self._altitude, self._t_scale = np.asarray(altitude, dtype=float), t_scale
+        self._h = self._speed = self._q_range = None
+
+    @property
+    def h(self):
+        """Altitude [ft] at the nodes (K, NODES), integrated once when first asked for."""
+        if self._h is None:
+            _, c, _, _, _ = _basis()
+            self._h = self._altitude[:, None] - (self._t_scale * self.u / self.v) @ c.T
+        return self._h
+
+    @property
+    def end_height(self):
+        """Altitude change [ft] over each piece (K,): the last node of :attr:`h`."""
+        if self._h is not None:
+            return self._h[:, -1] - self._altitude
+        _, c, _, _, _ = _basis()
+        return -(self._t_scale * self.u / self.v) @ c[-1]
 
     def _coefficients(self, area):
         """g and kappa of dV/dt = g - kappa V^2, from the simulator's equations."""
@@ -224,11 +248,14 @@ class Pieces:
         ``falls``: reached when q <= q_target (else q >= q_target).
         """
         _, _, _, fine, _ = _basis()
+        if self._q_range is None:  # every row's smallest and largest q on the fine grid
+            q = 0.5 * self.density * self._fine_speed() ** 2
+            self._q_range = (q.min(axis=1).tolist(), q.max(axis=1).tolist())
+        if (self._q_range[0][row] > q_target) if falls else (self._q_range[1][row] < q_target):
+            return None
         speed = self._fine_speed()[row]
         sign = 1.0 if falls else -1.0
         hit = np.flatnonzero(sign * (0.5 * self.density * speed**2 - q_target) <= 0.0)
-        if not hit.size:
-            return None
         i = int(hit[0])
         if i == 0:
             return 0.0

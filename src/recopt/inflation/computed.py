@@ -93,12 +93,12 @@ class _Step:
                    np.array([s.q_start for s in loads.stages]), slopes=slopes)
 
 
+#: the next change within this many tolerances is expected to end the iteration
+SETTLING = 30.0
 #: largest factor by which one step may change an X_S: a step beyond it (a stage whose
 #: load hardly depends on its own size, where Newton's diagonal step is nearly unbounded)
 #: is cut back to it, so that no trial leaves the range the loads were measured on
 STEP_FACTOR = 2.0
-#: relative change below which the next trial is expected to settle the iteration
-SETTLING = 1e-6
 
 
 @dataclass
@@ -116,6 +116,7 @@ class _Iteration:
     xs: object  #: the next trial X_S: one value, or one per stage
     memory: int = 3
     change: float = math.inf  #: largest relative change of an X_S at the last evaluation
+    previous_change: float = math.inf  #: the same at the evaluation before
     precondition: np.ndarray | None = None
     history: list = field(default_factory=list)  #: (x, H(x)) of the current stage count
 
@@ -124,19 +125,30 @@ class _Iteration:
         return self.problem.with_values(shock_factor=self.xs, computed_shock_factor=False,
                                         inflation=None)
 
+    def settling(self, tolerance):
+        """Whether the next evaluation is expected to end the iteration: the next change
+        extrapolated from the last two (the change times their ratio, the iteration being
+        superlinear) within :data:`SETTLING` times the tolerance. Only a guess, which
+        decides how the next trial is designed, never whether the iteration has ended."""
+        if not math.isfinite(self.previous_change):
+            return False
+        ratio = self.change / self.previous_change if self.previous_change > 0.0 else 1.0
+        return self.change * min(ratio, 1.0) <= SETTLING * tolerance
+
     def restart(self, shock_factors):
         """A new stage count: start again from the largest X_S of the last evaluation."""
-        self.history, self.change, self.precondition = [], math.inf, None
+        self.history, self.precondition = [], None
+        self.change = self.previous_change = math.inf
         self.xs = float(shock_factors.max())
 
-    def advance(self, x, out: _Step, previous_change):
+    def advance(self, x, out: _Step):
         """The next trial X_S after evaluation ``out`` of the trial ``x``."""
         if self.precondition is None:
             slope = out.slopes if out.slopes is not None else np.zeros(len(x))
             self.precondition = np.where(np.isfinite(slope) & (slope < 0.9),
                                          1.0 / (1.0 - slope), 1.0)
         new = x + self.precondition * (out.shock_factors - x)
-        if self.change > previous_change:
+        if self.change > self.previous_change:
             self._keep_assignment(out, len(x))
         self.history = (self.history + [(x, new)])[-(self.memory + 1):]
         step = self._extrapolated(new) if len(self.history) > 1 else new
@@ -184,7 +196,7 @@ def _iterate(problem, evaluate, max_iterations, tolerance):
     out, trial = None, None
     for it in range(1, max_iterations + 1):
         trial = state.trial()
-        out = evaluate(trial, state.precondition is None, state.change <= SETTLING)
+        out = evaluate(trial, state.precondition is None, state.settling(tolerance))
         if out is None:
             return None, trial, it, False, state.change
         _require_sizable(problem, out)
@@ -192,10 +204,11 @@ def _iterate(problem, evaluate, max_iterations, tolerance):
             state.restart(out.shock_factors)
             continue
         x = np.asarray(trial.shock_factors(len(out.shock_factors)), dtype=float)
-        previous, state.change = state.change, float(np.max(np.abs(out.shock_factors - x) / x))
+        state.previous_change = state.change
+        state.change = float(np.max(np.abs(out.shock_factors - x) / x))
         if state.change <= tolerance:
             return out, trial, it, True, state.change
-        state.advance(x, out, previous)
+        state.advance(x, out)
     return out, trial, max_iterations, False, state.change
 
 
@@ -245,11 +258,88 @@ def computed_design(problem, stages=None, solve=None):
     from recopt.procedure import design as procedure
 
     if solve is None:
-        d, loads = fixed_point(problem, lambda p: procedure(p, stages=stages, checked=False),
+        d, loads = fixed_point(problem, _WarmDesigns(stages),
                                final=lambda p: procedure(p, stages=stages))
     else:
         d, loads = fixed_point(problem, solve)
     return attach(d, loads, problem)
+
+
+#: Newton steps of the warm-started alpha root before the procedure's own root is used
+ALPHA_STEPS = 8
+
+
+class _WarmDesigns:
+    """The procedure's unchecked design of each trial X_S, its alpha root warm-started.
+
+    The procedure solves Eq. (19) with X_S per stage, q_DRN(alpha) = q_F for the equal
+    alpha of load-limited stages, by a bisection on [0, 1) at every call. The trials of
+    the iteration differ little, so after the first design the same equation is solved
+    by Newton's method from the last alpha (a difference quotient for the slope, to the
+    last bits of alpha), and the stages are evaluated by the procedure's own
+    :func:`~recopt.procedure.evaluate`. That holds where the procedure's design is that
+    equal alpha with every stage load-limited from the deployment q and a stage count
+    the trials cannot change (given by the call or the file); anywhere else, and where
+    Newton's steps leave (0, 1) or do not settle, the design is the procedure's.
+    """
+
+    def __init__(self, stages):
+        self.stages = stages
+        self.alpha = None  #: the last design's equal alpha, when the warm start applies
+
+    def __call__(self, trial):
+        from recopt.procedure import design as procedure
+        from recopt.procedure import evaluate
+
+        n = self._fixed_count(trial)
+        alpha = None if self.alpha is None or n is None else self._root(trial, n)
+        if alpha is None:
+            d = procedure(trial, stages=self.stages, checked=False)
+            self.alpha = d.stages.alpha[0] if self._warm(trial, d, n) else None
+            return d
+        self.alpha = alpha
+        spp = trial.design.stages_per_parachute
+        return evaluate(trial, trial.deployment_q, [alpha] * n, None,
+                        spp if spp is not None and sum(spp) == n else None,
+                        method="equal alpha", checked=False)
+
+    def _fixed_count(self, trial):
+        opt = trial.design
+        spp = opt.stages_per_parachute
+        return self.stages or opt.operating_stages or (sum(spp) if spp else None)
+
+    @staticmethod
+    def _warm(trial, d, n):
+        """Whether design ``d`` of ``trial`` is the equal alpha the warm start solves."""
+        opt = trial.design
+        return (n == d.operating_stages and d.method == "equal alpha"
+                and opt.alpha is None and opt.last_alpha in (None, "final")
+                and opt.drag_areas == "load" and d.q0 == trial.deployment_q
+                and len(set(d.stages.alpha)) == 1
+                and d.stages.drag_area == d.stages.load_limited_drag_area)
+
+    def _root(self, trial, n):
+        """Eq. (19)'s equal alpha by Newton's method from the last one, or None."""
+        from recopt.procedure import final_q_load_limited
+
+        q0, target = trial.deployment_q, math.log(trial.final_q)
+
+        def f(a):
+            return math.log(final_q_load_limited(trial, q0, [a] * n)) - target
+
+        a, h = self.alpha, 1e-7
+        try:
+            for _ in range(ALPHA_STEPS):
+                fa = f(a)
+                step = fa * h / (f(a + h) - fa)
+                a -= step
+                if not 0.0 < a < 1.0 or not math.isfinite(a):
+                    return None
+                if abs(step) <= 1e-15 * a:
+                    return a
+        except (ArithmeticError, ValueError):
+            return None
+        return None
 
 
 def attach(d, loads, problem):

@@ -198,7 +198,8 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     -------
     list of FillFlight
     """
-    count = max(np.size(v) for v in (speed, previous, steady, fill_time, exponent))
+    count = max(len(v) if isinstance(v, (list, tuple, np.ndarray)) else 1
+                for v in (speed, previous, steady, fill_time, exponent))
 
     def vec(v):
         v = np.asarray(v, dtype=float)
@@ -230,7 +231,7 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
             pieces[row].append((batch, i, float(start[i]), float(altitude[row]
                                                                  + end_height[row])))
         end_speed[rows] = batch.u[:, -1] / batch.v[:, -1]
-        end_height[rows] += batch.h[:, -1]
+        end_height[rows] += batch.end_height
         end_area[rows] = batch.end_area
         duration[rows] += batch.duration
 
