@@ -70,8 +70,9 @@ def _geopotential_m(altitude_ft):
     return _EARTH_RADIUS * z / (_EARTH_RADIUS + z)
 
 
-def _layer_values(altitude_ft):
-    """Temperature [K] and pressure [Pa] at a geometric altitude [ft]."""
+def _layer_values(altitude_ft, with_pressure=True):
+    """Temperature [K] and pressure [Pa] (None unless ``with_pressure``) at a geometric
+    altitude [ft]."""
     h = _geopotential_m(altitude_ft)
     temp = pres = None
     n = len(_LAYERS) - 1
@@ -84,18 +85,25 @@ def _layer_values(altitude_ft):
             hc = fmax(hc, h0)
         if i < n - 1:
             hc = fmin(hc, top)
-        t_b, p_b = _T_BASE[i], _P_BASE[i]
-        t = t_b + lapse * (hc - h0)
-        if lapse == 0.0:
-            p = p_b * exp(-_G0 * (hc - h0) / (_R * t_b))
-        else:
-            p = p_b * (t_b / t) ** (_G0 / (_R * lapse))
+        t = _T_BASE[i] + lapse * (hc - h0)
+        p = _layer_pressure(i, hc, t) if with_pressure else None
         if temp is None:
             temp, pres = t, p
         else:
             temp = where(h >= h0, t, temp)
-            pres = where(h >= h0, p, pres)
+            if with_pressure:
+                pres = where(h >= h0, p, pres)
     return temp, pres
+
+
+def _layer_pressure(i, hc, t):
+    """Pressure [Pa] in layer ``i`` at geopotential altitude ``hc`` [m] with temperature
+    ``t`` [K] (hydrostatic, isothermal or constant lapse rate)."""
+    h0, lapse = _LAYERS[i]
+    t_b, p_b = _T_BASE[i], _P_BASE[i]
+    if lapse == 0.0:
+        return p_b * exp(-_G0 * (hc - h0) / (_R * t_b))
+    return p_b * (t_b / t) ** (_G0 / (_R * lapse))
 
 
 def temperature(altitude):
@@ -110,7 +118,7 @@ def temperature(altitude):
     -------
     Temperature. [K]
     """
-    return _layer_values(altitude)[0]
+    return _layer_values(altitude, with_pressure=False)[0]
 
 
 def pressure(altitude):
@@ -126,7 +134,7 @@ def density(altitude):
 
 def speed_of_sound(altitude):
     """Speed of sound at a geometric altitude [ft], in [ft/s]."""
-    t = _layer_values(altitude)[0]
+    t = _layer_values(altitude, with_pressure=False)[0]
     return sqrt(_GAMMA * _R * t) / FT
 
 

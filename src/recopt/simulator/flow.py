@@ -26,6 +26,7 @@ from __future__ import annotations
 import functools
 import math
 import numbers
+import threading
 
 import numpy as np
 
@@ -120,6 +121,7 @@ class Flow:
                                            gravity, vertical=vertical))
         self._dae = {"x": z, "t": tau, "p": p, "ode": span * rates / ca.DM(ATOL)}
         self._integrators = {}
+        self._callers = threading.local()
         # rates and the event functions with their time derivatives, in the state's units
         ts, ys = ca.SX.sym("t"), ca.SX.sym("y", 4)
         subs = [ca.substitute(e, ca.vertcat(z, tau, t0), ca.vertcat(ys / ca.DM(ATOL), 0.0, ts))
@@ -148,6 +150,35 @@ class Flow:
                  "linear_multistep_method": "adams"})
         return self._integrators[samples]
 
+    def caller(self, samples):
+        """This thread's :class:`_Caller` of :meth:`integrator` (``samples`` outputs)."""
+        callers = self._callers.__dict__
+        if samples not in callers:
+            callers[samples] = _Caller(self.integrator(samples))
+        return callers[samples]
+
+
+class _Caller:
+    """A cvodes integrator called through CasADi's buffer interface, on buffers allocated
+    once: the scaled initial state and the parameters are copied in, the scaled states on
+    the output grid are read out (one row per output time), with no CasADi matrix made
+    per call. One per thread (the buffers are its memory)."""
+
+    def __init__(self, integrator):
+        self.buffer, self.trigger = integrator.buffer()
+        self.z0 = np.zeros(integrator.nnz_in("x0"))
+        self.p = np.zeros(integrator.nnz_in("p"))
+        self.zf = np.zeros(integrator.nnz_out("xf"))
+        self.buffer.set_arg(integrator.index_in("x0"), memoryview(self.z0))
+        self.buffer.set_arg(integrator.index_in("p"), memoryview(self.p))
+        self.buffer.set_res(integrator.index_out("xf"), memoryview(self.zf))
+
+    def __call__(self, z0, p):
+        self.z0[:] = z0
+        self.p[:] = p
+        self.trigger()
+        return self.zf.reshape(-1, self.z0.size)
+
 
 class BoundFlow:
     """A :class:`Flow` with one piece's data: integrate, and evaluate rates and events."""
@@ -165,11 +196,10 @@ class BoundFlow:
         if tb == ta:
             return np.tile(y, (count, 1))
         try:
-            out = self._flow.integrator(count)(x0=y / ATOL, p=self._p(ta, tb))["xf"]
+            ys = self._flow.caller(count)(y / ATOL, self._p(ta, tb)) * ATOL
         except RuntimeError as exc:
             raise SolverError(f"cvodes failed between t = {ta:.6g} s and {tb:.6g} s: "
                               f"{str(exc).splitlines()[0]}") from None
-        ys = np.asarray(out).T * ATOL
         if not np.all(np.isfinite(ys)):
             raise SolverError(f"cvodes failed between t = {ta:.6g} s and {tb:.6g} s: "
                               "a non-finite state")

@@ -935,7 +935,8 @@ def _samples(pc, payload, rho_arr):
         ys = pc.ys
         rho = rho_arr(ys[:, 1])
         q = dynamics.dynamic_pressure(rho, ys[:, 2])
-        cds = np.array([pc.area_fn(tt) for tt in pc.ts]) + payload
+        # the drag-area laws are elementwise arithmetic: one call on every sample time
+        cds = np.broadcast_to(pc.area_fn(pc.ts), pc.ts.shape) + payload
         mach = ys[:, 2] / np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float)
         pc.samples = (rho, q, cds, mach)
     return pc.samples
