@@ -471,7 +471,7 @@ def test_shallower_dive_never_loses_more_altitude(stages, alpha, q0, weight, rat
 def test_scalar_standard_density_is_recopt_atmosphere():
     # the right-hand side's density (recopt.core.atmosphere traced into a CasADi Function) is the
     # same implementation as the float path
-    from recopt.simulator.trajectory import _standard_density_scalar
+    from recopt.simulator.flight import _standard_density_scalar
 
     rho = _standard_density_scalar()
     for h in (-4000.0, 0.0, 3000.0, 10000.0, 20000.0, 36089.0, 36100.0, 70000.0, 150000.0):

@@ -1,0 +1,114 @@
+"""The checks before a flight: a design that can be flown, made for this problem, and
+simulation settings within their ranges (each refusal a ProblemError naming the key)."""
+
+from __future__ import annotations
+
+import math
+
+from recopt.core.dynamics import ATMOSPHERES, FILL_EXPONENT_RANGE
+from recopt.problem import ProblemError
+
+__all__ = ["TRIGGERS", "FILL_DIAMETERS", "DEFAULT_MACH_WARNING", "flight_obstacle",
+           "check_design_problem", "check_inputs"]
+
+TRIGGERS = ("time", "q")  #: what ends a reefed stage
+FILL_DIAMETERS = ("stage", "nominal")  #: which diameter D enters t_f = n D / V
+
+#: Mach number above which a MachWarning is issued (the report's technique is
+#: "limited to the subsonic regime", Sec. V.A.5; compressibility matters from ~0.8).
+DEFAULT_MACH_WARNING = 0.8
+
+_PHYSICS_FIELDS = ("weight", "deployment_altitude", "design_limit_load", "density", "gravity",
+                   "shock_factor", "payload_drag_area")
+
+
+def flight_obstacle(design) -> str | None:
+    """Why ``design``'s stage table cannot be flown, or None if it can.
+
+    A stage that never disreefs (alpha >= 1, or a time that is not a number), a drag
+    area that is not above 0, or a design without stages has no cutter times or areas
+    to fly: such a design is infeasible, and its verdict says why.
+    """
+    from recopt.units import Message, Quantity
+    from recopt.util.finite import is_finite, number
+
+    s = design.stages
+    if not design.operating_stages:
+        return "the design has no stages (no design of at most the allowed N exists)"
+    for n in range(design.operating_stages):
+        a, area, t = s.alpha[n], s.drag_area[n], s.t[n]
+        if not (is_finite(a) and 0.0 <= a < 1.0):
+            return (f"stage {n + 1} has alpha = {number(a, '.4g') if is_finite(a) else 'none'}"
+                    ", outside [0, 1): it never reaches its disreef q, so it has no cutter time")
+        if not (is_finite(area) and area > 0.0):
+            if not is_finite(area):
+                return f"stage {n + 1} has drag area none: a canopy needs one above 0"
+            return Message("stage {n} has drag area {area:.4g}: a canopy needs one above 0",
+                           n=n + 1, area=Quantity(area, "area"))
+        if not is_finite(t):
+            return f"stage {n + 1} has no finite disreef time"
+    if not (is_finite(s.q_disreef[-1]) and s.q_disreef[-1] > 0.0):
+        return "the last stage ends at no positive dynamic pressure"
+    return None
+
+
+def check_design_problem(design, problem) -> None:
+    """Raise ProblemError if ``design`` was not made for ``problem``.
+
+    The fields that enter the physics (weight, deployment altitude, DLL, density,
+    gravity, shock factor, payload drag area) must be equal.
+    """
+    if problem is None or problem is design.problem:
+        return
+    for name in _PHYSICS_FIELDS:
+        mine, theirs = getattr(design.problem, name), getattr(problem, name)
+        if mine != theirs:
+            raise ProblemError(
+                f"design (problem field {name})", mine,
+                f"the design was made for a problem with {name} = {mine!r}, but this problem "
+                f"has {name} = {theirs!r}; design it for this problem (recopt.procedure.design "
+                f"or recopt.optimizer.optimize) before simulating", problem.source)
+
+
+def check_inputs(dive_angle, atmosphere, fill_constant, fill_exponent, trigger, fill_diam,
+                  drag_coefficient, mach_warning):
+    def number(name, value):
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ProblemError(name, value, "a number") from None
+        if not math.isfinite(v):
+            raise ProblemError(name, value, "a finite number")
+        return v
+
+    theta = number("dive_angle", dive_angle)
+    if not 0.0 < theta <= 90.0:
+        raise ProblemError("dive_angle", dive_angle,
+                           "the dive angle theta_0 below the horizontal must lie in (0, 90] deg "
+                           "(90 = vertical, the report's case)")
+    if atmosphere not in ATMOSPHERES:
+        raise ProblemError("atmosphere", atmosphere, f"one of {', '.join(ATMOSPHERES)}")
+    if trigger not in TRIGGERS:
+        raise ProblemError("trigger", trigger,
+                           "'time' (cutters fire at the design's t_DRn) or 'q' (disreef at q_DRn)")
+    if fill_diam not in FILL_DIAMETERS:
+        raise ProblemError("fill_diameter", fill_diam, f"one of {', '.join(FILL_DIAMETERS)}")
+    n = 0.0 if fill_constant is None else number("fill_constant", fill_constant)
+    if n < 0.0:
+        raise ProblemError("fill_constant", fill_constant,
+                           "the fill constant n (t_f = n D / V) must be >= 0 (0 or None: step "
+                           "increases of drag area, the report's model)")
+    j = number("fill_exponent", fill_exponent)
+    low, high = FILL_EXPONENT_RANGE
+    if not low <= j <= high:
+        raise ProblemError("fill_exponent", fill_exponent,
+                           f"the exponent j of (t/t_f)^j must be in [{low:g}, {high:g}] "
+                           "(1 = linear growth)")
+    cd = number("drag_coefficient", drag_coefficient)
+    if cd <= 0.0:
+        raise ProblemError("drag_coefficient", drag_coefficient, "a C_D > 0")
+    m = number("mach_warning", mach_warning)
+    if m <= 0.0:
+        raise ProblemError("mach_warning", mach_warning, "a Mach number > 0")
+    return theta, n, j, cd, m
+

@@ -1,0 +1,134 @@
+"""What a flight's samples say: each stage's peak load and Mach number, the time histories,
+and the warnings (Mach, DLL, ground, ALT_F) of a simulated trajectory."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from recopt.core import atmosphere as _atm
+from recopt.core import dynamics
+from recopt.simulator.flow import root
+from recopt.simulator.results import MachWarning
+from recopt.units import Message, Quantity
+
+__all__ = ["samples", "stage_peaks", "histories", "warn"]
+
+
+def samples(pc, payload, rho_arr):
+    """Density, q, drag area (canopy + payload) and Mach number at the samples of a piece.
+
+    Computed once per piece: the stage's peaks and the histories read the same samples,
+    and the standard atmosphere's speed of sound is the costly part.
+    """
+    if pc.samples is None:
+        ys = pc.ys
+        rho = rho_arr(ys[:, 1])
+        q = dynamics.dynamic_pressure(rho, ys[:, 2])
+        # the drag-area laws are elementwise arithmetic: one call on every sample time
+        cds = np.broadcast_to(pc.area_fn(pc.ts), pc.ts.shape) + payload
+        mach = ys[:, 2] / np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float)
+        pc.samples = (rho, q, cds, mach)
+    return pc.samples
+
+
+def stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
+    """Largest drag force (canopy + payload), Mach number and canopy drag force of a stage."""
+    best_f, best_m, best_c = 0.0, 0.0, 0.0
+    for pc in stage_pieces:
+        ts = pc.ts
+        if len(ts) < 2:
+            continue
+        _, q, cds, mach = samples(pc, payload, rho_arr)
+        for extra, which in ((payload, "all"), (0.0, "canopy")):
+            force = q * (cds - payload + extra)
+            k = int(np.argmax(force))
+            f = float(force[k])
+            if 0 < k < len(ts) - 1:  # interior maximum (filling): refine between the samples
+                f = max(f, _refined_peak(pc, k, extra))
+            if which == "all":
+                best_f = max(best_f, f)
+            else:
+                best_c = max(best_c, f)
+        best_m = max(best_m, float(np.max(mach)))
+    if not any(len(pc.ts) > 1 for pc in stage_pieces):
+        rho = float(rho_arr(y_end[1]))
+        q_end = float(dynamics.dynamic_pressure(rho, y_end[2]))
+        best_f, best_c = q_end * (area + payload), q_end * area
+        best_m = float(y_end[2] / _atm.speed_of_sound(y_end[1]))
+    return best_f, best_m, best_c
+
+
+def _refined_peak(pc, k, extra):
+    """Largest q ((C_D S)(t) + extra) [lbf] next to sample k, an interior maximum of a piece.
+
+    Where dF/dt falls through 0 between sample k and a neighbour, by Newton's method on
+    d2F/dt2, each trial integrated from the sample before it; 0 if dF/dt does not turn
+    there (the largest sample then stands).
+    """
+    fl, ts, ys = pc.flow, pc.ts, pc.ys
+
+    def slope_at(i):
+        return fl.force(ts[i], ys[i], extra)[1]
+    i = k if slope_at(k) > 0.0 else k - 1
+    if not slope_at(i) > 0.0 >= slope_at(i + 1):
+        return 0.0
+
+    def slope(tt):
+        _, rate, curvature = fl.force(tt, fl.end(ys[i], ts[i], tt), extra)
+        return rate, curvature
+    t_peak = root(slope, ts[i], ts[i + 1], 1e-9 * max(1.0, ts[-1]))
+    return fl.force(t_peak, fl.end(ys[i], ts[i], t_peak), extra)[0]
+
+
+def histories(pieces, payload, rho_arr):
+    cols = {k: [] for k in ("time", "downrange", "altitude", "speed", "flight_path_angle",
+                            "dynamic_pressure", "drag_area", "drag_force", "density", "mach",
+                            "stage")}
+    for number, stage_pieces in enumerate(pieces, start=1):
+        for pc in stage_pieces:
+            cols["stage"].append(np.full(len(pc.ts), number))
+            ts, ys = pc.ts, pc.ys
+            rho, q, a, mach = samples(pc, payload, rho_arr)
+            cols["time"].append(ts)
+            cols["downrange"].append(ys[:, 0])
+            cols["altitude"].append(ys[:, 1])
+            cols["speed"].append(ys[:, 2])
+            cols["flight_path_angle"].append(np.degrees(ys[:, 3]))
+            cols["dynamic_pressure"].append(q)
+            cols["drag_area"].append(a)
+            cols["drag_force"].append(q * a)
+            cols["density"].append(rho)
+            cols["mach"].append(mach)
+    return {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in cols.items()}
+
+
+def warn(result, mach_limit, problem):
+    mach = result.mach_max
+    if mach > mach_limit:
+        worst = max(result.stages, key=lambda s: s.mach_max)
+        sup = " (supersonic)" if mach > 1.0 else ""
+        text = (f"Mach {mach:.3f}{sup} exceeds {mach_limit:g} (stage {worst.stage}): the report's "
+                f"technique assumes subsonic flight (Sec. V.A.5); compressibility is not modelled")
+        result.warnings.append(text)
+        warnings.warn(text, MachWarning, stacklevel=3)
+    flown = result.settings.get("inflation") is not None
+    what = "the simulated peak load" if flown else "the closed form's opening load X_S q CDS"
+    for s, load in zip(result.stages, result.stage_loads()):
+        if load > problem.design_limit_load * (1.0 + 1e-9):
+            result.warnings.append(Message(
+                "stage {n} opens at q = {q:.1f}: {what} = {load:,.0f} exceeds DLL = {dll:,.0f}",
+                n=s.stage, q=Quantity(s.q_start, "pressure"), what=what,
+                load=Quantity(load, "force"), dll=Quantity(problem.design_limit_load, "force")))
+    h_end = result.final_altitude
+    if result.stages[-1].end_trigger == "ground":
+        warnings.warn(result.message, UserWarning, stacklevel=3)
+    elif problem.final_altitude is not None and h_end < problem.final_altitude:
+        text = Message("final altitude {h:,.0f} is below ALT_F = {alt_f:,.0f}",
+                       h=Quantity(h_end, "length"),
+                       alt_f=Quantity(problem.final_altitude, "length"))
+        result.warnings.append(text)
+    if not result.success:
+        result.warnings.append(result.message)
+
