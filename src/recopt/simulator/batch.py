@@ -151,90 +151,164 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
     scheme's order. Constant or standard density; no filling time (use
     :func:`simulate` for that).
     """
+    c = _cases(q0, drag_areas, cutter_times, weight, gravity, final_q, density,
+               deployment_altitude, atmosphere, payload_drag_area, dive_angle, density_scale)
+    rec = None if record_times is None else _Recorder(record_times, c.count)
+    y, t, ends = _fly_reefed(c, substeps, rec)
+    # last stage: march until q <= q_F, then secant on the last step's length
+    last = _march_last(c, y, t, horizon, rec)
+    tau = _secant_last_step(c, last)
+    yf = c.rk4(last.start, last.cds, tau)
+    t_fin = t + last.step_t + tau
+    t_end, q_end, z_end = ends
+    t_end[:, -1] = t_fin
+    q_end[:, -1] = c.q(yf)
+    z_end[:, -1] = c.alt0 - yf[0]
+    plane = "vertical" if c.vertical else "planar (dive angle)"
+    if rec is not None:
+        rec.finish(t_fin, q_end[:, -1], z_end[:, -1], last.reached)
+    return BatchResult(t_end=t_end, q_end=q_end, altitude_loss=z_end, final_time=t_fin,
+                       final_altitude_loss=c.alt0 - yf[0], final_q=q_end[:, -1],
+                       reached=last.reached,
+                       method=(f"{plane} point mass, step drag, cutter times; fixed-step "
+                               f"explicit RK4 ({substeps} steps per reefed stage), secant on the "
+                               f"last step for q_F; atmosphere {atmosphere}"),
+                       q_history=None if rec is None else rec.q,
+                       altitude_history=None if rec is None else rec.z)
+
+
+@dataclass(frozen=True)
+class _Cases:
+    """The cases of a batch as arrays over the cases, with their equations of motion.
+
+    Every per-case method takes the indices of the cases its arrays hold (all of them, or
+    the last stage's cases still flying).
+    """
+
+    areas: np.ndarray  #: canopy drag area of each stage, (cases, stages) [ft^2]
+    cut: np.ndarray  #: cutter times, (cases, stages - 1) [s]
+    q0: np.ndarray  #: [psf]
+    weight: np.ndarray  #: W_T [lbf]
+    gravity: np.ndarray  #: g [ft/s^2]
+    final_q: np.ndarray  #: [psf]
+    payload: np.ndarray  #: (C_D S)_M/S [ft^2]
+    theta: np.ndarray  #: dive angle [deg]
+    alt0: np.ndarray  #: ALT_0 [ft]
+    scale: np.ndarray  #: factor on the model's density [-]
+    rho_c: np.ndarray | None  #: the constant density (scaled) [slug/ft^3]; None: standard
+    vertical: bool  #: every case vertical: the vertical equations only
+
+    @property
+    def count(self) -> int:
+        return self.areas.shape[0]
+
+    def rho(self, h, idx=_ALL):
+        """Density [slug/ft^3] of cases ``idx`` at altitudes h [ft]."""
+        if self.rho_c is not None:
+            return self.rho_c[idx]
+        return self.scale[idx] * np.asarray(_atm.density(h), dtype=float)
+
+    def q(self, state, idx=_ALL):
+        """Dynamic pressure [psf] of a state (h, V, gamma)."""
+        return dynamics.dynamic_pressure(self.rho(state[0], idx), state[1])
+
+    def rates(self, state, cds, idx):
+        """d(h, V, gamma)/dt under the drag areas ``cds`` (canopy + payload)."""
+        hh, vv, gg = state
+        rate = dynamics.rates(hh, vv, gg, cds, self.rho(hh, idx), self.weight[idx],
+                              self.gravity[idx], vertical=self.vertical)
+        return rate[1], rate[2], rate[3]
+
+    def rk4(self, state, cds, dt, idx=_ALL):
+        """One classical Runge-Kutta step of length dt [s] (an array over the cases)."""
+        k1 = self.rates(state, cds, idx)
+        k2 = self.rates(tuple(x + 0.5 * dt * k for x, k in zip(state, k1)), cds, idx)
+        k3 = self.rates(tuple(x + 0.5 * dt * k for x, k in zip(state, k2)), cds, idx)
+        k4 = self.rates(tuple(x + dt * k for x, k in zip(state, k3)), cds, idx)
+        return tuple(x + dt / 6.0 * (a + 2 * b + 2 * c + d)
+                     for x, a, b, c, d in zip(state, k1, k2, k3, k4))
+
+
+def _cases(q0, drag_areas, cutter_times, weight, gravity, final_q, density,
+           deployment_altitude, atmosphere, payload_drag_area, dive_angle,
+           density_scale) -> _Cases:
+    """The arguments of :func:`simulate_batch` checked and broadcast over the cases."""
     if atmosphere not in ATMOSPHERES:
         raise ProblemError("atmosphere", atmosphere, f"one of {', '.join(ATMOSPHERES)}")
     areas = np.atleast_2d(np.asarray(drag_areas, dtype=float))
     cases, count = areas.shape
-    cut = np.asarray(cutter_times, dtype=float).reshape(cases, count - 1)
-    q0 = np.broadcast_to(np.asarray(q0, dtype=float), (cases,))
-    W = np.broadcast_to(np.asarray(weight, dtype=float), (cases,))
-    g = np.broadcast_to(np.asarray(gravity, dtype=float), (cases,))
-    qf = np.broadcast_to(np.asarray(final_q, dtype=float), (cases,))
-    P = np.broadcast_to(np.asarray(payload_drag_area, dtype=float), (cases,))
-    theta = np.broadcast_to(np.asarray(dive_angle, dtype=float), (cases,))
-    scale = np.broadcast_to(np.asarray(density_scale, dtype=float), (cases,))
+
+    def column(value):
+        return np.broadcast_to(np.asarray(value, dtype=float), (cases,))
+    theta, scale = column(dive_angle), column(density_scale)
     if not np.all((theta > 0.0) & (theta <= 90.0)):
         raise ProblemError("dive_angle", dive_angle, "dive angles in (0, 90] deg")
-    vertical = bool(np.all(theta == 90.0))
+    rho_c = None
     if atmosphere == "constant":
         if density is None:
             raise ProblemError("density", None, "a constant density is needed [slug/ft^3]")
-        rho_c = np.broadcast_to(np.asarray(density, dtype=float), (cases,))
-
-        rho_c = rho_c * scale
-
-        def rho_of(h, idx=_ALL):
-            return rho_c[idx]
-        alt0 = np.zeros(cases) if deployment_altitude is None else np.broadcast_to(
-            np.asarray(deployment_altitude, dtype=float), (cases,))
+        rho_c = column(density) * scale
+        alt0 = np.zeros(cases) if deployment_altitude is None else column(deployment_altitude)
+    elif deployment_altitude is None:
+        raise ProblemError("deployment_altitude", None,
+                           "ALT_0 [ft] is needed with the standard atmosphere")
     else:
-        if deployment_altitude is None:
-            raise ProblemError("deployment_altitude", None,
-                               "ALT_0 [ft] is needed with the standard atmosphere")
-        alt0 = np.broadcast_to(np.asarray(deployment_altitude, dtype=float), (cases,))
+        alt0 = column(deployment_altitude)
+    return _Cases(areas=areas,
+                  cut=np.asarray(cutter_times, dtype=float).reshape(cases, count - 1),
+                  q0=column(q0), weight=column(weight), gravity=column(gravity),
+                  final_q=column(final_q), payload=column(payload_drag_area), theta=theta,
+                  alt0=alt0, scale=scale, rho_c=rho_c, vertical=bool(np.all(theta == 90.0)))
 
-        def rho_of(h, idx=_ALL):
-            return scale[idx] * np.asarray(_atm.density(h), dtype=float)
 
-    # every per-case function takes the indices of the cases its arrays hold (all of them,
-    # or the last stage's cases still flying)
-    y = (alt0.astype(float).copy(), np.sqrt(2.0 * q0 / rho_of(alt0)), np.radians(theta))
+def _fly_reefed(c: _Cases, substeps, rec):
+    """Fly every reefed stage to its cutter time, ``substeps`` RK4 steps each.
 
-    def q_of(state, idx=_ALL):
-        return dynamics.dynamic_pressure(rho_of(state[0], idx), state[1])
-
-    def f(state, cds, idx):
-        hh, vv, gg = state
-        rate = dynamics.rates(hh, vv, gg, cds, rho_of(hh, idx), W[idx], g[idx],
-                              vertical=vertical)
-        return rate[1], rate[2], rate[3]
-
-    def rk4(state, cds, dt, idx=_ALL):
-        k1 = f(state, cds, idx)
-        k2 = f(tuple(x + 0.5 * dt * k for x, k in zip(state, k1)), cds, idx)
-        k3 = f(tuple(x + 0.5 * dt * k for x, k in zip(state, k2)), cds, idx)
-        k4 = f(tuple(x + dt * k for x, k in zip(state, k3)), cds, idx)
-        return tuple(x + dt / 6.0 * (a + 2 * b + 2 * c + d)
-                     for x, a, b, c, d in zip(state, k1, k2, k3, k4))
-
-    t_end = np.zeros((cases, count))
-    q_end = np.zeros((cases, count))
-    z_end = np.zeros((cases, count))
-    t = np.zeros(cases)
-    rec = None if record_times is None else _Recorder(record_times, cases)
+    Returns (state at the last stage's opening, its time [s], (t_end, q_end, z_end): each
+    stage's end, (cases, stages), the last stage's column still to fill).
+    """
+    shape = c.areas.shape
+    t_end, q_end, z_end = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    y = (c.alt0.astype(float).copy(), np.sqrt(2.0 * c.q0 / c.rho(c.alt0)), np.radians(c.theta))
+    t = np.zeros(c.count)
     if rec is not None:
-        q_rec, z_rec = q_of(y), alt0 - y[0]
+        q_rec, z_rec = c.q(y), c.alt0 - y[0]
         rec.start(q_rec, z_rec)
-    for n in range(count - 1):
-        cds = areas[:, n] + P
-        dt = (cut[:, n] - t) / substeps
+    for n in range(shape[1] - 1):
+        cds = c.areas[:, n] + c.payload
+        dt = (c.cut[:, n] - t) / substeps
         for i in range(substeps):
-            y = rk4(y, cds, dt)
+            y = c.rk4(y, cds, dt)
             if rec is not None:
-                t_new = cut[:, n] if i == substeps - 1 else t + (i + 1) * dt
-                q_new, z_new = q_of(y), alt0 - y[0]
+                t_new = c.cut[:, n] if i == substeps - 1 else t + (i + 1) * dt
+                q_new, z_new = c.q(y), c.alt0 - y[0]
                 rec.step(_ALL, t + i * dt, t_new, q_rec, q_new, z_rec, z_new)
                 q_rec, z_rec = q_new, z_new
-        t = cut[:, n].copy()
-        t_end[:, n], q_end[:, n], z_end[:, n] = t, q_of(y), alt0 - y[0]
-    # last stage: march until q <= q_F, then secant on the last step's length
-    cds = areas[:, -1] + P
-    v_t = np.sqrt(2.0 * W / (rho_of(y[0]) * cds))
-    dt = v_t / g / 50.0
-    reached = q_of(y) <= qf
-    step_t = np.zeros(cases)
+        t = c.cut[:, n].copy()
+        t_end[:, n], q_end[:, n], z_end[:, n] = t, c.q(y), c.alt0 - y[0]
+    return y, t, (t_end, q_end, z_end)
+
+
+@dataclass
+class _LastStage:
+    """The last stage marched to q_F: the step that brackets each case's crossing."""
+
+    cds: np.ndarray  #: its drag area, canopy + payload [ft^2]
+    dt: np.ndarray  #: the march's step [s]
+    start: tuple  #: state at the start of the bracketing step
+    step_t: np.ndarray  #: time from the stage's opening to that step's start [s]
+    reached: np.ndarray  #: q_F crossed within the horizon
+
+
+def _march_last(c: _Cases, y, t, horizon, rec) -> _LastStage:
+    """March the last stage in steps of its time scale V_T / g / 50 until q <= q_F."""
+    cds = c.areas[:, -1] + c.payload
+    v_t = np.sqrt(2.0 * c.weight / (c.rho(y[0]) * cds))
+    dt = v_t / c.gravity / 50.0
+    reached = c.q(y) <= c.final_q
+    step_t = np.zeros(c.count)
     yb = tuple(x.copy() for x in y)  # state at the start of the bracketing step
-    q_terminal = W / cds
+    q_terminal = c.weight / cds
     idx = np.nonzero(~reached)[0]  # the cases still flying, and their states
     ya = tuple(x[idx] for x in y)
     elapsed = np.zeros(idx.size)
@@ -242,14 +316,15 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
         # q can no longer fall to q_F once q_T sin(gamma) >= q_F: at q = q_F the speed
         # would grow (g sin(gamma) >= the drag's g q_F / q_T) and the density does not fall
         # on the way down; such flights end here (not reached) instead of at the horizon
-        never = (q_of(ya, idx) > qf[idx]) & (q_terminal[idx] * np.sin(ya[2]) >= qf[idx])
-        yn = rk4(ya, cds[idx], dt[idx], idx)
-        q_next = q_of(yn, idx)
+        qf = c.final_q[idx]
+        never = (c.q(ya, idx) > qf) & (q_terminal[idx] * np.sin(ya[2]) >= qf)
+        yn = c.rk4(ya, cds[idx], dt[idx], idx)
+        q_next = c.q(yn, idx)
         if rec is not None:
             t_now = t[idx] + elapsed
-            rec.step(idx, t_now, t_now + dt[idx], q_of(ya, idx), q_next,
-                     alt0[idx] - ya[0], alt0[idx] - yn[0])
-        crossed = ~never & (q_next <= qf[idx])
+            rec.step(idx, t_now, t_now + dt[idx], c.q(ya, idx), q_next,
+                     c.alt0[idx] - ya[0], c.alt0[idx] - yn[0])
+        crossed = ~never & (q_next <= qf)
         hit = idx[crossed]
         for full, part in zip(yb, ya):
             full[hit] = part[crossed]
@@ -258,36 +333,26 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
         elapsed = elapsed + dt[idx]
         flying = ~never & ~crossed & (elapsed <= horizon)
         idx, ya, elapsed = idx[flying], tuple(x[flying] for x in yn), elapsed[flying]
-    # secant on tau in [0, dt] with g(tau) = q(rk4(yb, tau)) - q_F
-    lo, hi = np.zeros(cases), np.where(reached, dt, 0.0)
-    glo = q_of(yb) - qf
-    ghi = q_of(rk4(yb, cds, hi)) - qf
+    return _LastStage(cds=cds, dt=dt, start=yb, step_t=step_t, reached=reached)
+
+
+def _secant_last_step(c: _Cases, last: _LastStage):
+    """The length tau [s] of the last step that ends at q_F: secant on tau in [0, dt] with
+    g(tau) = q(rk4(start, tau)) - q_F (0 where the stage opened at or below q_F)."""
+    yb, cds, qf = last.start, last.cds, c.final_q
+    lo, hi = np.zeros(c.count), np.where(last.reached, last.dt, 0.0)
+    glo = c.q(yb) - qf
+    ghi = c.q(c.rk4(yb, cds, hi)) - qf
     for _ in range(30):
         denom = np.where(ghi - glo == 0.0, 1.0, ghi - glo)
         tau = np.where(ghi - glo == 0.0, hi, hi - ghi * (hi - lo) / denom)
         tau = np.clip(tau, 0.0, np.maximum(hi, lo) * 1.0 + 0.0)
-        gt = q_of(rk4(yb, cds, tau)) - qf
+        gt = c.q(c.rk4(yb, cds, tau)) - qf
         lo, glo, hi, ghi = hi, ghi, tau, gt
         if np.all(np.abs(gt) <= 1e-12 * qf):
             break
-    already = q_of(yb) <= qf
-    tau = np.where(already & (step_t == 0.0) & (hi == 0.0), 0.0, hi)
-    yf = rk4(yb, cds, tau)
-    t_fin = t + step_t + tau
-    t_end[:, -1] = t_fin
-    q_end[:, -1] = q_of(yf)
-    z_end[:, -1] = alt0 - yf[0]
-    plane = "vertical" if vertical else "planar (dive angle)"
-    if rec is not None:
-        rec.finish(t_fin, q_end[:, -1], z_end[:, -1], reached)
-    return BatchResult(t_end=t_end, q_end=q_end, altitude_loss=z_end, final_time=t_fin,
-                       final_altitude_loss=alt0 - yf[0], final_q=q_end[:, -1],
-                       reached=reached,
-                       method=(f"{plane} point mass, step drag, cutter times; fixed-step "
-                               f"explicit RK4 ({substeps} steps per reefed stage), secant on the "
-                               f"last step for q_F; atmosphere {atmosphere}"),
-                       q_history=None if rec is None else rec.q,
-                       altitude_history=None if rec is None else rec.z)
+    already = c.q(yb) <= qf
+    return np.where(already & (last.step_t == 0.0) & (hi == 0.0), 0.0, hi)
 
 
 def batch_inputs(designs):
