@@ -107,12 +107,17 @@ import os, resource, sys, time
 from recopt.batch import run_batch
 where = sys.argv[3]
 kwargs = {"scheduler": where} if where.startswith("tcp://") else {"workers": int(where)}
+client_import = 0.0
+if "scheduler" in kwargs:  # the client library, as a Dask user's process has it loaded
+    t = time.perf_counter()
+    import dask.distributed
+    client_import = time.perf_counter() - t
 load = os.getloadavg()[0]
 t, c = time.perf_counter(), time.process_time()
 s = run_batch(sys.argv[1], parquet=sys.argv[2], progress=False, **kwargs)
 wall, cpu = time.perf_counter() - t, time.process_time() - c
 kids = resource.getrusage(resource.RUSAGE_CHILDREN)  # the local workers, joined by now
-print(s.ran, wall, load, os.getloadavg()[0], cpu, kids.ru_utime + kids.ru_stime)
+print(s.ran, wall, load, os.getloadavg()[0], cpu, kids.ru_utime + kids.ru_stime, client_import)
 """
 
 _CLUSTER_SCRIPT = r"""
@@ -174,12 +179,13 @@ def bench_scaling(quick: bool) -> dict:
                     done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out,
                                            where], capture_output=True, text=True, check=True,
                                           cwd=tmp)
-                    ran, wall, load, load_end, cpu, kids = done.stdout.split()
+                    ran, wall, load, load_end, cpu, kids, client = done.stdout.split()
                     workers_cpu = (float(kids) if not where.startswith("tcp://")
                                    else _tree_cpu(cluster.pid) - before)
                     runs[name].append({"cases": int(ran), "wall": float(wall),
                                        "load": float(load), "load_end": float(load_end),
-                                       "parent_cpu": float(cpu), "workers_cpu": workers_cpu})
+                                       "parent_cpu": float(cpu), "workers_cpu": workers_cpu,
+                                       "client_import": float(client)})
                     os.remove(out)
         finally:
             cluster.stdin.close()
@@ -211,6 +217,7 @@ def bench_scaling(quick: bool) -> dict:
         "speedup_2_over_1": [a["wall"] / b["wall"] for a, b in zip(one, two)],
         "dask_over_local": [c["wall"] / b["wall"] for b, c in zip(two, dask)],
         "cpu_model_2_over_1": model,
+        "client_import": med([x["client_import"] for x in dask]),
         "median_cpu": {k: (med([x["parent_cpu"] for x in v]), med([x["workers_cpu"] for x in v]))
                        for k, v in runs.items()},
     }
@@ -333,7 +340,10 @@ def main(argv=None) -> int:
               "(`import recopt.batch` before the timer); default chunks (5,000 cases for a "
               f"sweep run as columns); {sc['rounds']} interleaved round(s) of local 1 "
               "worker, local 2 workers, Dask (the LocalCluster is started before the "
-              "timed calls, so its workers import recopt and pyarrow in round 1 only); "
+              "timed calls, so its workers import recopt and pyarrow in round 1 only; the "
+              "Dask runs import `dask.distributed` before the timer, as a Dask user's "
+              f"process has it loaded: {sc['client_import']:.2f} s, median, not in the "
+              "wall times); "
               "*parent CPU*: CPU time of the calling process during the call (its serial "
               "part); *workers CPU*: of the worker processes (local: the joined children; "
               "Dask: the cluster's process tree by psutil, scheduler included); *load*: "

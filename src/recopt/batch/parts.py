@@ -36,11 +36,14 @@ def arrow_array(values, kind):
     Built from numpy buffers: ``pyarrow.array`` imports pandas, when installed, to test
     for its types, a fixed cost of some 0.3 s of CPU in every worker process.
     """
+    from itertools import repeat
+    from operator import is_not
+
     import numpy as np
     import pyarrow as pa
 
     n = len(values)
-    valid = np.fromiter(map(_given, values), dtype=bool, count=n)
+    valid = np.fromiter(map(is_not, values, repeat(None)), dtype=bool, count=n)
     nulls = n - int(np.count_nonzero(valid))
     bitmap = pa.py_buffer(np.packbits(valid, bitorder="little")) if nulls else None
     if kind == "string":
@@ -50,10 +53,6 @@ def arrow_array(values, kind):
         buffers = [bitmap, pa.py_buffer(np.packbits(raw, bitorder="little") if kind == "bool"
                                         else raw)]
     return pa.Array.from_buffers(_arrow_type(kind), n, buffers, null_count=nulls)
-
-
-def _given(value) -> bool:
-    return value is not None
 
 
 def _numbers(values, kind, nulls):

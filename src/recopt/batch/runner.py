@@ -280,16 +280,19 @@ def _batch_task(shared, case_ids):
 
 def _write_part(parts_dir, table, rows=None) -> dict:
     """Write a finished chunk's part file; its counts of cases, failures, infeasibles."""
-    status = table.column("status").to_pylist()
+    from collections import Counter
+
+    status = Counter(table.column("status").to_pylist())
     write_part(parts_dir, table, rows)
-    return {"ran": len(status), "failed": sum(s in _FAILED for s in status),
-            "infeasible": status.count("infeasible")}
+    return {"ran": table.num_rows, "failed": sum(status[s] for s in _FAILED),
+            "infeasible": status["infeasible"]}
 
 
 def _preload(options, csv) -> list:
     """The modules a worker needs (imported once, before the workers start)."""
     return (["recopt.batch.vector", "recopt.batch.columns", "recopt.procedure", "numpy",
-             "pyarrow", "recopt.output.files", "recopt.core.atmosphere", "recopt.util.labels"]
+             "numpy.ma", "pyarrow", "recopt.output.files", "recopt.core.atmosphere",
+             "recopt.util.labels"]
             + (["pyarrow.csv"] if csv else [])
             + (["pyarrow.compute"] if csv and options.units == "si" else [])
             + (["recopt.optimizer"] if options.optimize else [])
