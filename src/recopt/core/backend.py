@@ -8,6 +8,8 @@ optimizer. CasADi is never imported unless a CasADi object is passed in.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["is_symbolic", "log", "log1p", "sqrt", "exp", "sin", "cos", "atan", "fmax", "fmin",
@@ -50,7 +52,12 @@ def log1p(x):
 
 def sqrt(x):
     """Square root."""
-    if type(x) in _NUMERIC:
+    kind = type(x)
+    if kind is float or kind is np.float64:
+        # one number: the correctly rounded root (IEEE 754, as np.sqrt), without the
+        # ufunc's per-call cost; a negative number or NaN goes to np.sqrt (NaN, no error)
+        return np.float64(math.sqrt(x)) if x >= 0.0 else np.sqrt(x)
+    if kind in _NUMERIC:
         return np.sqrt(x)
     return _casadi().sqrt(x) if is_symbolic(x) else np.sqrt(x)
 

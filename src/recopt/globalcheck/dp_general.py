@@ -222,8 +222,8 @@ def _band_pass(chain, path, step, factor, lo, hi, width=2):
     layers.append(path[-1:])
     values, args = np.zeros(1), []
     for k in range(chain.n):
-        qs, qe = np.meshgrid(layers[k], layers[k + 1], indexing="ij")
-        total = values[:, None] + chain.cost(k, qs, qe)
+        # opening q down the rows, disreef q along the columns (broadcast, not tiled)
+        total = values[:, None] + chain.cost(k, layers[k][:, None], layers[k + 1][None, :])
         arg = np.argmin(total, axis=0)
         values = total[arg, np.arange(total.shape[1])]
         args.append(arg)

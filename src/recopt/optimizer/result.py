@@ -264,9 +264,24 @@ def percent_gain(d: Design, b: Design):
             "q0": pct(d.q0, b.q0, larger_better=True)}
 
 
+#: (t_min, z_min) of the designs seen, by (problem, q0, N): all they depend on
+_IDEAL: dict = {}
+
+
 def ideal_ratios(d: Design):
     """t_N and z_N over the ideal N -> infinity limits (Sec. IV.B; each >= 1)."""
-    t_min, z_min = d.ideal_time, d.ideal_altitude_loss
+    try:
+        key = (d.problem, d.q0, d.operating_stages)
+        limits = _IDEAL.get(key)
+    except TypeError:  # an unhashable problem: no cache
+        key, limits = None, None
+    if limits is None:
+        limits = (d.ideal_time, d.ideal_altitude_loss)
+        if key is not None:
+            if len(_IDEAL) >= 512:
+                _IDEAL.clear()
+            _IDEAL[key] = limits
+    t_min, z_min = limits
     return {"total_time": d.total_time / t_min if t_min > 0 else math.nan,
             "altitude_loss": d.altitude_loss / z_min if z_min > 0 else math.nan}
 
