@@ -256,6 +256,8 @@ class Pieces:
         speed = self._fine_speed()[row]
         sign = 1.0 if falls else -1.0
         hit = np.flatnonzero(sign * (0.5 * self.density * speed**2 - q_target) <= 0.0)
+        if hit.size == 0:  # no sample reaches it (a q that is not a number never does)
+            return None
         i = int(hit[0])
         if i == 0:
             return 0.0
