@@ -14,7 +14,8 @@ Rules (README, Layout):
 * heavy libraries (casadi, scipy.integrate, cvxpy, matplotlib, dask, jinja2) are imported
   inside the functions that need them, never at module level;
 * no module loads another through ``importlib`` (an import the graph cannot see), except a
-  package's lazy API (a PEP 562 ``__getattr__`` in its ``__init__.py``).
+  package's lazy API (a PEP 562 ``__getattr__`` in its ``__init__.py``, or the one that
+  ``recopt.util.lazy`` builds for it from its table of names and modules).
 """
 
 import ast
@@ -76,7 +77,8 @@ def _violations(path: Path):
     text = path.read_text()
     if module in ENTRY_POINTS:
         return
-    lazy_api = path.name == "__init__.py" and "\ndef __getattr__(" in text
+    lazy_api = (path.name == "__init__.py" and "\ndef __getattr__(" in text
+                or module == "recopt.util.lazy")
     if ("importlib.import_module" in text or "__import__(" in text) and not lazy_api:
         yield f"{module} loads a module through importlib"
     for target, name, line, top in _imports(path):

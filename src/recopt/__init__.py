@@ -15,6 +15,8 @@ integrator or plotting library; the packages (:mod:`recopt.core`, :mod:`recopt.o
 :mod:`recopt.cli`) hold the rest.
 """
 
+from recopt.util.lazy import lazy_api as _lazy_api
+
 __version__ = "0.1.0"
 
 # public name -> module that defines it
@@ -42,16 +44,4 @@ _API = {
 __all__ = [*_API, "__version__"]
 
 
-def __getattr__(name):
-    module = _API.get(name)
-    if module is None:
-        raise AttributeError(f"module 'recopt' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_API))
+__getattr__, __dir__ = _lazy_api(__name__, _API, globals())

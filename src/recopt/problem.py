@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from recopt.errors import ProblemError, UnitError
-from recopt.inflation import INFLATION_KEYS, InflationModel, inflation_from_table
+from recopt.inflation.model import INFLATION_KEYS, InflationModel, inflation_from_table
 from recopt.units import parse_quantity
 from recopt.util.labels import LABEL_MAX_CHARS, shorten
 

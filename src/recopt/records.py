@@ -118,7 +118,7 @@ def design_to_dict(design, units: str = "report") -> dict:
 
 def stage_fields(design, units="report") -> list:
     """Per-stage JSON keys of the inflation, one dict per operating stage."""
-    from recopt.inflation import load_model_text
+    from recopt.inflation.model import load_model_text
 
     model = load_model_text(design.problem)
     loads = design.inflation

@@ -23,57 +23,38 @@ The package, one concern per module:
 * :mod:`~recopt.inflation.chart`: Knacke's opening-force chart.
 """
 
-from recopt.inflation.chart import opening_force_chart
-from recopt.inflation.computed import (
-    MAX_ITERATIONS,
-    TOLERANCE,
-    attach,
-    computed_design,
-    computed_optimum,
-    fixed_point,
-)
-from recopt.inflation.fill import (
-    drag_area,
-    fill_branch,
-    fill_opening,
-    inflation_pieces,
-    ramp_branch,
-)
-from recopt.inflation.loads import InflationLoads, StageLoad, opening_loads, snatch_load
-from recopt.inflation.model import (
-    DEFAULT_DRAG_COEFFICIENT,
-    INFLATION_KEYS,
-    PARAMETER_DEFAULTS,
-    InflationModel,
-    inflation_from_table,
-    load_model_text,
-    stage_roles,
-)
-from recopt.inflation.pflanz import pflanz_x1
+from recopt.util.lazy import lazy_api as _lazy_api
 
-__all__ = [
-    "InflationModel",
-    "StageLoad",
-    "InflationLoads",
-    "INFLATION_KEYS",
-    "PARAMETER_DEFAULTS",
-    "DEFAULT_DRAG_COEFFICIENT",
-    "inflation_from_table",
-    "stage_roles",
-    "drag_area",
-    "fill_branch",
-    "ramp_branch",
-    "inflation_pieces",
-    "pflanz_x1",
-    "fill_opening",
-    "opening_loads",
-    "computed_design",
-    "computed_optimum",
-    "attach",
-    "fixed_point",
-    "snatch_load",
-    "load_model_text",
-    "opening_force_chart",
-    "MAX_ITERATIONS",
-    "TOLERANCE",
-]
+# public name -> module that defines it, loaded on first use (PEP 562): reading a problem file
+# needs only the model, not the fills, the loads and the computed-load iteration
+_API = {
+    "InflationModel": "recopt.inflation.model",
+    "StageLoad": "recopt.inflation.loads",
+    "InflationLoads": "recopt.inflation.loads",
+    "INFLATION_KEYS": "recopt.inflation.model",
+    "PARAMETER_DEFAULTS": "recopt.inflation.model",
+    "DEFAULT_DRAG_COEFFICIENT": "recopt.inflation.model",
+    "inflation_from_table": "recopt.inflation.model",
+    "stage_roles": "recopt.inflation.model",
+    "drag_area": "recopt.inflation.fill",
+    "fill_branch": "recopt.inflation.fill",
+    "ramp_branch": "recopt.inflation.fill",
+    "inflation_pieces": "recopt.inflation.fill",
+    "pflanz_x1": "recopt.inflation.pflanz",
+    "fill_opening": "recopt.inflation.fill",
+    "opening_loads": "recopt.inflation.loads",
+    "computed_design": "recopt.inflation.computed",
+    "computed_optimum": "recopt.inflation.computed",
+    "attach": "recopt.inflation.computed",
+    "fixed_point": "recopt.inflation.computed",
+    "snatch_load": "recopt.inflation.loads",
+    "load_model_text": "recopt.inflation.model",
+    "opening_force_chart": "recopt.inflation.chart",
+    "MAX_ITERATIONS": "recopt.inflation.computed",
+    "TOLERANCE": "recopt.inflation.computed",
+}
+
+__all__ = list(_API)
+
+
+__getattr__, __dir__ = _lazy_api(__name__, _API, globals())
