@@ -11,13 +11,20 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from scipy.integrate import solve_ivp
 
 from helpers import problem
 from recopt import design, evaluate
 from recopt.core import staging
 
 RTOL = 1e-8
+
+
+def solve_ivp(*args, **kwargs):
+    """scipy's solve_ivp, imported on first use: scipy.integrate is most of this module's
+    import, and every xdist worker imports every test module."""
+    from scipy.integrate import solve_ivp
+
+    return solve_ivp(*args, **kwargs)
 
 
 def integrate(d):

@@ -103,7 +103,7 @@ def test_computed_design_reflown_meets_dll(name, sets):
 
 
 def _assert_reflight_within_dll(d, trigger="time"):
-    # issue 12, "What must hold": every simulated peak load <= DLL within 1e-6
+    # the loads are met in flight: every simulated peak load <= DLL within 1e-6
     dll = d.problem.design_limit_load
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # Mach > 0.8 in the report's examples

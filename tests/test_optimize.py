@@ -1,4 +1,4 @@
-"""Tests of recopt.optimizer (issue 3): optimal per-stage alphas, drag areas and q0.
+"""Tests of recopt.optimizer: optimal per-stage alphas, drag areas and q0.
 
 Reference values come from independent methods, never from the optimizer itself:
 

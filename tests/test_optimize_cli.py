@@ -1,4 +1,4 @@
-"""Tests of ``recopt optimize`` (issue 3): exit codes, JSON keys, readable answers."""
+"""Tests of ``recopt optimize``: exit codes, JSON keys, readable answers."""
 
 from __future__ import annotations
 

@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from scipy.integrate import solve_ivp
 
 from helpers import cli, examples, problem, problem_path
 from recopt.core import atmosphere
@@ -114,6 +113,8 @@ def test_reproduces_closed_form_for_generated_designs(stages, alpha, q0, weight,
 
 def _independent(d, dive_angle, atm):
     """DOP853 on (x, h, u, w) with u, w the horizontal/downward velocity, cutter times."""
+    from scipy.integrate import solve_ivp  # on first use: not every worker runs this
+
     p = d.problem
     g, m = p.gravity, p.weight / p.gravity
 

@@ -26,8 +26,13 @@ def _tree(path):
 
 def _calls(tree, name):
     """Calls of ``name`` (a dotted name such as ``pytest.skip``) in ``tree``."""
-    return [n for n in ast.walk(tree)
-            if isinstance(n, ast.Call) and ast.unparse(n.func) == name]
+    return [call for called, call in _called(tree) if called == name]
+
+
+@functools.cache
+def _called(tree):
+    """(the called name, the call) of every call in ``tree``, written out once per tree."""
+    return [(ast.unparse(n.func), n) for n in ast.walk(tree) if isinstance(n, ast.Call)]
 
 
 def _imports_conftest(path, tree):

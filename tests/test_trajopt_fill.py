@@ -59,7 +59,7 @@ def test_multistart_flies_the_same_fill():
 def test_computed_loads_on_the_trajectory():
     # shock_factor = "computed": each stage's load is the peak of q ((C_D S)(t) + P) of the
     # [inflation] fill flown (defaults: n = 14, j = 1, C_k = 1); the re-flight with the same
-    # inflation model has every peak load <= DLL within 1e-6 (issue 12)
+    # inflation model has every peak load <= DLL within 1e-6
     p = problem("crew_escape", ['parachute.shock_factor="computed"'])
     r = optimize_trajectory(p, "time", dive_angle=25.0, atmosphere="standard", check=False)
     assert r.success, r.message

@@ -345,8 +345,8 @@ def test_fatrop_is_given_well_scaled_data():
 
 def test_a_last_stage_that_cannot_change_q_is_infeasible_not_a_division_by_zero():
     """DLL equal to W_T X_S in floats with payload drag: the one stage's terminal q is its
-    opening q, so Eq. (4) solved for the last alpha divides by zero (found by the random
-    problems of issue 8's counts). No alpha ends the stage at q_F: infeasible, saying so."""
+    opening q, so Eq. (4) solved for the last alpha divides by zero (found among random
+    well-formed problems). No alpha ends the stage at q_F: infeasible, saying so."""
     data = {"deployment": {"dynamic_pressure": 1.0, "weight": 5.011872336272722,
                            "altitude": 21404.0},
             "final": {"dynamic_pressure": 0.9991500883439195},
