@@ -1,16 +1,9 @@
 """Opening loads from the canopy inflation (the report's Recommendation 2).
 
 The closed form takes every opening load as a given shock factor X_S times q times
-the drag area. Here the load is computed from the inflation instead: the canopy
-fills over t_f = n D0 / V, the system decelerates while it fills (the simulator's
-point-mass dynamics over :mod:`recopt.core.dynamics`), and the largest drag force of
-the fill is the opening load.
-
-S_prev is 0 for the first stage of each parachute (inflation from line stretch) and
-the previous stage's drag area after a cutter fires (disreef). The load reported is
-the peak of q ((C_D S)(t) + (C_D S)_M/S); its canopy part over C_k q_open S_n is
-Pflanz's opening-load factor X1 (1 for a step, n -> 0), a function of the ballistic
-parameter A = 2 m / (rho S_n V t_f) and j; Pflanz's closed form is shown beside it.
+the drag area; here the load is computed from the fill of each stage, flown with the
+point-mass dynamics of :mod:`recopt.core.dynamics` (the model and Pflanz's factor:
+docs/theory.md, "Opening loads from the inflation").
 
 The package, one concern per module:
 
