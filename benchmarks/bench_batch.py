@@ -114,7 +114,8 @@ if "scheduler" in kwargs:  # the client library, as a Dask user's process has it
     client_import = time.perf_counter() - t
 load = os.getloadavg()[0]
 t, c = time.perf_counter(), time.process_time()
-s = run_batch(sys.argv[1], parquet=sys.argv[2], progress=False, **kwargs)
+output = {"out" if sys.argv[2].endswith(".csv") else "parquet": sys.argv[2]}
+s = run_batch(sys.argv[1], progress=False, **output, **kwargs)
 wall, cpu = time.perf_counter() - t, time.process_time() - c
 kids = resource.getrusage(resource.RUSAGE_CHILDREN)  # the local workers, joined by now
 print(s.ran, wall, load, os.getloadavg()[0], cpu, kids.ru_utime + kids.ru_stime, client_import)
@@ -162,7 +163,10 @@ def bench_scaling(quick: bool) -> dict:
     from recopt.batch import load_sweep
 
     cases, rounds = (20_000, 1) if quick else (100_000, 5)
-    runs = {"local, 1 worker": [], "local, 2 workers": [], "Dask LocalCluster, 2 workers": []}
+    plan = {"local, 1 worker": ("1", "parquet"), "local, 2 workers": ("2", "parquet"),
+            "Dask LocalCluster, 2 workers": (None, "parquet"),
+            "local, 1 worker, CSV": ("1", "csv"), "local, 2 workers, CSV": ("2", "csv")}
+    runs = {name: [] for name in plan}
     with tempfile.TemporaryDirectory() as tmp:
         path = _design_sweep(Path(tmp) / "design.toml", cases)
         sweep = load_sweep(path)
@@ -172,9 +176,9 @@ def bench_scaling(quick: bool) -> dict:
         try:
             address = cluster.stdout.readline().strip()
             for r in range(rounds):
-                for name, where in (("local, 1 worker", "1"), ("local, 2 workers", "2"),
-                                    ("Dask LocalCluster, 2 workers", address)):
-                    out = os.path.join(tmp, f"s{r}{len(runs[name])}.parquet")
+                for name, (where, kind) in plan.items():
+                    where = where or address
+                    out = os.path.join(tmp, f"s{r}{len(runs[name])}.{kind}")
                     before = _tree_cpu(cluster.pid)
                     done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out,
                                            where], capture_output=True, text=True, check=True,
@@ -201,22 +205,27 @@ def bench_scaling(quick: bool) -> dict:
         for k in range(0, len(ids), COLUMN_CHUNK_SIZE):
             chunk_table(sweep, ids[k:k + COLUMN_CHUNK_SIZE], BatchOptions())
         cpu_per_case = (time.process_time() - c0) / len(ids)
-    one, two, dask = (runs[k] for k in runs)
+    one, two, dask, one_csv, two_csv = (runs[k] for k in runs)
 
     def med(values):
         return statistics.median(values)
 
-    # the CPU model: 1 worker takes parent + workers, 2 take parent + workers / 2 (each
-    # figure the median over the rounds): the scaling the work allows, whatever the load
-    model = ((med([x["parent_cpu"] for x in one]) + med([x["workers_cpu"] for x in one]))
-             / (med([x["parent_cpu"] for x in two]) + med([x["workers_cpu"] for x in two]) / 2))
+    def model(one, two):
+        # the CPU model: 1 worker takes parent + workers, 2 take parent + workers / 2
+        # (each the median over the rounds): the scaling the work allows, whatever the load
+        return ((med([x["parent_cpu"] for x in one]) + med([x["workers_cpu"] for x in one]))
+                / (med([x["parent_cpu"] for x in two])
+                   + med([x["workers_cpu"] for x in two]) / 2))
+
     return {
         "cpu_per_case": cpu_per_case,
         "cases": sweep.size, "rounds": rounds, "runs": runs,
         "median_rate": {k: med([x["cases"] / x["wall"] for x in v]) for k, v in runs.items()},
         "speedup_2_over_1": [a["wall"] / b["wall"] for a, b in zip(one, two)],
         "dask_over_local": [c["wall"] / b["wall"] for b, c in zip(two, dask)],
-        "cpu_model_2_over_1": model,
+        "cpu_model_2_over_1": model(one, two),
+        "speedup_csv": [a["wall"] / b["wall"] for a, b in zip(one_csv, two_csv)],
+        "cpu_model_csv": model(one_csv, two_csv),
         "client_import": med([x["client_import"] for x in dask]),
         "median_cpu": {k: (med([x["parent_cpu"] for x in v]), med([x["workers_cpu"] for x in v]))
                        for k, v in runs.items()},
@@ -334,7 +343,8 @@ def main(argv=None) -> int:
     lines += ["", "## Design-only throughput: workers and Dask (targets: >= 50,000 cases/s on 2 "
               "cores; 2 workers >= 1.8x one; Dask within 1.2x of local processes)", "",
               f"A {sc['cases']:,}-case grid sweep (RPV, weight x altitude x q0, mean density), "
-              "design only, the sweep as columns (`recopt.batch.columns`), Parquet output; "
+              "design only, the sweep as columns (`recopt.batch.columns`), Parquet output "
+              "(the CSV rows: a CSV output instead); "
               "*wall*: the whole `run_batch` call (set-up, pool start-up, the chunks, part "
               "files, the merged Parquet table), timed inside a fresh process per call "
               "(`import recopt.batch` before the timer); default chunks (5,000 cases for a "
@@ -364,6 +374,9 @@ def main(argv=None) -> int:
               + fmt(f"{x:.2f}x" for x in sc["speedup_2_over_1"])
               + f"; from the CPU times (1 worker: parent + workers; 2 workers: parent + "
               f"workers / 2; medians): {sc['cpu_model_2_over_1']:.2f}x. "
+              "With the CSV output (the workers encode its rows): "
+              + fmt(f"{x:.2f}x" for x in sc["speedup_csv"])
+              + f"; from the CPU times {sc['cpu_model_csv']:.2f}x. "
               "Dask over local 2 workers (wall-time ratio, per round; round 1 with the "
               "cluster's first imports): "
               + fmt(f"{x:.2f}x" for x in sc["dask_over_local"]) + ".",
