@@ -32,7 +32,7 @@ SOLVER = "CLARABEL"  #: cvxpy solver (LP and exponential cone)
 #: bound (the cutter time has alpha_N at alpha_max) the default left the bound by 0.4 % of
 #: 1 - alpha_max, and a cutter time ten stages long came out 1.2e-6 below the true
 #: optimum (recopt.optimizer certifies at 1e-6); 1e-10 keeps it inside to 3e-5 of it, at
-#: the same cost (13 ms, measured). Where they cannot be reached ("optimal_inaccurate")
+#: the same cost. Where they cannot be reached ("optimal_inaccurate")
 #: the program is solved again with the looser settings of FALLBACK_OPTIONS, in order.
 SOLVER_OPTIONS = {"tol_feas": 1e-10, "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10}
 #: 1e-9, then Clarabel's defaults (1e-8) with more iterations than its 200: a random

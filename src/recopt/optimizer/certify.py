@@ -148,7 +148,7 @@ def convex_check(p, s, value, objective, floor=1e-12, time_limit=None):
     # (Eqs. 13-19, load-limited, no payload: the only case the convex program covers)
     # then shifts its value: by the excess itself for q0 (it scales with the decay), by
     # up to ~10x the excess for a cutter time whose stages end near their terminal q
-    # (measured with Clarabel's default tolerances: excess 1.5e-7, value 1.2e-6 low).
+    # (with Clarabel's default tolerances an excess of 1.5e-7 left the value 1.2e-6 low).
     # With recopt.globalcheck.convex.SOLVER_OPTIONS the excess is ~1e-9; above 1e-8 (CERTIFY_RTOL
     # over a hundredfold amplification) the convex program gives way to the next method
     xs = p.shock_factors(s.n)

@@ -45,13 +45,13 @@ PAYLOAD_LOAD_MARGIN = 1e-9
 #: relative agreement required of an independent check (duality gap, convex program, DP
 #: bracket, multi-start). The NLP stops at tol 1e-8 on O(1)-scaled constraints and the
 #: FATROP path backs its inequalities off by 3e-8 (its optimum may lie a few 1e-7 inside
-#: the exact one); Clarabel's tolerances are 1e-8: 1e-6 is above all of these, and
-#: measured agreement is 1e-11 .. 7e-8 (benchmarks/results/optimize.md)
+#: the exact one); Clarabel's tolerances are 1e-8: 1e-6 is above all of these (the
+#: agreement found is in benchmarks/results/optimize.md)
 CERTIFY_RTOL = 1e-6
 #: relative half width of the DP envelope bracket that certifies a largest q0 (objective
 #: "q0" where the convex program does not apply: payload drag, existing canopy): the DP
 #: meets every constraint at q0/(1 + w) and proves none can at q0 (1 + w). The DP on
-#: 2000 ln q nodes resolves about 4e-4 of the RPV envelope (measured), so w = 5e-4
+#: 2000 ln q nodes resolves about 4e-4 of the RPV envelope, so w = 5e-4
 ENVELOPE_RTOL = 5e-4
 ENVELOPE_GRID = 2000
 #: DP solves the envelope check may use: 2 per limit kind bracket a right answer (1 kind:
