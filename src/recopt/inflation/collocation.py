@@ -85,12 +85,19 @@ def interpolate(values, sigma):
 
 
 def _powers(exponents):
-    """:func:`power_for` of every exponent (array)."""
-    j = np.asarray(exponents, dtype=float)
+    """:func:`power_for` of every exponent (array; the result is shared, read-only)."""
+    return _powers_of(tuple(np.asarray(exponents, dtype=float).tolist()))
+
+
+@functools.lru_cache(maxsize=256)
+def _powers_of(exponents):
+    # a design's stages share a handful of exponent tuples, met again at every iteration
+    j = np.array(exponents)
     integer = j == np.round(j)
-    if integer.all():
-        return np.ones_like(j)
-    return np.where(integer, 1.0, np.maximum(2.0, np.ceil(5.0 / (j + 1.0))))
+    power = np.ones_like(j) if integer.all() else \
+        np.where(integer, 1.0, np.maximum(2.0, np.ceil(5.0 / (j + 1.0))))
+    power.flags.writeable = False
+    return power
 
 
 def power_for(exponent):
@@ -133,11 +140,14 @@ class Pieces:
         self.power = _powers(self.exponent)
         self.payload, self.density = float(payload_drag_area), float(density)
         self.weight, self.gravity = float(weight), float(gravity)
+        self._shape = self.power * self.exponent
+        self._linear = bool(np.all(self._shape == 1.0))
         p = self.power[:, None]
-        # d(t/T)/d sigma at the nodes
-        rate = p * nodes ** (p - 1.0) if np.any(self.power != 1.0) else np.ones((1, len(nodes)))
         g_term, kappa = self._coefficients(self._area(nodes[None, :]))
-        t_scale = self.duration[:, None] * rate
+        # dt/d sigma at the nodes (T p sigma^(p-1); T where p = 1 everywhere)
+        t_scale = self.duration[:, None]
+        if np.any(self.power != 1.0):
+            t_scale = t_scale * (p * nodes ** (p - 1.0))
         gain_u, gain_v = t_scale * g_term, t_scale * kappa  # u = 1 + C (a v), v = w0 + C (b u)
         w0 = 1.0 / np.asarray(speed, dtype=float)
         rhs = 1.0 + w0[:, None] * (gain_u @ c.T)
@@ -172,8 +182,7 @@ class Pieces:
 
     def _area(self, sigma):
         """Canopy drag area at ``sigma`` (K, n) [ft^2]."""
-        shape = self.power * self.exponent
-        grow = sigma if np.all(shape == 1.0) else sigma ** shape[:, None]
+        grow = sigma if self._linear else sigma ** self._shape[:, None]
         a = self.start_area[:, None]
         return a + (self.end_area[:, None] - a) * grow
 

@@ -222,18 +222,20 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     pieces = [[] for _ in range(count)]
 
     def fly(rows, batch, start):
+        # every row: a slice, which numpy indexes faster than the list of all rows
+        at = slice(None) if len(rows) == count else rows
         piece_load, piece_canopy, piece_when = batch.peaks()
-        better = piece_load > load[rows]
-        load[rows] = np.where(better, piece_load, load[rows])
-        canopy[rows] = np.where(better, piece_canopy, canopy[rows])
-        when[rows] = np.where(better, piece_when + start, when[rows])
-        for i, row in enumerate(rows.tolist()):
-            pieces[row].append((batch, i, float(start[i]), float(altitude[row]
-                                                                 + end_height[row])))
-        end_speed[rows] = batch.u[:, -1] / batch.v[:, -1]
-        end_height[rows] += batch.end_height
-        end_area[rows] = batch.end_area
-        duration[rows] += batch.duration
+        better = piece_load > load[at]
+        load[at] = np.where(better, piece_load, load[at])
+        canopy[at] = np.where(better, piece_canopy, canopy[at])
+        when[at] = np.where(better, piece_when + start, when[at])
+        heights = (altitude[at] + end_height[at]).tolist()
+        for i, (row, t0, h0) in enumerate(zip(rows.tolist(), start.tolist(), heights)):
+            pieces[row].append((batch, i, t0, h0))
+        end_speed[at] = batch.u[:, -1] / batch.v[:, -1]
+        end_height[at] += batch.end_height
+        end_area[at] = batch.end_area
+        duration[at] += batch.duration
 
     filling = fill_time > 0.0
     if filling.all():
