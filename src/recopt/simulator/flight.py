@@ -31,7 +31,7 @@ from recopt.simulator.inputs import (
 )
 from recopt.simulator.pieces import integrate, march, stop_at_ground
 from recopt.simulator.results import SimulationResult, StageResult
-from recopt.simulator.samples import histories, stage_peaks, warn
+from recopt.simulator.samples import histories, sample_all, stage_peaks, warn
 from recopt.units import Message, Quantity
 
 __all__ = ["simulate", "GROUND_ALTITUDE"]
@@ -337,7 +337,8 @@ def _fly_stages(flight, design, fills, y, deployment_time):
     """Fly the operating stages in turn from deployment state ``y``.
 
     Returns (StageResults, pieces of each stage, success, message); the flight stops
-    at the first stage that fails.
+    at the first stage that fails. The stages' peaks are read from the samples of every
+    piece once the flight has ended.
     """
     seq = design.stages
     p = design.problem
@@ -345,8 +346,8 @@ def _fly_stages(flight, design, fills, y, deployment_time):
     chute = list(design.parachute)
     shocks = p.shock_factors(design.operating_stages)
     alt0 = float(p.deployment_altitude)
-    stages, pieces = [], []
-    message = "reached the final dynamic pressure"
+    flown, pieces = [], []
+    success, message = True, "reached the final dynamic pressure"
     # line stretch after deployment: the cutters' clock starts there
     deploy_pieces, y = _deploy(flight, y, deployment_time)
     t = clock = deployment_time if deploy_pieces else 0.0
@@ -366,26 +367,44 @@ def _fly_stages(flight, design, fills, y, deployment_time):
                                          end.q_target is None or end.time == t,
                                          1.25 * max(float(seq.dt[n]), 1e-2), stage_pieces)
         failure = _stage_failure(flight, n, last, grounded, hit, end, stage_pieces)
-        peak, mach_stage, peak_canopy = stage_peaks(stage_pieces, flight.payload,
-                                                     flight.rho_arr, y, area)
-        stages.append(StageResult(
+        flown.append(_StageFlight(y_end=y, record=dict(
             stage=n + 1, parachute=chute[n], drag_area=area,
             end_trigger="ground" if grounded else end.trigger,
             t_start=t_open, t_end=float(stage_pieces[-1].ts[-1]) if stage_pieces else t_open,
-            altitude_start=float(_alt_at_start(stages, alt0)), altitude_end=float(y[1]),
-            q_start=q_s, q_end=flight.q(y), peak_load=peak,
+            altitude_start=float(_alt_at_start(flown, alt0)), altitude_end=float(y[1]),
+            q_start=q_s, q_end=flight.q(y),
             assumed_load=float(staging.opening_load(q_s, area, shocks[n], flight.payload)),
-            peak_g=peak / flight.weight, mach_max=mach_stage, fill_time=t_f,
-            speed_end=float(y[2]), flight_path_angle_end=math.degrees(float(y[3])),
-            downrange_end=float(y[0]), altitude_loss=alt0 - float(y[1]),
-            peak_canopy_load=peak_canopy))
+            fill_time=t_f, speed_end=float(y[2]),
+            flight_path_angle_end=math.degrees(float(y[3])), downrange_end=float(y[0]),
+            altitude_loss=alt0 - float(y[1]))))
         pieces.append(stage_pieces)
-        t = stages[-1].t_end
+        t = flown[-1].record["t_end"]
         # the next stage grows from the drag area reached (a cutter may fire mid-fill)
         prev_area = stage_pieces[-1].area_fn(t) if stage_pieces else area
         if failure is not None:
-            return stages, pieces, False, failure
-    return stages, pieces, True, message
+            success, message = False, failure
+            break
+    sample_all([pc for stage_pieces in pieces for pc in stage_pieces], flight.payload,
+               flight.rho_arr)
+    stages = [_stage_result(flight, f, stage_pieces) for f, stage_pieces in zip(flown, pieces)]
+    return stages, pieces, success, message
+
+
+@dataclass(frozen=True)
+class _StageFlight:
+    """One stage as flown: its events (the StageResult's fields but the peaks), its end state."""
+
+    record: dict
+    y_end: np.ndarray
+
+
+def _stage_result(flight, flown: _StageFlight, stage_pieces) -> StageResult:
+    """The StageResult of a stage flown, with the peaks read from its pieces' samples."""
+    area = flown.record["drag_area"]
+    peak, mach_stage, peak_canopy = stage_peaks(stage_pieces, flight.payload, flight.rho_arr,
+                                                flown.y_end, area)
+    return StageResult(**flown.record, peak_load=peak, peak_g=peak / flight.weight,
+                       mach_max=mach_stage, peak_canopy_load=peak_canopy)
 
 
 def _constant(area):
@@ -412,6 +431,6 @@ def _fill_d(area, cd):
     return float(fill_diameter(area, cd))
 
 
-def _alt_at_start(stages, alt0):
-    return stages[-1].altitude_end if stages else alt0
+def _alt_at_start(flown, alt0):
+    return flown[-1].record["altitude_end"] if flown else alt0
 

@@ -13,24 +13,43 @@ from recopt.simulator.flow import root
 from recopt.simulator.results import MachWarning
 from recopt.units import Message, Quantity
 
-__all__ = ["samples", "stage_peaks", "histories", "warn"]
+__all__ = ["samples", "sample_all", "stage_peaks", "histories", "warn"]
 
 
 def samples(pc, payload, rho_arr):
     """Density, q, drag area (canopy + payload) and Mach number at the samples of a piece.
 
-    Computed once per piece: the stage's peaks and the histories read the same samples,
-    and the standard atmosphere's speed of sound is the costly part.
+    Computed once per piece: the stage's peaks and the histories read the same samples.
     """
     if pc.samples is None:
-        ys = pc.ys
-        rho = rho_arr(ys[:, 1])
-        q = dynamics.dynamic_pressure(rho, ys[:, 2])
-        # the drag-area laws are elementwise arithmetic: one call on every sample time
-        cds = np.broadcast_to(pc.area_fn(pc.ts), pc.ts.shape) + payload
-        mach = ys[:, 2] / np.asarray(_atm.speed_of_sound(ys[:, 1]), dtype=float)
-        pc.samples = (rho, q, cds, mach)
+        h = pc.ys[:, 1]
+        _sample(pc, payload, rho_arr(h), _atm.speed_of_sound(h))
     return pc.samples
+
+
+def sample_all(pieces, payload, rho_arr) -> None:
+    """:func:`samples` of every piece, the atmosphere (the density model and the standard
+    atmosphere's speed of sound, the costly part) evaluated once on all their altitudes."""
+    todo = [pc for pc in pieces if pc.samples is None]
+    if not todo:
+        return
+    h = np.concatenate([pc.ys[:, 1] for pc in todo])
+    rho, sound = rho_arr(h), _atm.speed_of_sound(h)
+    start = 0
+    for pc in todo:
+        part = slice(start, start + len(pc.ts))
+        _sample(pc, payload, rho[part], sound[part])
+        start = part.stop
+
+
+def _sample(pc, payload, rho, sound):
+    """Set ``pc.samples`` from the density and the speed of sound at its samples."""
+    ys = pc.ys
+    q = dynamics.dynamic_pressure(rho, ys[:, 2])
+    # the drag-area laws are elementwise arithmetic: one call on every sample time
+    cds = np.broadcast_to(pc.area_fn(pc.ts), pc.ts.shape) + payload
+    mach = ys[:, 2] / np.asarray(sound, dtype=float)
+    pc.samples = (rho, q, cds, mach)
 
 
 def stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
