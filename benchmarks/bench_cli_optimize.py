@@ -4,7 +4,8 @@ The issue's target: `recopt optimize FILE` within 1.5x the CPU time of `recopt d
 on the same file. Each command runs as its own process (imports, problem file, solve or
 procedure, output: the whole command), the two in turn (A B A B ...) so a drift in the
 machine's speed touches both alike; each pair's CPU time (user + sys of the finished
-child, from the operating system's accounting) gives one ratio, and the table shows the
+child and of the processes it leaves behind, such as the solver worker `recopt optimize`
+forks, from the operating system's accounting) gives one ratio, and the table shows the
 median over the pairs.
 
 Run:  .venv/bin/python benchmarks/bench_cli_optimize.py [--repeat 7] [--quick]
@@ -28,11 +29,25 @@ sys.path.insert(0, str(HERE))
 from _machine import Results  # noqa: E402
 
 TARGET = 1.5
+_PR_SET_CHILD_SUBREAPER = 36  # prctl option (Linux, <linux/prctl.h>)
 FILES = ("low_g.toml", "rpv_class1.toml", "crew_escape.toml")
 
 
+def _subreaper() -> bool:
+    """Make this process the reaper of its orphaned descendants (Linux), so that the CPU
+    time of a process the command leaves behind (the solver worker that `recopt optimize`
+    forks, which ends just after it) is collected and counted here."""
+    try:
+        import ctypes
+
+        return ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
 def cpu_of(args):
-    """(CPU seconds, exit code) of one whole command run as a child process."""
+    """(CPU seconds, exit code) of one whole command run as a child process, the CPU of
+    every descendant it left behind included (collected here as their subreaper)."""
     pid = os.fork()
     if pid == 0:  # the child: the command, its output thrown away
         devnull = os.open(os.devnull, os.O_WRONLY)
@@ -42,8 +57,15 @@ def cpu_of(args):
             os.execv(args[0], args)
         finally:
             os._exit(127)
-    _, status, usage = os.wait4(pid, 0)
-    return usage.ru_utime + usage.ru_stime, os.waitstatus_to_exitcode(status)
+    cpu, code = 0.0, None
+    while True:
+        try:
+            done, status, usage = os.wait4(-1, 0)
+        except ChildProcessError:  # the command and everything it left behind have ended
+            return cpu, code
+        cpu += usage.ru_utime + usage.ru_stime
+        if done == pid:
+            code = os.waitstatus_to_exitcode(status)
 
 
 def main(argv=None):
@@ -54,6 +76,7 @@ def main(argv=None):
     repeat = 3 if args.quick else args.repeat
     results = Results(__file__, "`recopt optimize` against `recopt design`: CPU time of the "
                   "whole command")
+    reaped = _subreaper()
     # the package's bytecode, as an installed wheel has it: with PYTHONDONTWRITEBYTECODE set
     # an editable install would compile every imported module of recopt in every process
     compileall.compile_dir(str(ROOT / "src" / "recopt"), quiet=1)
@@ -76,7 +99,11 @@ def main(argv=None):
               f"ratio {ratio:.2f}", flush=True)
     lines = [f"Measured on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}: {repeat} "
              "pairs per file, each command a whole process, the two in turn; CPU = user + sys "
-             "of the child; the package's bytecode compiled first, as an installed wheel has it. "
+             "of the child" + (" and of every process it left behind (the solver worker "
+                              "`recopt optimize` forks), collected as their subreaper"
+                              if reaped else " (its solver worker not counted: no "
+                              "subreaper on this platform)") + "; the package's bytecode "
+             "compiled first, as an installed wheel has it. "
              "`optimize` is `recopt optimize FILE --objective altitude` (the "
              "default check; an infeasible problem is diagnosed, as the command does).", "",
              "| file | optimize CPU [s] | design CPU [s] | optimize / design (median of pairs) "
