@@ -523,3 +523,14 @@ def test_warm_started_designs_are_the_procedures():
         trial = fixed.with_values(shock_factor=xs)
         assert warm(trial).stages.alpha == design(trial, checked=False).stages.alpha
         assert warm.alpha is None
+
+
+def test_an_inflation_quantity_beyond_the_magnitude_range_is_refused_by_name():
+    # a line-stretch time of 4e152 s made the deployment phase's speed overflow when
+    # squared (an internal error, found by test_design_with_a_set_override): the
+    # [inflation] quantities obey the problem file's bound on every quantity, 1e100
+    r = cli("design", problem_path("rpv_class1"), "--set",
+            "inflation.deployment_time=4.255219700267959e+152")
+    assert r.returncode == 2 and r.stdout == ""
+    assert "[inflation] deployment_time" in r.stderr and "must not exceed 1e+100" in r.stderr, \
+        r.stderr

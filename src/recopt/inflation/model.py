@@ -299,6 +299,11 @@ def _quantity(name, value, kind, source):
             raise ProblemError(name, value, f"must be 0 or at least {SHORTEST_TIME:g} s", source)
     elif not (math.isfinite(x) and x > 0.0):
         raise ProblemError(name, value, f"must be positive [{_UNIT_OF[kind]}]", source)
+    from recopt.problem import MAGNITUDE_RANGE
+
+    if x > MAGNITUDE_RANGE[1]:  # the problem file's bound on every quantity
+        raise ProblemError(name, value, f"its magnitude must not exceed {MAGNITUDE_RANGE[1]:g} "
+                           f"[{_UNIT_OF[kind]}]", source)
     return x
 
 
