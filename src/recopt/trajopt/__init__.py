@@ -29,8 +29,11 @@ trajectory to ``REFLIGHT_RTOL`` and no constraint violated by more than
 
 The package: :mod:`~recopt.trajopt.constants` (objectives, tolerances, solver limits),
 :mod:`~recopt.trajopt.formulation` (the multiple-shooting NLP of one problem structure and
-its solver cache), :mod:`~recopt.trajopt.solve` (:func:`optimize_trajectory`: the
-closed-form start, the solve, the multi-start), :mod:`~recopt.trajopt.verification` (the
+its solver cache), :mod:`~recopt.trajopt.setup` (the arguments, the structure, the hardware
+and fill model, the closed-form start), :mod:`~recopt.trajopt.guess` (the start's flight, the
+scales and parameters), :mod:`~recopt.trajopt.solve` (:func:`optimize_trajectory`: the solve,
+its backed-off limits and phase 1, the multi-start), :mod:`~recopt.trajopt.verdicts` (the
+status, message and result of a solve), :mod:`~recopt.trajopt.verification` (the
 re-flight and the re-check of every constraint) and :mod:`~recopt.trajopt.result`
 (:class:`TrajectoryResult`).
 """

@@ -1,0 +1,157 @@
+"""The initial guess of the trajectory NLP: the start's flight stage by stage, the
+reference scales and the parameter vector."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+from recopt.core import dynamics
+from recopt.problem import ProblemError
+from recopt.trajopt import verification
+from recopt.trajopt.constants import (
+    MIN_DURATION,
+)
+
+
+def fly_guess(p, s, guess, settings):
+    """Durations of the guess flown by the simulator (the last stage until q_F)."""
+    d = verification.hardware_design(p, guess["q0"], guess["drag_areas"],
+                                     guess["cutter_times"], s.chutes)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            sim = verification.fly(d, p, settings)
+        except (ProblemError, RuntimeError):  # a guess that cannot be flown keeps its times
+            sim = None
+    times = list(guess["cutter_times"])
+    if sim is not None and sim.success:
+        return sim, times + [sim.final_time]
+    return sim, times + [times[-1] * 1.5 if times else 10.0]
+
+
+def reference_scales(p, s, guess, durations, altitude_loss, settings):
+    """The NLP's parameters by name: problem data and the scales of the variables."""
+    q0 = float(guess["q0"]) if s.free_q0 else float(p.deployment_q)
+    rho0 = float(dynamics.density(p.deployment_altitude, s.atmosphere, p.density))
+    v0 = math.sqrt(2.0 * q0 / rho0)
+    z_ref = max(float(altitude_loss) if altitude_loss else 1000.0, 100.0)
+    t_ref = max(sum(durations) / s.n, 0.1)
+    a_ref = max(max(guess["drag_areas"]), 1.0)
+    return {"W": p.weight, "g": p.gravity, "P": p.payload_drag_area,
+            "DLL": p.design_limit_load, "rho": p.density, "alt0": p.deployment_altitude,
+            "theta": math.radians(settings["dive_angle"]), "qF": p.final_q,
+            "Tc": p.max_cutter_time or 1.0, "Tmax": p.max_time or 1.0,
+            "DAR": p.min_drag_area_ratio or 0.0, "q0": float(p.deployment_q),
+            "z_ref": z_ref, "v_ref": v0, "t_ref": t_ref, "a_ref": a_ref, "q_ref": q0}
+
+
+def parameter_values(layout, s, values, zlimits, xs, fixed_areas, fixed_dur, fill=None,
+                computed=False):
+    import numpy as np
+
+    idx = layout.idx
+    pv = np.zeros(layout.n_p)
+    pv[idx["DLLS"]] = values["DLL"]
+    pv[idx["CK"]] = 1.0
+    pv[idx["CD"]] = 1.0
+    if fill:
+        pv[idx["NF"]] = fill["NF"]
+        pv[idx["CK"]] = fill["CK"]
+        pv[idx["D0"]] = fill["D0"]
+        pv[idx["CD"]] = fill["CD"]
+    pv[idx["LC"]] = 1.0 if computed else 0.0
+    for k, v in values.items():
+        pv[idx[k]] = float(v)
+    pv[idx["Zmax"]] = min(zlimits) if zlimits else 1.0
+    pv[idx["XS"]] = xs
+    pv[idx["A"]] = fixed_areas
+    pv[idx["T"][:s.n - 1]] = fixed_dur[:s.n - 1] if s.n > 1 else []
+    return pv
+
+
+def initial_point(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur, settings,
+             q0_scale=1.0):
+    """The guess hardware flown through the shooting intervals (w0 of the NLP).
+
+    ``q0_scale`` is the guess's q0 over the NLP's reference q0 (1: the guess's own).
+    """
+    import numpy as np
+
+    from recopt.trajopt.formulation import fill_time_of
+
+    idx = layout.idx
+
+    def par(name):
+        return pv[idx[name]]
+
+    x = np.array([0.0, math.sqrt(q0_scale)]
+                 + ([] if s.vertical else [math.radians(settings["dive_angle"])]))
+    a_ref, t_ref = values["a_ref"], values["t_ref"]
+    areas = [guess["drag_areas"][k] if s.free_area[k] else fixed_areas[k] for k in range(s.n)]
+    durs = [durations[k] if (k == s.n - 1 or s.free_time) else fixed_dur[k]
+            for k in range(s.n)]
+    fills = [0.0] * s.n
+    if s.fill:  # every stage's fill from its guess opening speed, flown stage by stage
+        y = x.copy()
+        for k in range(s.n):
+            speed = y[1] * values["v_ref"]
+            fills[k] = float(fill_time_of(s, k, speed, areas, par))
+            durs[k] = max(durs[k], 1.05 * fills[k] + MIN_DURATION)
+            y = _fly_stage(layout, s, step, pv, y, k, areas, fills[k], durs[k])[-1]
+    w = {"q0": [q0_scale], "cutter_epigraph": [max(guess["cutter_times"]) / t_ref
+                                          if guess["cutter_times"] else 1.0]}
+    for k in range(s.n):
+        w[f"A{k}"] = [areas[k] / a_ref]
+        w[f"T{k}"] = [durs[k] / t_ref]
+        states = _fly_stage(layout, s, step, pv, x, k, areas, fills[k], durs[k])
+        x = states[-1]
+        labels = ([f"F{k}_{i}" for i in range(s.fill_intervals)] if s.fill else []) + \
+            [f"X{k}_{i}" for i in range(s.phase_intervals(k))]
+        for label, state in zip(labels, states):
+            w[label] = list(state)
+    w0 = []
+    for name, size in layout.names:
+        w0.extend(w.get(name, [0.0] * size))  # the elastic problem's slacks start at 0
+    return w0
+
+
+def _fly_stage(layout, s, step, pv, x, k, areas, t_f, duration):
+    """The node states of stage ``k`` flown from ``x`` with the NLP's own intervals."""
+    import numpy as np
+
+    from recopt.trajopt.formulation import previous_area
+
+    out = []
+    steady = duration
+    if s.fill:
+        idx = layout.idx
+        fs = layout.fill_steps[s.fill[k][0]]
+        F = s.fill_intervals
+        q_open = 0.0
+        for i in range(F):
+            x, _ = fs(x, i / F, (i + 1) / F, previous_area(s, k, areas),
+                      pv[idx["CK"][k]] * areas[k], t_f, pv[idx["XS"][k]], q_open, pv)
+            x = np.array(x).ravel()
+            out.append(x)
+        steady = duration - t_f
+    K = s.phase_intervals(k)
+    for _ in range(K):
+        x = np.array(step(x, areas[k], steady / K, pv)).ravel()
+        out.append(x)
+    return out
+
+
+def start_flight(p, s, guess, settings, known):
+    """(stage durations [s], altitude loss [ft] or None, the initial flight's altitude loss
+    and total time) of the start: the closed-form optimum ``known``, or the guess flown."""
+    if known is not None:  # the closed-form optimum: its own stage durations and loss
+        durations, altitude_loss = known["durations"], known["altitude_loss"]
+        initial_flight = {"altitude_loss": altitude_loss, "total_time": sum(durations)}
+    else:
+        sim0, t_guess = fly_guess(p, s, guess, settings)
+        durations = [t_guess[0]] + [b - a for a, b in zip(t_guess[:-1], t_guess[1:])]
+        altitude_loss = sim0.altitude_loss if sim0 is not None and sim0.success else None
+        initial_flight = {"altitude_loss": sim0.altitude_loss if sim0 is not None else None,
+                          "total_time": sim0.final_time if sim0 is not None else None}
+    return [max(d, 10 * MIN_DURATION) for d in durations], altitude_loss, initial_flight

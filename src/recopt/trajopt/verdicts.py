@@ -1,0 +1,132 @@
+"""The verdict of a trajectory solve: its status and message, the result it returns, and
+the limits an elastic solve could not meet."""
+
+from __future__ import annotations
+
+import math
+
+from recopt.core import dynamics
+from recopt.trajopt.constants import (
+    FEASIBILITY_RTOL,
+    REFLIGHT_RTOL,
+)
+from recopt.trajopt.result import TrajectoryResult
+
+
+def solve_verdict(result, converged, return_status):
+    """Success, status and message of a solve checked by its re-flight."""
+    if converged and result.feasible and result.verification["agreement"] <= REFLIGHT_RTOL:
+        result.success = True
+        result.message = (f"IPOPT: {return_status}; re-flown by the simulator: every "
+                          f"constraint met, trajectory agrees to "
+                          f"{result.verification['agreement']:.1e}")
+    elif converged and not result.feasible:
+        result.status = "infeasible"
+        worst = max(result.constraints, key=lambda c: -c["margin"])
+        result.message = (f"IPOPT: {return_status}, but the re-flight violates {worst['name']} "
+                          f"({worst['value']:.6g} against {worst['limit']:.6g})")
+        if result.simulation is None:
+            result.message = (f"IPOPT: {return_status}, but the re-flight was refused: "
+                              f"{result.verification['refused']}")
+        elif not result.simulation.success:
+            result.message += f"; re-flight: {result.simulation.message}"
+    elif converged:
+        result.status = "not_converged"
+        result.message = (f"IPOPT: {return_status}, but the re-flight differs from the "
+                          f"optimizer's trajectory by {result.verification['agreement']:.1e} "
+                          f"(> {REFLIGHT_RTOL:g})")
+    elif "Infeasible" in return_status:
+        result.status = "infeasible"
+        result.message = (f"IPOPT: {return_status}: no hardware meets every constraint on "
+                          f"this trajectory")
+
+
+def trajectory_result(p, s, report, wopt, pv, values, stats, solve_time, build_time, settings,
+                      guess, initial_flight, converged, return_status):
+    """The TrajectoryResult of the NLP point ``wopt`` (the optimizer's own trajectory)."""
+    import numpy as np
+
+    out = report(wopt, pv)
+    q0_opt, areas, durs, starts, ends = (np.array(v) for v in out[:5])
+    loads = np.array(out[6]).ravel()
+    fills = np.array(out[7]).ravel()
+    q0_opt = float(q0_opt.ravel()[0])
+    areas = areas.ravel().tolist()
+    durs = durs.ravel().tolist()
+    z_ref, v0 = values["z_ref"], values["v_ref"]
+    stage_rows, t_acc = [], 0.0
+    parachute = [m + 1 for m, k in enumerate(s.chutes) for _ in range(k)]
+
+    def q_at(col):
+        h = p.deployment_altitude - col[0] * z_ref
+        rho = float(dynamics.density(h, s.atmosphere, p.density))
+        return float(dynamics.dynamic_pressure(rho, col[1] * v0))
+
+    for k in range(s.n):
+        qs, qe = q_at(starts[:, k]), q_at(ends[:, k])
+        a = areas[k]
+        q_t = p.weight / (a + p.payload_drag_area)
+        t_acc += durs[k]
+        stage_rows.append({
+            "drag_area": a, "alpha": (qs - qe) / (qs - q_t) if qs != q_t else None,
+            "q_start": qs, "q_end": qe, "load": float(loads[k]),
+            "dt": durs[k], "t": t_acc, "dz": float(ends[0, k] - starts[0, k]) * z_ref,
+            "z": float(ends[0, k]) * z_ref,
+            **({"fill_time": float(fills[k]), "load_model": settings["load_model"]}
+               if s.fill else {})})
+    return TrajectoryResult(
+        success=False, status="optimal" if converged else "not_converged",
+        message=f"IPOPT: {return_status}", objective=s.objective, value=math.nan,
+        q0=q0_opt, drag_areas=areas, cutter_times=[r["t"] for r in stage_rows[:-1]],
+        stages=stage_rows, parachute=parachute, settings=settings, problem=p,
+        iterations=int(stats.get("iter_count", 0)), solve_time=solve_time,
+        build_time=build_time,
+        initial={"q0": float(guess["q0"]), "drag_areas": list(guess["drag_areas"]),
+                 "cutter_times": list(guess["cutter_times"]), **initial_flight})
+
+
+#: names of the elastic problem's limits -> how the verdict names them
+_LIMIT_NAMES = {"load": "opening load of stage {i} (DLL)", "cutter": "cutter delay {i} "
+                "(max_cutter_time)", "time": "total time (max_time)",
+                "altitude": "altitude loss (max_altitude_loss / ALT_F)",
+                "grow": "growing drag area, stages {i}-{j}", "dar": "DAR of the parachute "
+                "from stage {i} (min_drag_area_ratio)"}
+
+
+def _limit_text(name):
+    import re
+
+    m = re.fullmatch(r"([a-z_]+?)(\d*)", name)
+    kind, i = m.group(1), m.group(2)
+    i = int(i) if i else 0
+    return _LIMIT_NAMES.get(kind, name).format(i=i, j=i + 1)
+
+
+def minimum_violation_verdict(result, violations, solved, fixed_hardware):
+    """Status, message and diagnosis of an answer from the minimum-violation problem."""
+    worst = max(violations.values(), default=0.0)
+    reflown = result.verification.get("max_violation", math.inf)
+    if solved and worst > FEASIBILITY_RTOL and reflown > FEASIBILITY_RTOL:
+        result.status = "infeasible"
+        what = ("no q0 makes this hardware (drag areas and cutter times held fixed)"
+                if fixed_hardware else "no q0 and hardware within the free variables")
+        result.message = (
+            f"infeasible: {what} meet every limit on this trajectory (the smallest "
+            "violation found, a local minimum of their sum, is "
+            f"{100 * worst:.3g} %; its point re-flown by the simulator violates the "
+            f"limits by {100 * min(reflown, 1e9):.3g} %)")
+    else:
+        result.status = "not_converged"
+        result.message = (f"IPOPT stopped ({result.message}) and the minimum-violation "
+                          f"solve did not settle whether the limits can be met")
+    shown = []
+    for name, v in sorted(violations.items(), key=lambda kv: -kv[1]):
+        if v > FEASIBILITY_RTOL:
+            shown.append(f"{_limit_text(name)}: exceeded by {100 * v:.4g} % at the smallest "
+                         f"violation; that limit would have to move by at least this much, or "
+                         f"the hardware change")
+    for c in result.constraints:
+        if c["margin"] < -FEASIBILITY_RTOL and math.isfinite(c["value"]):
+            shown.append(f"re-flight at that point: {c['name']} {c['value']:.6g} against "
+                         f"{c['limit']:.6g}")
+    result.diagnosis = shown + list(result.diagnosis)
