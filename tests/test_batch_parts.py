@@ -64,6 +64,7 @@ def test_arrow_array_refuses_what_the_cast_refuses():
         arrow_array([2**64], "int")
 
 
+@pytest.mark.slow  # a fresh interpreter that imports numpy, pyarrow and the batch: over 0.5 s
 def test_a_design_chunk_imports_no_pandas():
     # pyarrow.array imports pandas (some 0.3 s of CPU) in every worker; the batch's
     # columns and part files do without it
