@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 
 from helpers import bundled_problems, examples, problem
 from recopt.optimizer import (
+    ALPHA_MAX,
     CERTIFY_RTOL,
     ENVELOPE_RTOL,
     FEASIBILITY_RTOL,
@@ -197,6 +198,10 @@ def test_random_problems_optimum_beats_baseline(case, objective):
                   shock_factor=1.9442268740906492, payload_drag_area=3.0,
                   name="hypothesis"), 1), "cutter_time", 1.4598732357116802,
          1.437526275311448, None)
+@example((Problem(deployment_q=690.3125, weight=500, deployment_altitude=1e6, final_q=20,
+                  design_limit_load=2947.265625, density=0.001953125, gravity=32.2,
+                  shock_factor=1.96484375, payload_drag_area=0.8538931643277501,
+                  name="hypothesis"), 0), "altitude", 1.0, 1.0, None)
 @pytest.mark.slow
 def test_random_problems_with_limits(case, objective, f_time, f_alt, dar):
     # limits drawn around the equal-alpha design's own t_N and z_N (Eqs. 59, 61), so
@@ -214,12 +219,37 @@ def test_random_problems_with_limits(case, objective, f_time, f_alt, dar):
                                   min_drag_area_ratio=dar)
     r = optimize(p, objective, stages=n, check=False, diagnose=False)
     if r.baseline.feasible:
-        assert r.success, r.message
-        assert _no_better_than_baseline(r), (r.value, r.baseline_value)
+        # a feasible problem is never called infeasible; the optimizer must succeed
+        # wherever its NLP's domain (alpha <= ALPHA_MAX) holds the baseline
+        assert r.status != "infeasible", r.message
+        if max(r.baseline.stages.alpha) <= ALPHA_MAX:
+            assert r.success, r.message
+            assert _no_better_than_baseline(r), (r.value, r.baseline_value)
     if r.success:
         _assert_reevaluated(p, r)
     else:
         assert r.status in ("infeasible", "not_converged", "solver_error")
+
+
+def test_a_feasible_baseline_beyond_alpha_max_is_not_called_infeasible():
+    # found by hypothesis (test_random_problems_with_limits): the equal-alpha design of
+    # N = 3 needs alpha = 0.99996 in every stage to reach q_F within limits set to its own
+    # t_N and z_N; within the NLP's bound alpha <= ALPHA_MAX = 0.9999 no design reaches q_F
+    # (IPOPT: Infeasible_Problem_Detected), but the problem is feasible
+    from recopt.procedure import design as report_design
+
+    p = Problem(deployment_q=690.3125, weight=500, deployment_altitude=1e6, final_q=20,
+                design_limit_load=2947.265625, density=0.001953125, gravity=32.2,
+                shock_factor=1.96484375, payload_drag_area=0.8538931643277501,
+                name="hypothesis")
+    base = report_design(p, stages=3)
+    assert base.feasible and min(base.stages.alpha) > ALPHA_MAX
+    p = p.with_values(max_time=base.total_time, max_altitude_loss=base.altitude_loss)
+    r = optimize(p, "altitude", stages=3, check=False, diagnose=False)
+    assert r.baseline.feasible and not r.success
+    assert r.status == "not_converged"
+    assert "equal alpha design meets every constraint" in r.message
+    assert "exceeds the optimizer's bound 0.9999 in stage(s) [1, 2, 3]" in r.message
 
 
 # ---------------------------------------------------------------------------

@@ -428,6 +428,16 @@ def _failure_message(run, status, outcome, viol, value, limit_only):
             + (f"; {len(viol)} constraint(s) violated at the returned point" if viol else ""))
 
 
+def _feasible_baseline_message(run, message):
+    """The failure message of a solve that found no feasible point although the baseline
+    meets every constraint: the problem is feasible, so the verdict is not "infeasible"."""
+    beyond = [k + 1 for k, a in enumerate(run.baseline.stages.alpha) if a > ALPHA_MAX]
+    where = (f"; its alpha exceeds the optimizer's bound {ALPHA_MAX} in stage(s) {beyond}, "
+             "outside the NLP's domain" if beyond else "")
+    return (message.replace("infeasible: ", "not converged: ", 1)
+            + f"; the {run.baseline.method} design meets every constraint{where}")
+
+
 def _success_message(run, d, value):
     return _success_message_of(run.objective, d, value)
 
@@ -468,6 +478,8 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
         status = _failure_status(outcome, converged, feasible)
         viol = violated(d) if solved else []
         message = _failure_message(run, status, outcome, viol, value, limit_only)
+        if status == "infeasible" and not limit_only and meets_constraints(run.baseline):
+            status, message = "not_converged", _feasible_baseline_message(run, message)
         found = diagnosis(run.problem, run.structure, viol, run.free, run.weights,
                           run.diagnose, converged, run.deadline)
     return OptimizationResult(
