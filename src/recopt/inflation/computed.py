@@ -97,7 +97,7 @@ class _Step:
 SETTLING = 30.0
 #: largest factor by which one step may change an X_S: a step beyond it (a stage whose
 #: load hardly depends on its own size, where Newton's diagonal step is nearly unbounded)
-#: is cut back to it, so that no trial leaves the range the loads were measured on
+#: is cut back to it, so that no trial leaves the range of X_S the loads were computed over
 STEP_FACTOR = 2.0
 
 
