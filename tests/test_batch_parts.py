@@ -18,10 +18,10 @@ from helpers import problem_path
 from recopt.batch import BatchOptions, load_sweep
 from recopt.batch.case import columns
 from recopt.batch.parts import (
-    _arrow_schema,
-    _merge_parts,
     arrow_array,
+    arrow_schema,
     csv_rows,
+    merge_parts,
     read_part,
     write_part,
 )
@@ -85,7 +85,7 @@ def test_merge_concatenates_worker_csv_rows_as_the_csv_writer_writes(tmp_path, u
     sweep = load_sweep(problem_path("sweeps/rpv_lhs_small.toml"))
     options = BatchOptions(units=units)
     cols = columns(sweep, options)
-    schema = _arrow_schema(cols)
+    schema = arrow_schema(cols)
     n = min(sweep.size, 60)
     tables = [chunk_table(sweep, range(a, min(a + 25, n)), BatchOptions()) for a in
               range(0, n, 25)]
@@ -94,8 +94,8 @@ def test_merge_concatenates_worker_csv_rows_as_the_csv_writer_writes(tmp_path, u
     for k, table in enumerate(tables):  # one part without its CSV rows: encoded at the merge
         write_part(parts, table, csv_rows(table, units) if k != 1 else None)
     out, parquet = tmp_path / "t.csv", tmp_path / "t.parquet"
-    assert _merge_parts(parts, str(out), str(parquet), schema, units) == [str(out),
-                                                                          str(parquet)]
+    assert merge_parts(parts, str(out), str(parquet), schema, units) == [str(out),
+                                                                         str(parquet)]
     whole = pa.concat_tables(tables)
     if units == "si":
         from recopt.batch.parts import si_table

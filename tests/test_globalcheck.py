@@ -443,11 +443,11 @@ def test_the_old_name_of_the_bracket_warns_and_still_works():
 @given(st.lists(st.sampled_from([0.0, -1.5, 2.0, 1e-300, 7.25, 3.0e5]), min_size=1,
                 max_size=40))
 def test_distinct_sorted_equals_numpy_unique(values):
-    # the banded DP pass takes its layers' nodes from _distinct_sorted instead of np.unique
-    from recopt.globalcheck.grid import _distinct_sorted
+    # the banded DP pass takes its layers' nodes from distinct_sorted instead of np.unique
+    from recopt.globalcheck.grid import distinct_sorted
 
     x = np.array(values)
-    assert np.array_equal(_distinct_sorted(x), np.unique(x))
+    assert np.array_equal(distinct_sorted(x), np.unique(x))
 
 
 def test_the_dp_with_payload_drag_imports_no_masked_arrays():

@@ -9,8 +9,9 @@ Rules (README, Layout):
   outside ``recopt.output`` imports matplotlib: printing, plotting and the command line sit
   on top of the models;
 * nothing outside ``recopt.cli`` imports the CLI;
-* no module imports another package's private (``_underscore``) names or modules; the files
-  of one package may share theirs;
+* no module imports another module's private (``_underscore``) names, even within one
+  package (a name another module needs is shared, so public); the files of one package may
+  share its private (``_underscore``) modules;
 * heavy libraries (casadi, scipy.integrate, cvxpy, matplotlib, dask, jinja2) are imported
   inside the functions that need them, never at module level;
 * no module loads another through ``importlib`` (an import the graph cannot see), except a
@@ -44,15 +45,20 @@ def _package(module: str, path: Path) -> str:
 
 
 def _imports(path: Path):
-    """(imported module, imported name or None, line, at module level) of every import."""
+    """(imported module, imported name or None, line, at module level) of every import,
+    and of every attribute read off an imported recopt module (``cl._name`` after
+    ``from recopt.batch import columns as cl`` imports ``_name`` as surely as a from-import)."""
     tree = ast.parse(path.read_text(), str(path))
     module = _module_name(path)
     package = _package(module, path)
     top_level = set(map(id, tree.body))
+    modules = {}  # local name -> the recopt module it is bound to
     for node in ast.walk(tree):
         level = id(node) in top_level
         if isinstance(node, ast.Import):
             for alias in node.names:
+                if alias.asname:
+                    modules[alias.asname] = alias.name
                 yield alias.name, None, node.lineno, level
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
@@ -61,7 +67,18 @@ def _imports(path: Path):
                 anchor = anchor[:len(anchor) - node.level + 1]
                 base = ".".join([*anchor, base] if base else anchor)
             for alias in node.names:
+                if _is_module(f"{base}.{alias.name}"):
+                    modules[alias.asname or alias.name] = f"{base}.{alias.name}"
                 yield base, alias.name, node.lineno, level
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                and node.value.id in modules):
+            yield modules[node.value.id], node.attr, node.lineno, False
+
+
+def _is_module(dotted: str) -> bool:
+    here = Path(SRC, *dotted.split("."))
+    return here.is_dir() or here.with_suffix(".py").is_file()
 
 
 def _within(module: str, prefix: str) -> bool:
@@ -103,23 +120,20 @@ def _violations(path: Path):
         if not _within(module, "recopt.cli") and (_within(target, "recopt.cli")
                                                    or full == "recopt.cli"):
             yield f"{where}: imports the CLI ({full})"
-        owner = _private_owner(full)
-        if owner is not None and not _within(package, owner):
+        owner, shared = _private_owner(full)
+        if owner is not None and not (_within(package, owner) if shared else module == owner):
             yield f"{where}: imports the private {full}"
 
 
 def _private_owner(dotted: str):
-    """The package whose private name or module ``dotted`` names (None if all public)."""
+    """(owner, shared) of the private name or module that ``dotted`` names: a private
+    module belongs to its package, whose files share it (shared True); a private name to
+    its module alone (shared False). (None, False) if all of ``dotted`` is public."""
     parts = dotted.split(".")
     for i, part in enumerate(parts):
         if part.startswith("_") and not part.startswith("__"):
-            prefix = parts[:i]
-            if Path(SRC, *prefix).is_dir():
-                return ".".join(prefix)
-            # a module's private name: its package's, except at the top, where each module
-            # is a room of its own
-            return ".".join(prefix[:-1]) if len(prefix) > 2 else ".".join(prefix)
-    return None
+            return ".".join(parts[:i]), _is_module(".".join(parts[:i + 1]))
+    return None, False
 
 
 # Known breaks of the order, each with what would fix it; the test fails when one is gone
@@ -148,12 +162,20 @@ def test_checker_finds_each_kind_of_break(tmp_path):
         "def f():\n    from recopt.procedure import _private\n    import matplotlib\n")
     (pkg / "model.py").write_text("def g():\n    from recopt.output import render\n"
                                   "    from recopt.cli.main import main\n")
+    # a sibling's private name is flagged even within one package, a private module is not
+    (pkg / "core" / "_shared.py").write_text("")
+    (pkg / "core" / "sibling.py").write_text(
+        "from recopt.core.phys import _helper\nfrom recopt.core import _shared\n\n"
+        "def h():\n    from recopt.core import phys as ph\n    return ph._helper\n")
     globals()["SRC"], old = tmp_path, SRC  # the checker reads the tree from SRC
     try:
         phys = list(_violations(pkg / "core" / "phys.py"))
         model = list(_violations(pkg / "model.py"))
+        sibling = list(_violations(pkg / "core" / "sibling.py"))
     finally:
         globals()["SRC"] = old
+    assert sibling == [f"recopt.core.sibling:{line}: imports the private recopt.core.phys._helper"
+                       for line in (1, 6)], sibling
     text = "\n".join(phys + model)
     for expected in ("imports casadi at module level", "core imports recopt.units.convert",
                      "imports the private recopt.procedure._private",

@@ -120,10 +120,10 @@ def column_kind(name, optimize=None):
     if name in COLUMN_KINDS:
         return COLUMN_KINDS[name]
     if "." in name:
-        from recopt.batch.columns import _unit_kind
+        from recopt.batch.columns import unit_kind
 
         try:
-            kind = _unit_kind(name)
+            kind = unit_kind(name)
         except KeyError:
             return None
         return kind if kind in ("pressure", "force", "length", "area", "density", "time",
@@ -164,7 +164,7 @@ def _finite_or_none(value):
     return value if is_finite(value) else None
 
 
-def _design_row(d, prefix="design_") -> dict:
+def design_row(d, prefix="design_") -> dict:
     s = d.stages
     row = {
         f"{prefix}feasible": d.feasible,
@@ -183,7 +183,7 @@ def _design_row(d, prefix="design_") -> dict:
     return row
 
 
-def _inputs(cases, case_id) -> dict:
+def case_inputs(cases, case_id) -> dict:
     row = {"case_id": case_id, "case": cases.case_label(case_id)}
     if isinstance(cases, Sweep):
         for table, key, value in cases.overrides(case_id):
@@ -192,7 +192,7 @@ def _inputs(cases, case_id) -> dict:
     return row
 
 
-def _problem_row(p) -> dict:
+def problem_row(p) -> dict:
     return {col: getattr(p, attr) for col, (attr, _) in _PROBLEM_COLUMNS.items()}
 
 
@@ -204,7 +204,7 @@ def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
     ``optimum``: the case's optimum found with other cases, in place of its optimize().
     """
     t0 = time.perf_counter()
-    row = _inputs(cases, case_id)
+    row = case_inputs(cases, case_id)
     try:
         if problem is None:
             problem = problem_from_dict(cases.problem_data(case_id),
@@ -212,7 +212,7 @@ def run_case(cases, case_id: int, options: BatchOptions = BatchOptions(),
     except ProblemError as exc:
         row.update(status="bad_input", reason=str(exc), seconds=time.perf_counter() - t0)
         return row
-    row.update(_problem_row(problem))
+    row.update(problem_row(problem))
     import warnings
 
     try:
@@ -244,8 +244,8 @@ def _run_steps(problem, options, row, optimum=None):
 
     units = options.units
     d = design(problem, stages=options.stages)
-    row.update(_design_row(d))
-    row.update(_design_extra(d))
+    row.update(design_row(d))
+    row.update(design_extra(d))
     status = "feasible" if d.feasible else "infeasible"
     reason = "; ".join(text(v, units) for v in d.violations)
     final = d
@@ -292,7 +292,7 @@ def _run_steps(problem, options, row, optimum=None):
     row.update(status=status, reason=reason)
 
 
-def _design_extra(d) -> dict:
+def design_extra(d) -> dict:
     return {"design_method": d.method, "design_M": d.parachute_stages,
             "design_max_load": _finite_or_none(max((float(x) for x in d.stages.load),
                                                    default=None)),
@@ -305,7 +305,7 @@ def _optimum_row(optimum: BatchOptimum) -> dict:
     return {"opt_success": True, "opt_status": "optimal", "opt_certified": optimum.certified,
             "opt_value": float(optimum.value), "opt_iterations": int(optimum.iterations),
             "opt_solver": optimum.solver, "opt_seconds": optimum.seconds,
-            **_design_row(optimum.design, "opt_")}
+            **design_row(optimum.design, "opt_")}
 
 
 def _opt_row(res) -> dict:
@@ -315,5 +315,5 @@ def _opt_row(res) -> dict:
            "opt_iterations": getattr(res, "iterations", None),
            "opt_solver": getattr(res, "solver", None)}
     if res.design is not None:
-        row.update(_design_row(res.design, "opt_"))
+        row.update(design_row(res.design, "opt_"))
     return row

@@ -26,7 +26,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from recopt.batch.case import CONSTRAINT_ORDER, run_case
-from recopt.batch.sweep import Sweep, _label_piece, _python
+from recopt.batch.sweep import Sweep, label_piece, python_scalar
 from recopt.errors import UnitError
 from recopt.problem import MAX_COUNT, SCHEMA, DesignOptions, ProblemError, problem_from_dict
 from recopt.procedure import (
@@ -72,7 +72,7 @@ _BIT = {name: 1 << i for i, name in enumerate(CONSTRAINT_ORDER)}
 # ---------------------------------------------------------------------------
 
 
-def _unit_kind(name):
+def unit_kind(name):
     table, _, key = name.partition(".")
     kind = SCHEMA[table][key][0]
     return "density" if kind == "density_or_mean" else kind
@@ -96,7 +96,7 @@ def _read_one(name, value):
         ok = math.isfinite(v) and (0.0 < v <= 1.0 if rule == "ratio" else v >= 1.0)
         return v if ok else None
     try:
-        v = parse_quantity(value, _unit_kind(name))
+        v = parse_quantity(value, unit_kind(name))
     except UnitError:
         return None
     return v if rule == "finite" or v > 0.0 else None
@@ -118,7 +118,7 @@ def _read_array(name, values):
     return v, ok
 
 
-def _template(sweep, case_ids):
+def column_template(sweep, case_ids):
     """The Problem of the first case of ``case_ids`` that reads, if it fits the arrays."""
     for cid in case_ids:
         try:
@@ -132,7 +132,7 @@ def _template(sweep, case_ids):
     return None
 
 
-def _inputs(sweep, ids):
+def sweep_inputs(sweep, ids):
     """Case labels and input columns of ``ids`` (as run_case writes them), and the read
     value and validity of each swept key per case."""
     pieces, inputs, read = [], {}, {}
@@ -151,8 +151,8 @@ def _grid_inputs(sweep, ids):
     codes = np.unravel_index(ids, [len(v) for v in sweep.values])
     for name, vals, code in zip(sweep.keys, sweep.values, codes):
         table, _, key = name.partition(".")
-        vals = [_python(v) for v in vals]
-        shown = [_label_piece(table, key, v) for v in vals]
+        vals = [python_scalar(v) for v in vals]
+        shown = [label_piece(table, key, v) for v in vals]
         shown_value = [json.dumps(v) if isinstance(v, (list, dict)) else v for v in vals]
         got = [_read_one(name, v) for v in vals]
         good = np.array([g is not None for g in got])
@@ -173,7 +173,7 @@ def _sample_inputs(sweep, ids):
             values = [int(v) for v in col.tolist()]
         else:
             values = col.tolist()
-        yield name, [_label_piece(table, key, v) for v in values], values, _read_array(name, col)
+        yield name, [label_piece(table, key, v) for v in values], values, _read_array(name, col)
 
 
 # ---------------------------------------------------------------------------
@@ -181,7 +181,7 @@ def _sample_inputs(sweep, ids):
 # ---------------------------------------------------------------------------
 
 
-def _column_options(sweep, options) -> bool:
+def column_options(sweep, options) -> bool:
     return (isinstance(sweep, Sweep) and not options.optimize and not options.simulate
             and options.vectorize and all(k in COLUMN_KEYS for k in sweep.keys)
             and (options.stages is None or options.stages <= MAX_OPERATING_STAGES))
@@ -190,8 +190,8 @@ def _column_options(sweep, options) -> bool:
 def fits_columns(cases, options) -> bool:
     """True if the batch runs as columns (:func:`sweep_columns`), judged on its first
     cases."""
-    return (_column_options(cases, options)
-            and _template(cases, range(min(cases.size, 100))) is not None)
+    return (column_options(cases, options)
+            and column_template(cases, range(min(cases.size, 100))) is not None)
 
 
 def sweep_columns(sweep, case_ids, options, names):
@@ -204,22 +204,22 @@ def sweep_columns(sweep, case_ids, options, names):
         values as :func:`recopt.batch.case.run_case` gives them); None if the sweep does
         not fit the arrays (then every case runs alone).
     """
-    if not _column_options(sweep, options):
+    if not column_options(sweep, options):
         return None
     t0 = time.perf_counter()
     ids = np.asarray(case_ids, dtype=np.int64)
-    template = _template(sweep, case_ids)
+    template = column_template(sweep, case_ids)
     if template is None:
         return None
     n = len(ids)
-    labels, inputs, read = _inputs(sweep, ids)
-    fields, ok = _fields(template, read, n)
+    labels, inputs, read = sweep_inputs(sweep, ids)
+    fields, ok = column_fields(template, read, n)
     cols = {name: [None] * n for name in names}
     cols["case_id"] = ids.tolist()
     cols["case"] = labels
     for name, values in inputs.items():
         cols[name] = values
-    alone = _design_all(template, fields, ok, options, cols)
+    alone = design_all(template, fields, ok, options, cols)
     seconds = (time.perf_counter() - t0) / n
     cols["seconds"] = [seconds] * n
     for i in alone:
@@ -229,7 +229,7 @@ def sweep_columns(sweep, case_ids, options, names):
     return cols
 
 
-def _fields(template, read, n):
+def column_fields(template, read, n):
     """Problem field -> array over the cases, and which cases the arrays can carry."""
     ok = np.ones(n, dtype=bool)
     fields = {}
@@ -265,7 +265,7 @@ def _fields(template, read, n):
     return fields, ok
 
 
-def _design_all(template, f, ok, options, cols) -> list:
+def design_all(template, f, ok, options, cols) -> list:
     """Fill ``cols`` for the cases the arrays carry; return the positions left to run alone."""
     from recopt.batch.vector import vector_designs
 
@@ -289,7 +289,7 @@ def _design_all(template, f, ok, options, cols) -> list:
     for group, seq in res["groups"]:
         pos = idx[group]
         g = {k: (None if v is None else v[group]) for k, v in sub.items()}
-        out = _design_group(seq, g)
+        out = design_group(seq, g)
         out["name"] = _names(template, [cols["case"][i] for i in pos.tolist()])
         for col, field in problem_cols.items():
             v = g[field]
@@ -471,7 +471,7 @@ class _Verdicts:
         return [names[b] for b in self.bits.tolist()]
 
 
-def _design_group(seq, g) -> dict:
+def design_group(seq, g) -> dict:
     """The design columns of cases with one stage count (equal alpha, load-limited)."""
     from recopt.core import staging
 

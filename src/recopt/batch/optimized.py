@@ -119,20 +119,20 @@ def optimized_columns(sweep, case_ids, options: BatchOptions, names):
 
     design_only = replace(options, optimize=None)
     if not (fits_batch_optimizer(options) and not options.simulate
-            and options.units == "report" and cl._column_options(sweep, design_only)):
+            and options.units == "report" and cl.column_options(sweep, design_only)):
         return None
     t0 = time.perf_counter()
     ids = np.asarray(case_ids, dtype=np.int64)
-    template = cl._template(sweep, case_ids)
+    template = cl.column_template(sweep, case_ids)
     if template is None:
         return None
     n = len(ids)
-    labels, inputs, read = cl._inputs(sweep, ids)
-    fields, ok = cl._fields(template, read, n)
+    labels, inputs, read = cl.sweep_inputs(sweep, ids)
+    fields, ok = cl.column_fields(template, read, n)
     cols = {name: [None] * n for name in names}
     cols["case_id"], cols["case"] = ids.tolist(), labels
     cols.update(inputs)
-    alone = set(cl._design_all(template, fields, ok, design_only, cols))
+    alone = set(cl.design_all(template, fields, ok, design_only, cols))
     carried = np.array([i not in alone for i in range(n)], dtype=bool)
     answered = _optima_columns(fields, carried, options, cols)
     seconds = (time.perf_counter() - t0) / n
@@ -202,7 +202,7 @@ def _optima_of_count(count, g, altitude_limit, options):
     interior point solves (``pick``: their positions in ``g``), or None if none."""
     import numpy as np
 
-    from recopt.batch.columns import _design_group
+    from recopt.batch.columns import design_group
     from recopt.core import staging
     from recopt.optimizer import optimize_columns
 
@@ -225,7 +225,7 @@ def _optima_of_count(count, g, altitude_limit, options):
         seq = staging.stage_sequence(gp["deployment_q"], [alphas[:, j] for j in range(count)],
                                      gp["weight"], gp["design_limit_load"],
                                      gp["shock_factor"], gp["density"], gp["gravity"])
-    return pick, many, _design_group(seq, gp)
+    return pick, many, design_group(seq, gp)
 
 
 def _fill_optima(cols, answered, positions, pick, many, out, options):

@@ -23,7 +23,7 @@ def _arrow_type(kind):
             "string": pa.string()}[kind]
 
 
-def _arrow_schema(cols: dict):
+def arrow_schema(cols: dict):
     import pyarrow as pa
 
     return pa.schema([(name, _arrow_type(kind)) for name, kind in cols.items()])
@@ -91,10 +91,10 @@ def table_from_columns(data, cols, schema=None):
     import pyarrow as pa
 
     return pa.Table.from_arrays([arrow_array(data[name], kind) for name, kind in cols.items()],
-                                schema=schema or _arrow_schema(cols))
+                                schema=schema or arrow_schema(cols))
 
 
-def _to_table(rows, cols, schema=None):
+def to_table(rows, cols, schema=None):
     """The table of row dicts (a missing column is empty)."""
     return table_from_columns({name: [r.get(name) for r in rows] for name in cols}, cols,
                               schema)
@@ -143,7 +143,7 @@ def _part_files(parts_dir) -> list:
     return sorted(Path(parts_dir).glob("part-*.arrow"))
 
 
-def _chunks(total, done, size) -> list:
+def chunk_ranges(total, done, size) -> list:
     """The case ids ``0 .. total - 1`` not in ``done``, as ranges of contiguous ids of at
     most ``size`` each."""
     out, start = [], 0
@@ -159,14 +159,14 @@ def part_path(parts_dir, first_case_id: int) -> Path:
     return Path(parts_dir) / f"part-{first_case_id:012d}.arrow"
 
 
-def _done_ids(parts_dir):
+def done_ids(parts_dir):
     done = set()
     for f in _part_files(parts_dir):
         done.update(read_part(f).column("case_id").to_pylist())
     return done
 
 
-def _check_folder(key, path):
+def check_folder(key, path):
     """ProblemError naming the folder of output ``path`` unless it exists and takes files."""
     import tempfile
 
@@ -216,7 +216,7 @@ def output_table(table, units="report", optimize=None):
     return si_table(table, optimize) if units == "si" else table
 
 
-def _merge_parts(parts_dir, out, parquet, schema, units="report", optimize=None) -> list:
+def merge_parts(parts_dir, out, parquet, schema, units="report", optimize=None) -> list:
     """Merge the part files, in case-id order, into the outputs (CSV ``out``, Parquet
     ``parquet``) in ``units``; each is written beside its path and moved there once both
     are complete."""

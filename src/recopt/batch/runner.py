@@ -20,12 +20,12 @@ from recopt.batch.case import BatchOptions, columns
 from recopt.batch.columns import fits_columns
 from recopt.batch.parts import (
     PARTS_FORMAT,
-    _arrow_schema,
-    _check_folder,
-    _chunks,
-    _done_ids,
-    _merge_parts,
+    arrow_schema,
+    check_folder,
+    chunk_ranges,
     csv_rows,
+    done_ids,
+    merge_parts,
     write_part,
 )
 from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
@@ -111,7 +111,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     # connect before anything is written: a scheduler that does not answer leaves nothing
     client = connect_scheduler(scheduler, connect_timeout) if scheduler else None
     store.start()
-    chunks = _chunks(cases.size, store.done, chunk_size)
+    chunks = chunk_ranges(cases.size, store.done, chunk_size)
     tally = _Tally(store.parts_dir, _progress_bar(cases.size, len(store.done)) if progress
                    else None)
     t0 = time.perf_counter()
@@ -124,8 +124,8 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
         raise
     finally:
         tally.close()
-    outputs = _merge_parts(store.parts_dir, out, parquet, store.schema, options.units,
-                           options.optimize)
+    outputs = merge_parts(store.parts_dir, out, parquet, store.schema, options.units,
+                          options.optimize)
     shutil.rmtree(store.parts_dir)
     return BatchSummary(total=cases.size, skipped=len(store.done), ran=tally.ran,
                         failed=tally.failed, infeasible=tally.infeasible,
@@ -142,7 +142,7 @@ def _outputs(cases, out, parquet):
         out = f"{stem}_results.csv"
     for key, path in (("--out", out), ("--parquet", parquet)):
         if path is not None:
-            _check_folder(key, path)
+            check_folder(key, path)
     return out, parquet
 
 
@@ -197,7 +197,7 @@ class _Store:
                     "source": getattr(cases, "source", None) or getattr(cases, "root", None),
                     "options": dict(zip(("optimize", "free", "simulate", "stages", "certify"),
                                         json.loads(options.fingerprint())))}
-        store = cls(Path(f"{main_out}.parts"), manifest, _arrow_schema(cols), set(),
+        store = cls(Path(f"{main_out}.parts"), manifest, arrow_schema(cols), set(),
                     str(main_out))
         if store.parts_dir.exists():
             store.done = store._resumed(resume)
@@ -216,7 +216,7 @@ class _Store:
             raise ProblemError("--resume", str(self.parts_dir),
                                "the unfinished batch there was started with other cases or "
                                "options; delete that directory to start again")
-        return _done_ids(self.parts_dir)
+        return done_ids(self.parts_dir)
 
     def start(self) -> None:
         """Create the parts directory and its manifest (unless resuming)."""

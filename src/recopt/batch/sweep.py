@@ -122,7 +122,7 @@ def _bounds(name, spec, source):
     return low, high, bool(spec.get("log", False))
 
 
-def _label_piece(table, key, value) -> str:
+def label_piece(table, key, value) -> str:
     """``table.key=value`` of a case label (numbers as %g, strings quoted)."""
     if isinstance(value, str):
         return f"{table}.{key}={value!r}"
@@ -131,7 +131,7 @@ def _label_piece(table, key, value) -> str:
     return f"{table}.{key}={value}"
 
 
-def _python(value):
+def python_scalar(value):
     """numpy scalars -> Python scalars (TOML-like values for problem_from_dict)."""
     if hasattr(value, "item"):
         return value.item()
@@ -169,7 +169,7 @@ class Sweep:
             idx.reverse()
             for name, vals, i in zip(self.keys, self.values, idx):
                 table, _, key = name.partition(".")
-                out.append((table, key, _python(vals[i])))
+                out.append((table, key, python_scalar(vals[i])))
             return out
         row = self.sample[case_id]
         out = []
@@ -183,7 +183,7 @@ class Sweep:
 
     def case_label(self, case_id: int) -> str:
         """A readable label of a case: ``key=value`` pairs."""
-        return ", ".join(_label_piece(t, k, v) for t, k, v in self.overrides(case_id))
+        return ", ".join(label_piece(t, k, v) for t, k, v in self.overrides(case_id))
 
     def problem_data(self, case_id: int) -> dict:
         """The problem dict (TOML-like) of case ``case_id`` (a new dict of new tables)."""

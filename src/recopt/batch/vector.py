@@ -6,15 +6,15 @@ import time
 
 from recopt.batch.case import (
     BatchOptions,
-    _design_extra,
-    _design_row,
-    _inputs,
-    _problem_row,
+    case_inputs,
     columns,
+    design_extra,
+    design_row,
+    problem_row,
     run_case,
 )
 from recopt.batch.columns import sweep_columns
-from recopt.batch.parts import _arrow_schema, _to_table, table_from_columns
+from recopt.batch.parts import arrow_schema, table_from_columns, to_table
 from recopt.problem import ProblemError, problem_from_dict
 
 __all__ = ["run_chunk", "chunk_table", "vector_designs"]
@@ -67,7 +67,7 @@ def _problem_rows(cases, case_ids, options) -> list:
     densities = _mean_densities(datas)
     for cid in case_ids:
         t0 = time.perf_counter()
-        row = _inputs(cases, cid)
+        row = case_inputs(cases, cid)
         try:
             if cid not in datas:
                 raise ProblemError("(file)", cases.case_label(cid), "cannot be read")
@@ -77,7 +77,7 @@ def _problem_rows(cases, case_ids, options) -> list:
             rows.append(row)
             continue
         if _fast_path_fits(problem, options):
-            row.update(_problem_row(problem))
+            row.update(problem_row(problem))
             row["seconds"] = time.perf_counter() - t0
             rows.append(row)
             fast.append((row, problem))
@@ -99,7 +99,7 @@ def chunk_table(cases, case_ids, options: BatchOptions = BatchOptions()):
     """The table (pyarrow) of the cases ``case_ids``: :func:`run_chunk`'s rows, built as
     columns where the sweep allows (no row dicts then)."""
     cols = columns(cases, options)
-    schema = _arrow_schema(cols)
+    schema = arrow_schema(cols)
     # the array paths write their texts in report units: SI texts come from each case's
     # Messages
     report = options.units == "report"
@@ -110,8 +110,8 @@ def chunk_table(cases, case_ids, options: BatchOptions = BatchOptions()):
         data = optimized_columns(cases, case_ids, options, list(cols))
     if data is not None:
         return table_from_columns(data, cols, schema)
-    return _to_table(run_chunk(cases, case_ids, options, options.vectorize and report), cols,
-                     schema)
+    return to_table(run_chunk(cases, case_ids, options, options.vectorize and report), cols,
+                    schema)
 
 
 def _mean_densities(datas: dict) -> dict:
@@ -248,7 +248,7 @@ def _vector_fill(problems, rows, options) -> list:
                 d = Design(problem=p, q0=float(q0[i]), stages=s, parachute=chute,
                            method="equal alpha")
                 d.constraints = design_constraints(d)
-                update = {**_design_row(d), **_design_extra(d),
+                update = {**design_row(d), **design_extra(d),
                           "status": "feasible" if d.feasible else "infeasible",
                           "reason": "; ".join(d.violations)}
             except Exception:  # noqa: BLE001 - run_case gives this case its row

@@ -12,11 +12,11 @@ import math
 import numpy as np
 
 from recopt.core import staging
-from recopt.globalcheck.grid import _ALPHA_MAX
+from recopt.globalcheck.grid import ALPHA_MAX
 
 
-def _stage_cost(problem, shock_factor, q_start, q_end, objective, weights,
-                alpha_max=_ALPHA_MAX, area=None):
+def stage_cost(problem, shock_factor, q_start, q_end, objective, weights,
+                alpha_max=ALPHA_MAX, area=None):
     """Cost of stages from q_start to q_end (arrays); inf where infeasible.
 
     The drag area is the load-limited one (Eq. 2 / Appendix, with the problem's payload
@@ -30,7 +30,7 @@ def _stage_cost(problem, shock_factor, q_start, q_end, objective, weights,
     with np.errstate(divide="ignore", invalid="ignore"):
         q_t = staging.terminal_q(p.weight, limit, p.payload_drag_area)
         alpha = staging.alpha_from_q(q_start, q_t, q_end)
-    ok = ((q_end <= q_start) & (alpha < min(alpha_max, _ALPHA_MAX) + 1e-15) & (alpha >= 0.0)
+    ok = ((q_end <= q_start) & (alpha < min(alpha_max, ALPHA_MAX) + 1e-15) & (alpha >= 0.0)
           & (limit > 0.0) & (q_t < q_start))
     alpha = np.where(ok, alpha, 0.0)
     q_t = np.where(ok, q_t, 1.0)
@@ -45,8 +45,8 @@ def _stage_cost(problem, shock_factor, q_start, q_end, objective, weights,
     return np.where(ok, cost, np.inf)
 
 
-def _edge_matrix(problem, shock_factor, q, objective, weights, alpha_max=_ALPHA_MAX,
-                 area=None, uniform=True):
+def edge_matrix(problem, shock_factor, q, objective, weights, alpha_max=ALPHA_MAX,
+                area=None, uniform=True):
     """Cost[s, k] of a stage opening at grid node s and disreefing at node s + k.
 
     ``uniform``: the nodes are equally spaced in ln q, so a load-limited stage's largest
@@ -70,7 +70,7 @@ def _edge_matrix(problem, shock_factor, q, objective, weights, alpha_max=_ALPHA_
     qs = np.broadcast_to(q[:, None], e.shape)
     qe = q[np.minimum(e, points - 1)]
     fixed = None if area is None else np.full(e.shape, float(area))
-    cost = _stage_cost(p, shock_factor, qs, qe, objective, weights, alpha_max, fixed)
+    cost = stage_cost(p, shock_factor, qs, qe, objective, weights, alpha_max, fixed)
     return np.where(inside, cost, np.inf)
 
 
@@ -87,12 +87,12 @@ def _homogeneous_costs(p, shock_factor, q, kmax, objective, weights, alpha_max):
     for part, scale in (("altitude", q), ("time", np.sqrt(q))):
         if objective not in (part, "weighted"):
             continue
-        row = _stage_cost(p, shock_factor, one, ratio, part, weights, alpha_max)
+        row = stage_cost(p, shock_factor, one, ratio, part, weights, alpha_max)
         weight = 1.0 if objective != "weighted" else weights[0 if part == "altitude" else 1]
         cost = cost + weight * scale[:, None] * row[None, :]
     return cost
 
 
-def _nodes_cost(problem, xs, x, objective, weights):
+def nodes_cost(problem, xs, x, objective, weights):
     q = np.exp(x)
-    return float(np.sum(_stage_cost(problem, xs, q[:-1], q[1:], objective, weights)))
+    return float(np.sum(stage_cost(problem, xs, q[:-1], q[1:], objective, weights)))

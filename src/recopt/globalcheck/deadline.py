@@ -1,7 +1,7 @@
 """The wall-time limit of a DP call: one deadline shared by nested calls.
 
-:func:`_bounded` runs a call under the deadline of its ``time_limit``; the loops of the DP
-call :func:`_check_time`, which raises :class:`_TimeUp` once it has passed.
+:func:`bounded` runs a call under the deadline of its ``time_limit``; the loops of the DP
+call :func:`check_time`, which raises :class:`TimeUp` once it has passed.
 """
 
 from __future__ import annotations
@@ -19,27 +19,27 @@ DEFAULT_TIME_LIMIT = 30.0
 _DEADLINE = contextvars.ContextVar("recopt_dp_deadline", default=math.inf)
 
 
-class _TimeUp(Exception):
+class TimeUp(Exception):
     """The DP call's time limit has passed."""
 
 
-def _check_time():
+def check_time():
     if time.perf_counter() > _DEADLINE.get():
-        raise _TimeUp
+        raise TimeUp
 
 
 def _time_left() -> float:
     return _DEADLINE.get() - time.perf_counter()
 
 
-def _bounded(call, time_limit, stopped):
+def bounded(call, time_limit, stopped):
     """``call()`` with the deadline of ``time_limit`` [s]; ``stopped(text)`` when it passes."""
     if not (isinstance(time_limit, (int, float)) and time_limit > 0):
         raise ValueError(f"time_limit = {time_limit!r}: seconds > 0")
     token = _DEADLINE.set(min(_DEADLINE.get(), time.perf_counter() + time_limit))
     try:
         return call()
-    except _TimeUp:
+    except TimeUp:
         return stopped(f"stopped at its time limit of {time_limit:g} s (time_limit)")
     finally:
         _DEADLINE.reset(token)

@@ -14,26 +14,26 @@ import math
 import numpy as np
 
 from recopt.core import staging
-from recopt.globalcheck.costs import _edge_matrix, _nodes_cost
-from recopt.globalcheck.deadline import DEFAULT_TIME_LIMIT, _bounded, _check_time
-from recopt.globalcheck.dp_general import _dp_general
+from recopt.globalcheck.costs import edge_matrix, nodes_cost
+from recopt.globalcheck.deadline import DEFAULT_TIME_LIMIT, bounded, check_time
+from recopt.globalcheck.dp_general import solve_dp_general
 from recopt.globalcheck.dp_result import (
     DPResult,
-    _dp_result,
-    _fail,
-    _lower_bound,
-    _objective_of,
-    _verdict,
+    fail,
+    grid_lower_bound,
+    make_dp_result,
+    objective_of,
+    verdict,
 )
 from recopt.globalcheck.grid import (
-    _ALPHA_MAX,
-    _backtrack,
-    _compositions,
-    _grid,
-    _parachute_blocks,
-    _relax,
-    _relax_matrix,
-    _rounding_error,
+    ALPHA_MAX,
+    backtrack_path,
+    compositions,
+    ln_q_grid,
+    parachute_blocks,
+    relax_layer,
+    relax_matrix,
+    rounding_error,
 )
 from recopt.units import Message, Quantity
 
@@ -50,10 +50,10 @@ def _chain(q, mats):
     values[0] = 0.0
     args = []
     for m in mats:
-        _check_time()
-        values, arg = _relax_matrix(values, m)
+        check_time()
+        values, arg = relax_matrix(values, m)
         args.append(arg)
-    return values[-1], _backtrack(args, len(q) - 1)
+    return values[-1], backtrack_path(args, len(q) - 1)
 
 
 def _blocks(q, mats, counts, max_drop, degree):
@@ -69,11 +69,11 @@ def _blocks(q, mats, counts, max_drop, degree):
             values[0] = 0.0
             args = []
             for j, m in enumerate(mats[start:start + count]):
-                _check_time()
+                check_time()
                 if j == count - 1:
                     values = values.copy()
                     values[max_drop + 1:] = np.inf  # last opening within DAR of the first
-                values, arg = _relax_matrix(values, m)
+                values, arg = relax_matrix(values, m)
                 args.append(arg)
             cache[key] = (values, args)
         profiles.append(cache[key])
@@ -83,16 +83,16 @@ def _blocks(q, mats, counts, max_drop, degree):
     outer_args = []
     for prof, _ in profiles:
         reach = int(np.flatnonzero(np.isfinite(prof))[-1]) + 1 if np.isfinite(prof).any() else 0
-        outer, arg = _relax(outer, lambda d, prof=prof: scale[: points - d] * prof[d], reach)
+        outer, arg = relax_layer(outer, lambda d, prof=prof: scale[: points - d] * prof[d], reach)
         outer_args.append(arg)
     if not np.isfinite(outer[-1]):
         return np.inf, None
     # backtrack: outer gives each parachute's opening node, the profile its inner path
-    opening = _backtrack(outer_args, points - 1)
+    opening = backtrack_path(outer_args, points - 1)
     nodes = [0]
     for m, (prof, args) in enumerate(profiles):
         drop = opening[m + 1] - opening[m]
-        inner = _backtrack(args, drop)
+        inner = backtrack_path(args, drop)
         nodes += [opening[m] + i for i in inner[1:]]
     return outer[-1], nodes
 
@@ -104,22 +104,22 @@ def _alphas_from_nodes(problem, xs, q):
     return [float(a) for a in staging.alpha_from_q(q[:-1], q_t, q[1:])]
 
 
-def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step, alpha_max=_ALPHA_MAX):
+def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step, alpha_max=ALPHA_MAX):
     """Local continuous optimum of the interior ln q nodes from the grid path (SLSQP)."""
     from scipy.optimize import minimize
 
     n = len(x_grid) - 1
     x0, xf = x_grid[0], x_grid[-1]
     beta = problem.weight * xs / problem.design_limit_load
-    log_beta = np.log(beta + (1.0 - min(alpha_max, _ALPHA_MAX)) * (1.0 - beta))
-    ref = _nodes_cost(problem, xs, x_grid, objective, weights)
+    log_beta = np.log(beta + (1.0 - min(alpha_max, ALPHA_MAX)) * (1.0 - beta))
+    ref = nodes_cost(problem, xs, x_grid, objective, weights)
 
     def full(y):
         return np.concatenate(([x0], y, [xf]))
 
     def fun(y):
-        _check_time()
-        v = _nodes_cost(problem, xs, full(y), objective, weights)
+        check_time()
+        v = nodes_cost(problem, xs, full(y), objective, weights)
         return v / ref if np.isfinite(v) else 1e6
 
     cons = []
@@ -151,7 +151,7 @@ def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step, alpha_ma
     feasible = all(c["fun"](y) >= -1e-12 for c in cons)
     if not feasible:
         y = y0
-    return full(y), fun(y) * ref, _rounding_error(fun, y, ref, step)
+    return full(y), fun(y) * ref, rounding_error(fun, y, ref, step)
 
 
 def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
@@ -214,13 +214,13 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
     interior optimum, O(h) where a DAR constraint is active (``error_estimate``).
     """
     def stopped(text):
-        r = _fail(text, objective, int(stages))
+        r = fail(text, objective, int(stages))
         r.timed_out = True
         return r
 
-    return _bounded(lambda: _dp_optimum(problem, stages, objective, grid, stages_per_parachute,
-                                        weights, polish, check_limits, alpha_max, refine),
-                    time_limit, stopped)
+    return bounded(lambda: _dp_optimum(problem, stages, objective, grid, stages_per_parachute,
+                                       weights, polish, check_limits, alpha_max, refine),
+                   time_limit, stopped)
 
 
 def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights, polish,
@@ -230,16 +230,16 @@ def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights,
     if objective == "cutter_time":
         return _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits,
                             staging.ALPHA_MAX if alpha_max is None else alpha_max)
-    alpha_max = _ALPHA_MAX if alpha_max is None else alpha_max
+    alpha_max = ALPHA_MAX if alpha_max is None else alpha_max
     if objective == "q0":
-        return _fail(f"objective {objective!r} is not supported by the DP check: without "
-                     "limits its supremum needs alpha -> 1; use recopt.globalcheck.convex."
-                     "max_deployment_q_bound for the staging bound, or multistart",
-                     objective, n)
+        return fail(f"objective {objective!r} is not supported by the DP check: without "
+                    "limits its supremum needs alpha -> 1; use recopt.globalcheck.convex."
+                    "max_deployment_q_bound for the staging bound, or multistart",
+                    objective, n)
     _check_arguments(objective, weights, stages)
     if p.payload_drag_area != 0.0 or p.final_drag_area is not None:
-        return _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish,
-                           check_limits, alpha_max, refine)
+        return solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polish,
+                                check_limits, alpha_max, refine)
     return _dp_load_limited(p, n, objective, grid, stages_per_parachute, weights, polish,
                             check_limits, alpha_max)
 
@@ -249,35 +249,35 @@ def _dp_load_limited(p, n, objective, grid, stages_per_parachute, weights, polis
     """The DP of load-limited stages without payload drag (the scaled chain of Secs. II-III)."""
     why = _out_of_reach(p, n)
     if why:
-        return _fail(why, objective, n)
+        return fail(why, objective, n)
     candidates = _candidates(p, n, stages_per_parachute)
     dar, xs_list = p.min_drag_area_ratio, p.shock_factors(n)
     use_blocks = dar is not None and any(c is not None and max(c) > 1 for c in candidates)
     if use_blocks and len(set(xs_list)) > 1:
-        return _fail("DAR blocks with per-stage shock factors: not supported by the DP",
-                     objective, n)
+        return fail("DAR blocks with per-stage shock factors: not supported by the DP",
+                    objective, n)
     # weighted: z and t scale differently with q (q and sqrt q), so parachute blocks cannot
     # be scaled; solve without the DAR (a relaxation) and accept only if the DAR is met
     relax_dar = use_blocks and objective == "weighted"
-    points, q, step = _grid(p.deployment_q, p.final_q, grid)
+    points, q, step = ln_q_grid(p.deployment_q, p.final_q, grid)
     value, nodes, counts = _grid_optimum(p, n, q, step, points, candidates, objective,
                                          weights, alpha_max, relax_dar)
     if not np.isfinite(value):
-        return _fail("no grid path meets the DAR and staging limits: infeasible for this N and "
-                     "parachute assignment (or the grid is too coarse)", objective, n, points, step)
+        return fail("no grid path meets the DAR and staging limits: infeasible for this N and "
+                    "parachute assignment (or the grid is too coarse)", objective, n, points, step)
     grid_design, chosen, err = _grid_and_polished(p, n, q, step, nodes, counts, objective,
                                                   weights, alpha_max, polish, relax_dar)
-    grid_value = _objective_of(grid_design, objective, weights)
-    value = _objective_of(chosen, objective, weights)
+    grid_value = objective_of(grid_design, objective, weights)
+    value = objective_of(chosen, objective, weights)
     notes = [f"DP over {points} ln q nodes (h = {step:.3g}), N = {n}, objective {objective}"]
     if counts is not None and dar is not None:
         notes.append(f"parachute stages {counts} (DAR_min_a = {dar:g})")
-    lower = _lower_bound(value, grid_value, err, notes)
-    success = _verdict(chosen, check_limits, notes, "the DP optimum (limits relaxed) violates: ",
-                       "the DAR binds: a weighted objective with a binding DAR is not "
-                       "supported by the DP" if relax_dar else None)
-    return _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value,
-                      err, points, counts)
+    lower = grid_lower_bound(value, grid_value, err, notes)
+    success = verdict(chosen, check_limits, notes, "the DP optimum (limits relaxed) violates: ",
+                      "the DAR binds: a weighted objective with a binding DAR is not "
+                      "supported by the DP" if relax_dar else None)
+    return make_dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value,
+                          err, points, counts)
 
 
 def _check_arguments(objective, weights, stages) -> None:
@@ -322,7 +322,7 @@ def _candidates(p, n, stages_per_parachute) -> list:
     if given is not None and sum(given) == n:
         return [list(given)]
     if p.min_drag_area_ratio is not None and p.max_parachute_stages is not None:
-        return list(_compositions(n, p.max_parachute_stages))
+        return list(compositions(n, p.max_parachute_stages))
     return [None]
 
 
@@ -334,9 +334,9 @@ def _grid_optimum(p, n, q, step, points, candidates, objective, weights, alpha_m
     mats_by_xs = {}
     mats = []
     for xs in xs_list:
-        _check_time()
+        check_time()
         if xs not in mats_by_xs:
-            mats_by_xs[xs] = _edge_matrix(p, xs, q, objective, weights, alpha_max)
+            mats_by_xs[xs] = edge_matrix(p, xs, q, objective, weights, alpha_max)
         mats.append(mats_by_xs[xs])
     if relax_dar:
         value, nodes = _chain(q, mats)
@@ -349,7 +349,7 @@ def _grid_optimum(p, n, q, step, points, candidates, objective, weights, alpha_m
     degree = 1.0 if objective == "altitude" else 0.5
     max_drop = int(math.floor(-math.log(dar) / step + 1e-9)) if dar is not None else points
     for counts in candidates:
-        _check_time()
+        check_time()
         if counts is None or dar is None or max(counts) == 1:
             value, nodes = _chain(q, mats)
         else:
@@ -366,20 +366,20 @@ def _grid_and_polished(p, n, q, step, nodes, counts, objective, weights, alpha_m
     from recopt.procedure import evaluate
 
     dar, q0, qf = p.min_drag_area_ratio, p.deployment_q, p.final_q
-    blocks = _parachute_blocks(counts) if dar is not None and not relax_dar else []
+    blocks = parachute_blocks(counts) if dar is not None and not relax_dar else []
     xs_arr = np.asarray(p.shock_factors(n), dtype=float)
     x_grid = np.log(q[np.asarray(nodes)])
     grid_design = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q[np.asarray(nodes)]),
                            stages_per_parachute=counts, method="DP (grid)")
     if not polish:
         return grid_design, grid_design, math.nan
-    grid_value = _objective_of(grid_design, objective, weights)
+    grid_value = objective_of(grid_design, objective, weights)
     x_pol, _, err = _polish(p, xs_arr, x_grid, blocks, dar, objective, weights, step, alpha_max)
     q_pol = np.exp(x_pol)
     q_pol[0], q_pol[-1] = q0, qf
     d_pol = evaluate(p, q0, _alphas_from_nodes(p, xs_arr, q_pol), stages_per_parachute=counts,
                      method="DP (polished)")
-    pol_value = _objective_of(d_pol, objective, weights)
+    pol_value = objective_of(d_pol, objective, weights)
     chosen = d_pol if d_pol.staging_met and pol_value <= grid_value else grid_design
     return grid_design, chosen, err
 
@@ -389,32 +389,32 @@ def _cutter_time(p, n, grid, stages_per_parachute, polish, check_limits, alpha_m
     from recopt.procedure import evaluate
 
     if n < 2:
-        return _fail("cutter_time needs N >= 2 (one stage has no reefing cutter)",
-                     "cutter_time", n)
+        return fail("cutter_time needs N >= 2 (one stage has no reefing cutter)",
+                    "cutter_time", n)
     counts = stages_per_parachute
     if isinstance(counts, str):
         given = p.design.stages_per_parachute
         counts = list(given) if given is not None and sum(given) == n else [n]
     if counts is not None and len(counts) > 1:
-        return _fail("cutter_time with several parachute stages is a max over their delays, "
-                     "not a sum: not supported by the DP", "cutter_time", n)
+        return fail("cutter_time with several parachute stages is a max over their delays, "
+                    "not a sum: not supported by the DP", "cutter_time", n)
     if p.payload_drag_area != 0.0 or p.final_drag_area is not None:
-        return _fail("cutter_time: payload drag or an existing final canopy are not supported "
-                     "by the DP (payload drag, final_drag_area)", "cutter_time", n)
+        return fail("cutter_time: payload drag or an existing final canopy are not supported "
+                    "by the DP (payload drag, final_drag_area)", "cutter_time", n)
     xs = p.shock_factors(n)
     q_cap = p.final_q / float(staging.decay_ratio(alpha_max, p.weight, xs[-1],
                                                   p.design_limit_load))
     if q_cap >= p.deployment_q:
-        return _fail(Message("cutter_time: the last stage alone reaches q_F from q_0 (q_cap = "
-                             "{q:.4g} >= q_0): every reefed stage can have alpha = 0",
-                             q=Quantity(q_cap, "pressure")), "cutter_time", n)
+        return fail(Message("cutter_time: the last stage alone reaches q_F from q_0 (q_cap = "
+                            "{q:.4g} >= q_0): every reefed stage can have alpha = 0",
+                            q=Quantity(q_cap, "pressure")), "cutter_time", n)
     dar = p.min_drag_area_ratio
     if dar is not None and counts is not None and q_cap < dar * p.deployment_q * xs[0] / xs[-1]:
-        return _fail(Message("infeasible: one parachute stage needs q_DR(N-1) >= DAR q_0 = "
-                             "{q_dar:.4g} but the last stage reaches q_F only from q_DR(N-1) "
-                             "<= {q_cap:.4g} (alpha_N <= {a})",
-                             q_dar=Quantity(dar * p.deployment_q, "pressure"),
-                             q_cap=Quantity(q_cap, "pressure"), a=alpha_max), "cutter_time", n)
+        return fail(Message("infeasible: one parachute stage needs q_DR(N-1) >= DAR q_0 = "
+                            "{q_dar:.4g} but the last stage reaches q_F only from q_DR(N-1) "
+                            "<= {q_cap:.4g} (alpha_N <= {a})",
+                            q_dar=Quantity(dar * p.deployment_q, "pressure"),
+                            q_cap=Quantity(q_cap, "pressure"), a=alpha_max), "cutter_time", n)
     sub = p.with_values(final_q=q_cap, shock_factor=tuple(xs[:-1]) if isinstance(
         p.shock_factor, tuple) else p.shock_factor, min_drag_area_ratio=None)
     r = dp_optimum(sub, n - 1, "time", grid=grid, stages_per_parachute=None, polish=polish,

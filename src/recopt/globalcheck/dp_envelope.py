@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from recopt.core.bisection import bisect
-from recopt.globalcheck.deadline import DEFAULT_TIME_LIMIT, _bounded, _check_time, _TimeUp
+from recopt.globalcheck.deadline import DEFAULT_TIME_LIMIT, TimeUp, bounded, check_time
 from recopt.globalcheck.dp import dp_optimum
 from recopt.units import Message, Quantity
 
@@ -97,9 +97,9 @@ def dp_max_deployment_q(problem, stages, stages_per_parachute="auto", grid=1000,
     def stopped(text):
         return DeploymentQBracket(False, math.nan, math.nan, message=text, timed_out=True)
 
-    return _bounded(lambda: _dp_max_deployment_q(problem, stages, stages_per_parachute, grid,
-                                                 rtol, q_max, q_start, step, max_evaluations),
-                    time_limit, stopped)
+    return bounded(lambda: _dp_max_deployment_q(problem, stages, stages_per_parachute, grid,
+                                                rtol, q_max, q_start, step, max_evaluations),
+                   time_limit, stopped)
 
 
 def _dp_max_deployment_q(problem, stages, stages_per_parachute, grid, rtol, q_max, q_start,
@@ -141,7 +141,7 @@ class _Trials:
         limits = [(obj, limit) for obj, limit in (("altitude", p.altitude_limit),
                                                   ("time", p.max_time)) if limit is not None]
         for obj, limit in limits:
-            _check_time()
+            check_time()
             self.count += 1
             r = dp_optimum(pq, self.stages, obj, grid=self.grid,
                            stages_per_parachute=self.stages_per_parachute)
@@ -161,7 +161,7 @@ class _Trials:
 def _verdict(r, limit):
     """A DP solve's verdict on its trial q_0, or None where its bracket straddles ``limit``."""
     if r.timed_out:
-        raise _TimeUp
+        raise TimeUp
     if r.success:
         return "feasible"
     if not math.isfinite(r.value):  # staging impossible (or unsupported)

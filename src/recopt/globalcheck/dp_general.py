@@ -12,23 +12,23 @@ import math
 import numpy as np
 
 from recopt.core import staging
-from recopt.globalcheck.costs import _edge_matrix, _stage_cost
-from recopt.globalcheck.deadline import _check_time
+from recopt.globalcheck.costs import edge_matrix, stage_cost
+from recopt.globalcheck.deadline import check_time
 from recopt.globalcheck.dp_result import (
-    _dp_result,
-    _fail,
-    _lower_bound,
-    _objective_of,
-    _verdict,
+    fail,
+    grid_lower_bound,
+    make_dp_result,
+    objective_of,
+    verdict,
 )
 from recopt.globalcheck.grid import (
-    _ALPHA_MAX,
-    _backtrack,
-    _distinct_sorted,
-    _grid,
-    _parachute_blocks,
-    _relax_matrix,
-    _rounding_error_many,
+    ALPHA_MAX,
+    backtrack_path,
+    distinct_sorted,
+    ln_q_grid,
+    parachute_blocks,
+    relax_matrix,
+    rounding_error_many,
 )
 from recopt.units import Message, Quantity
 
@@ -55,8 +55,8 @@ def _resolve_counts(p, n, stages_per_parachute):
     return counts
 
 
-def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, check_limits,
-                alpha_max, refine=None):
+def solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, check_limits,
+                     alpha_max, refine=None):
     """DP without the scaling of Sections II-III: payload drag and/or a final canopy.
 
     Every edge cost comes straight from the closed form on the grid (no homogeneity is
@@ -74,36 +74,36 @@ def _dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, ch
     """
     if objective == "weighted" and (weights is None or len(weights) != 2):
         raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
-    alpha_max = _ALPHA_MAX if alpha_max is None else alpha_max
+    alpha_max = ALPHA_MAX if alpha_max is None else alpha_max
     counts = _resolve_counts(p, n, stages_per_parachute)
     why = _general_out_of_reach(p)
     if why:
-        return _fail(why, objective, n)
+        return fail(why, objective, n)
     refine = _REFINE if refine is None else int(refine)
     coarse = max(int(math.ceil(grid / refine)), 3)
-    points, q, step = _grid(p.deployment_q, p.final_q, coarse)
+    points, q, step = ln_q_grid(p.deployment_q, p.final_q, coarse)
     chain = _Chain(p, n, objective, weights, alpha_max)
     lo, hi, relaxed, why = _node_bounds(p, n, counts)
     if why:
-        return _fail(why, objective, n)
+        return fail(why, objective, n)
     nodes = _general_pass(p, chain.xs, q, chain.areas, lo, hi, objective, weights, alpha_max,
                           True)
     if nodes is None:
-        return _fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
-                     "for this N and parachute assignment (or the grid is too coarse)",
-                     objective, n, points, step)
+        return fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
+                    "for this N and parachute assignment (or the grid is too coarse)",
+                    objective, n, points, step)
     levels = _refinements(refine, polish, n)
     path, step, points = _refined(chain, q[np.asarray(nodes)], step, points, levels, lo, hi)
     chosen = chain.design(path, counts)
-    value = _objective_of(chosen, objective, weights)
+    value = objective_of(chosen, objective, weights)
     err = chain.rounding_error(path, value, step) if n > 1 else 0.0
     notes = [_grid_note(p, n, objective, coarse, levels, step)]
-    lower = _lower_bound(value, value, err, notes)
+    lower = grid_lower_bound(value, value, err, notes)
     notes += _assignment_notes(counts, relaxed)
-    success = _verdict(chosen, check_limits, notes, "the DP optimum violates: ",
-                       "a relaxed DAR binds: not supported by the DP" if relaxed else None)
-    return _dp_result(chosen, value, lower, success, notes, step, objective, n, value,
-                      err, points, counts)
+    success = verdict(chosen, check_limits, notes, "the DP optimum violates: ",
+                      "a relaxed DAR binds: not supported by the DP" if relaxed else None)
+    return make_dp_result(chosen, value, lower, success, notes, step, objective, n, value,
+                          err, points, counts)
 
 
 def _refinements(refine, polish, n) -> list:
@@ -173,8 +173,8 @@ class _Chain:
         """Cost of stage k (0-based) between arrays of opening and disreef q (inf where
         infeasible)."""
         area = None if self.areas[k] is None else np.full(np.shape(q_end), self.areas[k])
-        return _stage_cost(self.p, self.xs[k], q_start, q_end, self.objective, self.weights,
-                           self.alpha_max, area)
+        return stage_cost(self.p, self.xs[k], q_start, q_end, self.objective, self.weights,
+                          self.alpha_max, area)
 
     def total(self, paths):
         """Cost of each row of ``paths`` (q_0 .. q_N per row)."""
@@ -191,7 +191,7 @@ class _Chain:
                         drag, counts, method="DP")
 
     def rounding_error(self, path, value, step):
-        """:func:`recopt.globalcheck.grid._rounding_error` of the interior ln q nodes."""
+        """:func:`recopt.globalcheck.grid.rounding_error` of the interior ln q nodes."""
         x = np.log(path)
 
         def many(y):
@@ -200,7 +200,7 @@ class _Chain:
             v = self.total(np.exp(full)) / value
             return np.where(np.isfinite(v), v, 1e6)
 
-        return _rounding_error_many(many, x[1:-1], value, step)
+        return rounding_error_many(many, x[1:-1], value, step)
 
 
 def _band_pass(chain, path, step, factor, lo, hi, width=2):
@@ -216,7 +216,7 @@ def _band_pass(chain, path, step, factor, lo, hi, width=2):
         band = np.concatenate([np.exp(x), [path[k]]])
         # a node bound inside the band is a node: an optimum on it is then exact
         edges = [b for b in (lo[k], hi[k]) if band.min() < b < band.max()]
-        band = _distinct_sorted(np.concatenate([band, edges]))
+        band = distinct_sorted(np.concatenate([band, edges]))
         keep = (band >= lo[k] * (1 - 1e-12)) & (band <= hi[k] * (1 + 1e-12))
         layers.append(band[keep])
     layers.append(path[-1:])
@@ -246,7 +246,7 @@ def _node_bounds(p, n, counts):
     hi = np.full(n + 1, np.inf)
     if canopy is not None:
         hi[n - 1] = dll / (xs_list[n - 1] * canopy + pay)  # its opening load <= DLL
-    blocks = _parachute_blocks(counts)
+    blocks = parachute_blocks(counts)
     relaxed = []
     for m, (first, last) in enumerate(blocks):
         if canopy is not None and last == n - 1 and last > first:  # area growth into canopy
@@ -280,25 +280,25 @@ def _general_pass(p, xs_list, q, areas, lo, hi, objective, weights, alpha_max, u
     values = np.full(points, np.inf)
     values[0] = 0.0
     for k in range(n - 1):
-        _check_time()
+        check_time()
         if k == 0:  # the first stage opens at q_0 only: a vector, not a matrix
             first_area = None if areas[0] is None else np.full(points, float(areas[0]))
-            values = _stage_cost(p, xs_list[0], np.full(points, q0), q, objective, weights,
-                                 alpha_max, first_area)
+            values = stage_cost(p, xs_list[0], np.full(points, q0), q, objective, weights,
+                                alpha_max, first_area)
             arg = np.arange(points, dtype=np.int64)
         else:
             key = (xs_list[k], areas[k])
             if key not in mats_cache:
-                mats_cache[key] = _edge_matrix(p, xs_list[k], q, objective, weights, alpha_max,
-                                               areas[k], uniform)
-            values, arg = _relax_matrix(values, mats_cache[key])
+                mats_cache[key] = edge_matrix(p, xs_list[k], q, objective, weights, alpha_max,
+                                              areas[k], uniform)
+            values, arg = relax_matrix(values, mats_cache[key])
         layer = k + 1
         values[(q < lo[layer] * (1 - 1e-12)) | (q > hi[layer] * (1 + 1e-12))] = np.inf
         args.append(arg)
     # the last stage ends at q_F: only edges into the last node (a vector, not a matrix)
     last_area = None if areas[-1] is None else np.full(points, float(areas[-1]))
-    into = _stage_cost(p, xs_list[-1], q, np.full(points, qf), objective, weights, alpha_max,
-                       last_area)
+    into = stage_cost(p, xs_list[-1], q, np.full(points, qf), objective, weights, alpha_max,
+                      last_area)
     total = values + into
     best = int(np.argmin(total))
     arg = np.zeros(points, dtype=np.int64)
@@ -308,7 +308,7 @@ def _general_pass(p, xs_list, q, areas, lo, hi, objective, weights, alpha_max, u
     args.append(arg)
     if lo[0] > q0 or hi[0] < q0 or not np.isfinite(values[-1]):
         return None
-    return _backtrack(args, points - 1)
+    return backtrack_path(args, points - 1)
 
 
 def _general_alphas(p, xs_list, qn, areas):

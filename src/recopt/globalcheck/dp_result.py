@@ -79,12 +79,12 @@ class DPResult:
         return self.upper_bound - self.lower_bound
 
 
-def _fail(message, objective, stages, points=0, resolution=math.nan):
+def fail(message, objective, stages, points=0, resolution=math.nan):
     return DPResult(math.nan, [], [], False, message, resolution, objective, stages,
                     grid_points=points)
 
 
-def _lower_bound(value, grid_value, err, notes):
+def grid_lower_bound(value, grid_value, err, notes):
     """grid_value - err (the bracket's lower end), never above the polished ``value``."""
     lower = grid_value - err if np.isfinite(err) else math.nan
     if np.isfinite(lower) and value < lower:
@@ -94,8 +94,8 @@ def _lower_bound(value, grid_value, err, notes):
     return lower
 
 
-def _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value, err,
-               points, counts):
+def make_dp_result(chosen, value, lower, success, notes, step, objective, n, grid_value, err,
+                   points, counts):
     return DPResult(
         value=float(value), alphas=list(chosen.stages.alpha),
         q_disreef=list(chosen.stages.q_disreef), success=bool(success),
@@ -105,7 +105,7 @@ def _dp_result(chosen, value, lower, success, notes, step, objective, n, grid_va
         stages_per_parachute=None if counts is None else list(counts), design=chosen)
 
 
-def _verdict(chosen, check_limits, notes, violates, relaxed=None) -> bool:
+def verdict(chosen, check_limits, notes, violates, relaxed=None) -> bool:
     """Whether a DP's design succeeds: it meets every constraint, or (``check_limits``
     False) the staging constraints. ``notes`` gain what it violates (after ``violates``,
     marked "(ignored)" where the limits are not checked) and, when a staging constraint the
@@ -118,7 +118,7 @@ def _verdict(chosen, check_limits, notes, violates, relaxed=None) -> bool:
     return chosen.feasible if check_limits else chosen.staging_met
 
 
-def _objective_of(design, objective, weights):
+def objective_of(design, objective, weights):
     if objective == "altitude":
         return design.altitude_loss
     if objective == "time":

@@ -1,8 +1,8 @@
 """The ln q grid of the dynamic-programming check and the relaxation over it.
 
 Nodes are log-spaced dynamic pressures between q_0 and q_F; a stage is an edge from a
-higher node to a lower one. :func:`_relax` is one step of the shortest-path recursion,
-:func:`_backtrack` recovers the path, :func:`_rounding_error` estimates what rounding a
+higher node to a lower one. :func:`relax_layer` is one step of the shortest-path recursion,
+:func:`backtrack_path` recovers the path, :func:`rounding_error` estimates what rounding a
 continuous optimum to the grid costs.
 """
 
@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 
-_ALPHA_MAX = 1.0 - 1e-12  # a grid edge with alpha at or above this is infeasible
+ALPHA_MAX = 1.0 - 1e-12  # a grid edge with alpha at or above this is infeasible
 
 
-def _grid(q0, qf, grid):
+def ln_q_grid(q0, qf, grid):
     """(points, q nodes [psf] equally spaced in ln q from q_0 down to q_F exactly, step h)."""
     points = int(grid)
     q = np.exp(np.linspace(math.log(q0), math.log(qf), points))
@@ -24,7 +24,7 @@ def _grid(q0, qf, grid):
     return points, q, (math.log(q0) - math.log(qf)) / (points - 1)
 
 
-def _distinct_sorted(values):
+def distinct_sorted(values):
     """The distinct values of a 1-D float array, ascending (as ``np.unique``, whose check
     for masked arrays imports ``numpy.ma`` on its first call)."""
     x = np.sort(np.asarray(values, dtype=float))
@@ -33,14 +33,14 @@ def _distinct_sorted(values):
     return x[keep]
 
 
-def _compositions(total, max_parts):
+def compositions(total, max_parts):
     for parts in range(1, min(total, max_parts) + 1):
         for cuts in itertools.combinations(range(1, total), parts - 1):
             bounds = (0,) + cuts + (total,)
             yield [bounds[i + 1] - bounds[i] for i in range(parts)]
 
 
-def _backtrack(args, end):
+def backtrack_path(args, end):
     """Nodes of the path (layer 0 .. L) that ends at ``end`` after len(args) layers."""
     nodes = [end]
     for arg in reversed(args):
@@ -48,7 +48,7 @@ def _backtrack(args, end):
     return nodes[::-1]
 
 
-def _relax(values, column, width):
+def relax_layer(values, column, width):
     """One DP layer: best[t] = min_k values[t - k] + cost(t - k, k); returns best, argk.
 
     ``column(k)`` gives the cost of a drop of k nodes from every departure node
@@ -80,8 +80,8 @@ def _matrix_column(matrix):
 _VECTOR_ENTRIES = 400_000
 
 
-def _relax_matrix(values, matrix):
-    """:func:`_relax` of the costs ``matrix[s, k]`` (departure s, drop k) in one step.
+def relax_matrix(values, matrix):
+    """:func:`relax_layer` of the costs ``matrix[s, k]`` (departure s, drop k) in one step.
 
     Same result as the drop-by-drop loop: for each target the smallest drop of the least
     cost (argmin takes the first), inf and drop 0 where nothing reaches it.
@@ -90,7 +90,7 @@ def _relax_matrix(values, matrix):
     width = min(matrix.shape[1], points)
     if points * width > _VECTOR_ENTRIES:
         col, _ = _matrix_column(matrix)
-        return _relax(values, col, width)
+        return relax_layer(values, col, width)
     start = np.arange(points)[:, None] - np.arange(width)[None, :]
     inside = start >= 0
     safe = np.where(inside, start, 0)
@@ -100,16 +100,16 @@ def _relax_matrix(values, matrix):
     return best, np.where(np.isfinite(best), arg, 0).astype(np.int64)
 
 
-def _rounding_error(fun, y, ref, step, d=1e-4):
+def rounding_error(fun, y, ref, step, d=1e-4):
     """Estimated cost of rounding the continuous optimum ``y`` to the grid of step ``step``.
 
     ``fun`` is the objective over the interior ln q nodes divided by ``ref``: see
-    :func:`_rounding_error_many`, which takes it for many points at once.
+    :func:`rounding_error_many`, which takes it for many points at once.
     """
-    return _rounding_error_many(lambda ys: np.array([fun(v) for v in ys]), y, ref, step, d)
+    return rounding_error_many(lambda ys: np.array([fun(v) for v in ys]), y, ref, step, d)
 
 
-def _rounding_error_many(fun_many, y, ref, step, d=1e-4):
+def rounding_error_many(fun_many, y, ref, step, d=1e-4):
     """Estimated cost of rounding the continuous optimum ``y`` to the grid of step ``step``.
 
     ``fun_many`` maps points (K, m) of the interior ln q nodes to the objective divided by
@@ -141,7 +141,7 @@ def _rounding_error_many(fun_many, y, ref, step, d=1e-4):
     return ref * (np.abs(g).sum() * step + 0.5 * (step / 2) ** 2 * np.abs(hess).sum())
 
 
-def _parachute_blocks(counts) -> list:
+def parachute_blocks(counts) -> list:
     """(first, last) operating-stage index of each parachute stage of ``counts`` stages."""
     blocks, start = [], 0
     for c in counts or ():

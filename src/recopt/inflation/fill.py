@@ -297,7 +297,7 @@ def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weig
     return f.load, f.canopy, f.time_of_peak
 
 
-def _deployment_phase(speed, altitude, duration, *, weight, gravity, density, drag_area_):
+def deployment_phase(speed, altitude, duration, *, weight, gravity, density, drag_area_):
     """Speed and altitude after ``duration`` s with a constant drag area (vertical)."""
     if duration <= 0.0:
         return speed, altitude

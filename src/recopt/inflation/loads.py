@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from recopt.core import dynamics, staging
-from recopt.inflation.fill import _deployment_phase, fly_fills
+from recopt.inflation.fill import deployment_phase, fly_fills
 from recopt.inflation.model import InflationModel, stage_roles
 from recopt.inflation.pflanz import pflanz_x1
 
@@ -148,12 +148,12 @@ def snatch_load(model: InflationModel, speed, altitude, *, weight, gravity, dens
         dv = model.snatch_velocity
         how = "given snatch_velocity"
     else:
-        v_vehicle, _ = _deployment_phase(speed, altitude, model.deployment_time, weight=weight,
-                                         gravity=gravity, density=density,
-                                         drag_area_=payload_drag_area)
-        v_pack, _ = _deployment_phase(speed, altitude, model.deployment_time,
-                                      weight=model.canopy_weight, gravity=gravity,
-                                      density=density, drag_area_=model.pilot_drag_area)
+        v_vehicle, _ = deployment_phase(speed, altitude, model.deployment_time, weight=weight,
+                                        gravity=gravity, density=density,
+                                        drag_area_=payload_drag_area)
+        v_pack, _ = deployment_phase(speed, altitude, model.deployment_time,
+                                     weight=model.canopy_weight, gravity=gravity,
+                                     density=density, drag_area_=model.pilot_drag_area)
         dv = max(v_vehicle - v_pack, 0.0)
         how = ("the vehicle (payload drag) minus the canopy pack (pulled by its pilot chute) "
                "at line stretch")
@@ -209,9 +209,9 @@ def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
     roles = stage_roles(chute)
     W, g, rho, P = float(p.weight), float(p.gravity), float(p.density), float(p.payload_drag_area)
     alt0 = float(p.deployment_altitude)
-    speed, altitude = _deployment_phase(math.sqrt(2.0 * float(seq.q_start[0]) / rho), alt0,
-                                        model.deployment_time, weight=W, gravity=g,
-                                        density=rho, drag_area_=P) if count else (0.0, alt0)
+    speed, altitude = deployment_phase(math.sqrt(2.0 * float(seq.q_start[0]) / rho), alt0,
+                                       model.deployment_time, weight=W, gravity=g,
+                                       density=rho, drag_area_=P) if count else (0.0, alt0)
     # the previous stage ended where the closed form disreefs it
     speeds = [speed] + [math.sqrt(2.0 * float(q) / rho) for q in seq.q_start[1:count]]
     previous = [0.0 if roles[n] == "reefed" else areas[n - 1] for n in range(count)]
