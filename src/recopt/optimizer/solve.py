@@ -415,7 +415,7 @@ def _failure_status(outcome, converged, feasible):
     return "not_converged"
 
 
-def _failure_message(run, status, outcome, viol, value, limit_only):
+def _failure_message(run, status, outcome, viol, value, limit_only, note=""):
     # the solver of the outcome: FATROP's own answer, or IPOPT's after a fallback
     ret = f"{run.structure.solver.upper()} returned {outcome.return_status}"
     if limit_only:
@@ -425,17 +425,17 @@ def _failure_message(run, status, outcome, viol, value, limit_only):
                        value=Quantity(value, OBJECTIVE_KINDS[run.objective]),
                        limits=", ".join(c.description for c in viol), ret=ret)
     return (f"{status.replace('_', ' ')}: {ret}"
-            + (f"; {len(viol)} constraint(s) violated at the returned point" if viol else ""))
+            + (f"; {len(viol)} constraint(s) violated at the returned point" if viol else "")
+            + note)
 
 
-def _feasible_baseline_message(run, message):
-    """The failure message of a solve that found no feasible point although the baseline
-    meets every constraint: the problem is feasible, so the verdict is not "infeasible"."""
+def _feasible_baseline_note(run):
+    """Why a solve that ended without a feasible point is not "infeasible": the baseline
+    meets every constraint (and where it lies beyond the NLP's bound on alpha)."""
     beyond = [k + 1 for k, a in enumerate(run.baseline.stages.alpha) if a > ALPHA_MAX]
     where = (f"; its alpha exceeds the optimizer's bound {ALPHA_MAX} in stage(s) {beyond}, "
              "outside the NLP's domain" if beyond else "")
-    return (message.replace("infeasible: ", "not converged: ", 1)
-            + f"; the {run.baseline.method} design meets every constraint{where}")
+    return f"; the {run.baseline.method} design meets every constraint{where}"
 
 
 def _success_message(run, d, value):
@@ -475,11 +475,12 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
     else:
         active = []  # multipliers of a failed solve mean nothing (kept in ``multipliers``)
         success = False
-        status = _failure_status(outcome, converged, feasible)
-        viol = violated(d) if solved else []
-        message = _failure_message(run, status, outcome, viol, value, limit_only)
+        status, note = _failure_status(outcome, converged, feasible), ""
         if status == "infeasible" and not limit_only and meets_constraints(run.baseline):
-            status, message = "not_converged", _feasible_baseline_message(run, message)
+            # the baseline meets every constraint: the problem is feasible, whatever the solve
+            status, note = "not_converged", _feasible_baseline_note(run)
+        viol = violated(d) if solved else []
+        message = _failure_message(run, status, outcome, viol, value, limit_only, note)
         found = diagnosis(run.problem, run.structure, viol, run.free, run.weights,
                           run.diagnose, converged, run.deadline)
     return OptimizationResult(
