@@ -2,11 +2,14 @@
 
 The issue's target: `recopt optimize FILE` within 1.5x the CPU time of `recopt design FILE`
 on the same file. Each command runs as its own process (imports, problem file, solve or
-procedure, output: the whole command), the two in turn (A B A B ...) so a drift in the
-machine's speed touches both alike; each pair's CPU time (user + sys of the finished
-child and of the processes it leaves behind, such as the solver worker `recopt optimize`
-forks, from the operating system's accounting) gives one ratio, and the table shows the
-median over the pairs.
+procedure, output: the whole command). `recopt optimize` runs twice per round: cold, with
+an empty build cache (every solver built in the process, then stored), and warm, with the
+cache the earlier runs filled (solvers loaded: what every run after the first on a machine
+costs); both in a temporary cache directory (RECOPT_CACHE_DIR), never the user's. The three
+run in turn (cold, warm, design, cold, ...) so a drift in the machine's speed touches all
+alike; each round's CPU times (user + sys of the finished child and of the processes it
+leaves behind, such as the solver worker `recopt optimize` forks, from the operating
+system's accounting) give one ratio each, and the table shows the medians over the rounds.
 
 Run:  .venv/bin/python benchmarks/bench_cli_optimize.py [--repeat 7] [--quick]
 Writes benchmarks/results/cli_optimize.md. Not a test: no pass/fail.
@@ -17,8 +20,10 @@ from __future__ import annotations
 import argparse
 import compileall
 import os
+import shutil
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -45,16 +50,23 @@ def _subreaper() -> bool:
         return False
 
 
-def cpu_of(args):
+def cpu_of(args, cache=None):
     """(CPU seconds, exit code) of one whole command run as a child process, the CPU of
-    every descendant it left behind included (collected here as their subreaper)."""
+    every descendant it left behind included (collected here as their subreaper); its
+    build cache in the directory ``cache`` (None: the cache off)."""
+    env = dict(os.environ)
+    env.pop("RECOPT_NO_CACHE", None)
+    if cache is None:
+        env["RECOPT_NO_CACHE"] = "1"
+    else:
+        env["RECOPT_CACHE_DIR"] = cache
     pid = os.fork()
     if pid == 0:  # the child: the command, its output thrown away
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, 1)
         os.dup2(devnull, 2)
         try:
-            os.execv(args[0], args)
+            os.execve(args[0], args, env)
         finally:
             os._exit(127)
     cpu, code = 0.0, None
@@ -68,10 +80,32 @@ def cpu_of(args):
             code = os.waitstatus_to_exitcode(status)
 
 
+def _file_rows(py, name, repeat, warm_dir, cold_dir):
+    """(file, median CPU of warm optimize, cold optimize, design [s], median ratios warm /
+    design and cold / design, exit codes) over ``repeat`` rounds."""
+    path = str(ROOT / "problems" / name)
+    design = [py, "-m", "recopt", "design", path]
+    opt = [py, "-m", "recopt", "optimize", path, "--objective", "altitude"]
+    cpu_of(design), cpu_of(opt, warm_dir)  # warm the file cache, fill the build cache
+    rounds = []
+    for _ in range(repeat):
+        shutil.rmtree(cold_dir, ignore_errors=True)
+        cold, _ = cpu_of(opt, cold_dir)
+        warm, code_a = cpu_of(opt, warm_dir)
+        plain, code_b = cpu_of(design)
+        rounds.append((warm, cold, plain))
+    med = [statistics.median(r[i] for r in rounds) for i in range(3)]
+    r_warm = statistics.median(w / d for w, _, d in rounds)
+    r_cold = statistics.median(c / d for _, c, d in rounds)
+    print(f"{name:20s} optimize warm {med[0]:.3f} s  cold {med[1]:.3f} s  design "
+          f"{med[2]:.3f} s  ratio warm {r_warm:.2f}  cold {r_cold:.2f}", flush=True)
+    return (name, *med, r_warm, r_cold, code_a, code_b)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=7, help="pairs per file")
-    ap.add_argument("--quick", action="store_true", help="3 pairs per file")
+    ap.add_argument("--repeat", type=int, default=7, help="rounds per file")
+    ap.add_argument("--quick", action="store_true", help="3 rounds per file")
     args = ap.parse_args(argv)
     repeat = 3 if args.quick else args.repeat
     results = Results(__file__, "`recopt optimize` against `recopt design`: CPU time of the "
@@ -82,36 +116,32 @@ def main(argv=None):
     compileall.compile_dir(str(ROOT / "src" / "recopt"), quiet=1)
     py = sys.executable
     rows = []
-    for name in FILES:
-        path = str(ROOT / "problems" / name)
-        design = [py, "-m", "recopt", "design", path]
-        opt = [py, "-m", "recopt", "optimize", path, "--objective", "altitude"]
-        cpu_of(design), cpu_of(opt)  # warm the file cache
-        pairs = []
-        for _ in range(repeat):
-            a, code_a = cpu_of(opt)
-            b, code_b = cpu_of(design)
-            pairs.append((a, b))
-        ratio = statistics.median(a / b for a, b in pairs)
-        rows.append((name, statistics.median(a for a, _ in pairs),
-                     statistics.median(b for _, b in pairs), ratio, code_a, code_b))
-        print(f"{name:20s} optimize {rows[-1][1]:.3f} s  design {rows[-1][2]:.3f} s  "
-              f"ratio {ratio:.2f}", flush=True)
+    with tempfile.TemporaryDirectory(prefix="recopt-bench-cache-") as tmp:
+        for name in FILES:
+            rows.append(_file_rows(py, name, repeat, os.path.join(tmp, "warm"),
+                                   os.path.join(tmp, "cold")))
     lines = [f"Measured on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}: {repeat} "
-             "pairs per file, each command a whole process, the two in turn; CPU = user + sys "
+             "rounds per file, each command a whole process, cold optimize, warm optimize "
+             "and design in turn; CPU = user + sys "
              "of the child" + (" and of every process it left behind (the solver worker "
                               "`recopt optimize` forks), collected as their subreaper"
                               if reaped else " (its solver worker not counted: no "
                               "subreaper on this platform)") + "; the package's bytecode "
              "compiled first, as an installed wheel has it. "
              "`optimize` is `recopt optimize FILE --objective altitude` (the "
-             "default check; an infeasible problem is diagnosed, as the command does).", "",
-             "| file | optimize CPU [s] | design CPU [s] | optimize / design (median of pairs) "
-             "| exit codes (optimize, design) |", "|---|---|---|---|---|"]
-    for name, a, b, ratio, code_a, code_b in rows:
-        lines.append(f"| {name} | {a:.3f} | {b:.3f} | {ratio:.2f} | {code_a}, {code_b} |")
-    met = sum(r[3] <= TARGET for r in rows)
-    lines += ["", f"Within {TARGET}x of `recopt design`: {met} of {len(rows)} files."]
+             "default check; an infeasible problem is diagnosed, as the command does); "
+             "warm: its solvers loaded from the build cache the earlier runs filled (every "
+             "run after the first on a machine); cold: an empty cache (the first run, or "
+             "after the cache is cleared; it also stores what it builds).", "",
+             "| file | optimize CPU, warm cache [s] | optimize CPU, cold cache [s] | design "
+             "CPU [s] | warm / design | cold / design | exit codes (optimize, design) |",
+             "|---|---|---|---|---|---|---|"]
+    for name, warm, cold, design, r_warm, r_cold, code_a, code_b in rows:
+        lines.append(f"| {name} | {warm:.3f} | {cold:.3f} | {design:.3f} | {r_warm:.2f} | "
+                     f"{r_cold:.2f} | {code_a}, {code_b} |")
+    lines += ["", f"Within {TARGET}x of `recopt design` (medians of the rounds' ratios): "
+              f"warm cache {sum(r[4] <= TARGET for r in rows)} of {len(rows)} files, cold "
+              f"cache {sum(r[5] <= TARGET for r in rows)} of {len(rows)}."]
     print()
     results.write(lines)
     return 0

@@ -22,6 +22,16 @@ from helpers import QUICK_PROFILE
 # of an xdist worker's start-up
 sys.dont_write_bytecode = False
 
+# the CLI keeps built solvers in a disk cache (recopt.util.buildcache): the tests' go to a
+# directory of their own, removed at the end, never into the user's cache
+if not os.environ.get("RECOPT_CACHE_DIR"):
+    import atexit
+    import shutil
+    import tempfile
+
+    os.environ["RECOPT_CACHE_DIR"] = tempfile.mkdtemp(prefix="recopt-test-cache-")
+    atexit.register(shutil.rmtree, os.environ["RECOPT_CACHE_DIR"], ignore_errors=True)
+
 settings.register_profile("full", derandomize=bool(os.environ.get("CI")))
 settings.register_profile(QUICK_PROFILE, parent=settings.get_profile("full"))
 settings.load_profile("full")

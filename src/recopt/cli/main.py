@@ -21,6 +21,7 @@ import sys
 from recopt.cli.options import add_max_stages, add_overrides, add_units
 from recopt.errors import EXIT_BAD_INPUT, EXIT_INTERNAL, RecoptError
 from recopt.output.files import write_atomic  # noqa: F401 - re-exported for the subcommands
+from recopt.util import buildcache
 from recopt.util.labels import shorten
 
 __all__ = ["main", "build_parser", "add_problem_arguments", "load_from_args", "emit",
@@ -202,6 +203,8 @@ def main(argv=None) -> int:
     (2); any other exception is a bug in recopt: one line naming it, exit 3.
     """
     debug = os.environ.get("RECOPT_DEBUG", "") not in ("", "0")
+    # a command builds its solvers once per process: they are kept on disk between runs
+    buildcache.enable()
     try:
         parser = build_parser()
         args = parser.parse_args(argv)

@@ -39,6 +39,7 @@ import numpy as np
 
 from recopt.optimizer import kkt
 from recopt.optimizer.constants import ALPHA_MAX
+from recopt.util import buildcache
 
 __all__ = ["CHUNK", "FIRST", "MAX_CHUNKS", "MAX_STAGES", "CACHE_SIZE", "TOLERANCE",
            "CompiledSolution", "linear_form", "solve", "bound", "design_point", "active_rows",
@@ -162,9 +163,17 @@ class _Caller:
 
 
 def _build(form) -> _Program:
+    t0 = time.perf_counter()
+    start, chunk, bound_fun, names = buildcache.built("compiled", form, lambda: _functions(form))
+    _Program.last = (start, chunk)
+    return _Program(_Caller(start), _Caller(chunk), _Caller(bound_fun), list(names),
+                    time.perf_counter() - t0)
+
+
+def _functions(form):
+    """The compiled Functions of ``form`` (start, chunk, bound) and its rows' names."""
     import casadi as ca
 
-    t0 = time.perf_counter()
     funs = kkt.functions(form)
     n, p = form.stages, form.power
     ny, m = funs.first.size1_in(0), len(funs.names)
@@ -259,9 +268,7 @@ def _build(form) -> _Program:
     lower = fb + ca.dot(lam_ok, gb) + linear
     bound_fun = ca.Function("recopt_compiled_bound", [y, lam, d],
                             [lower, ca.mmax(ca.fabs(r)), gb])
-    _Program.last = (start, chunk)
-    return _Program(_Caller(start), _Caller(chunk), _Caller(bound_fun),
-                    list(funs.names), time.perf_counter() - t0)
+    return start, chunk, bound_fun, list(funs.names)
 
 
 def _ldl(matrix):

@@ -24,6 +24,7 @@ from recopt.optimizer.formulation import (
 )
 from recopt.procedure import Design, evaluate
 from recopt.units import Message, Quantity
+from recopt.util import buildcache
 
 __all__ = ["FATROP_SHARE", "SolveOutcome", "clear_cache", "solver_cache_size", "get_solver",
            "own_limit", "solve_once", "evaluate_outcome", "active_constraints"]
@@ -56,7 +57,8 @@ def get_solver(s: Structure):
     if hit is not None:
         return hit, 0.0
     t0 = time.perf_counter()
-    built = fatrop.build(s) if s.solver == "fatrop" else ipopt.build(s)
+    built = buildcache.built("nlpsol", s, lambda: (fatrop if s.solver == "fatrop" else ipopt)
+                             .build(s))
     _CACHE[s] = built
     return built, time.perf_counter() - t0
 

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from recopt.core import staging
+from recopt.util import buildcache
 
 __all__ = ["ConvexForm", "Certificate", "kkt_certificate", "convex_form_applies",
            "clear_cache", "functions", "data_names", "verdict", "data_rows", "problem_data", "box",
@@ -308,7 +309,7 @@ def functions(form: ConvexForm) -> _Functions:
     """The cached CasADi Functions of ``form`` (built on first use)."""
     hit = _CACHE.get(form)
     if hit is None:
-        hit = _CACHE[form] = _build(form)
+        hit = _CACHE[form] = buildcache.built("kkt", form, lambda: _build(form))
     return hit
 
 

@@ -3,5 +3,6 @@
 :mod:`.finite`: numbers in verdicts and messages are finite or refused; :mod:`.labels`:
 labels from the user shown on one line and shortened; :mod:`.progress`: progress bars on
 stderr for long runs (tqdm, loaded when a bar is drawn); :mod:`.lazy`: a package's public
-names loaded on first use (PEP 562). Import them from their modules.
+names loaded on first use (PEP 562); :mod:`.buildcache`: built CasADi Functions kept on
+disk between command-line runs. Import them from their modules.
 """
