@@ -141,12 +141,12 @@ class Pieces:
         self.payload, self.density = float(payload_drag_area), float(density)
         self.weight, self.gravity = float(weight), float(gravity)
         self._shape = self.power * self.exponent
-        self._linear = bool(np.all(self._shape == 1.0))
+        self._linear = bool((self._shape == 1.0).all())
         p = self.power[:, None]
         g_term, kappa = self._coefficients(self._area(nodes[None, :]))
         # dt/d sigma at the nodes (T p sigma^(p-1); T where p = 1 everywhere)
         t_scale = self.duration[:, None]
-        if np.any(self.power != 1.0):
+        if (self.power != 1.0).any():
             t_scale = t_scale * (p * nodes ** (p - 1.0))
         gain_u, gain_v = t_scale * g_term, t_scale * kappa  # u = 1 + C (a v), v = w0 + C (b u)
         w0 = 1.0 / np.asarray(speed, dtype=float)

@@ -152,8 +152,8 @@ class _Iteration:
             self._keep_assignment(out, len(x))
         self.history = (self.history + [(x, new)])[-(self.memory + 1):]
         step = self._extrapolated(new) if len(self.history) > 1 else new
-        step = np.clip(step, x / STEP_FACTOR, x * STEP_FACTOR)
-        self.xs = tuple(float(v) for v in step) if len(step) > 1 else float(step[0])
+        step = np.minimum(np.maximum(step, x / STEP_FACTOR), x * STEP_FACTOR).tolist()
+        self.xs = tuple(step) if len(step) > 1 else step[0]
 
     def _extrapolated(self, new):
         """Anderson's extrapolation from the history, or H(x) = ``new`` when it is not to
@@ -164,7 +164,7 @@ class _Iteration:
                                for k in range(len(f) - 1)])
         gamma = np.linalg.lstsq(d_f, f[-1], rcond=None)[0]
         guess = new - d_g @ gamma
-        return guess if np.all(np.isfinite(guess)) and np.all(guess > 0.0) else new
+        return guess if (np.isfinite(guess) & (guess > 0.0)).all() else new
 
     def _keep_assignment(self, out, count):
         """Keep the assignment of stages to parachutes from here on (unless the problem
@@ -216,7 +216,7 @@ def _require_sizable(problem, out):
     """Raise when the first stage's load is below the payload drag's at deployment (no
     positive X_S sizes it: the closed form's Eq. (1) cannot represent it)."""
     new = out.shock_factors
-    if np.all(np.isfinite(new) & (new > 0.0)):
+    if (np.isfinite(new) & (new > 0.0)).all():
         return
     model = problem.inflation or InflationModel()
     raise ProblemError(
