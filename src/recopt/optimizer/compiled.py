@@ -165,7 +165,6 @@ class _Caller:
 def _build(form) -> _Program:
     t0 = time.perf_counter()
     start, chunk, bound_fun, names = buildcache.built("compiled", form, lambda: _functions(form))
-    _Program.last = (start, chunk)
     return _Program(_Caller(start), _Caller(chunk), _Caller(bound_fun), list(names),
                     time.perf_counter() - t0)
 
@@ -213,9 +212,7 @@ def _functions(form):
     # its opening and disreef q alone: a tridiagonal Hessian
     lam = ca.SX.sym("lam", m)
     jac_in, offset_in = ca.SX.sym("J", jac.sparsity()), ca.SX.sym("c", m)
-    f = _objective(form, y, d)
-    grad = ca.gradient(f, y)
-    hess = ca.hessian(f, y)[0]
+    f, grad, hess = _objective_derivatives(form, y, d)
     g = ca.mtimes(jac_in, y) + offset_in
     eta = -ca.dot(g, lam)
     dual = grad + ca.mtimes(jac_in.T, lam)
@@ -346,32 +343,59 @@ def _alphas(form, y, d):
     return ca.vertcat(*out)
 
 
-def _objective(form, y, d):
-    """The program's objective f / f_ref as the sum of its stages' costs.
-
-    Stage k opens at q_(k-1) and disreefs at q_k (q_0 = q_ref, q_k = q_ref v_k^(1/p)): its
-    load-limited drag area, terminal q and alpha follow (Eqs. 2, 3, 4), its altitude loss
-    or duration is that of :mod:`recopt.core.staging` (Eqs. 55, 51): the sum is
-    ``stage_sequence``'s z_N or t_N, written so that each term depends on two adjacent
-    variables.
-    """
+def _stage_cost(form, k, q_start, q_end, d):
+    """Stage k's altitude loss or duration over f_ref, from opening at ``q_start`` to
+    disreef at ``q_end``: its load-limited drag area, terminal q and alpha (Eqs. 2, 3, 4),
+    then :mod:`recopt.core.staging`'s Eq. (55) or (51)."""
     from recopt.core import staging
 
     names = kkt.data_names()
     datum = {name: d[i] for i, name in enumerate(names)}
-    q = [datum["q_ref"]] + [datum["q_ref"] * y[k] ** (1.0 / form.power)
-                            for k in range(form.stages)]
-    total = 0.0
-    for k in range(form.stages):
-        xs = d[len(names) + k]
-        qt = staging.terminal_q(datum["W"], staging.load_limited_drag_area(q[k], datum["DLL"],
-                                                                           xs))
-        alpha = staging.alpha_from_q(q[k], qt, q[k + 1])
-        if form.objective == "altitude":
-            total = total + staging.stage_altitude(qt, alpha, datum["rho"], datum["g"])
-        else:
-            total = total + staging.stage_time(q[k], qt, alpha, datum["rho"], datum["g"])
-    return total / datum["f_ref"]
+    xs = d[len(names) + k]
+    qt = staging.terminal_q(datum["W"], staging.load_limited_drag_area(q_start, datum["DLL"],
+                                                                       xs))
+    alpha = staging.alpha_from_q(q_start, qt, q_end)
+    if form.objective == "altitude":
+        cost = staging.stage_altitude(qt, alpha, datum["rho"], datum["g"])
+    else:
+        cost = staging.stage_time(q_start, qt, alpha, datum["rho"], datum["g"])
+    return cost / datum["f_ref"]
+
+
+def _objective_derivatives(form, y, d):
+    """(f, grad f, Hessian of f) of the program's objective f / f_ref at y.
+
+    f is the sum of the stages' costs; stage k opens at v_(k-1) and disreefs at v_k
+    (v_0 = 1). Each cost is positively homogeneous of degree 1 in (v_(k-1), v_k)
+    (docs/certificate.md), so it is the perspective a psi_k(b / a) of the one-variable
+    psi_k(x), the cost of the stage opening at q_ref and disreefing at q_ref x^(1/p):
+    the derivatives follow from psi_k, psi_k' and psi_k'' alone, far fewer operations
+    than differentiating the sum twice, and the Hessian is tridiagonal by construction.
+    """
+    import casadi as ca
+
+    n, p = form.stages, form.power
+    q_ref = d[kkt.data_names().index("q_ref")]
+    x = ca.SX.sym("x")
+    v = [ca.SX(1.0)] + [y[k] for k in range(n)]
+    f, grad = ca.SX(0.0), [ca.SX(0.0)] * n
+    hess = ca.SX(n, n)
+    for k in range(n):
+        psi = _stage_cost(form, k, q_ref, q_ref * x ** (1.0 / p), d)
+        dpsi = ca.gradient(psi, x)
+        d2psi = ca.gradient(dpsi, x)
+        a, ratio = v[k], v[k + 1] / v[k]
+        psi_k, dpsi_k, d2psi_k = ca.substitute([psi, dpsi, d2psi], [x], [ratio])
+        f = f + a * psi_k
+        grad[k] = grad[k] + dpsi_k
+        curvature = d2psi_k / a
+        hess[k, k] = hess[k, k] + curvature
+        if k > 0:  # v_0 = 1 is no variable
+            grad[k - 1] = grad[k - 1] + psi_k - ratio * dpsi_k
+            hess[k - 1, k - 1] = hess[k - 1, k - 1] + ratio * ratio * curvature
+            hess[k - 1, k] = hess[k - 1, k] - ratio * curvature
+            hess[k, k - 1] = hess[k - 1, k]
+    return f, ca.vertcat(*grad), hess
 
 
 def program(form) -> _Program:
