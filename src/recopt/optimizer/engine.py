@@ -22,6 +22,7 @@ from recopt.optimizer.formulation import (
     nlp_data,
     variable_bounds,
 )
+from recopt.optimizer.table import stage_table
 from recopt.procedure import Design, evaluate
 from recopt.units import Message, Quantity
 from recopt.util import buildcache
@@ -233,7 +234,8 @@ def evaluate_outcome(problem, s: Structure, outcome: SolveOutcome, spp, notes) -
             notes = list(notes) + ["alpha_N re-solved so that q_DRN = q_F exactly (Eqs. 12, "
                                    "18; FATROP meets the stage dynamics to ~1e-8)"]
     return evaluate(problem, q0, alphas, None if all(a is None for a in areas) else areas,
-                    list(spp), notes, method=f"optimal ({s.objective}, {s.solver.upper()})")
+                    list(spp), notes, method=f"optimal ({s.objective}, {s.solver.upper()})",
+                    table=stage_table)
 
 
 def active_constraints(outcome: SolveOutcome, objective: str, value: float):

@@ -53,6 +53,7 @@ from recopt.optimizer.result import (
     percent_gain,
     violated,
 )
+from recopt.optimizer.table import stage_table
 from recopt.problem import Problem, ProblemError
 from recopt.procedure import Design, evaluate, minimum_operating_stages
 from recopt.units import Message, Quantity
@@ -525,7 +526,7 @@ def _compiled_result(p, s, baseline, weights, free, check):
     notes = [f"compiled interior point (recopt.optimizer.compiled) from {start}'s equal "
              f"alpha: converged, {sol.iterations} iterations, {solve_time * 1e3:.2f} ms"]
     d = evaluate(p, p.deployment_q, sol.alphas, None, list(s.chutes), notes,
-                 method=f"optimal ({s.objective}, compiled interior point)")
+                 method=f"optimal ({s.objective}, compiled interior point)", table=stage_table)
     if not meets_constraints(d):
         return None
     value = objective_value(s.objective, d, weights, t_ref, z_ref)

@@ -43,8 +43,20 @@ def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachut
         out = [min(c, max_parachute_stages) for c in out]
     return out
 
+def _float_table(p, q0, alphas, drag_areas):
+    """``stage_sequence`` on floats, every column a list of floats."""
+    with np.errstate(all="ignore"):  # a stage that never disreefs: NaN, judged below
+        seq = staging.stage_sequence(np.float64(q0), alphas, p.weight, p.design_limit_load,
+                                     p.shock_factors(len(alphas)), p.density, p.gravity,
+                                     p.payload_drag_area, drag_areas)
+    for name in ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
+                 "load_limited_drag_area", "dt", "t", "dz", "z"):
+        setattr(seq, name, [float(v) for v in getattr(seq, name)])
+    return seq
+
+
 def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute=None,
-             notes=(), method="design", *, checked=True) -> Design:
+             notes=(), method="design", *, checked=True, table=None) -> Design:
     """Evaluate a fully specified design and check every constraint.
 
     Parameters
@@ -61,18 +73,16 @@ def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute
     checked : bool
         False: the stages only, without the constraints (for an iteration that evaluates
         designs only to size the next one).
+    table : callable, optional
+        ``table(problem, q0, alphas, drag_areas)``: the closed form's stage table with
+        every column a list of floats, evaluated another way (the optimizer's compiled
+        one, :func:`recopt.optimizer.table.stage_table`); default the closed form on floats.
     """
     p = problem
     n = len(alphas)
-    with np.errstate(all="ignore"):  # a stage that never disreefs: NaN, judged below
-        seq = staging.stage_sequence(
-            np.float64(q0), [float(a) for a in alphas], p.weight, p.design_limit_load,
-            p.shock_factors(n), p.density, p.gravity, p.payload_drag_area,
-            None if drag_areas is None else list(drag_areas),
-        )
-    for name in ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
-                 "load_limited_drag_area", "dt", "t", "dz", "z"):
-        setattr(seq, name, [float(v) for v in getattr(seq, name)])
+    alphas = [float(a) for a in alphas]
+    areas = None if drag_areas is None else list(drag_areas)
+    seq = _float_table(p, q0, alphas, areas) if table is None else table(p, q0, alphas, areas)
     if stages_per_parachute is not None and sum(stages_per_parachute) != n:
         raise ProblemError("[design] stages_per_parachute", list(stages_per_parachute),
                            f"must add up to the {n} operating stages", p.source)

@@ -1,0 +1,91 @@
+"""The closed form's stage table at given alphas, by one cached CasADi Function.
+
+:func:`recopt.procedure.evaluate` re-evaluates every optimum from its alphas before it is
+judged. On a warm optimize call that evaluation on Python floats costs about as much as
+the solve; here the same closed form (:func:`recopt.core.staging.stage_sequence`, traced
+once per structure with its inputs as symbols) is evaluated by one Function call. It
+depends only on the alphas it is given and the problem's data, never on the solver's
+variables, so the re-evaluation stays independent of the solver.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from recopt.core import staging
+
+__all__ = ["COLUMNS", "stage_table"]
+
+#: the StageSequence columns, in the order of the Function's output
+COLUMNS = ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
+           "load_limited_drag_area", "dt", "t", "dz", "z")
+#: structures kept (least recently used dropped first)
+_CACHE_SIZE = 64
+
+
+class _Table:
+    """One structure's Function through CasADi's buffer interface: its input buffer is
+    [q0, alphas, given drag areas, X_S per stage, W, DLL, rho, g, payload drag area]."""
+
+    def __init__(self, stages: int, given: tuple):
+        import casadi as ca
+
+        n = stages
+        a = ca.SX.sym("alpha", n)
+        areas = ca.SX.sym("area", sum(given))
+        xs = ca.SX.sym("xs", n)
+        q0, w, dll, rho, g, cds = (ca.SX.sym(k) for k in ("q0", "W", "DLL", "rho", "g", "cds"))
+        it = iter(range(areas.numel()))
+        drag = [areas[next(it)] if given[k] else None for k in range(n)]
+        seq = staging.stage_sequence(q0, [a[k] for k in range(n)], w, dll,
+                                     [xs[k] for k in range(n)], rho, g, cds,
+                                     drag if any(given) else None)
+        out = ca.vertcat(*[ca.vertcat(*getattr(seq, name)) for name in COLUMNS])
+        inputs = ca.vertcat(q0, a, areas, xs, w, dll, rho, g, cds)
+        self.function = ca.Function("recopt_stage_table", [inputs], [out])
+        self.stages = n
+        self.given = given
+        self.input = np.zeros(inputs.numel())
+        self.output = np.zeros(out.numel())
+        self.buffer, self.trigger = self.function.buffer()
+        self.buffer.set_arg(0, memoryview(self.input))
+        self.buffer.set_res(0, memoryview(self.output))
+
+    def __call__(self, problem, q0, alphas, drag_areas):
+        n, p = self.stages, problem
+        row = [float(q0), *alphas]
+        if drag_areas is not None:
+            row += [a for a in drag_areas if a is not None]
+        row += p.shock_factors(n)
+        row += [p.weight, p.design_limit_load, p.density, p.gravity, p.payload_drag_area]
+        self.input[:] = row
+        self.trigger()
+        flat = self.output.tolist()
+        seq = staging.StageSequence()
+        for i, name in enumerate(COLUMNS):
+            setattr(seq, name, flat[i * n:(i + 1) * n])
+        return seq
+
+
+@functools.lru_cache(maxsize=_CACHE_SIZE)
+def _table(stages: int, given: tuple) -> _Table:
+    return _Table(stages, given)
+
+
+def stage_table(problem, q0, alphas, drag_areas=None) -> staging.StageSequence:
+    """``stage_sequence`` of the problem at ``q0`` [psf] and ``alphas``, columns as lists of
+    floats (:func:`recopt.procedure.evaluate`'s ``table``).
+
+    Parameters
+    ----------
+    problem : Problem
+    q0 : float
+    alphas : sequence of float
+    drag_areas : sequence, optional
+        Drag area of each stage [ft^2]; None entries take the load-limited maximum.
+    """
+    n = len(alphas)
+    given = (False,) * n if drag_areas is None else tuple(a is not None for a in drag_areas)
+    return _table(n, given)(problem, q0, alphas, drag_areas)
