@@ -18,6 +18,7 @@ from helpers import problem_path
 from recopt.batch import BatchOptions, load_sweep
 from recopt.batch.case import columns
 from recopt.batch.parts import (
+    TableMerge,
     arrow_array,
     arrow_schema,
     csv_rows,
@@ -108,3 +109,45 @@ def test_merge_concatenates_worker_csv_rows_as_the_csv_writer_writes(tmp_path, u
 
     assert pq.read_table(parquet).equals(whole)
     assert read_part(sorted(parts.glob("part-*.arrow"))[0]).equals(tables[0])
+
+
+def test_streamed_merge_keeps_case_order_whatever_order_the_parts_finish_in(tmp_path):
+    # reference: the merge of the same parts all at once (merge_parts), byte for byte
+    sweep = load_sweep(problem_path("sweeps/rpv_lhs_small.toml"))
+    schema = arrow_schema(columns(sweep, BatchOptions()))
+    n = min(sweep.size, 60)
+    tables = [chunk_table(sweep, range(a, min(a + 10, n)), BatchOptions()) for a in
+              range(0, n, 10)]
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    write_part(parts, tables[0], csv_rows(tables[0]))  # on disk before: a resumed batch
+    out, parquet = tmp_path / "t.csv", tmp_path / "t.parquet"
+    merge = TableMerge(parts, str(out), str(parquet), schema,
+                       [t.column("case_id")[0].as_py() for t in tables[1:]])
+    for table in reversed(tables[1:]):
+        write_part(parts, table, csv_rows(table))
+        merge.finished(table.column("case_id")[0].as_py())
+    assert not out.exists() and not parquet.exists(), "outputs appear only once complete"
+    assert merge.close() == [str(out), str(parquet)]
+    ref_csv, ref_parquet = tmp_path / "r.csv", tmp_path / "r.parquet"
+    merge_parts(parts, str(ref_csv), str(ref_parquet), schema)
+    assert out.read_bytes() == ref_csv.read_bytes()
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(parquet).equals(pa.concat_tables(tables))
+    assert pq.read_table(parquet).equals(pq.read_table(ref_parquet))
+
+
+def test_a_merge_missing_a_part_refuses_to_close_and_aborts_cleanly(tmp_path):
+    sweep = load_sweep(problem_path("sweeps/rpv_lhs_small.toml"))
+    schema = arrow_schema(columns(sweep, BatchOptions()))
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    out = tmp_path / "t.csv"
+    merge = TableMerge(parts, str(out), None, schema, [0, 10])
+    write_part(parts, chunk_table(sweep, range(10, 20), BatchOptions()))
+    merge.finished(10)
+    with pytest.raises(RuntimeError, match="from case 0 on"):
+        merge.close()
+    merge.abort()
+    assert list(tmp_path.iterdir()) == [parts], "no output or temporary file is left"

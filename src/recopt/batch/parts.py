@@ -220,47 +220,126 @@ def merge_parts(parts_dir, out, parquet, schema, units="report", optimize=None) 
     """Merge the part files, in case-id order, into the outputs (CSV ``out``, Parquet
     ``parquet``) in ``units``; each is written beside its path and moved there once both
     are complete."""
-    import pyarrow as pa
-
-    out_schema = output_table(pa.Table.from_batches([], schema=schema), units,
-                              optimize).schema
-    parts = _part_files(parts_dir)
-    targets = [(merge, path, f"{path}.tmp{os.getpid()}")
-               for merge, path in ((_merge_csv, out), (_merge_parquet, parquet)) if path]
+    merge = TableMerge(parts_dir, out, parquet, schema, (), units, optimize)
     try:
-        for merge, _, tmp in targets:
-            merge(tmp, parts, out_schema, units, optimize)
+        return merge.close()
     except BaseException:
-        for _, _, tmp in targets:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        merge.abort()
         raise
-    for _, path, tmp in targets:
-        os.replace(tmp, path)
-    return [str(path) for _, path, _ in targets]
 
 
-def _merge_csv(tmp, parts, out_schema, units, optimize):
-    """The header, then each part's CSV rows (the worker's, else encoded here)."""
-    import shutil
+class TableMerge:
+    """The merged outputs of a batch (CSV ``out``, Parquet ``parquet``), written while it
+    runs.
 
-    import pyarrow.csv as pacsv
+    A part is appended as soon as it and every part before it in case-id order are
+    finished (the parts already on disk at once), so the merge runs while the workers
+    compute rather than as a serial step after the last chunk. Each output is written
+    beside its path; :meth:`close` moves both there once both are complete, and
+    :meth:`abort` removes what was written (the part files stay, for a resume).
 
-    pacsv.CSVWriter(tmp, out_schema).close()
-    with open(tmp, "ab") as sink:
-        for part in parts:
+    Parameters
+    ----------
+    parts_dir : Path
+        The parts directory.
+    out, parquet : str or None
+        The output files.
+    schema : pyarrow.Schema
+        The schema of the parts (report units).
+    first_ids : iterable of int
+        The first case ids of the parts still to come (the chunks about to run).
+    units, optimize
+        The units of the outputs and the batch's objective (:func:`output_table`).
+    """
+
+    def __init__(self, parts_dir, out, parquet, schema, first_ids, units="report",
+                 optimize=None):
+        import pyarrow as pa
+
+        self._dir, self._units, self._optimize = Path(parts_dir), units, optimize
+        on_disk = {_first_id(f): f for f in _part_files(parts_dir)}
+        self._order = sorted(set(on_disk) | set(first_ids))
+        self._ready, self._next = set(on_disk), 0
+        self._targets = [(path, f"{path}.tmp{os.getpid()}") for path in (out, parquet)]
+        self._csv = self._parquet = None
+        out_schema = output_table(pa.Table.from_batches([], schema=schema), units,
+                                  optimize).schema
+        try:
+            self._open(out, parquet, out_schema)
+            self._append_ready()
+        except BaseException:
+            self.abort()
+            raise
+
+    def _open(self, out, parquet, out_schema):
+        if out is not None:
+            import pyarrow.csv as pacsv
+
+            tmp = self._targets[0][1]
+            pacsv.CSVWriter(tmp, out_schema).close()  # the header
+            self._csv = open(tmp, "ab")  # noqa: SIM115 - closed by close() or abort()
+        if parquet is not None:
+            import pyarrow.parquet as pq
+
+            self._parquet = pq.ParquetWriter(self._targets[1][1], out_schema)
+
+    def finished(self, first_id: int) -> None:
+        """The part that starts at case ``first_id`` is written: append what can be."""
+        self._ready.add(first_id)
+        self._append_ready()
+
+    def _append_ready(self):
+        while self._next < len(self._order) and self._order[self._next] in self._ready:
+            self._append(part_path(self._dir, self._order[self._next]))
+            self._next += 1
+
+    def _append(self, part):
+        """One part: its CSV rows (the worker's, else encoded here), its row group."""
+        table = None
+        if self._csv is not None:
             rows = part.with_suffix(".csv")
             if rows.exists():
+                import shutil
+
                 with open(rows, "rb") as source:
-                    shutil.copyfileobj(source, sink)
+                    shutil.copyfileobj(source, self._csv)
             else:  # a part of a run that wrote no CSV, resumed with one
-                sink.write(csv_rows(read_part(part), units, optimize))
+                table = read_part(part)
+                self._csv.write(csv_rows(table, self._units, self._optimize))
+        if self._parquet is not None:
+            table = read_part(part) if table is None else table
+            self._parquet.write_table(output_table(table, self._units, self._optimize))
+
+    def close(self) -> list:
+        """Finish the outputs and move them to their paths; the paths written."""
+        missing = self._order[self._next:]
+        if missing:
+            raise RuntimeError(f"the parts from case {missing[0]} on never finished")
+        self._close_writers()
+        done = [(path, tmp) for path, tmp in self._targets if path is not None]
+        for path, tmp in done:
+            os.replace(tmp, path)
+        return [str(path) for path, _ in done]
+
+    def abort(self) -> None:
+        """Close and remove the unfinished outputs."""
+        try:
+            self._close_writers()
+        finally:
+            for path, tmp in self._targets:
+                if path is not None and os.path.exists(tmp):
+                    os.unlink(tmp)
+
+    def _close_writers(self):
+        csv, parquet, self._csv, self._parquet = self._csv, self._parquet, None, None
+        try:
+            if csv is not None:
+                csv.close()
+        finally:
+            if parquet is not None:
+                parquet.close()
 
 
-def _merge_parquet(tmp, parts, out_schema, units, optimize):
-    """One row group per part."""
-    import pyarrow.parquet as pq
-
-    with pq.ParquetWriter(tmp, out_schema) as writer:
-        for part in parts:
-            writer.write_table(output_table(read_part(part), units, optimize))
+def _first_id(part) -> int:
+    """The first case id of a part file (its name, :func:`part_path`)."""
+    return int(Path(part).stem.removeprefix("part-"))

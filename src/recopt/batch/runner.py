@@ -20,12 +20,12 @@ from recopt.batch.case import BatchOptions, columns
 from recopt.batch.columns import fits_columns
 from recopt.batch.parts import (
     PARTS_FORMAT,
+    TableMerge,
     arrow_schema,
     check_folder,
     chunk_ranges,
     csv_rows,
     done_ids,
-    merge_parts,
     write_part,
 )
 from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
@@ -115,17 +115,21 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     tally = _Tally(store.parts_dir, _progress_bar(cases.size, len(store.done)) if progress
                    else None)
     t0 = time.perf_counter()
-    try:
+    try:  # the outputs grow as the chunks finish, not in a serial step after the last one
+        tally.merge = TableMerge(store.parts_dir, out, parquet, store.schema,
+                                 [chunk[0] for chunk in chunks], options.units,
+                                 options.optimize)
         where = _run((cases, options, store.parts_dir, out is not None), chunks, tally,
                      workers, client)
+        outputs = tally.merge.close()
     except BaseException:
+        if tally.merge is not None:
+            tally.merge.abort()
         if not store.done and not tally.ran:  # nothing finished: nothing to resume
             shutil.rmtree(store.parts_dir, ignore_errors=True)
         raise
     finally:
         tally.close()
-    outputs = merge_parts(store.parts_dir, out, parquet, store.schema, options.units,
-                          options.optimize)
     shutil.rmtree(store.parts_dir)
     return BatchSummary(total=cases.size, skipped=len(store.done), ran=tally.ran,
                         failed=tally.failed, infeasible=tally.infeasible,
@@ -243,10 +247,12 @@ def _progress_bar(total, initial):
 
 @dataclass
 class _Tally:
-    """The counts of the chunks finished in this run (and the progress bar)."""
+    """The counts of the chunks finished in this run (and the progress bar); each
+    finished part goes on to the merge."""
 
     parts_dir: Path
     bar: object = None
+    merge: TableMerge | None = None
     ran: int = 0
     failed: int = 0
     infeasible: int = 0
@@ -255,6 +261,7 @@ class _Tally:
         """Count a finished chunk (a table from a Dask worker is written here first)."""
         if not isinstance(result, dict):
             result = _write_part(self.parts_dir, *result)
+        self.merge.finished(result["first"])
         self.ran += result["ran"]
         self.failed += result["failed"]
         self.infeasible += result["infeasible"]
@@ -279,13 +286,14 @@ def _batch_task(shared, case_ids):
 
 
 def _write_part(parts_dir, table, rows=None) -> dict:
-    """Write a finished chunk's part file; its counts of cases, failures, infeasibles."""
+    """Write a finished chunk's part file; its first case id and its counts of cases,
+    failures, infeasibles."""
     from collections import Counter
 
     status = Counter(table.column("status").to_pylist())
     write_part(parts_dir, table, rows)
-    return {"ran": table.num_rows, "failed": sum(status[s] for s in _FAILED),
-            "infeasible": status["infeasible"]}
+    return {"first": table.column("case_id")[0].as_py(), "ran": table.num_rows,
+            "failed": sum(status[s] for s in _FAILED), "infeasible": status["infeasible"]}
 
 
 def _preload(options, csv) -> list:
