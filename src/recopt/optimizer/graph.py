@@ -16,33 +16,34 @@ import numpy as np
 __all__ = ["ArrayFunction", "BufferFunction"]
 
 
-def _unary(ufunc):
-    return lambda w, a, b: ufunc(w[a])
-
-
-def _binary(ufunc):
-    return lambda w, a, b: ufunc(w[a], w[b])
+#: problems evaluated together: the work arrays of a block stay within the caches and
+#: their memory is bounded, while each instruction's numpy call still covers many problems
+_BLOCK = 8192
+_INPUT, _OUTPUT, _CONST, _UNARY, _BINARY = range(5)
 
 
 def _operations():
+    """CasADi operation -> (kind, ufunc); x + x for 2 x and a copy for an assignment give
+    the same numbers as CasADi (doubling is exact)."""
     import casadi as ca
 
-    return {
-        ca.OP_ASSIGN: lambda w, a, b: w[a],
-        ca.OP_ADD: _binary(np.add), ca.OP_SUB: _binary(np.subtract),
-        ca.OP_MUL: _binary(np.multiply), ca.OP_DIV: _binary(np.divide),
-        ca.OP_NEG: _unary(np.negative), ca.OP_EXP: _unary(np.exp), ca.OP_LOG: _unary(np.log),
-        ca.OP_POW: _binary(np.power), ca.OP_CONSTPOW: _binary(np.power),
-        ca.OP_SQRT: _unary(np.sqrt), ca.OP_SQ: _unary(np.square),
-        ca.OP_TWICE: lambda w, a, b: 2.0 * w[a], ca.OP_INV: _unary(np.reciprocal),
-        ca.OP_FABS: _unary(np.abs), ca.OP_LOG1P: _unary(np.log1p),
-        ca.OP_EXPM1: _unary(np.expm1), ca.OP_ATAN: _unary(np.arctan),
-        ca.OP_FMIN: _binary(np.minimum), ca.OP_FMAX: _binary(np.maximum),
-    }
+    unary = {ca.OP_ASSIGN: np.positive, ca.OP_NEG: np.negative, ca.OP_EXP: np.exp,
+             ca.OP_LOG: np.log, ca.OP_SQRT: np.sqrt, ca.OP_SQ: np.square,
+             ca.OP_INV: np.reciprocal, ca.OP_FABS: np.abs, ca.OP_LOG1P: np.log1p,
+             ca.OP_EXPM1: np.expm1, ca.OP_ATAN: np.arctan}
+    binary = {ca.OP_ADD: np.add, ca.OP_SUB: np.subtract, ca.OP_MUL: np.multiply,
+              ca.OP_DIV: np.divide, ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power,
+              ca.OP_FMIN: np.minimum, ca.OP_FMAX: np.maximum}
+    return {**{op: (_UNARY, f) for op, f in unary.items()},
+            **{op: (_BINARY, f) for op, f in binary.items()}}
 
 
 class ArrayFunction:
     """An SX Function run instruction by instruction on numpy arrays.
+
+    Each instruction writes into its own row of one preallocated work array (``out=``),
+    so no instruction allocates memory; a row is only ever the value of its own work
+    slot, never a view another slot shares, so writing it in place is safe.
 
     Parameters
     ----------
@@ -61,19 +62,23 @@ class ArrayFunction:
         ops = _operations()
         self.n_in = function.n_in()
         self.shapes = [function.size_out(i) for i in range(function.n_out())]
-        self.code = []
+        self.code = []  # (kind, ufunc or constant, output slot, first, second operand)
         for k in range(function.n_instructions()):
             op = function.instruction_id(k)
             inp, out = function.instruction_input(k), function.instruction_output(k)
             if op == ca.OP_INPUT:
-                self.code.append(("input", out[0], inp[0], inp[1]))
+                self.code.append((_INPUT, None, out[0], inp[0], inp[1]))
             elif op == ca.OP_OUTPUT:
-                self.code.append(("output", inp[0], out[0], out[1]))
+                self.code.append((_OUTPUT, None, inp[0], out[0], out[1]))
             elif op == ca.OP_CONST:
-                self.code.append(("const", out[0], function.instruction_constant(k), None))
+                self.code.append((_CONST, function.instruction_constant(k), out[0], None,
+                                  None))
+            elif op == ca.OP_TWICE:
+                self.code.append((_BINARY, np.add, out[0], inp[0], inp[0]))
             elif op in ops:
-                b = inp[1] if len(inp) > 1 else None
-                self.code.append((ops[op], out[0], inp[0], b))
+                kind, ufunc = ops[op]
+                self.code.append((kind, ufunc, out[0], inp[0],
+                                  inp[1] if kind == _BINARY else None))
             else:
                 raise NotImplementedError(f"CasADi operation {op} in {function.name()}")
         self.work = function.sz_w()
@@ -83,19 +88,29 @@ class ArrayFunction:
         k = args[0].shape[0]
         cols = [np.asarray(a, dtype=float).T for a in args]  # (n_i, K): rows are inputs
         outs = [np.zeros((rows * columns, k)) for rows, columns in self.shapes]
-        w = [None] * self.work
-        for op, o, a, b in self.code:
-            if op == "input":
-                w[o] = cols[a][b]
-            elif op == "output":
-                outs[a][b] = w[o]
-            elif op == "const":
-                w[o] = a
-            else:
-                w[o] = op(w, a, b)
+        work = np.empty((self.work, min(k, _BLOCK)))
+        for start in range(0, k, _BLOCK):
+            block = slice(start, min(start + _BLOCK, k))
+            self._run([c[:, block] for c in cols], [o[:, block] for o in outs],
+                      work[:, :block.stop - start])
         # CasADi stores a matrix column by column: entry (i, j) is nonzero j * rows + i
         return [out.T.reshape(k, columns, rows).transpose(0, 2, 1)
                 for out, (rows, columns) in zip(outs, self.shapes)]
+
+    def _run(self, cols, outs, work):
+        """The instructions on one block of problems (columns of ``cols`` and ``outs``)."""
+        w = [None] * self.work
+        for kind, f, o, a, b in self.code:
+            if kind == _BINARY:
+                w[o] = f(w[a], w[b], out=work[o])
+            elif kind == _UNARY:
+                w[o] = f(w[a], out=work[o])
+            elif kind == _INPUT:
+                w[o] = cols[a][b]
+            elif kind == _OUTPUT:
+                outs[a][b] = w[o]
+            else:
+                w[o] = f
 
 
 class BufferFunction:
