@@ -29,7 +29,7 @@ from pathlib import Path
 
 from recopt.errors import ProblemError, UnitError
 from recopt.inflation.model import INFLATION_KEYS, InflationModel, inflation_from_table
-from recopt.units import parse_quantity
+from recopt.units import MAGNITUDE_RANGE, parse_quantity
 from recopt.util.labels import LABEL_MAX_CHARS, shorten
 
 __all__ = [
@@ -273,14 +273,6 @@ class Problem:
 
 def _key(table, key):
     return f"[{table}] {key}"
-
-
-#: the magnitudes a positive dimensional input may have, in the report's units (lbf, ft,
-#: s, psf, slug/ft^3): products and quotients of a few of them stay within the range of a
-#: float, so no computation overflows to a math error or underflows to a division by
-#: zero; other quantities (altitudes, the payload's drag area) keep only the upper bound,
-#: as a tiny one is handled as the zero it rounds to
-MAGNITUDE_RANGE = (1e-100, 1e100)
 
 
 def _below_magnitude_limit(name, value, source):

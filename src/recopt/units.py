@@ -20,7 +20,7 @@ from recopt.errors import UnitError
 
 __all__ = ["REPORT_UNITS", "SI_UNITS", "registry", "parse_quantity", "parse_quantity_string",
            "to_si", "convert", "label", "UnitError", "QUANTITY_GRAMMAR", "MAX_QUANTITY_CHARS",
-           "MAX_UNIT_EXPONENT", "MAX_UNIT_DEPTH", "Quantity", "Message", "text"]
+           "MAX_UNIT_EXPONENT", "MAX_UNIT_DEPTH", "MAGNITUDE_RANGE", "Quantity", "Message", "text"]
 
 #: kind of quantity -> the report's unit (pint spelling) and the label printed
 REPORT_UNITS = {
@@ -83,6 +83,12 @@ MAX_QUANTITY_CHARS = 100
 MAX_UNIT_EXPONENT = 4
 #: deepest nesting of parentheses in a unit expression
 MAX_UNIT_DEPTH = 3
+#: the magnitudes a positive dimensional input may have, in the report's units (lbf, ft,
+#: s, psf, slug/ft^3): products and quotients of a few of them stay within the range of a
+#: float, so no computation overflows to a math error or underflows to a division by
+#: zero; other quantities (altitudes, the payload's drag area) keep only the upper bound,
+#: as a tiny one is handled as the zero it rounds to
+MAGNITUDE_RANGE = (1e-100, 1e100)
 
 QUANTITY_GRAMMAR = (
     "a number, then units: e.g. '35.8 kPa', '3000 m', '1.2e4 lbf', '0.0023 slug/ft**3' "

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from recopt.core import dynamics
 from recopt.errors import ProblemError
-from recopt.units import Message, Quantity
+from recopt.units import MAGNITUDE_RANGE, Message, Quantity
 
 #: shortest nonzero deployment_time and overinflation_time [s]: a microsecond is far
 #: below any canopy's motion, and a piece of flight shorter than a few ulps of the clock
@@ -299,8 +299,6 @@ def _quantity(name, value, kind, source):
             raise ProblemError(name, value, f"must be 0 or at least {SHORTEST_TIME:g} s", source)
     elif not (math.isfinite(x) and x > 0.0):
         raise ProblemError(name, value, f"must be positive [{_UNIT_OF[kind]}]", source)
-    from recopt.problem import MAGNITUDE_RANGE
-
     if x > MAGNITUDE_RANGE[1]:  # the problem file's bound on every quantity
         raise ProblemError(name, value, f"its magnitude must not exceed {MAGNITUDE_RANGE[1]:g} "
                            f"[{_UNIT_OF[kind]}]", source)
