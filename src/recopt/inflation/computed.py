@@ -247,7 +247,8 @@ def computed_design(problem, stages=None, solve=None):
     stages : int, optional
         N, as for :func:`recopt.procedure.design`.
     solve : callable, optional
-        The procedure with given X_S; default :func:`recopt.procedure.design`.
+        The procedure with given X_S; default the flow chart
+        (:func:`recopt.procedure.flow.flow_chart`).
 
     Returns
     -------
@@ -255,7 +256,7 @@ def computed_design(problem, stages=None, solve=None):
         With ``inflation`` (the loads and the fixed point's convergence), the computed
         X_S per stage in its problem, and a constraint that the iteration converged.
     """
-    from recopt.procedure import design as procedure
+    from recopt.procedure.flow import flow_chart as procedure
 
     if solve is None:
         d, loads = fixed_point(problem, _WarmDesigns(stages),
@@ -288,8 +289,8 @@ class _WarmDesigns:
         self.alpha = None  #: the last design's equal alpha, when the warm start applies
 
     def __call__(self, trial):
-        from recopt.procedure import design as procedure
         from recopt.procedure import evaluate
+        from recopt.procedure.flow import flow_chart as procedure
 
         n = self._fixed_count(trial)
         alpha = None if self.alpha is None or n is None else self._root(trial, n)

@@ -6,7 +6,8 @@ its margin, the parachute stages, and the designer's relaxations (q0 backed off 
 chosen alpha, a different last alpha, q0 from an existing final canopy, a DAR-limited
 last stage). All physics comes from :mod:`recopt.core.staging`.
 
-The rooms: :mod:`~recopt.procedure.flow` (:func:`design`, the procedure itself),
+The rooms: :mod:`~recopt.procedure.entry` (:func:`design`, on any problem),
+:mod:`~recopt.procedure.flow` (the procedure itself, on given shock factors),
 :mod:`~recopt.procedure.choices` (the designer's ``[design]`` choices and the alphas
 and q0 they solve for), :mod:`~recopt.procedure.evaluation` (:func:`evaluate` of a fully
 specified design), :mod:`~recopt.procedure.result` (:class:`Design`),
@@ -18,8 +19,8 @@ stages, Eq. 20), :mod:`~recopt.procedure.roots` (the alpha and q0 roots),
 """
 
 from recopt.procedure.diagnosis import too_many_stages
+from recopt.procedure.entry import design
 from recopt.procedure.evaluation import assign_parachute_stages, evaluate
-from recopt.procedure.flow import design
 from recopt.procedure.result import STAGE_COLUMNS, Design
 from recopt.procedure.roots import final_q_load_limited
 from recopt.procedure.stage_count import MAX_OPERATING_STAGES, minimum_operating_stages

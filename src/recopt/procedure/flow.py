@@ -1,5 +1,7 @@
-"""The report's design procedure (Section IV) in the order of its flow chart:
-:func:`design`."""
+"""The report's design procedure (Section IV) in the order of its flow chart, on the
+problem's given shock factors: :func:`flow_chart`. :func:`recopt.procedure.design`
+(:mod:`~recopt.procedure.entry`) runs it, or sizes the design on the opening loads
+computed from the inflation, which runs it in turn."""
 
 from __future__ import annotations
 
@@ -18,8 +20,10 @@ from recopt.procedure.stage_count import minimum_operating_stages, no_stage_desi
 from recopt.util.finite import is_finite
 
 
-def design(problem: Problem, stages: int | None = None, *, checked: bool = True) -> Design:
-    """Carry out the report's design procedure (Section IV) on ``problem``.
+def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool = True) -> Design:
+    """Carry out the report's design procedure (Section IV) on ``problem``, its shock
+    factors given (``[inflation]`` and ``shock_factor = "computed"`` are not read here:
+    :func:`recopt.procedure.design` handles them).
 
     Parameters
     ----------
@@ -41,13 +45,6 @@ def design(problem: Problem, stages: int | None = None, *, checked: bool = True)
         number of stages can take to q_F, gives a design without stages whose verdict
         says so.
     """
-    if problem.computed_shock_factor or problem.inflation is not None:
-        from recopt import inflation
-
-        if problem.computed_shock_factor:
-            return inflation.computed_design(problem, stages)
-        plain = design(problem.with_values(inflation=None), stages)
-        return inflation.attach(plain, inflation.opening_loads(plain, problem.inflation), problem)
     p = problem
     n_real, n_min, note = minimum_operating_stages(p)
     notes = [note]

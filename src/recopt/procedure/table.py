@@ -7,7 +7,7 @@ import math
 
 from recopt.core import staging
 from recopt.problem import Problem
-from recopt.procedure.flow import design
+from recopt.procedure.entry import design
 from recopt.procedure.stage_count import MAX_OPERATING_STAGES, minimum_operating_stages, unreachable
 
 
