@@ -54,10 +54,11 @@ def test_the_diagnosis_stops_at_the_calls_time_limit():
                   chutes=(3,), cutter=True, tmax=False, zmax=True, dar=True, solver="fatrop",
                   options=())
     t0 = time.perf_counter()
-    found = diagnosis(p, s, [], ("alpha",), (1.0, 1.0), True, True, deadline=t0)
+    found = diagnosis(p, s, [], ("alpha",), (1.0, 1.0), True, True, deadline=t0,
+                      solve=optimize)
     assert time.perf_counter() - t0 < 5.0
     assert "diagnosis stopped at the time limit" in str(found[-1])
-    deep = diagnosis(p, s, [], ("alpha",), (1.0, 1.0), True, True)
+    deep = diagnosis(p, s, [], ("alpha",), (1.0, 1.0), True, True, solve=optimize)
     assert len(deep) > len(found) and "stopped" not in str(deep[-1])
 
 
@@ -72,8 +73,9 @@ def test_the_ideal_limit_bounds_the_diagnosis_only_where_it_is_a_bound():
                   chutes=(3,), cutter=True, tmax=False, zmax=True, dar=True, solver="fatrop",
                   options=())
     beyond = "no N meets the altitude limits"
-    one = diagnosis(problem("rpv_class1"), s, [], ("alpha",), (1.0, 1.0), True, True)
+    one = diagnosis(problem("rpv_class1"), s, [], ("alpha",), (1.0, 1.0), True, True,
+                    solve=optimize)
     assert any(beyond in str(x) and "7,402" in str(x) for x in one), one
     mixed = problem("rpv_class1").with_values(shock_factor=(1.5, 1.5, 1.0))
-    found = diagnosis(mixed, s, [], ("alpha",), (1.0, 1.0), True, True)
+    found = diagnosis(mixed, s, [], ("alpha",), (1.0, 1.0), True, True, solve=optimize)
     assert not any(beyond in str(x) for x in found), found

@@ -112,17 +112,16 @@ def linear_form(problem, structure):
 
 
 def _linear_form(problem, s):
-    from recopt.optimizer.interior import supported_form
-
     if s.objective not in ("altitude", "time") or s.free_area or s.free_q0 or s.canopy \
             or s.n > MAX_STAGES or problem.final_drag_area is not None:
         return None
     other = problem.max_time if s.objective == "altitude" else problem.altitude_limit
-    form = supported_form(s.objective, s.chutes, dar=problem.min_drag_area_ratio is not None,
-                          altitude_limit=other is not None and s.objective == "time",
-                          time_limit=other is not None and s.objective == "altitude",
-                          cutter_limit=problem.max_cutter_time is not None,
-                          payload_drag_area=problem.payload_drag_area, canopy=s.canopy)
+    form = kkt.supported_form(s.objective, s.chutes,
+                              dar=problem.min_drag_area_ratio is not None,
+                              altitude_limit=other is not None and s.objective == "time",
+                              time_limit=other is not None and s.objective == "altitude",
+                              cutter_limit=problem.max_cutter_time is not None,
+                              payload_drag_area=problem.payload_drag_area, canopy=s.canopy)
     if form is None or form.cutter_limit:
         return None
     return form

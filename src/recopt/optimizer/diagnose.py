@@ -38,6 +38,8 @@ _OWN_DROP = {"altitude": "altitude", "time": "max_time", "cutter_time": "max_cut
 
 #: time.perf_counter() at which the time limit of the optimize call being diagnosed passes
 _DEADLINE = contextvars.ContextVar("recopt_diagnosis_deadline", default=math.inf)
+#: the optimizer that the call being diagnosed runs, for the relaxed solves
+_SOLVE = contextvars.ContextVar("recopt_diagnosis_solve")
 
 
 class _TimeUp(Exception):
@@ -50,14 +52,12 @@ def _optimize(*args, **kwargs):
     The limit is rounded down to a power of two (at most the time left): it is part of
     the solver's cache key, so the rounding keeps the number of solvers built small.
     """
-    from recopt.optimizer.solve import optimize
-
     left = _DEADLINE.get() - time.perf_counter()
     if left <= 0.0:
         raise _TimeUp
     if math.isfinite(left):
         kwargs["time_limit"] = 2.0 ** math.floor(math.log2(left))
-    return optimize(*args, **kwargs)
+    return _SOLVE.get()(*args, **kwargs)
 
 
 def _smallest_n(problem, objective, free, weights, canopy, lo, hi, known_infeasible):
@@ -147,15 +147,16 @@ def _unreachable(p, s, free) -> set:
 
 
 def diagnosis(p: Problem, s: Structure, viol, free, weights, deep, converged,
-              deadline=math.inf) -> list:
+              deadline=math.inf, *, solve) -> list:
     """Sentences (Messages) on why the optimum of structure ``s`` failed, and what would fix it.
 
     ``viol``: the constraints the returned design violates; ``converged``: the solver
     converged (then a violation of the objective's own limit alone is "out of reach");
     ``deadline``: time.perf_counter() at which the call's time limit passes (each relaxed
-    solve gets what is left of it, and none starts after it).
+    solve gets what is left of it, and none starts after it); ``solve``: the optimizer
+    (:func:`recopt.optimizer.optimize`, which passes itself in), run on each relaxed problem.
     """
-    token = _DEADLINE.set(deadline)
+    tokens = _DEADLINE.set(deadline), _SOLVE.set(solve)
     found = []
     try:
         _diagnose(found, p, s, viol, free, weights, deep, converged)
@@ -163,7 +164,8 @@ def diagnosis(p: Problem, s: Structure, viol, free, weights, deep, converged,
         found.append("diagnosis stopped at the time limit of the optimize call "
                      "(--time-limit): the relaxations above are those found before it")
     finally:
-        _DEADLINE.reset(token)
+        _DEADLINE.reset(tokens[0])
+        _SOLVE.reset(tokens[1])
     return found
 
 

@@ -35,6 +35,7 @@ import numpy as np
 from recopt.core import staging
 from recopt.optimizer import graph, kkt
 from recopt.optimizer.constants import ALPHA_MAX, CERTIFY_RTOL, FEASIBILITY_RTOL
+from recopt.optimizer.kkt import MANY_OBJECTIVES, supported_form
 
 __all__ = ["MAX_ITER", "TOLERANCE", "MANY_OBJECTIVES", "ManyResult", "supported_form",
            "solve_program", "optimize_columns", "optimize_many"]
@@ -46,8 +47,6 @@ MAX_ITER = 60
 #: mean complementarity s lam: far below CERTIFY_RTOL, so the duality gap it leaves is
 #: too
 TOLERANCE = 1e-10
-#: objectives the batch optimizer solves (minimized in their convex coordinates)
-MANY_OBJECTIVES = ("altitude", "time")
 _MAX_HALVINGS = 40
 #: mu of the method: the barrier parameter t aims at mu m / eta each step (Boyd and
 #: Vandenberghe suggest 10-20; 30 takes 8 iterations instead of 10-11 on these programs,
@@ -55,49 +54,6 @@ _MAX_HALVINGS = 40
 _BARRIER_FACTOR = 30.0
 #: the start ends at this fraction of q_F (strictly feasible)
 _START_MARGIN = 1.0 - 1e-3
-
-
-def supported_form(objective, stages_per_parachute, *, dar, altitude_limit, time_limit,
-                   cutter_limit, payload_drag_area=0.0, canopy=False):
-    """The :class:`~recopt.optimizer.kkt.ConvexForm` the batch optimizer solves, or None.
-
-    Parameters
-    ----------
-    objective : str
-    stages_per_parachute : sequence of int
-    dar : bool
-        A minimum drag-area ratio is given.
-    altitude_limit, time_limit, cutter_limit : bool
-        Which limits the problem has besides the objective's own (an altitude limit for
-        objective "altitude" and a time limit for "time" are left out: they cannot change
-        the minimum and are judged afterwards).
-    payload_drag_area : float
-        (C_D S)_M/S [ft^2]; the forms need 0.
-    canopy : bool
-        An existing final canopy (not convex).
-
-    Returns
-    -------
-    ConvexForm or None
-        None unless every constraint is convex in the objective's coordinates: altitude
-        with no time or cutter limit, time with no altitude limit.
-    """
-    chutes = tuple(int(c) for c in stages_per_parachute)
-    n = sum(chutes)
-    if objective not in MANY_OBJECTIVES or payload_drag_area != 0.0 or canopy or n < 1:
-        return None
-    cutter_limit = bool(cutter_limit) and n > 1
-    if objective == "altitude":
-        if time_limit or cutter_limit:
-            return None
-        return kkt.ConvexForm(stages=n, objective=objective, space="q", chutes=chutes,
-                              dar=bool(dar), altitude_limit=False, time_limit=False,
-                              cutter_limit=False)
-    if altitude_limit:
-        return None
-    return kkt.ConvexForm(stages=n, objective=objective, space="u", chutes=chutes,
-                          dar=bool(dar), altitude_limit=False, time_limit=False,
-                          cutter_limit=cutter_limit)
 
 
 # ---------------------------------------------------------------------------

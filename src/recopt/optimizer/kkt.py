@@ -35,6 +35,7 @@ from recopt.core import staging
 from recopt.util import buildcache
 
 __all__ = ["ConvexForm", "Certificate", "kkt_certificate", "convex_form_applies",
+           "MANY_OBJECTIVES", "supported_form",
            "clear_cache", "functions", "data_names", "verdict", "data_rows", "problem_data", "box",
            "weak_duality_bound"]
 
@@ -141,6 +142,53 @@ class Certificate:
     stationarity: float = math.nan
     multipliers: dict = field(default_factory=dict)
     message: str = ""
+
+
+#: objectives the batch optimizer solves (minimized in their convex coordinates)
+MANY_OBJECTIVES = ("altitude", "time")
+
+
+def supported_form(objective, stages_per_parachute, *, dar, altitude_limit, time_limit,
+                   cutter_limit, payload_drag_area=0.0, canopy=False):
+    """The :class:`~recopt.optimizer.kkt.ConvexForm` the batch optimizer solves, or None.
+
+    Parameters
+    ----------
+    objective : str
+    stages_per_parachute : sequence of int
+    dar : bool
+        A minimum drag-area ratio is given.
+    altitude_limit, time_limit, cutter_limit : bool
+        Which limits the problem has besides the objective's own (an altitude limit for
+        objective "altitude" and a time limit for "time" are left out: they cannot change
+        the minimum and are judged afterwards).
+    payload_drag_area : float
+        (C_D S)_M/S [ft^2]; the forms need 0.
+    canopy : bool
+        An existing final canopy (not convex).
+
+    Returns
+    -------
+    ConvexForm or None
+        None unless every constraint is convex in the objective's coordinates: altitude
+        with no time or cutter limit, time with no altitude limit.
+    """
+    chutes = tuple(int(c) for c in stages_per_parachute)
+    n = sum(chutes)
+    if objective not in MANY_OBJECTIVES or payload_drag_area != 0.0 or canopy or n < 1:
+        return None
+    cutter_limit = bool(cutter_limit) and n > 1
+    if objective == "altitude":
+        if time_limit or cutter_limit:
+            return None
+        return ConvexForm(stages=n, objective=objective, space="q", chutes=chutes,
+                              dar=bool(dar), altitude_limit=False, time_limit=False,
+                              cutter_limit=False)
+    if altitude_limit:
+        return None
+    return ConvexForm(stages=n, objective=objective, space="u", chutes=chutes,
+                          dar=bool(dar), altitude_limit=False, time_limit=False,
+                          cutter_limit=cutter_limit)
 
 
 def convex_form_applies(problem, objective: str, free_area: bool, free_q0: bool,

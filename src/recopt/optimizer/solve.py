@@ -483,7 +483,7 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
         viol = violated(d) if solved else []
         message = _failure_message(run, status, outcome, viol, value, limit_only, note)
         found = diagnosis(run.problem, run.structure, viol, run.free, run.weights,
-                          run.diagnose, converged, run.deadline)
+                          run.diagnose, converged, run.deadline, solve=optimize)
     return OptimizationResult(
         success=success, status=status, message=message, objective=run.objective,
         value=value, x={"alpha": [float(a) for a in d.stages.alpha],
