@@ -43,6 +43,7 @@ __all__ = [
     "parse_toml",
     "SCHEMA",
     "DESIGN_KEYS",
+    "unit_kind",
     "STANDARD_GRAVITY",
     "MAX_COUNT",
     "DEFAULTED",
@@ -148,6 +149,14 @@ DESIGN_KEYS = {
     ),
 }
 SCHEMA["design"] = DESIGN_KEYS
+
+
+def unit_kind(key: str) -> str:
+    """Unit kind of the problem key ``"table.key"`` as SCHEMA gives it ("density" for the
+    density that may be "mean"); KeyError for a key SCHEMA does not have."""
+    table, _, name = key.partition(".")
+    kind = SCHEMA[table][name][0]
+    return "density" if kind == "density_or_mean" else kind
 
 
 @dataclass(frozen=True)

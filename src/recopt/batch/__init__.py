@@ -15,7 +15,7 @@ _HOME = {
     "COLUMN_CHUNK_SIZE": "runner", "DEFAULT_CHUNK_SIZE": "runner", "BatchSummary": "runner",
     "run_batch": "runner",
     "FolderCases": "sweep", "Sweep": "sweep", "load_cases": "sweep", "load_sweep": "sweep",
-    "run_chunk": "vector", "vector_designs": "vector",
+    "run_chunk": "vector", "vector_designs": "arrays",
 }
 
 __all__ = [

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from recopt.batch.sweep import Sweep
 from recopt.errors import SolverError
-from recopt.problem import ProblemError, problem_from_dict
+from recopt.problem import ProblemError, problem_from_dict, unit_kind
 from recopt.procedure import CONSTRAINT_NAMES
 
 __all__ = ["BatchOptions", "BatchOptimum", "run_case", "columns", "TIMING_COLUMNS",
@@ -120,8 +120,6 @@ def column_kind(name, optimize=None):
     if name in COLUMN_KINDS:
         return COLUMN_KINDS[name]
     if "." in name:
-        from recopt.batch.columns import unit_kind
-
         try:
             kind = unit_kind(name)
         except KeyError:

@@ -5,7 +5,7 @@ each swept key is a column whose values are read and checked by the problem file
 (once per distinct grid value, or on arrays for a random / Latin-hypercube sample), and
 the cross-checks between keys (q_F below q0, ALT_F below ALT_0, the standard atmosphere's
 range for a mean density) are array comparisons. The equal-alpha design of every case
-comes from the array closed form (:func:`recopt.batch.vector.vector_designs`); its
+comes from the array closed form (:func:`recopt.batch.arrays.vector_designs`); its
 parachute stages, constraints, verdicts and table columns are built on arrays too, with
 the rules and wording of :mod:`recopt.procedure` (the tests hold the two paths to equal
 rows). A case the arrays cannot represent (a value the file's rules refuse, a problem
@@ -25,10 +25,17 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from recopt.batch.arrays import vector_designs
 from recopt.batch.case import CONSTRAINT_ORDER, run_case
 from recopt.batch.sweep import Sweep, label_piece, python_scalar
 from recopt.errors import UnitError
-from recopt.problem import MAX_COUNT, SCHEMA, DesignOptions, ProblemError, problem_from_dict
+from recopt.problem import (
+    MAX_COUNT,
+    DesignOptions,
+    ProblemError,
+    problem_from_dict,
+    unit_kind,
+)
 from recopt.procedure import (
     CONSTRAINT_RTOL,
     MAX_OPERATING_STAGES,
@@ -70,12 +77,6 @@ _BIT = {name: 1 << i for i, name in enumerate(CONSTRAINT_ORDER)}
 # ---------------------------------------------------------------------------
 # Reading the columns
 # ---------------------------------------------------------------------------
-
-
-def unit_kind(name):
-    table, _, key = name.partition(".")
-    kind = SCHEMA[table][key][0]
-    return "density" if kind == "density_or_mean" else kind
 
 
 def _read_one(name, value):
@@ -267,8 +268,6 @@ def column_fields(template, read, n):
 
 def design_all(template, f, ok, options, cols) -> list:
     """Fill ``cols`` for the cases the arrays carry; return the positions left to run alone."""
-    from recopt.batch.vector import vector_designs
-
     idx = np.nonzero(ok)[0]
     if options.stages:
         stages = np.full(len(idx), options.stages)

@@ -38,7 +38,6 @@ __all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over",
 #: short names of --over -> problem key
 OVER_KEYS = {"altitude": ("deployment", "altitude"), "weight": ("deployment", "weight")}
 DENSITY_MODELS = ("standard", "problem")
-_UNITS = {"deployment.altitude": "ft", "deployment.weight": "lbf"}
 #: unit kind of the grid keys that ``EnvelopeResult.in_units`` converts
 _KEY_KINDS = {"deployment.altitude": "length", "deployment.weight": "force",
               "final.altitude": "length", "deployment.dynamic_pressure": "pressure",
@@ -244,6 +243,15 @@ class EnvelopeResult:
                 "rows": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                           for k, v in r.items()} for r in self.rows]}
 
+    def axis_label(self, key) -> str:
+        """Axis label of the grid key ``key`` in this envelope's units (the module's
+        :func:`axis_label`): what a plot of the envelope writes on its axes."""
+        return axis_label(key, self.units)
+
+    def axis_unit(self, key):
+        """Unit label of the grid key ``key`` in this envelope's units, or None."""
+        return axis_unit(key, self.units)
+
     @property
     def table(self):
         """The rows as a pandas DataFrame."""
@@ -428,20 +436,16 @@ def _num(v):
     return f"{v:,.0f}" if abs(v) >= 100 else f"{v:g}"
 
 
-def _unit(key, system="report"):
-    from recopt.units import label
-
-    return label(_KEY_KINDS[key], system) if key in _KEY_KINDS else _UNITS.get(key)
-
-
 def axis_unit(key, system="report"):
     """Unit label of a grid key in ``system`` (None for a key without one)."""
-    return _unit(key, system)
+    from recopt.units import label
+
+    return label(_KEY_KINDS[key], system) if key in _KEY_KINDS else None
 
 
 def axis_label(key, system="report"):
     """Axis label of a grid key: its name and unit, "deployment altitude ALT_0 [ft]"."""
-    unit = _unit(key, system)
+    unit = axis_unit(key, system)
     names = {"deployment.altitude": "deployment altitude ALT_0",
              "deployment.weight": "weight W_T"}
     return f"{names.get(key, key)}" + (f" [{unit}]" if unit else "")

@@ -149,7 +149,7 @@ def _optima_columns(f, carried, options, cols):
     """Fill the opt_ columns (and status, reason) of the cases the batch answers; which."""
     import numpy as np
 
-    from recopt.batch.vector import vector_designs
+    from recopt.batch.arrays import vector_designs
 
     k = len(carried)
     answered = np.zeros(k, dtype=bool)
