@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+from recopt.output.table import format_table
 from recopt.records import inflation_to_dict, stage_fields
 from recopt.units import convert, label, text
 
@@ -25,8 +26,6 @@ def load_model_line(design) -> str:
 
 def render_inflation(design, units="report") -> list:
     """Lines of text: the inflation model, its defaults, and the loads per stage."""
-    from recopt.output.text import format_table
-
     loads = design.inflation
     if loads is None:
         return [load_model_line(design)]

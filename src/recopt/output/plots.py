@@ -244,7 +244,6 @@ def envelope_figure(result, max_curves: int = 6):
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
-    from recopt.batch.envelope import axis_label, axis_unit
     from recopt.units import label
 
     x_key = result.keys[0]
@@ -268,16 +267,16 @@ def envelope_figure(result, max_curves: int = 6):
                     ax.plot([x], [y], ls="none", marker=marker[b], color=color, ms=5.5,
                             mfc="white" if style == "--" else color)
         if g is not None:
-            unit = axis_unit(group_key, result.units)
+            unit = result.axis_unit(group_key)
             group_handles.append(Line2D([], [], color=color, lw=2.5, label=(
-                f"{axis_label(group_key).split(' [')[0]} = {g:,.6g}" + (f" {unit}" if unit
-                                                                          else ""))))
+                f"{result.axis_label(group_key).split(' [')[0]} = {g:,.6g}"
+                + (f" {unit}" if unit else ""))))
     method_handles = [Line2D([], [], color="0.2", ls=style, lw=1.5, label=text)
                       for _, style, text in methods]
     binding_handles = [Line2D([], [], color="0.2", ls="none", marker=m, ms=6, label=b)
                        for b, m in marker.items()]
     ax.set_ylabel(f"largest deployment dynamic pressure q0 [{label('pressure', result.units)}]")
-    ax.set_xlabel(axis_label(x_key, result.units))
+    ax.set_xlabel(result.axis_label(x_key))
     ax.set_title(result.title or f"Deployment envelope: {result.problem}", fontsize=10)
     ax.grid(True, alpha=0.3)
     fig.legend(handles=method_handles + group_handles, loc="outside lower left",

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+from recopt.output.table import format_table
 from recopt.records import convert_optional, defaults_to_dict, design_to_dict
 from recopt.units import label, text
 from recopt.util.finite import is_finite, number
@@ -39,21 +40,6 @@ def default_warnings(problem) -> list:
         return ["[parachute] shock_factor is not given: X_S = 1 (no opening shock) is assumed, "
                 "which is not conservative; give the canopy's opening shock factor"]
     return []
-
-
-def format_table(headers, rows, aligns=None) -> str:
-    """Plain-text table: ``headers`` (list of str), ``rows`` (list of lists of str)."""
-    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h)
-              for i, h in enumerate(headers)]
-    aligns = aligns or ["r"] * len(headers)
-
-    def line(cells):
-        return "  ".join(c.rjust(w) if a == "r" else c.ljust(w)
-                         for c, w, a in zip(cells, widths, aligns)).rstrip()
-
-    out = [line(headers), line(["-" * w for w in widths])]
-    out += [line(r) for r in rows]
-    return "\n".join(out)
 
 
 def _fmt(value, digits):
