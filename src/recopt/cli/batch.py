@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from recopt.cli.main import (
+from recopt.cli.common import (
     EXIT_INFEASIBLE,
     EXIT_OK,
     add_problem_arguments,

@@ -18,16 +18,23 @@ import json
 import os
 import sys
 
-from recopt.cli.options import add_max_stages, add_overrides, add_units
+from recopt.cli.common import (
+    EXIT_INFEASIBLE,
+    EXIT_OK,
+    add_problem_arguments,
+    comma_list,
+    emit,
+    load_from_args,
+    write_atomic,
+)
+from recopt.cli.options import add_max_stages
 from recopt.errors import EXIT_BAD_INPUT, EXIT_INTERNAL, RecoptError
-from recopt.output.files import write_atomic  # noqa: F401 - re-exported for the subcommands
 from recopt.util import buildcache
 from recopt.util.labels import shorten
 
 __all__ = ["main", "build_parser", "add_problem_arguments", "load_from_args", "emit",
-           "comma_list", "write_atomic"]
+           "comma_list", "write_atomic", "EXIT_OK", "EXIT_INFEASIBLE"]
 
-EXIT_OK, EXIT_INFEASIBLE = 0, 1
 #: subcommands that warn (stderr) about defaults a designer should not rely on
 WARN_DEFAULTS = ("design", "optimize", "simulate")
 EXIT_INTERRUPTED = 130
@@ -43,48 +50,6 @@ class Parser(argparse.ArgumentParser):
         """Print ``prog: error: message`` and exit 2."""
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {shorten(message, 300)} "
                                   f"(see {self.prog} --help)\n")
-
-
-def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments every problem-based subcommand shares."""
-    parser.add_argument("problem", metavar="PROBLEM.toml",
-                        help="problem file (TOML): [deployment], [final], [limits], "
-                             "[parachute], [atmosphere], [design]; see README")
-    add_overrides(parser)
-    parser.add_argument("--json", action="store_true",
-                        help="print one JSON object (report units unless --units si)")
-    add_units(parser)
-
-
-def load_from_args(args):
-    """The Problem named by ``args`` (ProblemError on bad input).
-
-    Kept as ``args.loaded_problem``, so that :func:`main` can warn about its defaults
-    after the answer (an error instead of an answer stays one line).
-    """
-    from recopt.problem import load_problem
-
-    args.loaded_problem = load_problem(args.problem, args.overrides)
-    return args.loaded_problem
-
-
-def emit(text: str) -> None:
-    """Print complete output in one write."""
-    sys.stdout.write(text if text.endswith("\n") else text + "\n")
-    sys.stdout.flush()
-
-
-def comma_list(values) -> tuple:
-    """The words of a comma-separated option such as ``--free alpha,drag_area``.
-
-    ``values`` is one string or a sequence of them (``nargs="+"``, a TOML list): each is
-    split at commas and stripped; empty pieces are dropped. ``None`` gives ``()``.
-    """
-    if values is None:
-        return ()
-    if isinstance(values, str):
-        values = [values]
-    return tuple(v.strip() for item in values for v in str(item).split(",") if v.strip())
 
 
 def add_parser(subparsers) -> None:
@@ -172,8 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true",
                         help="on an internal error, print the traceback (also RECOPT_DEBUG=1)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    # each module registers its subcommands (add_parser) and runs them (args.func); they
-    # import the helpers of this module at their top, so they load after it, here
+    # each module registers its subcommands (add_parser) and runs them (args.func)
     from recopt.cli import batch, montecarlo, optimize, report, simulate
 
     add_parser(sub)

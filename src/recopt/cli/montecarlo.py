@@ -14,7 +14,7 @@ __all__ = ["add_parser", "run", "render", "load_dispersions_file"]
 
 def add_parser(subparsers) -> None:
     """Register ``montecarlo``."""
-    from recopt.cli.main import add_problem_arguments
+    from recopt.cli.common import add_problem_arguments
     from recopt.cli.options import (
         add_atmosphere,
         add_chunk_size,
@@ -109,7 +109,7 @@ def _check_plot(path):
 
 def run(args) -> int:
     """Run ``recopt montecarlo``."""
-    from recopt.cli.main import EXIT_OK, comma_list, emit, load_from_args
+    from recopt.cli.common import EXIT_OK, comma_list, emit, load_from_args
     from recopt.montecarlo import nominal_design, run_montecarlo
 
     problem = load_from_args(args)
@@ -385,7 +385,7 @@ def add_robust_arguments(p) -> None:
 
 def run_robust(args, problem, optimize_kwargs) -> int:
     """Run ``recopt optimize --robust P``."""
-    from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, emit
+    from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, emit
     from recopt.errors import ProblemError
     from recopt.montecarlo.robust import robust_optimize
 

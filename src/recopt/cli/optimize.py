@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 
-from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, emit, load_from_args
+from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, emit, load_from_args
 from recopt.cli.options import add_max_stages, add_progress
 from recopt.optimizer import DEFAULT_TIME_LIMIT, OBJECTIVE_KINDS, OBJECTIVES  # no casadi
 from recopt.output import defaults_to_dict, render_defaults

@@ -11,7 +11,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, emit
+from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, emit
 from recopt.cli.options import add_dispersions, add_overrides, add_progress, add_seed, add_units
 from recopt.optimizer import OBJECTIVES  # imports no casadi
 

@@ -21,7 +21,7 @@ _DESIGNS = ("baseline", "optimal")
 
 def add_parser(subparsers) -> None:
     """Register ``simulate``."""
-    from recopt.cli.main import add_problem_arguments
+    from recopt.cli.common import add_problem_arguments
     from recopt.cli.options import add_atmosphere, add_dive_angle, add_fill, add_optimal_design
 
     p = subparsers.add_parser(
@@ -152,7 +152,7 @@ def _design(args, problem):
         if args.objective:
             kwargs["objective"] = args.objective
         if args.free:
-            from recopt.cli.main import comma_list
+            from recopt.cli.common import comma_list
 
             kwargs["free"] = comma_list(args.free)
         res = optimize(problem, **kwargs)
@@ -227,7 +227,7 @@ def write_history_csv(results, path, units="report") -> str:
     """
     import csv
 
-    from recopt.cli.main import write_atomic
+    from recopt.cli.common import write_atomic
     from recopt.simulator import HISTORY_COLUMNS
     from recopt.units import label
 
@@ -251,7 +251,7 @@ def write_history_csv(results, path, units="report") -> str:
 
 def run(args) -> int:
     """Run ``recopt simulate``."""
-    from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, emit, load_from_args
+    from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, emit, load_from_args
     from recopt.problem import ProblemError
 
     problem = load_from_args(args)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 
-from recopt.cli.main import EXIT_INFEASIBLE, EXIT_OK, emit
+from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, emit
 from recopt.cli.options import add_atmosphere, add_dive_angle, add_fill, add_model
 
 __all__ = ["add_arguments", "run_trajectory", "render_trajectory"]
