@@ -16,10 +16,15 @@ Rules (README, Layout):
   inside the functions that need them, never at module level;
 * no module loads another through ``importlib`` (an import the graph cannot see), except a
   package's lazy API (a PEP 562 ``__getattr__`` in its ``__init__.py``, or the one that
-  ``recopt.util.lazy`` builds for it from its table of names and modules).
+  ``recopt.util.lazy`` builds for it from its table of names and modules);
+* no two modules import each other, directly or through others, not even inside functions
+  (an import inside a function hides a cycle from Python, not from the reader): a name
+  imported through a package is charged to the module that defines it, so a module may
+  import a sibling's name from its own package.
 """
 
 import ast
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -136,6 +141,144 @@ def _private_owner(dotted: str):
     return None, False
 
 
+def _module_path(module: str) -> Path:
+    here = Path(SRC, *module.split("."))
+    return here / "__init__.py" if here.is_dir() else here.with_suffix(".py")
+
+
+@cache
+def _top_level_names(module: str):
+    """(name -> (module, name) of a from-import at the top of ``module``, the lazy API
+    table there: name -> module)."""
+    path = _module_path(module)
+    tree = ast.parse(path.read_text(), str(path))
+    package = _package(module, path)
+    imported, lazy = {}, {}
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join([*anchor, base] if base else anchor)
+            for alias in node.names:
+                imported[alias.asname or alias.name] = (base, alias.name)
+        elif isinstance(node, ast.Assign) and isinstance(node.value, ast.Dict):
+            table = _lazy_table(node.value, package)
+            lazy = table if table is not None else lazy
+    return imported, lazy
+
+
+def _lazy_table(node: ast.Dict, package: str):
+    """name -> module of a package's lazy API table (a dict literal whose values all name
+    modules, in full or within the package), or None for any other dict."""
+    table = {}
+    for key, value in zip(node.keys, node.values):
+        if not (isinstance(key, ast.Constant) and isinstance(value, ast.Constant)
+                and isinstance(value.value, str)):
+            return None
+        home = next((m for m in (value.value, f"{package}.{value.value}") if _is_module(m)),
+                    None)
+        if home is None:
+            return None
+        table[key.value] = home
+    return table or None
+
+
+def _home(module: str, name: str) -> str:
+    """The module that defines ``name`` as ``module`` gives it: followed through the
+    from-imports at its top (a package's re-exports) and its lazy API table."""
+    if _is_module(f"{module}.{name}"):
+        return f"{module}.{name}"
+    imported, lazy = _top_level_names(module)
+    if name in imported and _within(imported[name][0], "recopt"):
+        return _home(*imported[name])
+    if name in lazy:
+        return _home(lazy[name], name)
+    return module
+
+
+def _import_graph(files):
+    """module -> {module it imports: first line}, every import counted (at the top, in a
+    function, an attribute read off an imported module), each name charged to its home."""
+    graph = {}
+    for path in files:
+        module = _module_name(path)
+        edges = graph.setdefault(module, {})
+        for target, name, line, _ in _imports(path):
+            if not _within(target, "recopt") or not _is_module(target):
+                continue
+            home = target if name is None else _home(target, name)
+            if home != module:
+                edges.setdefault(home, line)
+    return graph
+
+
+def _cycles(graph):
+    """Every import cycle of ``graph``: one path ``[a, b, ..., a]`` per strongly connected
+    set of modules (Tarjan's algorithm, written iteratively)."""
+    index, low, on_stack, stack, sets = {}, {}, set(), [], []
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph.get(root, ()))))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is None:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[node])
+                if low[node] == index[node]:
+                    members = set()
+                    while True:
+                        m = stack.pop()
+                        on_stack.discard(m)
+                        members.add(m)
+                        if m == node:
+                            break
+                    if len(members) > 1:
+                        sets.append(members)
+            elif child not in index:
+                index[child] = low[child] = len(index)
+                stack.append(child)
+                on_stack.add(child)
+                work.append((child, iter(sorted(graph.get(child, ())))))
+            elif child in on_stack:
+                low[node] = min(low[node], index[child])
+    return [_cycle_path(graph, members) for members in sets]
+
+
+def _cycle_path(graph, members):
+    """A shortest cycle through the first of ``members`` (breadth first), as a path."""
+    start = min(members)
+    paths = {start: [start]}
+    queue = [start]
+    while queue:
+        node = queue.pop(0)
+        for child in sorted(graph.get(node, ())):
+            if child == start:
+                return paths[node] + [start]
+            if child in members and child not in paths:
+                paths[child] = paths[node] + [child]
+                queue.append(child)
+    return sorted(members)
+
+
+def _cycle_text(graph, path):
+    return " -> ".join(f"{a} (line {graph[a][b]})" for a, b in zip(path, path[1:])) + \
+        f" -> {path[-1]}"
+
+
+def test_no_two_modules_import_each_other():
+    graph = _import_graph(FILES)
+    cycles = [_cycle_text(graph, path) for path in _cycles(graph)]
+    assert not cycles, "import cycles (move the shared piece to the lower layer, or pass " \
+                       "a callable in):\n" + "\n".join(cycles)
+
+
 # Known breaks of the order, each with what would fix it; the test fails when one is gone
 # (remove it here) or a new one appears.
 KNOWN: dict = {}
@@ -182,3 +325,28 @@ def test_checker_finds_each_kind_of_break(tmp_path):
                      "imports matplotlib outside recopt.output",
                      "a model imports recopt.output.render", "imports the CLI"):
         assert expected in text, f"checker missed {expected!r}:\n{text}"
+
+
+def test_checker_finds_a_cycle_inside_functions(tmp_path):
+    # a cycle that Python never trips on (both imports run inside functions), one side
+    # through its package's re-export and the other through a lazy API table
+    pkg = tmp_path / "recopt"
+    (pkg / "a").mkdir(parents=True)
+    (pkg / "b").mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a" / "__init__.py").write_text("from recopt.a.one import f\n")
+    (pkg / "a" / "one.py").write_text("def f():\n    from recopt import b\n    return b.g()\n")
+    (pkg / "b" / "__init__.py").write_text('_API = {"g": "recopt.b.two"}\n')
+    (pkg / "b" / "two.py").write_text("def g():\n    from recopt.a import f\n    return f\n")
+    (pkg / "b" / "three.py").write_text("from recopt.b import g\n")  # no cycle: b.two is its home
+    globals()["SRC"], old = tmp_path, SRC
+    _top_level_names.cache_clear()
+    try:
+        graph = _import_graph(sorted(pkg.rglob("*.py")))
+        cycles = _cycles(graph)
+    finally:
+        globals()["SRC"] = old
+        _top_level_names.cache_clear()
+    assert cycles == [["recopt.a.one", "recopt.b.two", "recopt.a.one"]], cycles
+    assert _cycle_text(graph, cycles[0]) == ("recopt.a.one (line 3) -> recopt.b.two (line 2) "
+                                             "-> recopt.a.one")
