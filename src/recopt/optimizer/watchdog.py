@@ -17,7 +17,9 @@ from several threads take turns (one worker, one lock).
 
 from __future__ import annotations
 
+import math
 import os
+import pickle
 import signal
 import threading
 import time
@@ -36,6 +38,8 @@ _STATS = ("return_status", "success", "iter_count")
 _INPUTS = ("x0", "p", "lbx", "ubx", "lbg", "ubg")
 _OUTPUTS = ("x", "lam_g", "g", "f")
 
+#: the longest wait of one poll() [s] (its timeout is a C int of milliseconds)
+_LONGEST_POLL = (2**31 - 1) / 1000.0
 _LOCK = threading.Lock()
 _SOLVERS: list = []  # every solver handed to solve(), by key: a fork inherits the list
 _KEYS: dict = {}  # id(solver) -> key (_SOLVERS holds a reference, so no id is reused)
@@ -73,9 +77,7 @@ class _Worker:
     """A forked process that solves what it is sent; its pid and the caller's pipe end."""
 
     def __init__(self):
-        from multiprocessing import Pipe
-
-        ours, theirs = Pipe()
+        ours, theirs = _Channel.pair()
         self.known = len(_SOLVERS)
         parent = os.getpid()
         pid = os.fork()
@@ -95,6 +97,72 @@ class _Worker:
         except ProcessLookupError:  # already ended and collected
             pass
         self.conn.close()
+
+
+class _Channel:
+    """One end of a two-way pipe: whole messages, each sent after its length.
+
+    A pair of plain pipes, not multiprocessing's connections: importing multiprocessing
+    (its sockets, selectors and subprocess) would cost a command more than its solve.
+    """
+
+    def __init__(self, read_fd: int, write_fd: int):
+        self.read_fd, self.write_fd = read_fd, write_fd
+
+    @classmethod
+    def pair(cls):
+        """(one end, the other end): what one sends, the other receives."""
+        a_read, b_write = os.pipe()
+        b_read, a_write = os.pipe()
+        return cls(a_read, a_write), cls(b_read, b_write)
+
+    def send_bytes(self, data: bytes) -> None:
+        view = memoryview(len(data).to_bytes(8, "little") + data)
+        while view:
+            view = view[os.write(self.write_fd, view):]
+
+    def recv_bytes(self) -> bytes:
+        """The next whole message; EOFError when the other end has closed."""
+        size = int.from_bytes(self._read(8), "little")
+        return self._read(size)
+
+    def _read(self, size: int) -> bytes:
+        parts, left = [], size
+        while left:
+            part = os.read(self.read_fd, min(left, 1 << 20))
+            if not part:
+                raise EOFError("the other end of the pipe has closed")
+            parts.append(part)
+            left -= len(part)
+        return b"".join(parts)
+
+    def send(self, obj) -> None:
+        self.send_bytes(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
+
+    def recv(self):
+        return pickle.loads(self.recv_bytes())
+
+    def poll(self, timeout: float) -> bool:
+        """Whether a message (or the end of the pipe) is there within ``timeout`` [s]."""
+        import select
+
+        watch = select.poll()
+        watch.register(self.read_fd, select.POLLIN)
+        end = time.monotonic() + timeout
+        while True:  # poll takes at most 2^31 - 1 ms at a time
+            left = min(max(0.0, end - time.monotonic()), _LONGEST_POLL)
+            if watch.poll(math.ceil(left * 1000.0)):
+                return True
+            if time.monotonic() >= end:
+                return False
+
+    def close(self) -> None:
+        for fd in (self.read_fd, self.write_fd):
+            try:
+                os.close(fd)
+            except OSError:  # already closed
+                pass
+        self.read_fd = self.write_fd = -1
 
 
 def _collect(wait: bool):
