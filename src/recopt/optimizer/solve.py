@@ -31,9 +31,11 @@ from recopt.optimizer.constants import (
     OWN_LIMITS,
 )
 from recopt.optimizer.engine import (
+    FATROP_SHARE,
     SolveOutcome,
     active_constraints,
     evaluate_outcome,
+    own_limit,
     solve_once,
 )
 from recopt.optimizer.fatrop import supports
@@ -208,7 +210,7 @@ def _fatrop_rejected(run, outcome):
     FATROP stops at its own tolerance: such a point is re-solved by IPOPT before any
     verdict, as a FATROP failure is.
     """
-    s_ip = replace(run.structure, solver="ipopt")
+    s_ip = _resolve_structure(run.structure)
     retry = solve_once(run.problem, s_ip, run.baseline, run.weights, deadline=run.deadline)
     retry.solve_time += outcome.solve_time
     retry.note = _joined(outcome.note, "the global check found FATROP's point not optimal: "
@@ -338,7 +340,7 @@ def _solve(p, s, baseline, weights, solver, deadline):
     outcome = solve_once(p, s, baseline, weights)
     if s.solver == "fatrop" and not outcome.converged:
         # reliability first: a FATROP failure is re-solved by IPOPT before any verdict
-        s_ip = replace(s, solver="ipopt")
+        s_ip = _resolve_structure(s)
         retry = solve_once(p, s_ip, baseline, weights, deadline=deadline)
         note = (f"FATROP {outcome.return_status}: solved by IPOPT"
                 if outcome.return_status.startswith("skipped")
@@ -347,6 +349,19 @@ def _solve(p, s, baseline, weights, solver, deadline):
         s, outcome = s_ip, retry
     outcome.note = note
     return outcome, s
+
+
+def _resolve_structure(s):
+    """The IPOPT structure that re-solves a FATROP structure's problem.
+
+    Its own limit (``max_wall_time``) is what FATROP leaves of the structure's, so that
+    the re-solve runs in this process, stopping itself before the deadline, whenever
+    FATROP ended within its share (:func:`recopt.optimizer.engine.solve_once`); after a
+    FATROP time-out what is left is less, and the re-solve runs in the worker until then.
+    """
+    options = dict(s.options)
+    options["ipopt.max_wall_time"] = own_limit(s) * (1.0 - FATROP_SHARE)
+    return replace(s, solver="ipopt", options=tuple(sorted(options.items())))
 
 
 @dataclass
