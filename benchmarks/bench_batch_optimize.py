@@ -6,13 +6,15 @@ reach q_F (q0 = q_F x U(1.5, 0.8 beta^-N), beta = W_T X_S / DLL), N = 3..6, one 
 stage, objectives altitude and time. Three lines, measured in one run:
 
 * ``optimize_columns`` (recopt.optimizer.interior): every case of one N in one call, in
-  one process and split over 2 worker processes (the same cases);
+  one process and split over 2 worker processes (the same cases; the wall time of the
+  whole map: the cases sent, solved, and the designs sent back);
 * ``optimize()`` case by case (FATROP, the default path, certificate included) on a
   subset, the per-case alternative.
 
 Every batch answer is re-checked and certified inside the call (a design counts only
-with status "optimal" and certified); the table gives how many were. Warm: each worker
-solves a small batch first (the CasADi graph is built once per structure).
+with status "optimal" and certified); the table gives how many were. Warm: each process
+solves a small batch of a structure before it is timed (the CasADi graph is built once
+per structure), the worker processes every structure in their initializer.
 
 Run:  .venv/bin/python benchmarks/bench_batch_optimize.py [--cases 20000] [--quick]
 Writes benchmarks/results/batch_optimize.md. Not a test: no pass/fail.
@@ -46,8 +48,19 @@ def draws(n, count, seed):
     return PHYSICS["final_q"] * rng.uniform(1.5, 0.8 * beta ** -n, count)
 
 
+def warm():
+    """Build every structure's graph once in this process (a worker's initializer): the
+    2-process line is then as warm as the 1-process one."""
+    from recopt.optimizer import optimize_columns
+
+    for objective in ("altitude", "time"):
+        for n in range(3, 7):
+            optimize_columns(objective, (n,), q0=draws(n, 16, 0), **PHYSICS)
+
+
 def solve(args):
-    """One worker's share: (seconds, optimal and certified count) of optimize_columns."""
+    """One worker's share: (seconds, optimal and certified count, most iterations, the
+    designs: alphas, values, statuses) of optimize_columns."""
     objective, n, q0 = args
     from recopt.optimizer import optimize_columns
 
@@ -56,7 +69,7 @@ def solve(args):
     r = optimize_columns(objective, (n,), q0=q0, **PHYSICS)
     seconds = time.perf_counter() - t0
     good = int(((r.status == "optimal") & (r.certified == 1.0)).sum())
-    return seconds, good, int(r.iterations.max())
+    return seconds, good, int(r.iterations.max()), (r.alpha, r.value, r.status)
 
 
 def per_case(objective, n, q0):
@@ -86,7 +99,7 @@ def main(argv=None):
     cases, subset = (2000, 30) if args.quick else (args.cases, args.per_case)
     results = Results(__file__, "Optimized designs per second")
     rows = []
-    with ProcessPoolExecutor(2) as pool:
+    with ProcessPoolExecutor(2, initializer=warm) as pool:
         list(pool.map(solve, [("altitude", 3, draws(3, 16, 0))] * 2))  # start the workers
         for objective in ("altitude", "time"):
             for n in range(3, 7):
@@ -109,7 +122,9 @@ def main(argv=None):
              "`recopt.optimizer.optimize_columns`, every case of one N in one call, each "
              "answer re-checked and certified by the duality gap inside the call; "
              "**2 processes**: the same cases split over two worker processes (wall time "
-             f"including the transfer); **optimize()**: the default path case by case on "
+             "of the whole map: the cases sent, solved, the designs sent back; each worker "
+             f"warmed on every structure first, as the 1-process line is on its own); "
+             f"**optimize()**: the default path case by case on "
              f"{subset} of the cases (FATROP, certificate included).", "",
              "| objective | N | batch, 1 process [designs/s] | batch, 2 processes [designs/s] "
              "| optimize() [designs/s] | batch / optimize() | optimal + certified (1 proc, "
