@@ -93,8 +93,9 @@ class ArrayFunction:
             block = slice(start, min(start + _BLOCK, k))
             self._run([c[:, block] for c in cols], [o[:, block] for o in outs],
                       work[:, :block.stop - start])
-        # CasADi stores a matrix column by column: entry (i, j) is nonzero j * rows + i
-        return [out.T.reshape(k, columns, rows).transpose(0, 2, 1)
+        # CasADi stores a matrix column by column: entry (i, j) is nonzero j * rows + i;
+        # each problem's entries made adjacent in memory, for the stacked linear algebra
+        return [np.ascontiguousarray(out.T).reshape(k, columns, rows).transpose(0, 2, 1)
                 for out, (rows, columns) in zip(outs, self.shapes)]
 
     def _run(self, cols, outs, work):

@@ -110,7 +110,7 @@ def clear_cache() -> None:
 def _finite(*arrays):
     ok = None
     for a in arrays:
-        fin = np.isfinite(a).reshape(a.shape[0], -1).all(1)
+        fin = np.isfinite(a).all(axis=tuple(range(1, a.ndim)))
         ok = fin if ok is None else ok & fin
     return ok
 
@@ -163,9 +163,8 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
     ev = _Evaluator(form, data)
     k, m = data.shape[0], ev.m
     y = np.array(y0, dtype=float)
-    lam = np.ones((k, m))
     with np.errstate(all="ignore"):
-        f, grad, g, jac, hess = ev(y, lam)
+        f, _, g, _ = _Evaluator(form, data, "first")(y)  # the start's multipliers need g
         alive = _finite(f, g) & (g < 0.0).all(1)
         lam = np.where(alive[:, None], 1e-2 / np.maximum(-g, 1e-300), 1.0)
         f, grad, g, jac, hess = ev(y, lam)
