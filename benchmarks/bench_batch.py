@@ -112,13 +112,25 @@ if "scheduler" in kwargs:  # the client library, as a Dask user's process has it
     t = time.perf_counter()
     import dask.distributed
     client_import = time.perf_counter() - t
+import recopt.batch.runner as runner
+pool = {}  # the parent's CPU clock when the chunks start running and when they end
+run_chunks = runner._run
+def timed_run(*args):
+    pool["start"] = time.process_time()
+    try:
+        return run_chunks(*args)
+    finally:
+        pool["end"] = time.process_time()
+runner._run = timed_run
 load = os.getloadavg()[0]
 t, c = time.perf_counter(), time.process_time()
 output = {"out" if sys.argv[2].endswith(".csv") else "parquet": sys.argv[2]}
 s = run_batch(sys.argv[1], progress=False, **output, **kwargs)
 wall, cpu = time.perf_counter() - t, time.process_time() - c
 kids = resource.getrusage(resource.RUSAGE_CHILDREN)  # the local workers, joined by now
-print(s.ran, wall, load, os.getloadavg()[0], cpu, kids.ru_utime + kids.ru_stime, client_import)
+during = pool["end"] - pool["start"]
+print(s.ran, wall, load, os.getloadavg()[0], cpu, kids.ru_utime + kids.ru_stime, client_import,
+      during)
 """
 
 _CLUSTER_SCRIPT = r"""
@@ -154,9 +166,10 @@ def bench_scaling(quick: bool) -> dict:
     Each timed call runs in a fresh process of its own (as ``recopt batch`` does), so the
     local runs never share a process with the Dask cluster's threads; the cluster runs
     in a process of its own, started before the rounds. Each run records the wall time
-    of the whole ``run_batch`` call, the CPU time of the calling process during it (the
-    serial part: set-up, pool start, merge) and of its workers (local: the joined child
-    processes; Dask: the cluster's process tree, by psutil, before and after the call).
+    of the whole ``run_batch`` call, the CPU time of the calling process during it (set-up
+    and pool start before the chunks run, the merge while they run, its end after) and
+    of its workers (local: the joined child processes; Dask: the cluster's process tree,
+    by psutil, before and after the call).
     """
     import statistics
 
@@ -183,12 +196,13 @@ def bench_scaling(quick: bool) -> dict:
                     done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out,
                                            where], capture_output=True, text=True, check=True,
                                           cwd=tmp)
-                    ran, wall, load, load_end, cpu, kids, client = done.stdout.split()
+                    ran, wall, load, load_end, cpu, kids, client, during = done.stdout.split()
                     workers_cpu = (float(kids) if not where.startswith("tcp://")
                                    else _tree_cpu(cluster.pid) - before)
                     runs[name].append({"cases": int(ran), "wall": float(wall),
                                        "load": float(load), "load_end": float(load_end),
                                        "parent_cpu": float(cpu), "workers_cpu": workers_cpu,
+                                       "parent_during": float(during),
                                        "client_import": float(client)})
                     os.remove(out)
         finally:
@@ -211,11 +225,19 @@ def bench_scaling(quick: bool) -> dict:
         return statistics.median(values)
 
     def model(one, two):
-        # the CPU model: 1 worker takes parent + workers, 2 take parent + workers / 2
-        # (each the median over the rounds): the scaling the work allows, whatever the load
-        return ((med([x["parent_cpu"] for x in one]) + med([x["workers_cpu"] for x in one]))
-                / (med([x["parent_cpu"] for x in two])
-                   + med([x["workers_cpu"] for x in two]) / 2))
+        # the CPU model on 2 cores: the parent's CPU before and after the chunks run is
+        # serial; while they run, its work (the merge) shares the cores with the workers:
+        # 1 worker takes serial + max(workers, parent during), 2 take serial +
+        # (workers + parent during) / 2 (each the median over rounds): the scaling the
+        # work allows, whatever the load
+        def parts(runs):
+            during = med([x["parent_during"] for x in runs])
+            return med([x["parent_cpu"] for x in runs]) - during, during, \
+                med([x["workers_cpu"] for x in runs])
+
+        serial1, during1, workers1 = parts(one)
+        serial2, during2, workers2 = parts(two)
+        return (serial1 + max(workers1, during1)) / (serial2 + (workers2 + during2) / 2)
 
     return {
         "cpu_per_case": cpu_per_case,
@@ -354,17 +376,20 @@ def main(argv=None) -> int:
               "Dask runs import `dask.distributed` before the timer, as a Dask user's "
               f"process has it loaded: {sc['client_import']:.2f} s, median, not in the "
               "wall times); "
-              "*parent CPU*: CPU time of the calling process during the call (its serial "
-              "part); *workers CPU*: of the worker processes (local: the joined children; "
+              "*parent CPU*: CPU time of the calling process during the call, and the part "
+              "of it while the chunks run (the merge, which shares the cores with the "
+              "workers; the rest is serial); *workers CPU*: of the worker processes (local: "
+              "the joined children; "
               "Dask: the cluster's process tree by psutil, scheduler included); *load*: "
               "1-minute load average at the start and the end of the run.", "",
-              "| run | round | cases | wall [s] | cases/s | parent CPU [s] | workers CPU [s] "
-              "| load |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|"]
+              "| run | round | cases | wall [s] | cases/s | parent CPU [s] | parent CPU while "
+              "the chunks run [s] | workers CPU [s] | load |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name, runs in sc["runs"].items():
         lines += [f"| {name} | {r + 1} | {x['cases']:,} | {x['wall']:.2f} | "
                   f"{x['cases'] / x['wall']:,.0f} | {x['parent_cpu']:.3f} | "
-                  f"{x['workers_cpu']:.3f} | {x['load']:.1f}-{x['load_end']:.1f} |"
+                  f"{x['parent_during']:.3f} | {x['workers_cpu']:.3f} | "
+                  f"{x['load']:.1f}-{x['load_end']:.1f} |"
                   for r, x in enumerate(runs)]
     fmt = ", ".join
     lines += ["", "Medians: " + fmt(f"{k} {v:,.0f} cases/s" for k, v in sc["median_rate"].items())
@@ -372,8 +397,10 @@ def main(argv=None) -> int:
               + fmt(f"{k} {p:.3f} s, {w:.3f} s" for k, (p, w) in sc["median_cpu"].items()) + ".",
               "2 workers over 1 (wall-time ratio, per round): "
               + fmt(f"{x:.2f}x" for x in sc["speedup_2_over_1"])
-              + f"; from the CPU times (1 worker: parent + workers; 2 workers: parent + "
-              f"workers / 2; medians): {sc['cpu_model_2_over_1']:.2f}x. "
+              + f"; from the CPU times on 2 cores (the parent's CPU before and after the "
+              "chunks run is serial, while they run it shares the cores: 1 worker takes "
+              "serial + max(workers, parent during), 2 workers serial + (workers + parent "
+              f"during) / 2; medians): {sc['cpu_model_2_over_1']:.2f}x. "
               "With the CSV output (the workers encode its rows): "
               + fmt(f"{x:.2f}x" for x in sc["speedup_csv"])
               + f"; from the CPU times {sc['cpu_model_csv']:.2f}x. "
