@@ -266,7 +266,7 @@ def computed_design(problem, stages=None, solve=None):
     return attach(d, loads, problem)
 
 
-#: Newton steps of the warm-started alpha root before the procedure's own root is used
+#: secant steps of the warm-started alpha root before the procedure's own root is used
 ALPHA_STEPS = 8
 
 
@@ -276,17 +276,19 @@ class _WarmDesigns:
     The procedure solves Eq. (19) with X_S per stage, q_DRN(alpha) = q_F for the equal
     alpha of load-limited stages, by a bisection on [0, 1) at every call. The trials of
     the iteration differ little, so after the first design the same equation is solved
-    by Newton's method from the last alpha (a difference quotient for the slope, to the
-    last bits of alpha), and the stages are evaluated by the procedure's own
+    by the secant method from the last alpha (its first slope the last root's, or a
+    difference quotient after the procedure's own root; to the last bits of alpha), and
+    the stages are evaluated by the procedure's own
     :func:`~recopt.procedure.evaluate`. That holds where the procedure's design is that
     equal alpha with every stage load-limited from the deployment q and a stage count
     the trials cannot change (given by the call or the file); anywhere else, and where
-    Newton's steps leave (0, 1) or do not settle, the design is the procedure's.
+    the steps leave (0, 1) or do not settle, the design is the procedure's.
     """
 
     def __init__(self, stages):
         self.stages = stages
         self.alpha = None  #: the last design's equal alpha, when the warm start applies
+        self.slope = None  #: the last secant slope of Eq. (19)'s log q_DRN in alpha
 
     def __call__(self, trial):
         from recopt.procedure import evaluate
@@ -297,6 +299,7 @@ class _WarmDesigns:
         if alpha is None:
             d = procedure(trial, stages=self.stages, checked=False)
             self.alpha = d.stages.alpha[0] if self._warm(trial, d, n) else None
+            self.slope = None
             return d
         self.alpha = alpha
         spp = trial.design.stages_per_parachute
@@ -320,7 +323,7 @@ class _WarmDesigns:
                 and d.stages.drag_area == d.stages.load_limited_drag_area)
 
     def _root(self, trial, n):
-        """Eq. (19)'s equal alpha by Newton's method from the last one, or None."""
+        """Eq. (19)'s equal alpha by the secant method from the last one, or None."""
         from recopt.procedure import final_q_load_limited
 
         q0, target = trial.deployment_q, math.log(trial.final_q)
@@ -330,14 +333,18 @@ class _WarmDesigns:
 
         a, h = self.alpha, 1e-7
         try:
+            fa = f(a)
+            slope = self.slope if self.slope is not None else (f(a + h) - fa) / h
             for _ in range(ALPHA_STEPS):
-                fa = f(a)
-                step = fa * h / (f(a + h) - fa)
-                a -= step
-                if not 0.0 < a < 1.0 or not math.isfinite(a):
+                step = fa / slope
+                b = a - step
+                if not 0.0 < b < 1.0 or not math.isfinite(b):
                     return None
-                if abs(step) <= 1e-15 * a:
-                    return a
+                if abs(step) <= 1e-15 * b:
+                    self.slope = slope
+                    return b
+                fb = f(b)
+                slope, a, fa = (fb - fa) / (b - a), b, fb
         except (ArithmeticError, ValueError):
             return None
         return None
