@@ -7,7 +7,9 @@ Run ``python benchmarks/bench_inflation.py``. Measures, in one run on this machi
   target <= 20 ms;
 * the design procedure with ``shock_factor = "computed"`` (the fixed point) against the
   same procedure with the given X_S, the whole ``recopt.design(problem)`` call each,
-  interleaved round by round; target: at most 10x;
+  interleaved round by round; target: at most 10x; and that call part by part (the
+  first, middle and settling trials, the report of the design returned, and the rest:
+  the iteration's own bookkeeping), each part timed in the same rounds;
 * the accuracy that speed buys: the integrated X1 against Pflanz's closed form over
   A = 0.01..100, j = 1/2, 1, 2 (no gravity, constant density), and the fixed point's
   iterations.
@@ -33,8 +35,8 @@ from _machine import Results  # noqa: E402
 
 import recopt  # noqa: E402
 from recopt.inflation import fill_opening, opening_loads, pflanz_x1  # noqa: E402
-from recopt.inflation.computed import _WarmDesigns  # noqa: E402
-from recopt.inflation.loads import effective_shock_factors  # noqa: E402
+from recopt.inflation.computed import _WarmDesigns, attach  # noqa: E402
+from recopt.inflation.loads import effective_shock_factors, shock_factors_and_slopes  # noqa: E402
 from recopt.procedure import design  # noqa: E402
 
 
@@ -83,25 +85,51 @@ def main() -> None:
     iterations = dc.inflation.iterations
     # one iteration's two parts, at the converged X_S: the trial's design (the procedure's
     # stages without its checks, Eq. (19)'s alpha warm-started from the last trial's) and
-    # the effective X_S of that design from the six fills
+    # the effective X_S of that design from the six fills; and the parts that differ from
+    # it: the first trial (the procedure's own alpha root, the fills with their slopes),
+    # the settling trial (the checked procedure) and the report of the design returned
     trial = given.with_values(shock_factor=tuple(s.shock_factor for s in dc.inflation.stages))
     light = design(trial, checked=False)
     warm = _WarmDesigns(None)
     warm(trial)
+    flown = effective_shock_factors(light)[3]
+
+    def report():
+        d = design(trial)
+        flown.timeline = False
+        return attach(d, opening_loads(d, flown=flown), computed)
 
     (w_loads,), (c_loads,) = rounds([lambda: opening_loads(d)], repeat, 5)
-    (w_given, w_comp, w_step, w_fills), (c_given, c_comp, c_step, c_fills) = rounds(
-        [lambda: recopt.design(given), lambda: recopt.design(computed),
-         lambda: warm(trial), lambda: effective_shock_factors(light)],
-        repeat, 3)
+    fns = {"given": lambda: recopt.design(given), "computed": lambda: recopt.design(computed),
+           "warm": lambda: warm(trial), "fills": lambda: effective_shock_factors(light),
+           "cold": lambda: design(trial, checked=False),
+           "slopes": lambda: shock_factors_and_slopes(light), "checked": lambda: design(trial),
+           "report": report}
+    wall, cpu = rounds(list(fns.values()), repeat, 3)
+    wall, cpu = dict(zip(fns, wall)), dict(zip(fns, cpu))
+    w_given, w_comp, c_given = wall["given"], wall["computed"], cpu["given"]
     ratios = [b / a for a, b in zip(w_given, w_comp)]
-    cpu_ratios = [b / a for a, b in zip(c_given, c_comp)]
+    cpu_ratios = [b / a for a, b in zip(c_given, cpu["computed"])]
     loads_ms = statistics.median(w_loads) * 1e3
     ratio = statistics.median(ratios)
     cpu_given = statistics.median(c_given)
-    step_units = statistics.median(c_step) / cpu_given
-    fill_units = statistics.median(c_fills) / cpu_given
-    rest_units = statistics.median(cpu_ratios) - iterations * (step_units + fill_units)
+    units = {k: statistics.median(v) / cpu_given for k, v in cpu.items()}
+    step_units, fill_units = units["warm"], units["fills"]
+    # the computed-load call, part by part (CPU, in given-X_S procedures): the first trial,
+    # the middle ones, the settling one, the report; what is left is the iteration's own
+    # bookkeeping (each trial's problem, Anderson's least squares)
+    parts = [("first trial: the procedure's alpha root and the fills with their slopes",
+              units["cold"] + units["slopes"]),
+             (f"{iterations - 2} middle trials: warm-started design and fills",
+              (iterations - 2) * (step_units + fill_units)),
+             ("settling trial: the checked procedure and the fills",
+              units["checked"] + fill_units),
+             ("report of the design returned: its loads and timeline from the fills flown, "
+              "the constraints again", units["report"] - units["checked"])]
+    total = statistics.median(cpu_ratios)
+    parts.append(("the rest: the iteration's bookkeeping (trial problems, Anderson's step) "
+                  "and what the parts cost more within the call than alone",
+                  total - sum(v for _, v in parts)))
     err = pflanz_error()
 
     lines = [
@@ -129,22 +157,20 @@ def main() -> None:
         f"| given X_S: `design(problem)` | {statistics.median(w_given) * 1e3:.3f} "
         f"({min(w_given) * 1e3:.3f}) | {cpu_given * 1e3:.3f} | 1 |",
         f"| computed loads: `design(problem)` | {statistics.median(w_comp) * 1e3:.2f} "
-        f"({min(w_comp) * 1e3:.2f}) | {statistics.median(c_comp) * 1e3:.2f} | "
+        f"({min(w_comp) * 1e3:.2f}) | {statistics.median(cpu['computed']) * 1e3:.2f} | "
         f"{statistics.median(cpu_ratios):.1f} |",
         f"| one iteration's design (the procedure's stages, alpha root warm-started) | "
-        f"{statistics.median(w_step) * 1e3:.3f} | {statistics.median(c_step) * 1e3:.3f} | "
-        f"{step_units:.2f} |",
+        f"{statistics.median(wall['warm']) * 1e3:.3f} | "
+        f"{statistics.median(cpu['warm']) * 1e3:.3f} | {step_units:.2f} |",
         f"| one iteration's fills (`effective_shock_factors`) | "
-        f"{statistics.median(w_fills) * 1e3:.3f} | {statistics.median(c_fills) * 1e3:.3f} | "
-        f"{fill_units:.2f} |", "",
+        f"{statistics.median(wall['fills']) * 1e3:.3f} | "
+        f"{statistics.median(cpu['fills']) * 1e3:.3f} | {fill_units:.2f} |", "",
         f"**Ratio computed / given, median of the per-round ratios: {ratio:.1f}x wall, "
-        f"{statistics.median(cpu_ratios):.1f}x CPU. Target <= 10x: "
-        f"{'met' if ratio <= 10.0 else 'missed'}.** Where it goes (CPU): {iterations} "
-        f"iterations of {step_units:.2f} (design) + {fill_units:.2f} (fills) given-X_S "
-        f"procedures each, and {rest_units:.1f} for the rest: each step's trial problem and "
-        "Anderson's least squares, the first design's procedure (its alpha root from [0, 1)) "
-        "with its slopes of each stage's X_S flown in the same batch, the checked procedure "
-        "that designs the settling trial, and the report of loads and timeline.", "",
+        f"{total:.1f}x CPU. Target <= 10x: {'met' if ratio <= 10.0 else 'missed'}.** "
+        f"Where it goes, the {iterations} iterations part by part (CPU, in given-X_S "
+        "procedures, each part timed in the same rounds):", "",
+        "| part | CPU, in given-X_S procedures |", "|---|---|",
+        *[f"| {what} | {v:.2f} |" for what, v in parts], "",
         "## Accuracy bought", "",
         f"Integrated X1 against Pflanz's closed form X1(A, j), no gravity, constant density, "
         f"A = 0.01..100 (21 values per j), j = 1/2, 1, 2: largest relative difference "
