@@ -24,7 +24,7 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from recopt.errors import ProblemError, UnitError
@@ -222,6 +222,21 @@ class Problem:
         # the name is a label in every table, plot and JSON: one line, LABEL_MAX_CHARS at most
         object.__setattr__(self, "name", shorten(self.name))
 
+    def __hash__(self):
+        # a problem keys the optimizer's caches several times per call: the hash of its
+        # compared fields (the dataclass's own) is computed once, it being frozen
+        cached = self.__dict__.get("_hash")
+        if cached is None:
+            cached = hash(tuple(getattr(self, name) for name in _COMPARED))
+            object.__setattr__(self, "_hash", cached)
+        return cached
+
+    def __getstate__(self):
+        # a str's hash differs between processes: a copy or an unpickled problem hashes anew
+        state = dict(self.__dict__)
+        state.pop("_hash", None)
+        return state
+
     def shock_factors(self, stages: int) -> list:
         """X_S of each of ``stages`` stages."""
         if isinstance(self.shock_factor, tuple):
@@ -275,6 +290,10 @@ class Problem:
         """A copy with some fields changed (report units); a changed field is no default."""
         changes.setdefault("defaults", self.defaults - set(changes))
         return replace(self, **changes)
+
+
+#: the fields a Problem's equality compares, which its hash is of
+_COMPARED = tuple(f.name for f in fields(Problem) if f.compare)
 
 
 # ---------------------------------------------------------------------------

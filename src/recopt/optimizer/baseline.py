@@ -8,7 +8,6 @@ canopy, assignment, q0 free); a cached one is handed out with its own notes list
 
 from __future__ import annotations
 
-import copy
 import math
 
 from recopt.core import staging
@@ -227,7 +226,9 @@ def fresh(d: Design) -> Design:
     The stage table, the constraints and the problem are shared: nothing changes them
     after :func:`recopt.procedure.evaluate` has built them.
     """
-    fresh = copy.copy(d)
+    # what copy.copy does for a dataclass, without its reduce protocol (on every warm call)
+    fresh = object.__new__(type(d))
+    fresh.__dict__.update(d.__dict__)
     fresh.notes, fresh.diagnosis = list(d.notes), list(d.diagnosis)
     return fresh
 

@@ -371,8 +371,7 @@ def check_arguments(objective, free, weights):
     if isinstance(free, str):
         free = tuple(x.strip() for x in free.split(",") if x.strip())
     free = tuple(free)
-    bad = [f for f in free if f not in FREE_VARIABLES]
-    if bad:
+    if any(f not in FREE_VARIABLES for f in free):
         raise ProblemError("--free", ",".join(free), "a comma list of " +
                            ", ".join(FREE_VARIABLES))
     if "alpha" not in free:
@@ -380,7 +379,7 @@ def check_arguments(objective, free, weights):
     if objective == "q0" and "q0" not in free:
         free = free + ("q0",)
     if weights is None:
-        weights = (1.0, 1.0)
+        return free, (1.0, 1.0)
     weights = tuple(float(w) for w in weights)
     if len(weights) != 2 or any(w < 0 or not math.isfinite(w) for w in weights) \
             or sum(weights) == 0:

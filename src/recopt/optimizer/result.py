@@ -222,15 +222,16 @@ def baseline_refs(baseline: Design):
 def meets_constraints(d: Design, rtol=FEASIBILITY_RTOL) -> bool:
     """Every constraint of ``d`` met within ``rtol`` (relative to its limit, floored at 1)."""
     for c in d.constraints:  # _met_within, written out: it runs on every warm call
-        value, sense = c.value, c.sense
-        if sense == ">" or not (math.isfinite(value) if type(value) is float
+        value, sense, limit = c.value, c.sense, c.limit
+        # a float minus itself is 0 only when it is finite (inf - inf and NaN give NaN)
+        if sense == ">" or not (value - value == 0.0 if type(value) is float
                                 else is_finite(value)):
             if not c.met:
                 return False
             continue
-        limit = c.limit
         margin = limit - value if sense == "<=" else value - limit
-        if not margin >= -rtol * max(1.0, abs(limit)):
+        scale = limit if limit > 1.0 else -limit if limit < -1.0 else 1.0
+        if not margin >= -rtol * scale:
             return False
     return True
 

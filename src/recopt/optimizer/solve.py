@@ -223,7 +223,7 @@ def _fatrop_rejected(run, outcome):
 _OWN_LIMIT_MARGIN = 1e-6
 
 
-def _solver_first(p, s, baseline) -> bool:
+def _solver_first(s, baseline, form) -> bool:
     """Whether the NLP solver runs before the compiled interior point is built.
 
     Building the compiled program costs as much as many solves; where the equal-alpha
@@ -233,7 +233,6 @@ def _solver_first(p, s, baseline) -> bool:
     """
     from recopt.optimizer import compiled
 
-    form = compiled.linear_form(p, s)
     if form is None or compiled.is_built(form):
         return False
     own = OWN_LIMITS.get(s.objective, ())
@@ -242,11 +241,14 @@ def _solver_first(p, s, baseline) -> bool:
 
 def _compiled_or_solved(p, s, baseline, weights, free, check, deadline):
     """(the compiled interior point's result or None, the solve run before it or None)."""
+    from recopt.optimizer import compiled
+
+    form = compiled.linear_form(p, s)
     solved = _solve(p, s, baseline, weights, None, deadline) \
-        if _solver_first(p, s, baseline) else None
+        if _solver_first(s, baseline, form) else None
     if solved is not None and _misses_own_limit(p, *solved):
         return None, solved
-    return _compiled_result(p, s, baseline, weights, free, check), solved
+    return _compiled_result(p, s, form, baseline, weights, free, check), solved
 
 
 def _misses_own_limit(p, outcome, s) -> bool:
@@ -513,7 +515,7 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
         limit_only=limit_only, _context=ctx)
 
 
-def _compiled_result(p, s, baseline, weights, free, check):
+def _compiled_result(p, s, form, baseline, weights, free, check):
     """The call's result by the compiled interior point (:mod:`recopt.optimizer.compiled`),
     or None: then the general path answers.
 
@@ -522,10 +524,10 @@ def _compiled_result(p, s, baseline, weights, free, check):
     value the duality gap with the interior point's multipliers certifies
     (:func:`recopt.optimizer.kkt.verdict`). Everything else (no strictly feasible start,
     no convergence, a violated limit, a gap not certified) goes to the general path.
+    ``form``: :func:`recopt.optimizer.compiled.linear_form` of the call (None: no answer).
     """
     from recopt.optimizer import compiled
 
-    form = compiled.linear_form(p, s)
     if form is None:
         return None
     t_ref, z_ref = baseline_refs(baseline)

@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from recopt.units import Message, Quantity, with_unit
@@ -146,7 +147,8 @@ def design_constraints(d) -> list:
     out = [Constraint(*row) for row in constraint_rows(d, d.problem)]
     unbounded = None  # the sentence, found once the first value is not a finite number
     for c in out:
-        if not is_finite(c.value):
+        value = c.value
+        if not (math.isfinite(value) if type(value) is float else is_finite(value)):
             if unbounded is None:
                 s = d.stages
                 unbounded = unbounded_verdict(undefined_stage(s.alpha, s.q_terminal,
