@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -76,6 +77,14 @@ def drag_area_ratio(areas):
     return min(areas) / max(areas)
 
 
+@functools.lru_cache(maxsize=None)
+def _stage_descriptions(stage: int) -> tuple:
+    """The descriptions of a stage's four rows (the same for every design: made once)."""
+    return (f"opening load, stage {stage}", f"alpha, stage {stage} (must be below 1)",
+            f"alpha, stage {stage} (must not be negative)",
+            f"drag area, stage {stage} (must be above 0)")
+
+
 def constraint_rows(d, limits, area_ratio=drag_area_ratio) -> list:
     """(name, description, value, limit, sense, kind, stage) of every constraint (Sec. IV),
     in the order they are checked (:data:`CONSTRAINT_NAMES`).
@@ -104,17 +113,15 @@ def constraint_rows(d, limits, area_ratio=drag_area_ratio) -> list:
     if limits.max_parachute_stages is not None:
         add(("parachute_stages", "parachute stages M", d.parachute_stages,
              limits.max_parachute_stages, "<=", "dimensionless", None))
+    dll = limits.design_limit_load
     for n in range(count):
-        add(("design_limit_load", f"opening load, stage {n + 1}", s.load[n],
-             limits.design_limit_load, "<=", "force", n + 1))
+        load, below, positive, area = _stage_descriptions(n + 1)
         # alpha = 1 would take infinite time (Eqs. 51, 55): below 1 - 1e-6 (beyond the 1e-9
         # slack of Constraint.met)
-        add(("alpha", f"alpha, stage {n + 1} (must be below 1)", s.alpha[n], 1.0 - 1e-6, "<=",
-             "dimensionless", n + 1))
-        add(("alpha_min", f"alpha, stage {n + 1} (must not be negative)", s.alpha[n], 0.0,
-             ">=", "dimensionless", n + 1))
-        add(("drag_area", f"drag area, stage {n + 1} (must be above 0)", s.drag_area[n], 0.0,
-             ">", "area", n + 1))
+        out += (("design_limit_load", load, s.load[n], dll, "<=", "force", n + 1),
+                ("alpha", below, s.alpha[n], 1.0 - 1e-6, "<=", "dimensionless", n + 1),
+                ("alpha_min", positive, s.alpha[n], 0.0, ">=", "dimensionless", n + 1),
+                ("drag_area", area, s.drag_area[n], 0.0, ">", "area", n + 1))
     for m in range(1, d.parachute_stages + 1):
         idx = [i for i, c in enumerate(d.parachute) if c == m]
         if len(idx) > 1:
