@@ -499,8 +499,8 @@ def bound(form, data, y, lam):
 
 def design_point(form, design) -> np.ndarray:
     """The program's y of a (re-evaluated) design: (q_DRn / q_0) ** power."""
-    q0 = design.q0
-    return np.array([(float(q) / q0) ** form.power for q in design.stages.q_disreef])
+    q0, power = design.q0, form.power
+    return np.array([(float(q) / q0) ** power for q in design.stages.q_disreef])
 
 
 _ROWS = {"final_q": ("final_q", "final dynamic pressure q_DRN", "qF"),
