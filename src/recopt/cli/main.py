@@ -167,8 +167,6 @@ def main(argv=None) -> int:
     (2); any other exception is a bug in recopt: one line naming it, exit 3.
     """
     debug = os.environ.get("RECOPT_DEBUG", "") not in ("", "0")
-    # a command builds its solvers once per process: they are kept on disk between runs
-    buildcache.enable()
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -176,7 +174,8 @@ def main(argv=None) -> int:
         if not getattr(args, "func", None):
             parser.print_help()
             return EXIT_BAD_INPUT
-        with _quiet_floating_point(debug):
+        # a command builds its solvers once per process: they are kept on disk between runs
+        with _quiet_floating_point(debug), buildcache.turned_on():
             code = args.func(args)
         problem = getattr(args, "loaded_problem", None)
         if problem is not None and args.command in WARN_DEFAULTS:

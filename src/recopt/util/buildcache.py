@@ -5,7 +5,8 @@ set-up) costs several times loading the same Function from its serialized form, 
 command line process builds each anew. :func:`built` returns what a build function
 returns, read from the cache where a valid entry exists, else built and stored.
 
-Off unless turned on (:func:`enable`: the CLI does; a library user may), and off whatever
+Off unless turned on (:func:`enable`, or :func:`turned_on` for a block: the CLI turns it
+on while a command runs; a library user may), and off whatever
 is asked while the environment variable ``RECOPT_NO_CACHE`` is set (to anything but ""
 or "0"). The entries live in ``RECOPT_CACHE_DIR`` if it is set, else
 ``$XDG_CACHE_HOME/recopt`` (``~/.cache/recopt``); deleting the directory clears the cache.
@@ -24,9 +25,11 @@ entries removed first).
 
 from __future__ import annotations
 
+import contextlib
 import os
 
-__all__ = ["MAX_BYTES", "built", "cache_dir", "enable", "enabled", "fingerprint", "disable"]
+__all__ = ["MAX_BYTES", "built", "cache_dir", "enable", "enabled", "fingerprint", "disable",
+           "turned_on"]
 
 #: most bytes the directory holds (entries of 0.1-0.5 MB: a few hundred structures)
 MAX_BYTES = 64 * 1024 * 1024
@@ -54,6 +57,18 @@ def enable() -> None:
 def disable() -> None:
     """Stop using the disk cache in this process."""
     _STATE["enabled"] = False
+
+
+@contextlib.contextmanager
+def turned_on():
+    """The disk cache used inside the ``with`` block (unless ``RECOPT_NO_CACHE`` is set),
+    as before it after (a CLI command run in a Python process leaves it as it was)."""
+    before = _STATE["enabled"]
+    _STATE["enabled"] = True
+    try:
+        yield
+    finally:
+        _STATE["enabled"] = before
 
 
 def enabled() -> bool:
