@@ -498,6 +498,29 @@ def test_weighted_optimum_is_ranked_and_valued_on_the_fills_timeline():
     assert again.value == pytest.approx(res.value, rel=1e-12)
 
 
+def test_computed_optimum_says_what_its_certificate_is_of():
+    # low g, min z_N with computed loads: the solves rank the closed form with the last
+    # design's fill delays and computed X_S held, so the duality-gap certificate is of that
+    # ranking (its value the closed form's z_N), while the value reported is on the fills'
+    # timeline, lower by the fills' delay (the closed form opens every canopy at once)
+    import re
+
+    from recopt.optimizer import optimize
+
+    p = problem("low_g", ['parachute.shock_factor="computed"'])
+    res = optimize(p, objective="altitude", diagnose=False)
+    assert res.success and res.certified, res.message
+    assert res.check["scope"] == ("the closed form with this design's fill delays and "
+                                  "computed X_S per stage held, not the timeline of the fills")
+    text = str(res.message)
+    assert "that no design with other delays and loads does better is not certified" in text
+    # the ranking's value printed in the message is the certificate's (6 digits printed;
+    # the certificate's own rtol is 1e-6), and the fills take the design lower than it
+    ranked = float(re.search(r"where its value is ([0-9.]+)", text).group(1))
+    assert ranked == pytest.approx(res.check["value"], rel=1e-5)
+    assert res.value > res.check["value"]
+
+
 def test_warm_started_designs_are_the_procedures():
     # the fixed point designs its trials with Eq. (19)'s alpha root warm-started from the
     # last trial (Newton's method) instead of the procedure's bisection from [0, 1): the

@@ -599,15 +599,18 @@ def _value_on_fills(res, weighting):
 
     The optimizer ranked designs on the closed form's timeline, moved by the fills'
     delays of the last design (the limits) and with the references of the baseline's
-    fills (the weights): delays that change with the design are not seen by the
-    ranking, so the value is the design's own, not a certified optimum of the fills'
-    timeline. The weighted value takes the references of the baseline's fills, on
-    which the baseline scores w_t + w_z.
+    fills (the weights), every stage sized with the computed X_S of the last design:
+    delays and loads that change with the design are not seen by the ranking. So the
+    value is the design's own on the fills' timeline, optimal (and certified, where the
+    optimizer's check certifies) among designs that keep these delays and X_S only; the
+    message and ``check["scope"]`` say so. The weighted value takes the references of
+    the baseline's fills, on which the baseline scores w_t + w_z.
     """
     from recopt.optimizer.constants import OBJECTIVE_KINDS, OBJECTIVES
     from recopt.units import Message, Quantity
 
     d = res.design
+    ranked = res.value  # the solve's own: the closed form's timeline, delays and X_S held
     if res.objective in ("altitude", "time", "cutter_time"):
         res.value = {"altitude": d.altitude_loss, "time": d.total_time,
                      "cutter_time": d.cutter_time}[res.objective]
@@ -617,8 +620,16 @@ def _value_on_fills(res, weighting):
         res.baseline_value = sum(weighting.weights)
     else:
         return
+    if res.check:
+        res.check["scope"] = ("the closed form with this design's fill delays and computed "
+                              "X_S per stage held, not the timeline of the fills")
     if res.success:
-        res.message = Message("optimal {objective}: {value:.6g~} on the timeline of the "
-                              "fills (designs ranked with this design's fill delays held)",
-                              objective=OBJECTIVES[res.objective],
-                              value=Quantity(res.value, OBJECTIVE_KINDS[res.objective]))
+        kind = OBJECTIVE_KINDS[res.objective]
+        there = ", where its value is {ranked:.6g~}" if res.objective != "weighted" else ""
+        res.message = Message(
+            "optimal {objective}: {value:.6g~} on the timeline of the fills, among designs "
+            "that keep this design's fill delays and computed X_S per stage (the solves rank "
+            "the closed form with both held" + there + ", and a certificate is of that "
+            "ranking; that no design with other delays and loads does better is not "
+            "certified)", objective=OBJECTIVES[res.objective], value=Quantity(res.value, kind),
+            ranked=Quantity(ranked, kind))
