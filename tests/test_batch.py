@@ -394,6 +394,8 @@ file = "RPV"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not out.exists()
+    partial = tmp_path / ".resume.csv.partial.csv"  # the CSV merged so far
+    assert partial.exists()
     done_before = pd.concat([read_part(f).to_pandas() for f in parts.glob("part-*.arrow")])
     assert 0 < len(done_before) < 6000
 
@@ -404,6 +406,7 @@ file = "RPV"
     summary = json.loads(resumed.stdout)
     assert summary["skipped"] == len(done_before)  # none redone
     assert summary["ran"] == 6000 - len(done_before)
+    assert not partial.exists(), "the resumed run wrote the killed run's partial CSV anew"
 
     df = pd.read_csv(out)
     assert list(df.case_id) == list(range(6000))  # none lost, none twice, in order

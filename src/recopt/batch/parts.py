@@ -235,8 +235,9 @@ class TableMerge:
     A part is appended as soon as it and every part before it in case-id order are
     finished (the parts already on disk at once), so the merge runs while the workers
     compute rather than as a serial step after the last chunk. Each output is written
-    beside its path; :meth:`close` moves both there once both are complete, and
-    :meth:`abort` removes what was written (the part files stay, for a resume).
+    beside its path (:func:`_partial`); :meth:`close` moves both there once both are
+    complete, and :meth:`abort` removes what was written (the part files stay, for a
+    resume).
 
     Parameters
     ----------
@@ -260,7 +261,7 @@ class TableMerge:
         on_disk = {_first_id(f): f for f in _part_files(parts_dir)}
         self._order = sorted(set(on_disk) | set(first_ids))
         self._ready, self._next = set(on_disk), 0
-        self._targets = [(path, f"{path}.tmp{os.getpid()}") for path in (out, parquet)]
+        self._targets = [(path, path and _partial(path)) for path in (out, parquet)]
         self._csv = self._parquet = None
         out_schema = output_table(pa.Table.from_batches([], schema=schema), units,
                                   optimize).schema
@@ -338,6 +339,14 @@ class TableMerge:
         finally:
             if parquet is not None:
                 parquet.close()
+
+
+def _partial(path) -> str:
+    """Where the output ``path`` grows until it is complete: a hidden file beside it, named
+    without the process id, so that a run resumed after a kill writes it anew instead of
+    leaving the killed run's behind."""
+    folder, name = os.path.split(str(path))
+    return os.path.join(folder, f".{name}.partial{os.path.splitext(name)[1]}")
 
 
 def _first_id(part) -> int:
