@@ -93,7 +93,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     solver : {"auto", "ipopt", "fatrop"}, optional
         NLP solver. "ipopt": IPOPT with MUMPS on the single-shooting NLP, every
         structure. "fatrop": FATROP on the same problem written stage-wise (multiple
-        shooting, :func:`build_fatrop`; about 4x faster) for every structure with
+        shooting, :func:`recopt.optimizer.fatrop.build`; faster) for every structure with
         alpha (and q0) free: load-limited stages, the existing canopy last, every
         objective; free drag areas, and any FATROP solve that does not converge, are
         solved by IPOPT

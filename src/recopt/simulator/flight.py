@@ -50,19 +50,14 @@ def _standard_density_scalar():
 
     The same implementation, traced once with a CasADi SX symbol into a
     ``casadi.Function`` (agrees with the float path to ~1e-15 relative, tested): a call
-    costs ~20 us against ~100 us for the numpy path on a scalar. Without CasADi, the
-    numpy path.
+    costs a fraction of the numpy path's on a scalar.
     """
     if not _SCALAR_DENSITY:
-        try:
-            import casadi
-        except ImportError:  # pragma: no cover - casadi is a dependency
-            density = _atm.density
-            _SCALAR_DENSITY.append(lambda h: float(density(h)))
-        else:
-            h = casadi.SX.sym("h")
-            fn = casadi.Function("standard_density", [h], [_atm.density(h)])
-            _SCALAR_DENSITY.append(lambda x: float(fn(x)))
+        import casadi
+
+        h = casadi.SX.sym("h")
+        fn = casadi.Function("standard_density", [h], [_atm.density(h)])
+        _SCALAR_DENSITY.append(lambda x: float(fn(x)))
     return _SCALAR_DENSITY[0]
 
 
