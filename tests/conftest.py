@@ -1,4 +1,4 @@
-"""Shared test configuration: hypothesis profiles and session fixtures.
+"""Shared test configuration: hypothesis profiles, the slow-marker report, session fixtures.
 
 Problems are loaded the one way ``tests/helpers.py`` provides (``problem("rpv_class1")``,
 ``problem_path("sweeps/rpv_lhs_small.toml")``); test modules import those, never this file.
@@ -7,15 +7,24 @@ Two hypothesis profiles: ``full`` (the full run, every property test at its own 
 and ``quick``, loaded by ``-m "not slow"`` (the everyday loop), in which
 :func:`helpers.examples` caps the counts. CI (``CI`` set) derandomizes both, so a CI failure
 reproduces.
+
+``--slow-report`` lists, after the run, the tests whose marker disagrees with their CPU time
+(setup, call and teardown, this process's and its children's): unmarked ones over
+:data:`helpers.SLOW_SECONDS`, and, in a run that includes them, slow ones under it. The
+libraries that recopt imports lazily are imported before the first test, so that no test is
+charged with an import that any test could have paid; CPU time, not wall time, so that a
+busy machine moves the figures little. It reports and never fails a test.
 """
 
 import os
+import resource
 import sys
+import time
 
 import pytest
 from hypothesis import settings
 
-from helpers import QUICK_PROFILE
+from helpers import QUICK_PROFILE, SLOW_SECONDS
 
 # compile each test module (pytest's assertion rewrite) and each recopt module once, into
 # __pycache__, even where PYTHONDONTWRITEBYTECODE is set: recompiling them on every run is most
@@ -35,6 +44,14 @@ if not os.environ.get("RECOPT_CACHE_DIR"):
 settings.register_profile("full", derandomize=bool(os.environ.get("CI")))
 settings.register_profile(QUICK_PROFILE, parent=settings.get_profile("full"))
 settings.load_profile("full")
+
+
+def pytest_addoption(parser):
+    parser.addoption("--slow-report", nargs="?", type=float, const=SLOW_SECONDS,
+                     default=None, metavar="SECONDS",
+                     help=f"after the run, list the tests not marked slow that took over "
+                          f"SECONDS of CPU time (default {SLOW_SECONDS:g}), and the slow "
+                          f"ones under it")
 
 
 def pytest_configure(config):
@@ -68,3 +85,73 @@ def chromium():
                else "apt-get install chromium failed")
         pytest.skip(f"headless Chromium is not installed and cannot be installed here ({why})")
     return exe
+
+
+#: what recopt imports inside its functions, loaded before the first test of a --slow-report
+#: run (each worker's)
+LAZY_LIBRARIES = ("casadi", "cvxpy", "scipy.integrate", "scipy.optimize", "scipy.stats",
+                  "pandas", "pyarrow.parquet", "jinja2", "matplotlib.figure", "dask")
+_START_KEY = pytest.StashKey[tuple]()
+
+
+def _cpu_seconds() -> float:
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
+def pytest_sessionstart(session):
+    if session.config.getoption("slow_report") is not None:
+        import importlib
+
+        from recopt.units import registry
+
+        for name in LAZY_LIBRARIES:
+            importlib.import_module(name)
+        registry()
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_setup(item):
+    item.stash[_START_KEY] = (_cpu_seconds(), time.perf_counter())
+    return (yield)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item, call):
+    report = yield
+    if call.when == "teardown" and item.config.getoption("slow_report") is not None:
+        cpu, wall = item.stash[_START_KEY]
+        report.user_properties.append(("seconds", (_cpu_seconds() - cpu,
+                                                   time.perf_counter() - wall)))
+    return report
+
+
+_TIMES: dict = {}  # node id -> (CPU s, wall s, marked slow), filled where the reports arrive
+
+
+def pytest_runtest_logreport(report):
+    seconds = dict(report.user_properties).get("seconds")
+    if report.when == "teardown" and seconds is not None:
+        _TIMES[report.nodeid] = (*seconds, "slow" in report.keywords)
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    limit = config.getoption("slow_report")
+    if limit is None:
+        return
+    write = terminalreporter.write_line
+    rows = [(cpu, wall, node, slow) for node, (cpu, wall, slow) in _TIMES.items()]
+    over = sorted(r for r in rows if not r[3] and r[0] > limit)[::-1]
+    under = sorted(r for r in rows if r[3] and r[0] <= limit)
+    terminalreporter.section(f"slow-marker report: {len(rows)} tests, {limit:g} CPU-s")
+    for slow in (False, True):
+        part = [r for r in rows if r[3] == slow]
+        write(f"{'marked slow' if slow else 'not marked slow'}: {len(part)} tests, "
+              f"{sum(r[0] for r in part):.1f} CPU-s, {sum(r[1] for r in part):.1f} s in tests")
+    write(f"not marked slow, over {limit:g} CPU-s: {len(over)} (CPU-s, wall s)")
+    for cpu, wall, node, _ in over:
+        write(f"  {cpu:6.2f} {wall:6.2f}  {node}")
+    write(f"marked slow, at most {limit:g} CPU-s: {len(under)} (CPU-s, wall s: a wall "
+          f"time far above the CPU time is a test that waits)")
+    for cpu, wall, node, _ in under:
+        write(f"  {cpu:6.2f} {wall:6.2f}  {node}")

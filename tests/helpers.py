@@ -28,6 +28,9 @@ PROBLEMS = ROOT / "problems"
 QUICK_PROFILE = "quick"
 #: most examples a property test runs in the quick loop
 QUICK_EXAMPLES = 5
+#: a test over this many CPU seconds on a quiet machine (setup, call and teardown) is marked
+#: slow, out of the quick loop; ``--slow-report`` (conftest.py) lists the markers that disagree
+SLOW_SECONDS = 0.3
 
 
 def problem_path(name: str) -> Path:
