@@ -16,10 +16,12 @@ import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from hypothesis import settings
 
-from recopt.problem import Problem, load_problem
+if TYPE_CHECKING:
+    from recopt.problem import Problem
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = ROOT / "problems"
@@ -30,7 +32,7 @@ QUICK_PROFILE = "quick"
 QUICK_EXAMPLES = 5
 #: a test over this many CPU seconds on a quiet machine (setup, call and teardown) is marked
 #: slow, out of the quick loop; ``--slow-report`` (conftest.py) lists the markers that disagree
-SLOW_SECONDS = 0.3
+SLOW_SECONDS = 0.25
 
 
 def problem_path(name: str) -> Path:
@@ -52,6 +54,8 @@ def problem(name: str, overrides=()) -> Problem:
 
     ``overrides`` are ``"table.key=value"`` strings, as the CLI's ``--set`` takes them.
     """
+    from recopt.problem import load_problem
+
     return load_problem(problem_path(name), list(overrides))
 
 
@@ -78,6 +82,8 @@ def load_limited_problem(draw, q0_ratio=(1.5, 40.0), min_drag_area_ratios=(None,
     limit and the cutter-time limit are drawn from the given choices.
     """
     from hypothesis import strategies as st
+
+    from recopt.problem import Problem
 
     weight = draw(st.floats(500.0, 8000.0))
     xs = draw(st.floats(1.05, 2.0))

@@ -77,6 +77,7 @@ def _entries(folder):
     return sorted(folder.glob("*.fn"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_loaded_functions_answer_exactly_as_built_ones(name, cache_dir, monkeypatch):
     # bit for bit: the same alphas, value, iterations and multipliers as with the cache off
@@ -104,6 +105,7 @@ def _damaged(data: bytes, other: bytes, label: str) -> bytes:
             "not an entry": b"hello\n"}[label]
 
 
+@pytest.mark.slow
 def test_a_damaged_or_foreign_entry_is_rebuilt_with_the_same_answer(cache_dir, monkeypatch):
     # every entry damaged alike (the compiled program's entry holds what the duality-gap
     # Functions' entry would give, so one damaged alone may not be read at all): each is
@@ -127,6 +129,7 @@ def test_a_damaged_or_foreign_entry_is_rebuilt_with_the_same_answer(cache_dir, m
     assert _answer(name) == reference
 
 
+@pytest.mark.slow
 def test_an_entry_of_another_user_is_not_loaded(cache_dir, monkeypatch):
     if os.geteuid() != 0:
         pytest.skip("giving a file to another user needs root")
@@ -148,6 +151,7 @@ def _seen(run):
     return run.returncode, re.sub(r"[0-9.]+ ms", "<ms>", run.stdout), run.stderr
 
 
+@pytest.mark.slow
 def test_the_cli_answers_with_an_unwritable_cache_directory(tmp_path, monkeypatch):
     # a cache directory that cannot be created (a file stands in its way) or written (every
     # write refused, as on a read-only file system): the command answers as without the

@@ -202,7 +202,7 @@ def _write(tmp_path_factory, raw):
 
 
 COMMANDS = {
-    "design": (["design"], 60, False),
+    "design": (["design"], 60, True),
     "design --json": (["design", "--json"], 20, False),
     "design --stages all": (["design", "--stages", "all"], 20, True),
     "optimize": (["optimize", "--no-check"], 30, True),
@@ -266,6 +266,7 @@ def test_design_with_a_set_override(where, value):
                                     "--set", override]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("raw", [
     b"\xff\xfe[deployment]\n",
     b"a = " + b"[" * 100_000,

@@ -145,6 +145,7 @@ def _form_and_data(p, objective, n):
     return form, kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
 
 
+@pytest.mark.slow
 def test_the_compiled_programs_are_a_bounded_cache(monkeypatch):
     # a sweep over many structures keeps at most CACHE_SIZE programs, the newest ones
     monkeypatch.setattr(compiled, "CACHE_SIZE", 2)
@@ -195,6 +196,7 @@ def _answer(r):
             [str(m) for m in r.diagnosis])
 
 
+@pytest.mark.slow
 def test_a_start_missing_the_own_limit_is_solved_before_the_program_is_built():
     # low g as bundled: the equal-alpha design (z_N 24,815 ft) and the optimum (23,797
     # ft) both miss ALT_0 - ALT_F = 17,000 ft: FATROP's point answers and the compiled

@@ -23,7 +23,6 @@ RPV = problem("rpv_class1")
 BETA_LOW_G = LOW_G.weight * LOW_G.shock_factor / LOW_G.design_limit_load  # 0.5357
 
 
-@pytest.mark.slow
 def test_feasibility_is_eq_20():
     # Eq. (20) with alpha = 1: N_real = ln(67/748)/ln(.5357) = 3.86, so N = 3 is impossible
     # and N = 4 possible (the report's low-g table starts at N = 4, Sec. IV.B)
@@ -120,7 +119,6 @@ def test_the_limit_in_the_same_variables_is_a_constraint():
     (RPV, "altitude", "final canopy"),
     (LOW_G, "weighted", "not convex"),
 ])
-@pytest.mark.slow
 def test_non_convex_cases_are_unsupported(problem, objective, text):
     r = convex.convex_optimum(problem, 3, objective)
     assert r.status == "unsupported" and not r.success and text in r.message
@@ -181,6 +179,7 @@ def test_not_convex_in_ln_q_nor_time_in_q():
        objective=st.sampled_from(["altitude", "time"]))
 @example(weight=2435.0, ratio=0.14350863247064555, stages=2, objective="altitude")
 # Clarabel ran out of iterations here at 1e-10 and at its defaults (convex.FALLBACK_OPTIONS)
+@pytest.mark.slow
 @example(weight=2201.089528583735, ratio=0.13577752589865916, stages=3, objective="time")
 def test_convex_equals_dp_on_random_problems(weight, ratio, stages, objective):
     # two independent global methods on random load-limited problems (no DAR): equal to

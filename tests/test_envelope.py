@@ -80,6 +80,7 @@ def test_equal_alpha_edge_agrees_with_an_independent_scan(rpv):
     assert max(feasible) <= best < max(feasible) + 0.5
 
 
+@pytest.mark.slow
 def test_envelope_density_is_the_standard_mean_at_each_altitude(rpv_envelope):
     for row in rpv_envelope.rows:
         # the report's design density rule (Sec. IV): (rho(ALT_0) + rho(ALT_F)) / 2

@@ -143,6 +143,7 @@ def _named(tmp_path, size):
 CAPPED = "N" * (LABEL_MAX_CHARS - 1) + "…"
 
 
+@pytest.mark.slow
 def test_a_long_problem_name_is_capped_in_every_output(tmp_path, capsys):
     huge = _named(tmp_path, 1_000_000)
     for argv in (["design", huge], ["design", huge, "--stages", "all"]):

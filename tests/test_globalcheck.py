@@ -121,6 +121,7 @@ def test_grid_refinement_converges():
     assert max(values) - min(values) <= 1e-7 * values[0], values
 
 
+@pytest.mark.slow
 def test_dar_block_agrees_with_an_independent_local_solver():
     # A binding DAR (0.45 instead of 0.22): parachute stages [3, 3] cannot each take their
     # unconstrained decay. Reference: scipy SLSQP over the alphas on the closed form
@@ -269,6 +270,7 @@ def test_ipopt_agrees_with_the_dp_on_low_g(low_g_dp, objective):
         assert np.allclose(res.design.stages.alpha, dp.alphas, atol=1e-4), (n, dp.alphas)
 
 
+@pytest.mark.slow
 def test_cutter_time_agrees_with_ipopt():
     # Minimum reefing cutter time t_DR(N-1) of one parachute stage (no DAR): N - 1 stages to
     # q_cap = q_F / (1 + alpha_max (beta - 1)), then alpha_N = alpha_max. Reference: IPOPT
@@ -450,6 +452,7 @@ def test_distinct_sorted_equals_numpy_unique(values):
     assert np.array_equal(distinct_sorted(x), np.unique(x))
 
 
+@pytest.mark.slow
 def test_the_dp_with_payload_drag_imports_no_masked_arrays():
     # the default certificate of crew_escape is the DP: its banded pass needs no numpy.ma
     import subprocess

@@ -35,6 +35,7 @@ def q_of_time_eq43(q_start, q_terminal, elapsed):
 stage = st.tuples(st.floats(20.0, 2000.0), st.floats(0.05, 0.98), st.floats(0.01, 20.0))
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(200), deadline=None)
 @given(stage, st.booleans())
 def test_inversion_is_the_inverse_of_the_time_equations(case, accelerating):

@@ -54,6 +54,7 @@ def test_low_g_certificate_agrees_with_the_convex_program_and_the_dp(objective):
         assert dp.lower_bound - tol <= r.value <= dp.upper_bound + tol, (n, r.value, dp)
 
 
+@pytest.mark.slow
 def test_full_check_runs_the_independent_methods():
     # check="full": the certificate decides, the convex program and the DP run beside it
     r = optimize(LOW_G, "altitude", stages=6, diagnose=False, check="full")

@@ -49,7 +49,8 @@ def _package(module: str, path: Path) -> str:
     return module if path.name == "__init__.py" else module.rpartition(".")[0]
 
 
-def _imports(path: Path):
+@cache
+def _imports(path: Path) -> tuple:
     """(imported module, imported name or None, line, at module level) of every import,
     and of every attribute read off an imported recopt module (``cl._name`` after
     ``from recopt.batch import columns as cl`` imports ``_name`` as surely as a from-import)."""
@@ -58,13 +59,17 @@ def _imports(path: Path):
     package = _package(module, path)
     top_level = set(map(id, tree.body))
     modules = {}  # local name -> the recopt module it is bound to
+    found, attributes = [], []
     for node in ast.walk(tree):
         level = id(node) in top_level
-        if isinstance(node, ast.Import):
+        if isinstance(node, ast.Attribute):
+            if isinstance(node.value, ast.Name):
+                attributes.append(node)
+        elif isinstance(node, ast.Import):
             for alias in node.names:
                 if alias.asname:
                     modules[alias.asname] = alias.name
-                yield alias.name, None, node.lineno, level
+                found.append((alias.name, None, node.lineno, level))
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
@@ -74,11 +79,10 @@ def _imports(path: Path):
             for alias in node.names:
                 if _is_module(f"{base}.{alias.name}"):
                     modules[alias.asname or alias.name] = f"{base}.{alias.name}"
-                yield base, alias.name, node.lineno, level
-    for node in ast.walk(tree):
-        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
-                and node.value.id in modules):
-            yield modules[node.value.id], node.attr, node.lineno, False
+                found.append((base, alias.name, node.lineno, level))
+    found += [(modules[node.value.id], node.attr, node.lineno, False) for node in attributes
+              if node.value.id in modules]
+    return tuple(found)
 
 
 def _is_module(dotted: str) -> bool:
@@ -272,6 +276,7 @@ def _cycle_text(graph, path):
         f" -> {path[-1]}"
 
 
+@pytest.mark.slow
 def test_no_two_modules_import_each_other():
     graph = _import_graph(FILES)
     cycles = [_cycle_text(graph, path) for path in _cycles(graph)]

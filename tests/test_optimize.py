@@ -167,6 +167,7 @@ def _problems(draw):
 # where z_N is 82x as sensitive (relative) as q_DRN; FATROP's 3e-8 back-off of q_DRN <= q_F
 # then cost 1.5e-6 of z_N, worse than the equal-alpha baseline (fixed in recopt.optimizer.
 # _snap_final_q: no back-off on q_F, alpha_N re-solved to end at q_F exactly)
+@pytest.mark.slow
 @example((Problem(deployment_q=40.0, weight=500.0, deployment_altitude=1e6, final_q=20.0,
                   design_limit_load=1125.0, density=0.001953125, gravity=32.2,
                   shock_factor=1.125, payload_drag_area=0.5, name="hypothesis"), 0),
@@ -527,6 +528,7 @@ def test_a_failure_names_the_solver_that_answered():
     assert "FATROP returned" in message and "IPOPT" not in message, message
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("objective", ["altitude", "time", "q0", "weighted"])
 def test_fatrop_and_ipopt_agree_on_low_g(objective):
     # two formulations (multiple vs single shooting) and two solvers: same optimum to

@@ -255,6 +255,7 @@ def test_batch_matches_closed_form():
     np.testing.assert_allclose(r.altitude_loss, z, rtol=RTOL)
 
 
+@pytest.mark.slow
 def test_batch_standard_atmosphere_matches_simulate():
     d = _baseline("rpv_class1.toml")
     one = simulate(d, atmosphere="standard")
@@ -479,6 +480,7 @@ def test_scalar_standard_density_is_recopt_atmosphere():
         assert rho(h) == pytest.approx(float(atmosphere.density(h)), rel=1e-14)
 
 
+@pytest.mark.slow
 def test_simulate_command_imports_no_scipy():
     # the simulator integrates with CasADi's cvodes and finds its events itself: importing
     # scipy.integrate (which brings scipy.special and scipy.optimize) cost the command twice

@@ -85,6 +85,7 @@ def test_more_drag_area_never_raises_terminal_q(q, area, extra, payload):
     assert staging.terminal_q(4500, area + extra, payload) < staging.terminal_q(4500, area, payload)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(q0=st.floats(100, 3000), alphas=st.lists(st.floats(0.0, 0.99), min_size=1, max_size=8),
        payload=st.floats(0, 5))

@@ -80,6 +80,7 @@ def _early_returns(path, tree):
                 yield f"{path.name}:{node.lineno} {function.name} returns early"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule, advice", [
     (_imports_conftest, "take problems from helpers and shared setup as fixtures"),
     (_builds_problem_paths, "use helpers.problem(name) or helpers.problem_path(name)"),

@@ -51,7 +51,7 @@ def _within_limits(problem, r, sim):
 @pytest.mark.parametrize("name,objective,stages", [
     ("rpv_class1.toml", "q0", None),
     ("crew_escape.toml", "time", None),
-    ("low_g.toml", "altitude", 6),
+    pytest.param("low_g.toml", "altitude", 6, marks=pytest.mark.slow),
 ])
 def test_vertical_constant_step_equals_closed_form(name, objective, stages):
     p = problem(name)

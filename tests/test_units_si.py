@@ -30,7 +30,8 @@ CASES = [
     ["envelope", "rpv_class1.toml", "--over", "altitude=9000:12000:2"],
     ["design", "low_g.toml", "--set", "inflation.fill_constant=8"],
     ["simulate", "low_g.toml", "--set", "inflation.fill_constant=8"],
-    ["optimize", "low_g.toml", "--objective", "q0", "--check", "full"],
+    pytest.param(["optimize", "low_g.toml", "--objective", "q0", "--check", "full"],
+                 marks=pytest.mark.slow),
 ]
 
 
@@ -77,6 +78,7 @@ def test_si_violation_matches_the_report_unit_one():
     assert report.render("si") == "altitude loss z_N: 2246.05 m > 2133.6 m (by 112.5 m)"
 
 
+@pytest.mark.slow
 def test_batch_si_table_headers_texts_and_json(tmp_path, capsys):
     """``recopt batch --units si``: numbers in SI, each header with its unit, the texts
     (reasons, simulator warnings) rendered in SI, the JSON summary says so."""

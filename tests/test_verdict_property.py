@@ -15,6 +15,7 @@ import math
 import os
 import time
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -206,6 +207,7 @@ def check_one(data, optimize_too=False):
     return outcome, d
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(EXAMPLES), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(problems())
@@ -213,6 +215,7 @@ def test_any_problem_gets_an_answer_and_feasible_means_feasible(data):
     check_one(data)
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(max(EXAMPLES // 6, 5)), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(problems())

@@ -367,6 +367,7 @@ MAGNITUDE_KEYS = ("atmosphere.gravity", "atmosphere.density", "deployment.weight
                   "limits.design_limit_load", "deployment.altitude")
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(300), deadline=None)
 @given(st.sampled_from(["rpv_class1", "low_g", "crew_escape", "rpv_both_classes"]),
        st.dictionaries(st.sampled_from(MAGNITUDE_KEYS),
