@@ -6,6 +6,7 @@ asking for 1e8 stages, payload drag that stalls the stages above q_F, ``last_alp
 without ``alpha``, and ``--stages`` against the file's per-parachute assignment.
 """
 
+import csv
 import json
 import math
 import subprocess
@@ -17,7 +18,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from helpers import cli, examples, problem, problem_path
-from recopt import design, load_problem
+from recopt import design, load_problem, run_batch
 from recopt.core import staging
 from recopt.errors import RecoptError
 from recopt.output import render_design
@@ -362,6 +363,32 @@ def test_a_last_stage_that_cannot_change_q_is_infeasible_not_a_division_by_zero(
         text
 
 
+def test_a_slightly_negative_alpha_is_a_stage_no_flight_flies(tmp_path):
+    """Crew escape with W_T = 1e13 lbf and g = 1 ft/s^2 (found by the magnitude property
+    test below): q_T ~ 1e12 psf lies far above q_start, so stage 1's disreef q of 706 psf,
+    below its q_start of 1,200 psf, gives alpha = (q_DR - q_s) / (q_T - q_s) = -4.4e-10
+    (Eq. 4), within the relative slack of 1e-9, and the stages last negative times. Alpha is
+    judged below 0 with no slack, on one design and on a batch's columns alike."""
+    overrides = ["deployment.weight=1e13", "atmosphere.gravity=1.0"]
+    d = design(problem("crew_escape", overrides))
+    assert min(d.stages.alpha) < 0.0 and min(d.stages.dt) < 0.0  # the impossible stages
+    assert not d.feasible
+    assert [c.stage for c in d.constraints if c.name == "alpha_min" and not c.met] == [1, 2]
+    r = cli("design", problem_path("crew_escape"), *(a for o in overrides for a in ("--set", o)))
+    assert r.returncode == 1 and "INFEASIBLE" in r.stdout
+    assert "every alpha lies in [0, 1)" not in r.stdout
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(f'[base]\nfile = "{problem_path("crew_escape").as_posix()}"\n'
+                     '[base.atmosphere]\ngravity = 1.0\n'
+                     '[sweep]\n"deployment.weight" = [1e13, 1e13]\n', encoding="utf-8")
+    out = tmp_path / "rows.csv"
+    run_batch(str(sweep), out=str(out), workers=0, progress=False)
+    with open(out, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert [(row["status"], row["design_violated"]) for row in rows] == \
+        [("infeasible", "alpha_min")] * 2, rows
+
+
 MAGNITUDE_KEYS = ("atmosphere.gravity", "atmosphere.density", "deployment.weight",
                   "deployment.dynamic_pressure", "final.dynamic_pressure",
                   "limits.design_limit_load", "deployment.altitude")
@@ -375,6 +402,7 @@ MAGNITUDE_KEYS = ("atmosphere.gravity", "atmosphere.density", "deployment.weight
                        min_size=1, max_size=3))
 @example("rpv_class1", {"atmosphere.gravity": (1.0, 200), "limits.design_limit_load": (1.0, 308)})
 @example("crew_escape", {"limits.design_limit_load": (1.0, -323)})
+@example("crew_escape", {"deployment.weight": (1.0, 13), "atmosphere.gravity": (1.0, 0)})
 def test_inputs_of_any_magnitude_are_refused_or_answered(name, scaled):
     """Products of extreme inputs overflowed to a math error or underflowed to a division
     by zero (gravity 1e200 with DLL 1.7e308, a DLL of 1e-323 with payload drag): an input

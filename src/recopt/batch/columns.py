@@ -38,6 +38,7 @@ from recopt.problem import (
 )
 from recopt.procedure import (
     CONSTRAINT_RTOL,
+    EXACT_CONSTRAINTS,
     MAX_OPERATING_STAGES,
     constraint_rows,
     unbounded_sentence,
@@ -423,7 +424,7 @@ def _finite_list(values):
     return [v if math.isfinite(v) else None for v in np.asarray(values, dtype=float).tolist()]
 
 
-def _met(value, limit, sense):
+def _met(name, value, limit, sense):
     """(met, margin) of a constraint on arrays, as :attr:`recopt.procedure.Constraint.met`
     judges one value: never met where the value is not finite."""
     finite = np.isfinite(value)
@@ -431,6 +432,8 @@ def _met(value, limit, sense):
         margin = limit - value if sense == "<=" else value - limit
         if sense == ">":
             return finite & (margin > 0.0), margin
+        if name in EXACT_CONSTRAINTS:
+            return finite & (margin >= 0.0), margin
         return finite & (margin >= -CONSTRAINT_RTOL * np.maximum(1.0, np.abs(limit))), margin
 
 
@@ -447,7 +450,7 @@ class _Verdicts:
         whose columns are ``sub``; sentences are built for the violated ones only."""
         undefined = {}
         for name, desc, value, limit, sense, kind in constraints:
-            met, margin = _met(value, limit, sense)
+            met, margin = _met(name, value, limit, sense)
             bad = np.nonzero(~met)[0]
             if not bad.size:
                 continue

@@ -96,12 +96,16 @@ def stage_table_cells(rows, units="report") -> tuple:
     return headers, body
 
 
+#: the per-stage range checks, shown only where violated
+_RANGE_RULES = ("alpha", "alpha_min", "drag_area")
+
+
 def constraint_rows(design, units="report") -> list:
     """Every constraint of ``design`` as text cells: verdict, description, value, sense,
     limit, margin (the alpha-range checks that are met left out: one line says so)."""
     rows = []
     for con in design.constraints:
-        if con.name in ("alpha", "alpha_min", "drag_area") and con.met:
+        if con.name in _RANGE_RULES and con.met:
             continue
         unit = label(con.kind, units)
         unit = "" if unit == "-" else f" {unit}"
@@ -198,7 +202,9 @@ def _design_constraints(d, units) -> list:
             for r in cells]
     lines = ["constraints:", format_table(["", "constraint", "value", "", "limit", "margin"],
                                           rows, ["l", "l", "r", "l", "r", "r"])]
-    if hidden:
+    if hidden and any(c.name in _RANGE_RULES and not c.met for c in d.constraints):
+        lines.append("ok  the other alpha and drag-area range checks")
+    elif hidden:
         lines.append("ok  every alpha lies in [0, 1), every drag area is above 0")
     return lines
 

@@ -28,6 +28,7 @@ from recopt.procedure.table import stage_count_table
 from recopt.procedure.verdicts import (
     CONSTRAINT_NAMES,
     CONSTRAINT_RTOL,
+    EXACT_CONSTRAINTS,
     LIMIT_CONSTRAINTS,
     STAGING_CONSTRAINTS,
     VIOLATED_SIGN,
@@ -67,4 +68,5 @@ __all__ = [
     "LIMIT_CONSTRAINTS",
     "CONSTRAINT_NAMES",
     "CONSTRAINT_RTOL",
+    "EXACT_CONSTRAINTS",
 ]

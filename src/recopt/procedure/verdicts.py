@@ -17,6 +17,11 @@ from recopt.util.finite import is_finite, number
 #: relative slack when judging a constraint met (floating-point only); the same for
 #: evaluations of the constraints on arrays
 CONSTRAINT_RTOL = 1e-9
+#: constraints judged with no slack: alpha below 0 by any amount puts the disreef q on the far
+#: side of q_start from q_T, which no stage reaches, and where q_T is far from q_start alpha's
+#: own scale, q_start / |q_T - q_start|, is so small that a slack of 1e-9 on it admits a
+#: stage that lasts a negative time
+EXACT_CONSTRAINTS = frozenset({"alpha_min"})
 
 #: the staging constraints: the load, alpha and drag-area rules, the DAR and parachute stages
 #: that make a stage sequence a staging (Secs. II-III), without the mission's limits
@@ -56,6 +61,8 @@ class Constraint:
             return False
         if self.sense == ">":
             return self.margin > 0.0
+        if self.name in EXACT_CONSTRAINTS:
+            return self.margin >= 0.0
         return self.margin >= -CONSTRAINT_RTOL * max(1.0, abs(self.limit))
 
     def to_dict(self) -> dict:
