@@ -279,6 +279,7 @@ def test_dp_agrees_with_local_optimum_on_low_g(objective, solver):
         assert dp.lower_bound - tol <= r.value <= dp.upper_bound + tol, (n, r.value, dp)
 
 
+@pytest.mark.slow
 def test_certified_by_the_duality_gap_on_low_g_q0_and_cutter_time():
     # Where the problem is convex (load-limited stages, no payload drag or canopy) the
     # default check is the duality gap of the optimum in the convex coordinates; with
@@ -610,6 +611,7 @@ def test_solver_is_reused_across_problems_of_one_structure():
     assert r.build_time == 0.0 and r.success
 
 
+@pytest.mark.slow
 def test_optimize_stages_improves_with_n():
     # more stages can imitate fewer (an alpha -> 0 stage costs nothing), so the optimum
     # over N is non-increasing, and stays above the ideal N -> infinity bound

@@ -84,6 +84,7 @@ def test_bad_input_exit_2(capsys):
     assert code == 2 and "--weights" in err
 
 
+@pytest.mark.slow
 def test_check_modes(capsys):
     # --check auto (default): the duality gap certifies the convex low-g problem; --check
     # full adds the convex program and the DP as independent checks; --check none and
