@@ -18,6 +18,10 @@ from helpers import examples, problem
 from recopt.core import staging
 from recopt.globalcheck import convex, dp_optimum
 
+# every test here builds a cvxpy program, and importing cvxpy alone costs a worker more than
+# the slow threshold (helpers.SLOW_SECONDS): the convex check is the full run's
+pytestmark = pytest.mark.slow
+
 LOW_G = problem("low_g").with_values(final_altitude=None)
 RPV = problem("rpv_class1")
 BETA_LOW_G = LOW_G.weight * LOW_G.shock_factor / LOW_G.design_limit_load  # 0.5357

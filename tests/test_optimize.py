@@ -637,6 +637,7 @@ def test_crew_escape_optimum_is_the_reports_dar_limited_drogue():
     assert any(a["name"] == "min_drag_area_ratio" for a in r.active)
 
 
+@pytest.mark.slow  # the quick loop's only user of cvxpy outside test_convex.py
 def test_a_fatrop_point_the_check_finds_not_optimal_is_resolved_by_ipopt():
     # found by test_random_load_limited_problems_are_certified: FATROP stopped at alpha_3 =
     # 0.99989994 below its bound 0.9999, 2.5e-6 worse than the global optimum, and the
