@@ -23,27 +23,8 @@ from recopt.util.finite import is_finite
 def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool = True) -> Design:
     """Carry out the report's design procedure (Section IV) on ``problem``, its shock
     factors given (``[inflation]`` and ``shock_factor = "computed"`` are not read here:
-    :func:`recopt.procedure.design` handles them).
-
-    Parameters
-    ----------
-    problem : Problem
-    stages : int, optional
-        Operating stages N (at most :data:`MAX_OPERATING_STAGES`); overrides ``[design]
-        operating_stages``, and the file's ``stages_per_parachute`` when that does not
-        add up to it (the stages are then assigned by the DAR, as the optimizer does).
-        Default: the fewest that reach q_F (Eq. 20, or its payload-drag form).
-    checked : bool
-        False: the stages only, without constraints or diagnosis (the computed-load
-        iteration designs many times and checks the last design only).
-
-    Returns
-    -------
-    Design
-        Feasible or not; never raises for an infeasible problem (that is an answer).
-        A problem that needs more than :data:`MAX_OPERATING_STAGES` stages, or that no
-        number of stages can take to q_F, gives a design without stages whose verdict
-        says so.
+    :func:`recopt.procedure.design` handles them). Parameters and result as
+    :func:`recopt.procedure.design`'s.
     """
     p = problem
     n_real, n_min, note = minimum_operating_stages(p)
