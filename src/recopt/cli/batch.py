@@ -36,6 +36,7 @@ _OBJECTIVES = tuple(OBJECTIVES)
 
 def add_parser(subparsers) -> None:
     """Register ``batch`` and ``envelope``."""
+    # long, and clearest so: one flat list of both subcommands' options, in --help's order
     p = subparsers.add_parser(
         "batch",
         help="run many problems: a folder of problem files or a sweep file (grid, random, "
