@@ -11,6 +11,7 @@ variables, so the re-evaluation stays independent of the solver.
 from __future__ import annotations
 
 import functools
+import threading
 
 import numpy as np
 
@@ -25,9 +26,21 @@ COLUMNS = ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
 _CACHE_SIZE = 64
 
 
+class _Buffers:
+    """One thread's input and output arrays bound to a Function's buffer interface."""
+
+    def __init__(self, function):
+        self.input = np.zeros(function.size1_in(0))
+        self.output = np.zeros(function.size1_out(0))
+        self.buffer, self.trigger = function.buffer()
+        self.buffer.set_arg(0, memoryview(self.input))
+        self.buffer.set_res(0, memoryview(self.output))
+
+
 class _Table:
-    """One structure's Function through CasADi's buffer interface: its input buffer is
-    [q0, alphas, given drag areas, X_S per stage, W, DLL, rho, g, payload drag area]."""
+    """One structure's Function through CasADi's buffer interface, the buffers one set per
+    thread (calls from several threads must not share them): its input is [q0, alphas,
+    given drag areas, X_S per stage, W, DLL, rho, g, payload drag area]."""
 
     def __init__(self, stages: int, given: tuple):
         import casadi as ca
@@ -47,11 +60,14 @@ class _Table:
         self.function = ca.Function("recopt_stage_table", [inputs], [out])
         self.stages = n
         self.given = given
-        self.input = np.zeros(inputs.numel())
-        self.output = np.zeros(out.numel())
-        self.buffer, self.trigger = self.function.buffer()
-        self.buffer.set_arg(0, memoryview(self.input))
-        self.buffer.set_res(0, memoryview(self.output))
+        self._threads = threading.local()
+
+    def buffers(self) -> _Buffers:
+        """This thread's buffers (made on its first call)."""
+        own = self._threads.__dict__.get("buffers")
+        if own is None:
+            own = self._threads.buffers = _Buffers(self.function)
+        return own
 
     def __call__(self, problem, q0, alphas, drag_areas):
         n, p = self.stages, problem
@@ -60,9 +76,10 @@ class _Table:
             row += [a for a in drag_areas if a is not None]
         row += p.shock_factors(n)
         row += [p.weight, p.design_limit_load, p.density, p.gravity, p.payload_drag_area]
-        self.input[:] = row
-        self.trigger()
-        flat = self.output.tolist()
+        own = self.buffers()
+        own.input[:] = row
+        own.trigger()
+        flat = own.output.tolist()
         seq = staging.StageSequence()
         for i, name in enumerate(COLUMNS):
             setattr(seq, name, flat[i * n:(i + 1) * n])
