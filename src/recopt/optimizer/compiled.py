@@ -39,6 +39,7 @@ import numpy as np
 
 from recopt.optimizer import kkt
 from recopt.optimizer.constants import ALPHA_MAX
+from recopt.optimizer.graph import BufferedCall
 from recopt.util import buildcache
 
 __all__ = ["CHUNK", "FIRST", "MAX_CHUNKS", "MAX_STAGES", "CACHE_SIZE", "TOLERANCE",
@@ -138,33 +139,11 @@ class _Program:
     build_time: float
 
 
-class _Caller:
-    """A Function called through CasADi's buffer interface on buffers allocated once.
-
-    Each call copies its arguments into the input buffers and returns the output buffers
-    themselves (valid until the next call), as flat arrays of nonzeros.
-    """
-
-    def __init__(self, function):
-        self.buffer, self.trigger = function.buffer()
-        self.inputs = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
-        self.outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
-        for i, a in enumerate(self.inputs):
-            self.buffer.set_arg(i, memoryview(a))
-        for i, a in enumerate(self.outputs):
-            self.buffer.set_res(i, memoryview(a))
-
-    def __call__(self, *args):
-        for a, into in zip(args, self.inputs):
-            into[:] = a
-        self.trigger()
-        return self.outputs
-
-
 def _build(form) -> _Program:
     t0 = time.perf_counter()
     start, chunk, bound_fun, names = buildcache.built("compiled", form, lambda: _functions(form))
-    return _Program(_Caller(start), _Caller(chunk), _Caller(bound_fun), list(names),
+    return _Program(BufferedCall(start), BufferedCall(chunk), BufferedCall(bound_fun),
+                    list(names),
                     time.perf_counter() - t0)
 
 

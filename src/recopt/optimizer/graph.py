@@ -6,14 +6,17 @@ thousands of problems of one structure it is faster to run it once, each instruc
 numpy operation on an array with one entry per problem. :class:`ArrayFunction` does
 that; :class:`BufferFunction` calls the Function itself through CasADi's buffer
 interface (no conversion of its inputs and outputs), the quick way for one problem.
-Both return dense numpy arrays, one leading axis over problems.
+Both return dense numpy arrays, one leading axis over problems. :class:`BufferedCall` is
+the buffer interface itself, its buffers one set per thread.
 """
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
-__all__ = ["ArrayFunction", "BufferFunction"]
+__all__ = ["ArrayFunction", "BufferFunction", "BufferedCall"]
 
 
 #: problems evaluated together: the work arrays of a block stay within the caches and
@@ -114,6 +117,40 @@ class ArrayFunction:
                 w[o] = f
 
 
+class BufferedCall:
+    """A Function called through CasADi's buffer interface on buffers allocated once per
+    thread (threads that shared them would overwrite each other's inputs).
+
+    Each call copies its arguments into this thread's input buffers and returns its output
+    buffers themselves (valid until this thread's next call), as flat arrays of nonzeros.
+    """
+
+    def __init__(self, function):
+        self.function = function
+        self._threads = threading.local()
+
+    def _buffers(self):
+        own = self._threads.__dict__.get("buffers")
+        if own is None:
+            f = self.function
+            buffer, trigger = f.buffer()
+            inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+            outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+            for i, a in enumerate(inputs):
+                buffer.set_arg(i, memoryview(a))
+            for i, a in enumerate(outputs):
+                buffer.set_res(i, memoryview(a))
+            own = self._threads.buffers = (buffer, trigger, inputs, outputs)
+        return own
+
+    def __call__(self, *args):
+        _, trigger, inputs, outputs = self._buffers()
+        for a, into in zip(args, inputs):
+            into[:] = a
+        trigger()
+        return outputs
+
+
 class BufferFunction:
     """A Function with dense outputs called through CasADi's buffer interface.
 
@@ -124,18 +161,11 @@ class BufferFunction:
     """
 
     def __init__(self, function):
-        self.buffer, self.trigger = function.buffer()
+        self.call = BufferedCall(function)
         self.shapes = [function.size_out(i) for i in range(function.n_out())]
-        self.sizes = [function.nnz_in(i) for i in range(function.n_in())]
 
     def __call__(self, *args):
         """Outputs for K = 1 problem: ``args[i]`` of shape (1, n_i) -> list of (1, rows, cols)."""
-        keep = [np.ascontiguousarray(a, dtype=float).reshape(-1) for a in args]
-        for i, a in enumerate(keep):
-            self.buffer.set_arg(i, memoryview(a))
-        outs = [np.zeros(rows * columns) for rows, columns in self.shapes]
-        for i, out in enumerate(outs):
-            self.buffer.set_res(i, memoryview(out))
-        self.trigger()
-        return [out.reshape(columns, rows).T[None] for out, (rows, columns) in
+        outs = self.call(*(np.asarray(a, dtype=float).reshape(-1) for a in args))
+        return [out.reshape(columns, rows).T[None].copy() for out, (rows, columns) in
                 zip(outs, self.shapes)]

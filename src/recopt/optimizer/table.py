@@ -11,11 +11,9 @@ variables, so the re-evaluation stays independent of the solver.
 from __future__ import annotations
 
 import functools
-import threading
-
-import numpy as np
 
 from recopt.core import staging
+from recopt.optimizer.graph import BufferedCall
 
 __all__ = ["COLUMNS", "stage_table"]
 
@@ -26,21 +24,10 @@ COLUMNS = ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
 _CACHE_SIZE = 64
 
 
-class _Buffers:
-    """One thread's input and output arrays bound to a Function's buffer interface."""
-
-    def __init__(self, function):
-        self.input = np.zeros(function.size1_in(0))
-        self.output = np.zeros(function.size1_out(0))
-        self.buffer, self.trigger = function.buffer()
-        self.buffer.set_arg(0, memoryview(self.input))
-        self.buffer.set_res(0, memoryview(self.output))
-
-
 class _Table:
-    """One structure's Function through CasADi's buffer interface, the buffers one set per
-    thread (calls from several threads must not share them): its input is [q0, alphas,
-    given drag areas, X_S per stage, W, DLL, rho, g, payload drag area]."""
+    """One structure's Function through CasADi's buffer interface (:class:`BufferedCall`):
+    its input is [q0, alphas, given drag areas, X_S per stage, W, DLL, rho, g, payload drag
+    area]."""
 
     def __init__(self, stages: int, given: tuple):
         import casadi as ca
@@ -57,17 +44,9 @@ class _Table:
                                      drag if any(given) else None)
         out = ca.vertcat(*[ca.vertcat(*getattr(seq, name)) for name in COLUMNS])
         inputs = ca.vertcat(q0, a, areas, xs, w, dll, rho, g, cds)
-        self.function = ca.Function("recopt_stage_table", [inputs], [out])
+        self.call = BufferedCall(ca.Function("recopt_stage_table", [inputs], [out]))
         self.stages = n
         self.given = given
-        self._threads = threading.local()
-
-    def buffers(self) -> _Buffers:
-        """This thread's buffers (made on its first call)."""
-        own = self._threads.__dict__.get("buffers")
-        if own is None:
-            own = self._threads.buffers = _Buffers(self.function)
-        return own
 
     def __call__(self, problem, q0, alphas, drag_areas):
         n, p = self.stages, problem
@@ -76,10 +55,7 @@ class _Table:
             row += [a for a in drag_areas if a is not None]
         row += p.shock_factors(n)
         row += [p.weight, p.design_limit_load, p.density, p.gravity, p.payload_drag_area]
-        own = self.buffers()
-        own.input[:] = row
-        own.trigger()
-        flat = own.output.tolist()
+        flat = self.call(row)[0].tolist()
         seq = staging.StageSequence()
         for i, name in enumerate(COLUMNS):
             setattr(seq, name, flat[i * n:(i + 1) * n])
