@@ -123,16 +123,25 @@ class BufferedCall:
 
     Each call copies its arguments into this thread's input buffers and returns its output
     buffers themselves (valid until this thread's next call), as flat arrays of nonzeros.
+    The Function is served by CasADi's virtual machine until its compiled code is built
+    and checked (:class:`recopt.util.native.Compiled`, ``native``); a thread's buffers
+    belong to one Function, so they are made anew when the compiled one replaces it.
     """
 
     def __init__(self, function):
-        self.function = function
+        from recopt.util import native
+
+        self.native = native.Compiled(function)
         self._threads = threading.local()
 
-    def _buffers(self):
+    @property
+    def function(self):
+        """The Function called now (the VM's, or its compiled code)."""
+        return self.native.function
+
+    def _buffers(self, f):
         own = self._threads.__dict__.get("buffers")
-        if own is None:
-            f = self.function
+        if own is None or own[0] is not f:
             buffer, trigger = f.buffer()
             inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
             outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
@@ -140,11 +149,14 @@ class BufferedCall:
                 buffer.set_arg(i, memoryview(a))
             for i, a in enumerate(outputs):
                 buffer.set_res(i, memoryview(a))
-            own = self._threads.buffers = (buffer, trigger, inputs, outputs)
+            own = self._threads.buffers = (f, buffer, trigger, inputs, outputs)
         return own
 
     def __call__(self, *args):
-        _, trigger, inputs, outputs = self._buffers()
+        compiled = self.native
+        if compiled.pending:
+            compiled.tick(args)
+        _, _, trigger, inputs, outputs = self._buffers(compiled.function)
         for a, into in zip(args, inputs):
             into[:] = a
         trigger()

@@ -4,5 +4,6 @@
 labels from the user shown on one line and shortened; :mod:`.progress`: progress bars on
 stderr for long runs (tqdm, loaded when a bar is drawn); :mod:`.lazy`: a package's public
 names loaded on first use (PEP 562); :mod:`.buildcache`: built CasADi Functions kept on
-disk between command-line runs. Import them from their modules.
+disk between command-line runs; :mod:`.native`: CasADi Functions compiled to C by the
+system's compiler once they are called often. Import them from their modules.
 """
