@@ -366,7 +366,9 @@ def main(argv=None) -> int:
               "cores; 2 workers >= 1.8x one; Dask within 1.2x of local processes)", "",
               f"A {sc['cases']:,}-case grid sweep (RPV, weight x altitude x q0, mean density), "
               "design only, the sweep as columns (`recopt.batch.columns`), Parquet output "
-              "(the CSV rows: a CSV output instead); "
+              "(each worker encodes its chunks' Parquet files, the parent joins their row "
+              "groups, `recopt.batch.pqjoin`; the CSV rows: a CSV output instead, the "
+              "workers' rows concatenated); "
               "*wall*: the whole `run_batch` call (set-up, pool start-up, the chunks, part "
               "files, the merged Parquet table), timed inside a fresh process per call "
               "(`import recopt.batch` before the timer); default chunks (5,000 cases for a "

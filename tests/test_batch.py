@@ -266,16 +266,80 @@ def test_local_processes_equal_in_process_and_csv_equals_parquet(tmp_path):
 
 
 @pytest.mark.slow
-def test_dask_cluster_gives_the_same_table_as_the_local_run(tmp_path):
+def test_parquet_of_the_workers_parts_equals_the_csv_and_the_in_process_run(tmp_path):
+    # the workers encode each chunk's Parquet file and the merge joins their row groups
+    # (recopt.batch.pqjoin): the table must equal the CSV's and a run in this process,
+    # row for row in case order, one row group per chunk
+    import pyarrow.parquet as pq
+
+    path = _write(tmp_path, SMALL.replace("num = 4", "num = 40"))  # 120 cases, as columns
+    one = tmp_path / "one.parquet"
+    run_batch(path, parquet=str(one), workers=0, progress=False)
+    s = run_batch(path, out=str(tmp_path / "two.csv"), parquet=str(tmp_path / "two.parquet"),
+                  workers=2, chunk_size=7, progress=False)
+    assert s.workers == 2 and s.ran == 120
+    two = _table(tmp_path / "two.parquet")
+    assert list(two.case_id) == list(range(120))
+    pd.testing.assert_frame_equal(two, _table(one))
+    import pyarrow.csv as pacsv
+
+    pacsv.write_csv(pq.read_table(tmp_path / "two.parquet"), tmp_path / "ref.csv")
+    assert (tmp_path / "ref.csv").read_bytes() == (tmp_path / "two.csv").read_bytes()
+    meta = pq.ParquetFile(tmp_path / "two.parquet").metadata
+    assert meta.num_row_groups == 18 and meta.num_rows == 120  # ceil(120 / 7) chunks
+    assert pq.read_schema(tmp_path / "two.parquet") == pq.read_schema(one)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("shared_files", [True, False])
+def test_dask_cluster_gives_the_same_table_as_the_local_run(tmp_path, monkeypatch,
+                                                            shared_files):
+    # shared_files: the workers see the run's token in the parts directory and write
+    # their parts there; else (a cluster on other machines) they return the tables and
+    # the parts are written here
     import dask.distributed as distributed
+
+    import recopt.batch.runner as runner
+
     path = _write(tmp_path, SMALL)
-    run_batch(path, out=str(tmp_path / "local.csv"), workers=2, chunk_size=3, progress=False)
+    run_batch(path, out=str(tmp_path / "local.csv"), parquet=str(tmp_path / "local.parquet"),
+              workers=2, chunk_size=3, progress=False)
+    import threading
+
+    writers = []  # where each part was written: in this thread (the caller) or a worker's
+    write = runner._write_part
+    monkeypatch.setattr(runner, "_write_part", lambda *a: writers.append(
+        threading.current_thread() is threading.main_thread()) or write(*a))
+    if not shared_files:
+        monkeypatch.setattr(runner, "_writes_parts", lambda shared: False)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=None) as cluster:
-        s = run_batch(path, out=str(tmp_path / "dask.csv"), scheduler=cluster.scheduler_address,
-                      chunk_size=3, progress=False)
+        s = run_batch(path, out=str(tmp_path / "dask.csv"), parquet=str(tmp_path / "d.parquet"),
+                      scheduler=cluster.scheduler_address, chunk_size=3, progress=False)
     assert s.workers == cluster.scheduler_address and s.ran == 12
-    pd.testing.assert_frame_equal(_table(tmp_path / "local.csv"), _table(tmp_path / "dask.csv"))
+    assert writers == [not shared_files] * 4
+    for local, dask in (("local.csv", "dask.csv"), ("local.parquet", "d.parquet")):
+        pd.testing.assert_frame_equal(_table(tmp_path / local), _table(tmp_path / dask))
+
+
+def test_a_dask_worker_without_the_runs_token_returns_its_chunk(tmp_path):
+    # a worker on another file system, or of an interrupted run whose parts directory
+    # a resumed run took over, writes nothing there
+    from recopt.batch.runner import _TOKEN_FILE, _batch_task, _Shared
+
+    sweep = load_sweep(_write(tmp_path, SMALL))
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    shared = _Shared(sweep, BatchOptions(), parts, True, True, token="this run")
+    (parts / _TOKEN_FILE).write_text("another run")
+    table, rows, data = _batch_task(shared, range(3))
+    assert table.num_rows == 3 and rows and data[:4] == b"PAR1"
+    assert list(parts.iterdir()) == [parts / _TOKEN_FILE]
+    (parts / _TOKEN_FILE).write_text("this run")
+    assert _batch_task(shared, range(3))["ran"] == 3
+    assert sorted(p.name for p in parts.iterdir()) == [
+        "part-000000000000.arrow", "part-000000000000.csv", "part-000000000000.parquet",
+        _TOKEN_FILE]
 
 
 def test_optimize_and_simulate_columns(tmp_path):
@@ -381,8 +445,9 @@ file = "RPV"
     path = _write(tmp_path, text)
     out = tmp_path / "resume.csv"
     parts = tmp_path / "resume.csv.parts"
-    cmd = RECOPT + ["batch", str(path), "--out", str(out), "--workers", "1",
-                    "--chunk-size", "40", "--no-progress", "--json"]
+    table = tmp_path / "resume.parquet"  # the workers' Parquet parts, joined
+    cmd = RECOPT + ["batch", str(path), "--out", str(out), "--parquet", str(table),
+                    "--workers", "1", "--chunk-size", "40", "--no-progress", "--json"]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             start_new_session=True)
     deadline = time.time() + 30
@@ -407,6 +472,12 @@ file = "RPV"
     assert summary["skipped"] == len(done_before)  # none redone
     assert summary["ran"] == 6000 - len(done_before)
     assert not partial.exists(), "the resumed run wrote the killed run's partial CSV anew"
+    assert not (tmp_path / ".resume.parquet.partial.parquet").exists()
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    pacsv.write_csv(pq.read_table(table), tmp_path / "from_parquet.csv")
+    assert (tmp_path / "from_parquet.csv").read_bytes() == out.read_bytes()
 
     df = pd.read_csv(out)
     assert list(df.case_id) == list(range(6000))  # none lost, none twice, in order

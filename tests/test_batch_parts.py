@@ -23,7 +23,9 @@ from recopt.batch.parts import (
     arrow_schema,
     csv_rows,
     merge_parts,
+    parquet_part,
     read_part,
+    si_table,
     write_part,
 )
 from recopt.batch.vector import chunk_table
@@ -70,11 +72,11 @@ def test_a_design_chunk_imports_no_pandas():
     # pyarrow.array imports pandas (some 0.3 s of CPU) in every worker; the batch's
     # columns and part files do without it
     code = ("import sys\nfrom recopt.batch import BatchOptions, load_sweep\n"
-            "from recopt.batch.parts import write_part, csv_rows\n"
+            "from recopt.batch.parts import write_part, csv_rows, parquet_part\n"
             "from recopt.batch.vector import chunk_table\nimport tempfile\n"
             f"s = load_sweep({str(problem_path('sweeps/rpv_lhs_small.toml'))!r})\n"
             "t = chunk_table(s, range(min(s.size, 50)), BatchOptions())\n"
-            "write_part(tempfile.mkdtemp(), t, csv_rows(t))\n"
+            "write_part(tempfile.mkdtemp(), t, csv_rows(t), parquet_part(t))\n"
             "print('pandas' in sys.modules)\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
@@ -92,15 +94,15 @@ def test_merge_concatenates_worker_csv_rows_as_the_csv_writer_writes(tmp_path, u
               range(0, n, 25)]
     parts = tmp_path / "parts"
     parts.mkdir()
-    for k, table in enumerate(tables):  # one part without its CSV rows: encoded at the merge
-        write_part(parts, table, csv_rows(table, units) if k != 1 else None)
+    for k, table in enumerate(tables):  # parts without their CSV rows or Parquet file (a
+        # run that wrote no CSV or no Parquet, resumed with it): encoded at the merge
+        write_part(parts, table, csv_rows(table, units) if k != 1 else None,
+                   parquet_part(table, units) if k != 2 else None)
     out, parquet = tmp_path / "t.csv", tmp_path / "t.parquet"
     assert merge_parts(parts, str(out), str(parquet), schema, units) == [str(out),
                                                                          str(parquet)]
     whole = pa.concat_tables(tables)
     if units == "si":
-        from recopt.batch.parts import si_table
-
         whole = si_table(whole)
     reference = tmp_path / "reference.csv"
     pacsv.write_csv(whole, reference)
@@ -108,6 +110,11 @@ def test_merge_concatenates_worker_csv_rows_as_the_csv_writer_writes(tmp_path, u
     import pyarrow.parquet as pq
 
     assert pq.read_table(parquet).equals(whole)
+    # the parts' Parquet files joined: pyarrow's writer over the same tables, byte for byte
+    with pq.ParquetWriter(tmp_path / "reference.parquet", whole.schema) as writer:
+        for table in tables:
+            writer.write_table(si_table(table) if units == "si" else table)
+    assert parquet.read_bytes() == (tmp_path / "reference.parquet").read_bytes()
     assert read_part(sorted(parts.glob("part-*.arrow"))[0]).equals(tables[0])
 
 
@@ -125,7 +132,7 @@ def test_streamed_merge_keeps_case_order_whatever_order_the_parts_finish_in(tmp_
     merge = TableMerge(parts, str(out), str(parquet), schema,
                        [t.column("case_id")[0].as_py() for t in tables[1:]])
     for table in reversed(tables[1:]):
-        write_part(parts, table, csv_rows(table))
+        write_part(parts, table, csv_rows(table), parquet_part(table))
         merge.finished(table.column("case_id")[0].as_py())
     assert not out.exists() and not parquet.exists(), "outputs appear only once complete"
     assert merge.close() == [str(out), str(parquet)]

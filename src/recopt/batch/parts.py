@@ -7,9 +7,10 @@ from pathlib import Path
 
 from recopt.problem import ProblemError
 
-#: layout of the part files (Arrow IPC files named by their first case id); in the
-#: batch's fingerprint, so parts of another layout never resume
-PARTS_FORMAT = "parts: Arrow IPC files named by first case id\n"
+#: layout of the part files (Arrow IPC files named by their first case id, beside them
+#: the chunk's rows of the CSV and its Parquet file); in the batch's fingerprint, so parts
+#: of another layout never resume
+PARTS_FORMAT = "parts: Arrow IPC files named by first case id, .csv rows, .parquet files\n"
 
 #: column kind -> (numpy type of its values, the cast of one value, the value of an empty)
 _CASTS = {"float": ("float64", float, 0.0), "int": ("int64", int, 0),
@@ -100,10 +101,11 @@ def to_table(rows, cols, schema=None):
                               schema)
 
 
-def write_part(parts_dir, table, csv_rows=None) -> None:
+def write_part(parts_dir, table, csv_rows=None, parquet=None) -> None:
     """Write a finished chunk's table to its part file, atomically (an Arrow IPC file:
-    written and read back without encoding, so the merge encodes the table once), and
-    first, when given, its rows of the merged CSV (:func:`csv_rows`) beside it."""
+    written and read back without encoding), and first, when given, its rows of the
+    merged CSV (:func:`csv_rows`) and its Parquet file (:func:`parquet_part`) beside it,
+    which the merge copies as they are."""
     import pyarrow as pa
 
     from recopt.output.files import write_atomic
@@ -113,9 +115,26 @@ def write_part(parts_dir, table, csv_rows=None) -> None:
             writer.write_table(table)
 
     path = part_path(parts_dir, table.column("case_id")[0].as_py())
-    if csv_rows is not None:
-        write_atomic(path.with_suffix(".csv"), lambda tmp: Path(tmp).write_bytes(csv_rows))
+    for suffix, data in ((".csv", csv_rows), (".parquet", parquet)):
+        if data is not None:
+            write_atomic(path.with_suffix(suffix),
+                         lambda tmp, data=data: Path(tmp).write_bytes(data))
     write_atomic(path, write)
+
+
+def parquet_part(table, units="report", optimize=None) -> bytes:
+    """``table`` (report units) in ``units`` as a Parquet file of one row group, encoded
+    as the merged Parquet file holds it: the workers encode, the merge only copies
+    (:class:`recopt.batch.pqjoin.ParquetJoin`)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    sink = pa.BufferOutputStream()
+    table = output_table(table, units, optimize)
+    with pq.ParquetWriter(sink, table.schema) as writer:
+        if table.num_rows:
+            writer.write_table(table)
+    return sink.getvalue().to_pybytes()
 
 
 def csv_rows(table, units="report", optimize=None) -> bytes:
@@ -260,7 +279,7 @@ class TableMerge:
         self._dir, self._units, self._optimize = Path(parts_dir), units, optimize
         on_disk = {_first_id(f): f for f in _part_files(parts_dir)}
         self._order = sorted(set(on_disk) | set(first_ids))
-        self._ready, self._next = set(on_disk), 0
+        self._ready, self._next, self._layouts = set(on_disk), 0, {}
         self._targets = [(path, path and _partial(path)) for path in (out, parquet)]
         self._csv = self._parquet = None
         out_schema = output_table(pa.Table.from_batches([], schema=schema), units,
@@ -280,22 +299,31 @@ class TableMerge:
             pacsv.CSVWriter(tmp, out_schema).close()  # the header
             self._csv = open(tmp, "ab")  # noqa: SIM115 - closed by close() or abort()
         if parquet is not None:
-            import pyarrow.parquet as pq
+            import pyarrow as pa
 
-            self._parquet = pq.ParquetWriter(self._targets[1][1], out_schema)
+            from recopt.batch.pqjoin import ParquetJoin
 
-    def finished(self, first_id: int) -> None:
-        """The part that starts at case ``first_id`` is written: append what can be."""
+            empty = pa.Table.from_batches([], schema=out_schema)
+            self._parquet = ParquetJoin(self._targets[1][1], parquet_part(empty))
+
+    def finished(self, first_id: int, layout=None) -> None:
+        """The part that starts at case ``first_id`` is written (and ``layout``, the
+        :func:`recopt.batch.pqjoin.row_groups` of its Parquet file, found by the worker
+        that wrote it): append what can be."""
         self._ready.add(first_id)
+        if layout is not None:
+            self._layouts[first_id] = layout
         self._append_ready()
 
     def _append_ready(self):
         while self._next < len(self._order) and self._order[self._next] in self._ready:
-            self._append(part_path(self._dir, self._order[self._next]))
+            first = self._order[self._next]
+            self._append(part_path(self._dir, first), self._layouts.pop(first, None))
             self._next += 1
 
-    def _append(self, part):
-        """One part: its CSV rows (the worker's, else encoded here), its row group."""
+    def _append(self, part, layout):
+        """One part: its CSV rows and its Parquet row group (the worker's, else encoded
+        here from the part's table)."""
         table = None
         if self._csv is not None:
             rows = part.with_suffix(".csv")
@@ -308,8 +336,13 @@ class TableMerge:
                 table = read_part(part)
                 self._csv.write(csv_rows(table, self._units, self._optimize))
         if self._parquet is not None:
-            table = read_part(part) if table is None else table
-            self._parquet.write_table(output_table(table, self._units, self._optimize))
+            encoded = part.with_suffix(".parquet")
+            if encoded.exists():
+                data = encoded.read_bytes()
+            else:  # a part of a run that wrote no Parquet, resumed with it
+                table = read_part(part) if table is None else table
+                data, layout = parquet_part(table, self._units, self._optimize), None
+            self._parquet.append(data, layout)
 
     def close(self) -> list:
         """Finish the outputs and move them to their paths; the paths written."""
@@ -325,20 +358,23 @@ class TableMerge:
     def abort(self) -> None:
         """Close and remove the unfinished outputs."""
         try:
-            self._close_writers()
+            self._close_writers(finish=False)
         finally:
             for path, tmp in self._targets:
                 if path is not None and os.path.exists(tmp):
                     os.unlink(tmp)
 
-    def _close_writers(self):
+    def _close_writers(self, finish=True):
+        """Close the outputs; the Parquet file with its footer if ``finish``."""
         csv, parquet, self._csv, self._parquet = self._csv, self._parquet, None, None
         try:
             if csv is not None:
                 csv.close()
         finally:
-            if parquet is not None:
+            if parquet is not None and finish:
                 parquet.close()
+            elif parquet is not None:
+                parquet.abort()
 
 
 def _partial(path) -> str:

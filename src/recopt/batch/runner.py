@@ -15,6 +15,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 from recopt.batch.case import BatchOptions, columns
 from recopt.batch.columns import fits_columns
@@ -26,6 +27,7 @@ from recopt.batch.parts import (
     chunk_ranges,
     csv_rows,
     done_ids,
+    parquet_part,
     write_part,
 )
 from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
@@ -119,8 +121,8 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
         tally.merge = TableMerge(store.parts_dir, out, parquet, store.schema,
                                  [chunk[0] for chunk in chunks], options.units,
                                  options.optimize)
-        where = _run((cases, options, store.parts_dir, out is not None), chunks, tally,
-                     workers, client)
+        where = _run(_Shared(cases, options, store.parts_dir.absolute(), out is not None,
+                             parquet is not None), chunks, tally, workers, client)
         outputs = tally.merge.close()
     except BaseException:
         if tally.merge is not None:
@@ -154,9 +156,9 @@ def _run(shared, chunks, tally, workers, client):
     """Run the chunks (:func:`_batch_task` with ``shared``) on the Dask ``client``, else
     on ``workers`` local processes (None: one per core); the number of local workers
     used (0: in this process)."""
-    if client is not None:  # the parts are written here, from the tables returned
-        run_chunks(_batch_task, (*shared[:2], None, shared[3]), chunks, tally.finished,
-                   scheduler=client)
+    if client is not None:
+        run_chunks(_batch_task, shared._replace(token=_run_token(shared.parts_dir)), chunks,
+                   tally.finished, scheduler=client)
         return None
     if workers is None:
         workers = os.cpu_count() or 1
@@ -165,7 +167,7 @@ def _run(shared, chunks, tally, workers, client):
             tally.finished(_batch_task(shared, chunk))
         return 0
     run_chunks(_batch_task, shared, chunks, tally.finished, workers=workers,
-               preload=_preload(shared[1], shared[3]))
+               preload=_preload(shared))
     return workers
 
 
@@ -220,6 +222,9 @@ class _Store:
             raise ProblemError("--resume", str(self.parts_dir),
                                "the unfinished batch there was started with other cases or "
                                "options; delete that directory to start again")
+        # the Dask workers of the interrupted run may still be computing: without its
+        # token they write nothing more here (_writes_parts)
+        (self.parts_dir / _TOKEN_FILE).unlink(missing_ok=True)
         return done_ids(self.parts_dir)
 
     def start(self) -> None:
@@ -261,7 +266,7 @@ class _Tally:
         """Count a finished chunk (a table from a Dask worker is written here first)."""
         if not isinstance(result, dict):
             result = _write_part(self.parts_dir, *result)
-        self.merge.finished(result["first"])
+        self.merge.finished(result["first"], result["layout"])
         self.ran += result["ran"]
         self.failed += result["failed"]
         self.infeasible += result["infeasible"]
@@ -275,33 +280,84 @@ class _Tally:
             self.bar.close()
 
 
-def _batch_task(shared, case_ids):
-    """One chunk's table (and its CSV rows when the batch writes a CSV), written to its
-    part file by the worker (the counts return), or returned when the parts live
-    elsewhere (a Dask cluster: ``parts_dir`` None)."""
-    cases, options, parts_dir, csv = shared
-    table = chunk_table(cases, case_ids, options)
-    rows = csv_rows(table, options.units, options.optimize) if csv else None
-    return (table, rows) if parts_dir is None else _write_part(parts_dir, table, rows)
+class _Shared(NamedTuple):
+    """What every chunk of a batch shares (sent once to each worker)."""
+
+    cases: object  #: the case source
+    options: BatchOptions
+    parts_dir: Path  #: the parts directory (absolute)
+    csv: bool  #: the batch writes a CSV: the workers encode its rows
+    parquet: bool  #: the batch writes Parquet: the workers encode each chunk's file
+    token: str | None = None  #: a Dask run's :func:`_run_token` (None: local workers)
 
 
-def _write_part(parts_dir, table, rows=None) -> dict:
-    """Write a finished chunk's part file; its first case id and its counts of cases,
-    failures, infeasibles."""
+#: the file in the parts directory that names the Dask run writing there now
+_TOKEN_FILE = "run-token"
+
+
+def _run_token(parts_dir) -> str:
+    """A new token of this run, written to the parts directory: a Dask worker that reads
+    the same there shares this file system (and the run is still this one), so it writes
+    its parts itself; any other returns them."""
+    import secrets
+
+    from recopt.output.files import write_atomic
+
+    token = secrets.token_hex(16)
+    write_atomic(Path(parts_dir) / _TOKEN_FILE, lambda tmp: Path(tmp).write_text(token))
+    return token
+
+
+def _writes_parts(shared: _Shared) -> bool:
+    """True if this process writes its chunks' parts (a local worker, or a Dask worker
+    that sees the run's token in the parts directory)."""
+    if shared.token is None:
+        return True
+    try:
+        return (Path(shared.parts_dir) / _TOKEN_FILE).read_text() == shared.token
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def _batch_task(shared: _Shared, case_ids):
+    """One chunk's table (and its CSV rows and Parquet file for the outputs the batch
+    writes), written to its part files by the worker (the counts return), or returned
+    when the worker cannot write there (a Dask worker on another file system)."""
+    options = shared.options
+    table = chunk_table(shared.cases, case_ids, options)
+    rows = csv_rows(table, options.units, options.optimize) if shared.csv else None
+    data = parquet_part(table, options.units, options.optimize) if shared.parquet else None
+    if _writes_parts(shared):
+        try:
+            return _write_part(shared.parts_dir, table, rows, data)
+        except OSError:  # a directory that takes no files from here: the caller writes
+            if shared.token is None:
+                raise
+    return table, rows, data
+
+
+def _write_part(parts_dir, table, rows=None, parquet=None) -> dict:
+    """Write a finished chunk's part files; its first case id, its counts of cases,
+    failures, infeasibles, and where its Parquet file's row groups are."""
     from collections import Counter
 
+    from recopt.batch.pqjoin import row_groups
+
     status = Counter(table.column("status").to_pylist())
-    write_part(parts_dir, table, rows)
+    write_part(parts_dir, table, rows, parquet)
     return {"first": table.column("case_id")[0].as_py(), "ran": table.num_rows,
-            "failed": sum(status[s] for s in _FAILED), "infeasible": status["infeasible"]}
+            "failed": sum(status[s] for s in _FAILED), "infeasible": status["infeasible"],
+            "layout": row_groups(parquet) if parquet is not None else None}
 
 
-def _preload(options, csv) -> list:
+def _preload(shared: _Shared) -> list:
     """The modules a worker needs (imported once, before the workers start)."""
+    options = shared.options
     return (["recopt.batch.vector", "recopt.batch.columns", "recopt.procedure", "numpy",
              "numpy.ma", "pyarrow", "recopt.output.files", "recopt.core.atmosphere",
              "recopt.util.labels"]
-            + (["pyarrow.csv"] if csv else [])
-            + (["pyarrow.compute"] if csv and options.units == "si" else [])
+            + (["pyarrow.csv"] if shared.csv else [])
+            + (["pyarrow.parquet", "recopt.batch.pqjoin"] if shared.parquet else [])
+            + (["pyarrow.compute"] if options.units == "si" else [])
             + (["recopt.optimizer"] if options.optimize else [])
             + (["recopt.simulator"] if options.simulate else []))

@@ -1,0 +1,95 @@
+"""One Parquet file from the workers' Parquet parts (recopt.batch.pqjoin).
+
+Reference: pyarrow's own ``ParquetWriter`` writing the same tables one after another,
+one row group each, as the batch's merge did before the workers encoded their parts:
+the joined file must equal its output byte for byte (the same pages, offsets, row-group
+ordinals and footer), and read back as the same table.
+"""
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from helpers import problem_path
+from recopt.batch import BatchOptions, load_sweep
+from recopt.batch.parts import output_table, parquet_part
+from recopt.batch.pqjoin import ParquetJoin, ThriftError, row_groups
+from recopt.batch.vector import chunk_table
+
+
+def _tables(n_parts, size=7):
+    sweep = load_sweep(problem_path("sweeps/rpv_lhs_small.toml"))
+    n = min(sweep.size, n_parts * size)
+    return [chunk_table(sweep, range(a, min(a + size, n)), BatchOptions())
+            for a in range(0, n, size)]
+
+
+def _reference(path, tables, schema):
+    with pq.ParquetWriter(path, schema) as writer:
+        for table in tables:
+            writer.write_table(table)
+    return path.read_bytes()
+
+
+def _join(path, parts, schema, layouts=None):
+    join = ParquetJoin(str(path), parquet_part(pa.Table.from_batches([], schema=schema)))
+    for k, data in enumerate(parts):
+        join.append(data, None if layouts is None else layouts[k])
+    join.close()
+    return path.read_bytes()
+
+
+@pytest.mark.parametrize("units", ["report", "si"])
+def test_joined_parts_equal_pyarrows_writer_byte_for_byte(tmp_path, units):
+    # 17 parts: the footer's list of row groups past 14 takes the long list header
+    tables = [output_table(t, units) for t in _tables(17, 2)]
+    assert len(tables) == 17
+    schema = tables[0].schema
+    parts = [parquet_part(t) for t in tables]
+    joined = _join(tmp_path / "j.parquet", parts, schema)
+    assert joined == _reference(tmp_path / "r.parquet", tables, schema)
+    back = pq.read_table(tmp_path / "j.parquet")
+    assert back.equals(pa.concat_tables(tables))
+    meta = pq.ParquetFile(tmp_path / "j.parquet").metadata
+    assert meta.num_rows == back.num_rows and meta.num_row_groups == 17
+
+
+def test_layouts_found_elsewhere_give_the_same_file(tmp_path):
+    tables = _tables(3)
+    parts = [parquet_part(t) for t in tables]
+    schema = tables[0].schema
+    assert (_join(tmp_path / "a.parquet", parts, schema, [row_groups(p) for p in parts])
+            == _join(tmp_path / "b.parquet", parts, schema))
+
+
+def test_no_parts_is_the_writers_empty_file(tmp_path):
+    schema = _tables(1)[0].schema
+    assert _join(tmp_path / "e.parquet", [], schema) == _reference(tmp_path / "r.parquet",
+                                                                    [], schema)
+    assert pq.read_table(tmp_path / "e.parquet").schema == schema
+
+
+def test_a_part_of_several_row_groups_keeps_them_in_order(tmp_path):
+    tables = _tables(3)
+    whole = pa.concat_tables(tables)
+    sink = pa.BufferOutputStream()
+    pq.write_table(whole, sink, row_group_size=4)  # one file of several row groups
+    several = sink.getvalue().to_pybytes()
+    _join(tmp_path / "j.parquet", [parquet_part(tables[0]), several], whole.schema)
+    back = pq.read_table(tmp_path / "j.parquet")
+    assert back.equals(pa.concat_tables([tables[0], whole]))
+    meta = pq.ParquetFile(tmp_path / "j.parquet").metadata
+    assert meta.num_row_groups == 1 + -(-whole.num_rows // 4)
+
+
+def test_a_part_of_another_schema_or_no_parquet_is_refused(tmp_path):
+    tables = _tables(1)
+    join = ParquetJoin(str(tmp_path / "j.parquet"), parquet_part(tables[0]))
+    other = parquet_part(tables[0].drop_columns(["seconds"]))
+    with pytest.raises(ValueError, match="another schema"):
+        join.append(other)
+    for data in (b"", b"PAR1" + b"\0" * 8, b"not parquet at all", b"PAR1\xff\xff\xff\x7fPAR1",
+                 b"PAR1\0\0\0\0PAR1", b"PAR1\x19\x01\0\0\0PAR1"):
+        with pytest.raises(ThriftError):
+            join.append(data)
+    join.abort()
