@@ -105,7 +105,7 @@ def test_the_bound_is_below_every_feasible_value():
 def test_outside_the_linear_forms_the_general_path_answers():
     # payload drag (crew escape), an existing canopy (RPV), a limit of the other kind
     crew = optimize(problem("crew_escape"), "altitude", diagnose=False)
-    assert crew.solver != "interior"
+    assert crew.certified_by != "kkt" and "recopt.optimizer.compiled" not in crew.design.notes[0]
     timed = optimize(LOW_G.with_values(max_time=60.0), "altitude", stages=6, diagnose=False)
     assert timed.solver != "interior" and timed.success
 

@@ -35,7 +35,8 @@ crew = load_problem({path!r})
 {setup}
 hang = crew.with_values(density=1e308)
 t0 = time.perf_counter()
-r = optimize(hang, "altitude", stages=2, check=False, diagnose=False, time_limit={limit})
+r = optimize(hang, "altitude", stages=2, check=False, diagnose=False, time_limit={limit},
+             solver="fatrop")
 print(json.dumps({{"elapsed": time.perf_counter() - t0, "status": r.status,
                    "solver": r.solver, "notes": [str(n) for n in r.design.notes],
                    "message": str(r.message)}}), flush=True)
@@ -51,12 +52,12 @@ def test_a_watched_solve_gives_the_in_process_answer(monkeypatch):
     """The worker's buffers carry the same doubles both ways: FATROP, deterministic,
     returns the same point as the same call in this process, bit for bit."""
     p = problem("crew_escape")
-    watched = optimize(p, "altitude", stages=2, check=False)
+    watched = optimize(p, "altitude", stages=2, check=False, solver="fatrop")
     assert watched.solver == "fatrop" and watchdog.worker_pid() is not None
     bounded = engine._timeout
     monkeypatch.setattr(engine, "_timeout",
                         lambda s, deadline: None if s.solver == "fatrop" else bounded(s, deadline))
-    here = optimize(p, "altitude", stages=2, check=False)
+    here = optimize(p, "altitude", stages=2, check=False, solver="fatrop")
     assert watched.x["alpha"] == here.x["alpha"] and watched.value == here.value
     assert watched.iterations == here.iterations > 0
 
@@ -67,7 +68,7 @@ def test_a_timed_out_worker_is_replaced_and_clear_cache_ends_it(monkeypatch):
     run = engine._run
     monkeypatch.setattr(engine, "_run", lambda solver, args, timeout:
                         calls.append((solver, args)) or run(solver, args, timeout))
-    optimize(p, "altitude", stages=2, check=False)
+    optimize(p, "altitude", stages=2, check=False, solver="fatrop")
     first = watchdog.worker_pid()
     with monkeypatch.context() as patch:  # a worker whose solver never answers
         patch.setattr(watchdog._Slot, "__call__", lambda self, request: time.sleep(3600))
@@ -75,7 +76,7 @@ def test_a_timed_out_worker_is_replaced_and_clear_cache_ends_it(monkeypatch):
         call = watchdog.solve(*calls[-1], 0.2)
     assert call.timed_out and call.solution is None and watchdog.worker_pid() is None
     assert call.elapsed < 5.0, call
-    r = optimize(p, "altitude", stages=2, check=False)
+    r = optimize(p, "altitude", stages=2, check=False, solver="fatrop")
     assert r.status == "optimal" and r.solver == "fatrop"
     second = watchdog.worker_pid()
     assert second not in (None, first)
@@ -93,7 +94,7 @@ def test_a_solve_after_the_deadline_is_not_started(monkeypatch):
     seen = []
     get = engine.get_solver
     monkeypatch.setattr(engine, "get_solver", lambda s: seen.append(s) or get(s))
-    r = optimize(p, "altitude", stages=2, check=False)
+    r = optimize(p, "altitude", stages=2, check=False, solver="fatrop")
     before = watchdog.worker_pid()
     for solver in ("fatrop", "ipopt"):
         s = replace(seen[0], solver=solver)

@@ -31,6 +31,7 @@ from recopt.optimizer import (
     check_value,
     optimize,
     optimize_stages,
+    smallnlp,
     solver_cache_size,
 )
 from recopt.optimizer.result import objective_value
@@ -571,8 +572,11 @@ def test_fatrop_covers_the_canopy_and_cutter_time(name, values, stages, objectiv
     for key, cost in cost_a.items():
         if cost is not None:
             assert cost_b[key] == pytest.approx(cost, rel=1e-5), key
-    # the default path is FATROP here now
-    assert optimize(p, objective, stages=stages, check=False).solver == "fatrop"
+    # the default path: the in-process interior point where it applies (alpha free, N <= 6,
+    # altitude, time or weighted), else FATROP
+    small = objective in smallnlp.OBJECTIVES and stages <= smallnlp.MAX_STAGES
+    assert optimize(p, objective, stages=stages, check=False).solver == \
+        ("interior" if small else "fatrop")
 
 
 def test_impossible_time_limit_is_infeasible():

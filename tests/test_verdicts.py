@@ -323,9 +323,10 @@ def test_a_fatrop_path_solve_of_an_absurd_density_returns():
     """An air density of 1e308 slug/ft^3 (the CLI mutation test's file) started within
     SCALE_LIMIT of the scaled bounds, and FATROP then never returned (the file is refused
     now: densities end at MAGNITUDE_RANGE); a datum outside DATA_RANGE gives the solve to
-    IPOPT. A subprocess with a timeout, as above."""
+    IPOPT. A subprocess with a timeout, as above (``--solver fatrop``: the default call's
+    in-process interior point, bounded by construction, would answer first)."""
     cmd = [sys.executable, "-m", "recopt", "optimize", str(problem_path("crew_escape")),
-           "--no-check", "--json", "--set", "atmosphere.density=1e50",
+           "--no-check", "--json", "--solver", "fatrop", "--set", "atmosphere.density=1e50",
            "--set", "design.operating_stages=2", "--set", "design.drag_areas=dar"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode in (0, 1), proc.stderr

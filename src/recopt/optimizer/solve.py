@@ -182,7 +182,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     run = _Run(problem, s, baseline, weights, tuple(free), check, diagnose,
                started + time_limit)
     result = _finish(run, outcome)
-    if result.certified is False and s.solver == "fatrop":
+    if result.certified is False and s.solver in ("fatrop", "interior"):
         result = _fatrop_rejected(run, outcome)
     return result
 
@@ -205,16 +205,17 @@ def _joined(*notes):
 
 
 def _fatrop_rejected(run, outcome):
-    """The result of IPOPT's re-solve of a FATROP point the global check found not optimal.
+    """The result of IPOPT's re-solve of a FATROP (or in-process interior point) point the
+    global check found not optimal.
 
-    FATROP stops at its own tolerance: such a point is re-solved by IPOPT before any
-    verdict, as a FATROP failure is.
+    Those solvers stop at their own tolerance and have no line search: such a point is
+    re-solved by IPOPT before any verdict, as a FATROP failure is.
     """
     s_ip = _resolve_structure(run.structure)
     retry = solve_once(run.problem, s_ip, run.baseline, run.weights, deadline=run.deadline)
     retry.solve_time += outcome.solve_time
-    retry.note = _joined(outcome.note, "the global check found FATROP's point not optimal: "
-                         "re-solved by IPOPT")
+    retry.note = _joined(outcome.note, f"the global check found {run.structure.solver.upper()}"
+                         "'s point not optimal: re-solved by IPOPT")
     return _finish(replace(run, structure=s_ip), retry)
 
 
@@ -332,8 +333,15 @@ def _new_setup(p, objective, free, stages, solver, final_canopy, stages_per_para
 
 
 def _solve(p, s, baseline, weights, solver, deadline):
-    """(SolveOutcome, the structure solved): FATROP where it applies, else / then IPOPT
-    (a re-solve by IPOPT gets what is left until ``deadline``, time.perf_counter())."""
+    """(SolveOutcome, the structure solved): the in-process interior point of a small
+    structure (:mod:`recopt.optimizer.smallnlp`), else FATROP where it applies, else / then
+    IPOPT (a re-solve by IPOPT gets what is left until ``deadline``, time.perf_counter())."""
+    from recopt.optimizer import smallnlp
+
+    if solver in (None, "auto") and s.solver == "fatrop" and smallnlp.applies(p, s):
+        small = _small_solve(p, s, baseline, weights)
+        if small is not None:
+            return small
     note = None
     if s.solver == "fatrop" and not supports(s):
         s = replace(s, solver="ipopt")
@@ -351,6 +359,20 @@ def _solve(p, s, baseline, weights, solver, deadline):
         s, outcome = s_ip, retry
     outcome.note = note
     return outcome, s
+
+
+def _small_solve(p, s, baseline, weights):
+    """(SolveOutcome, structure) of :mod:`recopt.optimizer.smallnlp` when it converged to
+    a design that meets every constraint (re-evaluated), else None."""
+    from recopt.optimizer import smallnlp
+
+    outcome = smallnlp.solve_once(p, s, baseline, weights)
+    if not outcome.converged:
+        return None
+    s_in = replace(s, solver="interior")
+    if not meets_constraints(evaluate_outcome(p, s_in, outcome, s.chutes, [])):
+        return None
+    return outcome, s_in
 
 
 def _resolve_structure(s):
