@@ -9,7 +9,7 @@ import re
 import pytest
 
 from helpers import cli, problem, problem_path
-from recopt.optimizer import compiled, engine, fatrop, ipopt, kkt, optimize
+from recopt.optimizer import compiled, engine, fatrop, ipopt, kkt, optimize, table
 from recopt.util import buildcache
 
 LOW_G = problem("low_g")
@@ -29,6 +29,7 @@ def _forget_in_memory():
     engine.clear_cache()
     compiled.clear_cache()
     kkt.clear_cache()
+    table._table.cache_clear()
 
 
 @pytest.fixture
@@ -58,7 +59,7 @@ def _no_build(monkeypatch):
         raise AssertionError(f"built although cached: {args!r:.200}")
 
     for module, name in ((fatrop, "build"), (ipopt, "build"), (compiled, "_functions"),
-                         (kkt, "_build")):
+                         (kkt, "_build"), (table, "_function")):
         monkeypatch.setattr(module, name, refuse)
 
 

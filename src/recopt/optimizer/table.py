@@ -14,6 +14,7 @@ import functools
 
 from recopt.core import staging
 from recopt.optimizer.graph import BufferedCall
+from recopt.util import buildcache
 
 __all__ = ["COLUMNS", "stage_table"]
 
@@ -30,22 +31,11 @@ class _Table:
     area]."""
 
     def __init__(self, stages: int, given: tuple):
-        import casadi as ca
-
-        n = stages
-        a = ca.SX.sym("alpha", n)
-        areas = ca.SX.sym("area", sum(given))
-        xs = ca.SX.sym("xs", n)
-        q0, w, dll, rho, g, cds = (ca.SX.sym(k) for k in ("q0", "W", "DLL", "rho", "g", "cds"))
-        it = iter(range(areas.numel()))
-        drag = [areas[next(it)] if given[k] else None for k in range(n)]
-        seq = staging.stage_sequence(q0, [a[k] for k in range(n)], w, dll,
-                                     [xs[k] for k in range(n)], rho, g, cds,
-                                     drag if any(given) else None)
-        out = ca.vertcat(*[ca.vertcat(*getattr(seq, name)) for name in COLUMNS])
-        inputs = ca.vertcat(q0, a, areas, xs, w, dll, rho, g, cds)
-        self.call = BufferedCall(ca.Function("recopt_stage_table", [inputs], [out]))
-        self.stages = n
+        # tracing the closed form costs many times loading its Function from the disk cache
+        function = buildcache.built("stage_table", (stages, given),
+                                    lambda: _function(stages, given))
+        self.call = BufferedCall(function)
+        self.stages = stages
         self.given = given
 
     def __call__(self, problem, q0, alphas, drag_areas):
@@ -60,6 +50,25 @@ class _Table:
         for i, name in enumerate(COLUMNS):
             setattr(seq, name, flat[i * n:(i + 1) * n])
         return seq
+
+
+def _function(n: int, given: tuple):
+    """The stage table's Function of N = ``n`` stages (``given``: which drag areas are
+    inputs): :func:`recopt.core.staging.stage_sequence` traced with its inputs as symbols."""
+    import casadi as ca
+
+    a = ca.SX.sym("alpha", n)
+    areas = ca.SX.sym("area", sum(given))
+    xs = ca.SX.sym("xs", n)
+    q0, w, dll, rho, g, cds = (ca.SX.sym(k) for k in ("q0", "W", "DLL", "rho", "g", "cds"))
+    it = iter(range(areas.numel()))
+    drag = [areas[next(it)] if given[k] else None for k in range(n)]
+    seq = staging.stage_sequence(q0, [a[k] for k in range(n)], w, dll,
+                                 [xs[k] for k in range(n)], rho, g, cds,
+                                 drag if any(given) else None)
+    out = ca.vertcat(*[ca.vertcat(*getattr(seq, name)) for name in COLUMNS])
+    inputs = ca.vertcat(q0, a, areas, xs, w, dll, rho, g, cds)
+    return ca.Function("recopt_stage_table", [inputs], [out])
 
 
 @functools.lru_cache(maxsize=_CACHE_SIZE)
