@@ -490,6 +490,26 @@ def test_a_limit_within_the_feasibility_slack_of_the_ideal_is_not_unreachable():
     assert _unreachable(beyond, s, ("alpha",)) == {"altitude"}
 
 
+def test_a_problem_the_ideal_limit_proves_infeasible_goes_to_ipopt_at_once():
+    # rpv_class1 at q0 = 748 psf: the ideal N -> infinity limit misses the altitude limits
+    # (above), so no design is feasible; FATROP, which cannot tell that, is not tried, and
+    # IPOPT's answer is the one FATROP's failure led to (asked for, FATROP is still tried)
+    from recopt.optimizer.diagnose import beyond_every_design
+
+    p = problem("rpv_class1")
+    assert beyond_every_design(p, structure_of(p, "altitude"))
+    auto = optimize(p, "altitude", stages=3, check=False, diagnose=False)
+    asked = optimize(p, "altitude", stages=3, solver="fatrop", check=False, diagnose=False)
+    assert auto.solver == asked.solver == "ipopt" and auto.status == "infeasible"
+    assert any(str(x).startswith("FATROP not tried: no design meets every limit")
+               for x in auto.design.notes), auto.design.notes
+    assert any("re-solved by IPOPT" in str(x) for x in asked.design.notes), asked.design.notes
+    assert (auto.x, auto.iterations, auto.status) == (asked.x, asked.iterations, asked.status)
+    # a feasible problem (low g without its altitude limit) never skips FATROP
+    low = problem("low_g").with_values(final_altitude=None)
+    assert not beyond_every_design(low, structure_of(low, "altitude"))
+
+
 def test_both_classes_canopy_cannot_reach_final_q():
     # Sec. IV.A: 6000 lb / 100 ft^2 = 60 psf > q_F = 50 psf
     r = optimize(problem("rpv_both_classes"), "q0")

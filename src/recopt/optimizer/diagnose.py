@@ -20,7 +20,7 @@ from recopt.problem import Problem, ProblemError
 from recopt.procedure import minimum_operating_stages
 from recopt.units import Message, Quantity
 
-__all__ = ["diagnosis"]
+__all__ = ["diagnosis", "beyond_every_design"]
 
 #: the diagnosis's relaxed solves run on IPOPT: its max_wall_time bounds each of them, and
 #: FATROP accepts no time limit (a relaxed problem far from the given one can stall it)
@@ -144,6 +144,14 @@ def _unreachable(p, s, free) -> set:
             ideal["total_time"] > p.max_time + FEASIBILITY_RTOL * max(1.0, abs(p.max_time)):
         out.add("max_time")
     return out
+
+
+def beyond_every_design(p: Problem, s: Structure) -> bool:
+    """Whether the closed form alone proves that no design of structure ``s`` meets every
+    limit: the ideal N -> infinity limit, the least time and altitude loss of any design
+    from the given q0 (:func:`_ideal`), misses a time or an altitude limit
+    (:func:`_unreachable`; never where q0 is free)."""
+    return bool(_unreachable(p, s, ()))
 
 
 def diagnosis(p: Problem, s: Structure, viol, free, weights, deep, converged,

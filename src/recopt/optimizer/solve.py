@@ -30,6 +30,7 @@ from recopt.optimizer.constants import (
     OBJECTIVES,
     OWN_LIMITS,
 )
+from recopt.optimizer.diagnose import beyond_every_design
 from recopt.optimizer.engine import (
     FATROP_SHARE,
     SolveOutcome,
@@ -347,15 +348,16 @@ def _solve(p, s, baseline, weights, solver, deadline):
         s = replace(s, solver="ipopt")
         if solver == "fatrop":
             note = "FATROP does not cover free drag areas: IPOPT used"
-    outcome = solve_once(p, s, baseline, weights)
-    if s.solver == "fatrop" and not outcome.converged:
+    # FATROP cannot tell an infeasible problem: where the closed form proves one, IPOPT
+    # (which can) answers at once instead of after FATROP has failed
+    proven = s.solver == "fatrop" and solver in (None, "auto") and beyond_every_design(p, s)
+    outcome = None if proven else solve_once(p, s, baseline, weights)
+    if s.solver == "fatrop" and (proven or not outcome.converged):
         # reliability first: a FATROP failure is re-solved by IPOPT before any verdict
         s_ip = _resolve_structure(s)
         retry = solve_once(p, s_ip, baseline, weights, deadline=deadline)
-        note = (f"FATROP {outcome.return_status}: solved by IPOPT"
-                if outcome.return_status.startswith("skipped")
-                else f"FATROP returned {outcome.return_status}: re-solved by IPOPT")
-        retry.solve_time += outcome.solve_time
+        note = _fallback_note(outcome)
+        retry.solve_time += 0.0 if proven else outcome.solve_time
         s, outcome = s_ip, retry
     outcome.note = note
     return outcome, s
@@ -373,6 +375,17 @@ def _small_solve(p, s, baseline, weights):
     if not meets_constraints(evaluate_outcome(p, s_in, outcome, s.chutes, [])):
         return None
     return outcome, s_in
+
+
+def _fallback_note(outcome) -> str:
+    """Why IPOPT answers a FATROP structure (``outcome``: FATROP's, None: not tried)."""
+    if outcome is None:
+        return ("FATROP not tried: no design meets every limit (the ideal N -> infinity "
+                "limit of Sec. IV.B misses one): solved by IPOPT, which detects "
+                "infeasibility")
+    if outcome.return_status.startswith("skipped"):
+        return f"FATROP {outcome.return_status}: solved by IPOPT"
+    return f"FATROP returned {outcome.return_status}: re-solved by IPOPT"
 
 
 def _resolve_structure(s):
