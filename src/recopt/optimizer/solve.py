@@ -339,7 +339,11 @@ def _solve(p, s, baseline, weights, solver, deadline):
     IPOPT (a re-solve by IPOPT gets what is left until ``deadline``, time.perf_counter())."""
     from recopt.optimizer import smallnlp
 
-    if solver in (None, "auto") and s.solver == "fatrop" and smallnlp.applies(p, s):
+    auto = solver in (None, "auto")
+    # neither FATROP nor the small interior point can tell an infeasible problem: where
+    # the closed form proves one, IPOPT (which can) answers at once, not after they failed
+    proven = auto and s.solver == "fatrop" and supports(s) and beyond_every_design(p, s)
+    if auto and not proven and s.solver == "fatrop" and smallnlp.applies(p, s):
         small = _small_solve(p, s, baseline, weights)
         if small is not None:
             return small
@@ -348,9 +352,6 @@ def _solve(p, s, baseline, weights, solver, deadline):
         s = replace(s, solver="ipopt")
         if solver == "fatrop":
             note = "FATROP does not cover free drag areas: IPOPT used"
-    # FATROP cannot tell an infeasible problem: where the closed form proves one, IPOPT
-    # (which can) answers at once instead of after FATROP has failed
-    proven = s.solver == "fatrop" and solver in (None, "auto") and beyond_every_design(p, s)
     outcome = None if proven else solve_once(p, s, baseline, weights)
     if s.solver == "fatrop" and (proven or not outcome.converged):
         # reliability first: a FATROP failure is re-solved by IPOPT before any verdict
