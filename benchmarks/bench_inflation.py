@@ -139,8 +139,9 @@ def main() -> None:
         "less affected than wall time.", "",
         "## Computed loads of a six-stage design", "",
         "problems/low_g.toml (N = 6, M = 2), the [inflation] defaults (n = 14, j = 1, C_k = 1, "
-        "D0 from C_D0 = 0.544): `opening_loads(design)`, every stage's fill solved by "
-        "collocation of the simulator's equations, all stages in one batch. "
+        "D0 from C_D0 = 0.544): `opening_loads(design)`, every stage's fill marched with "
+        "the simulator's equations (fixed Runge-Kutta steps), all stages in one compiled "
+        "call. "
         f"Median of {repeat} rounds of 5 calls.", "",
         "| what | wall ms, median (best) | CPU ms, median | target |", "|---|---|---|---|",
         f"| computed loads, 6 stages | {loads_ms:.2f} ({min(w_loads) * 1e3:.2f}) | "
@@ -174,7 +175,8 @@ def main() -> None:
         "## Accuracy bought", "",
         f"Integrated X1 against Pflanz's closed form X1(A, j), no gravity, constant density, "
         f"A = 0.01..100 (21 values per j), j = 1/2, 1, 2: largest relative difference "
-        f"{err:.1e} (the README documents 1e-6).", "",
+        f"{err:.1e} (the README documents 1e-6; docs/theory.md, \"The fill, integrated\").",
+        "",
     ]
     results.write(lines)
 

@@ -24,8 +24,8 @@ from recopt.procedure import design
 from recopt.simulator import simulate
 
 # Documented accuracy of the integrated X1 against Pflanz's closed form under his own
-# assumptions (README, "Opening loads from the inflation"): the collocation of the fill
-# gives 1e-11 at worst over this grid; 1e-6 is the bound the README states.
+# assumptions (README, "Opening loads from the inflation"): the marched fill gives 1e-9 at
+# worst over this grid (docs/theory.md); 1e-6 is the bound the README states.
 PFLANZ_RTOL = 1e-6
 
 
@@ -447,15 +447,15 @@ def test_low_g_long_fills_settle_on_their_own_loads(n):
 
 
 def test_low_g_stage_cut_mid_fill_is_an_answer_with_its_reason():
-    # low g, n = 62: stage 4 (the second parachute's reefed stage) fills for 4.3 s and
-    # is cut 0.4 s before it is full, so stage 5 opens near stage 4's load whatever its
-    # own size: the fixed points found there have a singular Jacobian (not isolated) and
-    # the iteration does not settle. Exit 1 with that sentence, within the bound
+    # low g, n = 60, j = 1.5: stage 5 (the second parachute's first disreef) fills for 7.1 s
+    # and is cut 5.2 s before it is full, so stage 6 opens near stage 5's load whatever its
+    # own size: the fixed points found there are not isolated and the iteration does not
+    # settle. Exit 1 with that sentence, within the bound
     out = cli("design", str(problem_path("low_g")), "--set", 'parachute.shock_factor="computed"',
-              "--set", "inflation.fill_constant=62")
+              "--set", "inflation.fill_constant=60", "--set", "inflation.fill_exponent=1.5")
     assert out.returncode == 1, out.stderr
     assert f"did not settle in {MAX_ITERATIONS} iterations" in out.stdout
-    assert "stage 4 is cut" in out.stdout and "before its canopy has filled" in out.stdout
+    assert "stage 5 is cut" in out.stdout and "before its canopy has filled" in out.stdout
     assert "a smaller fill_constant" in out.stdout
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from recopt.core import staging
 from recopt.errors import ProblemError
 from recopt.inflation.loads import opening_loads, shock_factor_slopes, shock_factors_and_slopes
 from recopt.inflation.model import InflationModel
@@ -278,11 +279,12 @@ class _WarmDesigns:
     the iteration differ little, so after the first design the same equation is solved
     by the secant method from the last alpha (its first slope the last root's, or a
     difference quotient after the procedure's own root; to the last bits of alpha), and
-    the stages are evaluated by the procedure's own
-    :func:`~recopt.procedure.evaluate`. That holds where the procedure's design is that
-    equal alpha with every stage load-limited from the deployment q and a stage count
-    the trials cannot change (given by the call or the file); anywhere else, and where
-    the steps leave (0, 1) or do not settle, the design is the procedure's.
+    only the stage columns the loads read are evaluated (:func:`_sized_stages`, the
+    closed form's Eqs. 2-5; the design returned is the procedure's). That holds where the
+    procedure's design is that equal alpha with every stage load-limited from the
+    deployment q and a stage count the trials cannot change (given by the call or the
+    file); anywhere else, and where the steps leave (0, 1) or do not settle, the design
+    is the procedure's.
     """
 
     def __init__(self, stages):
@@ -291,7 +293,6 @@ class _WarmDesigns:
         self.slope = None  #: the last secant slope of Eq. (19)'s log q_DRN in alpha
 
     def __call__(self, trial):
-        from recopt.procedure import evaluate
         from recopt.procedure.flow import flow_chart as procedure
 
         n = self._fixed_count(trial)
@@ -302,10 +303,7 @@ class _WarmDesigns:
             self.slope = None
             return d
         self.alpha = alpha
-        spp = trial.design.stages_per_parachute
-        return evaluate(trial, trial.deployment_q, [alpha] * n, None,
-                        spp if spp is not None and sum(spp) == n else None,
-                        method="equal alpha", checked=False)
+        return _sized_stages(trial, alpha, n)
 
     def _fixed_count(self, trial):
         opt = trial.design
@@ -348,6 +346,35 @@ class _WarmDesigns:
         except (ArithmeticError, ValueError):
             return None
         return None
+
+
+def _sized_stages(trial, alpha, n):
+    """The design of ``trial`` with ``n`` load-limited stages of equal ``alpha`` from the
+    deployment q, with the stage columns its loads are computed from (alpha, drag areas,
+    q at each start and disreef, Eqs. 2-5), not the times and altitudes: a trial of the
+    iteration is sized on its loads, never reported."""
+    from recopt.procedure import Design, assign_parachute_stages
+
+    p = trial
+    seq = staging.StageSequence()
+    q, weight, dll, payload = p.deployment_q, p.weight, p.design_limit_load, p.payload_drag_area
+    for xs in p.shock_factors(n):
+        area = staging.load_limited_drag_area(q, dll, xs, payload)
+        q_t = staging.terminal_q(weight, area, payload)
+        q_end = staging.disreef_q(q, q_t, alpha)
+        seq.alpha.append(alpha)
+        seq.drag_area.append(area)
+        seq.load_limited_drag_area.append(area)
+        seq.q_start.append(q)
+        seq.q_terminal.append(q_t)
+        seq.q_disreef.append(q_end)
+        q = q_end
+    spp = p.design.stages_per_parachute
+    chute = assign_parachute_stages(seq.drag_area, p.min_drag_area_ratio,
+                                    spp if spp is not None and sum(spp) == n else None,
+                                    p.max_parachute_stages)
+    return Design(problem=p, q0=float(p.deployment_q), stages=seq, parachute=chute,
+                  method="equal alpha")
 
 
 def attach(d, loads, problem):

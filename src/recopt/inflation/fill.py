@@ -8,8 +8,8 @@ fill distance n, shape exponent j, over-inflation C_k, ramp-down t_k)::
                = S_n                                           later
 
 The fill is flown with the simulator's vertical equations of :mod:`recopt.core.dynamics`,
-solved as the linear system of :mod:`recopt.inflation.collocation`, every stage of a
-design in one batch.
+marched with the fixed steps of :mod:`recopt.inflation.marching`, every stage of a design
+in one compiled call.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 
 from recopt.core import dynamics
 from recopt.core.backend import fmax, fmin, is_symbolic
-from recopt.inflation.collocation import Pieces
+from recopt.inflation import marching
 
 
 def fill_branch(t, fill_time, previous, steady, exponent, overinflation=1.0):
@@ -104,13 +104,74 @@ _NO_GRAVITY = 1e-12
 
 
 @dataclass
+class _PieceFlown:
+    """One smooth piece of an inflation as marched: its inputs and its samples."""
+
+    duration: float  #: T [s]
+    start_area: float  #: S_a [ft^2]
+    end_area: float  #: S_b [ft^2]
+    exponent: float  #: e [-]
+    flight: tuple  #: (W_T [lbf], g [ft/s^2], rho [slug/ft^3], (C_D S)_M/S [ft^2])
+    speeds: list  #: V at sigma = k / STEPS [ft/s]
+    heights: list  #: altitude change there [ft]
+    start: float  #: time of its start from the start of the inflation [s]
+    altitude: float  #: altitude at its start [ft]
+
+    def _first_sample(self, q_target, falls):
+        """Index of the first sample at which q has reached ``q_target``, or None (a q
+        that is not a number is never reached)."""
+        if not q_target > 0.0:
+            return 0 if q_target <= 0.0 and not falls else None
+        v_target = math.sqrt(2.0 * q_target / self.flight[2])
+        if (min(self.speeds) > v_target) if falls else (max(self.speeds) < v_target):
+            return None
+        return next((k for k, v in enumerate(self.speeds)
+                     if (v <= v_target if falls else v >= v_target)), None)
+
+    def crossing(self, q_target, falls):
+        """(time [s], state, drag area [ft^2]) where q first reaches ``q_target``, or None."""
+        hit = self._first_sample(q_target, falls)
+        if hit is None:
+            return None
+        sign = 1.0 if falls else -1.0
+        piece = marching.Piece(self.duration, self.start_area, self.end_area, self.exponent,
+                               self.flight)
+        width = 1.0 / marching.STEPS
+        if hit == 0:
+            sigma, speed, height = 0.0, self.speeds[0], 0.0
+        else:
+            v_target = math.sqrt(2.0 * q_target / self.flight[2])
+            lo, hi = (hit - 1) * width, hit * width
+            v0, h0 = self.speeds[hit - 1], self.heights[hit - 1]
+
+            def state(x):
+                u, v, h = piece.step(lo, x - lo, 1.0, 1.0 / v0, h0)
+                return u / v, h
+
+            a, b = lo, hi
+            for _ in range(60):  # bisection on the marched step, to the last bit of sigma
+                mid = 0.5 * (a + b)
+                if mid <= a or mid >= b:
+                    break
+                if sign * (state(mid)[0] - v_target) <= 0.0:
+                    b = mid
+                else:
+                    a = mid
+            sigma = b
+            speed, height = state(b)
+        t = self.start + piece.time(sigma)
+        return t, np.array([0.0, self.altitude + height, speed, 0.5 * math.pi]), \
+            piece.area(sigma)
+
+
+@dataclass
 class FillFlight:
     """One inflation flown: its peak force and where it ends.
 
     Attributes
     ----------
     load, canopy, time_of_peak : float
-        Peak of q (S(t) + P) [lbf], peak of q S(t) [lbf], its time from the start of
+        Peak of q (S(t) + P) [lbf], q S(t) there [lbf], its time from the start of
         the inflation [s].
     end : numpy.ndarray
         State (x [ft], h [ft], V [ft/s], gamma [rad]) at the end of the inflation
@@ -124,7 +185,7 @@ class FillFlight:
     start_area : float
         Canopy drag area as the inflation starts. [ft^2]
     pieces : list
-        (solved batch, row, start time [s], start altitude [ft]) of each smooth piece.
+        The smooth pieces marched (the fill, the ramp-down), for :meth:`crossing`.
     """
 
     load: float
@@ -151,22 +212,11 @@ class FillFlight:
         -------
         (time [s], state, drag area [ft^2]) or None
         """
-        for batch, row, start, altitude in self.pieces:
-            sigma = batch.crossing(row, q_target, falls)
-            if sigma is None:
-                continue
-            speed, height = batch.state_of(row, sigma)
-            t = start + float(batch.duration[row]) * sigma ** float(batch.power[row])
-            state = np.array([0.0, altitude + height, speed, 0.5 * math.pi])
-            return t, state, batch.area_of(row, sigma)
+        for piece in self.pieces:
+            hit = piece.crossing(q_target, falls)
+            if hit is not None:
+                return hit
         return None
-
-
-def _batch(duration, start_area, end_area, exponent, speed, *, weight, gravity, density,
-           payload_drag_area):
-    return Pieces(duration, start_area, end_area, exponent, speed, np.zeros(len(duration)),
-                  weight=weight, gravity=gravity, density=density,
-                  payload_drag_area=payload_drag_area)
 
 
 def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
@@ -210,55 +260,28 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     c_k, t_k = vec(overinflation), vec(overinflation_time)
     altitude = vec(altitude)
     scale = 1.0 if include_gravity else _NO_GRAVITY
-    flight = dict(weight=weight * scale, gravity=gravity * scale, density=density,
-                  payload_drag_area=payload_drag_area)
-    P = payload_drag_area
+    flight = (weight * scale, gravity * scale, density, payload_drag_area)
     peak_area = c_k * steady
-    start_area = np.where(fill_time > 0.0, previous, peak_area)
-    q0 = 0.5 * density * speed * speed
-    load, canopy, when = q0 * (start_area + P), q0 * start_area, np.zeros(count)
-    end_speed, end_height = speed.copy(), np.zeros(count)
-    end_area, duration = start_area.copy(), np.zeros(count)
-    pieces = [[] for _ in range(count)]
-
-    def fly(rows, batch, start):
-        # every row: a slice, which numpy indexes faster than the list of all rows
-        at = slice(None) if len(rows) == count else rows
-        piece_load, piece_canopy, piece_when = batch.peaks()
-        better = piece_load > load[at]
-        load[at] = np.where(better, piece_load, load[at])
-        canopy[at] = np.where(better, piece_canopy, canopy[at])
-        when[at] = np.where(better, piece_when + start, when[at])
-        heights = (altitude[at] + end_height[at]).tolist()
-        for i, (row, t0, h0) in enumerate(zip(rows.tolist(), start.tolist(), heights)):
-            pieces[row].append((batch, i, t0, h0))
-        end_speed[at] = batch.u[:, -1] / batch.v[:, -1]
-        end_height[at] += batch.end_height
-        end_area[at] = batch.end_area
-        duration[at] += batch.duration
-
     filling = fill_time > 0.0
-    if filling.all():
-        fly(np.arange(count), _batch(fill_time, previous, peak_area, exponent, speed,
-                                     **flight), np.zeros(count))
-    elif filling.any():
-        rows = np.flatnonzero(filling)
-        fly(rows, _batch(fill_time[rows], previous[rows], peak_area[rows], exponent[rows],
-                         speed[rows], **flight), np.zeros(rows.size))
     ramping = (c_k > 1.0) & (t_k > 0.0)
-    if ramping.any():
-        rows = np.flatnonzero(ramping)
-        fly(rows, _batch(t_k[rows], peak_area[rows], steady[rows], np.ones(rows.size),
-                         end_speed[rows], **flight), duration[rows])
-    end_area = np.where(~filling & ~ramping, steady, end_area)
-    end_height += altitude
+    start_area = np.where(filling, previous, peak_area)
+    ramp_time = np.where(ramping, t_k, 0.0)
+    inflations = marching.stages_function(exponent.tolist(), ramping.tolist())(
+        fill_time, start_area, peak_area, ramp_time, steady, speed, *flight)
     half_pi = 0.5 * math.pi
-    return [FillFlight(l_k, c_k_, w_k, end=np.array([0.0, h_k, v_k, half_pi]), duration=d_k,
-                       end_drag_area=a_k, density=density, start_area=s_k, pieces=p_k)
-            for l_k, c_k_, w_k, h_k, v_k, d_k, a_k, s_k, p_k in zip(
-                load.tolist(), canopy.tolist(), when.tolist(), end_height.tolist(),
-                end_speed.tolist(), duration.tolist(), end_area.tolist(), start_area.tolist(),
-                pieces)]
+    out = []
+    for (load, canopy, when, v_end, h_end, samples), t_f, s_a, s_peak, s_n, j, t_r, h0, fills, \
+            ramps in zip(inflations, fill_time.tolist(), start_area.tolist(), peak_area.tolist(),
+                         steady.tolist(), exponent.tolist(), ramp_time.tolist(),
+                         altitude.tolist(), filling.tolist(), ramping.tolist()):
+        pieces = [_PieceFlown(t_f, s_a, s_peak, j, flight, *samples[0], 0.0, h0)] if fills else []
+        if ramps:
+            pieces.append(_PieceFlown(t_r, s_peak, s_n, 1.0, flight, *samples[1],
+                                      t_f if fills else 0.0, h0 + samples[0][1][-1]))
+        out.append(FillFlight(load, canopy, when, np.array([0.0, h0 + h_end, v_end, half_pi]),
+                              (t_f if fills else 0.0) + t_r,
+                              s_peak if fills and not ramps else s_n, density, s_a, pieces))
+    return out
 
 
 def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
@@ -301,6 +324,6 @@ def deployment_phase(speed, altitude, duration, *, weight, gravity, density, dra
     """Speed and altitude after ``duration`` s with a constant drag area (vertical)."""
     if duration <= 0.0:
         return speed, altitude
-    batch = _batch([duration], [drag_area_], [drag_area_], [1.0], [speed], weight=weight,
-                   gravity=gravity, density=density, payload_drag_area=0.0)
-    return float(batch.u[0, -1] / batch.v[0, -1]), altitude + float(batch.h[0, -1])
+    flown = fly_fill(speed, altitude, drag_area_, drag_area_, duration, 1.0, weight=weight,
+                     gravity=gravity, density=density)
+    return float(flown.end[2]), float(flown.end[1])

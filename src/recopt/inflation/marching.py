@@ -1,0 +1,284 @@
+"""The vertical fill integrated with fixed steps, every stage of a design in one call.
+
+In vertical flight at constant density the speed equation of
+:func:`recopt.core.dynamics.rates` is a Riccati equation, dV/dt = g - kappa(t) V^2 with
+kappa = g rho ((C_D S)(t) + (C_D S)_M/S) / (2 W_T). With 1/V = v/u it becomes the linear
+system du/dt = g v, dv/dt = kappa u (u(0) = 1, v(0) = 1/V0), and the altitude follows
+dh/dt = -u/v. g and kappa per unit drag area are read from
+:func:`~recopt.core.dynamics.rates` itself (its dV/dt at V = 0 and V = 1), the drag area
+from :func:`~recopt.core.dynamics.filling_drag_area`: the physics is the simulator's.
+
+Each smooth piece of an inflation (the fill, the ramp-down after an over-inflation) is
+marched with :data:`STEPS` classical Runge-Kutta steps in sigma, t = T sigma^p: the drag
+area grows as tau^j, whose derivatives are unbounded at tau = 0 for a non-integer j, and
+with p from :func:`power_for` the coefficients are smooth in sigma. The peak of
+q ((C_D S)(t) + (C_D S)_M/S) is the largest of the samples and of the points the search of
+:func:`refined_peak` reaches in the interval of the largest sample (the error bound:
+docs/theory.md, "The fill, integrated"). The scheme is one CasADi SX Function per set of
+exponents, evaluated for every stage of a design in one call.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import threading
+
+import numpy as np
+
+from recopt.core import dynamics
+
+STEPS = 24  #: Runge-Kutta steps per piece of an inflation
+REFINEMENTS = 6  #: Illinois steps on the force's slope in the interval of its peak
+
+
+def power_for(exponent):
+    """The integer p of t = T sigma^p that makes a tau^j growth smooth in sigma.
+
+    j integer: 1 (the drag area is a polynomial in t). Otherwise the smallest p >= 2 with
+    p j >= 1, so that the drag area, S_prev + (S_n - S_prev) sigma^(p j), has a finite
+    slope at sigma = 0 (and is a polynomial in sigma for j = 1/p, 2/p, ...).
+    """
+    j = float(exponent)
+    if j == round(j):
+        return 1
+    return max(2, math.ceil(1.0 / j))
+
+
+def unit_coefficients(density, weight, gravity):
+    """(g, kappa per unit drag area) of dV/dt = g - kappa V^2, from the simulator's
+    equations: dV/dt at V = 0 is g, and g minus dV/dt at V = 1 with a unit drag area is
+    kappa (the deceleration is q times the drag area, so kappa is linear in it)."""
+    half_pi = 0.5 * math.pi
+    rest = dynamics.rates(0.0, 0.0, half_pi, 1.0, density, weight, gravity, vertical=True)[2]
+    one = dynamics.rates(0.0, 1.0, half_pi, 1.0, density, weight, gravity, vertical=True)[2]
+    return rest, rest - one
+
+
+def _number(x):
+    # a numpy scalar times a CasADi symbol would be a numpy array of symbols
+    return float(x) if isinstance(x, np.floating) else x
+
+
+class Piece:
+    """One smooth piece of an inflation: drag area S_a + (S_b - S_a) tau^e over T.
+
+    The arithmetic serves floats and CasADi symbols alike; at a sigma that is a number
+    (the grid of :func:`march`) the coefficients fold into a few operations on the inputs.
+
+    Parameters
+    ----------
+    duration : T [s]
+    start_area, end_area : S_a, S_b, canopy drag area [ft^2]
+    exponent : e [-] (a number: the power p of sigma follows from it)
+    flight : (W_T [lbf], g [ft/s^2], rho [slug/ft^3], (C_D S)_M/S [ft^2])
+    """
+
+    def __init__(self, duration, start_area, end_area, exponent, flight):
+        self.duration, self.start_area = duration, start_area
+        self.exponent, self.power = float(exponent), power_for(exponent)
+        self.weight, self.gravity, self.density, self.payload = flight
+        gravity, kappa = unit_coefficients(self.density, self.weight, self.gravity)
+        self.grow = end_area - start_area
+        self.total = start_area + self.payload  #: canopy and payload drag area at sigma = 0
+        # u' = T g p sigma^(p-1) v, v' = T p sigma^(p-1) kappa (S_a + P + grow f) u
+        self._gain_u = duration * gravity
+        self._gain_v = duration * kappa * self.total
+        self._gain_grow = duration * kappa * self.grow
+        self._nodes = {}
+
+    def fraction(self, sigma):
+        """(t / T)^e at sigma, and its slope in sigma."""
+        pe = self.power * self.exponent
+        frac = dynamics.fill_fraction(sigma**self.power, 1.0, self.exponent)
+        return _number(frac), pe * sigma ** (pe - 1.0)
+
+    def time(self, sigma):
+        """t = T sigma^p [s]."""
+        return self.duration * sigma**self.power
+
+    def area(self, sigma):
+        """Canopy drag area at sigma [ft^2]."""
+        return self.start_area + self.grow * self.fraction(sigma)[0]
+
+    def _node(self, sigma):
+        """(du/dsigma per v, dv/dsigma per u, dh/dsigma per V) at sigma."""
+        known = self._nodes.get(sigma) if isinstance(sigma, float) else None
+        if known is None:
+            dt = self.power * sigma ** (self.power - 1)
+            frac = self.fraction(sigma)[0]
+            known = (dt * self._gain_u, dt * (self._gain_v + self._gain_grow * frac),
+                     -dt * self.duration)
+            if isinstance(sigma, float):
+                self._nodes[sigma] = known
+        return known
+
+    def step(self, sigma, width, u, v, h):
+        """One Runge-Kutta step from sigma to sigma + width: (u, v, h)."""
+        half = 0.5 * width
+        start, middle, end = self._node(sigma), self._node(sigma + half), \
+            self._node(sigma + width)
+        a1, b1, c1 = start[0] * v, start[1] * u, start[2] * (u / v)
+        u2, v2 = u + half * a1, v + half * b1
+        a2, b2, c2 = middle[0] * v2, middle[1] * u2, middle[2] * (u2 / v2)
+        u3, v3 = u + half * a2, v + half * b2
+        a3, b3, c3 = middle[0] * v3, middle[1] * u3, middle[2] * (u3 / v3)
+        u4, v4 = u + width * a3, v + width * b3
+        a4, b4, c4 = end[0] * v4, end[1] * u4, end[2] * (u4 / v4)
+        sixth = width / 6.0
+        return (u + sixth * (a1 + 2.0 * (a2 + a3) + a4), v + sixth * (b1 + 2.0 * (b2 + b3) + b4),
+                h + sixth * (c1 + 2.0 * (c2 + c3) + c4))
+
+    def force(self, sigma, speed):
+        """q ((C_D S)(sigma) + (C_D S)_M/S) at ``speed`` [lbf]."""
+        q = dynamics.dynamic_pressure(self.density, speed)
+        return q * (self.total + self.grow * self.fraction(sigma)[0])
+
+    def force_slope(self, sigma, speed):
+        """d/dsigma of :meth:`force` along the solution [lbf]."""
+        frac, d_frac = self.fraction(sigma)
+        area = self.total + self.grow * frac
+        accel = dynamics.rates(0.0, speed, 0.5 * math.pi, area, self.density, self.weight,
+                               self.gravity, vertical=True)[2]
+        dt = self.duration * self.power * sigma ** (self.power - 1)
+        return dynamics.dynamic_pressure(self.density, speed) * self.grow * d_frac + \
+            self.density * speed * area * dt * accel
+
+
+def march(piece, speed):
+    """Samples of a piece marched from ``speed`` [ft/s] at sigma = k / STEPS: V [ft/s] and
+    the altitude change [ft]."""
+    u, v, h = 1.0, 1.0 / speed, 0.0
+    width = 1.0 / STEPS
+    speeds, heights = [speed], [h]
+    for k in range(STEPS):
+        u, v, h = piece.step(k * width, width, u, v, h)
+        speeds.append(u / v)
+        heights.append(h)
+    return speeds, heights
+
+
+def refined_peak(piece, speeds, if_else, fmax, fmin):
+    """The peak of q (S + P) over a marched piece: (load [lbf], sigma).
+
+    The largest sample, and :data:`REFINEMENTS` Illinois steps on the root of the force's
+    slope (from the equations) between the samples either side of it, each point reached
+    by one Runge-Kutta step from the left one. The load is the largest force of all these
+    points: each is a value of the marched solution, so the search never overstates the
+    peak (the bound: docs/theory.md).
+    """
+    width = 1.0 / STEPS
+    last = STEPS
+    best, at = piece.force(0.0, speeds[0]), 0.0
+    v_lo, v_hi = speeds[0], speeds[1]
+    for k in range(1, last + 1):
+        f = piece.force(k * width, speeds[k])
+        better = f > best
+        best, at = if_else(better, f, best), if_else(better, k * width, at)
+        v_lo = if_else(better, speeds[k - 1], v_lo)
+        v_hi = if_else(better, speeds[min(k + 1, last)], v_hi)
+    # the samples either side of the largest (itself, at an end)
+    s_lo, s_hi = fmax(at - width, 0.0), fmin(at + width, 1.0)
+    s0, u0, v0 = s_lo, 1.0, 1.0 / v_lo
+    d_lo, d_hi = piece.force_slope(s_lo, v_lo), piece.force_slope(s_hi, v_hi)
+    side = 0.0
+    for _ in range(REFINEMENTS):
+        gap = d_hi - d_lo
+        x = if_else(gap < 0.0, s_lo - d_lo * (s_hi - s_lo) / gap, 0.5 * (s_lo + s_hi))
+        x = fmin(fmax(s_lo, x), s_hi)
+        u, v, _ = piece.step(s0, x - s0, u0, v0, 0.0)
+        f, slope = piece.force(x, u / v), piece.force_slope(x, u / v)
+        better = f > best
+        best, at = if_else(better, f, best), if_else(better, x, at)
+        up = slope > 0.0
+        # Illinois: halve the slope kept at the end that stays twice in a row
+        d_hi = if_else(up, if_else(side > 0.0, 0.5 * d_hi, d_hi), slope)
+        d_lo = if_else(up, slope, if_else(side < 0.0, 0.5 * d_lo, d_lo))
+        s_lo, s_hi = if_else(up, x, s_lo), if_else(up, s_hi, x)
+        side = if_else(up, 1.0, -1.0)
+    return best, at
+
+
+@functools.lru_cache(maxsize=None)
+def _piece_function(exponent, ramp):
+    """The SX Function of one inflation: its fill, and its ramp-down when ``ramp``.
+
+    Inputs: t_f [s], S_prev, C_k S_n [ft^2], t_k [s], S_n [ft^2], V0 [ft/s], W_T [lbf],
+    g [ft/s^2], rho [slug/ft^3], (C_D S)_M/S [ft^2]. Outputs: the peak load and canopy
+    force [lbf], the time of the peak [s], the speed [ft/s] and altitude change [ft] at
+    the end, and the samples of V and h of each piece (:func:`march`).
+    """
+    import casadi as ca
+
+    names = ("fill_time", "start_area", "peak_area", "ramp_time", "steady", "speed",
+             "weight", "gravity", "density", "payload")
+    t_f, s_a, s_peak, t_k, s_n, v0, w, g, rho, p = args = [ca.SX.sym(n) for n in names]
+    flight = (w, g, rho, p)
+    fill = Piece(t_f, s_a, s_peak, exponent, flight)
+    speeds, heights = march(fill, v0)
+    load, at = refined_peak(fill, speeds, ca.if_else, ca.fmax, ca.fmin)
+    canopy = load * fill.area(at) / (fill.area(at) + p)
+    when, end_speed, end_height = fill.time(at), speeds[-1], heights[-1]
+    samples = [ca.vertcat(*speeds), ca.vertcat(*heights)]
+    if ramp:
+        down = Piece(t_k, s_peak, s_n, 1.0, flight)
+        r_speeds, r_heights = march(down, end_speed)
+        r_load, r_at = refined_peak(down, r_speeds, ca.if_else, ca.fmax, ca.fmin)
+        r_canopy = r_load * down.area(r_at) / (down.area(r_at) + p)
+        better = r_load > load
+        load, canopy = ca.if_else(better, r_load, load), ca.if_else(better, r_canopy, canopy)
+        when = ca.if_else(better, t_f + down.time(r_at), when)
+        end_speed, end_height = r_speeds[-1], end_height + r_heights[-1]
+        samples += [ca.vertcat(*r_speeds), ca.vertcat(*r_heights)]
+    return ca.Function("inflation", args, [load, canopy, when, end_speed, end_height, *samples])
+
+
+class _Stages:
+    """The inflations of several stages in one call: one SX Function over all of them."""
+
+    def __init__(self, kinds):
+        import casadi as ca
+
+        from recopt.optimizer.graph import BufferedCall
+
+        count = len(kinds)
+        inputs = [ca.SX.sym(n, count) for n in ("fill_time", "start_area", "peak_area",
+                                                  "ramp_time", "steady", "speed")]
+        flight = [ca.SX.sym(n) for n in ("weight", "gravity", "density", "payload")]
+        outs = []
+        for n, (exponent, ramp) in enumerate(kinds):
+            outs += _piece_function(exponent, ramp)(*[x[n] for x in inputs], *flight)
+        self.kinds = kinds
+        self.call = BufferedCall(ca.Function("inflations", inputs + flight, [ca.vertcat(*outs)]))
+
+    def __call__(self, fill_time, start_area, peak_area, ramp_time, steady, speed, weight,
+                 gravity, density, payload):
+        """Per stage: (load, canopy, time of peak, end speed, end altitude change, samples)."""
+        flat = self.call(fill_time, start_area, peak_area, ramp_time, steady, speed, weight,
+                         gravity, density, payload)[0].tolist()
+        out, at = [], 0
+        for (_, ramp) in self.kinds:
+            load, canopy, when, v_end, h_end = flat[at:at + 5]
+            at += 5
+            pieces = []
+            for _ in range(2 if ramp else 1):
+                pieces.append((flat[at:at + STEPS + 1], flat[at + STEPS + 1:at + 2 * STEPS + 2]))
+                at += 2 * STEPS + 2
+            out.append((load, canopy, when, v_end, h_end, pieces))
+        return out
+
+
+_LOCK = threading.Lock()
+
+
+@functools.lru_cache(maxsize=64)
+def _stages(kinds):
+    return _Stages(kinds)
+
+
+def stages_function(exponents, ramps):
+    """The inflations of stages with these exponents and ramp-downs (True: C_k > 1 and
+    t_k > 0), built once per set and kept."""
+    kinds = tuple((float(e), bool(r)) for e, r in zip(exponents, ramps))
+    with _LOCK:
+        return _stages(kinds)
