@@ -557,3 +557,44 @@ def test_an_inflation_quantity_beyond_the_magnitude_range_is_refused_by_name():
     assert r.returncode == 2 and r.stdout == ""
     assert "[inflation] deployment_time" in r.stderr and "must not exceed 1e+100" in r.stderr, \
         r.stderr
+
+
+def test_quick_trials_are_the_designed_ones():
+    # a middle trial of the fixed point is one compiled call (Newton's method on Eq. (19),
+    # the stage columns, the fills, the effective X_S); designed by the procedure's warm
+    # start and flown by effective_shock_factors it gives the same numbers, up to rounding
+    # (the two alpha roots agree to the last bits: rel 1e-12)
+    from recopt.inflation.computed import _WarmDesigns
+    from recopt.inflation.model import InflationModel
+
+    p = problem("low_g")
+    warm = _WarmDesigns(None, InflationModel())
+    warm(p.with_values(shock_factor=(1.0,) * 6))
+    for xs in ((0.995, 0.978, 0.967, 0.97, 0.865, 0.802),
+               (0.99544, 0.97762, 0.96677, 0.96787, 0.85079, 0.75908)):
+        trial = p.with_values(shock_factor=xs)
+        quick = warm.quick(trial)
+        assert quick is not None
+        want, loads, q_open, _ = effective_shock_factors(design(trial, checked=False))
+        assert quick.shock_factors == pytest.approx(want, rel=1e-12)
+        assert quick.loads == pytest.approx(loads, rel=1e-12)
+        assert quick.q_open == pytest.approx(q_open, rel=1e-12)
+
+
+def test_quick_trial_leaves_a_stage_cut_mid_fill_to_the_designed_one():
+    # low g with n = 62: stage 4 reaches its disreef q while it fills, so stage 5 grows
+    # from the drag area reached; the compiled trial does not fly that and says so, and
+    # the designed trial flies it
+    from recopt.inflation.computed import _WarmDesigns
+
+    p = problem("low_g", ['parachute.shock_factor="computed"', "inflation.fill_constant=62"])
+    d = design(p)
+    cut = d.inflation.stages[3]
+    assert cut.duration < cut.fill_time
+    assert d.inflation.stages[4].previous_drag_area == cut.end_drag_area < cut.drag_area
+    trial = p.with_values(shock_factor=tuple(s.shock_factor for s in d.inflation.stages),
+                          computed_shock_factor=False, inflation=None)
+    warm = _WarmDesigns(None, p.inflation)
+    warm(trial)
+    assert warm.alpha is not None
+    assert warm.quick(trial) is None

@@ -9,10 +9,11 @@ The package, one concern per module:
 
 * :mod:`~recopt.inflation.model`: the ``[inflation]`` table and its sourced defaults;
 * :mod:`~recopt.inflation.fill`: the drag area during a fill and the integrated fill;
+* :mod:`~recopt.inflation.marching`: the fills marched with fixed steps, one compiled call;
 * :mod:`~recopt.inflation.pflanz`: Pflanz's closed-form X1(A, j);
 * :mod:`~recopt.inflation.loads`: every stage's opening load, and the snatch load;
 * :mod:`~recopt.inflation.computed`: ``shock_factor = "computed"``, the design sized
-  on its own loads;
+  on its own loads, and :mod:`~recopt.inflation.trials`, one trial of it in one call;
 * :mod:`~recopt.inflation.chart`: Knacke's opening-force chart.
 """
 

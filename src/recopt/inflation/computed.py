@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -16,13 +17,14 @@ from recopt.core import staging
 from recopt.errors import ProblemError
 from recopt.inflation.loads import opening_loads, shock_factor_slopes, shock_factors_and_slopes
 from recopt.inflation.model import InflationModel
+from recopt.inflation.trials import Trials, load_limited_columns
 
 MAX_ITERATIONS = 40  #: bound of the computed-load fixed point
 TOLERANCE = 1e-10  #: relative change of every effective X_S that ends the fixed point
 
 
 def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
-                tolerance=TOLERANCE, final=None):
+                tolerance=TOLERANCE, final=None, quick=None):
     """Size a design on its computed opening loads.
 
     Parameters
@@ -42,6 +44,10 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
         use a lighter form of the same design (the procedure without its checks). Once
         the iteration is about to settle, it evaluates its trials with ``final``, so that
         the design that settles it is the one returned.
+    quick : callable, optional
+        ``quick(trial_problem) -> _Step or None``: a trial's effective X_S without its
+        design (None where it does not apply: the trial is then designed by ``solve``);
+        not for the first trial (its slopes) nor for one expected to settle.
 
     Returns
     -------
@@ -59,6 +65,9 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
     final = final or solve
 
     def evaluate(trial, slopes=False, settling=False):
+        fast = None if quick is None or slopes or settling else quick(trial)
+        if fast is not None:
+            return fast
         d = (final if settling else solve)(trial)
         xs, loads, q_open, flown, slope = shock_factors_and_slopes(d, model, slopes)
         return _Step(d, xs, loads, q_open, np.asarray(d.stages.q_start, dtype=float), flown,
@@ -260,8 +269,9 @@ def computed_design(problem, stages=None, solve=None):
     from recopt.procedure.flow import flow_chart as procedure
 
     if solve is None:
-        d, loads = fixed_point(problem, _WarmDesigns(stages),
-                               final=lambda p: procedure(p, stages=stages))
+        warm = _WarmDesigns(stages, problem.inflation or InflationModel())
+        d, loads = fixed_point(problem, warm, final=lambda p: procedure(p, stages=stages),
+                               quick=warm.quick)
     else:
         d, loads = fixed_point(problem, solve)
     return attach(d, loads, problem)
@@ -287,10 +297,33 @@ class _WarmDesigns:
     is the procedure's.
     """
 
-    def __init__(self, stages):
+    def __init__(self, stages, model=None):
         self.stages = stages
+        self.model = model  #: the inflation model, for :meth:`quick` (None: no quick trials)
         self.alpha = None  #: the last design's equal alpha, when the warm start applies
         self.slope = None  #: the last secant slope of Eq. (19)'s log q_DRN in alpha
+        self._trials = None
+
+    def quick(self, trial):
+        """The effective X_S of ``trial`` in one compiled call (:class:`Trials`), or None.
+
+        Where the warm start applies and the assignment of stages to parachutes is fixed
+        (``stages_per_parachute`` adds up to N), the trial's design, its fills and their
+        effective X_S are one call, Newton's method on Eq. (19) from the last alpha; None
+        where that does not apply or does not settle (the trial is then designed).
+        """
+        n = None if self.alpha is None or self.model is None else self._fixed_count(trial)
+        spp = trial.design.stages_per_parachute
+        if n is None or spp is None or sum(spp) != n:
+            return None
+        if self._trials is None:
+            self._trials = Trials(trial, self.model, spp)
+        out = self._trials(np.asarray(trial.shock_factors(n), dtype=float), self.alpha)
+        if out is None:
+            return None
+        self.alpha = out["alpha"]
+        return _Step(SimpleNamespace(stages_per_parachute=list(spp)), out["shock_factors"],
+                     out["loads"], out["q_open"], out["q_start"])
 
     def __call__(self, trial):
         from recopt.procedure.flow import flow_chart as procedure
@@ -356,19 +389,12 @@ def _sized_stages(trial, alpha, n):
     from recopt.procedure import Design, assign_parachute_stages
 
     p = trial
-    seq = staging.StageSequence()
-    q, weight, dll, payload = p.deployment_q, p.weight, p.design_limit_load, p.payload_drag_area
-    for xs in p.shock_factors(n):
-        area = staging.load_limited_drag_area(q, dll, xs, payload)
-        q_t = staging.terminal_q(weight, area, payload)
-        q_end = staging.disreef_q(q, q_t, alpha)
-        seq.alpha.append(alpha)
-        seq.drag_area.append(area)
-        seq.load_limited_drag_area.append(area)
-        seq.q_start.append(q)
-        seq.q_terminal.append(q_t)
-        seq.q_disreef.append(q_end)
-        q = q_end
+    areas, starts, terminal, ends = load_limited_columns(
+        p.deployment_q, alpha, p.shock_factors(n), p.weight, p.design_limit_load,
+        p.payload_drag_area)
+    seq = staging.StageSequence(alpha=[alpha] * n, drag_area=areas, q_start=starts,
+                                q_terminal=terminal, q_disreef=ends,
+                                load_limited_drag_area=list(areas))
     spp = p.design.stages_per_parachute
     chute = assign_parachute_stages(seq.drag_area, p.min_drag_area_ratio,
                                     spp if spp is not None and sum(spp) == n else None,

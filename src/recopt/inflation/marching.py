@@ -200,7 +200,7 @@ def refined_peak(piece, speeds, if_else, fmax, fmin):
 
 
 @functools.lru_cache(maxsize=None)
-def _piece_function(exponent, ramp):
+def piece_function(exponent, ramp):
     """The SX Function of one inflation: its fill, and its ramp-down when ``ramp``.
 
     Inputs: t_f [s], S_prev, C_k S_n [ft^2], t_k [s], S_n [ft^2], V0 [ft/s], W_T [lbf],
@@ -247,7 +247,7 @@ class _Stages:
         flight = [ca.SX.sym(n) for n in ("weight", "gravity", "density", "payload")]
         outs = []
         for n, (exponent, ramp) in enumerate(kinds):
-            outs += _piece_function(exponent, ramp)(*[x[n] for x in inputs], *flight)
+            outs += piece_function(exponent, ramp)(*[x[n] for x in inputs], *flight)
         self.kinds = kinds
         self.call = BufferedCall(ca.Function("inflations", inputs + flight, [ca.vertcat(*outs)]))
 

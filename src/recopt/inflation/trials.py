@@ -1,0 +1,180 @@
+"""One trial of the computed-load fixed point in one compiled call.
+
+A warm trial of :func:`recopt.inflation.computed.computed_design` maps the X_S of every
+stage to the effective X_S of the design they size: Eq. (19)'s equal alpha of load-limited
+stages from the deployment q (Newton's method from the last trial's alpha), the stage
+columns of that design (Eqs. 2-5), every stage's fill (:mod:`recopt.inflation.marching`)
+and the X_S that gives each fill's peak load in Eq. (1). All of it is one CasADi SX
+Function of the X_S per stage, built once per structure (stage count, parachute of each
+stage, fill exponents and ramp-downs, whether D0 is given); the physics is the closed form's
+(:mod:`recopt.core.staging`, :func:`recopt.procedure.final_q_load_limited`) and the
+simulator's (:mod:`recopt.core.dynamics`), traced symbolically.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import threading
+from types import SimpleNamespace
+
+from recopt.core import dynamics, staging
+from recopt.inflation import marching
+
+NEWTON_STEPS = 6  #: Newton steps on Eq. (19) from the last trial's alpha
+
+
+def load_limited_columns(q0, alpha, shock_factors, weight, design_limit_load, payload):
+    """The columns of load-limited stages of equal ``alpha`` from ``q0`` (Eqs. 2-5).
+
+    Returns
+    -------
+    (drag areas [ft^2], q at each start [psf], q_T [psf], q at each disreef [psf]) : lists
+    """
+    areas, starts, terminal, ends = [], [], [], []
+    q = q0
+    for xs in shock_factors:
+        area = staging.load_limited_drag_area(q, design_limit_load, xs, payload)
+        q_t = staging.terminal_q(weight, area, payload)
+        q_end = staging.disreef_q(q, q_t, alpha)
+        areas.append(area)
+        starts.append(q)
+        terminal.append(q_t)
+        ends.append(q_end)
+        q = q_end
+    return areas, starts, terminal, ends
+
+
+def _roles(chute):
+    return ["reefed" if n == 0 or chute[n] != chute[n - 1] else "disreef"
+            for n in range(len(chute))]
+
+
+@functools.lru_cache(maxsize=32)
+def _trial_function(chute, exponents, ramps, given_diameter):
+    """The SX Function of one trial for this structure (see the module's docstring)."""
+    import casadi as ca
+
+    from recopt.procedure.roots import final_q_load_limited
+
+    count = len(chute)
+    vectors = [ca.SX.sym(name, count) for name in ("shock_factor", "fill_constant",
+                                                   "overinflation", "overinflation_time",
+                                                   "diameter")]
+    scalars = [ca.SX.sym(name) for name in ("alpha", "q0", "speed", "weight", "gravity",
+                                            "density", "payload", "design_limit_load",
+                                            "log_final_q", "drag_coefficient")]
+    xs_v, n_fill, c_k, t_k, d0_given = vectors
+    alpha, q0, speed0, weight, gravity, rho, payload, dll, log_qf, c_d0 = scalars
+    xs = [xs_v[n] for n in range(count)]
+    closed = SimpleNamespace(weight=weight, design_limit_load=dll, payload_drag_area=payload)
+    a = ca.SX.sym("a")
+    residual = ca.log(final_q_load_limited(closed, q0, [a] * count, xs)) - log_qf
+    newton = ca.Function("newton", [a, xs_v, q0, weight, dll, payload, log_qf],
+                         [residual / ca.jacobian(residual, a)])
+    step = 0.0
+    for _ in range(NEWTON_STEPS):
+        step = newton(alpha, xs_v, q0, weight, dll, payload, log_qf)
+        alpha = alpha - step
+    areas, starts, _, ends = load_limited_columns(q0, alpha, xs, weight, dll, payload)
+    speeds = [speed0] + [ca.sqrt(2.0 * q / rho) for q in starts[1:]]
+    if given_diameter:
+        d0 = [d0_given[n] for n in range(count)]
+    else:
+        full = {}
+        for m, area in zip(chute, areas):
+            full[m] = area if m not in full else ca.fmax(full[m], area)
+        d0 = [dynamics.fill_diameter(full[m], c_d0) for m in chute]
+    roles = _roles(chute)
+    outs = {key: [] for key in ("xs", "load", "q_open", "v_min", "v_max")}
+    for n in range(count):
+        previous = 0.0 if roles[n] == "reefed" else areas[n - 1]
+        t_f = dynamics.fill_time(n_fill[n], d0[n], speeds[n])
+        peak = c_k[n] * areas[n]
+        inflation = marching.piece_function(exponents[n], ramps[n])
+        load, _, _, _, _, *samples = inflation(
+            t_f, ca.if_else(t_f > 0.0, previous, peak), peak, t_k[n] if ramps[n] else 0.0,
+            areas[n], speeds[n], weight, gravity, rho, payload)
+        flown = ca.vertcat(*samples[0::2])  # the speed samples of every piece
+        outs["xs"].append((load - starts[n] * payload) / (starts[n] * areas[n]))
+        outs["load"].append(load)
+        outs["q_open"].append(dynamics.dynamic_pressure(rho, speeds[n]))
+        outs["v_min"].append(ca.mmin(flown))
+        outs["v_max"].append(ca.mmax(flown))
+    columns = [ca.vertcat(*v) for v in outs.values()]
+    return ca.Function("trial", vectors + scalars,
+                       columns + [ca.vertcat(*starts), ca.vertcat(*ends), alpha, step])
+
+
+class Trials:
+    """Warm trials of one problem's computed-load fixed point, one compiled call each.
+
+    Parameters
+    ----------
+    problem : Problem
+        The trial problem's constants (weight, DLL, q0, q_F, density, ...).
+    model : InflationModel
+    stages_per_parachute : sequence of int
+        The assignment of the stages, fixed for every trial.
+    """
+
+    def __init__(self, problem, model, stages_per_parachute):
+        from recopt.inflation.fill import deployment_phase
+        from recopt.optimizer.graph import BufferedCall
+
+        p = problem
+        self.chute = tuple(m for m, k in enumerate(stages_per_parachute, start=1)
+                           for _ in range(k))
+        self.roles = _roles(self.chute)
+        exponents = tuple(float(j) for j in model.stage_values("fill_exponent", self.chute))
+        c_k = [float(c) for c in model.stage_values("overinflation", self.chute)]
+        t_k = [float(t) for t in model.stage_values("overinflation_time", self.chute)]
+        ramps = tuple(c > 1.0 and t > 0.0 for c, t in zip(c_k, t_k))
+        given = model.nominal_diameter is not None
+        d0 = model.diameters(list(self.chute), [1.0] * len(self.chute)) if given else \
+            [0.0] * len(self.chute)
+        self.density = float(p.density)
+        weight, gravity, payload = float(p.weight), float(p.gravity), float(p.payload_drag_area)
+        q0 = float(p.deployment_q)
+        speed, _ = deployment_phase(math.sqrt(2.0 * q0 / self.density),
+                                    float(p.deployment_altitude), model.deployment_time,
+                                    weight=weight, gravity=gravity, density=self.density,
+                                    drag_area_=payload)
+        with _LOCK:
+            function = _trial_function(self.chute, exponents, ramps, given)
+        self.call = BufferedCall(function)
+        self.constants = ([float(n) for n in model.stage_values("fill_constant", self.chute)],
+                          c_k, t_k, d0)
+        self.scalars = (q0, speed, weight, gravity, self.density, payload,
+                        float(p.design_limit_load), math.log(float(p.final_q)),
+                        float(model.drag_coefficient))
+
+    def __call__(self, shock_factors, alpha):
+        """The trial of these X_S from the last ``alpha``, or None where the compiled trial
+        does not apply: Newton's method has not settled to the last bits of a root in
+        (0, 1), or a stage reaches its disreef q during its fill (the next one then grows
+        from the drag area reached; :func:`recopt.inflation.loads.opening_loads` flies it).
+
+        Returns
+        -------
+        dict or None
+            ``shock_factors``, ``loads``, ``q_open``, ``q_start`` (numpy arrays) and
+            ``alpha``.
+        """
+        out = self.call(shock_factors, *self.constants, alpha, *self.scalars)
+        xs, loads, q_open, v_min, v_max, starts, ends = (o.copy() for o in out[:7])
+        root, step = float(out[7][0]), float(out[8][0])
+        if not (0.0 < root < 1.0 and abs(step) <= 1e-15 * root):
+            return None
+        for n in range(len(self.chute) - 1):
+            if self.roles[n + 1] != "disreef":
+                continue
+            v_end = math.sqrt(2.0 * ends[n] / self.density) if ends[n] > 0.0 else 0.0
+            falls = ends[n] <= starts[n]
+            if (v_min[n] <= v_end) if falls else (v_max[n] >= v_end):
+                return None
+        return {"shock_factors": xs, "loads": loads, "q_open": q_open, "q_start": starts,
+                "alpha": root}
+
+
+_LOCK = threading.Lock()
