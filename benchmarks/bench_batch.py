@@ -11,9 +11,9 @@ machine (printed with it); nothing here is a pass/fail test.
 2. Design-only throughput (cases/s of the whole ``run_batch`` call: pool start-up, the
    sweep as columns, part files and the merged table) on a 100,000-case sweep with 1
    and 2 local worker processes and on a Dask ``LocalCluster`` of 2 single-threaded
-   worker processes (started before the timed call, as a cluster is, in a process of
-   its own), each call a fresh process, in interleaved rounds (local 1, local 2, Dask;
-   ratios taken within each round), with the CPU time of the calling process and of
+   worker processes (started and warmed before the timed calls, as a cluster is, in a
+   process of its own), each call a fresh process, in interleaved rounds (each ratio
+   against the mean of the two runs beside it), with the CPU time of the calling process and of
    the workers beside each wall time (a ratio of CPU times is what the load of other
    jobs disturbs least); the shipped
    10,000-case sweep case by case (``vectorize=False``) for reference; and a batch of
@@ -160,26 +160,48 @@ def _tree_cpu(pid) -> float:
     return total
 
 
+#: one round of the scaling benchmark, in order: each ratio is taken against the mean of
+#: the two runs beside it (A B A), so a load that drifts through the round cancels
+_ROUND = (("local, 2 workers", "2", "parquet"), ("local, 1 worker", "1", "parquet"),
+          ("local, 2 workers", "2", "parquet"), ("Dask LocalCluster, 2 workers", None, "parquet"),
+          ("local, 2 workers", "2", "parquet"), ("local, 2 workers, CSV", "2", "csv"),
+          ("local, 1 worker, CSV", "1", "csv"), ("local, 2 workers, CSV", "2", "csv"))
+
+
+def _timed_run(path, out, where, cluster) -> dict:
+    """One ``run_batch`` call in a fresh process (:data:`_RUN_SCRIPT`) and its figures."""
+    before = _tree_cpu(cluster.pid)
+    done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out, where],
+                          capture_output=True, text=True, check=True, cwd=os.path.dirname(out))
+    ran, wall, load, load_end, cpu, kids, client, during = done.stdout.split()
+    workers_cpu = (float(kids) if not where.startswith("tcp://")
+                   else _tree_cpu(cluster.pid) - before)
+    os.remove(out)
+    return {"cases": int(ran), "wall": float(wall), "load": float(load),
+            "load_end": float(load_end), "parent_cpu": float(cpu), "workers_cpu": workers_cpu,
+            "parent_during": float(during), "client_import": float(client)}
+
+
 def bench_scaling(quick: bool) -> dict:
     """Interleaved rounds of the design-only sweep: 1 and 2 local workers, Dask.
 
     Each timed call runs in a fresh process of its own (as ``recopt batch`` does), so the
     local runs never share a process with the Dask cluster's threads; the cluster runs
-    in a process of its own, started before the rounds. Each run records the wall time
-    of the whole ``run_batch`` call, the CPU time of the calling process during it (set-up
-    and pool start before the chunks run, the merge while they run, its end after) and
-    of its workers (local: the joined child processes; Dask: the cluster's process tree,
-    by psutil, before and after the call).
+    in a process of its own, started before the rounds and warmed by one untimed batch
+    (its workers import recopt and pyarrow once, as a cluster that serves batches has);
+    one untimed local batch warms the file cache alike. A round is :data:`_ROUND`. Each
+    run records the wall time of the whole ``run_batch`` call, the CPU time of the
+    calling process during it (set-up and pool start before the chunks run, the merge
+    while they run, its end after) and of its workers (local: the joined child
+    processes; Dask: the cluster's process tree, scheduler included, by psutil, before
+    and after the call).
     """
-    import statistics
 
     from recopt.batch import load_sweep
 
     cases, rounds = (20_000, 1) if quick else (100_000, 5)
-    plan = {"local, 1 worker": ("1", "parquet"), "local, 2 workers": ("2", "parquet"),
-            "Dask LocalCluster, 2 workers": (None, "parquet"),
-            "local, 1 worker, CSV": ("1", "csv"), "local, 2 workers, CSV": ("2", "csv")}
-    runs = {name: [] for name in plan}
+    runs = {name: [] for name, _, _ in _ROUND}
+    order = []  # (round, name, index in runs[name]) in the order run
     with tempfile.TemporaryDirectory() as tmp:
         path = _design_sweep(Path(tmp) / "design.toml", cases)
         sweep = load_sweep(path)
@@ -188,23 +210,13 @@ def bench_scaling(quick: bool) -> dict:
                                    stderr=subprocess.DEVNULL, text=True, cwd=tmp)
         try:
             address = cluster.stdout.readline().strip()
+            for where in (address, "2"):  # untimed: the cluster's imports, the file cache
+                _timed_run(path, os.path.join(tmp, "warm.parquet"), where, cluster)
             for r in range(rounds):
-                for name, (where, kind) in plan.items():
-                    where = where or address
+                for name, where, kind in _ROUND:
                     out = os.path.join(tmp, f"s{r}{len(runs[name])}.{kind}")
-                    before = _tree_cpu(cluster.pid)
-                    done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out,
-                                           where], capture_output=True, text=True, check=True,
-                                          cwd=tmp)
-                    ran, wall, load, load_end, cpu, kids, client, during = done.stdout.split()
-                    workers_cpu = (float(kids) if not where.startswith("tcp://")
-                                   else _tree_cpu(cluster.pid) - before)
-                    runs[name].append({"cases": int(ran), "wall": float(wall),
-                                       "load": float(load), "load_end": float(load_end),
-                                       "parent_cpu": float(cpu), "workers_cpu": workers_cpu,
-                                       "parent_during": float(during),
-                                       "client_import": float(client)})
-                    os.remove(out)
+                    order.append((r, name, len(runs[name])))
+                    runs[name].append(_timed_run(path, out, where or address, cluster))
         finally:
             cluster.stdin.close()
             cluster.wait(timeout=60)
@@ -219,10 +231,25 @@ def bench_scaling(quick: bool) -> dict:
         for k in range(0, len(ids), COLUMN_CHUNK_SIZE):
             chunk_table(sweep, ids[k:k + COLUMN_CHUNK_SIZE], BatchOptions())
         cpu_per_case = (time.process_time() - c0) / len(ids)
-    one, two, dask, one_csv, two_csv = (runs[k] for k in runs)
+    return {"cpu_per_case": cpu_per_case, "cases": sweep.size, "rounds": rounds,
+            "runs": runs, "order": order, **_ratios(runs, rounds)}
 
-    def med(values):
-        return statistics.median(values)
+
+def _ratios(runs, rounds) -> dict:
+    """The per-round ratios (each run against the mean of the two beside it in
+    :data:`_ROUND`), the CPU models and the medians of a scaling benchmark's runs."""
+    import statistics
+
+    med = statistics.median
+    two, two_csv = runs["local, 2 workers"], runs["local, 2 workers, CSV"]
+    one, one_csv = runs["local, 1 worker"], runs["local, 1 worker, CSV"]
+    dask = runs["Dask LocalCluster, 2 workers"]
+
+    def beside(a, b, key="wall"):  # the mean of runs a and b of a round
+        return (a[key] + b[key]) / 2
+
+    def total(x):  # CPU time of the whole call: the caller's and its workers'
+        return x["parent_cpu"] + x["workers_cpu"]
 
     def model(one, two):
         # the CPU model on 2 cores: the parent's CPU before and after the chunks run is
@@ -240,13 +267,17 @@ def bench_scaling(quick: bool) -> dict:
         return (serial1 + max(workers1, during1)) / (serial2 + (workers2 + during2) / 2)
 
     return {
-        "cpu_per_case": cpu_per_case,
-        "cases": sweep.size, "rounds": rounds, "runs": runs,
         "median_rate": {k: med([x["cases"] / x["wall"] for x in v]) for k, v in runs.items()},
-        "speedup_2_over_1": [a["wall"] / b["wall"] for a, b in zip(one, two)],
-        "dask_over_local": [c["wall"] / b["wall"] for b, c in zip(two, dask)],
+        "speedup_2_over_1": [one[r]["wall"] / beside(two[3 * r], two[3 * r + 1])
+                             for r in range(rounds)],
+        "dask_over_local": [dask[r]["wall"] / beside(two[3 * r + 1], two[3 * r + 2])
+                            for r in range(rounds)],
+        "dask_cpu_over_local": [total(dask[r]) / ((total(two[3 * r + 1])
+                                                   + total(two[3 * r + 2])) / 2)
+                                for r in range(rounds)],
         "cpu_model_2_over_1": model(one, two),
-        "speedup_csv": [a["wall"] / b["wall"] for a, b in zip(one_csv, two_csv)],
+        "speedup_csv": [one_csv[r]["wall"] / beside(two_csv[2 * r], two_csv[2 * r + 1])
+                        for r in range(rounds)],
         "cpu_model_csv": model(one_csv, two_csv),
         "client_import": med([x["client_import"] for x in dask]),
         "median_cpu": {k: (med([x["parent_cpu"] for x in v]), med([x["workers_cpu"] for x in v]))
@@ -372,12 +403,18 @@ def main(argv=None) -> int:
               "*wall*: the whole `run_batch` call (set-up, pool start-up, the chunks, part "
               "files, the merged Parquet table), timed inside a fresh process per call "
               "(`import recopt.batch` before the timer); default chunks (5,000 cases for a "
-              f"sweep run as columns); {sc['rounds']} interleaved round(s) of local 1 "
-              "worker, local 2 workers, Dask (the LocalCluster is started before the "
-              "timed calls, so its workers import recopt and pyarrow in round 1 only; the "
-              "Dask runs import `dask.distributed` before the timer, as a Dask user's "
-              f"process has it loaded: {sc['client_import']:.2f} s, median, not in the "
-              "wall times); "
+              f"sweep run as columns); {sc['rounds']} interleaved round(s), each in the "
+              "order local 2 workers, local 1 worker, local 2, Dask, local 2, then CSV: "
+              "local 2, local 1, local 2, every ratio taken against the mean of the two "
+              "runs beside it in its round (A B A: a load that drifts through the round "
+              "cancels). The Dask LocalCluster (2 worker processes of 1 thread, nannies, "
+              "in a process of its own) is started before the timed calls and warmed by one "
+              "untimed batch, so its workers have imported recopt and pyarrow, as a "
+              "cluster that serves batches has (one untimed local batch warms the file "
+              "cache alike); the Dask runs import `dask.distributed` before the timer, as "
+              "a Dask user's process has it loaded: "
+              f"{sc['client_import']:.2f} s, median, not in the wall times; connecting "
+              "the client is. "
               "*parent CPU*: CPU time of the calling process during the call, and the part "
               "of it while the chunks run (the merge, which shares the cores with the "
               "workers; the rest is serial); *workers CPU*: of the worker processes (local: "
@@ -387,12 +424,12 @@ def main(argv=None) -> int:
               "| run | round | cases | wall [s] | cases/s | parent CPU [s] | parent CPU while "
               "the chunks run [s] | workers CPU [s] | load |",
               "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for name, runs in sc["runs"].items():
-        lines += [f"| {name} | {r + 1} | {x['cases']:,} | {x['wall']:.2f} | "
-                  f"{x['cases'] / x['wall']:,.0f} | {x['parent_cpu']:.3f} | "
-                  f"{x['parent_during']:.3f} | {x['workers_cpu']:.3f} | "
-                  f"{x['load']:.1f}-{x['load_end']:.1f} |"
-                  for r, x in enumerate(runs)]
+    for r, name, k in sc["order"]:
+        x = sc["runs"][name][k]
+        lines.append(f"| {name} | {r + 1} | {x['cases']:,} | {x['wall']:.2f} | "
+                     f"{x['cases'] / x['wall']:,.0f} | {x['parent_cpu']:.3f} | "
+                     f"{x['parent_during']:.3f} | {x['workers_cpu']:.3f} | "
+                     f"{x['load']:.1f}-{x['load_end']:.1f} |")
     fmt = ", ".join
     lines += ["", "Medians: " + fmt(f"{k} {v:,.0f} cases/s" for k, v in sc["median_rate"].items())
               + "; CPU (parent, workers): "
@@ -406,9 +443,11 @@ def main(argv=None) -> int:
               "With the CSV output (the workers encode its rows): "
               + fmt(f"{x:.2f}x" for x in sc["speedup_csv"])
               + f"; from the CPU times {sc['cpu_model_csv']:.2f}x. "
-              "Dask over local 2 workers (wall-time ratio, per round; round 1 with the "
-              "cluster's first imports): "
-              + fmt(f"{x:.2f}x" for x in sc["dask_over_local"]) + ".",
+              "Dask over local 2 workers (wall-time ratio, per round): "
+              + fmt(f"{x:.2f}x" for x in sc["dask_over_local"])
+              + "; its CPU time over theirs (the caller's and the workers', the Dask "
+              "scheduler's included: what the cluster costs the 2 cores, per round): "
+              + fmt(f"{x:.2f}x" for x in sc["dask_cpu_over_local"]) + ".",
               f"CPU time of the column path in one process (chunks of 5,000, table built, "
               f"after a first chunk): {sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
               f"{2 / sc['cpu_per_case']:,.0f} cases/s on 2 cores before pool, part files and "
