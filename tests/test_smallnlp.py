@@ -106,3 +106,18 @@ def test_other_structures_are_not_solved_here(objective, n):
     p = problem("crew_escape").with_values(max_operating_stages=None)
     r = optimize(p, objective, stages=n, check=False, diagnose=False)
     assert r.solver != "interior"
+
+
+def test_multistart_after_the_interior_point_runs_fatrop(monkeypatch):
+    """Where no global method decides (the DP made inapplicable here), the multi-start
+    evidence re-solves the structure from its starts by FATROP (the interior point starts
+    from the baseline only), and finds nothing better than the interior point's optimum."""
+    from recopt.optimizer import certify
+
+    monkeypatch.setattr(certify, "dp_check", lambda *args, **kwargs: (None, "n/a", None))
+    r = optimize(problem("crew_escape"), "altitude", stages=2, diagnose=False)
+    assert r.solver == "interior" and r.success
+    assert r.check["name"] == "multistart" and r.certified is None, r.check
+    assert r.check["method"].startswith("multi-start FATROP"), r.check["method"]
+    assert r.check["converged_starts"] >= 1
+    assert r.check["value"] == pytest.approx(r.value, rel=CERTIFY_RTOL)

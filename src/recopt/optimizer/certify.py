@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import random
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from recopt.core import staging
 from recopt.optimizer.constants import (
@@ -347,7 +347,8 @@ def _multistart_check(ctx: CheckContext, value, floor, notes, t0):
     starts = multistart_alphas(ctx.structure.n)
     best, count, tried = _best_of_starts(ctx, starts, ctx.deadline)
     check = {"name": "multistart",
-             "method": f"multi-start {ctx.structure.solver.upper()} from {len(starts)} "
+             "method": f"multi-start {_start_structure(ctx.structure).solver.upper()} from "
+                       f"{len(starts)} "
                        "initial alpha sets",
              "converged_starts": count, "rtol": CERTIFY_RTOL,
              "value": None if best is None else best[0], "certified_by": None}
@@ -384,6 +385,13 @@ def _multistart_check(ctx: CheckContext, value, floor, notes, t0):
     return certified, check, better
 
 
+def _start_structure(s: Structure) -> Structure:
+    """The structure whose solver runs the starts: FATROP (with IPOPT behind it) for one
+    the in-process interior point answered (:mod:`recopt.optimizer.smallnlp`, which starts
+    from the baseline only), the structure's own solver else."""
+    return replace(s, solver="fatrop") if s.solver == "interior" else s
+
+
 def _best_of_starts(ctx: CheckContext, starts, deadline=math.inf):
     """Best converged, feasible local optimum from ``starts``.
 
@@ -392,15 +400,15 @@ def _best_of_starts(ctx: CheckContext, starts, deadline=math.inf):
     iteration and time limits.
     """
     best, count, tried = None, 0, 0
+    s = _start_structure(ctx.structure)
     for start in starts:
         if time.perf_counter() > deadline:
             break
         tried += 1
-        out = solve_once(ctx.problem, ctx.structure, ctx.baseline, ctx.weights, start,
-                         deadline=deadline)
+        out = solve_once(ctx.problem, s, ctx.baseline, ctx.weights, start, deadline=deadline)
         if not out.converged:
             continue
-        d = evaluate_outcome(ctx.problem, ctx.structure, out, ctx.chutes, [])
+        d = evaluate_outcome(ctx.problem, s, out, ctx.chutes, [])
         if not meets_constraints(d):
             continue
         count += 1

@@ -91,6 +91,9 @@ class SolveOutcome:
         Scaled objective (NaN on error).
     note : str or None
         What the path did beyond the solve (a FATROP failure re-solved by IPOPT ...).
+    design : Design or None
+        The solution re-evaluated by :func:`evaluate_outcome` (without notes), where the
+        solve path made it to judge the answer; kept so that it is not made twice.
     """
 
     return_status: str
@@ -106,6 +109,7 @@ class SolveOutcome:
     g: list | None = None
     f: float = math.nan
     note: str | None = None
+    design: Design | None = None
 
 
 def own_limit(s: Structure) -> float:

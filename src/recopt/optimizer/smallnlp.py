@@ -100,11 +100,12 @@ class _Program:
     build_time: float
 
 
-def program(s: Structure) -> _Program:
-    """The compiled Functions of structure ``s`` (built and cached on first use; the
-    solver and its options are no part of the program)."""
+def program(s: Structure) -> tuple:
+    """(the compiled Functions of structure ``s``, whether they were cached): built and
+    cached on first use; the solver and its options are no part of the program."""
     hit = _CACHE.get(s)
-    if hit is None:
+    cached = hit is not None
+    if not cached:
         from dataclasses import replace
 
         key = replace(s, solver="interior", options=())
@@ -112,7 +113,7 @@ def program(s: Structure) -> _Program:
         start, chunk, infos = buildcache.built("smallnlp", key, lambda: _functions(key))
         hit = _CACHE[s] = _Program(BufferedCall(start), BufferedCall(chunk), list(infos),
                                      time.perf_counter() - t0)
-    return hit
+    return hit, cached
 
 
 def _functions(s: Structure):
@@ -244,8 +245,7 @@ def solve_once(problem, s: Structure, baseline, weights) -> SolveOutcome:
         single-shooting layout): ``converged`` only when every residual is below
         its tolerances and every row is met to :data:`ROW_TOLERANCE`.
     """
-    cached = s in _CACHE
-    prog = program(s)
+    prog, cached = program(s)
     infos = prog.infos
     lay = layout_of(s)
     data = nlp_data(problem, s, baseline, weights)

@@ -373,7 +373,8 @@ def _small_solve(p, s, baseline, weights):
     if not outcome.converged:
         return None
     s_in = replace(s, solver="interior")
-    if not meets_constraints(evaluate_outcome(p, s_in, outcome, s.chutes, [])):
+    outcome.design = evaluate_outcome(p, s_in, outcome, s.chutes, [])
+    if not meets_constraints(outcome.design):
         return None
     return outcome, s_in
 
@@ -434,7 +435,11 @@ def _design_of(run: _Run, outcome: SolveOutcome):
         notes.append(outcome.note)
     if outcome.x is None:
         return baseline, math.nan, notes
-    d = evaluate_outcome(run.problem, s, outcome, s.chutes, notes)
+    if outcome.design is not None:  # made (without notes) by the solve path
+        d = outcome.design
+        d.notes = list(notes)
+    else:
+        d = evaluate_outcome(run.problem, s, outcome, s.chutes, notes)
     return d, run.value_of(d, outcome), notes
 
 
