@@ -5,12 +5,16 @@ The fair peer is scipy's SLSQP given exact gradients and Jacobians: one CasADi F
 of the alphas (objective, its gradient, the constraints and their Jacobian, from the
 same closed form ``recopt.core.staging.stage_sequence`` and the same scaled constraints as
 ``bench_optimize.constraints``), built once per case before timing, the way recopt
-builds its solver once per structure. Its call is SLSQP from the same start (the
-optimizer's equal-alpha baseline) plus the feasibility check of its answer. The
-finite-difference SLSQP of ``bench_optimize`` is the second peer line.
+builds its solver once per structure, and compiled to C by the same means recopt's own
+Functions are (:mod:`recopt.util.native`: the system's C compiler, checked against the
+virtual machine): **exact SLSQP (C)**, the headline peer. Its call is SLSQP from the same
+start (the optimizer's equal-alpha baseline) plus the feasibility check of its answer.
+The same peer on CasADi's virtual machine (**exact SLSQP (VM)**) and the
+finite-difference SLSQP of ``bench_optimize`` are further peer lines.
 
 recopt lines: ``optimize(check=False)`` and the default ``optimize()`` (certificate
-included), both warm (the cached solver and baseline); where the batch interior point
+included), both warm (the cached solver and baseline, and their compiled code built and
+swapped in: :func:`recopt.util.native.prepare`, then a few calls); where the batch interior point
 applies (load-limited stages, no payload drag, no canopy: the low-g cases) also
 ``optimize_columns`` for the one problem (its whole call: solve, re-check, certificate) and
 per design of a batch of ``BATCH`` copies of the case in one call.
@@ -58,8 +62,19 @@ def exact_peer(problem, n, objective, spp, canopy, scale):
     f = objective_of(seq, objective) / scale
     g = ca.vertcat(*[ca.SX(gi) if not isinstance(gi, ca.SX) else gi
                      for gi in constraints(problem, seq, n, spp, canopy)])
-    fun = ca.Function("peer", [a], [f, ca.gradient(f, a), -g, -ca.jacobian(g, a)])
-    return fun
+    return ca.Function("peer", [a], [f, ca.gradient(f, a), -g, -ca.jacobian(g, a)])
+
+
+def compiled_peer(fun, a0):
+    """``fun`` compiled to C (recopt.util.native), checked against the VM at ``a0``; None
+    where there is no compiler or the build fails."""
+    from recopt.util import native
+
+    handle = native.Compiled(fun)
+    if not handle.ready(wait=True):
+        return None
+    handle.tick([list(map(float, a0))])  # the check that swaps the compiled code in
+    return handle.function if handle.state == "native" else None
 
 
 def solve_exact(fun, n, a0, alpha_max):
@@ -121,7 +136,9 @@ def run_case(label, problem, n, objective, repeat, opt):
     a0 = [float(a) for a in first.baseline.stages.alpha]
     scale = float(first.baseline_value) if math.isfinite(first.baseline_value) else 1.0
     fun = exact_peer(problem, n, objective, spp, canopy, scale)
+    fun_c = compiled_peer(fun, a0)
     from recopt.optimizer import optimize_columns
+    from recopt.util import native
 
     data = dict(final_q=problem.final_q, weight=problem.weight,
                 design_limit_load=problem.design_limit_load,
@@ -133,7 +150,8 @@ def run_case(label, problem, n, objective, repeat, opt):
     methods = {
         "default": lambda: ours(True),
         "no_check": lambda: ours(False),
-        "exact": lambda: solve_exact(fun, n, a0, opt.ALPHA_MAX),
+        "exact": lambda: solve_exact(fun_c or fun, n, a0, opt.ALPHA_MAX),
+        "exact_vm": lambda: solve_exact(fun, n, a0, opt.ALPHA_MAX),
         "fd": lambda: solve_slsqp(problem, n, objective, spp, canopy, a0, scale, opt.ALPHA_MAX),
     }
     if batch:
@@ -143,6 +161,10 @@ def run_case(label, problem, n, objective, repeat, opt):
         methods["batch"] = lambda: optimize_columns(objective, spp, q0=q0s, **data)
     for fn in methods.values():  # warm: cached solver, baseline, first-call imports
         fn()
+    native.prepare(wait=True)  # every Function of this process compiled to C now
+    for _ in range(3):  # the calls that check the compiled code and swap it in
+        for fn in methods.values():
+            fn()
     times, out = interleaved(methods, repeat)
     med = {k: statistics.median(v) for k, v in times.items()}
     if batch:
@@ -154,10 +176,13 @@ def run_case(label, problem, n, objective, repeat, opt):
     agree = {k: (abs(peer[k] - value) / abs(value) if out[k][1] else math.nan)
              for k in ("exact", "fd")}
     row = {"case": label, "objective": objective, "med": med, "agree": agree,
-           "certified": out["default"].certified, "by": out["default"].certified_by}
+           "certified": out["default"].certified, "by": out["default"].certified_by,
+           "peer_c": fun_c is not None}
     print(f"{label:24s} {objective:8s} default {med['default'] * 1e3:7.3f} ms  no check "
-          f"{med['no_check'] * 1e3:7.3f} ms  exact SLSQP {med['exact'] * 1e3:7.3f} ms  "
-          f"FD SLSQP {med['fd'] * 1e3:7.3f} ms", flush=True)
+          f"{med['no_check'] * 1e3:7.3f} ms  exact SLSQP {'(C)' if fun_c else '(VM)'} "
+          f"{med['exact'] * 1e3:7.3f} ms  (VM) {med['exact_vm'] * 1e3:7.3f} ms  "
+          f"FD SLSQP {med['fd'] * 1e3:7.3f} ms  ratio {med['exact'] / med['default']:.2f}",
+          flush=True)
     return row
 
 
@@ -166,18 +191,22 @@ def report(rows, repeat) -> list:
              f"{repeat} interleaved repetitions per case (each method once per repetition), "
              "medians. Whole calls: **default** `optimize()` (certificate included), "
              "**no check** `optimize(check=False)`, **exact SLSQP** (gradients and Jacobian "
-             "from one prebuilt CasADi Function, same closed form, constraints and start), "
+             "from one prebuilt CasADi Function, same closed form, constraints and start; "
+             "(C): that Function compiled to C by `recopt.util.native`, as recopt's own "
+             "are, the ratios' peer; (VM): on CasADi's virtual machine), "
              "**FD SLSQP** (2-point finite differences).", "",
-             "| case | objective | default [ms] | no check [ms] | exact SLSQP [ms] "
+             "| case | objective | default [ms] | no check [ms] | exact SLSQP (C) [ms] "
+             "| exact SLSQP (VM) [ms] "
              "| FD SLSQP [ms] | exact / default | exact / no check | FD / default "
              "| certified | agree exact | agree FD | interior, one problem [ms] "
              "| exact / interior | interior, per design of a batch [ms] | exact / batch |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         m = r["med"]
         lines.append(
             f"| {r['case']} | {r['objective']} | {m['default'] * 1e3:.3f} | "
-            f"{m['no_check'] * 1e3:.3f} | {m['exact'] * 1e3:.3f} | {m['fd'] * 1e3:.3f} | "
+            f"{m['no_check'] * 1e3:.3f} | {m['exact'] * 1e3:.3f}{'' if r['peer_c'] else ' (VM)'} | "
+            f"{m['exact_vm'] * 1e3:.3f} | {m['fd'] * 1e3:.3f} | "
             f"{m['exact'] / m['default']:.2f} | {m['exact'] / m['no_check']:.2f} | "
             f"{m['fd'] / m['default']:.2f} | {r['certified']} ({r['by'] or '-'}) | "
             f"{r['agree']['exact']:.1e} | {r['agree']['fd']:.1e} | "

@@ -330,4 +330,7 @@ def _render(template, fields, system):
 
 def text(message, system: str = "report") -> str:
     """``message`` in ``system``: a :class:`Message` rendered, any other str as it is."""
-    return message.render(system) if isinstance(message, Message) else str(message)
+    if isinstance(message, Message):
+        # a Message is its report-unit rendering already
+        return str.__str__(message) if system == "report" else message.render(system)
+    return str(message)

@@ -156,7 +156,10 @@ class BufferedCall:
         compiled = self.native
         if compiled.pending:
             compiled.tick(args)
-        _, _, trigger, inputs, outputs = self._buffers(compiled.function)
+        own = self._threads.__dict__.get("buffers")
+        if own is None or own[0] is not compiled.function:
+            own = self._buffers(compiled.function)
+        _, _, trigger, inputs, outputs = own
         for a, into in zip(args, inputs):
             into[:] = a
         trigger()

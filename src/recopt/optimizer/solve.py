@@ -26,6 +26,7 @@ from recopt.optimizer.constants import (
     CERTIFY_RTOL,
     CHECK_MODES,
     DEFAULT_TIME_LIMIT,
+    FEASIBILITY_RTOL,
     OBJECTIVE_KINDS,
     OBJECTIVES,
     OWN_LIMITS,
@@ -59,6 +60,7 @@ from recopt.optimizer.result import (
 from recopt.optimizer.table import stage_table
 from recopt.problem import Problem, ProblemError
 from recopt.procedure import Design, evaluate, minimum_operating_stages
+from recopt.procedure.verdicts import Judged
 from recopt.units import Message, Quantity
 
 __all__ = ["optimize", "optimize_stages", "ideal_row"]
@@ -584,9 +586,12 @@ def _compiled_result(p, s, form, baseline, weights, free, check):
     notes = [f"compiled interior point (recopt.optimizer.compiled) from {start}'s equal "
              f"alpha: converged, {sol.iterations} iterations, {solve_time * 1e3:.2f} ms"]
     d = evaluate(p, p.deployment_q, sol.alphas, None, list(s.chutes), notes,
-                 method=f"optimal ({s.objective}, compiled interior point)", table=stage_table)
-    if not meets_constraints(d):
+                 method=f"optimal ({s.objective}, compiled interior point)", table=stage_table,
+                 checked=False)
+    judged = Judged(d)  # every constraint judged now; its Constraint objects made if read
+    if not judged.meets(FEASIBILITY_RTOL):
         return None
+    d.defer_constraints(judged)
     value = objective_value(s.objective, d, weights, t_ref, z_ref)
     lower, stationarity, g = compiled.bound(form, data, compiled.design_point(form, d), sol.lam)
     chk = _compiled_check(s.objective, form, value, lower * f_ref, f_ref, stationarity) \
@@ -668,8 +673,10 @@ def _compiled_active(p, objective, form, sol, g, f_ref):
 
 
 @functools.lru_cache(maxsize=None)
+@functools.lru_cache(maxsize=64)
 def _cost_unit(kind, limit_kind):
-    """"{objective unit} per {limit unit}" (a Message: renders in either unit system)."""
+    """"{objective unit} per {limit unit}" (a Message: renders in either unit system; one
+    per pair of kinds, made once)."""
     return Message("{f:unit} per {g:unit}", f=Quantity(0, kind), g=Quantity(0, limit_kind))
 
 

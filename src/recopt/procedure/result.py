@@ -147,6 +147,25 @@ class Design:
                 return float(fn(self.q0, p.final_q, p.weight, p.design_limit_load, xs, p.density,
                             p.gravity, p.payload_drag_area))
 
+    def defer_constraints(self, judged) -> None:
+        """Make :attr:`constraints` on first read, from ``judged``
+        (:class:`~recopt.procedure.verdicts.Judged`: the rows of this design, read and
+        judged already), instead of now: a warm optimize call rarely reads them."""
+        self.__dict__.pop("constraints", None)
+        self.__dict__["_judged"] = judged
+
+    def __getattr__(self, name):
+        # only for an attribute not set: the deferred constraints (defer_constraints)
+        if name == "constraints" and "_judged" in self.__dict__:
+            made = self.__dict__["constraints"] = self.__dict__.pop("_judged").constraints()
+            return made
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def __getstate__(self):
+        if "_judged" in self.__dict__:  # a copy or a pickle holds the constraints made
+            self.constraints  # noqa: B018 - reading makes them
+        return self.__dict__
+
     @property
     def feasible(self) -> bool:
         """True if every constraint is met."""

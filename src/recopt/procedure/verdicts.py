@@ -158,17 +158,147 @@ def constraint_rows(d, limits, area_ratio=drag_area_ratio) -> list:
 
 def design_constraints(d) -> list:
     """Every constraint of the design ``d`` (Sec. IV) with its value, limit and margin."""
-    out = [Constraint(*row) for row in constraint_rows(d, d.problem)]
-    unbounded = None  # the sentence, found once the first value is not a finite number
-    for c in out:
-        value = c.value
-        if not (math.isfinite(value) if type(value) is float else is_finite(value)):
-            if unbounded is None:
-                s = d.stages
-                unbounded = unbounded_verdict(undefined_stage(s.alpha, s.q_terminal,
-                                                              s.q_disreef, s.drag_area))
-            c.unbounded = unbounded
-    return out
+    return Judged(d).constraints()
+
+
+class Judged:
+    """The constraint rows of one design (:func:`constraint_rows`), their values read once:
+    judged at once (:meth:`meets`), made :class:`Constraint` objects only when asked
+    (:meth:`constraints`), with the same values either way.
+
+    The rows' names, descriptions, senses and limits depend only on the structure (the
+    problem's limits, N, the parachute assignment) and are made once for it
+    (:class:`_Rows`); a design adds its values.
+    """
+
+    __slots__ = ("rows", "values", "limits", "unbounded")
+
+    def __init__(self, d):
+        s = d.stages
+        self.rows = rows = _rows_of(tuple([getattr(d.problem, k) for k in _LIMITS]),
+                                    d.operating_stages, tuple(d.parachute))
+        area = s.drag_area
+        pool = [*rows.constants, *s.load, *s.alpha, *area,
+                *[getattr(d, name) for name in rows.attributes],
+                *[drag_area_ratio([area[i] for i in idx]) for idx in rows.ratios]]
+        self.values, self.limits = rows.values(pool), rows.limits(pool)
+        self.unbounded = None  # the sentence of the values that are not finite numbers
+        # a sum is finite only where every term is (one that overflows only costs the
+        # check of each value)
+        if not math.isfinite(sum(self.values)) and not all(
+                math.isfinite(v) if type(v) is float else is_finite(v) for v in self.values):
+            self.unbounded = unbounded_verdict(undefined_stage(s.alpha, s.q_terminal,
+                                                               s.q_disreef, area))
+
+    def constraints(self) -> list:
+        """The rows as :class:`Constraint` objects (new ones on every call)."""
+        out = []
+        new = object.__new__
+        for fields, value, limit in zip(self.rows.fields, self.values, self.limits):
+            # a Constraint made as its __init__ would, without the call (warm optimize calls)
+            c = new(Constraint)
+            c.__dict__ = own = fields.copy()
+            own["value"], own["limit"] = value, limit
+            if self.unbounded is not None and not (
+                    math.isfinite(value) if type(value) is float else is_finite(value)):
+                own["unbounded"] = self.unbounded
+            out.append(c)
+        return out
+
+    def meets(self, rtol: float) -> bool:
+        """Every row met within ``rtol`` relative to its limit (floored at 1); a strict
+        bound (a drag area above 0) and a value that is not a finite number get no slack:
+        as :attr:`Constraint.met` with ``rtol`` for :data:`CONSTRAINT_RTOL`."""
+        if self.unbounded is not None:
+            return False
+        for sense, value, limit in zip(self.rows.senses, self.values, self.limits):
+            if sense == ">":
+                if not value - limit > 0.0:
+                    return False
+                continue
+            margin = limit - value if sense == "<=" else value - limit
+            if not margin >= -rtol * (limit if limit > 1.0 else -limit if limit < -1.0
+                                      else 1.0):
+                return False
+        return True
+
+
+#: the limits :func:`constraint_rows` reads
+_LIMITS = ("max_operating_stages", "max_parachute_stages", "design_limit_load",
+           "min_drag_area_ratio", "final_q", "max_cutter_time", "max_time",
+           "max_altitude_loss", "final_altitude")
+#: the design's own values :func:`constraint_rows` reads (besides the stage table)
+_DESIGN_VALUES = ("final_q", "cutter_time", "total_time", "altitude_loss", "final_altitude")
+
+
+class _Rows:
+    """The rows of :func:`constraint_rows` for the designs of one structure: each row's
+    :class:`Constraint` fields, and where its value and its limit are read from a design.
+
+    A design's numbers are laid out in one list, the pool: the rows' constants, the stage
+    table's load, alpha and drag area columns, the design's values the rows read (by
+    name), the DARs of some stages' drag areas; ``values`` and ``limits`` pick each row's
+    from it (``operator.itemgetter``).
+    """
+
+    def __init__(self, limits: tuple, count: int, parachute: tuple):
+        rows = _probe_rows(limits, count, parachute)
+        self.constants, self.attributes, self.ratios = [], [], []
+
+        def place(x):  # a row's value or limit: its place, a constant given one
+            if isinstance(x, tuple) and len(x) == 2 and isinstance(x[0], str):
+                return x
+            self.constants.append(x)
+            return ("constant", len(self.constants) - 1)
+
+        picks = [(place(value), place(limit)) for _, _, value, limit, _, _, _ in rows]
+        for kind, where in (p for pair in picks for p in pair):
+            if kind == "design" and where not in self.attributes:
+                self.attributes.append(where)
+            elif kind == "ratio" and where not in self.ratios:
+                self.ratios.append(where)
+        pool = ([("constant", k) for k in range(len(self.constants))]
+                + [(name, n) for name in ("load", "alpha", "drag_area") for n in range(count)]
+                + [("design", a) for a in self.attributes]
+                + [("ratio", r) for r in self.ratios])
+        at = {p: i for i, p in enumerate(pool)}
+        self.values = _picker([at[v] for v, _ in picks])
+        self.limits = _picker([at[lim] for _, lim in picks])
+        self.senses = tuple(row[4] for row in rows)
+        self.fields = tuple({"name": name, "description": description, "value": None,
+                             "limit": None, "sense": sense, "kind": kind, "stage": stage,
+                             "unbounded": None}
+                            for name, description, _, _, sense, kind, stage in rows)
+
+
+def _probe_rows(limits: tuple, count: int, parachute: tuple) -> list:
+    """:func:`constraint_rows` of a probe design whose numbers are their places, (kind,
+    where): ("load" / "alpha" / "drag_area", stage index), ("design", property name),
+    ("ratio", the stages whose DAR it is)."""
+    from types import SimpleNamespace
+
+    columns = {name: [(name, n) for n in range(count)] for name in ("load", "alpha",
+                                                                   "drag_area")}
+    probe = SimpleNamespace(
+        stages=SimpleNamespace(**columns), operating_stages=count,
+        parachute_stages=max(parachute) if parachute else 0, parachute=list(parachute),
+        **{name: ("design", name) for name in _DESIGN_VALUES})
+    return constraint_rows(probe, SimpleNamespace(**dict(zip(_LIMITS, limits))),
+                           lambda places: ("ratio", tuple(n for _, n in places)))
+
+
+def _picker(positions):
+    """A function of a list giving its items at ``positions``, as a tuple."""
+    import operator
+
+    if len(positions) == 1:
+        return lambda pool: (pool[positions[0]],)
+    return operator.itemgetter(*positions)
+
+
+@functools.lru_cache(maxsize=256)
+def _rows_of(limits: tuple, count: int, parachute: tuple) -> _Rows:
+    return _Rows(limits, count, parachute)
 
 
 def undefined_stage(alpha, q_terminal, q_disreef, drag_area) -> str | None:
