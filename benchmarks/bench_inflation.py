@@ -37,6 +37,7 @@ import recopt  # noqa: E402
 from recopt.inflation import fill_opening, opening_loads, pflanz_x1  # noqa: E402
 from recopt.inflation.computed import _WarmDesigns, attach  # noqa: E402
 from recopt.inflation.loads import effective_shock_factors, shock_factors_and_slopes  # noqa: E402
+from recopt.inflation.model import InflationModel  # noqa: E402
 from recopt.procedure import design  # noqa: E402
 
 
@@ -83,15 +84,21 @@ def main() -> None:
     assert d.operating_stages == 6
     dc = recopt.design(computed)
     iterations = dc.inflation.iterations
-    # one iteration's two parts, at the converged X_S: the trial's design (the procedure's
-    # stages without its checks, Eq. (19)'s alpha warm-started from the last trial's) and
-    # the effective X_S of that design from the six fills; and the parts that differ from
-    # it: the first trial (the procedure's own alpha root, the fills with their slopes),
-    # the settling trial (the checked procedure) and the report of the design returned
+    # the steady state of a long-running process: every CasADi Function the calls use
+    # compiled to C (recopt.util.native) before timing, as it is after 512 calls anyway
+    from recopt.util import native
+
+    compiled = native.prepare()
+    # the parts of the call, at the converged X_S: a middle trial (one compiled call:
+    # Eq. (19)'s alpha by Newton from the last trial's, the stages, the six fills, the
+    # effective X_S), the first trial (the procedure's own alpha root, the fills with their
+    # slopes), the settling trial (the checked procedure and its fills) and the report of
+    # the design returned
     trial = given.with_values(shock_factor=tuple(s.shock_factor for s in dc.inflation.stages))
     light = design(trial, checked=False)
-    warm = _WarmDesigns(None)
+    warm = _WarmDesigns(None, computed.inflation or InflationModel())
     warm(trial)
+    assert warm.quick(trial) is not None
     flown = effective_shock_factors(light)[3]
 
     def report():
@@ -101,7 +108,7 @@ def main() -> None:
 
     (w_loads,), (c_loads,) = rounds([lambda: opening_loads(d)], repeat, 5)
     fns = {"given": lambda: recopt.design(given), "computed": lambda: recopt.design(computed),
-           "warm": lambda: warm(trial), "fills": lambda: effective_shock_factors(light),
+           "quick": lambda: warm.quick(trial), "fills": lambda: effective_shock_factors(light),
            "cold": lambda: design(trial, checked=False),
            "slopes": lambda: shock_factors_and_slopes(light), "checked": lambda: design(trial),
            "report": report}
@@ -114,14 +121,14 @@ def main() -> None:
     ratio = statistics.median(ratios)
     cpu_given = statistics.median(c_given)
     units = {k: statistics.median(v) / cpu_given for k, v in cpu.items()}
-    step_units, fill_units = units["warm"], units["fills"]
+    step_units, fill_units = units["quick"], units["fills"]
     # the computed-load call, part by part (CPU, in given-X_S procedures): the first trial,
     # the middle ones, the settling one, the report; what is left is the iteration's own
     # bookkeeping (each trial's problem, Anderson's least squares)
     parts = [("first trial: the procedure's alpha root and the fills with their slopes",
               units["cold"] + units["slopes"]),
-             (f"{iterations - 2} middle trials: warm-started design and fills",
-              (iterations - 2) * (step_units + fill_units)),
+             (f"{iterations - 2} middle trials: one compiled call each",
+              (iterations - 2) * step_units),
              ("settling trial: the checked procedure and the fills",
               units["checked"] + fill_units),
              ("report of the design returned: its loads and timeline from the fills flown, "
@@ -151,8 +158,9 @@ def main() -> None:
         "The whole `recopt.design(problem)` call on the same problem file, given X_S = 1.5 "
         "against `shock_factor = \"computed\"` (the fixed point design -> loads -> X_S per "
         f"stage -> design, {iterations} iterations here to a relative change of X_S below "
-        f"1e-10), interleaved round by round with the two parts of one iteration, {repeat} "
-        "rounds of 3 calls each.", "",
+        f"1e-10), interleaved round by round with the parts of the call, {repeat} "
+        f"rounds of 3 calls each; {compiled} CasADi Function(s) compiled to C before timing "
+        "(`recopt.util.native.prepare`).", "",
         "| call | wall ms, median (best) | CPU ms, median | CPU, in given-X_S procedures |",
         "|---|---|---|---|",
         f"| given X_S: `design(problem)` | {statistics.median(w_given) * 1e3:.3f} "
@@ -160,10 +168,10 @@ def main() -> None:
         f"| computed loads: `design(problem)` | {statistics.median(w_comp) * 1e3:.2f} "
         f"({min(w_comp) * 1e3:.2f}) | {statistics.median(cpu['computed']) * 1e3:.2f} | "
         f"{statistics.median(cpu_ratios):.1f} |",
-        f"| one iteration's design (the procedure's stages, alpha root warm-started) | "
-        f"{statistics.median(wall['warm']) * 1e3:.3f} | "
-        f"{statistics.median(cpu['warm']) * 1e3:.3f} | {step_units:.2f} |",
-        f"| one iteration's fills (`effective_shock_factors`) | "
+        f"| a middle trial, one compiled call (`_WarmDesigns.quick`) | "
+        f"{statistics.median(wall['quick']) * 1e3:.3f} | "
+        f"{statistics.median(cpu['quick']) * 1e3:.3f} | {step_units:.2f} |",
+        f"| the fills of a designed trial (`effective_shock_factors`) | "
         f"{statistics.median(wall['fills']) * 1e3:.3f} | "
         f"{statistics.median(cpu['fills']) * 1e3:.3f} | {fill_units:.2f} |", "",
         f"**Ratio computed / given, median of the per-round ratios: {ratio:.1f}x wall, "

@@ -254,8 +254,8 @@ class _Stages:
     def __call__(self, fill_time, start_area, peak_area, ramp_time, steady, speed, weight,
                  gravity, density, payload):
         """Per stage: (load, canopy, time of peak, end speed, end altitude change, samples)."""
-        flat = self.call(fill_time, start_area, peak_area, ramp_time, steady, speed, weight,
-                         gravity, density, payload)[0].tolist()
+        flat = self.call(fill_time, start_area, peak_area, ramp_time, steady, speed, [weight],
+                         [gravity], [density], [payload])[0].tolist()
         out, at = [], 0
         for (_, ramp) in self.kinds:
             load, canopy, when, v_end, h_end = flat[at:at + 5]

@@ -50,7 +50,6 @@ def _roles(chute):
             for n in range(len(chute))]
 
 
-@functools.lru_cache(maxsize=32)
 def _trial_function(chute, exponents, ramps, given_diameter):
     """The SX Function of one trial for this structure (see the module's docstring)."""
     import casadi as ca
@@ -106,6 +105,15 @@ def _trial_function(chute, exponents, ramps, given_diameter):
                        columns + [ca.vertcat(*starts), ca.vertcat(*ends), alpha, step])
 
 
+@functools.lru_cache(maxsize=32)
+def _trial_call(chute, exponents, ramps, given_diameter):
+    """The Function of :func:`_trial_function` with its buffers, kept per structure (so
+    that its compiled code, :mod:`recopt.util.native`, serves every problem of it)."""
+    from recopt.optimizer.graph import BufferedCall
+
+    return BufferedCall(_trial_function(chute, exponents, ramps, given_diameter))
+
+
 class Trials:
     """Warm trials of one problem's computed-load fixed point, one compiled call each.
 
@@ -120,7 +128,6 @@ class Trials:
 
     def __init__(self, problem, model, stages_per_parachute):
         from recopt.inflation.fill import deployment_phase
-        from recopt.optimizer.graph import BufferedCall
 
         p = problem
         self.chute = tuple(m for m, k in enumerate(stages_per_parachute, start=1)
@@ -141,13 +148,13 @@ class Trials:
                                     weight=weight, gravity=gravity, density=self.density,
                                     drag_area_=payload)
         with _LOCK:
-            function = _trial_function(self.chute, exponents, ramps, given)
-        self.call = BufferedCall(function)
+            self.call = _trial_call(self.chute, exponents, ramps, given)
         self.constants = ([float(n) for n in model.stage_values("fill_constant", self.chute)],
                           c_k, t_k, d0)
-        self.scalars = (q0, speed, weight, gravity, self.density, payload,
-                        float(p.design_limit_load), math.log(float(p.final_q)),
-                        float(model.drag_coefficient))
+        # one-element lists: the buffer interface and its compiled code take sequences
+        self.scalars = [[v] for v in (q0, speed, weight, gravity, self.density, payload,
+                                      float(p.design_limit_load), math.log(float(p.final_q)),
+                                      float(model.drag_coefficient))]
 
     def __call__(self, shock_factors, alpha):
         """The trial of these X_S from the last ``alpha``, or None where the compiled trial
@@ -161,7 +168,7 @@ class Trials:
             ``shock_factors``, ``loads``, ``q_open``, ``q_start`` (numpy arrays) and
             ``alpha``.
         """
-        out = self.call(shock_factors, *self.constants, alpha, *self.scalars)
+        out = self.call(shock_factors, *self.constants, [alpha], *self.scalars)
         xs, loads, q_open, v_min, v_max, starts, ends = (o.copy() for o in out[:7])
         root, step = float(out[7][0]), float(out[8][0])
         if not (0.0 < root < 1.0 and abs(step) <= 1e-15 * root):
