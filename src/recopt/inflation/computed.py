@@ -168,13 +168,11 @@ class _Iteration:
     def _extrapolated(self, new):
         """Anderson's extrapolation from the history, or H(x) = ``new`` when it is not to
         be trusted (not finite, or not positive)."""
-        f = [g - xx for xx, g in self.history]
-        d_f = np.column_stack([f[k + 1] - f[k] for k in range(len(f) - 1)])
-        d_g = np.column_stack([self.history[k + 1][1] - self.history[k][1]
-                               for k in range(len(f) - 1)])
-        gamma = np.linalg.lstsq(d_f, f[-1], rcond=None)[0]
-        guess = new - d_g @ gamma
-        return guess if (np.isfinite(guess) & (guess > 0.0)).all() else new
+        x, g = np.array(self.history).transpose(1, 2, 0)  # (stage, trial) each
+        f = g - x
+        gamma = np.linalg.lstsq(np.diff(f), f[:, -1], rcond=None)[0]
+        guess = new - np.diff(g) @ gamma
+        return guess if _all_positive(guess) else new
 
     def _keep_assignment(self, out, count):
         """Keep the assignment of stages to parachutes from here on (unless the problem
@@ -222,11 +220,15 @@ def _iterate(problem, evaluate, max_iterations, tolerance):
     return out, trial, max_iterations, False, state.change
 
 
+def _all_positive(values) -> bool:
+    """Whether every entry is a finite positive number."""
+    return all(0.0 < v < math.inf for v in values.tolist())
+
+
 def _require_sizable(problem, out):
     """Raise when the first stage's load is below the payload drag's at deployment (no
     positive X_S sizes it: the closed form's Eq. (1) cannot represent it)."""
-    new = out.shock_factors
-    if (np.isfinite(new) & (new > 0.0)).all():
+    if _all_positive(out.shock_factors):
         return
     model = problem.inflation or InflationModel()
     raise ProblemError(
