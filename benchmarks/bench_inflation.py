@@ -98,7 +98,7 @@ def main() -> None:
     light = design(trial, checked=False)
     warm = _WarmDesigns(None, computed.inflation or InflationModel())
     warm(trial)
-    assert warm.quick(trial) is not None
+    assert warm.quick(trial, trial.shock_factor) is not None
     flown = effective_shock_factors(light)[3]
 
     def report():
@@ -108,7 +108,8 @@ def main() -> None:
 
     (w_loads,), (c_loads,) = rounds([lambda: opening_loads(d)], repeat, 5)
     fns = {"given": lambda: recopt.design(given), "computed": lambda: recopt.design(computed),
-           "quick": lambda: warm.quick(trial), "fills": lambda: effective_shock_factors(light),
+           "quick": lambda: warm.quick(trial, trial.shock_factor),
+           "fills": lambda: effective_shock_factors(light),
            "cold": lambda: design(trial, checked=False),
            "slopes": lambda: shock_factors_and_slopes(light), "checked": lambda: design(trial),
            "report": report}

@@ -573,7 +573,7 @@ def test_quick_trials_are_the_designed_ones():
     for xs in ((0.995, 0.978, 0.967, 0.97, 0.865, 0.802),
                (0.99544, 0.97762, 0.96677, 0.96787, 0.85079, 0.75908)):
         trial = p.with_values(shock_factor=xs)
-        quick = warm.quick(trial)
+        quick = warm.quick(trial, trial.shock_factor)
         assert quick is not None
         want, loads, q_open, _ = effective_shock_factors(design(trial, checked=False))
         assert quick.shock_factors == pytest.approx(want, rel=1e-12)
@@ -597,4 +597,4 @@ def test_quick_trial_leaves_a_stage_cut_mid_fill_to_the_designed_one():
     warm = _WarmDesigns(None, p.inflation)
     warm(trial)
     assert warm.alpha is not None
-    assert warm.quick(trial) is None
+    assert warm.quick(trial, trial.shock_factor) is None

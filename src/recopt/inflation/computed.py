@@ -45,9 +45,11 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
         the iteration is about to settle, it evaluates its trials with ``final``, so that
         the design that settles it is the one returned.
     quick : callable, optional
-        ``quick(trial_problem) -> _Step or None``: a trial's effective X_S without its
-        design (None where it does not apply: the trial is then designed by ``solve``);
-        not for the first trial (its slopes) nor for one expected to settle.
+        ``quick(problem, shock_factor, slopes=False) -> _Step or None``: the effective X_S
+        of the trial of ``problem`` with this X_S (one value, or one per stage) without its
+        design or its trial problem (None where it does not apply: the trial is then
+        designed by ``solve``); not for a trial expected to settle, and for the first (its
+        slopes) only after ``solve`` has designed it.
 
     Returns
     -------
@@ -64,11 +66,15 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
     model = problem.inflation or InflationModel()
     final = final or solve
 
-    def evaluate(trial, slopes=False, settling=False):
-        fast = None if quick is None or slopes or settling else quick(trial)
+    def evaluate(state, slopes=False, settling=False):
+        fast = None if quick is None or slopes or settling else quick(state.problem, state.xs)
         if fast is not None:
             return fast
-        d = (final if settling else solve)(trial)
+        d = (final if settling else solve)(state.trial())
+        fast = None if quick is None or not slopes else quick(state.problem, state.xs, True)
+        if fast is not None:  # the first trial: designed (its alpha), its fills compiled
+            fast.result = d
+            return fast
         xs, loads, q_open, flown, slope = shock_factors_and_slopes(d, model, slopes)
         return _Step(d, xs, loads, q_open, np.asarray(d.stages.q_start, dtype=float), flown,
                      slope, settling)
@@ -129,11 +135,16 @@ class _Iteration:
     previous_change: float = math.inf  #: the same at the evaluation before
     precondition: np.ndarray | None = None
     history: list = field(default_factory=list)  #: (x, H(x)) of the current stage count
+    _trial: tuple = (None, None)  #: (X_S, its trial problem) last built
 
     def trial(self):
-        """The problem with the trial X_S given."""
-        return self.problem.with_values(shock_factor=self.xs, computed_shock_factor=False,
-                                        inflation=None)
+        """The problem with the trial X_S given (built once per trial X_S)."""
+        xs, built = self._trial
+        if built is None or xs is not self.xs:
+            built = self.problem.with_values(shock_factor=self.xs, computed_shock_factor=False,
+                                             inflation=None)
+            self._trial = (self.xs, built)
+        return built
 
     def settling(self, tolerance):
         """Whether the next evaluation is expected to end the iteration: the next change
@@ -188,7 +199,8 @@ class _Iteration:
 def _iterate(problem, evaluate, max_iterations, tolerance):
     """The computed-load fixed point X_S = G(X_S) (see :class:`_Iteration`).
 
-    ``evaluate(trial_problem, slopes, settling)`` returns a :class:`_Step` (with the
+    ``evaluate(state, slopes, settling)`` (``state`` the :class:`_Iteration`, whose
+    ``trial()`` is the trial problem) returns a :class:`_Step` (with the
     slopes of each stage's effective X_S in its own X_S when ``slopes``; ``settling``
     when the trial is expected to end the iteration), or None when it failed. A step
     is cut to a change of X_S by :data:`STEP_FACTOR` at most; once the residual grows
@@ -201,23 +213,24 @@ def _iterate(problem, evaluate, max_iterations, tolerance):
     (last evaluate() result, its trial problem, iterations, converged, last relative change)
     """
     state = _Iteration(problem, problem.inflation_guess())
-    out, trial = None, None
+    out = None
     for it in range(1, max_iterations + 1):
-        trial = state.trial()
-        out = evaluate(trial, state.precondition is None, state.settling(tolerance))
+        tried = state.xs
+        out = evaluate(state, state.precondition is None, state.settling(tolerance))
         if out is None:
-            return None, trial, it, False, state.change
+            return None, state.trial(), it, False, state.change
         _require_sizable(problem, out)
-        if _length(state.xs) not in (1, len(out.shock_factors)):
+        count = len(out.shock_factors)
+        if _length(tried) not in (1, count):
             state.restart(out.shock_factors)
             continue
-        x = np.asarray(trial.shock_factors(len(out.shock_factors)), dtype=float)
+        x = np.array(list(tried) if isinstance(tried, tuple) else [tried] * count, dtype=float)
         state.previous_change = state.change
         state.change = float(np.max(np.abs(out.shock_factors - x) / x))
         if state.change <= tolerance:
-            return out, trial, it, True, state.change
+            return out, state.trial(), it, True, state.change
         state.advance(x, out)
-    return out, trial, max_iterations, False, state.change
+    return out, state.trial(), max_iterations, False, state.change
 
 
 def _all_positive(values) -> bool:
@@ -306,8 +319,10 @@ class _WarmDesigns:
         self.slope = None  #: the last secant slope of Eq. (19)'s log q_DRN in alpha
         self._trials = None
 
-    def quick(self, trial):
-        """The effective X_S of ``trial`` in one compiled call (:class:`Trials`), or None.
+    def quick(self, trial, shock_factor, slopes=False):
+        """The effective X_S of the trial of ``trial`` (a problem; only its constants and
+        design options are read) with ``shock_factor`` (one X_S, or one per stage) in one
+        compiled call (:class:`Trials`), or None.
 
         Where the warm start applies and the assignment of stages to parachutes is fixed
         (``stages_per_parachute`` adds up to N), the trial's design, its fills and their
@@ -320,12 +335,15 @@ class _WarmDesigns:
             return None
         if self._trials is None:
             self._trials = Trials(trial, self.model, spp)
-        out = self._trials(np.asarray(trial.shock_factors(n), dtype=float), self.alpha)
+        xs = shock_factor if isinstance(shock_factor, tuple) else [shock_factor] * n
+        if len(xs) != n:
+            return None
+        out = self._trials(np.asarray(xs, dtype=float), self.alpha, slopes)
         if out is None:
             return None
         self.alpha = out["alpha"]
         return _Step(SimpleNamespace(stages_per_parachute=list(spp)), out["shock_factors"],
-                     out["loads"], out["q_open"], out["q_start"])
+                     out["loads"], out["q_open"], out["q_start"], slopes=out["slopes"])
 
     def __call__(self, trial):
         from recopt.procedure.flow import flow_chart as procedure
@@ -603,9 +621,9 @@ def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLE
     def solve(trial, final):
         return run(trial, final, None if weighting is None else weighting.for_solve())
 
-    def evaluate(trial, slopes=False, settling=False):
+    def evaluate(state, slopes=False, settling=False):
         # the optimizer's last solve (its checks) runs once, after the iteration
-        trial = _shifted_limits(problem, trial, shift)
+        trial = _shifted_limits(problem, state.trial(), shift)
         res = solve(trial, False)
         if not res.success or res.design is None:
             return None

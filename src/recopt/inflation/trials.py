@@ -20,6 +20,7 @@ from types import SimpleNamespace
 
 from recopt.core import dynamics, staging
 from recopt.inflation import marching
+from recopt.inflation.loads import SLOPE_STEP
 
 NEWTON_STEPS = 6  #: Newton steps on Eq. (19) from the last trial's alpha
 
@@ -50,8 +51,11 @@ def _roles(chute):
             for n in range(len(chute))]
 
 
-def _trial_function(chute, exponents, ramps, given_diameter):
-    """The SX Function of one trial for this structure (see the module's docstring)."""
+def _trial_function(chute, exponents, ramps, given_diameter, slopes):
+    """The SX Function of one trial for this structure (see the module's docstring); with
+    ``slopes`` also the slope of each stage's effective X_S in its own X_S
+    (:func:`recopt.inflation.loads.shock_factor_slopes`: each fill flown again with its
+    drag area scaled, q, S_prev and D0 held)."""
     import casadi as ca
 
     from recopt.procedure.roots import final_q_load_limited
@@ -85,7 +89,8 @@ def _trial_function(chute, exponents, ramps, given_diameter):
             full[m] = area if m not in full else ca.fmax(full[m], area)
         d0 = [dynamics.fill_diameter(full[m], c_d0) for m in chute]
     roles = _roles(chute)
-    outs = {key: [] for key in ("xs", "load", "q_open", "v_min", "v_max")}
+    outs = {key: [] for key in ("xs", "load", "q_open", "v_min", "v_max", "slope")}
+    scale = 1.0 + SLOPE_STEP
     for n in range(count):
         previous = 0.0 if roles[n] == "reefed" else areas[n - 1]
         t_f = dynamics.fill_time(n_fill[n], d0[n], speeds[n])
@@ -100,18 +105,24 @@ def _trial_function(chute, exponents, ramps, given_diameter):
         outs["q_open"].append(dynamics.dynamic_pressure(rho, speeds[n]))
         outs["v_min"].append(ca.mmin(flown))
         outs["v_max"].append(ca.mmax(flown))
-    columns = [ca.vertcat(*v) for v in outs.values()]
+        if slopes:
+            grown = inflation(t_f, ca.if_else(t_f > 0.0, previous, peak * scale), peak * scale,
+                              t_k[n] if ramps[n] else 0.0, areas[n] * scale, speeds[n],
+                              weight, gravity, rho, payload)[0]
+            again = (grown - starts[n] * payload) / (starts[n] * areas[n] * scale)
+            outs["slope"].append(-(again - outs["xs"][-1]) / (SLOPE_STEP * xs[n]))
+    columns = [ca.vertcat(*v) for v in outs.values() if v]
     return ca.Function("trial", vectors + scalars,
                        columns + [ca.vertcat(*starts), ca.vertcat(*ends), alpha, step])
 
 
 @functools.lru_cache(maxsize=32)
-def _trial_call(chute, exponents, ramps, given_diameter):
+def _trial_call(chute, exponents, ramps, given_diameter, slopes):
     """The Function of :func:`_trial_function` with its buffers, kept per structure (so
     that its compiled code, :mod:`recopt.util.native`, serves every problem of it)."""
     from recopt.optimizer.graph import BufferedCall
 
-    return BufferedCall(_trial_function(chute, exponents, ramps, given_diameter))
+    return BufferedCall(_trial_function(chute, exponents, ramps, given_diameter, slopes))
 
 
 class Trials:
@@ -147,8 +158,7 @@ class Trials:
                                     float(p.deployment_altitude), model.deployment_time,
                                     weight=weight, gravity=gravity, density=self.density,
                                     drag_area_=payload)
-        with _LOCK:
-            self.call = _trial_call(self.chute, exponents, ramps, given)
+        self._structure = (self.chute, exponents, ramps, given)
         self.constants = ([float(n) for n in model.stage_values("fill_constant", self.chute)],
                           c_k, t_k, d0)
         # one-element lists: the buffer interface and its compiled code take sequences
@@ -156,7 +166,7 @@ class Trials:
                                       float(p.design_limit_load), math.log(float(p.final_q)),
                                       float(model.drag_coefficient))]
 
-    def __call__(self, shock_factors, alpha):
+    def __call__(self, shock_factors, alpha, slopes=False):
         """The trial of these X_S from the last ``alpha``, or None where the compiled trial
         does not apply: Newton's method has not settled to the last bits of a root in
         (0, 1), or a stage reaches its disreef q during its fill (the next one then grows
@@ -165,11 +175,15 @@ class Trials:
         Returns
         -------
         dict or None
-            ``shock_factors``, ``loads``, ``q_open``, ``q_start`` (numpy arrays) and
-            ``alpha``.
+            ``shock_factors``, ``loads``, ``q_open``, ``q_start`` (numpy arrays),
+            ``alpha``, and with ``slopes`` the ``slopes`` of
+            :func:`recopt.inflation.loads.shock_factor_slopes`.
         """
-        out = self.call(shock_factors, *self.constants, [alpha], *self.scalars)
-        xs, loads, q_open, v_min, v_max, starts, ends = (o.copy() for o in out[:7])
+        with _LOCK:
+            call = _trial_call(*self._structure, bool(slopes))
+        out = [o.copy() for o in call(shock_factors, *self.constants, [alpha], *self.scalars)]
+        slope = out.pop(5) if slopes else None
+        xs, loads, q_open, v_min, v_max, starts, ends = out[:7]
         root, step = float(out[7][0]), float(out[8][0])
         if not (0.0 < root < 1.0 and abs(step) <= 1e-15 * root):
             return None
@@ -181,7 +195,7 @@ class Trials:
             if (v_min[n] <= v_end) if falls else (v_max[n] >= v_end):
                 return None
         return {"shock_factors": xs, "loads": loads, "q_open": q_open, "q_start": starts,
-                "alpha": root}
+                "alpha": root, "slopes": slope}
 
 
 _LOCK = threading.Lock()
