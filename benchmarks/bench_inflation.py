@@ -36,7 +36,7 @@ from _machine import Results  # noqa: E402
 import recopt  # noqa: E402
 from recopt.inflation import fill_opening, opening_loads, pflanz_x1  # noqa: E402
 from recopt.inflation.computed import _WarmDesigns, attach  # noqa: E402
-from recopt.inflation.loads import effective_shock_factors, shock_factors_and_slopes  # noqa: E402
+from recopt.inflation.loads import effective_shock_factors  # noqa: E402
 from recopt.inflation.model import InflationModel  # noqa: E402
 from recopt.procedure import design  # noqa: E402
 
@@ -111,7 +111,8 @@ def main() -> None:
            "quick": lambda: warm.quick(trial, trial.shock_factor),
            "fills": lambda: effective_shock_factors(light),
            "cold": lambda: design(trial, checked=False),
-           "slopes": lambda: shock_factors_and_slopes(light), "checked": lambda: design(trial),
+           "slopes": lambda: warm.quick(trial, trial.shock_factor, True),
+           "checked": lambda: design(trial),
            "report": report}
     wall, cpu = rounds(list(fns.values()), repeat, 3)
     wall, cpu = dict(zip(fns, wall)), dict(zip(fns, cpu))
@@ -126,7 +127,8 @@ def main() -> None:
     # the computed-load call, part by part (CPU, in given-X_S procedures): the first trial,
     # the middle ones, the settling one, the report; what is left is the iteration's own
     # bookkeeping (each trial's problem, Anderson's least squares)
-    parts = [("first trial: the procedure's alpha root and the fills with their slopes",
+    parts = [("first trial: the procedure's design (its alpha root), then one compiled call "
+              "for its fills and their slopes",
               units["cold"] + units["slopes"]),
              (f"{iterations - 2} middle trials: one compiled call each",
               (iterations - 2) * step_units),
