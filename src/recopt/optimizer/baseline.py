@@ -131,9 +131,10 @@ def _last_feasible(fn, lo, hi, d_lo, iterations):
 
     def feasible(x):
         d = fn(x)
-        if d.feasible:
+        ok = d.feasible  # every constraint judged once per trial
+        if ok:
             best[0] = d
-        return d.feasible
+        return ok
 
     return bisect(feasible, lo, hi, iterations=iterations).lo, best[0]
 
