@@ -50,10 +50,11 @@ def _subreaper() -> bool:
         return False
 
 
-def cpu_of(args, cache=None):
+def cpu_of(args, cache=None, split=False):
     """(CPU seconds, exit code) of one whole command run as a child process, the CPU of
     every descendant it left behind included (collected here as their subreaper); its
-    build cache in the directory ``cache`` (None: the cache off)."""
+    build cache in the directory ``cache`` (None: the cache off). With ``split``, (CPU,
+    exit code, CPU of the descendants alone)."""
     env = dict(os.environ)
     env.pop("RECOPT_NO_CACHE", None)
     if cache is None:
@@ -69,20 +70,23 @@ def cpu_of(args, cache=None):
             os.execve(args[0], args, env)
         finally:
             os._exit(127)
-    cpu, code = 0.0, None
+    cpu, code, others = 0.0, None, 0.0
     while True:
         try:
             done, status, usage = os.wait4(-1, 0)
         except ChildProcessError:  # the command and everything it left behind have ended
-            return cpu, code
+            return (cpu, code, others) if split else (cpu, code)
         cpu += usage.ru_utime + usage.ru_stime
         if done == pid:
             code = os.waitstatus_to_exitcode(status)
+        else:
+            others += usage.ru_utime + usage.ru_stime
 
 
 def _file_rows(py, name, repeat, warm_dir, cold_dir):
     """(file, median CPU of warm optimize, cold optimize, design [s], median ratios warm /
-    design and cold / design, exit codes) over ``repeat`` rounds."""
+    design and cold / design, exit codes, median CPU of warm optimize's descendants [s])
+    over ``repeat`` rounds."""
     path = str(ROOT / "problems" / name)
     design = [py, "-m", "recopt", "design", path]
     opt = [py, "-m", "recopt", "optimize", path, "--objective", "altitude"]
@@ -91,15 +95,16 @@ def _file_rows(py, name, repeat, warm_dir, cold_dir):
     for _ in range(repeat):
         shutil.rmtree(cold_dir, ignore_errors=True)
         cold, _ = cpu_of(opt, cold_dir)
-        warm, code_a = cpu_of(opt, warm_dir)
+        warm, code_a, worker = cpu_of(opt, warm_dir, split=True)
         plain, code_b = cpu_of(design)
-        rounds.append((warm, cold, plain))
-    med = [statistics.median(r[i] for r in rounds) for i in range(3)]
-    r_warm = statistics.median(w / d for w, _, d in rounds)
-    r_cold = statistics.median(c / d for _, c, d in rounds)
-    print(f"{name:20s} optimize warm {med[0]:.3f} s  cold {med[1]:.3f} s  design "
-          f"{med[2]:.3f} s  ratio warm {r_warm:.2f}  cold {r_cold:.2f}", flush=True)
-    return (name, *med, r_warm, r_cold, code_a, code_b)
+        rounds.append((warm, cold, plain, worker))
+    med = [statistics.median(r[i] for r in rounds) for i in range(4)]
+    r_warm = statistics.median(w / d for w, _, d, _ in rounds)
+    r_cold = statistics.median(c / d for _, c, d, _ in rounds)
+    print(f"{name:20s} optimize warm {med[0]:.3f} s (worker {med[3]:.3f} s)  cold "
+          f"{med[1]:.3f} s  design {med[2]:.3f} s  ratio warm {r_warm:.2f}  cold "
+          f"{r_cold:.2f}", flush=True)
+    return (name, *med[:3], r_warm, r_cold, code_a, code_b, med[3])
 
 
 def main(argv=None):
@@ -133,12 +138,13 @@ def main(argv=None):
              "warm: its solvers loaded from the build cache the earlier runs filled (every "
              "run after the first on a machine); cold: an empty cache (the first run, or "
              "after the cache is cleared; it also stores what it builds).", "",
-             "| file | optimize CPU, warm cache [s] | optimize CPU, cold cache [s] | design "
-             "CPU [s] | warm / design | cold / design | exit codes (optimize, design) |",
-             "|---|---|---|---|---|---|---|"]
-    for name, warm, cold, design, r_warm, r_cold, code_a, code_b in rows:
-        lines.append(f"| {name} | {warm:.3f} | {cold:.3f} | {design:.3f} | {r_warm:.2f} | "
-                     f"{r_cold:.2f} | {code_a}, {code_b} |")
+             "| file | optimize CPU, warm cache [s] | of it, its solver worker [s] | "
+             "optimize CPU, cold cache [s] | design CPU [s] | warm / design | cold / design "
+             "| exit codes (optimize, design) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, warm, cold, design, r_warm, r_cold, code_a, code_b, worker in rows:
+        lines.append(f"| {name} | {warm:.3f} | {worker:.3f} | {cold:.3f} | {design:.3f} | "
+                     f"{r_warm:.2f} | {r_cold:.2f} | {code_a}, {code_b} |")
     lines += ["", f"Within {TARGET}x of `recopt design` (medians of the rounds' ratios): "
               f"warm cache {sum(r[4] <= TARGET for r in rows)} of {len(rows)} files, cold "
               f"cache {sum(r[5] <= TARGET for r in rows)} of {len(rows)}."]
