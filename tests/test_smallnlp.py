@@ -121,3 +121,27 @@ def test_multistart_after_the_interior_point_runs_fatrop(monkeypatch):
     assert r.check["method"].startswith("multi-start FATROP"), r.check["method"]
     assert r.check["converged_starts"] >= 1
     assert r.check["value"] == pytest.approx(r.value, rel=CERTIFY_RTOL)
+
+
+@pytest.mark.slow  # 4 x 20 solves
+def test_calls_from_several_threads_get_their_own_answers():
+    """The interior point's Functions are called through buffers one set per thread
+    (recopt.optimizer.graph.BufferedCall): four threads get the answers of the same calls
+    made one after another (the same Functions, so equal to the last bit)."""
+    import concurrent.futures
+
+    base = problem("crew_escape")
+    problems = [base.with_values(weight=base.weight * (0.95 + 0.005 * i)) for i in range(20)]
+
+    def answer(p):
+        r = optimize(p, "altitude", stages=2, check=False, diagnose=False)
+        return r.solver, r.status, tuple(r.design.stages.alpha)
+
+    want = [answer(p) for p in problems]
+    assert all(w[0] == "interior" and w[1] == "optimal" for w in want), want
+
+    def wrong(_):
+        return sum(answer(p) != w for p, w in zip(problems, want))
+
+    with concurrent.futures.ThreadPoolExecutor(4) as pool:
+        assert list(pool.map(wrong, range(4))) == [0] * 4
