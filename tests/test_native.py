@@ -238,6 +238,8 @@ def test_a_forked_child_never_polls_its_parents_compiler(private):
             got = _call(call)
             ok = (call.native.state == "counting" and call.native._job is None
                   and all(np.array_equal(g, w) for g, w in zip(got, want)))
+            # with the build cache off it never compiles (no private directory to leak)
+            ok = ok and not call.native.ready(wait=True) and "forked" in call.native.reason
             os.write(write, b"1" if ok else b"0")
         finally:
             os._exit(0)

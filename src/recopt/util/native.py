@@ -26,7 +26,8 @@ C source, the compiler and its flags, so a later process that reaches the thresh
 loads the library at once instead of compiling; they are written under a temporary name
 and renamed into place, so no process loads half a library. Otherwise they are built in
 a private temporary directory removed when the process exits: a library user's calls
-store nothing. A forked child never polls its parent's compiler: a handle whose build
+store nothing (a forked child, which may end without exit handlers, compiles only into
+the build cache). A forked child never polls its parent's compiler: a handle whose build
 another process started counts its calls anew in the child.
 """
 
@@ -66,9 +67,13 @@ _SUFFIX = ".so"
 #: the suffix of a library being written (renamed to its name when complete)
 _PART = ".part"
 _HANDLES: weakref.WeakSet = weakref.WeakSet()
-_PRIVATE = {"pid": None, "dir": None}
+_PRIVATE = {"pid": None, "dir": None, "forked": False}
 _OFF, _COUNTING, _BUILDING, _LOADED, _NATIVE = "off", "counting", "building", "loaded", \
     "native"
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=lambda: _PRIVATE.update(forked=True))
 
 
 def enabled() -> bool:
@@ -380,6 +385,10 @@ def _folder():
                 return folder, True
         except OSError:
             pass
+    if _PRIVATE["forked"]:
+        # a forked worker ends by os._exit, without exit handlers: a private directory
+        # would outlive it
+        raise OSError("a forked child compiles only into the build cache")
     if _PRIVATE["pid"] != os.getpid():
         import tempfile
 
