@@ -439,7 +439,8 @@ def main(argv=None) -> int:
               + f"; from the CPU times on 2 cores (the parent's CPU before and after the "
               "chunks run is serial, while they run it shares the cores: 1 worker takes "
               "serial + max(workers, parent during), 2 workers serial + (workers + parent "
-              f"during) / 2; medians): {sc['cpu_model_2_over_1']:.2f}x. "
+              "during) / 2; medians; no core ever idle, so an upper bound of the wall-time "
+              f"ratio on a quiet machine): {sc['cpu_model_2_over_1']:.2f}x. "
               "With the CSV output (the workers encode its rows): "
               + fmt(f"{x:.2f}x" for x in sc["speedup_csv"])
               + f"; from the CPU times {sc['cpu_model_csv']:.2f}x. "

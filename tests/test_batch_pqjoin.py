@@ -93,3 +93,49 @@ def test_a_part_of_another_schema_or_no_parquet_is_refused(tmp_path):
         with pytest.raises(ThriftError):
             join.append(data)
     join.abort()
+
+
+def test_row_group_ordinals_of_other_writers_are_numbered_on(tmp_path):
+    # pyarrow writes no RowGroup.ordinal (parquet.thrift field 7, i16); a writer that
+    # does gives each file's groups 0, 1, ...: joined, they must count on through the file.
+    # Such a part is made here from pyarrow's by giving its row group the field (header
+    # byte 0x14: field 7 after field 6, type i16), its value set by the join.
+    tables = _tables(3)
+    schema = tables[0].schema
+    layouts = []
+    for table in tables:
+        layout = row_groups(parquet_part(table))
+        (pieces,) = layout.groups
+        assert pieces[-1][-1:] == b"\x00"  # the row group's last field, then its end
+        pieces = pieces[:-1] + [pieces[-1][:-1] + b"\x14", None, b"\x00"]
+        layouts.append(layout._replace(groups=[pieces]))
+    _join(tmp_path / "a.parquet", [parquet_part(t) for t in tables], schema, layouts)
+    first = (tmp_path / "a.parquet").read_bytes()
+    assert pq.read_table(tmp_path / "a.parquet").equals(pa.concat_tables(tables))
+    joined = row_groups(first)
+    assert [sum(p is None for p in g) for g in joined.groups] == [1, 1, 1]
+    assert _ordinals(first) == [0, 1, 2]
+    again = _join(tmp_path / "b.parquet", [first, first], schema)  # joined after itself
+    assert _ordinals(again) == [0, 1, 2, 3, 4, 5]
+    assert pq.read_table(tmp_path / "b.parquet").equals(pa.concat_tables(tables * 2))
+
+
+def _ordinals(data):
+    """The RowGroup.ordinal of each row group of the Parquet file ``data``, read field by
+    field with the module's compact-protocol reader."""
+    from recopt.batch import pqjoin
+
+    meta, _ = pqjoin._footer(data)
+    size, _, pos = pqjoin._list_header(pqjoin._top_fields(meta)[4][1], 0)
+    raw, found = pqjoin._top_fields(meta)[4][1], []
+    for _ in range(size):
+        fid = 0
+        while True:
+            fid, kind, value = pqjoin._field(raw, pos, fid)
+            if kind == 0:
+                pos = value
+                break
+            if fid == 7:
+                found.append(pqjoin._zigzag(pqjoin._varint(raw, value)[0]))
+            pos = pqjoin._skip(raw, value, kind)
+    return found

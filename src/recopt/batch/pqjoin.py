@@ -240,8 +240,10 @@ def _group_bytes(pieces, shift, ordinal) -> bytes:
     for piece in pieces:
         if isinstance(piece, bytes):
             out.append(piece)
-        elif piece is None:
-            out.append(_write_i64(ordinal))  # i16 zigzag varint, as i64's
+        elif piece is None:  # an i16 (pyarrow writes no ordinals: files of other writers)
+            if ordinal > 0x7FFF:
+                raise ValueError("more than 32,767 row groups that carry their ordinal")
+            out.append(_write_i64(ordinal))  # zigzag varint, as an i64's
         else:
             out.append(_write_i64(piece + shift if piece > 0 else piece))
     return b"".join(out)
