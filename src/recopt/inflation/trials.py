@@ -18,6 +18,8 @@ import math
 import threading
 from types import SimpleNamespace
 
+import numpy as np
+
 from recopt.core import dynamics, staging
 from recopt.inflation import marching
 from recopt.inflation.loads import SLOPE_STEP
@@ -61,23 +63,23 @@ def _trial_function(chute, exponents, ramps, given_diameter, slopes):
     from recopt.procedure.roots import final_q_load_limited
 
     count = len(chute)
-    vectors = [ca.SX.sym(name, count) for name in ("shock_factor", "fill_constant",
-                                                   "overinflation", "overinflation_time",
-                                                   "diameter")]
-    scalars = [ca.SX.sym(name) for name in ("alpha", "q0", "speed", "weight", "gravity",
-                                            "density", "payload", "design_limit_load",
-                                            "log_final_q", "drag_coefficient")]
-    xs_v, n_fill, c_k, t_k, d0_given = vectors
-    alpha, q0, speed0, weight, gravity, rho, payload, dll, log_qf, c_d0 = scalars
+    # three inputs (the X_S, the last alpha, the problem's constants), so that a call copies
+    # three buffers: the constants are n, C_k, t_k and D0 per stage, then q0, V at line
+    # stretch, W_T, g, rho, (C_D S)_M/S, DLL, ln q_F and C_D0
+    xs_v, alpha = ca.SX.sym("shock_factor", count), ca.SX.sym("alpha")
+    constants = ca.SX.sym("constants", 4 * count + 9)
+    n_fill, c_k, t_k, d0_given = (constants[k * count:(k + 1) * count] for k in range(4))
+    q0, speed0, weight, gravity, rho, payload, dll, log_qf, c_d0 = \
+        (constants[4 * count + k] for k in range(9))
+    start_alpha = alpha
     xs = [xs_v[n] for n in range(count)]
     closed = SimpleNamespace(weight=weight, design_limit_load=dll, payload_drag_area=payload)
     a = ca.SX.sym("a")
     residual = ca.log(final_q_load_limited(closed, q0, [a] * count, xs)) - log_qf
-    newton = ca.Function("newton", [a, xs_v, q0, weight, dll, payload, log_qf],
-                         [residual / ca.jacobian(residual, a)])
+    newton = ca.Function("newton", [a, xs_v, constants], [residual / ca.jacobian(residual, a)])
     step = 0.0
     for _ in range(NEWTON_STEPS):
-        step = newton(alpha, xs_v, q0, weight, dll, payload, log_qf)
+        step = newton(alpha, xs_v, constants)
         alpha = alpha - step
     areas, starts, _, ends = load_limited_columns(q0, alpha, xs, weight, dll, payload)
     speeds = [speed0] + [ca.sqrt(2.0 * q / rho) for q in starts[1:]]
@@ -111,9 +113,9 @@ def _trial_function(chute, exponents, ramps, given_diameter, slopes):
                               weight, gravity, rho, payload)[0]
             again = (grown - starts[n] * payload) / (starts[n] * areas[n] * scale)
             outs["slope"].append(-(again - outs["xs"][-1]) / (SLOPE_STEP * xs[n]))
-    columns = [ca.vertcat(*v) for v in outs.values() if v]
-    return ca.Function("trial", vectors + scalars,
-                       columns + [ca.vertcat(*starts), ca.vertcat(*ends), alpha, step])
+    columns = [*outs["xs"], *outs["load"], *outs["q_open"], *outs["v_min"], *outs["v_max"],
+               *starts, *ends, alpha, step, *outs["slope"]]
+    return ca.Function("trial", [xs_v, start_alpha, constants], [ca.vertcat(*columns)])
 
 
 @functools.lru_cache(maxsize=32)
@@ -159,12 +161,12 @@ class Trials:
                                     weight=weight, gravity=gravity, density=self.density,
                                     drag_area_=payload)
         self._structure = (self.chute, exponents, ramps, given)
-        self.constants = ([float(n) for n in model.stage_values("fill_constant", self.chute)],
-                          c_k, t_k, d0)
-        # one-element lists: the buffer interface and its compiled code take sequences
-        self.scalars = [[v] for v in (q0, speed, weight, gravity, self.density, payload,
-                                      float(p.design_limit_load), math.log(float(p.final_q)),
-                                      float(model.drag_coefficient))]
+        self._calls = {}  #: slopes or not -> the structure's BufferedCall
+        self.constants = np.array(
+            [float(n) for n in model.stage_values("fill_constant", self.chute)] + c_k + t_k
+            + list(d0) + [q0, speed, weight, gravity, self.density, payload,
+                          float(p.design_limit_load), math.log(float(p.final_q)),
+                          float(model.drag_coefficient)])
 
     def __call__(self, shock_factors, alpha, slopes=False):
         """The trial of these X_S from the last ``alpha``, or None where the compiled trial
@@ -179,23 +181,33 @@ class Trials:
             ``alpha``, and with ``slopes`` the ``slopes`` of
             :func:`recopt.inflation.loads.shock_factor_slopes`.
         """
-        with _LOCK:
-            call = _trial_call(*self._structure, bool(slopes))
-        out = [o.copy() for o in call(shock_factors, *self.constants, [alpha], *self.scalars)]
-        slope = out.pop(5) if slopes else None
-        xs, loads, q_open, v_min, v_max, starts, ends = out[:7]
-        root, step = float(out[7][0]), float(out[8][0])
-        if not (0.0 < root < 1.0 and abs(step) <= 1e-15 * root):
+        call = self._calls.get(bool(slopes))
+        if call is None:
+            with _LOCK:
+                call = self._calls[bool(slopes)] = _trial_call(*self._structure, bool(slopes))
+        flat = call(shock_factors, (alpha,), self.constants)[0].copy()
+        count = len(self.chute)
+        root, step = float(flat[7 * count]), float(flat[7 * count + 1])
+        if not (0.0 < root < 1.0 and abs(step) <= 1e-15 * root) or self._cut(flat, count):
             return None
-        for n in range(len(self.chute) - 1):
+        xs, loads, q_open, _, _, starts, _ = (flat[k * count:(k + 1) * count]
+                                              for k in range(7))
+        return {"shock_factors": xs, "loads": loads, "q_open": q_open, "q_start": starts,
+                "alpha": root, "slopes": flat[7 * count + 2:] if slopes else None}
+
+    def _cut(self, flat, count):
+        """Whether a stage that a disreef follows reaches its disreef q during its fill
+        (its samples' speeds against the speed of that q)."""
+        v_min, v_max, starts, ends = (flat[k * count:(k + 1) * count].tolist()
+                                      for k in (3, 4, 5, 6))
+        for n in range(count - 1):
             if self.roles[n + 1] != "disreef":
                 continue
             v_end = math.sqrt(2.0 * ends[n] / self.density) if ends[n] > 0.0 else 0.0
             falls = ends[n] <= starts[n]
             if (v_min[n] <= v_end) if falls else (v_max[n] >= v_end):
-                return None
-        return {"shock_factors": xs, "loads": loads, "q_open": q_open, "q_start": starts,
-                "alpha": root, "slopes": slope}
+                return True
+        return False
 
 
 _LOCK = threading.Lock()
