@@ -8,9 +8,11 @@ the package). Each way runs in its own process, rounds alternate between them (A
 ...) so a drift in the machine's speed touches both alike; the figures are medians over
 every call of every round, the ratio is of those medians.
 
-Cases: those of ``bench_optimize`` whose default call FATROP solves (the others take the
-compiled interior point, no FATROP), objectives altitude and time, with the global check
-(the default call) and without it (``check=False``).
+Cases: those of ``bench_optimize`` that FATROP solves with ``solver="fatrop"`` (the RPV
+and crew-escape problems: their default call is now the in-process interior point of
+``recopt.optimizer.smallnlp``, FATROP its fallback; the low-g cases take the compiled
+interior point), objectives altitude and time, with the global check and without it
+(``check=False``).
 
 Run:  .venv/bin/python benchmarks/bench_fatrop_bound.py [--rounds 6] [--calls 100] [--quick]
 Writes benchmarks/results/fatrop_bound.md. Not a test: no pass/fail.
@@ -52,13 +54,16 @@ def _measure(mode: str, calls: int) -> dict:
     for name, problem, n in cases():
         for objective in ("altitude", "time"):
             for check in (True, False):
-                r = optimize(problem, objective, stages=n, check=check)  # builds, warms
+                if problem.payload_drag_area == 0.0 and problem.final_drag_area is None:
+                    continue  # the compiled interior point's cases: no FATROP by default
+                r = optimize(problem, objective, stages=n, check=check,
+                             solver="fatrop")  # builds, warms
                 if r.solver != "fatrop":
                     continue
                 times = []
                 for _ in range(calls):
                     t = time.perf_counter()
-                    optimize(problem, objective, stages=n, check=check)
+                    optimize(problem, objective, stages=n, check=check, solver="fatrop")
                     times.append(time.perf_counter() - t)
                 out[f"{name}|{objective}|{check}"] = times
     return out
@@ -93,7 +98,7 @@ def main(argv=None) -> int:
         name, objective, check = key.split("|")
         a = statistics.median(times["bounded"][key])
         b = statistics.median(times["in-process"][key])
-        call = "default (checked)" if check == "True" else "check=False"
+        call = 'solver="fatrop", checked' if check == "True" else 'solver="fatrop", check=False'
         lines.append(f"| {name} | {objective} | {call} | {a * 1e3:.3f} | {b * 1e3:.3f} | "
                      f"{(a - b) * 1e3:+.3f} | {a / b:.2f} |")
     results.write(lines)
