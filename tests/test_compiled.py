@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from helpers import examples, load_limited_problem, parachute_split, problem
 from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, compiled, kkt, optimize
 from recopt.optimizer.certify import check_value
 from recopt.optimizer.result import meets_constraints
+from recopt.problem import Problem
 from recopt.procedure import evaluate
 
 LOW_G = problem("low_g").with_values(final_altitude=None)
@@ -119,6 +120,12 @@ def _problems(draw):
 @settings(max_examples=examples(15), deadline=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(_problems(), st.sampled_from(["altitude", "time"]))
+# q0/q_F 27 with 3 stages: reached only with every alpha near 1, the last at ALPHA_MAX; the
+# optimum (34212.6976 ft, a 1-D search along both active bounds in 40-digit arithmetic) is
+# so sensitive to q_F that FATROP's back-off cost 1.4e-6 of z_N (34212.7453): IPOPT re-solves
+@example((Problem(deployment_q=539.375, weight=500.0, deployment_altitude=1e6, final_q=20.0,
+                  design_limit_load=3000.0, density=0.001953125, gravity=32.2,
+                  shock_factor=2.0, name="hypothesis"), (3,)), "altitude")
 @pytest.mark.slow
 def test_random_load_limited_problems_agree_with_ipopt(case, objective):
     p, chutes = case

@@ -187,6 +187,8 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     result = _finish(run, outcome)
     if result.certified is False and s.solver in ("fatrop", "interior"):
         result = _fatrop_rejected(run, outcome)
+    elif _backoff_unrecovered(result):
+        result = _polished(run, outcome, result)
     return result
 
 
@@ -207,9 +209,10 @@ def _joined(*notes):
     return "; ".join(x for x in notes if x) or None
 
 
-def _fatrop_rejected(run, outcome):
+def _fatrop_rejected(run, outcome, why="the global check found {solver}'s point not "
+                     "optimal"):
     """The result of IPOPT's re-solve of a FATROP (or in-process interior point) point the
-    global check found not optimal.
+    global check found not optimal (or, ``why``, could not certify).
 
     Those solvers stop at their own tolerance and have no line search: such a point is
     re-solved by IPOPT before any verdict, as a FATROP failure is.
@@ -217,9 +220,36 @@ def _fatrop_rejected(run, outcome):
     s_ip = _resolve_structure(run.structure)
     retry = solve_once(run.problem, s_ip, run.baseline, run.weights, deadline=run.deadline)
     retry.solve_time += outcome.solve_time
-    retry.note = _joined(outcome.note, f"the global check found {run.structure.solver.upper()}"
-                         "'s point not optimal: re-solved by IPOPT")
+    retry.note = _joined(outcome.note, why.format(solver=run.structure.solver.upper())
+                         + ": re-solved by IPOPT")
     return _finish(replace(run, structure=s_ip), retry)
+
+
+def _backoff_unrecovered(result) -> bool:
+    """Whether a FATROP optimum the global check could not certify has a stage at the
+    alpha bound.
+
+    FATROP backs every inequality off by :data:`recopt.optimizer.fatrop.BACKOFF`; the
+    shortfall at q_F is recovered by re-solving alpha_N (``fatrop.snap_final_q``), which
+    is first-order optimal only while alpha_N is free. With a stage at ALPHA_MAX the
+    recovery runs along a worse direction, and the back-off costs lambda_F q_F BACKOFF,
+    which exceeds CERTIFY_RTOL of the objective when the optimum is that sensitive to q_F
+    (a problem that reaches q_F only with every alpha near 1). IPOPT has no back-off.
+    """
+    return (result.success and result.solver == "fatrop" and result.certified is None
+            and bool(result.check)
+            and any(a >= ALPHA_MAX * (1 - 1e-6) for a in result.design.stages.alpha))
+
+
+def _polished(run, outcome, result):
+    """The better of a FATROP optimum and IPOPT's re-solve (:func:`_backoff_unrecovered`);
+    FATROP's stays when IPOPT finds no feasible point better than it."""
+    retry = _fatrop_rejected(run, outcome, "{solver}'s optimum has a stage at the alpha "
+                             "bound and is not certified (its inequality back-off may cost "
+                             "more than the check's tolerance)")
+    sign = -1.0 if run.objective == "q0" else 1.0
+    better = retry.success and sign * retry.value < sign * result.value
+    return retry if better else result
 
 
 #: relative margin by which a converged solve's design must miss the objective's own
