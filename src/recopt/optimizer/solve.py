@@ -18,6 +18,7 @@ import time as _time
 from dataclasses import dataclass, replace
 
 from recopt.core import staging
+from recopt.optimizer import compiled, kkt
 from recopt.optimizer.baseline import SETUPS, baseline_design, fresh, hardware_baseline
 from recopt.optimizer.certify import CheckContext, global_check
 from recopt.optimizer.constants import (
@@ -265,8 +266,6 @@ def _solver_first(s, baseline, form) -> bool:
     and then the general path (the solver's point, its check and the diagnosis) answers
     whatever the compiled program finds. A program already built is tried first.
     """
-    from recopt.optimizer import compiled
-
     if form is None or compiled.is_built(form):
         return False
     own = OWN_LIMITS.get(s.objective, ())
@@ -275,8 +274,6 @@ def _solver_first(s, baseline, form) -> bool:
 
 def _compiled_or_solved(p, s, baseline, weights, free, check, deadline):
     """(the compiled interior point's result or None, the solve run before it or None)."""
-    from recopt.optimizer import compiled
-
     form = compiled.linear_form(p, s)
     solved = _solve(p, s, baseline, weights, None, deadline) \
         if _solver_first(s, baseline, form) else None
@@ -599,8 +596,6 @@ def _compiled_result(p, s, form, baseline, weights, free, check):
     no convergence, a violated limit, a gap not certified) goes to the general path.
     ``form``: :func:`recopt.optimizer.compiled.linear_form` of the call (None: no answer).
     """
-    from recopt.optimizer import compiled
-
     if form is None:
         return None
     t_ref, z_ref = baseline_refs(baseline)
@@ -652,8 +647,6 @@ _DATA_ROWS: dict = {}
 
 def _data_row(p, form, f_ref):
     """:func:`recopt.optimizer.kkt.problem_data` of ``p`` at its q0 (kept; read-only)."""
-    from recopt.optimizer import kkt
-
     try:
         key = (p, form, f_ref)
         row = _DATA_ROWS.get(key)
@@ -670,8 +663,6 @@ def _data_row(p, form, f_ref):
 def _compiled_check(objective, form, value, bound, f_ref, stationarity):
     """The check of a compiled answer (its duality gap certifies it), or None when the
     gap does not certify (then the general path answers)."""
-    from recopt.optimizer import kkt
-
     cert = kkt.verdict(objective, value, value, bound, CERTIFY_RTOL, f_ref, form.space,
                        stationarity, {})
     if cert.certified is not True:
@@ -688,8 +679,6 @@ def _compiled_check(objective, form, value, bound, f_ref, stationarity):
 def _compiled_active(p, objective, form, sol, g, f_ref):
     """(active constraints with their costs and units, {row: multiplier}) of a compiled
     answer."""
-    from recopt.optimizer import compiled
-
     rows, mult = compiled.active_rows(p, form, sol, g, f_ref, ACTIVE_TOL)
     kind = OBJECTIVE_KINDS[objective]
     active = []

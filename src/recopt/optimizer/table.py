@@ -46,10 +46,8 @@ class _Table:
         row += p.shock_factors(n)
         row += [p.weight, p.design_limit_load, p.density, p.gravity, p.payload_drag_area]
         flat = self.call(row)[0].tolist()
-        seq = staging.StageSequence()
-        for i, name in enumerate(COLUMNS):
-            setattr(seq, name, flat[i * n:(i + 1) * n])
-        return seq
+        return staging.StageSequence(**{name: flat[i * n:(i + 1) * n]
+                                        for i, name in enumerate(COLUMNS)})
 
 
 def _function(n: int, given: tuple):
