@@ -678,3 +678,30 @@ def test_a_fatrop_point_the_check_finds_not_optimal_is_resolved_by_ipopt():
     assert r.success and r.certified is True
     assert "the global check found FATROP's point not optimal: re-solved by IPOPT" in \
         r.design.notes
+
+
+@pytest.mark.parametrize("name, n", [("low_g", 3), ("low_g", 6), ("low_g", 10),
+                                     ("rpv_class1", 3), ("rpv_both_classes", 3)])
+def test_the_q0_baselines_regula_falsi_ends_where_the_whole_bisection_does(name, n):
+    # the largest q0 of the equal-alpha design: regula falsi narrows the bracket before
+    # the bisection, which then ends on the adjacent floats the bisection of the whole
+    # interval [ln q_F, ln 64 q0] ends on (the same q0, bit for bit), in fewer trials
+    import math
+
+    from recopt.core.bisection import bisect
+    from recopt.optimizer import baseline as b
+
+    p = problem(name)
+    trials = []
+
+    def fn(q):
+        trials.append(q)
+        return b._baseline_at(p, q, n, False, None)
+
+    lo, hi = p.final_q * (1.0 + 1e-9), 64.0 * p.deployment_q
+    q, d = b._largest_feasible_q0(fn, lo, hi)
+    narrowed = len(trials)
+    whole = bisect(lambda x: fn(math.exp(x)).feasible, math.log(lo), math.log(hi),
+                   iterations=60)
+    assert q == math.exp(whole.lo) and d.q0 == q and d.feasible
+    assert narrowed < len(trials) - narrowed

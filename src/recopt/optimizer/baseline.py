@@ -118,25 +118,83 @@ def _largest_feasible_q0(fn, q_lo: float, q_hi: float, iters: int = 60):
     if d_hi.feasible:
         return q_hi, d_hi
     log_q, best = _last_feasible(lambda x: fn(math.exp(x)), math.log(q_lo), math.log(q_hi),
-                                 d_lo, iters)
+                                 d_lo, iters, d_hi)
     return math.exp(log_q), best
 
 
-def _last_feasible(fn, lo, hi, d_lo, iterations):
+#: regula falsi (Illinois) steps that narrow a feasibility bracket before its bisection
+_FALSI_STEPS = 24
+#: width of ln q0 below which the margins are interpolated (q0 within a factor 4)
+_SMOOTH = math.log(4.0)
+
+
+def _margin(constraints, names) -> float:
+    """The smallest margin of the constraints named ``names``, each relative to its limit
+    (floored at 1); one without a finite margin counts 0 when met, -1 when not."""
+    worst = math.inf
+    for c in constraints:
+        if c.name not in names:
+            continue
+        value, limit = float(c.value), float(c.limit)
+        m = (limit - value if c.sense == "<=" else value - limit) / max(1.0, abs(limit))
+        worst = min(worst, m if math.isfinite(m) else 0.0 if c.met else -1.0)
+    return worst
+
+
+def _last_feasible(fn, lo, hi, d_lo, iterations, d_hi=None):
     """(x, fn(x)) of the largest x in [lo, hi] whose design is feasible, by bisection.
 
-    ``d_lo`` is the feasible fn(lo); fn(hi) is not feasible.
+    ``d_lo`` is the feasible fn(lo); fn(hi) is not feasible. Given ``d_hi`` (fn(hi)),
+    regula falsi on the margin of the constraints it violates (:func:`_margin`) first
+    shrinks the bracket; every trial is judged by all its constraints, as a bisection
+    trial is, so the bracket stays one (feasible lo, infeasible hi) and the bisection from
+    it, run to adjacent floats, ends where the bisection of the whole interval would.
     """
     best = [d_lo]  # the last feasible trial is the design at the bracket's lo
 
-    def feasible(x):
+    def judged(x):
         d = fn(x)
-        ok = d.feasible  # every constraint judged once per trial
+        constraints = d.constraints  # every constraint judged once per trial
+        ok = all(c.met for c in constraints)
         if ok:
             best[0] = d
-        return ok
+        return ok, constraints
 
-    return bisect(feasible, lo, hi, iterations=iterations).lo, best[0]
+    if d_hi is not None:
+        lo, hi = _falsi(judged, lo, hi, d_lo.constraints, d_hi.constraints)
+    return bisect(lambda x: judged(x)[0], lo, hi, iterations=iterations).lo, best[0]
+
+
+def _falsi(judged, lo, hi, c_lo, c_hi):
+    """(lo, hi) of ln q0 narrowed by Illinois regula falsi on the margin of the
+    constraints (by name) that ``c_hi`` (hi's) violates and ``c_lo`` (lo's) meets with
+    room (one met with equality by every design, as q_F by the equal alpha, tells nothing
+    of where the boundary lies), :data:`_FALSI_STEPS` trials at the most."""
+    rows = {c.name for c in c_hi if not c.met}
+    rows = {k for k in rows if _margin(c_lo, {k}) > 1e-9}
+    if not rows:
+        return lo, hi
+    m_lo, m_hi = max(_margin(c_lo, rows), 0.0), min(_margin(c_hi, rows), -1e-300)
+    side = 0
+    for _ in range(_FALSI_STEPS):
+        if hi - lo <= 1e-13 * max(1.0, abs(hi)) or not m_lo > m_hi:
+            break
+        if hi - lo > _SMOOTH:  # far apart the margins are far from linear: halve
+            x = 0.5 * (lo + hi)
+        else:  # interpolated in q0 = e^x: an altitude grows like q0, a time like sqrt(q0)
+            q_lo, q_hi = math.exp(lo), math.exp(hi)
+            x = math.log(q_hi - m_hi * (q_hi - q_lo) / (m_hi - m_lo))
+        if not lo < x < hi:
+            break
+        ok, constraints = judged(x)
+        m = _margin(constraints, rows)
+        if ok:
+            lo, m_lo = x, max(m, 0.0)
+            m_hi, side = (m_hi / 2.0 if side == 1 else m_hi), 1
+        else:
+            hi, m_hi = x, min(m, -1e-300)
+            m_lo, side = (m_lo / 2.0 if side == -1 else m_lo), -1
+    return lo, hi
 
 
 def _report_canopy_baseline(problem: Problem, n: int, spp) -> Design:
