@@ -144,7 +144,6 @@ def test_hardware_design_keeps_its_cutter_times():
     assert d.stages.t[0] == pytest.approx(0.3, rel=1e-12)
 
 
-@pytest.mark.slow
 def test_stage_reaching_its_disreef_q_while_filling_ends_there():
     # crew escape with n = 40: stage 1's fill outlasts the stage (0.42 s against 0.34 s), so
     # its cutter fires mid-fill and stage 2 inflates from the drag area reached, as the

@@ -179,10 +179,11 @@ class _Iteration:
     def _extrapolated(self, new):
         """Anderson's extrapolation from the history, or H(x) = ``new`` when it is not to
         be trusted (not finite, or not positive)."""
-        x, g = np.array(self.history).transpose(1, 2, 0)  # (stage, trial) each
+        x = np.array([h[0] for h in self.history])  # (trial, stage) each
+        g = np.array([h[1] for h in self.history])
         f = g - x
-        gamma = np.linalg.lstsq(np.diff(f), f[:, -1], rcond=None)[0]
-        guess = new - np.diff(g) @ gamma
+        gamma = np.linalg.lstsq((f[1:] - f[:-1]).T, f[-1], rcond=None)[0]
+        guess = new - gamma @ (g[1:] - g[:-1])
         return guess if _all_positive(guess) else new
 
     def _keep_assignment(self, out, count):
@@ -226,7 +227,7 @@ def _iterate(problem, evaluate, max_iterations, tolerance):
             continue
         x = np.array(list(tried) if isinstance(tried, tuple) else [tried] * count, dtype=float)
         state.previous_change = state.change
-        state.change = float(np.max(np.abs(out.shock_factors - x) / x))
+        state.change = float((np.abs(out.shock_factors - x) / x).max())
         if state.change <= tolerance:
             return out, state.trial(), it, True, state.change
         state.advance(x, out)
