@@ -29,7 +29,7 @@ import contextlib
 import os
 
 __all__ = ["MAX_BYTES", "built", "cache_dir", "enable", "enabled", "fingerprint", "disable",
-           "turned_on"]
+           "prune", "turned_on"]
 
 #: most bytes the directory holds (entries of 0.1-0.5 MB: a few hundred structures)
 MAX_BYTES = 64 * 1024 * 1024
@@ -242,7 +242,7 @@ def _write(path: str, material: bytes, obj) -> None:
                     + payload)
         os.replace(tmp, path)
         tmp = None
-        _prune(folder)
+        prune(folder, _SUFFIX, (_PART,), MAX_BYTES)
     except OSError:
         pass
     finally:
@@ -253,9 +253,10 @@ def _write(path: str, material: bytes, obj) -> None:
                 pass
 
 
-def _prune(folder: str) -> None:
-    """Remove the least recently used entries until the directory holds <= MAX_BYTES, and
-    the partial files of writers that ended before renaming them (older than an hour)."""
+def prune(folder: str, suffix: str, leftovers: tuple, max_bytes: int) -> None:
+    """Remove the least recently used files named ``*suffix`` of ``folder`` until they hold
+    at most ``max_bytes``, and the files named ``*leftovers`` older than an hour (what
+    writers that ended before renaming their file into place left)."""
     import time
 
     entries = []
@@ -264,13 +265,13 @@ def _prune(folder: str) -> None:
         if not entry.is_file(follow_symlinks=False):
             continue
         st = entry.stat(follow_symlinks=False)
-        if entry.name.endswith(_SUFFIX):
+        if entry.name.endswith(suffix):
             entries.append((st.st_mtime_ns, st.st_size, entry.path))
-        elif entry.name.endswith(_PART) and st.st_mtime_ns < stale:
+        elif entry.name.endswith(leftovers) and st.st_mtime_ns < stale:
             entries.append((0, 0, entry.path))
     total = sum(size for _, size, _ in entries)
     for mtime, size, path in sorted(entries):
-        if mtime and total <= MAX_BYTES:
+        if mtime and total <= max_bytes:
             break
         try:
             os.unlink(path)

@@ -39,6 +39,8 @@ import threading
 import time
 import weakref
 
+from recopt.util import buildcache
+
 __all__ = ["BUILD_TIMEOUT", "FLAGS", "MAX_BYTES", "NATIVE_AFTER", "RTOL", "Compiled",
            "compiler", "enabled", "prepare"]
 
@@ -308,7 +310,8 @@ class _Build:
             self.error = f"the compiler failed ({code}): {message}"
         else:
             os.replace(self.part, self.target)
-            _prune(os.path.dirname(self.target))
+            buildcache.prune(os.path.dirname(self.target), _SUFFIX, (_PART, ".c", ".log"),
+                             MAX_BYTES)
         self.close()
         return code == 0
 
@@ -375,8 +378,6 @@ def _digest(source: str, cc) -> str:
 
 def _folder():
     """(directory for libraries, whether it is the shared cache's)."""
-    from recopt.util import buildcache
-
     if buildcache.enabled():
         folder = os.path.join(buildcache.cache_dir(), "native")
         try:
@@ -417,22 +418,3 @@ def _remove(path: str) -> None:
         pass
 
 
-def _prune(folder: str) -> None:
-    """Remove the least recently used libraries until the folder holds <= MAX_BYTES, and
-    what builders that ended before finishing left (older than an hour)."""
-    entries = []
-    stale = time.time_ns() - 3600 * 10**9
-    for entry in os.scandir(folder):
-        if not entry.is_file(follow_symlinks=False):
-            continue
-        st = entry.stat(follow_symlinks=False)
-        if entry.name.endswith(_SUFFIX):
-            entries.append((st.st_mtime_ns, st.st_size, entry.path))
-        elif entry.name.endswith((_PART, ".c", ".log")) and st.st_mtime_ns < stale:
-            entries.append((0, 0, entry.path))
-    total = sum(size for _, size, _ in entries)
-    for mtime, size, path in sorted(entries):
-        if mtime and total <= MAX_BYTES:
-            break
-        _remove(path)
-        total -= size
