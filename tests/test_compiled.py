@@ -126,6 +126,12 @@ def _problems(draw):
 @example((Problem(deployment_q=539.375, weight=500.0, deployment_altitude=1e6, final_q=20.0,
                   design_limit_load=3000.0, density=0.001953125, gravity=32.2,
                   shock_factor=2.0, name="hypothesis"), (3,)), "altitude")
+# the same back-off with the last alpha free (0.99989): FATROP 34799.805 ft, 5.3e-6 above
+# IPOPT's 34799.621, which the duality gap certifies
+@example((Problem(deployment_q=645.46875, weight=500.0, deployment_altitude=1e6, final_q=20.0,
+                  design_limit_load=2225.6654895495412, density=0.001953125, gravity=32.2,
+                  min_drag_area_ratio=0.2, shock_factor=1.75, name="hypothesis"), (1, 3)),
+         "altitude")
 @pytest.mark.slow
 def test_random_load_limited_problems_agree_with_ipopt(case, objective):
     p, chutes = case

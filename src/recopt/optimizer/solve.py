@@ -227,27 +227,25 @@ def _fatrop_rejected(run, outcome, why="the global check found {solver}'s point 
 
 
 def _backoff_unrecovered(result) -> bool:
-    """Whether a FATROP optimum the global check could not certify has a stage at the
-    alpha bound.
+    """Whether an optimum is FATROP's and the global check, having run, could not certify it.
 
     FATROP backs every inequality off by :data:`recopt.optimizer.fatrop.BACKOFF`; the
     shortfall at q_F is recovered by re-solving alpha_N (``fatrop.snap_final_q``), which
-    is first-order optimal only while alpha_N is free. With a stage at ALPHA_MAX the
-    recovery runs along a worse direction, and the back-off costs lambda_F q_F BACKOFF,
-    which exceeds CERTIFY_RTOL of the objective when the optimum is that sensitive to q_F
-    (a problem that reaches q_F only with every alpha near 1). IPOPT has no back-off.
+    is first-order optimal only while the other stages may follow. Where the optimum is
+    very sensitive to q_F (a problem that reaches q_F only with every alpha near 1, a stage
+    at or next to ALPHA_MAX) the back-off costs about lambda_F q_F BACKOFF, which can exceed
+    CERTIFY_RTOL of the objective, and a multi-start of FATROP runs shares it. IPOPT has no
+    back-off, and its re-solve costs little beside the checks that ran.
     """
     return (result.success and result.solver == "fatrop" and result.certified is None
-            and bool(result.check)
-            and any(a >= ALPHA_MAX * (1 - 1e-6) for a in result.design.stages.alpha))
+            and bool(result.check))
 
 
 def _polished(run, outcome, result):
     """The better of a FATROP optimum and IPOPT's re-solve (:func:`_backoff_unrecovered`);
     FATROP's stays when IPOPT finds no feasible point better than it."""
-    retry = _fatrop_rejected(run, outcome, "{solver}'s optimum has a stage at the alpha "
-                             "bound and is not certified (its inequality back-off may cost "
-                             "more than the check's tolerance)")
+    retry = _fatrop_rejected(run, outcome, "{solver}'s optimum is not certified (its "
+                             "inequality back-off may cost more than the check's tolerance)")
     sign = -1.0 if run.objective == "q0" else 1.0
     better = retry.success and sign * retry.value < sign * result.value
     return retry if better else result
