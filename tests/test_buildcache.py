@@ -256,16 +256,11 @@ def test_the_cache_directory_follows_the_environment(monkeypatch):
     assert buildcache.cache_dir() == os.path.join("/home/someone", ".cache", "recopt")
 
 
-def test_the_cli_uses_the_cache_only_while_its_command_runs(tmp_path, monkeypatch):
+def test_the_cli_uses_the_cache_only_while_its_command_runs(cache_dir):
     # a command run in this process stores what it builds, and leaves library calls as
     # they were (the cache off unless asked for)
-    folder = tmp_path / "cache"
-    monkeypatch.setenv("RECOPT_CACHE_DIR", str(folder))
-    monkeypatch.delenv("RECOPT_NO_CACHE", raising=False)
     buildcache.disable()
-    _forget_in_memory()
     run = cli("optimize", problem_path("crew_escape.toml"), "--objective", "altitude")
     assert run.returncode == 0, run.stderr
-    assert _entries(folder)
+    assert _entries(cache_dir)
     assert not buildcache.enabled()
-    _forget_in_memory()

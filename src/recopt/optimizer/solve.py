@@ -188,7 +188,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     result = _finish(run, outcome)
     if result.certified is False and s.solver in ("fatrop", "interior"):
         result = _fatrop_rejected(run, outcome)
-    elif _backoff_unrecovered(result):
+    elif _fatrop_uncertified(result):
         result = _polished(run, outcome, result)
     return result
 
@@ -226,7 +226,7 @@ def _fatrop_rejected(run, outcome, why="the global check found {solver}'s point 
     return _finish(replace(run, structure=s_ip), retry)
 
 
-def _backoff_unrecovered(result) -> bool:
+def _fatrop_uncertified(result) -> bool:
     """Whether an optimum is FATROP's and the global check, having run, could not certify it.
 
     FATROP backs every inequality off by :data:`recopt.optimizer.fatrop.BACKOFF`; the
@@ -242,7 +242,7 @@ def _backoff_unrecovered(result) -> bool:
 
 
 def _polished(run, outcome, result):
-    """The better of a FATROP optimum and IPOPT's re-solve (:func:`_backoff_unrecovered`);
+    """The better of a FATROP optimum and IPOPT's re-solve (:func:`_fatrop_uncertified`);
     FATROP's stays when IPOPT finds no feasible point better than it."""
     retry = _fatrop_rejected(run, outcome, "{solver}'s optimum is not certified (its "
                              "inequality back-off may cost more than the check's tolerance)")
