@@ -9,6 +9,7 @@ and it must refuse a wrong point.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -85,7 +86,7 @@ def test_a_wrong_point_is_refused(objective):
     for shift in (-0.01, -0.002, 0.002):
         d = _suboptimal_feasible(LOW_G, r, shift)
         assert d.feasible, (shift, d.violations)
-        fake = type(r)(**{**r.__dict__, "design": d})
+        fake = dataclasses.replace(r, design=d)
         c = _certificate(LOW_G, fake)
         assert c.certified is None, (shift, c)
         assert c.gap > CERTIFY_RTOL, (shift, c.gap)
@@ -100,7 +101,7 @@ def test_an_infeasible_point_is_inconsistent():
     alphas[0] -= 0.01
     d = evaluate(LOW_G, LOW_G.deployment_q, alphas, None, r.design.stages_per_parachute, [])
     assert not d.feasible
-    fake = type(r)(**{**r.__dict__, "design": d})
+    fake = dataclasses.replace(r, design=d)
     c = _certificate(LOW_G, fake)
     assert c.certified is False and "inconsistent" in c.message, c
 

@@ -35,9 +35,8 @@ from recopt.core import staging
 from recopt.util import buildcache
 
 __all__ = ["ConvexForm", "Certificate", "kkt_certificate", "convex_form_applies",
-           "MANY_OBJECTIVES", "supported_form",
-           "clear_cache", "functions", "data_names", "verdict", "data_rows", "problem_data", "box",
-           "weak_duality_bound"]
+           "MANY_OBJECTIVES", "supported_form", "clear_cache", "functions", "data_names",
+           "verdict", "judgement", "data_rows", "problem_data", "box", "weak_duality_bound"]
 
 #: problem data passed to the cached CasADi Function, in this order (then X_S per stage)
 _DATA = ("q_ref", "rho", "g", "W", "DLL", "qF", "DAR", "z_lim", "t_lim", "c_lim",
@@ -637,27 +636,41 @@ def verdict(objective, value, own, bound, rtol, floor, space, stat, lam):
     -------
     Certificate
     """
+    certified, case, gap, own_gap = judgement(objective, value, own, bound, rtol, floor)
+    if case == "unbounded":
+        text = "the bound is not finite (the point is outside the domain)"
+    elif case == "not optimal":
+        text = (f"not optimal: the design reaches {own:.10g}, within {max(own_gap, 0.0):.1e} "
+                f"of the proven bound {bound:.10g}, better than {value:.10g}")
+    elif case == "inconsistent":
+        text = (f"inconsistent: {value:.10g} is better than the proven bound {bound:.10g} "
+                f"(relative {-gap:.1e} > {rtol:g})")
+    elif case == "certified":
+        text = (f"certified global: duality gap {max(gap, 0.0):.1e} <= {rtol:g} "
+                f"(value {value:.10g}, bound {bound:.10g}, convex in "
+                f"{'q' if space == 'q' else 'sqrt q' if space == 'u' else 'q and sqrt q'})")
+    else:
+        text = (f"not certified: duality gap {gap:.1e} > {rtol:g} (value {value:.10g}, "
+                f"bound {bound:.10g})")
+    return Certificate(certified, value, bound, gap, space, stat, lam, text)
+
+
+def judgement(objective, value, own, bound, rtol, floor):
+    """(certified, case, gap, own gap) of :func:`verdict`, without its sentence.
+
+    ``case`` is "unbounded", "not optimal", "inconsistent", "certified" or "loose";
+    ``certified`` True, False or None as :attr:`Certificate.certified`.
+    """
     scale = max(abs(value), floor)
     sign = -1.0 if objective == "q0" else 1.0
     gap = sign * (value - bound) / scale
     own_gap = sign * (own - bound) / max(abs(own), floor)
     if not math.isfinite(gap):
-        certified, text = None, "the bound is not finite (the point is outside the domain)"
-    elif sign * (value - own) / scale > rtol and own_gap <= rtol:
-        certified = False
-        text = (f"not optimal: the design reaches {own:.10g}, within {max(own_gap, 0.0):.1e} "
-                f"of the proven bound {bound:.10g}, better than {value:.10g}")
-    elif gap < -rtol:
-        certified = False
-        text = (f"inconsistent: {value:.10g} is better than the proven bound {bound:.10g} "
-                f"(relative {-gap:.1e} > {rtol:g})")
-    elif gap <= rtol:
-        certified = True
-        text = (f"certified global: duality gap {max(gap, 0.0):.1e} <= {rtol:g} "
-                f"(value {value:.10g}, bound {bound:.10g}, convex in "
-                f"{'q' if space == 'q' else 'sqrt q' if space == 'u' else 'q and sqrt q'})")
-    else:
-        certified = None
-        text = (f"not certified: duality gap {gap:.1e} > {rtol:g} (value {value:.10g}, "
-                f"bound {bound:.10g})")
-    return Certificate(certified, value, bound, gap, space, stat, lam, text)
+        return None, "unbounded", gap, own_gap
+    if sign * (value - own) / scale > rtol and own_gap <= rtol:
+        return False, "not optimal", gap, own_gap
+    if gap < -rtol:
+        return False, "inconsistent", gap, own_gap
+    if gap <= rtol:
+        return True, "certified", gap, own_gap
+    return None, "loose", gap, own_gap

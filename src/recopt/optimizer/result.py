@@ -111,6 +111,29 @@ class OptimizationResult:
     # objective itself (e.g. z_N <= max_altitude_loss for objective "altitude"): then
     # ``value`` is the best reachable and it is above the limit (status "infeasible").
 
+    @classmethod
+    def deferred(cls, make, **fields) -> "OptimizationResult":
+        """A result of the given ``fields`` whose others are made by ``make()`` (a dict of
+        them) on the first read of any: a warm optimize call's caller rarely reads the
+        sentences, tables and multipliers, and making them costs as much as the solve."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields)
+        obj.__dict__["_make"] = make
+        return obj
+
+    def __getattr__(self, name):
+        # only for an attribute not set: the fields a deferred result makes on first read
+        make = self.__dict__.pop("_make", None)
+        if make is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        self.__dict__.update(make())
+        return getattr(self, name)
+
+    def __getstate__(self):
+        if "_make" in self.__dict__:  # a copy or a pickle holds the fields made
+            self.__dict__.update(self.__dict__.pop("_make")())
+        return self.__dict__
+
     @property
     def stages(self) -> int:
         """N."""

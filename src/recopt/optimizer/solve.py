@@ -525,15 +525,20 @@ def _feasible_baseline_note(run):
 
 
 def _success_message(run, d, value):
-    return _success_message_of(run.objective, d, value)
+    _note_alpha_at_bound(d)
+    return _success_message_of(run.objective, value)
 
 
-def _success_message_of(objective, d, value):
+def _note_alpha_at_bound(d):
+    """Note in ``d.notes`` the stages whose alpha is at the NLP's bound, if any."""
     at_bound = [k + 1 for k, a in enumerate(d.stages.alpha) if a >= ALPHA_MAX * (1 - 1e-6)]
     if at_bound:
         d.notes.append(f"alpha at its bound {ALPHA_MAX} in stage(s) {at_bound}: the "
                        "optimum is limited by alpha < 1 (the stage takes as long as the "
                        "bound allows), not by a constraint of the problem")
+
+
+def _success_message_of(objective, value):
     return Message("optimal {objective}: {value:.6g~}", objective=OBJECTIVES[objective],
                    value=Quantity(value, OBJECTIVE_KINDS[objective]))
 
@@ -617,24 +622,30 @@ def _compiled_result(p, s, form, baseline, weights, free, check):
     d.defer_constraints(judged)
     value = objective_value(s.objective, d, weights, t_ref, z_ref)
     lower, stationarity, g = compiled.bound(form, data, compiled.design_point(form, d), sol.lam)
-    chk = _compiled_check(s.objective, form, value, lower * f_ref, f_ref, stationarity) \
-        if check else {}
-    if chk is None:
+    bound = lower * f_ref
+    certified = kkt.judgement(s.objective, value, value, bound, CERTIFY_RTOL, f_ref)[0] \
+        if check else None
+    if check and certified is not True:
         return None
-    active, mult = _compiled_active(p, s.objective, form, sol, g, f_ref)
-    if chk:
-        chk["multipliers"] = {k: v for k, v in mult.items() if v > 0.0}
-    return OptimizationResult(
-        success=True, status="optimal", message=_success_message_of(s.objective, d, value),
-        objective=s.objective, value=value,
-        x={"alpha": list(d.stages.alpha), "drag_area": list(d.stages.drag_area), "q0": d.q0},
-        design=d, baseline=baseline,
-        baseline_value=objective_value(s.objective, baseline, weights, t_ref, z_ref),
-        gain=percent_gain(d, baseline), active=active, multipliers=mult,
-        ideal_ratio=ideal_ratios(d), certified=True if chk else None,
-        certified_by="kkt" if chk else None, check=chk, diagnosis=[],
-        iterations=sol.iterations, solve_time=solve_time, build_time=sol.build_time,
-        solver="interior", free=free, limit_only=False,
+    _note_alpha_at_bound(d)
+
+    def rest():  # the fields made on first read (OptimizationResult.deferred)
+        active, mult = _compiled_active(p, s.objective, form, sol, g, f_ref)
+        chk = _compiled_check(s.objective, form, value, bound, f_ref, stationarity,
+                              mult) if check else {}
+        return {"message": _success_message_of(s.objective, value),
+                "x": {"alpha": list(d.stages.alpha), "drag_area": list(d.stages.drag_area),
+                      "q0": d.q0},
+                "baseline_value": objective_value(s.objective, baseline, weights, t_ref,
+                                                  z_ref),
+                "gain": percent_gain(d, baseline), "active": active, "multipliers": mult,
+                "ideal_ratio": ideal_ratios(d), "check": chk}
+
+    return OptimizationResult.deferred(
+        rest, success=True, status="optimal", objective=s.objective, value=value, design=d,
+        baseline=baseline, certified=certified, certified_by="kkt" if check else None,
+        diagnosis=[], iterations=sol.iterations, solve_time=solve_time,
+        build_time=sol.build_time, solver="interior", free=free, limit_only=False,
         _context=CheckContext(p, s, weights, baseline, d, False))
 
 
@@ -658,20 +669,17 @@ def _data_row(p, form, f_ref):
     return row
 
 
-def _compiled_check(objective, form, value, bound, f_ref, stationarity):
-    """The check of a compiled answer (its duality gap certifies it), or None when the
-    gap does not certify (then the general path answers)."""
+def _compiled_check(objective, form, value, bound, f_ref, stationarity, mult):
+    """The check of a compiled answer whose duality gap certifies it."""
     cert = kkt.verdict(objective, value, value, bound, CERTIFY_RTOL, f_ref, form.space,
                        stationarity, {})
-    if cert.certified is not True:
-        return None
     return {"name": "kkt", "method": "duality gap of the compiled interior point's "
             "multipliers at the re-evaluated design, in the convex coordinates "
             f"(recopt.optimizer.compiled, convex in {'q' if form.space == 'q' else 'sqrt q'})",
             "value": float(value), "bound": float(cert.bound), "gap": float(cert.gap),
             "rtol": CERTIFY_RTOL, "agreement": max(float(cert.gap), 0.0),
             "stationarity": stationarity, "message": cert.message, "certified_by": "kkt",
-            "elapsed": 0.0}
+            "elapsed": 0.0, "multipliers": {k: v for k, v in mult.items() if v > 0.0}}
 
 
 def _compiled_active(p, objective, form, sol, g, f_ref):
