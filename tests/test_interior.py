@@ -80,7 +80,8 @@ def test_bundled_problems_match_optimize():
             ref = optimize(p, objective, diagnose=False)
             assert many.status[i] == ref.status, (names[i], many.status[i], ref.status)
             assert many.success[i] == ref.success
-            assert many.value[i] == pytest.approx(ref.value, rel=AGREE), names[i]
+            # no value where the closed form proves the file infeasible (no solve)
+            assert many.value[i] == pytest.approx(ref.value, rel=AGREE, nan_ok=True), names[i]
 
 
 def test_the_low_g_altitude_limit_is_an_answer():

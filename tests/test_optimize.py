@@ -490,24 +490,26 @@ def test_a_limit_within_the_feasibility_slack_of_the_ideal_is_not_unreachable():
     assert _unreachable(beyond, s, ("alpha",)) == {"altitude"}
 
 
-def test_a_problem_the_ideal_limit_proves_infeasible_goes_to_ipopt_at_once():
+def test_a_problem_the_ideal_limit_proves_infeasible_is_answered_without_a_solve():
     # rpv_class1 at q0 = 748 psf: the ideal N -> infinity limit misses the altitude limits
-    # (above), so no design is feasible; FATROP, which cannot tell that, is not tried, and
-    # IPOPT's answer is the one FATROP's failure led to (asked for, FATROP is still tried)
+    # (above), so no design is feasible; that proof is the answer (no NLP solved, the
+    # baseline shown with its violations); asked for, a solver still runs and agrees
     from recopt.optimizer.diagnose import beyond_every_design
 
     p = problem("rpv_class1")
     assert beyond_every_design(p, structure_of(p, "altitude"))
     auto = optimize(p, "altitude", stages=3, check=False, diagnose=False)
-    asked = optimize(p, "altitude", stages=3, solver="fatrop", check=False, diagnose=False)
-    assert auto.solver == asked.solver == "ipopt" and auto.status == "infeasible"
-    assert any(str(x).startswith("FATROP not tried: no design meets every limit")
-               for x in auto.design.notes), auto.design.notes
-    assert any("re-solved by IPOPT" in str(x) for x in asked.design.notes), asked.design.notes
-    assert (auto.x, auto.iterations, auto.status) == (asked.x, asked.iterations, asked.status)
-    # a feasible problem (low g without its altitude limit) never skips FATROP
+    assert auto.solver == "closed form" and auto.status == "infeasible" and not auto.success
+    assert auto.iterations == 0 and auto.design is auto.baseline
+    assert "even the ideal N -> infinity limit" in str(auto.message), auto.message
+    assert not auto.design.feasible and auto.design.violations
+    for solver in ("fatrop", "ipopt"):
+        asked = optimize(p, "altitude", stages=3, solver=solver, check=False, diagnose=False)
+        assert asked.solver == "ipopt" and asked.status == "infeasible", (solver, asked.status)
+    # a feasible problem (low g without its altitude limit) is solved as before
     low = problem("low_g").with_values(final_altitude=None)
     assert not beyond_every_design(low, structure_of(low, "altitude"))
+    assert optimize(low, "altitude", check=False, diagnose=False).success
 
 
 def test_both_classes_canopy_cannot_reach_final_q():

@@ -259,32 +259,41 @@ def render_result(r, units: str = "report") -> str:
 
     lines += render_inflation(d, units)
     lines.append("")
-    for title, x in (("optimal design", d), (f"baseline ({b.method})", b)):
+    shown = [(f"baseline ({b.method})", b)]
+    if d is b:  # no solver point (the closed form's proof, a solver error): the baseline
+        lines += ["optimal design: none (no point of a solver to show)", ""]
+    else:
+        shown.insert(0, ("optimal design", d))
+    for title, x in shown:
         lines.append(f"{title}: q0 = {conv(x.q0, 'pressure', units):,.2f} {qu}")
         lines.append(render_stage_rows(x.rows(), units))
         lines += _summary(x, units)
         lines.append("")
     lines.append(_gain_line(r))
     ir = r.ideal_ratio
-    lines.append(f"ratio to the ideal N -> infinity limit (Sec. IV.B, at this q0): "
-                 f"t_N / t_min = {ir.get('total_time', math.nan):.4f}, z_N / z_min = "
-                 f"{ir.get('altitude_loss', math.nan):.4f}")
+    if d is not b:
+        lines.append(f"ratio to the ideal N -> infinity limit (Sec. IV.B, at this q0): "
+                     f"t_N / t_min = {ir.get('total_time', math.nan):.4f}, z_N / z_min = "
+                     f"{ir.get('altitude_loss', math.nan):.4f}")
     if r.active:
         lines += ["", _active_table(r, units)]
     lines.append("")
     lines.append(f"certified global optimum: {_certificate(r, units)}")
     if not r.success:
         lines += _failure_lines(r, units)
-    if d.notes or b.notes:
+    own = [] if d is b else d.notes
+    if own or b.notes:
         lines.append("")
         lines.append("notes:")
-        lines += [f"  - {text(x, units)}" for x in d.notes]
+        lines += [f"  - {text(x, units)}" for x in own]
         lines += [f"  - baseline: {text(x, units)}" for x in b.notes]
     return "\n".join(lines)
 
 
 def _gain_line(r) -> str:
     """The optimum's gain over the baseline, or why there is none."""
+    if r.design is r.baseline:
+        return "gain over the baseline: - (no solver point)"
     if not (r.success or r.limit_only):
         return ("gain over the baseline: - (no feasible optimum; the table above is "
                 "where the solver stopped)")
@@ -314,7 +323,8 @@ def _failure_lines(r, units) -> list:
     lines = []
     viol = r.design.violations
     if viol:
-        lines.append(f"violated at the returned point ({len(viol)}):")
+        where = "by the baseline" if r.design is r.baseline else "at the returned point"
+        lines.append(f"violated {where} ({len(viol)}):")
         lines += [f"  - {text(v, units)}" for v in viol]
     if r.diagnosis:
         lines.append("diagnosis and nearest feasible relaxations:")

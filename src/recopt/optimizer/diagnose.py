@@ -20,7 +20,7 @@ from recopt.problem import Problem, ProblemError
 from recopt.procedure import minimum_operating_stages
 from recopt.units import Message, Quantity
 
-__all__ = ["diagnosis", "beyond_every_design"]
+__all__ = ["diagnosis", "beyond_every_design", "beyond_ideal"]
 
 #: the diagnosis's relaxed solves run on IPOPT: its max_wall_time bounds each of them, and
 #: FATROP accepts no time limit (a relaxed problem far from the given one can stall it)
@@ -104,7 +104,7 @@ def _ideal(p):
             "altitude_loss": float(staging.ideal_altitude_loss(*args))}
 
 
-def _beyond_ideal(p):
+def beyond_ideal(p):
     """A sentence when a time or altitude limit lies below the ideal N -> infinity value
     (:func:`_ideal`): then no number of stages can meet it."""
     ideal = _ideal(p)
@@ -296,7 +296,7 @@ def _relaxations(out, p, s, free, weights, n_min):
 
 def _fewest_stages(p, s, free, weights, n_min):
     """The smallest N meeting every constraint (the N limits relaxed), as a sentence."""
-    beyond = _beyond_ideal(p)
+    beyond = beyond_ideal(p)
     if beyond:
         return [beyond]
     top = max(10, s.n)

@@ -32,7 +32,7 @@ from recopt.optimizer.constants import (
     OBJECTIVES,
     OWN_LIMITS,
 )
-from recopt.optimizer.diagnose import beyond_every_design
+from recopt.optimizer.diagnose import beyond_every_design, beyond_ideal
 from recopt.optimizer.engine import (
     FATROP_SHARE,
     SolveOutcome,
@@ -46,6 +46,7 @@ from recopt.optimizer.formulation import (
     Structure,
     check_arguments,
     default_stages,
+    nlp_data,
     parachute_assignment,
 )
 from recopt.optimizer.result import (
@@ -68,6 +69,10 @@ __all__ = ["optimize", "optimize_stages", "ideal_row"]
 
 #: unit kind of each limit of the compiled program's rows (its costs' denominators)
 _ROW_LIMIT_KINDS = {"qF": "pressure", "DAR": "dimensionless"}
+#: ``result.solver`` and the outcome's status of a structure the closed form proves
+#: infeasible (no NLP solved)
+PROVEN_BY = "closed form"
+PROVEN_STATUS = "Infeasible_By_Ideal_Limit"
 
 
 def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), stages=None,
@@ -367,10 +372,11 @@ def _solve(p, s, baseline, weights, solver, deadline):
     from recopt.optimizer import smallnlp
 
     auto = solver in (None, "auto")
-    # neither FATROP nor the small interior point can tell an infeasible problem: where
-    # the closed form proves one, IPOPT (which can) answers at once, not after they failed
-    proven = auto and s.solver == "fatrop" and supports(s) and beyond_every_design(p, s)
-    if auto and not proven and s.solver == "fatrop" and smallnlp.applies(p, s):
+    # where the closed form proves that no design meets every limit, no NLP is solved: the
+    # proof is the answer (asked for, a solver still runs)
+    if auto and s.solver == "fatrop" and supports(s) and beyond_every_design(p, s):
+        return _proven_infeasible(p, s, baseline, weights), replace(s, solver=PROVEN_BY)
+    if auto and s.solver == "fatrop" and smallnlp.applies(p, s):
         small = _small_solve(p, s, baseline, weights)
         if small is not None:
             return small
@@ -379,16 +385,25 @@ def _solve(p, s, baseline, weights, solver, deadline):
         s = replace(s, solver="ipopt")
         if solver == "fatrop":
             note = "FATROP does not cover free drag areas: IPOPT used"
-    outcome = None if proven else solve_once(p, s, baseline, weights)
-    if s.solver == "fatrop" and (proven or not outcome.converged):
+    outcome = solve_once(p, s, baseline, weights)
+    if s.solver == "fatrop" and not outcome.converged:
         # reliability first: a FATROP failure is re-solved by IPOPT before any verdict
         s_ip = _resolve_structure(s)
         retry = solve_once(p, s_ip, baseline, weights, deadline=deadline)
         note = _fallback_note(outcome)
-        retry.solve_time += 0.0 if proven else outcome.solve_time
+        retry.solve_time += outcome.solve_time
         s, outcome = s_ip, retry
     outcome.note = note
     return outcome, s
+
+
+def _proven_infeasible(p, s, baseline, weights) -> SolveOutcome:
+    """The outcome of a structure the closed form proves infeasible
+    (:func:`recopt.optimizer.diagnose.beyond_every_design`): no point, the proof as its
+    status, the baseline's data for its references."""
+    return SolveOutcome(return_status=PROVEN_STATUS, converged=False, solve_time=0.0,
+                        build_time=0.0, iterations=0, constraints=[], layout=None,
+                        values=nlp_data(p, s, baseline, weights).values)
 
 
 def _small_solve(p, s, baseline, weights):
@@ -407,11 +422,7 @@ def _small_solve(p, s, baseline, weights):
 
 
 def _fallback_note(outcome) -> str:
-    """Why IPOPT answers a FATROP structure (``outcome``: FATROP's, None: not tried)."""
-    if outcome is None:
-        return ("FATROP not tried: no design meets every limit (the ideal N -> infinity "
-                "limit of Sec. IV.B misses one): solved by IPOPT, which detects "
-                "infeasibility")
+    """Why IPOPT answers a FATROP structure (``outcome``: FATROP's)."""
     if outcome.return_status.startswith("skipped"):
         return f"FATROP {outcome.return_status}: solved by IPOPT"
     return f"FATROP returned {outcome.return_status}: re-solved by IPOPT"
@@ -493,7 +504,7 @@ def _certify(run: _Run, outcome, d, value, notes, limit_only):
 
 def _failure_status(outcome, converged, feasible):
     ret = outcome.return_status
-    if ret in ("Infeasible_Problem_Detected", "Local_Infeasibility") or \
+    if ret in ("Infeasible_Problem_Detected", "Local_Infeasibility", PROVEN_STATUS) or \
             (converged and not feasible):
         return "infeasible"
     if ret.startswith("error"):
@@ -502,6 +513,8 @@ def _failure_status(outcome, converged, feasible):
 
 
 def _failure_message(run, status, outcome, viol, value, limit_only, note=""):
+    if outcome.return_status == PROVEN_STATUS:
+        return Message.join("", ["infeasible: ", beyond_ideal(run.problem)])
     # the solver of the outcome: FATROP's own answer, or IPOPT's after a fallback
     ret = f"{run.structure.solver.upper()} returned {outcome.return_status}"
     if limit_only:
