@@ -11,8 +11,9 @@ machine (printed with it); nothing here is a pass/fail test.
 2. Design-only throughput (cases/s of the whole ``run_batch`` call: pool start-up, the
    sweep as columns, part files and the merged table) on a 100,000-case sweep with 1
    and 2 local worker processes and on a Dask ``LocalCluster`` of 2 single-threaded
-   worker processes (started and warmed before the timed calls, as a cluster is, in a
-   process of its own), each call a fresh process, in interleaved rounds (each ratio
+   worker processes (started and warmed before each timed Dask call, as a cluster is, in
+   a process of its own, and closed after it, so that its idle event loops take no CPU
+   from the local runs), each call a fresh process, in interleaved rounds (each ratio
    against the mean of the two runs beside it), with the CPU time of the calling process and of
    the workers beside each wall time (a ratio of CPU times is what the load of other
    jobs disturbs least); the shipped
@@ -33,6 +34,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -113,14 +115,15 @@ if "scheduler" in kwargs:  # the client library, as a Dask user's process has it
     import dask.distributed
     client_import = time.perf_counter() - t
 import recopt.batch.runner as runner
-pool = {}  # the parent's CPU clock when the chunks start running and when they end
+pool = {}  # the parent's CPU clock when the chunks start running and when the last ends
 run_chunks = runner._run
 def timed_run(*args):
-    pool["start"] = time.process_time()
-    try:
-        return run_chunks(*args)
-    finally:
+    *args, last = args
+    def timed_last():  # the outputs' end, after the last chunk: serial
         pool["end"] = time.process_time()
+        last()
+    pool["start"] = time.process_time()
+    return run_chunks(*args, timed_last)
 runner._run = timed_run
 load = os.getloadavg()[0]
 t, c = time.perf_counter(), time.process_time()
@@ -168,33 +171,60 @@ _ROUND = (("local, 2 workers", "2", "parquet"), ("local, 1 worker", "1", "parque
           ("local, 1 worker, CSV", "1", "csv"), ("local, 2 workers, CSV", "2", "csv"))
 
 
-def _timed_run(path, out, where, cluster) -> dict:
+def _timed_run(path, out, where, cluster=None) -> dict:
     """One ``run_batch`` call in a fresh process (:data:`_RUN_SCRIPT`) and its figures."""
-    before = _tree_cpu(cluster.pid)
+    before = _tree_cpu(cluster.pid) if cluster is not None else 0.0
     done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out, where],
                           capture_output=True, text=True, check=True, cwd=os.path.dirname(out))
     ran, wall, load, load_end, cpu, kids, client, during = done.stdout.split()
-    workers_cpu = (float(kids) if not where.startswith("tcp://")
-                   else _tree_cpu(cluster.pid) - before)
+    workers_cpu = (float(kids) if cluster is None else _tree_cpu(cluster.pid) - before)
     os.remove(out)
     return {"cases": int(ran), "wall": float(wall), "load": float(load),
             "load_end": float(load_end), "parent_cpu": float(cpu), "workers_cpu": workers_cpu,
             "parent_during": float(during), "client_import": float(client)}
 
 
+@contextmanager
+def _cluster(folder):
+    """A Dask LocalCluster in a process of its own: (its process, its address)."""
+    proc = subprocess.Popen([sys.executable, "-c", _CLUSTER_SCRIPT], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            cwd=folder)
+    try:
+        yield proc, proc.stdout.readline().strip()
+    finally:
+        proc.stdin.close()
+        proc.wait(timeout=60)
+
+
+def _idle_cpu(cluster, seconds=5.0) -> float:
+    """CPU time [s] per second of wall time of an idle cluster's process tree."""
+    before, t = _tree_cpu(cluster.pid), time.perf_counter()
+    time.sleep(seconds)
+    return (_tree_cpu(cluster.pid) - before) / (time.perf_counter() - t)
+
+
+def _dask_run(path, out, folder) -> dict:
+    """One timed Dask run on a cluster started for it and warmed by one untimed batch
+    (its workers' imports, as a cluster that serves batches has), closed after it."""
+    with _cluster(folder) as (cluster, address):
+        _timed_run(path, os.path.join(folder, "warm.parquet"), address, cluster)
+        return _timed_run(path, out, address, cluster)
+
+
 def bench_scaling(quick: bool) -> dict:
     """Interleaved rounds of the design-only sweep: 1 and 2 local workers, Dask.
 
-    Each timed call runs in a fresh process of its own (as ``recopt batch`` does), so the
-    local runs never share a process with the Dask cluster's threads; the cluster runs
-    in a process of its own, started before the rounds and warmed by one untimed batch
-    (its workers import recopt and pyarrow once, as a cluster that serves batches has);
-    one untimed local batch warms the file cache alike. A round is :data:`_ROUND`. Each
-    run records the wall time of the whole ``run_batch`` call, the CPU time of the
-    calling process during it (set-up and pool start before the chunks run, the merge
-    while they run, its end after) and of its workers (local: the joined child
-    processes; Dask: the cluster's process tree, scheduler included, by psutil, before
-    and after the call).
+    Each timed call runs in a fresh process of its own (as ``recopt batch`` does). The
+    Dask cluster runs in a process of its own, started for each Dask run (outside the
+    timer) and warmed by one untimed batch, and closed after it: an idle cluster keeps
+    its event loops ticking (:func:`_idle_cpu`), which would take CPU from the local
+    runs beside it. One untimed local batch warms the file cache. A round is
+    :data:`_ROUND`. Each run records the wall time of the whole ``run_batch`` call, the
+    CPU time of the calling process during it (set-up and pool start before the chunks
+    run, the merge while they run, its end after) and of its workers (local: the joined
+    child processes; Dask: the cluster's process tree, scheduler included, by psutil,
+    before and after the call).
     """
 
     from recopt.batch import load_sweep
@@ -205,21 +235,15 @@ def bench_scaling(quick: bool) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         path = _design_sweep(Path(tmp) / "design.toml", cases)
         sweep = load_sweep(path)
-        cluster = subprocess.Popen([sys.executable, "-c", _CLUSTER_SCRIPT],
-                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                   stderr=subprocess.DEVNULL, text=True, cwd=tmp)
-        try:
-            address = cluster.stdout.readline().strip()
-            for where in (address, "2"):  # untimed: the cluster's imports, the file cache
-                _timed_run(path, os.path.join(tmp, "warm.parquet"), where, cluster)
-            for r in range(rounds):
-                for name, where, kind in _ROUND:
-                    out = os.path.join(tmp, f"s{r}{len(runs[name])}.{kind}")
-                    order.append((r, name, len(runs[name])))
-                    runs[name].append(_timed_run(path, out, where or address, cluster))
-        finally:
-            cluster.stdin.close()
-            cluster.wait(timeout=60)
+        with _cluster(tmp) as (cluster, _):
+            idle = _idle_cpu(cluster)
+        _timed_run(path, os.path.join(tmp, "warm.parquet"), "2")  # untimed: the file cache
+        for r in range(rounds):
+            for name, where, kind in _ROUND:
+                out = os.path.join(tmp, f"s{r}{len(runs[name])}.{kind}")
+                order.append((r, name, len(runs[name])))
+                runs[name].append(_timed_run(path, out, where) if where
+                                  else _dask_run(path, out, tmp))
         # CPU time of the column path itself, in this process: what the load of other
         # jobs inflates least (the ceiling of 2 cores is 2 / this, before any overhead)
         from recopt.batch import COLUMN_CHUNK_SIZE, BatchOptions
@@ -232,7 +256,7 @@ def bench_scaling(quick: bool) -> dict:
             chunk_table(sweep, ids[k:k + COLUMN_CHUNK_SIZE], BatchOptions())
         cpu_per_case = (time.process_time() - c0) / len(ids)
     return {"cpu_per_case": cpu_per_case, "cases": sweep.size, "rounds": rounds,
-            "runs": runs, "order": order, **_ratios(runs, rounds)}
+            "runs": runs, "order": order, "idle_cluster_cpu": idle, **_ratios(runs, rounds)}
 
 
 def _ratios(runs, rounds) -> dict:
@@ -408,11 +432,13 @@ def main(argv=None) -> int:
               "local 2, local 1, local 2, every ratio taken against the mean of the two "
               "runs beside it in its round (A B A: a load that drifts through the round "
               "cancels). The Dask LocalCluster (2 worker processes of 1 thread, nannies, "
-              "in a process of its own) is started before the timed calls and warmed by one "
+              "in a process of its own) is started before each Dask run and warmed by one "
               "untimed batch, so its workers have imported recopt and pyarrow, as a "
-              "cluster that serves batches has (one untimed local batch warms the file "
-              "cache alike); the Dask runs import `dask.distributed` before the timer, as "
-              "a Dask user's process has it loaded: "
+              "cluster that serves batches has, and closed after it: an idle cluster "
+              f"takes {sc['idle_cluster_cpu']:.3f} CPU-s per second (its event loops, "
+              "measured here), which would slow the local runs beside it (one untimed "
+              "local batch warms the file cache); the Dask runs import `dask.distributed` "
+              "before the timer, as a Dask user's process has it loaded: "
               f"{sc['client_import']:.2f} s, median, not in the wall times; connecting "
               "the client is. "
               "*parent CPU*: CPU time of the calling process during the call, and the part "

@@ -42,7 +42,9 @@ def vector_designs(q0, weight, final_q, design_limit_load, shock_factor, density
     n = n_min.copy() if stages is None else np.where(np.asarray(stages) > 0, stages, n_min)
     n = np.where(n_min > 0, n, 0)  # W_T X_S >= DLL: no load-limited stage decelerates
     groups = []
-    for count in np.unique(n):
+    # the stage counts present (np.unique would import numpy.ma in every worker)
+    present = np.bincount(np.clip(n, 0, MAX_OPERATING_STAGES + 1).astype(int).reshape(-1))
+    for count in np.flatnonzero(present):
         if count <= 0 or count > MAX_OPERATING_STAGES:  # design() answers these one by one
             continue
         idx = np.nonzero(n == count)[0]

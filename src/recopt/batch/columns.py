@@ -468,9 +468,9 @@ class _Verdicts:
 
     def violated(self) -> list:
         """Per case, the names of the violated constraints, comma-separated in order."""
-        names = {int(b): ",".join(n for n in CONSTRAINT_ORDER if int(b) & _BIT[n])
-                 for b in np.unique(self.bits).tolist()}
-        return [names[b] for b in self.bits.tolist()]
+        bits = self.bits.tolist()
+        names = {b: ",".join(n for n in CONSTRAINT_ORDER if b & _BIT[n]) for b in set(bits)}
+        return [names[b] for b in bits]
 
 
 def design_group(seq, g) -> dict:

@@ -25,7 +25,7 @@ def _pool_call(chunk):
 
 
 def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, preload=(),
-               connect_timeout=DEFAULT_CONNECT_TIMEOUT):
+               connect_timeout=DEFAULT_CONNECT_TIMEOUT, last=None):
     """Run ``task(shared, chunk)`` for every chunk on local processes or a Dask cluster.
 
     Parameters
@@ -48,6 +48,9 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
         Modules the local workers' fork server imports once.
     connect_timeout : float
         Longest wait for the scheduler at an address to answer [s] (ProblemError).
+    last : callable, optional
+        Called once in this process after the last ``finished``, while the local workers
+        exit (before the Dask client closes): the caller's closing work overlaps theirs.
 
     Notes
     -----
@@ -61,7 +64,7 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
     if scheduler is not None:
         client = (connect_scheduler(scheduler, connect_timeout) if isinstance(scheduler, str)
                   else scheduler)
-        _chunks_dask(client, task, shared, chunks, finished)
+        _chunks_dask(client, task, shared, chunks, finished, last)
         return
     chunks = list(chunks)
     if workers is None:
@@ -69,7 +72,10 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
     if workers == 0 or len(chunks) <= 1:  # one chunk: a pool would not help
         for chunk in chunks:
             finished(task(shared, chunk))
+        if last is not None:
+            last()
         return
+    import threading
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     ctx = _context(preload)
@@ -89,12 +95,19 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
                 nxt = next(queue, None)
                 if nxt is not None:
                     pending.add(pool.submit(_pool_call, nxt))
+        # the workers exit (and are joined) while ``last`` runs here
+        closer = threading.Thread(target=pool.shutdown, name="recopt-pool-shutdown")
+        closer.start()
+        try:
+            if last is not None:
+                last()
+        finally:
+            closer.join()
     except BaseException:  # Ctrl-C or a broken pool: stop now, finished parts are kept
         pool.shutdown(wait=False, cancel_futures=True)
         for proc in list((getattr(pool, "_processes", None) or {}).values()):
             proc.terminate()
         raise
-    pool.shutdown(wait=True)
 
 
 def _context(preload):
@@ -147,7 +160,7 @@ def connect_scheduler(address: str, timeout: float = DEFAULT_CONNECT_TIMEOUT):
                            f"({type(exc).__name__}: {exc})") from None
 
 
-def _chunks_dask(client, task, shared, chunks, finished):
+def _chunks_dask(client, task, shared, chunks, finished, last=None):
     from dask.distributed import as_completed
 
     with client:
@@ -166,3 +179,5 @@ def _chunks_dask(client, task, shared, chunks, finished):
             nxt = next(queue, None)
             if nxt is not None:
                 ac.add(client.submit(task, remote, nxt, pure=False))
+        if last is not None:
+            last()

@@ -117,13 +117,18 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     tally = _Tally(store.parts_dir, _progress_bar(cases.size, len(store.done)) if progress
                    else None)
     t0 = time.perf_counter()
+    outputs = []
+
+    def finish():  # the outputs complete, the parts removed (while the workers exit)
+        outputs.extend(tally.merge.close())
+        shutil.rmtree(store.parts_dir)
+
     try:  # the outputs grow as the chunks finish, not in a serial step after the last one
         tally.merge = TableMerge(store.parts_dir, out, parquet, store.schema,
                                  [chunk[0] for chunk in chunks], options.units,
                                  options.optimize)
         where = _run(_Shared(cases, options, store.parts_dir.absolute(), out is not None,
-                             parquet is not None), chunks, tally, workers, client)
-        outputs = tally.merge.close()
+                             parquet is not None), chunks, tally, workers, client, finish)
     except BaseException:
         if tally.merge is not None:
             tally.merge.abort()
@@ -132,7 +137,6 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
         raise
     finally:
         tally.close()
-    shutil.rmtree(store.parts_dir)
     return BatchSummary(total=cases.size, skipped=len(store.done), ran=tally.ran,
                         failed=tally.failed, infeasible=tally.infeasible,
                         seconds=time.perf_counter() - t0, outputs=outputs,
@@ -152,22 +156,23 @@ def _outputs(cases, out, parquet):
     return out, parquet
 
 
-def _run(shared, chunks, tally, workers, client):
+def _run(shared, chunks, tally, workers, client, last):
     """Run the chunks (:func:`_batch_task` with ``shared``) on the Dask ``client``, else
-    on ``workers`` local processes (None: one per core); the number of local workers
-    used (0: in this process)."""
+    on ``workers`` local processes (None: one per core), then ``last()``; the number of
+    local workers used (0: in this process)."""
     if client is not None:
         run_chunks(_batch_task, shared._replace(token=_run_token(shared.parts_dir)), chunks,
-                   tally.finished, scheduler=client)
+                   tally.finished, scheduler=client, last=last)
         return None
     if workers is None:
         workers = os.cpu_count() or 1
     if workers == 0 or len(chunks) <= 1:  # one chunk: a pool would not help
         for chunk in chunks:
             tally.finished(_batch_task(shared, chunk))
+        last()
         return 0
     run_chunks(_batch_task, shared, chunks, tally.finished, workers=workers,
-               preload=_preload(shared))
+               preload=_preload(shared), last=last)
     return workers
 
 
@@ -354,7 +359,7 @@ def _preload(shared: _Shared) -> list:
     """The modules a worker needs (imported once, before the workers start)."""
     options = shared.options
     return (["recopt.batch.vector", "recopt.batch.columns", "recopt.procedure", "numpy",
-             "numpy.ma", "pyarrow", "recopt.output.files", "recopt.core.atmosphere",
+             "pyarrow", "recopt.output.files", "recopt.core.atmosphere",
              "recopt.util.labels"]
             + (["pyarrow.csv"] if shared.csv else [])
             + (["pyarrow.parquet", "recopt.batch.pqjoin"] if shared.parquet else [])
