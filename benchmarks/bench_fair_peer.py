@@ -137,6 +137,7 @@ def run_case(label, problem, n, objective, repeat, opt):
     scale = float(first.baseline_value) if math.isfinite(first.baseline_value) else 1.0
     fun = exact_peer(problem, n, objective, spp, canopy, scale)
     fun_c = compiled_peer(fun, a0)
+    from recopt.globalcheck import dp_compiled
     from recopt.optimizer import optimize_columns
     from recopt.util import native
 
@@ -161,6 +162,8 @@ def run_case(label, problem, n, objective, repeat, opt):
         methods["batch"] = lambda: optimize_columns(objective, spp, q0=q0s, **data)
     for fn in methods.values():  # warm: cached solver, baseline, first-call imports
         fn()
+    for _ in range(dp_compiled.BUILD_AFTER):  # a long-running process: the DP's Function built
+        ours(True)
     native.prepare(wait=True)  # every Function of this process compiled to C now
     for _ in range(3):  # the calls that check the compiled code and swap it in
         for fn in methods.values():

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 __all__ = ["is_symbolic", "log", "log1p", "sqrt", "exp", "sin", "cos", "atan", "fmax", "fmin",
-           "where"]
+           "where", "all_of"]
 
 
 #: types that are never CasADi objects (checked first: the closed form runs on floats
@@ -99,3 +99,11 @@ def where(condition, a, b):
     if is_symbolic(condition, a, b):
         return _casadi().if_else(condition, a, b)
     return np.where(condition, a, b)
+
+
+def all_of(*conditions):
+    """Element-wise logical and of ``conditions`` (``logic_and`` for CasADi)."""
+    out = conditions[0]
+    for c in conditions[1:]:
+        out = _casadi().logic_and(out, c) if is_symbolic(out, c) else out & c
+    return out

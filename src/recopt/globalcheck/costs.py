@@ -12,11 +12,12 @@ import math
 import numpy as np
 
 from recopt.core import staging
+from recopt.core.backend import all_of, fmin, where
 from recopt.globalcheck.grid import ALPHA_MAX
 
 
 def stage_cost(problem, shock_factor, q_start, q_end, objective, weights,
-                alpha_max=ALPHA_MAX, area=None):
+               alpha_max=ALPHA_MAX, area=None):
     """Cost of stages from q_start to q_end (arrays); inf where infeasible.
 
     The drag area is the load-limited one (Eq. 2 / Appendix, with the problem's payload
@@ -28,21 +29,30 @@ def stage_cost(problem, shock_factor, q_start, q_end, objective, weights,
     if area is not None:
         limit = np.where(np.isnan(area), limit, area)
     with np.errstate(divide="ignore", invalid="ignore"):
-        q_t = staging.terminal_q(p.weight, limit, p.payload_drag_area)
-        alpha = staging.alpha_from_q(q_start, q_t, q_end)
-    ok = ((q_end <= q_start) & (alpha < min(alpha_max, ALPHA_MAX) + 1e-15) & (alpha >= 0.0)
-          & (limit > 0.0) & (q_t < q_start))
-    alpha = np.where(ok, alpha, 0.0)
-    q_t = np.where(ok, q_t, 1.0)
-    qs = np.where(ok, q_start, 2.0)
+        return area_cost(p.weight, p.payload_drag_area, p.density, p.gravity, limit, q_start,
+                         q_end, objective, weights, alpha_max)
+
+
+def area_cost(weight, payload_drag_area, density, gravity, drag_area, q_start, q_end,
+              objective, weights, alpha_max=ALPHA_MAX):
+    """Cost of a stage of drag area ``drag_area`` from q_start to q_end; inf where no alpha
+    in [0, alpha_max) or no positive area connects them. Floats, numpy arrays or CasADi
+    symbols alike (the compiled DP traces it)."""
+    q_t = staging.terminal_q(weight, drag_area, payload_drag_area)
+    alpha = staging.alpha_from_q(q_start, q_t, q_end)
+    ok = all_of(q_end <= q_start, alpha < fmin(alpha_max, ALPHA_MAX) + 1e-15, alpha >= 0.0,
+                drag_area > 0.0, q_t < q_start)
+    alpha = where(ok, alpha, 0.0)
+    q_t = where(ok, q_t, 1.0)
+    qs = where(ok, q_start, 2.0)
     cost = 0.0
     if objective in ("altitude", "weighted"):
-        dz = staging.stage_altitude(q_t, alpha, p.density, p.gravity)
+        dz = staging.stage_altitude(q_t, alpha, density, gravity)
         cost = cost + (weights[0] if objective == "weighted" else 1.0) * dz
     if objective in ("time", "weighted"):
-        dt = staging.stage_time(qs, q_t, alpha, p.density, p.gravity)
+        dt = staging.stage_time(qs, q_t, alpha, density, gravity)
         cost = cost + (weights[1] if objective == "weighted" else 1.0) * dt
-    return np.where(ok, cost, np.inf)
+    return where(ok, cost, math.inf)
 
 
 def edge_matrix(problem, shock_factor, q, objective, weights, alpha_max=ALPHA_MAX,

@@ -157,7 +157,7 @@ def _polish(problem, xs, x_grid, blocks, dar, objective, weights, step, alpha_ma
 def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
                stages_per_parachute="auto", weights=None, polish=True,
                check_limits=True, alpha_max=None, refine=None,
-               time_limit=DEFAULT_TIME_LIMIT) -> DPResult:
+               time_limit=DEFAULT_TIME_LIMIT, compiled=True) -> DPResult:
     """Globally optimal alphas of N load-limited stages by dynamic programming.
 
     Parameters
@@ -201,6 +201,12 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         Wall-time limit of the call [s] (default :data:`DEFAULT_TIME_LIMIT`), checked in
         every loop over stages and parachute assignments and in the polish: past it the
         result has ``success`` False, ``timed_out`` True and says so in ``message``.
+    compiled : bool or "now", optional
+        Payload drag or an existing canopy: run the chain's passes as one Function
+        compiled to C once this process has asked for the structure often enough and the
+        code is in (:mod:`recopt.globalcheck.dp_compiled`; the same passes up to
+        round-off), the numpy passes before. "now": that Function at once, compiled or
+        not; False: always the numpy passes (the independent reference).
 
     Returns
     -------
@@ -219,12 +225,13 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
         return r
 
     return bounded(lambda: _dp_optimum(problem, stages, objective, grid, stages_per_parachute,
-                                       weights, polish, check_limits, alpha_max, refine),
+                                       weights, polish, check_limits, alpha_max, refine,
+                                       compiled),
                    time_limit, stopped)
 
 
 def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights, polish,
-                check_limits, alpha_max, refine) -> DPResult:
+                check_limits, alpha_max, refine, compiled=True) -> DPResult:
     p = problem
     n = int(stages)
     if objective == "cutter_time":
@@ -239,7 +246,7 @@ def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights,
     _check_arguments(objective, weights, stages)
     if p.payload_drag_area != 0.0 or p.final_drag_area is not None:
         return solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polish,
-                                check_limits, alpha_max, refine)
+                                check_limits, alpha_max, refine, compiled)
     return _dp_load_limited(p, n, objective, grid, stages_per_parachute, weights, polish,
                             check_limits, alpha_max)
 

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from recopt.core import staging
+from recopt.globalcheck import dp_compiled
 from recopt.globalcheck.costs import edge_matrix, stage_cost
 from recopt.globalcheck.deadline import check_time
 from recopt.globalcheck.dp_result import (
@@ -56,7 +57,7 @@ def _resolve_counts(p, n, stages_per_parachute):
 
 
 def solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polish, check_limits,
-                     alpha_max, refine=None):
+                     alpha_max, refine=None, compiled=True):
     """DP without the scaling of Sections II-III: payload drag and/or a final canopy.
 
     Every edge cost comes straight from the closed form on the grid (no homogeneity is
@@ -71,6 +72,12 @@ def solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polis
     coarse steps of its path in each layer, and (``polish``) once more 10 times denser
     within two steps of that path: the grid optimum then lies within about
     (h/2)^2 of the continuous one, h the finest step, without a local solver.
+
+    ``compiled``: run the passes as one Function compiled to C where
+    :func:`recopt.globalcheck.dp_compiled.applies` and its code is in
+    (:func:`recopt.globalcheck.dp_compiled.kernel`; the same passes, up to round-off), the
+    numpy passes else; "now": that Function at once, compiled or not (tests); False: the
+    numpy passes, the independent reference.
     """
     if objective == "weighted" and (weights is None or len(weights) != 2):
         raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
@@ -86,17 +93,27 @@ def solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polis
     lo, hi, relaxed, why = _node_bounds(p, n, counts)
     if why:
         return fail(why, objective, n)
-    nodes = _general_pass(p, chain.xs, q, chain.areas, lo, hi, objective, weights, alpha_max,
-                          True)
-    if nodes is None:
+    levels = _refinements(refine, polish, n)
+    fun = dp_compiled.kernel(chain, len(q), levels, compiled == "now") \
+        if compiled and dp_compiled.applies(p, n, levels) else None
+    if fun is not None:
+        found = dp_compiled.solve_chain(fun, chain, q, step, levels, lo, hi)
+        path, err, step = (None, None, step) if found is None else found
+        points += sum((4 * f + 1) * (n - 1) for f in levels)
+    else:
+        nodes = _general_pass(p, chain.xs, q, chain.areas, lo, hi, objective, weights,
+                              alpha_max, True)
+        path, err = (None, None) if nodes is None else (q[np.asarray(nodes)], None)
+    if path is None:
         return fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
                     "for this N and parachute assignment (or the grid is too coarse)",
                     objective, n, points, step)
-    levels = _refinements(refine, polish, n)
-    path, step, points = _refined(chain, q[np.asarray(nodes)], step, points, levels, lo, hi)
+    if err is None:
+        path, step, points = _refined(chain, path, step, points, levels, lo, hi)
     chosen = chain.design(path, counts)
     value = objective_of(chosen, objective, weights)
-    err = chain.rounding_error(path, value, step) if n > 1 else 0.0
+    if err is None:
+        err = chain.rounding_error(path, value, step) if n > 1 else 0.0
     notes = [_grid_note(p, n, objective, coarse, levels, step)]
     lower = grid_lower_bound(value, value, err, notes)
     notes += _assignment_notes(counts, relaxed)

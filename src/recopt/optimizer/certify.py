@@ -171,8 +171,9 @@ def convex_check(p, s, value, objective, floor=1e-12, time_limit=None):
     return ok, check, c.alphas
 
 
-def dp_check(p, s, value, objective, weights, baseline, time_limit=None):
-    """Certificate by dynamic programming over ln q (recopt.globalcheck.dp_optimum)."""
+def dp_check(p, s, value, objective, weights, baseline, time_limit=None, compiled=True):
+    """Certificate by dynamic programming over ln q (recopt.globalcheck.dp_optimum;
+    ``compiled`` False: its numpy passes, the independent reference of ``full``)."""
     from recopt.globalcheck import certify, dp_optimum
     from recopt.globalcheck.dp import DEFAULT_TIME_LIMIT as DP_TIME_LIMIT
 
@@ -181,7 +182,8 @@ def dp_check(p, s, value, objective, weights, baseline, time_limit=None):
     try:
         dp = dp_optimum(p, s.n, objective, stages_per_parachute=list(s.chutes),
                         weights=dp_weights if objective == "weighted" else None,
-                        alpha_max=ALPHA_MAX, time_limit=time_limit or DP_TIME_LIMIT)
+                        alpha_max=ALPHA_MAX, time_limit=time_limit or DP_TIME_LIMIT,
+                        compiled=compiled)
     except (NotImplementedError, ValueError) as exc:
         return None, f"dynamic programming failed: {exc}", None
     if dp.timed_out:
@@ -273,7 +275,7 @@ def _applicable(ctx: CheckContext, p: Problem, value: float, floor: float):
         out.append(lambda: convex_check(p, s, value, objective, floor, ctx.time_left()))
     if dp_ok:
         out.append(lambda: dp_check(p, s, value, objective, ctx.weights, ctx.baseline,
-                                    ctx.time_left()))
+                                    ctx.time_left(), compiled=not ctx.full))
     if objective == "q0" and not s.free_area and (ctx.full or not convex_ok):
         out.append(lambda: envelope_check(p, s, value, ctx.time_left()) + (None,))
     return out

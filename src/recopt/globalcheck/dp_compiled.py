@@ -1,0 +1,422 @@
+"""The payload / canopy chain of :mod:`.dp_general` as one compiled CasADi Function.
+
+The passes of :func:`recopt.globalcheck.dp_general.solve_dp_general` (the coarse grid over
+the whole range, then the bands of denser nodes near its path, then the rounding-error
+estimate at the final path) run here as one MX Function per structure (N, objective,
+whether the last stage is an existing canopy, whether there is payload drag, the grid and
+the refinement factors), compiled to C by :mod:`recopt.util.native` once it has been
+called often enough. The stage costs are :func:`recopt.globalcheck.costs.area_cost`, the
+function the numpy passes evaluate, traced in CasADi SX; the shortest paths are min-plus
+sweeps with the argmin kept per target node, and the path is read back from them.
+
+Where it differs from the numpy passes, and why:
+
+* A middle stage (load-limited, no payload drag: every stage but the first and the last)
+  is positively homogeneous: its cost is q_s^p psi(q_e / q_s) (p = 1 for altitude, 1/2 for
+  time; both terms for weighted). On a grid uniform in ln q the ratio takes one value per
+  drop in nodes, so a sweep evaluates psi once per drop (the numpy coarse pass does the
+  same), not once per pair of nodes. The band nodes are therefore the lattice
+  c exp(o) (c the path's node, o the band's offsets) without the clip to [q_F, q_0] (a node
+  outside that range is infeasible anyway: every alpha must lie in [0, 1)), and the bound
+  nodes the numpy band inserts (a node bound inside the band, and q_F, q_0) are two extra
+  nodes per layer, max(lo, q_F) and min(hi, q_0) clipped into the band, evaluated
+  directly.
+* Payload drag makes the middle stages' costs depend on q_s itself: those structures with
+  a middle stage (N >= 3) stay with the numpy passes (:func:`applies`).
+
+The answer is the numpy passes' up to round-off (the same nodes up to the last bits of
+their logarithms, the same costs); ``tests/test_globalcheck.py`` compares the two on
+random problems.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from recopt.globalcheck.costs import area_cost
+from recopt.globalcheck.grid import ALPHA_MAX
+
+__all__ = ["BUILD_AFTER", "MAX_STAGES", "applies", "kernel", "solve_chain", "clear_cache"]
+
+#: largest N run here (the rounding-error estimate has 2 m + 2 m (m + 1) points, m = N - 1)
+MAX_STAGES = 6
+#: the step of the rounding-error estimate's central differences (as the numpy passes')
+_FD_STEP = 1e-4
+#: requests of a structure before its Function is built (building it costs about as
+#: much as this many numpy passes; a short script never pays for it)
+BUILD_AFTER = 32
+_CACHE: dict = {}
+_CALLS: dict = {}
+#: the psi parts of each objective (the altitude's scales with q_s, the time's with sqrt q_s)
+_PARTS = {"altitude": ("psi_z",), "time": ("psi_t",), "weighted": ("psi_z", "psi_t")}
+#: parameters of one stage's edge Function: W, DLL, payload drag, rho, g, w_z, w_t,
+#: alpha_max, X_S, drag area (the canopy's; unused for a load-limited stage)
+_EDGE_PARAMS = 10
+
+
+def clear_cache() -> None:
+    """Drop the built Functions and the request counts (built again on later use)."""
+    _CACHE.clear()
+    _CALLS.clear()
+
+
+def applies(problem, n, levels) -> bool:
+    """Whether the chain of N stages with band factors ``levels`` can run here."""
+    return (2 <= n <= MAX_STAGES and len(levels) in (1, 2)
+            and (problem.payload_drag_area == 0.0 or n == 2))
+
+
+def kernel(chain, points, levels, now=False):
+    """The structure's compiled Function when it serves (its C code loaded), else None.
+
+    The Function is built at the structure's :data:`BUILD_AFTER`-th request in this
+    process (``now``: at once, and returned whether compiled or not, for tests), then
+    counts towards its compilation (:class:`recopt.util.native.Compiled`) at each request.
+    """
+    key = (chain.n, chain.objective, chain.areas[-1] is not None,
+           chain.p.payload_drag_area != 0.0, int(points), tuple(levels))
+    fun = _CACHE.get(key)
+    if fun is None:
+        calls = _CALLS[key] = _CALLS.get(key, 0) + 1
+        if calls < BUILD_AFTER and not now:
+            return None
+        fun = _CACHE[key] = _kernel(*key)
+    handle = fun.native
+    if now or handle.state in ("native", "loaded"):
+        return fun  # a loaded library is checked against the VM at this call
+    if handle.pending:
+        handle.tick()
+    return None
+
+
+def solve_chain(fun, chain, q, step, levels, lo, hi):
+    """(path of q nodes, the rounding-error estimate at it, the final step) of the chain
+    by the Function ``fun`` (:func:`kernel`), or None when no coarse path meets the
+    staging limits.
+
+    ``q`` and ``step`` are the coarse grid (q_0 first), ``levels`` the band factors, ``lo``
+    and ``hi`` the node bounds (:func:`recopt.globalcheck.dp_general._node_bounds`).
+    """
+    p, n = chain.p, chain.n
+    canopy = chain.areas[-1] is not None
+    weights = chain.weights if chain.objective == "weighted" else (0.0, 0.0)
+    common = [p.weight, p.design_limit_load, p.payload_drag_area, p.density, p.gravity,
+              float(weights[0]), float(weights[1]), float(min(chain.alpha_max, ALPHA_MAX))]
+    params = np.array(common + list(chain.xs) + [chain.areas[-1] if canopy else 1.0, step]
+                      + [float(v) for v in lo[1:n]] + [float(v) for v in hi[1:n]])
+    path, coarse, err = fun(q, params)
+    if not math.isfinite(float(coarse[0])):
+        return None
+    for factor in levels:
+        step = step / factor  # as the numpy passes divide it
+    return path.copy(), float(err[0]), step
+
+
+def _kernel(n, objective, canopy, payload, points, levels):
+    """The BufferedCall of the structure's Function: (q grid, params) -> (path, coarse
+    value, rounding-error estimate)."""
+    import casadi as ca
+
+    from recopt.optimizer.graph import BufferedCall
+
+    q = ca.MX.sym("q", points)
+    params = ca.MX.sym("params", 8 + n + 2 + 2 * (n - 1))
+    kit = _Kit(n, objective, canopy, params)
+    path, coarse = kit.coarse(q)
+    step = params[8 + n + 1]
+    for factor in levels:
+        step = step / factor
+        path = kit.band(path, step, factor)
+    fun = ca.Function(f"recopt_dp_chain_{n}", [q, params],
+                      [ca.vertcat(*path), coarse, kit.rounding_error(path, step)])
+    return BufferedCall(fun)
+
+
+class _Kit:
+    """The pieces of one structure's Function: stage costs, sweeps, picks."""
+
+    def __init__(self, n, objective, canopy, params):
+        import casadi as ca
+
+        self.ca, self.n, self.objective, self.canopy = ca, n, objective, canopy
+        self.common = params[:8]
+        self.xs = [params[8 + k] for k in range(n)]
+        self.area = params[8 + n]
+        self.lo = [None] + [params[8 + n + 2 + k] for k in range(n - 1)]
+        self.hi = [None] + [params[8 + n + 2 + (n - 1) + k] for k in range(n - 1)]
+        self.edge = {"load": _edge_function(objective, "load"),
+                     "canopy": _edge_function(objective, "canopy"),
+                     "psi_z": _edge_function("altitude", "psi"),
+                     "psi_t": _edge_function("time", "psi")}
+
+    def stage_params(self, k):
+        ca = self.ca
+        return ca.vertcat(self.common, self.xs[k], self.area)
+
+    def costs(self, k, q_start, q_end):
+        """Costs of stage k (0-based) from q_start to q_end, (rows of) equal length; a
+        scalar on either side is shared."""
+        ca = self.ca
+        kind = "canopy" if (self.canopy and k == self.n - 1) else "load"
+        size = max(q_start.numel(), q_end.numel())
+        if size == 1:
+            return self.edge[kind](q_start, q_end, self.stage_params(k))
+        shared = [i for i, v in enumerate((q_start, q_end)) if v.numel() == 1] + [2]
+        mapped = self.edge[kind].map(f"{kind}_{size}", "serial", size, shared, [])
+        return mapped(ca.vec(q_start).T if q_start.numel() > 1 else q_start,
+                      ca.vec(q_end).T if q_end.numel() > 1 else q_end,
+                      self.stage_params(k)).T
+
+    def psi(self, k, ratios):
+        """psi of middle stage k's homogeneous cost at ``ratios`` (a column), one column per
+        part of the objective (q_e / q_s -> the cost of opening at q_s = 1)."""
+        ca = self.ca
+        size = ratios.numel()
+        out = []
+        for name in _PARTS[self.objective]:
+            mapped = self.edge[name].map(f"{name}_{size}", "serial", size, [0, 2], [])
+            out.append(mapped(ca.MX(1.0), ratios.T, self.stage_params(k)).T)
+        return out
+
+    def penalty(self, k, nodes):
+        """0 where the nodes of layer k meet its bounds, inf else."""
+        ca = self.ca
+        ok = ca.logic_and(nodes >= self.lo[k] * (1 - 1e-12), nodes <= self.hi[k] * (1 + 1e-12))
+        return ca.if_else(ok, ca.MX.zeros(nodes.shape), ca.inf)
+
+    def coarse(self, q):
+        """The coarse pass over the uniform grid ``q``: (path of MX nodes, its value)."""
+        ca = self.ca
+        points = q.numel()
+        q0, qf = q[0], q[points - 1]
+        values = self.costs(0, q0, q) + self.penalty(1, q)
+        weights = ca.repmat(self.common[5:7], 1, points)
+        sweep = _coarse_sweep(points, self.objective).fold(points)
+        args = []
+        for k in range(1, self.n - 1):
+            state = ca.vertcat(*self.psi(k, q / q0), ca.inf * ca.DM.ones(points),
+                               ca.DM.zeros(points))
+            steps = ca.vertcat(values.T, q.T, ca.DM(np.arange(points)).T, weights)
+            state = sweep(state, steps)
+            best, arg = state[-2 * points:-points], state[-points:]
+            values = best + self.penalty(k + 1, q)
+            args.append(arg)
+        total = values + self.costs(self.n - 1, q, qf)
+        value, last = _pick(total)
+        nodes = [last]
+        for arg in reversed(args):
+            nodes.append(arg[nodes[-1]])
+        nodes = nodes[::-1]
+        return [q0] + [q[i] for i in nodes] + [qf], value
+
+    def band(self, path, fine, factor, width=2):
+        """The band pass around ``path`` with nodes ``fine`` apart: the new path."""
+        ca = self.ca
+        n = self.n
+        size = 2 * width * factor + 1
+        offsets = ca.DM(np.arange(-width * factor, width * factor + 1))
+        lattice, layers = [None], [None]
+        q0, qf = path[0], path[-1]
+        for k in range(1, n):
+            grid = path[k] * ca.exp(fine * offsets)
+            low = ca.fmax(self.lo[k], qf)
+            high = ca.fmin(self.hi[k], q0)
+            extra = ca.vertcat(ca.fmin(ca.fmax(low, grid[0]), grid[size - 1]),
+                               ca.fmin(ca.fmax(high, grid[0]), grid[size - 1]))
+            lattice.append(grid)
+            layers.append(ca.vertcat(grid, extra))
+        values = self.costs(0, q0, layers[1]) + self.penalty(1, layers[1])
+        args = []
+        ratios = ca.exp(fine * ca.DM(np.arange(-(size - 1), size)))
+        for k in range(1, n - 1):
+            best, arg = self._band_sweep(k, path, values, lattice[k], layers[k],
+                                         layers[k + 1], ratios, size)
+            values = best + self.penalty(k + 1, layers[k + 1])
+            args.append(arg)
+        total = values + self.costs(n - 1, layers[n - 1], qf)
+        _, last = _pick(total)
+        picks = [last]
+        for arg in reversed(args):
+            picks.append(arg[picks[-1]])
+        picks = picks[::-1]
+        return [q0] + [layers[k + 1][i] for k, i in enumerate(picks)] + [qf]
+
+    def _band_sweep(self, k, path, values, lattice, src, dst, ratios, size):
+        """(best cost into each node of layer k + 1, the source node of it) of middle stage
+        k: the lattice sources by homogeneity (psi per offset difference b - a, a window
+        shifted by one per source), then the two extra sources directly."""
+        ca = self.ca
+        psi = self.psi(k, path[k + 1] / path[k] * ratios)
+        # window of source a: psi[b - a + size - 1] over targets b; it takes psi[size - 2 - a]
+        # in front for source a + 1
+        state = ca.vertcat(*[p[size - 1:] for p in psi], ca.inf * ca.DM.ones(size + 2),
+                           ca.DM.zeros(size + 2))
+        feed = [size - 2 - a for a in range(size - 1)] + [0]
+        steps = ca.vertcat(values[:size].T, lattice.T, ca.DM(np.arange(size)).T,
+                           *[p[feed].T for p in psi],
+                           ca.repmat(ca.vertcat(dst[size:], self.stage_params(k)), 1, size))
+        state = _band_sweep(size, self.objective).fold(size)(state, steps)
+        best, arg = state[-2 * (size + 2):-(size + 2)], state[-(size + 2):]
+        for i in range(2):
+            cand = values[size + i] + self.costs(k, src[size + i], dst)
+            better = cand < best
+            best = ca.if_else(better, cand, best)
+            arg = ca.if_else(better, float(size + i), arg)
+        return best, arg
+
+    def rounding_error(self, path, step, d=_FD_STEP):
+        """:func:`recopt.globalcheck.grid.rounding_error_many` at the path, relative to the
+        path's cost."""
+        ca = self.ca
+        n = self.n
+        x = [ca.log(v) for v in path]
+        m = n - 1
+
+        def total(y):
+            full = [x[0]] + list(y) + [x[-1]]
+            q = [ca.exp(v) for v in full]
+            return sum(self.costs(k, q[k], q[k + 1]) for k in range(n))
+
+        value = sum(self.costs(k, path[k], path[k + 1]) for k in range(n))
+        y = x[1:-1]
+
+        def at(shift):
+            raw = total([y[i] + shift.get(i, 0.0) for i in range(m)]) / value
+            return ca.if_else(_finite(raw), raw, 1e6)
+
+        g = [(at({i: d}) - at({i: -d})) / (2 * d) for i in range(m)]
+        hess = {}
+        for i in range(m):
+            for j in range(i, m):
+                corners = []
+                for si, sj in ((d, d), (d, -d), (-d, d), (-d, -d)):
+                    shift = {i: si} if i != j else {i: si + sj}
+                    if i != j:
+                        shift[j] = sj
+                    corners.append(at(shift))
+                pp, pm, mp, mm = corners
+                hess[i, j] = (pp - pm - mp + mm) / (4 * d * d)
+        sum_g = sum(ca.fabs(v) for v in g)
+        sum_h = sum(ca.fabs(v) * (1 if i == j else 2) for (i, j), v in hess.items())
+        largest = ca.mmax(ca.fabs(ca.vertcat(*g, *hess.values())))
+        ok = ca.logic_and(_finite(largest), largest <= 1e5)
+        err = value * (sum_g * step + 0.5 * (step / 2) ** 2 * sum_h)
+        return ca.if_else(ok, err, math.nan)
+
+
+def _finite(x):
+    import casadi as ca
+
+    return ca.logic_and(x == x, ca.fabs(x) < ca.inf)
+
+
+@functools.lru_cache(maxsize=None)
+def _edge_function(objective, kind):
+    """SX Function (q_start, q_end, stage params) -> cost of one edge (inf where
+    infeasible): ``kind`` "load" (load-limited area), "canopy" (the given area) or "psi"
+    (load-limited without payload drag, opening at q_start = 1: psi of the homogeneous
+    form)."""
+    import casadi as ca
+
+    from recopt.core import staging
+
+    qs, qe = ca.SX.sym("qs"), ca.SX.sym("qe")
+    e = ca.SX.sym("e", _EDGE_PARAMS)
+    weight, dll, pay, rho, g, wz, wt, amax, xs, area = (e[i] for i in range(_EDGE_PARAMS))
+    if kind.startswith("psi"):
+        pay = 0.0
+    if kind != "canopy":
+        area = staging.load_limited_drag_area(qs, dll, xs, pay)
+    cost = area_cost(weight, pay, rho, g, area, qs, qe, objective, (wz, wt), amax)
+    return ca.Function(f"recopt_dp_edge_{objective}_{kind}", [qs, qe, e], [cost])
+
+
+@functools.lru_cache(maxsize=None)
+def _pick_step():
+    """SX Function (best, index of it), (v_i, i) -> the same with v_i taken if smaller."""
+    import casadi as ca
+
+    state, step = ca.SX.sym("state", 2), ca.SX.sym("step", 2)
+    better = step[0] < state[0]
+    return ca.Function("recopt_dp_pick", [state, step],
+                       [ca.vertcat(ca.if_else(better, step[0], state[0]),
+                                   ca.if_else(better, step[1], state[1]))])
+
+
+def _pick(column):
+    """(min, index of the first min) of an MX column, as numpy's argmin."""
+    import casadi as ca
+
+    size = column.numel()
+    steps = ca.vertcat(column.T, ca.DM(np.arange(size)).T)
+    out = _pick_step().fold(size)(ca.vertcat(ca.inf, 0.0), steps)
+    return out[0], out[1]
+
+
+def _scaled_row(objective, windows, q_start, weights):
+    """sum over the objective's parts of weight * scale(q_start) * window (as numpy's
+    homogeneous costs: weight 1 unless weighted)."""
+    import casadi as ca
+
+    row = 0.0
+    for name, window in zip(_PARTS[objective], windows):
+        scale = q_start if name == "psi_z" else ca.sqrt(q_start)
+        if objective == "weighted":
+            scale = weights[0 if name == "psi_z" else 1] * scale
+        row = row + scale * window
+    return row
+
+
+@functools.lru_cache(maxsize=None)
+def _coarse_sweep(points, objective):
+    """One source s of a coarse middle stage: state (psi windows, best, arg over targets t),
+    step (V_s, q_s, s, w_z, w_t) -> state; the window is psi[t - s] (inf for t < s) and
+    shifts by one node per source. A tie goes to the later source (the smaller drop, as
+    the numpy pass)."""
+    import casadi as ca
+
+    parts = len(_PARTS[objective])
+    state = ca.SX.sym("state", (parts + 2) * points)
+    step = ca.SX.sym("step", 5)
+    value, q_start, index, wz, wt = (step[i] for i in range(5))
+    windows = [state[i * points:(i + 1) * points] for i in range(parts)]
+    best, arg = state[parts * points:(parts + 1) * points], state[(parts + 1) * points:]
+    cand = value + _scaled_row(objective, windows, q_start, (wz, wt))
+    better = cand <= best
+    out = [ca.vertcat(ca.inf, w[:points - 1]) for w in windows]
+    out += [ca.if_else(better, cand, best), ca.if_else(better, index, arg)]
+    return ca.Function(f"recopt_dp_coarse_{objective}_{points}", [state, step],
+                       [ca.vertcat(*out)])
+
+
+@functools.lru_cache(maxsize=None)
+def _band_sweep(size, objective):
+    """One lattice source a of a band's middle stage: state (psi windows over the lattice
+    targets, best, arg over all size + 2 targets), step (V_a, q_a, a, the next psi entry
+    of each part, the two extra targets, the stage params) -> state."""
+    import casadi as ca
+
+    parts = len(_PARTS[objective])
+    targets = size + 2
+    state = ca.SX.sym("state", parts * size + 2 * targets)
+    step = ca.SX.sym("step", 3 + parts + 2 + _EDGE_PARAMS)
+    value, q_start, index = step[0], step[1], step[2]
+    feed = [step[3 + i] for i in range(parts)]
+    extras = [step[3 + parts], step[4 + parts]]
+    params = step[5 + parts:]
+    windows = [state[i * size:(i + 1) * size] for i in range(parts)]
+    best = state[parts * size:parts * size + targets]
+    arg = state[parts * size + targets:]
+    weights = (params[5], params[6])
+    edge = _edge_function(objective, "load")
+    row = ca.vertcat(_scaled_row(objective, windows, q_start, weights),
+                     *[edge(q_start, e, params) for e in extras])
+    cand = value + row
+    better = cand < best
+    out = [ca.vertcat(f, w[:size - 1]) for f, w in zip(feed, windows)]
+    out += [ca.if_else(better, cand, best), ca.if_else(better, index, arg)]
+    return ca.Function(f"recopt_dp_band_{objective}_{size}", [state, step],
+                       [ca.vertcat(*out)])
