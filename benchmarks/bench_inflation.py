@@ -89,16 +89,25 @@ def main() -> None:
     from recopt.util import native
 
     compiled = native.prepare()
-    # the parts of the call, at the converged X_S: a middle trial (one compiled call:
+    # the parts of the call: a middle trial at the converged X_S (one compiled call:
     # Eq. (19)'s alpha by Newton from the last trial's, the stages, the six fills, the
-    # effective X_S), the first trial (the procedure's own alpha root, the fills with their
-    # slopes), the settling trial (the checked procedure and its fills) and the report of
-    # the design returned
+    # effective X_S), the first trial (the procedure's own alpha root, then one compiled
+    # call for the fills with their slopes), the settling trial (the checked procedure and
+    # its fills) and the report of the design returned
+    model = computed.inflation or InflationModel()
     trial = given.with_values(shock_factor=tuple(s.shock_factor for s in dc.inflation.stages))
     light = design(trial, checked=False)
-    warm = _WarmDesigns(None, computed.inflation or InflationModel())
+    warm = _WarmDesigns(None, model)
     warm(trial)
     assert warm.quick(trial, trial.shock_factor) is not None
+    guess = computed.inflation_guess()
+    first_trial = computed.with_values(shock_factor=guess, computed_shock_factor=False,
+                                       inflation=None)
+
+    def first():
+        return _WarmDesigns(None, model).quick(computed, guess, True, lambda: first_trial)
+
+    assert first() is not None
     flown = effective_shock_factors(light)[3]
 
     def report():
@@ -110,8 +119,7 @@ def main() -> None:
     fns = {"given": lambda: recopt.design(given), "computed": lambda: recopt.design(computed),
            "quick": lambda: warm.quick(trial, trial.shock_factor),
            "fills": lambda: effective_shock_factors(light),
-           "cold": lambda: design(trial, checked=False),
-           "slopes": lambda: warm.quick(trial, trial.shock_factor, True),
+           "first": first,
            "checked": lambda: design(trial),
            "report": report}
     wall, cpu = rounds(list(fns.values()), repeat, 3)
@@ -127,9 +135,8 @@ def main() -> None:
     # the computed-load call, part by part (CPU, in given-X_S procedures): the first trial,
     # the middle ones, the settling one, the report; what is left is the iteration's own
     # bookkeeping (each trial's problem, Anderson's least squares)
-    parts = [("first trial: the procedure's design (its alpha root), then one compiled call "
-              "for its fills and their slopes",
-              units["cold"] + units["slopes"]),
+    parts = [("first trial: the procedure's alpha root, then one compiled call for its "
+              "fills and their slopes", units["first"]),
              (f"{iterations - 2} middle trials: one compiled call each",
               (iterations - 2) * step_units),
              ("settling trial: the checked procedure and the fills",

@@ -18,6 +18,7 @@ from recopt.errors import ProblemError
 from recopt.inflation.loads import opening_loads, shock_factor_slopes, shock_factors_and_slopes
 from recopt.inflation.model import InflationModel
 from recopt.inflation.trials import Trials, load_limited_columns
+from recopt.util.finite import is_finite
 
 MAX_ITERATIONS = 40  #: bound of the computed-load fixed point
 TOLERANCE = 1e-10  #: relative change of every effective X_S that ends the fixed point
@@ -45,11 +46,12 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
         the iteration is about to settle, it evaluates its trials with ``final``, so that
         the design that settles it is the one returned.
     quick : callable, optional
-        ``quick(problem, shock_factor, slopes=False) -> _Step or None``: the effective X_S
-        of the trial of ``problem`` with this X_S (one value, or one per stage) without its
-        design or its trial problem (None where it does not apply: the trial is then
-        designed by ``solve``); not for a trial expected to settle, and for the first (its
-        slopes) only after ``solve`` has designed it.
+        ``quick(problem, shock_factor, slopes=False, trial_problem=None) -> _Step or
+        None``: the effective X_S of the trial of ``problem`` with this X_S (one value, or
+        one per stage) without its design (None where it does not apply: the trial is
+        then designed by ``solve``, and for the first its slopes asked of ``quick``
+        again); ``trial_problem()`` gives the trial problem where it is needed. Not for a
+        trial expected to settle.
 
     Returns
     -------
@@ -67,12 +69,13 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
     final = final or solve
 
     def evaluate(state, slopes=False, settling=False):
-        fast = None if quick is None or slopes or settling else quick(state.problem, state.xs)
+        fast = None if quick is None or settling else quick(state.problem, state.xs, slopes,
+                                                             state.trial)
         if fast is not None:
             return fast
         d = (final if settling else solve)(state.trial())
         fast = None if quick is None or not slopes else quick(state.problem, state.xs, True)
-        if fast is not None:  # the first trial: designed (its alpha), its fills compiled
+        if fast is not None:  # a first trial designed (its alpha), its fills compiled
             fast.result = d
             return fast
         xs, loads, q_open, flown, slope = shock_factors_and_slopes(d, model, slopes)
@@ -310,7 +313,9 @@ class _WarmDesigns:
     procedure's design is that equal alpha with every stage load-limited from the
     deployment q and a stage count the trials cannot change (given by the call or the
     file); anywhere else, and where the steps leave (0, 1) or do not settle, the design
-    is the procedure's.
+    is the procedure's. Where the design options alone make it so, the first trial is
+    not designed either: its alpha is the procedure's own root of Eq. (19)
+    (:meth:`_first_alpha`), and the compiled trial (:meth:`quick`) takes it from there.
     """
 
     def __init__(self, stages, model=None):
@@ -318,33 +323,59 @@ class _WarmDesigns:
         self.model = model  #: the inflation model, for :meth:`quick` (None: no quick trials)
         self.alpha = None  #: the last design's equal alpha, when the warm start applies
         self.slope = None  #: the last secant slope of Eq. (19)'s log q_DRN in alpha
+        self.designed = False  #: whether the procedure has designed a trial
         self._trials = None
 
-    def quick(self, trial, shock_factor, slopes=False):
+    def quick(self, trial, shock_factor, slopes=False, trial_problem=None):
         """The effective X_S of the trial of ``trial`` (a problem; only its constants and
         design options are read) with ``shock_factor`` (one X_S, or one per stage) in one
         compiled call (:class:`Trials`), or None.
 
         Where the warm start applies and the assignment of stages to parachutes is fixed
         (``stages_per_parachute`` adds up to N), the trial's design, its fills and their
-        effective X_S are one call, Newton's method on Eq. (19) from the last alpha; None
-        where that does not apply or does not settle (the trial is then designed).
+        effective X_S are one call, Newton's method on Eq. (19) from the last alpha, or
+        for the first trial from the procedure's own root of it (:meth:`_first_alpha`,
+        from ``trial_problem()``, the trial problem); None where that does not apply or
+        does not settle (the trial is then designed).
         """
-        n = None if self.alpha is None or self.model is None else self._fixed_count(trial)
+        n = None if self.model is None else self._fixed_count(trial)
         spp = trial.design.stages_per_parachute
         if n is None or spp is None or sum(spp) != n:
             return None
-        if self._trials is None:
-            self._trials = Trials(trial, self.model, spp)
         xs = shock_factor if isinstance(shock_factor, tuple) else [shock_factor] * n
         if len(xs) != n:
             return None
-        out = self._trials(np.asarray(xs, dtype=float), self.alpha, slopes)
+        alpha = self.alpha
+        if alpha is None and not self.designed and trial_problem is not None:
+            alpha = self._first_alpha(trial_problem(), n)
+        if alpha is None:
+            return None
+        if self._trials is None:
+            self._trials = Trials(trial, self.model, spp)
+        out = self._trials(np.asarray(xs, dtype=float), alpha, slopes)
         if out is None:
             return None
         self.alpha = out["alpha"]
         return _Step(SimpleNamespace(stages_per_parachute=list(spp)), out["shock_factors"],
                      out["loads"], out["q_open"], out["q_start"], slopes=out["slopes"])
+
+    @classmethod
+    def _first_alpha(cls, trial, n):
+        """Eq. (19)'s equal alpha of ``trial``'s N = ``n`` load-limited stages from the
+        deployment q, solved as the procedure solves it, where the design options make the
+        procedure's design that equal alpha (:meth:`_warm_options`) and it does not stop
+        before (W_T X_S below DLL: a stage can decelerate); else None."""
+        from recopt.procedure.roots import solve_equal_alpha
+
+        p = trial
+        if not cls._warm_options(p) or not is_finite(staging.stall_q(
+                p.weight, p.design_limit_load, p.max_shock_factor, p.payload_drag_area)):
+            return None
+        try:
+            alpha = solve_equal_alpha(p, p.deployment_q, n)
+        except (ArithmeticError, ValueError):
+            return None
+        return alpha if 0.0 < alpha < 1.0 else None
 
     def __call__(self, trial):
         from recopt.procedure.flow import flow_chart as procedure
@@ -353,6 +384,7 @@ class _WarmDesigns:
         alpha = None if self.alpha is None or n is None else self._root(trial, n)
         if alpha is None:
             d = procedure(trial, stages=self.stages, checked=False)
+            self.designed = True
             self.alpha = d.stages.alpha[0] if self._warm(trial, d, n) else None
             self.slope = None
             return d
@@ -365,12 +397,20 @@ class _WarmDesigns:
         return self.stages or opt.operating_stages or (sum(spp) if spp else None)
 
     @staticmethod
-    def _warm(trial, d, n):
-        """Whether design ``d`` of ``trial`` is the equal alpha the warm start solves."""
+    def _warm_options(trial):
+        """Whether the design options of ``trial`` make the procedure's design of a fixed
+        N the equal alpha the warm start solves: every stage load-limited (no given or
+        DAR-limited areas) from the deployment q as given, its alphas Eq. (19)'s equal
+        root (no alpha given, the last one not given either)."""
         opt = trial.design
-        return (n == d.operating_stages and d.method == "equal alpha"
-                and opt.alpha is None and opt.last_alpha in (None, "final")
-                and opt.drag_areas == "load" and d.q0 == trial.deployment_q
+        return (opt.alpha is None and opt.last_alpha in (None, "final")
+                and opt.drag_areas == "load" and opt.deployment_q == "given")
+
+    @classmethod
+    def _warm(cls, trial, d, n):
+        """Whether design ``d`` of ``trial`` is the equal alpha the warm start solves."""
+        return (cls._warm_options(trial) and n == d.operating_stages
+                and d.method == "equal alpha" and d.q0 == trial.deployment_q
                 and len(set(d.stages.alpha)) == 1
                 and d.stages.drag_area == d.stages.load_limited_drag_area)
 
