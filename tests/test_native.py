@@ -16,6 +16,7 @@ import pytest
 from helpers import problem
 from recopt.optimizer import compiled, optimize
 from recopt.optimizer.graph import BufferedCall
+from recopt.optimizer.table import table_row
 from recopt.util import buildcache, native
 
 needs_cc = pytest.mark.skipif(native.compiler() is None, reason="no C compiler")
@@ -73,7 +74,7 @@ def _call(call, args=ARGS):
 
 @needs_cc
 def test_compiled_program_agrees_with_the_vm(private):
-    # the compiled interior point of low g N = 6 (its three Functions), called by the VM
+    # the compiled interior point of low g N = 6 (its four Functions), called by the VM
     # and by its C code on the same data row
     p = problem("low_g").with_values(final_altitude=None)
     r = optimize(p, "time", stages=6, diagnose=False)
@@ -81,10 +82,12 @@ def test_compiled_program_agrees_with_the_vm(private):
     form = next(f for f in compiled.cached_forms() if f.stages == 6)
     prog = compiled.program(form)
     data = prog.start._buffers(prog.start.function)[3][0].copy()
-    for part in (prog.start, prog.chunk, prog.bound):
+    row = table_row(p, p.deployment_q, list(r.design.stages.alpha), None)
+    for part in (prog.start, prog.chunk, prog.bound, prog.recheck):
         vm = BufferedCall(part.native.vm)
         vm.native.pending = False  # this one stays the VM's
-        args = (data,) if part is prog.start else (np.linspace(0.2, 0.9, 6),
+        first = row if part is prog.recheck else np.linspace(0.2, 0.9, 6)
+        args = (data,) if part is prog.start else (first,
                                                     np.full(part.function.nnz_in(1), 0.01),
                                                     data)
         want = _call(vm, args)

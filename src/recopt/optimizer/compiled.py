@@ -40,10 +40,12 @@ import numpy as np
 from recopt.optimizer import kkt
 from recopt.optimizer.constants import ALPHA_MAX
 from recopt.optimizer.graph import BufferedCall
+from recopt.optimizer.table import COLUMNS, table_columns, table_function, table_row
 from recopt.util import buildcache
 
 __all__ = ["CHUNK", "FIRST", "MAX_CHUNKS", "MAX_STAGES", "CACHE_SIZE", "TOLERANCE",
-           "CompiledSolution", "linear_form", "solve", "bound", "design_point", "active_rows",
+           "CompiledSolution", "Recheck", "linear_form", "solve", "bound", "design_point",
+           "active_rows",
            "cached_forms", "clear_cache", "is_built"]
 
 #: interior-point iterations per ``chunk`` call: one, as few programs need more than FIRST
@@ -135,16 +137,15 @@ class _Program:
     start: object
     chunk: object
     bound: object
+    recheck: object
     names: list
     build_time: float
 
 
 def _build(form) -> _Program:
     t0 = time.perf_counter()
-    start, chunk, bound_fun, names = buildcache.built("compiled", form, lambda: _functions(form))
-    return _Program(BufferedCall(start), BufferedCall(chunk), BufferedCall(bound_fun),
-                    list(names),
-                    time.perf_counter() - t0)
+    *funs, names = buildcache.built("compiled", form, lambda: _functions(form))
+    return _Program(*map(BufferedCall, funs), list(names), time.perf_counter() - t0)
 
 
 def _functions(form):
@@ -243,7 +244,16 @@ def _functions(form):
     lower = fb + ca.dot(lam_ok, gb) + linear
     bound_fun = ca.Function("recopt_compiled_bound", [y, lam, d],
                             [lower, ca.mmax(ca.fabs(r)), gb])
-    return start, chunk, bound_fun, list(funs.names)
+
+    # the re-check of an answer: the stage table at its alphas (the closed form of
+    # recopt.optimizer.table on the table's row), and the bound at the design point
+    # (q_DRn / q_0) ** power of that table, so that one call serves both
+    row = ca.SX.sym("row", 2 * n + 6)
+    table = table_function(n, (False,) * n)(row)
+    q_disreef = table[COLUMNS.index("q_disreef") * n:(COLUMNS.index("q_disreef") + 1) * n]
+    recheck = ca.Function("recopt_compiled_recheck", [row, lam, d],
+                          [table, *bound_fun((q_disreef / row[0]) ** p, lam, d)])
+    return start, chunk, bound_fun, recheck, list(funs.names)
 
 
 def _ldl(matrix):
@@ -474,6 +484,34 @@ def bound(form, data, y, lam):
     """
     lower, stat, g = program(form).bound(y, lam, data)
     return float(lower[0]), float(stat[0]), g.copy()
+
+
+class Recheck:
+    """The stage table of an answer's alphas, as :func:`recopt.procedure.evaluate`'s
+    ``table`` (:func:`recopt.optimizer.table.stage_table`'s closed form, on its row), and
+    from the same call the bound (:func:`bound`) at the design point of that table with
+    the answer's multipliers: ``lower``, ``stationarity`` and ``g`` once called.
+
+    Parameters
+    ----------
+    form : ConvexForm
+    data : ndarray
+        The problem's data row (as :func:`solve`'s).
+    lam : ndarray
+        The multipliers the bound is taken with.
+    """
+
+    __slots__ = ("form", "data", "lam", "lower", "stationarity", "g")
+
+    def __init__(self, form, data, lam):
+        self.form, self.data, self.lam = form, data, lam
+
+    def __call__(self, problem, q0, alphas, drag_areas):
+        # the program's stages are load-limited: no drag area is given
+        flat, lower, stat, g = program(self.form).recheck(
+            table_row(problem, q0, alphas, None), self.lam, self.data)
+        self.lower, self.stationarity, self.g = float(lower[0]), float(stat[0]), g.copy()
+        return table_columns(flat.tolist(), self.form.stages)
 
 
 def design_point(form, design) -> np.ndarray:

@@ -59,7 +59,6 @@ from recopt.optimizer.result import (
     percent_gain,
     violated,
 )
-from recopt.optimizer.table import stage_table
 from recopt.problem import Problem, ProblemError
 from recopt.procedure import Design, evaluate, minimum_operating_stages
 from recopt.procedure.verdicts import Judged
@@ -175,12 +174,13 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     started = _time.perf_counter()
     options = dict(solver_options or {})
     options.setdefault("ipopt.max_wall_time", float(time_limit))
-    s, baseline = _setup(problem, objective, free, stages, solver, final_canopy,
-                         stages_per_parachute, options)
+    setup = _setup(problem, objective, free, stages, solver, final_canopy,
+                   stages_per_parachute, options)
+    s, baseline = setup.structure, fresh(setup.baseline)
     solved = None
     if check != "full" and solver in (None, "auto") and not solver_options:
-        fast, solved = _compiled_or_solved(problem, s, baseline, weights, tuple(free), check,
-                                           started + time_limit)
+        fast, solved = _compiled_or_solved(problem, setup, baseline, weights, tuple(free),
+                                           check, started + time_limit)
         if fast is not None:
             return fast
     outcome, s = solved or _solve(problem, s, baseline, weights, solver, started + time_limit)
@@ -275,14 +275,14 @@ def _solver_first(s, baseline, form) -> bool:
     return any(c.name in own for c in violated(baseline))
 
 
-def _compiled_or_solved(p, s, baseline, weights, free, check, deadline):
+def _compiled_or_solved(p, setup, baseline, weights, free, check, deadline):
     """(the compiled interior point's result or None, the solve run before it or None)."""
-    form = compiled.linear_form(p, s)
+    s, route = setup.structure, setup.route(p)
     solved = _solve(p, s, baseline, weights, None, deadline) \
-        if _solver_first(s, baseline, form) else None
+        if _solver_first(s, baseline, route and route.form) else None
     if solved is not None and _misses_own_limit(p, *solved):
         return None, solved
-    return _compiled_result(p, s, form, baseline, weights, free, check), solved
+    return _compiled_result(p, s, route, baseline, weights, free, check), solved
 
 
 def _misses_own_limit(p, outcome, s) -> bool:
@@ -306,13 +306,57 @@ def _stage_count(p, objective, stages):
     return n
 
 
-def _setup(p, objective, free, stages, solver, final_canopy, stages_per_parachute,
-           solver_options):
-    """(Structure, baseline Design) of a call: N, canopy, parachute assignment, solver.
+_UNSET = object()  #: a route not made yet
 
-    The same problem optimized again reads them from :data:`SETUPS` (a copy of the
-    baseline with its own notes) instead of deciding N, the canopy and the parachute
-    assignment again.
+
+class _Setup:
+    """What an optimize call's arguments decide before the solve: the structure, the
+    baseline (shared: each call takes a :func:`fresh` copy) and, made on first use, the
+    compiled interior point's :class:`_Route` (None where it does not apply)."""
+
+    __slots__ = ("structure", "baseline", "_route")
+
+    def __init__(self, structure, baseline):
+        self.structure, self.baseline, self._route = structure, baseline, _UNSET
+
+    def route(self, p):
+        """The :class:`_Route` of problem ``p`` (this setup's)."""
+        if self._route is _UNSET:
+            self._route = _route(p, self.structure, self.baseline)
+        return self._route
+
+
+@dataclass(frozen=True)
+class _Route:
+    """The compiled interior point's inputs of one problem and structure: its form, the
+    objective's scales (the baseline's t_N, z_N) and its data row (read-only)."""
+
+    form: object
+    t_ref: float
+    z_ref: float
+    f_ref: float
+    data: object
+
+
+def _route(p, s, baseline):
+    """The :class:`_Route` of problem ``p`` and structure ``s``, or None when the compiled
+    interior point does not apply (:func:`recopt.optimizer.compiled.linear_form`)."""
+    form = compiled.linear_form(p, s)
+    if form is None:
+        return None
+    t_ref, z_ref = baseline_refs(baseline)
+    f_ref = z_ref if s.objective == "altitude" else t_ref
+    data = kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
+    data.flags.writeable = False
+    return _Route(form, t_ref, z_ref, f_ref, data)
+
+
+def _setup(p, objective, free, stages, solver, final_canopy, stages_per_parachute,
+           solver_options) -> _Setup:
+    """The :class:`_Setup` of a call: N, canopy, parachute assignment, solver, baseline.
+
+    The same problem optimized again reads it from :data:`SETUPS` instead of deciding N,
+    the canopy and the parachute assignment again.
     """
     try:
         key = (p, objective, free, stages, solver, final_canopy,
@@ -320,14 +364,15 @@ def _setup(p, objective, free, stages, solver, final_canopy, stages_per_parachut
                tuple(sorted(solver_options.items())))
         hit = SETUPS.get(key)
     except TypeError:  # an unhashable argument: no cache
-        return _new_setup(p, objective, free, stages, solver, final_canopy,
-                          stages_per_parachute, solver_options)
+        return _Setup(*_new_setup(p, objective, free, stages, solver, final_canopy,
+                                  stages_per_parachute, solver_options))
     if hit is None:
         if len(SETUPS) >= 512:
             SETUPS.clear()
-        hit = SETUPS[key] = _new_setup(p, objective, free, stages, solver, final_canopy,
-                                        stages_per_parachute, solver_options)
-    return hit[0], fresh(hit[1])
+        hit = SETUPS[key] = _Setup(*_new_setup(p, objective, free, stages, solver,
+                                               final_canopy, stages_per_parachute,
+                                               solver_options))
+    return hit
 
 
 def _new_setup(p, objective, free, stages, solver, final_canopy, stages_per_parachute,
@@ -601,7 +646,7 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
         limit_only=limit_only, _context=ctx)
 
 
-def _compiled_result(p, s, form, baseline, weights, free, check):
+def _compiled_result(p, s, route, baseline, weights, free, check):
     """The call's result by the compiled interior point (:mod:`recopt.optimizer.compiled`),
     or None: then the general path answers.
 
@@ -610,13 +655,12 @@ def _compiled_result(p, s, form, baseline, weights, free, check):
     value the duality gap with the interior point's multipliers certifies
     (:func:`recopt.optimizer.kkt.verdict`). Everything else (no strictly feasible start,
     no convergence, a violated limit, a gap not certified) goes to the general path.
-    ``form``: :func:`recopt.optimizer.compiled.linear_form` of the call (None: no answer).
+    ``route``: the call's :class:`_Route` (None: no answer).
     """
-    if form is None:
+    if route is None:
         return None
-    t_ref, z_ref = baseline_refs(baseline)
-    f_ref = z_ref if s.objective == "altitude" else t_ref
-    data = _data_row(p, form, f_ref)
+    form, t_ref, z_ref, f_ref, data = (route.form, route.t_ref, route.z_ref, route.f_ref,
+                                       route.data)
     t0 = _time.perf_counter()
     sol = compiled.solve(form, data)
     if not sol.converged:
@@ -626,16 +670,18 @@ def _compiled_result(p, s, form, baseline, weights, free, check):
         "the equal-alpha design"
     notes = [f"compiled interior point (recopt.optimizer.compiled) from {start}'s equal "
              f"alpha: converged, {sol.iterations} iterations, {solve_time * 1e3:.2f} ms"]
+    # the stage table at the answer's alphas, and the bound at its design point
+    recheck = compiled.Recheck(form, data, sol.lam)
     d = evaluate(p, p.deployment_q, sol.alphas, None, list(s.chutes), notes,
-                 method=f"optimal ({s.objective}, compiled interior point)", table=stage_table,
+                 method=f"optimal ({s.objective}, compiled interior point)", table=recheck,
                  checked=False)
     judged = Judged(d)  # every constraint judged now; its Constraint objects made if read
     if not judged.meets(FEASIBILITY_RTOL):
         return None
     d.defer_constraints(judged)
     value = objective_value(s.objective, d, weights, t_ref, z_ref)
-    lower, stationarity, g = compiled.bound(form, data, compiled.design_point(form, d), sol.lam)
-    bound = lower * f_ref
+    stationarity, g = recheck.stationarity, recheck.g
+    bound = recheck.lower * f_ref
     certified = kkt.judgement(s.objective, value, value, bound, CERTIFY_RTOL, f_ref)[0] \
         if check else None
     if check and certified is not True:
@@ -660,26 +706,6 @@ def _compiled_result(p, s, form, baseline, weights, free, check):
         diagnosis=[], iterations=sol.iterations, solve_time=solve_time,
         build_time=sol.build_time, solver="interior", free=free, limit_only=False,
         _context=CheckContext(p, s, weights, baseline, d, False))
-
-
-#: data rows of the compiled programs, by (problem, form, objective scale): the same
-#: problem solved again reads its row instead of assembling it (a few entries each)
-_DATA_ROWS: dict = {}
-
-
-def _data_row(p, form, f_ref):
-    """:func:`recopt.optimizer.kkt.problem_data` of ``p`` at its q0 (kept; read-only)."""
-    try:
-        key = (p, form, f_ref)
-        row = _DATA_ROWS.get(key)
-    except TypeError:  # an unhashable problem: no cache
-        return kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
-    if row is None:
-        if len(_DATA_ROWS) >= 512:
-            _DATA_ROWS.clear()
-        row = _DATA_ROWS[key] = kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
-        row.flags.writeable = False
-    return row
 
 
 def _compiled_check(objective, form, value, bound, f_ref, stationarity, mult):

@@ -16,7 +16,7 @@ from recopt.core import staging
 from recopt.optimizer.graph import BufferedCall
 from recopt.util import buildcache
 
-__all__ = ["COLUMNS", "stage_table"]
+__all__ = ["COLUMNS", "stage_table", "table_function", "table_row", "table_columns"]
 
 #: the StageSequence columns, in the order of the Function's output
 COLUMNS = ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
@@ -27,27 +27,43 @@ _CACHE_SIZE = 64
 
 class _Table:
     """One structure's Function through CasADi's buffer interface (:class:`BufferedCall`):
-    its input is [q0, alphas, given drag areas, X_S per stage, W, DLL, rho, g, payload drag
-    area]."""
+    its input is :func:`table_row`."""
 
     def __init__(self, stages: int, given: tuple):
-        # tracing the closed form costs many times loading its Function from the disk cache
-        function = buildcache.built("stage_table", (stages, given),
-                                    lambda: _function(stages, given))
-        self.call = BufferedCall(function)
+        self.call = BufferedCall(table_function(stages, given))
         self.stages = stages
         self.given = given
 
     def __call__(self, problem, q0, alphas, drag_areas):
-        n, p = self.stages, problem
-        row = [float(q0), *alphas]
-        if drag_areas is not None:
-            row += [a for a in drag_areas if a is not None]
-        row += p.shock_factors(n)
-        row += [p.weight, p.design_limit_load, p.density, p.gravity, p.payload_drag_area]
-        flat = self.call(row)[0].tolist()
-        return staging.StageSequence(**{name: flat[i * n:(i + 1) * n]
-                                        for i, name in enumerate(COLUMNS)})
+        flat = self.call(table_row(problem, q0, alphas, drag_areas))[0].tolist()
+        return table_columns(flat, self.stages)
+
+
+def table_function(stages: int, given: tuple):
+    """The stage table's Function of N = ``stages`` stages (``given``: which drag areas are
+    inputs), of the row :func:`table_row`; its output is every column of
+    :data:`COLUMNS`, one after another."""
+    # tracing the closed form costs many times loading its Function from the disk cache
+    return buildcache.built("stage_table", (stages, given), lambda: _function(stages, given))
+
+
+def table_row(problem, q0, alphas, drag_areas) -> list:
+    """The input of :func:`table_function`: [q0, alphas, given drag areas, X_S per stage,
+    W, DLL, rho, g, payload drag area]."""
+    p = problem
+    row = [float(q0), *alphas]
+    if drag_areas is not None:
+        row += [a for a in drag_areas if a is not None]
+    row += p.shock_factors(len(alphas))
+    row += [p.weight, p.design_limit_load, p.density, p.gravity, p.payload_drag_area]
+    return row
+
+
+def table_columns(flat, stages: int) -> staging.StageSequence:
+    """The StageSequence of the flat output of :func:`table_function` (a list of floats)."""
+    n = stages
+    return staging.StageSequence(**{name: flat[i * n:(i + 1) * n]
+                                    for i, name in enumerate(COLUMNS)})
 
 
 def _function(n: int, given: tuple):
