@@ -12,6 +12,7 @@ import bisect
 import contextvars
 import math
 import time
+from dataclasses import replace
 
 from recopt.optimizer.constants import FEASIBILITY_RTOL, OBJECTIVE_KINDS, OWN_LIMITS
 from recopt.optimizer.formulation import Structure, altitude_limit
@@ -26,6 +27,10 @@ __all__ = ["diagnosis", "beyond_every_design", "beyond_ideal"]
 #: FATROP accepts no time limit (a relaxed problem far from the given one can stall it)
 DIAGNOSIS_SOLVER = "ipopt"
 
+#: Newton steps on q0 of the closed-form largest q0, and the relative gap to the altitude
+#: limit at which they stop
+_Q0_NEWTON_STEPS = 30
+_Q0_RTOL = 1e-12
 #: (key, text, the change that drops it) of the limits dropped one at a time
 _DROPS = (("max_cutter_time", "the cutter-time limit", {"max_cutter_time": None}),
           ("max_time", "the total-time limit", {"max_time": None}),
@@ -135,15 +140,23 @@ def _unreachable(p, s, free) -> set:
         return set()
     ideal = _ideal(p)
     out = set()
-    z_lim = altitude_limit(p)
-    if z_lim is not None:
-        limits = [abs(v) for v in (p.max_altitude_loss, p.final_altitude) if v is not None]
-        if ideal["altitude_loss"] > z_lim + FEASIBILITY_RTOL * max([1.0, abs(z_lim)] + limits):
-            out.add("altitude")
+    if _misses_altitude_limits(p, ideal["altitude_loss"]):
+        out.add("altitude")
     if p.max_time is not None and \
             ideal["total_time"] > p.max_time + FEASIBILITY_RTOL * max(1.0, abs(p.max_time)):
         out.add("max_time")
     return out
+
+
+def _misses_altitude_limits(p, z) -> bool:
+    """Whether an altitude loss ``z`` [ft] misses the altitude limits by more than the
+    slack with which a design is judged feasible (FEASIBILITY_RTOL of the largest
+    limit)."""
+    z_lim = altitude_limit(p)
+    if z_lim is None:
+        return False
+    limits = [abs(v) for v in (p.max_altitude_loss, p.final_altitude) if v is not None]
+    return z > z_lim + FEASIBILITY_RTOL * max([1.0, abs(z_lim)] + limits)
 
 
 def beyond_every_design(p: Problem, s: Structure) -> bool:
@@ -266,11 +279,14 @@ def _relaxations(out, p, s, free, weights, n_min):
               check=False, diagnose=False)
     kind = OBJECTIVE_KINDS[s.objective]
     if s.objective != "q0":
-        r = _optimize(p, "q0", tuple(free) + ("q0",), stages_per_parachute=s.chutes, **kw)
-        if r.success:
+        q_max = _largest_q0_below_altitude_limit(p, s)
+        if q_max is None:
+            r = _optimize(p, "q0", tuple(free) + ("q0",), stages_per_parachute=s.chutes, **kw)
+            q_max = r.value if r.success else None
+        if q_max is not None:
             out.append(Message("largest q0 that meets every constraint with N = {n}: "
                                "{q:.2f} (given q0 = {q0:g}; `--objective q0`)", n=s.n,
-                               q=Quantity(r.value, "pressure"),
+                               q=Quantity(q_max, "pressure"),
                                q0=Quantity(p.deployment_q, "pressure")))
         else:
             out.append(f"no q0 meets every constraint with N = {s.n} ({r.status})")
@@ -301,7 +317,8 @@ def _fewest_stages(p, s, free, weights, n_min):
         return [beyond]
     top = max(10, s.n)
     relaxed = p.with_values(max_operating_stages=None, max_parachute_stages=None)
-    found = _smallest_n(relaxed, s.objective, free, weights, s.canopy, max(n_min, 1), top, s.n)
+    found = None if _altitude_out_of_reach(relaxed, s, top) else \
+        _smallest_n(relaxed, s.objective, free, weights, s.canopy, max(n_min, 1), top, s.n)
     if not found:
         return [Message("no N from {lo} to {top} meets every constraint at q0 = {q0:g}",
                         lo=max(n_min, 1), top=top, q0=Quantity(p.deployment_q, "pressure"))]
@@ -311,3 +328,58 @@ def _fewest_stages(p, s, free, weights, n_min):
     return [Message("smallest N that meets every constraint: N = {n2}{lim}, objective "
                     "{value:.6g}, M = {m}", n2=n2, lim=lim, m=r.design.parachute_stages,
                     value=Quantity(r.value, OBJECTIVE_KINDS[s.objective]))]
+
+
+def _altitude_out_of_reach(p, s, n) -> bool:
+    """Whether the closed form proves that no design of ``n`` load-limited stages from the
+    given q0 meets the altitude limits: the lower bound of the relaxed minimum
+    (:mod:`recopt.optimizer.relaxed`) misses them. Feasibility grows with N (an added
+    stage with alpha = 0 changes nothing), so no N up to ``n`` meets them either."""
+    from recopt.optimizer import relaxed
+
+    if altitude_limit(p) is None or s.free_q0 or s.objective == "q0" or \
+            not relaxed.applies(p, replace(s, n=n)):
+        return False
+    r = relaxed.relaxed_altitude(p, n)
+    return r is not None and _misses_altitude_limits(p, r.lower)
+
+
+def _largest_q0_below_altitude_limit(p, s):
+    """The largest q0 [psf] at which N = ``s.n`` load-limited stages meet every constraint,
+    where the altitude limits alone decide it, from the closed form; None elsewhere.
+
+    The relaxed minimum z(q0) of :mod:`recopt.optimizer.relaxed` is convex and increasing
+    in q0 (each stage's loss is jointly convex in its two q's, and a smaller q0 can begin
+    with stages of alpha = 0 that change nothing). Newton's method from the given q0 (above
+    the root) finds z(q0*) = the limit; the answer counts only if the relaxed minimizer at
+    q0* is a design that meets every constraint (re-evaluated) and the lower bound at
+    q0* (1 + 1e-6) misses the limits: then no design from a larger q0 meets them. With a
+    time or cutter limit (whose feasibility in q0 is not covered here) None.
+    """
+    from recopt.optimizer import relaxed
+    from recopt.optimizer.result import meets_constraints
+    from recopt.optimizer.table import stage_table
+    from recopt.procedure import evaluate
+
+    z_lim = altitude_limit(p)
+    if z_lim is None or p.max_time is not None or p.max_cutter_time is not None or \
+            s.free_q0 or not relaxed.applies(p, s):
+        return None
+    q0, r = p.deployment_q, relaxed.relaxed_altitude(p, s.n)
+    for _ in range(_Q0_NEWTON_STEPS):
+        if r is None or not r.converged or not r.dz_dq0 > 0.0:
+            return None
+        if r.value - z_lim <= _Q0_RTOL * abs(z_lim):
+            break
+        q_next = q0 - (r.value - z_lim) / r.dz_dq0
+        r = relaxed.relaxed_altitude(p, s.n, q_next,
+                                     start=[q * q_next / q0 for q in r.q_disreef[:-1]])
+        q0 = q_next
+    else:
+        return None
+    above = relaxed.relaxed_altitude(p, s.n, q0 * (1.0 + 1e-6))
+    if above is None or not _misses_altitude_limits(p, above.lower):
+        return None
+    d = evaluate(p.with_values(deployment_q=q0), q0, list(r.alphas), None, list(s.chutes), [],
+                 method="relaxed altitude minimum", table=stage_table)
+    return q0 if meets_constraints(d) else None

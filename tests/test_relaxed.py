@@ -1,0 +1,127 @@
+"""The relaxed altitude minimum of load-limited stages (recopt.optimizer.relaxed) and the
+diagnosis statements it proves, checked against IPOPT and against designs drawn at random."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from helpers import examples, load_limited_problem, problem
+from recopt.optimizer import optimize
+from recopt.optimizer.relaxed import relaxed_altitude
+from recopt.procedure import evaluate
+
+#: IPOPT's optimum agrees with the relaxed minimum to its tolerance (tol 1e-8 on the
+#: scaled objective) where no DAR or alpha bound binds
+AGREE = 1e-7
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", range(4, 11))
+def test_low_g_relaxed_minimum_is_ipopts_optimum(n):
+    # low g without its altitude limit: no DAR binds at the optimum for N = 4..10, so the
+    # relaxed minimum is the optimum, and its bound lies below IPOPT's value
+    p = problem("low_g").with_values(final_altitude=None)
+    r = relaxed_altitude(p, n)
+    ref = optimize(p, "altitude", stages=n, solver="ipopt", check=False, diagnose=False)
+    assert ref.success, ref.message
+    assert r.converged and r.value == pytest.approx(ref.value, rel=AGREE), (n, r, ref.value)
+    assert r.lower <= ref.value and r.value - r.lower <= 1e-9 * r.value, (n, r)
+    assert all(0.0 <= a < 1.0 for a in r.alphas)
+
+
+@st.composite
+def _problem_and_design(draw):
+    p = load_limited_problem(draw, q0_ratio=(2.0, 30.0))
+    n = draw(st.integers(1, 8))
+    alphas = [draw(st.floats(0.0, 0.999)) for _ in range(n - 1)]
+    return p, n, alphas
+
+
+@settings(max_examples=examples(60), deadline=None,
+          suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(_problem_and_design())
+def test_no_design_loses_less_than_the_lower_bound(case):
+    # any design of N load-limited stages from q0 that reaches q_F (the last alpha solved
+    # for it, Sec. IV.A) loses at least the lower bound, by the procedure's own stage table
+    from recopt.core import staging
+
+    p, n, alphas = case
+    beta = p.weight * p.shock_factor / p.design_limit_load
+    q = p.deployment_q
+    for a in alphas:
+        q = staging.disreef_q(q, beta * q, a)
+    last = float(staging.alpha_for_final_q(q, beta * q, p.final_q))
+    assume(0.0 <= last < 1.0)
+    d = evaluate(p, p.deployment_q, alphas + [last], None, [n], [])
+    r = relaxed_altitude(p, n)
+    assert r is not None
+    assert d.altitude_loss >= r.lower - 1e-9 * abs(d.altitude_loss), (d.altitude_loss, r)
+
+
+def test_no_bound_where_the_stages_cannot_reach_q_f():
+    # fewer stages than Eq. (20) allows: no stage sequence inside the relaxed set reaches q_F
+    p = problem("low_g")
+    assert relaxed_altitude(p, 3) is None
+
+
+@pytest.mark.slow
+def test_low_g_diagnosis_q0_is_ipopts_envelope():
+    # the largest q0 the diagnosis states from the closed form (altitude limit alone
+    # binding) is IPOPT's envelope optimum with N = 6 (its own re-checked answer)
+    from recopt.optimizer.diagnose import _largest_q0_below_altitude_limit
+
+    p = problem("low_g")
+    r = optimize(p, "altitude", check=False, diagnose=False)
+    ref = optimize(p, "q0", ("alpha", "q0"), stages=6, stages_per_parachute=(3, 3),
+                   solver="ipopt", check=False, diagnose=False)
+    assert ref.success, ref.message
+    q = _largest_q0_below_altitude_limit(p, r_structure(r, p))
+    assert q == pytest.approx(ref.value, rel=1e-7), (q, ref.value)
+
+
+def r_structure(result, p):
+    """The Structure of the N = 6 altitude call on ``p`` (what the diagnosis is given)."""
+    from recopt.optimizer.formulation import Structure
+
+    return Structure(n=result.stages, objective="altitude", free_area=False, free_q0=False,
+                     canopy=False, chutes=tuple(result.design.stages_per_parachute),
+                     cutter=False, tmax=False, zmax=True, dar=True, solver="fatrop", options=())
+
+
+def test_the_closed_form_q0_refuses_where_the_dar_binds():
+    # with a DAR of 0.9 the relaxed minimizer's drag areas grow faster than the DAR allows:
+    # it is no design, so the closed form gives no q0 (IPOPT's relaxation answers instead)
+    from recopt.optimizer.diagnose import _largest_q0_below_altitude_limit
+
+    p = problem("low_g").with_values(min_drag_area_ratio=0.9)
+    r = optimize(p.with_values(min_drag_area_ratio=0.22), "altitude", check=False,
+                 diagnose=False)
+    assert _largest_q0_below_altitude_limit(p, r_structure(r, p)) is None
+
+
+def test_the_closed_form_q0_is_not_used_with_a_time_limit():
+    from recopt.optimizer.diagnose import _largest_q0_below_altitude_limit
+
+    p = problem("low_g")
+    r = optimize(p, "altitude", check=False, diagnose=False)
+    assert _largest_q0_below_altitude_limit(p.with_values(max_time=100.0),
+                                            r_structure(r, p)) is None
+
+
+@pytest.mark.slow
+def test_low_g_no_stage_count_up_to_ten_reaches_alt_f():
+    # the bound proves "no N from 4 to 10": IPOPT's N = 10 optimum misses ALT_F too
+    p = problem("low_g")
+    r = relaxed_altitude(p, 10)
+    z_lim = p.deployment_altitude - p.final_altitude
+    assert r.lower > z_lim
+    ref = optimize(p.with_values(final_altitude=None), "altitude", stages=10, solver="ipopt",
+                   check=False, diagnose=False)
+    assert ref.value == pytest.approx(r.value, rel=AGREE) and ref.value > z_lim
+    out = optimize(p, "altitude")
+    assert "no N from 4 to 10 meets every constraint at q0 = 748 psf" in out.diagnosis, \
+        out.diagnosis
+    assert np.isfinite(r.dz_dq0) and r.dz_dq0 > 0.0
