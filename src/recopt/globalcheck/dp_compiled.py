@@ -69,7 +69,7 @@ def applies(problem, n, levels) -> bool:
             and (problem.payload_drag_area == 0.0 or n == 2))
 
 
-def kernel(chain, points, levels, now=False):
+def kernel(chain, points, step, levels, now=False):
     """The structure's compiled Function when it serves (its C code loaded), else None.
 
     The Function is built at the structure's :data:`BUILD_AFTER`-th request in this
@@ -77,7 +77,8 @@ def kernel(chain, points, levels, now=False):
     counts towards its compilation (:class:`recopt.util.native.Compiled`) at each request.
     """
     key = (chain.n, chain.objective, chain.areas[-1] is not None,
-           chain.p.payload_drag_area != 0.0, int(points), tuple(levels))
+           chain.p.payload_drag_area != 0.0, int(points), tuple(levels),
+           _drop_width(chain, points, step))
     fun = _CACHE.get(key)
     if fun is None:
         calls = _CALLS[key] = _CALLS.get(key, 0) + 1
@@ -90,6 +91,22 @@ def kernel(chain, points, levels, now=False):
     if handle.pending:
         handle.tick()
     return None
+
+
+def _drop_width(chain, points, step) -> int:
+    """Drops in nodes a coarse middle stage can take, rounded up to a multiple of 16 (few
+    structures): beyond ln(1/beta) / step + 2 (numpy's cut, beta = q_T / q_s of a
+    load-limited stage without payload drag) no alpha below 1 connects two nodes."""
+    from recopt.core import staging
+
+    p = chain.p
+    widest = 0
+    for xs in chain.xs[1:-1]:
+        ratio = float(staging.load_ratio(p.deployment_q, p.weight, p.design_limit_load, xs,
+                                         p.payload_drag_area))
+        drops = points if ratio <= 0 else int(math.ceil(-math.log(ratio) / step)) + 2
+        widest = max(widest, drops)
+    return min(points, -(-widest // 16) * 16)
 
 
 def solve_chain(fun, chain, q, step, levels, lo, hi):
@@ -115,7 +132,7 @@ def solve_chain(fun, chain, q, step, levels, lo, hi):
     return path.copy(), float(err[0]), step
 
 
-def _kernel(n, objective, canopy, payload, points, levels):
+def _kernel(n, objective, canopy, payload, points, levels, width):
     """The BufferedCall of the structure's Function: (q grid, params) -> (path, coarse
     value, rounding-error estimate)."""
     import casadi as ca
@@ -125,7 +142,7 @@ def _kernel(n, objective, canopy, payload, points, levels):
     q = ca.MX.sym("q", points)
     params = ca.MX.sym("params", 8 + n + 2 + 2 * (n - 1))
     kit = _Kit(n, objective, canopy, params)
-    path, coarse = kit.coarse(q)
+    path, coarse = kit.coarse(q, width)
     step = params[8 + n + 1]
     for factor in levels:
         step = step / factor
@@ -187,30 +204,35 @@ class _Kit:
         ok = ca.logic_and(nodes >= self.lo[k] * (1 - 1e-12), nodes <= self.hi[k] * (1 + 1e-12))
         return ca.if_else(ok, ca.MX.zeros(nodes.shape), ca.inf)
 
-    def coarse(self, q):
-        """The coarse pass over the uniform grid ``q``: (path of MX nodes, its value)."""
+    def coarse(self, q, width):
+        """The coarse pass over the uniform grid ``q``: (path of MX nodes, its value). A
+        middle stage's drop is below ``width`` nodes (:func:`_drop_width`)."""
         ca = self.ca
         points = q.numel()
         q0, qf = q[0], q[points - 1]
         values = self.costs(0, q0, q) + self.penalty(1, q)
-        weights = ca.repmat(self.common[5:7], 1, points)
-        sweep = _coarse_sweep(points, self.objective).fold(points)
-        args = []
+        stages = []
         for k in range(1, self.n - 1):
-            state = ca.vertcat(*self.psi(k, q / q0), ca.inf * ca.DM.ones(points),
-                               ca.DM.zeros(points))
-            steps = ca.vertcat(values.T, q.T, ca.DM(np.arange(points)).T, weights)
-            state = sweep(state, steps)
-            best, arg = state[-2 * points:-points], state[-points:]
-            values = best + self.penalty(k + 1, q)
-            args.append(arg)
-        total = values + self.costs(self.n - 1, q, qf)
-        value, last = _pick(total)
-        nodes = [last]
-        for arg in reversed(args):
-            nodes.append(arg[nodes[-1]])
-        nodes = nodes[::-1]
-        return [q0] + [q[i] for i in nodes] + [qf], value
+            sweep = _coarse_sweep(width, self.objective)
+            psi = self.psi(k, q[:width] / q0)
+            state, parts, best = ca.inf * ca.DM.ones(width), ca.vertcat(*psi), []
+            for i in range(points):
+                state, final = sweep(state, parts, ca.vertcat(values[i], q[i], self.common[5:7]))
+                best.append(final)
+            stages.append((values, psi))
+            values = ca.vertcat(*best) + self.penalty(k + 1, q)
+        value, node = _pick(values + self.costs(self.n - 1, q, qf))
+        nodes = [node]
+        pad = ca.DM.ones(width)
+        for before, psi in reversed(stages):
+            # the candidates into the chosen node by drop, as the sweep formed them; a tie
+            # goes to the smaller drop (as the numpy pass)
+            source = nodes[-1] + width - ca.DM(np.arange(width))
+            row = _scaled_row(self.objective, psi, ca.vertcat(pad, q)[source],
+                              (self.common[5], self.common[6]))
+            drop = _pick(ca.vertcat(ca.inf * pad, before)[source] + row)[1]
+            nodes.append(nodes[-1] - drop)
+        return [q0] + [q[i] for i in reversed(nodes)] + [qf], value
 
     def band(self, path, fine, factor, width=2):
         """The band pass around ``path`` with nodes ``fine`` apart: the new path."""
@@ -229,43 +251,51 @@ class _Kit:
             lattice.append(grid)
             layers.append(ca.vertcat(grid, extra))
         values = self.costs(0, q0, layers[1]) + self.penalty(1, layers[1])
-        args = []
         ratios = ca.exp(fine * ca.DM(np.arange(-(size - 1), size)))
+        stages = []
         for k in range(1, n - 1):
-            best, arg = self._band_sweep(k, path, values, lattice[k], layers[k],
-                                         layers[k + 1], ratios, size)
+            psi = self.psi(k, path[k + 1] / path[k] * ratios)
+            stages.append((k, values, psi))
+            best = self._band_sweep(k, values, psi, lattice[k], layers[k], layers[k + 1], size)
             values = best + self.penalty(k + 1, layers[k + 1])
-            args.append(arg)
-        total = values + self.costs(n - 1, layers[n - 1], qf)
-        _, last = _pick(total)
-        picks = [last]
-        for arg in reversed(args):
-            picks.append(arg[picks[-1]])
+        picks = [_pick(values + self.costs(n - 1, layers[n - 1], qf))[1]]
+        for k, before, psi in reversed(stages):
+            cand = self._band_column(k, before, psi, lattice[k], layers[k],
+                                     layers[k + 1][picks[-1]], picks[-1], size)
+            picks.append(_pick(cand)[1])
         picks = picks[::-1]
         return [q0] + [layers[k + 1][i] for k, i in enumerate(picks)] + [qf]
 
-    def _band_sweep(self, k, path, values, lattice, src, dst, ratios, size):
-        """(best cost into each node of layer k + 1, the source node of it) of middle stage
-        k: the lattice sources by homogeneity (psi per offset difference b - a, a window
-        shifted by one per source), then the two extra sources directly."""
+    def _band_sweep(self, k, values, psi, lattice, src, dst, size):
+        """The best cost into each node of layer k + 1 by middle stage k: the lattice
+        sources by homogeneity (psi per offset difference b - a, a window shifted by one
+        per source), then the two extra sources directly."""
         ca = self.ca
-        psi = self.psi(k, path[k + 1] / path[k] * ratios)
         # window of source a: psi[b - a + size - 1] over targets b; it takes psi[size - 2 - a]
         # in front for source a + 1
-        state = ca.vertcat(*[p[size - 1:] for p in psi], ca.inf * ca.DM.ones(size + 2),
-                           ca.DM.zeros(size + 2))
-        feed = [size - 2 - a for a in range(size - 1)] + [0]
-        steps = ca.vertcat(values[:size].T, lattice.T, ca.DM(np.arange(size)).T,
-                           *[p[feed].T for p in psi],
-                           ca.repmat(ca.vertcat(dst[size:], self.stage_params(k)), 1, size))
-        state = _band_sweep(size, self.objective).fold(size)(state, steps)
-        best, arg = state[-2 * (size + 2):-(size + 2)], state[-(size + 2):]
+        state = ca.vertcat(*[p[size - 1:] for p in psi], ca.inf * ca.DM.ones(size + 2))
+        sweep = _band_sweep(size, self.objective)
+        shared = ca.vertcat(dst[size:], self.stage_params(k))
+        for a in range(size):
+            feed = [p[max(size - 2 - a, 0)] for p in psi]
+            state = sweep(state, ca.vertcat(values[a], lattice[a], *feed, shared))
+        best = state[-(size + 2):]
         for i in range(2):
-            cand = values[size + i] + self.costs(k, src[size + i], dst)
-            better = cand < best
-            best = ca.if_else(better, cand, best)
-            arg = ca.if_else(better, float(size + i), arg)
-        return best, arg
+            best = ca.fmin(best, values[size + i] + self.costs(k, src[size + i], dst))
+        return best
+
+    def _band_column(self, k, values, psi, lattice, src, target, index, size):
+        """The candidates of every node of layer k into node ``index`` (``target`` its q)
+        of layer k + 1, as :meth:`_band_sweep` formed them."""
+        ca = self.ca
+        pad = ca.inf * ca.DM.ones(2)  # an extra target's offsets lie past the lattice's
+        offset = index + (size - 1) - ca.DM(np.arange(size))
+        windows = [ca.vertcat(p, pad)[offset] for p in psi]
+        homogeneous = values[:size] + _scaled_row(self.objective, windows, lattice,
+                                                  (self.common[5], self.common[6]))
+        direct = values[:size] + self.costs(k, lattice, target)
+        extras = [values[size + i] + self.costs(k, src[size + i], target) for i in range(2)]
+        return ca.vertcat(ca.if_else(index < size, homogeneous, direct), *extras)
 
     def rounding_error(self, path, step, d=_FD_STEP):
         """:func:`recopt.globalcheck.grid.rounding_error_many` at the path, relative to the
@@ -335,24 +365,26 @@ def _edge_function(objective, kind):
 
 
 @functools.lru_cache(maxsize=None)
-def _pick_step():
-    """SX Function (best, index of it), (v_i, i) -> the same with v_i taken if smaller."""
+def _pick_step(last):
+    """SX Function (best, index of it), (v_i, i) -> the same with v_i taken if smaller
+    (``last``: or equal)."""
     import casadi as ca
 
     state, step = ca.SX.sym("state", 2), ca.SX.sym("step", 2)
-    better = step[0] < state[0]
-    return ca.Function("recopt_dp_pick", [state, step],
+    better = step[0] <= state[0] if last else step[0] < state[0]
+    return ca.Function(f"recopt_dp_pick_{int(last)}", [state, step],
                        [ca.vertcat(ca.if_else(better, step[0], state[0]),
                                    ca.if_else(better, step[1], state[1]))])
 
 
-def _pick(column):
-    """(min, index of the first min) of an MX column, as numpy's argmin."""
+def _pick(column, last=False):
+    """(min, index of the first min, ``last``: of the last) of an MX column; the first
+    is numpy's argmin."""
     import casadi as ca
 
     size = column.numel()
     steps = ca.vertcat(column.T, ca.DM(np.arange(size)).T)
-    out = _pick_step().fold(size)(ca.vertcat(ca.inf, 0.0), steps)
+    out = _pick_step(last).fold(size)(ca.vertcat(ca.inf, 0.0), steps)
     return out[0], out[1]
 
 
@@ -370,53 +402,53 @@ def _scaled_row(objective, windows, q_start, weights):
     return row
 
 
+def _smaller(a, b):
+    """min(a, b) by a comparison (inline code, where fmin is a libm call); a NaN b is
+    never taken, as by fmin."""
+    import casadi as ca
+
+    return ca.if_else(b < a, b, a)
+
+
 @functools.lru_cache(maxsize=None)
-def _coarse_sweep(points, objective):
-    """One source s of a coarse middle stage: state (psi windows, best, arg over targets t),
-    step (V_s, q_s, s, w_z, w_t) -> state; the window is psi[t - s] (inf for t < s) and
-    shifts by one node per source. A tie goes to the later source (the smaller drop, as
-    the numpy pass)."""
+def _coarse_sweep(width, objective):
+    """One source s of a coarse middle stage: (best into targets s .. s + width - 1, psi of
+    the drops 0 .. width - 1 of each part, step (V_s, q_s, w_z, w_t)) -> (best into s + 1
+    .. s + width, the final best into s: no later source reaches it)."""
     import casadi as ca
 
     parts = len(_PARTS[objective])
-    state = ca.SX.sym("state", (parts + 2) * points)
-    step = ca.SX.sym("step", 5)
-    value, q_start, index, wz, wt = (step[i] for i in range(5))
-    windows = [state[i * points:(i + 1) * points] for i in range(parts)]
-    best, arg = state[parts * points:(parts + 1) * points], state[(parts + 1) * points:]
-    cand = value + _scaled_row(objective, windows, q_start, (wz, wt))
-    better = cand <= best
-    out = [ca.vertcat(ca.inf, w[:points - 1]) for w in windows]
-    out += [ca.if_else(better, cand, best), ca.if_else(better, index, arg)]
-    return ca.Function(f"recopt_dp_coarse_{objective}_{points}", [state, step],
-                       [ca.vertcat(*out)])
+    before = ca.SX.sym("best", width)
+    psi = ca.SX.sym("psi", parts * width)
+    step = ca.SX.sym("step", 4)
+    value, q_start, wz, wt = (step[i] for i in range(4))
+    windows = [psi[i * width:(i + 1) * width] for i in range(parts)]
+    best = _smaller(before, value + _scaled_row(objective, windows, q_start, (wz, wt)))
+    return ca.Function(f"recopt_dp_coarse_{objective}_{width}", [before, psi, step],
+                       [ca.vertcat(best[1:], ca.inf), best[0]])
 
 
 @functools.lru_cache(maxsize=None)
 def _band_sweep(size, objective):
     """One lattice source a of a band's middle stage: state (psi windows over the lattice
-    targets, best, arg over all size + 2 targets), step (V_a, q_a, a, the next psi entry
-    of each part, the two extra targets, the stage params) -> state."""
+    targets, best over all size + 2 targets), step (V_a, q_a, the next psi entry of each
+    part, the two extra targets, the stage params) -> state."""
     import casadi as ca
 
     parts = len(_PARTS[objective])
     targets = size + 2
-    state = ca.SX.sym("state", parts * size + 2 * targets)
-    step = ca.SX.sym("step", 3 + parts + 2 + _EDGE_PARAMS)
-    value, q_start, index = step[0], step[1], step[2]
-    feed = [step[3 + i] for i in range(parts)]
-    extras = [step[3 + parts], step[4 + parts]]
-    params = step[5 + parts:]
+    state = ca.SX.sym("state", parts * size + targets)
+    step = ca.SX.sym("step", 2 + parts + 2 + _EDGE_PARAMS)
+    value, q_start = step[0], step[1]
+    feed = [step[2 + i] for i in range(parts)]
+    extras = [step[2 + parts], step[3 + parts]]
+    params = step[4 + parts:]
     windows = [state[i * size:(i + 1) * size] for i in range(parts)]
-    best = state[parts * size:parts * size + targets]
-    arg = state[parts * size + targets:]
-    weights = (params[5], params[6])
+    best = state[parts * size:]
     edge = _edge_function(objective, "load")
-    row = ca.vertcat(_scaled_row(objective, windows, q_start, weights),
+    row = ca.vertcat(_scaled_row(objective, windows, q_start, (params[5], params[6])),
                      *[edge(q_start, e, params) for e in extras])
-    cand = value + row
-    better = cand < best
     out = [ca.vertcat(f, w[:size - 1]) for f, w in zip(feed, windows)]
-    out += [ca.if_else(better, cand, best), ca.if_else(better, index, arg)]
+    out.append(_smaller(best, value + row))
     return ca.Function(f"recopt_dp_band_{objective}_{size}", [state, step],
                        [ca.vertcat(*out)])

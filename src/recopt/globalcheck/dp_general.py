@@ -94,7 +94,7 @@ def solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polis
     if why:
         return fail(why, objective, n)
     levels = _refinements(refine, polish, n)
-    fun = dp_compiled.kernel(chain, len(q), levels, compiled == "now") \
+    fun = dp_compiled.kernel(chain, len(q), step, levels, compiled == "now") \
         if compiled and dp_compiled.applies(p, n, levels) else None
     if fun is not None:
         found = dp_compiled.solve_chain(fun, chain, q, step, levels, lo, hi)
