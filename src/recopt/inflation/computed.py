@@ -7,6 +7,7 @@ to a fixed point (the drag area changes the fill, the fill changes the load);
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from types import SimpleNamespace
@@ -538,16 +539,19 @@ def retime(d, loads):
     seq.dt = [s.duration for s in loads.stages]
     seq.dz = [s.altitude_loss for s in loads.stages]
     seq.dz[0] += loads.deployment_altitude_loss
-    seq.t = [float(v) for v in np.cumsum(seq.dt)]
-    seq.z = [float(v) for v in np.cumsum(seq.dz)]
-    before = {c.name: c.met for c in d.constraints}
+    seq.t = [float(v) for v in itertools.accumulate(seq.dt)]
+    seq.z = [float(v) for v in itertools.accumulate(seq.dz)]
+    closed = d.constraints  # judged on the closed form's timeline
     standard = design_constraints(d)
     names = {c.name for c in standard}
-    d.constraints = standard + [c for c in d.constraints if c.name not in names]
-    lengthened = [c for c in standard if not c.met and before.get(c.name, False)]
-    for c in lengthened:
-        d.diagnosis.append(f"{c.description}: the fills lengthen the stages past the limit "
-                           f"(the closed form's step openings met it)")
+    d.constraints = standard + [c for c in closed if c.name not in names]
+    failed = [c for c in standard if not c.met]
+    if failed:
+        before = {c.name: c.met for c in closed}
+        for c in failed:
+            if before.get(c.name, False):
+                d.diagnosis.append(f"{c.description}: the fills lengthen the stages past "
+                                   f"the limit (the closed form's step openings met it)")
     d.notes.append("stage durations and cutter times from the inflation: each stage flies "
                    "its fill, then its steady drag area to its disreef q; times from line "
                    "stretch (cutter clock), altitudes from deployment")

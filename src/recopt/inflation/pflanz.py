@@ -8,6 +8,8 @@ integrated load so a user can see which regime each stage is in.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -29,11 +31,13 @@ def pflanz_x1(ballistic_parameter, exponent):
     X1 = tau*^j ((j + 2) / (2 j + 2))^2; otherwise at the end of the fill,
     X1 = (1 + 1 / (A (j + 1)))^-2 (Pflanz's method, Knacke NWC TP 6575 Sec. 5).
     """
-    a = np.asarray(ballistic_parameter, dtype=float)
-    j = float(exponent)
+    if np.ndim(ballistic_parameter):
+        a = np.asarray(ballistic_parameter, dtype=float)
+        return np.array([pflanz_x1(v, exponent) for v in a.ravel().tolist()]).reshape(a.shape)
+    a, j = float(ballistic_parameter), float(exponent)
+    if not a >= 0.0:  # no ballistic parameter below 0 (nor NaN) has an X1
+        return math.nan
     inner = j * (j + 1.0) * a / (j + 2.0)
-    tau = np.minimum(inner, 1.0) ** (1.0 / (j + 1.0))
-    interior = tau**j * ((j + 2.0) / (2.0 * j + 2.0)) ** 2
-    end = (1.0 + 1.0 / (a * (j + 1.0))) ** -2
-    out = np.where(inner < 1.0, interior, end)
-    return float(out) if out.ndim == 0 else out
+    if inner < 1.0:
+        return math.pow(inner, 1.0 / (j + 1.0)) ** j * ((j + 2.0) / (2.0 * j + 2.0)) ** 2
+    return (1.0 + 1.0 / (a * (j + 1.0))) ** -2
