@@ -172,10 +172,12 @@ def _chunks_dask(client, task, shared, chunks, finished, last=None):
             futures.append(client.submit(task, remote, chunk, pure=False))
             if len(futures) >= 4 * n_workers:
                 break
-        ac = as_completed(futures)
-        for fut in ac:
-            finished(fut.result())
+        ac = as_completed(futures, with_results=True)  # gathered as they complete
+        for fut, result in ac:
+            if fut.status != "finished":  # cancelled: raise as result() does
+                fut.result()
             fut.release()
+            finished(result)
             nxt = next(queue, None)
             if nxt is not None:
                 ac.add(client.submit(task, remote, nxt, pure=False))

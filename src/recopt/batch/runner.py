@@ -114,19 +114,20 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     client = connect_scheduler(scheduler, connect_timeout) if scheduler else None
     store.start()
     chunks = chunk_ranges(cases.size, store.done, chunk_size)
-    tally = _Tally(store.parts_dir, _progress_bar(cases.size, len(store.done)) if progress
-                   else None)
+    # the outputs grow as the chunks finish, not in a serial step after the last one; the
+    # merge is set up when the first chunk finishes, while the others compute
+    tally = _Tally(store.parts_dir, lambda: TableMerge(
+        store.parts_dir, out, parquet, arrow_schema(store.manifest["columns"]),
+        [chunk[0] for chunk in chunks], options.units, options.optimize),
+        _progress_bar(cases.size, len(store.done)) if progress else None)
     t0 = time.perf_counter()
     outputs = []
 
     def finish():  # the outputs complete, the parts removed (while the workers exit)
-        outputs.extend(tally.merge.close())
+        outputs.extend(tally.opened_merge().close())
         shutil.rmtree(store.parts_dir)
 
-    try:  # the outputs grow as the chunks finish, not in a serial step after the last one
-        tally.merge = TableMerge(store.parts_dir, out, parquet, store.schema,
-                                 [chunk[0] for chunk in chunks], options.units,
-                                 options.optimize)
+    try:
         where = _run(_Shared(cases, options, store.parts_dir.absolute(), out is not None,
                              parquet is not None), chunks, tally, workers, client, finish)
     except BaseException:
@@ -191,7 +192,6 @@ class _Store:
 
     parts_dir: Path
     manifest: dict  #: fingerprint, cases, columns, source, options
-    schema: object  #: the table's pyarrow schema
     done: set  #: case ids already in part files (resume)
     main_out: str  #: the path of the main output (--out, else --parquet)
 
@@ -208,8 +208,7 @@ class _Store:
                     "source": getattr(cases, "source", None) or getattr(cases, "root", None),
                     "options": dict(zip(("optimize", "free", "simulate", "stages", "certify"),
                                         json.loads(options.fingerprint())))}
-        store = cls(Path(f"{main_out}.parts"), manifest, arrow_schema(cols), set(),
-                    str(main_out))
+        store = cls(Path(f"{main_out}.parts"), manifest, set(), str(main_out))
         if store.parts_dir.exists():
             store.done = store._resumed(resume)
         return store
@@ -258,9 +257,10 @@ def _progress_bar(total, initial):
 @dataclass
 class _Tally:
     """The counts of the chunks finished in this run (and the progress bar); each
-    finished part goes on to the merge."""
+    finished part goes on to the merge, which ``open_merge()`` sets up when first needed."""
 
     parts_dir: Path
+    open_merge: object  #: () -> TableMerge
     bar: object = None
     merge: TableMerge | None = None
     ran: int = 0
@@ -271,7 +271,7 @@ class _Tally:
         """Count a finished chunk (a table from a Dask worker is written here first)."""
         if not isinstance(result, dict):
             result = _write_part(self.parts_dir, *result)
-        self.merge.finished(result["first"], result["layout"])
+        self.opened_merge().finished(result["first"], result["layout"])
         self.ran += result["ran"]
         self.failed += result["failed"]
         self.infeasible += result["infeasible"]
@@ -279,6 +279,12 @@ class _Tally:
             self.bar.update(result["ran"])
             self.bar.set_postfix(failed=self.failed, infeasible=self.infeasible,
                                  refresh=False)
+
+    def opened_merge(self) -> TableMerge:
+        """The merge, set up now if it is not yet."""
+        if self.merge is None:
+            self.merge = self.open_merge()
+        return self.merge
 
     def close(self) -> None:
         if self.bar is not None:
