@@ -4,10 +4,13 @@ The passes of :func:`recopt.globalcheck.dp_general.solve_dp_general` (the coarse
 the whole range, then the bands of denser nodes near its path, then the rounding-error
 estimate at the final path) run here as one MX Function per structure (N, objective,
 whether the last stage is an existing canopy, whether there is payload drag, the grid and
-the refinement factors), compiled to C by :mod:`recopt.util.native` once it has been
-called often enough. The stage costs are :func:`recopt.globalcheck.costs.area_cost`, the
-function the numpy passes evaluate, traced in CasADi SX; the shortest paths are min-plus
-sweeps with the argmin kept per target node, and the path is read back from them.
+the refinement factors, the coarse drop width), compiled to C by :mod:`recopt.util.native`
+once it has been called often enough. The stage costs are
+:func:`recopt.globalcheck.costs.area_cost`, the function the numpy passes evaluate, traced
+in CasADi SX; the shortest paths are min-plus sweeps, each an unrolled chain of calls of a
+small SX body that keeps the least cost into every node (a fold would copy its whole
+state at every step), and the path is read back by recomputing, node by node from the
+end, the candidates into the chosen node exactly as the sweep formed them.
 
 Where it differs from the numpy passes, and why:
 
@@ -21,11 +24,13 @@ Where it differs from the numpy passes, and why:
   nodes the numpy band inserts (a node bound inside the band, and q_F, q_0) are two extra
   nodes per layer, max(lo, q_F) and min(hi, q_0) clipped into the band, evaluated
   directly.
+* A coarse middle stage looks only at drops below numpy's own cut ln(1/beta) / h + 2
+  (:func:`_drop_width`): its targets are a window that moves with the source.
 * Payload drag makes the middle stages' costs depend on q_s itself: those structures with
   a middle stage (N >= 3) stay with the numpy passes (:func:`applies`).
 
 The answer is the numpy passes' up to round-off (the same nodes up to the last bits of
-their logarithms, the same costs); ``tests/test_globalcheck.py`` compares the two on
+their logarithms, the same costs); ``tests/test_dp_compiled.py`` compares the two on
 random problems.
 """
 

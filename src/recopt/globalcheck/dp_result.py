@@ -110,12 +110,14 @@ def verdict(chosen, check_limits, notes, violates, relaxed=None) -> bool:
     False) the staging constraints. ``notes`` gain what it violates (after ``violates``,
     marked "(ignored)" where the limits are not checked) and, when a staging constraint the
     DP relaxed is violated, the sentence ``relaxed``."""
-    if not chosen.feasible:
+    feasible = chosen.feasible  # a property that judges every constraint: asked once
+    if not feasible:
         notes.append(("" if check_limits else "(ignored) ") + violates
                      + "; ".join(chosen.violations))
-    if not chosen.staging_met and relaxed:
+    staging = None if feasible else chosen.staging_met  # feasible implies the staging
+    if staging is False and relaxed:
         notes.append(relaxed)
-    return chosen.feasible if check_limits else chosen.staging_met
+    return feasible or (not check_limits and staging)
 
 
 def objective_of(design, objective, weights):
