@@ -212,13 +212,15 @@ def _answer(r):
 @pytest.mark.slow
 def test_a_start_missing_the_own_limit_is_solved_before_the_program_is_built():
     # low g as bundled: the equal-alpha design (z_N 24,815 ft) and the optimum (23,797
-    # ft) both miss ALT_0 - ALT_F = 17,000 ft: FATROP's point answers and the compiled
-    # program is never built; the answer is the one given with the program built first
+    # ft) both miss ALT_0 - ALT_F = 17,000 ft: the closed form's relaxed minimum (a
+    # design, recopt.optimizer.relaxed) answers and the compiled program is never built;
+    # the answer is the one given with the program built first
     p = problem("low_g")
     form = _form_and_data(LOW_G, "altitude", 6)[0]
     compiled.clear_cache()
     r = optimize(p, "altitude")
-    assert r.solver == "fatrop" and r.status == "infeasible" and r.limit_only
+    assert r.solver == "closed form" and r.status == "infeasible" and r.limit_only
+    assert r.certified is True
     assert not compiled.is_built(form)
     compiled.program(form)
     assert _answer(optimize(p, "altitude")) == _answer(r)

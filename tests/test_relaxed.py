@@ -125,3 +125,54 @@ def test_low_g_no_stage_count_up_to_ten_reaches_alt_f():
     assert "no N from 4 to 10 meets every constraint at q0 = 748 psf" in out.diagnosis, \
         out.diagnosis
     assert np.isfinite(r.dz_dq0) and r.dz_dq0 > 0.0
+
+
+def test_low_g_as_bundled_is_answered_by_the_relaxed_minimum():
+    # ALT_F out of reach with N = 6: the relaxed minimum is a design meeting every other
+    # constraint, hence the NLP's optimum; the certificate (the duality gap, kkt) agrees,
+    # and IPOPT on the same problem finds the same value and the same violated limit
+    p = problem("low_g")
+    r = optimize(p, "altitude", diagnose=False)
+    assert r.solver == "closed form" and r.status == "infeasible" and r.limit_only
+    assert r.certified is True and r.certified_by == "kkt", r.check
+    ref = optimize(p, "altitude", solver="ipopt", check=False, diagnose=False)
+    assert ref.limit_only and ref.value == pytest.approx(r.value, rel=AGREE)
+    assert [c.name for c in r.design.constraints if not c.met] == \
+        [c.name for c in ref.design.constraints if not c.met]
+
+
+def test_a_relaxed_minimum_that_is_no_design_is_left_to_the_solvers():
+    # a DAR of 0.6 on low g: the relaxed minimizer's drag areas within a parachute stage
+    # grow by more than the DAR allows, so it is no design, and FATROP / IPOPT answer
+    p = problem("low_g").with_values(min_drag_area_ratio=0.6)
+    r = optimize(p, "altitude", diagnose=False)
+    assert r.solver != "closed form", r.solver
+
+
+@st.composite
+def _unreachable_limit(draw):
+    p = load_limited_problem(draw, q0_ratio=(2.0, 30.0))
+    n = draw(st.integers(2, 6))
+    r = relaxed_altitude(p, n)
+    assume(r is not None and all(0.0 <= a < 0.999 for a in r.alphas))
+    return p.with_values(max_altitude_loss=r.value * draw(st.floats(0.5, 0.99))), n
+
+
+@pytest.mark.slow
+@settings(max_examples=examples(20), deadline=None,
+          suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(_unreachable_limit())
+def test_random_out_of_reach_altitude_limits_agree_with_ipopt(case):
+    # a limit below the least altitude loss of N stages: the closed form answers (its
+    # relaxed minimum, or the proof of the ideal limit where the limit lies below that
+    # too), and IPOPT's optimum without the limit has the same value (the same verdict)
+    p, n = case
+    r = optimize(p, "altitude", stages=n, stages_per_parachute=(n,), diagnose=False)
+    ref = optimize(p, "altitude", stages=n, stages_per_parachute=(n,), solver="ipopt",
+                   check=False, diagnose=False)
+    assert r.status == ref.status == "infeasible" and r.solver == "closed form"
+    if r.limit_only:
+        assert ref.limit_only and r.value == pytest.approx(ref.value, rel=1e-6), \
+            (r.value, ref.value)
+    else:
+        assert "even the ideal N -> infinity limit" in str(r.message), r.message

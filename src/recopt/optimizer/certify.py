@@ -390,8 +390,9 @@ def _multistart_check(ctx: CheckContext, value, floor, notes, t0):
 def _start_structure(s: Structure) -> Structure:
     """The structure whose solver runs the starts: FATROP (with IPOPT behind it) for one
     the in-process interior point answered (:mod:`recopt.optimizer.smallnlp`, which starts
-    from the baseline only), the structure's own solver else."""
-    return replace(s, solver="fatrop") if s.solver == "interior" else s
+    from the baseline only) or the closed form (:mod:`recopt.optimizer.relaxed`, one
+    minimum), the structure's own solver else."""
+    return replace(s, solver="fatrop") if s.solver in ("interior", "closed form") else s
 
 
 def _best_of_starts(ctx: CheckContext, starts, deadline=math.inf):

@@ -35,7 +35,10 @@ __all__ = ["RelaxedAltitude", "applies", "relaxed_altitude"]
 MAX_ITER = 60
 _MAX_HALVINGS = 60
 #: stop when the gradient bound q_0 sum |dz/dq_n| is below this fraction of z_N
-TOLERANCE = 1e-12
+TOLERANCE = 1e-10
+#: a step is taken where z_N grows by no more than rounding (near the minimum its decrease
+#: is below the rounding of the sum)
+_ROUNDING = 4.0 * np.finfo(float).eps
 #: the complex step (relative to q) and the difference step of the second derivatives
 _STEP = 1e-20
 _DIFF = 1e-6
@@ -59,6 +62,8 @@ class RelaxedAltitude:
     dz_dq0 : float
         d(value)/d(q_0) [ft/psf] (envelope theorem: the first stage's derivative).
     converged : bool
+    iterations : int
+        Newton iterations.
     """
 
     value: float
@@ -67,6 +72,7 @@ class RelaxedAltitude:
     alphas: tuple
     dz_dq0: float
     converged: bool
+    iterations: int
 
 
 def applies(problem, structure) -> bool:
@@ -144,8 +150,8 @@ def relaxed_altitude(problem, n, q0=None, start=None) -> RelaxedAltitude | None:
     if not _inside(q, beta):
         return None
     value = float(np.sum(_costs(q[:-1], q[1:], beta, rho, g)))
-    converged = False
-    for _ in range(MAX_ITER):
+    converged, iterations = False, 0
+    for iterations in range(MAX_ITER):
         grad, d_b = _gradient(q, beta, rho, g)
         if q0 * float(np.sum(np.abs(grad[1:-1]))) <= TOLERANCE * abs(value):
             converged = True
@@ -159,7 +165,7 @@ def relaxed_altitude(problem, n, q0=None, start=None) -> RelaxedAltitude | None:
             trial[1:-1] += step
             if _inside(trial, beta):
                 v = float(np.sum(_costs(trial[:-1], trial[1:], beta, rho, g)))
-                if v <= value:
+                if v <= value + _ROUNDING * abs(value):
                     q, value, found = trial, v, True
                     break
             step = 0.5 * step
@@ -175,4 +181,4 @@ def relaxed_altitude(problem, n, q0=None, start=None) -> RelaxedAltitude | None:
     alphas = staging.alpha_from_q(q[:-1], beta * q[:-1], q[1:])
     return RelaxedAltitude(value=value, lower=lower, q_disreef=tuple(float(x) for x in q[1:]),
                            alphas=tuple(float(a) for a in alphas), dz_dq0=float(grad[0]),
-                           converged=converged)
+                           converged=converged, iterations=iterations)

@@ -72,6 +72,8 @@ _ROW_LIMIT_KINDS = {"qF": "pressure", "DAR": "dimensionless"}
 #: infeasible (no NLP solved)
 PROVEN_BY = "closed form"
 PROVEN_STATUS = "Infeasible_By_Ideal_Limit"
+#: the status of the relaxed altitude minimum that is a design (solve._relaxed_out_of_reach)
+RELAXED_STATUS = "Relaxed_Minimum_Is_A_Design"
 
 
 def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), stages=None,
@@ -191,6 +193,11 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     run = _Run(problem, s, baseline, weights, tuple(free), check, diagnose,
                started + time_limit)
     result = _finish(run, outcome)
+    if result.certified is False and s.solver == PROVEN_BY:  # the solvers answer instead
+        outcome, s = _solve(problem, replace(s, solver="fatrop"), baseline, weights, solver,
+                            started + time_limit, relax=False)
+        run = replace(run, structure=s)
+        result = _finish(run, outcome)
     if result.certified is False and s.solver in ("fatrop", "interior"):
         result = _fatrop_rejected(run, outcome)
     elif _fatrop_uncertified(result):
@@ -290,7 +297,7 @@ def _misses_own_limit(p, outcome, s) -> bool:
     more than :data:`_OWN_LIMIT_MARGIN`: the convex program's optimum misses them too."""
     if not outcome.converged or outcome.x is None:
         return False
-    d = evaluate_outcome(p, s, outcome, s.chutes, [])
+    d = outcome.design or evaluate_outcome(p, s, outcome, s.chutes, [])
     viol = violated(d, _OWN_LIMIT_MARGIN)
     own = OWN_LIMITS.get(s.objective, ())
     return bool(viol) and all(c.name in own for c in viol)
@@ -410,7 +417,7 @@ def _new_setup(p, objective, free, stages, solver, final_canopy, stages_per_para
     return s, baseline
 
 
-def _solve(p, s, baseline, weights, solver, deadline):
+def _solve(p, s, baseline, weights, solver, deadline, relax=True):
     """(SolveOutcome, the structure solved): the in-process interior point of a small
     structure (:mod:`recopt.optimizer.smallnlp`), else FATROP where it applies, else / then
     IPOPT (a re-solve by IPOPT gets what is left until ``deadline``, time.perf_counter())."""
@@ -421,6 +428,9 @@ def _solve(p, s, baseline, weights, solver, deadline):
     # proof is the answer (asked for, a solver still runs)
     if auto and s.solver == "fatrop" and supports(s) and beyond_every_design(p, s):
         return _proven_infeasible(p, s, baseline, weights), replace(s, solver=PROVEN_BY)
+    short = _relaxed_out_of_reach(p, s, baseline, weights) if auto and relax else None
+    if short is not None:
+        return short
     if auto and s.solver == "fatrop" and smallnlp.applies(p, s):
         small = _small_solve(p, s, baseline, weights)
         if small is not None:
@@ -440,6 +450,35 @@ def _solve(p, s, baseline, weights, solver, deadline):
         s, outcome = s_ip, retry
     outcome.note = note
     return outcome, s
+
+
+def _relaxed_out_of_reach(p, s, baseline, weights):
+    """(SolveOutcome, structure) of the relaxed altitude minimum
+    (:mod:`recopt.optimizer.relaxed`) where it is a design that meets every constraint but
+    the altitude limits, which it misses: the NLP leaves those out (they are the
+    objective's own), so that design is its optimum and the problem is infeasible. None
+    elsewhere (the solvers answer)."""
+    from recopt.optimizer import relaxed
+    from recopt.optimizer.table import stage_table
+
+    if s.objective != "altitude" or s.free_q0 or s.solver != "fatrop" or \
+            p.altitude_limit is None or not relaxed.applies(p, s):
+        return None
+    t0 = _time.perf_counter()
+    r = relaxed.relaxed_altitude(p, s.n)
+    if r is None or not r.converged or not all(0.0 <= a <= ALPHA_MAX for a in r.alphas):
+        return None
+    d = evaluate(p, p.deployment_q, list(r.alphas), None, list(s.chutes), [],
+                 method="optimal (altitude, closed form)", table=stage_table)
+    viol = violated(d)
+    if not viol or not all(c.name in OWN_LIMITS["altitude"] for c in viol):
+        return None
+    outcome = SolveOutcome(return_status=RELAXED_STATUS, converged=True,
+                           solve_time=_time.perf_counter() - t0, build_time=0.0,
+                           iterations=r.iterations, constraints=[], layout=None,
+                           values=nlp_data(p, s, baseline, weights).values,
+                           x=list(r.alphas), design=d)
+    return outcome, replace(s, solver=PROVEN_BY)
 
 
 def _proven_infeasible(p, s, baseline, weights) -> SolveOutcome:
@@ -514,6 +553,11 @@ def _design_of(run: _Run, outcome: SolveOutcome):
     start = "the hardware design" if baseline.method == "hardware" else "the equal-alpha design"
     notes = [f"{s.solver.upper()} from {start}: {outcome.return_status}, "
              f"{outcome.iterations} iterations, {outcome.solve_time * 1e3:.2f} ms"]
+    if outcome.return_status == RELAXED_STATUS:
+        notes = ["the closed form's relaxed altitude minimum (recopt.optimizer.relaxed, Newton "
+                 f"from equal ratios): {outcome.iterations} iterations, "
+                 f"{outcome.solve_time * 1e3:.2f} ms; a design that meets every constraint "
+                 "but the altitude limits"]
     if outcome.note:
         notes.append(outcome.note)
     if outcome.x is None:
@@ -562,6 +606,9 @@ def _failure_message(run, status, outcome, viol, value, limit_only, note=""):
         return Message.join("", ["infeasible: ", beyond_ideal(run.problem)])
     # the solver of the outcome: FATROP's own answer, or IPOPT's after a fallback
     ret = f"{run.structure.solver.upper()} returned {outcome.return_status}"
+    if outcome.return_status == RELAXED_STATUS:
+        ret = ("the closed form's relaxed minimum (recopt.optimizer.relaxed) is a design that "
+               "meets every other constraint")
     if limit_only:
         return Message("infeasible: the best {objective} reachable with N = {n} is "
                        "{value:.6g~}, which misses its own limit ({limits}); {ret}",
