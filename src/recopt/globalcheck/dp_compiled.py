@@ -114,13 +114,14 @@ def _drop_width(chain, points, step) -> int:
     return min(points, -(-widest // 16) * 16)
 
 
-def solve_chain(fun, chain, q, step, levels, lo, hi):
+def solve_chain(fun, chain, step, levels, lo, hi):
     """(path of q nodes, the rounding-error estimate at it, the final step) of the chain
     by the Function ``fun`` (:func:`kernel`), or None when no coarse path meets the
     staging limits.
 
-    ``q`` and ``step`` are the coarse grid (q_0 first), ``levels`` the band factors, ``lo``
-    and ``hi`` the node bounds (:func:`recopt.globalcheck.dp_general._node_bounds`).
+    ``step`` is the coarse grid's (:func:`recopt.globalcheck.grid.ln_q_grid`, whose nodes
+    the Function makes itself), ``levels`` the band factors, ``lo`` and ``hi`` the node
+    bounds (:func:`recopt.globalcheck.dp_general._node_bounds`).
     """
     p, n = chain.p, chain.n
     canopy = chain.areas[-1] is not None
@@ -128,8 +129,9 @@ def solve_chain(fun, chain, q, step, levels, lo, hi):
     common = [p.weight, p.design_limit_load, p.payload_drag_area, p.density, p.gravity,
               float(weights[0]), float(weights[1]), float(min(chain.alpha_max, ALPHA_MAX))]
     params = np.array(common + list(chain.xs) + [chain.areas[-1] if canopy else 1.0, step]
-                      + [float(v) for v in lo[1:n]] + [float(v) for v in hi[1:n]])
-    path, coarse, err = fun(q, params)
+                      + [float(v) for v in lo[1:n]] + [float(v) for v in hi[1:n]]
+                      + [p.deployment_q, p.final_q])
+    path, coarse, err = fun(params)
     if not math.isfinite(float(coarse[0])):
         return None
     for factor in levels:
@@ -138,23 +140,34 @@ def solve_chain(fun, chain, q, step, levels, lo, hi):
 
 
 def _kernel(n, objective, canopy, payload, points, levels, width):
-    """The BufferedCall of the structure's Function: (q grid, params) -> (path, coarse
-    value, rounding-error estimate)."""
+    """The BufferedCall of the structure's Function: params -> (path, coarse value,
+    rounding-error estimate)."""
     import casadi as ca
 
     from recopt.optimizer.graph import BufferedCall
 
-    q = ca.MX.sym("q", points)
-    params = ca.MX.sym("params", 8 + n + 2 + 2 * (n - 1))
+    params = ca.MX.sym("params", 8 + n + 2 + 2 * (n - 1) + 2)
+    q = _grid(params[-2], params[-1], points)
     kit = _Kit(n, objective, canopy, params)
     path, coarse = kit.coarse(q, width)
     step = params[8 + n + 1]
     for factor in levels:
         step = step / factor
         path = kit.band(path, step, factor)
-    fun = ca.Function(f"recopt_dp_chain_{n}", [q, params],
+    fun = ca.Function(f"recopt_dp_chain_{n}", [params],
                       [ca.vertcat(*path), coarse, kit.rounding_error(path, step)])
     return BufferedCall(fun)
+
+
+def _grid(q0, qf, points):
+    """The nodes of :func:`recopt.globalcheck.grid.ln_q_grid`, as numpy's linspace forms
+    them (i * step + ln q_0, step = (ln q_F - ln q_0) / (points - 1)), q_0 and q_F
+    exact."""
+    import casadi as ca
+
+    start, stop = ca.log(q0), ca.log(qf)
+    inner = ca.exp(ca.DM(np.arange(1, points - 1)) * ((stop - start) / (points - 1)) + start)
+    return ca.vertcat(q0, inner, qf)
 
 
 class _Kit:

@@ -88,22 +88,26 @@ def solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polis
         return fail(why, objective, n)
     refine = _REFINE if refine is None else int(refine)
     coarse = max(int(math.ceil(grid / refine)), 3)
-    points, q, step = ln_q_grid(p.deployment_q, p.final_q, coarse)
+    # the step of ln_q_grid(q_0, q_F, coarse), whose nodes the compiled chain makes itself
+    step = (math.log(p.deployment_q) - math.log(p.final_q)) / (coarse - 1)
     chain = _Chain(p, n, objective, weights, alpha_max)
     lo, hi, relaxed, why = _node_bounds(p, n, counts)
     if why:
         return fail(why, objective, n)
     levels = _refinements(refine, polish, n)
-    fun = dp_compiled.kernel(chain, len(q), step, levels, compiled == "now") \
+    fun = dp_compiled.kernel(chain, coarse, step, levels, compiled == "now") \
         if compiled and dp_compiled.applies(p, n, levels) else None
+    path, err, points = None, None, coarse
     if fun is not None:
-        found = dp_compiled.solve_chain(fun, chain, q, step, levels, lo, hi)
-        path, err, step = (None, None, step) if found is None else found
-        points += sum((4 * f + 1) * (n - 1) for f in levels)
+        found = dp_compiled.solve_chain(fun, chain, step, levels, lo, hi)
+        if found is not None:
+            path, err, step = found
+            points += sum((4 * f + 1) * (n - 1) for f in levels)
     else:
+        _, q, step = ln_q_grid(p.deployment_q, p.final_q, coarse)
         nodes = _general_pass(p, chain.xs, q, chain.areas, lo, hi, objective, weights,
                               alpha_max, True)
-        path, err = (None, None) if nodes is None else (q[np.asarray(nodes)], None)
+        path = None if nodes is None else q[np.asarray(nodes)]
     if path is None:
         return fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
                     "for this N and parachute assignment (or the grid is too coarse)",

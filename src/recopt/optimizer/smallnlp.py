@@ -98,6 +98,7 @@ class _Program:
     chunk: object
     infos: list
     build_time: float
+    layout: object
 
 
 def program(s: Structure) -> tuple:
@@ -112,7 +113,7 @@ def program(s: Structure) -> tuple:
         t0 = time.perf_counter()
         start, chunk, infos = buildcache.built("smallnlp", key, lambda: _functions(key))
         hit = _CACHE[s] = _Program(BufferedCall(start), BufferedCall(chunk), list(infos),
-                                     time.perf_counter() - t0)
+                                     time.perf_counter() - t0, layout_of(s))
     return hit, cached
 
 
@@ -246,8 +247,7 @@ def solve_once(problem, s: Structure, baseline, weights) -> SolveOutcome:
         its tolerances and every row is met to :data:`ROW_TOLERANCE`.
     """
     prog, cached = program(s)
-    infos = prog.infos
-    lay = layout_of(s)
+    infos, lay = prog.infos, prog.layout
     data = nlp_data(problem, s, baseline, weights)
     x0 = initial_guess(lay, baseline, data.values)
     t0 = time.perf_counter()
