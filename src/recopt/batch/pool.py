@@ -161,9 +161,11 @@ def connect_scheduler(address: str, timeout: float = DEFAULT_CONNECT_TIMEOUT):
 
 
 def _chunks_dask(client, task, shared, chunks, finished, last=None):
+    import threading
+
     from dask.distributed import as_completed
 
-    with client:
+    try:
         n_workers = max(1, len(client.scheduler_info().get("workers", {})))
         [remote] = client.scatter([shared], broadcast=True)
         queue = iter(chunks)
@@ -181,5 +183,14 @@ def _chunks_dask(client, task, shared, chunks, finished, last=None):
             nxt = next(queue, None)
             if nxt is not None:
                 ac.add(client.submit(task, remote, nxt, pure=False))
+    except BaseException:
+        client.close()
+        raise
+    # the client closes (its connections, its loop) while ``last`` runs here
+    closer = threading.Thread(target=client.close, name="recopt-dask-close")
+    closer.start()
+    try:
         if last is not None:
             last()
+    finally:
+        closer.join()

@@ -111,7 +111,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     out, parquet = _outputs(cases, out, parquet)
     store = _Store.open(cases, options, out or parquet, resume)
     # connect before anything is written: a scheduler that does not answer leaves nothing
-    client = connect_scheduler(scheduler, connect_timeout) if scheduler else None
+    client = _connect(scheduler, connect_timeout, out, parquet) if scheduler else None
     store.start()
     chunks = chunk_ranges(cases.size, store.done, chunk_size)
     # the outputs grow as the chunks finish, not in a serial step after the last one; the
@@ -155,6 +155,21 @@ def _outputs(cases, out, parquet):
         if path is not None:
             check_folder(key, path)
     return out, parquet
+
+
+def _connect(scheduler, timeout, out, parquet):
+    """:func:`connect_scheduler`, while a thread imports the modules that the merge of the
+    outputs needs: connecting mostly waits on the scheduler, and what the import has
+    left when the chunks start runs beside them (an import of the same module here waits
+    for it)."""
+    import threading
+    from importlib import import_module
+
+    modules = (["pyarrow", "recopt.output.files"] + (["pyarrow.csv"] if out else [])
+               + (["pyarrow.parquet", "recopt.batch.pqjoin"] if parquet else []))
+    threading.Thread(target=lambda: [import_module(name) for name in modules],
+                     name="recopt-imports").start()
+    return connect_scheduler(scheduler, timeout)
 
 
 def _run(shared, chunks, tally, workers, client, last):
