@@ -24,6 +24,7 @@ in the machine's speed touches all of them alike and no method always runs right
 the same one; ratios are of medians in this one run.
 
 Run:  .venv/bin/python benchmarks/bench_fair_peer.py [--repeat 30] [--quick]
+      [--cases "low_g N=7,low_g N=8"] [--objectives time]
 Writes benchmarks/results/fair_peer.md. Not a test: no pass/fail.
 """
 
@@ -242,6 +243,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=30, help="interleaved repetitions per case")
     ap.add_argument("--quick", action="store_true", help="5 repetitions (run_all.py --quick)")
+    ap.add_argument("--cases", default=None,
+                    help="only these cases: a comma list of labels (e.g. 'low_g N=7,low_g "
+                         "N=8'); default every case")
+    ap.add_argument("--objectives", default="altitude,time",
+                    help="comma list of objectives (default altitude,time)")
     args = ap.parse_args(argv)
     repeat = 5 if args.quick else args.repeat
 
@@ -249,8 +255,11 @@ def main(argv=None):
 
     results = Results(__file__, "The whole optimize() call against a fair peer")
     rows = []
+    wanted = None if args.cases is None else {c.strip() for c in args.cases.split(",")}
     for label, problem, n in cases():
-        for objective in ("altitude", "time"):
+        if wanted is not None and label not in wanted:
+            continue
+        for objective in args.objectives.split(","):
             row = run_case(label, problem, n, objective, repeat, opt)
             if row is not None:
                 rows.append(row)
