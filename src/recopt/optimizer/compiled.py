@@ -388,13 +388,21 @@ def _objective_derivatives(form, y, d):
 
 def program(form) -> _Program:
     """The compiled Functions of ``form`` (built and cached on first use)."""
-    hit = _CACHE.pop(form, None)
+    return _program(form)[0]
+
+
+def _program(form):
+    """(:func:`program` of ``form``, whether this call built it)."""
+    hit = _CACHE.get(form)
     if hit is None:
         hit = _build(form)
         while len(_CACHE) >= CACHE_SIZE:  # the least recently used goes first
             _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[form] = hit
-    return hit
+        _CACHE[form] = hit
+        return hit, True
+    if next(reversed(_CACHE)) is not form:  # now the most recently used
+        _CACHE[form] = _CACHE.pop(form)
+    return hit, False
 
 
 @dataclass
@@ -451,8 +459,7 @@ def solve(form, data) -> CompiledSolution:
         ``converged`` False when the start is not strictly feasible, when a value is not
         finite, or after the last chunk.
     """
-    cached = form in _CACHE
-    prog = program(form)
+    prog, built = _program(form)
     y, lam, count, residual, g_max, alphas, g_start = prog.start(data)
     feasible_start = g_start[0] < 0.0
     iterations, converged = 0, False
@@ -473,7 +480,7 @@ def solve(form, data) -> CompiledSolution:
     return CompiledSolution(y=y, lam=lam, alphas=alphas, names=prog.names, g=g_last,
                             converged=converged,
                             iterations=iterations, residual=res,
-                            build_time=0.0 if cached else prog.build_time)
+                            build_time=prog.build_time if built else 0.0)
 
 
 def bound(form, data, y, lam):

@@ -214,7 +214,11 @@ def _check_mode(check, solver, time_limit):
     if not (isinstance(time_limit, (int, float)) and time_limit > 0
             and math.isfinite(time_limit)):
         raise ProblemError("--time-limit", time_limit, "a number of seconds > 0")
-    return {True: "auto", False: None, "none": None}.get(check, check)
+    return _CHECK_NAMES.get(check, check)
+
+
+#: the check modes that are another's name
+_CHECK_NAMES = {True: "auto", False: None, "none": None}
 
 
 def _joined(*notes):
@@ -268,7 +272,7 @@ def _polished(run, outcome, result):
 _OWN_LIMIT_MARGIN = 1e-6
 
 
-def _solver_first(s, baseline, form) -> bool:
+def _solver_first(route) -> bool:
     """Whether the NLP solver runs before the compiled interior point is built.
 
     Building the compiled program costs as much as many solves; where the equal-alpha
@@ -276,17 +280,14 @@ def _solver_first(s, baseline, form) -> bool:
     and then the general path (the solver's point, its check and the diagnosis) answers
     whatever the compiled program finds. A program already built is tried first.
     """
-    if form is None or compiled.is_built(form):
-        return False
-    own = OWN_LIMITS.get(s.objective, ())
-    return any(c.name in own for c in violated(baseline))
+    return route is not None and route.baseline_misses_own and \
+        not compiled.is_built(route.form)
 
 
 def _compiled_or_solved(p, setup, baseline, weights, free, check, deadline):
     """(the compiled interior point's result or None, the solve run before it or None)."""
     s, route = setup.structure, setup.route(p)
-    solved = _solve(p, s, baseline, weights, None, deadline) \
-        if _solver_first(s, baseline, route and route.form) else None
+    solved = _solve(p, s, baseline, weights, None, deadline) if _solver_first(route) else None
     if solved is not None and _misses_own_limit(p, *solved):
         return None, solved
     return _compiled_result(p, s, route, baseline, weights, free, check), solved
@@ -336,13 +337,15 @@ class _Setup:
 @dataclass(frozen=True)
 class _Route:
     """The compiled interior point's inputs of one problem and structure: its form, the
-    objective's scales (the baseline's t_N, z_N) and its data row (read-only)."""
+    objective's scales (the baseline's t_N, z_N), its data row (read-only) and whether
+    the baseline misses a limit on the objective itself."""
 
     form: object
     t_ref: float
     z_ref: float
     f_ref: float
     data: object
+    baseline_misses_own: bool
 
 
 def _route(p, s, baseline):
@@ -355,7 +358,9 @@ def _route(p, s, baseline):
     f_ref = z_ref if s.objective == "altitude" else t_ref
     data = kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
     data.flags.writeable = False
-    return _Route(form, t_ref, z_ref, f_ref, data)
+    own = OWN_LIMITS.get(s.objective, ())
+    return _Route(form, t_ref, z_ref, f_ref, data,
+                  any(c.name in own for c in violated(baseline)))
 
 
 def _setup(p, objective, free, stages, solver, final_canopy, stages_per_parachute,
@@ -634,9 +639,15 @@ def _success_message(run, d, value):
     return _success_message_of(run.objective, value)
 
 
+#: an alpha at least this is at the NLP's bound
+_AT_BOUND = ALPHA_MAX * (1 - 1e-6)
+
+
 def _note_alpha_at_bound(d):
     """Note in ``d.notes`` the stages whose alpha is at the NLP's bound, if any."""
-    at_bound = [k + 1 for k, a in enumerate(d.stages.alpha) if a >= ALPHA_MAX * (1 - 1e-6)]
+    if not max(d.stages.alpha, default=0.0) >= _AT_BOUND:
+        return
+    at_bound = [k + 1 for k, a in enumerate(d.stages.alpha) if a >= _AT_BOUND]
     if at_bound:
         d.notes.append(f"alpha at its bound {ALPHA_MAX} in stage(s) {at_bound}: the "
                        "optimum is limited by alpha < 1 (the stage takes as long as the "

@@ -61,9 +61,14 @@ def table_row(problem, q0, alphas, drag_areas) -> list:
 
 def table_columns(flat, stages: int) -> staging.StageSequence:
     """The StageSequence of the flat output of :func:`table_function` (a list of floats)."""
-    n = stages
-    return staging.StageSequence(**{name: flat[i * n:(i + 1) * n]
-                                    for i, name in enumerate(COLUMNS)})
+    # positional: the fields of StageSequence are COLUMNS, in this order
+    return staging.StageSequence(*map(flat.__getitem__, _column_slices(stages)))
+
+
+@functools.lru_cache(maxsize=_CACHE_SIZE)
+def _column_slices(stages: int) -> tuple:
+    """The slice of each column of :data:`COLUMNS` in the flat table of N = ``stages``."""
+    return tuple(slice(i, i + stages) for i in range(0, len(COLUMNS) * stages, stages))
 
 
 def _function(n: int, given: tuple):

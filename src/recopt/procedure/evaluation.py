@@ -80,7 +80,7 @@ def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute
     """
     p = problem
     n = len(alphas)
-    alphas = [float(a) for a in alphas]
+    alphas = list(map(float, alphas))
     areas = None if drag_areas is None else list(drag_areas)
     seq = _float_table(p, q0, alphas, areas) if table is None else table(p, q0, alphas, areas)
     if stages_per_parachute is not None and sum(stages_per_parachute) != n:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+import operator
 from dataclasses import dataclass
 
 from recopt.units import Message, Quantity, with_unit
@@ -175,12 +176,11 @@ class Judged:
 
     def __init__(self, d):
         s = d.stages
-        self.rows = rows = _rows_of(tuple([getattr(d.problem, k) for k in _LIMITS]),
-                                    d.operating_stages, tuple(d.parachute))
+        self.rows = rows = _rows_of(_limits_of(d.problem), d.operating_stages,
+                                    tuple(d.parachute))
         area = s.drag_area
-        pool = [*rows.constants, *s.load, *s.alpha, *area,
-                *[getattr(d, name) for name in rows.attributes],
-                *[drag_area_ratio([area[i] for i in idx]) for idx in rows.ratios]]
+        pool = [*rows.constants, *s.load, *s.alpha, *area, *rows.design_values(d),
+                *[drag_area_ratio(pick(area)) for pick in rows.ratio_areas]]
         self.values, self.limits = rows.values(pool), rows.limits(pool)
         self.unbounded = None  # the sentence of the values that are not finite numbers
         # a sum is finite only where every term is (one that overflows only costs the
@@ -229,6 +229,8 @@ _LIMITS = ("max_operating_stages", "max_parachute_stages", "design_limit_load",
            "max_altitude_loss", "final_altitude")
 #: the design's own values :func:`constraint_rows` reads (besides the stage table)
 _DESIGN_VALUES = ("final_q", "cutter_time", "total_time", "altitude_loss", "final_altitude")
+#: a problem's :data:`_LIMITS`, as a tuple
+_limits_of = operator.attrgetter(*_LIMITS)
 
 
 class _Rows:
@@ -262,6 +264,8 @@ class _Rows:
                 + [("design", a) for a in self.attributes]
                 + [("ratio", r) for r in self.ratios])
         at = {p: i for i, p in enumerate(pool)}
+        self.design_values = _getter(self.attributes)
+        self.ratio_areas = [_picker(list(idx)) for idx in self.ratios]
         self.values = _picker([at[v] for v, _ in picks])
         self.limits = _picker([at[lim] for _, lim in picks])
         self.senses = tuple(row[4] for row in rows)
@@ -287,10 +291,15 @@ def _probe_rows(limits: tuple, count: int, parachute: tuple) -> list:
                            lambda places: ("ratio", tuple(n for _, n in places)))
 
 
+def _getter(names):
+    """A function of an object giving its attributes ``names`` (one at least), as a tuple."""
+    if len(names) == 1:
+        return lambda obj: (getattr(obj, names[0]),)
+    return operator.attrgetter(*names)
+
+
 def _picker(positions):
     """A function of a list giving its items at ``positions``, as a tuple."""
-    import operator
-
     if len(positions) == 1:
         return lambda pool: (pool[positions[0]],)
     return operator.itemgetter(*positions)
