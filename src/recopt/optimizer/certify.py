@@ -14,7 +14,6 @@ applies runs, and one that disagrees makes the result uncertified.
 from __future__ import annotations
 
 import math
-import random
 import time
 from dataclasses import dataclass, replace
 
@@ -447,6 +446,8 @@ def check_value(result: OptimizationResult, value: float | None = None):
 
 def multistart_alphas(n, seed=0, count=4):
     """Initial alpha sets of the multi-start: 0.5, 0.9 and random ones (seeded by N)."""
+    import random  # here: a call that is certified otherwise never loads it
+
     rng = random.Random(seed + n)
     out = [[0.5] * n, [0.9] * n]
     while len(out) < count:

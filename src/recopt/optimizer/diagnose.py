@@ -8,7 +8,6 @@ the design without the existing canopy, the smallest N, the smallest altitude lo
 
 from __future__ import annotations
 
-import bisect
 import contextvars
 import math
 import time
@@ -88,6 +87,8 @@ def _smallest_n(problem, objective, free, weights, canopy, lo, hi, known_infeasi
 
     if not ok(hi):
         return None
+    import bisect
+
     fewest = lo + bisect.bisect_left(range(lo, hi), True, key=ok)
     return fewest, results[fewest]
 

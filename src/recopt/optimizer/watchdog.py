@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 import os
 import pickle
-import signal
 import threading
 import time
 from dataclasses import dataclass
@@ -91,6 +90,8 @@ class _Worker:
         """Kill the worker (it may be inside a call that never returns); it is collected
         by :func:`_collect`, so that the caller does not wait for the kernel to tear it
         down."""
+        import signal  # here: a command that never ends a worker never loads it
+
         try:
             os.kill(self.pid, signal.SIGKILL)
             _ENDED.append(self.pid)
@@ -209,6 +210,8 @@ def _bind(order, names, size_of, setter):
 
 def _serve(conn, parent: int):
     """The worker's loop: a packed request in, (outputs, stats, error) out, until EOF."""
+    import signal
+
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides on Ctrl-C
         from recopt.batch.procwatch import exit_when_gone
