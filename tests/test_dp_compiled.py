@@ -115,3 +115,15 @@ def test_the_default_call_uses_the_compiled_chain_once_its_code_is_in(monkeypatc
     assert res.certified and res.certified_by == "dp"
     assert res.check["lower_bound"] == pytest.approx(ref.check["lower_bound"], rel=_RTOL)
     assert res.check["upper_bound"] == pytest.approx(ref.check["upper_bound"], rel=_RTOL)
+
+
+def test_nothing_is_built_without_compiled_code(monkeypatch):
+    # with compiled code turned off the VM would serve for good, no faster than the
+    # numpy passes: the Function is never built, and the numpy passes answer
+    monkeypatch.setenv("RECOPT_NATIVE", "0")
+    dp_compiled.clear_cache()
+    p = problem("crew_escape")
+    for _ in range(dp_compiled.BUILD_AFTER + 1):
+        r = dp_optimum(p, 2, "altitude", alpha_max=ALPHA_MAX)
+    assert r.success and not dp_compiled._CACHE
+    _assert_same(r, dp_optimum(p, 2, "altitude", alpha_max=ALPHA_MAX, compiled=False))

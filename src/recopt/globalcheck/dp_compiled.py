@@ -87,7 +87,7 @@ def kernel(chain, points, step, levels, now=False):
     fun = _CACHE.get(key)
     if fun is None:
         calls = _CALLS[key] = _CALLS.get(key, 0) + 1
-        if calls < BUILD_AFTER and not now:
+        if not now and (calls < BUILD_AFTER or not _compilable()):
             return None
         fun = _CACHE[key] = _kernel(*key)
     handle = fun.native
@@ -96,6 +96,14 @@ def kernel(chain, points, step, levels, now=False):
     if handle.pending:
         handle.tick()
     return None
+
+
+def _compilable() -> bool:
+    """Whether compiled code can come (a Function that the VM would serve for good is not
+    worth building: the numpy passes are as fast)."""
+    from recopt.util import native
+
+    return native.enabled() and native.compiler() is not None
 
 
 def _drop_width(chain, points, step) -> int:
