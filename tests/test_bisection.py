@@ -34,3 +34,28 @@ def test_iterations_bound_the_trials():
     calls = []
     b = bisect(lambda x: calls.append(x) or True, 0.0, 1.0, iterations=5)
     assert len(calls) == b.steps == 5 and b.lo == 1.0 - 2.0 ** -5 and b.hi == 1.0
+
+
+def test_a_guess_of_the_root_changes_nothing_but_the_evaluations():
+    # monotone_root's answer is the plain bisection's whatever the guess (exactly: the
+    # guess only moves where the Illinois steps start), with fewer evaluations near it
+    from recopt.core.bisection import bisect
+    from recopt.procedure.roots import monotone_root
+
+    for root in (1e-6, 0.013, 0.3, 0.4928, 0.77, 1.0 - 1e-9):
+        def fn(a, calls, root=root):
+            calls.append(a)
+            return math.log((a + 0.1) / (root + 0.1)) + 3.0 * (a - root) ** 3
+
+        plain = bisect(lambda a: fn(a, []) < 0.0, 0.0, 1.0 - 1e-15, xtol=1e-13,
+                       rtol=1e-13).middle
+        without = []
+        found = monotone_root(lambda a: fn(a, without), 0.0, 1.0 - 1e-15)
+        assert found == plain, (root, found, plain)
+        for guess in (root, root * (1.0 + 3e-7), root * (1.0 - 5e-7), root * 1.01, 0.5, 2.0,
+                      -1.0, math.nan):
+            calls = []
+            assert monotone_root(lambda a: fn(a, calls), 0.0, 1.0 - 1e-15,
+                                 near=guess) == plain, (root, guess)
+            if abs(guess - root) <= 5e-7 * root and root < 0.99:  # NEAR of it inside [0, 1)
+                assert len(calls) < len(without), (root, guess, len(calls), len(without))

@@ -290,8 +290,8 @@ def computed_design(problem, stages=None, solve=None):
 
     if solve is None:
         warm = _WarmDesigns(stages, problem.inflation or InflationModel())
-        d, loads = fixed_point(problem, warm, final=lambda p: procedure(p, stages=stages),
-                               quick=warm.quick)
+        d, loads = fixed_point(problem, warm, quick=warm.quick, final=lambda p: procedure(
+            p, stages=stages, alpha_near=warm.alpha))
     else:
         d, loads = fixed_point(problem, solve)
     return attach(d, loads, problem)

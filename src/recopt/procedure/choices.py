@@ -68,14 +68,16 @@ def chosen_stages(p, stages, notes):
         n = len(opt.drag_areas)
     return n, spp
 
-def load_limited_stages(p, n, alphas, notes):
+def load_limited_stages(p, n, alphas, notes, alpha_near=None):
     """(q0, alphas, areas) of load-limited stages: q0 as [design] deployment_q asks, the
-    alphas still to be solved (None, "final") solved so that the stages reach q_F."""
+    alphas still to be solved (None, "final") solved so that the stages reach q_F (an
+    equal alpha from ``alpha_near``, a guess of it, where given: the same root, found
+    with fewer evaluations)."""
     q0, areas = _deployment_q(p, n, alphas, notes)
     if n > 1 and alphas[-1] == "final" and all(a is None for a in alphas[:-1]):
         alphas = [None] * n  # the equal alpha ends at q_F exactly: the last is "final"
     if all(a is None for a in alphas):
-        a = solve_equal_alpha(p, q0, n)
+        a = solve_equal_alpha(p, q0, n, near=alpha_near)
         alphas = [a] * n
         notes.append(f"equal alpha = {a:.4f} from Eq. (19) with N = {n}")
     elif n > 1 and all(a is None for a in alphas[:-1]) and isinstance(alphas[-1], float):

@@ -20,11 +20,13 @@ from recopt.procedure.stage_count import minimum_operating_stages, no_stage_desi
 from recopt.util.finite import is_finite
 
 
-def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool = True) -> Design:
+def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool = True,
+               alpha_near: float | None = None) -> Design:
     """Carry out the report's design procedure (Section IV) on ``problem``, its shock
     factors given (``[inflation]`` and ``shock_factor = "computed"`` are not read here:
     :func:`recopt.procedure.design` handles them). Parameters and result as
-    :func:`recopt.procedure.design`'s.
+    :func:`recopt.procedure.design`'s; ``alpha_near``, a guess of Eq. (19)'s equal alpha
+    (a design of nearby shock factors), changes nothing but the work of its root.
     """
     p = problem
     n_real, n_min, note = minimum_operating_stages(p)
@@ -44,7 +46,7 @@ def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool = T
     diagnosis = lines + stage_count_diagnosis(p, n, n_real, n_min)
     alphas = alphas_from_options(p, n)
     if p.design.drag_areas == "load":
-        q0, alphas, areas = load_limited_stages(p, n, alphas, notes)
+        q0, alphas, areas = load_limited_stages(p, n, alphas, notes, alpha_near)
         method = "equal alpha" if p.design.alpha is None else "designer's alpha"
     else:
         q0 = p.deployment_q

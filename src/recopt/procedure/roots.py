@@ -13,18 +13,24 @@ from recopt.procedure.stage_count import uniform_shock_factor
 #: the logarithms monotone_root is given by about 1e-15
 _SETTLED = 1e-12
 
-def monotone_root(fn, lo, hi, tol=1e-13):
+#: half width, relative to the guess, of the bracket tried first around a guess of the root
+NEAR = 1e-6
+
+
+def monotone_root(fn, lo, hi, tol=1e-13, near=None):
     """Root of a monotone function on [lo, hi] (fn(lo), fn(hi) of opposite sign).
 
     The bisection's answer, found with fewer evaluations of ``fn``: a few steps of the
     Illinois method first bracket the root between points where ``fn`` is evaluated and
     clearly nonzero, and the bisection then decides every trial outside that bracket by
     monotonicity, without evaluating ``fn`` there. The trials, and so the result, are
-    those of the plain bisection.
+    those of the plain bisection. ``near``, a guess of the root, only saves evaluations:
+    the Illinois steps start from :data:`NEAR` either side of it where that brackets
+    the root, else from [lo, hi].
     """
     f_lo = fn(lo)
     lo_positive = f_lo > 0
-    known_lo, known_hi = _settled_bracket(fn, lo, hi, f_lo)
+    known_lo, known_hi = _settled_bracket(fn, lo, hi, f_lo, near)
 
     def lo_side(x):
         if x <= known_lo:
@@ -35,13 +41,15 @@ def monotone_root(fn, lo, hi, tol=1e-13):
 
     return bisect(lo_side, lo, hi, xtol=tol, rtol=tol).middle
 
-def _settled_bracket(fn, lo, hi, f_lo, steps=12):
+def _settled_bracket(fn, lo, hi, f_lo, near=None, steps=12):
     """(a, b): fn has lo's sign at and below a, hi's at and above b (lo, hi at worst).
 
-    Illinois steps from [lo, hi] to a point where |fn| <= _SETTLED, then one trial each
-    side of it, a few times that far by the secant's slope; a point counts only where
-    |fn| > _SETTLED, so that its sign is not rounding's. Where ``fn`` fails or is not
-    finite (the bisection itself may never try that point) the bracket stays as it is.
+    Illinois steps from [lo, hi] (or from :data:`NEAR` either side of ``near``, where fn
+    has lo's sign, clearly, below and the other above) to a point where |fn| <=
+    _SETTLED, then one trial each side of it, a few times that far by the secant's slope;
+    a point counts only where |fn| > _SETTLED, so that its sign is not rounding's. Where
+    ``fn`` fails or is not finite (the bisection itself may never try that point) the
+    bracket stays as it is.
     """
 
     def value(x):
@@ -51,12 +59,18 @@ def _settled_bracket(fn, lo, hi, f_lo, steps=12):
             return None
         return fx if math.isfinite(fx) else None
 
-    f_hi = value(hi)
-    if f_hi is None or not math.isfinite(f_lo) or (f_lo > 0) == (f_hi > 0):
+    if not math.isfinite(f_lo):
         return lo, hi
-    known = [lo, hi]
-    a, fa, b, fb, last = lo, f_lo, hi, f_hi, 0
-    slope = (f_hi - f_lo) / (hi - lo)
+    start = None if near is None else _near_bracket(value, lo, hi, f_lo, near)
+    if start is None:
+        f_hi = value(hi)
+        if f_hi is None or (f_lo > 0) == (f_hi > 0):
+            return lo, hi
+        start = (lo, f_lo, hi, f_hi)
+    a, fa, b, fb = start
+    known = [a, b]
+    last = 0
+    slope = (fb - fa) / (b - a)
 
     def classify(x, fx):
         if abs(fx) > _SETTLED:
@@ -91,6 +105,19 @@ def _settled_bracket(fn, lo, hi, f_lo, steps=12):
             last = -1
     return known[0], known[1]
 
+def _near_bracket(value, lo, hi, f_lo, near):
+    """(a, f(a), b, f(b)) :data:`NEAR` either side of ``near`` (within [lo, hi]) where f
+    is clearly (beyond _SETTLED) of lo's sign at a and of the other at b, else None."""
+    width = NEAR * max(abs(near), 1e-300)
+    a, b = max(near - width, lo), min(near + width, hi)
+    if not lo < a < b < hi:
+        return None
+    fa, fb = value(a), value(b)
+    if fa is None or fb is None or abs(fa) <= _SETTLED or abs(fb) <= _SETTLED \
+            or (fa > 0) != (f_lo > 0) or (fb > 0) == (f_lo > 0):
+        return None
+    return a, fa, b, fb
+
 def final_q_load_limited(problem, q0, alphas, shock_factors=None):
     """q_DRN of load-limited stages (Appendix product q0 K1...KN).
 
@@ -104,15 +131,16 @@ def final_q_load_limited(problem, q0, alphas, shock_factors=None):
         q = q * staging.decay_factor(a, q, p.weight, p.design_limit_load, xs, p.payload_drag_area)
     return q
 
-def solve_equal_alpha(problem, q0, stages):
-    """Equal alpha that takes load-limited stages from q0 exactly to q_F."""
+def solve_equal_alpha(problem, q0, stages, near=None):
+    """Equal alpha that takes load-limited stages from q0 exactly to q_F (``near``: a
+    guess of it, which saves evaluations, :func:`monotone_root`)."""
     p = problem
     xs = uniform_shock_factor(p, stages)
     if p.payload_drag_area == 0.0 and xs is not None:
         return float(staging.equal_alpha(q0, p.final_q, stages, p.weight, xs, p.design_limit_load))
     target = math.log(p.final_q)
     return monotone_root(lambda a: math.log(final_q_load_limited(p, q0, [a] * stages)) - target,
-                   0.0, 1.0 - 1e-15)
+                         0.0, 1.0 - 1e-15, near=near)
 
 def solve_reefed_alpha(problem, q0, stages, last_alpha):
     """Equal alpha of the first N-1 load-limited stages that, followed by ``last_alpha``,
