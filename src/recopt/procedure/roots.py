@@ -139,8 +139,10 @@ def solve_equal_alpha(problem, q0, stages, near=None):
     if p.payload_drag_area == 0.0 and xs is not None:
         return float(staging.equal_alpha(q0, p.final_q, stages, p.weight, xs, p.design_limit_load))
     target = math.log(p.final_q)
-    return monotone_root(lambda a: math.log(final_q_load_limited(p, q0, [a] * stages)) - target,
-                         0.0, 1.0 - 1e-15, near=near)
+    per_stage = p.shock_factors(stages)  # read once, not at every trial
+    return monotone_root(
+        lambda a: math.log(final_q_load_limited(p, q0, [a] * stages, per_stage)) - target,
+        0.0, 1.0 - 1e-15, near=near)
 
 def solve_reefed_alpha(problem, q0, stages, last_alpha):
     """Equal alpha of the first N-1 load-limited stages that, followed by ``last_alpha``,
