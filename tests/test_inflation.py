@@ -597,3 +597,16 @@ def test_quick_trial_leaves_a_stage_cut_mid_fill_to_the_designed_one():
     warm(trial)
     assert warm.alpha is not None
     assert warm.quick(trial, trial.shock_factor) is None
+
+
+def test_a_limit_only_the_fills_break_is_said_to_be_theirs():
+    # README, "The report's examples with computed loads": the low g design sized on its
+    # computed loads loses 8,835 ft with step openings and 9,446 ft flown with its fills; a
+    # limit between the two is met by the closed form, broken on the fills' timeline, and
+    # the diagnosis says the fills broke it (and says so of no other constraint)
+    d = design(problem("low_g", ['parachute.shock_factor="computed"',
+                                 "limits.max_altitude_loss=9000"]))
+    assert [c.name for c in d.constraints if not c.met] == ["max_altitude_loss"]
+    assert [str(m) for m in d.diagnosis if "the fills lengthen" in str(m)] == [
+        "altitude loss z_N: the fills lengthen the stages past the limit (the closed form's "
+        "step openings met it)"], d.diagnosis

@@ -531,7 +531,7 @@ def retime(d, loads):
     altitude are evaluated again on this timeline. A design given by its hardware
     (``[design] cutter_times``) keeps its cutter times: they are the hardware.
     """
-    from recopt.procedure import design_constraints
+    from recopt.procedure import LIMIT_CONSTRAINTS, design_constraints
 
     if not loads.stages or d.method == "hardware":
         return
@@ -545,7 +545,8 @@ def retime(d, loads):
     standard = design_constraints(d)
     names = {c.name for c in standard}
     d.constraints = standard + [c for c in closed if c.name not in names]
-    failed = [c for c in standard if not c.met]
+    # only the limits on time and altitude read the timeline: the rest judge as before
+    failed = [c for c in standard if c.name in LIMIT_CONSTRAINTS and not c.met]
     if failed:
         before = {c.name: c.met for c in closed}
         for c in failed:
