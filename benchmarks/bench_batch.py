@@ -114,6 +114,7 @@ if "scheduler" in kwargs:  # the client library, as a Dask user's process has it
     t = time.perf_counter()
     import dask.distributed
     client_import = time.perf_counter() - t
+import recopt.batch.pool as chunk_pool
 import recopt.batch.runner as runner
 pool = {}  # the parent's CPU clock when the chunks start running and when the last ends
 run_chunks = runner._run
@@ -125,6 +126,13 @@ def timed_run(*args):
     pool["start"] = time.process_time()
     return run_chunks(*args, timed_last)
 runner._run = timed_run
+context = chunk_pool._context
+def timed_context(preload):  # local workers: they start after the imports they need
+    try:
+        return context(preload)
+    finally:
+        pool["start"] = time.process_time()
+chunk_pool._context = timed_context
 load = os.getloadavg()[0]
 t, c = time.perf_counter(), time.process_time()
 output = {"out" if sys.argv[2].endswith(".csv") else "parquet": sys.argv[2]}
