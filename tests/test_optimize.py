@@ -707,3 +707,43 @@ def test_the_q0_baselines_regula_falsi_ends_where_the_whole_bisection_does(name,
                    iterations=60)
     assert q == math.exp(whole.lo) and d.q0 == q and d.feasible
     assert narrowed < len(trials) - narrowed
+
+
+@pytest.mark.parametrize("name, n", [("rpv_class1", 3), ("rpv_class1", 2),
+                                     ("rpv_class1_affdl", 3)])
+def test_the_canopy_baselines_regula_falsi_ends_where_the_whole_bisection_does(name, n):
+    # the report's Sec. IV.A procedure at the largest feasible reefed alpha: regula falsi
+    # narrows the alpha bracket first, and the design is the one the bisection of the
+    # whole interval [0, ALPHA_MAX] ends on (bit for bit), in fewer trials
+    from recopt.core.bisection import bisect
+    from recopt.optimizer import baseline as b
+    from recopt.optimizer.constants import ALPHA_MAX
+
+    p = problem(name)
+    trials = []
+    report_design = b._report_design
+
+    def counted(*args, **kwargs):
+        trials.append(args)
+        return report_design(*args, **kwargs)
+
+    b.clear_baselines()
+    b._report_design = counted
+    try:
+        d = b._report_canopy_baseline(p, n, None)
+    finally:
+        b._report_design = report_design
+    narrowed = len(trials)
+    base = p.with_design(last_alpha="final", deployment_q="final_drag_area",
+                         drag_areas="load", stages_per_parachute=None, operating_stages=n)
+
+    def fn(a):
+        trials.append(a)
+        return report_design(base.with_design(alpha=a), stages=n)
+
+    if not fn(0.0).feasible or fn(ALPHA_MAX).feasible:
+        pytest.skip(f"{name} N = {n}: no boundary inside [0, ALPHA_MAX] to bisect")
+    whole = bisect(lambda a: fn(a).feasible, 0.0, ALPHA_MAX, iterations=60)
+    assert d.stages.alpha[0] == whole.lo and d.feasible, \
+        f"expected reefed alpha {whole.lo!r} of the whole bisection, got {d.stages.alpha[0]!r}"
+    assert narrowed < len(trials) - narrowed

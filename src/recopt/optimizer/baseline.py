@@ -16,6 +16,7 @@ from recopt.optimizer.constants import ALPHA_MAX
 from recopt.problem import Problem
 from recopt.procedure import Design, evaluate
 from recopt.procedure import design as _report_design
+from recopt.procedure.verdicts import CONSTRAINT_RTOL, EXACT_CONSTRAINTS
 from recopt.units import Message, Quantity
 
 __all__ = ["baseline_design", "hardware_baseline", "clear_baselines", "fresh", "SETUPS"]
@@ -128,15 +129,19 @@ _FALSI_STEPS = 24
 _SMOOTH = math.log(4.0)
 
 
-def _margin(constraints, names) -> float:
+def _margin(constraints, names, slack=False) -> float:
     """The smallest margin of the constraints named ``names``, each relative to its limit
-    (floored at 1); one without a finite margin counts 0 when met, -1 when not."""
+    (floored at 1); one without a finite margin counts 0 when met, -1 when not. With
+    ``slack``, each plus the rounding slack that its verdict allows (the margin is then 0
+    where the verdict changes)."""
     worst = math.inf
     for c in constraints:
         if c.name not in names:
             continue
         value, limit = float(c.value), float(c.limit)
         m = (limit - value if c.sense == "<=" else value - limit) / max(1.0, abs(limit))
+        if slack and c.sense != ">" and c.name not in EXACT_CONSTRAINTS:
+            m += CONSTRAINT_RTOL
         worst = min(worst, m if math.isfinite(m) else 0.0 if c.met else -1.0)
     return worst
 
@@ -166,35 +171,45 @@ def _last_feasible(fn, lo, hi, d_lo, iterations, d_hi=None):
 
 
 def _falsi(judged, lo, hi, c_lo, c_hi):
-    """(lo, hi) of ln q0 narrowed by Illinois regula falsi on the margin of the
-    constraints (by name) that ``c_hi`` (hi's) violates and ``c_lo`` (lo's) meets with
-    room (one met with equality by every design, as q_F by the equal alpha, tells nothing
-    of where the boundary lies), :data:`_FALSI_STEPS` trials at the most."""
+    """(lo, hi) of x (ln q0, or a reefed alpha) narrowed by regula falsi (Anderson-Bjorck)
+    on the margin of the constraints (by name) that ``c_hi`` (hi's) violates and ``c_lo``
+    (lo's) meets with room (one met with equality by every design, as q_F by the equal
+    alpha, tells nothing of where the boundary lies), :data:`_FALSI_STEPS` trials at the
+    most. The margins count the verdicts' slack, so that they change sign where the
+    verdict changes."""
     rows = {c.name for c in c_hi if not c.met}
     rows = {k for k in rows if _margin(c_lo, {k}) > 1e-9}
     if not rows:
         return lo, hi
-    m_lo, m_hi = max(_margin(c_lo, rows), 0.0), min(_margin(c_hi, rows), -1e-300)
+    m_lo = max(_margin(c_lo, rows, True), 0.0)
+    m_hi = min(_margin(c_hi, rows, True), -1e-300)
     side = 0
     for _ in range(_FALSI_STEPS):
         if hi - lo <= 1e-13 * max(1.0, abs(hi)) or not m_lo > m_hi:
             break
         if hi - lo > _SMOOTH:  # far apart the margins are far from linear: halve
             x = 0.5 * (lo + hi)
-        else:  # interpolated in q0 = e^x: an altitude grows like q0, a time like sqrt(q0)
+        else:  # interpolated in e^x: an altitude grows like q0, a time like sqrt(q0)
             q_lo, q_hi = math.exp(lo), math.exp(hi)
             x = math.log(q_hi - m_hi * (q_hi - q_lo) / (m_hi - m_lo))
         if not lo < x < hi:
             break
         ok, constraints = judged(x)
-        m = _margin(constraints, rows)
+        m = _margin(constraints, rows, True)
         if ok:
-            lo, m_lo = x, max(m, 0.0)
-            m_hi, side = (m_hi / 2.0 if side == 1 else m_hi), 1
+            m, m_old, lo = max(m, 0.0), m_lo, x
+            m_lo, m_hi, side = m, (m_hi * _shrink(m, m_old) if side == 1 else m_hi), 1
         else:
-            hi, m_hi = x, min(m, -1e-300)
-            m_lo, side = (m_lo / 2.0 if side == -1 else m_lo), -1
+            m, m_old, hi = min(m, -1e-300), m_hi, x
+            m_hi, m_lo, side = m, (m_lo * _shrink(m, m_old) if side == -1 else m_lo), -1
     return lo, hi
+
+
+def _shrink(m, m_old) -> float:
+    """Anderson-Bjorck's factor on the kept end's margin when the same end is replaced
+    twice running (a margin curved towards the root: plain Illinois halves it)."""
+    g = 1.0 - m / m_old if m_old else 0.0
+    return g if g > 0.0 else 0.5
 
 
 def _report_canopy_baseline(problem: Problem, n: int, spp) -> Design:
@@ -220,7 +235,7 @@ def _report_canopy_baseline(problem: Problem, n: int, spp) -> Design:
     d_hi = fn(ALPHA_MAX)
     if d_hi.feasible:
         return d_hi
-    lo, best = _last_feasible(fn, 0.0, ALPHA_MAX, d_lo, 60)
+    lo, best = _last_feasible(fn, 0.0, ALPHA_MAX, d_lo, 60, d_hi)
     best.notes.append(f"reefed alpha = {lo:.5f}: the largest for which the report's "
                       "procedure meets every constraint (bisection; the report's hand "
                       "iteration of Sec. IV.A, done exactly)")
