@@ -39,6 +39,7 @@ from recopt.inflation.computed import _WarmDesigns, attach  # noqa: E402
 from recopt.inflation.loads import effective_shock_factors  # noqa: E402
 from recopt.inflation.model import InflationModel  # noqa: E402
 from recopt.procedure import design  # noqa: E402
+from recopt.procedure.flow import flow_chart  # noqa: E402
 
 
 def rounds(fns, repeat, number):
@@ -109,9 +110,14 @@ def main() -> None:
 
     assert first() is not None
     flown = effective_shock_factors(light)[3]
+    # the settling trial's checked procedure solves Eq. (19) from the last trial's alpha
+    near = warm.alpha
+
+    def checked():
+        return flow_chart(trial, alpha_near=near)
 
     def report():
-        d = design(trial)
+        d = checked()
         flown.timeline = False
         return attach(d, opening_loads(d, flown=flown), computed)
 
@@ -120,7 +126,7 @@ def main() -> None:
            "quick": lambda: warm.quick(trial, trial.shock_factor),
            "fills": lambda: effective_shock_factors(light),
            "first": first,
-           "checked": lambda: design(trial),
+           "checked": checked,
            "report": report}
     wall, cpu = rounds(list(fns.values()), repeat, 3)
     wall, cpu = dict(zip(fns, wall)), dict(zip(fns, cpu))
@@ -139,7 +145,8 @@ def main() -> None:
               "fills and their slopes", units["first"]),
              (f"{iterations - 2} middle trials: one compiled call each",
               (iterations - 2) * step_units),
-             ("settling trial: the checked procedure and the fills",
+             ("settling trial: the checked procedure (its alpha root from the last trial's) "
+              "and the fills",
               units["checked"] + fill_units),
              ("report of the design returned: its loads and timeline from the fills flown, "
               "the constraints again", units["report"] - units["checked"])]
