@@ -351,6 +351,14 @@ def test_a_wrong_value_is_not_certified():
     final_altitude=None, max_operating_stages=None, max_parachute_stages=None,
     min_drag_area_ratio=None, max_cutter_time=None, max_time=None, max_altitude_loss=None,
     shock_factor=1.371608722697544), 0), "altitude")
+# seven stages barely reach q_F (slack 4.3e-4 in ln q, every alpha within 2.3e-4 of
+# ALPHA_MAX): the duality gap is 9.8e-6, Clarabel is inaccurate and the DP's grid has no path
+@example((problem("low_g").with_values(
+    deployment_q=331.25, weight=500.0, deployment_altitude=1e6, final_q=20.0,
+    design_limit_load=1493.4392883361215, density=0.001953125, final_altitude=None,
+    max_operating_stages=None, max_parachute_stages=None, min_drag_area_ratio=None,
+    max_cutter_time=None, max_time=None, max_altitude_loss=None, shock_factor=2.0), 0),
+    "altitude")
 @pytest.mark.slow
 def test_random_load_limited_problems_are_certified(case, objective):
     # load-limited stages without payload drag: the problem is convex in q (altitude) or
@@ -370,12 +378,13 @@ def test_random_load_limited_problems_are_certified(case, objective):
         assert r.certified_by in ("kkt", "convex", "dp")
         return
     # no certificate only where the global methods say they cannot judge at 1e-6: the
-    # convex answer left the alpha box, Clarabel was inaccurate, the DP had no bound, or
-    # the duality gap from the solver's multipliers stayed above 1e-6 (they are
-    # ill-conditioned there); this happens where every alpha is close to 1 (N stages
+    # convex answer left the alpha box, Clarabel was inaccurate, the DP had no bound or no
+    # path on its grid, or the duality gap from the solver's multipliers stayed above 1e-6
+    # (they are ill-conditioned there); this happens where every alpha is close to 1 (N stages
     # barely reach q_F: slack of Eq. 20 with alpha = 1 under 0.05 in ln q) or alpha sits
     # at its bound (q0, cutter)
-    reasons = ("exceed ALPHA_MAX", "inaccurate", "no lower bound", "duality gap: not certified")
+    reasons = ("exceed ALPHA_MAX", "inaccurate", "no lower bound", "no grid path",
+               "duality gap: not certified")
     assert all(any(k in x for k in reasons) for x in r.check["notes"]), r.check
     beta = p.weight * p.shock_factor / p.design_limit_load
     slack = n * math.log(1.0 / beta) - math.log(p.deployment_q / p.final_q)
