@@ -457,7 +457,7 @@ file = "RPV"
         time.sleep(0.02)
     assert proc.poll() is None, "the batch finished before it could be killed"
     os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
+    proc.communicate()  # reaps it and closes its pipes
     assert not out.exists()
     partial = tmp_path / ".resume.csv.partial.csv"  # the CSV merged so far
     assert partial.exists()
