@@ -469,6 +469,11 @@ def _relaxed_out_of_reach(p, s, baseline, weights):
     if s.objective != "altitude" or s.free_q0 or s.solver != "fatrop" or \
             p.altitude_limit is None or not relaxed.applies(p, s):
         return None
+    # where the baseline meets the altitude limits, the relaxed minimum (no worse than any
+    # N-stage design reaching q_F) does too: nothing to prove, the solvers answer
+    own = OWN_LIMITS["altitude"]
+    if not any(c.name in own for c in violated(baseline)):
+        return None
     t0 = _time.perf_counter()
     r = relaxed.relaxed_altitude(p, s.n)
     if r is None or not r.converged or not all(0.0 <= a <= ALPHA_MAX for a in r.alphas):
@@ -476,7 +481,7 @@ def _relaxed_out_of_reach(p, s, baseline, weights):
     d = evaluate(p, p.deployment_q, list(r.alphas), None, list(s.chutes), [],
                  method="optimal (altitude, closed form)", table=stage_table)
     viol = violated(d)
-    if not viol or not all(c.name in OWN_LIMITS["altitude"] for c in viol):
+    if not viol or not all(c.name in own for c in viol):
         return None
     outcome = SolveOutcome(return_status=RELAXED_STATUS, converged=True,
                            solve_time=_time.perf_counter() - t0, build_time=0.0,
