@@ -75,7 +75,6 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
         if last is not None:
             last()
         return
-    import threading
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     ctx = _context(preload)
@@ -95,14 +94,7 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
                 nxt = next(queue, None)
                 if nxt is not None:
                     pending.add(pool.submit(_pool_call, nxt))
-        # the workers exit (and are joined) while ``last`` runs here
-        closer = threading.Thread(target=pool.shutdown, name="recopt-pool-shutdown")
-        closer.start()
-        try:
-            if last is not None:
-                last()
-        finally:
-            closer.join()
+        _close_during(pool.shutdown, last)  # the workers exit (and are joined) meanwhile
     except BaseException:  # Ctrl-C or a broken pool: stop now, finished parts are kept
         pool.shutdown(wait=False, cancel_futures=True)
         for proc in list((getattr(pool, "_processes", None) or {}).values()):
@@ -161,8 +153,6 @@ def connect_scheduler(address: str, timeout: float = DEFAULT_CONNECT_TIMEOUT):
 
 
 def _chunks_dask(client, task, shared, chunks, finished, last=None):
-    import threading
-
     from dask.distributed import as_completed
 
     try:
@@ -186,8 +176,14 @@ def _chunks_dask(client, task, shared, chunks, finished, last=None):
     except BaseException:
         client.close()
         raise
-    # the client closes (its connections, its loop) while ``last`` runs here
-    closer = threading.Thread(target=client.close, name="recopt-dask-close")
+    _close_during(client.close, last)  # its connections and its loop close meanwhile
+
+
+def _close_during(close, last):
+    """Run ``close`` in a thread while ``last`` (if any) runs here; return when both are done."""
+    import threading
+
+    closer = threading.Thread(target=close, name="recopt-close")
     closer.start()
     try:
         if last is not None:
