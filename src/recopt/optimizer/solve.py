@@ -358,9 +358,13 @@ def _route(p, s, baseline):
     f_ref = z_ref if s.objective == "altitude" else t_ref
     data = kkt.problem_data(p, form, p.deployment_q, f_ref, ALPHA_MAX)
     data.flags.writeable = False
-    own = OWN_LIMITS.get(s.objective, ())
-    return _Route(form, t_ref, z_ref, f_ref, data,
-                  any(c.name in own for c in violated(baseline)))
+    return _Route(form, t_ref, z_ref, f_ref, data, _misses_own(baseline, s.objective))
+
+
+def _misses_own(d, objective) -> bool:
+    """Whether design ``d`` misses a limit on the objective itself (:data:`OWN_LIMITS`)."""
+    own = OWN_LIMITS.get(objective, ())
+    return any(c.name in own for c in violated(d))
 
 
 def _setup(p, objective, free, stages, solver, final_canopy, stages_per_parachute,
@@ -471,8 +475,7 @@ def _relaxed_out_of_reach(p, s, baseline, weights):
         return None
     # where the baseline meets the altitude limits, the relaxed minimum (no worse than any
     # N-stage design reaching q_F) does too: nothing to prove, the solvers answer
-    own = OWN_LIMITS["altitude"]
-    if not any(c.name in own for c in violated(baseline)):
+    if not _misses_own(baseline, "altitude"):
         return None
     t0 = _time.perf_counter()
     r = relaxed.relaxed_altitude(p, s.n)
@@ -481,7 +484,7 @@ def _relaxed_out_of_reach(p, s, baseline, weights):
     d = evaluate(p, p.deployment_q, list(r.alphas), None, list(s.chutes), [],
                  method="optimal (altitude, closed form)", table=stage_table)
     viol = violated(d)
-    if not viol or not all(c.name in own for c in viol):
+    if not viol or not all(c.name in OWN_LIMITS["altitude"] for c in viol):
         return None
     outcome = SolveOutcome(return_status=RELAXED_STATUS, converged=True,
                            solve_time=_time.perf_counter() - t0, build_time=0.0,
@@ -653,10 +656,9 @@ def _note_alpha_at_bound(d):
     if not max(d.stages.alpha, default=0.0) >= _AT_BOUND:
         return
     at_bound = [k + 1 for k, a in enumerate(d.stages.alpha) if a >= _AT_BOUND]
-    if at_bound:
-        d.notes.append(f"alpha at its bound {ALPHA_MAX} in stage(s) {at_bound}: the "
-                       "optimum is limited by alpha < 1 (the stage takes as long as the "
-                       "bound allows), not by a constraint of the problem")
+    d.notes.append(f"alpha at its bound {ALPHA_MAX} in stage(s) {at_bound}: the "
+                   "optimum is limited by alpha < 1 (the stage takes as long as the "
+                   "bound allows), not by a constraint of the problem")
 
 
 def _success_message_of(objective, value):
@@ -800,7 +802,6 @@ def _compiled_active(p, objective, form, sol, g, f_ref):
 
 
 @functools.lru_cache(maxsize=None)
-@functools.lru_cache(maxsize=64)
 def _cost_unit(kind, limit_kind):
     """"{objective unit} per {limit unit}" (a Message: renders in either unit system; one
     per pair of kinds, made once)."""
