@@ -8,6 +8,8 @@ finish (no convergence, a wrong point, a gap that does not certify) to the gener
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, example, given, settings
@@ -234,3 +236,58 @@ def test_a_start_missing_the_own_limit_with_a_feasible_optimum_is_compiled():
     r = optimize(p, "altitude", diagnose=False)
     assert r.solver == "interior" and r.success and r.certified is True
     assert _answer(optimize(p, "altitude", diagnose=False)) == _answer(r)
+
+
+def _lowest_final_q(p, n):
+    """The lowest q_DRN any design of ``p`` reaches in n load-limited stages with every
+    alpha <= ALPHA_MAX: q_DRn = q_DR(n-1) (beta + (1 - alpha)(1 - beta)), beta = W X_S / DLL
+    (Eqs. 2-4)."""
+    q = p.deployment_q
+    for x in p.shock_factors(n):
+        beta = p.weight * x / p.design_limit_load
+        q *= beta + (1.0 - ALPHA_MAX) * (1.0 - beta)
+    return q
+
+
+@settings(max_examples=examples(12), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(3, 8), st.sampled_from(["altitude", "time"]),
+       st.floats(-6.0, math.log10(3e-3)))
+# low g N = 5, q_F = 33.04 psf: every alpha within 6e-4 of ALPHA_MAX, the last two at it
+@example(5, "altitude", math.log10(33.04 / _lowest_final_q(LOW_G, 5) - 1.0))
+@example(5, "time", math.log10(33.02 / _lowest_final_q(LOW_G, 5) - 1.0))
+@pytest.mark.slow
+def test_final_q_barely_reachable_is_certified(n, objective, log_slack):
+    # q_F just above the lowest q_DRN reachable within alpha <= ALPHA_MAX (relative slack
+    # 1e-6 .. 3e-3): every alpha is near ALPHA_MAX and the stage costs are steep there. The
+    # default call must give a certified optimum, and it must agree with the general
+    # path's IPOPT optimum under every method of --check full: both are certified to lie
+    # within CERTIFY_RTOL of a proven lower bound of the same minimum, so they differ by at
+    # most CERTIFY_RTOL
+    p = LOW_G.with_values(final_q=_lowest_final_q(LOW_G, n) * (1.0 + 10.0 ** log_slack))
+    r = optimize(p, objective, stages=n, diagnose=False)
+    ref = optimize(p, objective, stages=n, solver="ipopt", check="full", diagnose=False)
+    assert r.success and r.status == "optimal" and meets_constraints(r.design)
+    assert r.certified is True and r.certified_by == "kkt", r.check.get("message")
+    assert ref.success and ref.certified is True, ref.check.get("message")
+    assert r.check["gap"] <= CERTIFY_RTOL
+    assert r.value == pytest.approx(ref.value, rel=CERTIFY_RTOL), (r.solver, r.value, ref.value)
+
+
+@settings(max_examples=examples(40), deadline=None)
+@given(st.integers(1, 8), st.floats(1e-4, 1.0), st.floats(0.0, 1.0), st.data())
+def test_the_box_holds_every_feasible_point(n, beta, slack, data):
+    # kkt.box must hold every point of the convex program that meets the final-q and the
+    # alpha rows (the bound is a minimum over it): alphas in [0, ALPHA_MAX] whose q_DRN
+    # is at most q_F, q_F anywhere from q_DRN up to q_0
+    for space in ("q", "u"):
+        form = kkt.ConvexForm(stages=n, objective="altitude" if space == "q" else "time",
+                              space=space, chutes=(n,), dar=False, altitude_limit=False,
+                              time_limit=False, cutter_limit=False)
+        alphas = np.array(data.draw(st.lists(st.floats(0.0, ALPHA_MAX), min_size=n,
+                                             max_size=n)))
+        q = np.cumprod(beta + (1.0 - alphas) * (1.0 - beta))  # q_DRn / q_0
+        qf = q[-1] + slack * (1.0 - q[-1])
+        y = q ** form.power
+        lo, hi = kkt.box(form, y, 1.0, qf, ALPHA_MAX, np.full(n, beta))
+        assert (lo <= y * (1 + 1e-12)).all() and (y <= hi * (1 + 1e-12)).all(), (lo, y, hi)

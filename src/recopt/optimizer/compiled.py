@@ -62,6 +62,9 @@ CACHE_SIZE = 64
 #: stopping tolerance on eta and on the stationarity residual (scaled objective): the
 #: duality gap it leaves at the re-evaluated design is below 1e-8, far below CERTIFY_RTOL
 TOLERANCE = 1e-9
+#: the stationarity residual that rounding y to double precision leaves, per |H_ii y_i|
+#: (16 unit roundoffs)
+_ROUNDING = 16.0 * 2.0 ** -53
 #: barrier factor mu of t = mu m / eta (as recopt.optimizer.interior)
 _BARRIER_FACTOR = 30.0
 #: the start ends at this fraction of q_F (strictly feasible)
@@ -161,10 +164,17 @@ def _functions(form):
     alpha_max = d[names.index("alpha_max")]
     beta = [w * d[len(names) + k] / dll for k in range(n)]
 
-    # start: the equal alpha (Eq. 19) that ends at _START_MARGIN q_F, inside (0, 1)
+    # start: the equal alpha (Eq. 19) that ends at _START_MARGIN q_F, inside (0, 1); where
+    # q_F is barely reachable (every alpha near alpha_max, the lowest end q_low just
+    # below q_F) it ends halfway between them in ln q instead, so that it stays strictly
+    # inside both the final-q and the alpha_max rows
     mean_beta = sum(beta) / n
-    a_eq = ((_START_MARGIN * qf / q_ref) ** (1.0 / n) - 1.0) / (mean_beta - 1.0)
-    a_eq = ca.fmin(ca.fmax(a_eq, 1e-3), 1.0 - 1e-3)
+    q_low = q_ref
+    for k in range(n):
+        q_low = q_low * (beta[k] + (1.0 - alpha_max) * (1.0 - beta[k]))
+    q_end = ca.fmax(_START_MARGIN * qf, ca.sqrt(qf * q_low))
+    a_eq = ((q_end / q_ref) ** (1.0 / n) - 1.0) / (mean_beta - 1.0)
+    a_eq = ca.fmin(ca.fmax(a_eq, 1e-3), 0.5 * (1.0 + alpha_max))
     v, y0 = ca.SX(1.0), []
     for k in range(n):
         v = v * (1.0 + a_eq * (beta[k] - 1.0)) ** p
@@ -205,13 +215,17 @@ def _functions(form):
     dlam = (cent - lam * jdy) * inv_g
     # the largest step in [0, 1] keeping lam >= 0 and g <= 0 (lam > 0, g < 0 here)
     push = ca.fmax(1.0, ca.fmax(ca.mmax(-dlam / lam), ca.mmax(-jdy * inv_g)))
-    done = ca.logic_and(eta <= TOLERANCE, ca.mmax(ca.fabs(dual)) <= TOLERANCE)
+    # the stationarity residual is resolved down to what rounding y alone leaves,
+    # |H_ii| eps |y_i| (far below TOLERANCE unless an alpha is near alpha_max, where the
+    # stage costs are steep); a row that rounds to g >= 0 ends the solve (no 1 / g)
+    floor = _ROUNDING * ca.mmax(ca.fabs(ca.diag(hess)) * ca.fabs(y))
+    residual = ca.fmax(eta, TOLERANCE * ca.mmax(ca.fabs(dual)) / ca.fmax(TOLERANCE, floor))
+    done = ca.logic_or(residual <= TOLERANCE, ca.mmax(g) >= 0.0)
     step = _TO_BOUNDARY * (1.0 - done) / push
     args = [y, lam, jac_in, offset_in, d]
     one = ca.Function("recopt_compiled_iteration", args,
                       [y + step * dy, lam + step * dlam, 1.0 - done])
-    at_end = ca.Function("recopt_compiled_residual", args,
-                         [ca.fmax(eta, ca.mmax(ca.fabs(dual))), ca.mmax(g)])
+    at_end = ca.Function("recopt_compiled_residual", args, [residual, ca.mmax(g)])
 
     def iterations(yk, lk, steps):
         jk, ck = linear(d)
@@ -239,8 +253,14 @@ def _functions(form):
         floor_prod = floor_prod * (beta[k] + (1.0 - alpha_max) * (1.0 - beta[k])) ** p
         lo.append(floor_prod)
     lo = ca.vertcat(*lo)
+    # the box's top as kkt.box's: v_N <= (q_F / q_ref)^p, v_(k-1) <= v_k / floor_k
+    hi, top = [], (qf / q_ref) ** p
+    for k in reversed(range(n)):
+        hi.insert(0, ca.fmin(1.0, top))
+        top = top / (beta[k] + (1.0 - alpha_max) * (1.0 - beta[k])) ** p
+    hi = ca.vertcat(*hi)
     r = gradb + ca.mtimes(jacb.T, lam_ok)
-    linear = ca.sum1(ca.fmin(r * (lo - y), r * (1.0 - y)))
+    linear = ca.sum1(ca.fmin(r * (lo - y), r * (hi - y)))
     lower = fb + ca.dot(lam_ok, gb) + linear
     bound_fun = ca.Function("recopt_compiled_bound", [y, lam, d],
                             [lower, ca.mmax(ca.fabs(r)), gb])
@@ -423,10 +443,11 @@ class CompiledSolution:
     g : float
         Largest row value at y (< 0: strictly feasible in the program).
     converged : bool
-        eta and the stationarity residual both <= :data:`TOLERANCE`.
+        eta and the (scaled) stationarity residual both <= :data:`TOLERANCE`.
     iterations : int
     residual : float
-        max(eta, |grad f + J^T lam|) at y.
+        max(eta, |grad f + J^T lam| scaled to TOLERANCE by the rounding floor of
+        the stationarity residual, where that floor is above TOLERANCE) at y.
     build_time : float
         Time spent compiling the form's Functions in this call [s] (0 when cached).
     """
@@ -471,8 +492,8 @@ def solve(form, data) -> CompiledSolution:
         if not (feasible_start and math.isfinite(res)
                 and math.isfinite(sum(y.tolist()) + sum(lam.tolist()))):
             break
-        if res <= TOLERANCE:
-            converged = g_last < 0.0
+        if res <= TOLERANCE or g_last >= 0.0:  # converged, or a row rounded to g >= 0
+            converged = res <= TOLERANCE and g_last < 0.0
             break
         if calls < MAX_CHUNKS:
             y, lam, count, residual, g_max, alphas = prog.chunk(y, lam, data)

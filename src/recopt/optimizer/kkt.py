@@ -397,9 +397,17 @@ def box(form, y, q_ref, qf, alpha_max, beta, q0_range=None):
         v0_lo = v0_hi = ones
     floors = (beta + (1.0 - alpha_max) * (1.0 - beta)) ** p
     lo = v0_lo * np.cumprod(floors, axis=-1)
-    hi = v0_hi * np.ones(lo.shape)
+    # from the top: v_N <= (q_F / q_ref)^p, and each alpha_max row v_k >= floor v_(k-1)
+    # bounds v_(k-1) by v_k / floor; where q_F is barely reachable (every alpha near
+    # alpha_max) this box is thin, so that a small stationarity residual costs little
+    top = (np.asarray(qf, dtype=float) / np.asarray(q_ref, dtype=float))[..., None] ** p
+    after = np.concatenate([np.cumprod(floors[..., ::-1], axis=-1)[..., ::-1],
+                            np.ones(floors.shape[:-1] + (1,))], -1)
+    chain = top / after
+    hi = np.minimum(v0_hi, chain[..., 1:])
     if form.free_q0:
-        lo, hi = np.concatenate([v0_lo, lo], -1), np.concatenate([v0_hi, hi], -1)
+        lo = np.concatenate([v0_lo, lo], -1)
+        hi = np.concatenate([np.minimum(v0_hi, chain[..., :1]), hi], -1)
     if form.epigraph:
         lo = np.concatenate([lo, 0.0 * ones], -1)
         hi = np.concatenate([hi, 2.0 * np.maximum(y[..., -1:], 1e-12)], -1)
