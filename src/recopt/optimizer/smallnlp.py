@@ -7,7 +7,8 @@ call, :mod:`recopt.optimizer.watchdog`). For a small structure (alpha the only f
 variable, N <= :data:`MAX_STAGES`, objective altitude, time or weighted) this module
 solves the same NLP (:func:`recopt.optimizer.formulation.constraint_list`: the variables
 w_n = -ln(1 - alpha_n) in [0, W_MAX], the scaled rows g(w) <= 0, the scaled objective) by
-a primal-dual interior point written as CasADi SX Functions:
+a primal-dual interior point written as CasADi SX Functions (one iteration, the start's
+slacks, the residuals) that two MX Functions chain into the calls of a solve:
 
 * ``start``: slacks s = max(-g, 1e-2) and multipliers lam = 1e-2 / s at the baseline's w
   (a slack formulation g + s = 0: the start need not be strictly feasible), then
@@ -111,14 +112,22 @@ def program(s: Structure) -> tuple:
 
         key = replace(s, solver="interior", options=())
         t0 = time.perf_counter()
-        start, chunk, infos = buildcache.built("smallnlp", key, lambda: _functions(key))
+        head, step, tail, infos = buildcache.built("smallnlp", key, lambda: _functions(key))
+        start, chunk = _composed(head, step, tail)
         hit = _CACHE[s] = _Program(BufferedCall(start), BufferedCall(chunk), list(infos),
                                      time.perf_counter() - t0, layout_of(s))
     return hit, cached
 
 
 def _functions(s: Structure):
-    """(start, chunk, ConstraintInfo of each NLP row) of the interior point of ``s``."""
+    """(head, step, tail, ConstraintInfo of each NLP row) of the interior point of ``s``:
+    SX Functions of the start's slacks and multipliers, of one iteration and of the
+    residuals at a point, which :func:`_composed` chains into the calls of a solve.
+
+    Each is built (its derivatives, its common subexpressions) once, not once per
+    iteration of a call, and stored so in the build cache: building and storing the
+    unrolled iterations costs several times the solve they serve in a command's one call.
+    """
     import casadi as ca
 
     lay = layout_of(s)
@@ -135,48 +144,67 @@ def _functions(s: Structure):
     jac = ca.jacobian(g, x)
     hess = ca.hessian(f + ca.dot(lam, g), x)[0]
     grad = ca.gradient(f, x)
-    parts = ca.Function("recopt_smallnlp_parts", [x, lam, d], [f, grad, g, jac, hess],
-                        {"cse": True})
+    opts = {"cse": True}
+    parts = ca.Function("recopt_smallnlp_parts", [x, lam, d], [f, grad, g, jac, hess], opts)
+    fk, gk_f, gk, jk, hk = parts(x, lam, d)
+    step = ca.Function("recopt_smallnlp_step", [x, sl, lam, d],
+                       _iteration(x, sl, lam, m, gk_f, gk, jk, hk), opts)
+    residual = _residual(gk_f + ca.mtimes(jk.T, lam), gk + sl, sl * lam, lam)
+    tail = ca.Function("recopt_smallnlp_tail", [x, sl, lam, d], [residual, gk, fk], opts)
+    # the start: slacks s = max(-g, _START_MU) at the baseline's point, s lam = _START_MU
+    s0 = ca.fmax(-parts(x, ca.DM.zeros(m), d)[2], _START_MU)
+    head = ca.Function("recopt_smallnlp_head", [x, d], [s0, _START_MU / s0], opts)
+    return head, step, tail, [info for _, info in cons]
 
-    def iteration(xk, sk, lk):
-        _, gk_f, gk, jk, hk = parts(xk, lk, d)
-        r_d = gk_f + ca.mtimes(jk.T, lk)
-        r_p = gk + sk
-        gap = ca.dot(sk, lk) / m
-        mu = ca.fmax(ca.fmin(0.1, gap) * gap, _MU_FLOOR)  # superlinear decrease near the end
-        r_c = sk * lk - mu
-        sigma = lk / sk
-        mat = hk + ca.mtimes(jk.T, ca.mtimes(ca.diag(sigma), jk))
-        rhs = -r_d - ca.mtimes(jk.T, sigma * r_p - r_c / sk)
-        dx = _solve_modified(mat, rhs)
-        jdx = ca.mtimes(jk, dx)
-        ds = -r_p - jdx
-        dl = sigma * (jdx + r_p) - r_c / sk
-        done = _residual(r_d, r_p, sk * lk, lk) <= 1.0
-        step_p = ca.fmin(1.0, _TO_BOUNDARY / ca.fmax(1e-300, ca.mmax(-ds / sk)))
-        step_d = ca.fmin(1.0, _TO_BOUNDARY / ca.fmax(1e-300, ca.mmax(-dl / lk)))
-        keep = 1.0 - done
-        return (xk + keep * step_p * dx, sk + keep * step_p * ds, lk + keep * step_d * dl,
-                keep)
 
-    def iterations(xk, sk, lk, steps):
-        count = ca.SX(0.0)
+def _iteration(xk, sk, lk, m, gk_f, gk, jk, hk):
+    """(x, s, lam, 1 - converged) after one Newton step from (xk, sk, lk) (the module
+    docstring), given the objective's gradient, the rows, their Jacobian and the
+    Lagrangian's Hessian at that point; a converged point is kept as it is."""
+    import casadi as ca
+
+    r_d = gk_f + ca.mtimes(jk.T, lk)
+    r_p = gk + sk
+    gap = ca.dot(sk, lk) / m
+    mu = ca.fmax(ca.fmin(0.1, gap) * gap, _MU_FLOOR)  # superlinear decrease near the end
+    r_c = sk * lk - mu
+    sigma = lk / sk
+    mat = hk + ca.mtimes(jk.T, ca.mtimes(ca.diag(sigma), jk))
+    rhs = -r_d - ca.mtimes(jk.T, sigma * r_p - r_c / sk)
+    dx = _solve_modified(mat, rhs)
+    jdx = ca.mtimes(jk, dx)
+    ds = -r_p - jdx
+    dl = sigma * (jdx + r_p) - r_c / sk
+    done = _residual(r_d, r_p, sk * lk, lk) <= 1.0
+    step_p = ca.fmin(1.0, _TO_BOUNDARY / ca.fmax(1e-300, ca.mmax(-ds / sk)))
+    step_d = ca.fmin(1.0, _TO_BOUNDARY / ca.fmax(1e-300, ca.mmax(-dl / lk)))
+    keep = 1.0 - done
+    return [xk + keep * step_p * dx, sk + keep * step_p * ds, lk + keep * step_d * dl, keep]
+
+
+def _composed(head, step, tail):
+    """(start, chunk): MX Functions that call ``step`` :data:`FIRST` and :data:`CHUNK`
+    times (``start`` from ``head``'s slacks and multipliers), then ``tail``; each returns
+    (x, s, lam, iterations taken, residual, rows, objective)."""
+    import casadi as ca
+
+    def iterations(xk, sk, lk, d, steps):
+        count = 0.0
         for _ in range(steps):
-            xk, sk, lk, c = iteration(xk, sk, lk)
-            count = count + c
-        fk, gk_f, gk, jk, _ = parts(xk, lk, d)
-        residual = _residual(gk_f + ca.mtimes(jk.T, lk), gk + sk, sk * lk, lk)
+            xk, sk, lk, keep = step(xk, sk, lk, d)
+            count = count + keep
+        residual, gk, fk = tail(xk, sk, lk, d)
         return [xk, sk, lk, count, residual, gk, fk]
 
-    x0 = ca.SX.sym("x0", nx)
-    g0 = parts(x0, ca.DM.zeros(m), d)[2]
-    s0 = ca.fmax(-g0, _START_MU)
-    l0 = _START_MU / s0
-    start = ca.Function("recopt_smallnlp_start", [x0, d], iterations(x0, s0, l0, FIRST),
-                        {"cse": True})
+    x = ca.MX.sym("x", step.size1_in(0))
+    sl = ca.MX.sym("s", step.size1_in(1))
+    lam = ca.MX.sym("lam", step.size1_in(2))
+    d = ca.MX.sym("d", step.size1_in(3))
+    s0, l0 = head(x, d)
+    start = ca.Function("recopt_smallnlp_start", [x, d], iterations(x, s0, l0, d, FIRST))
     chunk = ca.Function("recopt_smallnlp_chunk", [x, sl, lam, d],
-                        iterations(x, sl, lam, CHUNK), {"cse": True})
-    return start, chunk, [info for _, info in cons]
+                        iterations(x, sl, lam, d, CHUNK))
+    return start, chunk
 
 
 def _residual(dual, primal, complementarity, lam):
