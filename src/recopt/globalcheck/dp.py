@@ -14,9 +14,10 @@ import math
 import numpy as np
 
 from recopt.core import staging
+from recopt.globalcheck import dp_compiled
 from recopt.globalcheck.costs import edge_matrix, nodes_cost
 from recopt.globalcheck.deadline import DEFAULT_TIME_LIMIT, bounded, check_time
-from recopt.globalcheck.dp_general import solve_dp_general
+from recopt.globalcheck.dp_general import Plan, plan_of, solve_dp_general
 from recopt.globalcheck.dp_result import (
     DPResult,
     fail,
@@ -37,7 +38,7 @@ from recopt.globalcheck.grid import (
 )
 from recopt.units import Message, Quantity
 
-__all__ = ["dp_optimum", "OBJECTIVES", "DEFAULT_GRID", "DEFAULT_TIME_LIMIT"]
+__all__ = ["dp_optimum", "compiled_plan", "OBJECTIVES", "DEFAULT_GRID", "DEFAULT_TIME_LIMIT"]
 #: objectives the DP can minimise
 OBJECTIVES = ("altitude", "time", "weighted")
 #: grid points over ln q between q_F and q_0
@@ -228,6 +229,26 @@ def dp_optimum(problem, stages, objective="altitude", grid=DEFAULT_GRID,
                                        weights, polish, check_limits, alpha_max, refine,
                                        compiled),
                    time_limit, stopped)
+
+
+def compiled_plan(problem, stages, objective="altitude", stages_per_parachute="auto",
+                  weights=None, alpha_max=None):
+    """The :class:`recopt.globalcheck.dp_general.Plan` of :func:`dp_optimum` with its
+    default grid, refinement and polish where the compiled chain serves it now
+    (:func:`recopt.globalcheck.dp_compiled.serves`: payload drag or an existing canopy,
+    its Function's C code in), else None. ``recopt.globalcheck.dp_general.compiled_pass``
+    of the plan then gives dp_optimum's answer before its sentences are made; asking
+    counts as no request towards building the Function."""
+    p = problem
+    if objective not in OBJECTIVES or (p.payload_drag_area == 0.0
+                                       and p.final_drag_area is None):
+        return None
+    plan = plan_of(p, stages, objective, DEFAULT_GRID, stages_per_parachute, weights, True,
+                   alpha_max)
+    if not isinstance(plan, Plan) or not plan.compilable or not dp_compiled.serves(
+            plan.chain, plan.coarse, plan.step, plan.levels):
+        return None
+    return plan
 
 
 def _dp_optimum(problem, stages, objective, grid, stages_per_parachute, weights, polish,

@@ -44,7 +44,8 @@ import numpy as np
 from recopt.globalcheck.costs import area_cost
 from recopt.globalcheck.grid import ALPHA_MAX
 
-__all__ = ["BUILD_AFTER", "MAX_STAGES", "applies", "kernel", "solve_chain", "clear_cache"]
+__all__ = ["BUILD_AFTER", "MAX_STAGES", "applies", "kernel", "serves", "solve_chain",
+           "clear_cache"]
 
 #: largest N run here (the rounding-error estimate has 2 m + 2 m (m + 1) points, m = N - 1)
 MAX_STAGES = 6
@@ -74,6 +75,20 @@ def applies(problem, n, levels) -> bool:
             and (problem.payload_drag_area == 0.0 or n == 2))
 
 
+def _key(chain, points, step, levels) -> tuple:
+    """The structure of a chain: what its Function is built for."""
+    return (chain.n, chain.objective, chain.areas[-1] is not None,
+            chain.p.payload_drag_area != 0.0, int(points), tuple(levels),
+            _drop_width(chain, points, step))
+
+
+def serves(chain, points, step, levels) -> bool:
+    """Whether the structure's compiled Function would serve a request now (its C code
+    loaded), without counting the question as a request (:func:`kernel`)."""
+    fun = _CACHE.get(_key(chain, points, step, levels))
+    return fun is not None and fun.native.state in ("native", "loaded")
+
+
 def kernel(chain, points, step, levels, now=False):
     """The structure's compiled Function when it serves (its C code loaded), else None.
 
@@ -81,9 +96,7 @@ def kernel(chain, points, step, levels, now=False):
     process (``now``: at once, and returned whether compiled or not, for tests), then
     counts towards its compilation (:class:`recopt.util.native.Compiled`) at each request.
     """
-    key = (chain.n, chain.objective, chain.areas[-1] is not None,
-           chain.p.payload_drag_area != 0.0, int(points), tuple(levels),
-           _drop_width(chain, points, step))
+    key = _key(chain, points, step, levels)
     fun = _CACHE.get(key)
     if fun is None:
         calls = _CALLS[key] = _CALLS.get(key, 0) + 1

@@ -8,6 +8,7 @@ then on bands of denser nodes near that path, twice.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -16,6 +17,7 @@ from recopt.globalcheck import dp_compiled
 from recopt.globalcheck.costs import edge_matrix, stage_cost
 from recopt.globalcheck.deadline import check_time
 from recopt.globalcheck.dp_result import (
+    DPResult,
     fail,
     grid_lower_bound,
     make_dp_result,
@@ -79,6 +81,58 @@ def solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polis
     numpy passes else; "now": that Function at once, compiled or not (tests); False: the
     numpy passes, the independent reference.
     """
+    plan = plan_of(p, n, objective, grid, stages_per_parachute, weights, polish, alpha_max,
+                   refine)
+    if isinstance(plan, DPResult):
+        return plan
+    chain, counts, lo, hi, levels = plan.chain, plan.counts, plan.lo, plan.hi, plan.levels
+    coarse = plan.coarse
+    if compiled and plan.compilable:
+        found = compiled_pass(plan, compiled == "now")
+        if found is not None:
+            return found.result(check_limits)
+    _, q, step = ln_q_grid(p.deployment_q, p.final_q, coarse)
+    nodes = _general_pass(p, chain.xs, q, chain.areas, lo, hi, objective, weights,
+                          chain.alpha_max, True)
+    if nodes is None:
+        return _no_path(plan, coarse, step)
+    path, step, points = _refined(chain, q[np.asarray(nodes)], step, coarse, levels, lo, hi)
+    chosen = chain.design(path, counts)
+    value = objective_of(chosen, objective, weights)
+    err = chain.rounding_error(path, value, step) if n > 1 else 0.0
+    return _result(plan, chosen, value, err, step, points, check_limits)
+
+
+#: plans kept (:func:`plan_of`), by their arguments; cleared when full
+_PLANS: dict = {}
+
+
+def plan_of(p, n, objective, grid, stages_per_parachute, weights, polish, alpha_max,
+            refine=None):
+    """The :class:`Plan` of a general DP (:func:`solve_dp_general`'s arguments), or the
+    DPResult of its failure (no design can start, a node bound infeasible; made anew at
+    each call); a plan is kept, and the same arguments again read it."""
+    try:
+        key = (p, int(n), objective, grid, stages_per_parachute if isinstance(
+            stages_per_parachute, str) or stages_per_parachute is None
+            else tuple(stages_per_parachute), None if weights is None else tuple(weights),
+            bool(polish), alpha_max, refine)
+        hit = _PLANS.get(key)
+    except TypeError:  # an unhashable argument: no cache
+        return _new_plan(p, n, objective, grid, stages_per_parachute, weights, polish,
+                         alpha_max, refine)
+    if hit is None:
+        hit = _new_plan(p, n, objective, grid, stages_per_parachute, weights, polish,
+                        alpha_max, refine)
+        if isinstance(hit, Plan):
+            if len(_PLANS) >= 256:
+                _PLANS.clear()
+            _PLANS[key] = hit
+    return hit
+
+
+def _new_plan(p, n, objective, grid, stages_per_parachute, weights, polish, alpha_max,
+              refine):
     if objective == "weighted" and (weights is None or len(weights) != 2):
         raise ValueError("objective 'weighted' needs weights=(w_altitude, w_time)")
     alpha_max = ALPHA_MAX if alpha_max is None else alpha_max
@@ -95,36 +149,99 @@ def solve_dp_general(p, n, objective, grid, stages_per_parachute, weights, polis
     if why:
         return fail(why, objective, n)
     levels = _refinements(refine, polish, n)
-    fun = dp_compiled.kernel(chain, coarse, step, levels, compiled == "now") \
-        if compiled and dp_compiled.applies(p, n, levels) else None
-    path, err, points = None, None, coarse
-    if fun is not None:
-        found = dp_compiled.solve_chain(fun, chain, step, levels, lo, hi)
-        if found is not None:
-            path, err, step = found
-            points += sum((4 * f + 1) * (n - 1) for f in levels)
-    else:
-        _, q, step = ln_q_grid(p.deployment_q, p.final_q, coarse)
-        nodes = _general_pass(p, chain.xs, q, chain.areas, lo, hi, objective, weights,
-                              alpha_max, True)
-        path = None if nodes is None else q[np.asarray(nodes)]
-    if path is None:
-        return fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
-                    "for this N and parachute assignment (or the grid is too coarse)",
-                    objective, n, points, step)
-    if err is None:
-        path, step, points = _refined(chain, path, step, points, levels, lo, hi)
-    chosen = chain.design(path, counts)
-    value = objective_of(chosen, objective, weights)
-    if err is None:
-        err = chain.rounding_error(path, value, step) if n > 1 else 0.0
-    notes = [_grid_note(p, n, objective, coarse, levels, step)]
+    return Plan(chain, counts, lo, hi, relaxed, coarse, step, levels,
+                dp_compiled.applies(p, n, levels))
+
+
+def _no_path(plan, points, step):
+    return fail("no grid path meets the staging limits (load, DAR, canopy): infeasible "
+                "for this N and parachute assignment (or the grid is too coarse)",
+                plan.chain.objective, plan.chain.n, points, step)
+
+
+def _result(plan, chosen, value, err, step, points, check_limits, feasible=None):
+    """The DPResult of the design ``chosen`` of a path (its ``value``, the rounding-error
+    estimate ``err`` at the final ``step``); ``feasible``: whether it meets every
+    constraint, when judged already."""
+    chain = plan.chain
+    notes = [_grid_note(chain.p, chain.n, chain.objective, plan.coarse, plan.levels, step)]
     lower = grid_lower_bound(value, value, err, notes)
-    notes += _assignment_notes(counts, relaxed)
-    success = verdict(chosen, check_limits, notes, "the DP optimum violates: ",
-                      "a relaxed DAR binds: not supported by the DP" if relaxed else None)
-    return make_dp_result(chosen, value, lower, success, notes, step, objective, n, value,
-                          err, points, counts)
+    notes += _assignment_notes(plan.counts, plan.relaxed)
+    # a design judged feasible already gives verdict's answer, with no note
+    success = feasible or verdict(chosen, check_limits, notes, "the DP optimum violates: ",
+                                  "a relaxed DAR binds: not supported by the DP"
+                                  if plan.relaxed else None)
+    return make_dp_result(chosen, value, lower, success, notes, step, chain.objective, chain.n,
+                          value, err, points, plan.counts)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What the passes of one general DP share: the chain, the parachute assignment, the
+    node bounds, the DARs relaxed, the coarse grid (nodes, step), the band factors and
+    whether the compiled chain takes it (:func:`recopt.globalcheck.dp_compiled.applies`)."""
+
+    chain: object
+    counts: list | None
+    lo: object
+    hi: object
+    relaxed: list
+    coarse: int
+    step: float
+    levels: list
+    compilable: bool
+
+
+@dataclass
+class CompiledPass:
+    """The answer of the compiled chain (:func:`compiled_pass`) before its sentences:
+    ``value`` of the path's design ``design`` (re-evaluated by the closed form's stage
+    table, its constraints judged: ``feasible``), ``lower`` the bracket's lower end (NaN
+    where the rounding-error estimate failed). :meth:`result` is the DPResult, the same
+    as :func:`solve_dp_general` returns."""
+
+    plan: Plan
+    design: object
+    value: float
+    lower: float
+    err: float
+    step: float
+    points: int
+    feasible: bool
+
+    def result(self, check_limits=True):
+        """The :class:`recopt.globalcheck.DPResult` of this pass."""
+        if self.design is None:
+            return _no_path(self.plan, self.points, self.step)
+        return _result(self.plan, self.design, self.value, self.err, self.step, self.points,
+                       check_limits, self.feasible)
+
+
+def compiled_pass(plan, now=False):
+    """The passes of ``plan`` by the compiled chain (:mod:`.dp_compiled`), or None where its
+    Function does not serve yet (``now``: at once, compiled or not)."""
+    from recopt.optimizer.table import stage_table
+    from recopt.procedure.verdicts import CONSTRAINT_RTOL, Judged
+
+    chain = plan.chain
+    fun = dp_compiled.kernel(chain, plan.coarse, plan.step, plan.levels, now)
+    if fun is None:
+        return None
+    found = dp_compiled.solve_chain(fun, chain, plan.step, plan.levels, plan.lo, plan.hi)
+    points = plan.coarse
+    if found is None:
+        return CompiledPass(plan, None, math.nan, math.nan, math.nan, plan.step, points, False)
+    path, err, step = found
+    points += sum((4 * f + 1) * (chain.n - 1) for f in plan.levels)
+    # the compiled route's stage table (the closed form, one Function call), its
+    # constraints judged at once and made only when read
+    chosen = chain.design(path, plan.counts, table=stage_table, checked=False)
+    judged = Judged(chosen)
+    feasible = judged.meets(CONSTRAINT_RTOL)
+    chosen.defer_constraints(judged)
+    value = objective_of(chosen, chain.objective, chain.weights)
+    lower = value - err if np.isfinite(err) else math.nan
+    return CompiledPass(plan, chosen, value, lower, err, step, points, feasible)
 
 
 def _refinements(refine, polish, n) -> list:
@@ -202,14 +319,15 @@ class _Chain:
         paths = np.atleast_2d(paths)
         return sum(self.cost(k, paths[:, k], paths[:, k + 1]) for k in range(self.n))
 
-    def design(self, path, counts):
-        """The path's design, re-evaluated by :func:`recopt.procedure.evaluate`."""
+    def design(self, path, counts, **how):
+        """The path's design, re-evaluated by :func:`recopt.procedure.evaluate` (``how``:
+        its keyword arguments ``table`` and ``checked``)."""
         from recopt.procedure import evaluate
 
         drag = None if self.p.final_drag_area is None else self.areas
         return evaluate(self.p, self.p.deployment_q, _general_alphas(self.p, self.xs, path,
                                                                      self.areas),
-                        drag, counts, method="DP")
+                        drag, counts, method="DP", **how)
 
     def rounding_error(self, path, value, step):
         """:func:`recopt.globalcheck.grid.rounding_error` of the interior ln q nodes."""

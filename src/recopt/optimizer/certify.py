@@ -38,7 +38,8 @@ from recopt.problem import Problem
 from recopt.procedure import Design
 from recopt.units import Message, Quantity
 
-__all__ = ["CheckContext", "global_check", "check_value", "is_better"]
+__all__ = ["CheckContext", "global_check", "compiled_dp_plan", "compiled_dp_check",
+           "check_value", "is_better"]
 
 
 @dataclass
@@ -170,17 +171,23 @@ def convex_check(p, s, value, objective, floor=1e-12, time_limit=None):
     return ok, check, c.alphas
 
 
+def _dp_weights(weights, baseline):
+    """(w_z [1/ft], w_t [1/s]) of the weighted objective: the weights over the baseline's
+    z_N and t_N."""
+    t_ref, z_ref = baseline_refs(baseline)
+    return (weights[1] / z_ref, weights[0] / t_ref)
+
+
 def dp_check(p, s, value, objective, weights, baseline, time_limit=None, compiled=True):
     """Certificate by dynamic programming over ln q (recopt.globalcheck.dp_optimum;
     ``compiled`` False: its numpy passes, the independent reference of ``full``)."""
-    from recopt.globalcheck import certify, dp_optimum
+    from recopt.globalcheck import dp_optimum
     from recopt.globalcheck.dp import DEFAULT_TIME_LIMIT as DP_TIME_LIMIT
 
-    t_ref, z_ref = baseline_refs(baseline)
-    dp_weights = (weights[1] / z_ref, weights[0] / t_ref)  # (w_z [1/ft], w_t [1/s])
     try:
         dp = dp_optimum(p, s.n, objective, stages_per_parachute=list(s.chutes),
-                        weights=dp_weights if objective == "weighted" else None,
+                        weights=_dp_weights(weights, baseline) if objective == "weighted"
+                        else None,
                         alpha_max=ALPHA_MAX, time_limit=time_limit or DP_TIME_LIMIT,
                         compiled=compiled)
     except (NotImplementedError, ValueError) as exc:
@@ -192,12 +199,70 @@ def dp_check(p, s, value, objective, weights, baseline, time_limit=None, compile
     if not math.isfinite(dp.lower_bound):
         return None, Message("dynamic programming: no lower bound (the rounding-error "
                              "estimate failed): {m}", m=dp.message), None
+    return _dp_verdict(value, dp, objective) + (dp.alphas,)
+
+
+def _dp_verdict(value, dp, objective):
+    """(certified, check) of ``value`` by the DP's answer ``dp`` (a success with a bound)."""
+    from recopt.globalcheck import certify
+
     ok, text = certify(value, dp, rtol=CERTIFY_RTOL, kind=OBJECTIVE_KINDS[objective])
     check = {"name": "dp", "method": "dynamic programming over ln q (recopt.globalcheck)",
              "value": float(dp.value), "lower_bound": float(dp.lower_bound),
              "upper_bound": float(dp.upper_bound), "rtol": CERTIFY_RTOL,
              "agreement": relative_gap(value, dp.value), "message": text}
-    return ok, check, dp.alphas
+    return ok, check
+
+
+def compiled_dp_plan(ctx: CheckContext):
+    """The plan of the DP's compiled chain (:func:`recopt.globalcheck.dp.compiled_plan`)
+    when :func:`global_check` of ``ctx`` would run that DP first and the chain serves it
+    now (its C code in), else None: see :func:`compiled_dp_check`."""
+    from recopt.globalcheck.dp import compiled_plan
+    from recopt.optimizer.kkt import convex_form_applies
+
+    s, objective = ctx.structure, ctx.objective
+    if ctx.full or s.free_area or s.free_q0 or objective not in ("altitude", "time",
+                                                                 "weighted"):
+        return None
+    p = check_problem(ctx.problem, s)
+    if convex_form_applies(p, objective, False, False, s.canopy) is None:
+        return None  # the duality gap and the convex program come first
+    weights = _dp_weights(ctx.weights, ctx.baseline) if objective == "weighted" else None
+    return compiled_plan(p, s.n, objective, list(s.chutes), weights, ALPHA_MAX)
+
+
+def compiled_dp_check(plan, value: float, objective: str):
+    """The global check of an optimum of value ``value`` by the DP's compiled chain of
+    ``plan`` (:func:`compiled_dp_plan`) where it certifies the value: a function that
+    makes the check :func:`global_check` gives (its first method that decides being this
+    DP), for a result to call on first read; None where the chain no longer serves, its
+    design misses a constraint, it has no bound or does not certify the value (then
+    :func:`global_check` answers).
+
+    The verdict is :func:`recopt.globalcheck.certify`'s on the same numbers: ``value``
+    within CERTIFY_RTOL of the bracket [lower, upper], upper the value of the chain's
+    design (re-evaluated, every constraint met), lower that less the rounding-error
+    estimate (an estimate, not a proof).
+    """
+    from recopt.globalcheck.dp_general import compiled_pass
+
+    t0 = time.perf_counter()
+    found = compiled_pass(plan)
+    if found is None or not found.feasible or not math.isfinite(found.lower):
+        return None
+    tol = CERTIFY_RTOL * abs(found.value)
+    if not found.lower - tol <= value <= found.value + tol:
+        return None
+    elapsed = time.perf_counter() - t0
+
+    def check():
+        ok, chk = _dp_verdict(value, found.result(), objective)
+        chk["certified_by"] = "dp" if ok else None
+        chk["elapsed"] = elapsed
+        return chk
+
+    return check
 
 
 def envelope_check(p, s, value, time_limit=None):

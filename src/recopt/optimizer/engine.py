@@ -229,8 +229,10 @@ def solve_once(problem, s: Structure, baseline: Design, weights, start_alphas=No
     return out
 
 
-def evaluate_outcome(problem, s: Structure, outcome: SolveOutcome, spp, notes) -> Design:
-    """The solution as a Design, every constraint re-evaluated by the closed form."""
+def evaluate_outcome(problem, s: Structure, outcome: SolveOutcome, spp, notes,
+                     checked=True) -> Design:
+    """The solution as a Design, every constraint re-evaluated by the closed form
+    (``checked`` False: the stage table only, as :func:`recopt.procedure.evaluate`)."""
     q0, alphas, areas = decode(s, outcome.layout, outcome.x, outcome.values, problem)
     if outcome.layout.ocp:
         alphas, snapped = fatrop.snap_final_q(problem, s, q0, alphas, areas)
@@ -239,7 +241,7 @@ def evaluate_outcome(problem, s: Structure, outcome: SolveOutcome, spp, notes) -
                                    "18; FATROP meets the stage dynamics to ~1e-8)"]
     return evaluate(problem, q0, alphas, None if all(a is None for a in areas) else areas,
                     list(spp), notes, method=f"optimal ({s.objective}, {s.solver.upper()})",
-                    table=stage_table)
+                    table=stage_table, checked=checked)
 
 
 def active_constraints(outcome: SolveOutcome, objective: str, value: float):

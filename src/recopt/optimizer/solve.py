@@ -287,6 +287,8 @@ def _solver_first(route) -> bool:
 def _compiled_or_solved(p, setup, baseline, weights, free, check, deadline):
     """(the compiled interior point's result or None, the solve run before it or None)."""
     s, route = setup.structure, setup.route(p)
+    if route is None:
+        return _small_result(p, s, baseline, weights, free, check, deadline), None
     solved = _solve(p, s, baseline, weights, None, deadline) if _solver_first(route) else None
     if solved is not None and _misses_own_limit(p, *solved):
         return None, solved
@@ -518,6 +520,89 @@ def _small_solve(p, s, baseline, weights):
     return outcome, s_in
 
 
+#: (problem, structure) -> the structure the small route answers with, or None where
+#: it does not apply (:func:`_small_structure`)
+_SMALL: dict = {}
+
+
+def _small_structure(p, s):
+    """The structure (solver "interior") of the small route of ``p`` and ``s``, or None:
+    the in-process interior point applies (:func:`recopt.optimizer.smallnlp.applies`) and
+    the closed form proves nothing infeasible (:func:`_solve` would solve)."""
+    from recopt.optimizer import smallnlp
+
+    try:
+        hit = _SMALL.get((p, s), _UNSET)
+    except TypeError:  # an unhashable problem: no cache
+        return None
+    if hit is _UNSET:
+        ok = s.solver == "fatrop" and smallnlp.applies(p, s) and not (
+            supports(s) and beyond_every_design(p, s))
+        if len(_SMALL) >= 512:
+            _SMALL.clear()
+        hit = _SMALL[(p, s)] = replace(s, solver="interior") if ok else None
+    return hit
+
+
+def _small_result(p, s, baseline, weights, free, check, deadline):
+    """The call's result by the small payload / canopy structures' route: the in-process
+    interior point (:mod:`recopt.optimizer.smallnlp`), its design re-evaluated by the
+    closed form's stage table with every constraint judged, and (``check``) the DP's
+    compiled chain (:func:`recopt.optimizer.certify.compiled_dp_check`), the fields that
+    a caller rarely reads made on first read (:meth:`OptimizationResult.deferred`).
+
+    Only an answer the general path (:func:`_solve`, :func:`_finish`) gives as well is
+    returned: a converged solve whose design meets every constraint and, checked, that
+    the DP certifies; else None, and the general path answers (so also before the DP's
+    compiled code is in, and where the altitude limits may make the relaxed minimum the
+    answer, :func:`_relaxed_out_of_reach`).
+    """
+    from recopt.optimizer import smallnlp
+    from recopt.optimizer.certify import compiled_dp_check, compiled_dp_plan
+
+    s_in = _small_structure(p, s)
+    if s_in is None or (s.objective == "altitude" and p.altitude_limit is not None
+                        and _misses_own(baseline, "altitude")):
+        return None
+    ctx = CheckContext(p, s_in, weights, baseline, None, False, deadline) if check else None
+    plan = compiled_dp_plan(ctx) if check else None
+    if check and plan is None:
+        return None
+    outcome = smallnlp.solve_once(p, s, baseline, weights)
+    if not outcome.converged:
+        return None
+    d = evaluate_outcome(p, s_in, outcome, s.chutes, [], checked=False)
+    judged = Judged(d)  # every constraint judged now; its Constraint objects made if read
+    if not judged.meets(FEASIBILITY_RTOL):
+        return None
+    d.defer_constraints(judged)
+    t_ref, z_ref = outcome.values["t_ref"], outcome.values["z_ref"]
+    value = objective_value(s.objective, d, weights, t_ref, z_ref)
+    check_of = compiled_dp_check(plan, value, s.objective) if check else None
+    if (check and check_of is None) or _time.perf_counter() > deadline:
+        return None
+    ctx = replace(ctx, design=d) if check else None
+    d.notes = [_solve_note(s_in, baseline, outcome)]
+    _note_alpha_at_bound(d)
+
+    def rest():  # the fields made on first read (OptimizationResult.deferred)
+        active, mult = active_constraints(outcome, s.objective, value)
+        return {"message": _success_message_of(s.objective, value),
+                "x": {"alpha": [float(a) for a in d.stages.alpha],
+                      "drag_area": [float(a) for a in d.stages.drag_area], "q0": d.q0},
+                "baseline_value": objective_value(s.objective, baseline, weights, t_ref,
+                                                  z_ref),
+                "gain": percent_gain(d, baseline), "active": active, "multipliers": mult,
+                "ideal_ratio": ideal_ratios(d), "check": check_of() if check else {}}
+
+    return OptimizationResult.deferred(
+        rest, success=True, status="optimal", objective=s.objective, value=value, design=d,
+        baseline=baseline, certified=True if check else None,
+        certified_by="dp" if check else None, diagnosis=[], iterations=outcome.iterations,
+        solve_time=outcome.solve_time, build_time=outcome.build_time, solver="interior",
+        free=free, limit_only=False, _context=ctx)
+
+
 def _fallback_note(outcome) -> str:
     """Why IPOPT answers a FATROP structure (``outcome``: FATROP's)."""
     if outcome.return_status.startswith("skipped"):
@@ -560,12 +645,17 @@ class _Run:
                                outcome.values["z_ref"])
 
 
+def _solve_note(s, baseline, outcome) -> str:
+    """The design's note of a solve by ``s.solver``."""
+    start = "the hardware design" if baseline.method == "hardware" else "the equal-alpha design"
+    return (f"{s.solver.upper()} from {start}: {outcome.return_status}, "
+            f"{outcome.iterations} iterations, {outcome.solve_time * 1e3:.2f} ms")
+
+
 def _design_of(run: _Run, outcome: SolveOutcome):
     """(design, value, notes) of a solve: re-evaluated, or the baseline when it failed."""
     s, baseline = run.structure, run.baseline
-    start = "the hardware design" if baseline.method == "hardware" else "the equal-alpha design"
-    notes = [f"{s.solver.upper()} from {start}: {outcome.return_status}, "
-             f"{outcome.iterations} iterations, {outcome.solve_time * 1e3:.2f} ms"]
+    notes = [_solve_note(s, baseline, outcome)]
     if outcome.return_status == RELAXED_STATUS:
         notes = ["the closed form's relaxed altitude minimum (recopt.optimizer.relaxed, Newton "
                  f"from equal ratios): {outcome.iterations} iterations, "
