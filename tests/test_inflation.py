@@ -610,3 +610,42 @@ def test_a_limit_only_the_fills_break_is_said_to_be_theirs():
     assert [str(m) for m in d.diagnosis if "the fills lengthen" in str(m)] == [
         "altitude loss z_N: the fills lengthen the stages past the limit (the closed form's "
         "step openings met it)"], d.diagnosis
+
+
+def test_anderson_least_squares_agrees_with_lapack():
+    # Anderson's small least squares in floats (normal equations by Cholesky) against
+    # LAPACK's SVD solve (numpy.linalg.lstsq) of the problem with its columns scaled to
+    # unit length, condition kappa <= 100 here: both err by about kappa^2 times the
+    # rounding (2e-12), so rel 1e-10 leaves a margin of 50. The columns scaled apart by
+    # 1e-4 and 1e-8, as the iteration's differences shrink, do not change that (Cholesky
+    # does not see the scales; lstsq of the unscaled columns does, 2e-8 off here)
+    from recopt.inflation.computed import least_squares
+
+    rng = np.random.default_rng(12)
+    checked = 0
+    for m in (1, 2, 3):
+        for scales in ((1.0, 1.0, 1.0), (1.0, 1e-4, 1e-8)):
+            for _ in range(10):
+                a = rng.normal(size=(6, m)) * np.array(scales[:m])
+                b = rng.normal(size=6)
+                norms = np.linalg.norm(a, axis=0)
+                if np.linalg.cond(a / norms) > 100.0:
+                    continue
+                want = np.linalg.lstsq(a / norms, b, rcond=None)[0] / norms
+                got = least_squares(a.T.tolist(), b.tolist())
+                assert got == pytest.approx(want, rel=1e-10), (m, scales, got, want)
+                checked += 1
+    assert checked >= 40
+
+
+def test_anderson_least_squares_of_dependent_columns_is_lstsq_minimum_norm():
+    # a column that is a multiple of one before it: the normal equations are singular,
+    # and the answer is numpy.linalg.lstsq's minimum-norm one, exactly
+    from recopt.inflation.computed import least_squares
+
+    first = [1.0, -2.0, 0.5, 3.0, 1.5, -1.0]
+    b = [0.3, 0.1, -0.2, 0.4, 0.0, 0.7]
+    for columns in ([first, [2.0 * v for v in first]], [first, [0.0] * 6],
+                    [first, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], first]):
+        want = np.linalg.lstsq(np.array(columns).T, np.array(b), rcond=None)[0].tolist()
+        assert least_squares(columns, b) == want

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import operator
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
@@ -80,8 +81,9 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
             fast.result = d
             return fast
         xs, loads, q_open, flown, slope = shock_factors_and_slopes(d, model, slopes)
-        return _Step(d, xs, loads, q_open, np.asarray(d.stages.q_start, dtype=float), flown,
-                     slope, settling)
+        return _Step(d, xs.tolist(), loads.tolist(), q_open.tolist(),
+                     [float(q) for q in d.stages.q_start], flown,
+                     None if slope is None else slope.tolist(), settling)
 
     last, trial, it, converged, change = _iterate(problem, evaluate, max_iterations,
                                                   tolerance)
@@ -93,24 +95,27 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
 
 @dataclass
 class _Step:
-    """One evaluation of the computed-load map: a design and its effective X_S."""
+    """One evaluation of the computed-load map: a design and its effective X_S.
+
+    Lists of floats, one entry per stage: the iteration's arithmetic on six numbers is
+    plain float arithmetic (numpy's call overhead would be most of its cost).
+    """
 
     result: object  #: the design, or the optimizer's result
-    shock_factors: np.ndarray  #: effective X_S per stage [-]
-    loads: np.ndarray  #: computed opening loads [lbf]
-    q_open: np.ndarray  #: q at line stretch or disreef [psf]
-    q_start: np.ndarray  #: the closed form's q at each stage's start [psf]
+    shock_factors: list  #: effective X_S per stage [-]
+    loads: list  #: computed opening loads [lbf]
+    q_open: list  #: q at line stretch or disreef [psf]
+    q_start: list  #: the closed form's q at each stage's start [psf]
     flown: object = None  #: the inflations flown, when the loads were only evaluated
-    slopes: np.ndarray | None = None  #: d X_eff,n / d X_S,n (when asked for)
+    slopes: list | None = None  #: d X_eff,n / d X_S,n (when asked for)
     final: bool = False  #: evaluated with the design returned (``final`` of fixed_point)
 
     @classmethod
     def of(cls, result, loads, slopes=None):
         """From an InflationLoads."""
-        return cls(result, np.array([s.shock_factor for s in loads.stages]),
-                   np.array([s.load for s in loads.stages]),
-                   np.array([s.q_open for s in loads.stages]),
-                   np.array([s.q_start for s in loads.stages]), slopes=slopes)
+        return cls(result, [s.shock_factor for s in loads.stages],
+                   [s.load for s in loads.stages], [s.q_open for s in loads.stages],
+                   [s.q_start for s in loads.stages], slopes=slopes)
 
 
 #: the next change within this many tolerances is expected to end the iteration
@@ -137,8 +142,10 @@ class _Iteration:
     memory: int = 3
     change: float = math.inf  #: largest relative change of an X_S at the last evaluation
     previous_change: float = math.inf  #: the same at the evaluation before
-    precondition: np.ndarray | None = None
-    history: list = field(default_factory=list)  #: (x, H(x)) of the current stage count
+    precondition: list | None = None  #: 1 / (1 - G'_nn) per stage
+    last: tuple | None = None  #: (H(x), H(x) - x) of the last trial of this stage count
+    #: (change of H(x) - x, change of H(x)) between consecutive trials, the last ``memory``
+    differences: list = field(default_factory=list)
     _trial: tuple = (None, None)  #: (X_S, its trial problem) last built
 
     def trial(self):
@@ -162,32 +169,36 @@ class _Iteration:
 
     def restart(self, shock_factors):
         """A new stage count: start again from the largest X_S of the last evaluation."""
-        self.history, self.precondition = [], None
+        self.last, self.differences, self.precondition = None, [], None
         self.change = self.previous_change = math.inf
-        self.xs = float(shock_factors.max())
+        self.xs = max(shock_factors)
 
     def advance(self, x, out: _Step):
-        """The next trial X_S after evaluation ``out`` of the trial ``x``."""
+        """The next trial X_S after evaluation ``out`` of the trial ``x`` (lists of floats)."""
         if self.precondition is None:
-            slope = out.slopes if out.slopes is not None else np.zeros(len(x))
-            self.precondition = np.where(np.isfinite(slope) & (slope < 0.9),
-                                         1.0 / (1.0 - slope), 1.0)
-        new = x + self.precondition * (out.shock_factors - x)
+            slopes = out.slopes if out.slopes is not None else [0.0] * len(x)
+            self.precondition = [1.0 / (1.0 - s) if math.isfinite(s) and s < 0.9 else 1.0
+                                 for s in slopes]
+        new = [v + p * (g - v) for v, p, g in zip(x, self.precondition, out.shock_factors)]
         if self.change > self.previous_change:
             self._keep_assignment(out, len(x))
-        self.history = (self.history + [(x, new)])[-(self.memory + 1):]
-        step = self._extrapolated(new) if len(self.history) > 1 else new
-        step = np.minimum(np.maximum(step, x / STEP_FACTOR), x * STEP_FACTOR).tolist()
+        residual = [g - v for v, g in zip(x, new)]
+        if self.last is not None:
+            g0, f0 = self.last
+            self.differences = (self.differences + [(
+                [b - a for a, b in zip(f0, residual)], [b - a for a, b in zip(g0, new)])]
+            )[-self.memory:]
+        self.last = (new, residual)
+        step = self._extrapolated(new, residual) if self.differences else new
+        step = [min(max(s, v / STEP_FACTOR), v * STEP_FACTOR) for s, v in zip(step, x)]
         self.xs = tuple(step) if len(step) > 1 else step[0]
 
-    def _extrapolated(self, new):
-        """Anderson's extrapolation from the history, or H(x) = ``new`` when it is not to
-        be trusted (not finite, or not positive)."""
-        x = np.array([h[0] for h in self.history])  # (trial, stage) each
-        g = np.array([h[1] for h in self.history])
-        f = g - x
-        gamma = np.linalg.lstsq((f[1:] - f[:-1]).T, f[-1], rcond=None)[0]
-        guess = new - gamma @ (g[1:] - g[:-1])
+    def _extrapolated(self, new, residual):
+        """Anderson's extrapolation from the differences, or H(x) = ``new`` when it is not
+        to be trusted (not finite, or not positive)."""
+        gamma = least_squares([f for f, _ in self.differences], residual)
+        steps = zip(*(g for _, g in self.differences))  # per stage, its change per trial
+        guess = [v - sum(map(operator.mul, gamma, d)) for v, d in zip(new, steps)]
         return guess if _all_positive(guess) else new
 
     def _keep_assignment(self, out, count):
@@ -209,9 +220,7 @@ def _iterate(problem, evaluate, max_iterations, tolerance):
     slopes of each stage's effective X_S in its own X_S when ``slopes``; ``settling``
     when the trial is expected to end the iteration), or None when it failed. A step
     is cut to a change of X_S by :data:`STEP_FACTOR` at most; once the residual grows
-    the step is the damped x + beta (H(x) - x), beta halved at every growth down to
-    1/8, and the parachute assignment is kept. A change of N restarts from the largest
-    X_S.
+    the parachute assignment is kept. A change of N restarts from the largest X_S.
 
     Returns
     -------
@@ -229,9 +238,9 @@ def _iterate(problem, evaluate, max_iterations, tolerance):
         if _length(tried) not in (1, count):
             state.restart(out.shock_factors)
             continue
-        x = np.array(list(tried) if isinstance(tried, tuple) else [tried] * count, dtype=float)
+        x = list(tried) if isinstance(tried, tuple) else [tried] * count
         state.previous_change = state.change
-        state.change = float((np.abs(out.shock_factors - x) / x).max())
+        state.change = max(abs(g - v) / v for g, v in zip(out.shock_factors, x))
         if state.change <= tolerance:
             return out, state.trial(), it, True, state.change
         state.advance(x, out)
@@ -239,8 +248,49 @@ def _iterate(problem, evaluate, max_iterations, tolerance):
 
 
 def _all_positive(values) -> bool:
-    """Whether every entry is a finite positive number."""
-    return all(0.0 < v < math.inf for v in values.tolist())
+    """Whether every entry of a list of floats is a finite positive number."""
+    return all(0.0 < v < math.inf for v in values)
+
+
+#: a column of the least-squares problem whose part orthogonal to the columns before it
+#: is below this fraction of its length (squared) is taken as dependent on them
+RANK_TOLERANCE = 1e-10
+
+
+def least_squares(columns, rhs):
+    """The gamma that minimizes |A gamma - rhs|, A's columns ``columns`` [list of lists].
+
+    The normal equations (A^T A) gamma = A^T rhs by Cholesky's factorization, in floats:
+    for the few columns of Anderson's extrapolation that costs far less than a LAPACK
+    call. Cholesky's accuracy does not depend on the columns' scales (van der Sluis), so
+    the error of gamma is of order kappa^2 times the rounding, kappa the condition of A
+    with its columns scaled to unit length; a column whose part orthogonal to the ones
+    before it is below sqrt(:data:`RANK_TOLERANCE`) of its length (kappa beyond about
+    1e5) is left to :func:`numpy.linalg.lstsq` (an SVD, its minimum-norm solution where A
+    is rank deficient). Either is an extrapolation that the next trial checks.
+    """
+    m = len(columns)
+    chol = []  # the rows of L, A^T A = L L^T
+    for i, a in enumerate(columns):
+        row = []
+        for j in range(i):
+            dot = sum(map(operator.mul, a, columns[j])) - sum(map(operator.mul, row, chol[j]))
+            row.append(dot / chol[j][j])
+        square = sum(map(operator.mul, a, a))
+        pivot = square - sum(map(operator.mul, row, row))
+        if not pivot > RANK_TOLERANCE * square:
+            return np.linalg.lstsq(np.array(columns).T, np.asarray(rhs), rcond=None)[0].tolist()
+        row.append(math.sqrt(pivot))
+        chol.append(row)
+    y = []  # L y = A^T rhs
+    for i, a in enumerate(columns):
+        y.append((sum(map(operator.mul, a, rhs)) - sum(map(operator.mul, chol[i], y)))
+                 / chol[i][i])
+    gamma = [0.0] * m  # L^T gamma = y
+    for i in reversed(range(m)):
+        later = sum(chol[k][i] * gamma[k] for k in range(i + 1, m))
+        gamma[i] = (y[i] - later) / chol[i][i]
+    return gamma
 
 
 def _require_sizable(problem, out):
@@ -353,7 +403,7 @@ class _WarmDesigns:
             return None
         if self._trials is None:
             self._trials = Trials(trial, self.model, spp)
-        out = self._trials(np.asarray(xs, dtype=float), alpha, slopes)
+        out = self._trials(xs, alpha, slopes)
         if out is None:
             return None
         self.alpha = out["alpha"]
@@ -680,7 +730,7 @@ def computed_optimum(problem, run, max_iterations=MAX_ITERATIONS, tolerance=TOLE
             weighting.update(res.baseline, model)
         step = _Step.of(res, loads)
         if slopes:
-            step.slopes = shock_factor_slopes(res.design, step.shock_factors, model)
+            step.slopes = shock_factor_slopes(res.design, step.shock_factors, model).tolist()
         return step
 
     _, _, it, converged, change = _iterate(problem, evaluate, max_iterations, tolerance)

@@ -177,7 +177,7 @@ class Trials:
         Returns
         -------
         dict or None
-            ``shock_factors``, ``loads``, ``q_open``, ``q_start`` (numpy arrays),
+            ``shock_factors``, ``loads``, ``q_open``, ``q_start`` (lists of floats),
             ``alpha``, and with ``slopes`` the ``slopes`` of
             :func:`recopt.inflation.loads.shock_factor_slopes`.
         """
@@ -185,9 +185,9 @@ class Trials:
         if call is None:
             with _LOCK:
                 call = self._calls[bool(slopes)] = _trial_call(*self._structure, bool(slopes))
-        flat = call(shock_factors, (alpha,), self.constants)[0].copy()
+        flat = call(shock_factors, (alpha,), self.constants)[0].tolist()
         count = len(self.chute)
-        root, step = float(flat[7 * count]), float(flat[7 * count + 1])
+        root, step = flat[7 * count], flat[7 * count + 1]
         if not (0.0 < root < 1.0 and abs(step) <= 1e-15 * root) or self._cut(flat, count):
             return None
         xs, loads, q_open, _, _, starts, _ = (flat[k * count:(k + 1) * count]
@@ -197,9 +197,8 @@ class Trials:
 
     def _cut(self, flat, count):
         """Whether a stage that a disreef follows reaches its disreef q during its fill
-        (its samples' speeds against the speed of that q)."""
-        v_min, v_max, starts, ends = (flat[k * count:(k + 1) * count].tolist()
-                                      for k in (3, 4, 5, 6))
+        (its samples' speeds against the speed of that q; ``flat`` the call's outputs)."""
+        v_min, v_max, starts, ends = (flat[k * count:(k + 1) * count] for k in (3, 4, 5, 6))
         for n in range(count - 1):
             if self.roles[n + 1] != "disreef":
                 continue
