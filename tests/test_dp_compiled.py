@@ -92,6 +92,7 @@ def test_payload_drag_with_middle_stages_stays_with_numpy():
     assert dp_compiled.applies(p, 2, [20, 10])
 
 
+@pytest.mark.slow
 def test_the_default_call_uses_the_compiled_chain_once_its_code_is_in(monkeypatch):
     # before BUILD_AFTER requests nothing is built; then the Function is built and counts
     # towards its compilation, and once its C code is in the default check runs it; the

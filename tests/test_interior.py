@@ -34,6 +34,7 @@ LOW_G = problem("low_g").with_values(final_altitude=None)
 AGREE = CERTIFY_RTOL
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("objective", ["altitude", "time"])
 def test_low_g_agrees_with_ipopt_for_every_n(objective):
     # the low-g problem (Sec. IV.B) for N = 4..10: one call, every N its own group

@@ -72,6 +72,7 @@ def _call(call, args=ARGS):
     return [o.copy() for o in call(*args)]
 
 
+@pytest.mark.slow
 @needs_cc
 def test_compiled_program_agrees_with_the_vm(private):
     # the compiled interior point of low g N = 6 (its four Functions), called by the VM
@@ -171,6 +172,7 @@ def _build_in_a_process():
     return out.stdout.strip()
 
 
+@pytest.mark.slow
 @needs_cc
 def test_a_damaged_library_in_the_cache_is_rebuilt(cache):
     assert _build_in_a_process() == "True native"

@@ -62,6 +62,7 @@ def test_infeasible_problem_exit_1_with_diagnosis(capsys):
     assert "INFEASIBLE" in out
 
 
+@pytest.mark.slow
 def test_low_g_stages_auto_table(capsys):
     # Sec. IV.B: the table over N with the baseline and the N -> infinity row
     code, out, _ = _run(capsys, "optimize", str(problem_path("low_g")), "--stages", "auto",
