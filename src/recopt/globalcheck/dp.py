@@ -246,7 +246,7 @@ def compiled_plan(problem, stages, objective="altitude", stages_per_parachute="a
     plan = plan_of(p, stages, objective, DEFAULT_GRID, stages_per_parachute, weights, True,
                    alpha_max)
     if not isinstance(plan, Plan) or not plan.compilable or not dp_compiled.serves(
-            plan.chain, plan.coarse, plan.step, plan.levels):
+            plan.structure):
         return None
     return plan
 

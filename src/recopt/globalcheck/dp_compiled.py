@@ -44,8 +44,8 @@ import numpy as np
 from recopt.globalcheck.costs import area_cost
 from recopt.globalcheck.grid import ALPHA_MAX
 
-__all__ = ["BUILD_AFTER", "MAX_STAGES", "applies", "kernel", "serves", "solve_chain",
-           "clear_cache"]
+__all__ = ["BUILD_AFTER", "MAX_STAGES", "applies", "structure", "kernel", "serves",
+           "parameters", "solve_chain", "clear_cache"]
 
 #: largest N run here (the rounding-error estimate has 2 m + 2 m (m + 1) points, m = N - 1)
 MAX_STAGES = 6
@@ -75,28 +75,30 @@ def applies(problem, n, levels) -> bool:
             and (problem.payload_drag_area == 0.0 or n == 2))
 
 
-def _key(chain, points, step, levels) -> tuple:
-    """The structure of a chain: what its Function is built for."""
+def structure(chain, points, step, levels) -> tuple:
+    """The structure of a chain: what its Function is built for (:func:`kernel`'s key)."""
     return (chain.n, chain.objective, chain.areas[-1] is not None,
             chain.p.payload_drag_area != 0.0, int(points), tuple(levels),
             _drop_width(chain, points, step))
 
 
-def serves(chain, points, step, levels) -> bool:
-    """Whether the structure's compiled Function would serve a request now (its C code
-    loaded), without counting the question as a request (:func:`kernel`)."""
-    fun = _CACHE.get(_key(chain, points, step, levels))
+def serves(key) -> bool:
+    """Whether the compiled Function of structure ``key`` (:func:`structure`) would serve
+    a request now (its C code loaded), without counting the question as a request
+    (:func:`kernel`)."""
+    fun = _CACHE.get(key)
     return fun is not None and fun.native.state in ("native", "loaded")
 
 
-def kernel(chain, points, step, levels, now=False):
+def kernel(chain, points, step, levels, now=False, key=None):
     """The structure's compiled Function when it serves (its C code loaded), else None.
 
     The Function is built at the structure's :data:`BUILD_AFTER`-th request in this
     process (``now``: at once, and returned whether compiled or not, for tests), then
     counts towards its compilation (:class:`recopt.util.native.Compiled`) at each request.
+    ``key``: the chain's :func:`structure`, when known.
     """
-    key = _key(chain, points, step, levels)
+    key = structure(chain, points, step, levels) if key is None else key
     fun = _CACHE.get(key)
     if fun is None:
         calls = _CALLS[key] = _CALLS.get(key, 0) + 1
@@ -135,15 +137,11 @@ def _drop_width(chain, points, step) -> int:
     return min(points, -(-widest // 16) * 16)
 
 
-def solve_chain(fun, chain, step, levels, lo, hi):
-    """(path of q nodes, the rounding-error estimate at it, the final step) of the chain
-    by the Function ``fun`` (:func:`kernel`), or None when no coarse path meets the
-    staging limits.
-
-    ``step`` is the coarse grid's (:func:`recopt.globalcheck.grid.ln_q_grid`, whose nodes
-    the Function makes itself), ``levels`` the band factors, ``lo`` and ``hi`` the node
-    bounds (:func:`recopt.globalcheck.dp_general._node_bounds`).
-    """
+def parameters(chain, step, lo, hi):
+    """The input of the chain's Function: the problem's data, the coarse grid's ``step``
+    (:func:`recopt.globalcheck.grid.ln_q_grid`, whose nodes the Function makes itself)
+    and the node bounds ``lo``, ``hi``
+    (:func:`recopt.globalcheck.dp_general._node_bounds`)."""
     p, n = chain.p, chain.n
     canopy = chain.areas[-1] is not None
     weights = chain.weights if chain.objective == "weighted" else (0.0, 0.0)
@@ -152,6 +150,15 @@ def solve_chain(fun, chain, step, levels, lo, hi):
     params = np.array(common + list(chain.xs) + [chain.areas[-1] if canopy else 1.0, step]
                       + [float(v) for v in lo[1:n]] + [float(v) for v in hi[1:n]]
                       + [p.deployment_q, p.final_q])
+    params.flags.writeable = False
+    return params
+
+
+def solve_chain(fun, params, step, levels):
+    """(path of q nodes, the rounding-error estimate at it, the final step) of a chain by
+    its Function ``fun`` (:func:`kernel`) on its :func:`parameters`, or None when no
+    coarse path meets the staging limits; ``step`` is the coarse grid's, ``levels`` the
+    band factors."""
     path, coarse, err = fun(params)
     if not math.isfinite(float(coarse[0])):
         return None

@@ -149,8 +149,10 @@ def _new_plan(p, n, objective, grid, stages_per_parachute, weights, polish, alph
     if why:
         return fail(why, objective, n)
     levels = _refinements(refine, polish, n)
-    return Plan(chain, counts, lo, hi, relaxed, coarse, step, levels,
-                dp_compiled.applies(p, n, levels))
+    compilable = dp_compiled.applies(p, n, levels)
+    return Plan(chain, counts, lo, hi, relaxed, coarse, step, levels, compilable,
+                dp_compiled.structure(chain, coarse, step, levels) if compilable else None,
+                dp_compiled.parameters(chain, step, lo, hi) if compilable else None)
 
 
 def _no_path(plan, points, step):
@@ -178,8 +180,10 @@ def _result(plan, chosen, value, err, step, points, check_limits, feasible=None)
 @dataclass(frozen=True)
 class Plan:
     """What the passes of one general DP share: the chain, the parachute assignment, the
-    node bounds, the DARs relaxed, the coarse grid (nodes, step), the band factors and
-    whether the compiled chain takes it (:func:`recopt.globalcheck.dp_compiled.applies`)."""
+    node bounds, the DARs relaxed, the coarse grid (nodes, step), the band factors,
+    whether the compiled chain takes it (:func:`recopt.globalcheck.dp_compiled.applies`)
+    and then its structure and input (:func:`~recopt.globalcheck.dp_compiled.structure`,
+    :func:`~recopt.globalcheck.dp_compiled.parameters`)."""
 
     chain: object
     counts: list | None
@@ -190,6 +194,8 @@ class Plan:
     step: float
     levels: list
     compilable: bool
+    structure: tuple | None
+    params: object
 
 
 @dataclass
@@ -224,10 +230,10 @@ def compiled_pass(plan, now=False):
     from recopt.procedure.verdicts import CONSTRAINT_RTOL, Judged
 
     chain = plan.chain
-    fun = dp_compiled.kernel(chain, plan.coarse, plan.step, plan.levels, now)
+    fun = dp_compiled.kernel(chain, plan.coarse, plan.step, plan.levels, now, plan.structure)
     if fun is None:
         return None
-    found = dp_compiled.solve_chain(fun, chain, plan.step, plan.levels, plan.lo, plan.hi)
+    found = dp_compiled.solve_chain(fun, plan.params, plan.step, plan.levels)
     points = plan.coarse
     if found is None:
         return CompiledPass(plan, None, math.nan, math.nan, math.nan, plan.step, points, False)

@@ -525,10 +525,11 @@ def _small_solve(p, s, baseline, weights):
 _SMALL: dict = {}
 
 
-def _small_structure(p, s):
+def _small_structure(p, s, baseline):
     """The structure (solver "interior") of the small route of ``p`` and ``s``, or None:
-    the in-process interior point applies (:func:`recopt.optimizer.smallnlp.applies`) and
-    the closed form proves nothing infeasible (:func:`_solve` would solve)."""
+    the in-process interior point applies (:func:`recopt.optimizer.smallnlp.applies`),
+    the closed form proves nothing infeasible and the relaxed altitude minimum cannot be
+    the answer (:func:`_solve` would solve; the baseline is the structure's)."""
     from recopt.optimizer import smallnlp
 
     try:
@@ -537,7 +538,9 @@ def _small_structure(p, s):
         return None
     if hit is _UNSET:
         ok = s.solver == "fatrop" and smallnlp.applies(p, s) and not (
-            supports(s) and beyond_every_design(p, s))
+            supports(s) and beyond_every_design(p, s)) and not (
+            s.objective == "altitude" and p.altitude_limit is not None
+            and _misses_own(baseline, "altitude"))
         if len(_SMALL) >= 512:
             _SMALL.clear()
         hit = _SMALL[(p, s)] = replace(s, solver="interior") if ok else None
@@ -560,9 +563,8 @@ def _small_result(p, s, baseline, weights, free, check, deadline):
     from recopt.optimizer import smallnlp
     from recopt.optimizer.certify import compiled_dp_check, compiled_dp_plan
 
-    s_in = _small_structure(p, s)
-    if s_in is None or (s.objective == "altitude" and p.altitude_limit is not None
-                        and _misses_own(baseline, "altitude")):
+    s_in = _small_structure(p, s, baseline)
+    if s_in is None:
         return None
     ctx = CheckContext(p, s_in, weights, baseline, None, False, deadline) if check else None
     plan = compiled_dp_plan(ctx) if check else None
@@ -581,7 +583,8 @@ def _small_result(p, s, baseline, weights, free, check, deadline):
     check_of = compiled_dp_check(plan, value, s.objective) if check else None
     if (check and check_of is None) or _time.perf_counter() > deadline:
         return None
-    ctx = replace(ctx, design=d) if check else None
+    if check:
+        ctx.design = d
     d.notes = [_solve_note(s_in, baseline, outcome)]
     _note_alpha_at_bound(d)
 
