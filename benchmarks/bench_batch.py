@@ -11,7 +11,8 @@ machine (printed with it); nothing here is a pass/fail test.
 2. Design-only throughput (cases/s of the whole ``run_batch`` call: pool start-up, the
    sweep as columns, part files and the merged table) on a 100,000-case sweep with 1
    and 2 local worker processes and on a Dask ``LocalCluster`` of 2 single-threaded
-   worker processes (started and warmed before each timed Dask call, as a cluster is, in
+   worker processes, as configured by default and with its monitors quiet
+   (:data:`QUIET_DASK`) (started and warmed before each timed Dask call, as a cluster is, in
    a process of its own, and closed after it, so that its idle event loops take no CPU
    from the local runs), each call a fresh process, in interleaved rounds (each ratio
    against the mean of the two runs beside it), with the CPU time of the calling process and of
@@ -145,9 +146,11 @@ print(s.ran, wall, load, os.getloadavg()[0], cpu, kids.ru_utime + kids.ru_stime,
 """
 
 _CLUSTER_SCRIPT = r"""
-import sys
+import json, sys
+import dask
 from dask.distributed import LocalCluster
 if __name__ == "__main__":
+    dask.config.set(json.loads(sys.argv[1]))  # before the nannies start: the workers' too
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                            dashboard_address=None)
     print(cluster.scheduler_address, flush=True)
@@ -171,10 +174,25 @@ def _tree_cpu(pid) -> float:
     return total
 
 
+#: the configuration of the second Dask cluster: its own periodic work (the workers'
+#: statistical profiler, which samples the running task's stack every 10 ms, and the
+#: event loops' health ticks and memory and system monitors, every 20-500 ms) made rare;
+#: the tasks, the results and the table are the same
+QUIET_DASK = {"distributed.worker.profile.enabled": False,
+              "distributed.admin.tick.interval": "1s",
+              "distributed.admin.system-monitor.interval": "2s",
+              "distributed.worker.memory.monitor-interval": "1s"}
+
+#: the two Dask clusters of a round: name -> its dask.config settings
+_DASK = {"Dask LocalCluster, 2 workers": {},
+         "Dask LocalCluster, 2 workers, quiet monitors": QUIET_DASK}
+
 #: one round of the scaling benchmark, in order: each ratio is taken against the mean of
 #: the two runs beside it (A B A), so a load that drifts through the round cancels
 _ROUND = (("local, 2 workers", "2", "parquet"), ("local, 1 worker", "1", "parquet"),
           ("local, 2 workers", "2", "parquet"), ("Dask LocalCluster, 2 workers", None, "parquet"),
+          ("local, 2 workers", "2", "parquet"),
+          ("Dask LocalCluster, 2 workers, quiet monitors", None, "parquet"),
           ("local, 2 workers", "2", "parquet"), ("local, 2 workers, CSV", "2", "csv"),
           ("local, 1 worker, CSV", "1", "csv"), ("local, 2 workers, CSV", "2", "csv"))
 
@@ -193,9 +211,13 @@ def _timed_run(path, out, where, cluster=None) -> dict:
 
 
 @contextmanager
-def _cluster(folder):
-    """A Dask LocalCluster in a process of its own: (its process, its address)."""
-    proc = subprocess.Popen([sys.executable, "-c", _CLUSTER_SCRIPT], stdin=subprocess.PIPE,
+def _cluster(folder, config=None):
+    """A Dask LocalCluster in a process of its own, with the dask.config settings
+    ``config``: (its process, its address)."""
+    import json
+
+    proc = subprocess.Popen([sys.executable, "-c", _CLUSTER_SCRIPT, json.dumps(config or {})],
+                            stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                             cwd=folder)
     try:
@@ -212,10 +234,11 @@ def _idle_cpu(cluster, seconds=5.0) -> float:
     return (_tree_cpu(cluster.pid) - before) / (time.perf_counter() - t)
 
 
-def _dask_run(path, out, folder) -> dict:
-    """One timed Dask run on a cluster started for it and warmed by one untimed batch
-    (its workers' imports, as a cluster that serves batches has), closed after it."""
-    with _cluster(folder) as (cluster, address):
+def _dask_run(path, out, folder, config) -> dict:
+    """One timed Dask run on a cluster (dask.config ``config``) started for it and
+    warmed by one untimed batch (its workers' imports, as a cluster that serves batches
+    has), closed after it."""
+    with _cluster(folder, config) as (cluster, address):
         _timed_run(path, os.path.join(folder, "warm.parquet"), address, cluster)
         return _timed_run(path, out, address, cluster)
 
@@ -243,15 +266,17 @@ def bench_scaling(quick: bool) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         path = _design_sweep(Path(tmp) / "design.toml", cases)
         sweep = load_sweep(path)
-        with _cluster(tmp) as (cluster, _):
-            idle = _idle_cpu(cluster)
+        idle = {}
+        for name, config in _DASK.items():
+            with _cluster(tmp, config) as (cluster, _):
+                idle[name] = _idle_cpu(cluster)
         _timed_run(path, os.path.join(tmp, "warm.parquet"), "2")  # untimed: the file cache
         for r in range(rounds):
             for name, where, kind in _ROUND:
                 out = os.path.join(tmp, f"s{r}{len(runs[name])}.{kind}")
                 order.append((r, name, len(runs[name])))
                 runs[name].append(_timed_run(path, out, where) if where
-                                  else _dask_run(path, out, tmp))
+                                  else _dask_run(path, out, tmp, _DASK[name]))
         # CPU time of the column path itself, in this process: what the load of other
         # jobs inflates least (the ceiling of 2 cores is 2 / this, before any overhead)
         from recopt.batch import COLUMN_CHUNK_SIZE, BatchOptions
@@ -275,7 +300,8 @@ def _ratios(runs, rounds) -> dict:
     med = statistics.median
     two, two_csv = runs["local, 2 workers"], runs["local, 2 workers, CSV"]
     one, one_csv = runs["local, 1 worker"], runs["local, 1 worker, CSV"]
-    dask = runs["Dask LocalCluster, 2 workers"]
+    dask, quiet = runs["Dask LocalCluster, 2 workers"], \
+        runs["Dask LocalCluster, 2 workers, quiet monitors"]
 
     def beside(a, b, key="wall"):  # the mean of runs a and b of a round
         return (a[key] + b[key]) / 2
@@ -300,18 +326,23 @@ def _ratios(runs, rounds) -> dict:
 
     return {
         "median_rate": {k: med([x["cases"] / x["wall"] for x in v]) for k, v in runs.items()},
-        "speedup_2_over_1": [one[r]["wall"] / beside(two[3 * r], two[3 * r + 1])
+        "speedup_2_over_1": [one[r]["wall"] / beside(two[4 * r], two[4 * r + 1])
                              for r in range(rounds)],
-        "dask_over_local": [dask[r]["wall"] / beside(two[3 * r + 1], two[3 * r + 2])
+        "dask_over_local": [dask[r]["wall"] / beside(two[4 * r + 1], two[4 * r + 2])
                             for r in range(rounds)],
-        "dask_cpu_over_local": [total(dask[r]) / ((total(two[3 * r + 1])
-                                                   + total(two[3 * r + 2])) / 2)
+        "dask_cpu_over_local": [total(dask[r]) / ((total(two[4 * r + 1])
+                                                   + total(two[4 * r + 2])) / 2)
                                 for r in range(rounds)],
+        "quiet_over_local": [quiet[r]["wall"] / beside(two[4 * r + 2], two[4 * r + 3])
+                             for r in range(rounds)],
+        "quiet_cpu_over_local": [total(quiet[r]) / ((total(two[4 * r + 2])
+                                                     + total(two[4 * r + 3])) / 2)
+                                 for r in range(rounds)],
         "cpu_model_2_over_1": model(one, two),
         "speedup_csv": [one_csv[r]["wall"] / beside(two_csv[2 * r], two_csv[2 * r + 1])
                         for r in range(rounds)],
         "cpu_model_csv": model(one_csv, two_csv),
-        "client_import": med([x["client_import"] for x in dask]),
+        "client_import": med([x["client_import"] for x in dask + quiet]),
         "median_cpu": {k: (med([x["parent_cpu"] for x in v]), med([x["workers_cpu"] for x in v]))
                        for k, v in runs.items()},
     }
@@ -425,6 +456,7 @@ def main(argv=None) -> int:
               "| evaluation | cases | stage evaluations/s | wall [s] |", "|---|---:|---:|---:|"]
     lines += [f"| {name} | {n:,} | {rate:,.0f} | {t:.4f} |" for name, n, rate, t in vec]
     sc = bench_scaling(args.quick)
+    idle = dict(zip(("default", "quiet"), sc["idle_cluster_cpu"].values()))
     lines += ["", "## Design-only throughput: workers and Dask (targets: >= 50,000 cases/s on 2 "
               "cores; 2 workers >= 1.8x one; Dask within 1.2x of local processes)", "",
               f"A {sc['cases']:,}-case grid sweep (RPV, weight x altitude x q0, mean density), "
@@ -436,16 +468,22 @@ def main(argv=None) -> int:
               "files, the merged Parquet table), timed inside a fresh process per call "
               "(`import recopt.batch` before the timer); default chunks (5,000 cases for a "
               f"sweep run as columns); {sc['rounds']} interleaved round(s), each in the "
-              "order local 2 workers, local 1 worker, local 2, Dask, local 2, then CSV: "
+              "order local 2 workers, local 1 worker, local 2, Dask, local 2, Dask with "
+              "quiet monitors, local 2, then CSV: "
               "local 2, local 1, local 2, every ratio taken against the mean of the two "
               "runs beside it in its round (A B A: a load that drifts through the round "
               "cancels). The Dask LocalCluster (2 worker processes of 1 thread, nannies, "
               "in a process of its own) is started before each Dask run and warmed by one "
               "untimed batch, so its workers have imported recopt and pyarrow, as a "
               "cluster that serves batches has, and closed after it: an idle cluster "
-              f"takes {sc['idle_cluster_cpu']:.3f} CPU-s per second (its event loops, "
+              f"takes {idle['default']:.3f} CPU-s per second (its event loops, "
               "measured here), which would slow the local runs beside it (one untimed "
-              "local batch warms the file cache); the Dask runs import `dask.distributed` "
+              "local batch warms the file cache). The second cluster, *quiet monitors*, is "
+              "the same with the workers' statistical profiler off and the event loops' "
+              "health ticks and memory and system monitors every 1-2 s instead of every "
+              f"20-500 ms (`QUIET_DASK`, a configuration of the user's cluster: "
+              f"`docs/batch.md`); idle, it takes {idle['quiet']:.3f} CPU-s per second. "
+              "The Dask runs import `dask.distributed` "
               "before the timer, as a Dask user's process has it loaded: "
               f"{sc['client_import']:.2f} s, median, not in the wall times; connecting "
               "the client is. "
@@ -482,7 +520,10 @@ def main(argv=None) -> int:
               + fmt(f"{x:.2f}x" for x in sc["dask_over_local"])
               + "; its CPU time over theirs (the caller's and the workers', the Dask "
               "scheduler's included: what the cluster costs the 2 cores, per round): "
-              + fmt(f"{x:.2f}x" for x in sc["dask_cpu_over_local"]) + ".",
+              + fmt(f"{x:.2f}x" for x in sc["dask_cpu_over_local"]) + "; "
+              "with quiet monitors: " + fmt(f"{x:.2f}x" for x in sc["quiet_over_local"])
+              + " in wall time, " + fmt(f"{x:.2f}x" for x in sc["quiet_cpu_over_local"])
+              + " in CPU time.",
               f"CPU time of the column path in one process (chunks of 5,000, table built, "
               f"after a first chunk): {sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
               f"{2 / sc['cpu_per_case']:,.0f} cases/s on 2 cores before pool, part files and "
