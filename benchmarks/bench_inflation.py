@@ -7,7 +7,7 @@ Run ``python benchmarks/bench_inflation.py``. Measures, in one run on this machi
   target <= 20 ms;
 * the design procedure with ``shock_factor = "computed"`` (the fixed point) against the
   same procedure with the given X_S, the whole ``recopt.design(problem)`` call each,
-  interleaved round by round; target: at most 10x; and that call part by part (the
+  interleaved round by round; target: at most 10x in CPU time; and that call part by part (the
   first, middle and settling trials, the report of the design returned, and the rest:
   the iteration's own bookkeeping), each part timed in the same rounds;
 * the accuracy that speed buys: the integrated X1 against Pflanz's closed form over
@@ -192,7 +192,8 @@ def main() -> None:
         f"{statistics.median(wall['fills']) * 1e3:.3f} | "
         f"{statistics.median(cpu['fills']) * 1e3:.3f} | {fill_units:.2f} |", "",
         f"**Ratio computed / given, median of the per-round ratios: {ratio:.1f}x wall, "
-        f"{total:.1f}x CPU. Target <= 10x: {'met' if ratio <= 10.0 else 'missed'}.** "
+        f"{total:.1f}x CPU. Target <= 10x (CPU: wall time counts the other jobs that share "
+        f"the cores): {'met' if total <= 10.0 else 'missed'}.** "
         f"Where it goes, the {iterations} iterations part by part (CPU, in given-X_S "
         "procedures, each part timed in the same rounds):", "",
         "| part | CPU, in given-X_S procedures |", "|---|---|",

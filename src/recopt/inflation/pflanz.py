@@ -31,7 +31,9 @@ def pflanz_x1(ballistic_parameter, exponent):
     X1 = tau*^j ((j + 2) / (2 j + 2))^2; otherwise at the end of the fill,
     X1 = (1 + 1 / (A (j + 1)))^-2 (Pflanz's method, Knacke NWC TP 6575 Sec. 5).
     """
-    if np.ndim(ballistic_parameter):
+    # a float, as every stage of a report gives, skips numpy's ndim (its cost is most of
+    # the call's)
+    if type(ballistic_parameter) is not float and np.ndim(ballistic_parameter):
         a = np.asarray(ballistic_parameter, dtype=float)
         return np.array([pflanz_x1(v, exponent) for v in a.ravel().tolist()]).reshape(a.shape)
     a, j = float(ballistic_parameter), float(exponent)
