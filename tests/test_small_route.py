@@ -43,6 +43,20 @@ def _general(monkeypatch, *args, **kwargs):
         return optimize(*args, **kwargs)
 
 
+def _answered(monkeypatch, *args, **kwargs):
+    """(``optimize(*args, **kwargs)``, whether the route answered it)."""
+    real, answers = solve_module._small_result, []
+
+    def spy(*a):
+        out = real(*a)
+        answers.append(out is not None)
+        return out
+
+    with monkeypatch.context() as m:
+        m.setattr(solve_module, "_small_result", spy)
+        return optimize(*args, **kwargs), any(answers)
+
+
 def _compiled_chain(p, n, objective, weights=None):
     """Build the DP's compiled chain for the structure and wait for its C code."""
     dp_optimum(p, n, objective, alpha_max=ALPHA_MAX, weights=weights, compiled="now")
@@ -60,9 +74,9 @@ _CASES = [("rpv_class1", {"deployment_q": 360.0}, 3), ("crew_escape", {}, 2),
 @pytest.mark.parametrize("objective", ["altitude", "time", "weighted"])
 def test_unchecked_calls_are_the_general_paths(monkeypatch, name, values, n, objective):
     p = problem(name).with_values(**values)
-    fast = optimize(p, objective, stages=n, check=False, diagnose=False)
+    fast, routed = _answered(monkeypatch, p, objective, stages=n, check=False, diagnose=False)
     ref = _general(monkeypatch, p, objective, stages=n, check=False, diagnose=False)
-    assert fast.solver == "interior" and "_make" in fast.__dict__, "the route did not answer"
+    assert fast.solver == "interior" and routed, "the route did not answer"
     assert _masked(fast) == _masked(ref)
     assert fast.design.constraints == ref.design.constraints
 
@@ -77,13 +91,13 @@ def test_checked_calls_are_the_general_paths_once_the_dp_is_compiled(monkeypatch
     if native.compiler() is None or not native.enabled():
         pytest.skip("no C compiler, or compiled code turned off")
     p = problem(name).with_values(**values)
-    first = optimize(p, objective, stages=n, diagnose=False)  # before: the general path
-    assert "_make" not in first.__dict__
+    first, routed = _answered(monkeypatch, p, objective, stages=n, diagnose=False)
+    assert not routed  # before: the general path
     dp_compiled.clear_cache()
     _compiled_chain(p, n, objective)
-    fast = optimize(p, objective, stages=n, diagnose=False)
+    fast, routed = _answered(monkeypatch, p, objective, stages=n, diagnose=False)
     ref = _general(monkeypatch, p, objective, stages=n, diagnose=False)
-    assert "_make" in fast.__dict__, "the route did not answer"
+    assert routed, "the route did not answer"
     assert fast.certified is True and fast.certified_by == "dp"
     assert _masked(fast) == _masked(ref)
     assert fast._context.design is fast.design
@@ -96,8 +110,8 @@ def test_an_infeasible_structure_is_the_general_paths(monkeypatch):
     # no design of two stages meets the canopy's load with this payload: the route
     # answers nothing, and the general path says why
     p = problem("rpv_class1").with_values(deployment_q=400.0, payload_drag_area=2.0)
-    r = optimize(p, "altitude", stages=2, check=False, diagnose=False)
-    assert r.status == "infeasible" and "_make" not in r.__dict__
+    r, routed = _answered(monkeypatch, p, "altitude", stages=2, check=False, diagnose=False)
+    assert r.status == "infeasible" and not routed
     assert _masked(r) == _masked(_general(monkeypatch, p, "altitude", stages=2, check=False,
                                           diagnose=False))
 
@@ -110,5 +124,5 @@ def test_a_value_the_dp_does_not_certify_goes_to_the_general_path(monkeypatch):
     p = problem("crew_escape")
     monkeypatch.setattr(certify, "compiled_dp_check", lambda *a: None)
     monkeypatch.setattr(certify, "compiled_dp_plan", lambda ctx: object())
-    r = optimize(p, "altitude", stages=2, diagnose=False)
-    assert "_make" not in r.__dict__ and r.certified is True
+    r, routed = _answered(monkeypatch, p, "altitude", stages=2, diagnose=False)
+    assert not routed and r.certified is True

@@ -24,6 +24,7 @@ from recopt.optimizer.formulation import (
 )
 from recopt.optimizer.table import stage_table
 from recopt.procedure import Design, evaluate
+from recopt.procedure.verdicts import Judged
 from recopt.units import Message, Quantity
 from recopt.util import buildcache
 
@@ -234,14 +235,23 @@ def evaluate_outcome(problem, s: Structure, outcome: SolveOutcome, spp, notes,
     """The solution as a Design, every constraint re-evaluated by the closed form
     (``checked`` False: the stage table only, as :func:`recopt.procedure.evaluate`)."""
     q0, alphas, areas = decode(s, outcome.layout, outcome.x, outcome.values, problem)
+    areas = None if all(a is None for a in areas) else areas
+    table = stage_table
     if outcome.layout.ocp:
-        alphas, snapped = fatrop.snap_final_q(problem, s, q0, alphas, areas)
+        seq = stage_table(problem, q0, alphas, areas)
+        alphas, snapped = fatrop.snap_final_q(problem, alphas, seq)
         if snapped:
             notes = list(notes) + ["alpha_N re-solved so that q_DRN = q_F exactly (Eqs. 12, "
                                    "18; FATROP meets the stage dynamics to ~1e-8)"]
-    return evaluate(problem, q0, alphas, None if all(a is None for a in areas) else areas,
-                    list(spp), notes, method=f"optimal ({s.objective}, {s.solver.upper()})",
-                    table=stage_table, checked=checked)
+        else:  # the table at these alphas is made already
+            def table(*_):
+                return seq
+    d = evaluate(problem, q0, alphas, areas, list(spp), notes,
+                 method=f"optimal ({s.objective}, {s.solver.upper()})", table=table,
+                 checked=False)
+    if checked:
+        d.defer_constraints(Judged(d))  # judged now, Constraint objects made when read
+    return d
 
 
 def active_constraints(outcome: SolveOutcome, objective: str, value: float):

@@ -253,11 +253,10 @@ def clear_checks() -> None:
 
 def data_in_range(data) -> bool:
     """True if every nonzero datum of the NLP lies within :data:`DATA_RANGE` in magnitude."""
-    import numpy as np
-
-    size = np.abs(np.asarray(data, dtype=float))
-    size = size[size > 0.0]
-    return not size.size or bool(DATA_RANGE[0] <= size.min() and size.max() <= DATA_RANGE[1])
+    low, high = DATA_RANGE
+    # a few dozen floats: a generator beats numpy's array set-up (NaN fails "> 0" and is
+    # skipped, as zeros are)
+    return all(low <= size <= high for size in map(abs, data) if size > 0.0)
 
 
 def initial_violation(solver, x0, data, lbg, ubg) -> float:
@@ -282,9 +281,13 @@ def initial_violation(solver, x0, data, lbg, ubg) -> float:
     buf.set_arg(0, memoryview(x))
     buf.set_arg(1, memoryview(p))
     trigger()
-    # a row that is not finite makes its difference inf or NaN, and so the maximum
-    worst = float(np.max(np.maximum(g - np.asarray(ubg), np.asarray(lbg) - g), initial=0.0))
-    return worst if math.isfinite(worst) else math.inf
+    rows = g.tolist()
+    if not math.isfinite(sum(rows)):  # a row that is not finite (or an overflow)
+        worst = float(np.max(np.maximum(g - np.asarray(ubg), np.asarray(lbg) - g),
+                             initial=0.0))
+        return worst if math.isfinite(worst) else math.inf
+    # a few dozen finite rows: in floats, as numpy's maximum of both differences would
+    return max([0.0] + [max(v - upper, lower - v) for v, lower, upper in zip(rows, lbg, ubg)])
 
 
 def initial_guess(s: Structure, lay: Layout, d: Design, values: dict, start_alphas=None):
@@ -322,7 +325,7 @@ def initial_guess(s: Structure, lay: Layout, d: Design, values: dict, start_alph
     return x0
 
 
-def snap_final_q(problem, s: Structure, q0, alphas, areas):
+def snap_final_q(problem, alphas, seq):
     """alpha_N with q_DRN = q_F exactly when the FATROP answer ends just below q_F.
 
     FATROP meets the stage dynamics to ~1e-8 only, so q_DRN <= q_F is backed off by
@@ -335,11 +338,9 @@ def snap_final_q(problem, s: Structure, q0, alphas, areas):
     (less time and altitude); no opening load, cutter delay or DAR involves it. An answer
     ending above q_F is left alone: a larger alpha_N would lengthen the last stage, by
     as much as 1e-6 of t_N when it ends near its terminal q, against a time limit.
+    ``seq``: the stage table at ``alphas`` (the closed form's).
     """
     p = problem
-    seq = staging.stage_sequence(q0, alphas, p.weight, p.design_limit_load,
-                                 p.shock_factors(s.n), p.density, p.gravity,
-                                 p.payload_drag_area, areas)
     q_end = float(seq.q_disreef[-1])
     if not 0.0 < 1.0 - q_end / p.final_q <= 1e-6:
         return alphas, False

@@ -10,7 +10,8 @@ from recopt.procedure import Design
 from recopt.util.finite import is_finite
 
 __all__ = ["OptimizationResult", "objective_name", "finite", "objective_value",
-           "baseline_refs", "meets_constraints", "violated", "percent_gain", "ideal_ratios"]
+           "baseline_refs", "meets_constraints", "violated", "misses", "percent_gain",
+           "ideal_ratios"]
 
 
 @dataclass
@@ -244,6 +245,9 @@ def baseline_refs(baseline: Design):
 
 def meets_constraints(d: Design, rtol=FEASIBILITY_RTOL) -> bool:
     """Every constraint of ``d`` met within ``rtol`` (relative to its limit, floored at 1)."""
+    judged = d.pending_verdicts()
+    if judged is not None:  # the same rows and test, without making Constraint objects
+        return judged.meets(rtol)
     for c in d.constraints:  # _met_within, written out: it runs on every warm call
         value, sense, limit = c.value, c.sense, c.limit
         # a float minus itself is 0 only when it is finite (inf - inf and NaN give NaN)
@@ -265,6 +269,12 @@ def violated(d: Design, rtol=FEASIBILITY_RTOL) -> list:
     A strict bound (a drag area above 0) and a value without a number get no slack.
     """
     return [c for c in d.constraints if not _met_within(c, rtol)]
+
+
+def misses(d: Design, names, rtol=FEASIBILITY_RTOL) -> bool:
+    """Whether ``d`` violates (by more than ``rtol``) a constraint named in ``names``: as
+    ``any(c.name in names for c in violated(d, rtol))``, judging only those."""
+    return any(c.name in names and not _met_within(c, rtol) for c in d.constraints)
 
 
 def _met_within(c, rtol) -> bool:

@@ -54,6 +54,7 @@ from recopt.optimizer.result import (
     baseline_refs,
     ideal_ratios,
     meets_constraints,
+    misses,
     objective_name,
     objective_value,
     percent_gain,
@@ -365,8 +366,7 @@ def _route(p, s, baseline):
 
 def _misses_own(d, objective) -> bool:
     """Whether design ``d`` misses a limit on the objective itself (:data:`OWN_LIMITS`)."""
-    own = OWN_LIMITS.get(objective, ())
-    return any(c.name in own for c in violated(d))
+    return misses(d, OWN_LIMITS.get(objective, ()))
 
 
 def _setup(p, objective, free, stages, solver, final_canopy, stages_per_parachute,
@@ -735,11 +735,6 @@ def _feasible_baseline_note(run):
     return f"; the {run.baseline.method} design meets every constraint{where}"
 
 
-def _success_message(run, d, value):
-    _note_alpha_at_bound(d)
-    return _success_message_of(run.objective, value)
-
-
 #: an alpha at least this is at the NLP's bound
 _AT_BOUND = ALPHA_MAX * (1 - 1e-6)
 
@@ -767,41 +762,50 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
     solved = outcome.x is not None
     converged = outcome.converged
     feasible = solved and meets_constraints(d)
-    viol = violated(d) if solved else []
+    viol = violated(d) if solved and not feasible else []
     own = OWN_LIMITS.get(run.objective, ())
     limit_only = bool(converged and viol and all(c.name in own for c in viol))
     certified, chk, ctx = None, {}, None
     if converged and (feasible or limit_only) and run.check:
         certified, chk, ctx, outcome, d, value = _certify(run, outcome, d, value, notes,
                                                           limit_only)
-    active, mult = active_constraints(outcome, run.objective, value) if solved else ([], {})
-    found = []
+    fields = dict(objective=run.objective, value=value, design=d, baseline=run.baseline,
+                  certified=certified, certified_by=chk.get("certified_by"), check=chk,
+                  iterations=outcome.iterations, solve_time=outcome.solve_time,
+                  build_time=outcome.build_time, solver=run.structure.solver, free=run.free,
+                  limit_only=limit_only, _context=ctx)
     if converged and feasible:
-        status, success = "optimal", True
-        message = _success_message(run, d, value)
-    else:
-        active = []  # multipliers of a failed solve mean nothing (kept in ``multipliers``)
-        success = False
-        status, note = _failure_status(outcome, converged, feasible), ""
-        if status == "infeasible" and not limit_only and meets_constraints(run.baseline):
-            # the baseline meets every constraint: the problem is feasible, whatever the solve
-            status, note = "not_converged", _feasible_baseline_note(run)
-        viol = violated(d) if solved else []
-        message = _failure_message(run, status, outcome, viol, value, limit_only, note)
-        found = diagnosis(run.problem, run.structure, viol, run.free, run.weights,
-                          run.diagnose, converged, run.deadline, solve=optimize)
-    return OptimizationResult(
-        success=success, status=status, message=message, objective=run.objective,
-        value=value, x={"alpha": [float(a) for a in d.stages.alpha],
-                        "drag_area": [float(a) for a in d.stages.drag_area], "q0": d.q0},
-        design=d, baseline=run.baseline,
-        baseline_value=run.value_of(run.baseline, outcome),
-        gain=percent_gain(d, run.baseline), active=active, multipliers=mult,
-        ideal_ratio=ideal_ratios(d), certified=certified,
-        certified_by=chk.get("certified_by"), check=chk, diagnosis=found,
-        iterations=outcome.iterations, solve_time=outcome.solve_time,
-        build_time=outcome.build_time, solver=run.structure.solver, free=run.free,
-        limit_only=limit_only, _context=ctx)
+        _note_alpha_at_bound(d)
+        # the sentences, tables and multipliers are made on first read
+        return OptimizationResult.deferred(
+            lambda: {**_measures(run, outcome, d, value),
+                     "message": _success_message_of(run.objective, value)},
+            success=True, status="optimal", diagnosis=[], **fields)
+    success = False
+    status, note = _failure_status(outcome, converged, feasible), ""
+    if status == "infeasible" and not limit_only and meets_constraints(run.baseline):
+        # the baseline meets every constraint: the problem is feasible, whatever the solve
+        status, note = "not_converged", _feasible_baseline_note(run)
+    viol = violated(d) if solved else []
+    message = _failure_message(run, status, outcome, viol, value, limit_only, note)
+    found = diagnosis(run.problem, run.structure, viol, run.free, run.weights,
+                      run.diagnose, converged, run.deadline, solve=optimize)
+    measures = _measures(run, outcome, d, value)
+    measures["active"] = []  # multipliers of a failed solve mean nothing (kept in multipliers)
+    return OptimizationResult(success=success, status=status, message=message,
+                              diagnosis=found, **measures, **fields)
+
+
+def _measures(run, outcome, d, value) -> dict:
+    """The fields of a result that measure its design: x, the baseline's value, the gain,
+    the active constraints and multipliers, the ideal ratios."""
+    active, mult = active_constraints(outcome, run.objective, value) \
+        if outcome.x is not None else ([], {})
+    return {"x": {"alpha": [float(a) for a in d.stages.alpha],
+                  "drag_area": [float(a) for a in d.stages.drag_area], "q0": d.q0},
+            "baseline_value": run.value_of(run.baseline, outcome),
+            "gain": percent_gain(d, run.baseline), "active": active, "multipliers": mult,
+            "ideal_ratio": ideal_ratios(d)}
 
 
 def _compiled_result(p, s, route, baseline, weights, free, check):

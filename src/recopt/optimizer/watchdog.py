@@ -42,7 +42,7 @@ _LONGEST_POLL = (2**31 - 1) / 1000.0
 _LOCK = threading.Lock()
 _SOLVERS: list = []  # every solver handed to solve(), by key: a fork inherits the list
 _KEYS: dict = {}  # id(solver) -> key (_SOLVERS holds a reference, so no id is reused)
-_SPLITS: list = []  # by key: where each output ends in the packed answer
+_SPLITS: list = []  # by key: the slice of each output in the packed answer
 _WORKER: list = []  # the worker, when one runs: [_Worker]
 _ENDED: list = []  # pids of killed workers not collected yet
 
@@ -236,9 +236,31 @@ def _key(solver) -> int:
     if key is None:
         key = _KEYS[id(solver)] = len(_SOLVERS)
         _SOLVERS.append(solver)
-        sizes = [solver.size1_out(n) for n in _OUTPUTS]
-        _SPLITS.append(np.cumsum(sizes)[:-1])
+        ends = np.cumsum([solver.size1_out(n) for n in _OUTPUTS]).tolist()
+        _SPLITS.append(tuple(slice(a, b) for a, b in zip([0] + ends[:-1], ends)))
     return key
+
+
+def _packed(key: int, args: dict) -> bytes:
+    """The request of one call: its key, then every input in :data:`_INPUTS` order, as
+    float64 (lists of numbers packed as they are; anything else, or a list holding
+    something else, as numpy converts it)."""
+    from array import array
+
+    values = array("d", [float(key)])
+    for k in _INPUTS:
+        v = args[k]
+        try:
+            values += array("d", v) if type(v) is list else _numpy_packed(v)
+        except TypeError:
+            values += _numpy_packed(v)
+    return values.tobytes()
+
+
+def _numpy_packed(v):
+    from array import array
+
+    return array("d", np.asarray(v, dtype=float).ravel().tolist())
 
 
 def _end_worker():
@@ -274,9 +296,7 @@ def solve(solver, args: dict, timeout: float) -> Call:
                 return Call(None, {}, time.perf_counter() - t0, f"no worker process ({exc})")
         conn = _WORKER[0].conn
         try:
-            conn.send_bytes(np.concatenate(
-                [[float(key)]] + [np.asarray(args[k], dtype=float).ravel() for k in _INPUTS]
-            ).tobytes())
+            conn.send_bytes(_packed(key, args))
             answered = conn.poll(timeout)
             reply = conn.recv() if answered else None
         except (EOFError, OSError) as exc:  # the worker died (a crash inside the solver)
@@ -291,8 +311,11 @@ def solve(solver, args: dict, timeout: float) -> Call:
                         f"no answer within {timeout:.3g} s: the solver's worker was ended",
                         timed_out=True)
     packed, stats, error = reply
-    solution = None if packed is None else dict(zip(_OUTPUTS, np.split(
-        np.frombuffer(packed, dtype=float), _SPLITS[key])))
+    if packed is not None:
+        flat = np.frombuffer(packed, dtype=float)
+        solution = {name: flat[part] for name, part in zip(_OUTPUTS, _SPLITS[key])}
+    else:
+        solution = None
     return Call(solution, stats, time.perf_counter() - t0, error)
 
 

@@ -154,6 +154,11 @@ class Design:
         self.__dict__.pop("constraints", None)
         self.__dict__["_judged"] = judged
 
+    def pending_verdicts(self):
+        """The :class:`~recopt.procedure.verdicts.Judged` rows of :meth:`defer_constraints`
+        while :attr:`constraints` is not made yet, else None."""
+        return self.__dict__.get("_judged")
+
     def __getattr__(self, name):
         # only for an attribute not set: the deferred constraints (defer_constraints)
         if name == "constraints" and "_judged" in self.__dict__:

@@ -58,13 +58,18 @@ class Constraint:
     @property
     def met(self) -> bool:
         """True if the design meets the constraint (never for a non-finite value)."""
-        if not is_finite(self.value):
+        value, limit = self.value, self.limit
+        # a float minus itself is 0 only when it is finite (the margin written out: this
+        # runs for every constraint of every design judged)
+        if not (value - value == 0.0 if type(value) is float else is_finite(value)):
             return False
-        if self.sense == ">":
-            return self.margin > 0.0
+        sense = self.sense
+        margin = limit - value if sense == "<=" else value - limit
+        if sense == ">":
+            return margin > 0.0
         if self.name in EXACT_CONSTRAINTS:
-            return self.margin >= 0.0
-        return self.margin >= -CONSTRAINT_RTOL * max(1.0, abs(self.limit))
+            return margin >= 0.0
+        return margin >= -CONSTRAINT_RTOL * max(1.0, abs(limit))
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""
