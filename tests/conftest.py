@@ -87,6 +87,27 @@ def chromium():
     return exe
 
 
+@pytest.fixture(scope="session")
+def load_limited_dp():
+    """``recopt.globalcheck.dp_optimum(problem, stages, objective, stages_per_parachute=spp,
+    alpha_max=ALPHA_MAX)``, each distinct call made once per worker process: several slow
+    tests check their solvers on low g for every N against the same DP optima, and a DP
+    costs about ten times the solve it checks. The results are only read."""
+    from recopt.globalcheck import dp_optimum
+    from recopt.optimizer import ALPHA_MAX
+
+    made = {}
+
+    def optimum(problem, stages, objective, spp):
+        key = (problem, stages, objective, tuple(spp))
+        if key not in made:
+            made[key] = dp_optimum(problem, stages, objective, stages_per_parachute=spp,
+                                   alpha_max=ALPHA_MAX)
+        return made[key]
+
+    return optimum
+
+
 #: what recopt imports inside its functions, loaded before the first test of a --slow-report
 #: run (each worker's)
 LAZY_LIBRARIES = ("casadi", "cvxpy", "scipy.integrate", "scipy.optimize", "scipy.stats",

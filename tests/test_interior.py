@@ -52,9 +52,8 @@ def test_low_g_agrees_with_ipopt_for_every_n(objective):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("objective", ["altitude", "time"])
-def test_agrees_with_the_convex_program_and_the_dp(objective):
+def test_agrees_with_the_convex_program_and_the_dp(objective, load_limited_dp):
     # the independent global methods (cvxpy + Clarabel; DP over ln q) on N = 5 and 8
-    from recopt.globalcheck import dp_optimum
     from recopt.globalcheck.convex import convex_optimum
 
     for n in (5, 8):
@@ -64,7 +63,7 @@ def test_agrees_with_the_convex_program_and_the_dp(objective):
         cv = convex_optimum(LOW_G, n, objective, stages_per_parachute=spp, alpha_max=ALPHA_MAX)
         assert cv.success, cv.message
         assert r.value[0] == pytest.approx(cv.value, rel=AGREE), (n, r.value[0], cv.value)
-        dp = dp_optimum(LOW_G, n, objective, stages_per_parachute=spp, alpha_max=ALPHA_MAX)
+        dp = load_limited_dp(LOW_G, n, objective, spp)
         tol = CERTIFY_RTOL * abs(dp.upper_bound)
         assert dp.lower_bound - tol <= r.value[0] <= dp.upper_bound + tol, (n, r.value[0], dp)
 

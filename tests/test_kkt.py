@@ -32,10 +32,10 @@ def _certificate(problem, result, value=None):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("objective", ["altitude", "time"])
-def test_low_g_certificate_agrees_with_the_convex_program_and_the_dp(objective):
+def test_low_g_certificate_agrees_with_the_convex_program_and_the_dp(objective,
+                                                                      load_limited_dp):
     # README, "Global check": the low-g problem for every N from 4 to 10, altitude and
     # time; the three methods agree to CERTIFY_RTOL (the certificate's own tolerance)
-    from recopt.globalcheck import dp_optimum
     from recopt.globalcheck.convex import convex_optimum
 
     for n in range(4, 11):
@@ -49,7 +49,7 @@ def test_low_g_certificate_agrees_with_the_convex_program_and_the_dp(objective):
         assert r.value == pytest.approx(cv.value, rel=CERTIFY_RTOL), (n, r.value, cv.value)
         # the proven bound is below the convex program's optimum (up to its tolerance)
         assert r.check["bound"] <= cv.value * (1 + CERTIFY_RTOL)
-        dp = dp_optimum(LOW_G, n, objective, stages_per_parachute=spp, alpha_max=ALPHA_MAX)
+        dp = load_limited_dp(LOW_G, n, objective, spp)
         assert dp.success, dp.message
         tol = CERTIFY_RTOL * abs(dp.upper_bound)
         assert dp.lower_bound - tol <= r.value <= dp.upper_bound + tol, (n, r.value, dp)

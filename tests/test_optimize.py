@@ -262,19 +262,16 @@ def test_a_feasible_baseline_beyond_alpha_max_is_not_called_infeasible():
 @pytest.mark.parametrize("solver", ["ipopt", "fatrop"])
 @pytest.mark.parametrize("objective", ["altitude", "time"])
 @pytest.mark.slow
-def test_dp_agrees_with_local_optimum_on_low_g(objective, solver):
+def test_dp_agrees_with_local_optimum_on_low_g(objective, solver, load_limited_dp):
     # independent reference: dynamic programming over ln q (recopt.globalcheck), whose
     # bracket [lower_bound, upper_bound] contains the global optimum of load-limited
     # designs; IPOPT must land inside it to 1e-6 relative. ALT_F is dropped: the DP is
     # a relaxation of the altitude limits and low_g misses ALT_F for every N (Sec. IV.B).
-    from recopt.globalcheck import dp_optimum
-
     p = problem("low_g").with_values(final_altitude=None)
     for n in range(4, 11):
         r = optimize(p, objective, stages=n, check=False, solver=solver)
         assert r.success and r.solver == solver, (n, r.message)
-        dp = dp_optimum(p, n, objective,
-                        stages_per_parachute=r.design.stages_per_parachute)
+        dp = load_limited_dp(p, n, objective, r.design.stages_per_parachute)
         assert dp.success, dp.message
         tol = 1e-6 * abs(dp.upper_bound)
         assert dp.lower_bound - tol <= r.value <= dp.upper_bound + tol, (n, r.value, dp)
