@@ -78,11 +78,14 @@ _START_MU = 1e-2
 _PIVOT_FLOOR = 1e-10
 _TO_BOUNDARY = 0.99
 _CACHE: dict = {}
+#: the starts of :func:`solve_once` (:func:`_start`)
+_STARTS: dict = {}
 
 
 def clear_cache() -> None:
-    """Drop the compiled programs (built again on next use)."""
+    """Drop the compiled programs and the starts (made again on next use)."""
     _CACHE.clear()
+    _STARTS.clear()
 
 
 def applies(problem, s: Structure) -> bool:
@@ -264,6 +267,25 @@ def _run(prog: _Program, x0, data):
     return x.copy(), lam.copy(), g.copy(), float(f[0]), iterations, converged
 
 
+def _start(problem, s: Structure, baseline, weights, lay):
+    """(data vector, data values, x0) of a solve from ``baseline``: made once per problem,
+    structure, weights and baseline (its q0, alphas and drag areas), then read."""
+    st = baseline.stages
+    try:
+        key = (problem, s, tuple(weights), baseline.q0, tuple(st.alpha), tuple(st.drag_area))
+        hit = _STARTS.get(key)
+    except TypeError:  # an unhashable argument: no cache
+        key, hit = None, None
+    if hit is None:
+        data = nlp_data(problem, s, baseline, weights)
+        hit = (data.vector, data.values, initial_guess(lay, baseline, data.values))
+        if key is not None:
+            if len(_STARTS) >= 512:
+                _STARTS.clear()
+            _STARTS[key] = hit
+    return hit
+
+
 def solve_once(problem, s: Structure, baseline, weights) -> SolveOutcome:
     """One bounded solve of structure ``s`` (:func:`applies`) from the baseline.
 
@@ -276,10 +298,9 @@ def solve_once(problem, s: Structure, baseline, weights) -> SolveOutcome:
     """
     prog, cached = program(s)
     infos, lay = prog.infos, prog.layout
-    data = nlp_data(problem, s, baseline, weights)
-    x0 = initial_guess(lay, baseline, data.values)
+    vector, values, x0 = _start(problem, s, baseline, weights, lay)
     t0 = time.perf_counter()
-    x, lam, g, f, iterations, converged = _run(prog, x0, data.vector)
+    x, lam, g, f, iterations, converged = _run(prog, x0, vector)
     elapsed = time.perf_counter() - t0
     rows = len(infos)
     out = SolveOutcome(return_status="Solve_Succeeded" if converged else
@@ -287,7 +308,7 @@ def solve_once(problem, s: Structure, baseline, weights) -> SolveOutcome:
                        converged=converged, solve_time=elapsed,
                        build_time=0.0 if cached else prog.build_time,
                        iterations=iterations, constraints=infos, layout=lay,
-                       values=data.values)
+                       values=dict(values))
     if converged:
         out.x = x.tolist()
         out.lam_g = [float(v) for v in lam[:rows]]
