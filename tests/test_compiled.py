@@ -256,20 +256,26 @@ def _lowest_final_q(p, n):
 # low g N = 5, q_F = 33.04 psf: every alpha within 6e-4 of ALPHA_MAX, the last two at it
 @example(5, "altitude", math.log10(33.04 / _lowest_final_q(LOW_G, 5) - 1.0))
 @example(5, "time", math.log10(33.02 / _lowest_final_q(LOW_G, 5) - 1.0))
+@example(7, "time", -2.658203125)
 @pytest.mark.slow
 def test_final_q_barely_reachable_is_certified(n, objective, log_slack):
     # q_F just above the lowest q_DRN reachable within alpha <= ALPHA_MAX (relative slack
     # 1e-6 .. 3e-3): every alpha is near ALPHA_MAX and the stage costs are steep there. The
     # default call must give a certified optimum, and it must agree with the general
-    # path's IPOPT optimum under every method of --check full: both are certified to lie
-    # within CERTIFY_RTOL of a proven lower bound of the same minimum, so they differ by at
-    # most CERTIFY_RTOL
+    # path's IPOPT optimum: both lie within CERTIFY_RTOL of a proven lower bound of the
+    # same minimum (each by its duality gap), so they differ by at most CERTIFY_RTOL.
+    # --check full may decline to certify the reference here: Clarabel's "optimal" value
+    # can lie above IPOPT's feasible point by more than CERTIFY_RTOL (N = 7, time, slack
+    # 2.2e-3: by 2.1e-6), and a disagreement withholds the certificate. No independent
+    # method may find a better point than the reference, though
     p = LOW_G.with_values(final_q=_lowest_final_q(LOW_G, n) * (1.0 + 10.0 ** log_slack))
     r = optimize(p, objective, stages=n, diagnose=False)
     ref = optimize(p, objective, stages=n, solver="ipopt", check="full", diagnose=False)
     assert r.success and r.status == "optimal" and meets_constraints(r.design)
     assert r.certified is True and r.certified_by == "kkt", r.check.get("message")
-    assert ref.success and ref.certified is True, ref.check.get("message")
+    assert ref.success and ref.check["gap"] <= CERTIFY_RTOL, ref.check.get("message")
+    for other in ref.check.get("independent", []):
+        assert not str(other["message"]).startswith("not optimal"), other["message"]
     assert r.check["gap"] <= CERTIFY_RTOL
     assert r.value == pytest.approx(ref.value, rel=CERTIFY_RTOL), (r.solver, r.value, ref.value)
 
