@@ -589,14 +589,9 @@ def _small_result(p, s, baseline, weights, free, check, deadline):
     _note_alpha_at_bound(d)
 
     def rest():  # the fields made on first read (OptimizationResult.deferred)
-        active, mult = active_constraints(outcome, s.objective, value)
-        return {"message": _success_message_of(s.objective, value),
-                "x": {"alpha": [float(a) for a in d.stages.alpha],
-                      "drag_area": [float(a) for a in d.stages.drag_area], "q0": d.q0},
-                "baseline_value": objective_value(s.objective, baseline, weights, t_ref,
-                                                  z_ref),
-                "gain": percent_gain(d, baseline), "active": active, "multipliers": mult,
-                "ideal_ratio": ideal_ratios(d), "check": check_of() if check else {}}
+        return {**_measures(s.objective, weights, baseline, outcome, d, value),
+                "message": _success_message_of(s.objective, value),
+                "check": check_of() if check else {}}
 
     return OptimizationResult.deferred(
         rest, success=True, status="optimal", objective=s.objective, value=value, design=d,
@@ -778,7 +773,7 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
         _note_alpha_at_bound(d)
         # the sentences, tables and multipliers are made on first read
         return OptimizationResult.deferred(
-            lambda: {**_measures(run, outcome, d, value),
+            lambda: {**_measures(run.objective, run.weights, run.baseline, outcome, d, value),
                      "message": _success_message_of(run.objective, value)},
             success=True, status="optimal", diagnosis=[], **fields)
     success = False
@@ -790,21 +785,24 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
     message = _failure_message(run, status, outcome, viol, value, limit_only, note)
     found = diagnosis(run.problem, run.structure, viol, run.free, run.weights,
                       run.diagnose, converged, run.deadline, solve=optimize)
-    measures = _measures(run, outcome, d, value)
+    measures = _measures(run.objective, run.weights, run.baseline, outcome, d, value)
     measures["active"] = []  # multipliers of a failed solve mean nothing (kept in multipliers)
     return OptimizationResult(success=success, status=status, message=message,
                               diagnosis=found, **measures, **fields)
 
 
-def _measures(run, outcome, d, value) -> dict:
-    """The fields of a result that measure its design: x, the baseline's value, the gain,
-    the active constraints and multipliers, the ideal ratios."""
-    active, mult = active_constraints(outcome, run.objective, value) \
+def _measures(objective, weights, baseline, outcome, d, value) -> dict:
+    """The fields of a result that measure its design ``d`` (of value ``value``, solved
+    to ``outcome``): x, the baseline's value, the gain, the active constraints and
+    multipliers, the ideal ratios."""
+    active, mult = active_constraints(outcome, objective, value) \
         if outcome.x is not None else ([], {})
+    values = outcome.values
     return {"x": {"alpha": [float(a) for a in d.stages.alpha],
                   "drag_area": [float(a) for a in d.stages.drag_area], "q0": d.q0},
-            "baseline_value": run.value_of(run.baseline, outcome),
-            "gain": percent_gain(d, run.baseline), "active": active, "multipliers": mult,
+            "baseline_value": objective_value(objective, baseline, weights, values["t_ref"],
+                                              values["z_ref"]),
+            "gain": percent_gain(d, baseline), "active": active, "multipliers": mult,
             "ideal_ratio": ideal_ratios(d)}
 
 
