@@ -197,6 +197,10 @@ def test_certify():
     assert ok, text
     assert not certify(r.value * 1.01, r)[0]  # 1 % worse than a known feasible design
     assert not certify(r.lower_bound * 0.99, r)[0]  # below the global lower bound
+    assert "not optimal" in str(certify(r.value * 1.01, r)[1])
+    assert "inconsistent" in str(certify(r.lower_bound * 0.99, r)[1])
+    # a value that is not a number lies in no bracket (it used to fall through to certified)
+    assert not certify(math.nan, r)[0] and not certify(math.inf, r)[0]
     failed = dp_optimum(LOW_G, 3, "time", grid=200)
     assert not certify(1.0, failed)[0]
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from recopt.units import Message, Quantity
 
-__all__ = ["DPResult", "certify"]
+__all__ = ["DPResult", "certify", "in_bracket"]
 
 
 @dataclass
@@ -142,14 +142,21 @@ def certify(value, dp: DPResult, rtol=1e-6, kind="dimensionless") -> tuple:
     """
     if not dp.success or not np.isfinite(dp.lower_bound):
         return False, Message("no DP certificate: {m}", m=dp.message)
-    tol = rtol * abs(dp.upper_bound)
+    if not math.isfinite(value):
+        return False, Message("no DP certificate: the value {v} is not finite", v=value)
     q = dict(value=Quantity(value, kind), lo=Quantity(dp.lower_bound, kind),
              hi=Quantity(dp.upper_bound, kind))
-    if value > dp.upper_bound + tol:
+    if in_bracket(value, dp.lower_bound, dp.upper_bound, rtol):
+        return True, Message("certified global: {value:.8g} in the DP bracket [{lo:.8g~}, "
+                             "{hi:.8g~}] {hi:unit}", **q)
+    if value > dp.upper_bound + rtol * abs(dp.upper_bound):
         return False, Message("not optimal: DP found {hi:.8g} < {value:.8g} ({pct:.3g} % "
                               "worse)", pct=(value / dp.upper_bound - 1) * 100, **q)
-    if value < dp.lower_bound - tol:
-        return False, Message("inconsistent: {value:.8g} below the DP lower bound {lo:.8g}",
-                              **q)
-    return True, Message("certified global: {value:.8g} in the DP bracket [{lo:.8g~}, "
-                         "{hi:.8g~}] {hi:unit}", **q)
+    return False, Message("inconsistent: {value:.8g} below the DP lower bound {lo:.8g}", **q)
+
+
+def in_bracket(value, lower, upper, rtol) -> bool:
+    """:func:`certify`'s test: lower - tol <= value <= upper + tol, tol = rtol |upper|
+    (False for a value that is not a number)."""
+    tol = rtol * abs(upper)
+    return lower - tol <= value <= upper + tol

@@ -246,13 +246,13 @@ def compiled_dp_check(plan, value: float, objective: str):
     estimate (an estimate, not a proof).
     """
     from recopt.globalcheck.dp_general import compiled_pass
+    from recopt.globalcheck.dp_result import in_bracket
 
     t0 = time.perf_counter()
     found = compiled_pass(plan)
     if found is None or not found.feasible or not math.isfinite(found.lower):
         return None
-    tol = CERTIFY_RTOL * abs(found.value)
-    if not found.lower - tol <= value <= found.value + tol:
+    if not in_bracket(value, found.lower, found.value, CERTIFY_RTOL):
         return None
     elapsed = time.perf_counter() - t0
 
