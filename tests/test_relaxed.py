@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from helpers import examples, load_limited_problem, problem
 from recopt.optimizer import optimize
 from recopt.optimizer.relaxed import relaxed_altitude
+from recopt.problem import Problem
 from recopt.procedure import evaluate
 
 #: IPOPT's optimum agrees with the relaxed minimum to its tolerance (tol 1e-8 on the
@@ -149,6 +150,23 @@ def test_a_relaxed_minimum_that_is_no_design_is_left_to_the_solvers():
     assert r.solver != "closed form", r.solver
 
 
+#: a hypothesis draw with every alpha near 1 (0.979-0.998), where Newton's last steps
+#: lower z_N by less than its rounding (~1e-14 relative) while the gradient bound is still
+#: 1.4e-6 of z_N: the gradient, not z_N, has to judge them
+NEAR_ONE = Problem(deployment_q=2348.5255215256784, weight=500.0, deployment_altitude=1e6,
+                   final_q=111.6389727906234, design_limit_load=2165.8311865573414,
+                   density=0.002347089153229524, gravity=32.2, shock_factor=2.0,
+                   name="hypothesis")
+
+
+def test_newton_converges_where_its_decrease_is_below_rounding():
+    r = relaxed_altitude(NEAR_ONE, 4)
+    assert r.converged, r
+    # converged: the gradient bound is within TOLERANCE (1e-10) of z_N
+    assert 0.0 <= r.value - r.lower <= 1e-10 * r.value, r
+    assert all(0.97 < a < 1.0 for a in r.alphas), r.alphas
+
+
 @st.composite
 def _unreachable_limit(draw):
     p = load_limited_problem(draw, q0_ratio=(2.0, 30.0))
@@ -162,6 +180,7 @@ def _unreachable_limit(draw):
 @settings(max_examples=examples(20), deadline=None,
           suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(_unreachable_limit())
+@example((NEAR_ONE.with_values(max_altitude_loss=56026.0970970716), 4))
 def test_random_out_of_reach_altitude_limits_agree_with_ipopt(case):
     # a limit below the least altitude loss of N stages: the closed form answers (its
     # relaxed minimum, or the proof of the ideal limit where the limit lies below that

@@ -39,6 +39,9 @@ TOLERANCE = 1e-10
 #: a step is taken where z_N grows by no more than rounding (near the minimum its decrease
 #: is below the rounding of the sum)
 _ROUNDING = 4.0 * np.finfo(float).eps
+#: below this fraction of z_N, Newton's predicted decrease is lost in the rounding of z_N
+#: (a sum of N stage losses of several operations each), and the gradient judges the step
+_FLAT = 256.0 * np.finfo(float).eps
 #: the complex step (relative to q) and the difference step of the second derivatives
 _STEP = 1e-20
 _DIFF = 1e-6
@@ -129,14 +132,43 @@ def _inside(q, beta) -> bool:
     return bool(np.all(q[1:] > beta * q[:-1]))
 
 
+def _backtrack(q, value, step, beta, density, gravity):
+    """(found, q, z_N) after Newton's ``step`` halved until z_N does not grow beyond
+    rounding and the stages stay inside the relaxed set (at most :data:`_MAX_HALVINGS`)."""
+    for _ in range(_MAX_HALVINGS):
+        trial = q.copy()
+        trial[1:-1] += step
+        if _inside(trial, beta):
+            v = float(np.sum(_costs(trial[:-1], trial[1:], beta, density, gravity)))
+            if v <= value + _ROUNDING * abs(value):
+                return True, trial, v
+        step = 0.5 * step
+    return False, q, value
+
+
+def _flat_step(q, value, step, bound, beta, density, gravity):
+    """(found, q, z_N) after Newton's whole ``step`` where its predicted decrease is below
+    z_N's rounding: z_N cannot judge it there, the exact gradient can, so the step is
+    taken where it stays inside the relaxed set and lowers the gradient bound ``bound``."""
+    trial = q.copy()
+    trial[1:-1] += step
+    if not _inside(trial, beta):
+        return False, q, value
+    grad = _gradient(trial, beta, density, gravity)[0]
+    if q[0] * float(np.sum(np.abs(grad[1:-1]))) >= bound:
+        return False, q, value
+    return True, trial, float(np.sum(_costs(trial[:-1], trial[1:], beta, density, gravity)))
+
+
 def relaxed_altitude(problem, n, q0=None, start=None) -> RelaxedAltitude | None:
     """The relaxed minimum of z_N of ``n`` load-limited stages from ``q0`` (default the
     problem's) to q_F, with its lower bound; None where no stage sequence reaches q_F
     from the start (equal ratios, or ``start``: q_DR1 .. q_DR(N-1)) inside the relaxed
     set, or where the bound does not hold (dz/dq_DRN > 0).
 
-    Newton's method with backtracking on a convex function, at most :data:`MAX_ITER`
-    iterations; ``converged`` says whether the gradient bound reached
+    Newton's method with backtracking on a convex function (where a step's predicted
+    decrease is below z_N's rounding, the gradient bound judges it), at most
+    :data:`MAX_ITER` iterations; ``converged`` says whether the gradient bound reached
     :data:`TOLERANCE` (the lower bound holds either way).
     """
     p = problem
@@ -153,22 +185,17 @@ def relaxed_altitude(problem, n, q0=None, start=None) -> RelaxedAltitude | None:
     converged, iterations = False, 0
     for iterations in range(MAX_ITER):
         grad, d_b = _gradient(q, beta, rho, g)
-        if q0 * float(np.sum(np.abs(grad[1:-1]))) <= TOLERANCE * abs(value):
+        bound = q0 * float(np.sum(np.abs(grad[1:-1])))
+        if bound <= TOLERANCE * abs(value):
             converged = True
             break
         if n == 1:
             break
         step = np.linalg.solve(_hessian(q, d_b, beta, rho, g), -grad[1:-1])
-        found = False
-        for _ in range(_MAX_HALVINGS):
-            trial = q.copy()
-            trial[1:-1] += step
-            if _inside(trial, beta):
-                v = float(np.sum(_costs(trial[:-1], trial[1:], beta, rho, g)))
-                if v <= value + _ROUNDING * abs(value):
-                    q, value, found = trial, v, True
-                    break
-            step = 0.5 * step
+        if -float(grad[1:-1] @ step) <= _FLAT * abs(value):
+            found, q, value = _flat_step(q, value, step, bound, beta, rho, g)
+        else:
+            found, q, value = _backtrack(q, value, step, beta, rho, g)
         if not found:
             break
     grad = _gradient(q, beta, rho, g)[0]
