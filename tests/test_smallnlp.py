@@ -145,3 +145,24 @@ def test_calls_from_several_threads_get_their_own_answers():
 
     with concurrent.futures.ThreadPoolExecutor(4) as pool:
         assert list(pool.map(wrong, range(4))) == [0] * 4
+
+
+@pytest.mark.parametrize("q0, n", [(300.0, 3), (200.0, 2)])
+@pytest.mark.parametrize("objective", ["altitude", "time", "weighted"])
+def test_an_active_cutter_limit_is_solved_here_and_agrees_with_ipopt(q0, n, objective):
+    """No payload drag, no canopy, a cutter limit (the compiled convex program does not take
+    it): the interior point answers, with the limit active (0.9 of the cutter time of the
+    optimum without it), as IPOPT does on the same NLP."""
+    free = problem("rpv_class1").with_values(final_drag_area=None, deployment_q=q0,
+                                             max_cutter_time=None)
+    unlimited = optimize(free, objective, stages=n, check=False, diagnose=False)
+    p = free.with_values(max_cutter_time=0.9 * unlimited.design.cutter_time)
+    ours = optimize(p, objective, stages=n, diagnose=False)
+    ipopt = optimize(p, objective, stages=n, diagnose=False, solver="ipopt")
+    assert ours.solver == "interior" and ours.success and ipopt.success, ours.message
+    assert ours.value == pytest.approx(ipopt.value, rel=_SOLVERS_RTOL), \
+        f"interior {ours.value!r} vs IPOPT {ipopt.value!r}"
+    assert "max_cutter_time_1" in {a["key"] for a in ours.active}
+    assert {a["key"] for a in ours.active} == {a["key"] for a in ipopt.active}
+    assert ours.certified is ipopt.certified, (ours.check.get("message"),
+                                               ipopt.check.get("message"))

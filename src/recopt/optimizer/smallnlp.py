@@ -2,8 +2,9 @@
 primal-dual interior point of bounded length.
 
 Where the staging problem is not convex in known coordinates (payload drag, an existing
-final canopy) the default call solved it by FATROP in a worker process (a process hop per
-call, :mod:`recopt.optimizer.watchdog`). For a small structure (alpha the only free
+final canopy) or the compiled convex program does not take it (a cutter limit) the default
+call solved it by FATROP in a worker process (a process hop per call,
+:mod:`recopt.optimizer.watchdog`). For a small structure (alpha the only free
 variable, N <= :data:`MAX_STAGES`, objective altitude, time or weighted) this module
 solves the same NLP (:func:`recopt.optimizer.formulation.constraint_list`: the variables
 w_n = -ln(1 - alpha_n) in [0, W_MAX], the scaled rows g(w) <= 0, the scaled objective) by
@@ -92,7 +93,7 @@ def applies(problem, s: Structure) -> bool:
     """Whether structure ``s`` of ``problem`` is solved here (the module docstring)."""
     return (s.objective in OBJECTIVES and not s.free_area and not s.free_q0
             and 1 <= s.n <= MAX_STAGES
-            and (problem.payload_drag_area != 0.0 or s.canopy)
+            and (problem.payload_drag_area != 0.0 or s.canopy or s.cutter)
             and all(k == "ipopt.max_wall_time" for k, _ in s.options))
 
 
