@@ -58,9 +58,13 @@ _CACHE: dict = {}
 _CALLS: dict = {}
 #: the psi parts of each objective (the altitude's scales with q_s, the time's with sqrt q_s)
 _PARTS = {"altitude": ("psi_z",), "time": ("psi_t",), "weighted": ("psi_z", "psi_t")}
+#: the objective of each psi part
+_PSI_OF = {"psi_z": "altitude", "psi_t": "time"}
 #: parameters of one stage's edge Function: W, DLL, payload drag, rho, g, w_z, w_t,
 #: alpha_max, X_S, drag area (the canopy's; unused for a load-limited stage)
 _EDGE_PARAMS = 10
+#: edges per call of a stage-cost block (:func:`_edge_block`)
+_BLOCK = 16
 
 
 def clear_cache() -> None:
@@ -210,39 +214,23 @@ class _Kit:
         self.area = params[8 + n]
         self.lo = [None] + [params[8 + n + 2 + k] for k in range(n - 1)]
         self.hi = [None] + [params[8 + n + 2 + (n - 1) + k] for k in range(n - 1)]
-        self.edge = {"load": _edge_function(objective, "load"),
-                     "canopy": _edge_function(objective, "canopy"),
-                     "psi_z": _edge_function("altitude", "psi"),
-                     "psi_t": _edge_function("time", "psi")}
 
     def stage_params(self, k):
         ca = self.ca
         return ca.vertcat(self.common, self.xs[k], self.area)
 
     def costs(self, k, q_start, q_end):
-        """Costs of stage k (0-based) from q_start to q_end, (rows of) equal length; a
+        """Costs of stage k (0-based) from q_start to q_end, (columns of) equal length; a
         scalar on either side is shared."""
-        ca = self.ca
         kind = "canopy" if (self.canopy and k == self.n - 1) else "load"
-        size = max(q_start.numel(), q_end.numel())
-        if size == 1:
-            return self.edge[kind](q_start, q_end, self.stage_params(k))
-        shared = [i for i, v in enumerate((q_start, q_end)) if v.numel() == 1] + [2]
-        mapped = self.edge[kind].map(f"{kind}_{size}", "serial", size, shared, [])
-        return mapped(ca.vec(q_start).T if q_start.numel() > 1 else q_start,
-                      ca.vec(q_end).T if q_end.numel() > 1 else q_end,
-                      self.stage_params(k)).T
+        return _blocked(self.objective, kind, q_start, q_end, self.stage_params(k))
 
     def psi(self, k, ratios):
         """psi of middle stage k's homogeneous cost at ``ratios`` (a column), one column per
         part of the objective (q_e / q_s -> the cost of opening at q_s = 1)."""
         ca = self.ca
-        size = ratios.numel()
-        out = []
-        for name in _PARTS[self.objective]:
-            mapped = self.edge[name].map(f"{name}_{size}", "serial", size, [0, 2], [])
-            out.append(mapped(ca.MX(1.0), ratios.T, self.stage_params(k)).T)
-        return out
+        return [_blocked(_PSI_OF[name], "psi", ca.MX(1.0), ratios, self.stage_params(k))
+                for name in _PARTS[self.objective]]
 
     def penalty(self, k, nodes):
         """0 where the nodes of layer k meet its bounds, inf else."""
@@ -389,48 +377,93 @@ def _finite(x):
     return ca.logic_and(x == x, ca.fabs(x) < ca.inf)
 
 
-@functools.lru_cache(maxsize=None)
-def _edge_function(objective, kind):
-    """SX Function (q_start, q_end, stage params) -> cost of one edge (inf where
-    infeasible): ``kind`` "load" (load-limited area), "canopy" (the given area) or "psi"
-    (load-limited without payload drag, opening at q_start = 1: psi of the homogeneous
+def _edge_cost(objective, kind, qs, qe, e):
+    """The cost of edges q_start -> q_end in SX (inf where infeasible), ``e`` the stage
+    params: ``kind`` "load" (load-limited area), "canopy" (the given area) or "psi"
+    (load-limited without payload drag: with q_start = 1 the psi of the homogeneous
     form)."""
-    import casadi as ca
-
     from recopt.core import staging
 
-    qs, qe = ca.SX.sym("qs"), ca.SX.sym("qe")
-    e = ca.SX.sym("e", _EDGE_PARAMS)
     weight, dll, pay, rho, g, wz, wt, amax, xs, area = (e[i] for i in range(_EDGE_PARAMS))
-    if kind.startswith("psi"):
+    if kind == "psi":
         pay = 0.0
     if kind != "canopy":
         area = staging.load_limited_drag_area(qs, dll, xs, pay)
-    cost = area_cost(weight, pay, rho, g, area, qs, qe, objective, (wz, wt), amax)
-    return ca.Function(f"recopt_dp_edge_{objective}_{kind}", [qs, qe, e], [cost])
+    return area_cost(weight, pay, rho, g, area, qs, qe, objective, (wz, wt), amax)
 
 
 @functools.lru_cache(maxsize=None)
-def _pick_step(last):
-    """SX Function (best, index of it), (v_i, i) -> the same with v_i taken if smaller
-    (``last``: or equal)."""
+def _edge_block(objective, kind, start, end):
+    """SX Function (q_start, q_end, stage params) -> the costs of :data:`_BLOCK` edges
+    (:func:`_edge_cost`); ``start``, ``end``: that side is a column of :data:`_BLOCK`
+    nodes (else one node, shared; neither: one edge)."""
     import casadi as ca
 
-    state, step = ca.SX.sym("state", 2), ca.SX.sym("step", 2)
-    better = step[0] <= state[0] if last else step[0] < state[0]
-    return ca.Function(f"recopt_dp_pick_{int(last)}", [state, step],
-                       [ca.vertcat(ca.if_else(better, step[0], state[0]),
-                                   ca.if_else(better, step[1], state[1]))])
+    qs = ca.SX.sym("qs", _BLOCK if start else 1)
+    qe = ca.SX.sym("qe", _BLOCK if end else 1)
+    e = ca.SX.sym("e", _EDGE_PARAMS)
+    cost = _edge_cost(objective, kind, qs, qe, e)
+    if cost.numel() == 1 and (start or end):
+        cost = ca.repmat(cost, _BLOCK, 1)
+    return ca.Function(f"recopt_dp_edges_{objective}_{kind}_{int(start)}{int(end)}",
+                       [qs, qe, e], [cost])
+
+
+def _blocked(objective, kind, q_start, q_end, params):
+    """Costs of the edges q_start -> q_end (MX columns of equal length, or one node
+    shared), :data:`_BLOCK` per call of :func:`_edge_block`: one call's overhead is
+    shared by a block and the stage params are read once per block, not once per edge
+    (the last block is padded with copies of the last node, its extra costs dropped)."""
+    import casadi as ca
+
+    size = max(q_start.numel(), q_end.numel())
+    blocks = -(-size // _BLOCK)
+    sides = [v.numel() > 1 for v in (q_start, q_end)]
+    if not any(sides):
+        return _edge_block(objective, kind, False, False)(q_start, q_end, params)
+    args = []
+    for v, vector in zip((q_start, q_end), sides):
+        if vector:
+            v = ca.vertcat(v, ca.repmat(v[size - 1], blocks * _BLOCK - size, 1))
+            v = ca.reshape(v, _BLOCK, blocks)
+        args.append(v)
+    fun = _edge_block(objective, kind, *sides)
+    if blocks > 1:
+        shared = [i for i, vector in enumerate(sides) if not vector] + [2]
+        fun = fun.map(f"{fun.name()}_{blocks}", "serial", blocks, shared, [])
+    out = ca.reshape(fun(*args, params), blocks * _BLOCK, 1)
+    return out[:size]
+
+
+@functools.lru_cache(maxsize=None)
+def _argmin_block(last):
+    """SX Function (best, index of it), (a block of :data:`_BLOCK` values v_i, index of
+    its first) -> the same after a scan that takes v_i where it is smaller (``last``: or
+    equal); NaN is never taken."""
+    import casadi as ca
+
+    state, step = ca.SX.sym("state", 2), ca.SX.sym("step", _BLOCK + 1)
+    best, index = state[0], state[1]
+    for i in range(_BLOCK):
+        better = step[i] <= best if last else step[i] < best
+        best = ca.if_else(better, step[i], best)
+        index = ca.if_else(better, step[_BLOCK] + i, index)
+    return ca.Function(f"recopt_dp_argmin_{int(last)}", [state, step],
+                       [ca.vertcat(best, index)])
 
 
 def _pick(column, last=False):
-    """(min, index of the first min, ``last``: of the last) of an MX column; the first
-    is numpy's argmin."""
+    """(min, index of the first min, ``last``: of the last) of an MX column, a scan from
+    (inf, 0) by blocks (:func:`_argmin_block`; the last one padded with NaN, never
+    taken); the first is numpy's argmin."""
     import casadi as ca
 
     size = column.numel()
-    steps = ca.vertcat(column.T, ca.DM(np.arange(size)).T)
-    out = _pick_step(last).fold(size)(ca.vertcat(ca.inf, 0.0), steps)
+    blocks = -(-size // _BLOCK)
+    padded = ca.vertcat(column, ca.DM.nan(blocks * _BLOCK - size, 1))
+    steps = ca.vertcat(ca.reshape(padded, _BLOCK, blocks),
+                       ca.DM(np.arange(blocks) * _BLOCK).T)
+    out = _argmin_block(last).fold(blocks)(ca.vertcat(ca.inf, 0.0), steps)
     return out[0], out[1]
 
 
@@ -491,9 +524,8 @@ def _band_sweep(size, objective):
     params = step[4 + parts:]
     windows = [state[i * size:(i + 1) * size] for i in range(parts)]
     best = state[parts * size:]
-    edge = _edge_function(objective, "load")
     row = ca.vertcat(_scaled_row(objective, windows, q_start, (params[5], params[6])),
-                     *[edge(q_start, e, params) for e in extras])
+                     *[_edge_cost(objective, "load", q_start, e, params) for e in extras])
     out = [ca.vertcat(f, w[:size - 1]) for f, w in zip(feed, windows)]
     out.append(_smaller(best, value + row))
     return ca.Function(f"recopt_dp_band_{objective}_{size}", [state, step],
