@@ -289,11 +289,24 @@ class Problem:
     def with_values(self, **changes) -> "Problem":
         """A copy with some fields changed (report units); a changed field is no default."""
         changes.setdefault("defaults", self.defaults - set(changes))
-        return replace(self, **changes)
+        if not changes.keys() <= _FIELDS:
+            return replace(self, **changes)  # its TypeError names the unknown field
+        # what ``replace`` makes, without its __init__ of every field (the iterations
+        # that size a design on its computed loads copy a problem at every step)
+        new = object.__new__(type(self))
+        state = new.__dict__
+        state.update(self.__dict__)
+        state.pop("_hash", None)
+        state.update(changes)
+        if "name" in changes:
+            state["name"] = shorten(state["name"])
+        return new
 
 
 #: the fields a Problem's equality compares, which its hash is of
 _COMPARED = tuple(f.name for f in fields(Problem) if f.compare)
+#: every field of a Problem
+_FIELDS = frozenset(f.name for f in fields(Problem))
 
 
 # ---------------------------------------------------------------------------

@@ -19,7 +19,7 @@ from recopt.core import staging
 from recopt.errors import ProblemError
 from recopt.inflation.loads import opening_loads, shock_factor_slopes, shock_factors_and_slopes
 from recopt.inflation.model import InflationModel
-from recopt.inflation.trials import Trials, load_limited_columns
+from recopt.inflation.trials import load_limited_columns, trials_of
 from recopt.util.finite import is_finite
 
 MAX_ITERATIONS = 40  #: bound of the computed-load fixed point
@@ -380,7 +380,7 @@ class _WarmDesigns:
     def quick(self, trial, shock_factor, slopes=False, trial_problem=None):
         """The effective X_S of the trial of ``trial`` (a problem; only its constants and
         design options are read) with ``shock_factor`` (one X_S, or one per stage) in one
-        compiled call (:class:`Trials`), or None.
+        compiled call (:class:`~recopt.inflation.trials.Trials`), or None.
 
         Where the warm start applies and the assignment of stages to parachutes is fixed
         (``stages_per_parachute`` adds up to N), the trial's design, its fills and their
@@ -402,7 +402,7 @@ class _WarmDesigns:
         if alpha is None:
             return None
         if self._trials is None:
-            self._trials = Trials(trial, self.model, spp)
+            self._trials = trials_of(trial, self.model, tuple(spp))
         out = self._trials(xs, alpha, slopes)
         if out is None:
             return None

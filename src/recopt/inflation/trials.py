@@ -91,7 +91,7 @@ def _trial_function(chute, exponents, ramps, given_diameter, slopes):
             full[m] = area if m not in full else ca.fmax(full[m], area)
         d0 = [dynamics.fill_diameter(full[m], c_d0) for m in chute]
     roles = _roles(chute)
-    outs = {key: [] for key in ("xs", "load", "q_open", "v_min", "v_max", "slope")}
+    outs = {key: [] for key in ("xs", "load", "q_open", "cut", "slope")}
     scale = 1.0 + SLOPE_STEP
     for n in range(count):
         previous = 0.0 if roles[n] == "reefed" else areas[n - 1]
@@ -105,16 +105,22 @@ def _trial_function(chute, exponents, ramps, given_diameter, slopes):
         outs["xs"].append((load - starts[n] * payload) / (starts[n] * areas[n]))
         outs["load"].append(load)
         outs["q_open"].append(dynamics.dynamic_pressure(rho, speeds[n]))
-        outs["v_min"].append(ca.mmin(flown))
-        outs["v_max"].append(ca.mmax(flown))
+        if n + 1 < count and roles[n + 1] == "disreef":
+            # whether the fill reaches its disreef q (its speed samples against that q's)
+            v_end = ca.if_else(ends[n] > 0.0, ca.sqrt(2.0 * ends[n] / rho), 0.0)
+            outs["cut"].append(ca.if_else(ends[n] <= starts[n], ca.mmin(flown) <= v_end,
+                                          ca.mmax(flown) >= v_end))
         if slopes:
             grown = inflation(t_f, ca.if_else(t_f > 0.0, previous, peak * scale), peak * scale,
                               t_k[n] if ramps[n] else 0.0, areas[n] * scale, speeds[n],
                               weight, gravity, rho, payload)[0]
             again = (grown - starts[n] * payload) / (starts[n] * areas[n] * scale)
             outs["slope"].append(-(again - outs["xs"][-1]) / (SLOPE_STEP * xs[n]))
-    columns = [*outs["xs"], *outs["load"], *outs["q_open"], *outs["v_min"], *outs["v_max"],
-               *starts, *ends, alpha, step, *outs["slope"]]
+    cut = 0.0
+    for flag in outs["cut"]:
+        cut = ca.fmax(cut, flag)
+    columns = [*outs["xs"], *outs["load"], *outs["q_open"], *starts, alpha, step, cut,
+               *outs["slope"]]
     return ca.Function("trial", [xs_v, start_alpha, constants], [ca.vertcat(*columns)])
 
 
@@ -145,7 +151,6 @@ class Trials:
         p = problem
         self.chute = tuple(m for m, k in enumerate(stages_per_parachute, start=1)
                            for _ in range(k))
-        self.roles = _roles(self.chute)
         exponents = tuple(float(j) for j in model.stage_values("fill_exponent", self.chute))
         c_k = [float(c) for c in model.stage_values("overinflation", self.chute)]
         t_k = [float(t) for t in model.stage_values("overinflation_time", self.chute)]
@@ -153,18 +158,18 @@ class Trials:
         given = model.nominal_diameter is not None
         d0 = model.diameters(list(self.chute), [1.0] * len(self.chute)) if given else \
             [0.0] * len(self.chute)
-        self.density = float(p.density)
+        density = float(p.density)
         weight, gravity, payload = float(p.weight), float(p.gravity), float(p.payload_drag_area)
         q0 = float(p.deployment_q)
-        speed, _ = deployment_phase(math.sqrt(2.0 * q0 / self.density),
+        speed, _ = deployment_phase(math.sqrt(2.0 * q0 / density),
                                     float(p.deployment_altitude), model.deployment_time,
-                                    weight=weight, gravity=gravity, density=self.density,
+                                    weight=weight, gravity=gravity, density=density,
                                     drag_area_=payload)
         self._structure = (self.chute, exponents, ramps, given)
         self._calls = {}  #: slopes or not -> the structure's BufferedCall
         self.constants = np.array(
             [float(n) for n in model.stage_values("fill_constant", self.chute)] + c_k + t_k
-            + list(d0) + [q0, speed, weight, gravity, self.density, payload,
+            + list(d0) + [q0, speed, weight, gravity, density, payload,
                           float(p.design_limit_load), math.log(float(p.final_q)),
                           float(model.drag_coefficient)])
 
@@ -187,26 +192,19 @@ class Trials:
                 call = self._calls[bool(slopes)] = _trial_call(*self._structure, bool(slopes))
         flat = call(shock_factors, (alpha,), self.constants)[0].tolist()
         count = len(self.chute)
-        root, step = flat[7 * count], flat[7 * count + 1]
-        if not (0.0 < root < 1.0 and abs(step) <= 1e-15 * root) or self._cut(flat, count):
+        root, step, cut = flat[4 * count:4 * count + 3]
+        if not (0.0 < root < 1.0 and abs(step) <= 1e-15 * root) or cut:
             return None
-        xs, loads, q_open, _, _, starts, _ = (flat[k * count:(k + 1) * count]
-                                              for k in range(7))
-        return {"shock_factors": xs, "loads": loads, "q_open": q_open, "q_start": starts,
-                "alpha": root, "slopes": flat[7 * count + 2:] if slopes else None}
+        return {"shock_factors": flat[:count], "loads": flat[count:2 * count],
+                "q_open": flat[2 * count:3 * count], "q_start": flat[3 * count:4 * count],
+                "alpha": root, "slopes": flat[4 * count + 3:] if slopes else None}
 
-    def _cut(self, flat, count):
-        """Whether a stage that a disreef follows reaches its disreef q during its fill
-        (its samples' speeds against the speed of that q; ``flat`` the call's outputs)."""
-        v_min, v_max, starts, ends = (flat[k * count:(k + 1) * count] for k in (3, 4, 5, 6))
-        for n in range(count - 1):
-            if self.roles[n + 1] != "disreef":
-                continue
-            v_end = math.sqrt(2.0 * ends[n] / self.density) if ends[n] > 0.0 else 0.0
-            falls = ends[n] <= starts[n]
-            if (v_min[n] <= v_end) if falls else (v_max[n] >= v_end):
-                return True
-        return False
+
+@functools.lru_cache(maxsize=32)
+def trials_of(problem, model, stages_per_parachute):
+    """The :class:`Trials` of ``problem`` (frozen, so its constants are read once for
+    every fixed point run on it) under ``model`` with this assignment of stages."""
+    return Trials(problem, model, stages_per_parachute)
 
 
 _LOCK = threading.Lock()
