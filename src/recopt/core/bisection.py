@@ -55,7 +55,8 @@ def _middle(lo: float, hi: float, geometric: bool) -> float:
 
 
 def bisect(test, lo: float, hi: float, *, xtol: float = 0.0, rtol: float = 0.0,
-           geometric: bool = False, iterations: int = MAX_ITERATIONS) -> Bracket:
+           geometric: bool = False, iterations: int = MAX_ITERATIONS,
+           decided: tuple = (-math.inf, math.inf)) -> Bracket:
     """Narrow ``[lo, hi]`` around the point where a monotone ``test`` changes.
 
     Parameters
@@ -74,29 +75,31 @@ def bisect(test, lo: float, hi: float, *, xtol: float = 0.0, rtol: float = 0.0,
         Halve at the geometric mean ``sqrt(lo hi)`` instead of the arithmetic one.
     iterations : int
         Trials at the most.
+    decided : (float, float)
+        (a, b): ``test`` is known to be True at and below a and False at and above b, so
+        trials there are not made (the same trials and result, fewer calls of ``test``).
 
     Returns
     -------
     Bracket
         The last ``lo`` and ``hi``, whether the tolerance was met, the undecided point.
     """
-
-    def narrow_enough(a, b):
-        if geometric:
-            return b / a - 1.0 <= rtol
-        return b - a <= max(xtol, rtol * abs(b))
-
+    below, above = decided
     steps = 0
-    while steps < iterations and not narrow_enough(lo, hi):
-        mid = _middle(lo, hi, geometric)
+    while steps < iterations:
+        # the stopping test written out (not a call: a root of Eq. 19 takes ~45 steps)
+        if (hi / lo - 1.0 <= rtol) if geometric else (hi - lo <= max(xtol, rtol * abs(hi))):
+            return Bracket(lo, hi, geometric, True, None, steps)
+        mid = math.sqrt(lo * hi) if geometric else 0.5 * (lo + hi)
         if not lo < mid < hi:  # adjacent floats: no trial can narrow the bracket further
             break
         steps += 1
-        side = test(mid)
+        side = True if mid <= below else False if mid >= above else test(mid)
         if side is None:
             return Bracket(lo, hi, geometric, False, mid, steps)
         if side:
             lo = mid
         else:
             hi = mid
-    return Bracket(lo, hi, geometric, narrow_enough(lo, hi), None, steps)
+    closed = (hi / lo - 1.0 <= rtol) if geometric else (hi - lo <= max(xtol, rtol * abs(hi)))
+    return Bracket(lo, hi, geometric, closed, None, steps)

@@ -251,9 +251,12 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     count = max(len(v) if isinstance(v, (list, tuple, np.ndarray)) else 1
                 for v in (speed, previous, steady, fill_time, exponent))
 
-    def vec(v):
-        v = np.asarray(v, dtype=float)
-        return v if v.shape == (count,) else np.full(count, v)
+    def vec(v):  # a list of K floats (plain floats: a few stages cost less than numpy's calls)
+        if isinstance(v, (list, tuple)) or np.ndim(v):
+            if len(v) == count:
+                return [float(x) for x in v]
+            (v,) = v
+        return [float(v)] * count
 
     speed, previous, steady = vec(speed), vec(previous), vec(steady)
     fill_time, exponent = vec(fill_time), vec(exponent)
@@ -261,19 +264,18 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     altitude = vec(altitude)
     scale = 1.0 if include_gravity else _NO_GRAVITY
     flight = (weight * scale, gravity * scale, density, payload_drag_area)
-    peak_area = c_k * steady
-    filling = fill_time > 0.0
-    ramping = (c_k > 1.0) & (t_k > 0.0)
-    start_area = np.where(filling, previous, peak_area)
-    ramp_time = np.where(ramping, t_k, 0.0)
-    inflations = marching.stages_function(exponent.tolist(), ramping.tolist())(
+    peak_area = [c * s for c, s in zip(c_k, steady)]
+    filling = [t > 0.0 for t in fill_time]
+    ramping = [c > 1.0 and t > 0.0 for c, t in zip(c_k, t_k)]
+    start_area = [s if f else s_peak for s, f, s_peak in zip(previous, filling, peak_area)]
+    ramp_time = [t if r else 0.0 for t, r in zip(t_k, ramping)]
+    inflations = marching.stages_function(exponent, ramping)(
         fill_time, start_area, peak_area, ramp_time, steady, speed, *flight)
     half_pi = 0.5 * math.pi
     out = []
     for (load, canopy, when, v_end, h_end, samples), t_f, s_a, s_peak, s_n, j, t_r, h0, fills, \
-            ramps in zip(inflations, fill_time.tolist(), start_area.tolist(), peak_area.tolist(),
-                         steady.tolist(), exponent.tolist(), ramp_time.tolist(),
-                         altitude.tolist(), filling.tolist(), ramping.tolist()):
+            ramps in zip(inflations, fill_time, start_area, peak_area, steady, exponent,
+                         ramp_time, altitude, filling, ramping):
         pieces = [_PieceFlown(t_f, s_a, s_peak, j, flight, *samples[0], 0.0, h0)] if fills else []
         if ramps:
             pieces.append(_PieceFlown(t_r, s_peak, s_n, 1.0, flight, *samples[1],

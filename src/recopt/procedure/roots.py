@@ -30,16 +30,9 @@ def monotone_root(fn, lo, hi, tol=1e-13, near=None):
     """
     f_lo = fn(lo)
     lo_positive = f_lo > 0
-    known_lo, known_hi = _settled_bracket(fn, lo, hi, f_lo, near)
-
-    def lo_side(x):
-        if x <= known_lo:
-            return True
-        if x >= known_hi:
-            return False
-        return (fn(x) > 0) == lo_positive
-
-    return bisect(lo_side, lo, hi, xtol=tol, rtol=tol).middle
+    known = _settled_bracket(fn, lo, hi, f_lo, near)
+    return bisect(lambda x: (fn(x) > 0) == lo_positive, lo, hi, xtol=tol, rtol=tol,
+                  decided=known).middle
 
 def _settled_bracket(fn, lo, hi, f_lo, near=None, steps=12):
     """(a, b): fn has lo's sign at and below a, hi's at and above b (lo, hi at worst).
