@@ -197,3 +197,39 @@ def test_no_strictly_feasible_start_falls_back_to_optimize():
     assert many.cutter_time[0] <= 40.0 * (1 + 1e-6)
     unsolved = optimize_many([p], "time", stages=5, stages_per_parachute=(5,), fallback=False)
     assert unsolved.status[0] == "not_converged" and not unsolved.success[0]
+
+
+def _lowest_final_q(p, n):
+    """The lowest q_DRN any design of ``p`` reaches in n load-limited stages with every
+    alpha <= ALPHA_MAX: q_DRn = q_DR(n-1) (beta + (1 - alpha)(1 - beta)), beta = W X_S / DLL
+    (Eqs. 2-4)."""
+    q = p.deployment_q
+    for x in p.shock_factors(n):
+        beta = p.weight * x / p.design_limit_load
+        q *= beta + (1.0 - ALPHA_MAX) * (1.0 - beta)
+    return q
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+def test_final_q_barely_reachable_is_solved_in_the_batch(objective):
+    # q_F just above the lowest q_DRN reachable with alpha <= ALPHA_MAX (low g, N = 5 at
+    # 33.02-33.06 psf, and N = 4 within 1e-6 .. 1e-3 of it): every alpha is near
+    # ALPHA_MAX, so the start must lie strictly inside both the final-q and the alpha
+    # rows, and stationarity is resolved only down to its rounding floor there. Each
+    # answer is the batch's own (no fallback), re-evaluated and certified, and agrees with
+    # optimize()'s certified optimum within CERTIFY_RTOL (both within it of a proven
+    # lower bound of the same minimum)
+    cases = [(5, qf) for qf in (33.02, 33.04, 33.06)] + \
+        [(4, _lowest_final_q(LOW_G, 4) * (1.0 + s)) for s in (1e-6, 1e-5, 1e-4, 1e-3)]
+    for n, qf in cases:
+        p = LOW_G.with_values(final_q=qf)
+        r = optimize_many([p], objective, stages=n, fallback=False)
+        ref = optimize(p, objective, stages=n, diagnose=False)
+        assert r.solver[0] == "interior" and r.status[0] == "optimal", (n, qf, r.status[0])
+        assert r.certified[0] == 1.0 and r.gap[0] <= CERTIFY_RTOL, (n, qf, r.gap[0])
+        assert ref.success and ref.certified is True, ref.message
+        chutes = list(ref.design.stages_per_parachute)
+        d = evaluate(p, p.deployment_q, list(r.alpha[0, :n]), None, chutes, [])
+        assert meets_constraints(d), (n, qf, d.violations)
+        assert r.value[0] == pytest.approx(ref.value, rel=CERTIFY_RTOL), \
+            (n, qf, r.value[0], ref.value)

@@ -54,6 +54,9 @@ _MAX_HALVINGS = 40
 _BARRIER_FACTOR = 30.0
 #: the start ends at this fraction of q_F (strictly feasible)
 _START_MARGIN = 1.0 - 1e-3
+#: the stationarity residual that rounding y to double precision leaves, per |H_ii y_i|
+#: (16 unit roundoffs, as recopt.optimizer.compiled)
+_ROUNDING = 16.0 * 2.0 ** -53
 
 
 # ---------------------------------------------------------------------------
@@ -154,7 +157,9 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
     max_iter : int
         Iteration bound.
     tol : float
-        Stopping tolerance of eta and of the stationarity residual (scaled objective).
+        Stopping tolerance of eta and of the stationarity residual (scaled objective);
+        the latter is judged against the larger of tol and what rounding y to double
+        precision leaves (|H_ii| eps |y_i|, 16 unit roundoffs).
 
     Returns
     -------
@@ -176,7 +181,11 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
             eta = -(g * lam).sum(1)
             t = _BARRIER_FACTOR * m / np.maximum(eta, 1e-300)
             dual, cent = _residual(grad, g, jac, lam, t)
-            converged |= alive & (eta <= tol) & (np.abs(dual).max(1) <= tol)
+            # stationarity is resolved down to what rounding y alone leaves,
+            # |H_ii| eps |y_i| (far below tol unless an alpha is near ALPHA_MAX, where the
+            # stage costs are steep)
+            floor = _ROUNDING * np.abs(np.diagonal(hess, axis1=1, axis2=2) * y).max(1)
+            converged |= alive & (eta <= tol) & (np.abs(dual).max(1) <= np.maximum(tol, floor))
             work = alive & ~converged
             if not work.any() or iterations.max() >= max_iter:
                 break
@@ -425,10 +434,7 @@ def optimize_columns(objective, stages_per_parachute, *, q0, final_q, weight,
     p = form.power
     with np.errstate(all="ignore"):
         beta = cols["W"][:, None] * xs / cols["DLL"][:, None]
-        # start: the equal alpha of Eq. (19) to just below q_F, strictly inside every bound
-        a_eq = ((_START_MARGIN * cols["qF"] / cols["q0"]) ** (1.0 / n) - 1.0) / \
-            (beta.mean(1) - 1.0)
-        a_eq = np.clip(np.nan_to_num(a_eq, nan=0.5), 1e-3, 1.0 - 1e-3)
+        a_eq = _start_alpha(cols["q0"], cols["qF"], beta)
         start = _stage_table(cols["q0"], np.repeat(a_eq[:, None], n, 1), cols, xs)
         f_ref = np.asarray(start.z[-1] if objective == "altitude" else start.t[-1])
         f_ref = np.where(np.isfinite(f_ref) & (f_ref > 0.0), f_ref, 1.0)
@@ -466,6 +472,18 @@ def optimize_columns(objective, stages_per_parachute, *, q0, final_q, weight,
     out.iterations[:] = sol.iterations
     out.elapsed = time.perf_counter() - t0
     return out
+
+
+def _start_alpha(q0, qf, beta):
+    """The start's equal alpha (Eq. 19) of each problem: it ends at _START_MARGIN q_F, or,
+    where q_F is barely reachable (every alpha near ALPHA_MAX, the lowest end q_low just
+    below q_F), halfway between q_low and q_F in ln q, so that it lies strictly inside
+    both the final-q and the alpha_max rows (as the compiled program's start)."""
+    n = beta.shape[1]
+    q_low = q0 * np.prod(beta + (1.0 - ALPHA_MAX) * (1.0 - beta), axis=1)
+    q_end = np.maximum(_START_MARGIN * qf, np.sqrt(qf * q_low))
+    a_eq = ((q_end / q0) ** (1.0 / n) - 1.0) / (beta.mean(1) - 1.0)
+    return np.clip(np.nan_to_num(a_eq, nan=0.5), 1e-3, 0.5 * (1.0 + ALPHA_MAX))
 
 
 def _design(sol, cols, xs, power):
