@@ -111,3 +111,31 @@ def test_deferred_constraints_read_copy_and_pickle_as_eager_ones(d):
         lazy.defer_constraints(Judged(lazy))
         assert fields(make(lazy).constraints) == want
         assert lazy.feasible == d.feasible
+
+
+def _row(c):
+    return (c.name, c.value, c.limit, c.sense, c.met, str(c))
+
+
+def test_a_deferred_design_reads_copies_and_pickles_as_a_checked_one():
+    # design(checked="deferred") (the optimizer's baseline) makes its constraints and its
+    # diagnosis on first read: the same as the checked design's, in a copy, in a pickle
+    # and in the optimizer's cached baseline (each copy of which makes its own list)
+    from recopt.optimizer.baseline import baseline_design, clear_baselines
+
+    for name in ("low_g", "low_g_no_final_altitude", "limits"):
+        p = PROBLEMS[name].with_report_procedure()
+        checked = design(p)
+        n = checked.operating_stages
+        for d in (design(p, checked="deferred"),
+                  copy.deepcopy(design(p, checked="deferred")),
+                  pickle.loads(pickle.dumps(design(p, checked="deferred")))):
+            assert [_row(c) for c in d.constraints] == [_row(c) for c in checked.constraints]
+            assert [str(x) for x in d.diagnosis] == [str(x) for x in checked.diagnosis], name
+            assert d.feasible == checked.feasible
+        clear_baselines()
+        first = baseline_design(PROBLEMS[name], n)
+        first.diagnosis.append("a caller's own line")
+        again = baseline_design(PROBLEMS[name], n)
+        assert [str(x) for x in again.diagnosis] == [str(x) for x in checked.diagnosis]
+        assert [_row(c) for c in again.constraints] == [_row(c) for c in checked.constraints]

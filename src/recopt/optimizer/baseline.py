@@ -64,8 +64,9 @@ def _baseline_at(problem: Problem, q0: float, n: int, canopy: bool, spp) -> Desi
     """Equal-alpha design at a given q0 (with the existing final canopy if ``canopy``)."""
     p = problem
     if not canopy:
-        if q0 == p.deployment_q:
-            return _report_design(p.with_report_procedure(stages_per_parachute=spp), stages=n)
+        if q0 == p.deployment_q:  # verdicts and diagnosis made where read (often never)
+            return _report_design(p.with_report_procedure(stages_per_parachute=spp), stages=n,
+                                  checked="deferred")
         a = _equal_alpha_to(p, q0, p.shock_factors(n), p.final_q)
         return evaluate(p, q0, [a] * n, None, spp,
                         [Message("equal alpha = {a:.4f} from Eq. (19) with N = {n} at q0 = "
@@ -300,10 +301,13 @@ def fresh(d: Design) -> Design:
     The stage table, the constraints and the problem are shared: nothing changes them
     after :func:`recopt.procedure.evaluate` has built them.
     """
-    # what copy.copy does for a dataclass, without its reduce protocol (on every warm call)
+    # what copy.copy does for a dataclass, without its reduce protocol (on every warm call);
+    # a diagnosis not made yet is made by the copy that reads it, a list of its own
     fresh = object.__new__(type(d))
     fresh.__dict__.update(d.__dict__)
-    fresh.notes, fresh.diagnosis = list(d.notes), list(d.diagnosis)
+    fresh.notes = list(d.notes)
+    if "diagnosis" in d.__dict__:
+        fresh.diagnosis = list(d.diagnosis)
     return fresh
 
 

@@ -513,7 +513,7 @@ def _small_solve(p, s, baseline, weights):
     outcome = smallnlp.solve_once(p, s, baseline, weights)
     if not outcome.converged:
         return None
-    s_in = replace(s, solver="interior")
+    s_in = _with_solver(s, "interior")
     outcome.design = evaluate_outcome(p, s_in, outcome, s.chutes, [])
     if not meets_constraints(outcome.design):
         return None
@@ -543,8 +543,15 @@ def _small_structure(p, s, baseline):
             and _misses_own(baseline, "altitude"))
         if len(_SMALL) >= 512:
             _SMALL.clear()
-        hit = _SMALL[(p, s)] = replace(s, solver="interior") if ok else None
+        hit = _SMALL[(p, s)] = _with_solver(s, "interior") if ok else None
     return hit
+
+
+@functools.lru_cache(maxsize=512)
+def _with_solver(s, solver):
+    """Structure ``s`` answered by ``solver`` (made once per structure: a dataclass's
+    replace costs more than a small structure's whole check)."""
+    return replace(s, solver=solver)
 
 
 def _small_result(p, s, baseline, weights, free, check, deadline):

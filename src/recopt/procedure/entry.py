@@ -15,7 +15,8 @@ from recopt.procedure.flow import flow_chart
 from recopt.procedure.result import Design
 
 
-def design(problem: Problem, stages: int | None = None, *, checked: bool = True) -> Design:
+def design(problem: Problem, stages: int | None = None, *,
+           checked: bool | str = True) -> Design:
     """Carry out the report's design procedure (Section IV) on ``problem``.
 
     Parameters
@@ -26,9 +27,10 @@ def design(problem: Problem, stages: int | None = None, *, checked: bool = True)
         operating_stages``, and the file's ``stages_per_parachute`` when that does not
         add up to it (the stages are then assigned by the DAR, as the optimizer does).
         Default: the fewest that reach q_F (Eq. 20, or its payload-drag form).
-    checked : bool
+    checked : bool or "deferred"
         False: the stages only, without constraints or diagnosis (the computed-load
-        iteration designs many times and checks the last design only).
+        iteration designs many times and checks the last design only). "deferred": the
+        constraints and the diagnosis made on first read (the same ones).
 
     Returns
     -------

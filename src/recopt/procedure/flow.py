@@ -17,10 +17,11 @@ from recopt.procedure.diagnosis import diagnose, stage_count_diagnosis
 from recopt.procedure.evaluation import evaluate
 from recopt.procedure.result import Design
 from recopt.procedure.stage_count import minimum_operating_stages, no_stage_design, unreachable
+from recopt.procedure.verdicts import Judged
 from recopt.util.finite import is_finite
 
 
-def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool = True,
+def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool | str = True,
                alpha_near: float | None = None) -> Design:
     """Carry out the report's design procedure (Section IV) on ``problem``, its shock
     factors given (``[inflation]`` and ``shock_factor = "computed"`` are not read here:
@@ -51,8 +52,11 @@ def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool = T
     else:
         q0 = p.deployment_q
         alphas, areas, method = given_areas(p, q0, n, alphas, notes)
-    d = evaluate(p, q0, alphas, areas, spp, notes, method, checked=checked)
+    d = evaluate(p, q0, alphas, areas, spp, notes, method, checked=checked is True)
     d.required_stages, d.minimum_stages = n_real, n_min
-    if checked:
+    if checked == "deferred":  # the same verdicts and diagnosis, made when first read
+        d.defer_constraints(Judged(d))
+        d.defer_diagnosis(lambda: diagnosis + diagnose(d))
+    elif checked:
         d.diagnosis = diagnosis + diagnose(d)
     return d

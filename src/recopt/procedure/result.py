@@ -154,21 +154,33 @@ class Design:
         self.__dict__.pop("constraints", None)
         self.__dict__["_judged"] = judged
 
+    def defer_diagnosis(self, make) -> None:
+        """Make :attr:`diagnosis` on first read, by ``make()`` (a list), instead of now:
+        the optimizer's baseline is diagnosed only where a caller reads it."""
+        self.__dict__.pop("diagnosis", None)
+        self.__dict__["_diagnose"] = make
+
     def pending_verdicts(self):
         """The :class:`~recopt.procedure.verdicts.Judged` rows of :meth:`defer_constraints`
         while :attr:`constraints` is not made yet, else None."""
         return self.__dict__.get("_judged")
 
     def __getattr__(self, name):
-        # only for an attribute not set: the deferred constraints (defer_constraints)
+        # only for an attribute not set: the deferred constraints (defer_constraints) and
+        # diagnosis (defer_diagnosis)
         if name == "constraints" and "_judged" in self.__dict__:
             made = self.__dict__["constraints"] = self.__dict__.pop("_judged").constraints()
+            return made
+        if name == "diagnosis" and "_diagnose" in self.__dict__:
+            made = self.__dict__["diagnosis"] = self.__dict__.pop("_diagnose")()
             return made
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     def __getstate__(self):
         if "_judged" in self.__dict__:  # a copy or a pickle holds the constraints made
             self.constraints  # noqa: B018 - reading makes them
+        if "_diagnose" in self.__dict__:  # and the diagnosis
+            self.diagnosis  # noqa: B018 - reading makes it
         return self.__dict__
 
     @property
