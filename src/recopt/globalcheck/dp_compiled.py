@@ -65,6 +65,8 @@ _PSI_OF = {"psi_z": "altitude", "psi_t": "time"}
 _EDGE_PARAMS = 10
 #: edges per call of a stage-cost block (:func:`_edge_block`)
 _BLOCK = 16
+#: sources per call of a coarse middle stage's sweep (:func:`_coarse_sweep`)
+_SOURCES = 2
 
 
 def clear_cache() -> None:
@@ -247,11 +249,13 @@ class _Kit:
         values = self.costs(0, q0, q) + self.penalty(1, q)
         stages = []
         for k in range(1, self.n - 1):
-            sweep = _coarse_sweep(width, self.objective)
             psi = self.psi(k, q[:width] / q0)
             state, parts, best = ca.inf * ca.DM.ones(width), ca.vertcat(*psi), []
-            for i in range(points):
-                state, final = sweep(state, parts, ca.vertcat(values[i], q[i], self.common[5:7]))
+            for i in range(0, points, _SOURCES):
+                count = min(_SOURCES, points - i)
+                feed = [v for j in range(i, i + count) for v in (values[j], q[j])]
+                state, final = _coarse_sweep(width, self.objective, count)(
+                    state, parts, ca.vertcat(*feed, self.common[5:7]))
                 best.append(final)
             stages.append((values, psi))
             values = ca.vertcat(*best) + self.penalty(k + 1, q)
@@ -276,8 +280,12 @@ class _Kit:
         offsets = ca.DM(np.arange(-width * factor, width * factor + 1))
         lattice, layers = [None], [None]
         q0, qf = path[0], path[-1]
+        # the ratios of the lattice's nodes within a layer; its factors exp(fine * offsets)
+        # are their middle
+        ratios = ca.exp(fine * ca.DM(np.arange(-(size - 1), size))) if n > 2 else None
+        scale = ratios[size // 2:size // 2 + size] if n > 2 else ca.exp(fine * offsets)
         for k in range(1, n):
-            grid = path[k] * ca.exp(fine * offsets)
+            grid = path[k] * scale
             low = ca.fmax(self.lo[k], qf)
             high = ca.fmin(self.hi[k], q0)
             extra = ca.vertcat(ca.fmin(ca.fmax(low, grid[0]), grid[size - 1]),
@@ -285,7 +293,6 @@ class _Kit:
             lattice.append(grid)
             layers.append(ca.vertcat(grid, extra))
         values = self.costs(0, q0, layers[1]) + self.penalty(1, layers[1])
-        ratios = ca.exp(fine * ca.DM(np.arange(-(size - 1), size)))
         stages = []
         for k in range(1, n - 1):
             psi = self.psi(k, path[k + 1] / path[k] * ratios)
@@ -490,21 +497,27 @@ def _smaller(a, b):
 
 
 @functools.lru_cache(maxsize=None)
-def _coarse_sweep(width, objective):
-    """One source s of a coarse middle stage: (best into targets s .. s + width - 1, psi of
-    the drops 0 .. width - 1 of each part, step (V_s, q_s, w_z, w_t)) -> (best into s + 1
-    .. s + width, the final best into s: no later source reaches it)."""
+def _coarse_sweep(width, objective, count):
+    """``count`` sources s, s + 1, ... of a coarse middle stage in turn: (best into targets
+    s .. s + width - 1, psi of the drops 0 .. width - 1 of each part, step (V and q of each
+    source, then w_z, w_t)) -> (best into s + count .. s + count + width - 1, the final
+    best into s .. s + count - 1: no later source reaches them)."""
     import casadi as ca
 
     parts = len(_PARTS[objective])
-    before = ca.SX.sym("best", width)
+    start = ca.SX.sym("best", width)
     psi = ca.SX.sym("psi", parts * width)
-    step = ca.SX.sym("step", 4)
-    value, q_start, wz, wt = (step[i] for i in range(4))
+    step = ca.SX.sym("step", 2 * count + 2)
+    weights = (step[2 * count], step[2 * count + 1])
     windows = [psi[i * width:(i + 1) * width] for i in range(parts)]
-    best = _smaller(before, value + _scaled_row(objective, windows, q_start, (wz, wt)))
-    return ca.Function(f"recopt_dp_coarse_{objective}_{width}", [before, psi, step],
-                       [ca.vertcat(best[1:], ca.inf), best[0]])
+    before, finals = start, []
+    for j in range(count):
+        value, q_start = step[2 * j], step[2 * j + 1]
+        best = _smaller(before, value + _scaled_row(objective, windows, q_start, weights))
+        finals.append(best[0])
+        before = ca.vertcat(best[1:], ca.inf)
+    return ca.Function(f"recopt_dp_coarse_{objective}_{width}_{count}", [start, psi, step],
+                       [before, ca.vertcat(*finals)])
 
 
 @functools.lru_cache(maxsize=None)
