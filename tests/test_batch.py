@@ -322,6 +322,25 @@ def test_dask_cluster_gives_the_same_table_as_the_local_run(tmp_path, monkeypatc
         pd.testing.assert_frame_equal(_table(tmp_path / local), _table(tmp_path / dask))
 
 
+@pytest.mark.parametrize("chunks, slots", [(20, 2), (21, 2), (3, 2), (1, 4), (0, 2),
+                                            (200, 2), (20, 16), (100, 3)])
+def test_dask_tasks_are_runs_of_consecutive_chunks_that_the_threads_share_evenly(chunks,
+                                                                                   slots):
+    from recopt.batch.pool import DASK_MAX_GROUP, DASK_TASKS_PER_THREAD, dask_groups
+
+    groups = dask_groups(list(range(chunks)), slots)
+    assert [c for g in groups for c in g] == list(range(chunks))  # each once, in order
+    sizes = [len(g) for g in groups]
+    assert all(sizes) and max(sizes, default=0) - min(sizes, default=0) <= 1
+    assert max(sizes, default=0) <= DASK_MAX_GROUP
+    # as many tasks as chunks where there are few; else a multiple of the threads, at
+    # least DASK_TASKS_PER_THREAD each
+    if chunks <= slots * DASK_TASKS_PER_THREAD:
+        assert len(groups) == chunks
+    else:
+        assert len(groups) % slots == 0 and len(groups) >= slots * DASK_TASKS_PER_THREAD
+
+
 def test_a_dask_worker_without_the_runs_token_returns_its_chunk(tmp_path):
     # a worker on another file system, or of an interrupted run whose parts directory
     # a resumed run took over, writes nothing there

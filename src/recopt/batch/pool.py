@@ -156,27 +156,63 @@ def _chunks_dask(client, task, shared, chunks, finished, last=None):
     from dask.distributed import as_completed
 
     try:
-        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+        workers = client.scheduler_info().get("workers", {}).values()
+        slots = max(1, sum(w.get("nthreads", 1) for w in workers))
         [remote] = client.scatter([shared], broadcast=True)
-        queue = iter(chunks)
+        queue = iter(dask_groups(list(chunks), slots))
         futures = []
-        for chunk in queue:
-            futures.append(client.submit(task, remote, chunk, pure=False))
-            if len(futures) >= 4 * n_workers:
+        for group in queue:
+            futures.append(client.submit(_group_task, task, remote, group, pure=False))
+            if len(futures) >= 4 * slots:
                 break
         ac = as_completed(futures, with_results=True)  # gathered as they complete
-        for fut, result in ac:
+        for fut, results in ac:
             if fut.status != "finished":  # cancelled: raise as result() does
                 fut.result()
             fut.release()
-            finished(result)
+            for result in results:
+                finished(result)
             nxt = next(queue, None)
             if nxt is not None:
-                ac.add(client.submit(task, remote, nxt, pure=False))
+                ac.add(client.submit(_group_task, task, remote, nxt, pure=False))
     except BaseException:
         client.close()
         raise
     _close_during(client.close, last)  # its connections and its loop close meanwhile
+
+
+#: a Dask run is cut into at least this many tasks per worker thread (so a slower worker
+#: leaves the others at most a few tasks to wait for) ...
+DASK_TASKS_PER_THREAD = 4
+#: ... and into tasks of at most this many chunks
+DASK_MAX_GROUP = 8
+
+
+def dask_groups(chunks: list, slots: int) -> list:
+    """``chunks`` cut into runs of consecutive chunks, one Dask task each.
+
+    Dask spends milliseconds of CPU on every task (the client's submit and gather, the
+    scheduler's transitions, the worker's execution and reports), CPU the chunks share
+    the cores with: fewer, larger tasks cost less. The runs are as equal as can be
+    (their lengths differ by at most one chunk) and number a multiple of ``slots``
+    (the cluster's worker threads) where there are enough chunks, so that the threads
+    end together.
+    """
+    n = len(chunks)
+    tasks = max(slots * DASK_TASKS_PER_THREAD, -(-n // DASK_MAX_GROUP))
+    tasks = min(n, -(-tasks // slots) * slots)
+    size, extra = divmod(n, tasks) if tasks else (0, 0)
+    groups, start = [], 0
+    for k in range(tasks):
+        stop = start + size + (k < extra)
+        groups.append(chunks[start:stop])
+        start = stop
+    return groups
+
+
+def _group_task(task, shared, chunks):
+    """``task(shared, chunk)`` for each of ``chunks`` (one Dask task), their results."""
+    return [task(shared, chunk) for chunk in chunks]
 
 
 def _close_during(close, last):
