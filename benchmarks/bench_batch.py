@@ -17,7 +17,8 @@ machine (printed with it); nothing here is a pass/fail test.
    from the local runs), each call a fresh process, in interleaved rounds (each ratio
    against the mean of the two runs beside it), with the CPU time of the calling process and of
    the workers beside each wall time (a ratio of CPU times is what the load of other
-   jobs disturbs least); the shipped
+   jobs disturbs least), and of a cluster's CPU the part its workers' task threads took
+   (the rest is its event loops); the shipped
    10,000-case sweep case by case (``vectorize=False``) for reference; and a batch of
    optimized designs (objective altitude, alphas).
 3. Peak memory of a 100,000-case design batch run as a subprocess (``recopt batch``,
@@ -159,6 +160,22 @@ if __name__ == "__main__":
 """
 
 
+def _task_threads_cpu(pid) -> float:
+    """CPU time [s] so far of the threads of process ``pid``'s descendants (the Dask
+    workers) other than each one's main thread, which runs its event loop: the threads
+    that run the tasks (psutil)."""
+    import psutil
+
+    total = 0.0
+    try:
+        for proc in psutil.Process(pid).children(recursive=True):
+            total += sum(t.user_time + t.system_time for t in proc.threads()
+                         if t.id != proc.pid)
+    except psutil.Error:
+        pass
+    return total
+
+
 def _tree_cpu(pid) -> float:
     """CPU time [s] of process ``pid`` and its descendants so far (psutil)."""
     import psutil
@@ -199,15 +216,21 @@ _ROUND = (("local, 2 workers", "2", "parquet"), ("local, 1 worker", "1", "parque
 
 def _timed_run(path, out, where, cluster=None) -> dict:
     """One ``run_batch`` call in a fresh process (:data:`_RUN_SCRIPT`) and its figures."""
-    before = _tree_cpu(cluster.pid) if cluster is not None else 0.0
+    if cluster is not None:
+        before, tasks_before = _tree_cpu(cluster.pid), _task_threads_cpu(cluster.pid)
     done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out, where],
                           capture_output=True, text=True, check=True, cwd=os.path.dirname(out))
     ran, wall, load, load_end, cpu, kids, client, during = done.stdout.split()
-    workers_cpu = (float(kids) if cluster is None else _tree_cpu(cluster.pid) - before)
+    if cluster is None:  # local workers: each one's work is its tasks'
+        workers_cpu = tasks_cpu = float(kids)
+    else:
+        workers_cpu = _tree_cpu(cluster.pid) - before
+        tasks_cpu = _task_threads_cpu(cluster.pid) - tasks_before
     os.remove(out)
     return {"cases": int(ran), "wall": float(wall), "load": float(load),
             "load_end": float(load_end), "parent_cpu": float(cpu), "workers_cpu": workers_cpu,
-            "parent_during": float(during), "client_import": float(client)}
+            "tasks_cpu": tasks_cpu, "parent_during": float(during),
+            "client_import": float(client)}
 
 
 @contextmanager
@@ -345,6 +368,7 @@ def _ratios(runs, rounds) -> dict:
         "client_import": med([x["client_import"] for x in dask + quiet]),
         "median_cpu": {k: (med([x["parent_cpu"] for x in v]), med([x["workers_cpu"] for x in v]))
                        for k, v in runs.items()},
+        "median_tasks_cpu": {k: med([x["tasks_cpu"] for x in v]) for k, v in runs.items()},
     }
 
 
@@ -523,7 +547,14 @@ def main(argv=None) -> int:
               + fmt(f"{x:.2f}x" for x in sc["dask_cpu_over_local"]) + "; "
               "with quiet monitors: " + fmt(f"{x:.2f}x" for x in sc["quiet_over_local"])
               + " in wall time, " + fmt(f"{x:.2f}x" for x in sc["quiet_cpu_over_local"])
-              + " in CPU time.",
+              + " in CPU time. Where the cluster's CPU goes (medians): the workers' threads "
+              "that run the tasks (all but each worker's main thread, psutil) "
+              + fmt(f"{k.removeprefix('Dask LocalCluster, 2 workers').strip(', ') or 'default'}"
+                    f" {tasks:.3f} s of {sc['median_cpu'][k][1]:.3f} s"
+                    for k, tasks in sc["median_tasks_cpu"].items() if k in _DASK)
+              + f" (the local workers: {sc['median_tasks_cpu']['local, 2 workers']:.3f} s); "
+              "the rest is the event loops of the scheduler, the nannies and the workers "
+              "(monitors, heartbeats, the profiler, the tasks' messages).",
               f"CPU time of the column path in one process (chunks of 5,000, table built, "
               f"after a first chunk): {sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
               f"{2 / sc['cpu_per_case']:,.0f} cases/s on 2 cores before pool, part files and "
