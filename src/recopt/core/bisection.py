@@ -87,9 +87,14 @@ def bisect(test, lo: float, hi: float, *, xtol: float = 0.0, rtol: float = 0.0,
     below, above = decided
     steps = 0
     while steps < iterations:
-        # the stopping test written out (not a call: a root of Eq. 19 takes ~45 steps)
-        if (hi / lo - 1.0 <= rtol) if geometric else (hi - lo <= max(xtol, rtol * abs(hi))):
-            return Bracket(lo, hi, geometric, True, None, steps)
+        # the stopping test of _narrow written out (a root of Eq. 19 takes ~45 steps)
+        if geometric:
+            if hi / lo - 1.0 <= rtol:
+                return Bracket(lo, hi, geometric, True, None, steps)
+        else:
+            width = rtol * abs(hi)
+            if hi - lo <= (width if width > xtol else xtol):
+                return Bracket(lo, hi, geometric, True, None, steps)
         mid = math.sqrt(lo * hi) if geometric else 0.5 * (lo + hi)
         if not lo < mid < hi:  # adjacent floats: no trial can narrow the bracket further
             break
@@ -101,5 +106,11 @@ def bisect(test, lo: float, hi: float, *, xtol: float = 0.0, rtol: float = 0.0,
             lo = mid
         else:
             hi = mid
-    closed = (hi / lo - 1.0 <= rtol) if geometric else (hi - lo <= max(xtol, rtol * abs(hi)))
-    return Bracket(lo, hi, geometric, closed, None, steps)
+    return Bracket(lo, hi, geometric, _narrow(lo, hi, xtol, rtol, geometric), None, steps)
+
+
+def _narrow(lo, hi, xtol, rtol, geometric) -> bool:
+    """Whether [lo, hi] meets :func:`bisect`'s stopping tolerance."""
+    if geometric:
+        return hi / lo - 1.0 <= rtol
+    return hi - lo <= max(xtol, rtol * abs(hi))

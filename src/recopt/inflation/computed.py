@@ -190,7 +190,7 @@ class _Iteration:
             )[-self.memory:]
         self.last = (new, residual)
         step = self._extrapolated(new, residual) if self.differences else new
-        step = [min(max(s, v / STEP_FACTOR), v * STEP_FACTOR) for s, v in zip(step, x)]
+        step = [_clamp(s, v / STEP_FACTOR, v * STEP_FACTOR) for s, v in zip(step, x)]
         self.xs = tuple(step) if len(step) > 1 else step[0]
 
     def _extrapolated(self, new, residual):
@@ -247,6 +247,12 @@ def _iterate(problem, evaluate, max_iterations, tolerance):
     return out, state.trial(), max_iterations, False, state.change
 
 
+def _clamp(value, lo, hi):
+    """min(max(value, lo), hi), written out (NaN stays NaN, as there)."""
+    value = lo if lo > value else value
+    return hi if hi < value else value
+
+
 def _all_positive(values) -> bool:
     """Whether every entry of a list of floats is a finite positive number."""
     return all(0.0 < v < math.inf for v in values)
@@ -269,27 +275,33 @@ def least_squares(columns, rhs):
     1e5) is left to :func:`numpy.linalg.lstsq` (an SVD, its minimum-norm solution where A
     is rank deficient). Either is an extrapolation that the next trial checks.
     """
-    m = len(columns)
+    m, mul = len(columns), operator.mul
     chol = []  # the rows of L, A^T A = L L^T
     for i, a in enumerate(columns):
         row = []
         for j in range(i):
-            dot = sum(map(operator.mul, a, columns[j])) - sum(map(operator.mul, row, chol[j]))
+            dot = sum(map(mul, a, columns[j]))
+            if j:  # (an empty sum is 0: left out)
+                dot -= sum(map(mul, row, chol[j]))
             row.append(dot / chol[j][j])
-        square = sum(map(operator.mul, a, a))
-        pivot = square - sum(map(operator.mul, row, row))
+        square = sum(map(mul, a, a))
+        pivot = square - sum(map(mul, row, row)) if row else square
         if not pivot > RANK_TOLERANCE * square:
             return np.linalg.lstsq(np.array(columns).T, np.asarray(rhs), rcond=None)[0].tolist()
         row.append(math.sqrt(pivot))
         chol.append(row)
     y = []  # L y = A^T rhs
     for i, a in enumerate(columns):
-        y.append((sum(map(operator.mul, a, rhs)) - sum(map(operator.mul, chol[i], y)))
-                 / chol[i][i])
+        dot = sum(map(mul, a, rhs))
+        if i:
+            dot -= sum(map(mul, chol[i], y))
+        y.append(dot / chol[i][i])
     gamma = [0.0] * m  # L^T gamma = y
     for i in reversed(range(m)):
-        later = sum(chol[k][i] * gamma[k] for k in range(i + 1, m))
-        gamma[i] = (y[i] - later) / chol[i][i]
+        value = y[i]
+        if i + 1 < m:
+            value -= sum(chol[k][i] * gamma[k] for k in range(i + 1, m))
+        gamma[i] = value / chol[i][i]
     return gamma
 
 

@@ -184,6 +184,9 @@ class _Fills:
     timeline: bool
     #: each stage flown again with its drag area scaled (``slope_step``), else empty
     scaled: list = field(default_factory=list)
+    #: per stage, where it reaches its end q within its fill (:func:`_end_in_fill`), as
+    #: found for the drag area the next stage inflates from, or _UNKNOWN
+    hits: list = field(default_factory=list)
 
     def flies(self, design, model) -> bool:
         """Whether these are the inflations of ``design`` under ``model``."""
@@ -229,7 +232,7 @@ def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
                       j_fill * copies, overinflation=c_k * copies,
                       overinflation_time=t_k * copies, **flight) if count else []
     fills, scaled = fills[:count], fills[count:]
-    ends = []
+    ends, hits = [], []
     for n in range(count):
         if roles[n] != "reefed" and ends[-1][2] != previous[n]:
             # the previous stage disreefed mid-fill: this one grows from the area reached
@@ -240,16 +243,19 @@ def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
                               overinflation_time=[t_k[n]] * copies, **flight)
             fills[n], scaled[n:n + copies - 1] = again[0], again[1:]
         q_end, q_s = float(seq.q_disreef[n]), float(seq.q_start[n])
+        hits.append(_UNKNOWN)
         if timeline:
-            ends.append(_stage_end(fills[n], speeds[n], 0.0, q_end, q_s, areas[n], **flight))
+            with np.errstate(all="ignore"):
+                ends.append(_stage_end(fills[n], speeds[n], 0.0, q_end, q_s, areas[n],
+                                       **flight))
         elif n + 1 < count and roles[n + 1] != "reefed":
-            ends.append((math.nan, math.nan, _end_area(fills[n], speeds[n], q_end, q_s,
-                                                       areas[n], rho)))
+            hits[n] = hit = _end_in_fill(fills[n], speeds[n], q_end, q_s, areas[n], rho)
+            ends.append((math.nan, math.nan, areas[n] if hit is None else hit[2]))
         else:
             ends.append((math.nan, math.nan, areas[n]))
     return _Fills(chute, roles, n_fill, j_fill, c_k, t_k, d0, areas, speeds, previous, t_f,
                   fills, ends, alt0 - altitude, [float(q) for q in seq.q_start[:count]],
-                  model, timeline, scaled)
+                  model, timeline, scaled, hits)
 
 
 #: relative change of a stage's drag area for the slope of its effective X_S
@@ -354,9 +360,11 @@ def opening_loads(design, model: InflationModel | None = None, flown=None) -> In
     if flown is not None and flown.flies(design, model):
         f = flown
         if not f.timeline:
-            f.ends = [_stage_end(fill, f.speeds[n], 0.0, float(seq.q_disreef[n]),
-                                 f.q_start[n], f.areas[n], weight=W, gravity=g, density=rho,
-                                 payload_drag_area=P) for n, fill in enumerate(f.fills)]
+            with np.errstate(all="ignore"):  # a stage that never ends: NaN
+                f.ends = [_stage_end(fill, f.speeds[n], 0.0, float(seq.q_disreef[n]),
+                                     f.q_start[n], f.areas[n], weight=W, gravity=g,
+                                     density=rho, payload_drag_area=P, hit=f.hits[n])
+                          for n, fill in enumerate(f.fills)]
             f.timeline = True
     else:
         f = _fly_stages(design, model)
@@ -400,30 +408,30 @@ def _end_in_fill(fill, speed, q_end, q_start, steady, density):
     return fill.crossing(q_end, falls)
 
 
-def _end_area(fill, speed, q_end, q_start, steady, density):
-    """Canopy drag area [ft^2] where a stage ends (see :func:`_stage_end`)."""
-    hit = _end_in_fill(fill, speed, q_end, q_start, steady, density)
-    return steady if hit is None else hit[2]
+#: a stage's crossing of its end q not yet looked for (:attr:`_Fills.hits`)
+_UNKNOWN = object()
 
 
 def _stage_end(fill, speed, altitude, q_end, q_start, steady, *, weight, gravity, density,
-               payload_drag_area):
+               payload_drag_area, hit=_UNKNOWN):
     """Duration [s], altitude loss [ft] and final drag area [ft^2] of a stage.
 
     The stage ends where q reaches the closed form's ``q_end`` (its disreef q, or q_F),
     in the sense the closed form crosses it (falling for a decelerating stage): during
     the inflation if it gets there first, else after it on the steady drag area, where
     Eqs. (43)-(55) give time and altitude in closed form. NaN when the steady drag area
-    never gets there (the design's own stage then never disreefs either).
+    never gets there (the design's own stage then never disreefs either); the caller
+    holds ``numpy.errstate(all="ignore")`` for that. ``hit``: :func:`_end_in_fill`'s
+    answer, where already found.
     """
-    hit = _end_in_fill(fill, speed, q_end, q_start, steady, density)
+    if hit is _UNKNOWN:
+        hit = _end_in_fill(fill, speed, q_end, q_start, steady, density)
     if hit is not None:
         t, state, area = hit
         return t, 0.0 if state is None else altitude - float(state[1]), area
     q_a = 0.5 * density * float(fill.end[2]) ** 2
     q_t = float(staging.terminal_q(weight, steady, payload_drag_area))
-    with np.errstate(all="ignore"):
-        alpha = float(staging.alpha_from_q(np.float64(q_a), q_t, q_end))
-        dt = float(staging.stage_time(np.float64(q_a), q_t, alpha, density, gravity))
-        dz = float(staging.stage_altitude(np.float64(q_t), alpha, density, gravity))
+    alpha = float(staging.alpha_from_q(np.float64(q_a), q_t, q_end))
+    dt = float(staging.stage_time(np.float64(q_a), q_t, alpha, density, gravity))
+    dz = float(staging.stage_altitude(np.float64(q_t), alpha, density, gravity))
     return fill.duration + dt, altitude - float(fill.end[1]) + dz, steady
