@@ -59,7 +59,7 @@ def _no_build(monkeypatch):
         raise AssertionError(f"built although cached: {args!r:.200}")
 
     for module, name in ((fatrop, "build"), (ipopt, "build"), (compiled, "_functions"),
-                         (kkt, "_build"), (table, "_function")):
+                         (kkt, "_build"), (kkt, "_build_second_order"), (table, "_function")):
         monkeypatch.setattr(module, name, refuse)
 
 

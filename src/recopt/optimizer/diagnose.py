@@ -359,7 +359,6 @@ def _largest_q0_below_altitude_limit(p, s):
     """
     from recopt.optimizer import relaxed
     from recopt.optimizer.result import meets_constraints
-    from recopt.optimizer.table import stage_table
     from recopt.procedure import evaluate
 
     z_lim = altitude_limit(p)
@@ -381,6 +380,7 @@ def _largest_q0_below_altitude_limit(p, s):
     above = relaxed.relaxed_altitude(p, s.n, q0 * (1.0 + 1e-6))
     if above is None or not _misses_altitude_limits(p, above.lower):
         return None
+    # on floats: one evaluation, where the stage table's Function costs a hundred to build
     d = evaluate(p.with_values(deployment_q=q0), q0, list(r.alphas), None, list(s.chutes), [],
-                 method="relaxed altitude minimum", table=stage_table)
+                 method="relaxed altitude minimum")
     return q0 if meets_constraints(d) else None

@@ -227,18 +227,41 @@ def _limits(p):
     return p.altitude_limit, p.max_time, p.max_cutter_time
 
 
-@dataclass(frozen=True)
 class _Functions:
-    """The CasADi Functions of one form and its constraint names (rows of g)."""
+    """The CasADi Functions of one form and its constraint names (rows of g).
 
-    first: object  #: (y, data) -> (f, grad f, g, jac g)
-    hess: object  #: (y, lam, data) -> Hessian of the Lagrangian
-    every: object  #: (y, lam, data) -> (f, grad f, g, jac g, Hessian): one call per step
-    names: list
+    ``first`` is built (or loaded from the build cache) with the form; ``hess`` and
+    ``every`` hold the Hessian, most of the form's instructions, and are built (or
+    loaded) on first use: a duality gap that the first multipliers close never needs
+    them, so a process that only certifies neither builds nor stores them.
+    """
+
+    def __init__(self, form, first, names):
+        self.form = form
+        self.first = first  #: (y, data) -> (f, grad f, g, jac g)
+        self.names = names
+        self._second = None
+
+    @property
+    def hess(self):
+        """(y, lam, data) -> Hessian of the Lagrangian."""
+        return self._second_order()[0]
+
+    @property
+    def every(self):
+        """(y, lam, data) -> (f, grad f, g, jac g, Hessian): one call per step."""
+        return self._second_order()[1]
+
+    def _second_order(self):
+        if self._second is None:  # two threads may both build it: the same Functions
+            self._second = buildcache.built("kkt_second_order", self.form,
+                                            lambda: _build_second_order(self.form))
+        return self._second
 
 
-def _build(form: ConvexForm):
-    """The form's CasADi Functions (:class:`_Functions`) and its constraint names."""
+def _trace(form: ConvexForm):
+    """(y, data, lam symbols, [f, grad f, g, jac g], constraint names) of the form's
+    program, the closed form traced in CasADi."""
     import casadi as ca
 
     n = form.stages
@@ -253,11 +276,27 @@ def _build(form: ConvexForm):
     gv = ca.vertcat(*rows.exprs)
     lam = ca.SX.sym("lam", gv.shape[0])
     parts = [ca.densify(e) for e in (f, ca.gradient(f, y), gv, ca.jacobian(gv, y))]
+    return y, d, lam, parts, rows.names
+
+
+def _build(form: ConvexForm):
+    """(the form's ``first`` Function, its constraint names)."""
+    import casadi as ca
+
+    y, d, _, parts, names = _trace(form)
+    return ca.Function("recopt_kkt", [y, d], parts), names
+
+
+def _build_second_order(form: ConvexForm):
+    """(the form's ``hess`` Function, its ``every`` Function)."""
+    import casadi as ca
+
+    y, d, lam, parts, _ = _trace(form)
+    f, gv = parts[0], parts[2]
     hessian = ca.densify(ca.hessian(f + ca.dot(lam, gv), y)[0])
-    first = ca.Function("recopt_kkt", [y, d], parts)
     hess = ca.Function("recopt_kkt_hess", [y, lam, d], [hessian])
     every = ca.Function("recopt_kkt_all", [y, lam, d], parts + [hessian])
-    return _Functions(first, hess, every, rows.names)
+    return hess, every
 
 
 class _Symbols:
@@ -356,7 +395,8 @@ def functions(form: ConvexForm) -> _Functions:
     """The cached CasADi Functions of ``form`` (built on first use)."""
     hit = _CACHE.get(form)
     if hit is None:
-        hit = _CACHE[form] = buildcache.built("kkt", form, lambda: _build(form))
+        hit = _CACHE[form] = _Functions(form, *buildcache.built("kkt", form,
+                                                                lambda: _build(form)))
     return hit
 
 
@@ -479,7 +519,7 @@ def _bound(form, data, y, box, target, passes=3, lam_given=None):
     tightens it. Stops once the bound is within ``target`` (f value, gap) of f.
     ``lam_given`` (multipliers of the program's rows, >= 0) is tried first, at y.
     """
-    hess_fun, names = _buffer(form, "hess"), functions(form).names
+    names = functions(form).names
     best, stat, lam_best = -math.inf, math.nan, np.zeros(len(names))
     f_value, tol = target
     for i in range(passes + 1):
@@ -493,7 +533,7 @@ def _bound(form, data, y, box, target, passes=3, lam_given=None):
             best, stat, lam_best = bound, s, lam
         if f_value - best <= tol or not (lam > 0.0).any():
             break
-        hess = hess_fun(y[None], lam[None], data[None])[0][0]
+        hess = _buffer(form, "hess")(y[None], lam[None], data[None])[0][0]
         if not (np.isfinite(hess).all() and all(np.isfinite(a).all() for a in parts)):
             break
         y = _newton(y, lam, parts, hess)

@@ -470,7 +470,6 @@ def _relaxed_out_of_reach(p, s, baseline, weights):
     objective's own), so that design is its optimum and the problem is infeasible. None
     elsewhere (the solvers answer)."""
     from recopt.optimizer import relaxed
-    from recopt.optimizer.table import stage_table
 
     if s.objective != "altitude" or s.free_q0 or s.solver != "fatrop" or \
             p.altitude_limit is None or not relaxed.applies(p, s):
@@ -483,8 +482,9 @@ def _relaxed_out_of_reach(p, s, baseline, weights):
     r = relaxed.relaxed_altitude(p, s.n)
     if r is None or not r.converged or not all(0.0 <= a <= ALPHA_MAX for a in r.alphas):
         return None
+    # on floats: one evaluation, where the stage table's Function costs a hundred to build
     d = evaluate(p, p.deployment_q, list(r.alphas), None, list(s.chutes), [],
-                 method="optimal (altitude, closed form)", table=stage_table)
+                 method="optimal (altitude, closed form)")
     viol = violated(d)
     if not viol or not all(c.name in OWN_LIMITS["altitude"] for c in viol):
         return None
