@@ -9,7 +9,7 @@ import re
 import pytest
 
 from helpers import cli, problem, problem_path
-from recopt.optimizer import compiled, engine, fatrop, ipopt, kkt, optimize, table
+from recopt.optimizer import compiled, engine, fatrop, ipopt, kkt, optimize, smallnlp, table
 from recopt.util import buildcache
 
 LOW_G = problem("low_g")
@@ -29,6 +29,7 @@ def _forget_in_memory():
     engine.clear_cache()
     compiled.clear_cache()
     kkt.clear_cache()
+    smallnlp.clear_cache()
     table._table.cache_clear()
 
 

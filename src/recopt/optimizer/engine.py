@@ -22,8 +22,8 @@ from recopt.optimizer.formulation import (
     nlp_data,
     variable_bounds,
 )
-from recopt.optimizer.table import stage_table
 from recopt.procedure import Design, evaluate
+from recopt.procedure.evaluation import float_table
 from recopt.procedure.verdicts import Judged
 from recopt.units import Message, Quantity
 from recopt.util import buildcache
@@ -232,13 +232,18 @@ def solve_once(problem, s: Structure, baseline: Design, weights, start_alphas=No
 
 def evaluate_outcome(problem, s: Structure, outcome: SolveOutcome, spp, notes,
                      checked=True) -> Design:
-    """The solution as a Design, every constraint re-evaluated by the closed form
-    (``checked`` False: the stage table only, as :func:`recopt.procedure.evaluate`)."""
+    """The solution as a Design, every constraint re-evaluated by the closed form on floats
+    (``checked`` False: the stage table only, as :func:`recopt.procedure.evaluate`).
+
+    One evaluation per solve, after a solve that costs milliseconds: on floats it costs
+    about as much as a call of the stage table's Function (:mod:`recopt.optimizer.table`:
+    less for two or three stages, a fraction of a millisecond more for six), and nothing
+    to build or load in a process's first solve."""
     q0, alphas, areas = decode(s, outcome.layout, outcome.x, outcome.values, problem)
     areas = None if all(a is None for a in areas) else areas
-    table = stage_table
+    table = None
     if outcome.layout.ocp:
-        seq = stage_table(problem, q0, alphas, areas)
+        seq = float_table(problem, q0, alphas, areas)
         alphas, snapped = fatrop.snap_final_q(problem, alphas, seq)
         if snapped:
             notes = list(notes) + ["alpha_N re-solved so that q_DRN = q_F exactly (Eqs. 12, "

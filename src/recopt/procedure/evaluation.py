@@ -43,8 +43,9 @@ def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachut
         out = [min(c, max_parachute_stages) for c in out]
     return out
 
-def _float_table(p, q0, alphas, drag_areas):
-    """``stage_sequence`` on floats, every column a list of floats."""
+def float_table(p, q0, alphas, drag_areas):
+    """``stage_sequence`` of the problem ``p`` on floats, every column a list of floats
+    (:func:`evaluate`'s default ``table``)."""
     with np.errstate(all="ignore"):  # a stage that never disreefs: NaN, judged below
         seq = staging.stage_sequence(np.float64(q0), alphas, p.weight, p.design_limit_load,
                                      p.shock_factors(len(alphas)), p.density, p.gravity,
@@ -82,7 +83,7 @@ def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute
     n = len(alphas)
     alphas = list(map(float, alphas))
     areas = None if drag_areas is None else list(drag_areas)
-    seq = _float_table(p, q0, alphas, areas) if table is None else table(p, q0, alphas, areas)
+    seq = float_table(p, q0, alphas, areas) if table is None else table(p, q0, alphas, areas)
     if stages_per_parachute is not None and sum(stages_per_parachute) != n:
         raise ProblemError("[design] stages_per_parachute", list(stages_per_parachute),
                            f"must add up to the {n} operating stages", p.source)
