@@ -445,7 +445,7 @@ def test_the_old_name_of_the_bracket_warns_and_still_works():
         assert gc.EnvelopeResult is gc.DeploymentQBracket
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(st.lists(st.sampled_from([0.0, -1.5, 2.0, 1e-300, 7.25, 3.0e5]), min_size=1,
                 max_size=40))
 def test_distinct_sorted_equals_numpy_unique(values):

@@ -148,7 +148,10 @@ def test_calls_from_several_threads_get_their_own_answers():
 
 
 @pytest.mark.parametrize("q0, n", [(300.0, 3), (200.0, 2)])
-@pytest.mark.parametrize("objective", ["altitude", "time", "weighted"])
+# each objective builds its own programs and IPOPT solver (about a CPU second): the quick
+# loop keeps the time objective's cases
+@pytest.mark.parametrize("objective", [pytest.param("altitude", marks=pytest.mark.slow), "time",
+                                       pytest.param("weighted", marks=pytest.mark.slow)])
 def test_an_active_cutter_limit_is_solved_here_and_agrees_with_ipopt(q0, n, objective):
     """No payload drag, no canopy, a cutter limit (the compiled convex program does not take
     it): the interior point answers, with the limit active (0.9 of the cutter time of the
