@@ -98,6 +98,19 @@ def load_limited_problem(draw, q0_ratio=(1.5, 40.0), min_drag_area_ratios=(None,
                    min_drag_area_ratio=dar, max_cutter_time=cutter, name="hypothesis")
 
 
+def lowest_final_q(p, n) -> float:
+    """The lowest q_DRN any design of ``p`` reaches in n load-limited stages with every
+    alpha <= ALPHA_MAX: q_DRn = q_DR(n-1) (beta + (1 - alpha)(1 - beta)), beta = W X_S / DLL
+    (Eqs. 2-4)."""
+    from recopt.optimizer import ALPHA_MAX
+
+    q = p.deployment_q
+    for x in p.shock_factors(n):
+        beta = p.weight * x / p.design_limit_load
+        q *= beta + (1.0 - ALPHA_MAX) * (1.0 - beta)
+    return q
+
+
 def parachute_split(draw, most: int) -> tuple[int, ...]:
     """Operating stages per parachute for hypothesis: N in 1..``most``, on one or two parachutes."""
     from hypothesis import strategies as st

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
-from helpers import examples, load_limited_problem, parachute_split, problem
+from helpers import examples, load_limited_problem, lowest_final_q, parachute_split, problem
 from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, compiled, kkt, optimize
 from recopt.optimizer.certify import check_value
 from recopt.optimizer.result import meets_constraints
@@ -238,24 +238,13 @@ def test_a_start_missing_the_own_limit_with_a_feasible_optimum_is_compiled():
     assert _answer(optimize(p, "altitude", diagnose=False)) == _answer(r)
 
 
-def _lowest_final_q(p, n):
-    """The lowest q_DRN any design of ``p`` reaches in n load-limited stages with every
-    alpha <= ALPHA_MAX: q_DRn = q_DR(n-1) (beta + (1 - alpha)(1 - beta)), beta = W X_S / DLL
-    (Eqs. 2-4)."""
-    q = p.deployment_q
-    for x in p.shock_factors(n):
-        beta = p.weight * x / p.design_limit_load
-        q *= beta + (1.0 - ALPHA_MAX) * (1.0 - beta)
-    return q
-
-
 @settings(max_examples=examples(12), deadline=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(3, 8), st.sampled_from(["altitude", "time"]),
        st.floats(-6.0, math.log10(3e-3)))
 # low g N = 5, q_F = 33.04 psf: every alpha within 6e-4 of ALPHA_MAX, the last two at it
-@example(5, "altitude", math.log10(33.04 / _lowest_final_q(LOW_G, 5) - 1.0))
-@example(5, "time", math.log10(33.02 / _lowest_final_q(LOW_G, 5) - 1.0))
+@example(5, "altitude", math.log10(33.04 / lowest_final_q(LOW_G, 5) - 1.0))
+@example(5, "time", math.log10(33.02 / lowest_final_q(LOW_G, 5) - 1.0))
 @example(7, "time", -2.658203125)
 @pytest.mark.slow
 def test_final_q_barely_reachable_is_certified(n, objective, log_slack):
@@ -268,7 +257,7 @@ def test_final_q_barely_reachable_is_certified(n, objective, log_slack):
     # can lie above IPOPT's feasible point by more than CERTIFY_RTOL (N = 7, time, slack
     # 2.2e-3: by 2.1e-6), and a disagreement withholds the certificate. No independent
     # method may find a better point than the reference, though
-    p = LOW_G.with_values(final_q=_lowest_final_q(LOW_G, n) * (1.0 + 10.0 ** log_slack))
+    p = LOW_G.with_values(final_q=lowest_final_q(LOW_G, n) * (1.0 + 10.0 ** log_slack))
     r = optimize(p, objective, stages=n, diagnose=False)
     ref = optimize(p, objective, stages=n, solver="ipopt", check="full", diagnose=False)
     assert r.success and r.status == "optimal" and meets_constraints(r.design)

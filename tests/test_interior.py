@@ -13,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from helpers import examples, load_limited_problem, parachute_split, problem
+from helpers import examples, load_limited_problem, lowest_final_q, parachute_split, problem
 from recopt.optimizer import (
     ALPHA_MAX,
     CERTIFY_RTOL,
@@ -199,17 +199,6 @@ def test_no_strictly_feasible_start_falls_back_to_optimize():
     assert unsolved.status[0] == "not_converged" and not unsolved.success[0]
 
 
-def _lowest_final_q(p, n):
-    """The lowest q_DRN any design of ``p`` reaches in n load-limited stages with every
-    alpha <= ALPHA_MAX: q_DRn = q_DR(n-1) (beta + (1 - alpha)(1 - beta)), beta = W X_S / DLL
-    (Eqs. 2-4)."""
-    q = p.deployment_q
-    for x in p.shock_factors(n):
-        beta = p.weight * x / p.design_limit_load
-        q *= beta + (1.0 - ALPHA_MAX) * (1.0 - beta)
-    return q
-
-
 @pytest.mark.parametrize("objective", ["altitude", "time"])
 def test_final_q_barely_reachable_is_solved_in_the_batch(objective):
     # q_F just above the lowest q_DRN reachable with alpha <= ALPHA_MAX (low g, N = 5 at
@@ -220,7 +209,7 @@ def test_final_q_barely_reachable_is_solved_in_the_batch(objective):
     # optimize()'s certified optimum within CERTIFY_RTOL (both within it of a proven
     # lower bound of the same minimum)
     cases = [(5, qf) for qf in (33.02, 33.04, 33.06)] + \
-        [(4, _lowest_final_q(LOW_G, 4) * (1.0 + s)) for s in (1e-6, 1e-5, 1e-4, 1e-3)]
+        [(4, lowest_final_q(LOW_G, 4) * (1.0 + s)) for s in (1e-6, 1e-5, 1e-4, 1e-3)]
     for n, qf in cases:
         p = LOW_G.with_values(final_q=qf)
         r = optimize_many([p], objective, stages=n, fallback=False)
