@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from recopt.optimizer import kkt
-from recopt.optimizer.constants import ALPHA_MAX
+from recopt.optimizer.constants import ALPHA_MAX, BARRIER_FACTOR, ROUNDING, START_MARGIN
 from recopt.optimizer.graph import BufferedCall
 from recopt.optimizer.table import COLUMNS, table_columns, table_function, table_row
 from recopt.util import buildcache
@@ -62,13 +62,6 @@ CACHE_SIZE = 64
 #: stopping tolerance on eta and on the stationarity residual (scaled objective): the
 #: duality gap it leaves at the re-evaluated design is below 1e-8, far below CERTIFY_RTOL
 TOLERANCE = 1e-9
-#: the stationarity residual that rounding y to double precision leaves, per |H_ii y_i|
-#: (16 unit roundoffs)
-_ROUNDING = 16.0 * 2.0 ** -53
-#: barrier factor mu of t = mu m / eta (as recopt.optimizer.interior)
-_BARRIER_FACTOR = 30.0
-#: the start ends at this fraction of q_F (strictly feasible)
-_START_MARGIN = 1.0 - 1e-3
 #: fraction of the largest step to the boundary of lam >= 0 and g <= 0
 _TO_BOUNDARY = 0.99
 _CACHE: dict = {}
@@ -164,7 +157,7 @@ def _functions(form):
     alpha_max = d[names.index("alpha_max")]
     beta = [w * d[len(names) + k] / dll for k in range(n)]
 
-    # start: the equal alpha (Eq. 19) that ends at _START_MARGIN q_F, inside (0, 1); where
+    # start: the equal alpha (Eq. 19) that ends at START_MARGIN q_F, inside (0, 1); where
     # q_F is barely reachable (every alpha near alpha_max, the lowest end q_low just
     # below q_F) it ends halfway between them in ln q instead, so that it stays strictly
     # inside both the final-q and the alpha_max rows
@@ -172,7 +165,7 @@ def _functions(form):
     q_low = q_ref
     for k in range(n):
         q_low = q_low * (beta[k] + (1.0 - alpha_max) * (1.0 - beta[k]))
-    q_end = ca.fmax(_START_MARGIN * qf, ca.sqrt(qf * q_low))
+    q_end = ca.fmax(START_MARGIN * qf, ca.sqrt(qf * q_low))
     a_eq = ((q_end / q_ref) ** (1.0 / n) - 1.0) / (mean_beta - 1.0)
     a_eq = ca.fmin(ca.fmax(a_eq, 1e-3), 0.5 * (1.0 + alpha_max))
     v, y0 = ca.SX(1.0), []
@@ -208,7 +201,7 @@ def _functions(form):
     inv_g = 1.0 / g
     hmat = hess - ca.mtimes(jac_in.T, ca.mtimes(ca.diag(lam * inv_g), jac_in))
     hmat = hmat + 1e-14 * (1.0 + ca.mmax(ca.fabs(ca.diag(hmat)))) * ca.SX.eye(ny)
-    t = _BARRIER_FACTOR * m / ca.fmax(eta, 1e-300)
+    t = BARRIER_FACTOR * m / ca.fmax(eta, 1e-300)
     cent = -lam * g - 1.0 / t
     dy = _ldl_apply(_ldl(hmat), -dual - ca.mtimes(jac_in.T, cent * inv_g))
     jdy = ca.mtimes(jac_in, dy)
@@ -218,7 +211,7 @@ def _functions(form):
     # the stationarity residual is resolved down to what rounding y alone leaves,
     # |H_ii| eps |y_i| (far below TOLERANCE unless an alpha is near alpha_max, where the
     # stage costs are steep); a row that rounds to g >= 0 ends the solve (no 1 / g)
-    floor = _ROUNDING * ca.mmax(ca.fabs(ca.diag(hess)) * ca.fabs(y))
+    floor = ROUNDING * ca.mmax(ca.fabs(ca.diag(hess)) * ca.fabs(y))
     residual = ca.fmax(eta, TOLERANCE * ca.mmax(ca.fabs(dual)) / ca.fmax(TOLERANCE, floor))
     done = ca.logic_or(residual <= TOLERANCE, ca.mmax(g) >= 0.0)
     step = _TO_BOUNDARY * (1.0 - done) / push

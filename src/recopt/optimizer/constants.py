@@ -14,7 +14,7 @@ from recopt.units import Message, Quantity
 __all__ = ["OBJECTIVES", "OBJECTIVE_KINDS", "FREE_VARIABLES", "ALPHA_MAX", "W_MAX",
            "FEASIBILITY_RTOL", "PAYLOAD_LOAD_MARGIN", "CERTIFY_RTOL", "ENVELOPE_RTOL",
            "ENVELOPE_GRID", "ENVELOPE_EVALUATIONS", "CHECK_MODES", "ACTIVE_TOL", "OWN_LIMITS",
-           "DEFAULT_TIME_LIMIT"]
+           "DEFAULT_TIME_LIMIT", "BARRIER_FACTOR", "START_MARGIN", "ROUNDING"]
 
 #: objective name -> description (units of ``OptimizationResult.value``)
 #: (the unit is a field of each Message, so ``.render("si")`` names the SI unit)
@@ -64,3 +64,15 @@ ACTIVE_TOL = 1e-6  #: scaled constraint value above which a constraint counts as
 #: objective -> the problem's limits on the objective itself (left out of the NLP)
 OWN_LIMITS = {"altitude": ("max_altitude_loss", "final_altitude"), "time": ("max_time",),
               "cutter_time": ("max_cutter_time",)}
+
+# the primal-dual interior points of recopt.optimizer.interior (numpy, many problems) and
+# recopt.optimizer.compiled (one compiled program): the same method, the same constants
+#: mu of the method: the barrier parameter t aims at mu m / eta each step (Boyd and
+#: Vandenberghe suggest 10-20; 30 takes 8 iterations instead of 10-11 on these programs,
+#: with the same answers)
+BARRIER_FACTOR = 30.0
+#: the start ends at this fraction of q_F (strictly feasible)
+START_MARGIN = 1.0 - 1e-3
+#: the stationarity residual that rounding y to double precision leaves, per |H_ii y_i|
+#: (16 unit roundoffs)
+ROUNDING = 16.0 * 2.0 ** -53

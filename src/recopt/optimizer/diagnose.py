@@ -380,7 +380,7 @@ def _largest_q0_below_altitude_limit(p, s):
     above = relaxed.relaxed_altitude(p, s.n, q0 * (1.0 + 1e-6))
     if above is None or not _misses_altitude_limits(p, above.lower):
         return None
-    # on floats: one evaluation, where the stage table's Function costs a hundred to build
+    # on floats: building the stage table's Function costs more than this one call saves
     d = evaluate(p.with_values(deployment_q=q0), q0, list(r.alphas), None, list(s.chutes), [],
                  method="relaxed altitude minimum")
     return q0 if meets_constraints(d) else None

@@ -235,10 +235,9 @@ def evaluate_outcome(problem, s: Structure, outcome: SolveOutcome, spp, notes,
     """The solution as a Design, every constraint re-evaluated by the closed form on floats
     (``checked`` False: the stage table only, as :func:`recopt.procedure.evaluate`).
 
-    One evaluation per solve, after a solve that costs milliseconds: on floats it costs
-    about as much as a call of the stage table's Function (:mod:`recopt.optimizer.table`:
-    less for two or three stages, a fraction of a millisecond more for six), and nothing
-    to build or load in a process's first solve."""
+    On floats, one evaluation per solve costs about what a call of the stage table's
+    Function (:mod:`recopt.optimizer.table`) costs, and needs nothing built or loaded in a
+    process's first solve."""
     q0, alphas, areas = decode(s, outcome.layout, outcome.x, outcome.values, problem)
     areas = None if all(a is None for a in areas) else areas
     table = None

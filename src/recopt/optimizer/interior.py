@@ -34,7 +34,14 @@ import numpy as np
 
 from recopt.core import staging
 from recopt.optimizer import graph, kkt
-from recopt.optimizer.constants import ALPHA_MAX, CERTIFY_RTOL, FEASIBILITY_RTOL
+from recopt.optimizer.constants import (
+    ALPHA_MAX,
+    BARRIER_FACTOR,
+    CERTIFY_RTOL,
+    FEASIBILITY_RTOL,
+    ROUNDING,
+    START_MARGIN,
+)
 from recopt.optimizer.kkt import MANY_OBJECTIVES, supported_form
 
 __all__ = ["MAX_ITER", "TOLERANCE", "MANY_OBJECTIVES", "ManyResult", "supported_form",
@@ -48,15 +55,6 @@ MAX_ITER = 60
 #: too
 TOLERANCE = 1e-10
 _MAX_HALVINGS = 40
-#: mu of the method: the barrier parameter t aims at mu m / eta each step (Boyd and
-#: Vandenberghe suggest 10-20; 30 takes 8 iterations instead of 10-11 on these programs,
-#: with the same answers)
-_BARRIER_FACTOR = 30.0
-#: the start ends at this fraction of q_F (strictly feasible)
-_START_MARGIN = 1.0 - 1e-3
-#: the stationarity residual that rounding y to double precision leaves, per |H_ii y_i|
-#: (16 unit roundoffs, as recopt.optimizer.compiled)
-_ROUNDING = 16.0 * 2.0 ** -53
 
 
 # ---------------------------------------------------------------------------
@@ -179,12 +177,12 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
         eye = np.eye(ev.ny)
         for _ in range(max_iter + 1):
             eta = -(g * lam).sum(1)
-            t = _BARRIER_FACTOR * m / np.maximum(eta, 1e-300)
+            t = BARRIER_FACTOR * m / np.maximum(eta, 1e-300)
             dual, cent = _residual(grad, g, jac, lam, t)
             # stationarity is resolved down to what rounding y alone leaves,
             # |H_ii| eps |y_i| (far below tol unless an alpha is near ALPHA_MAX, where the
             # stage costs are steep)
-            floor = _ROUNDING * np.abs(np.diagonal(hess, axis1=1, axis2=2) * y).max(1)
+            floor = ROUNDING * np.abs(np.diagonal(hess, axis1=1, axis2=2) * y).max(1)
             converged |= alive & (eta <= tol) & (np.abs(dual).max(1) <= np.maximum(tol, floor))
             work = alive & ~converged
             if not work.any() or iterations.max() >= max_iter:
@@ -475,13 +473,13 @@ def optimize_columns(objective, stages_per_parachute, *, q0, final_q, weight,
 
 
 def _start_alpha(q0, qf, beta):
-    """The start's equal alpha (Eq. 19) of each problem: it ends at _START_MARGIN q_F, or,
+    """The start's equal alpha (Eq. 19) of each problem: it ends at START_MARGIN q_F, or,
     where q_F is barely reachable (every alpha near ALPHA_MAX, the lowest end q_low just
     below q_F), halfway between q_low and q_F in ln q, so that it lies strictly inside
     both the final-q and the alpha_max rows (as the compiled program's start)."""
     n = beta.shape[1]
     q_low = q0 * np.prod(beta + (1.0 - ALPHA_MAX) * (1.0 - beta), axis=1)
-    q_end = np.maximum(_START_MARGIN * qf, np.sqrt(qf * q_low))
+    q_end = np.maximum(START_MARGIN * qf, np.sqrt(qf * q_low))
     a_eq = ((q_end / q0) ** (1.0 / n) - 1.0) / (beta.mean(1) - 1.0)
     return np.clip(np.nan_to_num(a_eq, nan=0.5), 1e-3, 0.5 * (1.0 + ALPHA_MAX))
 

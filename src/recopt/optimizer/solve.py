@@ -482,7 +482,7 @@ def _relaxed_out_of_reach(p, s, baseline, weights):
     r = relaxed.relaxed_altitude(p, s.n)
     if r is None or not r.converged or not all(0.0 <= a <= ALPHA_MAX for a in r.alphas):
         return None
-    # on floats: one evaluation, where the stage table's Function costs a hundred to build
+    # on floats: building the stage table's Function costs more than this one call saves
     d = evaluate(p, p.deployment_q, list(r.alphas), None, list(s.chutes), [],
                  method="optimal (altitude, closed form)")
     viol = violated(d)
