@@ -38,11 +38,15 @@ def _x1_no_gravity(a, j, speed=300.0, density=0.002, area=10.0, mass=1.0):
 
 @pytest.mark.parametrize("j", [0.5, 1.0, 2.0])
 def test_integrated_x1_agrees_with_pflanz(j):
+    integrated = []
     for a in np.logspace(-2, 2, 9):
         x1 = _x1_no_gravity(a, j)
         ref = pflanz_x1(a, j)
         assert x1 == pytest.approx(ref, rel=PFLANZ_RTOL), (
             f"A = {a:.3g}, j = {j}: integrated X1 = {x1:.9f}, Pflanz {ref:.9f}")
+        integrated.append(x1)
+    # the integrated X1 itself falls as A falls (heavier deceleration during the fill)
+    assert integrated == sorted(integrated) and integrated[0] < 0.5 * integrated[-1], integrated
 
 
 def test_pflanz_closed_form_limits():
@@ -100,6 +104,42 @@ def test_computed_design_reflown_meets_dll(name, sets):
     # sea level like the closed form: the computed RPV design loses 11,737 ft)
     assert _assert_reflight_within_dll(d, "q").loads_within_limit
     _assert_reflight_within_dll(d, "time")
+
+
+# each per-stage parameter in its other forms (one per operating stage, or reefed and
+# disreef), and a given D0 (per parachute, or one): the low-g file fixes its assignment of
+# stages, so every trial but the first and the last is the compiled one
+@pytest.mark.parametrize("name, sets, per_stage", [
+    ("low_g.toml", ["inflation.fill_exponent=[0.5, 1, 2, 0.5, 1, 2]"],
+     {"fill_exponent": [0.5, 1.0, 2.0, 0.5, 1.0, 2.0]}),
+    ("low_g.toml", ["inflation.fill_exponent={reefed = 2, disreef = 0.5}"],
+     {"fill_exponent": [2.0, 0.5, 0.5, 2.0, 0.5, 0.5]}),
+    pytest.param("low_g.toml", ["inflation.overinflation=[1.1, 1.2, 1.0, 1.3, 1.05, 1.0]",
+                                "inflation.overinflation_time=[0.1, 0.05, 0.0, 0.2, 0.1, 0.0]"],
+                 {"overinflation": [1.1, 1.2, 1.0, 1.3, 1.05, 1.0],
+                  "overinflation_time": [0.1, 0.05, 0.0, 0.2, 0.1, 0.0]},
+                 marks=pytest.mark.slow),
+    ("low_g.toml", ["inflation.fill_constant={reefed = 10, disreef = 6}",
+                    "inflation.nominal_diameter=[12.0, 24.0]"],
+     {"fill_constant": [10.0, 6.0, 6.0, 10.0, 6.0, 6.0],
+      "nominal_diameter": [12.0, 12.0, 12.0, 24.0, 24.0, 24.0]}),
+    ("crew_escape.toml", ["inflation.overinflation={reefed = 1.4, disreef = 1.1}",
+                          "inflation.overinflation_time={reefed = 0.1, disreef = 0.05}",
+                          "inflation.nominal_diameter=6.0"],
+     {"overinflation": [1.4, 1.1], "overinflation_time": [0.1, 0.05],
+      "nominal_diameter": [6.0, 6.0]}),
+])
+def test_every_parameter_form_sizes_a_computed_design_that_reflies_within_dll(
+        name, sets, per_stage):
+    p = problem(name, ['parachute.shock_factor="computed"', *sets])
+    d = design(p)
+    assert d.inflation.converged
+    for key, values in per_stage.items():
+        assert [getattr(s, key) for s in d.inflation.stages] == values, key
+    for s in d.inflation.stages:
+        assert s.load == pytest.approx(p.design_limit_load, rel=1e-8), (s.stage, s.load)
+    # and recopt simulate's own verdict agrees: every peak within its load check
+    assert _assert_reflight_within_dll(d, "time").loads_within_limit
 
 
 def _assert_reflight_within_dll(d, trigger="time"):
@@ -188,7 +228,8 @@ def test_json_stage_keys_and_load_model():
               'parachute.shock_factor="computed"')
     data = json.loads(out.stdout)
     for st in data["stages"]:
-        for key in ("fill_time", "x1", "ballistic_parameter", "mass_ratio", "load_model"):
+        for key in ("fill_time", "x1", "x1_pflanz", "ballistic_parameter", "mass_ratio",
+                    "load_model"):
             assert key in st, key
         assert st["load_model"].startswith("computed")
         assert st["fill_time"] > 0 and 0 < st["x1"] <= 1.01

@@ -8,7 +8,7 @@ values; every default names its source, and :meth:`InflationModel.describe` prin
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 from recopt.core import dynamics
 from recopt.errors import ProblemError
@@ -107,6 +107,12 @@ class InflationModel:
     snatch_velocity: float | None = None
     defaults: tuple = ()
     source: str | None = field(default=None, compare=False)
+
+    def __hash__(self):
+        # a problem is hashed with its model (the caches keyed on it): the compared fields,
+        # a {"reefed", "disreef"} value as its items, dicts not being hashable
+        return hash(tuple(tuple(sorted(v.items())) if isinstance(v, dict) else v
+                          for v in (getattr(self, f.name) for f in fields(self) if f.compare)))
 
     def stage_values(self, key: str, parachute) -> list:
         """The value of per-stage parameter ``key`` for each operating stage.

@@ -18,7 +18,7 @@ for these equations. Its orders 1 and 2 are A-stable, so where the descent is st
 long stage near its terminal speed) cvodes lowers the order instead of the step: an hour
 at terminal speed takes about as many steps as BDF's; on the smooth reefed stages it takes
 half BDF's steps at the same tolerance, and the global error of a six-stage flight stays
-near 3e-10 relative (BDF's 2e-9 would reach the load check's 1e-9 slack).
+near 3e-10 relative (BDF's: 2e-9).
 """
 
 from __future__ import annotations

@@ -13,7 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["MachWarning", "StageResult", "HISTORY_COLUMNS", "SimulationResult"]
+#: relative slack of the load check against DLL: a design sized at DLL on its computed
+#: loads (the fills marched with fixed steps) re-flies within a few 1e-9 of it (the two
+#: integrations' errors), and 1e-6 is the slack within which a re-flight meets DLL, as the
+#: optimizers' re-evaluations judge their constraints
+LOAD_RTOL = 1e-6
+
+__all__ = ["MachWarning", "StageResult", "HISTORY_COLUMNS", "SimulationResult", "LOAD_RTOL"]
 
 
 class MachWarning(UserWarning):
@@ -185,9 +191,10 @@ class SimulationResult:
 
     @property
     def loads_within_limit(self) -> bool:
-        """True if every stage's load (``stage_loads``) is <= DLL (1e-9 relative slack)."""
+        """True if every stage's load (``stage_loads``) is <= DLL (:data:`LOAD_RTOL` relative
+        slack)."""
         dll = self.design.problem.design_limit_load
-        return all(x <= dll * (1.0 + 1e-9) for x in self.stage_loads())
+        return all(x <= dll * (1.0 + LOAD_RTOL) for x in self.stage_loads())
 
     def to_dict(self, units: str = "report") -> dict:
         """JSON-ready dict: ``settings``, ``stages``, ``final``, ``warnings``.
@@ -235,7 +242,7 @@ class SimulationResult:
             "design_limit_load": c(dll, "force"),
             "met": self.loads_within_limit,
             "stages": [{"stage": s.stage, "load": c(x, "force"),
-                        "margin": c(dll - x, "force"), "met": x <= dll * (1.0 + 1e-9)}
+                        "margin": c(dll - x, "force"), "met": x <= dll * (1.0 + LOAD_RTOL)}
                        for s, x in zip(self.stages, self.stage_loads())],
         }
         return {

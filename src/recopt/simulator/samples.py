@@ -10,7 +10,7 @@ import numpy as np
 from recopt.core import atmosphere as _atm
 from recopt.core import dynamics
 from recopt.simulator.flow import root
-from recopt.simulator.results import MachWarning
+from recopt.simulator.results import LOAD_RTOL, MachWarning
 from recopt.units import Message, Quantity
 
 __all__ = ["samples", "sample_all", "stage_peaks", "histories", "warn"]
@@ -135,7 +135,7 @@ def warn(result, mach_limit, problem):
     flown = result.settings.get("inflation") is not None
     what = "the simulated peak load" if flown else "the closed form's opening load X_S q CDS"
     for s, load in zip(result.stages, result.stage_loads()):
-        if load > problem.design_limit_load * (1.0 + 1e-9):
+        if load > problem.design_limit_load * (1.0 + LOAD_RTOL):
             result.warnings.append(Message(
                 "stage {n} opens at q = {q:.1f}: {what} = {load:,.0f} exceeds DLL = {dll:,.0f}",
                 n=s.stage, q=Quantity(s.q_start, "pressure"), what=what,
