@@ -83,8 +83,8 @@ def test_unchecked_calls_are_the_general_paths(monkeypatch, name, values, n, obj
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name, values, n, objective", [
-    ("rpv_class1", {"deployment_q": 360.0}, 3, "altitude"),  # canopy, a middle stage
-    ("crew_escape", {}, 2, "time"),  # payload drag
+    ("crew_escape", {}, 2, "altitude"),  # payload drag (a canopy: the bound answers)
+    ("crew_escape", {}, 2, "time"),
 ])
 def test_checked_calls_are_the_general_paths_once_the_dp_is_compiled(monkeypatch, name,
                                                                      values, n, objective):
@@ -104,6 +104,19 @@ def test_checked_calls_are_the_general_paths_once_the_dp_is_compiled(monkeypatch
     # the numpy passes (the independent reference) certify the same value
     full = optimize(p, objective, stages=n, check="full", diagnose=False)
     assert full.certified is True and full.value == pytest.approx(fast.value, rel=1e-12)
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+def test_checked_calls_the_canopy_bound_answers_are_the_general_paths(monkeypatch,
+                                                                      objective):
+    # the canopy bound needs no compiled code: the route answers from the first call
+    p = problem("rpv_class1").with_values(deployment_q=360.0)
+    fast, routed = _answered(monkeypatch, p, objective, stages=3, diagnose=False)
+    ref = _general(monkeypatch, p, objective, stages=3, diagnose=False)
+    assert routed, "the route did not answer"
+    assert fast.certified is True and fast.certified_by == "bound"
+    assert _masked(fast) == _masked(ref)
+    assert fast._context.design is fast.design
 
 
 def test_an_infeasible_structure_is_the_general_paths(monkeypatch):

@@ -52,7 +52,9 @@ def test_the_default_call_is_the_interior_point_and_agrees_with_ipopt(name, valu
     assert ours.solver == "interior" and ours.success and ipopt.success, ours.message
     assert ours.value == pytest.approx(ipopt.value, rel=_SOLVERS_RTOL), \
         f"interior {ours.value!r} vs IPOPT {ipopt.value!r}"
-    assert ours.certified is True and ours.certified_by == "dp", ours.check.get("message")
+    # the canopy bound answers altitude and time on the RPV (no payload drag), the DP else
+    by = "bound" if name == "rpv_class1" and objective != "weighted" else "dp"
+    assert ours.certified is True and ours.certified_by == by, ours.check.get("message")
     assert {a["key"] for a in ours.active} == {a["key"] for a in ipopt.active}
     for mine, theirs in zip(sorted(ours.active, key=lambda a: a["key"]),
                             sorted(ipopt.active, key=lambda a: a["key"])):

@@ -3,12 +3,15 @@
 The first method that applies and decides is used (cheapest first): the duality gap of
 the NLP's own point in the convex coordinates (:func:`recopt.optimizer.kkt.kkt_certificate`:
 load-limited stages without payload drag or canopy; altitude, time, cutter_time, q0; no
-second solver), the convex program of :func:`recopt.globalcheck.convex.convex_optimum` (the same
-cases), dynamic programming (:func:`recopt.globalcheck.dp_optimum`: altitude, time,
-weighted, cutter_time with load-limited stages, payload drag and an existing canopy
-included; for q0 the bracket of :func:`recopt.globalcheck.dp_max_deployment_q`), else
-multi-start, which is evidence, not a certificate. With ``full`` every method that
-applies runs, and one that disagrees makes the result uncertified.
+second solver), the convex program of :func:`recopt.globalcheck.convex.convex_optimum` (the
+same cases), the branch and bound of :func:`recopt.globalcheck.canopy.canopy_bound`
+(load-limited reefed stages ahead of an existing final canopy, N = 2 or 3, no payload
+drag; altitude, time: a proven lower bound), dynamic programming
+(:func:`recopt.globalcheck.dp_optimum`: altitude, time, weighted, cutter_time with
+load-limited stages, payload drag and an existing canopy included; for q0 the bracket
+of :func:`recopt.globalcheck.dp_max_deployment_q`), else multi-start, which is evidence,
+not a certificate. With ``full`` every method that applies runs, and one that disagrees
+makes the result uncertified.
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ from recopt.procedure import Design
 from recopt.units import Message, Quantity
 
 __all__ = ["CheckContext", "global_check", "compiled_dp_plan", "compiled_dp_check",
-           "check_value", "is_better"]
+           "check_value", "is_better", "canopy_plan", "canopy_check", "DeferredCheck"]
 
 
 @dataclass
@@ -214,10 +217,79 @@ def _dp_verdict(value, dp, objective):
     return ok, check
 
 
+def canopy_plan(p, s, objective):
+    """The arguments of :func:`recopt.globalcheck.canopy.canopy_bound` for problem ``p``
+    (as the checks see it) and structure ``s``, or None where it does not apply.
+
+    The canopy's opening q lies between its terminal q (it must decelerate) and the q at
+    which its opening load is the design limit load (Eq. 1); with N = 3 the q between the
+    two reefed stages is at most q_0 and, where the canopy shares their parachute, at
+    least the q at which the second reefed stage's load-limited area is the canopy's (the
+    area grows within a parachute stage).
+    """
+    from recopt.globalcheck import canopy
+
+    if s.free_area or s.free_q0 or not s.canopy or not canopy.applies(p, s.n, objective):
+        return None
+    xs, area, dll = p.shock_factors(s.n), p.final_drag_area, p.design_limit_load
+    s_range = (staging.terminal_q(p.weight, area), dll / (xs[-1] * area))
+    box = None
+    if s.n == 3:
+        shared = s.chutes[-1] >= 2
+        box = (dll / (xs[1] * area) if shared else 0.0, p.deployment_q)
+    return (p, s.n, objective, box, s_range)
+
+
+def canopy_check(plan, value):
+    """Certificate by the canopy branch and bound of ``plan`` (:func:`canopy_plan`):
+    (certified, check, None); certified None where no bound within CERTIFY_RTOL of
+    ``value`` was proven within its intervals (the value may not be optimal: the next
+    method decides), False where ``value`` lies below the proven bound (the design misses
+    a constraint beyond its slack)."""
+    from recopt.globalcheck import canopy
+
+    p, n, objective, box, s_range = plan
+    found = canopy.canopy_bound(p, n, objective, value, CERTIFY_RTOL, box, s_range)
+    if not math.isfinite(found.bound):
+        return None, (f"canopy bound: no bound proven within {canopy.MAX_NODES} intervals of "
+                      "the canopy's opening q"), None
+    kind = OBJECTIVE_KINDS[objective]
+    fields = dict(value=Quantity(value, kind), bound=Quantity(found.bound, kind),
+                  rtol=CERTIFY_RTOL)
+    # a bound is proven only at or above value (1 - CERTIFY_RTOL): value is then within
+    # CERTIFY_RTOL of it, or below it
+    if value < found.bound - CERTIFY_RTOL * max(abs(value), abs(found.bound)):
+        ok, text = False, Message("inconsistent: {value:.10g} is below the proven lower "
+                                  "bound {bound:.10g}", **fields)
+    else:
+        ok, text = True, Message("certified global: {value:.10g} is within {rtol:g} of the "
+                                 "proven lower bound {bound:.10g}", **fields)
+    check = {"name": "bound",
+             "method": "branch and bound over the canopy's opening q: convex reefed stages, "
+                       "concave canopy stage (recopt.globalcheck.canopy, convex in "
+                       f"{found.space})",
+             "lower_bound": float(found.bound), "rtol": CERTIFY_RTOL,
+             "agreement": relative_gap(value, found.bound), "intervals": found.nodes,
+             "tangents": found.tangents, "message": text}
+    return ok, check, None
+
+
+class DeferredCheck:
+    """The check of a certified value, made when called; ``name`` is the method that
+    certified it (the result's ``certified_by``)."""
+
+    def __init__(self, name, make):
+        self.name, self._make = name, make
+
+    def __call__(self):
+        return self._make()
+
+
 def compiled_dp_plan(ctx: CheckContext):
-    """The plan of the DP's compiled chain (:func:`recopt.globalcheck.dp.compiled_plan`)
-    when :func:`global_check` of ``ctx`` would run that DP first and the chain serves it
-    now (its C code in), else None: see :func:`compiled_dp_check`."""
+    """The plan of the first method :func:`global_check` of ``ctx`` would run where it can
+    answer without the general path: the canopy bound (:func:`canopy_plan`), else the
+    DP's compiled chain (:func:`recopt.globalcheck.dp.compiled_plan`) when it serves now
+    (its C code in); None else: see :func:`compiled_dp_check`."""
     from recopt.globalcheck.dp import compiled_plan
     from recopt.optimizer.kkt import convex_form_applies
 
@@ -226,6 +298,9 @@ def compiled_dp_plan(ctx: CheckContext):
                                                                  "weighted"):
         return None
     p = check_problem(ctx.problem, s)
+    bound = canopy_plan(p, s, objective)
+    if bound is not None:
+        return _BoundPlan(bound)
     if convex_form_applies(p, objective, False, False, s.canopy) is None:
         return None  # the duality gap and the convex program come first
     weights = _dp_weights(ctx.weights, ctx.baseline) if objective == "weighted" else None
@@ -233,22 +308,30 @@ def compiled_dp_plan(ctx: CheckContext):
 
 
 def compiled_dp_check(plan, value: float, objective: str):
-    """The global check of an optimum of value ``value`` by the DP's compiled chain of
-    ``plan`` (:func:`compiled_dp_plan`) where it certifies the value: a function that
-    makes the check :func:`global_check` gives (its first method that decides being this
-    DP), for a result to call on first read; None where the chain no longer serves, its
-    design misses a constraint, it has no bound or does not certify the value (then
-    :func:`global_check` answers).
+    """The global check of an optimum of value ``value`` by the method of ``plan``
+    (:func:`compiled_dp_plan`) where it certifies the value: a :class:`DeferredCheck`
+    that makes the check :func:`global_check` gives (its first method that decides being
+    this one), for a result to call on first read; None where the method does not
+    certify the value or no longer serves (then :func:`global_check` answers).
 
-    The verdict is :func:`recopt.globalcheck.certify`'s on the same numbers: ``value``
-    within CERTIFY_RTOL of the bracket [lower, upper], upper the value of the chain's
-    design (re-evaluated, every constraint met), lower that less the rounding-error
-    estimate (an estimate, not a proof).
+    The canopy bound certifies ``value`` within CERTIFY_RTOL of a proven lower bound
+    (:func:`canopy_check`). The DP's verdict is :func:`recopt.globalcheck.certify`'s on
+    the same numbers: ``value`` within CERTIFY_RTOL of the bracket [lower, upper], upper
+    the value of the chain's design (re-evaluated, every constraint met), lower that less
+    the rounding-error estimate (an estimate, not a proof); None also where its chain's
+    design misses a constraint or it has no bound.
     """
     from recopt.globalcheck.dp_general import compiled_pass
     from recopt.globalcheck.dp_result import in_bracket
 
     t0 = time.perf_counter()
+    if isinstance(plan, _BoundPlan):
+        ok, chk, _ = canopy_check(plan.args, value)
+        if not ok:
+            return None
+        chk["certified_by"] = "bound"
+        chk["elapsed"] = time.perf_counter() - t0
+        return DeferredCheck("bound", lambda: chk)
     found = compiled_pass(plan)
     if found is None or not found.feasible or not math.isfinite(found.lower):
         return None
@@ -262,7 +345,15 @@ def compiled_dp_check(plan, value: float, objective: str):
         chk["elapsed"] = elapsed
         return chk
 
-    return check
+    return DeferredCheck("dp", check)
+
+
+@dataclass(frozen=True)
+class _BoundPlan:
+    """The plan of :func:`compiled_dp_check` where the canopy bound answers first
+    (``args``: :func:`canopy_plan`'s)."""
+
+    args: tuple
 
 
 def envelope_check(p, s, value, time_limit=None):
@@ -337,6 +428,9 @@ def _applicable(ctx: CheckContext, p: Problem, value: float, floor: float):
         out.append(lambda: kkt_check(p, s, ctx.design, value, objective, floor) + (None,))
     if convex_ok:
         out.append(lambda: convex_check(p, s, value, objective, floor, ctx.time_left()))
+    bound = canopy_plan(p, s, objective)
+    if bound is not None:
+        out.append(lambda: canopy_check(bound, value))
     if dp_ok:
         out.append(lambda: dp_check(p, s, value, objective, ctx.weights, ctx.baseline,
                                     ctx.time_left(), compiled=not ctx.full))

@@ -603,7 +603,7 @@ def _small_result(p, s, baseline, weights, free, check, deadline):
     return OptimizationResult.deferred(
         rest, success=True, status="optimal", objective=s.objective, value=value, design=d,
         baseline=baseline, certified=True if check else None,
-        certified_by="dp" if check else None, diagnosis=[], iterations=outcome.iterations,
+        certified_by=check_of.name if check else None, diagnosis=[], iterations=outcome.iterations,
         solve_time=outcome.solve_time, build_time=outcome.build_time, solver="interior",
         free=free, limit_only=False, _context=ctx)
 

@@ -1,0 +1,238 @@
+"""An exact lower bound for load-limited reefed stages ahead of an existing final canopy.
+
+Without payload drag a load-limited stage's terminal q is beta q_s (Eq. 2, 3), so its
+altitude loss is the perspective q_s phi(q_DR / q_s) of a convex phi, and its time the
+perspective u_s psi(u_DR / u_s) of a convex psi with u = sqrt q: the reefed stages are
+jointly convex in y = q (altitude) or y = sqrt q (time). The canopy stage (fixed area,
+from its opening q to q_F) is concave in its opening y. For N = 2 or 3 the problem is
+then min over s (the canopy's opening y) of V(s) + c(s), V the convex cost of the reefed
+stages ending at s (minimized over the one reefed q between, for N = 3), c concave: on an
+interval of s a tangent plane of the reefed stages and the chord of c bound the cost from
+below, and a branch and bound over s proves a lower bound of the whole problem. The
+limits on altitude, time and cutter delay, the DAR and the coupling of neighbouring
+nodes by alpha <= ALPHA_MAX are left out (a relaxation: the bound stays valid). See
+docs/theory.md, "An exact bound for a final canopy".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from recopt.core import staging
+
+__all__ = ["CanopyBound", "applies", "canopy_bound", "MAX_NODES"]
+
+#: intervals of s the branch and bound may examine before it gives up (no bound)
+MAX_NODES = 64
+#: Newton steps of the reefed q between the first and the last reefed stage (N = 3)
+_NEWTON_STEPS = 8
+
+
+@dataclass(frozen=True)
+class CanopyBound:
+    """A proven lower bound of the objective (``bound``; -inf when none was proven within
+    :data:`MAX_NODES` intervals), with the intervals examined (``nodes``)."""
+
+    bound: float
+    nodes: int
+    tangents: int
+    space: str
+
+
+def applies(problem, n, objective) -> bool:
+    """True where :func:`canopy_bound` serves: altitude or time, N = 2 or 3, an existing
+    final canopy, no payload drag."""
+    p = problem
+    return (objective in ("altitude", "time") and n in (2, 3)
+            and p.final_drag_area is not None and p.payload_drag_area == 0.0
+            and p.final_q < p.deployment_q)
+
+
+class _Stages:
+    """The stage costs in the convex coordinate y and their derivatives."""
+
+    def __init__(self, p, n, objective):
+        xs = p.shock_factors(n)
+        self.time = objective == "time"
+        self.betas = [staging.load_ratio(1.0, p.weight, p.design_limit_load, x) for x in xs[:-1]]
+        g, rho = p.gravity, p.density
+        # cost = scale * y_s * psi(y_e / y_s); b: beta (altitude) or sqrt beta (time)
+        if self.time:
+            self.bs = [math.sqrt(b) for b in self.betas]
+            self.scales = [math.sqrt(2.0 * b / rho) / (2.0 * g) for b in self.betas]
+            self.const = [math.log((1.0 - b) / (1.0 + b)) for b in self.bs]
+        else:
+            self.bs = list(self.betas)
+            self.scales = [b / (rho * g) for b in self.betas]
+            self.const = [math.log(1.0 - b) for b in self.bs]
+        q_t = staging.terminal_q(p.weight, p.final_drag_area)
+        self.y_t = self.y(q_t)
+        self.y_f = self.y(p.final_q)
+        self.y0 = self.y(p.deployment_q)
+        self.canopy_scale = (math.sqrt(2.0 * q_t / rho) / (2.0 * g) if self.time
+                             else q_t / (rho * g))
+        self.canopy_at_f = self._canopy_log(self.y_f)
+
+    def y(self, q):
+        return math.sqrt(q) if self.time else q
+
+    def psi(self, k, r):
+        """(psi, psi', psi'') of reefed stage k at r = y_e / y_s (inf where r <= b)."""
+        b = self.bs[k]
+        if r <= b:
+            return math.inf, -math.inf, math.inf
+        if self.time:
+            d = r * r - b * b
+            return (self.const[k] + math.log((r + b) / (r - b)), -2.0 * b / d,
+                    4.0 * b * r / (d * d))
+        return self.const[k] - math.log(r - b), -1.0 / (r - b), 1.0 / ((r - b) ** 2)
+
+    def _canopy_log(self, y):
+        if self.time:
+            return math.log((y - self.y_t) / (y + self.y_t))
+        return math.log(y - self.y_t)
+
+    def canopy(self, s):
+        """Cost of the canopy stage opening at s and ending at min(s, y_F)."""
+        if s <= self.y_f:
+            return 0.0
+        return self.canopy_scale * (self._canopy_log(s) - self.canopy_at_f)
+
+    def reefed(self, y1, s):
+        """(G, dG/dy1, dG/ds, d2G/dy1^2) of the reefed stages: the first from y0 to y1,
+        the second from y1 to s (N = 3); for N = 2 y1 is unused, G the first from y0 to s."""
+        if y1 is None:
+            f, d1, _ = self.psi(0, s / self.y0)
+            return self.scales[0] * self.y0 * f, 0.0, self.scales[0] * d1, 0.0
+        c0, c1 = self.scales
+        f0, d0, h0 = self.psi(0, y1 / self.y0)
+        r = s / y1
+        f1, d1, h1 = self.psi(1, r)
+        if not (math.isfinite(f0) and math.isfinite(f1)):
+            return math.inf, 0.0, 0.0, 0.0
+        value = c0 * self.y0 * f0 + c1 * y1 * f1
+        return (value, c0 * d0 + c1 * (f1 - r * d1), c1 * d1,
+                c0 * h0 / self.y0 + c1 * h1 * r * r / y1)
+
+
+def _inner(st, s, lo, hi):
+    """The reefed y1 in [lo, hi] that (nearly) minimizes G(., s), G convex in y1: lo where
+    G rises there, else Newton kept inside the domain (y1 > b0 y0, y1 < s / b1). Any y1
+    gives a valid bound; a better one a tighter bound."""
+    hi = min(hi, s / st.bs[1] * (1.0 - 1e-12))
+    lo = max(lo, st.bs[0] * st.y0 * (1.0 + 1e-12))
+    if lo >= hi:
+        return None
+    _, g1, _, h = st.reefed(lo, s)
+    if g1 >= 0.0:
+        return lo
+    y1 = math.sqrt(lo * hi)
+    for _ in range(_NEWTON_STEPS):
+        _, g1, _, h = st.reefed(y1, s)
+        new = min(max(y1 - g1 / h, lo), hi) if h > 0.0 else y1
+        if abs(new - y1) <= 1e-13 * y1:
+            return new
+        y1 = new
+    return y1
+
+
+class _Tangents:
+    """Lines below V: at s = t, T_t(s) = V_t + slope_t (s - t), V_t <= V(t) (a tangent
+    plane of the jointly convex reefed stages at (y1, t), minimized over the box of y1)."""
+
+    def __init__(self, st, box):
+        self.st, self.box, self.lines, self.count = st, box, {}, 0
+
+    def at(self, t):
+        line = self.lines.get(t)
+        if line is None:
+            line = self.lines[t] = self._line(t)
+        return line
+
+    def _line(self, t):
+        st, box = self.st, self.box
+        self.count += 1
+        if box is None:
+            value, _, slope, _ = st.reefed(None, t)
+            return (value, slope) if math.isfinite(value) else None
+        y1 = _inner(st, t, box[0], box[1])
+        if y1 is None:
+            return None
+        value, g1, slope, _ = st.reefed(y1, t)
+        if not math.isfinite(value):
+            return None
+        return value + min(g1 * (box[0] - y1), g1 * (box[1] - y1)), slope
+
+
+def _node(st, lines, a, b):
+    """(lower bound of V + c on [a, b], where to divide it): the larger of the lines at a
+    and b plus the chord of c (concave on [a, b]: intervals are split at its kink y_F),
+    piecewise linear, so smallest at an end or where the two lines cross."""
+    la, lb = lines.at(a), lines.at(b)
+    ca, cb = st.canopy(a), st.canopy(b)
+    mid = 0.5 * (a + b)
+    if la is None and lb is None:
+        return -math.inf, mid
+
+    def low(s):
+        v = max(-math.inf if x is None else x[0] + x[1] * (s - t)
+                for x, t in ((la, a), (lb, b)))
+        return v + ca + (cb - ca) * (s - a) / (b - a)
+
+    points = [a, b]
+    cross = mid
+    if la is not None and lb is not None and lb[1] != la[1]:
+        cross = (la[0] - lb[0] + lb[1] * b - la[1] * a) / (lb[1] - la[1])
+        if a < cross < b:
+            points.append(cross)
+        cross = min(max(cross, a + 0.05 * (b - a)), b - 0.05 * (b - a))
+    return min(low(s) for s in points), cross
+
+
+def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None):
+    """A proven lower bound of the objective (:class:`CanopyBound`), good enough to show
+    that ``target`` is within ``rtol`` of the optimum when it is.
+
+    Parameters
+    ----------
+    problem : Problem
+    n : int
+        Operating stages (2 or 3: :func:`applies`).
+    objective : str
+        "altitude" [ft] or "time" [s].
+    target : float
+        The value to prove (a feasible design's): intervals whose bound is within
+        ``rtol`` of it are not divided further.
+    rtol : float
+    box_q : (float, float), optional
+        Bounds of the reefed q between the two reefed stages (N = 3) [psf].
+    s_range_q : (float, float)
+        Bounds of the canopy's opening q [psf]: the terminal q of the canopy (it must
+        decelerate) and the q at which its opening load is the design limit load.
+    """
+    st = _Stages(problem, n, objective)
+    space = "sqrt q" if st.time else "q"
+    lo_s, hi_s = (st.y(v) for v in s_range_q)
+    box = None if n == 2 else (st.y(box_q[0]), st.y(box_q[1]))
+    # below b0 y0 (N = 2) or b1 max(box, b0 y0) (N = 3) no reefed stage reaches s
+    reach = st.bs[0] * st.y0 if n == 2 else st.bs[1] * max(box[0], st.bs[0] * st.y0)
+    lo_s = max(lo_s, reach)
+    goal = target - rtol * abs(target)
+    pending = [(lo_s, min(st.y_f, hi_s))] if lo_s < st.y_f else []
+    pending.append((max(lo_s, st.y_f), hi_s))
+    lines = _Tangents(st, box)
+    bound, nodes = math.inf, 0
+    while pending:
+        a, b = pending.pop()
+        if b <= a:
+            continue
+        nodes += 1
+        if nodes > MAX_NODES:
+            return CanopyBound(-math.inf, nodes - 1, lines.count, space)
+        low, split = _node(st, lines, a, b)
+        if low >= goal or b - a <= 1e-12 * b:
+            bound = min(bound, low)
+            continue
+        pending += [(a, split), (split, b)]
+    return CanopyBound(bound, nodes, lines.count, space)
