@@ -324,21 +324,22 @@ def test_dask_cluster_gives_the_same_table_as_the_local_run(tmp_path, monkeypatc
 
 @pytest.mark.parametrize("chunks, slots", [(20, 2), (21, 2), (3, 2), (1, 4), (0, 2),
                                             (200, 2), (20, 16), (100, 3)])
-def test_dask_tasks_are_runs_of_consecutive_chunks_that_the_threads_share_evenly(chunks,
-                                                                                   slots):
-    from recopt.batch.pool import DASK_MAX_GROUP, DASK_TASKS_PER_THREAD, dask_groups
+def test_dask_tasks_are_runs_of_consecutive_chunks_that_shrink_to_single_chunks(chunks,
+                                                                                 slots):
+    from recopt.batch.pool import DASK_MAX_GROUP, DASK_SHARE, dask_groups
 
     groups = dask_groups(list(range(chunks)), slots)
     assert [c for g in groups for c in g] == list(range(chunks))  # each once, in order
     sizes = [len(g) for g in groups]
-    assert all(sizes) and max(sizes, default=0) - min(sizes, default=0) <= 1
-    assert max(sizes, default=0) <= DASK_MAX_GROUP
-    # as many tasks as chunks where there are few; else a multiple of the threads, at
-    # least DASK_TASKS_PER_THREAD each
-    if chunks <= slots * DASK_TASKS_PER_THREAD:
-        assert len(groups) == chunks
-    else:
-        assert len(groups) % slots == 0 and len(groups) >= slots * DASK_TASKS_PER_THREAD
+    assert all(sizes) and max(sizes, default=0) <= DASK_MAX_GROUP
+    assert sizes == sorted(sizes, reverse=True)  # the long runs first
+    # each run at most its share of the chunks left, so the last ones are single chunks
+    left = chunks
+    for size in sizes:
+        assert size <= max(1, -(-left // (DASK_SHARE * slots))), sizes
+        left -= size
+    assert sizes[-DASK_SHARE * slots:] == [1] * min(chunks, DASK_SHARE * slots)
+    assert len(groups) < chunks or chunks <= DASK_SHARE * slots  # fewer tasks than chunks
 
 
 def test_a_dask_worker_without_the_runs_token_returns_its_chunk(tmp_path):

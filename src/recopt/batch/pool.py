@@ -158,7 +158,7 @@ def _chunks_dask(client, task, shared, chunks, finished, last=None):
     try:
         workers = client.scheduler_info().get("workers", {}).values()
         slots = max(1, sum(w.get("nthreads", 1) for w in workers))
-        [remote] = client.scatter([shared], broadcast=True)
+        remote = _shared_for_tasks(client, shared)
         queue = iter(dask_groups(list(chunks), slots))
         futures = []
         for group in queue:
@@ -181,11 +181,14 @@ def _chunks_dask(client, task, shared, chunks, finished, last=None):
     _close_during(client.close, last)  # its connections and its loop close meanwhile
 
 
-#: a Dask run is cut into at least this many tasks per worker thread (so a slower worker
-#: leaves the others at most a few tasks to wait for) ...
-DASK_TASKS_PER_THREAD = 4
-#: ... and into tasks of at most this many chunks
+#: a Dask task takes 1 / (DASK_SHARE x the cluster's worker threads) of the chunks not
+#: yet given out (rounded up), so the runs shrink towards the end ...
+DASK_SHARE = 2
+#: ... and take at most this many chunks
 DASK_MAX_GROUP = 8
+#: the shared object, pickled, travels inside every task when it is at most this many
+#: bytes; a larger one is scattered to every worker once
+DASK_INLINE_BYTES = 64 * 1024
 
 
 def dask_groups(chunks: list, slots: int) -> list:
@@ -193,25 +196,40 @@ def dask_groups(chunks: list, slots: int) -> list:
 
     Dask spends milliseconds of CPU on every task (the client's submit and gather, the
     scheduler's transitions, the worker's execution and reports), CPU the chunks share
-    the cores with: fewer, larger tasks cost less. The runs are as equal as can be
-    (their lengths differ by at most one chunk) and number a multiple of ``slots``
-    (the cluster's worker threads) where there are enough chunks, so that the threads
-    end together.
+    the cores with: fewer, larger tasks cost less. But the last tasks decide when the
+    threads end: each run takes ``1 / (DASK_SHARE * slots)`` of the chunks still left
+    (rounded up; ``slots``: the cluster's worker threads), so the first runs are long and
+    the last ``DASK_SHARE * slots`` are single chunks, and a slower thread leaves the
+    others at most about one chunk to wait for.
     """
-    n = len(chunks)
-    tasks = max(slots * DASK_TASKS_PER_THREAD, -(-n // DASK_MAX_GROUP))
-    tasks = min(n, -(-tasks // slots) * slots)
-    size, extra = divmod(n, tasks) if tasks else (0, 0)
-    groups, start = [], 0
-    for k in range(tasks):
-        stop = start + size + (k < extra)
-        groups.append(chunks[start:stop])
-        start = stop
+    groups, start, n = [], 0, len(chunks)
+    while start < n:
+        size = min(DASK_MAX_GROUP, -(-(n - start) // (DASK_SHARE * slots)))
+        groups.append(chunks[start:start + size])
+        start += size
     return groups
 
 
+def _shared_for_tasks(client, shared):
+    """``shared`` pickled, as every task takes it: the bytes themselves when they are few
+    (no scatter: a round trip to the scheduler and the workers before the first task),
+    else a future of them scattered to every worker."""
+    import cloudpickle
+
+    data = cloudpickle.dumps(shared)
+    if len(data) <= DASK_INLINE_BYTES:
+        return data
+    [remote] = client.scatter([data], broadcast=True)
+    return remote
+
+
 def _group_task(task, shared, chunks):
-    """``task(shared, chunk)`` for each of ``chunks`` (one Dask task), their results."""
+    """``task(shared, chunk)`` for each of ``chunks`` (one Dask task), their results
+    (``shared`` pickled: bytes are opaque to Dask, which may rebuild the tuples and lists
+    of a task's arguments)."""
+    import pickle
+
+    shared = pickle.loads(shared)
     return [task(shared, chunk) for chunk in chunks]
 
 
