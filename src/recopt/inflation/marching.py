@@ -14,8 +14,9 @@ area grows as tau^j, whose derivatives are unbounded at tau = 0 for a non-intege
 with p from :func:`power_for` the coefficients are smooth in sigma. The peak of
 q ((C_D S)(t) + (C_D S)_M/S) is the largest of the samples and of the points the search of
 :func:`refined_peak` reaches in the interval of the largest sample (the error bound:
-docs/theory.md, "The fill, integrated"). The scheme is one CasADi SX Function per set of
-exponents, evaluated for every stage of a design in one call.
+docs/theory.md, "The fill, integrated"). The scheme is one CasADi SX Function per exponent
+and ramp-down; the stages of a design are one call of an MX Function that calls it for each
+stage (its compiled code written once per kind of stage, not once per stage).
 """
 
 from __future__ import annotations
@@ -234,7 +235,8 @@ def piece_function(exponent, ramp):
 
 
 class _Stages:
-    """The inflations of several stages in one call: one SX Function over all of them."""
+    """The inflations of several stages in one call: one MX Function that calls each stage's
+    SX Function (:func:`piece_function`)."""
 
     def __init__(self, kinds):
         import casadi as ca
@@ -242,9 +244,9 @@ class _Stages:
         from recopt.optimizer.graph import BufferedCall
 
         count = len(kinds)
-        inputs = [ca.SX.sym(n, count) for n in ("fill_time", "start_area", "peak_area",
+        inputs = [ca.MX.sym(n, count) for n in ("fill_time", "start_area", "peak_area",
                                                   "ramp_time", "steady", "speed")]
-        flight = [ca.SX.sym(n) for n in ("weight", "gravity", "density", "payload")]
+        flight = [ca.MX.sym(n) for n in ("weight", "gravity", "density", "payload")]
         outs = []
         for n, (exponent, ramp) in enumerate(kinds):
             outs += piece_function(exponent, ramp)(*[x[n] for x in inputs], *flight)

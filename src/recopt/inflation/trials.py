@@ -4,9 +4,10 @@ A warm trial of :func:`recopt.inflation.computed.computed_design` maps the X_S o
 stage to the effective X_S of the design they size: Eq. (19)'s equal alpha of load-limited
 stages from the deployment q (Newton's method from the last trial's alpha), the stage
 columns of that design (Eqs. 2-5), every stage's fill (:mod:`recopt.inflation.marching`)
-and the X_S that gives each fill's peak load in Eq. (1). All of it is one CasADi SX
-Function of the X_S per stage, built once per structure (stage count, parachute of each
-stage, fill exponents and ramp-downs, whether D0 is given); the physics is the closed form's
+and the X_S that gives each fill's peak load in Eq. (1). All of it is one CasADi Function
+of the X_S per stage (an MX Function calling the SX Functions of Newton's step and of each
+stage's inflation), built once per structure (stage count, parachute of each stage, fill
+exponents and ramp-downs, whether D0 is given); the physics is the closed form's
 (:mod:`recopt.core.staging`, :func:`recopt.procedure.final_q_load_limited`) and the
 simulator's (:mod:`recopt.core.dynamics`), traced symbolically.
 """
@@ -53,30 +54,54 @@ def _roles(chute):
             for n in range(len(chute))]
 
 
-def _trial_function(chute, exponents, ramps, given_diameter, slopes):
-    """The SX Function of one trial for this structure (see the module's docstring); with
-    ``slopes`` also the slope of each stage's effective X_S in its own X_S
-    (:func:`recopt.inflation.loads.shock_factor_slopes`: each fill flown again with its
-    drag area scaled, q, S_prev and D0 held)."""
+def _unpack(constants, count):
+    """The trial's constants (one vector, so that a call copies one buffer for them): n, C_k,
+    t_k and D0 per stage, then q0, V at line stretch, W_T, g, rho, (C_D S)_M/S, DLL, ln q_F
+    and C_D0."""
+    per_stage = [constants[k * count:(k + 1) * count] for k in range(4)]
+    return per_stage, [constants[4 * count + k] for k in range(9)]
+
+
+def _newton_function(count):
+    """Newton's step on Eq. (19), ln q_DRN(alpha) = ln q_F for ``count`` load-limited stages of
+    equal alpha: an SX Function of (alpha, X_S, constants), called at every step of the trial
+    (its code written once, not once per step)."""
     import casadi as ca
 
     from recopt.procedure.roots import final_q_load_limited
 
+    a, xs_v = ca.SX.sym("alpha"), ca.SX.sym("shock_factor", count)
+    constants = ca.SX.sym("constants", 4 * count + 9)
+    q0, _, weight, _, _, payload, dll, log_qf, _ = _unpack(constants, count)[1]
+    closed = SimpleNamespace(weight=weight, design_limit_load=dll, payload_drag_area=payload)
+    residual = ca.log(final_q_load_limited(closed, q0, [a] * count,
+                                           [xs_v[n] for n in range(count)])) - log_qf
+    return ca.Function("newton", [a, xs_v, constants], [residual / ca.jacobian(residual, a)])
+
+
+def _trial_function(chute, exponents, ramps, given_diameter, slopes):
+    """The Function of one trial for this structure (see the module's docstring); with
+    ``slopes`` also the slope of each stage's effective X_S in its own X_S
+    (:func:`recopt.inflation.loads.shock_factor_slopes`: each fill flown again with its
+    drag area scaled, q, S_prev and D0 held).
+
+    An MX Function over SX ones: Newton's step and each stage's inflation
+    (:func:`recopt.inflation.marching.piece_function`) are called, not inlined, so that the
+    compiled code of each is written once and the trial's code stays small: inlined, the
+    straight-line code of every step and stage (tens of thousands of operations) is read
+    from memory at every call, which costs more than the calls' few extra instructions."""
+    import casadi as ca
+
     count = len(chute)
     # three inputs (the X_S, the last alpha, the problem's constants), so that a call copies
-    # three buffers: the constants are n, C_k, t_k and D0 per stage, then q0, V at line
-    # stretch, W_T, g, rho, (C_D S)_M/S, DLL, ln q_F and C_D0
-    xs_v, alpha = ca.SX.sym("shock_factor", count), ca.SX.sym("alpha")
-    constants = ca.SX.sym("constants", 4 * count + 9)
-    n_fill, c_k, t_k, d0_given = (constants[k * count:(k + 1) * count] for k in range(4))
-    q0, speed0, weight, gravity, rho, payload, dll, log_qf, c_d0 = \
-        (constants[4 * count + k] for k in range(9))
+    # three buffers
+    xs_v, alpha = ca.MX.sym("shock_factor", count), ca.MX.sym("alpha")
+    constants = ca.MX.sym("constants", 4 * count + 9)
+    (n_fill, c_k, t_k, d0_given), (q0, speed0, weight, gravity, rho, payload, dll, _, c_d0) = \
+        _unpack(constants, count)
     start_alpha = alpha
     xs = [xs_v[n] for n in range(count)]
-    closed = SimpleNamespace(weight=weight, design_limit_load=dll, payload_drag_area=payload)
-    a = ca.SX.sym("a")
-    residual = ca.log(final_q_load_limited(closed, q0, [a] * count, xs)) - log_qf
-    newton = ca.Function("newton", [a, xs_v, constants], [residual / ca.jacobian(residual, a)])
+    newton = _newton_function(count)
     step = 0.0
     for _ in range(NEWTON_STEPS):
         step = newton(alpha, xs_v, constants)
