@@ -288,3 +288,41 @@ def test_casadi_is_not_imported_by_the_module():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"
+
+
+@needs_cc
+def test_at_most_max_builds_compilers_run_at_once(private, monkeypatch):
+    # one slot: of two handles past their threshold the second keeps counting while the
+    # first compiles, and starts at a call after the first has ended
+    monkeypatch.setattr(native, "MAX_BUILDS", 1)
+    first, second = (BufferedCall(_function(f"recopt_test_slot_{i}")) for i in range(2))
+    first.native.after = second.native.after = 1
+    want = _call(first)
+    assert first.native.state == "building"
+    _call(second)
+    assert second.native.state == "counting" and second.native.pending
+    assert first.native.ready(wait=True), first.native.reason
+    deadline = time.monotonic() + 2 * native.BUILD_TIMEOUT
+    while second.native.pending and time.monotonic() < deadline:
+        for g, w in zip(_call(second), want):
+            np.testing.assert_allclose(g, w, rtol=RTOL, atol=0.0)
+        time.sleep(0.01)
+    assert second.native.state == "native", second.native.reason
+
+
+@needs_cc
+def test_prepare_waits_for_a_slot_and_builds_every_handle(private, monkeypatch):
+    monkeypatch.setattr(native, "MAX_BUILDS", 1)
+    started = []
+    build = native._Build.__init__
+
+    def counted(self, *args, **kwargs):
+        started.append(sum(job.running() for job in list(native._JOBS)))
+        build(self, *args, **kwargs)
+
+    monkeypatch.setattr(native._Build, "__init__", counted)
+    handles = [native.Compiled(_function(f"recopt_test_prepare_{i}")) for i in range(3)]
+    assert native.prepare(handles) == 3
+    # each compiler started when none other of this process was running
+    assert started == [0, 0, 0]
+    assert not native._JOBS

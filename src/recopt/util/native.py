@@ -18,7 +18,8 @@ raised, and no call waits for the compiler unless asked (:meth:`Compiled.ready`,
 
 The compiler is ``$CC`` if set (split like a shell word list), else ``cc`` or ``gcc`` on
 the ``PATH``, run with :data:`FLAGS` for at most :data:`BUILD_TIMEOUT` seconds (then
-killed with its process group). ``RECOPT_NATIVE=0`` turns compiled code off.
+killed with its process group), at most :data:`MAX_BUILDS` at once in one process.
+``RECOPT_NATIVE=0`` turns compiled code off.
 
 Where the build cache is on (:func:`recopt.util.buildcache.enabled`; the CLI turns it
 on), the libraries are kept in its directory's ``native`` folder, named by a hash of the
@@ -41,7 +42,7 @@ import weakref
 
 from recopt.util import buildcache
 
-__all__ = ["BUILD_TIMEOUT", "FLAGS", "MAX_BYTES", "NATIVE_AFTER", "RTOL", "Compiled",
+__all__ = ["BUILD_TIMEOUT", "FLAGS", "MAX_BUILDS", "MAX_BYTES", "NATIVE_AFTER", "RTOL", "Compiled",
            "compiler", "enabled", "prepare"]
 
 #: calls served by the virtual machine before the compiler starts. Writing the C source
@@ -55,6 +56,11 @@ __all__ = ["BUILD_TIMEOUT", "FLAGS", "MAX_BYTES", "NATIVE_AFTER", "RTOL", "Compi
 NATIVE_AFTER = 512
 #: longest a compiler may run [s] before it is killed (then the VM serves for good)
 BUILD_TIMEOUT = 60.0
+#: most compilers one process runs at once: a burst of handles reaching the threshold
+#: together would otherwise start as many compilers as handles, which share the cores
+#: with the caller and run past BUILD_TIMEOUT; a handle without a free slot keeps
+#: counting and starts at one of its later calls
+MAX_BUILDS = os.cpu_count() or 1
 #: -O1: on the largest Function (10,450 instructions, 222 KB of C) gcc 12 takes 1.45 s
 #: and the call 8.3 us, -O2 2.07 s and 7.8 us (-O0: 0.48 s, 25 us); no contraction of
 #: a * b + c into a fused multiply-add, so the compiled code rounds as the VM does
@@ -143,7 +149,7 @@ class Compiled:
             if os.getpid() != self._pid:  # a forked child: the build is the parent's
                 self._forked()
             self.calls += 1
-            if self.state == _COUNTING and self.calls >= self.after:
+            if self.state == _COUNTING and self.calls >= self.after and _free_slot():
                 self._start()
             if self.state == _BUILDING:
                 self._poll(wait=False)
@@ -153,13 +159,15 @@ class Compiled:
     def ready(self, wait: bool = False) -> bool:
         """Start the build now (if it has not started) and, with ``wait``, wait for it.
 
+        Without ``wait`` the build starts only if fewer than :data:`MAX_BUILDS` compilers
+        of this process run; with it, it waits for one of them to end first.
         Returns whether a compiled library is loaded (it replaces the VM's Function at the
         next call, once that call's outputs agree).
         """
         with self._lock:
             if os.getpid() != self._pid:
                 self._forked()
-            if self.state == _COUNTING:
+            if self.state == _COUNTING and (_free_slot() or wait and _wait_for_slot()):
                 self._start()
             if self.state == _BUILDING:
                 self._poll(wait=wait)
@@ -287,6 +295,21 @@ class _Build:
                 stdout=subprocess.DEVNULL, stderr=log, cwd=folder, start_new_session=True)
         _JOBS.add(self)
 
+    def running(self) -> bool:
+        """Whether the compiler still runs (this process's, not yet ended)."""
+        return self.pid == os.getpid() and self.process.poll() is None
+
+    def end(self) -> None:
+        """Wait for the compiler to exit, killing it at its time bound; the result is
+        left for :meth:`finish` of the handle that started it."""
+        import subprocess
+
+        left = BUILD_TIMEOUT - (time.monotonic() - self.started)
+        try:
+            self.process.wait(timeout=max(left, 0.0))
+        except subprocess.TimeoutExpired:
+            self.kill()
+
     def finish(self, wait: bool):
         """True when the library is in place, False on failure, None while it runs."""
         import subprocess
@@ -298,7 +321,7 @@ class _Build:
             code = None
         if code is None and time.monotonic() - self.started < BUILD_TIMEOUT:
             return None
-        if code is None:
+        if code is None or code < 0 and time.monotonic() - self.started >= BUILD_TIMEOUT:
             self.kill()
             self.error = f"the compiler ran longer than {BUILD_TIMEOUT:g} s"
         elif code != 0:
@@ -331,6 +354,22 @@ class _Build:
 
 
 _JOBS: set = set()
+
+
+def _free_slot() -> bool:
+    """Whether fewer than :data:`MAX_BUILDS` of this process's compilers run."""
+    return sum(job.running() for job in list(_JOBS)) < MAX_BUILDS
+
+
+def _wait_for_slot() -> bool:
+    """Wait until a compiler slot is free: each turn ends the oldest running compiler
+    (by its exit or at its time bound), so this ends within the jobs' own bounds."""
+    for _ in range(len(_JOBS) + 1):
+        running = [job for job in list(_JOBS) if job.running()]
+        if len(running) < MAX_BUILDS:
+            return True
+        min(running, key=lambda job: job.started).end()
+    return _free_slot()
 
 
 @atexit.register
