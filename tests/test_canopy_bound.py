@@ -94,7 +94,7 @@ def test_a_value_above_the_optimum_is_left_to_the_dp():
                  stages=3, diagnose=False)
     certified, chk = check_value(r, r.value * (1 + 1e-4))
     assert certified is False and chk["name"] == "dp", chk["message"]
-    assert any("canopy bound: no bound proven" in str(x) for x in chk["notes"]), chk
+    assert any("canopy bound: no lower bound" in str(x) for x in chk["notes"]), chk
 
 
 def test_payload_drag_and_four_stages_are_left_to_the_dp():

@@ -16,6 +16,7 @@ docs/theory.md, "An exact bound for a final canopy".
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -47,6 +48,12 @@ def applies(problem, n, objective) -> bool:
     return (objective in ("altitude", "time") and n in (2, 3)
             and p.final_drag_area is not None and p.payload_drag_area == 0.0
             and p.final_q < p.deployment_q)
+
+
+@functools.lru_cache(maxsize=256)
+def _stages(problem, n, objective):
+    """The :class:`_Stages` of a problem (its constants, made once per problem)."""
+    return _Stages(problem, n, objective)
 
 
 class _Stages:
@@ -116,10 +123,11 @@ class _Stages:
                 c0 * h0 / self.y0 + c1 * h1 * r * r / y1)
 
 
-def _inner(st, s, lo, hi):
+def _inner(st, s, lo, hi, start=None):
     """The reefed y1 in [lo, hi] that (nearly) minimizes G(., s), G convex in y1: lo where
-    G rises there, else Newton kept inside the domain (y1 > b0 y0, y1 < s / b1). Any y1
-    gives a valid bound; a better one a tighter bound."""
+    G rises there, else Newton from ``start`` where it lies inside (else from the
+    geometric mean of the ends), kept inside the domain (y1 > b0 y0, y1 < s / b1). Any
+    y1 gives a valid bound; a better one a tighter bound."""
     hi = min(hi, s / st.bs[1] * (1.0 - 1e-12))
     lo = max(lo, st.bs[0] * st.y0 * (1.0 + 1e-12))
     if lo >= hi:
@@ -127,7 +135,8 @@ def _inner(st, s, lo, hi):
     _, g1, _, h = st.reefed(lo, s)
     if g1 >= 0.0:
         return lo
-    y1 = math.sqrt(lo * hi)
+    inside = start is not None and lo < start < hi
+    y1 = start if inside else math.sqrt(lo * hi)
     for _ in range(_NEWTON_STEPS):
         _, g1, _, h = st.reefed(y1, s)
         new = min(max(y1 - g1 / h, lo), hi) if h > 0.0 else y1
@@ -141,8 +150,9 @@ class _Tangents:
     """Lines below V: at s = t, T_t(s) = V_t + slope_t (s - t), V_t <= V(t) (a tangent
     plane of the jointly convex reefed stages at (y1, t), minimized over the box of y1)."""
 
-    def __init__(self, st, box):
+    def __init__(self, st, box, start):
         self.st, self.box, self.lines, self.count = st, box, {}, 0
+        self.start = start  # (y1, s) of a design near the optimum, or None
 
     def at(self, t):
         line = self.lines.get(t)
@@ -156,7 +166,9 @@ class _Tangents:
         if box is None:
             value, _, slope, _ = st.reefed(None, t)
             return (value, slope) if math.isfinite(value) else None
-        y1 = _inner(st, t, box[0], box[1])
+        # the design's y1, moved as the geometric mean of y0 and s moves (N = 3)
+        start = None if self.start is None else self.start[0] * math.sqrt(t / self.start[1])
+        y1 = _inner(st, t, box[0], box[1], start)
         if y1 is None:
             return None
         value, g1, slope, _ = st.reefed(y1, t)
@@ -190,9 +202,11 @@ def _node(st, lines, a, b):
     return min(low(s) for s in points), cross
 
 
-def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None):
-    """A proven lower bound of the objective (:class:`CanopyBound`), good enough to show
-    that ``target`` is within ``rtol`` of the optimum when it is.
+def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None,
+                 start_q=None):
+    """A proven lower bound of the objective (:class:`CanopyBound`) of at least ``target``
+    (1 - ``rtol``), or -inf where the search proves none within :data:`MAX_NODES`
+    intervals (``target`` then may not be optimal).
 
     Parameters
     ----------
@@ -210,8 +224,15 @@ def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None
     s_range_q : (float, float)
         Bounds of the canopy's opening q [psf]: the terminal q of the canopy (it must
         decelerate) and the q at which its opening load is the design limit load.
+    start_q : (float, float), optional
+        The reefed q between the reefed stages and the canopy's opening q of a design
+        near the optimum (N = 3) [psf]: where the Newton solves of the reefed q start.
+        Only the bound's tightness, never its validity, depends on it.
     """
-    st = _Stages(problem, n, objective)
+    try:
+        st = _stages(problem, n, objective)
+    except TypeError:  # an unhashable problem: not kept
+        st = _Stages(problem, n, objective)
     space = "sqrt q" if st.time else "q"
     lo_s, hi_s = (st.y(v) for v in s_range_q)
     box = None if n == 2 else (st.y(box_q[0]), st.y(box_q[1]))
@@ -221,7 +242,8 @@ def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None
     goal = target - rtol * abs(target)
     pending = [(lo_s, min(st.y_f, hi_s))] if lo_s < st.y_f else []
     pending.append((max(lo_s, st.y_f), hi_s))
-    lines = _Tangents(st, box)
+    lines = _Tangents(st, box, None if start_q is None or n == 2
+                      else (st.y(start_q[0]), st.y(start_q[1])))
     bound, nodes = math.inf, 0
     while pending:
         a, b = pending.pop()
@@ -231,8 +253,10 @@ def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None
         if nodes > MAX_NODES:
             return CanopyBound(-math.inf, nodes - 1, lines.count, space)
         low, split = _node(st, lines, a, b)
-        if low >= goal or b - a <= 1e-12 * b:
+        if low >= goal:
             bound = min(bound, low)
             continue
+        if b - a <= 1e-12 * b:  # round-off decides no further: nothing proven
+            return CanopyBound(-math.inf, nodes, lines.count, space)
         pending += [(a, split), (split, b)]
     return CanopyBound(bound, nodes, lines.count, space)

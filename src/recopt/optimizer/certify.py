@@ -16,6 +16,7 @@ makes the result uncertified.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, replace
@@ -227,6 +228,14 @@ def canopy_plan(p, s, objective):
     least the q at which the second reefed stage's load-limited area is the canopy's (the
     area grows within a parachute stage).
     """
+    try:
+        return _canopy_plan(p, s, objective)
+    except TypeError:  # an unhashable problem: not kept
+        return _canopy_plan.__wrapped__(p, s, objective)
+
+
+@functools.lru_cache(maxsize=256)
+def _canopy_plan(p, s, objective):
     from recopt.globalcheck import canopy
 
     if s.free_area or s.free_q0 or not s.canopy or not canopy.applies(p, s.n, objective):
@@ -240,24 +249,41 @@ def canopy_plan(p, s, objective):
     return (p, s.n, objective, box, s_range)
 
 
-def canopy_check(plan, value):
+def canopy_check(plan, value, design=None):
     """Certificate by the canopy branch and bound of ``plan`` (:func:`canopy_plan`):
     (certified, check, None); certified None where no bound within CERTIFY_RTOL of
     ``value`` was proven within its intervals (the value may not be optimal: the next
     method decides), False where ``value`` lies below the proven bound (the design misses
-    a constraint beyond its slack)."""
+    a constraint beyond its slack). ``design``: the optimum, whose reefed q starts the
+    bound's Newton solves."""
+    from recopt.globalcheck.canopy import MAX_NODES
+
+    found = _canopy_bound(plan, value, design)
+    if found is None:
+        return None, (f"canopy bound: no lower bound within {CERTIFY_RTOL:g} of the value "
+                      f"proven (at most {MAX_NODES} intervals of the canopy's opening q)"), None
+    return _canopy_verdict(found, value, plan[2]) + (None,)
+
+
+def _canopy_bound(plan, value, design):
+    """The :class:`recopt.globalcheck.canopy.CanopyBound` of ``plan`` for ``value``, or
+    None where it proves no bound within CERTIFY_RTOL of ``value``."""
     from recopt.globalcheck import canopy
 
     p, n, objective, box, s_range = plan
-    found = canopy.canopy_bound(p, n, objective, value, CERTIFY_RTOL, box, s_range)
-    if not math.isfinite(found.bound):
-        return None, (f"canopy bound: no bound proven within {canopy.MAX_NODES} intervals of "
-                      "the canopy's opening q"), None
+    start = None if design is None or n == 2 else (float(design.stages.q_disreef[0]),
+                                                    float(design.stages.q_disreef[1]))
+    found = canopy.canopy_bound(p, n, objective, value, CERTIFY_RTOL, box, s_range, start)
+    if not math.isfinite(found.bound) or value > found.bound + CERTIFY_RTOL * abs(value):
+        return None
+    return found
+
+
+def _canopy_verdict(found, value, objective):
+    """(certified, check) of ``value`` by the proven bound ``found``."""
     kind = OBJECTIVE_KINDS[objective]
     fields = dict(value=Quantity(value, kind), bound=Quantity(found.bound, kind),
                   rtol=CERTIFY_RTOL)
-    # a bound is proven only at or above value (1 - CERTIFY_RTOL): value is then within
-    # CERTIFY_RTOL of it, or below it
     if value < found.bound - CERTIFY_RTOL * max(abs(value), abs(found.bound)):
         ok, text = False, Message("inconsistent: {value:.10g} is below the proven lower "
                                   "bound {bound:.10g}", **fields)
@@ -271,7 +297,7 @@ def canopy_check(plan, value):
              "lower_bound": float(found.bound), "rtol": CERTIFY_RTOL,
              "agreement": relative_gap(value, found.bound), "intervals": found.nodes,
              "tangents": found.tangents, "message": text}
-    return ok, check, None
+    return ok, check
 
 
 class DeferredCheck:
@@ -307,7 +333,7 @@ def compiled_dp_plan(ctx: CheckContext):
     return compiled_plan(p, s.n, objective, list(s.chutes), weights, ALPHA_MAX)
 
 
-def compiled_dp_check(plan, value: float, objective: str):
+def compiled_dp_check(plan, value: float, objective: str, design=None):
     """The global check of an optimum of value ``value`` by the method of ``plan``
     (:func:`compiled_dp_plan`) where it certifies the value: a :class:`DeferredCheck`
     that makes the check :func:`global_check` gives (its first method that decides being
@@ -326,12 +352,19 @@ def compiled_dp_check(plan, value: float, objective: str):
 
     t0 = time.perf_counter()
     if isinstance(plan, _BoundPlan):
-        ok, chk, _ = canopy_check(plan.args, value)
-        if not ok:
+        found = _canopy_bound(plan.args, value, design)
+        if found is None or value < found.bound - CERTIFY_RTOL * max(abs(value),
+                                                                     abs(found.bound)):
             return None
-        chk["certified_by"] = "bound"
-        chk["elapsed"] = time.perf_counter() - t0
-        return DeferredCheck("bound", lambda: chk)
+        elapsed = time.perf_counter() - t0
+
+        def bound_check():  # the sentences made on first read
+            chk = _canopy_verdict(found, value, objective)[1]
+            chk["certified_by"] = "bound"
+            chk["elapsed"] = elapsed
+            return chk
+
+        return DeferredCheck("bound", bound_check)
     found = compiled_pass(plan)
     if found is None or not found.feasible or not math.isfinite(found.lower):
         return None
@@ -430,7 +463,7 @@ def _applicable(ctx: CheckContext, p: Problem, value: float, floor: float):
         out.append(lambda: convex_check(p, s, value, objective, floor, ctx.time_left()))
     bound = canopy_plan(p, s, objective)
     if bound is not None:
-        out.append(lambda: canopy_check(bound, value))
+        out.append(lambda: canopy_check(bound, value, ctx.design))
     if dp_ok:
         out.append(lambda: dp_check(p, s, value, objective, ctx.weights, ctx.baseline,
                                     ctx.time_left(), compiled=not ctx.full))

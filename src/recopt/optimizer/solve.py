@@ -587,7 +587,7 @@ def _small_result(p, s, baseline, weights, free, check, deadline):
     d.defer_constraints(judged)
     t_ref, z_ref = outcome.values["t_ref"], outcome.values["z_ref"]
     value = objective_value(s.objective, d, weights, t_ref, z_ref)
-    check_of = compiled_dp_check(plan, value, s.objective) if check else None
+    check_of = compiled_dp_check(plan, value, s.objective, d) if check else None
     if (check and check_of is None) or _time.perf_counter() > deadline:
         return None
     if check:
