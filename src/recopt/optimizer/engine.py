@@ -239,7 +239,7 @@ def evaluate_outcome(problem, s: Structure, outcome: SolveOutcome, spp, notes,
     Function (:mod:`recopt.optimizer.table`) costs, and needs nothing built or loaded in a
     process's first solve."""
     q0, alphas, areas = decode(s, outcome.layout, outcome.x, outcome.values, problem)
-    areas = None if all(a is None for a in areas) else areas
+    areas = None if areas.count(None) == len(areas) else areas
     table = None
     if outcome.layout.ocp:
         seq = float_table(problem, q0, alphas, areas)

@@ -37,6 +37,8 @@ import math
 import time
 from dataclasses import dataclass
 
+import numpy as np
+
 from recopt.optimizer.constants import W_MAX
 from recopt.optimizer.engine import SolveOutcome
 from recopt.optimizer.formulation import (
@@ -252,39 +254,47 @@ def _solve_modified(matrix, rhs):
 
 
 def _run(prog: _Program, x0, data):
-    """(x, lam, g, f, iterations, converged) of one bounded solve."""
+    """(x, lam, g, f, iterations, converged) of one bounded solve; x, lam and g as lists
+    of floats (read once from the Functions' output buffers)."""
     x, s, lam, count, residual, g, f = prog.start(x0, data)
     iterations, converged = 0, False
     for calls in range(1, MAX_CHUNKS + 1):
         iterations += int(count[0])
         res = float(residual[0])
-        if not (math.isfinite(res) and math.isfinite(sum(x.tolist()) + sum(lam.tolist()))):
+        xs, lams = x.tolist(), lam.tolist()
+        if not (math.isfinite(res) and math.isfinite(sum(xs) + sum(lams))):
             break
         if res <= 1.0:
-            converged = max(g.tolist()) <= ROW_TOLERANCE
-            break
+            gs = g.tolist()
+            return xs, lams, gs, float(f[0]), iterations, max(gs) <= ROW_TOLERANCE
         if calls < MAX_CHUNKS:
             x, s, lam, count, residual, g, f = prog.chunk(x, s, lam, data)
-    return x.copy(), lam.copy(), g.copy(), float(f[0]), iterations, converged
+    return x.tolist(), lam.tolist(), g.tolist(), float(f[0]), iterations, converged
 
 
 def _start(problem, s: Structure, baseline, weights, lay):
     """(data vector, data values, x0) of a solve from ``baseline``: made once per problem,
-    structure, weights and baseline (its q0, alphas and drag areas), then read."""
+    structure, weights and baseline stage table, then read.
+
+    The table is keyed by its identity (each optimize call's baseline is a copy that
+    shares its setup's table, which nothing changes once built); the entry holds the
+    table, so that its identity is not another's while the entry is kept."""
     st = baseline.stages
     try:
-        key = (problem, s, tuple(weights), baseline.q0, tuple(st.alpha), tuple(st.drag_area))
+        key = (problem, s, tuple(weights), baseline.q0, id(st))
         hit = _STARTS.get(key)
     except TypeError:  # an unhashable argument: no cache
         key, hit = None, None
-    if hit is None:
+    if hit is None or hit[3] is not st:
         data = nlp_data(problem, s, baseline, weights)
-        hit = (data.vector, data.values, initial_guess(lay, baseline, data.values))
+        # as arrays: each call copies them into the Function's input buffers
+        hit = (np.asarray(data.vector, dtype=float), data.values,
+               np.asarray(initial_guess(lay, baseline, data.values), dtype=float), st)
         if key is not None:
             if len(_STARTS) >= 512:
                 _STARTS.clear()
             _STARTS[key] = hit
-    return hit
+    return hit[:3]
 
 
 def solve_once(problem, s: Structure, baseline, weights) -> SolveOutcome:
@@ -311,8 +321,5 @@ def solve_once(problem, s: Structure, baseline, weights) -> SolveOutcome:
                        iterations=iterations, constraints=infos, layout=lay,
                        values=dict(values))
     if converged:
-        out.x = x.tolist()
-        out.lam_g = [float(v) for v in lam[:rows]]
-        out.g = [float(v) for v in g[:rows]]
-        out.f = f
+        out.x, out.lam_g, out.g, out.f = x, lam[:rows], g[:rows], f
     return out

@@ -18,9 +18,14 @@ import time as _time
 from dataclasses import dataclass, replace
 
 from recopt.core import staging
-from recopt.optimizer import compiled, kkt
+from recopt.optimizer import compiled, kkt, smallnlp
 from recopt.optimizer.baseline import SETUPS, baseline_design, fresh, hardware_baseline
-from recopt.optimizer.certify import CheckContext, global_check
+from recopt.optimizer.certify import (
+    CheckContext,
+    compiled_dp_check,
+    compiled_dp_plan,
+    global_check,
+)
 from recopt.optimizer.constants import (
     ACTIVE_TOL,
     ALPHA_MAX,
@@ -172,8 +177,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
                             diagnose=diagnose if final else False, time_limit=time_limit)
         return computed_optimum(problem, run, weights=check_arguments(
             objective, free, weights)[1] if objective == "weighted" else None)
-    free, weights = check_arguments(objective, free, weights)
-    check = _check_mode(check, solver, time_limit)
+    free, weights, check = _arguments(objective, free, weights, check, solver, time_limit)
     started = _time.perf_counter()
     options = dict(solver_options or {})
     options.setdefault("ipopt.max_wall_time", float(time_limit))
@@ -204,6 +208,22 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     elif _fatrop_uncertified(result):
         result = _polished(run, outcome, result)
     return result
+
+
+def _arguments(objective, free, weights, check, solver, time_limit):
+    """(free variables, weights, check mode) of a call's arguments, checked
+    (:func:`recopt.optimizer.formulation.check_arguments`, :func:`_check_mode`): the same
+    hashable arguments again read the answer (a bad one raises every time)."""
+    try:
+        return _known_arguments(objective, free, weights, check, solver, time_limit)
+    except TypeError:  # an unhashable argument (a list of weights ...): checked anew
+        return (*check_arguments(objective, free, weights),
+                _check_mode(check, solver, time_limit))
+
+
+@functools.lru_cache(maxsize=256)
+def _known_arguments(objective, free, weights, check, solver, time_limit):
+    return (*check_arguments(objective, free, weights), _check_mode(check, solver, time_limit))
 
 
 def _check_mode(check, solver, time_limit):
@@ -289,7 +309,7 @@ def _compiled_or_solved(p, setup, baseline, weights, free, check, deadline):
     """(the compiled interior point's result or None, the solve run before it or None)."""
     s, route = setup.structure, setup.route(p)
     if route is None:
-        return _small_result(p, s, baseline, weights, free, check, deadline), None
+        return _small_result(p, setup, baseline, weights, free, check, deadline), None
     solved = _solve(p, s, baseline, weights, None, deadline) if _solver_first(route) else None
     if solved is not None and _misses_own_limit(p, *solved):
         return None, solved
@@ -325,16 +345,36 @@ class _Setup:
     baseline (shared: each call takes a :func:`fresh` copy) and, made on first use, the
     compiled interior point's :class:`_Route` (None where it does not apply)."""
 
-    __slots__ = ("structure", "baseline", "_route")
+    __slots__ = ("structure", "baseline", "_route", "_small", "_plans")
 
     def __init__(self, structure, baseline):
         self.structure, self.baseline, self._route = structure, baseline, _UNSET
+        self._small, self._plans = _UNSET, {}
 
     def route(self, p):
         """The :class:`_Route` of problem ``p`` (this setup's)."""
         if self._route is _UNSET:
             self._route = _route(p, self.structure, self.baseline)
         return self._route
+
+    def small(self, p):
+        """The small route's structure of problem ``p`` (this setup's), or None
+        (:func:`_small_structure`)."""
+        if self._small is _UNSET:
+            self._small = _small_structure(p, self.structure, self.baseline)
+        return self._small
+
+    def dp_plan(self, ctx):
+        """:func:`recopt.optimizer.certify.compiled_dp_plan` of ``ctx`` (this setup's
+        problem and small structure, ``ctx.weights``), kept once there is one: a plan
+        depends only on those, and ``compiled_pass`` asks again whether its chain serves.
+        None (no plan, or its chain not in yet) is asked again at the next call."""
+        hit = self._plans.get(ctx.weights)
+        if hit is None:
+            hit = compiled_dp_plan(ctx)
+            if hit is not None:
+                self._plans[ctx.weights] = hit
+        return hit
 
 
 @dataclass(frozen=True)
@@ -432,8 +472,6 @@ def _solve(p, s, baseline, weights, solver, deadline, relax=True):
     """(SolveOutcome, the structure solved): the in-process interior point of a small
     structure (:mod:`recopt.optimizer.smallnlp`), else FATROP where it applies, else / then
     IPOPT (a re-solve by IPOPT gets what is left until ``deadline``, time.perf_counter())."""
-    from recopt.optimizer import smallnlp
-
     auto = solver in (None, "auto")
     # where the closed form proves that no design meets every limit, no NLP is solved: the
     # proof is the answer (asked for, a solver still runs)
@@ -508,8 +546,6 @@ def _proven_infeasible(p, s, baseline, weights) -> SolveOutcome:
 def _small_solve(p, s, baseline, weights):
     """(SolveOutcome, structure) of :mod:`recopt.optimizer.smallnlp` when it converged to
     a design that meets every constraint (re-evaluated), else None."""
-    from recopt.optimizer import smallnlp
-
     outcome = smallnlp.solve_once(p, s, baseline, weights)
     if not outcome.converged:
         return None
@@ -520,31 +556,22 @@ def _small_solve(p, s, baseline, weights):
     return outcome, s_in
 
 
-#: (problem, structure) -> the structure the small route answers with, or None where
-#: it does not apply (:func:`_small_structure`)
-_SMALL: dict = {}
-
-
 def _small_structure(p, s, baseline):
     """The structure (solver "interior") of the small route of ``p`` and ``s``, or None:
     the in-process interior point applies (:func:`recopt.optimizer.smallnlp.applies`),
     the closed form proves nothing infeasible and the relaxed altitude minimum cannot be
-    the answer (:func:`_solve` would solve; the baseline is the structure's)."""
-    from recopt.optimizer import smallnlp
-
+    the answer (:func:`_solve` would solve; the baseline is the structure's). Made once
+    per setup (:meth:`_Setup.small`); None for an unhashable problem (the caches the
+    route reads are keyed by the problem)."""
     try:
-        hit = _SMALL.get((p, s), _UNSET)
-    except TypeError:  # an unhashable problem: no cache
+        hash(p)
+    except TypeError:
         return None
-    if hit is _UNSET:
-        ok = s.solver == "fatrop" and smallnlp.applies(p, s) and not (
-            supports(s) and beyond_every_design(p, s)) and not (
-            s.objective == "altitude" and p.altitude_limit is not None
-            and _misses_own(baseline, "altitude"))
-        if len(_SMALL) >= 512:
-            _SMALL.clear()
-        hit = _SMALL[(p, s)] = _with_solver(s, "interior") if ok else None
-    return hit
+    ok = s.solver == "fatrop" and smallnlp.applies(p, s) and not (
+        supports(s) and beyond_every_design(p, s)) and not (
+        s.objective == "altitude" and p.altitude_limit is not None
+        and _misses_own(baseline, "altitude"))
+    return _with_solver(s, "interior") if ok else None
 
 
 @functools.lru_cache(maxsize=512)
@@ -554,7 +581,7 @@ def _with_solver(s, solver):
     return replace(s, solver=solver)
 
 
-def _small_result(p, s, baseline, weights, free, check, deadline):
+def _small_result(p, setup, baseline, weights, free, check, deadline):
     """The call's result by the small payload / canopy structures' route: the in-process
     interior point (:mod:`recopt.optimizer.smallnlp`), its design re-evaluated by the
     closed form's stage table with every constraint judged, and (``check``) the DP's
@@ -567,14 +594,11 @@ def _small_result(p, s, baseline, weights, free, check, deadline):
     compiled code is in, and where the altitude limits may make the relaxed minimum the
     answer, :func:`_relaxed_out_of_reach`).
     """
-    from recopt.optimizer import smallnlp
-    from recopt.optimizer.certify import compiled_dp_check, compiled_dp_plan
-
-    s_in = _small_structure(p, s, baseline)
+    s, s_in = setup.structure, setup.small(p)
     if s_in is None:
         return None
     ctx = CheckContext(p, s_in, weights, baseline, None, False, deadline) if check else None
-    plan = compiled_dp_plan(ctx) if check else None
+    plan = setup.dp_plan(ctx) if check else None
     if check and plan is None:
         return None
     outcome = smallnlp.solve_once(p, s, baseline, weights)

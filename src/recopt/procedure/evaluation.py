@@ -43,16 +43,22 @@ def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachut
         out = [min(c, max_parachute_stages) for c in out]
     return out
 
+#: the closed form on numpy floats without warnings: a stage that never disreefs is NaN,
+#: which the constraints judge (a decorator costs half of a ``with np.errstate``)
+_quiet_sequence = np.errstate(all="ignore")(staging.stage_sequence)
+#: the columns of a StageSequence
+_COLUMNS = ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
+            "load_limited_drag_area", "dt", "t", "dz", "z")
+
+
 def float_table(p, q0, alphas, drag_areas):
     """``stage_sequence`` of the problem ``p`` on floats, every column a list of floats
     (:func:`evaluate`'s default ``table``)."""
-    with np.errstate(all="ignore"):  # a stage that never disreefs: NaN, judged below
-        seq = staging.stage_sequence(np.float64(q0), alphas, p.weight, p.design_limit_load,
-                                     p.shock_factors(len(alphas)), p.density, p.gravity,
-                                     p.payload_drag_area, drag_areas)
-    for name in ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
-                 "load_limited_drag_area", "dt", "t", "dz", "z"):
-        setattr(seq, name, [float(v) for v in getattr(seq, name)])
+    seq = _quiet_sequence(np.float64(q0), alphas, p.weight, p.design_limit_load,
+                          p.shock_factors(len(alphas)), p.density, p.gravity,
+                          p.payload_drag_area, drag_areas)
+    for name in _COLUMNS:
+        setattr(seq, name, list(map(float, getattr(seq, name))))
     return seq
 
 
