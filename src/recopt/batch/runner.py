@@ -103,15 +103,18 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     naming the folder otherwise; none is created). Local workers end when this process
     ends, however it ends.
     """
-    cases = load_cases(path_or_cases) if isinstance(path_or_cases, (str, Path)) \
-        else path_or_cases
-    chunk_size = _chunk_size(cases, options, chunk_size)
-    if workers is not None and (not isinstance(workers, int) or workers < 0):
-        raise ProblemError("--workers", workers, "a whole number >= 0 (0: in this process)")
-    out, parquet = _outputs(cases, out, parquet)
-    store = _Store.open(cases, options, out or parquet, resume)
-    # connect before anything is written: a scheduler that does not answer leaves nothing
-    client = _connect(scheduler, connect_timeout, out, parquet) if scheduler else None
+    # the scheduler is reached while this thread reads the batch (connecting mostly
+    # waits on it), and answers before anything is written: one that does not leaves
+    # nothing behind
+    connecting = _connecting(scheduler, connect_timeout) if scheduler else None
+    try:
+        cases, chunk_size, out, parquet, store = _read(path_or_cases, options, workers,
+                                                      chunk_size, out, parquet, resume)
+    except BaseException:
+        if connecting is not None:  # its client closes once it has connected
+            connecting.add_done_callback(_close_connected)
+        raise
+    client = _connected(connecting, out, parquet) if connecting else None
     store.start()
     chunks = chunk_ranges(cases.size, store.done, chunk_size)
     # the outputs grow as the chunks finish, not in a serial step after the last one; the
@@ -157,11 +160,45 @@ def _outputs(cases, out, parquet):
     return out, parquet
 
 
-def _connect(scheduler, timeout, out, parquet):
-    """:func:`connect_scheduler`, while a thread imports the modules that the merge of the
-    outputs needs: connecting mostly waits on the scheduler, and what the import has
-    left when the chunks start runs beside them (an import of the same module here waits
-    for it)."""
+def _read(path_or_cases, options, workers, chunk_size, out, parquet, resume):
+    """The batch's cases, its chunk size, its outputs and their store (all checked)."""
+    cases = load_cases(path_or_cases) if isinstance(path_or_cases, (str, Path)) \
+        else path_or_cases
+    chunk_size = _chunk_size(cases, options, chunk_size)
+    if workers is not None and (not isinstance(workers, int) or workers < 0):
+        raise ProblemError("--workers", workers, "a whole number >= 0 (0: in this process)")
+    out, parquet = _outputs(cases, out, parquet)
+    return cases, chunk_size, out, parquet, _Store.open(cases, options, out or parquet, resume)
+
+
+def _connecting(scheduler, timeout):
+    """A future of :func:`connect_scheduler`, which connects in a thread of its own (a
+    daemon: a batch that ends before it has connected does not wait for it)."""
+    import threading
+    from concurrent.futures import Future
+
+    future = Future()
+
+    def connect():
+        try:
+            future.set_result(connect_scheduler(scheduler, timeout))
+        except BaseException as exc:  # raised where the client is asked for
+            future.set_exception(exc)
+
+    threading.Thread(target=connect, name="recopt-connect", daemon=True).start()
+    return future
+
+
+def _close_connected(future) -> None:
+    """Close the client of a connection that is no longer wanted."""
+    if future.exception() is None:
+        future.result().close()
+
+
+def _connected(connecting, out, parquet):
+    """The client of ``connecting``, while a thread imports the modules that the merge of
+    the outputs needs: what the import has left when the chunks start runs beside them
+    (an import of the same module here waits for it)."""
     import threading
     from importlib import import_module
 
@@ -169,7 +206,7 @@ def _connect(scheduler, timeout, out, parquet):
                + (["pyarrow.parquet", "recopt.batch.pqjoin"] if parquet else []))
     threading.Thread(target=lambda: [import_module(name) for name in modules],
                      name="recopt-imports").start()
-    return connect_scheduler(scheduler, timeout)
+    return connecting.result()
 
 
 def _run(shared, chunks, tally, workers, client, last):
