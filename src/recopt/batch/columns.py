@@ -413,11 +413,20 @@ def _cutter_time(s, chute_row, count):
 def _json_floats(matrix):
     """One JSON list per case of the (stages, cases) values (recopt's _floats)."""
     values = np.asarray(matrix, dtype=float)
+    count = len(values)
     if (values == values[0]).all():  # the equal alphas: one number shown N times
-        return ["[" + ", ".join([repr(v) if math.isfinite(v) else "null"] * len(values)) + "]"
-                for v in values[0].tolist()]
-    return ["[" + ", ".join([repr(v) if math.isfinite(v) else "null" for v in row]) + "]"
-            for row in values.T.tolist()]
+        return ["[" + ", ".join([text] * count) + "]" for text in _json_texts(values[0])]
+    texts = _json_texts(values.T.ravel())  # case by case, stage by stage
+    return ["[" + ", ".join(texts[i:i + count]) + "]" for i in range(0, len(texts), count)]
+
+
+def _json_texts(values) -> list:
+    """Each value as JSON writes it (repr; null where not finite)."""
+    floats = values.tolist()
+    texts = list(map(repr, floats))
+    if np.isfinite(values).all():
+        return texts
+    return [t if math.isfinite(v) else "null" for t, v in zip(texts, floats)]
 
 
 def _finite_list(values):
@@ -456,15 +465,17 @@ class _Verdicts:
                 continue
             self.met[rows[bad]] = False
             self.bits[rows[bad]] |= _BIT[name]
-            sentence = violation_format(desc, sense, kind)
-            for b, i, v, lim, mar in zip(bad.tolist(), rows[bad].tolist(), value[bad].tolist(),
-                                         limit[bad].tolist(), margin[bad].tolist()):
-                if math.isfinite(v):
-                    self.texts[i].append(sentence.format(v, lim, abs(mar)))
-                    continue
+            finite = np.isfinite(value[bad])
+            shown = bad[finite]  # each case takes at most one sentence per constraint
+            sentences = map(violation_format(desc, sense, kind).format, value[shown].tolist(),
+                            limit[shown].tolist(), np.abs(margin[shown]).tolist())
+            for i, text in zip(rows[shown].tolist(), sentences):
+                self.texts[i].append(text)
+            for b in bad[~finite].tolist():
                 if b not in undefined:
                     undefined[b] = _undefined(sub, b)
-                self.texts[i].append(unbounded_sentence(desc, unbounded_verdict(undefined[b])))
+                self.texts[rows[b]].append(unbounded_sentence(desc,
+                                                              unbounded_verdict(undefined[b])))
 
     def violated(self) -> list:
         """Per case, the names of the violated constraints, comma-separated in order."""
