@@ -176,6 +176,18 @@ def _task_threads_cpu(pid) -> float:
     return total
 
 
+def _own_cpu(pid) -> float:
+    """CPU time [s] so far of process ``pid`` alone (a LocalCluster's own process: the
+    scheduler and the nannies, on one event loop) (psutil)."""
+    import psutil
+
+    try:
+        t = psutil.Process(pid).cpu_times()
+    except psutil.Error:
+        return 0.0
+    return t.user + t.system
+
+
 def _tree_cpu(pid) -> float:
     """CPU time [s] of process ``pid`` and its descendants so far (psutil)."""
     import psutil
@@ -218,18 +230,22 @@ def _timed_run(path, out, where, cluster=None) -> dict:
     """One ``run_batch`` call in a fresh process (:data:`_RUN_SCRIPT`) and its figures."""
     if cluster is not None:
         before, tasks_before = _tree_cpu(cluster.pid), _task_threads_cpu(cluster.pid)
+        scheduler_before = _own_cpu(cluster.pid)
     done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out, where],
                           capture_output=True, text=True, check=True, cwd=os.path.dirname(out))
     ran, wall, load, load_end, cpu, kids, client, during = done.stdout.split()
     if cluster is None:  # local workers: each one's work is its tasks'
         workers_cpu = tasks_cpu = float(kids)
+        scheduler_cpu = 0.0
     else:
         workers_cpu = _tree_cpu(cluster.pid) - before
         tasks_cpu = _task_threads_cpu(cluster.pid) - tasks_before
+        scheduler_cpu = _own_cpu(cluster.pid) - scheduler_before
     os.remove(out)
     return {"cases": int(ran), "wall": float(wall), "load": float(load),
             "load_end": float(load_end), "parent_cpu": float(cpu), "workers_cpu": workers_cpu,
-            "tasks_cpu": tasks_cpu, "parent_during": float(during),
+            "tasks_cpu": tasks_cpu, "scheduler_cpu": scheduler_cpu,
+            "parent_during": float(during),
             "client_import": float(client)}
 
 
@@ -369,6 +385,7 @@ def _ratios(runs, rounds) -> dict:
         "median_cpu": {k: (med([x["parent_cpu"] for x in v]), med([x["workers_cpu"] for x in v]))
                        for k, v in runs.items()},
         "median_tasks_cpu": {k: med([x["tasks_cpu"] for x in v]) for k, v in runs.items()},
+        "median_scheduler_cpu": {k: med([x["scheduler_cpu"] for x in v]) for k, v in runs.items()},
     }
 
 
@@ -553,8 +570,12 @@ def main(argv=None) -> int:
                     f" {tasks:.3f} s of {sc['median_cpu'][k][1]:.3f} s"
                     for k, tasks in sc["median_tasks_cpu"].items() if k in _DASK)
               + f" (the local workers: {sc['median_tasks_cpu']['local, 2 workers']:.3f} s); "
-              "the rest is the event loops of the scheduler, the nannies and the workers "
-              "(monitors, heartbeats, the profiler, the tasks' messages).",
+              "the rest is the event loops of the scheduler and the nannies (the cluster's "
+              "own process: "
+              + fmt(f"{k.removeprefix('Dask LocalCluster, 2 workers').strip(', ') or 'default'}"
+                    f" {sc['median_scheduler_cpu'][k]:.3f} s" for k in _DASK)
+              + ") and of the workers (their main threads: monitors, heartbeats, the "
+              "profiler, the tasks' messages).",
               f"CPU time of the column path in one process (chunks of 5,000, table built, "
               f"after a first chunk): {sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
               f"{2 / sc['cpu_per_case']:,.0f} cases/s on 2 cores before pool, part files and "
