@@ -228,6 +228,8 @@ def canopy_plan(p, s, objective):
     least the q at which the second reefed stage's load-limited area is the canopy's (the
     area grows within a parachute stage).
     """
+    if s.free_area or s.free_q0 or not s.canopy:  # before hashing the problem for the cache
+        return None
     try:
         return _canopy_plan(p, s, objective)
     except TypeError:  # an unhashable problem: not kept
@@ -238,7 +240,7 @@ def canopy_plan(p, s, objective):
 def _canopy_plan(p, s, objective):
     from recopt.globalcheck import canopy
 
-    if s.free_area or s.free_q0 or not s.canopy or not canopy.applies(p, s.n, objective):
+    if not canopy.applies(p, s.n, objective):
         return None
     xs, area, dll = p.shock_factors(s.n), p.final_drag_area, p.design_limit_load
     s_range = (staging.terminal_q(p.weight, area), dll / (xs[-1] * area))
