@@ -129,6 +129,7 @@ def test_workers_end_when_the_main_batch_process_is_killed(tmp_path):
     assert left == [], f"processes {left} outlived the killed batch"
 
 
+@pytest.mark.slow
 def test_workers_fork_from_a_process_without_threads_else_from_a_fork_server():
     # a fork copies the calling thread only: with another thread running the workers come
     # from the fork server (a clean process), alone the batch process forks them itself

@@ -228,6 +228,7 @@ def test_a_start_missing_the_own_limit_is_solved_before_the_program_is_built():
     assert _answer(optimize(p, "altitude")) == _answer(r)
 
 
+@pytest.mark.slow
 def test_a_start_missing_the_own_limit_with_a_feasible_optimum_is_compiled():
     # a limit of 24,300 ft lies between the optimum (23,797 ft) and the equal-alpha
     # design (24,815 ft): the solve runs first, meets it, and the compiled program answers

@@ -56,6 +56,7 @@ def test_bundled_problems_agree_with_the_numpy_passes(name, values, n, objective
     _assert_same(*_both(problem(name).with_values(**values), n, objective))
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(10), deadline=None)
 @given(kind=st.sampled_from(["canopy", "payload", "both"]), n=st.integers(2, 4),
        q_scale=st.floats(0.7, 1.3), size=st.floats(0.7, 1.3),
@@ -79,6 +80,7 @@ def test_random_problems_agree_with_the_numpy_passes(kind, n, q_scale, size, obj
     _assert_same(*_both(p, n, objective, weights))
 
 
+@pytest.mark.slow
 def test_six_stages_agree_with_the_numpy_passes():
     # the largest N the compiled chain takes: four middle stages
     p = problem("rpv_class1").with_values(deployment_q=420.0, max_operating_stages=6)

@@ -26,6 +26,7 @@ def test_import_recopt_imports_no_solver_integrator_or_plotting():
     assert out.stdout.strip() == "[]", f"imported by `import recopt`: {out.stdout}"
 
 
+@pytest.mark.slow
 def test_api_names_resolve_to_functions_not_modules():
     # the packages are named apart from the functions (optimizer/ vs optimize), so importing a
     # package never replaces the function of the same role on `recopt`

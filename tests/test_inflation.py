@@ -86,8 +86,8 @@ def test_drag_area_branches():
 
 @pytest.mark.parametrize("name, sets", [
     ("rpv_class1.toml", []),
-    ("low_g.toml", ["inflation.fill_constant=8", "inflation.overinflation=1.2",
-                    "inflation.overinflation_time=0.1"]),
+    pytest.param("low_g.toml", ["inflation.fill_constant=8", "inflation.overinflation=1.2",
+                                "inflation.overinflation_time=0.1"], marks=pytest.mark.slow),
     ("crew_escape.toml", ["inflation.fill_exponent=0.5",
                           'inflation.fill_constant={reefed = 10, disreef = 4}']),
 ])
@@ -486,6 +486,7 @@ def test_low_g_long_fills_settle_on_their_own_loads(n):
         assert s.load == pytest.approx(p.design_limit_load, rel=1e-8), (s.stage, s.load)
 
 
+@pytest.mark.slow
 def test_low_g_stage_cut_mid_fill_is_an_answer_with_its_reason():
     # low g, n = 60, j = 1.5: stage 5 (the second parachute's first disreef) fills for 7.1 s
     # and is cut 5.2 s before it is full, so stage 6 opens near stage 5's load whatever its

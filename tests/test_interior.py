@@ -199,6 +199,7 @@ def test_no_strictly_feasible_start_falls_back_to_optimize():
     assert unsolved.status[0] == "not_converged" and not unsolved.success[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("objective", ["altitude", "time"])
 def test_final_q_barely_reachable_is_solved_in_the_batch(objective):
     # q_F just above the lowest q_DRN reachable with alpha <= ALPHA_MAX (low g, N = 5 at

@@ -310,6 +310,7 @@ def test_at_most_max_builds_compilers_run_at_once(private, monkeypatch):
     assert second.native.state == "native", second.native.reason
 
 
+@pytest.mark.slow
 @needs_cc
 def test_prepare_waits_for_a_slot_and_builds_every_handle(private, monkeypatch):
     monkeypatch.setattr(native, "MAX_BUILDS", 1)

@@ -112,6 +112,7 @@ def test_bundled_problems_optimum_beats_baseline(path, objective):
         assert r.status in ("infeasible", "not_converged", "solver_error")
 
 
+@pytest.mark.slow
 def test_low_g_altitude_limits_relaxed_every_objective_succeeds():
     # Sec. IV.B: the low-g system has no time/altitude limit but ALT_F (which the report
     # notes may have to be relaxed); without it the equal-alpha design is feasible

@@ -84,6 +84,7 @@ def test_rpv_optimum_reflies_within_limits_and_multistart_agrees():
     assert r.check["message"] == "multi-start agreement", r.check
 
 
+@pytest.mark.slow
 def test_dive_raises_the_rpv_envelope():
     # Report, Sec. IV.A end: at 25 deg "the q decay is more rapid and we can begin with a
     # higher q0" within the same 12 s cutter limit, and a lower altitude loss
