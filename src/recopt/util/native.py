@@ -312,13 +312,9 @@ class _Build:
 
     def finish(self, wait: bool):
         """True when the library is in place, False on failure, None while it runs."""
-        import subprocess
-
-        left = BUILD_TIMEOUT - (time.monotonic() - self.started)
-        try:
-            code = self.process.wait(timeout=max(left, 0.0)) if wait else self.process.poll()
-        except subprocess.TimeoutExpired:
-            code = None
+        if wait:
+            self.end()
+        code = self.process.poll()
         if code is None and time.monotonic() - self.started < BUILD_TIMEOUT:
             return None
         if code is None or code < 0 and time.monotonic() - self.started >= BUILD_TIMEOUT:
