@@ -281,12 +281,18 @@ def _canopy_bound(plan, value, design):
     return found
 
 
+def _below_bound(found, value) -> bool:
+    """Whether ``value`` lies below the proven bound ``found`` by more than CERTIFY_RTOL
+    (then its design misses a constraint beyond its slack: inconsistent)."""
+    return value < found.bound - CERTIFY_RTOL * max(abs(value), abs(found.bound))
+
+
 def _canopy_verdict(found, value, objective):
     """(certified, check) of ``value`` by the proven bound ``found``."""
     kind = OBJECTIVE_KINDS[objective]
     fields = dict(value=Quantity(value, kind), bound=Quantity(found.bound, kind),
                   rtol=CERTIFY_RTOL)
-    if value < found.bound - CERTIFY_RTOL * max(abs(value), abs(found.bound)):
+    if _below_bound(found, value):
         ok, text = False, Message("inconsistent: {value:.10g} is below the proven lower "
                                   "bound {bound:.10g}", **fields)
     else:
@@ -355,8 +361,7 @@ def compiled_dp_check(plan, value: float, objective: str, design=None):
     t0 = time.perf_counter()
     if isinstance(plan, _BoundPlan):
         found = _canopy_bound(plan.args, value, design)
-        if found is None or value < found.bound - CERTIFY_RTOL * max(abs(value),
-                                                                     abs(found.bound)):
+        if found is None or _below_bound(found, value):
             return None
         elapsed = time.perf_counter() - t0
 
