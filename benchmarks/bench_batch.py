@@ -5,9 +5,9 @@ Run: ``.venv/bin/python benchmarks/bench_batch.py [--quick]``; writes
 machine (printed with it); nothing here is a pass/fail test.
 
 1. Vectorized closed form: :func:`recopt.core.staging.stage_sequence` on numpy arrays (one
-   array entry per case, 3 equal-alpha stages), and :func:`recopt.batch.vector_designs`
-   (N from Eq. 20, alpha from Eq. 19, then the stage table): stage evaluations per
-   second = cases x stages / wall time (best of 5).
+   array entry per case, 3 equal-alpha stages, random cases that 3 stages fit), and
+   :func:`recopt.batch.vector_designs` (N from Eq. 20, alpha from Eq. 19, then the stage
+   table): stage evaluations per second = cases x stages / wall time (best of 5).
 2. Design-only throughput (cases/s of the whole ``run_batch`` call: pool start-up, the
    sweep as columns, part files and the merged table) on a 100,000-case sweep with 1
    and 2 local worker processes and on a Dask ``LocalCluster`` of 2 single-threaded
@@ -54,9 +54,14 @@ def bench_vectorized(cases: int) -> list:
     from recopt.core import staging
 
     rng = np.random.default_rng(0)
-    q0 = rng.uniform(200.0, 748.0, cases)
-    w = rng.uniform(4000.0, 4800.0, cases)
     xs, dll, qf, rho, g = 1.5, 16800.0, 50.0, 0.001967, 32.2
+    # the first ``cases`` draws that 3 equal stages take from q0 to q_F, Eq. (19) giving
+    # alpha < 1 (the domain of stage_sequence); the others, about 3 %, need a 4th stage:
+    # at alpha >= 1 a stage never disreefs (its time the logarithm of a negative number)
+    q0 = rng.uniform(200.0, 748.0, 2 * cases)
+    w = rng.uniform(4000.0, 4800.0, 2 * cases)
+    fits = staging.equal_alpha(q0, qf, 3, w, xs, dll) < 1.0
+    q0, w = q0[fits][:cases], w[fits][:cases]
     alpha = staging.equal_alpha(q0, qf, 3, w, xs, dll)
     rows = []
 
