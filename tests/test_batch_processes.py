@@ -141,3 +141,19 @@ def test_workers_fork_from_a_process_without_threads_else_from_a_fork_server():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.split() == ["fork", "forkserver"], out.stdout + out.stderr
+
+
+@pytest.mark.slow
+def test_forked_workers_leave_the_objects_they_inherit_out_of_their_collections():
+    # the workers' garbage collector never walks what they inherited (gc.freeze before the
+    # fork), and the batch process collects its own objects again afterwards
+    code = ("import gc; from recopt.batch.pool import run_chunks\n"
+            "def task(shared, chunk): return gc.get_freeze_count()\n"
+            "counts = []\n"
+            "run_chunks(task, None, [1, 2, 3, 4], counts.append, workers=2)\n"
+            "print(min(counts), gc.get_freeze_count())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    in_workers, in_main = map(int, out.stdout.split())
+    assert in_workers > 1000, f"workers see {in_workers} frozen objects: {out.stderr}"
+    assert in_main == 0, f"{in_main} objects stay frozen in the batch process"

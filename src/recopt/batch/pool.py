@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 from importlib import import_module
 
 from recopt.problem import ProblemError
@@ -83,10 +84,11 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_pool_init,
                                initargs=(task, shared, os.getpid()))
     try:
-        for chunk in queue:  # at most 4 chunks per worker in flight: bounded memory
-            pending.add(pool.submit(_pool_call, chunk))
-            if len(pending) >= 4 * workers:
-                break
+        with _frozen_heap(ctx):  # a fork pool forks its workers at the first submit
+            for chunk in queue:  # at most 4 chunks per worker in flight: bounded memory
+                pending.add(pool.submit(_pool_call, chunk))
+                if len(pending) >= 4 * workers:
+                    break
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
@@ -124,6 +126,30 @@ def _context(preload):
         ctx.set_forkserver_preload(list(preload) + ["numpy"])
         return ctx
     return mp.get_context("spawn")  # pragma: no cover - Windows
+
+
+@contextmanager
+def _frozen_heap(ctx):
+    """With ``ctx`` a fork: the garbage collector of this process leaves the objects
+    that it has now out of its collections (``gc.freeze``) while inside, so the workers
+    forked meanwhile never walk them.
+
+    A worker's collections of the oldest generation would otherwise walk every object
+    inherited from this process (those of the imported modules: tens of milliseconds of
+    CPU per worker, however few chunks it runs) and write to each one's header, which
+    copies every page they lie on. The workers keep them frozen; this process collects
+    them again afterwards.
+    """
+    import gc
+
+    if ctx.get_start_method() != "fork":
+        yield
+        return
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def connect_scheduler(address: str, timeout: float = DEFAULT_CONNECT_TIMEOUT):
