@@ -294,7 +294,9 @@ def bench_scaling(quick: bool) -> dict:
     Dask cluster runs in a process of its own, started for each Dask run (outside the
     timer) and warmed by one untimed batch, and closed after it: an idle cluster keeps
     its event loops ticking (:func:`_idle_cpu`), which would take CPU from the local
-    runs beside it. One untimed local batch warms the file cache. A round is
+    runs beside it. One untimed round of every run, local and Dask alike, comes first:
+    the file cache then holds the sweep and the modules of both kinds of run, so no timed
+    round is the first of its kind. A round is
     :data:`_ROUND`. Each run records the wall time of the whole ``run_batch`` call, the
     CPU time of the calling process during it (set-up and pool start before the chunks
     run, the merge while they run, its end after) and of its workers (local: the joined
@@ -314,13 +316,14 @@ def bench_scaling(quick: bool) -> dict:
         for name, config in _DASK.items():
             with _cluster(tmp, config) as (cluster, _):
                 idle[name] = _idle_cpu(cluster)
-        _timed_run(path, os.path.join(tmp, "warm.parquet"), "2")  # untimed: the file cache
-        for r in range(rounds):
+        for r in range(-1, rounds):  # round -1: every run once, untimed (the warm round)
             for name, where, kind in _ROUND:
                 out = os.path.join(tmp, f"s{r}{len(runs[name])}.{kind}")
-                order.append((r, name, len(runs[name])))
-                runs[name].append(_timed_run(path, out, where) if where
-                                  else _dask_run(path, out, tmp, _DASK[name]))
+                run = _timed_run(path, out, where) if where \
+                    else _dask_run(path, out, tmp, _DASK[name])
+                if r >= 0:
+                    order.append((r, name, len(runs[name])))
+                    runs[name].append(run)
         # CPU time of the column path itself, in this process: what the load of other
         # jobs inflates least (the ceiling of 2 cores is 2 / this, before any overhead)
         from recopt.batch import COLUMN_CHUNK_SIZE, BatchOptions
@@ -523,8 +526,10 @@ def main(argv=None) -> int:
               "untimed batch, so its workers have imported recopt and pyarrow, as a "
               "cluster that serves batches has, and closed after it: an idle cluster "
               f"takes {idle['default']:.3f} CPU-s per second (its event loops, "
-              "measured here), which would slow the local runs beside it (one untimed "
-              "local batch warms the file cache). The second cluster, *quiet monitors*, is "
+              "measured here), which would slow the local runs beside it. One untimed "
+              "round of every run, local and Dask alike, comes first (the file cache, "
+              "the modules both read), so the first timed round is not the first of "
+              "its kind. The second cluster, *quiet monitors*, is "
               "the same with the workers' statistical profiler off and the event loops' "
               "health ticks and memory and system monitors every 1-2 s instead of every "
               f"20-500 ms (`QUIET_DASK`, a configuration of the user's cluster: "
