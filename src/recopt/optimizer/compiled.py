@@ -7,9 +7,9 @@ with no altitude or cutter limit: :func:`linear_form`), one problem is solved he
 primal-dual interior point of :mod:`recopt.optimizer.interior` written as CasADi SX
 Functions, so that a whole solve is a few Function calls instead of a numpy iteration:
 
-* ``start``: the strictly feasible start (the equal alpha that ends just below q_F, as
-  :func:`recopt.optimizer.interior.optimize_columns` starts), its multipliers and the
-  first :data:`FIRST` iterations;
+* ``start``: the strictly feasible start (the equal alpha that ends just below q_F:
+  :func:`recopt.optimizer.start.start_alpha`, as the batch interior point starts), its
+  multipliers and the first :data:`FIRST` iterations;
 * ``chunk``: :data:`CHUNK` more iterations unrolled, each a Newton step on the perturbed KKT
   conditions (grad f + J^T lam = 0, -lam g = 1/t, t = mu m / eta) with the step cut to
   0.99 of the largest that keeps lam >= 0 and, the constraints being linear, g < 0
@@ -38,8 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from recopt.optimizer import kkt
-from recopt.optimizer.constants import ALPHA_MAX, BARRIER_FACTOR, ROUNDING, START_MARGIN
+from recopt.optimizer.constants import ALPHA_MAX, BARRIER_FACTOR, ROUNDING
 from recopt.optimizer.graph import BufferedCall
+from recopt.optimizer.start import start_alpha
 from recopt.optimizer.table import COLUMNS, table_columns, table_function, table_row
 from recopt.util import buildcache
 
@@ -157,17 +158,8 @@ def _functions(form):
     alpha_max = d[names.index("alpha_max")]
     beta = [w * d[len(names) + k] / dll for k in range(n)]
 
-    # start: the equal alpha (Eq. 19) that ends at START_MARGIN q_F, inside (0, 1); where
-    # q_F is barely reachable (every alpha near alpha_max, the lowest end q_low just
-    # below q_F) it ends halfway between them in ln q instead, so that it stays strictly
-    # inside both the final-q and the alpha_max rows
-    mean_beta = sum(beta) / n
-    q_low = q_ref
-    for k in range(n):
-        q_low = q_low * (beta[k] + (1.0 - alpha_max) * (1.0 - beta[k]))
-    q_end = ca.fmax(START_MARGIN * qf, ca.sqrt(qf * q_low))
-    a_eq = ((q_end / q_ref) ** (1.0 / n) - 1.0) / (mean_beta - 1.0)
-    a_eq = ca.fmin(ca.fmax(a_eq, 1e-3), 0.5 * (1.0 + alpha_max))
+    # start: the equal alpha that ends just inside the final-q and alpha_max rows
+    a_eq = start_alpha(q_ref, qf, beta, alpha_max)
     v, y0 = ca.SX(1.0), []
     for k in range(n):
         v = v * (1.0 + a_eq * (beta[k] - 1.0)) ** p

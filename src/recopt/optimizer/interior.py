@@ -40,9 +40,9 @@ from recopt.optimizer.constants import (
     CERTIFY_RTOL,
     FEASIBILITY_RTOL,
     ROUNDING,
-    START_MARGIN,
 )
 from recopt.optimizer.kkt import MANY_OBJECTIVES, supported_form
+from recopt.optimizer.start import start_alpha
 
 __all__ = ["MAX_ITER", "TOLERANCE", "MANY_OBJECTIVES", "ManyResult", "supported_form",
            "solve_program", "optimize_columns", "optimize_many"]
@@ -432,7 +432,7 @@ def optimize_columns(objective, stages_per_parachute, *, q0, final_q, weight,
     p = form.power
     with np.errstate(all="ignore"):
         beta = cols["W"][:, None] * xs / cols["DLL"][:, None]
-        a_eq = _start_alpha(cols["q0"], cols["qF"], beta)
+        a_eq = start_alpha(cols["q0"], cols["qF"], list(beta.T), ALPHA_MAX)
         start = _stage_table(cols["q0"], np.repeat(a_eq[:, None], n, 1), cols, xs)
         f_ref = np.asarray(start.z[-1] if objective == "altitude" else start.t[-1])
         f_ref = np.where(np.isfinite(f_ref) & (f_ref > 0.0), f_ref, 1.0)
@@ -470,18 +470,6 @@ def optimize_columns(objective, stages_per_parachute, *, q0, final_q, weight,
     out.iterations[:] = sol.iterations
     out.elapsed = time.perf_counter() - t0
     return out
-
-
-def _start_alpha(q0, qf, beta):
-    """The start's equal alpha (Eq. 19) of each problem: it ends at START_MARGIN q_F, or,
-    where q_F is barely reachable (every alpha near ALPHA_MAX, the lowest end q_low just
-    below q_F), halfway between q_low and q_F in ln q, so that it lies strictly inside
-    both the final-q and the alpha_max rows (as the compiled program's start)."""
-    n = beta.shape[1]
-    q_low = q0 * np.prod(beta + (1.0 - ALPHA_MAX) * (1.0 - beta), axis=1)
-    q_end = np.maximum(START_MARGIN * qf, np.sqrt(qf * q_low))
-    a_eq = ((q_end / q0) ** (1.0 / n) - 1.0) / (beta.mean(1) - 1.0)
-    return np.clip(np.nan_to_num(a_eq, nan=0.5), 1e-3, 0.5 * (1.0 + ALPHA_MAX))
 
 
 def _design(sol, cols, xs, power):
