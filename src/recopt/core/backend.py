@@ -30,6 +30,17 @@ def is_symbolic(*values) -> bool:
     return False
 
 
+def _scalar(kind, value):
+    """``value`` (a float from :mod:`math`) as the result for an argument of type ``kind``.
+
+    A Python float gives a Python float, whose arithmetic costs a fraction of numpy
+    scalars' (the closed form on floats runs on every optimizer call), unless it is zero:
+    a zero comes as ``np.float64``, so that dividing by it gives numpy's inf or NaN, as
+    before, instead of raising ZeroDivisionError. ``np.float64`` stays ``np.float64``.
+    """
+    return value if kind is float and value != 0.0 else np.float64(value)
+
+
 def _casadi():
     import casadi
 
@@ -38,7 +49,12 @@ def _casadi():
 
 def log(x):
     """Natural logarithm."""
-    if type(x) in _NUMERIC:
+    kind = type(x)
+    if (kind is float or kind is np.float64) and x > 0.0:
+        # one positive number: the C library's log, which np.log's scalar loop calls (the
+        # same bits), without the ufunc's per-call cost; the type as :func:`_scalar` says
+        return _scalar(kind, math.log(x))
+    if kind in _NUMERIC:
         return np.log(x)
     return _casadi().log(x) if is_symbolic(x) else np.log(x)
 
@@ -56,7 +72,7 @@ def sqrt(x):
     if kind is float or kind is np.float64:
         # one number: the correctly rounded root (IEEE 754, as np.sqrt), without the
         # ufunc's per-call cost; a negative number or NaN goes to np.sqrt (NaN, no error)
-        return np.float64(math.sqrt(x)) if x >= 0.0 else np.sqrt(x)
+        return _scalar(kind, math.sqrt(x)) if x >= 0.0 else np.sqrt(x)
     if kind in _NUMERIC:
         return np.sqrt(x)
     return _casadi().sqrt(x) if is_symbolic(x) else np.sqrt(x)

@@ -53,10 +53,19 @@ _COLUMNS = ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
 
 def float_table(p, q0, alphas, drag_areas):
     """``stage_sequence`` of the problem ``p`` on floats, every column a list of floats
-    (:func:`evaluate`'s default ``table``)."""
-    seq = _quiet_sequence(np.float64(q0), alphas, p.weight, p.design_limit_load,
-                          p.shock_factors(len(alphas)), p.density, p.gravity,
-                          p.payload_drag_area, drag_areas)
+    (:func:`evaluate`'s default ``table``).
+
+    Python floats first (a fraction of numpy scalars' cost per operation, the same IEEE
+    754 arithmetic and the same logarithms and roots, :mod:`recopt.core.backend`); where
+    that raises (a division by zero), numpy scalars, whose inf and NaN the constraints
+    judge.
+    """
+    args = (alphas, p.weight, p.design_limit_load, p.shock_factors(len(alphas)), p.density,
+            p.gravity, p.payload_drag_area, drag_areas)
+    try:
+        seq = _quiet_sequence(float(q0), *args)
+    except ArithmeticError:
+        seq = _quiet_sequence(np.float64(q0), *args)
     for name in _COLUMNS:
         setattr(seq, name, list(map(float, getattr(seq, name))))
     return seq
