@@ -3,6 +3,8 @@ constraints (:func:`evaluate`)."""
 
 from __future__ import annotations
 
+from itertools import chain
+
 import numpy as np
 
 from recopt.core import staging
@@ -49,6 +51,8 @@ _quiet_sequence = np.errstate(all="ignore")(staging.stage_sequence)
 #: the columns of a StageSequence
 _COLUMNS = ("alpha", "drag_area", "q_start", "q_terminal", "q_disreef", "load",
             "load_limited_drag_area", "dt", "t", "dz", "z")
+#: the types of a table whose every entry is a Python float already
+_FLOAT = {float}
 
 
 def float_table(p, q0, alphas, drag_areas):
@@ -66,8 +70,10 @@ def float_table(p, q0, alphas, drag_areas):
         seq = _quiet_sequence(float(q0), *args)
     except ArithmeticError:
         seq = _quiet_sequence(np.float64(q0), *args)
-    for name in _COLUMNS:
-        setattr(seq, name, list(map(float, getattr(seq, name))))
+    columns = vars(seq)  # the columns (a StageSequence has no other fields)
+    if set(map(type, chain.from_iterable(columns.values()))) != _FLOAT:
+        for name in _COLUMNS:
+            columns[name] = list(map(float, columns[name]))
     return seq
 
 
