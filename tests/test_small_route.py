@@ -132,10 +132,8 @@ def test_an_infeasible_structure_is_the_general_paths(monkeypatch):
 def test_a_value_the_dp_does_not_certify_goes_to_the_general_path(monkeypatch):
     # the route answers only what the DP certifies: a DP bracket that excludes the value
     # sends the call to the general path, whose check then says so
-    from recopt.optimizer import certify
-
+    # (the name the route calls: solve's own, which patching certify's would not reach)
     p = problem("crew_escape")
-    monkeypatch.setattr(certify, "compiled_dp_check", lambda *a: None)
-    monkeypatch.setattr(certify, "compiled_dp_plan", lambda ctx: object())
+    monkeypatch.setattr(solve_module, "compiled_dp_check", lambda *a: None)
     r, routed = _answered(monkeypatch, p, "altitude", stages=2, diagnose=False)
     assert not routed and r.certified is True
