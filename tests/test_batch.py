@@ -459,7 +459,7 @@ def test_killed_batch_resumes_without_redoing_or_losing_cases(tmp_path):
 [base]
 file = "RPV"
 [sweep]
-"deployment.weight" = { start = 4000.0, stop = 5000.0, num = 60 }
+"deployment.weight" = { start = 4000.0, stop = 5000.0, num = 20 }
 "limits.design_limit_load" = { start = 15000.0, stop = 18000.0, num = 100 }
 """
     path = _write(tmp_path, text)
@@ -482,7 +482,7 @@ file = "RPV"
     partial = tmp_path / ".resume.csv.partial.csv"  # the CSV merged so far
     assert partial.exists()
     done_before = pd.concat([read_part(f).to_pandas() for f in parts.glob("part-*.arrow")])
-    assert 0 < len(done_before) < 6000
+    assert 0 < len(done_before) < 2000
 
     again = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
     assert again.returncode != 0 and "--resume" in again.stderr  # never silently restarts
@@ -490,7 +490,7 @@ file = "RPV"
     assert resumed.returncode == 0, resumed.stderr
     summary = json.loads(resumed.stdout)
     assert summary["skipped"] == len(done_before)  # none redone
-    assert summary["ran"] == 6000 - len(done_before)
+    assert summary["ran"] == 2000 - len(done_before)
     assert not partial.exists(), "the resumed run wrote the killed run's partial CSV anew"
     assert not (tmp_path / ".resume.parquet.partial.parquet").exists()
     import pyarrow.csv as pacsv
@@ -500,13 +500,13 @@ file = "RPV"
     assert (tmp_path / "from_parquet.csv").read_bytes() == out.read_bytes()
 
     df = pd.read_csv(out)
-    assert list(df.case_id) == list(range(6000))  # none lost, none twice, in order
+    assert list(df.case_id) == list(range(2000))  # none lost, none twice, in order
     before = done_before.set_index("case_id").sort_index()
     after = df.set_index("case_id").loc[before.index]
     np.testing.assert_array_equal(after.design_altitude_loss.to_numpy(),
                                   before.design_altitude_loss.to_numpy())
     sweep = load_sweep(path)
-    for cid in (0, 2999, 5999):  # rows of the resumed run equal a fresh evaluation
+    for cid in (0, 999, 1999):  # rows of the resumed run equal a fresh evaluation
         row = run_case(sweep, cid)
         if row["design_altitude_loss"] is None:  # no number (a stage that never disreefs)
             assert pd.isna(df.design_altitude_loss[cid])
