@@ -262,6 +262,8 @@ def _closed_form_histories(nominal, sample, areas, flown, times):
 
 def _closed_form_block(nominal, areas, w, rho, q, stage_end, total_time, final_q,
                        altitude_loss, grid):
+    # each stage is evaluated only at the grid points inside it (a point lies in one
+    # stage), not over the whole grid and then masked
     g, payload = nominal.gravity, nominal.payload_drag_area
     count = areas.shape[0]
     q_hist = np.full((count, grid.shape[1]), np.nan)
@@ -273,11 +275,11 @@ def _closed_form_block(nominal, areas, w, rho, q, stage_end, total_time, final_q
         qt = staging.terminal_q(w, areas[:, k:k + 1], payload)
         end = ends[:, k:k + 1]
         last = k == areas.shape[1] - 1
-        inside = (grid >= start) & ((grid <= end) if last else (grid < end))
-        elapsed = np.clip(grid - start, 0.0, None)
-        q_hist = np.where(inside, staging.stage_q_after(q, qt, elapsed, rho, g), q_hist)
-        z_hist = np.where(inside, z + staging.stage_altitude_after(q, qt, elapsed, rho, g),
-                          z_hist)
+        row, col = np.nonzero((grid >= start) & ((grid <= end) if last else (grid < end)))
+        elapsed = np.clip(grid[0, col] - start[row, 0], 0.0, None)
+        at = (q[row, 0], qt[row, 0], elapsed, rho[row, 0], g)
+        q_hist[row, col] = staging.stage_q_after(*at)
+        z_hist[row, col] = z[row, 0] + staging.stage_altitude_after(*at)
         if not last:
             dt = end - start
             z = z + staging.stage_altitude_after(q, qt, dt, rho, g)
