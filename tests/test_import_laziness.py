@@ -74,3 +74,22 @@ def test_a_batch_module_imports_no_other_batch_module():
             "print(sorted(m for m in sys.modules if m.startswith('recopt.batch')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "['recopt.batch', 'recopt.batch.procwatch']", out.stdout
+
+
+def test_a_quantity_in_the_reports_own_unit_is_read_without_pint():
+    # "10 psf" (a dispersion's width, a problem-file value) is the number itself: reading it
+    # pays no pint registry; a quantity in another unit still goes through pint
+    from recopt.units import REPORT_UNITS
+
+    cases = [(f"2.5 {unit}", kind) for kind, (unit, _) in REPORT_UNITS.items() if unit]
+    code = ("import sys; from recopt.units import parse_quantity as p; "
+            f"print([p(text, kind) for text, kind in {cases!r}], 'pint' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    values, pint_loaded = out.stdout.rsplit(" ", 1)
+    assert pint_loaded.strip() == "False", out.stdout
+    assert eval(values) == [2.5] * len(cases)
+    from recopt.units import registry
+
+    ureg = registry()  # what pint itself gives for each: the same number
+    assert [ureg.Quantity(2.5, text.split(" ", 1)[1]).to(REPORT_UNITS[kind][0]).magnitude
+            for text, kind in cases] == [2.5] * len(cases)

@@ -218,8 +218,17 @@ def _evaluate(unit):
     return _evaluate(left) * _evaluate(right) if op == "*" else _evaluate(left) / _evaluate(right)
 
 
+@lru_cache(maxsize=None)
+def _report_tree(kind: str):
+    """The unit tree of the report's unit of ``kind`` (None for a dimensionless kind)."""
+    target = REPORT_UNITS[kind][0]
+    return parse_quantity_string(f"1 {target}")[1] if target else None
+
+
 def _factor(unit, kind: str) -> float:
     """The factor from the unit tree ``unit`` to the report's unit of ``kind``."""
+    if unit == _report_tree(kind):
+        return 1.0  # the report's own unit, written out ("10 psf"): pint is not needed
     ureg = registry()
     target = REPORT_UNITS[kind][0]
     quantity = ureg.Quantity(1.0, _evaluate(unit))
