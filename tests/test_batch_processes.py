@@ -157,3 +157,8 @@ def test_forked_workers_leave_the_objects_they_inherit_out_of_their_collections(
     in_workers, in_main = map(int, out.stdout.split())
     assert in_workers > 1000, f"workers see {in_workers} frozen objects: {out.stderr}"
     assert in_main == 0, f"{in_main} objects stay frozen in the batch process"
+    # a caller that froze its objects itself finds them frozen still
+    out = subprocess.run([sys.executable, "-c", "import gc; gc.freeze(); " + code],
+                         capture_output=True, text=True, check=True)
+    in_workers, in_main = map(int, out.stdout.split())
+    assert in_main > 1000, f"the caller's frozen objects were unfrozen: {out.stderr}"

@@ -138,11 +138,12 @@ def _frozen_heap(ctx):
     inherited from this process (those of the imported modules: tens of milliseconds of
     CPU per worker, however few chunks it runs) and write to each one's header, which
     copies every page they lie on. The workers keep them frozen; this process collects
-    them again afterwards.
+    them again afterwards. A caller that has frozen objects itself finds them frozen still
+    (nothing is done then).
     """
     import gc
 
-    if ctx.get_start_method() != "fork":
+    if ctx.get_start_method() != "fork" or gc.get_freeze_count():
         yield
         return
     gc.freeze()
