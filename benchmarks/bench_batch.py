@@ -386,6 +386,7 @@ def _ratios(runs, rounds) -> dict:
                                                      + total(two[4 * r + 3])) / 2)
                                  for r in range(rounds)],
         "cpu_model_2_over_1": model(one, two),
+        "cpu_model_per_round": [model([one[r]], two[4 * r:4 * r + 2]) for r in range(rounds)],
         "speedup_csv": [one_csv[r]["wall"] / beside(two_csv[2 * r], two_csv[2 * r + 1])
                         for r in range(rounds)],
         "cpu_model_csv": model(one_csv, two_csv),
@@ -562,8 +563,10 @@ def main(argv=None) -> int:
               + f"; from the CPU times on 2 cores (the parent's CPU before and after the "
               "chunks run is serial, while they run it shares the cores: 1 worker takes "
               "serial + max(workers, parent during), 2 workers serial + (workers + parent "
-              "during) / 2; medians; no core ever idle, so an upper bound of the wall-time "
-              f"ratio on a quiet machine): {sc['cpu_model_2_over_1']:.2f}x. "
+              "during) / 2; no core ever idle, so an upper bound of the wall-time "
+              f"ratio on a quiet machine): {sc['cpu_model_2_over_1']:.2f}x of the medians, "
+              "per round (its 1-worker run and the two 2-worker runs beside it): "
+              + fmt(f"{x:.2f}x" for x in sc["cpu_model_per_round"]) + ". "
               "With the CSV output (the workers encode its rows): "
               + fmt(f"{x:.2f}x" for x in sc["speedup_csv"])
               + f"; from the CPU times {sc['cpu_model_csv']:.2f}x. "
