@@ -183,3 +183,15 @@ def cli(*argv) -> CliRun:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)
     return CliRun(code, out.getvalue(), err.getvalue())
+
+
+def without_pair_bound(monkeypatch) -> None:
+    """Leave the two-stage bound (recopt.globalcheck.pair) out of the checks for one test,
+    so that the method behind it (the DP) answers N = 2 with payload drag: its plan
+    function answers None, and the test sees setups of its own (a setup keeps the plan
+    it made)."""
+    from recopt.optimizer import certify
+    from recopt.optimizer import solve as solve_module
+
+    monkeypatch.setattr(certify, "pair_plan", lambda *args: None)
+    monkeypatch.setattr(solve_module, "SETUPS", {})

@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from helpers import examples, problem
+from helpers import examples, problem, without_pair_bound
 from recopt.globalcheck import dp_compiled, dp_optimum
 from recopt.optimizer import optimize
 from recopt.optimizer.constants import ALPHA_MAX
@@ -101,6 +101,7 @@ def test_the_default_call_uses_the_compiled_chain_once_its_code_is_in(monkeypatc
     # certificate is the same as the numpy passes'
     if native.compiler() is None or not native.enabled():
         pytest.skip("no C compiler, or compiled code turned off")
+    without_pair_bound(monkeypatch)  # it would answer first
     dp_compiled.clear_cache()
     p = problem("crew_escape").with_values(deployment_q=1150.0)
     ref = optimize(p, "altitude", stages=2, check="full", diagnose=False)

@@ -20,7 +20,7 @@ import pytest
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
-from helpers import bundled_problems, examples, problem
+from helpers import bundled_problems, examples, problem, without_pair_bound
 from recopt.optimizer import (
     ALPHA_MAX,
     CERTIFY_RTOL,
@@ -305,9 +305,11 @@ def test_certified_by_the_duality_gap_on_low_g_q0_and_cutter_time():
     assert independent["convex"]["value"] == pytest.approx(c.value, rel=CERTIFY_RTOL)
 
 
-def test_certified_by_dp_with_payload_drag():
+def test_certified_by_dp_with_payload_drag(monkeypatch):
     # crew escape (Sec. IV.C): payload drag 7 ft^2 breaks convexity; the DP (plain chain
-    # with the DAR of the one parachute stage as a node bound) brackets the optimum
+    # with the DAR of the one parachute stage as a node bound) brackets the optimum (the
+    # two-stage bound, which answers first, left out)
+    without_pair_bound(monkeypatch)
     r = optimize(problem("crew_escape"), "altitude", diagnose=False)
     assert r.success and r.certified is True and r.certified_by == "dp"
     assert r.check["lower_bound"] * (1 - CERTIFY_RTOL) <= r.value

@@ -16,7 +16,7 @@ import re
 
 import pytest
 
-from helpers import problem
+from helpers import problem, without_pair_bound
 from recopt.globalcheck import dp_compiled, dp_optimum
 from recopt.optimizer import optimize
 from recopt.optimizer import solve as solve_module
@@ -83,13 +83,16 @@ def test_unchecked_calls_are_the_general_paths(monkeypatch, name, values, n, obj
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name, values, n, objective", [
-    ("crew_escape", {}, 2, "altitude"),  # payload drag (a canopy: the bound answers)
+    ("crew_escape", {}, 2, "altitude"),  # payload drag (a canopy: the canopy bound answers)
     ("crew_escape", {}, 2, "time"),
 ])
 def test_checked_calls_are_the_general_paths_once_the_dp_is_compiled(monkeypatch, name,
                                                                      values, n, objective):
     if native.compiler() is None or not native.enabled():
         pytest.skip("no C compiler, or compiled code turned off")
+    # the two-stage bound answers these first (from the first call): left out, the DP's
+    # compiled chain does
+    without_pair_bound(monkeypatch)
     p = problem(name).with_values(**values)
     first, routed = _answered(monkeypatch, p, objective, stages=n, diagnose=False)
     assert not routed  # before: the general path
@@ -106,13 +109,17 @@ def test_checked_calls_are_the_general_paths_once_the_dp_is_compiled(monkeypatch
     assert full.certified is True and full.value == pytest.approx(fast.value, rel=1e-12)
 
 
+@pytest.mark.parametrize("name, values, n", [
+    ("rpv_class1", {"deployment_q": 360.0}, 3),  # the canopy bound
+    ("crew_escape", {}, 2),  # the two-stage bound
+])
 @pytest.mark.parametrize("objective", ["altitude", "time"])
-def test_checked_calls_the_canopy_bound_answers_are_the_general_paths(monkeypatch,
-                                                                      objective):
-    # the canopy bound needs no compiled code: the route answers from the first call
-    p = problem("rpv_class1").with_values(deployment_q=360.0)
-    fast, routed = _answered(monkeypatch, p, objective, stages=3, diagnose=False)
-    ref = _general(monkeypatch, p, objective, stages=3, diagnose=False)
+def test_checked_calls_the_canopy_bound_answers_are_the_general_paths(monkeypatch, name,
+                                                                      values, n, objective):
+    # the proven bounds need no compiled code: the route answers from the first call
+    p = problem(name).with_values(**values)
+    fast, routed = _answered(monkeypatch, p, objective, stages=n, diagnose=False)
+    ref = _general(monkeypatch, p, objective, stages=n, diagnose=False)
     assert routed, "the route did not answer"
     assert fast.certified is True and fast.certified_by == "bound"
     assert _masked(fast) == _masked(ref)

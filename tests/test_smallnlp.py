@@ -11,7 +11,7 @@ import random
 
 import pytest
 
-from helpers import problem
+from helpers import problem, without_pair_bound
 from recopt.optimizer import CERTIFY_RTOL, optimize, smallnlp
 
 #: agreement of two solvers of one NLP, each to ~1e-8 of the scaled objective
@@ -52,8 +52,9 @@ def test_the_default_call_is_the_interior_point_and_agrees_with_ipopt(name, valu
     assert ours.solver == "interior" and ours.success and ipopt.success, ours.message
     assert ours.value == pytest.approx(ipopt.value, rel=_SOLVERS_RTOL), \
         f"interior {ours.value!r} vs IPOPT {ipopt.value!r}"
-    # the canopy bound answers altitude and time on the RPV (no payload drag), the DP else
-    by = "bound" if name == "rpv_class1" and objective != "weighted" else "dp"
+    # the canopy bound answers altitude and time on the RPV (no payload drag), the
+    # two-stage bound on the crew escape (N = 2), the DP the weighted objective
+    by = "bound" if objective != "weighted" else "dp"
     assert ours.certified is True and ours.certified_by == by, ours.check.get("message")
     assert {a["key"] for a in ours.active} == {a["key"] for a in ipopt.active}
     for mine, theirs in zip(sorted(ours.active, key=lambda a: a["key"]),
@@ -111,12 +112,14 @@ def test_other_structures_are_not_solved_here(objective, n):
 
 
 def test_multistart_after_the_interior_point_runs_fatrop(monkeypatch):
-    """Where no global method decides (the DP made inapplicable here), the multi-start
+    """Where no global method decides (the DP and the two-stage bound made inapplicable
+    here), the multi-start
     evidence re-solves the structure from its starts by FATROP (the interior point starts
     from the baseline only), and finds nothing better than the interior point's optimum."""
     from recopt.optimizer import certify
 
     monkeypatch.setattr(certify, "dp_check", lambda *args, **kwargs: (None, "n/a", None))
+    without_pair_bound(monkeypatch)
     r = optimize(problem("crew_escape"), "altitude", stages=2, diagnose=False)
     assert r.solver == "interior" and r.success
     assert r.check["name"] == "multistart" and r.certified is None, r.check

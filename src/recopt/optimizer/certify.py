@@ -6,7 +6,9 @@ load-limited stages without payload drag or canopy; altitude, time, cutter_time,
 second solver), the convex program of :func:`recopt.globalcheck.convex.convex_optimum` (the
 same cases), the branch and bound of :func:`recopt.globalcheck.canopy.canopy_bound`
 (load-limited reefed stages ahead of an existing final canopy, N = 2 or 3, no payload
-drag; altitude, time: a proven lower bound), dynamic programming
+drag; altitude, time: a proven lower bound), the two-stage bound of
+:func:`recopt.globalcheck.pair.pair_bound` (N = 2, payload drag and a canopy included;
+altitude, time: a proven lower bound), dynamic programming
 (:func:`recopt.globalcheck.dp_optimum`: altitude, time, weighted, cutter_time with
 load-limited stages, payload drag and an existing canopy included; for q0 the bracket
 of :func:`recopt.globalcheck.dp_max_deployment_q`), else multi-start, which is evidence,
@@ -43,7 +45,8 @@ from recopt.procedure import Design
 from recopt.units import Message, Quantity
 
 __all__ = ["CheckContext", "global_check", "compiled_dp_plan", "compiled_dp_check",
-           "check_value", "is_better", "canopy_plan", "canopy_check", "DeferredCheck"]
+           "check_value", "is_better", "canopy_plan", "canopy_check", "pair_plan",
+           "pair_check", "DeferredCheck"]
 
 
 @dataclass
@@ -251,6 +254,51 @@ def _canopy_plan(p, s, objective):
     return (p, s.n, objective, box, s_range)
 
 
+def pair_plan(p, s, objective):
+    """The arguments of :func:`recopt.globalcheck.pair.pair_bound` for problem ``p`` (as
+    the checks see it) and structure ``s``, or None where it does not apply (or the
+    canopy bound does): N = 2, load-limited stages (the second may be an existing
+    canopy), altitude or time. The DAR bounds the disreef q where both stages share one
+    parachute stage and the second is load-limited."""
+    from recopt.globalcheck import pair
+
+    if s.free_area or s.free_q0 or s.n != 2 or not pair.applies(p, 2, objective):
+        return None
+    if s.canopy and canopy_plan(p, s, objective) is not None:
+        return None
+    shared = s.dar and s.chutes == (2,) and not s.canopy
+    return (p, objective, p.min_drag_area_ratio if shared else None)
+
+
+def pair_check(plan, value, design=None):
+    """Certificate by the two-stage bound of ``plan`` (:func:`pair_plan`): as
+    :func:`canopy_check` (``design``: the optimum, whose disreef q divides x first)."""
+    from recopt.globalcheck.pair import MAX_NODES
+
+    found = _pair_bound(plan, value, design)
+    if found is None:
+        return None, (f"two-stage bound: no lower bound within {CERTIFY_RTOL:g} of the value "
+                      f"proven (at most {MAX_NODES} intervals of the disreef q)"), None
+    return _bound_verdict(found, value, plan[1], _PAIR_METHOD) + (None,)
+
+
+def _pair_bound(plan, value, design):
+    """The :class:`recopt.globalcheck.pair.PairBound` of ``plan`` for ``value``, or None
+    where it proves no bound within CERTIFY_RTOL of ``value``."""
+    from recopt.globalcheck import pair
+
+    p, objective, dar = plan
+    start = None if design is None else float(design.stages.q_disreef[0])
+    found = pair.pair_bound(p, objective, value, CERTIFY_RTOL, dar, start)
+    if not math.isfinite(found.bound) or value > found.bound + CERTIFY_RTOL * abs(value):
+        return None
+    return found
+
+
+_PAIR_METHOD = ("branch and bound over the disreef q of two stages: interval bounds of "
+                "each stage's cost and slope, rounding enclosed (recopt.globalcheck.pair)")
+
+
 def canopy_check(plan, value, design=None):
     """Certificate by the canopy branch and bound of ``plan`` (:func:`canopy_plan`):
     (certified, check, None); certified None where no bound within CERTIFY_RTOL of
@@ -264,7 +312,7 @@ def canopy_check(plan, value, design=None):
     if found is None:
         return None, (f"canopy bound: no lower bound within {CERTIFY_RTOL:g} of the value "
                       f"proven (at most {MAX_NODES} intervals of the canopy's opening q)"), None
-    return _canopy_verdict(found, value, plan[2]) + (None,)
+    return _bound_verdict(found, value, plan[2]) + (None,)
 
 
 def _canopy_bound(plan, value, design):
@@ -287,8 +335,9 @@ def _below_bound(found, value) -> bool:
     return value < found.bound - CERTIFY_RTOL * max(abs(value), abs(found.bound))
 
 
-def _canopy_verdict(found, value, objective):
-    """(certified, check) of ``value`` by the proven bound ``found``."""
+def _bound_verdict(found, value, objective, method=None):
+    """(certified, check) of ``value`` by the proven bound ``found`` (the canopy bound's,
+    or the two-stage bound's with its ``method``)."""
     kind = OBJECTIVE_KINDS[objective]
     fields = dict(value=Quantity(value, kind), bound=Quantity(found.bound, kind),
                   rtol=CERTIFY_RTOL)
@@ -298,13 +347,16 @@ def _canopy_verdict(found, value, objective):
     else:
         ok, text = True, Message("certified global: {value:.10g} is within {rtol:g} of the "
                                  "proven lower bound {bound:.10g}", **fields)
-    check = {"name": "bound",
-             "method": "branch and bound over the canopy's opening q: convex reefed stages, "
-                       "concave canopy stage (recopt.globalcheck.canopy, convex in "
-                       f"{found.space})",
-             "lower_bound": float(found.bound), "rtol": CERTIFY_RTOL,
-             "agreement": relative_gap(value, found.bound), "intervals": found.nodes,
-             "tangents": found.tangents, "message": text}
+    if method is None:
+        method = ("branch and bound over the canopy's opening q: convex reefed stages, "
+                  "concave canopy stage (recopt.globalcheck.canopy, convex in "
+                  f"{found.space})")
+    check = {"name": "bound", "method": method, "lower_bound": float(found.bound),
+             "rtol": CERTIFY_RTOL, "agreement": relative_gap(value, found.bound),
+             "intervals": found.nodes}
+    if hasattr(found, "tangents"):
+        check["tangents"] = found.tangents
+    check["message"] = text
     return ok, check
 
 
@@ -335,6 +387,9 @@ def compiled_dp_plan(ctx: CheckContext):
     bound = canopy_plan(p, s, objective)
     if bound is not None:
         return _BoundPlan(bound)
+    two = pair_plan(p, s, objective) if objective != "weighted" else None
+    if two is not None:
+        return _BoundPlan(two, pair=True)
     if convex_form_applies(p, objective, False, False, s.canopy) is None:
         return None  # the duality gap and the convex program come first
     weights = _dp_weights(ctx.weights, ctx.baseline) if objective == "weighted" else None
@@ -360,13 +415,15 @@ def compiled_dp_check(plan, value: float, objective: str, design=None):
 
     t0 = time.perf_counter()
     if isinstance(plan, _BoundPlan):
-        found = _canopy_bound(plan.args, value, design)
+        found = (_pair_bound(plan.args, value, design) if plan.pair
+                 else _canopy_bound(plan.args, value, design))
         if found is None or _below_bound(found, value):
             return None
         elapsed = time.perf_counter() - t0
+        method = _PAIR_METHOD if plan.pair else None
 
         def bound_check():  # the sentences made on first read
-            chk = _canopy_verdict(found, value, objective)[1]
+            chk = _bound_verdict(found, value, objective, method)[1]
             chk["certified_by"] = "bound"
             chk["elapsed"] = elapsed
             return chk
@@ -390,10 +447,11 @@ def compiled_dp_check(plan, value: float, objective: str, design=None):
 
 @dataclass(frozen=True)
 class _BoundPlan:
-    """The plan of :func:`compiled_dp_check` where the canopy bound answers first
-    (``args``: :func:`canopy_plan`'s)."""
+    """The plan of :func:`compiled_dp_check` where a proven bound answers first
+    (``args``: :func:`canopy_plan`'s, or with ``pair`` :func:`pair_plan`'s)."""
 
     args: tuple
+    pair: bool = False
 
 
 def envelope_check(p, s, value, time_limit=None):
@@ -471,6 +529,9 @@ def _applicable(ctx: CheckContext, p: Problem, value: float, floor: float):
     bound = canopy_plan(p, s, objective)
     if bound is not None:
         out.append(lambda: canopy_check(bound, value, ctx.design))
+    two = pair_plan(p, s, objective)
+    if two is not None:
+        out.append(lambda: pair_check(two, value, ctx.design))
     if dp_ok:
         out.append(lambda: dp_check(p, s, value, objective, ctx.weights, ctx.baseline,
                                     ctx.time_left(), compiled=not ctx.full))

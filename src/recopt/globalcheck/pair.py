@@ -1,0 +1,279 @@
+"""An exact lower bound for two operating stages, payload drag included: one scalar.
+
+With N = 2 the first stage opens at q_0 with its load-limited area and disreefs at x; the
+second opens at x (its load-limited area, or an existing canopy's) and ends at q_F. The
+design is the one number x, and the objective (altitude loss or time) is
+f(x) = g(x) + h(x): g, the first stage's cost, falls as x rises (it ends earlier), h, the
+second's, rises with x (it starts faster and, load-limited, with a smaller area, so a
+higher terminal q). On an interval [a, b] of x, f >= g(b) + h(a), and f >= f(a) +
+min(0, m) (b - a) with m a lower bound of f' on [a, b]; a branch and bound over x divides
+intervals until each bound is within ``rtol`` of the value to prove. Every number is an
+interval evaluation with outward rounding, so the bound is a proof in floating point. The
+limits on altitude, time and cutter delay, the growth of the drag areas and
+alpha <= ALPHA_MAX are left out (a relaxation: the bound stays valid). See docs/theory.md,
+"An exact bound for two stages".
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+__all__ = ["PairBound", "applies", "pair_bound", "MAX_NODES"]
+
+#: intervals of x the branch and bound may examine before it gives up (no bound)
+MAX_NODES = 64
+# Rounding. Every enclosure end below is a chain of at most 8 roundings of + - * / sqrt
+# (IEEE 754 round to nearest: each within 2^-53 relative of the exact result of its float
+# operands), log counted as two (glibc: within 1 ulp), whose operands are positive and
+# whose subtractions take ends already rounded outward, so the computed value lies within
+# (1 + 2^-53)^8 - 1 < 2^-49 relative of the exact value of those ends; one more product
+# with 1 -/+ 2^-48 (itself rounded) then lies below / above it. The problem's numbers are
+# of physical size, far from underflow and overflow.
+_DN = 1.0 - 2.0 ** -48
+_UP = 1.0 + 2.0 ** -48
+
+
+def _dn(v):
+    """A value below v of either sign computed by one rounding (its own chain)."""
+    return v * _DN if v > 0.0 else v * _UP
+
+
+@dataclass(frozen=True)
+class PairBound:
+    """A proven lower bound of the objective (``bound``; -inf when none was proven within
+    :data:`MAX_NODES` intervals), with the intervals examined (``nodes``)."""
+
+    bound: float
+    nodes: int
+    space: str = "q"
+
+
+def applies(problem, n, objective) -> bool:
+    """True where :func:`pair_bound` serves: altitude or time, N = 2, a deployment q above
+    q_F, shock factors >= 1."""
+    p = problem
+    return (objective in ("altitude", "time") and n == 2 and p.final_q < p.deployment_q
+            and min(p.shock_factors(2)) >= 1.0)
+
+
+@functools.lru_cache(maxsize=256)
+def _model(problem, objective, dar_first):
+    """The :class:`_Pair` of a problem (its constants, made once per problem)."""
+    return _Pair(problem, objective, dar_first)
+
+
+class _Point:
+    """Enclosure ends at one x: the second stage's terminal q (t_lo, t_hi), u = sqrt(2 x /
+    rho) (u_lo, u_hi) and u_T of the second stage (ut_lo, ut_hi, time only), lower bounds
+    of g(x), h(x), f(x) and an upper bound of -g'(x) (the first stage's slope: its
+    steepest on [x, b] is at x)."""
+
+    __slots__ = ("t_lo", "t_hi", "u_lo", "u_hi", "ut_lo", "ut_hi", "g_lo", "h_lo", "f_lo",
+                 "dg_hi")
+
+
+class _Pair:
+    """Lower bounds of the two stage costs at a point and of f' on an interval (each end
+    a rounding chain: module comment)."""
+
+    def __init__(self, p, objective, dar_first):
+        self.time = objective == "time"
+        x1, x2 = p.shock_factors(2)
+        w, dll, am = p.weight, p.design_limit_load, p.payload_drag_area
+        self.qf, self.rho, self.g = p.final_q, p.density, p.gravity
+        q0, rho, g = p.deployment_q, p.density, p.gravity
+        self.dll = dll
+        # q_T of a load-limited stage opening at x (Eqs. 2, 3, Appendix):
+        # W_T X_S x / (DLL + (C_D S)_M/S (X_S - 1) x), every term >= 0
+        self.wx = (w * x2 * _DN, w * x2 * _UP)
+        self.c2 = (am * (x2 - 1.0) * _DN, am * (x2 - 1.0) * _UP)
+        c1 = (am * (x1 - 1.0) * _DN, am * (x1 - 1.0) * _UP)
+        self.qt1 = (w * x1 * q0 / (dll + c1[1] * q0) * _DN,
+                    w * x1 * q0 / (dll + c1[0] * q0) * _UP)
+        self.canopy = None
+        if p.final_drag_area is not None:
+            area = p.final_drag_area + am
+            self.canopy = (w / area * _DN, w / area * _UP)
+        self.rg = (rho * g * _DN, rho * g * _UP)
+        self.q0 = q0
+        self.num1 = (q0 - self.qt1[1]) * _DN  # q_0 - q_T1
+        self.k1 = self.qt1[0] / self.rg[1] * _DN  # q_T1 / (rho g)
+        self.uf = self._u(self.qf)
+        if self.time:
+            u0, ut1 = self._u(q0), (math.sqrt(2.0 * self.qt1[0] / rho) * _DN,
+                                    math.sqrt(2.0 * self.qt1[1] / rho) * _UP)
+            self.ut1 = ut1
+            self.t_num1 = (u0[0] - ut1[1]) * _DN  # u_0 - u_T1
+            self.t_den1 = (u0[1] + ut1[1]) * _UP  # u_0 + u_T1
+            self.k1 = ut1[0] / (2.0 * g) * _DN  # u_T1 / (2 g)
+        # the domain of x: above the first stage's terminal q; at or above where the
+        # second's load-limited area is the first's over the DAR (one parachute stage);
+        # at or below q_0 and, with a canopy, the q of its opening load at the DLL
+        lo, hi = self.qt1[0], q0
+        if dar_first is not None and self.canopy is None:
+            a1_hi = (dll / q0 - am) * _UP / x1 * _UP
+            lo = max(lo, dll / ((a1_hi / dar_first * x2 + am) * _UP) * _DN)
+        if self.canopy is not None:
+            hi = min(hi, dll / ((x2 * p.final_drag_area + am) * _DN) * _UP)
+        self.domain = (lo, hi)
+
+    def _u(self, q):
+        """Ends of u = sqrt(2 q / rho) at a float q."""
+        u = math.sqrt(2.0 * q / self.rho)
+        return u * _DN, u * _UP
+
+    def point(self, x):
+        """The :class:`_Point` of x (a float in the domain)."""
+        pt = _Point()
+        if self.canopy is not None:
+            pt.t_lo, pt.t_hi = self.canopy
+        else:
+            pt.t_lo = self.wx[0] * x / (self.dll + self.c2[1] * x) * _DN
+            pt.t_hi = self.wx[1] * x / (self.dll + self.c2[0] * x) * _UP
+        pt.u_lo, pt.u_hi = self._u(x) if self.time else (x, x)
+        qt1 = self.qt1[1]
+        if self.time:
+            ut = (math.sqrt(2.0 * pt.t_lo / self.rho) * _DN,
+                  math.sqrt(2.0 * pt.t_hi / self.rho) * _UP)
+            pt.ut_lo, pt.ut_hi = ut
+            run = pt.u_hi - self.ut1[0]
+            ratio = (self.t_num1 * (pt.u_lo + self.ut1[0]) / (self.t_den1 * run) * _DN
+                     if run > 0.0 else math.inf)  # x <= q_T1: no alpha < 1 reaches x
+            slope = self.rg[0] * pt.u_lo * (x - qt1)  # -g' = q_T1 / (rho g u (x - q_T1))
+        else:
+            run = x - self.qt1[0]
+            ratio = self.num1 / run * _DN if run > 0.0 else math.inf  # as above
+            slope = self.rg[0] * (x - qt1)  # -g' = q_T1 / (rho g (x - q_T1))
+        pt.g_lo = self.k1 * (math.log(ratio) * _DN) * _DN if ratio > 1.0 else 0.0
+        pt.dg_hi = qt1 / (slope * _DN) * _UP if slope > 0.0 else math.inf
+        pt.h_lo = self._second_lo(x, pt)
+        pt.f_lo = (pt.g_lo + pt.h_lo) * _DN
+        return pt
+
+    def _second_lo(self, x, pt):
+        """Lower bound of h(x), the second stage from x to q_F: 0 for x <= q_F (it need
+        not decelerate), +inf where its terminal q is surely q_F or more."""
+        if x <= self.qf:
+            return 0.0
+        gap = self.qf - pt.t_lo
+        if gap <= 0.0:
+            return math.inf
+        if self.time:
+            uf = self.uf
+            ratio = ((pt.u_lo - pt.ut_hi) * (uf[0] + pt.ut_lo)
+                     / ((pt.u_hi + pt.ut_hi) * (uf[1] - pt.ut_lo)) * _DN)
+            scale = pt.ut_lo / (2.0 * self.g)
+        else:
+            ratio = (x - pt.t_hi) / gap * _DN
+            scale = pt.t_lo / self.rg[1]
+        if not ratio > 1.0:
+            return 0.0
+        return scale * (math.log(ratio) * _DN) * _DN
+
+    def second_slope_lo(self, a, b, pa, pb):
+        """Lower bound of h' on [a, b], q_F <= a < b: h' = dc/dq_s + dc/dq_T q_T', each
+        factor positive and monotone in x (docs/theory.md), so bounded below by its value
+        at the end where it is smallest."""
+        run = (a - pa.t_hi) * _DN  # x - q_T, rising: smallest at a
+        gap = (self.qf - pa.t_lo) * _UP  # q_F - q_T, falling: largest at a
+        if run <= 0.0 or gap <= 0.0:
+            return 0.0
+        tprime = 0.0  # q_T' = q_T^2 DLL / (W_T X_S x^2), falling; 0 for a canopy
+        if self.canopy is None:
+            tprime = pb.t_lo * pb.t_lo * self.dll / (self.wx[1] * b * b) * _DN
+        reach = (b - pb.t_lo) * _UP  # q_T / (x - q_T) falls: smallest at b
+        if self.time:
+            return self._second_slope_time(pa, pb, run, reach, gap, tprime)
+        d_qs = pb.t_lo / (self.rg[1] * reach) * _DN
+        ratio = run / gap * _DN
+        log = math.log(ratio) * _DN if ratio > 1.0 else 0.0
+        bracket = 1.0 / gap * _DN - 1.0 / run * _UP  # 1/(q_F - q_T) - 1/(x - q_T), rising
+        bracket = bracket * _DN if bracket > 0.0 else 0.0
+        d_qt = (log + pa.t_lo * bracket) / self.rg[1] * _DN
+        return (d_qs + d_qt * tprime) * _DN
+
+    def _second_slope_time(self, pa, pb, run, reach, gap, tprime):
+        """The time form of :meth:`second_slope_lo` (u = sqrt(2 q / rho))."""
+        uf, rho, g = self.uf, self.rho, self.g
+        d_qs = pb.t_lo / (self.rg[1] * reach * pb.u_hi) * _DN
+        # Lambda(u) - Lambda(u_F): u - u_T and u_F + u_T rise, u + u_T rises, u_F - u_T falls
+        ratio = ((pa.u_lo - pa.ut_hi) * (uf[0] + pa.ut_lo)
+                 / ((pb.u_hi + pb.ut_hi) * (uf[1] - pa.ut_lo)) * _DN)
+        log = math.log(ratio) * _DN if ratio > 1.0 else 0.0
+        # u_F / (u_F^2 - u_T^2) - u / (u^2 - u_T^2), u^2 - u_T^2 = 2 (q - q_T) / rho: rising
+        bracket = uf[0] * rho / (2.0 * gap) * _DN - pa.u_hi * rho / (2.0 * run) * _UP
+        bracket = bracket * _DN if bracket > 0.0 else 0.0
+        d_ut = (log / (2.0 * g) + pa.ut_lo * bracket / g) * _DN
+        return (d_qs + d_ut * (tprime / (rho * pb.ut_hi) * _DN)) * _DN
+
+    def interval_lo(self, a, b, pa, pb):
+        """Lower bound of f on [a, b] (within the domain; q_F not inside): the larger of
+        g(b) + h(a) and f(a) + min(0, m) (b - a), m a lower bound of f' there."""
+        if a > self.qf and pa.t_lo >= self.qf:
+            return math.inf  # the second stage stalls above q_F from a on
+        monotone = (pb.g_lo + pa.h_lo) * _DN
+        rise = self.second_slope_lo(a, b, pa, pb) if a >= self.qf else 0.0
+        if rise >= pa.dg_hi:  # f' >= 0 on [a, b]
+            return max(monotone, pa.f_lo)
+        if pa.dg_hi == math.inf:
+            return monotone
+        drop = (pa.dg_hi - rise) * (b - a) * _UP
+        return max(monotone, _dn(pa.f_lo - drop))
+
+
+def pair_bound(problem, objective, target, rtol, dar=None, start=None):
+    """A proven lower bound of the objective (:class:`PairBound`) of at least ``target``
+    (1 - ``rtol``), or -inf where the search proves none within :data:`MAX_NODES`
+    intervals (``target`` then may not be optimal).
+
+    Parameters
+    ----------
+    problem : Problem
+        N = 2 (:func:`applies`); with ``final_drag_area`` the second stage is that canopy.
+    objective : str
+        "altitude" [ft] or "time" [s].
+    target : float
+        The value to prove (a feasible design's).
+    rtol : float
+    dar : float, optional
+        DAR_min_a where both stages share one parachute stage (a lower bound of x).
+    start : float, optional
+        The disreef q of a design near the optimum [psf]: the first division of x (the
+        bound's cost, never its validity, depends on it).
+    """
+    try:
+        m = _model(problem, objective, dar)
+    except TypeError:  # an unhashable problem: not kept
+        m = _Pair(problem, objective, dar)
+    lo, hi = m.domain
+    goal = target - rtol * abs(target)
+    cuts = {lo, hi} | ({m.qf} if lo < m.qf < hi else set())
+    margin = 1e-4 * (hi - lo)  # a design at an end of x: the slope test serves alone
+    if start is not None and lo + margin < start < hi - margin:
+        cuts.add(start)
+    cuts = sorted(cuts)
+    pending = list(zip(cuts[:-1], cuts[1:]))[::-1]  # q_F: the kink of h
+    bound, nodes, points = math.inf, 0, {}
+    while pending:
+        a, b = pending.pop()
+        if b <= a:
+            continue
+        nodes += 1
+        if nodes > MAX_NODES:
+            return PairBound(-math.inf, nodes - 1)
+        pa, pb = points.get(a), points.get(b)
+        if pa is None:
+            pa = points[a] = m.point(a)
+        if pb is None:
+            pb = points[b] = m.point(b)
+        low = m.interval_lo(a, b, pa, pb)
+        if low >= goal:
+            bound = min(bound, low)
+            continue
+        if b - a <= 1e-12 * b:  # round-off decides no further: nothing proven
+            return PairBound(-math.inf, nodes)
+        mid = 0.5 * (a + b)
+        pending += [(mid, b), (a, mid)]
+    return PairBound(bound, nodes)
