@@ -718,6 +718,38 @@ def test_the_q0_baselines_regula_falsi_ends_where_the_whole_bisection_does(name,
     assert narrowed < len(trials) - narrowed
 
 
+@settings(max_examples=examples(200), deadline=None)
+@given(n=st.integers(1, 12), weight=st.floats(100.0, 5000.0), dll=st.floats(2000.0, 40000.0),
+       payload=st.sampled_from([0.0, 0.5, 3.0]), q0=st.floats(50.0, 2000.0),
+       fraction=st.floats(1e-3, 0.999), spread=st.floats(0.0, 1.0), seed=st.integers(0, 99))
+def test_the_equal_alpha_with_per_stage_shock_factors_is_the_whole_bisections(
+        n, weight, dll, payload, q0, fraction, spread, seed):
+    # the equal alpha of stages with their own X_S (or payload drag) is bisected with the
+    # verdicts outside a confirmed window around the root known: the same alpha, bit for
+    # bit, as the bisection of [0, ALPHA_MAX] that calls the stage table at every trial
+    import random
+
+    from recopt.core import staging
+    from recopt.core.bisection import bisect
+    from recopt.optimizer import baseline as b
+    from recopt.optimizer.constants import ALPHA_MAX
+
+    rng = random.Random(seed)
+    xs = [1.2 + spread * rng.random() for _ in range(n)]
+    p = problem("low_g").with_values(weight=weight, design_limit_load=dll,
+                                      payload_drag_area=payload)
+    q_target = fraction * q0
+
+    def final(a):
+        return staging.stage_sequence(q0, [a] * n, weight, dll, xs, p.density, p.gravity,
+                                      payload).q_disreef[-1]
+
+    assume(payload > 0.0 or len(set(xs)) > 1)  # else Eq. (19) answers, no bisection
+    assume(math.isfinite(final(0.5)) and final(ALPHA_MAX) <= q_target)
+    whole = bisect(lambda a: final(a) > q_target, 0.0, ALPHA_MAX, xtol=1e-13).middle
+    assert b._equal_alpha_to(p, q0, xs, q_target) == whole
+
+
 @pytest.mark.parametrize("name, n", [("rpv_class1", 3), ("rpv_class1", 2),
                                      ("rpv_class1_affdl", 3)])
 def test_the_canopy_baselines_regula_falsi_ends_where_the_whole_bisection_does(name, n):

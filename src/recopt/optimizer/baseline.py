@@ -45,9 +45,7 @@ def _equal_alpha_to(problem: Problem, q0: float, xs, q_target: float) -> float:
     n = len(xs)
 
     def final(a):
-        seq = staging.stage_sequence(q0, [a] * n, p.weight, p.design_limit_load, list(xs),
-                                     p.density, p.gravity, p.payload_drag_area)
-        return seq.q_disreef[-1]
+        return _final_q(p, q0, a, xs)
 
     if q0 <= q_target:
         return 0.0
@@ -57,7 +55,61 @@ def _equal_alpha_to(problem: Problem, q0: float, xs, q_target: float) -> float:
         return min(max(a, 0.0), ALPHA_MAX)
     if final(ALPHA_MAX) > q_target:
         return ALPHA_MAX
-    return bisect(lambda a: final(a) > q_target, 0.0, ALPHA_MAX, xtol=1e-13).middle
+    guess = staging.equal_alpha(q0, q_target, n, p.weight, sum(xs) / n, p.design_limit_load)
+    return bisect(lambda a: final(a) > q_target, 0.0, ALPHA_MAX, xtol=1e-13,
+                  decided=_decided(final, q_target, float(guess))).middle
+
+
+#: secant steps that refine Eq. (19)'s estimate (mean X_S, no payload drag) of the root
+_SECANT_STEPS = 4
+#: half width of the window around the refined root inside which the bisection calls its
+#: test; outside it the verdict is known (bisect's ``decided``)
+_WINDOW = 1e-11
+#: relative distance from q_target that each end of the window must keep: far above the
+#: rounding of q_DRN (a few units in the last place per stage), so that the verdict at
+#: every alpha beyond an end is the end's (q_DRN falls with alpha)
+_WINDOW_MARGIN = 1e-12
+
+
+def _decided(final, q_target, guess):
+    """(below, above) where ``final(a) > q_target`` is known to hold at and below
+    ``below`` and to fail at and above ``above``: a window around the root that secant
+    steps from ``guess`` find, each end checked. Only the number of the bisection's calls
+    depends on it, never its trials or result; (-inf, inf) (no call saved) where the
+    window is not confirmed."""
+    unknown = (-math.inf, math.inf)
+    a0 = min(max(guess, 1e-6), ALPHA_MAX - 1e-6)
+    a1 = a0 * (1.0 + 1e-4)
+    r0, r1 = final(a0) - q_target, final(a1) - q_target
+    for _ in range(_SECANT_STEPS):
+        if not (math.isfinite(r1) and r1 != r0):
+            break
+        a0, a1, r0 = a1, a1 - r1 * (a1 - a0) / (r1 - r0), r1
+        if not 0.0 < a1 < ALPHA_MAX:
+            return unknown
+        r1 = final(a1) - q_target
+    below, above = a1 - _WINDOW, a1 + _WINDOW
+    if not 0.0 < below < above < ALPHA_MAX:
+        return unknown
+    margin = _WINDOW_MARGIN * q_target
+    if final(below) - q_target > margin and q_target - final(above) > margin:
+        return below, above
+    return unknown
+
+
+def _final_q(problem: Problem, q0: float, alpha: float, xs) -> float:
+    """q_DRN of load-limited stages (X_S ``xs``, one per stage) at one alpha from q0.
+
+    The dynamic pressures of :func:`recopt.core.staging.stage_sequence` alone (Eqs. 2, 3
+    and 5, the Appendix forms with payload drag, in its order: the same numbers), without
+    the times, altitudes and loads that a search on alpha does not read.
+    """
+    p = problem
+    q = q0
+    for x in xs:
+        area = staging.load_limited_drag_area(q, p.design_limit_load, x, p.payload_drag_area)
+        q = staging.disreef_q(q, staging.terminal_q(p.weight, area, p.payload_drag_area), alpha)
+    return q
 
 
 def _baseline_at(problem: Problem, q0: float, n: int, canopy: bool, spp) -> Design:
