@@ -119,10 +119,12 @@ def largest_q0_equal_alpha(problem, max_stages=None, samples=24, rtol=1e-7,
         if not hi > lo:
             continue
         qs = np.geomspace(lo, hi * (1.0 - 1e-9), samples)
-        ok = [_feasible_at(base, q, n)[0] for q in qs]
-        if not any(ok):
+        # the last feasible sample, searched from the top: the samples below it cannot
+        # change which one it is
+        last = next((i for i in reversed(range(samples)) if _feasible_at(base, qs[i], n)[0]),
+                    None)
+        if last is None:
             continue
-        last = max(i for i, v in enumerate(ok) if v)
         a = float(qs[last])
         b = float(qs[last + 1]) if last + 1 < len(qs) else None
         if b is None:
