@@ -4,6 +4,14 @@ The physics modules take ``log``, ``sqrt``, ``exp`` ... from here, never from nu
 casadi directly, so that each equation of the report is written once and can be
 evaluated numerically, vectorised over many cases, or traced symbolically by the
 optimizer. CasADi is never imported unless a CasADi object is passed in.
+
+Notes
+-----
+``log`` and ``sqrt`` of a Python float give a Python float, whose arithmetic costs a
+fraction of numpy scalars' (the closed form on floats runs on every optimizer call),
+unless the result is zero (or the argument outside their domain): that comes as
+``np.float64``, so that dividing by it gives numpy's inf or NaN instead of raising
+ZeroDivisionError. A ``np.float64`` gives a ``np.float64``.
 """
 
 from __future__ import annotations
@@ -30,17 +38,6 @@ def is_symbolic(*values) -> bool:
     return False
 
 
-def _scalar(kind, value):
-    """``value`` (a float from :mod:`math`) as the result for an argument of type ``kind``.
-
-    A Python float gives a Python float, whose arithmetic costs a fraction of numpy
-    scalars' (the closed form on floats runs on every optimizer call), unless it is zero:
-    a zero comes as ``np.float64``, so that dividing by it gives numpy's inf or NaN, as
-    before, instead of raising ZeroDivisionError. ``np.float64`` stays ``np.float64``.
-    """
-    return value if kind is float and value != 0.0 else np.float64(value)
-
-
 def _casadi():
     import casadi
 
@@ -50,10 +47,12 @@ def _casadi():
 def log(x):
     """Natural logarithm."""
     kind = type(x)
+    if kind is float and x > 0.0 and x != 1.0:
+        # a Python float, its logarithm a nonzero number: a Python float (see the module's
+        # Notes), from the C library's log, which np.log's scalar loop calls (same bits)
+        return math.log(x)
     if (kind is float or kind is np.float64) and x > 0.0:
-        # one positive number: the C library's log, which np.log's scalar loop calls (the
-        # same bits), without the ufunc's per-call cost; the type as :func:`_scalar` says
-        return _scalar(kind, math.log(x))
+        return np.float64(math.log(x))  # the same log, without the ufunc's per-call cost
     if kind in _NUMERIC:
         return np.log(x)
     return _casadi().log(x) if is_symbolic(x) else np.log(x)
@@ -69,10 +68,12 @@ def log1p(x):
 def sqrt(x):
     """Square root."""
     kind = type(x)
+    if kind is float and x > 0.0:
+        return math.sqrt(x)  # a Python float, its root a nonzero number (module Notes)
     if kind is float or kind is np.float64:
         # one number: the correctly rounded root (IEEE 754, as np.sqrt), without the
         # ufunc's per-call cost; a negative number or NaN goes to np.sqrt (NaN, no error)
-        return _scalar(kind, math.sqrt(x)) if x >= 0.0 else np.sqrt(x)
+        return np.float64(math.sqrt(x)) if x >= 0.0 else np.sqrt(x)
     if kind in _NUMERIC:
         return np.sqrt(x)
     return _casadi().sqrt(x) if is_symbolic(x) else np.sqrt(x)

@@ -115,12 +115,14 @@ class Design:
         None for the last operating stage of each parachute stage (no cutter).
         """
         out, start = [], 0.0
-        for n in range(self.operating_stages):
-            m = self.parachute[n]
-            last_of_chute = n == self.operating_stages - 1 or self.parachute[n + 1] != m
-            out.append(None if last_of_chute else float(self.stages.t[n]) - start)
-            if last_of_chute:
-                start = float(self.stages.t[n])
+        chute, t = self.parachute, self.stages.t
+        last = self.operating_stages - 1
+        for n in range(last + 1):
+            if n == last or chute[n + 1] != chute[n]:  # the last stage of its parachute
+                out.append(None)
+                start = float(t[n])
+            else:
+                out.append(float(t[n]) - start)
         return out
 
     @property
