@@ -20,7 +20,7 @@ import functools
 import math
 from dataclasses import dataclass
 
-__all__ = ["PairBound", "applies", "pair_bound", "MAX_NODES"]
+__all__ = ["PairBound", "applies", "model", "pair_bound", "MAX_NODES"]
 
 #: intervals of x the branch and bound may examine before it gives up (no bound)
 MAX_NODES = 64
@@ -58,9 +58,17 @@ def applies(problem, n, objective) -> bool:
             and min(p.shock_factors(2)) >= 1.0)
 
 
+def model(problem, objective, dar=None):
+    """The bound's constants for a problem (made once per problem): its method
+    ``bound(target, rtol, start)`` is :func:`pair_bound`'s."""
+    try:
+        return _model(problem, objective, dar)
+    except TypeError:  # an unhashable problem: not kept
+        return _Pair(problem, objective, dar)
+
+
 @functools.lru_cache(maxsize=256)
 def _model(problem, objective, dar_first):
-    """The :class:`_Pair` of a problem (its constants, made once per problem)."""
     return _Pair(problem, objective, dar_first)
 
 
@@ -118,6 +126,10 @@ class _Pair:
         if self.canopy is not None:
             hi = min(hi, dll / ((x2 * p.final_drag_area + am) * _DN) * _UP)
         self.domain = (lo, hi)
+
+    def bound(self, target, rtol, start=None):
+        """:func:`pair_bound` of this problem."""
+        return _search(self, target, rtol, start)
 
     def _u(self, q):
         """Ends of u = sqrt(2 q / rho) at a float q."""
@@ -243,10 +255,12 @@ def pair_bound(problem, objective, target, rtol, dar=None, start=None):
         The disreef q of a design near the optimum [psf]: the first division of x (the
         bound's cost, never its validity, depends on it).
     """
-    try:
-        m = _model(problem, objective, dar)
-    except TypeError:  # an unhashable problem: not kept
-        m = _Pair(problem, objective, dar)
+    return model(problem, objective, dar).bound(target, rtol, start)
+
+
+def _search(m, target, rtol, start):
+    """The branch and bound of :func:`pair_bound` over the domain of ``m`` (a
+    :class:`_Pair`)."""
     lo, hi = m.domain
     goal = target - rtol * abs(target)
     cuts = {lo, hi} | ({m.qf} if lo < m.qf < hi else set())

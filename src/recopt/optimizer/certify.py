@@ -288,8 +288,19 @@ def _pair_bound(plan, value, design):
     from recopt.globalcheck import pair
 
     p, objective, dar = plan
-    start = None if design is None else float(design.stages.q_disreef[0])
-    found = pair.pair_bound(p, objective, value, CERTIFY_RTOL, dar, start)
+    return _proven(pair.pair_bound(p, objective, value, CERTIFY_RTOL, dar, _disreef(design)),
+                   value)
+
+
+def _disreef(design):
+    """The first disreef q of ``design`` (None without one): where the two-stage bound
+    divides x first."""
+    return None if design is None else float(design.stages.q_disreef[0])
+
+
+def _proven(found, value):
+    """``found`` (a proven bound) where it lies within CERTIFY_RTOL of ``value``, else
+    None."""
     if not math.isfinite(found.bound) or value > found.bound + CERTIFY_RTOL * abs(value):
         return None
     return found
@@ -389,7 +400,9 @@ def compiled_dp_plan(ctx: CheckContext):
         return _BoundPlan(bound)
     two = pair_plan(p, s, objective) if objective != "weighted" else None
     if two is not None:
-        return _BoundPlan(two, pair=True)
+        from recopt.globalcheck import pair
+
+        return _BoundPlan(pair.model(*two), pair=True)
     if convex_form_applies(p, objective, False, False, s.canopy) is None:
         return None  # the duality gap and the convex program come first
     weights = _dp_weights(ctx.weights, ctx.baseline) if objective == "weighted" else None
@@ -410,13 +423,10 @@ def compiled_dp_check(plan, value: float, objective: str, design=None):
     the rounding-error estimate (an estimate, not a proof); None also where its chain's
     design misses a constraint or it has no bound.
     """
-    from recopt.globalcheck.dp_general import compiled_pass
-    from recopt.globalcheck.dp_result import in_bracket
-
     t0 = time.perf_counter()
     if isinstance(plan, _BoundPlan):
-        found = (_pair_bound(plan.args, value, design) if plan.pair
-                 else _canopy_bound(plan.args, value, design))
+        found = (_proven(plan.args.bound(value, CERTIFY_RTOL, _disreef(design)), value)
+                 if plan.pair else _canopy_bound(plan.args, value, design))
         if found is None or _below_bound(found, value):
             return None
         elapsed = time.perf_counter() - t0
@@ -429,6 +439,9 @@ def compiled_dp_check(plan, value: float, objective: str, design=None):
             return chk
 
         return DeferredCheck("bound", bound_check)
+    from recopt.globalcheck.dp_general import compiled_pass
+    from recopt.globalcheck.dp_result import in_bracket
+
     found = compiled_pass(plan)
     if found is None or not found.feasible or not math.isfinite(found.lower):
         return None
@@ -448,7 +461,8 @@ def compiled_dp_check(plan, value: float, objective: str, design=None):
 @dataclass(frozen=True)
 class _BoundPlan:
     """The plan of :func:`compiled_dp_check` where a proven bound answers first
-    (``args``: :func:`canopy_plan`'s, or with ``pair`` :func:`pair_plan`'s)."""
+    (``args``: :func:`canopy_plan`'s, or with ``pair`` the two-stage bound's model of
+    :func:`pair_plan`'s problem, :func:`recopt.globalcheck.pair.model`)."""
 
     args: tuple
     pair: bool = False
