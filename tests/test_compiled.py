@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from helpers import examples, load_limited_problem, lowest_final_q, parachute_split, problem
 from recopt.optimizer import ALPHA_MAX, CERTIFY_RTOL, compiled, kkt, optimize
-from recopt.optimizer.certify import check_value
+from recopt.optimizer.certify import check_value, objective_scale
 from recopt.optimizer.result import meets_constraints
 from recopt.problem import Problem
 from recopt.procedure import evaluate
@@ -247,13 +247,17 @@ def test_a_start_missing_the_own_limit_with_a_feasible_optimum_is_compiled():
 @example(5, "altitude", math.log10(33.04 / lowest_final_q(LOW_G, 5) - 1.0))
 @example(5, "time", math.log10(33.02 / lowest_final_q(LOW_G, 5) - 1.0))
 @example(7, "time", -2.658203125)
+# FATROP's optimum certified at a gap of 9.9e-7 of the scale, 1.03e-6 of its own value
+@example(5, "altitude", -3.1171875)
 @pytest.mark.slow
 def test_final_q_barely_reachable_is_certified(n, objective, log_slack):
     # q_F just above the lowest q_DRN reachable within alpha <= ALPHA_MAX (relative slack
     # 1e-6 .. 3e-3): every alpha is near ALPHA_MAX and the stage costs are steep there. The
     # default call must give a certified optimum, and it must agree with the general
     # path's IPOPT optimum: both lie within CERTIFY_RTOL of a proven lower bound of the
-    # same minimum (each by its duality gap), so they differ by at most CERTIFY_RTOL.
+    # same minimum (each by its duality gap, relative to the larger of the value and the
+    # objective's unit in the NLP, certify.objective_scale: here the baseline's altitude
+    # loss, above the optimum's), so they differ by at most CERTIFY_RTOL of that scale.
     # --check full may decline to certify the reference here: Clarabel's "optimal" value
     # can lie above IPOPT's feasible point by more than CERTIFY_RTOL (N = 7, time, slack
     # 2.2e-3: by 2.1e-6), and a disagreement withholds the certificate. No independent
@@ -263,11 +267,13 @@ def test_final_q_barely_reachable_is_certified(n, objective, log_slack):
     ref = optimize(p, objective, stages=n, solver="ipopt", check="full", diagnose=False)
     assert r.success and r.status == "optimal" and meets_constraints(r.design)
     assert r.certified is True and r.certified_by == "kkt", r.check.get("message")
+    scale = max(abs(r.value), objective_scale(objective, r.baseline))
     assert ref.success and ref.check["gap"] <= CERTIFY_RTOL, ref.check.get("message")
     for other in ref.check.get("independent", []):
         assert not str(other["message"]).startswith("not optimal"), other["message"]
     assert r.check["gap"] <= CERTIFY_RTOL
-    assert r.value == pytest.approx(ref.value, rel=CERTIFY_RTOL), (r.solver, r.value, ref.value)
+    assert ref.value >= r.check["bound"] - CERTIFY_RTOL * scale, (r.check["bound"], ref.value)
+    assert abs(r.value - ref.value) <= CERTIFY_RTOL * scale, (r.solver, r.value, ref.value)
 
 
 @settings(max_examples=examples(40), deadline=None)
