@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 from recopt.core import staging
+from recopt.globalcheck.branch import branch_and_bound
 
 __all__ = ["CanopyBound", "applies", "canopy_bound", "MAX_NODES"]
 
@@ -244,19 +245,10 @@ def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None
     pending.append((max(lo_s, st.y_f), hi_s))
     lines = _Tangents(st, box, None if start_q is None or n == 2
                       else (st.y(start_q[0]), st.y(start_q[1])))
-    bound, nodes = math.inf, 0
-    while pending:
-        a, b = pending.pop()
-        if b <= a:
-            continue
-        nodes += 1
-        if nodes > MAX_NODES:
-            return CanopyBound(-math.inf, nodes - 1, lines.count, space)
+
+    def node(a, b):
         low, split = _node(st, lines, a, b)
-        if low >= goal:
-            bound = min(bound, low)
-            continue
-        if b - a <= 1e-12 * b:  # round-off decides no further: nothing proven
-            return CanopyBound(-math.inf, nodes, lines.count, space)
-        pending += [(a, split), (split, b)]
+        return low, [(a, split), (split, b)]
+
+    bound, nodes = branch_and_bound(pending, node, goal, MAX_NODES)
     return CanopyBound(bound, nodes, lines.count, space)

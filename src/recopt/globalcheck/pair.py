@@ -20,6 +20,8 @@ import functools
 import math
 from dataclasses import dataclass
 
+from recopt.globalcheck.branch import branch_and_bound
+
 __all__ = ["PairBound", "applies", "model", "pair_bound", "MAX_NODES"]
 
 #: intervals of x the branch and bound may examine before it gives up (no bound)
@@ -268,26 +270,16 @@ def _search(m, target, rtol, start):
     if start is not None and lo + margin < start < hi - margin:
         cuts.add(start)
     cuts = sorted(cuts)
-    pending = list(zip(cuts[:-1], cuts[1:]))[::-1]  # q_F: the kink of h
-    bound, nodes, points = math.inf, 0, {}
-    while pending:
-        a, b = pending.pop()
-        if b <= a:
-            continue
-        nodes += 1
-        if nodes > MAX_NODES:
-            return PairBound(-math.inf, nodes - 1)
+    points = {}
+
+    def node(a, b):
         pa, pb = points.get(a), points.get(b)
         if pa is None:
             pa = points[a] = m.point(a)
         if pb is None:
             pb = points[b] = m.point(b)
-        low = m.interval_lo(a, b, pa, pb)
-        if low >= goal:
-            bound = min(bound, low)
-            continue
-        if b - a <= 1e-12 * b:  # round-off decides no further: nothing proven
-            return PairBound(-math.inf, nodes)
         mid = 0.5 * (a + b)
-        pending += [(mid, b), (a, mid)]
-    return PairBound(bound, nodes)
+        return m.interval_lo(a, b, pa, pb), [(mid, b), (a, mid)]
+
+    intervals = list(zip(cuts[:-1], cuts[1:]))[::-1]  # q_F: the kink of h
+    return PairBound(*branch_and_bound(intervals, node, goal, MAX_NODES))
