@@ -33,6 +33,9 @@ QUICK_EXAMPLES = 5
 #: a test over this many CPU seconds on a quiet machine (setup, call and teardown) is marked
 #: slow, out of the quick loop; ``--slow-report`` (conftest.py) lists the markers that disagree
 SLOW_SECONDS = 0.25
+#: round-off between an exact bound's and the DP's (or a sampling's) evaluations of the same
+#: closed form, far below the bound's own CERTIFY_RTOL
+BOUND_ROUND = 1e-12
 
 
 def problem_path(name: str) -> Path:
@@ -195,3 +198,26 @@ def without_pair_bound(monkeypatch) -> None:
 
     monkeypatch.setattr(certify, "pair_plan", lambda *args: None)
     monkeypatch.setattr(solve_module, "SETUPS", {})
+
+
+def certified_by_bound(p, n, objective, stages_per_parachute):
+    """The default optimum of ``p`` with ``n`` stages, which an exact bound must certify
+    ("bound"), held against the numpy DP's optimum: the proven lower bound lies at or below
+    the DP's feasible value (to :data:`BOUND_ROUND`), and the two optima agree within twice
+    CERTIFY_RTOL (each lies within CERTIFY_RTOL of the same minimum). Returns the result."""
+    import pytest
+
+    from recopt.globalcheck import dp_optimum
+    from recopt.optimizer import optimize
+    from recopt.optimizer.constants import ALPHA_MAX, CERTIFY_RTOL
+
+    r = optimize(p, objective, stages=n, diagnose=False)
+    assert r.certified is True and r.certified_by == "bound", r.check["message"]
+    ref = dp_optimum(p, n, objective, stages_per_parachute=stages_per_parachute,
+                     alpha_max=ALPHA_MAX, compiled=False)
+    assert ref.success, ref.message
+    assert r.check["lower_bound"] <= ref.value * (1 + BOUND_ROUND), (
+        f"proven lower bound {r.check['lower_bound']!r} above the DP's feasible "
+        f"{ref.value!r}")
+    assert r.value == pytest.approx(ref.value, rel=2 * CERTIFY_RTOL)
+    return r

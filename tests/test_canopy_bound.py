@@ -13,14 +13,11 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from helpers import examples, problem
+from helpers import BOUND_ROUND, certified_by_bound, examples, problem
 from recopt.globalcheck import canopy, dp_optimum
 from recopt.optimizer import check_value, optimize
 from recopt.optimizer.certify import canopy_plan
 from recopt.optimizer.constants import ALPHA_MAX, CERTIFY_RTOL
-
-#: round-off between the bound's and the DP's evaluations of the same closed form
-_ROUND = 1e-12
 
 
 def _canopy_problem(n, q_scale, size, limits):
@@ -45,16 +42,7 @@ def _bound(result):
 
 @pytest.mark.parametrize("objective", ["altitude", "time"])
 def test_the_benchmark_case_is_certified_by_the_bound(objective):
-    p = problem("rpv_class1").with_values(deployment_q=360.0)
-    r = optimize(p, objective, stages=3, diagnose=False)
-    assert r.certified is True and r.certified_by == "bound", r.check["message"]
-    ref = dp_optimum(p, 3, objective, stages_per_parachute=[3], alpha_max=ALPHA_MAX,
-                     compiled=False)
-    assert ref.success, ref.message
-    assert r.check["lower_bound"] <= ref.value * (1 + _ROUND), (
-        f"proven lower bound {r.check['lower_bound']!r} above the DP's feasible "
-        f"{ref.value!r}")
-    assert r.value == pytest.approx(ref.value, rel=2 * CERTIFY_RTOL)
+    certified_by_bound(problem("rpv_class1").with_values(deployment_q=360.0), 3, objective, [3])
 
 
 @pytest.mark.slow
@@ -69,7 +57,7 @@ def test_random_canopy_problems_agree_with_the_dp(n, q_scale, size, limits, obje
     full = optimize(p, objective, stages=n, check="full", diagnose=False)
     assert full.success, full.message
     found = _bound(full)
-    assert found.bound <= ref.value * (1 + _ROUND), (
+    assert found.bound <= ref.value * (1 + BOUND_ROUND), (
         f"proven lower bound {found.bound!r} above the DP's feasible {ref.value!r}")
     assert full.certified is True, full.check["message"]
     assert full.value == pytest.approx(ref.value, rel=2 * CERTIFY_RTOL)

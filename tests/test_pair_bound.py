@@ -16,16 +16,12 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from helpers import examples, problem
+from helpers import BOUND_ROUND, certified_by_bound, examples, problem
 from recopt import optimize
 from recopt.core import staging
 from recopt.globalcheck import dp_optimum, pair
 from recopt.optimizer.certify import canopy_plan, check_value, pair_plan
 from recopt.optimizer.constants import ALPHA_MAX, CERTIFY_RTOL
-
-#: round-off between the bound's and the DP's (or the sampling's) evaluations of the same
-#: closed form, far below the bound's own CERTIFY_RTOL
-_ROUND = 1e-12
 
 
 def _sampled_minimum(p, objective, dar, points=200_001):
@@ -77,15 +73,7 @@ def _two_stage_problem(q0, weight, dll, payload, shock, qf, dar, canopy):
 def test_the_crew_escape_is_certified_by_the_bound(objective):
     # Sec. IV.C: the DAR binds (stage 2 opens where its area is (C_D S)_R1 / DAR)
     p = problem("crew_escape")
-    r = optimize(p, objective, diagnose=False)
-    assert r.certified is True and r.certified_by == "bound", r.check["message"]
-    ref = dp_optimum(p, 2, objective, stages_per_parachute=[2], alpha_max=ALPHA_MAX,
-                     compiled=False)
-    assert ref.success, ref.message
-    assert r.check["lower_bound"] <= ref.value * (1 + _ROUND), (
-        f"proven lower bound {r.check['lower_bound']!r} above the DP's feasible "
-        f"{ref.value!r}")
-    assert r.value == pytest.approx(ref.value, rel=2 * CERTIFY_RTOL)
+    certified_by_bound(p, 2, objective, [2])
     full = optimize(p, objective, check="full", diagnose=False)
     assert full.certified is True and full.certified_by == "bound", full.check["message"]
     assert [x["name"] for x in full.check["independent"]] == ["dp"]
@@ -110,7 +98,7 @@ def test_random_two_stage_problems_agree_with_the_dp(q0, weight, dll, payload, s
     if math.isfinite(sampled):
         found = pair.pair_bound(p, objective, sampled, CERTIFY_RTOL,
                                 dar if canopy is None else None)
-        assert found.bound <= sampled * (1 + _ROUND), (
+        assert found.bound <= sampled * (1 + BOUND_ROUND), (
             f"proven lower bound {found.bound!r} above the sampled {sampled!r}")
     assume(ref.success)
     full = optimize(p, objective, stages=2, check="full", diagnose=False)
@@ -119,7 +107,7 @@ def test_random_two_stage_problems_agree_with_the_dp(q0, weight, dll, payload, s
     plan = pair_plan(full._context.problem, s, objective)
     assume(plan is not None)
     found = pair.pair_bound(plan[0], objective, ref.value, CERTIFY_RTOL, plan[2])
-    assert found.bound <= ref.value * (1 + _ROUND), (
+    assert found.bound <= ref.value * (1 + BOUND_ROUND), (
         f"proven lower bound {found.bound!r} above the DP's feasible {ref.value!r}")
     if full.certified_by == "bound":
         assert full.certified is True, full.check["message"]
