@@ -223,3 +223,22 @@ def test_final_q_barely_reachable_is_solved_in_the_batch(objective):
         assert meets_constraints(d), (n, qf, d.violations)
         assert r.value[0] == pytest.approx(ref.value, rel=CERTIFY_RTOL), \
             (n, qf, r.value[0], ref.value)
+
+
+@pytest.mark.parametrize("objective, chutes, dar", [("altitude", (6,), None),
+                                                    ("time", (3, 3), 0.22)])
+def test_batch_agrees_with_each_problem_alone(objective, chutes, dar):
+    # many problems are iterated on their stage costs (f, grad f and the tridiagonal
+    # Hessian from one stage's traced cost, the rows' constant Jacobian), one problem
+    # alone on the whole program's Function: the same program, so both stop within
+    # TOLERANCE (1e-10) of the same scaled minimum and their values agree within 1e-9
+    physics = dict(final_q=67.0, weight=6000.0, design_limit_load=16800.0, shock_factor=1.5,
+                   density=0.001722, gravity=32.2, min_drag_area_ratio=dar)
+    q0 = np.array([520.0, 600.0, 690.0, 748.0, 810.0])
+    many = optimize_columns(objective, chutes, q0=q0, **physics)
+    assert (many.status == "optimal").all() and (many.certified == 1.0).all(), many.status
+    for i, q in enumerate(q0):
+        alone = optimize_columns(objective, chutes, q0=q, **physics)
+        assert alone.status[0] == "optimal" and alone.certified[0] == 1.0, (q, alone.status)
+        assert many.value[i] == pytest.approx(alone.value[0], rel=1e-9), \
+            (q, many.value[i], alone.value[0])

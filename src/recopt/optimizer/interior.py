@@ -5,14 +5,20 @@ payload drag, no existing canopy; :mod:`recopt.optimizer.kkt`, docs/certificate.
 program min f(y) s.t. g(y) <= 0 in those coordinates (y: q_DRn / q_0 for the altitude
 loss, sqrt(q_DRn / q_0) for the total time) is solved here for a whole array of problems
 at once: one Newton system per problem per iteration, all of them stacked in numpy
-(``np.linalg.solve`` on a (K, ny, ny) stack), the functions and their exact derivatives
-from the CasADi Function of :func:`recopt.optimizer.kkt.functions` (the closed form of
-:func:`recopt.core.staging.stage_sequence`, traced once), mapped over the problems.
+(``np.linalg.solve`` on a (K, ny, ny) stack). The functions and their exact derivatives
+come from the closed form of :func:`recopt.core.staging.stage_sequence` traced in CasADi:
+where every row is linear in y (the forms without a cutter-delay limit) the objective is a
+sum of stage costs, each a function of its stage's two coordinates, so one stage's cost
+with its gradient and 2 x 2 Hessian, traced once, runs on every stage of every problem
+and gives f, grad f and the tridiagonal Hessian, while the rows keep the constant
+Jacobian of the whole program's Function (:func:`recopt.optimizer.kkt.functions`); that
+whole Function, mapped over the problems, serves the other forms and one problem alone.
 
-The iteration is Mehrotra's predictor-corrector on the perturbed KKT conditions with
-slacks (grad f + J^T lam = 0, g + s = 0, s lam = mu), fraction-to-the-boundary steps and
-a step halved wherever the closed form leaves its domain; at most :data:`MAX_ITER`
-iterations, after which a problem is ``not_converged``. A converged point is then
+The iteration is the primal-dual interior point of Boyd and Vandenberghe (Convex
+Optimization, Sec. 11.7) on the modified KKT conditions grad f + J^T lam = 0,
+-lam g = 1/t, a fraction-to-the-boundary step on lam and a backtracking line search that
+keeps g < 0 and the closed form finite; at most :data:`MAX_ITER` iterations, after which
+a problem is ``not_converged``. A converged point is then
 
 * re-evaluated from its own stage table (:func:`recopt.core.staging.stage_sequence` on the
   alphas it gives) and its constraints judged there, and
@@ -103,6 +109,96 @@ class _Evaluator:
         return [out[0].reshape(self.k), out[1][:, :, 0], out[2][:, :, 0]] + list(out[3:])
 
 
+def _stage_function(form):
+    """One stage's cost (z or t of the stage) with its gradient and Hessian in (v_(n-1), v_n).
+
+    The program's objective is a sum of stage costs, each a function of the stage's
+    opening and disreef coordinates only (load-limited stages: the drag area and q_T
+    follow from the opening q): the same closed form as the whole program's Function,
+    traced for one stage, so its graph is a small fraction of the whole one and runs once
+    on every stage of every problem. Output rows: cost, d/da, d/db, d2/da2, d2/dadb,
+    d2/db2 (a = v_(n-1), b = v_n); inputs (a, b) and (q_ref, rho, g, W, DLL, X_S).
+    """
+    import casadi as ca
+
+    x, d = ca.SX.sym("x", 2), ca.SX.sym("d", len(_STAGE_DATA))
+    q_ref, rho, gravity, weight, dll, xs = (d[i] for i in range(len(_STAGE_DATA)))
+    q_start, q_end = (q_ref * x[i] ** (1.0 / form.power) for i in range(2))
+    qt = staging.terminal_q(weight, staging.load_limited_drag_area(q_start, dll, xs))
+    alpha = staging.alpha_from_q(q_start, qt, q_end)
+    if form.objective == "altitude":
+        cost = staging.stage_altitude(qt, alpha, rho, gravity)
+    else:
+        cost = staging.stage_time(q_start, qt, alpha, rho, gravity)
+    hess = ca.hessian(cost, x)[0]
+    rows = ca.vertcat(cost, ca.gradient(cost, x), hess[0, 0], hess[0, 1], hess[1, 1])
+    return ca.Function("recopt_stage", [x, d], [ca.densify(rows)])
+
+
+#: the data of one stage, in the stage Function's order (X_S last)
+_STAGE_DATA = ("q_ref", "rho", "g", "W", "DLL", "xs")
+
+
+def _stagewise(form):
+    """The form's rows are linear in y and its objective a sum of stage costs."""
+    return form.objective in MANY_OBJECTIVES and not (
+        form.free_q0 or form.epigraph or form.altitude_limit or form.time_limit
+        or form.cutter_limit)
+
+
+class _Stages:
+    """f, grad f and the tridiagonal Hessian of K problems from their stage costs; g and
+    jac g from the rows' constant Jacobian (every row is linear in y).
+
+    Same outputs as :class:`_Evaluator` (the Hessian is f's: linear rows add nothing).
+
+    Parameters
+    ----------
+    form : ConvexForm
+    data : ndarray, shape (K, len(kkt data) + N)
+    y, g, jac : ndarray
+        A point and the rows' values and Jacobian there (the whole program's Function).
+    """
+
+    def __init__(self, form, data, y, g, jac):
+        fun = _EVALUATORS.get((form.objective, form.power, "stage"))
+        if fun is None:
+            fun = _EVALUATORS[(form.objective, form.power, "stage")] = graph.ArrayFunction(
+                _stage_function(form))
+        self.fun = fun
+        names = kkt.data_names()
+        self.k, self.n = data.shape[0], form.stages
+        column = {name: data[:, i] for i, name in enumerate(names)}
+        xs = data[:, len(names):]
+        # (data row, problem, stage), one contiguous row per datum
+        self.stage_data = np.stack([np.broadcast_to(column[name][:, None], xs.shape)
+                                    for name in _STAGE_DATA[:-1]] + [xs]).reshape(
+                                        len(_STAGE_DATA), -1)
+        self.scale = 1.0 / column["f_ref"]
+        self.jac = jac
+        self.offset = g - np.einsum("kmj,kj->km", jac, y)
+        self.x = np.ones((2, self.k, self.n))
+        self.diagonal = np.arange(self.n)
+
+    def __call__(self, y, lam=None):
+        k, n, x = self.k, self.n, self.x
+        x[0, :, 1:] = y[:, :-1]
+        x[1] = y
+        out = self.fun(x.reshape(2, -1).T, self.stage_data.T)[0]
+        s = out.reshape(k, n, 6) * self.scale[:, None, None]
+        f = s[..., 0].sum(1)
+        grad = s[..., 2].copy()
+        grad[:, :-1] += s[:, 1:, 1]
+        diagonal = s[..., 5].copy()
+        diagonal[:, :-1] += s[:, 1:, 3]
+        i = self.diagonal
+        hess = np.zeros((k, n, n))
+        hess[:, i, i] = diagonal
+        hess[:, i[:-1], i[1:]] = hess[:, i[1:], i[:-1]] = s[:, 1:, 4]
+        g = self.offset + np.einsum("kmj,kj->km", self.jac, y)
+        return [f, grad, g, self.jac, hess]
+
+
 def clear_cache() -> None:
     """Drop the cached evaluators."""
     _EVALUATORS.clear()
@@ -163,18 +259,20 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
     -------
     Solution
     """
-    ev = _Evaluator(form, data)
-    k, m = data.shape[0], ev.m
+    k = data.shape[0]
     y = np.array(y0, dtype=float)
     with np.errstate(all="ignore"):
-        f, _, g, _ = _Evaluator(form, data, "first")(y)  # the start's multipliers need g
-        alive = _finite(f, g) & (g < 0.0).all(1)
+        f, _, g, jac = _Evaluator(form, data, "first")(y)  # the start's multipliers need g
+        alive = _finite(f, g, jac) & (g < 0.0).all(1)
+        ev = _Stages(form, data, y, g, jac) if k > 1 and _stagewise(form) else \
+            _Evaluator(form, data)
+        m = g.shape[1]
         lam = np.where(alive[:, None], 1e-2 / np.maximum(-g, 1e-300), 1.0)
         f, grad, g, jac, hess = ev(y, lam)
         alive &= _finite(f, grad, g, jac, hess)
         iterations = np.zeros(k, dtype=int)
         converged = np.zeros(k, dtype=bool)
-        eye = np.eye(ev.ny)
+        eye = np.eye(y.shape[1])
         for _ in range(max_iter + 1):
             eta = -(g * lam).sum(1)
             t = BARRIER_FACTOR * m / np.maximum(eta, 1e-300)
