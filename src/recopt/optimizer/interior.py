@@ -4,15 +4,17 @@ Where the staging problem is convex in known coordinates (load-limited stages, n
 payload drag, no existing canopy; :mod:`recopt.optimizer.kkt`, docs/certificate.md), its
 program min f(y) s.t. g(y) <= 0 in those coordinates (y: q_DRn / q_0 for the altitude
 loss, sqrt(q_DRn / q_0) for the total time) is solved here for a whole array of problems
-at once: one Newton system per problem per iteration, all of them stacked in numpy
-(``np.linalg.solve`` on a (K, ny, ny) stack). The functions and their exact derivatives
-come from the closed form of :func:`recopt.core.staging.stage_sequence` traced in CasADi:
-where every row is linear in y (the forms without a cutter-delay limit) the objective is a
-sum of stage costs, each a function of its stage's two coordinates, so one stage's cost
-with its gradient and 2 x 2 Hessian, traced once, runs on every stage of every problem
-and gives f, grad f and the tridiagonal Hessian, while the rows keep the constant
-Jacobian of the whole program's Function (:func:`recopt.optimizer.kkt.functions`); that
-whole Function, mapped over the problems, serves the other forms and one problem alone.
+at once: one Newton system per problem per iteration, every array of the iteration with
+the problems on its last axis, so that each step, the systems' assembly over the rows'
+nonzero entries and their elimination included, is a short list of numpy operations over
+all the problems. The functions and their exact derivatives come from the closed form of
+:func:`recopt.core.staging.stage_sequence` traced in CasADi: where every row is linear in
+y (the forms without a cutter-delay limit) the objective is a sum of stage costs, each a
+function of its stage's two coordinates, so one stage's cost with its gradient and 2 x 2
+Hessian, traced once, runs on every stage of every problem and gives f, grad f and the
+tridiagonal Hessian, while the rows keep the constant Jacobian of the whole program's
+Function (:func:`recopt.optimizer.kkt.functions`); that whole Function, mapped over the
+problems, serves the other forms and one problem alone.
 
 The iteration is the primal-dual interior point of Boyd and Vandenberghe (Convex
 Optimization, Sec. 11.7) on the modified KKT conditions grad f + J^T lam = 0,
@@ -146,57 +148,129 @@ def _stagewise(form):
         or form.cutter_limit)
 
 
+class _Rows:
+    """The rows' Jacobian J of K problems, shape (m, ny, K), through its nonzero pattern.
+
+    Each staging row holds two coordinates, so J^T v, J v and J^T diag(w) J summed over
+    the nonzero entries alone are a few vector operations (each over the K problems) per
+    row, where a dense product would cost m x ny per problem.
+
+    Parameters
+    ----------
+    jac : ndarray, shape (m, ny, K)
+    pattern : ndarray of bool, shape (m, ny)
+        Where J may be nonzero (for every problem).
+    """
+
+    def __init__(self, jac, pattern):
+        self.m, ny = pattern.shape
+        self.finite = np.isfinite(jac).all((0, 1))
+        self.columns = []  # per variable: (its rows, J there)
+        for j in range(ny):
+            rows = np.flatnonzero(pattern[:, j])
+            self.columns.append((rows, jac[rows, j]))
+        self.pairs = []  # per pair a <= b of variables sharing rows: (a, b, rows, J_a J_b)
+        for a in range(ny):
+            for b in range(a, ny):
+                rows = np.flatnonzero(pattern[:, a] & pattern[:, b])
+                if rows.size:
+                    self.pairs.append((a, b, rows, jac[rows, a] * jac[rows, b]))
+
+    def transposed_product(self, v):
+        """J^T v of v, shape (m, K): (ny, K)."""
+        return np.stack([(column * v[rows]).sum(0) for rows, column in self.columns])
+
+    def product(self, v):
+        """J v of v, shape (ny, K): (m, K)."""
+        out = np.zeros((self.m, v.shape[1]))
+        for j, (rows, column) in enumerate(self.columns):
+            out[rows] += column * v[j]
+        return out
+
+    def plus_gram(self, hess, w):
+        """hess + J^T diag(w) J of hess (ny, ny, K) and w (m, K)."""
+        out = hess.copy()
+        for a, b, rows, product in self.pairs:
+            term = (product * w[rows]).sum(0)
+            out[a, b] += term
+            if a != b:
+                out[b, a] += term
+        return out
+
+
+class _Whole:
+    """The whole program's Function of K problems as the iteration's evaluator.
+
+    Every array with the problems on its last axis: y (ny, K), lam (m, K) -> f (K,),
+    grad f (ny, K), g (m, K), jac g (m, ny, K), Hessian of the Lagrangian (ny, ny, K).
+    """
+
+    def __init__(self, form, data):
+        self.ev = _Evaluator(form, data)
+        self.pattern = np.ones((self.ev.m, self.ev.ny), bool)
+
+    def __call__(self, y, lam):
+        f, grad, g, jac, hess = self.ev(y.T, lam.T)
+        return f, grad.T, g.T, jac.transpose(1, 2, 0), hess.transpose(1, 2, 0)
+
+    def rows(self, jac):
+        """The rows' Jacobian ``jac`` as :class:`_Rows`."""
+        return _Rows(jac, self.pattern)
+
+
 class _Stages:
     """f, grad f and the tridiagonal Hessian of K problems from their stage costs; g and
     jac g from the rows' constant Jacobian (every row is linear in y).
 
-    Same outputs as :class:`_Evaluator` (the Hessian is f's: linear rows add nothing).
+    The outputs of :class:`_Whole` (the Hessian is f's: linear rows add nothing), the
+    Jacobian always the same array.
 
     Parameters
     ----------
     form : ConvexForm
     data : ndarray, shape (K, len(kkt data) + N)
-    y, g, jac : ndarray
+    y, g, jac : ndarray, shapes (ny, K), (m, K), (m, ny, K)
         A point and the rows' values and Jacobian there (the whole program's Function).
     """
 
     def __init__(self, form, data, y, g, jac):
-        fun = _EVALUATORS.get((form.objective, form.power, "stage"))
+        key = (form.objective, form.power, "stage")
+        fun = _EVALUATORS.get(key)
         if fun is None:
-            fun = _EVALUATORS[(form.objective, form.power, "stage")] = graph.ArrayFunction(
-                _stage_function(form))
+            fun = _EVALUATORS[key] = graph.ArrayFunction(_stage_function(form))
         self.fun = fun
         names = kkt.data_names()
         self.k, self.n = data.shape[0], form.stages
         column = {name: data[:, i] for i, name in enumerate(names)}
-        xs = data[:, len(names):]
-        # (data row, problem, stage), one contiguous row per datum
-        self.stage_data = np.stack([np.broadcast_to(column[name][:, None], xs.shape)
+        xs = data[:, len(names):].T
+        # (datum, stage, problem): one contiguous row per datum
+        self.stage_data = np.stack([np.broadcast_to(column[name], xs.shape)
                                     for name in _STAGE_DATA[:-1]] + [xs]).reshape(
                                         len(_STAGE_DATA), -1)
         self.scale = 1.0 / column["f_ref"]
         self.jac = jac
-        self.offset = g - np.einsum("kmj,kj->km", jac, y)
-        self.x = np.ones((2, self.k, self.n))
+        self._rows = _Rows(jac, (jac != 0.0).any(2))
+        self.offset = g - self._rows.product(y)
+        self.x = np.ones((2, self.n, self.k))  # (a, b) of every stage; v_0 = 1
         self.diagonal = np.arange(self.n)
 
-    def __call__(self, y, lam=None):
-        k, n, x = self.k, self.n, self.x
-        x[0, :, 1:] = y[:, :-1]
+    def __call__(self, y, lam):
+        n, x, i = self.n, self.x, self.diagonal
+        x[0, 1:] = y[:-1]
         x[1] = y
         out = self.fun(x.reshape(2, -1).T, self.stage_data.T)[0]
-        s = out.reshape(k, n, 6) * self.scale[:, None, None]
-        f = s[..., 0].sum(1)
-        grad = s[..., 2].copy()
-        grad[:, :-1] += s[:, 1:, 1]
-        diagonal = s[..., 5].copy()
-        diagonal[:, :-1] += s[:, 1:, 3]
-        i = self.diagonal
-        hess = np.zeros((k, n, n))
-        hess[:, i, i] = diagonal
-        hess[:, i[:-1], i[1:]] = hess[:, i[1:], i[:-1]] = s[:, 1:, 4]
-        g = self.offset + np.einsum("kmj,kj->km", self.jac, y)
-        return [f, grad, g, self.jac, hess]
+        s = out[:, :, 0].T.reshape(6, n, self.k) * self.scale
+        grad = s[2].copy()
+        grad[:-1] += s[1, 1:]
+        hess = np.zeros((n, n, self.k))
+        hess[i, i] = s[5]
+        hess[i[:-1], i[:-1]] += s[3, 1:]
+        hess[i[:-1], i[1:]] = hess[i[1:], i[:-1]] = s[4, 1:]
+        return s[0].sum(0), grad, self.offset + self._rows.product(y), self.jac, hess
+
+    def rows(self, jac):
+        """The rows' constant Jacobian as :class:`_Rows`."""
+        return self._rows
 
 
 def clear_cache() -> None:
@@ -205,29 +279,48 @@ def clear_cache() -> None:
 
 
 def _finite(*arrays):
+    """Problems (last axis) whose entries in every array are finite."""
     ok = None
     for a in arrays:
-        fin = np.isfinite(a).all(axis=tuple(range(1, a.ndim)))
+        fin = np.isfinite(a).all(axis=tuple(range(a.ndim - 1)))
         ok = fin if ok is None else ok & fin
     return ok
 
 
 def _dual_step(lam, dlam):
-    """Largest step in [0, 1] keeping lam + step dlam >= 0 (row-wise)."""
+    """Largest step in [0, 1] keeping lam + step dlam >= 0 (per problem)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(dlam < 0.0, -lam / dlam, np.inf)
-    return np.minimum(1.0, ratio.min(1))
+    return np.minimum(1.0, ratio.min(0))
 
 
-def _residual(grad, g, jac, lam, t):
+def _residual(grad, g, rows, lam, t):
     """Stationarity and centrality residuals (grad f + J^T lam, -lam g - 1/t)."""
-    dual = grad + np.matmul(lam[:, None, :], jac)[:, 0]
-    cent = -lam * g - (1.0 / t)[:, None]
-    return dual, cent
+    return grad + rows.transposed_product(lam), -lam * g - 1.0 / t
 
 
 def _norm(dual, cent):
-    return np.sqrt((dual ** 2).sum(1) + (cent ** 2).sum(1))
+    return np.sqrt((dual ** 2).sum(0) + (cent ** 2).sum(0))
+
+
+def _solve(a, b):
+    """x with a x = b for every problem: a (n, n, K), b (n, K).
+
+    Gaussian elimination without pivoting, backward stable on the symmetric positive
+    definite systems of the iteration (the barrier term J^T diag(lam / -g) J is positive
+    definite: the alpha rows alone have full column rank); one vector operation over
+    the problems per entry.
+    """
+    a, b = a.copy(), b.copy()
+    n = b.shape[0]
+    for j in range(n - 1):
+        factor = a[j + 1:, j] / a[j, j]
+        a[j + 1:, j + 1:] -= factor[:, None] * a[j, j + 1:]
+        b[j + 1:] -= factor * b[j]
+    x = np.empty_like(b)
+    for j in range(n - 1, -1, -1):
+        x[j] = (b[j] - (a[j, j + 1:] * x[j + 1:]).sum(0)) / a[j, j]
+    return x
 
 
 def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
@@ -237,8 +330,9 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
     Sec. 11.7): from a strictly feasible start, Newton steps on the modified KKT
     conditions grad f + J^T lam = 0, -lam g = 1/t with t = mu m / eta (eta = -g . lam, the
     surrogate duality gap; mu = 30), a backtracking line search that keeps lam >= 0, g < 0 and the
-    closed form finite and decreases the residual norm. Every problem's system is solved
-    in one stacked ``np.linalg.solve``.
+    closed form finite and decreases the residual norm. Every array holds the problems
+    on its last axis, so that each step is a short list of vector operations over them
+    (the Newton systems solved by :func:`_solve`).
 
     Parameters
     ----------
@@ -260,49 +354,51 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
     Solution
     """
     k = data.shape[0]
-    y = np.array(y0, dtype=float)
+    y = np.array(y0, dtype=float).T.copy()
     with np.errstate(all="ignore"):
-        f, _, g, jac = _Evaluator(form, data, "first")(y)  # the start's multipliers need g
-        alive = _finite(f, g, jac) & (g < 0.0).all(1)
+        f, _, g, jac = _Evaluator(form, data, "first")(y.T)  # the start's multipliers need g
+        g, jac = g.T, jac.transpose(1, 2, 0)
+        alive = _finite(f, g, jac) & (g < 0.0).all(0)
         ev = _Stages(form, data, y, g, jac) if k > 1 and _stagewise(form) else \
-            _Evaluator(form, data)
-        m = g.shape[1]
-        lam = np.where(alive[:, None], 1e-2 / np.maximum(-g, 1e-300), 1.0)
+            _Whole(form, data)
+        m = g.shape[0]
+        lam = np.where(alive, 1e-2 / np.maximum(-g, 1e-300), 1.0)
         f, grad, g, jac, hess = ev(y, lam)
-        alive &= _finite(f, grad, g, jac, hess)
+        rows = ev.rows(jac)
+        alive &= _finite(f, grad, g, hess) & rows.finite
         iterations = np.zeros(k, dtype=int)
         converged = np.zeros(k, dtype=bool)
-        eye = np.eye(y.shape[1])
+        diagonal = np.arange(y.shape[0])
         for _ in range(max_iter + 1):
-            eta = -(g * lam).sum(1)
+            eta = -(g * lam).sum(0)
             t = BARRIER_FACTOR * m / np.maximum(eta, 1e-300)
-            dual, cent = _residual(grad, g, jac, lam, t)
+            dual, cent = _residual(grad, g, rows, lam, t)
             # stationarity is resolved down to what rounding y alone leaves,
             # |H_ii| eps |y_i| (far below tol unless an alpha is near ALPHA_MAX, where the
             # stage costs are steep)
-            floor = ROUNDING * np.abs(np.diagonal(hess, axis1=1, axis2=2) * y).max(1)
-            converged |= alive & (eta <= tol) & (np.abs(dual).max(1) <= np.maximum(tol, floor))
+            floor = ROUNDING * np.abs(hess[diagonal, diagonal] * y).max(0)
+            converged |= alive & (eta <= tol) & (np.abs(dual).max(0) <= np.maximum(tol, floor))
             work = alive & ~converged
             if not work.any() or iterations.max() >= max_iter:
                 break
             iterations += work
-            inv_g = 1.0 / np.where(work[:, None], g, -1.0)
-            hmat = hess - np.matmul(jac.transpose(0, 2, 1), jac * (lam * inv_g)[..., None])
-            scale = np.abs(np.diagonal(hmat, axis1=1, axis2=2)).max(1)
-            hmat = hmat + (1e-14 * (1.0 + scale))[:, None, None] * eye
-            hmat[~work] = eye  # finished problems: a harmless system
-            rhs = -dual - np.matmul((cent * inv_g)[:, None, :], jac)[:, 0]
-            dy = np.linalg.solve(hmat, rhs[..., None])[..., 0]
-            dlam = (cent - lam * np.matmul(jac, dy[..., None])[..., 0]) * inv_g
+            inv_g = 1.0 / np.where(work, g, -1.0)
+            hmat = rows.plus_gram(hess, -lam * inv_g)
+            hmat[diagonal, diagonal] += 1e-14 * (1.0 + np.abs(hmat[diagonal, diagonal]).max(0))
+            # finished problems take no step (whatever their system gives)
+            dy = np.where(work, _solve(hmat, -dual - rows.transposed_product(cent * inv_g)),
+                          0.0)
+            dlam = np.where(work, (cent - lam * rows.product(dy)) * inv_g, 0.0)
             step = np.where(work, 0.99 * _dual_step(lam, dlam), 0.0)
             before = _norm(dual, cent)
             for _ in range(_MAX_HALVINGS):
-                y_t = y + step[:, None] * dy
-                lam_t = lam + step[:, None] * dlam
+                y_t = y + step * dy
+                lam_t = lam + step * dlam
                 out = ev(y_t, lam_t)
-                d_t, c_t = _residual(out[1], out[2], out[3], lam_t, t)
-                ok = _finite(*out) & (out[2] < 0.0).all(1) & \
-                    (_norm(d_t, c_t) <= (1.0 - 0.01 * step) * before)
+                rows_t = ev.rows(out[3])
+                d_t, c_t = _residual(out[1], out[2], rows_t, lam_t, t)
+                ok = _finite(out[0], out[1], out[2], out[4]) & rows_t.finite & \
+                    (out[2] < 0.0).all(0) & (_norm(d_t, c_t) <= (1.0 - 0.01 * step) * before)
                 bad = work & ~ok
                 if not bad.any():
                     break
@@ -310,12 +406,13 @@ def solve_program(form, data, y0, max_iter=MAX_ITER, tol=TOLERANCE) -> Solution:
             else:
                 alive &= ~bad
             keep = ~(work & alive)
-            y = np.where(keep[:, None], y, y_t)
-            lam = np.where(keep[:, None], lam, lam_t)
-            f, grad, g, jac, hess = (np.where(keep.reshape((k,) + (1,) * (new.ndim - 1)),
-                                              old, new)
+            y = np.where(keep, y, y_t)
+            lam = np.where(keep, lam, lam_t)
+            f, grad, g, jac, hess = (old if new is old else np.where(keep, old, new)
                                      for old, new in zip((f, grad, g, jac, hess), out))
-    return Solution(y=y, lam=lam, f=f, iterations=iterations, converged=converged)
+            rows = ev.rows(jac)
+    return Solution(y=np.ascontiguousarray(y.T), lam=np.ascontiguousarray(lam.T), f=f,
+                    iterations=iterations, converged=converged)
 
 
 # ---------------------------------------------------------------------------
