@@ -322,6 +322,33 @@ def test_dask_cluster_gives_the_same_table_as_the_local_run(tmp_path, monkeypatc
         pd.testing.assert_frame_equal(_table(tmp_path / local), _table(tmp_path / dask))
 
 
+def _frozen_objects(shared, chunk):
+    import gc
+
+    return gc.get_freeze_count()
+
+
+@pytest.mark.slow
+def test_a_dask_tasks_chunks_leave_the_workers_objects_out_of_their_collections():
+    # the worker's garbage collector walks only what the chunks make while they run
+    # (gc.freeze around them), and collects its own objects again afterwards; an
+    # in-process cluster: the worker's collector is this process's
+    import gc
+
+    import dask.distributed as distributed
+
+    from recopt.batch.pool import run_chunks
+
+    counts = []
+    assert gc.get_freeze_count() == 0
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        run_chunks(_frozen_objects, None, [1, 2, 3], counts.append,
+                   scheduler=cluster.scheduler_address)
+    assert len(counts) == 3 and min(counts) > 1000, f"frozen objects in the tasks: {counts}"
+    assert gc.get_freeze_count() == 0, "objects stay frozen after the tasks"
+
+
 @pytest.mark.parametrize("chunks, slots", [(20, 2), (21, 2), (3, 2), (1, 4), (0, 2),
                                             (200, 2), (20, 16), (100, 3)])
 def test_dask_tasks_are_runs_of_consecutive_chunks_that_shrink_to_single_chunks(chunks,

@@ -8,7 +8,7 @@ from importlib import import_module
 
 from recopt.problem import ProblemError
 
-__all__ = ["run_chunks", "connect_scheduler", "DEFAULT_CONNECT_TIMEOUT"]
+__all__ = ["run_chunks", "connect_scheduler", "frozen_heap", "DEFAULT_CONNECT_TIMEOUT"]
 
 DEFAULT_CONNECT_TIMEOUT = 10.0  #: longest wait for a Dask scheduler to answer [s]
 _WORKER_STATE: dict = {}
@@ -84,7 +84,8 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_pool_init,
                                initargs=(task, shared, os.getpid()))
     try:
-        with _frozen_heap(ctx):  # a fork pool forks its workers at the first submit
+        # a fork pool forks its workers at the first submit
+        with frozen_heap(ctx.get_start_method() == "fork"):
             for chunk in queue:  # at most 4 chunks per worker in flight: bounded memory
                 pending.add(pool.submit(_pool_call, chunk))
                 if len(pending) >= 4 * workers:
@@ -129,21 +130,25 @@ def _context(preload):
 
 
 @contextmanager
-def _frozen_heap(ctx):
-    """With ``ctx`` a fork: the garbage collector of this process leaves the objects
-    that it has now out of its collections (``gc.freeze``) while inside, so the workers
-    forked meanwhile never walk them.
+def frozen_heap(enabled=True):
+    """While inside, the garbage collector of this process leaves the objects that it
+    has now out of its collections (``gc.freeze``); they are collected again afterwards.
 
-    A worker's collections of the oldest generation would otherwise walk every object
-    inherited from this process (those of the imported modules: tens of milliseconds of
-    CPU per worker, however few chunks it runs) and write to each one's header, which
-    copies every page they lie on. The workers keep them frozen; this process collects
-    them again afterwards. A caller that has frozen objects itself finds them frozen still
-    (nothing is done then).
+    A collection of the oldest generation walks every object that the collector tracks,
+    those of the imported modules too: tens of milliseconds of CPU in a process that has
+    imported numpy and pyarrow (and, a Dask worker, distributed and tornado), and a
+    chunk's many short-lived lists trigger such collections. Around the forks of a local
+    pool: the workers inherit the frozen objects and keep them frozen, so they never walk
+    them nor write to their headers (which would copy every page they lie on). Around a
+    Dask task's chunks: the worker's collections walk only what the chunks and its event
+    loop make meanwhile (the chunks' objects still count towards its next full
+    collection, which then comes outside the task). Nothing is done when ``enabled`` is
+    false or objects are frozen already (by the caller, or by another task of the same
+    worker, which unfreezes them when it ends).
     """
     import gc
 
-    if ctx.get_start_method() != "fork" or gc.get_freeze_count():
+    if not enabled or gc.get_freeze_count():
         yield
         return
     gc.freeze()
@@ -257,7 +262,8 @@ def _group_task(task, shared, chunks):
     import pickle
 
     shared = pickle.loads(shared)
-    return [task(shared, chunk) for chunk in chunks]
+    with frozen_heap():  # the chunks' collections walk only what they make
+        return [task(shared, chunk) for chunk in chunks]
 
 
 def _close_during(close, last):
