@@ -133,6 +133,11 @@ def _functions(s: Structure):
     Each is built (its derivatives, its common subexpressions) once, not once per
     iteration of a call, and stored so in the build cache: building and storing the
     unrolled iterations costs several times the solve they serve in a command's one call.
+
+    The common subexpressions are found once, in the NLP's parts (objective, rows and
+    their derivatives), which the three Functions then share: finding them again in each
+    Function costs more to build than it saves (a few instructions of the one-iteration
+    Function, none of the others'); the numbers are the same to the bit.
     """
     import casadi as ca
 
@@ -150,16 +155,16 @@ def _functions(s: Structure):
     jac = ca.jacobian(g, x)
     hess = ca.hessian(f + ca.dot(lam, g), x)[0]
     grad = ca.gradient(f, x)
-    opts = {"cse": True}
-    parts = ca.Function("recopt_smallnlp_parts", [x, lam, d], [f, grad, g, jac, hess], opts)
+    parts = ca.Function("recopt_smallnlp_parts", [x, lam, d], [f, grad, g, jac, hess],
+                        {"cse": True})
     fk, gk_f, gk, jk, hk = parts(x, lam, d)
     step = ca.Function("recopt_smallnlp_step", [x, sl, lam, d],
-                       _iteration(x, sl, lam, m, gk_f, gk, jk, hk), opts)
+                       _iteration(x, sl, lam, m, gk_f, gk, jk, hk))
     residual = _residual(gk_f + ca.mtimes(jk.T, lam), gk + sl, sl * lam, lam)
-    tail = ca.Function("recopt_smallnlp_tail", [x, sl, lam, d], [residual, gk, fk], opts)
+    tail = ca.Function("recopt_smallnlp_tail", [x, sl, lam, d], [residual, gk, fk])
     # the start: slacks s = max(-g, _START_MU) at the baseline's point, s lam = _START_MU
     s0 = ca.fmax(-parts(x, ca.DM.zeros(m), d)[2], _START_MU)
-    head = ca.Function("recopt_smallnlp_head", [x, d], [s0, _START_MU / s0], opts)
+    head = ca.Function("recopt_smallnlp_head", [x, d], [s0, _START_MU / s0])
     return head, step, tail, [info for _, info in cons]
 
 
