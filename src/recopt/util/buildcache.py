@@ -112,14 +112,21 @@ def fingerprint() -> str:
 
 def _stat_sources(root: str, h) -> None:
     """Add the name, size and modification time of every Python source file under
-    ``root`` to the hash ``h``, in a fixed order."""
-    for here, dirs, files in os.walk(root):
-        dirs[:] = sorted(d for d in dirs if d != "__pycache__")
-        for name in sorted(files):
-            if name.endswith(".py"):
-                st = os.stat(os.path.join(here, name))
-                h.update(f"{os.path.relpath(os.path.join(here, name), root)} {st.st_size} "
-                         f"{st.st_mtime_ns}\n".encode())
+    ``root`` to the hash ``h``, in a fixed order (names relative to ``root``)."""
+    pending = [("", root)]
+    while pending:
+        rel, here = pending.pop()
+        with os.scandir(here) as it:
+            entries = sorted(it, key=lambda e: e.name)
+        folders = []
+        for entry in entries:
+            if entry.is_dir(follow_symlinks=False):
+                if entry.name != "__pycache__":
+                    folders.append((rel + entry.name + os.sep, entry.path))
+            elif entry.name.endswith(".py"):
+                st = entry.stat()
+                h.update(f"{rel}{entry.name} {st.st_size} {st.st_mtime_ns}\n".encode())
+        pending.extend(reversed(folders))
 
 
 class _Digest:
