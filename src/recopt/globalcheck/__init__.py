@@ -6,25 +6,40 @@ of :mod:`.costs`, results and certificates in :mod:`.dp_result`, the largest q_0
 :mod:`.dp_envelope`, the wall-time limit of a DP call in :mod:`.deadline`; the
 exponential-cone programs of the convex cases (:mod:`.convex`); multi-start
 (:mod:`.multistart`).
+
+The public names are loaded on first use (PEP 562): a caller of one method imports no
+other method's module.
 """
 
-import warnings
-
-from recopt.globalcheck.dp import DEFAULT_GRID, DEFAULT_TIME_LIMIT, OBJECTIVES, dp_optimum
-from recopt.globalcheck.dp_envelope import DeploymentQBracket, dp_max_deployment_q
-from recopt.globalcheck.dp_result import DPResult, certify
+# multistart is also the name of its module: bound here, the function stays the package's
+# name once the module is imported
 from recopt.globalcheck.multistart import MultistartResult, alpha_starts, multistart
+from recopt.util.lazy import lazy_api as _lazy_api
 
-__all__ = ["DPResult", "dp_optimum", "certify", "MultistartResult", "multistart",
-           "alpha_starts", "DeploymentQBracket", "dp_max_deployment_q", "OBJECTIVES",
-           "DEFAULT_GRID", "DEFAULT_TIME_LIMIT"]
+#: public name -> the module that defines it (imported on first use)
+_API = {
+    "DPResult": "recopt.globalcheck.dp_result",
+    "dp_optimum": "recopt.globalcheck.dp",
+    "certify": "recopt.globalcheck.dp_result",
+    "DeploymentQBracket": "recopt.globalcheck.dp_envelope",
+    "dp_max_deployment_q": "recopt.globalcheck.dp_envelope",
+    "OBJECTIVES": "recopt.globalcheck.dp",
+    "DEFAULT_GRID": "recopt.globalcheck.dp",
+    "DEFAULT_TIME_LIMIT": "recopt.globalcheck.dp",
+}
+
+__all__ = ["MultistartResult", "multistart", "alpha_starts", *_API]
+
+_api_getattr, __dir__ = _lazy_api(__name__, _API, globals())
 
 
 def __getattr__(name):
     # EnvelopeResult was the name of DeploymentQBracket; batch.envelope has the class of
     # recopt.envelope's result under that name
     if name == "EnvelopeResult":
+        import warnings
+
         warnings.warn("recopt.globalcheck.EnvelopeResult is deprecated: use "
                       "recopt.globalcheck.DeploymentQBracket", DeprecationWarning, stacklevel=2)
-        return DeploymentQBracket
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+        return _api_getattr("DeploymentQBracket")
+    return _api_getattr(name)

@@ -387,9 +387,6 @@ def compiled_dp_plan(ctx: CheckContext):
     answer without the general path: the canopy bound (:func:`canopy_plan`), else the
     DP's compiled chain (:func:`recopt.globalcheck.dp.compiled_plan`) when it serves now
     (its C code in); None else: see :func:`compiled_dp_check`."""
-    from recopt.globalcheck.dp import compiled_plan
-    from recopt.optimizer.kkt import convex_form_applies
-
     s, objective = ctx.structure, ctx.objective
     if ctx.full or s.free_area or s.free_q0 or objective not in ("altitude", "time",
                                                                  "weighted"):
@@ -403,6 +400,9 @@ def compiled_dp_plan(ctx: CheckContext):
         from recopt.globalcheck import pair
 
         return _BoundPlan(pair.model(*two), pair=True)
+    from recopt.globalcheck.dp import compiled_plan
+    from recopt.optimizer.kkt import convex_form_applies
+
     if convex_form_applies(p, objective, False, False, s.canopy) is None:
         return None  # the duality gap and the convex program come first
     weights = _dp_weights(ctx.weights, ctx.baseline) if objective == "weighted" else None
