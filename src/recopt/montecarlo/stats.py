@@ -134,6 +134,9 @@ class Accumulator:
         return out
 
 
+_BLOCK_VALUES = 1 << 18  # values a band counts in one step
+
+
 class Band:
     """Percentiles of a quantity at every point of a fixed time grid, in bounded memory.
 
@@ -168,15 +171,28 @@ class Band:
         if values.shape[0] == 0:
             return
         self.flights += values.shape[0]
+        self.minimum = np.fmin(self.minimum, np.fmin.reduce(values, axis=0, initial=np.inf))
+        self.maximum = np.fmax(self.maximum, np.fmax.reduce(values, axis=0, initial=-np.inf))
+        # blocks of rows, so that the temporaries stay small and in cache
+        rows = max(1, _BLOCK_VALUES // max(values.shape[1], 1))
+        for start in range(0, values.shape[0], rows):
+            self._count(values[start:start + rows])
+
+    def _count(self, values):
+        """Count each finite value into its bin (underflow and overflow included)."""
         with np.errstate(invalid="ignore"):
-            self.minimum = np.fmin(self.minimum, np.nanmin(values, axis=0, initial=np.inf))
-            self.maximum = np.fmax(self.maximum, np.nanmax(values, axis=0, initial=-np.inf))
-            scaled = (values - self.lower) / np.where(self.width > 0.0, self.width, 1.0)
+            scaled = values - self.lower
+            scaled /= np.where(self.width > 0.0, self.width, 1.0)
         good = np.isfinite(scaled)
-        index = np.clip(np.floor(np.where(good, scaled, 0.0)), -1, self.bins).astype(np.int64) + 1
-        flat = (np.arange(values.shape[1]) * (self.bins + 2))[None, :] + index
-        self.counts += np.bincount(flat[good], minlength=self.counts.size).reshape(
-            self.counts.shape)
+        everywhere = good.all()
+        if not everywhere:
+            scaled[~good] = 0.0
+        np.floor(scaled, out=scaled)
+        np.clip(scaled, -1.0, self.bins, out=scaled)
+        flat = scaled.astype(np.int64)
+        flat += (np.arange(values.shape[1]) * (self.bins + 2) + 1)[None, :]
+        self.counts += np.bincount(flat.ravel() if everywhere else flat[good],
+                                   minlength=self.counts.size).reshape(self.counts.shape)
 
     def merge(self, other: "Band") -> None:
         """Add another band's flights (same grid and ranges)."""
