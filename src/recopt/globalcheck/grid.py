@@ -52,27 +52,27 @@ def relax_layer(values, column, width):
     """One DP layer: best[t] = min_k values[t - k] + cost(t - k, k); returns best, argk.
 
     ``column(k)`` gives the cost of a drop of k nodes from every departure node
-    0 .. G - 1 - k (an array of length G - k).
+    0 .. G - 1 - k (an array of length G - k). Of equal costs the smallest drop is kept.
     """
     points = len(values)
     best = np.full(points, np.inf)
     arg = np.zeros(points, dtype=np.int64)
+    cand = np.empty(points)
+    better = np.empty(points, dtype=bool)
     for k in range(min(width, points)):
-        c = column(k)
-        if not np.isfinite(c).any():
-            continue
-        cand = values[: points - k] + c
-        tgt = best[k:]
-        better = cand < tgt
-        if better.any():
-            tgt[better] = cand[better]
-            arg[k:][better] = k
+        n = points - k
+        np.add(values[:n], column(k), out=cand[:n])
+        np.less(cand[:n], best[k:], out=better[:n])
+        np.copyto(best[k:], cand[:n], where=better[:n])
+        np.copyto(arg[k:], k, where=better[:n])
     return best, arg
 
 
 def _matrix_column(matrix):
+    # one drop's costs read contiguously (a column of the C-ordered matrix is strided)
     points = matrix.shape[0]
-    return (lambda k: matrix[: points - k, k]), matrix.shape[1]
+    by_drop = np.ascontiguousarray(matrix.T)
+    return (lambda k: by_drop[k, : points - k]), matrix.shape[1]
 
 
 #: largest points x width of a layer relaxed in one vectorized step (above it the layer is
