@@ -2,8 +2,9 @@
 
 One implementation serves floats, numpy arrays and CasADi symbols: every layer's
 formula is evaluated on the altitude clipped into that layer and the right one is
-selected with :func:`recopt.core.backend.where`, so there is no Python branching on the
-value. Altitudes are geometric, in feet; the layer table is in geopotential metres
+selected with :func:`recopt.core.backend.where`, so there is no Python branching on a
+symbol. On numbers the layers above the highest altitude given are left out: they would
+not be selected. Altitudes are geometric, in feet; the layer table is in geopotential metres
 (U.S. Standard Atmosphere, 1976, NOAA-S/T 76-1562, Table 4).
 """
 
@@ -11,7 +12,9 @@ from __future__ import annotations
 
 import math
 
-from recopt.core.backend import exp, fmax, fmin, sqrt, where
+import numpy as np
+
+from recopt.core.backend import exp, fmax, fmin, is_symbolic, sqrt, where
 
 __all__ = [
     "temperature",
@@ -76,8 +79,11 @@ def _layer_values(altitude_ft, with_pressure=True):
     h = _geopotential_m(altitude_ft)
     temp = pres = None
     n = len(_LAYERS) - 1
+    numeric = not is_symbolic(h)
     for i in range(n):
         h0, lapse = _LAYERS[i]
+        if i > 0 and numeric and not np.any(h >= h0):
+            break
         top = _LAYERS[i + 1][0]
         # clip into the layer (the first may extend below 0, the last above its top)
         hc = h
