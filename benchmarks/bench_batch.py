@@ -140,9 +140,11 @@ def timed_context(preload):  # local workers: they start after the imports they 
     finally:
         pool["start"] = time.process_time()
 chunk_pool._context = timed_context
+output = {"out" if sys.argv[2].endswith(".csv") else "parquet": sys.argv[2]}
+print("ready", flush=True)  # the caller reads the cluster's CPU clocks, then answers
+sys.stdin.readline()
 load = os.getloadavg()[0]
 t, c = time.perf_counter(), time.process_time()
-output = {"out" if sys.argv[2].endswith(".csv") else "parquet": sys.argv[2]}
 s = run_batch(sys.argv[1], progress=False, **output, **kwargs)
 wall, cpu = time.perf_counter() - t, time.process_time() - c
 kids = resource.getrusage(resource.RUSAGE_CHILDREN)  # the local workers, joined by now
@@ -232,20 +234,36 @@ _ROUND = (("local, 2 workers", "2", "parquet"), ("local, 1 worker", "1", "parque
 
 
 def _timed_run(path, out, where, cluster=None) -> dict:
-    """One ``run_batch`` call in a fresh process (:data:`_RUN_SCRIPT`) and its figures."""
-    if cluster is not None:
-        before, tasks_before = _tree_cpu(cluster.pid), _task_threads_cpu(cluster.pid)
-        scheduler_before = _own_cpu(cluster.pid)
-    done = subprocess.run([sys.executable, "-c", _RUN_SCRIPT, str(path), out, where],
-                          capture_output=True, text=True, check=True, cwd=os.path.dirname(out))
-    ran, wall, load, load_end, cpu, kids, client, during = done.stdout.split()
+    """One ``run_batch`` call in a fresh process (:data:`_RUN_SCRIPT`) and its figures.
+
+    A cluster's CPU clocks are read just before the call and just after it, not while
+    the process starts and imports or while it exits: the cluster idles then, and its
+    event loops' CPU would be counted against the call.
+    """
+    proc = subprocess.Popen([sys.executable, "-c", _RUN_SCRIPT, str(path), out, where],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                            cwd=os.path.dirname(out))
+    with proc:
+        ready = proc.stdout.readline()
+        if ready.strip() != "ready":
+            proc.wait()
+            raise RuntimeError(f"the timed run failed before its call (exit {proc.returncode})")
+        if cluster is not None:
+            before, tasks_before = _tree_cpu(cluster.pid), _task_threads_cpu(cluster.pid)
+            scheduler_before = _own_cpu(cluster.pid)
+        proc.stdin.write("go\n")
+        proc.stdin.flush()
+        figures = proc.stdout.readline()
+        if cluster is not None:
+            workers_cpu = _tree_cpu(cluster.pid) - before
+            tasks_cpu = _task_threads_cpu(cluster.pid) - tasks_before
+            scheduler_cpu = _own_cpu(cluster.pid) - scheduler_before
+    if proc.returncode:
+        raise RuntimeError(f"the timed run failed (exit {proc.returncode}): {figures}")
+    ran, wall, load, load_end, cpu, kids, client, during = figures.split()
     if cluster is None:  # local workers: each one's work is its tasks'
         workers_cpu = tasks_cpu = float(kids)
         scheduler_cpu = 0.0
-    else:
-        workers_cpu = _tree_cpu(cluster.pid) - before
-        tasks_cpu = _task_threads_cpu(cluster.pid) - tasks_before
-        scheduler_cpu = _own_cpu(cluster.pid) - scheduler_before
     os.remove(out)
     return {"cases": int(ran), "wall": float(wall), "load": float(load),
             "load_end": float(load_end), "parent_cpu": float(cpu), "workers_cpu": workers_cpu,
@@ -545,7 +563,8 @@ def main(argv=None) -> int:
               "of it while the chunks run (the merge, which shares the cores with the "
               "workers; the rest is serial); *workers CPU*: of the worker processes (local: "
               "the joined children; "
-              "Dask: the cluster's process tree by psutil, scheduler included); *load*: "
+              "Dask: the cluster's process tree by psutil, scheduler included, from just "
+              "before the call to just after it); *load*: "
               "1-minute load average at the start and the end of the run.", "",
               "| run | round | cases | wall [s] | cases/s | parent CPU [s] | parent CPU while "
               "the chunks run [s] | workers CPU [s] | load |",
