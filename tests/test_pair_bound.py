@@ -79,6 +79,21 @@ def test_the_crew_escape_is_certified_by_the_bound(objective):
     assert [x["name"] for x in full.check["independent"]] == ["dp"]
 
 
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+def test_an_interior_optimum_is_certified_by_the_bound(objective):
+    # a random problem of the generator below whose optimum lies inside the disreef q's
+    # domain, far from q_F: intervals of about sqrt(CERTIFY_RTOL) relative width are
+    # needed at it, which bisection from the whole domain reached only beyond the
+    # bound's MAX_NODES for the time (the DP then certified it)
+    p = _two_stage_problem(2432.12416156814, 424.8927368913828, 11106.375118051186,
+                           3.279270712084967, 1.8881183206591798, 167.76082852519733,
+                           None, None)
+    r = certified_by_bound(p, 2, objective, [2])
+    found = pair.pair_bound(p, objective, r.value, CERTIFY_RTOL,
+                            start=float(r.design.stages.q_disreef[0]))
+    assert found.nodes <= pair.MAX_NODES // 2, found
+
+
 @pytest.mark.slow
 @settings(max_examples=examples(30), deadline=None)
 @given(q0=st.floats(500.0, 2500.0), weight=st.floats(200.0, 600.0),

@@ -77,11 +77,11 @@ def _model(problem, objective, dar_first):
 class _Point:
     """Enclosure ends at one x: the second stage's terminal q (t_lo, t_hi), u = sqrt(2 x /
     rho) (u_lo, u_hi) and u_T of the second stage (ut_lo, ut_hi, time only), lower bounds
-    of g(x), h(x), f(x) and an upper bound of -g'(x) (the first stage's slope: its
-    steepest on [x, b] is at x)."""
+    of g(x), h(x), f(x) and bounds of -g'(x), the first stage's slope: above (its steepest
+    on [x, b] is at x) and below (its least on [a, x] is at x)."""
 
     __slots__ = ("t_lo", "t_hi", "u_lo", "u_hi", "ut_lo", "ut_hi", "g_lo", "h_lo", "f_lo",
-                 "dg_hi")
+                 "dg_hi", "dg_lo")
 
 
 class _Pair:
@@ -156,12 +156,15 @@ class _Pair:
             ratio = (self.t_num1 * (pt.u_lo + self.ut1[0]) / (self.t_den1 * run) * _DN
                      if run > 0.0 else math.inf)  # x <= q_T1: no alpha < 1 reaches x
             slope = self.rg[0] * pt.u_lo * (x - qt1)  # -g' = q_T1 / (rho g u (x - q_T1))
+            steep = self.rg[1] * pt.u_hi * (x - self.qt1[0])
         else:
             run = x - self.qt1[0]
             ratio = self.num1 / run * _DN if run > 0.0 else math.inf  # as above
             slope = self.rg[0] * (x - qt1)  # -g' = q_T1 / (rho g (x - q_T1))
+            steep = self.rg[1] * run
         pt.g_lo = self.k1 * (math.log(ratio) * _DN) * _DN if ratio > 1.0 else 0.0
         pt.dg_hi = qt1 / (slope * _DN) * _UP if slope > 0.0 else math.inf
+        pt.dg_lo = self.qt1[0] / (steep * _UP) * _DN if steep > 0.0 else math.inf
         pt.h_lo = self._second_lo(x, pt)
         pt.f_lo = (pt.g_lo + pt.h_lo) * _DN
         return pt
@@ -222,15 +225,53 @@ class _Pair:
         d_ut = (log / (2.0 * g) + pa.ut_lo * bracket / g) * _DN
         return (d_qs + d_ut * (tprime / (rho * pb.ut_hi) * _DN)) * _DN
 
+    def second_slope_hi(self, a, b, pa, pb):
+        """Upper bound of h' on [a, b], q_F <= a < b: each factor of
+        :meth:`second_slope_lo` at the other end (+inf where the second stage may stall)."""
+        reach = (a - pa.t_hi) * _DN  # x - q_T, rising: smallest at a
+        gap = (self.qf - pb.t_hi) * _DN  # q_F - q_T, falling: smallest at b
+        if reach <= 0.0 or gap <= 0.0:
+            return math.inf
+        run = (b - pb.t_lo) * _UP  # x - q_T: largest at b
+        tprime = 0.0  # q_T', falling: largest at a
+        if self.canopy is None:
+            tprime = pa.t_hi * pa.t_hi * self.dll / (self.wx[0] * a * a) * _UP
+        if self.time:
+            return self._second_slope_time_hi(pa, pb, reach, run, gap, tprime)
+        d_qs = pa.t_hi / (self.rg[0] * reach) * _UP  # q_T / (x - q_T) falls: largest at a
+        ratio = run / gap * _UP
+        log = math.log(ratio) * _UP if ratio > 1.0 else 0.0
+        bracket = 1.0 / gap * _UP - 1.0 / run * _DN  # rising: largest at b
+        bracket = bracket * _UP if bracket > 0.0 else 0.0
+        d_qt = (log + pb.t_hi * bracket) / self.rg[0] * _UP
+        return (d_qs + d_qt * tprime) * _UP
+
+    def _second_slope_time_hi(self, pa, pb, reach, run, gap, tprime):
+        """The time form of :meth:`second_slope_hi`."""
+        uf, rho, g = self.uf, self.rho, self.g
+        if uf[0] - pb.ut_hi <= 0.0:
+            return math.inf
+        d_qs = pa.t_hi / (self.rg[0] * reach * pa.u_lo) * _UP
+        ratio = ((pb.u_hi - pb.ut_lo) * (uf[1] + pb.ut_hi)
+                 / ((pa.u_lo + pa.ut_lo) * (uf[0] - pb.ut_hi)) * _UP)
+        log = math.log(ratio) * _UP if ratio > 1.0 else 0.0
+        bracket = uf[1] * rho / (2.0 * gap) * _UP - pb.u_lo * rho / (2.0 * run) * _DN
+        bracket = bracket * _UP if bracket > 0.0 else 0.0
+        d_ut = (log / (2.0 * g) + pb.ut_hi * bracket / g) * _UP
+        return (d_qs + d_ut * (tprime / (rho * pa.ut_lo) * _UP)) * _UP
+
     def interval_lo(self, a, b, pa, pb):
-        """Lower bound of f on [a, b] (within the domain; q_F not inside): the larger of
-        g(b) + h(a) and f(a) + min(0, m) (b - a), m a lower bound of f' there."""
+        """Lower bound of f on [a, b] (within the domain; q_F not inside): f(a) where f
+        rises on [a, b], f(b) where it falls, else the larger of g(b) + h(a) and
+        f(a) + min(0, m) (b - a), m a lower bound of f' there."""
         if a > self.qf and pa.t_lo >= self.qf:
             return math.inf  # the second stage stalls above q_F from a on
         monotone = (pb.g_lo + pa.h_lo) * _DN
         rise = self.second_slope_lo(a, b, pa, pb) if a >= self.qf else 0.0
         if rise >= pa.dg_hi:  # f' >= 0 on [a, b]
             return max(monotone, pa.f_lo)
+        if a >= self.qf and self.second_slope_hi(a, b, pa, pb) <= pb.dg_lo:  # f' <= 0
+            return max(monotone, pb.f_lo)
         if pa.dg_hi == math.inf:
             return monotone
         drop = (pa.dg_hi - rise) * (b - a) * _UP
@@ -278,8 +319,33 @@ def _search(m, target, rtol, start):
             pa = points[a] = m.point(a)
         if pb is None:
             pb = points[b] = m.point(b)
-        mid = 0.5 * (a + b)
-        return m.interval_lo(a, b, pa, pb), [(mid, b), (a, mid)]
+        low = m.interval_lo(a, b, pa, pb)
+        return low, _children(a, b, low, target, rtol, start)
 
     intervals = list(zip(cuts[:-1], cuts[1:]))[::-1]  # q_F: the kink of h
     return PairBound(*branch_and_bound(intervals, node, goal, MAX_NODES))
+
+
+def _children(a, b, low, target, rtol, start):
+    """The intervals that replace [a, b] (its bound ``low`` short of ``target``).
+
+    Where [a, b] ends at the optimizer's x, the minimum, its bound's error is of second
+    order in its width, so an interval of about w sqrt(e / error) at x meets the goal
+    (e: half the error allowed); the cuts are there and at 2, 4, 8 ... times that
+    distance from x, each interval about as wide as its distance from x, where the slope
+    tests prove f monotone in one interval each. Elsewhere [a, b] is halved.
+    """
+    mid = 0.5 * (a + b)
+    halves = [(mid, b), (a, mid)]
+    error, allowed = target - low, 0.5 * rtol * abs(target)
+    if start not in (a, b) or not allowed < error < math.inf:
+        return halves
+    step = (b - a) * math.sqrt(allowed / error)
+    if not step < 0.5 * (b - a):
+        return halves
+    cuts = []
+    while step < b - a:
+        cuts.append(b - step if b == start else a + step)
+        step *= 2.0
+    ends = sorted([a, b] + cuts)
+    return list(zip(ends[:-1], ends[1:]))
