@@ -118,8 +118,8 @@ def _stage_function(form):
     opening and disreef coordinates only (load-limited stages: the drag area and q_T
     follow from the opening q): the same closed form as the whole program's Function,
     traced for one stage, so its graph is a small fraction of the whole one and runs once
-    on every stage of every problem. Output rows: cost, d/da, d/db, d2/da2, d2/dadb,
-    d2/db2 (a = v_(n-1), b = v_n); inputs (a, b) and (q_ref, rho, g, W, DLL, X_S).
+    on every stage of every problem. Outputs: cost, d/da, d/db, d2/da2, d2/dadb, d2/db2
+    (a = v_(n-1), b = v_n); inputs (a, b) and (q_ref, rho, g, W, DLL, X_S).
     """
     import casadi as ca
 
@@ -133,8 +133,9 @@ def _stage_function(form):
     else:
         cost = staging.stage_time(q_start, qt, alpha, rho, gravity)
     hess = ca.hessian(cost, x)[0]
-    rows = ca.vertcat(cost, ca.gradient(cost, x), hess[0, 0], hess[0, 1], hess[1, 1])
-    return ca.Function("recopt_stage", [x, d], [ca.densify(rows)])
+    grad = ca.gradient(cost, x)
+    rows = (cost, grad[0], grad[1], hess[0, 0], hess[0, 1], hess[1, 1])
+    return ca.Function("recopt_stage", [x, d], [ca.densify(r) for r in rows])
 
 
 #: the data of one stage, in the stage Function's order (X_S last)
@@ -258,15 +259,14 @@ class _Stages:
         n, x, i = self.n, self.x, self.diagonal
         x[0, 1:] = y[:-1]
         x[1] = y
-        out = self.fun(x.reshape(2, -1).T, self.stage_data.T)[0]
-        s = out[:, :, 0].T.reshape(6, n, self.k) * self.scale
-        grad = s[2].copy()
-        grad[:-1] += s[1, 1:]
+        cost, da, db, daa, dab, dbb = (out.reshape(n, self.k) * self.scale for out in
+                                       self.fun(x.reshape(2, -1).T, self.stage_data.T))
+        db[:-1] += da[1:]  # v_n closes stage n and opens stage n + 1
         hess = np.zeros((n, n, self.k))
-        hess[i, i] = s[5]
-        hess[i[:-1], i[:-1]] += s[3, 1:]
-        hess[i[:-1], i[1:]] = hess[i[1:], i[:-1]] = s[4, 1:]
-        return s[0].sum(0), grad, self.offset + self._rows.product(y), self.jac, hess
+        hess[i, i] = dbb
+        hess[i[:-1], i[:-1]] += daa[1:]
+        hess[i[:-1], i[1:]] = hess[i[1:], i[:-1]] = dab[1:]
+        return cost.sum(0), db, self.offset + self._rows.product(y), self.jac, hess
 
     def rows(self, jac):
         """The rows' constant Jacobian as :class:`_Rows`."""
