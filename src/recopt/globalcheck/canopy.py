@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from recopt.core import staging
 from recopt.globalcheck.branch import branch_and_bound
 
-__all__ = ["CanopyBound", "applies", "canopy_bound", "MAX_NODES"]
+__all__ = ["CanopyBound", "applies", "canopy_bound", "model", "MAX_NODES"]
 
 #: intervals of s the branch and bound may examine before it gives up (no bound)
 MAX_NODES = 64
@@ -125,26 +125,31 @@ class _Stages:
 
 
 def _inner(st, s, lo, hi, start=None):
-    """The reefed y1 in [lo, hi] that (nearly) minimizes G(., s), G convex in y1: lo where
-    G rises there, else Newton from ``start`` where it lies inside (else from the
-    geometric mean of the ends), kept inside the domain (y1 > b0 y0, y1 < s / b1). Any
-    y1 gives a valid bound; a better one a tighter bound."""
+    """(y1, G and its derivatives there, :meth:`_Stages.reefed`) for the reefed y1 in
+    [lo, hi] that (nearly) minimizes G(., s), G convex in y1: Newton from ``start`` where
+    it lies inside, else lo where G rises there, else Newton from the geometric mean of
+    the ends; kept inside the domain (y1 > b0 y0, y1 < s / b1), until its step is below
+    round-off (a step to lo where G rises there is the last). None where that domain is
+    empty. Any y1 gives a valid bound; a better one a tighter bound."""
     hi = min(hi, s / st.bs[1] * (1.0 - 1e-12))
     lo = max(lo, st.bs[0] * st.y0 * (1.0 + 1e-12))
     if lo >= hi:
         return None
-    _, g1, _, h = st.reefed(lo, s)
-    if g1 >= 0.0:
-        return lo
-    inside = start is not None and lo < start < hi
-    y1 = start if inside else math.sqrt(lo * hi)
+    if start is not None and lo < start < hi:
+        y1 = start
+    else:
+        at = st.reefed(lo, s)
+        if at[1] >= 0.0:
+            return lo, at
+        y1 = math.sqrt(lo * hi)
+    at = st.reefed(y1, s)
     for _ in range(_NEWTON_STEPS):
-        _, g1, _, h = st.reefed(y1, s)
+        _, g1, _, h = at
         new = min(max(y1 - g1 / h, lo), hi) if h > 0.0 else y1
         if abs(new - y1) <= 1e-13 * y1:
-            return new
-        y1 = new
-    return y1
+            break
+        y1, at = new, st.reefed(new, s)
+    return y1, at
 
 
 class _Tangents:
@@ -169,10 +174,10 @@ class _Tangents:
             return (value, slope) if math.isfinite(value) else None
         # the design's y1, moved as the geometric mean of y0 and s moves (N = 3)
         start = None if self.start is None else self.start[0] * math.sqrt(t / self.start[1])
-        y1 = _inner(st, t, box[0], box[1], start)
-        if y1 is None:
+        found = _inner(st, t, box[0], box[1], start)
+        if found is None:
             return None
-        value, g1, slope, _ = st.reefed(y1, t)
+        y1, (value, g1, slope, _) = found
         if not math.isfinite(value):
             return None
         return value + min(g1 * (box[0] - y1), g1 * (box[1] - y1)), slope
@@ -183,24 +188,27 @@ def _node(st, lines, a, b):
     and b plus the chord of c (concave on [a, b]: intervals are split at its kink y_F),
     piecewise linear, so smallest at an end or where the two lines cross."""
     la, lb = lines.at(a), lines.at(b)
-    ca, cb = st.canopy(a), st.canopy(b)
     mid = 0.5 * (a + b)
     if la is None and lb is None:
         return -math.inf, mid
+    ca, cb = st.canopy(a), st.canopy(b)
 
     def low(s):
-        v = max(-math.inf if x is None else x[0] + x[1] * (s - t)
-                for x, t in ((la, a), (lb, b)))
+        v = -math.inf if la is None else la[0] + la[1] * (s - a)
+        if lb is not None:
+            w = lb[0] + lb[1] * (s - b)
+            if w > v:  # the larger line (the first where they tie or one is NaN)
+                v = w
         return v + ca + (cb - ca) * (s - a) / (b - a)
 
-    points = [a, b]
+    lows = [low(a), low(b)]
     cross = mid
     if la is not None and lb is not None and lb[1] != la[1]:
         cross = (la[0] - lb[0] + lb[1] * b - la[1] * a) / (lb[1] - la[1])
         if a < cross < b:
-            points.append(cross)
+            lows.append(low(cross))
         cross = min(max(cross, a + 0.05 * (b - a)), b - 0.05 * (b - a))
-    return min(low(s) for s in points), cross
+    return min(lows), cross
 
 
 def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None,
@@ -230,25 +238,48 @@ def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None
         near the optimum (N = 3) [psf]: where the Newton solves of the reefed q start.
         Only the bound's tightness, never its validity, depends on it.
     """
+    return model(problem, n, objective, box_q, s_range_q).bound(target, rtol, start_q)
+
+
+def model(problem, n, objective, box_q=None, s_range_q=None):
+    """The bound's constants for a problem, N, objective, box and range of the canopy's
+    opening q (:func:`canopy_bound`'s arguments but the value): its method
+    ``bound(target, rtol, start_q)`` is :func:`canopy_bound`'s."""
     try:
         st = _stages(problem, n, objective)
     except TypeError:  # an unhashable problem: not kept
         st = _Stages(problem, n, objective)
-    space = "sqrt q" if st.time else "q"
-    lo_s, hi_s = (st.y(v) for v in s_range_q)
-    box = None if n == 2 else (st.y(box_q[0]), st.y(box_q[1]))
-    # below b0 y0 (N = 2) or b1 max(box, b0 y0) (N = 3) no reefed stage reaches s
-    reach = st.bs[0] * st.y0 if n == 2 else st.bs[1] * max(box[0], st.bs[0] * st.y0)
-    lo_s = max(lo_s, reach)
-    goal = target - rtol * abs(target)
-    pending = [(lo_s, min(st.y_f, hi_s))] if lo_s < st.y_f else []
-    pending.append((max(lo_s, st.y_f), hi_s))
-    lines = _Tangents(st, box, None if start_q is None or n == 2
-                      else (st.y(start_q[0]), st.y(start_q[1])))
+    return _Canopy(st, n, box_q, s_range_q)
 
-    def node(a, b):
-        low, split = _node(st, lines, a, b)
-        return low, [(a, split), (split, b)]
 
-    bound, nodes = branch_and_bound(pending, node, goal, MAX_NODES)
-    return CanopyBound(bound, nodes, lines.count, space)
+class _Canopy:
+    """The intervals of s that :func:`canopy_bound` starts from, and the box of y1, in the
+    convex coordinate."""
+
+    __slots__ = ("st", "n", "space", "box", "intervals")
+
+    def __init__(self, st, n, box_q, s_range_q):
+        self.st, self.n = st, n
+        self.space = "sqrt q" if st.time else "q"
+        lo_s, hi_s = (st.y(v) for v in s_range_q)
+        box = self.box = None if n == 2 else (st.y(box_q[0]), st.y(box_q[1]))
+        # below b0 y0 (N = 2) or b1 max(box, b0 y0) (N = 3) no reefed stage reaches s
+        reach = st.bs[0] * st.y0 if n == 2 else st.bs[1] * max(box[0], st.bs[0] * st.y0)
+        lo_s = max(lo_s, reach)
+        pending = [(lo_s, min(st.y_f, hi_s))] if lo_s < st.y_f else []
+        pending.append((max(lo_s, st.y_f), hi_s))
+        self.intervals = tuple(pending)
+
+    def bound(self, target, rtol, start_q=None):
+        """:func:`canopy_bound` of this problem."""
+        st = self.st
+        goal = target - rtol * abs(target)
+        lines = _Tangents(st, self.box, None if start_q is None or self.n == 2
+                          else (st.y(start_q[0]), st.y(start_q[1])))
+
+        def node(a, b):
+            low, split = _node(st, lines, a, b)
+            return low, [(a, split), (split, b)]
+
+        bound, nodes = branch_and_bound(self.intervals, node, goal, MAX_NODES)
+        return CanopyBound(bound, nodes, lines.count, self.space)

@@ -332,12 +332,17 @@ def _canopy_bound(plan, value, design):
     from recopt.globalcheck import canopy
 
     p, n, objective, box, s_range = plan
-    start = None if design is None or n == 2 else (float(design.stages.q_disreef[0]),
-                                                    float(design.stages.q_disreef[1]))
-    found = canopy.canopy_bound(p, n, objective, value, CERTIFY_RTOL, box, s_range, start)
-    if not math.isfinite(found.bound) or value > found.bound + CERTIFY_RTOL * abs(value):
+    return _proven(canopy.canopy_bound(p, n, objective, value, CERTIFY_RTOL, box, s_range,
+                                       _canopy_start(n, design)), value)
+
+
+def _canopy_start(n, design):
+    """The reefed q between the reefed stages and the canopy's opening q of ``design``
+    (None without one, or for N = 2): where the canopy bound's Newton solves start."""
+    if design is None or n == 2:
         return None
-    return found
+    q = design.stages.q_disreef
+    return float(q[0]), float(q[1])
 
 
 def _below_bound(found, value) -> bool:
@@ -394,7 +399,12 @@ def compiled_dp_plan(ctx: CheckContext):
     p = check_problem(ctx.problem, s)
     bound = canopy_plan(p, s, objective)
     if bound is not None:
-        return _BoundPlan(bound)
+        from recopt.globalcheck import canopy
+
+        # q_F at or below the canopy's terminal q: no design reaches it, nothing to bound
+        # (the general path answers the infeasible problem)
+        reached = p.final_q > bound[4][0]
+        return _BoundPlan(canopy.model(*bound)) if reached else None
     two = pair_plan(p, s, objective) if objective != "weighted" else None
     if two is not None:
         from recopt.globalcheck import pair
@@ -425,8 +435,8 @@ def compiled_dp_check(plan, value: float, objective: str, design=None):
     """
     t0 = time.perf_counter()
     if isinstance(plan, _BoundPlan):
-        found = (_proven(plan.args.bound(value, CERTIFY_RTOL, _disreef(design)), value)
-                 if plan.pair else _canopy_bound(plan.args, value, design))
+        start = _disreef(design) if plan.pair else _canopy_start(plan.args.n, design)
+        found = _proven(plan.args.bound(value, CERTIFY_RTOL, start), value)
         if found is None or _below_bound(found, value):
             return None
         elapsed = time.perf_counter() - t0
@@ -461,10 +471,11 @@ def compiled_dp_check(plan, value: float, objective: str, design=None):
 @dataclass(frozen=True)
 class _BoundPlan:
     """The plan of :func:`compiled_dp_check` where a proven bound answers first
-    (``args``: :func:`canopy_plan`'s, or with ``pair`` the two-stage bound's model of
+    (``args``: the canopy bound's model of :func:`canopy_plan`'s arguments,
+    :func:`recopt.globalcheck.canopy.model`, or with ``pair`` the two-stage bound's model of
     :func:`pair_plan`'s problem, :func:`recopt.globalcheck.pair.model`)."""
 
-    args: tuple
+    args: object
     pair: bool = False
 
 
