@@ -18,7 +18,7 @@ import time as _time
 from dataclasses import dataclass, replace
 
 from recopt.core import staging
-from recopt.optimizer import compiled, kkt, smallnlp
+from recopt.optimizer import smallnlp
 from recopt.optimizer.baseline import SETUPS, baseline_design, fresh, hardware_baseline
 from recopt.optimizer.certify import (
     CheckContext,
@@ -301,13 +301,20 @@ def _solver_first(route) -> bool:
     and then the general path (the solver's point, its check and the diagnosis) answers
     whatever the compiled program finds. A program already built is tried first.
     """
+    from recopt.optimizer import compiled
+
     return route is not None and route.baseline_misses_own and \
         not compiled.is_built(route.form)
 
 
 def _compiled_or_solved(p, setup, baseline, weights, free, check, deadline):
-    """(the compiled interior point's result or None, the solve run before it or None)."""
-    s, route = setup.structure, setup.route(p)
+    """(the compiled interior point's result or None, the solve run before it or None).
+
+    A structure of the small route (payload drag, an existing canopy, a cutter limit or the
+    weighted objective) has no linear form: its route is not looked for (nor the compiled
+    program's modules imported)."""
+    s = setup.structure
+    route = None if smallnlp.applies(p, s) else setup.route(p)
     if route is None:
         return _small_result(p, setup, baseline, weights, free, check, deadline), None
     solved = _solve(p, s, baseline, weights, None, deadline) if _solver_first(route) else None
@@ -394,6 +401,8 @@ class _Route:
 def _route(p, s, baseline):
     """The :class:`_Route` of problem ``p`` and structure ``s``, or None when the compiled
     interior point does not apply (:func:`recopt.optimizer.compiled.linear_form`)."""
+    from recopt.optimizer import compiled, kkt
+
     form = compiled.linear_form(p, s)
     if form is None:
         return None
@@ -850,6 +859,8 @@ def _compiled_result(p, s, route, baseline, weights, free, check):
     """
     if route is None:
         return None
+    from recopt.optimizer import compiled, kkt
+
     form, t_ref, z_ref, f_ref, data = (route.form, route.t_ref, route.z_ref, route.f_ref,
                                        route.data)
     t0 = _time.perf_counter()
@@ -901,6 +912,8 @@ def _compiled_result(p, s, route, baseline, weights, free, check):
 
 def _compiled_check(objective, form, value, bound, f_ref, stationarity, mult):
     """The check of a compiled answer whose duality gap certifies it."""
+    from recopt.optimizer import kkt
+
     cert = kkt.verdict(objective, value, value, bound, CERTIFY_RTOL, f_ref, form.space,
                        stationarity, {})
     return {"name": "kkt", "method": "duality gap of the compiled interior point's "
@@ -915,6 +928,8 @@ def _compiled_check(objective, form, value, bound, f_ref, stationarity, mult):
 def _compiled_active(p, objective, form, sol, g, f_ref):
     """(active constraints with their costs and units, {row: multiplier}) of a compiled
     answer."""
+    from recopt.optimizer import compiled
+
     rows, mult = compiled.active_rows(p, form, sol, g, f_ref, ACTIVE_TOL)
     kind = OBJECTIVE_KINDS[objective]
     active = []
