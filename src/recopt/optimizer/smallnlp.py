@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -99,13 +98,25 @@ def applies(problem, s: Structure) -> bool:
             and all(k == "ipopt.max_wall_time" for k, _ in s.options))
 
 
-@dataclass(frozen=True)
 class _Program:
-    start: object
-    chunk: object
-    infos: list
-    build_time: float
-    layout: object
+    """The calls of a structure's solves: ``start`` (:data:`FIRST` iterations from the
+    start), ``chunk`` (:data:`CHUNK` more; composed on first use: most solves end in the
+    first call), the ConstraintInfo of each NLP row, the build's time [s] and the layout.
+    A plain class: none of a dataclass's generated methods would be used, and making them
+    costs every process that imports this module."""
+
+    __slots__ = ("start", "infos", "build_time", "layout", "_parts", "_chunk")
+
+    def __init__(self, start, parts, infos, build_time, layout):
+        self.start = start
+        self.infos, self.build_time, self.layout = infos, build_time, layout
+        self._parts, self._chunk = parts, None
+
+    @property
+    def chunk(self):
+        if self._chunk is None:
+            self._chunk = BufferedCall(_composed(*self._parts, CHUNK, False))
+        return self._chunk
 
 
 def program(s: Structure) -> tuple:
@@ -119,9 +130,9 @@ def program(s: Structure) -> tuple:
         key = replace(s, solver="interior", options=())
         t0 = time.perf_counter()
         head, step, tail, infos = buildcache.built("smallnlp", key, lambda: _functions(key))
-        start, chunk = _composed(head, step, tail)
-        hit = _CACHE[s] = _Program(BufferedCall(start), BufferedCall(chunk), list(infos),
-                                     time.perf_counter() - t0, layout_of(s))
+        start = BufferedCall(_composed(head, step, tail, FIRST, True))
+        hit = _CACHE[s] = _Program(start, (head, step, tail), list(infos),
+                                   time.perf_counter() - t0, layout_of(s))
     return hit, cached
 
 
@@ -193,10 +204,10 @@ def _iteration(xk, sk, lk, m, gk_f, gk, jk, hk):
     return [xk + keep * step_p * dx, sk + keep * step_p * ds, lk + keep * step_d * dl, keep]
 
 
-def _composed(head, step, tail):
-    """(start, chunk): MX Functions that call ``step`` :data:`FIRST` and :data:`CHUNK`
-    times (``start`` from ``head``'s slacks and multipliers), then ``tail``; each returns
-    (x, s, lam, iterations taken, residual, rows, objective)."""
+def _composed(head, step, tail, steps, first):
+    """An MX Function that calls ``step`` ``steps`` times, then ``tail``, from (x, data)
+    and ``head``'s slacks and multipliers (``first``: the start) or from (x, s, lam,
+    data) (a chunk); it returns (x, s, lam, iterations taken, residual, rows, objective)."""
     import casadi as ca
 
     def iterations(xk, sk, lk, d, steps):
@@ -208,14 +219,14 @@ def _composed(head, step, tail):
         return [xk, sk, lk, count, residual, gk, fk]
 
     x = ca.MX.sym("x", step.size1_in(0))
+    d = ca.MX.sym("d", step.size1_in(3))
+    if first:
+        s0, l0 = head(x, d)
+        return ca.Function("recopt_smallnlp_start", [x, d], iterations(x, s0, l0, d, steps))
     sl = ca.MX.sym("s", step.size1_in(1))
     lam = ca.MX.sym("lam", step.size1_in(2))
-    d = ca.MX.sym("d", step.size1_in(3))
-    s0, l0 = head(x, d)
-    start = ca.Function("recopt_smallnlp_start", [x, d], iterations(x, s0, l0, d, FIRST))
-    chunk = ca.Function("recopt_smallnlp_chunk", [x, sl, lam, d],
-                        iterations(x, sl, lam, d, CHUNK))
-    return start, chunk
+    return ca.Function("recopt_smallnlp_chunk", [x, sl, lam, d],
+                       iterations(x, sl, lam, d, steps))
 
 
 def _residual(dual, primal, complementarity, lam):
