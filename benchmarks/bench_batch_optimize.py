@@ -60,16 +60,16 @@ def warm():
 
 def solve(args):
     """One worker's share: (seconds, optimal and certified count, most iterations, the
-    designs: alphas, values, statuses) of optimize_columns."""
+    designs: alphas, values, statuses, CPU seconds) of optimize_columns."""
     objective, n, q0 = args
     from recopt.optimizer import optimize_columns
 
     optimize_columns(objective, (n,), q0=q0[:16], **PHYSICS)  # warm: graph and imports
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     r = optimize_columns(objective, (n,), q0=q0, **PHYSICS)
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     good = int(((r.status == "optimal") & (r.certified == 1.0)).sum())
-    return seconds, good, int(r.iterations.max()), (r.alpha, r.value, r.status)
+    return seconds, good, int(r.iterations.max()), (r.alpha, r.value, r.status), cpu
 
 
 def per_case(objective, n, q0):
@@ -111,11 +111,13 @@ def main(argv=None):
                 two = time.perf_counter() - t0
                 loop, loop_good = per_case(objective, n, q0[:subset])
                 rows.append({"objective": objective, "n": n, "one": cases / one[0],
-                             "two": cases / two, "good": one[1], "iters": one[2],
+                             "two": cases / two, "cpu": cases / one[4],
+                             "good": one[1], "iters": one[2],
                              "two_good": sum(h[1] for h in halves), "loop": 1.0 / loop,
                              "loop_good": loop_good})
-                print(f"{objective:8s} N={n}: 1 process {cases / one[0]:9.0f}/s, 2 processes "
-                      f"{cases / two:9.0f}/s, optimize() {1.0 / loop:7.0f}/s", flush=True)
+                print(f"{objective:8s} N={n}: 1 process {cases / one[0]:9.0f}/s "
+                      f"({cases / one[4]:.0f}/CPU-s), 2 processes {cases / two:9.0f}/s, "
+                      f"optimize() {1.0 / loop:7.0f}/s", flush=True)
     lines = [f"Measured on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}: {cases} "
              "load-limited cases per N and objective (low-g physics, q0 drawn so that N "
              "stages reach q_F, one parachute stage). **batch**: "
@@ -125,13 +127,17 @@ def main(argv=None):
              "of the whole map: the cases sent, solved, the designs sent back; each worker "
              f"warmed on every structure first, as the 1-process line is on its own); "
              f"**optimize()**: the default path case by case on "
-             f"{subset} of the cases (FATROP, certificate included).", "",
-             "| objective | N | batch, 1 process [designs/s] | batch, 2 processes [designs/s] "
+             f"{subset} of the cases (FATROP, certificate included). **CPU**: the 1-process "
+             "call's designs per CPU second of its process (less sensitive than wall time "
+             "to other jobs on the machine).", "",
+             "| objective | N | batch, 1 process [designs/s] | batch, 1 process "
+             "[designs/CPU-s] | batch, 2 processes [designs/s] "
              "| optimize() [designs/s] | batch / optimize() | optimal + certified (1 proc, "
              "2 proc, optimize) | max iterations |",
-             "|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['objective']} | {r['n']} | {r['one']:.0f} | {r['two']:.0f} | "
+        lines.append(f"| {r['objective']} | {r['n']} | {r['one']:.0f} | {r['cpu']:.0f} | "
+                     f"{r['two']:.0f} | "
                      f"{r['loop']:.0f} | {r['one'] / r['loop']:.0f}x | {r['good']}/{cases}, "
                      f"{r['two_good']}/{cases}, {r['loop_good']}/{subset} | {r['iters']} |")
     two = [r["two"] for r in rows]
