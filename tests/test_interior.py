@@ -225,16 +225,21 @@ def test_final_q_barely_reachable_is_solved_in_the_batch(objective):
             (n, qf, r.value[0], ref.value)
 
 
-@pytest.mark.parametrize("objective, chutes, dar", [("altitude", (6,), None),
-                                                    ("time", (3, 3), 0.22)])
-def test_batch_agrees_with_each_problem_alone(objective, chutes, dar):
+@pytest.mark.parametrize("objective, chutes, limits, q0", [
+    ("altitude", (6,), {}, [520.0, 600.0, 690.0, 748.0, 810.0]),
+    ("time", (3, 3), {"min_drag_area_ratio": 0.22}, [520.0, 600.0, 690.0, 748.0, 810.0]),
+    ("time", (2, 2, 2), {"min_drag_area_ratio": 0.3, "max_cutter_time": 8.0},
+     [150.0, 300.0, 520.0]),
+    ("altitude", (1,), {}, [80.0, 100.0, 120.0])])
+def test_batch_agrees_with_each_problem_alone(objective, chutes, limits, q0):
     # many problems are iterated on their stage costs (f, grad f and the tridiagonal
-    # Hessian from one stage's traced cost, the rows' constant Jacobian), one problem
-    # alone on the whole program's Function: the same program, so both stop within
-    # TOLERANCE (1e-10) of the same scaled minimum and their values agree within 1e-9
+    # Hessian from one stage's traced cost, the rows' constant Jacobian; with a cutter
+    # limit, not linear, on the whole program's Function), one problem alone on the
+    # whole program's Function: the same program, so both stop within TOLERANCE (1e-10)
+    # of the same scaled minimum and their values agree within 1e-9
     physics = dict(final_q=67.0, weight=6000.0, design_limit_load=16800.0, shock_factor=1.5,
-                   density=0.001722, gravity=32.2, min_drag_area_ratio=dar)
-    q0 = np.array([520.0, 600.0, 690.0, 748.0, 810.0])
+                   density=0.001722, gravity=32.2, **limits)
+    q0 = np.array(q0)
     many = optimize_columns(objective, chutes, q0=q0, **physics)
     assert (many.status == "optimal").all() and (many.certified == 1.0).all(), many.status
     for i, q in enumerate(q0):
