@@ -11,7 +11,7 @@ import math
 import time
 from dataclasses import dataclass
 
-from recopt.optimizer import fatrop, ipopt, watchdog
+from recopt.optimizer import fatrop, ipopt
 from recopt.optimizer.baseline import clear_baselines
 from recopt.optimizer.constants import ACTIVE_TOL, DEFAULT_TIME_LIMIT, OBJECTIVE_KINDS
 from recopt.optimizer.formulation import (
@@ -42,6 +42,8 @@ _LIMIT_KINDS = {"qF": "pressure", "DLL": "force", "Tc": "time", "Tmax": "time",
 
 def clear_cache() -> None:
     """Drop every cached solver and baseline (the next solve rebuilds them)."""
+    from recopt.optimizer import watchdog  # the FATROP solves' worker: not every call's
+
     _CACHE.clear()
     watchdog.stop()
     fatrop.clear_checks()
@@ -138,6 +140,8 @@ def _run(solver, args: dict, timeout):
     :mod:`recopt.optimizer.watchdog`, ended after ``timeout`` [s].
     """
     if timeout is not None:
+        from recopt.optimizer import watchdog
+
         call = watchdog.solve(solver, args, timeout)
         return call.solution, call.stats, call.elapsed, call.error, call.timed_out
     t0 = time.perf_counter()
@@ -169,6 +173,8 @@ def _guess_and_bounds(problem, s, lay, infos, baseline, values, start_alphas):
 
 def _skip_reason(solver, data, x0, lbg, ubg) -> str | None:
     """Why FATROP is not given these data (IPOPT is), or None."""
+    from recopt.optimizer import watchdog
+
     if not watchdog.AVAILABLE:
         return "no worker process to bound it on this platform (os.fork)"
     if not fatrop.data_in_range(data.vector):
