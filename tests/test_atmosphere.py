@@ -116,3 +116,25 @@ def test_casadi_sx_matches_floats():
 def test_density_decreases_with_altitude():
     h = np.linspace(0.0, 280000.0, 2000)
     assert np.all(np.diff(np.asarray(atm.density(h))) < 0)
+
+
+def test_the_lowest_layers_give_the_density_below_their_top():
+    # layers_to counts the layers up to an altitude (bases 11, 20, 32, 47, 51, 71 km
+    # geopotential, Table 4); the density of a CasADi symbol from that many layers equals
+    # the full atmosphere's, value and derivative, anywhere below the top of the last one
+    import casadi
+
+    def geometric_ft(h_geopotential_m):
+        return 6356766.0 * h_geopotential_m / (6356766.0 - h_geopotential_m) / FT
+
+    assert atm.layers_to(0.0) == 1 and atm.layers_to(35000.0) == 1
+    assert atm.layers_to(geometric_ft(11000.0) - 1.0) == 1
+    assert atm.layers_to(geometric_ft(11000.0) + 1.0) == 2 and atm.layers_to(1e6) == 7
+    h = casadi.SX.sym("h")
+    for top_ft in (10000.0, 40000.0, 120000.0, 200000.0):
+        layers = atm.layers_to(top_ft)
+        rho = atm.density(h, layers)
+        f = casadi.Function("rho", [h], [rho, casadi.jacobian(rho, h)])
+        full = casadi.Function("full", [h], [atm.density(h), casadi.jacobian(atm.density(h), h)])
+        for x in np.linspace(-1000.0, top_ft, 7):
+            assert [float(v) for v in f(x)] == [float(v) for v in full(x)], (top_ft, x)

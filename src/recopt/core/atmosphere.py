@@ -4,8 +4,10 @@ One implementation serves floats, numpy arrays and CasADi symbols: every layer's
 formula is evaluated on the altitude clipped into that layer and the right one is
 selected with :func:`recopt.core.backend.where`, so there is no Python branching on a
 symbol. On numbers the layers above the highest altitude given are left out: they would
-not be selected. Altitudes are geometric, in feet; the layer table is in geopotential metres
-(U.S. Standard Atmosphere, 1976, NOAA-S/T 76-1562, Table 4).
+not be selected; for a symbol whose values stay below a known altitude, ``layers`` (see
+:func:`layers_to`) leaves out the layers above it. Altitudes are geometric, in feet; the
+layer table is in geopotential metres (U.S. Standard Atmosphere, 1976, NOAA-S/T 76-1562,
+Table 4).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ __all__ = [
     "density",
     "speed_of_sound",
     "mean_density",
+    "layers_to",
     "FT",
     "SLUG_PER_FT3",
 ]
@@ -73,16 +76,23 @@ def _geopotential_m(altitude_ft):
     return _EARTH_RADIUS * z / (_EARTH_RADIUS + z)
 
 
-def _layer_values(altitude_ft, with_pressure=True):
+def layers_to(altitude_ft) -> int:
+    """How many layers, from the lowest, reach up to a geometric altitude [ft] (a number)."""
+    h = _geopotential_m(float(altitude_ft))
+    return 1 + sum(h >= h0 for h0, _ in _LAYERS[1:-1])
+
+
+def _layer_values(altitude_ft, with_pressure=True, layers=None):
     """Temperature [K] and pressure [Pa] (None unless ``with_pressure``) at a geometric
-    altitude [ft]."""
+    altitude [ft], from the lowest ``layers`` layers (all by default)."""
     h = _geopotential_m(altitude_ft)
     temp = pres = None
     n = len(_LAYERS) - 1
     numeric = not is_symbolic(h)
     for i in range(n):
         h0, lapse = _LAYERS[i]
-        if i > 0 and numeric and not np.any(h >= h0):
+        if i > 0 and (layers is not None and i >= layers
+                      or numeric and not np.any(h >= h0)):
             break
         top = _LAYERS[i + 1][0]
         # clip into the layer (the first may extend below 0, the last above its top)
@@ -132,9 +142,13 @@ def pressure(altitude):
     return _layer_values(altitude)[1] / PSF
 
 
-def density(altitude):
-    """Air density at a geometric altitude [ft], in [slug/ft^3]."""
-    t, p = _layer_values(altitude)
+def density(altitude, layers=None):
+    """Air density at a geometric altitude [ft], in [slug/ft^3].
+
+    ``layers``: evaluate only the lowest layers, so many (:func:`layers_to`), for altitudes
+    known to stay below the top of the last of them (default: every layer).
+    """
+    t, p = _layer_values(altitude, layers=layers)
     return p / (_R * t) / SLUG_PER_FT3
 
 

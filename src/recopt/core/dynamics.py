@@ -60,7 +60,7 @@ def dynamic_pressure(rho, speed):
     return 0.5 * rho * speed**2
 
 
-def density(altitude, atmosphere, constant_density):
+def density(altitude, atmosphere, constant_density, layers=None):
     """Air density of a density model at an altitude.
 
     Parameters
@@ -72,6 +72,10 @@ def density(altitude, atmosphere, constant_density):
         the 1976 U.S. Standard Atmosphere (:func:`recopt.core.atmosphere.density`).
     constant_density : float
         rho of the constant model. [slug/ft^3]
+    layers : int, optional
+        "standard" only: the standard atmosphere's layers evaluated, from the lowest
+        (:func:`recopt.core.atmosphere.layers_to`), for altitudes that stay below the top
+        of the last of them (default: every layer).
 
     Returns
     -------
@@ -79,7 +83,7 @@ def density(altitude, atmosphere, constant_density):
     """
     if atmosphere == "constant":
         return constant_density + 0.0 * altitude
-    return _atm.density(altitude)
+    return _atm.density(altitude, layers)
 
 
 def rates(altitude, speed, flight_path_angle, drag_area, rho, weight, gravity, *,

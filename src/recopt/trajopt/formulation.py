@@ -56,6 +56,9 @@ class Structure:
     #: "chute" | "given"); empty: the step model
     fill: tuple = ()
     fill_intervals: int = FILL_INTERVALS
+    #: the standard atmosphere's layers up to the deployment altitude (the flight descends
+    #: from it, so the layers above are never selected); None: every layer
+    layers: int | None = None
 
     @property
     def states(self) -> int:
@@ -196,9 +199,9 @@ def _step_functions(ca, s: Structure, idx, p_s):
         h = alt0 - x[0] * z_ref
         v = x[1] * v_ref
         gam = par("theta") if s.vertical else x[2]
-        rate = dynamics.rates(h, v, gam, area + par("P"),
-                              dynamics.density(h, s.atmosphere, par("rho")), par("W"),
-                              par("g"), vertical=s.vertical)
+        rho = dynamics.density(h, s.atmosphere, par("rho"), s.layers)
+        rate = dynamics.rates(h, v, gam, area + par("P"), rho, par("W"), par("g"),
+                              vertical=s.vertical)
         out = [-rate[1] / z_ref, rate[2] / v_ref]
         if not s.vertical:
             out.append(rate[3])
@@ -375,7 +378,7 @@ def build(s: Structure):
     alt0, z_ref, v_ref = par("alt0"), par("z_ref"), par("v_ref")
 
     def rho_at(h):
-        return dynamics.density(h, s.atmosphere, par("rho"))
+        return dynamics.density(h, s.atmosphere, par("rho"), s.layers)
 
     def q_of(state):
         h = alt0 - state[0] * z_ref
@@ -453,7 +456,7 @@ def _fill_step(ca, s, exponent, f_area, p_s, par):
 
     def load(y, sig):
         h = par("alt0") - y[0] * par("z_ref")
-        q = dynamics.dynamic_pressure(dynamics.density(h, s.atmosphere, par("rho")),
+        q = dynamics.dynamic_pressure(dynamics.density(h, s.atmosphere, par("rho"), s.layers),
                                       y[1] * par("v_ref"))
         c = par("LC")
         return xs_n * q * area(sig) + par("P") * (c * q + (1.0 - c) * q_open)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 from recopt.core import dynamics
+from recopt.core.atmosphere import layers_to
 from recopt.problem import ProblemError
 from recopt.trajopt.constants import (
     FREE_VARIABLES,
@@ -70,7 +71,8 @@ def structure_of(p, objective, theta, atmosphere, free, free_area, spp, fill, zl
         free_area=free_area, free_time="cutter_time" in free, free_q0="q0" in free,
         chutes=spp, cutter=p.max_cutter_time is not None and n > 1,
         tmax=p.max_time is not None, zmax=bool(zlimits),
-        dar=p.min_drag_area_ratio is not None, fill=fill["structure"] if fill else ())
+        dar=p.min_drag_area_ratio is not None, fill=fill["structure"] if fill else (),
+        layers=layers_to(p.deployment_altitude) if atmosphere == "standard" else None)
 
 
 def closed_form_start(problem, objective, cf_free, stages, final_canopy,
