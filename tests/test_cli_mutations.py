@@ -14,6 +14,7 @@ counts to FILE.
 from __future__ import annotations
 
 import contextlib
+import copy
 import io
 import math
 import os
@@ -47,7 +48,9 @@ HOSTILE = [
     [1.0] * 60, [[[[1]]]], {"a": 1},
 ]
 VALUES = st.one_of(
-    st.sampled_from(HOSTILE),
+    # a copy: a mutation may set a key inside a drawn table value, which must not change
+    # the list above (a table that holds itself is not a file)
+    st.sampled_from(HOSTILE).map(copy.deepcopy),
     st.floats(allow_nan=True, allow_infinity=True),
     st.integers(-(10**30), 10**30),
     st.text(max_size=12),
