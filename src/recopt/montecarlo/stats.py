@@ -173,16 +173,21 @@ class Band:
         self.flights += values.shape[0]
         self.minimum = np.fmin(self.minimum, np.fmin.reduce(values, axis=0, initial=np.inf))
         self.maximum = np.fmax(self.maximum, np.fmax.reduce(values, axis=0, initial=-np.inf))
+        step = np.where(self.width > 0.0, self.width, 1.0)
+        # each time point's first bin in the flat counts, past its underflow bin
+        first = np.arange(values.shape[1]) * (self.bins + 2) + 1
         # blocks of rows, so that the temporaries stay small and in cache
         rows = max(1, _BLOCK_VALUES // max(values.shape[1], 1))
         for start in range(0, values.shape[0], rows):
-            self._count(values[start:start + rows])
+            self._count(values[start:start + rows], step, first)
 
-    def _count(self, values):
-        """Count each finite value into its bin (underflow and overflow included)."""
+    def _count(self, values, step, first):
+        """Count each finite value into its bin (underflow and overflow included):
+        ``step`` is each time point's bin width (1 where it is 0), ``first`` the flat
+        index of its bin 0."""
         with np.errstate(invalid="ignore"):
             scaled = values - self.lower
-            scaled /= np.where(self.width > 0.0, self.width, 1.0)
+            scaled /= step
         good = np.isfinite(scaled)
         everywhere = good.all()
         if not everywhere:
@@ -190,7 +195,7 @@ class Band:
         np.floor(scaled, out=scaled)
         np.clip(scaled, -1.0, self.bins, out=scaled)
         flat = scaled.astype(np.int64)
-        flat += (np.arange(values.shape[1]) * (self.bins + 2) + 1)[None, :]
+        flat += first[None, :]
         self.counts += np.bincount(flat.ravel() if everywhere else flat[good],
                                    minlength=self.counts.size).reshape(self.counts.shape)
 
