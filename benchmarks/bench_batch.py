@@ -403,6 +403,17 @@ def _ratios(runs, rounds) -> dict:
         "quiet_cpu_over_local": [total(quiet[r]) / ((total(two[4 * r + 2])
                                                      + total(two[4 * r + 3])) / 2)
                                  for r in range(rounds)],
+        # the cluster's task threads against the local workers, and the rest of its CPU
+        # (scheduler, nannies, the workers' event loops) per second of the call
+        "dask_tasks_over_local": [dask[r]["tasks_cpu"] / beside(two[4 * r + 1], two[4 * r + 2],
+                                                                "tasks_cpu")
+                                  for r in range(rounds)],
+        "quiet_tasks_over_local": [quiet[r]["tasks_cpu"] / beside(two[4 * r + 2],
+                                                                  two[4 * r + 3], "tasks_cpu")
+                                   for r in range(rounds)],
+        "dask_loops_per_second": [(x["workers_cpu"] - x["tasks_cpu"]) / x["wall"] for x in dask],
+        "quiet_loops_per_second": [(x["workers_cpu"] - x["tasks_cpu"]) / x["wall"]
+                                   for x in quiet],
         "cpu_model_2_over_1": model(one, two),
         "cpu_model_per_round": [model([one[r]], two[4 * r:4 * r + 2]) for r in range(rounds)],
         "speedup_csv": [one_csv[r]["wall"] / beside(two_csv[2 * r], two_csv[2 * r + 1])
@@ -609,7 +620,13 @@ def main(argv=None) -> int:
               + fmt(f"{k.removeprefix('Dask LocalCluster, 2 workers').strip(', ') or 'default'}"
                     f" {sc['median_scheduler_cpu'][k]:.3f} s" for k in _DASK)
               + ") and of the workers (their main threads: monitors, heartbeats, the "
-              "profiler, the tasks' messages).",
+              "profiler, the tasks' messages). Per round, the task threads' CPU over the "
+              "local workers' (the same chunks): default "
+              + fmt(f"{x:.2f}x" for x in sc["dask_tasks_over_local"]) + ", quiet "
+              + fmt(f"{x:.2f}x" for x in sc["quiet_tasks_over_local"])
+              + "; the rest of the cluster's CPU (its event loops) per second of the call: "
+              "default " + fmt(f"{x:.3f}" for x in sc["dask_loops_per_second"]) + ", quiet "
+              + fmt(f"{x:.3f}" for x in sc["quiet_loops_per_second"]) + " CPU-s/s.",
               f"CPU time of the column path in one process (chunks of 5,000, table built, "
               f"after a first chunk): {sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
               f"{2 / sc['cpu_per_case']:,.0f} cases/s on 2 cores before pool, part files and "
