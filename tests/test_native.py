@@ -147,6 +147,35 @@ def test_native_off_by_environment(private, monkeypatch):
 
 
 #: a process that builds (or loads) the test Function's library through the cache and
+def test_a_buffered_call_answers_for_the_inputs_of_each_call():
+    """The input buffers are filled from a read-only array that owns its memory only when
+    the buffer last held another: whatever the mix of such arrays, writeable ones changed
+    in place and read-only views of changing memory, every call answers for its inputs."""
+    call = BufferedCall(_function("recopt_test_held_inputs"))
+    vm = call.function
+
+    def expected(x, d):
+        return [np.asarray(v).ravel() for v in vm(x, d)]
+
+    frozen = np.array([0.3, -1.2, 2.5])
+    frozen.flags.writeable = False
+    other = np.array([0.1, 0.9, 4.0])
+    d = np.array([1.7, 0.4])
+    base = np.array([0.2, 0.7, 1.5])
+    view = base[:]
+    view.flags.writeable = False  # read-only, but its memory is base's
+    steps = [(frozen, d), (frozen, d), (other, d), (frozen, d), (view, d)]
+    for k, (x, dd) in enumerate(steps):
+        if k == 3:
+            d[0] = 2.9  # a writeable input changed in place
+        got = [out.copy() for out in call(x, dd)]
+        for g, e in zip(got, expected(x, dd)):
+            assert np.array_equal(g, e), f"call {k}: {g} for inputs {x}, {dd}, expected {e}"
+    base[1] = -0.4  # the view's numbers change
+    got = call(view, d)[0].copy()
+    assert np.array_equal(got, expected(view, d)[0]), "a read-only view read anew"
+
+
 #: prints its state after one checked call
 _BUILD_IN_A_PROCESS = """
 import sys

@@ -121,8 +121,10 @@ class BufferedCall:
     """A Function called through CasADi's buffer interface on buffers allocated once per
     thread (threads that shared them would overwrite each other's inputs).
 
-    Each call copies its arguments into this thread's input buffers and returns its output
-    buffers themselves (valid until this thread's next call), as flat arrays of nonzeros.
+    Each call copies its arguments into this thread's input buffers (a read-only array that
+    owns its memory only when it is not the one the buffer was last filled from) and returns
+    its output buffers themselves (valid until this thread's next call), as flat arrays of
+    nonzeros.
     The Function is served by CasADi's virtual machine until its compiled code is built
     and checked (:class:`recopt.util.native.Compiled`, ``native``); a thread's buffers
     belong to one Function, so they are made anew when the compiled one replaces it.
@@ -149,7 +151,8 @@ class BufferedCall:
                 buffer.set_arg(i, memoryview(a))
             for i, a in enumerate(outputs):
                 buffer.set_res(i, memoryview(a))
-            own = self._threads.buffers = (f, buffer, trigger, inputs, outputs)
+            held = [None] * len(inputs)
+            own = self._threads.buffers = (f, buffer, trigger, inputs, outputs, held)
         return own
 
     def __call__(self, *args):
@@ -159,9 +162,14 @@ class BufferedCall:
         own = self._threads.__dict__.get("buffers")
         if own is None or own[0] is not compiled.function:
             own = self._buffers(compiled.function)
-        _, _, trigger, inputs, outputs = own
-        for a, into in zip(args, inputs):
-            into[:] = a
+        _, _, trigger, inputs, outputs, held = own
+        for i, a in enumerate(args):
+            # an input buffer that holds a read-only array of its own memory already holds
+            # its numbers (nothing can have changed them): not copied again
+            if a is not held[i]:
+                inputs[i][:] = a
+                held[i] = a if type(a) is np.ndarray and a.base is None and \
+                    not a.flags.writeable else None
         trigger()
         return outputs
 

@@ -303,14 +303,22 @@ def _start(problem, s: Structure, baseline, weights, lay):
         key, hit = None, None
     if hit is None or hit[3] is not st:
         data = nlp_data(problem, s, baseline, weights)
-        # as arrays: each call copies them into the Function's input buffers
-        hit = (np.asarray(data.vector, dtype=float), data.values,
-               np.asarray(initial_guess(lay, baseline, data.values), dtype=float), st)
+        # read-only arrays: a Function's input buffer filled from one is not filled again
+        # (graph.BufferedCall)
+        hit = (_frozen(data.vector), data.values,
+               _frozen(initial_guess(lay, baseline, data.values)), st)
         if key is not None:
             if len(_STARTS) >= 512:
                 _STARTS.clear()
             _STARTS[key] = hit
     return hit[:3]
+
+
+def _frozen(values) -> np.ndarray:
+    """``values`` as a read-only float array of its own."""
+    out = np.array(values, dtype=float)
+    out.flags.writeable = False
+    return out
 
 
 def solve_once(problem, s: Structure, baseline, weights) -> SolveOutcome:
