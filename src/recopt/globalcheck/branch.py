@@ -30,7 +30,7 @@ def branch_and_bound(intervals, node, goal, max_nodes):
             return -math.inf, nodes - 1
         low, children = node(a, b)
         if low >= goal:
-            bound = min(bound, low)
+            bound = low if low < bound else bound  # min(bound, low), without its call
             continue
         if b - a <= 1e-12 * b:
             return -math.inf, nodes

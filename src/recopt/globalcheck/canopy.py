@@ -131,8 +131,12 @@ def _inner(st, s, lo, hi, start=None):
     the ends; kept inside the domain (y1 > b0 y0, y1 < s / b1), until its step is below
     round-off (a step to lo where G rises there is the last). None where that domain is
     empty. Any y1 gives a valid bound; a better one a tighter bound."""
-    hi = min(hi, s / st.bs[1] * (1.0 - 1e-12))
-    lo = max(lo, st.bs[0] * st.y0 * (1.0 + 1e-12))
+    # conditional expressions rather than min / max, which cost several times as much
+    # (the bound runs on every warm optimize call): the same picks, NaN included
+    top = s / st.bs[1] * (1.0 - 1e-12)
+    hi = top if top < hi else hi
+    bottom = st.bs[0] * st.y0 * (1.0 + 1e-12)
+    lo = bottom if bottom > lo else lo
     if lo >= hi:
         return None
     if start is not None and lo < start < hi:
@@ -145,7 +149,11 @@ def _inner(st, s, lo, hi, start=None):
     at = st.reefed(y1, s)
     for _ in range(_NEWTON_STEPS):
         _, g1, _, h = at
-        new = min(max(y1 - g1 / h, lo), hi) if h > 0.0 else y1
+        new = y1
+        if h > 0.0:  # the Newton step, kept within [lo, hi]
+            new = y1 - g1 / h
+            new = lo if lo > new else new
+            new = hi if hi < new else new
         if abs(new - y1) <= 1e-13 * y1:
             break
         y1, at = new, st.reefed(new, s)
@@ -180,7 +188,8 @@ class _Tangents:
         y1, (value, g1, slope, _) = found
         if not math.isfinite(value):
             return None
-        return value + min(g1 * (box[0] - y1), g1 * (box[1] - y1)), slope
+        low, high = g1 * (box[0] - y1), g1 * (box[1] - y1)
+        return value + (high if high < low else low), slope
 
 
 def _node(st, lines, a, b):
@@ -201,14 +210,19 @@ def _node(st, lines, a, b):
                 v = w
         return v + ca + (cb - ca) * (s - a) / (b - a)
 
-    lows = [low(a), low(b)]
+    least, at_b = low(a), low(b)
+    least = at_b if at_b < least else least
     cross = mid
     if la is not None and lb is not None and lb[1] != la[1]:
         cross = (la[0] - lb[0] + lb[1] * b - la[1] * a) / (lb[1] - la[1])
         if a < cross < b:
-            lows.append(low(cross))
-        cross = min(max(cross, a + 0.05 * (b - a)), b - 0.05 * (b - a))
-    return min(lows), cross
+            at_cross = low(cross)
+            least = at_cross if at_cross < least else least
+        # kept 5 % of the interval away from its ends
+        inner, outer = a + 0.05 * (b - a), b - 0.05 * (b - a)
+        cross = inner if inner > cross else cross
+        cross = outer if outer < cross else cross
+    return least, cross
 
 
 def canopy_bound(problem, n, objective, target, rtol, box_q=None, s_range_q=None,

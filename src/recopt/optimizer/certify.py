@@ -348,7 +348,9 @@ def _canopy_start(n, design):
 def _below_bound(found, value) -> bool:
     """Whether ``value`` lies below the proven bound ``found`` by more than CERTIFY_RTOL
     (then its design misses a constraint beyond its slack: inconsistent)."""
-    return value < found.bound - CERTIFY_RTOL * max(abs(value), abs(found.bound))
+    bound = found.bound
+    scale = abs(bound) if abs(bound) > abs(value) else abs(value)  # max(|v|, |b|)
+    return value < bound - CERTIFY_RTOL * scale
 
 
 def _bound_verdict(found, value, objective, method=None):

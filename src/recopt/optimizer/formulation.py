@@ -20,7 +20,8 @@ The physics is :func:`recopt.core.staging.stage_sequence` (floats or CasADi symb
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+import operator
+from dataclasses import dataclass, field, fields
 
 from recopt.core import staging
 from recopt.optimizer.constants import (
@@ -63,6 +64,22 @@ class Structure:
     solver: str
     options: tuple  # extra solver options, sorted items
 
+    def __hash__(self):
+        # a structure keys the optimizer's caches several times per call: the hash of its
+        # fields (the dataclass's own) is computed once, it being frozen
+        cached = self.__dict__.get("_hash")
+        if cached is None:
+            cached = hash(_structure_fields(self))
+            object.__setattr__(self, "_hash", cached)
+        return cached
+
+    def __getstate__(self):
+        # a str's hash differs between processes: a copy or an unpickled structure hashes
+        # anew
+        state = dict(self.__dict__)
+        state.pop("_hash", None)
+        return state
+
     def load_limited(self, k: int) -> bool:
         """True if stage k (0-based) takes the load-limited drag area."""
         if self.canopy and k == self.n - 1:
@@ -75,6 +92,10 @@ class Structure:
         for count in self.chutes:
             yield list(range(start, start + count))
             start += count
+
+
+#: a structure's fields, as a tuple (what its hash is of)
+_structure_fields = operator.attrgetter(*(f.name for f in fields(Structure)))
 
 
 @dataclass
@@ -348,9 +369,17 @@ def variable_bounds(lay: Layout, values: dict, problem: Problem):
     return lbx, ubx
 
 
+def _alpha_of(w: float) -> float:
+    """alpha = 1 - exp(-w) of a solution's w, within [0, ALPHA_MAX] (NaN stays NaN)."""
+    alpha = -math.expm1(-w)
+    # min(max(alpha, 0.0), ALPHA_MAX) without the two calls of min and max (every solve)
+    alpha = 0.0 if 0.0 > alpha else alpha
+    return ALPHA_MAX if ALPHA_MAX < alpha else alpha
+
+
 def decode(s: Structure, lay: Layout, xopt, values: dict, problem: Problem):
     """(q0 [psf], alphas, drag areas [ft^2] or None per stage) of a solution x."""
-    alphas = [min(max(-math.expm1(-float(xopt[i])), 0.0), ALPHA_MAX) for i in lay.alpha]
+    alphas = [_alpha_of(float(xopt[i])) for i in lay.alpha]
     q0 = values["q_ref"] * math.exp(float(xopt[lay.q0])) if lay.q0 is not None \
         else problem.deployment_q
     areas = []
