@@ -183,13 +183,15 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     options.setdefault("ipopt.max_wall_time", float(time_limit))
     setup = _setup(problem, objective, free, stages, solver, final_canopy,
                    stages_per_parachute, options)
-    s, baseline = setup.structure, fresh(setup.baseline)
+    s = setup.structure
     solved = None
     if check != "full" and solver in (None, "auto") and not solver_options:
-        fast, solved = _compiled_or_solved(problem, setup, baseline, weights, tuple(free),
-                                           check, started + time_limit)
+        # the setup's baseline, read only: a fast result copies it when its baseline is read
+        fast, solved = _compiled_or_solved(problem, setup, setup.baseline, weights,
+                                           tuple(free), check, started + time_limit)
         if fast is not None:
             return fast
+    baseline = fresh(setup.baseline)
     outcome, s = solved or _solve(problem, s, baseline, weights, solver, started + time_limit)
     if _time.perf_counter() - started > time_limit and (check or diagnose):
         check, diagnose = None, False
@@ -314,7 +316,7 @@ def _compiled_or_solved(p, setup, baseline, weights, free, check, deadline):
     weighted objective) has no linear form: its route is not looked for (nor the compiled
     program's modules imported)."""
     s = setup.structure
-    route = None if smallnlp.applies(p, s) else setup.route(p)
+    route = None if setup.small_applies(p) else setup.route(p)
     if route is None:
         return _small_result(p, setup, baseline, weights, free, check, deadline), None
     solved = _solve(p, s, baseline, weights, None, deadline) if _solver_first(route) else None
@@ -352,11 +354,17 @@ class _Setup:
     baseline (shared: each call takes a :func:`fresh` copy) and, made on first use, the
     compiled interior point's :class:`_Route` (None where it does not apply)."""
 
-    __slots__ = ("structure", "baseline", "_route", "_small", "_plans")
+    __slots__ = ("structure", "baseline", "_route", "_small", "_plans", "_applies")
 
     def __init__(self, structure, baseline):
         self.structure, self.baseline, self._route = structure, baseline, _UNSET
-        self._small, self._plans = _UNSET, {}
+        self._small, self._plans, self._applies = _UNSET, {}, _UNSET
+
+    def small_applies(self, p):
+        """:func:`recopt.optimizer.smallnlp.applies` of problem ``p`` (this setup's)."""
+        if self._applies is _UNSET:
+            self._applies = smallnlp.applies(p, self.structure)
+        return self._applies
 
     def route(self, p):
         """The :class:`_Route` of problem ``p`` (this setup's)."""
@@ -601,7 +609,8 @@ def _small_result(p, setup, baseline, weights, free, check, deadline):
     returned: a converged solve whose design meets every constraint and, checked, that
     the DP certifies; else None, and the general path answers (so also before the DP's
     compiled code is in, and where the altitude limits may make the relaxed minimum the
-    answer, :func:`_relaxed_out_of_reach`).
+    answer, :func:`_relaxed_out_of_reach`). ``baseline``: the setup's, read only (the
+    result's is a copy, made when read).
     """
     s, s_in = setup.structure, setup.small(p)
     if s_in is None:
@@ -631,11 +640,11 @@ def _small_result(p, setup, baseline, weights, free, check, deadline):
     def rest():  # the fields made on first read (OptimizationResult.deferred)
         return {**_measures(s.objective, weights, baseline, outcome, d, value),
                 "message": _success_message_of(s.objective, value),
-                "check": check_of() if check else {}}
+                "check": check_of() if check else {}, "baseline": fresh(baseline)}
 
     return OptimizationResult.deferred(
         rest, success=True, status="optimal", objective=s.objective, value=value, design=d,
-        baseline=baseline, certified=True if check else None,
+        certified=True if check else None,
         certified_by=check_of.name if check else None, diagnosis=[], iterations=outcome.iterations,
         solve_time=outcome.solve_time, build_time=outcome.build_time, solver="interior",
         free=free, limit_only=False, _context=ctx)
@@ -776,7 +785,10 @@ _AT_BOUND = ALPHA_MAX * (1 - 1e-6)
 
 def _note_alpha_at_bound(d):
     """Note in ``d.notes`` the stages whose alpha is at the NLP's bound, if any."""
-    if not max(d.stages.alpha, default=0.0) >= _AT_BOUND:
+    for a in d.stages.alpha:  # a loop, not max(): the call costs more on a few stages
+        if a >= _AT_BOUND:
+            break
+    else:
         return
     at_bound = [k + 1 for k, a in enumerate(d.stages.alpha) if a >= _AT_BOUND]
     d.notes.append(f"alpha at its bound {ALPHA_MAX} in stage(s) {at_bound}: the "
@@ -855,7 +867,8 @@ def _compiled_result(p, s, route, baseline, weights, free, check):
     value the duality gap with the interior point's multipliers certifies
     (:func:`recopt.optimizer.kkt.verdict`). Everything else (no strictly feasible start,
     no convergence, a violated limit, a gap not certified) goes to the general path.
-    ``route``: the call's :class:`_Route` (None: no answer).
+    ``route``: the call's :class:`_Route` (None: no answer); ``baseline``: the setup's,
+    read only (the result's is a copy, made when read).
     """
     if route is None:
         return None
@@ -900,11 +913,11 @@ def _compiled_result(p, s, route, baseline, weights, free, check):
                 "baseline_value": objective_value(s.objective, baseline, weights, t_ref,
                                                   z_ref),
                 "gain": percent_gain(d, baseline), "active": active, "multipliers": mult,
-                "ideal_ratio": ideal_ratios(d), "check": chk}
+                "ideal_ratio": ideal_ratios(d), "check": chk, "baseline": fresh(baseline)}
 
     return OptimizationResult.deferred(
         rest, success=True, status="optimal", objective=s.objective, value=value, design=d,
-        baseline=baseline, certified=certified, certified_by="kkt" if check else None,
+        certified=certified, certified_by="kkt" if check else None,
         diagnosis=[], iterations=sol.iterations, solve_time=solve_time,
         build_time=sol.build_time, solver="interior", free=free, limit_only=False,
         _context=CheckContext(p, s, weights, baseline, d, False))
