@@ -19,6 +19,7 @@ from helpers import examples, problem_path
 from recopt.batch import TIMING_COLUMNS, BatchOptions, Sweep, load_sweep, run_case, run_chunk
 from recopt.batch.case import columns
 from recopt.batch.columns import COLUMN_KEYS, sweep_columns
+from recopt.batch.parts import column_values
 from recopt.batch.vector import _problem_rows
 
 
@@ -55,7 +56,7 @@ def _column_rows(sweep, ids, options=BatchOptions()):
     names = list(columns(sweep, options))
     cols = sweep_columns(sweep, ids, options, names)
     assert cols is not None, "the sweep should fit the columns"
-    return [dict(zip(names, values)) for values in zip(*(cols[n] for n in names))]
+    return [dict(zip(names, values)) for values in zip(*(column_values(cols[n]) for n in names))]
 
 
 @pytest.mark.slow
@@ -129,7 +130,7 @@ def test_random_grid_sweeps_equal_the_per_case_rows(q0, weight, dll, xs, alt, da
     names = list(columns(sweep, BatchOptions()))
     cols = sweep_columns(sweep, ids, BatchOptions(), names)
     assume(cols is not None)  # no case of this sweep reads as a problem
-    fast = [dict(zip(names, v)) for v in zip(*(cols[n] for n in names))]
+    fast = [dict(zip(names, v)) for v in zip(*(column_values(cols[n]) for n in names))]
     _assert_rows_equal(fast, _problem_rows(sweep, ids, BatchOptions()))
     _assert_rows_close(fast, [run_case(sweep, i) for i in ids])
 
@@ -160,7 +161,7 @@ def test_random_samples_equal_the_per_case_rows(tmp_path_factory, seed, method, 
     names = list(columns(sweep, BatchOptions()))
     cols = sweep_columns(sweep, ids, BatchOptions(), names)
     assume(cols is not None)
-    fast = [dict(zip(names, v)) for v in zip(*(cols[n] for n in names))]
+    fast = [dict(zip(names, v)) for v in zip(*(column_values(cols[n]) for n in names))]
     _assert_rows_equal(fast, _problem_rows(sweep, ids, BatchOptions()))
     _assert_rows_close(fast, [run_case(sweep, i) for i in ids])
 

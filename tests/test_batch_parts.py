@@ -10,6 +10,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pacsv
 import pytest
@@ -21,6 +22,7 @@ from recopt.batch.parts import (
     TableMerge,
     arrow_array,
     arrow_schema,
+    column_values,
     csv_rows,
     merge_parts,
     parquet_part,
@@ -58,6 +60,27 @@ def test_arrow_array_equals_pyarrow_array_with_the_casts(kind, nulls):
     assert got.type == expected.type and got.null_count == expected.null_count
     assert [_key(v) for v in got.to_pylist()] == [_key(v) for v in expected.to_pylist()]
     assert arrow_array([], kind).equals(pa.array([], arrow_type))
+
+
+_NUMPY = {"float": np.array([1.5, np.nan, -0.0, np.inf, 3.0, -1e308]),
+          "int": np.array([1, -(2**63), 2**63 - 1, 0, 7, -5]),
+          "bool": np.array([True, False, True, False, True, True])}
+
+
+@pytest.mark.parametrize("kind", list(_NUMPY))
+@pytest.mark.parametrize("layout", ["plain", "masked", "strided", "all masked"])
+def test_arrow_array_of_a_numpy_column_equals_that_of_its_list(kind, layout):
+    # the reference is the list path above (its values as column_values lists them, None
+    # where masked): the same values, nulls and buffers, so the part files are the same
+    values = _NUMPY[kind]
+    column = {"plain": values, "strided": np.repeat(values, 2)[::2],
+              "masked": np.ma.masked_array(values, [False, True, False, True, False, False]),
+              "all masked": np.ma.masked_all(len(values), dtype=values.dtype)}[layout]
+    got, expected = arrow_array(column, kind), arrow_array(column_values(column), kind)
+    got.validate(full=True)
+    assert got.type == expected.type and got.null_count == expected.null_count
+    assert [b and b.to_pybytes() for b in got.buffers()] == \
+        [b and b.to_pybytes() for b in expected.buffers()]
 
 
 def test_arrow_array_refuses_what_the_cast_refuses():

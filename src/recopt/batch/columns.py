@@ -27,6 +27,7 @@ import numpy as np
 
 from recopt.batch.arrays import vector_designs
 from recopt.batch.case import CONSTRAINT_ORDER, run_case
+from recopt.batch.parts import column_values
 from recopt.batch.sweep import Sweep, label_piece, python_scalar
 from recopt.errors import UnitError
 from recopt.problem import (
@@ -202,9 +203,11 @@ def sweep_columns(sweep, case_ids, options, names):
     Returns
     -------
     dict or None
-        Column name -> list of values, one per case in ``case_ids`` order (a row's
-        values as :func:`recopt.batch.case.run_case` gives them); None if the sweep does
-        not fit the arrays (then every case runs alone).
+        Column name -> values, one per case in ``case_ids`` order (a row's values as
+        :func:`recopt.batch.case.run_case` gives them): a list, or for numbers a numpy
+        array (masked where a value is empty: :func:`recopt.batch.parts.column_values`
+        gives its list); None if the sweep does not fit the arrays (then every case
+        runs alone).
     """
     if not column_options(sweep, options):
         return None
@@ -217,18 +220,25 @@ def sweep_columns(sweep, case_ids, options, names):
     labels, inputs, read = sweep_inputs(sweep, ids)
     fields, ok = column_fields(template, read, n)
     cols = {name: [None] * n for name in names}
-    cols["case_id"] = ids.tolist()
+    cols["case_id"] = ids
     cols["case"] = labels
     for name, values in inputs.items():
         cols[name] = values
     alone = design_all(template, fields, ok, options, cols)
     seconds = (time.perf_counter() - t0) / n
-    cols["seconds"] = [seconds] * n
-    for i in alone:
-        row = run_case(sweep, int(ids[i]), options)
-        for name in names:
-            cols[name][i] = row.get(name)
+    cols["seconds"] = np.full(n, seconds)
+    put_rows(cols, names, alone, (run_case(sweep, int(ids[i]), options) for i in alone))
     return cols
+
+
+def put_rows(cols, names, positions, rows) -> None:
+    """Write the columns ``names`` of each of ``rows`` (dicts) at its position in ``cols``
+    (the columns of these positions as lists, then)."""
+    for i, row in zip(positions, rows):
+        for name in names:
+            if not isinstance(cols[name], list):
+                cols[name] = column_values(cols[name])
+            cols[name][i] = row.get(name)
 
 
 def column_fields(template, read, n):
@@ -293,16 +303,29 @@ def design_all(template, f, ok, options, cols) -> list:
         out["name"] = _names(template, [cols["case"][i] for i in pos.tolist()])
         for col, field in problem_cols.items():
             v = g[field]
-            out[col] = [None] * len(pos) if v is None else v.tolist()
+            out[col] = [None] * len(pos) if v is None else v
         whole = len(pos) == len(ok)  # every case of the chunk, in order
         for col, values in out.items():
             if whole:
                 cols[col] = values
-                continue
-            target = cols[col]
-            for i, v in zip(pos.tolist(), values):
-                target[i] = v
+            else:
+                _scatter(cols, col, pos, values)
     return sorted(alone)
+
+
+def _scatter(cols, col, pos, values) -> None:
+    """Write ``values`` at the positions ``pos`` of column ``col``: into a masked array
+    when they are an array (the column, still empty, becomes one), else into the list."""
+    target = cols[col]
+    if isinstance(values, np.ndarray):
+        if isinstance(target, list):  # no value yet: every position masked
+            target = cols[col] = np.ma.masked_all(len(target), dtype=values.dtype)
+        target[pos] = values
+        return
+    if not isinstance(target, list):
+        target = cols[col] = column_values(target)
+    for i, v in zip(pos.tolist(), values):
+        target[i] = v
 
 
 def _names(template, labels):
@@ -429,8 +452,9 @@ def _json_texts(values) -> list:
     return [t if math.isfinite(v) else "null" for t, v in zip(texts, floats)]
 
 
-def _finite_list(values):
-    return [v if math.isfinite(v) else None for v in np.asarray(values, dtype=float).tolist()]
+def _finite(values):
+    """The values, masked where not finite (empty in the table)."""
+    return np.ma.masked_invalid(np.asarray(values, dtype=float))
 
 
 def _met(name, value, limit, sense):
@@ -518,19 +542,19 @@ def design_group(seq, g) -> dict:
     return {
         "status": ["feasible" if m else "infeasible" for m in verdicts.met.tolist()],
         "reason": ["; ".join(t) for t in verdicts.texts],
-        "design_feasible": verdicts.met.tolist(),
+        "design_feasible": verdicts.met,
         "design_method": ["equal alpha"] * k,
-        "design_N": [count] * k,
-        "design_M": parachutes.tolist(),
-        "design_q0": g["deployment_q"].tolist(),
+        "design_N": np.full(k, count),
+        "design_M": parachutes,
+        "design_q0": np.array(g["deployment_q"], dtype=float),
         "design_alphas": _json_floats(s["alpha"]),
         "design_drag_areas": _json_floats(s["drag_area"]),
-        "design_total_time": _finite_list(s["total_time"]),
-        "design_altitude_loss": _finite_list(s["altitude_loss"]),
-        "design_cutter_time": _finite_list(cutter),
-        "design_final_q": _finite_list(s["final_q"]),
-        "design_max_load": _finite_list(_py_max(s["load"])),
-        "design_ideal_time": _finite_list(ideal_t),
-        "design_ideal_altitude_loss": _finite_list(ideal_z),
+        "design_total_time": _finite(s["total_time"]),
+        "design_altitude_loss": _finite(s["altitude_loss"]),
+        "design_cutter_time": _finite(cutter),
+        "design_final_q": _finite(s["final_q"]),
+        "design_max_load": _finite(_py_max(s["load"])),
+        "design_ideal_time": _finite(ideal_t),
+        "design_ideal_altitude_loss": _finite(ideal_z),
         "design_violated": verdicts.violated(),
     }

@@ -138,10 +138,8 @@ def optimized_columns(sweep, case_ids, options: BatchOptions, names):
     seconds = (time.perf_counter() - t0) / n
     cols["seconds"] = [seconds] * n
     cols["opt_seconds"] = [seconds if a else None for a in answered.tolist()]
-    for i in np.nonzero(~answered)[0].tolist():
-        row = run_case(sweep, int(ids[i]), options)
-        for name in names:
-            cols[name][i] = row.get(name)
+    alone = np.nonzero(~answered)[0].tolist()
+    cl.put_rows(cols, names, alone, (run_case(sweep, int(ids[i]), options) for i in alone))
     return cols
 
 
@@ -203,6 +201,7 @@ def _optima_of_count(count, g, altitude_limit, options):
     import numpy as np
 
     from recopt.batch.columns import design_group
+    from recopt.batch.parts import column_values
     from recopt.core import staging
     from recopt.optimizer import optimize_columns
 
@@ -225,7 +224,8 @@ def _optima_of_count(count, g, altitude_limit, options):
         seq = staging.stage_sequence(gp["deployment_q"], [alphas[:, j] for j in range(count)],
                                      gp["weight"], gp["design_limit_load"],
                                      gp["shock_factor"], gp["density"], gp["gravity"])
-    return pick, many, design_group(seq, gp)
+    return pick, many, {name: column_values(values)
+                        for name, values in design_group(seq, gp).items()}
 
 
 def _fill_optima(cols, answered, positions, pick, many, out, options):

@@ -32,7 +32,8 @@ def arrow_schema(cols: dict):
 
 def arrow_array(values, kind):
     """An Arrow array of the Python ``values`` (None: empty) as a column of ``kind``
-    ("float", "int", "bool", "string"), each value cast by float(), int(), bool() or str().
+    ("float", "int", "bool", "string"), each value cast by float(), int(), bool() or str();
+    or of a numpy array of numbers (a masked array: empty where masked).
 
     Built from numpy buffers: ``pyarrow.array`` imports pandas, when installed, to test
     for its types, a fixed cost of some 0.3 s of CPU in every worker process.
@@ -43,6 +44,11 @@ def arrow_array(values, kind):
     import numpy as np
     import pyarrow as pa
 
+    if isinstance(values, np.ndarray):
+        if kind == "string":
+            values = column_values(values)
+        else:
+            return _array_from_numpy(values, kind)
     n = len(values)
     valid = np.fromiter(map(is_not, values, repeat(None)), dtype=bool, count=n)
     nulls = n - int(np.count_nonzero(valid))
@@ -54,6 +60,32 @@ def arrow_array(values, kind):
         buffers = [bitmap, pa.py_buffer(np.packbits(raw, bitorder="little") if kind == "bool"
                                         else raw)]
     return pa.Array.from_buffers(_arrow_type(kind), n, buffers, null_count=nulls)
+
+
+def _array_from_numpy(values, kind):
+    """:func:`arrow_array` of a numpy array of numbers: its buffer cast to the column's
+    type, an empty value's slot holding what the list's would (NaN, 0, False)."""
+    import numpy as np
+    import pyarrow as pa
+
+    dtype, _, empty = _CASTS[kind]
+    empty_mask = np.ma.getmaskarray(values)
+    nulls = int(np.count_nonzero(empty_mask))
+    raw, bitmap = np.ma.getdata(values), None
+    if nulls:  # a copy: the empty slots are written
+        raw = np.array(raw, dtype=dtype)
+        raw[empty_mask] = np.nan if kind == "float" else empty
+        bitmap = pa.py_buffer(np.packbits(~empty_mask, bitorder="little"))
+    raw = np.ascontiguousarray(raw, dtype=dtype)
+    data = np.packbits(raw, bitorder="little") if kind == "bool" else raw
+    return pa.Array.from_buffers(_arrow_type(kind), len(raw), [bitmap, pa.py_buffer(data)],
+                                 null_count=nulls)
+
+
+def column_values(values) -> list:
+    """The Python values of a column: a list as it is; a numpy array's values as Python
+    numbers (None where a masked array is masked)."""
+    return values.tolist() if hasattr(values, "tolist") else values
 
 
 def _numbers(values, kind, nulls):

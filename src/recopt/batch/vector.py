@@ -15,7 +15,7 @@ from recopt.batch.case import (
     run_case,
 )
 from recopt.batch.columns import sweep_columns
-from recopt.batch.parts import arrow_schema, table_from_columns, to_table
+from recopt.batch.parts import arrow_schema, column_values, table_from_columns, to_table
 from recopt.problem import ProblemError, problem_from_dict
 
 __all__ = ["run_chunk", "chunk_table", "vector_designs"]
@@ -52,7 +52,8 @@ def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize
     names = list(columns(cases, options))
     cols = sweep_columns(cases, case_ids, options, names)
     if cols is not None:
-        return [dict(zip(names, values)) for values in zip(*(cols[n] for n in names))]
+        return [dict(zip(names, values))
+                for values in zip(*(column_values(cols[n]) for n in names))]
     return _problem_rows(cases, case_ids, options)
 
 
