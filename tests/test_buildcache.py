@@ -265,3 +265,32 @@ def test_the_cli_uses_the_cache_only_while_its_command_runs(cache_dir):
     assert run.returncode == 0, run.stderr
     assert _entries(cache_dir)
     assert not buildcache.enabled()
+
+
+@pytest.mark.slow
+def test_a_flight_on_loaded_integrators_is_the_flight_on_built_ones(cache_dir, monkeypatch):
+    # bit for bit: every stage, peak and sample of a step-drag flight in constant density
+    # and of a filling flight in the standard atmosphere at 25 deg
+    from recopt.procedure import design
+    from recopt.simulator import flow, simulate
+
+    d = design(LOW_G)
+    settings = ({}, {"fill_constant": 8.0, "atmosphere": "standard", "dive_angle": 25.0})
+
+    def fly():
+        flow._CACHE.clear()  # the integrators this process holds: the disk stays
+        results = [simulate(d, **kw) for kw in settings]
+        return [(r.to_dict("report"), r.history("report")) for r in results]
+
+    buildcache.disable()
+    reference = fly()
+    buildcache.enable()
+    assert not _entries(cache_dir)
+    assert fly() == reference  # cold: built, then stored
+    assert _entries(cache_dir), "nothing was stored"
+
+    def refuse(*args):
+        raise AssertionError("traced although cached")
+
+    monkeypatch.setattr(flow.Flow, "_trace", refuse)
+    assert fly() == reference  # warm: every Function and integrator loaded

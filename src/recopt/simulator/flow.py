@@ -26,12 +26,14 @@ from __future__ import annotations
 import functools
 import math
 import numbers
+import sys
 import threading
 
 import numpy as np
 
 from recopt.core import dynamics
 from recopt.errors import SolverError
+from recopt.util import buildcache
 
 __all__ = ["Flow", "flow", "steady_area", "filling_area", "RTOL", "ATOL", "SAMPLES"]
 
@@ -99,34 +101,77 @@ def _law(area_fn):
     return area_fn, ()
 
 
+def _disk_key(law, count, vertical, atmosphere):
+    """The build cache's key of a structure, or None if the law has none.
+
+    A module-level function of recopt is named by its module and name, and what it
+    computes by the package's sources (the cache's fingerprint); a closure, a lambda or
+    another package's function is not (two closures of one name may differ)."""
+    module = getattr(law, "__module__", None) or ""
+    name = getattr(law, "__qualname__", "")
+    if not module.startswith("recopt.") or getattr(sys.modules.get(module), name, None) \
+            is not law:
+        return None
+    return (module, name, count, vertical, atmosphere)
+
+
 class Flow:
     """cvodes integrators and rate functions of one piece structure (data as parameters).
 
-    Parameters are (t_a, t_b - t_a, payload, g, W_T, rho, *law parameters).
+    Parameters are (t_a, t_b - t_a, payload, g, W_T, rho, *law parameters). Where the law
+    is a module-level function of recopt, the Functions and each integrator are kept in
+    the build cache (:mod:`recopt.util.buildcache`, on while a CLI command runs; see
+    :func:`_disk_key`); any other law is traced in every process.
     """
 
     def __init__(self, law, count, vertical, atmosphere):
         import casadi as ca
 
         self._ca = ca
-        z = ca.SX.sym("z", 4)  # the state in units of its tolerance
-        tau = ca.SX.sym("tau")
-        p = ca.SX.sym("p", 6 + count)
-        t0, span, payload, gravity, weight, rho_c = (p[i] for i in range(6))
-        t = t0 + span * tau
-        y = z * ca.DM(ATOL)
-        rho = dynamics.density(y[1], atmosphere, rho_c)
-        area = law(*(p[6 + i] for i in range(count)), t) if count else law(t)
-        rates = ca.vertcat(*dynamics.rates(y[1], y[2], y[3], area + payload, rho, weight,
-                                           gravity, vertical=vertical))
-        self._dae = {"x": z, "t": tau, "p": p, "ode": span * rates / ca.DM(ATOL)}
+        self._law, self._count, self._vertical, self._atmosphere = (law, count, vertical,
+                                                                    atmosphere)
+        self._key = _disk_key(law, count, vertical, atmosphere)
+        self._traced = None
         self._integrators = {}
         self._callers = threading.local()
-        # rates and the event functions with their time derivatives, in the state's units
-        ts, ys = ca.SX.sym("t"), ca.SX.sym("y", 4)
-        subs = [ca.substitute(e, ca.vertcat(z, tau, t0), ca.vertcat(ys / ca.DM(ATOL), 0.0, ts))
-                for e in (rates, rho, area)]
-        f, rho_s, area_s = subs
+        self.rates, self.pressure, self.force = self._built(
+            "simulator_flow", self._key, lambda: self._functions(self._trace()))
+
+    @staticmethod
+    def _built(kind, key, build):
+        """``build()``, through the build cache where the structure has a key."""
+        return build() if key is None else buildcache.built(kind, key, build)
+
+    def _trace(self):
+        """(scaled DAE of cvodes, rates, density, drag area, time and state symbols),
+        traced once per process on first use."""
+        if self._traced is None:
+            ca = self._ca
+            law, count = self._law, self._count
+            z = ca.SX.sym("z", 4)  # the state in units of its tolerance
+            tau = ca.SX.sym("tau")
+            p = ca.SX.sym("p", 6 + count)
+            t0, span, payload, gravity, weight, rho_c = (p[i] for i in range(6))
+            t = t0 + span * tau
+            y = z * ca.DM(ATOL)
+            rho = dynamics.density(y[1], self._atmosphere, rho_c)
+            area = law(*(p[6 + i] for i in range(count)), t) if count else law(t)
+            rates = ca.vertcat(*dynamics.rates(y[1], y[2], y[3], area + payload, rho, weight,
+                                               gravity, vertical=self._vertical))
+            dae = {"x": z, "t": tau, "p": p, "ode": span * rates / ca.DM(ATOL)}
+            # rates and the event functions' arguments, in the state's units
+            ts, ys = ca.SX.sym("t"), ca.SX.sym("y", 4)
+            subs = [ca.substitute(e, ca.vertcat(z, tau, t0),
+                                  ca.vertcat(ys / ca.DM(ATOL), 0.0, ts))
+                    for e in (rates, rho, area)]
+            self._traced = (dae, *subs, ts, ys, p)
+        return self._traced
+
+    def _functions(self, traced):
+        """(rates, pressure, force): the rates and the event functions with their time
+        derivatives."""
+        ca = self._ca
+        _, f, rho_s, area_s, ts, ys, p = traced
         q = 0.5 * rho_s * ys[2] ** 2
         extra = ca.SX.sym("extra")
 
@@ -136,19 +181,24 @@ class Flow:
         force = q * (area_s + extra)
         dforce = rate_of(force)
         args = [ts, ys, p]
-        self.rates = ca.Function("rates", args, [f])
-        self.pressure = ca.Function("pressure", args, [q, rate_of(q)])
-        self.force = ca.Function("force", [*args, extra], [force, dforce, rate_of(dforce)])
+        return (ca.Function("rates", args, [f]),
+                ca.Function("pressure", args, [q, rate_of(q)]),
+                ca.Function("force", [*args, extra], [force, dforce, rate_of(dforce)]))
 
     def integrator(self, samples):
         """The cvodes integrator with ``samples`` outputs on tau in (0, 1] (built once)."""
         if samples not in self._integrators:
-            grid = np.linspace(0.0, 1.0, samples)[1:] if samples > 1 else [1.0]
-            self._integrators[samples] = self._ca.integrator(
-                "piece", "cvodes", self._dae, 0.0, grid,
-                {"abstol": 1.0, "reltol": RTOL, "max_num_steps": _MAX_STEPS,
-                 "linear_multistep_method": "adams"})
+            key = None if self._key is None else (*self._key, samples)
+            self._integrators[samples] = self._built(
+                "simulator_integrator", key, lambda: self._integrator(samples))
         return self._integrators[samples]
+
+    def _integrator(self, samples):
+        grid = np.linspace(0.0, 1.0, samples)[1:] if samples > 1 else [1.0]
+        return self._ca.integrator(
+            "piece", "cvodes", self._trace()[0], 0.0, grid,
+            {"abstol": 1.0, "reltol": RTOL, "max_num_steps": _MAX_STEPS,
+             "linear_multistep_method": "adams"})
 
     def caller(self, samples):
         """This thread's :class:`_Caller` of :meth:`integrator` (``samples`` outputs)."""
