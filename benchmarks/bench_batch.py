@@ -427,6 +427,68 @@ def _ratios(runs, rounds) -> dict:
     }
 
 
+_PAIR_SCRIPT = r"""
+import gc, sys, time
+from recopt.batch import COLUMN_CHUNK_SIZE, BatchOptions, load_sweep
+from recopt.batch.parts import parquet_part
+from recopt.batch.vector import chunk_table
+sweep, chunks = load_sweep(sys.argv[1]), int(sys.argv[2])
+def chunk(k):  # the chunks 8.. of the sweep, the same in every process
+    first = (8 + k % 8) * COLUMN_CHUNK_SIZE
+    parquet_part(chunk_table(sweep, range(first, first + COLUMN_CHUNK_SIZE), BatchOptions()))
+chunk(0)
+gc.freeze()  # as a forked worker's inherited heap
+print("ready", flush=True)
+sys.stdin.readline()
+c = time.process_time()
+for k in range(chunks):
+    chunk(k)
+print(time.process_time() - c, flush=True)
+"""
+
+
+def _chunk_cpu(path, copies, chunks) -> list:
+    """CPU time [s] of ``chunks`` chunks in each of ``copies`` processes started together
+    (:data:`_PAIR_SCRIPT`; timed after every one has imported and run a first chunk)."""
+    procs = [subprocess.Popen([sys.executable, "-c", _PAIR_SCRIPT, str(path), str(chunks)],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+             for _ in range(copies)]
+    for proc in procs:
+        if proc.stdout.readline().strip() != "ready":
+            raise RuntimeError("a chunk process failed before its chunks")
+    for proc in procs:
+        proc.stdin.write("go\n")
+        proc.stdin.flush()
+    times = [float(proc.stdout.readline()) for proc in procs]
+    for proc in procs:
+        proc.wait()
+    return times
+
+
+def bench_pair(quick: bool) -> dict:
+    """CPU time of a design chunk (5,000 cases: the table and its Parquet file) in one
+    process alone and in two processes at once, in interleaved rounds (alone, pair,
+    alone: each pair against the mean of the two alone runs beside it): what the two
+    workers of a batch cost each other through what the cores share (the caches above
+    each core's own, memory), whatever the pool, the parts and the merge do."""
+    import statistics
+
+    rounds, chunks = (1, 4) if quick else (3, 8)
+    alone, pair, ratios = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _design_sweep(Path(tmp) / "design.toml", 100_000)
+        for _ in range(rounds):
+            a = _chunk_cpu(path, 1, chunks)
+            b = _chunk_cpu(path, 2, chunks)
+            c = _chunk_cpu(path, 1, chunks)
+            alone += a + c
+            pair += b
+            ratios.append(statistics.mean(b) / statistics.mean(a + c))
+    return {"chunks": chunks, "alone": statistics.median(alone) / chunks,
+            "pair": statistics.median(pair) / chunks, "ratios": ratios,
+            "load": os.getloadavg()[0]}
+
+
 def bench_throughput(quick: bool) -> list:
     from recopt.batch import BatchOptions, load_sweep, run_batch
 
@@ -631,6 +693,16 @@ def main(argv=None) -> int:
               f"after a first chunk): {sc['cpu_per_case'] * 1e6:.1f} us per case, so at most "
               f"{2 / sc['cpu_per_case']:,.0f} cases/s on 2 cores before pool, part files and "
               "merge."]
+    pair = bench_pair(args.quick)
+    lines += [f"CPU time of a design chunk (5,000 cases: the table and its Parquet file; "
+              f"processes of their own, after a first chunk) alone and with a second "
+              f"process running the same chunks at once: {pair['alone'] * 1e3:.1f} ms "
+              f"alone, {pair['pair'] * 1e3:.1f} ms in pairs (per round, a pair over the "
+              f"mean of the alone runs beside it: "
+              + fmt(f"{x:.2f}x" for x in pair["ratios"])
+              + f"; load {pair['load']:.1f} at the end): what two workers cost each other "
+              "through what the cores share (the caches above each core's own, memory), "
+              "before the pool, the part files and the merge."]
     thr = bench_throughput(args.quick)
     lines += ["", "## Case by case, and optimized designs", "",
               "10,000-case sweep `problems/sweeps/rpv_envelope_10k.toml` (design only, one "
