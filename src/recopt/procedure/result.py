@@ -128,8 +128,11 @@ class Design:
     @property
     def cutter_time(self) -> float:
         """Longest reefing cutter delay; t_DR(N-1) for one parachute stage. [s]"""
-        delays = [d for d in self.cutter_delays if d is not None]
-        return max(delays) if delays else 0.0
+        longest = None
+        for delay in self.cutter_delays:  # max() of the delays, without its call
+            if delay is not None and (longest is None or delay > longest):
+                longest = delay
+        return 0.0 if longest is None else longest
 
     @property
     def ideal_time(self) -> float:
