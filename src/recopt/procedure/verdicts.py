@@ -87,7 +87,14 @@ class Constraint:
 
 def drag_area_ratio(areas):
     """DAR of one parachute stage: its smallest drag area over its largest."""
-    return min(areas) / max(areas)
+    # min and max in one loop (their picks), without their calls: every judged design
+    smallest = largest = areas[0]
+    for area in areas:
+        if area < smallest:
+            smallest = area
+        if area > largest:
+            largest = area
+    return smallest / largest
 
 
 @functools.lru_cache(maxsize=None)
