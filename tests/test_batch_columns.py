@@ -215,3 +215,34 @@ def test_the_columns_violation_template_is_the_procedures_sentence(value, limit,
     margin = limit - value if sense == "<=" else value - limit
     filled = violation_format(description, sense, kind).format(value, limit, abs(margin))
     assert filled == violation_message(description, value, limit, sense, kind, margin)
+
+
+@pytest.mark.slow
+def test_a_chunk_of_finite_columns_imports_no_masked_arrays(tmp_path):
+    # numpy.ma's import would be every worker's cost in its first chunk; a column of
+    # finite values is a plain array, and its table and Parquet part need no mask
+    import subprocess
+    import sys
+
+    sweep = tmp_path / "grid.toml"
+    sweep.write_text(
+        f'[base]\nfile = "{problem_path("rpv_class1.toml").as_posix()}"\n'
+        'drop = ["design", "parachute.final_drag_area"]\n'
+        '[base.atmosphere]\ndensity = "mean"\n[sweep]\n'
+        '"deployment.weight" = { start = 4500.0, stop = 6000.0, num = 4 }\n'
+        '"deployment.altitude" = { start = 5000.0, stop = 25000.0, num = 5 }\n'
+        '"deployment.dynamic_pressure" = { start = 100.0, stop = 748.0, num = 25 }\n')
+    code = ("import sys\nfrom recopt.batch import BatchOptions, load_sweep\n"
+            "from recopt.batch.parts import parquet_part\n"
+            "from recopt.batch.vector import chunk_table\n"
+            f"s = load_sweep({str(sweep)!r})\n"
+            "t = chunk_table(s, range(s.size), BatchOptions())\n"
+            "parquet_part(t)\n"
+            "print(t.num_rows, t.column('design_total_time').null_count, "
+            "len(set(t.column('design_N').to_pylist())), 'numpy.ma' in sys.modules)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    # several stage counts: the columns are written group by group (_scatter)
+    rows, nulls, counts, masked = done.stdout.split()
+    assert (rows, nulls, masked) == ("500", "0", "False") and int(counts) > 1, \
+        done.stdout + done.stderr

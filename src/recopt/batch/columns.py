@@ -27,7 +27,7 @@ import numpy as np
 
 from recopt.batch.arrays import vector_designs
 from recopt.batch.case import CONSTRAINT_ORDER, run_case
-from recopt.batch.parts import column_values
+from recopt.batch.parts import column_values, is_masked
 from recopt.batch.sweep import Sweep, label_piece, python_scalar
 from recopt.errors import UnitError
 from recopt.problem import (
@@ -296,6 +296,7 @@ def design_all(template, f, ok, options, cols) -> list:
                     "deployment_altitude": "deployment_altitude", "final_q": "final_q",
                     "final_altitude": "final_altitude", "design_limit_load": "design_limit_load",
                     "density": "density", "gravity": "gravity"}
+    filled = {}  # column -> the positions written, of the columns scattered as arrays
     for group, seq in res["groups"]:
         pos = idx[group]
         g = {k: (None if v is None else v[group]) for k, v in sub.items()}
@@ -309,18 +310,24 @@ def design_all(template, f, ok, options, cols) -> list:
             if whole:
                 cols[col] = values
             else:
-                _scatter(cols, col, pos, values)
+                _scatter(cols, col, pos, values, filled)
+    for col, written in filled.items():
+        if not written.all():  # masked where no group wrote
+            cols[col] = np.ma.masked_array(cols[col], mask=~written)
     return sorted(alone)
 
 
-def _scatter(cols, col, pos, values) -> None:
-    """Write ``values`` at the positions ``pos`` of column ``col``: into a masked array
-    when they are an array (the column, still empty, becomes one), else into the list."""
+def _scatter(cols, col, pos, values, filled) -> None:
+    """Write ``values`` at the positions ``pos`` of column ``col``: into an array when
+    they are one (the column, still empty, becomes one; ``filled[col]`` marks the
+    positions that hold a value, a masked one not), else into the list."""
     target = cols[col]
     if isinstance(values, np.ndarray):
-        if isinstance(target, list):  # no value yet: every position masked
-            target = cols[col] = np.ma.masked_all(len(target), dtype=values.dtype)
-        target[pos] = values
+        if isinstance(target, list):  # no value yet
+            target = cols[col] = np.zeros(len(target), dtype=values.dtype)
+            filled[col] = np.zeros(len(target), dtype=bool)
+        target[pos] = np.ma.getdata(values) if is_masked(values) else values
+        filled[col][pos] = ~np.ma.getmaskarray(values) if is_masked(values) else True
         return
     if not isinstance(target, list):
         target = cols[col] = column_values(target)
@@ -453,8 +460,10 @@ def _json_texts(values) -> list:
 
 
 def _finite(values):
-    """The values, masked where not finite (empty in the table)."""
-    return np.ma.masked_invalid(np.asarray(values, dtype=float))
+    """The values, masked where not finite (empty in the table); a plain array when all
+    are finite (:func:`recopt.batch.parts.is_masked`: no import of numpy.ma then)."""
+    values = np.array(values, dtype=float)
+    return values if np.isfinite(values).all() else np.ma.masked_invalid(values)
 
 
 def _met(name, value, limit, sense):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 from recopt.problem import ProblemError
@@ -69,9 +70,11 @@ def _array_from_numpy(values, kind):
     import pyarrow as pa
 
     dtype, _, empty = _CASTS[kind]
-    empty_mask = np.ma.getmaskarray(values)
-    nulls = int(np.count_nonzero(empty_mask))
-    raw, bitmap = np.ma.getdata(values), None
+    raw, bitmap, nulls = values, None, 0
+    if is_masked(values):
+        empty_mask = np.ma.getmaskarray(values)
+        nulls = int(np.count_nonzero(empty_mask))
+        raw = np.ma.getdata(values)
     if nulls:  # a copy: the empty slots are written
         raw = np.array(raw, dtype=dtype)
         raw[empty_mask] = np.nan if kind == "float" else empty
@@ -80,6 +83,15 @@ def _array_from_numpy(values, kind):
     data = np.packbits(raw, bitorder="little") if kind == "bool" else raw
     return pa.Array.from_buffers(_arrow_type(kind), len(raw), [bitmap, pa.py_buffer(data)],
                                  null_count=nulls)
+
+
+def is_masked(values) -> bool:
+    """True if ``values`` is a numpy masked array, found without importing numpy.ma (no
+    masked array exists before it is imported): its import, most of it building its
+    functions' signatures, would cost every worker CPU in its first chunk that the
+    workers cannot share."""
+    ma = sys.modules.get("numpy.ma")
+    return ma is not None and isinstance(values, ma.MaskedArray)
 
 
 def column_values(values) -> list:
