@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import copy
 import math
+import operator
 import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -30,6 +31,7 @@ from pathlib import Path
 from recopt.errors import ProblemError, UnitError
 from recopt.inflation.model import INFLATION_KEYS, InflationModel, inflation_from_table
 from recopt.units import MAGNITUDE_RANGE, parse_quantity
+from recopt.util.frozen import hash_once, state_without_hash
 from recopt.util.labels import LABEL_MAX_CHARS, shorten
 
 __all__ = [
@@ -223,19 +225,10 @@ class Problem:
         object.__setattr__(self, "name", shorten(self.name))
 
     def __hash__(self):
-        # a problem keys the optimizer's caches several times per call: the hash of its
-        # compared fields (the dataclass's own) is computed once, it being frozen
-        cached = self.__dict__.get("_hash")
-        if cached is None:
-            cached = hash(tuple(getattr(self, name) for name in _COMPARED))
-            object.__setattr__(self, "_hash", cached)
-        return cached
+        # a problem keys the optimizer's caches several times per call
+        return hash_once(self, _compared_fields)
 
-    def __getstate__(self):
-        # a str's hash differs between processes: a copy or an unpickled problem hashes anew
-        state = dict(self.__dict__)
-        state.pop("_hash", None)
-        return state
+    __getstate__ = state_without_hash
 
     def shock_factors(self, stages: int) -> list:
         """X_S of each of ``stages`` stages."""
@@ -305,6 +298,7 @@ class Problem:
 
 #: the fields a Problem's equality compares, which its hash is of
 _COMPARED = tuple(f.name for f in fields(Problem) if f.compare)
+_compared_fields = operator.attrgetter(*_COMPARED)
 #: every field of a Problem
 _FIELDS = frozenset(f.name for f in fields(Problem))
 

@@ -34,6 +34,7 @@ from recopt.optimizer.constants import (
 from recopt.optimizer.result import baseline_refs
 from recopt.problem import Problem, ProblemError
 from recopt.procedure import Design, minimum_operating_stages
+from recopt.util.frozen import hash_once, state_without_hash
 
 __all__ = ["Structure", "Layout", "ConstraintInfo", "NLPData", "PARAM_NAMES", "layout_of",
            "expressions", "cutter_delays", "constraint_list", "nlp_data", "initial_guess",
@@ -65,20 +66,10 @@ class Structure:
     options: tuple  # extra solver options, sorted items
 
     def __hash__(self):
-        # a structure keys the optimizer's caches several times per call: the hash of its
-        # fields (the dataclass's own) is computed once, it being frozen
-        cached = self.__dict__.get("_hash")
-        if cached is None:
-            cached = hash(_structure_fields(self))
-            object.__setattr__(self, "_hash", cached)
-        return cached
+        # a structure keys the optimizer's caches several times per call
+        return hash_once(self, _structure_fields)
 
-    def __getstate__(self):
-        # a str's hash differs between processes: a copy or an unpickled structure hashes
-        # anew
-        state = dict(self.__dict__)
-        state.pop("_hash", None)
-        return state
+    __getstate__ = state_without_hash
 
     def load_limited(self, k: int) -> bool:
         """True if stage k (0-based) takes the load-limited drag area."""
