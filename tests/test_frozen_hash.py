@@ -50,3 +50,12 @@ def test_a_problem_hashes_as_its_compared_fields_and_pickles_without_its_hash():
     assert "_hash" not in twin.__dict__
     assert twin == p and hash(twin) == hash(p)
     assert {p: 1}[twin] == 1
+
+
+def test_a_problem_changed_by_with_values_hashes_its_own_fields():
+    p = problem("rpv_class1")
+    hash(p)
+    heavier = p.with_values(weight=2.0 * p.weight)
+    assert "_hash" not in heavier.__dict__
+    assert hash(heavier) == hash(problem("rpv_class1").with_values(weight=2.0 * p.weight))
+    assert heavier != p

@@ -288,8 +288,7 @@ class Problem:
         # that size a design on its computed loads copy a problem at every step)
         new = object.__new__(type(self))
         state = new.__dict__
-        state.update(self.__dict__)
-        state.pop("_hash", None)
+        state.update(state_without_hash(self))  # the copy's fields change: it hashes anew
         state.update(changes)
         if "name" in changes:
             state["name"] = shorten(state["name"])
