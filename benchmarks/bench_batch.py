@@ -19,8 +19,9 @@ machine (printed with it); nothing here is a pass/fail test.
    the workers beside each wall time (a ratio of CPU times is what the load of other
    jobs disturbs least), and of a cluster's CPU the part its workers' task threads took
    (the rest is its event loops); the shipped
-   10,000-case sweep case by case (``vectorize=False``) for reference; and a batch of
-   optimized designs (objective altitude, alphas).
+   10,000-case sweep case by case (``vectorize=False``) for reference; a batch of
+   optimized designs (objective altitude, alphas); and a longer series of 1 against 2 workers
+   alone, in turn (:func:`bench_series`).
 3. Peak memory of a 100,000-case design batch run as a subprocess (``recopt batch``,
    2 workers): the peak of the summed RSS of the process tree, sampled with psutil
    every 50 ms, the parent's ru_maxrss and the largest single child process (the
@@ -32,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -489,6 +491,32 @@ def bench_pair(quick: bool) -> dict:
             "load": os.getloadavg()[0]}
 
 
+#: one-worker runs of the series of 1 against 2 workers, each between two 2-worker runs
+SERIES_PAIRS = 8
+
+
+def bench_series(quick: bool) -> dict:
+    """A longer series of the design-only sweep with 2 and 1 local workers only, in
+    turn (2, 1, 2, 1, ..., 2): each 1-worker run against the mean of the two 2-worker
+    runs beside it. The rounds of :func:`bench_scaling` give one such ratio each, among
+    Dask and CSV runs; this gives :data:`SERIES_PAIRS` more, close together in time, so
+    the median and the spread of the ratio say more than five figures can on a host
+    whose speed drifts from one run to the next."""
+    pairs = 1 if quick else SERIES_PAIRS
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _design_sweep(Path(tmp) / "design.toml", 20_000 if quick else 100_000)
+        out = os.path.join(tmp, "series.parquet")
+        _timed_run(path, out, "2")  # untimed: the file cache
+        two, one = [_timed_run(path, out, "2")], []
+        for _ in range(pairs):
+            one.append(_timed_run(path, out, "1"))
+            two.append(_timed_run(path, out, "2"))
+    ratios = [one[k]["wall"] / ((two[k]["wall"] + two[k + 1]["wall"]) / 2)
+              for k in range(pairs)]
+    return {"ratios": ratios, "median": statistics.median(ratios),
+            "one": one, "two": two, "cases": one[0]["cases"]}
+
+
 def bench_throughput(quick: bool) -> list:
     from recopt.batch import BatchOptions, load_sweep, run_batch
 
@@ -703,6 +731,28 @@ def main(argv=None) -> int:
               + f"; load {pair['load']:.1f} at the end): what two workers cost each other "
               "through what the cores share (the caches above each core's own, memory), "
               "before the pool, the part files and the merge."]
+    series = bench_series(args.quick)
+    lines += ["", "### 2 workers over 1: a longer series", "",
+              f"The same {series['cases']:,}-case sweep (Parquet output), {len(series['one'])} "
+              "runs of 1 worker, each between two runs of 2 workers (2, 1, 2, ..., 2, right "
+              "after each other, nothing else in between; each a fresh process as above): "
+              "each 1-worker run over the mean of the two beside it.", "",
+              "| pair | 1 worker wall [s] | its workers CPU [s] | 2 workers wall, before / "
+              "after [s] | their workers CPU [s] | 2 over 1 | load |",
+              "|---:|---:|---:|---:|---:|---:|---:|"]
+    for k, (x, ratio) in enumerate(zip(series["one"], series["ratios"])):
+        a, b = series["two"][k], series["two"][k + 1]
+        lines.append(f"| {k + 1} | {x['wall']:.2f} | {x['workers_cpu']:.3f} | "
+                     f"{a['wall']:.2f} / {b['wall']:.2f} | {a['workers_cpu']:.3f} / "
+                     f"{b['workers_cpu']:.3f} | {ratio:.2f}x | {x['load']:.1f} |")
+    ranked = sorted(series["ratios"])
+    lines += ["", f"2 workers over 1 in this series: median **{series['median']:.2f}x**, "
+              f"{ranked[0]:.2f}-{ranked[-1]:.2f}x, "
+              f"{sum(r >= 1.8 for r in ranked)} of {len(ranked)} pairs >= 1.8x; with the "
+              f"{len(sc['speedup_2_over_1'])} rounds above, "
+              f"{sum(r >= 1.8 for r in ranked + sc['speedup_2_over_1'])} of "
+              f"{len(ranked) + len(sc['speedup_2_over_1'])} >= 1.8x, median "
+              f"{statistics.median(ranked + sc['speedup_2_over_1']):.2f}x."]
     thr = bench_throughput(args.quick)
     lines += ["", "## Case by case, and optimized designs", "",
               "10,000-case sweep `problems/sweeps/rpv_envelope_10k.toml` (design only, one "
