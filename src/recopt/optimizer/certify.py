@@ -22,6 +22,7 @@ import functools
 import math
 import time
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 from recopt.core import staging
 from recopt.optimizer.constants import (
@@ -470,8 +471,7 @@ def compiled_dp_check(plan, value: float, objective: str, design=None):
     return DeferredCheck("dp", check)
 
 
-@dataclass(frozen=True)
-class _BoundPlan:
+class _BoundPlan(NamedTuple):
     """The plan of :func:`compiled_dp_check` where a proven bound answers first
     (``args``: the canopy bound's model of :func:`canopy_plan`'s arguments,
     :func:`recopt.globalcheck.canopy.model`, or with ``pair`` the two-stage bound's model of

@@ -34,6 +34,7 @@ import functools
 import math
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -127,8 +128,7 @@ def _linear_form(problem, s):
     return form
 
 
-@dataclass(frozen=True)
-class _Program:
+class _Program(NamedTuple):
     """The three compiled Functions of one form, through CasADi's buffer interface."""
 
     start: object

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import operator
 from dataclasses import dataclass, field, fields
+from typing import NamedTuple
 
 from recopt.core import staging
 from recopt.optimizer.constants import (
@@ -121,8 +122,7 @@ class Layout:
     tau_ocp: list = field(default_factory=list)
 
 
-@dataclass(frozen=True)
-class ConstraintInfo:
+class ConstraintInfo(NamedTuple):
     """One NLP constraint row: what it is, for multipliers and messages.
 
     ``name`` is the matching :class:`recopt.procedure.Constraint` name, ``limit`` the data
@@ -137,8 +137,7 @@ class ConstraintInfo:
     limit: str | None = None
 
 
-@dataclass
-class NLPData:
+class NLPData(NamedTuple):
     """The data vector of one problem (``vector``) and its entries by name (``values``)."""
 
     vector: list

@@ -23,7 +23,7 @@ bound uses first derivatives alone). No CasADi: a solve costs well under a milli
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -47,8 +47,7 @@ _STEP = 1e-20
 _DIFF = 1e-6
 
 
-@dataclass(frozen=True)
-class RelaxedAltitude:
+class RelaxedAltitude(NamedTuple):
     """The relaxed minimum of z_N for N stages from one q_0.
 
     Attributes

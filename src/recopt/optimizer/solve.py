@@ -16,6 +16,7 @@ import functools
 import math
 import time as _time
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 from recopt.core import staging
 from recopt.optimizer import smallnlp
@@ -392,8 +393,7 @@ class _Setup:
         return hit
 
 
-@dataclass(frozen=True)
-class _Route:
+class _Route(NamedTuple):
     """The compiled interior point's inputs of one problem and structure: its form, the
     objective's scales (the baseline's t_N, z_N), its data row (read-only) and whether
     the baseline misses a limit on the objective itself."""
