@@ -162,3 +162,108 @@ def test_forked_workers_leave_the_objects_they_inherit_out_of_their_collections(
                          capture_output=True, text=True, check=True)
     in_workers, in_main = map(int, out.stdout.split())
     assert in_main > 1000, f"the caller's frozen objects were unfrozen: {out.stderr}"
+
+
+def _run_script(code, timeout=60):
+    """Run ``code`` in a fresh interpreter (no other thread: the workers are its forks)."""
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+_NO_CHILD_LEFT = ("import os\n"
+                  "try:\n    os.waitpid(-1, os.WNOHANG)\n    print('children left')\n"
+                  "except ChildProcessError:\n    print('no child left')\n")
+
+
+@pytest.mark.slow
+def test_a_workers_exception_is_raised_in_the_caller_with_its_traceback():
+    # the cause shows where in the worker it was raised (the task's frame)
+    code = ("from recopt.batch.pool import run_chunks\n"
+            "def task(shared, chunk):\n"
+            "    if chunk == 3:\n"
+            "        raise ValueError(f'chunk {chunk} is bad')\n"
+            "    return chunk\n"
+            "try:\n    run_chunks(task, None, range(8), print, workers=2)\n"
+            "except ValueError as exc:\n"
+            "    print('raised:', exc, '|', 'in task' in str(exc.__cause__))\n"
+            + _NO_CHILD_LEFT)
+    out = _run_script(code)
+    assert "raised: chunk 3 is bad | True" in out.stdout, out.stdout + out.stderr
+    assert out.stdout.endswith("no child left\n"), out.stdout + out.stderr
+
+
+@pytest.mark.slow
+def test_a_worker_that_dies_is_an_error_not_a_hang():
+    code = ("import os, time\n"
+            "from recopt.batch.pool import WorkerError, run_chunks\n"
+            "def task(shared, chunk):\n"
+            "    if chunk == 2:\n"
+            "        os._exit(7)  # as a crash or a kill would end it\n"
+            "    time.sleep(0.05)\n"
+            "    return chunk\n"
+            "try:\n    run_chunks(task, None, range(10), lambda r: None, workers=2)\n"
+            "except WorkerError as exc:\n    print('worker error:', exc)\n"
+            + _NO_CHILD_LEFT)
+    out = _run_script(code)
+    assert "worker error: a worker process (pid" in out.stdout, out.stdout + out.stderr
+    assert out.stdout.endswith("no child left\n"), out.stdout + out.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("returned, words", [
+    ("threading.Lock()", "a chunk's result cannot be sent back"),
+    # pickles, but its class takes other arguments than its args: it does not unpickle
+    ("raise ProblemError('key', 1, 'allowed')",
+     "a chunk's exception (ProblemError('key = 1: allowed')) cannot be sent back"),
+])
+def test_what_cannot_come_back_from_a_worker_is_an_error_naming_it(returned, words):
+    body = returned if returned.startswith("raise") else f"return {returned}"
+    code = ("import threading\n"
+            "from recopt.batch.pool import run_chunks\n"
+            "from recopt.problem import ProblemError\n"
+            "def task(shared, chunk):\n"
+            f"    if chunk == 1:\n        {body}\n"
+            "    return chunk\n"
+            "try:\n    run_chunks(task, None, range(4), lambda r: None, workers=2)\n"
+            "except RuntimeError as exc:\n    print('error:', exc)\n"
+            + _NO_CHILD_LEFT)
+    out = _run_script(code)
+    assert f"error: {words}" in out.stdout, out.stdout + out.stderr
+    assert out.stdout.endswith("no child left\n"), out.stdout + out.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process tree in /proc")
+def test_ctrl_c_in_the_main_process_stops_the_workers_at_once():
+    # the workers are in chunks of a minute when the main process is interrupted
+    code = ("import os, time\n"
+            "from recopt.batch.pool import run_chunks\n"
+            "def task(shared, chunk):\n"
+            "    if chunk >= 2:\n"
+            "        time.sleep(60)\n"
+            "    return os.getpid()\n"
+            "pids = []\n"
+            "def finished(pid):\n"
+            "    pids.append(pid)\n"
+            "    if len(pids) == 2:\n"
+            "        print(*pids, flush=True)\n"
+            "try:\n    run_chunks(task, None, range(6), finished, workers=2)\n"
+            "except KeyboardInterrupt:\n    print('interrupted', flush=True)\n"
+            + _NO_CHILD_LEFT)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        pids = [int(p) for p in proc.stdout.readline().split()]
+        assert len(set(pids)) == 2, pids
+        time.sleep(0.2)  # both are in their minute-long chunks now
+        t0 = time.monotonic()
+        os.kill(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:  # do not leave it to the rest of the suite
+            proc.kill()
+            proc.wait()
+    # a hang guard, not a speed target: the workers would sleep on for a minute
+    assert time.monotonic() - t0 < 30
+    assert out == "interrupted\nno child left\n", out + err
+    assert not any(running(p) for p in pids), "a worker outlived the interrupted batch"

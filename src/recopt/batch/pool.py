@@ -8,7 +8,8 @@ from importlib import import_module
 
 from recopt.problem import ProblemError
 
-__all__ = ["run_chunks", "connect_scheduler", "frozen_heap", "DEFAULT_CONNECT_TIMEOUT"]
+__all__ = ["run_chunks", "connect_scheduler", "frozen_heap", "WorkerError",
+           "DEFAULT_CONNECT_TIMEOUT"]
 
 DEFAULT_CONNECT_TIMEOUT = 10.0  #: longest wait for a Dask scheduler to answer [s]
 _WORKER_STATE: dict = {}
@@ -55,12 +56,14 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
 
     Notes
     -----
-    At most 4 chunks per worker are in flight, so memory stays bounded. Local workers
-    are forks of this process when it runs no other thread, else forks of a clean
-    fork-server process (no fork of this process's threads); like spawn, a script that
-    calls this needs the ``if __name__ == "__main__":`` guard in the second case.
-    On Ctrl-C or a broken pool the workers are stopped at once; each worker also ends
-    by itself when this process ends (even by SIGKILL).
+    Local workers are forks of this process when it runs no other thread (one chunk in
+    flight per worker, :func:`_chunks_forked`), else workers of a
+    ``ProcessPoolExecutor`` forked from a clean fork-server process (no fork of this
+    process's threads; at most 4 chunks per worker in flight); like spawn, a script that
+    calls this needs the ``if __name__ == "__main__":`` guard in the second case. So
+    memory stays bounded. On Ctrl-C, a worker's exception or a worker that dies, the
+    workers are stopped at once; each worker also ends by itself when this process ends
+    (even by SIGKILL).
     """
     if scheduler is not None:
         client = (connect_scheduler(scheduler, connect_timeout) if isinstance(scheduler, str)
@@ -76,20 +79,21 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
         if last is not None:
             last()
         return
+    ctx = _context(preload)
+    if ctx.get_start_method() == "fork":
+        _chunks_forked(task, shared, chunks, finished, workers, last)
+        return
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    ctx = _context(preload)
     pending = set()
     queue = iter(chunks)
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_pool_init,
                                initargs=(task, shared, os.getpid()))
     try:
-        # a fork pool forks its workers at the first submit
-        with frozen_heap(ctx.get_start_method() == "fork"):
-            for chunk in queue:  # at most 4 chunks per worker in flight: bounded memory
-                pending.add(pool.submit(_pool_call, chunk))
-                if len(pending) >= 4 * workers:
-                    break
+        for chunk in queue:  # at most 4 chunks per worker in flight: bounded memory
+            pending.add(pool.submit(_pool_call, chunk))
+            if len(pending) >= 4 * workers:
+                break
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
@@ -103,6 +107,172 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
         for proc in list((getattr(pool, "_processes", None) or {}).values()):
             proc.terminate()
         raise
+
+
+class WorkerError(RuntimeError):
+    """A local worker process ended before it returned its chunk's result."""
+
+
+class _WorkerTraceback(Exception):
+    """The traceback of an exception raised in a worker (its ``__cause__`` here)."""
+
+    def __str__(self):
+        return "\n" + self.args[0]
+
+
+class _Worker:
+    """A forked worker seen from this process: its pid, the pipe that takes it chunks and
+    the one that brings back their results (pickles, one per chunk)."""
+
+    def __init__(self, pid, tasks, results):
+        self.pid = pid
+        self.tasks = os.fdopen(tasks, "wb")
+        self.results = os.fdopen(results, "rb")
+
+    def send(self, chunk):
+        import pickle
+
+        pickle.dump(chunk, self.tasks, pickle.HIGHEST_PROTOCOL)
+        self.tasks.flush()
+
+    def stop(self):
+        """No more chunks: the worker reads the end of its pipe and exits."""
+        if not self.tasks.closed:
+            self.tasks.close()
+
+
+def _chunks_forked(task, shared, chunks, finished, workers, last):
+    """:func:`run_chunks` on forks of this process (which runs no other thread).
+
+    Each worker gets its first chunk in the memory it inherits, then one chunk at a time
+    through a pipe: the next one as soon as it has returned a result (sent before that
+    result is handed to ``finished``, so it computes meanwhile), and once none is left,
+    the end of the pipe, at which it exits. So at most one chunk per worker is in flight,
+    a worker that runs out of chunks ends while the others compute, and the chunks are
+    taken in order by whichever worker is free. A worker's exception is raised here (its
+    traceback as the cause); a worker that ends without its result (killed, crashed) is a
+    :class:`WorkerError`; on either, or Ctrl-C here, every worker is killed at once.
+    """
+    import pickle
+    import selectors
+    import signal
+
+    queue = iter(chunks)
+    procs = []
+    try:
+        with frozen_heap():  # the workers inherit the frozen objects and keep them frozen
+            for chunk in queue:
+                procs.append(_fork_worker(task, shared, chunk, procs))
+                if len(procs) == workers:
+                    break
+        with selectors.DefaultSelector() as selector:
+            for worker in procs:
+                selector.register(worker.results, selectors.EVENT_READ, worker)
+            busy = len(procs)
+            while busy:  # each pass takes one result at least (or raises)
+                for key, _ in selector.select():
+                    worker = key.data
+                    try:  # a worker's pipe holds one result at a time: the reader's
+                        ok, result = pickle.load(worker.results)  # buffer hides none
+                    except (EOFError, pickle.UnpicklingError):  # none, or cut short
+                        raise WorkerError(f"a worker process (pid {worker.pid}) ended "
+                                          "before it returned its chunk's result") from None
+                    if not ok:
+                        exc, trace = result
+                        raise exc from _WorkerTraceback(trace)
+                    chunk = next(queue, _DONE)
+                    if chunk is _DONE:
+                        worker.stop()
+                        selector.unregister(worker.results)
+                        busy -= 1
+                    else:
+                        worker.send(chunk)
+                    finished(result)
+        if last is not None:
+            last()  # while the workers exit
+    except BaseException:
+        for worker in procs:
+            try:
+                os.kill(worker.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        raise
+    finally:
+        for worker in procs:  # each has ended, or ends at the end of its pipe
+            worker.stop()
+            worker.results.close()
+            os.waitpid(worker.pid, 0)
+
+
+_DONE = object()
+
+
+def _fork_worker(task, shared, chunk, others) -> _Worker:
+    """Fork a worker that runs ``task(shared, chunk)``, then the chunks that come through
+    its pipe, until the pipe ends."""
+    tasks_r, tasks_w = os.pipe()
+    results_r, results_w = os.pipe()
+    main_pid = os.getpid()
+    pid = os.fork()
+    if pid == 0:  # the worker: it never returns into the caller's code
+        code = 1
+        try:
+            os.close(tasks_w)
+            os.close(results_r)
+            for other in others:  # only this process holds the other workers' ends
+                os.close(other.tasks.fileno())
+                os.close(other.results.fileno())
+            code = _work(task, shared, chunk, tasks_r, results_w, main_pid)
+        finally:
+            os._exit(code)
+    os.close(tasks_r)
+    os.close(results_w)
+    return _Worker(pid, tasks_w, results_r)
+
+
+def _work(task, shared, chunk, tasks, results, main_pid) -> int:
+    """A forked worker's loop; its exit code."""
+    import pickle
+    import signal
+    import sys
+    import traceback
+
+    from recopt.batch.procwatch import exit_when_gone
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C: the main process stops it
+    exit_when_gone(main_pid)  # no worker computes on for a main process that is gone
+    source, sink = os.fdopen(tasks, "rb"), os.fdopen(results, "wb")
+    try:
+        while True:
+            try:
+                message = (True, task(shared, chunk))
+            except Exception as exc:
+                message = (False, (exc, traceback.format_exc()))
+            try:
+                data = pickle.dumps(message, pickle.HIGHEST_PROTOCOL)
+                if not message[0]:  # an exception that pickles may still not unpickle
+                    pickle.loads(data)
+            except Exception as exc:
+                what = "result" if message[0] else f"exception ({message[1][0]!r})"
+                message = (False, (RuntimeError(f"a chunk's {what} cannot be sent back from "
+                                                f"its worker: {exc!r}"), traceback.format_exc()))
+                data = pickle.dumps(message, pickle.HIGHEST_PROTOCOL)
+            sink.write(data)
+            sink.flush()
+            if not message[0]:
+                return 1
+            try:
+                chunk = pickle.load(source)
+            except EOFError:  # the end of the pipe: no more chunks
+                return 0
+    except BrokenPipeError:  # the main process has gone
+        return 1
+    finally:
+        for stream in (sys.stdout, sys.stderr):  # what the chunks printed
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
 
 
 def _context(preload):
