@@ -384,9 +384,8 @@ def test_a_dask_worker_without_the_runs_token_returns_its_chunk(tmp_path):
     assert list(parts.iterdir()) == [parts / _TOKEN_FILE]
     (parts / _TOKEN_FILE).write_text("this run")
     assert _batch_task(shared, range(3))["ran"] == 3
-    assert sorted(p.name for p in parts.iterdir()) == [
-        "part-000000000000.arrow", "part-000000000000.csv", "part-000000000000.parquet",
-        _TOKEN_FILE]
+    assert sorted(p.name for p in parts.iterdir()) == [  # report units: the Parquet file
+        "part-000000000000.csv", "part-000000000000.parquet", _TOKEN_FILE]  # is the table
 
 
 def test_optimize_and_simulate_columns(tmp_path):
@@ -498,7 +497,8 @@ file = "RPV"
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             start_new_session=True)
     deadline = time.time() + 30
-    while time.time() < deadline and len(list(parts.glob("part-*.arrow"))) < 3:
+    # the parts' tables: their Parquet files (report units; recopt.batch.parts.write_part)
+    while time.time() < deadline and len(list(parts.glob("part-*.parquet"))) < 3:
         if proc.poll() is not None:
             break
         time.sleep(0.02)
@@ -508,7 +508,7 @@ file = "RPV"
     assert not out.exists()
     partial = tmp_path / ".resume.csv.partial.csv"  # the CSV merged so far
     assert partial.exists()
-    done_before = pd.concat([read_part(f).to_pandas() for f in parts.glob("part-*.arrow")])
+    done_before = pd.concat([read_part(f).to_pandas() for f in parts.glob("part-*.parquet")])
     assert 0 < len(done_before) < 2000
 
     again = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)

@@ -24,6 +24,7 @@ from recopt.batch.parts import (
     arrow_schema,
     column_values,
     csv_rows,
+    done_ids,
     merge_parts,
     parquet_part,
     read_part,
@@ -139,6 +140,32 @@ def test_merge_concatenates_worker_csv_rows_as_the_csv_writer_writes(tmp_path, u
             writer.write_table(si_table(table) if units == "si" else table)
     assert parquet.read_bytes() == (tmp_path / "reference.parquet").read_bytes()
     assert read_part(sorted(parts.glob("part-*.arrow"))[0]).equals(tables[0])
+
+
+def test_a_report_units_parquet_part_is_the_table_and_merges_as_an_arrow_one(tmp_path):
+    # reference: the same chunks as Arrow IPC parts beside their Parquet files, merged
+    sweep = load_sweep(problem_path("sweeps/rpv_lhs_small.toml"))
+    schema = arrow_schema(columns(sweep, BatchOptions()))
+    tables = [chunk_table(sweep, range(a, a + 10), BatchOptions()) for a in (0, 10, 20)]
+    outputs = {}
+    for layout in ("arrow", "parquet"):
+        parts = tmp_path / layout
+        parts.mkdir()
+        for k, table in enumerate(tables):  # the second without its CSV rows: from the table
+            write_part(parts, table, csv_rows(table) if k != 1 else None, parquet_part(table),
+                       parquet_is_table=layout == "parquet")
+        out, parquet = tmp_path / f"{layout}.csv", tmp_path / f"{layout}.parquet"
+        merge_parts(parts, str(out), str(parquet), schema)
+        outputs[layout] = out.read_bytes(), parquet.read_bytes()
+    parts = tmp_path / "parquet"
+    assert not list(parts.glob("*.arrow")), "a second copy of the table was written"
+    first = parts / "part-000000000000.parquet"
+    assert read_part(first).equals(tables[0])
+    assert done_ids(parts) == set(range(30))
+    assert outputs["parquet"] == outputs["arrow"]
+    # in SI units a Parquet file is not the table: one without its Arrow file is a chunk
+    # stopped before it finished
+    assert done_ids(parts, "si") == set()
 
 
 def test_streamed_merge_keeps_case_order_whatever_order_the_parts_finish_in(tmp_path):

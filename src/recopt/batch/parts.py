@@ -8,10 +8,11 @@ from pathlib import Path
 
 from recopt.problem import ProblemError
 
-#: layout of the part files (Arrow IPC files named by their first case id, beside them
-#: the chunk's rows of the CSV and its Parquet file); in the batch's fingerprint, so parts
-#: of another layout never resume
-PARTS_FORMAT = "parts: Arrow IPC files named by first case id, .csv rows, .parquet files\n"
+#: layout of the part files (named by their first case id: the table, an Arrow IPC file
+#: or the chunk's Parquet file in report units, beside it the chunk's rows of the CSV and
+#: its Parquet file); in the batch's fingerprint, so parts of another layout never resume
+PARTS_FORMAT = ("parts: named by first case id; the table an Arrow IPC file or the report-"
+                "units .parquet file itself; .csv rows, .parquet files\n")
 
 #: column kind -> (numpy type of its values, the cast of one value, the value of an empty)
 _CASTS = {"float": ("float64", float, 0.0), "int": ("int64", int, 0),
@@ -145,11 +146,14 @@ def to_table(rows, cols, schema=None):
                               schema)
 
 
-def write_part(parts_dir, table, csv_rows=None, parquet=None) -> None:
-    """Write a finished chunk's table to its part file, atomically (an Arrow IPC file:
-    written and read back without encoding), and first, when given, its rows of the
-    merged CSV (:func:`csv_rows`) and its Parquet file (:func:`parquet_part`) beside it,
-    which the merge copies as they are."""
+def write_part(parts_dir, table, csv_rows=None, parquet=None, parquet_is_table=False) -> None:
+    """Write a finished chunk's part files, each atomically: when given, its rows of the
+    merged CSV (:func:`csv_rows`) and its Parquet file (:func:`parquet_part`), which the
+    merge copies as they are, then its table, an Arrow IPC file (written and read back
+    without encoding). With ``parquet_is_table`` (a Parquet file of the table in report
+    units, :func:`output_table`) that file is the table, and no other is written: the
+    merge, a resume and the removal of the parts then handle one copy of it, not two.
+    Either way the table's file comes last, so a part whose table is there is complete."""
     import pyarrow as pa
 
     from recopt.output.files import write_atomic
@@ -163,7 +167,8 @@ def write_part(parts_dir, table, csv_rows=None, parquet=None) -> None:
         if data is not None:
             write_atomic(path.with_suffix(suffix),
                          lambda tmp, data=data: Path(tmp).write_bytes(data))
-    write_atomic(path, write)
+    if parquet is None or not parquet_is_table:
+        write_atomic(path, write)
 
 
 def parquet_part(table, units="report", optimize=None) -> bytes:
@@ -193,17 +198,35 @@ def csv_rows(table, units="report", optimize=None) -> bytes:
     return sink.getvalue().to_pybytes()
 
 
-def read_part(path):
-    """The table of a part file (memory-mapped)."""
+def read_part(path, columns=None):
+    """The table of a part file (an Arrow IPC file, memory-mapped, or a Parquet file of
+    the table in report units), or only its ``columns``."""
     import pyarrow as pa
 
+    if Path(path).suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        with pq.ParquetFile(path) as parquet:
+            return parquet.read(columns=columns)
     with pa.ipc.open_file(pa.memory_map(str(path))) as reader:
-        return reader.read_all()
+        table = reader.read_all()
+    return table if columns is None else table.select(columns)
 
 
-def _part_files(parts_dir) -> list:
-    """The part files, in case-id order (:func:`part_path`)."""
-    return sorted(Path(parts_dir).glob("part-*.arrow"))
+def _part_files(parts_dir, units="report") -> list:
+    """The tables of the finished parts, in case-id order (:func:`part_path`): the Arrow
+    IPC files and, in a batch of report units, the Parquet files without one (in SI
+    units a Parquet file is not the table: one alone is a chunk stopped before its table
+    was written)."""
+    parts_dir = Path(parts_dir)
+    tables = {f.stem: f for f in parts_dir.glob("part-*.parquet")} if units == "report" else {}
+    tables.update((f.stem, f) for f in parts_dir.glob("part-*.arrow"))
+    return [tables[name] for name in sorted(tables)]
+
+
+def _table_file(part) -> Path:
+    """The file that holds the table of the finished part ``part`` (:func:`part_path`)."""
+    return part if part.exists() else part.with_suffix(".parquet")
 
 
 def chunk_ranges(total, done, size) -> list:
@@ -222,10 +245,11 @@ def part_path(parts_dir, first_case_id: int) -> Path:
     return Path(parts_dir) / f"part-{first_case_id:012d}.arrow"
 
 
-def done_ids(parts_dir):
+def done_ids(parts_dir, units="report"):
+    """The case ids in the finished parts of a batch in ``units``."""
     done = set()
-    for f in _part_files(parts_dir):
-        done.update(read_part(f).column("case_id").to_pylist())
+    for f in _part_files(parts_dir, units):
+        done.update(read_part(f, ["case_id"]).column("case_id").to_pylist())
     return done
 
 
@@ -321,7 +345,7 @@ class TableMerge:
         import pyarrow as pa
 
         self._dir, self._units, self._optimize = Path(parts_dir), units, optimize
-        on_disk = {_first_id(f): f for f in _part_files(parts_dir)}
+        on_disk = {_first_id(f): f for f in _part_files(parts_dir, units)}
         self._order = sorted(set(on_disk) | set(first_ids))
         self._ready, self._next, self._layouts = set(on_disk), 0, {}
         self._targets = [(path, path and _partial(path)) for path in (out, parquet)]
@@ -377,14 +401,14 @@ class TableMerge:
                 with open(rows, "rb") as source:
                     shutil.copyfileobj(source, self._csv)
             else:  # a part of a run that wrote no CSV, resumed with one
-                table = read_part(part)
+                table = read_part(_table_file(part))
                 self._csv.write(csv_rows(table, self._units, self._optimize))
         if self._parquet is not None:
             encoded = part.with_suffix(".parquet")
             if encoded.exists():
                 data = encoded.read_bytes()
             else:  # a part of a run that wrote no Parquet, resumed with it
-                table = read_part(part) if table is None else table
+                table = read_part(_table_file(part)) if table is None else table
                 data, layout = parquet_part(table, self._units, self._optimize), None
             self._parquet.append(data, layout)
 

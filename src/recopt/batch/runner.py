@@ -122,7 +122,7 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
     tally = _Tally(store.parts_dir, lambda: TableMerge(
         store.parts_dir, out, parquet, arrow_schema(store.manifest["columns"]),
         [chunk[0] for chunk in chunks], options.units, options.optimize),
-        _progress_bar(cases.size, len(store.done)) if progress else None)
+        _progress_bar(cases.size, len(store.done)) if progress else None, options.units)
     t0 = time.perf_counter()
     outputs = []
 
@@ -262,10 +262,10 @@ class _Store:
                                         json.loads(options.fingerprint())))}
         store = cls(Path(f"{main_out}.parts"), manifest, set(), str(main_out))
         if store.parts_dir.exists():
-            store.done = store._resumed(resume)
+            store.done = store._resumed(resume, options.units)
         return store
 
-    def _resumed(self, resume) -> set:
+    def _resumed(self, resume, units) -> set:
         if not resume:
             raise ProblemError("--out", self.main_out,
                                f"{self.parts_dir} holds an unfinished batch: pass --resume to "
@@ -281,7 +281,7 @@ class _Store:
         # the Dask workers of the interrupted run may still be computing: without its
         # token they write nothing more here (_writes_parts)
         (self.parts_dir / _TOKEN_FILE).unlink(missing_ok=True)
-        return done_ids(self.parts_dir)
+        return done_ids(self.parts_dir, units)
 
     def start(self) -> None:
         """Create the parts directory and its manifest (unless resuming)."""
@@ -314,6 +314,7 @@ class _Tally:
     parts_dir: Path
     open_merge: object  #: () -> TableMerge
     bar: object = None
+    units: str = "report"  #: of the batch's outputs
     merge: TableMerge | None = None
     ran: int = 0
     failed: int = 0
@@ -322,7 +323,7 @@ class _Tally:
     def finished(self, result) -> None:
         """Count a finished chunk (a table from a Dask worker is written here first)."""
         if not isinstance(result, dict):
-            result = _write_part(self.parts_dir, *result)
+            result = _write_part(self.parts_dir, *result, self.units == "report")
         self.opened_merge().finished(result["first"], result["layout"])
         self.ran += result["ran"]
         self.failed += result["failed"]
@@ -392,22 +393,23 @@ def _batch_task(shared: _Shared, case_ids):
     data = parquet_part(table, options.units, options.optimize) if shared.parquet else None
     if _writes_parts(shared):
         try:
-            return _write_part(shared.parts_dir, table, rows, data)
+            return _write_part(shared.parts_dir, table, rows, data, options.units == "report")
         except OSError:  # a directory that takes no files from here: the caller writes
             if shared.token is None:
                 raise
     return table, rows, data
 
 
-def _write_part(parts_dir, table, rows=None, parquet=None) -> dict:
-    """Write a finished chunk's part files; its first case id, its counts of cases,
-    failures, infeasibles, and where its Parquet file's row groups are."""
+def _write_part(parts_dir, table, rows=None, parquet=None, report_units=False) -> dict:
+    """Write a finished chunk's part files (its Parquet file the table itself when in
+    ``report_units``: :func:`recopt.batch.parts.write_part`); its first case id, its
+    counts of cases, failures, infeasibles, and where its Parquet file's row groups are."""
     from collections import Counter
 
     from recopt.batch.pqjoin import row_groups
 
     status = Counter(table.column("status").to_pylist())
-    write_part(parts_dir, table, rows, parquet)
+    write_part(parts_dir, table, rows, parquet, parquet_is_table=report_units)
     return {"first": table.column("case_id")[0].as_py(), "ran": table.num_rows,
             "failed": sum(status[s] for s in _FAILED), "infeasible": status["infeasible"],
             "layout": row_groups(parquet) if parquet is not None else None}
