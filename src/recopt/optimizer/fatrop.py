@@ -18,7 +18,6 @@ and constraints coupling neighbouring stages' areas: possible, not done).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 from recopt.core import staging
 from recopt.optimizer.constants import ALPHA_MAX, PAYLOAD_LOAD_MARGIN
@@ -63,13 +62,11 @@ def state_count(s: Structure) -> int:
     return OCP_STATES + (1 if s.objective == "cutter_time" else 0)
 
 
-@dataclass
 class _Rows:
     """Constraint rows as they are added: expressions, equality flags, ConstraintInfo."""
 
-    g: list = field(default_factory=list)
-    equality: list = field(default_factory=list)
-    info: list = field(default_factory=list)
+    def __init__(self):
+        self.g, self.equality, self.info = [], [], []
 
     def add(self, expr, info=None, equality=False):
         """One expression (rows: its length); ``info`` None for dynamics rows."""

@@ -27,7 +27,7 @@ problem data are its parameters.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,8 +53,7 @@ def clear_cache() -> None:
     _BUFFERS.clear()
 
 
-@dataclass(frozen=True)
-class ConvexForm:
+class ConvexForm(NamedTuple):
     """Structure of one convex program (the cache key of its Function).
 
     Attributes
@@ -107,8 +106,7 @@ class ConvexForm:
         return out
 
 
-@dataclass
-class Certificate:
+class Certificate(NamedTuple):
     """Outcome of :func:`kkt_certificate`.
 
     Attributes
@@ -138,9 +136,9 @@ class Certificate:
     bound: float
     gap: float
     space: str
-    stationarity: float = math.nan
-    multipliers: dict = field(default_factory=dict)
-    message: str = ""
+    stationarity: float
+    multipliers: dict
+    message: str
 
 
 #: objectives the batch optimizer solves (minimized in their convex coordinates)
@@ -327,12 +325,11 @@ class _Symbols:
                                           dat["rho"], dat["g"])
 
 
-@dataclass
 class _Rows:
     """The program's rows g <= 0 and their names, in order."""
 
-    exprs: list = field(default_factory=list)
-    names: list = field(default_factory=list)
+    def __init__(self):
+        self.exprs, self.names = [], []
 
     def add(self, expr, name):
         self.exprs.append(expr)

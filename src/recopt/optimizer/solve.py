@@ -15,7 +15,7 @@ from __future__ import annotations
 import functools
 import math
 import time as _time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import NamedTuple
 
 from recopt.core import staging
@@ -204,7 +204,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     if result.certified is False and s.solver == PROVEN_BY:  # the solvers answer instead
         outcome, s = _solve(problem, replace(s, solver="fatrop"), baseline, weights, solver,
                             started + time_limit, relax=False)
-        run = replace(run, structure=s)
+        run = run._replace(structure=s)
         result = _finish(run, outcome)
     if result.certified is False and s.solver in ("fatrop", "interior"):
         result = _fatrop_rejected(run, outcome)
@@ -263,7 +263,7 @@ def _fatrop_rejected(run, outcome, why="the global check found {solver}'s point 
     retry.solve_time += outcome.solve_time
     retry.note = _joined(outcome.note, why.format(solver=run.structure.solver.upper())
                          + ": re-solved by IPOPT")
-    return _finish(replace(run, structure=s_ip), retry)
+    return _finish(run._replace(structure=s_ip), retry)
 
 
 def _fatrop_uncertified(result) -> bool:
@@ -670,8 +670,7 @@ def _resolve_structure(s):
     return replace(s, solver="ipopt", options=tuple(sorted(options.items())))
 
 
-@dataclass
-class _Run:
+class _Run(NamedTuple):
     """The fixed inputs of one optimize call, for the steps after the solve."""
 
     problem: Problem
