@@ -164,10 +164,10 @@ def test_forked_workers_leave_the_objects_they_inherit_out_of_their_collections(
     assert in_main > 1000, f"the caller's frozen objects were unfrozen: {out.stderr}"
 
 
-def _run_script(code, timeout=60):
+def _run_script(code, timeout=60, env=None):
     """Run ``code`` in a fresh interpreter (no other thread: the workers are its forks)."""
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=timeout)
+                          timeout=timeout, env=env)
 
 
 _NO_CHILD_LEFT = ("import os\n"
@@ -267,3 +267,22 @@ def test_ctrl_c_in_the_main_process_stops_the_workers_at_once():
     assert time.monotonic() - t0 < 30
     assert out == "interrupted\nno child left\n", out + err
     assert not any(running(p) for p in pids), "a worker outlived the interrupted batch"
+
+
+@pytest.mark.slow
+def test_what_the_caller_printed_before_the_workers_started_is_written_once():
+    # its stdout is a pipe (and buffered), so the line waits in the buffer when the
+    # workers fork
+    code = ("import os\n"
+            "from recopt.batch.pool import run_chunks\n"
+            "def task(shared, chunk):\n"
+            "    print('chunk', chunk, 'in a worker')\n"
+            "    return chunk\n"
+            "print('before')\n"
+            "run_chunks(task, None, range(4), lambda r: None, workers=2)\n"
+            "print('after')\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    out = _run_script(code, env=env)
+    lines = out.stdout.splitlines()
+    assert lines[0] == "before" and lines[-1] == "after", out.stdout + out.stderr
+    assert sorted(lines[1:-1]) == [f"chunk {k} in a worker" for k in range(4)], out.stdout

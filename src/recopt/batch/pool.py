@@ -156,9 +156,12 @@ def _chunks_forked(task, shared, chunks, finished, workers, last):
     import pickle
     import selectors
     import signal
+    import sys
 
     queue = iter(chunks)
     procs = []
+    for stream in (sys.stdout, sys.stderr):  # else each worker would write it again
+        stream.flush()
     try:
         with frozen_heap():  # the workers inherit the frozen objects and keep them frozen
             for chunk in queue:
@@ -213,7 +216,12 @@ def _fork_worker(task, shared, chunk, others) -> _Worker:
     tasks_r, tasks_w = os.pipe()
     results_r, results_w = os.pipe()
     main_pid = os.getpid()
-    pid = os.fork()
+    try:
+        pid = os.fork()
+    except OSError:
+        for fd in (tasks_r, tasks_w, results_r, results_w):
+            os.close(fd)
+        raise
     if pid == 0:  # the worker: it never returns into the caller's code
         code = 1
         try:
