@@ -206,6 +206,7 @@ def test_a_worker_that_dies_is_an_error_not_a_hang():
             + _NO_CHILD_LEFT)
     out = _run_script(code)
     assert "worker error: a worker process (pid" in out.stdout, out.stdout + out.stderr
+    assert "exited with code 7 before it returned its chunk's result" in out.stdout
     assert out.stdout.endswith("no child left\n"), out.stdout + out.stderr
 
 

@@ -128,6 +128,7 @@ class _Worker:
         self.pid = pid
         self.tasks = os.fdopen(tasks, "wb")
         self.results = os.fdopen(results, "rb")
+        self.exit_code = None  #: once reaped: its exit code (a signal's: minus its number)
 
     def send(self, chunk):
         import pickle
@@ -139,6 +140,47 @@ class _Worker:
         """No more chunks: the worker reads the end of its pipe and exits."""
         if not self.tasks.closed:
             self.tasks.close()
+
+    def reap(self, patience):
+        """Wait for the worker to end, and kill it if it has not within ``patience`` [s]."""
+        import signal
+
+        if self.exit_code is not None:
+            return
+        if not _ends_within(self.pid, patience):
+            os.kill(self.pid, signal.SIGKILL)
+        self.exit_code = os.waitstatus_to_exitcode(os.waitpid(self.pid, 0)[1])
+
+    def ended(self) -> str:
+        """How the worker ended, once its results' pipe has: it is reaped for that."""
+        import signal
+
+        self.reap(patience=1.0)  # the pipe ends with the process: it is ending now
+        if self.exit_code < 0:
+            name = signal.Signals(-self.exit_code).name
+            return f"was killed by signal {-self.exit_code} ({name})"
+        return f"exited with code {self.exit_code}"
+
+
+def _ends_within(pid, seconds) -> bool:
+    """True if the child process ``pid`` ends (or has ended) within ``seconds``; it is
+    left to reap. Waits on a pidfd (Linux 5.3+), which wakes at the end at once."""
+    import select
+    import time
+
+    try:
+        fd = os.pidfd_open(pid)
+    except (AttributeError, OSError):  # no pidfd here: look every few milliseconds
+        deadline = time.monotonic() + seconds
+        while os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is None:
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.005)
+        return True
+    try:
+        return bool(select.select([fd], [], [], seconds)[0])
+    finally:
+        os.close(fd)
 
 
 def _chunks_forked(task, shared, chunks, finished, workers, last):
@@ -178,8 +220,9 @@ def _chunks_forked(task, shared, chunks, finished, workers, last):
                     try:  # a worker's pipe holds one result at a time: the reader's
                         ok, result = pickle.load(worker.results)  # buffer hides none
                     except (EOFError, pickle.UnpicklingError):  # none, or cut short
-                        raise WorkerError(f"a worker process (pid {worker.pid}) ended "
-                                          "before it returned its chunk's result") from None
+                        raise WorkerError(f"a worker process (pid {worker.pid}) "
+                                          f"{worker.ended()} before it returned its chunk's "
+                                          "result") from None
                     if not ok:
                         exc, trace = result
                         raise exc from _WorkerTraceback(trace)
@@ -195,16 +238,14 @@ def _chunks_forked(task, shared, chunks, finished, workers, last):
             last()  # while the workers exit
     except BaseException:
         for worker in procs:
-            try:
+            if worker.exit_code is None:  # not yet reaped: its pid is still its own
                 os.kill(worker.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
         raise
     finally:
         for worker in procs:  # each has ended, or ends at the end of its pipe
             worker.stop()
             worker.results.close()
-            os.waitpid(worker.pid, 0)
+            worker.reap(patience=60.0)
 
 
 _DONE = object()
