@@ -41,6 +41,7 @@ import numpy as np
 from recopt.optimizer import kkt
 from recopt.optimizer.constants import ALPHA_MAX, BARRIER_FACTOR, ROUNDING
 from recopt.optimizer.graph import BufferedCall
+from recopt.optimizer.linear import MAX_STAGES, clear_forms, linear_form
 from recopt.optimizer.start import start_alpha
 from recopt.optimizer.table import COLUMNS, table_columns, table_function, table_row
 from recopt.util import buildcache
@@ -56,8 +57,6 @@ CHUNK = 1
 FIRST = 7
 #: most calls of one solve: at most FIRST + CHUNK * (MAX_CHUNKS - 1) iterations
 MAX_CHUNKS = 21
-#: largest N compiled (the Newton system is written out entry by entry)
-MAX_STAGES = 12
 #: compiled programs kept (least recently used dropped first): a sweep over many
 #: structures does not grow the memory without bound
 CACHE_SIZE = 64
@@ -67,13 +66,12 @@ TOLERANCE = 1e-9
 #: fraction of the largest step to the boundary of lam >= 0 and g <= 0
 _TO_BOUNDARY = 0.99
 _CACHE: dict = {}
-_FORMS: dict = {}  #: structure -> its form (None: not a linear form); a few bytes each
 
 
 def clear_cache() -> None:
     """Drop the compiled programs (built again on next use)."""
     _CACHE.clear()
-    _FORMS.clear()
+    clear_forms()
 
 
 def is_built(form) -> bool:
@@ -84,48 +82,6 @@ def is_built(form) -> bool:
 def cached_forms() -> tuple:
     """The forms whose compiled programs are kept, least recently used first."""
     return tuple(_CACHE)
-
-
-def linear_form(problem, structure):
-    """The :class:`~recopt.optimizer.kkt.ConvexForm` this module solves, or None.
-
-    Parameters
-    ----------
-    problem : Problem
-    structure : Structure
-        The optimize call's structure (objective, N, parachute assignment, free variables).
-
-    Returns
-    -------
-    ConvexForm or None
-        A form whose rows are all linear in its coordinates: objective altitude or time,
-        alpha the only free variable, load-limited stages, no payload drag, no canopy,
-        N <= :data:`MAX_STAGES`, no limit of the other kind and no cutter limit (the
-        objective's own limit is judged on the re-evaluated design).
-    """
-    s = structure
-    key = (s, problem.min_drag_area_ratio is not None, problem.max_time is not None,
-           problem.altitude_limit is not None, problem.max_cutter_time is not None,
-           problem.payload_drag_area == 0.0, problem.final_drag_area is None)
-    if key not in _FORMS:
-        _FORMS[key] = _linear_form(problem, s)
-    return _FORMS[key]
-
-
-def _linear_form(problem, s):
-    if s.objective not in ("altitude", "time") or s.free_area or s.free_q0 or s.canopy \
-            or s.n > MAX_STAGES or problem.final_drag_area is not None:
-        return None
-    other = problem.max_time if s.objective == "altitude" else problem.altitude_limit
-    form = kkt.supported_form(s.objective, s.chutes,
-                              dar=problem.min_drag_area_ratio is not None,
-                              altitude_limit=other is not None and s.objective == "time",
-                              time_limit=other is not None and s.objective == "altitude",
-                              cutter_limit=problem.max_cutter_time is not None,
-                              payload_drag_area=problem.payload_drag_area, canopy=s.canopy)
-    if form is None or form.cutter_limit:
-        return None
-    return form
 
 
 class _Program(NamedTuple):

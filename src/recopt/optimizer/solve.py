@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 import time as _time
 from dataclasses import replace
 from typing import NamedTuple
@@ -304,10 +305,12 @@ def _solver_first(route) -> bool:
     and then the general path (the solver's point, its check and the diagnosis) answers
     whatever the compiled program finds. A program already built is tried first.
     """
-    from recopt.optimizer import compiled
-
-    return route is not None and route.baseline_misses_own and \
-        not compiled.is_built(route.form)
+    if route is None or not route.baseline_misses_own:
+        return False
+    # no program is built before the compiled module is imported, and a call that
+    # answers by the solver does not import it
+    compiled = sys.modules.get("recopt.optimizer.compiled")
+    return compiled is None or not compiled.is_built(route.form)
 
 
 def _compiled_or_solved(p, setup, baseline, weights, free, check, deadline):
@@ -408,10 +411,10 @@ class _Route(NamedTuple):
 
 def _route(p, s, baseline):
     """The :class:`_Route` of problem ``p`` and structure ``s``, or None when the compiled
-    interior point does not apply (:func:`recopt.optimizer.compiled.linear_form`)."""
-    from recopt.optimizer import compiled, kkt
+    interior point does not apply (:func:`recopt.optimizer.linear.linear_form`)."""
+    from recopt.optimizer import kkt, linear
 
-    form = compiled.linear_form(p, s)
+    form = linear.linear_form(p, s)
     if form is None:
         return None
     t_ref, z_ref = baseline_refs(baseline)
