@@ -134,7 +134,8 @@ def test_workers_fork_from_a_process_without_threads_else_from_a_fork_server():
     # a fork copies the calling thread only: with another thread running the workers come
     # from the fork server (a clean process), alone the batch process forks them itself
     code = ("import threading; from recopt.batch.pool import _context; "
-            "alone = _context(()).get_start_method(); stop = threading.Event(); "
+            "ctx = _context(()); alone = 'fork' if ctx is None else ctx.get_start_method(); "
+            "stop = threading.Event(); "
             "t = threading.Thread(target=stop.wait); t.start(); "
             "shared = _context(()).get_start_method(); stop.set(); t.join(); "
             "print(alone, shared)")

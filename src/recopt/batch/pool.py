@@ -80,7 +80,7 @@ def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, 
             last()
         return
     ctx = _context(preload)
-    if ctx.get_start_method() == "fork":
+    if ctx is None:
         _chunks_forked(task, shared, chunks, finished, workers, last)
         return
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -325,22 +325,25 @@ def _work(task, shared, chunk, tasks, results, main_pid) -> int:
 
 
 def _context(preload):
-    """The start method of the workers: a fork of this process when it runs no other
-    thread, else a fork server.
+    """How the workers start: None when they are forks of this process (it runs no other
+    thread; ``preload`` is imported here first), else the multiprocessing context of a
+    fork server.
 
     A fork copies only the calling thread, so with another thread running it could
     inherit a lock that thread holds; alone, this process forks safely, and its workers
     start with everything it has imported (the fork server imports ``preload`` anew,
     ~0.3 s of CPU before the first chunk, a serial cost that two workers cannot share).
+    The forks need nothing of multiprocessing, whose import is then not made.
     """
-    import multiprocessing as mp
     import threading
 
-    methods = mp.get_all_start_methods()
-    if "fork" in methods and threading.active_count() == 1:
+    if hasattr(os, "fork") and threading.active_count() == 1:
         for name in preload:  # what a fork-server worker would have imported
             import_module(name)
-        return mp.get_context("fork")
+        return None
+    import multiprocessing as mp
+
+    methods = mp.get_all_start_methods()
     if "forkserver" in methods:
         ctx = mp.get_context("forkserver")
         ctx.set_forkserver_preload(list(preload) + ["numpy"])
