@@ -21,7 +21,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import NamedTuple
 
 from recopt.core import staging
@@ -50,7 +50,6 @@ __all__ = ["CheckContext", "global_check", "compiled_dp_plan", "compiled_dp_chec
            "pair_check", "DeferredCheck"]
 
 
-@dataclass
 class CheckContext:
     """What the checks of one optimum need (kept on the result for :func:`check_value`).
 
@@ -71,13 +70,13 @@ class CheckContext:
         method gets what is left of it, and multi-start begins no start after it.
     """
 
-    problem: Problem
-    structure: Structure
-    weights: tuple
-    baseline: Design
-    design: Design | None
-    full: bool = False
-    deadline: float = math.inf
+    __slots__ = ("problem", "structure", "weights", "baseline", "design", "full", "deadline")
+
+    def __init__(self, problem: Problem, structure: Structure, weights: tuple,
+                 baseline: Design, design: Design | None, full: bool = False,
+                 deadline: float = math.inf):
+        self.problem, self.structure, self.weights = problem, structure, weights
+        self.baseline, self.design, self.full, self.deadline = baseline, design, full, deadline
 
     def time_left(self) -> float:
         """Seconds left of the call's time limit (at least 1 ms: a method then stops at

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 from recopt.optimizer import fatrop, ipopt
 from recopt.optimizer.baseline import clear_baselines
@@ -67,7 +66,6 @@ def get_solver(s: Structure):
     return built, time.perf_counter() - t0
 
 
-@dataclass
 class SolveOutcome:
     """What one solver call returned.
 
@@ -99,20 +97,19 @@ class SolveOutcome:
         solve path made it to judge the answer; kept so that it is not made twice.
     """
 
-    return_status: str
-    converged: bool
-    solve_time: float
-    build_time: float
-    iterations: int
-    constraints: list
-    layout: Layout
-    values: dict
-    x: list | None = None
-    lam_g: list | None = None
-    g: list | None = None
-    f: float = math.nan
-    note: str | None = None
-    design: Design | None = None
+    __slots__ = ("return_status", "converged", "solve_time", "build_time", "iterations",
+                 "constraints", "layout", "values", "x", "lam_g", "g", "f", "note", "design")
+
+    def __init__(self, return_status: str, converged: bool, solve_time: float,
+                 build_time: float, iterations: int, constraints: list, layout: Layout,
+                 values: dict, x: list | None = None, lam_g: list | None = None,
+                 g: list | None = None, f: float = math.nan, note: str | None = None,
+                 design: Design | None = None):
+        self.return_status, self.converged = return_status, converged
+        self.solve_time, self.build_time, self.iterations = solve_time, build_time, iterations
+        self.constraints, self.layout, self.values = constraints, layout, values
+        self.x, self.lam_g, self.g, self.f = x, lam_g, g, f
+        self.note, self.design = note, design
 
 
 def own_limit(s: Structure) -> float:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import operator
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 from recopt.core import staging
@@ -90,8 +90,7 @@ class Structure:
 _structure_fields = operator.attrgetter(*(f.name for f in fields(Structure)))
 
 
-@dataclass
-class Layout:
+class Layout(NamedTuple):
     """Where each decision variable is in x (single shooting, or FATROP's stage-wise x).
 
     Attributes
@@ -116,10 +115,10 @@ class Layout:
     tau: int | None
     size: int
     ocp: bool = False
-    equality: list = field(default_factory=list)
+    equality: list | tuple = ()
     stride: int = 0
     states: int = 0
-    tau_ocp: list = field(default_factory=list)
+    tau_ocp: list | tuple = ()
 
 
 class ConstraintInfo(NamedTuple):
