@@ -288,3 +288,23 @@ def test_what_the_caller_printed_before_the_workers_started_is_written_once():
     lines = out.stdout.splitlines()
     assert lines[0] == "before" and lines[-1] == "after", out.stdout + out.stderr
     assert sorted(lines[1:-1]) == [f"chunk {k} in a worker" for k in range(4)], out.stdout
+
+
+@pytest.mark.slow
+def test_a_caller_that_ignores_sigchld_gets_its_results_and_its_errors():
+    # with SIGCHLD ignored the kernel reaps the workers itself: no exit status is left
+    code = ("import os, signal\n"
+            "from recopt.batch.pool import WorkerError, run_chunks\n"
+            "signal.signal(signal.SIGCHLD, signal.SIG_IGN)\n"
+            "def task(shared, chunk):\n"
+            "    if shared and chunk == 2:\n"
+            "        os._exit(7)\n"
+            "    return chunk\n"
+            "got = []\n"
+            "run_chunks(task, False, range(6), got.append, workers=2)\n"
+            "print(sorted(got))\n"
+            "try:\n    run_chunks(task, True, range(6), got.append, workers=2)\n"
+            "except WorkerError as exc:\n    print('worker error:', exc)\n")
+    out = _run_script(code)
+    assert out.stdout.startswith("[0, 1, 2, 3, 4, 5]\nworker error: a worker process"), \
+        out.stdout + out.stderr

@@ -147,15 +147,20 @@ class _Worker:
 
         if self.exit_code is not None:
             return
-        if not _ends_within(self.pid, patience):
-            os.kill(self.pid, signal.SIGKILL)
-        self.exit_code = os.waitstatus_to_exitcode(os.waitpid(self.pid, 0)[1])
+        try:
+            if not _ends_within(self.pid, patience):
+                os.kill(self.pid, signal.SIGKILL)
+            self.exit_code = os.waitstatus_to_exitcode(os.waitpid(self.pid, 0)[1])
+        except (ChildProcessError, ProcessLookupError):  # reaped already: SIGCHLD ignored
+            self.exit_code = 0
 
     def ended(self) -> str:
         """How the worker ended, once its results' pipe has: it is reaped for that."""
         import signal
 
         self.reap(patience=1.0)  # the pipe ends with the process: it is ending now
+        if self.exit_code == 0:  # or reaped without its status
+            return "ended"
         if self.exit_code < 0:
             name = signal.Signals(-self.exit_code).name
             return f"was killed by signal {-self.exit_code} ({name})"
@@ -239,7 +244,10 @@ def _chunks_forked(task, shared, chunks, finished, workers, last):
     except BaseException:
         for worker in procs:
             if worker.exit_code is None:  # not yet reaped: its pid is still its own
-                os.kill(worker.pid, signal.SIGKILL)
+                try:
+                    os.kill(worker.pid, signal.SIGKILL)
+                except ProcessLookupError:  # reaped already: SIGCHLD ignored
+                    pass
         raise
     finally:
         for worker in procs:  # each has ended, or ends at the end of its pipe
