@@ -260,9 +260,11 @@ def pair_plan(p, s, objective):
     canopy bound does): N = 2, load-limited stages (the second may be an existing
     canopy), altitude or time. The DAR bounds the disreef q where both stages share one
     parachute stage and the second is load-limited."""
+    if s.free_area or s.free_q0 or s.n != 2:  # before importing the bound's modules
+        return None
     from recopt.globalcheck import pair
 
-    if s.free_area or s.free_q0 or s.n != 2 or not pair.applies(p, 2, objective):
+    if not pair.applies(p, 2, objective):
         return None
     if s.canopy and canopy_plan(p, s, objective) is not None:
         return None
