@@ -125,9 +125,13 @@ def _ordinals(data):
     field with the module's compact-protocol reader."""
     from recopt.batch import pqjoin
 
-    meta, _ = pqjoin._footer(data)
-    size, _, pos = pqjoin._list_header(pqjoin._top_fields(meta)[4][1], 0)
-    raw, found = pqjoin._top_fields(meta)[4][1], []
+    raw, _ = pqjoin._footer(data)
+    fid = pos = 0
+    while fid != 4:  # FileMetaData.row_groups
+        fid, kind, value = pqjoin._field(raw, pos, fid)
+        pos = pqjoin._skip(raw, value, kind)  # the end of the struct: type 0, refused
+    size, _, pos = pqjoin._list_header(raw, value)
+    found = []
     for _ in range(size):
         fid = 0
         while True:
@@ -139,3 +143,34 @@ def _ordinals(data):
                 found.append(pqjoin._zigzag(pqjoin._varint(raw, value)[0]))
             pos = pqjoin._skip(raw, value, kind)
     return found
+
+
+# A struct holding a field of every Thrift compact-protocol type, encoded by hand from the
+# protocol's specification (thrift/doc/specs/thrift-compact-protocol.md): a field header
+# is (id delta << 4) | type, or the type alone and the id as a zigzag varint after it
+_EVERY_TYPE = b"".join([
+    b"\x11", b"\x12",  # fields 1, 2: bool true, bool false (the value in the header)
+    b"\x13\x7f",  # 3: byte
+    b"\x14\x02", b"\x15\xac\x02",  # 4: i16 1; 5: i32 150 (a varint of two bytes)
+    b"\x16" + b"\xff" * 9 + b"\x01",  # 6: i64 of ten varint bytes
+    b"\x17" + bytes(8),  # 7: double
+    b"\x18\x03abc",  # 8: binary of three bytes
+    b"\x19\x21\x01\x02",  # 9: list of two bools (a byte each)
+    b"\x1a\x25\x02\x04",  # 10: set of two i32
+    b"\x1b\x02\x85\x01a\x02\x01b\x04",  # 11: map of two binary -> i32
+    b"\x1c\x15\x02\x1c\x00\x00",  # 12: struct {1: i32, 2: empty struct}
+    b"\x1d" + bytes(16),  # 13: uuid
+    b"\x05\xc8\x01\x02",  # 100 (a field id of its own, zigzag 200): i32
+    b"\x19\xfc\x0f" + b"\x00" * 15,  # 101: list of 15 empty structs (its long header)
+    b"\x00",  # the end of the struct
+])
+
+
+def test_skipping_a_struct_of_every_type_lands_after_it():
+    from recopt.batch import pqjoin
+
+    data = _EVERY_TYPE + b"\x99"  # a byte after it, which a skip must not reach
+    assert pqjoin._skip(data, 0, pqjoin._STRUCT) == len(_EVERY_TYPE)
+    for end in range(len(_EVERY_TYPE) - 1):  # cut anywhere, it runs past the bytes
+        with pytest.raises(IndexError):
+            pqjoin._skip(_EVERY_TYPE[:end], 0, pqjoin._STRUCT)

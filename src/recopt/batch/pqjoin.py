@@ -29,6 +29,7 @@ _TRUE, _FALSE, _BYTE, _I16, _I32, _I64, _DOUBLE, _BINARY, _LIST, _SET, _MAP, _ST
     range(1, 13)
 _UUID = 13
 _FIXED = {_BYTE: 1, _DOUBLE: 8, _UUID: 16}
+_VARINTS = frozenset((_I16, _I32, _I64))
 
 # parquet.thrift field ids (FileMetaData 3, 4; RowGroup 1, 5, 7; ColumnChunk 2, 3, 4, 6;
 # ColumnMetaData 9, 10, 11, 14): the row groups, and every absolute file offset in them
@@ -100,19 +101,27 @@ def _list_header(buf, pos):
 
 def _skip(buf, pos, kind):
     """The position after a value of ``kind`` at ``pos``."""
+    if kind == _STRUCT:
+        return _skip_struct(buf, pos)
+    if kind in _VARINTS:
+        return _skip_varint(buf, pos)
+    if kind == _BINARY:
+        size, pos = _varint(buf, pos)
+        return pos + size
     if kind in (_TRUE, _FALSE):  # a field's bool is in its header; a list's is a byte
         return pos
     if kind in _FIXED:
         return pos + _FIXED[kind]
-    if kind in (_I16, _I32, _I64):
-        return _varint(buf, pos)[1]
-    if kind == _BINARY:
-        size, pos = _varint(buf, pos)
-        return pos + size
     if kind in (_LIST, _SET):
         size, elem, pos = _list_header(buf, pos)
-        for _ in range(size):
-            pos = _skip(buf, pos, _BYTE if elem in (_TRUE, _FALSE) else elem)
+        if elem in (_TRUE, _FALSE):
+            return pos + size
+        if elem == _STRUCT:
+            for _ in range(size):
+                pos = _skip_struct(buf, pos)
+        else:
+            for _ in range(size):
+                pos = _skip(buf, pos, elem)
         return pos
     if kind == _MAP:
         size, pos = _varint(buf, pos)
@@ -122,14 +131,37 @@ def _skip(buf, pos, kind):
             for _ in range(size):
                 pos = _skip(buf, _skip(buf, pos, keys), values)
         return pos
-    if kind == _STRUCT:
-        fid = 0
-        while True:
-            fid, kind, pos = _field(buf, pos, fid)
-            if kind == 0:
-                return pos
-            pos = _skip(buf, pos, kind)
     raise ThriftError(f"unknown Thrift type {kind} at byte {pos}")
+
+
+def _skip_varint(buf, pos):
+    """The position after the varint at ``pos``."""
+    while buf[pos] & 0x80:
+        pos += 1
+    return pos + 1
+
+
+def _skip_struct(buf, pos):
+    """The position after the struct whose first field header is at ``pos``: the fields
+    of the kinds most footers hold (numbers, binaries, structs) skipped here, in one
+    loop, as skipping them takes most of the time :func:`row_groups` takes."""
+    while True:
+        header = buf[pos]
+        kind = header & 0x0F
+        pos += 1
+        if kind == 0:
+            return pos
+        if header < 0x10:  # a field id of its own (a zigzag varint) after the header
+            pos = _skip_varint(buf, pos)
+        if kind in _VARINTS:
+            pos = _skip_varint(buf, pos)
+        elif kind == _BINARY:
+            size, pos = _varint(buf, pos)
+            pos += size
+        elif kind == _STRUCT:
+            pos = _skip_struct(buf, pos)
+        else:
+            pos = _skip(buf, pos, kind)
 
 
 def _struct_pieces(buf, pos, rules, pieces):
@@ -138,27 +170,37 @@ def _struct_pieces(buf, pos, rules, pieces):
     (None); the position after the struct."""
     fid, start = 0, pos
     while True:
-        fid, kind, value = _field(buf, pos, fid)
+        header = buf[pos]
+        kind = header & 0x0F
         if kind == 0:
-            pieces.append(bytes(buf[start:value]))
-            return value
+            pieces.append(buf[start:pos + 1])
+            return pos + 1
+        if header >= 0x10:  # the field id's delta in the header (:func:`_field`)
+            fid, value = fid + (header >> 4), pos + 1
+        else:
+            fid, kind, value = _field(buf, pos, fid)
         rule = rules.get(fid)
         if rule is None:
-            pos = _skip(buf, value, kind)
+            if kind in _VARINTS:
+                pos = _skip_varint(buf, value)
+            elif kind == _STRUCT:
+                pos = _skip_struct(buf, value)
+            else:
+                pos = _skip(buf, value, kind)
         elif rule == _SHIFT or rule == _ORDINAL:
             if kind != (_I64 if rule == _SHIFT else _I16):
                 raise ThriftError(f"field {fid} at byte {pos}: type {kind}")
             raw, pos = _varint(buf, value)
-            pieces += [bytes(buf[start:value]), _zigzag(raw) if rule == _SHIFT else None]
+            pieces += [buf[start:value], _zigzag(raw) if rule == _SHIFT else None]
             start = pos
         elif kind == _STRUCT:
-            pieces.append(bytes(buf[start:value]))
+            pieces.append(buf[start:value])
             pos = start = _struct_pieces(buf, value, rule, pieces)
         elif kind == _LIST:
             size, elem, first = _list_header(buf, value)
             if elem != _STRUCT:
                 raise ThriftError(f"field {fid} at byte {pos}: a list of type {elem}")
-            pieces.append(bytes(buf[start:first]))
+            pieces.append(buf[start:first])
             pos = first
             for _ in range(size):
                 pos = _struct_pieces(buf, pos, rule, pieces)
@@ -175,18 +217,7 @@ def _footer(data):
     start = len(data) - 8 - size
     if not 4 <= start:
         raise ThriftError(f"a footer of {size} bytes in a file of {len(data)}")
-    return memoryview(data)[start:len(data) - 8], start
-
-
-def _top_fields(meta):
-    """field id -> (type, the bytes of its value) of a FileMetaData."""
-    fields, fid, pos = {}, 0, 0
-    while True:
-        fid, kind, value = _field(meta, pos, fid)
-        if kind == 0:
-            return fields
-        pos = _skip(meta, value, kind)
-        fields[fid] = (kind, bytes(meta[value:pos]))
+    return bytes(data[start:len(data) - 8]), start
 
 
 class Layout(NamedTuple):
@@ -215,24 +246,32 @@ def row_groups(data) -> Layout:
 
 
 def _layout(meta, start) -> Layout:
-    """The Layout of a file whose footer's metadata ``meta`` starts at ``start``."""
-    fields = _top_fields(meta)
-    if fields.get(_NUM_ROWS, (None,))[0] != _I64:
+    """The Layout of a file whose footer's metadata ``meta`` starts at ``start``: its
+    fields in one walk, the row groups' in pieces, the others' bytes as they are."""
+    head, rows, groups, fid, pos = {}, None, [], 0, 0
+    while True:
+        fid, kind, value = _field(meta, pos, fid)
+        if kind == 0:
+            break
+        if fid == _ROW_GROUPS:
+            if kind != _LIST:
+                raise ThriftError("FileMetaData.row_groups is not a list")
+            size, elem, pos = _list_header(meta, value)
+            if size and elem != _STRUCT:
+                raise ThriftError("FileMetaData.row_groups is not a list of structs")
+            for _ in range(size):
+                pieces = []
+                pos = _struct_pieces(meta, pos, _ROW_GROUP, pieces)
+                groups.append(pieces)
+            continue
+        pos = _skip(meta, value, kind)
+        if fid == _NUM_ROWS and kind == _I64:
+            rows = _zigzag(_varint(meta, value)[0])
+        else:
+            head[fid] = (kind, meta[value:pos])
+    if rows is None:
         raise ThriftError("FileMetaData has no num_rows")
-    rows = _zigzag(_varint(fields.pop(_NUM_ROWS)[1], 0)[0])
-    groups = []
-    if _ROW_GROUPS in fields:
-        kind, raw = fields.pop(_ROW_GROUPS)
-        if kind != _LIST:
-            raise ThriftError("FileMetaData.row_groups is not a list")
-        size, elem, pos = _list_header(raw, 0)
-        if size and elem != _STRUCT:
-            raise ThriftError("FileMetaData.row_groups is not a list of structs")
-        for _ in range(size):
-            pieces = []
-            pos = _struct_pieces(raw, pos, _ROW_GROUP, pieces)
-            groups.append(pieces)
-    return Layout(rows, len(MAGIC), start, groups, fields)
+    return Layout(rows, len(MAGIC), start, groups, head)
 
 
 def _group_bytes(pieces, shift, ordinal) -> bytes:
