@@ -424,8 +424,9 @@ def _constraints(s, chute_row, g, count, parachute_count):
 
 
 def _column(v, shape):
-    """A value of every case: an array over them as it is, a number repeated."""
-    return np.broadcast_to(np.asarray(v, dtype=float), shape)
+    """A value of every case: an array over them as it is, a number repeated (a view)."""
+    v = np.asarray(v, dtype=float)
+    return v if v.shape == shape else np.broadcast_to(v, shape)
 
 
 def _cutter_time(s, chute_row, count):
@@ -468,15 +469,15 @@ def _finite(values):
 
 def _met(name, value, limit, sense):
     """(met, margin) of a constraint on arrays, as :attr:`recopt.procedure.Constraint.met`
-    judges one value: never met where the value is not finite."""
+    judges one value: never met where the value is not finite (the caller silences
+    numpy's invalid-value warnings: one state for all the constraints)."""
     finite = np.isfinite(value)
-    with np.errstate(invalid="ignore"):
-        margin = limit - value if sense == "<=" else value - limit
-        if sense == ">":
-            return finite & (margin > 0.0), margin
-        if name in EXACT_CONSTRAINTS:
-            return finite & (margin >= 0.0), margin
-        return finite & (margin >= -CONSTRAINT_RTOL * np.maximum(1.0, np.abs(limit))), margin
+    margin = limit - value if sense == "<=" else value - limit
+    if sense == ">":
+        return finite & (margin > 0.0), margin
+    if name in EXACT_CONSTRAINTS:
+        return finite & (margin >= 0.0), margin
+    return finite & (margin >= -CONSTRAINT_RTOL * np.maximum(1.0, np.abs(limit))), margin
 
 
 @dataclass
@@ -491,8 +492,10 @@ class _Verdicts:
         """Add the verdicts of ``constraints`` (:func:`_constraints`) on the cases ``rows``,
         whose columns are ``sub``; sentences are built for the violated ones only."""
         undefined = {}
-        for name, desc, value, limit, sense, kind in constraints:
-            met, margin = _met(name, value, limit, sense)
+        with np.errstate(invalid="ignore"):  # inf - inf: a NaN margin, never met
+            judged = [_met(name, value, limit, sense)
+                      for name, _, value, limit, sense, _ in constraints]
+        for (name, desc, value, limit, sense, kind), (met, margin) in zip(constraints, judged):
             bad = np.nonzero(~met)[0]
             if not bad.size:
                 continue
@@ -523,26 +526,32 @@ def design_group(seq, g) -> dict:
 
     count = len(seq.alpha)
     k = g["deployment_q"].shape[0]
-    s = {name: [np.broadcast_to(np.asarray(v, dtype=float), (k,)) for v in getattr(seq, name)]
+    s = {name: [_column(v, (k,)) for v in getattr(seq, name)]
          for name in ("alpha", "drag_area", "q_terminal", "q_disreef", "load", "t", "z")}
     s["q0"] = g["deployment_q"]
     s["total_time"], s["altitude_loss"] = s["t"][-1], s["z"][-1]
     s["final_q"] = s["q_disreef"][-1]
     chute = _parachutes(s["drag_area"], g["min_drag_area_ratio"], g["max_parachute_stages"])
-    layouts, which = np.unique(chute, axis=0, return_inverse=True)
-    which = which.reshape(-1)
+    if (chute == chute[0]).all():  # one layout, as most groups have: no sort, no copies
+        layouts = [(chute[0].tolist(), None)]
+    else:
+        unique, which = np.unique(chute, axis=0, return_inverse=True)
+        which = which.reshape(-1)
+        layouts = [(row, np.nonzero(which == j)[0]) for j, row in enumerate(unique.tolist())]
     verdicts = _Verdicts(np.ones(k, dtype=bool), np.zeros(k, dtype=np.int64),
                          [[] for _ in range(k)])
     cutter = np.zeros(k)
     parachutes = np.zeros(k, dtype=int)
-    for j, row in enumerate(layouts.tolist()):
-        rows = np.nonzero(which == j)[0]
-        sub = {name: ([v[rows] for v in val] if isinstance(val, list) else val[rows])
-               for name, val in s.items()}
+    for row, rows in layouts:
+        if rows is None:  # every case
+            rows, sub, gs = np.arange(k), dict(s), g
+        else:
+            sub = {name: ([v[rows] for v in val] if isinstance(val, list) else val[rows])
+                   for name, val in s.items()}
+            gs = {name: (None if v is None else v[rows]) for name, v in g.items()}
         sub["cutter_time"] = _cutter_time(sub, row, count)
         cutter[rows] = sub["cutter_time"]
         parachutes[rows] = max(row)
-        gs = {name: (None if v is None else v[rows]) for name, v in g.items()}
         verdicts.judge(sub, rows, _constraints(sub, row, gs, count, max(row)))
     with np.errstate(all="ignore"):
         args = (g["deployment_q"], g["final_q"], g["weight"], g["design_limit_load"],
