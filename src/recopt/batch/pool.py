@@ -298,6 +298,7 @@ def _work(task, shared, chunk, tasks, results, main_pid) -> int:
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C: the main process stops it
     exit_when_gone(main_pid)  # no worker computes on for a main process that is gone
+    _keep_freed_memory()
     source, sink = os.fdopen(tasks, "rb"), os.fdopen(results, "wb")
     try:
         while True:
@@ -330,6 +331,33 @@ def _work(task, shared, chunk, tasks, results, main_pid) -> int:
                 stream.flush()
             except (OSError, ValueError):
                 pass
+
+
+#: glibc's mallopt parameters, and the largest values its own dynamic rule sets them to
+#: (M_MMAP_THRESHOLD: 32 MiB on 64-bit systems; M_TRIM_THRESHOLD: twice that)
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_MMAP_THRESHOLD_MAX = 32 << 20
+
+
+def _keep_freed_memory() -> None:
+    """Let this process's malloc keep for its next allocations the memory it frees, where
+    the C library is glibc (elsewhere its allocator's own policy stays).
+
+    By default glibc maps each large block (from 128 KiB) on its own and unmaps it when
+    freed, and gives the free top of its heap back to the system: a chunk's arrays then
+    fault fresh pages in again in every chunk, and within one. glibc raises both
+    thresholds itself as large blocks are freed, up to the values set here at once; a
+    worker computes chunks of one size one after another, so the memory kept is about
+    what its largest chunk needs, which it would take again anyway.
+    """
+    import ctypes
+
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # no such call: not glibc
+        return
+    mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_MAX)
+    mallopt(_M_TRIM_THRESHOLD, 2 * _MMAP_THRESHOLD_MAX)
 
 
 def _context(preload):
