@@ -246,3 +246,17 @@ def test_a_chunk_of_finite_columns_imports_no_masked_arrays(tmp_path):
     rows, nulls, counts, masked = done.stdout.split()
     assert (rows, nulls, masked) == ("500", "0", "False") and int(counts) > 1, \
         done.stdout + done.stderr
+
+
+@pytest.mark.parametrize("limits", [[60.0, 60.0, 60.0], [60.0, 61.5, 60.0],
+                                    [math.nan, math.nan, math.nan], [math.inf] * 3])
+def test_violation_sentences_equal_the_templates_case_by_case(limits):
+    # the reference: recopt.procedure.violation_format filled case by case, as documented
+    # there; a description with braces, which the template escapes, checks the escapes
+    from recopt.batch.columns import _sentences
+    from recopt.procedure import violation_format
+
+    template = violation_format("total {time} of the stages", "<=", "time")
+    values, margins = [61.25, 1e7, -0.0], [1.25, 9999940.0, 60.0]
+    expected = [template.format(v, lim, m) for v, lim, m in zip(values, limits, margins)]
+    assert list(_sentences(template, values, limits, margins)) == expected

@@ -20,7 +20,9 @@ import json
 import math
 import time
 from dataclasses import dataclass
+from itertools import repeat
 from pathlib import Path
+from string import Formatter
 from types import SimpleNamespace
 
 import numpy as np
@@ -480,6 +482,35 @@ def _met(name, value, limit, sense):
     return finite & (margin >= -CONSTRAINT_RTOL * np.maximum(1.0, np.abs(limit))), margin
 
 
+def _sentences(template, values, limits, margins):
+    """``template.format(value, limit, margin)`` of each case (the lists' items; fields 0,
+    1, 2 of :func:`recopt.procedure.violation_format`), the limit written into the
+    template once where every case has the same (most limits are not swept)."""
+    if limits and limits.count(limits[0]) == len(limits):
+        return map(_with_field(template, "1", limits[0]).format, values, repeat(None), margins)
+    return map(template.format, values, limits, margins)
+
+
+def _with_field(template, field, value) -> str:
+    """The ``str.format`` template ``template`` with its field ``field`` written in, as
+    ``template.format`` would write ``value`` there; its other fields left to fill."""
+    formatter, out = Formatter(), []
+    for literal, name, spec, conversion in formatter.parse(template):
+        out.append(_escaped(literal))
+        if name == field:
+            out.append(_escaped(formatter.format_field(
+                formatter.convert_field(value, conversion), spec)))
+        elif name is not None:
+            out.append("{" + name + (f"!{conversion}" if conversion else "")
+                       + (f":{spec}" if spec else "") + "}")
+    return "".join(out)
+
+
+def _escaped(text) -> str:
+    """``text`` as a literal of a ``str.format`` template."""
+    return text.replace("{", "{{").replace("}", "}}")
+
+
 @dataclass
 class _Verdicts:
     """Every case's verdict, built constraint by constraint."""
@@ -503,8 +534,8 @@ class _Verdicts:
             self.bits[rows[bad]] |= _BIT[name]
             finite = np.isfinite(value[bad])
             shown = bad[finite]  # each case takes at most one sentence per constraint
-            sentences = map(violation_format(desc, sense, kind).format, value[shown].tolist(),
-                            limit[shown].tolist(), np.abs(margin[shown]).tolist())
+            sentences = _sentences(violation_format(desc, sense, kind), value[shown].tolist(),
+                                   limit[shown].tolist(), np.abs(margin[shown]).tolist())
             for i, text in zip(rows[shown].tolist(), sentences):
                 self.texts[i].append(text)
             for b in bad[~finite].tolist():
