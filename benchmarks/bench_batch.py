@@ -21,7 +21,7 @@ machine (printed with it); nothing here is a pass/fail test.
    (the rest is its event loops); the shipped
    10,000-case sweep case by case (``vectorize=False``) for reference; a batch of
    optimized designs (objective altitude, alphas); and a longer series of 1 against 2 workers
-   alone, in turn (:func:`bench_series`).
+   alone, in turn, at 100,000 and at 1,000,000 cases (:func:`bench_series`).
 3. Peak memory of a 100,000-case design batch run as a subprocess (``recopt batch``,
    2 workers): the peak of the summed RSS of the process tree, sampled with psutil
    every 50 ms, the parent's ru_maxrss and the largest single child process (the
@@ -493,18 +493,21 @@ def bench_pair(quick: bool) -> dict:
 
 #: one-worker runs of the series of 1 against 2 workers, each between two 2-worker runs
 SERIES_PAIRS = 8
+#: the same at ten times the cases (fewer runs: a run takes ten times as long)
+LARGE_CASES, LARGE_PAIRS = 1_000_000, 2
 
 
-def bench_series(quick: bool) -> dict:
+def bench_series(quick: bool, cases: int = 100_000, pairs: int = SERIES_PAIRS) -> dict:
     """A longer series of the design-only sweep with 2 and 1 local workers only, in
     turn (2, 1, 2, 1, ..., 2): each 1-worker run against the mean of the two 2-worker
     runs beside it. The rounds of :func:`bench_scaling` give one such ratio each, among
     Dask and CSV runs; this gives :data:`SERIES_PAIRS` more, close together in time, so
     the median and the spread of the ratio say more than five figures can on a host
     whose speed drifts from one run to the next."""
-    pairs = 1 if quick else SERIES_PAIRS
+    if quick:
+        cases, pairs = cases // 5, 1
     with tempfile.TemporaryDirectory() as tmp:
-        path = _design_sweep(Path(tmp) / "design.toml", 20_000 if quick else 100_000)
+        path = _design_sweep(Path(tmp) / "design.toml", cases)
         out = os.path.join(tmp, "series.parquet")
         _timed_run(path, out, "2")  # untimed: the file cache
         two, one = [_timed_run(path, out, "2")], []
@@ -612,6 +615,33 @@ def bench_memory(cases: int) -> dict:
     return {"cases": int(ran), "rows": rows, "seconds": float(seconds),
             "tree_peak_mib": peak / 2**20, "parent_maxrss_mib": int(me) / 1024,
             "worker_peak_mib": single / 2**20, "parquet_mib": size / 2**20}
+
+
+def _series_lines(series, rounds) -> list:
+    """The table and the summary of a :func:`bench_series` run (``rounds``: the per-round
+    ratios of the same sweep's rounds, counted with it, or None)."""
+    lines = ["", f"### 2 workers over 1: a longer series, {series['cases']:,} cases", "",
+             f"The design-only sweep above at {series['cases']:,} cases (Parquet output), "
+             f"{len(series['one'])} runs of 1 worker, each between two runs of 2 workers (2, 1, "
+             "2, ..., 2, right after each other, nothing else in between; each a fresh "
+             "process as above): each 1-worker run over the mean of the two beside it.", "",
+             "| pair | 1 worker wall [s] | its workers CPU [s] | 2 workers wall, before / "
+             "after [s] | their workers CPU [s] | 2 over 1 | load |",
+             "|---:|---:|---:|---:|---:|---:|---:|"]
+    for k, (x, ratio) in enumerate(zip(series["one"], series["ratios"])):
+        a, b = series["two"][k], series["two"][k + 1]
+        lines.append(f"| {k + 1} | {x['wall']:.2f} | {x['workers_cpu']:.3f} | "
+                     f"{a['wall']:.2f} / {b['wall']:.2f} | {a['workers_cpu']:.3f} / "
+                     f"{b['workers_cpu']:.3f} | {ratio:.2f}x | {x['load']:.1f} |")
+    ranked = sorted(series["ratios"])
+    summary = (f"2 workers over 1 in this series: median **{series['median']:.2f}x**, "
+               f"{ranked[0]:.2f}-{ranked[-1]:.2f}x, "
+               f"{sum(r >= 1.8 for r in ranked)} of {len(ranked)} pairs >= 1.8x")
+    if rounds:
+        both = ranked + rounds
+        summary += (f"; with the {len(rounds)} rounds above, {sum(r >= 1.8 for r in both)} "
+                    f"of {len(both)} >= 1.8x, median {statistics.median(both):.2f}x")
+    return lines + ["", summary + "."]
 
 
 def main(argv=None) -> int:
@@ -731,28 +761,8 @@ def main(argv=None) -> int:
               + f"; load {pair['load']:.1f} at the end): what two workers cost each other "
               "through what the cores share (the caches above each core's own, memory), "
               "before the pool, the part files and the merge."]
-    series = bench_series(args.quick)
-    lines += ["", "### 2 workers over 1: a longer series", "",
-              f"The same {series['cases']:,}-case sweep (Parquet output), {len(series['one'])} "
-              "runs of 1 worker, each between two runs of 2 workers (2, 1, 2, ..., 2, right "
-              "after each other, nothing else in between; each a fresh process as above): "
-              "each 1-worker run over the mean of the two beside it.", "",
-              "| pair | 1 worker wall [s] | its workers CPU [s] | 2 workers wall, before / "
-              "after [s] | their workers CPU [s] | 2 over 1 | load |",
-              "|---:|---:|---:|---:|---:|---:|---:|"]
-    for k, (x, ratio) in enumerate(zip(series["one"], series["ratios"])):
-        a, b = series["two"][k], series["two"][k + 1]
-        lines.append(f"| {k + 1} | {x['wall']:.2f} | {x['workers_cpu']:.3f} | "
-                     f"{a['wall']:.2f} / {b['wall']:.2f} | {a['workers_cpu']:.3f} / "
-                     f"{b['workers_cpu']:.3f} | {ratio:.2f}x | {x['load']:.1f} |")
-    ranked = sorted(series["ratios"])
-    lines += ["", f"2 workers over 1 in this series: median **{series['median']:.2f}x**, "
-              f"{ranked[0]:.2f}-{ranked[-1]:.2f}x, "
-              f"{sum(r >= 1.8 for r in ranked)} of {len(ranked)} pairs >= 1.8x; with the "
-              f"{len(sc['speedup_2_over_1'])} rounds above, "
-              f"{sum(r >= 1.8 for r in ranked + sc['speedup_2_over_1'])} of "
-              f"{len(ranked) + len(sc['speedup_2_over_1'])} >= 1.8x, median "
-              f"{statistics.median(ranked + sc['speedup_2_over_1']):.2f}x."]
+    lines += _series_lines(bench_series(args.quick), sc["speedup_2_over_1"])
+    lines += _series_lines(bench_series(args.quick, LARGE_CASES, LARGE_PAIRS), None)
     thr = bench_throughput(args.quick)
     lines += ["", "## Case by case, and optimized designs", "",
               "10,000-case sweep `problems/sweeps/rpv_envelope_10k.toml` (design only, one "
