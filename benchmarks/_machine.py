@@ -13,6 +13,7 @@ Nothing here is imported by the package or the tests.
 
 from __future__ import annotations
 
+import datetime
 import os
 import platform
 import subprocess
@@ -58,8 +59,9 @@ def machine_lines(libraries=LIBRARIES) -> list:
     -------
     list of str
         ``- nproc: ...``, ``- CPU: ...`` (``lscpu`` Model name), ``- memory: ... GiB``,
-        ``- load average (1, 5, 15 min): ...`` (when this is called: call it at the start of
-        the run), ``- OS: ...`` and ``- Python ..., <library> <version>, ...``.
+        ``- load average (1, 5, 15 min): ...`` and ``- started: ... UTC`` (when this is
+        called: call it at the start of the run), ``- OS: ...`` and ``- Python ...,
+        <library> <version>, ...``.
     """
     nproc = _run(["nproc"]).strip() or str(os.cpu_count())
     model = next((line.split(":", 1)[1].strip() for line in _run(["lscpu"]).splitlines()
@@ -72,6 +74,7 @@ def machine_lines(libraries=LIBRARIES) -> list:
         f"- CPU: {model}",
         f"- memory: {mem:.1f} GiB",
         f"- load average (1, 5, 15 min): {load} (other processes may share the cores)",
+        f"- started: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC",
         f"- OS: {platform.platform()}",
         f"- Python {platform.python_version()}, {versions}",
     ]

@@ -45,9 +45,13 @@ def main(argv=None) -> int:
         runs.append((script.name, proc.returncode, time.perf_counter() - t))
     lines = ["# recopt benchmarks", "",
              f"Written by `benchmarks/run_all.py{' --quick' if args.quick else ''}` on "
-             f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC. Every "
-             "figure was measured in this run on this machine; ratios are taken within one "
-             "run. Other processes may share the machine: see the load average.", "",
+             f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC. "
+             + ("Every figure was measured in this run on this machine"
+                if not args.only else "The scripts listed below ran in this run on this "
+                "machine; every other section is the results file of an earlier run (its "
+                "Machine list says when it started)")
+             + "; ratios are taken within one run. Other processes may share the machine: "
+             "see the load average.", "",
              "## Machine", "", *header, "", "## Benchmarks run", "",
              "| script | exit | wall [s] |", "|---|---:|---:|"]
     lines += [f"| {name} | {rc} | {sec:.1f} |" for name, rc, sec in runs]
