@@ -181,12 +181,7 @@ def _struct_pieces(buf, pos, rules, pieces):
             fid, kind, value = _field(buf, pos, fid)
         rule = rules.get(fid)
         if rule is None:
-            if kind in _VARINTS:
-                pos = _skip_varint(buf, value)
-            elif kind == _STRUCT:
-                pos = _skip_struct(buf, value)
-            else:
-                pos = _skip(buf, value, kind)
+            pos = _skip(buf, value, kind)
         elif rule == _SHIFT or rule == _ORDINAL:
             if kind != (_I64 if rule == _SHIFT else _I16):
                 raise ThriftError(f"field {fid} at byte {pos}: type {kind}")
