@@ -388,7 +388,7 @@ def _context(preload):
 
 
 @contextmanager
-def frozen_heap(enabled=True):
+def frozen_heap():
     """While inside, the garbage collector of this process leaves the objects that it
     has now out of its collections (``gc.freeze``); they are collected again afterwards.
 
@@ -400,13 +400,13 @@ def frozen_heap(enabled=True):
     them nor write to their headers (which would copy every page they lie on). Around a
     Dask task's chunks: the worker's collections walk only what the chunks and its event
     loop make meanwhile (the chunks' objects still count towards its next full
-    collection, which then comes outside the task). Nothing is done when ``enabled`` is
-    false or objects are frozen already (by the caller, or by another task of the same
-    worker, which unfreezes them when it ends).
+    collection, which then comes outside the task). Nothing is done when objects are
+    frozen already (by the caller, or by another task of the same worker, which
+    unfreezes them when it ends).
     """
     import gc
 
-    if not enabled or gc.get_freeze_count():
+    if gc.get_freeze_count():
         yield
         return
     gc.freeze()
