@@ -125,14 +125,16 @@ if "scheduler" in kwargs:  # the client library, as a Dask user's process has it
     client_import = time.perf_counter() - t
 import recopt.batch.pool as chunk_pool
 import recopt.batch.runner as runner
-pool = {}  # the parent's CPU clock when the chunks start running and when the last ends
+pool = {}  # the parent's CPU clocks when the chunks start running and when the last ends
+def clocks():  # the process's, and its main thread's (which runs the batch)
+    return time.process_time(), time.thread_time()
 run_chunks = runner._run
 def timed_run(*args):
     *args, last = args
     def timed_last():  # the outputs' end, after the last chunk: serial
-        pool["end"] = time.process_time()
+        pool["end"] = clocks()
         last()
-    pool["start"] = time.process_time()
+    pool["start"] = clocks()
     return run_chunks(*args, timed_last)
 runner._run = timed_run
 context = chunk_pool._context
@@ -140,19 +142,19 @@ def timed_context(preload):  # local workers: they start after the imports they 
     try:
         return context(preload)
     finally:
-        pool["start"] = time.process_time()
+        pool["start"] = clocks()
 chunk_pool._context = timed_context
 output = {"out" if sys.argv[2].endswith(".csv") else "parquet": sys.argv[2]}
 print("ready", flush=True)  # the caller reads the cluster's CPU clocks, then answers
 sys.stdin.readline()
 load = os.getloadavg()[0]
-t, c = time.perf_counter(), time.process_time()
+t, (c, m) = time.perf_counter(), clocks()
 s = run_batch(sys.argv[1], progress=False, **output, **kwargs)
-wall, cpu = time.perf_counter() - t, time.process_time() - c
+wall, (cpu, main) = time.perf_counter() - t, [b - a for a, b in zip((c, m), clocks())]
 kids = resource.getrusage(resource.RUSAGE_CHILDREN)  # the local workers, joined by now
-during = pool["end"] - pool["start"]
+during, main_during = [b - a for a, b in zip(pool["start"], pool["end"])]
 print(s.ran, wall, load, os.getloadavg()[0], cpu, kids.ru_utime + kids.ru_stime, client_import,
-      during)
+      during, main, main_during)
 """
 
 _CLUSTER_SCRIPT = r"""
@@ -262,7 +264,7 @@ def _timed_run(path, out, where, cluster=None) -> dict:
             scheduler_cpu = _own_cpu(cluster.pid) - scheduler_before
     if proc.returncode:
         raise RuntimeError(f"the timed run failed (exit {proc.returncode}): {figures}")
-    ran, wall, load, load_end, cpu, kids, client, during = figures.split()
+    ran, wall, load, load_end, cpu, kids, client, during, main, main_during = figures.split()
     if cluster is None:  # local workers: each one's work is its tasks'
         workers_cpu = tasks_cpu = float(kids)
         scheduler_cpu = 0.0
@@ -270,7 +272,8 @@ def _timed_run(path, out, where, cluster=None) -> dict:
     return {"cases": int(ran), "wall": float(wall), "load": float(load),
             "load_end": float(load_end), "parent_cpu": float(cpu), "workers_cpu": workers_cpu,
             "tasks_cpu": tasks_cpu, "scheduler_cpu": scheduler_cpu,
-            "parent_during": float(during),
+            "parent_during": float(during), "main_cpu": float(main),
+            "main_during": float(main_during),
             "client_import": float(client)}
 
 
@@ -382,9 +385,12 @@ def _ratios(runs, rounds) -> dict:
         # 1 worker takes serial + max(workers, parent during), 2 take serial +
         # (workers + parent during) / 2 (each the median over rounds): the scaling the
         # work allows, whatever the load
+        # the parent's work is its main thread's: the process's CPU also counts the
+        # thread that numpy's OpenBLAS starts at import and that spins on until some
+        # tens of milliseconds after it, on the core that no chunk uses yet
         def parts(runs):
-            during = med([x["parent_during"] for x in runs])
-            return med([x["parent_cpu"] for x in runs]) - during, during, \
+            during = med([x["main_during"] for x in runs])
+            return med([x["main_cpu"] for x in runs]) - during, during, \
                 med([x["workers_cpu"] for x in runs])
 
         serial1, during1, workers1 = parts(one)
@@ -424,6 +430,7 @@ def _ratios(runs, rounds) -> dict:
         "client_import": med([x["client_import"] for x in dask + quiet]),
         "median_cpu": {k: (med([x["parent_cpu"] for x in v]), med([x["workers_cpu"] for x in v]))
                        for k, v in runs.items()},
+        "median_main_cpu": {k: med([x["main_cpu"] for x in v]) for k, v in runs.items()},
         "median_tasks_cpu": {k: med([x["tasks_cpu"] for x in v]) for k, v in runs.items()},
         "median_scheduler_cpu": {k: med([x["scheduler_cpu"] for x in v]) for k, v in runs.items()},
     }
@@ -712,11 +719,18 @@ def main(argv=None) -> int:
               + fmt(f"{k} {p:.3f} s, {w:.3f} s" for k, (p, w) in sc["median_cpu"].items()) + ".",
               "2 workers over 1 (wall-time ratio, per round): "
               + fmt(f"{x:.2f}x" for x in sc["speedup_2_over_1"])
-              + f"; from the CPU times on 2 cores (the parent's CPU before and after the "
-              "chunks run is serial, while they run it shares the cores: 1 worker takes "
+              + "; from the CPU times on 2 cores (the CPU of the parent's main thread, "
+              "which runs the batch, before and after the chunks run is serial, while they "
+              "run it shares the cores: 1 worker takes "
               "serial + max(workers, parent during), 2 workers serial + (workers + parent "
               "during) / 2; no core ever idle, so an upper bound of the wall-time "
-              f"ratio on a quiet machine): {sc['cpu_model_2_over_1']:.2f}x of the medians, "
+              "ratio on a quiet machine; the main thread's CPU, medians: "
+              + fmt(f"{k} {v:.3f} s" for k, v in sc["median_main_cpu"].items()
+                    if k.startswith("local"))
+              + ", against the process's in the table, which also counts the thread that "
+              "numpy's OpenBLAS starts at import and that spins on for some tens of "
+              "milliseconds after it, on a core that no chunk uses yet): "
+              f"{sc['cpu_model_2_over_1']:.2f}x of the medians, "
               "per round (its 1-worker run and the two 2-worker runs beside it): "
               + fmt(f"{x:.2f}x" for x in sc["cpu_model_per_round"]) + ". "
               "With the CSV output (the workers encode its rows): "
