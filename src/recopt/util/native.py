@@ -4,13 +4,14 @@ machine until the compiled code is in.
 An SX Function called through CasADi's virtual machine runs its instruction list one
 interpreted instruction at a time; the same Function generated as C
 (``casadi.CodeGenerator``), compiled to a shared library and loaded with
-``casadi.external`` computes the same numbers several times faster. Compiling costs a
-second or two of a compiler's time, so a :class:`Compiled` handle serves the virtual
-machine's Function until it has been called :data:`NATIVE_AFTER` times in this process,
-then writes the C source and starts the compiler in the background (a subprocess, no
-thread), polls it at later calls and, once the library is built and loaded, checks it:
-the first call after the load runs both Functions on that call's inputs and keeps the
-compiled one only if every output agrees with the virtual machine's (:data:`RTOL`).
+``casadi.external`` computes the same numbers without the interpreter's cost per
+instruction. Compiling costs far more than a call, so a :class:`Compiled` handle serves
+the virtual machine's Function until it has been called :data:`NATIVE_AFTER` times in
+this process, then writes the C source and starts the compiler in the background (a
+subprocess, no thread), polls it at later calls and, once the library is built and
+loaded, checks it: the first call after the load runs both Functions on that call's
+inputs and keeps the compiled one only if every output agrees with the virtual
+machine's (:data:`RTOL`).
 Anything that fails (no compiler, a compiler error or time-out, a library that does not
 load or disagrees) leaves the virtual machine's Function in place for good; nothing is
 raised, and no call waits for the compiler unless asked (:meth:`Compiled.ready`,
@@ -46,13 +47,12 @@ __all__ = ["BUILD_TIMEOUT", "FLAGS", "MAX_BUILDS", "MAX_BYTES", "NATIVE_AFTER", 
            "compiler", "enabled", "prepare"]
 
 #: calls served by the virtual machine before the compiler starts. Writing the C source
-#: is the one cost a call pays (about 2.8 us per SX instruction, 30 ms for the largest
-#: Function), and the compiled code saves about 5 ns per instruction and call (58 us of
-#: 66 us for that Function), so the source is repaid after about 560 calls whatever the
-#: Function's size: compiling after as many calls as would have repaid it (the
-#: rent-or-buy rule) never costs a caller more than twice the best choice made knowing
-#: the number of calls in advance. The compiler's own time (about 140 us per
-#: instruction) is spent by another process
+#: is the one cost a call pays, and both it and what the compiled code saves per call
+#: grow with the Function's instructions, so the calls that repay the source are about
+#: the same whatever the Function's size: compiling after as many calls as would have
+#: repaid it (the rent-or-buy rule) never costs a caller more than twice the best choice
+#: made knowing the number of calls in advance. The compiler's own time is spent by
+#: another process (docs/theory.md, "When compiled code pays", has the figures)
 NATIVE_AFTER = 512
 #: longest a compiler may run [s] before it is killed (then the VM serves for good)
 BUILD_TIMEOUT = 60.0
@@ -61,9 +61,10 @@ BUILD_TIMEOUT = 60.0
 #: with the caller and run past BUILD_TIMEOUT; a handle without a free slot keeps
 #: counting and starts at one of its later calls
 MAX_BUILDS = os.cpu_count() or 1
-#: -O1: on the largest Function (10,450 instructions, 222 KB of C) gcc 12 takes 1.45 s
-#: and the call 8.3 us, -O2 2.07 s and 7.8 us (-O0: 0.48 s, 25 us); no contraction of
-#: a * b + c into a fused multiply-add, so the compiled code rounds as the VM does
+#: -O1: nearly all of -O2's speed of the call for far less of the compiler's time, where
+#: -O0 leaves much of the speed behind (docs/theory.md, "When compiled code pays"); no
+#: contraction of a * b + c into a fused multiply-add, so the compiled code rounds as
+#: the VM does
 FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")
 #: relative agreement of every output with the VM's at the check of a loaded library:
 #: the same operations in the same order with the same libm round alike; the bound
