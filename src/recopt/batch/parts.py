@@ -38,7 +38,7 @@ def arrow_array(values, kind):
     or of a numpy array of numbers (a masked array: empty where masked).
 
     Built from numpy buffers: ``pyarrow.array`` imports pandas, when installed, to test
-    for its types, a fixed cost of some 0.3 s of CPU in every worker process.
+    for its types, a fixed cost in every worker process.
     """
     from itertools import repeat
     from operator import is_not

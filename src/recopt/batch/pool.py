@@ -367,8 +367,8 @@ def _context(preload):
 
     A fork copies only the calling thread, so with another thread running it could
     inherit a lock that thread holds; alone, this process forks safely, and its workers
-    start with everything it has imported (the fork server imports ``preload`` anew,
-    ~0.3 s of CPU before the first chunk, a serial cost that two workers cannot share).
+    start with everything it has imported (the fork server imports ``preload`` anew
+    before the first chunk, a serial cost that two workers cannot share).
     The forks need nothing of multiprocessing, whose import is then not made.
     """
     import threading
@@ -393,9 +393,9 @@ def frozen_heap():
     has now out of its collections (``gc.freeze``); they are collected again afterwards.
 
     A collection of the oldest generation walks every object that the collector tracks,
-    those of the imported modules too: tens of milliseconds of CPU in a process that has
-    imported numpy and pyarrow (and, a Dask worker, distributed and tornado), and a
-    chunk's many short-lived lists trigger such collections. Around the forks of a local
+    those of the imported modules too (numpy and pyarrow, and in a Dask worker
+    distributed and tornado; docs/batch.md has what it costs), and a chunk's many
+    short-lived lists trigger such collections. Around the forks of a local
     pool: the workers inherit the frozen objects and keep them frozen, so they never walk
     them nor write to their headers (which would copy every page they lie on). Around a
     Dask task's chunks: the worker's collections walk only what the chunks and its event
@@ -484,8 +484,8 @@ DASK_INLINE_BYTES = 64 * 1024
 def dask_groups(chunks: list, slots: int) -> list:
     """``chunks`` cut into runs of consecutive chunks, one Dask task each.
 
-    Dask spends milliseconds of CPU on every task (the client's submit and gather, the
-    scheduler's transitions, the worker's execution and reports), CPU the chunks share
+    Dask spends CPU on every task, whatever it computes (the client's submit and gather,
+    the scheduler's transitions, the worker's execution and reports), CPU the chunks share
     the cores with: fewer, larger tasks cost less. But the last tasks decide when the
     threads end: each run takes ``1 / (DASK_SHARE * slots)`` of the chunks still left
     (rounded up; ``slots``: the cluster's worker threads), so the first runs are long and
