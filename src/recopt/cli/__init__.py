@@ -7,9 +7,9 @@
 import os
 
 # Before numpy (and CasADi's own OpenBLAS) is loaded: an OpenBLAS worker thread busy-waits
-# for a while after it is started and after every call that wakes it, which costs a
-# command as much CPU as the rest of `recopt design`; recopt's arrays are far too small
-# for a threaded BLAS to pay. A value the user set is kept.
+# for a while after it is started and after every call that wakes it, a large share of
+# a short command's CPU; recopt's arrays are far too small for a threaded BLAS to pay. A
+# value the user set is kept.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from recopt.cli.main import (  # noqa: E402 - after the thread count is set

@@ -1,6 +1,6 @@
 """``recopt simulate``: fly a design as a point mass and compare it with the closed form.
 
-Examples (the issue's two claims)::
+Examples (the report's Recommendations 1 and 3: a dive angle, the standard atmosphere)::
 
     recopt simulate problems/rpv_class1.toml --compare-dive-angles 90,25 --atmosphere standard
     recopt simulate problems/low_g.toml --compare-atmospheres --plot lowg.png

@@ -34,7 +34,8 @@ _api_getattr, __dir__ = _lazy_api(__name__, _API, globals())
 
 
 def __getattr__(name):
-    # EnvelopeResult was the name of DeploymentQBracket; batch.envelope has the class of
+    # EnvelopeResult: a deprecated name of DeploymentQBracket, answered with a warning so
+    # that callers importing it keep working; batch.envelope has the class of
     # recopt.envelope's result under that name
     if name == "EnvelopeResult":
         import warnings

@@ -37,7 +37,8 @@ __all__ = ["robust_optimize", "RobustResult", "DEFAULT_ROBUST_SAMPLES", "DEFAULT
            "MAX_ITERATIONS"]
 
 DEFAULT_ROBUST_SAMPLES = 20_000
-#: default samples per iteration by model (a trajectory sample costs ~1000x a closed-form one)
+#: default samples per iteration by model (a trajectory sample costs far more than a
+#: closed-form one)
 DEFAULT_SAMPLES = {"closed-form": DEFAULT_ROBUST_SAMPLES, "trajectory": 4_000}
 MAX_ITERATIONS = 16
 _RTOL = 1e-3  #: the fixed point: every backed-off quantile within 0.1 % of its limit

@@ -123,8 +123,8 @@ def _functions(form):
     y0 = ca.vertcat(*y0)
     g0 = funs.first(y0, d)[2]
     # multipliers with -lam g = 1e-3 on every row: eta starts at 1e-3 m, and the 30-fold
-    # barrier steps reach the tolerance in fewer iterations than from 1e-2 m (6-9, not
-    # 7-10), with the same problems converging
+    # barrier steps reach the tolerance in fewer iterations than from 1e-2 m, with the
+    # same problems converging
     lam0 = 1e-3 / ca.fmax(-g0, 1e-300)
 
     # the rows are linear in y: g = J y + c, J and c from the data alone, computed once

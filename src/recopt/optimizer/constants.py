@@ -68,8 +68,8 @@ OWN_LIMITS = {"altitude": ("max_altitude_loss", "final_altitude"), "time": ("max
 # the primal-dual interior points of recopt.optimizer.interior (numpy, many problems) and
 # recopt.optimizer.compiled (one compiled program): the same method, the same constants
 #: mu of the method: the barrier parameter t aims at mu m / eta each step (Boyd and
-#: Vandenberghe suggest 10-20; 30 takes 8 iterations instead of 10-11 on these programs,
-#: with the same answers)
+#: Vandenberghe suggest 10-20; 30 takes fewer iterations on these programs, with the same
+#: answers)
 BARRIER_FACTOR = 30.0
 #: the start ends at this fraction of q_F (strictly feasible)
 START_MARGIN = 1.0 - 1e-3

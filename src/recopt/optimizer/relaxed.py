@@ -18,7 +18,8 @@ every q_DRn in (0, q_0] and lies in the convex domain of the relaxed z_N, hence:
 The stage cost is :func:`recopt.core.staging.stage_altitude` of the stage's terminal q and
 alpha (the physics written once); its first derivatives are taken by the complex step
 (exact to rounding), its second by a difference of those (Newton's steps only: the
-bound uses first derivatives alone). No CasADi: a solve costs well under a millisecond.
+bound uses first derivatives alone). No CasADi: a solve builds no Function, so even a
+process's first one is cheap.
 """
 
 from __future__ import annotations

@@ -2,8 +2,8 @@
 primal-dual interior point of bounded length.
 
 Where the staging problem is not convex in known coordinates (payload drag, an existing
-final canopy) or the compiled convex program does not take it (a cutter limit) the default
-call solved it by FATROP in a worker process (a process hop per call,
+final canopy) or the compiled convex program does not take it (a cutter limit) the general
+path solves it by FATROP in a worker process (a process hop per call,
 :mod:`recopt.optimizer.watchdog`). For a small structure (alpha the only free
 variable, N <= :data:`MAX_STAGES`, objective altitude, time or weighted) this module
 solves the same NLP (:func:`recopt.optimizer.formulation.constraint_list`: the variables

@@ -18,7 +18,7 @@ def default_workers(points: int) -> int:
     """Worker processes for ``points`` envelope points by default: 1, this process.
 
     Two workers (``workers=2``) split the points, but each builds its own solver and on
-    a machine whose cores are already busy they were slower than one process
+    a machine whose cores are already busy they are slower than one process
     (benchmarks/results/trajopt.md), so they are asked for, not assumed.
     """
     del points
