@@ -28,10 +28,6 @@ def check_time():
         raise TimeUp
 
 
-def _time_left() -> float:
-    return _DEADLINE.get() - time.perf_counter()
-
-
 def bounded(call, time_limit, stopped):
     """``call()`` with the deadline of ``time_limit`` [s]; ``stopped(text)`` when it passes."""
     if not (isinstance(time_limit, (int, float)) and time_limit > 0):

@@ -30,13 +30,6 @@ class Piece:
     #: (:func:`recopt.simulator.samples.samples`)
     samples: tuple | None = None
 
-    def state_at(self, t):
-        """State at time t inside the segment, integrated from the sample before it."""
-        i = int(np.clip(np.searchsorted(self.ts, t) - 1, 0, len(self.ts) - 1))
-        if t == self.ts[i]:
-            return self.ys[i]
-        return self.flow.end(self.ys[i], self.ts[i], t)
-
 
 EVENT_TOL = 1e-12  # s, how closely the time of an event (q, ground) is found
 
