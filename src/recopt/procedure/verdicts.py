@@ -257,20 +257,10 @@ class _Rows:
 
     def __init__(self, limits: tuple, count: int, parachute: tuple):
         rows = _probe_rows(limits, count, parachute)
-        self.constants, self.attributes, self.ratios = [], [], []
-
-        def place(x):  # a row's value or limit: its place, a constant given one
-            if isinstance(x, tuple) and len(x) == 2 and isinstance(x[0], str):
-                return x
-            self.constants.append(x)
-            return ("constant", len(self.constants) - 1)
-
-        picks = [(place(value), place(limit)) for _, _, value, limit, _, _, _ in rows]
-        for kind, where in (p for pair in picks for p in pair):
-            if kind == "design" and where not in self.attributes:
-                self.attributes.append(where)
-            elif kind == "ratio" and where not in self.ratios:
-                self.ratios.append(where)
+        self.constants, picks = _placed(rows)
+        places = [p for pair in picks for p in pair]
+        self.attributes = _first_seen(where for kind, where in places if kind == "design")
+        self.ratios = _first_seen(where for kind, where in places if kind == "ratio")
         pool = ([("constant", k) for k in range(len(self.constants))]
                 + [(name, n) for name in ("load", "alpha", "drag_area") for n in range(count)]
                 + [("design", a) for a in self.attributes]
@@ -285,6 +275,26 @@ class _Rows:
                              "limit": None, "sense": sense, "kind": kind, "stage": stage,
                              "unbounded": None}
                             for name, description, _, _, sense, kind, stage in rows)
+
+
+def _placed(rows: list) -> tuple:
+    """(constants, picks) of :func:`_probe_rows`: each row's (value, limit) as places, a
+    number that is no place (a constant) given one, ("constant", its index in constants).
+    """
+    constants = []
+
+    def place(x):
+        if isinstance(x, tuple) and len(x) == 2 and isinstance(x[0], str):
+            return x
+        constants.append(x)
+        return ("constant", len(constants) - 1)
+
+    return constants, [(place(value), place(limit)) for _, _, value, limit, _, _, _ in rows]
+
+
+def _first_seen(items) -> list:
+    """``items`` without repeats, each where it first comes."""
+    return list(dict.fromkeys(items))
 
 
 def _probe_rows(limits: tuple, count: int, parachute: tuple) -> list:
