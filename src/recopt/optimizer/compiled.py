@@ -103,6 +103,8 @@ def _build(form) -> _Program:
 
 def _functions(form):
     """The compiled Functions of ``form`` (start, chunk, bound) and its rows' names."""
+    # long: the start, the iteration, the bound and the re-check are built on the same
+    # symbols (d, y, lam) and data entries, which pieces apart would pass around
     import casadi as ca
 
     funs = kkt.functions(form)
@@ -201,8 +203,8 @@ def _functions(form):
         top = top / (beta[k] + (1.0 - alpha_max) * (1.0 - beta[k])) ** p
     hi = ca.vertcat(*hi)
     r = gradb + ca.mtimes(jacb.T, lam_ok)
-    linear = ca.sum1(ca.fmin(r * (lo - y), r * (hi - y)))
-    lower = fb + ca.dot(lam_ok, gb) + linear
+    box_term = ca.sum1(ca.fmin(r * (lo - y), r * (hi - y)))
+    lower = fb + ca.dot(lam_ok, gb) + box_term
     bound_fun = ca.Function("recopt_compiled_bound", [y, lam, d],
                             [lower, ca.mmax(ca.fabs(r)), gb])
 
