@@ -329,7 +329,7 @@ def snap_final_q(problem, alphas, seq):
     3e-8 like every inequality, and its answer ends ~3e-8 below q_F in the closed form.
     Ending below costs objective lambda_F x (the shortfall) (envelope theorem), and
     lambda_F grows like q_F/(q_F - q_TN) when the last stage ends near its terminal q
-    (measured 82 for a random problem: 1.5e-6 of z_N, worse than the equal-alpha
+    (enough, on a random problem, to leave the answer worse than the equal-alpha
     design). Eqs. (12)/(18) solved for the last alpha (``staging.alpha_for_final_q``)
     end exactly at q_F with a *smaller* alpha_N, which only shortens the last stage
     (less time and altitude); no opening load, cutter delay or DAR involves it. An answer
