@@ -193,6 +193,11 @@ def _batch_options(args, run: dict):
     if stages is not None and (isinstance(stages, bool) or not isinstance(stages, int)
                                or stages < 1):
         raise ProblemError("--stages", stages, "a whole number >= 1")
+    if args.time_limit is not None:
+        # checked once here, not once per case (every row would be bad_input)
+        from recopt.optimizer.solve import check_time_limit
+
+        check_time_limit(args.time_limit)
     return BatchOptions(optimize=optimize, free=tuple(free) if free else None,
                         simulate=bool(args.simulate or run.get("simulate", False)),
                         stages=stages, certify=args.certify,

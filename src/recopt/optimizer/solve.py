@@ -72,7 +72,7 @@ from recopt.procedure import Design, evaluate, minimum_operating_stages
 from recopt.procedure.verdicts import Judged
 from recopt.units import Message, Quantity
 
-__all__ = ["optimize", "optimize_stages", "ideal_row"]
+__all__ = ["optimize", "optimize_stages", "ideal_row", "check_time_limit"]
 
 #: unit kind of each limit of the compiled program's rows (its costs' denominators)
 _ROW_LIMIT_KINDS = {"qF": "pressure", "DAR": "dimensionless"}
@@ -236,10 +236,15 @@ def _check_mode(check, solver, time_limit):
         raise ProblemError("--check", check, "auto, full or none")
     if solver not in (None, "auto", "ipopt", "fatrop"):
         raise ProblemError("solver", solver, "auto, ipopt or fatrop")
-    if not (isinstance(time_limit, (int, float)) and time_limit > 0
-            and math.isfinite(time_limit)):
-        raise ProblemError("--time-limit", time_limit, "a number of seconds > 0")
+    check_time_limit(time_limit)
     return _CHECK_NAMES.get(check, check)
+
+
+def check_time_limit(time_limit) -> None:
+    """ProblemError unless ``time_limit`` is a finite number of seconds above 0."""
+    if not (isinstance(time_limit, (int, float)) and not isinstance(time_limit, bool)
+            and time_limit > 0 and math.isfinite(time_limit)):
+        raise ProblemError("--time-limit", time_limit, "a number of seconds > 0")
 
 
 #: the check modes that are another's name

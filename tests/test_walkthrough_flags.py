@@ -1,0 +1,33 @@
+"""Bad options and files found by walking through the commands as a new user would.
+
+Each case was an answer that looked like a result (exit 0 with every row failed, a
+silently ignored option), an internal error (exit 3) after the work was done, or an
+exhausted memory. Each must be refused up front: exit 2, nothing on stdout, one line on
+stderr naming the option or key and its value.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from helpers import cli, problem_path
+
+SWEEP = problem_path("sweeps/rpv_lhs_small.toml")
+ENVELOPE_SWEEP = problem_path("sweeps/rpv_envelope_10k.toml")
+
+
+def refused(run, key: str, value: str = "") -> None:
+    """Exit 2, nothing on stdout, one stderr line naming ``key`` (and ``value``)."""
+    lines = run.stderr.strip().splitlines()
+    assert run.returncode == 2, (run.returncode, run.stdout[-500:], run.stderr[-500:])
+    assert run.stdout == "", run.stdout[:500]
+    assert len(lines) == 1 and key in lines[0] and value in lines[0], run.stderr
+
+
+@pytest.mark.parametrize("limit", ["0", "-1", "nan", "inf"])
+def test_batch_time_limit_is_checked_before_the_cases(tmp_path, limit):
+    # was: every row bad_input with this same sentence, and exit 0
+    run = cli("batch", SWEEP, "--optimize", "altitude", "--time-limit", limit,
+              "--out", tmp_path / "o.csv", "--workers", "0", "--no-progress")
+    refused(run, "--time-limit", limit)
+    assert not (tmp_path / "o.csv").exists()
