@@ -31,3 +31,12 @@ def test_batch_time_limit_is_checked_before_the_cases(tmp_path, limit):
               "--out", tmp_path / "o.csv", "--workers", "0", "--no-progress")
     refused(run, "--time-limit", limit)
     assert not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize("stages", ["0", "201"])
+def test_batch_stages_beyond_the_limit(tmp_path, stages):
+    # recopt design and recopt optimize refuse --stages above 200 as bad input; batch
+    # made every row a failure instead
+    run = cli("batch", SWEEP, "--stages", stages, "--out", tmp_path / "o.csv",
+              "--workers", "0", "--no-progress")
+    refused(run, "--stages", stages)

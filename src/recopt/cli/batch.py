@@ -179,6 +179,7 @@ def _batch_options(args, run: dict):
     """The batch's options from the command line, else the sweep file's ``[run]`` table."""
     from recopt.batch import BatchOptions
     from recopt.problem import ProblemError
+    from recopt.procedure import MAX_OPERATING_STAGES
 
     optimize = args.optimize or run.get("optimize")
     if optimize is not None and optimize not in _OBJECTIVES:
@@ -191,8 +192,9 @@ def _batch_options(args, run: dict):
             raise ProblemError("[run] free", free, f"each one of {', '.join(_FREE)}")
     stages = args.stages if args.stages is not None else run.get("stages")
     if stages is not None and (isinstance(stages, bool) or not isinstance(stages, int)
-                               or stages < 1):
-        raise ProblemError("--stages", stages, "a whole number >= 1")
+                               or not 1 <= stages <= MAX_OPERATING_STAGES):
+        raise ProblemError("--stages", stages,
+                           f"a whole number from 1 to {MAX_OPERATING_STAGES}")
     if args.time_limit is not None:
         # checked once here, not once per case (every row would be bad_input)
         from recopt.optimizer.solve import check_time_limit
