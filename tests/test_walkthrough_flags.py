@@ -40,3 +40,12 @@ def test_batch_stages_beyond_the_limit(tmp_path, stages):
     run = cli("batch", SWEEP, "--stages", stages, "--out", tmp_path / "o.csv",
               "--workers", "0", "--no-progress")
     refused(run, "--stages", stages)
+
+
+@pytest.mark.parametrize("plot, words", [("o.txt", ".png"), ("missing/o.png", "does not exist")])
+def test_batch_plot_path_is_checked_before_the_batch(tmp_path, plot, words):
+    # was: the whole batch ran, then matplotlib's error was an internal error (exit 3)
+    run = cli("batch", ENVELOPE_SWEEP, "--plot", tmp_path / plot, "--out", tmp_path / "o.csv",
+              "--workers", "0", "--no-progress")
+    refused(run, "--plot", words)
+    assert not (tmp_path / "o.csv").exists()

@@ -150,10 +150,14 @@ def run_batch(args) -> int:
     cases = load_cases(args.cases)
     options = _batch_options(args, getattr(cases, "run", {}) or {})
     if args.plot:
+        from recopt.cli.simulate import output_path
+
         keys = set(getattr(cases, "keys", []))
         if not {"deployment.altitude", "deployment.dynamic_pressure"} <= keys:
             raise ProblemError("--plot", args.plot, "needs a sweep that varies "
                                "deployment.altitude and deployment.dynamic_pressure")
+        # before the batch runs, not after it: the plot is written last
+        output_path("--plot", args.plot, (".png", ".pdf", ".svg"))
     try:
         summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
                        workers=args.workers, chunk_size=args.chunk_size,
