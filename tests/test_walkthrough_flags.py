@@ -49,3 +49,23 @@ def test_batch_plot_path_is_checked_before_the_batch(tmp_path, plot, words):
               "--workers", "0", "--no-progress")
     refused(run, "--plot", words)
     assert not (tmp_path / "o.csv").exists()
+
+
+def test_batch_outputs_are_distinct_files(tmp_path):
+    # was: both tables written to one temporary name, then exit 3 when the second rename
+    # found it gone
+    out = tmp_path / "o.csv"
+    run = cli("batch", SWEEP, "--out", out, "--parquet", out, "--workers", "0",
+              "--no-progress")
+    refused(run, "--parquet", "other than --out")
+
+
+def test_batch_does_not_write_over_its_sweep_file(tmp_path):
+    # was: the table replaced the sweep file it was made from
+    sweep = tmp_path / "s.toml"
+    text = SWEEP.read_text().replace('"../rpv_class1.toml"',
+                                     repr(str(problem_path("rpv_class1.toml"))))
+    sweep.write_text(text)
+    run = cli("batch", sweep, "--out", sweep, "--workers", "0", "--no-progress")
+    refused(run, "--out", "inputs")
+    assert sweep.read_text() == text

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 from recopt.cli.common import (
@@ -149,6 +150,7 @@ def run_batch(args) -> int:
 
     cases = load_cases(args.cases)
     options = _batch_options(args, getattr(cases, "run", {}) or {})
+    _check_outputs(args, cases)
     if args.plot:
         from recopt.cli.simulate import output_path
 
@@ -177,6 +179,26 @@ def run_batch(args) -> int:
     else:
         emit(_batch_summary_text(summary))
     return EXIT_OK
+
+
+def _check_outputs(args, cases) -> None:
+    """ProblemError if two outputs are one file, or an output is one of the inputs."""
+    from recopt.problem import ProblemError
+
+    inputs = {os.path.realpath(f) for f in getattr(cases, "files", [])}
+    if getattr(cases, "source", None):
+        inputs.add(os.path.realpath(cases.source))
+    seen = {}
+    for option in ("--out", "--parquet", "--plot"):
+        path = getattr(args, option[2:])
+        if path is None:
+            continue
+        real = os.path.realpath(path)
+        if real in inputs:
+            raise ProblemError(option, path, "a new file, not one of the batch's inputs")
+        if real in seen:
+            raise ProblemError(option, path, f"a file other than {seen[real]}")
+        seen[real] = option
 
 
 def _batch_options(args, run: dict):
