@@ -69,3 +69,15 @@ def test_batch_does_not_write_over_its_sweep_file(tmp_path):
     run = cli("batch", sweep, "--out", sweep, "--workers", "0", "--no-progress")
     refused(run, "--out", "inputs")
     assert sweep.read_text() == text
+
+
+@pytest.mark.parametrize("option, name, words", [
+    ("--csv", "missing/e.csv", "does not exist"),
+    ("--plot", "e.txt", ".png"),
+    ("--plot", "missing/e.png", "does not exist"),
+])
+def test_envelope_outputs_are_checked_before_the_envelope(tmp_path, option, name, words):
+    # was: the envelope solved, then pandas' or matplotlib's error: exit 3
+    run = cli("envelope", problem_path("rpv_class1.toml"), "--over", "altitude=5000:20000:2",
+              "--no-optimal", "--no-progress", option, tmp_path / name)
+    refused(run, option, words)

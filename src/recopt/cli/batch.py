@@ -251,9 +251,15 @@ def _batch_summary_text(summary) -> str:
 def run_envelope(args) -> int:
     """Run ``recopt envelope``."""
     from recopt.batch.envelope import envelope, plot_envelope
+    from recopt.cli.simulate import output_path
 
     problem = load_from_args(args)
     over, free = _envelope_grids(args)
+    # before the envelope is solved, not after it: the outputs are written last
+    if args.csv:
+        output_path("--csv", args.csv)
+    if args.plot:
+        output_path("--plot", args.plot, (".png", ".pdf", ".svg"))
     res = envelope(problem, over, optimal=not args.no_optimal, density=args.density,
                    max_stages=args.max_stages, free=free, model=args.model,
                    dive_angle=args.dive_angle, atmosphere=args.atmosphere,

@@ -181,16 +181,19 @@ def _plot_path(path):
     return output_path("--plot", path, (".png", ".pdf", ".svg"))
 
 
-def output_path(option, path, extensions):
-    """``path`` if it names a file of ``extensions`` in an existing directory (ProblemError)."""
+def output_path(option, path, extensions=None):
+    """``path`` if it names a file (of ``extensions``, if given) in an existing directory
+    (ProblemError)."""
     from recopt.problem import ProblemError
 
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
         raise ProblemError(option, path, f"a file in an existing directory ({directory} "
                                          f"does not exist)")
+    if os.path.isdir(path):
+        raise ProblemError(option, path, "a file name, not a directory")
     ext = os.path.splitext(path)[1].lower()
-    if ext not in extensions:
+    if extensions is not None and ext not in extensions:
         raise ProblemError(option, path, f"a {' or '.join(extensions)} file name")
     return path
 
