@@ -81,3 +81,12 @@ def test_envelope_outputs_are_checked_before_the_envelope(tmp_path, option, name
     run = cli("envelope", problem_path("rpv_class1.toml"), "--over", "altitude=5000:20000:2",
               "--no-optimal", "--no-progress", option, tmp_path / name)
     refused(run, option, words)
+
+
+@pytest.mark.parametrize("over", [["altitude=5000:20000:100000000"],
+                                  ["altitude=5000:20000:1000", "weight=4000:5000:1000"]])
+def test_envelope_grid_is_bounded(over):
+    # was: numpy built the 10^8-point grid and the envelope ran past any time limit
+    args = [a for o in over for a in ("--over", o)]
+    refused(cli("envelope", problem_path("rpv_class1.toml"), *args, "--no-progress"),
+            "--over", "10,000")

@@ -38,6 +38,8 @@ __all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over",
 #: short names of --over -> problem key
 OVER_KEYS = {"altitude": ("deployment", "altitude"), "weight": ("deployment", "weight")}
 DENSITY_MODELS = ("standard", "problem")
+#: most points of an envelope's grid, in all (each point is a bisection and an optimize)
+MAX_POINTS = 10_000
 #: unit kind of the grid keys that ``EnvelopeResult.in_units`` converts
 _KEY_KINDS = {"deployment.altitude": "length", "deployment.weight": "force",
               "final.altitude": "length", "deployment.dynamic_pressure": "pressure",
@@ -63,11 +65,12 @@ def parse_over(text: str):
         if len(parts) != 3:
             raise ValueError
         lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
-        if n < 1 or not (math.isfinite(lo) and math.isfinite(hi)):
+        if not 1 <= n <= MAX_POINTS or not (math.isfinite(lo) and math.isfinite(hi)):
             raise ValueError
     except ValueError:
         raise ProblemError("--over", text, "LO:HI:N with numbers LO, HI and a whole "
-                           "number N >= 1, e.g. altitude=5000:30000:11") from None
+                           f"number N from 1 to {MAX_POINTS:,}, e.g. altitude=5000:30000:11") \
+            from None
     return key, [float(v) for v in np.linspace(lo, hi, n)]
 
 
@@ -314,11 +317,14 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         raise ProblemError("--model", model, "closed-form or trajectory")
     if hardware not in ("optimized", "fixed"):
         raise ProblemError("--hardware", hardware, "optimized or fixed")
+    points = math.prod(len(v) for _, v in over)
+    if points > MAX_POINTS:
+        raise ProblemError("--over", " x ".join(str(len(v)) for _, v in over),
+                           f"at most {MAX_POINTS:,} points in all")
     fixed = None
     if model == "trajectory":
         fixed = _trajectory_setup(result, problem, hardware, dive_angle, atmosphere)
     point = _Point(problem, keys, density, optimal, max_stages, free, model == "trajectory")
-    points = math.prod(len(v) for _, v in over)
     pending = []  # (row, problem, N) of the trajectory points
     for values in bar(itertools.product(*[v for _, v in over]), total=points,
                       desc="envelope", unit="point", enabled=progress):
