@@ -90,3 +90,27 @@ def test_envelope_grid_is_bounded(over):
     args = [a for o in over for a in ("--over", o)]
     refused(cli("envelope", problem_path("rpv_class1.toml"), *args, "--no-progress"),
             "--over", "10,000")
+
+
+def _sweep_file(tmp_path, body: str):
+    path = tmp_path / "s.toml"
+    path.write_text(f"[base]\nfile = {str(problem_path('rpv_class1.toml'))!r}\n\n"
+                    f"[sweep]\n{body}\n")
+    return path
+
+
+@pytest.mark.parametrize("body, key", [
+    ('"deployment.weight" = { start = 4000.0, stop = 5000.0, num = 1000000000000 }',
+     "deployment.weight"),
+    ('"deployment.weight" = { start = 4000.0, stop = 5000.0, num = 100000 }\n'
+     '"deployment.altitude" = { start = 5000.0, stop = 9000.0, num = 100000 }', "[sweep]"),
+    ('method = "lhs"\nsamples = 100000000000000\n'
+     '"deployment.weight" = { low = 4000.0, high = 5000.0 }', "samples"),
+    ('method = "random"\nsamples = 100000000000000\n'
+     '"deployment.weight" = { low = 4000.0, high = 5000.0 }', "samples"),
+])
+def test_sweep_size_is_bounded(tmp_path, body, key):
+    # was: numpy's MemoryError ("Unable to allocate 7.28 TiB ..."), an internal error
+    run = cli("batch", _sweep_file(tmp_path, body), "--out", tmp_path / "o.csv",
+              "--workers", "0", "--no-progress")
+    refused(run, key, "10,000,000")

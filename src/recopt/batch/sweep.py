@@ -17,6 +17,9 @@ from recopt.problem import SCHEMA, ProblemError, apply_overrides, parse_toml, pr
 __all__ = ["Sweep", "FolderCases", "load_sweep", "load_cases", "SWEEP_METHODS"]
 
 SWEEP_METHODS = ("grid", "random", "lhs")
+#: most cases of a sweep: a random sample is held as one array (cases x keys), a grid as
+#: its values, and either must fit in memory
+MAX_CASES = 10_000_000
 #: table of a sweep file -> its own keys ([base] and [sweep] also hold problem tables and
 #: swept "table.key" entries; docs/batch.md)
 SWEEP_SCHEMA = {
@@ -98,8 +101,9 @@ def _grid_values(name, spec, source):
     if isinstance(spec, dict) and {"start", "stop", "num"} <= set(spec):
         start, stop = _number(name, spec, "start", source), _number(name, spec, "stop", source)
         num = spec["num"]
-        if not _whole(num, 1):
-            raise _sweep_error(name, spec, "'num' must be a whole number >= 1", source)
+        if not _whole(num, 1) or num > MAX_CASES:
+            raise _sweep_error(name, spec, f"'num' must be a whole number from 1 to "
+                               f"{MAX_CASES:,}", source)
         if spec.get("log", False):
             if start <= 0 or stop <= 0:
                 raise _sweep_error(name, spec, "a log spacing needs positive start and stop",
@@ -381,6 +385,9 @@ def _grid(sweep: dict, params: dict, source: str) -> list:
         if SCHEMA[table][key][0] == "count":
             vals = [int(v) if isinstance(v, float) and v.is_integer() else v for v in vals]
         values.append(vals)
+        if math.prod(len(v) for v in values) > MAX_CASES:
+            raise ProblemError("[sweep]", " x ".join(str(len(v)) for v in values),
+                               f"a grid of at most {MAX_CASES:,} cases", source)
     return values
 
 
@@ -389,10 +396,10 @@ def _sample(sweep: dict, method: str, params: dict, source: str):
     import numpy as np
 
     samples = sweep.get("samples")
-    if not _whole(samples, 1):
+    if not _whole(samples, 1) or samples > MAX_CASES:
         raise ProblemError("[sweep] samples", samples if samples is not None else
                            "(missing)", f'method = "{method}" needs samples = a whole '
-                           "number >= 1", source)
+                           f"number from 1 to {MAX_CASES:,}", source)
     seed = sweep.get("seed", 0)
     if not _whole(seed, 0):
         raise ProblemError("[sweep] seed", seed, "a whole number >= 0", source)
