@@ -114,3 +114,18 @@ def test_sweep_size_is_bounded(tmp_path, body, key):
     run = cli("batch", _sweep_file(tmp_path, body), "--out", tmp_path / "o.csv",
               "--workers", "0", "--no-progress")
     refused(run, key, "10,000,000")
+
+
+_MC = ("montecarlo", problem_path("rpv_class1_affdl.toml"), "--dispersions",
+       problem_path("dispersions/generic.toml"), "--no-progress")
+
+
+@pytest.mark.parametrize("args, key, words", [
+    # was: numpy's MemoryError, an internal error (exit 3)
+    (["--samples", "100000000000000000"], "--samples", "1,000,000,000"),
+    # a billion chunks of one sample: the chunk list alone would not fit
+    (["--samples", "1000000000", "--chunk-size", "1"], "--chunk-size", "chunks"),
+    (["--samples", "100", "--chunk-size", "10000000000000"], "--chunk-size", "1,000,000"),
+])
+def test_montecarlo_run_size_and_workers_are_checked(args, key, words):
+    refused(cli(*_MC, *args), key, words)

@@ -27,6 +27,10 @@ DEFAULT_SAMPLES = 10_000
 #: a load counts as above DLL beyond this relative slack (Constraint.met's)
 LOAD_RTOL = 1e-9
 _CHUNK = {"closed-form": 100_000, "trajectory": 2_000}
+#: most samples of a run (a closed-form run streams 10^8 in bounded memory)
+MAX_SAMPLES = 10**9
+#: most samples of a chunk (one chunk's arrays are in memory at once) and most chunks
+MAX_CHUNK, MAX_CHUNKS = 1_000_000, 1_000_000
 _HIST_KEEP = 200_000  # loads per stage kept for the histogram plot
 _BAND_POINTS = 201  # time points of the q(t) / altitude(t) band
 _BAND_PILOT = 256  # flights of the pilot that fixes the band's time span and ranges
@@ -468,12 +472,20 @@ def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, o
         raise ProblemError("--model", model,
                            "the closed form is vertical with constant density: --dive-angle "
                            "and --atmosphere standard need --model trajectory")
-    for name, value, low in (("--samples", samples, 1), ("--seed", seed, 0),
-                             ("--chunk-size", chunk_size, 1)):
+    for name, value, low, high in (("--samples", samples, 1, MAX_SAMPLES),
+                                   ("--seed", seed, 0, None),
+                                   ("--chunk-size", chunk_size, 1, MAX_CHUNK)):
         if value is None and name == "--chunk-size":
             continue
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ProblemError(name, value, f"a whole number >= {low}")
+        if high is not None and value > high:
+            raise ProblemError(name, value, f"a whole number from {low} to {high:,}")
+    chunks = math.ceil(samples / (chunk_size or chunk_size_for(model)))
+    if chunks > MAX_CHUNKS:
+        raise ProblemError("--chunk-size", chunk_size, f"at least "
+                           f"{math.ceil(samples / MAX_CHUNKS):,} for {samples:,} samples (at "
+                           f"most {MAX_CHUNKS:,} chunks)")
     if out is not None and not str(out).lower().endswith((".parquet", ".csv")):
         raise ProblemError("--out", out, "a .parquet or .csv file name")
     return theta
