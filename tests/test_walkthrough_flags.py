@@ -126,6 +126,8 @@ _MC = ("montecarlo", problem_path("rpv_class1_affdl.toml"), "--dispersions",
     # a billion chunks of one sample: the chunk list alone would not fit
     (["--samples", "1000000000", "--chunk-size", "1"], "--chunk-size", "chunks"),
     (["--samples", "100", "--chunk-size", "10000000000000"], "--chunk-size", "1,000,000"),
+    # was: accepted, where recopt batch refuses it
+    (["--samples", "100", "--workers", "-2"], "--workers", "-2"),
 ])
 def test_montecarlo_run_size_and_workers_are_checked(args, key, words):
     refused(cli(*_MC, *args), key, words)

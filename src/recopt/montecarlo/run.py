@@ -410,7 +410,8 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
     -------
     MonteCarloResult
     """
-    theta = _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, out)
+    theta = _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, out,
+                             workers)
     if dispersions is None:
         dispersions = design.problem.dispersions or Dispersions()
     nominal = _flight.nominal_from_design(design, model, theta, atmosphere, end_q)
@@ -453,7 +454,8 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
         percentiles=percentiles)
 
 
-def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, out) -> float:
+def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, out,
+                     workers=None) -> float:
     """ProblemError for an argument of :func:`run_montecarlo` out of range; theta_0 [deg]."""
     from recopt.simulator import ATMOSPHERES
 
@@ -474,11 +476,13 @@ def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, o
                            "and --atmosphere standard need --model trajectory")
     for name, value, low, high in (("--samples", samples, 1, MAX_SAMPLES),
                                    ("--seed", seed, 0, None),
-                                   ("--chunk-size", chunk_size, 1, MAX_CHUNK)):
-        if value is None and name == "--chunk-size":
+                                   ("--chunk-size", chunk_size, 1, MAX_CHUNK),
+                                   ("--workers", workers, 0, None)):
+        if value is None and name in ("--chunk-size", "--workers"):
             continue
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise ProblemError(name, value, f"a whole number >= {low}")
+            raise ProblemError(name, value, f"a whole number >= {low}"
+                               + (" (0: in this process)" if name == "--workers" else ""))
         if high is not None and value > high:
             raise ProblemError(name, value, f"a whole number from {low} to {high:,}")
     chunks = math.ceil(samples / (chunk_size or chunk_size_for(model)))
