@@ -131,3 +131,14 @@ _MC = ("montecarlo", problem_path("rpv_class1_affdl.toml"), "--dispersions",
 ])
 def test_montecarlo_run_size_and_workers_are_checked(args, key, words):
     refused(cli(*_MC, *args), key, words)
+
+
+def test_montecarlo_of_an_infeasible_optimum_is_an_answer():
+    # low g: no N meets ALT_F (README), so there is no optimal design to fly; that is an
+    # answer (exit 1, as recopt simulate --design optimal gives it), not bad input (was 2)
+    run = cli("montecarlo", problem_path("low_g.toml"), "--design", "optimal",
+              "--samples", "100", "--workers", "0", "--no-progress")
+    assert run.returncode == 1, (run.returncode, run.stderr)
+    assert run.stdout == ""
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "infeasible" in lines[0] and "nothing flown" in lines[0], lines

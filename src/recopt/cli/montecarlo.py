@@ -40,7 +40,8 @@ def add_parser(subparsers) -> None:
             "interval; the distributions of altitude loss [ft], final q [psf] and total time "
             "[s]; the failure cases apart. The same seed, sample count and chunk size give "
             "the same table, on local cores or a Dask cluster. Exit 0 when the run is done, "
-            "2 on bad input."),
+            "1 when there is no design to fly (--design optimal of a problem with no "
+            "optimum), 2 on bad input."),
         epilog=(
             "example: `recopt montecarlo problems/rpv_class1_affdl.toml --samples 100000 "
             "--seed 7 --dispersions problems/dispersions/generic.toml --out samples.parquet "

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from recopt.errors import ProblemError
+from recopt.errors import ProblemError, SolverError
 from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions
 from recopt.montecarlo.sampling import check_dispersions, draw
@@ -79,9 +79,7 @@ def nominal_design(problem, which="baseline", objective=None, free=None, model="
         res = optimize_trajectory(problem, dive_angle=dive_angle, atmosphere=atmosphere,
                                   check=False, **kwargs)
         if not res.success:
-            raise ProblemError("--design", "optimal",
-                               f"the trajectory optimizer did not succeed ({res.status}): "
-                               f"{res.message}", problem.source)
+            raise _no_optimum(problem, "the trajectory optimizer", res)
         return trajectory_hardware(problem, res), (
             f"the trajectory optimum ({res.objective}, dive angle {dive_angle:g} deg, "
             f"{atmosphere} density)")
@@ -89,10 +87,15 @@ def nominal_design(problem, which="baseline", objective=None, free=None, model="
 
     res = optimize(problem, check=False, diagnose=False, **kwargs)
     if not res.success:
-        raise ProblemError("--design", "optimal",
-                           f"recopt optimize did not succeed ({res.status}): {res.message}",
-                           problem.source)
+        raise _no_optimum(problem, "recopt optimize", res)
     return res.design, f"the closed-form optimum ({res.objective})"
+
+
+def _no_optimum(problem, solver: str, res) -> SolverError:
+    """The answer "no optimal design to fly" (exit 1, as recopt simulate gives it): an
+    infeasible or unconverged problem is not bad input."""
+    return SolverError(f"{problem.source}: --design optimal: {solver} did not succeed "
+                       f"({res.status}): {res.message}; nothing flown")
 
 
 def trajectory_hardware(problem, result):
