@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from helpers import cli, problem_path
+from helpers import cli, problem, problem_path
 
 SWEEP = problem_path("sweeps/rpv_lhs_small.toml")
 ENVELOPE_SWEEP = problem_path("sweeps/rpv_envelope_10k.toml")
@@ -142,3 +142,26 @@ def test_montecarlo_of_an_infeasible_optimum_is_an_answer():
     assert run.stdout == ""
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and "infeasible" in lines[0] and "nothing flown" in lines[0], lines
+
+
+@pytest.mark.parametrize("command", [
+    ("design", problem_path("low_g.toml"), "--stages", "all"),
+    ("optimize", problem_path("low_g.toml"), "--stages", "auto"),
+    ("envelope", problem_path("rpv_class1.toml"), "--over", "altitude=5000:9000:2"),
+])
+@pytest.mark.parametrize("value", ["0", "-5", "10000"])
+def test_max_stages_is_a_stage_count(command, value):
+    # was: 0 silently meant the default, -5 a table of the fewest N only, and 10000 an
+    # optimize --stages auto that gave no answer within 90 s (each N above 200 refused)
+    refused(cli(*command, "--max-stages", value), "--max-stages", value)
+
+
+def test_loops_over_n_stop_at_the_largest_stage_count():
+    from recopt.procedure import MAX_OPERATING_STAGES, largest_stage_count
+
+    p = problem("low_g")
+    # a file may allow up to 1,000 stages, a design at most MAX_OPERATING_STAGES: a loop
+    # over N to the file's limit met N = 201 as bad input after 200 solves
+    assert largest_stage_count(p.with_values(max_operating_stages=1000)) == MAX_OPERATING_STAGES
+    assert largest_stage_count(p, 7) == 7
+    assert largest_stage_count(p.with_values(max_operating_stages=None)) == 10

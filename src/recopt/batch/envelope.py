@@ -30,6 +30,7 @@ from pathlib import Path
 
 from recopt.core.bisection import bisect
 from recopt.problem import ProblemError, apply_overrides, problem_from_dict
+from recopt.procedure import largest_stage_count
 from recopt.units import Message, Quantity
 
 __all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over", "OVER_KEYS",
@@ -113,7 +114,7 @@ def largest_q0_equal_alpha(problem, max_stages=None, samples=24, rtol=1e-7,
     import numpy as np
 
     base = problem.with_report_procedure()
-    top = max_stages or problem.max_operating_stages or 10
+    top = largest_stage_count(problem, max_stages)
     best = {"q0": float("nan"), "N": None, "design": None, "binding": "",
             "reason": "no equal-alpha design meets every constraint"}
     lo = problem.final_q * (1.0 + 1e-9)
@@ -165,7 +166,7 @@ def _alpha_one_q0(problem, n):
 def _largest_q0_optimal(problem, max_stages, free):
     from recopt.optimizer import optimize
 
-    top = max_stages or problem.max_operating_stages or 10
+    top = largest_stage_count(problem, max_stages)
     best = {"q0": float("nan"), "N": None, "status": "infeasible", "design": None,
             "binding": ""}
     statuses = []

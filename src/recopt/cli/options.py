@@ -138,8 +138,22 @@ def add_model(parser: argparse.ArgumentParser, help: str) -> None:
 def add_max_stages(parser: argparse.ArgumentParser, only: str | None = None,
                    what: str = "the largest N") -> None:
     """``--max-stages N`` (default max_operating_stages, else 10)."""
-    parser.add_argument("--max-stages", type=int, default=None, metavar="N",
+    parser.add_argument("--max-stages", type=_stage_count, default=None, metavar="N",
                         help=_with(only) + f"{what} (default max_operating_stages, else 10)")
+
+
+def _stage_count(text: str) -> int:
+    """A stage count from 1 to ``MAX_OPERATING_STAGES`` (ArgumentTypeError otherwise)."""
+    from recopt.procedure import MAX_OPERATING_STAGES
+
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 1 <= n <= MAX_OPERATING_STAGES:
+        raise argparse.ArgumentTypeError(f"{text!r}: a whole number from 1 to "
+                                         f"{MAX_OPERATING_STAGES}")
+    return n
 
 
 def add_workers(parser: argparse.ArgumentParser) -> None:

@@ -68,7 +68,7 @@ from recopt.optimizer.result import (
     violated,
 )
 from recopt.problem import Problem, ProblemError
-from recopt.procedure import Design, evaluate, minimum_operating_stages
+from recopt.procedure import Design, evaluate, largest_stage_count, minimum_operating_stages
 from recopt.procedure.verdicts import Judged
 from recopt.units import Message, Quantity
 
@@ -1013,7 +1013,7 @@ def optimize_stages(problem: Problem, objective: str = "altitude", free=("alpha"
     if objective == "q0":
         n_min = 1  # q0 is the unknown: the fewest stages at the given q0 do not apply
     n_min = max(n_min, 2 if objective == "cutter_time" else 1)
-    top = max_stages or problem.max_operating_stages or 10
+    top = largest_stage_count(problem, max_stages)
     kwargs.setdefault("diagnose", False)
     from recopt.util.progress import progress as bar
 

@@ -23,7 +23,11 @@ from recopt.procedure.entry import design
 from recopt.procedure.evaluation import assign_parachute_stages, evaluate
 from recopt.procedure.result import STAGE_COLUMNS, Design
 from recopt.procedure.roots import final_q_load_limited
-from recopt.procedure.stage_count import MAX_OPERATING_STAGES, minimum_operating_stages
+from recopt.procedure.stage_count import (
+    MAX_OPERATING_STAGES,
+    largest_stage_count,
+    minimum_operating_stages,
+)
 from recopt.procedure.table import stage_count_table
 from recopt.procedure.verdicts import (
     CONSTRAINT_NAMES,
@@ -58,6 +62,7 @@ __all__ = [
     "design_constraints",
     "constraint_rows",
     "minimum_operating_stages",
+    "largest_stage_count",
     "too_many_stages",
     "final_q_load_limited",
     "stage_count_table",

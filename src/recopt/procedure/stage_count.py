@@ -16,6 +16,15 @@ from recopt.util.finite import is_finite, number
 #: asks for 1e8 stages when DLL is barely above W_T X_S) is answered "needs N = ..."
 #: without building its stage table; every loop over N stops here.
 MAX_OPERATING_STAGES = 200
+#: the largest N of a loop over N when neither the caller nor the file gives one
+DEFAULT_LARGEST_STAGES = 10
+
+
+def largest_stage_count(problem: Problem, max_stages: int | None = None) -> int:
+    """The largest N of a loop over N: ``max_stages``, else the file's
+    ``max_operating_stages``, else 10; never above :data:`MAX_OPERATING_STAGES`."""
+    top = max_stages or problem.max_operating_stages or DEFAULT_LARGEST_STAGES
+    return min(top, MAX_OPERATING_STAGES)
 
 def uniform_shock_factor(problem: Problem, stages: int | None = None):
     if stages is not None:

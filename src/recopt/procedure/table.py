@@ -8,7 +8,12 @@ import math
 from recopt.core import staging
 from recopt.problem import Problem
 from recopt.procedure.entry import design
-from recopt.procedure.stage_count import MAX_OPERATING_STAGES, minimum_operating_stages, unreachable
+from recopt.procedure.stage_count import (
+    MAX_OPERATING_STAGES,
+    largest_stage_count,
+    minimum_operating_stages,
+    unreachable,
+)
 
 
 def stage_count_table(problem: Problem, max_stages: int | None = None) -> list:
@@ -21,8 +26,7 @@ def stage_count_table(problem: Problem, max_stages: int | None = None) -> list:
     n_real, n_min, _ = minimum_operating_stages(p)
     if n_min == 0 and p.payload_drag_area == 0.0:
         design(p)  # the bad-input error of W_T X_S >= DLL
-    top = max_stages or p.max_operating_stages or 10
-    top = min(max(top, n_min), MAX_OPERATING_STAGES)
+    top = min(max(largest_stage_count(p, max_stages), n_min), MAX_OPERATING_STAGES)
     xs = p.max_shock_factor
     rows = []
     base = p.with_report_procedure()
