@@ -16,8 +16,6 @@ import os
 
 __all__ = ["add_parser", "run", "load_design_json", "write_history_csv"]
 
-_DESIGNS = ("baseline", "optimal")
-
 
 def add_parser(subparsers) -> None:
     """Register ``simulate``."""
