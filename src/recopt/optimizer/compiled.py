@@ -103,8 +103,8 @@ def _build(form) -> _Program:
 
 def _functions(form):
     """The compiled Functions of ``form`` (start, chunk, bound) and its rows' names."""
-    # long: the start, the iteration, the bound and the re-check are built on the same
-    # symbols (d, y, lam) and data entries, which pieces apart would pass around
+    # long: the start, the iteration, the bound and the re-check share the symbols d, y
+    # and lam and the data's entries; split, each piece would take all of them as arguments
     import casadi as ca
 
     funs = kkt.functions(form)
