@@ -681,22 +681,33 @@ def verdict(objective, value, own, bound, rtol, floor, space, stat, lam):
     -------
     Certificate
     """
+    from recopt.optimizer.constants import OBJECTIVE_KINDS
+    from recopt.units import Message, Quantity
+
     certified, case, gap, own_gap = judgement(objective, value, own, bound, rtol, floor)
     if case == "unbounded":
-        text = "the bound is not finite (the point is outside the domain)"
-    elif case == "not optimal":
-        text = (f"not optimal: the design reaches {own:.10g}, within {max(own_gap, 0.0):.1e} "
-                f"of the proven bound {bound:.10g}, better than {value:.10g}")
+        return Certificate(certified, value, bound, gap, space, stat, lam,
+                           "the bound is not finite (the point is outside the domain)")
+    # the objective's own units, so that --units si shows the sentence in SI
+    kind = OBJECTIVE_KINDS[objective]
+    fields = dict(value=Quantity(value, kind), own=Quantity(own, kind),
+                  bound=Quantity(bound, kind), rtol=rtol, gap=gap,
+                  own_gap=max(own_gap, 0.0), space="q" if space == "q" else
+                  "sqrt q" if space == "u" else "q and sqrt q")
+    if case == "not optimal":
+        text = Message("not optimal: the design reaches {own:.10g}, within {own_gap:.1e} of the "
+                       "proven bound {bound:.10g}, better than {value:.10g}", **fields)
     elif case == "inconsistent":
-        text = (f"inconsistent: {value:.10g} is better than the proven bound {bound:.10g} "
-                f"(relative {-gap:.1e} > {rtol:g})")
+        text = Message("inconsistent: {value:.10g} is better than the proven bound "
+                       "{bound:.10g} (relative {neg_gap:.1e} > {rtol:g})", neg_gap=-gap,
+                       **fields)
     elif case == "certified":
-        text = (f"certified global: duality gap {max(gap, 0.0):.1e} <= {rtol:g} "
-                f"(value {value:.10g}, bound {bound:.10g}, convex in "
-                f"{'q' if space == 'q' else 'sqrt q' if space == 'u' else 'q and sqrt q'})")
+        text = Message("certified global: duality gap {pos_gap:.1e} <= {rtol:g} (value "
+                       "{value:.10g}, bound {bound:.10g}, convex in {space})",
+                       pos_gap=max(gap, 0.0), **fields)
     else:
-        text = (f"not certified: duality gap {gap:.1e} > {rtol:g} (value {value:.10g}, "
-                f"bound {bound:.10g})")
+        text = Message("not certified: duality gap {gap:.1e} > {rtol:g} (value {value:.10g}, "
+                       "bound {bound:.10g})", **fields)
     return Certificate(certified, value, bound, gap, space, stat, lam, text)
 
 
