@@ -6,9 +6,11 @@ here printed a number in the report's units beside SI ones.
 
 from __future__ import annotations
 
+import json
 import re
 
 from helpers import cli
+from recopt.units import convert
 
 PAYLOAD = "docs/examples/payload_si.toml"
 REPORT_UNITS = re.compile(r"\b(psf|lbf|ft)\b")
@@ -25,3 +27,17 @@ def test_duality_gap_sentence_is_in_the_output_units():
     line = next(x for x in report.stdout.splitlines() if "duality gap" in x)
     assert " psf, bound " in line, line
 
+
+def test_check_bound_is_converted_with_the_value():
+    # the JSON check had "value" in Pa and "bound" still in psf
+    out = json.loads(cli("optimize", PAYLOAD, "--objective", "q0", "--units", "si",
+                         "--json").stdout)
+    report = json.loads(cli("optimize", PAYLOAD, "--objective", "q0", "--json").stdout)
+    check, check_report = out["check"], report["check"]
+    assert check["name"] == "kkt"
+    for key in ("value", "bound"):
+        # the same solve in two unit systems: only the conversion differs (1 ulp-level)
+        expected = float(convert(check_report[key], "pressure", "si"))
+        assert abs(check[key] - expected) <= 1e-12 * expected, (key, check[key], expected)
+    # certified means the bound lies within the certificate's 1e-6 of the value
+    assert abs(check["bound"] - check["value"]) <= 1e-6 * check["value"]

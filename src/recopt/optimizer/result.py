@@ -175,7 +175,7 @@ class OptimizationResult:
         kind = OBJECTIVE_KINDS[self.objective]
         b = self.baseline
         def in_units(item):  # a check, or an independent check inside it
-            return {k: (conv(v, kind) if k in ("value", "lower_bound", "upper_bound")
+            return {k: (conv(v, kind) if k in ("value", "bound", "lower_bound", "upper_bound")
                         else [in_units(x) if isinstance(x, dict)
                               else text(x, units) if isinstance(x, str) else x
                               for x in v] if isinstance(v, list)
