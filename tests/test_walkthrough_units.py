@@ -41,3 +41,16 @@ def test_check_bound_is_converted_with_the_value():
         assert abs(check[key] - expected) <= 1e-12 * expected, (key, check[key], expected)
     # certified means the bound lies within the certificate's 1e-6 of the value
     assert abs(check["bound"] - check["value"]) <= 1e-6 * check["value"]
+
+
+def test_trajectory_optimizer_sentences_follow_the_units():
+    # low g on the trajectory: infeasible, with the re-flight's verdict and the closed
+    # form's diagnosis; both were printed in ft and psf under --units si
+    run = cli("optimize", "problems/low_g.toml", "--model", "trajectory", "--objective",
+              "altitude", "--units", "si", "--json")
+    out = json.loads(run.stdout)
+    assert run.returncode == 1 and out["status"] == "infeasible"
+    texts = [out["message"], *out["diagnosis"]]
+    assert any(t.startswith("closed form: ") for t in texts), texts
+    assert not [t for t in texts if REPORT_UNITS.search(t)], texts
+    assert " m against " in out["message"], out["message"]

@@ -111,7 +111,7 @@ class TrajectoryResult:
 
     def to_dict(self, units: str = "report") -> dict:
         """The JSON object of ``recopt optimize --model trajectory --json``."""
-        from recopt.units import convert
+        from recopt.units import convert, text
 
         def c(value, kind):
             if value is None or not math.isfinite(value):
@@ -134,7 +134,7 @@ class TrajectoryResult:
             "status": self.status,
             "success": self.success,
             "feasible": self.feasible,
-            "message": self.message,
+            "message": text(self.message, units),
             "value": c(self.value, objective_kind),
             "q0": c(self.q0, "pressure"),
             "total_time": c(self.total_time, "time"),
@@ -166,7 +166,7 @@ class TrajectoryResult:
             },
             "certified": self.certified,
             "check": self.check,
-            "diagnosis": list(self.diagnosis),
+            "diagnosis": [text(x, units) for x in self.diagnosis],
             "solver_stats": {"iterations": self.iterations, "solve_time": self.solve_time,
                              "build_time": self.build_time},
         }

@@ -29,6 +29,7 @@ from recopt.trajopt.setup import (
     structure_of,
 )
 from recopt.trajopt.verdicts import minimum_violation_verdict, solve_verdict, trajectory_result
+from recopt.units import Message
 
 __all__ = ["optimize_trajectory"]
 
@@ -115,7 +116,7 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
         diagnosed = closed_form_optimize(p, objective, free=cf_free, stages=n,
                                          final_canopy=final_canopy,
                                          stages_per_parachute=spp, check=False, diagnose=True)
-        result.diagnosis = [f"closed form: {x}" for x in diagnosed.diagnosis]
+        result.diagnosis = [Message("closed form: {x}", x=x) for x in diagnosed.diagnosis]
     if check and start is None:
         _multistart(p, objective, free, stages, theta, atmosphere, final_canopy, spp, result,
                     fill_constant, fill_exponent)

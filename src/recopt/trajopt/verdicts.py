@@ -11,6 +11,7 @@ from recopt.trajopt.constants import (
     REFLIGHT_RTOL,
 )
 from recopt.trajopt.result import TrajectoryResult
+from recopt.units import Message, Quantity
 
 
 def solve_verdict(result, converged, return_status):
@@ -23,13 +24,17 @@ def solve_verdict(result, converged, return_status):
     elif converged and not result.feasible:
         result.status = "infeasible"
         worst = max(result.constraints, key=lambda c: -c["margin"])
-        result.message = (f"IPOPT: {return_status}, but the re-flight violates {worst['name']} "
-                          f"({worst['value']:.6g} against {worst['limit']:.6g})")
+        result.message = Message("IPOPT: {status}, but the re-flight violates {name} ({value:.6g} "
+                                 "against {limit:.6g})", status=return_status,
+                                 name=worst["name"],
+                                 value=Quantity(worst["value"], worst["kind"]),
+                                 limit=Quantity(worst["limit"], worst["kind"]))
         if result.simulation is None:
             result.message = (f"IPOPT: {return_status}, but the re-flight was refused: "
                               f"{result.verification['refused']}")
         elif not result.simulation.success:
-            result.message += f"; re-flight: {result.simulation.message}"
+            result.message = Message("{head}; re-flight: {flight}", head=result.message,
+                                     flight=result.simulation.message)
     elif converged:
         result.status = "not_converged"
         result.message = (f"IPOPT: {return_status}, but the re-flight differs from the "
@@ -127,6 +132,8 @@ def minimum_violation_verdict(result, violations, solved, fixed_hardware):
                          f"the hardware change")
     for c in result.constraints:
         if c["margin"] < -FEASIBILITY_RTOL and math.isfinite(c["value"]):
-            shown.append(f"re-flight at that point: {c['name']} {c['value']:.6g} against "
-                         f"{c['limit']:.6g}")
+            shown.append(Message("re-flight at that point: {name} {value:.6g} against "
+                                 "{limit:.6g}", name=c["name"],
+                                 value=Quantity(c["value"], c["kind"]),
+                                 limit=Quantity(c["limit"], c["kind"])))
     result.diagnosis = shown + list(result.diagnosis)
