@@ -165,3 +165,12 @@ def test_loops_over_n_stop_at_the_largest_stage_count():
     assert largest_stage_count(p.with_values(max_operating_stages=1000)) == MAX_OPERATING_STAGES
     assert largest_stage_count(p, 7) == 7
     assert largest_stage_count(p.with_values(max_operating_stages=None)) == 10
+
+
+def test_sweep_value_of_the_wrong_dimension_is_the_files_error(tmp_path):
+    # was: every case a failed row ('has dimensions [length] ...') and exit 0; a {start,
+    # stop} linspace with the same string was already refused up front
+    path = _sweep_file(tmp_path, 'method = "grid"\n"deployment.weight" = ["3 m", "4 kN"]')
+    run = cli("batch", path, "--out", tmp_path / "o.csv", "--workers", "0", "--no-progress")
+    refused(run, "deployment.weight", "'3 m'")
+    assert not (tmp_path / "o.csv").exists()

@@ -89,12 +89,33 @@ def _number(name, spec, field_, source):
     return float(v)
 
 
+def _check_quantities(name, values, source):
+    """A sweep error if a string value of a key with units is not a quantity of its kind.
+
+    Such a value could not make any case: it is the file's error, not one row per case
+    (the values stay as given, for the table's column of the key).
+    """
+    from recopt.units import REPORT_UNITS, UnitError, parse_quantity
+
+    table, _, key = name.partition(".")
+    kind = SCHEMA.get(table, {}).get(key, ("",))[0]
+    if kind not in REPORT_UNITS:
+        return
+    for v in values:
+        if isinstance(v, str):
+            try:
+                parse_quantity(v, kind)
+            except UnitError as exc:
+                raise _sweep_error(name, values, f"{v!r}: {exc}", source) from None
+
+
 def _grid_values(name, spec, source):
     import numpy as np
 
     if isinstance(spec, list):
         if not spec:
             raise _sweep_error(name, spec, "give at least one value", source)
+        _check_quantities(name, spec, source)
         return list(spec)
     if isinstance(spec, dict) and "values" in spec and isinstance(spec["values"], list):
         return _grid_values(name, spec["values"], source)
