@@ -54,3 +54,20 @@ def test_trajectory_optimizer_sentences_follow_the_units():
     assert any(t.startswith("closed form: ") for t in texts), texts
     assert not [t for t in texts if REPORT_UNITS.search(t)], texts
     assert " m against " in out["message"], out["message"]
+
+
+def test_tutorial_grid_in_si_with_its_listed_quantities(tmp_path):
+    # docs/tutorial.md's grid lists "deployment.weight" = ["2.0 kN", "2.45 kN", "3.0 kN"]:
+    # with --units si the batch stopped with an internal error (the column of strings was
+    # read as JSON lists to convert); the listed strings are now read as quantities
+    import csv
+
+    run = cli("batch", "docs/examples/payload_grid.toml", "--units", "si", "--workers", "0",
+              "--no-progress", "--out", tmp_path / "g.csv", "--parquet", tmp_path / "g.parquet")
+    assert run.returncode == 0, run.stderr
+    rows = list(csv.DictReader(open(tmp_path / "g.csv")))
+    weights = sorted({float(r["deployment.weight [N]"]) for r in rows})
+    # the file's 2.0, 2.45 and 3.0 kN, back from lbf: equal to rounding (1e-12 relative)
+    for got, given in zip(weights, (2000.0, 2450.0, 3000.0), strict=True):
+        assert abs(got - given) <= 1e-12 * given, (got, given)
+    assert {r["status"] for r in rows} == {"feasible"}

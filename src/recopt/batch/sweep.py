@@ -89,24 +89,29 @@ def _number(name, spec, field_, source):
     return float(v)
 
 
-def _check_quantities(name, values, source):
-    """A sweep error if a string value of a key with units is not a quantity of its kind.
+def _quantities(name, values, source) -> list:
+    """``values`` with each string of a key with units read as a quantity of its kind, in
+    the report's unit (as a {start, stop} bound is); a sweep error if one is not.
 
-    Such a value could not make any case: it is the file's error, not one row per case
-    (the values stay as given, for the table's column of the key).
+    Such a string could not make any case: it is the file's error, not one row per case.
+    Read here, the table's column of the key holds numbers in the report's unit (converted
+    by --units si with the others), as it does for a linspace.
     """
     from recopt.units import REPORT_UNITS, UnitError, parse_quantity
 
     table, _, key = name.partition(".")
     kind = SCHEMA.get(table, {}).get(key, ("",))[0]
     if kind not in REPORT_UNITS:
-        return
+        return list(values)
+    out = []
     for v in values:
         if isinstance(v, str):
             try:
-                parse_quantity(v, kind)
+                v = parse_quantity(v, kind)
             except UnitError as exc:
                 raise _sweep_error(name, values, f"{v!r}: {exc}", source) from None
+        out.append(v)
+    return out
 
 
 def _grid_values(name, spec, source):
@@ -115,8 +120,7 @@ def _grid_values(name, spec, source):
     if isinstance(spec, list):
         if not spec:
             raise _sweep_error(name, spec, "give at least one value", source)
-        _check_quantities(name, spec, source)
-        return list(spec)
+        return _quantities(name, spec, source)
     if isinstance(spec, dict) and "values" in spec and isinstance(spec["values"], list):
         return _grid_values(name, spec["values"], source)
     if isinstance(spec, dict) and {"start", "stop", "num"} <= set(spec):
