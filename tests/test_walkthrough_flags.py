@@ -174,3 +174,18 @@ def test_sweep_value_of_the_wrong_dimension_is_the_files_error(tmp_path):
     run = cli("batch", path, "--out", tmp_path / "o.csv", "--workers", "0", "--no-progress")
     refused(run, "deployment.weight", "'3 m'")
     assert not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize("command, option", [
+    (("optimize", problem_path("low_g.toml")), ["--dive-angle", "30"]),
+    (("optimize", problem_path("low_g.toml")), ["--atmosphere", "standard"]),
+    (("optimize", problem_path("low_g.toml")), ["--fill-constant", "8"]),
+    (("envelope", problem_path("rpv_class1.toml"), "--over", "altitude=5000:9000:2"),
+     ["--dive-angle", "25"]),
+    (("envelope", problem_path("rpv_class1.toml"), "--over", "altitude=5000:9000:2"),
+     ["--hardware", "fixed"]),
+])
+def test_trajectory_options_without_the_trajectory_model(command, option):
+    # was: ignored, the closed form's vertical constant-density answer printed as if the
+    # dive had been flown (recopt montecarlo already refused --dive-angle so)
+    refused(cli(*command, *option, "--no-progress"), "--model", option[0])

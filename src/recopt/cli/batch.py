@@ -26,6 +26,7 @@ from recopt.cli.options import (
     add_scheduler,
     add_units,
     add_workers,
+    refuse_trajectory_options,
 )
 from recopt.optimizer import FREE_VARIABLES as _FREE  # imports no casadi
 from recopt.optimizer import OBJECTIVES
@@ -254,6 +255,8 @@ def run_envelope(args) -> int:
     from recopt.cli.simulate import output_path
 
     problem = load_from_args(args)
+    if args.model == "closed-form":
+        refuse_trajectory_options(args, atmosphere_default="standard")
     over, free = _envelope_grids(args)
     # before the envelope is solved, not after it: the outputs are written last
     if args.csv:

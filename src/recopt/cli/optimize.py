@@ -10,7 +10,7 @@ import json
 import math
 
 from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, emit, load_from_args
-from recopt.cli.options import add_max_stages, add_progress
+from recopt.cli.options import add_max_stages, add_progress, refuse_trajectory_options
 from recopt.optimizer import DEFAULT_TIME_LIMIT, OBJECTIVE_KINDS, OBJECTIVES  # no casadi
 from recopt.output import defaults_to_dict, render_defaults
 from recopt.units import Message, Quantity, convert, text
@@ -141,6 +141,7 @@ def run(args) -> int:
         from recopt.cli.montecarlo import run_robust
 
         return run_robust(args, problem, kw)
+    refuse_trajectory_options(args)
     if stages == "auto":
         return _run_stages_auto(args, problem, kw)
     result = optimize(problem, args.objective, args.free, stages=stages, diagnose=True, **kw)

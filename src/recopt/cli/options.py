@@ -27,6 +27,7 @@ __all__ = [
     "add_no_progress",
     "add_optimal_design",
     "add_model",
+    "refuse_trajectory_options",
     "add_max_stages",
     "add_workers",
     "add_chunk_size",
@@ -133,6 +134,23 @@ def add_optimal_design(parser: argparse.ArgumentParser) -> None:
 def add_model(parser: argparse.ArgumentParser, help: str) -> None:
     """``--model closed-form|trajectory`` (default closed-form)."""
     parser.add_argument("--model", choices=MODELS, default="closed-form", help=help)
+
+
+def refuse_trajectory_options(args, atmosphere_default: str = "constant") -> None:
+    """ProblemError if an option of ``--model trajectory`` is given with the closed form,
+    which is vertical, at constant density and with step drag areas: it would be ignored."""
+    from recopt.errors import ProblemError
+
+    given = [name for name, on in (
+        ("--dive-angle", getattr(args, "dive_angle", 90.0) != 90.0),
+        ("--atmosphere", getattr(args, "atmosphere", atmosphere_default) != atmosphere_default),
+        ("--fill-constant", getattr(args, "fill_constant", None) is not None),
+        ("--fill-exponent", getattr(args, "fill_exponent", 1.0) != 1.0),
+        ("--hardware", getattr(args, "hardware", "optimized") != "optimized")) if on]
+    if given:
+        raise ProblemError("--model", "closed-form",
+                           f"only with --model trajectory: {', '.join(given)} (the closed "
+                           "form is vertical, at constant density, with step drag areas)")
 
 
 def add_max_stages(parser: argparse.ArgumentParser, only: str | None = None,
