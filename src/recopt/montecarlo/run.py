@@ -466,6 +466,19 @@ def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, o
         raise ProblemError("--model", model, f"one of {', '.join(_flight.MODELS)}")
     if atmosphere not in ATMOSPHERES:
         raise ProblemError("--atmosphere", atmosphere, f"one of {', '.join(ATMOSPHERES)}")
+    theta = _dive_angle(dive_angle)
+    if model == "closed-form" and (theta != 90.0 or atmosphere != "constant"):
+        raise ProblemError("--model", model,
+                           "the closed form is vertical with constant density: --dive-angle "
+                           "and --atmosphere standard need --model trajectory")
+    _check_counts(model, samples, seed, chunk_size, workers)
+    if out is not None and not str(out).lower().endswith((".parquet", ".csv")):
+        raise ProblemError("--out", out, "a .parquet or .csv file name")
+    return theta
+
+
+def _dive_angle(dive_angle) -> float:
+    """theta_0 [deg] of ``--dive-angle``, in (0, 90] (ProblemError otherwise)."""
     try:
         theta = float(dive_angle)
     except (TypeError, ValueError):
@@ -473,10 +486,12 @@ def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, o
             from None
     if not (math.isfinite(theta) and 0.0 < theta <= 90.0):
         raise ProblemError("--dive-angle", dive_angle, "a dive angle in (0, 90] deg")
-    if model == "closed-form" and (theta != 90.0 or atmosphere != "constant"):
-        raise ProblemError("--model", model,
-                           "the closed form is vertical with constant density: --dive-angle "
-                           "and --atmosphere standard need --model trajectory")
+    return theta
+
+
+def _check_counts(model, samples, seed, chunk_size, workers) -> None:
+    """ProblemError for a count of :func:`run_montecarlo` out of range: the samples, the
+    seed, the chunk size (and the chunks it makes), the workers."""
     for name, value, low, high in (("--samples", samples, 1, MAX_SAMPLES),
                                    ("--seed", seed, 0, None),
                                    ("--chunk-size", chunk_size, 1, MAX_CHUNK),
@@ -493,9 +508,6 @@ def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, o
         raise ProblemError("--chunk-size", chunk_size, f"at least "
                            f"{math.ceil(samples / MAX_CHUNKS):,} for {samples:,} samples (at "
                            f"most {MAX_CHUNKS:,} chunks)")
-    if out is not None and not str(out).lower().endswith((".parquet", ".csv")):
-        raise ProblemError("--out", out, "a .parquet or .csv file name")
-    return theta
 
 
 def _failure_cases(nominal, dispersions, seed, samples, chunk_size, workers, scheduler,
