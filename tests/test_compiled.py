@@ -28,6 +28,16 @@ LOW_G = problem("low_g").with_values(final_altitude=None)
 AGREE = CERTIFY_RTOL
 
 
+def _clear_programs(monkeypatch):
+    """``compiled.clear_cache()`` for the rest of the test: the programs the process holds
+    are set aside and back after it, so that the tests after it do not build them again."""
+    from recopt.optimizer import linear
+
+    monkeypatch.setattr(compiled, "_CACHE", {})
+    monkeypatch.setattr(linear, "_FORMS", {})
+    compiled.clear_cache()
+
+
 @pytest.mark.parametrize("objective", ["altitude", "time"])
 @pytest.mark.parametrize("n", [4, 7, 10])
 def test_low_g_default_call_is_compiled_and_agrees_with_ipopt(objective, n):
@@ -164,7 +174,7 @@ def _form_and_data(p, objective, n):
 def test_the_compiled_programs_are_a_bounded_cache(monkeypatch):
     # a sweep over many structures keeps at most CACHE_SIZE programs, the newest ones
     monkeypatch.setattr(compiled, "CACHE_SIZE", 2)
-    compiled.clear_cache()
+    _clear_programs(monkeypatch)
     for n in (4, 5, 6):
         r = optimize(LOW_G, "altitude", stages=n, diagnose=False)
         assert r.solver == "interior" and r.certified is True
@@ -212,14 +222,14 @@ def _answer(r):
 
 
 @pytest.mark.slow
-def test_a_start_missing_the_own_limit_is_solved_before_the_program_is_built():
+def test_a_start_missing_the_own_limit_is_solved_before_the_program_is_built(monkeypatch):
     # low g as bundled: the equal-alpha design (z_N 24,815 ft) and the optimum (23,797
     # ft) both miss ALT_0 - ALT_F = 17,000 ft: the closed form's relaxed minimum (a
     # design, recopt.optimizer.relaxed) answers and the compiled program is never built;
     # the answer is the one given with the program built first
     p = problem("low_g")
     form = _form_and_data(LOW_G, "altitude", 6)[0]
-    compiled.clear_cache()
+    _clear_programs(monkeypatch)
     r = optimize(p, "altitude")
     assert r.solver == "closed form" and r.status == "infeasible" and r.limit_only
     assert r.certified is True
@@ -229,11 +239,11 @@ def test_a_start_missing_the_own_limit_is_solved_before_the_program_is_built():
 
 
 @pytest.mark.slow
-def test_a_start_missing_the_own_limit_with_a_feasible_optimum_is_compiled():
+def test_a_start_missing_the_own_limit_with_a_feasible_optimum_is_compiled(monkeypatch):
     # a limit of 24,300 ft lies between the optimum (23,797 ft) and the equal-alpha
     # design (24,815 ft): the solve runs first, meets it, and the compiled program answers
     p = LOW_G.with_values(max_altitude_loss=24300.0)
-    compiled.clear_cache()
+    _clear_programs(monkeypatch)
     r = optimize(p, "altitude", diagnose=False)
     assert r.solver == "interior" and r.success and r.certified is True
     assert _answer(optimize(p, "altitude", diagnose=False)) == _answer(r)
