@@ -86,7 +86,12 @@ def _imports(path: Path) -> tuple:
 
 
 def _is_module(dotted: str) -> bool:
-    here = Path(SRC, *dotted.split("."))
+    return _is_module_in(SRC, dotted)
+
+
+@cache
+def _is_module_in(src: Path, dotted: str) -> bool:
+    here = Path(src, *dotted.split("."))
     return here.is_dir() or here.with_suffix(".py").is_file()
 
 
