@@ -62,6 +62,20 @@ def pytest_configure(config):
         settings.load_profile(QUICK_PROFILE)
 
 
+def pytest_collection_modifyitems(config, items):
+    # xdist hands the tests out in collection order, a few at a time to whichever worker
+    # is free: a module of costly tests collected late keeps one worker busy alone at the
+    # end. Under xdist the modules with the most slow tests go first, so that the run ends
+    # on quick tests that both workers share; each module's tests stay together and in
+    # their order, so a module-scoped fixture is still made once per worker
+    if not hasattr(config, "workerinput"):
+        return
+    slow = {}
+    for item in items:
+        slow[item.module] = slow.get(item.module, 0) + ("slow" in item.keywords)
+    items.sort(key=lambda item: -slow[item.module])
+
+
 @pytest.fixture(scope="session")
 def chromium():
     """Debian's headless Chromium, installed here where missing (root with apt-get, as CI
