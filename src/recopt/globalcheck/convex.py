@@ -597,7 +597,15 @@ def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims, dea
     if status != "optimal":
         return ConvexResult(status, False, stages=n, stages_per_parachute=_list(spp),
                             message=f"exponential-cone program ({space}) {status}")
-    vals = [max(float(t), 0.0) for t in v.value]
+    return _convex_answer(p, objective, spp, space, power, v.value, prob.value, scale)
+
+
+def _convex_answer(p, objective, spp, space, power, nodes, optimum, scale) -> ConvexResult:
+    """The design of a solved program of :func:`_convex_solve`: its ``nodes`` (q_DRn /
+    q_ref in space q, u_n / u_ref in space u, ``power`` 1 or 1/2) as q and alphas, and its
+    value (``optimum`` times ``scale``; q_0 itself for objective "q0")."""
+    q_ref = p.deployment_q
+    vals = [max(float(t), 0.0) for t in nodes]
     q = [q_ref * t ** (1.0 / power) for t in vals]
     if objective != "q0":
         q[0] = q_ref
@@ -606,8 +614,8 @@ def _convex_solve(cp, p, n, objective, spp, space, alpha_max, z_lim, t_lims, dea
     # alphas from the nodes (Eq. 4); not clipped to alpha_max (a solver bound, not a
     # constraint of the problem): round-off may put the last one a hair above it
     alphas = [min(max(x, 0.0), 1.0 - 1e-15) for x in _alphas(pe, q, None)]
-    value = q[0] if objective == "q0" else float(prob.value) * scale
-    r = ConvexResult(status, True, value, n, q, alphas, _list(spp),
+    value = q[0] if objective == "q0" else float(optimum) * scale
+    r = ConvexResult("optimal", True, value, len(q) - 1, q, alphas, _list(spp),
                      Message("{obj}: convex in {space}; {solver} optimum {value:.10g}",
                              obj=objective, space="q" if space == "q" else "sqrt q",
                              solver=SOLVER, value=Quantity(value, OBJECTIVE_KINDS[objective])))
