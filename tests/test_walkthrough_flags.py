@@ -189,3 +189,11 @@ def test_trajectory_options_without_the_trajectory_model(command, option):
     # was: ignored, the closed form's vertical constant-density answer printed as if the
     # dive had been flown (recopt montecarlo already refused --dive-angle so)
     refused(cli(*command, *option, "--no-progress"), "--model", option[0])
+
+
+@pytest.mark.parametrize("ground", ["20000", "10000", "4 km"])
+def test_simulate_ground_above_the_deployment(ground):
+    # the RPV deploys at 10,000 ft; was: a flight "reaching the ground (altitude 20,000
+    # ft) at t = 0.000 s", exit 1
+    refused(cli("simulate", problem_path("rpv_class1.toml"), "--ground", ground),
+            "--ground", "10,000 ft")

@@ -261,6 +261,10 @@ def run(args) -> int:
     if args.csv:
         output_path("--csv", args.csv, (".csv",))
     ground = _ground(args.ground)
+    if ground is not None and ground >= problem.deployment_altitude:
+        # the flight would stop at once: a ground at or above the deployment is a typo
+        raise ProblemError("--ground", args.ground, "an altitude below the deployment "
+                           f"altitude ALT_0 = {problem.deployment_altitude:,.6g} ft, or 'none'")
     angles = _angles(args.compare_dive_angles) if args.compare_dive_angles else [args.dive_angle]
     atmospheres = ["constant", "standard"] if args.compare_atmospheres else [args.atmosphere]
     if args.compare_dive_angles and args.compare_atmospheres:
