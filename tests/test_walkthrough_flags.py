@@ -197,3 +197,8 @@ def test_simulate_ground_above_the_deployment(ground):
     # ft) at t = 0.000 s", exit 1
     refused(cli("simulate", problem_path("rpv_class1.toml"), "--ground", ground),
             "--ground", "10,000 ft")
+
+
+def test_no_command_is_one_line_of_bad_input():
+    # was: the whole --help on stdout, with exit 2
+    refused(cli(), "COMMAND", "recopt --help")

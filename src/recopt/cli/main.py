@@ -172,8 +172,8 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
         debug = debug or args.debug
         if not getattr(args, "func", None):
-            parser.print_help()
-            return EXIT_BAD_INPUT
+            # bad input like any other: one line on stderr, nothing on stdout
+            parser.error("a COMMAND is required")
         # a command builds its solvers once per process: they are kept on disk between runs
         with _quiet_floating_point(debug), buildcache.turned_on():
             code = args.func(args)
