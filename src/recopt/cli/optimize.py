@@ -414,7 +414,8 @@ def render_stages_table(problem, results, ideal, objective, units="report") -> s
              "(Sec. IV.B); 'above limit': the best reachable value misses the limit on the "
              "objective itself; '-': no feasible point (see below);",
              "inf: the ideal limit (constant force DLL/X_S - W_T);",
-             "certified: yes (convex | dp) = an independent global method agrees; NO = a "
+             "certified: yes (kkt | bound | convex | dp) = the duality gap, an exact bound "
+             "or an independent global method certifies it; NO = a "
              "check found a better point or disagrees; ms = multi-start agreement only "
              "(evidence, not a certificate); '-' = not checked."]
     bad = [r for r in results if not r.success]
