@@ -202,3 +202,15 @@ def test_simulate_ground_above_the_deployment(ground):
 def test_no_command_is_one_line_of_bad_input():
     # was: the whole --help on stdout, with exit 2
     refused(cli(), "COMMAND", "recopt --help")
+
+
+def test_a_problem_file_with_a_byte_order_mark_reads(tmp_path):
+    # a file saved as "UTF-8 with BOM" (Notepad's UTF-8) was "not valid TOML: Invalid
+    # statement (at line 1, column 1)"
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + problem_path("rpv_class1.toml").read_bytes())
+    with_bom, plain = cli("design", path, "--json"), cli("design", problem_path("rpv_class1.toml"),
+                                                         "--json")
+    assert with_bom.returncode == plain.returncode == 1, with_bom.stderr
+    assert with_bom.stdout.replace(str(path), "F") == plain.stdout.replace(
+        str(problem_path("rpv_class1.toml")), "F")

@@ -761,7 +761,8 @@ def parse_toml(raw: bytes | str, source: str, key: str = "(file)", value=None,
             raise error(f"is not UTF-8 text (byte {exc.start} is "
                         f"{raw[exc.start:exc.start + 1]!r}); TOML files are UTF-8") from None
     try:
-        return tomllib.loads(raw)
+        # a byte-order mark (Windows editors write one) marks the encoding, not the text
+        return tomllib.loads(raw.removeprefix("\ufeff"))
     except tomllib.TOMLDecodeError as exc:
         raise error(f"is not valid TOML: {exc}") from None
     except RecursionError:
