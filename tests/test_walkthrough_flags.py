@@ -8,6 +8,8 @@ stderr naming the option or key and its value.
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from helpers import cli, problem, problem_path
@@ -214,3 +216,24 @@ def test_a_problem_file_with_a_byte_order_mark_reads(tmp_path):
     assert with_bom.returncode == plain.returncode == 1, with_bom.stderr
     assert with_bom.stdout.replace(str(path), "F") == plain.stdout.replace(
         str(problem_path("rpv_class1.toml")), "F")
+
+
+# /proc takes no new files, even for root (who can write a chmod 000 folder)
+UNWRITABLE = "/proc"
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs Linux /proc")
+@pytest.mark.parametrize("command, option, name", [
+    (("simulate", problem_path("rpv_class1.toml")), "--csv", "h.csv"),
+    (("simulate", problem_path("rpv_class1.toml")), "--plot", "s.png"),
+    (("design", problem_path("rpv_class1.toml")), "--plot-loads", "l.png"),
+    (_MC + ("--samples", "100", "--workers", "0"), "--out", "m.parquet"),
+    (_MC + ("--samples", "100", "--workers", "0"), "--plot", "m.png"),
+    (("report", problem_path("rpv_class1.toml"), "--no-progress"), "-o", "r.html"),
+    (("envelope", problem_path("rpv_class1.toml"), "--over", "altitude=5000:9000:2",
+      "--no-optimal"), "--csv", "e.csv"),
+])
+def test_an_unwritable_output_folder_is_bad_input(command, option, name):
+    # was: the work done, then the write's FileNotFoundError: exit 3 (recopt batch --out
+    # already probed its folder)
+    refused(cli(*command, option, f"{UNWRITABLE}/{name}"), option, "can")

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 
 __all__ = ["add_parser", "run", "render", "load_dispersions_file"]
 
@@ -98,14 +97,9 @@ def load_dispersions_file(path):
 
 
 def _check_plot(path):
-    from recopt.errors import ProblemError
+    from recopt.output.files import check_output
 
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise ProblemError("--plot", path, f"a file in an existing directory ({directory} "
-                                           "does not exist)")
-    if os.path.splitext(path)[1].lower() not in (".png", ".pdf", ".svg"):
-        raise ProblemError("--plot", path, "a .png, .pdf or .svg file name")
+    check_output("--plot", path, (".png", ".pdf", ".svg"))
 
 
 def run(args) -> int:

@@ -82,15 +82,9 @@ def _simulate_settings(items):
 
 
 def _output_file(option, path, ext):
-    from recopt.problem import ProblemError
+    from recopt.output.files import check_output
 
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise ProblemError(option, path, f"a file in an existing directory ({directory} "
-                                         "does not exist)")
-    if not path.lower().endswith(ext):
-        raise ProblemError(option, path, f"a {ext} file name")
-    return path
+    return check_output(option, path, (ext,))
 
 
 def run(args) -> int:

@@ -180,20 +180,10 @@ def _plot_path(path):
 
 
 def output_path(option, path, extensions=None):
-    """``path`` if it names a file (of ``extensions``, if given) in an existing directory
-    (ProblemError)."""
-    from recopt.problem import ProblemError
+    """``path`` if the file can be written (:func:`recopt.output.files.check_output`)."""
+    from recopt.output.files import check_output
 
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise ProblemError(option, path, f"a file in an existing directory ({directory} "
-                                         f"does not exist)")
-    if os.path.isdir(path):
-        raise ProblemError(option, path, "a file name, not a directory")
-    ext = os.path.splitext(path)[1].lower()
-    if extensions is not None and ext not in extensions:
-        raise ProblemError(option, path, f"a {' or '.join(extensions)} file name")
-    return path
+    return check_output(option, path, extensions)
 
 
 def _ground(text):

@@ -472,8 +472,12 @@ def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, o
                            "the closed form is vertical with constant density: --dive-angle "
                            "and --atmosphere standard need --model trajectory")
     _check_counts(model, samples, seed, chunk_size, workers)
-    if out is not None and not str(out).lower().endswith((".parquet", ".csv")):
-        raise ProblemError("--out", out, "a .parquet or .csv file name")
+    if out is not None:
+        from recopt.output.files import check_output
+
+        # its folder is made as the first chunk would make it (_Writer), but before any
+        # sample is flown
+        check_output("--out", out, (".parquet", ".csv"), create_folder=True)
     return theta
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["write_atomic"]
+__all__ = ["write_atomic", "check_output"]
 
 
 def write_atomic(path, writer) -> str:
@@ -24,3 +24,39 @@ def write_atomic(path, writer) -> str:
             os.unlink(tmp)
         raise
     return str(path)
+
+
+def check_output(option: str, path, extensions=None, create_folder: bool = False) -> str:
+    """``path`` if the file can be written there: in an existing folder (created first with
+    ``create_folder``) that this process can write, not a folder itself, and named with
+    one of ``extensions`` if given. Otherwise a ProblemError naming ``option``, so that an
+    output is refused before the work whose result it is, not after it.
+    """
+    import os
+    import tempfile
+
+    from recopt.errors import ProblemError
+
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    if create_folder:
+        try:
+            os.makedirs(directory, exist_ok=True)
+        except OSError as exc:
+            raise ProblemError(option, path, f"a file in a folder that can be created "
+                               f"({directory}: {exc.strerror})") from None
+    if not os.path.isdir(directory):
+        raise ProblemError(option, path, f"a file in an existing directory ({directory} "
+                                         "does not exist)")
+    if os.path.isdir(path):
+        raise ProblemError(option, path, "a file name, not a directory")
+    if extensions is not None and os.path.splitext(path)[1].lower() not in extensions:
+        raise ProblemError(option, path, f"a {' or '.join(extensions)} file name")
+    try:  # permissions, read-only file systems and quotas all show here
+        fd, probe = tempfile.mkstemp(dir=directory, prefix=".recopt-probe-")
+    except OSError as exc:
+        raise ProblemError(option, path, f"a file in a directory this process can write "
+                           f"({directory}: {exc.strerror})") from None
+    os.close(fd)
+    os.unlink(probe)
+    return path
