@@ -35,3 +35,23 @@ def test_stages_auto_legend_names_every_certificate_in_its_table():
     shown = set(re.findall(r"yes \(([a-z ]+)\)", out.split(legend)[0]))
     assert shown, out
     assert all(name in legend for name in shown), (shown, legend)
+
+
+def test_a_fill_longer_than_any_flight_prints_no_nan():
+    # fill_constant = 1e90 (within the file's 1e100 bound): X1 of stage 1 is 0 / 0; the
+    # inflation table printed "nan" and a 90-digit fill time, the JSON a bare NaN
+    import math
+    import re
+
+    args = ("design", "problems/rpv_class1.toml", "--set", "inflation.fill_constant=1e90")
+    run = cli(*args)
+    assert run.returncode == 1, run.stderr
+    assert not re.search(r"\bnan\b|\d{16,}", run.stdout, re.IGNORECASE), run.stdout
+
+    def refuse(constant):
+        raise AssertionError(f"{constant} in the JSON")
+
+    out = json.loads(cli(*args, "--json").stdout, parse_constant=refuse)
+    stage = out["inflation"]["stages"][0]
+    assert stage["x1"] is None and out["stages"][0]["x1"] is None
+    assert math.isfinite(stage["fill_time"])

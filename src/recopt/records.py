@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 from recopt.units import convert, label, text
-from recopt.util.finite import is_finite
+from recopt.util.finite import finite_or_none, is_finite
 
 __all__ = ["convert_optional", "defaults_to_dict", "design_to_dict", "inflation_to_dict",
            "stage_fields"]
@@ -129,13 +129,13 @@ def stage_fields(design, units="report") -> list:
         a = s.ballistic_parameter
         out.append({
             "load_model": model,
-            "fill_time": float(convert(s.fill_time, "time", units)),
-            "x1": s.x1,
-            "x1_pflanz": s.x1_pflanz,
+            "fill_time": convert_optional(s.fill_time, "time", units),
+            "x1": finite_or_none(s.x1),
+            "x1_pflanz": finite_or_none(s.x1_pflanz),
             "ballistic_parameter": None if math.isinf(a) else a,
-            "mass_ratio": s.mass_ratio,
-            "inflation_load": float(convert(s.load, "force", units)),
-            "shock_factor": s.shock_factor,
+            "mass_ratio": finite_or_none(s.mass_ratio),
+            "inflation_load": convert_optional(s.load, "force", units),
+            "shock_factor": finite_or_none(s.shock_factor),
         })
     return out
 

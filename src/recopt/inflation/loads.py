@@ -54,9 +54,10 @@ class StageLoad:
     def to_dict(self, units="report") -> dict:
         """JSON-ready dict (``units`` "report" or "si")."""
         from recopt.units import convert
+        from recopt.util.finite import finite_or_none as f
 
         def c(v, kind):
-            return None if v is None else float(convert(v, kind, units))
+            return None if f(v) is None else float(convert(v, kind, units))
 
         a = self.ballistic_parameter
         return {
@@ -69,10 +70,10 @@ class StageLoad:
             "q_open": c(self.q_open, "pressure"),
             "fill_time": c(self.fill_time, "time"),
             "ballistic_parameter": None if math.isinf(a) else a,
-            "mass_ratio": self.mass_ratio, "x1": self.x1, "x1_pflanz": self.x1_pflanz,
+            "mass_ratio": f(self.mass_ratio), "x1": f(self.x1), "x1_pflanz": f(self.x1_pflanz),
             "load": c(self.load, "force"), "load_pflanz": c(self.load_pflanz, "force"),
             "time_of_peak": c(self.time_of_peak, "time"),
-            "shock_factor": self.shock_factor,
+            "shock_factor": f(self.shock_factor),
         }
 
 

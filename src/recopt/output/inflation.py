@@ -13,8 +13,15 @@ import math
 from recopt.output.table import format_table
 from recopt.records import inflation_to_dict, stage_fields
 from recopt.units import convert, label, text
+from recopt.util.finite import is_finite, number
 
 __all__ = ["render_inflation", "inflation_to_dict", "stage_fields", "load_model_line"]
+
+
+def _cell(value, spec: str) -> str:
+    """A table cell: ``value`` by ``spec`` (a mantissa and an exponent from 1e15 on), or
+    "-" where a fill gives no number (a fill far longer than any flight: X1 is 0 / 0)."""
+    return number(value, spec) if is_finite(value) else "-"
 
 
 def load_model_line(design) -> str:
@@ -38,12 +45,12 @@ def render_inflation(design, units="report") -> list:
     for s in loads.stages:
         a = s.ballistic_parameter
         rows.append([
-            str(s.stage), s.role, f"{s.fill_constant:g}", f"{s.fill_exponent:g}",
-            f"{s.overinflation:g}", f"{c(s.nominal_diameter, 'length'):.2f}",
-            f"{c(s.fill_time, 'time'):.3f}", "inf" if math.isinf(a) else f"{a:.3g}",
-            f"{s.mass_ratio:.3g}", f"{s.x1:.4f}", f"{s.x1_pflanz:.4f}",
-            f"{c(s.load, 'force'):,.0f}", f"{c(s.load_pflanz, 'force'):,.0f}",
-            f"{s.shock_factor:.4f}"])
+            str(s.stage), s.role, _cell(s.fill_constant, "g"), _cell(s.fill_exponent, "g"),
+            _cell(s.overinflation, "g"), _cell(c(s.nominal_diameter, "length"), ".2f"),
+            _cell(c(s.fill_time, "time"), ".3f"), "inf" if math.isinf(a) else _cell(a, ".3g"),
+            _cell(s.mass_ratio, ".3g"), _cell(s.x1, ".4f"), _cell(s.x1_pflanz, ".4f"),
+            _cell(c(s.load, "force"), ",.0f"), _cell(c(s.load_pflanz, "force"), ",.0f"),
+            _cell(s.shock_factor, ".4f")])
     head = ["stage", "inflation", "n", "j", "C_k", f"D0 [{u('length')}]", "t_f [s]", "A",
             "R_m", "X1", "X1 Pflanz", f"load [{u('force')}]", f"Pflanz [{u('force')}]",
             "X_S eff"]

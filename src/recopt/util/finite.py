@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["NonFiniteValue", "number", "say", "is_finite", "LARGEST_FIXED"]
+__all__ = ["NonFiniteValue", "number", "say", "is_finite", "finite_or_none", "LARGEST_FIXED"]
 
 #: magnitude from which a fixed-point spec (",.2f") is written in scientific notation
 LARGEST_FIXED = 1e15
@@ -28,6 +28,11 @@ def is_finite(value) -> bool:
         return math.isfinite(float(value))
     except (TypeError, ValueError):
         return False
+
+
+def finite_or_none(value):
+    """``value`` if it is a finite number, else None (a JSON value has no NaN)."""
+    return value if is_finite(value) else None
 
 
 def number(value, spec: str = ".6g", unit: str = "") -> str:
