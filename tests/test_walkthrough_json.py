@@ -55,3 +55,21 @@ def test_a_fill_longer_than_any_flight_prints_no_nan():
     stage = out["inflation"]["stages"][0]
     assert stage["x1"] is None and out["stages"][0]["x1"] is None
     assert math.isfinite(stage["fill_time"])
+
+
+def test_every_command_writes_its_json_through_one_finite_encoder():
+    # a NaN that reached a --json (the inflation table's X1 above) was written as a bare
+    # NaN, which JSON readers refuse; montecarlo alone mapped non-finite numbers to null
+    from pathlib import Path
+
+    from recopt.cli.common import json_text
+
+    def refuse(constant):
+        raise AssertionError(f"{constant} in the JSON")
+
+    text = json_text({"a": [float("nan"), 1.5, {"b": float("-inf")}], "c": (2.0,)})
+    assert json.loads(text, parse_constant=refuse) == {"a": [None, 1.5, {"b": None}],
+                                                       "c": [2.0]}
+    cli_dir = Path(__file__).resolve().parents[1] / "src" / "recopt" / "cli"
+    assert not [f.name for f in cli_dir.glob("*.py")
+                if f.name != "common.py" and "json.dumps(" in f.read_text()]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 
@@ -12,6 +11,7 @@ from recopt.cli.common import (
     add_problem_arguments,
     comma_list,
     emit,
+    json_text,
     load_from_args,
     write_atomic,
 )
@@ -176,7 +176,7 @@ def run_batch(args) -> int:
         table = envelope_from_table(summary.outputs[0], units=args.units)
         summary.outputs.append(plot_envelope(table.in_units(args.units), args.plot))
     if args.json:
-        emit(json.dumps(summary.to_dict(), indent=2))
+        emit(json_text(summary.to_dict(), indent=2))
     else:
         emit(_batch_summary_text(summary))
     return EXIT_OK
@@ -274,7 +274,7 @@ def run_envelope(args) -> int:
     if args.plot:
         written.append(plot_envelope(res, args.plot))
     if args.json:
-        emit(json.dumps({**res.to_dict(), "written": written}, indent=2))
+        emit(json_text({**res.to_dict(), "written": written}, indent=2))
     else:
         emit(_envelope_text(res, written))
     ok = all(r["equal_alpha_q0"] == r["equal_alpha_q0"] for r in res.rows)

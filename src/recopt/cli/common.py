@@ -7,13 +7,14 @@ comma-separated lists. Each subcommand module imports these from here, and
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from recopt.cli.options import add_overrides, add_units
 from recopt.output.files import write_atomic
 
 __all__ = ["EXIT_OK", "EXIT_INFEASIBLE", "add_problem_arguments", "load_from_args", "emit",
-           "comma_list", "write_atomic"]
+           "json_text", "comma_list", "write_atomic"]
 
 EXIT_OK, EXIT_INFEASIBLE = 0, 1
 
@@ -45,6 +46,24 @@ def emit(text: str) -> None:
     """Print complete output in one write."""
     sys.stdout.write(text if text.endswith("\n") else text + "\n")
     sys.stdout.flush()
+
+
+def json_text(value, **options) -> str:
+    """``value`` as JSON text, every non-finite number null: JSON has no NaN or infinity,
+    and a value without a number is null in every recopt JSON (``json.dumps`` options)."""
+    import json
+
+    return json.dumps(_finite(value), **options)
+
+
+def _finite(value):
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def comma_list(values) -> tuple:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import sys
 
@@ -24,6 +23,7 @@ from recopt.cli.common import (
     add_problem_arguments,
     comma_list,
     emit,
+    json_text,
     load_from_args,
     write_atomic,
 )
@@ -90,7 +90,7 @@ def run(args) -> int:
     if args.stages == "all":
         rows = stage_count_table(problem, args.max_stages)
         if args.json:
-            emit(json.dumps({"problem": problem.name, "units": args.units,
+            emit(json_text({"problem": problem.name, "units": args.units,
                              "rows": output.stage_count_table_to_list(rows, args.units)},
                             indent=2))
         else:
@@ -114,7 +114,7 @@ def run(args) -> int:
 
         plot_opening_forces(d, args.plot_loads, args.units)
     if args.json:
-        emit(json.dumps(d.to_dict(args.units), indent=2))
+        emit(json_text(d.to_dict(args.units), indent=2))
     else:
         emit(output.render_design(d, args.units))
     return EXIT_OK if d.feasible else EXIT_INFEASIBLE

@@ -5,8 +5,9 @@ Imports nothing heavy at module level.
 
 from __future__ import annotations
 
-import json
 import math
+
+from recopt.cli.common import json_text
 
 __all__ = ["add_parser", "run", "render", "load_dispersions_file"]
 
@@ -128,21 +129,10 @@ def run(args) -> int:
     if args.json:
         out = montecarlo_dict(result, args.units)
         out.update({"problem": problem.name, "source": problem.source, "units": args.units})
-        emit(json.dumps(_finite(out), indent=2))
+        emit(json_text(out, indent=2))
     else:
         emit(render(problem, result, args.units))
     return EXIT_OK
-
-
-def _finite(value):
-    """JSON without NaN or infinity: non-finite numbers become null."""
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 # ---------------------------------------------------------------------------
@@ -407,7 +397,7 @@ def run_robust(args, problem, optimize_kwargs) -> int:
                "objective": args.objective, "robust": robust_dict(r, units),
                "nominal": r.nominal.to_dict(units) if r.nominal is not None else None,
                "design": r.design.to_dict(units) if r.design is not None else None}
-        emit(json.dumps(_finite(out), indent=2, default=str))
+        emit(json_text(out, indent=2, default=str))
     else:
         emit(render_robust(problem, r, units))
     return EXIT_OK if r.success else EXIT_INFEASIBLE

@@ -6,10 +6,16 @@ a problem is solved), so ``recopt --help`` stays quick.
 
 from __future__ import annotations
 
-import json
 import math
 
-from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, add_problem_arguments, emit, load_from_args
+from recopt.cli.common import (
+    EXIT_INFEASIBLE,
+    EXIT_OK,
+    add_problem_arguments,
+    emit,
+    json_text,
+    load_from_args,
+)
 from recopt.cli.options import add_max_stages, add_progress, refuse_trajectory_options
 from recopt.optimizer import DEFAULT_TIME_LIMIT, OBJECTIVE_KINDS, OBJECTIVES  # no casadi
 from recopt.output import defaults_to_dict, render_defaults
@@ -157,7 +163,7 @@ def run(args) -> int:
         out["defaults"] = defaults_to_dict(problem, args.units)
         if alternative is not None:
             out["without_final_canopy"] = _without_canopy_dict(alternative, args.units)
-        emit(json.dumps(out, indent=2))
+        emit(json_text(out, indent=2))
     else:
         out = render_result(result, args.units)
         if alternative is not None:
@@ -180,7 +186,7 @@ def _run_stages_auto(args, problem, kw: dict) -> int:
 
         conv = (lambda v, k: float(to_si(v, k))) if args.units == "si" else \
             (lambda v, k: v)
-        emit(json.dumps({
+        emit(json_text({
             "problem": problem.name, "source": problem.source, "units": args.units,
             "defaults": defaults_to_dict(problem, args.units),
             "objective": args.objective,

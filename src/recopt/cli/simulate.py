@@ -14,6 +14,8 @@ import json
 import math
 import os
 
+from recopt.cli.common import json_text
+
 __all__ = ["add_parser", "run", "load_design_json", "write_history_csv"]
 
 
@@ -287,7 +289,7 @@ def _refusal(args, problem, design, opt) -> str | None:
         text = (f"recopt simulate: recopt optimize did not succeed ({opt.status}): "
                 f"{opt.message}; nothing simulated")
         if args.json:
-            return json.dumps({"problem": problem.name, "success": False,
+            return json_text({"problem": problem.name, "success": False,
                                "message": text}, indent=2)
         return text
     from recopt.simulator import flight_obstacle
@@ -301,7 +303,7 @@ def _refusal(args, problem, design, opt) -> str | None:
     text = (f"recopt simulate: {problem.name}: the design cannot be flown: {obstacle}; "
             "nothing simulated.\nINFEASIBLE: " + "; ".join(verdict))
     if args.json:
-        return json.dumps({"problem": problem.name, "success": False, "feasible": False,
+        return json_text({"problem": problem.name, "success": False, "feasible": False,
                            "violations": verdict, "message": text}, indent=2)
     return text
 
@@ -346,8 +348,8 @@ def _results_json(results, problem, units: str) -> str:
 
     defaults = {"defaults": defaults_to_dict(problem, units)}
     if len(results) == 1:
-        return json.dumps({**results[0].to_dict(units), **defaults}, indent=2)
-    return json.dumps({"problem": problem.name, "units": units, **defaults,
+        return json_text({**results[0].to_dict(units), **defaults}, indent=2)
+    return json_text({"problem": problem.name, "units": units, **defaults,
                        "cases": [r.to_dict(units) for r in results]}, indent=2)
 
 

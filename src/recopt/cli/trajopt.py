@@ -6,9 +6,7 @@ Imports nothing heavy at module level (CasADi and scipy are loaded by
 
 from __future__ import annotations
 
-import json
-
-from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, emit
+from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, emit, json_text
 from recopt.cli.options import add_atmosphere, add_dive_angle, add_fill, add_model
 
 __all__ = ["add_arguments", "run_trajectory", "render_trajectory"]
@@ -41,7 +39,7 @@ def run_trajectory(args, problem) -> int:
                                  fill_exponent=args.fill_exponent, final_canopy=canopy,
                                  check=not (args.no_check or args.check == "none"))
     if args.json:
-        emit(json.dumps(result.to_dict(args.units), indent=2))
+        emit(json_text(result.to_dict(args.units), indent=2))
     else:
         emit(render_trajectory(result, args.units))
     return EXIT_OK if result.success else EXIT_INFEASIBLE
