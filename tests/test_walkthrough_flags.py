@@ -237,3 +237,11 @@ def test_an_unwritable_output_folder_is_bad_input(command, option, name):
     # was: the work done, then the write's FileNotFoundError: exit 3 (recopt batch --out
     # already probed its folder)
     refused(cli(*command, option, f"{UNWRITABLE}/{name}"), option, "can")
+
+
+def test_robust_samples_are_bounded():
+    # was: no answer within 60 s (10^11 flights per iteration, up to 16 iterations)
+    run = cli("optimize", problem_path("rpv_class1.toml"), "--objective", "q0", "--robust",
+              "0.99", "--dispersions", problem_path("dispersions/generic.toml"),
+              "--robust-samples", "100000000000")
+    refused(run, "--robust-samples", "10,000,000")

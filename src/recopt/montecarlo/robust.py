@@ -41,6 +41,9 @@ DEFAULT_ROBUST_SAMPLES = 20_000
 #: closed-form one)
 DEFAULT_SAMPLES = {"closed-form": DEFAULT_ROBUST_SAMPLES, "trajectory": 4_000}
 MAX_ITERATIONS = 16
+#: most flights per iteration: each of up to MAX_ITERATIONS iterations and the check flies
+#: them all
+MAX_SAMPLES = 10_000_000
 _RTOL = 1e-3  #: the fixed point: every backed-off quantile within 0.1 % of its limit
 #: or, where a quantile is steep or jumps across its limit, the factor bracketed to 1 %
 _BRACKET_RTOL = 1e-2
@@ -379,10 +382,13 @@ def _check_arguments(probability, samples, seed, max_iterations, model, dive_ang
     if isinstance(probability, bool) or not isinstance(probability, (int, float)) or \
             not 0.0 < probability < 1.0:
         raise ProblemError("--robust", probability, "a probability P in (0, 1), e.g. 0.99865")
-    for name, value, low in (("--robust-samples", samples, 100), ("--seed", seed, 0),
-                             ("max_iterations", max_iterations, 1)):
+    for name, value, low, high in (("--robust-samples", samples, 100, MAX_SAMPLES),
+                                   ("--seed", seed, 0, None),
+                                   ("max_iterations", max_iterations, 1, None)):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ProblemError(name, value, f"a whole number >= {low}")
+        if high is not None and value > high:
+            raise ProblemError(name, value, f"a whole number from {low} to {high:,}")
     if model == "closed-form" and (float(dive_angle) != 90.0 or atmosphere != "constant"):
         raise ProblemError("--robust", probability,
                            "the closed form is vertical with constant density: --dive-angle "
