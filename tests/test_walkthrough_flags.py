@@ -245,3 +245,11 @@ def test_robust_samples_are_bounded():
               "0.99", "--dispersions", problem_path("dispersions/generic.toml"),
               "--robust-samples", "100000000000")
     refused(run, "--robust-samples", "10,000,000")
+
+
+@pytest.mark.parametrize("command", [("batch", SWEEP), _MC])
+def test_worker_count_is_bounded(command, tmp_path):
+    # was: accepted; with as many chunks (--chunk-size 1) each worker is a fork of the
+    # command, so 100,000 of them exhaust the machine's processes
+    refused(cli(*command, "--workers", "100000", "--chunk-size", "1", "--no-progress"),
+            "--workers", "1,024")

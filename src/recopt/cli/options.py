@@ -174,9 +174,25 @@ def _stage_count(text: str) -> int:
     return n
 
 
+#: most local worker processes: each is a fork of this one, at most one per chunk
+MAX_WORKERS = 1024
+
+
+def _worker_count(text: str) -> int:
+    """A number of worker processes from 0 to :data:`MAX_WORKERS` (ArgumentTypeError)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if not 0 <= n <= MAX_WORKERS:
+        raise argparse.ArgumentTypeError(f"{text!r}: a whole number from 0 to {MAX_WORKERS:,} "
+                                         "(0: in this process)")
+    return n
+
+
 def add_workers(parser: argparse.ArgumentParser) -> None:
     """``--workers N``: local worker processes."""
-    parser.add_argument("--workers", type=int, default=None, metavar="N",
+    parser.add_argument("--workers", type=_worker_count, default=None, metavar="N",
                         help="local worker processes (default: the number of cores; 0: run in "
                              "this process)")
 
