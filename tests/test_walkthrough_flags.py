@@ -253,3 +253,14 @@ def test_worker_count_is_bounded(command, tmp_path):
     # command, so 100,000 of them exhaust the machine's processes
     refused(cli(*command, "--workers", "100000", "--chunk-size", "1", "--no-progress"),
             "--workers", "1,024")
+
+
+@pytest.mark.parametrize("extra, words", [
+    ([], "--fill-constant"),
+    (["--set", "inflation.fill_constant=8"], "[inflation]"),
+])
+def test_simulate_fill_exponent_that_would_be_ignored(extra, words):
+    # was: the flight flown with step drag areas (or the file's [inflation] exponent) and
+    # the given --fill-exponent silently dropped
+    refused(cli("simulate", problem_path("rpv_class1.toml"), "--fill-exponent", "2", *extra),
+            "--fill-exponent", words)

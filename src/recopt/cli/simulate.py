@@ -319,6 +319,13 @@ def _simulator_extras(args, problem) -> dict:
                                "this problem has an [inflation] table, which the simulator "
                                "flies; change the fill there (--set inflation.fill_constant=N)")
         extra["inflation"] = True
+    if args.fill_exponent != 1.0 and (problem.inflation is not None
+                                      or args.fill_constant is None):
+        # it shapes a fill that the simulator would not fly: it would be ignored
+        raise ProblemError("--fill-exponent", args.fill_exponent,
+                           "this problem has an [inflation] table: change the fill there "
+                           "(--set inflation.fill_exponent=J)" if problem.inflation is not None
+                           else "needs --fill-constant N (without it the drag areas are steps)")
     return extra
 
 
