@@ -264,3 +264,9 @@ def test_simulate_fill_exponent_that_would_be_ignored(extra, words):
     # the given --fill-exponent silently dropped
     refused(cli("simulate", problem_path("rpv_class1.toml"), "--fill-exponent", "2", *extra),
             "--fill-exponent", words)
+
+
+def test_simulate_empty_comparison_is_bad_input():
+    # was: '--compare-dive-angles ""' flew the default dive alone, as if not given
+    refused(cli("simulate", problem_path("rpv_class1.toml"), "--compare-dive-angles", ""),
+            "--compare-dive-angles", "at least one angle")

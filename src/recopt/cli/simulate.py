@@ -257,7 +257,8 @@ def run(args) -> int:
         # the flight would stop at once: a ground at or above the deployment is a typo
         raise ProblemError("--ground", args.ground, "an altitude below the deployment "
                            f"altitude ALT_0 = {problem.deployment_altitude:,.6g} ft, or 'none'")
-    angles = _angles(args.compare_dive_angles) if args.compare_dive_angles else [args.dive_angle]
+    angles = ([args.dive_angle] if args.compare_dive_angles is None
+              else _angles(args.compare_dive_angles))
     atmospheres = ["constant", "standard"] if args.compare_atmospheres else [args.atmosphere]
     if args.compare_dive_angles and args.compare_atmospheres:
         raise ProblemError("--compare-dive-angles/--compare-atmospheres", "both",
