@@ -270,3 +270,20 @@ def test_simulate_empty_comparison_is_bad_input():
     # was: '--compare-dive-angles ""' flew the default dive alone, as if not given
     refused(cli("simulate", problem_path("rpv_class1.toml"), "--compare-dive-angles", ""),
             "--compare-dive-angles", "at least one angle")
+
+
+@pytest.mark.parametrize("over", ["problem.name=1:2:2", "foo.bar=1:2:2",
+                                  "design.operating_stages=2:4:3", "design.alpha=0.5:0.9:2"])
+def test_envelope_grid_key_is_a_number_the_envelope_uses(over):
+    # was: one row per point, each "must be a string" or "must be a whole number" (the
+    # linspace's 2.0), or for [design] keys the same envelope at every point, [design]
+    # being reset to the report's procedure there
+    refused(cli("envelope", problem_path("rpv_class1.toml"), "--over", over, "--no-progress"),
+            "--over", "one number")
+
+
+def test_envelope_over_a_stage_count_reads_whole_numbers():
+    from recopt.batch.envelope import parse_over
+
+    assert parse_over("limits.max_operating_stages=2:4:3") == (
+        "limits.max_operating_stages", [2, 3, 4])

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from recopt.core.bisection import bisect
-from recopt.problem import ProblemError, apply_overrides, problem_from_dict
+from recopt.problem import SCHEMA, ProblemError, apply_overrides, problem_from_dict
 from recopt.procedure import largest_stage_count
 from recopt.units import Message, Quantity
 
@@ -39,6 +39,9 @@ __all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over",
 #: short names of --over -> problem key
 OVER_KEYS = {"altitude": ("deployment", "altitude"), "weight": ("deployment", "weight")}
 DENSITY_MODELS = ("standard", "problem")
+#: the problem keys' unit kinds (recopt.problem.SCHEMA) whose value is one number
+_NUMBER_KINDS = {"pressure", "force", "length", "count", "ratio", "time", "shock", "area",
+                 "density_or_mean", "acceleration", "alphas", "last_alpha", "inflation"}
 #: most points of an envelope's grid, in all (each point is a bisection and an optimize)
 MAX_POINTS = 10_000
 #: unit kind of the grid keys that ``EnvelopeResult.in_units`` converts
@@ -72,7 +75,17 @@ def parse_over(text: str):
         raise ProblemError("--over", text, "LO:HI:N with numbers LO, HI and a whole "
                            f"number N from 1 to {MAX_POINTS:,}, e.g. altitude=5000:30000:11") \
             from None
-    return key, [float(v) for v in np.linspace(lo, hi, n)]
+    table, _, field_ = key.partition(".")
+    kind = SCHEMA.get(table, {}).get(field_, ("",))[0]
+    if kind not in _NUMBER_KINDS or table == "design":
+        # [design] is reset to the report's procedure at every point (module docstring)
+        raise ProblemError("--over", text, "a problem key that takes one number, outside "
+                           "[design] (reset at every point), e.g. deployment.weight or "
+                           "limits.design_limit_load")
+    values = [float(v) for v in np.linspace(lo, hi, n)]
+    if kind == "count":  # a stage count is a whole number, as a sweep's grid reads it
+        values = [int(v) if v.is_integer() else v for v in values]
+    return key, values
 
 
 def _error_text(exc):
