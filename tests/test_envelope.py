@@ -10,8 +10,6 @@ and the optimizer's guarantee that optimal alphas never do worse than equal alph
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -106,13 +104,11 @@ def test_problem_density_keeps_the_files_value(rpv):
 
 
 @pytest.mark.slow
-def test_cli_envelope_writes_table_plot_and_json(tmp_path):
+def test_cli_envelope_writes_table_plot_and_json(tmp_path, monkeypatch):
     png, csv = tmp_path / "env.png", tmp_path / "env.csv"
-    proc = subprocess.run(
-        [sys.executable, "-m", "recopt", "envelope", str(RPV), "--over",
-         "altitude=8000:12000:2", "--over", "weight=4500:5000:2", "--plot", str(png),
-         "--csv", str(csv), "--json", "--no-optimal"],
-        capture_output=True, text=True, cwd=tmp_path)
+    monkeypatch.chdir(tmp_path)
+    proc = cli("envelope", RPV, "--over", "altitude=8000:12000:2", "--over",
+               "weight=4500:5000:2", "--plot", png, "--csv", csv, "--json", "--no-optimal")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert len(data["rows"]) == 4 and data["keys"] == ["deployment.altitude",
@@ -166,7 +162,7 @@ def test_cli_envelope_bad_over_exits_2(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_batch_plot_reads_the_envelope_off_the_sweep_table(tmp_path):
+def test_batch_plot_reads_the_envelope_off_the_sweep_table(tmp_path, monkeypatch):
     from recopt.batch.envelope import envelope_from_table
 
     sweep = tmp_path / "s.toml"
@@ -184,9 +180,8 @@ operating_stages = 3
 "deployment.dynamic_pressure" = {{ start = 100.0, stop = 500.0, num = 9 }}
 """)
     out, png = tmp_path / "s.csv", tmp_path / "s.png"
-    proc = subprocess.run([sys.executable, "-m", "recopt", "batch", str(sweep), "--out",
-                           str(out), "--plot", str(png), "--workers", "0", "--no-progress"],
-                          capture_output=True, text=True, cwd=tmp_path)
+    monkeypatch.chdir(tmp_path)
+    proc = cli("batch", sweep, "--out", out, "--plot", png, "--workers", "0", "--no-progress")
     assert proc.returncode == 0, proc.stderr
     assert "cases/s" in proc.stdout and png.exists()
     res = envelope_from_table(out)

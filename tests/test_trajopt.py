@@ -2,13 +2,11 @@
 
 import copy
 import json
-import subprocess
-import sys
 import warnings
 
 import pytest
 
-from helpers import problem, problem_path
+from helpers import cli, problem, problem_path
 from recopt.optimizer import optimize
 from recopt.problem import problem_from_dict
 from recopt.procedure import design
@@ -128,15 +126,10 @@ def test_fixed_hardware_finds_the_largest_q0_it_survives():
     assert r.drag_areas == pytest.approx(list(cf.design.stages.drag_area), rel=1e-12)
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "recopt", "optimize", *args],
-                          capture_output=True, text=True, timeout=300)
-
-
 @pytest.mark.slow
 def test_cli_json_keys():
-    out = _cli(str(problem_path("crew_escape")), "--model", "trajectory", "--objective",
-               "time", "--json", "--no-check")
+    out = cli("optimize", problem_path("crew_escape"), "--model", "trajectory", "--objective",
+              "time", "--json", "--no-check")
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
     for key in ("q0", "feasible", "status", "total_time", "altitude_loss", "stages", "model",
