@@ -239,6 +239,20 @@ def test_an_unwritable_output_folder_is_bad_input(command, option, name):
     refused(cli(*command, option, f"{UNWRITABLE}/{name}"), option, "can")
 
 
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs Linux /proc")
+def test_report_output_is_checked_before_the_report_is_built(monkeypatch):
+    # recopt report built the whole report (design, optimum, flight, envelope) and only
+    # then refused -o; a build that never starts shows the order
+    import recopt.output.report
+
+    def build(*args, **kwargs):
+        raise AssertionError("the report was built before -o was checked")
+
+    monkeypatch.setattr(recopt.output.report, "build_report", build)
+    refused(cli("report", problem_path("rpv_class1.toml"), "--no-progress", "-o",
+                f"{UNWRITABLE}/r.html"), "-o", "can")
+
+
 def test_robust_samples_are_bounded():
     # was: no answer within 60 s (10^11 flights per iteration, up to 16 iterations)
     run = cli("optimize", problem_path("rpv_class1.toml"), "--objective", "q0", "--robust",

@@ -111,6 +111,9 @@ def run(args) -> int:
         over = [parse_over(e) for e in args.envelope]
         if len(over) > 2:
             raise ProblemError("--envelope", args.envelope, "at most two grids")
+    # the outputs before the report is built, not after it
+    out = args.output or f"{os.path.splitext(os.path.basename(args.problem))[0]}_report.html"
+    _output_file("-o", out, ".html")
     if args.pdf:
         _output_file("--pdf", args.pdf, ".pdf")
     if not os.path.isfile(args.problem):
@@ -121,8 +124,6 @@ def run(args) -> int:
                        over, montecarlo=args.montecarlo, seed=args.seed,
                        command=command or _command(args), dispersions=dispersions,
                        progress=args.progress)
-    out = args.output or f"{os.path.splitext(os.path.basename(args.problem))[0]}_report.html"
-    _output_file("-o", out, ".html")
     write_atomic(out, lambda tmp: Path(tmp).write_text(rep.html, encoding="utf-8"))
     written = [out]
     if args.pdf:
