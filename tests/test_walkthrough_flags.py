@@ -301,3 +301,9 @@ def test_envelope_over_a_stage_count_reads_whole_numbers():
 
     assert parse_over("limits.max_operating_stages=2:4:3") == (
         "limits.max_operating_stages", [2, 3, 4])
+
+
+def test_batch_output_that_is_a_directory(tmp_path):
+    # was: the batch ran, then 'internal error (IsADirectoryError ...)' at the rename
+    refused(cli("batch", SWEEP, "--out", tmp_path, "--workers", "0", "--no-progress"),
+            "--out", "not a directory")

@@ -195,6 +195,8 @@ def _check_outputs(args, cases) -> None:
         if path is None:
             continue
         real = os.path.realpath(path)
+        if os.path.isdir(path):
+            raise ProblemError(option, path, "a file name, not a directory")
         if real in inputs:
             raise ProblemError(option, path, "a new file, not one of the batch's inputs")
         if real in seen:
