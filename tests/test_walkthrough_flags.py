@@ -307,3 +307,16 @@ def test_batch_output_that_is_a_directory(tmp_path):
     # was: the batch ran, then 'internal error (IsADirectoryError ...)' at the rename
     refused(cli("batch", SWEEP, "--out", tmp_path, "--workers", "0", "--no-progress"),
             "--out", "not a directory")
+
+
+@pytest.mark.parametrize("body, entry", [
+    ('"deployment.weight" = { start = 4000.0, stop = 5000.0, num = 3, step = 1 }', "step"),
+    ('method = "lhs"\nsamples = 3\n'
+     '"deployment.weight" = { low = 4000.0, high = 5000.0, distribution = "normal" }',
+     "distribution"),
+])
+def test_sweep_spec_entries_are_known(tmp_path, body, entry):
+    # was: the entry dropped without a word (a uniform sample where a normal was asked)
+    run = cli("batch", _sweep_file(tmp_path, body), "--out", tmp_path / "o.csv",
+              "--workers", "0", "--no-progress")
+    refused(run, "deployment.weight", entry)

@@ -114,6 +114,15 @@ def _quantities(name, values, source) -> list:
     return out
 
 
+def _known_entries(name, spec: dict, allowed: set, source) -> None:
+    """A sweep error naming an entry of ``spec`` that is not ``allowed`` (a typo such as
+    step = 1 would otherwise be dropped without a word)."""
+    unknown = sorted(set(spec) - allowed)
+    if unknown:
+        raise _sweep_error(name, spec, f"unknown entries {unknown}; allowed: "
+                           f"{', '.join(sorted(allowed))}", source)
+
+
 def _grid_values(name, spec, source):
     import numpy as np
 
@@ -124,6 +133,7 @@ def _grid_values(name, spec, source):
     if isinstance(spec, dict) and "values" in spec and isinstance(spec["values"], list):
         return _grid_values(name, spec["values"], source)
     if isinstance(spec, dict) and {"start", "stop", "num"} <= set(spec):
+        _known_entries(name, spec, {"start", "stop", "num", "log"}, source)
         start, stop = _number(name, spec, "start", source), _number(name, spec, "stop", source)
         num = spec["num"]
         if not _whole(num, 1) or num > MAX_CASES:
@@ -143,6 +153,7 @@ def _bounds(name, spec, source):
     if not (isinstance(spec, dict) and {"low", "high"} <= set(spec)):
         raise _sweep_error(name, spec, "a random / lhs key takes { low = .., high = .. } "
                            "(optionally log = true)", source)
+    _known_entries(name, spec, {"low", "high", "log"}, source)
     low, high = _number(name, spec, "low", source), _number(name, spec, "high", source)
     if not low < high:
         raise _sweep_error(name, spec, "'low' must be below 'high'", source)
