@@ -320,3 +320,10 @@ def test_sweep_spec_entries_are_known(tmp_path, body, entry):
     run = cli("batch", _sweep_file(tmp_path, body), "--out", tmp_path / "o.csv",
               "--workers", "0", "--no-progress")
     refused(run, "deployment.weight", entry)
+
+
+def test_sweep_run_simulate_is_a_boolean(tmp_path):
+    # was: simulate = "false" read as true (a non-empty string), every case flown
+    path = _sweep_file(tmp_path, '"deployment.weight" = [4000.0]\n\n[run]\nsimulate = "false"')
+    refused(cli("batch", path, "--out", tmp_path / "o.csv", "--workers", "0", "--no-progress"),
+            "[run] simulate", "true or false")

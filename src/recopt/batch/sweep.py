@@ -405,6 +405,9 @@ def _read_run(run, source: str) -> dict:
         if key not in SWEEP_SCHEMA["run"]:
             raise ProblemError(f"[run] {key}", run[key], f"unknown key; allowed: {allowed}",
                                source)
+    if "simulate" in run and not isinstance(run["simulate"], bool):
+        # a string such as "false" would otherwise be a true value
+        raise ProblemError("[run] simulate", run["simulate"], "true or false", source)
     return run
 
 
