@@ -23,18 +23,16 @@ def test_report_renders_in_chromium(chromium, tmp_path):
                     encoding="utf-8")
     profile, shot = tmp_path / "profile", tmp_path / "shot.png"
     url = page.resolve().as_uri()
-    run = subprocess.run(chromium_command(chromium, profile, "--window-size=1200,1600",
-                                          f"--screenshot={shot}", url),
+    # one browser run takes the screenshot and prints the DOM of the same rendered page
+    dom = subprocess.run(chromium_command(chromium, profile, "--window-size=1200,1600",
+                                          f"--screenshot={shot}", "--dump-dom", url),
                          capture_output=True, text=True, timeout=120)
-    assert run.returncode == 0 and shot.exists(), run.stderr[-500:]
+    assert dom.returncode == 0 and shot.exists(), dom.stderr[-500:]
     pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)
     assert pixels.shape == (1600, 1200)
     # a blank (or error) page is one colour; the report's text and tables are not
     assert pixels.std() > 10.0, f"screenshot looks blank (pixel std {pixels.std():.2f})"
     assert (pixels < 128).mean() > 0.01  # dark text on the page
-    dom = subprocess.run(chromium_command(chromium, profile, "--dump-dom", url),
-                         capture_output=True, text=True, timeout=120)
-    assert dom.returncode == 0, dom.stderr[-500:]
     stages = dom.stdout[dom.stdout.index('id="stages"'):]
     stages = stages[:stages.index("</table>")]
     for number in STAGE_NUMBERS[:3]:  # the drag areas, in the stage table itself
