@@ -327,3 +327,13 @@ def test_sweep_run_simulate_is_a_boolean(tmp_path):
     path = _sweep_file(tmp_path, '"deployment.weight" = [4000.0]\n\n[run]\nsimulate = "false"')
     refused(cli("batch", path, "--out", tmp_path / "o.csv", "--workers", "0", "--no-progress"),
             "[run] simulate", "true or false")
+
+
+@pytest.mark.parametrize("option", [["--time-limit", "5"], ["--solver", "fatrop"],
+                                    ["--stages", "auto"], ["--stages", "500"]])
+def test_trajectory_optimizer_refuses_what_it_would_ignore(option):
+    # was: --time-limit, --solver and --stages auto dropped without a word (the default N,
+    # IPOPT, its own 30 s limit), and --stages 500 no answer within 120 s
+    refused(cli("optimize", problem_path("rpv_class1.toml"), "--model", "trajectory", *option),
+            option[0], option[1])
+

@@ -31,7 +31,7 @@ def run_trajectory(args, problem) -> int:
     from recopt.trajopt import optimize_trajectory
 
     free = None if args.free == "alpha" else args.free
-    stages = None if args.stages in (None, "auto") else int(args.stages)
+    stages = _stages(args)
     canopy = {"auto": None, "yes": True, "no": False}[args.final_canopy]
     result = optimize_trajectory(problem, args.objective, free, stages,
                                  dive_angle=args.dive_angle, atmosphere=args.atmosphere,
@@ -43,6 +43,29 @@ def run_trajectory(args, problem) -> int:
     else:
         emit(render_trajectory(result, args.units))
     return EXIT_OK if result.success else EXIT_INFEASIBLE
+
+
+def _stages(args):
+    """N of ``--stages`` (None: the default), after refusing the options of the closed-form
+    optimizer that the trajectory optimizer does not take (they would be ignored)."""
+    from recopt.optimizer import DEFAULT_TIME_LIMIT
+    from recopt.problem import ProblemError
+    from recopt.procedure import MAX_OPERATING_STAGES
+
+    if args.solver != "auto":
+        raise ProblemError("--solver", args.solver, "auto with --model trajectory (IPOPT: "
+                           "FATROP refuses the multiple-shooting NLP)")
+    if args.time_limit != DEFAULT_TIME_LIMIT:
+        raise ProblemError("--time-limit", args.time_limit, "not with --model trajectory, "
+                           "whose IPOPT has its own wall-time limit")
+    if args.stages is None:
+        return None
+    if args.stages == "auto":
+        raise ProblemError("--stages", "auto", "one N with --model trajectory (a whole number)")
+    n = int(args.stages)
+    if n > MAX_OPERATING_STAGES:
+        raise ProblemError("--stages", n, f"at most {MAX_OPERATING_STAGES} operating stages")
+    return n
 
 
 def _fill_text(fill):
