@@ -331,6 +331,10 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         raise ProblemError("--model", model, "closed-form or trajectory")
     if hardware not in ("optimized", "fixed"):
         raise ProblemError("--hardware", hardware, "optimized or fixed")
+    if model == "trajectory":  # once here, rather than as the error of every point
+        from recopt.trajopt.setup import check_args
+
+        check_args(problem, "q0", None, dive_angle, atmosphere, None, 1.0)
     points = math.prod(len(v) for _, v in over)
     if points > MAX_POINTS:
         raise ProblemError("--over", " x ".join(str(len(v)) for _, v in over),
