@@ -343,3 +343,9 @@ def test_trajectory_envelope_dive_angle_is_checked_once():
     refused(cli("envelope", problem_path("rpv_class1.toml"), "--over", "altitude=5000:9000:2",
                 "--model", "trajectory", "--dive-angle", "0", "--no-progress"),
             "--dive-angle", "(0, 90]")
+
+
+def test_optimize_weights_without_the_weighted_objective():
+    # was: the altitude optimum (the default objective), the weights dropped without a word
+    refused(cli("optimize", problem_path("low_g.toml"), "--weights", "2,1"), "--weights",
+            "--objective weighted")

@@ -127,8 +127,12 @@ def _parse_stages(text):
 def run(args) -> int:
     """Run ``recopt optimize``; returns the exit code."""
     from recopt.optimizer import optimize
+    from recopt.problem import ProblemError
 
     problem = load_from_args(args)
+    if args.weights is not None and args.objective != "weighted":
+        # they weigh nothing else: the optimum would be the other objective's, unweighted
+        raise ProblemError("--weights", args.weights, "only with --objective weighted")
     if args.robust is not None and args.model == "trajectory":
         from recopt.cli.montecarlo import run_robust
 
