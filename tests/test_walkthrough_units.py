@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import re
 
-from helpers import cli
+from helpers import PROBLEMS, cli
 from recopt.units import convert
 
 PAYLOAD = "docs/examples/payload_si.toml"
@@ -71,3 +71,26 @@ def test_tutorial_grid_in_si_with_its_listed_quantities(tmp_path):
     for got, given in zip(weights, (2000.0, 2450.0, 3000.0), strict=True):
         assert abs(got - given) <= 1e-12 * given, (got, given)
     assert {r["status"] for r in rows} == {"feasible"}
+
+
+def test_swept_words_and_numbers_in_si(tmp_path):
+    # a swept key that lists a word and a number ("mean" and a density) is a column of
+    # text; with --units si it was read as JSON lists to convert (an internal error). Its
+    # numbers are now converted and its words kept.
+    import csv
+
+    sweep = tmp_path / "mixed.toml"
+    sweep.write_text(f'[base]\nfile = "{PROBLEMS / "rpv_class1.toml"}"\n'
+                     'drop = ["design", "parachute.final_drag_area"]\n'
+                     '[sweep]\n"atmosphere.density" = ["mean", 0.002]\n')
+    run = cli("batch", sweep, "--units", "si", "--workers", "0", "--no-progress",
+              "--out", tmp_path / "m.csv")
+    assert run.returncode == 0, run.stderr
+    rows = list(csv.DictReader(open(tmp_path / "m.csv")))
+    given = [r["atmosphere.density [kg/m^3]"] for r in rows]
+    assert given[0] == "mean"
+    # 0.002 slug/ft^3 in kg/m^3, by recopt.units.convert: equal to rounding
+    expected = float(convert(0.002, "density", "si"))
+    assert abs(float(given[1]) - expected) <= 1e-12 * expected, given
+    # the density the case ran with, in the table's own column, agrees with it
+    assert abs(float(rows[1]["density [kg/m^3]"]) - expected) <= 1e-12 * expected

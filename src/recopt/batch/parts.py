@@ -271,6 +271,17 @@ def check_folder(key, path):
     os.unlink(probe)
 
 
+def _si_text(value, kind):
+    """A swept key's value as given (text, where the sweep lists numbers and words, as
+    ``["mean", 0.002]`` for a density) in SI: a number converted, a word as it is."""
+    from recopt.units import to_si
+
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return value
+    return repr(to_si(number, kind))
+
 
 def si_table(table, optimize=None):
     """``table`` (report units) in SI: every column with a unit converted
@@ -289,6 +300,8 @@ def si_table(table, optimize=None):
         kind = column_kind(name, optimize)
         if kind is not None and pa.types.is_floating(column.type):
             column = pc.multiply(column, to_si(1.0, kind))
+        elif kind is not None and pa.types.is_string(column.type) and "." in name:
+            column = arrow_array([_si_text(v, kind) for v in column.to_pylist()], "string")
         elif kind is not None and pa.types.is_string(column.type):  # JSON lists of numbers
             column = arrow_array([None if v is None else json.dumps(
                 [None if x is None else to_si(x, kind) for x in json.loads(v)])
