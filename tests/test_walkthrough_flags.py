@@ -349,3 +349,14 @@ def test_optimize_weights_without_the_weighted_objective():
     # was: the altitude optimum (the default objective), the weights dropped without a word
     refused(cli("optimize", problem_path("low_g.toml"), "--weights", "2,1"), "--weights",
             "--objective weighted")
+
+
+def test_batch_summary_counts_the_workers_that_ran(tmp_path):
+    # was: "on 64 worker processes" for a batch of 2 chunks, which forks 2
+    import csv
+
+    run = cli("batch", SWEEP, "--out", tmp_path / "o.csv", "--workers", "64",
+              "--chunk-size", "100", "--no-progress")
+    assert run.returncode == 0, run.stderr
+    cases = len(list(csv.DictReader(open(tmp_path / "o.csv"))))
+    assert f"on {-(-cases // 100)} worker processes" in run.stdout, run.stdout

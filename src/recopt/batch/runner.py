@@ -224,6 +224,7 @@ def _run(shared, chunks, tally, workers, client, last):
             tally.finished(_batch_task(shared, chunk))
         last()
         return 0
+    workers = min(workers, len(chunks))  # no worker without a chunk to run
     run_chunks(_batch_task, shared, chunks, tally.finished, workers=workers,
                preload=_preload(shared), last=last)
     return workers
