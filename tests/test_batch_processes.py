@@ -31,7 +31,7 @@ def _one_line_exit_2(capsys, argv, *words):
 
 @pytest.mark.parametrize("where, words", [
     ("missing/out.csv", "does not exist"),
-    ("afile.txt/out.csv", "is not a folder"),
+    ("afile.txt/out.csv", "is not a directory"),
 ])
 def test_out_in_a_folder_that_is_not_there_is_refused(tmp_path, capsys, where, words):
     (tmp_path / "afile.txt").write_text("")
@@ -46,7 +46,8 @@ def test_out_in_a_folder_that_is_not_there_is_refused(tmp_path, capsys, where, w
 def test_out_in_a_folder_that_cannot_be_written_is_refused(capsys):
     # /proc takes no new files, not even from root (a chmod'ed folder would not stop root)
     _one_line_exit_2(capsys, ["batch", str(SWEEP), "--parquet", "/proc/out.parquet",
-                              "--no-progress"], "--parquet", "'/proc' cannot be written")
+                              "--no-progress"], "--parquet",
+                     "a directory this process can write (/proc:")
 
 
 @pytest.mark.slow

@@ -6,8 +6,6 @@ import os
 import sys
 from pathlib import Path
 
-from recopt.problem import ProblemError
-
 #: layout of the part files (named by their first case id: the table, an Arrow IPC file
 #: or the chunk's Parquet file in report units, beside it the chunk's rows of the CSV and
 #: its Parquet file); in the batch's fingerprint, so parts of another layout never resume
@@ -251,24 +249,6 @@ def done_ids(parts_dir, units="report"):
     for f in _part_files(parts_dir, units):
         done.update(read_part(f, ["case_id"]).column("case_id").to_pylist())
     return done
-
-
-def check_folder(key, path):
-    """ProblemError naming the folder of output ``path`` unless it exists and takes files."""
-    import tempfile
-
-    folder = Path(path).parent
-    shown = str(folder) if str(folder) else "."
-    if not folder.is_dir():
-        raise ProblemError(key, str(path), f"the folder {shown!r} does not exist (create it "
-                           "first)" if not folder.exists() else f"{shown!r} is not a folder")
-    try:  # try it: permissions, read-only file systems and quotas all show here
-        fd, probe = tempfile.mkstemp(dir=folder, prefix=".recopt-probe-")
-    except OSError as exc:
-        raise ProblemError(key, str(path), f"the folder {shown!r} cannot be written "
-                           f"({exc.strerror})") from None
-    os.close(fd)
-    os.unlink(probe)
 
 
 def _si_text(value, kind):

@@ -23,7 +23,6 @@ from recopt.batch.parts import (
     PARTS_FORMAT,
     TableMerge,
     arrow_schema,
-    check_folder,
     chunk_ranges,
     csv_rows,
     done_ids,
@@ -33,6 +32,7 @@ from recopt.batch.parts import (
 from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
 from recopt.batch.sweep import load_cases
 from recopt.batch.vector import chunk_table
+from recopt.output.files import check_output
 from recopt.problem import ProblemError
 
 __all__ = ["BatchSummary", "run_batch", "DEFAULT_CHUNK_SIZE", "COLUMN_CHUNK_SIZE"]
@@ -156,7 +156,7 @@ def _outputs(cases, out, parquet):
         out = f"{stem}_results.csv"
     for key, path in (("--out", out), ("--parquet", parquet)):
         if path is not None:
-            check_folder(key, path)
+            check_output(key, path)
     return out, parquet
 
 

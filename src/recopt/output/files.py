@@ -46,8 +46,9 @@ def check_output(option: str, path, extensions=None, create_folder: bool = False
             raise ProblemError(option, path, f"a file in a folder that can be created "
                                f"({directory}: {exc.strerror})") from None
     if not os.path.isdir(directory):
+        what = "is not a directory" if os.path.exists(directory) else "does not exist"
         raise ProblemError(option, path, f"a file in an existing directory ({directory} "
-                                         "does not exist)")
+                                         f"{what})")
     if os.path.isdir(path):
         raise ProblemError(option, path, "a file name, not a directory")
     if extensions is not None and os.path.splitext(path)[1].lower() not in extensions:
