@@ -512,3 +512,38 @@ def test_root_finds_a_crossing_within_its_bracket():
         assert t == pytest.approx(math.pi / 2, abs=1e-12), (a, b, t)
     t = root(lambda x: (1.0 - x**9, -9.0 * x**8), 0.0, 10.0, 1e-12)
     assert t == pytest.approx(1.0, abs=1e-12)
+
+
+def test_point_mass_equations_for_scipy():
+    # recopt.simulator.point_mass_equations hands the simulator's equations to SciPy's
+    # integrators; it returned nothing after the simulator became a package
+    from scipy.integrate import solve_ivp
+
+    from recopt.simulator import point_mass_equations
+
+    weight, g, area, payload = 4500.0, 32.2, 100.0, 2.0
+    rho0, scale = 0.0023769, 30_000.0  # an exponential atmosphere of the test's own
+
+    def rho_of(h):
+        return rho0 * math.exp(-h / scale)
+
+    # the Jacobian against central differences of the right-hand side, off the vertical:
+    # a step of 1e-4 of each state's scale leaves a truncation error near 1e-8 relative
+    rhs, jac = point_mass_equations(lambda t: area, payload, g, weight, rho_of)
+    y = np.array([100.0, 8000.0, 350.0, math.radians(35.0)])
+    steps = 1e-4 * np.array([1.0, 1000.0, 350.0, 1.0])
+    fd = np.column_stack([(np.array(rhs(0.0, y + e)) - np.array(rhs(0.0, y - e))) / (2 * e[k])
+                          for k, e in enumerate(np.diag(steps))])
+    assert np.allclose(np.array(jac(0.0, y)), fd, rtol=1e-6, atol=1e-9)
+
+    # a vertical descent at constant density ends at the terminal speed
+    # sqrt(2 W / (rho (C_D S + (C_D S)_M/S))), which it nears as exp(-2 g t / V_t): after
+    # 120 s, 40 of those time constants (3 s), what is left is below LSODA's rtol of 1e-10
+    rhs, jac = point_mass_equations(lambda t: area, payload, g, weight, lambda h: rho0,
+                                    vertical=True)
+    sol = solve_ivp(rhs, (0.0, 120.0), [0.0, 60_000.0, 400.0, math.pi / 2], method="LSODA",
+                    jac=jac, rtol=1e-10, atol=1e-8)
+    terminal = math.sqrt(2 * weight / (rho0 * (area + payload)))
+    assert sol.success
+    assert sol.y[2, -1] == pytest.approx(terminal, rel=1e-7)
+    assert sol.y[0, -1] == 0.0  # vertical exactly: no drift downrange

@@ -35,6 +35,7 @@ def _equations(area_fn, payload, g, weight, rho_of, vertical=False):
 
     return rhs, jac
 
+
 def point_mass_equations(area_fn, payload_drag_area, gravity, weight, density_of,
                          vertical=False):
     """Right-hand side and Jacobian of the simulator's planar point-mass equations.
@@ -60,3 +61,4 @@ def point_mass_equations(area_fn, payload_drag_area, gravity, weight, density_of
         Functions of (t, y) with y = (x [ft], h [ft], V [ft/s], gamma [rad]), for
         ``scipy.integrate.odeint(..., tfirst=True)``.
     """
+    return _equations(area_fn, payload_drag_area, gravity, weight, density_of, vertical)
