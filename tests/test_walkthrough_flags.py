@@ -360,3 +360,25 @@ def test_batch_summary_counts_the_workers_that_ran(tmp_path):
     assert run.returncode == 0, run.stderr
     cases = len(list(csv.DictReader(open(tmp_path / "o.csv"))))
     assert f"on {-(-cases // 100)} worker processes" in run.stdout, run.stdout
+
+
+@pytest.mark.parametrize("extra", [[], ["--no-check"]])
+def test_optimize_without_a_decelerating_stage_is_one_line(extra, tmp_path):
+    # a shock factor that puts W_T X_S above DLL (found by test_cli_mutations' hypothesis
+    # search, 3.8e52): the optimizer solved anyway, CasADi printed NaN warnings on stderr,
+    # and the certificate's convex coordinate took log(1 - b) of b >= 1 (exit 3); the
+    # design procedure's own refusal now comes first
+    text = open(problem_path("rpv_class1.toml")).read()
+    path = tmp_path / "p.toml"
+    path.write_text(text.replace("shock_factor = 1.5", "shock_factor = 3.819721279620377e+52"))
+    assert path.read_text() != text
+    run = cli("optimize", path, *extra)
+    refused(run, "[limits] design_limit_load", "16800")
+    assert "no load-limited stage can decelerate" in run.stderr
+
+
+def test_shock_factor_above_the_magnitude_limit():
+    # 1e308 was read, then W_T X_S = inf lbf was printed
+    run = cli("design", problem_path("rpv_class1.toml"), "--set",
+              "parachute.shock_factor=1e101")
+    refused(run, "[parachute] shock_factor", "1e+101")

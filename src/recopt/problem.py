@@ -392,10 +392,10 @@ def _read_shock(name, value, source):
     out = []
     for v in values:
         x = _number(name, v, source)
-        if not (math.isfinite(x) and x >= 1.0):
+        if not (math.isfinite(x) and 1.0 <= x <= MAGNITUDE_RANGE[1]):
             raise ProblemError(
-                name, value, 'an opening shock factor is a number >= 1 (or a list of them), '
-                'or "computed"',
+                name, value, f'an opening shock factor is a number >= 1 and <= '
+                f'{MAGNITUDE_RANGE[1]:g} (or a list of them), or "computed"',
                 source,
             )
         out.append(x)

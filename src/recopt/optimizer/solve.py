@@ -68,7 +68,13 @@ from recopt.optimizer.result import (
     violated,
 )
 from recopt.problem import Problem, ProblemError
-from recopt.procedure import Design, evaluate, largest_stage_count, minimum_operating_stages
+from recopt.procedure import (
+    Design,
+    check_deceleration,
+    evaluate,
+    largest_stage_count,
+    minimum_operating_stages,
+)
 from recopt.procedure.verdicts import Judged
 from recopt.units import Message, Quantity
 
@@ -460,6 +466,7 @@ def _setup(p, objective, free, stages, solver, final_canopy, stages_per_parachut
 
 def _new_setup(p, objective, free, stages, solver, final_canopy, stages_per_parachute,
                solver_options):
+    check_deceleration(p)  # else every stage's load-limit constraint is beyond reach
     n = _stage_count(p, objective, stages)
     canopy = (p.final_drag_area is not None) if final_canopy is None else bool(final_canopy)
     if canopy and p.final_drag_area is None:

@@ -25,6 +25,7 @@ from recopt.procedure.result import STAGE_COLUMNS, Design
 from recopt.procedure.roots import final_q_load_limited
 from recopt.procedure.stage_count import (
     MAX_OPERATING_STAGES,
+    check_deceleration,
     largest_stage_count,
     minimum_operating_stages,
 )
@@ -62,6 +63,7 @@ __all__ = [
     "design_constraints",
     "constraint_rows",
     "minimum_operating_stages",
+    "check_deceleration",
     "largest_stage_count",
     "too_many_stages",
     "final_q_load_limited",

@@ -5,8 +5,7 @@ computed from the inflation, which runs it in turn."""
 
 from __future__ import annotations
 
-from recopt.core import staging
-from recopt.problem import Problem, ProblemError
+from recopt.problem import Problem
 from recopt.procedure.choices import (
     alphas_from_options,
     chosen_stages,
@@ -16,9 +15,13 @@ from recopt.procedure.choices import (
 from recopt.procedure.diagnosis import diagnose, stage_count_diagnosis
 from recopt.procedure.evaluation import evaluate
 from recopt.procedure.result import Design
-from recopt.procedure.stage_count import minimum_operating_stages, no_stage_design, unreachable
+from recopt.procedure.stage_count import (
+    check_deceleration,
+    minimum_operating_stages,
+    no_stage_design,
+    unreachable,
+)
 from recopt.procedure.verdicts import Judged
-from recopt.util.finite import is_finite
 
 
 def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool | str = True,
@@ -32,12 +35,8 @@ def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool | s
     p = problem
     n_real, n_min, note = minimum_operating_stages(p)
     notes = [note]
-    if n_min == 0 and not is_finite(staging.stall_q(p.weight, p.design_limit_load,
-                                                    p.max_shock_factor, p.payload_drag_area)):
-        raise ProblemError("[limits] design_limit_load", p.design_limit_load,
-                           f"W_T X_S = {p.weight * p.max_shock_factor:g} lbf is not below DLL:"
-                           " no load-limited stage can decelerate; DLL must exceed W_T X_S",
-                           p.source)
+    if n_min == 0:
+        check_deceleration(p)
     n, spp = chosen_stages(p, stages, notes)
     lines = unreachable(p, n_real, n_min)
     if n is None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from recopt.core import staging
-from recopt.problem import Problem
+from recopt.problem import Problem, ProblemError
 from recopt.procedure.result import Design
 from recopt.procedure.verdicts import Constraint
 from recopt.units import Message, Quantity
@@ -31,6 +31,20 @@ def uniform_shock_factor(problem: Problem, stages: int | None = None):
         xs = problem.shock_factors(stages)
         return xs[0] if all(x == xs[0] for x in xs) else None
     return problem.uniform_shock_factor
+
+def check_deceleration(problem: Problem) -> None:
+    """ProblemError unless a load-limited stage can decelerate: W_T X_S below DLL, or,
+    with payload drag, a q at which such stages stall (then the answer is "infeasible",
+    naming it). Without either no stage of any drag area decelerates within the DLL, so no
+    design or optimizer has anything to try."""
+    p = problem
+    if not is_finite(staging.stall_q(p.weight, p.design_limit_load, p.max_shock_factor,
+                                     p.payload_drag_area)):
+        raise ProblemError("[limits] design_limit_load", p.design_limit_load,
+                           f"W_T X_S = {p.weight * p.max_shock_factor:g} lbf is not below DLL:"
+                           " no load-limited stage can decelerate; DLL must exceed W_T X_S",
+                           p.source)
+
 
 def minimum_operating_stages(problem: Problem) -> tuple:
     """Real and whole minimum N for the problem, with alpha = 1.
