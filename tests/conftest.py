@@ -63,11 +63,12 @@ def pytest_configure(config):
 
 
 def pytest_collection_modifyitems(config, items):
-    # xdist hands the tests out in collection order, a few at a time to whichever worker
-    # is free: a module of costly tests collected late keeps one worker busy alone at the
-    # end. Under xdist the modules with the most slow tests go first, so that the run ends
-    # on quick tests that both workers share; each module's tests stay together and in
-    # their order, so a module-scoped fixture is still made once per worker
+    # xdist hands the tests out in collection order (worksteal, pyproject.toml: each worker
+    # a contiguous share, and a worker that runs out takes half of what another has left):
+    # a costly test near the end keeps one worker busy alone. Under xdist the modules with
+    # the most slow tests go first, so that the run ends on quick tests that both workers
+    # share; each module's tests stay together and in their order, so a module-scoped
+    # fixture is made once per worker unless its module is split between them
     if not hasattr(config, "workerinput"):
         return
     slow = {}
