@@ -8,6 +8,7 @@ stderr naming the option or key and its value.
 
 from __future__ import annotations
 
+import json
 import os
 
 import pytest
@@ -382,3 +383,21 @@ def test_shock_factor_above_the_magnitude_limit():
     run = cli("design", problem_path("rpv_class1.toml"), "--set",
               "parachute.shock_factor=1e101")
     refused(run, "[parachute] shock_factor", "1e+101")
+
+
+@pytest.mark.parametrize("extra", [[], ["--no-check"]])
+def test_optimize_where_dll_over_q0_is_lost_below_the_payload(extra, tmp_path):
+    # crew escape at q0 = 4.2e17 psf, X_S = 1 (found by test_cli_mutations' hypothesis
+    # search): DLL / q0 is below the rounding of the payload's 7 ft^2, so the load-limited
+    # area plus the payload's drag came out exactly 0 and the baseline's terminal q divided
+    # by it (exit 3); it is the infeasible answer that recopt design gives
+    text = open(problem_path("crew_escape.toml")).read()
+    path = tmp_path / "p.toml"
+    for old, new in (("dynamic_pressure = 1200.0", "dynamic_pressure = 422212465065983968"),
+                     ("shock_factor = 1.5", ""), ("density = 0.002276", "")):
+        assert old in text
+        text = text.replace(old, new)
+    path.write_text(text)
+    run = cli("optimize", path, "--json", *extra)
+    assert run.returncode == 1, run.stderr
+    assert json.loads(run.stdout)["status"] == "infeasible"

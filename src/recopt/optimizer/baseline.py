@@ -108,6 +108,8 @@ def _final_q(problem: Problem, q0: float, alpha: float, xs) -> float:
     q = q0
     for x in xs:
         area = staging.load_limited_drag_area(q, p.design_limit_load, x, p.payload_drag_area)
+        if not area + p.payload_drag_area > 0.0:  # DLL / q lost below the payload's drag:
+            return math.inf  # no canopy opens there, so no alpha reaches any q
         q = staging.disreef_q(q, staging.terminal_q(p.weight, area, p.payload_drag_area), alpha)
     return q
 
