@@ -238,8 +238,12 @@ def test_what_cannot_come_back_from_a_worker_is_an_error_naming_it(returned, wor
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process tree in /proc")
 def test_ctrl_c_in_the_main_process_stops_the_workers_at_once():
-    # the workers are in chunks of a minute when the main process is interrupted
-    code = ("import os, time\n"
+    # the workers are in chunks of a minute when the main process is interrupted. Ctrl-C
+    # raises KeyboardInterrupt there as in a terminal's process: a process started with
+    # SIGINT ignored (a shell's background job, nohup) passes that on to its children,
+    # and Python then leaves SIGINT ignored
+    code = ("import os, signal, time\n"
+            "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
             "from recopt.batch.pool import run_chunks\n"
             "def task(shared, chunk):\n"
             "    if chunk >= 2:\n"
