@@ -250,12 +250,13 @@ def test_the_compiler_is_killed_after_the_time_bound(private, tmp_path, monkeypa
     slow.chmod(0o755)
     monkeypatch.setenv("CC", str(slow))
     monkeypatch.setattr(native, "BUILD_TIMEOUT", 0.5)
+    others = set(native._JOBS)  # compilers that earlier tests in this process started
     h = native.Compiled(_function())
     t0 = time.monotonic()
     assert not h.ready(wait=True)
     assert time.monotonic() - t0 < 10.0
     assert h.state == "off" and "longer than 0.5 s" in h.reason
-    assert not native._JOBS
+    assert native._JOBS <= others  # its own compiler killed and its job gone
 
 
 @needs_cc
@@ -343,6 +344,7 @@ def test_at_most_max_builds_compilers_run_at_once(private, monkeypatch):
 @needs_cc
 def test_prepare_waits_for_a_slot_and_builds_every_handle(private, monkeypatch):
     monkeypatch.setattr(native, "MAX_BUILDS", 1)
+    others = set(native._JOBS)  # compilers that earlier tests in this process started
     started = []
     build = native._Build.__init__
 
@@ -355,4 +357,4 @@ def test_prepare_waits_for_a_slot_and_builds_every_handle(private, monkeypatch):
     assert native.prepare(handles) == 3
     # each compiler started when none other of this process was running
     assert started == [0, 0, 0]
-    assert not native._JOBS
+    assert native._JOBS <= others  # each of its own finished and gone
