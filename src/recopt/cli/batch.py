@@ -183,7 +183,9 @@ def run_batch(args) -> int:
 
 
 def _check_outputs(args, cases) -> None:
-    """ProblemError if two outputs are one file, or an output is one of the inputs."""
+    """ProblemError if two outputs are one file, or an output is one of the inputs
+    (whether each one can be written there is :func:`recopt.output.files.check_output`'s,
+    which the batch runs on --out and --parquet and this command on --plot)."""
     from recopt.problem import ProblemError
 
     inputs = {os.path.realpath(f) for f in getattr(cases, "files", [])}
@@ -195,8 +197,6 @@ def _check_outputs(args, cases) -> None:
         if path is None:
             continue
         real = os.path.realpath(path)
-        if os.path.isdir(path):
-            raise ProblemError(option, path, "a file name, not a directory")
         if real in inputs:
             raise ProblemError(option, path, "a new file, not one of the batch's inputs")
         if real in seen:
