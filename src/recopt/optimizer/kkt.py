@@ -32,6 +32,8 @@ from typing import NamedTuple
 import numpy as np
 
 from recopt.core import staging
+from recopt.optimizer.constants import OBJECTIVE_KINDS
+from recopt.units import Message, Quantity
 from recopt.util import buildcache
 
 __all__ = ["ConvexForm", "Certificate", "kkt_certificate", "convex_form_applies",
@@ -681,9 +683,6 @@ def verdict(objective, value, own, bound, rtol, floor, space, stat, lam):
     -------
     Certificate
     """
-    from recopt.optimizer.constants import OBJECTIVE_KINDS
-    from recopt.units import Message, Quantity
-
     certified, case, gap, own_gap = judgement(objective, value, own, bound, rtol, floor)
     if case == "unbounded":
         return Certificate(certified, value, bound, gap, space, stat, lam,
