@@ -295,7 +295,9 @@ def max_deployment_q_bound(problem, stages=None, stages_per_parachute=None,
     """
     cp = _cp()
     if stages is None:
-        top = problem.max_operating_stages or 10
+        from recopt.procedure import largest_stage_count
+
+        top = largest_stage_count(problem)
         best = None
         for n in range(1, top + 1):
             r = max_deployment_q_bound(problem, n, None, final_canopy)

@@ -26,6 +26,7 @@ def largest_stage_count(problem: Problem, max_stages: int | None = None) -> int:
     top = max_stages or problem.max_operating_stages or DEFAULT_LARGEST_STAGES
     return min(top, MAX_OPERATING_STAGES)
 
+
 def uniform_shock_factor(problem: Problem, stages: int | None = None):
     if stages is not None:
         xs = problem.shock_factors(stages)
