@@ -401,3 +401,17 @@ def test_optimize_where_dll_over_q0_is_lost_below_the_payload(extra, tmp_path):
     run = cli("optimize", path, "--json", *extra)
     assert run.returncode == 1, run.stderr
     assert json.loads(run.stdout)["status"] == "infeasible"
+
+
+def test_design_max_stages_without_the_stage_table():
+    # it sets the largest N of --stages all's table; alone it was silently ignored
+    run = cli("design", problem_path("rpv_class1.toml"), "--max-stages", "5")
+    refused(run, "--max-stages", "only with --stages all")
+
+
+def test_report_dispersions_without_the_monte_carlo(tmp_path):
+    # they disperse --montecarlo's samples; alone they were silently ignored
+    run = cli("report", problem_path("rpv_class1.toml"), "--dispersions",
+              problem_path("dispersions/generic.toml"), "-o", tmp_path / "r.html")
+    refused(run, "--dispersions", "only with --montecarlo N")
+    assert not (tmp_path / "r.html").exists()

@@ -87,6 +87,9 @@ def run(args) -> int:
     from recopt.procedure import design, stage_count_table
 
     problem = load_from_args(args)
+    if args.max_stages is not None and args.stages != "all":
+        # it sets the largest N of the table only: alone it would be ignored
+        raise ProblemError("--max-stages", args.max_stages, "only with --stages all")
     if args.stages == "all":
         rows = stage_count_table(problem, args.max_stages)
         if args.json:

@@ -97,6 +97,9 @@ def run(args) -> int:
     if args.montecarlo is not None and not 1 <= args.montecarlo <= 10_000_000:
         raise ProblemError("--montecarlo", args.montecarlo, "a whole number of samples in "
                            "1 .. 10,000,000")
+    if args.dispersions and args.montecarlo is None:
+        # they disperse the Monte Carlo's samples only: alone they would be ignored
+        raise ProblemError("--dispersions", args.dispersions, "only with --montecarlo N")
     dispersions = None
     if args.dispersions:
         from recopt.cli.montecarlo import load_dispersions_file
