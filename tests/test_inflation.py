@@ -24,8 +24,8 @@ from recopt.procedure import design
 from recopt.simulator import simulate
 
 # Documented accuracy of the integrated X1 against Pflanz's closed form under his own
-# assumptions (README, "Opening loads from the inflation"): the marched fill gives 1e-9 at
-# worst over this grid (docs/theory.md); 1e-6 is the bound the README states.
+# assumptions (docs/inflation.md, "Opening loads from the inflation"): the marched fill gives
+# 1e-9 at worst over this grid (docs/theory.md); 1e-6 is the bound docs/inflation.md states.
 PFLANZ_RTOL = 1e-6
 
 
@@ -642,7 +642,7 @@ def test_quick_trial_leaves_a_stage_cut_mid_fill_to_the_designed_one():
 
 
 def test_a_limit_only_the_fills_break_is_said_to_be_theirs():
-    # README, "The report's examples with computed loads": the low g design sized on its
+    # docs/inflation.md, "The report's examples with computed loads": the low g design sized on its
     # computed loads loses 8,835 ft with step openings and 9,446 ft flown with its fills; a
     # limit between the two is met by the closed form, broken on the fills' timeline, and
     # the diagnosis says the fills broke it (and says so of no other constraint)

@@ -85,7 +85,7 @@ def test_bundled_problems_match_optimize():
 
 
 def test_the_low_g_altitude_limit_is_an_answer():
-    # low_g.toml's ALT_F cannot be met at q0 = 748 psf (README): the smallest altitude
+    # low_g.toml's ALT_F cannot be met at q0 = 748 psf (docs/optimize.md): the smallest altitude
     # loss reachable, certified, misses it: "infeasible", never a feasible design
     p = problem("low_g")
     r = optimize_many([p], "altitude")

@@ -3,7 +3,7 @@
 Where the problem is convex (load-limited stages, no payload drag, no existing canopy) the
 default check of ``optimize`` is the duality gap of the NLP's own point in the convex
 coordinates. It must agree with the exponential-cone program (recopt.globalcheck.convex, cvxpy +
-Clarabel) and the dynamic programme (recopt.globalcheck) on the cases the README lists,
+Clarabel) and the dynamic programme (recopt.globalcheck) on the cases docs/optimize.md lists,
 and it must refuse a wrong point.
 """
 
@@ -34,7 +34,7 @@ def _certificate(problem, result, value=None):
 @pytest.mark.parametrize("objective", ["altitude", "time"])
 def test_low_g_certificate_agrees_with_the_convex_program_and_the_dp(objective,
                                                                       load_limited_dp):
-    # README, "Global check": the low-g problem for every N from 4 to 10, altitude and
+    # docs/optimize.md, "Global check": the low-g problem for every N from 4 to 10, altitude and
     # time; the three methods agree to CERTIFY_RTOL (the certificate's own tolerance)
     from recopt.globalcheck.convex import convex_optimum
 

@@ -39,7 +39,7 @@ def test_robust_design_holds_its_probability_in_its_own_monte_carlo(robust):
 def test_price_of_robustness_and_the_true_limits(robust):
     p, r = robust
     price = r.price()
-    # the nominal optimum is the README's 374.47 psf (Sec. IV.A question); margins cost q0
+    # the nominal optimum is docs/optimize.md's 374.47 psf (Sec. IV.A question); margins cost q0
     assert price["q0"]["nominal"] == pytest.approx(374.47, abs=0.01)
     assert price["q0"]["robust"] < price["q0"]["nominal"]
     # the robust design is evaluated against the true problem: feasible with margin

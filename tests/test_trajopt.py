@@ -62,7 +62,8 @@ def test_vertical_constant_step_equals_closed_form(name, objective, stages):
     if cf.success:
         assert r.success and r.status == "optimal"
     else:
-        # low g from 20,000 ft: no N reaches ALT_F (README); the re-flight meets the ground
+        # low g from 20,000 ft: no N reaches ALT_F (docs/optimize.md); the re-flight meets the
+        # ground
         assert not r.success and r.status == "infeasible"
     if r.success:
         assert r.verification["agreement"] <= REFLIGHT_RTOL
@@ -205,8 +206,8 @@ def test_a_refused_reflight_is_never_a_success(monkeypatch, capsys):
 
 @pytest.mark.slow
 def test_fixed_hardware_that_cannot_meet_the_limits_is_infeasible():
-    # the hardware tuned at 10,000 ft flown from 15,000 ft (README, envelopes on the
-    # trajectory): its 92 ft^2 canopy's terminal q (48.9 psf) lies just under q_F = 50 psf,
+    # the hardware tuned at 10,000 ft flown from 15,000 ft (docs/trajectory.md, envelopes on
+    # the trajectory): its 92 ft^2 canopy's terminal q (48.9 psf) lies just under q_F = 50 psf,
     # so the last stage creeps to q_F and no q0 keeps the altitude loss within 7,000 ft
     from recopt.trajopt import MAX_ITER
 

@@ -247,7 +247,7 @@ def test_simulating_an_infeasible_design_is_an_answer(tmp_path):
 
 
 def test_envelope_sweep_with_simulate_has_no_error_rows():
-    # a spread of the README's 10k sweep (the full sweep: 0 error rows of 10,000, run
+    # a spread of docs/batch-runs.md's 10k sweep (the full sweep: 0 error rows of 10,000, run
     # once outside the suite); one case in 25 covers the alpha >= 1 corner
     from recopt.batch import BatchOptions, load_sweep, run_case
 

@@ -137,7 +137,7 @@ def test_montecarlo_run_size_and_workers_are_checked(args, key, words):
 
 
 def test_montecarlo_of_an_infeasible_optimum_is_an_answer():
-    # low g: no N meets ALT_F (README), so there is no optimal design to fly; that is an
+    # low g: no N meets ALT_F (docs/optimize.md), so there is no optimal design to fly; that is an
     # answer (exit 1, as recopt simulate --design optimal gives it), not bad input (was 2)
     run = cli("montecarlo", problem_path("low_g.toml"), "--design", "optimal",
               "--samples", "100", "--workers", "0", "--no-progress")

@@ -26,7 +26,7 @@ def test_optimize_json_has_the_problems_stage_count(path):
 
 
 def test_stages_auto_legend_names_every_certificate_in_its_table():
-    # the legend said "yes (convex | dp)" above a table of "yes (kkt)"; README's low-g
+    # the legend said "yes (convex | dp)" above a table of "yes (kkt)"; docs/optimize.md's low-g
     # example (recopt optimize problems/low_g.toml --stages auto)
     import re
 
