@@ -97,20 +97,17 @@ def load_dispersions_file(path):
     return read_dispersions(data["dispersions"], source=str(path))
 
 
-def _check_plot(path):
-    from recopt.output.files import check_output
-
-    check_output("--plot", path, (".png", ".pdf", ".svg"))
-
-
 def run(args) -> int:
     """Run ``recopt montecarlo``."""
     from recopt.cli.common import EXIT_OK, comma_list, emit, load_from_args
     from recopt.montecarlo import nominal_design, run_montecarlo
+    from recopt.montecarlo.run import OUT_EXTENSIONS
+    from recopt.output.files import PLOT_EXTENSIONS, check_outputs
 
     problem = load_from_args(args)
-    if args.plot:
-        _check_plot(args.plot)
+    # before the design is made (--design optimal runs the optimizer) and any sample flown
+    check_outputs([("--out", args.out, OUT_EXTENSIONS), ("--plot", args.plot, PLOT_EXTENSIONS)],
+                  inputs=(args.problem, args.dispersions))
     dispersions = load_dispersions_file(args.dispersions) if args.dispersions else None
     design, note = nominal_design(problem, args.design, args.objective,
                                   comma_list(args.free) if args.free else None, args.model,

@@ -8,7 +8,6 @@ import sys
 import time
 import warnings
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -20,10 +19,12 @@ from recopt.montecarlo.stats import Accumulator, Band, wilson_interval
 from recopt.units import Message, Quantity
 
 __all__ = ["run_montecarlo", "MonteCarloResult", "nominal_design", "trajectory_hardware",
-           "DESIGNS", "DEFAULT_SAMPLES", "chunk_size_for", "LOAD_RTOL"]
+           "DESIGNS", "DEFAULT_SAMPLES", "OUT_EXTENSIONS", "chunk_size_for", "LOAD_RTOL"]
 
 DESIGNS = ("baseline", "optimal", "hardware")
 DEFAULT_SAMPLES = 10_000
+#: the file types of the sample table (``out``): Parquet, or CSV by its name
+OUT_EXTENSIONS = (".parquet", ".csv")
 #: a load counts as above DLL beyond this relative slack (Constraint.met's)
 LOAD_RTOL = 1e-9
 _CHUNK = {"closed-form": 100_000, "trajectory": 2_000}
@@ -252,7 +253,6 @@ class _Writer:
 
         table = pa.table(cols)
         if self.writer is None:
-            Path(self.path).parent.mkdir(parents=True, exist_ok=True)
             if self.kind == "csv":
                 import pyarrow.csv as pacsv
 
@@ -475,9 +475,7 @@ def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, o
     if out is not None:
         from recopt.output.files import check_output
 
-        # its folder is made as the first chunk would make it (_Writer), but before any
-        # sample is flown
-        check_output("--out", out, (".parquet", ".csv"), create_folder=True)
+        check_output("--out", out, OUT_EXTENSIONS)
     return theta
 
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-__all__ = ["write_atomic", "check_output"]
+__all__ = ["write_atomic", "check_output", "check_outputs", "PLOT_EXTENSIONS"]
+
+#: the file types a plot is written as (matplotlib reads the type from the name)
+PLOT_EXTENSIONS = (".png", ".pdf", ".svg")
 
 
 def write_atomic(path, writer) -> str:
@@ -26,11 +29,11 @@ def write_atomic(path, writer) -> str:
     return str(path)
 
 
-def check_output(option: str, path, extensions=None, create_folder: bool = False) -> str:
-    """``path`` if the file can be written there: in an existing folder (created first with
-    ``create_folder``) that this process can write, not a folder itself, and named with
-    one of ``extensions`` if given. Otherwise a ProblemError naming ``option``, so that an
-    output is refused before the work whose result it is, not after it.
+def check_output(option: str, path, extensions=None) -> str:
+    """``path`` if the file can be written there: in an existing folder that this process
+    can write, not a folder itself, and named with one of ``extensions`` if given.
+    Otherwise a ProblemError naming ``option``, so that an output is refused before the
+    work whose result it is, not after it.
     """
     import os
     import tempfile
@@ -39,12 +42,6 @@ def check_output(option: str, path, extensions=None, create_folder: bool = False
 
     path = os.fspath(path)
     directory = os.path.dirname(os.path.abspath(path))
-    if create_folder:
-        try:
-            os.makedirs(directory, exist_ok=True)
-        except OSError as exc:
-            raise ProblemError(option, path, f"a file in a folder that can be created "
-                               f"({directory}: {exc.strerror})") from None
     if not os.path.isdir(directory):
         what = "is not a directory" if os.path.exists(directory) else "does not exist"
         raise ProblemError(option, path, f"a file in an existing directory ({directory} "
@@ -61,3 +58,27 @@ def check_output(option: str, path, extensions=None, create_folder: bool = False
     os.close(fd)
     os.unlink(probe)
     return path
+
+
+def check_outputs(outputs, inputs=()) -> None:
+    """Check every output of one command before its work: each ``(option, path,
+    extensions)`` of ``outputs`` whose path is not None by :func:`check_output`, then a
+    ProblemError naming the option of an output that is one of ``inputs`` (the files the
+    command reads; None entries are skipped) or the same file as an earlier output.
+    """
+    import os
+
+    from recopt.errors import ProblemError
+
+    given = [(option, path, ext) for option, path, ext in outputs if path is not None]
+    for option, path, extensions in given:
+        check_output(option, path, extensions)
+    read = {os.path.realpath(f) for f in inputs if f is not None}
+    seen = {}
+    for option, path, _ in given:
+        real = os.path.realpath(path)
+        if real in read:
+            raise ProblemError(option, path, "a new file, not one of the command's inputs")
+        if real in seen:
+            raise ProblemError(option, path, f"a file other than {seen[real]}")
+        seen[real] = option

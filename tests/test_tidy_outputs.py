@@ -1,0 +1,97 @@
+"""Every command's output files go through one check before any work.
+
+``recopt.output.files.check_outputs``: each output's folder exists and takes files, the name
+is a file name of the right type, and no output is one of the command's inputs or another of
+its outputs. A refusal is bad input: exit 2, nothing on stdout, one stderr line naming the
+option and its value; nothing is written or created.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from helpers import cli, problem, problem_path
+
+RPV = problem_path("rpv_class1.toml")
+AFFDL = problem_path("rpv_class1_affdl.toml")
+DISPERSIONS = problem_path("dispersions/generic.toml")
+ENVELOPE_SWEEP = problem_path("sweeps/rpv_envelope_10k.toml")
+
+_MC = ("montecarlo", AFFDL, "--dispersions", DISPERSIONS, "--samples", "100", "--workers",
+       "0", "--no-progress")
+_ENVELOPE = ("envelope", RPV, "--over", "altitude=5000:9000:2", "--no-optimal",
+             "--no-progress")
+
+#: (the command before its output option, the option, a file name it takes)
+OUTPUTS = [
+    (("design", RPV), "--plot-loads", "l.png"),
+    (("simulate", RPV), "--plot", "s.png"),
+    (("simulate", RPV), "--csv", "h.csv"),
+    (_ENVELOPE, "--csv", "e.csv"),
+    (_ENVELOPE, "--plot", "e.png"),
+    (_MC, "--out", "m.parquet"),
+    (_MC, "--out", "m.csv"),
+    (_MC, "--plot", "m.png"),
+    (("report", RPV, "--no-progress"), "-o", "r.html"),
+    (("report", RPV, "--no-progress"), "--pdf", "r.pdf"),
+]
+#: the same of recopt batch, whose inputs are its sweep and problem files
+BATCH_OUTPUTS = [
+    (("batch", ENVELOPE_SWEEP, "--workers", "0", "--no-progress"), "--out", "b.csv"),
+    (("batch", ENVELOPE_SWEEP, "--workers", "0", "--no-progress"), "--parquet", "b.parquet"),
+    (("batch", ENVELOPE_SWEEP, "--workers", "0", "--no-progress"), "--plot", "b.png"),
+]
+
+
+def refused(run, key: str, words: str) -> None:
+    """Exit 2, nothing on stdout, one stderr line naming ``key`` and saying ``words``."""
+    lines = run.stderr.strip().splitlines()
+    assert run.returncode == 2, (run.returncode, run.stdout[-500:], run.stderr[-500:])
+    assert run.stdout == "", run.stdout[:500]
+    assert len(lines) == 1 and key in lines[0] and words in lines[0], run.stderr
+
+
+@pytest.mark.parametrize("command, option, name", OUTPUTS + BATCH_OUTPUTS)
+def test_an_output_in_a_missing_folder_is_refused_and_no_folder_made(tmp_path, command,
+                                                                     option, name):
+    # recopt montecarlo --out made the missing folder, where every other output refuses it
+    missing = tmp_path / "missing"
+    run = cli(*command, option, missing / name)
+    refused(run, option, "does not exist")
+    assert not missing.exists()
+
+
+def test_a_montecarlo_output_that_is_its_dispersions_file_is_refused(tmp_path):
+    path = tmp_path / "d.csv"
+    path.write_bytes(DISPERSIONS.read_bytes())
+    run = cli("montecarlo", AFFDL, "--dispersions", path, "--samples", "100", "--workers",
+              "0", "--no-progress", "--out", path)
+    refused(run, "--out", "inputs")
+    assert path.read_bytes() == DISPERSIONS.read_bytes()
+
+
+def test_montecarlo_outputs_are_checked_before_the_design_is_made(tmp_path, monkeypatch):
+    # --design optimal runs the optimizer before any sample: --out was checked only after
+    # it, when run_montecarlo started; a design that is never made shows the order
+    import recopt.montecarlo
+
+    def nominal_design(*args, **kwargs):
+        raise AssertionError("the design was made before the outputs were checked")
+
+    monkeypatch.setattr(recopt.montecarlo, "nominal_design", nominal_design)
+    run = cli("montecarlo", AFFDL, "--design", "optimal", "--samples", "100", "--workers",
+              "0", "--no-progress", "--out", tmp_path / "missing" / "m.parquet")
+    refused(run, "--out", "does not exist")
+
+
+def test_run_montecarlo_refuses_an_out_in_a_missing_folder(tmp_path):
+    # the library as the command: no folder is made for the sample table
+    from recopt import design
+    from recopt.errors import ProblemError
+    from recopt.montecarlo import run_montecarlo
+
+    out = tmp_path / "missing" / "m.parquet"
+    with pytest.raises(ProblemError, match="does not exist"):
+        run_montecarlo(design(problem("rpv_class1_affdl")), samples=10, workers=0, out=out)
+    assert not out.parent.exists()
+
