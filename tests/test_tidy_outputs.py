@@ -61,6 +61,32 @@ def test_an_output_in_a_missing_folder_is_refused_and_no_folder_made(tmp_path, c
     assert not missing.exists()
 
 
+@pytest.mark.parametrize("command, option, name", OUTPUTS)
+def test_an_output_that_is_the_problem_file_is_refused(tmp_path, monkeypatch, command, option,
+                                                       name):
+    # was: recopt envelope --csv PROBLEM.toml wrote its table over the problem file (exit
+    # 0), and so did recopt simulate --csv with a problem file named .csv; the problem file
+    # here has the output's name, so no file-type check can be what refuses it
+    monkeypatch.chdir(tmp_path)  # recopt report's default -o is written here
+    source = RPV if command[0] != "montecarlo" else AFFDL
+    path = tmp_path / name
+    path.write_bytes(source.read_bytes())
+    argv = [path if a == source else a for a in command]
+    run = cli(*argv, option, path)
+    refused(run, option, "inputs")
+    assert path.read_bytes() == source.read_bytes()
+
+
+def test_a_batch_output_that_is_one_of_its_problem_files_is_refused(tmp_path):
+    # a folder of problems: each file is an input, whatever its name
+    folder = tmp_path / "cases"
+    folder.mkdir()
+    (folder / "a.toml").write_bytes(RPV.read_bytes())
+    run = cli("batch", folder, "--out", folder / "a.toml", "--workers", "0", "--no-progress")
+    refused(run, "--out", "inputs")
+    assert (folder / "a.toml").read_bytes() == RPV.read_bytes()
+
+
 def test_a_montecarlo_output_that_is_its_dispersions_file_is_refused(tmp_path):
     path = tmp_path / "d.csv"
     path.write_bytes(DISPERSIONS.read_bytes())
@@ -68,6 +94,13 @@ def test_a_montecarlo_output_that_is_its_dispersions_file_is_refused(tmp_path):
               "0", "--no-progress", "--out", path)
     refused(run, "--out", "inputs")
     assert path.read_bytes() == DISPERSIONS.read_bytes()
+
+
+def test_envelope_outputs_are_two_files(tmp_path):
+    # was: --csv e.png --plot e.png wrote the table, then the plot over it (exit 0)
+    run = cli(*_ENVELOPE, "--csv", tmp_path / "e.png", "--plot", tmp_path / "e.png")
+    refused(run, "--plot", "other than --csv")
+    assert not (tmp_path / "e.png").exists()
 
 
 def test_montecarlo_outputs_are_checked_before_the_design_is_made(tmp_path, monkeypatch):

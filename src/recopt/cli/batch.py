@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import sys
 
 from recopt.cli.common import (
@@ -151,16 +150,12 @@ def run_batch(args) -> int:
 
     cases = load_cases(args.cases)
     options = _batch_options(args, getattr(cases, "run", {}) or {})
-    _check_outputs(args, cases)
     if args.plot:
-        from recopt.cli.simulate import output_path
-
         keys = set(getattr(cases, "keys", []))
         if not {"deployment.altitude", "deployment.dynamic_pressure"} <= keys:
             raise ProblemError("--plot", args.plot, "needs a sweep that varies "
                                "deployment.altitude and deployment.dynamic_pressure")
-        # before the batch runs, not after it: the plot is written last
-        output_path("--plot", args.plot, (".png", ".pdf", ".svg"))
+    _check_outputs(args, cases)
     try:
         summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
                        workers=args.workers, chunk_size=args.chunk_size,
@@ -183,25 +178,14 @@ def run_batch(args) -> int:
 
 
 def _check_outputs(args, cases) -> None:
-    """ProblemError if two outputs are one file, or an output is one of the inputs
-    (whether each one can be written there is :func:`recopt.output.files.check_output`'s,
-    which the batch runs on --out and --parquet and this command on --plot)."""
-    from recopt.problem import ProblemError
+    """ProblemError for an output that cannot be written, is one of the batch's inputs
+    (its problem files, its sweep file) or is another of its outputs; before the batch
+    runs, not after it: the plot is written last."""
+    from recopt.output.files import PLOT_EXTENSIONS, check_outputs
 
-    inputs = {os.path.realpath(f) for f in getattr(cases, "files", [])}
-    if getattr(cases, "source", None):
-        inputs.add(os.path.realpath(cases.source))
-    seen = {}
-    for option in ("--out", "--parquet", "--plot"):
-        path = getattr(args, option[2:])
-        if path is None:
-            continue
-        real = os.path.realpath(path)
-        if real in inputs:
-            raise ProblemError(option, path, "a new file, not one of the batch's inputs")
-        if real in seen:
-            raise ProblemError(option, path, f"a file other than {seen[real]}")
-        seen[real] = option
+    inputs = list(getattr(cases, "files", [])) + [getattr(cases, "source", None)]
+    check_outputs([("--out", args.out, None), ("--parquet", args.parquet, None),
+                   ("--plot", args.plot, PLOT_EXTENSIONS)], inputs)
 
 
 def _batch_options(args, run: dict):
@@ -254,17 +238,15 @@ def _batch_summary_text(summary) -> str:
 def run_envelope(args) -> int:
     """Run ``recopt envelope``."""
     from recopt.batch.envelope import envelope, plot_envelope
-    from recopt.cli.simulate import output_path
+    from recopt.output.files import PLOT_EXTENSIONS, check_outputs
 
     problem = load_from_args(args)
     if args.model == "closed-form":
         refuse_trajectory_options(args, atmosphere_default="standard")
     over, free = _envelope_grids(args)
     # before the envelope is solved, not after it: the outputs are written last
-    if args.csv:
-        output_path("--csv", args.csv)
-    if args.plot:
-        output_path("--plot", args.plot, (".png", ".pdf", ".svg"))
+    check_outputs([("--csv", args.csv, None), ("--plot", args.plot, PLOT_EXTENSIONS)],
+                  inputs=(args.problem,))
     res = envelope(problem, over, optimal=not args.no_optimal, density=args.density,
                    max_stages=args.max_stages, free=free, model=args.model,
                    dive_angle=args.dive_angle, atmosphere=args.atmosphere,

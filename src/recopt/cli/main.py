@@ -108,9 +108,10 @@ def run(args) -> int:
         except ValueError:
             raise ProblemError("--stages", args.stages, "a whole number >= 1, or 'all'") from None
     if args.plot_loads is not None:
-        from recopt.cli.simulate import output_path
+        from recopt.output.files import PLOT_EXTENSIONS, check_outputs
 
-        output_path("--plot-loads", args.plot_loads, (".png", ".pdf", ".svg"))
+        check_outputs([("--plot-loads", args.plot_loads, PLOT_EXTENSIONS)],
+                      inputs=(args.problem,))
     d = design(problem, stages=stages)
     if args.plot_loads is not None:
         from recopt.output.load_chart import plot_opening_forces

@@ -81,16 +81,10 @@ def _simulate_settings(items):
     return out
 
 
-def _output_file(option, path, ext):
-    from recopt.output.files import check_output
-
-    return check_output(option, path, (ext,))
-
-
 def run(args) -> int:
     """Run ``recopt report``; the exit code is the design's verdict."""
     from recopt.batch.envelope import parse_over
-    from recopt.output.files import write_atomic
+    from recopt.output.files import check_outputs, write_atomic
     from recopt.output.report import build_report, print_pdf
     from recopt.problem import ProblemError
 
@@ -116,9 +110,8 @@ def run(args) -> int:
             raise ProblemError("--envelope", args.envelope, "at most two grids")
     # the outputs before the report is built, not after it
     out = args.output or f"{os.path.splitext(os.path.basename(args.problem))[0]}_report.html"
-    _output_file("-o", out, ".html")
-    if args.pdf:
-        _output_file("--pdf", args.pdf, ".pdf")
+    check_outputs([("-o", out, (".html",)), ("--pdf", args.pdf, (".pdf",))],
+                  inputs=(args.problem, args.dispersions))
     if not os.path.isfile(args.problem):
         raise ProblemError("(file)", args.problem, "does not exist")
     command = "recopt " + " ".join(shlex.quote(a) for a in sys.argv[1:]) \

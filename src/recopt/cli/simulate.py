@@ -177,17 +177,6 @@ def _angles(text):
     return out
 
 
-def _plot_path(path):
-    return output_path("--plot", path, (".png", ".pdf", ".svg"))
-
-
-def output_path(option, path, extensions=None):
-    """``path`` if the file can be written (:func:`recopt.output.files.check_output`)."""
-    from recopt.output.files import check_output
-
-    return check_output(option, path, extensions)
-
-
 def _ground(text):
     """The --ground altitude [ft], or None for 'none'."""
     from recopt.problem import ProblemError
@@ -245,13 +234,13 @@ def write_history_csv(results, path, units="report") -> str:
 def run(args) -> int:
     """Run ``recopt simulate``."""
     from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, emit, load_from_args
+    from recopt.output.files import PLOT_EXTENSIONS, check_outputs
     from recopt.problem import ProblemError
 
     problem = load_from_args(args)
-    if args.plot:
-        _plot_path(args.plot)
-    if args.csv:
-        output_path("--csv", args.csv, (".csv",))
+    design_file = None if args.design in ("baseline", "optimal") else args.design
+    check_outputs([("--plot", args.plot, PLOT_EXTENSIONS), ("--csv", args.csv, (".csv",))],
+                  inputs=(args.problem, design_file))
     ground = _ground(args.ground)
     if ground is not None and ground >= problem.deployment_altitude:
         # the flight would stop at once: a ground at or above the deployment is a typo
