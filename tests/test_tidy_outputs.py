@@ -128,3 +128,11 @@ def test_run_montecarlo_refuses_an_out_in_a_missing_folder(tmp_path):
         run_montecarlo(design(problem("rpv_class1_affdl")), samples=10, workers=0, out=out)
     assert not out.parent.exists()
 
+
+
+def test_design_plot_loads_with_every_stage_count_is_refused(tmp_path):
+    # was: recopt design --stages all --plot-loads FILE printed the table, wrote no chart
+    # and exited 0
+    run = cli("design", RPV, "--stages", "all", "--plot-loads", tmp_path / "l.png")
+    refused(run, "--plot-loads", "--stages all")
+    assert not (tmp_path / "l.png").exists()

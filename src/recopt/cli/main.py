@@ -90,6 +90,10 @@ def run(args) -> int:
     if args.max_stages is not None and args.stages != "all":
         # it sets the largest N of the table only: alone it would be ignored
         raise ProblemError("--max-stages", args.max_stages, "only with --stages all")
+    if args.plot_loads is not None and args.stages == "all":
+        # the chart is one design's stages: beside the table of every N it would be ignored
+        raise ProblemError("--plot-loads", args.plot_loads, "only with one design (not "
+                           "--stages all)")
     if args.stages == "all":
         rows = stage_count_table(problem, args.max_stages)
         if args.json:
