@@ -87,6 +87,19 @@ def test_a_batch_output_that_is_one_of_its_problem_files_is_refused(tmp_path):
     assert (folder / "a.toml").read_bytes() == RPV.read_bytes()
 
 
+def test_a_batch_output_that_is_its_sweeps_base_problem_is_refused(tmp_path):
+    # was: recopt batch SWEEP --out BASE.toml wrote the table over the problem file the
+    # sweep's [base] names (exit 0); only the sweep file itself was refused
+    base = tmp_path / "base.toml"
+    base.write_bytes(RPV.read_bytes())
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[base]\nfile = "base.toml"\n\n[sweep]\n'
+                     '"deployment.weight" = [4500.0, 6000.0]\n')
+    run = cli("batch", sweep, "--out", base, "--workers", "0", "--no-progress")
+    refused(run, "--out", "inputs")
+    assert base.read_bytes() == RPV.read_bytes()
+
+
 def test_a_montecarlo_output_that_is_its_dispersions_file_is_refused(tmp_path):
     path = tmp_path / "d.csv"
     path.write_bytes(DISPERSIONS.read_bytes())

@@ -190,6 +190,7 @@ class Sweep:
     source: str | None = None
     run: dict = field(default_factory=dict)  #: the [run] table
     text_hash: str = ""
+    base_file: str | None = None  #: the problem file [base] names, if any
 
     @property
     def size(self) -> int:
@@ -326,16 +327,17 @@ def _check_tables(data: dict, source: str) -> None:
 
 
 def _base_reference(base_table: dict, path: Path, source: str):
-    """(problem dict, its text) of the problem file [base] names, or ({}, "") if none."""
+    """(problem dict, its text, its path) of the problem file [base] names, or
+    ({}, "", None) if none."""
     ref_key = "file" if "file" in base_table else "problem"
     if not (ref_key == "file" or isinstance(base_table.get("problem"), str)):
-        return {}, ""
+        return {}, "", None
     ref = base_table[ref_key]
     if not isinstance(ref, str):
         raise ProblemError(f"[base] {ref_key}", ref, "a path to a problem file (TOML)", source)
     ref_path = (path.parent / ref) if not os.path.isabs(ref) else Path(ref)
     ref_text, base = _read_toml(ref_path, f"[base] {ref_key}", ref, source, f" ({ref_path})")
-    return base, "\n#base\n" + ref_text
+    return base, "\n#base\n" + ref_text, str(ref_path)
 
 
 def _drop(base: dict, drop, source: str) -> None:
@@ -364,18 +366,19 @@ def _inline_tables(base_table: dict, source: str) -> dict:
 
 
 def _read_base(base_table, path: Path, source: str):
-    """(base problem dict, the referenced file's text for the hash) of the [base] table."""
+    """(base problem dict, the referenced file's text for the hash, its path) of the [base]
+    table."""
     if not isinstance(base_table, dict):
         raise ProblemError("[base]", base_table if base_table is not None else "(missing)",
                            'required: file = "FILE.toml" and/or inline problem tables '
                            "([base.deployment] ...)", source)
-    base, ref_text = _base_reference(base_table, path, source)
+    base, ref_text, ref_path = _base_reference(base_table, path, source)
     _drop(base, base_table.get("drop", []), source)
     base = _merge(base, _inline_tables(base_table, source))
     if not base:
         raise ProblemError("[base]", "(empty)", 'give file = "FILE.toml" or inline problem '
                            "tables", source)
-    return base, ref_text
+    return base, ref_text, ref_path
 
 
 def _read_sweep_table(sweep, source: str):
@@ -474,11 +477,12 @@ def load_sweep(path) -> Sweep:
     source = str(path)
     text, data = _read_toml(path, "(file)", source)
     _check_tables(data, source)
-    base, ref_text = _read_base(data.get("base"), path, source)
+    base, ref_text, base_file = _read_base(data.get("base"), path, source)
     method, params = _read_sweep_table(data.get("sweep"), source)
     run = _read_run(data.get("run", {}), source)
     out = Sweep(base=base, keys=list(params), method=method, source=source, run=run,
-                text_hash=hashlib.sha256((text + ref_text).encode()).hexdigest())
+                text_hash=hashlib.sha256((text + ref_text).encode()).hexdigest(),
+                base_file=base_file)
     if method == "grid":
         out.values = _grid(data["sweep"], params, source)
     else:

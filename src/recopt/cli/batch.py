@@ -179,11 +179,12 @@ def run_batch(args) -> int:
 
 def _check_outputs(args, cases) -> None:
     """ProblemError for an output that cannot be written, is one of the batch's inputs
-    (its problem files, its sweep file) or is another of its outputs; before the batch
-    runs, not after it: the plot is written last."""
+    (its problem files, or its sweep file and the problem file its [base] names) or is
+    another of its outputs; before the batch runs, not after it: the plot is written last."""
     from recopt.output.files import PLOT_EXTENSIONS, check_outputs
 
-    inputs = list(getattr(cases, "files", [])) + [getattr(cases, "source", None)]
+    inputs = list(getattr(cases, "files", [])) + [getattr(cases, "source", None),
+                                                  getattr(cases, "base_file", None)]
     check_outputs([("--out", args.out, None), ("--parquet", args.parquet, None),
                    ("--plot", args.plot, PLOT_EXTENSIONS)], inputs)
 
