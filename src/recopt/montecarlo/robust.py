@@ -30,7 +30,7 @@ import numpy as np
 from recopt.errors import ProblemError
 from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.sampling import check_dispersions, draw
-from recopt.montecarlo.stats import Z95, wilson_interval
+from recopt.montecarlo.stats import wilson_interval
 from recopt.units import Message
 
 __all__ = ["robust_optimize", "RobustResult", "DEFAULT_ROBUST_SAMPLES", "DEFAULT_SAMPLES",
@@ -182,17 +182,58 @@ def _ratios(problem, nominal, dispersions, samples, seed, workers=0):
     return ratios, ratios["load"].size
 
 
+#: confidence with which each limit kind's quantile is bounded from above
+BOUND_CONFIDENCE = 0.975
+
+
+def bound_rank(n, level, confidence=BOUND_CONFIDENCE):
+    """Smallest rank whose order statistic bounds the ``level`` quantile from above.
+
+    Of ``n`` flights, the number below the true quantile is binomial(n, level), so the
+    order statistic of rank r (1-based) lies at or above the quantile with probability
+    P(Binomial(n, level) <= r - 1), the regularized incomplete beta function
+    I_{1-level}(n - r + 1, r). Returns the smallest r where that reaches ``confidence``,
+    or None when even the largest flight does not (1 - level^n < confidence): then no
+    order statistic is such a bound.
+    """
+    from scipy.special import betainc
+
+    def covered(k):  # P(Binomial(n, level) <= k), 0 <= k < n
+        return float(betainc(n - k, k + 1, 1.0 - level))
+
+    if n < 1 or covered(n - 1) < confidence:
+        return None
+    lo, hi = 0, n - 1  # the smallest k with covered(k) >= confidence, in log2(n) steps
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if covered(mid) >= confidence:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo + 1
+
+
+def minimum_samples(level, confidence=BOUND_CONFIDENCE):
+    """Fewest flights whose largest bounds the ``level`` quantile with ``confidence``.
+
+    The largest of n flights lies above the quantile with probability 1 - level^n.
+    """
+    n = max(1, math.ceil(math.log1p(-confidence) / math.log(level)))
+    while -math.expm1(n * math.log(level)) < confidence:  # rounding of the logarithms
+        n += 1
+    return n
+
+
 def _upper_quantile(values, level):
     """An upper 97.5 % confidence bound of the ``level`` quantile (an order statistic).
 
-    The number of samples below the true quantile is binomial(n, level): the order
-    statistic of rank n level + 1.96 sqrt(n level (1 - level)) lies above the quantile
-    with probability ~97.5 %.
+    The exact binomial rank of :func:`bound_rank`; None when the flights are too few
+    for any order statistic to be one.
     """
-    n = values.size
-    rank = math.ceil(n * level + Z95 * math.sqrt(n * level * (1.0 - level)))
-    rank = min(max(rank, 1), n) - 1
-    return float(np.partition(values, rank)[rank])
+    rank = bound_rank(values.size, level)
+    if rank is None:
+        return None
+    return float(np.partition(values, rank - 1)[rank - 1])
 
 
 def _update_brackets(factors, quantiles, brackets):
@@ -315,7 +356,8 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
         default, drag areas and cutter delays).
     samples : int, optional
         Monte Carlo samples per iteration and of the check (default 20,000 closed form,
-        4,000 trajectory).
+        4,000 trajectory, raised to :func:`minimum_samples` of each kind's level; fewer
+        given is a ProblemError).
     seed : int
         Seed of the iterations' Monte Carlo; the check uses a fresh one (``seed +
         1,000,003``, other streams).
@@ -339,12 +381,14 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
         ``success`` needs a converged fixed point, a successful optimization and a check
         whose exceedance of every limit is at most 1 - P within its Wilson interval.
     """
+    given = samples
     samples = _check_arguments(probability, samples, seed, max_iterations, model, dive_angle,
                                atmosphere, optimize_kwargs)
+    level = 1.0 - (1.0 - probability) / len(_kinds(problem))
+    samples = _enough_samples(samples, given is None, probability, level, len(_kinds(problem)))
     dispersions = _dispersions_of(problem, dispersions, probability)
     solver = _Solver(problem, model, objective, free, dive_angle, atmosphere, optimize_kwargs)
-    search = _Search(problem, solver, dispersions, samples, seed,
-                     level=1.0 - (1.0 - probability) / len(_kinds(problem)),
+    search = _Search(problem, solver, dispersions, samples, seed, level=level,
                      workers=0 if model == "closed-form" else workers)
     nominal_res = solver.solve(problem, stages)
 
@@ -399,6 +443,29 @@ def _check_arguments(probability, samples, seed, max_iterations, model, dive_ang
     return samples
 
 
+def _enough_samples(samples, default, probability, level, kinds) -> int:
+    """The flights per iteration: enough for an order statistic to bound each quantile.
+
+    A default count is raised to that minimum; a count given below it is a ProblemError.
+    """
+    need = minimum_samples(level)
+    if need > MAX_SAMPLES:
+        raise ProblemError("--robust", probability,
+                           f"a P that {MAX_SAMPLES:,} flights can bound: each of the {kinds} "
+                           f"limit kind(s) needs its {level:.10g}-quantile bounded from above "
+                           f"with {100 * BOUND_CONFIDENCE:g} % confidence, which takes "
+                           f"{need:,} flights")
+    if default:
+        return max(samples, need)
+    if samples < need:
+        raise ProblemError("--robust-samples", samples,
+                           f"at least {need:,} for P = {probability:g} over {kinds} limit "
+                           f"kind(s): with fewer flights not even the largest bounds each "
+                           f"kind's {level:.6g}-quantile from above with "
+                           f"{100 * BOUND_CONFIDENCE:g} % confidence")
+    return samples
+
+
 def _dispersions_of(problem, dispersions, probability):
     """The dispersions given, else the problem's; ProblemError if none is dispersed."""
     from recopt.montecarlo.dispersions import Dispersions
@@ -449,6 +516,8 @@ class _Search:
             if it and not self._solve_backed_off(fixed, it, n_stages):
                 return fixed
             quantiles = self._quantiles(fixed)
+            if quantiles is None:
+                return fixed
             _update_brackets(fixed.factors, quantiles, brackets)
             if all(_settled(fixed.factors, k, q, brackets[k]) for k, q in quantiles.items()):
                 fixed.converged = all(math.isfinite(q) for q in quantiles.values())
@@ -476,7 +545,10 @@ class _Search:
         return False
 
     def _quantiles(self, fixed) -> dict:
-        """Fly the optimum's hardware: each kind's upper quantile of its limit ratio."""
+        """Fly the optimum's hardware: each kind's upper quantile of its limit ratio.
+
+        None (with ``fixed.stop`` saying why) when too few flights are left to bound them.
+        """
         fixed.design = self.solver.design(fixed.result)
         fixed.nominal = _flight.nominal_from_design(
             fixed.design, self.solver.model, self.solver.dive_angle, self.solver.atmosphere,
@@ -485,6 +557,14 @@ class _Search:
         ratios, _ = _ratios(self.problem, fixed.nominal, self.dispersions, self.samples,
                             self.seed, self.workers)
         quantiles = {k: _upper_quantile(v, self.level) for k, v in ratios.items()}
+        if any(q is None for q in quantiles.values()):
+            used = min(v.size for v in ratios.values())
+            fixed.stop = ("not_robust", Message(
+                "only {used} of {n} flights are without a drawn failure: too few for any of "
+                "them to bound the {level}-quantile from above with {conf} % confidence",
+                used=used, n=self.samples, level=f"{self.level:.6g}",
+                conf=f"{100 * BOUND_CONFIDENCE:g}"))
+            return None
         fixed.iterations.append({"factors": dict(fixed.factors), "quantiles": quantiles,
                                  "q0": fixed.design.q0, "value": fixed.result.value})
         return quantiles
