@@ -162,3 +162,59 @@ def test_where_the_two_stage_bound_applies():
     assert pair_plan(rpv, s2, "altitude") is None
     with_payload = rpv.with_values(payload_drag_area=2.0)
     assert pair_plan(with_payload, s2, "altitude") == (with_payload, "altitude", None)
+
+
+def _second_cost(p, objective, x):
+    """h(x), the second stage's cost from x to q_F, by recopt.core.staging (independent of
+    the bound's interval code)."""
+    x1, x2 = p.shock_factors(2)
+    am = p.payload_drag_area
+    area = (p.final_drag_area if p.final_drag_area is not None
+            else staging.load_limited_drag_area(x, p.design_limit_load, x2, am))
+    qt = staging.terminal_q(p.weight, area, am)
+    alpha = staging.alpha_from_q(x, qt, p.final_q)
+    if objective == "altitude":
+        return staging.stage_altitude(qt, alpha, p.density, p.gravity)
+    return staging.stage_time(x, qt, alpha, p.density, p.gravity)
+
+
+#: the interior problem above, without and with an existing canopy (q_T' = 0), and the crew
+#: escape (its DAR bounds x below)
+_SLOPE_CASES = [
+    ("interior", (2432.12416156814, 424.8927368913828, 11106.375118051186, 3.279270712084967,
+                  1.8881183206591798, 167.76082852519733, None, None)),
+    ("canopy", (2432.12416156814, 424.8927368913828, 11106.375118051186, 3.279270712084967,
+                1.8881183206591798, 167.76082852519733, None, 10.0)),
+    ("crew_escape", None),
+]
+
+
+@pytest.mark.parametrize("objective", ["altitude", "time"])
+@pytest.mark.parametrize("name, values", _SLOPE_CASES)
+def test_the_second_stage_slope_bounds_enclose_its_slope(name, values, objective):
+    # second_slope_lo and second_slope_hi bound h' on [a, b] from both sides: by the mean
+    # value theorem every difference quotient of h inside [a, b] is a value of h' there
+    p = problem("crew_escape") if values is None else _two_stage_problem(*values)
+    dar = p.min_drag_area_ratio if p.final_drag_area is None else None
+    m = pair.model(p, objective, dar)
+    lo, hi = m.domain
+    start = max(lo, p.final_q) + 0.05 * (hi - max(lo, p.final_q))  # away from h's kink
+    ends = np.linspace(start, hi, 9)
+    informative = 0
+    for a, b in zip(ends[:-1], ends[1:]):
+        a, b = float(a), float(b)
+        below = m.second_slope_lo(a, b, m.point(a), m.point(b))
+        above = m.second_slope_hi(a, b, m.point(a), m.point(b))
+        assert 0.0 <= below <= above, (a, b, below, above)
+        xs = np.linspace(a, b, 5)
+        h = np.array([_second_cost(p, objective, x) for x in xs])
+        # h to about 1e-13 relative (a few dozen roundings of double precision and one
+        # log): 1e-12 of max |h| over the step covers the quotient's error many times
+        tol = 1e-12 * np.max(np.abs(h)) / (xs[1] - xs[0])
+        for i in range(len(xs)):
+            for k in range(i + 1, len(xs)):
+                slope = (h[k] - h[i]) / (xs[k] - xs[i])
+                assert below - tol <= slope <= above + tol, (a, b, below, slope, above)
+        informative += 0.0 < below and above < math.inf
+    # bounds that say something: most intervals have a positive lower and a finite upper
+    assert informative >= len(ends) // 2, informative
