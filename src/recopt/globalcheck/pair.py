@@ -190,75 +190,64 @@ class _Pair:
         return scale * (math.log(ratio) * _DN) * _DN
 
     def second_slope_lo(self, a, b, pa, pb):
-        """Lower bound of h' on [a, b], q_F <= a < b: h' = dc/dq_s + dc/dq_T q_T', each
-        factor positive and monotone in x (docs/theory.md), so bounded below by its value
-        at the end where it is smallest."""
-        run = (a - pa.t_hi) * _DN  # x - q_T, rising: smallest at a
-        gap = (self.qf - pa.t_lo) * _UP  # q_F - q_T, falling: largest at a
-        if run <= 0.0 or gap <= 0.0:
-            return 0.0
-        tprime = 0.0  # q_T' = q_T^2 DLL / (W_T X_S x^2), falling; 0 for a canopy
-        if self.canopy is None:
-            tprime = pb.t_lo * pb.t_lo * self.dll / (self.wx[1] * b * b) * _DN
-        reach = (b - pb.t_lo) * _UP  # q_T / (x - q_T) falls: smallest at b
-        if self.time:
-            return self._second_slope_time(pa, pb, run, reach, gap, tprime)
-        d_qs = pb.t_lo / (self.rg[1] * reach) * _DN
-        ratio = run / gap * _DN
-        log = math.log(ratio) * _DN if ratio > 1.0 else 0.0
-        bracket = 1.0 / gap * _DN - 1.0 / run * _UP  # 1/(q_F - q_T) - 1/(x - q_T), rising
-        bracket = bracket * _DN if bracket > 0.0 else 0.0
-        d_qt = (log + pa.t_lo * bracket) / self.rg[1] * _DN
-        return (d_qs + d_qt * tprime) * _DN
-
-    def _second_slope_time(self, pa, pb, run, reach, gap, tprime):
-        """The time form of :meth:`second_slope_lo` (u = sqrt(2 q / rho))."""
-        uf, rho, g = self.uf, self.rho, self.g
-        d_qs = pb.t_lo / (self.rg[1] * reach * pb.u_hi) * _DN
-        # Lambda(u) - Lambda(u_F): u - u_T and u_F + u_T rise, u + u_T rises, u_F - u_T falls
-        ratio = ((pa.u_lo - pa.ut_hi) * (uf[0] + pa.ut_lo)
-                 / ((pb.u_hi + pb.ut_hi) * (uf[1] - pa.ut_lo)) * _DN)
-        log = math.log(ratio) * _DN if ratio > 1.0 else 0.0
-        # u_F / (u_F^2 - u_T^2) - u / (u^2 - u_T^2), u^2 - u_T^2 = 2 (q - q_T) / rho: rising
-        bracket = uf[0] * rho / (2.0 * gap) * _DN - pa.u_hi * rho / (2.0 * run) * _UP
-        bracket = bracket * _DN if bracket > 0.0 else 0.0
-        d_ut = (log / (2.0 * g) + pa.ut_lo * bracket / g) * _DN
-        return (d_qs + d_ut * (tprime / (rho * pb.ut_hi) * _DN)) * _DN
+        """Lower bound of h' on [a, b], q_F <= a < b (:meth:`_second_slope`)."""
+        return self._second_slope(a, b, pa, pb, upper=False)
 
     def second_slope_hi(self, a, b, pa, pb):
-        """Upper bound of h' on [a, b], q_F <= a < b: each factor of
-        :meth:`second_slope_lo` at the other end (+inf where the second stage may stall)."""
-        reach = (a - pa.t_hi) * _DN  # x - q_T, rising: smallest at a
-        gap = (self.qf - pb.t_hi) * _DN  # q_F - q_T, falling: smallest at b
-        if reach <= 0.0 or gap <= 0.0:
-            return math.inf
-        run = (b - pb.t_lo) * _UP  # x - q_T: largest at b
-        tprime = 0.0  # q_T', falling: largest at a
-        if self.canopy is None:
-            tprime = pa.t_hi * pa.t_hi * self.dll / (self.wx[0] * a * a) * _UP
-        if self.time:
-            return self._second_slope_time_hi(pa, pb, reach, run, gap, tprime)
-        d_qs = pa.t_hi / (self.rg[0] * reach) * _UP  # q_T / (x - q_T) falls: largest at a
-        ratio = run / gap * _UP
-        log = math.log(ratio) * _UP if ratio > 1.0 else 0.0
-        bracket = 1.0 / gap * _UP - 1.0 / run * _DN  # rising: largest at b
-        bracket = bracket * _UP if bracket > 0.0 else 0.0
-        d_qt = (log + pb.t_hi * bracket) / self.rg[0] * _UP
-        return (d_qs + d_qt * tprime) * _UP
+        """Upper bound of h' on [a, b], q_F <= a < b (:meth:`_second_slope`; +inf where the
+        second stage may stall)."""
+        return self._second_slope(a, b, pa, pb, upper=True)
 
-    def _second_slope_time_hi(self, pa, pb, reach, run, gap, tprime):
-        """The time form of :meth:`second_slope_hi`."""
+    def _second_slope(self, a, b, pa, pb, upper):
+        """A bound of h' on [a, b], q_F <= a < b, below or (``upper``) above: h' = dc/dq_s +
+        dc/dq_T q_T', each factor positive and monotone in x (docs/theory.md), so bounded
+        by its value at the end where it is smallest (below) or largest (above).
+
+        ``i`` indexes the enclosure end toward the bound (lo below, hi above), ``j`` the
+        other; ``p`` is the end of x where the log and the bracket are bounded (a below, b
+        above), ``q`` the end where dc/dq_s and q_T' are.
+        """
+        i, j = (1, 0) if upper else (0, 1)
+        out, inn = (_UP, _DN) if upper else (_DN, _UP)  # rounding toward the bound, away
+        p, q, xq = (pb, pa, a) if upper else (pa, pb, b)
+        pt, qt = (p.t_lo, p.t_hi), (q.t_lo, q.t_hi)
+        near = (a - pa.t_hi) * _DN  # x - q_T, rising: smallest at a
+        gap = (self.qf - pt[i]) * inn  # q_F - q_T, falling
+        if near <= 0.0 or gap <= 0.0:
+            return math.inf if upper else 0.0
+        far = (b - pb.t_lo) * _UP  # x - q_T: largest at b
+        run, reach = (far, near) if upper else (near, far)
+        tprime = 0.0  # q_T' = q_T^2 DLL / (W_T X_S x^2), falling; 0 for a canopy
+        if self.canopy is None:
+            tprime = qt[i] * qt[i] * self.dll / (self.wx[j] * xq * xq) * out
+        if self.time:
+            return self._second_slope_time(p, q, i, j, upper, run, reach, gap, tprime)
+        d_qs = qt[i] / (self.rg[j] * reach) * out  # q_T / (x - q_T) falls
+        ratio = run / gap * out
+        log = math.log(ratio) * out if ratio > 1.0 else 0.0
+        bracket = 1.0 / gap * out - 1.0 / run * inn  # 1/(q_F - q_T) - 1/(x - q_T), rising
+        bracket = bracket * out if bracket > 0.0 else 0.0
+        d_qt = (log + pt[i] * bracket) / self.rg[j] * out
+        return (d_qs + d_qt * tprime) * out
+
+    def _second_slope_time(self, p, q, i, j, upper, run, reach, gap, tprime):
+        """The time form of :meth:`_second_slope` (u = sqrt(2 q / rho)), its ends alike."""
         uf, rho, g = self.uf, self.rho, self.g
-        if uf[0] - pb.ut_hi <= 0.0:
-            return math.inf
-        d_qs = pa.t_hi / (self.rg[0] * reach * pa.u_lo) * _UP
-        ratio = ((pb.u_hi - pb.ut_lo) * (uf[1] + pb.ut_hi)
-                 / ((pa.u_lo + pa.ut_lo) * (uf[0] - pb.ut_hi)) * _UP)
-        log = math.log(ratio) * _UP if ratio > 1.0 else 0.0
-        bracket = uf[1] * rho / (2.0 * gap) * _UP - pb.u_lo * rho / (2.0 * run) * _DN
-        bracket = bracket * _UP if bracket > 0.0 else 0.0
-        d_ut = (log / (2.0 * g) + pb.ut_hi * bracket / g) * _UP
-        return (d_qs + d_ut * (tprime / (rho * pa.ut_lo) * _UP)) * _UP
+        out, inn = (_UP, _DN) if upper else (_DN, _UP)
+        pu, put = (p.u_lo, p.u_hi), (p.ut_lo, p.ut_hi)
+        qt, qu, qut = (q.t_lo, q.t_hi), (q.u_lo, q.u_hi), (q.ut_lo, q.ut_hi)
+        if uf[j] - put[i] <= 0.0:  # u_T may reach u_F (above; below, gap > 0 excludes it)
+            return math.inf if upper else 0.0
+        d_qs = qt[i] / (self.rg[j] * reach * qu[j]) * out
+        # Lambda(u) - Lambda(u_F): u - u_T and u_F + u_T rise, u + u_T rises, u_F - u_T falls
+        ratio = ((pu[i] - put[j]) * (uf[i] + put[i])
+                 / ((qu[j] + qut[j]) * (uf[j] - put[i])) * out)
+        log = math.log(ratio) * out if ratio > 1.0 else 0.0
+        # u_F / (u_F^2 - u_T^2) - u / (u^2 - u_T^2), u^2 - u_T^2 = 2 (q - q_T) / rho: rising
+        bracket = uf[i] * rho / (2.0 * gap) * out - pu[j] * rho / (2.0 * run) * inn
+        bracket = bracket * out if bracket > 0.0 else 0.0
+        d_ut = (log / (2.0 * g) + put[i] * bracket / g) * out
+        return (d_qs + d_ut * (tprime / (rho * qut[j]) * out)) * out
 
     def interval_lo(self, a, b, pa, pb):
         """Lower bound of f on [a, b] (within the domain; q_F not inside): f(a) where f
