@@ -312,7 +312,7 @@ class _Summary:
             self.exceed[k] += int(over[:, k].sum())
         self.any_exceed += int(over.any(axis=1).sum())
         for key, acc in self.quantities.items():
-            acc.add(compact[key])
+            acc.add(self._end_state(compact, key))
         self.not_reached += int((~compact["reached"]).sum())
         for name, limit, bad in self._limit_checks(compact):
             self.limit_counts.setdefault(name, [limit, 0])[1] += int(bad.sum())
@@ -321,6 +321,14 @@ class _Summary:
             for k in range(nom.stages):
                 self.keep[k].append(load[:take, k])
             self.kept += take
+
+    @staticmethod
+    def _end_state(c, key):
+        # a flight that never reaches the end q has no finite altitude loss or time to it:
+        # it ranks above every flight that does (the final q is its terminal q, finite)
+        if key == "final_q":
+            return c[key]
+        return np.where(c["reached"], c[key], np.inf)
 
     def _limit_checks(self, c):
         # a flight that never reaches the end q fails every limit of the end state

@@ -38,8 +38,10 @@ class Accumulator:
     Exact (every value kept) up to ``exact_limit`` values; beyond that the values go
     into a histogram of ``bins`` bins over the range seen so far widened by half its
     span on each side, with the exact minimum and maximum kept, so memory stays
-    bounded for any number of samples. NaN values (flights that never reach the end
-    q) are counted as missing.
+    bounded for any number of samples. NaN values are counted as missing; +inf values
+    (the altitude loss or time of a flight that never reaches the end q) are counted as
+    above every finite one: they take their ranks, so a percentile whose rank falls
+    among them, and the mean, are +inf.
     """
 
     def __init__(self, exact_limit: int = 2_000_000, bins: int = 1 << 16):
@@ -48,6 +50,7 @@ class Accumulator:
         self.kept = 0
         self.count = 0
         self.missing = 0
+        self.unbounded = 0  #: +inf values, above every finite one
         self.total = 0.0
         self.edges = None
         self.counts = None
@@ -58,7 +61,9 @@ class Accumulator:
         """Add the values of one chunk."""
         values = np.asarray(values, dtype=float).ravel()
         good = values[np.isfinite(values)]
-        self.missing += values.size - good.size
+        above = int(np.count_nonzero(values == np.inf))
+        self.unbounded += above
+        self.missing += values.size - good.size - above
         if good.size == 0:
             return
         self.count += good.size
@@ -106,11 +111,16 @@ class Accumulator:
 
     def percentile(self, q: float) -> float:
         """The ``q`` % percentile (numpy's linear interpolation when exact)."""
-        if self.count == 0:
+        ranked = self.count + self.unbounded
+        if ranked == 0:
             return math.nan
+        rank = q / 100.0 * (ranked - 1)
+        if rank > self.count - 1:  # at or next to a +inf value
+            return math.inf
         if self.exact:
-            return float(np.percentile(np.concatenate(self.values), q))
-        rank = q / 100.0 * (self.count - 1)
+            # the same rank among the finite values alone (they are the lowest)
+            finite_q = q if not self.unbounded else 100.0 * rank / max(self.count - 1, 1)
+            return float(np.percentile(np.concatenate(self.values), finite_q))
         if rank < self.low:
             return self.minimum
         cum = self.low + np.cumsum(self.counts)
@@ -123,10 +133,10 @@ class Accumulator:
 
     def summary(self) -> dict:
         """``mean``, ``p50``, ``p90``, ``p99``, ``p99865``; None where there is no value."""
-        if self.count == 0:
+        if self.count + self.unbounded == 0:
             return {"mean": None, **{k: None for k in _KEYS}}
-        out = {"mean": self.total / self.count}
-        if self.exact:  # one partition for every percentile
+        out = {"mean": math.inf if self.unbounded else self.total / self.count}
+        if self.exact and not self.unbounded:  # one partition for every percentile
             values = np.percentile(np.concatenate(self.values), PERCENTILES)
         else:
             values = [self.percentile(q) for q in PERCENTILES]

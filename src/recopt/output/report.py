@@ -247,7 +247,8 @@ def _montecarlo(design, samples, dispersions, seed, units):
     def row(what, summary, kind, digits):
         return {"what": f"{what} [{label(kind, units)}]",
                 "values": [_quantity(summary[k], kind, units, digits).split(" ")[0]
-                           if summary[k] is not None else "-" for k in keys]}
+                           if summary[k] is not None and math.isfinite(summary[k]) else "-"
+                           for k in keys]}
 
     rows = [row(f"opening load, stage {s['stage']}", s["load"], "force", 0)
             for s in r["stages"]]
