@@ -22,13 +22,14 @@ import sys
 import time
 
 import pytest
-from hypothesis import settings
 
 from helpers import QUICK_PROFILE, SLOW_SECONDS
 
 # compile each test module (pytest's assertion rewrite) and each recopt module once, into
 # __pycache__, even where PYTHONDONTWRITEBYTECODE is set: recompiling them on every run is most
-# of an xdist worker's start-up
+# of an xdist worker's start-up. Hypothesis too, which is imported only below this line: pytest
+# rewrites the asserts of every module of a package that ships a pytest plugin, so an
+# uncached hypothesis is compiled twice over in every process
 sys.dont_write_bytecode = False
 
 # the CLI keeps built solvers in a disk cache (recopt.util.buildcache): the tests' go to a
@@ -41,10 +42,6 @@ if not os.environ.get("RECOPT_CACHE_DIR"):
     os.environ["RECOPT_CACHE_DIR"] = tempfile.mkdtemp(prefix="recopt-test-cache-")
     atexit.register(shutil.rmtree, os.environ["RECOPT_CACHE_DIR"], ignore_errors=True)
 
-settings.register_profile("full", derandomize=bool(os.environ.get("CI")))
-settings.register_profile(QUICK_PROFILE, parent=settings.get_profile("full"))
-settings.load_profile("full")
-
 
 def pytest_addoption(parser):
     parser.addoption("--slow-report", nargs="?", type=float, const=SLOW_SECONDS,
@@ -54,9 +51,16 @@ def pytest_addoption(parser):
                           f"ones under it")
 
 
+@pytest.hookimpl(tryfirst=True)
 def pytest_configure(config):
-    # before the test modules are imported (their @settings read the profile): the quick loop
-    # excludes the slow tests, so it also takes the quick profile unless one is named
+    # before the test modules are imported (their @settings read the profile) and before
+    # hypothesis's own plugin loads a --hypothesis-profile: the quick loop excludes the slow
+    # tests, so it also takes the quick profile unless one is named
+    from hypothesis import settings
+
+    settings.register_profile("full", derandomize=bool(os.environ.get("CI")))
+    settings.register_profile(QUICK_PROFILE, parent=settings.get_profile("full"))
+    settings.load_profile("full")
     markexpr = config.getoption("markexpr", "") or ""
     if "not slow" in markexpr and not config.getoption("hypothesis_profile", None):
         settings.load_profile(QUICK_PROFILE)

@@ -18,8 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from hypothesis import settings
-
 if TYPE_CHECKING:
     from recopt.problem import Problem
 
@@ -126,6 +124,8 @@ def parachute_split(draw, most: int) -> tuple[int, ...]:
 def examples(full: int) -> int:
     """Example count of a property test: ``full`` in the full run, at most
     :data:`QUICK_EXAMPLES` in the quick loop (the full run, which CI runs, checks them all)."""
+    from hypothesis import settings
+
     if settings.get_current_profile_name() == QUICK_PROFILE:
         return min(full, QUICK_EXAMPLES)
     return full
