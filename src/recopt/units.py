@@ -32,6 +32,7 @@ REPORT_UNITS = {
     "time": ("s", "s"),
     "acceleration": ("ft/s**2", "ft/s^2"),
     "velocity": ("ft/s", "ft/s"),
+    "stiffness": ("lbf/ft", "lbf/ft"),
     "angle": ("degree", "deg"),
     "dimensionless": ("", "-"),
 }
@@ -46,6 +47,7 @@ SI_UNITS = {
     "time": ("s", "s"),
     "acceleration": ("m/s**2", "m/s^2"),
     "velocity": ("m/s", "m/s"),
+    "stiffness": ("N/m", "N/m"),
     "angle": ("degree", "deg"),
     "dimensionless": ("", "-"),
 }
@@ -62,6 +64,7 @@ _TO_SI = {
     "time": 1.0,
     "acceleration": _FT,
     "velocity": _FT,
+    "stiffness": _LBF / _FT,
     "angle": 1.0,
     "dimensionless": 1.0,
 }

@@ -120,13 +120,33 @@ def column_kind(name, optimize=None):
     if name in COLUMN_KINDS:
         return COLUMN_KINDS[name]
     if "." in name:
-        try:
-            kind = unit_kind(name)
-        except KeyError:
-            return None
-        return kind if kind in ("pressure", "force", "length", "area", "density", "time",
-                                "acceleration") else None
+        return _key_kind(name)
     return None
+
+
+#: the unit of every number of a problem key whose values are lists (or words)
+_LIST_KINDS = {"drag_areas": "area", "cutter_times": "time"}
+#: the [inflation] keys whose values are quantities, by their kind there
+_INFLATION_KINDS = {"diameters": "length", "time": "time", "force": "force", "area": "area",
+                    "velocity": "velocity", "stiffness": "stiffness"}
+
+
+def _key_kind(name):
+    """Unit kind of every number of the problem key ``name`` ("table.key"), or None."""
+    try:
+        kind = unit_kind(name)
+    except KeyError:
+        return None
+    if kind == "inflation":
+        from recopt.inflation.model import INFLATION_KEYS
+
+        key = name.partition(".")[2]
+        if key == "overinflation_time":  # a per-stage parameter, in seconds
+            return "time"
+        return _INFLATION_KINDS.get(INFLATION_KEYS[key][0])
+    kind = _LIST_KINDS.get(kind, kind)
+    return kind if kind in ("pressure", "force", "length", "area", "density", "time",
+                            "acceleration") else None
 
 
 def columns(cases, options: BatchOptions) -> dict:

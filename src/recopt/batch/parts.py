@@ -252,43 +252,125 @@ def done_ids(parts_dir, units="report"):
 
 
 def _si_text(value, kind):
-    """A swept key's value as given (text, where the sweep lists numbers and words, as
-    ``["mean", 0.002]`` for a density) in SI: a number converted, a word as it is."""
+    """A text of numbers in SI: a number (a swept key's value where the sweep lists numbers
+    and words, as ``["mean", 0.002]`` for a density) or a JSON list or table of numbers (a
+    design's drag areas, a swept list of cutter times), converted; a word as it is."""
+    import json
+
+    if value is None:
+        return None
+    try:
+        return repr(_si_numbers(float(value), kind))
+    except ValueError:
+        pass
+    try:
+        data = json.loads(value)
+    except ValueError:
+        return value
+    return json.dumps(_si_numbers(data, kind)) if isinstance(data, (list, dict)) else value
+
+
+def _si_numbers(data, kind):
+    """``data`` (a number, or lists and tables of them) with every number in SI."""
     from recopt.units import to_si
 
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        return value
-    return repr(to_si(number, kind))
+    if isinstance(data, list):
+        return [_si_numbers(x, kind) for x in data]
+    if isinstance(data, dict):
+        return {k: _si_numbers(x, kind) for k, x in data.items()}
+    if isinstance(data, (int, float)) and not isinstance(data, bool):
+        return to_si(data, kind)
+    return data
 
 
 def si_table(table, optimize=None):
     """``table`` (report units) in SI: every column with a unit converted
-    (:func:`recopt.batch.case.column_kind`; the drag-area lists too) and named with its
-    unit, ``"design_q0 [Pa]"``; the other columns as they are."""
-    import json
-
+    (:func:`recopt.batch.case.column_kind`; the lists of numbers too) and named with its
+    unit, ``"design_q0 [Pa]"``, and each sweep case's label (:func:`_si_labels`); the
+    other columns as they are."""
     import pyarrow as pa
     import pyarrow.compute as pc
 
     from recopt.batch.case import column_kind
     from recopt.units import label, to_si
 
-    arrays, names = [], []
+    arrays, names, swept = [], [], []
     for name, column in zip(table.column_names, table.columns):
         kind = column_kind(name, optimize)
         if kind is not None and pa.types.is_floating(column.type):
             column = pc.multiply(column, to_si(1.0, kind))
-        elif kind is not None and pa.types.is_string(column.type) and "." in name:
+        elif kind is not None and pa.types.is_string(column.type):
             column = arrow_array([_si_text(v, kind) for v in column.to_pylist()], "string")
-        elif kind is not None and pa.types.is_string(column.type):  # JSON lists of numbers
-            column = arrow_array([None if v is None else json.dumps(
-                [None if x is None else to_si(x, kind) for x in json.loads(v)])
-                for v in column.to_pylist()], "string")
+        if "." in name:  # a swept key, as the labels name it
+            swept.append((name, kind, column))
         arrays.append(column)
         names.append(name if kind is None else f"{name} [{label(kind, 'si')}]")
+    if swept and "case" in names:
+        at = names.index("case")
+        arrays[at] = arrow_array(_si_labels(arrays[at].to_pylist(), swept), "string")
     return pa.Table.from_arrays(arrays, names=names)
+
+
+def _si_labels(labels, swept):
+    """A sweep's case labels (``"table.key=value, ..."``, :func:`recopt.batch.sweep.label_piece`
+    for each swept key in turn) with each number of a key that has a unit written from its
+    SI column; the other values, and a label not made of those pieces, as they are."""
+    from recopt.batch.sweep import label_piece
+
+    heads = [f"{name}=" for name, _, _ in swept]
+    values = [None if kind is None else column.to_pylist() for _, kind, column in swept]
+    out = []
+    for row, text in enumerate(labels):
+        starts = _piece_starts(text, heads)
+        if starts is None:
+            out.append(text)
+            continue
+        pieces = []
+        for j, (name, kind, _) in enumerate(swept):
+            piece = text[starts[j]:starts[j + 1] - 2 if j + 1 < len(swept) else len(text)]
+            shown = piece[len(heads[j]):]
+            if kind is not None and not shown.startswith("'"):  # a number or numbers
+                table, _, key = name.partition(".")
+                piece = label_piece(table, key, _label_value(values[j][row]))
+            pieces.append(piece)
+        out.append(", ".join(pieces))
+    return out
+
+
+def _piece_starts(text, heads):
+    """Where each ``heads[j]`` piece of a case label starts, or None."""
+    if text is None or not text.startswith(heads[0]):
+        return None
+    starts = [0]
+    for head in heads[1:]:
+        at = text.find(", " + head, starts[-1] + 1)
+        if at < 0:
+            return None
+        starts.append(at + 2)
+    return starts
+
+
+def _label_value(value):
+    """A swept value of an SI column as :func:`recopt.batch.sweep.label_piece` shows it:
+    the number of a text, the lists and tables of a JSON text, rounded as ``%g``."""
+    import json
+
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            value = json.loads(value)
+    return _rounded(value)
+
+
+def _rounded(value):
+    if isinstance(value, list):
+        return [_rounded(x) for x in value]
+    if isinstance(value, dict):
+        return {k: _rounded(x) for k, x in value.items()}
+    if isinstance(value, float):
+        return float(f"{value:g}")
+    return value
 
 
 def output_table(table, units="report", optimize=None):
