@@ -1,6 +1,7 @@
 """Every relative link of README.md and docs/*.md resolves: to a file of the repository and,
 with ``#anchor``, to a heading of that file (the anchor GitHub makes of it). Every repository
-path the pages name in backticks (``problems/...``, ``tests/...``) exists too."""
+path the pages name in backticks (``problems/...``, ``tests/...``) exists too, and every page
+of docs/ is reached from README.md by its links."""
 
 import re
 from functools import cache
@@ -50,12 +51,19 @@ def _name(page):
     return str(page.relative_to(ROOT))
 
 
-def test_the_pages_link_to_each_other():
-    # README.md links every page of docs/, and the topic pages carry links of their own
-    readme = {(ROOT / t.split("#")[0]).resolve() for t in _links(ROOT / "README.md")}
-    assert {p.resolve() for p in PAGES[1:]} <= readme, (
-        f"docs pages the README does not link: "
-        f"{sorted(_name(p) for p in PAGES[1:] if p.resolve() not in readme)}")
+def test_every_page_is_reached_from_the_readme():
+    # following links from README.md reaches every page of docs/ (the README's Documentation
+    # table lists them; a page of one topic may be linked from its topic's page instead)
+    seen, todo = set(), [(ROOT / "README.md").resolve()]
+    while todo:
+        page = todo.pop()
+        if page in seen or page.suffix != ".md" or not page.exists():
+            continue
+        seen.add(page)
+        todo += [(page.parent / t.split("#")[0]).resolve() for t in _links(page)
+                 if t.split("#")[0]]
+    unreached = sorted(_name(p) for p in PAGES if p.resolve() not in seen)
+    assert not unreached, f"pages no link from README.md leads to: {unreached}"
 
 
 @pytest.mark.parametrize("page", PAGES, ids=_name)
