@@ -14,8 +14,13 @@ reproduces.
 libraries that recopt imports lazily are imported before the first test, so that no test is
 charged with an import that any test could have paid; CPU time, not wall time, so that a
 busy machine moves the figures little. It reports and never fails a test.
+
+What the collection made (the imported libraries, the test modules) is frozen out of the
+garbage collector's later collections (``gc.freeze``); a test of what recopt itself freezes
+unfreezes it first.
 """
 
+import gc
 import os
 import resource
 import sys
@@ -137,6 +142,21 @@ _START_KEY = pytest.StashKey[tuple]()
 def _cpu_seconds() -> float:
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
     return time.process_time() + children.ru_utime + children.ru_stime
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_collection(session):
+    # importing the test modules (and through them numpy, pandas, hypothesis, ...) makes
+    # objects that live as long as the process, and the garbage collector would walk them
+    # all in each of the many full collections their growing number triggers: none while
+    # they are made, one at the end, then they are frozen out of every later collection
+    gc.disable()
+    try:
+        return (yield)
+    finally:
+        gc.collect()
+        gc.freeze()
+        gc.enable()
 
 
 def pytest_sessionstart(session):

@@ -340,13 +340,17 @@ def test_a_dask_tasks_chunks_leave_the_workers_objects_out_of_their_collections(
     from recopt.batch.pool import run_chunks
 
     counts = []
-    assert gc.get_freeze_count() == 0
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster:
-        run_chunks(_frozen_objects, None, [1, 2, 3], counts.append,
-                   scheduler=cluster.scheduler_address)
-    assert len(counts) == 3 and min(counts) > 1000, f"frozen objects in the tasks: {counts}"
-    assert gc.get_freeze_count() == 0, "objects stay frozen after the tasks"
+    gc.unfreeze()  # what conftest froze after the collection: the tasks' start is a heap
+    try:           # that nothing froze
+        assert gc.get_freeze_count() == 0
+        with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                      dashboard_address=None) as cluster:
+            run_chunks(_frozen_objects, None, [1, 2, 3], counts.append,
+                       scheduler=cluster.scheduler_address)
+        assert len(counts) == 3 and min(counts) > 1000, f"frozen objects in the tasks: {counts}"
+        assert gc.get_freeze_count() == 0, "objects stay frozen after the tasks"
+    finally:
+        gc.freeze()
 
 
 @pytest.mark.parametrize("chunks, slots", [(20, 2), (21, 2), (3, 2), (1, 4), (0, 2),
