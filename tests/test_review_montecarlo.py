@@ -136,6 +136,23 @@ def test_report_monte_carlo_table_is_the_run_and_shows_no_non_finite_number(run,
     assert rows["altitude loss z_N [ft]"] == [shown(r.altitude_loss[k], 0) for k in keys]
     assert rows["total time t_N [s]"] == [shown(r.total_time[k], 2) for k in keys]
     assert rows["altitude loss z_N [ft]"][0] == "-"  # the unbounded mean, said in words
+    # every chance with the limit it is of, its value and unit (were: "max_altitude_loss
+    # violated", the JSON key, no value), and the run's figures
+    events = page[page.index('<table id="montecarlo-exceed">'):]
+    events = {html.unescape(what): p for what, p in re.findall(
+        r'<tr><td>([^<]*)</td><td class="num">([^<]*)</td></tr>',
+        events[:events.index("</table>")])}
+
+    def chance(v):
+        lo, hi = v["p_exceed_ci"]
+        return f"{100 * v['p_exceed']:.2f} % (95 % CI {100 * lo:.2f} - {100 * hi:.2f} %)"
+
+    assert events == {
+        **{f"stage {s['stage']} load above DLL = 16,800 lbf": chance(s) for s in r.stages},
+        "any stage's load above DLL = 16,800 lbf": chance(r.any_exceed),
+        "final q above q_F = 50 psf": chance(r.limits["final_q"]),
+        "altitude loss above its limit = 7,000 ft": chance(r.limits["max_altitude_loss"]),
+        "final altitude below ALT_F = 3,000 ft": chance(r.limits["final_altitude"])}
     assert "5 sample(s) did not reach q_F" in page
     # the page's words (no figure, no style sheet): no number Python or JSON prints for
     # a missing or unbounded value
@@ -143,3 +160,4 @@ def test_report_monte_carlo_table_is_the_run_and_shows_no_non_finite_number(run,
     text = re.sub(r"<[^>]+>", " ", text)
     bad = re.search(r".{0,60}\b(nan|NaN|inf|Inf|Infinity|None|null)\b.{0,60}", text, re.S)
     assert bad is None, bad
+

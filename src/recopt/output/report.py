@@ -236,6 +236,13 @@ def _conv_all(values, units):
     return [convert(float(v), "area", units) for v in values]
 
 
+#: each limit of the Monte Carlo's end state: the event that violates it, the limit's kind
+_LIMIT_EVENTS = {"final_q": ("final q above q_F", "pressure"),
+                 "max_altitude_loss": ("altitude loss above its limit", "length"),
+                 "final_altitude": ("final altitude below ALT_F", "length"),
+                 "max_time": ("total time above t_F", "time")}
+
+
 def _montecarlo(design, samples, dispersions, seed, units):
     """Percentiles of the opening loads, altitude loss, time and final q over samples."""
     from recopt.montecarlo import PERCENTILES, run_montecarlo
@@ -259,11 +266,14 @@ def _montecarlo(design, samples, dispersions, seed, units):
     def chance(p, ci):
         return f"{100 * p:.2f} % (95 % CI {100 * ci[0]:.2f} - {100 * ci[1]:.2f} %)"
 
-    exceed = [{"what": f"stage {s['stage']} load above DLL",
+    dll = _quantity(r["design_limit_load"], "force", units, 0)
+    exceed = [{"what": f"stage {s['stage']} load above DLL = {dll}",
                "p": chance(s["p_exceed"], s["p_exceed_ci"])} for s in r["stages"]]
-    exceed.append({"what": "any stage's load above DLL",
+    exceed.append({"what": f"any stage's load above DLL = {dll}",
                    "p": chance(r["any_stage"]["p_exceed"], r["any_stage"]["p_exceed_ci"])})
-    exceed += [{"what": f"{name} violated", "p": chance(v["p_exceed"], v["p_exceed_ci"])}
+    exceed += [{"what": f"{_LIMIT_EVENTS[name][0]} = "
+                        f"{_quantity(v['limit'], _LIMIT_EVENTS[name][1], units, 0)}",
+                "p": chance(v["p_exceed"], v["p_exceed_ci"])}
                for name, v in r["limits"].items()]
     return {"samples": r["samples"], "seed": r["seed"], "model": r["model"],
             "columns": ["mean"] + [f"P{p:g}" for p in PERCENTILES], "rows": rows,
