@@ -161,3 +161,21 @@ def test_report_monte_carlo_table_is_the_run_and_shows_no_non_finite_number(run,
     bad = re.search(r".{0,60}\b(nan|NaN|inf|Inf|Infinity|None|null)\b.{0,60}", text, re.S)
     assert bad is None, bad
 
+
+@pytest.mark.slow
+def test_report_records_the_seed_its_monte_carlo_ran_with(tmp_path):
+    # was: "seed -" in the reproducibility block when --seed was left out, while the
+    # Monte Carlo section said (and ran with) its default seed 0
+    import re
+
+    from helpers import cli
+
+    out = tmp_path / "review.html"
+    done = cli("report", problem_path("rpv_class1.toml"), "--montecarlo", "200",
+               "--dispersions", problem_path("dispersions/generic.toml"), "--envelope", "none",
+               "--no-progress", "-o", out)
+    assert done.returncode == 1, done.stderr  # the file's design is infeasible by altitude
+    page = out.read_text()
+    assert "model, seed 0)" in page
+    assert re.search(r'<tr><th>seed</th><td class="mono">0</td></tr>', page), \
+        page[page.index("<th>seed</th>") - 20:page.index("<th>seed</th>") + 60]

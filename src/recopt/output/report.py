@@ -404,12 +404,13 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
         over = _default_envelope(problem) if envelope_over == "default" else envelope_over
     with _step(bar, "envelope", counted=bool(envelope_over)):
         ctx["envelope"] = _envelope(problem, over, units) if over else None
+    # the seed the Monte Carlo runs with (its default 0 when none is given); none without it
+    used_seed = None if montecarlo is None else (0 if seed is None else seed)
     with _step(bar, "Monte Carlo", counted=bool(montecarlo)):
         ctx["montecarlo"] = (None if montecarlo is None else
-                             _montecarlo(flown, montecarlo, dispersions,
-                                         0 if seed is None else seed, units))
+                             _montecarlo(flown, montecarlo, dispersions, used_seed, units))
         ctx["notes"] = notes
-        ctx["reproduce"] = _reproduce(raw, path, command, seed, overrides)
+        ctx["reproduce"] = _reproduce(raw, path, command, used_seed, overrides)
     bar.close()
     return Report(context=ctx, html=render_html(ctx), feasible=d.feasible, notes=notes)
 
