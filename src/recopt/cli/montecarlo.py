@@ -361,7 +361,10 @@ def add_robust_arguments(p) -> None:
     add_dispersions(p, only="--robust")
     p.add_argument("--robust-samples", type=int, default=None, metavar="N",
                    help="with --robust: Monte Carlo samples per iteration and of the check "
-                        "(default 20,000 closed form, 4,000 trajectory)")
+                        "(default 20,000 closed form, 4,000 trajectory, raised to the "
+                        "fewest whose largest bounds each limit's quantile with 97.5 %% "
+                        "confidence: 5,464 at P = 0.99865 over two limits; fewer given is "
+                        "bad input)")
     add_seed(p, only="--robust", note="; the check uses a fresh one")
 
 
