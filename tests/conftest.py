@@ -16,8 +16,8 @@ charged with an import that any test could have paid; CPU time, not wall time, s
 busy machine moves the figures little. It reports and never fails a test.
 
 What the collection made (the imported libraries, the test modules) is frozen out of the
-garbage collector's later collections (``gc.freeze``); a test of what recopt itself freezes
-unfreezes it first.
+garbage collector's later collections (``gc.freeze``), and all that is left at the end out
+of the interpreter's last one at exit; a test of what recopt itself freezes unfreezes first.
 """
 
 import gc
@@ -157,6 +157,13 @@ def pytest_collection(session):
         gc.collect()
         gc.freeze()
         gc.enable()
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    # and what the tests made is frozen at the end: the interpreter's last collection at
+    # exit would walk all of it (loaded libraries, solver caches) only for the process to end
+    gc.freeze()
 
 
 def pytest_sessionstart(session):
