@@ -9,6 +9,8 @@ from __future__ import annotations
 import json
 import re
 
+import pytest
+
 from helpers import PROBLEMS, cli
 from recopt.units import convert
 
@@ -43,6 +45,7 @@ def test_check_bound_is_converted_with_the_value():
     assert abs(check["bound"] - check["value"]) <= 1e-6 * check["value"]
 
 
+@pytest.mark.slow  # a trajectory optimization, its re-flight and the closed form's diagnosis
 def test_trajectory_optimizer_sentences_follow_the_units():
     # low g on the trajectory: infeasible, with the re-flight's verdict and the closed
     # form's diagnosis; both were printed in ft and psf under --units si
