@@ -16,7 +16,9 @@ import math
 import numpy as np
 import pytest
 
-from recopt.inflation import fill_opening
+from helpers import cli, problem_path
+from recopt.errors import ProblemError
+from recopt.inflation import fill_opening, marching
 
 G = 32.2
 
@@ -83,14 +85,56 @@ def test_fill_peak_against_its_equations_integrated_here(case):
     assert load == pytest.approx(ref, rel=1e-7), f"expected {ref:.10g} within 1e-7, got {load:.10g}"
 
 
-@pytest.mark.xfail(strict=True, reason="not fixed (solver numerics): 24 fixed RK4 steps per "
-                   "fill lose the README's 1e-6 once g t_f / V_terminal exceeds about 2")
-def test_long_fill_keeps_the_stated_accuracy():
-    # the RPV's 100 ft^2 canopy opening from zero at q0 = 385 psf, filling over 30 s:
-    # g t_f / V_t = 32.2 x 30 / 214 = 4.5; the marched peak is 4.5e-6 low (100 s: 1.7e-4,
-    # 1,000 s: 9 %)
-    speed = math.sqrt(2 * 385.0 / 0.001967)
-    load, _, _ = fill_opening(speed, 10000.0, 0.0, 100.0, 30.0, 1.0, weight=4500.0, gravity=G,
-                              density=0.001967)
-    ref = reference_peak(speed, 0.0, 100.0, 30.0, 1.0, 4500.0, 0.001967)
-    assert load == pytest.approx(ref, rel=1e-6)
+# the RPV's 100 ft^2 canopy opening from zero at q0 = 385 psf: V_t = 214 ft/s, so
+# g t_f / V_t = 0.15 t_f; 24 fixed steps were 2.7e-7 low at 10 s, 4.5e-6 at 30 s, 1.7e-4 at
+# 100 s and 9 % at 1,000 s
+RPV_SPEED = math.sqrt(2 * 385.0 / 0.001967)
+RPV_FLIGHT = (4500.0, G, 0.001967, 0.0)
+
+
+def _rpv_fill(fill_time):
+    return fill_opening(RPV_SPEED, 10000.0, 0.0, 100.0, fill_time, 1.0, weight=4500.0,
+                        gravity=G, density=0.001967)[0]
+
+
+@pytest.mark.parametrize("fill_time", [
+    10.0, 30.0, pytest.param(100.0, marks=pytest.mark.slow),
+    # the longest fill of this canopy that is marched (more is refused, below)
+    pytest.param(marching.longest(100.0, 1.0, RPV_FLIGHT), marks=pytest.mark.slow)])
+def test_long_fill_keeps_the_stated_accuracy(fill_time):
+    ref = reference_peak(RPV_SPEED, 0.0, 100.0, fill_time, 1.0, 4500.0, 0.001967)
+    load = _rpv_fill(fill_time)
+    assert load == pytest.approx(ref, rel=1e-7), f"expected {ref:.10g} within 1e-7, got {load:.10g}"
+
+
+def test_long_ramp_down_keeps_the_stated_accuracy():
+    # the ramp-down after a 1.3 over-inflation, 40 s long (g t_k / V_t = 6.9 at C_k S_n)
+    case = dict(speed=RPV_SPEED, previous=0.0, steady=100.0, fill_time=0.5, exponent=1.0,
+                weight=4500.0, density=0.001967, overinflation=1.3, overinflation_time=40.0)
+    c = dict(case)
+    load, _, _ = fill_opening(c.pop("speed"), 10000.0, c.pop("previous"), c.pop("steady"),
+                              c.pop("fill_time"), c.pop("exponent"), gravity=G, **c)
+    ref = reference_peak(**case)
+    assert load == pytest.approx(ref, rel=1e-7), f"expected {ref:.10g} within 1e-7, got {load:.10g}"
+
+
+def test_fill_longer_than_its_steps_is_refused():
+    # 1,536 steps of at most 1/32 of g / V_t: 48 V_t / g, V_t = sqrt(2 W / (rho S)) = 213.9
+    # ft/s, so 318.86 s (the message's 6 digits); 1e-8: kappa is read from the simulator's
+    # rates as g minus dV/dt at V = 1, a difference 7e-6 of g that keeps about 9 digits
+    longest = 48.0 * math.sqrt(2.0 * 4500.0 / (0.001967 * 100.0)) / G
+    assert marching.longest(100.0, 1.0, RPV_FLIGHT) == pytest.approx(longest, rel=1e-8)
+    with pytest.raises(ProblemError, match=r"^fill_time = .*at most 318\.863 s") as err:
+        _rpv_fill(longest * 1.001)
+    assert "allowed" in str(err.value)
+
+
+def test_problem_with_a_fill_too_long_is_bad_input():
+    # n = 1e5 makes the RPV's first fill last about 1,600 s: one line naming the key, its
+    # value and what is allowed, exit 2, nothing on stdout
+    out = cli("design", str(problem_path("rpv_class1")), "--set",
+              'parachute.shock_factor="computed"', "--set", "inflation.fill_constant=100000")
+    assert out.returncode == 2 and out.stdout == "", (out.returncode, out.stdout)
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "[inflation] fill_constant = 100000.0" in lines[0], lines
+    assert "a shorter one is allowed" in lines[0], lines

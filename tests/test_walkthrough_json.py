@@ -37,24 +37,16 @@ def test_stages_auto_legend_names_every_certificate_in_its_table():
     assert all(name in legend for name in shown), (shown, legend)
 
 
-def test_a_fill_longer_than_any_flight_prints_no_nan():
-    # fill_constant = 1e90 (within the file's 1e100 bound): X1 of stage 1 is 0 / 0; the
-    # inflation table printed "nan" and a 90-digit fill time, the JSON a bare NaN
-    import math
-    import re
-
+def test_a_fill_longer_than_any_flight_is_bad_input():
+    # fill_constant = 1e90 (within the file's 1e100 bound) gives a fill of 2e88 s: it was
+    # marched into 0 / 0 (the inflation table printed "nan" and a 90-digit fill time, the
+    # JSON a bare NaN); no fill that long can be marched to the computed loads' accuracy,
+    # so it is refused in one line, with nothing on stdout, JSON or not
     args = ("design", "problems/rpv_class1.toml", "--set", "inflation.fill_constant=1e90")
-    run = cli(*args)
-    assert run.returncode == 1, run.stderr
-    assert not re.search(r"\bnan\b|\d{16,}", run.stdout, re.IGNORECASE), run.stdout
-
-    def refuse(constant):
-        raise AssertionError(f"{constant} in the JSON")
-
-    out = json.loads(cli(*args, "--json").stdout, parse_constant=refuse)
-    stage = out["inflation"]["stages"][0]
-    assert stage["x1"] is None and out["stages"][0]["x1"] is None
-    assert math.isfinite(stage["fill_time"])
+    for run in (cli(*args), cli(*args, "--json")):
+        assert run.returncode == 2 and run.stdout == "", (run.returncode, run.stdout)
+        lines = run.stderr.strip().splitlines()
+        assert len(lines) == 1 and "[inflation] fill_constant = 1e+90" in lines[0], lines
 
 
 def test_every_command_writes_its_json_through_one_finite_encoder():

@@ -21,6 +21,7 @@ import numpy as np
 
 from recopt.core import dynamics
 from recopt.core.backend import fmax, fmin, is_symbolic
+from recopt.errors import ProblemError
 from recopt.inflation import marching
 
 
@@ -112,7 +113,7 @@ class _PieceFlown:
     end_area: float  #: S_b [ft^2]
     exponent: float  #: e [-]
     flight: tuple  #: (W_T [lbf], g [ft/s^2], rho [slug/ft^3], (C_D S)_M/S [ft^2])
-    speeds: list  #: V at sigma = k / STEPS [ft/s]
+    speeds: list  #: V at sigma = k / (its count less one) [ft/s]
     heights: list  #: altitude change there [ft]
     start: float  #: time of its start from the start of the inflation [s]
     altitude: float  #: altitude at its start [ft]
@@ -136,7 +137,7 @@ class _PieceFlown:
         sign = 1.0 if falls else -1.0
         piece = marching.Piece(self.duration, self.start_area, self.end_area, self.exponent,
                                self.flight)
-        width = 1.0 / marching.STEPS
+        width = 1.0 / (len(self.speeds) - 1)
         if hit == 0:
             sigma, speed, height = 0.0, self.speeds[0], 0.0
         else:
@@ -219,9 +220,21 @@ class FillFlight:
         return None
 
 
+def _refuse_long(durations, top_areas, exponents, flight, names, n):
+    """The ProblemError of piece ``n``, too long for its rate: naming ``names[n]``."""
+    key, value = names[n]
+    t, area, j = durations[n], top_areas[n], exponents[n]
+    return ProblemError(
+        key, value, f"gives a fill or ramp-down of {t:.6g} s, and the computed loads keep "
+        f"their accuracy for at most {marching.longest(area, j, flight):.6g} s of one that "
+        f"reaches {area:.6g} ft^2 ({marching.STEPS << marching.MAX_LEVEL} Runge-Kutta steps, "
+        f"each at most {marching.STEP_RATE:g} of the rate sqrt(g kappa) there): a shorter one "
+        f"is allowed")
+
+
 def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
               density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
-              include_gravity=True) -> list:
+              include_gravity=True, names=None) -> list:
     """Fly several inflations at once: their peak drag forces and end states.
 
     Parameters
@@ -243,10 +256,18 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     include_gravity : bool
         False for Pflanz's assumptions: g (and W_T with it, so that the mass W_T / g
         stays) scaled by 1e-12 in the same equations.
+    names : list of ((key, value), (key, value)), optional
+        Per inflation, what a ProblemError names for a fill and a ramp-down too long to be
+        marched (default: the arguments ``fill_time`` and ``overinflation_time``).
 
     Returns
     -------
     list of FillFlight
+
+    Raises
+    ------
+    ProblemError
+        A fill or ramp-down beyond :func:`~recopt.inflation.marching.longest`.
     """
     count = max(len(v) if isinstance(v, (list, tuple, np.ndarray)) else 1
                 for v in (speed, previous, steady, fill_time, exponent))
@@ -269,7 +290,17 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     ramping = [c > 1.0 and t > 0.0 for c, t in zip(c_k, t_k)]
     start_area = [s if f else s_peak for s, f, s_peak in zip(previous, filling, peak_area)]
     ramp_time = [t if r else 0.0 for t, r in zip(t_k, ramping)]
-    inflations = marching.stages_function(exponent, ramping)(
+    # the fills, then the ramp-downs
+    pieces = (fill_time + ramp_time, [max(a, b) for a, b in zip(start_area, peak_area)]
+              + peak_area, exponent + [1.0] * count, flight)
+    levels = marching.levels_for(*pieces)
+    if None in levels:
+        names = names or [(("fill_time", t), ("overinflation_time", r))
+                          for t, r in zip(fill_time, t_k)]
+        raise _refuse_long(*pieces, [n[0] for n in names] + [n[1] for n in names],
+                           levels.index(None))
+    levels = list(zip(levels[:count], levels[count:]))
+    inflations = marching.stages_function(exponent, ramping, levels)(
         fill_time, start_area, peak_area, ramp_time, steady, speed, *flight)
     half_pi = 0.5 * math.pi
     out = []
@@ -288,7 +319,7 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
 
 def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
              density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
-             include_gravity=True) -> FillFlight:
+             include_gravity=True, names=None) -> FillFlight:
     """Fly one inflation: its peak drag force and its end state.
 
     The parameters are those of :func:`fly_fills`, one value each.
@@ -300,7 +331,7 @@ def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, 
     return fly_fills(speed, altitude, previous, steady, fill_time, exponent, weight=weight,
                      gravity=gravity, density=density, payload_drag_area=payload_drag_area,
                      overinflation=overinflation, overinflation_time=overinflation_time,
-                     include_gravity=include_gravity)[0]
+                     include_gravity=include_gravity, names=names)[0]
 
 
 def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
@@ -326,6 +357,7 @@ def deployment_phase(speed, altitude, duration, *, weight, gravity, density, dra
     """Speed and altitude after ``duration`` s with a constant drag area (vertical)."""
     if duration <= 0.0:
         return speed, altitude
+    key = ("[inflation] deployment_time", duration)
     flown = fly_fill(speed, altitude, drag_area_, drag_area_, duration, 1.0, weight=weight,
-                     gravity=gravity, density=density)
+                     gravity=gravity, density=density, names=[(key, key)])
     return float(flown.end[2]), float(flown.end[1])

@@ -229,9 +229,12 @@ def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
     copies = 1 if slope_step is None else 2
     scale = 1.0 if slope_step is None else 1.0 + slope_step
     steady = np.concatenate([areas, np.asarray(areas) * scale]) if copies == 2 else areas
+    names = [(("[inflation] fill_constant", n_fill[n]), ("[inflation] overinflation_time", t_k[n]))
+             for n in range(count)]
     fills = fly_fills(speeds * copies, 0.0, previous * copies, steady, t_f * copies,
                       j_fill * copies, overinflation=c_k * copies,
-                      overinflation_time=t_k * copies, **flight) if count else []
+                      overinflation_time=t_k * copies, names=names * copies,
+                      **flight) if count else []
     fills, scaled = fills[:count], fills[count:]
     ends, hits = [], []
     for n in range(count):
@@ -241,7 +244,8 @@ def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
             again = fly_fills([speeds[n]] * copies, 0.0, [previous[n]] * copies,
                               [areas[n], areas[n] * scale][:copies], [t_f[n]] * copies,
                               [j_fill[n]] * copies, overinflation=[c_k[n]] * copies,
-                              overinflation_time=[t_k[n]] * copies, **flight)
+                              overinflation_time=[t_k[n]] * copies, names=[names[n]] * copies,
+                              **flight)
             fills[n], scaled[n:n + copies - 1] = again[0], again[1:]
         q_end, q_s = float(seq.q_disreef[n]), float(seq.q_start[n])
         hits.append(_UNKNOWN)

@@ -11,7 +11,10 @@ from :func:`~recopt.core.dynamics.filling_drag_area`: the physics is the simulat
 Each smooth piece of an inflation (the fill, the ramp-down after an over-inflation) is
 marched with :data:`STEPS` classical Runge-Kutta steps in sigma, t = T sigma^p: the drag
 area grows as tau^j, whose derivatives are unbounded at tau = 0 for a non-integer j, and
-with p from :func:`power_for` the coefficients are smooth in sigma. The peak of
+with p from :func:`power_for` the coefficients are smooth in sigma. A piece long for the
+rate sqrt(g kappa) of the linear system takes STEPS 2^level steps (:func:`levels_for`: each
+step at most :data:`STEP_RATE` of it), up to :data:`MAX_LEVEL`; a longer one is refused
+(:func:`longest`). The peak of
 q ((C_D S)(t) + (C_D S)_M/S) is the largest of the samples and of the points the search of
 :func:`refined_peak` reaches in the interval of the largest sample (the error bound:
 docs/theory.md, "The fill, integrated"). The scheme is one CasADi SX Function per exponent
@@ -29,10 +32,15 @@ import numpy as np
 
 from recopt.core import dynamics
 
-STEPS = 24  #: Runge-Kutta steps per piece of an inflation
+STEPS = 24  #: Runge-Kutta steps per piece of an inflation that is short for its rate
 REFINEMENTS = 6  #: Illinois steps on the force's slope in the interval of its peak
+#: the largest sigma-rate times step of the linear system (docs/theory.md, "The fill,
+#: integrated": the speed's error is below 1e-8 there)
+STEP_RATE = 1.0 / 32.0
+MAX_LEVEL = 6  #: a piece takes STEPS 2^level steps, level 0 to MAX_LEVEL
 
 
+@functools.lru_cache(maxsize=None)
 def power_for(exponent):
     """The integer p of t = T sigma^p that makes a tau^j growth smooth in sigma.
 
@@ -46,6 +54,41 @@ def power_for(exponent):
     return max(2, math.ceil(1.0 / j))
 
 
+def rate(duration, top_area, exponent, flight, unit=None):
+    """The bound p T sqrt(g kappa_max) on the rate in sigma of the marched linear system
+    (kappa_max that of the largest drag area, ``top_area`` + (C_D S)_M/S) [-]: floats or
+    CasADi symbols. ``unit``: the flight's :func:`unit_coefficients`, where known."""
+    weight, gravity, density, payload = flight
+    g, kappa = unit or unit_coefficients(density, weight, gravity)
+    return power_for(exponent) * duration * (g * kappa * (top_area + payload)) ** 0.5
+
+
+def levels_for(durations, top_areas, exponents, flight):
+    """The level of each piece (:data:`STEPS` 2^level Runge-Kutta steps): the smallest with
+    :func:`rate` per step at most :data:`STEP_RATE`, or None above :data:`MAX_LEVEL` (a
+    piece that long for its rate is not marched). Floats."""
+    weight, gravity, density, payload = flight
+    g, kappa = _unit_floats(density, weight, gravity)
+    # the common case at once: every piece short enough for STEPS by the largest of each
+    if max(map(power_for, set(exponents))) * max(durations) \
+            * math.sqrt(g * kappa * (max(top_areas) + payload)) <= STEPS * STEP_RATE:
+        return [0] * len(durations)
+    out = []
+    for duration, area, exponent in zip(durations, top_areas, exponents):
+        steps = power_for(exponent) * duration * math.sqrt(g * kappa * (area + payload)) \
+            / STEP_RATE
+        level = 0
+        while not steps <= STEPS << level and level <= MAX_LEVEL:
+            level += 1
+        out.append(level if level <= MAX_LEVEL else None)
+    return out
+
+
+def longest(top_area, exponent, flight):
+    """The longest piece of this drag area and exponent that is marched [s]."""
+    return (STEPS << MAX_LEVEL) * STEP_RATE / rate(1.0, top_area, exponent, flight)
+
+
 def unit_coefficients(density, weight, gravity):
     """(g, kappa per unit drag area) of dV/dt = g - kappa V^2, from the simulator's
     equations: dV/dt at V = 0 is g, and g minus dV/dt at V = 1 with a unit drag area is
@@ -54,6 +97,11 @@ def unit_coefficients(density, weight, gravity):
     rest = dynamics.rates(0.0, 0.0, half_pi, 1.0, density, weight, gravity, vertical=True)[2]
     one = dynamics.rates(0.0, 1.0, half_pi, 1.0, density, weight, gravity, vertical=True)[2]
     return rest, rest - one
+
+
+@functools.lru_cache(maxsize=64)
+def _unit_floats(density, weight, gravity):
+    return unit_coefficients(density, weight, gravity)
 
 
 def _number(x):
@@ -146,13 +194,13 @@ class Piece:
             self.density * speed * area * dt * accel
 
 
-def march(piece, speed):
-    """Samples of a piece marched from ``speed`` [ft/s] at sigma = k / STEPS: V [ft/s] and
-    the altitude change [ft]."""
+def march(piece, speed, steps=STEPS):
+    """Samples of a piece marched from ``speed`` [ft/s] at sigma = k / ``steps``: V [ft/s]
+    and the altitude change [ft]."""
     u, v, h = 1.0, 1.0 / speed, 0.0
-    width = 1.0 / STEPS
+    width = 1.0 / steps
     speeds, heights = [speed], [h]
-    for k in range(STEPS):
+    for k in range(steps):
         u, v, h = piece.step(k * width, width, u, v, h)
         speeds.append(u / v)
         heights.append(h)
@@ -168,8 +216,8 @@ def refined_peak(piece, speeds, if_else, fmax, fmin):
     points: each is a value of the marched solution, so the search never overstates the
     peak (the bound: docs/theory.md).
     """
-    width = 1.0 / STEPS
-    last = STEPS
+    last = len(speeds) - 1
+    width = 1.0 / last
     best, at = piece.force(0.0, speeds[0]), 0.0
     v_lo, v_hi = speeds[0], speeds[1]
     for k in range(1, last + 1):
@@ -201,8 +249,9 @@ def refined_peak(piece, speeds, if_else, fmax, fmin):
 
 
 @functools.lru_cache(maxsize=None)
-def piece_function(exponent, ramp):
-    """The SX Function of one inflation: its fill, and its ramp-down when ``ramp``.
+def piece_function(exponent, ramp, levels=(0, 0)):
+    """The SX Function of one inflation: its fill, and its ramp-down when ``ramp``, marched
+    with the :func:`levels_for` ``levels`` of each.
 
     Inputs: t_f [s], S_prev, C_k S_n [ft^2], t_k [s], S_n [ft^2], V0 [ft/s], W_T [lbf],
     g [ft/s^2], rho [slug/ft^3], (C_D S)_M/S [ft^2]. Outputs: the peak load and canopy
@@ -216,14 +265,14 @@ def piece_function(exponent, ramp):
     t_f, s_a, s_peak, t_k, s_n, v0, w, g, rho, p = args = [ca.SX.sym(n) for n in names]
     flight = (w, g, rho, p)
     fill = Piece(t_f, s_a, s_peak, exponent, flight)
-    speeds, heights = march(fill, v0)
+    speeds, heights = march(fill, v0, STEPS << levels[0])
     load, at = refined_peak(fill, speeds, ca.if_else, ca.fmax, ca.fmin)
     canopy = load * fill.area(at) / (fill.area(at) + p)
     when, end_speed, end_height = fill.time(at), speeds[-1], heights[-1]
     samples = [ca.vertcat(*speeds), ca.vertcat(*heights)]
     if ramp:
         down = Piece(t_k, s_peak, s_n, 1.0, flight)
-        r_speeds, r_heights = march(down, end_speed)
+        r_speeds, r_heights = march(down, end_speed, STEPS << levels[1])
         r_load, r_at = refined_peak(down, r_speeds, ca.if_else, ca.fmax, ca.fmin)
         r_canopy = r_load * down.area(r_at) / (down.area(r_at) + p)
         better = r_load > load
@@ -248,8 +297,8 @@ class _Stages:
                                                   "ramp_time", "steady", "speed")]
         flight = [ca.MX.sym(n) for n in ("weight", "gravity", "density", "payload")]
         outs = []
-        for n, (exponent, ramp) in enumerate(kinds):
-            outs += piece_function(exponent, ramp)(*[x[n] for x in inputs], *flight)
+        for n, (exponent, ramp, levels) in enumerate(kinds):
+            outs += piece_function(exponent, ramp, levels)(*[x[n] for x in inputs], *flight)
         self.kinds = kinds
         self.call = BufferedCall(ca.Function("inflations", inputs + flight, [ca.vertcat(*outs)]))
 
@@ -259,13 +308,14 @@ class _Stages:
         flat = self.call(fill_time, start_area, peak_area, ramp_time, steady, speed, [weight],
                          [gravity], [density], [payload])[0].tolist()
         out, at = [], 0
-        for (_, ramp) in self.kinds:
+        for (_, ramp, levels) in self.kinds:
             load, canopy, when, v_end, h_end = flat[at:at + 5]
             at += 5
             pieces = []
-            for _ in range(2 if ramp else 1):
-                pieces.append((flat[at:at + STEPS + 1], flat[at + STEPS + 1:at + 2 * STEPS + 2]))
-                at += 2 * STEPS + 2
+            for level in levels[:2 if ramp else 1]:
+                size = (STEPS << level) + 1
+                pieces.append((flat[at:at + size], flat[at + size:at + 2 * size]))
+                at += 2 * size
             out.append((load, canopy, when, v_end, h_end, pieces))
         return out
 
@@ -278,9 +328,12 @@ def _stages(kinds):
     return _Stages(kinds)
 
 
-def stages_function(exponents, ramps):
-    """The inflations of stages with these exponents and ramp-downs (True: C_k > 1 and
-    t_k > 0), built once per set and kept."""
-    kinds = tuple((float(e), bool(r)) for e, r in zip(exponents, ramps))
+def stages_function(exponents, ramps, levels=None):
+    """The inflations of stages with these exponents, ramp-downs (True: C_k > 1 and
+    t_k > 0) and :func:`levels_for` levels of their fill and ramp-down (default 0), built
+    once per set and kept."""
+    levels = levels or [(0, 0)] * len(exponents)
+    kinds = tuple((float(e), bool(r), (int(a), int(b)))
+                  for e, r, (a, b) in zip(exponents, ramps, levels))
     with _LOCK:
         return _stages(kinds)

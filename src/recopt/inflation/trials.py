@@ -118,11 +118,18 @@ def _trial_function(chute, exponents, ramps, given_diameter, slopes):
     roles = _roles(chute)
     outs = {key: [] for key in ("xs", "load", "q_open", "cut", "slope")}
     scale = 1.0 + SLOPE_STEP
+    flight, limit = (weight, gravity, rho, payload), marching.STEPS * marching.STEP_RATE
+    unit = marching.unit_coefficients(rho, weight, gravity)
     for n in range(count):
         previous = 0.0 if roles[n] == "reefed" else areas[n - 1]
         t_f = dynamics.fill_time(n_fill[n], d0[n], speeds[n])
         peak = c_k[n] * areas[n]
         inflation = marching.piece_function(exponents[n], ramps[n])
+        # a fill or ramp-down too long for its steps: flown by opening_loads, which takes more
+        outs["cut"].append(marching.rate(t_f, ca.fmax(previous, peak) * scale, exponents[n],
+                                         flight, unit) > limit)
+        if ramps[n]:
+            outs["cut"].append(marching.rate(t_k[n], peak * scale, 1.0, flight, unit) > limit)
         load, _, _, _, _, *samples = inflation(
             t_f, ca.if_else(t_f > 0.0, previous, peak), peak, t_k[n] if ramps[n] else 0.0,
             areas[n], speeds[n], weight, gravity, rho, payload)
@@ -201,8 +208,10 @@ class Trials:
     def __call__(self, shock_factors, alpha, slopes=False):
         """The trial of these X_S from the last ``alpha``, or None where the compiled trial
         does not apply: Newton's method has not settled to the last bits of a root in
-        (0, 1), or a stage reaches its disreef q during its fill (the next one then grows
-        from the drag area reached; :func:`recopt.inflation.loads.opening_loads` flies it).
+        (0, 1), a stage reaches its disreef q during its fill (the next one then grows
+        from the drag area reached; :func:`recopt.inflation.loads.opening_loads` flies it),
+        or a fill or ramp-down needs more steps than its compiled ones
+        (:func:`recopt.inflation.marching.levels_for`).
 
         Returns
         -------
