@@ -9,7 +9,6 @@ P(Binomial(n, q) <= r - 1); the largest of n flights with probability 1 - q^n.
 import math
 
 import pytest
-from scipy.stats import binom
 
 from helpers import cli, problem_path
 from recopt.montecarlo.robust import BOUND_CONFIDENCE, bound_rank, minimum_samples
@@ -25,6 +24,8 @@ LEVEL_RPV = 1.0 - (1.0 - 0.99865) / 2.0
 def test_bound_rank_is_the_smallest_rank_with_97_5_percent_coverage(n, level):
     # reference: scipy.stats.binom's CDF (the coverage of rank r is
     # P(Binomial(n, level) <= r - 1)); ranks are whole numbers, so they agree exactly
+    from scipy.stats import binom  # here: at module level every worker's collection pays it
+
     r = bound_rank(n, level)
     assert r is not None and 1 <= r <= n
     assert binom.cdf(r - 1, n, level) >= BOUND_CONFIDENCE, (n, level, r)
