@@ -201,7 +201,7 @@ def main() -> None:
         "## Accuracy bought", "",
         f"Integrated X1 against Pflanz's closed form X1(A, j), no gravity, constant density, "
         f"A = 0.01..100 (21 values per j), j = 1/2, 1, 2: largest relative difference "
-        f"{err:.1e} (the README documents 1e-6; docs/theory.md, \"The fill, integrated\").",
+        f"{err:.1e} (docs/inflation.md documents 1e-6; docs/theory.md, \"The fill, integrated\").",
         "",
     ]
     results.write(lines)

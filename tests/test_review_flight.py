@@ -1,7 +1,7 @@
 """Review: recopt's flights against a point mass integrated here from first principles.
 
 The reference of every check below is this file's own model, written from the equations of
-README "Trajectory simulation" and the report's Sec. V: a planar point mass with
+docs/trajectory.md "Trajectory simulation" and the report's Sec. V: a planar point mass with
 dV/dt = g sin(gamma) - g q (C_D S) / W_T, dgamma/dt = g cos(gamma) / V, dh/dt = -V sin(gamma),
 q = rho V^2 / 2, rho from this file's own 1976 U.S. Standard Atmosphere (or the file's
 constant), each reefed stage ended by its cutter at the design's time from deployment, the
@@ -75,7 +75,8 @@ def fly(q0, p, areas, cutters, *, dive=90.0, atmosphere="constant", fill=None, s
 
     ``fill``: (n, j), t_f = n D / V at the stage's opening, D the diameter of a canopy of
     the stage's own area at C_D0 = 100 / (pi 15.3^2 / 4), growing from the previous
-    stage's area as (t/t_f)^j (the first stage from zero): README "Trajectory simulation".
+    stage's area as (t/t_f)^j (the first stage from zero): docs/trajectory.md "Trajectory
+    simulation".
     """
     from scipy.integrate import solve_ivp
 

@@ -2,10 +2,10 @@
 
 The reference of every figure is this file's own arithmetic on the table of
 ``recopt montecarlo --out``: numpy's mean and linear-interpolation percentile (the
-definition README "Monte Carlo robustness" states for up to 2,000,000 samples), counts of
-loads above DLL, and the Wilson score interval written out below (Wilson 1927, z the
-two-sided 95 % normal quantile). Both sides do the same float operations on the same
-numbers, so they agree to rounding: 1e-12 relative.
+definition docs/montecarlo.md "Monte Carlo robustness" states for up to 2,000,000
+samples), counts of loads above DLL, and the Wilson score interval written out below
+(Wilson 1927, z the two-sided 95 % normal quantile). Both sides do the same float
+operations on the same numbers, so they agree to rounding: 1e-12 relative.
 
 The AFFDL design with the generic dispersions and seed 7 has 5 of its 20,000 flights with
 a last canopy whose terminal q stays above q_F: they never reach it, so their altitude

@@ -1,7 +1,7 @@
 """Review: the order statistic ``--robust P`` bounds each limit kind's quantile with.
 
-README, "Robust designs": "The quantile used is an upper 97.5 % confidence bound (an order
-statistic)". Of n flights, the number below the true q-quantile is binomial(n, q), so the
+docs/montecarlo.md, "Robust designs": "The quantile used is an upper 97.5 % confidence bound
+(an order statistic)". Of n flights, the number below the true q-quantile is binomial(n, q), so the
 order statistic of rank r lies above that quantile with probability
 P(Binomial(n, q) <= r - 1); the largest of n flights with probability 1 - q^n.
 """
@@ -14,7 +14,7 @@ from helpers import cli, problem_path
 from recopt.montecarlo.robust import BOUND_CONFIDENCE, bound_rank, minimum_samples
 
 # P = 0.99865 over the two limit kinds of the RPV (loads; altitude) and of most problems:
-# each kind's level 1 - (1 - P)/2 (Bonferroni, README)
+# each kind's level 1 - (1 - P)/2 (Bonferroni, docs/montecarlo.md)
 LEVEL_RPV = 1.0 - (1.0 - 0.99865) / 2.0
 
 
