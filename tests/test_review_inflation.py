@@ -138,3 +138,13 @@ def test_problem_with_a_fill_too_long_is_bad_input():
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "[inflation] fill_constant = 100000.0" in lines[0], lines
     assert "a shorter one is allowed" in lines[0], lines
+
+
+@pytest.mark.parametrize("exponent", [0.1, 9.791, 10.0])
+def test_fill_exponents_far_from_one_keep_the_stated_accuracy(exponent):
+    # the drag area's sigma^(p-1+pj) of degree 9-10: on 24 steps Simpson's rule of the steps
+    # left 7.9e-6 (j = 10) and 2.6e-5 (j = 9.791, t_f = 3.2 s) in random fills
+    ref = reference_peak(RPV_SPEED, 0.0, 100.0, 3.2, exponent, 4500.0, 0.001967)
+    load = fill_opening(RPV_SPEED, 10000.0, 0.0, 100.0, 3.2, exponent, weight=4500.0,
+                        gravity=G, density=0.001967)[0]
+    assert load == pytest.approx(ref, rel=1e-7), f"expected {ref:.10g} within 1e-7, got {load:.10g}"

@@ -565,18 +565,22 @@ def _unsettled_reason(loads) -> str:
     A stage whose cutter fires before its canopy has filled hands the next stage a
     part-filled canopy at its peak force: the next stage opens at that load whatever
     its own drag area, so its load hardly depends on its size and the fixed point is
-    not isolated (its Jacobian is singular). Empty when no stage is cut mid-fill.
+    not isolated (its Jacobian is singular). The stage cut the longest before it has filled
+    is named; empty when no stage is cut mid-fill.
     """
-    for now, after in zip(loads.stages[:-1], loads.stages[1:]):
-        if after.role == "disreef" and math.isfinite(now.duration) and \
-                now.duration < now.fill_time:
-            return (f"; stage {now.stage} is cut {now.fill_time - now.duration:.3g} s before "
-                    f"its canopy has filled (t_f = {now.fill_time:.3g} s), so stage "
-                    f"{after.stage} opens near the load stage {now.stage} reached whatever "
-                    f"its own drag area and the loads do not fix its size: a fill shorter "
-                    f"than stage {now.stage} (a smaller fill_constant or nominal_diameter) "
-                    f"would")
-    return ""
+    cut = [(now.fill_time - now.duration, now, after)
+           for now, after in zip(loads.stages[:-1], loads.stages[1:])
+           if after.role == "disreef" and math.isfinite(now.duration)
+           and now.duration < now.fill_time]
+    if not cut:
+        return ""
+    _, now, after = max(cut, key=lambda c: c[0])
+    return (f"; stage {now.stage} is cut {now.fill_time - now.duration:.3g} s before "
+            f"its canopy has filled (t_f = {now.fill_time:.3g} s), so stage "
+            f"{after.stage} opens near the load stage {now.stage} reached whatever "
+            f"its own drag area and the loads do not fix its size: a fill shorter "
+            f"than stage {now.stage} (a smaller fill_constant or nominal_diameter) "
+            f"would")
 
 
 def retime(d, loads):

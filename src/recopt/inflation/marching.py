@@ -37,6 +37,8 @@ REFINEMENTS = 6  #: Illinois steps on the force's slope in the interval of its p
 #: the largest sigma-rate times step of the linear system (docs/theory.md, "The fill,
 #: integrated": the speed's error is below 1e-8 there)
 STEP_RATE = 1.0 / 32.0
+#: the largest relative error of the steps' quadrature of the drag area's terms in sigma
+QUADRATURE_ERROR = 1e-8
 MAX_LEVEL = 6  #: a piece takes STEPS 2^level steps, level 0 to MAX_LEVEL
 
 
@@ -63,21 +65,42 @@ def rate(duration, top_area, exponent, flight, unit=None):
     return power_for(exponent) * duration * (g * kappa * (top_area + payload)) ** 0.5
 
 
+@functools.lru_cache(maxsize=None)
+def shape_level(exponent):
+    """The smallest level at which the steps integrate both terms of the drag area's
+    coefficient in sigma, p sigma^(p-1) and p sigma^(p-1+p j), to :data:`QUADRATURE_ERROR`
+    (a Runge-Kutta step of a quadrature is Simpson's rule, exact to degree 3: 0 for
+    j = 1/3, 1/2, 1, 2, 3), or MAX_LEVEL + 1 when none does."""
+    p = power_for(exponent)
+    for level in range(MAX_LEVEL + 1):
+        h = 1.0 / (STEPS << level)
+        worst = 0.0
+        for m in (p - 1.0, p - 1.0 + p * float(exponent)):
+            simpson = math.fsum(((k * h) ** m + 4.0 * ((k + 0.5) * h) ** m + ((k + 1) * h) ** m)
+                                for k in range(STEPS << level)) * h / 6.0
+            worst = max(worst, abs(simpson * (m + 1.0) - 1.0))
+        if worst <= QUADRATURE_ERROR:
+            return level
+    return MAX_LEVEL + 1
+
+
 def levels_for(durations, top_areas, exponents, flight):
     """The level of each piece (:data:`STEPS` 2^level Runge-Kutta steps): the smallest with
-    :func:`rate` per step at most :data:`STEP_RATE`, or None above :data:`MAX_LEVEL` (a
-    piece that long for its rate is not marched). Floats."""
+    :func:`rate` per step at most :data:`STEP_RATE` and at least :func:`shape_level`, or
+    None above :data:`MAX_LEVEL` (a piece that long for its rate is not marched). Floats."""
     weight, gravity, density, payload = flight
     g, kappa = _unit_floats(density, weight, gravity)
+    shapes = set(exponents)
     # the common case at once: every piece short enough for STEPS by the largest of each
-    if max(map(power_for, set(exponents))) * max(durations) \
-            * math.sqrt(g * kappa * (max(top_areas) + payload)) <= STEPS * STEP_RATE:
+    if max(map(power_for, shapes)) * max(durations) \
+            * math.sqrt(g * kappa * (max(top_areas) + payload)) <= STEPS * STEP_RATE \
+            and not max(map(shape_level, shapes)):
         return [0] * len(durations)
     out = []
     for duration, area, exponent in zip(durations, top_areas, exponents):
         steps = power_for(exponent) * duration * math.sqrt(g * kappa * (area + payload)) \
             / STEP_RATE
-        level = 0
+        level = shape_level(exponent)
         while not steps <= STEPS << level and level <= MAX_LEVEL:
             level += 1
         out.append(level if level <= MAX_LEVEL else None)

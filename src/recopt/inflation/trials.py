@@ -124,10 +124,11 @@ def _trial_function(chute, exponents, ramps, given_diameter, slopes):
         previous = 0.0 if roles[n] == "reefed" else areas[n - 1]
         t_f = dynamics.fill_time(n_fill[n], d0[n], speeds[n])
         peak = c_k[n] * areas[n]
-        inflation = marching.piece_function(exponents[n], ramps[n])
+        level = min(marching.shape_level(exponents[n]), marching.MAX_LEVEL)
+        inflation = marching.piece_function(exponents[n], ramps[n], (level, 0))
         # a fill or ramp-down too long for its steps: flown by opening_loads, which takes more
         outs["cut"].append(marching.rate(t_f, ca.fmax(previous, peak) * scale, exponents[n],
-                                         flight, unit) > limit)
+                                         flight, unit) > limit * 2 ** level)
         if ramps[n]:
             outs["cut"].append(marching.rate(t_k[n], peak * scale, 1.0, flight, unit) > limit)
         load, _, _, _, _, *samples = inflation(
