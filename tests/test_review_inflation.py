@@ -1,14 +1,14 @@
 """Review: the inflation's opening loads against its own equations integrated here.
 
-README "Opening loads from the inflation": vertical, constant density, the drag area
+docs/inflation.md, "Opening loads from the inflation": vertical, constant density, the drag area
 S_prev + (C_k S_n - S_prev) (t/t_f)^j over the fill, then back to S_n over t_k, and
 dV/dt = g - g q ((C_D S)(t) + (C_D S)_M/S) / W_T; the load is the peak of
 q ((C_D S)(t) + (C_D S)_M/S). The reference integrates that speed equation with scipy's
 LSODA at rtol 1e-12 and finds the peak by a bounded scalar search on the dense output
 around the largest of 4,001 samples per piece (the interpolant's error is of the order of
-the integrator's tolerance). The tolerance, 1e-7, is ten times the 1e-8 this README's 1e-6
-accuracy claim leaves room for and a hundred times the largest gap measured on these
-cases (5e-8 with sampled peaks only, 02:45 UTC).
+the integrator's tolerance). The tolerance, 1e-7, is ten times the 1e-8 that the 1e-6
+accuracy claim of docs/inflation.md leaves room for and a hundred times the largest gap
+measured on these cases (5e-8 with sampled peaks only, 02:45 UTC).
 """
 
 import math
