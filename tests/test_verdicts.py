@@ -59,6 +59,20 @@ def test_payload_drag_above_dll_at_q0_is_infeasible_with_the_reason():
     assert any("payload's drag alone exceeds the DLL" in x for x in d.diagnosis)
 
 
+def test_payload_drag_at_dll_with_dar_limited_areas_is_infeasible_with_the_reason():
+    # found by test_verdict_property (hypothesis, CI on 7f2a890): q0 (C_D S)_M/S = 1 x 2 =
+    # 2 lbf = DLL, so stage 1's load-limited area is (2/1 - 2)/2 = 0 and the DAR-limited
+    # areas between it and 0/DAR divided 0 by 0 (an internal error)
+    p = crew(**{"deployment.dynamic_pressure": 1.0, "deployment.weight": 1.0,
+                "final.dynamic_pressure": 0.999, "limits.design_limit_load": 2.0,
+                "limits.min_drag_area_ratio": 1.0, "parachute.shock_factor": 2.0,
+                "parachute.payload_drag_area": 2.0, "design.stages_per_parachute": [1, 1]})
+    d = design(p)
+    assert list(d.stages.drag_area) == [0.0, 0.0]
+    assert not d.feasible
+    assert any(c.name == "drag_area" and c.stage == 1 and not c.met for c in d.constraints)
+    assert any("payload's drag alone exceeds the DLL" in x for x in d.diagnosis)
+
 def test_a_zero_drag_area_is_not_a_stage():
     # q0 (C_D S)_M/S = DLL exactly: area 0, which the strict '>' refuses
     p = crew(**{"parachute.payload_drag_area": 10, "design.drag_areas": "load"})

@@ -181,8 +181,8 @@ def _dar_limited_areas(p, q0, n):
     last = first / p.min_drag_area_ratio
     if p.final_drag_area is not None:
         last = min(last, p.final_drag_area)
-    if n == 1:
-        return [first]
+    if n == 1 or first == 0.0:  # a first area of 0: the payload's drag alone is at DLL
+        return [first] * n
     return [first * (last / first) ** (k / (n - 1)) for k in range(n)]
 
 def _alphas_for_areas(p, q0, areas, alphas, notes):
