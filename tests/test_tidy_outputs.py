@@ -82,18 +82,20 @@ def test_a_batch_output_that_is_one_of_its_problem_files_is_refused(tmp_path):
     folder = tmp_path / "cases"
     folder.mkdir()
     (folder / "a.toml").write_bytes(RPV.read_bytes())
+    # (a problem file is .toml, so the table's type refuses it before the inputs are read)
     run = cli("batch", folder, "--out", folder / "a.toml", "--workers", "0", "--no-progress")
-    refused(run, "--out", "inputs")
+    refused(run, "--out", "a .csv file name")
     assert (folder / "a.toml").read_bytes() == RPV.read_bytes()
 
 
 def test_a_batch_output_that_is_its_sweeps_base_problem_is_refused(tmp_path):
     # was: recopt batch SWEEP --out BASE.toml wrote the table over the problem file the
     # sweep's [base] names (exit 0); only the sweep file itself was refused
-    base = tmp_path / "base.toml"
+    # (a base problem named .csv: any other name is refused by the table's type first)
+    base = tmp_path / "base.csv"
     base.write_bytes(RPV.read_bytes())
     sweep = tmp_path / "s.toml"
-    sweep.write_text('[base]\nfile = "base.toml"\n\n[sweep]\n'
+    sweep.write_text('[base]\nfile = "base.csv"\n\n[sweep]\n'
                      '"deployment.weight" = [4500.0, 6000.0]\n')
     run = cli("batch", sweep, "--out", base, "--workers", "0", "--no-progress")
     refused(run, "--out", "inputs")
@@ -110,9 +112,10 @@ def test_a_montecarlo_output_that_is_its_dispersions_file_is_refused(tmp_path):
 
 
 def test_envelope_outputs_are_two_files(tmp_path):
-    # was: --csv e.png --plot e.png wrote the table, then the plot over it (exit 0)
+    # was: --csv e.png --plot e.png wrote the table, then the plot over it (exit 0); the
+    # table must now be a .csv and the plot an image, so no name serves both
     run = cli(*_ENVELOPE, "--csv", tmp_path / "e.png", "--plot", tmp_path / "e.png")
-    refused(run, "--plot", "other than --csv")
+    refused(run, "--csv", "a .csv file name")
     assert not (tmp_path / "e.png").exists()
 
 
@@ -149,3 +152,18 @@ def test_design_plot_loads_with_every_stage_count_is_refused(tmp_path):
     run = cli("design", RPV, "--stages", "all", "--plot-loads", tmp_path / "l.png")
     refused(run, "--plot-loads", "--stages all")
     assert not (tmp_path / "l.png").exists()
+
+
+@pytest.mark.parametrize("command, option, wrong, allowed", [
+    (("batch", ENVELOPE_SWEEP, "--workers", "0", "--no-progress"), "--out", "b.parquet", ".csv"),
+    (("batch", ENVELOPE_SWEEP, "--workers", "0", "--no-progress"), "--parquet", "b.csv",
+     ".parquet"),
+    (_ENVELOPE, "--csv", "e.parquet", ".csv"),
+])
+def test_a_table_named_for_another_file_type_is_refused(tmp_path, command, option, wrong,
+                                                        allowed):
+    # batch --out b.parquet wrote CSV text into it, --parquet b.csv a Parquet file, and
+    # envelope --csv e.parquet CSV, where simulate --csv and montecarlo --out refuse the name
+    run = cli(*command, option, tmp_path / wrong)
+    refused(run, option, f"a {allowed} file name")
+    assert list(tmp_path.iterdir()) == []

@@ -57,10 +57,12 @@ def test_batch_plot_path_is_checked_before_the_batch(tmp_path, plot, words):
 def test_batch_outputs_are_distinct_files(tmp_path):
     # was: both tables written to one temporary name, then exit 3 when the second rename
     # found it gone
+    # (one name cannot now be both a .csv and a .parquet: the type refuses it first)
     out = tmp_path / "o.csv"
     run = cli("batch", SWEEP, "--out", out, "--parquet", out, "--workers", "0",
               "--no-progress")
-    refused(run, "--parquet", "other than --out")
+    refused(run, "--parquet", "a .parquet file name")
+    assert not out.exists()
 
 
 def test_batch_does_not_write_over_its_sweep_file(tmp_path):
@@ -69,8 +71,9 @@ def test_batch_does_not_write_over_its_sweep_file(tmp_path):
     text = SWEEP.read_text().replace('"../rpv_class1.toml"',
                                      repr(str(problem_path("rpv_class1.toml"))))
     sweep.write_text(text)
+    # (a sweep file is .toml, so the table's type refuses it before the inputs are read)
     run = cli("batch", sweep, "--out", sweep, "--workers", "0", "--no-progress")
-    refused(run, "--out", "inputs")
+    refused(run, "--out", "a .csv file name")
     assert sweep.read_text() == text
 
 

@@ -150,13 +150,13 @@ def run_batch(path_or_cases, out=None, parquet=None, options: BatchOptions = Bat
 
 def _outputs(cases, out, parquet):
     """(out, parquet): the default CSV ``<name>_results.csv`` if neither is given; each
-    one's folder checked."""
+    one's folder and file type (.csv, .parquet) checked."""
     if out is None and parquet is None:
         stem = Path(getattr(cases, "source", None) or getattr(cases, "root", "batch")).stem
         out = f"{stem}_results.csv"
-    for key, path in (("--out", out), ("--parquet", parquet)):
+    for key, path, extensions in (("--out", out, (".csv",)), ("--parquet", parquet, (".parquet",))):
         if path is not None:
-            check_output(key, path)
+            check_output(key, path, extensions)
     return out, parquet
 
 

@@ -185,7 +185,7 @@ def _check_outputs(args, cases) -> None:
 
     inputs = list(getattr(cases, "files", [])) + [getattr(cases, "source", None),
                                                   getattr(cases, "base_file", None)]
-    check_outputs([("--out", args.out, None), ("--parquet", args.parquet, None),
+    check_outputs([("--out", args.out, (".csv",)), ("--parquet", args.parquet, (".parquet",)),
                    ("--plot", args.plot, PLOT_EXTENSIONS)], inputs)
 
 
@@ -246,7 +246,7 @@ def run_envelope(args) -> int:
         refuse_trajectory_options(args, atmosphere_default="standard")
     over, free = _envelope_grids(args)
     # before the envelope is solved, not after it: the outputs are written last
-    check_outputs([("--csv", args.csv, None), ("--plot", args.plot, PLOT_EXTENSIONS)],
+    check_outputs([("--csv", args.csv, (".csv",)), ("--plot", args.plot, PLOT_EXTENSIONS)],
                   inputs=(args.problem,))
     res = envelope(problem, over, optimal=not args.no_optimal, density=args.density,
                    max_stages=args.max_stages, free=free, model=args.model,
