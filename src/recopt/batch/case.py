@@ -125,28 +125,25 @@ def column_kind(name, optimize=None):
 
 
 #: the unit of every number of a problem key whose values are lists (or words)
-_LIST_KINDS = {"drag_areas": "area", "cutter_times": "time"}
-#: the [inflation] keys whose values are quantities, by their kind there
-_INFLATION_KINDS = {"diameters": "length", "time": "time", "force": "force", "area": "area",
-                    "velocity": "velocity", "stiffness": "stiffness"}
+_ELEMENT_KINDS = {"drag_areas": "area", "cutter_times": "time", "diameters": "length"}
 
 
 def _key_kind(name):
     """Unit kind of every number of the problem key ``name`` ("table.key"), or None."""
+    from recopt.units import SI_UNITS
+
     try:
         kind = unit_kind(name)
     except KeyError:
         return None
-    if kind == "inflation":
+    if kind == "inflation":  # the [inflation] table's own kinds
         from recopt.inflation.model import INFLATION_KEYS
 
         key = name.partition(".")[2]
-        if key == "overinflation_time":  # a per-stage parameter, in seconds
-            return "time"
-        return _INFLATION_KINDS.get(INFLATION_KEYS[key][0])
-    kind = _LIST_KINDS.get(kind, kind)
-    return kind if kind in ("pressure", "force", "length", "area", "density", "time",
-                            "acceleration") else None
+        # overinflation_time: a per-stage parameter, in seconds
+        kind = "time" if key == "overinflation_time" else INFLATION_KEYS[key][0]
+    kind = _ELEMENT_KINDS.get(kind, kind)
+    return kind if kind in SI_UNITS and kind not in ("angle", "dimensionless") else None
 
 
 def columns(cases, options: BatchOptions) -> dict:
