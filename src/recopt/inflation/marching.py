@@ -98,8 +98,7 @@ def levels_for(durations, top_areas, exponents, flight):
         return [0] * len(durations)
     out = []
     for duration, area, exponent in zip(durations, top_areas, exponents):
-        steps = power_for(exponent) * duration * math.sqrt(g * kappa * (area + payload)) \
-            / STEP_RATE
+        steps = rate(duration, area, exponent, flight, (g, kappa)) / STEP_RATE
         level = shape_level(exponent)
         while not steps <= STEPS << level and level <= MAX_LEVEL:
             level += 1
