@@ -221,15 +221,33 @@ class FillFlight:
 
 
 def _refuse_long(durations, top_areas, exponents, flight, names, n):
-    """The ProblemError of piece ``n``, too long for its rate: naming ``names[n]``."""
-    key, value = names[n]
+    """The ProblemError of piece ``n``, too long for its rate: naming ``names[n]``, a
+    (key, value, what the piece is) triple."""
+    key, value, what = names[n]
     t, area, j = durations[n], top_areas[n], exponents[n]
     return ProblemError(
-        key, value, f"gives a fill or ramp-down of {t:.6g} s, and the computed loads keep "
-        f"their accuracy for at most {marching.longest(area, j, flight):.6g} s of one that "
-        f"reaches {area:.6g} ft^2 ({marching.STEPS << marching.MAX_LEVEL} Runge-Kutta steps, "
-        f"each at most {marching.STEP_RATE:g} of the rate sqrt(g kappa) there): a shorter one "
-        f"is allowed")
+        key, value, f"{what} lasts {t:.6g} s, and the computed loads keep their accuracy for "
+        f"at most {marching.longest(area, j, flight):.6g} s of one that reaches {area:.6g} "
+        f"ft^2 ({marching.STEPS << marching.MAX_LEVEL} Runge-Kutta steps, each at most "
+        f"{marching.STEP_RATE:g} of the rate sqrt(g kappa) there): a shorter one is allowed")
+
+
+def _piece_names(names, fill_time, overinflation_time):
+    """(fill names, ramp-down names) for :func:`_refuse_long` from ``names`` of
+    :func:`fly_fills`."""
+    if names is None:
+        return ([("fill_time", t, "the fill") for t in fill_time],
+                [("overinflation_time", t, "the ramp-down") for t in overinflation_time])
+    fills, ramps = [], []
+    for fill, ramp, stage in names:
+        if isinstance(stage, str):
+            fills.append((*fill, stage))
+            ramps.append((*ramp, stage))
+        else:
+            which = "of stage {} (parachute stage {}, its {} inflation)".format(*stage)
+            fills.append((*fill, f"the fill {which}"))
+            ramps.append((*ramp, f"the ramp-down {which}"))
+    return fills, ramps
 
 
 def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
@@ -256,9 +274,11 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     include_gravity : bool
         False for Pflanz's assumptions: g (and W_T with it, so that the mass W_T / g
         stays) scaled by 1e-12 in the same equations.
-    names : list of ((key, value), (key, value)), optional
+    names : list of ((key, value), (key, value), stage), optional
         Per inflation, what a ProblemError names for a fill and a ramp-down too long to be
-        marched (default: the arguments ``fill_time`` and ``overinflation_time``).
+        marched, and which inflation it is: (stage, parachute stage, "reefed" or
+        "disreef") or a phrase naming the flight (default: the arguments ``fill_time``
+        and ``overinflation_time``).
 
     Returns
     -------
@@ -295,10 +315,8 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
               + peak_area, exponent + [1.0] * count, flight)
     levels = marching.levels_for(*pieces)
     if None in levels:
-        names = names or [(("fill_time", t), ("overinflation_time", r))
-                          for t, r in zip(fill_time, t_k)]
-        raise _refuse_long(*pieces, [n[0] for n in names] + [n[1] for n in names],
-                           levels.index(None))
+        fills, ramps = _piece_names(names, fill_time, t_k)
+        raise _refuse_long(*pieces, fills + ramps, levels.index(None))
     levels = list(zip(levels[:count], levels[count:]))
     inflations = marching.stages_function(exponent, ramping, levels)(
         fill_time, start_area, peak_area, ramp_time, steady, speed, *flight)
@@ -359,5 +377,6 @@ def deployment_phase(speed, altitude, duration, *, weight, gravity, density, dra
         return speed, altitude
     key = ("[inflation] deployment_time", duration)
     flown = fly_fill(speed, altitude, drag_area_, drag_area_, duration, 1.0, weight=weight,
-                     gravity=gravity, density=density, names=[(key, key)])
+                     gravity=gravity, density=density,
+                     names=[(key, key, "the flight from deployment to line stretch")])
     return float(flown.end[2]), float(flown.end[1])

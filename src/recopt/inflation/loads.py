@@ -229,8 +229,8 @@ def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
     copies = 1 if slope_step is None else 2
     scale = 1.0 if slope_step is None else 1.0 + slope_step
     steady = np.concatenate([areas, np.asarray(areas) * scale]) if copies == 2 else areas
-    names = [(("[inflation] fill_constant", n_fill[n]), ("[inflation] overinflation_time", t_k[n]))
-             for n in range(count)]
+    names = [(("[inflation] fill_constant", n_fill[n]), ("[inflation] overinflation_time", t_k[n]),
+              (n + 1, chute[n], roles[n])) for n in range(count)]
     fills = fly_fills(speeds * copies, 0.0, previous * copies, steady, t_f * copies,
                       j_fill * copies, overinflation=c_k * copies,
                       overinflation_time=t_k * copies, names=names * copies,
