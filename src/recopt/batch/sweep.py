@@ -433,10 +433,8 @@ def _grid(sweep: dict, params: dict, source: str) -> list:
     return values
 
 
-def _sample(sweep: dict, method: str, params: dict, source: str):
-    """Array (samples, keys) of a random or Latin hypercube sweep within each key's bounds."""
-    import numpy as np
-
+def _sample_plan(sweep: dict, method: str, params: dict, source: str):
+    """(samples, seed, bounds) of a random or Latin hypercube sweep, each checked."""
     samples = sweep.get("samples")
     if not _whole(samples, 1) or samples > MAX_CASES:
         raise ProblemError("[sweep] samples", samples if samples is not None else
@@ -445,7 +443,13 @@ def _sample(sweep: dict, method: str, params: dict, source: str):
     seed = sweep.get("seed", 0)
     if not _whole(seed, 0):
         raise ProblemError("[sweep] seed", seed, "a whole number >= 0", source)
-    bounds = [_bounds(name, spec, source) for name, spec in params.items()]
+    return samples, seed, [_bounds(name, spec, source) for name, spec in params.items()]
+
+
+def _sample(method: str, samples: int, seed: int, bounds: list):
+    """Array (samples, keys) of a random or Latin hypercube sweep within each key's bounds."""
+    import numpy as np
+
     if method == "lhs":
         from scipy.stats import qmc
 
@@ -471,8 +475,14 @@ def _check_base_problem(sweep: Sweep, source: str) -> None:
                                "problem)", source) from None
 
 
-def load_sweep(path) -> Sweep:
-    """Read and check a sweep file (TOML); ProblemError names any malformed key."""
+def load_sweep(path, before_sampling=None) -> Sweep:
+    """Read and check a sweep file (TOML); ProblemError names any malformed key.
+
+    ``before_sampling``, if given, is called with the sweep once its files are read and its
+    keys checked, before a random or Latin hypercube sample is drawn and the base problem
+    is checked on the first case: a command checks its own options there, so that bad
+    ones are refused without the sampling (scipy.stats, for a Latin hypercube).
+    """
     path = Path(path)
     source = str(path)
     text, data = _read_toml(path, "(file)", source)
@@ -486,20 +496,30 @@ def load_sweep(path) -> Sweep:
     if method == "grid":
         out.values = _grid(data["sweep"], params, source)
     else:
-        out.sample = _sample(data["sweep"], method, params, source)
+        plan = _sample_plan(data["sweep"], method, params, source)
+    if before_sampling is not None:
+        before_sampling(out)
+    if method != "grid":
+        out.sample = _sample(method, *plan)
     _check_base_problem(out, source)
     return out
 
 
-def load_cases(path):
-    """A :class:`Sweep` (a TOML file) or :class:`FolderCases` (a directory)."""
+def load_cases(path, before_sampling=None):
+    """A :class:`Sweep` (a TOML file) or :class:`FolderCases` (a directory).
+
+    ``before_sampling``: as in :func:`load_sweep`; for a folder, called before it returns.
+    """
     p = Path(path)
     if p.is_dir():
         files = sorted(str(f) for f in p.glob("*.toml"))
         if not files:
             raise ProblemError("DIR_OR_SWEEP", str(path), "the folder holds no *.toml problem "
                                "files")
-        return FolderCases(files=files, root=str(p))
+        cases = FolderCases(files=files, root=str(p))
+        if before_sampling is not None:
+            before_sampling(cases)
+        return cases
     if not p.exists():
         raise ProblemError("DIR_OR_SWEEP", str(path), "no such file or folder")
-    return load_sweep(p)
+    return load_sweep(p, before_sampling)

@@ -148,14 +148,21 @@ def run_batch(args) -> int:
     from recopt.batch import run_batch as _run
     from recopt.problem import ProblemError
 
-    cases = load_cases(args.cases)
-    options = _batch_options(args, getattr(cases, "run", {}) or {})
-    if args.plot:
-        keys = set(getattr(cases, "keys", []))
-        if not {"deployment.altitude", "deployment.dynamic_pressure"} <= keys:
-            raise ProblemError("--plot", args.plot, "needs a sweep that varies "
-                               "deployment.altitude and deployment.dynamic_pressure")
-    _check_outputs(args, cases)
+    options = None
+
+    def check_command(cases):
+        # before a random or Latin hypercube sample is drawn: a bad option or output is
+        # refused without it
+        nonlocal options
+        options = _batch_options(args, getattr(cases, "run", {}) or {})
+        if args.plot:
+            keys = set(getattr(cases, "keys", []))
+            if not {"deployment.altitude", "deployment.dynamic_pressure"} <= keys:
+                raise ProblemError("--plot", args.plot, "needs a sweep that varies "
+                                   "deployment.altitude and deployment.dynamic_pressure")
+        _check_outputs(args, cases)
+
+    cases = load_cases(args.cases, before_sampling=check_command)
     try:
         summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
                        workers=args.workers, chunk_size=args.chunk_size,
