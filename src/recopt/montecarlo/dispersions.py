@@ -52,6 +52,9 @@ FAILURE_KEYS = {
 }
 DISTRIBUTIONS = ("normal", "uniform")
 DEFAULT_TRUNCATION = 3.0  #: a normal dispersion is truncated at this many sigma
+#: the truncations allowed [sigma]; the sampler's rejection rounds are sized so that
+#: they finish down to the lower end (recopt.montecarlo.sampling._standard)
+TRUNCATION_RANGE = (0.1, 10.0)
 
 
 class _Error(ValueError):
@@ -204,9 +207,9 @@ def _distribution(key, value):
     truncate = value.get("truncate", DEFAULT_TRUNCATION)
     if "truncate" in value and (distribution != "normal" or isinstance(truncate, bool)
                                 or not isinstance(truncate, (int, float))
-                                or not 0.0 < truncate <= 10.0):
-        raise _Error(key, value, "truncate is a number of sigma in (0, 10], for a "
-                                 "normal dispersion")
+                                or not TRUNCATION_RANGE[0] <= truncate <= TRUNCATION_RANGE[1]):
+        raise _Error(key, value, f"truncate is a number of sigma in [{TRUNCATION_RANGE[0]:g}, "
+                                 f"{TRUNCATION_RANGE[1]:g}], for a normal dispersion")
     return distribution, truncate, value[need]
 
 
