@@ -630,16 +630,18 @@ def _density(density, alt0, altf, source):
     if density != "mean":
         _positive("atmosphere", "density", density, source, "density", "slug/ft^3")
         return density, "value"
-    from recopt.core.atmosphere import mean_density
+    from recopt.core.atmosphere import ALTITUDE_RANGE, mean_density
 
     if altf is None:
         raise ProblemError(
             "[atmosphere] density", "mean",
             '"mean" needs [final] altitude (ALT_F); give it, or give the density', source,
         )
-    if alt0 > 282000.0 or altf < -16000.0:
-        raise ProblemError("[deployment] altitude", alt0,
-                           "the standard atmosphere covers -16,000 to 282,000 ft", source)
+    low, high = ALTITUDE_RANGE
+    for key, altitude in (("[deployment] altitude", alt0), ("[final] altitude", altf)):
+        if not low <= altitude <= high:
+            raise ProblemError(key, altitude, f'with density = "mean", within the standard '
+                               f"atmosphere's {low:,.0f} to {high:,.0f} ft", source)
     return float(mean_density(alt0, altf)), "mean"
 
 

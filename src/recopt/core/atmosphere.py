@@ -25,6 +25,7 @@ __all__ = [
     "speed_of_sound",
     "mean_density",
     "layers_to",
+    "ALTITUDE_RANGE",
     "FT",
     "SLUG_PER_FT3",
 ]
@@ -38,6 +39,9 @@ _R_STAR = 8.31432  # J/(mol K), the 1976 value
 _M0 = 0.0289644  # kg/mol
 _R = _R_STAR / _M0  # J/(kg K)
 _GAMMA = 1.4
+#: the geometric altitudes [ft] the tables cover (-5 to 86 km, rounded inward): outside,
+#: a layer's formula is extrapolated and soon overflows
+ALTITUDE_RANGE = (-16000.0, 282000.0)
 _EARTH_RADIUS = 6356766.0  # m, for geopotential altitude
 
 # base geopotential altitude [m], lapse rate [K/m]
