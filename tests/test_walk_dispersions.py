@@ -10,6 +10,7 @@ import pytest
 
 from helpers import cli, problem_path
 
+PAYLOAD = problem_path("../docs/examples/payload_si.toml")  # density = "mean"
 RPV = problem_path("rpv_class1.toml")  # a fixed density
 
 
@@ -56,3 +57,24 @@ def test_the_narrowest_truncation_allowed_is_drawn_within_it(tmp_path):
     # every draw within its bound (the reference: the definition of the truncation)
     assert np.all(np.abs(w / nominal.weight - 1.0) <= 0.01 * low * (1 + 1e-12))
     assert not math.isclose(float(w.std()), 0.0)
+
+
+@pytest.mark.parametrize("problem,extra", [
+    (PAYLOAD, ()),  # closed form, density = "mean": the standard atmosphere at ALT_0
+    (RPV, ("--model", "trajectory", "--atmosphere", "standard")),
+])
+@pytest.mark.parametrize("sigma", ['"5000 m"', '"1e90 ft"'])
+def test_an_altitude_dispersion_beyond_the_standard_atmosphere_is_bad_input(
+        tmp_path, problem, extra, sigma):
+    # was: flown; the samples beyond the atmosphere's tables had NaN density, loads and
+    # altitude loss, and counted as within every limit ("reached", no load over DLL)
+    d = _dispersions(tmp_path, f"altitude = {sigma}")
+    _refused(_montecarlo(problem, d, *extra), "[dispersions] altitude",
+             "-16,000 to 282,000 ft")
+
+
+def test_an_altitude_dispersion_with_a_fixed_density_is_flown(tmp_path):
+    # the closed form with the file's density does not look the altitude up
+    d = _dispersions(tmp_path, 'altitude = "5000 m"')
+    done = _montecarlo(RPV, d, "--json")
+    assert done.returncode == 0, done.stderr

@@ -67,6 +67,8 @@ def check_dispersions(nominal, dispersions) -> None:
                                        f"the dispersion reaches {v - d.bound * w:.4g} at its "
                                        f"bound ({d.bound:g} x {w:.4g} below the nominal "
                                        f"{v:.4g}): it must stay positive")
+        if d.name == "altitude" and _density_from_altitude(nominal):
+            _check_altitudes(d, values, widths)
         if d.name == "dive_angle" and not d.is_zero and nominal.model == "closed-form":
             raise ProblemError("[dispersions] dive_angle", list(d.width),
                                "the closed form is vertical: a dive-angle dispersion needs "
@@ -75,6 +77,27 @@ def check_dispersions(nominal, dispersions) -> None:
                                    dispersions.enumerated for k in FAILURE_KEYS):
         raise ProblemError("[dispersions]", dispersions.to_dict(),
                            "a design of one stage has no reefing cutter to fail")
+
+
+def _density_from_altitude(nominal) -> bool:
+    """True if a sample's density is the standard atmosphere's at its altitude."""
+    return nominal.density_model == "mean" or (nominal.model == "trajectory"
+                                               and nominal.atmosphere == "standard")
+
+
+def _check_altitudes(d, values, widths) -> None:
+    """ProblemError if dispersed altitudes leave the standard atmosphere's tables."""
+    from recopt.core.atmosphere import ALTITUDE_RANGE
+
+    low, high = ALTITUDE_RANGE
+    for v, w in zip(values, widths):
+        if v - d.bound * w < low or v + d.bound * w > high:
+            raise ProblemError("[dispersions] altitude", list(d.width),
+                               f"the dispersion reaches {v - d.bound * w:.6g} to "
+                               f"{v + d.bound * w:.6g} ft at its bound ({d.bound:g} x "
+                               f"{w:.4g} about the nominal {v:.4g}), and the density comes "
+                               f"from the standard atmosphere, which covers {low:,.0f} to "
+                               f"{high:,.0f} ft")
 
 
 def _standard(rng, dispersion, shape):
