@@ -266,9 +266,9 @@ def column_fields(template, read, n):
         if "density" in fields:
             pass  # a number per case: density_model "value"
         elif template.density_model == "mean":
-            from recopt.core.atmosphere import mean_density
+            from recopt.core.atmosphere import ALTITUDE_RANGE, mean_density
 
-            ok &= (alt0 <= 282000.0) & (altf >= -16000.0)
+            ok &= (alt0 <= ALTITUDE_RANGE[1]) & (altf >= ALTITUDE_RANGE[0])
             fields["density"] = np.where(ok, mean_density(np.where(ok, alt0, 0.0),
                                                           np.where(ok, altf, 0.0)), np.nan)
         else:

@@ -126,8 +126,9 @@ def _mean_densities(datas: dict) -> dict:
     """
     import numpy as np
 
-    from recopt.core.atmosphere import mean_density
+    from recopt.core.atmosphere import ALTITUDE_RANGE, mean_density
 
+    low, high = ALTITUDE_RANGE
     ids, alt0, altf = [], [], []
     for cid, data in datas.items():
         try:
@@ -137,7 +138,7 @@ def _mean_densities(datas: dict) -> dict:
         except (KeyError, AttributeError, TypeError):
             continue
         if (isinstance(a0, bool) or isinstance(af, bool) or not isinstance(a0, (int, float))
-                or not isinstance(af, (int, float)) or not (-16000.0 <= af < a0 <= 282000.0)):
+                or not isinstance(af, (int, float)) or not (low <= af < a0 <= high)):
             continue
         ids.append(cid)
         alt0.append(float(a0))
