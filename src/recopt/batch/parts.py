@@ -251,23 +251,34 @@ def done_ids(parts_dir, units="report"):
     return done
 
 
-def _si_text(value, kind):
-    """A text of numbers in SI: a number (a swept key's value where the sweep lists numbers
-    and words, as ``["mean", 0.002]`` for a density) or a JSON list or table of numbers (a
-    design's drag areas, a swept list of cutter times), converted; a word as it is."""
+def _si_value(value, kind):
+    """A text of numbers in SI, as Python: a number (a swept key's value where the sweep
+    lists numbers and words, as ``["mean", 0.002]`` for a density) or a JSON list or table
+    of numbers (a design's drag areas, a swept list of cutter times), converted; a word as
+    it is."""
     import json
 
     if value is None:
         return None
     try:
-        return repr(_si_numbers(float(value), kind))
+        return _si_numbers(float(value), kind)
     except ValueError:
         pass
     try:
         data = json.loads(value)
     except ValueError:
         return value
-    return json.dumps(_si_numbers(data, kind)) if isinstance(data, (list, dict)) else value
+    return _si_numbers(data, kind) if isinstance(data, (list, dict)) else value
+
+
+def _si_text(value):
+    """The column's text of an :func:`_si_value`: a number as ``repr``, a list or table as
+    JSON, a word as it is."""
+    import json
+
+    if isinstance(value, float):
+        return repr(value)
+    return json.dumps(value) if isinstance(value, (list, dict)) else value
 
 
 def _si_numbers(data, kind):
@@ -297,12 +308,14 @@ def si_table(table, optimize=None):
     arrays, names, swept = [], [], []
     for name, column in zip(table.column_names, table.columns):
         kind = column_kind(name, optimize)
+        values = column
         if kind is not None and pa.types.is_floating(column.type):
-            column = pc.multiply(column, to_si(1.0, kind))
+            column = values = pc.multiply(column, to_si(1.0, kind))
         elif kind is not None and pa.types.is_string(column.type):
-            column = arrow_array([_si_text(v, kind) for v in column.to_pylist()], "string")
+            values = [_si_value(v, kind) for v in column.to_pylist()]
+            column = arrow_array([_si_text(v) for v in values], "string")
         if "." in name:  # a swept key, as the labels name it
-            swept.append((name, kind, column))
+            swept.append((name, kind, values))
         arrays.append(column)
         names.append(name if kind is None else f"{name} [{label(kind, 'si')}]")
     if swept and "case" in names:
@@ -314,11 +327,16 @@ def si_table(table, optimize=None):
 def _si_labels(labels, swept):
     """A sweep's case labels (``"table.key=value, ..."``, :func:`recopt.batch.sweep.label_piece`
     for each swept key in turn) with each number of a key that has a unit written from its
-    SI column; the other values, and a label not made of those pieces, as they are."""
+    SI values; the other values, and a label not made of those pieces, as they are.
+
+    ``swept``: (name, unit kind, SI values) of each swept key, the values an Arrow column of
+    numbers or, for a column of text, the list of its :func:`_si_value` (read once, when
+    the column was converted)."""
     from recopt.batch.sweep import label_piece
 
     heads = [f"{name}=" for name, _, _ in swept]
-    values = [None if kind is None else column.to_pylist() for _, kind, column in swept]
+    values = [None if kind is None else column if isinstance(column, list) else
+              column.to_pylist() for _, kind, column in swept]
     out = []
     for row, text in enumerate(labels):
         starts = _piece_starts(text, heads)
@@ -331,7 +349,7 @@ def _si_labels(labels, swept):
             shown = piece[len(heads[j]):]
             if kind is not None and not shown.startswith("'"):  # a number or numbers
                 table, _, key = name.partition(".")
-                piece = label_piece(table, key, _label_value(values[j][row]))
+                piece = label_piece(table, key, _rounded(values[j][row]))
             pieces.append(piece)
         out.append(", ".join(pieces))
     return out
@@ -350,20 +368,9 @@ def _piece_starts(text, heads):
     return starts
 
 
-def _label_value(value):
-    """A swept value of an SI column as :func:`recopt.batch.sweep.label_piece` shows it:
-    the number of a text, the lists and tables of a JSON text, rounded as ``%g``."""
-    import json
-
-    if isinstance(value, str):
-        try:
-            value = float(value)
-        except ValueError:
-            value = json.loads(value)
-    return _rounded(value)
-
-
 def _rounded(value):
+    """A swept SI value as :func:`recopt.batch.sweep.label_piece` shows it: each number
+    rounded as ``%g``."""
     if isinstance(value, list):
         return [_rounded(x) for x in value]
     if isinstance(value, dict):
