@@ -309,7 +309,8 @@ def si_table(table, optimize=None):
     for name, column in zip(table.column_names, table.columns):
         kind = column_kind(name, optimize)
         values = column
-        if kind is not None and pa.types.is_floating(column.type):
+        if kind is not None and (pa.types.is_floating(column.type)
+                                 or pa.types.is_integer(column.type)):  # a grid of whole numbers
             column = values = pc.multiply(column, to_si(1.0, kind))
         elif kind is not None and pa.types.is_string(column.type):
             values = [_si_value(v, kind) for v in column.to_pylist()]
