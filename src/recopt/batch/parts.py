@@ -297,8 +297,8 @@ def _si_numbers(data, kind):
 def si_table(table, optimize=None):
     """``table`` (report units) in SI: every column with a unit converted
     (:func:`recopt.batch.case.column_kind`; the lists of numbers too) and named with its
-    unit, ``"design_q0 [Pa]"``, and each sweep case's label (:func:`_si_labels`); the
-    other columns as they are."""
+    unit, ``"design_q0 [Pa]"``, and each sweep case's label (:func:`_si_labels`) and the
+    name made of it (:func:`_si_names`); the other columns as they are."""
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -321,8 +321,29 @@ def si_table(table, optimize=None):
         names.append(name if kind is None else f"{name} [{label(kind, 'si')}]")
     if swept and "case" in names:
         at = names.index("case")
-        arrays[at] = arrow_array(_si_labels(arrays[at].to_pylist(), swept), "string")
+        labels = arrays[at].to_pylist()
+        si_labels = _si_labels(labels, swept)
+        arrays[at] = arrow_array(si_labels, "string")
+        if "name" in names:
+            named = names.index("name")
+            arrays[named] = arrow_array(_si_names(arrays[named].to_pylist(), labels,
+                                                  si_labels), "string")
     return pa.Table.from_arrays(arrays, names=names)
+
+
+def _si_names(names, labels, si_labels):
+    """The name column of an SI table: a name made of the case's label (a base problem
+    without a [problem] name is named after its source, the label: the label's
+    ``Path.stem``, or that shortened) made of its SI label instead, shortened as a label is
+    (:func:`recopt.util.labels.shorten`); the other names as they are."""
+    from recopt.util.labels import shorten
+
+    out = []
+    for name, label, si_label in zip(names, labels, si_labels):
+        if label != si_label and name in (stem := Path(label).stem, shorten(stem)):
+            name = shorten(Path(si_label).stem)
+        out.append(name)
+    return out
 
 
 def _si_labels(labels, swept):
