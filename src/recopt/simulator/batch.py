@@ -11,6 +11,7 @@ from recopt.core import atmosphere as _atm
 from recopt.core import dynamics
 from recopt.core.dynamics import ATMOSPHERES
 from recopt.problem import ProblemError
+from recopt.simulator.inputs import check_standard_altitude
 
 __all__ = ["BatchResult", "simulate_batch", "batch_inputs"]
 
@@ -254,6 +255,7 @@ def _cases(q0, drag_areas, cutter_times, weight, gravity, final_q, density,
                            "ALT_0 [ft] is needed with the standard atmosphere")
     else:
         alt0 = column(deployment_altitude)
+        check_standard_altitude(alt0)
     return _Cases(areas=areas,
                   cut=np.asarray(cutter_times, dtype=float).reshape(cases, count - 1),
                   q0=column(q0), weight=column(weight), gravity=column(gravity),

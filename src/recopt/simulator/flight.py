@@ -27,6 +27,7 @@ from recopt.simulator.inputs import (
     DEFAULT_MACH_WARNING,
     check_design_problem,
     check_inputs,
+    check_standard_altitude,
     flight_obstacle,
 )
 from recopt.simulator.pieces import integrate, march, stop_at_ground
@@ -150,6 +151,8 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
         raise ProblemError("design", design.method, f"cannot be flown: {obstacle}",
                            design.problem.source)
     p = design.problem
+    if atmosphere == "standard":
+        check_standard_altitude(p.deployment_altitude, p.source)
     rho_of, rho_arr = _density_function(atmosphere, float(p.density))
     q_final = float(design.stages.q_disreef[-1]) if final_q is None else float(final_q)
     if q_final <= 0:

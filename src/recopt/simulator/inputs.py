@@ -9,7 +9,7 @@ from recopt.core.dynamics import ATMOSPHERES, FILL_EXPONENT_RANGE
 from recopt.problem import ProblemError
 
 __all__ = ["TRIGGERS", "FILL_DIAMETERS", "DEFAULT_MACH_WARNING", "flight_obstacle",
-           "check_design_problem", "check_inputs"]
+           "check_design_problem", "check_inputs", "check_standard_altitude"]
 
 TRIGGERS = ("time", "q")  #: what ends a reefed stage
 FILL_DIAMETERS = ("stage", "nominal")  #: which diameter D enters t_f = n D / V
@@ -112,3 +112,19 @@ def check_inputs(dive_angle, atmosphere, fill_constant, fill_exponent, trigger, 
         raise ProblemError("mach_warning", mach_warning, "a Mach number > 0")
     return theta, n, j, cd, m
 
+
+def check_standard_altitude(altitude, source=None) -> None:
+    """ProblemError if a deployment altitude [ft] (a number or an array of them) lies
+    outside the standard atmosphere's tables, where ``atmosphere="standard"`` would fly
+    on extrapolated layer formulas that soon overflow to NaN."""
+    import numpy as np
+
+    from recopt.core.atmosphere import ALTITUDE_RANGE
+
+    low, high = ALTITUDE_RANGE
+    alt = np.asarray(altitude, dtype=float)
+    outside = ~((alt >= low) & (alt <= high))
+    if np.any(outside):
+        raise ProblemError("[deployment] altitude", float(alt[outside].flat[0]),
+                           f"with the standard atmosphere along the flight, within "
+                           f"its tables' {low:,.0f} to {high:,.0f} ft", source)

@@ -8,6 +8,7 @@ import math
 from recopt.core import dynamics
 from recopt.core.atmosphere import layers_to
 from recopt.problem import ProblemError
+from recopt.simulator.inputs import check_standard_altitude
 from recopt.trajopt.constants import (
     FREE_VARIABLES,
     OBJECTIVES,
@@ -44,6 +45,8 @@ def check_args(problem, objective, free, dive_angle, atmosphere, fill_constant,
                            "the dive angle below the horizontal in (0, 90] deg (90 = vertical)")
     if atmosphere not in dynamics.ATMOSPHERES:
         raise ProblemError("--atmosphere", atmosphere, f"one of {', '.join(dynamics.ATMOSPHERES)}")
+    if atmosphere == "standard":
+        check_standard_altitude(problem.deployment_altitude, problem.source)
     if fill_constant is not None:
         try:
             n_fill = float(fill_constant)
