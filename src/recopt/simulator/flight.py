@@ -299,12 +299,16 @@ def _stage_end(flight, seq, n, last, t, clock, q_start) -> _StageEnd:
 
 
 def _deploy(flight, y, deployment_time):
-    """(pieces, state) of the flight from deployment to line stretch (payload drag only)."""
+    """(pieces, state, ground reached) of the flight from deployment to line stretch
+    (payload drag only)."""
     if deployment_time <= 0.0:
-        return [], y
+        return [], y, False
     no_canopy = _constant(0.0)
     piece = integrate(flight.flow(no_canopy), y, 0.0, deployment_time, no_canopy)
-    return [piece], piece.ys[-1].copy()
+    grounded = False
+    if flight.ground is not None:
+        piece, grounded = stop_at_ground(piece, flight.ground)
+    return [piece], piece.ys[-1].copy(), grounded
 
 
 def _fly_segments(flight, segments, y, end, hit, chunk, pieces):
@@ -347,8 +351,10 @@ def _fly_stages(flight, design, fills, y, deployment_time):
     flown, pieces = [], []
     success, message = True, "reached the final dynamic pressure"
     # line stretch after deployment: the cutters' clock starts there
-    deploy_pieces, y = _deploy(flight, y, deployment_time)
+    deploy_pieces, y, deploy_grounded = _deploy(flight, y, deployment_time)
     t = clock = deployment_time if deploy_pieces else 0.0
+    if deploy_grounded:
+        t = float(deploy_pieces[-1].ts[-1])
     prev_area = 0.0
     for n, (area, fill) in enumerate(zip(areas, fills)):
         last = n == len(areas) - 1
@@ -361,10 +367,14 @@ def _fly_stages(flight, design, fills, y, deployment_time):
                 if ta < end.time]
         segs.append((segs[-1][1] if segs else t, end.time, _constant(area)))
         stage_pieces = list(deploy_pieces) if n == 0 else []
-        y, hit, grounded = _fly_segments(flight, segs, y, end,
-                                         end.q_target is None or end.time == t,
-                                         1.25 * max(float(seq.dt[n]), 1e-2), stage_pieces)
-        failure = _stage_failure(flight, n, last, grounded, hit, end, stage_pieces)
+        if n == 0 and deploy_grounded:  # the canopy never reached line stretch
+            hit, grounded = False, True
+        else:
+            y, hit, grounded = _fly_segments(flight, segs, y, end,
+                                             end.q_target is None or end.time == t,
+                                             1.25 * max(float(seq.dt[n]), 1e-2), stage_pieces)
+        failure = _stage_failure(flight, n, last, grounded, hit, end, stage_pieces,
+                                 "line stretch" if n == 0 and deploy_grounded else None)
         flown.append(_StageFlight(y_end=y, record=dict(
             stage=n + 1, parachute=chute[n], drag_area=area,
             end_trigger="ground" if grounded else end.trigger,
@@ -410,13 +420,14 @@ def _constant(area):
     return functools.partial(steady_area, area)
 
 
-def _stage_failure(flight, n, last, grounded, hit, end, pieces):
-    """The message of a stage that reached the ground or missed its q, else None."""
+def _stage_failure(flight, n, last, grounded, hit, end, pieces, goal=None):
+    """The message of a stage that reached the ground (before ``goal``, by default q_F
+    or its cutter) or missed its q, else None."""
     if grounded:
         return Message("the system reaches the ground (altitude {h:,.0f}) in stage {n} "
                        "at t = {t:.3f} s, before {goal}: the flight stops there",
                        h=Quantity(flight.ground, "length"), n=n + 1, t=float(pieces[-1].ts[-1]),
-                       goal="q_F" if last else "its cutter fires")
+                       goal=goal or ("q_F" if last else "its cutter fires"))
     if not hit:
         return Message("stage {n} did not reach q = {q:.6g} within {horizon:g} s",
                        n=n + 1, q=Quantity(end.q_target, "pressure"), horizon=flight.horizon)
