@@ -11,8 +11,8 @@ import math
 import os
 import re
 
-__all__ = ["trajectory_figure", "envelope_figure", "binding_label", "figure_svg", "save_figure",
-           "plot_trajectories", "montecarlo_figure", "plot_montecarlo"]
+__all__ = ["trajectory_figure", "envelope_figure", "binding_label", "has_q0", "figure_svg",
+           "save_figure", "plot_trajectories", "montecarlo_figure", "plot_montecarlo"]
 
 _COLORS = ("C0", "C3", "C2", "C1", "C4", "C5", "C6")
 
@@ -171,6 +171,11 @@ _STRUCTURAL = {"final_q", "design_limit_load", "alpha", "alpha_min", "increasing
 _MARKERS = ("o", "^", "s", "D", "v", "P", "X", "*")
 
 
+def has_q0(q0) -> bool:
+    """True if an envelope point has a q0: else its binding column says why not."""
+    return q0 is not None and math.isfinite(q0)
+
+
 def binding_label(names: str) -> str:
     """What binds at an envelope point, from its comma list of constraint names.
 
@@ -210,9 +215,11 @@ def _binding_markers(groups) -> dict:
     bindings = []
     for rows in groups.values():
         for r in rows:
-            for key in ("equal_alpha_binding", "optimal_binding"):
-                b = binding_label(r.get(key) or "")
-                if r.get(key) is not None and b not in bindings and b != "-":
+            for prefix in ("equal_alpha", "optimal"):
+                if not has_q0(r.get(f"{prefix}_q0")):
+                    continue  # its binding column holds why the point has no q0
+                b = binding_label(r.get(f"{prefix}_binding") or "")
+                if r.get(f"{prefix}_binding") is not None and b not in bindings and b != "-":
                     bindings.append(b)
     return {b: _MARKERS[i % len(_MARKERS)] for i, b in enumerate(bindings)}
 

@@ -178,14 +178,19 @@ def _opening_forces(design, units):
 
 def _envelope(problem, over, units):
     from recopt.batch.envelope import envelope
-    from recopt.output.plots import binding_label, envelope_figure, figure_svg
+    from recopt.output.plots import binding_label, envelope_figure, figure_svg, has_q0
+
+    def binding(r, prefix):
+        text = r.get(f"{prefix}_binding") or ""
+        # a point with no q0 holds the reason, a sentence, where the binding names are
+        return binding_label(text) if has_q0(r.get(f"{prefix}_q0")) else text or "-"
 
     res = envelope(problem, over).in_units(units)
     key = res.keys[0]
     rows = [{"x": _fmt(r[key], 0), "equal": _fmt(r["equal_alpha_q0"]),
-             "equal_binding": binding_label(r.get("equal_alpha_binding") or ""),
+             "equal_binding": binding(r, "equal_alpha"),
              "optimal": _fmt(r.get("optimal_q0")),
-             "optimal_binding": binding_label(r.get("optimal_binding") or "")}
+             "optimal_binding": binding(r, "optimal")}
             for r in res.rows]
     from recopt.batch.envelope import axis_label
     from recopt.units import label, text
