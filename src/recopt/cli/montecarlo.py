@@ -320,8 +320,9 @@ def render(problem, r, units="report") -> str:
                  "final_altitude": "final altitude >= ALT_F", "max_time": "total time <= t_F"}
         for name, lim in d["limits"].items():
             p, ci = _p(lim["p_exceed"], lim["p_exceed_ci"])
-            lines.append(f"  {names.get(name, name)} ({lim['limit']:,.6g}): violated in {p} "
-                         f"of samples, 95 % CI {ci}")
+            lines.append(f"  {names.get(name, name)} ({lim['limit']:,.6g} "
+                         f"{label(_KINDS[name], units)}): violated in {p} of samples, "
+                         f"95 % CI {ci}")
     if r.not_reached:
         lines.append(f"  {r.not_reached:,} sample(s) never reach the end q: the last open stage's "
                      "terminal q is above it (counted as violating every limit of the end state)")
