@@ -1,7 +1,9 @@
 """Walkthrough: every number a review reads in the text output carries its unit.
 
-Found reading ``recopt montecarlo`` as a design reviewer: its limits read "final q <=
-q_F (50)" and "altitude loss <= z_N max (7,000)", with no unit, in either unit system.
+Found reading ``recopt montecarlo`` and ``recopt optimize --model trajectory`` as a
+design reviewer: the Monte Carlo's limits read "final q <= q_F (50)" and "altitude loss
+<= z_N max (7,000)", and the trajectory optimizer's constraint table "opening load,
+stage 1   16,800   16,800", with no unit, in either unit system.
 """
 
 import re
@@ -24,3 +26,16 @@ def test_the_monte_carlo_limits_carry_their_units(units):
     assert re.match(rf"  final q <= q_F \([\d,.]+ {want['final q']}\): violated", limits[0])
     for line in limits[1:]:
         assert re.match(rf"  .* \([\d,.]+ {want['altitude']}\): violated", line), line
+
+
+def test_the_trajectory_optimizers_constraints_carry_their_units():
+    done = cli("optimize", RPV, "--model", "trajectory", "--objective", "q0", "--no-check",
+               "--units", "si")
+    assert done.returncode == 0, done.stderr
+    table = done.stdout[done.stdout.index("constraints on the re-flight"):].split("\n\n")[0]
+    rows = {line[:40].strip(): line[40:].split() for line in table.splitlines()[1:]}
+    assert rows["opening load, stage 1"][2] == "N"
+    assert rows["final q"][2] == "Pa"
+    assert rows["cutter delay, parachute 1"][2] == "s"
+    assert rows["altitude loss"][2] == "m"
+    assert rows["DAR, parachute stage 1"][2] == "-"

@@ -107,13 +107,13 @@ def render_trajectory(result, units: str = "report") -> str:
             f"{k + 1:>5} {m:>5} {s['drag_area']:>10.2f} {_fmt(s['alpha'], 4):>7} "
             f"{s['q_start']:>9.2f} {s['q_end']:>9.2f} {s['load']:>9,.0f} {s['dt']:>7.2f} "
             f"{s['t']:>7.2f} {s['dz']:>8,.0f} {s['z']:>8,.0f}")
-    lines += ["", "constraints on the re-flight (value, limit, margin):"]
+    lines += ["", "constraints on the re-flight (value, limit, unit, margin):"]
     for c in d["constraints"]:
         if c["value"] is None or c["margin"] is None:
             lines.append(f"  {c['name']:<38} {c.get('reason', 'no value')}")
             continue
         lines.append(f"  {c['name']:<38} {c['value']:>12,.6g} {c['limit']:>12,.6g} "
-                     f"{100 * c['margin']:>+9.4f} %")
+                     f"{label(c['kind'], units):<4} {100 * c['margin']:>+9.4f} %")
     v = d["verification"]
     lines += ["",
               f"re-flight: altitude loss {_fmt(v['altitude_loss'], 1)} {ll}, total time "
