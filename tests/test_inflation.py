@@ -471,7 +471,7 @@ def test_alpha_root_with_shock_factor_per_stage_is_the_plain_bisection():
         assert design(p).stages.alpha[0] == plain
 
 
-@pytest.mark.parametrize("n", [45, 55, 80])
+@pytest.mark.parametrize("n", [45, 55, pytest.param(80, marks=pytest.mark.slow)])
 def test_low_g_long_fills_settle_on_their_own_loads(n):
     # low g with long fills (n = 45..80): the fixed point exists and is isolated (a
     # Newton solve with a finite-difference Jacobian finds it, its J - I nonsingular);

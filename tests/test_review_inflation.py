@@ -98,7 +98,7 @@ def _rpv_fill(fill_time):
 
 
 @pytest.mark.parametrize("fill_time", [
-    10.0, 30.0, pytest.param(100.0, marks=pytest.mark.slow),
+    10.0, pytest.param(30.0, marks=pytest.mark.slow), pytest.param(100.0, marks=pytest.mark.slow),
     # the longest fill of this canopy that is marched (more is refused, below)
     pytest.param(marching.longest(100.0, 1.0, RPV_FLIGHT), marks=pytest.mark.slow)])
 def test_long_fill_keeps_the_stated_accuracy(fill_time):
@@ -107,6 +107,7 @@ def test_long_fill_keeps_the_stated_accuracy(fill_time):
     assert load == pytest.approx(ref, rel=1e-7), f"expected {ref:.10g} within 1e-7, got {load:.10g}"
 
 
+@pytest.mark.slow
 def test_long_ramp_down_keeps_the_stated_accuracy():
     # the ramp-down after a 1.3 over-inflation, 40 s long (g t_k / V_t = 6.9 at C_k S_n)
     case = dict(speed=RPV_SPEED, previous=0.0, steady=100.0, fill_time=0.5, exponent=1.0,
@@ -140,6 +141,7 @@ def test_problem_with_a_fill_too_long_is_bad_input():
     assert "a shorter one is allowed" in lines[0], lines
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("exponent", [0.1, 9.791, 10.0])
 def test_fill_exponents_far_from_one_keep_the_stated_accuracy(exponent):
     # the drag area's sigma^(p-1+pj) of degree 9-10: on 24 steps Simpson's rule of the steps
