@@ -70,15 +70,34 @@ def _whole(value, minimum: int) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and value >= minimum
 
 
+#: the [inflation] keys' kinds whose values the problem reader takes as strings with units
+#: (recopt.inflation.model; the line stiffness takes a bare number), and the unit kind of each
+_INFLATION_QUANTITIES = {"time": "time", "force": "force", "area": "area",
+                         "velocity": "velocity", "diameters": "length"}
+
+
+def _quantity_kind(name):
+    """The unit kind (recopt.units.REPORT_UNITS) in which a string value of the sweep key
+    ``name`` is read ("3 km"), or None for a key without one."""
+    from recopt.units import REPORT_UNITS
+
+    table, _, key = name.partition(".")
+    kind = SCHEMA.get(table, {}).get(key, ("",))[0]
+    if kind == "inflation":
+        from recopt.inflation.model import INFLATION_KEYS
+
+        kind = _INFLATION_QUANTITIES.get(INFLATION_KEYS[key][0])
+    return kind if kind in REPORT_UNITS else None
+
+
 def _number(name, spec, field_, source):
     """A bound of a sweep key: a number in the report's unit, or a string with units
     ("3 km") read in the unit kind of the key (converted to the report's unit)."""
-    from recopt.units import REPORT_UNITS, UnitError, parse_quantity
+    from recopt.units import UnitError, parse_quantity
 
     v = spec.get(field_) if isinstance(spec, dict) else None
-    table, _, key = name.partition(".")
-    kind = SCHEMA.get(table, {}).get(key, ("",))[0]
-    if isinstance(v, str) and kind in REPORT_UNITS:
+    kind = _quantity_kind(name)
+    if isinstance(v, str) and kind is not None:
         try:
             v = parse_quantity(v, kind)
         except UnitError as exc:
@@ -97,11 +116,10 @@ def _quantities(name, values, source) -> list:
     Read here, the table's column of the key holds numbers in the report's unit (converted
     by --units si with the others), as it does for a linspace.
     """
-    from recopt.units import REPORT_UNITS, UnitError, parse_quantity
+    from recopt.units import UnitError, parse_quantity
 
-    table, _, key = name.partition(".")
-    kind = SCHEMA.get(table, {}).get(key, ("",))[0]
-    if kind not in REPORT_UNITS:
+    kind = _quantity_kind(name)
+    if kind is None:
         return list(values)
     out = []
     for v in values:
