@@ -55,9 +55,17 @@ def _scaled_q0(d: Design) -> list:
     for c in d.constraints:
         if c.name in scalable and not c.met and is_finite(c.value) and c.value > 0:
             q_max = d.q0 * (c.limit / c.value) ** (1.0 / scalable[c.name])
-            out.append(Message("{description}: with the same alphas, q0 at most {q0:.1f} "
-                               "meets it (time scales as sqrt(q0), altitude as q0)",
-                               description=c.description, q0=Quantity(q_max, "pressure")))
+            if q_max > p.final_q:
+                out.append(Message("{description}: with the same alphas, q0 at most {q0:.1f} "
+                                   "meets it (time scales as sqrt(q0), altitude as q0)",
+                                   description=c.description, q0=Quantity(q_max, "pressure")))
+            else:  # a q0 at or below q_F is no deployment the problem allows
+                out.append(Message("{description}: with the same alphas no q0 above q_F = "
+                                   "{q_f:g} meets it (it would take q0 at most {q0:.1f}: time "
+                                   "scales as sqrt(q0), altitude as q0); other alphas or more "
+                                   "stages", description=c.description,
+                                   q_f=Quantity(p.final_q, "pressure"),
+                                   q0=Quantity(q_max, "pressure")))
     return out
 
 def _payload_stall(d: Design) -> list:
