@@ -357,7 +357,8 @@ def montecarlo_figure(result, title: str | None = None, units: str = "report"):
             ax.axvline(nominal, color="0.2", ls="--", lw=1.0, label="nominal")
         st = result.stages[k]
         p = st["p_exceed"]
-        ax.set_title(f"stage {k + 1}: P(load > DLL) = {p:.4g}" if p is not None
+        # the percentage the text prints, so that a near-certain exceedance does not read 1
+        ax.set_title(f"stage {k + 1}: P(load > DLL) = {p:.4%}" if p is not None
                      else f"stage {k + 1}", fontsize=9)
         ax.set_xlabel(f"opening load [{force}]")
         ax.grid(True, alpha=0.3)
