@@ -252,6 +252,13 @@ def run(args) -> int:
     if args.compare_dive_angles and args.compare_atmospheres:
         raise ProblemError("--compare-dive-angles/--compare-atmospheres", "both",
                            "one comparison at a time")
+    # the comparison sets what the single option would: given both, one would be ignored
+    if args.compare_dive_angles is not None and args.dive_angle != 90.0:
+        raise ProblemError("--dive-angle", args.dive_angle, "not with --compare-dive-angles, "
+                           "which gives every dive angle flown")
+    if args.compare_atmospheres and args.atmosphere != "constant":
+        raise ProblemError("--atmosphere", args.atmosphere, "not with --compare-atmospheres, "
+                           "which flies both")
     design, opt = _design(args, problem)
     refusal = _refusal(args, problem, design, opt)
     if refusal is not None:
