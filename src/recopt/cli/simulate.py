@@ -307,22 +307,10 @@ def _refusal(args, problem, design, opt) -> str | None:
 
 def _simulator_extras(args, problem) -> dict:
     """The simulator's keyword arguments that apply only to some problems or flags."""
-    from recopt.problem import ProblemError
+    from recopt.simulator.inputs import inflation_setting
 
     extra = {} if args.drag_coefficient is None else {"drag_coefficient": args.drag_coefficient}
-    if problem.inflation is not None:
-        if args.fill_constant is not None:
-            raise ProblemError("--fill-constant", args.fill_constant,
-                               "this problem has an [inflation] table, which the simulator "
-                               "flies; change the fill there (--set inflation.fill_constant=N)")
-        extra["inflation"] = True
-    if args.fill_exponent != 1.0 and (problem.inflation is not None
-                                      or args.fill_constant is None):
-        # it shapes a fill that the simulator would not fly: it would be ignored
-        raise ProblemError("--fill-exponent", args.fill_exponent,
-                           "this problem has an [inflation] table: change the fill there "
-                           "(--set inflation.fill_exponent=J)" if problem.inflation is not None
-                           else "needs --fill-constant N (without it the drag areas are steps)")
+    extra.update(inflation_setting(problem, args.fill_constant, args.fill_exponent))
     return extra
 
 

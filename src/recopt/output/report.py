@@ -146,11 +146,15 @@ def _flight(design, settings, units):
 
     from recopt.output.plots import figure_svg, trajectory_figure
     from recopt.simulator import simulate
+    from recopt.simulator.inputs import inflation_setting
     from recopt.units import text
 
+    fills = inflation_setting(design.problem, settings.get("fill_constant"),
+                              settings.get("fill_exponent", 1.0),
+                              ("--simulate fill_constant", "--simulate fill_exponent"))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        flight = simulate(design, **settings)
+        flight = simulate(design, **settings, **fills)
     fig = trajectory_figure(flight, units, speed=True)
     events = [{"stage": s.stage, "trigger": s.end_trigger,
                "t": f"{s.t_end:.3f}", "altitude": _quantity(s.altitude_end, "length", units, 0),
@@ -161,9 +165,15 @@ def _flight(design, settings, units):
     return {"svg": figure_svg(fig), "events": events, "success": flight.success,
             "message": text(flight.message, units),
             "warnings": [text(w, units) for w in flight.warnings],
-            "settings": ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
-                                  for k, v in flight.settings.items()
+            "settings": ", ".join(_setting(k, v) for k, v in flight.settings.items()
                                   if v is not None and k != "final_q")}
+
+
+def _setting(key, value) -> str:
+    """One setting of the simulated flight."""
+    if key == "inflation":  # the model's parameters are the inputs' and the chart's
+        return "the fills of the problem's [inflation] table"
+    return f"{key} = {value:g}" if isinstance(value, float) else f"{key} = {value}"
 
 
 def _opening_forces(design, units):

@@ -9,7 +9,8 @@ from recopt.core.dynamics import ATMOSPHERES, FILL_EXPONENT_RANGE
 from recopt.problem import ProblemError
 
 __all__ = ["TRIGGERS", "FILL_DIAMETERS", "DEFAULT_MACH_WARNING", "flight_obstacle",
-           "check_design_problem", "check_inputs", "check_standard_altitude"]
+           "check_design_problem", "check_inputs", "check_standard_altitude",
+           "inflation_setting"]
 
 TRIGGERS = ("time", "q")  #: what ends a reefed stage
 FILL_DIAMETERS = ("stage", "nominal")  #: which diameter D enters t_f = n D / V
@@ -128,3 +129,25 @@ def check_standard_altitude(altitude, source=None) -> None:
         raise ProblemError("[deployment] altitude", float(alt[outside].flat[0]),
                            f"with the standard atmosphere along the flight, within "
                            f"its tables' {low:,.0f} to {high:,.0f} ft", source)
+
+
+def inflation_setting(problem, fill_constant=None, fill_exponent=1.0,
+                      keys=("--fill-constant", "--fill-exponent")) -> dict:
+    """The simulator's ``inflation`` argument for a problem's flight: ``{"inflation":
+    True}`` where the problem has an ``[inflation]`` table, whose fills the simulator
+    then flies (as its design was timed), else ``{}``.
+
+    ProblemError, naming ``keys`` (the fill constant's, the exponent's), for a fill the
+    flight would ignore: a fill constant beside an ``[inflation]`` table, or an exponent
+    other than 1 without a fill constant of its own.
+    """
+    if problem.inflation is not None and fill_constant is not None:
+        raise ProblemError(keys[0], fill_constant,
+                           "this problem has an [inflation] table, which the simulator "
+                           "flies; change the fill there (--set inflation.fill_constant=N)")
+    if fill_exponent != 1.0 and (problem.inflation is not None or fill_constant is None):
+        raise ProblemError(keys[1], fill_exponent,
+                           "this problem has an [inflation] table: change the fill there "
+                           "(--set inflation.fill_exponent=J)" if problem.inflation is not None
+                           else f"needs {keys[0]} N (without it the drag areas are steps)")
+    return {} if problem.inflation is None else {"inflation": True}
