@@ -41,6 +41,8 @@ def test_the_reports_flight_is_the_simulators_with_the_fills(tmp_path):
     want = [(round(s.t_end, 3), round(s.q_end, 2)) for s in flight.stages]
     assert _events(page) == want
     assert want[0][1] == 207.65  # the design's own disreef q, met by the fills' timeline
+    # every setting that has a unit says it (was: "dive_angle = 90", "deployment_time = 0")
+    assert "dive_angle = 90 deg," in page and "deployment_time = 0 s)" in page
 
 
 @pytest.mark.parametrize("setting,key", [

@@ -170,10 +170,11 @@ def _flight(design, settings, units):
 
 
 def _setting(key, value) -> str:
-    """One setting of the simulated flight."""
+    """One setting of the simulated flight, with its unit."""
     if key == "inflation":  # the model's parameters are the inputs' and the chart's
         return "the fills of the problem's [inflation] table"
-    return f"{key} = {value:g}" if isinstance(value, float) else f"{key} = {value}"
+    unit = {"dive_angle": " deg", "deployment_time": " s"}.get(key, "")
+    return f"{key} = {value:g}{unit}" if isinstance(value, float) else f"{key} = {value}{unit}"
 
 
 def _opening_forces(design, units):
