@@ -396,10 +396,14 @@ def render(results, units="report", which="baseline") -> str:
                    f"X_S q CDS [{L['force']}]", "peak g", "Mach max"]
         rows = []
         s = d.stages
+        # the design's times count from line stretch (the cutters' clock), the flight's
+        # from deployment: the closed form's are shown from deployment too, side by side
+        t_stretch = r.settings.get("deployment_time") or 0.0
         for st in r.stages:
             n = st.stage - 1
             rows.append([str(st.stage), st.end_trigger, f"{c(st.t_end, 'time'):.3f}",
-                         f"{c(s.t[n], 'time'):.3f}", f"{c(st.altitude_end, 'length'):,.0f}",
+                         f"{c(s.t[n] + t_stretch, 'time'):.3f}",
+                         f"{c(st.altitude_end, 'length'):,.0f}",
                          f"{c(st.altitude_loss, 'length'):,.1f}", f"{c(s.z[n], 'length'):,.1f}",
                          f"{c(st.q_end, 'pressure'):.2f}", f"{c(s.q_disreef[n], 'pressure'):.2f}",
                          f"{c(st.peak_load, 'force'):,.0f}", f"{c(st.assumed_load, 'force'):,.0f}",
@@ -410,7 +414,8 @@ def render(results, units="report", which="baseline") -> str:
                    f"{c(r.final_q, 'pressure'):.2f} {L['pressure']}, altitude = "
                    f"{c(r.final_altitude, 'length'):,.0f} {L['length']}, downrange = "
                    f"{c(r.stages[-1].downrange_end, 'length'):,.0f} {L['length']}  "
-                   f"(closed form: t_N = {c(d.total_time, 'time'):.3f} {L['time']}, z_N = "
+                   f"(closed form: t_N = {c(d.total_time + t_stretch, 'time'):.3f} "
+                   f"{L['time']}{' from deployment' if t_stretch else ''}, z_N = "
                    f"{c(d.altitude_loss, 'length'):,.1f} {L['length']})")
         dll = p.design_limit_load
         loads = r.stage_loads()
