@@ -133,6 +133,13 @@ def run(args) -> int:
     if args.weights is not None and args.objective != "weighted":
         # they weigh nothing else: the optimum would be the other objective's, unweighted
         raise ProblemError("--weights", args.weights, "only with --objective weighted")
+    if args.robust is None:
+        # they set up the robust search's Monte Carlo: without --robust they would be ignored
+        for flag, value, unset in (("--dispersions", args.dispersions, None),
+                                   ("--robust-samples", args.robust_samples, None),
+                                   ("--seed", args.seed, 0)):
+            if value != unset:
+                raise ProblemError(flag, value, "only with --robust P")
     if args.robust is not None and args.model == "trajectory":
         from recopt.cli.montecarlo import run_robust
 
