@@ -21,3 +21,17 @@ def test_a_robust_option_without_robust_is_bad_input(flag, value):
     assert done.returncode == 2 and done.stdout == ""
     line, = done.stderr.strip().splitlines()
     assert line.startswith(f"recopt: error: {flag} = ") and "only with --robust P" in line
+
+
+def test_the_help_of_free_names_every_variable_of_the_trajectory_model():
+    # was: "--free alpha,drag_area,q0 ... default alpha" only, while --model trajectory
+    # takes drag_area, cutter_time and q0 (README's synopsis names cutter_time)
+    from recopt.trajopt.constants import FREE_VARIABLES
+
+    done = cli("optimize", "--help")
+    assert done.returncode == 0
+    text = " ".join(done.stdout.split())
+    start = text.index("--free alpha,drag_area,q0 decision")
+    free = text[start:text.index("--stages N|auto operating")]
+    for name in FREE_VARIABLES:
+        assert name in free, (name, free)

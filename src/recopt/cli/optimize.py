@@ -56,7 +56,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--free", default="alpha", metavar="alpha,drag_area,q0",
                    help="decision variables: alpha (always), drag_area (each stage's drag "
                         "area, at most the load-limited one; the existing final canopy stays "
-                        "fixed), q0 (always for --objective q0); default alpha")
+                        "fixed), q0 (always for --objective q0); default alpha. With --model "
+                        "trajectory: drag_area, cutter_time (each reefing cutter's delay) and "
+                        "q0; default drag_area,cutter_time")
     p.add_argument("--stages", default=None, metavar="N|auto",
                    help="operating stages N, or 'auto': every N from the fewest that reach "
                         "q_F up to max_operating_stages (or 10), with the ideal N -> infinity "
