@@ -70,12 +70,6 @@ def _whole(value, minimum: int) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and value >= minimum
 
 
-#: the [inflation] keys' kinds whose values the problem reader takes as strings with units
-#: (recopt.inflation.model; the line stiffness takes a bare number), and the unit kind of each
-_INFLATION_QUANTITIES = {"time": "time", "force": "force", "area": "area",
-                         "velocity": "velocity", "diameters": "length"}
-
-
 def _quantity_kind(name):
     """The unit kind (recopt.units.REPORT_UNITS) in which a string value of the sweep key
     ``name`` is read ("3 km"), or None for a key without one."""
@@ -83,10 +77,13 @@ def _quantity_kind(name):
 
     table, _, key = name.partition(".")
     kind = SCHEMA.get(table, {}).get(key, ("",))[0]
-    if kind == "inflation":
+    if kind == "inflation":  # the [inflation] table's own kinds (recopt.inflation.model)
         from recopt.inflation.model import INFLATION_KEYS
 
-        kind = _INFLATION_QUANTITIES.get(INFLATION_KEYS[key][0])
+        kind = INFLATION_KEYS[key][0]
+        if kind == "stiffness":  # a bare number in lbf/ft there, not a string with units
+            return None
+        kind = "length" if kind == "diameters" else kind
     return kind if kind in REPORT_UNITS else None
 
 
