@@ -62,7 +62,13 @@ def _stages(args):
         return None
     if args.stages == "auto":
         raise ProblemError("--stages", "auto", "one N with --model trajectory (a whole number)")
-    n = int(args.stages)
+    try:
+        n = int(args.stages)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ProblemError("--stages", args.stages, "a whole number >= 1 with --model "
+                           "trajectory")
     if n > MAX_OPERATING_STAGES:
         raise ProblemError("--stages", n, f"at most {MAX_OPERATING_STAGES} operating stages")
     return n
