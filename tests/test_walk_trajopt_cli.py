@@ -1,7 +1,10 @@
 """Walkthrough: ``recopt optimize --model trajectory`` on inputs outside the examples.
 
 Found by mutating the flags of docs/trajectory.md's examples:
-``--stages abc`` stopped with "internal error (ValueError: invalid literal for int()".
+``--stages abc`` stopped with "internal error (ValueError: invalid literal for int()",
+and an optimum whose solve stopped with no flown stages (``--fill-constant 1e9``: IPOPT's
+Invalid_Number_Detected) stopped with "internal error (TypeError: unsupported format
+string passed to NoneType.__format__)" while printing its stage table.
 """
 
 import pytest
@@ -18,3 +21,14 @@ def test_stages_that_are_no_whole_number_are_bad_input(stages):
     assert done.returncode == 2 and done.stdout == ""
     line, = done.stderr.strip().splitlines()
     assert f"--stages = '{stages}'" in line and "whole number" in line
+
+
+@pytest.mark.slow  # a trajectory NLP built and three starts: about 1 CPU-s
+def test_a_solve_that_stops_with_no_flown_stages_prints_its_table():
+    done = cli("optimize", RPV, "--model", "trajectory", "--objective", "q0",
+               "--fill-constant", "1e9")
+    assert done.returncode == 1, done.stderr  # not converged: an answer, not a crash
+    assert "internal error" not in done.stderr
+    assert "status: not_converged" in done.stdout
+    table = done.stdout[done.stdout.index("stage chute"):].split("\n\n")[0]
+    assert " - " in table  # the values the stopped solve has not flown

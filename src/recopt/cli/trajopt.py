@@ -109,10 +109,11 @@ def render_trajectory(result, units: str = "report") -> str:
         f"{ll:>8} {ll:>8}",
     ]
     for k, (s, m) in enumerate(zip(d["stages"], d["parachute"])):
+        # a point where the solver stopped may have no flown value: "-", as in _fmt
         lines.append(
-            f"{k + 1:>5} {m:>5} {s['drag_area']:>10.2f} {_fmt(s['alpha'], 4):>7} "
-            f"{s['q_start']:>9.2f} {s['q_end']:>9.2f} {s['load']:>9,.0f} {s['dt']:>7.2f} "
-            f"{s['t']:>7.2f} {s['dz']:>8,.0f} {s['z']:>8,.0f}")
+            f"{k + 1:>5} {m:>5} {_fmt(s['drag_area']):>10} {_fmt(s['alpha'], 4):>7} "
+            f"{_fmt(s['q_start']):>9} {_fmt(s['q_end']):>9} {_fmt(s['load'], 0):>9} "
+            f"{_fmt(s['dt']):>7} {_fmt(s['t']):>7} {_fmt(s['dz'], 0):>8} {_fmt(s['z'], 0):>8}")
     lines += ["", "constraints on the re-flight (value, limit, unit, margin):"]
     for c in d["constraints"]:
         if c["value"] is None or c["margin"] is None:
