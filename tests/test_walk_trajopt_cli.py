@@ -32,3 +32,17 @@ def test_a_solve_that_stops_with_no_flown_stages_prints_its_table():
     assert "status: not_converged" in done.stdout
     table = done.stdout[done.stdout.index("stage chute"):].split("\n\n")[0]
     assert " - " in table  # the values the stopped solve has not flown
+
+
+@pytest.mark.parametrize("extra,why", [
+    ((), "without it the drag areas are steps"),
+    (("--set", "inflation.fill_constant=8"), "[inflation] table's fills have their own"),
+])
+def test_a_fill_exponent_without_a_fill_constant_is_bad_input(extra, why):
+    # was: accepted and ignored, the optimum flown with step drag (or the [inflation]
+    # fills), exit 0, as if the exponent had shaped it
+    done = cli("optimize", RPV, "--model", "trajectory", "--objective", "q0",
+               "--fill-exponent", "2", *extra)
+    assert done.returncode == 2 and done.stdout == ""
+    line, = done.stderr.strip().splitlines()
+    assert "--fill-exponent = 2" in line and why in line

@@ -63,6 +63,12 @@ def check_args(problem, objective, free, dive_angle, atmosphere, fill_constant,
     if not (math.isfinite(j_fill) and low <= j_fill <= high):
         raise ProblemError("--fill-exponent", fill_exponent,
                            f"the exponent j of (t/t_f)^j, in [{low:g}, {high:g}]")
+    if j_fill != 1.0 and fill_constant is None:
+        # it shapes the --fill-constant fill only: without one it would be ignored
+        raise ProblemError("--fill-exponent", fill_exponent, "needs --fill-constant N ("
+                           + ("the [inflation] table's fills have their own fill_exponent)"
+                              if problem.inflation is not None else
+                              "without it the drag areas are steps)"))
     return free, theta
 
 
