@@ -8,6 +8,7 @@ leaves the subsonic regime.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -19,8 +20,14 @@ import numpy as np
 #: optimizers' re-evaluations judge their constraints
 LOAD_RTOL = 1e-6
 
-__all__ = ["MachWarning", "StageResult", "HISTORY_COLUMNS", "SimulationResult", "LOAD_RTOL"]
+__all__ = ["MachWarning", "StageResult", "HISTORY_COLUMNS", "SimulationResult", "LOAD_RTOL",
+           "largest"]
 
+
+def largest(a: float, b: float) -> float:
+    """The larger of two Mach numbers, NaN if either is: where the standard atmosphere
+    gives no speed of sound (outside its tables) the Mach number is unknown."""
+    return math.nan if math.isnan(a) or math.isnan(b) else max(a, b)
 
 class MachWarning(UserWarning):
     """The trajectory leaves the subsonic regime the report's technique assumes."""
@@ -164,7 +171,7 @@ class SimulationResult:
     @property
     def mach_max(self) -> float:
         """Largest Mach number of the trajectory. [-]"""
-        return max(s.mach_max for s in self.stages)
+        return functools.reduce(largest, (s.mach_max for s in self.stages))
 
     @property
     def peak_load(self) -> float:

@@ -3,6 +3,7 @@ and the warnings (Mach, DLL, ground, ALT_F) of a simulated trajectory."""
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -10,7 +11,7 @@ import numpy as np
 from recopt.core import atmosphere as _atm
 from recopt.core import dynamics
 from recopt.simulator.flow import root
-from recopt.simulator.results import LOAD_RTOL, MachWarning
+from recopt.simulator.results import LOAD_RTOL, MachWarning, largest
 from recopt.units import Message, Quantity
 
 __all__ = ["samples", "sample_all", "stage_peaks", "histories", "warn"]
@@ -70,7 +71,7 @@ def stage_peaks(stage_pieces, payload, rho_arr, y_end, area):
                 best_f = max(best_f, f)
             else:
                 best_c = max(best_c, f)
-        best_m = max(best_m, float(np.max(mach)))
+        best_m = largest(best_m, float(np.max(mach)))
     if not any(len(pc.ts) > 1 for pc in stage_pieces):
         rho = float(rho_arr(y_end[1]))
         q_end = float(dynamics.dynamic_pressure(rho, y_end[2]))
@@ -125,7 +126,14 @@ def histories(pieces, payload, rho_arr):
 
 def warn(result, mach_limit, problem):
     mach = result.mach_max
-    if mach > mach_limit:
+    if math.isnan(mach):
+        low, high = _atm.ALTITUDE_RANGE
+        text = Message("the Mach number is unknown: the flight leaves the standard "
+                       "atmosphere's tables ({low:,.0f} to {high:,.0f}), whose speed of sound "
+                       "it takes", low=Quantity(low, "length"), high=Quantity(high, "length"))
+        result.warnings.append(text)
+        warnings.warn(str(text), MachWarning, stacklevel=3)
+    elif mach > mach_limit:
         worst = max(result.stages, key=lambda s: s.mach_max)
         sup = " (supersonic)" if mach > 1.0 else ""
         text = (f"Mach {mach:.3f}{sup} exceeds {mach_limit:g} (stage {worst.stage}): the report's "
