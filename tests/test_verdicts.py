@@ -73,6 +73,27 @@ def test_payload_drag_at_dll_with_dar_limited_areas_is_infeasible_with_the_reaso
     assert any(c.name == "drag_area" and c.stage == 1 and not c.met for c in d.constraints)
     assert any("payload's drag alone exceeds the DLL" in x for x in d.diagnosis)
 
+def test_a_payload_drag_too_small_to_count_its_stages_is_refused_as_no_deceleration():
+    # found by test_verdict_property (hypothesis): W_T X_S = DLL exactly, where only the
+    # payload's drag decelerates, 1/q_n = 1/q_0 + n s, s = (C_D S)_M/S (X_S - 1) / (W_T X_S);
+    # with 2.2e-311 ft^2 the count (1/q_F - 1/q_0) / s = 0.09 / 7.3e-315 overflows to inf,
+    # which was taken for a stall at q = 0 below q_F: a design without stages, "feasible".
+    # It is refused as a payload drag of 0 (or one whose s underflows to 0) is.
+    data = {"deployment": {"dynamic_pressure": 100.0, "weight": 1000.0, "altitude": 10000.0},
+            "final": {"dynamic_pressure": 10.0},
+            "limits": {"design_limit_load": 1500.0},
+            "atmosphere": {"density": 0.002, "gravity": 32.2}}
+    for area in (0.0, 5e-324, 2.2e-311):
+        data["parachute"] = {"shock_factor": 1.5, "payload_drag_area": area}
+        with pytest.raises(ProblemError, match="W_T X_S = 1500 lbf is not below DLL"):
+            design(problem_from_dict(data, source="test"))
+    # 1e-300 ft^2 decelerates by a count a float holds, 0.09 / 3.3e-304 = 2.7e302 stages
+    data["parachute"]["payload_drag_area"] = 1e-300
+    d = design(problem_from_dict(data, source="test"))
+    assert not d.feasible and d.operating_stages == 0
+    assert d.minimum_stages == pytest.approx(0.09 / (1e-300 * 0.5 / 1500), rel=1e-12)
+
+
 def test_a_zero_drag_area_is_not_a_stage():
     # q0 (C_D S)_M/S = DLL exactly: area 0, which the strict '>' refuses
     p = crew(**{"parachute.payload_drag_area": 10, "design.drag_areas": "load"})

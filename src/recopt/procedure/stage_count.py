@@ -39,12 +39,27 @@ def check_deceleration(problem: Problem) -> None:
     naming it). Without either no stage of any drag area decelerates within the DLL, so no
     design or optimizer has anything to try."""
     p = problem
-    if not is_finite(staging.stall_q(p.weight, p.design_limit_load, p.max_shock_factor,
-                                     p.payload_drag_area)):
-        raise ProblemError("[limits] design_limit_load", p.design_limit_load,
-                           f"W_T X_S = {p.weight * p.max_shock_factor:g} lbf is not below DLL:"
-                           " no load-limited stage can decelerate; DLL must exceed W_T X_S",
-                           p.source)
+    if _decelerates(p):
+        return
+    why = "" if p.payload_drag_area == 0.0 else (
+        f" (the payload's drag, {p.payload_drag_area:g} ft^2, slows them by too little for "
+        "any number of stages to reach q_F)")
+    raise ProblemError("[limits] design_limit_load", p.design_limit_load,
+                       f"W_T X_S = {p.weight * p.max_shock_factor:g} lbf is not below DLL:"
+                       f" no load-limited stage can decelerate{why}; DLL must exceed W_T X_S",
+                       p.source)
+
+
+def _decelerates(p: Problem) -> bool:
+    """False where load-limited stages make no progress: W_T X_S >= DLL without payload
+    drag, or at W_T X_S = DLL a payload drag so small that the count of stages from q0 to
+    q_F (1/q_n = 1/q_0 + n s) is beyond any float, as when s underflows to 0."""
+    xs = p.max_shock_factor
+    q_stall = staging.stall_q(p.weight, p.design_limit_load, xs, p.payload_drag_area)
+    if not is_finite(q_stall):
+        return False
+    return q_stall >= p.final_q or is_finite(staging.load_limited_stage_count(
+        p.deployment_q, p.final_q, p.weight, p.design_limit_load, xs, p.payload_drag_area))
 
 
 def minimum_operating_stages(problem: Problem) -> tuple:
@@ -60,7 +75,7 @@ def minimum_operating_stages(problem: Problem) -> tuple:
     """
     p = problem
     xs = p.max_shock_factor
-    if not is_finite(staging.stall_q(p.weight, p.design_limit_load, xs, p.payload_drag_area)):
+    if not _decelerates(p):
         return math.inf, 0, "W_T X_S >= DLL: no load-limited stage decelerates"
     n_real = float(staging.load_limited_stage_count(p.deployment_q, p.final_q, p.weight,
                                                     p.design_limit_load, xs,
