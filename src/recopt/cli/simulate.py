@@ -379,6 +379,7 @@ def render(results, units="report", which="baseline") -> str:
         return float(convert(v, kind, units))
 
     from recopt.output.inflation import load_model_line
+    from recopt.util.finite import say
 
     L = {k: label(k, units) for k in ("time", "length", "pressure", "force")}
     first = results[0]
@@ -407,7 +408,7 @@ def render(results, units="report", which="baseline") -> str:
                          f"{c(st.altitude_loss, 'length'):,.1f}", f"{c(s.z[n], 'length'):,.1f}",
                          f"{c(st.q_end, 'pressure'):.2f}", f"{c(s.q_disreef[n], 'pressure'):.2f}",
                          f"{c(st.peak_load, 'force'):,.0f}", f"{c(st.assumed_load, 'force'):,.0f}",
-                         f"{st.peak_g:.2f}", f"{st.mach_max:.3f}"])
+                         f"{st.peak_g:.2f}", say(st.mach_max, ".3f", otherwise="-")])
         out.append(format_table(headers, rows))
         out.append(f"final: t = {c(r.final_time, 'time'):.3f} {L['time']}, altitude loss = "
                    f"{c(r.altitude_loss, 'length'):,.1f} {L['length']}, q = "
@@ -447,7 +448,8 @@ def render(results, units="report", which="baseline") -> str:
                 f"{c(r.final_time, 'time'):.3f}", f"{c(r.altitude_loss, 'length'):,.1f}",
                 f"{c(r.altitude_loss - ref.altitude_loss, 'length'):+,.1f}",
                 f"{100 * (r.altitude_loss / ref.altitude_loss - 1):+.2f}",
-                f"{r.mach_max:.3f}", f"{c(r.peak_load, 'force'):,.0f}", f"{100 * dq:.1f} %"])
+                say(r.mach_max, ".3f", otherwise="-"), f"{c(r.peak_load, 'force'):,.0f}",
+                f"{100 * dq:.1f} %"])
         out.append("comparison (first case = reference):")
         out.append(format_table(headers, rows, ["l"] + ["r"] * 7))
         out.append("")

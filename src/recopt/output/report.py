@@ -148,6 +148,7 @@ def _flight(design, settings, units):
     from recopt.simulator import simulate
     from recopt.simulator.inputs import inflation_setting
     from recopt.units import text
+    from recopt.util.finite import say
 
     fills = inflation_setting(design.problem, settings.get("fill_constant"),
                               settings.get("fill_exponent", 1.0),
@@ -161,7 +162,7 @@ def _flight(design, settings, units):
                "q": _quantity(s.q_end, "pressure", units),
                "speed": _quantity(s.speed_end, "velocity", units, 1),
                "peak_load": _quantity(s.peak_load, "force", units, 0),
-               "mach": f"{s.mach_max:.3f}"} for s in flight.stages]
+               "mach": say(s.mach_max, ".3f", otherwise="-")} for s in flight.stages]
     return {"svg": figure_svg(fig), "events": events, "success": flight.success,
             "message": text(flight.message, units),
             "warnings": [text(w, units) for w in flight.warnings],
