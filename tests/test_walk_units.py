@@ -39,3 +39,15 @@ def test_the_trajectory_optimizers_constraints_carry_their_units():
     assert rows["cutter delay, parachute 1"][2] == "s"
     assert rows["altitude loss"][2] == "m"
     assert rows["DAR, parachute stage 1"][2] == "-"
+
+
+@pytest.mark.slow  # a trajectory NLP at 25 deg, standard atmosphere: about 0.35 CPU-s
+def test_no_met_constraint_reads_as_a_negative_zero_margin():
+    # was: "opening load, stage 1  16,800  16,800 lbf  -0.0000 %" for loads at DLL to
+    # 1e-12, a minus sign a reviewer reads as a violation (docs/trajectory.md's example)
+    done = cli("optimize", RPV, "--model", "trajectory", "--objective", "q0", "--no-check",
+               "--dive-angle", "25", "--atmosphere", "standard")
+    assert done.returncode == 0, done.stderr
+    table = done.stdout[done.stdout.index("constraints on the re-flight"):].split("\n\n")[0]
+    assert "-0.0000 %" not in table
+    assert table.count("+0.0000 %") >= 4  # the three loads and q_F, each at its limit

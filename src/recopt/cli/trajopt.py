@@ -84,6 +84,12 @@ def _fill_text(fill):
     return f"[inflation] fill, n = {n} per stage"
 
 
+def _percent(fraction):
+    """A margin in percent, rounded as printed: a met constraint a rounding error short of
+    its limit reads +0.0000, not -0.0000 (round gives -0.0, and -0.0 + 0.0 is 0.0)."""
+    return round(100.0 * fraction, 4) + 0.0
+
+
 def _fmt(v, digits=2):
     return "-" if v is None else f"{v:,.{digits}f}"
 
@@ -120,7 +126,7 @@ def render_trajectory(result, units: str = "report") -> str:
             lines.append(f"  {c['name']:<38} {c.get('reason', 'no value')}")
             continue
         lines.append(f"  {c['name']:<38} {c['value']:>12,.6g} {c['limit']:>12,.6g} "
-                     f"{label(c['kind'], units):<4} {100 * c['margin']:>+9.4f} %")
+                     f"{label(c['kind'], units):<4} {_percent(c['margin']):>+9.4f} %")
     v = d["verification"]
     lines += ["",
               f"re-flight: altitude loss {_fmt(v['altitude_loss'], 1)} {ll}, total time "
