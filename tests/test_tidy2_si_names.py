@@ -1,8 +1,8 @@
 """``recopt batch --units si``: the name made of a case's label is made of its SI label.
 
 A base problem without a [problem] name names each case after its source, the case's label
-(recopt.problem.problem_from_dict: the label's Path stem, which ends at its last "."; a
-column of cases designed at once shortens it as a label, recopt.util.labels.shorten). The SI
+(recopt.problem.source_name: the whole label; a column of cases designed at once shortens
+it as a label, recopt.util.labels.shorten). The SI
 table converted the label but kept the name made of the report's numbers: a swept
 "3 km" was deployment.altitude=3000 in the case column and deployment.altitude=9842 (from
 9842.52 ft) in the name column.
@@ -11,7 +11,6 @@ table converted the label but kept the name made of the report's numbers: a swep
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 
 from helpers import cli, problem_path
 from recopt.util.labels import shorten
@@ -39,10 +38,9 @@ def test_a_name_made_of_a_label_is_in_si(tmp_path):
     # 3 km = 9842.52 ft; 9000 ft = 2743.2 m
     assert [r["case"] for r in report] == ["deployment.altitude=9842.52",
                                            "deployment.altitude=9000"]
-    assert [r["name"] for r in report] == ["deployment.altitude=9842", "deployment"]
+    assert [r["name"] for r in report] == [r["case"] for r in report]
     assert [r["case"] for r in si] == ["deployment.altitude=3000", "deployment.altitude=2743.2"]
-    # the stem of deployment.altitude=3000 ends at the "." of its key
-    assert [r["name"] for r in si] == ["deployment", "deployment.altitude=2743"]
+    assert [r["name"] for r in si] == [r["case"] for r in si]
 
 
 def test_a_shortened_name_of_a_column_of_cases_is_in_si(tmp_path):
@@ -52,12 +50,11 @@ def test_a_shortened_name_of_a_column_of_cases_is_in_si(tmp_path):
              '"limits.design_limit_load" = [16800.5]\n')
     report = _rows(tmp_path, "low_g", sweep, "report")
     si = _rows(tmp_path, "low_g", sweep, "si")
-    assert report[0]["name"] == shorten(Path(report[0]["case"]).stem) != \
-        Path(report[0]["case"]).stem
+    assert report[0]["name"] == shorten(report[0]["case"]) != report[0]["case"]
     label = (f"deployment.altitude={20000.5 * FT:g}, deployment.weight={6000.5 * LBF:g}, "
              f"limits.design_limit_load={16800.5 * LBF:g}")
     assert si[0]["case"] == label
-    assert si[0]["name"] == shorten(Path(label).stem)
+    assert si[0]["name"] == shorten(label)
     assert "20000.5" not in si[0]["name"] and "6000.5" not in si[0]["name"], si[0]["name"]
 
 

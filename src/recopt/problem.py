@@ -492,6 +492,15 @@ def _alpha(name, v, whole, source, extra=""):
     return x
 
 
+def source_name(source: str | None) -> str:
+    """The name of a problem without a [problem] name, made of its source: a problem
+    file's stem (``problems/x.toml``: ``x``), else the whole source, such as a batch case's
+    label (``deployment.weight=4500``, whose last "." is not a file suffix's)."""
+    if not source:
+        return "problem"
+    return Path(source).stem if source.endswith(".toml") else source
+
+
 def problem_from_dict(data: dict, source: str | None = None) -> Problem:
     """Validate a problem given as nested dicts (as read from TOML) and build it."""
     values = _read_tables(data, source)
@@ -526,7 +535,7 @@ def problem_from_dict(data: dict, source: str | None = None) -> Problem:
     shock = get("parachute", "shock_factor", 1.0)
     if computed:
         shock = inflation.largest_overinflation
-    name = get("problem", "name") or (Path(source).stem if source else "problem")
+    name = get("problem", "name") or source_name(source)
     defaults = frozenset(f for f, (key, _) in DEFAULTED.items()
                          if tuple(key[1:].split("] ")) not in values)
     return Problem(

@@ -21,7 +21,6 @@ import math
 import time
 from dataclasses import dataclass
 from itertools import repeat
-from pathlib import Path
 from string import Formatter
 from types import SimpleNamespace
 
@@ -37,6 +36,7 @@ from recopt.problem import (
     DesignOptions,
     ProblemError,
     problem_from_dict,
+    source_name,
     unit_kind,
 )
 from recopt.procedure import (
@@ -339,12 +339,12 @@ def _scatter(cols, col, pos, values, filled) -> None:
 
 def _names(template, labels):
     """The name column: the file's [problem] name, else what problem_from_dict makes of
-    the case's label (its source)."""
+    the case's label (its source, :func:`recopt.problem.source_name`)."""
     if template.raw.get("problem", {}).get("name"):
         return [template.name] * len(labels)
     from recopt.util.labels import shorten
 
-    return [shorten(Path(lb).stem if lb else "problem") for lb in labels]
+    return [shorten(source_name(lb)) for lb in labels]
 
 
 # ---------------------------------------------------------------------------

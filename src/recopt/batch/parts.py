@@ -333,15 +333,17 @@ def si_table(table, optimize=None):
 
 def _si_names(names, labels, si_labels):
     """The name column of an SI table: a name made of the case's label (a base problem
-    without a [problem] name is named after its source, the label: the label's
-    ``Path.stem``, or that shortened) made of its SI label instead, shortened as a label is
-    (:func:`recopt.util.labels.shorten`); the other names as they are."""
+    without a [problem] name is named after its source, the label:
+    :func:`recopt.problem.source_name`, or that shortened) made of its SI label instead,
+    shortened as a label is (:func:`recopt.util.labels.shorten`); the other names as they
+    are."""
+    from recopt.problem import source_name
     from recopt.util.labels import shorten
 
     out = []
     for name, label, si_label in zip(names, labels, si_labels):
-        if label != si_label and name in (stem := Path(label).stem, shorten(stem)):
-            name = shorten(Path(si_label).stem)
+        if label != si_label and name in (own := source_name(label), shorten(own)):
+            name = shorten(source_name(si_label))
         out.append(name)
     return out
 
