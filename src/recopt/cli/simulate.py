@@ -124,14 +124,21 @@ def load_design_json(path, problem):
                 f"{mine:.6g}: design it for this problem first")
     stages = data["stages"]
     try:
+        q0 = back(data["q0"], "pressure")
         alphas = [float(s["alpha"]) for s in stages]
         areas = [back(s["drag_area"], "area") for s in stages]
         chutes = [int(s["parachute"]) for s in stages]
     except (KeyError, TypeError, ValueError):
-        raise ProblemError("--design", path, "stages with alpha, drag_area and parachute") \
-            from None
+        raise ProblemError("--design", path, "a number q0 and stages with alpha, drag_area "
+                           "and parachute") from None
+    # what no design has (an alpha or drag area out of range is a design that cannot be
+    # flown, an answer the flight gives)
+    if not stages:
+        raise ProblemError("--design", path, "at least one stage")
+    if not (math.isfinite(q0) and q0 > 0.0):
+        raise ProblemError("--design", path, f"q0 = {q0:g}: a positive dynamic pressure")
     spp = [chutes.count(m) for m in range(1, max(chutes) + 1)]
-    return evaluate(problem, back(data["q0"], "pressure"), alphas, areas, spp,
+    return evaluate(problem, q0, alphas, areas, spp,
                     notes=[f"read from {path}"], method=data.get("method", "design"))
 
 
