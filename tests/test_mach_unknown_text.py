@@ -6,6 +6,8 @@ Outside the atmosphere's tables the simulator leaves the largest Mach number NaN
 table write '-' there.
 """
 
+import pytest
+
 from helpers import cli, problem, problem_path
 from recopt import design
 from recopt.output.report import _flight
@@ -22,6 +24,7 @@ def test_simulate_text_shows_an_unknown_mach_number_as_a_dash():
     assert stages and all(line.split()[-1] == "-" for line in stages)
 
 
+@pytest.mark.slow  # the report's whole flight section: a flight and its SVG figure
 def test_the_report_event_table_shows_an_unknown_mach_number_as_a_dash():
     d = design(problem("rpv_class1", overrides=["deployment.altitude=1e6"]))
     events = _flight(d, {}, "report")["events"]
