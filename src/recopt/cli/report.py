@@ -74,6 +74,9 @@ def _simulate_settings(items):
         if not sep or key not in SIMULATE_SETTINGS:
             raise ProblemError("--simulate", item, "SETTING=VALUE with SETTING one of "
                                + ", ".join(SIMULATE_SETTINGS))
+        if key in out:  # the last would win and the first be ignored
+            raise ProblemError("--simulate", item, f"each setting once: {key} is given "
+                               "twice")
         try:
             out[key] = SIMULATE_SETTINGS[key](value.strip())
         except ValueError:
