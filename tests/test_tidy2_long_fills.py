@@ -43,8 +43,9 @@ def test_a_fill_too_long_names_its_stage():
     # the RPV (W_T = 4,500 lbf, rho = 0.001967): only stage 2 has n = 1e5, so only its fill
     # (t_f = n D0 / V, thousands of seconds) can be too long
     line = _refusal("rpv_class1", "inflation.fill_constant=[14, 100000, 14]")
-    assert line.startswith("recopt: error: [inflation] fill_constant = 100000.0: the fill of "
-                           "stage 2 (parachute stage 1, its disreef inflation) lasts "), line
+    # after the problem file's name (tests/test_tidy3_long_fill_sources.py)
+    assert "[inflation] fill_constant = 100000.0: the fill of stage 2 (parachute stage 1, its " \
+           "disreef inflation) lasts " in line, line
     _check_bound(line, 4500.0, 0.001967)
 
 
@@ -69,7 +70,7 @@ def test_a_deployment_time_too_long_is_refused():
     # crew escape: from deployment to line stretch the vehicle flies on its 7 ft^2 of
     # payload drag alone (W_T = 400 lbf, rho = 0.002276): 48 V_t / g = 334.04 s at most
     line = _refusal("crew_escape", "inflation.deployment_time=1000")
-    assert line.startswith("recopt: error: [inflation] deployment_time = 1000.0: the flight "
-                           "from deployment to line stretch lasts 1000 s"), line
+    assert "[inflation] deployment_time = 1000.0: the flight from deployment to line " \
+           "stretch lasts 1000 s" in line, line
     assert "reaches 7 ft^2" in line, line
     _check_bound(line, 400.0, 0.002276)

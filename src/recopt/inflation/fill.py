@@ -220,16 +220,17 @@ class FillFlight:
         return None
 
 
-def _refuse_long(durations, top_areas, exponents, flight, names, n):
+def _refuse_long(durations, top_areas, exponents, flight, names, n, source):
     """The ProblemError of piece ``n``, too long for its rate: naming ``names[n]``, a
-    (key, value, what the piece is) triple."""
+    (key, value, what the piece is) triple, and the file ``source`` it came from."""
     key, value, what = names[n]
     t, area, j = durations[n], top_areas[n], exponents[n]
     return ProblemError(
         key, value, f"{what} lasts {t:.6g} s, and the computed loads keep their accuracy for "
         f"at most {marching.longest(area, j, flight):.6g} s of one that reaches {area:.6g} "
         f"ft^2 ({marching.STEPS << marching.MAX_LEVEL} Runge-Kutta steps, each at most "
-        f"{marching.STEP_RATE:g} of the rate sqrt(g kappa) there): a shorter one is allowed")
+        f"{marching.STEP_RATE:g} of the rate sqrt(g kappa) there): a shorter one is allowed",
+        source)
 
 
 def _piece_names(names, fill_time, overinflation_time):
@@ -252,7 +253,7 @@ def _piece_names(names, fill_time, overinflation_time):
 
 def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
               density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
-              include_gravity=True, names=None) -> list:
+              include_gravity=True, names=None, source=None) -> list:
     """Fly several inflations at once: their peak drag forces and end states.
 
     Parameters
@@ -279,6 +280,9 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
         marched, and which inflation it is: (stage, parachute stage, "reefed" or
         "disreef") or a phrase naming the flight (default: the arguments ``fill_time``
         and ``overinflation_time``).
+    source : str, optional
+        The problem file (or batch case) those names' values came from
+        (:attr:`recopt.inflation.model.InflationModel.source`).
 
     Returns
     -------
@@ -316,7 +320,7 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
     levels = marching.levels_for(*pieces)
     if None in levels:
         fills, ramps = _piece_names(names, fill_time, t_k)
-        raise _refuse_long(*pieces, fills + ramps, levels.index(None))
+        raise _refuse_long(*pieces, fills + ramps, levels.index(None), source)
     levels = list(zip(levels[:count], levels[count:]))
     inflations = marching.stages_function(exponent, ramping, levels)(
         fill_time, start_area, peak_area, ramp_time, steady, speed, *flight)
@@ -337,7 +341,7 @@ def fly_fills(speed, altitude, previous, steady, fill_time, exponent, *, weight,
 
 def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
              density, payload_drag_area=0.0, overinflation=1.0, overinflation_time=0.0,
-             include_gravity=True, names=None) -> FillFlight:
+             include_gravity=True, names=None, source=None) -> FillFlight:
     """Fly one inflation: its peak drag force and its end state.
 
     The parameters are those of :func:`fly_fills`, one value each.
@@ -349,7 +353,7 @@ def fly_fill(speed, altitude, previous, steady, fill_time, exponent, *, weight, 
     return fly_fills(speed, altitude, previous, steady, fill_time, exponent, weight=weight,
                      gravity=gravity, density=density, payload_drag_area=payload_drag_area,
                      overinflation=overinflation, overinflation_time=overinflation_time,
-                     include_gravity=include_gravity, names=names)[0]
+                     include_gravity=include_gravity, names=names, source=source)[0]
 
 
 def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weight, gravity,
@@ -371,12 +375,16 @@ def fill_opening(speed, altitude, previous, steady, fill_time, exponent, *, weig
     return f.load, f.canopy, f.time_of_peak
 
 
-def deployment_phase(speed, altitude, duration, *, weight, gravity, density, drag_area_):
-    """Speed and altitude after ``duration`` s with a constant drag area (vertical)."""
+def deployment_phase(speed, altitude, duration, *, weight, gravity, density, drag_area_,
+                     source=None):
+    """Speed and altitude after ``duration`` s with a constant drag area (vertical);
+    ``source``: the file [inflation] deployment_time came from, for the ProblemError of
+    one too long to be marched."""
     if duration <= 0.0:
         return speed, altitude
     key = ("[inflation] deployment_time", duration)
     flown = fly_fill(speed, altitude, drag_area_, drag_area_, duration, 1.0, weight=weight,
                      gravity=gravity, density=density,
-                     names=[(key, key, "the flight from deployment to line stretch")])
+                     names=[(key, key, "the flight from deployment to line stretch")],
+                     source=source)
     return float(flown.end[2]), float(flown.end[1])

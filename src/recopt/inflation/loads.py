@@ -151,10 +151,11 @@ def snatch_load(model: InflationModel, speed, altitude, *, weight, gravity, dens
     else:
         v_vehicle, _ = deployment_phase(speed, altitude, model.deployment_time, weight=weight,
                                         gravity=gravity, density=density,
-                                        drag_area_=payload_drag_area)
+                                        drag_area_=payload_drag_area, source=model.source)
         v_pack, _ = deployment_phase(speed, altitude, model.deployment_time,
                                      weight=model.canopy_weight, gravity=gravity,
-                                     density=density, drag_area_=model.pilot_drag_area)
+                                     density=density, drag_area_=model.pilot_drag_area,
+                                     source=model.source)
         dv = max(v_vehicle - v_pack, 0.0)
         how = ("the vehicle (payload drag) minus the canopy pack (pulled by its pilot chute) "
                "at line stretch")
@@ -215,7 +216,8 @@ def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
     alt0 = float(p.deployment_altitude)
     speed, altitude = deployment_phase(math.sqrt(2.0 * float(seq.q_start[0]) / rho), alt0,
                                        model.deployment_time, weight=W, gravity=g,
-                                       density=rho, drag_area_=P) if count else (0.0, alt0)
+                                       density=rho, drag_area_=P, source=model.source) \
+        if count else (0.0, alt0)
     # the previous stage ended where the closed form disreefs it
     speeds = [speed] + [math.sqrt(2.0 * float(q) / rho) for q in seq.q_start[1:count]]
     previous = [0.0 if roles[n] == "reefed" else areas[n - 1] for n in range(count)]
@@ -234,7 +236,7 @@ def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
     fills = fly_fills(speeds * copies, 0.0, previous * copies, steady, t_f * copies,
                       j_fill * copies, overinflation=c_k * copies,
                       overinflation_time=t_k * copies, names=names * copies,
-                      **flight) if count else []
+                      source=model.source, **flight) if count else []
     fills, scaled = fills[:count], fills[count:]
     ends, hits = [], []
     for n in range(count):
@@ -245,7 +247,7 @@ def _fly_stages(design, model, timeline=True, slope_step=None) -> _Fills:
                               [areas[n], areas[n] * scale][:copies], [t_f[n]] * copies,
                               [j_fill[n]] * copies, overinflation=[c_k[n]] * copies,
                               overinflation_time=[t_k[n]] * copies, names=[names[n]] * copies,
-                              **flight)
+                              source=model.source, **flight)
             fills[n], scaled[n:n + copies - 1] = again[0], again[1:]
         q_end, q_s = float(seq.q_disreef[n]), float(seq.q_start[n])
         hits.append(_UNKNOWN)

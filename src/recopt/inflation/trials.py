@@ -197,7 +197,7 @@ class Trials:
         speed, _ = deployment_phase(math.sqrt(2.0 * q0 / density),
                                     float(p.deployment_altitude), model.deployment_time,
                                     weight=weight, gravity=gravity, density=density,
-                                    drag_area_=payload)
+                                    drag_area_=payload, source=model.source)
         self._structure = (self.chute, exponents, ramps, given)
         self._calls = {}  #: slopes or not -> the structure's BufferedCall
         self.constants = np.array(
