@@ -316,7 +316,8 @@ def _envelope_text(res, written: list) -> str:
 
 def _envelope_row(res, r: dict) -> list:
     """One envelope point's cells, in the columns of :func:`_envelope_text`."""
-    cells = [f"{r[k]:,.6g}" for k in res.keys]
+    # ten significant figures: a grid point of up to ten digits reads as it was given
+    cells = [f"{r[k]:,.10g}" for k in res.keys]
     cells += ["-" if r["density"] is None else f"{r['density']:.6f}",
               _q(r["equal_alpha_q0"]), str(r["equal_alpha_N"] or "-"),
               r["equal_alpha_binding"] or "-"]
