@@ -11,7 +11,7 @@ import json
 import time
 from dataclasses import dataclass
 
-from recopt.batch.sweep import Sweep
+from recopt.batch.sweep import ELEMENT_KINDS, Sweep
 from recopt.errors import SolverError
 from recopt.problem import ProblemError, problem_from_dict, unit_kind
 from recopt.procedure import CONSTRAINT_NAMES
@@ -124,10 +124,6 @@ def column_kind(name, optimize=None):
     return None
 
 
-#: the unit of every number of a problem key whose values are lists (or words)
-_ELEMENT_KINDS = {"drag_areas": "area", "cutter_times": "time", "diameters": "length"}
-
-
 def _key_kind(name):
     """Unit kind of every number of the problem key ``name`` ("table.key"), or None."""
     from recopt.units import SI_UNITS
@@ -142,7 +138,7 @@ def _key_kind(name):
         key = name.partition(".")[2]
         # overinflation_time: a per-stage parameter, in seconds
         kind = "time" if key == "overinflation_time" else INFLATION_KEYS[key][0]
-    kind = _ELEMENT_KINDS.get(kind, kind)
+    kind = ELEMENT_KINDS.get(kind, kind)
     return kind if kind in SI_UNITS and kind not in ("angle", "dimensionless") else None
 
 

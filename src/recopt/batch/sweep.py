@@ -70,6 +70,23 @@ def _whole(value, minimum: int) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and value >= minimum
 
 
+#: the unit kind of each number of a problem key whose values are lists, by the key's
+#: SCHEMA or INFLATION_KEYS kind (a "design.drag_areas" list holds areas)
+ELEMENT_KINDS = {"drag_areas": "area", "cutter_times": "time", "diameters": "length"}
+
+
+def _element_kind(name):
+    """The unit kind in which a string inside a list value of the sweep key ``name`` is
+    read (a drag area "9.3 m^2" of a "design.drag_areas" list), or None."""
+    table, _, key = name.partition(".")
+    kind = SCHEMA.get(table, {}).get(key, ("",))[0]
+    if kind == "inflation":
+        from recopt.inflation.model import INFLATION_KEYS
+
+        kind = INFLATION_KEYS[key][0]
+    return ELEMENT_KINDS.get(kind)
+
+
 def _quantity_kind(name):
     """The unit kind (recopt.units.REPORT_UNITS) in which a string value of the sweep key
     ``name`` is read ("3 km"), or None for a key without one."""
@@ -107,7 +124,9 @@ def _number(name, spec, field_, source):
 
 def _quantities(name, values, source) -> list:
     """``values`` with each string of a key with units read as a quantity of its kind, in
-    the report's unit (as a {start, stop} bound is); a sweep error if one is not.
+    the report's unit (as a {start, stop} bound is), and each string inside a list value
+    of a key of lists of quantities (:func:`_element_kind`) read as one of its elements;
+    a sweep error if one is not.
 
     Such a string could not make any case: it is the file's error, not one row per case.
     Read here, the table's column of the key holds numbers in the report's unit (converted
@@ -115,16 +134,22 @@ def _quantities(name, values, source) -> list:
     """
     from recopt.units import UnitError, parse_quantity
 
-    kind = _quantity_kind(name)
-    if kind is None:
+    kind, element = _quantity_kind(name), _element_kind(name)
+    if kind is None and element is None:
         return list(values)
+
+    def read(v, kind):
+        try:
+            return parse_quantity(v, kind)
+        except UnitError as exc:
+            raise _sweep_error(name, values, f"{v!r}: {exc}", source) from None
+
     out = []
     for v in values:
-        if isinstance(v, str):
-            try:
-                v = parse_quantity(v, kind)
-            except UnitError as exc:
-                raise _sweep_error(name, values, f"{v!r}: {exc}", source) from None
+        if isinstance(v, str) and kind is not None:
+            v = read(v, kind)
+        elif isinstance(v, list) and element is not None:
+            v = [read(x, element) if isinstance(x, str) else x for x in v]
         out.append(v)
     return out
 
