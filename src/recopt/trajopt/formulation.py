@@ -401,7 +401,10 @@ def build(s: Structure):
 
     w = ca.vertcat(*nlp.w)
     nlp_def = {"x": w, "p": p, "f": obj, "g": ca.vertcat(*nlp.g)}
-    opts = {"print_time": False,
+    # a trial point IPOPT backs off from may overflow (a fill longer than the flight): the
+    # answer's status says what came of it, CasADi's line per evaluation says nothing more;
+    # no answer reads the parameters' multipliers, whose evaluation fails at such a point
+    opts = {"print_time": False, "show_eval_warnings": False, "calc_lam_p": False,
             "ipopt": {"print_level": 0, "sb": "yes", "max_iter": MAX_ITER,
                       "max_wall_time": MAX_WALL_TIME, "tol": 1e-10,
                       "constr_viol_tol": 1e-10,
