@@ -135,6 +135,13 @@ def run(args) -> int:
     if args.weights is not None and args.objective != "weighted":
         # they weigh nothing else: the optimum would be the other objective's, unweighted
         raise ProblemError("--weights", args.weights, "only with --objective weighted")
+    if args.no_check and args.check not in ("auto", "none"):
+        # two answers to one question: either one would silently override the other
+        raise ProblemError("--check", args.check, "not with --no-check (the same as "
+                           "--check none)")
+    if args.max_stages is not None and args.stages != "auto":
+        # it sets the largest N of --stages auto only: alone it would be ignored
+        raise ProblemError("--max-stages", args.max_stages, "only with --stages auto")
     if args.robust is None:
         # they set up the robust search's Monte Carlo: without --robust they would be ignored
         for flag, value, unset in (("--dispersions", args.dispersions, None),
