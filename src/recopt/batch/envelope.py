@@ -75,6 +75,11 @@ def parse_over(text: str):
         raise ProblemError("--over", text, "LO:HI:N with numbers LO, HI and a whole "
                            f"number N from 1 to {MAX_POINTS:,}, e.g. altitude=5000:30000:11") \
             from None
+    if key == "deployment.dynamic_pressure":
+        # the envelope's answer at every point: a grid of it would be overwritten unread
+        raise ProblemError("--over", text, "a problem key other than "
+                           "deployment.dynamic_pressure (the largest q0 is the envelope's "
+                           "answer at every point), e.g. deployment.weight")
     table, _, field_ = key.partition(".")
     kind = SCHEMA.get(table, {}).get(field_, ("",))[0]
     if kind not in _NUMBER_KINDS or table == "design":

@@ -1,0 +1,26 @@
+"""``recopt envelope`` options that were ignored without a word.
+
+Found by walking through the envelope as a new user: each printed an envelope (exit 0)
+as if the option had not been given. Each must be refused up front: exit 2, nothing on
+stdout, one line on stderr naming the option and its value.
+"""
+
+from __future__ import annotations
+
+from helpers import cli, problem_path
+
+RPV = problem_path("rpv_class1.toml")
+
+
+def refused(run, key: str, value: str = "") -> None:
+    """Exit 2, nothing on stdout, one stderr line naming ``key`` (and ``value``)."""
+    lines = run.stderr.strip().splitlines()
+    assert run.returncode == 2, (run.returncode, run.stdout[-500:], run.stderr[-500:])
+    assert run.stdout == "", run.stdout[:500]
+    assert len(lines) == 1 and key in lines[0] and value in lines[0], run.stderr
+
+
+def test_a_grid_of_the_deployment_q_the_envelope_answers():
+    # was: one row per q0 of the grid, each the same largest q0 (the grid value unread)
+    refused(cli("envelope", RPV, "--over", "deployment.dynamic_pressure=100:200:2",
+                "--no-optimal"), "--over", "deployment.dynamic_pressure=100:200:2")
