@@ -20,6 +20,12 @@ def refused(run, key: str, value: str = "") -> None:
     assert len(lines) == 1 and key in lines[0] and value in lines[0], run.stderr
 
 
+def test_free_variables_without_the_optimal_design():
+    # was: the equal-alpha envelope, --free drag_area ignored
+    refused(cli("envelope", RPV, "--over", "altitude=5000:10000:2", "--no-optimal",
+                "--free", "drag_area"), "--free", "drag_area")
+
+
 def test_a_grid_of_the_deployment_q_the_envelope_answers():
     # was: one row per q0 of the grid, each the same largest q0 (the grid value unread)
     refused(cli("envelope", RPV, "--over", "deployment.dynamic_pressure=100:200:2",

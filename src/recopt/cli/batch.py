@@ -124,7 +124,7 @@ def add_parser(subparsers) -> None:
                    help="design density at each point (default standard; see above)")
     e.add_argument("--no-optimal", action="store_true",
                    help="only the equal-alpha envelope (no optimizer)")
-    e.add_argument("--free", nargs="+", metavar="VAR", default=["alpha"],
+    e.add_argument("--free", nargs="+", metavar="VAR", default=None,
                    help="free variables of the optimal design besides q0: alpha, drag_area, "
                         "comma- or space-separated (default alpha)")
     add_max_stages(e, what="the largest N tried")
@@ -284,7 +284,11 @@ def _envelope_grids(args):
         raise ProblemError("--over", args.over, "at most two grids (x axis and curves)")
     if len({k for k, _ in over}) != len(over):
         raise ProblemError("--over", args.over, "each key at most once")
-    free = comma_list(args.free)
+    if args.free is not None and args.no_optimal:
+        # the free variables are the optimal design's: without it they would be ignored
+        raise ProblemError("--free", ",".join(args.free), "not with --no-optimal (the free "
+                           "variables of the optimal design)")
+    free = comma_list(args.free or ["alpha"])
     bad = [f for f in free if f not in ("alpha", "drag_area")]
     if bad:
         raise ProblemError("--free", ",".join(free), "each one of alpha, drag_area")
