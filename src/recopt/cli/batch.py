@@ -205,6 +205,13 @@ def _batch_options(args, run: dict):
     optimize = args.optimize or run.get("optimize")
     if optimize is not None and optimize not in _OBJECTIVES:
         raise ProblemError("[run] optimize", optimize, f"one of {', '.join(_OBJECTIVES)}")
+    if optimize is None:
+        # they set up each case's optimization: without one they would be ignored
+        for flag, value in (("--free", args.free), ("--certify", args.certify or None),
+                            ("--time-limit", args.time_limit), ("[run] free", run.get("free"))):
+            if value is not None:
+                raise ProblemError(flag, value, "only with --optimize OBJECTIVE (or [run] "
+                                   "optimize)")
     free = args.free or run.get("free")
     if free is not None:
         free = list(comma_list(free))
