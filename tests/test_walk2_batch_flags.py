@@ -1,9 +1,9 @@
 """``recopt batch`` options that were ignored without a word.
 
 Found by walking through the batch command as a new user: each ran the whole batch
-(exit 0) as if the option had not been given, its help saying "with --optimize". Each
-must be refused before any case runs: exit 2, nothing on stdout, one line on stderr
-naming the option and its value, no file written.
+(exit 0) as if the option had not been given, its help saying "with --optimize" or
+"with --scheduler". Each must be refused before any case runs: exit 2, nothing on
+stdout, one line on stderr naming the option and its value, no file written.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ def refused(run, key: str, value: str = "") -> None:
 
 @pytest.mark.parametrize("option, value", [
     (["--free", "drag_area"], "drag_area"), (["--certify"], "True"),
-    (["--time-limit", "5"], "5")])
+    (["--time-limit", "5"], "5"), (["--connect-timeout", "5"], "5")])
 def test_an_option_of_what_the_batch_does_not_do(tmp_path, option, value):
     run = cli("batch", SWEEP, "--out", tmp_path / "o.csv", "--no-progress", "--workers", "0",
               *option)

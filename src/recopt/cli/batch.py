@@ -83,7 +83,7 @@ def add_parser(subparsers) -> None:
     add_chunk_size(p, "cases", "500, or 5,000 for a design-only sweep run as columns; one "
                               "part file each")
     add_scheduler(p)
-    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+    p.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS",
                    help="with --scheduler: longest wait for the scheduler to answer "
                         "(default 10 s); one that does not is bad input (exit 2)")
     p.add_argument("--resume", action="store_true",
@@ -146,6 +146,7 @@ def run_batch(args) -> int:
     """Run ``recopt batch``."""
     from recopt.batch import load_cases
     from recopt.batch import run_batch as _run
+    from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT
     from recopt.problem import ProblemError
 
     options = None
@@ -167,7 +168,9 @@ def run_batch(args) -> int:
         summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
                        workers=args.workers, chunk_size=args.chunk_size,
                        scheduler=args.scheduler, resume=args.resume,
-                       progress=not args.no_progress, connect_timeout=args.connect_timeout)
+                       progress=not args.no_progress,
+                       connect_timeout=(DEFAULT_CONNECT_TIMEOUT if args.connect_timeout is None
+                                        else args.connect_timeout))
     except KeyboardInterrupt:
         sys.stderr.write("recopt batch: interrupted; the finished chunks are kept: run the "
                          "same command with --resume to continue\n")
@@ -212,6 +215,10 @@ def _batch_options(args, run: dict):
             if value is not None:
                 raise ProblemError(flag, value, "only with --optimize OBJECTIVE (or [run] "
                                    "optimize)")
+    if args.connect_timeout is not None and args.scheduler is None:
+        # it bounds the wait for a scheduler: on local cores it would be ignored
+        raise ProblemError("--connect-timeout", args.connect_timeout, "only with --scheduler "
+                           "ADDRESS")
     free = args.free or run.get("free")
     if free is not None:
         free = list(comma_list(free))
