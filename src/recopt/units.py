@@ -237,8 +237,9 @@ def _factor(unit, kind: str) -> float:
     quantity = ureg.Quantity(1.0, _evaluate(unit))
     wanted = ureg.Quantity(1.0, target) if target else ureg.Quantity(1.0)
     if quantity.dimensionality != wanted.dimensionality:
-        raise UnitError(f"has dimensions {quantity.dimensionality}, expected a {kind} such as "
-                        f"{REPORT_UNITS[kind][1]}")
+        article = "an" if kind[0] in "aeiou" else "a"
+        raise UnitError(f"has dimensions {quantity.dimensionality}, expected {article} {kind} "
+                        f"such as {REPORT_UNITS[kind][1]}")
     return float(quantity.to(target).magnitude) if target else float(quantity.magnitude)
 
 
