@@ -197,12 +197,27 @@ def _largest_q0_optimal(problem, max_stages, free):
             continue
         statuses.append(f"N={n}: {res.status}")
         if res.success and not (res.value <= best["q0"]):
+            names = {b for a in res.active for b in _limit_names(problem, a["name"])}
             best = {"q0": float(res.value), "N": n, "status": res.status, "design": res.design,
-                    "binding": ",".join(sorted({a["name"] for a in res.active}))}
+                    "binding": ",".join(sorted(names))}
     if best["N"] is None:  # one Message, so that in_units renders each part
         best["status"] = Message("; ".join(f"{{s{i}}}" for i in range(len(statuses))),
                                  **{f"s{i}": x for i, x in enumerate(statuses)})
     return best
+
+
+def _limit_names(problem, name):
+    """The limits an active constraint of the optimizer stands for, as the equal-alpha
+    column names them: its one altitude row is the tighter of max_altitude_loss and
+    ALT_0 - ALT_F (``Problem.altitude_limit``), named here by the one (or two) that bind."""
+    if name != "max_altitude_loss":
+        return (name,)
+    limit = problem.altitude_limit
+    out = tuple(key for key, z in (
+        ("max_altitude_loss", problem.max_altitude_loss),
+        ("final_altitude", None if problem.final_altitude is None
+         else problem.deployment_altitude - problem.final_altitude)) if z == limit)
+    return out or (name,)
 
 
 @dataclass
