@@ -48,6 +48,7 @@ __all__ = [
     "unit_kind",
     "STANDARD_GRAVITY",
     "MAX_COUNT",
+    "read_bounded",
     "DEFAULTED",
 ]
 
@@ -738,7 +739,7 @@ def load_problem(path, overrides=()) -> Problem:
     path = Path(path)
     source = str(path)
     try:
-        raw = path.read_bytes()
+        raw = read_bounded(path)
     except OSError as exc:
         raise ProblemError("(file)", source, f"cannot be read: {exc.strerror}", None) from None
     data = parse_toml(raw, source)
@@ -748,6 +749,14 @@ def load_problem(path, overrides=()) -> Problem:
 
 #: longest problem or sweep file read [bytes]
 MAX_FILE_BYTES = 100_000_000
+
+
+def read_bounded(path) -> bytes:
+    """At most :data:`MAX_FILE_BYTES` + 1 bytes of the file ``path`` (OSError if it cannot
+    be read): enough for :func:`parse_toml` to refuse a larger one without holding it
+    whole, as a device or pipe that never ends (``/dev/zero``) would be."""
+    with open(path, "rb") as fh:
+        return fh.read(MAX_FILE_BYTES + 1)
 
 
 def parse_toml(raw: bytes | str, source: str, key: str = "(file)", value=None,

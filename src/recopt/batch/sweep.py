@@ -12,7 +12,14 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from recopt.problem import SCHEMA, ProblemError, apply_overrides, parse_toml, problem_from_dict
+from recopt.problem import (
+    SCHEMA,
+    ProblemError,
+    apply_overrides,
+    parse_toml,
+    problem_from_dict,
+    read_bounded,
+)
 
 __all__ = ["Sweep", "FolderCases", "load_sweep", "load_cases", "SWEEP_METHODS"]
 
@@ -334,7 +341,7 @@ class FolderCases:
         h = hashlib.sha256(b"folder")
         for f in self.files:
             h.update(os.path.relpath(f, self.root).encode())
-            h.update(Path(f).read_bytes())
+            h.update(read_bounded(f))
         return h.hexdigest()
 
 
@@ -351,7 +358,7 @@ def _merge(base: dict, extra: dict) -> dict:
 def _read_toml(path, key, value, source=None, where=""):
     """(text, data) of a TOML file; ProblemError(key, value, ...) if unreadable or not TOML."""
     try:
-        raw = Path(path).read_bytes()
+        raw = read_bounded(path)
     except OSError as exc:
         raise ProblemError(key, value, f"cannot be read{where}: {exc.strerror}", source) \
             from None

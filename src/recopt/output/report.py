@@ -393,12 +393,12 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
     command : str, optional
         The command line, recorded in the reproducibility block.
     """
-    from recopt.problem import load_problem, parse_override, parse_toml
+    from recopt.problem import load_problem, parse_override, parse_toml, read_bounded
     from recopt.procedure import design as run_design
     from recopt.util.progress import steps
 
     path = Path(path)
-    raw = path.read_bytes()
+    raw = read_bounded(path)
     parsed = [parse_override(o) if isinstance(o, str) else o for o in overrides]
     problem = load_problem(path, parsed)
     file_data = parse_toml(raw, str(path))
