@@ -13,6 +13,16 @@ from recopt.trajopt.constants import (
 from recopt.trajopt.result import TrajectoryResult
 from recopt.units import Message, Quantity
 
+#: a stage whose fill lasts this share of it or more is held by the rule that it fills
+FILL_BINDS = 1.0 - 1e-6
+
+
+def _whole_stage_fills(result) -> list:
+    """The stages (from 1) whose modelled fill lasts the whole stage: there the rule that a
+    cutter fires, and the flight reaches q_F, only after the fill binds the answer."""
+    return [k + 1 for k, r in enumerate(result.stages)
+            if "fill_time" in r and r["fill_time"] >= FILL_BINDS * r["dt"]]
+
 
 def solve_verdict(result, converged, return_status):
     """Success, status and message of a solve checked by its re-flight."""
@@ -21,6 +31,14 @@ def solve_verdict(result, converged, return_status):
         result.message = (f"IPOPT: {return_status}; re-flown by the simulator: every "
                           f"constraint met, trajectory agrees to "
                           f"{result.verification['agreement']:.1e}")
+        whole = _whole_stage_fills(result)
+        if whole:
+            which = (f"the fill of stage {whole[0]} lasts the whole stage" if len(whole) == 1
+                     else f"the fills of stages {', '.join(map(str, whole))} last their whole "
+                          "stages")
+            result.message += (f"; {which}, so this is the best hardware whose fills complete "
+                               "before their cutters fire, which hardware with a cutter firing "
+                               "during its fill may beat")
     elif converged and not result.feasible:
         result.status = "infeasible"
         worst = max(result.constraints, key=lambda c: -c["margin"])
@@ -42,8 +60,10 @@ def solve_verdict(result, converged, return_status):
                           f"(> {REFLIGHT_RTOL:g})")
     elif "Infeasible" in return_status:
         result.status = "infeasible"
-        result.message = (f"IPOPT: {return_status}: no hardware meets every constraint on "
-                          f"this trajectory")
+        fills = any("fill_time" in r for r in result.stages)
+        result.message = (f"IPOPT: {return_status}: no hardware "
+                          + ("whose fills complete before their cutters fire " if fills else "")
+                          + "meets every constraint on this trajectory")
 
 
 def trajectory_result(p, s, report, wopt, pv, values, stats, solve_time, build_time, settings,
