@@ -79,19 +79,17 @@ def add_parser(subparsers) -> None:
 
 def load_dispersions_file(path):
     """The ``[dispersions]`` table of a TOML file, validated."""
-    import tomllib
-
     from recopt.errors import ProblemError
     from recopt.montecarlo.dispersions import read_dispersions
+    from recopt.problem import parse_toml, read_bounded
 
     try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+        raw = read_bounded(path)
     except OSError as exc:
         raise ProblemError("--dispersions", path, f"a readable TOML file ({exc.strerror})") \
             from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemError("--dispersions", path, f"valid TOML ({exc})") from None
+    # as a problem file is read: bounded, UTF-8 (a byte-order mark allowed), TOML
+    data = parse_toml(raw, str(path), "--dispersions", path)
     if "dispersions" not in data:
         raise ProblemError("--dispersions", path, "a TOML file with a [dispersions] table")
     return read_dispersions(data["dispersions"], source=str(path))
