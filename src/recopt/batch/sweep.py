@@ -367,6 +367,11 @@ def _read_toml(path, key, value, source=None, where=""):
 
 
 def _check_tables(data: dict, source: str) -> None:
+    if "deployment" in data and not {"base", "sweep"} & data.keys():
+        # the usual slip: a problem file where the batch takes a sweep or a folder
+        raise ProblemError("(file)", source, "is a problem file, not a sweep file: give "
+                           "a sweep file ([base], [sweep]) or a folder of problem files, or "
+                           "run recopt design on it", None)
     for table in data:
         if table not in SWEEP_SCHEMA:
             raise ProblemError(f"[{table}]", "(table)", "unknown table of a sweep file; "
