@@ -45,7 +45,7 @@ def default_warnings(problem) -> list:
 def _fmt(value, digits):
     if not is_finite(value):
         return "-"
-    return number(value, f",.{digits}f")
+    return number(_unsigned_zero(value, digits), f",.{digits}f")
 
 
 def _unsigned_zero(value, digits):
