@@ -142,6 +142,9 @@ def run(args) -> int:
     if args.max_stages is not None and args.stages != "auto":
         # it sets the largest N of --stages auto only: alone it would be ignored
         raise ProblemError("--max-stages", args.max_stages, "only with --stages auto")
+    if args.progress and args.stages != "auto":
+        # the bar counts the N of --stages auto: one N shows none
+        raise ProblemError("--progress", "(given)", "only with --stages auto")
     if args.robust is None:
         # they set up the robust search's Monte Carlo: without --robust they would be ignored
         for flag, value, unset in (("--dispersions", args.dispersions, None),
