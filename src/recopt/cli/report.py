@@ -116,7 +116,8 @@ def run(args) -> int:
     check_outputs([("-o", out, (".html",)), ("--pdf", args.pdf, (".pdf",))],
                   inputs=(args.problem, args.dispersions))
     if not os.path.isfile(args.problem):
-        raise ProblemError("(file)", args.problem, "does not exist")
+        raise ProblemError("(file)", args.problem, "is not a file" if os.path.exists(args.problem)
+                           else "does not exist")
     command = "recopt " + " ".join(shlex.quote(a) for a in sys.argv[1:]) \
         if os.path.basename(sys.argv[0]) in ("recopt", "__main__.py") else None
     rep = build_report(args.problem, args.overrides, args.units, args.optimize, settings,
