@@ -188,6 +188,15 @@ def cli(*argv) -> CliRun:
     return CliRun(code, out.getvalue(), err.getvalue())
 
 
+def refused(run: CliRun, key: str, words: str = "") -> None:
+    """Assert bad input: exit 2, nothing on stdout, one stderr line naming ``key`` and
+    holding ``words`` (the value, or what is allowed)."""
+    lines = run.stderr.strip().splitlines()
+    assert run.returncode == 2, (run.returncode, run.stdout[-500:], run.stderr[-500:])
+    assert run.stdout == "", run.stdout[:500]
+    assert len(lines) == 1 and key in lines[0] and words in lines[0], run.stderr
+
+
 def without_pair_bound(monkeypatch) -> None:
     """Leave the two-stage bound (recopt.globalcheck.pair) out of the checks for one test,
     so that the method behind it (the DP) answers N = 2 with payload drag: its plan

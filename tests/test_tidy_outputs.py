@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from helpers import cli, problem, problem_path
+from helpers import cli, problem, problem_path, refused
 
 RPV = problem_path("rpv_class1.toml")
 AFFDL = problem_path("rpv_class1_affdl.toml")
@@ -41,14 +41,6 @@ BATCH_OUTPUTS = [
     (("batch", ENVELOPE_SWEEP, "--workers", "0", "--no-progress"), "--parquet", "b.parquet"),
     (("batch", ENVELOPE_SWEEP, "--workers", "0", "--no-progress"), "--plot", "b.png"),
 ]
-
-
-def refused(run, key: str, words: str) -> None:
-    """Exit 2, nothing on stdout, one stderr line naming ``key`` and saying ``words``."""
-    lines = run.stderr.strip().splitlines()
-    assert run.returncode == 2, (run.returncode, run.stdout[-500:], run.stderr[-500:])
-    assert run.stdout == "", run.stdout[:500]
-    assert len(lines) == 1 and key in lines[0] and words in lines[0], run.stderr
 
 
 @pytest.mark.parametrize("command, option, name", OUTPUTS + BATCH_OUTPUTS)
@@ -143,7 +135,6 @@ def test_run_montecarlo_refuses_an_out_in_a_missing_folder(tmp_path):
     with pytest.raises(ProblemError, match="does not exist"):
         run_montecarlo(design(problem("rpv_class1_affdl")), samples=10, workers=0, out=out)
     assert not out.parent.exists()
-
 
 
 def test_design_plot_loads_with_every_stage_count_is_refused(tmp_path):

@@ -10,17 +10,9 @@ from __future__ import annotations
 
 import pytest
 
-from helpers import cli, problem_path
+from helpers import cli, problem_path, refused
 
 SWEEP = problem_path("sweeps/rpv_lhs_small.toml")
-
-
-def refused(run, key: str, value: str = "") -> None:
-    """Exit 2, nothing on stdout, one stderr line naming ``key`` (and ``value``)."""
-    lines = run.stderr.strip().splitlines()
-    assert run.returncode == 2, (run.returncode, run.stdout[-500:], run.stderr[-500:])
-    assert run.stdout == "", run.stdout[:500]
-    assert len(lines) == 1 and key in lines[0] and value in lines[0], run.stderr
 
 
 @pytest.mark.parametrize("option, value", [

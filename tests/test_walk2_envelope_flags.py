@@ -7,17 +7,9 @@ stdout, one line on stderr naming the option and its value.
 
 from __future__ import annotations
 
-from helpers import cli, problem_path
+from helpers import cli, problem_path, refused
 
 RPV = problem_path("rpv_class1.toml")
-
-
-def refused(run, key: str, value: str = "") -> None:
-    """Exit 2, nothing on stdout, one stderr line naming ``key`` (and ``value``)."""
-    lines = run.stderr.strip().splitlines()
-    assert run.returncode == 2, (run.returncode, run.stdout[-500:], run.stderr[-500:])
-    assert run.stdout == "", run.stdout[:500]
-    assert len(lines) == 1 and key in lines[0] and value in lines[0], run.stderr
 
 
 def test_free_variables_without_the_optimal_design():

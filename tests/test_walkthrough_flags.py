@@ -13,18 +13,10 @@ import os
 
 import pytest
 
-from helpers import cli, problem, problem_path
+from helpers import cli, problem, problem_path, refused
 
 SWEEP = problem_path("sweeps/rpv_lhs_small.toml")
 ENVELOPE_SWEEP = problem_path("sweeps/rpv_envelope_10k.toml")
-
-
-def refused(run, key: str, value: str = "") -> None:
-    """Exit 2, nothing on stdout, one stderr line naming ``key`` (and ``value``)."""
-    lines = run.stderr.strip().splitlines()
-    assert run.returncode == 2, (run.returncode, run.stdout[-500:], run.stderr[-500:])
-    assert run.stdout == "", run.stdout[:500]
-    assert len(lines) == 1 and key in lines[0] and value in lines[0], run.stderr
 
 
 @pytest.mark.parametrize("limit", ["0", "-1", "nan", "inf"])
