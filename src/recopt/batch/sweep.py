@@ -82,16 +82,22 @@ def _whole(value, minimum: int) -> bool:
 ELEMENT_KINDS = {"drag_areas": "area", "cutter_times": "time", "diameters": "length"}
 
 
-def _element_kind(name):
-    """The unit kind in which a string inside a list value of the sweep key ``name`` is
-    read (a drag area "9.3 m^2" of a "design.drag_areas" list), or None."""
+def _schema_kind(name):
+    """The kind SCHEMA gives the sweep key ``name`` ("" for none), an [inflation] key's
+    from the inflation model's own table (recopt.inflation.model.INFLATION_KEYS)."""
     table, _, key = name.partition(".")
     kind = SCHEMA.get(table, {}).get(key, ("",))[0]
     if kind == "inflation":
         from recopt.inflation.model import INFLATION_KEYS
 
         kind = INFLATION_KEYS[key][0]
-    return ELEMENT_KINDS.get(kind)
+    return kind
+
+
+def _element_kind(name):
+    """The unit kind in which a string inside a list value of the sweep key ``name`` is
+    read (a drag area "9.3 m^2" of a "design.drag_areas" list), or None."""
+    return ELEMENT_KINDS.get(_schema_kind(name))
 
 
 def _quantity_kind(name):
@@ -99,15 +105,10 @@ def _quantity_kind(name):
     ``name`` is read ("3 km"), or None for a key without one."""
     from recopt.units import REPORT_UNITS
 
-    table, _, key = name.partition(".")
-    kind = SCHEMA.get(table, {}).get(key, ("",))[0]
-    if kind == "inflation":  # the [inflation] table's own kinds (recopt.inflation.model)
-        from recopt.inflation.model import INFLATION_KEYS
-
-        kind = INFLATION_KEYS[key][0]
-        if kind == "stiffness":  # a bare number in lbf/ft there, not a string with units
-            return None
-        kind = "length" if kind == "diameters" else kind
+    kind = _schema_kind(name)
+    if kind == "stiffness":  # [inflation] line_stiffness: a bare number in lbf/ft
+        return None
+    kind = "length" if kind == "diameters" else kind
     return kind if kind in REPORT_UNITS else None
 
 
