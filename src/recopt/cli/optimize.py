@@ -181,14 +181,18 @@ def run(args) -> int:
         alt_kw = dict(kw, final_canopy=False, check=False)
         alternative = optimize(problem, "q0", args.free, stages=result.stages,
                                diagnose=False, **alt_kw)
+    from recopt.optimizer.sensitivity import limit_load_slope
+
+    slope = limit_load_slope(problem, result, **kw)
     if args.json:
         out = result.to_dict(args.units)
         out["defaults"] = defaults_to_dict(problem, args.units)
+        out["design_limit_load_slope"] = _slope_dict(slope, args.units)
         if alternative is not None:
             out["without_final_canopy"] = _without_canopy_dict(alternative, args.units)
         emit(json_text(out, indent=2))
     else:
-        out = render_result(result, args.units)
+        out = render_result(result, args.units, slope)
         if alternative is not None:
             out += "\n\nwithout the existing final canopy (last stage load-limited): " + \
                 _without_canopy_text(alternative, args.units)
@@ -268,8 +272,9 @@ def _summary(d, units):
     return out
 
 
-def render_result(r, units: str = "report") -> str:
-    """The text ``recopt optimize`` prints for one N."""
+def render_result(r, units: str = "report", slope=None) -> str:
+    """The text ``recopt optimize`` prints for one N (``slope``: of
+    :func:`recopt.optimizer.sensitivity.limit_load_slope`, a line when given)."""
     from recopt.optimizer import OBJECTIVES
     from recopt.output import convert_optional as conv
     from recopt.output import render_stage_rows
@@ -307,6 +312,9 @@ def render_result(r, units: str = "report") -> str:
                      f"{ir.get('altitude_loss', math.nan):.4f}")
     if r.active:
         lines += ["", _active_table(r, units)]
+    if slope is not None:
+        lines += ["" if not r.active else None, _slope_line(slope, units)]
+        lines = [x for x in lines if x is not None]
     lines.append("")
     lines.append(f"certified global optimum: {_certificate(r, units)}")
     if not r.success:
@@ -344,8 +352,41 @@ def _active_table(r, units) -> str:
     for a in r.active_in(units):
         cost = "-" if a["cost"] is None else f"{a['cost']:+.6g} {a['cost_unit']}"
         rows.append([a["description"], f"{a['multiplier']:.6g}", cost])
-    return ("active constraints (cost = d objective / d limit, envelope theorem):\n"
+    return ("active constraints (cost = d objective / d (this row's bound alone), envelope "
+            "theorem):\n"
             + format_table(["constraint", "multiplier", "cost"], rows, ["l", "r", "l"]))
+
+
+def _slope_dict(slope, units: str) -> dict | None:
+    """The ``design_limit_load_slope`` JSON entry: the slopes in ``units``."""
+    if slope is None:
+        return None
+    per = convert(1.0, slope["kind"], units) / convert(1.0, "force", units)
+    return {"slope": None if slope["slope"] is None else slope["slope"] * per,
+            "raising": None if slope["raising"] is None else slope["raising"] * per,
+            "lowering": None if slope["lowering"] is None else slope["lowering"] * per,
+            "step": convert(slope["step"], "force", units),
+            "unit": text(_slope_unit(slope["kind"]), units)}
+
+
+def _slope_unit(kind: str) -> Message:
+    return Message("{f:unit} per {g:unit}", f=Quantity(0, kind), g=Quantity(0, "force"))
+
+
+def _slope_line(slope, units: str) -> str:
+    """The optimum's slope in the DLL, as one line."""
+    d = _slope_dict(slope, units)
+    unit, step = d["unit"], text(Message("{s:.4g}", s=Quantity(slope["step"], "force")), units)
+
+    def side(v):
+        return "-" if v is None else f"{v:+.4g} {unit}"
+
+    how = (f"the optimum re-solved at DLL +- {step}; the DLL also sizes the load-limited "
+           "drag areas (Eq. 16), so this is no one row's cost")
+    if d["slope"] is not None:
+        return f"design limit load: d objective / d DLL = {side(d['slope'])} ({how})"
+    return (f"design limit load: d objective / d DLL raising it {side(d['raising'])}, "
+            f"lowering it {side(d['lowering'])} (the active constraints change here; {how})")
 
 
 def _failure_lines(r, units) -> list:

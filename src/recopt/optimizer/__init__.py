@@ -16,6 +16,7 @@ concern each:
   CasADi graph run on numpy arrays);
 * :mod:`~recopt.optimizer.certify`: the global checks (the certificate first);
 * :mod:`~recopt.optimizer.diagnose`: what an infeasible problem would need;
+* :mod:`~recopt.optimizer.sensitivity`: the optimum's slope in the design limit load;
 * :mod:`~recopt.optimizer.result`: :class:`OptimizationResult`;
 * :mod:`~recopt.optimizer.solve`: :func:`optimize`, :func:`optimize_stages`.
 
