@@ -50,6 +50,7 @@ __all__ = [
     "MAX_COUNT",
     "read_bounded",
     "DEFAULTED",
+    "check_problem",
 ]
 
 STANDARD_GRAVITY = 32.17405  #: ft/s^2 (9.80665 m/s^2)
@@ -297,6 +298,15 @@ class Problem:
 
 
 #: the fields a Problem's equality compares, which its hash is of
+def check_problem(problem, key: str = "problem") -> Problem:
+    """``problem`` if it is a :class:`Problem`, else ProblemError naming ``key``: a
+    file's path or its tables given where the API wants the problem read from them."""
+    if not isinstance(problem, Problem):
+        raise ProblemError(key, problem, "a Problem: recopt.load_problem(path) or "
+                           "recopt.problem_from_dict(tables)")
+    return problem
+
+
 _COMPARED = tuple(f.name for f in fields(Problem) if f.compare)
 _compared_fields = operator.attrgetter(*_COMPARED)
 #: every field of a Problem

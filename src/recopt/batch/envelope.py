@@ -29,7 +29,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from recopt.core.bisection import bisect
-from recopt.problem import SCHEMA, ProblemError, apply_overrides, problem_from_dict
+from recopt.problem import (
+    SCHEMA,
+    ProblemError,
+    apply_overrides,
+    check_problem,
+    problem_from_dict,
+)
 from recopt.procedure import largest_stage_count
 from recopt.units import Message, Quantity
 
@@ -342,6 +348,7 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
 
     from recopt.util.progress import progress as bar
 
+    check_problem(problem)
     if density not in DENSITY_MODELS:
         raise ProblemError("--density", density, f"one of {', '.join(DENSITY_MODELS)}")
     keys = [k for k, _ in over]

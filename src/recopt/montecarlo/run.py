@@ -16,6 +16,7 @@ from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import Accumulator, Band, wilson_interval
+from recopt.problem import check_problem
 from recopt.units import Message, Quantity
 
 __all__ = ["run_montecarlo", "MonteCarloResult", "nominal_design", "trajectory_hardware",
@@ -56,6 +57,7 @@ def nominal_design(problem, which="baseline", objective=None, free=None, model="
     """
     from recopt.procedure import design
 
+    check_problem(problem)
     if which not in DESIGNS:
         raise ProblemError("--design", which, f"one of {', '.join(DESIGNS)}")
     if which != "optimal" and (objective or free):

@@ -51,6 +51,7 @@ from recopt.optimizer.constants import (
 )
 from recopt.optimizer.kkt import MANY_OBJECTIVES, supported_form
 from recopt.optimizer.start import start_alpha
+from recopt.problem import check_problem
 
 __all__ = ["MAX_ITER", "TOLERANCE", "MANY_OBJECTIVES", "ManyResult", "supported_form",
            "solve_program", "optimize_columns", "optimize_many"]
@@ -788,7 +789,7 @@ def optimize_many(problems, objective="altitude", stages=None, stages_per_parach
         raise ValueError(f"objective {objective!r}: the batch optimizer minimizes "
                          f"{' or '.join(MANY_OBJECTIVES)}")
     t0 = time.perf_counter()
-    problems = list(problems)
+    problems = [check_problem(p, f"problems[{i}]") for i, p in enumerate(problems)]
     counts = [int(stages) if stages is not None else default_stages(p, objective)
               for p in problems]
     groups: dict = {}

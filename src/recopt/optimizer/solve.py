@@ -67,7 +67,7 @@ from recopt.optimizer.result import (
     percent_gain,
     violated,
 )
-from recopt.problem import Problem, ProblemError
+from recopt.problem import Problem, ProblemError, check_problem
 from recopt.procedure import (
     Design,
     check_deceleration,
@@ -175,6 +175,7 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
     hardware (``drag_areas = [...]`` with ``cutter_times``) of N stages is the baseline
     and the initial guess instead of the equal-alpha design.
     """
+    check_problem(problem)
     if problem.computed_shock_factor:
         from recopt.inflation import computed_optimum
 
@@ -1016,7 +1017,7 @@ def optimize_stages(problem: Problem, objective: str = "altitude", free=("alpha"
         One per N (``stages_per_parachute`` of the file is used where it adds up to N);
         the ideal N -> infinity row is :func:`ideal_row`.
     """
-    _, n_min, _ = minimum_operating_stages(problem)
+    _, n_min, _ = minimum_operating_stages(check_problem(problem))
     if objective == "q0":
         n_min = 1  # q0 is the unknown: the fewest stages at the given q0 do not apply
     n_min = max(n_min, 2 if objective == "cutter_time" else 1)

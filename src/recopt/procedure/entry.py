@@ -10,7 +10,7 @@ module above both.
 
 from __future__ import annotations
 
-from recopt.problem import Problem
+from recopt.problem import Problem, check_problem
 from recopt.procedure.flow import flow_chart
 from recopt.procedure.result import Design
 
@@ -40,6 +40,7 @@ def design(problem: Problem, stages: int | None = None, *,
         number of stages can take to q_F, gives a design without stages whose verdict
         says so.
     """
+    check_problem(problem)
     if problem.computed_shock_factor or problem.inflation is not None:
         from recopt import inflation
 

@@ -8,7 +8,7 @@ from itertools import chain
 import numpy as np
 
 from recopt.core import staging
-from recopt.problem import Problem, ProblemError
+from recopt.problem import Problem, ProblemError, check_problem
 from recopt.procedure.result import Design
 from recopt.procedure.verdicts import CONSTRAINT_RTOL, design_constraints
 
@@ -100,7 +100,7 @@ def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute
         every column a list of floats, evaluated another way (the optimizer's compiled
         one, :func:`recopt.optimizer.table.stage_table`); default the closed form on floats.
     """
-    p = problem
+    p = check_problem(problem)
     n = len(alphas)
     alphas = list(map(float, alphas))
     areas = None if drag_areas is None else list(drag_areas)

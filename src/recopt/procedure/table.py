@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from recopt.core import staging
-from recopt.problem import Problem
+from recopt.problem import Problem, check_problem
 from recopt.procedure.entry import design
 from recopt.procedure.stage_count import (
     MAX_OPERATING_STAGES,
@@ -22,7 +22,7 @@ def stage_count_table(problem: Problem, max_stages: int | None = None) -> list:
     Each row: N, alpha, t_F, z_F, N_m (Eq. 30), M (Eq. 33a) and the design itself; the
     last row is the ideal N -> infinity limit (Sec. IV.B), with alpha = 0.
     """
-    p = problem
+    p = check_problem(problem)
     n_real, n_min, _ = minimum_operating_stages(p)
     if n_min == 0 and p.payload_drag_area == 0.0:
         design(p)  # the bad-input error of W_T X_S >= DLL
