@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from recopt.core import staging
+from recopt.procedure.result import check_design
 
 __all__ = ["MODELS", "Nominal", "nominal_from_design", "effective_hardware", "fly",
            "FlightArrays", "histories"]
@@ -66,7 +67,7 @@ def nominal_from_design(design, model="closed-form", dive_angle=90.0, atmosphere
 
     ``end_q`` [psf] ends each flight; default the design's own final q_DRN.
     """
-    p = design.problem
+    p = check_design(design).problem
     n = design.operating_stages
     cutters = design.stages.t[:-1]
     if design.method == "hardware" and p.design.hardware:

@@ -17,6 +17,7 @@ from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import Accumulator, Band, wilson_interval
 from recopt.problem import check_problem
+from recopt.procedure.result import check_design
 from recopt.units import Message, Quantity
 
 __all__ = ["run_montecarlo", "MonteCarloResult", "nominal_design", "trajectory_hardware",
@@ -423,6 +424,7 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
     -------
     MonteCarloResult
     """
+    check_design(design)
     theta = _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, out,
                              workers)
     if dispersions is None:

@@ -21,7 +21,7 @@ stages, Eq. 20), :mod:`~recopt.procedure.roots` (the alpha and q0 roots),
 from recopt.procedure.diagnosis import too_many_stages
 from recopt.procedure.entry import design
 from recopt.procedure.evaluation import assign_parachute_stages, evaluate
-from recopt.procedure.result import STAGE_COLUMNS, Design
+from recopt.procedure.result import STAGE_COLUMNS, Design, check_design
 from recopt.procedure.roots import final_q_load_limited
 from recopt.procedure.stage_count import (
     MAX_OPERATING_STAGES,
@@ -51,6 +51,7 @@ from recopt.procedure.verdicts import (
 __all__ = [
     "Constraint",
     "Design",
+    "check_design",
     "VIOLATED_SIGN",
     "VIOLATION",
     "violation_message",

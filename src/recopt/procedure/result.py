@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from recopt.core import staging
-from recopt.problem import Problem
+from recopt.problem import Problem, ProblemError
 from recopt.procedure.verdicts import STAGING_CONSTRAINTS, violation_text
 
 #: stage-table column -> (kind of unit, header)
@@ -27,6 +27,15 @@ STAGE_COLUMNS = {
     "dz": ("length", "dz"),
     "z": ("length", "z"),
 }
+
+def check_design(design, key: str = "design") -> Design:
+    """``design`` if it is a :class:`Design`, else ProblemError naming ``key`` (an
+    OptimizationResult, whose design is its ``.design``, or a problem given instead)."""
+    if not isinstance(design, Design):
+        raise ProblemError(key, design, "a Design: recopt.design(problem), "
+                           "recopt.evaluate(...) or recopt.optimize(...).design")
+    return design
+
 
 @dataclass
 class Design:

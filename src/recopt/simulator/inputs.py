@@ -7,6 +7,7 @@ import math
 
 from recopt.core.dynamics import ATMOSPHERES, FILL_EXPONENT_RANGE
 from recopt.problem import ProblemError
+from recopt.procedure.result import check_design
 
 __all__ = ["TRIGGERS", "FILL_DIAMETERS", "DEFAULT_MACH_WARNING", "flight_obstacle",
            "check_design_problem", "check_inputs", "check_standard_altitude",
@@ -59,6 +60,7 @@ def check_design_problem(design, problem) -> None:
     The fields that enter the physics (weight, deployment altitude, DLL, density,
     gravity, shock factor, payload drag area) must be equal.
     """
+    check_design(design)
     if problem is None or problem is design.problem:
         return
     for name in _PHYSICS_FIELDS:
