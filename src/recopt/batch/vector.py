@@ -60,19 +60,19 @@ def run_chunk(cases, case_ids, options: BatchOptions = BatchOptions(), vectorize
 def _problem_rows(cases, case_ids, options) -> list:
     """run_chunk's rows through one Problem per case, the stage tables from the arrays."""
     rows, fast = [], []
-    datas = {}
+    datas, unread = {}, {}
     for cid in case_ids:
         try:
             datas[cid] = cases.problem_data(cid)
-        except ProblemError:
-            pass  # run_case below gives the row
+        except ProblemError as exc:  # the case's row gives the reason
+            unread[cid] = exc
     densities = _mean_densities(datas)
     for cid in case_ids:
         t0 = time.perf_counter()
         row = case_inputs(cases, cid)
         try:
-            if cid not in datas:
-                raise ProblemError("(file)", cases.case_label(cid), "cannot be read")
+            if cid in unread:
+                raise unread[cid]
             problem = _problem(datas[cid], densities.get(cid), cases.case_label(cid))
         except ProblemError as exc:
             row.update(status="bad_input", reason=str(exc), seconds=time.perf_counter() - t0)
