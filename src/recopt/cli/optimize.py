@@ -6,6 +6,7 @@ a problem is solved), so ``recopt --help`` stays quick.
 
 from __future__ import annotations
 
+import json
 import math
 
 from recopt.cli.common import (
@@ -283,7 +284,7 @@ def render_result(r, units: str = "report", slope=None) -> str:
     d, b, p = r.design, r.baseline, r.design.problem
     qu = label("pressure", units)
     lines = [f"recopt optimize: {p.name}" + (f"  ({p.source})" if p.source else ""),
-             *render_defaults(p, units), ""]
+             *render_defaults(p, units), *_procedure_choices(p, units), ""]
     lines.append(f"objective: {text(OBJECTIVES[r.objective], units)}")
     lines.append(f"free: {', '.join(r.free)}   N = {d.operating_stages} operating stages, "
                  f"M = {d.parachute_stages} parachute stage(s) (N_m = "
@@ -355,6 +356,29 @@ def _active_table(r, units) -> str:
     return ("active constraints (cost = d objective / d (this row's bound alone), envelope "
             "theorem):\n"
             + format_table(["constraint", "multiplier", "cost"], rows, ["l", "r", "l"]))
+
+
+def _procedure_choices(p, units: str) -> list:
+    """A line naming the file's ``[design]`` choices that only ``recopt design`` reads.
+
+    The optimizer chooses the alphas itself, at the file's q0: a file whose ``[design]``
+    backs q0 off (``deployment_q``) or fixes alphas designs another system under
+    ``recopt design`` than the one optimized here, and the reader must not take one for
+    the other.
+    """
+    opt = p.design
+    given = [(k, v) for k, v, default in (
+        ("alpha", opt.alpha, None), ("last_alpha", opt.last_alpha, None),
+        ("deployment_q", opt.deployment_q, "given"),
+        ("drag_areas", opt.drag_areas if isinstance(opt.drag_areas, str) else "load", "load"))
+        if v != default]
+    if not given:
+        return []
+    items = ", ".join(f"{k} = {json.dumps(list(v) if isinstance(v, tuple) else v)}"
+                      for k, v in given)
+    q0 = text(Message("{q:,.2f}", q=Quantity(p.deployment_q, "pressure")), units)
+    return [f"[design] {items}: the report procedure's choices, read by `recopt design` "
+            f"only; optimize chooses the alphas at the given q0 = {q0}"]
 
 
 def _slope_dict(slope, units: str) -> dict | None:
