@@ -6,7 +6,6 @@ a problem is solved), so ``recopt --help`` stays quick.
 
 from __future__ import annotations
 
-import json
 import math
 
 from recopt.cli.common import (
@@ -374,7 +373,9 @@ def _procedure_choices(p, units: str) -> list:
         if v != default]
     if not given:
         return []
-    items = ", ".join(f"{k} = {json.dumps(list(v) if isinstance(v, tuple) else v)}"
+    items = ", ".join(f"{k} = " + (f'"{v}"' if isinstance(v, str) else
+                                   f"[{', '.join(f'{x:g}' for x in v)}]"
+                                   if isinstance(v, tuple) else f"{v:g}")
                       for k, v in given)
     q0 = text(Message("{q:,.2f}", q=Quantity(p.deployment_q, "pressure")), units)
     return [f"[design] {items}: the report procedure's choices, read by `recopt design` "
