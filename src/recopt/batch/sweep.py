@@ -79,18 +79,22 @@ def _whole(value, minimum: int) -> bool:
 
 #: the unit kind of each number of a problem key whose values are lists, by the key's
 #: SCHEMA or INFLATION_KEYS kind (a "design.drag_areas" list holds areas)
-ELEMENT_KINDS = {"drag_areas": "area", "cutter_times": "time", "diameters": "length"}
+ELEMENT_KINDS = {"drag_areas": "area", "cutter_times": "time", "diameters": "length",
+                 "stage_time": "time"}
 
 
 def _schema_kind(name):
     """The kind SCHEMA gives the sweep key ``name`` ("" for none), an [inflation] key's
-    from the inflation model's own table (recopt.inflation.model.INFLATION_KEYS)."""
+    from the inflation model's own tables (recopt.inflation.model.INFLATION_KEYS, and
+    STAGE_VALUE_KINDS for a per-stage key with units: "stage_time" for t_k)."""
     table, _, key = name.partition(".")
     kind = SCHEMA.get(table, {}).get(key, ("",))[0]
     if kind == "inflation":
-        from recopt.inflation.model import INFLATION_KEYS
+        from recopt.inflation.model import INFLATION_KEYS, STAGE_VALUE_KINDS
 
         kind = INFLATION_KEYS[key][0]
+        if kind == "stage_values" and key in STAGE_VALUE_KINDS:
+            kind = f"stage_{STAGE_VALUE_KINDS[key]}"
     return kind
 
 
@@ -108,7 +112,7 @@ def _quantity_kind(name):
     kind = _schema_kind(name)
     if kind == "stiffness":  # [inflation] line_stiffness: a bare number in lbf/ft
         return None
-    kind = "length" if kind == "diameters" else kind
+    kind = {"diameters": "length", "stage_time": "time"}.get(kind, kind)
     return kind if kind in REPORT_UNITS else None
 
 

@@ -38,6 +38,9 @@ PARAMETER_DEFAULTS = {
 }
 
 #: the [inflation] keys: key -> (kind, description with units)
+#: the unit kind of a per-stage ("stage_values") key with units; the others are numbers
+STAGE_VALUE_KINDS = {"overinflation_time": "time"}
+
 INFLATION_KEYS = {
     "fill_constant": ("stage_values", "n of t_f = n D0 / V: one value, one per stage, or "
                                       "{reefed = ..., disreef = ...}"),
@@ -320,19 +323,34 @@ def _check_parameter(name, key, x, whole, source):
     return x
 
 
+def _stage_value(name, key, v, whole, source):
+    """One stage's value of a per-stage key: a quantity of its STAGE_VALUE_KINDS kind (a
+    number in the report's unit, or with units like every quantity of a problem file), else
+    a number."""
+    kind = STAGE_VALUE_KINDS.get(key)
+    if kind is not None and isinstance(v, str):
+        from recopt.units import UnitError, parse_quantity
+
+        try:
+            x = parse_quantity(v, kind)
+        except UnitError as exc:
+            raise ProblemError(name, whole, f"{exc}", source) from None
+    else:
+        x = _number(name, v, source)
+    return _check_parameter(name, key, x, whole, source)
+
+
 def _stage_values(name, key, value, source):
     if isinstance(value, dict):
         if set(value) != {"reefed", "disreef"}:
             raise ProblemError(name, value, "a table of per-stage values needs exactly the keys "
                                             "reefed and disreef", source)
-        return {k: _check_parameter(name, key, _number(name, v, source), value, source)
-                for k, v in value.items()}
+        return {k: _stage_value(name, key, v, value, source) for k, v in value.items()}
     if isinstance(value, list):
         if not value:
             raise ProblemError(name, value, "give at least one value", source)
-        return tuple(_check_parameter(name, key, _number(name, v, source), value, source)
-                     for v in value)
-    return _check_parameter(name, key, _number(name, value, source), value, source)
+        return tuple(_stage_value(name, key, v, value, source) for v in value)
+    return _stage_value(name, key, value, value, source)
 
 
 def load_model_text(problem) -> str:
