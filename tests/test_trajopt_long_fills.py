@@ -1,12 +1,10 @@
-"""A trajectory answer held by the fill model's rule says so.
+"""A trajectory answer says how its stages end: after their fills, or during them.
 
-The fill model fires a reefed stage's cutter only on a full canopy and ends the flight at q_F
-only after the last fill (docs/trajectory.md, "Long fills"). Measured by the fillbound
-helper: on the crew escape with ``--fill-constant 300`` (objective q0) every stage's fill lasts
-its whole stage and the optimizer answers 962.3 psf, while hardware whose cutters fire during
-their fills flies 1,371.6 psf within every limit (recopt.simulate); on the RPV the same fill
-constant gives "infeasible", although the simulator flies hardware at 147.5 psf that meets
-every limit. Neither answer may claim more than the rule allows.
+With every fill completing before its cutter fires (docs/trajectory.md, "Long fills"), the
+crew escape with ``--fill-constant 300`` (objective q0) has every stage's fill lasting its
+whole stage at 962.3 psf, while hardware whose cutters fire during their fills flies
+1,371.6 psf within every limit (recopt.simulate). The optimizer then cuts those stages
+mid-fill (tests/test_midfill_structures.py), and its message names them.
 """
 
 import pytest
@@ -15,13 +13,14 @@ from helpers import problem
 from recopt.trajopt import optimize_trajectory
 
 
-@pytest.mark.slow  # a trajectory NLP with fills, built and solved
-def test_an_optimum_whose_fills_last_their_stages_is_qualified():
+@pytest.mark.slow  # trajectory NLPs with fills, built and solved
+def test_an_optimum_whose_fills_would_last_their_stages_is_cut_mid_fill():
     r = optimize_trajectory(problem("crew_escape"), "q0", fill_constant=300)
     assert r.success
-    fills = [k + 1 for k, s in enumerate(r.stages) if s["fill_time"] >= (1 - 1e-6) * s["dt"]]
-    assert fills  # the case the rule binds (fill/stage 1.00 in the helper's table)
-    assert "best hardware whose fills complete before their cutters fire" in str(r.message)
+    assert r.structures["cut_mid_fill"] == [1, 2], r.structures
+    assert ("the cutter of stage 1 fires during its fill and stage 2 reaches q_F during its "
+            "fill") in str(r.message), r.message
+    assert "fills complete" not in str(r.message)
 
 
 @pytest.mark.slow

@@ -18,8 +18,10 @@ angle gamma, scaled. Constraints, all measured on the flight: the opening load o
 stage X_S q (C_D S) + q (C_D S)_M/S <= DLL at its opening instant, the longest cutter
 delay (from its parachute's deployment, as :attr:`recopt.procedure.Design.cutter_delays`),
 total time, altitude loss to q_F, ALT_F, DAR and growing drag areas within each
-parachute stage, and an existing final canopy fixed. One IPOPT solver is built per
-problem structure and cached; the problem data are its parameters.
+parachute stage, and an existing final canopy fixed. With a fill model a stage may end
+during its fill (its cutter firing, or q_F reached, mid-fill), a structure of its own that
+an active-set rule on the multipliers chooses. One IPOPT solver is built per problem
+structure and cached; the problem data are its parameters.
 
 Every returned design is flown again by :func:`recopt.simulator.simulate` (cvodes,
 rtol 1e-10, exact cutter events) and every constraint is re-checked on that flight:

@@ -13,6 +13,8 @@ __all__ = [
     "MAX_WALL_TIME",
     "MIN_DURATION",
     "MIN_AREA",
+    "MIN_FILL_SHARE",
+    "SWITCH_TOL",
 ]
 
 #: objective name -> description (units of ``TrajectoryResult.value``)
@@ -33,3 +35,7 @@ BACKOFF_ROUNDS = 4  #: re-solves that lower a fill's sampled load limit to its t
 MAX_WALL_TIME = 30.0  #: IPOPT wall-time limit [s]
 MIN_DURATION = 1e-3  #: shortest stage [s]
 MIN_AREA = 1e-3  #: smallest drag area [ft^2]
+MIN_FILL_SHARE = 1e-3  #: smallest share sigma_end of a fill flown by a stage cut mid-fill
+#: a multiplier of the rule that a fill completes (or of a cut fill's end at sigma = 1)
+#: above this, in the scaled objective per scaled constraint, switches the stage's structure
+SWITCH_TOL = 1e-6

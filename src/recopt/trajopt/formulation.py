@@ -4,8 +4,11 @@ Each operating stage is a phase of free duration (time scaled to [0, 1] per phas
 into ``INTERVALS`` shooting intervals (twice as many in the last stage, the longest),
 each integrated by ``SUBSTEPS`` classical RK4 steps of :func:`recopt.core.dynamics.rates`;
 the last stage ends where q reaches q_F. States: altitude loss z, speed V and (off the
-vertical) the flight-path angle gamma, scaled. One solver is built per
-:class:`Structure` and cached; the problem data are its parameters.
+vertical) the flight-path angle gamma, scaled. With a fill model each stage's fill is a
+phase of its own, followed by the steady part; a stage cut mid-fill (``Structure.cut``)
+has none: its fill ends at a share of it that is a decision variable, where its cutter
+fires (or q reaches q_F), and the next stage fills from the drag area reached. One solver
+is built per :class:`Structure` and cached; the problem data are its parameters.
 """
 
 from __future__ import annotations
@@ -21,11 +24,12 @@ from recopt.trajopt.constants import (
     MAX_WALL_TIME,
     MIN_AREA,
     MIN_DURATION,
+    MIN_FILL_SHARE,
     SUBSTEPS,
 )
 
 __all__ = ["Structure", "Layout", "param_index", "build", "solver_for", "clear_cache",
-           "fill_time_of", "previous_area"]
+           "fill_time_of", "fill_power", "previous_area"]
 
 _CACHE: dict = {}
 
@@ -56,6 +60,9 @@ class Structure:
     #: "chute" | "given"); empty: the step model
     fill: tuple = ()
     fill_intervals: int = FILL_INTERVALS
+    #: per stage: its cutter fires (the last stage: q_F is reached) during its fill, which
+    #: then has no steady part; empty: every fill completes
+    cut: tuple = ()
     #: the standard atmosphere's layers up to the deployment altitude (the flight descends
     #: from it, so the layers above are never selected); None: every layer
     layers: int | None = None
@@ -66,6 +73,10 @@ class Structure:
 
     def phase_intervals(self, n: int) -> int:
         return 2 * self.intervals if n == self.n - 1 else self.intervals
+
+    def is_cut(self, n: int) -> bool:
+        """Stage ``n`` ends during its fill."""
+        return bool(self.cut) and self.cut[n]
 
     def chute_ranges(self):
         out, a = [], 0
@@ -110,9 +121,17 @@ def fill_time_of(s, n, speed, areas, par):
     return dynamics.fill_time(par("NF")[n], diameter, speed)
 
 
-def previous_area(s, n, areas):
-    """Drag area a stage inflates from: 0, or the previous stage's. [ft^2]"""
-    return 0.0 * areas[n] if (n == 0 or s.fill[n][1]) else areas[n - 1]
+def fill_power(exponent):
+    """r of the fill's integration variable sigma, t = t_f sigma^r: max(1, 1/j)."""
+    return max(1.0, 1.0 / exponent)
+
+
+def previous_area(s, n, areas, reached=None):
+    """Drag area a stage inflates from: 0, or the drag area the previous stage reached
+    (``reached``, by default its full drag area ``areas``). [ft^2]"""
+    if n == 0 or s.fill[n][1]:
+        return 0.0 * areas[n]
+    return (areas if reached is None else reached)[n - 1]
 
 
 @dataclass
@@ -250,26 +269,40 @@ class _Phases:
     loads: list
 
 
-def _fill_phase(nlp, s, n, x_prev, q_open, areas, duration, fill_step, par, p):
-    """Shoot stage ``n``'s fill; (state at its end, steady duration, t_f, largest load)."""
+def _fill_phase(nlp, s, n, x_prev, q_open, areas, a_prev, duration, fill_step, par, p):
+    """Shoot stage ``n``'s fill from drag area ``a_prev``; (state at its end, steady
+    duration (None: the stage ends during its fill), t_f, largest load, drag area reached).
+    """
     ca, inf = nlp.ca, nlp.ca.inf
     t_f = fill_time_of(s, n, x_prev[1] * par("v_ref"), areas, par)
     F = s.fill_intervals
     firsts, nodes, x_prev = nlp.nodes(f"F{n}", F, x_prev)
-    grid = [k / F for k in range(F + 1)]
+    a_full = par("CK")[n] * areas[n]
+    grid = ca.DM([k / F for k in range(F + 1)]).T
+    if s.is_cut(n):
+        # the share of the fill flown, sigma_end: its cutter fires (or q_F is reached) at
+        # t_f sigma_end^r, the fill's grid scaled to [0, sigma_end]
+        share = nlp.var(f"E{n}", 1, MIN_FILL_SHARE, 1.0)
+        grid = share * grid
     out, loads = fill_step.map(F)(
-        ca.horzcat(*firsts), ca.DM(grid[:-1]).T, ca.DM(grid[1:]).T,
-        ca.repmat(previous_area(s, n, areas), 1, F),
-        ca.repmat(par("CK")[n] * areas[n], 1, F), ca.repmat(t_f, 1, F),
+        ca.horzcat(*firsts), grid[:, :F], grid[:, 1:],
+        ca.repmat(a_prev, 1, F), ca.repmat(a_full, 1, F), ca.repmat(t_f, 1, F),
         ca.repmat(par("XS")[n], 1, F), ca.repmat(q_open, 1, F), ca.repmat(p, 1, F))
     nlp.con(ca.vec(ca.horzcat(*nodes) - out), 0.0, 0.0, f"fill{n}")
     # the fill's load at every RK4 node, against the stage's (backed-off) DLL
     nlp.con(ca.vec(loads) / par("DLLS")[n] - 1.0, -inf, 0.0, f"load{n + 1}", True)
     largest = ca.mmax(loads)
+    if s.is_cut(n):
+        exponent = s.fill[n][0]
+        r = fill_power(exponent)
+        nlp.con((t_f * share ** r - duration) / par("t_ref"), 0.0, 0.0, f"cut{n + 1}")
+        reached = dynamics.filling_drag_area(share ** (r * exponent), 1.0, 1.0, a_prev,
+                                             a_full)
+        return x_prev, None, t_f, largest, reached
     # a reefed stage lasts at least its fill (its cutter fires on a full canopy)
     steady = duration - t_f
     nlp.con(steady / par("t_ref"), 0.0, inf, f"filled{n + 1}")
-    return x_prev, steady, t_f, largest
+    return x_prev, steady, t_f, largest, areas[n]
 
 
 def _shoot(nlp, s, n, x_prev, area, steady, step, p):
@@ -285,19 +318,22 @@ def _shoot(nlp, s, n, x_prev, area, steady, step, p):
 
 def _phases(nlp, s, par, p, x_prev, q_of, areas, durations, step, fill_steps) -> _Phases:
     """Every stage from deployment state ``x_prev``: its fill (if modelled), its steady
-    part and its opening-load limit."""
+    part (none for a stage that ends during its fill) and its opening-load limit."""
     out = _Phases([], [], [], [])
+    reached = []
     for n in range(s.n):
         out.starts.append(x_prev)
         q_open = q_of(x_prev)
         steady = durations[n]
         if s.fill:
-            x_prev, steady, t_f, load = _fill_phase(nlp, s, n, x_prev, q_open, areas,
-                                                    durations[n], fill_steps[s.fill[n][0]],
-                                                    par, p)
+            x_prev, steady, t_f, load, area = _fill_phase(
+                nlp, s, n, x_prev, q_open, areas, previous_area(s, n, areas, reached),
+                durations[n], fill_steps[s.fill[n][0]], par, p)
+            reached.append(area)
             out.fill_times.append(t_f)
             out.loads.append(load)
-        x_prev = _shoot(nlp, s, n, x_prev, areas[n], steady, step, p)
+        if steady is not None:
+            x_prev = _shoot(nlp, s, n, x_prev, areas[n], steady, step, p)
         out.ends.append(x_prev)
         if not s.fill:
             # opening load, step drag: X_S q (C_D S) + q (C_D S)_M/S at the opening instant
@@ -444,7 +480,7 @@ def _fill_step(ca, s, exponent, f_area, p_s, par):
     payload's q the current one with computed loads (parameter LC = 1), else the opening
     q as in Eq. (1).
     """
-    r = max(1.0, 1.0 / exponent)
+    r = fill_power(exponent)
     x = ca.SX.sym("x", s.states)
     s0, s1, a_prev, a_full, t_f, xs_n, q_open = (ca.SX.sym(k) for k in (
         "s0", "s1", "a_prev", "a_full", "t_f", "xs", "q_open"))

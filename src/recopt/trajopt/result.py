@@ -66,9 +66,16 @@ class TrajectoryResult:
         much), and, with free hardware, the closed-form optimizer's diagnosis of the same
         problem (the vertical, constant-density model: a guide, not the trajectory's own
         bound).
+    structures : dict
+        With a fill model: the stages (from 1) whose cutter fires, or for the last whose
+        flight reaches q_F, during their fill (``cut_mid_fill``), the stages whose
+        completed fill still binds with a multiplier that asks for a cut (``held``), the
+        structures tried in turn (``tried``, each as its ``cut_mid_fill``) and the number
+        of ``switches``; empty for step drag.
     iterations : int
+        IPOPT's iterations, over every structure tried.
     solve_time, build_time : float
-        [s]
+        [s], over every structure tried
     """
 
     success: bool
@@ -90,6 +97,7 @@ class TrajectoryResult:
     simulation: object = None
     problem: object = None
     diagnosis: list = field(default_factory=list)
+    structures: dict = field(default_factory=dict)
     iterations: int = 0
     solve_time: float = 0.0
     build_time: float = 0.0
@@ -167,6 +175,7 @@ class TrajectoryResult:
             "certified": self.certified,
             "check": self.check,
             "diagnosis": [text(x, units) for x in self.diagnosis],
+            "structures": dict(self.structures) if self.structures else None,
             "solver_stats": {"iterations": self.iterations, "solve_time": self.solve_time,
                              "build_time": self.build_time},
         }

@@ -1,17 +1,19 @@
-"""``optimize_trajectory``: the closed-form start, the solve, the verdict, the multi-start."""
+"""``optimize_trajectory``: the closed-form start, the solve, the structures of stages cut
+mid-fill, the verdict, the multi-start."""
 
 from __future__ import annotations
 
 import time as _time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from recopt.problem import Problem
 from recopt.trajopt import verification
 from recopt.trajopt.constants import (
     BACKOFF_ROUNDS,
     FEASIBILITY_RTOL,
+    SWITCH_TOL,
 )
-from recopt.trajopt.formulation import solver_for
+from recopt.trajopt.formulation import Structure, solver_for
 from recopt.trajopt.guess import (
     initial_point,
     parameter_values,
@@ -28,7 +30,13 @@ from recopt.trajopt.setup import (
     stage_counts,
     structure_of,
 )
-from recopt.trajopt.verdicts import minimum_violation_verdict, solve_verdict, trajectory_result
+from recopt.trajopt.verdicts import (
+    minimum_violation_verdict,
+    solve_verdict,
+    structures_tried_verdict,
+    trajectory_result,
+    whole_stage_fills,
+)
 from recopt.units import Message
 
 __all__ = ["optimize_trajectory"]
@@ -134,7 +142,7 @@ def _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur, sett
     (solver0, report0, _, step0, layout0), _ = solver_for(ss)
     w00 = initial_point(layout0, ss, step0, pv, values, guess, durations, fixed_areas, fixed_dur,
                    settings)
-    w_step, stats, _ = _run(solver0, layout0, w00, pv)
+    w_step, stats, _, _ = _run(solver0, layout0, w00, pv)
     if not stats.get("success"):
         return None
     named = _by_name(layout0, w_step)
@@ -156,6 +164,8 @@ def _by_name(layout, w):
 
 
 def _run(solver, layout, w0, pv):
+    """(point, IPOPT's stats, solve time [s], multipliers (of the constraints, of the
+    variables' bounds)) of one solve from ``w0``."""
     import numpy as np
 
     t0 = _time.perf_counter()
@@ -163,14 +173,16 @@ def _run(solver, layout, w0, pv):
                  ubg=layout.ubg)
     elapsed = _time.perf_counter() - t0
     stats = solver.stats()
-    return np.array(sol["x"]).ravel(), stats, elapsed
+    multipliers = (np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel())
+    return np.array(sol["x"]).ravel(), stats, elapsed, multipliers
 
 
 def _phase1(p, s, w_named, pv):
     """The minimum-violation (elastic) problem from the named point ``w_named``.
 
-    Returns (w, stats, elapsed, layout, report, violations) with ``violations`` the
-    relative violation of each limit at its optimum (name -> value, the positive ones).
+    Returns (w, stats, elapsed, layout, report, violations, multipliers) with
+    ``violations`` the relative violation of each limit at its optimum (name -> value, the
+    positive ones).
     """
     import numpy as np
 
@@ -179,13 +191,39 @@ def _phase1(p, s, w_named, pv):
     w0 = []
     for name, size in layout.names:
         w0.extend(w_named.get(name, [0.0] * size))
-    w, stats, elapsed = _run(solver, layout, w0, pv)
+    w, stats, elapsed, multipliers = _run(solver, layout, w0, pv)
     slack = np.array(report(w, pv)[5]).ravel()
     violations = {}
     for name, v in zip(layout.slacks, slack):
         if v > 0.0:
             violations[name] = max(violations.get(name, 0.0), float(v))
-    return w, stats, elapsed, layout, report, violations
+    return w, stats, elapsed, layout, report, violations, multipliers
+
+
+@dataclass
+class _Context:
+    """What every structure's solve of one problem shares."""
+
+    p: Problem
+    zlimits: list
+    settings: dict
+    guess: dict
+    initial_flight: dict
+    values: dict  #: the parameters by name (reference scales)
+    fixed_hardware: bool  #: drag areas and cutter times held fixed
+
+
+@dataclass
+class _Solved:
+    """One structure's answer: the result, its point and the NLP it is a point of."""
+
+    s: Structure
+    result: TrajectoryResult
+    w: list
+    layout: object
+    multipliers: tuple | None  #: (of the constraints, of the bounds); None: not an optimum
+    solve_time: float
+    build_time: float
 
 
 def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None):
@@ -202,26 +240,44 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
     if s.fill and not fixed_hardware:
         w0 = _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur, settings,
                          layout, step) or w0
+    ctx = _Context(p, zlimits, settings, guess, initial_flight, values, fixed_hardware)
+    first = _solve_structure(ctx, s, w0, pv, build_time)
+    if not s.fill:
+        return first.result
+    return _cut_mid_fill(ctx, first, pv)
+
+
+def _solve_structure(ctx, s, w0, pv, build_time) -> _Solved:
+    """Solve the NLP of structure ``s`` (its solver built in ``build_time`` [s]) from
+    ``w0``, re-fly its answer and give the verdict.
+
+    ``pv`` is not changed: the backed-off load limits are this structure's own.
+    """
+    p, zlimits, settings = ctx.p, ctx.zlimits, ctx.settings
+    (solver, report, _, _, layout), _ = solver_for(s)
+    pv = pv.copy()
+    fixed_hardware = ctx.fixed_hardware
+
+    def result_of(wopt, stats, solve_time, converged, return_status):
+        return trajectory_result(p, s, report, wopt, pv, ctx.values, stats, solve_time,
+                                 build_time, settings, ctx.guess, ctx.initial_flight,
+                                 converged, return_status)
+
     phase1 = None
     if fixed_hardware:
         # hardware held fixed leaves q0 (and the last stage) free: first ask whether any
         # q0 meets the limits, so that hardware which cannot is an answer, not a long
         # search that ends at the iteration limit
         phase1 = _phase1(p, s, _by_name(layout, w0), pv)
-        w1, stats1, _, layout1, _, violations = phase1
+        w1, stats1, _, layout1, _, violations, _ = phase1
         if bool(stats1.get("success")) and max(violations.values(), default=0.0) \
                 <= FEASIBILITY_RTOL:
             named = _by_name(layout1, w1)
             w0 = [v for name, size in layout.names for v in named[name]]
             phase1 = None
     if phase1 is None:
-        def result_of(wopt, stats, solve_time, converged, return_status):
-            return trajectory_result(p, s, report, wopt, pv, values, stats, solve_time,
-                                     build_time, settings, guess, initial_flight, converged,
-                                     return_status)
-
-        wopt, stats, solve_time = _solve_backed_off(p, s, solver, layout, w0, pv, zlimits,
-                                                    result_of)
+        wopt, stats, solve_time, multipliers = _solve_backed_off(p, s, solver, layout, w0, pv,
+                                                                 zlimits, result_of)
         return_status = stats.get("return_status", "")
         converged = bool(stats.get("success"))
         if not converged and "Infeasible" not in return_status:
@@ -229,29 +285,137 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
             if max(phase1[5].values(), default=0.0) <= FEASIBILITY_RTOL:
                 phase1 = None  # the limits can be met: the solve itself did not finish
     if phase1 is not None:
-        wopt, stats, solve_time, lay, report, violations = phase1
+        wopt, stats, solve_time, layout, report, violations, multipliers = phase1
         return_status = stats.get("return_status", "")
         converged = False
-    result = trajectory_result(p, s, report, wopt, pv, values, stats, solve_time, build_time,
-                               settings, guess, initial_flight, converged, return_status)
+    result = result_of(wopt, stats, solve_time, converged, return_status)
+    # a point IPOPT did not solve to optimality has no sensitivities to read
+    solved = _Solved(s, result, list(wopt), layout,
+                     multipliers if stats.get("success") else None, solve_time, build_time)
+    if s.fill:
+        result.structures = {"cut_mid_fill": [k + 1 for k in range(s.n) if s.is_cut(k)],
+                             "held": [k + 1 for k in _switches(solved)[0]] if converged
+                             else []}
     verification.verify(p, s, result, zlimits)
     if phase1 is not None:
         minimum_violation_verdict(result, violations, bool(stats.get("success")),
                                    fixed_hardware)
     else:
         solve_verdict(result, converged, return_status)
+    return solved
+
+
+def _switches(solved: _Solved):
+    """(stages to cut mid-fill, stages whose fill should complete again) that the
+    multipliers of ``solved``'s optimum ask for (0-based).
+
+    A stage whose fill completes binds the rule ``filled`` (steady part >= 0) with a
+    multiplier < 0 when the objective (or, in the minimum-violation problem, the violation)
+    would gain from a shorter stage: it is then cut mid-fill. A cut stage whose fill share
+    sits at its bound 1 with a multiplier > 0 would gain from a longer stage: its fill
+    completes again.
+    """
+    s, layout = solved.s, solved.layout
+    if solved.multipliers is None:
+        return [], []
+    lam_g, lam_x = solved.multipliers
+    rows = {name: i for i, name in reversed(list(enumerate(layout.gnames)))}
+    starts, i = {}, 0
+    for name, size in layout.names:
+        starts[name] = i
+        i += size
+    to_cut, back = [], []
+    for n in range(s.n):
+        if s.is_cut(n):
+            if lam_x[starts[f"E{n}"]] > SWITCH_TOL:
+                back.append(n)
+        elif f"filled{n + 1}" in rows and lam_g[rows[f"filled{n + 1}"]] < -SWITCH_TOL:
+            to_cut.append(n)
+    return to_cut, back
+
+
+def _next_structure(solved: _Solved):
+    """The cut of the structure to try after ``solved`` (None: no switch is asked for).
+
+    From an optimum, the multipliers decide (:func:`_switches`); from a point IPOPT found
+    infeasible, which has none, every stage whose fill lasts the whole stage is cut.
+    """
+    s = solved.s
+    cut = [s.is_cut(n) for n in range(s.n)]
+    if solved.multipliers is None:
+        to_cut, back = [k - 1 for k in whole_stage_fills(solved.result)], []
+    else:
+        to_cut, back = _switches(solved)
+    if not to_cut and not back:
+        return None
+    for n in to_cut:
+        cut[n] = True
+    for n in back:
+        cut[n] = False
+    return tuple(cut) if any(cut) else ()
+
+
+def _carried(solved: _Solved, layout):
+    """w0 of the NLP ``layout`` from ``solved``'s point: every variable they share, a cut
+    stage's fill share 1, a completed fill's steady nodes at its fill's end."""
+    named = _by_name(solved.layout, solved.w)
+    F = solved.s.fill_intervals
+    w0 = []
+    for name, size in layout.names:
+        if name in named:
+            w0.extend(named[name])
+        elif name.startswith("E"):
+            w0.append(1.0)
+        elif name.startswith("X"):
+            w0.extend(named[f"F{name[1:].split('_')[0]}_{F - 1}"])
+        else:  # the elastic problem's slacks, the epigraph of the longest delay
+            w0.extend([0.0] * size)
+    return w0
+
+
+def _cut_mid_fill(ctx, first: _Solved, pv) -> TrajectoryResult:
+    """The best answer over the structures that the active-set rule visits from ``first``.
+
+    Each switch re-solves from the previous structure's point; at most 2 N switches, and no
+    structure twice. The answer is the best one its re-flight confirms (``success``), else
+    ``first``'s, whose message then names the structures tried and their verdicts.
+    """
+    s0 = first.s
+    visited = [first]
+    best = first if first.result.success else None
+    current = first
+    for _ in range(2 * s0.n):
+        cut = _next_structure(current)
+        if cut is None or any(v.s.cut == cut for v in visited):
+            break
+        s = replace(s0, cut=cut)
+        (_, _, _, _, layout), build_time = solver_for(s)
+        current = _solve_structure(ctx, s, _carried(current, layout), pv, build_time)
+        visited.append(current)
+        r = current.result
+        if r.success and (best is None or _better(s0.objective, r.value, best.result.value)):
+            best = current
+    chosen = best or first
+    result = chosen.result
+    result.structures["tried"] = [v.result.structures["cut_mid_fill"] for v in visited]
+    result.structures["switches"] = len(visited) - 1
+    result.iterations = sum(v.result.iterations for v in visited)
+    result.solve_time = sum(v.solve_time for v in visited)
+    result.build_time = sum(v.build_time for v in visited)
+    if best is None and len(visited) > 1:
+        structures_tried_verdict(result, [v.result for v in visited[1:]])
     return result
 
 
 def _solve_backed_off(p, s, solver, layout, w0, pv, zlimits, result_of):
     """Solve; with the fill model, repeat with each stage's DLL lowered by the excess of
-    the re-flight's peak load over it. Returns (point, stats, solve time [s]).
+    the re-flight's peak load over it. Returns (point, stats, solve time [s], multipliers).
 
     The fill's load is held at the RK4 nodes; its peak between them, measured on the
     re-flight, may lie above DLL: each such stage's limit is lowered by that excess and
     the solve repeated from its optimum (at most BACKOFF_ROUNDS times).
     """
-    wopt, stats, solve_time = _run(solver, layout, w0, pv)
+    wopt, stats, solve_time, multipliers = _run(solver, layout, w0, pv)
     for _ in range(BACKOFF_ROUNDS if s.fill else 0):
         if not stats.get("success"):
             break
@@ -264,9 +428,9 @@ def _solve_backed_off(p, s, solver, layout, w0, pv, zlimits, result_of):
         for k, e in enumerate(excess):
             if e > 0.0:
                 pv[idx[k]] = pv[idx[k]] / (1.0 + e) * (1.0 - 0.1 * FEASIBILITY_RTOL)
-        wopt, stats, more = _run(solver, layout, list(wopt), pv)
+        wopt, stats, more, multipliers = _run(solver, layout, list(wopt), pv)
         solve_time += more
-    return wopt, stats, solve_time
+    return wopt, stats, solve_time, multipliers
 
 
 def _better(objective, a, b, rtol=1e-6):

@@ -17,11 +17,39 @@ from recopt.units import Message, Quantity
 FILL_BINDS = 1.0 - 1e-6
 
 
-def _whole_stage_fills(result) -> list:
-    """The stages (from 1) whose modelled fill lasts the whole stage: there the rule that a
-    cutter fires, and the flight reaches q_F, only after the fill binds the answer."""
+def whole_stage_fills(result) -> list:
+    """The stages (from 1) whose fill completes and lasts the whole stage: there the rule
+    that a cutter fires, and the flight reaches q_F, only after the fill binds the answer."""
     return [k + 1 for k, r in enumerate(result.stages)
-            if "fill_time" in r and r["fill_time"] >= FILL_BINDS * r["dt"]]
+            if "fill_time" in r and not r.get("cut_mid_fill")
+            and r["fill_time"] >= FILL_BINDS * r["dt"]]
+
+
+def _stages(numbers) -> str:
+    return (f"stage {numbers[0]}" if len(numbers) == 1
+            else f"stages {', '.join(map(str, numbers))}")
+
+
+def cut_text(cut, n) -> str:
+    """How the stages ``cut`` (from 1) of an N = ``n`` system end during their fills."""
+    reefed = [k for k in cut if k < n]
+    parts = []
+    if reefed:
+        parts.append(f"the cutter of stage {reefed[0]} fires during its fill" if len(reefed) == 1
+                     else f"the cutters of {_stages(reefed)} fire during their fills")
+    if n in cut:
+        parts.append(f"stage {n} reaches q_F during its fill")
+    return " and ".join(parts)
+
+
+def _structure_text(result) -> str:
+    """The hardware a structure's answer covers: how its stages end."""
+    cut = result.structures.get("cut_mid_fill", [])
+    if not cut:
+        return "whose fills complete before their cutters fire"
+    n = len(result.stages)
+    return f"in which {cut_text(cut, n)}" + (" (the other fills complete)" if len(cut) < n
+                                              else "")
 
 
 def solve_verdict(result, converged, return_status):
@@ -31,14 +59,16 @@ def solve_verdict(result, converged, return_status):
         result.message = (f"IPOPT: {return_status}; re-flown by the simulator: every "
                           f"constraint met, trajectory agrees to "
                           f"{result.verification['agreement']:.1e}")
-        whole = _whole_stage_fills(result)
-        if whole:
-            which = (f"the fill of stage {whole[0]} lasts the whole stage" if len(whole) == 1
-                     else f"the fills of stages {', '.join(map(str, whole))} last their whole "
-                          "stages")
-            result.message += (f"; {which}, so this is the best hardware whose fills complete "
-                               "before their cutters fire, which hardware with a cutter firing "
-                               "during its fill may beat")
+        cut = result.structures.get("cut_mid_fill", [])
+        if cut:
+            result.message += f"; {cut_text(cut, len(result.stages))}"
+        held = result.structures.get("held", [])
+        if held:
+            which = (f"the fill of stage {held[0]} lasts the whole stage" if len(held) == 1
+                     else f"the fills of {_stages(held)} last their whole stages")
+            result.message += (f"; {which}, so this is the best hardware "
+                               f"{_structure_text(result)}, which hardware with a cutter "
+                               "firing during its fill may beat")
     elif converged and not result.feasible:
         result.status = "infeasible"
         worst = max(result.constraints, key=lambda c: -c["margin"])
@@ -62,8 +92,16 @@ def solve_verdict(result, converged, return_status):
         result.status = "infeasible"
         fills = any("fill_time" in r for r in result.stages)
         result.message = (f"IPOPT: {return_status}: no hardware "
-                          + ("whose fills complete before their cutters fire " if fills else "")
+                          + (f"{_structure_text(result)} " if fills else "")
                           + "meets every constraint on this trajectory")
+
+
+def structures_tried_verdict(result, others):
+    """The message of ``result`` when no structure's answer is a success: then the verdict
+    of each other structure tried (``others``, their results), in turn."""
+    for r in others:
+        result.message = Message("{head}; then {status}: {message}", head=result.message,
+                                 status=r.status, message=r.message)
 
 
 def trajectory_result(p, s, report, wopt, pv, values, stats, solve_time, build_time, settings,
@@ -97,8 +135,8 @@ def trajectory_result(p, s, report, wopt, pv, values, stats, solve_time, build_t
             "q_start": qs, "q_end": qe, "load": float(loads[k]),
             "dt": durs[k], "t": t_acc, "dz": float(ends[0, k] - starts[0, k]) * z_ref,
             "z": float(ends[0, k]) * z_ref,
-            **({"fill_time": float(fills[k]), "load_model": settings["load_model"]}
-               if s.fill else {})})
+            **({"fill_time": float(fills[k]), "load_model": settings["load_model"],
+                "cut_mid_fill": s.is_cut(k)} if s.fill else {})})
     return TrajectoryResult(
         success=False, status="optimal" if converged else "not_converged",
         message=f"IPOPT: {return_status}", objective=s.objective, value=math.nan,
