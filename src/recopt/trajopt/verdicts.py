@@ -97,11 +97,18 @@ def solve_verdict(result, converged, return_status):
 
 
 def structures_tried_verdict(result, others):
-    """The message of ``result`` when no structure's answer is a success: then the verdict
-    of each other structure tried (``others``, their results), in turn."""
+    """Status and message of ``result`` when no structure's answer is a success: then the
+    verdict of each other structure tried (``others``, their results), in turn.
+
+    ``infeasible`` only when every structure tried is; else the question is open.
+    """
     for r in others:
         result.message = Message("{head}; then {status}: {message}", head=result.message,
                                  status=r.status, message=r.message)
+    if result.status == "infeasible" and any(r.status != "infeasible" for r in others):
+        result.status = "not_converged"
+        result.message = Message("{head}; so whether any structure meets the limits is not "
+                                 "settled", head=result.message)
 
 
 def trajectory_result(p, s, report, wopt, pv, values, stats, solve_time, build_time, settings,
