@@ -14,6 +14,7 @@ from recopt.trajopt import optimize_trajectory
 
 
 @pytest.mark.slow  # a trajectory NLP built and solved: about 0.7 CPU-s
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # numpy's overflow warnings are output too
 def test_a_solve_through_overflowing_trial_points_writes_nothing(capfd):
     r = optimize_trajectory(problem("crew_escape"), "altitude", fill_constant=1e5)
     out, err = capfd.readouterr()

@@ -82,7 +82,10 @@ def density(altitude, atmosphere, constant_density, layers=None):
     Density. [slug/ft^3]
     """
     if atmosphere == "constant":
-        return constant_density + 0.0 * altitude
+        if isinstance(altitude, float):
+            # not 0 * altitude: an overflowing iterate's infinite altitude would make it NaN
+            return constant_density
+        return constant_density + 0.0 * altitude  # the shape of an array, a CasADi symbol
     return _atm.density(altitude, layers)
 
 
