@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import os
 import sys
 
@@ -154,6 +155,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@functools.cache
+def _parser() -> argparse.ArgumentParser:
+    # built once per process: ``main`` may be called many times in one (a script, the
+    # tests), and parsing leaves the parser unchanged
+    return build_parser()
+
+
 def _quiet_floating_point(debug: bool):
     """numpy's overflow and invalid-value warnings, silenced unless ``debug``.
 
@@ -176,7 +184,7 @@ def main(argv=None) -> int:
     """
     debug = os.environ.get("RECOPT_DEBUG", "") not in ("", "0")
     try:
-        parser = build_parser()
+        parser = _parser()
         args = parser.parse_args(argv)
         debug = debug or args.debug
         if not getattr(args, "func", None):
