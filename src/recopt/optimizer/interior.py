@@ -784,13 +784,15 @@ def optimize_many(problems, objective="altitude", stages=None, stages_per_parach
         One entry per problem, in order.
     """
     from recopt.optimizer.formulation import default_stages
+    from recopt.procedure import check_stage_count
 
     if objective not in MANY_OBJECTIVES:
         raise ValueError(f"objective {objective!r}: the batch optimizer minimizes "
                          f"{' or '.join(MANY_OBJECTIVES)}")
     t0 = time.perf_counter()
     problems = [check_problem(p, f"problems[{i}]") for i, p in enumerate(problems)]
-    counts = [int(stages) if stages is not None else default_stages(p, objective)
+    stages = check_stage_count(stages, "stages")
+    counts = [stages if stages is not None else default_stages(p, objective)
               for p in problems]
     groups: dict = {}
     rest, unsupported = [], []

@@ -71,6 +71,7 @@ from recopt.problem import Problem, ProblemError, check_problem
 from recopt.procedure import (
     Design,
     check_deceleration,
+    check_stage_count,
     evaluate,
     largest_stage_count,
     minimum_operating_stages,
@@ -353,9 +354,8 @@ def _misses_own_limit(p, outcome, s) -> bool:
 
 
 def _stage_count(p, objective, stages):
-    n = int(stages) if stages is not None else default_stages(p, objective)
-    if n < 1:
-        raise ProblemError("--stages", stages, "a whole number >= 1, or 'auto'")
+    n = check_stage_count(stages, "--stages", p.source) if stages is not None \
+        else default_stages(p, objective)
     if objective == "cutter_time" and n < 2:
         raise ProblemError("--stages", n, "at least 2 for objective cutter_time (N = 1 has "
                            "no reefed stage)")

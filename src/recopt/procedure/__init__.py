@@ -26,6 +26,7 @@ from recopt.procedure.roots import final_q_load_limited
 from recopt.procedure.stage_count import (
     MAX_OPERATING_STAGES,
     check_deceleration,
+    check_stage_count,
     largest_stage_count,
     minimum_operating_stages,
 )
@@ -66,6 +67,7 @@ __all__ = [
     "minimum_operating_stages",
     "check_deceleration",
     "largest_stage_count",
+    "check_stage_count",
     "too_many_stages",
     "final_q_load_limited",
     "stage_count_table",

@@ -16,7 +16,11 @@ from recopt.procedure.roots import (
     solve_equal_alpha,
     solve_reefed_alpha,
 )
-from recopt.procedure.stage_count import MAX_OPERATING_STAGES, uniform_shock_factor
+from recopt.procedure.stage_count import (
+    MAX_OPERATING_STAGES,
+    check_stage_count,
+    uniform_shock_factor,
+)
 from recopt.units import Message, Quantity
 from recopt.util.finite import say
 
@@ -46,11 +50,10 @@ def alphas_from_options(problem, stages):
 def chosen_stages(p, stages, notes):
     """(N or None, stages_per_parachute) from ``--stages`` and ``[design]``, checked."""
     opt = p.design
-    for key, value in (("--stages", stages), ("[design] operating_stages",
-                                              opt.operating_stages)):
-        if value is not None and value > MAX_OPERATING_STAGES:
-            raise ProblemError(key, value, f"at most {MAX_OPERATING_STAGES} operating stages",
-                               p.source)
+    stages = check_stage_count(stages, "--stages", p.source)
+    if opt.operating_stages is not None and opt.operating_stages > MAX_OPERATING_STAGES:
+        raise ProblemError("[design] operating_stages", opt.operating_stages,
+                           f"at most {MAX_OPERATING_STAGES} operating stages", p.source)
     n = stages or opt.operating_stages
     if opt.operating_stages and not stages:
         notes.append(f"N = {n} chosen by the designer ([design] operating_stages)")

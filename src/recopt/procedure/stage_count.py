@@ -4,6 +4,7 @@ Appendix's recursion with payload drag), and the answer when no allowed count re
 from __future__ import annotations
 
 import math
+import numbers
 
 from recopt.core import staging
 from recopt.problem import Problem, ProblemError
@@ -20,9 +21,28 @@ MAX_OPERATING_STAGES = 200
 DEFAULT_LARGEST_STAGES = 10
 
 
+def check_stage_count(value, key: str = "--stages", source: str | None = None,
+                      capped: bool = False) -> int | None:
+    """``value`` as an int N from 1 to :data:`MAX_OPERATING_STAGES` (None stays None), else
+    ProblemError naming ``key``. A whole number of numpy's is one too; a bool, a float
+    such as 2.5 or a string is not (truncating it would design another N than asked).
+    ``capped``: a larger N is allowed (the caller caps it, as a loop's largest N)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        raise ProblemError(key, value, f"a whole number >= 1 (at most {MAX_OPERATING_STAGES} "
+                           "are tried)" if capped else
+                           f"a whole number from 1 to {MAX_OPERATING_STAGES}", source)
+    if value > MAX_OPERATING_STAGES and not capped:
+        raise ProblemError(key, value, f"at most {MAX_OPERATING_STAGES} operating stages",
+                           source)
+    return int(value)
+
+
 def largest_stage_count(problem: Problem, max_stages: int | None = None) -> int:
     """The largest N of a loop over N: ``max_stages``, else the file's
     ``max_operating_stages``, else 10; never above :data:`MAX_OPERATING_STAGES`."""
+    max_stages = check_stage_count(max_stages, "max_stages", capped=True)
     top = max_stages or problem.max_operating_stages or DEFAULT_LARGEST_STAGES
     return min(top, MAX_OPERATING_STAGES)
 
