@@ -26,6 +26,7 @@ from recopt.simulator.flow import filling_area, flow, steady_area
 from recopt.simulator.inputs import (
     DEFAULT_MACH_WARNING,
     check_design_problem,
+    check_ends,
     check_inputs,
     check_standard_altitude,
     flight_obstacle,
@@ -153,10 +154,10 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
     p = design.problem
     if atmosphere == "standard":
         check_standard_altitude(p.deployment_altitude, p.source)
+    q_final, horizon, ground = check_ends(final_q, max_last_stage_time, ground, inflation)
     rho_of, rho_arr = _density_function(atmosphere, float(p.density))
-    q_final = float(design.stages.q_disreef[-1]) if final_q is None else float(final_q)
-    if q_final <= 0:
-        raise ProblemError("final_q", final_q, "a dynamic pressure > 0 psf")
+    if q_final is None:
+        q_final = float(design.stages.q_disreef[-1])
     model = None
     if inflation is not None and inflation is not False:
         from recopt.inflation import InflationModel
@@ -165,8 +166,8 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
     flight = _Flight(weight=float(p.weight), gravity=float(p.gravity),
                      payload=float(p.payload_drag_area), atmosphere=atmosphere,
                      density=float(p.density), rho_of=rho_of, rho_arr=rho_arr,
-                     vertical=theta == 90.0, ground=None if ground is None else float(ground),
-                     trigger=trigger, q_final=q_final, horizon=max_last_stage_time)
+                     vertical=theta == 90.0, ground=ground,
+                     trigger=trigger, q_final=q_final, horizon=horizon)
     fills = _stage_fills(design, model, n_fill, j_fill, fill_diameter, cd)
     alt0 = float(p.deployment_altitude)
     y = np.array([0.0, alt0, math.sqrt(2.0 * float(design.q0) / rho_of(alt0)),

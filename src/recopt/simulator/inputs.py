@@ -6,12 +6,13 @@ from __future__ import annotations
 import math
 
 from recopt.core.dynamics import ATMOSPHERES, FILL_EXPONENT_RANGE
+from recopt.inflation.model import InflationModel
 from recopt.problem import ProblemError
 from recopt.procedure.result import check_design
 
 __all__ = ["TRIGGERS", "FILL_DIAMETERS", "DEFAULT_MACH_WARNING", "flight_obstacle",
            "check_design_problem", "check_inputs", "check_standard_altitude",
-           "inflation_setting"]
+           "inflation_setting", "check_ends"]
 
 TRIGGERS = ("time", "q")  #: what ends a reefed stage
 FILL_DIAMETERS = ("stage", "nominal")  #: which diameter D enters t_f = n D / V
@@ -73,16 +74,19 @@ def check_design_problem(design, problem) -> None:
                 f"or recopt.optimizer.optimize) before simulating", problem.source)
 
 
+def _number(name, value):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ProblemError(name, value, "a number") from None
+    if not math.isfinite(v):
+        raise ProblemError(name, value, "a finite number")
+    return v
+
+
 def check_inputs(dive_angle, atmosphere, fill_constant, fill_exponent, trigger, fill_diam,
                   drag_coefficient, mach_warning):
-    def number(name, value):
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise ProblemError(name, value, "a number") from None
-        if not math.isfinite(v):
-            raise ProblemError(name, value, "a finite number")
-        return v
+    number = _number
 
     theta = number("dive_angle", dive_angle)
     if not 0.0 < theta <= 90.0:
@@ -114,6 +118,23 @@ def check_inputs(dive_angle, atmosphere, fill_constant, fill_exponent, trigger, 
     if m <= 0.0:
         raise ProblemError("mach_warning", mach_warning, "a Mach number > 0")
     return theta, n, j, cd, m
+
+
+def check_ends(final_q, max_last_stage_time, ground, inflation):
+    """(final q or None, horizon [s], ground [ft] or None) of a flight, checked: what ends
+    it is a finite number (a NaN final q is never reached: the flight ran to its horizon
+    and reported NaN), and ``inflation`` None, a bool or an InflationModel."""
+    q_final = None if final_q is None else _number("final_q", final_q)
+    if q_final is not None and q_final <= 0:
+        raise ProblemError("final_q", final_q, "a dynamic pressure > 0 psf")
+    horizon = _number("max_last_stage_time", max_last_stage_time)
+    if horizon <= 0:
+        raise ProblemError("max_last_stage_time", max_last_stage_time, "a time > 0 s")
+    floor = None if ground is None else _number("ground", ground)
+    if not (inflation is None or isinstance(inflation, (bool, InflationModel))):
+        raise ProblemError("inflation", inflation, "None, True (the problem's [inflation]) "
+                           "or an InflationModel")
+    return q_final, horizon, floor
 
 
 def check_standard_altitude(altitude, source=None) -> None:
