@@ -23,7 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from recopt.core import staging
+from recopt.errors import ProblemError
 from recopt.procedure.result import check_design
+from recopt.util.finite import is_finite
 
 __all__ = ["MODELS", "Nominal", "nominal_from_design", "effective_hardware", "fly",
            "FlightArrays", "histories"]
@@ -68,6 +70,9 @@ def nominal_from_design(design, model="closed-form", dive_angle=90.0, atmosphere
     ``end_q`` [psf] ends each flight; default the design's own final q_DRN.
     """
     p = check_design(design).problem
+    if end_q is not None and not (is_finite(end_q) and float(end_q) > 0.0):
+        # a NaN is never reached and an infinity at once: every flight would mean nothing
+        raise ProblemError("end_q", end_q, "a finite dynamic pressure > 0 psf")
     n = design.operating_stages
     cutters = design.stages.t[:-1]
     if design.method == "hardware" and p.design.hardware:
