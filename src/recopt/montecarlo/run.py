@@ -429,6 +429,10 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
                              workers)
     if dispersions is None:
         dispersions = design.problem.dispersions or Dispersions()
+    elif not isinstance(dispersions, Dispersions):
+        raise ProblemError("dispersions", dispersions, "a Dispersions: a [dispersions] table "
+                           "read by recopt.montecarlo.dispersions.read_dispersions(table), or "
+                           "None (the problem's)")
     nominal = _flight.nominal_from_design(design, model, theta, atmosphere, end_q)
     check_dispersions(nominal, dispersions)
     chunk_size = chunk_size or chunk_size_for(model)
