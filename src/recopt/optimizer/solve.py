@@ -72,6 +72,7 @@ from recopt.procedure import (
     Design,
     check_deceleration,
     check_stage_count,
+    check_stages_per_parachute,
     evaluate,
     largest_stage_count,
     minimum_operating_stages,
@@ -479,9 +480,7 @@ def _new_setup(p, objective, free, stages, solver, final_canopy, stages_per_para
     if spp0 is None:
         spp_file = p.design.stages_per_parachute
         spp0 = spp_file if spp_file is not None and sum(spp_file) == n else None
-    if spp0 is not None and sum(spp0) != n:
-        raise ProblemError("stages_per_parachute", list(spp0),
-                           f"must add up to the {n} operating stages", p.source)
+    check_stages_per_parachute(spp0, n, "stages_per_parachute", p.source)
     baseline = baseline_design(p, n, objective, canopy, spp0, free_q0)
     spp = (tuple(spp0) if spp0 is not None
            else parachute_assignment(p, n, baseline.stages_per_parachute))

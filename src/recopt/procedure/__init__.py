@@ -20,7 +20,11 @@ stages, Eq. 20), :mod:`~recopt.procedure.roots` (the alpha and q0 roots),
 
 from recopt.procedure.diagnosis import too_many_stages
 from recopt.procedure.entry import design
-from recopt.procedure.evaluation import assign_parachute_stages, evaluate
+from recopt.procedure.evaluation import (
+    assign_parachute_stages,
+    check_stages_per_parachute,
+    evaluate,
+)
 from recopt.procedure.result import STAGE_COLUMNS, Design, check_design
 from recopt.procedure.roots import final_q_load_limited
 from recopt.procedure.stage_count import (
@@ -72,6 +76,7 @@ __all__ = [
     "final_q_load_limited",
     "stage_count_table",
     "assign_parachute_stages",
+    "check_stages_per_parachute",
     "STAGE_COLUMNS",
     "MAX_OPERATING_STAGES",
     "STAGING_CONSTRAINTS",

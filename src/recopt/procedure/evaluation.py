@@ -3,6 +3,7 @@ constraints (:func:`evaluate`)."""
 
 from __future__ import annotations
 
+import numbers
 from itertools import chain
 
 import numpy as np
@@ -68,13 +69,65 @@ def float_table(p, q0, alphas, drag_areas):
             p.gravity, p.payload_drag_area, drag_areas)
     try:
         seq = _quiet_sequence(float(q0), *args)
-    except ArithmeticError:
-        seq = _quiet_sequence(np.float64(q0), *args)
+    except ArithmeticError:  # the areas too: a zero one divides the weight by zero
+        areas = None if drag_areas is None else [None if a is None else np.float64(a)
+                                                 for a in drag_areas]
+        seq = _quiet_sequence(np.float64(q0), *args[:-1], areas)
     columns = vars(seq)  # the columns (a StageSequence has no other fields)
     if set(map(type, chain.from_iterable(columns.values()))) != _FLOAT:
         for name in _COLUMNS:
             columns[name] = list(map(float, columns[name]))
     return seq
+
+
+def _arguments(q0, alphas, drag_areas):
+    """(q0, alphas, areas) of :func:`evaluate` as floats (None entries of the areas kept),
+    or ProblemError naming the argument that is not a number, or not one per stage. A NaN
+    is a number here: the constraints judge it (a solve that failed hands one on)."""
+    try:
+        q0 = float(q0)
+    except (TypeError, ValueError):
+        raise ProblemError("q0", q0, "a deployment dynamic pressure [psf]") from None
+    try:
+        alphas = list(map(float, alphas))
+    except (TypeError, ValueError):
+        raise ProblemError("alphas", alphas, "a sequence of numbers: the alpha of each "
+                           "stage") from None
+    if drag_areas is None:
+        return q0, alphas, None
+    try:
+        areas = [None if a is None else float(a) for a in drag_areas]
+    except (TypeError, ValueError):
+        raise ProblemError("drag_areas", drag_areas, "a sequence of drag areas [ft^2] (None: "
+                           "the load-limited one)") from None
+    if len(areas) != len(alphas):
+        raise ProblemError("drag_areas", drag_areas, f"one per stage: {len(alphas)}, as many "
+                           "as the alphas")
+    return q0, alphas, areas
+
+
+def check_stages_per_parachute(stages_per_parachute, n, key, source=None) -> None:
+    """ProblemError naming ``key`` unless ``stages_per_parachute`` is None or whole numbers
+    >= 1 that add up to the ``n`` operating stages (a parachute stage of no operating
+    stage has no canopy to judge)."""
+    if stages_per_parachute is None:
+        return
+    counts = stages_per_parachute
+    if isinstance(counts, (str, bytes)) or not all(
+            isinstance(c, numbers.Integral) and not isinstance(c, bool) and c >= 1
+            for c in _iterable(counts)):
+        raise ProblemError(key, counts, "a list of whole numbers >= 1: the operating stages "
+                           "of each parachute stage", source)
+    if sum(counts) != n:
+        raise ProblemError(key, list(counts), f"must add up to the {n} operating stages",
+                           source)
+
+
+def _iterable(value):
+    try:
+        return iter(value)
+    except TypeError:
+        return iter([None])  # not a list: refused as one whose entry is not a count
 
 
 def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute=None,
@@ -101,13 +154,11 @@ def evaluate(problem: Problem, q0, alphas, drag_areas=None, stages_per_parachute
         one, :func:`recopt.optimizer.table.stage_table`); default the closed form on floats.
     """
     p = check_problem(problem)
+    q0, alphas, areas = _arguments(q0, alphas, drag_areas)
     n = len(alphas)
-    alphas = list(map(float, alphas))
-    areas = None if drag_areas is None else list(drag_areas)
     seq = float_table(p, q0, alphas, areas) if table is None else table(p, q0, alphas, areas)
-    if stages_per_parachute is not None and sum(stages_per_parachute) != n:
-        raise ProblemError("[design] stages_per_parachute", list(stages_per_parachute),
-                           f"must add up to the {n} operating stages", p.source)
+    check_stages_per_parachute(stages_per_parachute, n, "[design] stages_per_parachute",
+                               p.source)
     chute = assign_parachute_stages(seq.drag_area, p.min_drag_area_ratio, stages_per_parachute,
                                     p.max_parachute_stages)
     d = Design(problem=p, q0=float(q0), stages=seq, parachute=chute, notes=list(notes),

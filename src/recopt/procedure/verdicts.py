@@ -94,7 +94,8 @@ def drag_area_ratio(areas):
             smallest = area
         if area > largest:
             largest = area
-    return smallest / largest
+    # no canopy of the stage has a drag area: its ratio is undefined (judged unmet)
+    return smallest / largest if largest > 0.0 else math.nan
 
 
 @functools.lru_cache(maxsize=None)
