@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import time
 
+from recopt.errors import ProblemError
 from recopt.optimizer import fatrop, ipopt
 from recopt.optimizer.baseline import clear_baselines
 from recopt.optimizer.constants import ACTIVE_TOL, DEFAULT_TIME_LIMIT, OBJECTIVE_KINDS
@@ -60,8 +61,17 @@ def get_solver(s: Structure):
     if hit is not None:
         return hit, 0.0
     t0 = time.perf_counter()
-    built = buildcache.built("nlpsol", s, lambda: (fatrop if s.solver == "fatrop" else ipopt)
-                             .build(s))
+    try:
+        built = buildcache.built("nlpsol", s, lambda: (fatrop if s.solver == "fatrop"
+                                                       else ipopt).build(s))
+    except RuntimeError as exc:
+        # CasADi refuses an option it does not know while building, with a page of them
+        unknown = next((line.rpartition("Unknown option: ")[2]
+                        for line in str(exc).splitlines() if "Unknown option: " in line), None)
+        if unknown is None or not s.options:
+            raise
+        raise ProblemError("solver_options", dict(s.options),
+                           f"CasADi knows no option {unknown!r} of {s.solver}") from None
     _CACHE[s] = built
     return built, time.perf_counter() - t0
 

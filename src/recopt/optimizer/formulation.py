@@ -388,7 +388,11 @@ def check_arguments(objective, free, weights):
         raise ProblemError("--objective", objective, ", ".join(OBJECTIVES))
     if isinstance(free, str):
         free = tuple(x.strip() for x in free.split(",") if x.strip())
-    free = tuple(free)
+    try:
+        free = tuple(free)
+    except TypeError:
+        raise ProblemError("--free", free, "a comma list (or a sequence) of " +
+                           ", ".join(FREE_VARIABLES)) from None
     if any(f not in FREE_VARIABLES for f in free):
         raise ProblemError("--free", ",".join(free), "a comma list of " +
                            ", ".join(FREE_VARIABLES))
@@ -398,7 +402,11 @@ def check_arguments(objective, free, weights):
         free = free + ("q0",)
     if weights is None:
         return free, (1.0, 1.0)
-    weights = tuple(float(w) for w in weights)
+    try:
+        weights = tuple(float(w) for w in weights)
+    except (TypeError, ValueError):
+        raise ProblemError("--weights", weights, "two numbers WT,WZ >= 0, not both 0") \
+            from None
     if len(weights) != 2 or any(w < 0 or not math.isfinite(w) for w in weights) \
             or sum(weights) == 0:
         raise ProblemError("--weights", weights, "two numbers WT,WZ >= 0, not both 0")

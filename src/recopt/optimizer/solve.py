@@ -190,6 +190,9 @@ def optimize(problem: Problem, objective: str = "altitude", free=("alpha",), sta
             objective, free, weights)[1] if objective == "weighted" else None)
     free, weights, check = _arguments(objective, free, weights, check, solver, time_limit)
     started = _time.perf_counter()
+    if not isinstance(solver_options, (dict, type(None))):
+        raise ProblemError("solver_options", solver_options, "a dict of CasADi/IPOPT options, "
+                           'e.g. {"ipopt.max_iter": 100}')
     options = dict(solver_options or {})
     options.setdefault("ipopt.max_wall_time", float(time_limit))
     setup = _setup(problem, objective, free, stages, solver, final_canopy,
@@ -470,6 +473,8 @@ def _new_setup(p, objective, free, stages, solver, final_canopy, stages_per_para
                solver_options):
     check_deceleration(p)  # else every stage's load-limit constraint is beyond reach
     n = _stage_count(p, objective, stages)
+    if final_canopy not in (None, True, False):  # bool("no") is True
+        raise ProblemError("final_canopy", final_canopy, "None (the problem's), True or False")
     canopy = (p.final_drag_area is not None) if final_canopy is None else bool(final_canopy)
     if canopy and p.final_drag_area is None:
         raise ProblemError("[parachute] final_drag_area", None,
