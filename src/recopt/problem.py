@@ -580,6 +580,25 @@ def problem_from_dict(data: dict, source: str | None = None) -> Problem:
     )
 
 
+#: the scalar types of a value TOML gives (dates apart, which no key takes)
+_TOML_SCALARS = frozenset({str, int, float, bool})
+_UNREAD = object()  #: a value its reader refused as given
+
+
+def _as_toml(value):
+    """A value given from Python as TOML would give it, for the readers that check TOML's
+    types: a numpy scalar or array as its Python number or list (a number read off an
+    array or a DataFrame), a tuple as a list; anything else as it is. Only a value refused
+    as given is converted, so a file's values cost nothing more."""
+    if type(value) in _TOML_SCALARS:
+        return value
+    if isinstance(value, (list, tuple)):
+        return [_as_toml(v) for v in value]
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
+        return value.tolist()
+    return value
+
+
 def _read_tables(data, source) -> dict:
     """(table, key) -> value read by the SCHEMA; unknown tables and keys, missing ones refused."""
     if not isinstance(data, dict):
@@ -606,7 +625,13 @@ def _read_tables(data, source) -> dict:
                     _key(table, key), value, f"unknown key; allowed in [{table}]: {allowed}", source
                 )
             kind = SCHEMA[table][key][0]
-            values[(table, key)] = _read_value(table, key, value, kind, source)
+            try:
+                read = _read_value(table, key, value, kind, source)
+            except ProblemError:
+                read = _UNREAD
+            if read is _UNREAD:  # read again as TOML would give it, or refused as that
+                read = _read_value(table, key, _as_toml(value), kind, source)
+            values[(table, key)] = read
     for table, keys in SCHEMA.items():
         for key, (_, required, description) in keys.items():
             if required and (table, key) not in values:
