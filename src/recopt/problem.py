@@ -24,6 +24,7 @@ from __future__ import annotations
 import copy
 import math
 import operator
+import os
 import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -771,15 +772,41 @@ def load_problem(path, overrides=()) -> Problem:
     overrides : iterable of (table, key, value) or "table.key=value" strings
         Changes applied to the file's data before validation (the CLI's ``--set``).
     """
+    if not isinstance(path, (str, os.PathLike)):
+        raise ProblemError("path", path, "a problem file's path (a str or a pathlib.Path)")
     path = Path(path)
     source = str(path)
+    parsed = _overrides(overrides)
     try:
         raw = read_bounded(path)
     except OSError as exc:
         raise ProblemError("(file)", source, f"cannot be read: {exc.strerror}", None) from None
     data = parse_toml(raw, source)
-    parsed = [parse_override(o) if isinstance(o, str) else o for o in overrides]
     return problem_from_dict(apply_overrides(data, parsed), source=source)
+
+
+def _overrides(overrides) -> list:
+    """``load_problem``'s overrides as (table, key, value) triples, or ProblemError: one
+    string (which would be read a character at a time), or an entry neither a
+    "table.key=value" string nor a (table, key, value) triple."""
+    allowed = ('a list of "table.key=value" strings or (table, key, value) triples, e.g. '
+               '["design.alpha=0.8"]')
+    if isinstance(overrides, (str, bytes)):
+        raise ProblemError("overrides", overrides, allowed)
+    try:
+        entries = list(overrides)
+    except TypeError:
+        raise ProblemError("overrides", overrides, allowed) from None
+    parsed = []
+    for entry in entries:
+        if isinstance(entry, str):
+            parsed.append(parse_override(entry))
+        elif (isinstance(entry, (tuple, list)) and len(entry) == 3
+              and all(isinstance(name, str) for name in entry[:2])):
+            parsed.append(tuple(entry))
+        else:
+            raise ProblemError("overrides", entry, allowed)
+    return parsed
 
 
 #: longest problem or sweep file read [bytes]
