@@ -23,6 +23,7 @@ the batch simulator).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -384,6 +385,7 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
     given = samples
     samples = _check_arguments(probability, samples, seed, max_iterations, model, dive_angle,
                                atmosphere, optimize_kwargs)
+    seed, max_iterations = int(seed), int(max_iterations)  # numpy's whole numbers too
     level = 1.0 - (1.0 - probability) / len(_kinds(problem))
     samples = _enough_samples(samples, given is None, probability, level, len(_kinds(problem)))
     dispersions = _dispersions_of(problem, dispersions, probability)
@@ -429,7 +431,7 @@ def _check_arguments(probability, samples, seed, max_iterations, model, dive_ang
     for name, value, low, high in (("--robust-samples", samples, 100, MAX_SAMPLES),
                                    ("--seed", seed, 0, None),
                                    ("max_iterations", max_iterations, 1, None)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
             raise ProblemError(name, value, f"a whole number >= {low}")
         if high is not None and value > high:
             raise ProblemError(name, value, f"a whole number from {low} to {high:,}")
@@ -440,7 +442,7 @@ def _check_arguments(probability, samples, seed, max_iterations, model, dive_ang
     if model == "trajectory" and optimize_kwargs:
         raise ProblemError("--robust", probability, "the trajectory optimizer takes no "
                            f"{', '.join(sorted(optimize_kwargs))}")
-    return samples
+    return int(samples)
 
 
 def _enough_samples(samples, default, probability, level, kinds) -> int:

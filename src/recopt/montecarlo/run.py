@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import sys
 import time
@@ -427,6 +428,9 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
     check_design(design)
     theta = _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, out,
                              workers)
+    # numpy's whole numbers as Python's, which the JSON and the random streams take
+    samples, seed = int(samples), int(seed)
+    chunk_size, workers = (None if v is None else int(v) for v in (chunk_size, workers))
     if dispersions is None:
         dispersions = design.problem.dispersions or Dispersions()
     elif not isinstance(dispersions, Dispersions):
@@ -516,7 +520,7 @@ def _check_counts(model, samples, seed, chunk_size, workers) -> None:
                                    ("--workers", workers, 0, None)):
         if value is None and name in ("--chunk-size", "--workers"):
             continue
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
             raise ProblemError(name, value, f"a whole number >= {low}"
                                + (" (0: in this process)" if name == "--workers" else ""))
         if high is not None and value > high:
