@@ -44,6 +44,8 @@ _PILOT_CHUNK = 2**31 - 1  # the pilot's random streams: a chunk index no run rea
 
 def chunk_size_for(model: str) -> int:
     """Samples per chunk (part of what fixes the table: seed, samples, chunk size)."""
+    if model not in _CHUNK:
+        raise ProblemError("--model", model, f"one of {', '.join(_CHUNK)}")
     return _CHUNK[model]
 
 

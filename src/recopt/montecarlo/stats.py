@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from recopt.errors import ProblemError
+
 __all__ = ["PERCENTILES", "Accumulator", "Band", "wilson_interval", "Z95"]
 
 #: the percentiles reported [%]; 99.865 % is the one-sided 3-sigma level
@@ -23,6 +25,9 @@ def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple:
     unlike the normal approximation it stays inside [0, 1] and is not empty at
     p = 0 or 1.
     """
+    if not 0 <= successes <= max(trials, 0) or not z > 0:  # NaN too
+        raise ProblemError("(successes, trials, z)", (successes, trials, z),
+                           "successes from 0 to the trials, and z > 0")
     if trials <= 0:
         return (0.0, 1.0)
     p = successes / trials
