@@ -3,6 +3,7 @@ over arrays of cases, and :func:`batch_inputs`, its arrays from a list of design
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,6 +13,7 @@ from recopt.core import dynamics
 from recopt.core.dynamics import ATMOSPHERES
 from recopt.problem import ProblemError
 from recopt.simulator.inputs import check_standard_altitude
+from recopt.util.finite import is_finite
 
 __all__ = ["BatchResult", "simulate_batch", "batch_inputs"]
 
@@ -59,8 +61,10 @@ class _Recorder:
 
     def __init__(self, times, cases):
         self.times = np.asarray(times, dtype=float)
-        if self.times.ndim != 1 or np.any(np.diff(self.times) < 0.0):
-            raise ProblemError("record_times", times, "a one-dimensional increasing array [s]")
+        if self.times.ndim != 1 or not np.all(np.isfinite(self.times)) \
+                or np.any(np.diff(self.times) < 0.0):
+            raise ProblemError("record_times", times, "a one-dimensional increasing array of "
+                               "finite times [s]")
         self.q = np.full((cases, self.times.size), np.nan)
         self.z = np.full_like(self.q, np.nan)
 
@@ -152,6 +156,7 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
     scheme's order. Constant or standard density; no filling time (use
     :func:`simulate` for that).
     """
+    _check_steps(substeps, horizon)
     c = _cases(q0, drag_areas, cutter_times, weight, gravity, final_q, density,
                deployment_altitude, atmosphere, payload_drag_area, dive_angle, density_scale)
     rec = None if record_times is None else _Recorder(record_times, c.count)
@@ -230,37 +235,95 @@ class _Cases:
                      for x, a, b, c, d in zip(state, k1, k2, k3, k4))
 
 
+#: most RK4 steps of a reefed stage (each step holds the arrays of every case)
+MAX_SUBSTEPS = 100_000
+
+
+def _check_steps(substeps, horizon) -> None:
+    """ProblemError unless ``substeps`` is a whole number from 1 to :data:`MAX_SUBSTEPS`
+    and ``horizon`` a finite time > 0 s: the two bounds of the integration's work."""
+    if isinstance(substeps, bool) or not isinstance(substeps, numbers.Integral) \
+            or not 1 <= substeps <= MAX_SUBSTEPS:
+        raise ProblemError("substeps", substeps, f"a whole number from 1 to {MAX_SUBSTEPS:,}")
+    if not (is_finite(horizon) and float(horizon) > 0.0):
+        raise ProblemError("horizon", horizon, "a finite time > 0 s")
+
+
+def _array(name, value, allowed, shape=None):
+    """``value`` as a float array (broadcast to ``shape`` when given), or ProblemError
+    naming it: not numbers, a shape that does not fit the cases, or an entry outside
+    ``allowed`` (a predicate on the finite array, with its sentence)."""
+    test, sentence = allowed
+    try:
+        out = np.asarray(value, dtype=float)
+        if shape is not None:
+            out = np.broadcast_to(out, shape)
+    except (TypeError, ValueError):
+        raise ProblemError(name, value, f"{sentence}: a number or an array of shape "
+                           f"{shape or '(cases,)'}") from None
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(out) | ~test(out)
+    if np.any(bad):
+        raise ProblemError(name, float(out[bad].flat[0]), sentence)
+    return out
+
+
+_POSITIVE = (lambda x: x > 0.0, "finite and > 0")
+_NOT_NEGATIVE = (lambda x: x >= 0.0, "finite and >= 0")
+_ANY = (lambda x: x == x, "finite")
+
+
 def _cases(q0, drag_areas, cutter_times, weight, gravity, final_q, density,
            deployment_altitude, atmosphere, payload_drag_area, dive_angle,
            density_scale) -> _Cases:
-    """The arguments of :func:`simulate_batch` checked and broadcast over the cases."""
+    """The arguments of :func:`simulate_batch` checked and broadcast over the cases: each
+    a finite number (a NaN flew as a case that never ends, a weight or a density of 0
+    divided by zero) in its range, of a shape that fits the cases."""
     if atmosphere not in ATMOSPHERES:
         raise ProblemError("atmosphere", atmosphere, f"one of {', '.join(ATMOSPHERES)}")
-    areas = np.atleast_2d(np.asarray(drag_areas, dtype=float))
+    areas = np.atleast_2d(_array("drag_areas", drag_areas, _NOT_NEGATIVE))
+    if areas.ndim != 2 or 0 in areas.shape:
+        raise ProblemError("drag_areas", np.shape(drag_areas), "an array of shape (cases, "
+                           "stages), at least one of each")
     cases, count = areas.shape
 
-    def column(value):
-        return np.broadcast_to(np.asarray(value, dtype=float), (cases,))
-    theta, scale = column(dive_angle), column(density_scale)
+    def column(name, value, allowed=_POSITIVE):
+        return _array(name, value, allowed, (cases,))
+    theta, scale = column("dive_angle", dive_angle), column("density_scale", density_scale)
     if not np.all((theta > 0.0) & (theta <= 90.0)):
         raise ProblemError("dive_angle", dive_angle, "dive angles in (0, 90] deg")
     rho_c = None
     if atmosphere == "constant":
         if density is None:
             raise ProblemError("density", None, "a constant density is needed [slug/ft^3]")
-        rho_c = column(density) * scale
-        alt0 = np.zeros(cases) if deployment_altitude is None else column(deployment_altitude)
+        rho_c = column("density", density) * scale
+        alt0 = np.zeros(cases) if deployment_altitude is None else column(
+            "deployment_altitude", deployment_altitude, _ANY)
     elif deployment_altitude is None:
         raise ProblemError("deployment_altitude", None,
                            "ALT_0 [ft] is needed with the standard atmosphere")
     else:
-        alt0 = column(deployment_altitude)
+        alt0 = column("deployment_altitude", deployment_altitude, _ANY)
         check_standard_altitude(alt0)
-    return _Cases(areas=areas,
-                  cut=np.asarray(cutter_times, dtype=float).reshape(cases, count - 1),
-                  q0=column(q0), weight=column(weight), gravity=column(gravity),
-                  final_q=column(final_q), payload=column(payload_drag_area), theta=theta,
-                  alt0=alt0, scale=scale, rho_c=rho_c, vertical=bool(np.all(theta == 90.0)))
+    payload = column("payload_drag_area", payload_drag_area, _NOT_NEGATIVE)
+    if np.any(areas[:, -1] + payload <= 0.0):
+        raise ProblemError("drag_areas", float(areas[:, -1].min()), "the last stage's drag "
+                           "area (with the payload's) > 0: its terminal q ends the flight")
+    cut = _array("cutter_times", cutter_times, _NOT_NEGATIVE)
+    if cut.size != cases * (count - 1):
+        raise ProblemError("cutter_times", np.shape(cutter_times), f"an array of shape "
+                           f"({cases}, {count - 1}): one time per reefed stage of each case")
+    cut = cut.reshape(cases, count - 1)
+    if np.any(np.diff(cut, axis=1) < 0.0):
+        raise ProblemError("cutter_times", cut[np.any(np.diff(cut, axis=1) < 0.0, axis=1)][0]
+                           .tolist(), "times from deployment that do not decrease from stage "
+                           "to stage (a cutter fires after the one before it)")
+    return _Cases(areas=areas, cut=cut,
+                  q0=column("q0", q0), weight=column("weight", weight),
+                  gravity=column("gravity", gravity), final_q=column("final_q", final_q),
+                  payload=payload,
+                  theta=theta, alt0=alt0, scale=scale, rho_c=rho_c,
+                  vertical=bool(np.all(theta == 90.0)))
 
 
 def _fly_reefed(c: _Cases, substeps, rec):
