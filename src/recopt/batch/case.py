@@ -8,6 +8,7 @@ reason; it never stops the batch. The table's columns: docs/batch.md.
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import dataclass
 
@@ -41,6 +42,27 @@ class BatchOptions:
     time_limit: float | None = None
     #: units of the table and its texts: "report" (psf, lbf, ft ...) or "si"
     units: str = "report"
+
+    def __post_init__(self):
+        # checked once for the batch: a bad option would make every case a failed row
+        # (or, for the units, label report numbers with a system that is not one)
+        from recopt.optimizer.constants import FREE_VARIABLES, OBJECTIVES
+        from recopt.procedure import check_stage_count
+
+        if self.optimize is not None and self.optimize not in OBJECTIVES:
+            raise ProblemError("optimize", self.optimize,
+                               f"None (design only) or one of {', '.join(OBJECTIVES)}")
+        if self.free is not None and (isinstance(self.free, str) or not all(
+                f in FREE_VARIABLES for f in self.free)):
+            raise ProblemError("free", self.free, "None or a sequence of "
+                               + ", ".join(FREE_VARIABLES))
+        check_stage_count(self.stages, "stages")
+        if self.time_limit is not None and not (
+                isinstance(self.time_limit, (int, float)) and not isinstance(self.time_limit, bool)
+                and 0.0 < self.time_limit < math.inf):
+            raise ProblemError("time_limit", self.time_limit, "None or a number of seconds > 0")
+        if self.units not in ("report", "si"):
+            raise ProblemError("units", self.units, "'report' or 'si'")
 
     def fingerprint(self) -> str:
         """Hash of the options (for resuming)."""
