@@ -43,6 +43,7 @@ __all__ = [
     "problem_from_dict",
     "apply_overrides",
     "parse_override",
+    "parse_overrides",
     "parse_toml",
     "SCHEMA",
     "DESIGN_KEYS",
@@ -776,7 +777,7 @@ def load_problem(path, overrides=()) -> Problem:
         raise ProblemError("path", path, "a problem file's path (a str or a pathlib.Path)")
     path = Path(path)
     source = str(path)
-    parsed = _overrides(overrides)
+    parsed = parse_overrides(overrides)
     try:
         raw = read_bounded(path)
     except OSError as exc:
@@ -785,7 +786,7 @@ def load_problem(path, overrides=()) -> Problem:
     return problem_from_dict(apply_overrides(data, parsed), source=source)
 
 
-def _overrides(overrides) -> list:
+def parse_overrides(overrides) -> list:
     """``load_problem``'s overrides as (table, key, value) triples, or ProblemError: one
     string (which would be read a character at a time), or an entry neither a
     "table.key=value" string nor a (table, key, value) triple."""

@@ -23,6 +23,8 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from recopt.errors import ProblemError
+
 __all__ = ["Report", "build_report", "render_html", "print_pdf", "find_chromium",
            "SIMULATE_SETTINGS"]
 
@@ -393,14 +395,15 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
     command : str, optional
         The command line, recorded in the reproducibility block.
     """
-    from recopt.problem import load_problem, parse_override, parse_toml, read_bounded
+    from recopt.problem import load_problem, parse_overrides, parse_toml, read_bounded
     from recopt.procedure import design as run_design
     from recopt.util.progress import steps
 
+    _check_arguments(units, simulate, envelope_over)
+    problem = load_problem(path, overrides)  # the path and the overrides checked first
     path = Path(path)
     raw = read_bounded(path)
-    parsed = [parse_override(o) if isinstance(o, str) else o for o in overrides]
-    problem = load_problem(path, parsed)
+    parsed = parse_overrides(overrides)
     file_data = parse_toml(raw, str(path))
     # design, flight and opening forces, and the optional steps asked for
     planned = 3 + sum(1 for x in (objective, envelope_over, montecarlo) if x)
@@ -430,6 +433,26 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
         ctx["reproduce"] = _reproduce(raw, path, command, used_seed, overrides)
     bar.close()
     return Report(context=ctx, html=render_html(ctx), feasible=d.feasible, notes=notes)
+
+
+def _check_arguments(units, simulate, envelope_over) -> None:
+    """ProblemError for an argument of :func:`build_report` that is none of those its
+    docstring allows (an unknown unit system would be labelled as one)."""
+    if units not in ("report", "si"):
+        raise ProblemError("units", units, "'report' or 'si'")
+    if simulate is not None and (not isinstance(simulate, dict)
+                                 or not set(simulate) <= set(SIMULATE_SETTINGS)):
+        raise ProblemError("simulate", simulate, "a dict of settings, each one of "
+                           + ", ".join(SIMULATE_SETTINGS))
+    if envelope_over in (None, "default"):
+        return
+    try:
+        pairs = [(key, list(values)) for key, values in envelope_over]
+    except (TypeError, ValueError):
+        pairs = None
+    if not pairs or not all(isinstance(key, str) for key, _ in pairs):
+        raise ProblemError("envelope_over", envelope_over, 'a list of ("table.key", values) '
+                           'pairs, "default" or None')
 
 
 @contextlib.contextmanager
