@@ -49,6 +49,8 @@ def test_report_holds_every_section(rpv_report):
     raw = problem_path("rpv_class1").read_bytes()
     assert hashlib.sha256(raw).hexdigest() in html
     assert "recopt report rpv_class1.toml --optimize q0" in html
+    # the optimum's slope in the DLL, not one opening-load row's cost (tests/test_dll_slope.py)
+    assert "row's bound alone" in html and "d objective / d DLL = +" in _text(html)
 
 
 @pytest.mark.slow

@@ -18,6 +18,7 @@ from recopt.cli.common import (
 )
 from recopt.cli.options import add_max_stages, add_progress, refuse_trajectory_options
 from recopt.optimizer import DEFAULT_TIME_LIMIT, OBJECTIVE_KINDS, OBJECTIVES  # no casadi
+from recopt.optimizer.sensitivity import limit_load_slope, slope_in, slope_text  # no casadi
 from recopt.output import defaults_to_dict, render_defaults
 from recopt.units import Message, Quantity, convert, text
 
@@ -181,13 +182,11 @@ def run(args) -> int:
         alt_kw = dict(kw, final_canopy=False, check=False)
         alternative = optimize(problem, "q0", args.free, stages=result.stages,
                                diagnose=False, **alt_kw)
-    from recopt.optimizer.sensitivity import limit_load_slope
-
     slope = limit_load_slope(problem, result, **kw)
     if args.json:
         out = result.to_dict(args.units)
         out["defaults"] = defaults_to_dict(problem, args.units)
-        out["design_limit_load_slope"] = _slope_dict(slope, args.units)
+        out["design_limit_load_slope"] = slope_in(slope, args.units)
         if alternative is not None:
             out["without_final_canopy"] = _without_canopy_dict(alternative, args.units)
         emit(json_text(out, indent=2))
@@ -313,7 +312,7 @@ def render_result(r, units: str = "report", slope=None) -> str:
     if r.active:
         lines += ["", _active_table(r, units)]
     if slope is not None:
-        lines += ["" if not r.active else None, _slope_line(slope, units)]
+        lines += ["" if not r.active else None, slope_text(slope, units)]
         lines = [x for x in lines if x is not None]
     lines.append("")
     lines.append(f"certified global optimum: {_certificate(r, units)}")
@@ -380,38 +379,6 @@ def _procedure_choices(p, units: str) -> list:
     q0 = text(Message("{q:,.2f}", q=Quantity(p.deployment_q, "pressure")), units)
     return [f"[design] {items}: the report procedure's choices, read by `recopt design` "
             f"only; optimize chooses the alphas at the given q0 = {q0}"]
-
-
-def _slope_dict(slope, units: str) -> dict | None:
-    """The ``design_limit_load_slope`` JSON entry: the slopes in ``units``."""
-    if slope is None:
-        return None
-    per = convert(1.0, slope["kind"], units) / convert(1.0, "force", units)
-    return {"slope": None if slope["slope"] is None else slope["slope"] * per,
-            "raising": None if slope["raising"] is None else slope["raising"] * per,
-            "lowering": None if slope["lowering"] is None else slope["lowering"] * per,
-            "step": convert(slope["step"], "force", units),
-            "unit": text(_slope_unit(slope["kind"]), units)}
-
-
-def _slope_unit(kind: str) -> Message:
-    return Message("{f:unit} per {g:unit}", f=Quantity(0, kind), g=Quantity(0, "force"))
-
-
-def _slope_line(slope, units: str) -> str:
-    """The optimum's slope in the DLL, as one line."""
-    d = _slope_dict(slope, units)
-    unit, step = d["unit"], text(Message("{s:.4g}", s=Quantity(slope["step"], "force")), units)
-
-    def side(v):
-        return "-" if v is None else f"{v:+.4g} {unit}"
-
-    how = (f"the optimum re-solved at DLL +- {step}; the DLL also sizes the load-limited "
-           "drag areas (Eq. 16), so this is no one row's cost")
-    if d["slope"] is not None:
-        return f"design limit load: d objective / d DLL = {side(d['slope'])} ({how})"
-    return (f"design limit load: d objective / d DLL raising it {side(d['raising'])}, "
-            f"lowering it {side(d['lowering'])} (the active constraints change here; {how})")
 
 
 def _failure_lines(r, units) -> list:

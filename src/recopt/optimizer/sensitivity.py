@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["DLL_STEP", "SLOPE_RTOL", "limit_load_slope"]
+from recopt.units import Message, Quantity, convert, text
+
+__all__ = ["DLL_STEP", "SLOPE_RTOL", "limit_load_slope", "slope_in", "slope_text"]
 
 #: relative step h of DLL (1 +- h): the optimum's value is met to about 1e-9 relative, so
 #: a slope carries about 1e-6 of rounding, and curvature adds O(h) to each one-sided slope
@@ -73,3 +75,36 @@ def limit_load_slope(problem, result, rel_step: float = DLL_STEP, **kwargs) -> d
         slope = 0.5 * (raising + lowering)
     return {"raising": raising, "lowering": lowering, "slope": slope, "step": step,
             "kind": OBJECTIVE_KINDS[result.objective]}
+
+
+def slope_in(slope, units: str = "report") -> dict | None:
+    """A :func:`limit_load_slope` answer in ``units`` (the ``design_limit_load_slope`` JSON
+    entry of ``recopt optimize``), its unit named."""
+    if slope is None:
+        return None
+    per = convert(1.0, slope["kind"], units) / convert(1.0, "force", units)
+    return {"slope": None if slope["slope"] is None else slope["slope"] * per,
+            "raising": None if slope["raising"] is None else slope["raising"] * per,
+            "lowering": None if slope["lowering"] is None else slope["lowering"] * per,
+            "step": convert(slope["step"], "force", units),
+            "unit": text(_slope_unit(slope["kind"]), units)}
+
+
+def _slope_unit(kind: str) -> Message:
+    return Message("{f:unit} per {g:unit}", f=Quantity(0, kind), g=Quantity(0, "force"))
+
+
+def slope_text(slope, units: str = "report") -> str:
+    """A :func:`limit_load_slope` answer as one line."""
+    d = slope_in(slope, units)
+    unit, step = d["unit"], text(Message("{s:.4g}", s=Quantity(slope["step"], "force")), units)
+
+    def side(v):
+        return "-" if v is None else f"{v:+.4g} {unit}"
+
+    how = (f"the optimum re-solved at DLL +- {step}; the DLL also sizes the load-limited "
+           "drag areas (Eq. 16), so this is no one row's cost")
+    if d["slope"] is not None:
+        return f"design limit load: d objective / d DLL = {side(d['slope'])} ({how})"
+    return (f"design limit load: d objective / d DLL raising it {side(d['raising'])}, "
+            f"lowering it {side(d['lowering'])} (the active constraints change here; {how})")

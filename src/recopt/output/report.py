@@ -468,9 +468,13 @@ def _step(bar, name, counted=True):
 def _optimum(problem, objective, d, units):
     """(the optimum's template fields, the design to fly: the optimum if found, else d)."""
     from recopt.optimizer import optimize
+    from recopt.optimizer.sensitivity import limit_load_slope, slope_text
 
     r = optimize(problem, objective)
-    return _optimum_context(r, objective, units), r.design if r.success else d
+    context = _optimum_context(r, objective, units)
+    slope = limit_load_slope(problem, r)
+    context["dll_slope"] = None if slope is None else slope_text(slope, units)
+    return context, r.design if r.success else d
 
 
 def _opening_forces_or_note(d, units, notes):
