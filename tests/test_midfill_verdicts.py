@@ -51,3 +51,33 @@ def test_the_rpv_at_fill_constant_1000_is_infeasible_after_the_structures_tried(
     assert ("then infeasible: IPOPT: Infeasible_Problem_Detected: no hardware in which the "
             "cutters of stages 1, 2 fire during their fills and stage 3 reaches q_F during its "
             "fill meets every constraint") in str(r.message), r.message
+
+
+def _optimum(structures):
+    from recopt.trajopt import TrajectoryResult
+
+    stages = [{"dt": 1.0, "fill_time": 2.0, "cut_mid_fill": True},
+              {"dt": 1.0, "fill_time": 1.0, "cut_mid_fill": False},
+              {"dt": 5.0, "fill_time": 1.0, "cut_mid_fill": False}]
+    return TrajectoryResult(success=False, status="optimal", message="", objective="q0",
+                            value=1.0, q0=1.0, drag_areas=[1.0, 2.0, 3.0],
+                            cutter_times=[1.0, 2.0], stages=stages, parachute=[1, 1, 1],
+                            settings={}, verification={"max_violation": 0.0,
+                                                       "agreement": 1e-9},
+                            structures=structures)
+
+
+def test_a_completed_fill_that_still_asks_for_a_cut_qualifies_the_optimum():
+    from recopt.trajopt.verdicts import solve_verdict
+
+    r = _optimum({"cut_mid_fill": [1], "held": [2]})
+    solve_verdict(r, True, "Solve_Succeeded")
+    assert r.success
+    assert str(r.message).endswith(
+        "; the cutter of stage 1 fires during its fill; the fill of stage 2 lasts the whole "
+        "stage, so this is the best hardware in which the cutter of stage 1 fires during its "
+        "fill (the other fills complete), which hardware with a cutter firing during its fill "
+        "may beat"), r.message
+    r = _optimum({"cut_mid_fill": [1], "held": []})
+    solve_verdict(r, True, "Solve_Succeeded")
+    assert str(r.message).endswith("; the cutter of stage 1 fires during its fill"), r.message
