@@ -38,6 +38,7 @@ from recopt.problem import (
 )
 from recopt.procedure import largest_stage_count
 from recopt.units import Message, Quantity
+from recopt.util.finite import is_finite
 
 __all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over", "OVER_KEYS",
            "DENSITY_MODELS", "plot_envelope", "envelope_from_table"]
@@ -81,22 +82,55 @@ def parse_over(text: str):
         raise ProblemError("--over", text, "LO:HI:N with numbers LO, HI and a whole "
                            f"number N from 1 to {MAX_POINTS:,}, e.g. altitude=5000:30000:11") \
             from None
-    if key == "deployment.dynamic_pressure":
-        # the envelope's answer at every point: a grid of it would be overwritten unread
-        raise ProblemError("--over", text, "a problem key other than "
-                           "deployment.dynamic_pressure (the largest q0 is the envelope's "
-                           "answer at every point), e.g. deployment.weight")
-    table, _, field_ = key.partition(".")
-    kind = SCHEMA.get(table, {}).get(field_, ("",))[0]
-    if kind not in _NUMBER_KINDS or table == "design":
-        # [design] is reset to the report's procedure at every point (module docstring)
-        raise ProblemError("--over", text, "a problem key that takes one number, outside "
-                           "[design] (reset at every point), e.g. deployment.weight or "
-                           "limits.design_limit_load")
+    kind = check_over_key(key, "--over", text)
     values = [float(v) for v in np.linspace(lo, hi, n)]
     if kind == "count":  # a stage count is a whole number, as a sweep's grid reads it
         values = [int(v) if v.is_integer() else v for v in values]
     return key, values
+
+
+def check_over_key(key, name="over", shown=None) -> str:
+    """The SCHEMA kind of the grid key ``key`` ("table.key"), or ProblemError naming
+    ``name`` (with ``shown``, default the key): the envelope's own answer q0, a key that
+    takes no single number, and [design] (reset at every point) are no grid axes."""
+    shown = key if shown is None else shown
+    if key == "deployment.dynamic_pressure":
+        # the envelope's answer at every point: a grid of it would be overwritten unread
+        raise ProblemError(name, shown, "a problem key other than "
+                           "deployment.dynamic_pressure (the largest q0 is the envelope's "
+                           "answer at every point), e.g. deployment.weight")
+    table, _, field_ = key.partition(".") if isinstance(key, str) else ("", "", "")
+    kind = SCHEMA.get(table, {}).get(field_, ("",))[0]
+    if kind not in _NUMBER_KINDS or table == "design":
+        # [design] is reset to the report's procedure at every point (module docstring)
+        raise ProblemError(name, shown, "a problem key that takes one number, outside "
+                           "[design] (reset at every point), e.g. deployment.weight or "
+                           "limits.design_limit_load")
+    return kind
+
+
+def _check_over(over) -> list:
+    """:func:`envelope`'s grid as a list of ("table.key", list of values), or ProblemError:
+    not such pairs, a key that is no grid axis or given twice (the last would win
+    unsaid), a value that is neither a number nor a string with units, or not finite."""
+    try:
+        pairs = [(key, values) for key, values in over]
+    except (TypeError, ValueError):
+        raise ProblemError("over", over, 'a list of ("table.key", values) pairs, e.g. '
+                           '[("deployment.altitude", [5000, 10000])]') from None
+    seen = set()
+    for key, values in pairs:
+        check_over_key(key)
+        if key in seen:
+            raise ProblemError("over", key, "each key once")
+        seen.add(key)
+        if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+            raise ProblemError("over", values, f"a list of values of {key}")
+        for v in values:
+            if isinstance(v, bool) or not (isinstance(v, str) or is_finite(v)):
+                raise ProblemError("over", v, f"a finite number (or a string with units) "
+                                   f"for {key}")
+    return [(key, list(values)) for key, values in pairs]
 
 
 def _error_text(exc):
@@ -349,6 +383,13 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
     from recopt.util.progress import progress as bar
 
     check_problem(problem)
+    over = _check_over(over)
+    if optimal:
+        from recopt.optimizer import FREE_VARIABLES
+
+        if isinstance(free, str) or not all(f in FREE_VARIABLES for f in free):
+            # once here, rather than as the optimal q0 of every point
+            raise ProblemError("--free", free, "a sequence of " + ", ".join(FREE_VARIABLES))
     if density not in DENSITY_MODELS:
         raise ProblemError("--density", density, f"one of {', '.join(DENSITY_MODELS)}")
     keys = [k for k, _ in over]
