@@ -35,9 +35,10 @@ from recopt.problem import (
     apply_overrides,
     check_problem,
     problem_from_dict,
+    unit_kind,
 )
 from recopt.procedure import largest_stage_count
-from recopt.units import Message, Quantity
+from recopt.units import SI_UNITS, Message, Quantity
 from recopt.util.finite import is_finite
 
 __all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over", "OVER_KEYS",
@@ -52,9 +53,14 @@ _NUMBER_KINDS = {"pressure", "force", "length", "count", "ratio", "time", "shock
 #: most points of an envelope's grid, in all (each point is a bisection and an optimize)
 MAX_POINTS = 10_000
 #: unit kind of the grid keys that ``EnvelopeResult.in_units`` converts
-_KEY_KINDS = {"deployment.altitude": "length", "deployment.weight": "force",
-              "final.altitude": "length", "deployment.dynamic_pressure": "pressure",
-              "final.dynamic_pressure": "pressure", "limits.design_limit_load": "force"}
+def _key_kind(key):
+    """Unit kind of a grid key ("length" for ``limits.max_altitude_loss``, as SCHEMA
+    gives it), or None for a count or a ratio, which no unit system changes."""
+    try:
+        kind = unit_kind(key)
+    except (KeyError, TypeError):
+        return None
+    return kind if kind in SI_UNITS and kind != "dimensionless" else None
 
 
 def parse_over(text: str):
@@ -260,6 +266,11 @@ def _limit_names(problem, name):
     return out or (name,)
 
 
+#: the row fields that are quantities, besides the grid keys: field -> kind of unit
+_QUANTITY_COLUMNS = {"density": "density", "equal_alpha_q0": "pressure",
+                     "optimal_q0": "pressure", "trajectory_q0": "pressure"}
+
+
 @dataclass
 class EnvelopeResult:
     """An envelope: one row per grid point.
@@ -301,8 +312,7 @@ class EnvelopeResult:
             return self
         if self.units != "report":
             raise ValueError("an envelope converts from report units only")
-        kinds = {"density": "density", "equal_alpha_q0": "pressure", "optimal_q0": "pressure",
-                 "trajectory_q0": "pressure", **_KEY_KINDS}
+        kinds = {**_QUANTITY_COLUMNS, **{k: _key_kind(k) for k in self.keys if _key_kind(k)}}
         rows = [{k: (convert(v, kinds[k], system) if k in kinds and isinstance(v, float)
                      else text(v, system) if isinstance(v, str) else v)
                  for k, v in r.items()} for r in self.rows]
@@ -333,10 +343,19 @@ class EnvelopeResult:
 
     @property
     def table(self):
-        """The rows as a pandas DataFrame."""
+        """The rows as a pandas DataFrame; in SI each quantity's header names its unit
+        (``equal_alpha_q0 [Pa]``), as a batch table's does: the same headers over SI
+        numbers would read as report units."""
         import pandas as pd
 
-        return pd.DataFrame(self.rows)
+        from recopt.units import label
+
+        df = pd.DataFrame(self.rows)
+        if self.units == "report":
+            return df
+        kinds = {**_QUANTITY_COLUMNS, **{k: _key_kind(k) for k in self.keys if _key_kind(k)}}
+        return df.rename(columns={c: f"{c} [{label(kinds[c], self.units)}]"
+                                  for c in df.columns if c in kinds})
 
 
 def envelope(problem, over, optimal=True, density="standard", max_stages=None,
@@ -534,7 +553,8 @@ def axis_unit(key, system="report"):
     """Unit label of a grid key in ``system`` (None for a key without one)."""
     from recopt.units import label
 
-    return label(_KEY_KINDS[key], system) if key in _KEY_KINDS else None
+    kind = _key_kind(key)
+    return None if kind is None else label(kind, system)
 
 
 def axis_label(key, system="report"):
