@@ -28,11 +28,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from recopt.errors import UnitError
+from recopt.errors import ProblemError, UnitError
 from recopt.units import parse_quantity
 
 __all__ = ["Dispersion", "Dispersions", "read_dispersions", "DISPERSION_KEYS", "FAILURE_KEYS",
-           "DISTRIBUTIONS", "DEFAULT_TRUNCATION"]
+           "DISTRIBUTIONS", "DEFAULT_TRUNCATION", "check_given"]
 
 #: key -> (unit kind of an absolute value, per-stage width: "cutters", "stages" or None,
 #: description)
@@ -131,6 +131,17 @@ class Dispersions:
         out = {name: d.to_dict() for name, d in self.items.items()}
         out.update({name: v for name, v in self.failures.items()})
         return out
+
+
+def check_given(dispersions) -> Dispersions | None:
+    """``dispersions`` if it is a :class:`Dispersions` or None (the problem's), else
+    ProblemError: the ``[dispersions]`` table itself, given as a dict, is read by
+    :func:`read_dispersions` first."""
+    if dispersions is None or isinstance(dispersions, Dispersions):
+        return dispersions
+    raise ProblemError("dispersions", dispersions, "a Dispersions: a [dispersions] table read "
+                       "by recopt.montecarlo.dispersions.read_dispersions(table), or None "
+                       "(the problem's)")
 
 
 _ANGLE_UNITS = {"deg": 1.0, "degree": 1.0, "degrees": 1.0,

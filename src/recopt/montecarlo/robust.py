@@ -32,6 +32,7 @@ from recopt.errors import ProblemError
 from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import wilson_interval
+from recopt.problem import check_problem
 from recopt.units import Message
 
 __all__ = ["robust_optimize", "RobustResult", "DEFAULT_ROBUST_SAMPLES", "DEFAULT_SAMPLES",
@@ -382,6 +383,7 @@ def robust_optimize(problem, probability, dispersions=None, objective="altitude"
         ``success`` needs a converged fixed point, a successful optimization and a check
         whose exceedance of every limit is at most 1 - P within its Wilson interval.
     """
+    check_problem(problem)
     given = samples
     samples = _check_arguments(probability, samples, seed, max_iterations, model, dive_angle,
                                atmosphere, optimize_kwargs)
@@ -470,9 +472,9 @@ def _enough_samples(samples, default, probability, level, kinds) -> int:
 
 def _dispersions_of(problem, dispersions, probability):
     """The dispersions given, else the problem's; ProblemError if none is dispersed."""
-    from recopt.montecarlo.dispersions import Dispersions
+    from recopt.montecarlo.dispersions import Dispersions, check_given
 
-    dispersions = dispersions or problem.dispersions or Dispersions()
+    dispersions = check_given(dispersions) or problem.dispersions or Dispersions()
     if not dispersions.items or all(d.is_zero for d in dispersions.items.values()):
         raise ProblemError("--robust", probability,
                            "needs dispersions ([dispersions] in the problem file, or "

@@ -14,7 +14,7 @@ import numpy as np
 
 from recopt.errors import ProblemError, SolverError
 from recopt.montecarlo import flight as _flight
-from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions
+from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions, check_given
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import Accumulator, Band, wilson_interval
 from recopt.problem import check_problem
@@ -433,12 +433,8 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
     # numpy's whole numbers as Python's, which the JSON and the random streams take
     samples, seed = int(samples), int(seed)
     chunk_size, workers = (None if v is None else int(v) for v in (chunk_size, workers))
-    if dispersions is None:
+    if check_given(dispersions) is None:
         dispersions = design.problem.dispersions or Dispersions()
-    elif not isinstance(dispersions, Dispersions):
-        raise ProblemError("dispersions", dispersions, "a Dispersions: a [dispersions] table "
-                           "read by recopt.montecarlo.dispersions.read_dispersions(table), or "
-                           "None (the problem's)")
     nominal = _flight.nominal_from_design(design, model, theta, atmosphere, end_q)
     check_dispersions(nominal, dispersions)
     chunk_size = chunk_size or chunk_size_for(model)
