@@ -95,6 +95,14 @@ def test_the_crew_escape_cut_mid_fill_beats_complete_fills_within_every_limit():
     d = r.to_dict()
     assert d["structures"]["cut_mid_fill"] == cut
     assert [k + 1 for k, s in enumerate(d["stages"]) if s["cut_mid_fill"]] == cut
+    # the text's stage table marks the same stages, beside each one's fill time
+    from recopt.cli.trajopt import render_trajectory
+
+    rows = [x.split() for x in render_trajectory(r).splitlines()
+            if x.endswith("  cut mid-fill")]
+    assert [int(x[0]) for x in rows] == cut
+    assert [float(x[-3]) for x in rows] == [round(d["stages"][k - 1]["fill_time"], 2)
+                                            for k in cut]
 
 
 @pytest.mark.slow  # three trajectory NLPs with fills, built and solved

@@ -114,12 +114,22 @@ def render_trajectory(result, units: str = "report") -> str:
         f"{'':>5} {'':>5} {la:>10} {'(flown)':>7} {lp:>9} {lp:>9} {lf:>9} {lt:>7} {lt:>7} "
         f"{ll:>8} {ll:>8}",
     ]
+    fills = any(s.get("fill_time") is not None for s in d["stages"])
+    if fills:  # the fill time, and whether the stage ends before its fill does
+        lines[-2] += f" {'t_f':>7}"
+        lines[-1] += f" {lt:>7}"
     for k, (s, m) in enumerate(zip(d["stages"], d["parachute"])):
         # a point where the solver stopped may have no flown value: "-", as in _fmt
         lines.append(
             f"{k + 1:>5} {m:>5} {_fmt(s['drag_area']):>10} {_fmt(s['alpha'], 4):>7} "
             f"{_fmt(s['q_start']):>9} {_fmt(s['q_end']):>9} {_fmt(s['load'], 0):>9} "
-            f"{_fmt(s['dt']):>7} {_fmt(s['t']):>7} {_fmt(s['dz'], 0):>8} {_fmt(s['z'], 0):>8}")
+            f"{_fmt(s['dt']):>7} {_fmt(s['t']):>7} {_fmt(s['dz'], 0):>8} {_fmt(s['z'], 0):>8}"
+            + (f" {_fmt(s.get('fill_time')):>7}" if fills else "")
+            + ("  cut mid-fill" if s.get("cut_mid_fill") else ""))
+    if any(s.get("cut_mid_fill") for s in d["stages"]):
+        lines.append("cut mid-fill: the stage ends (its cutter fires, the last stage reaches "
+                     "q_F) before its fill t_f is over; its drag area is the fill's target, "
+                     "the next stage fills from the area reached")
     lines += ["", "constraints on the re-flight (value, limit, unit, margin):"]
     for c in d["constraints"]:
         if c["value"] is None or c["margin"] is None:
