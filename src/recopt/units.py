@@ -16,11 +16,12 @@ import re
 from functools import lru_cache
 from typing import NamedTuple
 
-from recopt.errors import UnitError
+from recopt.errors import ProblemError, UnitError
 
 __all__ = ["REPORT_UNITS", "SI_UNITS", "registry", "parse_quantity", "parse_quantity_string",
            "to_si", "convert", "label", "UnitError", "QUANTITY_GRAMMAR", "MAX_QUANTITY_CHARS",
-           "MAX_UNIT_EXPONENT", "MAX_UNIT_DEPTH", "MAGNITUDE_RANGE", "Quantity", "Message", "text"]
+           "MAX_UNIT_EXPONENT", "MAX_UNIT_DEPTH", "MAGNITUDE_RANGE", "Quantity", "Message", "text",
+           "UNIT_SYSTEMS", "check_system"]
 
 #: kind of quantity -> the report's unit (pint spelling) and the label printed
 REPORT_UNITS = {
@@ -241,6 +242,18 @@ def _factor(unit, kind: str) -> float:
         raise UnitError(f"has dimensions {quantity.dimensionality}, expected {article} {kind} "
                         f"such as {REPORT_UNITS[kind][1]}")
     return float(quantity.to(target).magnitude) if target else float(quantity.magnitude)
+
+
+#: the unit systems of every output: the report's (lbf, ft, s, psf ...) and SI
+UNIT_SYSTEMS = ("report", "si")
+
+
+def check_system(system, key: str = "units") -> str:
+    """``system`` if it is one of :data:`UNIT_SYSTEMS`, else ProblemError naming ``key``:
+    any other name would label numbers of the report's units with it."""
+    if system not in UNIT_SYSTEMS:
+        raise ProblemError(key, system, "'report' or 'si'")
+    return system
 
 
 def to_si(value, kind: str):

@@ -48,6 +48,7 @@ class BatchOptions:
         # (or, for the units, label report numbers with a system that is not one)
         from recopt.optimizer.constants import FREE_VARIABLES, OBJECTIVES
         from recopt.procedure import check_stage_count
+        from recopt.units import check_system
 
         if self.optimize is not None and self.optimize not in OBJECTIVES:
             raise ProblemError("optimize", self.optimize,
@@ -61,8 +62,7 @@ class BatchOptions:
                 isinstance(self.time_limit, (int, float)) and not isinstance(self.time_limit, bool)
                 and 0.0 < self.time_limit < math.inf):
             raise ProblemError("time_limit", self.time_limit, "None or a number of seconds > 0")
-        if self.units not in ("report", "si"):
-            raise ProblemError("units", self.units, "'report' or 'si'")
+        check_system(self.units)
 
     def fingerprint(self) -> str:
         """Hash of the options (for resuming)."""

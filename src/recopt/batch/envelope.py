@@ -306,9 +306,9 @@ class EnvelopeResult:
         """A copy with every quantity in ``system`` ("report" or "si")."""
         from dataclasses import replace
 
-        from recopt.units import convert, text
+        from recopt.units import check_system, convert, text
 
-        if system == self.units:
+        if check_system(system, "system") == self.units:
             return self
         if self.units != "report":
             raise ValueError("an envelope converts from report units only")

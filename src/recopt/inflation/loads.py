@@ -53,8 +53,10 @@ class StageLoad:
 
     def to_dict(self, units="report") -> dict:
         """JSON-ready dict (``units`` "report" or "si")."""
-        from recopt.units import convert
+        from recopt.units import check_system, convert
         from recopt.util.finite import finite_or_none as f
+
+        check_system(units)
 
         def c(v, kind):
             return None if f(v) is None else float(convert(v, kind, units))

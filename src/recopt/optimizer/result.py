@@ -166,7 +166,9 @@ class OptimizationResult:
         ``free``, ``solver`` and ``solver_stats``; ``feasible``/``violations`` are those
         of the re-evaluated optimum and ``diagnosis`` is the optimizer's.
         """
-        from recopt.units import convert, text
+        from recopt.units import check_system, convert, text
+
+        check_system(units)
 
         def conv(v, kind):
             return None if v is None else float(convert(v, kind, units))

@@ -438,8 +438,9 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
 def _check_arguments(units, simulate, envelope_over) -> None:
     """ProblemError for an argument of :func:`build_report` that is none of those its
     docstring allows (an unknown unit system would be labelled as one)."""
-    if units not in ("report", "si"):
-        raise ProblemError("units", units, "'report' or 'si'")
+    from recopt.units import check_system
+
+    check_system(units)
     if simulate is not None and (not isinstance(simulate, dict)
                                  or not set(simulate) <= set(SIMULATE_SETTINGS)):
         raise ProblemError("simulate", simulate, "a dict of settings, each one of "

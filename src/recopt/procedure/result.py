@@ -245,5 +245,6 @@ class Design:
     def to_dict(self, units: str = "report") -> dict:
         """The JSON object of ``recopt design --json``."""
         from recopt.records import design_to_dict
+        from recopt.units import check_system
 
-        return design_to_dict(self, units)
+        return design_to_dict(self, check_system(units))

@@ -139,8 +139,9 @@ class SimulationResult:
         ``drag_area`` canopy + payload [ft^2], ``load`` drag force [lbf], ``Mach`` [-] and
         ``stage``; a stage boundary appears twice (end of one stage, start of the next).
         """
-        from recopt.units import convert
+        from recopt.units import check_system, convert
 
+        check_system(units)
         out = {}
         for key, (attribute, kind) in HISTORY_COLUMNS.items():
             values = np.asarray(getattr(self, attribute))
@@ -209,7 +210,9 @@ class SimulationResult:
         ``stages`` has per stage ``end_time``, ``altitude``, ``q`` (at its end) and
         ``peak_load`` (and more); ``final`` has ``time``, ``altitude_loss``, ``q``.
         """
-        from recopt.units import convert, label, text
+        from recopt.units import check_system, convert, label, text
+
+        check_system(units)
 
         def c(value, kind):
             return float(convert(value, kind, units))
