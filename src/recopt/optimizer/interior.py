@@ -35,6 +35,7 @@ objective's own limit) or "not_converged" for every problem.
 from __future__ import annotations
 
 import math
+import numbers
 import time
 from dataclasses import dataclass, field
 
@@ -51,7 +52,7 @@ from recopt.optimizer.constants import (
 )
 from recopt.optimizer.kkt import MANY_OBJECTIVES, supported_form
 from recopt.optimizer.start import start_alpha
-from recopt.problem import check_problem
+from recopt.problem import ProblemError, check_problem
 
 __all__ = ["MAX_ITER", "TOLERANCE", "MANY_OBJECTIVES", "ManyResult", "supported_form",
            "solve_program", "optimize_columns", "optimize_many"]
@@ -59,6 +60,8 @@ __all__ = ["MAX_ITER", "TOLERANCE", "MANY_OBJECTIVES", "ManyResult", "supported_
 #: iteration bound of the interior point (it converges in 10-25 where the problem is
 #: feasible)
 MAX_ITER = 60
+#: most interior-point iterations a caller may ask for (each costs every problem's step)
+MAX_ITER_LIMIT = 10_000
 #: stopping tolerance on the scaled residuals (stationarity, constraints) and on the
 #: mean complementarity s lam: far below CERTIFY_RTOL, so the duality gap it leaves is
 #: too
@@ -787,9 +790,17 @@ def optimize_many(problems, objective="altitude", stages=None, stages_per_parach
     from recopt.procedure import check_stage_count
 
     if objective not in MANY_OBJECTIVES:
-        raise ValueError(f"objective {objective!r}: the batch optimizer minimizes "
-                         f"{' or '.join(MANY_OBJECTIVES)}")
+        raise ProblemError("objective", objective, "the batch optimizer minimizes "
+                           f"{' or '.join(MANY_OBJECTIVES)}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, numbers.Integral) \
+            or not 1 <= max_iter <= MAX_ITER_LIMIT:
+        raise ProblemError("max_iter", max_iter, f"a whole number from 1 to {MAX_ITER_LIMIT:,}")
     t0 = time.perf_counter()
+    try:
+        problems = list(problems)
+    except TypeError:
+        raise ProblemError("problems", problems, "a sequence of Problem (one problem: "
+                           "[problem])") from None
     problems = [check_problem(p, f"problems[{i}]") for i, p in enumerate(problems)]
     stages = check_stage_count(stages, "stages")
     counts = [stages if stages is not None else default_stages(p, objective)
