@@ -299,7 +299,6 @@ class Problem:
         return new
 
 
-#: the fields a Problem's equality compares, which its hash is of
 def check_problem(problem, key: str = "problem") -> Problem:
     """``problem`` if it is a :class:`Problem`, else ProblemError naming ``key``: a
     file's path or its tables given where the API wants the problem read from them."""
@@ -309,6 +308,7 @@ def check_problem(problem, key: str = "problem") -> Problem:
     return problem
 
 
+#: the fields a Problem's equality compares, which its hash is of
 _COMPARED = tuple(f.name for f in fields(Problem) if f.compare)
 _compared_fields = operator.attrgetter(*_COMPARED)
 #: every field of a Problem
