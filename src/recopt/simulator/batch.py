@@ -153,7 +153,9 @@ def simulate_batch(q0, drag_areas, cutter_times, weight, gravity, final_q, *,
     its own time scale V_T / g / 50 until q falls below final_q; the crossing is
     then located by a few secant iterations on the length of the last step (each a
     full RK4 step from the bracketing state), so the end time is exact to the
-    scheme's order. Constant or standard density; no filling time (use
+    scheme's order. That step is fixed by the terminal speed V_T, so a last stage that
+    opens far above its terminal q, whose deceleration is faster than V_T / g, is
+    accurate to about 1e-6 relative only. Constant or standard density; no filling time (use
     :func:`simulate` for that).
     """
     _check_steps(substeps, horizon)
