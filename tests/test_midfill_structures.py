@@ -65,8 +65,11 @@ def _violations(p, r, sim) -> list:
     if p.max_cutter_time is not None and r.cutter_times[-1] > p.max_cutter_time * (1 + tol):
         out.append(f"cutter {r.cutter_times[-1]:.6g} > {p.max_cutter_time:g}")
     a = r.drag_areas
-    if p.min_drag_area_ratio is not None and a[0] / a[-1] < p.min_drag_area_ratio * (1 - tol):
-        out.append(f"DAR {a[0] / a[-1]:.6g} < {p.min_drag_area_ratio:g}")
+    chute = r.to_dict()["parachute"]  # each stage's parachute: the DAR is each one's
+    for m in sorted(set(chute)):
+        first, full = (a[k] for k in (chute.index(m), len(chute) - 1 - chute[::-1].index(m)))
+        if p.min_drag_area_ratio is not None and first / full < p.min_drag_area_ratio * (1 - tol):
+            out.append(f"DAR {first / full:.6g} < {p.min_drag_area_ratio:g} (parachute {m})")
     out += [f"drag area {i + 1} > {i + 2}" for i in range(len(a) - 1)
             if a[i] > a[i + 1] * (1 + tol)]
     return out
@@ -132,3 +135,16 @@ def test_an_answer_whose_fills_complete_is_unchanged():
         got = getattr(r, key)
         assert got == pytest.approx(expected, rel=1e-12, abs=0.0), \
             f"expected {key} {expected} within 1e-12, got {got}"
+
+
+@pytest.mark.slow  # two trajectory NLPs with fills (six stages), built and solved
+def test_a_parachute_is_not_released_before_its_full_open_canopy_fills():
+    # low g's first parachute (stages 1-3 of [design] stages_per_parachute = [3, 3]) was
+    # cut at stage 3 after a thousandth of its fill, with 7,462 ft^2 drag areas: a canopy
+    # that never opens full, whose DAR and drag area describe nothing flown
+    r = optimize_trajectory(problem("low_g"), "q0", fill_constant=100, check=False)
+    assert r.success, r.message
+    assert 3 not in r.structures["cut_mid_fill"] and 3 in r.structures["held"], r.structures
+    p, sim = _reflown("low_g", r, 100)
+    assert _violations(p, r, sim) == []
+    assert 3 not in _cut_during_fill(sim)

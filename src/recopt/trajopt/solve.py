@@ -346,6 +346,10 @@ def _next_structure(solved: _Solved):
         to_cut, back = [k - 1 for k in whole_stage_fills(solved.result)], []
     else:
         to_cut, back = _switches(solved)
+    # a parachute released before its full-open canopy has filled never opens full: its DAR
+    # and its drag area would describe a canopy that is not flown, and a huge one released
+    # after a hundredth of its fill would be a drogue of the model's fill law alone
+    to_cut = [n for n in to_cut if n not in _full_open_before_last(s)]
     if not to_cut and not back:
         return None
     for n in to_cut:
@@ -353,6 +357,12 @@ def _next_structure(solved: _Solved):
     for n in back:
         cut[n] = False
     return tuple(cut) if any(cut) else ()
+
+
+def _full_open_before_last(s) -> set:
+    """The full-open stages (0-based) of every parachute but the last, which are flown to
+    the end of their fill."""
+    return {b - 1 for _, b in s.chute_ranges()[:-1]}
 
 
 def _carried(solved: _Solved, layout):
