@@ -70,6 +70,8 @@ def nominal_from_design(design, model="closed-form", dive_angle=90.0, atmosphere
     ``end_q`` [psf] ends each flight; default the design's own final q_DRN.
     """
     p = check_design(design).problem
+    if model not in MODELS:
+        raise ProblemError("--model", model, f"one of {', '.join(MODELS)}")
     if end_q is not None and not (is_finite(end_q) and float(end_q) > 0.0):
         # a NaN is never reached and an infinity at once: every flight would mean nothing
         raise ProblemError("end_q", end_q, "a finite dynamic pressure > 0 psf")

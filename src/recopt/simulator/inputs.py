@@ -7,7 +7,7 @@ import math
 
 from recopt.core.dynamics import ATMOSPHERES, FILL_EXPONENT_RANGE
 from recopt.inflation.model import InflationModel
-from recopt.problem import ProblemError
+from recopt.problem import ProblemError, check_problem
 from recopt.procedure.result import check_design
 
 __all__ = ["TRIGGERS", "FILL_DIAMETERS", "DEFAULT_MACH_WARNING", "flight_obstacle",
@@ -62,7 +62,7 @@ def check_design_problem(design, problem) -> None:
     gravity, shock factor, payload drag area) must be equal.
     """
     check_design(design)
-    if problem is None or problem is design.problem:
+    if problem is None or check_problem(problem) is design.problem:
         return
     for name in _PHYSICS_FIELDS:
         mine, theirs = getattr(design.problem, name), getattr(problem, name)
