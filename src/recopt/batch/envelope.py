@@ -25,6 +25,7 @@ only the final-altitude constraint changes with altitude).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -53,6 +54,10 @@ _NUMBER_KINDS = {"pressure", "force", "length", "count", "ratio", "time", "shock
 #: most points of an envelope's grid, in all (each point is a bisection and an optimize)
 MAX_POINTS = 10_000
 #: unit kind of the grid keys that ``EnvelopeResult.in_units`` converts
+#: most worker processes of the trajectory model's points (as --workers of every command)
+MAX_WORKERS = 1024
+
+
 def _key_kind(key):
     """Unit kind of a grid key ("length" for ``limits.max_altitude_loss``, as SCHEMA
     gives it), or None for a count or a ratio, which no unit system changes."""
@@ -418,6 +423,15 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         raise ProblemError("--model", model, "closed-form or trajectory")
     if hardware not in ("optimized", "fixed"):
         raise ProblemError("--hardware", hardware, "optimized or fixed")
+    if workers is not None:
+        if model != "trajectory":
+            raise ProblemError("workers", workers, "only with model='trajectory' (the closed "
+                               "form runs in this process)")
+        if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) \
+                or not 1 <= workers <= MAX_WORKERS:
+            # each worker is a forked process: the bound keeps a typo from forking without end
+            raise ProblemError("workers", workers, f"a whole number from 1 to {MAX_WORKERS:,} "
+                               "(1: in this process)")
     if model == "trajectory":  # once here, rather than as the error of every point
         from recopt.trajopt.setup import check_args
 
