@@ -10,7 +10,7 @@ module above both.
 
 from __future__ import annotations
 
-from recopt.problem import Problem, check_problem
+from recopt.problem import Problem, ProblemError, check_problem
 from recopt.procedure.flow import flow_chart
 from recopt.procedure.result import Design
 
@@ -41,6 +41,8 @@ def design(problem: Problem, stages: int | None = None, *,
         says so.
     """
     check_problem(problem)
+    if checked not in (True, False, "deferred"):
+        raise ProblemError("checked", checked, 'True, False or "deferred"')
     if problem.computed_shock_factor or problem.inflation is not None:
         from recopt import inflation
 
