@@ -43,5 +43,11 @@ _API = {
 
 __all__ = [*_API, "__version__"]
 
+#: the packages and modules reached as attributes (``recopt.optimizer.optimize_many``)
+#: without their own import; not in ``__all__``, so ``from recopt import *`` imports none
+_MODULES = ("core", "errors", "util", "units", "problem", "procedure", "records", "optimizer",
+            "trajopt", "inflation", "globalcheck", "simulator", "batch", "montecarlo",
+            "output", "cli")
 
-__getattr__, __dir__ = _lazy_api(__name__, _API, globals())
+__getattr__, __dir__ = _lazy_api(__name__, {**_API, **{m: f"{__name__}.{m}" for m in _MODULES}},
+                                 globals())

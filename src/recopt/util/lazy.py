@@ -12,7 +12,9 @@ def lazy_api(package: str, homes: dict, namespace: dict):
     package : str
         The package's name (its ``__name__``), for the AttributeError of an unknown name.
     homes : dict
-        Public name -> dotted name of the module that defines it.
+        Public name -> dotted name of the module that defines it; a name whose home is
+        its own module (``"optimizer": "recopt.optimizer"``) is that module, so that
+        ``recopt.optimizer.optimize_many`` works after ``import recopt`` alone.
     namespace : dict
         The package's ``globals()``: a name is kept there once loaded, so each loads once.
     """
@@ -21,7 +23,8 @@ def lazy_api(package: str, homes: dict, namespace: dict):
         module = homes.get(name)
         if module is None:
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
-        value = getattr(importlib.import_module(module), name)
+        imported = importlib.import_module(module)
+        value = imported if module == f"{package}.{name}" else getattr(imported, name)
         namespace[name] = value
         return value
 
