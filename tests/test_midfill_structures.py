@@ -130,7 +130,8 @@ CREW_FILL_8 = {"q0": 1382.1977951749261, "drag_areas": [1.140850037846737, 3.802
 def test_an_answer_whose_fills_complete_is_unchanged():
     r = optimize_trajectory(problem("crew_escape"), "q0", fill_constant=8, check=False)
     assert r.success, r.message
-    assert r.structures == {"cut_mid_fill": [], "held": [], "tried": [[]], "switches": 0}
+    assert r.structures == {"cut_mid_fill": [], "held": [], "least_share": [], "tried": [[]],
+                            "switches": 0}
     for key, expected in CREW_FILL_8.items():
         got = getattr(r, key)
         assert got == pytest.approx(expected, rel=1e-12, abs=0.0), \

@@ -295,7 +295,9 @@ def _solve_structure(ctx, s, w0, pv, build_time) -> _Solved:
     if s.fill:
         result.structures = {"cut_mid_fill": [k + 1 for k in range(s.n) if s.is_cut(k)],
                              "held": [k + 1 for k in _switches(solved)[0]] if converged
-                             else []}
+                             else [],
+                             "least_share": [k + 1 for k in _least_shares(solved)]
+                             if converged else []}
     verification.verify(p, s, result, zlimits)
     if phase1 is not None:
         minimum_violation_verdict(result, violations, bool(stats.get("success")),
@@ -332,6 +334,25 @@ def _switches(solved: _Solved):
         elif f"filled{n + 1}" in rows and lam_g[rows[f"filled{n + 1}"]] < -SWITCH_TOL:
             to_cut.append(n)
     return to_cut, back
+
+
+def _least_shares(solved: _Solved) -> list:
+    """The cut stages (0-based) of ``solved``'s optimum whose fill share sits at its least,
+    MIN_FILL_SHARE, with a multiplier that says the objective would gain from a smaller one.
+
+    There the bound, not the problem, ends the search: t_f = n D / V grows as the square
+    root of the drag area, so a larger canopy released earlier in its fill grows faster in
+    ft^2/s, and hardware with a smaller share may do better.
+    """
+    s, layout = solved.s, solved.layout
+    if solved.multipliers is None:
+        return []
+    lam_x = solved.multipliers[1]
+    starts, i = {}, 0
+    for name, size in layout.names:
+        starts[name] = i
+        i += size
+    return [n for n in range(s.n) if s.is_cut(n) and lam_x[starts[f"E{n}"]] < -SWITCH_TOL]
 
 
 def _next_structure(solved: _Solved):

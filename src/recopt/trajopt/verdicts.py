@@ -8,6 +8,7 @@ import math
 from recopt.core import dynamics
 from recopt.trajopt.constants import (
     FEASIBILITY_RTOL,
+    MIN_FILL_SHARE,
     REFLIGHT_RTOL,
 )
 from recopt.trajopt.result import TrajectoryResult
@@ -62,6 +63,16 @@ def solve_verdict(result, converged, return_status):
         cut = result.structures.get("cut_mid_fill", [])
         if cut:
             result.message += f"; {cut_text(cut, len(result.stages))}"
+        least = result.structures.get("least_share", [])
+        if least:
+            which = (f"stage {least[0]} ends at the least share of its fill" if len(least) == 1
+                     else f"{_stages(least)} end at the least share of their fills")
+            result.message += (f"; {which} the optimizer "
+                               f"flies (sigma_end = {MIN_FILL_SHARE:g}) and would gain "
+                               "from ending earlier, so this is the best hardware within "
+                               "that bound, which a larger drag area released earlier in "
+                               "its fill may beat (t_f = n D / V grows as the square root "
+                               "of the drag area)")
         held = result.structures.get("held", [])
         if held:
             which = (f"the fill of stage {held[0]} lasts the whole stage" if len(held) == 1
