@@ -74,6 +74,18 @@ def solve_verdict(result, converged, return_status):
                                "its fill may beat (t_f = n D / V grows as the square root "
                                "of the drag area)")
         held = result.structures.get("held", [])
+        chute = list(result.parachute)
+        # the full-open stage of a parachute but the last is never cut (docs/trajectory.md,
+        # "Long fills"): hardware that cuts it is not the designer's to try
+        full_open = [k for k in held if k < len(chute) and chute[k] != chute[k - 1]]
+        for k in full_open:
+            result.message += (f"; stage {k}, the full-open stage of parachute {chute[k - 1]}, "
+                               "is flown to the end of its fill (a parachute released "
+                               "before its canopy has filled never opens full), and the "
+                               f"answer would gain from releasing parachute {chute[k - 1]} "
+                               "earlier: another split of the stages into parachutes "
+                               "([design] stages_per_parachute) may do better")
+        held = [k for k in held if k not in full_open]
         if held:
             which = (f"the fill of stage {held[0]} lasts the whole stage" if len(held) == 1
                      else f"the fills of {_stages(held)} last their whole stages")

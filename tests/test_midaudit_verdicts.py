@@ -1,0 +1,50 @@
+"""The wording of a trajectory optimum whose stage is held by a rule (docs/trajectory.md,
+"Long fills"), as an engineer reads it: stages from 1, and what the designer can do.
+
+The full-open stage of a parachute but the last is never cut mid-fill: when its completed
+fill still asks for a cut, no hardware of that split may cut it, so the message must not
+promise that "hardware with a cutter firing during its fill may beat" the answer. On low g at
+``--fill-constant 300`` (objective q0, 08:16 UTC) the file's split [3, 3] answers 535.81 psf
+with stage 3 held, the split [6] 555.96 psf: the split is what the designer can change.
+"""
+
+from __future__ import annotations
+
+from recopt.trajopt import TrajectoryResult
+from recopt.trajopt.verdicts import solve_verdict
+
+
+def _optimum(structures, parachute):
+    n = len(parachute)
+    stages = [{"dt": 1.0, "fill_time": 1.0, "cut_mid_fill": k + 1 in structures["cut_mid_fill"]}
+              for k in range(n)]
+    return TrajectoryResult(success=False, status="optimal", message="", objective="q0",
+                            value=1.0, q0=1.0, drag_areas=[1.0] * n, cutter_times=[1.0] * (n - 1),
+                            stages=stages, parachute=parachute, settings={},
+                            verification={"max_violation": 0.0, "agreement": 1e-9},
+                            structures=structures)
+
+
+def test_a_held_full_open_stage_names_its_parachute_and_the_split_to_change():
+    r = _optimum({"cut_mid_fill": [1, 2], "held": [3]}, [1, 1, 1, 2, 2, 2])
+    solve_verdict(r, True, "Solve_Succeeded")
+    assert r.success
+    assert str(r.message).endswith(
+        "; the cutters of stages 1, 2 fire during their fills; stage 3, the full-open stage of "
+        "parachute 1, is flown to the end of its fill (a parachute released before its canopy "
+        "has filled never opens full), and the answer would gain from releasing parachute 1 "
+        "earlier: another split of the stages into parachutes ([design] "
+        "stages_per_parachute) may do better"), r.message
+    assert "may beat" not in str(r.message), r.message
+
+
+def test_a_held_reefed_stage_beside_a_held_full_open_one_keeps_its_own_wording():
+    r = _optimum({"cut_mid_fill": [], "held": [2, 3]}, [1, 1, 1, 2, 2, 2])
+    solve_verdict(r, True, "Solve_Succeeded")
+    message = str(r.message)
+    assert "stage 3, the full-open stage of parachute 1, is flown to the end of its fill" \
+        in message, message
+    assert message.endswith(
+        "; the fill of stage 2 lasts the whole stage, so this is the best hardware whose "
+        "fills complete before their cutters fire, which hardware with a cutter firing "
+        "during its fill may beat"), message
