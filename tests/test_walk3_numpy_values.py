@@ -48,3 +48,19 @@ def test_a_numpy_value_toml_would_refuse_is_refused(tables, given, allowed):
     with pytest.raises(recopt.ProblemError, match=rf"^\[design\] operating_stages = .*: "
                                                   rf"{allowed}$"):
         _with(tables, "design", "operating_stages", given)
+
+
+@pytest.mark.parametrize("table, entry", [
+    ("dispersions", {"weight": np.float32(0.01)}),
+    ("dispersions", {"cutter_time": [np.float32(0.05), 0.05]}),
+    ("inflation", {"fill_constant": np.int64(8)}),
+    ("inflation", {"fill_constant": np.float32(8.0)}),
+], ids=["dispersion", "dispersion-list", "inflation-int", "inflation-float"])
+def test_numpy_numbers_in_the_dispersions_and_inflation_tables(tables, table, entry):
+    # [dispersions] weight = np.float32(0.01) was refused as "a 1-sigma as a fraction (a
+    # number)", [inflation] fill_constant = np.int64(8) as "must be a number"
+    data = copy.deepcopy(tables)
+    data[table] = entry
+    plain = copy.deepcopy(tables)
+    plain[table] = {k: np.asarray(v).tolist() for k, v in entry.items()}
+    assert recopt.problem_from_dict(data) == recopt.problem_from_dict(plain)
