@@ -350,18 +350,23 @@ def baseline_design(problem: Problem, stages: int, objective: str = "altitude",
 
 
 def fresh(d: Design) -> Design:
-    """A cached design with its own notes and diagnosis (the lists a caller may extend).
+    """A cached design with lists of its own: the stage table's columns, the parachute
+    stages, the constraints, notes and diagnosis (a caller may change any list it is
+    handed, and the next call's result must not show it).
 
-    The stage table, the constraints and the problem are shared: nothing changes them
-    after :func:`recopt.procedure.evaluate` has built them.
+    The problem and the Constraint rows are shared: nothing changes them after
+    :func:`recopt.procedure.evaluate` has built them.
     """
     # what copy.copy does for a dataclass, without its reduce protocol (on every warm call);
-    # a diagnosis not made yet is made by the copy that reads it, a list of its own
+    # a diagnosis or constraints not made yet are made by the copy that reads them
     fresh = object.__new__(type(d))
     fresh.__dict__.update(d.__dict__)
-    fresh.notes = list(d.notes)
-    if "diagnosis" in d.__dict__:
-        fresh.diagnosis = list(d.diagnosis)
+    stages = object.__new__(type(d.stages))
+    stages.__dict__.update({name: list(column) for name, column in vars(d.stages).items()})
+    fresh.stages, fresh.parachute, fresh.notes = stages, list(d.parachute), list(d.notes)
+    for name in ("constraints", "diagnosis"):
+        if name in d.__dict__:
+            fresh.__dict__[name] = list(d.__dict__[name])
     return fresh
 
 
