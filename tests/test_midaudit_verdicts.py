@@ -48,3 +48,26 @@ def test_a_held_reefed_stage_beside_a_held_full_open_one_keeps_its_own_wording()
         "; the fill of stage 2 lasts the whole stage, so this is the best hardware whose "
         "fills complete before their cutters fire, which hardware with a cutter firing "
         "during its fill may beat"), message
+
+
+def test_the_verdict_of_each_structure_tried_names_the_hardware_it_is_about():
+    # low g at --fill-constant 300, objective altitude (08:20 UTC): both structures tried
+    # converge to hardware whose re-flight misses ALT_F, and the second verdict did not say
+    # it was the structure with stage 6 reaching q_F during its fill
+    from types import SimpleNamespace
+
+    from recopt.trajopt.verdicts import structures_tried_verdict
+
+    first = SimpleNamespace(status="infeasible", structures={"cut_mid_fill": []},
+                            message="IPOPT: Solve_Succeeded, but the re-flight violates final "
+                                    "altitude (2923.79 ft against 3000 ft)")
+    other = _optimum({"cut_mid_fill": [6], "held": []}, [1, 1, 1, 2, 2, 2])
+    other.status = "infeasible"
+    other.message = ("IPOPT: Solve_Succeeded, but the re-flight violates final altitude "
+                     "(2930.39 ft against 3000 ft)")
+    structures_tried_verdict(first, [other])
+    assert first.status == "infeasible"
+    assert str(first.message).endswith(
+        "; then infeasible for hardware in which stage 6 reaches q_F during its fill (the "
+        "other fills complete): IPOPT: Solve_Succeeded, but the re-flight violates final "
+        "altitude (2930.39 ft against 3000 ft)"), first.message

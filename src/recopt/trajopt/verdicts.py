@@ -126,8 +126,14 @@ def structures_tried_verdict(result, others):
     ``infeasible`` only when every structure tried is; else the question is open.
     """
     for r in others:
-        result.message = Message("{head}; then {status}: {message}", head=result.message,
-                                 status=r.status, message=r.message)
+        which = ""
+        if r.structures.get("cut_mid_fill") and _structure_text(r) not in str(r.message):
+            # the verdict of a re-flight or of the minimum-violation solve does not say
+            # which hardware it is about
+            which = f" for hardware {_structure_text(r)}"
+        result.message = Message("{head}; then {status}{which}: {message}",
+                                 head=result.message, status=r.status, which=which,
+                                 message=r.message)
     if result.status == "infeasible" and any(r.status != "infeasible" for r in others):
         result.status = "not_converged"
         result.message = Message("{head}; so whether any structure meets the limits is not "
