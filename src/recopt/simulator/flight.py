@@ -163,6 +163,13 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
         from recopt.inflation import InflationModel
 
         model = (p.inflation or InflationModel()) if inflation is True else inflation
+        if n_fill > 0.0 or j_fill != 1.0:
+            # the model's per-stage fills are flown: these would be shown in the settings
+            # beside the model's own, and ignored
+            raise ProblemError("fill_constant" if n_fill > 0.0 else "fill_exponent",
+                               fill_constant if n_fill > 0.0 else fill_exponent,
+                               "not with inflation, whose model's fills are flown: change "
+                               "them there ([inflation] fill_constant, fill_exponent)")
     flight = _Flight(weight=float(p.weight), gravity=float(p.gravity),
                      payload=float(p.payload_drag_area), atmosphere=atmosphere,
                      density=float(p.density), rho_of=rho_of, rho_arr=rho_arr,
