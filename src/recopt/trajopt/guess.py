@@ -11,6 +11,7 @@ from recopt.problem import ProblemError
 from recopt.trajopt import verification
 from recopt.trajopt.constants import (
     MIN_DURATION,
+    MIN_FILL_SHARE,
 )
 
 
@@ -78,7 +79,7 @@ def initial_point(layout, s, step, pv, values, guess, durations, fixed_areas, fi
     """
     import numpy as np
 
-    from recopt.trajopt.formulation import fill_time_of
+    from recopt.trajopt.formulation import fill_power, fill_time_of
 
     idx = layout.idx
 
@@ -92,22 +93,29 @@ def initial_point(layout, s, step, pv, values, guess, durations, fixed_areas, fi
     durs = [durations[k] if (k == s.n - 1 or s.free_time) else fixed_dur[k]
             for k in range(s.n)]
     fills = [0.0] * s.n
+    shares = [1.0] * s.n
     if s.fill:  # every stage's fill from its guess opening speed, flown stage by stage
         y = x.copy()
         for k in range(s.n):
             speed = y[1] * values["v_ref"]
             fills[k] = float(fill_time_of(s, k, speed, areas, par))
-            durs[k] = max(durs[k], 1.05 * fills[k] + MIN_DURATION)
-            y = _fly_stage(layout, s, step, pv, y, k, areas, fills[k], durs[k])[-1]
+            if s.is_cut(k):  # the share of its fill that the guess's duration flies
+                r = fill_power(s.fill[k][0])
+                shares[k] = min(1.0, max(MIN_FILL_SHARE, (durs[k] / fills[k]) ** (1.0 / r)))
+                durs[k] = fills[k] * shares[k] ** r
+            else:
+                durs[k] = max(durs[k], 1.05 * fills[k] + MIN_DURATION)
+            y = _fly_stage(layout, s, step, pv, y, k, areas, fills[k], durs[k], shares)[-1]
     w = {"q0": [q0_scale], "cutter_epigraph": [max(guess["cutter_times"]) / t_ref
                                           if guess["cutter_times"] else 1.0]}
     for k in range(s.n):
         w[f"A{k}"] = [areas[k] / a_ref]
         w[f"T{k}"] = [durs[k] / t_ref]
-        states = _fly_stage(layout, s, step, pv, x, k, areas, fills[k], durs[k])
+        w[f"E{k}"] = [shares[k]]
+        states = _fly_stage(layout, s, step, pv, x, k, areas, fills[k], durs[k], shares)
         x = states[-1]
         labels = ([f"F{k}_{i}" for i in range(s.fill_intervals)] if s.fill else []) + \
-            [f"X{k}_{i}" for i in range(s.phase_intervals(k))]
+            ([] if s.is_cut(k) else [f"X{k}_{i}" for i in range(s.phase_intervals(k))])
         for label, state in zip(labels, states):
             w[label] = list(state)
     w0 = []
@@ -116,8 +124,9 @@ def initial_point(layout, s, step, pv, values, guess, durations, fixed_areas, fi
     return w0
 
 
-def _fly_stage(layout, s, step, pv, x, k, areas, t_f, duration):
-    """The node states of stage ``k`` flown from ``x`` with the NLP's own intervals."""
+def _fly_stage(layout, s, step, pv, x, k, areas, t_f, duration, shares):
+    """The node states of stage ``k`` flown from ``x`` with the NLP's own intervals; a
+    stage cut mid-fill flies the share ``shares[k]`` of its fill and no steady part."""
     import numpy as np
 
     from recopt.trajopt.formulation import previous_area
@@ -129,11 +138,16 @@ def _fly_stage(layout, s, step, pv, x, k, areas, t_f, duration):
         fs = layout.fill_steps[s.fill[k][0]]
         F = s.fill_intervals
         q_open = 0.0
+        reached = _reached_areas(s, areas, shares, [pv[i] for i in idx["CK"]])
+        share = shares[k] if s.is_cut(k) else 1.0
         for i in range(F):
-            x, _ = fs(x, i / F, (i + 1) / F, previous_area(s, k, areas),
-                      pv[idx["CK"][k]] * areas[k], t_f, pv[idx["XS"][k]], q_open, pv)
+            x, _ = fs(x, share * i / F, share * (i + 1) / F,
+                      previous_area(s, k, areas, reached), pv[idx["CK"][k]] * areas[k], t_f,
+                      pv[idx["XS"][k]], q_open, pv)
             x = np.array(x).ravel()
             out.append(x)
+        if s.is_cut(k):
+            return out
         steady = duration - t_f
     K = s.phase_intervals(k)
     for _ in range(K):
@@ -155,3 +169,31 @@ def start_flight(p, s, guess, settings, known):
         initial_flight = {"altitude_loss": sim0.altitude_loss if sim0 is not None else None,
                           "total_time": sim0.final_time if sim0 is not None else None}
     return [max(d, 10 * MIN_DURATION) for d in durations], altitude_loss, initial_flight
+
+
+def mid_fill_stages(p, s, guess, settings, kept=()) -> tuple:
+    """Per stage: the guess flown by the simulator ends it during its fill (its cutter
+    fires, or the last stage reaches q_F, before the fill is over), but for the stages
+    ``kept``; () when none does or the guess cannot be flown."""
+    sim, _ = fly_guess(p, s, guess, settings)
+    if sim is None or not sim.success:
+        return ()
+    cut = tuple(k not in kept and st.t_end - st.t_start < (1.0 - 1e-6) * st.fill_time
+                for k, st in enumerate(sim.stages))
+    return cut if any(cut) else ()
+
+
+def _reached_areas(s, areas, shares, overinflation):
+    """Drag area each stage reaches: its own, or where its fill is cut (as the NLP has it)."""
+    from recopt.trajopt.formulation import fill_power, previous_area
+
+    reached = []
+    for n in range(s.n):
+        if s.is_cut(n):
+            j = s.fill[n][0]
+            reached.append(float(dynamics.filling_drag_area(
+                shares[n] ** (fill_power(j) * j), 1.0, 1.0,
+                previous_area(s, n, areas, reached), overinflation[n] * areas[n])))
+        else:
+            reached.append(areas[n])
+    return reached

@@ -16,6 +16,7 @@ from recopt.trajopt.constants import (
 from recopt.trajopt.formulation import Structure, solver_for
 from recopt.trajopt.guess import (
     initial_point,
+    mid_fill_stages,
     parameter_values,
     reference_scales,
     start_flight,
@@ -237,6 +238,17 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
     w0 = initial_point(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur,
                   settings)
     fixed_hardware = not any(s.free_area) and not s.free_time
+    if s.fill and fixed_hardware:
+        # hardware held fixed has the structure its flight has: a stage that its cutter (or
+        # q_F) ends during its fill cannot meet the rule that the fill completes, and its
+        # full fill flown as the start may outlast the whole flight
+        cut = mid_fill_stages(p, s, guess, settings, _full_open_before_last(s))
+        if cut:
+            s = replace(s, cut=cut)
+            (solver, report, shoot, step, layout), more = solver_for(s)
+            build_time += more
+            w0 = initial_point(layout, s, step, pv, values, guess, durations, fixed_areas,
+                               fixed_dur, settings)
     if s.fill and not fixed_hardware:
         w0 = _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur, settings,
                          layout, step) or w0
