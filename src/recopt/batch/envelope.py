@@ -29,6 +29,7 @@ import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from recopt.batch.pool import MAX_WORKERS
 from recopt.core.bisection import bisect
 from recopt.problem import (
     SCHEMA,
@@ -54,8 +55,6 @@ _NUMBER_KINDS = {"pressure", "force", "length", "count", "ratio", "time", "shock
 #: most points of an envelope's grid, in all (each point is a bisection and an optimize)
 MAX_POINTS = 10_000
 #: unit kind of the grid keys that ``EnvelopeResult.in_units`` converts
-#: most worker processes of the trajectory model's points (as --workers of every command)
-MAX_WORKERS = 1024
 
 
 def _key_kind(key):

@@ -26,6 +26,10 @@ def _pool_call(chunk):
     return _WORKER_STATE["task"](_WORKER_STATE["shared"], chunk)
 
 
+#: most local worker processes: each is a fork of this one, at most one per chunk
+MAX_WORKERS = 1024
+
+
 def run_chunks(task, shared, chunks, finished, *, workers=None, scheduler=None, preload=(),
                connect_timeout=DEFAULT_CONNECT_TIMEOUT, last=None):
     """Run ``task(shared, chunk)`` for every chunk on local processes or a Dask cluster.

@@ -29,8 +29,8 @@ from recopt.batch.parts import (
     parquet_part,
     write_part,
 )
-from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, connect_scheduler, run_chunks
-from recopt.batch.sweep import load_cases
+from recopt.batch.pool import DEFAULT_CONNECT_TIMEOUT, MAX_WORKERS, connect_scheduler, run_chunks
+from recopt.batch.sweep import FolderCases, Sweep, load_cases
 from recopt.batch.vector import chunk_table
 from recopt.output.files import check_output
 from recopt.problem import ProblemError
@@ -162,11 +162,18 @@ def _outputs(cases, out, parquet):
 
 def _read(path_or_cases, options, workers, chunk_size, out, parquet, resume):
     """The batch's cases, its chunk size, its outputs and their store (all checked)."""
+    if not isinstance(path_or_cases, (str, Path, Sweep, FolderCases)):
+        raise ProblemError("path_or_cases", type(path_or_cases).__name__, "a sweep file, a "
+                           "folder of problem files, or a Sweep or FolderCases")
+    if not isinstance(options, BatchOptions):
+        raise ProblemError("options", type(options).__name__, "a recopt.batch.BatchOptions")
     cases = load_cases(path_or_cases) if isinstance(path_or_cases, (str, Path)) \
         else path_or_cases
     chunk_size = _chunk_size(cases, options, chunk_size)
-    if workers is not None and (not isinstance(workers, int) or workers < 0):
-        raise ProblemError("--workers", workers, "a whole number >= 0 (0: in this process)")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or not 0 <= workers <= MAX_WORKERS):
+        raise ProblemError("--workers", workers, f"a whole number from 0 to {MAX_WORKERS:,} "
+                           "(0: in this process)")
     out, parquet = _outputs(cases, out, parquet)
     return cases, chunk_size, out, parquet, _Store.open(cases, options, out or parquet, resume)
 

@@ -174,12 +174,11 @@ def _stage_count(text: str) -> int:
     return n
 
 
-#: most local worker processes: each is a fork of this one, at most one per chunk
-MAX_WORKERS = 1024
-
-
 def _worker_count(text: str) -> int:
-    """A number of worker processes from 0 to :data:`MAX_WORKERS` (ArgumentTypeError)."""
+    """A number of worker processes from 0 to :data:`recopt.batch.pool.MAX_WORKERS`
+    (ArgumentTypeError)."""
+    from recopt.batch.pool import MAX_WORKERS
+
     try:
         n = int(text)
     except ValueError:
