@@ -10,7 +10,10 @@ with stage 3 held, the split [6] 555.96 psf: the split is what the designer can 
 
 from __future__ import annotations
 
-from recopt.trajopt import TrajectoryResult
+import pytest
+
+from helpers import problem
+from recopt.trajopt import TrajectoryResult, optimize_trajectory
 from recopt.trajopt.verdicts import solve_verdict
 
 
@@ -71,3 +74,26 @@ def test_the_verdict_of_each_structure_tried_names_the_hardware_it_is_about():
         "; then infeasible for hardware in which stage 6 reaches q_F during its fill (the "
         "other fills complete): IPOPT: Solve_Succeeded, but the re-flight violates final "
         "altitude (2930.39 ft against 3000 ft)"), first.message
+
+
+def test_a_solve_stopped_short_of_an_optimum_with_the_limits_met_says_so():
+    r = _optimum({"cut_mid_fill": [], "held": []}, [1, 1, 1])
+    r.status = "not_converged"
+    solve_verdict(r, False, "Maximum_Iterations_Exceeded")
+    assert not r.success and r.status == "not_converged"
+    assert str(r.message) == (
+        "IPOPT: Maximum_Iterations_Exceeded: stopped before an optimum, although its "
+        "minimum-violation solve met every limit: hardware within the limits exists, the best "
+        "of it was not found"), r.message
+
+
+@pytest.mark.slow  # two trajectory NLPs with fills, built, each stopped at its start
+def test_a_minimum_violation_solve_that_fails_too_settles_nothing():
+    # a fill constant of 100,000 makes the start's whole fills overflow the flight: the solve
+    # and its minimum-violation solve both stop at their first iterate, whose slacks, still 0,
+    # were read as "the limits can be met", and the message was IPOPT's status alone
+    r = optimize_trajectory(problem("crew_escape"), "q0", fill_constant=1e5, check=False)
+    assert not r.success and r.status == "not_converged", (r.status, r.message)
+    assert str(r.message).startswith(
+        "IPOPT stopped (IPOPT: Invalid_Number_Detected) and the minimum-violation solve did "
+        "not settle whether the limits can be met"), r.message

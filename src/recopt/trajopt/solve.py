@@ -294,7 +294,10 @@ def _solve_structure(ctx, s, w0, pv, build_time) -> _Solved:
         converged = bool(stats.get("success"))
         if not converged and "Infeasible" not in return_status:
             phase1 = _phase1(p, s, _by_name(layout, wopt), pv)
-            if max(phase1[5].values(), default=0.0) <= FEASIBILITY_RTOL:
+            # a minimum-violation solve that failed too leaves its slacks where they
+            # started, at 0: that says nothing about the limits
+            if bool(phase1[1].get("success")) \
+                    and max(phase1[5].values(), default=0.0) <= FEASIBILITY_RTOL:
                 phase1 = None  # the limits can be met: the solve itself did not finish
     if phase1 is not None:
         wopt, stats, solve_time, layout, report, violations, multipliers = phase1

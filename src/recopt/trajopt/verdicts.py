@@ -117,6 +117,11 @@ def solve_verdict(result, converged, return_status):
         result.message = (f"IPOPT: {return_status}: no hardware "
                           + (f"{_structure_text(result)} " if fills else "")
                           + "meets every constraint on this trajectory")
+    else:
+        result.status = "not_converged"
+        result.message = (f"IPOPT: {return_status}: stopped before an optimum, although its "
+                          "minimum-violation solve met every limit: hardware within the "
+                          "limits exists, the best of it was not found")
 
 
 def structures_tried_verdict(result, others):
