@@ -145,7 +145,10 @@ def render_trajectory(result, units: str = "report") -> str:
               f"agreement with the optimizer {v['agreement']:.1e}"
               if v["agreement"] is not None else "re-flight: failed"]
     ini = d["initial"]
-    lines.append(f"initial guess (closed-form optimum, flown): q0 = {_fmt(ini['q0'])} {lp}, "
+    given = ini.get("given") or []
+    source = ("closed-form optimum" if not given else "[design] drag_areas and cutter_times"
+              if len(given) == 2 else f"[design] {given[0]}, the rest the closed-form optimum's")
+    lines.append(f"initial guess ({source}, flown): q0 = {_fmt(ini['q0'])} {lp}, "
                  f"drag areas {', '.join(f'{a:.2f}' for a in ini['drag_areas'])} {la}, "
                  f"cutters {', '.join(f'{t:.2f}' for t in ini['cutter_times'])} {lt}")
     if d["check"]:

@@ -52,7 +52,8 @@ class TrajectoryResult:
     initial : dict
         The initial guess: q0, drag_areas, cutter_times, and its altitude_loss [ft] and
         total_time [s] (the closed-form optimum's own, or given hardware's flown by the
-        simulator).
+        simulator); ``given``: which of drag_areas and cutter_times are the problem's
+        ``[design]`` hardware (held fixed), the rest being the closed-form optimum's.
     check : dict
         Multi-start evidence: starts, best value, agreement, message.
     certified : bool or None
@@ -173,6 +174,7 @@ class TrajectoryResult:
                 "altitude_loss": c(self.initial.get("altitude_loss"), "length"),
                 "total_time": c(self.initial.get("total_time"), "time"),
                 "closed_form_status": self.initial.get("closed_form_status"),
+                "given": list(self.initial.get("given", [])),
             },
             "certified": self.certified,
             "check": self.check,

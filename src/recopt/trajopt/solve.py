@@ -117,7 +117,11 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
         known = {"durations": [float(x) for x in d0.stages.dt],
                  "altitude_loss": float(d0.stages.z[-1])}
     result = _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known)
-    result.initial = dict(result.initial, closed_form_status=cf.status)
+    # the hardware held fixed is the file's [design] when it gives it: the guess is then
+    # not the closed-form optimum's
+    given = [key for key, var in (("drag_areas", "drag_area"), ("cutter_times", "cutter_time"))
+             if start is None and hardware[key] is not None and var not in free]
+    result.initial = dict(result.initial, closed_form_status=cf.status, given=given)
     fixed = not any(free_area) and "cutter_time" not in free
     if result.status == "infeasible" and start is None and not fixed:
         from recopt.optimizer import optimize as closed_form_optimize
