@@ -6,6 +6,8 @@ Imports nothing heavy at module level (CasADi and scipy are loaded by
 
 from __future__ import annotations
 
+import math
+
 from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, emit, json_text
 from recopt.cli.options import add_atmosphere, add_dive_angle, add_fill, add_model
 
@@ -90,8 +92,25 @@ def _percent(fraction):
     return round(100.0 * fraction, 4) + 0.0
 
 
+#: magnitudes from which a number is shown in powers of ten: a point where the solver
+#: stopped may hold numbers that no fixed-point column can show
+_SCIENTIFIC = 1e12
+
+
 def _fmt(v, digits=2):
-    return "-" if v is None else f"{v:,.{digits}f}"
+    """``v`` to ``digits`` decimals; "-" for none or a non-finite one, no "-0.00"."""
+    if v is None or not math.isfinite(v):
+        return "-"
+    if abs(v) >= _SCIENTIFIC:
+        return f"{v:.3e}"
+    return f"{0.0 if abs(v) < 0.5 * 10.0 ** -digits else v:,.{digits}f}"
+
+
+def _table_title(status: str) -> str:
+    """The line above the stage table: what it is when it is no optimum."""
+    if status == "optimal":
+        return ""
+    return "\nthe point where the solver stopped (not a design to fly):"
 
 
 def render_trajectory(result, units: str = "report") -> str:
@@ -108,7 +127,7 @@ def render_trajectory(result, units: str = "report") -> str:
         f"status: {d['status']} ({d['message']})",
         f"q0 = {_fmt(d['q0'])} {lp}, total time {_fmt(d['total_time'])} {lt}, altitude loss "
         f"{_fmt(d['altitude_loss'], 0)} {ll}",
-        "",
+        _table_title(d["status"]),
         f"{'stage':>5} {'chute':>5} {'drag area':>10} {'alpha':>7} {'q start':>9} {'q end':>9} "
         f"{'load':>9} {'dt':>7} {'t':>7} {'dz':>8} {'z':>8}",
         f"{'':>5} {'':>5} {la:>10} {'(flown)':>7} {lp:>9} {lp:>9} {lf:>9} {lt:>7} {lt:>7} "
