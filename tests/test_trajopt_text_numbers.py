@@ -12,7 +12,7 @@ from recopt.cli.trajopt import _fmt, _table_title
 def test_numbers_are_finite_fixed_point_or_powers_of_ten():
     assert [_fmt(v) for v in (None, math.inf, -math.inf, math.nan)] == ["-"] * 4
     assert _fmt(-1e-9) == "0.00" and _fmt(-0.004) == "0.00" and _fmt(-0.006) == "-0.01"
-    assert _fmt(1.854190409196791e51, 0) == "1.854e+51"
+    assert _fmt(1.854190409196791e51, 0) == "1.8542e+51"
     assert _fmt(12000.0, 0) == "12,000" and _fmt(0.32441, 4) == "0.3244"
 
 

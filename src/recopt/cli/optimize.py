@@ -312,8 +312,9 @@ def render_result(r, units: str = "report", slope=None) -> str:
     if r.active:
         lines += ["", _active_table(r, units)]
     if slope is not None:
-        lines += ["" if not r.active else None, slope_text(slope, units)]
-        lines = [x for x in lines if x is not None]
+        if not r.active:
+            lines.append("")
+        lines.append(slope_text(slope, units))
     lines.append("")
     lines.append(f"certified global optimum: {_certificate(r, units)}")
     if not r.success:

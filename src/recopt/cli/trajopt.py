@@ -6,8 +6,6 @@ Imports nothing heavy at module level (CasADi and scipy are loaded by
 
 from __future__ import annotations
 
-import math
-
 from recopt.cli.common import EXIT_INFEASIBLE, EXIT_OK, emit, json_text
 from recopt.cli.options import add_atmosphere, add_dive_angle, add_fill, add_model
 
@@ -92,18 +90,12 @@ def _percent(fraction):
     return round(100.0 * fraction, 4) + 0.0
 
 
-#: magnitudes from which a number is shown in powers of ten: a point where the solver
-#: stopped may hold numbers that no fixed-point column can show
-_SCIENTIFIC = 1e12
-
-
 def _fmt(v, digits=2):
-    """``v`` to ``digits`` decimals; "-" for none or a non-finite one, no "-0.00"."""
-    if v is None or not math.isfinite(v):
-        return "-"
-    if abs(v) >= _SCIENTIFIC:
-        return f"{v:.3e}"
-    return f"{0.0 if abs(v) < 0.5 * 10.0 ** -digits else v:,.{digits}f}"
+    # a point where the solver stopped may hold no value, a non-finite one or one that no
+    # fixed-point column can show
+    from recopt.output.text import fixed
+
+    return fixed(v, digits)
 
 
 def _table_title(status: str) -> str:

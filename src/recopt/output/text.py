@@ -18,7 +18,7 @@ from recopt.util.finite import is_finite, number
 __all__ = ["convert_optional", "format_table", "design_to_dict", "render_design",
            "render_stage_rows", "render_stage_count_table", "stage_count_table_to_list",
            "defaults_to_dict", "render_defaults", "default_warnings", "stage_table_cells",
-           "constraint_rows"]
+           "constraint_rows", "fixed"]
 
 def _say(value, spec, unit="", otherwise="unbounded"):
     """A finite ``value`` formatted, else the word ``otherwise``."""
@@ -42,7 +42,9 @@ def default_warnings(problem) -> list:
     return []
 
 
-def _fmt(value, digits):
+def fixed(value, digits: int = 2) -> str:
+    """``value`` to ``digits`` decimals with thousands separators: "-" for none or a
+    non-finite one, no "-0.00", powers of ten from :data:`recopt.util.finite.LARGEST_FIXED`."""
     if not is_finite(value):
         return "-"
     return number(_unsigned_zero(value, digits), f",.{digits}f")
@@ -91,7 +93,7 @@ def stage_table_cells(rows, units="report") -> tuple:
                 if units == "si":
                     digits = si_digits.get(kind, digits)
             cells.append(str(v) if digits == 0 and key in ("stage", "parachute")
-                         else _fmt(v, digits))
+                         else fixed(v, digits))
         body.append(cells)
     return headers, body
 
