@@ -17,10 +17,11 @@ Hierarchy::
 
 from __future__ import annotations
 
+from recopt.util.finite import is_whole
 from recopt.util.labels import VALUE_MAX_CHARS, shorten
 
-__all__ = ["RecoptError", "ProblemError", "UnitError", "SolverError", "quote", "EXIT_BAD_INPUT",
-           "EXIT_INTERNAL"]
+__all__ = ["RecoptError", "ProblemError", "check_count", "UnitError", "SolverError", "quote",
+           "EXIT_BAD_INPUT", "EXIT_INTERNAL"]
 
 EXIT_BAD_INPUT = 2  #: exit code of bad input
 EXIT_INTERNAL = 3  #: exit code of an internal error (a bug in recopt)
@@ -57,6 +58,16 @@ class ProblemError(RecoptError):
         self.key, self.value, self.allowed, self.source = key, value, allowed, source
         where = f"{shorten(source)}: " if source else ""
         super().__init__(f"{where}{key} = {quote(value)}: {allowed}")
+
+
+def check_count(key: str, value, low: int, high: int | None = None, note: str = "") -> None:
+    """ProblemError naming ``key`` unless ``value`` is a whole number (:func:`is_whole`)
+    from ``low`` to ``high`` (no upper bound when None); ``note`` follows the lower bound's
+    sentence (what ``low`` means)."""
+    if not is_whole(value) or value < low:
+        raise ProblemError(key, value, f"a whole number >= {low}{note}")
+    if high is not None and value > high:
+        raise ProblemError(key, value, f"a whole number from {low} to {high:,}")
 
 
 def quote(value) -> str:

@@ -25,7 +25,6 @@ only the final-altitude constraint changes with altitude).
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,7 +40,7 @@ from recopt.problem import (
 )
 from recopt.procedure import largest_stage_count
 from recopt.units import SI_UNITS, Message, Quantity
-from recopt.util.finite import is_finite
+from recopt.util.finite import is_finite, is_whole
 
 __all__ = ["EnvelopeResult", "envelope", "largest_q0_equal_alpha", "parse_over", "OVER_KEYS",
            "DENSITY_MODELS", "plot_envelope", "envelope_from_table"]
@@ -426,8 +425,7 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         if model != "trajectory":
             raise ProblemError("workers", workers, "only with model='trajectory' (the closed "
                                "form runs in this process)")
-        if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) \
-                or not 1 <= workers <= MAX_WORKERS:
+        if not is_whole(workers) or not 1 <= workers <= MAX_WORKERS:
             # each worker is a forked process: the bound keeps a typo from forking without end
             raise ProblemError("workers", workers, f"a whole number from 1 to {MAX_WORKERS:,} "
                                "(1: in this process)")

@@ -23,12 +23,11 @@ the batch simulator).
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from recopt.errors import ProblemError
+from recopt.errors import ProblemError, check_count
 from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.sampling import check_dispersions, draw
 from recopt.montecarlo.stats import wilson_interval
@@ -433,10 +432,7 @@ def _check_arguments(probability, samples, seed, max_iterations, model, dive_ang
     for name, value, low, high in (("--robust-samples", samples, 100, MAX_SAMPLES),
                                    ("--seed", seed, 0, None),
                                    ("max_iterations", max_iterations, 1, None)):
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
-            raise ProblemError(name, value, f"a whole number >= {low}")
-        if high is not None and value > high:
-            raise ProblemError(name, value, f"a whole number from {low} to {high:,}")
+        check_count(name, value, low, high)
     if model == "closed-form" and (float(dive_angle) != 90.0 or atmosphere != "constant"):
         raise ProblemError("--robust", probability,
                            "the closed form is vertical with constant density: --dive-angle "

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import numbers
 import os
 import sys
 import time
@@ -12,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from recopt.errors import ProblemError, SolverError
+from recopt.errors import ProblemError, SolverError, check_count
 from recopt.montecarlo import flight as _flight
 from recopt.montecarlo.dispersions import FAILURE_KEYS, Dispersions, check_given
 from recopt.montecarlo.sampling import check_dispersions, draw
@@ -518,11 +517,8 @@ def _check_counts(model, samples, seed, chunk_size, workers) -> None:
                                    ("--workers", workers, 0, None)):
         if value is None and name in ("--chunk-size", "--workers"):
             continue
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
-            raise ProblemError(name, value, f"a whole number >= {low}"
-                               + (" (0: in this process)" if name == "--workers" else ""))
-        if high is not None and value > high:
-            raise ProblemError(name, value, f"a whole number from {low} to {high:,}")
+        check_count(name, value, low, high,
+                    " (0: in this process)" if name == "--workers" else "")
     chunks = math.ceil(samples / (chunk_size or chunk_size_for(model)))
     if chunks > MAX_CHUNKS:
         raise ProblemError("--chunk-size", chunk_size, f"at least "

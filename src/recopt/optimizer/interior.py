@@ -35,7 +35,6 @@ objective's own limit) or "not_converged" for every problem.
 from __future__ import annotations
 
 import math
-import numbers
 import time
 from dataclasses import dataclass, field
 
@@ -53,6 +52,7 @@ from recopt.optimizer.constants import (
 from recopt.optimizer.kkt import MANY_OBJECTIVES, supported_form
 from recopt.optimizer.start import start_alpha
 from recopt.problem import ProblemError, check_problem
+from recopt.util.finite import is_whole
 
 __all__ = ["MAX_ITER", "TOLERANCE", "MANY_OBJECTIVES", "ManyResult", "supported_form",
            "solve_program", "optimize_columns", "optimize_many"]
@@ -792,8 +792,7 @@ def optimize_many(problems, objective="altitude", stages=None, stages_per_parach
     if objective not in MANY_OBJECTIVES:
         raise ProblemError("objective", objective, "the batch optimizer minimizes "
                            f"{' or '.join(MANY_OBJECTIVES)}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, numbers.Integral) \
-            or not 1 <= max_iter <= MAX_ITER_LIMIT:
+    if not is_whole(max_iter) or not 1 <= max_iter <= MAX_ITER_LIMIT:
         raise ProblemError("max_iter", max_iter, f"a whole number from 1 to {MAX_ITER_LIMIT:,}")
     t0 = time.perf_counter()
     try:

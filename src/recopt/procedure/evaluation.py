@@ -3,7 +3,6 @@ constraints (:func:`evaluate`)."""
 
 from __future__ import annotations
 
-import numbers
 from itertools import chain
 
 import numpy as np
@@ -12,6 +11,7 @@ from recopt.core import staging
 from recopt.problem import Problem, ProblemError, check_problem
 from recopt.procedure.result import Design
 from recopt.procedure.verdicts import CONSTRAINT_RTOL, design_constraints
+from recopt.util.finite import is_whole
 
 
 def assign_parachute_stages(drag_areas, min_drag_area_ratio, stages_per_parachute=None,
@@ -114,7 +114,7 @@ def check_stages_per_parachute(stages_per_parachute, n, key, source=None) -> Non
         return
     counts = stages_per_parachute
     if isinstance(counts, (str, bytes)) or not all(
-            isinstance(c, numbers.Integral) and not isinstance(c, bool) and c >= 1
+            is_whole(c) and c >= 1
             for c in _iterable(counts)):
         raise ProblemError(key, counts, "a list of whole numbers >= 1: the operating stages "
                            "of each parachute stage", source)

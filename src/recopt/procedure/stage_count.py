@@ -4,14 +4,13 @@ Appendix's recursion with payload drag), and the answer when no allowed count re
 from __future__ import annotations
 
 import math
-import numbers
 
 from recopt.core import staging
 from recopt.problem import Problem, ProblemError
 from recopt.procedure.result import Design
 from recopt.procedure.verdicts import Constraint
 from recopt.units import Message, Quantity
-from recopt.util.finite import is_finite, number
+from recopt.util.finite import is_finite, is_whole, number
 
 #: Most operating stages recopt builds a design for. A problem that needs more (Eq. 20
 #: asks for 1e8 stages when DLL is barely above W_T X_S) is answered "needs N = ..."
@@ -29,7 +28,7 @@ def check_stage_count(value, key: str = "--stages", source: str | None = None,
     ``capped``: a larger N is allowed (the caller caps it, as a loop's largest N)."""
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+    if not is_whole(value) or value < 1:
         raise ProblemError(key, value, f"a whole number >= 1 (at most {MAX_OPERATING_STAGES} "
                            "are tried)" if capped else
                            f"a whole number from 1 to {MAX_OPERATING_STAGES}", source)

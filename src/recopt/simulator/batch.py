@@ -3,7 +3,6 @@ over arrays of cases, and :func:`batch_inputs`, its arrays from a list of design
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,7 +12,7 @@ from recopt.core import dynamics
 from recopt.core.dynamics import ATMOSPHERES
 from recopt.problem import ProblemError
 from recopt.simulator.inputs import check_standard_altitude
-from recopt.util.finite import is_finite
+from recopt.util.finite import is_finite, is_whole
 
 __all__ = ["BatchResult", "simulate_batch", "batch_inputs"]
 
@@ -244,8 +243,7 @@ MAX_SUBSTEPS = 100_000
 def _check_steps(substeps, horizon) -> None:
     """ProblemError unless ``substeps`` is a whole number from 1 to :data:`MAX_SUBSTEPS`
     and ``horizon`` a finite time > 0 s: the two bounds of the integration's work."""
-    if isinstance(substeps, bool) or not isinstance(substeps, numbers.Integral) \
-            or not 1 <= substeps <= MAX_SUBSTEPS:
+    if not is_whole(substeps) or not 1 <= substeps <= MAX_SUBSTEPS:
         raise ProblemError("substeps", substeps, f"a whole number from 1 to {MAX_SUBSTEPS:,}")
     if not (is_finite(horizon) and float(horizon) > 0.0):
         raise ProblemError("horizon", horizon, "a finite time > 0 s")

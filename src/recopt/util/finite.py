@@ -9,8 +9,10 @@ what is unreachable instead; :func:`is_finite` is the test the builders use firs
 from __future__ import annotations
 
 import math
+import numbers
 
-__all__ = ["NonFiniteValue", "number", "say", "is_finite", "finite_or_none", "LARGEST_FIXED"]
+__all__ = ["NonFiniteValue", "number", "say", "is_finite", "is_whole", "finite_or_none",
+           "LARGEST_FIXED"]
 
 #: magnitude from which a fixed-point spec (",.2f") is written in scientific notation
 LARGEST_FIXED = 1e15
@@ -28,6 +30,12 @@ def is_finite(value) -> bool:
         return math.isfinite(float(value))
     except (TypeError, ValueError):
         return False
+
+
+def is_whole(value) -> bool:
+    """True if ``value`` is a whole number: a Python or numpy integer, not a bool (which
+    is an int to Python, never a count to a caller)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
 def finite_or_none(value):
