@@ -29,7 +29,7 @@ from recopt.trajopt.constants import (
 )
 
 __all__ = ["Structure", "Layout", "param_index", "build", "solver_for", "clear_cache",
-           "fill_time_of", "fill_power", "previous_area"]
+           "fill_time_of", "fill_power", "previous_area", "cut_area"]
 
 _CACHE: dict = {}
 
@@ -124,6 +124,14 @@ def fill_time_of(s, n, speed, areas, par):
 def fill_power(exponent):
     """r of the fill's integration variable sigma, t = t_f sigma^r: max(1, 1/j)."""
     return max(1.0, 1.0 / exponent)
+
+
+def cut_area(share, exponent, a_prev, a_full):
+    """Drag area a fill of exponent j from ``a_prev`` to ``a_full`` has reached when it is
+    cut at the share sigma_end = ``share`` of its integration variable (t = t_f sigma^r):
+    the growth (t/t_f)^j = sigma_end^(r j). Floats or CasADi symbols. [ft^2]"""
+    return dynamics.filling_drag_area(share ** (fill_power(exponent) * exponent), 1.0, 1.0,
+                                      a_prev, a_full)
 
 
 def previous_area(s, n, areas, reached=None):
@@ -296,9 +304,7 @@ def _fill_phase(nlp, s, n, x_prev, q_open, areas, a_prev, duration, fill_step, p
         exponent = s.fill[n][0]
         r = fill_power(exponent)
         nlp.con((t_f * share ** r - duration) / par("t_ref"), 0.0, 0.0, f"cut{n + 1}")
-        reached = dynamics.filling_drag_area(share ** (r * exponent), 1.0, 1.0, a_prev,
-                                             a_full)
-        return x_prev, None, t_f, largest, reached
+        return x_prev, None, t_f, largest, cut_area(share, exponent, a_prev, a_full)
     # a reefed stage lasts at least its fill (its cutter fires on a full canopy)
     steady = duration - t_f
     nlp.con(steady / par("t_ref"), 0.0, inf, f"filled{n + 1}")

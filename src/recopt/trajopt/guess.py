@@ -185,15 +185,14 @@ def mid_fill_stages(p, s, guess, settings, kept=()) -> tuple:
 
 def _reached_areas(s, areas, shares, overinflation):
     """Drag area each stage reaches: its own, or where its fill is cut (as the NLP has it)."""
-    from recopt.trajopt.formulation import fill_power, previous_area
+    from recopt.trajopt.formulation import cut_area, previous_area
 
     reached = []
     for n in range(s.n):
         if s.is_cut(n):
-            j = s.fill[n][0]
-            reached.append(float(dynamics.filling_drag_area(
-                shares[n] ** (fill_power(j) * j), 1.0, 1.0,
-                previous_area(s, n, areas, reached), overinflation[n] * areas[n])))
+            reached.append(float(cut_area(shares[n], s.fill[n][0],
+                                          previous_area(s, n, areas, reached),
+                                          overinflation[n] * areas[n])))
         else:
             reached.append(areas[n])
     return reached
