@@ -173,14 +173,7 @@ class OptimizationResult:
         def conv(v, kind):
             return None if v is None else float(convert(v, kind, units))
 
-        from recopt.procedure import minimum_operating_stages
-
         out = self.design.to_dict(units)
-        # an optimum is evaluated from its alphas, not designed by the procedure, so its
-        # Design holds no stage count of Eq. (20): the problem's, as recopt design gives it
-        n_real, n_min, _ = minimum_operating_stages(self.design.problem)
-        out["minimum_operating_stages"] = n_min
-        out["required_operating_stages"] = n_real if is_finite(n_real) else None
         kind = OBJECTIVE_KINDS[self.objective]
         b = self.baseline
         def in_units(item):  # a check, or an independent check inside it

@@ -52,7 +52,7 @@ def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool | s
         q0 = p.deployment_q
         alphas, areas, method = given_areas(p, q0, n, alphas, notes)
     d = evaluate(p, q0, alphas, areas, spp, notes, method, checked=checked is True)
-    d.required_stages, d.minimum_stages = n_real, n_min
+    d.stage_counts = n_real, n_min
     if checked == "deferred":  # the same verdicts and diagnosis, made when first read
         d.defer_constraints(Judged(d))
         d.defer_diagnosis(lambda: diagnosis + diagnose(d))

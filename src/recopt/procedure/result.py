@@ -58,9 +58,10 @@ class Design:
     diagnosis : list of str
         For an infeasible design: what would have to change.
     required_stages : float
-        Real N from Eq. (20) with alpha = 1 (Appendix iteration with payload drag).
+        Real N from Eq. (20) with alpha = 1 (Appendix iteration with payload drag); inf
+        when no number of stages reaches q_F. The problem's, however the design was made.
     minimum_stages : int
-        The fewest whole operating stages that can reach q_F.
+        The fewest whole operating stages that can reach q_F (0 when none).
     """
 
     problem: Problem
@@ -70,13 +71,32 @@ class Design:
     constraints: list = field(default_factory=list)
     notes: list = field(default_factory=list)
     diagnosis: list = field(default_factory=list)
-    required_stages: float = float("nan")
-    minimum_stages: int = 0
     method: str = "equal alpha"
     #: opening loads from the inflation (recopt.inflation.InflationLoads), when modelled
     inflation: object = None
+    #: (required_stages, minimum_stages) where the procedure found them on its way
+    stage_counts: tuple | None = field(default=None, repr=False, compare=False)
 
     # -- derived quantities -------------------------------------------------
+    def _stage_counts(self) -> tuple:
+        if self.stage_counts is None:
+            from recopt.procedure.stage_count import minimum_operating_stages
+
+            # an optimum or an evaluation is made from its alphas, not by Eq. (20), yet
+            # the count belongs to the problem
+            self.stage_counts = minimum_operating_stages(self.problem)[:2]
+        return self.stage_counts
+
+    @property
+    def required_stages(self) -> float:
+        """Real N of Eq. (20) with alpha = 1."""
+        return self._stage_counts()[0]
+
+    @property
+    def minimum_stages(self) -> int:
+        """The fewest whole operating stages that reach q_F (0 when none)."""
+        return self._stage_counts()[1]
+
     @property
     def operating_stages(self) -> int:
         """N."""

@@ -157,5 +157,5 @@ def no_stage_design(p: Problem, n_real: float, n_min: int, notes, lines) -> Desi
                          "<=", "dimensionless")
     d = Design(problem=p, q0=p.deployment_q, stages=staging.StageSequence(), parachute=[],
                constraints=[con], notes=list(notes), diagnosis=list(lines),
-               required_stages=n_real, minimum_stages=n_min, method="none")
+               stage_counts=(n_real, n_min), method="none")
     return d
