@@ -236,8 +236,9 @@ def stage_count_table_to_list(rows, units="report") -> list:
             "alpha": r["alpha"] if is_finite(r["alpha"]) else None,
             "t_F": convert_optional(r["t_F"], "time", units),
             "z_F": convert_optional(r["z_F"], "length", units),
-            "N_m": None if math.isinf(r["N_m"]) else r["N_m"],
-            "M": None if (isinstance(r["M"], float) and math.isnan(r["M"])) else r["M"],
+            "N_m": None if r["N_m"] is None or math.isinf(r["N_m"]) else r["N_m"],
+            "M": r["M"],
+            "closed_form": r["closed_form"],
             "feasible": None if r["design"] is None else r["design"].feasible,
         })
     return out
@@ -246,6 +247,15 @@ def stage_count_table_to_list(rows, units="report") -> list:
 def render_stage_count_table(problem, rows, units="report") -> str:
     """The report's table of N, alpha, t_F, z_F, N_m, M (Sec. IV.B)."""
     u = lambda kind: label(kind, units)  # noqa: E731
+    closed_form = all(r["closed_form"] for r in rows)
+
+    def bound(value, side):  # a bound of Eqs. (30), (33a), or a design's own count
+        if value is None:
+            return "-"
+        if math.isinf(value):
+            return "inf"
+        return f"{side} {value:.2f}" if closed_form else str(value)
+
     body = []
     for r in rows:
         body.append([
@@ -253,17 +263,27 @@ def render_stage_count_table(problem, rows, units="report") -> str:
             _say(r["alpha"], ".4f", otherwise="-"),
             _say(convert_optional(r["t_F"], "time", units), ".2f", otherwise="-"),
             _say(convert_optional(r["z_F"], "length", units), ",.0f", otherwise="-"),
-            "inf" if math.isinf(r["N_m"]) else f"< {r['N_m']:.2f}",
-            "-" if isinstance(r["M"], float) and math.isnan(r["M"]) else f"> {r['M']:.2f}",
+            bound(r["N_m"], "<"),
+            bound(r["M"], ">"),
             "-" if r["design"] is None else ("yes" if r["design"].feasible else "no"),
         ])
-    head = ["N", "alpha", f"t_F [{u('time')}]", f"z_F [{u('length')}]", "N_m (Eq. 30)",
-            "M (Eq. 33a)", "feasible"]
+    head = ["N", "alpha", f"t_F [{u('time')}]", f"z_F [{u('length')}]",
+            "N_m (Eq. 30)" if closed_form else "N_m", "M (Eq. 33a)" if closed_form else "M",
+            "feasible"]
+    if closed_form:
+        counts = ["N_m: most operating stages one parachute stage may hold, Eq. (30) with its "
+                  "'+ 1'", "(the report's printed column omits it); M: fewest parachute "
+                  "stages, Eq. (33a);"]
+    else:
+        why = ("with payload drag" if problem.payload_drag_area != 0.0
+               else "without a minimum drag area ratio")
+        counts = ["N_m, M: the design's most stages in one parachute stage and its "
+                  "parachute stages", f"(Eqs. (30), (33a) assume a DAR and no payload drag: "
+                  f"here {why});"]
     text = [f"recopt design --stages all: {problem.name}", *render_defaults(problem, units), "",
             format_table(head, body), "",
             "alpha: equal alpha that reaches q_F exactly (Eq. 19); t_F, z_F: Eqs. (59), (61);",
-            "N_m: most operating stages one parachute stage may hold, Eq. (30) with its '+ 1'",
-            "(the report's printed column omits it); M: fewest parachute stages, Eq. (33a);",
+            *counts,
             "inf: the ideal N -> infinity limit of Sec. IV.B (constant force DLL/X_S - W_T)."]
     text += [f"no finite N in the table: {line}" for r in rows for line in r.get("unreachable", ())]
     return "\n".join(text)
