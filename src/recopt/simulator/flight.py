@@ -116,8 +116,9 @@ def simulate(design, dive_angle=90.0, atmosphere="constant", fill_constant=None,
         Safety horizon of the last stage [s]; not reaching final_q in it is a failure.
     ground : float or None
         Altitude of the ground [ft] (default sea level, 0): the flight stops when it gets
-        there (stage ``end_trigger`` "ground", ``success`` False, a warning). None flies
-        on below it, as the closed form does (for comparisons with it).
+        there (stage ``end_trigger`` "ground", ``success`` False, a warning); at or above
+        ALT_0 it does so at t = 0 (``recopt simulate --ground`` refuses that as a typo).
+        None flies on below it, as the closed form does (for comparisons with it).
     inflation : InflationModel or True, optional
         Fly the inflation model of :mod:`recopt.inflation` (True: the design problem's
         ``[inflation]``, or its defaults) instead of ``fill_constant``/``fill_exponent``:
