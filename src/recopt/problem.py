@@ -284,7 +284,13 @@ class Problem:
         return replace(self, design=replace(DesignOptions(), **changes))
 
     def with_values(self, **changes) -> "Problem":
-        """A copy with some fields changed (report units); a changed field is no default."""
+        """A copy with some fields changed (report units); a changed field is no default.
+
+        The values are taken as they are, unchecked: recopt's own iterations change a
+        problem this way many times per call. A designer's change is checked where it
+        is read: ``load_problem(path, overrides=["limits.design_limit_load=16000"])``
+        or :func:`problem_from_dict`.
+        """
         changes.setdefault("defaults", self.defaults - set(changes))
         if not changes.keys() <= _FIELDS:
             return replace(self, **changes)  # its TypeError names the unknown field
