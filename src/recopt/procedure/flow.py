@@ -5,6 +5,7 @@ computed from the inflation, which runs it in turn."""
 
 from __future__ import annotations
 
+from recopt.core import staging
 from recopt.problem import Problem
 from recopt.procedure.choices import (
     alphas_from_options,
@@ -16,12 +17,12 @@ from recopt.procedure.diagnosis import diagnose, stage_count_diagnosis
 from recopt.procedure.evaluation import evaluate
 from recopt.procedure.result import Design
 from recopt.procedure.stage_count import (
+    MAX_OPERATING_STAGES,
     check_deceleration,
     minimum_operating_stages,
-    no_stage_design,
     unreachable,
 )
-from recopt.procedure.verdicts import Judged
+from recopt.procedure.verdicts import Constraint, Judged
 
 
 def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool | str = True,
@@ -58,4 +59,23 @@ def flow_chart(problem: Problem, stages: int | None = None, *, checked: bool | s
         d.defer_diagnosis(lambda: diagnosis + diagnose(d))
     elif checked:
         d.diagnosis = diagnosis + diagnose(d)
+    return d
+
+
+def no_stage_design(p: Problem, n_real: float, n_min: int, notes, lines) -> Design:
+    """The answer for a problem no design of at most MAX_OPERATING_STAGES stages meets."""
+    if n_min == 0:
+        xs = p.max_shock_factor
+        q_stall = staging.stall_q(p.weight, p.design_limit_load, xs, p.payload_drag_area)
+        con = Constraint("final_q", "lowest q load-limited stages reach (alpha -> 1)",
+                         q_stall, p.final_q, "<=", "pressure")
+    else:
+        con = Constraint("operating_stages", "operating stages N needed (Eq. 20, alpha -> 1)",
+                         float(n_min), float(MAX_OPERATING_STAGES if p.max_operating_stages
+                                             is None else min(p.max_operating_stages,
+                                                              MAX_OPERATING_STAGES)),
+                         "<=", "dimensionless")
+    d = Design(problem=p, q0=p.deployment_q, stages=staging.StageSequence(), parachute=[],
+               constraints=[con], notes=list(notes), diagnosis=list(lines),
+               stage_counts=(n_real, n_min), method="none")
     return d

@@ -7,8 +7,6 @@ import math
 
 from recopt.core import staging
 from recopt.problem import Problem, ProblemError
-from recopt.procedure.result import Design
-from recopt.procedure.verdicts import Constraint
 from recopt.units import Message, Quantity
 from recopt.util.finite import is_finite, is_whole, number
 
@@ -141,21 +139,3 @@ def unreachable(p: Problem, n_real: float, n_min: int) -> list:
                 f"beyond recopt's {MAX_OPERATING_STAGES}: DLL is too close to W_T X_S for the "
                 "ratio q_F/q0; raise DLL or q_F, or lower q0"]
     return []
-
-def no_stage_design(p: Problem, n_real: float, n_min: int, notes, lines) -> Design:
-    """The answer for a problem no design of at most MAX_OPERATING_STAGES stages meets."""
-    if n_min == 0:
-        xs = p.max_shock_factor
-        q_stall = staging.stall_q(p.weight, p.design_limit_load, xs, p.payload_drag_area)
-        con = Constraint("final_q", "lowest q load-limited stages reach (alpha -> 1)",
-                         q_stall, p.final_q, "<=", "pressure")
-    else:
-        con = Constraint("operating_stages", "operating stages N needed (Eq. 20, alpha -> 1)",
-                         float(n_min), float(MAX_OPERATING_STAGES if p.max_operating_stages
-                                             is None else min(p.max_operating_stages,
-                                                              MAX_OPERATING_STAGES)),
-                         "<=", "dimensionless")
-    d = Design(problem=p, q0=p.deployment_q, stages=staging.StageSequence(), parachute=[],
-               constraints=[con], notes=list(notes), diagnosis=list(lines),
-               stage_counts=(n_real, n_min), method="none")
-    return d
