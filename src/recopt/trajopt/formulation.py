@@ -66,6 +66,9 @@ class Structure:
     #: the standard atmosphere's layers up to the deployment altitude (the flight descends
     #: from it, so the layers above are never selected); None: every layer
     layers: int | None = None
+    #: IPOPT keeps every bound and inequality exact (no relaxation of them): the solver of
+    #: the second solve of a structure whose first one stopped at the iteration limit
+    exact_bounds: bool = False
 
     @property
     def states(self) -> int:
@@ -451,6 +454,8 @@ def build(s: Structure):
                       "max_wall_time": MAX_WALL_TIME, "tol": 1e-10,
                       "constr_viol_tol": 1e-10,
                       "acceptable_iter": 0}}
+    if s.exact_bounds:
+        opts["ipopt"]["bound_relax_factor"] = 0.0
     solver = ca.nlpsol("trajopt", "ipopt", nlp_def, opts)
     report = ca.Function("report", [w, p],
                          [q0, ca.vertcat(*areas), ca.vertcat(*durations),

@@ -292,8 +292,9 @@ def _solve_structure(ctx, s, w0, pv, build_time) -> _Solved:
             w0 = [v for name, size in layout.names for v in named[name]]
             phase1 = None
     if phase1 is None:
-        wopt, stats, solve_time, multipliers = _solve_backed_off(p, s, solver, layout, w0, pv,
-                                                                 zlimits, result_of)
+        wopt, stats, solve_time, multipliers, more = _solve_backed_off(
+            p, s, solver, layout, w0, pv, zlimits, result_of)
+        build_time += more
         return_status = stats.get("return_status", "")
         converged = bool(stats.get("success"))
         if not converged and "Infeasible" not in return_status:
@@ -457,15 +458,35 @@ def _cut_mid_fill(ctx, first: _Solved, pv) -> TrajectoryResult:
     return result
 
 
+#: IPOPT's statuses of a first solve that stopped short of an optimum it had reached
+_RETRIED = ("Maximum_Iterations_Exceeded", "Restoration_Failed")
+
+
 def _solve_backed_off(p, s, solver, layout, w0, pv, zlimits, result_of):
     """Solve; with the fill model, repeat with each stage's DLL lowered by the excess of
-    the re-flight's peak load over it. Returns (point, stats, solve time [s], multipliers).
+    the re-flight's peak load over it. Returns (point, stats, solve time [s], multipliers,
+    build time of a second solver [s]).
 
     The fill's load is held at the RK4 nodes; its peak between them, measured on the
     re-flight, may lie above DLL: each such stage's limit is lowered by that excess and
     the solve repeated from its optimum (at most BACKOFF_ROUNDS times).
+
+    A solve that stops at IPOPT's iteration limit, or in a failed restoration, is repeated
+    once from ``w0`` by the structure's solver that keeps every bound exact
+    (``Structure.exact_bounds``): at an optimum where several load rows of one fill are
+    active with multipliers near 0 (a flat peak) and a fill share sits at its bound, IPOPT's
+    relaxed bounds keep its dual infeasibility above the tolerance once the barrier
+    parameter reaches its last value, and the iterates wander off the optimum they had
+    reached.
     """
     wopt, stats, solve_time, multipliers = _run(solver, layout, w0, pv)
+    first_status = stats.get("return_status", "")
+    second = first_status in _RETRIED
+    build_time = 0.0
+    if second:
+        (solver, *_), build_time = solver_for(replace(s, exact_bounds=True))
+        wopt, stats, more, multipliers = _run(solver, layout, w0, pv)
+        solve_time += more
     for _ in range(BACKOFF_ROUNDS if s.fill else 0):
         if not stats.get("success"):
             break
@@ -480,7 +501,10 @@ def _solve_backed_off(p, s, solver, layout, w0, pv, zlimits, result_of):
                 pv[idx[k]] = pv[idx[k]] / (1.0 + e) * (1.0 - 0.1 * FEASIBILITY_RTOL)
         wopt, stats, more, multipliers = _run(solver, layout, list(wopt), pv)
         solve_time += more
-    return wopt, stats, solve_time, multipliers
+    if second:
+        stats = dict(stats, return_status=f"{stats.get('return_status', '')} (a second "
+                     f"solve with every bound exact, after {first_status})")
+    return wopt, stats, solve_time, multipliers, build_time
 
 
 def _better(objective, a, b, rtol=1e-6):
