@@ -282,7 +282,7 @@ def render_result(r, units: str = "report", slope=None) -> str:
     d, b, p = r.design, r.baseline, r.design.problem
     qu = label("pressure", units)
     lines = [f"recopt optimize: {p.name}" + (f"  ({p.source})" if p.source else ""),
-             *render_defaults(p, units), *_procedure_choices(p, units), ""]
+             *render_defaults(p, units), *_procedure_choices(p, r.free, units), ""]
     lines.append(f"objective: {text(OBJECTIVES[r.objective], units)}")
     lines.append(f"free: {', '.join(r.free)}   N = {d.operating_stages} operating stages, "
                  f"M = {d.parachute_stages} parachute stage(s) (N_m = "
@@ -357,13 +357,13 @@ def _active_table(r, units) -> str:
             + format_table(["constraint", "multiplier", "cost"], rows, ["l", "r", "l"]))
 
 
-def _procedure_choices(p, units: str) -> list:
+def _procedure_choices(p, free, units: str) -> list:
     """A line naming the file's ``[design]`` choices that only ``recopt design`` reads.
 
-    The optimizer chooses the alphas itself, at the file's q0: a file whose ``[design]``
-    backs q0 off (``deployment_q``) or fixes alphas designs another system under
-    ``recopt design`` than the one optimized here, and the reader must not take one for
-    the other.
+    The optimizer chooses its ``free`` variables itself (the alphas, and the drag areas or
+    q0 where they are free), else at the file's q0: a file whose ``[design]`` backs q0 off
+    (``deployment_q``) or fixes alphas designs another system under ``recopt design`` than
+    the one optimized here, and the reader must not take one for the other.
     """
     opt = p.design
     given = [(k, v) for k, v, default in (
@@ -377,9 +377,16 @@ def _procedure_choices(p, units: str) -> list:
                                    f"[{', '.join(f'{x:g}' for x in v)}]"
                                    if isinstance(v, tuple) else f"{v:g}")
                       for k, v in given)
-    q0 = text(Message("{q:,.2f}", q=Quantity(p.deployment_q, "pressure")), units)
+    names = [name for var, name in (("alpha", "the alphas"), ("drag_area", "the drag areas"),
+                                    ("q0", "q0")) if var in free]
+    chosen = " and ".join([", ".join(names[:-1]), names[-1]] if len(names) > 1 else names)
+    if "q0" in free:
+        where = "itself"
+    else:
+        where = "at the given q0 = " + text(
+            Message("{q:,.2f}", q=Quantity(p.deployment_q, "pressure")), units)
     return [f"[design] {items}: the report procedure's choices, read by `recopt design` "
-            f"only; optimize chooses the alphas at the given q0 = {q0}"]
+            f"only; optimize chooses {chosen} {where}"]
 
 
 def _failure_lines(r, units) -> list:
