@@ -416,7 +416,7 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         raise ProblemError("--density", density, f"one of {', '.join(DENSITY_MODELS)}")
     keys = [k for k, _ in over]
     result = EnvelopeResult(problem=problem.name, keys=keys, density=density, optimal=optimal)
-    result.notes += _method_notes(problem, density)
+    result.notes += _method_notes(problem, density, optimal)
     if model not in ("closed-form", "trajectory"):
         raise ProblemError("--model", model, "closed-form or trajectory")
     if hardware not in ("optimized", "fixed"):
@@ -459,8 +459,9 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
     return result
 
 
-def _method_notes(problem, density) -> list:
-    """The notes saying which density and which designs an envelope uses."""
+def _method_notes(problem, density, optimal) -> list:
+    """The notes saying which density and which designs (the optimal one too when
+    ``optimal``) an envelope uses."""
     if density == "standard":
         first = Message(
             "design density at each point: mean of the 1976 standard-atmosphere densities at "
@@ -471,8 +472,10 @@ def _method_notes(problem, density) -> list:
     else:
         first = f"design density: the problem file's ({problem.density_model})"
     return [first, "equal alpha: the report's procedure (Sec. IV) with [design] reset to "
-                   "the default, best N; optimal: recopt optimize --objective q0, best N"
-                   + ("; an existing final canopy is not imposed on either"
+                   "the default, best N"
+                   + ("; optimal: recopt optimize --objective q0, best N" if optimal else "")
+                   + ("; an existing final canopy is not imposed"
+                      + (" on either" if optimal else "")
                       if problem.final_drag_area is not None else "")]
 
 
