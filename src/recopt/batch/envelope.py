@@ -469,8 +469,12 @@ def _method_notes(problem, density, optimal) -> list:
             fixed=Message("; the file's fixed density {rho:.6g} is not used",
                           rho=Quantity(problem.density, "density"))
             if problem.density_model == "value" else "")
+    elif problem.density_model == "value":
+        first = Message("design density: the problem file's fixed {rho:.6g} at every point",
+                        rho=Quantity(problem.density, "density"))
     else:
-        first = f"design density: the problem file's ({problem.density_model})"
+        first = ("design density: the problem file's rule, the mean of the 1976 "
+                 "standard-atmosphere densities at ALT_0 and ALT_F")
     return [first, "equal alpha: the report's procedure (Sec. IV) with [design] reset to "
                    "the default, best N"
                    + ("; optimal: recopt optimize --objective q0, best N" if optimal else "")
