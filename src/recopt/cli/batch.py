@@ -20,12 +20,12 @@ from recopt.cli.options import (
     add_dive_angle,
     add_max_stages,
     add_model,
-    add_no_progress,
     add_progress,
     add_scheduler,
     add_units,
     add_workers,
     refuse_trajectory_options,
+    wants_progress,
 )
 from recopt.optimizer import FREE_VARIABLES as _FREE  # imports no casadi
 from recopt.optimizer import OBJECTIVES
@@ -94,7 +94,7 @@ def add_parser(subparsers) -> None:
                         "deployment.dynamic_pressure (and optionally deployment.weight): plot "
                         "the largest feasible q0 of the grid against altitude, one curve per "
                         "weight (the envelope read off the table)")
-    add_no_progress(p)
+    add_progress(p)
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_units(p)
     p.set_defaults(func=run_batch)
@@ -168,7 +168,7 @@ def run_batch(args) -> int:
         summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
                        workers=args.workers, chunk_size=args.chunk_size,
                        scheduler=args.scheduler, resume=args.resume,
-                       progress=not args.no_progress,
+                       progress=wants_progress(args),
                        connect_timeout=(DEFAULT_CONNECT_TIMEOUT if args.connect_timeout is None
                                         else args.connect_timeout))
     except KeyboardInterrupt:

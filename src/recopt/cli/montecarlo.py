@@ -21,8 +21,8 @@ def add_parser(subparsers) -> None:
         add_dispersions,
         add_dive_angle,
         add_model,
-        add_no_progress,
         add_optimal_design,
+        add_progress,
         add_scheduler,
         add_seed,
         add_workers,
@@ -73,7 +73,7 @@ def add_parser(subparsers) -> None:
     add_chunk_size(p, "samples", "100,000 closed form, 2,000 trajectory; with the seed it "
                                  "fixes the table")
     add_scheduler(p)
-    add_no_progress(p)
+    add_progress(p)
     p.set_defaults(func=run)
 
 
@@ -98,6 +98,7 @@ def load_dispersions_file(path):
 def run(args) -> int:
     """Run ``recopt montecarlo``."""
     from recopt.cli.common import EXIT_OK, comma_list, emit, load_from_args
+    from recopt.cli.options import wants_progress
     from recopt.montecarlo import nominal_design, run_montecarlo
     from recopt.montecarlo.run import OUT_EXTENSIONS
     from recopt.output.files import PLOT_EXTENSIONS, check_outputs
@@ -114,7 +115,7 @@ def run(args) -> int:
                             model=args.model, dive_angle=args.dive_angle,
                             atmosphere=args.atmosphere, out=args.out, workers=args.workers,
                             scheduler=args.scheduler, chunk_size=args.chunk_size,
-                            progress=not args.no_progress, design_note=note,
+                            progress=wants_progress(args), design_note=note,
                             keep_plot_data=bool(args.plot))
     if args.plot:
         from recopt.output.plots import plot_montecarlo

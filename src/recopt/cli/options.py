@@ -24,7 +24,7 @@ __all__ = [
     "add_seed",
     "add_dispersions",
     "add_progress",
-    "add_no_progress",
+    "wants_progress",
     "add_optimal_design",
     "add_model",
     "refuse_trajectory_options",
@@ -116,9 +116,11 @@ def add_progress(parser: argparse.ArgumentParser, what: str = "progress bar",
                              "terminal)")
 
 
-def add_no_progress(parser: argparse.ArgumentParser) -> None:
-    """``--no-progress``: no bar, where one is shown by default."""
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+def wants_progress(args) -> bool:
+    """Whether ``--progress/--no-progress`` asks for a bar (neither: stderr a terminal)."""
+    import sys
+
+    return sys.stderr.isatty() if args.progress is None else args.progress
 
 
 def add_optimal_design(parser: argparse.ArgumentParser) -> None:
