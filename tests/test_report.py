@@ -79,7 +79,7 @@ def test_cli_report_exit_code_and_si(tmp_path, capsys):
     (["--simulate", "speed=3"], "--simulate"),
     (["--simulate", "dive_angle=steep"], "--simulate"),
     (["--montecarlo", "0"], "--montecarlo"),
-    (["--envelope", "height=1:2:3"], "--over"),
+    (["--envelope", "height=1:2:3"], "--envelope"),
     # -o is checked after the report is built
     pytest.param(["-o", "report.txt"], "-o", marks=pytest.mark.slow),
 ])

@@ -66,19 +66,20 @@ def _key_kind(key):
     return kind if kind in SI_UNITS and kind != "dimensionless" else None
 
 
-def parse_over(text: str):
-    """``"altitude=LO:HI:N"`` (or ``table.key=LO:HI:N``) -> ("deployment.altitude", values)."""
+def parse_over(text: str, flag: str = "--over"):
+    """``"altitude=LO:HI:N"`` (or ``table.key=LO:HI:N``) -> ("deployment.altitude", values);
+    a ProblemError names ``flag``, the option it was given to."""
     import numpy as np
 
     if "=" not in text:
-        raise ProblemError("--over", text, "write NAME=LO:HI:N, e.g. altitude=5000:30000:11")
+        raise ProblemError(flag, text, "write NAME=LO:HI:N, e.g. altitude=5000:30000:11")
     name, spec = (s.strip() for s in text.split("=", 1))
     if name in OVER_KEYS:
         key = ".".join(OVER_KEYS[name])
     elif "." in name:
         key = name
     else:
-        raise ProblemError("--over", name, "altitude, weight, or a problem key TABLE.KEY "
+        raise ProblemError(flag, name, "altitude, weight, or a problem key TABLE.KEY "
                            "(e.g. limits.design_limit_load)")
     parts = spec.split(":")
     try:
@@ -88,10 +89,10 @@ def parse_over(text: str):
         if not 1 <= n <= MAX_POINTS or not (math.isfinite(lo) and math.isfinite(hi)):
             raise ValueError
     except ValueError:
-        raise ProblemError("--over", text, "LO:HI:N with numbers LO, HI and a whole "
+        raise ProblemError(flag, text, "LO:HI:N with numbers LO, HI and a whole "
                            f"number N from 1 to {MAX_POINTS:,}, e.g. altitude=5000:30000:11") \
             from None
-    kind = check_over_key(key, "--over", text)
+    kind = check_over_key(key, flag, text)
     values = [float(v) for v in np.linspace(lo, hi, n)]
     if kind == "count":  # a stage count is a whole number, as a sweep's grid reads it
         values = [int(v) if v.is_integer() else v for v in values]

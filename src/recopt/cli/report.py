@@ -108,7 +108,7 @@ def run(args) -> int:
     elif [e.strip().lower() for e in args.envelope] == ["none"]:
         over = None
     else:
-        over = [parse_over(e) for e in args.envelope]
+        over = [parse_over(e, "--envelope") for e in args.envelope]
         if len(over) > 2:
             raise ProblemError("--envelope", args.envelope, "at most two grids")
     # the outputs before the report is built, not after it
