@@ -6,6 +6,7 @@ CasADi or the formulation.
 
 from __future__ import annotations
 
+import functools
 import math
 
 from recopt.core.staging import ALPHA_MAX
@@ -14,7 +15,7 @@ from recopt.units import Message, Quantity
 __all__ = ["OBJECTIVES", "OBJECTIVE_KINDS", "FREE_VARIABLES", "ALPHA_MAX", "W_MAX",
            "FEASIBILITY_RTOL", "PAYLOAD_LOAD_MARGIN", "CERTIFY_RTOL", "ENVELOPE_RTOL",
            "ENVELOPE_GRID", "ENVELOPE_EVALUATIONS", "CHECK_MODES", "ACTIVE_TOL", "OWN_LIMITS",
-           "DEFAULT_TIME_LIMIT", "BARRIER_FACTOR", "START_MARGIN", "ROUNDING"]
+           "DEFAULT_TIME_LIMIT", "BARRIER_FACTOR", "START_MARGIN", "ROUNDING", "cost_unit"]
 
 #: objective name -> description (units of ``OptimizationResult.value``)
 #: (the unit is a field of each Message, so ``.render("si")`` names the SI unit)
@@ -76,3 +77,15 @@ START_MARGIN = 1.0 - 1e-3
 #: the stationarity residual that rounding y to double precision leaves, per |H_ii y_i|
 #: (16 unit roundoffs)
 ROUNDING = 16.0 * 2.0 ** -53
+
+
+@functools.lru_cache(maxsize=None)
+def cost_unit(kind: str, limit_kind: str) -> Message:
+    """The unit of d objective / d limit: "{objective unit} per {limit unit}", a Message that
+    renders in either unit system. A ratio's unit is no word ("ft per unit" for a DAR
+    bound, "per psf" for the weighted objective), as "-" would read in a table."""
+    if limit_kind == "dimensionless":
+        template = "per unit" if kind == "dimensionless" else "{f:unit} per unit"
+    else:
+        template = "per {g:unit}" if kind == "dimensionless" else "{f:unit} per {g:unit}"
+    return Message(template, f=Quantity(0, kind), g=Quantity(0, limit_kind))

@@ -13,7 +13,12 @@ import time
 from recopt.errors import ProblemError
 from recopt.optimizer import fatrop, ipopt
 from recopt.optimizer.baseline import clear_baselines
-from recopt.optimizer.constants import ACTIVE_TOL, DEFAULT_TIME_LIMIT, OBJECTIVE_KINDS
+from recopt.optimizer.constants import (
+    ACTIVE_TOL,
+    DEFAULT_TIME_LIMIT,
+    OBJECTIVE_KINDS,
+    cost_unit,
+)
 from recopt.optimizer.formulation import (
     Layout,
     Structure,
@@ -25,7 +30,6 @@ from recopt.optimizer.formulation import (
 from recopt.procedure import Design, evaluate
 from recopt.procedure.evaluation import float_table
 from recopt.procedure.verdicts import Judged
-from recopt.units import Message, Quantity
 from recopt.util import buildcache
 
 __all__ = ["FATROP_SHARE", "SolveOutcome", "clear_cache", "solver_cache_size", "get_solver",
@@ -300,7 +304,6 @@ def active_constraints(outcome: SolveOutcome, objective: str, value: float):
         active.append({"key": c.key, "name": c.name, "description": c.description,
                        "stage": c.stage, "multiplier": lam, "cost": cost,
                        "cost_kind": (kind, lim_kind) if c.limit is not None else None,
-                       "cost_unit": (Message("{f:unit} per {g:unit}", f=Quantity(0, kind),
-                                             g=Quantity(0, lim_kind))
+                       "cost_unit": (cost_unit(kind, lim_kind)
                                      if c.limit is not None else None)})
     return active, mult

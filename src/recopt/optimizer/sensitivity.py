@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+from recopt.optimizer.constants import cost_unit
 from recopt.units import Message, Quantity, convert, text
 
 __all__ = ["DLL_STEP", "SLOPE_RTOL", "limit_load_slope", "slope_in", "slope_text"]
@@ -87,11 +88,7 @@ def slope_in(slope, units: str = "report") -> dict | None:
             "raising": None if slope["raising"] is None else slope["raising"] * per,
             "lowering": None if slope["lowering"] is None else slope["lowering"] * per,
             "step": convert(slope["step"], "force", units),
-            "unit": text(_slope_unit(slope["kind"]), units)}
-
-
-def _slope_unit(kind: str) -> Message:
-    return Message("{f:unit} per {g:unit}", f=Quantity(0, kind), g=Quantity(0, "force"))
+            "unit": text(cost_unit(slope["kind"], "force"), units)}
 
 
 def slope_text(slope, units: str = "report") -> str:

@@ -38,6 +38,7 @@ from recopt.optimizer.constants import (
     OBJECTIVE_KINDS,
     OBJECTIVES,
     OWN_LIMITS,
+    cost_unit,
 )
 from recopt.optimizer.diagnose import beyond_every_design, beyond_ideal
 from recopt.optimizer.engine import (
@@ -969,16 +970,9 @@ def _compiled_active(p, objective, form, sol, g, f_ref):
         entry = {k: v for k, v in a.items() if k != "limit"}
         limit = _ROW_LIMIT_KINDS[a["limit"]] if a["limit"] else None
         entry["cost_kind"] = (kind, limit) if limit else None
-        entry["cost_unit"] = _cost_unit(kind, limit) if limit else None
+        entry["cost_unit"] = cost_unit(kind, limit) if limit else None
         active.append(entry)
     return active, mult
-
-
-@functools.lru_cache(maxsize=None)
-def _cost_unit(kind, limit_kind):
-    """"{objective unit} per {limit unit}" (a Message: renders in either unit system; one
-    per pair of kinds, made once)."""
-    return Message("{f:unit} per {g:unit}", f=Quantity(0, kind), g=Quantity(0, limit_kind))
 
 
 def ideal_row(problem: Problem, q0: float | None = None) -> dict:
