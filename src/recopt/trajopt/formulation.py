@@ -29,7 +29,7 @@ from recopt.trajopt.constants import (
 )
 
 __all__ = ["Structure", "Layout", "param_index", "build", "solver_for", "clear_cache",
-           "fill_time_of", "fill_power", "previous_area", "cut_area"]
+           "fill_time_of", "fill_power", "previous_area", "cut_area", "is_share"]
 
 _CACHE: dict = {}
 
@@ -100,10 +100,12 @@ def param_index(n):
     idx["A"] = list(range(base + n, base + 2 * n))  # fixed drag areas
     idx["T"] = list(range(base + 2 * n, base + 3 * n))  # fixed stage durations
     # the fill of each stage: n of t_f = n D / V, C_k, a given D0, the stage's DLL (the
-    # limit its sampled fill is held to, DLL unless backed off)
-    for k, name in enumerate(("NF", "CK", "D0", "DLLS")):
+    # limit its sampled fill is held to, DLL unless backed off), the scale of its fill
+    # share's variable (1; with the hardware fixed, a share below the least that a design
+    # may choose, which its flight flies)
+    for k, name in enumerate(("NF", "CK", "D0", "DLLS", "ES")):
         idx[name] = list(range(base + (3 + k) * n, base + (4 + k) * n))
-    return idx, base + 7 * n
+    return idx, base + 8 * n
 
 
 def fill_time_of(s, n, speed, areas, par):
@@ -137,6 +139,11 @@ def cut_area(share, exponent, a_prev, a_full):
                                       a_prev, a_full)
 
 
+def is_share(name) -> bool:
+    """The decision variable ``name`` is a stage's fill share (``E0``, ``E1``, ...)."""
+    return name[:1] == "E" and name[1:].isdigit()
+
+
 def previous_area(s, n, areas, reached=None):
     """Drag area a stage inflates from: 0, or the drag area the previous stage reached
     (``reached``, by default its full drag area ``areas``). [ft^2]"""
@@ -159,6 +166,18 @@ class Layout:
     n_p: int  #: parameters
     slacks: list  #: limit name of each slack of the elastic problem
     fill_steps: dict  #: fill exponent j -> the filling interval's Function
+
+    def bounds(self, pv):
+        """(lower, upper bounds of the decision variables) with the parameters ``pv``: a
+        fill share's variable, scaled by ES, ends where the share reaches 1."""
+        lbw, ubw = list(self.lbw), list(self.ubw)
+        es = self.idx["ES"]
+        i = 0
+        for name, size in self.names:
+            if is_share(name):
+                ubw[i] = 1.0 / pv[es[int(name[1:])]]
+            i += size
+        return lbw, ubw
 
 
 class _NLP:
@@ -292,8 +311,9 @@ def _fill_phase(nlp, s, n, x_prev, q_open, areas, a_prev, duration, fill_step, p
     grid = ca.DM([k / F for k in range(F + 1)]).T
     if s.is_cut(n):
         # the share of the fill flown, sigma_end: its cutter fires (or q_F is reached) at
-        # t_f sigma_end^r, the fill's grid scaled to [0, sigma_end]
-        share = nlp.var(f"E{n}", 1, MIN_FILL_SHARE, 1.0)
+        # t_f sigma_end^r, the fill's grid scaled to [0, sigma_end]; its variable is the
+        # share over ES, so that a share far below MIN_FILL_SHARE is near 1 in it
+        share = nlp.var(f"E{n}", 1, MIN_FILL_SHARE, 1.0) * par("ES")[n]
         grid = share * grid
     out, loads = fill_step.map(F)(
         ca.horzcat(*firsts), grid[:, :F], grid[:, 1:],

@@ -56,6 +56,7 @@ def parameter_values(layout, s, values, zlimits, xs, fixed_areas, fixed_dur, fil
     pv[idx["DLLS"]] = values["DLL"]
     pv[idx["CK"]] = 1.0
     pv[idx["CD"]] = 1.0
+    pv[idx["ES"]] = 1.0
     if fill:
         pv[idx["NF"]] = fill["NF"]
         pv[idx["CK"]] = fill["CK"]
@@ -101,7 +102,8 @@ def initial_point(layout, s, step, pv, values, guess, durations, fixed_areas, fi
             fills[k] = float(fill_time_of(s, k, speed, areas, par))
             if s.is_cut(k):  # the share of its fill that the guess's duration flies
                 r = fill_power(s.fill[k][0])
-                shares[k] = min(1.0, max(MIN_FILL_SHARE, (durs[k] / fills[k]) ** (1.0 / r)))
+                shares[k] = min(1.0, max(MIN_FILL_SHARE * par("ES")[k],
+                                         (durs[k] / fills[k]) ** (1.0 / r)))
                 durs[k] = fills[k] * shares[k] ** r
             else:
                 durs[k] = max(durs[k], 1.05 * fills[k] + MIN_DURATION)
@@ -111,7 +113,7 @@ def initial_point(layout, s, step, pv, values, guess, durations, fixed_areas, fi
     for k in range(s.n):
         w[f"A{k}"] = [areas[k] / a_ref]
         w[f"T{k}"] = [durs[k] / t_ref]
-        w[f"E{k}"] = [shares[k]]
+        w[f"E{k}"] = [shares[k] / par("ES")[k]]
         states = _fly_stage(layout, s, step, pv, x, k, areas, fills[k], durs[k], shares)
         x = states[-1]
         labels = ([f"F{k}_{i}" for i in range(s.fill_intervals)] if s.fill else []) + \
@@ -172,15 +174,20 @@ def start_flight(p, s, guess, settings, known):
 
 
 def mid_fill_stages(p, s, guess, settings, kept=()) -> tuple:
-    """Per stage: the guess flown by the simulator ends it during its fill (its cutter
+    """(per stage: the guess flown by the simulator ends it during its fill (its cutter
     fires, or the last stage reaches q_F, before the fill is over), but for the stages
-    ``kept``; () when none does or the guess cannot be flown."""
+    ``kept``, or () when none does or the guess cannot be flown; per stage: the share
+    sigma_end of its fill that the flight flies, 1 for a fill that completes)."""
+    from recopt.trajopt.formulation import fill_power
+
     sim, _ = fly_guess(p, s, guess, settings)
     if sim is None or not sim.success:
-        return ()
+        return (), [1.0] * s.n
     cut = tuple(k not in kept and st.t_end - st.t_start < (1.0 - 1e-6) * st.fill_time
                 for k, st in enumerate(sim.stages))
-    return cut if any(cut) else ()
+    shares = [((st.t_end - st.t_start) / st.fill_time) ** (1.0 / fill_power(s.fill[k][0]))
+              if cut[k] else 1.0 for k, st in enumerate(sim.stages)]
+    return (cut if any(cut) else ()), shares
 
 
 def _reached_areas(s, areas, shares, overinflation):

@@ -71,7 +71,8 @@ class TrajectoryResult:
         With a fill model: the stages (from 1) whose cutter fires, or for the last whose
         flight reaches q_F, during their fill (``cut_mid_fill``), the stages whose
         completed fill still binds with a multiplier that asks for a cut (``held``), the
-        stages cut mid-fill whose fill share sits at its least, MIN_FILL_SHARE, with a
+        stages cut mid-fill whose fill share sits at its least (MIN_FILL_SHARE, or with
+        the hardware fixed MIN_FILL_SHARE of a smaller share its flight flies), with a
         multiplier that asks for less (``least_share``), the
         structures tried in turn (``tried``, each as its ``cut_mid_fill``) and the number
         of ``switches``; empty for step drag.

@@ -11,9 +11,10 @@ from recopt.trajopt import verification
 from recopt.trajopt.constants import (
     BACKOFF_ROUNDS,
     FEASIBILITY_RTOL,
+    MIN_FILL_SHARE,
     SWITCH_TOL,
 )
-from recopt.trajopt.formulation import Structure, solver_for
+from recopt.trajopt.formulation import Structure, is_share, solver_for
 from recopt.trajopt.guess import (
     initial_point,
     mid_fill_stages,
@@ -173,9 +174,9 @@ def _run(solver, layout, w0, pv):
     variables' bounds)) of one solve from ``w0``."""
     import numpy as np
 
+    lbw, ubw = layout.bounds(pv)
     t0 = _time.perf_counter()
-    sol = solver(x0=w0, p=pv, lbx=layout.lbw, ubx=layout.ubw, lbg=layout.lbg,
-                 ubg=layout.ubg)
+    sol = solver(x0=w0, p=pv, lbx=lbw, ubx=ubw, lbg=layout.lbg, ubg=layout.ubg)
     elapsed = _time.perf_counter() - t0
     stats = solver.stats()
     multipliers = (np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel())
@@ -246,9 +247,15 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
         # hardware held fixed has the structure its flight has: a stage that its cutter (or
         # q_F) ends during its fill cannot meet the rule that the fill completes, and its
         # full fill flown as the start may outlast the whole flight
-        cut = mid_fill_stages(p, s, guess, settings, _full_open_before_last(s))
+        cut, shares = mid_fill_stages(p, s, guess, settings, _full_open_before_last(s))
         if cut:
             s = replace(s, cut=cut)
+            # with the hardware fixed a share is the flight's, not a choice: one below the
+            # least share a design may choose is the variable's scale, so that its least is
+            # MIN_FILL_SHARE of the share the fixed cutter (or q_F) gives the start's flight
+            pv[layout.idx["ES"]] = [x if c and x < MIN_FILL_SHARE else 1.0
+                                    for c, x in zip(cut, shares)]
+            settings["fill_parameters"]["ES"] = [float(x) for x in pv[layout.idx["ES"]]]
             (solver, report, shoot, step, layout), more = solver_for(s)
             build_time += more
             w0 = initial_point(layout, s, step, pv, values, guess, durations, fixed_areas,
@@ -406,7 +413,7 @@ def _full_open_before_last(s) -> set:
     return {b - 1 for _, b in s.chute_ranges()[:-1]}
 
 
-def _carried(solved: _Solved, layout):
+def _carried(solved: _Solved, layout, pv):
     """w0 of the NLP ``layout`` from ``solved``'s point: every variable they share, a cut
     stage's fill share 1, a completed fill's steady nodes at its fill's end."""
     named = _by_name(solved.layout, solved.w)
@@ -415,8 +422,8 @@ def _carried(solved: _Solved, layout):
     for name, size in layout.names:
         if name in named:
             w0.extend(named[name])
-        elif name.startswith("E"):
-            w0.append(1.0)
+        elif is_share(name):
+            w0.append(1.0 / pv[layout.idx["ES"][int(name[1:])]])
         elif name.startswith("X"):
             w0.extend(named[f"F{name[1:].split('_')[0]}_{F - 1}"])
         else:  # the elastic problem's slacks, the epigraph of the longest delay
@@ -441,7 +448,7 @@ def _cut_mid_fill(ctx, first: _Solved, pv) -> TrajectoryResult:
             break
         s = replace(s0, cut=cut)
         (_, _, _, _, layout), build_time = solver_for(s)
-        current = _solve_structure(ctx, s, _carried(current, layout), pv, build_time)
+        current = _solve_structure(ctx, s, _carried(current, layout, pv), pv, build_time)
         visited.append(current)
         r = current.result
         if r.success and (best is None or _better(s0.objective, r.value, best.result.value)):

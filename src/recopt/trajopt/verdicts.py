@@ -67,8 +67,12 @@ def solve_verdict(result, converged, return_status):
         if least:
             which = (f"stage {least[0]} ends at the least share of its fill" if len(least) == 1
                      else f"{_stages(least)} end at the least share of their fills")
+            scales = (result.settings.get("fill_parameters") or {}).get("ES")
+            least_of = sorted({MIN_FILL_SHARE * (scales[k - 1] if scales else 1.0)
+                               for k in least})
             result.message += (f"; {which} the optimizer "
-                               f"flies (sigma_end = {MIN_FILL_SHARE:g}) and would gain "
+                               f"flies (sigma_end = {', '.join(f'{x:.3g}' for x in least_of)})"
+                               " and would gain "
                                "from ending earlier, so this is the best hardware within "
                                "that bound, which a larger drag area released earlier in "
                                "its fill may beat (t_f = n D / V grows as the square root "
