@@ -22,6 +22,7 @@ def envelope_result():
     return envelope(problem("rpv_class1"), OVER)
 
 
+@pytest.mark.slow  # the quick loop's only user of matplotlib
 def test_the_plot_legend_names_only_the_constraints_of_plotted_points(envelope_result):
     from recopt.output.plots import envelope_figure
 
