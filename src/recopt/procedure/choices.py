@@ -86,8 +86,15 @@ def load_limited_stages(p, n, alphas, notes, alpha_near=None):
     elif n > 1 and all(a is None for a in alphas[:-1]) and isinstance(alphas[-1], float):
         a = solve_reefed_alpha(p, q0, n, alphas[-1])
         alphas = [a] * (n - 1) + [alphas[-1]]
-        notes.append(f"equal alpha = {a:.4f} of the {n - 1} reefed stages, solved so that "
-                     f"with the last alpha_N = {alphas[-1]:g} q_DRN = q_F (Eq. 19)")
+        reached = final_q_load_limited(p, q0, alphas)
+        if math.isclose(reached, p.final_q, rel_tol=1e-9):
+            notes.append(f"equal alpha = {a:.4f} of the {n - 1} reefed stages, solved so "
+                         f"that with the last alpha_N = {alphas[-1]:g} q_DRN = q_F (Eq. 19)")
+        else:  # the root stopped at an end of [0, 1): no equal alpha reaches q_F
+            notes.append(Message(
+                "no equal alpha in [0, 1) of the {n} reefed stages ends at q_F with the last "
+                "alpha_N = {last:g} (Eq. 19): q_DRN = {q:.2f} at alpha {a:.4f}",
+                n=n - 1, last=alphas[-1], q=Quantity(reached, "pressure"), a=a))
     if alphas[-1] in ("final", None):
         seq = staging.stage_sequence(q0, [a if isinstance(a, float) else 0.5 for a in alphas],
                                      p.weight, p.design_limit_load, p.shock_factors(n),
