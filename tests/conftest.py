@@ -112,24 +112,57 @@ def chromium():
 
 
 @pytest.fixture(scope="session")
-def load_limited_dp():
+def load_limited_dp(request, tmp_path_factory):
     """``recopt.globalcheck.dp_optimum(problem, stages, objective, stages_per_parachute=spp,
-    alpha_max=ALPHA_MAX)``, each distinct call made once per worker process: several slow
-    tests check their solvers on low g for every N against the same DP optima, and a DP
-    costs about ten times the solve it checks. The results are only read."""
+    alpha_max=ALPHA_MAX)``, each distinct call made once per run: several slow tests in
+    several modules check their solvers on low g for every N against the same DP optima,
+    and a DP costs about ten times the solve it checks. Under xdist the workers share them
+    through the run's temporary directory (:func:`shared_result`), so that tests of the
+    same optima on two workers do not both make them. The results are only read."""
     from recopt.globalcheck import dp_optimum
     from recopt.optimizer import ALPHA_MAX
 
+    base = tmp_path_factory.getbasetemp()
+    # a worker's base is popen-gwN inside the run's directory, which all workers share
+    shared = base.parent if hasattr(request.config, "workerinput") else base
     made = {}
 
     def optimum(problem, stages, objective, spp):
         key = (problem, stages, objective, tuple(spp))
         if key not in made:
-            made[key] = dp_optimum(problem, stages, objective, stages_per_parachute=spp,
-                                   alpha_max=ALPHA_MAX)
+            made[key] = shared_result(
+                shared / "load_limited_dp", key,
+                lambda: dp_optimum(problem, stages, objective, stages_per_parachute=spp,
+                                   alpha_max=ALPHA_MAX))
         return made[key]
 
     return optimum
+
+
+def shared_result(folder, key, make):
+    """``make()``, or what it returned for the same ``key`` (by its repr) in another process
+    of this run: kept as a pickle in ``folder``, made under a lock on its file so that a
+    process that needs a result being made waits for it instead of making it too."""
+    import fcntl
+    import pickle
+    import zlib
+
+    folder.mkdir(parents=True, exist_ok=True)
+    text = repr(key)
+    path = folder / f"{zlib.crc32(text.encode()):08x}.pickle"
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if path.exists():
+            with open(path, "rb") as f:
+                stored, value = pickle.load(f)
+            if stored == text:
+                return value
+        value = make()
+        part = path.with_suffix(".part")
+        with open(part, "wb") as f:
+            pickle.dump((text, value), f)
+        part.replace(path)
+        return value
 
 
 #: what recopt imports inside its functions, loaded before the first test of a --slow-report
