@@ -93,8 +93,10 @@ def _quantity(value, kind, units, digits=2):
     return number if unit == "-" else f"{number} {unit}"
 
 
-def _inputs(problem, file_data, overrides, units):
-    """One row per key of the problem schema: value given, value read, source."""
+def _inputs(problem, file_data, overrides, units, design=None):
+    """One row per key of the problem schema: value given, value read, source. The read
+    value is the one ``design`` uses, where the design works it out rather than reads it
+    (q0 of ``deployment_q`` "alpha" or "final_drag_area", shock factors "computed")."""
     from recopt.problem import SCHEMA
 
     rows = []
@@ -122,6 +124,8 @@ def _inputs(problem, file_data, overrides, units):
                 value = getattr(problem.design, key, None)
                 read = "-" if value is None else str(list(value) if isinstance(value, tuple)
                                                       else value)
+            if design is not None:
+                read = _worked_out(table, key, problem, design, units) or read
             if source == "default" and read == "-":
                 continue  # an optional key left out: nothing to review
             rows.append({"table": table, "key": key, "given": "-" if given is None
@@ -129,6 +133,17 @@ def _inputs(problem, file_data, overrides, units):
                          # the unit is the "read" column's (report or SI)
                          "description": _UNIT_NOTE.sub("", description)})
     return rows
+
+
+def _worked_out(table, key, problem, design, units):
+    """The design's own value of a key it works out, or None where it uses the file's."""
+    if (table, key) == ("deployment", "dynamic_pressure") and design.q0 != problem.deployment_q:
+        return (f"{_quantity(design.q0, 'pressure', units)} (deployment_q = "
+                f"{problem.design.deployment_q})")
+    if (table, key) == ("parachute", "shock_factor") and problem.computed_shock_factor \
+            and isinstance(design.problem.shock_factor, tuple):
+        return "computed: " + ", ".join(f"{x:.4f}" for x in design.problem.shock_factor)
+    return None
 
 
 def _constraints(design, units):
@@ -327,7 +342,7 @@ def _design_context(d, problem, path, file_data, parsed, units) -> dict:
             "altitude_loss": _quantity(d.altitude_loss, "length", units, 0),
             "final_q": _quantity(d.final_q, "pressure", units),
             "method": d.method},
-        "inputs": _inputs(problem, file_data, parsed, units),
+        "inputs": _inputs(problem, file_data, parsed, units, d),
         "constraints": _constraints(d, units),
         "stages": _stage_table(d, units),
         "cutter_delays": [{"stage": i + 1, "t": f"{x:.2f}"}
