@@ -17,6 +17,7 @@ import datetime
 import hashlib
 import math
 import re
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -312,7 +313,8 @@ def _montecarlo(design, samples, dispersions, seed, units):
     return {"samples": r["samples"], "seed": r["seed"], "model": r["model"],
             "columns": ["mean"] + [f"P{p:g}" for p in PERCENTILES], "rows": rows,
             "exceed": exceed, "dispersed": sorted(r["dispersions"]),
-            "not_reached": r["not_reached"]}
+            "not_reached": r["not_reached"],
+            "exceeds": any(x["p_exceed"] > 0.0 for x in (*r["stages"], *r["limits"].values()))}
 
 
 def _version():
@@ -444,6 +446,11 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
     with _step(bar, "Monte Carlo", counted=bool(montecarlo)):
         ctx["montecarlo"] = (None if montecarlo is None else
                              _montecarlo(flown, montecarlo, dispersions, used_seed, units))
+        if ctx["montecarlo"] and ctx["montecarlo"]["exceeds"]:
+            ctx["montecarlo"]["robust"] = " ".join(
+                ["recopt optimize", shlex.quote(str(path)), "--robust P",
+                 *(["--objective", objective] if objective else []),
+                 *(f"--set {shlex.quote(o)}" for o in overrides)])
         ctx["notes"] = notes
         ctx["reproduce"] = _reproduce(raw, path, command, used_seed, overrides)
     bar.close()
