@@ -11,6 +11,7 @@ with stage 3 held, the split [6] 555.96 psf: the split is what the designer can 
 from __future__ import annotations
 
 import pytest
+from test_midaudit_fixed_hardware import CREW_3000
 
 from helpers import problem
 from recopt.trajopt import TrajectoryResult, optimize_trajectory
@@ -91,8 +92,12 @@ def test_a_solve_stopped_short_of_an_optimum_with_the_limits_met_says_so():
 def test_a_minimum_violation_solve_that_fails_too_settles_nothing():
     # a fill constant of 100,000 makes the start's whole fills overflow the flight: the solve
     # and its minimum-violation solve both stop at their first iterate, whose slacks, still 0,
-    # were read as "the limits can be met", and the message was IPOPT's status alone
-    r = optimize_trajectory(problem("crew_escape"), "q0", fill_constant=1e5, check=False)
+    # were read as "the limits can be met", and the message was IPOPT's status alone. From
+    # the closed-form start that fill constant is now refused (tests/test_trajfix_long_fill.py);
+    # a start given, as the multi-start gives its own, still flies it: the crew escape's
+    # N = 3,000 optimum (test_midaudit_fixed_hardware.py)
+    r = optimize_trajectory(problem("crew_escape"), "q0", fill_constant=1e5, check=False,
+                            start=CREW_3000)
     assert not r.success and r.status == "not_converged", (r.status, r.message)
     assert str(r.message).startswith(
         "IPOPT stopped (IPOPT: Invalid_Number_Detected) and the minimum-violation solve did "

@@ -9,7 +9,7 @@ string passed to NoneType.__format__)" while printing its stage table.
 
 import pytest
 
-from helpers import cli, problem_path
+from helpers import cli, problem, problem_path
 
 RPV = problem_path("rpv_class1.toml")
 
@@ -23,14 +23,20 @@ def test_stages_that_are_no_whole_number_are_bad_input(stages):
     assert f"--stages = '{stages}'" in line and "whole number" in line
 
 
-@pytest.mark.slow  # a trajectory NLP built and three starts: about 1 CPU-s
+@pytest.mark.slow  # a trajectory NLP built and solved: about 1 CPU-s
 def test_a_solve_that_stops_with_no_flown_stages_prints_its_table():
-    done = cli("optimize", RPV, "--model", "trajectory", "--objective", "q0",
-               "--fill-constant", "1e9")
-    assert done.returncode == 1, done.stderr  # not converged: an answer, not a crash
-    assert "internal error" not in done.stderr
-    assert "status: not_converged" in done.stdout
-    table = done.stdout[done.stdout.index("stage chute"):].split("\n\n")[0]
+    # from the closed-form start --fill-constant 1e9 is now refused as too long for the
+    # shooting's steps (tests/test_trajfix_long_fill.py); a start given, as the multi-start
+    # gives its own, is still flown: the closed-form optimum's hardware (docs/trajectory.md)
+    from recopt.cli.trajopt import render_trajectory
+    from recopt.trajopt import optimize_trajectory
+
+    start = {"q0": 374.47, "drag_areas": [29.91, 52.34, 100.0], "cutter_times": [5.69, 11.30]}
+    r = optimize_trajectory(problem("rpv_class1"), "q0", fill_constant=1e9, check=False,
+                            start=start)
+    text = render_trajectory(r)  # not converged: an answer, not a crash
+    assert "status: not_converged" in text
+    table = text[text.index("stage chute"):].split("\n\n")[0]
     assert " - " in table  # the values the stopped solve has not flown
 
 

@@ -15,6 +15,7 @@ __all__ = [
     "MIN_AREA",
     "MIN_FILL_SHARE",
     "SWITCH_TOL",
+    "MAX_FILL_STEP_RATE",
 ]
 
 #: objective name -> description (units of ``TrajectoryResult.value``)
@@ -39,3 +40,6 @@ MIN_FILL_SHARE = 1e-3  #: smallest share sigma_end of a fill flown by a stage cu
 #: a multiplier of the rule that a fill completes (or of a cut fill's end at sigma = 1)
 #: above this, in the scaled objective per scaled constraint, switches the stage's structure
 SWITCH_TOL = 1e-6
+#: the largest r t_f sqrt(g kappa) per RK4 step of a complete fill of the optimizer's
+#: start: beyond it the shooting's steps overflow (docs/trajectory.md, "Long fills")
+MAX_FILL_STEP_RATE = 2.0

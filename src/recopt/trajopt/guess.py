@@ -78,36 +78,14 @@ def initial_point(layout, s, step, pv, values, guess, durations, fixed_areas, fi
 
     ``q0_scale`` is the guess's q0 over the NLP's reference q0 (1: the guess's own).
     """
-    import numpy as np
-
-    from recopt.trajopt.formulation import fill_power, fill_time_of
-
-    idx = layout.idx
+    x, areas, durs = _start_hardware(s, guess, durations, fixed_areas, fixed_dur, settings,
+                                     q0_scale)
+    a_ref, t_ref = values["a_ref"], values["t_ref"]
+    fills, shares, _ = _start_fills(layout, s, step, pv, values, areas, durs, x)
 
     def par(name):
-        return pv[idx[name]]
+        return pv[layout.idx[name]]
 
-    x = np.array([0.0, math.sqrt(q0_scale)]
-                 + ([] if s.vertical else [math.radians(settings["dive_angle"])]))
-    a_ref, t_ref = values["a_ref"], values["t_ref"]
-    areas = [guess["drag_areas"][k] if s.free_area[k] else fixed_areas[k] for k in range(s.n)]
-    durs = [durations[k] if (k == s.n - 1 or s.free_time) else fixed_dur[k]
-            for k in range(s.n)]
-    fills = [0.0] * s.n
-    shares = [1.0] * s.n
-    if s.fill:  # every stage's fill from its guess opening speed, flown stage by stage
-        y = x.copy()
-        for k in range(s.n):
-            speed = y[1] * values["v_ref"]
-            fills[k] = float(fill_time_of(s, k, speed, areas, par))
-            if s.is_cut(k):  # the share of its fill that the guess's duration flies
-                r = fill_power(s.fill[k][0])
-                shares[k] = min(1.0, max(MIN_FILL_SHARE * par("ES")[k],
-                                         (durs[k] / fills[k]) ** (1.0 / r)))
-                durs[k] = fills[k] * shares[k] ** r
-            else:
-                durs[k] = max(durs[k], 1.05 * fills[k] + MIN_DURATION)
-            y = _fly_stage(layout, s, step, pv, y, k, areas, fills[k], durs[k], shares)[-1]
     w = {"q0": [q0_scale], "cutter_epigraph": [max(guess["cutter_times"]) / t_ref
                                           if guess["cutter_times"] else 1.0]}
     for k in range(s.n):
@@ -124,6 +102,76 @@ def initial_point(layout, s, step, pv, values, guess, durations, fixed_areas, fi
     for name, size in layout.names:
         w0.extend(w.get(name, [0.0] * size))  # the elastic problem's slacks start at 0
     return w0
+
+
+def fill_step_rate(layout, s, step, pv, values, guess, durations, fixed_areas, fixed_dur,
+                   settings, q0_scale, problem):
+    """The largest r t_f sqrt(g kappa) per RK4 step of the start's complete fills (as
+    :func:`initial_point` flies them), kappa that of the fill's final drag area at the
+    density where the fill starts: the step's size for the rate of the system, which RK4's
+    stability bounds (infinite where the start's flight overflowed). 0 without a fill."""
+    from recopt.inflation.marching import unit_coefficients
+    from recopt.trajopt.formulation import fill_power
+
+    x, areas, durs = _start_hardware(s, guess, durations, fixed_areas, fixed_dur, settings,
+                                     q0_scale)
+    fills, _, starts = _start_fills(layout, s, step, pv, values, areas, durs, x)
+    steps = s.fill_intervals * s.substeps
+    out = 0.0
+    for k in range(s.n if s.fill else 0):
+        if not all(map(math.isfinite, starts[k])):
+            return math.inf  # the flight overflowed in an earlier fill
+        if s.is_cut(k):
+            continue
+        height = values["alt0"] - starts[k][0] * values["z_ref"]
+        density = float(dynamics.density(height, s.atmosphere, problem.density))
+        g, kappa = unit_coefficients(density, problem.weight, problem.gravity)
+        full = pv[layout.idx["CK"][k]] * areas[k] + problem.payload_drag_area
+        out = max(out, fill_power(s.fill[k][0]) * fills[k] * math.sqrt(g * kappa * full)
+                  / steps)
+    return out
+
+
+def _start_hardware(s, guess, durations, fixed_areas, fixed_dur, settings, q0_scale):
+    """(the scaled deployment state, drag areas [ft^2], stage durations [s]) of the start."""
+    import numpy as np
+
+    x = np.array([0.0, math.sqrt(q0_scale)]
+                 + ([] if s.vertical else [math.radians(settings["dive_angle"])]))
+    areas = [guess["drag_areas"][k] if s.free_area[k] else fixed_areas[k] for k in range(s.n)]
+    durs = [durations[k] if (k == s.n - 1 or s.free_time) else fixed_dur[k]
+            for k in range(s.n)]
+    return x, areas, durs
+
+
+def _start_fills(layout, s, step, pv, values, areas, durs, x):
+    """(the fill time [s], the share flown and the scaled state at the start of each
+    stage): every stage's fill from its opening speed, flown stage by stage from the
+    state ``x``; ``durs`` is set to the durations flown (a complete fill and 5 % more, a
+    stage cut mid-fill its share of the fill)."""
+    from recopt.trajopt.formulation import fill_power, fill_time_of
+
+    def par(name):
+        return pv[layout.idx[name]]
+
+    fills = [0.0] * s.n
+    shares = [1.0] * s.n
+    starts = [x] * s.n
+    if s.fill:
+        y = x.copy()
+        for k in range(s.n):
+            speed = y[1] * values["v_ref"]
+            starts[k] = y
+            fills[k] = float(fill_time_of(s, k, speed, areas, par))
+            if s.is_cut(k):  # the share of its fill that the guess's duration flies
+                r = fill_power(s.fill[k][0])
+                shares[k] = min(1.0, max(MIN_FILL_SHARE * par("ES")[k],
+                                         (durs[k] / fills[k]) ** (1.0 / r)))
+                durs[k] = fills[k] * shares[k] ** r
+            else:
+                durs[k] = max(durs[k], 1.05 * fills[k] + MIN_DURATION)
+            y = _fly_stage(layout, s, step, pv, y, k, areas, fills[k], durs[k], shares)[-1]
+    return fills, shares, starts
 
 
 def _fly_stage(layout, s, step, pv, x, k, areas, t_f, duration, shares):

@@ -3,19 +3,24 @@ mid-fill, the verdict, the multi-start."""
 
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass, replace
 
-from recopt.problem import Problem
+from recopt.problem import Problem, ProblemError
 from recopt.trajopt import verification
 from recopt.trajopt.constants import (
     BACKOFF_ROUNDS,
     FEASIBILITY_RTOL,
+    FILL_INTERVALS,
+    MAX_FILL_STEP_RATE,
     MIN_FILL_SHARE,
+    SUBSTEPS,
     SWITCH_TOL,
 )
 from recopt.trajopt.formulation import Structure, is_share, solver_for
 from recopt.trajopt.guess import (
+    fill_step_rate,
     initial_point,
     mid_fill_stages,
     parameter_values,
@@ -117,7 +122,8 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
         # the closed-form optimum's own durations and altitude loss start the shooting
         known = {"durations": [float(x) for x in d0.stages.dt],
                  "altitude_loss": float(d0.stages.z[-1])}
-    result = _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known)
+    result = _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known,
+                    refuse_long_fills=start is None)
     # the hardware held fixed is the file's [design] when it gives it: the guess is then
     # not the closed-form optimum's
     given = [key for key, var in (("drag_areas", "drag_area"), ("cutter_times", "cutter_time"))
@@ -139,7 +145,8 @@ def optimize_trajectory(problem: Problem, objective: str = "q0", free=None, stag
 
 def _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur, settings, layout,
                 step):
-    """w0 of a fill from the step model's optimum (its hardware and durations), or None.
+    """(hardware, stage durations [s], q0 over the reference q0) of the step model's
+    optimum, which starts a fill, or None.
 
     The step model is the fill's n -> 0 limit and its solve is a few times cheaper: its
     optimum starts the fill much closer than the closed form's.
@@ -156,9 +163,44 @@ def _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur, sett
              for k in range(s.n)]
     durs = [named[f"T{k}"][0] * values["t_ref"] if f"T{k}" in named else durations[k]
             for k in range(s.n)]
-    start = dict(guess, drag_areas=areas)
-    return initial_point(layout, s, step, pv, values, start, durs, fixed_areas, fixed_dur, settings,
-                    named["q0"][0] if "q0" in named else 1.0)
+    return dict(guess, drag_areas=areas), durs, named["q0"][0] if "q0" in named else 1.0
+
+
+def _long_fill(p, settings, layout, pv, rate_of):
+    """The ProblemError of a fill constant whose start's complete fills the shooting's RK4
+    steps cannot fly: ``rate_of(pv)`` (:func:`~recopt.trajopt.guess.fill_step_rate`) above
+    MAX_FILL_STEP_RATE. The allowed range is the largest fill constant, a common factor
+    on the given ones, within it (by bisection on that factor)."""
+    nf = layout.idx["NF"]
+
+    def within(c):
+        trial = pv.copy()
+        trial[nf] = pv[nf] * c
+        return rate_of(trial) <= MAX_FILL_STEP_RATE
+
+    low, high = 0.0, 1.0
+    for _ in range(FILL_BISECTIONS):
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if within(mid) else (low, mid)
+    why = (f"beyond it the {FILL_INTERVALS * SUBSTEPS} RK4 steps of a complete fill of the "
+           f"optimizer's start are each longer than {MAX_FILL_STEP_RATE:g} / sqrt(g kappa) "
+           "(the time scale of the fill's drag area), where they overflow")
+    fill = settings["fill"]
+    given = fill["fill_constant"]
+    if fill["model"] == "fill_constant":
+        return ProblemError("--fill-constant", given, f"the fill constant n of t_f = n D / V, "
+                            f"at most {_down(low * given)} for this problem: {why}")
+    return ProblemError("[inflation] fill_constant", given, "fill constants at most "
+                        f"{_down(low)} times these for the trajectory optimizer: {why}",
+                        p.source)
+
+
+def _down(x) -> str:
+    """``x`` rounded down to 3 significant digits, as text."""
+    if x <= 0.0:
+        return "0"
+    e = math.floor(math.log10(x)) - 2
+    return f"{math.floor(x / 10.0 ** e) * 10.0 ** e:,.{max(0, -e)}f}"
 
 
 def _by_name(layout, w):
@@ -232,7 +274,11 @@ class _Solved:
     build_time: float
 
 
-def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None):
+def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None,
+           refuse_long_fills=False):
+    """The answer of the problem's NLP ``s`` from ``guess`` (every structure it switches
+    to with a fill). ``refuse_long_fills``: a start whose complete fills the shooting's
+    RK4 steps cannot fly is bad input (:func:`_long_fill`)."""
     (solver, report, shoot, step, layout), build_time = solver_for(s)
     durations, altitude_loss, initial_flight = start_flight(p, s, guess, settings, known)
     values = reference_scales(p, s, guess, durations, altitude_loss, settings)
@@ -261,8 +307,18 @@ def _solve(p, s, guess, fixed_areas, fixed_times, zlimits, settings, known=None)
             w0 = initial_point(layout, s, step, pv, values, guess, durations, fixed_areas,
                                fixed_dur, settings)
     if s.fill and not fixed_hardware:
-        w0 = _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur, settings,
-                         layout, step) or w0
+        step_start = _step_start(p, s, pv, values, guess, durations, fixed_areas, fixed_dur,
+                                 settings, layout, step)
+        start, start_durations, q0_scale = step_start or (guess, durations, 1.0)
+        if step_start is not None:
+            w0 = initial_point(layout, s, step, pv, values, start, start_durations,
+                               fixed_areas, fixed_dur, settings, q0_scale)
+        if refuse_long_fills:
+            def rate_of(pv_):
+                return fill_step_rate(layout, s, step, pv_, values, start, start_durations,
+                                      fixed_areas, fixed_dur, settings, q0_scale, p)
+            if rate_of(pv) > MAX_FILL_STEP_RATE:
+                raise _long_fill(p, settings, layout, pv, rate_of)
     ctx = _Context(p, zlimits, settings, guess, initial_flight, values, fixed_hardware)
     first = _solve_structure(ctx, s, w0, pv, build_time)
     if not s.fill:
@@ -465,6 +521,8 @@ def _cut_mid_fill(ctx, first: _Solved, pv) -> TrajectoryResult:
     return result
 
 
+#: bisections of the factor on the fill constants whose start the shooting still flies
+FILL_BISECTIONS = 20
 #: IPOPT's statuses of a first solve that stopped short of an optimum it had reached
 _RETRIED = ("Maximum_Iterations_Exceeded", "Restoration_Failed")
 
