@@ -27,3 +27,9 @@ def test_with_the_optimizer_both_designs_are_named():
     notes = _notes()
     assert "optimal: recopt optimize --objective q0, best N" in notes, notes
     assert "an existing final canopy is not imposed on either" in notes, notes
+
+
+def test_free_drag_areas_are_named():
+    # docs/batch-runs.md: `--free drag_area` frees the optimum's drag areas too
+    notes = _notes("--free", "drag_area")
+    assert "optimal: recopt optimize --objective q0 --free drag_area, best N" in notes, notes

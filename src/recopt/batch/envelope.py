@@ -417,7 +417,7 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
         raise ProblemError("--density", density, f"one of {', '.join(DENSITY_MODELS)}")
     keys = [k for k, _ in over]
     result = EnvelopeResult(problem=problem.name, keys=keys, density=density, optimal=optimal)
-    result.notes += _method_notes(problem, density, optimal)
+    result.notes += _method_notes(problem, density, tuple(free) if optimal else ())
     if model not in ("closed-form", "trajectory"):
         raise ProblemError("--model", model, "closed-form or trajectory")
     if hardware not in ("optimized", "fixed"):
@@ -460,9 +460,9 @@ def envelope(problem, over, optimal=True, density="standard", max_stages=None,
     return result
 
 
-def _method_notes(problem, density, optimal) -> list:
-    """The notes saying which density and which designs (the optimal one too when
-    ``optimal``) an envelope uses."""
+def _method_notes(problem, density, free) -> list:
+    """The notes saying which density and which designs an envelope uses: the optimal one
+    too when ``free`` gives its free variables (as ``recopt optimize --free`` takes them)."""
     if density == "standard":
         first = Message(
             "design density at each point: mean of the 1976 standard-atmosphere densities at "
@@ -478,9 +478,11 @@ def _method_notes(problem, density, optimal) -> list:
                  "standard-atmosphere densities at ALT_0 and ALT_F")
     return [first, "equal alpha: the report's procedure (Sec. IV) with [design] reset to "
                    "the default, best N"
-                   + ("; optimal: recopt optimize --objective q0, best N" if optimal else "")
+                   + (f"; optimal: recopt optimize --objective q0"
+                      f"{'' if free == ('alpha',) else ' --free ' + ','.join(free)}, best N"
+                      if free else "")
                    + ("; an existing final canopy is not imposed"
-                      + (" on either" if optimal else "")
+                      + (" on either" if free else "")
                       if problem.final_drag_area is not None else "")]
 
 
