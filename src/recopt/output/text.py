@@ -204,10 +204,12 @@ def _design_constraints(d, units) -> list:
             for r in cells]
     lines = ["constraints:", format_table(["", "constraint", "value", "", "limit", "margin"],
                                           rows, ["l", "l", "r", "l", "r", "r"])]
+    # the verdict column is as wide as its widest verdict, plus the table's two spaces
+    ok = "ok".ljust(max(len(r[0]) for r in rows) if rows else 2) + "  "
     if hidden and any(c.name in _RANGE_RULES and not c.met for c in d.constraints):
-        lines.append("ok  the other alpha and drag-area range checks")
+        lines.append(ok + "the other alpha and drag-area range checks")
     elif hidden:
-        lines.append("ok  every alpha lies in [0, 1), every drag area is above 0")
+        lines.append(ok + "every alpha lies in [0, 1), every drag area is above 0")
     return lines
 
 
