@@ -33,9 +33,21 @@ def test_the_command_carries_the_runs_choices():
     args = argparse.Namespace(problem="my file.toml", objective=None, free="alpha,q0",
                               dispersions=None, overrides=["deployment.weight=4600"],
                               model="trajectory", dive_angle=60.0, atmosphere="standard")
-    assert robust_command(args) == ("recopt optimize 'my file.toml' --robust P --free "
-                                    "alpha,q0 --set deployment.weight=4600 --model trajectory "
-                                    "--dive-angle 60 --atmosphere standard")
+    assert robust_command(args) == (
+        "to meet every limit with probability P under these dispersions: recopt optimize "
+        "'my file.toml' --robust P --free alpha,q0 --set deployment.weight=4600 --model "
+        "trajectory --dive-angle 60 --atmosphere standard [--objective q0], e.g. P = 0.99865 "
+        "(one-sided 3 sigma); --objective q0 lowers the deployment q0 where no design meets "
+        "them at the file's")
+
+
+def test_without_an_objective_the_hint_offers_q0():
+    # the AFFDL RPV's own q0 admits no design within its altitude limit (the ideal N -> inf
+    # limit loses 7,402 ft > 7,000 ft), so optimize's default objective would be infeasible
+    run = cli("montecarlo", problem_path("rpv_class1_affdl"), "--dispersions",
+              problem_path("rpv_class1").parent / "dispersions" / "generic.toml", "--samples",
+              "200", "--workers", "0")
+    assert "[--objective q0]" in run.stdout.strip().splitlines()[-1]
 
 
 @pytest.mark.slow
@@ -46,5 +58,5 @@ def test_the_report_names_the_robust_design():
                                         / "generic.toml")
     rep = build_report(problem_path("rpv_class1"), objective="q0", envelope_over=None,
                        montecarlo=300, dispersions=dispersions)
-    assert rep.context["montecarlo"]["robust"].endswith(" --robust P --objective q0")
+    assert " --robust P --objective q0, e.g. P = 0.99865" in rep.context["montecarlo"]["robust"]
     assert "Dispersed samples break a limit" in rep.html

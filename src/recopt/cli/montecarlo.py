@@ -266,36 +266,17 @@ def _dispersion_lines(used, units="report"):
     return lines or ["  none: every sample is the nominal flight"]
 
 
-def exceeds_a_limit(d) -> bool:
-    """Whether some dispersed sample of a run (its :func:`montecarlo_dict`) breaks a limit."""
-    return any(x["p_exceed"] > 0.0 for x in (*d["stages"], *d["limits"].values()))
-
-
 def robust_command(args) -> str:
-    """The ``recopt optimize --robust P`` that designs for the dispersions of a run."""
-    import shlex
+    """The closing sentence of a run that breaks a limit (:func:`robust_hint`) for ``args``."""
+    from recopt.montecarlo.robust import robust_hint
 
-    parts = ["recopt optimize", shlex.quote(args.problem), "--robust P"]
-    for flag, value in (("--objective", args.objective), ("--free", args.free),
-                        ("--dispersions", args.dispersions)):
-        if value is not None:
-            parts += [flag, shlex.quote(value)]
-    parts += [f"--set {shlex.quote(o)}" for o in args.overrides]
-    if args.model == "trajectory":
-        parts += ["--model trajectory", f"--dive-angle {args.dive_angle:g}",
-                  f"--atmosphere {args.atmosphere}"]
-    return " ".join(parts)
-
-
-def robust_hint(command) -> str:
-    """What designs for the dispersions of a run that breaks a limit."""
-    return (f"to meet every limit with probability P under these dispersions: {command}, "
-            "e.g. P = 0.99865 (one-sided 3 sigma)")
+    return robust_hint(args.problem, args.objective, args.free, args.dispersions,
+                       args.overrides, args.model, args.dive_angle, args.atmosphere)
 
 
 def render(problem, r, units="report", robust=None) -> str:
-    """The text report of a run, in ``units`` ('report' or 'si'); ``robust``: the command
-    that designs for its dispersions, shown when a sample breaks a limit."""
+    """The text report of a run, in ``units`` ('report' or 'si'); ``robust``: the sentence
+    naming the command that designs for its dispersions, shown when a sample breaks a limit."""
     from recopt.output import format_table
     from recopt.units import convert, label, text
 
@@ -363,8 +344,10 @@ def render(problem, r, units="report", robust=None) -> str:
                          "the end q")
     for note in d["notes"]:
         lines.append(f"note: {note}")
-    if robust and exceeds_a_limit(d):
-        lines += ["", robust_hint(robust)]
+    from recopt.montecarlo.robust import breaks_a_limit
+
+    if robust and breaks_a_limit(d):
+        lines += ["", robust]
     if r.outputs:
         lines.append("written: " + ", ".join(r.outputs))
     return "\n".join(lines)

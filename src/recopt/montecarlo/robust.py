@@ -35,7 +35,7 @@ from recopt.problem import check_problem
 from recopt.units import Message
 
 __all__ = ["robust_optimize", "RobustResult", "DEFAULT_ROBUST_SAMPLES", "DEFAULT_SAMPLES",
-           "MAX_ITERATIONS"]
+           "MAX_ITERATIONS", "robust_hint", "breaks_a_limit"]
 
 DEFAULT_ROBUST_SAMPLES = 20_000
 #: default samples per iteration by model (a trajectory sample costs far more than a
@@ -609,3 +609,34 @@ def _check(problem, design, dispersions, samples, seed, probability, nominal, wo
             "p_exceed_ci": list(ci), "target": 1.0 - probability,
             "met": ci[0] <= 1.0 - probability,
             "stages": r.stages, "limits": r.limits}
+
+
+def breaks_a_limit(run: dict) -> bool:
+    """Whether some dispersed sample of a run (its JSON: ``stages`` and ``limits``, each
+    with ``p_exceed``) breaks a limit."""
+    return any(x["p_exceed"] > 0.0 for x in (*run["stages"], *run["limits"].values()))
+
+
+def robust_hint(problem_path, objective=None, free=None, dispersions=None, overrides=(),
+                model="closed-form", dive_angle=90.0, atmosphere="constant") -> str:
+    """The sentence a Monte Carlo whose dispersed samples break a limit ends with: the
+    ``recopt optimize --robust P`` that designs for the same problem, choices and
+    dispersions (``dispersions``: the file given, None for the problem's own)."""
+    import shlex
+
+    parts = ["recopt optimize", shlex.quote(str(problem_path)), "--robust P"]
+    for flag, value in (("--objective", objective), ("--free", free),
+                        ("--dispersions", dispersions)):
+        if value is not None:
+            parts += [flag, shlex.quote(str(value))]
+    parts += [f"--set {shlex.quote(o)}" for o in overrides]
+    if model == "trajectory":
+        parts += ["--model trajectory", f"--dive-angle {dive_angle:g}",
+                  f"--atmosphere {atmosphere}"]
+    tail = ""
+    if objective is None:
+        # optimize's default objective keeps the file's q0, at which the margins may not fit
+        parts.append("[--objective q0]")
+        tail = "; --objective q0 lowers the deployment q0 where no design meets them at the file's"
+    return (f"to meet every limit with probability P under these dispersions: "
+            f"{' '.join(parts)}, e.g. P = 0.99865 (one-sided 3 sigma){tail}")

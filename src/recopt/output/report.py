@@ -17,7 +17,6 @@ import datetime
 import hashlib
 import math
 import re
-import shlex
 import shutil
 import subprocess
 import tempfile
@@ -281,6 +280,7 @@ _LIMIT_EVENTS = {"final_q": ("final q above q_F", "pressure"),
 def _montecarlo(design, samples, dispersions, seed, units):
     """Percentiles of the opening loads, altitude loss, time and final q over samples."""
     from recopt.montecarlo import PERCENTILES, run_montecarlo
+    from recopt.montecarlo.robust import breaks_a_limit
     from recopt.units import label
 
     r = run_montecarlo(design, dispersions, samples=samples, seed=seed, workers=0).to_dict()
@@ -314,7 +314,7 @@ def _montecarlo(design, samples, dispersions, seed, units):
             "columns": ["mean"] + [f"P{p:g}" for p in PERCENTILES], "rows": rows,
             "exceed": exceed, "dispersed": sorted(r["dispersions"]),
             "not_reached": r["not_reached"],
-            "exceeds": any(x["p_exceed"] > 0.0 for x in (*r["stages"], *r["limits"].values()))}
+            "exceeds": breaks_a_limit(r)}
 
 
 def _version():
@@ -447,10 +447,9 @@ def build_report(path, overrides=(), units="report", objective=None, simulate=No
         ctx["montecarlo"] = (None if montecarlo is None else
                              _montecarlo(flown, montecarlo, dispersions, used_seed, units))
         if ctx["montecarlo"] and ctx["montecarlo"]["exceeds"]:
-            ctx["montecarlo"]["robust"] = " ".join(
-                ["recopt optimize", shlex.quote(str(path)), "--robust P",
-                 *(["--objective", objective] if objective else []),
-                 *(f"--set {shlex.quote(o)}" for o in overrides)])
+            from recopt.montecarlo.robust import robust_hint
+
+            ctx["montecarlo"]["robust"] = robust_hint(path, objective, overrides=overrides)
         ctx["notes"] = notes
         ctx["reproduce"] = _reproduce(raw, path, command, used_seed, overrides)
     bar.close()
