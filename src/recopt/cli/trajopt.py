@@ -114,7 +114,9 @@ def render_trajectory(result, units: str = "report") -> str:
                                                        "length"))
     lines = [
         f"{d['problem']}: trajectory optimum, objective {result.objective}, dive angle "
-        f"{d['dive_angle']:g} deg, {d['atmosphere']} atmosphere, {_fill_text(d['fill'])}",
+        f"{d['dive_angle']:g} deg, "
+        f"{'constant density' if d['atmosphere'] == 'constant' else 'standard atmosphere'}, "
+        f"{_fill_text(d['fill'])}",
         f"load model: {d['load_model']}",
         f"status: {d['status']} ({d['message']})",
         f"q0 = {_fmt(d['q0'])} {lp}, total time {_fmt(d['total_time'])} {lt}, altitude loss "
