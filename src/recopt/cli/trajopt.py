@@ -105,6 +105,10 @@ def _table_title(status: str) -> str:
     return "\nthe point where the solver stopped (not a design to fly):"
 
 
+#: the words every output names a density model by
+_DENSITY_MODELS = {"constant": "constant density", "standard": "standard atmosphere"}
+
+
 def render_trajectory(result, units: str = "report") -> str:
     """The optimum's stage table, the verdict and the re-flight check, as text."""
     from recopt.units import label
@@ -114,9 +118,7 @@ def render_trajectory(result, units: str = "report") -> str:
                                                        "length"))
     lines = [
         f"{d['problem']}: trajectory optimum, objective {result.objective}, dive angle "
-        f"{d['dive_angle']:g} deg, "
-        f"{'constant density' if d['atmosphere'] == 'constant' else 'standard atmosphere'}, "
-        f"{_fill_text(d['fill'])}",
+        f"{d['dive_angle']:g} deg, {_DENSITY_MODELS[d['atmosphere']]}, {_fill_text(d['fill'])}",
         f"load model: {d['load_model']}",
         f"status: {d['status']} ({d['message']})",
         f"q0 = {_fmt(d['q0'])} {lp}, total time {_fmt(d['total_time'])} {lt}, altitude loss "

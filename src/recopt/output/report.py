@@ -124,8 +124,7 @@ def _inputs(problem, file_data, overrides, units, design=None):
                 value = getattr(problem.design, key, None)
                 read = "-" if value is None else str(list(value) if isinstance(value, tuple)
                                                       else value)
-            if design is not None:
-                read = _worked_out(table, key, problem, design, units) or read
+            read = _worked_out(table, key, problem, design, units) or read
             if source == "default" and read == "-":
                 continue  # an optional key left out: nothing to review
             rows.append({"table": table, "key": key, "given": "-" if given is None
@@ -136,7 +135,10 @@ def _inputs(problem, file_data, overrides, units, design=None):
 
 
 def _worked_out(table, key, problem, design, units):
-    """The design's own value of a key it works out, or None where it uses the file's."""
+    """The design's own value of a key it works out, or None where it uses the file's
+    (or no design is given)."""
+    if design is None:
+        return None
     if (table, key) == ("deployment", "dynamic_pressure") and design.q0 != problem.deployment_q:
         return (f"{_quantity(design.q0, 'pressure', units)} (deployment_q = "
                 f"{problem.design.deployment_q})")
