@@ -60,7 +60,12 @@ def pytest_addoption(parser):
 def pytest_configure(config):
     # before the test modules are imported (their @settings read the profile) and before
     # hypothesis's own plugin loads a --hypothesis-profile: the quick loop excludes the slow
-    # tests, so it also takes the quick profile unless one is named
+    # tests, so it also takes the quick profile unless one is named. An xdist controller
+    # runs no test: unless a profile is named (which hypothesis's plugin loads there too) it
+    # is left without hypothesis, whose import would delay the start of its workers
+    if (not hasattr(config, "workerinput") and config.getoption("numprocesses", None)
+            and not config.getoption("hypothesis_profile", None)):
+        return
     from hypothesis import settings
 
     settings.register_profile("full", derandomize=bool(os.environ.get("CI")))
