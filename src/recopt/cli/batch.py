@@ -25,10 +25,10 @@ from recopt.cli.options import (
     add_units,
     add_workers,
     refuse_trajectory_options,
-    wants_progress,
 )
 from recopt.optimizer import FREE_VARIABLES as _FREE  # imports no casadi
 from recopt.optimizer import OBJECTIVES
+from recopt.util.progress import wanted
 
 __all__ = ["add_parser", "run_batch", "run_envelope"]
 
@@ -168,7 +168,7 @@ def run_batch(args) -> int:
         summary = _run(cases, out=args.out, parquet=args.parquet, options=options,
                        workers=args.workers, chunk_size=args.chunk_size,
                        scheduler=args.scheduler, resume=args.resume,
-                       progress=wants_progress(args),
+                       progress=wanted(args.progress),
                        connect_timeout=(DEFAULT_CONNECT_TIMEOUT if args.connect_timeout is None
                                         else args.connect_timeout))
     except KeyboardInterrupt:

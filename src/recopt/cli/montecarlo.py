@@ -98,10 +98,10 @@ def load_dispersions_file(path):
 def run(args) -> int:
     """Run ``recopt montecarlo``."""
     from recopt.cli.common import EXIT_OK, comma_list, emit, load_from_args
-    from recopt.cli.options import wants_progress
     from recopt.montecarlo import nominal_design, run_montecarlo
     from recopt.montecarlo.run import OUT_EXTENSIONS
     from recopt.output.files import PLOT_EXTENSIONS, check_outputs
+    from recopt.util.progress import wanted
 
     problem = load_from_args(args)
     # before the design is made (--design optimal runs the optimizer) and any sample flown
@@ -115,7 +115,7 @@ def run(args) -> int:
                             model=args.model, dive_angle=args.dive_angle,
                             atmosphere=args.atmosphere, out=args.out, workers=args.workers,
                             scheduler=args.scheduler, chunk_size=args.chunk_size,
-                            progress=wants_progress(args), design_note=note,
+                            progress=wanted(args.progress), design_note=note,
                             keep_plot_data=bool(args.plot))
     if args.plot:
         from recopt.output.plots import plot_montecarlo

@@ -24,7 +24,6 @@ __all__ = [
     "add_seed",
     "add_dispersions",
     "add_progress",
-    "wants_progress",
     "add_optimal_design",
     "add_model",
     "refuse_trajectory_options",
@@ -114,13 +113,6 @@ def add_progress(parser: argparse.ArgumentParser, what: str = "progress bar",
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                         help=_with(only) + f"{what} on stderr (default: when stderr is a "
                              "terminal)")
-
-
-def wants_progress(args) -> bool:
-    """Whether ``--progress/--no-progress`` asks for a bar (neither: stderr a terminal)."""
-    import sys
-
-    return sys.stderr.isatty() if args.progress is None else args.progress
 
 
 def add_optimal_design(parser: argparse.ArgumentParser) -> None:

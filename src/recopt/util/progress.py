@@ -8,14 +8,17 @@ from __future__ import annotations
 
 import sys
 
-__all__ = ["progress", "steps"]
+__all__ = ["progress", "steps", "wanted"]
+
+
+def wanted(enabled) -> bool:
+    """Whether a bar is drawn: ``enabled``, or for None whether stderr is a terminal."""
+    return sys.stderr.isatty() if enabled is None else bool(enabled)
 
 
 def progress(iterable, total=None, desc="", unit="it", enabled=None):
     """``iterable``, wrapped in a tqdm bar on stderr when ``enabled`` (None: stderr a TTY)."""
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
+    if not wanted(enabled):
         return iterable
     from tqdm import tqdm
 
@@ -39,9 +42,7 @@ class _Silent:
 def steps(total, desc="", enabled=None):
     """A bar of ``total`` named steps (``.set_description_str``, ``.update()``, ``.close()``)
     on stderr when ``enabled`` (None: stderr a TTY); else one that draws nothing."""
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
+    if not wanted(enabled):
         return _Silent()
     from tqdm import tqdm
 
