@@ -53,7 +53,24 @@ def run_trajectory(args, problem) -> int:
         emit(json_text(result.to_dict(args.units), indent=2))
     else:
         emit(render_trajectory(result, args.units))
+    _warn_mach(result, args.units)
     return EXIT_OK if result.success else EXIT_INFEASIBLE
+
+
+def _warn_mach(result, units) -> None:
+    """``recopt simulate``'s Mach warning on stderr, of the optimum's re-flight: a free q0
+    can move the deployment far past Mach 0.8 where the file's own q0 was below it, and
+    the closed form's warning of the file's design says nothing of that."""
+    if not result.success or result.simulation is None:
+        return
+    import sys
+
+    from recopt.simulator.inputs import DEFAULT_MACH_WARNING
+    from recopt.simulator.samples import mach_warnings
+    from recopt.units import text
+
+    for warning in mach_warnings(result.simulation, DEFAULT_MACH_WARNING):
+        sys.stderr.write(f"recopt: warning: the optimum's re-flight: {text(warning, units)}\n")
 
 
 def _stages(args):

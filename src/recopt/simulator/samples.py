@@ -15,7 +15,7 @@ from recopt.simulator.inputs import mach_warning_text
 from recopt.simulator.results import LOAD_RTOL, MachWarning, largest
 from recopt.units import Message, Quantity
 
-__all__ = ["samples", "sample_all", "stage_peaks", "histories", "warn"]
+__all__ = ["samples", "sample_all", "stage_peaks", "histories", "mach_warnings", "warn"]
 
 
 def samples(pc, payload, rho_arr):
@@ -134,15 +134,17 @@ def histories(pieces, payload, rho_arr):
     return {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in cols.items()}
 
 
-def warn(result, mach_limit, problem):
+def mach_warnings(result, mach_limit) -> list:
+    """The Mach sentences of a flight: its largest Mach number above ``mach_limit``, with
+    the stage where it is; where the flight leaves the standard atmosphere's tables, that
+    its Mach number is unknown, and the largest one within them above the limit."""
     mach = result.mach_max
     if math.isnan(mach):
         low, high = _atm.ALTITUDE_RANGE
-        text = Message("the Mach number is unknown: the flight leaves the standard "
-                       "atmosphere's tables ({low:,.0f} to {high:,.0f}), whose speed of sound "
-                       "it takes", low=Quantity(low, "length"), high=Quantity(high, "length"))
-        result.warnings.append(text)
-        warnings.warn(str(text), MachWarning, stacklevel=3)
+        texts = [Message("the Mach number is unknown: the flight leaves the standard "
+                         "atmosphere's tables ({low:,.0f} to {high:,.0f}), whose speed of "
+                         "sound it takes", low=Quantity(low, "length"),
+                         high=Quantity(high, "length"))]
         # where the tables reach, the flight may already be faster than the limit
         known = ~np.isnan(result.mach)
         if known.any():
@@ -150,13 +152,18 @@ def warn(result, mach_limit, problem):
             text = mach_warning_text(float(result.mach[k]), mach_limit,
                                      f"stage {int(result.stage[k])}, within the tables")
             if text is not None:
-                result.warnings.append(text)
-                warnings.warn(text, MachWarning, stacklevel=3)
-    elif mach > mach_limit:
+                texts.append(text)
+        return texts
+    if mach > mach_limit:
         worst = max(result.stages, key=lambda s: s.mach_max)
-        text = mach_warning_text(mach, mach_limit, f"stage {worst.stage}")
+        return [mach_warning_text(mach, mach_limit, f"stage {worst.stage}")]
+    return []
+
+
+def warn(result, mach_limit, problem):
+    for text in mach_warnings(result, mach_limit):
         result.warnings.append(text)
-        warnings.warn(text, MachWarning, stacklevel=3)
+        warnings.warn(str(text), MachWarning, stacklevel=3)
     flown = result.settings.get("inflation") is not None
     what = "the simulated peak load" if flown else "the closed form's opening load X_S q CDS"
     for s, load in zip(result.stages, result.stage_loads()):
