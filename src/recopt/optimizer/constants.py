@@ -38,7 +38,8 @@ FEASIBILITY_RTOL = 1e-6  #: relative slack of the re-evaluation that decides suc
 #: default wall-time limit of one optimize call [s]: IPOPT stops there
 #: (Maximum_WallTime_Exceeded, status not_converged) and the global check and the
 #: diagnosis are skipped once it has passed; FATROP, which takes no time limit, runs in a
-#: worker process ended after half of what is left (recopt.optimizer.watchdog)
+#: worker process ended after half of what is left, at most
+#: recopt.optimizer.engine.FATROP_SECONDS (recopt.optimizer.watchdog)
 DEFAULT_TIME_LIMIT = 60.0
 #: a load-limited stage's opening load from the payload's drag alone, q (C_D S)_M/S, at
 #: most (1 - this) DLL: the stage's canopy area (DLL/q - (C_D S)_M/S)/X_S stays above 0

@@ -33,13 +33,18 @@ from recopt.procedure.evaluation import float_table
 from recopt.procedure.verdicts import Judged
 from recopt.util import buildcache
 
-__all__ = ["FATROP_SHARE", "SolveOutcome", "clear_cache", "solver_cache_size", "get_solver",
-           "own_limit", "solve_once", "evaluate_outcome", "active_constraints"]
+__all__ = ["FATROP_SHARE", "FATROP_SECONDS", "SolveOutcome", "clear_cache", "solver_cache_size",
+           "get_solver", "own_limit", "solve_once", "evaluate_outcome", "active_constraints"]
 
 _CACHE: dict = {}
 #: most of the time left that a FATROP solve is given: one ended at its time-out leaves
 #: the rest to IPOPT's re-solve
 FATROP_SHARE = 0.5
+#: longest wall time a FATROP solve is given [s]. A solve of the staging NLP that answers
+#: takes far less (docs/theory.md, "FATROP's unbounded loop"), so one still running then
+#: is in FATROP's loop, and waiting out FATROP_SHARE of a long limit would only delay
+#: IPOPT's answer
+FATROP_SECONDS = 2.0
 #: limit data entry -> unit kind of the limit (for a multiplier's cost unit)
 _LIMIT_KINDS = {"qF": "pressure", "DLL": "force", "Tc": "time", "Tmax": "time",
                 "Zmax": "length", "DAR": "dimensionless"}
@@ -136,12 +141,13 @@ def _timeout(s: Structure, deadline) -> float | None:
     """How long the worker waits for a solve of ``s`` [s]; None: in this process.
 
     FATROP has no limit of its own: FATROP_SHARE of what is left (of its structure's
-    limit without a deadline). IPOPT stops itself at ``max_wall_time``; only a solve that
-    would outlast the deadline that way runs in the worker, until the deadline.
+    limit without a deadline), at most FATROP_SECONDS. IPOPT stops itself at
+    ``max_wall_time``; only a solve that would outlast the deadline that way runs in the
+    worker, until the deadline.
     """
     left = math.inf if deadline is None else deadline - time.perf_counter()
     if s.solver == "fatrop":
-        return FATROP_SHARE * min(own_limit(s), left)
+        return min(FATROP_SECONDS, FATROP_SHARE * min(own_limit(s), left))
     return left if left < own_limit(s) else None
 
 
@@ -205,9 +211,9 @@ def solve_once(problem, s: Structure, baseline: Design, weights, start_alphas=No
 
     ``deadline`` (time.perf_counter()) is when the solve must have ended, None for the
     structure's own limit (:func:`own_limit`): FATROP, which has no limit of its own,
-    runs in a worker process ended after FATROP_SHARE of the time left
-    (:mod:`recopt.optimizer.watchdog`); IPOPT stops itself at ``max_wall_time``, and in
-    the worker at a deadline before that.
+    runs in a worker process ended after FATROP_SHARE of the time left, at most
+    FATROP_SECONDS (:mod:`recopt.optimizer.watchdog`); IPOPT stops itself at
+    ``max_wall_time``, and in the worker at a deadline before that.
     """
     (solver, infos, lay), build_time = get_solver(s)
     data = nlp_data(problem, s, baseline, weights)
