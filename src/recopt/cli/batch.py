@@ -283,6 +283,7 @@ def _batch_summary_text(summary) -> str:
 def run_envelope(args) -> int:
     """Run ``recopt envelope``."""
     from recopt.batch.envelope import envelope, plot_envelope
+    from recopt.output.cautions import envelope_mach_note
     from recopt.output.files import PLOT_EXTENSIONS, check_outputs
 
     problem = load_from_args(args)
@@ -295,7 +296,11 @@ def run_envelope(args) -> int:
     res = envelope(problem, over, optimal=not args.no_optimal, density=args.density,
                    max_stages=args.max_stages, free=free, model=args.model,
                    dive_angle=args.dive_angle, atmosphere=args.atmosphere,
-                   hardware=args.hardware, progress=args.progress).in_units(args.units)
+                   hardware=args.hardware, progress=args.progress)
+    mach = envelope_mach_note(res.rows, res.keys, problem)
+    if mach is not None:
+        res.notes.append(mach)
+    res = res.in_units(args.units)
     written = []
     if args.csv:
         write_atomic(args.csv, lambda tmp: res.table.to_csv(tmp, index=False))

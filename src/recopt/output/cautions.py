@@ -3,7 +3,9 @@ the review report shows them."""
 
 from __future__ import annotations
 
-__all__ = ["mach_warning", "design_warnings"]
+import math
+
+__all__ = ["mach_warning", "design_warnings", "envelope_mach_note"]
 
 
 def mach_warning(d, units="report"):
@@ -44,3 +46,55 @@ def design_warnings(d, units="report") -> list:
 
     mach = mach_warning(d, units)
     return ([] if mach is None else [mach]) + default_warnings(d.problem)
+
+
+#: the q0 columns of an envelope's rows, each a largest deployment q0 [psf]
+_ENVELOPE_Q0 = ("equal_alpha_q0", "optimal_q0", "trajectory_q0")
+
+
+def envelope_mach_note(rows, keys, problem):
+    """The note of an envelope (rows in report units) whose largest q0 deploys above Mach
+    0.8 at some point, or None: ``recopt design``'s Mach warning of each point's designs,
+    the speed at q0 at the point's design density or in the standard atmosphere at its
+    ALT_0, whichever is faster, over the speed of sound there. A point outside the
+    standard atmosphere's tables has no speed of sound and is not counted."""
+    from recopt.core import atmosphere
+    from recopt.problem import unit_kind
+    from recopt.simulator.inputs import DEFAULT_MACH_WARNING
+    from recopt.units import SI_UNITS, Message, Quantity
+
+    low, high = atmosphere.ALTITUDE_RANGE
+    above, worst = 0, None
+    for r in rows:
+        altitude = float(r.get("deployment.altitude", problem.deployment_altitude))
+        q0s = [r.get(c) for c in _ENVELOPE_Q0]
+        q0s = [q for q in q0s if isinstance(q, float) and math.isfinite(q)]
+        if not q0s or not low <= altitude <= high:
+            continue
+        densities = [float(atmosphere.density(altitude))]
+        if r.get("density") is not None:
+            densities.append(float(r["density"]))
+        mach = math.sqrt(2.0 * max(q0s) / min(densities)) / float(
+            atmosphere.speed_of_sound(altitude))
+        if mach > DEFAULT_MACH_WARNING:
+            above += 1
+            if worst is None or mach > worst[0]:
+                worst = (mach, r)
+    if worst is None:
+        return None
+    mach, r = worst
+    where, values = [], {}
+    for i, k in enumerate(keys):
+        try:
+            kind = unit_kind(k)
+        except (KeyError, TypeError):
+            kind = None
+        kind = kind if kind in SI_UNITS else "dimensionless"  # a count or a ratio
+        where.append(f"{k} = {{v{i}:,.6g}}")
+        values[f"v{i}"] = Quantity(float(r[k]), kind)
+    return Message(
+        f"the largest q0 deploys above Mach {DEFAULT_MACH_WARNING:g} at {above} of "
+        f"{len(rows)} points (up to Mach {mach:.3f}, at {', '.join(where)}; the speed at q0 "
+        "at the design density or in the standard atmosphere at ALT_0, whichever is faster, "
+        "over the speed of sound there): the report's technique assumes subsonic flight "
+        "(Sec. V.A.5); compressibility is not modelled", **values)

@@ -266,7 +266,13 @@ def _envelope(problem, over, units):
         # a point with no q0 holds the reason, a sentence, where the binding names are
         return binding_label(text) if has_q0(r.get(f"{prefix}_q0")) else text or "-"
 
-    res = envelope(problem, over).in_units(units)
+    from recopt.output.cautions import envelope_mach_note
+
+    res = envelope(problem, over)
+    mach = envelope_mach_note(res.rows, res.keys, problem)
+    if mach is not None:
+        res.notes.append(mach)
+    res = res.in_units(units)
     key = res.keys[0]
     rows = [{"x": _fmt(r[key], 0), "equal": _fmt(r["equal_alpha_q0"]),
              "equal_binding": binding(r, "equal_alpha"),
