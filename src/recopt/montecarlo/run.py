@@ -481,6 +481,9 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
     if summary.count == 0:
         notes.append("every sample had a drawn failure: no statistics of the dispersed "
                      "hardware")
+    unflown = _inflation_note(design, nominal_flight["loads"])
+    if unflown is not None:
+        notes.append(unflown)
     band = _band(nominal, spec, summary.band) if spec is not None else None
     histograms = ([np.concatenate(k) if k else np.empty(0) for k in summary.keep]
                   if summary.keep is not None else [])
@@ -502,6 +505,29 @@ def run_montecarlo(design, dispersions=None, *, samples=DEFAULT_SAMPLES, seed=0,
         nominal_flight=nominal_flight, seconds=time.perf_counter() - t0, workers=where,
         outputs=outputs, notes=notes, histograms=histograms, band=band,
         percentiles=percentiles)
+
+
+def _inflation_note(design, nominal_loads):
+    """The note of a design whose problem has an ``[inflation]`` model, which neither model
+    flies (each stage opens as a step), or None: the design's stage times come from its
+    fills, so its nominal flight is not its table; the stage whose load differs most."""
+    from recopt.units import Message, Quantity
+
+    if design.problem.inflation is None:
+        return None
+    text = ("the problem's [inflation] is not flown: each stage opens as a step, without "
+            "its fill or a deployment time, at the design's cutter times, which come from "
+            "its fills")
+    table = [float(x) for x in design.stages.load]
+    gaps = [(abs(f - t) / t, k) for k, (f, t) in enumerate(zip(nominal_loads, table))
+            if f is not None and math.isfinite(f) and t > 0.0]
+    gap, k = max(gaps, default=(0.0, 0))
+    if not gap > LOAD_RTOL:
+        return Message(text)
+    return Message(text + "; so the nominal flight is not the design's table: stage {n} "
+                   "opens at {flown:,.0f}, the table's load is {table:,.0f} (recopt simulate "
+                   "flies the fills)", n=k + 1, flown=Quantity(nominal_loads[k], "force"),
+                   table=Quantity(table[k], "force"))
 
 
 def _check_arguments(model, atmosphere, dive_angle, samples, seed, chunk_size, out,

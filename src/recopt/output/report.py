@@ -352,7 +352,7 @@ def _montecarlo(design, samples, dispersions, seed, units):
     """Percentiles of the opening loads, altitude loss, time and final q over samples."""
     from recopt.montecarlo import PERCENTILES, run_montecarlo
     from recopt.montecarlo.robust import breaks_a_limit
-    from recopt.units import label
+    from recopt.units import label, text
 
     r = run_montecarlo(design, dispersions, samples=samples, seed=seed, workers=0).to_dict()
     keys = ("mean", "p50", "p90", "p99", "p99865")
@@ -385,6 +385,7 @@ def _montecarlo(design, samples, dispersions, seed, units):
             "columns": ["mean"] + [f"P{p:g}" for p in PERCENTILES], "rows": rows,
             "exceed": exceed, "dispersed": sorted(r["dispersions"]),
             "not_reached": r["not_reached"],
+            "notes": [text(n, units) for n in r["notes"]],
             "exceeds": breaks_a_limit(r)}
 
 
