@@ -34,7 +34,8 @@ from recopt.procedure.verdicts import Judged
 from recopt.util import buildcache
 
 __all__ = ["FATROP_SHARE", "FATROP_SECONDS", "SolveOutcome", "clear_cache", "solver_cache_size",
-           "get_solver", "own_limit", "solve_once", "evaluate_outcome", "active_constraints"]
+           "get_solver", "own_limit", "solve_once", "evaluate_outcome", "ending_at_final_q",
+           "active_constraints"]
 
 _CACHE: dict = {}
 #: most of the time left that a FATROP solve is given: one ended at its time-out leaves
@@ -280,11 +281,11 @@ def evaluate_outcome(problem, s: Structure, outcome: SolveOutcome, spp, notes,
     if checked:
         d.defer_constraints(Judged(d))  # judged now, Constraint objects made when read
         if 0.0 < d.final_q / problem.final_q - 1.0 <= 1e-6 and not d.feasible:
-            return _ending_at_final_q(problem, s, d, areas, spp, notes, method) or d
+            return ending_at_final_q(problem, s, d, areas, spp, notes, method) or d
     return d
 
 
-def _ending_at_final_q(problem, s, d, areas, spp, notes, method):
+def ending_at_final_q(problem, s, d, areas, spp, notes, method):
     """The design ``d``, which ends above q_F by a solver's tolerance (at most 1e-6), made
     to end at q_F, or None where that design misses another constraint.
 
@@ -322,7 +323,7 @@ def _ending_at_final_q(problem, s, d, areas, spp, notes, method):
     return exact if exact.feasible else None
 
 
-#: most evaluations of the design that :func:`_ending_at_final_q` makes
+#: most evaluations of the design that :func:`ending_at_final_q` makes
 _STEPS = 6
 
 

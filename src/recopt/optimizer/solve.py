@@ -45,6 +45,7 @@ from recopt.optimizer.engine import (
     FATROP_SHARE,
     SolveOutcome,
     active_constraints,
+    ending_at_final_q,
     evaluate_outcome,
     own_limit,
     solve_once,
@@ -838,6 +839,8 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
     if converged and (feasible or limit_only) and run.check:
         certified, chk, ctx, outcome, d, value = _certify(run, outcome, d, value, notes,
                                                           limit_only)
+    if converged and feasible and run.objective == "q0":
+        d = _least_loss_at_q0(run, d)
     fields = dict(objective=run.objective, value=value, design=d, baseline=run.baseline,
                   certified=certified, certified_by=chk.get("certified_by"), check=chk,
                   iterations=outcome.iterations, solve_time=outcome.solve_time,
@@ -863,6 +866,51 @@ def _finish(run: _Run, outcome: SolveOutcome) -> OptimizationResult:
     measures["active"] = []  # multipliers of a failed solve mean nothing (kept in multipliers)
     return OptimizationResult(success=success, status=status, message=message,
                               diagnosis=found, **measures, **fields)
+
+
+def _least_loss_at_q0(run: _Run, d: Design) -> Design:
+    """Of the designs that deploy at the largest q0, ``d``'s, one that loses less altitude
+    where there is one.
+
+    Where the largest q0 is set by constraints that leave the alphas free (an existing
+    canopy that opens at the DLL, a stage whose alpha only moves where the flight ends),
+    the q0 solve stops at any point of that set, and such a design can lose much more
+    altitude than the equal-alpha design at the same q0. A second solve at q0 fixed there,
+    objective altitude, finds the one of least altitude loss. Its design, re-evaluated on
+    the problem and ending at q_F exactly, replaces ``d`` where it meets every constraint
+    and keeps ``d``'s margin between the last stage's terminal q and q_F: a dispersed
+    flight needs that margin to reach q_F at all, and the least altitude loss often
+    spends it. It is not run where ``d`` loses all the altitude allowed: there the
+    altitude limit is what bounds q0, and it leaves the alphas little or no room.
+    """
+    s, p = run.structure, run.problem
+    left = run.deadline - _time.perf_counter()
+    allowed = p.altitude_limit
+    if not left > 0.0 or (allowed is not None
+                          and d.altitude_loss >= allowed * (1.0 - FEASIBILITY_RTOL)):
+        return d
+    tie = optimize(p.with_values(deployment_q=d.q0), "altitude",
+                   free=[f for f in run.free if f != "q0"], stages=s.n, final_canopy=s.canopy,
+                   stages_per_parachute=list(s.chutes), check=False, diagnose=False,
+                   time_limit=left)
+    if not (tie.success and tie.design.altitude_loss < d.altitude_loss
+            and tie.design.stages.q_terminal[-1] <= d.stages.q_terminal[-1]):
+        return d
+    areas = [None if s.load_limited(k) else float(a)
+             for k, a in enumerate(tie.design.stages.drag_area)]
+    areas = None if areas.count(None) == len(areas) else areas
+    saved = 1.0 - tie.design.altitude_loss / d.altitude_loss
+    notes = list(d.notes) + [
+        f"of the designs at this q0, one that loses {saved:.1%} less altitude than the q0 "
+        "solve's (a second solve, objective altitude at q0 fixed; its last canopy's terminal "
+        "q is no nearer q_F)"]
+    least = evaluate(p, d.q0, list(tie.design.stages.alpha), areas, list(s.chutes), notes,
+                     method=d.method, checked=False)
+    least.defer_constraints(Judged(least))
+    if least.final_q > p.final_q:  # the solver's tolerance: alpha_N re-solved onto q_F
+        least = ending_at_final_q(p, replace(s, free_q0=False), least, areas, s.chutes,
+                                   notes, d.method)
+    return least if least is not None and least.feasible else d
 
 
 def _measures(objective, weights, baseline, outcome, d, value) -> dict:
