@@ -259,32 +259,38 @@ def _opening_forces(design, units):
 
 def _envelope(problem, over, units):
     from recopt.batch.envelope import envelope
-    from recopt.output.plots import binding_label, envelope_figure, figure_svg, has_q0
-
-    def binding(r, prefix):
-        text = r.get(f"{prefix}_binding") or ""
-        # a point with no q0 holds the reason, a sentence, where the binding names are
-        return binding_label(text) if has_q0(r.get(f"{prefix}_q0")) else text or "-"
-
     from recopt.output.cautions import envelope_mach_note
+    from recopt.output.plots import envelope_figure, figure_svg
+    from recopt.units import text
 
     res = envelope(problem, over)
     mach = envelope_mach_note(res.rows, res.keys, problem)
     if mach is not None:
         res.notes.append(mach)
     res = res.in_units(units)
-    key = res.keys[0]
-    rows = [{"x": _fmt(r[key], 0), "equal": _fmt(r["equal_alpha_q0"]),
+    return {"svg": figure_svg(envelope_figure(res)), **_envelope_table(res),
+            "notes": [text(n, units) for n in res.notes]}
+
+
+def _envelope_table(res) -> dict:
+    """The envelope table's header labels and rows, in ``res.units``."""
+    from recopt.output.plots import binding_label, has_q0
+    from recopt.units import label
+
+    def binding(r, prefix):
+        text = r.get(f"{prefix}_binding") or ""
+        # a point with no q0 holds the reason, a sentence, where the binding names are
+        return binding_label(text) if has_q0(r.get(f"{prefix}_q0")) else text or "-"
+
+    # every grid key's value, the curves' too: a second grid repeats each x value; six
+    # significant digits, so that a ratio or a converted grid value keeps its digits
+    rows = [{"keys": [f"{r[k]:,.6g}" for k in res.keys], "equal": _fmt(r["equal_alpha_q0"]),
              "equal_binding": binding(r, "equal_alpha"),
              "optimal": _fmt(r.get("optimal_q0")),
              "optimal_binding": binding(r, "optimal")}
             for r in res.rows]
-    from recopt.batch.envelope import axis_label
-    from recopt.units import label, text
-
-    return {"svg": figure_svg(envelope_figure(res)), "rows": rows,
-            "x_label": axis_label(key, units), "q_unit": label("pressure", units),
-            "notes": [text(n, units) for n in res.notes]}
+    return {"rows": rows, "labels": [res.axis_label(k) for k in res.keys],
+            "q_unit": label("pressure", res.units)}
 
 
 def _default_envelope(problem):
