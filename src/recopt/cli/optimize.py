@@ -344,8 +344,10 @@ def render_result(r, units: str = "report", slope=None) -> str:
     shown = [(f"baseline ({b.method})", b)]
     if d is b:  # no solver point (the closed form's proof, a solver error): the baseline
         lines += ["optimal design: none (no point of a solver to show)", ""]
-    else:
+    elif r.success or r.limit_only:
         shown.insert(0, ("optimal design", d))
+    else:  # a solver's point that is no optimum: the gain line says so too
+        shown.insert(0, ("the point where the solver stopped (not a design to fly)", d))
     for title, x in shown:
         lines.append(f"{title}: q0 = {conv(x.q0, 'pressure', units):,.2f} {qu}")
         lines.append(render_stage_rows(x.rows(), units))

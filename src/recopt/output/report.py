@@ -452,7 +452,16 @@ def _optimum_context(r, objective, units) -> dict:
     from recopt.units import text
     from recopt.util.finite import signed_percent
 
+    # what the optimizer's column is, as recopt optimize titles its table and gain line
+    if r.design is r.baseline:
+        column, gain_note = "no solver point", "no solver point"
+    elif r.success or r.limit_only:
+        column, gain_note = "optimal", None
+    else:
+        column = "where the solver stopped (not a design to fly)"
+        gain_note = "no feasible optimum; the table below is where the solver stopped"
     return {
+        "column": column, "gain_note": gain_note,
         "objective": text(OBJECTIVES[objective], units),
         "status": r.status, "success": r.success, "message": text(r.message, units),
         "certified": {True: "yes", False: "NO", None: "not certified"}[r.certified]
