@@ -104,6 +104,14 @@ def load_design_json(path, problem):
         raise ProblemError("--design", path, f"a readable JSON file ({exc.strerror})") from None
     except json.JSONDecodeError as exc:
         raise ProblemError("--design", path, f"JSON from `recopt design --json` ({exc})") from None
+    if isinstance(data, dict) and data.get("model") == "trajectory":
+        # its stages carry the flight's alphas and no parachute stage: what it answers is
+        # hardware, which a problem file gives
+        raise ProblemError("--design", path, "JSON from `recopt design --json` or `recopt "
+                           "optimize --json`; a trajectory optimum is hardware: give its "
+                           "q0, drag_areas and cutter_times as --set deployment."
+                           "dynamic_pressure=Q0 --set design.drag_areas=[...] --set "
+                           "design.cutter_times=[...] --set design.stages_per_parachute=[...]")
     if not isinstance(data, dict) or not isinstance(data.get("stages"), list) or "q0" not in data:
         raise ProblemError("--design", path, "JSON from `recopt design --json` (with q0 and "
                                              "stages)")
