@@ -306,6 +306,7 @@ def _default_envelope(problem):
 
 def _comparison(baseline, optimum, units):
     """Rows of the optimal design beside the report's equal-alpha design."""
+    from recopt.output.text import drag_area_text
     from recopt.records import reefing_needed
     from recopt.units import label
 
@@ -323,9 +324,12 @@ def _comparison(baseline, optimum, units):
             ("longest cutter delay", delay(baseline), delay(optimum)),
             ("alphas", ", ".join(f"{a:.4f}" for a in baseline.stages.alpha),
              ", ".join(f"{a:.4f}" for a in optimum.stages.alpha)),
+            # as the stage tables show them: a stage shrunk to no canopy is not "0.00"
             (f"drag areas [{label('area', units)}]",
-             ", ".join(_fmt(float(x), 2) for x in _conv_all(baseline.stages.drag_area, units)),
-             ", ".join(_fmt(float(x), 2) for x in _conv_all(optimum.stages.drag_area, units))),
+             ", ".join(drag_area_text(float(x))
+                       for x in _conv_all(baseline.stages.drag_area, units)),
+             ", ".join(drag_area_text(float(x))
+                       for x in _conv_all(optimum.stages.drag_area, units))),
             ("feasible", "yes" if baseline.feasible else "no",
              "yes" if optimum.feasible else "no")]
     return [{"what": a, "baseline": b, "optimum": c} for a, b, c in rows]
