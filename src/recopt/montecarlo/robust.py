@@ -571,11 +571,15 @@ class _Search:
 
 def _never_reached(problem, design, kind) -> Message:
     """Why no back-off helps when too many flights never reach q_F, and what would: their
-    last canopy's terminal q, W_T / (C_D S)_N (the same at any density), lies above q_F."""
+    last canopy's terminal q, W_T / ((C_D S)_N + (C_D S)_M/S) (the same at any density),
+    lies above q_F."""
     area = float(design.stages.drag_area[-1]) + problem.payload_drag_area
     q_t = problem.weight / area
+    # the formula of the number shown: the payload's drag is in it where there is some
+    formula = ("W_T / ((C_D S)_N + (C_D S)_M/S)" if problem.payload_drag_area > 0.0
+               else "W_T / (C_D S)_N")
     return Message("more than 1 - P of the flights never reach q_F: the last canopy's "
-                   "terminal q W_T / (C_D S)_N = {q_t:.4g} is only {margin} below q_F = "
+                   "terminal q " + formula + " = {q_t:.4g} is only {margin} below q_F = "
                    "{q_f:g}, within what the dispersions of its drag area and W_T move it; "
                    "no back-off of the {kind} limit helps: a larger last canopy, a higher "
                    "q_F or narrower dispersions would",
