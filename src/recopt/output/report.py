@@ -396,7 +396,8 @@ def _montecarlo(design, samples, dispersions, seed, units):
             "exceed": exceed, "dispersed": sorted(r["dispersions"]),
             "not_reached": r["not_reached"],
             "notes": [text(n, units) for n in r["notes"]],
-            "exceeds": breaks_a_limit(r)}
+            # the robust-design command, set by build_report where a sample breaks a limit
+            "exceeds": breaks_a_limit(r), "robust": None}
 
 
 def _version():
