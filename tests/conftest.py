@@ -22,10 +22,12 @@ interpreter's last one at exit; a test of what recopt itself freezes unfreezes f
 """
 
 import gc
+import importlib
 import os
 import resource
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -236,11 +238,34 @@ def pytest_collection(session):
     # they are made, one at the end, then they are frozen out of every later collection
     gc.disable()
     try:
+        _import_last_first(session)
         return (yield)
     finally:
         gc.collect()
         gc.freeze()
         gc.enable()
+
+
+def _import_last_first(session):
+    # in a fresh checkout every xdist worker rewrites the asserts of every test module it
+    # imports (pytest caches the rewritten code in __pycache__, but the workers collect at
+    # the same time, in the same order): the odd workers import the modules last-first
+    # before the collection, so that each of two workers rewrites about half of them and
+    # reads the rest from the other's cache. The collection then finds them imported; a
+    # module that fails to import is left to it, to be reported as it would be
+    worker = getattr(session.config, "workerinput", None)
+    if (worker is None or int(worker["workerid"].removeprefix("gw")) % 2 == 0
+            or session.config.getoption("importmode") != "prepend"):
+        return
+    here = Path(__file__).resolve().parent
+    start = session.config.invocation_params.dir
+    if not any((start / arg.split("::")[0]).resolve() == here for arg in session.config.args):
+        return
+    for path in sorted(here.glob("test_*.py"), reverse=True):
+        try:
+            importlib.import_module(path.stem)
+        except (Exception, pytest.skip.Exception):
+            pass
 
 
 @pytest.hookimpl(trylast=True)
@@ -252,8 +277,6 @@ def pytest_unconfigure(config):
 
 def pytest_sessionstart(session):
     if session.config.getoption("slow_report") is not None:
-        import importlib
-
         from recopt.units import registry
 
         for name in LAZY_LIBRARIES:
