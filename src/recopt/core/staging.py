@@ -455,8 +455,10 @@ def ideal_altitude_loss(q0, q_final, weight, design_limit_load, shock_factor, de
         if isinstance(a, float) and a <= 0.0:
             return math.inf  # the largest force only holds the weight, or less
         return _within_reach(weight * (q0 - q_final) / density / gravity / a, a)
-    # ln[(a + b q0)/(a + b qF)] as log1p, exact also for tiny payload drag
     force = a + b * q_final
+    if isinstance(force, float) and not force > 0.0:
+        return math.inf  # at q_F the largest force does not hold the weight: no log of it
+    # ln[(a + b q0)/(a + b qF)] as log1p, exact also for tiny payload drag
     return _within_reach(
         weight / density / gravity / b * log1p(b * (q0 - q_final) / force), force)
 
