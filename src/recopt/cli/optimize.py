@@ -526,9 +526,16 @@ def _stages_row(r, envelope, units) -> list:
         row += [f"{b.total_time:.2f}", f"{conv(b.altitude_loss, 'length', units):,.0f}",
                 _pct(r.gain.get("total_time")) if shown else "-",
                 _pct(r.gain.get("altitude_loss")) if shown else "-"]
-    return row + [f"{r.ideal_ratio['total_time']:.3f}" if shown else "-",
-                  f"{r.ideal_ratio['altitude_loss']:.3f}" if shown else "-",
+    return row + [_ratio_cell(r.ideal_ratio["total_time"]) if shown else "-",
+                  _ratio_cell(r.ideal_ratio["altitude_loss"]) if shown else "-",
                   status, _certified_cell(r)]
+
+
+def _ratio_cell(ratio) -> str:
+    """A ratio to the ideal limit, or "none" where the design's own ideal limit is 0 or
+    unbounded (computed loads below X_S = 1, stages that do not decelerate at q_F), as the
+    one-N text says "none (...)"."""
+    return f"{ratio:.3f}" if ratio is not None and math.isfinite(ratio) else "none"
 
 
 def render_stages_table(problem, results, ideal, objective, units="report") -> str:
@@ -562,7 +569,8 @@ def render_stages_table(problem, results, ideal, objective, units="report") -> s
              "(Eq. 19; for q0 at its largest feasible q0) with the same N and parachute "
              "assignment; gain: percent improvement (positive = better);",
              "t/t_min, z/z_min: ratio to the ideal N -> infinity limit at the design's q0 "
-             "(Sec. IV.B); 'above limit': the best reachable value misses the limit on the "
+             "(Sec. IV.B), none where the design's own ideal limit is 0 or unbounded; "
+             "'above limit': the best reachable value misses the limit on the "
              "objective itself; '-': no feasible point (see below);",
              "inf: the ideal limit (constant force DLL/X_S - W_T);" if reached or envelope
              else "inf: no ideal limit row: load-limited stages do not decelerate at q_F;",
