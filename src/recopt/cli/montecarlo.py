@@ -141,7 +141,8 @@ def run(args) -> int:
 
     # the nominal design's warnings, as recopt design prints them: the samples fly the same
     # deployment, so a Mach number past the report's subsonic technique is theirs too
-    for line in design_warnings(design, args.units):
+    flown = args.atmosphere if args.model == "trajectory" else None
+    for line in design_warnings(design, args.units, flown):
         sys.stderr.write(f"recopt: warning: {line}\n")
     return EXIT_OK
 

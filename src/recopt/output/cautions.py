@@ -39,13 +39,32 @@ def mach_warning(d, units="report"):
     return mach_warning_text(mach, DEFAULT_MACH_WARNING, where)
 
 
-def design_warnings(d, units="report") -> list:
+def design_warnings(d, units="report", atmosphere=None) -> list:
     """Every warning ``recopt design`` prints of design ``d``, in ``units``: the Mach
-    number at deployment, and the defaults a designer should not rely on."""
+    number at deployment, and the defaults a designer should not rely on.
+
+    ``atmosphere`` "standard": the design is flown in the standard atmosphere (a
+    trajectory Monte Carlo), so its Mach number at deployment is the one at the standard
+    atmosphere's density at ALT_0, the speed those flights start at, whatever the design
+    density's."""
     from recopt.output.text import default_warnings
 
-    mach = mach_warning(d, units)
+    mach = (_standard_mach_warning(d, units) if atmosphere == "standard"
+            else mach_warning(d, units))
     return ([] if mach is None else [mach]) + default_warnings(d.problem)
+
+
+def _standard_mach_warning(d, units):
+    """:func:`mach_warning` of a flight that starts in the standard atmosphere at ALT_0."""
+    from recopt.core import atmosphere
+    from recopt.simulator.inputs import DEFAULT_MACH_WARNING, mach_warning_text
+
+    altitude = float(d.problem.deployment_altitude)
+    low, high = atmosphere.ALTITUDE_RANGE
+    if not low <= altitude <= high:  # no density there: mach_warning's own sentence
+        return mach_warning(d, units)
+    return mach_warning_text(d.deployment_mach_at(float(atmosphere.density(altitude))),
+                             DEFAULT_MACH_WARNING, "at deployment in the standard atmosphere")
 
 
 #: the q0 columns of an envelope's rows, each a largest deployment q0 [psf]
