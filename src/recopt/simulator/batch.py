@@ -367,14 +367,21 @@ class _LastStage:
 
 
 def _march_last(c: _Cases, y, t, horizon, rec) -> _LastStage:
-    """March the last stage in steps of its time scale V_T / g / 50 until q <= q_F."""
+    """March the last stage in steps of its time scale V_T / g / 50 until q <= q_F.
+
+    A stage that opens far above its terminal q first decelerates on the shorter time
+    scale (V_T / g) sqrt(q_T / q): above 100 q_T the step is a fifth of that at the
+    opening q, so that RK4 stays stable (its step limit is some 1.4 of it).
+    """
     cds = c.areas[:, -1] + c.payload
     v_t = np.sqrt(2.0 * c.weight / (c.rho(y[0]) * cds))
-    dt = v_t / c.gravity / 50.0
-    reached = c.q(y) <= c.final_q
+    q_terminal = c.weight / cds
+    q_open = c.q(y)
+    dt = v_t / c.gravity * np.fmin(1.0 / 50.0,
+                                   np.sqrt(q_terminal / np.fmax(q_open, q_terminal)) / 5.0)
+    reached = q_open <= c.final_q
     step_t = np.zeros(c.count)
     yb = tuple(x.copy() for x in y)  # state at the start of the bracketing step
-    q_terminal = c.weight / cds
     idx = np.nonzero(~reached)[0]  # the cases still flying, and their states
     ya = tuple(x[idx] for x in y)
     elapsed = np.zeros(idx.size)
@@ -397,7 +404,9 @@ def _march_last(c: _Cases, y, t, horizon, rec) -> _LastStage:
         step_t[hit] = elapsed[crossed]
         reached[hit] = True
         elapsed = elapsed + dt[idx]
-        flying = ~never & ~crossed & (elapsed <= horizon)
+        # a state that is not finite (a step far longer than the flight's own time scale
+        # at a high q) never reaches q_F: it ends here, not reached, instead of at the horizon
+        flying = ~never & ~crossed & (elapsed <= horizon) & np.isfinite(q_next)
         idx, ya, elapsed = idx[flying], tuple(x[flying] for x in yn), elapsed[flying]
     return _LastStage(cds=cds, dt=dt, start=yb, step_t=step_t, reached=reached)
 
