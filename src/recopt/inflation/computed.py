@@ -17,7 +17,12 @@ import numpy as np
 
 from recopt.core import staging
 from recopt.errors import ProblemError, SolverError
-from recopt.inflation.loads import opening_loads, shock_factor_slopes, shock_factors_and_slopes
+from recopt.inflation.loads import (
+    inflation_obstacle,
+    opening_loads,
+    shock_factor_slopes,
+    shock_factors_and_slopes,
+)
 from recopt.inflation.model import InflationModel
 from recopt.inflation.trials import load_limited_columns, trials_of
 from recopt.units import Message, Quantity
@@ -77,6 +82,9 @@ def fixed_point(problem, solve, stages=None, max_iterations=MAX_ITERATIONS,
         if fast is not None:
             return fast
         d = (final if settling else solve)(state.trial())
+        obstacle = inflation_obstacle(d)
+        if obstacle:
+            raise _Uninflatable(state.trial(), obstacle)
         fast = None if quick is None or not slopes else quick(state.problem, state.xs, True)
         if fast is not None:  # a first trial designed (its alpha), its fills compiled
             fast.result = d
@@ -445,13 +453,30 @@ def computed_design(problem, stages=None, solve=None):
     """
     from recopt.procedure.flow import flow_chart as procedure
 
-    if solve is None:
-        warm = _WarmDesigns(stages, problem.inflation or InflationModel())
-        d, loads = fixed_point(problem, warm, quick=warm.quick, final=lambda p: procedure(
-            p, stages=stages, alpha_near=warm.alpha))
-    else:
-        d, loads = fixed_point(problem, solve)
+    try:
+        if solve is None:
+            warm = _WarmDesigns(stages, problem.inflation or InflationModel())
+            d, loads = fixed_point(problem, warm, quick=warm.quick, final=lambda p: procedure(
+                p, stages=stages, alpha_near=warm.alpha))
+        else:
+            d, loads = fixed_point(problem, solve)
+    except _Uninflatable as void:  # as recopt.procedure.design answers with a given X_S
+        d = procedure(void.trial, stages=stages) if solve is None else solve(void.trial)
+        d.problem = problem
+        d.notes.append(Message.join("", ["opening loads of the [inflation] not computed: ",
+                                         void.obstacle]))
+        return d
     return attach(d, loads, problem)
+
+
+class _Uninflatable(Exception):
+    """The design of the trial problem ``trial`` has a stage that cannot be inflated (a
+    drag area or q start not above 0, :func:`recopt.inflation.loads.inflation_obstacle`):
+    its verdict, judged anew, says the design is void whatever X_S the iteration tries."""
+
+    def __init__(self, trial, obstacle):
+        super().__init__(str(obstacle))
+        self.trial, self.obstacle = trial, obstacle
 
 
 #: secant steps of the warm-started alpha root before the procedure's own root is used
