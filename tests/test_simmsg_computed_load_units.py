@@ -56,7 +56,9 @@ def test_a_fill_too_long_names_its_drag_area_in_si(capsys):
 
 
 def test_a_fill_too_slow_to_size_stage_1_names_its_load_and_q0_in_si(capsys):
-    sets = (*COMPUTED, "inflation.fill_constant=50", "parachute.payload_drag_area=90")
+    # 10 ft^2 of payload drag: 16,135 lbf at q0 = 1,613 psf, just below the DLL (with more,
+    # the payload's drag alone exceeds the DLL: the design's verdict, exit 1)
+    sets = (*COMPUTED, "inflation.fill_constant=50", "parachute.payload_drag_area=10")
     report = _stderr(capsys, "rpv_class1", sets, "report")
     si = _stderr(capsys, "rpv_class1", sets, "si")
     assert "lbf" not in si and "psf" not in si, si

@@ -472,7 +472,7 @@ def computed_design(problem, stages=None, solve=None):
 class _Uninflatable(Exception):
     """The design of the trial problem ``trial`` has a stage that cannot be inflated (a
     drag area or q start not above 0, :func:`recopt.inflation.loads.inflation_obstacle`):
-    its verdict, judged anew, says the design is void whatever X_S the iteration tries."""
+    the iteration cannot fly it, and the design's verdict, judged anew, says it is void."""
 
     def __init__(self, trial, obstacle):
         super().__init__(str(obstacle))
