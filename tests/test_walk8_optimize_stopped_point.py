@@ -8,33 +8,7 @@ q0 = 205.00 psf" over the point where IPOPT stopped, while the gain line below i
 
 from __future__ import annotations
 
-STORE = """\
-[problem]
-name = "air-launched store"
-
-[deployment]
-dynamic_pressure = 205
-weight = 508
-altitude = 3000
-
-[final]
-dynamic_pressure = 12
-altitude = 0
-
-[limits]
-design_limit_load = 4000
-max_operating_stages = 4
-min_drag_area_ratio = 0.1
-max_cutter_time = 6
-max_altitude_loss = 2500
-
-[parachute]
-shock_factor = 1.4
-payload_drag_area = 0.22
-
-[atmosphere]
-density = 0.002276
-"""
+from test_walk8_montecarlo_inflation import STORE  # the walk's air-launched store
 
 
 def _render(tmp_path, stages):
