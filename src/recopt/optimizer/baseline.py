@@ -335,6 +335,11 @@ def baseline_design(problem: Problem, stages: int, objective: str = "altitude",
     """
     import numpy as np
 
+    unflown = problem.inflation is not None
+    if unflown:
+        # on the closed form's step timeline, as the optimum's: recopt design's equal-alpha
+        # design flies the [inflation]'s fills, the optimizer's NLP does not
+        problem = problem.with_values(inflation=None)
     free_q0 = bool(free_q0 or objective == "q0")
     key = (problem, stages, canopy, None if stages_per_parachute is None
            else tuple(stages_per_parachute), free_q0)
@@ -342,16 +347,19 @@ def baseline_design(problem: Problem, stages: int, objective: str = "altitude",
         hit = _BASELINES.get(key)
     except TypeError:  # an unhashable problem: no cache
         key, hit = None, None
-    if hit is not None:
-        return fresh(hit)
-    with np.errstate(invalid="ignore", divide="ignore"):  # an impossible baseline is NaN
-        d = _baseline_design(problem, stages, objective, canopy, stages_per_parachute,
-                             free_q0)
-    if key is not None:
-        if len(_BASELINES) > 512:
-            _BASELINES.clear()
-        _BASELINES[key] = d
-        return fresh(d)
+    if hit is None:
+        with np.errstate(invalid="ignore", divide="ignore"):  # an impossible baseline is NaN
+            hit = _baseline_design(problem, stages, objective, canopy, stages_per_parachute,
+                                   free_q0)
+        if key is not None:
+            if len(_BASELINES) > 512:
+                _BASELINES.clear()
+            _BASELINES[key] = hit
+    d = hit if key is None else fresh(hit)
+    if unflown:  # the cached design is the plain problem's too: the note is this call's
+        d.notes.append("the [inflation]'s fills are not flown here, nor in the optimum: each "
+                       "stage opens as a step (the closed form's timeline); recopt design and "
+                       "recopt simulate fly them")
     return d
 
 
