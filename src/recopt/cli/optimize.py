@@ -523,7 +523,10 @@ def _stages_row(r, envelope, units) -> list:
         row += [f"{conv(b.q0, 'pressure', units):,.1f}" if b.feasible else "-",
                 _pct(r.gain.get("q0")) if shown and b.feasible else "-"]
     else:
-        row += [f"{b.total_time:.2f}", f"{conv(b.altitude_loss, 'length', units):,.0f}",
+        # a baseline whose stages never reach q_F has no time or altitude loss to show
+        row += [f"{b.total_time:.2f}" if math.isfinite(b.total_time) else "unbounded",
+                f"{conv(b.altitude_loss, 'length', units):,.0f}"
+                if math.isfinite(b.altitude_loss) else "unbounded",
                 _pct(r.gain.get("total_time")) if shown else "-",
                 _pct(r.gain.get("altitude_loss")) if shown else "-"]
     return row + [_ratio_cell(r.ideal_ratio["total_time"]) if shown else "-",

@@ -133,9 +133,17 @@ def solve_equal_alpha(problem, q0, stages, near=None):
         return float(staging.equal_alpha(q0, p.final_q, stages, p.weight, xs, p.design_limit_load))
     target = math.log(p.final_q)
     per_stage = p.shock_factors(stages)  # read once, not at every trial
-    return monotone_root(
-        lambda a: math.log(final_q_load_limited(p, q0, [a] * stages, per_stage)) - target,
-        0.0, 1.0 - 1e-15, near=near)
+
+    def excess(a):
+        return math.log(final_q_load_limited(p, q0, [a] * stages, per_stage)) - target
+
+    top = 1.0 - 1e-15
+    if excess(top) > 0.0:
+        # even alpha -> 1 ends above q_F: no alpha of [0, 1) reaches it. 1, not the top of
+        # the bracket, so that the stages end at their terminal q after an unbounded time,
+        # as Eq. (19)'s alpha above 1 says without payload drag
+        return 1.0
+    return monotone_root(excess, 0.0, top, near=near)
 
 def solve_reefed_alpha(problem, q0, stages, last_alpha):
     """Equal alpha of the first N-1 load-limited stages that, followed by ``last_alpha``,
