@@ -286,7 +286,8 @@ def _cycle(left, count) -> str:
     counts = " and ".join(str(n) for n in dict.fromkeys(left))
     return (f"is for N = {count} stages again: its per-stage trials for N = {counts} called "
             f"for another number of stages (the procedure takes N from the largest X_S, "
-            f"Eq. 20), and started again from the largest effective X_S it came back")
+            f"Eq. 20), and each time the iteration started again from the largest effective "
+            f"X_S it came back to N = {count}")
 
 
 def _refusal(exc) -> Message:
@@ -313,10 +314,12 @@ def _unsettled(problem, it, tried, flown, reason) -> SolverError:
 
     ``tried`` is the trial of iteration ``it`` that ended it for ``reason``; ``flown``
     the last trial whose loads were computed (its figures are given), None if none."""
+    # a restart tries one X_S for every stage, the other trials one per stage
+    trial = ("trial of X_S per stage {xs}" if isinstance(tried, tuple)
+             else "trial of one X_S for every stage, {xs},")
     xs = tried if isinstance(tried, tuple) else (tried,)
     parts = [Message("the computed-load iteration does not settle: at iteration {it} its "
-                     "trial of X_S per stage {xs} {reason}", it=it, xs=_numbers(xs),
-                     reason=reason)]
+                     + trial + " {reason}", it=it, xs=_numbers(xs), reason=reason)]
     if flown is not None:
         dll = float(problem.design_limit_load)
         low = min(range(len(flown.loads)), key=flown.loads.__getitem__)
