@@ -493,6 +493,16 @@ def ideal_time(q0, q_final, weight, design_limit_load, shock_factor, density, gr
         us = sqrt(-a / c)
         return weight / (gravity * c) / (2.0 * us) * log(
             (u0 - us) * (uf + us) / ((u0 + us) * (uf - us)))
+    if isinstance(c, float) and c < 0.0:
+        # X_S < 1 (an effective X_S of computed loads): the force at the load limit falls
+        # as q grows, a + c u^2 with c < 0, and decelerates only while a + b q0 > 0. Then
+        # t = W_T/(g sqrt(-a c)) [atanh(u0 sqrt(-c/a)) - atanh(uF sqrt(-c/a))]
+        if not a + b * q0 > 0.0:
+            return math.inf  # at q0 the largest force does not hold the weight
+        k = sqrt(-c / a)
+        # atanh(x) - atanh(y) = atanh((x - y)/(1 - x y)), and atanh(r) = log1p(2r/(1-r))/2
+        r = k * (u0 - uf) / (1.0 - k * k * u0 * uf)
+        return weight / (gravity * sqrt(-a * c)) * 0.5 * log1p(2.0 * r / (1.0 - r))
     k = sqrt(c / a)
     # atan(x) - atan(y) = atan((x - y)/(1 + x y)) for x y > -1: no cancellation for small k
     return weight / (gravity * sqrt(a * c)) * atan(k * (u0 - uf) / (1.0 + k * k * u0 * uf))
