@@ -10,6 +10,8 @@ answers such a design with its verdict and a note; so it does with computed load
 
 import tomllib
 
+from test_coord25_inflation_baseline import FILLS
+
 from recopt import design
 from recopt.problem import problem_from_dict
 
@@ -32,13 +34,7 @@ shock_factor = "computed"
 payload_drag_area = 0.22
 [atmosphere]
 density = "mean"
-[inflation]
-fill_constant = { reefed = 8, disreef = 4 }
-fill_exponent = 1
-overinflation = 1.1
-overinflation_time = "50 ms"
-deployment_time = 0.3
-"""
+""" + FILLS  # the walkthrough's [inflation] table
 
 
 def test_a_negative_load_limited_area_is_a_verdict_with_computed_loads():
