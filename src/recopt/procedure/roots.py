@@ -138,7 +138,11 @@ def solve_equal_alpha(problem, q0, stages, near=None):
         return math.log(final_q_load_limited(p, q0, [a] * stages, per_stage)) - target
 
     top = 1.0 - 1e-15
-    if excess(top) > 0.0:
+    try:
+        unreachable = excess(top) > 0.0
+    except (ArithmeticError, ValueError):  # left to the root's own handling, as before
+        unreachable = False
+    if unreachable:
         # even alpha -> 1 ends above q_F: no alpha of [0, 1) reaches it. 1, not the top of
         # the bracket, so that the stages end at their terminal q after an unbounded time,
         # as Eq. (19)'s alpha above 1 says without payload drag
