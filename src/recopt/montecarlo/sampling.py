@@ -102,8 +102,9 @@ def _density_from_altitude(nominal) -> bool:
 
 
 def _check_dive_angles(d, values, widths) -> None:
-    """ProblemError if dispersed dive angles reach below level at their bound (above
-    vertical they are drawn as vertical)."""
+    """ProblemError if dispersed dive angles reach below level at their bound (a draw
+    past vertical is mirrored, 180 - theta, so a nominal at most 90 deg that stays above
+    level at its lower bound does at its upper bound too)."""
     from recopt.simulator.inputs import DIVE_ANGLE_RANGE
 
     low = DIVE_ANGLE_RANGE[0]
@@ -194,7 +195,11 @@ def draw(nominal, dispersions, seed: int, chunk: int, count: int, forced=None) -
             z = _standard(_rng(seed, chunk, key), d, shape)
             column = values + np.asarray(widths) * z
         if key == "dive_angle":
-            column = np.minimum(column, 90.0)  # past vertical is still vertical
+            # a dive past vertical, theta > 90, is the dive at 180 - theta the other way:
+            # the same sin(theta), so the same descent and q, with the horizontal speed
+            # reversed (no wind); clamping it at 90 would pile a symmetric scatter about
+            # a vertical nominal onto the vertical
+            column = np.where(column > 90.0, 180.0 - column, column)
         out[key] = column if key in ("cutter_time", "drag_area", "shock_factor") \
             else column[:, 0]
     for key in FAILURE_KEYS:
